@@ -1,0 +1,31 @@
+# cvomni: thin wrappers around scripts/setup.sh, cmake, ctest and pytest.
+BUILD  ?= build
+VENV   ?= .venv
+PY     := $(abspath $(VENV))/bin/python
+JOBS   ?= $(shell nproc)
+CMAKE_ARGS ?=
+
+.PHONY: all setup configure build test demo clean
+
+all: build
+
+setup:
+	@bash scripts/setup.sh
+
+configure: setup
+	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release \
+	  -DPython_EXECUTABLE=$(PY) -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir) $(CMAKE_ARGS) > $(BUILD).configure.log 2>&1 \
+	  || (cat $(BUILD).configure.log; exit 1)
+
+build: configure
+	@cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
+	PYTHONPATH=$(abspath $(BUILD))/python $(PY) -m pytest -q python/tests tests
+
+demo: build
+	PYTHONPATH=$(abspath $(BUILD))/python $(PY) samples/demo.py --build $(BUILD)
+
+clean:
+	rm -rf $(BUILD) $(BUILD).configure.log

@@ -1,0 +1,16 @@
+// cvomni: self-calibration of omnidirectional cameras from epipolar geometry.
+#ifndef OPENCV_OMNI_HPP
+#define OPENCV_OMNI_HPP
+
+/** @defgroup omni Omnidirectional camera model from epipolar geometry
+
+Micusik and Pajdla, "Estimation of omnidirectional camera model from epipolar geometry", CVPR 2003:
+the lens of a camera with a view angle above 180 degrees, and its relative motion, from point
+correspondences between views of a rigid scene, without a calibration target.
+*/
+
+#include "opencv2/omni/camera.hpp"
+#include "opencv2/omni/polyeig.hpp"
+#include "opencv2/omni/essential.hpp"
+
+#endif

@@ -1,0 +1,79 @@
+// cvomni: omnidirectional camera model and essential matrix from epipolar geometry
+// (Micusik and Pajdla, CVPR 2003, sections 3-4).
+#ifndef OPENCV_OMNI_ESSENTIAL_HPP
+#define OPENCV_OMNI_ESSENTIAL_HPP
+
+#include <opencv2/core.hpp>
+
+#include "opencv2/omni/camera.hpp"
+
+namespace cv {
+namespace omni {
+
+//! @addtogroup omni
+//! @{
+
+//! Estimation methods of findOmniEssential. RANSAC and LMEDS carry OpenCV's calib3d values.
+enum OmniEstimationMethod {
+    LEAST_SQUARES = 0, //!< no robust loop: the QEP over all correspondences, re-linearised
+    LMEDS = 4,         //!< least median of squares (9-point pre-test, then 15-point)
+    RANSAC = 8         //!< 9-point RANSAC pre-test, then 15-point RANSAC (the paper's algorithm)
+};
+
+/** @brief Options of findOmniEssential beyond OpenCV's usual (method, prob, threshold, maxIters). */
+struct CV_EXPORTS OmniEssentialParams {
+    uint64_t seed = 0;            //!< seed of the random sampler: the same seed gives the same result
+    bool pretest9 = true;         //!< run the 9-point one-parameter RANSAC as a pre-test (section 2.1)
+    int relinearizeIters = 5;     //!< re-linearisation rounds of eq. (7) at the current estimate
+    double fovTolerance = 0.25;   //!< reject models whose theta(radius) differs from theta_m by more (relative)
+    bool refine = true;           //!< non-linear refinement of (a, b, R, t) on the inliers (off: the paper's estimate)
+};
+
+/** @brief Estimates the lens model (a, b) and the essential matrix from correspondences between two views of
+one omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4).
+
+@param points1, points2 N x 2 pixel coordinates of corresponding points (vector<Point2f/Point2d>, N x 2 or
+N x 1 x 2, CV_32F or CV_64F), N >= 15 (>= 9 when the 15-point stage cannot run, never fewer than 9).
+@param camera0 the prior: centre, radius and field of view of the view field (a, b ignored).
+@param camera output: camera0 with the estimated a and b (fov set to the estimated view angle at radius).
+@param method RANSAC, LMEDS or LEAST_SQUARES.
+@param prob confidence of the robust loop, in (0, 1).
+@param threshold inlier threshold in pixels (> 0): the Oliensis angle converted to pixels at the ray.
+@param maxIters iteration limit of each robust stage, >= 1.
+@param mask optional output N x 1 CV_8U, 1 for inliers. Points the model cannot map are outliers.
+@param params further options, see OmniEssentialParams.
+@return the 3x3 CV_64F essential matrix E = [t]x R with q' E p = 0 for rays p (view 1) and q (view 2).
+*/
+CV_EXPORTS Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0,
+                                 OmniCamera& camera, int method = RANSAC, double prob = 0.999,
+                                 double threshold = 1.0, int maxIters = 10000, OutputArray mask = noArray(),
+                                 const OmniEssentialParams& params = OmniEssentialParams());
+
+/** @brief Recovers the relative pose X2 = R X1 + t, |t| = 1, from an essential matrix, choosing among the four
+decompositions by cheirality of rays that may point backwards (theta > 90 degrees): a point is in front of
+a camera when its depth along the ray is positive, whatever the ray's direction.
+
+@param E 3x3 essential matrix.
+@param points1, points2 N x 2 pixel coordinates as in findOmniEssential.
+@param camera the calibrated camera.
+@param R output 3x3 CV_64F rotation. @param t output 3x1 CV_64F unit translation.
+@param mask input/output N x 1 CV_8U: on input the inliers to use (all if empty), on output the inliers
+that pass cheirality.
+@return the number of points that pass cheirality. */
+CV_EXPORTS int recoverOmniPose(InputArray E, InputArray points1, InputArray points2, const OmniCamera& camera,
+                               OutputArray R, OutputArray t, InputOutputArray mask = noArray());
+
+/** @brief The Oliensis error (Micusik and Pajdla eqs. 9-10) of each correspondence:
+\f$\epsilon = A/2 - \sqrt{A^2/4 - B}\f$, \f$A = p^\top E^\top E p + q^\top E E^\top q\f$, \f$B = (q^\top E p)^2\f$.
+For unit rays and |E| normalised as an essential matrix it is the squared sine of the smallest angle that
+moves the rays onto a pair of epipolar planes.
+@param rays1, rays2 N x 3 rays (normalised internally). @param E 3x3 essential matrix.
+@param errors output N x 1 CV_64F. */
+CV_EXPORTS void omniEpipolarError(InputArray rays1, InputArray rays2, InputArray E, OutputArray errors);
+
+//! @}
+
+} // namespace omni
+} // namespace cv
+
+#endif

@@ -1,0 +1,195 @@
+// The division model of Micusik and Pajdla (CVPR 2003, eqs. 3-4): the one definition of the lens.
+#include "opencv2/omni/camera.hpp"
+#include "division_model.hpp"
+
+#include <cmath>
+
+namespace cv {
+namespace omni {
+
+namespace {
+
+Mat toPointsNd(InputArray input, int dims, const char* what)
+{
+    Mat m = input.getMat();
+    if (m.empty())
+        return Mat(0, dims, CV_64F);
+    CV_Assert(m.dims <= 2);
+    const int depth = m.depth();
+    if (depth != CV_32F && depth != CV_64F)
+        CV_Error(Error::StsUnsupportedFormat,
+                 format("%s must be of type float32 or float64 (got depth %d)", what, depth));
+    if (!m.isContinuous())
+        m = m.clone();
+    Mat flat;
+    if (m.channels() == dims && (m.rows == 1 || m.cols == 1))
+        flat = m.reshape(1, static_cast<int>(m.total()));
+    else if (m.channels() == 1 && m.cols == dims)
+        flat = m;
+    else
+        CV_Error(Error::StsBadSize,
+                 format("%s must be an N x %d array (got %d x %d with %d channels)", what, dims, m.rows,
+                        m.cols, m.channels()));
+    Mat out;
+    flat.convertTo(out, CV_64F);
+    if (!checkRange(out, true, nullptr, -DBL_MAX, DBL_MAX))
+        CV_Error(Error::StsBadArg, format("%s contains NaN or infinite values", what));
+    return out;
+}
+
+} // namespace
+
+Mat toPoints2d(InputArray points, const char* what) { return toPointsNd(points, 2, what); }
+Mat toPoints3d(InputArray points, const char* what) { return toPointsNd(points, 3, what); }
+
+OmniCamera::OmniCamera(double a_, double b_, Point2d center_, double radius_, double fov_, double scale_)
+    : a(a_), b(b_), center(center_), radius(radius_), fov(fov_), scale(scale_)
+{
+    validate();
+}
+
+OmniCamera OmniCamera::fromViewField(Point2d center, double radius, double fov, double scale)
+{
+    return fromFieldOfView(center, radius, fov, 0.0, scale);
+}
+
+OmniCamera OmniCamera::fromFieldOfView(Point2d center, double radius, double fov, double b, double scale)
+{
+    if (!(std::isfinite(radius) && radius > 0))
+        CV_Error(Error::StsOutOfRange, format("radius must be positive and finite (got %g)", radius));
+    if (!(std::isfinite(scale) && scale > 0))
+        CV_Error(Error::StsOutOfRange, format("scale must be positive and finite (got %g)", scale));
+    if (!(std::isfinite(fov) && fov > 0 && fov < 360))
+        CV_Error(Error::StsOutOfRange, format("fov must be in (0, 360) degrees (got %g)", fov));
+    const double R = radius / scale;
+    const double thetaM = 0.5 * fov * CV_PI / 180.0;
+    return OmniCamera((1.0 + b * R * R) * thetaM / R, b, center, radius, fov, scale);
+}
+
+void OmniCamera::validate() const
+{
+    if (!(std::isfinite(a) && a > 0))
+        CV_Error(Error::StsOutOfRange, format("a must be positive and finite (got %g)", a));
+    if (!std::isfinite(b))
+        CV_Error(Error::StsOutOfRange, format("b must be finite (got %g)", b));
+    if (!(std::isfinite(center.x) && std::isfinite(center.y)))
+        CV_Error(Error::StsOutOfRange, "center must be finite");
+    if (!(std::isfinite(radius) && radius > 0))
+        CV_Error(Error::StsOutOfRange, format("radius must be positive and finite (got %g)", radius));
+    if (!(std::isfinite(fov) && fov > 0 && fov < 360))
+        CV_Error(Error::StsOutOfRange, format("fov must be in (0, 360) degrees (got %g)", fov));
+    if (!(std::isfinite(scale) && scale > 0))
+        CV_Error(Error::StsOutOfRange, format("scale must be positive and finite (got %g)", scale));
+    const double det = affine(0, 0) * affine(1, 1) - affine(0, 1) * affine(1, 0);
+    if (!(std::isfinite(det) && std::abs(det) > 1e-12))
+        CV_Error(Error::StsOutOfRange, "affine must be a finite, invertible 2x2 matrix");
+    const double R = radius / scale;
+    if (!(std::abs(b) * R * R < 1.0))
+        CV_Error(Error::StsOutOfRange,
+                 format("b = %g makes theta(r) non-monotonic inside the view field (|b| R^2 = %g must be < 1, "
+                        "R = radius / scale = %g)", b, std::abs(b) * R * R, R));
+}
+
+double OmniCamera::theta(double r) const
+{
+    return detail::divisionTheta(r / scale, a, b);
+}
+
+double OmniCamera::radiusOf(double th) const
+{
+    if (!(th >= 0.0 && th <= CV_PI))
+        return -1.0;
+    const double disc = a * a - 4.0 * b * th * th;
+    if (disc < 0)
+        return -1.0;
+    // 2 theta / (a + sqrt(disc)) is eq. (3) without its cancellation, and holds for b = 0 and theta = 0.
+    return scale * 2.0 * th / (a + std::sqrt(disc));
+}
+
+double OmniCamera::maxTheta() const
+{
+    if (b > 0)
+        return std::min(CV_PI, a / (2.0 * std::sqrt(b)));
+    return CV_PI;
+}
+
+double OmniCamera::maxRadius() const
+{
+    const double r = radiusOf(maxTheta());
+    return r >= 0 ? r : scale / std::sqrt(b);
+}
+
+bool OmniCamera::pixelToRay(const Point2d& pixel, Vec3d& ray) const
+{
+    const Point2d d = pixel - center;
+    const double x = affine(0, 0) * d.x + affine(0, 1) * d.y;
+    const double y = affine(1, 0) * d.x + affine(1, 1) * d.y;
+    return detail::modelPointToRay(x / scale, y / scale, a, b, ray);
+}
+
+bool OmniCamera::rayToPixel(const Vec3d& ray, Point2d& pixel) const
+{
+    const double xy = std::hypot(ray[0], ray[1]);
+    if (!(std::isfinite(xy) && std::isfinite(ray[2])) || (xy == 0.0 && ray[2] == 0.0))
+        return false;
+    const double th = std::atan2(xy, ray[2]);
+    const double rho = radiusOf(th);
+    if (rho < 0)
+        return false;
+    Point2d x(0, 0);
+    if (xy > 0)
+        x = Point2d(rho * ray[0] / xy, rho * ray[1] / xy);
+    const Matx22d inv = affine.inv();
+    pixel = center + Point2d(inv(0, 0) * x.x + inv(0, 1) * x.y, inv(1, 0) * x.x + inv(1, 1) * x.y);
+    return true;
+}
+
+void OmniCamera::pixelsToRays(InputArray points, OutputArray rays, OutputArray mask) const
+{
+    validate();
+    const Mat p = toPoints2d(points, "points");
+    const int n = p.rows;
+    rays.create(n, 3, CV_64F);
+    Mat R = rays.getMat();
+    Mat M;
+    if (mask.needed()) {
+        mask.create(n, 1, CV_8U);
+        M = mask.getMat();
+    }
+    for (int i = 0; i < n; ++i) {
+        Vec3d ray(0, 0, 0);
+        const bool ok = pixelToRay(Point2d(p.at<double>(i, 0), p.at<double>(i, 1)), ray);
+        R.at<double>(i, 0) = ray[0];
+        R.at<double>(i, 1) = ray[1];
+        R.at<double>(i, 2) = ray[2];
+        if (!M.empty())
+            M.at<uchar>(i) = ok ? 1 : 0;
+    }
+}
+
+void OmniCamera::raysToPixels(InputArray rays, OutputArray points, OutputArray mask) const
+{
+    validate();
+    const Mat r = toPoints3d(rays, "rays");
+    const int n = r.rows;
+    points.create(n, 2, CV_64F);
+    Mat P = points.getMat();
+    Mat M;
+    if (mask.needed()) {
+        mask.create(n, 1, CV_8U);
+        M = mask.getMat();
+    }
+    for (int i = 0; i < n; ++i) {
+        Point2d px(-1, -1);
+        const bool ok = rayToPixel(Vec3d(r.at<double>(i, 0), r.at<double>(i, 1), r.at<double>(i, 2)), px);
+        if (!ok)
+            px = Point2d(-1, -1);
+        P.at<double>(i, 0) = px.x;
+        P.at<double>(i, 1) = px.y;
+        if (!M.empty())
+            M.at<uchar>(i) = ok ? 1 : 0;
+    }
+}
+
+} // namespace omni
+} // namespace cv

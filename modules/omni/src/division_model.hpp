@@ -1,0 +1,42 @@
+// The division model in the paper's units (Micusik and Pajdla, CVPR 2003, eqs. 3-4), for the estimator's
+// inner loops. OmniCamera (camera.cpp) is the public face of the same formulas.
+#ifndef OMNI_SRC_DIVISION_MODEL_HPP
+#define OMNI_SRC_DIVISION_MODEL_HPP
+
+#include <opencv2/core.hpp>
+
+#include <cmath>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+/** theta = a r / (1 + b r^2), r in model units. */
+inline double divisionTheta(double r, double a, double b) { return a * r / (1.0 + b * r * r); }
+
+/** The unit ray of a centred, scaled image point (x, y) (model units) under (a, b); false where the model has no
+ray (theta(r) not increasing there, or theta > pi). */
+inline bool modelPointToRay(double x, double y, double a, double b, Vec3d& ray)
+{
+    const double r2 = x * x + y * y;
+    const double br2 = b * r2;
+    if (!(br2 < 1.0 && br2 > -1.0))
+        return false;
+    const double r = std::sqrt(r2);
+    const double th = a * r / (1.0 + br2);
+    if (!(th <= CV_PI && th >= 0.0))
+        return false;
+    if (r == 0.0) {
+        ray = Vec3d(0, 0, 1);
+        return true;
+    }
+    const double s = std::sin(th) / r;
+    ray = Vec3d(s * x, s * y, std::cos(th));
+    return true;
+}
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
+
+#endif

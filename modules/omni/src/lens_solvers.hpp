@@ -1,0 +1,46 @@
+// Interface between the QEP lens solvers (Micusik and Pajdla, CVPR 2003, sections 2.2-4) and the robust loop.
+// Implemented in linearization.cpp / solver_9pt.cpp / solver_15pt.cpp / ...; used by find_omni_essential.cpp.
+#ifndef OMNI_SRC_LENS_SOLVERS_HPP
+#define OMNI_SRC_LENS_SOLVERS_HPP
+
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+/** A lens hypothesis (a, b) in the paper's units. */
+struct LensCandidate {
+    double a;
+    double b;
+};
+
+/** 9-point solver of the one-parameter model with the field-of-view prior (section 2.1 ad ii):
+a = (1 + b R^2) theta_m / R, the QEP (D1 + b D2 + b^2 D3) f = 0 in the 9 entries of F, linearised at b0.
+x1, x2: n >= 9 centred, scaled image points (model units) of views 1 and 2 (indices idx[0..n-1] into the
+arrays when idx is not null). R: view-field radius in model units; thetaM: half view angle (radians).
+Appends every real b whose lens is valid over the view field (|b| R^2 < 1) to out; returns how many. */
+int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double thetaM,
+                          double b0, std::vector<LensCandidate>& out);
+
+/** 15-point solver of the two-parameter model (eq. 8): (D1 + a D2 + a^2 D3) h = 0, 15 unknowns, linearised at
+(a0, b0); n == 15 solves the square QEP, n > 15 the paper's inverted least-squares form
+polyeig(D1'D3, D1'D2, D1'D1). Appends the real candidates with 0 < a < 10 and a valid lens over the view field
+(radius R, model units), b chosen from the six products of h; returns how many. */
+int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double a0,
+                          double b0, std::vector<LensCandidate>& out);
+
+/** The essential matrix of n >= 8 ray pairs (q' E p = 0): the 8-point algorithm on unit rays, projected to the
+essential manifold (two equal singular values, one zero). rays with idx as above. Returns false when degenerate. */
+bool essentialFromRays(const Vec3d* rays1, const Vec3d* rays2, const int* idx, int n, Matx33d& E);
+
+/** Oliensis error (eqs. 9-10) of one pair of unit rays. */
+double oliensisError(const Vec3d& p, const Vec3d& q, const Matx33d& E);
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
+
+#endif
