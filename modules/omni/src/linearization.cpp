@@ -1,0 +1,177 @@
+// The linearised ray of eq. (7) and the rows of D1, D2, D3 of eq. (8) (Micusik and Pajdla, CVPR 2003), for the
+// two-parameter lens (15 unknowns h) and the one-parameter lens with the field-of-view prior (9 unknowns F).
+// The table after eq. (8) was lost in the text; it is re-derived in ../shared/paper/notes.md.
+#include "linearization.hpp"
+
+#include <cmath>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+namespace {
+
+// sin(g) / g, exact to rounding near 0 too.
+inline double sinc(double g) { return std::abs(g) < 1e-4 ? 1.0 - g * g / 6.0 : std::sin(g) / g; }
+
+// theta = k r with k = a / (1 + b r^2). Writes k sinc(theta) = sin(theta) / r, which stays finite at r = 0, so
+// that f = cos(theta) / (k sinc) and r^2 / sin^2(theta) = 1 / (k sinc)^2 hold at the centre as well.
+inline bool lensAt(double r, double a, double b, double& g, double& ksinc)
+{
+    const double q = 1.0 + b * r * r;
+    if (!(q > 0.0) || !(a > 0.0))
+        return false;
+    const double k = a / q;
+    g = k * r;
+    if (!(g >= 0.0 && g < CV_PI))
+        return false;
+    ksinc = k * sinc(g);
+    return ksinc > 0.0 && std::isfinite(ksinc);
+}
+
+inline bool finiteRay(const LinearizedRay& p)
+{
+    return std::isfinite(p.w) && std::isfinite(p.s) && std::isfinite(p.t);
+}
+
+} // namespace
+
+bool rayDepth(double r, double a, double b, double& f)
+{
+    double g, ks;
+    if (!lensAt(r, a, b, g, ks))
+        return false;
+    f = std::cos(g) / ks;
+    return std::isfinite(f);
+}
+
+bool linearizeTwoParameter(const Vec2d& x, double a0, double b0, LinearizedRay& p)
+{
+    const double r2 = x[0] * x[0] + x[1] * x[1];
+    const double r = std::sqrt(r2);
+    double g, ks;
+    if (!lensAt(r, a0, b0, g, ks))
+        return false;
+    const double q = 1.0 + b0 * r2;
+    const double f = std::cos(g) / ks;
+    // df/dg = -r / sin^2 g, dg/da = r / (1 + b0 r^2), dg/db = -a0 r^3 / (1 + b0 r^2)^2.
+    const double fa = -1.0 / (q * ks * ks);
+    const double fb = -(a0 * r2 / q) * fa;
+    p.u = x[0];
+    p.v = x[1];
+    p.s = fa;
+    p.t = fb;
+    p.w = f - a0 * fa - b0 * fb;
+    return finiteRay(p);
+}
+
+bool linearizeOneParameter(const Vec2d& x, double R, double thetaM, double b0, LinearizedRay& p)
+{
+    const double r2 = x[0] * x[0] + x[1] * x[1];
+    const double r = std::sqrt(r2);
+    const double a0 = (1.0 + b0 * R * R) * thetaM / R;
+    double g, ks;
+    if (!lensAt(r, a0, b0, g, ks))
+        return false;
+    const double q = 1.0 + b0 * r2;
+    const double f = std::cos(g) / ks;
+    // g(b) = theta_m (1 + b R^2) r / (R (1 + b r^2)): dg/db = (theta_m / R) r (R^2 - r^2) / (1 + b r^2)^2, and
+    // df/db = -(r / sin^2 g) dg/db = -(theta_m / R) (R^2 - r^2) / ((1 + b r^2)^2 (k sinc)^2).
+    const double fb = -(thetaM / R) * (R * R - r2) / (q * q * ks * ks);
+    p.u = x[0];
+    p.v = x[1];
+    p.s = 0.0;
+    p.t = fb;
+    p.w = f - b0 * fb;
+    return finiteRay(p);
+}
+
+void qepRowTwoParameter(const LinearizedRay& p, const LinearizedRay& q, double d1[15], double d2[15],
+                        double d3[15])
+{
+    const double x = p.u, y = p.v, w = p.w, s = p.s, t = p.t;
+    const double X = q.u, Y = q.v, W = q.w, S = q.s, T = q.t;
+    d1[0] = X * x;  d1[1] = X * y;  d1[2] = X * w;
+    d1[3] = Y * x;  d1[4] = Y * y;  d1[5] = Y * w;
+    d1[6] = W * x;  d1[7] = W * y;  d1[8] = W * w;
+    d1[9] = X * t;  d1[10] = Y * t; d1[11] = T * x; d1[12] = T * y;
+    d1[13] = W * t + T * w;         d1[14] = T * t;
+    for (int k = 0; k < 15; ++k)
+        d2[k] = d3[k] = 0.0;
+    d2[2] = X * s;
+    d2[5] = Y * s;
+    d2[6] = S * x;
+    d2[7] = S * y;
+    d2[8] = S * w + W * s;
+    d2[13] = S * t + T * s;
+    d3[8] = S * s;
+}
+
+void qepRowOneParameter(const LinearizedRay& p, const LinearizedRay& q, double d1[9], double d2[9], double d3[9])
+{
+    const double x = p.u, y = p.v, w = p.w, t = p.t;
+    const double X = q.u, Y = q.v, W = q.w, T = q.t;
+    d1[0] = X * x;  d1[1] = X * y;  d1[2] = X * w;
+    d1[3] = Y * x;  d1[4] = Y * y;  d1[5] = Y * w;
+    d1[6] = W * x;  d1[7] = W * y;  d1[8] = W * w;
+    for (int k = 0; k < 9; ++k)
+        d2[k] = d3[k] = 0.0;
+    d2[2] = X * t;
+    d2[5] = Y * t;
+    d2[6] = T * x;
+    d2[7] = T * y;
+    d2[8] = W * t + T * w;
+    d3[8] = T * t;
+}
+
+Vec<double, 15> qepUnknownsTwoParameter(const Matx33d& F, double b)
+{
+    Vec<double, 15> h;
+    for (int k = 0; k < 9; ++k)
+        h[k] = F.val[k];
+    h[9] = b * F(0, 2);
+    h[10] = b * F(1, 2);
+    h[11] = b * F(2, 0);
+    h[12] = b * F(2, 1);
+    h[13] = b * F(2, 2);
+    h[14] = b * b * F(2, 2);
+    return h;
+}
+
+bool buildQepTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double a0, double b0, Mat& D1,
+                          Mat& D2, Mat& D3)
+{
+    CV_Assert(x1 && x2 && n >= 0);
+    D1.create(n, 15, CV_64F);
+    D2.create(n, 15, CV_64F);
+    D3.create(n, 15, CV_64F);
+    for (int k = 0; k < n; ++k) {
+        const int i = idx ? idx[k] : k;
+        LinearizedRay p, q;
+        if (!linearizeTwoParameter(x1[i], a0, b0, p) || !linearizeTwoParameter(x2[i], a0, b0, q))
+            return false;
+        qepRowTwoParameter(p, q, D1.ptr<double>(k), D2.ptr<double>(k), D3.ptr<double>(k));
+    }
+    return true;
+}
+
+bool buildQepOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double thetaM,
+                          double b0, Mat& D1, Mat& D2, Mat& D3)
+{
+    CV_Assert(x1 && x2 && n >= 0);
+    D1.create(n, 9, CV_64F);
+    D2.create(n, 9, CV_64F);
+    D3.create(n, 9, CV_64F);
+    for (int k = 0; k < n; ++k) {
+        const int i = idx ? idx[k] : k;
+        LinearizedRay p, q;
+        if (!linearizeOneParameter(x1[i], R, thetaM, b0, p) || !linearizeOneParameter(x2[i], R, thetaM, b0, q))
+            return false;
+        qepRowOneParameter(p, q, D1.ptr<double>(k), D2.ptr<double>(k), D3.ptr<double>(k));
+    }
+    return true;
+}
+
+} // namespace detail
+} // namespace omni
+} // namespace cv

@@ -1,0 +1,183 @@
+// The quadratic eigenvalue problem (A0 + lambda A1 + lambda^2 A2) v = 0 of Micusik and Pajdla (CVPR 2003,
+// eq. 8), solved as MATLAB's polyeig: companion linearisation + real QZ (Tisseur and Meerbergen, SIAM Review
+// 2001, section 3.4), with the eigenvalue scaling of Fan, Lin and Van Dooren (SIMAX 2004) for backward
+// stability.
+#include "opencv2/omni/polyeig.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <vector>
+
+namespace cv {
+namespace omni {
+
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXcd;
+using Eigen::MatrixXd;
+using Eigen::VectorXcd;
+typedef std::complex<double> Complex;
+
+MatrixXd toEigen(InputArray input, const char* name, int& n)
+{
+    if (input.empty())
+        CV_Error(Error::StsBadArg, format("polyeig: %s is empty", name));
+    Mat m = input.getMat();
+    if (m.dims != 2 || m.channels() != 1 || (m.depth() != CV_32F && m.depth() != CV_64F))
+        CV_Error(Error::StsUnsupportedFormat,
+                 format("polyeig: %s must be a 2-D single-channel CV_32F or CV_64F matrix (got type %s, %d dims)",
+                        name, typeToString(m.type()).c_str(), m.dims));
+    if (m.rows != m.cols)
+        CV_Error(Error::StsBadSize, format("polyeig: %s must be square (got %d x %d)", name, m.rows, m.cols));
+    if (n >= 0 && m.rows != n)
+        CV_Error(Error::StsUnmatchedSizes,
+                 format("polyeig: A0, A1, A2 must have the same size (%s is %d x %d, A0 is %d x %d)", name, m.rows,
+                        m.cols, n, n));
+    n = m.rows;
+    Mat d;
+    m.convertTo(d, CV_64F);
+    if (!checkRange(d, true, nullptr, -DBL_MAX, DBL_MAX))
+        CV_Error(Error::StsBadArg, format("polyeig: %s contains NaN or infinite values", name));
+    MatrixXd e(n, n);
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j)
+            e(i, j) = d.at<double>(i, j);
+    return e;
+}
+
+// Backward error of an eigenpair: |P(lambda) v| / ((|A0| + |lambda| |A1| + |lambda|^2 |A2|) |v|).
+double backwardError(const MatrixXd& A0, const MatrixXd& A1, const MatrixXd& A2, double n0, double n1, double n2,
+                     Complex lambda, const VectorXcd& v)
+{
+    const double nv = v.norm();
+    if (!(nv > 0))
+        return std::numeric_limits<double>::infinity();
+    const VectorXcd r = A0.cast<Complex>() * v + lambda * (A1.cast<Complex>() * v) +
+                        (lambda * lambda) * (A2.cast<Complex>() * v);
+    const double l = std::abs(lambda);
+    const double denom = (n0 + l * n1 + l * l * n2) * nv;
+    return denom > 0 ? r.norm() / denom : r.norm() / nv;
+}
+
+// Unit vector with its largest entry real and positive, so that the eigenvector of a real eigenvalue is real.
+VectorXcd normalizePhase(const VectorXcd& v)
+{
+    Index k = 0;
+    v.cwiseAbs().maxCoeff(&k);
+    const double mag = std::abs(v(k));
+    if (!(mag > 0))
+        return v;
+    const Complex phase = std::conj(v(k)) / mag;
+    VectorXcd u = v * phase;
+    u(k) = Complex(u(k).real(), 0.0);
+    return u / u.norm();
+}
+
+} // namespace
+
+void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenvalues, OutputArray eigenvectors)
+{
+    int n = -1;
+    const MatrixXd A0 = toEigen(A0_, "A0", n);
+    const MatrixXd A1 = toEigen(A1_, "A1", n);
+    const MatrixXd A2 = toEigen(A2_, "A2", n);
+
+    const double n0 = A0.norm(), n1 = A1.norm(), n2 = A2.norm();
+    // Fan-Lin-Van Dooren scaling: lambda = gamma mu makes the three coefficients comparable in norm.
+    double gamma = 1.0, delta = 1.0;
+    if (n0 > 0 && n2 > 0) {
+        gamma = std::sqrt(n0 / n2);
+        delta = 2.0 / (n0 + gamma * n1);
+    }
+
+    // First companion form: [-A1 -A0; I 0] z = mu [A2 0; 0 I] z with z = [mu v; v].
+    const Index m = 2 * static_cast<Index>(n);
+    MatrixXd L = MatrixXd::Zero(m, m), M = MatrixXd::Zero(m, m);
+    L.topLeftCorner(n, n) = -(gamma * delta) * A1;
+    L.topRightCorner(n, n) = -delta * A0;
+    L.bottomLeftCorner(n, n).setIdentity();
+    M.topLeftCorner(n, n) = (gamma * gamma * delta) * A2;
+    M.bottomRightCorner(n, n).setIdentity();
+
+    const bool wantVectors = eigenvectors.needed();
+    Eigen::GeneralizedEigenSolver<MatrixXd> ges;
+    ges.setMaxIterations(200 * m);
+    ges.compute(L, M, wantVectors);
+    if (ges.info() != Eigen::Success)
+        CV_Error(Error::StsNoConv, format("polyeig: the QZ iteration did not converge (n = %d)", n));
+
+    const VectorXcd alphas = ges.alphas();
+    const Eigen::VectorXd betas = ges.betas();
+    // An eigenvalue is infinite when its beta is at rounding level of the (unit-size) right-hand pencil M.
+    const double infTol = 10.0 * static_cast<double>(m) * std::numeric_limits<double>::epsilon() * M.norm();
+    std::vector<Complex> lambdas(static_cast<size_t>(m));
+    std::vector<bool> infinite(static_cast<size_t>(m));
+    for (Index k = 0; k < m; ++k) {
+        const double beta = betas(k);
+        if (std::abs(beta) <= infTol * std::max(1.0, std::abs(alphas(k)))) {
+            infinite[k] = true;
+            lambdas[k] = Complex(std::numeric_limits<double>::infinity(), 0.0);
+        } else {
+            infinite[k] = false;
+            Complex mu = alphas(k) / beta;
+            lambdas[k] = gamma * mu;
+        }
+    }
+
+    Mat values(static_cast<int>(m), 1, CV_64FC2);
+    for (Index k = 0; k < m; ++k)
+        values.at<Vec2d>(static_cast<int>(k)) = Vec2d(lambdas[k].real(), infinite[k] ? 0.0 : lambdas[k].imag());
+    values.copyTo(eigenvalues);
+    if (!wantVectors)
+        return;
+
+    // Null vectors of A2 for the infinite eigenvalues (QZ gives none for them), smallest singular values first.
+    Eigen::JacobiSVD<MatrixXd> svdA2;
+    bool haveSvdA2 = false;
+    int infCount = 0;
+
+    const MatrixXcd Z = ges.eigenvectors();
+    Mat vectors(n, static_cast<int>(m), CV_64FC2);
+    for (Index k = 0; k < m; ++k) {
+        VectorXcd v;
+        if (infinite[k]) {
+            if (!haveSvdA2) {
+                svdA2.compute(A2, Eigen::ComputeFullV);
+                haveSvdA2 = true;
+            }
+            // Singular values are sorted in decreasing order: the last columns of V span the null space.
+            const Index col = n - 1 - (infCount % n);
+            ++infCount;
+            v = svdA2.matrixV().col(col).cast<Complex>();
+        } else {
+            // Top half is lambda v, bottom half v: keep the half with the smaller backward error.
+            const VectorXcd top = Z.col(k).head(n), bottom = Z.col(k).tail(n);
+            const double eTop = backwardError(A0, A1, A2, n0, n1, n2, lambdas[k], top);
+            const double eBottom = backwardError(A0, A1, A2, n0, n1, n2, lambdas[k], bottom);
+            v = eTop < eBottom ? top : bottom;
+            const double e = std::min(eTop, eBottom);
+            // Multiple eigenvalues can spoil QZ's back-substitution; the null vector of P(lambda) is then better.
+            if (!(e < 1e-12)) {
+                const MatrixXcd P = A0.cast<Complex>() + lambdas[k] * A1.cast<Complex>() +
+                                    (lambdas[k] * lambdas[k]) * A2.cast<Complex>();
+                Eigen::JacobiSVD<MatrixXcd> svd(P, Eigen::ComputeFullV);
+                const VectorXcd w = svd.matrixV().col(n - 1);
+                if (backwardError(A0, A1, A2, n0, n1, n2, lambdas[k], w) < e)
+                    v = w;
+            }
+        }
+        v = normalizePhase(v);
+        for (int i = 0; i < n; ++i)
+            vectors.at<Vec2d>(i, static_cast<int>(k)) = Vec2d(v(i).real(), v(i).imag());
+    }
+    vectors.copyTo(eigenvectors);
+}
+
+} // namespace omni
+} // namespace cv
