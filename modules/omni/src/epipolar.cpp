@@ -1,0 +1,113 @@
+// Epipolar geometry of unit rays (Micusik and Pajdla, CVPR 2003, section 3): the essential matrix of ray pairs
+// (the 8-point algorithm on the sphere) and the Oliensis error of eqs. (9)-(10).
+#include "opencv2/omni/essential.hpp"
+#include "lens_solvers.hpp"
+
+#include <Eigen/Dense>
+
+#include <cmath>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+bool essentialFromRays(const Vec3d* rays1, const Vec3d* rays2, const int* idx, int n, Matx33d& E)
+{
+    if (n < 8)
+        return false;
+    // q' E p = sum_ij q_i p_j E_ij: one row (q (x) p) per pair. The null vector of the n x 9 matrix A is the
+    // eigenvector of the smallest eigenvalue of A'A. Unit rays are already well scaled (|q (x) p| = 1), so
+    // Hartley's normalisation is not needed and A'A loses little.
+    Eigen::Matrix<double, 9, 9> AtA = Eigen::Matrix<double, 9, 9>::Zero();
+    for (int k = 0; k < n; ++k) {
+        const int i = idx ? idx[k] : k;
+        const Vec3d& p = rays1[i];
+        const Vec3d& q = rays2[i];
+        Eigen::Matrix<double, 9, 1> row;
+        row << q[0] * p[0], q[0] * p[1], q[0] * p[2], q[1] * p[0], q[1] * p[1], q[1] * p[2], q[2] * p[0],
+            q[2] * p[1], q[2] * p[2];
+        AtA.selfadjointView<Eigen::Lower>().rankUpdate(row);
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig;
+    eig.compute(AtA.selfadjointView<Eigen::Lower>());
+    if (eig.info() != Eigen::Success)
+        return false;
+    const Eigen::Matrix<double, 9, 1> e = eig.eigenvectors().col(0);
+    // A second (near) null vector means the rays do not determine E (e.g. fewer than 8 independent pairs).
+    const Eigen::Matrix<double, 9, 1> ev = eig.eigenvalues();
+    if (!(ev(1) > 1e-14 * std::max(ev(8), 1e-300)))
+        return false;
+    Eigen::Matrix3d F;
+    F << e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), e(8);
+    // Projection onto the essential manifold: singular values (1, 1, 0).
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::Vector3d s = svd.singularValues();
+    if (!(s(0) > 0) || !std::isfinite(s(0)))
+        return false;
+    // Two singular values of the same order are needed for a rank-2 essential matrix; (s0, ~0, ~0) would be
+    // the projection of a rank-1 matrix, which carries no rotation.
+    if (!(s(1) > 1e-8 * s(0)))
+        return false;
+    const Eigen::Matrix3d P =
+        svd.matrixU() * Eigen::Vector3d(1.0, 1.0, 0.0).asDiagonal() * svd.matrixV().transpose();
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+            E(r, c) = P(r, c);
+    return true;
+}
+
+double oliensisError(const Vec3d& p, const Vec3d& q, const Matx33d& E)
+{
+    const Vec3d Ep = E * p;
+    const Vec3d Etq = E.t() * q;
+    const double A = Ep.dot(Ep) + Etq.dot(Etq);
+    const double c = q.dot(Ep);
+    const double B = c * c;
+    // eps = A/2 - sqrt(A^2/4 - B) = 2B / (A + sqrt(A^2 - 4B)): the second form has no cancellation when B << A.
+    const double disc = std::max(A * A - 4.0 * B, 0.0);
+    const double den = A + std::sqrt(disc);
+    if (!(den > 0))
+        return B > 0 ? 1.0 : 0.0;
+    return 2.0 * B / den;
+}
+
+} // namespace detail
+
+void omniEpipolarError(InputArray rays1, InputArray rays2, InputArray E_, OutputArray errors)
+{
+    const Mat r1 = toPoints3d(rays1, "rays1");
+    const Mat r2 = toPoints3d(rays2, "rays2");
+    if (r1.rows != r2.rows)
+        CV_Error(Error::StsUnmatchedSizes,
+                 format("rays1 and rays2 must have the same number of rays (got %d and %d)", r1.rows, r2.rows));
+    Mat Em = E_.getMat();
+    if (Em.empty() || Em.total() != 9 || Em.channels() != 1 || (Em.depth() != CV_32F && Em.depth() != CV_64F))
+        CV_Error(Error::StsBadArg, "E must be a 3x3 float32 or float64 matrix");
+    Mat E64;
+    Em.reshape(1, 3).convertTo(E64, CV_64F);
+    if (!checkRange(E64, true, nullptr, -DBL_MAX, DBL_MAX))
+        CV_Error(Error::StsBadArg, "E contains NaN or infinite values");
+    Matx33d E(E64.ptr<double>());
+    // eps is quadratic in E: scale E so that its two largest singular values average 1, as for an essential
+    // matrix [t]x R with |t| = 1.
+    Mat w;
+    SVD::compute(E64, w, SVD::NO_UV);
+    const double s = 0.5 * (w.at<double>(0) + w.at<double>(1));
+    if (!(s > 0))
+        CV_Error(Error::StsBadArg, "E must have rank 2 (its two largest singular values are zero)");
+    E *= 1.0 / s;
+
+    const int n = r1.rows;
+    errors.create(n, 1, CV_64F);
+    Mat err = errors.getMat();
+    for (int i = 0; i < n; ++i) {
+        Vec3d p(r1.ptr<double>(i)), q(r2.ptr<double>(i));
+        const double np = norm(p), nq = norm(q);
+        if (!(np > 0 && nq > 0))
+            CV_Error(Error::StsBadArg, format("ray %d has zero length", i));
+        err.at<double>(i) = detail::oliensisError(p / np, q / nq, E);
+    }
+}
+
+} // namespace omni
+} // namespace cv

@@ -1,0 +1,132 @@
+// recoverOmniPose: the four decompositions of E = [t]x R and cheirality along rays that may point backwards.
+#include "opencv2/omni/essential.hpp"
+#include "recover_omni_pose.hpp"
+
+#include <cmath>
+#include <vector>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+bool triangulateDepths(const Vec3d& p, const Vec3d& q, const Matx33d& R, const Vec3d& t, double& d1, double& d2)
+{
+    // d1 (R p) - d2 q = -t for unit rays: normal equations [1 -c; -c 1] (d1, d2) = (-Rp.t, q.t), c = Rp.q.
+    const Vec3d a = R * p;
+    const double c = a.dot(q);
+    const double det = 1.0 - c * c;
+    if (!(det > 1e-12))
+        return false;
+    const double at = a.dot(t), bt = q.dot(t);
+    d1 = (-at + c * bt) / det;
+    d2 = (-c * at + bt) / det;
+    return std::isfinite(d1) && std::isfinite(d2);
+}
+
+int poseFromEssential(const Matx33d& E, const Vec3d* rays1, const Vec3d* rays2, int n, const uchar* use,
+                      Matx33d& Rout, Vec3d& tout, uchar* inFront)
+{
+    Matx33d U, Vt;
+    Vec3d w;
+    SVD::compute(E, w, U, Vt, SVD::FULL_UV);
+    if (!(w[0] > 0) || !(w[1] > 1e-6 * w[0]) || !std::isfinite(w[0]))
+        return -1;
+    if (determinant(U) < 0)
+        U = -U;
+    if (determinant(Vt) < 0)
+        Vt = -Vt;
+    const Matx33d W(0, -1, 0, 1, 0, 0, 0, 0, 1);
+    const Matx33d Ra = U * W * Vt, Rb = U * W.t() * Vt;
+    const Vec3d u3(U(0, 2), U(1, 2), U(2, 2));
+    const Matx33d Rs[4] = {Ra, Ra, Rb, Rb};
+    const Vec3d ts[4] = {u3, -u3, u3, -u3};
+    int best = -1, bestCount = -1;
+    for (int k = 0; k < 4; ++k) {
+        int count = 0;
+        for (int i = 0; i < n; ++i) {
+            if (use && !use[i])
+                continue;
+            double d1, d2;
+            if (triangulateDepths(rays1[i], rays2[i], Rs[k], ts[k], d1, d2) && d1 > 0 && d2 > 0)
+                ++count;
+        }
+        if (count > bestCount) {
+            bestCount = count;
+            best = k;
+        }
+    }
+    Rout = Rs[best];
+    tout = ts[best];
+    if (inFront) {
+        for (int i = 0; i < n; ++i) {
+            double d1, d2;
+            inFront[i] = (!use || use[i]) && triangulateDepths(rays1[i], rays2[i], Rout, tout, d1, d2) &&
+                                 d1 > 0 && d2 > 0
+                             ? 1
+                             : 0;
+        }
+    }
+    return bestCount;
+}
+
+} // namespace detail
+
+int recoverOmniPose(InputArray E_, InputArray points1, InputArray points2, const OmniCamera& camera,
+                    OutputArray R_, OutputArray t_, InputOutputArray mask)
+{
+    Mat Em = E_.getMat();
+    if (Em.empty() || Em.total() != 9 || Em.channels() != 1 || (Em.depth() != CV_32F && Em.depth() != CV_64F))
+        CV_Error(Error::StsBadArg, "E must be a 3x3 float32 or float64 matrix");
+    Mat E64;
+    Em.reshape(1, 3).convertTo(E64, CV_64F);
+    if (!checkRange(E64, true, nullptr, -DBL_MAX, DBL_MAX))
+        CV_Error(Error::StsBadArg, "E contains NaN or infinite values");
+    camera.validate();
+    const Mat p1 = toPoints2d(points1, "points1");
+    const Mat p2 = toPoints2d(points2, "points2");
+    if (p1.rows != p2.rows)
+        CV_Error(Error::StsUnmatchedSizes,
+                 format("points1 and points2 must have the same number of points (got %d and %d)", p1.rows,
+                        p2.rows));
+    const int n = p1.rows;
+    if (n < 1)
+        CV_Error(Error::StsBadArg, "recoverOmniPose needs at least one correspondence (got 0)");
+
+    std::vector<uchar> use(n, 1);
+    if (mask.needed() && !mask.empty()) {
+        Mat m = mask.getMat();
+        if (static_cast<int>(m.total()) != n || m.channels() != 1 || m.depth() != CV_8U)
+            CV_Error(Error::StsBadArg,
+                     format("mask must be an N x 1 uint8 array with N = %d (got %d elements, depth %d)", n,
+                            static_cast<int>(m.total()), m.depth()));
+        if (!m.isContinuous())
+            m = m.clone();
+        for (int i = 0; i < n; ++i)
+            use[i] = m.ptr<uchar>()[i] ? 1 : 0;
+    }
+    std::vector<Vec3d> r1(n), r2(n);
+    for (int i = 0; i < n; ++i) {
+        const bool ok1 = camera.pixelToRay(Point2d(p1.at<double>(i, 0), p1.at<double>(i, 1)), r1[i]);
+        const bool ok2 = camera.pixelToRay(Point2d(p2.at<double>(i, 0), p2.at<double>(i, 1)), r2[i]);
+        if (!ok1 || !ok2)
+            use[i] = 0;
+    }
+    Matx33d R;
+    Vec3d t;
+    std::vector<uchar> inFront(n, 0);
+    const int count = detail::poseFromEssential(Matx33d(E64.ptr<double>()), r1.data(), r2.data(), n, use.data(),
+                                                R, t, inFront.data());
+    if (count < 0)
+        CV_Error(Error::StsBadArg, "E is not an essential matrix (it must have rank 2 with two non-zero "
+                                   "singular values)");
+    Mat(R).copyTo(R_);
+    Mat(t).copyTo(t_);
+    if (mask.needed()) {
+        mask.create(n, 1, CV_8U);
+        Mat(n, 1, CV_8U, inFront.data()).copyTo(mask.getMat());
+    }
+    return count;
+}
+
+} // namespace omni
+} // namespace cv

@@ -1,0 +1,28 @@
+// Relative pose from an essential matrix with cheirality on rays of both hemispheres (Micusik and Pajdla,
+// CVPR 2003, section 4: rays past 90 degrees point backwards). Used by recoverOmniPose and the refinement.
+#ifndef OMNI_SRC_RECOVER_OMNI_POSE_HPP
+#define OMNI_SRC_RECOVER_OMNI_POSE_HPP
+
+#include <opencv2/core.hpp>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+/** Depths (d1, d2) of the point X with X = d1 p (camera 1) and X = R' (d2 q - t) (camera 2), i.e.
+d2 q = d1 R p + t, in the least-squares (mid-point) sense. Returns false when the rays are parallel. */
+bool triangulateDepths(const Vec3d& p, const Vec3d& q, const Matx33d& R, const Vec3d& t, double& d1,
+                       double& d2);
+
+/** Chooses among the four decompositions (R, t) of E = [t]x R the one that puts most points in front of both
+cameras (positive depth along both unit rays, whatever their direction). use: n flags (null = all);
+inFront (may be null): n flags out, 1 where the point passes cheirality for the chosen pose. Returns the
+number that pass, or -1 when E is not a valid essential matrix. |t| = 1. */
+int poseFromEssential(const Matx33d& E, const Vec3d* rays1, const Vec3d* rays2, int n, const uchar* use,
+                      Matx33d& R, Vec3d& t, uchar* inFront);
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
+
+#endif

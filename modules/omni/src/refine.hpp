@@ -1,0 +1,49 @@
+// Non-linear refinement of the lens (a, b) and the relative pose (R, t) on the inliers (issue 5 item 1): the
+// paper's estimate is "a starting point for a bundle adjustment"; this is the two-view version of it.
+#ifndef OMNI_SRC_REFINE_HPP
+#define OMNI_SRC_REFINE_HPP
+
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+/** A lens and a relative pose X2 = R X1 + t, |t| = 1; E = [t]x R. */
+struct LensPose {
+    double a = 1.0;
+    double b = 0.0;
+    Matx33d R = Matx33d::eye();
+    Vec3d t = Vec3d(1, 0, 0);
+    Matx33d essential() const;
+};
+
+struct RefineOptions {
+    double scale = 1000.0;   //!< pixels per model unit (for the pixel residual)
+    double threshold = 1.0;  //!< inlier threshold in pixels, also the scale of the Cauchy loss
+    double viewRadius = 0.5; //!< view-field radius in model units: (a, b) must stay a valid lens up to it
+    int maxIters = 30;       //!< Levenberg-Marquardt iterations per round
+    int maxRounds = 3;       //!< rounds of refine + inlier re-selection over all points
+    bool fixLens = false;    //!< refine the pose only (known lens)
+    int maxPoints = 0;       //!< > 0: use at most this many inliers (evenly spread) in LM (for LO inside RANSAC)
+};
+
+/** Levenberg-Marquardt of (a, b, R (so3), t (S2)) minimising the Cauchy-robust sum of the pixel epipolar
+residuals (epipolar_residual.hpp) of the correspondences with inlier[i] != 0; then the inliers are selected
+again over all n points (residual below threshold) and the refinement repeated until the set is stable.
+Only steps that lower the cost are taken, so the cost never rises. x1, x2: centred, scaled image points.
+inlier: in/out n flags (in: the start set; out: the final set). Returns the final robust cost per inlier... */
+double refineLensPose(const Vec2d* x1, const Vec2d* x2, int n, LensPose& model, std::vector<uchar>& inlier,
+                      const RefineOptions& options);
+
+/** Squared pixel residuals of all n correspondences under model (inf where the lens has no ray). */
+void lensPoseResiduals2(const Vec2d* x1, const Vec2d* x2, int n, double a, double b, const Matx33d& E,
+                        double scale, double* res2);
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
+
+#endif

@@ -1,0 +1,210 @@
+// Tests of epipolar.cpp: essentialFromRays (8-point on unit rays), oliensisError (eqs. 9-10) and
+// omniEpipolarError, and of the pixel residual of epipolar_residual.hpp.
+#include "epipolar_residual.hpp"
+#include "lens_solvers.hpp"
+#include "omni_synthetic.hpp"
+#include "opencv2/omni/essential.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+using namespace cv;
+using namespace cv::omni;
+namespace od = cv::omni::detail;
+
+namespace {
+
+Matx33d skew(const Vec3d& t) { return Matx33d(0, -t[2], t[1], t[2], 0, -t[0], -t[1], t[0], 0); }
+
+// Ray pairs of a random scene, both hemispheres (rays in every direction), X2 = R X1 + t.
+void makeRays(int n, uint64_t seed, Matx33d& R, Vec3d& t, std::vector<Vec3d>& p, std::vector<Vec3d>& q)
+{
+    RNG rng(seed);
+    R = omni_test::rotationFromAxisAngle(Vec3d(rng.gaussian(0.5), rng.gaussian(0.5), rng.gaussian(0.5)));
+    t = normalize(Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1)));
+    p.clear();
+    q.clear();
+    while (static_cast<int>(p.size()) < n) {
+        const Vec3d X1 = normalize(Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1))) * rng.uniform(2.0, 8.0);
+        const Vec3d X2 = R * X1 + t;
+        p.push_back(normalize(X1));
+        q.push_back(normalize(X2));
+    }
+}
+
+// Least sum of squared sines over the pencil of epipolar plane pairs, by dense search (reference for eq. 9-10).
+double bruteForceOliensis(const Vec3d& p, const Vec3d& q, const Matx33d& E)
+{
+    Matx33d U, Vt;
+    Vec3d w;
+    SVD::compute(E, w, U, Vt, SVD::FULL_UV);
+    const Vec3d e1(Vt(2, 0), Vt(2, 1), Vt(2, 2)); // epipole of view 1: E e1 = 0
+    const Vec3d b1 = normalize(e1.cross(Vec3d(0.3, 0.5, 0.8))), b2 = e1.cross(b1);
+    double best = 1e9;
+    for (int k = 0; k < 400000; ++k) {
+        const double ph = CV_PI * k / 400000.0;
+        const Vec3d n1 = std::cos(ph) * b1 + std::sin(ph) * b2;
+        const Vec3d n2 = normalize(E * n1.cross(e1));
+        best = std::min(best, std::pow(n1.dot(p), 2) + std::pow(n2.dot(q), 2));
+    }
+    return best;
+}
+
+} // namespace
+
+TEST(EssentialFromRays, ExactOnNoiseFreeRaysOfBothHemispheres)
+{
+    for (int n : {8, 9, 15, 100}) {
+        Matx33d R, E;
+        Vec3d t;
+        std::vector<Vec3d> p, q;
+        makeRays(n, 7 + n, R, t, p, q);
+        ASSERT_TRUE(od::essentialFromRays(p.data(), q.data(), nullptr, n, E)) << n;
+        Matx33d Etrue = skew(t) * R;
+        if (Etrue.dot(E) < 0)
+            E = -E;
+        EXPECT_LT(norm(E - Etrue, NORM_INF), 1e-9) << n;
+        for (int i = 0; i < n; ++i)
+            EXPECT_LT(std::abs(q[i].dot(E * p[i])), 1e-10);
+        // Projected to the essential manifold: singular values (1, 1, 0).
+        Vec3d w;
+        SVD::compute(E, w);
+        EXPECT_NEAR(w[0], 1.0, 1e-12);
+        EXPECT_NEAR(w[1], 1.0, 1e-12);
+        EXPECT_NEAR(w[2], 0.0, 1e-12);
+    }
+}
+
+TEST(EssentialFromRays, IndexedSubsetAndDegenerateInput)
+{
+    Matx33d R, E;
+    Vec3d t;
+    std::vector<Vec3d> p, q;
+    makeRays(40, 3, R, t, p, q);
+    const int idx[8] = {39, 2, 17, 5, 30, 11, 23, 8};
+    ASSERT_TRUE(od::essentialFromRays(p.data(), q.data(), idx, 8, E));
+    for (int i = 0; i < 40; ++i)
+        EXPECT_LT(std::abs(q[i].dot(E * p[i])), 1e-9);
+    EXPECT_FALSE(od::essentialFromRays(p.data(), q.data(), idx, 7, E)); // too few
+    std::vector<Vec3d> same(10, p[0]), same2(10, q[0]);                    // one pair repeated: rank 1
+    EXPECT_FALSE(od::essentialFromRays(same.data(), same2.data(), nullptr, 10, E));
+}
+
+TEST(OliensisError, IsTheLeastSumOfSquaredSinesToAnEpipolarPlanePair)
+{
+    RNG rng(11);
+    Matx33d R, E;
+    Vec3d t;
+    std::vector<Vec3d> p, q;
+    makeRays(5, 5, R, t, p, q);
+    E = skew(t) * R;
+    for (int k = 0; k < 5; ++k) {
+        // Perturb both rays off their epipolar planes by up to ~25 degrees.
+        const Vec3d pp = normalize(p[k] + Vec3d(rng.gaussian(0.3), rng.gaussian(0.3), rng.gaussian(0.3)));
+        const Vec3d qq = normalize(q[k] + Vec3d(rng.gaussian(0.3), rng.gaussian(0.3), rng.gaussian(0.3)));
+        const double eps = od::oliensisError(pp, qq, E);
+        EXPECT_NEAR(eps, bruteForceOliensis(pp, qq, E), 1e-8);
+        EXPECT_NEAR(od::oliensisError(p[k], q[k], E), 0.0, 1e-20);
+    }
+}
+
+TEST(OliensisError, SmallAngleIsTheSquaredSine)
+{
+    // t = (1, 0, 0), R = I: the epipolar planes are the planes through the x axis. p = (0, 1, 0) and q at angle
+    // delta from it in the y-z plane: the best common plane is the bisector, each ray moves delta / 2, so
+    // eps = 2 sin^2(delta / 2). A ray on the epipole (the x axis) lies in every plane: it never has to move.
+    const Matx33d E = skew(Vec3d(1, 0, 0));
+    for (double delta : {1e-6, 1e-3, 0.1, 0.5}) {
+        const Vec3d p(0, 1, 0), q(0, std::cos(delta), std::sin(delta));
+        EXPECT_NEAR(od::oliensisError(p, q, E), 2 * std::pow(std::sin(delta / 2), 2), 1e-15 + 1e-12 * delta * delta);
+        EXPECT_NEAR(od::oliensisError(Vec3d(1, 0, 0), q, E), 0.0, 1e-30);
+    }
+}
+
+TEST(OmniEpipolarError, MatchesOliensisAndIsScaleInvariant)
+{
+    Matx33d R;
+    Vec3d t;
+    std::vector<Vec3d> p, q;
+    makeRays(20, 21, R, t, p, q);
+    RNG rng(4);
+    Mat r1(20, 3, CV_64F), r2(20, 3, CV_32F);
+    for (int i = 0; i < 20; ++i)
+        for (int c = 0; c < 3; ++c) {
+            r1.at<double>(i, c) = 3.0 * (p[i][c] + rng.gaussian(0.01)); // not unit: normalised inside
+            r2.at<float>(i, c) = static_cast<float>(q[i][c] + rng.gaussian(0.01));
+        }
+    const Matx33d E = skew(t) * R;
+    Mat err, err5;
+    omniEpipolarError(r1, r2, E, err);
+    omniEpipolarError(r1, r2, Mat(5.0 * E), err5);
+    ASSERT_EQ(err.rows, 20);
+    ASSERT_EQ(err.type(), CV_64F);
+    for (int i = 0; i < 20; ++i) {
+        Vec3d a(r1.ptr<double>(i)), b(r2.at<float>(i, 0), r2.at<float>(i, 1), r2.at<float>(i, 2));
+        EXPECT_NEAR(err.at<double>(i), od::oliensisError(normalize(a), normalize(b), E), 1e-7);
+        EXPECT_NEAR(err5.at<double>(i), err.at<double>(i), 1e-12);
+        EXPECT_GT(err.at<double>(i), 0.0);
+        EXPECT_LT(err.at<double>(i), 1e-2);
+    }
+}
+
+static std::string errorOf(const std::function<void()>& f)
+{
+    try {
+        f();
+    } catch (const cv::Exception& e) {
+        return e.what();
+    }
+    return "no exception";
+}
+
+TEST(OmniEpipolarError, RejectsBadInput)
+{
+    Mat r(10, 3, CV_64F, Scalar(0.3)), E = Mat::eye(3, 3, CV_64F);
+    Mat out;
+    EXPECT_NE(errorOf([&] { omniEpipolarError(r, r.rowRange(0, 9), E, out); }).find("same number"), std::string::npos);
+    EXPECT_NE(errorOf([&] { omniEpipolarError(r, r, Mat::eye(2, 2, CV_64F), out); }).find("3x3"), std::string::npos);
+    Mat En = E.clone();
+    En.at<double>(1, 1) = NAN;
+    EXPECT_NE(errorOf([&] { omniEpipolarError(r, r, En, out); }).find("NaN"), std::string::npos);
+    EXPECT_NE(errorOf([&] { omniEpipolarError(r, r, Mat::zeros(3, 3, CV_64F), out); }).find("rank 2"),
+              std::string::npos);
+    Mat rn = r.clone();
+    rn.at<double>(2, 1) = INFINITY;
+    EXPECT_NE(errorOf([&] { omniEpipolarError(rn, r, E, out); }).find("NaN or infinite"), std::string::npos);
+    Mat rz = r.clone();
+    rz.row(4).setTo(0);
+    EXPECT_NE(errorOf([&] { omniEpipolarError(rz, r, E, out); }).find("zero length"), std::string::npos);
+    EXPECT_NE(errorOf([&] { omniEpipolarError(Mat(10, 2, CV_64F, Scalar(1)), r, E, out); }).find("N x 3"),
+              std::string::npos);
+    EXPECT_NE(errorOf([&] { omniEpipolarError(Mat(10, 3, CV_8U, Scalar(1)), r, E, out); }).find("float"),
+              std::string::npos);
+}
+
+TEST(EpipolarPixelResidual, ZeroOnExactPairsAndPixelFactorIsDrDtheta)
+{
+    // Exact correspondences have a zero residual; the rays are those of OmniCamera and the pixel factor is
+    // dr/dtheta of the public model.
+    const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(500, 500), 480, 183, -0.4);
+    omni_test::TwoViews v = omni_test::makeTwoViews(cam, 50, 0.0, 0.0, 9);
+    const Matx33d E = skew(v.t) * v.R;
+    for (size_t i = 0; i < v.x1.size(); ++i) {
+        Vec3d p, q;
+        ASSERT_TRUE(cam.pixelToRay(v.x1[i], p));
+        ASSERT_TRUE(cam.pixelToRay(v.x2[i], q));
+        double pd[3] = {p[0], p[1], p[2]}, qd[3] = {q[0], q[1], q[2]}, kp, kq;
+        const Vec2d m1 = Vec2d(v.x1[i].x - 500, v.x1[i].y - 500) / 1000.0;
+        const Vec2d m2 = Vec2d(v.x2[i].x - 500, v.x2[i].y - 500) / 1000.0;
+        ASSERT_TRUE(od::rayAndPixelsPerRadian(m1[0], m1[1], cam.a, cam.b, 1000.0, pd, kp));
+        ASSERT_TRUE(od::rayAndPixelsPerRadian(m2[0], m2[1], cam.a, cam.b, 1000.0, qd, kq));
+        EXPECT_LT(norm(Vec3d(pd) - p), 1e-12);
+        EXPECT_LT(std::abs(od::epipolarPixelResidual(pd, qd, E.val, kp, kq)), 1e-9);
+        // dr/dtheta by finite differences of the public model.
+        const double r = norm(m1) * 1000.0;
+        const double dr = 1e-4;
+        EXPECT_NEAR(kp, 2 * dr / (cam.theta(r + dr) - cam.theta(r - dr)), 1e-4 * kp);
+    }
+}
