@@ -1,0 +1,300 @@
+// Python bindings of cv::omni::OmniCamera (the division model of Micusik and Pajdla, CVPR 2003, eqs. 1-4).
+#include "convert.hpp"
+
+#include "opencv2/omni/camera.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace cvomni_py {
+
+using cv::omni::OmniCamera;
+
+namespace {
+
+// Above this many points pixelsToRays / raysToPixels release the GIL (below, the release costs more).
+constexpr int kReleaseGilPoints = 4096;
+
+py::tuple centerTuple(const OmniCamera& c) { return py::make_tuple(c.center.x, c.center.y); }
+
+py::array affineArray(const OmniCamera& c) { return toNumpy(cv::Mat(c.affine)); }
+
+cv::Matx22d affineFrom(const py::handle& obj)
+{
+    const cv::Mat m = matrixFromNumpy(obj, "affine", 2, 2);
+    return cv::Matx22d(m.at<double>(0, 0), m.at<double>(0, 1), m.at<double>(1, 0), m.at<double>(1, 1));
+}
+
+/** Assigns one parameter through a copy so that a rejected value leaves the camera as it was. */
+template <typename Setter>
+void setValidated(OmniCamera& c, Setter set)
+{
+    OmniCamera next = c;
+    set(next);
+    next.validate();
+    c = next;
+}
+
+std::string reprOf(const OmniCamera& c)
+{
+    auto r = [](double x) { return py::repr(py::float_(x)).cast<std::string>(); };
+    std::ostringstream s;
+    s << "OmniCamera(a=" << r(c.a) << ", b=" << r(c.b) << ", center=(" << r(c.center.x) << ", " << r(c.center.y)
+      << "), radius=" << r(c.radius) << ", fov=" << r(c.fov) << ", scale=" << r(c.scale);
+    if (c.affine != cv::Matx22d::eye())
+        s << ", affine=[[" << r(c.affine(0, 0)) << ", " << r(c.affine(0, 1)) << "], [" << r(c.affine(1, 0)) << ", "
+          << r(c.affine(1, 1)) << "]]";
+    s << ")";
+    return s.str();
+}
+
+py::tuple stateOf(const OmniCamera& c)
+{
+    return py::make_tuple(c.a, c.b, c.center.x, c.center.y, c.radius, c.fov, c.scale, c.affine(0, 0),
+                          c.affine(0, 1), c.affine(1, 0), c.affine(1, 1));
+}
+
+OmniCamera fromState(const py::tuple& t)
+{
+    if (t.size() != 11)
+        throw py::value_error("invalid OmniCamera state (expected 11 values, got " + std::to_string(t.size()) + ")");
+    OmniCamera c;
+    c.a = t[0].cast<double>();
+    c.b = t[1].cast<double>();
+    c.center = cv::Point2d(t[2].cast<double>(), t[3].cast<double>());
+    c.radius = t[4].cast<double>();
+    c.fov = t[5].cast<double>();
+    c.scale = t[6].cast<double>();
+    c.affine = cv::Matx22d(t[7].cast<double>(), t[8].cast<double>(), t[9].cast<double>(), t[10].cast<double>());
+    c.validate();
+    return c;
+}
+
+template <typename Fn>
+void maybeReleased(int n, Fn fn)
+{
+    if (n >= kReleaseGilPoints) {
+        py::gil_scoped_release release;
+        fn();
+    } else {
+        fn();
+    }
+}
+
+double finiteScalar(double x, const char* name)
+{
+    if (!std::isfinite(x))
+        throw py::value_error(std::string(name) + " must be finite (got " +
+                              py::repr(py::float_(x)).cast<std::string>() + ")");
+    return x;
+}
+
+} // namespace
+
+void register_camera(py::module_& m)
+{
+    py::class_<OmniCamera> cls(m, "OmniCamera", R"doc(
+The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
+retina and the division model
+
+    theta = a r / (1 + b r^2),   r(theta) = 2 theta / (a + sqrt(a^2 - 4 b theta^2))
+
+where theta is the angle (radians) between a ray and the optical axis and r the distance of its image
+from the centre of the view field in model units: x = affine (u - center), r = |x| / scale, with pixels
+(u, v) = (column, row) and the origin at the top-left corner of the top-left pixel.
+
+The ray of a pixel is the unit vector (sin(theta) x/|x|, cos(theta)) in the camera frame (x right, y down,
+z the optical axis); past 90 degrees it points backwards. Equidistant = division with b = 0.
+
+The constructor checks that the whole view field (r up to radius / scale) is valid: theta(r) increasing
+(|b| R^2 < 1), a > 0, radius > 0, fov in (0, 360), everything finite; otherwise ValueError.
+
+Instances can be pickled and copied, and compare equal when all parameters are equal.
+)doc");
+
+    cls.def(py::init([](double a, double b, const py::object& center, double radius, double fov, double scale) {
+                return OmniCamera(a, b, point2dFrom(center, "center"), radius, fov, scale);
+            }),
+            py::arg("a"), py::arg("b"), py::arg("center"), py::arg("radius"), py::arg("fov"),
+            py::arg("scale") = 1000.0, R"doc(
+A camera of known model.
+
+Parameters
+----------
+a, b : float
+    Division model parameters in the paper's units (theta in radians, r in units of `scale` pixels).
+center : (float, float)
+    Centre of the view field in pixels (tuple, list or 2-element array).
+radius : float
+    Radius of the view field in pixels, > 0.
+fov : float
+    Full view angle at `radius` in degrees, in (0, 360).
+scale : float
+    Pixels per model unit (the paper's u := u / 1000), > 0.
+
+Raises ValueError when a parameter is not finite or out of range, or when theta(r) is not increasing
+over the view field.
+)doc");
+
+    cls.def_static(
+        "fromViewField",
+        [](const py::object& center, double radius, double fov, double scale) {
+            return OmniCamera::fromViewField(point2dFrom(center, "center"), radius, fov, scale);
+        },
+        py::arg("center"), py::arg("radius"), py::arg("fov"), py::arg("scale") = 1000.0, R"doc(
+The paper's starting point (section 2.1): a0 = theta_m / R, b0 = 0, i.e. the equidistant lens whose view
+field of radius R (pixels, converted to model units by `scale`) spans `fov` degrees (theta_m = fov / 2).
+Also available as `from_view_field`.
+)doc");
+    cls.attr("from_view_field") = cls.attr("fromViewField");
+
+    cls.def_static(
+        "fromFieldOfView",
+        [](const py::object& center, double radius, double fov, double b, double scale) {
+            return OmniCamera::fromFieldOfView(point2dFrom(center, "center"), radius, fov, b, scale);
+        },
+        py::arg("center"), py::arg("radius"), py::arg("fov"), py::arg("b"), py::arg("scale") = 1000.0, R"doc(
+The division lens with a given b whose view field of radius R spans `fov` degrees:
+a = (1 + b R^2) theta_m / R (section 2.1 ad ii), R = radius / scale. Also available as `from_field_of_view`.
+)doc");
+    cls.attr("from_field_of_view") = cls.attr("fromFieldOfView");
+
+    cls.def_property(
+           "a", [](const OmniCamera& c) { return c.a; },
+           [](OmniCamera& c, double v) { setValidated(c, [v](OmniCamera& n) { n.a = v; }); },
+           "Division model parameter a (paper's units: theta in radians, r in `scale` pixels).")
+        .def_property(
+            "b", [](const OmniCamera& c) { return c.b; },
+            [](OmniCamera& c, double v) { setValidated(c, [v](OmniCamera& n) { n.b = v; }); },
+            "Division model parameter b (paper's units).")
+        .def_property(
+            "center", &centerTuple,
+            [](OmniCamera& c, const py::object& v) {
+                const cv::Point2d p = point2dFrom(v, "center");
+                setValidated(c, [p](OmniCamera& n) { n.center = p; });
+            },
+            "Centre of the view field in pixels, a tuple (x, y).")
+        .def_property(
+            "radius", [](const OmniCamera& c) { return c.radius; },
+            [](OmniCamera& c, double v) { setValidated(c, [v](OmniCamera& n) { n.radius = v; }); },
+            "Radius of the view field in pixels (after affine).")
+        .def_property(
+            "fov", [](const OmniCamera& c) { return c.fov; },
+            [](OmniCamera& c, double v) { setValidated(c, [v](OmniCamera& n) { n.fov = v; }); },
+            "Full view angle at `radius` in degrees (the prior theta_m = fov / 2).")
+        .def_property(
+            "scale", [](const OmniCamera& c) { return c.scale; },
+            [](OmniCamera& c, double v) { setValidated(c, [v](OmniCamera& n) { n.scale = v; }); },
+            "Pixels per model unit (the paper's u := u / 1000).")
+        .def_property(
+            "affine", &affineArray,
+            [](OmniCamera& c, const py::object& v) {
+                const cv::Matx22d A = affineFrom(v);
+                setValidated(c, [A](OmniCamera& n) { n.affine = A; });
+            },
+            "A of the paper's step 1, a 2x2 float64 array (a copy): maps the view-field ellipse to a circle.");
+
+    cls.def("theta", py::vectorize([](OmniCamera& c, double r) {
+                return c.theta(finiteScalar(r, "r"));
+            }),
+            py::arg("r"), R"doc(
+Angle to the optical axis (radians) of an image point at distance `r` pixels from the centre (after
+affine): theta = a (r/scale) / (1 + b (r/scale)^2). Scalar in, scalar out; arrays elementwise.
+)doc");
+
+    cls.def("radiusOf", py::vectorize([](OmniCamera& c, double th) {
+                return c.radiusOf(finiteScalar(th, "theta"));
+            }),
+            py::arg("theta"), R"doc(
+Distance from the centre in pixels of the image of a ray at angle `theta` (radians) to the optical axis:
+the closed-form inverse of theta(r), 2 theta / (a + sqrt(a^2 - 4 b theta^2)) * scale. Negative (-1) where
+the model has no image of that angle. Scalar in, scalar out; arrays elementwise.
+)doc");
+
+    cls.def("maxTheta", &OmniCamera::maxTheta, R"doc(
+The largest angle (radians) the model maps monotonically: a / (2 sqrt(b)) for b > 0, otherwise pi.
+Never more than pi.
+)doc");
+    cls.def("maxRadius", &OmniCamera::maxRadius,
+            "The largest radius (pixels) where theta(r) increases and theta <= pi.");
+
+    cls.def(
+        "pixelsToRays",
+        [](const OmniCamera& c, const py::object& points, bool returnMask) -> py::object {
+            const cv::Mat p = points2dFromNumpy(points, "points");
+            cv::Mat rays, mask;
+            maybeReleased(p.rows, [&] { c.pixelsToRays(p, rays, mask); });
+            if (rays.empty())
+                rays = cv::Mat(0, 3, CV_64F);
+            if (!returnMask)
+                return toNumpy(rays);
+            if (mask.empty())
+                mask = cv::Mat(0, 1, CV_8U);
+            return py::make_tuple(toNumpy(rays), toNumpy1d(mask));
+        },
+        py::arg("points"), py::arg("return_mask") = false, R"doc(
+Rays of image points.
+
+Parameters
+----------
+points : array_like, shape (N, 2) or (N, 1, 2), float32 or float64
+    Pixel coordinates (u, v). Any memory layout.
+return_mask : bool
+    Also return the validity mask.
+
+Returns
+-------
+rays : ndarray, shape (N, 3), float64
+    Unit vectors. A point the model cannot map (theta(r) not increasing there, or theta > pi) gets the
+    zero vector.
+mask : ndarray, shape (N,), uint8  (only with return_mask=True)
+    1 where the ray is valid, 0 otherwise.
+
+NaN or infinite coordinates raise ValueError.
+)doc");
+
+    cls.def(
+        "raysToPixels",
+        [](const OmniCamera& c, const py::object& rays, bool returnMask) -> py::object {
+            const cv::Mat r = points3dFromNumpy(rays, "rays");
+            cv::Mat points, mask;
+            maybeReleased(r.rows, [&] { c.raysToPixels(r, points, mask); });
+            if (points.empty())
+                points = cv::Mat(0, 2, CV_64F);
+            if (!returnMask)
+                return toNumpy(points);
+            if (mask.empty())
+                mask = cv::Mat(0, 1, CV_8U);
+            return py::make_tuple(toNumpy(points), toNumpy1d(mask));
+        },
+        py::arg("rays"), py::arg("return_mask") = false, R"doc(
+Pixels of rays.
+
+Parameters
+----------
+rays : array_like, shape (N, 3) or (N, 1, 3), float32 or float64
+    Directions in the camera frame, any non-zero length.
+return_mask : bool
+    Also return the validity mask.
+
+Returns
+-------
+points : ndarray, shape (N, 2), float64
+    Pixel coordinates; (-1, -1) for a ray the model cannot image.
+mask : ndarray, shape (N,), uint8  (only with return_mask=True)
+    1 where the pixel is valid.
+)doc");
+
+    cls.def("validate", &OmniCamera::validate,
+            "Raises ValueError with a message saying what is wrong if the parameters are invalid.");
+
+    cls.def("__repr__", &reprOf);
+    cls.def("__eq__", [](const OmniCamera& x, const OmniCamera& y) { return stateOf(x).equal(stateOf(y)); },
+            py::is_operator());
+    cls.def("__copy__", [](const OmniCamera& c) { return OmniCamera(c); });
+    cls.def("__deepcopy__", [](const OmniCamera& c, const py::dict&) { return OmniCamera(c); }, py::arg("memo"));
+    cls.def(py::pickle(&stateOf, &fromState));
+    cls.attr("__hash__") = py::none();
+}
+
+} // namespace cvomni_py

@@ -1,0 +1,203 @@
+// Python bindings of the estimator: findOmniEssential, recoverOmniPose, omniEpipolarError (Micusik and Pajdla,
+// CVPR 2003, sections 3-4).
+#include "convert.hpp"
+
+#include "opencv2/omni/essential.hpp"
+
+namespace cvomni_py {
+
+using cv::omni::OmniCamera;
+using cv::omni::OmniEssentialParams;
+
+void register_essential(py::module_& m)
+{
+    m.attr("LEAST_SQUARES") = static_cast<int>(cv::omni::LEAST_SQUARES);
+    m.attr("LMEDS") = static_cast<int>(cv::omni::LMEDS);
+    m.attr("RANSAC") = static_cast<int>(cv::omni::RANSAC);
+
+    const OmniEssentialParams defaults;
+    py::class_<OmniEssentialParams>(m, "OmniEssentialParams", R"doc(
+Options of findOmniEssential beyond OpenCV's usual (method, prob, threshold, maxIters). Every field is
+also a keyword argument of findOmniEssential; this class documents them and their defaults.
+)doc")
+        .def(py::init<>())
+        .def_readwrite("seed", &OmniEssentialParams::seed,
+                       "Seed of the random sampler: the same seed gives the same result.")
+        .def_readwrite("pretest9", &OmniEssentialParams::pretest9,
+                       "Run the 9-point one-parameter RANSAC as a pre-test (section 2.1).")
+        .def_readwrite("relinearizeIters", &OmniEssentialParams::relinearizeIters,
+                       "Re-linearisation rounds of eq. (7) at the current estimate.")
+        .def_readwrite("fovTolerance", &OmniEssentialParams::fovTolerance,
+                       "Reject models whose theta(radius) differs from theta_m by more (relative).")
+        .def_readwrite("refine", &OmniEssentialParams::refine,
+                       "Non-linear refinement of (a, b, R, t) on the inliers (False: the paper's estimate).")
+        .def("__repr__", [](const OmniEssentialParams& p) {
+            return py::str("OmniEssentialParams(seed={}, pretest9={}, relinearizeIters={}, fovTolerance={}, "
+                           "refine={})")
+                .format(p.seed, p.pretest9, p.relinearizeIters, p.fovTolerance, p.refine);
+        });
+
+#ifdef CVOMNI_PY_HAVE_FIND_OMNI_ESSENTIAL
+    m.def(
+        "findOmniEssential",
+        [](const py::object& points1, const py::object& points2, const OmniCamera& camera0, int method, double prob,
+           double threshold, int maxIters, uint64_t seed, bool pretest9, int relinearizeIters, double fovTolerance,
+           bool refine) {
+            const cv::Mat p1 = points2dFromNumpy(points1, "points1");
+            const cv::Mat p2 = points2dFromNumpy(points2, "points2");
+            OmniEssentialParams params;
+            params.seed = seed;
+            params.pretest9 = pretest9;
+            params.relinearizeIters = relinearizeIters;
+            params.fovTolerance = fovTolerance;
+            params.refine = refine;
+            OmniCamera camera;
+            cv::Mat E, mask;
+            {
+                py::gil_scoped_release release;
+                E = cv::omni::findOmniEssential(p1, p2, camera0, camera, method, prob, threshold, maxIters, mask,
+                                                params);
+            }
+            if (mask.empty())
+                mask = cv::Mat::zeros(p1.rows, 1, CV_8U);
+            return py::make_tuple(toNumpy(E), camera, toNumpy1d(mask));
+        },
+        py::arg("points1"), py::arg("points2"), py::arg("camera0"), py::arg("method") = static_cast<int>(cv::omni::RANSAC),
+        py::arg("prob") = 0.999, py::arg("threshold") = 1.0, py::arg("maxIters") = 10000,
+        py::arg("seed") = defaults.seed, py::arg("pretest9") = defaults.pretest9,
+        py::arg("relinearizeIters") = defaults.relinearizeIters, py::arg("fovTolerance") = defaults.fovTolerance,
+        py::arg("refine") = defaults.refine, R"doc(
+Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
+omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
+RANSAC pre-test, a 15-point two-parameter RANSAC on what survives, then the estimate from all inliers.
+
+Parameters
+----------
+points1, points2 : array_like, shape (N, 2) or (N, 1, 2), float32 or float64
+    Pixel coordinates of corresponding points, N >= 15 (>= 9 when the 15-point stage cannot run).
+camera0 : OmniCamera
+    The prior: centre, radius and field of view of the view field (a, b ignored), e.g.
+    OmniCamera.fromViewField(center, radius, fov).
+method : int
+    RANSAC, LMEDS or LEAST_SQUARES (no robust loop).
+prob : float
+    Confidence of the robust loop, in (0, 1).
+threshold : float
+    Inlier threshold in pixels (> 0): the Oliensis angle converted to pixels at the ray.
+maxIters : int
+    Iteration limit of each robust stage, >= 1.
+seed : int
+    Seed of the random sampler: the same seed gives the same result.
+pretest9 : bool
+    Run the 9-point one-parameter RANSAC as a pre-test (section 2.1).
+relinearizeIters : int
+    Re-linearisation rounds of eq. (7) at the current estimate.
+fovTolerance : float
+    Reject models whose theta(radius) differs from theta_m by more than this (relative).
+refine : bool
+    Non-linear refinement of (a, b, R, t) on the inliers (False gives the paper's estimate).
+
+Returns
+-------
+E : ndarray, shape (3, 3), float64
+    The essential matrix E = [t]x R with q' E p = 0 for rays p (view 1) and q (view 2).
+camera : OmniCamera
+    camera0 with the estimated a and b.
+mask : ndarray, shape (N,), uint8
+    1 for inliers. Points the model cannot map are outliers.
+
+The GIL is released during the estimation. Bad input (too few points, mismatched lengths, NaN/inf,
+bad parameters) raises ValueError (TypeError for a wrong dtype).
+)doc");
+#endif
+
+#ifdef CVOMNI_PY_HAVE_RECOVER_OMNI_POSE
+    m.def(
+        "recoverOmniPose",
+        [](const py::object& E, const py::object& points1, const py::object& points2, const OmniCamera& camera,
+           const py::object& mask) {
+            const cv::Mat e = matrixFromNumpy(E, "E", 3, 3);
+            const cv::Mat p1 = points2dFromNumpy(points1, "points1");
+            const cv::Mat p2 = points2dFromNumpy(points2, "points2");
+            cv::Mat maskIO;
+            if (!mask.is_none()) {
+                maskIO = maskFromNumpy(mask, "mask");
+                if (maskIO.rows != p1.rows)
+                    throw py::value_error("mask must have one entry per point (got " + std::to_string(maskIO.rows) +
+                                          " for " + std::to_string(p1.rows) + " points)");
+            }
+            cv::Mat R, t;
+            int n = 0;
+            {
+                py::gil_scoped_release release;
+                n = cv::omni::recoverOmniPose(e, p1, p2, camera, R, t, maskIO);
+            }
+            if (maskIO.empty())
+                maskIO = cv::Mat::zeros(p1.rows, 1, CV_8U);
+            return py::make_tuple(n, toNumpy(R), toNumpy(t.reshape(1, 3)), toNumpy1d(maskIO));
+        },
+        py::arg("E"), py::arg("points1"), py::arg("points2"), py::arg("camera"), py::arg("mask") = py::none(),
+        R"doc(
+Recovers the relative pose X2 = R X1 + t, |t| = 1, from an essential matrix, choosing among the four
+decompositions by cheirality of rays that may point backwards (theta > 90 degrees): a point is in front of
+a camera when its depth along the ray is positive, whatever the ray's direction.
+
+Parameters
+----------
+E : array_like, shape (3, 3)
+    Essential matrix (e.g. from findOmniEssential).
+points1, points2 : array_like, shape (N, 2) or (N, 1, 2), float32 or float64
+    Pixel coordinates as in findOmniEssential.
+camera : OmniCamera
+    The calibrated camera.
+mask : array_like, shape (N,) or (N, 1), optional
+    The inliers to use (non-zero); all points when None.
+
+Returns
+-------
+n : int
+    Number of points that pass cheirality.
+R : ndarray, shape (3, 3), float64
+t : ndarray, shape (3, 1), float64
+    Unit translation (OpenCV's recoverPose layout).
+mask : ndarray, shape (N,), uint8
+    The inliers that pass cheirality.
+)doc");
+#endif
+
+#ifdef CVOMNI_PY_HAVE_OMNI_EPIPOLAR_ERROR
+    m.def(
+        "omniEpipolarError",
+        [](const py::object& rays1, const py::object& rays2, const py::object& E) {
+            const cv::Mat r1 = points3dFromNumpy(rays1, "rays1");
+            const cv::Mat r2 = points3dFromNumpy(rays2, "rays2");
+            const cv::Mat e = matrixFromNumpy(E, "E", 3, 3);
+            cv::Mat errors;
+            {
+                py::gil_scoped_release release;
+                cv::omni::omniEpipolarError(r1, r2, e, errors);
+            }
+            if (errors.empty())
+                errors = cv::Mat(0, 1, CV_64F);
+            return toNumpy1d(errors);
+        },
+        py::arg("rays1"), py::arg("rays2"), py::arg("E"), R"doc(
+The Oliensis error (Micusik and Pajdla eqs. 9-10) of each correspondence:
+eps = A/2 - sqrt(A^2/4 - B), A = p' E' E p + q' E E' q, B = (q' E p)^2. For unit rays and E normalised as
+an essential matrix it is the squared sine of the smallest angle that moves the rays onto a pair of
+epipolar planes.
+
+Parameters
+----------
+rays1, rays2 : array_like, shape (N, 3) or (N, 1, 3), float32 or float64
+    Rays of view 1 (p) and view 2 (q), normalised internally.
+E : array_like, shape (3, 3)
+
+Returns
+-------
+errors : ndarray, shape (N,), float64
+)doc");
+#endif
+}
+
+} // namespace cvomni_py

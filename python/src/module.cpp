@@ -1,0 +1,24 @@
+// The extension module cvomni._cvomni. Bindings are split by domain, one python/src/<domain>.cpp each defining
+// register_<domain>(m) (PoseLib style); this file only calls them, in dependency order (a type must be
+// registered before the functions whose signatures use it, so OmniCamera comes first).
+//
+// To add a domain: write python/src/<domain>.cpp with `void register_<domain>(py::module_& m)` in namespace
+// cvomni_py (convert.hpp has the numpy <-> cv::Mat conversions and the argument checks), then add its
+// declaration and its call below. python/CMakeLists.txt compiles every python/src/*.cpp.
+#include "convert.hpp"
+
+namespace cvomni_py {
+void register_camera(py::module_& m);
+void register_polyeig(py::module_& m);
+void register_essential(py::module_& m);
+} // namespace cvomni_py
+
+PYBIND11_MODULE(_cvomni, m)
+{
+    m.doc() = "cvomni: self-calibration of omnidirectional cameras from point correspondences "
+              "(Micusik and Pajdla, CVPR 2003). The C++ core of the package; import cvomni instead.";
+    cvomni_py::registerExceptionTranslation();
+    cvomni_py::register_camera(m);
+    cvomni_py::register_polyeig(m);
+    cvomni_py::register_essential(m);
+}
