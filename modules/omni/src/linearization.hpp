@@ -71,12 +71,12 @@ units. On success lens holds the converged (a, b) and the function returns the n
 returns 0, lens unchanged, when a round has no valid candidate or the iteration does not converge.
 Throws cv::Exception on bad arguments. */
 int relinearizeLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R,
-                                LensCandidate& lens, int maxRounds = 20, double tol = 1e-12);
+                                LensCandidate& lens, int maxRounds = 20, double tol = 1e-10);
 
 /** As relinearizeLensTwoParameter for the one-parameter model (n >= 9, solveLensOneParameter); lens.a follows
 from lens.b and the prior: a = (1 + b R^2) theta_m / R. Only lens.b is read as the starting point. */
 int relinearizeLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double thetaM,
-                                LensCandidate& lens, int maxRounds = 20, double tol = 1e-12);
+                                LensCandidate& lens, int maxRounds = 20, double tol = 1e-10);
 
 } // namespace detail
 } // namespace omni

@@ -1,0 +1,116 @@
+// The small eigenproblem inside the QEPs of Micusik and Pajdla (CVPR 2003, eq. 8): D2 and D3 touch only K of
+// the N columns (K = 6 of 15 in the two-parameter model, 5 of 9 in the one-parameter model), and D3 only one.
+// Eliminating the N - K columns that carry no lambda leaves a K x K QEP whose quadratic term has rank one, i.e.
+// a (K + 1) x (K + 1) generalised eigenproblem instead of the 2N x 2N companion pencil.
+#ifndef OMNI_SRC_QEP_ELIMINATION_HPP
+#define OMNI_SRC_QEP_ELIMINATION_HPP
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+
+#include <cmath>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+/** Solves M(lambda) h = 0 for the square N x N matrix
+    M(lambda) = [ A | B0 + lambda B1 + lambda^2 b2 e_q' ]      (columns permuted: A the N - K lambda-free ones)
+for the real lambda in the open interval (lo, hi).
+
+Elimination: A = Q [R; 0] (Householder QR). The last K rows of Q' (call them Nt) annihilate A, so
+det M(lambda) = 0 iff Nt (B0 + lambda B1 + lambda^2 b2 e_q') y = 0 has a solution y != 0. With z = lambda y_q
+this is the linear pencil of size K + 1
+    [-Nt B0  0] [y]          [Nt B1  Nt b2] [y]
+    [  0     1] [z] = lambda [ e_q'    0  ] [z]
+(det is of degree K + 1 in lambda, the number of finite eigenvalues of the original QEP), solved by real QZ.
+The lambda-free unknowns follow by back-substitution: x = -R^-1 (Q' (B0 + lambda B1 + lambda^2 b2 e_q') y)_top.
+
+Real eigenvalues are those with |Im lambda| <= imagTol max(1, |Re lambda|) (the real part is taken).
+Returns how many were written to lambdas (at most K + 1); when vectors is non-null it receives, per eigenvalue,
+the unit null vector [x; y] (A-part first, then the K lambda columns). Returns 0 when A is rank deficient
+(degenerate sample). Everything is fixed-size: no heap allocation. */
+template <int N, int K>
+int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Matrix<double, N, K>& B0,
+                       const Eigen::Matrix<double, N, K>& B1, const Eigen::Matrix<double, N, 1>& b2, int q,
+                       double lo, double hi, double imagTol, double* lambdas, Eigen::Matrix<double, N, 1>* vectors)
+{
+    constexpr int M = N - K;
+    typedef Eigen::Matrix<double, K + 1, K + 1> Pencil;
+    Eigen::HouseholderQR<Eigen::Matrix<double, N, M>> qr(A);
+    const auto& QR = qr.matrixQR();
+    double dmax = 0.0, dmin = HUGE_VAL;
+    for (int i = 0; i < M; ++i) {
+        dmax = std::max(dmax, std::abs(QR(i, i)));
+        dmin = std::min(dmin, std::abs(QR(i, i)));
+    }
+    if (!(dmin > 1e-12 * dmax))
+        return 0;
+
+    Eigen::Matrix<double, N, 2 * K + 1> C;
+    C.template leftCols<K>() = B0;
+    C.template middleCols<K>(K) = B1;
+    C.col(2 * K) = b2;
+    C.applyOnTheLeft(qr.householderQ().transpose());
+
+    Pencil P = Pencil::Zero(), Q = Pencil::Zero();
+    P.template topLeftCorner<K, K>() = -C.template bottomRows<K>().template leftCols<K>();
+    P(K, K) = 1.0;
+    Q.template topLeftCorner<K, K>() = C.template bottomRows<K>().template middleCols<K>(K);
+    Q.template topRightCorner<K, 1>() = C.template bottomRows<K>().col(2 * K);
+    Q(K, q) = 1.0;
+
+    const bool wantVectors = vectors != nullptr;
+    Eigen::GeneralizedEigenSolver<Pencil> ges;
+    ges.compute(P, Q, wantVectors);
+    if (ges.info() != Eigen::Success)
+        return 0;
+
+    int count = 0;
+    for (int k = 0; k < K + 1; ++k) {
+        const std::complex<double> alpha = ges.alphas()(k);
+        const double beta = ges.betas()(k);
+        if (beta == 0.0)
+            continue;
+        const double re = alpha.real() / beta, im = alpha.imag() / beta;
+        if (!std::isfinite(re) || !(re > lo && re < hi) || std::abs(im) > imagTol * std::max(1.0, std::abs(re)))
+            continue;
+        lambdas[count] = re;
+        if (wantVectors) {
+            Eigen::Matrix<double, K, 1> y;
+            if (im == 0.0) {
+                y = ges.eigenvectors().col(k).real().template head<K>();
+            } else {
+                // A nearly real pair: the null vector of the real K x K matrix at Re lambda.
+                Eigen::Matrix<double, K, K> Nl = -P.template topLeftCorner<K, K>() +
+                                                 re * C.template bottomRows<K>().template middleCols<K>(K);
+                Nl.col(q) += re * re * C.template bottomRows<K>().col(2 * K);
+                Eigen::JacobiSVD<Eigen::Matrix<double, K, K>> svd(Nl, Eigen::ComputeFullV);
+                y = svd.matrixV().col(K - 1);
+            }
+            // Back-substitution for the lambda-free unknowns: R x = -(Q' B(lambda) y)_top.
+            Eigen::Matrix<double, M, 1> rhs = C.template topRows<M>().template leftCols<K>() * y +
+                                               re * (C.template topRows<M>().template middleCols<K>(K) * y) +
+                                               (re * re * y(q)) * C.template topRows<M>().col(2 * K);
+            Eigen::Matrix<double, M, 1> x =
+                -QR.template topLeftCorner<M, M>().template triangularView<Eigen::Upper>().solve(rhs);
+            Eigen::Matrix<double, N, 1>& h = vectors[count];
+            h.template head<M>() = x;
+            h.template tail<K>() = y;
+            const double nh = h.norm();
+            if (!(nh > 0) || !std::isfinite(nh))
+                continue;
+            h /= nh;
+        }
+        ++count;
+    }
+    return count;
+}
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
+
+#endif

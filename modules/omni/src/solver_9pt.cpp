@@ -1,0 +1,113 @@
+// The 9-point solver of the one-parameter lens with the field-of-view prior (Micusik and Pajdla, CVPR 2003,
+// section 2.1 ad ii): a = (1 + b R^2) theta_m / R, so the linearised ray (eq. 7) depends on b alone and
+// (D1 + b D2 + b^2 D3) f = 0 in the nine entries of F (Fitzgibbon's structure).
+//
+// n == 9: the square QEP. n > 9: the least-squares form D1' (D1 + b D2 + b^2 D3) f = 0. The parameter here is
+// b, which may be 0 (the equidistant lens), so the problem is solved in b directly rather than in 1/b as the
+// paper's inverted two-parameter form. D2 touches the columns F13, F23, F31, F32, F33 and D3 only F33: the four
+// b-free columns are eliminated (qep_elimination.hpp), leaving a 6 x 6 generalised eigenproblem (instead of the
+// 18 x 18 companion pencil; det is of degree 6 in b).
+//
+// Candidates: every real eigenvalue b (|Im b| <= 1e-6 max(1, |b|)) whose lens is valid over the view field,
+// |b| R^2 < 1; a follows from the prior, and theta(R) = theta_m by construction.
+#include "lens_solvers.hpp"
+#include "linearization.hpp"
+#include "qep_elimination.hpp"
+
+#include <cmath>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+namespace {
+
+constexpr int kN = 9, kK = 5;
+constexpr int kLambdaCols[kK] = {2, 5, 6, 7, 8};
+constexpr int kFreeCols[kN - kK] = {0, 1, 3, 4};
+constexpr int kQuadratic = 4; // F33
+
+inline void checkPoint(const Vec2d& x, const char* who)
+{
+    if (!(std::isfinite(x[0]) && std::isfinite(x[1])))
+        CV_Error(Error::StsBadArg, format("%s: an image point is NaN or infinite", who));
+}
+
+} // namespace
+
+int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double thetaM,
+                          double b0, std::vector<LensCandidate>& out)
+{
+    static const char* who = "solveLensOneParameter";
+    if (!x1 || !x2)
+        CV_Error(Error::StsNullPtr, format("%s: the point arrays must not be null", who));
+    if (n < kN)
+        CV_Error(Error::StsBadArg, format("%s: needs at least %d correspondences (got %d)", who, kN, n));
+    if (!(std::isfinite(R) && R > 0))
+        CV_Error(Error::StsOutOfRange, format("%s: the view-field radius R must be positive (got %g)", who, R));
+    if (!(std::isfinite(thetaM) && thetaM > 0 && thetaM < CV_PI))
+        CV_Error(Error::StsOutOfRange,
+                 format("%s: theta_m (half the view angle) must be in (0, pi) radians (got %g)", who, thetaM));
+    if (!(std::isfinite(b0) && std::abs(b0) * R * R < 1.0))
+        CV_Error(Error::StsOutOfRange,
+                 format("%s: the expansion point b0 = %g is not a valid lens (|b0| R^2 must be < 1)", who, b0));
+
+    Eigen::Matrix<double, kN, kN> M0, M1;
+    Eigen::Matrix<double, kN, 1> m2;
+    double d1[kN], d2[kN], d3[kN];
+    if (n == kN) {
+        for (int k = 0; k < n; ++k) {
+            const int i = idx ? idx[k] : k;
+            checkPoint(x1[i], who);
+            checkPoint(x2[i], who);
+            LinearizedRay p, q;
+            if (!linearizeOneParameter(x1[i], R, thetaM, b0, p) || !linearizeOneParameter(x2[i], R, thetaM, b0, q))
+                return 0;
+            qepRowOneParameter(p, q, d1, d2, d3);
+            for (int c = 0; c < kN; ++c) {
+                M0(k, c) = d1[c];
+                M1(k, c) = d2[c];
+            }
+            m2(k) = d3[8];
+        }
+    } else {
+        M0.setZero();
+        M1.setZero();
+        m2.setZero();
+        for (int k = 0; k < n; ++k) {
+            const int i = idx ? idx[k] : k;
+            checkPoint(x1[i], who);
+            checkPoint(x2[i], who);
+            LinearizedRay p, q;
+            if (!linearizeOneParameter(x1[i], R, thetaM, b0, p) || !linearizeOneParameter(x2[i], R, thetaM, b0, q))
+                return 0;
+            qepRowOneParameter(p, q, d1, d2, d3);
+            const Eigen::Map<const Eigen::Matrix<double, kN, 1>> r1(d1);
+            M0.selfadjointView<Eigen::Upper>().rankUpdate(r1);
+            for (int c : kLambdaCols)
+                M1.col(c) += r1 * d2[c];
+            m2 += r1 * d3[8];
+        }
+        M0.triangularView<Eigen::StrictlyLower>() = M0.transpose();
+    }
+
+    Eigen::Matrix<double, kN, kN - kK> A;
+    Eigen::Matrix<double, kN, kK> B0, B1;
+    for (int c = 0; c < kN - kK; ++c)
+        A.col(c) = M0.col(kFreeCols[c]);
+    for (int c = 0; c < kK; ++c) {
+        B0.col(c) = M0.col(kLambdaCols[c]);
+        B1.col(c) = M1.col(kLambdaCols[c]);
+    }
+
+    const double bMax = 1.0 / (R * R);
+    double bs[kK + 1];
+    const int found = solveEliminatedQep<kN, kK>(A, B0, B1, m2, kQuadratic, -bMax, bMax, 1e-6, bs, nullptr);
+    for (int j = 0; j < found; ++j)
+        out.push_back(LensCandidate{(1.0 + bs[j] * R * R) * thetaM / R, bs[j]});
+    return found;
+}
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
