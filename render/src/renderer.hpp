@@ -1,0 +1,47 @@
+// Rendering one frame: stratified supersampling of every pixel through the camera model, Embree primary rays,
+// texture lookups with ray-differential footprints, Lambertian shading; multi-threaded over tiles (TBB).
+#ifndef CVOMNI_RENDER_RENDERER_HPP
+#define CVOMNI_RENDER_RENDERER_HPP
+
+#include "motion.hpp"
+#include "render_camera.hpp"
+#include "scene.hpp"
+
+#include <functional>
+
+namespace cvomni {
+namespace render {
+
+struct RenderedFrame {
+    cv::Mat color; //!< CV_8UC3, RGB
+    cv::Mat depth; //!< CV_32FC1, distance along the ray of the pixel centre; 0 outside the view field / no hit
+};
+
+/** World ray of an image point: origin the camera centre, unit direction R_cw^T d_cam. */
+bool worldRay(const RenderCamera& cam, const Pose& pose, const cv::Point2d& pixel, cv::Vec3d& origin,
+              cv::Vec3d& dir);
+
+/** Closest hit along a world ray: distance (or -1 when the ray hits nothing) and the triangle. */
+double traceRay(const Scene& scene, const cv::Vec3d& origin, const cv::Vec3d& dir, unsigned* prim = nullptr,
+                float* b1 = nullptr, float* b2 = nullptr);
+
+/** True when nothing lies between origin and origin + dist dir (exclusive of both ends). */
+bool unoccluded(const Scene& scene, const cv::Vec3d& origin, const cv::Vec3d& dir, double dist);
+
+/** The sample offsets inside a pixel (in [0, 1)^2) for spp samples: the centre for spp = 1, a jittered
+k x k grid when spp = k^2, otherwise jittered N-rooks strata. Deterministic in (seed, frame, x, y). */
+void pixelSamples(int spp, uint64_t seed, int frame, int x, int y, std::vector<cv::Point2d>& out);
+
+/** Renders a frame. progress(done, total) is called (from any thread, serialised) after each tile. */
+RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
+                          int frame, const std::function<void(int, int)>& progress = {});
+
+/** The bare primary-ray loop over the same rays as renderFrame (camera model + rtcIntersect1, no shading,
+no textures): for the benchmark. Returns the number of hits. */
+size_t tracePrimaryRays(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
+                        int frame);
+
+} // namespace render
+} // namespace cvomni
+
+#endif

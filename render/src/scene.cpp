@@ -1,0 +1,439 @@
+#include "scene.hpp"
+
+#include <tiny_obj_loader.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+namespace fs = std::filesystem;
+
+namespace cvomni {
+namespace render {
+
+nlohmann::json SceneSettings::toJson() const
+{
+    nlohmann::json j;
+    j["name"] = name;
+    if (!file.empty()) j["file"] = file;
+    if (!textureDir.empty()) j["texture_dir"] = textureDir;
+    j["seed"] = seed;
+    nlohmann::json m = nlohmann::json::array();
+    for (const auto& v : markers)
+        m.push_back({{"position", {v[0], v[1], v[2]}}, {"radius", v[3]}});
+    j["markers"] = m;
+    if (name == "room") {
+        j["room"] = {{"x", {-3.0, 3.0}}, {"y", {-1.5, 1.3}}, {"z", {-3.0, 3.0}},
+                     {"note", "world frame: x right, y down (floor at y = 1.3), z forward, metres"}};
+    }
+    return j;
+}
+
+namespace {
+
+cv::Vec3f rotY(const cv::Vec3f& p, float phi)
+{
+    const float c = std::cos(phi), s = std::sin(phi);
+    return cv::Vec3f(c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2]);
+}
+
+void embreeError(void*, RTCError code, const char* str)
+{
+    // Reported again (as an exception) by the checks after each Embree call that can fail.
+    (void)code;
+    (void)str;
+}
+
+} // namespace
+
+int Scene::addMaterial(const Material& m)
+{
+    materials_.push_back(m);
+    return static_cast<int>(materials_.size()) - 1;
+}
+
+void Scene::addTriangle(const cv::Vec3f& p0, const cv::Vec3f& p1, const cv::Vec3f& p2, const cv::Vec2f& t0,
+                        const cv::Vec2f& t1, const cv::Vec2f& t2, int material)
+{
+    const int base = static_cast<int>(verts_.size());
+    verts_.push_back(p0); verts_.push_back(p1); verts_.push_back(p2);
+    uvs_.push_back(t0); uvs_.push_back(t1); uvs_.push_back(t2);
+    tris_.emplace_back(base, base + 1, base + 2);
+    triMaterial_.push_back(material);
+}
+
+void Scene::addQuad(const cv::Vec3f& p0, const cv::Vec3f& p1, const cv::Vec3f& p2, const cv::Vec3f& p3,
+                    float texScale, int material, cv::Vec2f off)
+{
+    // uv: metric coordinates along the edges p0->p1 and p0->p3 (the quads here are rectangles).
+    const float w = static_cast<float>(cv::norm(p1 - p0)) / texScale;
+    const float h = static_cast<float>(cv::norm(p3 - p0)) / texScale;
+    const cv::Vec2f t0 = off, t1 = off + cv::Vec2f(w, 0), t2 = off + cv::Vec2f(w, h), t3 = off + cv::Vec2f(0, h);
+    addTriangle(p0, p1, p2, t0, t1, t2, material);
+    addTriangle(p0, p2, p3, t0, t2, t3, material);
+}
+
+namespace {
+
+struct Builder {
+    Scene& scene;
+    std::vector<Obstacle>& obstacles;
+
+    /** Box of size (w, h, d) whose bottom centre (local origin) is at `base`, turned by yaw about the
+    vertical; local offset `o` inside the object's frame. */
+    void box(const cv::Vec3f& base, float yaw, const cv::Vec3f& o, float w, float h, float d, int mat,
+             float texScale, Obstacle* bounds)
+    {
+        cv::Vec3f c[8];
+        for (int i = 0; i < 8; ++i) {
+            const cv::Vec3f local(o[0] + ((i & 1) ? 0.5f : -0.5f) * w, o[1] - ((i & 2) ? h : 0.f),
+                                  o[2] + ((i & 4) ? 0.5f : -0.5f) * d);
+            c[i] = base + rotY(local, yaw);
+            if (bounds)
+                for (int k = 0; k < 3; ++k) {
+                    bounds->lo[k] = std::min(bounds->lo[k], double(c[i][k]));
+                    bounds->hi[k] = std::max(bounds->hi[k], double(c[i][k]));
+                }
+        }
+        const float u = (w + d) / texScale; // offsets so that faces do not repeat the same patch
+        scene.addQuad(c[0], c[1], c[3], c[2], texScale, mat, cv::Vec2f(0, 0));       // front (-z)
+        scene.addQuad(c[5], c[4], c[6], c[7], texScale, mat, cv::Vec2f(u, 0));       // back (+z)
+        scene.addQuad(c[4], c[0], c[2], c[6], texScale, mat, cv::Vec2f(2 * u, 0));   // left (-x)
+        scene.addQuad(c[1], c[5], c[7], c[3], texScale, mat, cv::Vec2f(3 * u, 0));   // right (+x)
+        scene.addQuad(c[2], c[3], c[7], c[6], texScale, mat, cv::Vec2f(0, 0.5f));    // top
+        scene.addQuad(c[0], c[4], c[5], c[1], texScale, mat, cv::Vec2f(0.5f, 0.5f)); // bottom
+    }
+
+    void cylinder(const cv::Vec3f& base, float r, float h, int mat, float texScale, Obstacle* bounds)
+    {
+        const int n = 48;
+        for (int i = 0; i < n; ++i) {
+            const float a0 = float(2 * CV_PI * i / n), a1 = float(2 * CV_PI * (i + 1) / n);
+            const cv::Vec3f p0 = base + cv::Vec3f(r * std::cos(a0), 0, r * std::sin(a0));
+            const cv::Vec3f p1 = base + cv::Vec3f(r * std::cos(a1), 0, r * std::sin(a1));
+            const cv::Vec3f up(0, -h, 0);
+            const float s0 = r * a0 / texScale, s1 = r * a1 / texScale, th = h / texScale;
+            scene.addTriangle(p0, p1, p1 + up, cv::Vec2f(s0, 0), cv::Vec2f(s1, 0), cv::Vec2f(s1, th), mat);
+            scene.addTriangle(p0, p1 + up, p0 + up, cv::Vec2f(s0, 0), cv::Vec2f(s1, th), cv::Vec2f(s0, th), mat);
+            const cv::Vec3f top = base + up;
+            auto uvTop = [&](const cv::Vec3f& p) {
+                return cv::Vec2f((p[0] - base[0]) / texScale + 0.3f, (p[2] - base[2]) / texScale + 0.7f);
+            };
+            scene.addTriangle(top, p0 + up, p1 + up, uvTop(top), uvTop(p0 + up), uvTop(p1 + up), mat);
+        }
+        if (bounds) {
+            bounds->lo = cv::Vec3d(base[0] - r, base[1] - h, base[2] - r);
+            bounds->hi = cv::Vec3d(base[0] + r, base[1], base[2] + r);
+        }
+    }
+};
+
+Obstacle emptyBounds()
+{
+    return Obstacle{cv::Vec3d(1e30, 1e30, 1e30), cv::Vec3d(-1e30, -1e30, -1e30)};
+}
+
+} // namespace
+
+void Scene::buildRoom(const SceneSettings& s)
+{
+    const float X = 3.0f, Z = 3.0f, floorY = 1.3f, ceilY = -1.5f;
+    hasBounds_ = true;
+    lo_ = cv::Vec3d(-X, ceilY, -Z);
+    hi_ = cv::Vec3d(X, floorY, Z);
+    light_ = cv::Vec3f(0.4f, -0.9f, -0.3f);
+
+    // Textures: 6 for the room, 18 for the objects; from the user's folder (cycled) or generated.
+    const int nTex = 24;
+    std::vector<int> tex(nTex);
+    if (!s.textureDir.empty()) {
+        const auto files = listTextureFiles(s.textureDir);
+        std::vector<int> ids;
+        for (const auto& f : files)
+            ids.push_back(textures_.add(f));
+        cv::RNG rng(s.seed + 17);
+        for (int i = 0; i < nTex; ++i)
+            tex[i] = ids[(i + rng.uniform(0, int(ids.size()))) % ids.size()];
+    } else {
+        const std::string cache = s.textureCache.empty() ? defaultTextureCache() : s.textureCache;
+        for (int i = 0; i < nTex; ++i)
+            tex[i] = textures_.addGenerated(cache, s.seed, i);
+    }
+    auto mat = [&](int t) { return addMaterial(Material{tex[t], cv::Vec3f(1, 1, 1), false}); };
+
+    const cv::Vec3f A(-X, floorY, -Z), B(X, floorY, -Z), C(X, floorY, Z), D(-X, floorY, Z);
+    const cv::Vec3f up(0, ceilY - floorY, 0);
+    const float wallScale = 1.6f;
+    addQuad(A, B, B + up, A + up, wallScale, mat(0)); // wall z = -Z
+    addQuad(B, C, C + up, B + up, wallScale, mat(1)); // wall x = +X
+    addQuad(C, D, D + up, C + up, wallScale, mat(2)); // wall z = +Z
+    addQuad(D, A, A + up, D + up, wallScale, mat(3)); // wall x = -X
+    addQuad(A, B, C, D, 1.2f, mat(4));                // floor
+    addQuad(A + up, B + up, C + up, D + up, 2.0f, mat(5)); // ceiling
+
+    // A dozen objects on a ring around the centre (the cameras' region), at different depths.
+    cv::RNG rng(s.seed * 7919 + 3);
+    Builder b{*this, obstacles_};
+    for (int k = 0; k < 12; ++k) {
+        const float phi = float((15.0 + 30.0 * k + rng.uniform(-6.0, 6.0)) * CV_PI / 180.0);
+        const float dist = float(rng.uniform(1.9, 2.45));
+        const cv::Vec3f base(dist * std::sin(phi), floorY, dist * std::cos(phi));
+        const int m = mat(6 + k), m2 = mat(6 + (k + 5) % 18), m3 = mat(6 + (k + 11) % 18);
+        Obstacle bounds = emptyBounds();
+        switch ((k + int(s.seed)) % 4) {
+        case 0: { // a box, sometimes with a smaller one on top
+            const float w = float(rng.uniform(0.35, 0.7)), d = float(rng.uniform(0.3, 0.6));
+            const float h = float(rng.uniform(0.4, 1.3));
+            b.box(base, phi, cv::Vec3f(0, 0, 0), w, h, d, m, 0.6f, &bounds);
+            if (rng.uniform(0, 2))
+                b.box(base, phi + 0.4f, cv::Vec3f(0, -h, 0), 0.6f * w, 0.3f, 0.6f * d, m2, 0.4f, &bounds);
+            break;
+        }
+        case 1: { // a cylinder (a column or a barrel)
+            const float r = float(rng.uniform(0.15, 0.3)), h = float(rng.uniform(0.5, 2.0));
+            b.cylinder(base, r, h, m, 0.5f, &bounds);
+            break;
+        }
+        case 2: { // a shelf with books, opening towards the centre
+            const float w = 0.9f, d = 0.35f, h = 1.8f, t = 0.03f;
+            const cv::Vec3f back(0, 0, 0.5f * d - 0.5f * t);
+            b.box(base, phi, back, w, h, t, m, 0.8f, &bounds);
+            b.box(base, phi, cv::Vec3f(-0.5f * w + 0.5f * t, 0, 0), t, h, d, m, 0.8f, &bounds);
+            b.box(base, phi, cv::Vec3f(0.5f * w - 0.5f * t, 0, 0), t, h, d, m, 0.8f, &bounds);
+            for (int i = 0; i < 4; ++i) {
+                const float y = -i * (h - t) / 3.0f;
+                b.box(base, phi, cv::Vec3f(0, y, 0), w, t, d, m, 0.8f, &bounds);
+                if (i == 3)
+                    break;
+                float x = -0.5f * w + t + 0.01f;
+                while (true) { // books
+                    const float bw = float(rng.uniform(0.03, 0.09)), bh = float(rng.uniform(0.18, 0.4));
+                    if (x + bw > 0.5f * w - t - 0.01f)
+                        break;
+                    b.box(base, phi, cv::Vec3f(x + 0.5f * bw, y - t, 0.02f), bw, bh, 0.8f * d,
+                          rng.uniform(0, 2) ? m2 : m3, 0.25f, nullptr);
+                    x += bw + float(rng.uniform(0.0, 0.03));
+                }
+            }
+            break;
+        }
+        default: { // a table with a box and a cylinder on it
+            const float w = float(rng.uniform(0.6, 0.8)), d = float(rng.uniform(0.45, 0.6)), h = 0.72f;
+            const float leg = 0.05f;
+            for (int i = 0; i < 4; ++i)
+                b.box(base, phi, cv::Vec3f((i & 1 ? 0.5f : -0.5f) * (w - leg), 0, (i & 2 ? 0.5f : -0.5f) * (d - leg)),
+                      leg, h - 0.04f, leg, m2, 0.5f, &bounds);
+            b.box(base, phi, cv::Vec3f(0, -(h - 0.04f), 0), w, 0.04f, d, m, 0.7f, &bounds);
+            b.box(base, phi + 0.3f, cv::Vec3f(-0.15f, -h, 0), 0.2f, 0.25f, 0.15f, m3, 0.3f, nullptr);
+            b.cylinder(base + rotY(cv::Vec3f(0.2f, -h, 0.05f), phi), 0.06f, 0.3f, m2, 0.2f, nullptr);
+            break;
+        }
+        }
+        obstacles_.push_back(bounds);
+    }
+}
+
+void Scene::loadObj(const std::string& path)
+{
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec))
+        CV_Error(cv::Error::StsBadArg, "scene file " + path + " does not exist");
+    tinyobj::attrib_t attrib;
+    std::vector<tinyobj::shape_t> shapes;
+    std::vector<tinyobj::material_t> mats;
+    std::string warn, err;
+    const std::string dir = fs::path(path).parent_path().string();
+    const std::string base = dir.empty() ? std::string("./") : dir + "/";
+    if (!tinyobj::LoadObj(&attrib, &shapes, &mats, &warn, &err, path.c_str(), base.c_str(), true))
+        CV_Error(cv::Error::StsBadArg, "cannot read scene file " + path + ": " + err);
+    const std::string msgs = warn + err;
+    if (msgs.find("aterial file") != std::string::npos || msgs.find("Failed to load material") != std::string::npos)
+        CV_Error(cv::Error::StsBadArg, "scene file " + path + " names a material library that cannot be read: " + msgs);
+    std::vector<int> matIds;
+    for (const auto& m : mats) {
+        Material mm;
+        mm.color = cv::Vec3f(m.diffuse[0], m.diffuse[1], m.diffuse[2]);
+        if (!m.diffuse_texname.empty()) {
+            fs::path t(m.diffuse_texname);
+            if (t.is_relative())
+                t = fs::path(base) / t;
+            if (!fs::is_regular_file(t, ec))
+                CV_Error(cv::Error::StsBadArg, "material '" + m.name + "' of " + path +
+                                                   " names a missing texture: " + t.string());
+            mm.texture = textures_.add(t.string());
+            mm.color = cv::Vec3f(1, 1, 1);
+        }
+        matIds.push_back(addMaterial(mm));
+    }
+    const int grey = addMaterial(Material{-1, cv::Vec3f(0.7f, 0.7f, 0.7f), false});
+    cv::Vec3d lo(1e30, 1e30, 1e30), hi(-1e30, -1e30, -1e30);
+    for (const auto& sh : shapes) {
+        size_t off = 0;
+        for (size_t f = 0; f < sh.mesh.num_face_vertices.size(); ++f) {
+            const int nv = sh.mesh.num_face_vertices[f];
+            if (nv != 3) { off += nv; continue; }
+            cv::Vec3f p[3];
+            cv::Vec2f t[3];
+            for (int k = 0; k < 3; ++k) {
+                const tinyobj::index_t idx = sh.mesh.indices[off + k];
+                p[k] = cv::Vec3f(attrib.vertices[3 * idx.vertex_index], attrib.vertices[3 * idx.vertex_index + 1],
+                                 attrib.vertices[3 * idx.vertex_index + 2]);
+                t[k] = idx.texcoord_index >= 0
+                           ? cv::Vec2f(attrib.texcoords[2 * idx.texcoord_index],
+                                       1.0f - attrib.texcoords[2 * idx.texcoord_index + 1])
+                           : cv::Vec2f(0, 0);
+                for (int c = 0; c < 3; ++c) {
+                    lo[c] = std::min(lo[c], double(p[k][c]));
+                    hi[c] = std::max(hi[c], double(p[k][c]));
+                }
+            }
+            const int mid = sh.mesh.material_ids.empty() ? -1 : sh.mesh.material_ids[f];
+            addTriangle(p[0], p[1], p[2], t[0], t[1], t[2],
+                        mid >= 0 && mid < int(matIds.size()) ? matIds[mid] : grey);
+            off += nv;
+        }
+    }
+    if (tris_.empty())
+        CV_Error(cv::Error::StsBadArg, "scene file " + path + " holds no triangles");
+    light_ = cv::Vec3f(cv::Vec3d(0.5 * (lo + hi) + cv::Vec3d(0, -0.3 * (hi[1] - lo[1]), 0)));
+}
+
+void Scene::addMarker(const cv::Vec4d& m)
+{
+    if (!(std::isfinite(m[0]) && std::isfinite(m[1]) && std::isfinite(m[2]) && m[3] > 0 && std::isfinite(m[3])))
+        CV_Error(cv::Error::StsBadArg, "a marker needs a finite position and a positive radius");
+    const int mat = addMaterial(Material{-1, cv::Vec3f(1, 1, 1), true});
+    // An icosphere (2 subdivisions) of the given radius.
+    const float g = float((1 + std::sqrt(5.0)) / 2);
+    std::vector<cv::Vec3f> v = {{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0}, {0, -1, g}, {0, 1, g},
+                                {0, -1, -g}, {0, 1, -g}, {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}};
+    std::vector<cv::Vec3i> f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                                {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+    for (auto& p : v) p = p / cv::norm(p);
+    for (int s = 0; s < 2; ++s) {
+        std::vector<cv::Vec3i> nf;
+        std::map<std::pair<int, int>, int> mid;
+        auto midpoint = [&](int a, int b2) {
+            const auto key = std::make_pair(std::min(a, b2), std::max(a, b2));
+            auto it = mid.find(key);
+            if (it != mid.end()) return it->second;
+            cv::Vec3f p = v[a] + v[b2];
+            v.push_back(p / cv::norm(p));
+            return mid[key] = int(v.size()) - 1;
+        };
+        for (const auto& t : f) {
+            const int ab = midpoint(t[0], t[1]), bc = midpoint(t[1], t[2]), ca = midpoint(t[2], t[0]);
+            nf.push_back({t[0], ab, ca}); nf.push_back({t[1], bc, ab});
+            nf.push_back({t[2], ca, bc}); nf.push_back({ab, bc, ca});
+        }
+        f = nf;
+    }
+    const cv::Vec3f c{float(m[0]), float(m[1]), float(m[2])};
+    const float r = float(m[3]);
+    for (const auto& t : f)
+        addTriangle(c + r * v[t[0]], c + r * v[t[1]], c + r * v[t[2]], {0, 0}, {0, 0}, {0, 0}, mat);
+}
+
+Scene::Scene(const SceneSettings& s)
+{
+    if (s.name == "room")
+        buildRoom(s);
+    else if (s.name == "file") {
+        if (s.file.empty())
+            CV_Error(cv::Error::StsBadArg, "--scene file needs --scene-file PATH.obj");
+        loadObj(s.file);
+    } else if (s.name != "empty")
+        CV_Error(cv::Error::StsBadArg, "unknown scene '" + s.name + "' (expected room, empty or file)");
+    for (const auto& m : s.markers)
+        addMarker(m);
+    if (tris_.empty())
+        CV_Error(cv::Error::StsBadArg, "the scene is empty: scene 'empty' needs at least one --marker");
+    commit();
+}
+
+void Scene::commit()
+{
+    device_ = rtcNewDevice(nullptr);
+    if (!device_)
+        CV_Error(cv::Error::StsError, cv::format("cannot create an Embree device (error %d)", rtcGetDeviceError(nullptr)));
+    rtcSetDeviceErrorFunction(device_, embreeError, nullptr);
+    scene_ = rtcNewScene(device_);
+    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
+    RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                            3 * sizeof(float), verts_.size()));
+    unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                  3 * sizeof(unsigned), tris_.size()));
+    if (!vb || !ib)
+        CV_Error(cv::Error::StsNoMem, "Embree could not allocate the scene buffers");
+    for (size_t i = 0; i < verts_.size(); ++i)
+        for (int k = 0; k < 3; ++k)
+            vb[3 * i + k] = verts_[i][k];
+    for (size_t i = 0; i < tris_.size(); ++i)
+        for (int k = 0; k < 3; ++k)
+            ib[3 * i + k] = unsigned(tris_[i][k]);
+    rtcCommitGeometry(geom);
+    rtcAttachGeometry(scene_, geom);
+    rtcReleaseGeometry(geom);
+    rtcCommitScene(scene_);
+    const RTCError e = rtcGetDeviceError(device_);
+    if (e != RTC_ERROR_NONE)
+        CV_Error(cv::Error::StsError, cv::format("Embree failed to build the scene (error %d)", int(e)));
+}
+
+Scene::~Scene()
+{
+    if (scene_) rtcReleaseScene(scene_);
+    if (device_) rtcReleaseDevice(device_);
+}
+
+cv::Vec2f Scene::uvAt(unsigned prim, float b1, float b2) const
+{
+    const cv::Vec3i& t = tris_[prim];
+    return (1 - b1 - b2) * uvs_[t[0]] + b1 * uvs_[t[1]] + b2 * uvs_[t[2]];
+}
+
+cv::Vec2f Scene::barycentricOf(unsigned prim, const cv::Vec3f& p) const
+{
+    const cv::Vec3i& t = tris_[prim];
+    const cv::Vec3f e1 = verts_[t[1]] - verts_[t[0]], e2 = verts_[t[2]] - verts_[t[0]], q = p - verts_[t[0]];
+    const float d00 = e1.dot(e1), d01 = e1.dot(e2), d11 = e2.dot(e2), d20 = q.dot(e1), d21 = q.dot(e2);
+    const float den = d00 * d11 - d01 * d01;
+    if (!(std::abs(den) > 0))
+        return cv::Vec2f(0, 0);
+    return cv::Vec2f((d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den);
+}
+
+cv::Vec3f Scene::normal(unsigned prim) const
+{
+    const cv::Vec3i& t = tris_[prim];
+    const cv::Vec3f n = (verts_[t[1]] - verts_[t[0]]).cross(verts_[t[2]] - verts_[t[0]]);
+    const float l = static_cast<float>(cv::norm(n));
+    return l > 0 ? n / l : cv::Vec3f(0, 0, 1);
+}
+
+void Scene::checkCameraPosition(const cv::Vec3d& c, int frame) const
+{
+    const double m = 0.05;
+    if (hasBounds_)
+        for (int k = 0; k < 3; ++k)
+            if (!(c[k] > lo_[k] + m && c[k] < hi_[k] - m))
+                CV_Error(cv::Error::StsOutOfRange,
+                         cv::format("frame %d: the camera centre (%.3f, %.3f, %.3f) is outside the room "
+                                    "x [%.1f, %.1f], y [%.1f, %.1f], z [%.1f, %.1f]; shorten the path "
+                                    "(--frames, --step) or move its start",
+                                    frame, c[0], c[1], c[2], lo_[0], hi_[0], lo_[1], hi_[1], lo_[2], hi_[2]));
+    for (const auto& o : obstacles_) {
+        bool inside = true;
+        for (int k = 0; k < 3; ++k)
+            inside = inside && c[k] > o.lo[k] - m && c[k] < o.hi[k] + m;
+        if (inside)
+            CV_Error(cv::Error::StsOutOfRange,
+                     cv::format("frame %d: the camera centre (%.3f, %.3f, %.3f) is inside an object of the scene; "
+                                "shorten the path (--frames, --step) or move its start", frame, c[0], c[1], c[2]));
+    }
+}
+
+} // namespace render
+} // namespace cvomni

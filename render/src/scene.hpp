@@ -1,0 +1,102 @@
+// The scenes: one triangle mesh with per-vertex texture coordinates and per-triangle materials, built into
+// an Embree 3 BVH. Built-in scenes ("room", "empty"), Wavefront OBJ + MTL files, and small marker spheres.
+#ifndef CVOMNI_RENDER_SCENE_HPP
+#define CVOMNI_RENDER_SCENE_HPP
+
+#include "textures.hpp"
+
+#include <embree3/rtcore.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace cvomni {
+namespace render {
+
+struct Material {
+    int texture = -1;                  //!< TextureLibrary id, -1 for a plain colour
+    cv::Vec3f color = cv::Vec3f(1, 1, 1); //!< multiplies the texture (or is the colour)
+    bool emissive = false;             //!< ignores the lighting (markers)
+};
+
+/** An axis-aligned box the cameras must stay out of (an object's bounds). */
+struct Obstacle {
+    cv::Vec3d lo, hi;
+};
+
+struct SceneSettings {
+    std::string name = "room";     //!< "room", "empty" or "file"
+    std::string file;              //!< OBJ path for name == "file"
+    std::string textureDir;        //!< image files to texture the room with instead of generated ones
+    std::string textureCache;      //!< folder for generated textures (default: defaultTextureCache())
+    uint64_t seed = 0;
+    std::vector<cv::Vec4d> markers; //!< (x, y, z, radius) white emissive spheres
+
+    nlohmann::json toJson() const;
+};
+
+class Scene {
+public:
+    /** Builds a scene; throws cv::Exception on a missing file or texture, or an unknown name. */
+    explicit Scene(const SceneSettings& settings);
+    ~Scene();
+    Scene(const Scene&) = delete;
+    Scene& operator=(const Scene&) = delete;
+
+    RTCScene rtc() const { return scene_; }
+    const TextureLibrary& textures() const { return textures_; }
+    const Material& material(unsigned prim) const { return materials_[triMaterial_[prim]]; }
+    /** Texture coordinates of a point with barycentrics (b1, b2) on triangle prim. */
+    cv::Vec2f uvAt(unsigned prim, float b1, float b2) const;
+    /** Barycentrics of a world point projected onto the plane of triangle prim. */
+    cv::Vec2f barycentricOf(unsigned prim, const cv::Vec3f& p) const;
+    /** Unit geometric normal of triangle prim (orientation as stored). */
+    cv::Vec3f normal(unsigned prim) const;
+
+    cv::Vec3f lightPosition() const { return light_; }
+    /** True when the scene is a closed room the cameras must stay inside. */
+    bool hasBounds() const { return hasBounds_; }
+    cv::Vec3d boundsLo() const { return lo_; }
+    cv::Vec3d boundsHi() const { return hi_; }
+    const std::vector<Obstacle>& obstacles() const { return obstacles_; }
+    size_t triangleCount() const { return tris_.size(); }
+
+    /** Throws cv::Exception if a camera centre is outside the room or inside an object (0.05 m margin). */
+    void checkCameraPosition(const cv::Vec3d& c, int frame) const;
+
+    // Mesh building (used by the scene builders).
+    int addMaterial(const Material& m);
+    void addTriangle(const cv::Vec3f& p0, const cv::Vec3f& p1, const cv::Vec3f& p2, const cv::Vec2f& t0,
+                     const cv::Vec2f& t1, const cv::Vec2f& t2, int material);
+    /** A quad p0 p1 p2 p3 (counter-clockwise seen from the side its normal points to) with uv = local
+    metric coordinates / texScale. */
+    void addQuad(const cv::Vec3f& p0, const cv::Vec3f& p1, const cv::Vec3f& p2, const cv::Vec3f& p3,
+                 float texScale, int material, cv::Vec2f uvOffset = cv::Vec2f(0, 0));
+
+private:
+    void buildRoom(const SceneSettings& s);
+    void loadObj(const std::string& path);
+    void addMarker(const cv::Vec4d& m);
+    void commit();
+
+    RTCDevice device_ = nullptr;
+    RTCScene scene_ = nullptr;
+    TextureLibrary textures_;
+    std::vector<Material> materials_;
+    std::vector<cv::Vec3f> verts_;
+    std::vector<cv::Vec2f> uvs_;
+    std::vector<cv::Vec3i> tris_;
+    std::vector<int> triMaterial_;
+    std::vector<Obstacle> obstacles_;
+    cv::Vec3f light_ = cv::Vec3f(0, -0.6f, 0);
+    bool hasBounds_ = false;
+    cv::Vec3d lo_, hi_;
+};
+
+} // namespace render
+} // namespace cvomni
+
+#endif

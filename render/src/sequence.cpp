@@ -1,0 +1,176 @@
+#include "sequence.hpp"
+#include "correspondences.hpp"
+#include "output.hpp"
+#include "renderer.hpp"
+
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+namespace fs = std::filesystem;
+
+namespace cvomni {
+namespace render {
+
+RenderCamera RenderSettings::camera() const
+{
+    const CameraModel m = parseCameraModel(model);
+    if (width <= 0 || height <= 0)
+        CV_Error(cv::Error::StsOutOfRange, cv::format("--width and --height must be positive (got %d x %d)", width, height));
+    const double r = radius > 0 ? radius : 0.48 * std::min(width, height);
+    const cv::Point2d c = center.x >= 0 && center.y >= 0 ? center : cv::Point2d(0.5 * width, 0.5 * height);
+    if (!std::isfinite(radius))
+        CV_Error(cv::Error::StsOutOfRange, "--radius must be finite");
+    return RenderCamera(m, width, height, fov, r, b, c);
+}
+
+void RenderSettings::validate() const
+{
+    if (!(std::isfinite(fov) && fov > 0 && fov <= 360))
+        CV_Error(cv::Error::StsOutOfRange, cv::format("--fov must be in (0, 360] degrees (got %g)", fov));
+    if (spp < 1)
+        CV_Error(cv::Error::StsOutOfRange, cv::format("--spp must be at least 1 (got %d)", spp));
+    if (spp > 4096)
+        CV_Error(cv::Error::StsOutOfRange, cv::format("--spp %d is unreasonably large (at most 4096)", spp));
+    if (points < 1)
+        CV_Error(cv::Error::StsOutOfRange, cv::format("--points must be at least 1 (got %d)", points));
+    if (!(std::isfinite(noise) && noise >= 0))
+        CV_Error(cv::Error::StsOutOfRange, cv::format("--noise must be >= 0 px (got %g)", noise));
+    if (!(std::isfinite(outliers) && outliers >= 0 && outliers < 1))
+        CV_Error(cv::Error::StsOutOfRange, cv::format("--outliers must be a fraction in [0, 1) (got %g)", outliers));
+    if (threads < 0)
+        CV_Error(cv::Error::StsOutOfRange, cv::format("--threads must be >= 0 (got %d)", threads));
+    camera();
+    makeTrajectory(motion);
+}
+
+namespace {
+
+class ProgressBar {
+public:
+    ProgressBar(bool enabled, int frames) : enabled_(enabled), frames_(frames), start_(clock::now()) {}
+    void update(int frame, int done, int total)
+    {
+        if (!enabled_)
+            return;
+        const double f = (frame + double(done) / total) / frames_;
+        const int percent = int(f * 100 + 0.5);
+        if (percent == last_ && done != total)
+            return; // redraw only when the percentage changes
+        last_ = percent;
+        const int width = 30, fill = int(f * width + 0.5);
+        const double el = std::chrono::duration<double>(clock::now() - start_).count();
+        std::fprintf(stderr, "\romni_render [%.*s%*s] %3d%%  frame %d/%d  %.1fs", fill,
+                     "##############################", width - fill, "", int(f * 100 + 0.5), frame + 1, frames_, el);
+        std::fflush(stderr);
+    }
+    void message(const std::string& m)
+    {
+        if (!enabled_)
+            return;
+        std::fprintf(stderr, "\r%-78s", m.c_str());
+        std::fflush(stderr);
+    }
+    void finish()
+    {
+        if (enabled_)
+            std::fprintf(stderr, "\n");
+    }
+
+private:
+    using clock = std::chrono::steady_clock;
+    bool enabled_;
+    int frames_;
+    int last_ = -1;
+    clock::time_point start_;
+};
+
+nlohmann::json matJson(const cv::Matx33d& R)
+{
+    return {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}};
+}
+
+} // namespace
+
+void renderSequence(const RenderSettings& s)
+{
+    s.validate();
+    std::unique_ptr<tbb::global_control> limit;
+    if (s.threads > 0)
+        limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(s.threads));
+    const RenderCamera cam = s.camera();
+    const std::vector<Pose> poses = makeTrajectory(s.motion);
+
+    const fs::path out(s.out);
+    ensureWritableFolder(s.out);
+    ensureWritableFolder((out / "images").string());
+    ensureWritableFolder((out / "depth").string());
+    ensureWritableFolder((out / "correspondences").string());
+    const bool noisy = s.noise > 0 || s.outliers > 0;
+    if (noisy)
+        ensureWritableFolder((out / "correspondences_noisy").string());
+
+    const Scene scene(s.scene);
+    for (size_t k = 0; k < poses.size(); ++k)
+        scene.checkCameraPosition(poses[k].center(), int(k));
+
+    ProgressBar bar(!s.quiet, int(poses.size()));
+    nlohmann::json frames = nlohmann::json::array();
+    for (size_t k = 0; k < poses.size(); ++k) {
+        const RenderedFrame f = renderFrame(scene, cam, poses[k], s.spp, s.seed, int(k),
+                                            [&](int done, int total) { bar.update(int(k), done, total); });
+        const std::string image = cv::format("images/%06d.png", int(k));
+        const std::string depth = cv::format("depth/%06d.exr", int(k));
+        writeImage8((out / image).string(), f.color);
+        writeFloatExr((out / depth).string(), f.depth);
+        const cv::Vec3d C = poses[k].center();
+        frames.push_back({{"index", int(k)}, {"image", image}, {"depth", depth}, {"R_cw", matJson(poses[k].R_cw)},
+                          {"t_cw", {poses[k].t_cw[0], poses[k].t_cw[1], poses[k].t_cw[2]}},
+                          {"center_w", {C[0], C[1], C[2]}}});
+    }
+
+    nlohmann::json pairs = nlohmann::json::array();
+    const int n = int(poses.size());
+    int np = 0, total = s.allPairs ? n * (n - 1) / 2 : std::max(0, n - 1);
+    for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j) {
+            if (!s.allPairs && j != i + 1)
+                continue;
+            bar.message(cv::format("omni_render: correspondences %d/%d", ++np, total));
+            const uint64_t pairSeed = s.seed * 1000003ull + uint64_t(i) * 7919ull + uint64_t(j);
+            const auto c = findCorrespondences(scene, cam, poses[i], poses[j], s.points, pairSeed);
+            const std::string file = cv::format("correspondences/%06d_%06d.txt", i, j);
+            writeText((out / file).string(), formatCorrespondences(c));
+            nlohmann::json pj = {{"i", i}, {"j", j}, {"file", file}, {"count", c.size()}};
+            if (noisy) {
+                const std::string nf = cv::format("correspondences_noisy/%06d_%06d.txt", i, j);
+                writeText((out / nf).string(), formatNoisyCorrespondences(c, cam, s.noise, s.outliers, pairSeed));
+                pj["noisy_file"] = nf;
+            }
+            pairs.push_back(pj);
+        }
+    bar.finish();
+
+    nlohmann::json gt;
+    gt["camera"] = cam.toJson();
+    gt["frames"] = frames;
+    gt["pairs"] = pairs;
+    gt["scene"] = s.scene.toJson();
+    gt["motion"] = s.motion.toJson();
+    gt["render"] = {{"spp", s.spp}, {"seed", s.seed}, {"points_per_pair", s.points}, {"all_pairs", s.allPairs},
+                    {"noise_px", s.noise}, {"outliers", s.outliers}};
+    gt["conventions"] = {
+        {"pixels", "(u, v) = (column, row), origin at the top-left corner of the top-left pixel, centres at +0.5"},
+        {"pose", "X_cam = R_cw X_world + t_cw; camera x right, y down, z optical axis"},
+        {"model", "theta = a r / (1 + b r^2), r = |u - center| / scale"},
+        {"depth", "float32 distance along the ray of the pixel centre, 0 outside the view field or where no surface"},
+        {"correspondences", "u1 v1 u2 v2 X Y Z (world); correspondences_noisy adds a column inlier (1/0)"}};
+    writeText((out / "ground_truth.json").string(), gt.dump(2) + "\n");
+}
+
+} // namespace render
+} // namespace cvomni

@@ -1,0 +1,47 @@
+// A rendered sequence: the settings of omni_render and the loop that writes the output folder
+// (architecture.md, "Files"): images/, depth/, correspondences/ (+ correspondences_noisy/), ground_truth.json.
+#ifndef CVOMNI_RENDER_SEQUENCE_HPP
+#define CVOMNI_RENDER_SEQUENCE_HPP
+
+#include "motion.hpp"
+#include "render_camera.hpp"
+#include "scene.hpp"
+
+#include <string>
+
+namespace cvomni {
+namespace render {
+
+struct RenderSettings {
+    SceneSettings scene;
+    MotionSettings motion;
+    std::string model = "division";
+    int width = 512, height = 512;
+    double fov = 183;        //!< degrees
+    double radius = -1;      //!< view-field radius in pixels; <= 0 -> 0.48 min(width, height)
+    double b = 0;
+    cv::Point2d center = cv::Point2d(-1, -1); //!< negative -> (width / 2, height / 2)
+    int spp = 2;
+    uint64_t seed = 0;
+    std::string out = "render_out";
+    bool allPairs = false;   //!< correspondences for every pair i < j, not only consecutive ones
+    int points = 500;        //!< correspondences per pair (at most)
+    double noise = 0;        //!< sigma of the pixel noise of correspondences_noisy/, px
+    double outliers = 0;     //!< fraction of outliers in correspondences_noisy/
+    int threads = 0;         //!< 0 = all cores
+    bool quiet = false;      //!< no progress bar
+
+    /** The camera these settings describe (throws cv::Exception on nonsensical parameters). */
+    RenderCamera camera() const;
+    /** Throws cv::Exception with a message saying what is wrong (checks everything that needs no scene). */
+    void validate() const;
+};
+
+/** Renders the sequence into settings.out; throws cv::Exception on bad settings, missing files, or an
+unwritable output folder. */
+void renderSequence(const RenderSettings& settings);
+
+} // namespace render
+} // namespace cvomni
+
+#endif

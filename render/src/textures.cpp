@@ -1,0 +1,204 @@
+#include "textures.hpp"
+#include "output.hpp"
+
+#include <OpenImageIO/imageio.h>
+#include <OpenImageIO/texture.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+
+namespace fs = std::filesystem;
+
+namespace cvomni {
+namespace render {
+
+std::string defaultTextureCache()
+{
+    if (const char* e = std::getenv("CVOMNI_TEXTURE_CACHE"); e && *e)
+        return e;
+    if (const char* e = std::getenv("XDG_CACHE_HOME"); e && *e)
+        return (fs::path(e) / "cvomni" / "textures").string();
+    if (const char* e = std::getenv("HOME"); e && *e)
+        return (fs::path(e) / ".cache" / "cvomni" / "textures").string();
+    return "/tmp/cvomni-textures";
+}
+
+namespace {
+
+/** Periodic value noise: a random lattice of period `cells`, smoothly interpolated. */
+cv::Mat periodicNoise(cv::RNG& rng, int size, int cells)
+{
+    cv::Mat lattice(cells, cells, CV_32F);
+    rng.fill(lattice, cv::RNG::UNIFORM, 0.0f, 1.0f);
+    cv::Mat out(size, size, CV_32F);
+    for (int y = 0; y < size; ++y) {
+        const float fy = float(y) * cells / size;
+        const int y0 = int(fy) % cells, y1 = (y0 + 1) % cells;
+        float ty = fy - std::floor(fy);
+        ty = ty * ty * (3 - 2 * ty);
+        for (int x = 0; x < size; ++x) {
+            const float fx = float(x) * cells / size;
+            const int x0 = int(fx) % cells, x1 = (x0 + 1) % cells;
+            float tx = fx - std::floor(fx);
+            tx = tx * tx * (3 - 2 * tx);
+            const float a = lattice.at<float>(y0, x0) * (1 - tx) + lattice.at<float>(y0, x1) * tx;
+            const float b = lattice.at<float>(y1, x0) * (1 - tx) + lattice.at<float>(y1, x1) * tx;
+            out.at<float>(y, x) = a * (1 - ty) + b * ty;
+        }
+    }
+    return out;
+}
+
+cv::Scalar randomColour(cv::RNG& rng)
+{
+    return cv::Scalar(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256));
+}
+
+} // namespace
+
+cv::Mat generateTexture(uint64_t seed, int index, int size)
+{
+    cv::RNG rng(seed * 0x9E3779B97F4A7C15ull + uint64_t(index) * 0xBF58476D1CE4E5B9ull + 1);
+    // Background: fractal noise (4 octaves) between two colours.
+    cv::Mat f = cv::Mat::zeros(size, size, CV_32F);
+    float amp = 0.5f, total = 0;
+    for (int o = 0, cells = 4; o < 4; ++o, cells *= 2, amp *= 0.5f) {
+        f += amp * periodicNoise(rng, size, cells);
+        total += amp;
+    }
+    f /= total;
+    const cv::Scalar c0 = randomColour(rng), c1 = randomColour(rng);
+    cv::Mat img(size, size, CV_8UC3);
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            const float t = f.at<float>(y, x);
+            cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+            for (int c = 0; c < 3; ++c)
+                p[c] = cv::saturate_cast<uchar>(c0[c] * (1 - t) + c1[c] * t);
+        }
+    // Shapes, each drawn at the 9 periodic offsets so the texture tiles without seams.
+    const int shapes = 50 + rng.uniform(0, 40);
+    for (int k = 0; k < shapes; ++k) {
+        const int kind = rng.uniform(0, 6);
+        const cv::Scalar col = randomColour(rng);
+        const cv::Point c(rng.uniform(0, size), rng.uniform(0, size));
+        const int s = rng.uniform(size / 40, size / 8);
+        const int s2 = rng.uniform(size / 40, size / 8);
+        const double angle = rng.uniform(0.0, 180.0);
+        for (int oy = -1; oy <= 1; ++oy)
+            for (int ox = -1; ox <= 1; ++ox) {
+                const cv::Point o = c + cv::Point(ox * size, oy * size);
+                switch (kind) {
+                case 0: { // rotated rectangle
+                    cv::Point2f pts[4];
+                    cv::RotatedRect(o, cv::Size2f(float(s), float(s2)), float(angle)).points(pts);
+                    std::vector<cv::Point> poly(pts, pts + 4);
+                    cv::fillConvexPoly(img, poly, col, cv::LINE_AA);
+                    break;
+                }
+                case 1: cv::circle(img, o, s / 2, col, cv::FILLED, cv::LINE_AA); break;
+                case 2: cv::circle(img, o, s / 2, col, std::max(2, s / 8), cv::LINE_AA); break;
+                case 3: cv::ellipse(img, o, cv::Size(s / 2, s2 / 3 + 1), angle, 0, 360, col, cv::FILLED,
+                                    cv::LINE_AA); break;
+                case 4: { // small checkerboard
+                    const int n = 4, cell = std::max(3, s / n);
+                    for (int i = 0; i < n; ++i)
+                        for (int j = 0; j < n; ++j)
+                            if ((i + j) % 2 == 0)
+                                cv::rectangle(img, o + cv::Point(i * cell, j * cell),
+                                              o + cv::Point((i + 1) * cell - 1, (j + 1) * cell - 1), col,
+                                              cv::FILLED);
+                    break;
+                }
+                default: { // triangle
+                    std::vector<cv::Point> tri = {o, o + cv::Point(s, s2 / 3), o + cv::Point(s / 3, s2)};
+                    cv::fillConvexPoly(img, tri, col, cv::LINE_AA);
+                    break;
+                }
+                }
+            }
+    }
+    return img; // channels in RNG order: call them RGB
+}
+
+std::vector<std::string> listTextureFiles(const std::string& dir)
+{
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec))
+        CV_Error(cv::Error::StsBadArg, "texture folder " + dir + " does not exist");
+    std::vector<std::string> files;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+        std::string ext = e.path().extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+        if (e.is_regular_file() && (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" ||
+                                    ext == ".tiff" || ext == ".exr" || ext == ".bmp"))
+            files.push_back(e.path().string());
+    }
+    std::sort(files.begin(), files.end());
+    if (files.empty())
+        CV_Error(cv::Error::StsBadArg,
+                 "texture folder " + dir + " holds no image files (png, jpg, jpeg, tif, tiff, exr, bmp)");
+    return files;
+}
+
+TextureLibrary::TextureLibrary()
+{
+    ts_ = OIIO::TextureSystem::create(false);
+    ts_->attribute("automip", 1);
+    ts_->attribute("autotile", 64);
+    ts_->attribute("max_memory_MB", 1024.0f);
+}
+
+TextureLibrary::~TextureLibrary()
+{
+    if (ts_)
+        OIIO::TextureSystem::destroy(ts_);
+}
+
+int TextureLibrary::add(const std::string& path)
+{
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec))
+        CV_Error(cv::Error::StsBadArg, "texture file " + path + " does not exist");
+    const OIIO::ustring name(path);
+    const OIIO::ImageSpec* spec = ts_->imagespec(name);
+    if (!spec)
+        CV_Error(cv::Error::StsBadArg, "cannot read texture " + path + ": " + ts_->geterror());
+    files_.push_back(path);
+    handles_.push_back(ts_->get_texture_handle(name));
+    channels_.push_back(spec->nchannels);
+    return size() - 1;
+}
+
+int TextureLibrary::addGenerated(const std::string& cacheDir, uint64_t seed, int index)
+{
+    const std::string path =
+        (fs::path(cacheDir) / cv::format("texture_v1_s%llu_%03d.png", (unsigned long long)seed, index)).string();
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) {
+        ensureWritableFolder(cacheDir);
+        writeImage8(path, generateTexture(seed, index)); // temp + rename: safe with concurrent renders
+    }
+    return add(path);
+}
+
+cv::Vec3f TextureLibrary::lookup(int id, float s, float t, float dsdx, float dtdx, float dsdy, float dtdy) const
+{
+    OIIO::TextureOpt opt;
+    opt.swrap = opt.twrap = OIIO::TextureOpt::WrapPeriodic;
+    float rgb[3] = {0, 0, 0};
+    auto* handle = static_cast<OIIO::TextureSystem::TextureHandle*>(handles_[id]);
+    const int nc = std::min(3, channels_[id]);
+    ts_->texture(handle, ts_->get_perthread_info(), opt, s, t, dsdx, dtdx, dsdy, dtdy, nc, rgb);
+    if (nc == 1)
+        rgb[1] = rgb[2] = rgb[0];
+    else if (nc == 2)
+        rgb[2] = 0;
+    return cv::Vec3f(rgb[0], rgb[1], rgb[2]);
+}
+
+} // namespace render
+} // namespace cvomni

@@ -1,0 +1,62 @@
+// Textures of the scenes: procedurally generated ones (deterministic for a seed, written once to a cache
+// folder) or image files, all read back through OpenImageIO's TextureSystem (mip-mapped, filtered lookups).
+#ifndef CVOMNI_RENDER_TEXTURES_HPP
+#define CVOMNI_RENDER_TEXTURES_HPP
+
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <OpenImageIO/oiioversion.h>
+OIIO_NAMESPACE_BEGIN
+class TextureSystem;
+OIIO_NAMESPACE_END
+
+namespace cvomni {
+namespace render {
+
+/** The folder where generated textures are cached: $CVOMNI_TEXTURE_CACHE, else
+$XDG_CACHE_HOME/cvomni/textures, else ~/.cache/cvomni/textures, else /tmp/cvomni-textures. */
+std::string defaultTextureCache();
+
+/** A tileable texture rich in corners and blobs (so that feature matching works): periodic fractal
+noise in two random colours, overlaid with anti-aliased random rectangles, discs, rings, stripes and
+checkers, wrapped around the borders. Deterministic for (seed, index). Returns CV_8UC3 RGB. */
+cv::Mat generateTexture(uint64_t seed, int index, int size = 512);
+
+/** Image files usable as textures in a folder (png, jpg, jpeg, tif, tiff, exr, bmp), sorted by name.
+Throws cv::Exception when the folder does not exist or holds none. */
+std::vector<std::string> listTextureFiles(const std::string& dir);
+
+/** The texture files of a scene, looked up through one OpenImageIO TextureSystem. */
+class TextureLibrary {
+public:
+    TextureLibrary();
+    ~TextureLibrary();
+    TextureLibrary(const TextureLibrary&) = delete;
+    TextureLibrary& operator=(const TextureLibrary&) = delete;
+
+    /** Adds an image file; throws cv::Exception if it does not exist or cannot be read. Returns its id. */
+    int add(const std::string& path);
+    /** Generates (or finds in the cache) texture `index` of `seed` and adds it. */
+    int addGenerated(const std::string& cacheDir, uint64_t seed, int index);
+
+    int size() const { return static_cast<int>(files_.size()); }
+    const std::string& file(int id) const { return files_[id]; }
+
+    /** Filtered RGB lookup at (s, t) with the footprint derivatives, periodic wrap. Thread-safe. */
+    cv::Vec3f lookup(int id, float s, float t, float dsdx, float dtdx, float dsdy, float dtdy) const;
+
+private:
+    OIIO::TextureSystem* ts_ = nullptr;
+    std::vector<std::string> files_;
+    std::vector<void*> handles_;
+    std::vector<int> channels_;
+};
+
+} // namespace render
+} // namespace cvomni
+
+#endif
