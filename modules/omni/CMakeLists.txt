@@ -13,6 +13,9 @@ list(REMOVE_ITEM OMNI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/camera.cpp)
 add_library(opencv_omni STATIC ${OMNI_SOURCES})
 target_include_directories(opencv_omni PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(opencv_omni PUBLIC opencv_omni_camera PRIVATE Eigen3::Eigen Threads::Threads)
+# The many-view bundle adjustment (bundle_adjustment.cpp) uses Ceres (Debian's libceres-dev).
+find_package(Ceres REQUIRED)
+target_link_libraries(opencv_omni PRIVATE Ceres::ceres)
 
 # One test program per test/*.cpp (test_<name>), so a test is built and run beside the code it tests.
 if(CVOMNI_BUILD_TESTS)

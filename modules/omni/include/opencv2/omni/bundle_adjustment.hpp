@@ -1,0 +1,125 @@
+// cvomni: bundle adjustment of many views of one omnidirectional camera: one lens (a, b), every pose and every
+// scene point, from the pairwise estimates of a sequence (the paper's "starting point for a bundle adjustment",
+// Micusik and Pajdla, CVPR 2003, section 5).
+#ifndef OPENCV_OMNI_BUNDLE_ADJUSTMENT_HPP
+#define OPENCV_OMNI_BUNDLE_ADJUSTMENT_HPP
+
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+#include "opencv2/omni/camera.hpp"
+#include "opencv2/omni/sequence.hpp"
+
+namespace cv {
+namespace omni {
+
+//! @addtogroup omni
+//! @{
+
+//! Robust losses of the bundle adjustment, applied to the squared reprojection error in pixels.
+enum BundleAdjustmentLoss {
+    BA_LOSS_SQUARED = 0, //!< plain least squares
+    BA_LOSS_HUBER = 1,   //!< Huber: quadratic up to lossScale pixels, linear beyond
+    BA_LOSS_CAUCHY = 2   //!< Cauchy: log(1 + (e / lossScale)^2)
+};
+
+/** @brief Options of the bundle adjustment. */
+struct CV_EXPORTS BundleAdjustmentParams {
+    int loss = BA_LOSS_HUBER;    //!< a BundleAdjustmentLoss
+    double lossScale = 1.0;      //!< scale of the robust loss, pixels (> 0)
+    /** Inlier threshold, pixels: after the first pass, observations whose reprojection error exceeds it are
+    dropped and the problem is solved again (<= 0: no re-selection). Also the threshold of the robust
+    triangulation of the initial points and of the final inlier mask. */
+    double threshold = 3.0;
+    int maxIterations = 100;     //!< Levenberg-Marquardt iterations per pass (>= 1)
+    bool refineLens = true;      //!< estimate a and b (false: the oracle that is given the lens)
+    bool refineCenter = false;   //!< estimate the view-field centre too (shared by all frames)
+    int minTrackLength = 2;      //!< tracks with fewer inlier observations are not used (>= 2)
+    double trackTolerance = 1e-3; //!< pixels: observations of one frame closer than this are one point (buildTracks)
+    int numThreads = 1;          //!< threads of the solver
+};
+
+/** @brief The result of a bundle adjustment. Observations are indexed as in the input (frameIds, trackIds,
+pixels); tracks by their id. */
+struct CV_EXPORTS BundleAdjustmentResult {
+    OmniCamera camera;            //!< the adjusted camera (a, b, centre when refined; fov = view angle at radius)
+    std::vector<Matx33d> R_cw;    //!< world-to-camera rotations, X_cam = R_cw X_world + t_cw
+    std::vector<Vec3d> t_cw;      //!< world-to-camera translations (the gauge: see bundleAdjustOmni)
+    /** numTracks x 4 CV_64F homogeneous world points (X, Y, Z, W), unit norm, W >= 0; W = 0 for a point at
+    infinity. Rows of tracks that were not reconstructed are zero (see pointValid). */
+    Mat points;
+    Mat pointValid;               //!< numTracks x 1 CV_8U, 1 for the reconstructed tracks
+    Mat inliers;                  //!< numObservations x 1 CV_8U, 1 for observations within threshold at the end
+    Mat errors;                   //!< numObservations x 1 CV_64F reprojection error in pixels (-1: not computable)
+    double initialRms = 0;        //!< RMS reprojection error (pixels) of the inliers of the initial estimate
+    double finalRms = 0;          //!< RMS reprojection error (pixels) of the final inliers
+    int numInliers = 0;           //!< number of final inlier observations
+    int iterations = 0;           //!< solver iterations over all passes
+};
+
+/** @brief Builds tracks (points seen in several frames) from pairwise matches by union-find on (frame, pixel):
+two observations of one frame are one point when their pixel coordinates agree within tolerance.
+@param points1, points2 per pair, the matches (as in calibrateSequence).
+@param pairFrames M x 2 frame indices (empty: consecutive pairs).
+@param masks optional per pair N_k x 1 masks (non-zero: use the match), e.g. the inliers of calibrateSequence.
+@param frameIds, trackIds output K x 1 CV_32S: the frame and track of every observation.
+@param pixels output K x 2 CV_64F: its pixel coordinates.
+@param tolerance pixel tolerance (>= 0).
+@return the number of tracks. A track that would hold two different points of one frame (inconsistent
+matches) is dropped. Tracks have at least two observations. */
+CV_EXPORTS int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArray pairFrames,
+                           InputArrayOfArrays masks, OutputArray frameIds, OutputArray trackIds,
+                           OutputArray pixels, double tolerance = 1e-3);
+
+/** @brief Bundle adjustment of one omnidirectional camera: jointly the lens (a, b) shared by all frames (and
+optionally the centre), every pose and every scene point, minimising the robust sum of squared reprojection
+errors in pixels,
+
+\f[ \sum_{k} \rho\left(\left\| \pi_{a,b}\!\left(R_{f_k} (X_{t_k} - C_{f_k} W_{t_k})\right) - \mathbf{u}_k \right\|^2\right), \f]
+
+with the projection \f$\pi_{a,b}\f$ through the closed-form inverse of the division model (eq. 3),
+\f$\theta = \mathrm{atan2}(\sqrt{x^2 + y^2}, z)\f$, \f$r = 2\theta / (a + \sqrt{a^2 - 4 b \theta^2})\f$: valid
+for rays past 90 degrees (no division by z) and for points at infinity (homogeneous points).
+
+Initialisation: every track is triangulated from its rays (linear, then the observations above threshold are
+dropped one by one). Gauge: the first frame of the observations keeps its pose, and the distance between its
+optical centre and that of the next frame with observations keeps its initial value. After a first pass with
+the robust loss the observations above threshold are dropped and the problem is solved again.
+
+@param frameIds K x 1 integers: the frame of every observation (indices into R_cw / t_cw).
+@param trackIds K x 1 integers >= 0: the track (scene point) of every observation.
+@param pixels K x 2 pixel coordinates.
+@param camera the initial camera (a, b, centre, radius, scale, affine).
+@param R_cw, t_cw initial world-to-camera poses of every frame.
+@param params options.
+@return the adjusted camera, poses, points, per-observation errors and inliers. Throws cv::Exception on
+malformed input (mismatched lengths, NaN, frame indices without a pose, negative ids) or when fewer than two
+frames are observed. */
+CV_EXPORTS BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds, InputArray pixels,
+                                                   const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
+                                                   const std::vector<Vec3d>& t_cw,
+                                                   const BundleAdjustmentParams& params = BundleAdjustmentParams());
+
+/** @brief Bundle adjustment of a calibrated sequence: buildTracks on the inliers of every valid pair of
+`initial`, then bundleAdjustOmni from its camera and trajectory. The unit steps of the chained trajectory are
+first rescaled so that consecutive pairs agree on the depths of the points they share (the scale of each step,
+unobservable from two views, follows from three), when the pairs are the consecutive ones.
+@param points1, points2, pairFrames the correspondences given to calibrateSequence.
+@param initial the result of calibrateSequence.
+@param params options.
+@param frameIds, trackIds, pixels optional outputs: the observations the result indexes. */
+CV_EXPORTS BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
+                                                       const SequenceCalibration& initial,
+                                                       InputArray pairFrames = noArray(),
+                                                       const BundleAdjustmentParams& params = BundleAdjustmentParams(),
+                                                       OutputArray frameIds = noArray(),
+                                                       OutputArray trackIds = noArray(),
+                                                       OutputArray pixels = noArray());
+
+//! @}
+
+} // namespace omni
+} // namespace cv
+
+#endif

@@ -1,0 +1,724 @@
+// Bundle adjustment of many views of one omnidirectional camera (see opencv2/omni/bundle_adjustment.hpp):
+// tracks by union-find, robust triangulation, and Ceres on the reprojection error through the division model.
+#include "opencv2/omni/bundle_adjustment.hpp"
+
+#include "sequence_input.hpp"
+#include "triangulation.hpp"
+
+#include <opencv2/calib3d.hpp>
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <numeric>
+
+namespace cv {
+namespace omni {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------------------
+// The projection of the division model (eq. 3) through its closed-form inverse, for Ceres' automatic
+// derivatives: theta = atan2(|(x, y)|, z) holds on both hemispheres, r = 2 theta / (a + sqrt(a^2 - 4 b theta^2)).
+
+template <typename T>
+void projectDivision(const T* v, const T& a, const T& b, const T* centre, const Matx22d& Ainv, double scale, T* pix)
+{
+    using std::atan2;
+    using std::sqrt;
+    const T rho2 = v[0] * v[0] + v[1] * v[1];
+    const T n2 = rho2 + v[2] * v[2];
+    T k;            // model radius per unit of |(x, y)|
+    T dx = v[0], dy = v[1];
+    if (rho2 > T(1e-20) * n2) {
+        const T rho = sqrt(rho2);
+        const T th = atan2(rho, v[2]);
+        T disc = a * a - T(4) * b * th * th;
+        // An angle the lens has no image of (b > 0, theta beyond a / (2 sqrt b)): the rim of the model.
+        if (disc < T(1e-12) * a * a)
+            disc = T(1e-12) * a * a;
+        k = T(2) * th / ((a + sqrt(disc)) * rho);
+    } else if (v[2] > T(0)) {
+        // On the optical axis theta / rho -> 1 / z and r -> theta / a.
+        k = T(1) / (a * v[2]);
+    } else {
+        // The backward axis (theta = pi) has no direction in the image: a fixed point of the image of pi.
+        T disc = a * a - T(4) * b * T(CV_PI * CV_PI);
+        if (disc < T(1e-12) * a * a)
+            disc = T(1e-12) * a * a;
+        k = T(2 * CV_PI) / (a + sqrt(disc));
+        dx = T(1);
+        dy = T(0);
+    }
+    const T x = T(scale) * k * dx, y = T(scale) * k * dy;
+    pix[0] = centre[0] + T(Ainv(0, 0)) * x + T(Ainv(0, 1)) * y;
+    pix[1] = centre[1] + T(Ainv(1, 0)) * x + T(Ainv(1, 1)) * y;
+}
+
+/** Reprojection error of one observation: camera rotation (angle-axis), optical centre C, homogeneous point
+(X, W), lens (a, b), view-field centre. The point seen from the camera lies along R (X - C W). */
+struct ReprojectionError {
+    ReprojectionError(const Point2d& u, const Matx22d& Ainv, double scale) : u_(u), Ainv_(Ainv), scale_(scale) {}
+
+    template <typename T>
+    bool operator()(const T* rot, const T* C, const T* X, const T* lens, const T* centre, T* res) const
+    {
+        const T p[3] = {X[0] - C[0] * X[3], X[1] - C[1] * X[3], X[2] - C[2] * X[3]};
+        T q[3];
+        ceres::AngleAxisRotatePoint(rot, p, q);
+        T pix[2];
+        projectDivision(q, lens[0], lens[1], centre, Ainv_, scale_, pix);
+        res[0] = pix[0] - T(u_.x);
+        res[1] = pix[1] - T(u_.y);
+        return true;
+    }
+
+    Point2d u_;
+    Matx22d Ainv_;
+    double scale_;
+};
+
+/** Union-find with path halving. */
+struct DisjointSets {
+    explicit DisjointSets(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+    int find(int x)
+    {
+        while (parent[x] != x)
+            x = parent[x] = parent[parent[x]];
+        return x;
+    }
+    void unite(int x, int y)
+    {
+        x = find(x);
+        y = find(y);
+        if (x != y)
+            parent[std::max(x, y)] = std::min(x, y);
+    }
+    std::vector<int> parent;
+};
+
+std::vector<int> toIndexVector(InputArray arr, const char* what)
+{
+    Mat m = arr.getMat();
+    if (m.empty())
+        return {};
+    if (m.dims != 2 || m.channels() != 1 || (m.rows != 1 && m.cols != 1))
+        CV_Error(Error::StsBadSize, format("%s must be a K x 1 array of integers (got %d x %d with %d channels)",
+                                           what, m.rows, m.cols, m.channels()));
+    Mat d;
+    m.reshape(1, static_cast<int>(m.total())).convertTo(d, CV_64F);
+    std::vector<int> out(d.rows);
+    for (int k = 0; k < d.rows; ++k) {
+        const double v = d.at<double>(k);
+        if (!(std::isfinite(v) && v == std::floor(v) && v >= 0 && v < 2147483647.0))
+            CV_Error(Error::StsBadArg, format("%s[%d] must be a non-negative integer (got %g)", what, k, v));
+        out[k] = static_cast<int>(v);
+    }
+    return out;
+}
+
+/** The state of the adjustment, in the gauge frame (the world of the reference frame's camera). */
+struct State {
+    double lens[2];
+    double centre[2];
+    std::vector<Vec3d> rot;  // angle-axis of R_cw
+    std::vector<Vec3d> C;    // optical centres
+    std::vector<Vec4d> X;    // homogeneous points
+    std::vector<uchar> hasX; // the track is reconstructed
+};
+
+struct Observations {
+    std::vector<int> frame, track;
+    std::vector<Point2d> pix;
+};
+
+double observationError(const State& s, const Observations& obs, int k, const Matx22d& Ainv, double scale)
+{
+    const int t = obs.track[k];
+    if (!s.hasX[t])
+        return -1;
+    const ReprojectionError f(obs.pix[k], Ainv, scale);
+    double res[2];
+    f(s.rot[obs.frame[k]].val, s.C[obs.frame[k]].val, s.X[t].val, s.lens, s.centre, res);
+    const double e = std::hypot(res[0], res[1]);
+    return std::isfinite(e) ? e : -1;
+}
+
+/** Triangulates every listed track from its observations with the current state, dropping the worst
+observation while it is above the threshold (down to two); marks the track reconstructed on success. */
+void triangulateTracks(State& s, const Observations& obs, const std::vector<std::vector<int>>& trackObs,
+                       const std::vector<int>& which, const OmniCamera& cam0, const Matx22d& Ainv, double threshold,
+                       std::vector<uchar>& use)
+{
+    OmniCamera cam = cam0;
+    cam.a = s.lens[0];
+    cam.b = s.lens[1];
+    cam.center = Point2d(s.centre[0], s.centre[1]);
+    std::vector<Matx33d> R(s.rot.size());
+    std::vector<Vec3d> t(s.rot.size());
+    for (size_t f = 0; f < s.rot.size(); ++f) {
+        Rodrigues(s.rot[f], R[f]);
+        t[f] = -(R[f] * s.C[f]);
+    }
+    for (int tr : which) {
+        std::vector<int> act;
+        std::vector<Vec3d> rays;
+        for (int k : trackObs[tr]) {
+            Vec3d m;
+            if (cam.pixelToRay(obs.pix[k], m)) {
+                act.push_back(k);
+                rays.push_back(m);
+            }
+        }
+        s.hasX[tr] = 0;
+        while (act.size() >= 2) {
+            std::vector<Matx33d> Rs;
+            std::vector<Vec3d> ts;
+            for (int k : act) {
+                Rs.push_back(R[obs.frame[k]]);
+                ts.push_back(t[obs.frame[k]]);
+            }
+            Vec4d X;
+            if (!detail::triangulateRays(rays.data(), Rs.data(), ts.data(), static_cast<int>(act.size()), X))
+                break;
+            s.X[tr] = X;
+            s.hasX[tr] = 1;
+            int worst = -1;
+            double worstErr = -1;
+            bool bad = false;
+            for (size_t i = 0; i < act.size(); ++i) {
+                const double e = observationError(s, obs, act[i], Ainv, cam.scale);
+                if (e < 0 || e > worstErr) {
+                    worstErr = e < 0 ? DBL_MAX : e;
+                    worst = static_cast<int>(i);
+                }
+                // The point must be in front of every ray that sees it.
+                if (rays[i].dot(Rs[i] * Vec3d(X[0], X[1], X[2]) + ts[i] * X[3]) <= 0)
+                    bad = true;
+            }
+            if (worstErr <= threshold && !bad)
+                break;
+            s.hasX[tr] = 0;
+            if (act.size() == 2)
+                break;
+            act.erase(act.begin() + worst);
+            rays.erase(rays.begin() + worst);
+        }
+        if (s.hasX[tr]) {
+            for (int k : trackObs[tr])
+                use[k] = 0;
+            for (int k : act)
+                use[k] = 1;
+        } else {
+            for (int k : trackObs[tr])
+                use[k] = 0;
+        }
+    }
+}
+
+struct PassResult {
+    int iterations = 0;
+};
+
+PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,
+                     const Matx22d& Ainv, const BundleAdjustmentParams& params, int refFrame, int scaleFrame)
+{
+    // The loss and the manifolds are shared by many blocks: owned here, not by the problem.
+    std::unique_ptr<ceres::LossFunction> loss;
+    if (params.loss == BA_LOSS_HUBER)
+        loss.reset(new ceres::HuberLoss(params.lossScale));
+    else if (params.loss == BA_LOSS_CAUCHY)
+        loss.reset(new ceres::CauchyLoss(params.lossScale));
+    ceres::SphereManifold<3> sphere3;
+    ceres::SphereManifold<4> sphere4;
+    ceres::Problem::Options po;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+
+    const int K = static_cast<int>(obs.frame.size());
+    int added = 0;
+    for (int k = 0; k < K; ++k) {
+        if (!use[k] || !s.hasX[obs.track[k]])
+            continue;
+        const int f = obs.frame[k];
+        auto* cost = new ceres::AutoDiffCostFunction<ReprojectionError, 2, 3, 3, 4, 2, 2>(
+            new ReprojectionError(obs.pix[k], Ainv, cam0.scale));
+        problem.AddResidualBlock(cost, loss.get(), s.rot[f].val, s.C[f].val, s.X[obs.track[k]].val, s.lens, s.centre);
+        ++added;
+    }
+    PassResult out;
+    if (added == 0)
+        return out;
+    if (problem.HasParameterBlock(s.rot[refFrame].val)) {
+        problem.SetParameterBlockConstant(s.rot[refFrame].val);
+        problem.SetParameterBlockConstant(s.C[refFrame].val);
+    }
+    if (scaleFrame >= 0 && problem.HasParameterBlock(s.C[scaleFrame].val))
+        problem.SetManifold(s.C[scaleFrame].val, &sphere3);
+    for (size_t t = 0; t < s.X.size(); ++t)
+        if (s.hasX[t] && problem.HasParameterBlock(s.X[t].val))
+            problem.SetManifold(s.X[t].val, &sphere4);
+    if (!params.refineLens) {
+        problem.SetParameterBlockConstant(s.lens);
+    } else {
+        // Keep the lens valid over the view field: a > 0 and |b| R^2 < 1 (camera.hpp).
+        const double R = cam0.radius / cam0.scale;
+        problem.SetParameterLowerBound(s.lens, 0, 1e-6);
+        problem.SetParameterLowerBound(s.lens, 1, -0.999 / (R * R));
+        problem.SetParameterUpperBound(s.lens, 1, 0.999 / (R * R));
+    }
+    if (!params.refineCenter)
+        problem.SetParameterBlockConstant(s.centre);
+
+    ceres::Solver::Options so;
+    const int frames = static_cast<int>(s.rot.size());
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+    if (frames > 40) {
+        if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
+            so.linear_solver_type = ceres::SPARSE_SCHUR;
+        else
+            so.linear_solver_type = ceres::ITERATIVE_SCHUR;
+    }
+    so.max_num_iterations = params.maxIterations;
+    so.function_tolerance = 1e-10;
+    so.gradient_tolerance = 1e-12;
+    so.parameter_tolerance = 1e-10;
+    so.num_threads = std::max(1, params.numThreads);
+    so.logging_type = ceres::SILENT;
+    so.minimizer_progress_to_stdout = false;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    out.iterations = static_cast<int>(summary.iterations.size());
+    return out;
+}
+
+void checkParams(const BundleAdjustmentParams& p)
+{
+    if (p.loss != BA_LOSS_SQUARED && p.loss != BA_LOSS_HUBER && p.loss != BA_LOSS_CAUCHY)
+        CV_Error(Error::StsBadArg, format("loss must be BA_LOSS_SQUARED, BA_LOSS_HUBER or BA_LOSS_CAUCHY (got %d)",
+                                          p.loss));
+    if (!(p.lossScale > 0 && std::isfinite(p.lossScale)))
+        CV_Error(Error::StsOutOfRange, format("lossScale must be positive (got %g)", p.lossScale));
+    if (!std::isfinite(p.threshold))
+        CV_Error(Error::StsOutOfRange, "threshold must be finite");
+    if (p.maxIterations < 1)
+        CV_Error(Error::StsOutOfRange, format("maxIterations must be >= 1 (got %d)", p.maxIterations));
+    if (p.minTrackLength < 2)
+        CV_Error(Error::StsOutOfRange, format("minTrackLength must be >= 2 (got %d)", p.minTrackLength));
+    if (!(p.trackTolerance >= 0 && std::isfinite(p.trackTolerance)))
+        CV_Error(Error::StsOutOfRange, format("trackTolerance must be >= 0 (got %g)", p.trackTolerance));
+}
+
+} // namespace
+
+int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArray pairFrames,
+                InputArrayOfArrays masks, OutputArray frameIds, OutputArray trackIds, OutputArray pixels,
+                double tolerance)
+{
+    const std::vector<Mat> P1 = detail::toPointList(points1, "points1");
+    const std::vector<Mat> P2 = detail::toPointList(points2, "points2");
+    if (P1.empty())
+        CV_Error(Error::StsBadArg, "the sequence is empty: points1 and points2 must hold at least one pair");
+    if (P1.size() != P2.size())
+        CV_Error(Error::StsUnmatchedSizes, format("points1 has %d pairs of frames but points2 has %d",
+                                                  static_cast<int>(P1.size()), static_cast<int>(P2.size())));
+    if (!(tolerance >= 0 && std::isfinite(tolerance)))
+        CV_Error(Error::StsOutOfRange, format("tolerance must be >= 0 (got %g)", tolerance));
+    const int numPairs = static_cast<int>(P1.size());
+    const std::vector<Vec2i> frames = detail::pairFrameIndices(pairFrames, numPairs);
+    std::vector<Mat> M;
+    if (!masks.empty()) {
+        if (masks.kind() != _InputArray::STD_VECTOR_MAT && masks.kind() != _InputArray::STD_VECTOR_VECTOR &&
+            masks.kind() != _InputArray::STD_ARRAY_MAT)
+            CV_Error(Error::StsBadArg, "masks must be a list of arrays, one per pair");
+        masks.getMatVector(M);
+        if (static_cast<int>(M.size()) != numPairs)
+            CV_Error(Error::StsUnmatchedSizes,
+                     format("masks has %d arrays but there are %d pairs", static_cast<int>(M.size()), numPairs));
+    }
+    // Nodes: one per (pair, match, side).
+    std::vector<int> nodeFrame;
+    std::vector<Point2d> nodePix;
+    std::vector<std::pair<int, int>> links;
+    for (int k = 0; k < numPairs; ++k) {
+        if (P1[k].rows != P2[k].rows)
+            CV_Error(Error::StsUnmatchedSizes, format("pair %d: points1[%d] has %d points but points2[%d] has %d", k,
+                                                      k, P1[k].rows, k, P2[k].rows));
+        Mat mk;
+        if (!M.empty() && !M[k].empty()) {
+            if (static_cast<int>(M[k].total()) != P1[k].rows)
+                CV_Error(Error::StsUnmatchedSizes, format("masks[%d] has %d entries but pair %d has %d matches", k,
+                                                          static_cast<int>(M[k].total()), k, P1[k].rows));
+            M[k].reshape(1, static_cast<int>(M[k].total())).convertTo(mk, CV_8U);
+        }
+        for (int n = 0; n < P1[k].rows; ++n) {
+            if (!mk.empty() && !mk.at<uchar>(n))
+                continue;
+            const int a = static_cast<int>(nodeFrame.size());
+            nodeFrame.push_back(frames[k][0]);
+            nodePix.emplace_back(P1[k].at<double>(n, 0), P1[k].at<double>(n, 1));
+            nodeFrame.push_back(frames[k][1]);
+            nodePix.emplace_back(P2[k].at<double>(n, 0), P2[k].at<double>(n, 1));
+            links.emplace_back(a, a + 1);
+        }
+    }
+    const int N = static_cast<int>(nodeFrame.size());
+    DisjointSets sets(N);
+    for (const auto& l : links)
+        sets.unite(l.first, l.second);
+    // One frame's observations that agree within tolerance are one point: sweep in (frame, u) order.
+    std::vector<int> order(N);
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](int x, int y) {
+        return nodeFrame[x] != nodeFrame[y] ? nodeFrame[x] < nodeFrame[y] : nodePix[x].x < nodePix[y].x;
+    });
+    for (int i = 0; i < N; ++i)
+        for (int j = i + 1; j < N; ++j) {
+            const int x = order[i], y = order[j];
+            if (nodeFrame[y] != nodeFrame[x] || nodePix[y].x - nodePix[x].x > tolerance)
+                break;
+            if (std::abs(nodePix[y].y - nodePix[x].y) <= tolerance)
+                sets.unite(x, y);
+        }
+    // Components -> tracks: one observation per frame, or the track is inconsistent and dropped.
+    std::map<int, std::vector<int>> comp;
+    for (int i = 0; i < N; ++i)
+        comp[sets.find(i)].push_back(i);
+    std::vector<int> outFrame, outTrack;
+    std::vector<Point2d> outPix;
+    int numTracks = 0;
+    for (auto& c : comp) {
+        std::map<int, Point2d> perFrame;
+        bool consistent = true;
+        for (int i : c.second) {
+            auto it = perFrame.find(nodeFrame[i]);
+            if (it == perFrame.end())
+                perFrame.emplace(nodeFrame[i], nodePix[i]);
+            else if (std::abs(it->second.x - nodePix[i].x) > tolerance ||
+                     std::abs(it->second.y - nodePix[i].y) > tolerance)
+                consistent = false;
+        }
+        if (!consistent || perFrame.size() < 2)
+            continue;
+        for (const auto& fp : perFrame) {
+            outFrame.push_back(fp.first);
+            outTrack.push_back(numTracks);
+            outPix.push_back(fp.second);
+        }
+        ++numTracks;
+    }
+    const int K = static_cast<int>(outFrame.size());
+    if (frameIds.needed())
+        Mat(K, 1, CV_32S, outFrame.data()).copyTo(frameIds);
+    if (trackIds.needed())
+        Mat(K, 1, CV_32S, outTrack.data()).copyTo(trackIds);
+    if (pixels.needed())
+        Mat(K, 2, CV_64F, reinterpret_cast<double*>(outPix.data())).copyTo(pixels);
+    return numTracks;
+}
+
+BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds, InputArray pixels,
+                                        const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
+                                        const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
+{
+    checkParams(params);
+    camera.validate();
+    Observations obs;
+    obs.frame = toIndexVector(frameIds, "frameIds");
+    obs.track = toIndexVector(trackIds, "trackIds");
+    const Mat px = toPoints2d(pixels, "pixels");
+    const int K = static_cast<int>(obs.frame.size());
+    if (K == 0)
+        CV_Error(Error::StsBadArg, "bundle adjustment needs observations (frameIds is empty)");
+    if (static_cast<int>(obs.track.size()) != K || px.rows != K)
+        CV_Error(Error::StsUnmatchedSizes, format("frameIds, trackIds and pixels must have the same length (got %d, "
+                                                  "%d and %d)", K, static_cast<int>(obs.track.size()), px.rows));
+    if (R_cw.size() != t_cw.size())
+        CV_Error(Error::StsUnmatchedSizes, format("R_cw has %d poses but t_cw has %d", static_cast<int>(R_cw.size()),
+                                                  static_cast<int>(t_cw.size())));
+    const int F = static_cast<int>(R_cw.size());
+    for (int f = 0; f < F; ++f) {
+        const Matx33d D = R_cw[f] * R_cw[f].t() - Matx33d::eye();
+        if (!(norm(D, NORM_INF) < 1e-6) || !(determinant(R_cw[f]) > 0) ||
+            !(std::isfinite(t_cw[f][0]) && std::isfinite(t_cw[f][1]) && std::isfinite(t_cw[f][2])))
+            CV_Error(Error::StsBadArg, format("pose %d is not a finite rotation and translation", f));
+    }
+    int numTracks = 0;
+    for (int k = 0; k < K; ++k) {
+        if (obs.frame[k] >= F)
+            CV_Error(Error::StsBadArg, format("frameIds[%d] = %d but only %d poses are given", k, obs.frame[k], F));
+        numTracks = std::max(numTracks, obs.track[k] + 1);
+        obs.pix.emplace_back(px.at<double>(k, 0), px.at<double>(k, 1));
+    }
+    std::vector<std::vector<int>> trackObs(numTracks);
+    std::vector<uchar> observed(F, 0);
+    for (int k = 0; k < K; ++k) {
+        trackObs[obs.track[k]].push_back(k);
+        observed[obs.frame[k]] = 1;
+    }
+    const int refFrame = static_cast<int>(std::find(observed.begin(), observed.end(), 1) - observed.begin());
+    if (std::count(observed.begin(), observed.end(), 1) < 2)
+        CV_Error(Error::StsBadArg, "bundle adjustment needs observations in at least two frames");
+
+    // Gauge: the world of the reference frame's camera, X' = R0 X + t0.
+    const Matx33d R0 = R_cw[refFrame];
+    const Vec3d t0 = t_cw[refFrame];
+    State s;
+    s.lens[0] = camera.a;
+    s.lens[1] = camera.b;
+    s.centre[0] = camera.center.x;
+    s.centre[1] = camera.center.y;
+    s.rot.resize(F);
+    s.C.resize(F);
+    double maxC = 0;
+    for (int f = 0; f < F; ++f) {
+        const Matx33d Rf = R_cw[f] * R0.t();
+        const Vec3d tf = t_cw[f] - Rf * t0;
+        Rodrigues(Rf, s.rot[f]);
+        s.C[f] = -(Rf.t() * tf);
+        if (observed[f])
+            maxC = std::max(maxC, norm(s.C[f]));
+    }
+    s.rot[refFrame] = Vec3d(0, 0, 0);
+    s.C[refFrame] = Vec3d(0, 0, 0);
+    int scaleFrame = -1;
+    for (int f = refFrame + 1; f < F && maxC > 0; ++f)
+        if (observed[f] && norm(s.C[f]) > 1e-9 * maxC) {
+            scaleFrame = f;
+            break;
+        }
+    s.X.assign(numTracks, Vec4d(0, 0, 0, 0));
+    s.hasX.assign(numTracks, 0);
+
+    const Matx22d Ainv = camera.affine.inv();
+    const double thr = params.threshold > 0 ? params.threshold : DBL_MAX;
+    std::vector<int> all(numTracks);
+    std::iota(all.begin(), all.end(), 0);
+    std::vector<uchar> use(K, 0);
+    triangulateTracks(s, obs, trackObs, all, camera, Ainv, thr, use);
+
+    auto rms = [&](const std::vector<uchar>& sel, int* count) {
+        double sum = 0;
+        int n = 0;
+        for (int k = 0; k < K; ++k) {
+            if (!sel[k])
+                continue;
+            const double e = observationError(s, obs, k, Ainv, camera.scale);
+            if (e >= 0) {
+                sum += e * e;
+                ++n;
+            }
+        }
+        if (count)
+            *count = n;
+        return n ? std::sqrt(sum / n) : 0.0;
+    };
+    // Drop tracks with too few usable observations.
+    auto pruneTracks = [&]() {
+        for (int t = 0; t < numTracks; ++t) {
+            int n = 0;
+            for (int k : trackObs[t])
+                n += use[k];
+            if (n < params.minTrackLength) {
+                s.hasX[t] = 0;
+                for (int k : trackObs[t])
+                    use[k] = 0;
+            }
+        }
+    };
+    pruneTracks();
+
+    BundleAdjustmentResult out;
+    out.initialRms = rms(use, nullptr);
+    out.iterations += solvePass(s, obs, use, camera, Ainv, params, refFrame, scaleFrame).iterations;
+
+    if (params.threshold > 0) {
+        // Re-selection: the observations within threshold of the first pass; tracks lost at the start are
+        // triangulated again with the improved lens and poses.
+        std::vector<int> lost;
+        for (int t = 0; t < numTracks; ++t)
+            if (!s.hasX[t])
+                lost.push_back(t);
+        for (int k = 0; k < K; ++k) {
+            const double e = observationError(s, obs, k, Ainv, camera.scale);
+            use[k] = e >= 0 && e <= params.threshold;
+        }
+        std::vector<uchar> useLost(K, 0);
+        triangulateTracks(s, obs, trackObs, lost, camera, Ainv, thr, useLost);
+        for (int t : lost)
+            for (int k : trackObs[t])
+                use[k] = useLost[k];
+        pruneTracks();
+        out.iterations += solvePass(s, obs, use, camera, Ainv, params, refFrame, scaleFrame).iterations;
+    }
+
+    // Results in the caller's world: X_cam = R' (R0 X + t0) + t' with t' = -R' C'.
+    out.camera = camera;
+    out.camera.a = s.lens[0];
+    out.camera.b = s.lens[1];
+    out.camera.center = Point2d(s.centre[0], s.centre[1]);
+    const double Rm = camera.radius / camera.scale;
+    out.camera.fov = std::min(359.999, 2.0 * (s.lens[0] * Rm / (1.0 + s.lens[1] * Rm * Rm)) * 180.0 / CV_PI);
+    out.camera.validate();
+    out.R_cw.resize(F);
+    out.t_cw.resize(F);
+    for (int f = 0; f < F; ++f) {
+        if (!observed[f]) {
+            out.R_cw[f] = R_cw[f];
+            out.t_cw[f] = t_cw[f];
+            continue;
+        }
+        Matx33d Rf;
+        Rodrigues(s.rot[f], Rf);
+        const Vec3d tf = -(Rf * s.C[f]);
+        out.R_cw[f] = Rf * R0;
+        out.t_cw[f] = Rf * t0 + tf;
+    }
+    out.points = Mat::zeros(numTracks, 4, CV_64F);
+    out.pointValid = Mat::zeros(numTracks, 1, CV_8U);
+    for (int t = 0; t < numTracks; ++t) {
+        if (!s.hasX[t])
+            continue;
+        const Vec4d& Xp = s.X[t];
+        const Vec3d Xw = R0.t() * (Vec3d(Xp[0], Xp[1], Xp[2]) - t0 * Xp[3]);
+        Vec4d X(Xw[0], Xw[1], Xw[2], Xp[3]);
+        X *= 1.0 / norm(X);
+        for (int c = 0; c < 4; ++c)
+            out.points.at<double>(t, c) = X[c];
+        out.pointValid.at<uchar>(t) = 1;
+    }
+    out.errors.create(K, 1, CV_64F);
+    out.inliers = Mat::zeros(K, 1, CV_8U);
+    std::vector<uchar> fin(K, 0);
+    for (int k = 0; k < K; ++k) {
+        const double e = observationError(s, obs, k, Ainv, camera.scale);
+        out.errors.at<double>(k) = e;
+        fin[k] = e >= 0 && e <= thr;
+        out.inliers.at<uchar>(k) = fin[k];
+    }
+    out.finalRms = rms(fin, &out.numInliers);
+    return out;
+}
+
+BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
+                                            const SequenceCalibration& initial, InputArray pairFrames,
+                                            const BundleAdjustmentParams& params, OutputArray frameIdsOut,
+                                            OutputArray trackIdsOut, OutputArray pixelsOut)
+{
+    checkParams(params);
+    const std::vector<Mat> P1 = detail::toPointList(points1, "points1");
+    const std::vector<Mat> P2 = detail::toPointList(points2, "points2");
+    if (P1.empty())
+        CV_Error(Error::StsBadArg, "the sequence is empty: points1 and points2 must hold at least one pair");
+    if (P1.size() != P2.size())
+        CV_Error(Error::StsUnmatchedSizes, format("points1 has %d pairs of frames but points2 has %d",
+                                                  static_cast<int>(P1.size()), static_cast<int>(P2.size())));
+    const int numPairs = static_cast<int>(P1.size());
+    if (static_cast<int>(initial.pairs.size()) != numPairs)
+        CV_Error(Error::StsUnmatchedSizes, format("initial has %d pairs but %d pairs of point arrays are given",
+                                                  static_cast<int>(initial.pairs.size()), numPairs));
+    const std::vector<Vec2i> frames = detail::pairFrameIndices(pairFrames, numPairs);
+    const int F = static_cast<int>(initial.R_cw.size());
+    if (static_cast<int>(initial.t_cw.size()) != F || static_cast<int>(initial.posed.size()) != F)
+        CV_Error(Error::StsUnmatchedSizes, "initial.R_cw, initial.t_cw and initial.posed must have the same length");
+    std::vector<Mat> masks(numPairs);
+    for (int k = 0; k < numPairs; ++k) {
+        const SequencePair& p = initial.pairs[k];
+        if (p.i != frames[k][0] || p.j != frames[k][1])
+            CV_Error(Error::StsBadArg, format("pair %d of initial is (%d, %d) but pairFrames says (%d, %d)", k, p.i,
+                                              p.j, frames[k][0], frames[k][1]));
+        if (p.i >= F || p.j >= F)
+            CV_Error(Error::StsBadArg, format("pair %d refers to frame %d but initial has %d poses", k,
+                                              std::max(p.i, p.j), F));
+        if (P1[k].rows != P2[k].rows)
+            CV_Error(Error::StsUnmatchedSizes, format("pair %d: points1[%d] has %d points but points2[%d] has %d", k,
+                                                      k, P1[k].rows, k, P2[k].rows));
+        if (!p.valid)
+            masks[k] = Mat::zeros(P1[k].rows, 1, CV_8U);
+        else if (!p.mask.empty() && static_cast<int>(p.mask.total()) == P1[k].rows)
+            masks[k] = p.mask;
+        else
+            masks[k] = Mat::ones(P1[k].rows, 1, CV_8U);
+    }
+    Mat fid, tid, pix;
+    buildTracks(P1, P2, frames, masks, fid, tid, pix, params.trackTolerance);
+
+    // Initial poses. For consecutive pairs, rescale the unit steps so that neighbouring pairs agree on the depth
+    // of the points they share in their common frame: s_k = s_{k-1} median(d_{k-1} / d_k).
+    std::vector<Matx33d> R = initial.R_cw;
+    std::vector<Vec3d> t = initial.t_cw;
+    std::vector<uchar> posed = initial.posed;
+    bool consecutive = true;
+    for (int k = 0; k < numPairs; ++k)
+        consecutive = consecutive && frames[k] == Vec2i(k, k + 1) && initial.pairs[k].valid;
+    if (consecutive && numPairs >= 2) {
+        // pixel of every (track, frame)
+        std::map<std::pair<int, int>, Point2d> at;
+        for (int k = 0; k < fid.rows; ++k)
+            at[{tid.at<int>(k), fid.at<int>(k)}] = Point2d(pix.at<double>(k, 0), pix.at<double>(k, 1));
+        const int numTracks = tid.rows ? *std::max_element(tid.ptr<int>(), tid.ptr<int>() + tid.rows) + 1 : 0;
+        std::vector<SequencePair> scaled = initial.pairs;
+        double s = 1.0;
+        for (int k = 1; k < numPairs; ++k) {
+            const SequencePair& a = initial.pairs[k - 1]; // frames k-1, k
+            const SequencePair& b = initial.pairs[k];     // frames k, k+1
+            std::vector<double> ratios;
+            for (int tr = 0; tr < numTracks; ++tr) {
+                auto i0 = at.find({tr, k - 1}), i1 = at.find({tr, k}), i2 = at.find({tr, k + 1});
+                if (i0 == at.end() || i1 == at.end() || i2 == at.end())
+                    continue;
+                Vec3d m0, m1, m2;
+                if (!initial.camera.pixelToRay(i0->second, m0) || !initial.camera.pixelToRay(i1->second, m1) ||
+                    !initial.camera.pixelToRay(i2->second, m2))
+                    continue;
+                double d0, dPrev, dNext, d2;
+                // Enough parallax in both pairs for the depths to mean something (about 1 degree).
+                if (norm((a.R * m0).cross(m1)) < 0.017 || norm((b.R * m1).cross(m2)) < 0.017)
+                    continue;
+                if (!detail::twoViewDepths(m0, m1, a.R, a.t, d0, dPrev) ||
+                    !detail::twoViewDepths(m1, m2, b.R, b.t, dNext, d2))
+                    continue;
+                if (d0 > 0 && dPrev > 0 && dNext > 0 && d2 > 0)
+                    ratios.push_back(dPrev / dNext);
+            }
+            if (ratios.size() >= 5) {
+                std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+                const double r = ratios[ratios.size() / 2];
+                if (std::isfinite(r) && r > 1e-3 && r < 1e3)
+                    s *= r;
+            }
+            scaled[k].t = b.t * s;
+        }
+        posed = chainRelativePoses(scaled, F, R, t);
+    }
+    // Observations of frames without a pose cannot enter.
+    std::vector<int> keep;
+    for (int k = 0; k < fid.rows; ++k)
+        if (posed[fid.at<int>(k)])
+            keep.push_back(k);
+    Mat fid2(static_cast<int>(keep.size()), 1, CV_32S), tid2(static_cast<int>(keep.size()), 1, CV_32S),
+        pix2(static_cast<int>(keep.size()), 2, CV_64F);
+    for (size_t i = 0; i < keep.size(); ++i) {
+        fid2.at<int>(static_cast<int>(i)) = fid.at<int>(keep[i]);
+        tid2.at<int>(static_cast<int>(i)) = tid.at<int>(keep[i]);
+        pix2.at<double>(static_cast<int>(i), 0) = pix.at<double>(keep[i], 0);
+        pix2.at<double>(static_cast<int>(i), 1) = pix.at<double>(keep[i], 1);
+    }
+    if (fid2.rows == 0)
+        CV_Error(Error::StsError, "no track of the sequence is seen in two posed frames");
+    if (frameIdsOut.needed())
+        fid2.copyTo(frameIdsOut);
+    if (trackIdsOut.needed())
+        tid2.copyTo(trackIdsOut);
+    if (pixelsOut.needed())
+        pix2.copyTo(pixelsOut);
+    return bundleAdjustOmni(fid2, tid2, pix2, initial.camera, R, t, params);
+}
+
+} // namespace omni
+} // namespace cv

@@ -1,0 +1,392 @@
+// A sequence of views of one camera: the three approaches of Micusik and Pajdla (CVPR 2003, section 5), the
+// essential matrix with a known lens, and the trajectory chained from the relative motions.
+#include "opencv2/omni/sequence.hpp"
+
+#include "lens_solvers.hpp"
+#include "sequence_input.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace cv {
+namespace omni {
+
+namespace {
+
+double median(std::vector<double> v)
+{
+    CV_Assert(!v.empty());
+    const size_t h = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + h, v.end());
+    const double hi = v[h];
+    if (v.size() % 2)
+        return hi;
+    return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + h));
+}
+
+/** d theta / d r per pixel at an image point: the local derivative of eq. (3),
+a (1 - b r^2) / (1 + b r^2)^2 / scale with r in model units (the affine A is ignored). */
+double angleperPixel(const OmniCamera& camera, const Point2d& pixel)
+{
+    const double r = norm(pixel - camera.center) / camera.scale;
+    const double br2 = camera.b * r * r;
+    const double d = camera.a * (1.0 - br2) / ((1.0 + br2) * (1.0 + br2)) / camera.scale;
+    return d > 0 ? d : camera.a / camera.scale;
+}
+
+/** Oliensis errors and the per-correspondence thresholds decide the inliers; returns the MSAC cost. */
+double scoreEssential(const Matx33d& E, const std::vector<Vec3d>& r1, const std::vector<Vec3d>& r2,
+                      const std::vector<uchar>& valid, const std::vector<double>& thr2, std::vector<uchar>& in,
+                      int& count)
+{
+    const size_t n = r1.size();
+    in.assign(n, 0);
+    count = 0;
+    double cost = 0;
+    for (size_t k = 0; k < n; ++k) {
+        if (!valid[k]) {
+            cost += 1.0;
+            continue;
+        }
+        const double e = detail::oliensisError(r1[k], r2[k], E) / thr2[k];
+        if (e < 1.0) {
+            in[k] = 1;
+            ++count;
+            cost += e;
+        } else {
+            cost += 1.0;
+        }
+    }
+    return cost;
+}
+
+} // namespace
+
+namespace detail {
+
+std::vector<Mat> toPointList(InputArrayOfArrays arrays, const char* what)
+{
+    const _InputArray::KindFlag kind = arrays.kind();
+    if (kind == _InputArray::NONE)
+        return {};
+    if (kind != _InputArray::STD_VECTOR_MAT && kind != _InputArray::STD_VECTOR_VECTOR &&
+        kind != _InputArray::STD_ARRAY_MAT)
+        CV_Error(Error::StsBadArg, format("%s must be a list of point arrays, one per pair of frames", what));
+    std::vector<Mat> raw;
+    arrays.getMatVector(raw);
+    std::vector<Mat> out;
+    out.reserve(raw.size());
+    for (size_t k = 0; k < raw.size(); ++k)
+        out.push_back(toPoints2d(raw[k], format("%s[%d]", what, static_cast<int>(k)).c_str()));
+    return out;
+}
+
+std::vector<Vec2i> pairFrameIndices(InputArray pairFrames, int numPairs)
+{
+    std::vector<Vec2i> frames;
+    if (pairFrames.empty()) {
+        for (int k = 0; k < numPairs; ++k)
+            frames.emplace_back(k, k + 1);
+        return frames;
+    }
+    Mat m = pairFrames.getMat();
+    if (!m.isContinuous())
+        m = m.clone();
+    if (m.channels() == 2 && (m.rows == 1 || m.cols == 1))
+        m = m.reshape(1, static_cast<int>(m.total()));
+    if (m.dims != 2 || m.channels() != 1 || m.cols != 2)
+        CV_Error(Error::StsBadSize, format("pairFrames must be an M x 2 array of frame indices (got %d x %d with "
+                                           "%d channels)", m.rows, m.cols, m.channels()));
+    if (m.rows != numPairs)
+        CV_Error(Error::StsUnmatchedSizes,
+                 format("pairFrames has %d rows but there are %d pairs of point arrays", m.rows, numPairs));
+    Mat d;
+    m.convertTo(d, CV_64F);
+    for (int k = 0; k < numPairs; ++k) {
+        const double i = d.at<double>(k, 0), j = d.at<double>(k, 1);
+        if (!(std::isfinite(i) && std::isfinite(j) && i == std::floor(i) && j == std::floor(j) && i >= 0 &&
+              j >= 0 && i < 1e6 && j < 1e6))
+            CV_Error(Error::StsBadArg, format("pairFrames row %d must hold two non-negative integer frame indices "
+                                              "(got %g, %g)", k, i, j));
+        if (i == j)
+            CV_Error(Error::StsBadArg, format("pairFrames row %d pairs frame %d with itself", k, int(i)));
+        frames.emplace_back(static_cast<int>(i), static_cast<int>(j));
+    }
+    return frames;
+}
+
+} // namespace detail
+
+Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,
+                          double prob, double threshold, int maxIters, OutputArray mask, uint64_t seed)
+{
+    camera.validate();
+    const Mat p1 = toPoints2d(points1, "points1");
+    const Mat p2 = toPoints2d(points2, "points2");
+    if (p1.rows != p2.rows)
+        CV_Error(Error::StsUnmatchedSizes, format("points1 and points2 must have the same number of points "
+                                                  "(got %d and %d)", p1.rows, p2.rows));
+    if (p1.rows < 8)
+        CV_Error(Error::StsBadArg, format("the essential matrix needs at least 8 correspondences (got %d)", p1.rows));
+    if (method != RANSAC && method != LEAST_SQUARES)
+        CV_Error(Error::StsBadArg, format("method must be RANSAC or LEAST_SQUARES (got %d)", method));
+    if (!(prob > 0 && prob < 1))
+        CV_Error(Error::StsOutOfRange, format("prob must be in (0, 1) (got %g)", prob));
+    if (!(threshold > 0 && std::isfinite(threshold)))
+        CV_Error(Error::StsOutOfRange, format("threshold must be positive (got %g)", threshold));
+    if (maxIters < 1)
+        CV_Error(Error::StsOutOfRange, format("maxIters must be >= 1 (got %d)", maxIters));
+
+    const int n = p1.rows;
+    std::vector<Vec3d> r1(n), r2(n);
+    std::vector<uchar> valid(n);
+    std::vector<double> thr2(n);
+    std::vector<int> usable;
+    for (int k = 0; k < n; ++k) {
+        const Point2d u1(p1.at<double>(k, 0), p1.at<double>(k, 1)), u2(p2.at<double>(k, 0), p2.at<double>(k, 1));
+        valid[k] = camera.pixelToRay(u1, r1[k]) && camera.pixelToRay(u2, r2[k]);
+        // The Oliensis error is the squared sine of an angle; the threshold is that of `threshold` pixels.
+        const double ang = threshold * 0.5 * (angleperPixel(camera, u1) + angleperPixel(camera, u2));
+        thr2[k] = std::pow(std::sin(std::min(ang, 0.5 * CV_PI)), 2);
+        if (valid[k])
+            usable.push_back(k);
+    }
+    const int m = static_cast<int>(usable.size());
+    Mat empty;
+    if (m < 8) {
+        if (mask.needed())
+            Mat(Mat::zeros(n, 1, CV_8U)).copyTo(mask);
+        return empty;
+    }
+
+    Matx33d best;
+    bool found = false;
+    std::vector<uchar> in;
+    int count = 0;
+    if (method == LEAST_SQUARES) {
+        found = detail::essentialFromRays(r1.data(), r2.data(), usable.data(), m, best);
+    } else {
+        RNG rng(seed);
+        double bestCost = DBL_MAX;
+        int iters = maxIters;
+        int sample[8];
+        for (int it = 0; it < iters; ++it) {
+            for (int s = 0; s < 8; ++s) {
+                bool dup;
+                do {
+                    sample[s] = usable[rng.uniform(0, m)];
+                    dup = std::find(sample, sample + s, sample[s]) != sample + s;
+                } while (dup);
+            }
+            Matx33d E;
+            if (!detail::essentialFromRays(r1.data(), r2.data(), sample, 8, E))
+                continue;
+            const double cost = scoreEssential(E, r1, r2, valid, thr2, in, count);
+            if (cost < bestCost) {
+                bestCost = cost;
+                best = E;
+                found = true;
+                // Adaptive iteration count for an inlier ratio count / n and 8-point samples.
+                const double w = static_cast<double>(count) / n;
+                const double pAll = std::pow(w, 8);
+                if (pAll > 0) {
+                    const double need = std::log(1 - prob) / std::log(std::max(1e-300, 1 - pAll));
+                    if (need < iters)
+                        iters = std::max(it + 1, static_cast<int>(std::ceil(need)));
+                }
+            }
+        }
+    }
+    if (!found) {
+        if (mask.needed())
+            Mat(Mat::zeros(n, 1, CV_8U)).copyTo(mask);
+        return empty;
+    }
+    scoreEssential(best, r1, r2, valid, thr2, in, count);
+    if (method == RANSAC) {
+        // Re-estimation on the inliers (the minimal model has the noise of 8 points only), while it gains.
+        for (int round = 0; round < 5 && count >= 8; ++round) {
+            std::vector<int> idx;
+            for (int k = 0; k < n; ++k)
+                if (in[k])
+                    idx.push_back(k);
+            Matx33d E;
+            if (!detail::essentialFromRays(r1.data(), r2.data(), idx.data(), static_cast<int>(idx.size()), E))
+                break;
+            std::vector<uchar> in2;
+            int count2 = 0;
+            scoreEssential(E, r1, r2, valid, thr2, in2, count2);
+            if (count2 < count)
+                break;
+            const bool same = in2 == in;
+            best = E;
+            in.swap(in2);
+            count = count2;
+            if (same)
+                break;
+        }
+    }
+    if (mask.needed())
+        Mat(in, true).reshape(1, n).copyTo(mask);
+    return Mat(best, true);
+}
+
+std::vector<uchar> chainRelativePoses(const std::vector<SequencePair>& pairs, int numFrames,
+                                      std::vector<Matx33d>& R_cw, std::vector<Vec3d>& t_cw)
+{
+    CV_Assert(numFrames >= 0);
+    R_cw.assign(numFrames, Matx33d::eye());
+    t_cw.assign(numFrames, Vec3d(0, 0, 0));
+    std::vector<uchar> posed(numFrames, 0);
+    std::vector<int> order;
+    for (int k = 0; k < static_cast<int>(pairs.size()); ++k) {
+        const SequencePair& p = pairs[k];
+        if (p.i < 0 || p.j < 0 || p.i >= numFrames || p.j >= numFrames || p.i == p.j)
+            CV_Error(Error::StsBadArg, format("pair %d has frame indices (%d, %d) outside [0, %d) or equal", k, p.i,
+                                              p.j, numFrames));
+        if (p.valid)
+            order.push_back(k);
+    }
+    if (order.empty())
+        return posed;
+    // Consecutive frames first, then short gaps, then the input order: the spanning tree the chaining walks.
+    std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
+        return std::abs(pairs[x].j - pairs[x].i) < std::abs(pairs[y].j - pairs[y].i);
+    });
+    int root = numFrames;
+    for (int k : order)
+        root = std::min(root, std::min(pairs[k].i, pairs[k].j));
+    posed[root] = 1;
+    for (bool grew = true; grew;) {
+        grew = false;
+        for (int k : order) {
+            const SequencePair& p = pairs[k];
+            if (posed[p.i] && !posed[p.j]) {
+                // X_j = R X_i + t and X_i = R_i X_w + t_i.
+                R_cw[p.j] = p.R * R_cw[p.i];
+                t_cw[p.j] = p.R * t_cw[p.i] + p.t;
+                posed[p.j] = 1;
+                grew = true;
+            } else if (posed[p.j] && !posed[p.i]) {
+                // X_i = R' (X_j - t).
+                R_cw[p.i] = p.R.t() * R_cw[p.j];
+                t_cw[p.i] = p.R.t() * (t_cw[p.j] - p.t);
+                posed[p.i] = 1;
+                grew = true;
+            }
+        }
+    }
+    return posed;
+}
+
+SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
+                                      const OmniCamera& camera0, int approach, InputArray pairFrames,
+                                      const SequenceParams& params)
+{
+    const std::vector<Mat> P1 = detail::toPointList(points1, "points1");
+    const std::vector<Mat> P2 = detail::toPointList(points2, "points2");
+    if (P1.empty())
+        CV_Error(Error::StsBadArg, "the sequence is empty: points1 and points2 must hold at least one pair");
+    if (P1.size() != P2.size())
+        CV_Error(Error::StsUnmatchedSizes, format("points1 has %d pairs of frames but points2 has %d",
+                                                  static_cast<int>(P1.size()), static_cast<int>(P2.size())));
+    const int numPairs = static_cast<int>(P1.size());
+    for (int k = 0; k < numPairs; ++k)
+        if (P1[k].rows != P2[k].rows)
+            CV_Error(Error::StsUnmatchedSizes, format("pair %d: points1[%d] has %d points but points2[%d] has %d", k,
+                                                      k, P1[k].rows, k, P2[k].rows));
+    if (approach != SEQUENCE_PER_PAIR && approach != SEQUENCE_MEDIAN && approach != SEQUENCE_MEDIAN_RANSAC)
+        CV_Error(Error::StsBadArg, format("approach must be SEQUENCE_PER_PAIR (1), SEQUENCE_MEDIAN (2) or "
+                                          "SEQUENCE_MEDIAN_RANSAC (3) (got %d)", approach));
+    const std::vector<Vec2i> frames = detail::pairFrameIndices(pairFrames, numPairs);
+    OmniCamera prior = OmniCamera::fromViewField(camera0.center, camera0.radius, camera0.fov, camera0.scale);
+    prior.affine = camera0.affine;
+    prior.validate();
+
+    SequenceCalibration out;
+    out.approach = approach;
+    out.pairs.resize(numPairs);
+    const int lensMethod = approach == SEQUENCE_MEDIAN_RANSAC ? RANSAC : LEAST_SQUARES;
+    std::vector<OmniCamera> pairCamera(numPairs, prior);
+    std::vector<Mat> pairE(numPairs), pairMask(numPairs);
+    std::vector<double> as, bs;
+    for (int k = 0; k < numPairs; ++k) {
+        SequencePair& pair = out.pairs[k];
+        pair.i = frames[k][0];
+        pair.j = frames[k][1];
+        OmniEssentialParams ep = params.essential;
+        ep.seed = params.essential.seed + static_cast<uint64_t>(k);
+        try {
+            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], lensMethod, params.prob,
+                                         params.threshold, params.maxIters, pairMask[k], ep);
+        } catch (const cv::Exception&) {
+            // A pair that cannot be estimated (degenerate, too few points) does not stop the sequence; it is
+            // reported with valid = false.
+            pairE[k].release();
+        }
+        if (pairE[k].empty())
+            continue;
+        pair.a = pairCamera[k].a;
+        pair.b = pairCamera[k].b;
+        pair.valid = true;
+        as.push_back(pair.a);
+        bs.push_back(pair.b);
+    }
+    if (as.empty())
+        CV_Error(Error::StsError, "the lens could not be estimated from any pair of the sequence");
+
+    // The common lens: the medians of a and b over the pairs (section 5).
+    const double aHat = median(as), bHat = median(bs);
+    const double R = prior.radius / prior.scale;
+    const double fovHat = 2.0 * (aHat * R / (1.0 + bHat * R * R)) * 180.0 / CV_PI;
+    out.camera = OmniCamera(aHat, bHat, prior.center, prior.radius, std::min(fovHat, 359.999), prior.scale);
+    out.camera.affine = prior.affine;
+
+    for (int k = 0; k < numPairs; ++k) {
+        SequencePair& pair = out.pairs[k];
+        if (!pair.valid)
+            continue;
+        Mat E = pairE[k], mask = pairMask[k];
+        const OmniCamera& lens = approach == SEQUENCE_PER_PAIR ? pairCamera[k] : out.camera;
+        if (approach != SEQUENCE_PER_PAIR) {
+            const int method = approach == SEQUENCE_MEDIAN_RANSAC ? RANSAC : LEAST_SQUARES;
+            E = findEssentialWithLens(P1[k], P2[k], lens, method, params.prob, params.threshold, params.maxIters,
+                                      mask, params.essential.seed + static_cast<uint64_t>(k));
+            if (E.empty()) {
+                pair.valid = false;
+                continue;
+            }
+        }
+        Mat Rm, tm;
+        if (approach == SEQUENCE_PER_PAIR || approach == SEQUENCE_MEDIAN)
+            mask.release(); // the paper's approaches 1 and 2 use all correspondences
+        int good = 0;
+        try {
+            good = recoverOmniPose(E, P1[k], P2[k], lens, Rm, tm, mask);
+        } catch (const cv::Exception&) {
+            good = 0;
+        }
+        if (good <= 0) {
+            pair.valid = false;
+            continue;
+        }
+        pair.E = Matx33d(E.ptr<double>());
+        Rm.convertTo(Rm, CV_64F);
+        tm.convertTo(tm, CV_64F);
+        pair.R = Matx33d(Rm.ptr<double>());
+        pair.t = Vec3d(tm.ptr<double>());
+        pair.t *= 1.0 / norm(pair.t);
+        mask.convertTo(pair.mask, CV_8U);
+        pair.inliers = countNonZero(pair.mask);
+    }
+
+    int numFrames = 0;
+    for (const Vec2i& f : frames)
+        numFrames = std::max(numFrames, std::max(f[0], f[1]) + 1);
+    out.posed = chainRelativePoses(out.pairs, numFrames, out.R_cw, out.t_cw);
+    return out;
+}
+
+} // namespace omni
+} // namespace cv
