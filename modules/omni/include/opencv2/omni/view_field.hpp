@@ -1,0 +1,100 @@
+// cvomni: the view field of an omnidirectional image (Micusik and Pajdla, CVPR 2003, algorithm step 1).
+#ifndef OPENCV_OMNI_VIEW_FIELD_HPP
+#define OPENCV_OMNI_VIEW_FIELD_HPP
+
+#include "opencv2/omni/camera.hpp"
+
+#include <opencv2/core.hpp>
+
+namespace cv {
+namespace omni {
+
+//! @addtogroup omni
+//! @{
+
+/** @brief The view field of a fisheye lens found in an image: the circle, or the ellipse, that bounds the part
+of the sensor the lens illuminates.
+
+The paper's step 1 finds "an ellipse corresponding to the view field of the lens" and the affine transform
+\f$A\f$ that turns it into a circle. Here the boundary is
+
+\f[ \{\, \mathbf{u} : |A\,(\mathbf{u} - \mathtt{center})| = \mathtt{radius} \,\} \f]
+
+with \f$\mathbf{u}\f$ in pixels ((u, v) = (column, row), origin at the top-left corner of the top-left pixel) and
+\f$A\f$ symmetric positive definite with \f$\det A = 1\f$, so that radius is the geometric mean of the two
+semi-axes and A neither rotates nor rescales the image on average. For a circular view field A is the identity
+and radius is the circle's radius. These are exactly OmniCamera's center, radius and affine (see camera()).
+*/
+struct CV_EXPORTS ViewField {
+    Point2d center;                   //!< centre of the view field, pixels
+    double radius = 0.0;              //!< radius of the circle |A (u - center)| = radius, pixels
+    Matx22d affine = Matx22d::eye();  //!< A: maps the view-field ellipse onto the circle; identity for a circle
+    RotatedRect ellipse;              //!< the boundary in the image: centre in this project's pixel convention
+                                      //!< (subtract 0.5 for cv::ellipse), full axes, angle of the first axis
+                                      //!< in degrees; a circle has equal axes
+    bool elliptic = false;            //!< true when an ellipse fits significantly better than a circle
+    double rms = 0.0;                 //!< RMS distance of the boundary inliers to the fitted curve, pixels
+    int boundaryPoints = 0;           //!< boundary points found along the rays
+    int inliers = 0;                  //!< boundary points consistent with the fit
+
+    /** @brief The paper's initial camera for this view field: OmniCamera::fromViewField(center, radius, fov)
+    with this affine (a0 = theta_m / R, b0 = 0). */
+    OmniCamera camera(double fov, double scale = 1000.0) const;
+};
+
+/** @brief Parameters of detectViewField(). The defaults suit renders and ordinary fisheye photographs. */
+struct CV_EXPORTS ViewFieldParams {
+    /** Rays cast from the rough centre; 0 chooses about one ray per 2 pixels of circumference (at least 360,
+    at most 4096). */
+    int rays = 0;
+    /** Allow an elliptic view field. When false, or when the best ellipse differs from the best circle by
+    less than ellipseTolerance, a circle is returned (affine = identity). */
+    bool allowEllipse = true;
+    /** Smallest difference of the two semi-axes, pixels, for which the ellipse is reported. */
+    double ellipseTolerance = 0.5;
+    /** Smallest rise above the background (fraction of the median brightness inside the field) that counts
+    as the lens's illuminated area when walking a ray from the outside in. */
+    double minContrast = 0.08;
+};
+
+/** @brief Finds the view field of a fisheye lens in an image (the paper's step 1).
+
+The method does not threshold brightness and take the largest blob, which fails where the scene is dark near
+the rim. It
+1. takes a rough circle from the convex hull of the bright part of the image;
+2. casts rays from the rough centre and walks each one inwards from the image border: the first place where
+   the (slightly smoothed) brightness rises clearly above the background outside the field is the view-field
+   boundary on that ray, located to sub-pixel precision at the peak of the radial derivative. Rays whose rim
+   is dark give a point further in, and rays that leave the image before the field ends give none;
+3. fits a circle and an ellipse to these points robustly (RANSAC, then iteratively reweighted
+   Gauss-Newton on the geometric distance with 3-sigma outlier rejection), and repeats steps 2-3 once from
+   the fitted centre.
+An ellipse is returned only when it beats the circle by more than params.ellipseTolerance.
+
+@param image the fisheye image: 1, 3 or 4 channels (the brightest colour channel is used; a 4th channel is
+ignored), CV_8U, CV_16U, CV_32F or CV_64F. The area outside the view field must be darker than the field
+(a black border is the usual case); the field may be cut by the image borders.
+@param params see ViewFieldParams.
+@return the view field. Throws cv::Exception with a message saying why when the image is empty, of an
+unsupported type, contains NaN or infinite values, has no contrast (all black, all white), has no dark
+border around a bright field, or when too few boundary points fit one circle or ellipse.
+*/
+CV_EXPORTS ViewField detectViewField(InputArray image, const ViewFieldParams& params = ViewFieldParams());
+
+/** @brief detectViewField() in OpenCV's output-argument style.
+@param image as above.
+@param center output: centre of the view field, pixels.
+@param radius output: radius of the circle after the affine, pixels.
+@param affine optional output: 2x2 CV_64F matrix A (identity for a circular field).
+@param allowEllipse whether an elliptic field may be reported.
+@return the boundary in the image as a RotatedRect (full axes, angle in degrees).
+*/
+CV_EXPORTS RotatedRect detectViewField(InputArray image, CV_OUT Point2d& center, CV_OUT double& radius,
+                                       OutputArray affine = noArray(), bool allowEllipse = true);
+
+//! @}
+
+} // namespace omni
+} // namespace cv
+
+#endif

@@ -1,0 +1,211 @@
+// detectViewField on synthetic fisheye images made with the lens formulas written in synthetic_images.hpp.
+// Bounds from issue 4: centre within 0.5 px, radius within 0.5 %.
+#include "opencv2/omni/view_field.hpp"
+#include "synthetic_images.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cstdio>
+#include <string>
+
+using namespace cv;
+using namespace cv::omni;
+using namespace omni_test;
+
+namespace {
+
+const double kCentreTol = 0.5;   // px
+const double kRadiusTol = 0.005; // relative
+
+void expectField(const ViewField& vf, const TestLens& L, const char* what)
+{
+    const double dc = norm(vf.center - L.c), dr = std::abs(vf.radius - L.radius) / L.radius;
+    std::printf("[%s] centre error %.3f px, radius error %.4f %% (%d of %d boundary points inliers, rms %.3f px)\n",
+                what, dc, 100 * dr, vf.inliers, vf.boundaryPoints, vf.rms);
+    EXPECT_LT(dc, kCentreTol) << what;
+    EXPECT_LT(dr, kRadiusTol) << what;
+}
+
+/** 8-bit BGR fisheye of the smooth checkerboard. */
+Mat checkerFisheye(Size size, const TestLens& L, int ss = 3, const Texture& tex = checkerTexture(12.0))
+{
+    Mat f = renderFisheye(size, L, tex, Matx33d::eye(), ss), u8;
+    f.convertTo(u8, CV_8UC3, 255.0);
+    return u8;
+}
+
+/** The checkerboard with the scene black (or nearly) near the rim over part of the azimuths, as an unlit wall. */
+Texture darkRimTexture(double fromDeg, double toDeg, double thetaDeg, float level)
+{
+    const Texture base = checkerTexture(12.0);
+    return [=](const Vec3d& d) {
+        const double th = std::acos(d[2] / std::sqrt(d.dot(d))) * 180.0 / CV_PI;
+        double az = std::atan2(d[1], d[0]) * 180.0 / CV_PI;
+        if (az < 0)
+            az += 360.0;
+        if (th > thetaDeg && az >= fromDeg && az <= toDeg)
+            return Vec3f::all(level);
+        return base(d);
+    };
+}
+
+void expectThrowsWith(const std::function<void()>& f, const std::string& text)
+{
+    try {
+        f();
+        ADD_FAILURE() << "expected a cv::Exception mentioning \"" << text << "\"";
+    } catch (const cv::Exception& e) {
+        EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+    }
+}
+
+} // namespace
+
+TEST(ViewField, circle183Degrees)
+{
+    const TestLens L = TestLens::make(Point2d(401.3, 318.6), 290.4, 183.0);
+    const ViewField vf = detectViewField(checkerFisheye(Size(800, 640), L));
+    expectField(vf, L, "183 deg circle");
+    EXPECT_FALSE(vf.elliptic);
+    EXPECT_EQ(vf.affine, Matx22d::eye());
+    EXPECT_NEAR(vf.ellipse.center.x, L.c.x, kCentreTol);
+    EXPECT_NEAR(vf.ellipse.size.width, 2 * L.radius, 2 * kRadiusTol * L.radius);
+}
+
+TEST(ViewField, divisionLensWithoutAntialiasing)
+{
+    // One sample per pixel: a jagged rim, the pixel centre decides.
+    const TestLens L = TestLens::make(Point2d(512.0, 384.5), 350.2, 190.0, -0.4);
+    expectField(detectViewField(checkerFisheye(Size(1024, 768), L, 1)), L, "division, 1 spp");
+}
+
+TEST(ViewField, darkSceneAtTheRim)
+{
+    // 140 degrees of the rim black (as the background), 60 more nearly black (3 % grey).
+    const TestLens L = TestLens::make(Point2d(400.7, 300.2), 270.0, 183.0);
+    Mat img = checkerFisheye(Size(800, 600), L, 3, darkRimTexture(10.0, 150.0, 75.0, 0.0f));
+    Mat img2 = checkerFisheye(Size(800, 600), L, 3, darkRimTexture(200.0, 260.0, 80.0, 0.03f));
+    img = min(img, img2);
+    expectField(detectViewField(img), L, "dark rim");
+}
+
+TEST(ViewField, blackCornerRegion)
+{
+    // The whole lower-right quadrant of the image black: the scene there is dark and the rim invisible.
+    const TestLens L = TestLens::make(Point2d(410.2, 305.9), 280.0, 185.0);
+    Mat img = checkerFisheye(Size(820, 620), L);
+    img(Rect(410, 306, 410, 314)).setTo(Scalar::all(0));
+    expectField(detectViewField(img), L, "black quadrant");
+}
+
+TEST(ViewField, fieldCutByTheImageBorder)
+{
+    // Taller than the image: top and bottom of the circle are outside.
+    const TestLens L = TestLens::make(Point2d(420.4, 250.3), 300.0, 180.0);
+    expectField(detectViewField(checkerFisheye(Size(840, 500), L)), L, "cut by the border");
+}
+
+TEST(ViewField, ellipticField)
+{
+    // Non-square pixels and a tilted sensor: A symmetric with det 1, axes 1.06 and 1/1.06 at 25 degrees.
+    TestLens L = TestLens::make(Point2d(398.6, 301.1), 260.0, 183.0);
+    const double phi = 25.0 * CV_PI / 180.0, k1 = 1.06, k2 = 1.0 / 1.06;
+    const double c = std::cos(phi), s = std::sin(phi);
+    L.A = Matx22d(k1 * c * c + k2 * s * s, (k1 - k2) * c * s, (k1 - k2) * c * s, k1 * s * s + k2 * c * c);
+    const ViewField vf = detectViewField(checkerFisheye(Size(800, 620), L));
+    expectField(vf, L, "ellipse");
+    EXPECT_TRUE(vf.elliptic);
+    const double dA = norm(Mat(vf.affine), Mat(L.A), NORM_INF);
+    std::printf("[ellipse] |A - A_true|_inf = %.5f\n", dA);
+    EXPECT_LT(dA, 0.003);
+    // Points of the true boundary map onto the detected circle.
+    double worst = 0;
+    const Matx22d Ai = L.A.inv();
+    for (int k = 0; k < 72; ++k) {
+        const double t = 2 * CV_PI * k / 72;
+        const Point2d x(L.radius * std::cos(t), L.radius * std::sin(t));
+        const Point2d u = L.c + Point2d(Ai(0, 0) * x.x + Ai(0, 1) * x.y, Ai(1, 0) * x.x + Ai(1, 1) * x.y);
+        const Point2d d = u - vf.center;
+        const Point2d y(vf.affine(0, 0) * d.x + vf.affine(0, 1) * d.y, vf.affine(1, 0) * d.x + vf.affine(1, 1) * d.y);
+        worst = std::max(worst, std::abs(norm(y) - vf.radius));
+    }
+    std::printf("[ellipse] worst boundary error %.3f px\n", worst);
+    EXPECT_LT(worst, 0.5);
+    // The camera it gives uses the same affine.
+    const OmniCamera cam = vf.camera(183.0);
+    EXPECT_EQ(cam.affine, vf.affine);
+    EXPECT_NEAR(cam.theta(cam.radius), 0.5 * 183.0 * CV_PI / 180.0, 1e-12);
+
+    // Circles only: the best circle, not the ellipse.
+    ViewFieldParams p;
+    p.allowEllipse = false;
+    const ViewField circle = detectViewField(checkerFisheye(Size(800, 620), L), p);
+    EXPECT_FALSE(circle.elliptic);
+    EXPECT_EQ(circle.affine, Matx22d::eye());
+}
+
+TEST(ViewField, depthsChannelsAndNoise)
+{
+    const TestLens L = TestLens::make(Point2d(300.4, 240.8), 210.3, 183.0);
+    const Mat f = renderFisheye(Size(600, 480), L, checkerTexture(15.0));
+    Mat u8, u16, gray, f64;
+    f.convertTo(u8, CV_8UC3, 255.0);
+    f.convertTo(u16, CV_16UC3, 65535.0);
+    f.convertTo(f64, CV_64FC3);
+    cvtColor(u8, gray, COLOR_BGR2GRAY);
+    Mat bgra;
+    cvtColor(u8, bgra, COLOR_BGR2BGRA);
+    expectField(detectViewField(u8), L, "8U colour");
+    expectField(detectViewField(u16), L, "16U colour");
+    expectField(detectViewField(f), L, "32F colour");
+    expectField(detectViewField(f64), L, "64F colour");
+    expectField(detectViewField(gray), L, "8U grey");
+    expectField(detectViewField(bgra), L, "8U BGRA");
+    // Sensor noise, background not exactly black.
+    Mat noisy(u8.size(), CV_32FC3);
+    RNG rng(7);
+    rng.fill(noisy, RNG::NORMAL, Scalar::all(6.0), Scalar::all(3.0));
+    Mat n8;
+    Mat(f * 255.0 + noisy).convertTo(n8, CV_8UC3);
+    expectField(detectViewField(n8), L, "noise 3/255");
+
+    // OpenCV-style overload.
+    Point2d c;
+    double r = 0;
+    Mat A;
+    const RotatedRect box = detectViewField(u8, c, r, A);
+    EXPECT_LT(norm(c - L.c), kCentreTol);
+    EXPECT_NEAR(r, L.radius, kRadiusTol * L.radius);
+    EXPECT_EQ(A.size(), Size(2, 2));
+    EXPECT_NEAR(box.size.width, 2 * r, 1e-3);
+}
+
+TEST(ViewField, clearErrors)
+{
+    expectThrowsWith([] { detectViewField(Mat()); }, "image is empty");
+    expectThrowsWith([] { detectViewField(Mat(100, 100, CV_8U, Scalar(0))); }, "no contrast");
+    expectThrowsWith([] { detectViewField(Mat(100, 100, CV_8UC3, Scalar::all(255))); }, "no contrast");
+    expectThrowsWith([] { detectViewField(Mat(100, 100, CV_8UC2, Scalar::all(3))); }, "1, 3 or 4 channels");
+    expectThrowsWith([] { detectViewField(Mat(100, 100, CV_8S, Scalar(3))); }, "depth");
+    expectThrowsWith([] { detectViewField(Mat(8, 8, CV_8U, Scalar(3))); }, "too small");
+    Mat nan(100, 100, CV_32F, Scalar(0.5));
+    nan.at<float>(5, 5) = std::numeric_limits<float>::quiet_NaN();
+    expectThrowsWith([&] { detectViewField(nan); }, "NaN");
+    // A perspective image: bright everywhere, no dark surround.
+    const Mat persp = renderPinhole(Size(320, 240), 70.0, Matx33d::eye(), checkerTexture(10.0), Matx33d::eye(), 1);
+    expectThrowsWith([&] { detectViewField(persp); }, "no view field found");
+    // Noise everywhere.
+    Mat noise(240, 320, CV_8U);
+    RNG rng(3);
+    rng.fill(noise, RNG::UNIFORM, 0, 256);
+    EXPECT_THROW(detectViewField(noise), cv::Exception);
+    // A bright square, no circle: the boundary points do not fit one.
+    Mat square(400, 400, CV_8U, Scalar(0));
+    square(Rect(100, 100, 200, 200)).setTo(200);
+    EXPECT_THROW(detectViewField(square), cv::Exception);
+    // Bad parameters.
+    ViewFieldParams bad;
+    bad.minContrast = 2.0;
+    expectThrowsWith([&] { detectViewField(persp, bad); }, "minContrast");
+}
