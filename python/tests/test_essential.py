@@ -1,0 +1,155 @@
+"""Epipolar geometry from Python: omniEpipolarError, recoverOmniPose, findOmniEssential on synthetic data."""
+
+import inspect
+import re
+
+import numpy as np
+import pytest
+
+import cvomni
+
+from conftest import requires
+from synthetic import rotation, rotation_angle_deg, skew, two_views
+
+R_TRUE = rotation([0.2, 1.0, -0.1], 12.0)
+T_TRUE = np.array([0.8, 0.1, 0.3]) / np.linalg.norm([0.8, 0.1, 0.3])
+E_TRUE = skew(T_TRUE) @ R_TRUE
+
+
+@pytest.fixture
+def cam():
+    # 183 degrees, b != 0: the lens findOmniEssential has to find
+    return cvomni.OmniCamera.fromFieldOfView(center=(512.3, 500.7), radius=480.0, fov=183.0, b=-0.12)
+
+
+def test_constants():
+    assert (cvomni.LEAST_SQUARES, cvomni.LMEDS, cvomni.RANSAC) == (0, 4, 8)
+
+
+@requires("omniEpipolarError")
+def test_oliensis_error_against_formula(cam):
+    _, _, r1, r2, _ = two_views(cam, 50, R_TRUE, T_TRUE, seed=1)
+    err = cvomni.omniEpipolarError(r1, r2, E_TRUE)
+    assert err.shape == (50,) and err.dtype == np.float64
+    assert err.max() < 1e-20
+    # perturb view 2 and compare with eps = A/2 - sqrt(A^2/4 - B) written here
+    rng = np.random.default_rng(2)
+    q = r2 + rng.normal(0, 0.01, r2.shape)
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    p = r1
+    A = np.einsum("ij,ij->i", p @ E_TRUE.T, p @ E_TRUE.T) + np.einsum("ij,ij->i", q @ E_TRUE, q @ E_TRUE)
+    B = np.einsum("ij,ij->i", q, p @ E_TRUE.T) ** 2
+    expected = B / (A / 2 + np.sqrt(A * A / 4 - B))  # = A/2 - sqrt(A^2/4 - B) without the cancellation
+    np.testing.assert_allclose(cvomni.omniEpipolarError(p, q, E_TRUE), expected, rtol=1e-8, atol=1e-18)
+    # scale of the rays does not matter, nor float32 / (N, 1, 3)
+    np.testing.assert_allclose(cvomni.omniEpipolarError(3 * p, q.reshape(-1, 1, 3), E_TRUE), expected, rtol=1e-8)
+    assert cvomni.omniEpipolarError(p.astype(np.float32), q, E_TRUE).shape == (50,)
+
+
+@requires("omniEpipolarError")
+def test_oliensis_error_bad_input():
+    with pytest.raises(ValueError, match=r"rays1 must have shape \(N, 3\)"):
+        cvomni.omniEpipolarError(np.ones((4, 2)), np.ones((4, 3)), np.eye(3))
+    with pytest.raises(ValueError, match=r"E must have shape \(3, 3\)"):
+        cvomni.omniEpipolarError(np.ones((4, 3)), np.ones((4, 3)), np.eye(2))
+    with pytest.raises(ValueError):
+        cvomni.omniEpipolarError(np.ones((4, 3)), np.ones((5, 3)), np.eye(3))
+
+
+@requires("recoverOmniPose")
+def test_recover_pose_from_the_true_essential():
+    cam = cvomni.OmniCamera.fromFieldOfView(center=(512.0, 512.0), radius=480.0, fov=220.0, b=-0.3)
+    px1, px2, r1, r2, _ = two_views(cam, 80, R_TRUE, T_TRUE, seed=3)
+    assert (r1[:, 2] < 0).sum() > 5 and (r2[:, 2] < 0).sum() > 5  # rays behind the image plane
+    n, R, t, mask = cvomni.recoverOmniPose(E_TRUE, px1, px2, cam)
+    assert n == 80 and mask.shape == (80,) and mask.dtype == np.uint8 and mask.all()
+    assert R.shape == (3, 3) and t.shape == (3, 1)
+    assert rotation_angle_deg(R, R_TRUE) < 1e-6
+    np.testing.assert_allclose(t.ravel(), T_TRUE, atol=1e-8)
+    # -E is the same geometry
+    n2, R2, t2, _ = cvomni.recoverOmniPose(-E_TRUE, px1.astype(np.float32), px2.reshape(-1, 1, 2), cam)
+    assert n2 >= 78 and rotation_angle_deg(R2, R_TRUE) < 1e-3
+    # an input mask restricts the points used
+    use = np.zeros(80, bool)
+    use[:30] = True
+    n3, _, _, mask3 = cvomni.recoverOmniPose(E_TRUE, px1, px2, cam, mask=use)
+    assert n3 == 30 and mask3[:30].all() and not mask3[30:].any()
+
+
+@requires("findOmniEssential")
+def test_every_param_field_is_a_keyword():
+    # findOmniEssential's keywords must follow OmniEssentialParams when fields are added in C++
+    fields = [f for f in dir(cvomni.OmniEssentialParams()) if not f.startswith("_")]
+    sig = cvomni.findOmniEssential.__doc__.splitlines()[0]
+    kw = set(re.findall(r"(\w+):", sig))
+    missing = [f for f in fields if f not in kw]
+    assert not missing, f"findOmniEssential lacks keywords for OmniEssentialParams fields {missing}"
+    for name in ("points1", "points2", "camera0", "method", "prob", "threshold", "maxIters"):
+        assert name in kw
+
+
+def essential_close(E, E_true):
+    E = E / np.linalg.norm(E)
+    Et = E_true / np.linalg.norm(E_true)
+    return min(np.abs(E - Et).max(), np.abs(E + Et).max())
+
+
+@requires("findOmniEssential")
+@pytest.mark.parametrize("b", [0.0, -0.12, 0.1])
+def test_noise_free_is_exact(b):
+    truth = cvomni.OmniCamera.fromFieldOfView(center=(512.3, 500.7), radius=480.0, fov=183.0, b=b)
+    px1, px2, *_ = two_views(truth, 120, R_TRUE, T_TRUE, seed=4)
+    prior = cvomni.OmniCamera.fromViewField(center=truth.center, radius=truth.radius, fov=truth.fov)
+    E, est, mask = cvomni.findOmniEssential(px1, px2, prior, seed=1)
+    assert E.shape == (3, 3) and mask.shape == (120,) and mask.dtype == np.uint8
+    assert mask.sum() >= 118
+    assert isinstance(est, cvomni.OmniCamera) and est.center == truth.center and est.radius == truth.radius
+    # rays within 0.01 degree over the view field
+    grid = np.stack([truth.center[0] + np.linspace(0, truth.radius, 50), np.full(50, truth.center[1])], axis=1)
+    ang = np.degrees(np.arccos(np.clip(np.sum(est.pixelsToRays(grid) * truth.pixelsToRays(grid), axis=1), -1, 1)))
+    assert ang.max() < 0.01
+    assert essential_close(E, E_TRUE) < 1e-4
+    n, R, t, _ = cvomni.recoverOmniPose(E, px1, px2, est, mask=mask)
+    assert rotation_angle_deg(R, R_TRUE) < 0.01
+    assert np.degrees(np.arccos(np.clip(t.ravel() @ T_TRUE, -1, 1))) < 0.05
+
+
+@requires("findOmniEssential")
+def test_noise_and_outliers(cam):
+    px1, px2, _, _, inlier = two_views(cam, 300, R_TRUE, T_TRUE, seed=5, noise=0.5, outliers=0.3)
+    prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    E, est, mask = cvomni.findOmniEssential(px1, px2, prior, threshold=1.5, seed=2)
+    m = mask.astype(bool)
+    precision = (m & inlier).sum() / max(m.sum(), 1)
+    recall = (m & inlier).sum() / inlier.sum()
+    assert precision > 0.97 and recall > 0.8, (precision, recall)
+    grid = np.stack([cam.center[0] + np.linspace(0, cam.radius, 50), np.full(50, cam.center[1])], axis=1)
+    ang = np.degrees(np.arccos(np.clip(np.sum(est.pixelsToRays(grid) * cam.pixelsToRays(grid), axis=1), -1, 1)))
+    assert np.median(ang) < 2.0
+    _, R, _, _ = cvomni.recoverOmniPose(E, px1, px2, est, mask=mask)
+    assert rotation_angle_deg(R, R_TRUE) < 0.5
+
+
+@requires("findOmniEssential")
+def test_seed_reproducible_and_float32(cam):
+    px1, px2, *_ = two_views(cam, 100, R_TRUE, T_TRUE, seed=6, noise=0.3, outliers=0.2)
+    prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    E1, c1, m1 = cvomni.findOmniEssential(px1, px2, prior, seed=9)
+    E2, c2, m2 = cvomni.findOmniEssential(px1, px2, prior, seed=9)
+    np.testing.assert_array_equal(E1, E2)
+    np.testing.assert_array_equal(m1, m2)
+    assert c1 == c2
+    E3, c3, _ = cvomni.findOmniEssential(px1.astype(np.float32).reshape(-1, 1, 2), px2.astype(np.float32), prior,
+                                         seed=9)
+    assert abs(c3.a - c1.a) < 1e-3 * c1.a
+
+
+@requires("findOmniEssential")
+@pytest.mark.parametrize("method", ["LMEDS", "LEAST_SQUARES"])
+def test_other_methods(cam, method):
+    outliers = 0.25 if method == "LMEDS" else 0.0
+    px1, px2, _, _, inlier = two_views(cam, 150, R_TRUE, T_TRUE, seed=8, noise=0.2, outliers=outliers)
+    prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    E, est, mask = cvomni.findOmniEssential(px1, px2, prior, method=getattr(cvomni, method), seed=3)
+    _, R, _, _ = cvomni.recoverOmniPose(E, px1, px2, est, mask=mask)
+    assert rotation_angle_deg(R, R_TRUE) < 1.0
