@@ -50,6 +50,8 @@ void writeOiio(const std::string& path, const cv::Mat& image, OIIO::TypeDesc typ
         spec.channelnames = channels;
     if (type == OIIO::TypeDesc::FLOAT)
         spec.attribute("compression", "zip");
+    // No time stamp, so that a render is byte-for-byte reproducible.
+    spec.attribute("DateTime", "");
     bool ok = out->open(tmp, spec) && out->write_image(type, image.data) && out->close();
     if (!ok) {
         const std::string err = out->geterror();
