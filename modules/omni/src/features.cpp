@@ -1,0 +1,202 @@
+// Point correspondences between two fisheye images: SIFT inside the view field, ratio test, mutual check.
+#include "opencv2/omni/features.hpp"
+#include "opencv2/omni/view_field.hpp"
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace cv {
+namespace omni {
+
+namespace {
+
+/** The image as 8-bit grey, as SIFT wants it. */
+Mat toGray8(InputArray input, const char* name)
+{
+    const Mat image = input.getMat();
+    if (image.empty())
+        CV_Error(Error::StsBadArg, format("matchFeatures: %s is empty", name));
+    const int depth = image.depth(), cn = image.channels();
+    if (image.dims != 2 || (cn != 1 && cn != 3 && cn != 4))
+        CV_Error(Error::StsUnsupportedFormat,
+                 format("matchFeatures: %s must be a 2-D image with 1, 3 or 4 channels (got %d channels)", name, cn));
+    if (depth != CV_8U && depth != CV_16U && depth != CV_32F && depth != CV_64F)
+        CV_Error(Error::StsUnsupportedFormat,
+                 format("matchFeatures: %s must be CV_8U, CV_16U, CV_32F or CV_64F (got %s)", name,
+                        typeToString(image.type()).c_str()));
+    Mat gray;
+    if (cn == 1)
+        gray = image;
+    else if (depth == CV_64F) {
+        Mat f;
+        image.convertTo(f, CV_32F);
+        cvtColor(f, gray, cn == 3 ? COLOR_BGR2GRAY : COLOR_BGRA2GRAY);
+    } else
+        cvtColor(image, gray, cn == 3 ? COLOR_BGR2GRAY : COLOR_BGRA2GRAY);
+    Mat out;
+    if (depth == CV_8U)
+        out = gray;
+    else if (depth == CV_16U)
+        gray.convertTo(out, CV_8U, 1.0 / 257.0);
+    else {
+        if (!checkRange(gray))
+            CV_Error(Error::StsBadArg, format("matchFeatures: %s contains NaN or infinite values", name));
+        double lo, hi;
+        minMaxLoc(gray, &lo, &hi);
+        gray.convertTo(out, CV_8U, 255.0 / std::max(1.0, hi));
+    }
+    return out;
+}
+
+/** The detection mask: the view field less a band at the rim. */
+Mat viewFieldMask(Size size, Point2d c, double radius, const Matx22d& A, double rimMargin)
+{
+    Mat mask(size, CV_8U);
+    const double r = radius * (1.0 - rimMargin) - 3.0;
+    const double r2 = r > 0 ? r * r : -1.0;
+    for (int y = 0; y < size.height; ++y) {
+        uchar* row = mask.ptr<uchar>(y);
+        for (int x = 0; x < size.width; ++x) {
+            const double dx = x + 0.5 - c.x, dy = y + 0.5 - c.y;
+            const double u = A(0, 0) * dx + A(0, 1) * dy, v = A(1, 0) * dx + A(1, 1) * dy;
+            row[x] = u * u + v * v < r2 ? 255 : 0;
+        }
+    }
+    return mask;
+}
+
+Mat maskFor(InputArray image, const Mat& gray, const MatchFeaturesParams& p, const char* name)
+{
+    if (!p.useViewField)
+        return Mat();
+    Point2d c = p.center;
+    double radius = p.radius;
+    Matx22d A = p.affine;
+    if (radius <= 0) {
+        try {
+            const ViewField vf = detectViewField(image);
+            c = vf.center;
+            radius = vf.radius;
+            A = vf.affine;
+        } catch (const cv::Exception& e) {
+            CV_Error(e.code, format("matchFeatures: %s: %s (pass the view field, or useViewField = false for "
+                                    "images without a dark surround)", name, e.err.c_str()));
+        }
+    }
+    const Mat mask = viewFieldMask(gray.size(), c, radius, A, p.rimMargin);
+    if (countNonZero(mask) == 0)
+        CV_Error(Error::StsBadArg, format("matchFeatures: the view field (centre (%.1f, %.1f), radius %.1f) leaves "
+                                          "no pixel of %s (%d x %d)", c.x, c.y, radius, name, gray.cols, gray.rows));
+    return mask;
+}
+
+/** Writes N x 2 CV_64F points into an output of any fixed or free type. */
+void writeMat(const Mat& m, OutputArray out)
+{
+    if (!out.needed())
+        return;
+    if (m.empty()) {
+        out.create(0, out.fixedType() && CV_MAT_CN(out.type()) > 1 ? 1 : m.cols,
+                   out.fixedType() ? out.type() : CV_64F);
+        return;
+    }
+    if (out.fixedType()) {
+        const int type = out.type();
+        const int cn = CV_MAT_CN(type);
+        Mat shaped = cn == 1 ? m : m.reshape(cn, m.rows);
+        Mat conv;
+        shaped.convertTo(conv, CV_MAT_DEPTH(type));
+        conv.copyTo(out);
+    } else {
+        m.copyTo(out);
+    }
+}
+
+} // namespace
+
+int matchFeatures(InputArray image1, InputArray image2, OutputArray points1, OutputArray points2,
+                  OutputArray scores, const MatchFeaturesParams& params)
+{
+    if (params.maxFeatures < 0)
+        CV_Error(Error::StsOutOfRange, format("matchFeatures: maxFeatures must be >= 0 (got %d)", params.maxFeatures));
+    if (!(params.ratio > 0 && params.ratio <= 1))
+        CV_Error(Error::StsOutOfRange, format("matchFeatures: ratio must be in (0, 1] (got %g)", params.ratio));
+    if (!(params.rimMargin >= 0 && params.rimMargin < 1))
+        CV_Error(Error::StsOutOfRange, format("matchFeatures: rimMargin must be in [0, 1) (got %g)", params.rimMargin));
+    if (params.useViewField && params.radius > 0 &&
+        !(std::isfinite(params.center.x) && std::isfinite(params.center.y) && std::isfinite(params.radius)))
+        CV_Error(Error::StsOutOfRange, "matchFeatures: the view field centre and radius must be finite");
+
+    const Mat g1 = toGray8(image1, "image1"), g2 = toGray8(image2, "image2");
+    const Mat m1 = maskFor(image1, g1, params, "image1"), m2 = maskFor(image2, g2, params, "image2");
+
+    Ptr<SIFT> sift = SIFT::create(params.maxFeatures);
+    std::vector<KeyPoint> k1, k2;
+    Mat d1, d2;
+    sift->detectAndCompute(g1, m1, k1, d1);
+    sift->detectAndCompute(g2, m2, k2, d2);
+    if (k1.size() < 2 || k2.size() < 2)
+        CV_Error(Error::StsError,
+                 format("matchFeatures: found only %d SIFT keypoints in %s%s: the image has no texture to match",
+                        static_cast<int>(std::min(k1.size(), k2.size())), k1.size() < 2 ? "image1" : "image2",
+                        params.useViewField ? " inside the view field" : ""));
+
+    BFMatcher matcher(NORM_L2);
+    std::vector<std::vector<DMatch>> forward;
+    matcher.knnMatch(d1, d2, forward, 2);
+    std::vector<DMatch> backward;
+    if (params.crossCheck)
+        matcher.match(d2, d1, backward);
+
+    struct Candidate {
+        double score;
+        int i, j;
+    };
+    std::vector<Candidate> kept;
+    for (const std::vector<DMatch>& m : forward) {
+        if (m.size() < 2)
+            continue;
+        const double ratio = m[1].distance > 0 ? m[0].distance / m[1].distance : 1.0;
+        if (!(ratio < params.ratio))
+            continue;
+        if (params.crossCheck && backward[m[0].trainIdx].trainIdx != m[0].queryIdx)
+            continue;
+        kept.push_back({ratio, m[0].queryIdx, m[0].trainIdx});
+    }
+    std::stable_sort(kept.begin(), kept.end(), [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+
+    // One match per pair of locations (SIFT repeats a keypoint for each dominant orientation).
+    std::set<std::pair<long long, long long>> seen;
+    auto key = [](const Point2f& p) {
+        return (static_cast<long long>(std::lround(p.x * 100.0)) << 32) ^ std::lround(p.y * 100.0);
+    };
+    std::vector<Candidate> unique;
+    for (const Candidate& c : kept)
+        if (seen.insert({key(k1[c.i].pt), key(k2[c.j].pt)}).second)
+            unique.push_back(c);
+
+    const int n = static_cast<int>(unique.size());
+    Mat p1(n, 2, CV_64F), p2(n, 2, CV_64F), s(n, 1, CV_64F);
+    for (int r = 0; r < n; ++r) {
+        const Point2f a = k1[unique[r].i].pt, b = k2[unique[r].j].pt;
+        p1.at<double>(r, 0) = a.x + 0.5; // OpenCV's integer pixel centres -> the project's +0.5 convention
+        p1.at<double>(r, 1) = a.y + 0.5;
+        p2.at<double>(r, 0) = b.x + 0.5;
+        p2.at<double>(r, 1) = b.y + 0.5;
+        s.at<double>(r) = unique[r].score;
+    }
+    writeMat(p1, points1);
+    writeMat(p2, points2);
+    writeMat(s, scores);
+    return n;
+}
+
+} // namespace omni
+} // namespace cv
