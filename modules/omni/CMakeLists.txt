@@ -40,3 +40,8 @@ if(CVOMNI_BUILD_PERF)
     target_link_libraries(${name} PRIVATE opencv_omni Eigen3::Eigen)
   endforeach()
 endif()
+
+# Command-line tools (omni_calibrate).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/CMakeLists.txt)
+  add_subdirectory(apps)
+endif()

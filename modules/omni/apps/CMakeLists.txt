@@ -1,0 +1,6 @@
+# Command-line tools of the library: omni_calibrate (a folder of fisheye images -> calib.json).
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_executable(omni_calibrate omni_calibrate.cpp)
+target_link_libraries(omni_calibrate PRIVATE opencv_omni CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -1,0 +1,796 @@
+// omni_calibrate: from a folder of fisheye images of a rigid scene to a calibrated omnidirectional camera, the
+// pairwise motions and the trajectory (Micusik and Pajdla, CVPR 2003: algorithm of section 4, sequences of
+// section 5), written as calib.json in the format of the contract (shared/design/architecture.md):
+//
+//   {"camera": {"a", "b", "scale", "center", "radius", "fov_deg"},
+//    "pairs":  [{"i", "j", "R", "t", "inliers"}],            X_j = R X_i + t, |t| = 1
+//    "poses":  [{"index", "image", "R_cw", "t_cw"}]}         X_cam = R_cw X_world + t_cw
+//
+// The chain: load the images (sorted by file name) -> the view field of every image (detectViewField; the median
+// over frames, frames that disagree are reported) -> SIFT matches of consecutive frames (matchFeatures) -> the
+// sequence (calibrateSequence, the paper's approach 1, 2 or 3) -> bundle adjustment of lens, poses and points
+// (bundleAdjustSequence, >= 3 frames) -> calib.json and, on request, undistorted views.
+//
+// Nothing is written unless the whole chain succeeds; every output file is written to a temporary name in its
+// folder and renamed into place, so a reader never sees half a file.
+#include "opencv2/omni.hpp"
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+using cv::omni::OmniCamera;
+
+namespace {
+
+/** A user-facing failure: its message is printed as "omni_calibrate: error: <message>" and the exit code is 1. */
+struct Failure : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
+
+struct Options {
+    std::string images;
+    double fov = 0;
+    std::string out;
+    std::string undistort;
+    int approach = cv::omni::SEQUENCE_MEDIAN_RANSAC;
+    bool bundle = true;
+    uint64_t seed = 0;
+    double threshold = 1.0;
+    int maxFeatures = 0;
+    std::vector<double> center;
+    double radius = 0;
+    bool quiet = false;
+};
+
+// ---------------------------------------------------------------------------------------------------------------
+// Progress on stderr: one line per stage and per item, or a bar redrawn in place when stderr is a terminal.
+class Progress {
+public:
+    explicit Progress(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
+
+    void stage(const std::string& msg)
+    {
+        if (quiet_)
+            return;
+        endBar();
+        std::cerr << "omni_calibrate: " << msg << std::endl;
+    }
+
+    /** Item k (1-based) of n. On a terminal a bar, otherwise the line itself when `line` is set. */
+    void item(int k, int n, const std::string& msg, bool line = true)
+    {
+        if (quiet_)
+            return;
+        if (tty_) {
+            const int width = 30;
+            const int filled = n > 0 ? (width * k) / n : width;
+            std::string bar(static_cast<size_t>(filled), '#');
+            bar.resize(width, '.');
+            std::cerr << "\r  [" << bar << "] " << k << "/" << n << " " << msg << "\033[K" << std::flush;
+            barOpen_ = true;
+            if (k == n)
+                endBar();
+        } else if (line) {
+            std::cerr << "  " << k << "/" << n << " " << msg << std::endl;
+        }
+    }
+
+    void warn(const std::string& msg)
+    {
+        endBar();  // warnings are printed even with --quiet
+        std::cerr << "omni_calibrate: warning: " << msg << std::endl;
+    }
+
+private:
+    void endBar()
+    {
+        if (barOpen_) {
+            std::cerr << std::endl;
+            barOpen_ = false;
+        }
+    }
+    bool quiet_;
+    bool tty_;
+    bool barOpen_ = false;
+};
+
+std::string lower(std::string s)
+{
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return s;
+}
+
+std::string fmt(const char* f, double x)
+{
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, x);
+    return buf;
+}
+
+/** The file extensions read as images (what cv::imread decodes on Debian's OpenCV). */
+bool hasImageExtension(const fs::path& p)
+{
+    static const char* const kExt[] = {".png", ".jpg",  ".jpeg", ".jpe", ".jp2", ".tif", ".tiff", ".bmp", ".dib",
+                                       ".exr", ".hdr",  ".pic",  ".pfm", ".webp", ".ppm", ".pgm", ".pbm",
+                                       ".pnm", ".pxm", ".sr",   ".ras"};
+    const std::string e = lower(p.extension().string());
+    return std::find_if(std::begin(kExt), std::end(kExt), [&](const char* x) { return e == x; }) != std::end(kExt);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Checks of the outputs before any work, so that an unwritable destination fails in a second, not after the
+// calibration. Nothing is created here.
+
+/** The folder a file will be written into must exist and be writable. */
+void checkWritableFileDestination(const std::string& file, const char* what)
+{
+    const fs::path p = fs::absolute(fs::path(file));
+    if (p.filename().empty())
+        throw Failure(std::string(what) + " '" + file + "' names a folder, not a file");
+    std::error_code ec;
+    if (fs::is_directory(p, ec))
+        throw Failure(std::string(what) + " '" + file + "' is a folder, not a file");
+    const fs::path dir = p.parent_path();
+    if (!fs::is_directory(dir, ec))
+        throw Failure(std::string("cannot write ") + what + " '" + file + "': the folder '" + dir.string() +
+                      "' does not exist or is not a folder");
+    if (access(dir.c_str(), W_OK | X_OK) != 0)
+        throw Failure(std::string("cannot write ") + what + " '" + file + "': the folder '" + dir.string() +
+                      "' is not writable (" + std::strerror(errno) + ")");
+}
+
+/** The undistortion folder must be a writable folder, or not exist yet inside a writable one. */
+void checkWritableFolder(const std::string& folder)
+{
+    const fs::path p = fs::absolute(fs::path(folder));
+    std::error_code ec;
+    if (fs::exists(p, ec)) {
+        if (!fs::is_directory(p, ec))
+            throw Failure("--undistort '" + folder + "' exists and is not a folder");
+        if (access(p.c_str(), W_OK | X_OK) != 0)
+            throw Failure("--undistort folder '" + folder + "' is not writable (" + std::strerror(errno) + ")");
+        return;
+    }
+    fs::path parent = p.parent_path();
+    while (!parent.empty() && !fs::exists(parent, ec))
+        parent = parent.parent_path();
+    if (parent.empty() || !fs::is_directory(parent, ec) || access(parent.c_str(), W_OK | X_OK) != 0)
+        throw Failure("cannot create the --undistort folder '" + folder + "': '" + parent.string() +
+                      "' is not a writable folder");
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Stage 1: the images.
+
+struct Frame {
+    fs::path path;
+    cv::Mat image;
+};
+
+/** Regular files of the folder, sorted by name. Files without an image extension are skipped with a warning; a file
+with an image extension that cannot be decoded is an error (dropping it would silently break the sequence). */
+std::vector<Frame> loadImages(const std::string& folder, Progress& progress)
+{
+    const fs::path dir(folder);
+    std::error_code ec;
+    if (!fs::exists(dir, ec))
+        throw Failure("the image folder '" + folder + "' does not exist");
+    if (!fs::is_directory(dir, ec))
+        throw Failure("--images '" + folder + "' is not a folder");
+
+    std::vector<fs::path> files;
+    std::vector<std::string> skipped;
+    fs::directory_iterator it(dir, ec);
+    if (ec)
+        throw Failure("cannot list the image folder '" + folder + "': " + ec.message());
+    for (const fs::directory_entry& e : it) {
+        const std::string name = e.path().filename().string();
+        if (name.empty() || name[0] == '.')
+            continue;  // hidden files (editor swap files, .DS_Store, ...)
+        if (e.is_directory(ec))
+            continue;
+        if (hasImageExtension(e.path()))
+            files.push_back(e.path());
+        else
+            skipped.push_back(name);
+    }
+    std::sort(files.begin(), files.end());
+    std::sort(skipped.begin(), skipped.end());
+    for (const std::string& s : skipped)
+        progress.warn("skipping '" + s + "': not an image file (by its extension)");
+    if (files.empty())
+        throw Failure("no image files in '" + folder + "'" +
+                      (skipped.empty() ? std::string(" (the folder is empty)")
+                                       : " (" + std::to_string(skipped.size()) +
+                                             " other file(s) skipped; images need an extension such as .png, .jpg, "
+                                             ".tif or .exr)"));
+    if (files.size() < 2)
+        throw Failure("only one image in '" + folder + "' (" + files[0].filename().string() +
+                      "): the calibration needs at least two views of the scene");
+
+    progress.stage("loading " + std::to_string(files.size()) + " images from " + folder);
+    std::vector<Frame> frames;
+    frames.reserve(files.size());
+    for (size_t k = 0; k < files.size(); ++k) {
+        cv::Mat img;
+        try {
+            img = cv::imread(files[k].string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+        } catch (const cv::Exception& e) {
+            throw Failure("cannot read '" + files[k].string() + "': " + e.err);
+        }
+        if (img.empty())
+            throw Failure("cannot read '" + files[k].string() +
+                          "': not an image, damaged, or a format this OpenCV cannot decode");
+        if (!frames.empty() && img.size() != frames[0].image.size())
+            throw Failure("the images differ in size: '" + frames[0].path.filename().string() + "' is " +
+                          std::to_string(frames[0].image.cols) + "x" + std::to_string(frames[0].image.rows) +
+                          " but '" + files[k].filename().string() + "' is " + std::to_string(img.cols) + "x" +
+                          std::to_string(img.rows) + "; all images must come from one camera at one resolution");
+        frames.push_back({files[k], img});
+        progress.item(static_cast<int>(k + 1), static_cast<int>(files.size()), files[k].filename().string(), false);
+    }
+    return frames;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Stage 2: the view field, common to all frames (one lens).
+
+double median(std::vector<double> v)
+{
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, Progress& progress)
+{
+    progress.stage("detecting the view field in every image");
+    std::vector<cv::omni::ViewField> fields(frames.size());
+    std::vector<char> ok(frames.size(), 0);
+    for (size_t k = 0; k < frames.size(); ++k) {
+        const std::string name = frames[k].path.filename().string();
+        try {
+            fields[k] = cv::omni::detectViewField(frames[k].image);
+            ok[k] = 1;
+            progress.item(static_cast<int>(k + 1), static_cast<int>(frames.size()),
+                          name + ": centre (" + fmt("%.2f", fields[k].center.x) + ", " +
+                              fmt("%.2f", fields[k].center.y) + "), radius " + fmt("%.2f", fields[k].radius) +
+                              (fields[k].elliptic ? " (elliptic)" : ""));
+        } catch (const cv::Exception& e) {
+            progress.warn("no view field found in '" + name + "': " + e.err);
+        }
+    }
+    std::vector<double> cx, cy, rad, a00, a01, a11;
+    for (size_t k = 0; k < frames.size(); ++k)
+        if (ok[k]) {
+            cx.push_back(fields[k].center.x);
+            cy.push_back(fields[k].center.y);
+            rad.push_back(fields[k].radius);
+        }
+    if (cx.empty())
+        throw Failure("the view field of the lens was found in none of the images (the area outside the lens "
+                      "must be darker than the image inside it); give it with --center X Y --radius R");
+
+    // One lens took every image: a frame whose field differs from the median by more than 1 % of the radius
+    // (at least 1.5 px) is reported and left out of the median.
+    const cv::Point2d c0(median(cx), median(cy));
+    const double r0 = median(rad);
+    const double tol = std::max(1.5, 0.01 * r0);
+    std::vector<int> agree;
+    for (size_t k = 0; k < frames.size(); ++k) {
+        if (!ok[k])
+            continue;
+        const double dc = cv::norm(fields[k].center - c0), dr = std::abs(fields[k].radius - r0);
+        if (dc > tol || dr > tol)
+            progress.warn("the view field of '" + frames[k].path.filename().string() + "' (centre " +
+                          fmt("%.1f", fields[k].center.x) + ", " + fmt("%.1f", fields[k].center.y) + ", radius " +
+                          fmt("%.1f", fields[k].radius) + ") differs from the median (centre " + fmt("%.1f", c0.x) +
+                          ", " + fmt("%.1f", c0.y) + ", radius " + fmt("%.1f", r0) + "); not used for the lens");
+        else
+            agree.push_back(static_cast<int>(k));
+    }
+    if (2 * agree.size() < cx.size() || agree.empty())
+        throw Failure("the view fields of the images disagree (fewer than half lie within " + fmt("%.1f", tol) +
+                      " px of the median): are they from one camera? Give the field with --center X Y --radius R");
+
+    cx.clear(), cy.clear(), rad.clear();
+    for (int k : agree) {
+        cx.push_back(fields[k].center.x);
+        cy.push_back(fields[k].center.y);
+        rad.push_back(fields[k].radius);
+        a00.push_back(fields[k].affine(0, 0));
+        a01.push_back(fields[k].affine(0, 1));
+        a11.push_back(fields[k].affine(1, 1));
+    }
+    cv::omni::ViewField vf;
+    vf.center = cv::Point2d(median(cx), median(cy));
+    vf.radius = median(rad);
+    cv::Matx22d A(median(a00), median(a01), median(a01), median(a11));
+    const double det = cv::determinant(A);
+    if (det > 0 && std::isfinite(det))
+        A *= 1.0 / std::sqrt(det);  // A of unit determinant, as detectViewField defines it
+    else
+        A = cv::Matx22d::eye();
+    vf.affine = A;
+    vf.elliptic = cv::norm(A - cv::Matx22d::eye(), cv::NORM_INF) > 0;
+    progress.stage("view field: centre (" + fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) +
+                   "), radius " + fmt("%.2f", vf.radius) + " px (median of " + std::to_string(agree.size()) +
+                   " images)" + (vf.elliptic ? ", elliptic" : ""));
+    return vf;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Stage 3: correspondences of consecutive frames.
+
+struct Matches {
+    std::vector<cv::Mat> points1, points2;  // N_k x 2 CV_64F
+    std::vector<cv::Vec2i> frames;          // (i, j) of every kept pair
+};
+
+Matches matchConsecutive(const std::vector<Frame>& frames, const cv::omni::ViewField& vf, const Options& opt,
+                         Progress& progress)
+{
+    const int kMinMatches = 15;  // the 15-point model needs at least 15 correspondences
+    progress.stage("matching " + std::to_string(frames.size() - 1) + " consecutive pairs (SIFT inside the view field)");
+    cv::omni::MatchFeaturesParams mp;
+    mp.maxFeatures = opt.maxFeatures;
+    mp.center = vf.center;
+    mp.radius = vf.radius;
+    mp.affine = vf.affine;
+    Matches m;
+    const int n = static_cast<int>(frames.size()) - 1;
+    for (int k = 0; k < n; ++k) {
+        const std::string names =
+            frames[k].path.filename().string() + " - " + frames[k + 1].path.filename().string();
+        cv::Mat p1, p2;
+        int count = 0;
+        try {
+            count = cv::omni::matchFeatures(frames[k].image, frames[k + 1].image, p1, p2, cv::noArray(), mp);
+        } catch (const cv::Exception& e) {
+            progress.warn("no matches for " + names + ": " + e.err);
+            count = 0;
+        }
+        progress.item(k + 1, n, names + ": " + std::to_string(count) + " matches");
+        if (count < kMinMatches) {
+            progress.warn("pair " + names + " has " + std::to_string(count) + " matches (at least " +
+                          std::to_string(kMinMatches) + " needed); the pair is not used");
+            continue;
+        }
+        m.points1.push_back(p1);
+        m.points2.push_back(p2);
+        m.frames.emplace_back(k, k + 1);
+    }
+    if (m.frames.empty())
+        throw Failure("nothing matches: no pair of consecutive images has " + std::to_string(kMinMatches) +
+                      " or more feature matches. The images must show one rigid, textured scene from nearby "
+                      "positions, in the order of their file names");
+    return m;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Stage 4-5: the sequence and the bundle adjustment.
+
+struct Result {
+    OmniCamera camera;
+    std::vector<cv::omni::SequencePair> pairs;  // the valid pairs; R, t consistent with the poses
+    std::vector<cv::Matx33d> R_cw;
+    std::vector<cv::Vec3d> t_cw;
+    std::vector<uchar> posed;
+    bool bundleAdjusted = false;
+};
+
+const char* approachName(int a)
+{
+    switch (a) {
+    case cv::omni::SEQUENCE_PER_PAIR: return "approach 1: a, b and E per pair";
+    case cv::omni::SEQUENCE_MEDIAN: return "approach 2: median a, b, then E per pair";
+    default: return "approach 3: 9-then-15-point RANSAC per pair, median a, b, then E per pair";
+    }
+}
+
+Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf, const Options& opt,
+                 const std::vector<Frame>& frames, Progress& progress)
+{
+    OmniCamera camera0 = vf.camera(opt.fov);
+    cv::Mat pairFrames(static_cast<int>(m.frames.size()), 2, CV_32S);
+    for (size_t k = 0; k < m.frames.size(); ++k) {
+        pairFrames.at<int>(static_cast<int>(k), 0) = m.frames[k][0];
+        pairFrames.at<int>(static_cast<int>(k), 1) = m.frames[k][1];
+    }
+    cv::omni::SequenceParams sp;
+    sp.threshold = opt.threshold;
+    sp.essential.seed = opt.seed;
+
+    progress.stage(std::string("estimating the lens and the motions (") + approachName(opt.approach) + ")");
+    const auto t0 = std::chrono::steady_clock::now();
+    cv::omni::SequenceCalibration seq;
+    try {
+        seq = cv::omni::calibrateSequence(m.points1, m.points2, camera0, opt.approach, pairFrames, sp);
+    } catch (const cv::Exception& e) {
+        throw Failure("the calibration failed: no pair of images gave a lens and a motion (" + e.err +
+                      "). Are the images of one rigid scene, taken by one lens of the given --fov?");
+    }
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    int nValid = 0;
+    for (size_t k = 0; k < seq.pairs.size(); ++k) {
+        const cv::omni::SequencePair& p = seq.pairs[k];
+        const std::string names = frames[p.i].path.filename().string() + " - " + frames[p.j].path.filename().string();
+        if (p.valid) {
+            ++nValid;
+            const double angle = std::acos(std::min(1.0, std::max(-1.0, (cv::trace(p.R) - 1.0) / 2.0))) * 180 / CV_PI;
+            progress.item(static_cast<int>(k + 1), static_cast<int>(seq.pairs.size()),
+                          names + ": a " + fmt("%.4f", p.a) + ", b " + fmt("%.4f", p.b) + ", rotation " +
+                              fmt("%.2f", angle) + " deg, " + std::to_string(p.inliers) + " inliers");
+        } else {
+            progress.warn("pair " + names + ": no lens and motion found; the pair is not used");
+        }
+    }
+    if (nValid == 0)
+        throw Failure("the calibration failed: no pair of images gave a lens and a motion");
+    progress.stage("lens: a " + fmt("%.5f", seq.camera.a) + ", b " + fmt("%.5f", seq.camera.b) + ", view angle " +
+                   fmt("%.2f", seq.camera.fov) + " deg at the radius (" + fmt("%.1f", secs) + " s)");
+
+    Result res;
+    res.camera = seq.camera;
+    res.R_cw = seq.R_cw;
+    res.t_cw = seq.t_cw;
+    res.posed = seq.posed;
+    // Frames after the last usable pair are not in the sequence at all: give every frame an entry.
+    res.R_cw.resize(numFrames, cv::Matx33d::eye());
+    res.t_cw.resize(numFrames, cv::Vec3d(0, 0, 0));
+    res.posed.resize(numFrames, 0);
+    for (const cv::omni::SequencePair& p : seq.pairs)
+        if (p.valid)
+            res.pairs.push_back(p);
+
+    const int numPosed = static_cast<int>(std::count(res.posed.begin(), res.posed.end(), 1));
+    if (opt.bundle && numPosed >= 3) {
+        progress.stage("bundle adjustment of the lens, " + std::to_string(numPosed) + " poses and the scene points");
+        try {
+            cv::omni::BundleAdjustmentParams bp;
+            bp.threshold = std::max(3.0, 3.0 * opt.threshold);
+            bp.numThreads = std::max(1u, std::thread::hardware_concurrency());
+            const auto t1 = std::chrono::steady_clock::now();
+            cv::omni::BundleAdjustmentResult ba =
+                cv::omni::bundleAdjustSequence(m.points1, m.points2, seq, pairFrames, bp);
+            ba.camera.validate();
+            if (!std::isfinite(ba.finalRms) || ba.numInliers <= 0)
+                throw cv::Exception(cv::Error::StsError, "no inliers or a non-finite error", "", "", 0);
+            res.camera = ba.camera;
+            for (size_t f = 0; f < ba.R_cw.size() && f < res.R_cw.size(); ++f)
+                if (res.posed[f]) {
+                    res.R_cw[f] = ba.R_cw[f];
+                    res.t_cw[f] = ba.t_cw[f];
+                }
+            res.bundleAdjusted = true;
+            // The pairwise motions from the adjusted poses (unit translation, as the contract has it).
+            for (cv::omni::SequencePair& p : res.pairs) {
+                const cv::Matx33d R = res.R_cw[p.j] * res.R_cw[p.i].t();
+                cv::Vec3d t = res.t_cw[p.j] - R * res.t_cw[p.i];
+                const double n = cv::norm(t);
+                if (n > 0)
+                    t *= 1.0 / n;
+                p.R = R;
+                p.t = t;
+            }
+            const double secsBa = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+            progress.stage("adjusted lens: a " + fmt("%.5f", res.camera.a) + ", b " + fmt("%.5f", res.camera.b) +
+                           ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
+                           " px over " + std::to_string(ba.numInliers) + " observations (" + fmt("%.1f", secsBa) +
+                           " s)");
+        } catch (const cv::Exception& e) {
+            progress.warn("the bundle adjustment failed (" + e.err + "); keeping the pairwise estimate");
+        }
+    } else if (opt.bundle) {
+        progress.stage("bundle adjustment skipped: it needs at least 3 posed frames (" + std::to_string(numPosed) +
+                       " here)");
+    }
+    for (int f = 0; f < numFrames; ++f)
+        if (!res.posed[f])
+            progress.warn("frame '" + frames[f].path.filename().string() +
+                          "' is not connected to the others by a valid pair; it has no pose in the output");
+    return res;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Outputs, atomically: a temporary file in the destination folder, then rename().
+
+nlohmann::ordered_json matToJson(const cv::Matx33d& R)
+{
+    nlohmann::ordered_json j = nlohmann::ordered_json::array();
+    for (int r = 0; r < 3; ++r)
+        j.push_back({R(r, 0), R(r, 1), R(r, 2)});
+    return j;
+}
+
+nlohmann::ordered_json vecToJson(const cv::Vec3d& t)
+{
+    return nlohmann::ordered_json::array({t[0], t[1], t[2]});
+}
+
+std::string calibJson(const Result& res, const std::vector<Frame>& frames)
+{
+    nlohmann::ordered_json cam;
+    cam["a"] = res.camera.a;
+    cam["b"] = res.camera.b;
+    cam["scale"] = res.camera.scale;
+    cam["center"] = {res.camera.center.x, res.camera.center.y};
+    cam["radius"] = res.camera.radius;
+    cam["fov_deg"] = res.camera.fov;
+    if (cv::norm(res.camera.affine - cv::Matx22d::eye(), cv::NORM_INF) > 0)  // only for an elliptic view field
+        cam["affine"] = {{res.camera.affine(0, 0), res.camera.affine(0, 1)},
+                         {res.camera.affine(1, 0), res.camera.affine(1, 1)}};
+    nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
+    for (const cv::omni::SequencePair& p : res.pairs) {
+        nlohmann::ordered_json j;
+        j["i"] = p.i;
+        j["j"] = p.j;
+        j["R"] = matToJson(p.R);
+        j["t"] = vecToJson(p.t);
+        j["inliers"] = p.inliers;
+        pairs.push_back(j);
+    }
+    nlohmann::ordered_json poses = nlohmann::ordered_json::array();
+    for (size_t f = 0; f < frames.size(); ++f) {
+        if (!res.posed[f])
+            continue;
+        nlohmann::ordered_json j;
+        j["index"] = static_cast<int>(f);
+        j["image"] = frames[f].path.filename().string();
+        j["R_cw"] = matToJson(res.R_cw[f]);
+        j["t_cw"] = vecToJson(res.t_cw[f]);
+        poses.push_back(j);
+    }
+    nlohmann::ordered_json root;
+    root["camera"] = cam;
+    root["pairs"] = pairs;
+    root["poses"] = poses;
+    return root.dump(2) + "\n";
+}
+
+fs::path tempPathFor(const fs::path& target)
+{
+    // Same folder (rename() is atomic only within one file system) and same extension (imwrite picks the encoder
+    // by it).
+    return target.parent_path() /
+           ("." + target.stem().string() + ".tmp" + std::to_string(getpid()) + target.extension().string());
+}
+
+void writeTextFile(const fs::path& tmp, const std::string& text)
+{
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f)
+        throw Failure("cannot create '" + tmp.string() + "': " + std::strerror(errno));
+    f << text;
+    f.close();
+    if (!f)
+        throw Failure("cannot write '" + tmp.string() + "' (disk full?)");
+}
+
+/** An undistorted image keeps the depth of the input where the format can (PNG: 8/16 bit; EXR: float). */
+fs::path undistortedName(const fs::path& dir, const Frame& f, const char* kind)
+{
+    const std::string ext = f.image.depth() == CV_32F || f.image.depth() == CV_64F ? ".exr" : ".png";
+    return dir / (f.path.stem().string() + "_" + kind + ext);
+}
+
+cv::Mat forWriting(const cv::Mat& img)
+{
+    if (img.depth() == CV_8U || img.depth() == CV_16U || img.depth() == CV_32F)
+        return img;
+    cv::Mat out;
+    img.convertTo(out, img.depth() == CV_64F ? CV_32F : CV_16U);
+    return out;
+}
+
+/** Writes every output to its temporary name, then renames them all; on any failure the temporaries are removed
+and nothing is left behind. */
+void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame>& frames, Progress& progress)
+{
+    std::vector<std::pair<fs::path, fs::path>> staged;  // (temporary, final)
+    bool createdDir = false;
+    fs::path udir;
+    auto cleanup = [&]() {
+        std::error_code ec;
+        for (const auto& s : staged)
+            fs::remove(s.first, ec);
+        if (createdDir)
+            fs::remove(udir, ec);  // only succeeds when it is still empty
+    };
+    try {
+        if (!opt.undistort.empty()) {
+            udir = fs::path(opt.undistort);
+            std::error_code ec;
+            if (!fs::exists(udir, ec)) {
+                fs::create_directories(udir, ec);
+                if (ec)
+                    throw Failure("cannot create the --undistort folder '" + opt.undistort + "': " + ec.message());
+                createdDir = true;
+            }
+            // A perspective view along the optical axis (100 degrees across, the input's short side) and the
+            // whole sphere as an equirectangular panorama (2:1).
+            const int s = std::min(frames[0].image.cols, frames[0].image.rows);
+            const cv::Size perspSize(s, s), equiSize(2 * s, s);
+            progress.stage("writing a perspective (100 deg, " + std::to_string(s) + "x" + std::to_string(s) +
+                           ") and an equirectangular (" + std::to_string(2 * s) + "x" + std::to_string(s) +
+                           ") view of every image to " + opt.undistort);
+            cv::Mat px, py, ex, ey;
+            cv::omni::initUndistortMap(res.camera, cv::omni::PERSPECTIVE, perspSize, px, py, cv::noArray(), 100.0);
+            cv::omni::initUndistortMap(res.camera, cv::omni::EQUIRECTANGULAR, equiSize, ex, ey);
+            for (size_t k = 0; k < frames.size(); ++k) {
+                const std::pair<const char*, std::pair<cv::Mat*, cv::Mat*>> views[] = {
+                    {"perspective", {&px, &py}}, {"equirect", {&ex, &ey}}};
+                for (const auto& v : views) {
+                    cv::Mat out;
+                    cv::remap(frames[k].image, out, *v.second.first, *v.second.second, cv::INTER_LINEAR,
+                              cv::BORDER_CONSTANT);
+                    const fs::path target = undistortedName(udir, frames[k], v.first);
+                    const fs::path tmp = tempPathFor(target);
+                    staged.emplace_back(tmp, target);
+                    bool ok = false;
+                    try {
+                        ok = cv::imwrite(tmp.string(), forWriting(out));
+                    } catch (const cv::Exception& e) {
+                        throw Failure("cannot write '" + target.string() + "': " + e.err);
+                    }
+                    if (!ok)
+                        throw Failure("cannot write '" + target.string() + "'");
+                }
+                progress.item(static_cast<int>(k + 1), static_cast<int>(frames.size()),
+                              frames[k].path.filename().string(), false);
+            }
+        }
+        const fs::path out = fs::absolute(fs::path(opt.out));
+        const fs::path tmp = tempPathFor(out);
+        staged.emplace_back(tmp, out);
+        writeTextFile(tmp, calibJson(res, frames));
+        for (const auto& s : staged) {  // calib.json last: it is there only when everything is
+            std::error_code ec;
+            fs::rename(s.first, s.second, ec);
+            if (ec)
+                throw Failure("cannot move '" + s.first.string() + "' to '" + s.second.string() + "': " + ec.message());
+        }
+    } catch (...) {
+        cleanup();
+        throw;
+    }
+    progress.stage("wrote " + opt.out);
+}
+
+int run(const Options& opt)
+{
+    Progress progress(opt.quiet);
+    // Check everything that does not need the images first, and the destinations before the long work.
+    if (!(opt.fov > 0 && opt.fov < 360))
+        throw Failure("--fov must be the lens's full view angle in degrees, in (0, 360) (got " + fmt("%g", opt.fov) + ")");
+    if (!(opt.threshold > 0) || !std::isfinite(opt.threshold))
+        throw Failure("--threshold must be a positive number of pixels");
+    if (opt.maxFeatures < 0)
+        throw Failure("--max-features must be >= 0 (0 keeps every keypoint)");
+    if (opt.center.size() == 2 && !(opt.radius > 0))
+        throw Failure("--center needs --radius R (the view-field radius in pixels, > 0)");
+    if (opt.radius > 0 && opt.center.size() != 2)
+        throw Failure("--radius needs --center X Y");
+    checkWritableFileDestination(opt.out, "the output");
+    if (!opt.undistort.empty())
+        checkWritableFolder(opt.undistort);
+
+    const std::vector<Frame> frames = loadImages(opt.images, progress);
+    cv::omni::ViewField vf;
+    if (opt.radius > 0) {
+        vf.center = cv::Point2d(opt.center[0], opt.center[1]);
+        vf.radius = opt.radius;
+        progress.stage("view field given: centre (" + fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) +
+                       "), radius " + fmt("%.2f", vf.radius) + " px");
+    } else {
+        vf = commonViewField(frames, progress);
+    }
+    try {
+        vf.camera(opt.fov).validate();
+    } catch (const cv::Exception& e) {
+        throw Failure("the view field and --fov do not make a valid lens: " + e.err);
+    }
+
+    const Matches m = matchConsecutive(frames, vf, opt, progress);
+    const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, progress);
+    writeOutputs(opt, res, frames, progress);
+    if (!opt.quiet)
+        std::cout << "a " << fmt("%.6f", res.camera.a) << "  b " << fmt("%.6f", res.camera.b) << "  view angle "
+                  << fmt("%.3f", res.camera.fov) << " deg  centre (" << fmt("%.2f", res.camera.center.x) << ", "
+                  << fmt("%.2f", res.camera.center.y) << ")  radius " << fmt("%.2f", res.camera.radius) << "  pairs "
+                  << res.pairs.size() << "/" << frames.size() - 1
+                  << (res.bundleAdjusted ? "  (bundle adjusted)" : "") << "\n";
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    // OpenCV reads EXR only when asked to (CVE-driven default); the renderer writes EXR, so ask unless the user said
+    // otherwise.
+    setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);
+
+    Options opt;
+    CLI::App app{
+        "omni_calibrate: self-calibration of an omnidirectional (fisheye, possibly > 180 degree) camera from a folder "
+        "of images of a rigid scene, after Micusik and Pajdla, CVPR 2003. No calibration target: the lens model "
+        "theta = a r / (1 + b r^2) and the camera motion come from feature matches between consecutive images "
+        "(sorted by file name). Writes calib.json: {\"camera\": {a, b, scale, center, radius, fov_deg}, \"pairs\": "
+        "[{i, j, R, t, inliers}] (X_j = R X_i + t, |t| = 1), \"poses\": [{index, image, R_cw, t_cw}] (X_cam = R_cw "
+        "X_world + t_cw, frame 0 is the world)}. Nothing is written unless the calibration succeeds. Exit code 0 on "
+        "success, 1 on bad input or a failed calibration, > 1 on a bad command line."};
+    app.add_option("--images", opt.images,
+                   "Folder of the images (png, jpg, tif, exr, ...; all of one size, from one lens). They are taken in "
+                   "the order of their file names and consecutive images are matched. Files without an image "
+                   "extension are skipped with a warning; an image file that cannot be decoded is an error")
+        ->required();
+    app.add_option("--fov", opt.fov,
+                   "Full view angle of the lens in degrees at the edge of its view field (e.g. 183 for a Nikon "
+                   "FC-E8): the paper's prior theta_m = fov / 2")
+        ->required();
+    app.add_option("--out", opt.out, "Output calib.json (written atomically: a temporary file, then renamed)")
+        ->required();
+    app.add_option("--undistort", opt.undistort,
+                   "Also write two undistorted views of every image into this folder (created if needed): "
+                   "<name>_perspective.png (a pinhole of 100 degrees along the optical axis, the short side of the "
+                   "input square) and <name>_equirect.png (the whole sphere, 2:1, optical axis at the centre); EXR "
+                   "for float input");
+    app.add_option("--approach", opt.approach,
+                   "The paper's sequence approach (section 5): 1 = a, b and E per pair; 2 = median a, b, then E per "
+                   "pair; 3 = 9-then-15-point RANSAC per pair, median a, b, then E per pair with RANSAC (the best)")
+        ->check(CLI::Range(1, 3))
+        ->capture_default_str();
+    app.add_flag("--bundle,!--no-bundle", opt.bundle,
+                 "Refine the lens, every pose and the scene points by bundle adjustment when at least 3 frames are "
+                 "posed (default: on)");
+    app.add_option("--seed", opt.seed, "Seed of the random samplers: the same seed gives the same result")
+        ->capture_default_str();
+    app.add_option("--threshold", opt.threshold,
+                   "Inlier threshold in pixels (the Oliensis epipolar error converted to pixels)")
+        ->capture_default_str();
+    app.add_option("--max-features", opt.maxFeatures,
+                   "Keep the N strongest SIFT keypoints per image (0 keeps all; fewer is faster)")
+        ->capture_default_str();
+    app.add_option("--center", opt.center,
+                   "View-field centre X Y in pixels ((u, v) = (column, row), origin at the top-left corner of the "
+                   "top-left pixel); with --radius it replaces the detection of the view field")
+        ->expected(2);
+    app.add_option("--radius", opt.radius, "View-field radius in pixels; with --center");
+    app.add_flag("--quiet", opt.quiet, "No progress (warnings and errors are still printed on stderr)");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    }
+    try {
+        return run(opt);
+    } catch (const Failure& e) {
+        std::cerr << "omni_calibrate: error: " << e.what() << std::endl;
+    } catch (const cv::Exception& e) {
+        std::cerr << "omni_calibrate: error: " << e.err << std::endl;
+    } catch (const std::exception& e) {
+        std::cerr << "omni_calibrate: error: " << e.what() << std::endl;
+    }
+    return 1;
+}

@@ -1,0 +1,71 @@
+// calibrate_pair: the paper's algorithm on two fisheye images of a rigid scene (Micusik and Pajdla, CVPR 2003,
+// section 4): the lens model (a, b) and the relative motion of the camera, from the images alone.
+//
+//   calibrate_pair image1.png image2.png [fov_deg=183]
+//   e.g. build/bin/calibrate_pair build/demo/render/images/000000.png build/demo/render/images/000001.png 183
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/omni.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+
+int main(int argc, char** argv)
+{
+    if (argc < 3) {
+        std::cerr << "usage: calibrate_pair image1 image2 [fov_deg=183]\n";
+        return 2;
+    }
+    const double fov = argc > 3 ? std::atof(argv[3]) : 183.0;  // the lens's nominal view angle: the only prior
+    try {
+        const cv::Mat img1 = cv::imread(argv[1]), img2 = cv::imread(argv[2]);
+        if (img1.empty() || img2.empty()) {
+            std::cerr << "cannot read " << (img1.empty() ? argv[1] : argv[2]) << "\n";
+            return 1;
+        }
+
+        // Step 1: the view field (the circle the lens illuminates) gives the centre and the radius R; with the
+        // nominal field of view it gives the starting lens a0 = theta_m / R, b0 = 0.
+        const cv::omni::ViewField vf = cv::omni::detectViewField(img1);
+        const cv::omni::OmniCamera camera0 = vf.camera(fov);
+        std::printf("view field: centre (%.2f, %.2f), radius %.2f px\n", vf.center.x, vf.center.y, vf.radius);
+
+        // Correspondences: SIFT inside the view field, ratio test and mutual check, best matches first.
+        cv::omni::MatchFeaturesParams mp;
+        mp.center = vf.center;
+        mp.radius = vf.radius;
+        mp.affine = vf.affine;
+        cv::Mat points1, points2;
+        const int n = cv::omni::matchFeatures(img1, img2, points1, points2, cv::noArray(), mp);
+        std::printf("%d matches\n", n);
+        if (n < 15) {
+            std::cerr << "too few matches for the 15-point model\n";
+            return 1;
+        }
+
+        // Steps 2-4: 9-point RANSAC with the field-of-view prior, then 15-point RANSAC for (a, b), the essential
+        // matrix from all inliers, refined. threshold: 1 px of epipolar error.
+        cv::omni::OmniCamera camera;
+        cv::Mat inliers;
+        const cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, cv::omni::RANSAC, 0.999,
+                                                      1.0, 10000, inliers);
+        if (E.empty()) {
+            std::cerr << "no lens and essential matrix found\n";
+            return 1;
+        }
+
+        // The motion X2 = R X1 + t (|t| = 1) of the four decompositions of E whose points lie in front of both
+        // cameras, for rays that may point backwards (theta > 90 degrees).
+        cv::Mat R, t;
+        const int good = cv::omni::recoverOmniPose(E, points1, points2, camera, R, t, inliers);
+
+        std::printf("lens: a = %.5f, b = %.5f, view angle %.2f deg at the radius\n", camera.a, camera.b, camera.fov);
+        for (double frac : {0.25, 0.5, 0.75, 1.0})
+            std::printf("  theta(%.2f R) = %.2f deg\n", frac, camera.theta(frac * camera.radius) * 180.0 / CV_PI);
+        std::cout << "R =\n" << R << "\nt = " << t.t() << "\n" << good << " of " << n << " matches are inliers\n";
+    } catch (const cv::Exception& e) {
+        std::cerr << "error: " << e.err << "\n";
+        return 1;
+    }
+    return 0;
+}

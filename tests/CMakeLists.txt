@@ -1,0 +1,15 @@
+# Cross-module tests (renderer -> library). The Python end-to-end tests in this folder run under pytest
+# (`make test`); the C++ ones below under ctest. They need the renderer.
+if(TARGET omni_render)
+  find_package(nlohmann_json 3 REQUIRED)
+  include(GoogleTest)
+  file(GLOB E2E_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+  foreach(src ${E2E_TESTS})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE opencv_omni nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+    target_compile_definitions(${name} PRIVATE CVOMNI_RENDER_EXE="$<TARGET_FILE:omni_render>")
+    add_dependencies(${name} omni_render)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endforeach()
+endif()
