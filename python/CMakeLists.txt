@@ -3,7 +3,7 @@
 #   PYTHONPATH=<build>/python python -c "import cvomni"
 # works after `make build`; `pip install .` (pyproject.toml, scikit-build-core) installs the same files.
 find_package(Python 3.8 REQUIRED COMPONENTS Interpreter Development.Module)
-find_package(pybind11 2.12 CONFIG REQUIRED)
+find_package(pybind11 2.13 CONFIG REQUIRED)  # py::typing::Union, Optional
 
 set(CVOMNI_PY_OUT ${CMAKE_BINARY_DIR}/python/cvomni)
 
@@ -13,33 +13,6 @@ target_link_libraries(_cvomni PRIVATE opencv_omni)
 set_target_properties(_cvomni PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CVOMNI_PY_OUT}
   CXX_VISIBILITY_PRESET hidden)
-
-# While the estimator is being written, bind a function only once a library source defines it (a definition
-# starts a line: "Mat findOmniEssential(" in namespace cv::omni). Sources are configure dependencies until
-# all are there, so the bindings appear at the next build after the definitions land.
-file(GLOB _omni_lib_sources ${PROJECT_SOURCE_DIR}/modules/omni/src/*.cpp)
-set(_missing FALSE)
-foreach(pair "POLYEIG;polyeig" "FIND_OMNI_ESSENTIAL;findOmniEssential" "RECOVER_OMNI_POSE;recoverOmniPose"
-             "OMNI_EPIPOLAR_ERROR;omniEpipolarError")
-  list(GET pair 0 macro)
-  list(GET pair 1 fn)
-  set(found FALSE)
-  foreach(src ${_omni_lib_sources})
-    file(STRINGS ${src} hit REGEX "^[A-Za-z_:<>]+ +(cv::)?(omni::)?${fn}\\(")
-    if(hit)
-      set(found TRUE)
-    endif()
-  endforeach()
-  if(found)
-    target_compile_definitions(_cvomni PRIVATE CVOMNI_PY_HAVE_${macro})
-  else()
-    set(_missing TRUE)
-    message(STATUS "cvomni python: ${fn} not defined in modules/omni/src yet, not bound")
-  endif()
-endforeach()
-if(_missing)
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_omni_lib_sources})
-endif()
 
 # The pure-Python part, copied at build time (not configure time), so edits show up after `make build`.
 file(GLOB CVOMNI_PY_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cvomni/*.py

@@ -15,7 +15,13 @@ namespace {
 // Above this many points pixelsToRays / raysToPixels release the GIL (below, the release costs more).
 constexpr int kReleaseGilPoints = 4096;
 
-py::tuple centerTuple(const OmniCamera& c) { return py::make_tuple(c.center.x, c.center.y); }
+// pixelsToRays / raysToPixels return the array, or (array, mask) with return_mask=True.
+using ArrayOrPair = py::typing::Union<py::array, py::typing::Tuple<py::array, py::array>>;
+
+py::typing::Tuple<float, float> centerTuple(const OmniCamera& c)
+{
+    return py::make_tuple(c.center.x, c.center.y);
+}
 
 py::array affineArray(const OmniCamera& c) { return toNumpy(cv::Mat(c.affine)); }
 
@@ -48,7 +54,7 @@ std::string reprOf(const OmniCamera& c)
     return s.str();
 }
 
-py::tuple stateOf(const OmniCamera& c)
+py::typing::Tuple<float, float, float, float, float, float, float, float, float, float, float> stateOf(const OmniCamera& c)
 {
     return py::make_tuple(c.a, c.b, c.center.x, c.center.y, c.radius, c.fov, c.scale, c.affine(0, 0),
                           c.affine(0, 1), c.affine(1, 0), c.affine(1, 1));
@@ -112,7 +118,7 @@ The constructor checks that the whole view field (r up to radius / scale) is val
 Instances can be pickled and copied, and compare equal when all parameters are equal.
 )doc");
 
-    cls.def(py::init([](double a, double b, const py::object& center, double radius, double fov, double scale) {
+    cls.def(py::init([](double a, double b, const ArrayLike& center, double radius, double fov, double scale) {
                 return OmniCamera(a, b, point2dFrom(center, "center"), radius, fov, scale);
             }),
             py::arg("a"), py::arg("b"), py::arg("center"), py::arg("radius"), py::arg("fov"),
@@ -136,28 +142,28 @@ Raises ValueError when a parameter is not finite or out of range, or when theta(
 over the view field.
 )doc");
 
-    cls.def_static(
-        "fromViewField",
-        [](const py::object& center, double radius, double fov, double scale) {
-            return OmniCamera::fromViewField(point2dFrom(center, "center"), radius, fov, scale);
-        },
-        py::arg("center"), py::arg("radius"), py::arg("fov"), py::arg("scale") = 1000.0, R"doc(
+    auto fromViewField = [](const ArrayLike& center, double radius, double fov, double scale) {
+        return OmniCamera::fromViewField(point2dFrom(center, "center"), radius, fov, scale);
+    };
+    const char* fromViewFieldDoc = R"doc(
 The paper's starting point (section 2.1): a0 = theta_m / R, b0 = 0, i.e. the equidistant lens whose view
 field of radius R (pixels, converted to model units by `scale`) spans `fov` degrees (theta_m = fov / 2).
 Also available as `from_view_field`.
-)doc");
-    cls.attr("from_view_field") = cls.attr("fromViewField");
+)doc";
+    for (const char* name : {"fromViewField", "from_view_field"})
+        cls.def_static(name, fromViewField, py::arg("center"), py::arg("radius"), py::arg("fov"),
+                       py::arg("scale") = 1000.0, fromViewFieldDoc);
 
-    cls.def_static(
-        "fromFieldOfView",
-        [](const py::object& center, double radius, double fov, double b, double scale) {
-            return OmniCamera::fromFieldOfView(point2dFrom(center, "center"), radius, fov, b, scale);
-        },
-        py::arg("center"), py::arg("radius"), py::arg("fov"), py::arg("b"), py::arg("scale") = 1000.0, R"doc(
+    auto fromFieldOfView = [](const ArrayLike& center, double radius, double fov, double b, double scale) {
+        return OmniCamera::fromFieldOfView(point2dFrom(center, "center"), radius, fov, b, scale);
+    };
+    const char* fromFieldOfViewDoc = R"doc(
 The division lens with a given b whose view field of radius R spans `fov` degrees:
 a = (1 + b R^2) theta_m / R (section 2.1 ad ii), R = radius / scale. Also available as `from_field_of_view`.
-)doc");
-    cls.attr("from_field_of_view") = cls.attr("fromFieldOfView");
+)doc";
+    for (const char* name : {"fromFieldOfView", "from_field_of_view"})
+        cls.def_static(name, fromFieldOfView, py::arg("center"), py::arg("radius"), py::arg("fov"), py::arg("b"),
+                       py::arg("scale") = 1000.0, fromFieldOfViewDoc);
 
     cls.def_property(
            "a", [](const OmniCamera& c) { return c.a; },
@@ -169,7 +175,7 @@ a = (1 + b R^2) theta_m / R (section 2.1 ad ii), R = radius / scale. Also availa
             "Division model parameter b (paper's units).")
         .def_property(
             "center", &centerTuple,
-            [](OmniCamera& c, const py::object& v) {
+            [](OmniCamera& c, const ArrayLike& v) {
                 const cv::Point2d p = point2dFrom(v, "center");
                 setValidated(c, [p](OmniCamera& n) { n.center = p; });
             },
@@ -188,7 +194,7 @@ a = (1 + b R^2) theta_m / R (section 2.1 ad ii), R = radius / scale. Also availa
             "Pixels per model unit (the paper's u := u / 1000).")
         .def_property(
             "affine", &affineArray,
-            [](OmniCamera& c, const py::object& v) {
+            [](OmniCamera& c, const ArrayLike& v) {
                 const cv::Matx22d A = affineFrom(v);
                 setValidated(c, [A](OmniCamera& n) { n.affine = A; });
             },
@@ -220,17 +226,17 @@ Never more than pi.
 
     cls.def(
         "pixelsToRays",
-        [](const OmniCamera& c, const py::object& points, bool returnMask) -> py::object {
+        [](const OmniCamera& c, const ArrayLike& points, bool returnMask) -> ArrayOrPair {
             const cv::Mat p = points2dFromNumpy(points, "points");
             cv::Mat rays, mask;
             maybeReleased(p.rows, [&] { c.pixelsToRays(p, rays, mask); });
             if (rays.empty())
                 rays = cv::Mat(0, 3, CV_64F);
             if (!returnMask)
-                return toNumpy(rays);
+                return ArrayOrPair(toNumpy(rays));
             if (mask.empty())
                 mask = cv::Mat(0, 1, CV_8U);
-            return py::make_tuple(toNumpy(rays), toNumpy1d(mask));
+            return ArrayOrPair(py::make_tuple(toNumpy(rays), toNumpy1d(mask)));
         },
         py::arg("points"), py::arg("return_mask") = false, R"doc(
 Rays of image points.
@@ -255,17 +261,17 @@ NaN or infinite coordinates raise ValueError.
 
     cls.def(
         "raysToPixels",
-        [](const OmniCamera& c, const py::object& rays, bool returnMask) -> py::object {
+        [](const OmniCamera& c, const ArrayLike& rays, bool returnMask) -> ArrayOrPair {
             const cv::Mat r = points3dFromNumpy(rays, "rays");
             cv::Mat points, mask;
             maybeReleased(r.rows, [&] { c.raysToPixels(r, points, mask); });
             if (points.empty())
                 points = cv::Mat(0, 2, CV_64F);
             if (!returnMask)
-                return toNumpy(points);
+                return ArrayOrPair(toNumpy(points));
             if (mask.empty())
                 mask = cv::Mat(0, 1, CV_8U);
-            return py::make_tuple(toNumpy(points), toNumpy1d(mask));
+            return ArrayOrPair(py::make_tuple(toNumpy(points), toNumpy1d(mask)));
         },
         py::arg("rays"), py::arg("return_mask") = false, R"doc(
 Pixels of rays.

@@ -4,7 +4,8 @@
 // Inputs (always copied into an owning, continuous CV_64F / image Mat, so the GIL can be released after):
 //   points   (N, 2) or (N, 1, 2) or (1, N, 2), float32 or float64, any strides (C, Fortran, views);
 //            plain Python sequences are converted with numpy.asarray(dtype=float64)
-//   vectors  (N, 3) the same way (rays)
+//   rays     (N, 3) or (N, 1, 3) the same way
+//   vector   (N,) or (N, 1) float32/float64 (per-point scores)
 //   matrix   (r, c) float32/float64 (E, R, QEP coefficients)
 //   image    (H, W) or (H, W, C), C in {1, 3, 4}: uint8, uint16, int16, float32, float64; other integer
 //            dtypes are converted to CV_32S when their values fit
@@ -19,6 +20,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/typing.h>
 
 #include <opencv2/core.hpp>
 
@@ -33,6 +35,15 @@ namespace cvomni_py {
 
 namespace py = pybind11;
 using namespace pybind11::literals;
+
+inline bool anyObjectCheck(PyObject*) { return true; }
+
+/** Any Python object an argument converts from (ndarray, list, tuple, ...). Spelled numpy.typing.ArrayLike in
+the signatures and the .pyi stubs; the converters below say what is accepted. */
+class ArrayLike : public py::object {
+public:
+    PYBIND11_OBJECT_DEFAULT(ArrayLike, object, anyObjectCheck)
+};
 
 /** "(3, 1, 2)" */
 inline std::string shapeString(const py::array& a)
@@ -164,6 +175,18 @@ inline cv::Mat matrixFromNumpy(const py::handle& obj, const char* name, int rows
                               ")");
     }
     return copyFloat2d(a, a.shape(0), a.shape(1), a.strides(0), a.strides(1));
+}
+
+/** A 1-D float vector (N,) or (N, 1) into an N x 1 CV_64F Mat (per-point scores, weights). */
+inline cv::Mat vectorFromNumpy(const py::handle& obj, const char* name)
+{
+    py::array a = asArray(obj, name);
+    requireFloat(a, name);
+    if (a.ndim() == 1)
+        return copyFloat2d(a, a.shape(0), 1, a.strides(0), 0);
+    if (a.ndim() == 2 && a.shape(1) == 1)
+        return copyFloat2d(a, a.shape(0), 1, a.strides(0), 0);
+    throw py::value_error(std::string(name) + " must have shape (N,) (got shape " + shapeString(a) + ")");
 }
 
 /** A per-point mask: (N,) or (N, 1), bool or integer; non-zero = 1. Returns N x 1 CV_8U. */
@@ -327,5 +350,14 @@ inline void registerExceptionTranslation()
 }
 
 } // namespace cvomni_py
+
+namespace pybind11 {
+namespace detail {
+template <>
+struct handle_type_name<cvomni_py::ArrayLike> {
+    static constexpr auto name = const_name("numpy.typing.ArrayLike");
+};
+} // namespace detail
+} // namespace pybind11
 
 #endif

@@ -31,18 +31,25 @@ also a keyword argument of findOmniEssential; this class documents them and thei
                        "Reject models whose theta(radius) differs from theta_m by more (relative).")
         .def_readwrite("refine", &OmniEssentialParams::refine,
                        "Non-linear refinement of (a, b, R, t) on the inliers (False: the paper's estimate).")
+        .def_readwrite("localOptimization", &OmniEssentialParams::localOptimization,
+                       "Local optimisation inside both robust loops (LO-RANSAC): every new best model is refined by "
+                       "a few Levenberg-Marquardt steps on its inliers and kept when its score improves. Only with "
+                       "refine = True.")
+        .def_readwrite("matchScores", &OmniEssentialParams::matchScores,
+                       "Optional match quality per correspondence (higher = better), N values: the samplers then "
+                       "follow PROSAC. Empty: uniform sampling.")
         .def("__repr__", [](const OmniEssentialParams& p) {
             return py::str("OmniEssentialParams(seed={}, pretest9={}, relinearizeIters={}, fovTolerance={}, "
-                           "refine={})")
-                .format(p.seed, p.pretest9, p.relinearizeIters, p.fovTolerance, p.refine);
+                           "refine={}, localOptimization={}, matchScores=<{} values>)")
+                .format(p.seed, p.pretest9, p.relinearizeIters, p.fovTolerance, p.refine, p.localOptimization,
+                        p.matchScores.size());
         });
 
-#ifdef CVOMNI_PY_HAVE_FIND_OMNI_ESSENTIAL
     m.def(
         "findOmniEssential",
-        [](const py::object& points1, const py::object& points2, const OmniCamera& camera0, int method, double prob,
+        [](const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera0, int method, double prob,
            double threshold, int maxIters, uint64_t seed, bool pretest9, int relinearizeIters, double fovTolerance,
-           bool refine) {
+           bool refine, bool localOptimization, const py::typing::Optional<ArrayLike>& matchScores) {
             const cv::Mat p1 = points2dFromNumpy(points1, "points1");
             const cv::Mat p2 = points2dFromNumpy(points2, "points2");
             OmniEssentialParams params;
@@ -51,6 +58,11 @@ also a keyword argument of findOmniEssential; this class documents them and thei
             params.relinearizeIters = relinearizeIters;
             params.fovTolerance = fovTolerance;
             params.refine = refine;
+            params.localOptimization = localOptimization;
+            if (!matchScores.is_none()) {
+                const cv::Mat scores = vectorFromNumpy(matchScores, "matchScores");
+                params.matchScores.assign(scores.begin<double>(), scores.end<double>());
+            }
             OmniCamera camera;
             cv::Mat E, mask;
             {
@@ -60,13 +72,16 @@ also a keyword argument of findOmniEssential; this class documents them and thei
             }
             if (mask.empty())
                 mask = cv::Mat::zeros(p1.rows, 1, CV_8U);
-            return py::make_tuple(toNumpy(E), camera, toNumpy1d(mask));
+            py::object e = E.empty() ? py::object(py::none()) : py::object(toNumpy(E));
+            return py::typing::Tuple<py::typing::Optional<py::array>, OmniCamera, py::array>(
+                py::make_tuple(e, camera, toNumpy1d(mask)));
         },
         py::arg("points1"), py::arg("points2"), py::arg("camera0"), py::arg("method") = static_cast<int>(cv::omni::RANSAC),
         py::arg("prob") = 0.999, py::arg("threshold") = 1.0, py::arg("maxIters") = 10000,
         py::arg("seed") = defaults.seed, py::arg("pretest9") = defaults.pretest9,
         py::arg("relinearizeIters") = defaults.relinearizeIters, py::arg("fovTolerance") = defaults.fovTolerance,
-        py::arg("refine") = defaults.refine, R"doc(
+        py::arg("refine") = defaults.refine, py::arg("localOptimization") = defaults.localOptimization,
+        py::arg("matchScores") = py::none(), R"doc(
 Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
 omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
 RANSAC pre-test, a 15-point two-parameter RANSAC on what survives, then the estimate from all inliers.
@@ -96,26 +111,38 @@ fovTolerance : float
     Reject models whose theta(radius) differs from theta_m by more than this (relative).
 refine : bool
     Non-linear refinement of (a, b, R, t) on the inliers (False gives the paper's estimate).
+localOptimization : bool
+    Local optimisation inside both robust loops (LO-RANSAC): every new best model is refined by a few
+    Levenberg-Marquardt steps on (up to 200 of) its inliers and kept when its score improves. Only with
+    refine=True, so that refine=False is the paper's algorithm.
+matchScores : array_like, shape (N,), optional
+    Match quality of each correspondence (higher = better, e.g. the negated descriptor distance or the
+    ratio-test margin): the samplers then follow PROSAC (Chum and Matas 2005), drawing from the
+    best-ranked correspondences first. None: uniform sampling.
 
 Returns
 -------
-E : ndarray, shape (3, 3), float64
-    The essential matrix E = [t]x R with q' E p = 0 for rays p (view 1) and q (view 2).
+E : ndarray, shape (3, 3), float64, or None
+    The essential matrix E = [t]x R with q' E p = 0 for rays p (view 1) and q (view 2), singular values
+    (1, 1, 0); None when no model is found (then the mask is all 0 and camera equals camera0).
 camera : OmniCamera
     camera0 with the estimated a and b.
 mask : ndarray, shape (N,), uint8
     1 for inliers. Points the model cannot map are outliers.
 
+The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: with k = dr/dtheta (px per radian) of
+the lens at each ray, e^2 = eps * 2 / (1/k_p^2 + 1/k_q^2); the robust loops use MSAC scoring, an adaptive
+iteration count, a T(1,1) pre-test and early termination of scoring. Stage 2 uses seed + 1. With LMEDS
+the final inliers are within 2.5 robust standard deviations.
+
 The GIL is released during the estimation. Bad input (too few points, mismatched lengths, NaN/inf,
 bad parameters) raises ValueError (TypeError for a wrong dtype).
 )doc");
-#endif
 
-#ifdef CVOMNI_PY_HAVE_RECOVER_OMNI_POSE
     m.def(
         "recoverOmniPose",
-        [](const py::object& E, const py::object& points1, const py::object& points2, const OmniCamera& camera,
-           const py::object& mask) {
+        [](const ArrayLike& E, const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera,
+           const py::typing::Optional<ArrayLike>& mask) {
             const cv::Mat e = matrixFromNumpy(E, "E", 3, 3);
             const cv::Mat p1 = points2dFromNumpy(points1, "points1");
             const cv::Mat p2 = points2dFromNumpy(points2, "points2");
@@ -134,7 +161,8 @@ bad parameters) raises ValueError (TypeError for a wrong dtype).
             }
             if (maskIO.empty())
                 maskIO = cv::Mat::zeros(p1.rows, 1, CV_8U);
-            return py::make_tuple(n, toNumpy(R), toNumpy(t.reshape(1, 3)), toNumpy1d(maskIO));
+            return py::typing::Tuple<int, py::array, py::array, py::array>(
+                py::make_tuple(n, toNumpy(R), toNumpy(t.reshape(1, 3)), toNumpy1d(maskIO)));
         },
         py::arg("E"), py::arg("points1"), py::arg("points2"), py::arg("camera"), py::arg("mask") = py::none(),
         R"doc(
@@ -163,12 +191,10 @@ t : ndarray, shape (3, 1), float64
 mask : ndarray, shape (N,), uint8
     The inliers that pass cheirality.
 )doc");
-#endif
 
-#ifdef CVOMNI_PY_HAVE_OMNI_EPIPOLAR_ERROR
     m.def(
         "omniEpipolarError",
-        [](const py::object& rays1, const py::object& rays2, const py::object& E) {
+        [](const ArrayLike& rays1, const ArrayLike& rays2, const ArrayLike& E) {
             const cv::Mat r1 = points3dFromNumpy(rays1, "rays1");
             const cv::Mat r2 = points3dFromNumpy(rays2, "rays2");
             const cv::Mat e = matrixFromNumpy(E, "E", 3, 3);
@@ -183,9 +209,10 @@ mask : ndarray, shape (N,), uint8
         },
         py::arg("rays1"), py::arg("rays2"), py::arg("E"), R"doc(
 The Oliensis error (Micusik and Pajdla eqs. 9-10) of each correspondence:
-eps = A/2 - sqrt(A^2/4 - B), A = p' E' E p + q' E E' q, B = (q' E p)^2. For unit rays and E normalised as
-an essential matrix it is the squared sine of the smallest angle that moves the rays onto a pair of
-epipolar planes.
+eps = A/2 - sqrt(A^2/4 - B), A = p' E' E p + q' E E' q, B = (q' E p)^2. E is scaled internally so that
+its two largest singular values average 1 (eps is quadratic in E); for an essential matrix eps is then the
+least sum of squared sines of the angles that move the two rays onto a pair of epipolar planes (about the
+squared angle for small errors).
 
 Parameters
 ----------
@@ -197,7 +224,6 @@ Returns
 -------
 errors : ndarray, shape (N,), float64
 )doc");
-#endif
 }
 
 } // namespace cvomni_py

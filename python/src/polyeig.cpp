@@ -7,10 +7,9 @@ namespace cvomni_py {
 
 void register_polyeig(py::module_& m)
 {
-#ifdef CVOMNI_PY_HAVE_POLYEIG
     m.def(
         "polyeig",
-        [](const py::object& A0, const py::object& A1, const py::object& A2) {
+        [](const ArrayLike& A0, const ArrayLike& A1, const ArrayLike& A2) {
             const cv::Mat a0 = matrixFromNumpy(A0, "A0");
             const cv::Mat a1 = matrixFromNumpy(A1, "A1");
             const cv::Mat a2 = matrixFromNumpy(A2, "A2");
@@ -19,7 +18,8 @@ void register_polyeig(py::module_& m)
                 py::gil_scoped_release release;
                 cv::omni::polyeig(a0, a1, a2, values, vectors);
             }
-            return py::make_tuple(complexToNumpy(values, true), complexToNumpy(vectors, false));
+            return py::typing::Tuple<py::array, py::array>(
+                py::make_tuple(complexToNumpy(values, true), complexToNumpy(vectors, false)));
         },
         py::arg("A0"), py::arg("A1"), py::arg("A2"), R"doc(
 Solves the quadratic eigenvalue problem (A0 + lambda A1 + lambda^2 A2) v = 0, as MATLAB's
@@ -39,9 +39,6 @@ eigenvectors : ndarray, shape (n, 2n), complex128
 
 Raises ValueError on mismatched sizes, non-square or empty matrices and non-finite entries.
 )doc");
-#else
-    (void)m;
-#endif
 }
 
 } // namespace cvomni_py

@@ -7,7 +7,6 @@ import pytest
 
 import cvomni
 
-from conftest import requires
 
 
 @pytest.mark.parametrize(
@@ -121,7 +120,6 @@ def synthetic_pair(n=40, seed=0):
     return cam, px1, px1 + rng.normal(0, 1, size=(n, 2))
 
 
-@requires("findOmniEssential")
 @pytest.mark.parametrize("n", [0, 5, 8])
 def test_too_few_points(n):
     cam, p1, p2 = synthetic_pair(n)
@@ -129,14 +127,12 @@ def test_too_few_points(n):
         cvomni.findOmniEssential(p1, p2, cam)
 
 
-@requires("findOmniEssential")
 def test_mismatched_lengths():
     cam, p1, p2 = synthetic_pair(40)
     with pytest.raises(ValueError, match=r"points1|points2|same number"):
         cvomni.findOmniEssential(p1, p2[:30], cam)
 
 
-@requires("findOmniEssential")
 def test_estimator_non_finite_and_dtypes():
     cam, p1, p2 = synthetic_pair(40)
     p2[7, 1] = np.nan
@@ -150,7 +146,6 @@ def test_estimator_non_finite_and_dtypes():
         cvomni.findOmniEssential(p1, p2, "not a camera")
 
 
-@requires("findOmniEssential")
 @pytest.mark.parametrize("kwargs", [dict(prob=0.0), dict(prob=1.5), dict(threshold=0.0), dict(threshold=-1.0),
                                     dict(maxIters=0), dict(method=3)])
 def test_estimator_bad_parameters(kwargs):
@@ -159,7 +154,6 @@ def test_estimator_bad_parameters(kwargs):
         cvomni.findOmniEssential(p1, p2, cam, **kwargs)
 
 
-@requires("recoverOmniPose")
 def test_recover_pose_bad_input():
     cam, p1, p2 = synthetic_pair(40)
     with pytest.raises(ValueError, match=r"E must have shape \(3, 3\)"):
@@ -170,7 +164,6 @@ def test_recover_pose_bad_input():
         cvomni.recoverOmniPose(np.eye(3), p1, p2, cam, mask=np.array(["x"] * 40))
 
 
-@requires("polyeig")
 def test_polyeig_bad_input():
     a = np.eye(3)
     with pytest.raises(ValueError, match=r"A1 must have shape a 2-D array"):

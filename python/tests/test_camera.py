@@ -9,7 +9,7 @@ import pytest
 
 import cvomni
 
-from conftest import disc_grid
+from omni_synthetic import disc_grid
 
 
 def theta_formula(cam, r_px):

@@ -1,6 +1,5 @@
 """Epipolar geometry from Python: omniEpipolarError, recoverOmniPose, findOmniEssential on synthetic data."""
 
-import inspect
 import re
 
 import numpy as np
@@ -8,8 +7,7 @@ import pytest
 
 import cvomni
 
-from conftest import requires
-from synthetic import rotation, rotation_angle_deg, skew, two_views
+from omni_synthetic import rotation, rotation_angle_deg, skew, two_views
 
 R_TRUE = rotation([0.2, 1.0, -0.1], 12.0)
 T_TRUE = np.array([0.8, 0.1, 0.3]) / np.linalg.norm([0.8, 0.1, 0.3])
@@ -26,7 +24,6 @@ def test_constants():
     assert (cvomni.LEAST_SQUARES, cvomni.LMEDS, cvomni.RANSAC) == (0, 4, 8)
 
 
-@requires("omniEpipolarError")
 def test_oliensis_error_against_formula(cam):
     _, _, r1, r2, _ = two_views(cam, 50, R_TRUE, T_TRUE, seed=1)
     err = cvomni.omniEpipolarError(r1, r2, E_TRUE)
@@ -46,7 +43,6 @@ def test_oliensis_error_against_formula(cam):
     assert cvomni.omniEpipolarError(p.astype(np.float32), q, E_TRUE).shape == (50,)
 
 
-@requires("omniEpipolarError")
 def test_oliensis_error_bad_input():
     with pytest.raises(ValueError, match=r"rays1 must have shape \(N, 3\)"):
         cvomni.omniEpipolarError(np.ones((4, 2)), np.ones((4, 3)), np.eye(3))
@@ -56,7 +52,6 @@ def test_oliensis_error_bad_input():
         cvomni.omniEpipolarError(np.ones((4, 3)), np.ones((5, 3)), np.eye(3))
 
 
-@requires("recoverOmniPose")
 def test_recover_pose_from_the_true_essential():
     cam = cvomni.OmniCamera.fromFieldOfView(center=(512.0, 512.0), radius=480.0, fov=220.0, b=-0.3)
     px1, px2, r1, r2, _ = two_views(cam, 80, R_TRUE, T_TRUE, seed=3)
@@ -76,7 +71,6 @@ def test_recover_pose_from_the_true_essential():
     assert n3 == 30 and mask3[:30].all() and not mask3[30:].any()
 
 
-@requires("findOmniEssential")
 def test_every_param_field_is_a_keyword():
     # findOmniEssential's keywords must follow OmniEssentialParams when fields are added in C++
     fields = [f for f in dir(cvomni.OmniEssentialParams()) if not f.startswith("_")]
@@ -94,7 +88,6 @@ def essential_close(E, E_true):
     return min(np.abs(E - Et).max(), np.abs(E + Et).max())
 
 
-@requires("findOmniEssential")
 @pytest.mark.parametrize("b", [0.0, -0.12, 0.1])
 def test_noise_free_is_exact(b):
     truth = cvomni.OmniCamera.fromFieldOfView(center=(512.3, 500.7), radius=480.0, fov=183.0, b=b)
@@ -114,7 +107,6 @@ def test_noise_free_is_exact(b):
     assert np.degrees(np.arccos(np.clip(t.ravel() @ T_TRUE, -1, 1))) < 0.05
 
 
-@requires("findOmniEssential")
 def test_noise_and_outliers(cam):
     px1, px2, _, _, inlier = two_views(cam, 300, R_TRUE, T_TRUE, seed=5, noise=0.5, outliers=0.3)
     prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
@@ -130,7 +122,6 @@ def test_noise_and_outliers(cam):
     assert rotation_angle_deg(R, R_TRUE) < 0.5
 
 
-@requires("findOmniEssential")
 def test_seed_reproducible_and_float32(cam):
     px1, px2, *_ = two_views(cam, 100, R_TRUE, T_TRUE, seed=6, noise=0.3, outliers=0.2)
     prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
@@ -144,7 +135,6 @@ def test_seed_reproducible_and_float32(cam):
     assert abs(c3.a - c1.a) < 1e-3 * c1.a
 
 
-@requires("findOmniEssential")
 @pytest.mark.parametrize("method", ["LMEDS", "LEAST_SQUARES"])
 def test_other_methods(cam, method):
     outliers = 0.25 if method == "LMEDS" else 0.0
@@ -153,3 +143,33 @@ def test_other_methods(cam, method):
     E, est, mask = cvomni.findOmniEssential(px1, px2, prior, method=getattr(cvomni, method), seed=3)
     _, R, _, _ = cvomni.recoverOmniPose(E, px1, px2, est, mask=mask)
     assert rotation_angle_deg(R, R_TRUE) < 1.0
+
+
+def test_match_scores_follow_prosac(cam):
+    px1, px2, _, _, inlier = two_views(cam, 200, R_TRUE, T_TRUE, seed=10, noise=0.3, outliers=0.4)
+    prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    scores = np.where(inlier, 1.0, 0.0) + np.random.default_rng(1).uniform(0, 0.5, 200)
+    E, est, mask = cvomni.findOmniEssential(px1, px2, prior, threshold=1.5, seed=4, matchScores=scores)
+    m = mask.astype(bool)
+    assert (m & inlier).sum() / m.sum() > 0.97 and (m & inlier).sum() / inlier.sum() > 0.8
+    _, R, _, _ = cvomni.recoverOmniPose(E, px1, px2, est, mask=mask)
+    assert rotation_angle_deg(R, R_TRUE) < 0.5
+    with pytest.raises(ValueError, match=r"matchScores must have one score per correspondence \(got 5 for 200"):
+        cvomni.findOmniEssential(px1, px2, prior, matchScores=np.ones(5))
+    with pytest.raises(ValueError, match=r"matchScores must have shape \(N,\)"):
+        cvomni.findOmniEssential(px1, px2, prior, matchScores=np.ones((200, 2)))
+
+
+def test_no_model_gives_none(cam):
+    # unrelated points and a tiny threshold: no model, E is None (cv2's convention for an empty Mat)
+    rng = np.random.default_rng(0)
+    prior = cvomni.OmniCamera.fromViewField(center=(500.0, 500.0), radius=480.0, fov=183.0)
+    p1, p2 = rng.uniform(100, 900, (40, 2)), rng.uniform(100, 900, (40, 2))
+    E, est, mask = cvomni.findOmniEssential(p1, p2, prior, threshold=0.1)
+    assert E is None and not mask.any() and mask.shape == (40,) and est == prior
+
+
+def test_params_class_lists_the_defaults():
+    p = cvomni.OmniEssentialParams()
+    assert (p.seed, p.pretest9, p.refine, p.localOptimization, list(p.matchScores)) == (0, True, True, True, [])
+    assert repr(p).startswith("OmniEssentialParams(seed=0")

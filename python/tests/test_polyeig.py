@@ -5,10 +5,6 @@ import pytest
 
 import cvomni
 
-from conftest import requires
-
-pytestmark = requires("polyeig")
-
 
 def companion_eigenvalues(A0, A1, A2):
     """Eigenvalues of the first companion linearisation, for invertible A2 (written here, numpy only)."""

@@ -58,3 +58,16 @@ def two_views(camera, n, R, t, seed=0, noise=0.0, outliers=0.0, depth=(2.0, 8.0)
         px2[idx] = np.stack([cx + rr * np.cos(ph), cy + rr * np.sin(ph)], axis=1)
         inlier[idx] = False
     return px1, px2, rays1, rays2, inlier
+
+
+def disc_grid(camera, step=7.0, inside=1.0):
+    """Pixels on a square grid inside the view field up to `inside` * radius, plus points on the rim."""
+    cx, cy = camera.center
+    r = camera.radius * inside
+    xs = np.arange(-r, r + step, step)
+    u, v = np.meshgrid(xs, xs)
+    keep = u**2 + v**2 <= r**2
+    grid = np.stack([u[keep] + cx, v[keep] + cy], axis=1)
+    phi = np.linspace(0, 2 * np.pi, 360, endpoint=False)
+    rim = np.stack([cx + r * np.cos(phi), cy + r * np.sin(phi)], axis=1)
+    return np.concatenate([grid, rim])

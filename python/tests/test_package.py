@@ -1,0 +1,60 @@
+"""The package around the extension: exports, docstrings, committed stubs in step with the module."""
+
+import ast
+import pathlib
+
+import cvomni
+from cvomni import _cvomni
+
+STUB = pathlib.Path(__file__).resolve().parents[1] / "cvomni" / "_cvomni.pyi"
+
+API = ["OmniCamera", "findOmniEssential", "recoverOmniPose", "polyeig", "omniEpipolarError",
+       "RANSAC", "LMEDS", "LEAST_SQUARES"]
+
+
+def test_contract_names_are_exported():
+    for name in API:
+        assert hasattr(cvomni, name), name
+        assert name in cvomni.__all__
+    assert cvomni.__version__
+
+
+def test_everything_has_a_docstring():
+    public = [getattr(_cvomni, n) for n in dir(_cvomni) if not n.startswith("_")]
+    for obj in public:
+        if isinstance(obj, int):
+            continue
+        doc = obj.__doc__ or ""
+        assert len(doc.strip()) > 40, f"{obj!r} lacks a docstring"
+    for name in dir(cvomni.OmniCamera):
+        if name.startswith("_"):
+            continue
+        assert (getattr(cvomni.OmniCamera, name).__doc__ or "").strip(), f"OmniCamera.{name} lacks a docstring"
+
+
+def stub_names(tree):
+    names = set()
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            names.add(node.name)
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            names.add(node.target.id)
+    return names - {"__all__"}
+
+
+def test_committed_stubs_match_the_module():
+    # regenerate with scripts/gen_stubs.sh after changing the bindings
+    tree = ast.parse(STUB.read_text())
+    module = {n for n in dir(_cvomni) if not n.startswith("_")}
+    assert stub_names(tree) == module
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "OmniCamera")
+    stub_members = {n.name for n in cls.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
+    members = {n for n in dir(cvomni.OmniCamera) if not n.startswith("_")}
+    assert stub_members == members
+    params = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "OmniEssentialParams")
+    stub_fields = {n.name for n in params.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
+    assert stub_fields == {n for n in dir(cvomni.OmniEssentialParams) if not n.startswith("_")}
+    fn = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "findOmniEssential")
+    assert [a.arg for a in fn.args.args] == [
+        a.split(":")[0].strip() for a in cvomni.findOmniEssential.__doc__.splitlines()[0].split("(", 1)[1].rsplit(")", 1)[0].split(", ")
+    ]
