@@ -27,7 +27,7 @@ std::string motionName(MotionType m)
     return "?";
 }
 
-double defaultStep(MotionType m) { return m == MotionType::Turntable ? 10.0 : 0.1; }
+double defaultStep(MotionType m) { return m == MotionType::Turntable ? 10.0 : 0.05; }
 
 namespace {
 

@@ -44,7 +44,7 @@ struct MotionSettings {
     nlohmann::json toJson() const;
 };
 
-/** The default step of a motion: 10 degrees for the turntable, 0.1 m for the others. */
+/** The default step of a motion: 10 degrees for the turntable, 0.05 m for the others. */
 double defaultStep(MotionType m);
 
 /** One pose per frame. Turntable: C_k = O + Ry(phi_k) (0, 0, rho), R_wc = Ry(phi_k) R_axis, phi_k =

@@ -53,7 +53,7 @@ int main(int argc, char** argv)
                  "exact ground truth: images/%06d.png, depth/%06d.exr (float32 distance along the ray), "
                  "correspondences/%06d_%06d.txt (u1 v1 u2 v2 X Y Z) and ground_truth.json (camera in the "
                  "library's units, every frame's R_cw and t_cw: X_cam = R_cw X_world + t_cw)."};
-    app.option_defaults()->always_capture_default();
+    app.option_defaults()->always_capture_default()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
     app.add_option("--scene", s.scene.name, "Scene: room (a textured office-sized box with a dozen objects), "
                                             "empty (markers only) or file (--scene-file)")
         ->check(CLI::IsMember({"room", "empty", "file"}));
@@ -63,14 +63,16 @@ int main(int argc, char** argv)
     app.add_option("--texture-cache", s.scene.textureCache,
                    "Folder where generated textures are cached (default $CVOMNI_TEXTURE_CACHE or ~/.cache/cvomni/textures)");
     app.add_option("--marker", markers, "A small white emissive sphere at X,Y,Z[,RADIUS] (metres, world frame; "
-                                        "radius 0.02 by default); repeatable");
+                                        "radius 0.02 by default); repeatable")
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
     app.add_option("--motion", motion, "Camera motion: turntable (optical centre on a circle, the camera turning "
                                        "with the table), side (translation perpendicular to the optical axis), "
                                        "forward (along it), u-shape (planar U path with two right-angle turns)")
         ->check(CLI::IsMember({"turntable", "side", "forward", "u-shape"}));
     app.add_option("--frames", s.motion.frames, "Number of frames");
     app.add_option("--step", step, "Step between frames: degrees for the turntable (default 10), metres for the "
-                                   "other motions (default 0.05)");
+                                   "other motions (default 0.05)")
+        ->default_str("10 deg | 0.05 m");
     app.add_option("--axis", s.motion.axis, "Turntable optical-axis direction in the table frame at angle 0: radial "
                                             "(outwards), tangent (along the motion), up, down, or x,y,z");
     app.add_option("--turntable-radius", s.motion.turntableRadius, "Radius of the optical centre's circle, metres");
@@ -81,13 +83,15 @@ int main(int argc, char** argv)
     app.add_option("--heading", s.motion.heading, "side/forward/u-shape: yaw of the optical axis of the first "
                                                   "frame, degrees (0 = +z, 90 = +x)");
     app.add_option("--width", s.width, "Image width, pixels");
-    app.add_option("--height", s.height, "Image height, pixels");
+    app.add_option("--height", s.height, "Image height, pixels (default: --width when only that is given)");
     app.add_option("--model", s.model, "Camera model: division (theta = a r / (1 + b r^2)), equidistant (b = 0), "
                                        "pinhole (fov horizontal) or equirect (fov horizontal, fov*height/width vertical)")
         ->check(CLI::IsMember({"division", "equidistant", "pinhole", "equirect"}));
     app.add_option("--fov", s.fov, "Field of view, degrees: the full angle at --radius for the fisheye models; "
                                    "a follows from theta(radius) = fov / 2");
-    app.add_option("--radius", s.radius, "View-field radius, pixels (default 0.48 min(width, height))");
+    double radius = 0;
+    app.add_option("--radius", radius, "View-field radius, pixels (default 0.48 min(width, height))")
+        ->default_str("0.48 min(W, H)");
     app.add_option("--center", centerStr, "View-field centre CX,CY in pixels (default width/2, height/2)");
     app.add_option("--b", s.b, "Division-model parameter b (paper's units, r in thousands of pixels)");
     app.add_option("--spp", s.spp, "Samples per pixel (stratified; 1 = the pixel centre)");
@@ -111,6 +115,8 @@ int main(int argc, char** argv)
         if (app.count("--width") && !app.count("--height"))
             s.height = s.width;
         s.seed = seed;
+        if (app.count("--radius"))
+            s.radius = radius;
         s.scene.seed = seed;
         s.motion.type = parseMotion(motion);
         s.motion.step = std::isnan(step) ? defaultStep(s.motion.type) : step;

@@ -21,10 +21,8 @@ RenderCamera RenderSettings::camera() const
     const CameraModel m = parseCameraModel(model);
     if (width <= 0 || height <= 0)
         CV_Error(cv::Error::StsOutOfRange, cv::format("--width and --height must be positive (got %d x %d)", width, height));
-    const double r = radius > 0 ? radius : 0.48 * std::min(width, height);
+    const double r = std::isnan(radius) ? 0.48 * std::min(width, height) : radius;
     const cv::Point2d c = center.x >= 0 && center.y >= 0 ? center : cv::Point2d(0.5 * width, 0.5 * height);
-    if (!std::isfinite(radius))
-        CV_Error(cv::Error::StsOutOfRange, "--radius must be finite");
     return RenderCamera(m, width, height, fov, r, b, c);
 }
 

@@ -7,6 +7,7 @@
 #include "render_camera.hpp"
 #include "scene.hpp"
 
+#include <cmath>
 #include <string>
 
 namespace cvomni {
@@ -16,9 +17,9 @@ struct RenderSettings {
     SceneSettings scene;
     MotionSettings motion;
     std::string model = "division";
-    int width = 512, height = 512;
+    int width = 1024, height = 1024;
     double fov = 183;        //!< degrees
-    double radius = -1;      //!< view-field radius in pixels; <= 0 -> 0.48 min(width, height)
+    double radius = std::nan(""); //!< view-field radius in pixels; NaN -> 0.48 min(width, height)
     double b = 0;
     cv::Point2d center = cv::Point2d(-1, -1); //!< negative -> (width / 2, height / 2)
     int spp = 2;
