@@ -190,7 +190,7 @@ int matchFeatures(InputArray image1, InputArray image2, OutputArray points1, Out
         p1.at<double>(r, 1) = a.y + 0.5;
         p2.at<double>(r, 0) = b.x + 0.5;
         p2.at<double>(r, 1) = b.y + 0.5;
-        s.at<double>(r) = unique[r].score;
+        s.at<double>(r) = 1.0 - unique[r].score; // distinctiveness: higher is better
     }
     writeMat(p1, points1);
     writeMat(p2, points2);

@@ -77,11 +77,12 @@ TEST(MatchFeatures, rotatedCameraMatchesFollowTheRotation)
     EXPECT_EQ(p1.cols, 2);
     EXPECT_GT(n, 150);
     EXPECT_GT(good, 0.9);
-    // Sorted by the ratio, best first, all below the ratio bound; points inside the view field, away from the rim.
+    // Sorted by distinctiveness 1 - ratio, best first, all past the ratio bound; points inside the view field, away from the rim.
     for (int i = 0; i < n; ++i) {
-        EXPECT_LT(s.at<double>(i), 0.8);
+        EXPECT_GT(s.at<double>(i), 1.0 - 0.8);
+        EXPECT_LT(s.at<double>(i), 1.0);
         if (i) {
-            EXPECT_LE(s.at<double>(i - 1), s.at<double>(i));
+            EXPECT_GE(s.at<double>(i - 1), s.at<double>(i));
         }
         EXPECT_LT(norm(Point2d(p1.at<double>(i, 0), p1.at<double>(i, 1)) - kLens.c), kLens.radius * 0.97 - 2.0);
         EXPECT_LT(norm(Point2d(p2.at<double>(i, 0), p2.at<double>(i, 1)) - kLens.c), kLens.radius * 0.97 - 2.0);

@@ -39,8 +39,9 @@ as [0, 1], scaled down when brighter). They may differ in size.
 @param points1, points2 output: matched points in pixels of the original images, in this project's convention
 ((u, v) = (column, row), origin at the top-left corner of the top-left pixel, so a keypoint at OpenCV position
 p is p + (0.5, 0.5)). N x 2 CV_64F, or the type of a fixed-type output (std::vector<Point2f>/<Point2d>).
-@param scores optional output: N x 1 CV_64F, the ratio of the best to the second-best descriptor distance (lower
-is more distinctive). The matches are sorted by it, best first, as PROSAC expects.
+@param scores optional output: N x 1 CV_64F, the distinctiveness 1 - d1 / d2 of each match in [0, 1), d1 and d2
+the best and second-best descriptor distances (higher is better, as findOmniEssential's matchScores expect). The
+matches are sorted by it, best first, as PROSAC expects.
 @param params see MatchFeaturesParams.
 @return the number of matches N (0 is not an error).
 
