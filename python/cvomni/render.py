@@ -1,0 +1,228 @@
+"""Rendered fisheye sequences with exact ground truth, from Python: runs the ``omni_render`` program (the Embree
+renderer of render/) and reads what it writes.
+
+``render(out, ...)`` takes the command line's flags as keyword arguments and returns a ``Sequence``;
+``load(out)`` opens a folder written earlier. A ``Sequence`` gives the ground truth (``ground_truth.json``),
+the world-to-camera poses (X_cam = R_cw X_world + t_cw), the relative motion of a pair in the library's
+convention (X_j = R X_i + t, |t| = 1), and the correspondences (``u1 v1 u2 v2 X Y Z``) as numpy arrays.
+
+Example::
+
+    import cvomni, cvomni.render
+    seq = cvomni.render.render("out", frames=6, width=512, spp=2)
+    c = seq.correspondences(0, 1)
+    E, cam, mask = cvomni.findOmniEssential(c.points1, c.points2, seq.view_field_camera())
+
+The program is found through ``$CVOMNI_RENDER`` (its path), else ``$CVOMNI_BUILD/bin``, else the ``bin``
+folder of the build tree this package sits in (``<build>/python/cvomni`` -> ``<build>/bin``), else
+``build/bin`` of the source tree, else the PATH.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Optional, Sequence as _Seq
+
+import numpy as np
+
+__all__ = ["find_renderer", "render", "load", "Sequence", "Correspondences"]
+
+
+def find_renderer(executable: str | os.PathLike | None = None) -> str:
+    """Path of ``omni_render``: ``executable`` or ``$CVOMNI_RENDER`` when given (an error if it is not an
+    executable), else the build folders and the PATH; raises FileNotFoundError naming the places it looked."""
+    explicit = [(executable, "executable"), (os.environ.get("CVOMNI_RENDER") or None, "$CVOMNI_RENDER")]
+    for path, what in explicit:
+        if path is not None:
+            if Path(path).is_file() and os.access(path, os.X_OK):
+                return str(path)
+            raise FileNotFoundError(f"{what} = {path} is not an executable file")
+    candidates = []
+    if os.environ.get("CVOMNI_BUILD"):
+        candidates.append(Path(os.environ["CVOMNI_BUILD"]) / "bin" / "omni_render")
+    here = Path(__file__).resolve().parent
+    candidates.append(here.parent.parent / "bin" / "omni_render")
+    candidates.append(here.parent.parent / "build" / "bin" / "omni_render")
+    for c in candidates:
+        if c.is_file() and os.access(c, os.X_OK):
+            return str(c)
+    found = shutil.which("omni_render")
+    if found:
+        return found
+    raise FileNotFoundError("omni_render not found (looked in " + ", ".join(str(c) for c in candidates) +
+                            " and PATH); build it with `make build` or set CVOMNI_RENDER")
+
+
+def _vec(v, n: int, name: str) -> str:
+    a = np.asarray(v, dtype=float).ravel()
+    if a.size != n or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be {n} finite numbers (got {v!r})")
+    return ",".join(repr(float(x)) for x in a)
+
+
+def render(out: str | os.PathLike, *, scene: str = "room", motion: str = "turntable", frames: int = 36,
+           step: Optional[float] = None, width: int = 1024, height: Optional[int] = None, model: str = "division",
+           fov: Optional[float] = None, radius: Optional[float] = None, b: float = 0.0, center=None, spp: int = 2,
+           seed: int = 0, points: int = 500, all_pairs: bool = False, noise: float = 0.0, outliers: float = 0.0,
+           axis: Optional[str] = None, turntable_radius: Optional[float] = None, turntable_center=None,
+           start_angle: Optional[float] = None, start=None, heading: Optional[float] = None,
+           scene_file: str | os.PathLike | None = None, texture_dir: str | os.PathLike | None = None,
+           texture_cache: str | os.PathLike | None = None, markers: Iterable = (), threads: int = 0,
+           quiet: bool = True, extra_args: _Seq[str] = (), executable=None,
+           timeout: Optional[float] = None) -> "Sequence":
+    """Renders a sequence into ``out`` with ``omni_render`` (flags as in ``omni_render --help``; ``None`` keeps the
+    program's default) and returns it loaded. ``markers`` is a list of (x, y, z) or (x, y, z, radius).
+
+    Raises ValueError with the program's message when it refuses the input (bad parameters, a missing file, an
+    unwritable folder), RuntimeError when it fails otherwise."""
+    cmd = [find_renderer(executable), "--out", str(out), "--scene", str(scene), "--motion", str(motion),
+           "--frames", str(int(frames)), "--width", str(int(width)), "--height", str(int(height or width)),
+           "--model", str(model), "--b", repr(float(b)), "--spp", str(int(spp)), "--seed", str(int(seed)),
+           "--points", str(int(points)), "--noise", repr(float(noise)), "--outliers", repr(float(outliers)),
+           "--threads", str(int(threads))]
+    opt = {"--step": step, "--fov": fov, "--radius": radius, "--axis": axis, "--turntable-radius": turntable_radius,
+           "--start-angle": start_angle, "--heading": heading, "--scene-file": scene_file,
+           "--texture-dir": texture_dir, "--texture-cache": texture_cache}
+    for flag, value in opt.items():
+        if value is not None:
+            cmd += [flag, repr(float(value)) if isinstance(value, (int, float)) else str(value)]
+    if center is not None:
+        cmd += ["--center", _vec(center, 2, "center")]
+    if turntable_center is not None:
+        cmd += ["--turntable-center", _vec(turntable_center, 3, "turntable_center")]
+    if start is not None:
+        cmd += ["--start", _vec(start, 3, "start")]
+    for m in markers:
+        m = np.asarray(m, dtype=float).ravel()
+        if m.size not in (3, 4):
+            raise ValueError(f"a marker is (x, y, z) or (x, y, z, radius) (got {m.tolist()!r})")
+        cmd += ["--marker", _vec(m, m.size, "marker")]
+    if all_pairs:
+        cmd.append("--all-pairs")
+    if quiet:
+        cmd.append("--quiet")
+    cmd += [str(a) for a in extra_args]
+    proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=timeout)
+    if proc.returncode != 0:
+        lines = [ln for ln in proc.stderr.replace("\r", "\n").splitlines() if ln.strip()]
+        msg = next((ln.split("error:", 1)[1].strip() for ln in reversed(lines) if "error:" in ln), None)
+        if proc.returncode == 2 or proc.returncode == 105 or msg:
+            # 2: omni_render refused the input; CLI11 uses its own codes for unparsable flags.
+            raise ValueError(msg or "\n".join(lines[-3:]) or f"omni_render failed with code {proc.returncode}")
+        raise RuntimeError(f"omni_render failed with code {proc.returncode}: " + "\n".join(lines[-5:]))
+    return load(out)
+
+
+@dataclass
+class Correspondences:
+    """Points of one pair: ``points1``, ``points2`` (N, 2) pixels, ``X`` (N, 3) world points; for the noisy
+    files also ``inlier`` (N,) bool."""
+    points1: np.ndarray
+    points2: np.ndarray
+    X: np.ndarray
+    inlier: Optional[np.ndarray] = None
+
+    def __len__(self) -> int:
+        return len(self.points1)
+
+
+class Sequence:
+    """A rendered output folder (see architecture.md, "Files")."""
+
+    def __init__(self, root: str | os.PathLike):
+        self.root = Path(root)
+        gt_path = self.root / "ground_truth.json"
+        if not gt_path.is_file():
+            raise ValueError(f"{gt_path} does not exist: not a complete omni_render output folder")
+        with open(gt_path, encoding="utf-8") as f:
+            self.ground_truth = json.load(f)
+
+    @property
+    def camera(self) -> dict:
+        """The "camera" object: model, a, b, scale, center, radius, fov_deg, width, height."""
+        return self.ground_truth["camera"]
+
+    @property
+    def frames(self) -> list:
+        return self.ground_truth["frames"]
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    @property
+    def pairs(self) -> list:
+        """(i, j) of the pairs with correspondence files."""
+        return [(p["i"], p["j"]) for p in self.ground_truth["pairs"]]
+
+    def pose(self, k: int):
+        """World-to-camera pose of frame k: (R_cw (3, 3), t_cw (3,)), X_cam = R_cw X_world + t_cw."""
+        f = self.frames[k]
+        return np.array(f["R_cw"], dtype=float), np.array(f["t_cw"], dtype=float)
+
+    def center(self, k: int) -> np.ndarray:
+        """Optical centre of frame k in the world."""
+        R, t = self.pose(k)
+        return -R.T @ t
+
+    def relative_pose(self, i: int, j: int):
+        """(R, t) with X_j = R X_i + t in the library's convention, t scaled to unit length (|t| = 1; t = 0 when
+        the centres coincide)."""
+        Ri, ti = self.pose(i)
+        Rj, tj = self.pose(j)
+        R = Rj @ Ri.T
+        t = tj - R @ ti
+        n = np.linalg.norm(t)
+        return R, (t / n if n > 0 else t)
+
+    def correspondences(self, i: int, j: int, noisy: bool = False) -> Correspondences:
+        """The exact correspondences of pair (i, j), or with noisy=True those with pixel noise and outliers."""
+        entry = next((p for p in self.ground_truth["pairs"] if p["i"] == i and p["j"] == j), None)
+        if entry is None:
+            raise ValueError(f"no correspondences for the pair ({i}, {j}); pairs: {self.pairs}")
+        if noisy and "noisy_file" not in entry:
+            raise ValueError("this sequence was rendered without --noise/--outliers")
+        path = self.root / entry["noisy_file" if noisy else "file"]
+        cols = 8 if noisy else 7
+        data = np.loadtxt(path, ndmin=2) if path.stat().st_size else np.zeros((0, cols))
+        data = data.reshape(-1, cols)
+        return Correspondences(points1=np.ascontiguousarray(data[:, 0:2]), points2=np.ascontiguousarray(data[:, 2:4]),
+                               X=np.ascontiguousarray(data[:, 4:7]),
+                               inlier=data[:, 7].astype(bool) if noisy else None)
+
+    def image_path(self, k: int) -> Path:
+        return self.root / self.frames[k]["image"]
+
+    def depth_path(self, k: int) -> Path:
+        return self.root / self.frames[k]["depth"]
+
+    def image(self, k: int) -> np.ndarray:
+        """Frame k as an (H, W, 3) uint8 RGB array (needs Pillow, which matplotlib brings)."""
+        from PIL import Image  # noqa: PLC0415 - optional dependency
+        with Image.open(self.image_path(k)) as im:
+            return np.asarray(im.convert("RGB")).copy()
+
+    def view_field_camera(self):
+        """The paper's starting camera for this sequence, cvomni.OmniCamera.fromViewField(center, radius, fov)
+        (a0 = theta_m / R, b0 = 0): what findOmniEssential takes as camera0."""
+        from . import OmniCamera  # noqa: PLC0415 - the compiled part of the package
+        c = self.camera
+        return OmniCamera.fromViewField(center=tuple(c["center"]), radius=c["radius"], fov=c["fov_deg"])
+
+    def true_camera(self):
+        """The camera the sequence was rendered with, as a cvomni.OmniCamera (fisheye models only)."""
+        from . import OmniCamera  # noqa: PLC0415
+        c = self.camera
+        if c["model"] not in ("division", "equidistant"):
+            raise ValueError(f"the {c['model']} model is not an OmniCamera")
+        return OmniCamera(a=c["a"], b=c["b"], center=tuple(c["center"]), radius=c["radius"], fov=c["fov_deg"],
+                          scale=c["scale"])
+
+
+def load(out: str | os.PathLike) -> Sequence:
+    """Opens a folder written by omni_render."""
+    return Sequence(out)
