@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -24,11 +25,27 @@ namespace rt {
 
 namespace fs = std::filesystem;
 
+/** A fresh folder for one test, unique to this process (ctest runs tests in parallel), removed at exit
+unless CVOMNI_KEEP_TEST_OUTPUT is set. */
 inline fs::path tempDir(const std::string& name)
 {
-    const fs::path p = fs::temp_directory_path() / ("cvomni_render_test_" + name);
+    static std::vector<fs::path> created;
+    static const bool registered = [] {
+        std::atexit([] {
+            if (!std::getenv("CVOMNI_KEEP_TEST_OUTPUT"))
+                for (const auto& p : created) {
+                    std::error_code ec;
+                    fs::remove_all(p, ec);
+                }
+        });
+        return true;
+    }();
+    (void)registered;
+    const fs::path p = fs::temp_directory_path() /
+                       ("cvomni_render_test_" + name + "_" + std::to_string(static_cast<long>(getpid())));
     fs::remove_all(p);
     fs::create_directories(p);
+    created.push_back(p);
     return p;
 }
 
@@ -42,7 +59,7 @@ struct RunResult {
 /** Runs omni_render with the arguments (quiet, the tests' texture cache); returns its exit code and stderr. */
 inline RunResult runRender(const std::string& args, const std::string& tag)
 {
-    const fs::path errFile = fs::temp_directory_path() / ("cvomni_render_test_" + tag + ".stderr");
+    const fs::path errFile = tempDir("stderr_" + tag) / "stderr.txt";
     const std::string cmd = std::string(CVOMNI_RENDER_EXE) + " --quiet --texture-cache " + textureCache() + " " +
                             args + " > /dev/null 2> " + errFile.string();
     const int status = std::system(cmd.c_str());

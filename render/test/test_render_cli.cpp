@@ -75,10 +75,10 @@ TEST(RenderCli, RefusesMissingFilesAndUnwritableFolders)
 
 TEST(RenderCli, HelpExplainsTheFlags)
 {
-    const std::string cmd = std::string(CVOMNI_RENDER_EXE) + " --help > " +
-                            (fs::temp_directory_path() / "cvomni_help.txt").string();
+    const fs::path help = tempDir("help") / "help.txt";
+    const std::string cmd = std::string(CVOMNI_RENDER_EXE) + " --help > " + help.string();
     EXPECT_EQ(std::system(cmd.c_str()), 0);
-    std::ifstream f(fs::temp_directory_path() / "cvomni_help.txt");
+    std::ifstream f(help);
     std::stringstream ss;
     ss << f.rdbuf();
     for (const char* flag : {"--scene", "--motion", "--frames", "--step", "--width", "--height", "--model", "--fov",

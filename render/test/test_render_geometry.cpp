@@ -195,14 +195,14 @@ TEST(RenderGeometry, ViewFieldCircleHasTheRadiusThatThetaGives)
 TEST(RenderGeometry, PinholeAgreesWithFisheyeWhereTheyOverlap)
 {
     const fs::path fish = tempDir("geometry_fish"), pin = tempDir("geometry_pin");
-    const std::string common = " --frames 1 --spp 16 --seed 1 --turntable-radius 0.3 --start-angle 40 ";
-    RunResult r = runRender(common + "--width 400 --height 400 --b -0.2 --out " + fish.string(), "geometry_fish");
+    const std::string common = " --frames 1 --spp 9 --seed 1 --turntable-radius 0.3 --start-angle 40 ";
+    RunResult r = runRender(common + "--width 320 --height 320 --b -0.2 --out " + fish.string(), "geometry_fish");
     ASSERT_EQ(r.code, 0) << r.err;
-    r = runRender(common + "--model pinhole --fov 70 --width 96 --height 72 --out " + pin.string(), "geometry_pin");
+    r = runRender(common + "--model pinhole --fov 70 --width 80 --height 60 --out " + pin.string(), "geometry_pin");
     ASSERT_EQ(r.code, 0) << r.err;
     const nlohmann::json gf = readJson(fish / "ground_truth.json"), gp = readJson(pin / "ground_truth.json");
     const Lens lf(gf["camera"]), lp(gp["camera"]);
-    EXPECT_NEAR(lp.focal, 48.0 / std::tan(35.0 * CV_PI / 180.0), 1e-9);
+    EXPECT_NEAR(lp.focal, 40.0 / std::tan(35.0 * CV_PI / 180.0), 1e-9);
     const Frame ff = readFrames(gf)[0], fp = readFrames(gp)[0];
     EXPECT_LT(cv::norm(cv::Mat(ff.R - fp.R)) + cv::norm(ff.t - fp.t), 1e-12);
     const cv::Mat If = cvomni::render::readImageFloat((fish / "images/000000.png").string());
