@@ -29,6 +29,12 @@ add_custom_target(cvomni_python_files ALL DEPENDS ${_copied})
 add_dependencies(_cvomni cvomni_python_files)
 add_custom_target(cvomni_python ALL DEPENDS _cvomni cvomni_python_files)
 
+# `cmake --build <build> --target cvomni_stubs` regenerates python/cvomni/_cvomni.pyi (pybind11-stubgen).
+add_custom_target(cvomni_stubs
+  COMMAND ${CMAKE_COMMAND} -E env PYTHON=${Python_EXECUTABLE} bash ${PROJECT_SOURCE_DIR}/scripts/gen_stubs.sh
+          ${CMAKE_BINARY_DIR}
+  DEPENDS cvomni_python VERBATIM)
+
 if(SKBUILD)
   install(TARGETS _cvomni LIBRARY DESTINATION cvomni)
   install(FILES ${CVOMNI_PY_FILES} DESTINATION cvomni)

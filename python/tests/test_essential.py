@@ -173,3 +173,22 @@ def test_params_class_lists_the_defaults():
     p = cvomni.OmniEssentialParams()
     assert (p.seed, p.pretest9, p.refine, p.localOptimization, list(p.matchScores)) == (0, True, True, True, [])
     assert repr(p).startswith("OmniEssentialParams(seed=0")
+
+
+def test_concurrent_calls_give_the_single_thread_results(cam):
+    # the GIL is released inside findOmniEssential: concurrent calls must not interfere
+    from concurrent.futures import ThreadPoolExecutor
+
+    data = [two_views(cam, 120, R_TRUE, T_TRUE, seed=20 + k, noise=0.3, outliers=0.2) for k in range(4)]
+    prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+
+    def run(d):
+        return cvomni.findOmniEssential(d[0], d[1], prior, seed=5)
+
+    serial = [run(d) for d in data]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        parallel = list(pool.map(run, data))
+    for (E1, c1, m1), (E2, c2, m2) in zip(serial, parallel):
+        np.testing.assert_array_equal(E1, E2)
+        np.testing.assert_array_equal(m1, m2)
+        assert c1 == c2
