@@ -121,17 +121,42 @@ cv::Vec2f uvOnPlane(const Scene& scene, unsigned prim, const cv::Vec3f& n, const
     return scene.uvAt(prim, bc[0], bc[1]);
 }
 
-cv::Vec3f shadeSample(const Scene& scene, const RenderCamera& cam, const Pose& pose, const cv::Point2d& p,
-                      double footprint, float* depth)
+/** World-space ray differentials of a pixel: how the ray direction changes over one sample footprint in
+u and in v (one-sided, towards the inside of the view field near its rim). */
+struct PixelFrame {
+    cv::Vec3d origin, dir;     //!< ray of the pixel centre (valid = false when it has none)
+    cv::Vec3d ddx, ddy;        //!< direction change over the footprint in u and v
+    bool valid = false;
+};
+
+PixelFrame pixelFrame(const RenderCamera& cam, const Pose& pose, const cv::Point2d& centre, double footprint)
 {
-    cv::Vec3d o, d;
-    if (!worldRay(cam, pose, p, o, d))
-        return cv::Vec3f(0, 0, 0);
+    PixelFrame f;
+    f.valid = worldRay(cam, pose, centre, f.origin, f.dir);
+    for (int axis = 0; axis < 2; ++axis) {
+        cv::Vec3d& dd = axis == 0 ? f.ddx : f.ddy;
+        dd = cv::Vec3d(0, 0, 0);
+        for (double sgn : {1.0, -1.0}) {
+            const cv::Point2d q = centre + (axis == 0 ? cv::Point2d(sgn * footprint, 0) : cv::Point2d(0, sgn * footprint));
+            cv::Vec3d o2, d2, d0;
+            if (worldRay(cam, pose, q, o2, d2)) {
+                if (f.valid)
+                    d0 = f.dir;
+                else if (!worldRay(cam, pose, centre - (q - centre), o2, d0))
+                    continue;
+                dd = sgn * (d2 - d0);
+                break;
+            }
+        }
+    }
+    return f;
+}
+
+cv::Vec3f shadeSample(const Scene& scene, const cv::Vec3d& o, const cv::Vec3d& d, const PixelFrame& pf)
+{
     unsigned prim = 0;
     float b1 = 0, b2 = 0;
     const double t = traceRay(scene, o, d, &prim, &b1, &b2);
-    if (depth)
-        *depth = t > 0 ? float(t) : 0.0f;
     if (t < 0)
         return cv::Vec3f(0, 0, 0);
     const Material& m = scene.material(prim);
@@ -142,21 +167,16 @@ cv::Vec3f shadeSample(const Scene& scene, const RenderCamera& cam, const Pose& p
     cv::Vec3f albedo = m.color;
     if (m.texture >= 0) {
         const cv::Vec2f uv = scene.uvAt(prim, b1, b2);
-        // Ray differentials: where the rays of the neighbouring sample positions meet the same plane.
+        // Ray differentials: where the rays one sample footprint away meet the plane of the hit triangle.
         cv::Vec2f dx(0, 0), dy(0, 0);
-        for (int axis = 0; axis < 2; ++axis) {
-            for (double sgn : {1.0, -1.0}) {
-                const cv::Point2d q = p + (axis == 0 ? cv::Point2d(sgn * footprint, 0) : cv::Point2d(0, sgn * footprint));
-                cv::Vec3d o2, d2;
-                bool ok = false;
-                if (worldRay(cam, pose, q, o2, d2)) {
-                    const cv::Vec2f uv2 = uvOnPlane(scene, prim, n, P, o2, d2, ok);
-                    if (ok) {
-                        (axis == 0 ? dx : dy) = float(sgn) * (uv2 - uv);
-                        break;
-                    }
-                }
-            }
+        bool ok = false;
+        if (pf.ddx != cv::Vec3d(0, 0, 0)) {
+            const cv::Vec2f uv2 = uvOnPlane(scene, prim, n, P, o, d + pf.ddx, ok);
+            if (ok) dx = uv2 - uv;
+        }
+        if (pf.ddy != cv::Vec3d(0, 0, 0)) {
+            const cv::Vec2f uv2 = uvOnPlane(scene, prim, n, P, o, d + pf.ddy, ok);
+            if (ok) dy = uv2 - uv;
         }
         albedo = albedo.mul(scene.textures().lookup(m.texture, uv[0], uv[1], dx[0], dx[1], dy[0], dy[1]));
     }
@@ -188,17 +208,25 @@ RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pos
             for (int y = y0; y < std::min(H, y0 + kTile); ++y)
                 for (int x = x0; x < std::min(W, x0 + kTile); ++x) {
                     // Depth: the ray of the pixel centre (u + 0.5, v + 0.5), so that it is exact geometry.
+                    const PixelFrame pf = pixelFrame(cam, pose, cv::Point2d(x + 0.5, y + 0.5), footprint);
                     float depth = 0;
-                    cv::Vec3d o, d;
-                    if (worldRay(cam, pose, cv::Point2d(x + 0.5, y + 0.5), o, d)) {
-                        const double t = traceRay(scene, o, d);
+                    if (pf.valid) {
+                        const double t = traceRay(scene, pf.origin, pf.dir);
                         depth = t > 0 ? float(t) : 0.0f;
                     }
                     out.depth.at<float>(y, x) = depth;
                     pixelSamples(spp, seed, frame, x, y, samples);
                     cv::Vec3f sum(0, 0, 0);
-                    for (const auto& s : samples)
-                        sum += shadeSample(scene, cam, pose, cv::Point2d(x + s.x, y + s.y), footprint, nullptr);
+                    for (const auto& s : samples) {
+                        cv::Vec3d o, d;
+                        if (spp == 1 && pf.valid) {
+                            o = pf.origin;
+                            d = pf.dir;
+                        } else if (!worldRay(cam, pose, cv::Point2d(x + s.x, y + s.y), o, d)) {
+                            continue; // outside the view field: black
+                        }
+                        sum += shadeSample(scene, o, d, pf);
+                    }
                     sum *= 1.0f / float(spp);
                     cv::Vec3b& px = out.color.at<cv::Vec3b>(y, x);
                     for (int c = 0; c < 3; ++c)
