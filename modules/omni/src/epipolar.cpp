@@ -11,6 +11,61 @@ namespace cv {
 namespace omni {
 namespace detail {
 
+namespace {
+
+// The unit eigenvector of the smallest eigenvalue of the 9x9 A'A (lower triangle filled). Inverse iteration with
+// a Cholesky factor of A'A + mu I (mu tiny, so that an exactly singular A'A factors too): every step multiplies
+// the error by (lambda0 + mu) / (lambda1 + mu), so a well-determined E converges in a few steps, about ten times
+// faster than a full 9x9 eigen decomposition (which remains the fall-back). False when the null space is not
+// one-dimensional (the rays do not determine E).
+bool smallestEigenvector(Eigen::Matrix<double, 9, 9>& AtA, Eigen::Matrix<double, 9, 1>& e)
+{
+    AtA.triangularView<Eigen::StrictlyUpper>() = AtA.transpose();
+    const double tr = AtA.trace();
+    if (!(tr > 0) || !std::isfinite(tr))
+        return false;
+    Eigen::Matrix<double, 9, 9> S = AtA;
+    S.diagonal().array() += 1e-13 * tr;
+    Eigen::LLT<Eigen::Matrix<double, 9, 9>> llt(S);
+    if (llt.info() == Eigen::Success) {
+        e << 0.41, 0.29, 0.33, -0.27, 0.35, 0.31, 0.30, -0.34, 0.36; // generic start
+        bool converged = false;
+        for (int it = 0; it < 16 && !converged; ++it) {
+            Eigen::Matrix<double, 9, 1> next = llt.solve(e);
+            const double nn = next.norm();
+            if (!(nn > 0) || !std::isfinite(nn))
+                break;
+            next /= nn;
+            converged = std::min((next - e).squaredNorm(), (next + e).squaredNorm()) < 1e-24;
+            e = next;
+        }
+        if (converged) {
+            // The second smallest eigenvalue, by inverse iteration orthogonal to e: near zero = degenerate.
+            Eigen::Matrix<double, 9, 1> f;
+            f << 0.3, -0.25, 0.4, 0.35, -0.3, 0.28, -0.37, 0.32, 0.29;
+            for (int it = 0; it < 3; ++it) {
+                f -= e * e.dot(f);
+                f = llt.solve(f);
+                f -= e * e.dot(f);
+                const double nf = f.norm();
+                if (!(nf > 0) || !std::isfinite(nf))
+                    return false;
+                f /= nf;
+            }
+            return f.dot(AtA * f) > 1e-14 * tr;
+        }
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(AtA);
+    if (eig.info() != Eigen::Success)
+        return false;
+    if (!(eig.eigenvalues()(1) > 1e-14 * std::max(eig.eigenvalues()(8), 1e-300)))
+        return false;
+    e = eig.eigenvectors().col(0);
+    return true;
+}
+
+} // namespace
+
 bool essentialFromRays(const Vec3d* rays1, const Vec3d* rays2, const int* idx, int n, Matx33d& E)
 {
     if (n < 8)
@@ -28,28 +83,27 @@ bool essentialFromRays(const Vec3d* rays1, const Vec3d* rays2, const int* idx, i
             q[2] * p[1], q[2] * p[2];
         AtA.selfadjointView<Eigen::Lower>().rankUpdate(row);
     }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig;
-    eig.compute(AtA.selfadjointView<Eigen::Lower>());
-    if (eig.info() != Eigen::Success)
-        return false;
-    const Eigen::Matrix<double, 9, 1> e = eig.eigenvectors().col(0);
-    // A second (near) null vector means the rays do not determine E (e.g. fewer than 8 independent pairs).
-    const Eigen::Matrix<double, 9, 1> ev = eig.eigenvalues();
-    if (!(ev(1) > 1e-14 * std::max(ev(8), 1e-300)))
+    Eigen::Matrix<double, 9, 1> e;
+    if (!smallestEigenvector(AtA, e))
         return false;
     Eigen::Matrix3d F;
     F << e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), e(8);
-    // Projection onto the essential manifold: singular values (1, 1, 0).
-    Eigen::JacobiSVD<Eigen::Matrix3d> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Eigen::Vector3d s = svd.singularValues();
-    if (!(s(0) > 0) || !std::isfinite(s(0)))
+    // Projection onto the essential manifold, singular values (1, 1, 0): with F'F = V diag(s^2) V',
+    // U diag(1, 1, 0) V' = F (v1 v1' / s1 + v2 v2' / s2) (a 3x3 symmetric eigenproblem, cheaper than the SVD).
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+    es.compute(F.transpose() * F);
+    const Eigen::Vector3d s2 = es.eigenvalues(); // ascending
+    if (!(s2(2) > 0) || !std::isfinite(s2(2)))
         return false;
-    // Two singular values of the same order are needed for a rank-2 essential matrix; (s0, ~0, ~0) would be
-    // the projection of a rank-1 matrix, which carries no rotation.
-    if (!(s(1) > 1e-8 * s(0)))
+    // Two singular values of the same order are needed; (s0, ~0, ~0) would be the projection of a rank-1
+    // matrix, which carries no rotation.
+    if (!(s2(1) > 1e-16 * s2(2)))
         return false;
+    const Eigen::Vector3d v1 = es.eigenvectors().col(2), v2 = es.eigenvectors().col(1);
     const Eigen::Matrix3d P =
-        svd.matrixU() * Eigen::Vector3d(1.0, 1.0, 0.0).asDiagonal() * svd.matrixV().transpose();
+        F * (v1 * v1.transpose() / std::sqrt(s2(2)) + v2 * v2.transpose() / std::sqrt(s2(1)));
+    if (!P.allFinite())
+        return false;
     for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c)
             E(r, c) = P(r, c);

@@ -5,6 +5,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <vector>
+
 #include "opencv2/omni/camera.hpp"
 
 namespace cv {
@@ -27,6 +29,14 @@ struct CV_EXPORTS OmniEssentialParams {
     int relinearizeIters = 5;     //!< re-linearisation rounds of eq. (7) at the current estimate
     double fovTolerance = 0.25;   //!< reject models whose theta(radius) differs from theta_m by more (relative)
     bool refine = true;           //!< non-linear refinement of (a, b, R, t) on the inliers (off: the paper's estimate)
+    /** Local optimisation inside both robust loops (LO-RANSAC): every new best model is refined by a few
+    Levenberg-Marquardt steps on (up to 200 of) its inliers and kept when its score improves. Only with
+    refine = true, so that refine = false is the paper's algorithm. */
+    bool localOptimization = true;
+    /** Optional match quality of each correspondence (higher = better, e.g. the negated descriptor distance
+    or the ratio-test margin), N values: the samplers then follow PROSAC (Chum and Matas 2005), drawing from
+    the best-ranked correspondences first. Empty: uniform sampling. */
+    std::vector<double> matchScores;
 };
 
 /** @brief Estimates the lens model (a, b) and the essential matrix from correspondences between two views of
@@ -42,7 +52,13 @@ N x 1 x 2, CV_32F or CV_64F), N >= 15 (>= 9 when the 15-point stage cannot run, 
 @param maxIters iteration limit of each robust stage, >= 1.
 @param mask optional output N x 1 CV_8U, 1 for inliers. Points the model cannot map are outliers.
 @param params further options, see OmniEssentialParams.
-@return the 3x3 CV_64F essential matrix E = [t]x R with q' E p = 0 for rays p (view 1) and q (view 2).
+@return the 3x3 CV_64F essential matrix E = [t]x R with q' E p = 0 for rays p (view 1) and q (view 2),
+singular values (1, 1, 0); an empty Mat (mask all 0, camera = camera0) when no model is found.
+
+The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: with k = dr/dtheta (px per radian) of the
+lens at each ray, e^2 = eps * 2 / (1/k_p^2 + 1/k_q^2); the robust loops use MSAC scoring of e^2, an adaptive
+iteration count, a T(1,1) pre-test and early termination of scoring, and PROSAC when params.matchScores is
+given. Stage 2 uses seed + 1. With LMEDS the final inliers are within 2.5 robust standard deviations.
 */
 CV_EXPORTS Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0,
                                  OmniCamera& camera, int method = RANSAC, double prob = 0.999,
@@ -65,8 +81,9 @@ CV_EXPORTS int recoverOmniPose(InputArray E, InputArray points1, InputArray poin
 
 /** @brief The Oliensis error (Micusik and Pajdla eqs. 9-10) of each correspondence:
 \f$\epsilon = A/2 - \sqrt{A^2/4 - B}\f$, \f$A = p^\top E^\top E p + q^\top E E^\top q\f$, \f$B = (q^\top E p)^2\f$.
-For unit rays and |E| normalised as an essential matrix it is the squared sine of the smallest angle that
-moves the rays onto a pair of epipolar planes.
+E is scaled internally so that its two largest singular values average 1 (eps is quadratic in E); for an
+essential matrix eps is then the least sum of squared sines of the angles that move the two rays onto a pair
+of epipolar planes (about the squared angle for small errors).
 @param rays1, rays2 N x 3 rays (normalised internally). @param E 3x3 essential matrix.
 @param errors output N x 1 CV_64F. */
 CV_EXPORTS void omniEpipolarError(InputArray rays1, InputArray rays2, InputArray E, OutputArray errors);

@@ -1,0 +1,638 @@
+// findOmniEssential: the algorithm of section 4 of Micusik and Pajdla (CVPR 2003). A 9-point RANSAC of the
+// one-parameter lens with the field-of-view prior as the pre-test, a 15-point RANSAC of the two-parameter lens on
+// its inliers, the re-linearised least-squares estimate from all inliers, and (beyond the paper, issue 5) the
+// Levenberg-Marquardt refinement of (a, b, R, t), also used as the local optimisation of the robust loops.
+#include "opencv2/omni/essential.hpp"
+#include "division_model.hpp"
+#include "epipolar_residual.hpp"
+#include "find_omni_essential.hpp"
+#include "lens_solvers.hpp"
+#include "recover_omni_pose.hpp"
+#include "refine.hpp"
+#include "robust_estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Correspondences in the paper's units: x = affine (u' - center) / scale.
+struct Correspondences {
+    std::vector<Vec2d> x1, x2;
+    double scale = 1000.0; // pixels per model unit
+    double R = 0.5;        // view-field radius, model units
+    double thetaM = 1.5;   // half view angle, radians
+    int size() const { return static_cast<int>(x1.size()); }
+};
+
+struct LensEssential {
+    double a = 1.0, b = 0.0;
+    Matx33d E;
+};
+
+inline double pairResidual2(const Vec2d& x1, const Vec2d& x2, double a, double b, const Matx33d& E, double scale)
+{
+    double p[3], q[3], kp, kq;
+    if (!rayAndPixelsPerRadian(x1[0], x1[1], a, b, scale, p, kp) ||
+        !rayAndPixelsPerRadian(x2[0], x2[1], a, b, scale, q, kq))
+        return kInf;
+    const double r = epipolarPixelResidual(p, q, E.val, kp, kq);
+    return r * r;
+}
+
+// (a, b) is a lens over the whole view field (theta increasing up to R, theta(R) <= pi).
+inline bool validLens(double a, double b, double R)
+{
+    const double bR2 = b * R * R;
+    return std::isfinite(a) && std::isfinite(b) && a > 0 && std::abs(bR2) < 1.0 && a * R / (1.0 + bR2) <= CV_PI;
+}
+
+// The field-of-view check of notes.md: an angular score can be won by collapsing the view field.
+inline bool withinFov(double a, double b, double R, double thetaM, double tol)
+{
+    return std::abs(a * R / (1.0 + b * R * R) - thetaM) <= tol * thetaM;
+}
+
+bool raysOf(const Correspondences& c, const int* idx, int n, double a, double b, std::vector<Vec3d>& r1,
+            std::vector<Vec3d>& r2)
+{
+    r1.resize(n);
+    r2.resize(n);
+    for (int k = 0; k < n; ++k) {
+        const int i = idx ? idx[k] : k;
+        double p[3], q[3], kp, kq;
+        if (!rayAndPixelsPerRadian(c.x1[i][0], c.x1[i][1], a, b, c.scale, p, kp) ||
+            !rayAndPixelsPerRadian(c.x2[i][0], c.x2[i][1], a, b, c.scale, q, kq))
+            return false;
+        r1[k] = Vec3d(p);
+        r2[k] = Vec3d(q);
+    }
+    return true;
+}
+
+// E of (a, b) from the listed correspondences (those the lens maps).
+bool essentialOfLens(const Correspondences& c, const std::vector<int>& idx, double a, double b, Matx33d& E)
+{
+    std::vector<Vec3d> r1, r2;
+    r1.reserve(idx.size());
+    r2.reserve(idx.size());
+    for (int i : idx) {
+        double p[3], q[3], kp, kq;
+        if (rayAndPixelsPerRadian(c.x1[i][0], c.x1[i][1], a, b, c.scale, p, kp) &&
+            rayAndPixelsPerRadian(c.x2[i][0], c.x2[i][1], a, b, c.scale, q, kq)) {
+            r1.emplace_back(p);
+            r2.emplace_back(q);
+        }
+    }
+    return essentialFromRays(r1.data(), r2.data(), nullptr, static_cast<int>(r1.size()), E);
+}
+
+// The pose of a lens + essential model, by cheirality on its inliers (the start of the refinement).
+bool lensPoseOf(const Correspondences& c, const LensEssential& m, const std::vector<uchar>& inlier, LensPose& lp)
+{
+    std::vector<int> idx;
+    for (int i = 0; i < c.size(); ++i)
+        if (inlier[i])
+            idx.push_back(i);
+    std::vector<Vec3d> r1, r2;
+    std::vector<uchar> use(idx.size(), 1);
+    r1.resize(idx.size());
+    r2.resize(idx.size());
+    for (size_t k = 0; k < idx.size(); ++k) {
+        double p[3], q[3], kp, kq;
+        const int i = idx[k];
+        if (!rayAndPixelsPerRadian(c.x1[i][0], c.x1[i][1], m.a, m.b, c.scale, p, kp) ||
+            !rayAndPixelsPerRadian(c.x2[i][0], c.x2[i][1], m.a, m.b, c.scale, q, kq)) {
+            use[k] = 0;
+            continue;
+        }
+        r1[k] = Vec3d(p);
+        r2[k] = Vec3d(q);
+    }
+    if (idx.size() < 8)
+        return false;
+    lp.a = m.a;
+    lp.b = m.b;
+    return poseFromEssential(m.E, r1.data(), r2.data(), static_cast<int>(idx.size()), use.data(), lp.R, lp.t,
+                             nullptr) >= 0;
+}
+
+/** The lens + essential estimator of both stages: minimal samples of 9 (one-parameter lens with the
+field-of-view prior, linearised at b0) or 15 (two-parameter lens linearised at (a0, b0)); E from the sample's rays;
+the pixel epipolar residual; LO by the Levenberg-Marquardt refinement. */
+class LensEssentialEstimator {
+public:
+    using Model = LensEssential;
+
+    LensEssentialEstimator(const Correspondences& c, int sampleSize, double a0, double b0, double fovTolerance,
+                           const RefineOptions* lo)
+        : c_(c), m_(sampleSize), a0_(a0), b0_(b0), fovTol_(fovTolerance), lo_(lo)
+    {
+    }
+
+    int numData() const { return c_.size(); }
+    int sampleSize() const { return m_; }
+
+    int generate(const int* sample, std::vector<Model>& models)
+    {
+        cands_.clear();
+        if (m_ == 9)
+            solveLensOneParameter(c_.x1.data(), c_.x2.data(), sample, 9, c_.R, c_.thetaM, b0_, cands_);
+        else
+            solveLensTwoParameter(c_.x1.data(), c_.x2.data(), sample, 15, c_.R, a0_, b0_, cands_);
+        int added = 0;
+        for (const LensCandidate& l : cands_) {
+            if (!validLens(l.a, l.b, c_.R) || !withinFov(l.a, l.b, c_.R, c_.thetaM, fovTol_))
+                continue;
+            if (!raysOf(c_, sample, m_, l.a, l.b, r1_, r2_))
+                continue;
+            Model model;
+            model.a = l.a;
+            model.b = l.b;
+            if (!essentialFromRays(r1_.data(), r2_.data(), nullptr, m_, model.E))
+                continue;
+            models.push_back(model);
+            ++added;
+        }
+        return added;
+    }
+
+    double residual2(const Model& m, int i) const { return pairResidual2(c_.x1[i], c_.x2[i], m.a, m.b, m.E, c_.scale); }
+
+    bool refine(Model& m, std::vector<uchar>& inlier)
+    {
+        if (!lo_)
+            return false;
+        LensPose lp;
+        if (!lensPoseOf(c_, m, inlier, lp))
+            return false;
+        std::vector<uchar> in = inlier;
+        refineLensPose(c_.x1.data(), c_.x2.data(), c_.size(), lp, in, *lo_);
+        if (!validLens(lp.a, lp.b, c_.R) || !withinFov(lp.a, lp.b, c_.R, c_.thetaM, fovTol_))
+            return false;
+        m.a = lp.a;
+        m.b = lp.b;
+        m.E = lp.essential();
+        return true;
+    }
+
+private:
+    const Correspondences& c_;
+    int m_;
+    double a0_, b0_, fovTol_;
+    const RefineOptions* lo_;
+    std::vector<LensCandidate> cands_;
+    std::vector<Vec3d> r1_, r2_;
+};
+
+/** The known-lens (oracle) estimator: 8-point samples on the true rays. */
+class KnownLensEstimator {
+public:
+    struct Model {
+        Matx33d E;
+    };
+
+    KnownLensEstimator(const Correspondences& c, double a, double b, const RefineOptions* lo)
+        : c_(c), a_(a), b_(b), lo_(lo)
+    {
+        const int n = c.size();
+        r1_.resize(n);
+        r2_.resize(n);
+        k1_.resize(n);
+        k2_.resize(n);
+        ok_.resize(n);
+        for (int i = 0; i < n; ++i) {
+            double p[3], q[3];
+            ok_[i] = rayAndPixelsPerRadian(c.x1[i][0], c.x1[i][1], a, b, c.scale, p, k1_[i]) &&
+                     rayAndPixelsPerRadian(c.x2[i][0], c.x2[i][1], a, b, c.scale, q, k2_[i]);
+            if (ok_[i]) {
+                r1_[i] = Vec3d(p);
+                r2_[i] = Vec3d(q);
+            }
+        }
+    }
+
+    int numData() const { return c_.size(); }
+    int sampleSize() const { return 8; }
+
+    int generate(const int* sample, std::vector<Model>& models)
+    {
+        for (int k = 0; k < 8; ++k)
+            if (!ok_[sample[k]])
+                return 0;
+        Model m;
+        if (!essentialFromRays(r1_.data(), r2_.data(), sample, 8, m.E))
+            return 0;
+        models.push_back(m);
+        return 1;
+    }
+
+    double residual2(const Model& m, int i) const
+    {
+        if (!ok_[i])
+            return kInf;
+        const double r = epipolarPixelResidual(r1_[i].val, r2_[i].val, m.E.val, k1_[i], k2_[i]);
+        return r * r;
+    }
+
+    bool refine(Model& m, std::vector<uchar>& inlier)
+    {
+        if (!lo_)
+            return false;
+        LensEssential le;
+        le.a = a_;
+        le.b = b_;
+        le.E = m.E;
+        LensPose lp;
+        if (!lensPoseOf(c_, le, inlier, lp))
+            return false;
+        std::vector<uchar> in = inlier;
+        refineLensPose(c_.x1.data(), c_.x2.data(), c_.size(), lp, in, *lo_);
+        m.E = lp.essential();
+        return true;
+    }
+
+private:
+    const Correspondences& c_;
+    double a_, b_;
+    const RefineOptions* lo_;
+    std::vector<Vec3d> r1_, r2_;
+    std::vector<double> k1_, k2_;
+    std::vector<uchar> ok_;
+};
+
+Correspondences toModelUnits(const Mat& p1, const Mat& p2, const OmniCamera& cam)
+{
+    Correspondences c;
+    c.scale = cam.scale;
+    c.R = cam.radius / cam.scale;
+    c.thetaM = 0.5 * cam.fov * CV_PI / 180.0;
+    const int n = p1.rows;
+    c.x1.resize(n);
+    c.x2.resize(n);
+    const Matx22d A = cam.affine * (1.0 / cam.scale);
+    for (int i = 0; i < n; ++i) {
+        const Vec2d d1(p1.at<double>(i, 0) - cam.center.x, p1.at<double>(i, 1) - cam.center.y);
+        const Vec2d d2(p2.at<double>(i, 0) - cam.center.x, p2.at<double>(i, 1) - cam.center.y);
+        c.x1[i] = A * d1;
+        c.x2[i] = A * d2;
+    }
+    return c;
+}
+
+void checkPointPair(const Mat& p1, const Mat& p2)
+{
+    if (p1.rows != p2.rows)
+        CV_Error(Error::StsUnmatchedSizes,
+                 format("points1 and points2 must have the same number of points (got %d and %d)", p1.rows,
+                        p2.rows));
+}
+
+void writeMask(OutputArray mask, const std::vector<uchar>& m, int n)
+{
+    if (!mask.needed())
+        return;
+    mask.create(n, 1, CV_8U);
+    Mat M = mask.getMat();
+    for (int i = 0; i < n; ++i)
+        M.at<uchar>(i) = m.empty() ? 0 : m[i];
+}
+
+// The score both stages are compared with: MSAC (sum of truncated squared residuals) or the LMEDS median.
+double scoreAll(const Correspondences& c, const LensEssential& m, bool lmeds, double t2, std::vector<double>& buf)
+{
+    const int n = c.size();
+    buf.resize(n);
+    double s = 0;
+    for (int i = 0; i < n; ++i) {
+        buf[i] = pairResidual2(c.x1[i], c.x2[i], m.a, m.b, m.E, c.scale);
+        s += std::min(buf[i], t2);
+    }
+    if (!lmeds)
+        return s;
+    std::nth_element(buf.begin(), buf.begin() + n / 2, buf.end());
+    return buf[n / 2];
+}
+
+std::vector<uchar> inliersOf(const Correspondences& c, const LensEssential& m, double t2)
+{
+    std::vector<uchar> in(c.size());
+    for (int i = 0; i < c.size(); ++i)
+        in[i] = pairResidual2(c.x1[i], c.x2[i], m.a, m.b, m.E, c.scale) < t2 ? 1 : 0;
+    return in;
+}
+
+/** The re-linearised least-squares estimate (eq. 8 with the paper's inverted form over n > 15 points): expand at
+the current lens, solve, keep the candidate with the best score, until the score stops improving. */
+bool leastSquaresLens(const Correspondences& c, const std::vector<int>& idx, LensEssential& model, int rounds,
+                      double fovTol, bool lmeds, double t2, bool haveModel)
+{
+    if (idx.size() < 15)
+        return false;
+    std::vector<double> buf;
+    double best = haveModel ? scoreAll(c, model, lmeds, t2, buf) : kInf;
+    bool improved = false;
+    std::vector<LensCandidate> cands;
+    for (int round = 0; round < std::max(rounds, 1); ++round) {
+        cands.clear();
+        solveLensTwoParameter(c.x1.data(), c.x2.data(), idx.data(), static_cast<int>(idx.size()), c.R, model.a,
+                              model.b, cands);
+        LensEssential roundBest;
+        double roundScore = kInf;
+        for (const LensCandidate& l : cands) {
+            if (!validLens(l.a, l.b, c.R) || !withinFov(l.a, l.b, c.R, c.thetaM, fovTol))
+                continue;
+            LensEssential m;
+            m.a = l.a;
+            m.b = l.b;
+            if (!essentialOfLens(c, idx, l.a, l.b, m.E))
+                continue;
+            const double s = scoreAll(c, m, lmeds, t2, buf);
+            if (s < roundScore) {
+                roundScore = s;
+                roundBest = m;
+            }
+        }
+        if (!(roundScore < best))
+            break;
+        const double da = std::abs(roundBest.a - model.a), db = std::abs(roundBest.b - model.b);
+        model = roundBest;
+        best = roundScore;
+        improved = true;
+        if (da < 1e-12 * model.a && db * c.R * c.R < 1e-12)
+            break;
+    }
+    return improved;
+}
+
+void checkArguments(int method, double prob, double threshold, int maxIters, const OmniEssentialParams& params)
+{
+    if (method != RANSAC && method != LMEDS && method != LEAST_SQUARES)
+        CV_Error(Error::StsBadFlag,
+                 format("method must be RANSAC (%d), LMEDS (%d) or LEAST_SQUARES (%d) (got %d)", RANSAC, LMEDS,
+                        LEAST_SQUARES, method));
+    if (!(prob > 0 && prob < 1))
+        CV_Error(Error::StsOutOfRange, format("prob must be in (0, 1) (got %g)", prob));
+    if (!(threshold > 0 && std::isfinite(threshold)))
+        CV_Error(Error::StsOutOfRange, format("threshold must be positive and finite, in pixels (got %g)", threshold));
+    if (maxIters < 1)
+        CV_Error(Error::StsOutOfRange, format("maxIters must be >= 1 (got %d)", maxIters));
+    if (params.relinearizeIters < 0)
+        CV_Error(Error::StsOutOfRange,
+                 format("params.relinearizeIters must be >= 0 (got %d)", params.relinearizeIters));
+    if (!(params.fovTolerance > 0 && std::isfinite(params.fovTolerance)))
+        CV_Error(Error::StsOutOfRange,
+                 format("params.fovTolerance must be positive and finite (got %g)", params.fovTolerance));
+}
+
+// The prior camera0 with a, b ignored: centre, radius, fov, scale and affine must be valid.
+OmniCamera checkedPrior(const OmniCamera& camera0)
+{
+    OmniCamera prior = camera0;
+    const double R = camera0.radius / camera0.scale;
+    prior.b = 0.0;
+    prior.a = (std::isfinite(R) && R > 0) ? 0.5 * camera0.fov * CV_PI / 180.0 / R : 1.0;
+    prior.validate();
+    return prior;
+}
+
+} // namespace
+
+Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
+                          int method, double prob, double threshold, int maxIters, OutputArray mask,
+                          const OmniEssentialParams& params, OmniEssentialStats* statsOut)
+{
+    checkArguments(method, prob, threshold, maxIters, params);
+    const OmniCamera prior = checkedPrior(camera0);
+    const Mat p1 = toPoints2d(points1, "points1");
+    const Mat p2 = toPoints2d(points2, "points2");
+    checkPointPair(p1, p2);
+    const int n = p1.rows;
+    const bool twoStageable = n >= 15;
+    const int minimal = (method == LEAST_SQUARES || !params.pretest9) ? 15 : 9;
+    if (n < minimal)
+        CV_Error(Error::StsBadArg,
+                 format("findOmniEssential needs at least %d correspondences for this method (got %d)%s", minimal, n,
+                        minimal == 9 ? "" : "; with RANSAC or LMEDS and pretest9 = true, 9 suffice"));
+    std::vector<int> order;
+    if (!params.matchScores.empty()) {
+        if (static_cast<int>(params.matchScores.size()) != n)
+            CV_Error(Error::StsUnmatchedSizes,
+                     format("params.matchScores must have one score per correspondence (got %d for %d points)",
+                            static_cast<int>(params.matchScores.size()), n));
+        for (double s : params.matchScores)
+            if (!std::isfinite(s))
+                CV_Error(Error::StsBadArg, "params.matchScores contains NaN or infinite values");
+        order.resize(n);
+        std::iota(order.begin(), order.end(), 0);
+        std::stable_sort(order.begin(), order.end(),
+                         [&](int i, int j) { return params.matchScores[i] > params.matchScores[j]; });
+    }
+
+    const Correspondences c = toModelUnits(p1, p2, prior);
+    OmniEssentialStats stats;
+    const bool lmeds = method == LMEDS;
+    double t2 = threshold * threshold;
+    std::vector<double> buf;
+
+    RefineOptions lo;
+    lo.scale = c.scale;
+    lo.threshold = threshold;
+    lo.viewRadius = c.R;
+    lo.maxIters = 8;
+    lo.maxRounds = 1;
+    lo.maxPoints = 200;
+    const bool useLo = params.refine && params.localOptimization;
+
+    LensEssential model;
+    model.a = prior.a;
+    model.b = 0.0;
+    bool have = false;
+    std::vector<uchar> inl;
+    camera = camera0;
+
+    if (method == LEAST_SQUARES) {
+        std::vector<int> all(n);
+        std::iota(all.begin(), all.end(), 0);
+        have = leastSquaresLens(c, all, model, std::max(params.relinearizeIters, 1), params.fovTolerance, false, t2,
+                                false);
+        stats.leastSquaresAccepted = have;
+    } else {
+        RobustOptions ro;
+        ro.method = method;
+        ro.prob = prob;
+        ro.threshold = threshold;
+        ro.maxIters = maxIters;
+        ro.seed = params.seed;
+        ro.localOptimization = useLo;
+        ro.order = order.empty() ? nullptr : order.data();
+        if (params.pretest9) {
+            LensEssentialEstimator est(c, 9, prior.a, 0.0, params.fovTolerance, useLo ? &lo : nullptr);
+            have = robustEstimate(est, ro, model, inl, &stats.stage9);
+            if (!have) {
+                writeMask(mask, std::vector<uchar>(), n);
+                if (statsOut)
+                    *statsOut = stats;
+                return Mat();
+            }
+        }
+        if (twoStageable) {
+            // Stage 2 on the stage-1 inliers (all points without the pre-test), linearised at the stage-1 lens.
+            std::vector<int> sub;
+            for (int i = 0; i < n; ++i)
+                if (!have || inl[i])
+                    sub.push_back(i);
+            if (sub.size() >= 15) {
+                Correspondences c2;
+                c2.scale = c.scale;
+                c2.R = c.R;
+                c2.thetaM = c.thetaM;
+                std::vector<int> pos(n, -1);
+                for (size_t k = 0; k < sub.size(); ++k) {
+                    c2.x1.push_back(c.x1[sub[k]]);
+                    c2.x2.push_back(c.x2[sub[k]]);
+                    pos[sub[k]] = static_cast<int>(k);
+                }
+                std::vector<int> order2;
+                for (int i : order)
+                    if (pos[i] >= 0)
+                        order2.push_back(pos[i]);
+                RobustOptions ro2 = ro;
+                ro2.seed = params.seed + 1;
+                ro2.order = order2.empty() ? nullptr : order2.data();
+                LensEssentialEstimator est(c2, 15, model.a, model.b, params.fovTolerance, useLo ? &lo : nullptr);
+                LensEssential m2;
+                std::vector<uchar> inl2;
+                if (robustEstimate(est, ro2, m2, inl2, &stats.stage15)) {
+                    // The 15-point model replaces the pre-test's when it scores better over all points.
+                    if (!have || scoreAll(c, m2, lmeds, t2, buf) < scoreAll(c, model, lmeds, t2, buf)) {
+                        model = m2;
+                        have = true;
+                    }
+                }
+            }
+        }
+        if (!have) {
+            writeMask(mask, std::vector<uchar>(), n);
+            if (statsOut)
+                *statsOut = stats;
+            return Mat();
+        }
+        if (lmeds) {
+            // LMEDS has no threshold: 2.5 robust standard deviations of the residual, as OpenCV.
+            const double med = scoreAll(c, model, true, t2, buf);
+            const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(n - 15, 1)) * std::sqrt(med);
+            t2 = std::max(sigma * sigma, 1e-300);
+            lo.threshold = std::sqrt(t2);
+        }
+        // The estimate from all inliers: the re-linearised least-squares QEP (kept when it scores better).
+        inl = inliersOf(c, model, t2);
+        std::vector<int> idx;
+        for (int i = 0; i < n; ++i)
+            if (inl[i])
+                idx.push_back(i);
+        stats.leastSquaresAccepted = twoStageable && leastSquaresLens(c, idx, model, params.relinearizeIters,
+                                                                      params.fovTolerance, false, t2, true);
+    }
+    if (!have) {
+        writeMask(mask, std::vector<uchar>(), n);
+        if (statsOut)
+            *statsOut = stats;
+        return Mat();
+    }
+    inl = inliersOf(c, model, t2);
+    stats.scoreBeforeRefine = scoreAll(c, model, false, t2, buf);
+    stats.scoreAfterRefine = stats.scoreBeforeRefine;
+    if (params.refine) {
+        LensPose lp;
+        if (lensPoseOf(c, model, inl, lp)) {
+            RefineOptions ro;
+            ro.scale = c.scale;
+            ro.threshold = std::sqrt(t2);
+            ro.viewRadius = c.R;
+            ro.maxIters = 30;
+            ro.maxRounds = 4;
+            std::vector<uchar> in = inl;
+            refineLensPose(c.x1.data(), c.x2.data(), n, lp, in, ro);
+            LensEssential refined;
+            refined.a = lp.a;
+            refined.b = lp.b;
+            refined.E = lp.essential();
+            const double s = scoreAll(c, refined, false, t2, buf);
+            if (validLens(lp.a, lp.b, c.R) && withinFov(lp.a, lp.b, c.R, c.thetaM, params.fovTolerance) &&
+                s <= stats.scoreBeforeRefine) {
+                model = refined;
+                stats.refined = true;
+                stats.scoreAfterRefine = s;
+                inl = inliersOf(c, model, t2);
+            }
+        }
+    }
+    camera.a = model.a;
+    camera.b = model.b;
+    camera.fov = 2.0 * divisionTheta(c.R, model.a, model.b) * 180.0 / CV_PI;
+    writeMask(mask, inl, n);
+    if (statsOut)
+        *statsOut = stats;
+    return Mat(model.E).clone();
+}
+
+Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, double prob,
+                           double threshold, int maxIters, uint64_t seed, bool localOptimization, OutputArray mask,
+                           RobustStats* stats)
+{
+    checkArguments(RANSAC, prob, threshold, maxIters, OmniEssentialParams());
+    camera.validate();
+    const Mat p1 = toPoints2d(points1, "points1");
+    const Mat p2 = toPoints2d(points2, "points2");
+    checkPointPair(p1, p2);
+    const int n = p1.rows;
+    if (n < 8)
+        CV_Error(Error::StsBadArg, format("the known-lens essential matrix needs at least 8 correspondences (got %d)", n));
+    const Correspondences c = toModelUnits(p1, p2, camera);
+    RefineOptions lo;
+    lo.scale = c.scale;
+    lo.threshold = threshold;
+    lo.viewRadius = c.R;
+    lo.maxIters = 8;
+    lo.maxRounds = 1;
+    lo.maxPoints = 200;
+    lo.fixLens = true;
+    KnownLensEstimator est(c, camera.a, camera.b, localOptimization ? &lo : nullptr);
+    RobustOptions ro;
+    ro.prob = prob;
+    ro.threshold = threshold;
+    ro.maxIters = maxIters;
+    ro.seed = seed;
+    ro.localOptimization = localOptimization;
+    KnownLensEstimator::Model m;
+    std::vector<uchar> inl;
+    if (!robustEstimate(est, ro, m, inl, stats)) {
+        writeMask(mask, std::vector<uchar>(), n);
+        return Mat();
+    }
+    writeMask(mask, inl, n);
+    return Mat(m.E).clone();
+}
+
+} // namespace detail
+
+Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
+                      int method, double prob, double threshold, int maxIters, OutputArray mask,
+                      const OmniEssentialParams& params)
+{
+    return detail::findOmniEssentialImpl(points1, points2, camera0, camera, method, prob, threshold, maxIters, mask,
+                                         params, nullptr);
+}
+
+} // namespace omni
+} // namespace cv

@@ -1,0 +1,42 @@
+// Internal face of findOmniEssential for benchmarks and tests: the per-stage statistics, and the robust
+// essential matrix of a known lens (the "oracle" that the self-calibration is compared with).
+#ifndef OMNI_SRC_FIND_OMNI_ESSENTIAL_HPP
+#define OMNI_SRC_FIND_OMNI_ESSENTIAL_HPP
+
+#include "robust_estimator.hpp"
+
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+namespace cv {
+namespace omni {
+struct OmniEssentialParams;
+class OmniCamera;
+namespace detail {
+
+struct OmniEssentialStats {
+    RobustStats stage9;         //!< the 9-point one-parameter stage (iterations, models, ...)
+    RobustStats stage15;        //!< the 15-point two-parameter stage
+    bool leastSquaresAccepted = false; //!< the re-linearised LS estimate on all inliers improved the score
+    bool refined = false;       //!< the non-linear refinement ran and was kept
+    double scoreBeforeRefine = 0, scoreAfterRefine = 0; //!< MSAC scores (px^2) over all points
+};
+
+/** findOmniEssential with its statistics (stats may be null). */
+Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
+                          int method, double prob, double threshold, int maxIters, OutputArray mask,
+                          const OmniEssentialParams& params, OmniEssentialStats* stats);
+
+/** The robust essential matrix of a known lens (the oracle): 8-point minimal samples on the true rays, MSAC on
+the same pixel residual, LO by refining the pose with the lens fixed (if localOptimization). Points in pixels;
+returns E (empty when it fails), mask (N x 1 CV_8U) and the loop statistics. */
+Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, double prob,
+                           double threshold, int maxIters, uint64_t seed, bool localOptimization, OutputArray mask,
+                           RobustStats* stats);
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
+
+#endif

@@ -1,0 +1,286 @@
+// The one robust loop of cvomni (PoseLib style): RANSAC with MSAC scoring or LMEDS over an Estimator, with
+// an adaptive iteration count, early rejection of bad hypotheses (a T(d,d) pre-test on a few random points,
+// then scoring that stops as soon as the truncated cost exceeds the best one), PROSAC ordering when the
+// correspondences are ranked by match quality, and local optimisation (LO-RANSAC) of every new best model.
+//
+// An Estimator provides:
+//   using Model = ...;
+//   int numData() const;
+//   int sampleSize() const;                                       // minimal sample
+//   int generate(const int* sample, std::vector<Model>& models);  // appends the models of a minimal sample
+//   double residual2(const Model& m, int i);                      // squared residual (threshold units),
+//                                                                 // +inf when the model cannot map point i
+//   bool refine(Model& m, std::vector<uchar>& inlier);            // local optimisation from an inlier set;
+//                                                                 // returns false when it did nothing
+// New problems add an Estimator, not a loop.
+#ifndef OMNI_SRC_ROBUST_ESTIMATOR_HPP
+#define OMNI_SRC_ROBUST_ESTIMATOR_HPP
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+struct RobustOptions {
+    int method = 8;            //!< 8 = RANSAC (MSAC scoring), 4 = LMEDS (OpenCV's values)
+    double prob = 0.999;       //!< confidence of the adaptive iteration count
+    double threshold = 1.0;    //!< inlier threshold (residual units, not squared)
+    int maxIters = 10000;      //!< iteration limit
+    uint64_t seed = 0;         //!< seed of the sampler
+    int preTestPoints = 1;     //!< d of the T(d,d) pre-test (0: off); RANSAC only
+    bool localOptimization = true;
+    const int* order = nullptr; //!< PROSAC: data indices from the best match to the worst (null: uniform)
+};
+
+struct RobustStats {
+    int iterations = 0;   //!< samples drawn
+    int models = 0;       //!< hypotheses generated
+    int preRejected = 0;  //!< hypotheses rejected by the T(d,d) pre-test
+    int bailedOut = 0;    //!< hypotheses whose scoring stopped early
+    int localOptimizations = 0;
+    int numInliers = 0;
+    double score = std::numeric_limits<double>::infinity();
+};
+
+/** Iterations so that, with inlier ratio w, an all-inlier sample that also passes the T(d,d) test is drawn
+with probability prob: log(1 - prob) / log(1 - w^(m + d)). */
+inline int adaptiveIterations(double w, int m, int d, double prob, int maxIters)
+{
+    const double good = std::pow(std::min(std::max(w, 0.0), 1.0), m + d);
+    if (good <= 0)
+        return maxIters;
+    if (good >= 1)
+        return 1;
+    // log1p: for tiny w^(m+d), log(1 - x) rounds to 0.
+    const double k = std::log1p(-prob) / std::log1p(-good);
+    if (!(k < maxIters))
+        return maxIters;
+    return std::max(1, static_cast<int>(std::ceil(k)));
+}
+
+/** PROSAC sampler (Chum and Matas, CVPR 2005): draws from the n best-ranked points, n growing with the
+iteration count so that after T_N draws the sampling is uniform over all N. Without an order: uniform. */
+class Sampler {
+public:
+    Sampler(int N, int m, const int* order, uint64_t seed, int maxIters) : N_(N), m_(m), order_(order), rng_(seed)
+    {
+        if (order_) {
+            // T_n: expected draws from the top n among T_N; T_m = T_N * prod_i (m - i) / (N - i).
+            TN_ = std::max(maxIters, 1000);
+            n_ = m_;
+            Tn_ = TN_;
+            for (int i = 0; i < m_; ++i)
+                Tn_ *= static_cast<double>(m_ - i) / (N_ - i);
+            TnPrime_ = 1;
+        }
+    }
+
+    void draw(int* sample)
+    {
+        if (!order_) {
+            uniform(sample, m_, N_);
+            return;
+        }
+        ++t_;
+        if (t_ > TnPrime_ && n_ < N_) {
+            const double next = Tn_ * (n_ + 1) / (n_ + 1 - m_);
+            TnPrime_ += std::max(1, static_cast<int>(std::ceil(next - Tn_)));
+            Tn_ = next;
+            ++n_;
+        }
+        if (TnPrime_ < t_ || n_ >= N_) {
+            uniform(sample, m_, n_);
+        } else {
+            // m - 1 from the n - 1 best, and the n-th best.
+            uniform(sample, m_ - 1, n_ - 1);
+            sample[m_ - 1] = n_ - 1;
+        }
+        for (int k = 0; k < m_; ++k)
+            sample[k] = order_[sample[k]];
+    }
+
+    int uniformIndex(int n) { return rng_.uniform(0, n); }
+
+private:
+    void uniform(int* sample, int m, int n)
+    {
+        for (int k = 0; k < m; ++k) {
+            int v;
+            bool dup;
+            do {
+                v = rng_.uniform(0, n);
+                dup = false;
+                for (int j = 0; j < k; ++j)
+                    dup = dup || sample[j] == v;
+            } while (dup);
+            sample[k] = v;
+        }
+    }
+
+    int N_, m_;
+    const int* order_;
+    RNG rng_;
+    int t_ = 0, n_ = 0, TN_ = 0, TnPrime_ = 0;
+    double Tn_ = 0;
+};
+
+/** Truncated (MSAC) cost of model over all data, stopping once it exceeds bound (returns +inf then). */
+template <class Estimator>
+double msacScore(Estimator& est, const typename Estimator::Model& model, double t2, double bound, int* inliers)
+{
+    const int N = est.numData();
+    double cost = 0;
+    int count = 0;
+    for (int i = 0; i < N; ++i) {
+        const double r2 = est.residual2(model, i);
+        if (r2 < t2) {
+            cost += r2;
+            ++count;
+        } else {
+            cost += t2;
+        }
+        if (cost > bound)
+            return std::numeric_limits<double>::infinity();
+    }
+    if (inliers)
+        *inliers = count;
+    return cost;
+}
+
+template <class Estimator>
+void inlierMask(Estimator& est, const typename Estimator::Model& model, double t2, std::vector<uchar>& mask)
+{
+    const int N = est.numData();
+    mask.resize(N);
+    for (int i = 0; i < N; ++i)
+        mask[i] = est.residual2(model, i) < t2 ? 1 : 0;
+}
+
+/** Least-median-of-squares score: the median squared residual. */
+template <class Estimator>
+double lmedsScore(Estimator& est, const typename Estimator::Model& model, std::vector<double>& buf)
+{
+    const int N = est.numData();
+    buf.resize(N);
+    for (int i = 0; i < N; ++i)
+        buf[i] = est.residual2(model, i);
+    std::nth_element(buf.begin(), buf.begin() + N / 2, buf.end());
+    return buf[N / 2];
+}
+
+/** Runs the robust loop. On success (a model with at least sampleSize inliers) returns true, the best model
+and its inlier mask (N flags). For LMEDS the inliers are those within 2.5 robust standard deviations
+(1.4826 (1 + 5 / (N - m)) sqrt(median)), as in OpenCV; the threshold is not used. */
+template <class Estimator>
+bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator::Model& best,
+                    std::vector<uchar>& inliers, RobustStats* statsOut = nullptr)
+{
+    using Model = typename Estimator::Model;
+    const int N = est.numData();
+    const int m = est.sampleSize();
+    RobustStats stats;
+    if (N < m)
+        return false;
+    const bool lmeds = opt.method == 4;
+    const double t2 = opt.threshold * opt.threshold;
+    const int d = lmeds ? 0 : std::max(0, std::min(opt.preTestPoints, N - m));
+    Sampler sampler(N, m, opt.order, opt.seed, opt.maxIters);
+    std::vector<int> sample(m);
+    std::vector<Model> models;
+    std::vector<double> buf;
+    double bestScore = std::numeric_limits<double>::infinity();
+    bool found = false;
+    // LMEDS assumes up to 50 % outliers (as OpenCV); RANSAC adapts to the best inlier ratio seen.
+    int needed = lmeds ? adaptiveIterations(0.5, m, 0, opt.prob, opt.maxIters) : opt.maxIters;
+
+    auto tryLocalOptimization = [&](Model& model, double& score) {
+        // LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most).
+        for (int round = 0; round < 3; ++round) {
+            std::vector<uchar> mask;
+            if (lmeds) {
+                const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(N - m, 1)) * std::sqrt(score);
+                const double s2 = sigma * sigma;
+                mask.resize(N);
+                for (int i = 0; i < N; ++i)
+                    mask[i] = est.residual2(model, i) <= s2 ? 1 : 0;
+            } else {
+                inlierMask(est, model, t2, mask);
+            }
+            Model refined = model;
+            if (!est.refine(refined, mask))
+                return;
+            ++stats.localOptimizations;
+            const double s = lmeds ? lmedsScore(est, refined, buf)
+                                   : msacScore(est, refined, t2, std::numeric_limits<double>::infinity(), nullptr);
+            if (!(s < score))
+                return;
+            model = refined;
+            score = s;
+        }
+    };
+
+    for (int iter = 0; iter < std::min(needed, opt.maxIters); ++iter) {
+        ++stats.iterations;
+        sampler.draw(sample.data());
+        models.clear();
+        est.generate(sample.data(), models);
+        for (Model& model : models) {
+            ++stats.models;
+            double score;
+            if (lmeds) {
+                score = lmedsScore(est, model, buf);
+            } else {
+                // T(d,d): d random points must all be inliers before the full evaluation.
+                bool pass = true;
+                for (int k = 0; k < d && pass; ++k)
+                    pass = est.residual2(model, sampler.uniformIndex(N)) < t2;
+                if (!pass) {
+                    ++stats.preRejected;
+                    continue;
+                }
+                score = msacScore(est, model, t2, bestScore, nullptr);
+                if (!std::isfinite(score)) {
+                    ++stats.bailedOut;
+                    continue;
+                }
+            }
+            if (!(score < bestScore))
+                continue;
+            if (opt.localOptimization)
+                tryLocalOptimization(model, score);
+            best = model;
+            bestScore = score;
+            found = true;
+            if (!lmeds) {
+                int count = 0;
+                msacScore(est, best, t2, std::numeric_limits<double>::infinity(), &count);
+                needed = adaptiveIterations(static_cast<double>(count) / N, m, d, opt.prob, opt.maxIters);
+            }
+        }
+    }
+    if (!found)
+        return false;
+    if (lmeds) {
+        const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(N - m, 1)) * std::sqrt(bestScore);
+        inlierMask(est, best, sigma * sigma * (1 + 1e-12) + 1e-300, inliers);
+    } else {
+        inlierMask(est, best, t2, inliers);
+    }
+    stats.numInliers = static_cast<int>(std::count(inliers.begin(), inliers.end(), 1));
+    stats.score = bestScore;
+    if (statsOut)
+        *statsOut = stats;
+    return stats.numInliers >= m;
+}
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
+
+#endif
