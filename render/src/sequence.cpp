@@ -158,6 +158,11 @@ void renderSequence(const RenderSettings& s)
     gt["frames"] = frames;
     gt["pairs"] = pairs;
     gt["scene"] = s.scene.toJson();
+    gt["scene"]["triangles"] = scene.triangleCount();
+    nlohmann::json tex = nlohmann::json::array();
+    for (int i = 0; i < scene.textures().size(); ++i)
+        tex.push_back(scene.textures().file(i));
+    gt["scene"]["textures"] = tex;
     gt["motion"] = s.motion.toJson();
     gt["render"] = {{"spp", s.spp}, {"seed", s.seed}, {"points_per_pair", s.points}, {"all_pairs", s.allPairs},
                     {"noise_px", s.noise}, {"outliers", s.outliers}};
