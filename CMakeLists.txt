@@ -45,3 +45,15 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/samples/CMakeLists.txt)
   add_subdirectory(samples)
 endif()
+# The benchmark subpackage cvomni.bench (python/cvomni/bench/*.py: python -m cvomni.bench), copied beside the
+# package at build time like the rest of the pure-Python part (python/CMakeLists.txt copies only cvomni/*.py).
+if(CVOMNI_BUILD_PYTHON AND TARGET cvomni_python AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/python/cvomni/bench)
+  file(GLOB CVOMNI_BENCH_PY CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/cvomni/bench/*.py)
+  add_custom_target(cvomni_bench_files ALL
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/python/cvomni/bench
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CVOMNI_BENCH_PY} ${CMAKE_BINARY_DIR}/python/cvomni/bench
+    DEPENDS ${CVOMNI_BENCH_PY} COMMENT "cvomni: copying cvomni/bench" VERBATIM)
+  if(SKBUILD)
+    install(FILES ${CVOMNI_BENCH_PY} DESTINATION cvomni/bench)
+  endif()
+endif()

@@ -66,8 +66,13 @@ public:
         os_ << '"';
         for (char c : s) {
             if (c == '"' || c == '\\')
-                os_ << '\\';
-            os_ << c;
+                os_ << '\\' << c;
+            else if (c == '\n')
+                os_ << "\\n";
+            else if ((unsigned char)c < 0x20)
+                os_ << ' ';
+            else
+                os_ << c;
         }
         os_ << '"';
     }
