@@ -1,0 +1,285 @@
+// Python bindings of the image functions: detectViewField (the paper's step 1), matchFeatures, and the
+// undistortion (initUndistortMap, undistortImage, undistortPoints, cubemap helpers).
+#include "convert.hpp"
+
+#include "opencv2/omni/features.hpp"
+#include "opencv2/omni/undistort.hpp"
+#include "opencv2/omni/view_field.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+namespace cvomni_py {
+
+using cv::omni::OmniCamera;
+
+namespace {
+
+cv::Size sizeFrom(const py::handle& obj, const char* name)
+{
+    const cv::Mat s = pointsFromNumpy(obj, 2, name);
+    if (s.rows != 1)
+        throw py::value_error(std::string(name) + " must be (width, height)");
+    const double w = s.at<double>(0, 0), h = s.at<double>(0, 1);
+    if (!(w == std::floor(w) && h == std::floor(h) && w > 0 && h > 0 && w < 1e6 && h < 1e6))
+        throw py::value_error(std::string(name) + " must be two positive integers (width, height) (got (" +
+                              py::repr(py::float_(w)).cast<std::string>() + ", " +
+                              py::repr(py::float_(h)).cast<std::string>() + "))");
+    return cv::Size(static_cast<int>(w), static_cast<int>(h));
+}
+
+cv::Mat optionalMatrix(const py::object& obj, const char* name, int rows, int cols)
+{
+    if (obj.is_none())
+        return cv::Mat();
+    return matrixFromNumpy(obj, name, rows, cols);
+}
+
+cv::Scalar scalarFrom(const py::object& obj)
+{
+    if (obj.is_none())
+        return cv::Scalar();
+    if (py::isinstance<py::float_>(obj) || py::isinstance<py::int_>(obj))
+        return cv::Scalar::all(obj.cast<double>());
+    const cv::Mat v = vectorFromNumpy(obj, "borderValue");
+    if (v.total() < 1 || v.total() > 4)
+        throw py::value_error("borderValue must be a number or 1 to 4 numbers");
+    cv::Scalar s;
+    for (int i = 0; i < static_cast<int>(v.total()); ++i)
+        s[i] = v.at<double>(i);
+    return s;
+}
+
+py::tuple pointTuple(const cv::Point2d& p) { return py::make_tuple(p.x, p.y); }
+
+} // namespace
+
+void register_images(py::module_& m)
+{
+    // ---- view field -------------------------------------------------------------------------------------------
+    m.def(
+        "detectViewField",
+        [](const ArrayLike& image, bool allowEllipse, int rays, double ellipseTolerance, double minContrast,
+           bool return_ellipse) -> py::tuple {
+            const cv::Mat img = imageFromNumpy(image, "image");
+            cv::omni::ViewFieldParams p;
+            p.allowEllipse = allowEllipse;
+            if (rays < 0)
+                throw py::value_error("rays must be >= 0 (0 chooses automatically)");
+            p.rays = rays;
+            p.ellipseTolerance = ellipseTolerance;
+            p.minContrast = minContrast;
+            cv::omni::ViewField vf;
+            {
+                py::gil_scoped_release release;
+                vf = cv::omni::detectViewField(img, p);
+            }
+            if (!return_ellipse)
+                return py::make_tuple(pointTuple(vf.center), vf.radius);
+            const cv::RotatedRect& e = vf.ellipse;
+            py::tuple ellipse = py::make_tuple(py::make_tuple(e.center.x, e.center.y),
+                                               py::make_tuple(e.size.width, e.size.height), e.angle);
+            return py::make_tuple(pointTuple(vf.center), vf.radius, ellipse, toNumpy(cv::Mat(vf.affine)));
+        },
+        py::arg("image"), py::arg("allowEllipse") = true, py::arg("rays") = 0, py::arg("ellipseTolerance") = 0.5,
+        py::arg("minContrast") = 0.08, py::arg("return_ellipse") = false,
+        R"doc(
+The view field of a fisheye image (the paper's step 1): its circle, or ellipse.
+
+image: (H, W) or (H, W, C) array, C = 1, 3 or 4, uint8, uint16, float32 or float64 (the brightest colour
+channel is used). The area outside the field must be darker than the field; the field may be cut by the
+image border, and the scene may be dark near the rim (the boundary is the outermost rise into the field
+along rays from the centre, fitted robustly).
+
+Returns (center, radius), center = (u, v) in pixels (origin at the top-left corner of the top-left pixel).
+With return_ellipse=True: (center, radius, ellipse, affine), ellipse = ((u, v), (width, height), angle_deg)
+the boundary in the image (full axes; subtract 0.5 from the centre to draw it with cv2.ellipse), and affine
+the 2x2 matrix A, symmetric with det 1, such that the boundary is |A (u - center)| = radius (the identity
+for a circular field): exactly OmniCamera's center, radius and affine.
+
+allowEllipse=False fits a circle only; an ellipse is reported only when its semi-axes differ by more than
+ellipseTolerance pixels. rays: number of rays (0 = automatic). minContrast: rise above the background, as a
+fraction of the median brightness inside, that counts as inside the field.
+Raises ValueError when no view field is found (e.g. an all-black or all-white image), saying why.
+)doc");
+
+    // ---- feature matching -------------------------------------------------------------------------------------
+    m.def(
+        "matchFeatures",
+        [](const ArrayLike& image1, const ArrayLike& image2, int maxFeatures, double ratio, bool crossCheck,
+           bool useViewField, double rimMargin, const py::object& center, const py::object& radius,
+           const py::object& affine, bool return_scores) -> py::tuple {
+            const cv::Mat i1 = imageFromNumpy(image1, "image1");
+            const cv::Mat i2 = imageFromNumpy(image2, "image2");
+            cv::omni::MatchFeaturesParams p;
+            p.maxFeatures = maxFeatures;
+            p.ratio = ratio;
+            p.crossCheck = crossCheck;
+            p.useViewField = useViewField;
+            p.rimMargin = rimMargin;
+            if (center.is_none() != radius.is_none())
+                throw py::value_error("pass both center and radius of the view field, or neither (then it is "
+                                      "detected in each image)");
+            if (!center.is_none()) {
+                p.center = point2dFrom(center, "center");
+                p.radius = radius.cast<double>();
+                if (!(p.radius > 0))
+                    throw py::value_error("radius must be positive (got " +
+                                          py::repr(py::float_(p.radius)).cast<std::string>() + ")");
+            }
+            if (!affine.is_none()) {
+                const cv::Mat A = matrixFromNumpy(affine, "affine", 2, 2);
+                p.affine = cv::Matx22d(A.at<double>(0, 0), A.at<double>(0, 1), A.at<double>(1, 0), A.at<double>(1, 1));
+            }
+            cv::Mat p1, p2, s;
+            {
+                py::gil_scoped_release release;
+                cv::omni::matchFeatures(i1, i2, p1, p2, s, p);
+            }
+            if (p1.empty()) {
+                p1 = cv::Mat(0, 2, CV_64F);
+                p2 = cv::Mat(0, 2, CV_64F);
+                s = cv::Mat(0, 1, CV_64F);
+            }
+            if (return_scores)
+                return py::make_tuple(toNumpy(p1), toNumpy(p2), toNumpy1d(s));
+            return py::make_tuple(toNumpy(p1), toNumpy(p2));
+        },
+        py::arg("image1"), py::arg("image2"), py::arg("maxFeatures") = 0, py::arg("ratio") = 0.8,
+        py::arg("crossCheck") = true, py::arg("useViewField") = true, py::arg("rimMargin") = 0.03,
+        py::arg("center") = py::none(), py::arg("radius") = py::none(), py::arg("affine") = py::none(),
+        py::arg("return_scores") = false,
+        R"doc(
+Point correspondences between two fisheye images: SIFT inside the view field (a band of rimMargin * radius
++ 3 px at the rim excluded), Lowe's ratio test (ratio), mutual check (crossCheck), duplicates removed.
+
+center, radius (and affine): the view field when known, used for both images; otherwise detected in each
+(detectViewField). useViewField=False uses the whole image (pictures without a dark surround).
+maxFeatures: keep the strongest SIFT keypoints of each image (0 = all).
+
+Returns (points1, points2), float64 arrays of shape (N, 2) in pixels of the original images (origin at the
+top-left corner of the top-left pixel), best match first; with return_scores=True also scores (N,), the
+distinctiveness 1 - d1/d2 (higher is better: pass it as findOmniEssential's matchScores for PROSAC).
+Raises ValueError naming the image when one is empty, has no view field or no texture.
+)doc");
+
+    // ---- undistortion -----------------------------------------------------------------------------------------
+    m.attr("PERSPECTIVE") = static_cast<int>(cv::omni::PERSPECTIVE);
+    m.attr("EQUIRECTANGULAR") = static_cast<int>(cv::omni::EQUIRECTANGULAR);
+    m.attr("CUBEMAP") = static_cast<int>(cv::omni::CUBEMAP);
+    m.attr("CUBEMAP_FRONT") = static_cast<int>(cv::omni::CUBEMAP_FRONT);
+    m.attr("CUBEMAP_RIGHT") = static_cast<int>(cv::omni::CUBEMAP_RIGHT);
+    m.attr("CUBEMAP_BACK") = static_cast<int>(cv::omni::CUBEMAP_BACK);
+    m.attr("CUBEMAP_LEFT") = static_cast<int>(cv::omni::CUBEMAP_LEFT);
+    m.attr("CUBEMAP_UP") = static_cast<int>(cv::omni::CUBEMAP_UP);
+    m.attr("CUBEMAP_DOWN") = static_cast<int>(cv::omni::CUBEMAP_DOWN);
+
+    static const char* kModes = R"doc(
+mode: PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
+horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), EQUIRECTANGULAR
+(longitude (u/w - 1/2) fov across, latitude (v/h - 1/2) fov h/w down, direction (cos lat sin lon, sin lat,
+cos lat cos lon); default fov 360 with w = 2h: the whole sphere, optical axis at the centre, up at the top),
+or CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
+back in the middle row; down below front).
+size: (width, height) of the view. R: 3x3 rotation from the fisheye camera frame to the view's (the ray
+sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
+this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
+)doc";
+
+    m.def(
+        "initUndistortMap",
+        [](const OmniCamera& camera, int mode, const ArrayLike& size, const py::object& R, double fov,
+           const py::object& K, int m1type) {
+            const cv::Size s = sizeFrom(size, "size");
+            const cv::Mat r = optionalMatrix(R, "R", 3, 3), k = optionalMatrix(K, "K", 3, 3);
+            cv::Mat m1, m2;
+            {
+                py::gil_scoped_release release;
+                cv::omni::initUndistortMap(camera, mode, s, m1, m2, r, fov, k, m1type);
+            }
+            py::object second = m2.empty() ? py::object(py::none()) : py::object(toNumpy(m2));
+            return py::make_tuple(toNumpy(m1), second);
+        },
+        py::arg("camera"), py::arg("mode"), py::arg("size"), py::arg("R") = py::none(), py::arg("fov") = 0.0,
+        py::arg("K") = py::none(), py::arg("m1type") = CV_32FC1,
+        []() {
+            static const std::string doc = std::string(R"doc(
+Maps for cv2.remap of an undistorted view of a fisheye image: (map1, map2), in cv2.remap's coordinates.
+m1type: cv2.CV_32FC1 (default: x and y maps), cv2.CV_32FC2 (map2 is None) or cv2.CV_16SC2.
+)doc") + kModes;
+            return doc.c_str();
+        }());
+
+    m.def(
+        "undistortImage",
+        [](const ArrayLike& image, const OmniCamera& camera, int mode, const ArrayLike& size, const py::object& R,
+           double fov, const py::object& K, int interpolation, int borderMode, const py::object& borderValue) {
+            const cv::Mat img = imageFromNumpy(image, "image");
+            const cv::Size s = sizeFrom(size, "size");
+            const cv::Mat r = optionalMatrix(R, "R", 3, 3), k = optionalMatrix(K, "K", 3, 3);
+            const cv::Scalar bv = scalarFrom(borderValue);
+            cv::Mat out;
+            {
+                py::gil_scoped_release release;
+                cv::omni::undistortImage(img, out, camera, mode, s, r, fov, k, interpolation, borderMode, bv);
+            }
+            return toNumpy(out);
+        },
+        py::arg("image"), py::arg("camera"), py::arg("mode"), py::arg("size"), py::arg("R") = py::none(),
+        py::arg("fov") = 0.0, py::arg("K") = py::none(), py::arg("interpolation") = static_cast<int>(cv::INTER_LINEAR),
+        py::arg("borderMode") = static_cast<int>(cv::BORDER_CONSTANT), py::arg("borderValue") = 0.0,
+        []() {
+            static const std::string doc = std::string(R"doc(
+An undistorted view of a fisheye image (initUndistortMap + cv2.remap), of the image's dtype and channels.
+interpolation: cv2.INTER_NEAREST, INTER_LINEAR (default), INTER_CUBIC or INTER_LANCZOS4; borderMode and
+borderValue (a number or up to 4) as in cv2.remap.
+)doc") + kModes;
+            return doc.c_str();
+        }());
+
+    m.def(
+        "undistortPoints",
+        [](const ArrayLike& points, const OmniCamera& camera, int mode, const ArrayLike& size, const py::object& R,
+           double fov, const py::object& K, bool return_mask) -> py::object {
+            const cv::Mat p = points2dFromNumpy(points, "points");
+            const cv::Size s = sizeFrom(size, "size");
+            const cv::Mat r = optionalMatrix(R, "R", 3, 3), k = optionalMatrix(K, "K", 3, 3);
+            cv::Mat out, mask;
+            cv::omni::undistortPoints(p, out, camera, mode, s, r, fov, k, mask);
+            if (return_mask)
+                return py::make_tuple(toNumpy(out), toNumpy1d(mask).attr("astype")("bool"));
+            return toNumpy(out);
+        },
+        py::arg("points"), py::arg("camera"), py::arg("mode"), py::arg("size"), py::arg("R") = py::none(),
+        py::arg("fov") = 0.0, py::arg("K") = py::none(), py::arg("return_mask") = false,
+        []() {
+            static const std::string doc = std::string(R"doc(
+Where fisheye pixels (N, 2) appear in an undistorted view: (N, 2) float64 in the view's pixels, (-1, -1)
+where undefined (outside the view field, behind a PERSPECTIVE view). With return_mask=True also a bool mask
+(N,), True where the point lies in the view field and inside the view image.
+)doc") + kModes;
+            return doc.c_str();
+        }());
+
+    m.def(
+        "cubemapFaceRotation", [](int face) { return toNumpy(cv::Mat(cv::omni::cubemapFaceRotation(face))); },
+        py::arg("face"),
+        "Rotation of a CUBEMAP face (CUBEMAP_FRONT ... CUBEMAP_DOWN): d_face = cubemapFaceRotation(face) @ d_cube. "
+        "Face k equals the PERSPECTIVE view (s, s), fov 90, R = cubemapFaceRotation(k) @ R.");
+    m.def(
+        "cubemapFaceRect",
+        [](int face, const ArrayLike& size) {
+            const cv::Rect r = cv::omni::cubemapFaceRect(face, sizeFrom(size, "size"));
+            return py::make_tuple(r.x, r.y, r.width, r.height);
+        },
+        py::arg("face"), py::arg("size"), "(x, y, width, height) of a face in a CUBEMAP image of size (4s, 3s).");
+    m.def(
+        "perspectiveCameraMatrix",
+        [](const ArrayLike& size, double fov) {
+            return toNumpy(cv::Mat(cv::omni::perspectiveCameraMatrix(sizeFrom(size, "size"), fov)));
+        },
+        py::arg("size"), py::arg("fov"),
+        "K of the default PERSPECTIVE view: f = (w/2) / tan(fov/2), principal point (w/2, h/2) in this project's "
+        "pixel convention (origin at the top-left corner of the top-left pixel).");
+}
+
+} // namespace cvomni_py
