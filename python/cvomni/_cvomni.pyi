@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['LEAST_SQUARES', 'LMEDS', 'OmniCamera', 'OmniEssentialParams', 'RANSAC', 'findOmniEssential', 'omniEpipolarError', 'polyeig', 'recoverOmniPose']
+__all__: list[str] = ['CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OmniCamera', 'OmniEssentialParams', 'PERSPECTIVE', 'RANSAC', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'undistortImage', 'undistortPoints']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -270,6 +270,34 @@ class OmniEssentialParams:
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+def cubemapFaceRect(face: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike) -> tuple[int, int, int, int]:
+    """
+    (x, y, width, height) of a face in a CUBEMAP image of size (4s, 3s).
+    """
+def cubemapFaceRotation(face: typing.SupportsInt | typing.SupportsIndex) -> numpy.ndarray:
+    """
+    Rotation of a CUBEMAP face (CUBEMAP_FRONT ... CUBEMAP_DOWN): d_face = cubemapFaceRotation(face) @ d_cube. Face k equals the PERSPECTIVE view (s, s), fov 90, R = cubemapFaceRotation(k) @ R.
+    """
+def detectViewField(image: numpy.typing.ArrayLike, allowEllipse: bool = True, rays: typing.SupportsInt | typing.SupportsIndex = 0, ellipseTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.5, minContrast: typing.SupportsFloat | typing.SupportsIndex = 0.08, return_ellipse: bool = False) -> tuple:
+    """
+    The view field of a fisheye image (the paper's step 1): its circle, or ellipse.
+    
+    image: (H, W) or (H, W, C) array, C = 1, 3 or 4, uint8, uint16, float32 or float64 (the brightest colour
+    channel is used). The area outside the field must be darker than the field; the field may be cut by the
+    image border, and the scene may be dark near the rim (the boundary is the outermost rise into the field
+    along rays from the centre, fitted robustly).
+    
+    Returns (center, radius), center = (u, v) in pixels (origin at the top-left corner of the top-left pixel).
+    With return_ellipse=True: (center, radius, ellipse, affine), ellipse = ((u, v), (width, height), angle_deg)
+    the boundary in the image (full axes; subtract 0.5 from the centre to draw it with cv2.ellipse), and affine
+    the 2x2 matrix A, symmetric with det 1, such that the boundary is |A (u - center)| = radius (the identity
+    for a circular field): exactly OmniCamera's center, radius and affine.
+    
+    allowEllipse=False fits a circle only; an ellipse is reported only when its semi-axes differ by more than
+    ellipseTolerance pixels. rays: number of rays (0 = automatic). minContrast: rise above the background, as a
+    fraction of the median brightness inside, that counts as inside the field.
+    Raises ValueError when no view field is found (e.g. an all-black or all-white image), saying why.
+    """
 def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None) -> tuple[numpy.ndarray | None, OmniCamera, numpy.ndarray]:
     """
     Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
@@ -328,6 +356,35 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
     The GIL is released during the estimation. Bad input (too few points, mismatched lengths, NaN/inf,
     bad parameters) raises ValueError (TypeError for a wrong dtype).
     """
+def initUndistortMap(camera: OmniCamera, mode: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike, R: typing.Any = None, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, K: typing.Any = None, m1type: typing.SupportsInt | typing.SupportsIndex = 5) -> tuple[numpy.ndarray, typing.Any]:
+    """
+    Maps for cv2.remap of an undistorted view of a fisheye image: (map1, map2), in cv2.remap's coordinates.
+    m1type: cv2.CV_32FC1 (default: x and y maps), cv2.CV_32FC2 (map2 is None) or cv2.CV_16SC2.
+    
+    mode: PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
+    horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), EQUIRECTANGULAR
+    (longitude (u/w - 1/2) fov across, latitude (v/h - 1/2) fov h/w down, direction (cos lat sin lon, sin lat,
+    cos lat cos lon); default fov 360 with w = 2h: the whole sphere, optical axis at the centre, up at the top),
+    or CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
+    back in the middle row; down below front).
+    size: (width, height) of the view. R: 3x3 rotation from the fisheye camera frame to the view's (the ray
+    sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
+    this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
+    """
+def matchFeatures(image1: numpy.typing.ArrayLike, image2: numpy.typing.ArrayLike, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, ratio: typing.SupportsFloat | typing.SupportsIndex = 0.8, crossCheck: bool = True, useViewField: bool = True, rimMargin: typing.SupportsFloat | typing.SupportsIndex = 0.03, center: typing.Any = None, radius: typing.Any = None, affine: typing.Any = None, return_scores: bool = False) -> tuple:
+    """
+    Point correspondences between two fisheye images: SIFT inside the view field (a band of rimMargin * radius
+    + 3 px at the rim excluded), Lowe's ratio test (ratio), mutual check (crossCheck), duplicates removed.
+    
+    center, radius (and affine): the view field when known, used for both images; otherwise detected in each
+    (detectViewField). useViewField=False uses the whole image (pictures without a dark surround).
+    maxFeatures: keep the strongest SIFT keypoints of each image (0 = all).
+    
+    Returns (points1, points2), float64 arrays of shape (N, 2) in pixels of the original images (origin at the
+    top-left corner of the top-left pixel), best match first; with return_scores=True also scores (N,), the
+    distinctiveness 1 - d1/d2 (higher is better: pass it as findOmniEssential's matchScores for PROSAC).
+    Raises ValueError naming the image when one is empty, has no view field or no texture.
+    """
 def omniEpipolarError(rays1: numpy.typing.ArrayLike, rays2: numpy.typing.ArrayLike, E: numpy.typing.ArrayLike) -> numpy.ndarray:
     """
     The Oliensis error (Micusik and Pajdla eqs. 9-10) of each correspondence:
@@ -345,6 +402,10 @@ def omniEpipolarError(rays1: numpy.typing.ArrayLike, rays2: numpy.typing.ArrayLi
     Returns
     -------
     errors : ndarray, shape (N,), float64
+    """
+def perspectiveCameraMatrix(size: numpy.typing.ArrayLike, fov: typing.SupportsFloat | typing.SupportsIndex) -> numpy.ndarray:
+    """
+    K of the default PERSPECTIVE view: f = (w/2) / tan(fov/2), principal point (w/2, h/2) in this project's pixel convention (origin at the top-left corner of the top-left pixel).
     """
 def polyeig(A0: numpy.typing.ArrayLike, A1: numpy.typing.ArrayLike, A2: numpy.typing.ArrayLike) -> tuple[numpy.ndarray, numpy.ndarray]:
     """
@@ -392,6 +453,47 @@ def recoverOmniPose(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, 
     mask : ndarray, shape (N,), uint8
         The inliers that pass cheirality.
     """
+def undistortImage(image: numpy.typing.ArrayLike, camera: OmniCamera, mode: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike, R: typing.Any = None, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, K: typing.Any = None, interpolation: typing.SupportsInt | typing.SupportsIndex = 1, borderMode: typing.SupportsInt | typing.SupportsIndex = 0, borderValue: typing.Any = 0.0) -> numpy.ndarray:
+    """
+    An undistorted view of a fisheye image (initUndistortMap + cv2.remap), of the image's dtype and channels.
+    interpolation: cv2.INTER_NEAREST, INTER_LINEAR (default), INTER_CUBIC or INTER_LANCZOS4; borderMode and
+    borderValue (a number or up to 4) as in cv2.remap.
+    
+    mode: PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
+    horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), EQUIRECTANGULAR
+    (longitude (u/w - 1/2) fov across, latitude (v/h - 1/2) fov h/w down, direction (cos lat sin lon, sin lat,
+    cos lat cos lon); default fov 360 with w = 2h: the whole sphere, optical axis at the centre, up at the top),
+    or CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
+    back in the middle row; down below front).
+    size: (width, height) of the view. R: 3x3 rotation from the fisheye camera frame to the view's (the ray
+    sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
+    this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
+    """
+def undistortPoints(points: numpy.typing.ArrayLike, camera: OmniCamera, mode: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike, R: typing.Any = None, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, K: typing.Any = None, return_mask: bool = False) -> typing.Any:
+    """
+    Where fisheye pixels (N, 2) appear in an undistorted view: (N, 2) float64 in the view's pixels, (-1, -1)
+    where undefined (outside the view field, behind a PERSPECTIVE view). With return_mask=True also a bool mask
+    (N,), True where the point lies in the view field and inside the view image.
+    
+    mode: PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
+    horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), EQUIRECTANGULAR
+    (longitude (u/w - 1/2) fov across, latitude (v/h - 1/2) fov h/w down, direction (cos lat sin lon, sin lat,
+    cos lat cos lon); default fov 360 with w = 2h: the whole sphere, optical axis at the centre, up at the top),
+    or CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
+    back in the middle row; down below front).
+    size: (width, height) of the view. R: 3x3 rotation from the fisheye camera frame to the view's (the ray
+    sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
+    this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
+    """
+CUBEMAP: int = 3
+CUBEMAP_BACK: int = 2
+CUBEMAP_DOWN: int = 5
+CUBEMAP_FRONT: int = 0
+CUBEMAP_LEFT: int = 3
+CUBEMAP_RIGHT: int = 1
+CUBEMAP_UP: int = 4
+EQUIRECTANGULAR: int = 2
 LEAST_SQUARES: int = 0
 LMEDS: int = 4
+PERSPECTIVE: int = 1
 RANSAC: int = 8

@@ -46,15 +46,16 @@ def test_committed_stubs_match_the_module():
     # regenerate with scripts/gen_stubs.sh after changing the bindings
     tree = ast.parse(STUB.read_text())
     module = {n for n in dir(_cvomni) if not n.startswith("_")}
-    assert stub_names(tree) == module
+    hint = "python/cvomni/_cvomni.pyi is out of date: run scripts/gen_stubs.sh <build> after changing bindings"
+    assert stub_names(tree) == module, (hint, sorted(stub_names(tree) ^ module))
     cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "OmniCamera")
     stub_members = {n.name for n in cls.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
     members = {n for n in dir(cvomni.OmniCamera) if not n.startswith("_")}
-    assert stub_members == members
+    assert stub_members == members, hint
     params = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "OmniEssentialParams")
     stub_fields = {n.name for n in params.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
-    assert stub_fields == {n for n in dir(cvomni.OmniEssentialParams) if not n.startswith("_")}
+    assert stub_fields == {n for n in dir(cvomni.OmniEssentialParams) if not n.startswith("_")}, hint
     fn = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "findOmniEssential")
-    assert [a.arg for a in fn.args.args] == [
+    assert [a.arg for a in fn.args.args] == [  # noqa: E501 (the keyword list of the bound function)
         a.split(":")[0].strip() for a in cvomni.findOmniEssential.__doc__.splitlines()[0].split("(", 1)[1].rsplit(")", 1)[0].split(", ")
     ]
