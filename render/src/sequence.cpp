@@ -10,6 +10,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <regex>
+#include <set>
 
 namespace fs = std::filesystem;
 
@@ -92,6 +94,35 @@ nlohmann::json matJson(const cv::Matx33d& R)
     return {{R(0, 0), R(0, 1), R(0, 2)}, {R(1, 0), R(1, 1), R(1, 2)}, {R(2, 0), R(2, 1), R(2, 2)}};
 }
 
+/** Removes files of an earlier run into the same folder that this run did not write (frames past the
+current count, pairs not rendered now), so that a folder of images is one sequence (omni_calibrate reads all
+images of a folder). Only names omni_render writes are touched. */
+void removeStaleFiles(const fs::path& out, int frames, const nlohmann::json& pairs)
+{
+    std::set<std::string> keep;
+    for (int k = 0; k < frames; ++k) {
+        keep.insert(cv::format("images/%06d.png", k));
+        keep.insert(cv::format("depth/%06d.exr", k));
+    }
+    for (const auto& p : pairs) {
+        keep.insert(p["file"].get<std::string>());
+        if (p.contains("noisy_file"))
+            keep.insert(p["noisy_file"].get<std::string>());
+    }
+    const std::regex frameName("[0-9]{6}\\.(png|exr)"), pairName("[0-9]{6}_[0-9]{6}\\.txt");
+    for (const char* sub : {"images", "depth", "correspondences", "correspondences_noisy"}) {
+        std::error_code ec;
+        if (!fs::is_directory(out / sub, ec))
+            continue;
+        for (const auto& e : fs::directory_iterator(out / sub, ec)) {
+            const std::string name = e.path().filename().string();
+            const bool ours = std::regex_match(name, std::string(sub).rfind("corr", 0) == 0 ? pairName : frameName);
+            if (ours && !keep.count(std::string(sub) + "/" + name))
+                fs::remove(e.path(), ec);
+        }
+    }
+}
+
 } // namespace
 
 void renderSequence(const RenderSettings& s)
@@ -111,6 +142,10 @@ void renderSequence(const RenderSettings& s)
     const bool noisy = s.noise > 0 || s.outliers > 0;
     if (noisy)
         ensureWritableFolder((out / "correspondences_noisy").string());
+
+    // A previous ground truth would describe a mix of old and new files while this run is under way.
+    std::error_code ec;
+    fs::remove(out / "ground_truth.json", ec);
 
     const Scene scene(s.scene);
     for (size_t k = 0; k < poses.size(); ++k)
@@ -172,6 +207,7 @@ void renderSequence(const RenderSettings& s)
         {"model", "theta = a r / (1 + b r^2), r = |u - center| / scale"},
         {"depth", "float32 distance along the ray of the pixel centre, 0 outside the view field or where no surface"},
         {"correspondences", "u1 v1 u2 v2 X Y Z (world); correspondences_noisy adds a column inlier (1/0)"}};
+    removeStaleFiles(out, int(poses.size()), pairs);
     writeText((out / "ground_truth.json").string(), gt.dump(2) + "\n");
 }
 

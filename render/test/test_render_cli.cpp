@@ -100,3 +100,16 @@ TEST(RenderCli, OutputHasNoTemporaryFiles)
     }
     EXPECT_EQ(files, 2 + 2 + 1 + 1); // images, depth, one pair, ground_truth.json
 }
+
+TEST(RenderCli, ARerunIntoTheSameFolderLeavesOneSequence)
+{
+    const fs::path dir = tempDir("cli_rerun");
+    ASSERT_EQ(runRender("--frames 3 --width 24 --height 24 --spp 1 --all-pairs --out " + dir.string(), "cli_rerun").code, 0);
+    ASSERT_TRUE(fs::exists(dir / "images/000002.png"));
+    ASSERT_EQ(runRender("--frames 2 --width 24 --height 24 --spp 1 --out " + dir.string(), "cli_rerun2").code, 0);
+    EXPECT_FALSE(fs::exists(dir / "images/000002.png"));
+    EXPECT_FALSE(fs::exists(dir / "depth/000002.exr"));
+    EXPECT_FALSE(fs::exists(dir / "correspondences/000000_000002.txt"));
+    EXPECT_TRUE(fs::exists(dir / "correspondences/000000_000001.txt"));
+    EXPECT_EQ(readJson(dir / "ground_truth.json")["frames"].size(), 2u);
+}
