@@ -171,3 +171,26 @@ def test_setters_validate_and_keep_the_old_value(cam183):
         cam183.affine = np.eye(3)
     cam183.center = [10.0, 20.0]
     assert cam183.center == (10.0, 20.0)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(fov=st.floats(10.0, 350.0), radius=st.floats(50.0, 2000.0), bR2=st.floats(-0.9, 0.9),
+       frac=st.floats(0.0, 1.0), phi=st.floats(0.0, 2 * math.pi))
+def test_round_trip_property(fov, radius, bR2, frac, phi):
+    R = radius / 1000.0
+    try:
+        cam = cvomni.OmniCamera.fromFieldOfView(center=(radius, radius), radius=radius, fov=fov, b=bR2 / (R * R))
+    except ValueError as e:  # some (fov, b) make theta(r) non-monotonic: the message says so
+        assert "non-monotonic" in str(e) or "a must be positive" in str(e)
+        return
+    r = frac * radius
+    px = np.array([[radius + r * math.cos(phi), radius + r * math.sin(phi)]])
+    rays, mask = cam.pixelsToRays(px, return_mask=True)
+    assert mask[0] == 1
+    assert abs(np.linalg.norm(rays[0]) - 1) < 1e-14
+    assert math.acos(max(-1.0, min(1.0, rays[0, 2]))) == pytest.approx(cam.theta(r), abs=1e-7)
+    back = cam.raysToPixels(rays)
+    assert np.abs(back - px).max() < 1e-9
