@@ -95,7 +95,7 @@ inline std::vector<Corr> readCorrespondences(const fs::path& p)
 /** The camera of ground_truth.json and the lens formulas, written here again for the tests. */
 struct Lens {
     std::string model;
-    double a = 0, b = 0, scale = 1000, radius = 0, fov = 0, focal = 0;
+    double a = 0, b = 0, scale = 1000, radius = 0, fov = 0, focal = 0, vfov = 0;
     cv::Point2d c;
     int width = 0, height = 0;
 
@@ -113,6 +113,8 @@ struct Lens {
             radius = j["radius"];
         } else if (model == "pinhole") {
             focal = j["focal"];
+        } else {
+            vfov = j["vertical_fov_deg"];
         }
     }
     bool fisheye() const { return model == "division" || model == "equidistant"; }
@@ -120,8 +122,11 @@ struct Lens {
     /** Pixel of a camera-frame direction. Division model: theta = a r / (1 + b r^2) solved for r. */
     cv::Point2d project(const cv::Vec3d& X) const
     {
-        if (!fisheye()) {
+        if (model == "pinhole")
             return cv::Point2d(c.x + focal * X[0] / X[2], c.y + focal * X[1] / X[2]);
+        if (model == "equirect") { // longitude atan2(x, z), latitude asin(y / |X|), linear in u and v
+            const double lon = std::atan2(X[0], X[2]), lat = std::asin(X[1] / cv::norm(X));
+            return cv::Point2d((lon / (fov * CV_PI / 180) + 0.5) * width, (lat / (vfov * CV_PI / 180) + 0.5) * height);
         }
         const double rho = std::hypot(X[0], X[1]);
         const double theta = std::atan2(rho, X[2]);

@@ -116,28 +116,42 @@ TEST(RenderGeometry, DepthMapsAgreeBetweenFrames)
     EXPECT_LT(double(seeThrough) / tested, 0.005) << seeThrough << " of " << tested;
 }
 
-TEST(RenderGeometry, MarkersAppearWhereTheFormulasPutThem)
+struct MarkerCase {
+    const char* name;
+    const char* camera;               // omni_render flags of the camera
+    std::vector<cv::Vec2d> thetaPhi;  // marker directions: angle to the optical axis, azimuth (degrees)
+};
+
+class RenderMarkers : public ::testing::TestWithParam<MarkerCase> {};
+
+TEST_P(RenderMarkers, AppearWhereTheFormulasPutThem)
 {
-    // Three markers in front of, beside (90 deg) and behind (100 deg) a camera at the origin looking along +z.
-    const fs::path dir = tempDir("geometry_markers");
-    const double th[3] = {30.0, 90.0, 100.0}, phi[3] = {20.0, 150.0, -100.0};
-    std::string args = "--scene empty --frames 1 --turntable-radius 0 --width 200 --height 200 --spp 16 "
-                       "--fov 220 --b 0.3 --radius 95 --out " + dir.string();
-    std::vector<cv::Vec3d> X(3);
-    for (int k = 0; k < 3; ++k) {
-        const double t = th[k] * CV_PI / 180, p = phi[k] * CV_PI / 180, dist = 1.5;
-        X[k] = dist * cv::Vec3d(std::sin(t) * std::cos(p), std::sin(t) * std::sin(p), std::cos(t));
-        args += cv::format(" --marker %.17g,%.17g,%.17g,0.03", X[k][0], X[k][1], X[k][2]);
+    // Markers 1.5 m from a camera at the origin looking along +z; their blobs' centroids against the
+    // projection of their centres by the formulas of render_test_utils.hpp.
+    const MarkerCase& mc = GetParam();
+    const fs::path dir = tempDir(std::string("geometry_markers_") + mc.name);
+    std::string args = std::string("--scene empty --frames 1 --turntable-radius 0 --spp 16 ") + mc.camera +
+                       " --out " + dir.string();
+    std::vector<cv::Vec3d> X;
+    for (const auto& tp : mc.thetaPhi) {
+        const double t = tp[0] * CV_PI / 180, p = tp[1] * CV_PI / 180, dist = 1.5;
+        X.push_back(dist * cv::Vec3d(std::sin(t) * std::cos(p), std::sin(t) * std::sin(p), std::cos(t)));
+        args += cv::format(" --marker %.17g,%.17g,%.17g,0.05", X.back()[0], X.back()[1], X.back()[2]);
     }
-    const RunResult r = runRender(args, "geometry_markers");
+    const RunResult r = runRender(args, std::string("geometry_markers_") + mc.name);
     ASSERT_EQ(r.code, 0) << r.err;
     const nlohmann::json gt = readJson(dir / "ground_truth.json");
     const Lens lens(gt["camera"]);
     const auto frames = readFrames(gt);
     const cv::Mat img = cvomni::render::readImageFloat((dir / "images/000000.png").string());
-    for (int k = 0; k < 3; ++k) {
+    double total = 0;
+    for (int y = 0; y < img.rows; ++y)
+        for (int x = 0; x < img.cols; ++x)
+            total += img.at<cv::Vec3f>(y, x)[0];
+    double blobs = 0;
+    for (size_t k = 0; k < X.size(); ++k) {
         const cv::Point2d pred = lens.project(frames[0].toCam(X[k]));
-        ASSERT_TRUE(lens.inside(pred));
+        ASSERT_TRUE(lens.inside(pred)) << pred;
         // Intensity-weighted centroid in a window around the prediction.
         double sw = 0, sx = 0, sy = 0;
         for (int y = int(pred.y) - 8; y <= int(pred.y) + 8; ++y)
@@ -149,19 +163,28 @@ TEST(RenderGeometry, MarkersAppearWhereTheFormulasPutThem)
                 sx += w * (x + 0.5);
                 sy += w * (y + 0.5);
             }
-        ASSERT_GT(sw, 3.0) << "marker " << k << " not found near " << pred;
+        ASSERT_GT(sw, 4.0) << "marker " << k << " not found near " << pred;
+        blobs += sw;
         const cv::Point2d centroid(sx / sw, sy / sw);
-        std::printf("marker %d (theta %.0f deg): centroid - predicted = %.3f px\n", k, th[k], cv::norm(centroid - pred));
-        EXPECT_LT(cv::norm(centroid - pred), 0.5) << "marker " << k << " at theta " << th[k] << ": centroid "
-                                                  << centroid << ", predicted " << pred;
+        std::printf("%s marker %zu (theta %.0f deg): |centroid - predicted| = %.3f px\n", mc.name, k,
+                    mc.thetaPhi[k][0], cv::norm(centroid - pred));
+        EXPECT_LT(cv::norm(centroid - pred), 0.5) << "marker " << k << ": centroid " << centroid << ", predicted "
+                                                  << pred;
     }
-    // Nothing else is lit: total intensity is the three blobs'.
-    double total = 0;
-    for (int y = 0; y < img.rows; ++y)
-        for (int x = 0; x < img.cols; ++x)
-            total += img.at<cv::Vec3f>(y, x)[0];
-    EXPECT_GT(total, 9.0);
+    EXPECT_NEAR(blobs, total, 1e-6 * total) << "light outside the predicted windows";
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Cameras, RenderMarkers,
+    ::testing::Values(
+        MarkerCase{"division220", "--width 200 --height 200 --fov 220 --b 0.3 --radius 95",
+                   {{30, 20}, {90, 150}, {100, -100}}},
+        MarkerCase{"equidistant183", "--width 160 --height 160 --model equidistant --fov 183",
+                   {{0, 0}, {60, 45}, {88, -30}}},
+        MarkerCase{"pinhole", "--width 160 --height 120 --model pinhole --fov 100", {{0, 0}, {30, 20}, {40, -150}}},
+        MarkerCase{"equirect", "--width 256 --height 128 --model equirect --fov 360",
+                   {{20, 0}, {90, 45}, {120, 180}, {150, -70}}}),
+    [](const ::testing::TestParamInfo<MarkerCase>& i) { return std::string(i.param.name); });
 
 TEST(RenderGeometry, ViewFieldCircleHasTheRadiusThatThetaGives)
 {
