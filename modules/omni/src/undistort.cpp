@@ -196,15 +196,24 @@ void initUndistortMap(const OmniCamera& camera, int mode, Size size, OutputArray
                                           typeToString(m1type).c_str()));
     const View v = makeView(mode, size, R, fov, K, "initUndistortMap");
     const Matx33d Rt = v.R.t();
+    // PERSPECTIVE: the fisheye ray is linear in the pixel, R' K^-1 (u, v, 1), so it is stepped along the row.
+    const Matx33d M = Rt * v.Kinv;
+    const Vec3d step(M(0, 0), M(1, 0), M(2, 0));
     Mat mx(size, CV_32F), my(size, CV_32F);
     parallel_for_(Range(0, size.height), [&](const Range& rows) {
         for (int y = rows.start; y < rows.end; ++y) {
             float* px = mx.ptr<float>(y);
             float* py = my.ptr<float>(y);
+            const Vec3d rowStart = M * Vec3d(0.5, y + 0.5, 1.0);
             for (int x = 0; x < size.width; ++x) {
                 Vec3d d;
                 Point2d p;
-                if (viewDirection(v, x + 0.5, y + 0.5, d) && camera.rayToPixel(Rt * d, p) && inViewField(camera, p)) {
+                bool seen;
+                if (v.mode == PERSPECTIVE)
+                    seen = camera.rayToPixel(rowStart + static_cast<double>(x) * step, p);
+                else
+                    seen = viewDirection(v, x + 0.5, y + 0.5, d) && camera.rayToPixel(Rt * d, p);
+                if (seen && inViewField(camera, p)) {
                     px[x] = static_cast<float>(p.x - 0.5); // cv::remap's coordinates: pixel centres at integers
                     py[x] = static_cast<float>(p.y - 0.5);
                 } else {
