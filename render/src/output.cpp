@@ -64,20 +64,20 @@ void writeOiio(const std::string& path, const cv::Mat& image, OIIO::TypeDesc typ
 
 } // namespace
 
-void ensureWritableFolder(const std::string& dir)
+void ensureWritableFolder(const std::string& dir, const std::string& what)
 {
     if (dir.empty())
-        CV_Error(cv::Error::StsBadArg, "the output folder name is empty");
+        CV_Error(cv::Error::StsBadArg, "the " + what + " name is empty");
     std::error_code ec;
     if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-        CV_Error(cv::Error::StsBadArg, "output folder " + dir + " exists and is not a folder");
+        CV_Error(cv::Error::StsBadArg, what + " " + dir + " exists and is not a folder");
     fs::create_directories(dir, ec);
     if (ec)
-        CV_Error(cv::Error::StsError, "cannot create output folder " + dir + ": " + ec.message());
+        CV_Error(cv::Error::StsError, "cannot create " + what + " " + dir + ": " + ec.message());
     const std::string probe = (fs::path(dir) / cv::format(".write_test_%d", static_cast<int>(getpid()))).string();
     FILE* f = std::fopen(probe.c_str(), "wb");
     if (!f)
-        CV_Error(cv::Error::StsError, "output folder " + dir + " is not writable: " + std::strerror(errno));
+        CV_Error(cv::Error::StsError, what + " " + dir + " is not writable: " + std::strerror(errno));
     std::fclose(f);
     fs::remove(probe, ec);
 }

@@ -12,7 +12,7 @@ namespace render {
 
 /** Creates the folder (and its parents) and checks that a file can be written there; throws
 cv::Exception saying which folder and why otherwise. */
-void ensureWritableFolder(const std::string& dir);
+void ensureWritableFolder(const std::string& dir, const std::string& what = "output folder");
 
 /** 8-bit RGB (or grey) image through OpenImageIO; the format follows the extension (png, tif, jpg, ...).
 @param image CV_8UC3 in RGB order or CV_8UC1. */

@@ -1,4 +1,5 @@
 #include "scene.hpp"
+#include "output.hpp"
 
 #include <tiny_obj_loader.h>
 
@@ -155,7 +156,15 @@ void Scene::buildRoom(const SceneSettings& s)
         for (int i = 0; i < nTex; ++i)
             tex[i] = ids[(i + rng.uniform(0, int(ids.size()))) % ids.size()];
     } else {
-        const std::string cache = s.textureCache.empty() ? defaultTextureCache() : s.textureCache;
+        std::string cache = s.textureCache;
+        if (cache.empty()) {
+            cache = defaultTextureCache();
+            try {
+                ensureWritableFolder(cache, "texture cache folder");
+            } catch (const cv::Exception&) { // e.g. a read-only home in CI: fall back to the temp folder
+                cache = (fs::temp_directory_path() / "cvomni-textures").string();
+            }
+        }
         for (int i = 0; i < nTex; ++i)
             tex[i] = textures_.addGenerated(cache, s.seed, i);
     }

@@ -179,7 +179,7 @@ int TextureLibrary::addGenerated(const std::string& cacheDir, uint64_t seed, int
         (fs::path(cacheDir) / cv::format("texture_v1_s%llu_%03d.png", (unsigned long long)seed, index)).string();
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) {
-        ensureWritableFolder(cacheDir);
+        ensureWritableFolder(cacheDir, "texture cache folder");
         writeImage8(path, generateTexture(seed, index)); // temp + rename: safe with concurrent renders
     }
     return add(path);
