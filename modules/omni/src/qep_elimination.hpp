@@ -25,13 +25,14 @@ det M(lambda) = 0 iff Nt (B0 + lambda B1 + lambda^2 b2 e_q') y = 0 has a solutio
 this is the linear pencil of size K + 1
     [-Nt B0  0] [y]          [Nt B1  Nt b2] [y]
     [  0     1] [z] = lambda [ e_q'    0  ] [z]
-(det is of degree K + 1 in lambda, the number of finite eigenvalues of the original QEP), solved by real QZ.
+(det is of degree K + 1 in lambda, the number of finite eigenvalues of the original QEP).
 The lambda-free unknowns follow by back-substitution: x = -R^-1 (Q' (B0 + lambda B1 + lambda^2 b2 e_q') y)_top.
 
-Real eigenvalues are those with |Im lambda| <= imagTol max(1, |Re lambda|) (the real part is taken).
+Real eigenvalues are those with |Im lambda| <= imagTol max(1, |Re lambda|) (the real part is taken, once per complex
+pair).
 Returns how many were written to lambdas (at most K + 1); when vectors is non-null it receives, per eigenvalue,
 the unit null vector [x; y] (A-part first, then the K lambda columns). Returns 0 when A is rank deficient
-(degenerate sample). Everything is fixed-size: no heap allocation. */
+(degenerate sample) or the pencil singular. Everything is fixed-size: no heap allocation. */
 template <int N, int K>
 int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Matrix<double, N, K>& B0,
                        const Eigen::Matrix<double, N, K>& B1, const Eigen::Matrix<double, N, 1>& b2, int q,
@@ -62,26 +63,46 @@ int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Ma
     Q.template topRightCorner<K, 1>() = C.template bottomRows<K>().col(2 * K);
     Q(K, q) = 1.0;
 
+    // The pencil P v = lambda Q v as a standard eigenproblem, inverting the better conditioned of the two: Q^-1 P
+    // (eigenvalues lambda) or P^-1 Q (eigenvalues 1 / lambda; P is singular when lambda = 0 is a root, e.g. the
+    // equidistant lens b = 0 expanded at itself). Eigen's real QZ would do without the inverse but allocates on
+    // the heap in its sweeps; the standard solver on fixed-size matrices does not.
+    const Eigen::PartialPivLU<Pencil> luQ(Q), luP(P);
+    // Conditioning proxy: the spread of the pivots (cheaper than rcond()).
+    auto pivotRatio = [](const Eigen::PartialPivLU<Pencil>& lu) {
+        const Eigen::Matrix<double, K + 1, 1> d = lu.matrixLU().diagonal().cwiseAbs();
+        const double dmax = d.maxCoeff();
+        return dmax > 0 ? d.minCoeff() / dmax : 0.0;
+    };
+    const double rq = pivotRatio(luQ), rp = pivotRatio(luP);
+    if (!(std::max(rq, rp) > 1e-14))
+        return 0;
+    const bool inverted = rp > rq;
+    const Pencil S = inverted ? Pencil(luP.solve(Q)) : Pencil(luQ.solve(P));
     const bool wantVectors = vectors != nullptr;
-    Eigen::GeneralizedEigenSolver<Pencil> ges;
-    ges.compute(P, Q, wantVectors);
-    if (ges.info() != Eigen::Success)
+    Eigen::EigenSolver<Pencil> es;
+    es.compute(S, wantVectors);
+    if (es.info() != Eigen::Success)
         return 0;
 
     int count = 0;
     for (int k = 0; k < K + 1; ++k) {
-        const std::complex<double> alpha = ges.alphas()(k);
-        const double beta = ges.betas()(k);
-        if (beta == 0.0)
-            continue;
-        const double re = alpha.real() / beta, im = alpha.imag() / beta;
-        if (!std::isfinite(re) || !(re > lo && re < hi) || std::abs(im) > imagTol * std::max(1.0, std::abs(re)))
+        std::complex<double> l = es.eigenvalues()(k);
+        if (inverted) {
+            if (l == 0.0)
+                continue; // an infinite lambda
+            l = 1.0 / l;
+        }
+        const double re = l.real(), im = l.imag();
+        // A complex pair within the tolerance gives one candidate (its member with Im > 0).
+        if (!std::isfinite(re) || !(re > lo && re < hi) || im < 0.0 ||
+            std::abs(im) > imagTol * std::max(1.0, std::abs(re)))
             continue;
         lambdas[count] = re;
         if (wantVectors) {
             Eigen::Matrix<double, K, 1> y;
             if (im == 0.0) {
-                y = ges.eigenvectors().col(k).real().template head<K>();
+                y = es.eigenvectors().col(k).real().template head<K>();
             } else {
                 // A nearly real pair: the null vector of the real K x K matrix at Re lambda.
                 Eigen::Matrix<double, K, K> Nl = -P.template topLeftCorner<K, K>() +

@@ -7,7 +7,12 @@
 // the nine a-free columns are eliminated (qep_elimination.hpp): a 7 x 7 generalised eigenproblem instead of the
 // 30 x 30 companion pencil (at most 7 finite eigenvalues: the degree of det in a).
 //
-// Candidate extraction, for every real eigenvalue a (|Im a| <= 1e-6 max(1, |a|)) with 0 < a < 10:
+// Candidate extraction, for every real eigenvalue a with 0 < a < 10. "Real" has a loose tolerance,
+// |Im a| <= 0.1 max(1, |a|) (the real part is taken, once per pair): one linearisation away from the truth moves
+// the roots by the linearisation bias, and a root near the true a often splits into a complex pair. On noise-free
+// minimal samples of a 183-degree lens expanded at (theta_m / R, 0) this raised the fraction of samples whose
+// candidates re-linearise to the truth from 64-93 % to 69-100 % (b R^2 in [-0.3, 0.2]) for +0.3 candidates/solve.
+// For every such a:
 // - b in one step, as the least-squares ratio of the six products of h over their factors,
 //     b = sum_i n_i d_i / sum_i d_i^2,  (n_i) = (bF13, bF23, bF31, bF32, bF33, b^2 F33),
 //                                        (d_i) = (F13,  F23,  F31,  F32,  F33,  bF33),
@@ -32,6 +37,7 @@ constexpr int kN = 15, kK = 6;
 constexpr int kLambdaCols[kK] = {2, 5, 6, 7, 8, 13};
 constexpr int kFreeCols[kN - kK] = {0, 1, 3, 4, 9, 10, 11, 12, 14};
 constexpr int kQuadratic = 4; // index of F33 in kLambdaCols
+constexpr double kImagTol = 0.1; // see the header comment
 
 void checkArguments(const Vec2d* x1, const Vec2d* x2, int n, int minimal, const char* who)
 {
@@ -112,7 +118,7 @@ int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
 
     double as[kK + 1];
     Eigen::Matrix<double, kN, 1> hs[kK + 1];
-    const int found = solveEliminatedQep<kN, kK>(A, B0, B1, m2, kQuadratic, 0.0, 10.0, 1e-6, as, hs);
+    const int found = solveEliminatedQep<kN, kK>(A, B0, B1, m2, kQuadratic, 0.0, 10.0, kImagTol, as, hs);
 
     int added = 0;
     for (int j = 0; j < found; ++j) {

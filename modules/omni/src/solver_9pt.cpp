@@ -2,13 +2,16 @@
 // section 2.1 ad ii): a = (1 + b R^2) theta_m / R, so the linearised ray (eq. 7) depends on b alone and
 // (D1 + b D2 + b^2 D3) f = 0 in the nine entries of F (Fitzgibbon's structure).
 //
-// n == 9: the square QEP. n > 9: the least-squares form D1' (D1 + b D2 + b^2 D3) f = 0. The parameter here is
-// b, which may be 0 (the equidistant lens), so the problem is solved in b directly rather than in 1/b as the
-// paper's inverted two-parameter form. D2 touches the columns F13, F23, F31, F32, F33 and D3 only F33: the four
+// n == 9: the square QEP. n > 9: the least-squares form, premultiplied as the paper does for the two-parameter
+// model by "D1'" of the QEP written in a: since a = (1 + b R^2) theta_m / R is affine in b, the constant term in a is
+// D(b = -1/R^2), the rows at a = 0. Premultiplying by D(b)' at the root itself would make the pencil singular
+// (rank D < 9 there on exact data: D1' = D(0)' fails for the equidistant lens b = 0); b = -1/R^2 is never a valid
+// lens, so D(-1/R^2)' D(b) is singular only at the roots. The eigenvalue is b (not 1/b: b may be 0). D2 touches the columns F13, F23, F31, F32, F33 and D3 only F33: the four
 // b-free columns are eliminated (qep_elimination.hpp), leaving a 6 x 6 generalised eigenproblem (instead of the
 // 18 x 18 companion pencil; det is of degree 6 in b).
 //
-// Candidates: every real eigenvalue b (|Im b| <= 1e-6 max(1, |b|)) whose lens is valid over the view field,
+// Candidates: every real eigenvalue b (|Im b| <= 1e-6 max(1, |b|); unlike the 15-point solver, a looser tolerance
+// gained nothing on noise-free minimal samples) whose lens is valid over the view field,
 // |b| R^2 < 1; a follows from the prior, and theta(R) = theta_m by construction.
 #include "lens_solvers.hpp"
 #include "linearization.hpp"
@@ -71,6 +74,7 @@ int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
             m2(k) = d3[8];
         }
     } else {
+        const double c = -1.0 / (R * R); // the premultiplier D(c)': see the header comment
         M0.setZero();
         M1.setZero();
         m2.setZero();
@@ -82,13 +86,13 @@ int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
             if (!linearizeOneParameter(x1[i], R, thetaM, b0, p) || !linearizeOneParameter(x2[i], R, thetaM, b0, q))
                 return 0;
             qepRowOneParameter(p, q, d1, d2, d3);
-            const Eigen::Map<const Eigen::Matrix<double, kN, 1>> r1(d1);
-            M0.selfadjointView<Eigen::Upper>().rankUpdate(r1);
-            for (int c : kLambdaCols)
-                M1.col(c) += r1 * d2[c];
-            m2 += r1 * d3[8];
+            const Eigen::Map<const Eigen::Matrix<double, kN, 1>> r1(d1), r2(d2), r3(d3);
+            const Eigen::Matrix<double, kN, 1> pre = r1 + c * r2 + (c * c) * r3;
+            M0.noalias() += pre * r1.transpose();
+            for (int col : kLambdaCols)
+                M1.col(col) += pre * d2[col];
+            m2 += pre * d3[8];
         }
-        M0.triangularView<Eigen::StrictlyLower>() = M0.transpose();
     }
 
     Eigen::Matrix<double, kN, kN - kK> A;
