@@ -291,9 +291,11 @@ def fitzgibbon_calibrate(points1, points2, center, radius, fov, threshold=1.0, m
             score = int(np.sum(e < threshold))
             if score > best[0]:
                 best = (score, lam, F2)
-                w = score / n
-                if w > 0:
-                    it = math.log(1 - 0.999) / math.log(max(1e-12, 1 - w ** 9)) if w < 1 else 1
+                w9 = (score / n) ** 9
+                if w9 >= 1:
+                    iters = min(iters, 20)
+                elif w9 > 1e-12:  # adaptive: enough samples for 99.9 % confidence of one all-inlier sample
+                    it = math.log(1 - 0.999) / math.log1p(-w9)
                     iters = min(max_iters, max(int(math.ceil(it)), 20))
     if best[1] is None:
         raise ValueError("fitzgibbon: no model found")

@@ -4,7 +4,8 @@
 // true lens + recoverOmniPose) and feature matching on images (detectViewField + matchFeatures), each timed.
 //
 //   perf_sequence_accuracy sequence --pairs LIST --camera0 cx,cy,radius,fov [--approaches 1,2,3] [--ba 3]
-//                                   [--threshold PX] [--seed K] [--oracle a,b] [--out FILE.json]
+//                                   [--threshold PX] [--seed K] [--refine 0|1] [--oracle a,b]
+//                                   [--ls-fov-tolerance T] [--out FILE.json]
 //   perf_sequence_accuracy match --images LIST --fov DEG --outdir DIR [--max-features N] [--out FILE.json]
 //
 // LIST (sequence): one pair a line, "i j path" with path a text file of lines "u1 v1 u2 v2 [...]" (pixels;
@@ -200,6 +201,9 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
     params.threshold = std::stod(get(args, "threshold", "1.0"));
     params.essential.seed = std::stoull(get(args, "seed", "0"));
     params.essential.refine = std::stoi(get(args, "refine", "1")) != 0;
+    // The least-squares approaches (1) and (2) are very noise sensitive: their estimates often leave
+    // findOmniEssential's field-of-view tolerance; --ls-fov-tolerance widens it for them only (0: default).
+    const double lsFovTolerance = std::stod(get(args, "ls-fov-tolerance", "0"));
 
     std::vector<cv::Mat> p1, p2;
     cv::Mat pairFrames((int)pairs.size(), 2, CV_32S);
@@ -223,8 +227,11 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
         j.key("approach"); os << approach << ", ";
         const auto t0 = Clock::now();
         try {
+            cv::omni::SequenceParams ap = params;
+            if (approach != cv::omni::SEQUENCE_MEDIAN_RANSAC && lsFovTolerance > 0)
+                ap.essential.fovTolerance = lsFovTolerance;
             cv::omni::SequenceCalibration cal =
-                cv::omni::calibrateSequence(p1, p2, camera0, approach, pairFrames, params);
+                cv::omni::calibrateSequence(p1, p2, camera0, approach, pairFrames, ap);
             const double secs = secondsSince(t0);
             results[approach] = cal;
             j.key("ok"); os << "true, ";
@@ -408,6 +415,7 @@ int main(int argc, char** argv)
     if (argc < 2 || (std::string(argv[1]) != "sequence" && std::string(argv[1]) != "match")) {
         std::cerr << "usage: perf_sequence_accuracy sequence --pairs LIST --camera0 cx,cy,radius,fov "
                      "[--approaches 1,2,3] [--ba 3] [--threshold PX] [--seed K] [--refine 1] [--oracle a,b] "
+                     "[--ls-fov-tolerance T] "
                      "[--out FILE]\n"
                      "       perf_sequence_accuracy match --images LIST --fov DEG --outdir DIR "
                      "[--max-features N] [--out FILE]\n";

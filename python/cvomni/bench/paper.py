@@ -36,7 +36,7 @@ EXPERIMENTS = ("turntable", "side", "forward", "u-shape")
 
 @dataclasses.dataclass
 class Settings:
-    width: int = 768
+    width: int = 640
     spp: int = 2
     frames: dict = dataclasses.field(default_factory=lambda: {"turntable": 36, "side": 10, "forward": 10,
                                                               "u-shape": 15})
@@ -48,8 +48,10 @@ class Settings:
     outliers: float = 0.10      # outlier fraction of the ground-truth correspondences
     points: int = 400           # correspondences per pair from the renderer
     threshold: float = 1.0      # inlier threshold, pixels
+    ls_fov_tolerance: float = 1.0  # fovTolerance of the least-squares approaches (1), (2) (the library's 0.25
+                                   # rejects most of their noisy estimates)
     sources: tuple = ("gt", "images")
-    max_features: int = 3000    # SIFT keypoints per image for matchFeatures
+    max_features: int = 2500    # SIFT keypoints per image for matchFeatures
     persp_size: int = 512       # side of the 120-degree perspective views (figure 12)
     seed: int = 0
 
@@ -60,7 +62,7 @@ def quick_settings() -> Settings:
 
 
 def tiny_settings() -> Settings:
-    return Settings(width=256, spp=1, frames={"turntable": 4, "side": 3, "forward": 3, "u-shape": 4},
+    return Settings(width=384, spp=1, frames={"turntable": 4, "side": 3, "forward": 3, "u-shape": 4},
                     points=150, sources=("gt",), persp_size=160)
 
 
@@ -198,7 +200,8 @@ def run_experiment(exp: str, source: str, root: Path, s: Settings, build=None, l
         "correspondences; sequence approaches + bundle adjustment")
     t1 = time.perf_counter()
     tool = C.run_sequence_tool(lst, camera0, work / "sequence.json", threshold=s.threshold, seed=s.seed,
-                               refine=False, oracle=truth, build=build)
+                               refine=False, oracle=truth, ls_fov_tolerance=s.ls_fov_tolerance,
+                               build=build)
     t_tool = time.perf_counter() - t1
     t1 = time.perf_counter()
     refined = _estimate_pairs(pairs, camera0, s, refine=True)

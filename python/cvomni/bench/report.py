@@ -135,7 +135,9 @@ def write_report(out: Path, results: list, views: dict, settings, total_seconds:
               f"{settings.spp} spp. Sources: `gt` = the renderer's exact correspondences with "
               f"{settings.noise:g} px Gaussian noise and {100 * settings.outliers:g} % outliers; `images` = "
               "cvomni.matchFeatures (SIFT) on the rendered images, the view field from cvomni.detectViewField. "
-              f"Inlier threshold {settings.threshold:g} px.", ""]
+              f"Inlier threshold {settings.threshold:g} px. Approaches (1) and (2) (least squares over all "
+              f"correspondences) run with findOmniEssential's fovTolerance = {settings.ls_fov_tolerance:g} instead "
+              "of the default 0.25, which rejects most of their noisy estimates.", ""]
     lines += ["Methods: (1), (2), (3) the paper's three approaches (calibrateSequence, the paper's estimate: "
               "no refinement); *refined* findOmniEssential with the non-linear refinement per pair, median lens; "
               "*ba* bundle adjustment from (3) (bundleAdjustSequence); *oracle* the true lens and the essential "

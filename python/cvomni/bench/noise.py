@@ -1,0 +1,296 @@
+"""Accuracy vs pixel noise and vs outlier ratio on synthetic correspondences (issue 5, "Benchmarks").
+
+A 183-degree division lens (radius 480 px, b R^2 = -0.1) on a turntable-like circle (radius 0.5 m, 10 degrees
+a frame, the optical axis horizontal and radial) in a room-sized box of points; one noisy observation per
+frame and point (as a tracker gives), 300 correspondences per consecutive pair, outliers replacing the second
+point by a random one in the view field. Fixed seeds; medians over trials (and over the pairs of a trial).
+
+Methods:
+- paper: findOmniEssential(refine=False) per pair (the paper's 9-then-15-point RANSAC), recoverOmniPose;
+- refined: findOmniEssential(refine=True) per pair;
+- many-view: the bundle adjustment of the whole sequence (bundleAdjustSequence, started from approach (3)
+  of calibrateSequence with refined pairs), its lens and the relative motions of its poses;
+- oracle: the true lens, the essential matrix from its rays (findEssentialWithLens, RANSAC) and recoverOmniPose.
+
+Errors: ray-angle = max over the view field of |theta_est(r) - theta_true(r)| (degrees); rotation = angle of
+R_est' R_true; translation = angle between the unit translations; inlier precision / recall against the true
+outlier labels (two-view methods).
+
+    python -m cvomni.bench noise [--quick | --tiny] [--out DIR] [--trials N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import cvomni
+
+from . import common as C
+
+NOISE_LEVELS = (0.0, 0.5, 1.0, 1.5, 2.0)
+OUTLIER_RATIOS = (0.0, 0.15, 0.30, 0.45, 0.60)
+NOISE_SWEEP_OUTLIERS = 0.30   # outlier ratio while the noise varies
+OUTLIER_SWEEP_NOISE = 1.0     # noise while the outlier ratio varies
+METHODS = ("paper", "refined", "many-view", "oracle")
+
+
+def true_camera(fov=183.0, radius=480.0, b_r2=-0.10):
+    R = radius / 1000.0
+    return cvomni.OmniCamera.fromFieldOfView(center=(512.0, 512.0), radius=radius, fov=fov, b=b_r2 / R ** 2)
+
+
+def _look_along(axis, C_):
+    z = axis / np.linalg.norm(axis)
+    y = np.array([0.0, 1.0, 0.0]) - z * z[1]
+    y /= np.linalg.norm(y)
+    x = np.cross(y, z)
+    R = np.vstack([x, y, z])
+    return R, -R @ C_
+
+
+def make_sequence(cam, frames, sigma, outlier_ratio, seed, per_pair=300, num_points=1500):
+    """Poses (R_cw, t_cw), and per consecutive pair (points1, points2, is_inlier)."""
+    rng = np.random.default_rng(seed)
+    lim = np.array([4.0, 1.5, 4.0])
+    X = rng.uniform(-lim, lim, size=(num_points, 3))
+    face = rng.integers(0, 6, num_points)
+    on_wall = np.arange(num_points) % 4 != 0
+    for k in np.flatnonzero(on_wall):
+        X[k, face[k] // 2] = lim[face[k] // 2] * (1 if face[k] % 2 else -1)
+    poses = []
+    for f in range(frames):
+        phi = math.radians(10.0 * f)
+        d = np.array([math.sin(phi), 0.0, math.cos(phi)])
+        poses.append(_look_along(d, 0.5 * d))
+    obs = []
+    for R, t in poses:
+        Xc = X @ R.T + t
+        px, ok = cam.raysToPixels(Xc, return_mask=True)
+        ok = ok.astype(bool) & (np.linalg.norm(Xc, axis=1) > 0.3)
+        ok &= np.linalg.norm(px - np.asarray(cam.center), axis=1) < cam.radius - 1.0
+        noisy = px + rng.normal(0.0, sigma, px.shape) if sigma > 0 else px.copy()
+        obs.append((noisy, ok))
+    pairs = []
+    for f in range(frames - 1):
+        both = np.flatnonzero(obs[f][1] & obs[f + 1][1])
+        sel = rng.choice(both, min(per_pair, both.size), replace=False)
+        p1 = obs[f][0][sel].copy()
+        p2 = obs[f + 1][0][sel].copy()
+        out = rng.random(sel.size) < outlier_ratio
+        rr = (cam.radius - 1.0) * np.sqrt(rng.random(out.sum()))
+        ph = rng.uniform(0, 2 * math.pi, out.sum())
+        p2[out] = np.asarray(cam.center) + np.column_stack([rr * np.cos(ph), rr * np.sin(ph)])
+        pairs.append((f, f + 1, p1, p2, ~out))
+    return poses, pairs
+
+
+def _relative(poses, i, j):
+    Ri, ti = poses[i]
+    Rj, tj = poses[j]
+    R = Rj @ Ri.T
+    t = tj - R @ ti
+    return R, t / np.linalg.norm(t)
+
+
+def _ray_max(cam_est, cam_true):
+    if cam_est is None:
+        return float("nan")
+    return float(np.max(C.ray_angle_profile(cam_est.theta, cam_true)[1]))
+
+
+def run_trial(cam, sigma, ratio, seed, frames, threshold, work: Path, build=None):
+    """One trial: errors of every method, each a dict of ray / rot / tdir (/ precision / recall)."""
+    poses, pairs = make_sequence(cam, frames, sigma, ratio, seed)
+    camera0 = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    res = {m: [] for m in METHODS}
+    secs = {m: 0.0 for m in METHODS}
+    for k, (i, j, p1, p2, inl) in enumerate(pairs):
+        Rt, tt = _relative(poses, i, j)
+        for name, refine in (("paper", False), ("refined", True)):
+            t0 = time.perf_counter()
+            try:
+                E, c, mask = cvomni.findOmniEssential(p1, p2, camera0, threshold=threshold, seed=seed + k,
+                                                      refine=refine)
+                n, R, t, _ = cvomni.recoverOmniPose(E, p1, p2, c, mask)
+                m = mask.astype(bool)
+                res[name].append(dict(ray=_ray_max(c, cam), rot=C.rotation_error_deg(R, Rt),
+                                      tdir=C.direction_error_deg(t, tt),
+                                      precision=float((m & inl).sum() / max(m.sum(), 1)),
+                                      recall=float((m & inl).sum() / max(inl.sum(), 1))))
+            except (ValueError, RuntimeError):
+                res[name].append(dict(ray=float("nan"), rot=float("nan"), tdir=float("nan"),
+                                      precision=float("nan"), recall=float("nan")))
+            secs[name] += time.perf_counter() - t0
+    lst = C.write_pairs(work, [(i, j, p1, p2) for i, j, p1, p2, _ in pairs])
+    t0 = time.perf_counter()
+    tool = C.run_sequence_tool(lst, camera0, work / "sequence.json", approaches=(3,), ba_from=3,
+                               threshold=threshold, seed=seed, refine=True, oracle=cam, build=build)
+    secs["many-view"] = tool["bundle_adjustment"].get("seconds", float("nan"))
+    secs["oracle"] = sum(o.get("seconds", 0.0) for o in tool["oracle"])
+    ba = tool["bundle_adjustment"]
+    if ba["ok"]:
+        bc = C.camera_from_json(ba["camera"])
+        Rs = [np.array(p["R_cw"]) for p in ba["poses"]]
+        ts = [np.array(p["t_cw"]) for p in ba["poses"]]
+        ray = _ray_max(bc, cam)
+        for i, j, *_ in pairs:
+            Rt, tt = _relative(poses, i, j)
+            R = Rs[j] @ Rs[i].T
+            t = ts[j] - R @ ts[i]
+            res["many-view"].append(dict(ray=ray, rot=C.rotation_error_deg(R, Rt), tdir=C.direction_error_deg(t, tt)))
+    else:
+        res["many-view"].append(dict(ray=float("nan"), rot=float("nan"), tdir=float("nan")))
+    for (i, j, *_), o in zip(pairs, tool["oracle"]):
+        Rt, tt = _relative(poses, i, j)
+        if o["ok"]:
+            res["oracle"].append(dict(ray=0.0, rot=C.rotation_error_deg(np.array(o["R"]), Rt),
+                                      tdir=C.direction_error_deg(np.array(o["t"]), tt)))
+        else:
+            res["oracle"].append(dict(ray=0.0, rot=float("nan"), tdir=float("nan")))
+    return res, secs
+
+
+def run(out: Path, trials=5, frames=10, noise_levels=NOISE_LEVELS, outlier_ratios=OUTLIER_RATIOS,
+        threshold=1.0, seed=0, build=None, log=print):
+    """Both sweeps; returns the rows [{sweep, noise, outliers, method, ray, rot, tdir, precision, recall}]."""
+    cam = true_camera()
+    settings = [("noise", s, NOISE_SWEEP_OUTLIERS) for s in noise_levels] + \
+               [("outliers", OUTLIER_SWEEP_NOISE, r) for r in outlier_ratios]
+    rows = []
+    cache = {}
+    for sweep, sigma, ratio in settings:
+        key = (sigma, ratio)
+        if key not in cache:
+            log(f"  noise {sigma:g} px, outliers {100 * ratio:g} %: {trials} trial(s)")
+            per = {m: [] for m in METHODS}
+            secs = {m: 0.0 for m in METHODS}
+            for k in range(trials):
+                trial_seed = seed + 1000 * k + int(100 * sigma) * 7 + int(100 * ratio) * 13
+                r, sc = run_trial(cam, sigma, ratio, trial_seed, frames, threshold,
+                                  out / "work" / f"n{sigma:g}_o{ratio:g}_t{k}", build)
+                for m in METHODS:
+                    # a trial's value is the median over its pairs; the reported value the median over trials
+                    per[m].append({q: C.nanmedian([e.get(q) for e in r[m]])
+                                   for q in ("ray", "rot", "tdir", "precision", "recall")})
+                    secs[m] += sc[m]
+            cache[key] = (per, secs)
+        per, secs = cache[key]
+        for m in METHODS:
+            row = dict(sweep=sweep, noise=sigma, outliers=ratio, method=m, trials=trials,
+                       seconds_per_trial=secs[m] / trials)
+            for q in ("ray", "rot", "tdir", "precision", "recall"):
+                row[q] = C.nanmedian([t[q] for t in per[m]])
+            rows.append(row)
+    return rows
+
+
+def plot(rows, path: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6))
+    style = {"paper": ("tab:red", "o"), "refined": ("tab:green", "^"), "many-view": ("tab:purple", "s"),
+             "oracle": ("0.4", "d")}
+    for r_, (sweep, xkey, xlabel) in enumerate((("noise", "noise", f"pixel noise sigma (px), "
+                                                f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers"),
+                                               ("outliers", "outliers", f"outlier ratio, "
+                                                f"{OUTLIER_SWEEP_NOISE:g} px noise"))):
+        for c_, (q, ylabel) in enumerate((("ray", "ray-angle error, max over field (deg)"),
+                                          ("rot", "rotation error (deg)"), ("tdir", "translation direction (deg)"))):
+            ax = axes[r_][c_]
+            for m in METHODS:
+                if m == "oracle" and q == "ray":
+                    continue
+                sel = [r for r in rows if r["sweep"] == sweep and r["method"] == m]
+                x = [r[xkey] * (100 if xkey == "outliers" else 1) for r in sel]
+                y = [max(r[q], 1e-6) if r[q] is not None and math.isfinite(r[q]) else np.nan for r in sel]
+                ax.plot(x, y, marker=style[m][1], color=style[m][0], label=m)
+            ax.set_yscale("log")
+            ax.set_xlabel(xlabel.replace("outlier ratio", "outlier ratio (%)"), fontsize=8)
+            ax.set_ylabel(ylabel, fontsize=8)
+            ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle("cvomni: accuracy vs noise and outliers (183 deg, 300 points, medians over trials)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path.name
+
+
+def write_report(out: Path, rows, trials, frames, total, command) -> Path:
+    cam = true_camera()
+    lines = ["# cvomni: accuracy vs noise and outliers", "",
+             f"Command: `{command}`. Total time {total:.0f} s.", "",
+             f"Synthetic: {cam.fov:g}-degree division lens (a = {cam.a:.4f}, b = {cam.b:.4f}, radius "
+             f"{cam.radius:g} px), {frames} views on a circle of radius 0.5 m, 10 degrees apart, 300 correspondences "
+             f"per consecutive pair; {trials} trial(s) per setting (fixed seeds), each the median over its "
+             f"{frames - 1} pairs; the table gives the median over trials. Noise sweep at "
+             f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers, outlier sweep at {OUTLIER_SWEEP_NOISE:g} px noise "
+             "(both pass through issue 5's target setting, 1 px and 30 %). Ray-angle error: max over the view "
+             "field; many-view: bundle adjustment of the sequence; oracle: the true lens.", ""]
+    header = ["noise (px)", "outliers (%)", "method", "ray-angle (deg)", "rotation (deg)", "translation (deg)",
+              "precision", "recall", "time / trial (s)"]
+    for sweep in ("noise", "outliers"):
+        lines += [f"## vs {'pixel noise' if sweep == 'noise' else 'outlier ratio'}", ""]
+        table = []
+        for r in rows:
+            if r["sweep"] != sweep:
+                continue
+            table.append([C.fmt(r["noise"], 1), C.fmt(100 * r["outliers"], 0), r["method"],
+                          "—" if r["method"] == "oracle" else C.fmt(r["ray"]), C.fmt(r["rot"]), C.fmt(r["tdir"]),
+                          C.fmt(r["precision"]), C.fmt(r["recall"]), C.fmt(r["seconds_per_trial"], 2)])
+        lines += [C.md_table(header, table), ""]
+    f = plot(rows, out / "accuracy_vs_noise_outliers.png")
+    lines += [f"![{f}]({f})", ""]
+    path = out / "noise_report.md"
+    path.write_text("\n".join(lines))
+    return path
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m cvomni.bench noise",
+                                description="Accuracy vs pixel noise (0-2 px) and vs outlier ratio (0-60 %) on "
+                                            "synthetic correspondences of a 183-degree lens.")
+    p.add_argument("--quick", action="store_true", help="2 trials, 6 views")
+    p.add_argument("--tiny", action="store_true", help="1 trial, 4 views, two settings per sweep (smoke test)")
+    p.add_argument("--trials", type=int, default=None, help="trials per setting (default 5)")
+    p.add_argument("--out", default="bench_noise_out")
+    p.add_argument("--build", default=None, help="build folder with bin/perf_sequence_accuracy")
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    trials, frames = (1, 4) if args.tiny else (2, 6) if args.quick else (5, 10)
+    if args.trials is not None:
+        if args.trials < 1:
+            p.error("--trials must be >= 1")
+        trials = args.trials
+    noise_levels = (0.0, 1.0) if args.tiny else NOISE_LEVELS
+    ratios = (0.0, 0.30) if args.tiny else OUTLIER_RATIOS
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        C.find_tool("perf_sequence_accuracy", args.build)
+    except FileNotFoundError as e:
+        print(f"cvomni.bench noise: {e}", file=sys.stderr)
+        return 2
+    t0 = time.perf_counter()
+    rows = run(out, trials=trials, frames=frames, noise_levels=noise_levels, outlier_ratios=ratios,
+               seed=args.seed, build=args.build, log=lambda m: print(m, file=sys.stderr, flush=True))
+    total = time.perf_counter() - t0
+    cmd = "python -m cvomni.bench noise " + " ".join(argv if argv is not None else sys.argv[2:])
+    path = write_report(out, rows, trials, frames, total, cmd.strip())
+    (out / "noise_summary.json").write_text(json.dumps(
+        [{k: (v if not isinstance(v, float) or math.isfinite(v) else None) for k, v in r.items()} for r in rows],
+        indent=1))
+    print(f"cvomni.bench noise: report written to {path} ({total:.0f} s)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
