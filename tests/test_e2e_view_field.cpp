@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -25,6 +26,7 @@ struct Lens {
     double fov, b;
     double cx, cy, radius;  // radius <= 0: the renderer's default (0.48 min(w, h), centred)
     const char* motion;
+    double step;  // degrees for the turntable, metres otherwise
 };
 
 /** Renders a few frames of the room with the given lens into a fresh folder; returns the folder. */
@@ -35,7 +37,7 @@ fs::path render(const Lens& lens, int frames)
     fs::remove_all(dir);
     std::ostringstream cmd;
     cmd << CVOMNI_RENDER_EXE << " --scene room --motion " << lens.motion << " --frames " << frames
-        << " --step 20 --width " << lens.width << " --height " << lens.height << " --model division --fov "
+        << " --step " << lens.step << " --width " << lens.width << " --height " << lens.height << " --model division --fov "
         << lens.fov << " --b " << lens.b << " --spp 2 --seed 3 --points 10 --quiet --out " << dir.string();
     if (lens.radius > 0)
         cmd << " --radius " << lens.radius << " --center " << lens.cx << "," << lens.cy;
@@ -62,6 +64,8 @@ TEST_P(ViewFieldOnRenders, CentreWithinHalfPixelRadiusWithinHalfPercent)
         const cv::Mat img = cv::imread(image, cv::IMREAD_COLOR);
         ASSERT_FALSE(img.empty()) << image;
         const cv::omni::ViewField vf = cv::omni::detectViewField(img);
+        std::printf("[%s] %s: centre error %.3f px, radius error %.3f %%\n", lens.name,
+                    frame["image"].get<std::string>().c_str(), cv::norm(vf.center - c), 100 * std::abs(vf.radius - R) / R);
         EXPECT_LT(cv::norm(vf.center - c), 0.5) << lens.name << " " << image << ": centre (" << vf.center.x << ", "
                                                 << vf.center.y << ") vs (" << c.x << ", " << c.y << ")";
         EXPECT_LT(std::abs(vf.radius - R) / R, 0.005)
@@ -74,9 +78,9 @@ TEST_P(ViewFieldOnRenders, CentreWithinHalfPixelRadiusWithinHalfPercent)
 
 INSTANTIATE_TEST_SUITE_P(
     Lenses, ViewFieldOnRenders,
-    ::testing::Values(Lens{"centred183", 512, 512, 183.0, -1.0, 0, 0, 0, "turntable"},
-                      Lens{"offcentre190", 480, 400, 190.0, 0.0, 251.3, 196.7, 180.0, "turntable"},
-                      Lens{"wide220", 448, 448, 220.0, -2.0, 220.6, 227.2, 200.0, "side"}),
+    ::testing::Values(Lens{"centred183", 512, 512, 183.0, -1.0, 0, 0, 0, "turntable", 20.0},
+                      Lens{"offcentre190", 480, 400, 190.0, 0.0, 251.3, 196.7, 180.0, "turntable", 20.0},
+                      Lens{"wide220", 448, 448, 220.0, -2.0, 220.6, 227.2, 200.0, "side", 0.2}),
     [](const ::testing::TestParamInfo<Lens>& info) { return std::string(info.param.name); });
 
 } // namespace

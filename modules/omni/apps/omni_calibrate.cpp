@@ -31,7 +31,6 @@
 #include <fstream>
 #include <iostream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <unistd.h>
@@ -468,7 +467,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
         try {
             cv::omni::BundleAdjustmentParams bp;
             bp.threshold = std::max(3.0, 3.0 * opt.threshold);
-            bp.numThreads = std::max(1u, std::thread::hardware_concurrency());
+            bp.numThreads = 1;  // one thread: the same seed gives the same bits (parallel sums are not associative)
             const auto t1 = std::chrono::steady_clock::now();
             cv::omni::BundleAdjustmentResult ba =
                 cv::omni::bundleAdjustSequence(m.points1, m.points2, seq, pairFrames, bp);

@@ -1,0 +1,82 @@
+"""End to end: rendered fisheye images -> omni_calibrate -> calib.json, against the renderer's ground truth.
+
+Issue 4's bounds on a 183-degree turntable of 6 frames: the camera within 1 degree of ray angle over the whole
+view field, the relative rotations within 0.5 degree; the view field (detected from the images, median over the
+frames) within 0.5 px in the centre and 0.5 % in the radius. The images only: omni_calibrate gets the folder and
+the nominal field of view, nothing from ground_truth.json."""
+
+import json
+
+import numpy as np
+import pytest
+
+from cvomni.calibrate import pair_errors, ray_angle_errors, relative_motion, rotation_angle_deg
+from conftest import TURNTABLE
+
+
+def test_calib_json_has_the_contract_format(calibrated):
+    calib = calibrated["calib"]
+    assert list(calib) == ["camera", "pairs", "poses"]
+    cam = calib["camera"]
+    assert {"a", "b", "scale", "center", "radius", "fov_deg"} <= set(cam)
+    assert set(cam) - {"a", "b", "scale", "center", "radius", "fov_deg"} <= {"affine"}
+    assert len(cam["center"]) == 2 and cam["scale"] == 1000.0
+    n = TURNTABLE["frames"]
+    assert [(p["i"], p["j"]) for p in calib["pairs"]] == [(k, k + 1) for k in range(n - 1)]
+    for p in calib["pairs"]:
+        assert set(p) == {"i", "j", "R", "t", "inliers"}
+        R, t = np.asarray(p["R"]), np.asarray(p["t"])
+        assert R.shape == (3, 3) and np.allclose(R @ R.T, np.eye(3), atol=1e-9) and np.linalg.det(R) > 0
+        assert t.shape == (3,) and abs(np.linalg.norm(t) - 1.0) < 1e-9
+        assert p["inliers"] >= 15
+    assert [p["index"] for p in calib["poses"]] == list(range(n))
+    assert [p["image"] for p in calib["poses"]] == [f"{k:06d}.png" for k in range(n)]
+    # frame 0 is the world frame
+    assert np.allclose(calib["poses"][0]["R_cw"], np.eye(3)) and np.allclose(calib["poses"][0]["t_cw"], 0)
+    # the pairs are the motions between the poses
+    for p in calib["pairs"]:
+        a, b = calib["poses"][p["i"]], calib["poses"][p["j"]]
+        R, t = relative_motion(a["R_cw"], a["t_cw"], b["R_cw"], b["t_cw"])
+        assert rotation_angle_deg(R, p["R"]) < 1e-6 and np.allclose(t, p["t"], atol=1e-6)
+
+
+def test_stray_file_is_skipped_with_a_warning(calibrated):
+    assert "skipping 'notes.txt': not an image file" in calibrated["proc"].stderr
+    # and nothing but calib.json and the undistorted views was written (no temporaries left)
+    assert sorted(p.name for p in calibrated["work"].iterdir()) == ["calib.json", "images", "undistorted"]
+
+
+def test_view_field_detected_from_the_images(calibrated):
+    est, true = calibrated["calib"]["camera"], calibrated["gt"]["camera"]
+    dc = np.hypot(est["center"][0] - true["center"][0], est["center"][1] - true["center"][1])
+    assert dc < 0.5, f"centre {est['center']} vs {true['center']}"
+    assert abs(est["radius"] - true["radius"]) / true["radius"] < 0.005, f"radius {est['radius']} vs {true['radius']}"
+
+
+def test_lens_within_one_degree_over_the_view_field(calibrated):
+    err = ray_angle_errors(calibrated["calib"]["camera"], calibrated["gt"]["camera"], step=2.0)
+    assert err.size > 30000  # the whole disc, rim included
+    assert err.max() < 1.0, f"ray-angle error median {np.median(err):.3f}, max {err.max():.3f} deg"
+
+
+def test_relative_rotations_within_half_a_degree(calibrated):
+    errors = pair_errors(calibrated["calib"], calibrated["gt"])
+    assert len(errors) == TURNTABLE["frames"] - 1
+    for e in errors:
+        assert abs(e["true_rotation_deg"] - TURNTABLE["step"]) < 1e-6
+        assert e["rotation_deg"] < 0.5, e
+
+
+def test_translation_directions(calibrated):
+    # Not a bound of the issue: the direction of a 3.5 cm step (turntable radius 0.2 m, 10 degrees) seen in a
+    # room of a few metres; measured about (see the report) and bounded loosely here.
+    for e in pair_errors(calibrated["calib"], calibrated["gt"]):
+        assert e["translation_deg"] < 5.0, e
+
+
+def test_reproducible_with_a_seed(calibrated, omni_calibrate, tmp_path):
+    import subprocess
+    out = tmp_path / "again.json"
+    subprocess.run([omni_calibrate, "--images", str(calibrated["images"]), "--fov", str(TURNTABLE["fov"]),
+                    "--out", str(out), "--seed", "0", "--quiet"], check=True, capture_output=True)
+    assert json.loads(out.read_text()) == calibrated["calib"]
