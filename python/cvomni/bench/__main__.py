@@ -73,9 +73,13 @@ def main(argv=None) -> int:
                 _log(f"cvomni.bench: {exp}/{src} failed: {e}")
                 continue
             results.append(res)
-            if not args.no_perspective and not views and src == "gt":
+            # Figure 12 from the first experiment, with the lens calibrated from the images when they are a
+            # source (the whole pipeline, as in the paper), otherwise from the ground-truth correspondences.
+            fig12_source = "images" if "images" in s.sources else "gt"
+            if not args.no_perspective and not views and src == fig12_source:
                 v = paper.perspective_views(res, out, s, build=args.build)
                 if v is not None:
+                    v["source"] = src
                     views[exp] = v
     if not results:
         _log("cvomni.bench: every experiment failed")

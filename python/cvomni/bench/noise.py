@@ -1,7 +1,8 @@
 """Accuracy vs pixel noise and vs outlier ratio on synthetic correspondences (issue 5, "Benchmarks").
 
-A 183-degree division lens (radius 480 px, b R^2 = -0.1) on a turntable-like circle (radius 0.5 m, 10 degrees
-a frame, the optical axis horizontal and radial) in a room-sized box of points; one noisy observation per
+A 183-degree division lens (radius 480 px, b R^2 = -0.1) on a turntable-like circle (radius 1.5 m, 10 degrees
+a frame: 0.26 m between consecutive centres; the optical axis horizontal and radial) in an 8 x 3 x 8 m box of
+points (three in four on its walls); one noisy observation per
 frame and point (as a tracker gives), 300 correspondences per consecutive pair, outliers replacing the second
 point by a random one in the view field. Fixed seeds; medians over trials (and over the pairs of a trial).
 
@@ -12,7 +13,8 @@ Methods:
   of calibrateSequence with refined pairs), its lens and the relative motions of its poses;
 - oracle: the true lens, the essential matrix from its rays (findEssentialWithLens, RANSAC) and recoverOmniPose.
 
-Errors: ray-angle = max over the view field of |theta_est(r) - theta_true(r)| (degrees); rotation = angle of
+Inlier threshold: max(1 px, 3 sigma) for every method (a 1 px threshold at 1 px noise keeps about half of the
+inliers). Errors: ray-angle = max over the view field of |theta_est(r) - theta_true(r)| (degrees); rotation = angle of
 R_est' R_true; translation = angle between the unit translations; inlier precision / recall against the true
 outlier labels (two-view methods).
 
@@ -39,6 +41,7 @@ OUTLIER_RATIOS = (0.0, 0.15, 0.30, 0.45, 0.60)
 NOISE_SWEEP_OUTLIERS = 0.30   # outlier ratio while the noise varies
 OUTLIER_SWEEP_NOISE = 1.0     # noise while the outlier ratio varies
 METHODS = ("paper", "refined", "many-view", "oracle")
+CIRCLE_RADIUS = 1.5           # m: consecutive optical centres 0.26 m apart (10 degrees on the circle)
 
 
 def true_camera(fov=183.0, radius=480.0, b_r2=-0.10):
@@ -68,7 +71,7 @@ def make_sequence(cam, frames, sigma, outlier_ratio, seed, per_pair=300, num_poi
     for f in range(frames):
         phi = math.radians(10.0 * f)
         d = np.array([math.sin(phi), 0.0, math.cos(phi)])
-        poses.append(_look_along(d, 0.5 * d))
+        poses.append(_look_along(d, CIRCLE_RADIUS * d))
     obs = []
     for R, t in poses:
         Xc = X @ R.T + t
@@ -173,7 +176,7 @@ def run(out: Path, trials=5, frames=10, noise_levels=NOISE_LEVELS, outlier_ratio
             secs = {m: 0.0 for m in METHODS}
             for k in range(trials):
                 trial_seed = seed + 1000 * k + int(100 * sigma) * 7 + int(100 * ratio) * 13
-                r, sc = run_trial(cam, sigma, ratio, trial_seed, frames, threshold,
+                r, sc = run_trial(cam, sigma, ratio, trial_seed, frames, max(threshold, 3.0 * sigma),
                                   out / "work" / f"n{sigma:g}_o{ratio:g}_t{k}", build)
                 for m in METHODS:
                     # a trial's value is the median over its pairs; the reported value the median over trials
@@ -216,7 +219,7 @@ def plot(rows, path: Path):
             ax.set_xlabel(xlabel.replace("outlier ratio", "outlier ratio (%)"), fontsize=8)
             ax.set_ylabel(ylabel, fontsize=8)
             ax.grid(True, which="both", alpha=0.3)
-    axes[0][0].legend(fontsize=7)
+    axes[0][1].legend(fontsize=7)
     fig.suptitle("cvomni: accuracy vs noise and outliers (183 deg, 300 points, medians over trials)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
@@ -229,11 +232,13 @@ def write_report(out: Path, rows, trials, frames, total, command) -> Path:
     lines = ["# cvomni: accuracy vs noise and outliers", "",
              f"Command: `{command}`. Total time {total:.0f} s.", "",
              f"Synthetic: {cam.fov:g}-degree division lens (a = {cam.a:.4f}, b = {cam.b:.4f}, radius "
-             f"{cam.radius:g} px), {frames} views on a circle of radius 0.5 m, 10 degrees apart, 300 correspondences "
+             f"{cam.radius:g} px), {frames} views on a circle of radius {CIRCLE_RADIUS:g} m, 10 degrees apart (looking "
+             "outwards, in an 8 x 3 x 8 m room of points), 300 correspondences "
              f"per consecutive pair; {trials} trial(s) per setting (fixed seeds), each the median over its "
              f"{frames - 1} pairs; the table gives the median over trials. Noise sweep at "
              f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers, outlier sweep at {OUTLIER_SWEEP_NOISE:g} px noise "
-             "(both pass through issue 5's target setting, 1 px and 30 %). Ray-angle error: max over the view "
+             "(both pass through issue 5's target setting, 1 px and 30 %). Inlier threshold max(1 px, 3 sigma) "
+             "for every method. Ray-angle error: max over the view "
              "field; many-view: bundle adjustment of the sequence; oracle: the true lens.", ""]
     header = ["noise (px)", "outliers (%)", "method", "ray-angle (deg)", "rotation (deg)", "translation (deg)",
               "precision", "recall", "time / trial (s)"]

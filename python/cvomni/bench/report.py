@@ -39,7 +39,7 @@ def plot_ab(res, path: Path):
             ax.scatter(ab[:, 0], ab[:, 1], c=c, marker=mk, s=25, label=label)
             if m[key].get("camera") is not None:
                 ax.scatter([m[key]["camera"].a], [m[key]["camera"].b], c=c, marker="*", s=150, edgecolors="k")
-    ax.scatter([res["truth"].a], [res["truth"].b], c="k", marker="*", s=220, label="truth")
+    ax.scatter([res["truth"].a], [res["truth"].b], c="k", marker="P", s=160, label="truth")
     ax.set_xlabel("a")
     ax.set_ylabel("b")
     ax.set_title(f"{res['experiment']} ({res['source']}): a, b per pair (stars: medians)")
@@ -113,7 +113,7 @@ def plot_theta(res, path: Path):
 
 def plot_perspective(views, path: Path):
     """Figure 12: 120-degree perspective views: Fitzgibbon's model, ours, the true lens, a direct render."""
-    fig, axes = plt.subplots(1, 4, figsize=(12, 3.3))
+    fig, axes = plt.subplots(1, 4, figsize=(12, 3.6))
     items = (("fitzgibbon", "Fitzgibbon [6]"), ("ours", f"ours ({views['ours_name']})"), ("true", "true lens"),
              ("reference", "direct pinhole render"))
     for ax, (key, title) in zip(axes, items):
@@ -196,7 +196,8 @@ def write_report(out: Path, results: list, views: dict, settings, total_seconds:
         for exp, v in views.items():
             f = plot_perspective(v, out / f"{exp.replace('-', '')}_perspective120.png")
             lines += [f"Frame 0 of `{exp}` undistorted to a 120-degree perspective view ({v['size']} px) with "
-                      f"Fitzgibbon's model and with ours ({v['ours_name']}), against a direct pinhole render of the "
+                      f"Fitzgibbon's model and with ours ({v['ours_name']}), both calibrated from the "
+                      f"`{v.get('source', 'gt')}` correspondences, against a direct pinhole render of the "
                       "same pose: NCC over the pixels both views cover "
                       f"(Fitzgibbon {C.fmt(v['ncc_fitzgibbon'])}, ours {C.fmt(v['ncc_ours'])}, true lens "
                       f"{C.fmt(v['ncc_true'])}). Straight 3D edges stay straight where the NCC is high.", "",
