@@ -18,9 +18,21 @@
 namespace d = cv::omni::detail;
 using d::LensCandidate;
 
-// Count heap allocations (malloc is what both operator new and Eigen's allocator end in).
+// Count heap allocations (malloc is what both operator new and Eigen's allocator end in), by interposing glibc's
+// malloc. Not under AddressSanitizer, which owns malloc itself.
+#if defined(__SANITIZE_ADDRESS__)
+#define OMNI_COUNT_MALLOCS 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define OMNI_COUNT_MALLOCS 0
+#endif
+#endif
+#if !defined(OMNI_COUNT_MALLOCS) && defined(__GLIBC__)
+#define OMNI_COUNT_MALLOCS 1
+#endif
 static bool g_countMallocs = false;
 static long g_mallocs = 0;
+#if OMNI_COUNT_MALLOCS
 extern "C" void* __libc_malloc(size_t);
 extern "C" void* malloc(size_t size)
 {
@@ -28,6 +40,7 @@ extern "C" void* malloc(size_t size)
         ++g_mallocs;
     return __libc_malloc(size);
 }
+#endif
 
 namespace {
 
@@ -310,6 +323,9 @@ TEST(LensSolvers, CandidatesAreValidLenses)
 
 TEST(LensSolvers, MinimalSolvesDoNotAllocate)
 {
+#if !OMNI_COUNT_MALLOCS
+    GTEST_SKIP() << "malloc cannot be counted in this build (sanitizer or non-glibc)";
+#endif
     cv::RNG rng(1007);
     const double b = -0.1 / (kR * kR);
     const Scene s = makeScene(rng, aOnPrior(b), b, 15);
