@@ -99,6 +99,16 @@ TEST(ViewField, blackCornerRegion)
     expectField(detectViewField(img), L, "black quadrant");
 }
 
+TEST(ViewField, brightLabelOutsideTheField)
+{
+    // A camera's date stamp in the black corner: rays through it see a rise before the rim.
+    const TestLens L = TestLens::make(Point2d(400.5, 300.5), 260.0, 183.0);
+    Mat img = checkerFisheye(Size(800, 600), L);
+    putText(img, "2026-12-14 17:05", Point(560, 585), FONT_HERSHEY_SIMPLEX, 0.6, Scalar(255, 255, 255), 2);
+    rectangle(img, Rect(10, 10, 90, 40), Scalar(200, 220, 255), FILLED);
+    expectField(detectViewField(img), L, "bright label outside");
+}
+
 TEST(ViewField, fieldCutByTheImageBorder)
 {
     // Taller than the image: top and bottom of the circle are outside.
