@@ -41,11 +41,10 @@ struct LensEssential {
 
 inline double pairResidual2(const Vec2d& x1, const Vec2d& x2, double a, double b, const Matx33d& E, double scale)
 {
-    double p[3], q[3], kp, kq;
-    if (!rayAndPixelsPerRadian(x1[0], x1[1], a, b, scale, p, kp) ||
-        !rayAndPixelsPerRadian(x2[0], x2[1], a, b, scale, q, kq))
+    RayDerivative<double> p, q;
+    if (!rayWithDerivative(x1[0], x1[1], a, b, scale, p) || !rayWithDerivative(x2[0], x2[1], a, b, scale, q))
         return kInf;
-    const double r = epipolarPixelResidual(p, q, E.val, kp, kq);
+    const double r = epipolarPixelResidual(p, q, E.val);
     return r * r;
 }
 
@@ -207,16 +206,15 @@ public:
         const int n = c.size();
         r1_.resize(n);
         r2_.resize(n);
-        k1_.resize(n);
-        k2_.resize(n);
+        d1_.resize(n);
+        d2_.resize(n);
         ok_.resize(n);
         for (int i = 0; i < n; ++i) {
-            double p[3], q[3];
-            ok_[i] = rayAndPixelsPerRadian(c.x1[i][0], c.x1[i][1], a, b, c.scale, p, k1_[i]) &&
-                     rayAndPixelsPerRadian(c.x2[i][0], c.x2[i][1], a, b, c.scale, q, k2_[i]);
+            ok_[i] = rayWithDerivative(c.x1[i][0], c.x1[i][1], a, b, c.scale, d1_[i]) &&
+                     rayWithDerivative(c.x2[i][0], c.x2[i][1], a, b, c.scale, d2_[i]);
             if (ok_[i]) {
-                r1_[i] = Vec3d(p);
-                r2_[i] = Vec3d(q);
+                r1_[i] = Vec3d(d1_[i].ray);
+                r2_[i] = Vec3d(d2_[i].ray);
             }
         }
     }
@@ -240,7 +238,7 @@ public:
     {
         if (!ok_[i])
             return kInf;
-        const double r = epipolarPixelResidual(r1_[i].val, r2_[i].val, m.E.val, k1_[i], k2_[i]);
+        const double r = epipolarPixelResidual(d1_[i], d2_[i], m.E.val);
         return r * r;
     }
 
@@ -266,7 +264,7 @@ private:
     double a_, b_;
     const RefineOptions* lo_;
     std::vector<Vec3d> r1_, r2_;
-    std::vector<double> k1_, k2_;
+    std::vector<RayDerivative<double>> d1_, d2_;
     std::vector<uchar> ok_;
 };
 
@@ -398,9 +396,10 @@ void checkArguments(int method, double prob, double threshold, int maxIters, con
 OmniCamera checkedPrior(const OmniCamera& camera0)
 {
     OmniCamera prior = camera0;
-    const double R = camera0.radius / camera0.scale;
+    prior.a = 1e-3; // any valid lens: validate() then checks the view field alone
     prior.b = 0.0;
-    prior.a = (std::isfinite(R) && R > 0) ? 0.5 * camera0.fov * CV_PI / 180.0 / R : 1.0;
+    prior.validate();
+    prior.a = 0.5 * camera0.fov * CV_PI / 180.0 / (camera0.radius / camera0.scale); // a0 = theta_m / R
     prior.validate();
     return prior;
 }

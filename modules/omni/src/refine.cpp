@@ -24,13 +24,13 @@ void lensPoseResiduals2(const Vec2d* x1, const Vec2d* x2, int n, double a, doubl
                         double scale, double* res2)
 {
     for (int i = 0; i < n; ++i) {
-        double p[3], q[3], kp, kq;
-        if (!rayAndPixelsPerRadian(x1[i][0], x1[i][1], a, b, scale, p, kp) ||
-            !rayAndPixelsPerRadian(x2[i][0], x2[i][1], a, b, scale, q, kq)) {
+        RayDerivative<double> p, q;
+        if (!rayWithDerivative(x1[i][0], x1[i][1], a, b, scale, p) ||
+            !rayWithDerivative(x2[i][0], x2[i][1], a, b, scale, q)) {
             res2[i] = std::numeric_limits<double>::infinity();
             continue;
         }
-        const double r = epipolarPixelResidual(p, q, E.val, kp, kq);
+        const double r = epipolarPixelResidual(p, q, E.val);
         res2[i] = r * r;
     }
 }
@@ -72,11 +72,11 @@ double robustCost(const Vec2d* x1, const Vec2d* x2, const std::vector<int>& pts,
     const Matx33d E = m.essential();
     double cost = 0;
     for (int i : pts) {
-        double p[3], q[3], kp, kq;
-        if (!rayAndPixelsPerRadian(x1[i][0], x1[i][1], m.a, m.b, scale, p, kp) ||
-            !rayAndPixelsPerRadian(x2[i][0], x2[i][1], m.a, m.b, scale, q, kq))
+        RayDerivative<double> p, q;
+        if (!rayWithDerivative(x1[i][0], x1[i][1], m.a, m.b, scale, p) ||
+            !rayWithDerivative(x2[i][0], x2[i][1], m.a, m.b, scale, q))
             return std::numeric_limits<double>::infinity();
-        const double r = epipolarPixelResidual(p, q, E.val, kp, kq);
+        const double r = epipolarPixelResidual(p, q, E.val);
         cost += cauchy(r * r, c2);
     }
     return cost;
@@ -116,11 +116,11 @@ double levenbergMarquardt(const Vec2d* x1, const Vec2d* x2, const std::vector<in
         Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
         Eigen::Matrix<double, 7, 1> g = Eigen::Matrix<double, 7, 1>::Zero();
         for (int i : pts) {
-            Jet p[3], q[3], kp, kq;
-            if (!rayAndPixelsPerRadian(x1[i][0], x1[i][1], a, b, opt.scale, p, kp) ||
-                !rayAndPixelsPerRadian(x2[i][0], x2[i][1], a, b, opt.scale, q, kq))
+            RayDerivative<Jet> p, q;
+            if (!rayWithDerivative(x1[i][0], x1[i][1], a, b, opt.scale, p) ||
+                !rayWithDerivative(x2[i][0], x2[i][1], a, b, opt.scale, q))
                 continue; // cannot happen at a finite cost
-            const Jet r = epipolarPixelResidual(p, q, E, kp, kq);
+            const Jet r = epipolarPixelResidual(p, q, E);
             // Iteratively reweighted Gauss-Newton for the Cauchy loss: weight rho'(r^2) = 1 / (1 + r^2 / c^2).
             const double wgt = 1.0 / (1.0 + r.a * r.a / c2);
             H.selfadjointView<Eigen::Lower>().rankUpdate(r.v, wgt);

@@ -106,6 +106,8 @@ public:
     }
 
     int uniformIndex(int n) { return rng_.uniform(0, n); }
+    //! size of the best-ranked set PROSAC currently samples from (N without an order)
+    int sampleSetSize() const { return order_ ? n_ : N_; }
 
 private:
     void uniform(int* sample, int m, int n)
@@ -196,8 +198,16 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     std::vector<double> buf;
     double bestScore = std::numeric_limits<double>::infinity();
     bool found = false;
-    // LMEDS assumes up to 50 % outliers (as OpenCV); RANSAC adapts to the best inlier ratio seen.
+    // LMEDS starts from the assumption of 50 % outliers (as OpenCV); both then adapt to the inlier ratio of the
+    // best model (for LMEDS: the points within 2.5 robust standard deviations).
     int needed = lmeds ? adaptiveIterations(0.5, m, 0, opt.prob, opt.maxIters) : opt.maxIters;
+    // PROSAC's maximality: the count is also met when the best model's inlier ratio among the n best-ranked
+    // points (the set being sampled) makes an all-inlier sample from it likely enough. prefix[n] counts them.
+    std::vector<int> prefix;
+    auto lmedsT2 = [&](double medianScore) {
+        const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(N - m, 1)) * std::sqrt(medianScore);
+        return sigma * sigma * (1 + 1e-12) + 1e-300;
+    };
 
     auto tryLocalOptimization = [&](Model& model, double& score) {
         // LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most).
@@ -226,6 +236,11 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     };
 
     for (int iter = 0; iter < std::min(needed, opt.maxIters); ++iter) {
+        if (opt.order && found && iter > 0) {
+            const int n = sampler.sampleSetSize();
+            if (n < N && iter >= adaptiveIterations(static_cast<double>(prefix[n]) / n, m, d, opt.prob, opt.maxIters))
+                break;
+        }
         ++stats.iterations;
         sampler.draw(sample.data());
         models.clear();
@@ -257,18 +272,22 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             best = model;
             bestScore = score;
             found = true;
-            if (!lmeds) {
-                int count = 0;
-                msacScore(est, best, t2, std::numeric_limits<double>::infinity(), &count);
-                needed = adaptiveIterations(static_cast<double>(count) / N, m, d, opt.prob, opt.maxIters);
+            std::vector<uchar> mask;
+            inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
+            const int count = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
+            needed = std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, d, opt.prob,
+                                                         opt.maxIters));
+            if (opt.order) {
+                prefix.assign(N + 1, 0);
+                for (int k = 0; k < N; ++k)
+                    prefix[k + 1] = prefix[k] + mask[opt.order[k]];
             }
         }
     }
     if (!found)
         return false;
     if (lmeds) {
-        const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(N - m, 1)) * std::sqrt(bestScore);
-        inlierMask(est, best, sigma * sigma * (1 + 1e-12) + 1e-300, inliers);
+        inlierMask(est, best, lmedsT2(bestScore), inliers);
     } else {
         inlierMask(est, best, t2, inliers);
     }

@@ -184,27 +184,43 @@ TEST(OmniEpipolarError, RejectsBadInput)
               std::string::npos);
 }
 
-TEST(EpipolarPixelResidual, ZeroOnExactPairsAndPixelFactorIsDrDtheta)
+TEST(EpipolarPixelResidual, IsTheFirstOrderPixelDistanceOfTheEpipolarConstraint)
 {
-    // Exact correspondences have a zero residual; the rays are those of OmniCamera and the pixel factor is
-    // dr/dtheta of the public model.
-    const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(500, 500), 480, 183, -0.4);
-    omni_test::TwoViews v = omni_test::makeTwoViews(cam, 50, 0.0, 0.0, 9);
-    const Matx33d E = skew(v.t) * v.R;
-    for (size_t i = 0; i < v.x1.size(); ++i) {
-        Vec3d p, q;
-        ASSERT_TRUE(cam.pixelToRay(v.x1[i], p));
-        ASSERT_TRUE(cam.pixelToRay(v.x2[i], q));
-        double pd[3] = {p[0], p[1], p[2]}, qd[3] = {q[0], q[1], q[2]}, kp, kq;
-        const Vec2d m1 = Vec2d(v.x1[i].x - 500, v.x1[i].y - 500) / 1000.0;
-        const Vec2d m2 = Vec2d(v.x2[i].x - 500, v.x2[i].y - 500) / 1000.0;
-        ASSERT_TRUE(od::rayAndPixelsPerRadian(m1[0], m1[1], cam.a, cam.b, 1000.0, pd, kp));
-        ASSERT_TRUE(od::rayAndPixelsPerRadian(m2[0], m2[1], cam.a, cam.b, 1000.0, qd, kq));
-        EXPECT_LT(norm(Vec3d(pd) - p), 1e-12);
-        EXPECT_LT(std::abs(od::epipolarPixelResidual(pd, qd, E.val, kp, kq)), 1e-9);
-        // dr/dtheta by finite differences of the public model.
-        const double r = norm(m1) * 1000.0;
-        const double dr = 1e-4;
-        EXPECT_NEAR(kp, 2 * dr / (cam.theta(r + dr) - cam.theta(r - dr)), 1e-4 * kp);
+    // c(u1, u2) = q(u2)' E p(u1) with rays from the public OmniCamera; its pixel gradients by central differences.
+    // Moving u2 by d pixels along grad_u2 c changes c by d |grad_u2 c|, so the Sampson distance is
+    // d |grad_u2 c| / sqrt(|grad_u1 c|^2 + |grad_u2 c|^2): independent of the residual's own derivative formulas.
+    for (double bR2 : {0.0, -0.4, 0.3}) {
+        const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(500, 500), 480, 200, bR2 / (0.48 * 0.48));
+        omni_test::TwoViews v = omni_test::makeTwoViews(cam, 40, 0.0, 0.0, 9);
+        const Matx33d E = skew(v.t) * v.R;
+        auto c = [&](const Point2d& u1, const Point2d& u2) {
+            Vec3d p, q;
+            EXPECT_TRUE(cam.pixelToRay(u1, p) && cam.pixelToRay(u2, q));
+            return q.dot(E * p);
+        };
+        for (size_t i = 0; i < v.x1.size(); ++i) {
+            const Point2d u1 = v.x1[i], u2 = v.x2[i];
+            const double h = 1e-4;
+            const Vec2d g1((c(u1 + Point2d(h, 0), u2) - c(u1 - Point2d(h, 0), u2)) / (2 * h),
+                           (c(u1 + Point2d(0, h), u2) - c(u1 - Point2d(0, h), u2)) / (2 * h));
+            const Vec2d g2((c(u1, u2 + Point2d(h, 0)) - c(u1, u2 - Point2d(h, 0))) / (2 * h),
+                           (c(u1, u2 + Point2d(0, h)) - c(u1, u2 - Point2d(0, h))) / (2 * h));
+            const double d = 0.01;
+            const Point2d moved = u2 + Point2d(g2[0], g2[1]) * (d / norm(g2));
+            if (norm(moved - cam.center) > cam.radius)
+                continue;
+            const double expected = d * norm(g2) / std::sqrt(g1.dot(g1) + g2.dot(g2));
+            od::RayDerivative<double> p, q, q0;
+            const Vec2d m1 = Vec2d(u1.x - 500, u1.y - 500) / 1000.0, m2 = Vec2d(moved.x - 500, moved.y - 500) / 1000.0;
+            const Vec2d m20 = Vec2d(u2.x - 500, u2.y - 500) / 1000.0;
+            ASSERT_TRUE(od::rayWithDerivative(m1[0], m1[1], cam.a, cam.b, 1000.0, p));
+            ASSERT_TRUE(od::rayWithDerivative(m2[0], m2[1], cam.a, cam.b, 1000.0, q));
+            ASSERT_TRUE(od::rayWithDerivative(m20[0], m20[1], cam.a, cam.b, 1000.0, q0));
+            Vec3d pr;
+            ASSERT_TRUE(cam.pixelToRay(u1, pr));
+            EXPECT_LT(norm(Vec3d(p.ray) - pr), 1e-12);
+            EXPECT_LT(std::abs(od::epipolarPixelResidual(p, q0, E.val)), 1e-9);
+            EXPECT_NEAR(std::abs(od::epipolarPixelResidual(p, q, E.val)), expected, 1e-3 * d) << i << " " << bR2;
+        }
     }
 }

@@ -1,0 +1,141 @@
+// Benchmark (not a test): findOmniEssential on 1000 correspondences of a 183-degree camera with 30 % outliers,
+// refinement on and off, next to the robust essential matrix of the known lens (the oracle) and OpenCV's
+// calibrated 5-point estimator cv::findEssentialMat (RANSAC and USAC_DEFAULT) told the true camera, on the same
+// data in the same run, single-threaded. OpenCV needs perspective points: it gets the correspondences whose
+// rays both have z > 0, as x/z, y/z with K = I, and the threshold converted with the lens's angle per pixel at
+// the centre.
+//   usage: perf_find_omni_essential [runs=7] [noise_px=0.5] [threshold_px=1.5] [n=1000]
+#include "../test/omni_synthetic.hpp"
+#include "find_omni_essential.hpp"
+#include "opencv2/omni/essential.hpp"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/utility.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <string>
+#include <vector>
+
+using namespace cv;
+using namespace cv::omni;
+
+namespace {
+
+struct Row {
+    std::string name;
+    std::vector<double> ms, rot, tra;
+    std::vector<double> extra; // inliers found
+};
+
+double median(std::vector<double> v)
+{
+    if (v.empty())
+        return NAN;
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
+double timeMs(const std::function<void()>& f)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    const int runs = argc > 1 ? std::atoi(argv[1]) : 7;
+    const double noise = argc > 2 ? std::atof(argv[2]) : 0.5;
+    const double thr = argc > 3 ? std::atof(argv[3]) : 1.5;
+    const int n = argc > 4 ? std::atoi(argv[4]) : 1000;
+    cv::setNumThreads(1);
+    const OmniCamera truth = OmniCamera::fromFieldOfView(Point2d(640, 480), 480, 183, -0.15 / (0.48 * 0.48));
+    const OmniCamera prior = OmniCamera::fromViewField(truth.center, truth.radius, truth.fov);
+
+    Row omniRefine{"findOmniEssential (refine)"}, omniPaper{"findOmniEssential (paper, refine=false)"},
+        oracle{"known lens, 8-pt MSAC + LO (oracle)"}, cvRansac{"cv::findEssentialMat RANSAC"},
+        cvUsac{"cv::findEssentialMat USAC_DEFAULT"};
+    int perspectiveCount = 0;
+    for (int run = 0; run < runs; ++run) {
+        const omni_test::TwoViews v = omni_test::makeTwoViews(truth, n, 0.3, noise, 1000 + run);
+        auto poseError = [&](const Mat& E, const OmniCamera& cam, const Mat& mask, Row& row) {
+            if (E.empty()) {
+                row.rot.push_back(180);
+                row.tra.push_back(180);
+                return;
+            }
+            Mat R, t, m = mask.clone();
+            recoverOmniPose(E, v.x1, v.x2, cam, R, t, m);
+            row.rot.push_back(omni_test::rotationAngleDeg(Matx33d(R), v.R));
+            row.tra.push_back(omni_test::angleDeg(Vec3d(t), v.t));
+            row.extra.push_back(countNonZero(mask));
+        };
+        for (int refine = 1; refine >= 0; --refine) {
+            OmniEssentialParams params;
+            params.seed = run;
+            params.refine = refine != 0;
+            OmniCamera est;
+            Mat E, mask;
+            const double ms = timeMs([&] { E = findOmniEssential(v.x1, v.x2, prior, est, RANSAC, 0.999, thr, 10000, mask, params); });
+            Row& row = refine ? omniRefine : omniPaper;
+            row.ms.push_back(ms);
+            poseError(E, est, mask, row);
+        }
+        {
+            Mat E, mask;
+            const double ms = timeMs([&] {
+                E = detail::findEssentialKnownLens(v.x1, v.x2, truth, 0.999, thr, 10000, run, true, mask, nullptr);
+            });
+            oracle.ms.push_back(ms);
+            poseError(E, truth, mask, oracle);
+        }
+        // Perspective points for OpenCV: both rays in front (z > 0), normalised x/z, y/z.
+        std::vector<Point2d> n1, n2;
+        for (size_t i = 0; i < v.x1.size(); ++i) {
+            Vec3d p, q;
+            if (!truth.pixelToRay(v.x1[i], p) || !truth.pixelToRay(v.x2[i], q) || p[2] <= 0.05 || q[2] <= 0.05)
+                continue;
+            n1.emplace_back(p[0] / p[2], p[1] / p[2]);
+            n2.emplace_back(q[0] / q[2], q[1] / q[2]);
+        }
+        perspectiveCount = static_cast<int>(n1.size());
+        const double thrNorm = thr * truth.a / truth.scale; // radians per pixel at the centre
+        for (int method : {RANSAC, USAC_DEFAULT}) {
+            Mat E, mask;
+            const double ms = timeMs([&] {
+                E = cv::findEssentialMat(n1, n2, Mat::eye(3, 3, CV_64F), method, 0.999, thrNorm, 10000, mask);
+            });
+            Row& row = method == RANSAC ? cvRansac : cvUsac;
+            row.ms.push_back(ms);
+            if (E.rows != 3) {
+                row.rot.push_back(180);
+                row.tra.push_back(180);
+                continue;
+            }
+            Mat R, t;
+            cv::recoverPose(E.rowRange(0, 3), n1, n2, Mat::eye(3, 3, CV_64F), R, t, mask);
+            row.rot.push_back(omni_test::rotationAngleDeg(Matx33d(R), v.R));
+            row.tra.push_back(omni_test::angleDeg(Vec3d(t), v.t));
+            row.extra.push_back(countNonZero(mask));
+        }
+    }
+    std::printf("findOmniEssential benchmark: %d correspondences (30 %% outliers), 183 deg, %.2f px noise, threshold "
+                "%.2f px, %d runs, 1 thread\n",
+                n, noise, thr, runs);
+    std::printf("OpenCV gets the %d correspondences (last run) with both rays at z > 0, as perspective points\n\n",
+                perspectiveCount);
+    std::printf("%-42s %10s %10s %10s %10s %12s\n", "estimator", "median ms", "x USAC", "rot deg", "t deg", "inliers");
+    const double usac = median(cvUsac.ms);
+    for (const Row* r : {&omniRefine, &omniPaper, &oracle, &cvRansac, &cvUsac})
+        std::printf("%-42s %10.2f %10.2f %10.3f %10.3f %12.0f\n", r->name.c_str(), median(r->ms), median(r->ms) / usac,
+                    median(r->rot), median(r->tra), median(r->extra));
+    std::printf("\n(x USAC: time relative to cv::findEssentialMat USAC_DEFAULT; the target of issue 5 is <= 1 for "
+                "findOmniEssential)\n");
+    return 0;
+}

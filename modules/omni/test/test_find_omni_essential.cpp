@@ -1,0 +1,322 @@
+// Tests of findOmniEssential on synthetic two-view data (omni_synthetic.hpp, fixed seeds): exactness on
+// noise-free data of several lenses, the accuracy targets of issue 2 (0.5 px, 30 % outliers) and issue 5
+// (1 px, 30 % outliers, medians over trials), the refinement against the paper's estimate, the methods,
+// reproducibility, PROSAC, and the checks of bad input.
+#include "find_omni_essential.hpp"
+#include "omni_synthetic.hpp"
+#include "opencv2/omni/essential.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+using namespace cv;
+using namespace cv::omni;
+namespace od = cv::omni::detail;
+
+namespace {
+
+const double kR = 0.48; // view-field radius in model units (480 px)
+
+OmniCamera lens(double fov, double bR2) { return OmniCamera::fromFieldOfView(Point2d(640, 480), 480, fov, bR2 / (kR * kR)); }
+OmniCamera priorOf(const OmniCamera& c) { return OmniCamera::fromViewField(c.center, c.radius, c.fov); }
+
+struct Result {
+    bool ok = false;
+    double rayMax = 0, rayMedian = 0, rotation = 0, translation = 0, precision = 0, recall = 0;
+    OmniCamera camera;
+    Mat E, mask;
+};
+
+Result run(const omni_test::TwoViews& v, int method, double threshold, const OmniEssentialParams& params,
+           od::OmniEssentialStats* stats = nullptr)
+{
+    Result r;
+    r.E = od::findOmniEssentialImpl(v.x1, v.x2, priorOf(v.camera), r.camera, method, 0.999, threshold, 10000,
+                                    r.mask, params, stats);
+    if (r.E.empty())
+        return r;
+    r.ok = true;
+    omni_test::rayAngleErrorDeg(r.camera, v.camera, r.rayMax, r.rayMedian);
+    Mat R, t, m = r.mask.clone();
+    recoverOmniPose(r.E, v.x1, v.x2, r.camera, R, t, m);
+    r.rotation = omni_test::rotationAngleDeg(Matx33d(R), v.R);
+    r.translation = omni_test::angleDeg(Vec3d(t), v.t);
+    int tp = 0, fp = 0, fn = 0;
+    for (size_t i = 0; i < v.inlier.size(); ++i) {
+        const bool in = r.mask.at<uchar>(static_cast<int>(i)) != 0;
+        tp += in && v.inlier[i];
+        fp += in && !v.inlier[i];
+        fn += !in && v.inlier[i];
+    }
+    r.precision = tp + fp > 0 ? static_cast<double>(tp) / (tp + fp) : 0;
+    r.recall = tp + fn > 0 ? static_cast<double>(tp) / (tp + fn) : 0;
+    return r;
+}
+
+double median(std::vector<double> v)
+{
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+std::string errorOf(const std::function<void()>& f)
+{
+    try {
+        f();
+    } catch (const cv::Exception& e) {
+        return e.what();
+    }
+    return "no exception";
+}
+
+} // namespace
+
+TEST(FindOmniEssential, NoiseFreeDataGivesTheExactLensAndPose)
+{
+    // Lenses of 183 and 220 degrees, b R^2 from -0.2 to 0.2, with and without refinement (without: the paper's
+    // algorithm, exact through the re-linearised least squares). With refinement 20 % outliers too: an outlier
+    // that falls within the threshold of its epipolar curve by chance would bias the paper's linear estimate,
+    // the robust refinement is not moved by it.
+    int seed = 1;
+    for (double fov : {183.0, 220.0})
+        for (double bR2 : {-0.2, 0.0, 0.2})
+            for (bool refine : {true, false}) {
+                const omni_test::TwoViews v =
+                    omni_test::makeTwoViews(lens(fov, bR2), 200, refine ? 0.2 : 0.0, 0.0, seed++);
+                OmniEssentialParams params;
+                params.seed = 3;
+                params.refine = refine;
+                const Result r = run(v, RANSAC, 1.0, params);
+                ASSERT_TRUE(r.ok) << fov << " " << bR2 << " " << refine;
+                EXPECT_LT(r.rayMax, 0.01) << fov << " " << bR2 << " " << refine;
+                EXPECT_LT(r.rotation, 0.01) << fov << " " << bR2 << " " << refine;
+                EXPECT_LT(r.translation, 0.01) << fov << " " << bR2 << " " << refine;
+                EXPECT_GE(r.precision, refine ? 0.98 : 1.0); // a chance outlier within 1 px
+                EXPECT_EQ(r.recall, 1.0);
+                EXPECT_NEAR(r.camera.fov, fov, 0.01);
+                EXPECT_NEAR(r.camera.theta(r.camera.radius) * 360.0 / CV_PI, r.camera.fov, 1e-9);
+            }
+}
+
+TEST(FindOmniEssential, Issue2TargetsAtHalfPixelNoiseAndThirtyPercentOutliers)
+{
+    // 300 correspondences, 0.5 px noise, 30 % outliers, threshold 1 px: median ray-angle error < 2 deg,
+    // R < 0.5 deg, precision > 97 %, recall > 80 %, for the paper's estimate and the refined one.
+    for (bool refine : {false, true})
+        for (int trial = 0; trial < 3; ++trial) {
+            const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 0.5, 40 + trial);
+            OmniEssentialParams params;
+            params.seed = trial;
+            params.refine = refine;
+            const Result r = run(v, RANSAC, 1.0, params);
+            ASSERT_TRUE(r.ok);
+            EXPECT_LT(r.rayMedian, 2.0) << refine << " " << trial;
+            EXPECT_LT(r.rotation, 0.5) << refine << " " << trial;
+            EXPECT_GT(r.precision, 0.97) << refine << " " << trial;
+            EXPECT_GT(r.recall, 0.80) << refine << " " << trial;
+        }
+}
+
+TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
+{
+    // 183 degrees, 300 correspondences, 1 px noise, 30 % outliers, threshold 3 px (3 sigma), medians over
+    // 9 trials. Targets of issue 5: ray-angle error over the view field (the largest over all radii)
+    // <= 0.5 deg, rotation <= 0.2 deg, translation direction <= 1 deg, precision >= 99 %, recall >= 95 %.
+    std::vector<double> ray[2], rot[2], tra[2], prec[2], rec[2];
+    const int trials = 9;
+    for (int trial = 0; trial < trials; ++trial) {
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 1.0, 100 + trial);
+        for (int refine = 0; refine < 2; ++refine) {
+            OmniEssentialParams params;
+            params.seed = trial;
+            params.refine = refine != 0;
+            const Result r = run(v, RANSAC, 3.0, params);
+            ASSERT_TRUE(r.ok);
+            ray[refine].push_back(r.rayMax);
+            rot[refine].push_back(r.rotation);
+            tra[refine].push_back(r.translation);
+            prec[refine].push_back(r.precision);
+            rec[refine].push_back(r.recall);
+        }
+    }
+    for (int refine = 0; refine < 2; ++refine)
+        std::printf("[ issue 5 ] %s: median ray-angle error (max over field) %.3f deg, rotation %.3f deg, "
+                    "translation %.3f deg, precision %.4f, recall %.4f\n",
+                    refine ? "refined" : "paper  ", median(ray[refine]), median(rot[refine]), median(tra[refine]),
+                    median(prec[refine]), median(rec[refine]));
+    EXPECT_LE(median(ray[1]), 0.5);
+    EXPECT_LE(median(rot[1]), 0.2);
+    EXPECT_LE(median(tra[1]), 1.0);
+    EXPECT_GE(median(prec[1]), 0.99);
+    EXPECT_GE(median(rec[1]), 0.95);
+    // The refinement beats the paper's estimate.
+    EXPECT_LT(median(ray[1]), median(ray[0]));
+    EXPECT_LT(median(rot[1]), median(rot[0]));
+    EXPECT_LT(median(tra[1]), median(tra[0]));
+}
+
+TEST(FindOmniEssential, LeastSquaresAndLmeds)
+{
+    // LEAST_SQUARES (no robust loop) is exact on clean noise-free data; LMEDS copes with 30 % outliers.
+    {
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 150, 0.0, 0.0, 7);
+        OmniEssentialParams params;
+        params.refine = false;
+        const Result r = run(v, LEAST_SQUARES, 1.0, params);
+        ASSERT_TRUE(r.ok);
+        EXPECT_LT(r.rayMax, 0.01);
+        EXPECT_LT(r.rotation, 0.01);
+        EXPECT_EQ(r.recall, 1.0);
+    }
+    {
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 300, 0.3, 0.5, 8);
+        OmniEssentialParams params;
+        const Result r = run(v, LMEDS, 1.0, params);
+        ASSERT_TRUE(r.ok);
+        EXPECT_LT(r.rayMax, 1.0);
+        EXPECT_LT(r.rotation, 0.5);
+        EXPECT_GT(r.precision, 0.97);
+        EXPECT_GT(r.recall, 0.9);
+    }
+}
+
+TEST(FindOmniEssential, SameSeedSameResult)
+{
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 200, 0.3, 0.5, 9);
+    OmniEssentialParams params;
+    params.seed = 42;
+    const Result a = run(v, RANSAC, 1.0, params), b = run(v, RANSAC, 1.0, params);
+    ASSERT_TRUE(a.ok && b.ok);
+    EXPECT_EQ(norm(a.E, b.E, NORM_INF), 0.0);
+    EXPECT_EQ(norm(a.mask, b.mask, NORM_INF), 0.0);
+    EXPECT_EQ(a.camera.a, b.camera.a);
+    EXPECT_EQ(a.camera.b, b.camera.b);
+}
+
+TEST(FindOmniEssential, ProsacOrderingNeedsFewerSamples)
+{
+    // Match scores that rank the true correspondences first: PROSAC finds the model in fewer samples.
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.5, 0.5, 10);
+    OmniEssentialParams uniform, prosac;
+    uniform.seed = prosac.seed = 5;
+    RNG rng(3);
+    for (uchar in : v.inlier)
+        prosac.matchScores.push_back((in ? 1.0 : 0.0) + rng.uniform(0.0, 0.8));
+    od::OmniEssentialStats su, sp;
+    const Result ru = run(v, RANSAC, 1.0, uniform, &su), rp = run(v, RANSAC, 1.0, prosac, &sp);
+    ASSERT_TRUE(ru.ok && rp.ok);
+    EXPECT_LT(rp.rotation, 0.5);
+    EXPECT_GT(rp.precision, 0.97);
+    EXPECT_GT(rp.recall, 0.9);
+    EXPECT_LT(sp.stage9.iterations, su.stage9.iterations);
+}
+
+TEST(FindOmniEssential, PointsTheModelCannotMapAreOutliers)
+{
+    // Points far outside the view field (beyond where the division lens is defined) are outliers, not errors.
+    omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, 0.2), 200, 0.0, 0.0, 11);
+    for (int i = 0; i < 10; ++i)
+        v.x1[i] = v.camera.center + Point2d(5000.0 + i, -3000.0);
+    OmniEssentialParams params;
+    const Result r = run(v, RANSAC, 1.0, params);
+    ASSERT_TRUE(r.ok);
+    for (int i = 0; i < 10; ++i)
+        EXPECT_EQ(r.mask.at<uchar>(i), 0);
+    EXPECT_LT(r.rayMax, 0.01);
+}
+
+TEST(FindOmniEssential, FailureGivesAnEmptyMatrix)
+{
+    // Pure noise: nothing consistent; an empty E, an all-zero mask and camera = camera0, never a throw.
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, 0.0), 40, 1.0, 0.0, 12);
+    OmniCamera cam;
+    Mat mask;
+    OmniEssentialParams params;
+    const OmniCamera prior = priorOf(v.camera);
+    const Mat E = findOmniEssential(v.x1, v.x2, prior, cam, RANSAC, 0.99, 0.01, 200, mask, params);
+    if (E.empty()) {
+        EXPECT_EQ(countNonZero(mask), 0);
+        EXPECT_EQ(cam.a, prior.a);
+    } else {
+        EXPECT_EQ(E.size(), Size(3, 3)); // a tiny consistent subset can exist; then it is a valid result
+    }
+}
+
+TEST(FindOmniEssential, BadInputThrowsWithAClearMessage)
+{
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, 0.0), 30, 0.0, 0.0, 13);
+    const OmniCamera prior = priorOf(v.camera);
+    OmniCamera cam;
+    auto call = [&](InputArray p1, InputArray p2, const OmniCamera& c0, int method, double prob, double thr,
+                    int iters, const OmniEssentialParams& params) {
+        return errorOf([&] { findOmniEssential(p1, p2, c0, cam, method, prob, thr, iters, noArray(), params); });
+    };
+    const OmniEssentialParams P;
+    auto has = [](const std::string& msg, const char* text) {
+        return msg.find(text) != std::string::npos ? ::testing::AssertionSuccess()
+                                                   : ::testing::AssertionFailure() << "message: " << msg;
+    };
+    std::vector<Point2d> few(v.x1.begin(), v.x1.begin() + 8), few2(v.x2.begin(), v.x2.begin() + 8);
+    EXPECT_TRUE(has(call(few, few2, prior, RANSAC, 0.99, 1, 100, P), "at least 9 correspondences"));
+    std::vector<Point2d> twelve(v.x1.begin(), v.x1.begin() + 12), twelve2(v.x2.begin(), v.x2.begin() + 12);
+    EXPECT_TRUE(has(call(twelve, twelve2, prior, LEAST_SQUARES, 0.99, 1, 100, P), "at least 15 correspondences"));
+    OmniEssentialParams noPretest;
+    noPretest.pretest9 = false;
+    EXPECT_TRUE(has(call(twelve, twelve2, prior, RANSAC, 0.99, 1, 100, noPretest), "at least 15 correspondences"));
+    EXPECT_TRUE(has(call(std::vector<Point2d>(), std::vector<Point2d>(), prior, RANSAC, 0.99, 1, 100, P),
+                    "at least 9 correspondences"));
+    std::vector<Point2d> shorter(v.x2.begin(), v.x2.end() - 1);
+    EXPECT_TRUE(has(call(v.x1, shorter, prior, RANSAC, 0.99, 1, 100, P), "same number of points"));
+    std::vector<Point2d> nan = v.x1;
+    nan[3].x = NAN;
+    EXPECT_TRUE(has(call(nan, v.x2, prior, RANSAC, 0.99, 1, 100, P), "NaN or infinite"));
+    std::vector<Point2d> inf = v.x2;
+    inf[5].y = INFINITY;
+    EXPECT_TRUE(has(call(v.x1, inf, prior, RANSAC, 0.99, 1, 100, P), "NaN or infinite"));
+    EXPECT_TRUE(has(call(Mat(30, 3, CV_64F, Scalar(1)), v.x2, prior, RANSAC, 0.99, 1, 100, P), "N x 2"));
+    EXPECT_TRUE(has(call(Mat(30, 2, CV_32S, Scalar(1)), v.x2, prior, RANSAC, 0.99, 1, 100, P), "float32 or float64"));
+    // Accepted layouts: N x 2 float32 and N x 1 x 2 float64.
+    Mat f32, c2;
+    Mat(v.x1).reshape(1).convertTo(f32, CV_32F);
+    Mat(v.x2).copyTo(c2);
+    EXPECT_EQ(call(f32, c2, prior, RANSAC, 0.99, 1, 100, P), "no exception");
+    OmniCamera badRadius = prior;
+    badRadius.radius = 0;
+    EXPECT_TRUE(has(call(v.x1, v.x2, badRadius, RANSAC, 0.99, 1, 100, P), "radius must be positive"));
+    badRadius.radius = -5;
+    EXPECT_TRUE(has(call(v.x1, v.x2, badRadius, RANSAC, 0.99, 1, 100, P), "radius must be positive"));
+    for (double fov : {0.0, -10.0, 360.0, 400.0}) {
+        OmniCamera badFov = prior;
+        badFov.fov = fov;
+        EXPECT_TRUE(has(call(v.x1, v.x2, badFov, RANSAC, 0.99, 1, 100, P), "fov must be in (0, 360)"));
+    }
+    OmniCamera badCentre = prior;
+    badCentre.center.x = NAN;
+    EXPECT_TRUE(has(call(v.x1, v.x2, badCentre, RANSAC, 0.99, 1, 100, P), "center must be finite"));
+    OmniCamera badAffine = prior;
+    badAffine.affine = Matx22d(1, 2, 2, 4);
+    EXPECT_TRUE(has(call(v.x1, v.x2, badAffine, RANSAC, 0.99, 1, 100, P), "affine"));
+    for (double prob : {0.0, 1.0, -0.5, 1.5, double(NAN)})
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, prob, 1, 100, P), "prob must be in (0, 1)"));
+    for (double thr : {0.0, -1.0, double(NAN), double(INFINITY)})
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, thr, 100, P), "threshold must be positive"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 0, P), "maxIters must be >= 1"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, 3, 0.99, 1, 100, P), "method must be RANSAC"));
+    OmniEssentialParams badTol;
+    badTol.fovTolerance = 0;
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badTol), "fovTolerance"));
+    OmniEssentialParams badRelin;
+    badRelin.relinearizeIters = -1;
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badRelin), "relinearizeIters"));
+    OmniEssentialParams badScores;
+    badScores.matchScores.assign(5, 1.0);
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badScores), "matchScores"));
+    badScores.matchScores.assign(v.x1.size(), 1.0);
+    badScores.matchScores[2] = NAN;
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badScores), "matchScores contains NaN"));
+}

@@ -1,0 +1,139 @@
+// Tests of recoverOmniPose: the four decompositions of E and cheirality along rays of both hemispheres.
+#include "omni_synthetic.hpp"
+#include "opencv2/omni/essential.hpp"
+#include "recover_omni_pose.hpp"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <string>
+
+using namespace cv;
+using namespace cv::omni;
+namespace od = cv::omni::detail;
+
+namespace {
+
+Matx33d skew(const Vec3d& t) { return Matx33d(0, -t[2], t[1], t[2], 0, -t[0], -t[1], t[0], 0); }
+
+std::string errorOf(const std::function<void()>& f)
+{
+    try {
+        f();
+    } catch (const cv::Exception& e) {
+        return e.what();
+    }
+    return "no exception";
+}
+
+} // namespace
+
+TEST(RecoverOmniPose, TruePoseFromEveryDecompositionOfE)
+{
+    // A 220-degree lens: many rays point backwards (theta > 90 deg). E and -E, the four (R, t) candidates:
+    // cheirality along both rays picks the true one, and every true correspondence passes.
+    const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(640, 480), 480, 220, -0.3 / (0.48 * 0.48));
+    for (int seed = 0; seed < 6; ++seed) {
+        const omni_test::TwoViews v = omni_test::makeTwoViews(cam, 150, 0.0, 0.0, 20 + seed, 10.0 + 10 * seed);
+        int backward = 0;
+        for (const Point2d& u : v.x1) {
+            Vec3d p;
+            ASSERT_TRUE(cam.pixelToRay(u, p));
+            backward += p[2] < 0;
+        }
+        EXPECT_GT(backward, 20); // the test is about rays past 90 degrees
+        for (double sign : {1.0, -1.0}) {
+            const Matx33d E = sign * skew(v.t) * v.R;
+            Mat R, t, mask;
+            const int n = recoverOmniPose(E, v.x1, v.x2, cam, R, t, mask);
+            EXPECT_EQ(n, 150);
+            EXPECT_EQ(countNonZero(mask), 150);
+            EXPECT_LT(omni_test::rotationAngleDeg(Matx33d(R), v.R), 1e-8);
+            EXPECT_LT(norm(Vec3d(t) - v.t), 1e-10);
+            EXPECT_NEAR(norm(t), 1.0, 1e-12);
+        }
+    }
+}
+
+TEST(RecoverOmniPose, DepthAlongTheRayNotZ)
+{
+    // Points behind both cameras' image planes (z < 0 in both frames) but in front along the rays: a test on
+    // z > 0 would reject all of them; depth along the unit ray accepts them.
+    const Matx33d R = omni_test::rotationFromAxisAngle(Vec3d(0, 0.2, 0));
+    const Vec3d t(1, 0, 0);
+    std::vector<Vec3d> p, q;
+    RNG rng(2);
+    while (p.size() < 30) {
+        const Vec3d X1(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0), rng.uniform(-6.0, -2.0));
+        const Vec3d X2 = R * X1 + t;
+        if (X2[2] >= 0)
+            continue;
+        p.push_back(normalize(X1));
+        q.push_back(normalize(X2));
+    }
+    Matx33d Rest;
+    Vec3d test;
+    std::vector<uchar> in(30);
+    const int n = od::poseFromEssential(skew(t) * R, p.data(), q.data(), 30, nullptr, Rest, test, in.data());
+    EXPECT_EQ(n, 30);
+    EXPECT_LT(omni_test::rotationAngleDeg(Rest, R), 1e-9);
+    EXPECT_LT(norm(test - t), 1e-12);
+    double d1, d2;
+    ASSERT_TRUE(od::triangulateDepths(p[0], q[0], R, t, d1, d2));
+    EXPECT_GT(d1, 0);
+    EXPECT_GT(d2, 0);
+}
+
+TEST(RecoverOmniPose, MaskSelectsTheInputAndMarksCheirality)
+{
+    const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(640, 480), 480, 183, 0.0);
+    omni_test::TwoViews v = omni_test::makeTwoViews(cam, 100, 0.0, 0.0, 31);
+    // Make 10 correspondences violate cheirality: swap them to the mirrored direction of view 2 (ray -q).
+    for (int i = 0; i < 10; ++i) {
+        Vec3d q;
+        ASSERT_TRUE(cam.pixelToRay(v.x2[i], q));
+        Point2d u;
+        if (cam.rayToPixel(-q, u))
+            v.x2[i] = u;
+    }
+    const Matx33d E = skew(v.t) * v.R;
+    Mat mask(100, 1, CV_8U, Scalar(1));
+    mask.rowRange(90, 100).setTo(0); // not used
+    Mat R, t;
+    const int n = recoverOmniPose(E, v.x1, v.x2, cam, R, t, mask);
+    EXPECT_LE(n, 80);
+    EXPECT_GE(n, 70);
+    EXPECT_EQ(countNonZero(mask), n);
+    for (int i = 90; i < 100; ++i)
+        EXPECT_EQ(mask.at<uchar>(i), 0);
+    EXPECT_LT(omni_test::rotationAngleDeg(Matx33d(R), v.R), 1e-8);
+}
+
+TEST(RecoverOmniPose, BadInputThrowsWithAClearMessage)
+{
+    const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(640, 480), 480, 183, 0.0);
+    const omni_test::TwoViews v = omni_test::makeTwoViews(cam, 20, 0.0, 0.0, 32);
+    const Matx33d E = skew(v.t) * v.R;
+    Mat R, t;
+    auto has = [](const std::string& msg, const char* text) {
+        return msg.find(text) != std::string::npos ? ::testing::AssertionSuccess()
+                                                   : ::testing::AssertionFailure() << "message: " << msg;
+    };
+    EXPECT_TRUE(has(errorOf([&] { recoverOmniPose(Mat::eye(2, 3, CV_64F), v.x1, v.x2, cam, R, t); }), "3x3"));
+    Matx33d En = E;
+    En(0, 0) = NAN;
+    EXPECT_TRUE(has(errorOf([&] { recoverOmniPose(En, v.x1, v.x2, cam, R, t); }), "NaN"));
+    EXPECT_TRUE(has(errorOf([&] { recoverOmniPose(Matx33d::zeros(), v.x1, v.x2, cam, R, t); }), "not an essential"));
+    std::vector<Point2d> shorter(v.x2.begin(), v.x2.end() - 1);
+    EXPECT_TRUE(has(errorOf([&] { recoverOmniPose(E, v.x1, shorter, cam, R, t); }), "same number"));
+    EXPECT_TRUE(has(errorOf([&] { recoverOmniPose(E, std::vector<Point2d>(), std::vector<Point2d>(), cam, R, t); }),
+                    "at least one"));
+    Mat badMask(5, 1, CV_8U, Scalar(1));
+    EXPECT_TRUE(has(errorOf([&] { recoverOmniPose(E, v.x1, v.x2, cam, R, t, badMask); }), "mask must be"));
+    OmniCamera badCam = cam;
+    badCam.radius = -1;
+    EXPECT_TRUE(has(errorOf([&] { recoverOmniPose(E, v.x1, v.x2, badCam, R, t); }), "radius"));
+    std::vector<Point2d> nan = v.x1;
+    nan[0].y = NAN;
+    EXPECT_TRUE(has(errorOf([&] { recoverOmniPose(E, nan, v.x2, cam, R, t); }), "NaN or infinite"));
+}
