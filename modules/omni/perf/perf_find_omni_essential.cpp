@@ -21,11 +21,14 @@
 #include <vector>
 
 using namespace cv;
-using namespace cv::omni;
+using cv::omni::OmniCamera;
+using cv::omni::OmniEssentialParams;
+namespace od = cv::omni::detail;
 
 namespace {
 
 struct Row {
+    explicit Row(const char* n) : name(n) {}
     std::string name;
     std::vector<double> ms, rot, tra;
     std::vector<double> extra; // inliers found
@@ -58,9 +61,9 @@ int main(int argc, char** argv)
     const OmniCamera truth = OmniCamera::fromFieldOfView(Point2d(640, 480), 480, 183, -0.15 / (0.48 * 0.48));
     const OmniCamera prior = OmniCamera::fromViewField(truth.center, truth.radius, truth.fov);
 
-    Row omniRefine{"findOmniEssential (refine)"}, omniPaper{"findOmniEssential (paper, refine=false)"},
-        oracle{"known lens, 8-pt MSAC + LO (oracle)"}, cvRansac{"cv::findEssentialMat RANSAC"},
-        cvUsac{"cv::findEssentialMat USAC_DEFAULT"};
+    Row omniRefine("findOmniEssential (refine)"), omniPaper("findOmniEssential (paper, refine=false)"),
+        oracle("known lens, 8-pt MSAC + LO (oracle)"), cvRansac("cv::findEssentialMat RANSAC"),
+        cvUsac("cv::findEssentialMat USAC_DEFAULT");
     int perspectiveCount = 0;
     for (int run = 0; run < runs; ++run) {
         const omni_test::TwoViews v = omni_test::makeTwoViews(truth, n, 0.3, noise, 1000 + run);
@@ -71,7 +74,7 @@ int main(int argc, char** argv)
                 return;
             }
             Mat R, t, m = mask.clone();
-            recoverOmniPose(E, v.x1, v.x2, cam, R, t, m);
+            cv::omni::recoverOmniPose(E, v.x1, v.x2, cam, R, t, m);
             row.rot.push_back(omni_test::rotationAngleDeg(Matx33d(R), v.R));
             row.tra.push_back(omni_test::angleDeg(Vec3d(t), v.t));
             row.extra.push_back(countNonZero(mask));
@@ -82,7 +85,7 @@ int main(int argc, char** argv)
             params.refine = refine != 0;
             OmniCamera est;
             Mat E, mask;
-            const double ms = timeMs([&] { E = findOmniEssential(v.x1, v.x2, prior, est, RANSAC, 0.999, thr, 10000, mask, params); });
+            const double ms = timeMs([&] { E = cv::omni::findOmniEssential(v.x1, v.x2, prior, est, cv::omni::RANSAC, 0.999, thr, 10000, mask, params); });
             Row& row = refine ? omniRefine : omniPaper;
             row.ms.push_back(ms);
             poseError(E, est, mask, row);
@@ -90,7 +93,7 @@ int main(int argc, char** argv)
         {
             Mat E, mask;
             const double ms = timeMs([&] {
-                E = detail::findEssentialKnownLens(v.x1, v.x2, truth, 0.999, thr, 10000, run, true, mask, nullptr);
+                E = od::findEssentialKnownLens(v.x1, v.x2, truth, 0.999, thr, 10000, run, true, mask, nullptr);
             });
             oracle.ms.push_back(ms);
             poseError(E, truth, mask, oracle);
@@ -106,12 +109,12 @@ int main(int argc, char** argv)
         }
         perspectiveCount = static_cast<int>(n1.size());
         const double thrNorm = thr * truth.a / truth.scale; // radians per pixel at the centre
-        for (int method : {RANSAC, USAC_DEFAULT}) {
+        for (int method : {int(cv::RANSAC), int(cv::USAC_DEFAULT)}) {
             Mat E, mask;
             const double ms = timeMs([&] {
                 E = cv::findEssentialMat(n1, n2, Mat::eye(3, 3, CV_64F), method, 0.999, thrNorm, 10000, mask);
             });
-            Row& row = method == RANSAC ? cvRansac : cvUsac;
+            Row& row = method == cv::RANSAC ? cvRansac : cvUsac;
             row.ms.push_back(ms);
             if (E.rows != 3) {
                 row.rot.push_back(180);

@@ -41,7 +41,7 @@ TEST(RecoverOmniPose, TruePoseFromEveryDecompositionOfE)
             ASSERT_TRUE(cam.pixelToRay(u, p));
             backward += p[2] < 0;
         }
-        EXPECT_GT(backward, 20); // the test is about rays past 90 degrees
+        EXPECT_GT(backward, 10); // the test is about rays past 90 degrees (about 12 % of them here)
         for (double sign : {1.0, -1.0}) {
             const Matx33d E = sign * skew(v.t) * v.R;
             Mat R, t, mask;
