@@ -225,13 +225,14 @@ struct PassResult {
 };
 
 PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,
-                     const Matx22d& Ainv, const BundleAdjustmentParams& params, int refFrame, int scaleFrame)
+                     const Matx22d& Ainv, const BundleAdjustmentParams& params, int lossType, int refFrame,
+                     int scaleFrame)
 {
     // The loss and the manifolds are shared by many blocks: owned here, not by the problem.
     std::unique_ptr<ceres::LossFunction> loss;
-    if (params.loss == BA_LOSS_HUBER)
+    if (lossType == BA_LOSS_HUBER)
         loss.reset(new ceres::HuberLoss(params.lossScale));
-    else if (params.loss == BA_LOSS_CAUCHY)
+    else if (lossType == BA_LOSS_CAUCHY)
         loss.reset(new ceres::CauchyLoss(params.lossScale));
     ceres::SphereManifold<3> sphere3;
     ceres::SphereManifold<4> sphere4;
@@ -285,7 +286,7 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
             so.linear_solver_type = ceres::ITERATIVE_SCHUR;
     }
     so.max_num_iterations = params.maxIterations;
-    so.function_tolerance = 1e-10;
+    so.function_tolerance = 1e-9;
     so.gradient_tolerance = 1e-12;
     so.parameter_tolerance = 1e-10;
     so.num_threads = std::max(1, params.numThreads);
@@ -535,7 +536,7 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
 
     BundleAdjustmentResult out;
     out.initialRms = rms(use, nullptr);
-    out.iterations += solvePass(s, obs, use, camera, Ainv, params, refFrame, scaleFrame).iterations;
+    out.iterations += solvePass(s, obs, use, camera, Ainv, params, params.loss, refFrame, scaleFrame).iterations;
 
     if (params.threshold > 0) {
         // Re-selection: the observations within threshold of the first pass; tracks lost at the start are
@@ -554,7 +555,9 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
             for (int k : trackObs[t])
                 use[k] = useLost[k];
         pruneTracks();
-        out.iterations += solvePass(s, obs, use, camera, Ainv, params, refFrame, scaleFrame).iterations;
+        // The second pass is least squares on the inliers: the maximum-likelihood estimate under Gaussian noise
+        // (the robust loss of the first pass down-weights good observations too).
+        out.iterations += solvePass(s, obs, use, camera, Ainv, params, BA_LOSS_SQUARED, refFrame, scaleFrame).iterations;
     }
 
     // Results in the caller's world: X_cam = R' (R0 X + t0) + t' with t' = -R' C'.

@@ -28,8 +28,9 @@ enum BundleAdjustmentLoss {
 struct CV_EXPORTS BundleAdjustmentParams {
     int loss = BA_LOSS_HUBER;    //!< a BundleAdjustmentLoss
     double lossScale = 1.0;      //!< scale of the robust loss, pixels (> 0)
-    /** Inlier threshold, pixels: after the first pass, observations whose reprojection error exceeds it are
-    dropped and the problem is solved again (<= 0: no re-selection). Also the threshold of the robust
+    /** Inlier threshold, pixels: after the first pass (with the robust loss), observations whose reprojection
+    error exceeds it are dropped and the problem is solved again by plain least squares on the inliers (the
+    maximum-likelihood estimate under Gaussian noise) (<= 0: no re-selection, one pass). Also the threshold of the robust
     triangulation of the initial points and of the final inlier mask. */
     double threshold = 3.0;
     int maxIterations = 100;     //!< Levenberg-Marquardt iterations per pass (>= 1)
