@@ -249,10 +249,19 @@ def pose_from_essential(E, rays1, rays2):
     return best[1], best[2] / np.linalg.norm(best[2])
 
 
+def prior_focal(fov: float) -> float:
+    """The focal length (radius units) that the field-of-view prior gives at the centre of the view field:
+    the equidistant prior theta = theta_m r / R has slope theta_m there, and tan(theta) ~ r / f, so
+    f = 1 / theta_m (the same information as the paper's a0 = theta_m / R)."""
+    return 1.0 / math.radians(0.5 * fov)
+
+
 def fitzgibbon_calibrate(points1, points2, center, radius, fov, threshold=1.0, max_iters=500, seed=0,
-                         lam_range=(-10.0, 10.0)) -> FitzgibbonResult:
+                         lam_range=(-10.0, 10.0), focal=None) -> FitzgibbonResult:
     """Fitzgibbon's method on two views of a fisheye camera: 9-point QEP RANSAC (threshold in pixels), the
-    least-squares QEP on the inliers, the focal length from F, then R, t.
+    least-squares QEP on the inliers, the focal length from F (or `focal`, radius units, when given: the focal
+    length from F is degenerate when the optical axes are parallel or meet, as in turntable, side and forward
+    motion; see prior_focal), then R, t.
 
     Only correspondences inside the radius where the equidistant prior (theta = (fov / 2) r / radius) puts
     90 degrees can be used: the model has no rays beyond. Raises ValueError when fewer than 9 remain or no
@@ -314,7 +323,9 @@ def fitzgibbon_calibrate(points1, points2, center, radius, fov, threshold=1.0, m
         if new_inl.sum() < inl.sum() * 0.9:
             break
         lam, F, inl = lam_new, F_new, new_inl
-    f = focal_from_fundamental(F)
+    f = focal_from_fundamental(F) if focal is None else float(focal)
+    if not (f > 0 and math.isfinite(f)):
+        raise ValueError(f"fitzgibbon: bad focal length {f}")
     cam = DivisionCamera(lam=float(lam), focal=float(f), center=(float(c[0]), float(c[1])), radius=float(radius))
     K = np.diag([f, f, 1.0])
     E = K @ F @ K

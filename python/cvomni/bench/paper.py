@@ -51,6 +51,8 @@ class Settings:
     ls_fov_tolerance: float = 1.0  # fovTolerance of the least-squares approaches (1), (2) (the library's 0.25
                                    # rejects most of their noisy estimates)
     sources: tuple = ("gt", "images")
+    fitzgibbon_prior_focal: bool = True  # Fitzgibbon's focal length from the fov prior (from F it is degenerate
+                                         # for these motions: optical axes parallel or meeting)
     max_features: int = 2500    # SIFT keypoints per image for matchFeatures
     persp_size: int = 512       # side of the 120-degree perspective views (figure 12)
     seed: int = 0
@@ -122,7 +124,8 @@ def _fitzgibbon_pairs(pairs, camera0, s: Settings):
         t0 = time.perf_counter()
         try:
             r = fz.fitzgibbon_calibrate(p1, p2, camera0.center, camera0.radius, camera0.fov,
-                                        threshold=s.threshold, seed=s.seed + k, max_iters=300)
+                                        threshold=s.threshold, seed=s.seed + k, max_iters=300,
+                                        focal=fz.prior_focal(camera0.fov) if s.fitzgibbon_prior_focal else None)
             out.append(dict(lam=r.camera.lam, focal=r.camera.focal, R=r.R, t=r.t, inliers=int(r.mask.sum()),
                             usable=int(r.usable.sum()), seconds=time.perf_counter() - t0))
         except ValueError:

@@ -142,8 +142,10 @@ def write_report(out: Path, results: list, views: dict, settings, total_seconds:
               "no refinement); *refined* findOmniEssential with the non-linear refinement per pair, median lens; "
               "*ba* bundle adjustment from (3) (bundleAdjustSequence); *oracle* the true lens and the essential "
               "matrix from its rays; *fitzgibbon* the one-parameter division model of a perspective camera "
-              "(reference [6]) on the correspondences inside the prior's 90-degree radius, median lambda and "
-              "focal length. Rotation and translation-direction errors are per consecutive pair (median / max); "
+              "(reference [6]) on the correspondences inside the prior's 90-degree radius, median lambda" +
+              (", its focal length from the field-of-view prior (f = 1 / theta_m; estimating it from F is "
+               "degenerate when the optical axes are parallel or meet, as in all four motions)"
+               if settings.fitzgibbon_prior_focal else ", median focal length from F") + ". Rotation and translation-direction errors are per consecutive pair (median / max); "
               "the ray-angle error is |theta_est(r) - theta_true(r)| over the view field; trajectories are "
               "aligned to the truth by a similarity (RMS in % of the path length). An em dash: not available "
               "(a model with no ray there, or a failed method).", ""]
