@@ -55,6 +55,7 @@ struct Options {
     uint64_t seed = 0;
     double threshold = 1.0;
     int maxFeatures = 0;
+    int maxGap = 1;
     std::vector<double> center;
     double radius = 0;
     bool quiet = false;
@@ -345,30 +346,36 @@ struct Matches {
     std::vector<cv::Vec2i> frames;          // (i, j) of every kept pair
 };
 
-Matches matchConsecutive(const std::vector<Frame>& frames, const cv::omni::ViewField& vf, const Options& opt,
-                         Progress& progress)
+Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& vf, const Options& opt,
+                   Progress& progress)
 {
     const int kMinMatches = 15;  // the 15-point model needs at least 15 correspondences
-    progress.stage("matching " + std::to_string(frames.size() - 1) + " consecutive pairs (SIFT inside the view field)");
+    const int numFrames = static_cast<int>(frames.size());
+    std::vector<cv::Vec2i> todo;  // consecutive pairs first (the trajectory is chained along them), then wider gaps
+    for (int gap = 1; gap <= std::min(opt.maxGap, numFrames - 1); ++gap)
+        for (int i = 0; i + gap < numFrames; ++i)
+            todo.emplace_back(i, i + gap);
+    progress.stage("matching " + std::to_string(todo.size()) + " pairs of images (SIFT inside the view field" +
+                   (opt.maxGap > 1 ? ", frames up to " + std::to_string(opt.maxGap) + " apart)" : ", consecutive)"));
     cv::omni::MatchFeaturesParams mp;
     mp.maxFeatures = opt.maxFeatures;
     mp.center = vf.center;
     mp.radius = vf.radius;
     mp.affine = vf.affine;
     Matches m;
-    const int n = static_cast<int>(frames.size()) - 1;
-    for (int k = 0; k < n; ++k) {
-        const std::string names =
-            frames[k].path.filename().string() + " - " + frames[k + 1].path.filename().string();
+    for (size_t k = 0; k < todo.size(); ++k) {
+        const int i = todo[k][0], j = todo[k][1];
+        const std::string names = frames[i].path.filename().string() + " - " + frames[j].path.filename().string();
         cv::Mat p1, p2;
         int count = 0;
         try {
-            count = cv::omni::matchFeatures(frames[k].image, frames[k + 1].image, p1, p2, cv::noArray(), mp);
+            count = cv::omni::matchFeatures(frames[i].image, frames[j].image, p1, p2, cv::noArray(), mp);
         } catch (const cv::Exception& e) {
             progress.warn("no matches for " + names + ": " + e.err);
             count = 0;
         }
-        progress.item(k + 1, n, names + ": " + std::to_string(count) + " matches");
+        progress.item(static_cast<int>(k + 1), static_cast<int>(todo.size()),
+                      names + ": " + std::to_string(count) + " matches");
         if (count < kMinMatches) {
             progress.warn("pair " + names + " has " + std::to_string(count) + " matches (at least " +
                           std::to_string(kMinMatches) + " needed); the pair is not used");
@@ -376,10 +383,10 @@ Matches matchConsecutive(const std::vector<Frame>& frames, const cv::omni::ViewF
         }
         m.points1.push_back(p1);
         m.points2.push_back(p2);
-        m.frames.emplace_back(k, k + 1);
+        m.frames.emplace_back(i, j);
     }
     if (m.frames.empty())
-        throw Failure("nothing matches: no pair of consecutive images has " + std::to_string(kMinMatches) +
+        throw Failure("nothing matches: no pair of images has " + std::to_string(kMinMatches) +
                       " or more feature matches. The images must show one rigid, textured scene from nearby "
                       "positions, in the order of their file names");
     return m;
@@ -709,7 +716,7 @@ int run(const Options& opt)
         throw Failure("the view field and --fov do not make a valid lens: " + e.err);
     }
 
-    const Matches m = matchConsecutive(frames, vf, opt, progress);
+    const Matches m = matchPairs(frames, vf, opt, progress);
     const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, progress);
     writeOutputs(opt, res, frames, progress);
     if (!opt.quiet)
@@ -769,6 +776,12 @@ int main(int argc, char** argv)
         ->capture_default_str();
     app.add_option("--max-features", opt.maxFeatures,
                    "Keep the N strongest SIFT keypoints per image (0 keeps all; fewer is faster)")
+        ->capture_default_str();
+    app.add_option("--max-gap", opt.maxGap,
+                   "Also match images up to N apart in the sequence (pairs (i, i+1), ..., (i, i+N)); more pairs "
+                   "constrain the lens and the bundle adjustment better, at the cost of matching time. 1: "
+                   "consecutive images only")
+        ->check(CLI::PositiveNumber)
         ->capture_default_str();
     app.add_option("--center", opt.center,
                    "View-field centre X Y in pixels ((u, v) = (column, row), origin at the top-left corner of the "
