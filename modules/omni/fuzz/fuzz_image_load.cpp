@@ -1,0 +1,45 @@
+// libFuzzer harness of omni_calibrate's image path: bytes -> cv::imdecode exactly as omni_calibrate reads a file
+// (IMREAD_ANYDEPTH | IMREAD_ANYCOLOR, EXR enabled), then detectViewField on what decodes (any depth, 1-4
+// channels), as omni_calibrate's stage 2 does. Truncated or corrupt PNG/JPEG/EXR/TIFF must give an empty Mat,
+// a cv::Exception, or a view field inside sensible bounds; never a crash, a hang or a NaN centre.
+#include "fuzz_common.hpp"
+
+#include "opencv2/omni/view_field.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <vector>
+
+extern "C" int LLVMFuzzerInitialize(int*, char***)
+{
+    setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);  // as omni_calibrate's main()
+    // A corrupt header may announce a huge image: keep decoding inside the fuzzer's memory limit.
+    setenv("OPENCV_IO_MAX_IMAGE_PIXELS", "4194304", 0);
+    cv::setNumThreads(1);
+    return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
+{
+    if (size == 0)
+        return 0;
+    const std::vector<uchar> buf(data, data + size);
+    cv::Mat img;
+    try {
+        img = cv::imdecode(buf, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+    } catch (const cv::Exception&) {
+        return 0;
+    }
+    if (img.empty() || img.total() > (1u << 20))
+        return 0;  // omni_calibrate reports "cannot read"; the view-field detector is fuzzed on what decodes
+    try {
+        const cv::omni::ViewField vf = cv::omni::detectViewField(img);
+        FUZZ_CHECK(std::isfinite(vf.center.x) && std::isfinite(vf.center.y), "finite centre");
+        FUZZ_CHECK(std::isfinite(vf.radius) && vf.radius > 0, "positive finite radius");
+        FUZZ_CHECK(std::fabs(cv::determinant(cv::Mat(vf.affine)) - 1.0) < 1e-6, "det A = 1");
+    } catch (const cv::Exception&) {
+    }
+    return 0;
+}
