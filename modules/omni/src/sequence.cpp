@@ -14,6 +14,9 @@ namespace omni {
 
 namespace {
 
+//! Fewest correspondences that must support a pair's motion (the 15 of the two-parameter solver).
+const int kMinPairInliers = 15;
+
 double median(std::vector<double> v)
 {
     CV_Assert(!v.empty());
@@ -190,8 +193,10 @@ Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCame
                 // Adaptive iteration count for an inlier ratio count / n and 8-point samples.
                 const double w = static_cast<double>(count) / n;
                 const double pAll = std::pow(w, 8);
-                if (pAll > 0) {
-                    const double need = std::log(1 - prob) / std::log(std::max(1e-300, 1 - pAll));
+                // log1p: for a tiny pAll, log(1 - pAll) rounds to 0 and the count would be -inf.
+                const double logMiss = std::log1p(-std::min(pAll, 1.0 - 1e-12));
+                if (logMiss < 0) {
+                    const double need = std::log(1 - prob) / logMiss;
                     if (need < iters)
                         iters = std::max(it + 1, static_cast<int>(std::ceil(need)));
                 }
@@ -367,7 +372,9 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         } catch (const cv::Exception&) {
             good = 0;
         }
-        if (good <= 0) {
+        // Too few points in front of both cameras: E is degenerate (e.g. the rays of a near-pure rotation fit
+        // any translation) or wrong; the pair is not used.
+        if (good < kMinPairInliers) {
             pair.valid = false;
             continue;
         }

@@ -93,7 +93,8 @@ CV_EXPORTS std::vector<uchar> chainRelativePoses(const std::vector<SequencePair>
 @param params options (threshold in pixels, confidence, iterations, seed).
 @return the common camera, every pair's lens, motion and inliers, and the chained trajectory.
 
-A pair whose estimation fails (too few inliers, degenerate data) is kept with valid = false; if every pair
+A pair whose estimation fails (an exception of findOmniEssential, or fewer than 15 correspondences that pass
+cheirality) is kept with valid = false; if every pair
 fails, cv::Exception is thrown. Empty input, different numbers of arrays, different lengths within a pair,
 non-finite coordinates or bad pair indices throw cv::Exception saying which. */
 CV_EXPORTS SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
