@@ -17,12 +17,12 @@ def run(exe, *args):
                           timeout=120)
 
 
-def fisheye_like(path, size, seed=None, value=180):
+def fisheye_like(path, size, seed=None, value=180, margin=0.04):
     """A bright disc on black (a view field); noise inside when seed is given, flat otherwise."""
     w, h = size
     if seed is None:
         img = Image.new("RGB", size, 0)
-        ImageDraw.Draw(img).ellipse([w * 0.04, h * 0.04, w * 0.96, h * 0.96], fill=(value,) * 3)
+        ImageDraw.Draw(img).ellipse([w * margin, h * margin, w * (1 - margin), h * (1 - margin)], fill=(value,) * 3)
     else:
         rng = np.random.default_rng(seed)
         noise = rng.integers(40, 255, size=(h, w, 3), dtype=np.uint8)
@@ -113,6 +113,26 @@ def test_nothing_matches_flat_images(omni_calibrate, tmp_path, out_dir):
     proc = run(omni_calibrate, "--images", d, "--fov", 183, "--out", out_dir / "calib.json",
                "--undistort", out_dir / "views")
     check_failed(proc, out_dir, "nothing matches")
+
+
+def test_view_fields_of_different_lenses(omni_calibrate, tmp_path, out_dir):
+    # Two images whose view fields differ: no common lens.
+    d = tmp_path / "two_lenses"
+    d.mkdir()
+    fisheye_like(d / "000000.png", (256, 256), margin=0.04)
+    fisheye_like(d / "000001.png", (256, 256), margin=0.2)
+    proc = run(omni_calibrate, "--images", d, "--fov", 183, "--out", out_dir / "calib.json")
+    check_failed(proc, out_dir, "view fields of the images disagree", "--center X Y --radius R")
+
+
+def test_one_view_field_differs(omni_calibrate, tmp_path, out_dir):
+    # One image of three has another view field: reported and left out of the median (then nothing matches here).
+    d = tmp_path / "odd_one"
+    d.mkdir()
+    for k, margin in enumerate([0.04, 0.04, 0.2]):
+        fisheye_like(d / f"{k:06d}.png", (256, 256), margin=margin)
+    proc = run(omni_calibrate, "--images", d, "--fov", 183, "--out", out_dir / "calib.json")
+    check_failed(proc, out_dir, "view field of '000002.png'", "differs from the median", "nothing matches")
 
 
 def test_nothing_matches_unrelated_images(omni_calibrate, tmp_path, out_dir):
