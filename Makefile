@@ -5,7 +5,7 @@ PY     := $(abspath $(VENV))/bin/python
 JOBS   ?= $(shell nproc)
 CMAKE_ARGS ?=
 
-.PHONY: all setup configure build test demo clean
+.PHONY: all setup configure build test test-hardening demo clean
 
 all: build
 
@@ -23,6 +23,11 @@ build: configure
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
 	PYTHONPATH=$(abspath $(BUILD))/python $(PY) -m pytest -q python/tests tests
+	@$(MAKE) --no-print-directory test-hardening
+
+# Issue 6: ASan+UBSan build + ctest (build-asan) and bounded libFuzzer runs (build-fuzz, clang); see the script.
+test-hardening: setup
+	JOBS=$(JOBS) bash scripts/ci_hardening.sh
 
 demo: build
 	PYTHONPATH=$(abspath $(BUILD))/python $(PY) samples/demo.py --build $(BUILD)

@@ -54,7 +54,7 @@ if [ "${HARDENING_SKIP_FUZZ:-0}" != 1 ]; then
     # New inputs go to the build's working corpus (seeded from the repository's), not into the repository.
     set +e
     "$FUZZ_BUILD/bin/fuzz_$f" "$work/corpus" "$base/corpus/$f" -max_total_time="$FUZZ_SECONDS" -timeout=20 \
-      -rss_limit_mb=2560 -max_len=4096 -print_final_stats=1 -artifact_prefix="$work/artifacts/" \
+      -rss_limit_mb=2560 -print_final_stats=1 -artifact_prefix="$work/artifacts/" \
       > "$work/log.txt" 2>&1
     rc=$?
     set -e
