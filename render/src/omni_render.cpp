@@ -1,5 +1,6 @@
 // omni_render: renders a fisheye sequence of a textured scene under the paper's motions, with exact ground
 // truth (architecture.md, "Command-line tools" and "Files").
+#include "interrupt_cleanup.hpp"
 #include "sequence.hpp"
 
 #include <CLI/CLI.hpp>
@@ -43,6 +44,10 @@ cv::Vec3d parseVec3(const std::string& s, const char* what)
 
 int main(int argc, char** argv)
 {
+    // SIGINT/SIGTERM/SIGHUP: remove the temporary of the file being written, keep the finished ones (complete:
+    // each was renamed into place), and die of the signal. ground_truth.json is written last, so an interrupted
+    // folder has none and a rerun with the same arguments starts cleanly.
+    cvomni::interrupt::installHandlers();
     RenderSettings s;
     std::string motion = "turntable", start, turntableCenter, centerStr;
     std::vector<std::string> markers;

@@ -1,5 +1,7 @@
 #include "output.hpp"
 
+#include "interrupt_cleanup.hpp"
+
 #include <OpenImageIO/imageio.h>
 
 #include <atomic>
@@ -42,6 +44,7 @@ void writeOiio(const std::string& path, const cv::Mat& image, OIIO::TypeDesc typ
 {
     CV_Assert(image.isContinuous());
     const std::string tmp = tempName(path);
+    const interrupt::TempGuard guard(tmp);  // removed if a signal ends the process before the rename
     auto out = OIIO::ImageOutput::create(path);
     if (!out)
         CV_Error(cv::Error::StsError, "cannot write " + path + ": " + OIIO::geterror());
@@ -75,6 +78,7 @@ void ensureWritableFolder(const std::string& dir, const std::string& what)
     if (ec)
         CV_Error(cv::Error::StsError, "cannot create " + what + " " + dir + ": " + ec.message());
     const std::string probe = (fs::path(dir) / cv::format(".write_test_%d", static_cast<int>(getpid()))).string();
+    const interrupt::TempGuard guard(probe);
     FILE* f = std::fopen(probe.c_str(), "wb");
     if (!f)
         CV_Error(cv::Error::StsError, what + " " + dir + " is not writable: " + std::strerror(errno));
@@ -97,6 +101,7 @@ void writeFloatExr(const std::string& path, const cv::Mat& image)
 void writeText(const std::string& path, const std::string& text)
 {
     const std::string tmp = tempName(path);
+    const interrupt::TempGuard guard(tmp);
     {
         std::ofstream f(tmp, std::ios::binary);
         f << text;

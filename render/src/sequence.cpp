@@ -5,6 +5,7 @@
 
 #include <tbb/global_control.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +13,8 @@
 #include <memory>
 #include <regex>
 #include <set>
+#include <signal.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -110,7 +113,26 @@ void removeStaleFiles(const fs::path& out, int frames, const nlohmann::json& pai
             keep.insert(p["noisy_file"].get<std::string>());
     }
     const std::regex frameName("[0-9]{6}\\.(png|exr)"), pairName("[0-9]{6}_[0-9]{6}\\.txt");
+    // Temporaries of an earlier run that was killed (SIGKILL, power loss: no signal handler ran) while writing:
+    // ".<name>.tmp<pid>_<n>.<ext>" of a process that no longer exists.
+    const std::regex tempName("\\..+\\.tmp([0-9]+)_[0-9]+\\.(png|exr|txt|json)");
+    auto removeDeadTemporaries = [&](const fs::path& dir) {
+        std::error_code ec;
+        if (!fs::is_directory(dir, ec))
+            return;
+        for (const auto& e : fs::directory_iterator(dir, ec)) {
+            std::smatch m;
+            const std::string name = e.path().filename().string();
+            if (!std::regex_match(name, m, tempName))
+                continue;
+            const long pid = std::stol(m[1].str());
+            if (pid != long(getpid()) && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH)
+                fs::remove(e.path(), ec);
+        }
+    };
+    removeDeadTemporaries(out);
     for (const char* sub : {"images", "depth", "correspondences", "correspondences_noisy"}) {
+        removeDeadTemporaries(out / sub);
         std::error_code ec;
         if (!fs::is_directory(out / sub, ec))
             continue;

@@ -13,6 +13,7 @@
 //
 // Nothing is written unless the whole chain succeeds; every output file is written to a temporary name in its
 // folder and renamed into place, so a reader never sees half a file.
+#include "interrupt_cleanup.hpp"
 #include "opencv2/omni.hpp"
 
 #include <CLI/CLI.hpp>
@@ -613,6 +614,7 @@ and nothing is left behind. */
 void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame>& frames, Progress& progress)
 {
     std::vector<std::pair<fs::path, fs::path>> staged;  // (temporary, final)
+    std::vector<cvomni::interrupt::TempGuard> onSignal;  // the same temporaries, removed if a signal ends us
     bool createdDir = false;
     fs::path udir;
     auto cleanup = [&]() {
@@ -631,6 +633,7 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
                 if (ec)
                     throw Failure("cannot create the --undistort folder '" + opt.undistort + "': " + ec.message());
                 createdDir = true;
+                onSignal.emplace_back(udir.string(), true);  // removed on a signal if still empty
             }
             // A perspective view along the optical axis (100 degrees across, the input's short side) and the
             // whole sphere as an equirectangular panorama (2:1).
@@ -652,6 +655,7 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
                     const fs::path target = undistortedName(udir, frames[k], v.first);
                     const fs::path tmp = tempPathFor(target);
                     staged.emplace_back(tmp, target);
+                    onSignal.emplace_back(tmp.string());
                     bool ok = false;
                     try {
                         ok = cv::imwrite(tmp.string(), forWriting(out));
@@ -668,6 +672,7 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
         const fs::path out = fs::absolute(fs::path(opt.out));
         const fs::path tmp = tempPathFor(out);
         staged.emplace_back(tmp, out);
+        onSignal.emplace_back(tmp.string());
         writeTextFile(tmp, calibJson(res, frames));
         for (const auto& s : staged) {  // calib.json last: it is there only when everything is
             std::error_code ec;
@@ -735,6 +740,9 @@ int main(int argc, char** argv)
     // OpenCV reads EXR only when asked to (CVE-driven default); the renderer writes EXR, so ask unless the user said
     // otherwise.
     setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);
+    // SIGINT/SIGTERM/SIGHUP while the outputs are written: their temporaries are removed and nothing is left
+    // behind (calib.json is renamed last, so it exists only when everything else is complete).
+    cvomni::interrupt::installHandlers();
 
     Options opt;
     CLI::App app{
