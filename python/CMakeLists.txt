@@ -14,16 +14,18 @@ set_target_properties(_cvomni PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CVOMNI_PY_OUT}
   CXX_VISIBILITY_PRESET hidden)
 
-# The pure-Python part, copied at build time (not configure time), so edits show up after `make build`.
-file(GLOB CVOMNI_PY_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cvomni/*.py
-     ${CMAKE_CURRENT_SOURCE_DIR}/cvomni/*.pyi ${CMAKE_CURRENT_SOURCE_DIR}/cvomni/py.typed)
+# The pure-Python part (subpackages too, e.g. cvomni.bench), copied at build time (not configure time), so
+# edits show up after `make build`.
+file(GLOB_RECURSE CVOMNI_PY_FILES CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/cvomni
+     ${CMAKE_CURRENT_SOURCE_DIR}/cvomni/*.py ${CMAKE_CURRENT_SOURCE_DIR}/cvomni/*.pyi
+     ${CMAKE_CURRENT_SOURCE_DIR}/cvomni/py.typed)
+list(FILTER CVOMNI_PY_FILES EXCLUDE REGEX "__pycache__")
 set(_copied)
-foreach(f ${CVOMNI_PY_FILES})
-  get_filename_component(name ${f} NAME)
-  add_custom_command(OUTPUT ${CVOMNI_PY_OUT}/${name}
-    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${f} ${CVOMNI_PY_OUT}/${name}
-    DEPENDS ${f} COMMENT "cvomni: copying ${name}" VERBATIM)
-  list(APPEND _copied ${CVOMNI_PY_OUT}/${name})
+foreach(rel ${CVOMNI_PY_FILES})
+  add_custom_command(OUTPUT ${CVOMNI_PY_OUT}/${rel}
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/cvomni/${rel} ${CVOMNI_PY_OUT}/${rel}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cvomni/${rel} COMMENT "cvomni: copying ${rel}" VERBATIM)
+  list(APPEND _copied ${CVOMNI_PY_OUT}/${rel})
 endforeach()
 add_custom_target(cvomni_python_files ALL DEPENDS ${_copied})
 add_dependencies(_cvomni cvomni_python_files)
@@ -35,7 +37,8 @@ add_custom_target(cvomni_stubs
           ${CMAKE_BINARY_DIR}
   DEPENDS cvomni_python VERBATIM)
 
+# pip install . (scikit-build-core): the pure-Python files come from wheel.packages in pyproject.toml, the
+# extension from here.
 if(SKBUILD)
   install(TARGETS _cvomni LIBRARY DESTINATION cvomni)
-  install(FILES ${CVOMNI_PY_FILES} DESTINATION cvomni)
 endif()

@@ -6,7 +6,8 @@ import pathlib
 import cvomni
 from cvomni import _cvomni
 
-STUB = pathlib.Path(__file__).resolve().parents[1] / "cvomni" / "_cvomni.pyi"
+# the stubs next to the extension: the build copies python/cvomni/_cvomni.pyi there, the wheel ships it
+STUB = pathlib.Path(_cvomni.__file__).resolve().parent / "_cvomni.pyi"
 
 API = ["OmniCamera", "findOmniEssential", "recoverOmniPose", "polyeig", "omniEpipolarError",
        "RANSAC", "LMEDS", "LEAST_SQUARES"]
