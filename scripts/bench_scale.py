@@ -38,7 +38,7 @@ CHILD = textwrap.dedent(r"""
         img = np.zeros((size, size, 3), np.uint8)
         yy, xx = np.ogrid[0:size, 0:size]
         inside = (xx + 0.5 - size / 2) ** 2 + (yy + 0.5 - size / 2) ** 2 < (0.48 * size) ** 2
-        img[inside] = (np.random.default_rng(0).integers(40, 255, (int(inside.sum()), 3))).astype(np.uint8)
+        img[inside] = np.random.default_rng(0).integers(40, 255, (int(inside.sum()), 3), dtype=np.uint8)
         cam = cvomni.OmniCamera.fromViewField(center=(size / 2, size / 2), radius=0.48 * size, fov=190.0)
         cpu0, rss0 = usage(); w0 = time.perf_counter()
         if kind == "viewfield":
