@@ -127,10 +127,19 @@ TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
     // 183 degrees, 300 correspondences, 1 px noise, 30 % outliers, threshold 3 px (3 sigma), medians over
     // 9 trials. Targets of issue 5: ray-angle error over the view field (the largest over all radii)
     // <= 0.5 deg, rotation <= 0.2 deg, translation direction <= 1 deg, precision >= 99 %, recall >= 95 %.
-    std::vector<double> ray[2], rot[2], tra[2], prec[2], rec[2];
+    std::vector<double> ray[2], rot[2], tra[2], prec[2], rec[2], oracleRot, oracleTra;
     const int trials = 9;
     for (int trial = 0; trial < trials; ++trial) {
         const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 1.0, 100 + trial);
+        {
+            // The floor: the true lens given, the pose estimated robustly (8-point MSAC + LO of the pose).
+            Mat mask, R, t;
+            const Mat E = od::findEssentialKnownLens(v.x1, v.x2, v.camera, 0.999, 3.0, 10000, trial, true, mask, nullptr);
+            ASSERT_FALSE(E.empty());
+            recoverOmniPose(E, v.x1, v.x2, v.camera, R, t, mask);
+            oracleRot.push_back(omni_test::rotationAngleDeg(Matx33d(R), v.R));
+            oracleTra.push_back(omni_test::angleDeg(Vec3d(t), v.t));
+        }
         for (int refine = 0; refine < 2; ++refine) {
             OmniEssentialParams params;
             params.seed = trial;
@@ -149,6 +158,8 @@ TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
                     "translation %.3f deg, precision %.4f, recall %.4f\n",
                     refine ? "refined" : "paper  ", median(ray[refine]), median(rot[refine]), median(tra[refine]),
                     median(prec[refine]), median(rec[refine]));
+    std::printf("[ issue 5 ] oracle (true lens): rotation %.3f deg, translation %.3f deg\n", median(oracleRot),
+                median(oracleTra));
     EXPECT_LE(median(ray[1]), 0.5);
     EXPECT_LE(median(rot[1]), 0.2);
     EXPECT_LE(median(tra[1]), 1.0);
@@ -182,6 +193,35 @@ TEST(FindOmniEssential, LeastSquaresAndLmeds)
         EXPECT_LT(r.rotation, 0.5);
         EXPECT_GT(r.precision, 0.97);
         EXPECT_GT(r.recall, 0.9);
+    }
+}
+
+TEST(FindOmniEssential, WithoutThePretestAndWithOnlyThePretest)
+{
+    // pretest9 = false: the 15-point RANSAC on all points from the prior lens (a0, 0).
+    {
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 200, 0.1, 0.5, 14);
+        OmniEssentialParams params;
+        params.pretest9 = false;
+        od::OmniEssentialStats stats;
+        const Result r = run(v, RANSAC, 1.5, params, &stats);
+        ASSERT_TRUE(r.ok);
+        EXPECT_EQ(stats.stage9.iterations, 0);
+        EXPECT_GT(stats.stage15.iterations, 0);
+        EXPECT_LT(r.rayMax, 1.0);
+        EXPECT_LT(r.rotation, 0.5);
+        EXPECT_GT(r.precision, 0.97);
+    }
+    // 12 correspondences: too few for the 15-point stage, the 9-point pre-test alone gives the lens.
+    {
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 12, 0.0, 0.0, 15);
+        OmniEssentialParams params;
+        od::OmniEssentialStats stats;
+        const Result r = run(v, RANSAC, 1.0, params, &stats);
+        ASSERT_TRUE(r.ok);
+        EXPECT_EQ(stats.stage15.iterations, 0);
+        EXPECT_LT(r.rayMax, 0.05);
+        EXPECT_EQ(r.recall, 1.0);
     }
 }
 
@@ -239,12 +279,11 @@ TEST(FindOmniEssential, FailureGivesAnEmptyMatrix)
     OmniEssentialParams params;
     const OmniCamera prior = priorOf(v.camera);
     const Mat E = findOmniEssential(v.x1, v.x2, prior, cam, RANSAC, 0.99, 0.01, 200, mask, params);
-    if (E.empty()) {
-        EXPECT_EQ(countNonZero(mask), 0);
-        EXPECT_EQ(cam.a, prior.a);
-    } else {
-        EXPECT_EQ(E.size(), Size(3, 3)); // a tiny consistent subset can exist; then it is a valid result
-    }
+    EXPECT_TRUE(E.empty());
+    ASSERT_EQ(mask.rows, 40);
+    EXPECT_EQ(countNonZero(mask), 0);
+    EXPECT_EQ(cam.a, prior.a);
+    EXPECT_EQ(cam.b, prior.b);
 }
 
 TEST(FindOmniEssential, BadInputThrowsWithAClearMessage)
