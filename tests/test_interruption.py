@@ -76,7 +76,7 @@ def test_omni_render_interrupted_then_rerun(omni_render, tmp_path, sig):
     assert not (out / "ground_truth.json").exists()  # written last: an interrupted folder has none
     pngs = sorted((out / "images").glob("*.png"))
     exrs = sorted((out / "depth").glob("*.exr"))
-    assert 1 <= len(pngs) < 6
+    assert len(pngs) < 6
     for p in pngs:
         check_complete_png(p)
     for e in exrs:

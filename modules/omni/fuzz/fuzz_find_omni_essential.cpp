@@ -12,6 +12,7 @@
 #include "opencv2/omni/essential.hpp"
 
 #include <fuzzer/FuzzedDataProvider.h>
+#include <opencv2/calib3d.hpp>
 
 #include <algorithm>
 #include <cmath>
