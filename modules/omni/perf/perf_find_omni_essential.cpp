@@ -4,7 +4,7 @@
 // data in the same run, single-threaded. OpenCV needs perspective points: it gets the correspondences whose
 // rays both have z > 0, as x/z, y/z with K = I, and the threshold converted with the lens's angle per pixel at
 // the centre.
-//   usage: perf_find_omni_essential [runs=7] [noise_px=0.5] [threshold_px=1.5] [n=1000]
+//   usage: perf_find_omni_essential [runs=7] [noise_px=0.5] [threshold_px=1.5] [n=1000] [opencv_threshold_factor=3]
 #include "../test/omni_synthetic.hpp"
 #include "find_omni_essential.hpp"
 #include "opencv2/omni/essential.hpp"
@@ -57,6 +57,10 @@ int main(int argc, char** argv)
     const double noise = argc > 2 ? std::atof(argv[2]) : 0.5;
     const double thr = argc > 3 ? std::atof(argv[3]) : 1.5;
     const int n = argc > 4 ? std::atoi(argv[4]) : 1000;
+    // OpenCV's threshold is a Sampson distance on the normalised plane z = 1, where one pixel of this lens is
+    // a / scale at the centre and grows as 1 / cos^2(theta) off-axis: the factor widens it so that OpenCV finds
+    // about as many of the true inliers as the omni estimators do (a fair comparison of speed).
+    const double cvFactor = argc > 5 ? std::atof(argv[5]) : 3.0;
     cv::setNumThreads(1);
     const OmniCamera truth = OmniCamera::fromFieldOfView(Point2d(640, 480), 480, 183, -0.15 / (0.48 * 0.48));
     const OmniCamera prior = OmniCamera::fromViewField(truth.center, truth.radius, truth.fov);
@@ -108,7 +112,7 @@ int main(int argc, char** argv)
             n2.emplace_back(q[0] / q[2], q[1] / q[2]);
         }
         perspectiveCount = static_cast<int>(n1.size());
-        const double thrNorm = thr * truth.a / truth.scale; // radians per pixel at the centre
+        const double thrNorm = cvFactor * thr * truth.a / truth.scale; // radians per pixel at the centre
         for (int method : {int(cv::RANSAC), int(cv::USAC_DEFAULT)}) {
             Mat E, mask;
             const double ms = timeMs([&] {
@@ -131,8 +135,9 @@ int main(int argc, char** argv)
     std::printf("findOmniEssential benchmark: %d correspondences (30 %% outliers), 183 deg, %.2f px noise, threshold "
                 "%.2f px, %d runs, 1 thread\n",
                 n, noise, thr, runs);
-    std::printf("OpenCV gets the %d correspondences (last run) with both rays at z > 0, as perspective points\n\n",
-                perspectiveCount);
+    std::printf("OpenCV gets the %d correspondences (last run) with both rays at z > 0, as perspective points, threshold "
+                "%.1f x %.2f px x (a / scale)\n\n",
+                perspectiveCount, cvFactor, thr);
     std::printf("%-42s %10s %10s %10s %10s %12s\n", "estimator", "median ms", "x USAC", "rot deg", "t deg", "inliers");
     const double usac = median(cvUsac.ms);
     for (const Row* r : {&omniRefine, &omniPaper, &oracle, &cvRansac, &cvUsac})

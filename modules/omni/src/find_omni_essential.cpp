@@ -447,9 +447,9 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     lo.scale = c.scale;
     lo.threshold = threshold;
     lo.viewRadius = c.R;
-    lo.maxIters = 8;
+    lo.maxIters = 5;
     lo.maxRounds = 1;
-    lo.maxPoints = 200;
+    lo.maxPoints = 100;
     const bool useLo = params.refine && params.localOptimization;
 
     LensEssential model;
@@ -602,9 +602,9 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
     lo.scale = c.scale;
     lo.threshold = threshold;
     lo.viewRadius = c.R;
-    lo.maxIters = 8;
+    lo.maxIters = 5;
     lo.maxRounds = 1;
-    lo.maxPoints = 200;
+    lo.maxPoints = 100;
     lo.fixLens = true;
     KnownLensEstimator est(c, camera.a, camera.b, localOptimization ? &lo : nullptr);
     RobustOptions ro;
