@@ -115,8 +115,11 @@ double OmniCamera::maxTheta() const
 
 double OmniCamera::maxRadius() const
 {
-    const double r = radiusOf(maxTheta());
-    return r >= 0 ? r : scale / std::sqrt(b);
+    // Where theta(r) peaks below pi (b > 0), the peak r = 1 / sqrt(b) is exact; radiusOf() there would take the
+    // square root of a discriminant that is zero only up to rounding.
+    if (b > 0 && a / (2.0 * std::sqrt(b)) <= CV_PI)
+        return scale / std::sqrt(b);
+    return radiusOf(CV_PI);
 }
 
 bool OmniCamera::pixelToRay(const Point2d& pixel, Vec3d& ray) const
