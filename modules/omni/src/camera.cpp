@@ -68,10 +68,7 @@ OmniCamera OmniCamera::fromFieldOfView(Point2d center, double radius, double fov
 
 void OmniCamera::validate() const
 {
-    if (!(std::isfinite(a) && a > 0))
-        CV_Error(Error::StsOutOfRange, format("a must be positive and finite (got %g)", a));
-    if (!std::isfinite(b))
-        CV_Error(Error::StsOutOfRange, format("b must be finite (got %g)", b));
+    // The view field first (findOmniEssential ignores a, b of its prior), then the model.
     if (!(std::isfinite(center.x) && std::isfinite(center.y)))
         CV_Error(Error::StsOutOfRange, "center must be finite");
     if (!(std::isfinite(radius) && radius > 0))
@@ -80,6 +77,10 @@ void OmniCamera::validate() const
         CV_Error(Error::StsOutOfRange, format("fov must be in (0, 360) degrees (got %g)", fov));
     if (!(std::isfinite(scale) && scale > 0))
         CV_Error(Error::StsOutOfRange, format("scale must be positive and finite (got %g)", scale));
+    if (!(std::isfinite(a) && a > 0))
+        CV_Error(Error::StsOutOfRange, format("a must be positive and finite (got %g)", a));
+    if (!std::isfinite(b))
+        CV_Error(Error::StsOutOfRange, format("b must be finite (got %g)", b));
     const double det = affine(0, 0) * affine(1, 1) - affine(0, 1) * affine(1, 0);
     if (!(std::isfinite(det) && std::abs(det) > 1e-12))
         CV_Error(Error::StsOutOfRange, "affine must be a finite, invertible 2x2 matrix");
