@@ -94,7 +94,7 @@ def test_noise_benchmark_tiny(tmp_path):
     assert _is_png(out / "accuracy_vs_noise_outliers.png")
     report = (out / "noise_report.md").read_text()
     rows = json.loads((out / "noise_summary.json").read_text())
-    assert {r["method"] for r in rows} == {"paper", "refined", "many-view", "oracle"}
+    assert {r["method"] for r in rows} == {"paper", "refined", "many-view", "oracle", "oracle-many-view"}
     assert {r["sweep"] for r in rows} == {"noise", "outliers"}
     for r in rows:
         for q in ("rot", "tdir"):

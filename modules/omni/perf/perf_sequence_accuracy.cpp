@@ -306,6 +306,12 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
         os << ",\n";
         j.key("oracle");
         os << '[';
+        // The pairs of the oracle, to start its bundle adjustment from (the lens fixed to the truth).
+        cv::omni::SequenceCalibration oc;
+        oc.approach = cv::omni::SEQUENCE_MEDIAN_RANSAC;
+        oc.camera = truth;
+        oc.camera.fov = 2.0 * truth.theta(truth.radius) * 180.0 / CV_PI;
+        int numFrames = 0;
         for (size_t k = 0; k < pairs.size(); ++k) {
             os << (k ? ",\n  {" : "\n  {");
             j.key("i"); os << pairs[k].i << ", ";
@@ -320,18 +326,60 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
                     CV_Error(cv::Error::StsError, "no essential matrix found");
                 cv::Mat R, t;
                 const int n = cv::omni::recoverOmniPose(E, p1[k], p2[k], truth, R, t, mask);
+                cv::omni::SequencePair sp;
+                sp.i = pairs[k].i;
+                sp.j = pairs[k].j;
+                sp.valid = true;
+                sp.a = truth.a;
+                sp.b = truth.b;
+                sp.E = cv::Matx33d(E);
+                sp.R = cv::Matx33d(R);
+                sp.t = cv::Vec3d(t);
+                sp.mask = mask;
+                sp.inliers = n;
+                oc.pairs.push_back(sp);
                 j.key("ok"); os << "true, ";
                 j.key("seconds"); j.num(secondsSince(t0)); os << ", ";
                 j.key("R"); j.mat(cv::Matx33d(R)); os << ", ";
                 j.key("t"); j.vec(cv::Vec3d(t)); os << ", ";
                 j.key("inliers"); os << n;
             } catch (const cv::Exception& e) {
+                cv::omni::SequencePair sp;
+                sp.i = pairs[k].i;
+                sp.j = pairs[k].j;
+                sp.mask = cv::Mat::zeros(p1[k].rows, 1, CV_8U);
+                oc.pairs.push_back(sp);
+                j.key("ok"); os << "false, ";
+                j.key("error"); j.str(e.what());
+            }
+            numFrames = std::max(numFrames, std::max(pairs[k].i, pairs[k].j) + 1);
+            os << '}';
+        }
+        os << ']';
+        if (baApproach > 0) {
+            // The many-view oracle: the bundle adjustment of poses and points with the true lens held fixed.
+            os << ",\n";
+            j.key("oracle_bundle_adjustment");
+            os << '{';
+            const auto t0 = Clock::now();
+            try {
+                oc.posed = cv::omni::chainRelativePoses(oc.pairs, numFrames, oc.R_cw, oc.t_cw);
+                cv::omni::BundleAdjustmentParams bp;
+                bp.threshold = std::max(3.0, 3.0 * params.threshold);
+                bp.lossScale = params.threshold;
+                bp.refineLens = false;
+                cv::omni::BundleAdjustmentResult ba = cv::omni::bundleAdjustSequence(p1, p2, oc, pairFrames, bp);
+                j.key("ok"); os << "true, ";
+                j.key("seconds"); j.num(secondsSince(t0)); os << ", ";
+                j.key("camera"); writeCamera(j, ba.camera); os << ", ";
+                j.key("final_rms"); j.num(ba.finalRms); os << ", ";
+                j.key("poses"); writePoses(j, ba.R_cw, ba.t_cw, nullptr);
+            } catch (const cv::Exception& e) {
                 j.key("ok"); os << "false, ";
                 j.key("error"); j.str(e.what());
             }
             os << '}';
         }
-        os << ']';
     }
     os << "\n}\n";
     return 0;

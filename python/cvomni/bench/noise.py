@@ -11,7 +11,10 @@ Methods:
 - refined: findOmniEssential(refine=True) per pair;
 - many-view: the bundle adjustment of the whole sequence (bundleAdjustSequence, started from approach (3)
   of calibrateSequence with refined pairs), its lens and the relative motions of its poses;
-- oracle: the true lens, the essential matrix from its rays (findEssentialWithLens, RANSAC) and recoverOmniPose.
+- oracle: the true lens, the essential matrix from its rays (findEssentialWithLens: 8-point RANSAC, linear, no
+  non-linear refinement) and recoverOmniPose;
+- oracle-many-view: the bundle adjustment of poses and points with the true lens held fixed (refineLens=false),
+  started from the oracle's pairs: the floor of the many-view estimate.
 
 Inlier threshold: max(1 px, 3 sigma) for every method (a 1 px threshold at 1 px noise keeps about half of the
 inliers). Errors: ray-angle = max over the view field of |theta_est(r) - theta_true(r)| (degrees); rotation = angle of
@@ -40,7 +43,7 @@ NOISE_LEVELS = (0.0, 0.5, 1.0, 1.5, 2.0)
 OUTLIER_RATIOS = (0.0, 0.15, 0.30, 0.45, 0.60)
 NOISE_SWEEP_OUTLIERS = 0.30   # outlier ratio while the noise varies
 OUTLIER_SWEEP_NOISE = 1.0     # noise while the outlier ratio varies
-METHODS = ("paper", "refined", "many-view", "oracle")
+METHODS = ("paper", "refined", "many-view", "oracle", "oracle-many-view")
 CIRCLE_RADIUS = 1.5           # m: consecutive optical centres 0.26 m apart (10 degrees on the circle)
 
 
@@ -150,6 +153,19 @@ def run_trial(cam, sigma, ratio, seed, frames, threshold, work: Path, build=None
             res["many-view"].append(dict(ray=ray, rot=C.rotation_error_deg(R, Rt), tdir=C.direction_error_deg(t, tt)))
     else:
         res["many-view"].append(dict(ray=float("nan"), rot=float("nan"), tdir=float("nan")))
+    oba = tool.get("oracle_bundle_adjustment", {"ok": False})
+    secs["oracle-many-view"] = oba.get("seconds", float("nan"))
+    if oba["ok"]:
+        Rs = [np.array(p["R_cw"]) for p in oba["poses"]]
+        ts = [np.array(p["t_cw"]) for p in oba["poses"]]
+        for i, j, *_ in pairs:
+            Rt, tt = _relative(poses, i, j)
+            R = Rs[j] @ Rs[i].T
+            t = ts[j] - R @ ts[i]
+            res["oracle-many-view"].append(dict(ray=0.0, rot=C.rotation_error_deg(R, Rt),
+                                                tdir=C.direction_error_deg(t, tt)))
+    else:
+        res["oracle-many-view"].append(dict(ray=0.0, rot=float("nan"), tdir=float("nan")))
     for (i, j, *_), o in zip(pairs, tool["oracle"]):
         Rt, tt = _relative(poses, i, j)
         if o["ok"]:
@@ -200,7 +216,7 @@ def plot(rows, path: Path):
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(2, 3, figsize=(11, 6))
     style = {"paper": ("tab:red", "o"), "refined": ("tab:green", "^"), "many-view": ("tab:purple", "s"),
-             "oracle": ("0.4", "d")}
+             "oracle": ("0.4", "d"), "oracle-many-view": ("k", "*")}
     for r_, (sweep, xkey, xlabel) in enumerate((("noise", "noise", f"pixel noise sigma (px), "
                                                 f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers"),
                                                ("outliers", "outliers", f"outlier ratio, "
@@ -209,7 +225,7 @@ def plot(rows, path: Path):
                                           ("rot", "rotation error (deg)"), ("tdir", "translation direction (deg)"))):
             ax = axes[r_][c_]
             for m in METHODS:
-                if m == "oracle" and q == "ray":
+                if m.startswith("oracle") and q == "ray":
                     continue
                 sel = [r for r in rows if r["sweep"] == sweep and r["method"] == m]
                 x = [r[xkey] * (100 if xkey == "outliers" else 1) for r in sel]
@@ -239,7 +255,9 @@ def write_report(out: Path, rows, trials, frames, total, command) -> Path:
              f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers, outlier sweep at {OUTLIER_SWEEP_NOISE:g} px noise "
              "(both pass through issue 5's target setting, 1 px and 30 %). Inlier threshold max(1 px, 3 sigma) "
              "for every method. Ray-angle error: max over the view "
-             "field; many-view: bundle adjustment of the sequence; oracle: the true lens.", ""]
+             "field; many-view: bundle adjustment of the sequence; oracle: the true lens and the linear essential "
+             "matrix of its rays (findEssentialWithLens, no non-linear refinement, so its pose is no floor for the "
+             "refined estimates); oracle-many-view: the bundle adjustment with the true lens held fixed.", ""]
     header = ["noise (px)", "outliers (%)", "method", "ray-angle (deg)", "rotation (deg)", "translation (deg)",
               "precision", "recall", "time / trial (s)"]
     for sweep in ("noise", "outliers"):
@@ -249,7 +267,7 @@ def write_report(out: Path, rows, trials, frames, total, command) -> Path:
             if r["sweep"] != sweep:
                 continue
             table.append([C.fmt(r["noise"], 1), C.fmt(100 * r["outliers"], 0), r["method"],
-                          "—" if r["method"] == "oracle" else C.fmt(r["ray"]), C.fmt(r["rot"]), C.fmt(r["tdir"]),
+                          "—" if r["method"].startswith("oracle") else C.fmt(r["ray"]), C.fmt(r["rot"]), C.fmt(r["tdir"]),
                           C.fmt(r["precision"]), C.fmt(r["recall"]), C.fmt(r["seconds_per_trial"], 2)])
         lines += [C.md_table(header, table), ""]
     f = plot(rows, out / "accuracy_vs_noise_outliers.png")
