@@ -507,8 +507,12 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                         order2.push_back(pos[i]);
                 RobustOptions ro2 = ro;
                 ro2.seed = params.seed + 1;
+                // After a refined pre-test the data are nearly all inliers and the final refinement follows:
+                // local optimisation in stage 2 would only repeat it.
+                const bool lo2 = useLo && !params.pretest9;
+                ro2.localOptimization = lo2;
                 ro2.order = order2.empty() ? nullptr : order2.data();
-                LensEssentialEstimator est(c2, 15, model.a, model.b, params.fovTolerance, useLo ? &lo : nullptr);
+                LensEssentialEstimator est(c2, 15, model.a, model.b, params.fovTolerance, lo2 ? &lo : nullptr);
                 LensEssential m2;
                 std::vector<uchar> inl2;
                 if (robustEstimate(est, ro2, m2, inl2, &stats.stage15)) {
