@@ -25,7 +25,7 @@ def main(argv=None) -> int:
                                             "rendered sequences; `python -m cvomni.bench noise --help` for the "
                                             "accuracy-vs-noise/outliers benchmark.")
     p.add_argument("--quick", action="store_true", help="fewer frames, smaller images (about 2 minutes)")
-    p.add_argument("--tiny", action="store_true", help="a smoke test: 256 px, 3-4 frames, turntable only")
+    p.add_argument("--tiny", action="store_true", help="a smoke test: 384 px, 4 frames, turntable, ground-truth correspondences only")
     p.add_argument("--out", default="bench_out", help="output folder (report.md, *.png, summary.json)")
     p.add_argument("--experiments", default=None,
                    help="comma-separated subset of turntable,side,forward,u-shape (default all; --tiny: turntable)")

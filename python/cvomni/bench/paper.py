@@ -59,7 +59,7 @@ class Settings:
 
 
 def quick_settings() -> Settings:
-    return Settings(width=448, spp=1, frames={"turntable": 10, "side": 5, "forward": 5, "u-shape": 7},
+    return Settings(width=384, spp=1, frames={"turntable": 8, "side": 5, "forward": 5, "u-shape": 7},
                     points=300, max_features=1500, persp_size=320)
 
 
@@ -387,8 +387,11 @@ def summary_numbers(result: dict) -> dict:
                    rot_median=C.nanmedian([p["rot"] for p in pr]), rot_max=C.nanmax([p["rot"] for p in pr]),
                    tdir_median=C.nanmedian([p["tdir"] for p in pr]), tdir_max=C.nanmax([p["tdir"] for p in pr]),
                    mdir_median=C.nanmedian([p["mdir"] for p in pr]),
-                   ray_max=float(np.max(m["ray_err"])) if "ray_err" in m else None,
-                   ray_median=float(np.median(m["ray_err"])) if "ray_err" in m else None,
+                   ray_max=C.nanmax(m["ray_err"]) if "ray_err" in m else None,
+                   ray_median=C.nanmedian(m["ray_err"]) if "ray_err" in m else None,
+                   # the part of the view field (r / R) where the model has rays (Fitzgibbon's may end inside it)
+                   ray_coverage=(float(np.max(m["ray_r"][np.isfinite(m["ray_err"])]) / m["ray_r"][-1])
+                                 if "ray_err" in m and np.any(np.isfinite(m["ray_err"])) else None),
                    ray_bins=m.get("ray_bins"),
                    traj_rms_pct=m["trajectory"]["rms_pct"] if m.get("trajectory") else None,
                    seconds=m.get("seconds"))

@@ -146,7 +146,8 @@ def write_report(out: Path, results: list, views: dict, settings, total_seconds:
               (", its focal length from the field-of-view prior (f = 1 / theta_m; estimating it from F is "
                "degenerate when the optical axes are parallel or meet, as in all four motions)"
                if settings.fitzgibbon_prior_focal else ", median focal length from F") + ". Rotation and translation-direction errors are per consecutive pair (median / max); "
-              "the ray-angle error is |theta_est(r) - theta_true(r)| over the view field; trajectories are "
+              "the ray-angle error is |theta_est(r) - theta_true(r)| over the view field (\"r <= x R\": the part "
+              "of it where the model has rays); trajectories are "
               "aligned to the truth by a similarity (RMS in % of the path length). An em dash: not available "
               "(a model with no ray there, or a failed method).", ""]
     for res in results:
@@ -166,8 +167,10 @@ def write_report(out: Path, results: list, views: dict, settings, total_seconds:
                 table.append([r["name"], "0"] + ["—"] * 10)
                 continue
             a, b = (r.get("a"), r.get("b")) if key != "fitzgibbon" else (None, None)
-            table.append([r["name"], r["valid_pairs"], C.fmt(a, 4), C.fmt(b, 4), C.fmt(r["ray_median"]),
-                          C.fmt(r["ray_max"]), C.fmt(r["rot_median"]), C.fmt(r["rot_max"]),
+            cov = r.get("ray_coverage")
+            where = f" (r <= {cov:.2f} R)" if cov is not None and cov < 1 else ""
+            table.append([r["name"], r["valid_pairs"], C.fmt(a, 4), C.fmt(b, 4), C.fmt(r["ray_median"]) + where,
+                          C.fmt(r["ray_max"]) + where, C.fmt(r["rot_median"]), C.fmt(r["rot_max"]),
                           C.fmt(r["tdir_median"]), C.fmt(r["tdir_max"]), C.fmt(r["traj_rms_pct"], 2),
                           C.fmt(r["seconds"], 2)])
         lines += [C.md_table(header, table), ""]
