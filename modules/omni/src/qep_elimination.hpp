@@ -79,6 +79,10 @@ int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Ma
         return 0;
     const bool inverted = rp > rq;
     const Pencil S = inverted ? Pencil(luP.solve(Q)) : Pencil(luQ.solve(P));
+    // A non-finite S would make the Schur iteration fail, and EigenSolver::info() then asserts (in builds
+    // without NDEBUG) instead of reporting it.
+    if (!S.allFinite())
+        return 0;
     const bool wantVectors = vectors != nullptr;
     Eigen::EigenSolver<Pencil> es;
     es.compute(S, wantVectors);
