@@ -71,6 +71,25 @@ def tiny_settings() -> Settings:
 # ----------------------------------------------------------------------------------------------------- running
 
 
+def _render_cached(folder: Path, exp: str, s: Settings, log=print, **kw):
+    """The render of `exp` in `folder`, reused only when it was made with the same settings (a stamp file)."""
+    settings = dict(exp=exp, width=s.width, spp=s.spp, frames=s.frames[exp], step=s.steps[exp], fov=s.fov,
+                    b_r2=s.b_r2, noise=s.noise, outliers=s.outliers, points=s.points, seed=s.seed)
+    settings.update(kw)
+    stamp = json.dumps(settings, sort_keys=True)
+    stamp_file = folder / "bench_settings.json"
+    if (folder / "ground_truth.json").is_file() and stamp_file.is_file() and stamp_file.read_text() == stamp:
+        return crender.load(folder)
+    if folder.exists():
+        import shutil
+        shutil.rmtree(folder)
+    log(f"  rendering {exp} ({kw.get('frames') or s.frames[exp]} frames, {kw.get('width') or s.width} px"
+        f"{', ' + kw['model'] if 'model' in kw else ''})")
+    seq = _render(folder, exp, s, **kw)
+    stamp_file.write_text(stamp)
+    return seq
+
+
 def _render(folder: Path, exp: str, s: Settings, model="division", frames=None, fov=None, width=None, noise=True):
     radius = 0.48 * (width or s.width)
     b = s.b_r2 / (radius / 1000.0) ** 2
@@ -178,11 +197,7 @@ def run_experiment(exp: str, source: str, root: Path, s: Settings, build=None, l
     """Renders (once per experiment) and evaluates every approach on one source of correspondences."""
     rdir = root / "renders" / exp
     t0 = time.perf_counter()
-    if not (rdir / "ground_truth.json").is_file():
-        log(f"  rendering {exp} ({s.frames[exp]} frames, {s.width} px)")
-        seq = _render(rdir, exp, s)
-    else:
-        seq = crender.load(rdir)
+    seq = _render_cached(rdir, exp, s, log=log)
     t_render = time.perf_counter() - t0
     truth = seq.true_camera()
     n = len(seq)
@@ -324,10 +339,8 @@ def perspective_views(result: dict, root: Path, s: Settings, build=None) -> dict
         return None
     size = s.persp_size
     ref_dir = root / "renders" / f"{exp}_pinhole120"
-    if not (ref_dir / "ground_truth.json").is_file():
-        ref = _render(ref_dir, exp, s, model="pinhole", frames=1, fov=120.0, width=size, noise=False)
-    else:
-        ref = crender.load(ref_dir)
+    ref = _render_cached(ref_dir, exp, s, log=lambda m: None, model="pinhole", frames=1, fov=120.0, width=size,
+                         noise=False)
     ref_img = ref.image(0).astype(np.float64)
     img = seq.image(0)
     our_view = cvomni.undistortImage(img, ours, cvomni.PERSPECTIVE, (size, size), fov=120.0).astype(np.float64)
