@@ -152,7 +152,7 @@ double observationError(const State& s, const Observations& obs, int k, const Ma
 observation while it is above the threshold (down to two); marks the track reconstructed on success. */
 void triangulateTracks(State& s, const Observations& obs, const std::vector<std::vector<int>>& trackObs,
                        const std::vector<int>& which, const OmniCamera& cam0, const Matx22d& Ainv, double threshold,
-                       std::vector<uchar>& use)
+                       double minAngle, std::vector<uchar>& use)
 {
     OmniCamera cam = cam0;
     cam.a = s.lens[0];
@@ -199,6 +199,12 @@ void triangulateTracks(State& s, const Observations& obs, const std::vector<std:
                 // The point must be in front of every ray that sees it.
                 if (rays[i].dot(Rs[i] * Vec3d(X[0], X[1], X[2]) + ts[i] * X[3]) <= 0)
                     bad = true;
+            }
+            // Too little parallax: the depth is not determined and its near-singular block would spoil the
+            // reduced camera system (a point at infinity carries the lens and rotations, but also no depth).
+            if (detail::triangulationAngle(Rs.data(), ts.data(), static_cast<int>(act.size()), X) < minAngle) {
+                s.hasX[tr] = 0;
+                break;
             }
             if (worstErr <= threshold && !bad)
                 break;
@@ -278,13 +284,13 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
 
     ceres::Solver::Options so;
     const int frames = static_cast<int>(s.rot.size());
-    so.linear_solver_type = ceres::DENSE_SCHUR;
-    if (frames > 40) {
-        if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE))
-            so.linear_solver_type = ceres::SPARSE_SCHUR;
-        else
-            so.linear_solver_type = ceres::ITERATIVE_SCHUR;
-    }
+    // Sparse Schur when a sparse library is there (the dense Cholesky of the reduced camera system fails on
+    // near-singular steps and makes Levenberg-Marquardt reject them).
+    if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ||
+        ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE))
+        so.linear_solver_type = ceres::SPARSE_SCHUR;
+    else
+        so.linear_solver_type = frames > 40 ? ceres::ITERATIVE_SCHUR : ceres::DENSE_SCHUR;
     so.max_num_iterations = params.maxIterations;
     so.function_tolerance = 1e-9;
     so.gradient_tolerance = 1e-12;
@@ -311,6 +317,9 @@ void checkParams(const BundleAdjustmentParams& p)
         CV_Error(Error::StsOutOfRange, format("maxIterations must be >= 1 (got %d)", p.maxIterations));
     if (p.minTrackLength < 2)
         CV_Error(Error::StsOutOfRange, format("minTrackLength must be >= 2 (got %d)", p.minTrackLength));
+    if (!(p.minTriangulationAngle >= 0 && p.minTriangulationAngle < 90))
+        CV_Error(Error::StsOutOfRange, format("minTriangulationAngle must be in [0, 90) degrees (got %g)",
+                                              p.minTriangulationAngle));
     if (!(p.trackTolerance >= 0 && std::isfinite(p.trackTolerance)))
         CV_Error(Error::StsOutOfRange, format("trackTolerance must be >= 0 (got %g)", p.trackTolerance));
 }
@@ -501,7 +510,12 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     std::vector<int> all(numTracks);
     std::iota(all.begin(), all.end(), 0);
     std::vector<uchar> use(K, 0);
-    triangulateTracks(s, obs, trackObs, all, camera, Ainv, thr, use);
+    // A coarse-to-fine schedule of inlier thresholds: the initial poses of a chained sequence can be a degree or
+    // more off, so the first triangulation and pass accept large errors (the robust loss bounds their weight),
+    // then the threshold tightens to params.threshold.
+    const double minAngle = params.minTriangulationAngle * CV_PI / 180.0;
+    const double thrFirst = params.threshold > 0 ? 8.0 * params.threshold : DBL_MAX;
+    triangulateTracks(s, obs, trackObs, all, camera, Ainv, thrFirst, minAngle, use);
 
     auto rms = [&](const std::vector<uchar>& sel, int* count) {
         double sum = 0;
@@ -536,28 +550,36 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
 
     BundleAdjustmentResult out;
     out.initialRms = rms(use, nullptr);
-    out.iterations += solvePass(s, obs, use, camera, Ainv, params, params.loss, refFrame, scaleFrame).iterations;
+    // Poses and points first, with the lens held: a start whose poses are a degree off would otherwise drag the
+    // lens into a wrong valley (the scale of theta trades against the rotation angles).
+    BundleAdjustmentParams held = params;
+    held.refineLens = false;
+    held.refineCenter = false;
+    out.iterations += solvePass(s, obs, use, camera, Ainv, held, params.loss, refFrame, scaleFrame).iterations;
 
     if (params.threshold > 0) {
-        // Re-selection: the observations within threshold of the first pass; tracks lost at the start are
-        // triangulated again with the improved lens and poses.
-        std::vector<int> lost;
-        for (int t = 0; t < numTracks; ++t)
-            if (!s.hasX[t])
-                lost.push_back(t);
-        for (int k = 0; k < K; ++k) {
-            const double e = observationError(s, obs, k, Ainv, camera.scale);
-            use[k] = e >= 0 && e <= params.threshold;
+        for (double factor : {2.0, 1.0}) {
+            // Re-selection: every track is triangulated again with the improved lens and poses (points that the
+            // first pass left in a wrong valley would otherwise stay there) and keeps its observations within
+            // the threshold of this pass.
+            const double thrPass = factor * params.threshold;
+            std::vector<int> lost(numTracks);
+            std::iota(lost.begin(), lost.end(), 0);
+            for (int k = 0; k < K; ++k) {
+                const double e = observationError(s, obs, k, Ainv, camera.scale);
+                use[k] = e >= 0 && e <= thrPass;
+            }
+            std::vector<uchar> useLost(K, 0);
+            triangulateTracks(s, obs, trackObs, lost, camera, Ainv, thrPass, minAngle, useLost);
+            for (int t : lost)
+                for (int k : trackObs[t])
+                    use[k] = useLost[k];
+            pruneTracks();
+            // The last pass is least squares on the inliers: the maximum-likelihood estimate under Gaussian
+            // noise (the robust loss down-weights good observations too).
+            const int loss = factor == 1.0 ? BA_LOSS_SQUARED : params.loss;
+            out.iterations += solvePass(s, obs, use, camera, Ainv, params, loss, refFrame, scaleFrame).iterations;
         }
-        std::vector<uchar> useLost(K, 0);
-        triangulateTracks(s, obs, trackObs, lost, camera, Ainv, thr, useLost);
-        for (int t : lost)
-            for (int k : trackObs[t])
-                use[k] = useLost[k];
-        pruneTracks();
-        // The second pass is least squares on the inliers: the maximum-likelihood estimate under Gaussian noise
-        // (the robust loss of the first pass down-weights good observations too).
-        out.iterations += solvePass(s, obs, use, camera, Ainv, params, BA_LOSS_SQUARED, refFrame, scaleFrame).iterations;
     }
 
     // Results in the caller's world: X_cam = R' (R0 X + t0) + t' with t' = -R' C'.

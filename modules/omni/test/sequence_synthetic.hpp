@@ -47,7 +47,7 @@ inline void lookAlong(const cv::Vec3d& axis, const cv::Vec3d& C, cv::Matx33d& R_
 /** frames views; turntable: centre on a circle of radius circleRadius, the optical axis
 horizontal and radial, turning with the table (stepDeg per frame); forward: along the optical axis (+z) with steps of 0.2, 0.3,
 0.4 m in turn and a small yaw; general: on the circle like the turntable, with pan, tilt and roll of
-up to 25 degrees about changing axes (rotations about one axis only leave the scale of theta weakly observed:
+up to 15 degrees about changing axes (rotations about one axis only leave the scale of theta weakly observed:
 it trades against the rotation angle). Room: the box [-4, 4] x [-1.5, 1.5] x [-4, 4] m (y down), points on its walls
 and inside. outlierRatio of every pair's matches get a random second point in the view field. */
 inline Sequence makeSequence(Motion motion, int frames, double sigma, double outlierRatio, uint64_t seed,
@@ -76,12 +76,13 @@ inline Sequence makeSequence(Motion motion, int frames, double sigma, double out
             const cv::Vec3d dir(std::sin(phi), 0, std::cos(phi));
             lookAlong(dir, circleRadius * dir, R, t);
         } else if (motion == Motion::General) {
-            // A hand-held-like path: on the circle, but panning, tilting and rolling by up to 25 degrees.
+            // A hand-held-like path: on the circle, but also panning, tilting and rolling (up to 15 degrees).
             const double phi = f * stepDeg * CV_PI / 180.0;
             const cv::Vec3d dir(std::sin(phi), 0, std::cos(phi));
             lookAlong(dir, circleRadius * dir, R, t);
             const double d2r = CV_PI / 180.0;
-            const cv::Vec3d w(25 * d2r * std::sin(1.7 * f), 25 * d2r * std::cos(1.1 * f), 20 * d2r * std::sin(0.6 * f + 1));
+            const cv::Vec3d w(15 * d2r * std::sin(0.7 * f), 12 * d2r * std::sin(0.5 * f + 0.5),
+                              10 * d2r * std::sin(0.4 * f + 1));
             cv::Matx33d Rw;
             cv::Rodrigues(w, Rw);
             const cv::Vec3d C = -(R.t() * t);

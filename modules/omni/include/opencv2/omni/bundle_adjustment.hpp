@@ -28,15 +28,19 @@ enum BundleAdjustmentLoss {
 struct CV_EXPORTS BundleAdjustmentParams {
     int loss = BA_LOSS_HUBER;    //!< a BundleAdjustmentLoss
     double lossScale = 1.0;      //!< scale of the robust loss, pixels (> 0)
-    /** Inlier threshold, pixels: after the first pass (with the robust loss), observations whose reprojection
-    error exceeds it are dropped and the problem is solved again by plain least squares on the inliers (the
-    maximum-likelihood estimate under Gaussian noise) (<= 0: no re-selection, one pass). Also the threshold of the robust
-    triangulation of the initial points and of the final inlier mask. */
+    /** Inlier threshold, pixels (<= 0: one pass with the robust loss on everything). The passes follow a
+    coarse-to-fine schedule: the initial triangulation and the first pass (robust loss) accept errors up to
+    8 x threshold, the second (robust loss) 2 x threshold, and the last pass is plain least squares on the
+    observations within threshold (the maximum-likelihood estimate under Gaussian noise). Also the
+    threshold of the final inlier mask. */
     double threshold = 3.0;
     int maxIterations = 100;     //!< Levenberg-Marquardt iterations per pass (>= 1)
     bool refineLens = true;      //!< estimate a and b (false: the oracle that is given the lens)
     bool refineCenter = false;   //!< estimate the view-field centre too (shared by all frames)
     int minTrackLength = 2;      //!< tracks with fewer inlier observations are not used (>= 2)
+    /** Degrees: tracks whose rays meet at a smaller angle (parallax) are not used; their depth is not
+    determined and would make the reduced camera system near-singular. */
+    double minTriangulationAngle = 0.5;
     double trackTolerance = 1e-3; //!< pixels: observations of one frame closer than this are one point (buildTracks)
     int numThreads = 1;          //!< threads of the solver
 };
@@ -83,10 +87,10 @@ with the projection \f$\pi_{a,b}\f$ through the closed-form inverse of the divis
 \f$\theta = \mathrm{atan2}(\sqrt{x^2 + y^2}, z)\f$, \f$r = 2\theta / (a + \sqrt{a^2 - 4 b \theta^2})\f$: valid
 for rays past 90 degrees (no division by z) and for points at infinity (homogeneous points).
 
-Initialisation: every track is triangulated from its rays (linear, then the observations above threshold are
-dropped one by one). Gauge: the first frame of the observations keeps its pose, and the distance between its
-optical centre and that of the next frame with observations keeps its initial value. After a first pass with
-the robust loss the observations above threshold are dropped and the problem is solved again.
+Initialisation: every track is triangulated from its rays (linear, then the observations above the threshold
+of the pass are dropped one by one). Gauge: the first frame of the observations keeps its pose, and the
+distance between its optical centre and that of the next frame with observations keeps its initial value.
+Three passes with tightening inlier thresholds (see BundleAdjustmentParams::threshold).
 
 @param frameIds K x 1 integers: the frame of every observation (indices into R_cw / t_cw).
 @param trackIds K x 1 integers >= 0: the track (scene point) of every observation.
