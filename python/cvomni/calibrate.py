@@ -72,7 +72,7 @@ def load_json(path: str | os.PathLike) -> dict:
 
 
 def calibrate_folder(images: str | os.PathLike, fov: float, out: str | os.PathLike, *, undistort=None,
-                     approach: int = 3, bundle: bool = True, seed: int = 0, threshold: float = 0.5,
+                     approach: int = 3, bundle: bool = True, seed: int = 0, threshold: float = 1.0,
                      max_features: int = 0, center=None, radius=None, quiet: bool = True, build=None,
                      timeout: float | None = None) -> dict:
     """Runs ``omni_calibrate`` on a folder of images and returns the parsed calib.json.

@@ -54,7 +54,7 @@ struct Options {
     int approach = cv::omni::SEQUENCE_MEDIAN_RANSAC;
     bool bundle = true;
     uint64_t seed = 0;
-    double threshold = 0.5;  // see --help: SIFT on sharp images is good to ~0.1-0.3 px
+    double threshold = 1.0;
     int maxFeatures = 0;
     int maxGap = 1;
     std::vector<double> center;
@@ -780,11 +780,7 @@ int main(int argc, char** argv)
     app.add_option("--seed", opt.seed, "Seed of the random samplers: the same seed gives the same result")
         ->capture_default_str();
     app.add_option("--threshold", opt.threshold,
-                   "Inlier threshold in pixels (the Oliensis epipolar error converted to pixels). SIFT matches of "
-                   "sharp images lie within 0.1-0.3 px of their epipolar curves; the lens of a short sequence is "
-                   "weakly constrained, and a looser threshold lets the worse matches pull it (on rendered "
-                   "turntables 0.5 px gave 0.1-2 degrees of ray-angle error where 1 px gave 1-5). Raise it for "
-                   "blurred or noisy images")
+                   "Inlier threshold in pixels (the Oliensis epipolar error converted to pixels)")
         ->capture_default_str();
     app.add_option("--max-features", opt.maxFeatures,
                    "Keep the N strongest SIFT keypoints per image (0 keeps all; fewer is faster)")
