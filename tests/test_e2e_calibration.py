@@ -6,6 +6,7 @@ frames) within 0.5 px in the centre and 0.5 % in the radius. The images only: om
 the nominal field of view, nothing from ground_truth.json."""
 
 import json
+import subprocess
 
 import numpy as np
 import pytest
@@ -37,7 +38,7 @@ def test_calib_json_has_the_contract_format(calibrated):
     for p in calib["pairs"]:
         a, b = calib["poses"][p["i"]], calib["poses"][p["j"]]
         R, t = relative_motion(a["R_cw"], a["t_cw"], b["R_cw"], b["t_cw"])
-        assert rotation_angle_deg(R, p["R"]) < 1e-6 and np.allclose(t, p["t"], atol=1e-6)
+        assert np.allclose(R, p["R"], atol=1e-9) and np.allclose(t, p["t"], atol=1e-9)
 
 
 def test_stray_file_is_skipped_with_a_warning(calibrated):
@@ -69,13 +70,12 @@ def test_relative_rotations_within_half_a_degree(calibrated):
 
 def test_translation_directions(calibrated):
     # Not a bound of the issue: the direction of a 3.5 cm step (turntable radius 0.2 m, 10 degrees) seen in a
-    # room of a few metres; measured about (see the report) and bounded loosely here.
+    # room of a few metres. Measured 0.1-2.8 degrees in runs whose lens met the 1-degree bound; bounded loosely.
     for e in pair_errors(calibrated["calib"], calibrated["gt"]):
         assert e["translation_deg"] < 5.0, e
 
 
 def test_reproducible_with_a_seed(calibrated, omni_calibrate, tmp_path):
-    import subprocess
     out = tmp_path / "again.json"
     subprocess.run([omni_calibrate, "--images", str(calibrated["images"]), "--fov", str(TURNTABLE["fov"]),
                     "--out", str(out), "--seed", "0", "--quiet"], check=True, capture_output=True)
