@@ -266,7 +266,7 @@ def write_report(out: Path, rows, trials, frames, total, command) -> Path:
         for r in rows:
             if r["sweep"] != sweep:
                 continue
-            table.append([C.fmt(r["noise"], 1), C.fmt(100 * r["outliers"], 0), r["method"],
+            table.append([f"{r['noise']:g}", f"{100 * r['outliers']:g}", r["method"],
                           "—" if r["method"].startswith("oracle") else C.fmt(r["ray"]), C.fmt(r["rot"]), C.fmt(r["tdir"]),
                           C.fmt(r["precision"]), C.fmt(r["recall"]), C.fmt(r["seconds_per_trial"], 2)])
         lines += [C.md_table(header, table), ""]
