@@ -18,6 +18,7 @@
 #include <cstdlib>
 #include <functional>
 #include <string>
+#include <time.h>
 #include <vector>
 
 using namespace cv;
@@ -30,7 +31,7 @@ namespace {
 struct Row {
     explicit Row(const char* n) : name(n) {}
     std::string name;
-    std::vector<double> ms, rot, tra;
+    std::vector<double> ms, cpu, rot, tra;
     std::vector<double> extra; // inliers found
 };
 
@@ -42,11 +43,22 @@ double median(std::vector<double> v)
     return v[v.size() / 2];
 }
 
-double timeMs(const std::function<void()>& f)
+double threadCpuMs()
 {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return 1e3 * ts.tv_sec + 1e-6 * ts.tv_nsec;
+}
+
+// Wall time of f in ms; its thread CPU time is appended to cpu (more stable on a loaded machine).
+double timeMs(const std::function<void()>& f, std::vector<double>& cpu)
+{
+    const double c0 = threadCpuMs();
     const auto t0 = std::chrono::steady_clock::now();
     f();
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    cpu.push_back(threadCpuMs() - c0);
+    return ms;
 }
 
 } // namespace
@@ -69,6 +81,8 @@ int main(int argc, char** argv)
         oracle("known lens, 8-pt MSAC + LO (oracle)"), cvRansac("cv::findEssentialMat RANSAC"),
         cvUsac("cv::findEssentialMat USAC_DEFAULT");
     int perspectiveCount = 0;
+    // Per-stage wall times of findOmniEssential (refine on), and the loop statistics.
+    std::vector<double> stLo9, st9, st15, stLs, stRef, it9, mod9, pre9, bail9, lo9, it15, mod15, lo15;
     for (int run = 0; run < runs; ++run) {
         const omni_test::TwoViews v = omni_test::makeTwoViews(truth, n, 0.3, noise, 1000 + run);
         auto poseError = [&](const Mat& E, const OmniCamera& cam, const Mat& mask, Row& row) {
@@ -89,16 +103,25 @@ int main(int argc, char** argv)
             params.refine = refine != 0;
             OmniCamera est;
             Mat E, mask;
-            const double ms = timeMs([&] { E = cv::omni::findOmniEssential(v.x1, v.x2, prior, est, cv::omni::RANSAC, 0.999, thr, 10000, mask, params); });
+            od::OmniEssentialStats st;
             Row& row = refine ? omniRefine : omniPaper;
+            const double ms = timeMs([&] { E = od::findOmniEssentialImpl(v.x1, v.x2, prior, est, cv::omni::RANSAC, 0.999, thr, 10000, mask, params, &st); }, row.cpu);
             row.ms.push_back(ms);
+            if (refine) {
+                st9.push_back(st.ms9), stLo9.push_back(st.stage9.msLocalOptimization), st15.push_back(st.ms15), stLs.push_back(st.msLeastSquares);
+                stRef.push_back(st.msRefine);
+                it9.push_back(st.stage9.iterations), mod9.push_back(st.stage9.models);
+                pre9.push_back(st.stage9.preRejected), bail9.push_back(st.stage9.bailedOut);
+                lo9.push_back(st.stage9.localOptimizations), it15.push_back(st.stage15.iterations);
+                mod15.push_back(st.stage15.models), lo15.push_back(st.stage15.localOptimizations);
+            }
             poseError(E, est, mask, row);
         }
         {
             Mat E, mask;
             const double ms = timeMs([&] {
                 E = od::findEssentialKnownLens(v.x1, v.x2, truth, 0.999, thr, 10000, run, true, mask, nullptr);
-            });
+            }, oracle.cpu);
             oracle.ms.push_back(ms);
             poseError(E, truth, mask, oracle);
         }
@@ -115,10 +138,10 @@ int main(int argc, char** argv)
         const double thrNorm = cvFactor * thr * truth.a / truth.scale; // radians per pixel at the centre
         for (int method : {int(cv::RANSAC), int(cv::USAC_DEFAULT)}) {
             Mat E, mask;
+            Row& row = method == cv::RANSAC ? cvRansac : cvUsac;
             const double ms = timeMs([&] {
                 E = cv::findEssentialMat(n1, n2, Mat::eye(3, 3, CV_64F), method, 0.999, thrNorm, 10000, mask);
-            });
-            Row& row = method == cv::RANSAC ? cvRansac : cvUsac;
+            }, row.cpu);
             row.ms.push_back(ms);
             if (E.rows != 3) {
                 row.rot.push_back(180);
@@ -138,11 +161,20 @@ int main(int argc, char** argv)
     std::printf("OpenCV gets the %d correspondences (last run) with both rays at z > 0, as perspective points, threshold "
                 "%.1f x %.2f px x (a / scale)\n\n",
                 perspectiveCount, cvFactor, thr);
-    std::printf("%-42s %10s %10s %10s %10s %12s\n", "estimator", "median ms", "x USAC", "rot deg", "t deg", "inliers");
-    const double usac = median(cvUsac.ms);
+    std::printf("%-42s %10s %10s %10s %10s %10s %10s %12s\n", "estimator", "median ms", "x USAC", "cpu ms", "x USAC",
+                "rot deg", "t deg", "inliers");
+    const double usac = median(cvUsac.ms), usacCpu = median(cvUsac.cpu);
     for (const Row* r : {&omniRefine, &omniPaper, &oracle, &cvRansac, &cvUsac})
-        std::printf("%-42s %10.2f %10.2f %10.3f %10.3f %12.0f\n", r->name.c_str(), median(r->ms), median(r->ms) / usac,
-                    median(r->rot), median(r->tra), median(r->extra));
+        std::printf("%-42s %10.2f %10.2f %10.2f %10.2f %10.3f %10.3f %12.0f\n", r->name.c_str(), median(r->ms),
+                    median(r->ms) / usac, median(r->cpu), median(r->cpu) / usacCpu, median(r->rot), median(r->tra),
+                    median(r->extra));
+    std::printf("\nfindOmniEssential (refine), median wall ms per stage: 9-point loop %.2f (LO %.2f), 15-point loop "
+                "%.2f, least squares %.2f, refinement %.2f\n",
+                median(st9), median(stLo9), median(st15), median(stLs), median(stRef));
+    std::printf("9-point loop: %.0f samples, %.0f models, %.0f pre-rejected, %.0f bailed out, %.0f LO; "
+                "15-point loop: %.0f samples, %.0f models, %.0f LO (medians)\n",
+                median(it9), median(mod9), median(pre9), median(bail9), median(lo9), median(it15), median(mod15),
+                median(lo15));
     std::printf("\n(x USAC: time relative to cv::findEssentialMat USAC_DEFAULT; the target of issue 5 is <= 1 for "
                 "findOmniEssential)\n");
     return 0;

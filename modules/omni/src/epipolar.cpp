@@ -86,8 +86,15 @@ bool essentialFromRays(const Vec3d* rays1, const Vec3d* rays2, const int* idx, i
     Eigen::Matrix<double, 9, 1> e;
     if (!smallestEigenvector(AtA, e))
         return false;
+    return essentialFromFundamental(Matx33d(e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), e(8)), E);
+}
+
+bool essentialFromFundamental(const Matx33d& F_, Matx33d& E)
+{
     Eigen::Matrix3d F;
-    F << e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), e(8);
+    F << F_(0, 0), F_(0, 1), F_(0, 2), F_(1, 0), F_(1, 1), F_(1, 2), F_(2, 0), F_(2, 1), F_(2, 2);
+    if (!F.allFinite())
+        return false;
     // Projection onto the essential manifold, singular values (1, 1, 0): with F'F = V diag(s^2) V',
     // U diag(1, 1, 0) V' = F (v1 v1' / s1 + v2 v2' / s2) (a 3x3 symmetric eigenproblem, cheaper than the SVD).
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;

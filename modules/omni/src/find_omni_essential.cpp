@@ -25,6 +25,8 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+inline double msSince(int64 t0) { return 1e3 * static_cast<double>(getTickCount() - t0) / getTickFrequency(); }
+
 // Correspondences in the paper's units: x = affine (u' - center) / scale.
 struct Correspondences {
     std::vector<Vec2d> x1, x2;
@@ -144,20 +146,28 @@ public:
     int generate(const int* sample, std::vector<Model>& models)
     {
         cands_.clear();
+        fs_.clear();
+        // E of a 9-point candidate for the pre-test: the QEP's null vector is F on the linearised rays, projected
+        // to the essential manifold (no rays of the sample, no 8-point solve). The few candidates that pass get the
+        // exact E from the sample's rays under the candidate lens in polish(): F is only as good as the
+        // linearisation, and scoring with it made stage 1 worse. For 15 points h1..h9 of the two-parameter QEP
+        // are too poor even for the pre-test (about 30 times more samples were drawn with them).
+        std::copy(sample, sample + m_, sample_);
         if (m_ == 9)
-            solveLensOneParameter(c_.x1.data(), c_.x2.data(), sample, 9, c_.R, c_.thetaM, b0_, cands_);
+            solveLensOneParameter(c_.x1.data(), c_.x2.data(), sample, 9, c_.R, c_.thetaM, b0_, cands_, &fs_);
         else
             solveLensTwoParameter(c_.x1.data(), c_.x2.data(), sample, 15, c_.R, a0_, b0_, cands_);
         int added = 0;
-        for (const LensCandidate& l : cands_) {
+        for (size_t j = 0; j < cands_.size(); ++j) {
+            const LensCandidate& l = cands_[j];
             if (!validLens(l.a, l.b, c_.R) || !withinFov(l.a, l.b, c_.R, c_.thetaM, fovTol_))
-                continue;
-            if (!raysOf(c_, sample, m_, l.a, l.b, r1_, r2_))
                 continue;
             Model model;
             model.a = l.a;
             model.b = l.b;
-            if (!essentialFromRays(r1_.data(), r2_.data(), nullptr, m_, model.E))
+            if (m_ == 9 ? !essentialFromFundamental(fs_[j], model.E)
+                        : !(raysOf(c_, sample, m_, l.a, l.b, r1_, r2_) &&
+                            essentialFromRays(r1_.data(), r2_.data(), nullptr, m_, model.E)))
                 continue;
             models.push_back(model);
             ++added;
@@ -166,6 +176,14 @@ public:
     }
 
     double residual2(const Model& m, int i) const { return pairResidual2(c_.x1[i], c_.x2[i], m.a, m.b, m.E, c_.scale); }
+
+    bool polish(Model& m)
+    {
+        if (m_ != 9)
+            return true; // generate gave the exact E already
+        return raysOf(c_, sample_, m_, m.a, m.b, r1_, r2_) &&
+               essentialFromRays(r1_.data(), r2_.data(), nullptr, m_, m.E);
+    }
 
     bool refine(Model& m, std::vector<uchar>& inlier)
     {
@@ -190,7 +208,9 @@ private:
     double a0_, b0_, fovTol_;
     const RefineOptions* lo_;
     std::vector<LensCandidate> cands_;
+    std::vector<Matx33d> fs_;
     std::vector<Vec3d> r1_, r2_;
+    int sample_[15] = {};
 };
 
 /** The known-lens (oracle) estimator: 8-point samples on the true rays. */
@@ -221,6 +241,7 @@ public:
 
     int numData() const { return c_.size(); }
     int sampleSize() const { return 8; }
+    bool polish(Model&) { return true; }
 
     int generate(const int* sample, std::vector<Model>& models)
     {
@@ -475,8 +496,10 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         ro.localOptimization = useLo;
         ro.order = order.empty() ? nullptr : order.data();
         if (params.pretest9) {
+            const int64 t9 = getTickCount();
             LensEssentialEstimator est(c, 9, prior.a, 0.0, params.fovTolerance, useLo ? &lo : nullptr);
             have = robustEstimate(est, ro, model, inl, &stats.stage9);
+            stats.ms9 = msSince(t9);
             if (!have) {
                 writeMask(mask, std::vector<uchar>(), n);
                 if (statsOut)
@@ -486,6 +509,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         }
         if (twoStageable) {
             // Stage 2 on the stage-1 inliers (all points without the pre-test), linearised at the stage-1 lens.
+            const int64 t15 = getTickCount();
             std::vector<int> sub;
             for (int i = 0; i < n; ++i)
                 if (!have || inl[i])
@@ -523,6 +547,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                     }
                 }
             }
+            stats.ms15 = msSince(t15);
         }
         if (!have) {
             writeMask(mask, std::vector<uchar>(), n);
@@ -538,6 +563,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             lo.threshold = std::sqrt(t2);
         }
         // The estimate from all inliers: the re-linearised least-squares QEP (kept when it scores better).
+        const int64 tls = getTickCount();
         inl = inliersOf(c, model, t2);
         std::vector<int> idx;
         for (int i = 0; i < n; ++i)
@@ -545,6 +571,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                 idx.push_back(i);
         stats.leastSquaresAccepted = twoStageable && leastSquaresLens(c, idx, model, params.relinearizeIters,
                                                                       params.fovTolerance, false, t2, true);
+        stats.msLeastSquares = msSince(tls);
     }
     if (!have) {
         writeMask(mask, std::vector<uchar>(), n);
@@ -555,6 +582,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     inl = inliersOf(c, model, t2);
     stats.scoreBeforeRefine = scoreAll(c, model, false, t2, buf);
     stats.scoreAfterRefine = stats.scoreBeforeRefine;
+    const int64 tref = getTickCount();
     if (params.refine) {
         LensPose lp;
         if (lensPoseOf(c, model, inl, lp)) {
@@ -580,6 +608,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             }
         }
     }
+    stats.msRefine = msSince(tref);
     camera.a = model.a;
     camera.b = model.b;
     camera.fov = 2.0 * divisionTheta(c.R, model.a, model.b) * 180.0 / CV_PI;

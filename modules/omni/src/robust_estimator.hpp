@@ -10,6 +10,10 @@
 //   int generate(const int* sample, std::vector<Model>& models);  // appends the models of a minimal sample
 //   double residual2(const Model& m, int i);                      // squared residual (threshold units),
 //                                                                 // +inf when the model cannot map point i
+//   bool polish(Model& m);                                        // called on a model of the last sample that
+//                                                                 // passed the pre-test, before the full score:
+//                                                                 // generate may give a cheap approximation,
+//                                                                 // polish the exact model (false drops it)
 //   bool refine(Model& m, std::vector<uchar>& inlier);            // local optimisation from an inlier set;
 //                                                                 // returns false when it did nothing
 // New problems add an Estimator, not a loop.
@@ -44,6 +48,7 @@ struct RobustStats {
     int preRejected = 0;  //!< hypotheses rejected by the T(d,d) pre-test
     int bailedOut = 0;    //!< hypotheses whose scoring stopped early
     int localOptimizations = 0;
+    double msLocalOptimization = 0; //!< wall time spent in local optimisation (ms)
     int numInliers = 0;
     double score = std::numeric_limits<double>::infinity();
 };
@@ -249,6 +254,8 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             ++stats.models;
             double score;
             if (lmeds) {
+                if (!est.polish(model))
+                    continue;
                 score = lmedsScore(est, model, buf);
             } else {
                 // T(d,d): d random points must all be inliers before the full evaluation.
@@ -259,6 +266,8 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
                     ++stats.preRejected;
                     continue;
                 }
+                if (!est.polish(model))
+                    continue;
                 score = msacScore(est, model, t2, bestScore, nullptr);
                 if (!std::isfinite(score)) {
                     ++stats.bailedOut;
@@ -267,8 +276,11 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             }
             if (!(score < bestScore))
                 continue;
-            if (opt.localOptimization)
+            if (opt.localOptimization) {
+                const int64 t0 = getTickCount();
                 tryLocalOptimization(model, score);
+                stats.msLocalOptimization += 1e3 * static_cast<double>(getTickCount() - t0) / getTickFrequency();
+            }
             best = model;
             bestScore = score;
             found = true;

@@ -56,7 +56,8 @@ inline void checkPoint(const Vec2d& x, const char* who)
 } // namespace
 
 int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double a0,
-                          double b0, std::vector<LensCandidate>& out)
+                          double b0, std::vector<LensCandidate>& out,
+                          std::vector<Matx33d>* fundamentals)
 {
     static const char* who = "solveLensTwoParameter";
     checkArguments(x1, x2, n, kN, who);
@@ -144,6 +145,8 @@ int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
         if (!(thetaR > 0.0 && thetaR <= CV_PI))
             continue;
         out.push_back(LensCandidate{a, b});
+        if (fundamentals)
+            fundamentals->push_back(Matx33d(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8]));
         ++added;
     }
     return added;

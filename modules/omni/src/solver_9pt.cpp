@@ -39,7 +39,7 @@ inline void checkPoint(const Vec2d& x, const char* who)
 } // namespace
 
 int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double thetaM,
-                          double b0, std::vector<LensCandidate>& out)
+                          double b0, std::vector<LensCandidate>& out, std::vector<Matx33d>* fundamentals)
 {
     static const char* who = "solveLensOneParameter";
     if (!x1 || !x2)
@@ -106,9 +106,20 @@ int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
 
     const double bMax = 1.0 / (R * R);
     double bs[kK + 1];
-    const int found = solveEliminatedQep<kN, kK>(A, B0, B1, m2, kQuadratic, -bMax, bMax, 1e-6, bs, nullptr);
-    for (int j = 0; j < found; ++j)
+    Eigen::Matrix<double, kN, 1> fs[kK + 1];
+    const int found = solveEliminatedQep<kN, kK>(A, B0, B1, m2, kQuadratic, -bMax, bMax, 1e-6, bs,
+                                                 fundamentals ? fs : nullptr);
+    for (int j = 0; j < found; ++j) {
         out.push_back(LensCandidate{(1.0 + bs[j] * R * R) * thetaM / R, bs[j]});
+        if (fundamentals) {
+            Matx33d F;
+            for (int c = 0; c < kN - kK; ++c)
+                F.val[kFreeCols[c]] = fs[j](c);
+            for (int c = 0; c < kK; ++c)
+                F.val[kLambdaCols[c]] = fs[j](kN - kK + c);
+            fundamentals->push_back(F);
+        }
+    }
     return found;
 }
 
