@@ -1,6 +1,7 @@
 // Bundle adjustment of many views of one omnidirectional camera (see opencv2/omni/bundle_adjustment.hpp):
 // tracks by union-find, robust triangulation, and Ceres on the reprojection error through the division model.
 #include "opencv2/omni/bundle_adjustment.hpp"
+#include "opencv2/omni/essential.hpp"
 
 #include "sequence_input.hpp"
 #include "triangulation.hpp"
@@ -663,12 +664,23 @@ BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArr
         if (P1[k].rows != P2[k].rows)
             CV_Error(Error::StsUnmatchedSizes, format("pair %d: points1[%d] has %d points but points2[%d] has %d", k,
                                                       k, P1[k].rows, k, P2[k].rows));
-        if (!p.valid)
+        if (!p.valid) {
             masks[k] = Mat::zeros(P1[k].rows, 1, CV_8U);
-        else if (!p.mask.empty() && static_cast<int>(p.mask.total()) == P1[k].rows)
-            masks[k] = p.mask;
-        else
-            masks[k] = Mat::ones(P1[k].rows, 1, CV_8U);
+            continue;
+        }
+        // The matches the adjustment may use: those within a loose epipolar threshold of the pair's E. The
+        // pair's own inliers were selected with the pairwise lens, whose error grows to the rim: its tight mask
+        // would drop the periphery, which carries the information on the lens.
+        Mat r1, r2, v1, v2, err;
+        initial.camera.pixelsToRays(P1[k], r1, v1);
+        initial.camera.pixelsToRays(P2[k], r2, v2);
+        omniEpipolarError(r1, r2, Mat(p.E), err);
+        const double ang = std::min(0.5 * CV_PI, 4.0 * std::max(params.threshold, 1.0) * initial.camera.a *
+                                                     (1.0 + std::abs(initial.camera.b) * 0.25) / initial.camera.scale);
+        const double thr2 = std::pow(std::sin(ang), 2);
+        masks[k] = Mat::zeros(P1[k].rows, 1, CV_8U);
+        for (int n = 0; n < P1[k].rows; ++n)
+            masks[k].at<uchar>(n) = v1.at<uchar>(n) && v2.at<uchar>(n) && err.at<double>(n) < thr2;
     }
     Mat fid, tid, pix;
     buildTracks(P1, P2, frames, masks, fid, tid, pix, params.trackTolerance);

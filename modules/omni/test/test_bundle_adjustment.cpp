@@ -232,15 +232,14 @@ TEST(BundleAdjustment, TargetWithInlierTracks)
     EXPECT_LT(run.rms, 1.6);
 }
 
-// KNOWN FAILURE (kept visible, run with --gtest_also_run_disabled_tests): with the outlier matches inside the
-// tracks (buildTracks on all matches, no pair masks) the adjustment from a perturbed start does not reach the
-// target (measured: lens about 0.15-1 deg, rotations 0.4-1 deg, also with the true lens). Outliers split tracks
-// into short ones and some two-view tracks of an outlier are epipolar-consistent within the first thresholds.
-TEST(BundleAdjustment, DISABLED_TargetWithOutliersInTracks)
+TEST(BundleAdjustment, TargetWithOutliersInTracks)
 {
+    // The outlier matches inside the tracks (buildTracks on all matches, no pair masks): the thresholds and the
+    // third view of minTrackLength = 3 must remove them.
     const TargetRun run = runTarget(false);
     EXPECT_LE(run.lensDeg, 0.1);
     EXPECT_LT(run.rotDeg, 0.15);
+    EXPECT_LT(run.rotDeg, 1.5 * run.oracleRotDeg + 0.02);
 }
 
 TEST(BundleAdjustment, BadInput)

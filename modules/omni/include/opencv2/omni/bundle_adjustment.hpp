@@ -37,7 +37,9 @@ struct CV_EXPORTS BundleAdjustmentParams {
     int maxIterations = 100;     //!< Levenberg-Marquardt iterations per pass (>= 1)
     bool refineLens = true;      //!< estimate a and b (false: the oracle that is given the lens)
     bool refineCenter = false;   //!< estimate the view-field centre too (shared by all frames)
-    int minTrackLength = 2;      //!< tracks with fewer inlier observations are not used (>= 2)
+    /** Tracks with fewer inlier observations are not used (>= 2). 3 by default: an outlier match that is
+    consistent with the epipolar geometry of its pair is a perfect two-view "point"; a third view exposes it. */
+    int minTrackLength = 3;
     /** Degrees: tracks whose rays meet at a smaller angle (parallax) are not used; their depth is not
     determined and would make the reduced camera system near-singular. */
     double minTriangulationAngle = 0.5;
@@ -106,8 +108,10 @@ CV_EXPORTS BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArr
                                                    const std::vector<Vec3d>& t_cw,
                                                    const BundleAdjustmentParams& params = BundleAdjustmentParams());
 
-/** @brief Bundle adjustment of a calibrated sequence: buildTracks on the inliers of every valid pair of
-`initial`, then bundleAdjustOmni from its camera and trajectory. The unit steps of the chained trajectory are
+/** @brief Bundle adjustment of a calibrated sequence: buildTracks on the matches of every valid pair of
+`initial` within a loose epipolar threshold (4 x threshold pixels, with the pair's E and the common lens: the
+pairs' own inlier masks, selected with a lens whose error grows to the rim, would drop the periphery that
+carries the lens), then bundleAdjustOmni from its camera and trajectory. The unit steps of the chained trajectory are
 first rescaled so that consecutive pairs agree on the depths of the points they share (the scale of each step,
 unobservable from two views, follows from three), when the pairs are the consecutive ones.
 @param points1, points2, pairFrames the correspondences given to calibrateSequence.

@@ -1,0 +1,251 @@
+// Sequences of one camera: the paper's three approaches (section 5), the trajectory chaining, the essential
+// matrix with a known lens, the bundle adjustment started from the pairwise estimates, and bad input.
+#include "opencv2/omni/bundle_adjustment.hpp"
+#include "opencv2/omni/sequence.hpp"
+
+#include "omni_synthetic.hpp"
+#include "sequence_synthetic.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <functional>
+#include <string>
+
+using namespace cv;
+using namespace cv::omni;
+using namespace omni_test;
+
+namespace {
+
+void expectThrowWith(const std::function<void()>& f, const std::string& text)
+{
+    try {
+        f();
+        ADD_FAILURE() << "expected cv::Exception containing \"" << text << "\"";
+    } catch (const cv::Exception& e) {
+        EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+    }
+}
+
+OmniCamera priorOf(const OmniCamera& c) { return OmniCamera::fromViewField(c.center, c.radius, c.fov, c.scale); }
+
+struct PairErrors {
+    double maxRotDeg = 0, maxTransDeg = 0, maxLensDeg = 0;
+};
+
+PairErrors pairErrors(const Sequence& s, const SequenceCalibration& sc)
+{
+    PairErrors e;
+    for (const SequencePair& p : sc.pairs) {
+        EXPECT_TRUE(p.valid) << "pair " << p.i << "-" << p.j;
+        if (!p.valid)
+            continue;
+        Matx33d R;
+        Vec3d t;
+        relativeMotion(s, p.i, p.j, R, t);
+        e.maxRotDeg = std::max(e.maxRotDeg, rotationAngleDeg(p.R, R));
+        e.maxTransDeg = std::max(e.maxTransDeg, angleDeg(p.t, t));
+        const OmniCamera lens(p.a, p.b, s.camera.center, s.camera.radius, 180.0, s.camera.scale);
+        double mx, md;
+        rayAngleErrorDeg(lens, s.camera, mx, md);
+        e.maxLensDeg = std::max(e.maxLensDeg, mx);
+    }
+    return e;
+}
+
+double lensErrorDeg(const OmniCamera& est, const OmniCamera& truth)
+{
+    double mx, md;
+    rayAngleErrorDeg(est, truth, mx, md);
+    return mx;
+}
+
+} // namespace
+
+TEST(Sequence, ChainingIsExactOnNoiseFreeMotions)
+{
+    const Sequence s = makeSequence(Motion::Forward, 5, 0.0, 0.0, 21, 50);
+    // Pairs (0,1), (2,1) (given backwards), (2,3), (1,4) (a gap): every relative motion exact, |t| = 1.
+    const std::vector<Vec2i> ij = {{0, 1}, {2, 1}, {2, 3}, {1, 4}};
+    std::vector<SequencePair> pairs;
+    for (const Vec2i& f : ij) {
+        SequencePair p;
+        p.i = f[0];
+        p.j = f[1];
+        p.valid = true;
+        relativeMotion(s, p.i, p.j, p.R, p.t);
+        p.t = normalize(p.t);
+        pairs.push_back(p);
+    }
+    std::vector<Matx33d> R;
+    std::vector<Vec3d> t;
+    const std::vector<uchar> posed = chainRelativePoses(pairs, 5, R, t);
+    for (int f = 0; f < 5; ++f) {
+        EXPECT_TRUE(posed[f]);
+        // Rotations relative to frame 0, the world of the chain.
+        EXPECT_LT(rotationAngleDeg(R[f], s.R_cw[f] * s.R_cw[0].t()), 1e-9) << f;
+    }
+    // Every step keeps its pair's unit translation: the optical centre moves by 1 in the true direction.
+    for (const Vec2i& f : ij) {
+        const Vec3d Ci = -(R[f[0]].t() * t[f[0]]), Cj = -(R[f[1]].t() * t[f[1]]);
+        // True step, in the frame-0 world: C' = R0 C + t0.
+        const Vec3d Ti = s.R_cw[0] * (-(s.R_cw[f[0]].t() * s.t_cw[f[0]])) + s.t_cw[0];
+        const Vec3d Tj = s.R_cw[0] * (-(s.R_cw[f[1]].t() * s.t_cw[f[1]])) + s.t_cw[0];
+        EXPECT_NEAR(norm(Cj - Ci), 1.0, 1e-12);
+        EXPECT_LT(angleDeg(Cj - Ci, Tj - Ti), 1e-9);
+    }
+    EXPECT_LT(norm(t[0]), 1e-15);
+    // An invalid pair is skipped: frame 4 is then unreachable and keeps the identity.
+    pairs[3].valid = false;
+    const std::vector<uchar> posed2 = chainRelativePoses(pairs, 5, R, t);
+    EXPECT_FALSE(posed2[4]);
+    EXPECT_TRUE(posed2[3]);
+}
+
+TEST(Sequence, ThreeApproachesNoiseFree)
+{
+    const Sequence s = makeSequence(Motion::Turntable, 5, 0.0, 0.0, 22);
+    for (int approach : {SEQUENCE_PER_PAIR, SEQUENCE_MEDIAN, SEQUENCE_MEDIAN_RANSAC}) {
+        const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, priorOf(s.camera), approach);
+        const PairErrors e = pairErrors(s, sc);
+        std::printf("[ noise-free approach %d ] lens %.2e deg (pairs %.2e), rotation %.2e deg, translation %.2e deg\n",
+                    approach, lensErrorDeg(sc.camera, s.camera), e.maxLensDeg, e.maxRotDeg, e.maxTransDeg);
+        EXPECT_LT(lensErrorDeg(sc.camera, s.camera), 0.01) << approach;
+        EXPECT_LT(e.maxRotDeg, 0.01) << approach;
+        EXPECT_LT(e.maxTransDeg, 0.05) << approach;
+        for (size_t f = 0; f < sc.R_cw.size(); ++f)
+            EXPECT_LT(rotationAngleDeg(sc.R_cw[f], s.R_cw[f] * s.R_cw[0].t()), 0.02) << approach << " frame " << f;
+    }
+}
+
+TEST(Sequence, RansacApproachWithNoiseAndOutliers)
+{
+    // 1 px noise, 30 % outliers: approach 3 (the paper's best) against approach 1 (least squares per pair).
+    // The paper's turntable, on a 1 m circle (10 degrees per frame: 17 cm steps in a 8 m room).
+    const Sequence s = makeSequence(Motion::Turntable, 6, 1.0, 0.3, 23, 800, 183.0, 10.0, 1.0);
+    SequenceParams params;
+    params.threshold = 2.0;
+    const SequenceCalibration sc3 = calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_MEDIAN_RANSAC,
+                                                      noArray(), params);
+    const PairErrors e3 = pairErrors(s, sc3);
+    const SequenceCalibration sc1 = calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_PER_PAIR,
+                                                      noArray(), params);
+    const PairErrors e1 = pairErrors(s, sc1);
+    int tp = 0, fp = 0, inl = 0;
+    for (size_t k = 0; k < sc3.pairs.size(); ++k)
+        for (int n = 0; n < sc3.pairs[k].mask.rows; ++n) {
+            const bool m = sc3.pairs[k].mask.at<uchar>(n) != 0;
+            tp += m && s.inlier[k][n];
+            fp += m && !s.inlier[k][n];
+            inl += s.inlier[k][n];
+        }
+    std::printf("[ 1px 30%% approach 3 ] lens %.3f deg, rotation %.3f deg, translation %.3f deg, precision %.3f recall %.3f\n",
+                lensErrorDeg(sc3.camera, s.camera), e3.maxRotDeg, e3.maxTransDeg, double(tp) / (tp + fp),
+                double(tp) / inl);
+    std::printf("[ 1px 30%% approach 1 ] lens %.3f deg, rotation %.3f deg, translation %.3f deg\n",
+                lensErrorDeg(sc1.camera, s.camera), e1.maxRotDeg, e1.maxTransDeg);
+    // The common lens is the median of the pairs' (a, b) (the paper's a-hat, b-hat).
+    std::vector<double> as, bs;
+    for (const SequencePair& p : sc3.pairs) {
+        as.push_back(p.a);
+        bs.push_back(p.b);
+    }
+    std::sort(as.begin(), as.end());
+    std::sort(bs.begin(), bs.end());
+    EXPECT_DOUBLE_EQ(sc3.camera.a, as[as.size() / 2]); // 5 pairs: the middle one
+    EXPECT_DOUBLE_EQ(sc3.camera.b, bs[bs.size() / 2]);
+    // The per-pair lens is findOmniEssential's two-view estimate on 17 cm steps at 1 px noise (measured 0.8 to
+    // 9 deg over the field while that estimator was being tuned), so the lens bound is relative; the bundle
+    // adjustment is what makes it accurate (Sequence.BundleAdjustmentFromPairwiseEstimates). The motions with the
+    // common lens and the robust essential on rays must hold even so.
+    EXPECT_LT(e3.maxRotDeg, 1.5);
+    EXPECT_GT(double(tp) / (tp + fp), 0.97);
+    EXPECT_GT(double(tp) / inl, 0.8);
+    // Least squares over all correspondences (approach 1) suffers from the outliers, as in the paper (fig. 8a).
+    EXPECT_GT(lensErrorDeg(sc1.camera, s.camera), 2 * lensErrorDeg(sc3.camera, s.camera));
+    EXPECT_GT(e1.maxRotDeg, 2 * e3.maxRotDeg);
+}
+
+TEST(Sequence, BundleAdjustmentFromPairwiseEstimates)
+{
+    // Issue 5's target: 10 views, 183 degrees, 1 px noise, 30 % outliers -> ray-angle error <= 0.1 deg.
+    // General motion: rotations about one axis only (the turntable) leave the scale of theta weakly observed.
+    const Sequence s = makeSequence(Motion::General, 10, 1.0, 0.3, 24);
+    SequenceParams sp;
+    sp.threshold = 2.0;
+    const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_MEDIAN_RANSAC,
+                                                     noArray(), sp);
+    const PairErrors e0 = pairErrors(s, sc);
+    const BundleAdjustmentResult ba = bundleAdjustSequence(s.points1, s.points2, sc);
+    SequenceCalibration oracleStart = sc;
+    oracleStart.camera = s.camera;
+    BundleAdjustmentParams op;
+    op.refineLens = false; // the oracle: the true lens, poses and points adjusted
+    const BundleAdjustmentResult oracle = bundleAdjustSequence(s.points1, s.points2, oracleStart, noArray(), op);
+    auto maxRot = [&](const std::vector<Matx33d>& R) {
+        double w = 0;
+        for (size_t f = 1; f < R.size(); ++f)
+            w = std::max(w, rotationAngleDeg(R[f] * R[f - 1].t(), s.R_cw[f] * s.R_cw[f - 1].t()));
+        return w;
+    };
+    const double lens0 = lensErrorDeg(sc.camera, s.camera), lensBA = lensErrorDeg(ba.camera, s.camera);
+    std::printf("[ 10 views 1px 30%% ] pairwise (approach 3): lens %.3f deg, rotation %.3f deg | bundle adjustment: "
+                "lens %.4f deg, rotation %.4f deg, rms %.3f px | oracle (true lens): rotation %.4f deg\n",
+                lens0, e0.maxRotDeg, lensBA, maxRot(ba.R_cw), ba.finalRms, maxRot(oracle.R_cw));
+    EXPECT_LE(lensBA, 0.1);
+    EXPECT_LT(lensBA, 0.5 * lens0);
+    EXPECT_LT(maxRot(ba.R_cw), e0.maxRotDeg);
+    EXPECT_LT(maxRot(ba.R_cw), 1.5 * maxRot(oracle.R_cw) + 0.02);
+}
+
+TEST(Sequence, BadInput)
+{
+    const Sequence s = makeSequence(Motion::Turntable, 3, 0.0, 0.0, 25, 300);
+    const OmniCamera prior = priorOf(s.camera);
+    expectThrowWith([&] { calibrateSequence(std::vector<Mat>(), std::vector<Mat>(), prior); }, "empty");
+    expectThrowWith([&] { calibrateSequence(s.points1, std::vector<Mat>{s.points2[0]}, prior); }, "points2 has 1");
+    std::vector<Mat> shortP = s.points2;
+    shortP[1] = shortP[1].rowRange(0, shortP[1].rows - 1);
+    expectThrowWith([&] { calibrateSequence(s.points1, shortP, prior); }, "pair 1");
+    std::vector<Mat> nanP = {s.points1[0].clone(), s.points1[1]};
+    nanP[0].at<double>(2, 0) = std::nan("");
+    expectThrowWith([&] { calibrateSequence(nanP, s.points2, prior); }, "NaN");
+    expectThrowWith([&] { calibrateSequence(s.points1, s.points2, prior, 7); }, "approach");
+    expectThrowWith([&] { calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN, Mat(Mat_<int>(2, 2, 0))); },
+                    "itself");
+    expectThrowWith([&] { calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN, Mat(Mat_<int>(1, 2, 0))); },
+                    "pairFrames has 1 rows");
+    expectThrowWith([&] { calibrateSequence(s.points1[0], s.points2[0], prior); }, "list");
+    OmniCamera badPrior = prior;
+    badPrior.radius = -1;
+    expectThrowWith([&] { calibrateSequence(s.points1, s.points2, badPrior); }, "radius");
+    expectThrowWith([&] { findEssentialWithLens(s.points1[0].rowRange(0, 5), s.points2[0].rowRange(0, 5), s.camera); },
+                    "at least 8");
+    // bundleAdjustSequence must get the pairs calibrateSequence was given.
+    const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN_RANSAC);
+    expectThrowWith([&] { bundleAdjustSequence(std::vector<Mat>{s.points1[0]}, std::vector<Mat>{s.points2[0]}, sc); },
+                    "initial has 2 pairs");
+}
+
+TEST(Sequence, EssentialWithKnownLensPast90Degrees)
+{
+    // 220-degree lens: E from rays of both hemispheres, 1 px noise, 30 % outliers.
+    const OmniCamera cam = sequenceCamera(220.0);
+    const TwoViews d = makeTwoViews(cam, 300, 0.3, 1.0, 26);
+    Mat mask;
+    const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::RANSAC, 0.999, 2.0, 10000, mask, 3);
+    ASSERT_FALSE(E.empty());
+    Mat R, t;
+    Mat m = mask.clone();
+    ASSERT_GT(recoverOmniPose(E, d.x1, d.x2, cam, R, t, m), 150);
+    EXPECT_LT(rotationAngleDeg(Matx33d(R.ptr<double>()), d.R), 0.2);
+    EXPECT_LT(angleDeg(Vec3d(t.ptr<double>()), d.t), 1.0);
+    int tp = 0, fp = 0;
+    for (int n = 0; n < mask.rows; ++n) {
+        tp += mask.at<uchar>(n) && d.inlier[n];
+        fp += mask.at<uchar>(n) && !d.inlier[n];
+    }
+    EXPECT_GT(double(tp) / (tp + fp), 0.97);
+}
