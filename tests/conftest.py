@@ -41,7 +41,8 @@ def omni_render():
 def render(omni_render, out, *, frames, step, size, fov, b, spp, seed, model="division", height=None, extra=()):
     """Runs omni_render (room scene, turntable; width size, height `height` or size) and returns the folder."""
     cmd = [omni_render, "--scene", "room", "--motion", "turntable", "--frames", str(frames), "--step", str(step),
-           "--width", str(size), "--height", str(height or size), "--model", model, "--fov", str(fov), "--spp", str(spp),
+           "--width", str(size), "--height", str(height or size), "--model", model, "--fov", str(fov),
+           "--spp", str(spp),
            "--seed", str(seed), "--quiet", "--out", str(out), *extra]
     if model == "division":
         cmd += ["--b", str(b)]

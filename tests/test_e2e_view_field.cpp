@@ -37,7 +37,8 @@ fs::path render(const Lens& lens, int frames)
     fs::remove_all(dir);
     std::ostringstream cmd;
     cmd << CVOMNI_RENDER_EXE << " --scene room --motion " << lens.motion << " --frames " << frames
-        << " --step " << lens.step << " --width " << lens.width << " --height " << lens.height << " --model division --fov "
+        << " --step " << lens.step << " --width " << lens.width << " --height " << lens.height
+        << " --model division --fov "
         << lens.fov << " --b " << lens.b << " --spp 2 --seed 3 --points 10 --quiet --out " << dir.string();
     if (lens.radius > 0)
         cmd << " --radius " << lens.radius << " --center " << lens.cx << "," << lens.cy;
@@ -65,7 +66,8 @@ TEST_P(ViewFieldOnRenders, CentreWithinHalfPixelRadiusWithinHalfPercent)
         ASSERT_FALSE(img.empty()) << image;
         const cv::omni::ViewField vf = cv::omni::detectViewField(img);
         std::printf("[%s] %s: centre error %.3f px, radius error %.3f %%\n", lens.name,
-                    frame["image"].get<std::string>().c_str(), cv::norm(vf.center - c), 100 * std::abs(vf.radius - R) / R);
+                    frame["image"].get<std::string>().c_str(), cv::norm(vf.center - c),
+                    100 * std::abs(vf.radius - R) / R);
         EXPECT_LT(cv::norm(vf.center - c), 0.5) << lens.name << " " << image << ": centre (" << vf.center.x << ", "
                                                 << vf.center.y << ") vs (" << c.x << ", " << c.y << ")";
         EXPECT_LT(std::abs(vf.radius - R) / R, 0.005)

@@ -692,7 +692,8 @@ int run(const Options& opt)
     Progress progress(opt.quiet);
     // Check everything that does not need the images first, and the destinations before the long work.
     if (!(opt.fov > 0 && opt.fov < 360))
-        throw Failure("--fov must be the lens's full view angle in degrees, in (0, 360) (got " + fmt("%g", opt.fov) + ")");
+        throw Failure("--fov must be the lens's full view angle in degrees, in (0, 360) (got " + fmt("%g", opt.fov) +
+                      ")");
     if (!(opt.threshold > 0) || !std::isfinite(opt.threshold))
         throw Failure("--threshold must be a positive number of pixels");
     if (opt.maxFeatures < 0)
