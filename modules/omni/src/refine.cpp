@@ -157,7 +157,7 @@ double levenbergMarquardt(const Vec2d* x1, const Vec2d* x2, const std::vector<in
                 cost = c;
                 lambda = std::max(lambda * 0.1, 1e-10);
                 improved = true;
-                if (decrease < 1e-12 * (1.0 + cost) || step.lpNorm<Eigen::Infinity>() < 1e-12)
+                if (decrease < 1e-9 * (1.0 + cost) || step.lpNorm<Eigen::Infinity>() < 1e-12)
                     return cost;
             } else {
                 lambda *= 10;
