@@ -787,9 +787,9 @@ int main(int argc, char** argv)
                    "Keep the N strongest SIFT keypoints per image (0 keeps all; fewer is faster)")
         ->capture_default_str();
     app.add_option("--max-gap", opt.maxGap,
-                   "Also match images up to N apart in the sequence (pairs (i, i+1), ..., (i, i+N)); more pairs "
-                   "constrain the lens and the bundle adjustment better, at the cost of matching time. 1: "
-                   "consecutive images only")
+                   "Also match images up to N apart in the sequence (pairs (i, i+1), ..., (i, i+N)): more pairs "
+                   "for the lens median and more observations for the bundle adjustment, at the cost of matching "
+                   "time (N - 1 more pairs per frame). 1: consecutive images only")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
     app.add_option("--center", opt.center,
