@@ -168,7 +168,7 @@ int main(int argc, char** argv)
         std::printf("%-42s %10.2f %10.2f %10.2f %10.2f %10.3f %10.3f %12.0f\n", r->name.c_str(), median(r->ms),
                     median(r->ms) / usac, median(r->cpu), median(r->cpu) / usacCpu, median(r->rot), median(r->tra),
                     median(r->extra));
-    std::printf("\nfindOmniEssential (refine), median wall ms per stage: 9-point loop %.2f (LO %.2f), 15-point loop "
+    std::printf("\nfindOmniEssential (refine), median CPU ms per stage: 9-point loop %.2f (LO %.2f), 15-point loop "
                 "%.2f, least squares %.2f, refinement %.2f\n",
                 median(st9), median(stLo9), median(st15), median(stLs), median(stRef));
     std::printf("9-point loop: %.0f samples, %.0f models, %.0f pre-rejected, %.0f bailed out, %.0f LO; "

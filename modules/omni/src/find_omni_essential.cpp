@@ -15,6 +15,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <time.h>
 #include <vector>
 
 namespace cv {
@@ -25,7 +26,18 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-inline double msSince(int64 t0) { return 1e3 * static_cast<double>(getTickCount() - t0) / getTickFrequency(); }
+// The stage timer of OmniEssentialStats: thread CPU time where there is one (stable on a loaded machine).
+inline double cpuMs()
+{
+#ifdef CLOCK_THREAD_CPUTIME_ID
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+#else
+    return 1e3 * static_cast<double>(getTickCount()) / getTickFrequency();
+#endif
+}
+inline double msSince(double t0) { return cpuMs() - t0; }
 
 // Correspondences in the paper's units: x = affine (u' - center) / scale.
 struct Correspondences {
@@ -97,13 +109,21 @@ bool essentialOfLens(const Correspondences& c, const std::vector<int>& idx, doub
     return essentialFromRays(r1.data(), r2.data(), nullptr, static_cast<int>(r1.size()), E);
 }
 
-// The pose of a lens + essential model, by cheirality on its inliers (the start of the refinement).
-bool lensPoseOf(const Correspondences& c, const LensEssential& m, const std::vector<uchar>& inlier, LensPose& lp)
+// The pose of a lens + essential model, by cheirality on its inliers (the start of the refinement); with
+// maxPoints > 0 on at most that many of them, evenly spread (the local optimisation refines on 100 anyway).
+bool lensPoseOf(const Correspondences& c, const LensEssential& m, const std::vector<uchar>& inlier, LensPose& lp,
+                int maxPoints = 0)
 {
     std::vector<int> idx;
     for (int i = 0; i < c.size(); ++i)
         if (inlier[i])
             idx.push_back(i);
+    if (maxPoints > 0 && static_cast<int>(idx.size()) > maxPoints) {
+        std::vector<int> sub(maxPoints);
+        for (int k = 0; k < maxPoints; ++k)
+            sub[k] = idx[static_cast<size_t>(k) * idx.size() / maxPoints];
+        idx.swap(sub);
+    }
     std::vector<Vec3d> r1, r2;
     std::vector<uchar> use(idx.size(), 1);
     r1.resize(idx.size());
@@ -190,7 +210,7 @@ public:
         if (!lo_)
             return false;
         LensPose lp;
-        if (!lensPoseOf(c_, m, inlier, lp))
+        if (!lensPoseOf(c_, m, inlier, lp, 2 * lo_->maxPoints))
             return false;
         std::vector<uchar> in = inlier;
         refineLensPose(c_.x1.data(), c_.x2.data(), c_.size(), lp, in, *lo_);
@@ -496,7 +516,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         ro.localOptimization = useLo;
         ro.order = order.empty() ? nullptr : order.data();
         if (params.pretest9) {
-            const int64 t9 = getTickCount();
+            const double t9 = cpuMs();
             LensEssentialEstimator est(c, 9, prior.a, 0.0, params.fovTolerance, useLo ? &lo : nullptr);
             have = robustEstimate(est, ro, model, inl, &stats.stage9);
             stats.ms9 = msSince(t9);
@@ -509,7 +529,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         }
         if (twoStageable) {
             // Stage 2 on the stage-1 inliers (all points without the pre-test), linearised at the stage-1 lens.
-            const int64 t15 = getTickCount();
+            const double t15 = cpuMs();
             std::vector<int> sub;
             for (int i = 0; i < n; ++i)
                 if (!have || inl[i])
@@ -531,9 +551,10 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                         order2.push_back(pos[i]);
                 RobustOptions ro2 = ro;
                 ro2.seed = params.seed + 1;
-                // After a refined pre-test the data are nearly all inliers and the final refinement follows:
-                // local optimisation in stage 2 would only repeat it.
-                const bool lo2 = useLo && !params.pretest9;
+                // Local optimisation in stage 2 too: the data are nearly all inliers, but a noisy 15-point model
+                // finds only ~89 % of them, and the adaptive count then wants ~40 samples; the first LO raises the
+                // best inlier ratio to the true one and the loop stops after ~5 (1000 points: 2.5 -> 1.5 ms CPU).
+                const bool lo2 = useLo;
                 ro2.localOptimization = lo2;
                 ro2.order = order2.empty() ? nullptr : order2.data();
                 LensEssentialEstimator est(c2, 15, model.a, model.b, params.fovTolerance, lo2 ? &lo : nullptr);
@@ -563,7 +584,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             lo.threshold = std::sqrt(t2);
         }
         // The estimate from all inliers: the re-linearised least-squares QEP (kept when it scores better).
-        const int64 tls = getTickCount();
+        const double tls = cpuMs();
         inl = inliersOf(c, model, t2);
         std::vector<int> idx;
         for (int i = 0; i < n; ++i)
@@ -582,7 +603,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     inl = inliersOf(c, model, t2);
     stats.scoreBeforeRefine = scoreAll(c, model, false, t2, buf);
     stats.scoreAfterRefine = stats.scoreBeforeRefine;
-    const int64 tref = getTickCount();
+    const double tref = cpuMs();
     if (params.refine) {
         LensPose lp;
         if (lensPoseOf(c, model, inl, lp)) {

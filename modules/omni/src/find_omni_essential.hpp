@@ -21,7 +21,7 @@ struct OmniEssentialStats {
     bool leastSquaresAccepted = false; //!< the re-linearised LS estimate on all inliers improved the score
     bool refined = false;       //!< the non-linear refinement ran and was kept
     double scoreBeforeRefine = 0, scoreAfterRefine = 0; //!< MSAC scores (px^2) over all points
-    //! wall time (ms) of the stages: 9-point loop, 15-point loop, least squares on all inliers, final refinement
+    //! thread CPU time (ms) of the stages: 9-point loop, 15-point loop, least squares on all inliers, final refinement
     double ms9 = 0, ms15 = 0, msLeastSquares = 0, msRefine = 0;
 };
 
