@@ -12,6 +12,7 @@ void register_camera(py::module_& m);
 void register_polyeig(py::module_& m);
 void register_essential(py::module_& m);
 void register_images(py::module_& m);
+void register_sequence(py::module_& m);
 } // namespace cvomni_py
 
 PYBIND11_MODULE(_cvomni, m)
@@ -23,4 +24,5 @@ PYBIND11_MODULE(_cvomni, m)
     cvomni_py::register_polyeig(m);
     cvomni_py::register_essential(m);
     cvomni_py::register_images(m);
+    cvomni_py::register_sequence(m);
 }

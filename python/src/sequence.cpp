@@ -1,0 +1,276 @@
+// Python bindings of the sequence functions: the paper's three approaches (calibrateSequence), the trajectory,
+// the essential matrix with a known lens, tracks and the bundle adjustment (Micusik and Pajdla, CVPR 2003,
+// section 5, and its "starting point for a bundle adjustment").
+#include "convert.hpp"
+
+#include "opencv2/omni/bundle_adjustment.hpp"
+#include "opencv2/omni/sequence.hpp"
+
+namespace cvomni_py {
+
+using cv::omni::BundleAdjustmentParams;
+using cv::omni::BundleAdjustmentResult;
+using cv::omni::OmniCamera;
+using cv::omni::SequenceCalibration;
+using cv::omni::SequencePair;
+
+namespace {
+
+std::vector<cv::Mat> pointList(const py::handle& obj, const char* name)
+{
+    if (!py::isinstance<py::sequence>(obj) || py::isinstance<py::str>(obj) || py::isinstance<py::array>(obj))
+        throw py::type_error(std::string(name) + " must be a list of (N, 2) point arrays, one per pair of frames");
+    std::vector<cv::Mat> out;
+    int k = 0;
+    for (const py::handle& item : py::reinterpret_borrow<py::sequence>(obj)) {
+        const std::string what = std::string(name) + "[" + std::to_string(k++) + "]";
+        out.push_back(points2dFromNumpy(item, what.c_str()));
+    }
+    return out;
+}
+
+/** Integer-valued arrays (frame indices, track ids) through float64, checked by the C++ side. */
+cv::Mat indexMatrix(const py::handle& obj, const char* name, bool column)
+{
+    py::module_ np = py::module_::import("numpy");
+    py::array a = asArray(obj, name);
+    if (a.dtype().kind() != 'i' && a.dtype().kind() != 'u' && a.dtype().kind() != 'f')
+        throw py::type_error(std::string(name) + " must be an integer array (got dtype " + dtypeString(a) + ")");
+    py::object f = np.attr("asarray")(a, "dtype"_a = "float64");
+    if (column)
+        return vectorFromNumpy(f, name);
+    return matrixFromNumpy(f, name, -1, 2);
+}
+
+py::array matx(const cv::Matx33d& m) { return toNumpy(cv::Mat(m)); }
+py::array vec(const cv::Vec3d& v) { return toNumpy1d(cv::Mat(v)); }
+
+cv::Matx33d toMatx33(const py::handle& obj, const char* name)
+{
+    const cv::Mat m = matrixFromNumpy(obj, name, 3, 3);
+    return cv::Matx33d(m.ptr<double>());
+}
+
+cv::Vec3d toVec3(const py::handle& obj, const char* name)
+{
+    const cv::Mat m = vectorFromNumpy(obj, name);
+    if (m.rows != 3)
+        throw py::value_error(std::string(name) + " must have 3 elements (got " + std::to_string(m.rows) + ")");
+    return cv::Vec3d(m.ptr<double>());
+}
+
+BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, int maxIterations, bool refineLens,
+                                bool refineCenter, int minTrackLength, double minTriangulationAngle,
+                                double trackTolerance)
+{
+    BundleAdjustmentParams p;
+    p.loss = loss;
+    p.lossScale = lossScale;
+    p.threshold = threshold;
+    p.maxIterations = maxIterations;
+    p.refineLens = refineLens;
+    p.refineCenter = refineCenter;
+    p.minTrackLength = minTrackLength;
+    p.minTriangulationAngle = minTriangulationAngle;
+    p.trackTolerance = trackTolerance;
+    return p;
+}
+
+#define CVOMNI_BA_ARGS                                                                                          \
+    py::arg("loss") = static_cast<int>(cv::omni::BA_LOSS_HUBER), py::arg("lossScale") = 1.0,                   \
+    py::arg("threshold") = 3.0, py::arg("maxIterations") = 100, py::arg("refineLens") = true,                   \
+    py::arg("refineCenter") = false, py::arg("minTrackLength") = 3, py::arg("minTriangulationAngle") = 0.5,     \
+    py::arg("trackTolerance") = 1e-3
+
+} // namespace
+
+void register_sequence(py::module_& m)
+{
+    m.attr("SEQUENCE_PER_PAIR") = static_cast<int>(cv::omni::SEQUENCE_PER_PAIR);
+    m.attr("SEQUENCE_MEDIAN") = static_cast<int>(cv::omni::SEQUENCE_MEDIAN);
+    m.attr("SEQUENCE_MEDIAN_RANSAC") = static_cast<int>(cv::omni::SEQUENCE_MEDIAN_RANSAC);
+    m.attr("BA_LOSS_SQUARED") = static_cast<int>(cv::omni::BA_LOSS_SQUARED);
+    m.attr("BA_LOSS_HUBER") = static_cast<int>(cv::omni::BA_LOSS_HUBER);
+    m.attr("BA_LOSS_CAUCHY") = static_cast<int>(cv::omni::BA_LOSS_CAUCHY);
+
+    py::class_<SequencePair>(m, "SequencePair", R"doc(
+One pair (i, j) of a sequence: its own lens estimate (a, b) and the relative motion X_j = R X_i + t, |t| = 1,
+E = [t]x R; mask (N,) uint8 marks the correspondences that support it.)doc")
+        .def_readonly("i", &SequencePair::i)
+        .def_readonly("j", &SequencePair::j)
+        .def_readonly("valid", &SequencePair::valid)
+        .def_readonly("a", &SequencePair::a)
+        .def_readonly("b", &SequencePair::b)
+        .def_property_readonly("E", [](const SequencePair& p) { return matx(p.E); })
+        .def_property_readonly("R", [](const SequencePair& p) { return matx(p.R); })
+        .def_property_readonly("t", [](const SequencePair& p) { return vec(p.t); })
+        .def_property_readonly("mask", [](const SequencePair& p) {
+            return p.mask.empty() ? toNumpy1d(cv::Mat(0, 1, CV_8U)) : toNumpy1d(p.mask);
+        })
+        .def_readonly("inliers", &SequencePair::inliers)
+        .def("__repr__", [](const SequencePair& p) {
+            return py::str("SequencePair(i={}, j={}, valid={}, a={:.5f}, b={:.5f}, inliers={})")
+                .format(p.i, p.j, p.valid, p.a, p.b, p.inliers);
+        });
+
+    py::class_<SequenceCalibration>(m, "SequenceCalibration", R"doc(
+The calibration of a sequence: the common camera, the pairs, and the chained trajectory (world-to-camera poses
+X_cam = R_cw X_world + t_cw, frame 0 the world, unit translation per step as in the paper).)doc")
+        .def_readonly("approach", &SequenceCalibration::approach)
+        .def_readonly("camera", &SequenceCalibration::camera)
+        .def_readonly("pairs", &SequenceCalibration::pairs)
+        .def_property_readonly("R_cw", [](const SequenceCalibration& s) {
+            py::list l;
+            for (const auto& R : s.R_cw)
+                l.append(matx(R));
+            return l;
+        })
+        .def_property_readonly("t_cw", [](const SequenceCalibration& s) {
+            py::list l;
+            for (const auto& t : s.t_cw)
+                l.append(vec(t));
+            return l;
+        })
+        .def_property_readonly("posed", [](const SequenceCalibration& s) {
+            return toNumpy1d(cv::Mat(s.posed, true));
+        });
+
+    py::class_<BundleAdjustmentResult>(m, "BundleAdjustmentResult", R"doc(
+The result of a bundle adjustment: camera, world-to-camera poses, homogeneous points (numTracks, 4) with
+pointValid, and per observation the reprojection error (pixels, -1 when not computable) and the inlier mask.)doc")
+        .def_readonly("camera", &BundleAdjustmentResult::camera)
+        .def_property_readonly("R_cw", [](const BundleAdjustmentResult& r) {
+            py::list l;
+            for (const auto& R : r.R_cw)
+                l.append(matx(R));
+            return l;
+        })
+        .def_property_readonly("t_cw", [](const BundleAdjustmentResult& r) {
+            py::list l;
+            for (const auto& t : r.t_cw)
+                l.append(vec(t));
+            return l;
+        })
+        .def_property_readonly("points", [](const BundleAdjustmentResult& r) { return toNumpy(r.points); })
+        .def_property_readonly("pointValid", [](const BundleAdjustmentResult& r) { return toNumpy1d(r.pointValid); })
+        .def_property_readonly("inliers", [](const BundleAdjustmentResult& r) { return toNumpy1d(r.inliers); })
+        .def_property_readonly("errors", [](const BundleAdjustmentResult& r) { return toNumpy1d(r.errors); })
+        .def_readonly("initialRms", &BundleAdjustmentResult::initialRms)
+        .def_readonly("finalRms", &BundleAdjustmentResult::finalRms)
+        .def_readonly("numInliers", &BundleAdjustmentResult::numInliers)
+        .def_readonly("iterations", &BundleAdjustmentResult::iterations);
+
+    m.def(
+        "calibrateSequence",
+        [](const py::object& points1, const py::object& points2, const OmniCamera& camera0, int approach,
+           const py::object& pairFrames, double prob, double threshold, int maxIters, uint64_t seed, bool refine) {
+            const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
+            const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
+            cv::omni::SequenceParams params;
+            params.prob = prob;
+            params.threshold = threshold;
+            params.maxIters = maxIters;
+            params.essential.seed = seed;
+            params.essential.refine = refine;
+            py::gil_scoped_release release;
+            return cv::omni::calibrateSequence(p1, p2, camera0, approach, frames, params);
+        },
+        py::arg("points1"), py::arg("points2"), py::arg("camera0"),
+        py::arg("approach") = static_cast<int>(cv::omni::SEQUENCE_MEDIAN_RANSAC), py::arg("pairFrames") = py::none(),
+        py::arg("prob") = 0.999, py::arg("threshold") = 1.0, py::arg("maxIters") = 10000, py::arg("seed") = 0,
+        py::arg("refine") = true,
+        R"doc(
+Calibrates one camera from a sequence with the paper's approach 1, 2 or 3 (section 5). points1[k] (frame i_k)
+matches points2[k] (frame j_k); pairFrames (M, 2) gives (i_k, j_k), None = consecutive (k, k + 1).
+camera0 supplies centre, radius and fov. Returns a SequenceCalibration.)doc");
+
+    m.def(
+        "findEssentialWithLens",
+        [](const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera, int method, double prob,
+           double threshold, int maxIters, uint64_t seed) {
+            const cv::Mat p1 = points2dFromNumpy(points1, "points1"), p2 = points2dFromNumpy(points2, "points2");
+            cv::Mat E, mask;
+            {
+                py::gil_scoped_release release;
+                E = cv::omni::findEssentialWithLens(p1, p2, camera, method, prob, threshold, maxIters, mask, seed);
+            }
+            if (mask.empty())
+                mask = cv::Mat::zeros(p1.rows, 1, CV_8U);
+            py::object e = E.empty() ? py::object(py::none()) : py::object(toNumpy(E));
+            return py::make_tuple(e, toNumpy1d(mask));
+        },
+        py::arg("points1"), py::arg("points2"), py::arg("camera"), py::arg("method") = static_cast<int>(cv::omni::RANSAC),
+        py::arg("prob") = 0.999, py::arg("threshold") = 1.0, py::arg("maxIters") = 10000, py::arg("seed") = 0,
+        "The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask).");
+
+    m.def(
+        "buildTracks",
+        [](const py::object& points1, const py::object& points2, const py::object& pairFrames, const py::object& masks,
+           double tolerance) {
+            const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
+            const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
+            std::vector<cv::Mat> mk;
+            if (!masks.is_none()) {
+                int k = 0;
+                for (const py::handle& item : py::reinterpret_borrow<py::sequence>(masks)) {
+                    const std::string what = "masks[" + std::to_string(k++) + "]";
+                    mk.push_back(maskFromNumpy(item, what.c_str()));
+                }
+            }
+            cv::Mat f, t, u;
+            {
+                py::gil_scoped_release release;
+                if (mk.empty())
+                    cv::omni::buildTracks(p1, p2, frames, cv::noArray(), f, t, u, tolerance);
+                else
+                    cv::omni::buildTracks(p1, p2, frames, mk, f, t, u, tolerance);
+            }
+            return py::make_tuple(toNumpy1d(f), toNumpy1d(t), u.empty() ? toNumpy(cv::Mat(0, 2, CV_64F)) : toNumpy(u));
+        },
+        py::arg("points1"), py::arg("points2"), py::arg("pairFrames") = py::none(), py::arg("masks") = py::none(),
+        py::arg("tolerance") = 1e-3,
+        "Tracks from pairwise matches (union-find on (frame, pixel)) -> (frameIds, trackIds, pixels).");
+
+    m.def(
+        "bundleAdjustOmni",
+        [](const ArrayLike& frameIds, const ArrayLike& trackIds, const ArrayLike& pixels, const OmniCamera& camera,
+           const py::sequence& R_cw, const py::sequence& t_cw, int loss, double lossScale, double threshold,
+           int maxIterations, bool refineLens, bool refineCenter, int minTrackLength, double minTriangulationAngle,
+           double trackTolerance) {
+            const cv::Mat f = indexMatrix(frameIds, "frameIds", true), t = indexMatrix(trackIds, "trackIds", true);
+            const cv::Mat u = points2dFromNumpy(pixels, "pixels");
+            std::vector<cv::Matx33d> R;
+            std::vector<cv::Vec3d> tr;
+            for (const py::handle& h : R_cw)
+                R.push_back(toMatx33(h, "R_cw"));
+            for (const py::handle& h : t_cw)
+                tr.push_back(toVec3(h, "t_cw"));
+            const BundleAdjustmentParams p = baParams(loss, lossScale, threshold, maxIterations, refineLens,
+                                                      refineCenter, minTrackLength, minTriangulationAngle,
+                                                      trackTolerance);
+            py::gil_scoped_release release;
+            return cv::omni::bundleAdjustOmni(f, t, u, camera, R, tr, p);
+        },
+        py::arg("frameIds"), py::arg("trackIds"), py::arg("pixels"), py::arg("camera"), py::arg("R_cw"),
+        py::arg("t_cw"), CVOMNI_BA_ARGS,
+        "Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult.");
+
+    m.def(
+        "bundleAdjustSequence",
+        [](const py::object& points1, const py::object& points2, const SequenceCalibration& initial,
+           const py::object& pairFrames, int loss, double lossScale, double threshold, int maxIterations,
+           bool refineLens, bool refineCenter, int minTrackLength, double minTriangulationAngle,
+           double trackTolerance) {
+            const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
+            const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
+            const BundleAdjustmentParams p = baParams(loss, lossScale, threshold, maxIterations, refineLens,
+                                                      refineCenter, minTrackLength, minTriangulationAngle,
+                                                      trackTolerance);
+            py::gil_scoped_release release;
+            return cv::omni::bundleAdjustSequence(p1, p2, initial, frames, p);
+        },
+        py::arg("points1"), py::arg("points2"), py::arg("initial"), py::arg("pairFrames") = py::none(), CVOMNI_BA_ARGS,
+        "Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult.");
+}
+
+} // namespace cvomni_py
