@@ -11,6 +11,8 @@ namespace cv {
 namespace omni {
 namespace detail {
 
+bool projectToEssential(const Matx33d& F, Matx33d& E, bool closedForm);
+
 namespace {
 
 // The unit eigenvector of the smallest eigenvalue of the 9x9 A'A (lower triangle filled). Inverse iteration with
@@ -86,10 +88,12 @@ bool essentialFromRays(const Vec3d* rays1, const Vec3d* rays2, const int* idx, i
     Eigen::Matrix<double, 9, 1> e;
     if (!smallestEigenvector(AtA, e))
         return false;
-    return essentialFromFundamental(Matx33d(e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), e(8)), E);
+    return projectToEssential(Matx33d(e(0), e(1), e(2), e(3), e(4), e(5), e(6), e(7), e(8)), E, false);
 }
 
-bool essentialFromFundamental(const Matx33d& F_, Matx33d& E)
+bool essentialFromFundamental(const Matx33d& F, Matx33d& E) { return projectToEssential(F, E, true); }
+
+bool projectToEssential(const Matx33d& F_, Matx33d& E, bool closedForm)
 {
     Eigen::Matrix3d F;
     F << F_(0, 0), F_(0, 1), F_(0, 2), F_(1, 0), F_(1, 1), F_(1, 2), F_(2, 0), F_(2, 1), F_(2, 2);
@@ -98,7 +102,12 @@ bool essentialFromFundamental(const Matx33d& F_, Matx33d& E)
     // Projection onto the essential manifold, singular values (1, 1, 0): with F'F = V diag(s^2) V',
     // U diag(1, 1, 0) V' = F (v1 v1' / s1 + v2 v2' / s2) (a 3x3 symmetric eigenproblem, cheaper than the SVD).
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-    es.compute(F.transpose() * F);
+    // closedForm: Eigen's closed-form 3x3 solver (about 5 times faster, a little less accurate when two
+    // singular values nearly coincide); the iterative one otherwise.
+    if (closedForm)
+        es.computeDirect(F.transpose() * F);
+    else
+        es.compute(F.transpose() * F);
     const Eigen::Vector3d s2 = es.eigenvalues(); // ascending
     if (!(s2(2) > 0) || !std::isfinite(s2(2)))
         return false;

@@ -147,6 +147,17 @@ bool lensPoseOf(const Correspondences& c, const LensEssential& m, const std::vec
                              nullptr) >= 0;
 }
 
+// The LO's score and inliers for the robust loop (Estimator::refine): refineLensPose's MSAC score and final set
+// are those of the returned model over the estimator's data, with the loop's threshold (lo.threshold), unless it
+// kept the old set (fewer than 8 would remain): then the loop scores again.
+void giveScore(double s, std::vector<uchar>& in, std::vector<uchar>& inlier, double* score)
+{
+    if (!score || std::count(in.begin(), in.end(), 1) < 8)
+        return;
+    *score = s;
+    inlier.swap(in);
+}
+
 /** The lens + essential estimator of both stages: minimal samples of 9 (one-parameter lens with the
 field-of-view prior, linearised at b0) or 15 (two-parameter lens linearised at (a0, b0)); E from the sample's rays;
 the pixel epipolar residual; LO by the Levenberg-Marquardt refinement. */
@@ -205,7 +216,7 @@ public:
                essentialFromRays(r1_.data(), r2_.data(), nullptr, m_, m.E);
     }
 
-    bool refine(Model& m, std::vector<uchar>& inlier)
+    bool refine(Model& m, std::vector<uchar>& inlier, double* score)
     {
         if (!lo_)
             return false;
@@ -213,12 +224,13 @@ public:
         if (!lensPoseOf(c_, m, inlier, lp, 2 * lo_->maxPoints))
             return false;
         std::vector<uchar> in = inlier;
-        refineLensPose(c_.x1.data(), c_.x2.data(), c_.size(), lp, in, *lo_);
+        const double s = refineLensPose(c_.x1.data(), c_.x2.data(), c_.size(), lp, in, *lo_);
         if (!validLens(lp.a, lp.b, c_.R) || !withinFov(lp.a, lp.b, c_.R, c_.thetaM, fovTol_))
             return false;
         m.a = lp.a;
         m.b = lp.b;
         m.E = lp.essential();
+        giveScore(s, in, inlier, score);
         return true;
     }
 
@@ -283,7 +295,7 @@ public:
         return r * r;
     }
 
-    bool refine(Model& m, std::vector<uchar>& inlier)
+    bool refine(Model& m, std::vector<uchar>& inlier, double* score)
     {
         if (!lo_)
             return false;
@@ -295,8 +307,9 @@ public:
         if (!lensPoseOf(c_, le, inlier, lp))
             return false;
         std::vector<uchar> in = inlier;
-        refineLensPose(c_.x1.data(), c_.x2.data(), c_.size(), lp, in, *lo_);
+        const double s = refineLensPose(c_.x1.data(), c_.x2.data(), c_.size(), lp, in, *lo_);
         m.E = lp.essential();
+        giveScore(s, in, inlier, score);
         return true;
     }
 

@@ -39,8 +39,9 @@ int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
 essential manifold (two equal singular values, one zero). rays with idx as above. Returns false when degenerate. */
 bool essentialFromRays(const Vec3d* rays1, const Vec3d* rays2, const int* idx, int n, Matx33d& E);
 
-/** The nearest essential matrix (singular values (1, 1, 0)) to a rank-2-ish F (Frobenius norm). Returns false
-when F has fewer than two non-zero singular values or is not finite. */
+/** The nearest essential matrix (singular values (1, 1, 0)) to a rank-2-ish F (Frobenius norm), by the
+closed-form 3x3 eigen decomposition of F'F (fast; for the robust loop's pre-test). Returns false when F has
+fewer than two non-zero singular values or is not finite. */
 bool essentialFromFundamental(const Matx33d& F, Matx33d& E);
 
 /** Oliensis error (eqs. 9-10) of one pair of unit rays. */

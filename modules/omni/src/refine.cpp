@@ -178,6 +178,7 @@ double refineLensPose(const Vec2d* x1, const Vec2d* x2, int n, LensPose& model, 
     const double t2 = opt.threshold * opt.threshold;
     std::vector<double> res2(n);
     std::vector<int> pts;
+    bool fresh = false; // res2 holds the residuals of the current model
     for (int round = 0; round < std::max(opt.maxRounds, 1); ++round) {
         pts.clear();
         for (int i = 0; i < n; ++i)
@@ -194,6 +195,7 @@ double refineLensPose(const Vec2d* x1, const Vec2d* x2, int n, LensPose& model, 
         levenbergMarquardt(x1, x2, pts, model, opt);
         // Re-selection over all points under the refined model.
         lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
+        fresh = true;
         bool changed = false;
         int count = 0;
         for (int i = 0; i < n; ++i) {
@@ -208,7 +210,8 @@ double refineLensPose(const Vec2d* x1, const Vec2d* x2, int n, LensPose& model, 
         if (!changed)
             break;
     }
-    lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
+    if (!fresh)
+        lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
     double score = 0;
     for (int i = 0; i < n; ++i)
         score += std::min(res2[i], t2);

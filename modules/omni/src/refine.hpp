@@ -34,7 +34,9 @@ struct RefineOptions {
 residuals (epipolar_residual.hpp) of the correspondences with inlier[i] != 0; then the inliers are selected
 again over all n points (residual below threshold) and the refinement repeated until the set is stable.
 Only steps that lower the cost are taken, so the cost never rises. x1, x2: centred, scaled image points.
-inlier: in/out n flags (in: the start set; out: the final set). Returns the final robust cost per inlier... */
+inlier: in/out n flags (in: the start set; out: the final set, the points with residual below the threshold under
+the returned model, unless fewer than 8 would remain: then the set is left as it was). Returns the MSAC score of
+the returned model over all n points, sum of min(residual^2, threshold^2) (px^2). */
 double refineLensPose(const Vec2d* x1, const Vec2d* x2, int n, LensPose& model, std::vector<uchar>& inlier,
                       const RefineOptions& options);
 

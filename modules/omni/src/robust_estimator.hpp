@@ -14,8 +14,12 @@
 //                                                                 // passed the pre-test, before the full score:
 //                                                                 // generate may give a cheap approximation,
 //                                                                 // polish the exact model (false drops it)
-//   bool refine(Model& m, std::vector<uchar>& inlier);            // local optimisation from an inlier set;
-//                                                                 // returns false when it did nothing
+//   bool refine(Model& m, std::vector<uchar>& inlier, double* score); // local optimisation from an inlier
+//                                                                 // set; returns false when it did nothing.
+//                                                                 // score non-null: the estimator may write
+//                                                                 // the MSAC score of m and set inlier to its
+//                                                                 // inliers (saves two passes over the data);
+//                                                                 // it leaves score NaN otherwise
 // New problems add an Estimator, not a loop.
 #ifndef OMNI_SRC_ROBUST_ESTIMATOR_HPP
 #define OMNI_SRC_ROBUST_ESTIMATOR_HPP
@@ -37,7 +41,10 @@ struct RobustOptions {
     double threshold = 1.0;    //!< inlier threshold (residual units, not squared)
     int maxIters = 10000;      //!< iteration limit
     uint64_t seed = 0;         //!< seed of the sampler
-    int preTestPoints = 1;     //!< d of the T(d,d) pre-test (0: off); RANSAC only
+    int preTestPoints = 1;     //!< d of the T(d,d) pre-test (0: off); RANSAC only, when sprt is off
+    bool sprt = false;         //!< RANSAC: Wald's sequential probability ratio test instead of T(d,d)
+    double sprtModelCost = 100; //!< time of one minimal solve in residual evaluations (t_M of the SPRT)
+    int sprtPolishAfter = 20;   //!< points the SPRT tests on the generated model before Estimator::polish
     bool localOptimization = true;
     const int* order = nullptr; //!< PROSAC: data indices from the best match to the worst (null: uniform)
 };
@@ -45,7 +52,7 @@ struct RobustOptions {
 struct RobustStats {
     int iterations = 0;   //!< samples drawn
     int models = 0;       //!< hypotheses generated
-    int preRejected = 0;  //!< hypotheses rejected by the T(d,d) pre-test
+    int preRejected = 0;  //!< hypotheses rejected early: by the SPRT, or by the T(d,d) pre-test
     int bailedOut = 0;    //!< hypotheses whose scoring stopped early
     int localOptimizations = 0;
     double msLocalOptimization = 0; //!< wall time spent in local optimisation (ms)
@@ -53,11 +60,11 @@ struct RobustStats {
     double score = std::numeric_limits<double>::infinity();
 };
 
-/** Iterations so that, with inlier ratio w, an all-inlier sample that also passes the T(d,d) test is drawn
-with probability prob: log(1 - prob) / log(1 - w^(m + d)). */
-inline int adaptiveIterations(double w, int m, int d, double prob, int maxIters)
+/** Iterations so that, with inlier ratio w, an all-inlier sample that also passes the T(d,d) test (and, with
+probability pass, the SPRT) is drawn with probability prob: log(1 - prob) / log(1 - pass w^(m + d)). */
+inline int adaptiveIterations(double w, int m, int d, double prob, int maxIters, double pass = 1.0)
 {
-    const double good = std::pow(std::min(std::max(w, 0.0), 1.0), m + d);
+    const double good = pass * std::pow(std::min(std::max(w, 0.0), 1.0), m + d);
     if (good <= 0)
         return maxIters;
     if (good >= 1)
@@ -137,6 +144,76 @@ private:
     double Tn_ = 0;
 };
 
+/** Wald's sequential probability ratio test of a hypothesis (Matas and Chum, "Randomized RANSAC with sequential
+probability ratio test", ICCV 2005), as in OpenCV's USAC. A good model makes a random point an inlier with
+probability eps, a bad one with probability delta < eps; after each point the likelihood ratio
+lambda = prod (delta / eps if inlier, (1 - delta) / (1 - eps) otherwise) and the model is rejected once
+lambda > A. A is the optimal threshold of the paper, A = tM C / mS + 1 + log A (iterated), with
+C = (1 - delta) log((1 - delta) / (1 - eps)) + delta log(delta / eps), tM the time of a minimal solve in residual
+evaluations and mS the models per sample; a good model is rejected with probability at most 1 / A, which the
+adaptive count accounts for. eps is the inlier ratio of the best model so far, delta the inlier ratio measured on
+rejected models. */
+struct Sprt {
+    double eps = 0.0;           //!< inlier ratio of a good model (0: no model yet, the test is off)
+    double delta = 0.05;        //!< inlier ratio of a bad model
+    double A = std::numeric_limits<double>::infinity();
+    double tM = 100, mS = 1;
+    double testedBad = 200, consistentBad = 10; //!< the delta estimate's counts (a prior of 5 % in 200 points)
+
+    void update()
+    {
+        delta = std::min(std::max(consistentBad / testedBad, 1e-3), 0.5);
+        A = std::numeric_limits<double>::infinity();
+        if (!(eps > delta && eps < 1))
+            return; // no information: never reject
+        const double C = (1 - delta) * std::log((1 - delta) / (1 - eps)) + delta * std::log(delta / eps);
+        if (!(C > 0))
+            return;
+        const double k = tM * C / std::max(mS, 1.0) + 1;
+        double a = k;
+        for (int it = 0; it < 10; ++it)
+            a = k + std::log(a);
+        A = a;
+    }
+    //! probability that the test accepts a good model
+    double passRate() const { return std::isfinite(A) ? 1.0 - 1.0 / A : 1.0; }
+};
+
+/** MSAC cost with the SPRT and the bound exit, points visited cyclically from start (at most limit of them,
+0: all). Returns +inf when the model is rejected (rejected = true) or its cost exceeds bound. */
+template <class Estimator>
+double sprtMsacScore(Estimator& est, const typename Estimator::Model& model, double t2, double bound, Sprt& sprt,
+                     int start, bool& rejected, int limit = 0)
+{
+    const int N = limit > 0 ? std::min(limit, est.numData()) : est.numData();
+    const int size = est.numData();
+    const double up = sprt.eps > 0 ? sprt.delta / sprt.eps : 1.0;
+    const double down = sprt.eps > 0 ? (1 - sprt.delta) / (1 - sprt.eps) : 1.0;
+    double cost = 0, lambda = 1;
+    int count = 0;
+    rejected = false;
+    for (int k = 0, i = start; k < N; ++k, i = i + 1 < size ? i + 1 : 0) {
+        const double r2 = est.residual2(model, i);
+        if (r2 < t2) {
+            cost += r2;
+            ++count;
+            lambda *= up;
+        } else {
+            cost += t2;
+            lambda *= down;
+        }
+        if (lambda > sprt.A) {
+            rejected = true;
+            sprt.testedBad += k + 1;
+            sprt.consistentBad += count;
+            return std::numeric_limits<double>::infinity();
+        }
+        if (cost > bound)
+            return std::numeric_limits<double>::infinity();
+    }
+    return cost;
+}
+
 /** Truncated (MSAC) cost of model over all data, stopping once it exceeds bound (returns +inf then). */
 template <class Estimator>
 double msacScore(Estimator& est, const typename Estimator::Model& model, double t2, double bound, int* inliers)
@@ -196,7 +273,11 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
         return false;
     const bool lmeds = opt.method == 4;
     const double t2 = opt.threshold * opt.threshold;
-    const int d = lmeds ? 0 : std::max(0, std::min(opt.preTestPoints, N - m));
+    const bool useSprt = !lmeds && opt.sprt;
+    const int d = lmeds || useSprt ? 0 : std::max(0, std::min(opt.preTestPoints, N - m));
+    Sprt sprt;
+    sprt.tM = opt.sprtModelCost;
+    sprt.update();
     Sampler sampler(N, m, opt.order, opt.seed, opt.maxIters);
     std::vector<int> sample(m);
     std::vector<Model> models;
@@ -216,40 +297,54 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
 
     auto tryLocalOptimization = [&](Model& model, double& score) {
         // LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most).
+        std::vector<uchar> mask;
+        bool maskValid = false;
         for (int round = 0; round < 3; ++round) {
-            std::vector<uchar> mask;
-            if (lmeds) {
-                const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(N - m, 1)) * std::sqrt(score);
-                const double s2 = sigma * sigma;
-                mask.resize(N);
-                for (int i = 0; i < N; ++i)
-                    mask[i] = est.residual2(model, i) <= s2 ? 1 : 0;
-            } else {
-                inlierMask(est, model, t2, mask);
+            if (!maskValid) {
+                if (lmeds) {
+                    const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(N - m, 1)) * std::sqrt(score);
+                    const double s2 = sigma * sigma;
+                    mask.resize(N);
+                    for (int i = 0; i < N; ++i)
+                        mask[i] = est.residual2(model, i) <= s2 ? 1 : 0;
+                } else {
+                    inlierMask(est, model, t2, mask);
+                }
             }
             Model refined = model;
-            if (!est.refine(refined, mask))
+            std::vector<uchar> next = mask;
+            double s = std::numeric_limits<double>::quiet_NaN();
+            if (!est.refine(refined, next, lmeds ? nullptr : &s))
                 return;
             ++stats.localOptimizations;
-            const double s = lmeds ? lmedsScore(est, refined, buf)
-                                   : msacScore(est, refined, t2, std::numeric_limits<double>::infinity(), nullptr);
+            maskValid = !std::isnan(s);
+            if (!maskValid)
+                s = lmeds ? lmedsScore(est, refined, buf)
+                          : msacScore(est, refined, t2, std::numeric_limits<double>::infinity(), nullptr);
             if (!(s < score))
                 return;
             model = refined;
             score = s;
+            if (maskValid)
+                mask.swap(next);
         }
     };
 
     for (int iter = 0; iter < std::min(needed, opt.maxIters); ++iter) {
         if (opt.order && found && iter > 0) {
             const int n = sampler.sampleSetSize();
-            if (n < N && iter >= adaptiveIterations(static_cast<double>(prefix[n]) / n, m, d, opt.prob, opt.maxIters))
+            if (n < N && iter >= adaptiveIterations(static_cast<double>(prefix[n]) / n, m, d, opt.prob, opt.maxIters,
+                                                    sprt.passRate()))
                 break;
         }
         ++stats.iterations;
         sampler.draw(sample.data());
         models.clear();
         est.generate(sample.data(), models);
+        if (useSprt && !models.empty()) {
+            // mS: running mean of the models per sample
+            sprt.mS += (static_cast<double>(models.size()) - sprt.mS) / std::max(stats.iterations, 1);
+        }
         for (Model& model : models) {
             ++stats.models;
             double score;
@@ -266,9 +361,26 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
                     ++stats.preRejected;
                     continue;
                 }
+                bool rejected = false;
+                const int start = useSprt ? sampler.uniformIndex(N) : 0;
+                // The SPRT on the model as generated (it may be a cheap approximation, see polish) for the first
+                // points, where nearly all bad models are rejected; then on the polished model over all points.
+                if (useSprt) {
+                    sprtMsacScore(est, model, t2, std::numeric_limits<double>::infinity(), sprt, start, rejected,
+                                  opt.sprtPolishAfter);
+                    if (rejected) {
+                        ++stats.preRejected;
+                        continue;
+                    }
+                }
                 if (!est.polish(model))
                     continue;
-                score = msacScore(est, model, t2, bestScore, nullptr);
+                score = useSprt ? sprtMsacScore(est, model, t2, bestScore, sprt, start, rejected)
+                                : msacScore(est, model, t2, bestScore, nullptr);
+                if (rejected) {
+                    ++stats.preRejected;
+                    continue;
+                }
                 if (!std::isfinite(score)) {
                     ++stats.bailedOut;
                     continue;
@@ -287,8 +399,12 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             std::vector<uchar> mask;
             inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
             const int count = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
+            if (useSprt) {
+                sprt.eps = static_cast<double>(count) / N;
+                sprt.update();
+            }
             needed = std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, d, opt.prob,
-                                                         opt.maxIters));
+                                                         opt.maxIters, sprt.passRate()));
             if (opt.order) {
                 prefix.assign(N + 1, 0);
                 for (int k = 0; k < N; ++k)
