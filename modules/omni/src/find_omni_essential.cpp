@@ -359,15 +359,21 @@ void writeMask(OutputArray mask, const std::vector<uchar>& m, int n)
         M.at<uchar>(i) = m.empty() ? 0 : m[i];
 }
 
-// The score both stages are compared with: MSAC (sum of truncated squared residuals) or the LMEDS median.
-double scoreAll(const Correspondences& c, const LensEssential& m, bool lmeds, double t2, std::vector<double>& buf)
+// The score both stages are compared with: MSAC (sum of truncated squared residuals) or the LMEDS median;
+// inl non-null: also the inlier flags (residual^2 < t2), in the same pass.
+double scoreAll(const Correspondences& c, const LensEssential& m, bool lmeds, double t2, std::vector<double>& buf,
+                std::vector<uchar>* inl = nullptr)
 {
     const int n = c.size();
     buf.resize(n);
+    if (inl)
+        inl->resize(n);
     double s = 0;
     for (int i = 0; i < n; ++i) {
         buf[i] = pairResidual2(c.x1[i], c.x2[i], m.a, m.b, m.E, c.scale);
         s += std::min(buf[i], t2);
+        if (inl)
+            (*inl)[i] = buf[i] < t2 ? 1 : 0;
     }
     if (!lmeds)
         return s;
@@ -375,23 +381,16 @@ double scoreAll(const Correspondences& c, const LensEssential& m, bool lmeds, do
     return buf[n / 2];
 }
 
-std::vector<uchar> inliersOf(const Correspondences& c, const LensEssential& m, double t2)
-{
-    std::vector<uchar> in(c.size());
-    for (int i = 0; i < c.size(); ++i)
-        in[i] = pairResidual2(c.x1[i], c.x2[i], m.a, m.b, m.E, c.scale) < t2 ? 1 : 0;
-    return in;
-}
-
 /** The re-linearised least-squares estimate (eq. 8 with the paper's inverted form over n > 15 points): expand at
 the current lens, solve, keep the candidate with the best score, until the score stops improving. */
 bool leastSquaresLens(const Correspondences& c, const std::vector<int>& idx, LensEssential& model, int rounds,
-                      double fovTol, bool lmeds, double t2, bool haveModel)
+                      double fovTol, bool lmeds, double t2, bool haveModel, double modelScore = kInf)
 {
     if (idx.size() < 15)
         return false;
     std::vector<double> buf;
-    double best = haveModel ? scoreAll(c, model, lmeds, t2, buf) : kInf;
+    // modelScore: the model's score when the caller has it (finite), else it is computed here.
+    double best = !haveModel ? kInf : std::isfinite(modelScore) ? modelScore : scoreAll(c, model, lmeds, t2, buf);
     bool improved = false;
     std::vector<LensCandidate> cands;
     for (int round = 0; round < std::max(rounds, 1); ++round) {
@@ -510,6 +509,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     model.a = prior.a;
     model.b = 0.0;
     bool have = false;
+    double scoreKnown = kInf; // MSAC score of model over all points with inl its inliers, when known
     std::vector<uchar> inl;
     camera = camera0;
 
@@ -598,13 +598,15 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         }
         // The estimate from all inliers: the re-linearised least-squares QEP (kept when it scores better).
         const double tls = cpuMs();
-        inl = inliersOf(c, model, t2);
+        const double score0 = scoreAll(c, model, false, t2, buf, &inl);
         std::vector<int> idx;
         for (int i = 0; i < n; ++i)
             if (inl[i])
                 idx.push_back(i);
         stats.leastSquaresAccepted = twoStageable && leastSquaresLens(c, idx, model, params.relinearizeIters,
-                                                                      params.fovTolerance, false, t2, true);
+                                                                      params.fovTolerance, false, t2, true, score0);
+        if (!stats.leastSquaresAccepted)
+            scoreKnown = score0; // model and inl unchanged
         stats.msLeastSquares = msSince(tls);
     }
     if (!have) {
@@ -613,8 +615,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             *statsOut = stats;
         return Mat();
     }
-    inl = inliersOf(c, model, t2);
-    stats.scoreBeforeRefine = scoreAll(c, model, false, t2, buf);
+    stats.scoreBeforeRefine = std::isfinite(scoreKnown) ? scoreKnown : scoreAll(c, model, false, t2, buf, &inl);
     stats.scoreAfterRefine = stats.scoreBeforeRefine;
     const double tref = cpuMs();
     if (params.refine) {
@@ -632,13 +633,14 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             refined.a = lp.a;
             refined.b = lp.b;
             refined.E = lp.essential();
-            const double s = scoreAll(c, refined, false, t2, buf);
+            std::vector<uchar> inRefined;
+            const double s = scoreAll(c, refined, false, t2, buf, &inRefined);
             if (validLens(lp.a, lp.b, c.R) && withinFov(lp.a, lp.b, c.R, c.thetaM, params.fovTolerance) &&
                 s <= stats.scoreBeforeRefine) {
                 model = refined;
                 stats.refined = true;
                 stats.scoreAfterRefine = s;
-                inl = inliersOf(c, model, t2);
+                inl.swap(inRefined);
             }
         }
     }
