@@ -51,6 +51,7 @@ void writeFile(const fs::path& p, const std::string& text)
 
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
+    workDir();  // construct the static before registering the exit handler that uses it
     std::atexit(cleanup);
     return 0;
 }

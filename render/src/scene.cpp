@@ -285,12 +285,30 @@ void Scene::loadObj(const std::string& path)
             cv::Vec2f t[3];
             for (int k = 0; k < 3; ++k) {
                 const tinyobj::index_t idx = sh.mesh.indices[off + k];
+                // tinyobjloader resolves negative (relative) indices but does not check the range.
+                if (idx.vertex_index < 0 || size_t(idx.vertex_index) >= attrib.vertices.size() / 3)
+                    CV_Error(cv::Error::StsBadArg,
+                             cv::format("scene file %s: face %d of '%s' uses vertex %d, but the file has %d vertices",
+                                        path.c_str(), int(f) + 1, sh.name.c_str(), idx.vertex_index + 1,
+                                        int(attrib.vertices.size() / 3)));
+                if (idx.texcoord_index >= 0 && size_t(idx.texcoord_index) >= attrib.texcoords.size() / 2)
+                    CV_Error(cv::Error::StsBadArg,
+                             cv::format("scene file %s: face %d of '%s' uses texture coordinate %d, but the file has "
+                                        "%d", path.c_str(), int(f) + 1, sh.name.c_str(), idx.texcoord_index + 1,
+                                        int(attrib.texcoords.size() / 2)));
                 p[k] = cv::Vec3f(attrib.vertices[3 * idx.vertex_index], attrib.vertices[3 * idx.vertex_index + 1],
                                  attrib.vertices[3 * idx.vertex_index + 2]);
+                if (!(std::isfinite(p[k][0]) && std::isfinite(p[k][1]) && std::isfinite(p[k][2])))
+                    CV_Error(cv::Error::StsBadArg,
+                             cv::format("scene file %s: vertex %d is not finite (or too large for float)",
+                                        path.c_str(), idx.vertex_index + 1));
                 t[k] = idx.texcoord_index >= 0
                            ? cv::Vec2f(attrib.texcoords[2 * idx.texcoord_index],
                                        1.0f - attrib.texcoords[2 * idx.texcoord_index + 1])
                            : cv::Vec2f(0, 0);
+                if (!(std::isfinite(t[k][0]) && std::isfinite(t[k][1])))
+                    CV_Error(cv::Error::StsBadArg, cv::format("scene file %s: texture coordinate %d is not finite",
+                                                              path.c_str(), idx.texcoord_index + 1));
                 for (int c = 0; c < 3; ++c) {
                     lo[c] = std::min(lo[c], double(p[k][c]));
                     hi[c] = std::max(hi[c], double(p[k][c]));

@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -84,16 +85,29 @@ VectorXcd normalizePhase(const VectorXcd& v)
 void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenvalues, OutputArray eigenvectors)
 {
     int n = -1;
-    const MatrixXd A0 = toEigen(A0_, "A0", n);
-    const MatrixXd A1 = toEigen(A1_, "A1", n);
-    const MatrixXd A2 = toEigen(A2_, "A2", n);
+    MatrixXd A0 = toEigen(A0_, "A0", n);
+    MatrixXd A1 = toEigen(A1_, "A1", n);
+    MatrixXd A2 = toEigen(A2_, "A2", n);
 
+    // Dividing all three by their largest entry leaves the eigenpairs unchanged and keeps the norms below from
+    // overflowing (entries near DBL_MAX made them inf, and QZ on a non-finite pencil never terminates).
+    const double amax = std::max({A0.cwiseAbs().maxCoeff(), A1.cwiseAbs().maxCoeff(), A2.cwiseAbs().maxCoeff()});
+    if (amax > 0) {
+        A0 /= amax;
+        A1 /= amax;
+        A2 /= amax;
+    }
     const double n0 = A0.norm(), n1 = A1.norm(), n2 = A2.norm();
     // Fan-Lin-Van Dooren scaling: lambda = gamma mu makes the three coefficients comparable in norm.
     double gamma = 1.0, delta = 1.0;
     if (n0 > 0 && n2 > 0) {
         gamma = std::sqrt(n0 / n2);
         delta = 2.0 / (n0 + gamma * n1);
+        if (!(std::isfinite(gamma) && gamma > 0 && std::isfinite(delta) && delta > 0 &&
+              std::isfinite(gamma * gamma * delta) && std::isfinite(gamma * delta))) {
+            gamma = 1.0;  // norms too far apart to balance (e.g. 1e-300 vs 1): solve unscaled
+            delta = 1.0;
+        }
     }
 
     // First companion form: [-A1 -A0; I 0] z = mu [A2 0; 0 I] z with z = [mu v; v].
@@ -105,6 +119,10 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
     M.topLeftCorner(n, n) = (gamma * gamma * delta) * A2;
     M.bottomRightCorner(n, n).setIdentity();
 
+    if (!L.allFinite() || !M.allFinite())
+        CV_Error(Error::StsOutOfRange,
+                 format("polyeig: the coefficients cannot be balanced in double precision (norms %g, %g, %g after "
+                        "dividing by the largest entry %g)", n0, n1, n2, amax));
     const bool wantVectors = eigenvectors.needed();
     Eigen::GeneralizedEigenSolver<MatrixXd> ges;
     ges.setMaxIterations(200 * m);
