@@ -540,7 +540,13 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                 return Mat();
             }
         }
-        if (twoStageable) {
+        // With local optimisation the pre-test's models are already two-parameter estimates: its LO fits (a, b,
+        // R, t) by Levenberg-Marquardt on the inliers, and the final refinement follows. The 15-point RANSAC and
+        // the least-squares QEP would only give that refinement another start (measured on the issue-5 data: the
+        // same errors to three digits, 1000 points 7.7 -> 5.5 ms CPU). They run for the paper's estimate
+        // (refine = false), without local optimisation, and without the pre-test.
+        const bool skipTwoParameterStages = params.pretest9 && useLo;
+        if (twoStageable && !skipTwoParameterStages) {
             // Stage 2 on the stage-1 inliers (all points without the pre-test), linearised at the stage-1 lens.
             const double t15 = cpuMs();
             std::vector<int> sub;
@@ -603,7 +609,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         for (int i = 0; i < n; ++i)
             if (inl[i])
                 idx.push_back(i);
-        stats.leastSquaresAccepted = twoStageable && leastSquaresLens(c, idx, model, params.relinearizeIters,
+        stats.leastSquaresAccepted = twoStageable && !skipTwoParameterStages && leastSquaresLens(c, idx, model, params.relinearizeIters,
                                                                       params.fovTolerance, false, t2, true, score0);
         if (!stats.leastSquaresAccepted)
             scoreKnown = score0; // model and inl unchanged
