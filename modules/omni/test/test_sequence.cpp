@@ -249,3 +249,24 @@ TEST(Sequence, EssentialWithKnownLensPast90Degrees)
     }
     EXPECT_GT(double(tp) / (tp + fp), 0.97);
 }
+
+TEST(Sequence, EssentialWithKnownLensKeepsSearchingAfterABadFirstSample)
+{
+    // Regression: the adaptive count used log(1 - w^8), which rounds to 0 for the tiny inlier ratio of a first
+    // sample that holds an outlier; the count became -inf and the loop stopped after that sample, returning an
+    // E with 1-2 inliers (seed 6 of a rendered side-motion pair). With 40 % outliers almost every seed draws
+    // such a first sample (1 - 0.6^8 = 98 %), so every seed must still find nearly all the inliers.
+    const OmniCamera cam = sequenceCamera(183.0);
+    for (uint64_t seed = 0; seed < 12; ++seed) {
+        const TwoViews d = makeTwoViews(cam, 300, 0.4, 0.5, 100 + seed);
+        Mat mask;
+        const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::RANSAC, 0.999, 1.0, 10000, mask, seed);
+        ASSERT_FALSE(E.empty()) << "seed " << seed;
+        int tp = 0, truth = 0;
+        for (int n = 0; n < mask.rows; ++n) {
+            truth += d.inlier[n] ? 1 : 0;
+            tp += mask.at<uchar>(n) && d.inlier[n];
+        }
+        EXPECT_GT(double(tp) / truth, 0.9) << "seed " << seed << ": " << tp << " of " << truth << " inliers";
+    }
+}
