@@ -196,18 +196,20 @@ double refineLensPose(const Vec2d* x1, const Vec2d* x2, int n, LensPose& model, 
         // Re-selection over all points under the refined model.
         lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
         fresh = true;
-        bool changed = false;
+        int changed = 0;
         int count = 0;
         for (int i = 0; i < n; ++i) {
             const uchar in = res2[i] < t2 ? 1 : 0;
             count += in;
-            changed = changed || in != inlier[i];
+            changed += in != inlier[i] ? 1 : 0;
         }
         if (count < 8)
             break;
         for (int i = 0; i < n; ++i)
             inlier[i] = res2[i] < t2 ? 1 : 0;
-        if (!changed)
+        // Another round only when the set moved by more than 0.5 % of it: refitting a set that gained or lost a
+        // point or two at the threshold moves the estimate far less than the noise, and costs a full LM run.
+        if (changed * 200 <= count)
             break;
     }
     if (!fresh)
