@@ -295,9 +295,10 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
         return sigma * sigma * (1 + 1e-12) + 1e-300;
     };
 
+    // LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most). Returns true when
+    // mask holds the inlier flags (t2) of the final model (RANSAC only), which spares the caller a pass.
+    std::vector<uchar> mask, next;
     auto tryLocalOptimization = [&](Model& model, double& score) {
-        // LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most).
-        std::vector<uchar> mask;
         bool maskValid = false;
         for (int round = 0; round < 3; ++round) {
             if (!maskValid) {
@@ -310,24 +311,27 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
                 } else {
                     inlierMask(est, model, t2, mask);
                 }
+                maskValid = true;
             }
             Model refined = model;
-            std::vector<uchar> next = mask;
+            next = mask;
             double s = std::numeric_limits<double>::quiet_NaN();
             if (!est.refine(refined, next, lmeds ? nullptr : &s))
-                return;
+                return !lmeds;
             ++stats.localOptimizations;
-            maskValid = !std::isnan(s);
-            if (!maskValid)
+            const bool nextValid = !std::isnan(s);
+            if (!nextValid)
                 s = lmeds ? lmedsScore(est, refined, buf)
                           : msacScore(est, refined, t2, std::numeric_limits<double>::infinity(), nullptr);
             if (!(s < score))
-                return;
+                return !lmeds;
             model = refined;
             score = s;
+            maskValid = nextValid;
             if (maskValid)
                 mask.swap(next);
         }
+        return maskValid && !lmeds;
     };
 
     for (int iter = 0; iter < std::min(needed, opt.maxIters); ++iter) {
@@ -388,16 +392,17 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             }
             if (!(score < bestScore))
                 continue;
+            bool haveMask = false;
             if (opt.localOptimization) {
                 const int64 t0 = getTickCount();
-                tryLocalOptimization(model, score);
+                haveMask = tryLocalOptimization(model, score);
                 stats.msLocalOptimization += 1e3 * static_cast<double>(getTickCount() - t0) / getTickFrequency();
             }
             best = model;
             bestScore = score;
             found = true;
-            std::vector<uchar> mask;
-            inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
+            if (!haveMask)
+                inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
             const int count = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
             if (useSprt) {
                 sprt.eps = static_cast<double>(count) / N;
