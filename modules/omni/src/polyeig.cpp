@@ -63,7 +63,9 @@ double backwardError(const MatrixXd& A0, const MatrixXd& A1, const MatrixXd& A2,
                         (lambda * lambda) * (A2.cast<Complex>() * v);
     const double l = std::abs(lambda);
     const double denom = (n0 + l * n1 + l * l * n2) * nv;
-    return denom > 0 ? r.norm() / denom : r.norm() / nv;
+    const double e = denom > 0 ? r.norm() / denom : r.norm() / nv;
+    // A NaN error (QZ returns NaN vectors for some singular pencils) must lose every comparison.
+    return std::isfinite(e) ? e : std::numeric_limits<double>::infinity();
 }
 
 // Unit vector with its largest entry real and positive, so that the eigenvector of a real eigenvalue is real.
@@ -75,8 +77,8 @@ VectorXcd normalizePhase(const VectorXcd& v)
     if (!(mag > 0))
         return v;
     const Complex phase = std::conj(v(k)) / mag;
-    VectorXcd u = v * phase;
-    u(k) = Complex(u(k).real(), 0.0);
+    VectorXcd u = v * (phase / mag);  // largest entry 1 first: the norm of tiny or huge vectors neither under- nor
+    u(k) = Complex(u(k).real(), 0.0); // overflows
     return u / u.norm();
 }
 
@@ -191,6 +193,10 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
             }
         }
         v = normalizePhase(v);
+        if (!v.allFinite())
+            CV_Error(Error::StsNoConv,
+                     format("polyeig: no finite eigenvector found for eigenvalue %d (lambda = %g%+gi); the pencil is "
+                            "singular or too badly scaled", static_cast<int>(k), lambdas[k].real(), lambdas[k].imag()));
         for (int i = 0; i < n; ++i)
             vectors.at<Vec2d>(i, static_cast<int>(k)) = Vec2d(v(i).real(), v(i).imag());
     }
