@@ -2,6 +2,7 @@
 #include "opencv2/omni/essential.hpp"
 #include "recover_omni_pose.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -40,20 +41,45 @@ int poseFromEssential(const Matx33d& E, const Vec3d* rays1, const Vec3d* rays2, 
     const Vec3d u3(U(0, 2), U(1, 2), U(2, 2));
     const Matx33d Rs[4] = {Ra, Ra, Rb, Rb};
     const Vec3d ts[4] = {u3, -u3, u3, -u3};
+    // R: of Ra and Rb, the one whose better sign of t puts most points in front (the twisted pair puts few: its
+    // rays disagree by a half turn about t). The sign of t: a vote of the points, each weighted by its parallax
+    // sin(beta) / sin(kFullVoteParallax), at most 1, beta the angle between R p and q. The sign of a depth
+    // triangulated from near-parallel rays (points far away, the small baselines of a turntable) is decided by
+    // noise and by the lens error, which is systematic and can push most far points to one side; counted as a
+    // vote each they flipped t (160-175 degrees of translation error on rendered turntables). For a given R,
+    // the depths under -t are those under t negated, so the points that pass for one sign fail for the other.
+    const double kFullVote = std::sin(0.5 * CV_PI / 180); // parallax of a full vote: 0.5 degrees
     int best = -1, bestCount = -1;
-    for (int k = 0; k < 4; ++k) {
-        int count = 0;
+    for (int r = 0; r < 2; ++r) {
+        int count[2] = {0, 0};
+        double vote[2] = {0, 0};
         for (int i = 0; i < n; ++i) {
             if (use && !use[i])
                 continue;
             double d1, d2;
-            if (triangulateDepths(rays1[i], rays2[i], Rs[k], ts[k], d1, d2) && d1 > 0 && d2 > 0)
-                ++count;
+            for (int s = 0; s < 2; ++s) {
+                const int k = 2 * r + s;
+                if (triangulateDepths(rays1[i], rays2[i], Rs[k], ts[k], d1, d2) && d1 > 0 && d2 > 0) {
+                    ++count[s];
+                    vote[s] += std::min(1.0, norm((Rs[k] * rays1[i]).cross(rays2[i])) / kFullVote);
+                }
+            }
         }
-        if (count > bestCount) {
-            bestCount = count;
-            best = k;
+        const int s = vote[1] > vote[0] || (vote[1] == vote[0] && count[1] > count[0]) ? 1 : 0;
+        if (std::max(count[0], count[1]) > bestCount) {
+            bestCount = std::max(count[0], count[1]);
+            best = 2 * r + s;
         }
+    }
+    {
+        // The number that pass for the chosen pose (not the larger count of the two signs).
+        int count = 0;
+        for (int i = 0; i < n; ++i) {
+            double d1, d2;
+            count += (!use || use[i]) && triangulateDepths(rays1[i], rays2[i], Rs[best], ts[best], d1, d2) &&
+                     d1 > 0 && d2 > 0;
+        }
+        bestCount = count;
     }
     Rout = Rs[best];
     tout = ts[best];

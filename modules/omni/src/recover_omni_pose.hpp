@@ -15,7 +15,9 @@ bool triangulateDepths(const Vec3d& p, const Vec3d& q, const Matx33d& R, const V
                        double& d2);
 
 /** Chooses among the four decompositions (R, t) of E = [t]x R the one that puts most points in front of both
-cameras (positive depth along both unit rays, whatever their direction). use: n flags (null = all);
+cameras (positive depth along both unit rays, whatever their direction): R by that count, the sign of t by a
+vote weighted by each point's parallax (a full vote from 0.5 degrees up), since near-parallel rays (far
+points, small baselines) cannot tell t from -t. use: n flags (null = all);
 inFront (may be null): n flags out, 1 where the point passes cheirality for the chosen pose. Returns the
 number that pass, or -1 when E is not a valid essential matrix. |t| = 1. */
 int poseFromEssential(const Matx33d& E, const Vec3d* rays1, const Vec3d* rays2, int n, const uchar* use,

@@ -137,3 +137,50 @@ TEST(RecoverOmniPose, BadInputThrowsWithAClearMessage)
     nan[0].y = NAN;
     EXPECT_TRUE(has(errorOf([&] { recoverOmniPose(E, nan, v.x2, cam, R, t); }), "NaN or infinite"));
 }
+
+TEST(RecoverOmniPose, SmallTurntableBaselineDecidedByPointsWithParallax)
+{
+    // A turntable step: the camera 0.1 m off the table's axis, 10 degrees about y, so a baseline of 1.7 cm.
+    // 30 points 2-4 m away (0.2-0.5 degrees of parallax) and 70 points 300 m away whose rays carry a systematic
+    // error of 0.02 degrees (a lens error far below a pixel) that mimics the opposite motion: each is seen as if
+    // the camera had moved by -t. Every ray satisfies the epipolar constraint of the true E, so only cheirality
+    // decides; one vote per point chose -t (70 against 30: 180 degrees of error), the parallax-weighted vote
+    // must choose t.
+    const Matx33d Rw1 = Matx33d::eye();
+    const Matx33d Rw2 = omni_test::rotationFromAxisAngle(Vec3d(0, 10.0 * CV_PI / 180, 0));
+    const Vec3d C1(0.1, 0, 0), C2 = Rw2.t() * C1; // the camera turns with the table, centre on a circle
+    const Matx33d R = Rw2 * Rw1.t();
+    const Vec3d tw2 = -(Rw2 * C2), tw1 = -(Rw1 * C1);
+    Vec3d t = tw2 - R * tw1;
+    const double baseline = norm(t);
+    t *= 1.0 / baseline;
+    RNG rng(5);
+    std::vector<Vec3d> p, q;
+    auto jitter = [&](const Vec3d& v) {
+        const double s = 1e-4; // 0.006 degrees of noise
+        return normalize(v + Vec3d(rng.gaussian(s), rng.gaussian(s), rng.gaussian(s)));
+    };
+    for (int i = 0; i < 100; ++i) {
+        const bool near = i < 30;
+        const double depth = near ? rng.uniform(2.0, 4.0) : 300.0;
+        // Directions all around, both hemispheres of the 183-degree camera.
+        const Vec3d dir = normalize(Vec3d(rng.uniform(-1.0, 1.0), rng.uniform(-0.5, 0.5), rng.uniform(-0.2, 1.0)));
+        const Vec3d X1 = depth * dir; // camera-1 frame
+        Vec3d X2 = R * X1 + baseline * t;
+        if (!near)
+            X2 = R * X1 - (0.02 * CV_PI / 180 * depth) * t; // systematic: seen as if moved by -t
+        p.push_back(jitter(normalize(X1)));
+        q.push_back(jitter(normalize(X2)));
+    }
+    Matx33d Rest;
+    Vec3d test;
+    std::vector<uchar> in(100);
+    const int n = od::poseFromEssential(skew(t) * R, p.data(), q.data(), 100, nullptr, Rest, test, in.data());
+    EXPECT_LT(omni_test::rotationAngleDeg(Rest, R), 1e-6);
+    EXPECT_LT(omni_test::angleDeg(test, t), 1e-6) << "t flipped: " << test << " vs " << t;
+    int nearIn = 0;
+    for (int i = 0; i < 30; ++i)
+        nearIn += in[i];
+    EXPECT_EQ(nearIn, 30);
+    EXPECT_GE(n, 30);
+}
