@@ -29,7 +29,7 @@ struct CV_EXPORTS OmniEssentialParams {
     int relinearizeIters = 5;     //!< re-linearisation rounds of eq. (7) at the current estimate
     double fovTolerance = 0.25;   //!< reject models whose theta(radius) differs from theta_m by more (relative)
     bool refine = true;           //!< non-linear refinement of (a, b, R, t) on the inliers (off: the paper's estimate)
-    /** Local optimisation inside both robust loops (LO-RANSAC): every new best model is refined by a few
+    /** Local optimisation inside the robust loops (LO-RANSAC): every new best model is refined by a few
     Levenberg-Marquardt steps on (up to 200 of) its inliers and kept when its score improves. Only with
     refine = true, so that refine = false is the paper's algorithm. */
     bool localOptimization = true;
@@ -59,6 +59,13 @@ The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: with k = dr/dth
 lens at each ray, e^2 = eps * 2 / (1/k_p^2 + 1/k_q^2); the robust loops use MSAC scoring of e^2, an adaptive
 iteration count, a T(1,1) pre-test and early termination of scoring, and PROSAC when params.matchScores is
 given. Stage 2 uses seed + 1. With LMEDS the final inliers are within 2.5 robust standard deviations.
+
+Stages. With refine = false (the paper's algorithm), or localOptimization = false, or pretest9 = false: the
+9-point RANSAC pre-test, the 15-point RANSAC of the two-parameter lens on its inliers, and the re-linearised
+least-squares estimate from all inliers. With the defaults (refine and localOptimization on) the local
+optimisation inside the 9-point loop already fits the two-parameter lens (a, b) with R, t by Levenberg-Marquardt,
+so the 15-point RANSAC and the least-squares step are skipped: on the test data they changed nothing to three
+digits and cost 40 % more time. The final refinement and inlier re-selection follow in both cases.
 */
 CV_EXPORTS Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0,
                                  OmniCamera& camera, int method = RANSAC, double prob = 0.999,
