@@ -83,6 +83,61 @@ struct ReprojectionError {
     double scale_;
 };
 
+/** The field-of-view prior: (2 theta(R) - fov) / sigma in degrees, theta(R) = a R / (1 + b R^2). */
+struct FovPriorError {
+    FovPriorError(double R, double fovDeg, double sigmaDeg) : R_(R), fov_(fovDeg), sigma_(sigmaDeg) {}
+
+    template <typename T>
+    bool operator()(const T* lens, T* res) const
+    {
+        const T theta = lens[0] * T(R_) / (T(1) + lens[1] * T(R_ * R_));
+        res[0] = (T(2.0 * 180.0 / CV_PI) * theta - T(fov_)) / T(sigma_);
+        return true;
+    }
+
+    double R_, fov_, sigma_;
+};
+
+/** The hard field-of-view constraint: the lens (a, b) moves on the line a = (1 + b R^2) theta_m / R, the
+paper's one-parameter model, with one degree of freedom along (theta_m R, 1). */
+class FixedFovManifold : public ceres::Manifold {
+public:
+    FixedFovManifold(double R, double thetaM)
+    {
+        const double dx = thetaM * R, dy = 1.0, n = std::sqrt(dx * dx + dy * dy);
+        dir_[0] = dx / n;
+        dir_[1] = dy / n;
+    }
+    int AmbientSize() const override { return 2; }
+    int TangentSize() const override { return 1; }
+    bool Plus(const double* x, const double* delta, double* xPlusDelta) const override
+    {
+        xPlusDelta[0] = x[0] + delta[0] * dir_[0];
+        xPlusDelta[1] = x[1] + delta[0] * dir_[1];
+        return true;
+    }
+    bool PlusJacobian(const double*, double* jacobian) const override
+    {
+        jacobian[0] = dir_[0];
+        jacobian[1] = dir_[1];
+        return true;
+    }
+    bool Minus(const double* y, const double* x, double* yMinusX) const override
+    {
+        yMinusX[0] = (y[0] - x[0]) * dir_[0] + (y[1] - x[1]) * dir_[1];
+        return true;
+    }
+    bool MinusJacobian(const double*, double* jacobian) const override
+    {
+        jacobian[0] = dir_[0];
+        jacobian[1] = dir_[1];
+        return true;
+    }
+
+private:
+    double dir_[2];
+};
+
 /** Union-find with path halving. */
 struct DisjointSets {
     explicit DisjointSets(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
@@ -271,9 +326,18 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
     for (size_t t = 0; t < s.X.size(); ++t)
         if (s.hasX[t] && problem.HasParameterBlock(s.X[t].val))
             problem.SetManifold(s.X[t].val, &sphere4);
+    const double Rrim = cam0.radius / cam0.scale;
+    FixedFovManifold fixedFov(Rrim, 0.5 * params.fovPrior * CV_PI / 180.0);
     if (!params.refineLens) {
         problem.SetParameterBlockConstant(s.lens);
+    } else if (params.fovPriorSigma < 0) {
+        // The field of view is exact: a follows from b (the start is on the line, see bundleAdjustOmni).
+        problem.SetManifold(s.lens, &fixedFov);
     } else {
+        if (params.fovPriorSigma > 0)
+            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FovPriorError, 1, 2>(
+                                         new FovPriorError(Rrim, params.fovPrior, params.fovPriorSigma)),
+                                     nullptr, s.lens);
         // Keep the lens valid over the view field: a > 0 and |b| R^2 < 1 (camera.hpp).
         const double R = cam0.radius / cam0.scale;
         problem.SetParameterLowerBound(s.lens, 0, 1e-6);
@@ -323,6 +387,12 @@ void checkParams(const BundleAdjustmentParams& p)
                                               p.minTriangulationAngle));
     if (!(p.trackTolerance >= 0 && std::isfinite(p.trackTolerance)))
         CV_Error(Error::StsOutOfRange, format("trackTolerance must be >= 0 (got %g)", p.trackTolerance));
+    if (!std::isfinite(p.fovPriorSigma))
+        CV_Error(Error::StsOutOfRange, "fovPriorSigma must be finite (0: no prior, > 0: degrees, < 0: exact)");
+    if (p.fovPriorSigma != 0 && !(p.fovPrior > 0 && p.fovPrior < 360))
+        CV_Error(Error::StsOutOfRange, format("fovPrior must be the field of view in (0, 360) degrees when "
+                                              "fovPriorSigma is set (got fovPrior %g, fovPriorSigma %g)",
+                                              p.fovPrior, p.fovPriorSigma));
 }
 
 } // namespace
@@ -482,6 +552,14 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     State s;
     s.lens[0] = camera.a;
     s.lens[1] = camera.b;
+    if (params.refineLens && params.fovPriorSigma < 0) {
+        // The exact field of view: start on the one-parameter line a = (1 + b R^2) theta_m / R with the given b.
+        const double R = camera.radius / camera.scale, thetaM = 0.5 * params.fovPrior * CV_PI / 180.0;
+        s.lens[0] = (1.0 + s.lens[1] * R * R) * thetaM / R;
+        if (!(s.lens[0] > 0))
+            CV_Error(Error::StsBadArg, format("the exact field of view %g deg with the initial b = %g gives a "
+                                              "non-positive a", params.fovPrior, camera.b));
+    }
     s.centre[0] = camera.center.x;
     s.centre[1] = camera.center.y;
     s.rot.resize(F);

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <string>
 
 using namespace cv;
@@ -269,4 +270,44 @@ TEST(Sequence, EssentialWithKnownLensKeepsSearchingAfterABadFirstSample)
         }
         EXPECT_GT(double(tp) / truth, 0.9) << "seed " << seed << ": " << tp << " of " << truth << " inliers";
     }
+}
+
+TEST(Sequence, FieldOfViewPriorPinsTheTurntableLens)
+{
+    // A 6-frame turntable (rotations about one axis: the scale of theta trades against the rotation angle), 0.5 px
+    // noise, 10 % outliers. The user's field of view (183 degrees) as a prior of 1 degree, and as exact.
+    const Sequence s = makeSequence(Motion::Turntable, 6, 0.5, 0.1, 31);
+    SequenceParams sp;
+    sp.threshold = 1.5;
+    const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_MEDIAN_RANSAC,
+                                                     noArray(), sp);
+    BundleAdjustmentParams none;
+    const BundleAdjustmentResult r0 = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), none);
+    BundleAdjustmentParams unused = none; // a centre without a sigma is not read: the same result
+    unused.fovPrior = 150.0;
+    const BundleAdjustmentResult ru = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), unused);
+    EXPECT_EQ(ru.camera.a, r0.camera.a);
+    EXPECT_EQ(ru.camera.b, r0.camera.b);
+    BundleAdjustmentParams soft = none;
+    soft.fovPrior = s.camera.fov;
+    soft.fovPriorSigma = 1.0;
+    const BundleAdjustmentResult r1 = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), soft);
+    BundleAdjustmentParams hard = soft;
+    hard.fovPriorSigma = -1.0;
+    const BundleAdjustmentResult r2 = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), hard);
+    const double e0 = lensErrorDeg(sc.camera, s.camera), eNone = lensErrorDeg(r0.camera, s.camera);
+    const double eSoft = lensErrorDeg(r1.camera, s.camera), eHard = lensErrorDeg(r2.camera, s.camera);
+    std::printf("[ turntable 6 views 0.5px 10%% ] ray-angle max: pairwise %.3f deg, BA %.3f deg (fov %.2f), "
+                "BA + fov prior 1 deg %.3f deg (fov %.2f), BA + exact fov %.3f deg (fov %.2f)\n",
+                e0, eNone, r0.camera.fov, eSoft, r1.camera.fov, eHard, r2.camera.fov);
+    EXPECT_NEAR(r2.camera.fov, s.camera.fov, 1e-6); // exact: the one-parameter model keeps theta(R)
+    EXPECT_NEAR(r1.camera.fov, s.camera.fov, 2.0);
+    EXPECT_LT(eSoft, 0.5 * eNone); // measured 0.21 against 0.69 degrees
+    EXPECT_LT(eHard, 0.1);         // measured 0.025 degrees
+    BundleAdjustmentParams bad = soft;
+    bad.fovPrior = 0;
+    expectThrowWith([&] { bundleAdjustSequence(s.points1, s.points2, sc, noArray(), bad); }, "fovPrior must be");
+    bad = soft;
+    bad.fovPriorSigma = std::numeric_limits<double>::quiet_NaN();
+    expectThrowWith([&] { bundleAdjustSequence(s.points1, s.points2, sc, noArray(), bad); }, "fovPriorSigma");
 }

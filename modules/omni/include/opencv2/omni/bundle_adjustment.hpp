@@ -37,6 +37,21 @@ struct CV_EXPORTS BundleAdjustmentParams {
     int maxIterations = 100;     //!< Levenberg-Marquardt iterations per pass (>= 1)
     bool refineLens = true;      //!< estimate a and b (false: the oracle that is given the lens)
     bool refineCenter = false;   //!< estimate the view-field centre too (shared by all frames)
+    /** Degrees: the field of view the user gives (the full view angle \f$2\theta_m\f$ at the view-field
+    radius R, e.g. omni_calibrate --fov), the centre of the field-of-view prior. Read only when fovPriorSigma
+    is not 0, and must then be in (0, 360). */
+    double fovPrior = 0;
+    /** Degrees: the field-of-view prior. On turntables and short sequences the lens is weakly constrained
+    (rotations about one axis let the scale of theta trade against the rotation angle); the user's field of
+    view pins it.
+    - 0 (default): no prior, the lens from the images only.
+    - > 0: the standard deviation of the field of view; one residual
+      \f$(2\theta(R) - \mathrm{fovPrior}) / \mathrm{fovPriorSigma}\f$ (degrees over degrees) is added,
+      with \f$\theta(R) = a R / (1 + b R^2)\f$ (eq. 3 at the rim, R in model units), weighted like one
+      pixel of reprojection error.
+    - < 0: the field of view is exact, the paper's one-parameter model \f$a = (1 + b R^2)\,\theta_m / R\f$
+      (section 3, \f$\theta_m\f$ = fovPrior / 2): only b is estimated, a follows from it. */
+    double fovPriorSigma = 0;
     /** Tracks with fewer inlier observations are not used (>= 2). 3 by default: an outlier match that is
     consistent with the epipolar geometry of its pair is a perfect two-view "point"; a third view exposes it. */
     int minTrackLength = 3;
