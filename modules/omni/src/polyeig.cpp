@@ -99,6 +99,12 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
         A1 /= amax;
         A2 /= amax;
     }
+    // Entries below 1e-32 of their matrix's largest, and subnormal ones, are far below rounding level; set to zero.
+    // Eigen's QZ can loop forever on subnormal entries (its zero-chasing branch does not count as an iteration).
+    for (MatrixXd* A : {&A0, &A1, &A2}) {
+        const double floor = std::max(std::numeric_limits<double>::min(), 1e-32 * A->cwiseAbs().maxCoeff());
+        *A = A->unaryExpr([floor](double x) { return std::abs(x) < floor ? 0.0 : x; });
+    }
     const double n0 = A0.norm(), n1 = A1.norm(), n2 = A2.norm();
     // Fan-Lin-Van Dooren scaling: lambda = gamma mu makes the three coefficients comparable in norm.
     double gamma = 1.0, delta = 1.0;
