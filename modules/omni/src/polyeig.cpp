@@ -99,10 +99,12 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
         A1 /= amax;
         A2 /= amax;
     }
-    // Entries below 1e-32 of their matrix's largest, and subnormal ones, are far below rounding level; set to zero.
-    // Eigen's QZ can loop forever on subnormal entries (its zero-chasing branch does not count as an iteration).
+    // Entries below 1e-32 of their matrix's largest, or below 1e-150 of the largest of all, are far below the
+    // rounding level of any backward-stable solver (eps times the pencil's norm); they are set to zero. Eigen's QZ
+    // loops forever when its iterates become subnormal (the zero-chasing branch does not count as an iteration),
+    // which such entries (fuzzed: 5e-324, or 1 beside 6e306) caused.
     for (MatrixXd* A : {&A0, &A1, &A2}) {
-        const double floor = std::max(std::numeric_limits<double>::min(), 1e-32 * A->cwiseAbs().maxCoeff());
+        const double floor = std::max(1e-150, 1e-32 * A->cwiseAbs().maxCoeff());
         *A = A->unaryExpr([floor](double x) { return std::abs(x) < floor ? 0.0 : x; });
     }
     const double n0 = A0.norm(), n1 = A1.norm(), n2 = A2.norm();
