@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OmniCamera', 'OmniEssentialParams', 'PERSPECTIVE', 'RANSAC', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'undistortImage', 'undistortPoints']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OmniCamera', 'OmniEssentialParams', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'undistortImage', 'undistortPoints']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -270,6 +270,122 @@ class OmniEssentialParams:
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+class SequencePair:
+    """
+    One pair (i, j) of a sequence: its own lens estimate (a, b) and the relative motion X_j = R X_i + t, |t| = 1,
+    E = [t]x R; mask (N,) uint8 marks the correspondences that support it.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def E(self) -> numpy.ndarray:
+        ...
+    @property
+    def R(self) -> numpy.ndarray:
+        ...
+    @property
+    def a(self) -> float:
+        ...
+    @property
+    def b(self) -> float:
+        ...
+    @property
+    def i(self) -> int:
+        ...
+    @property
+    def inliers(self) -> int:
+        ...
+    @property
+    def j(self) -> int:
+        ...
+    @property
+    def mask(self) -> numpy.ndarray:
+        ...
+    @property
+    def t(self) -> numpy.ndarray:
+        ...
+    @property
+    def valid(self) -> bool:
+        ...
+class SequenceCalibration:
+    """
+    The calibration of a sequence: the common camera, the pairs, and the chained trajectory (world-to-camera poses
+    X_cam = R_cw X_world + t_cw, frame 0 the world, unit translation per step as in the paper).
+    """
+    @property
+    def R_cw(self) -> list:
+        ...
+    @property
+    def approach(self) -> int:
+        ...
+    @property
+    def camera(self) -> OmniCamera:
+        ...
+    @property
+    def pairs(self) -> list[SequencePair]:
+        ...
+    @property
+    def posed(self) -> numpy.ndarray:
+        ...
+    @property
+    def t_cw(self) -> list:
+        ...
+class BundleAdjustmentResult:
+    """
+    The result of a bundle adjustment: camera, world-to-camera poses, homogeneous points (numTracks, 4) with
+    pointValid, and per observation the reprojection error (pixels, -1 when not computable) and the inlier mask.
+    """
+    @property
+    def R_cw(self) -> list:
+        ...
+    @property
+    def camera(self) -> OmniCamera:
+        ...
+    @property
+    def errors(self) -> numpy.ndarray:
+        ...
+    @property
+    def finalRms(self) -> float:
+        ...
+    @property
+    def initialRms(self) -> float:
+        ...
+    @property
+    def inliers(self) -> numpy.ndarray:
+        ...
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def numInliers(self) -> int:
+        ...
+    @property
+    def pointValid(self) -> numpy.ndarray:
+        ...
+    @property
+    def points(self) -> numpy.ndarray:
+        ...
+    @property
+    def t_cw(self) -> list:
+        ...
+def buildTracks(points1: typing.Any, points2: typing.Any, pairFrames: typing.Any = None, masks: typing.Any = None, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray]:
+    """
+    Tracks from pairwise matches (union-find on (frame, pixel)) -> (frameIds, trackIds, pixels).
+    """
+def bundleAdjustOmni(frameIds: numpy.typing.ArrayLike, trackIds: numpy.typing.ArrayLike, pixels: numpy.typing.ArrayLike, camera: OmniCamera, R_cw: collections.abc.Sequence, t_cw: collections.abc.Sequence, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> BundleAdjustmentResult:
+    """
+    Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact).
+    """
+def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: SequenceCalibration, pairFrames: typing.Any = None, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> BundleAdjustmentResult:
+    """
+    Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact).
+    """
+def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True) -> SequenceCalibration:
+    """
+    Calibrates one camera from a sequence with the paper's approach 1, 2 or 3 (section 5). points1[k] (frame i_k)
+    matches points2[k] (frame j_k); pairFrames (M, 2) gives (i_k, j_k), None = consecutive (k, k + 1).
+    camera0 supplies centre, radius and fov. Returns a SequenceCalibration.
+    """
 def cubemapFaceRect(face: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike) -> tuple[int, int, int, int]:
     """
     (x, y, width, height) of a face in a CUBEMAP image of size (4s, 3s).
@@ -297,6 +413,10 @@ def detectViewField(image: numpy.typing.ArrayLike, allowEllipse: bool = True, ra
     ellipseTolerance pixels. rays: number of rays (0 = automatic). minContrast: rise above the background, as a
     fraction of the median brightness inside, that counts as inside the field.
     Raises ValueError when no view field is found (e.g. an all-black or all-white image), saying why.
+    """
+def findEssentialWithLens(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> tuple[typing.Any, numpy.ndarray]:
+    """
+    The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask).
     """
 def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None) -> tuple[numpy.ndarray | None, OmniCamera, numpy.ndarray]:
     """
@@ -485,6 +605,9 @@ def undistortPoints(points: numpy.typing.ArrayLike, camera: OmniCamera, mode: ty
     sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
     this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
     """
+BA_LOSS_CAUCHY: int = 2
+BA_LOSS_HUBER: int = 1
+BA_LOSS_SQUARED: int = 0
 CUBEMAP: int = 3
 CUBEMAP_BACK: int = 2
 CUBEMAP_DOWN: int = 5
@@ -497,3 +620,6 @@ LEAST_SQUARES: int = 0
 LMEDS: int = 4
 PERSPECTIVE: int = 1
 RANSAC: int = 8
+SEQUENCE_MEDIAN: int = 2
+SEQUENCE_MEDIAN_RANSAC: int = 3
+SEQUENCE_PER_PAIR: int = 1

@@ -61,7 +61,7 @@ cv::Vec3d toVec3(const py::handle& obj, const char* name)
 
 BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, int maxIterations, bool refineLens,
                                 bool refineCenter, int minTrackLength, double minTriangulationAngle,
-                                double trackTolerance)
+                                double trackTolerance, double fovPrior, double fovPriorSigma)
 {
     BundleAdjustmentParams p;
     p.loss = loss;
@@ -73,6 +73,8 @@ BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, in
     p.minTrackLength = minTrackLength;
     p.minTriangulationAngle = minTriangulationAngle;
     p.trackTolerance = trackTolerance;
+    p.fovPrior = fovPrior;
+    p.fovPriorSigma = fovPriorSigma;
     return p;
 }
 
@@ -80,7 +82,7 @@ BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, in
     py::arg("loss") = static_cast<int>(cv::omni::BA_LOSS_HUBER), py::arg("lossScale") = 1.0,                   \
     py::arg("threshold") = 3.0, py::arg("maxIterations") = 100, py::arg("refineLens") = true,                   \
     py::arg("refineCenter") = false, py::arg("minTrackLength") = 3, py::arg("minTriangulationAngle") = 0.5,     \
-    py::arg("trackTolerance") = 1e-3
+    py::arg("trackTolerance") = 1e-3, py::arg("fovPrior") = 0.0, py::arg("fovPriorSigma") = 0.0
 
 } // namespace
 
@@ -236,7 +238,7 @@ camera0 supplies centre, radius and fov. Returns a SequenceCalibration.)doc");
         [](const ArrayLike& frameIds, const ArrayLike& trackIds, const ArrayLike& pixels, const OmniCamera& camera,
            const py::sequence& R_cw, const py::sequence& t_cw, int loss, double lossScale, double threshold,
            int maxIterations, bool refineLens, bool refineCenter, int minTrackLength, double minTriangulationAngle,
-           double trackTolerance) {
+           double trackTolerance, double fovPrior, double fovPriorSigma) {
             const cv::Mat f = indexMatrix(frameIds, "frameIds", true), t = indexMatrix(trackIds, "trackIds", true);
             const cv::Mat u = points2dFromNumpy(pixels, "pixels");
             std::vector<cv::Matx33d> R;
@@ -247,30 +249,34 @@ camera0 supplies centre, radius and fov. Returns a SequenceCalibration.)doc");
                 tr.push_back(toVec3(h, "t_cw"));
             const BundleAdjustmentParams p = baParams(loss, lossScale, threshold, maxIterations, refineLens,
                                                       refineCenter, minTrackLength, minTriangulationAngle,
-                                                      trackTolerance);
+                                                      trackTolerance, fovPrior, fovPriorSigma);
             py::gil_scoped_release release;
             return cv::omni::bundleAdjustOmni(f, t, u, camera, R, tr, p);
         },
         py::arg("frameIds"), py::arg("trackIds"), py::arg("pixels"), py::arg("camera"), py::arg("R_cw"),
         py::arg("t_cw"), CVOMNI_BA_ARGS,
-        "Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult.");
+        "Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult. "
+        "fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of "
+        "the full view angle at the view-field radius, < 0: that angle is exact).");
 
     m.def(
         "bundleAdjustSequence",
         [](const py::object& points1, const py::object& points2, const SequenceCalibration& initial,
            const py::object& pairFrames, int loss, double lossScale, double threshold, int maxIterations,
            bool refineLens, bool refineCenter, int minTrackLength, double minTriangulationAngle,
-           double trackTolerance) {
+           double trackTolerance, double fovPrior, double fovPriorSigma) {
             const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
             const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
             const BundleAdjustmentParams p = baParams(loss, lossScale, threshold, maxIterations, refineLens,
                                                       refineCenter, minTrackLength, minTriangulationAngle,
-                                                      trackTolerance);
+                                                      trackTolerance, fovPrior, fovPriorSigma);
             py::gil_scoped_release release;
             return cv::omni::bundleAdjustSequence(p1, p2, initial, frames, p);
         },
         py::arg("points1"), py::arg("points2"), py::arg("initial"), py::arg("pairFrames") = py::none(), CVOMNI_BA_ARGS,
-        "Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult.");
+        "Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. "
+        "fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: "
+        "the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact).");
 }
 
 } // namespace cvomni_py

@@ -95,6 +95,12 @@ def test_bundle_adjustment_from_pairwise():
     assert e1 < e0
     assert 0.8 < ba.finalRms < 1.6
     assert ba.points.shape[1] == 4 and ba.inliers.dtype == np.uint8
+    # the field-of-view prior: exact (sigma < 0) keeps the view angle at the radius; a sigma without the angle fails
+    hard = cvomni.bundleAdjustSequence(p1, p2, sc, fovPrior=cam.fov, fovPriorSigma=-1.0)
+    assert abs(hard.camera.fov - cam.fov) < 1e-6
+    assert _lens_error_deg(hard.camera, cam) < 0.15
+    with pytest.raises(ValueError, match="fovPrior must be"):
+        cvomni.bundleAdjustSequence(p1, p2, sc, fovPriorSigma=1.0)
 
 
 def test_build_tracks():

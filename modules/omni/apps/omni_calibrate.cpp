@@ -49,6 +49,7 @@ struct Failure : std::runtime_error {
 struct Options {
     std::string images;
     double fov = 0;
+    double fovSigma = 1.0;
     std::string out;
     std::string undistort;
     int approach = cv::omni::SEQUENCE_MEDIAN_RANSAC;
@@ -475,6 +476,10 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
         try {
             cv::omni::BundleAdjustmentParams bp;
             bp.threshold = std::max(3.0, 3.0 * opt.threshold);
+            // The user's --fov is a prior of the lens, not exact: on turntables and short sequences the images
+            // alone leave the scale of theta weakly observed.
+            bp.fovPrior = opt.fov;
+            bp.fovPriorSigma = opt.fovSigma;
             bp.numThreads = 1;  // one thread: the same seed gives the same bits (parallel sums are not associative)
             const auto t1 = std::chrono::steady_clock::now();
             cv::omni::BundleAdjustmentResult ba =
@@ -691,6 +696,8 @@ int run(const Options& opt)
 {
     Progress progress(opt.quiet);
     // Check everything that does not need the images first, and the destinations before the long work.
+    if (!std::isfinite(opt.fovSigma))
+        throw Failure("--fov-sigma must be a finite number of degrees (got " + fmt("%g", opt.fovSigma) + ")");
     if (!(opt.fov > 0 && opt.fov < 360))
         throw Failure("--fov must be the lens's full view angle in degrees, in (0, 360) (got " + fmt("%g", opt.fov) +
                       ")");
@@ -763,6 +770,12 @@ int main(int argc, char** argv)
                    "Full view angle of the lens in degrees at the edge of its view field (e.g. 183 for a Nikon "
                    "FC-E8): the paper's prior theta_m = fov / 2")
         ->required();
+    app.add_option("--fov-sigma", opt.fovSigma,
+                   "Uncertainty of --fov in degrees (its standard deviation), used by the bundle adjustment: "
+                   "--fov is a prior of the lens, not exact, and it pins the lens that turntables and short "
+                   "sequences leave weakly constrained. 0: no prior (the lens from the images only); negative: "
+                   "--fov is exact (the paper's one-parameter model a = (1 + b R^2) theta_m / R)")
+        ->capture_default_str();
     app.add_option("--out", opt.out, "Output calib.json (written atomically: a temporary file, then renamed)")
         ->required();
     app.add_option("--undistort", opt.undistort,
