@@ -552,8 +552,12 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     State s;
     s.lens[0] = camera.a;
     s.lens[1] = camera.b;
-    if (params.refineLens && params.fovPriorSigma < 0) {
-        // The exact field of view: start on the one-parameter line a = (1 + b R^2) theta_m / R with the given b.
+    if (params.refineLens && params.fovPriorSigma != 0) {
+        // Start at the prior's field of view: on the one-parameter line a = (1 + b R^2) theta_m / R with the given
+        // b (the exact field of view stays on it). The first pass holds the lens and selects the inliers and
+        // triangulates with it: a start a few degrees off (the pairwise median on a turntable) would leave the
+        // prior to pull the lens out of a valley of wrong points (measured on a 6-frame render: 176.7 instead of
+        // 183 degrees, RMS 0.36 px over 1054 observations, against 0.23 px over 2136 from the prior's start).
         const double R = camera.radius / camera.scale, thetaM = 0.5 * params.fovPrior * CV_PI / 180.0;
         s.lens[0] = (1.0 + s.lens[1] * R * R) * thetaM / R;
         if (!(s.lens[0] > 0))

@@ -48,7 +48,8 @@ struct CV_EXPORTS BundleAdjustmentParams {
     - > 0: the standard deviation of the field of view; one residual
       \f$(2\theta(R) - \mathrm{fovPrior}) / \mathrm{fovPriorSigma}\f$ (degrees over degrees) is added,
       with \f$\theta(R) = a R / (1 + b R^2)\f$ (eq. 3 at the rim, R in model units), weighted like one
-      pixel of reprojection error.
+      pixel of reprojection error. The adjustment starts from the prior's field of view (a from the initial
+      b as below): on turntables the initial lens can be degrees off.
     - < 0: the field of view is exact, the paper's one-parameter model \f$a = (1 + b R^2)\,\theta_m / R\f$
       (section 3, \f$\theta_m\f$ = fovPrior / 2): only b is estimated, a follows from it. */
     double fovPriorSigma = 0;
