@@ -103,7 +103,8 @@ def progress_while(call):
 
 def test_heavy_calls_release_the_gil():
     d = two_views(CAM, 1500, R_TRUE, T_TRUE, seed=9, noise=0.5, outliers=0.3)
-    during, seconds = progress_while(lambda: cvomni.findOmniEssential(d[0], d[1], PRIOR, seed=1))
+    # One estimate takes ~10 ms now: repeat it so the window is long enough to see the other thread run.
+    during, seconds = progress_while(lambda: [cvomni.findOmniEssential(d[0], d[1], PRIOR, seed=1) for _ in range(10)])
     assert seconds > 0.02 and during > 1000, (during, seconds)
     img = fisheye_image(1024, seed=1)
     during, seconds = progress_while(lambda: cvomni.undistortImage(img, CAM, cvomni.EQUIRECTANGULAR, (2048, 1024)))
