@@ -22,14 +22,16 @@ def hidden_files(root):
     return sorted(str(p.relative_to(root)) for p in Path(root).rglob(".*"))
 
 
-def wait_and_signal(proc, folders, sig, first_file_glob, timeout=300):
-    """Sends sig to proc when a temporary appears in one of folders (or, failing that, once first_file_glob
-    matches a finished file). Returns True when the signal was sent while a temporary existed."""
+def wait_and_signal(proc, folders, sig, first_file_glob, timeout=300, finished_before=0):
+    """Sends sig to proc when a temporary appears in one of folders after `finished_before` files matching
+    first_file_glob = (folder, pattern, n) are finished (or, failing that, once n such files are finished).
+    Returns True when the signal was sent while a temporary existed."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         if proc.poll() is not None:
             pytest.fail(f"the program ended before it could be interrupted (exit {proc.returncode})")
-        for d in folders:
+        finished = [p for p in Path(first_file_glob[0]).glob(first_file_glob[1]) if not p.name.startswith(".")]
+        for d in folders if len(finished) >= finished_before else []:
             try:
                 names = os.listdir(d)
             except FileNotFoundError:
@@ -37,7 +39,6 @@ def wait_and_signal(proc, folders, sig, first_file_glob, timeout=300):
             if any(n.startswith(".") and ".tmp" in n for n in names):
                 proc.send_signal(sig)
                 return True
-        finished = list(Path(first_file_glob[0]).glob(first_file_glob[1]))
         if len(finished) >= first_file_glob[2]:
             proc.send_signal(sig)
             return False
@@ -69,13 +70,15 @@ def render_cmd(omni_render, out):
 def test_omni_render_interrupted_then_rerun(omni_render, tmp_path, sig):
     out = tmp_path / "render"
     proc = subprocess.Popen(render_cmd(omni_render, out), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    caught = wait_and_signal(proc, [out / "images", out / "depth"], sig, (out / "images", "*.png", 2))
+    # a temporary of frame 1 or later, so that finished frames exist beside the interrupted one
+    caught = wait_and_signal(proc, [out / "images", out / "depth"], sig, (out / "images", "*.png", 3),
+                             finished_before=1)
     proc.wait(timeout=120)
     assert proc.returncode == -sig, f"exit {proc.returncode}: {proc.stderr.read().decode()}"
     assert hidden_files(out) == [], f"temporaries left behind (signal during a write: {caught})"
     assert not (out / "ground_truth.json").exists()  # written last: an interrupted folder has none
-    pngs = sorted((out / "images").glob("*.png"))
-    exrs = sorted((out / "depth").glob("*.exr"))
+    pngs = sorted((out / "images").glob("[0-9]*.png"))
+    exrs = sorted((out / "depth").glob("[0-9]*.exr"))
     assert len(pngs) < 6
     for p in pngs:
         check_complete_png(p)
