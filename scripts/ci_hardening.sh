@@ -26,8 +26,10 @@ t0=$(date +%s)
 
 if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then
   echo "== ASan + UBSan build ($ASAN_BUILD)"
-  cmake -S . -B "$ASAN_BUILD" "${COMMON[@]}" -DCVOMNI_SANITIZE=ON > "$ASAN_BUILD.configure.log" 2>&1 \
-    || { cat "$ASAN_BUILD.configure.log"; exit 1; }
+  mkdir -p "$ASAN_BUILD"
+  mkdir -p "$ASAN_BUILD"
+  cmake -S . -B "$ASAN_BUILD" "${COMMON[@]}" -DCVOMNI_SANITIZE=ON > "$ASAN_BUILD/configure.log" 2>&1 \
+    || { cat "$ASAN_BUILD/configure.log"; exit 1; }
   cmake --build "$ASAN_BUILD" -j "$JOBS"
   echo "== ctest under ASan + UBSan"
   (cd "$ASAN_BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 1200)
@@ -35,8 +37,10 @@ fi
 
 if [ "${HARDENING_SKIP_FUZZ:-0}" != 1 ]; then
   echo "== libFuzzer build ($FUZZ_BUILD, clang)"
-  CC=clang CXX=clang++ cmake -S . -B "$FUZZ_BUILD" "${COMMON[@]}" -DCVOMNI_FUZZ=ON > "$FUZZ_BUILD.configure.log" 2>&1 \
-    || { cat "$FUZZ_BUILD.configure.log"; exit 1; }
+  mkdir -p "$FUZZ_BUILD"
+  mkdir -p "$FUZZ_BUILD"
+  CC=clang CXX=clang++ cmake -S . -B "$FUZZ_BUILD" "${COMMON[@]}" -DCVOMNI_FUZZ=ON > "$FUZZ_BUILD/configure.log" 2>&1 \
+    || { cat "$FUZZ_BUILD/configure.log"; exit 1; }
   FUZZERS=(find_omni_essential polyeig image_load)
   targets=(fuzz_find_omni_essential fuzz_polyeig fuzz_image_load)
   if grep -q "^fuzz_scene_loader:" <(ninja -C "$FUZZ_BUILD" -t targets all 2>/dev/null); then
