@@ -27,7 +27,6 @@ t0=$(date +%s)
 if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then
   echo "== ASan + UBSan build ($ASAN_BUILD)"
   mkdir -p "$ASAN_BUILD"
-  mkdir -p "$ASAN_BUILD"
   cmake -S . -B "$ASAN_BUILD" "${COMMON[@]}" -DCVOMNI_SANITIZE=ON > "$ASAN_BUILD/configure.log" 2>&1 \
     || { cat "$ASAN_BUILD/configure.log"; exit 1; }
   cmake --build "$ASAN_BUILD" -j "$JOBS"
@@ -37,7 +36,6 @@ fi
 
 if [ "${HARDENING_SKIP_FUZZ:-0}" != 1 ]; then
   echo "== libFuzzer build ($FUZZ_BUILD, clang)"
-  mkdir -p "$FUZZ_BUILD"
   mkdir -p "$FUZZ_BUILD"
   CC=clang CXX=clang++ cmake -S . -B "$FUZZ_BUILD" "${COMMON[@]}" -DCVOMNI_FUZZ=ON > "$FUZZ_BUILD/configure.log" 2>&1 \
     || { cat "$FUZZ_BUILD/configure.log"; exit 1; }
