@@ -3,8 +3,7 @@
 // or SIGHUP arrives, then lets the signal terminate the process as usual (exit status "killed by signal").
 //
 // The registry is a fixed table of slots written with atomics only, so that the handler is async-signal-safe
-// (it calls unlink, rmdir, signal and raise, nothing else). Header-only; a copy of render/src/interrupt_cleanup.hpp
-// (the library and the renderer share no internal code).
+// (it calls unlink, rmdir, signal and raise, nothing else). Header-only, shared by omni_render and omni_calibrate.
 #ifndef CVOMNI_INTERRUPT_CLEANUP_HPP
 #define CVOMNI_INTERRUPT_CLEANUP_HPP
 
