@@ -5,7 +5,8 @@
 #  2. the libFuzzer harnesses (clang 14, -DCVOMNI_FUZZ=ON): each replays its seed corpus and regressions/, then
 #     fuzzes for FUZZ_SECONDS; a crash input is copied into the harness's regressions/ folder (replayed by the
 #     fuzz_*_regressions ctests from then on) and the script fails.
-# Environment: ASAN_BUILD (build-asan), FUZZ_BUILD (build-fuzz), FUZZ_SECONDS (45), JOBS (2),
+# Environment: ASAN_BUILD (build-asan), FUZZ_BUILD (build-fuzz), FUZZ_SECONDS (45), FUZZ_SEED (1: the same
+#              mutations every CI run; set another to explore), JOBS (2),
 #              HARDENING_SKIP_ASAN=1 / HARDENING_SKIP_FUZZ=1 to run one half.
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
@@ -55,7 +56,7 @@ if [ "${HARDENING_SKIP_FUZZ:-0}" != 1 ]; then
     echo "== fuzz_$f for ${FUZZ_SECONDS}s"
     # New inputs go to the build's working corpus (seeded from the repository's), not into the repository.
     set +e
-    "$FUZZ_BUILD/bin/fuzz_$f" "$work/corpus" "$base/corpus/$f" -max_total_time="$FUZZ_SECONDS" -timeout=20 \
+    "$FUZZ_BUILD/bin/fuzz_$f" "$work/corpus" "$base/corpus/$f" -max_total_time="$FUZZ_SECONDS" -seed="${FUZZ_SEED:-1}" -timeout=20 \
       -rss_limit_mb=2560 -print_final_stats=1 -artifact_prefix="$work/artifacts/" \
       > "$work/log.txt" 2>&1
     rc=$?
