@@ -13,6 +13,24 @@ namespace cv {
 namespace omni {
 namespace detail {
 
+/** The angle theta and dtheta/dr (radians per model unit) of a centred, scaled image point (x, y) at radius r;
+false where the model has no ray (theta(r) not increasing, or theta outside [0, pi]). Shared by the two below. */
+template <class T>
+inline bool lensAngleAndRate(double x, double y, const T& a, const T& b, double& r, T& th, T& dthdr)
+{
+    const double r2 = x * x + y * y;
+    const T br2 = b * r2;
+    if (!(br2 < 1.0 && br2 > -1.0))
+        return false;
+    r = std::sqrt(r2);
+    const T den = 1.0 + br2;
+    th = a * r / den;
+    if (!(th <= CV_PI && th >= 0.0))
+        return false;
+    dthdr = a * (1.0 - br2) / (den * den);
+    return dthdr > 0.0;
+}
+
 /** Unit ray of a centred, scaled image point (x, y) (model units) under the lens (a, b), and
 pxPerRad = dr/dtheta in pixels per radian at that radius (scale: pixels per model unit). Returns false where
 the model has no ray (as modelPointToRay: theta(r) not increasing, or theta outside [0, pi]).
@@ -22,17 +40,9 @@ inline bool rayAndPixelsPerRadian(double x, double y, const T& a, const T& b, do
 {
     using std::cos;
     using std::sin;
-    const double r2 = x * x + y * y;
-    const T br2 = b * r2;
-    if (!(br2 < 1.0 && br2 > -1.0))
-        return false;
-    const double r = std::sqrt(r2);
-    const T den = 1.0 + br2;
-    const T th = a * r / den;
-    if (!(th <= CV_PI && th >= 0.0))
-        return false;
-    const T dthdr = a * (1.0 - br2) / (den * den);
-    if (!(dthdr > 0.0))
+    double r;
+    T th, dthdr;
+    if (!lensAngleAndRate(x, y, a, b, r, th, dthdr))
         return false;
     pxPerRad = scale / dthdr;
     if (r == 0.0) {
@@ -65,17 +75,9 @@ inline bool rayWithDerivative(double x, double y, const T& a, const T& b, double
 {
     using std::cos;
     using std::sin;
-    const double r2 = x * x + y * y;
-    const T br2 = b * r2;
-    if (!(br2 < 1.0 && br2 > -1.0))
-        return false;
-    const double r = std::sqrt(r2);
-    const T den = 1.0 + br2;
-    const T th = a * r / den;
-    if (!(th <= CV_PI && th >= 0.0))
-        return false;
-    const T dthdr = a * (1.0 - br2) / (den * den);
-    if (!(dthdr > 0.0))
+    double r;
+    T th, dthdr;
+    if (!lensAngleAndRate(x, y, a, b, r, th, dthdr))
         return false;
     d.gr = dthdr / scale;
     if (r == 0.0) {
