@@ -122,6 +122,96 @@ inline T epipolarPixelResidual(const RayDerivative<T>& p, const RayDerivative<T>
     return c / sqrt(den);
 }
 
+/** A ray with its derivative with respect to the pixel (RayDerivative) and with respect to the lens (a, b):
+d ray / d(a, b)[k] = ur dth[k], d ur / d(a, b)[k] = -ray dth[k], and the rates gr, gt change by dgr[k], dgt[k]
+(ut does not depend on the lens). theta = a r / (1 + b r^2): dtheta/da = r / (1 + b r^2),
+dtheta/db = -a r^3 / (1 + b r^2)^2; g = dtheta/dr: dg/da = (1 - b r^2) / (1 + b r^2)^2,
+dg/db = a r^2 (b r^2 - 3) / (1 + b r^2)^3. */
+struct LensRayDerivative {
+    RayDerivative<double> d;
+    double dth[2], dgr[2], dgt[2];
+};
+
+/** rayWithDerivative with the lens derivatives of LensRayDerivative (for the analytic Jacobian of the
+refinement). */
+inline bool rayWithLensDerivative(double x, double y, double a, double b, double scale, LensRayDerivative& l)
+{
+    if (!rayWithDerivative(x, y, a, b, scale, l.d))
+        return false;
+    const double r2 = x * x + y * y, r = std::sqrt(r2);
+    const double u = b * r2, den = 1.0 + u;
+    l.dth[0] = r / den;
+    l.dth[1] = -a * r * r2 / (den * den);
+    l.dgr[0] = (1.0 - u) / (den * den) / scale;
+    l.dgr[1] = a * r2 * (u - 3.0) / (den * den * den) / scale;
+    if (r == 0.0) {
+        // theta = 0 for every lens, and gt = gr there.
+        l.dgt[0] = l.dgr[0];
+        l.dgt[1] = l.dgr[1];
+    } else {
+        const double k = l.d.ray[2] / (r * scale); // d gt / d theta = cos(theta) / (r scale)
+        l.dgt[0] = k * l.dth[0];
+        l.dgt[1] = k * l.dth[1];
+    }
+    return true;
+}
+
+/** epipolarPixelResidual of (p, q, E) and its gradient: dLens = d e / d(a, b), dE[3 r + c] = d e / d E(r, c)
+(the hand-written derivative of the formula; equal to what ceres::Jet gives, see test_epipolar). */
+inline double epipolarPixelResidualGradient(const LensRayDerivative& lp, const LensRayDerivative& lq,
+                                            const double E[9], double dLens[2], double dE[9])
+{
+    const RayDerivative<double>& p = lp.d;
+    const RayDerivative<double>& q = lq.d;
+    double Ep[3], Etq[3];
+    for (int r = 0; r < 3; ++r) {
+        Ep[r] = E[3 * r] * p.ray[0] + E[3 * r + 1] * p.ray[1] + E[3 * r + 2] * p.ray[2];
+        Etq[r] = E[r] * q.ray[0] + E[3 + r] * q.ray[1] + E[6 + r] * q.ray[2];
+    }
+    auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
+    const double c = dot(q.ray, Ep);
+    const double P1 = dot(p.ur, Etq), P2 = dot(p.ut, Etq), Q1 = dot(q.ur, Ep), Q2 = dot(q.ut, Ep);
+    const double p1 = p.gr * P1, p2 = p.gt * P2, q1 = q.gr * Q1, q2 = q.gt * Q2;
+    const double den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
+    if (!(den > 0.0)) {
+        dLens[0] = dLens[1] = 0.0;
+        for (int k = 0; k < 9; ++k)
+            dE[k] = 0.0;
+        return 0.0;
+    }
+    const double s = 1.0 / std::sqrt(den);
+    const double e = c * s, k = e * s;
+    // de = s (dc - k (p1 dp1 + p2 dp2 + q1 dq1 + q2 dq2)).
+    // E: dc = q_r p_c, dp1 = gr_p q_r ur_p,c, dp2 = gt_p q_r ut_p,c, dq1 = gr_q ur_q,r p_c, dq2 = gt_q ut_q,r p_c.
+    double u[3], v[3];
+    for (int i = 0; i < 3; ++i) {
+        u[i] = p.ray[i] - k * (p1 * p.gr * p.ur[i] + p2 * p.gt * p.ut[i]);
+        v[i] = k * (q1 * q.gr * q.ur[i] + q2 * q.gt * q.ut[i]);
+    }
+    for (int r = 0; r < 3; ++r)
+        for (int cc = 0; cc < 3; ++cc)
+            dE[3 * r + cc] = s * (q.ray[r] * u[cc] - v[r] * p.ray[cc]);
+    // The lens, forward: dray = ur dth, dur = -ray dth, dgr, dgt.
+    double Eur[3], Etur[3]; // E ur_p, E' ur_q
+    for (int r = 0; r < 3; ++r) {
+        Eur[r] = E[3 * r] * p.ur[0] + E[3 * r + 1] * p.ur[1] + E[3 * r + 2] * p.ur[2];
+        Etur[r] = E[r] * q.ur[0] + E[3 + r] * q.ur[1] + E[6 + r] * q.ur[2];
+    }
+    const double cP = dot(q.ray, Eur), cQ = dot(q.ur, Ep); // dc / dth_p, dc / dth_q
+    const double P1p = -dot(p.ray, Etq), P1q = dot(p.ur, Etur), P2q = dot(p.ut, Etur);
+    const double Q1q = -dot(q.ray, Ep), Q1p = dot(q.ur, Eur), Q2p = dot(q.ut, Eur);
+    for (int j = 0; j < 2; ++j) {
+        const double tp = lp.dth[j], tq = lq.dth[j];
+        const double dc = cP * tp + cQ * tq;
+        const double dp1 = lp.dgr[j] * P1 + p.gr * (P1p * tp + P1q * tq);
+        const double dp2 = lp.dgt[j] * P2 + p.gt * (P2q * tq);
+        const double dq1 = lq.dgr[j] * Q1 + q.gr * (Q1q * tq + Q1p * tp);
+        const double dq2 = lq.dgt[j] * Q2 + q.gt * (Q2p * tp);
+        dLens[j] = s * (dc - k * (p1 * dp1 + p2 * dp2 + q1 * dq1 + q2 * dq2));
+    }
+    return e;
+}
+
 } // namespace detail
 } // namespace omni
 } // namespace cv

@@ -1,10 +1,9 @@
 // Levenberg-Marquardt refinement of (a, b, R, t) on the inliers, with inlier re-selection (issue 5 item 1).
-// The residual is the pixel epipolar residual of epipolar_residual.hpp, differentiated with ceres::Jet (header
-// only): the robust loop scores exactly what is minimised here.
+// The residual is the pixel epipolar residual of epipolar_residual.hpp with its analytic gradient: the robust
+// loop scores exactly what is minimised here.
 #include "refine.hpp"
 #include "epipolar_residual.hpp"
 
-#include <ceres/jet.h>
 #include <Eigen/Dense>
 
 #include <cmath>
@@ -37,7 +36,7 @@ void lensPoseResiduals2(const Vec2d* x1, const Vec2d* x2, int n, double a, doubl
 
 namespace {
 
-using Jet = ceres::Jet<double, 7>;
+Matx33d skew(const Vec3d& v) { return Matx33d(0, -v[2], v[1], v[2], 0, -v[0], -v[1], v[0], 0); }
 
 void tangentBasis(const Vec3d& t, Vec3d& b1, Vec3d& b2)
 {
@@ -87,62 +86,73 @@ double levenbergMarquardt(const Vec2d* x1, const Vec2d* x2, const std::vector<in
                           const RefineOptions& opt)
 {
     const double c2 = opt.threshold * opt.threshold;
-    const int first = opt.fixLens ? 2 : 0; // parameters: a, b, omega (3), delta (2)
-    const int dim = 7 - first;
+    // parameters: a, b, omega (3), delta (2)
     double cost = robustCost(x1, x2, pts, m, opt.scale, c2);
     if (!std::isfinite(cost))
         return cost;
     double lambda = 1e-3;
     for (int it = 0; it < opt.maxIters; ++it) {
         // Jacobian at the current point: R (omega) = (I + [omega]x) R0 and t (delta) = t0 + B delta are exact
-        // to first order at omega = delta = 0, which is all a Jacobian needs.
+        // to first order at omega = delta = 0, which is all a Jacobian needs: dE/domega_k = [t]x [e_k]x R0,
+        // dE/ddelta_j = [b_j]x R0; the residual's gradient in E and in (a, b) is analytic
+        // (epipolarPixelResidualGradient).
         Vec3d b1, b2;
         tangentBasis(m.t, b1, b2);
-        const Jet a(m.a, 0), b(m.b, 1);
-        const Jet w[3] = {Jet(0.0, 2), Jet(0.0, 3), Jet(0.0, 4)};
-        const Jet d0(0.0, 5), d1(0.0, 6);
-        Jet t[3], R[9], E[9];
-        for (int k = 0; k < 3; ++k)
-            t[k] = m.t[k] + b1[k] * d0 + b2[k] * d1;
-        const Jet W[9] = {Jet(1.0), -w[2], w[1], w[2], Jet(1.0), -w[0], -w[1], w[0], Jet(1.0)};
-        for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c)
-                R[3 * r + c] = W[3 * r] * m.R(0, c) + W[3 * r + 1] * m.R(1, c) + W[3 * r + 2] * m.R(2, c);
-        const Jet tx[9] = {Jet(0.0), -t[2], t[1], t[2], Jet(0.0), -t[0], -t[1], t[0], Jet(0.0)};
-        for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c)
-                E[3 * r + c] = tx[3 * r] * R[c] + tx[3 * r + 1] * R[3 + c] + tx[3 * r + 2] * R[6 + c];
+        const Matx33d tx(0, -m.t[2], m.t[1], m.t[2], 0, -m.t[0], -m.t[1], m.t[0], 0);
+        Matx33d dEdp[5];
+        for (int k = 0; k < 3; ++k) {
+            Vec3d ek(0, 0, 0);
+            ek[k] = 1;
+            dEdp[k] = tx * skew(ek) * m.R;
+        }
+        dEdp[3] = skew(b1) * m.R;
+        dEdp[4] = skew(b2) * m.R;
+        const Matx33d E = m.essential();
 
         Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
         Eigen::Matrix<double, 7, 1> g = Eigen::Matrix<double, 7, 1>::Zero();
         for (int i : pts) {
-            RayDerivative<Jet> p, q;
-            if (!rayWithDerivative(x1[i][0], x1[i][1], a, b, opt.scale, p) ||
-                !rayWithDerivative(x2[i][0], x2[i][1], a, b, opt.scale, q))
+            LensRayDerivative p, q;
+            if (!rayWithLensDerivative(x1[i][0], x1[i][1], m.a, m.b, opt.scale, p) ||
+                !rayWithLensDerivative(x2[i][0], x2[i][1], m.a, m.b, opt.scale, q))
                 continue; // cannot happen at a finite cost
-            const Jet r = epipolarPixelResidual(p, q, E);
+            double dLens[2], dE[9];
+            const double r = epipolarPixelResidualGradient(p, q, E.val, dLens, dE);
+            Eigen::Matrix<double, 7, 1> J;
+            J(0) = dLens[0];
+            J(1) = dLens[1];
+            for (int k = 0; k < 5; ++k) {
+                double d = 0;
+                for (int e = 0; e < 9; ++e)
+                    d += dE[e] * dEdp[k].val[e];
+                J(2 + k) = d;
+            }
             // Iteratively reweighted Gauss-Newton for the Cauchy loss: weight rho'(r^2) = 1 / (1 + r^2 / c^2).
-            const double wgt = 1.0 / (1.0 + r.a * r.a / c2);
-            H.selfadjointView<Eigen::Lower>().rankUpdate(r.v, wgt);
-            g += wgt * r.a * r.v;
+            const double wgt = 1.0 / (1.0 + r * r / c2);
+            H.noalias() += (wgt * J) * J.transpose();
+            g += (wgt * r) * J;
         }
-        H.triangularView<Eigen::StrictlyUpper>() = H.transpose();
-        const Eigen::MatrixXd Hs = H.block(first, first, dim, dim);
-        const Eigen::VectorXd gs = g.segment(first, dim);
+        if (opt.fixLens) {
+            // No step in (a, b): identity rows and columns with a zero gradient.
+            H.topRows<2>().setZero();
+            H.leftCols<2>().setZero();
+            H(0, 0) = H(1, 1) = 1.0;
+            g.head<2>().setZero();
+        }
+        const Eigen::Matrix<double, 7, 7>& Hs = H;
+        const Eigen::Matrix<double, 7, 1>& gs = g;
         if (!Hs.allFinite() || !gs.allFinite())
             break;
         bool improved = false;
         for (int tries = 0; tries < 10 && !improved; ++tries) {
-            Eigen::MatrixXd A = Hs;
-            for (int k = 0; k < dim; ++k)
+            Eigen::Matrix<double, 7, 7> A = Hs;
+            for (int k = 0; k < 7; ++k)
                 A(k, k) += lambda * std::max(Hs(k, k), 1e-12);
-            const Eigen::VectorXd step = A.ldlt().solve(-gs);
-            if (!step.allFinite()) {
+            const Eigen::Matrix<double, 7, 1> full = A.ldlt().solve(-gs);
+            if (!full.allFinite()) {
                 lambda *= 10;
                 continue;
             }
-            Eigen::Matrix<double, 7, 1> full = Eigen::Matrix<double, 7, 1>::Zero();
-            full.segment(first, dim) = step;
             LensPose cand = m;
             cand.a = m.a + full(0);
             cand.b = m.b + full(1);
@@ -157,7 +167,7 @@ double levenbergMarquardt(const Vec2d* x1, const Vec2d* x2, const std::vector<in
                 cost = c;
                 lambda = std::max(lambda * 0.1, 1e-10);
                 improved = true;
-                if (decrease < 1e-9 * (1.0 + cost) || step.lpNorm<Eigen::Infinity>() < 1e-12)
+                if (decrease < 1e-9 * (1.0 + cost) || full.lpNorm<Eigen::Infinity>() < 1e-12)
                     return cost;
             } else {
                 lambda *= 10;

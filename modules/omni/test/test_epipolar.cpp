@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 using namespace cv;
@@ -221,6 +222,49 @@ TEST(EpipolarPixelResidual, IsTheFirstOrderPixelDistanceOfTheEpipolarConstraint)
             EXPECT_LT(norm(Vec3d(p.ray) - pr), 1e-12);
             EXPECT_LT(std::abs(od::epipolarPixelResidual(p, q0, E.val)), 1e-9);
             EXPECT_NEAR(std::abs(od::epipolarPixelResidual(p, q, E.val)), expected, 1e-3 * d) << i << " " << bR2;
+        }
+    }
+}
+
+TEST(EpipolarPixelResidual, AnalyticGradientMatchesCentralDifferences)
+{
+    // The refinement's Jacobian (epipolarPixelResidualGradient) against central differences of the residual itself,
+    // in a, b and the nine entries of E, over the whole view field (past 90 degrees, and the centre r = 0).
+    const double scale = 1000.0;
+    for (double bR2 : {0.0, -0.4, 0.3}) {
+        const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(500, 500), 480, 200, bR2 / (0.48 * 0.48));
+        omni_test::TwoViews v = omni_test::makeTwoViews(cam, 30, 0.0, 0.5, 11);
+        v.x1[0] = Point2d(500, 500); // r = 0 in view 1
+        const Matx33d E0 = skew(v.t) * v.R;
+        const double a = cam.a, b = cam.b;
+        auto residual = [&](const Vec2d& m1, const Vec2d& m2, double aa, double bb, const Matx33d& E) {
+            od::RayDerivative<double> p, q;
+            if (!od::rayWithDerivative(m1[0], m1[1], aa, bb, scale, p) ||
+                !od::rayWithDerivative(m2[0], m2[1], aa, bb, scale, q))
+                return std::numeric_limits<double>::quiet_NaN(); // fails every EXPECT_NEAR
+            return od::epipolarPixelResidual(p, q, E.val);
+        };
+        for (size_t i = 0; i < v.x1.size(); ++i) {
+            const Vec2d m1 = Vec2d(v.x1[i].x - 500, v.x1[i].y - 500) / scale;
+            const Vec2d m2 = Vec2d(v.x2[i].x - 500, v.x2[i].y - 500) / scale;
+            od::LensRayDerivative p, q;
+            ASSERT_TRUE(od::rayWithLensDerivative(m1[0], m1[1], a, b, scale, p));
+            ASSERT_TRUE(od::rayWithLensDerivative(m2[0], m2[1], a, b, scale, q));
+            double dLens[2], dE[9];
+            const double e = od::epipolarPixelResidualGradient(p, q, E0.val, dLens, dE);
+            EXPECT_NEAR(e, residual(m1, m2, a, b, E0), 1e-12);
+            const double ha = 1e-6 * a, hb = 1e-6 / (0.48 * 0.48), hE = 1e-6;
+            const double ga = (residual(m1, m2, a + ha, b, E0) - residual(m1, m2, a - ha, b, E0)) / (2 * ha);
+            const double gb = (residual(m1, m2, a, b + hb, E0) - residual(m1, m2, a, b - hb, E0)) / (2 * hb);
+            EXPECT_NEAR(dLens[0], ga, 1e-5 * (1 + std::abs(ga))) << i << " " << bR2;
+            EXPECT_NEAR(dLens[1], gb, 1e-5 * (1 + std::abs(gb))) << i << " " << bR2;
+            for (int k = 0; k < 9; ++k) {
+                Matx33d Ep = E0, Em = E0;
+                Ep.val[k] += hE;
+                Em.val[k] -= hE;
+                const double gE = (residual(m1, m2, a, b, Ep) - residual(m1, m2, a, b, Em)) / (2 * hE);
+                EXPECT_NEAR(dE[k], gE, 1e-5 * (1 + std::abs(gE))) << i << " " << k << " " << bR2;
+            }
         }
     }
 }
