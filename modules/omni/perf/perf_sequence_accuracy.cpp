@@ -5,7 +5,7 @@
 //
 //   perf_sequence_accuracy sequence --pairs LIST --camera0 cx,cy,radius,fov [--approaches 1,2,3] [--ba 3]
 //                                   [--threshold PX] [--seed K] [--refine 0|1] [--oracle a,b]
-//                                   [--ls-fov-tolerance T] [--out FILE.json]
+//                                   [--ls-fov-tolerance T] [--fov-sigma S] [--out FILE.json]
 //   perf_sequence_accuracy match --images LIST --fov DEG --outdir DIR [--max-features N] [--out FILE.json]
 //
 // LIST (sequence): one pair a line, "i j path" with path a text file of lines "u1 v1 u2 v2 [...]" (pixels;
@@ -262,38 +262,49 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
     }
     os << "]";
 
-    if (baApproach > 0) {
+    // The bundle adjustment from approach baApproach: from the images only, and with --fov-sigma S > 0 a second
+    // one with the field-of-view prior of S degrees (omni_calibrate's default is 1).
+    const double fovSigma = std::stod(get(args, "fov-sigma", "0"));
+    auto runBundleAdjustment = [&](const char* name, double sigma) {
         os << ",\n";
-        j.key("bundle_adjustment");
+        j.key(name);
         os << '{';
         auto it = results.find(baApproach);
         if (it == results.end()) {
             j.key("ok"); os << "false, ";
             j.key("error"); j.str("the approach to start from did not run or failed");
-        } else {
-            const auto t0 = Clock::now();
-            try {
-                cv::omni::BundleAdjustmentParams bp;
-                bp.threshold = std::max(3.0, 3.0 * params.threshold);
-                bp.lossScale = params.threshold;
-                cv::omni::BundleAdjustmentResult ba =
-                    cv::omni::bundleAdjustSequence(p1, p2, it->second, pairFrames, bp);
-                const double secs = secondsSince(t0);
-                j.key("ok"); os << "true, ";
-                j.key("from_approach"); os << baApproach << ", ";
-                j.key("seconds"); j.num(secs); os << ", ";
-                j.key("camera"); writeCamera(j, ba.camera); os << ", ";
-                j.key("initial_rms"); j.num(ba.initialRms); os << ", ";
-                j.key("final_rms"); j.num(ba.finalRms); os << ", ";
-                j.key("inliers"); os << ba.numInliers << ", ";
-                j.key("iterations"); os << ba.iterations << ", ";
-                j.key("poses"); writePoses(j, ba.R_cw, ba.t_cw, nullptr);
-            } catch (const cv::Exception& e) {
-                j.key("ok"); os << "false, ";
-                j.key("error"); j.str(e.what());
-            }
+            os << '}';
+            return;
+        }
+        const auto t0 = Clock::now();
+        try {
+            cv::omni::BundleAdjustmentParams bp;
+            bp.threshold = std::max(3.0, 3.0 * params.threshold);
+            bp.lossScale = params.threshold;
+            bp.fovPrior = camera0.fov;
+            bp.fovPriorSigma = sigma;
+            cv::omni::BundleAdjustmentResult ba = cv::omni::bundleAdjustSequence(p1, p2, it->second, pairFrames, bp);
+            const double secs = secondsSince(t0);
+            j.key("ok"); os << "true, ";
+            j.key("from_approach"); os << baApproach << ", ";
+            j.key("fov_sigma"); j.num(sigma); os << ", ";
+            j.key("seconds"); j.num(secs); os << ", ";
+            j.key("camera"); writeCamera(j, ba.camera); os << ", ";
+            j.key("initial_rms"); j.num(ba.initialRms); os << ", ";
+            j.key("final_rms"); j.num(ba.finalRms); os << ", ";
+            j.key("inliers"); os << ba.numInliers << ", ";
+            j.key("iterations"); os << ba.iterations << ", ";
+            j.key("poses"); writePoses(j, ba.R_cw, ba.t_cw, nullptr);
+        } catch (const cv::Exception& e) {
+            j.key("ok"); os << "false, ";
+            j.key("error"); j.str(e.what());
         }
         os << '}';
+    };
+    if (baApproach > 0) {
+        runBundleAdjustment("bundle_adjustment", 0.0);
+        if (fovSigma > 0)
+            runBundleAdjustment("bundle_adjustment_fov", fovSigma);
     }
 
     const std::string oracle = get(args, "oracle", "");
@@ -463,7 +474,7 @@ int main(int argc, char** argv)
     if (argc < 2 || (std::string(argv[1]) != "sequence" && std::string(argv[1]) != "match")) {
         std::cerr << "usage: perf_sequence_accuracy sequence --pairs LIST --camera0 cx,cy,radius,fov "
                      "[--approaches 1,2,3] [--ba 3] [--threshold PX] [--seed K] [--refine 1] [--oracle a,b] "
-                     "[--ls-fov-tolerance T] "
+                     "[--ls-fov-tolerance T] [--fov-sigma S] "
                      "[--out FILE]\n"
                      "       perf_sequence_accuracy match --images LIST --fov DEG --outdir DIR "
                      "[--max-features N] [--out FILE]\n";

@@ -272,6 +272,12 @@ TEST(BundleAdjustment, BadInput)
     expectThrowWith([&] { bundleAdjustOmni(f, t, u, cam, s.R_cw, s.t_cw, p); }, "minTrackLength");
     const Mat oneFrame = Mat::zeros(f.rows, 1, CV_32S);
     expectThrowWith([&] { bundleAdjustOmni(oneFrame, t, u, cam, s.R_cw, s.t_cw); }, "two frames");
+    // Tracks of two views only (every pair its own points): nothing to adjust with minTrackLength 3, an error
+    // rather than the initial estimate returned as adjusted.
+    Mat twoViewTracks = t.clone();
+    for (int k = 0; k < t.rows; ++k)
+        twoViewTracks.at<int>(k) = 2 * t.at<int>(k) + (f.at<int>(k) == 2 ? 1 : 0);
+    expectThrowWith([&] { bundleAdjustOmni(f, twoViewTracks, u, cam, s.R_cw, s.t_cw); }, "no track has 3");
     expectThrowWith([&] { buildTracks(std::vector<Mat>(), std::vector<Mat>(), noArray(), noArray(), f, t, u); },
                     "empty");
     expectThrowWith([&] { buildTracks(s.points1, std::vector<Mat>{s.points2[0]}, noArray(), noArray(), f, t, u); },

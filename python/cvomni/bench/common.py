@@ -54,14 +54,16 @@ def write_pairs(folder: Path, pairs) -> Path:
 
 
 def run_sequence_tool(pair_list: Path, camera0, out: Path, *, approaches=(1, 2, 3), ba_from=3, threshold=1.0,
-                      seed=0, refine=False, oracle=None, ls_fov_tolerance=0.0, build=None, timeout=1800) -> dict:
+                      seed=0, refine=False, oracle=None, ls_fov_tolerance=0.0, fov_sigma=0.0, build=None,
+                      timeout=1800) -> dict:
     """Runs perf_sequence_accuracy sequence on the pair list and returns its JSON (see that program)."""
     cmd = [find_tool("perf_sequence_accuracy", build), "sequence", "--pairs", str(pair_list),
            "--camera0", ",".join(repr(float(x)) for x in (camera0.center[0], camera0.center[1], camera0.radius,
                                                           camera0.fov)),
            "--approaches", ",".join(str(a) for a in approaches), "--ba", str(int(ba_from or 0)),
            "--threshold", repr(float(threshold)), "--seed", str(int(seed)), "--refine", "1" if refine else "0",
-           "--ls-fov-tolerance", repr(float(ls_fov_tolerance)), "--out", str(out)]
+           "--ls-fov-tolerance", repr(float(ls_fov_tolerance)), "--fov-sigma", repr(float(fov_sigma)),
+           "--out", str(out)]
     if oracle is not None:
         cmd += ["--oracle", f"{oracle.a!r},{oracle.b!r}"]
     proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=timeout)

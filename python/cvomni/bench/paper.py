@@ -7,7 +7,9 @@ correspondences with pixel noise and outliers, and/or SIFT matches of the images
 - (2) the median a, b of (1), then E per pair (approach 2);
 - (3) 9-then-15-point RANSAC per pair, the median a, b, then E per pair robustly (approach 3, the paper's best);
 - refined: findOmniEssential with the non-linear refinement per pair, median lens, its per-pair motions;
-- bundle adjustment of the sequence started from (3) (bundleAdjustSequence);
+- bundle adjustment of the sequence started from (3) (bundleAdjustSequence), from the images alone and with
+  omni_calibrate's default field-of-view prior (1 degree: forward motion leaves the lens unobservable from the
+  epipolar geometry, the epipolar lines are the radial lines that every radial model keeps);
 - oracle: the true lens, the essential matrix from the rays (findEssentialWithLens), its motions;
 - Fitzgibbon [6]: the one-parameter division model of a perspective camera (cvomni.fitzgibbon), per pair, the
   median lambda and focal length; it has no rays past 90 degrees.
@@ -55,6 +57,8 @@ class Settings:
                                          # for these motions: optical axes parallel or meeting)
     max_features: int = 2500    # SIFT keypoints per image for matchFeatures
     persp_size: int = 512       # side of the 120-degree perspective views (figure 12)
+    fov_sigma: float = 1.0      # degrees: the field-of-view prior of the second bundle adjustment (as omni_calibrate
+                                # --fov-sigma); 0: only the images-only one
     seed: int = 0
 
 
@@ -193,6 +197,28 @@ def _chain(pair_ij, estimates, n):
     return R_cw, t_cw, posed
 
 
+def _ba_method(seq, ij, ba: dict, name: str) -> dict:
+    """A bundle adjustment entry of perf_sequence_accuracy as a method: its lens, the relative motions of its poses."""
+    m = dict(name=name, ok=ba["ok"])
+    if not ba["ok"]:
+        m["error"] = ba.get("error", "")
+        return m
+    m["camera"] = C.camera_from_json(ba["camera"])
+    Rs = [np.array(p["R_cw"]) for p in ba["poses"]]
+    ts = [np.array(p["t_cw"]) for p in ba["poses"]]
+    est = []
+    for i, j in ij:
+        R = Rs[j] @ Rs[i].T
+        t = ts[j] - R @ ts[i]
+        est.append((R, t / max(np.linalg.norm(t), 1e-300)))
+    m["pairs"] = _pair_errors(seq, ij, est)
+    m["trajectory"] = _trajectory(seq, Rs, ts)
+    m["seconds"] = ba["seconds"]
+    m["rms"] = (ba["initial_rms"], ba["final_rms"])
+    m["valid_pairs"] = len(ij)
+    return m
+
+
 def run_experiment(exp: str, source: str, root: Path, s: Settings, build=None, log=print) -> dict:
     """Renders (once per experiment) and evaluates every approach on one source of correspondences."""
     rdir = root / "renders" / exp
@@ -219,7 +245,7 @@ def run_experiment(exp: str, source: str, root: Path, s: Settings, build=None, l
     t1 = time.perf_counter()
     tool = C.run_sequence_tool(lst, camera0, work / "sequence.json", threshold=s.threshold, seed=s.seed,
                                refine=False, oracle=truth, ls_fov_tolerance=s.ls_fov_tolerance,
-                               build=build)
+                               fov_sigma=s.fov_sigma, build=build)
     t_tool = time.perf_counter() - t1
     t1 = time.perf_counter()
     refined = _estimate_pairs(pairs, camera0, s, refine=True)
@@ -263,26 +289,13 @@ def run_experiment(exp: str, source: str, root: Path, s: Settings, build=None, l
         m["seconds"] = t_refined
         m["valid_pairs"] = int(sum(r is not None for r in refined))
     methods["refined"] = m
-    # bundle adjustment
-    ba = tool.get("bundle_adjustment", {"ok": False, "error": "not run"})
-    m = dict(name="bundle adjustment (from (3))", ok=ba["ok"])
-    if ba["ok"]:
-        m["camera"] = C.camera_from_json(ba["camera"])
-        Rs = [np.array(p["R_cw"]) for p in ba["poses"]]
-        ts = [np.array(p["t_cw"]) for p in ba["poses"]]
-        est = []
-        for i, j in ij:
-            R = Rs[j] @ Rs[i].T
-            t = ts[j] - R @ ts[i]
-            est.append((R, t / max(np.linalg.norm(t), 1e-300)))
-        m["pairs"] = _pair_errors(seq, ij, est)
-        m["trajectory"] = _trajectory(seq, Rs, ts)
-        m["seconds"] = ba["seconds"]
-        m["rms"] = (ba["initial_rms"], ba["final_rms"])
-        m["valid_pairs"] = len(ij)
-    else:
-        m["error"] = ba.get("error", "")
-    methods["ba"] = m
+    # bundle adjustment, from the images alone and with the field-of-view prior (omni_calibrate's default)
+    for key, entry, name in (("ba", "bundle_adjustment", "bundle adjustment (from (3))"),
+                             ("ba_fov", "bundle_adjustment_fov",
+                              f"bundle adjustment + {s.fov_sigma:g} deg fov prior")):
+        if entry == "bundle_adjustment_fov" and not s.fov_sigma > 0:
+            continue
+        methods[key] = _ba_method(seq, ij, tool.get(entry, {"ok": False, "error": "not run"}), name)
     # oracle
     orc = tool.get("oracle", [])
     m = dict(name="oracle (true lens)", ok=any(o["ok"] for o in orc), camera=truth)

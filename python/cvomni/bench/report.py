@@ -14,10 +14,15 @@ import numpy as np  # noqa: E402
 from . import common as C  # noqa: E402
 from .paper import summary_numbers  # noqa: E402
 
-ORDER = ("approach1", "approach2", "approach3", "refined", "ba", "oracle", "fitzgibbon")
+ORDER = ("approach1", "approach2", "approach3", "refined", "ba", "ba_fov", "oracle", "fitzgibbon")
 STYLE = {"approach1": ("tab:blue", "x"), "approach2": ("tab:cyan", "+"), "approach3": ("tab:red", "o"),
-         "refined": ("tab:green", "^"), "ba": ("tab:purple", "s"), "oracle": ("0.4", "d"),
+         "refined": ("tab:green", "^"), "ba": ("tab:purple", "s"), "ba_fov": ("tab:pink", "D"), "oracle": ("0.4", "d"),
          "fitzgibbon": ("tab:orange", "v")}
+
+
+def _keys(methods):
+    """The methods of ORDER that an experiment has (the fov-prior adjustment is optional)."""
+    return [k for k in ORDER if k in methods]
 
 
 def _save(fig, path: Path):
@@ -50,8 +55,8 @@ def plot_ab(res, path: Path):
 def plot_trajectories(res, path: Path):
     """Figures 8 and 11: the chained trajectories (top view, x-z), aligned to the truth by a similarity."""
     m = res["methods"]
-    keys = [k for k in ("approach1", "approach2", "approach3", "refined", "ba", "fitzgibbon")
-            if m[k].get("ok") and m[k].get("trajectory")]
+    keys = [k for k in ("approach1", "approach2", "approach3", "refined", "ba", "ba_fov", "fitzgibbon")
+            if k in m and m[k].get("ok") and m[k].get("trajectory")]
     n = max(1, len(keys))
     fig, axes = plt.subplots(1, n, figsize=(2.6 * n, 2.9), squeeze=False)
     for ax, key in zip(axes[0], keys):
@@ -72,7 +77,7 @@ def plot_trajectories(res, path: Path):
 def plot_motion_direction(res, path: Path):
     """Figures 9b and 10b: angle between the true and estimated motion direction, per pair."""
     fig, ax = plt.subplots(figsize=(6, 3.2))
-    for key in ORDER:
+    for key in _keys(res["methods"]):
         m = res["methods"][key]
         if m.get("ok") and m.get("pairs"):
             e = [p["mdir"] for p in m["pairs"]]
@@ -92,7 +97,7 @@ def plot_theta(res, path: Path):
     truth = res["truth"]
     r = np.linspace(0, truth.radius, 241)
     ax1.plot(r, np.degrees(truth.theta(r)), "k-", lw=2.5, label="truth")
-    for key in ORDER:
+    for key in _keys(res["methods"]):
         m = res["methods"][key]
         if not m.get("ok") or "ray_err" not in m or key == "oracle":
             continue
@@ -161,7 +166,7 @@ def write_report(out: Path, results: list, views: dict, settings, total_seconds:
         header = ["method", "pairs ok", "a", "b", "ray err median (deg)", "ray err max (deg)", "rot median (deg)",
                   "rot max (deg)", "t-dir median (deg)", "t-dir max (deg)", "traj. RMS (%)", "time (s)"]
         table = []
-        for key in ORDER:
+        for key in _keys(rows):
             r = rows[key]
             if not r["ok"]:
                 table.append([r["name"], "0"] + ["—"] * 10)
@@ -174,7 +179,7 @@ def write_report(out: Path, results: list, views: dict, settings, total_seconds:
                           C.fmt(r["tdir_median"]), C.fmt(r["tdir_max"]), C.fmt(r["traj_rms_pct"], 2),
                           C.fmt(r["seconds"], 2)])
         lines += [C.md_table(header, table), ""]
-        fails = [f"{rows[k]['name']}: {rows[k]['error']}" for k in ORDER if not rows[k]["ok"]]
+        fails = [f"{rows[k]['name']}: {rows[k]['error']}" for k in _keys(rows) if not rows[k]["ok"]]
         if fails:
             lines += ["Failed: " + "; ".join(fails), ""]
         fzr = rows["fitzgibbon"]
@@ -189,7 +194,7 @@ def write_report(out: Path, results: list, views: dict, settings, total_seconds:
         lines += ["Largest ray-angle error (deg) by r / R:", ""]
         bins = C.RADIUS_BINS
         header = ["method"] + [f"{bins[k]:g}-{bins[k + 1]:g}" for k in range(len(bins) - 1)]
-        table = [[rows[k]["name"]] + [C.fmt(x) for x in rows[k]["ray_bins"]] for k in ORDER
+        table = [[rows[k]["name"]] + [C.fmt(x) for x in rows[k]["ray_bins"]] for k in _keys(rows)
                  if rows[k]["ok"] and rows[k].get("ray_bins") and k != "oracle"]
         lines += [C.md_table(header, table), ""]
         figs = [plot_ab(res, out / f"{tag}_ab.png"), plot_trajectories(res, out / f"{tag}_trajectory.png"),
