@@ -1,10 +1,13 @@
 """Accuracy vs pixel noise and vs outlier ratio on synthetic correspondences (issue 5, "Benchmarks").
 
-A 183-degree division lens (radius 480 px, b R^2 = -0.1) on a turntable-like circle (radius 1.5 m, 10 degrees
-a frame: 0.26 m between consecutive centres; the optical axis horizontal and radial) in an 8 x 3 x 8 m box of
-points (three in four on its walls); one noisy observation per
-frame and point (as a tracker gives), 300 correspondences per consecutive pair, outliers replacing the second
-point by a random one in the view field. Fixed seeds; medians over trials (and over the pairs of a trial).
+A 183-degree division lens (radius 480 px, b R^2 = -0.1) moved like a hand-held camera: its centre on a circle
+(radius 1.5 m, 10 degrees a frame: 0.26 m between consecutive centres), the optical axis horizontal and radial
+plus pan, tilt and roll of up to 15 degrees about changing axes (a pure turntable, rotations about one axis, is
+a near-degenerate motion for the lens: the scale of theta trades against the rotation angle), in an 8 x 3 x 8 m
+box of points (three in four on its walls); one noisy observation per frame and point, 300 correspondences per
+consecutive pair chosen as a tracker keeps its features (the same points while they stay visible), outliers
+replacing the second point by a random one in the view field. Fixed seeds; medians over trials (and over the
+pairs of a trial).
 
 Methods:
 - paper: findOmniEssential(refine=False) per pair (the paper's 9-then-15-point RANSAC), recoverOmniPose;
@@ -14,7 +17,10 @@ Methods:
 - oracle: the true lens, the essential matrix from its rays (findEssentialWithLens: 8-point RANSAC, linear, no
   non-linear refinement) and recoverOmniPose;
 - oracle-many-view: the bundle adjustment of poses and points with the true lens held fixed (refineLens=false),
-  started from the oracle's pairs: the floor of the many-view estimate.
+  started from the oracle's pairs: the floor of the many-view poses;
+- many-view-from-truth: the bundle adjustment (lens free) on the same tracks started from the true lens and poses:
+  the maximum-likelihood estimate the data allow, the floor of the many-view lens (when many-view matches it, its
+  error is the data's, not the estimator's).
 
 Inlier threshold: max(1 px, 3 sigma) for every method (a 1 px threshold at 1 px noise keeps about half of the
 inliers). Errors: ray-angle = max over the view field of |theta_est(r) - theta_true(r)| (degrees); rotation = angle of
@@ -43,7 +49,7 @@ NOISE_LEVELS = (0.0, 0.5, 1.0, 1.5, 2.0)
 OUTLIER_RATIOS = (0.0, 0.15, 0.30, 0.45, 0.60)
 NOISE_SWEEP_OUTLIERS = 0.30   # outlier ratio while the noise varies
 OUTLIER_SWEEP_NOISE = 1.0     # noise while the outlier ratio varies
-METHODS = ("paper", "refined", "many-view", "oracle", "oracle-many-view")
+METHODS = ("paper", "refined", "many-view", "many-view-from-truth", "oracle", "oracle-many-view")
 CIRCLE_RADIUS = 1.5           # m: consecutive optical centres 0.26 m apart (10 degrees on the circle)
 
 
@@ -74,7 +80,13 @@ def make_sequence(cam, frames, sigma, outlier_ratio, seed, per_pair=300, num_poi
     for f in range(frames):
         phi = math.radians(10.0 * f)
         d = np.array([math.sin(phi), 0.0, math.cos(phi)])
-        poses.append(_look_along(d, CIRCLE_RADIUS * d))
+        R, t = _look_along(d, CIRCLE_RADIUS * d)
+        # pan, tilt and roll about changing axes (as the C++ tests' general motion)
+        Rw = _rodrigues(np.radians([15 * math.sin(0.7 * f), 12 * math.sin(0.5 * f + 0.5),
+                                    10 * math.sin(0.4 * f + 1)]))
+        C_ = -R.T @ t
+        R = Rw @ R
+        poses.append((R, -R @ C_))
     obs = []
     for R, t in poses:
         Xc = X @ R.T + t
@@ -83,10 +95,14 @@ def make_sequence(cam, frames, sigma, outlier_ratio, seed, per_pair=300, num_poi
         ok &= np.linalg.norm(px - np.asarray(cam.center), axis=1) < cam.radius - 1.0
         noisy = px + rng.normal(0.0, sigma, px.shape) if sigma > 0 else px.copy()
         obs.append((noisy, ok))
+    # A tracker keeps its features while they stay visible: every pair takes the first per_pair points of one
+    # random order of the points that both frames see.
+    rank = np.empty(num_points, dtype=int)
+    rank[rng.permutation(num_points)] = np.arange(num_points)
     pairs = []
     for f in range(frames - 1):
         both = np.flatnonzero(obs[f][1] & obs[f + 1][1])
-        sel = rng.choice(both, min(per_pair, both.size), replace=False)
+        sel = both[np.argsort(rank[both], kind="stable")][:per_pair]
         p1 = obs[f][0][sel].copy()
         p2 = obs[f + 1][0][sel].copy()
         out = rng.random(sel.size) < outlier_ratio
@@ -95,6 +111,15 @@ def make_sequence(cam, frames, sigma, outlier_ratio, seed, per_pair=300, num_poi
         p2[out] = np.asarray(cam.center) + np.column_stack([rr * np.cos(ph), rr * np.sin(ph)])
         pairs.append((f, f + 1, p1, p2, ~out))
     return poses, pairs
+
+
+def _rodrigues(w):
+    th = float(np.linalg.norm(w))
+    if th == 0:
+        return np.eye(3)
+    k = np.asarray(w, float) / th
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
 
 
 def _relative(poses, i, j):
@@ -153,6 +178,26 @@ def run_trial(cam, sigma, ratio, seed, frames, threshold, work: Path, build=None
             res["many-view"].append(dict(ray=ray, rot=C.rotation_error_deg(R, Rt), tdir=C.direction_error_deg(t, tt)))
     else:
         res["many-view"].append(dict(ray=float("nan"), rot=float("nan"), tdir=float("nan")))
+    # The maximum-likelihood floor: the same adjustment started from the true lens and poses (tracks of all matches,
+    # the thresholds remove the outliers).
+    t0 = time.perf_counter()
+    try:
+        p1s = [p[2] for p in pairs]
+        p2s = [p[3] for p in pairs]
+        fid, tid, pix = cvomni.buildTracks(p1s, p2s)
+        ba_thr = max(3.0, 3.0 * threshold)
+        bt = cvomni.bundleAdjustOmni(fid, tid, pix, cam, [P[0] for P in poses], [P[1] for P in poses],
+                                     threshold=ba_thr, lossScale=threshold)
+        ray = _ray_max(bt.camera, cam)
+        for i, j, *_ in pairs:
+            Rt, tt = _relative(poses, i, j)
+            R = bt.R_cw[j] @ bt.R_cw[i].T
+            t = bt.t_cw[j] - R @ bt.t_cw[i]
+            res["many-view-from-truth"].append(dict(ray=ray, rot=C.rotation_error_deg(R, Rt),
+                                                    tdir=C.direction_error_deg(t, tt)))
+    except ValueError:
+        res["many-view-from-truth"].append(dict(ray=float("nan"), rot=float("nan"), tdir=float("nan")))
+    secs["many-view-from-truth"] = time.perf_counter() - t0
     oba = tool.get("oracle_bundle_adjustment", {"ok": False})
     secs["oracle-many-view"] = oba.get("seconds", float("nan"))
     if oba["ok"]:
@@ -216,7 +261,7 @@ def plot(rows, path: Path):
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(2, 3, figsize=(11, 6))
     style = {"paper": ("tab:red", "o"), "refined": ("tab:green", "^"), "many-view": ("tab:purple", "s"),
-             "oracle": ("0.4", "d"), "oracle-many-view": ("k", "*")}
+             "many-view-from-truth": ("tab:pink", "D"), "oracle": ("0.4", "d"), "oracle-many-view": ("k", "*")}
     for r_, (sweep, xkey, xlabel) in enumerate((("noise", "noise", f"pixel noise sigma (px), "
                                                 f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers"),
                                                ("outliers", "outliers", f"outlier ratio, "
@@ -248,14 +293,18 @@ def write_report(out: Path, rows, trials, frames, total, command) -> Path:
     lines = ["# cvomni: accuracy vs noise and outliers", "",
              f"Command: `{command}`. Total time {total:.0f} s.", "",
              f"Synthetic: {cam.fov:g}-degree division lens (a = {cam.a:.4f}, b = {cam.b:.4f}, radius "
-             f"{cam.radius:g} px), {frames} views on a circle of radius {CIRCLE_RADIUS:g} m, 10 degrees apart (looking "
-             "outwards, in an 8 x 3 x 8 m room of points), 300 correspondences "
-             f"per consecutive pair; {trials} trial(s) per setting (fixed seeds), each the median over its "
+             f"{cam.radius:g} px), {frames} views moved like a hand-held camera: centres on a circle of radius "
+             f"{CIRCLE_RADIUS:g} m, 10 degrees apart, looking outwards with pan, tilt and roll of up to 15 degrees "
+             "(in an 8 x 3 x 8 m room of points), 300 correspondences per consecutive pair kept as a tracker "
+             f"keeps its features; {trials} trial(s) per setting (fixed seeds), each the median over its "
              f"{frames - 1} pairs; the table gives the median over trials. Noise sweep at "
              f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers, outlier sweep at {OUTLIER_SWEEP_NOISE:g} px noise "
              "(both pass through issue 5's target setting, 1 px and 30 %). Inlier threshold max(1 px, 3 sigma) "
              "for every method. Ray-angle error: max over the view "
-             "field; many-view: bundle adjustment of the sequence; oracle: the true lens and the linear essential "
+             "field; many-view: bundle adjustment of the sequence (images only, no field-of-view prior); "
+             "many-view-from-truth: the same adjustment started from the true lens and poses, the "
+             "maximum-likelihood estimate these data allow (many-view at its level: the error is the data's, not "
+             "the estimator's); oracle: the true lens and the linear essential "
              "matrix of its rays (findEssentialWithLens, no non-linear refinement, so its pose is no floor for the "
              "refined estimates); oracle-many-view: the bundle adjustment with the true lens held fixed.", ""]
     header = ["noise (px)", "outliers (%)", "method", "ray-angle (deg)", "rotation (deg)", "translation (deg)",
