@@ -94,7 +94,8 @@ def test_noise_benchmark_tiny(tmp_path):
     assert _is_png(out / "accuracy_vs_noise_outliers.png")
     report = (out / "noise_report.md").read_text()
     rows = json.loads((out / "noise_summary.json").read_text())
-    assert {r["method"] for r in rows} == {"paper", "refined", "many-view", "oracle", "oracle-many-view"}
+    assert {r["method"] for r in rows} == {"paper", "refined", "many-view", "many-view-from-truth", "oracle",
+                                           "oracle-many-view"}
     assert {r["sweep"] for r in rows} == {"noise", "outliers"}
     for r in rows:
         for q in ("rot", "tdir"):
@@ -104,4 +105,6 @@ def test_noise_benchmark_tiny(tmp_path):
     assert exact["oracle"]["rot"] < 0.01 and exact["oracle"]["tdir"] < 0.1
     # the paper's estimate on noise-free data with 30 % outliers: the lens within a degree over the field
     assert exact["paper"]["ray"] < 1.0
+    # the adjustment started at the truth stays there on noise-free data
+    assert exact["many-view-from-truth"]["ray"] < 1e-3 and exact["many-view-from-truth"]["rot"] < 1e-3
     assert common.fmt(exact["paper"]["ray"]) in report
