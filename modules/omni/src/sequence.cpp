@@ -312,9 +312,10 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
     SequenceCalibration out;
     out.approach = approach;
     out.pairs.resize(numPairs);
-    const int lensMethod = approach == SEQUENCE_MEDIAN_RANSAC ? RANSAC : LEAST_SQUARES;
     std::vector<OmniCamera> pairCamera(numPairs, prior);
-    std::vector<Mat> pairE(numPairs), pairMask(numPairs);
+    // Per pair: E with the pair's lens, the mask of the correspondences it was estimated from (full length), and
+    // for the least-squares approaches those correspondences themselves.
+    std::vector<Mat> pairE(numPairs), pairMask(numPairs), Q1(numPairs), Q2(numPairs);
     std::vector<double> as, bs;
     for (int k = 0; k < numPairs; ++k) {
         SequencePair& pair = out.pairs[k];
@@ -323,8 +324,30 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         OmniEssentialParams ep = params.essential;
         ep.seed = params.essential.seed + static_cast<uint64_t>(k);
         try {
-            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], lensMethod, params.prob,
-                                         params.threshold, params.maxIters, pairMask[k], ep);
+            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], RANSAC, params.prob, params.threshold,
+                                         params.maxIters, pairMask[k], ep);
+            if (approach != SEQUENCE_MEDIAN_RANSAC && !pairE[k].empty()) {
+                // Approaches (1) and (2): the least-squares QEP over the pair's correspondences. The paper uses all
+                // of them; ours pass the outlier pre-test (the inliers of the robust estimate) first: over gross
+                // outliers the least-squares lens is meaningless (measured on noise-free synthetic pairs with 10 %
+                // outliers: 23-30 deg of ray-angle error; over the inliers: exact, and 0.3-1.1 deg at 0.5 px).
+                std::vector<int> idx;
+                for (int n = 0; n < pairMask[k].rows; ++n)
+                    if (pairMask[k].at<uchar>(n))
+                        idx.push_back(n);
+                pairE[k].release();
+                if (static_cast<int>(idx.size()) >= kMinPairInliers) {
+                    Q1[k].create(static_cast<int>(idx.size()), 2, CV_64F);
+                    Q2[k].create(static_cast<int>(idx.size()), 2, CV_64F);
+                    for (size_t r = 0; r < idx.size(); ++r) {
+                        P1[k].row(idx[r]).copyTo(Q1[k].row(static_cast<int>(r)));
+                        P2[k].row(idx[r]).copyTo(Q2[k].row(static_cast<int>(r)));
+                    }
+                    Mat lsMask;
+                    pairE[k] = findOmniEssential(Q1[k], Q2[k], prior, pairCamera[k], LEAST_SQUARES, params.prob,
+                                                 params.threshold, params.maxIters, lsMask, ep);
+                }
+            }
         } catch (const cv::Exception&) {
             // A pair that cannot be estimated (degenerate, too few points) does not stop the sequence; it is
             // reported with valid = false.
@@ -354,18 +377,19 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
             continue;
         Mat E = pairE[k], mask = pairMask[k];
         const OmniCamera& lens = approach == SEQUENCE_PER_PAIR ? pairCamera[k] : out.camera;
-        if (approach != SEQUENCE_PER_PAIR) {
-            const int method = approach == SEQUENCE_MEDIAN_RANSAC ? RANSAC : LEAST_SQUARES;
-            E = findEssentialWithLens(P1[k], P2[k], lens, method, params.prob, params.threshold, params.maxIters,
+        if (approach == SEQUENCE_MEDIAN_RANSAC) {
+            E = findEssentialWithLens(P1[k], P2[k], lens, RANSAC, params.prob, params.threshold, params.maxIters,
                                       mask, params.essential.seed + static_cast<uint64_t>(k));
-            if (E.empty()) {
-                pair.valid = false;
-                continue;
-            }
+        } else if (approach == SEQUENCE_MEDIAN) {
+            // E of the common lens by least squares over the pair's pre-tested correspondences.
+            E = findEssentialWithLens(Q1[k], Q2[k], lens, LEAST_SQUARES, params.prob, params.threshold,
+                                      params.maxIters, noArray(), params.essential.seed + static_cast<uint64_t>(k));
+        }
+        if (E.empty()) {
+            pair.valid = false;
+            continue;
         }
         Mat Rm, tm;
-        if (approach == SEQUENCE_PER_PAIR || approach == SEQUENCE_MEDIAN)
-            mask.release(); // the paper's approaches 1 and 2 use all correspondences
         int good = 0;
         try {
             good = recoverOmniPose(E, P1[k], P2[k], lens, Rm, tm, mask);

@@ -18,11 +18,13 @@ namespace omni {
 
 /** @brief The paper's three approaches to a sequence of one camera (section 5, figures 7 and 8). */
 enum SequenceApproach {
-    /** (1) a, b and E estimated for every pair independently from all its correspondences
-    (findOmniEssential with LEAST_SQUARES); every pair keeps its own lens (figure 8a). */
+    /** (1) a, b and E estimated for every pair independently by the least-squares QEP (findOmniEssential with
+    LEAST_SQUARES); every pair keeps its own lens (figure 8a). The paper uses all correspondences; here they pass
+    an outlier pre-test first (the inliers of findOmniEssential with RANSAC): over gross outliers the
+    least-squares lens is meaningless. */
     SEQUENCE_PER_PAIR = 1,
-    /** (2) one lens \f$\hat a, \hat b\f$, the medians of the per-pair estimates of (1); then E for every pair from
-    all its correspondences, as rays of that common lens (figure 8b). */
+    /** (2) one lens \f$\hat a, \hat b\f$, the medians of the per-pair estimates of (1); then E for every pair by
+    least squares over its pre-tested correspondences, as rays of that common lens (figure 8b). */
     SEQUENCE_MEDIAN = 2,
     /** (3) as (2), but the per-pair lens comes from the 9-point then 15-point RANSAC (findOmniEssential with
     RANSAC), and E of every pair with the common lens is estimated robustly (8-point RANSAC on the rays,
