@@ -110,3 +110,24 @@ def test_noise_benchmark_tiny(tmp_path):
     # the adjustment started at the truth stays there on noise-free data
     assert exact["many-view-from-truth"]["ray"] < 1e-3 and exact["many-view-from-truth"]["rot"] < 1e-3
     assert common.fmt(exact["paper"]["ray"]) in report
+
+
+def test_line_straightness_measure(tmp_path):
+    """Figure 12's straight-line measure on a small render: the room's edges mapped through the true lens are
+    straight to rounding; through a lens with a wrong b (the same field of view) they bend by pixels."""
+    _tools()
+    import numpy as np
+    import cvomni.render as crender
+    from cvomni.bench import paper
+    seq = crender.render(tmp_path / "r", motion="turntable", frames=1, width=256, spp=1, fov=183.0,
+                         radius=0.48 * 256, b=-0.1 / (0.48 * 0.256) ** 2, points=20)
+    truth = seq.true_camera()
+    assert len(paper.room_edges(seq)) == 12
+    wrong = cvomni.OmniCamera.fromFieldOfView(center=truth.center, radius=truth.radius, fov=truth.fov,
+                                              b=truth.b + 0.3 / (truth.radius / truth.scale) ** 2)
+    size = 200
+    K = np.asarray(cvomni.perspectiveCameraMatrix((size, size), 120.0), dtype=float)
+    ln = paper.line_straightness(seq, 0, truth, {"true": truth.pixelsToRays, "wrong": wrong.pixelsToRays}, K, size)
+    assert ln["true"]["edges"] >= 4
+    assert ln["true"]["max"] < 1e-6
+    assert ln["wrong"]["edges"] >= 4 and ln["wrong"]["max"] > 1.0

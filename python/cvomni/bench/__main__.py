@@ -87,7 +87,7 @@ def main(argv=None) -> int:
     total = time.perf_counter() - t0
     cmd = "python -m cvomni.bench " + " ".join(shlex.quote(a) for a in argv)
     path = report.write_report(out, results, views, s, total, cmd.strip())
-    paper.dump_summary(out / "summary.json", results, s)
+    paper.dump_summary(out / "summary.json", results, s, views)
     _log(f"cvomni.bench: report written to {path} ({total:.0f} s)")
     return 0
 

@@ -379,6 +379,60 @@ def perspective_views(result: dict, root: Path, s: Settings, build=None) -> dict
         out[key] = view.astype(np.uint8)
         out[f"ncc_{key}"], out[f"coverage_{key}"] = ncc(view, ref_img)
     out["reference"] = ref_img.astype(np.uint8)
+    # Straight 3D edges (the room's twelve) through each model's undistortion: max deviation from a straight line
+    K = np.asarray(K, dtype=float)
+    models = {"true": result["truth"].pixelsToRays, "ours": ours.pixelsToRays,
+              "fitzgibbon": m["fitzgibbon"]["fitz_camera"].pixelsToRays}
+    out["lines"] = line_straightness(seq, 0, result["truth"], models, K, size)
+    return out
+
+
+def room_edges(seq):
+    """The twelve edges of the room box of the render's ground truth, as (start, end) world points (metres)."""
+    room = seq.ground_truth.get("scene", {}).get("room")
+    if not room:
+        return []
+    xs, ys, zs = room["x"], room["y"], room["z"]
+    corners = [np.array([x, y, z], dtype=float) for x in xs for y in ys for z in zs]
+    edges = []
+    for a in range(8):
+        for b in range(a + 1, 8):
+            if np.count_nonzero(corners[a] != corners[b]) == 1:  # differ in one coordinate: an edge
+                edges.append((corners[a], corners[b]))
+    return edges
+
+
+def line_straightness(seq, frame, truth, models, K, size, samples=600, min_points=20):
+    """Figure 12's "straight lines": every room edge is sampled, projected into fisheye frame `frame` by the true
+    lens, and mapped to the perspective view (camera matrix K, size x size px, looking along the optical axis) by
+    each model's pixel -> ray; the largest distance (px) of the mapped points from their total-least-squares line,
+    per model: dict(max, median, edges, curves). The true lens maps them exactly straight (the check of the
+    measure); a model that misrepresents the lens bends them."""
+    R_cw, t_cw = seq.pose(frame)
+    edges = room_edges(seq)
+    out = {}
+    for name, to_rays in models.items():
+        devs, curves = [], []
+        for A, B in edges:
+            X = A[None, :] + np.linspace(0.0, 1.0, samples)[:, None] * (B - A)[None, :]
+            Xc = X @ R_cw.T + t_cw
+            px, ok = truth.raysToPixels(Xc, return_mask=True)
+            ok = ok.astype(bool) & (np.linalg.norm(px - np.asarray(truth.center), axis=1) < truth.radius)
+            if ok.sum() < min_points:
+                continue
+            d = np.asarray(to_rays(px[ok]), dtype=float)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                fin = np.all(np.isfinite(d), axis=1) & (d[:, 2] > 1e-9)
+                q = (d[fin] / d[fin, 2:3]) @ K.T
+            q = q[:, :2]
+            q = q[np.all((q >= 0) & (q <= size), axis=1)]
+            if len(q) < min_points or np.ptp(q, axis=0).max() < 0.1 * size:
+                continue
+            c = q - q.mean(axis=0)
+            normal = np.linalg.svd(c, full_matrices=False)[2][1]
+            devs.append(float(np.max(np.abs(c @ normal))))
+            curves.append(q)
+        out[name] = dict(max=C.nanmax(devs), median=C.nanmedian(devs), edges=len(devs), curves=curves)
     return out
 
 
@@ -443,9 +497,15 @@ def to_json(obj):
     return obj
 
 
-def dump_summary(path: Path, results: list, settings: Settings):
+def dump_summary(path: Path, results: list, settings: Settings, views: dict | None = None):
     data = dict(settings=dataclasses.asdict(settings),
                 experiments=[dict(experiment=r["experiment"], source=r["source"],
                                   truth=dict(a=r["truth"].a, b=r["truth"].b), pairs_n=r["pairs_n"],
                                   times=r["times"], methods=summary_numbers(r)) for r in results])
+    # figure 12: NCC with the direct render and the straightness of the room's edges, per model
+    data["perspective"] = {exp: dict(source=v.get("source"), ours=v["ours_name"],
+                                     **{f"ncc_{k}": v[f"ncc_{k}"] for k in ("true", "ours", "fitzgibbon")},
+                                     lines={k: dict(max=ln["max"], median=ln["median"], edges=ln["edges"])
+                                            for k, ln in v.get("lines", {}).items()})
+                           for exp, v in (views or {}).items()}
     path.write_text(json.dumps(to_json(data), indent=1))

@@ -118,13 +118,18 @@ def plot_theta(res, path: Path):
 
 def plot_perspective(views, path: Path):
     """Figure 12: 120-degree perspective views: Fitzgibbon's model, ours, the true lens, a direct render."""
-    fig, axes = plt.subplots(1, 4, figsize=(12, 3.6))
+    fig, axes = plt.subplots(1, 4, figsize=(13, 4.0))
     items = (("fitzgibbon", "Fitzgibbon [6]"), ("ours", f"ours ({views['ours_name']})"), ("true", "true lens"),
              ("reference", "direct pinhole render"))
     for ax, (key, title) in zip(axes, items):
         ax.imshow(views[key])
         if key != "reference":
             title += f"\nNCC {views['ncc_' + key]:.3f}, {100 * views['coverage_' + key]:.0f} % covered"
+            ln = views.get("lines", {}).get(key)
+            if ln and ln["edges"]:
+                for q in ln["curves"]:
+                    ax.plot(q[:, 0] - 0.5, q[:, 1] - 0.5, "-", color="yellow", lw=0.8)
+                title += f"\nroom edges off straight by <= {ln['max']:.2f} px"
         ax.set_title(title, fontsize=8)
         ax.axis("off")
     return _save(fig, path)
@@ -210,8 +215,19 @@ def write_report(out: Path, results: list, views: dict, settings, total_seconds:
                       f"`{v.get('source', 'gt')}` correspondences, against a direct pinhole render of the "
                       "same pose: NCC over the pixels both views cover "
                       f"(Fitzgibbon {C.fmt(v['ncc_fitzgibbon'])}, ours {C.fmt(v['ncc_ours'])}, true lens "
-                      f"{C.fmt(v['ncc_true'])}). Straight 3D edges stay straight where the NCC is high.", "",
-                      f"![{f}]({f})", ""]
+                      f"{C.fmt(v['ncc_true'])}).", ""]
+            ln = v.get("lines")
+            if ln:
+                names = (("fitzgibbon", "Fitzgibbon [6]"), ("ours", f"ours ({v['ours_name']})"),
+                         ("true", "true lens"))
+                lines += ["Straight lines: the room's edges (straight in 3D) projected into the fisheye frame by "
+                          "the true lens and mapped into the perspective view by each model (yellow in the "
+                          "figure); the largest distance of a mapped edge from its fitted straight line (px of the "
+                          f"{v['size']} px view; the true lens is the check of the measure):", "",
+                          C.md_table(["model", "edges in view", "max deviation (px)", "median over edges (px)"],
+                                     [[title, ln[k]["edges"], C.fmt(ln[k]["max"]), C.fmt(ln[k]["median"])]
+                                      for k, title in names if k in ln]), ""]
+            lines += [f"![{f}]({f})", ""]
     path = out / "report.md"
     path.write_text("\n".join(lines))
     return path
