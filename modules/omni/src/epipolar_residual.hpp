@@ -1,7 +1,7 @@
 // The epipolar residual in pixels that the robust loop scores and the refinement minimises: the Oliensis
 // angle (Micusik and Pajdla, CVPR 2003, eqs. 9-10) converted to pixels through the lens's local derivative at
-// each ray (the Sampson distance in the image). Templated on the scalar so the refinement differentiates the very same formula
-// (ceres::Jet), and the robust loop evaluates it in double.
+// each ray (the Sampson distance in the image), and its analytic gradient for the refinement, so that the robust loop
+// scores exactly what the refinement minimises.
 #ifndef OMNI_SRC_EPIPOLAR_RESIDUAL_HPP
 #define OMNI_SRC_EPIPOLAR_RESIDUAL_HPP
 
@@ -13,21 +13,46 @@ namespace cv {
 namespace omni {
 namespace detail {
 
+/** sin and cos of an angle in [0, pi] (every ray angle of the model), without the argument reduction of the
+library's sincos: with u = theta - pi/2 in [-pi/2, pi/2], sin theta = cos u and cos theta = -sin u by their Taylor
+series to u^20 and u^21 (truncation below 2e-17; within 4e-16 of std::sin, std::cos, see test_epipolar). About a
+fifth of the robust loop's time went into sincos. */
+inline void sinCosRayAngle(double theta, double& s, double& c)
+{
+    const double u = theta - CV_PI / 2, u2 = u * u;
+    // Horner in u^2: 1/(2k)! and 1/(2k+1)! with alternating signs.
+    double cu = 1.0 / 2432902008176640000.0;            // 1/20!
+    double su = 1.0 / 51090942171709440000.0;           // 1/21!
+    static const double kc[10] = {-1.0 / 6402373705728000.0, 1.0 / 20922789888000.0, -1.0 / 87178291200.0,
+                                  1.0 / 479001600.0,         -1.0 / 3628800.0,       1.0 / 40320.0,
+                                  -1.0 / 720.0,              1.0 / 24.0,             -1.0 / 2.0,
+                                  1.0};
+    static const double ks[10] = {-1.0 / 121645100408832000.0, 1.0 / 355687428096000.0, -1.0 / 1307674368000.0,
+                                  1.0 / 6227020800.0,          -1.0 / 39916800.0,       1.0 / 362880.0,
+                                  -1.0 / 5040.0,               1.0 / 120.0,             -1.0 / 6.0,
+                                  1.0};
+    for (int k = 0; k < 10; ++k) {
+        cu = cu * u2 + kc[k];
+        su = su * u2 + ks[k];
+    }
+    s = cu;
+    c = -su * u;
+}
+
 /** The angle theta and dtheta/dr (radians per model unit) of a centred, scaled image point (x, y) at radius r;
 false where the model has no ray (theta(r) not increasing, or theta outside [0, pi]). Shared by the two below. */
-template <class T>
-inline bool lensAngleAndRate(double x, double y, const T& a, const T& b, double& r, T& th, T& dthdr)
+inline bool lensAngleAndRate(double x, double y, double a, double b, double& r, double& th, double& dthdr)
 {
     const double r2 = x * x + y * y;
-    const T br2 = b * r2;
+    const double br2 = b * r2;
     if (!(br2 < 1.0 && br2 > -1.0))
         return false;
     r = std::sqrt(r2);
-    const T den = 1.0 + br2;
-    th = a * r / den;
+    const double iden = 1.0 / (1.0 + br2);
+    th = a * r * iden;
     if (!(th <= CV_PI && th >= 0.0))
         return false;
-    dthdr = a * (1.0 - br2) / (den * den);
+    dthdr = a * (1.0 - br2) * (iden * iden);
     return dthdr > 0.0;
 }
 
@@ -35,26 +60,25 @@ inline bool lensAngleAndRate(double x, double y, const T& a, const T& b, double&
 pxPerRad = dr/dtheta in pixels per radian at that radius (scale: pixels per model unit). Returns false where
 the model has no ray (as modelPointToRay: theta(r) not increasing, or theta outside [0, pi]).
 theta = a r / (1 + b r^2),  dtheta/dr = a (1 - b r^2) / (1 + b r^2)^2. */
-template <class T>
-inline bool rayAndPixelsPerRadian(double x, double y, const T& a, const T& b, double scale, T ray[3], T& pxPerRad)
+inline bool rayAndPixelsPerRadian(double x, double y, double a, double b, double scale, double ray[3],
+                                  double& pxPerRad)
 {
-    using std::cos;
-    using std::sin;
-    double r;
-    T th, dthdr;
+    double r, th, dthdr;
     if (!lensAngleAndRate(x, y, a, b, r, th, dthdr))
         return false;
     pxPerRad = scale / dthdr;
     if (r == 0.0) {
-        ray[0] = T(0.0);
-        ray[1] = T(0.0);
-        ray[2] = T(1.0);
+        ray[0] = 0.0;
+        ray[1] = 0.0;
+        ray[2] = 1.0;
         return true;
     }
-    const T s = sin(th) / r;
+    double st, ct;
+    sinCosRayAngle(th, st, ct);
+    const double s = st / r;
     ray[0] = s * x;
     ray[1] = s * y;
-    ray[2] = cos(th);
+    ray[2] = ct;
     return true;
 }
 
@@ -62,37 +86,35 @@ inline bool rayAndPixelsPerRadian(double x, double y, const T& a, const T& b, do
 radially turns the ray by gr radians along ur, tangentially by gt radians along ut (ur, ut: unit vectors
 orthogonal to the ray). gr = (dtheta/dr) / scale, gt = sin(theta) / (r scale): the lens is anisotropic, past
 90 degrees the tangential rate is about half the radial one. */
-template <class T>
 struct RayDerivative {
-    T ray[3];
-    T ur[3], ut[3];
-    T gr, gt;
+    double ray[3];
+    double ur[3], ut[3];
+    double gr, gt;
 };
 
 /** As rayAndPixelsPerRadian, with the derivative of the ray with respect to the pixel. */
-template <class T>
-inline bool rayWithDerivative(double x, double y, const T& a, const T& b, double scale, RayDerivative<T>& d)
+inline bool rayWithDerivative(double x, double y, double a, double b, double scale, RayDerivative& d)
 {
-    using std::cos;
-    using std::sin;
-    double r;
-    T th, dthdr;
+    double r, th, dthdr;
     if (!lensAngleAndRate(x, y, a, b, r, th, dthdr))
         return false;
-    d.gr = dthdr / scale;
+    const double is = 1.0 / scale;
+    d.gr = dthdr * is;
     if (r == 0.0) {
-        d.ray[0] = T(0.0), d.ray[1] = T(0.0), d.ray[2] = T(1.0);
-        d.ur[0] = T(1.0), d.ur[1] = T(0.0), d.ur[2] = T(0.0);
-        d.ut[0] = T(0.0), d.ut[1] = T(1.0), d.ut[2] = T(0.0);
+        d.ray[0] = 0.0, d.ray[1] = 0.0, d.ray[2] = 1.0;
+        d.ur[0] = 1.0, d.ur[1] = 0.0, d.ur[2] = 0.0;
+        d.ut[0] = 0.0, d.ut[1] = 1.0, d.ut[2] = 0.0;
         d.gt = d.gr;
         return true;
     }
-    const double ex = x / r, ey = y / r;
-    const T st = sin(th), ct = cos(th);
+    const double ir = 1.0 / r;
+    const double ex = x * ir, ey = y * ir;
+    double st, ct;
+    sinCosRayAngle(th, st, ct);
     d.ray[0] = st * ex, d.ray[1] = st * ey, d.ray[2] = ct;
     d.ur[0] = ct * ex, d.ur[1] = ct * ey, d.ur[2] = -st;
-    d.ut[0] = T(-ey), d.ut[1] = T(ex), d.ut[2] = T(0.0);
-    d.gt = st / (r * scale);
+    d.ut[0] = -ey, d.ut[1] = ex, d.ut[2] = 0.0;
+    d.gt = st * ir * is;
     return true;
 }
 
@@ -102,23 +124,21 @@ inline bool rayWithDerivative(double x, double y, const T& a, const T& b, double
 with J the 3 x 2 derivative of the ray with respect to the pixel (RayDerivative). It is the Oliensis angle
 (eqs. 9-10: c^2 / (|E'q|^2 + |Ep|^2) to first order) with each ray's share converted to pixels through the
 lens's local derivative, radially and tangentially. Smooth in E and in the lens. */
-template <class T>
-inline T epipolarPixelResidual(const RayDerivative<T>& p, const RayDerivative<T>& q, const T E[9])
+inline double epipolarPixelResidual(const RayDerivative& p, const RayDerivative& q, const double E[9])
 {
-    using std::sqrt;
-    T Ep[3], Etq[3];
+    double Ep[3], Etq[3];
     for (int r = 0; r < 3; ++r) {
         Ep[r] = E[3 * r] * p.ray[0] + E[3 * r + 1] * p.ray[1] + E[3 * r + 2] * p.ray[2];
         Etq[r] = E[r] * q.ray[0] + E[3 + r] * q.ray[1] + E[6 + r] * q.ray[2];
     }
-    const T c = q.ray[0] * Ep[0] + q.ray[1] * Ep[1] + q.ray[2] * Ep[2];
-    const T p1 = p.gr * (p.ur[0] * Etq[0] + p.ur[1] * Etq[1] + p.ur[2] * Etq[2]);
-    const T p2 = p.gt * (p.ut[0] * Etq[0] + p.ut[1] * Etq[1]);
-    const T q1 = q.gr * (q.ur[0] * Ep[0] + q.ur[1] * Ep[1] + q.ur[2] * Ep[2]);
-    const T q2 = q.gt * (q.ut[0] * Ep[0] + q.ut[1] * Ep[1]);
-    const T den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
+    const double c = q.ray[0] * Ep[0] + q.ray[1] * Ep[1] + q.ray[2] * Ep[2];
+    const double p1 = p.gr * (p.ur[0] * Etq[0] + p.ur[1] * Etq[1] + p.ur[2] * Etq[2]);
+    const double p2 = p.gt * (p.ut[0] * Etq[0] + p.ut[1] * Etq[1]);
+    const double q1 = q.gr * (q.ur[0] * Ep[0] + q.ur[1] * Ep[1] + q.ur[2] * Ep[2]);
+    const double q2 = q.gt * (q.ut[0] * Ep[0] + q.ut[1] * Ep[1]);
+    const double den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
     if (!(den > 0.0))
-        return T(0.0);
+        return 0.0;
     return c / sqrt(den);
 }
 
@@ -128,7 +148,7 @@ d ray / d(a, b)[k] = ur dth[k], d ur / d(a, b)[k] = -ray dth[k], and the rates g
 dtheta/db = -a r^3 / (1 + b r^2)^2; g = dtheta/dr: dg/da = (1 - b r^2) / (1 + b r^2)^2,
 dg/db = a r^2 (b r^2 - 3) / (1 + b r^2)^3. */
 struct LensRayDerivative {
-    RayDerivative<double> d;
+    RayDerivative d;
     double dth[2], dgr[2], dgt[2];
 };
 
@@ -139,17 +159,17 @@ inline bool rayWithLensDerivative(double x, double y, double a, double b, double
     if (!rayWithDerivative(x, y, a, b, scale, l.d))
         return false;
     const double r2 = x * x + y * y, r = std::sqrt(r2);
-    const double u = b * r2, den = 1.0 + u;
-    l.dth[0] = r / den;
-    l.dth[1] = -a * r * r2 / (den * den);
-    l.dgr[0] = (1.0 - u) / (den * den) / scale;
-    l.dgr[1] = a * r2 * (u - 3.0) / (den * den * den) / scale;
+    const double u = b * r2, iden = 1.0 / (1.0 + u), is = 1.0 / scale;
+    l.dth[0] = r * iden;
+    l.dth[1] = -a * r * r2 * (iden * iden);
+    l.dgr[0] = (1.0 - u) * (iden * iden) * is;
+    l.dgr[1] = a * r2 * (u - 3.0) * (iden * iden * iden) * is;
     if (r == 0.0) {
         // theta = 0 for every lens, and gt = gr there.
         l.dgt[0] = l.dgr[0];
         l.dgt[1] = l.dgr[1];
     } else {
-        const double k = l.d.ray[2] / (r * scale); // d gt / d theta = cos(theta) / (r scale)
+        const double k = l.d.ray[2] * is / r; // d gt / d theta = cos(theta) / (r scale)
         l.dgt[0] = k * l.dth[0];
         l.dgt[1] = k * l.dth[1];
     }
@@ -157,12 +177,12 @@ inline bool rayWithLensDerivative(double x, double y, double a, double b, double
 }
 
 /** epipolarPixelResidual of (p, q, E) and its gradient: dLens = d e / d(a, b), dE[3 r + c] = d e / d E(r, c)
-(the hand-written derivative of the formula; equal to what ceres::Jet gives, see test_epipolar). */
+(the hand-written derivative of the formula; checked against central differences in test_epipolar). */
 inline double epipolarPixelResidualGradient(const LensRayDerivative& lp, const LensRayDerivative& lq,
                                             const double E[9], double dLens[2], double dE[9])
 {
-    const RayDerivative<double>& p = lp.d;
-    const RayDerivative<double>& q = lq.d;
+    const RayDerivative& p = lp.d;
+    const RayDerivative& q = lq.d;
     double Ep[3], Etq[3];
     for (int r = 0; r < 3; ++r) {
         Ep[r] = E[3 * r] * p.ray[0] + E[3 * r + 1] * p.ray[1] + E[3 * r + 2] * p.ray[2];

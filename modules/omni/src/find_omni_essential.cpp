@@ -51,11 +51,31 @@ struct Correspondences {
 struct LensEssential {
     double a = 1.0, b = 0.0;
     Matx33d E;
+    bool hasPose = false; //!< R, t below are the pose of E (set by the refinement; a minimal solve has none)
+    Matx33d R;
+    Vec3d t;
 };
+
+// The start of a refinement: the model's own pose when it has one, else the pose by cheirality on its inliers.
+bool startOf(const Correspondences& c, const LensEssential& m, const std::vector<uchar>& inlier, LensPose& lp,
+             int maxPoints);
+
+// The refined lens and pose as a model.
+LensEssential modelOf(const LensPose& lp)
+{
+    LensEssential m;
+    m.a = lp.a;
+    m.b = lp.b;
+    m.E = lp.essential();
+    m.hasPose = true;
+    m.R = lp.R;
+    m.t = lp.t;
+    return m;
+}
 
 inline double pairResidual2(const Vec2d& x1, const Vec2d& x2, double a, double b, const Matx33d& E, double scale)
 {
-    RayDerivative<double> p, q;
+    RayDerivative p, q;
     if (!rayWithDerivative(x1[0], x1[1], a, b, scale, p) || !rayWithDerivative(x2[0], x2[1], a, b, scale, q))
         return kInf;
     const double r = epipolarPixelResidual(p, q, E.val);
@@ -147,6 +167,18 @@ bool lensPoseOf(const Correspondences& c, const LensEssential& m, const std::vec
                              nullptr) >= 0;
 }
 
+bool startOf(const Correspondences& c, const LensEssential& m, const std::vector<uchar>& inlier, LensPose& lp,
+             int maxPoints)
+{
+    if (!m.hasPose)
+        return lensPoseOf(c, m, inlier, lp, maxPoints);
+    lp.a = m.a;
+    lp.b = m.b;
+    lp.R = m.R;
+    lp.t = m.t;
+    return true;
+}
+
 // The LO's score and inliers for the robust loop (Estimator::refine): refineLensPose's MSAC score and final set
 // are those of the returned model over the estimator's data, with the loop's threshold (lo.threshold), unless it
 // kept the old set (fewer than 8 would remain): then the loop scores again.
@@ -221,15 +253,13 @@ public:
         if (!lo_)
             return false;
         LensPose lp;
-        if (!lensPoseOf(c_, m, inlier, lp, 2 * lo_->maxPoints))
+        if (!startOf(c_, m, inlier, lp, 2 * lo_->maxPoints))
             return false;
         std::vector<uchar> in = inlier;
         const double s = refineLensPose(c_.x1.data(), c_.x2.data(), c_.size(), lp, in, *lo_);
         if (!validLens(lp.a, lp.b, c_.R) || !withinFov(lp.a, lp.b, c_.R, c_.thetaM, fovTol_))
             return false;
-        m.a = lp.a;
-        m.b = lp.b;
-        m.E = lp.essential();
+        m = modelOf(lp);
         giveScore(s, in, inlier, score);
         return true;
     }
@@ -318,7 +348,7 @@ private:
     double a_, b_;
     const RefineOptions* lo_;
     std::vector<Vec3d> r1_, r2_;
-    std::vector<RayDerivative<double>> d1_, d2_;
+    std::vector<RayDerivative> d1_, d2_;
     std::vector<uchar> ok_;
 };
 
@@ -527,6 +557,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         ro.maxIters = maxIters;
         ro.seed = params.seed;
         ro.localOptimization = useLo;
+        ro.sprt = params.sprt;
         ro.order = order.empty() ? nullptr : order.data();
         if (params.pretest9) {
             const double t9 = cpuMs();
@@ -626,21 +657,20 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     const double tref = cpuMs();
     if (params.refine) {
         LensPose lp;
-        if (lensPoseOf(c, model, inl, lp)) {
+        if (startOf(c, model, inl, lp, 0)) {
             RefineOptions ro;
             ro.scale = c.scale;
             ro.threshold = std::sqrt(t2);
             ro.viewRadius = c.R;
             ro.maxIters = 30;
             ro.maxRounds = 4;
-            std::vector<uchar> in = inl;
-            refineLensPose(c.x1.data(), c.x2.data(), n, lp, in, ro);
-            LensEssential refined;
-            refined.a = lp.a;
-            refined.b = lp.b;
-            refined.E = lp.essential();
-            std::vector<uchar> inRefined;
-            const double s = scoreAll(c, refined, false, t2, buf, &inRefined);
+            std::vector<uchar> inRefined = inl;
+            // The MSAC score of the refined model and its inliers over all points, unless it kept the old set
+            // (fewer than 8 would remain): then they are computed again.
+            double s = refineLensPose(c.x1.data(), c.x2.data(), n, lp, inRefined, ro);
+            const LensEssential refined = modelOf(lp);
+            if (std::count(inRefined.begin(), inRefined.end(), 1) < 8)
+                s = scoreAll(c, refined, false, t2, buf, &inRefined);
             if (validLens(lp.a, lp.b, c.R) && withinFov(lp.a, lp.b, c.R, c.thetaM, params.fovTolerance) &&
                 s <= stats.scoreBeforeRefine) {
                 model = refined;

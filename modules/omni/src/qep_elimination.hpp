@@ -106,7 +106,7 @@ int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Ma
         if (wantVectors) {
             Eigen::Matrix<double, K, 1> y;
             if (im == 0.0) {
-                y = es.eigenvectors().col(k).real().template head<K>();
+                y = es.pseudoEigenvectors().col(k).template head<K>();
             } else {
                 // A nearly real pair: the null vector of the real K x K matrix at Re lambda.
                 Eigen::Matrix<double, K, K> Nl = -P.template topLeftCorner<K, K>() +

@@ -23,7 +23,7 @@ void lensPoseResiduals2(const Vec2d* x1, const Vec2d* x2, int n, double a, doubl
                         double scale, double* res2)
 {
     for (int i = 0; i < n; ++i) {
-        RayDerivative<double> p, q;
+        RayDerivative p, q;
         if (!rayWithDerivative(x1[i][0], x1[i][1], a, b, scale, p) ||
             !rayWithDerivative(x2[i][0], x2[i][1], a, b, scale, q)) {
             res2[i] = std::numeric_limits<double>::infinity();
@@ -35,6 +35,9 @@ void lensPoseResiduals2(const Vec2d* x1, const Vec2d* x2, int n, double a, doubl
 }
 
 namespace {
+// Levenberg-Marquardt stops when a step lowers (or would lower) the robust cost by less than this fraction: 1e-6 of
+// a cost of ~700 inliers is far below what the noise moves, and 1e-9 took two more passes over the points.
+constexpr double kRelativeDecrease = 1e-6;
 
 Matx33d skew(const Vec3d& v) { return Matx33d(0, -v[2], v[1], v[2], 0, -v[0], -v[1], v[0], 0); }
 
@@ -64,111 +67,119 @@ Matx33d so3Exp(const Vec3d& w)
 
 double cauchy(double s, double c2) { return c2 * std::log1p(s / c2); }
 
-// Robust cost over the listed points; +inf when the lens has no ray for one of them.
-double robustCost(const Vec2d* x1, const Vec2d* x2, const std::vector<int>& pts, const LensPose& m, double scale,
-                  double c2)
+// The robust cost over the listed points and its Gauss-Newton normal equations at m, in one pass (+inf cost when
+// the lens has no ray for one of them). The pose is parametrised at m: R (omega) = (I + [omega]x) R and
+// t (delta) = t + b1 delta_1 + b2 delta_2 (b1, b2 tangent to the sphere at t), exact to first order at
+// omega = delta = 0, which is all a Jacobian needs: dE/domega_k = [t]x [e_k]x R, dE/ddelta_j = [b_j]x R. The
+// residual's gradient in E and in (a, b) is analytic (epipolarPixelResidualGradient).
+struct Linearization {
+    double cost = std::numeric_limits<double>::infinity();
+    Eigen::Matrix<double, 7, 7> H; // parameters: a, b, omega (3), delta (2)
+    Eigen::Matrix<double, 7, 1> g;
+    Vec3d b1, b2;
+};
+
+void linearize(const Vec2d* x1, const Vec2d* x2, const std::vector<int>& pts, const LensPose& m,
+               const RefineOptions& opt, double c2, Linearization& L)
 {
-    const Matx33d E = m.essential();
-    double cost = 0;
-    for (int i : pts) {
-        RayDerivative<double> p, q;
-        if (!rayWithDerivative(x1[i][0], x1[i][1], m.a, m.b, scale, p) ||
-            !rayWithDerivative(x2[i][0], x2[i][1], m.a, m.b, scale, q))
-            return std::numeric_limits<double>::infinity();
-        const double r = epipolarPixelResidual(p, q, E.val);
-        cost += cauchy(r * r, c2);
+    tangentBasis(m.t, L.b1, L.b2);
+    const Matx33d tx = skew(m.t);
+    Matx33d dEdp[5];
+    for (int k = 0; k < 3; ++k) {
+        Vec3d ek(0, 0, 0);
+        ek[k] = 1;
+        dEdp[k] = tx * skew(ek) * m.R;
     }
-    return cost;
+    dEdp[3] = skew(L.b1) * m.R;
+    dEdp[4] = skew(L.b2) * m.R;
+    const Matx33d E = m.essential();
+    L.H.setZero();
+    L.g.setZero();
+    L.cost = 0;
+    for (int i : pts) {
+        LensRayDerivative p, q;
+        if (!rayWithLensDerivative(x1[i][0], x1[i][1], m.a, m.b, opt.scale, p) ||
+            !rayWithLensDerivative(x2[i][0], x2[i][1], m.a, m.b, opt.scale, q)) {
+            L.cost = std::numeric_limits<double>::infinity();
+            return;
+        }
+        double dLens[2], dE[9];
+        const double r = epipolarPixelResidualGradient(p, q, E.val, dLens, dE);
+        Eigen::Matrix<double, 7, 1> J;
+        J(0) = dLens[0];
+        J(1) = dLens[1];
+        for (int k = 0; k < 5; ++k) {
+            double d = 0;
+            for (int e = 0; e < 9; ++e)
+                d += dE[e] * dEdp[k].val[e];
+            J(2 + k) = d;
+        }
+        L.cost += cauchy(r * r, c2);
+        // Iteratively reweighted Gauss-Newton for the Cauchy loss: weight rho'(r^2) = 1 / (1 + r^2 / c^2).
+        const double wgt = 1.0 / (1.0 + r * r / c2);
+        for (int c = 0; c < 7; ++c) {
+            const double wj = wgt * J(c);
+            for (int k = c; k < 7; ++k)
+                L.H(k, c) += wj * J(k); // the lower triangle; mirrored below
+            L.g(c) += wj * r;
+        }
+    }
+    L.H.triangularView<Eigen::StrictlyUpper>() = L.H.transpose();
+    if (opt.fixLens) {
+        // No step in (a, b): identity rows and columns with a zero gradient.
+        L.H.topRows<2>().setZero();
+        L.H.leftCols<2>().setZero();
+        L.H(0, 0) = L.H(1, 1) = 1.0;
+        L.g.head<2>().setZero();
+    }
 }
 
-// Levenberg-Marquardt on the points pts; returns the final robust cost.
+// Levenberg-Marquardt on the points pts; returns the final robust cost. A trial step is linearised in the same
+// pass that computes its cost: steps are nearly always accepted, and the next iteration then needs no pass of
+// its own.
 double levenbergMarquardt(const Vec2d* x1, const Vec2d* x2, const std::vector<int>& pts, LensPose& m,
                           const RefineOptions& opt)
 {
     const double c2 = opt.threshold * opt.threshold;
-    // parameters: a, b, omega (3), delta (2)
-    double cost = robustCost(x1, x2, pts, m, opt.scale, c2);
-    if (!std::isfinite(cost))
-        return cost;
+    Linearization cur, trial;
+    linearize(x1, x2, pts, m, opt, c2, cur);
+    if (!std::isfinite(cur.cost))
+        return cur.cost;
     double lambda = 1e-3;
     for (int it = 0; it < opt.maxIters; ++it) {
-        // Jacobian at the current point: R (omega) = (I + [omega]x) R0 and t (delta) = t0 + B delta are exact
-        // to first order at omega = delta = 0, which is all a Jacobian needs: dE/domega_k = [t]x [e_k]x R0,
-        // dE/ddelta_j = [b_j]x R0; the residual's gradient in E and in (a, b) is analytic
-        // (epipolarPixelResidualGradient).
-        Vec3d b1, b2;
-        tangentBasis(m.t, b1, b2);
-        const Matx33d tx(0, -m.t[2], m.t[1], m.t[2], 0, -m.t[0], -m.t[1], m.t[0], 0);
-        Matx33d dEdp[5];
-        for (int k = 0; k < 3; ++k) {
-            Vec3d ek(0, 0, 0);
-            ek[k] = 1;
-            dEdp[k] = tx * skew(ek) * m.R;
-        }
-        dEdp[3] = skew(b1) * m.R;
-        dEdp[4] = skew(b2) * m.R;
-        const Matx33d E = m.essential();
-
-        Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
-        Eigen::Matrix<double, 7, 1> g = Eigen::Matrix<double, 7, 1>::Zero();
-        for (int i : pts) {
-            LensRayDerivative p, q;
-            if (!rayWithLensDerivative(x1[i][0], x1[i][1], m.a, m.b, opt.scale, p) ||
-                !rayWithLensDerivative(x2[i][0], x2[i][1], m.a, m.b, opt.scale, q))
-                continue; // cannot happen at a finite cost
-            double dLens[2], dE[9];
-            const double r = epipolarPixelResidualGradient(p, q, E.val, dLens, dE);
-            Eigen::Matrix<double, 7, 1> J;
-            J(0) = dLens[0];
-            J(1) = dLens[1];
-            for (int k = 0; k < 5; ++k) {
-                double d = 0;
-                for (int e = 0; e < 9; ++e)
-                    d += dE[e] * dEdp[k].val[e];
-                J(2 + k) = d;
-            }
-            // Iteratively reweighted Gauss-Newton for the Cauchy loss: weight rho'(r^2) = 1 / (1 + r^2 / c^2).
-            const double wgt = 1.0 / (1.0 + r * r / c2);
-            H.noalias() += (wgt * J) * J.transpose();
-            g += (wgt * r) * J;
-        }
-        if (opt.fixLens) {
-            // No step in (a, b): identity rows and columns with a zero gradient.
-            H.topRows<2>().setZero();
-            H.leftCols<2>().setZero();
-            H(0, 0) = H(1, 1) = 1.0;
-            g.head<2>().setZero();
-        }
-        const Eigen::Matrix<double, 7, 7>& Hs = H;
-        const Eigen::Matrix<double, 7, 1>& gs = g;
-        if (!Hs.allFinite() || !gs.allFinite())
+        if (!cur.H.allFinite() || !cur.g.allFinite())
             break;
         bool improved = false;
         for (int tries = 0; tries < 10 && !improved; ++tries) {
-            Eigen::Matrix<double, 7, 7> A = Hs;
+            Eigen::Matrix<double, 7, 7> A = cur.H;
             for (int k = 0; k < 7; ++k)
-                A(k, k) += lambda * std::max(Hs(k, k), 1e-12);
-            const Eigen::Matrix<double, 7, 1> full = A.ldlt().solve(-gs);
-            if (!full.allFinite()) {
+                A(k, k) += lambda * std::max(cur.H(k, k), 1e-12);
+            const Eigen::Matrix<double, 7, 1> step = A.ldlt().solve(-cur.g);
+            if (!step.allFinite()) {
                 lambda *= 10;
                 continue;
             }
+            // Converged when the step's predicted decrease (of the Gauss-Newton model) is below the tolerance: its
+            // cost would not be worth a pass over the points.
+            const double predicted = -(cur.g.dot(step) + 0.5 * step.dot(cur.H * step));
+            if (predicted < kRelativeDecrease * (1.0 + cur.cost))
+                return cur.cost;
             LensPose cand = m;
-            cand.a = m.a + full(0);
-            cand.b = m.b + full(1);
-            cand.R = so3Exp(Vec3d(full(2), full(3), full(4))) * m.R;
-            cand.t = normalize(m.t + b1 * full(5) + b2 * full(6));
-            const double c = validLens(cand.a, cand.b, opt.viewRadius)
-                                 ? robustCost(x1, x2, pts, cand, opt.scale, c2)
-                                 : std::numeric_limits<double>::infinity();
-            if (c < cost) {
-                const double decrease = cost - c;
+            cand.a = m.a + step(0);
+            cand.b = m.b + step(1);
+            cand.R = so3Exp(Vec3d(step(2), step(3), step(4))) * m.R;
+            cand.t = normalize(m.t + cur.b1 * step(5) + cur.b2 * step(6));
+            trial.cost = std::numeric_limits<double>::infinity();
+            if (validLens(cand.a, cand.b, opt.viewRadius))
+                linearize(x1, x2, pts, cand, opt, c2, trial);
+            if (trial.cost < cur.cost) {
+                const double decrease = cur.cost - trial.cost;
                 m = cand;
-                cost = c;
+                std::swap(cur, trial);
                 lambda = std::max(lambda * 0.1, 1e-10);
                 improved = true;
-                if (decrease < 1e-9 * (1.0 + cost) || full.lpNorm<Eigen::Infinity>() < 1e-12)
-                    return cost;
+                if (decrease < kRelativeDecrease * (1.0 + cur.cost) || step.lpNorm<Eigen::Infinity>() < 1e-12)
+                    return cur.cost;
             } else {
                 lambda *= 10;
             }
@@ -176,7 +187,7 @@ double levenbergMarquardt(const Vec2d* x1, const Vec2d* x2, const std::vector<in
         if (!improved)
             break;
     }
-    return cost;
+    return cur.cost;
 }
 
 } // namespace

@@ -42,7 +42,8 @@ struct RobustOptions {
     int maxIters = 10000;      //!< iteration limit
     uint64_t seed = 0;         //!< seed of the sampler
     int preTestPoints = 1;     //!< d of the T(d,d) pre-test (0: off); RANSAC only, when sprt is off
-    bool sprt = false;         //!< RANSAC: Wald's sequential probability ratio test instead of T(d,d)
+    bool sprt = false;         //!< RANSAC: Wald's sequential probability ratio test instead of T(d,d) once a first
+                               //!< model is found (before it the SPRT has no inlier ratio to test against)
     double sprtModelCost = 100; //!< time of one minimal solve in residual evaluations (t_M of the SPRT)
     int sprtPolishAfter = 20;   //!< points the SPRT tests on the generated model before Estimator::polish
     bool localOptimization = true;
@@ -180,10 +181,11 @@ struct Sprt {
 };
 
 /** MSAC cost with the SPRT and the bound exit, points visited cyclically from start (at most limit of them,
-0: all). Returns +inf when the model is rejected (rejected = true) or its cost exceeds bound. */
+0: all). Returns +inf when the model is rejected (rejected = true) or its cost exceeds bound. flags (N, optional):
+the inlier flag of each visited point (all N when the cost is finite and limit is 0). */
 template <class Estimator>
 double sprtMsacScore(Estimator& est, const typename Estimator::Model& model, double t2, double bound, Sprt& sprt,
-                     int start, bool& rejected, int limit = 0)
+                     int start, bool& rejected, int limit = 0, uchar* flags = nullptr)
 {
     const int N = limit > 0 ? std::min(limit, est.numData()) : est.numData();
     const int size = est.numData();
@@ -194,6 +196,8 @@ double sprtMsacScore(Estimator& est, const typename Estimator::Model& model, dou
     rejected = false;
     for (int k = 0, i = start; k < N; ++k, i = i + 1 < size ? i + 1 : 0) {
         const double r2 = est.residual2(model, i);
+        if (flags)
+            flags[i] = r2 < t2 ? 1 : 0;
         if (r2 < t2) {
             cost += r2;
             ++count;
@@ -214,15 +218,19 @@ double sprtMsacScore(Estimator& est, const typename Estimator::Model& model, dou
     return cost;
 }
 
-/** Truncated (MSAC) cost of model over all data, stopping once it exceeds bound (returns +inf then). */
+/** Truncated (MSAC) cost of model over all data, stopping once it exceeds bound (returns +inf then). flags (N,
+optional): the inlier flags, all N when the cost is finite. */
 template <class Estimator>
-double msacScore(Estimator& est, const typename Estimator::Model& model, double t2, double bound, int* inliers)
+double msacScore(Estimator& est, const typename Estimator::Model& model, double t2, double bound, int* inliers,
+                 uchar* flags = nullptr)
 {
     const int N = est.numData();
     double cost = 0;
     int count = 0;
     for (int i = 0; i < N; ++i) {
         const double r2 = est.residual2(model, i);
+        if (flags)
+            flags[i] = r2 < t2 ? 1 : 0;
         if (r2 < t2) {
             cost += r2;
             ++count;
@@ -274,7 +282,8 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     const bool lmeds = opt.method == 4;
     const double t2 = opt.threshold * opt.threshold;
     const bool useSprt = !lmeds && opt.sprt;
-    const int d = lmeds || useSprt ? 0 : std::max(0, std::min(opt.preTestPoints, N - m));
+    const int dT = lmeds ? 0 : std::max(0, std::min(opt.preTestPoints, N - m));
+    int d = dT;
     Sprt sprt;
     sprt.tM = opt.sprtModelCost;
     sprt.update();
@@ -295,11 +304,11 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
         return sigma * sigma * (1 + 1e-12) + 1e-300;
     };
 
-    // LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most). Returns true when
-    // mask holds the inlier flags (t2) of the final model (RANSAC only), which spares the caller a pass.
-    std::vector<uchar> mask, next;
-    auto tryLocalOptimization = [&](Model& model, double& score) {
-        bool maskValid = false;
+    // LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most). maskValid: mask
+    // holds the inlier flags (t2) of model already (from its scoring pass). Returns true when mask holds the inlier
+    // flags (t2) of the final model (RANSAC only), which spares the caller a pass.
+    std::vector<uchar> mask, next, flags(N);
+    auto tryLocalOptimization = [&](Model& model, double& score, bool maskValid) {
         for (int round = 0; round < 3; ++round) {
             if (!maskValid) {
                 if (lmeds) {
@@ -349,6 +358,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             // mS: running mean of the models per sample
             sprt.mS += (static_cast<double>(models.size()) - sprt.mS) / std::max(stats.iterations, 1);
         }
+        const bool sprtNow = useSprt && sprt.eps > 0;
         for (Model& model : models) {
             ++stats.models;
             double score;
@@ -359,17 +369,17 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             } else {
                 // T(d,d): d random points must all be inliers before the full evaluation.
                 bool pass = true;
-                for (int k = 0; k < d && pass; ++k)
+                for (int k = 0; k < (sprtNow ? 0 : dT) && pass; ++k)
                     pass = est.residual2(model, sampler.uniformIndex(N)) < t2;
                 if (!pass) {
                     ++stats.preRejected;
                     continue;
                 }
                 bool rejected = false;
-                const int start = useSprt ? sampler.uniformIndex(N) : 0;
+                const int start = sprtNow ? sampler.uniformIndex(N) : 0;
                 // The SPRT on the model as generated (it may be a cheap approximation, see polish) for the first
                 // points, where nearly all bad models are rejected; then on the polished model over all points.
-                if (useSprt) {
+                if (sprtNow) {
                     sprtMsacScore(est, model, t2, std::numeric_limits<double>::infinity(), sprt, start, rejected,
                                   opt.sprtPolishAfter);
                     if (rejected) {
@@ -379,8 +389,8 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
                 }
                 if (!est.polish(model))
                     continue;
-                score = useSprt ? sprtMsacScore(est, model, t2, bestScore, sprt, start, rejected)
-                                : msacScore(est, model, t2, bestScore, nullptr);
+                score = sprtNow ? sprtMsacScore(est, model, t2, bestScore, sprt, start, rejected, 0, flags.data())
+                                : msacScore(est, model, t2, bestScore, nullptr, flags.data());
                 if (rejected) {
                     ++stats.preRejected;
                     continue;
@@ -392,10 +402,14 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             }
             if (!(score < bestScore))
                 continue;
-            bool haveMask = false;
+            // RANSAC: flags hold the inlier flags of model (its scoring visited every point).
+            bool haveMask = !lmeds;
+            if (haveMask)
+                mask.swap(flags);
+            flags.resize(N);
             if (opt.localOptimization) {
                 const int64 t0 = getTickCount();
-                haveMask = tryLocalOptimization(model, score);
+                haveMask = tryLocalOptimization(model, score, haveMask);
                 stats.msLocalOptimization += 1e3 * static_cast<double>(getTickCount() - t0) / getTickFrequency();
             }
             best = model;
@@ -407,6 +421,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             if (useSprt) {
                 sprt.eps = static_cast<double>(count) / N;
                 sprt.update();
+                d = 0;
             }
             needed = std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, d, opt.prob,
                                                          opt.maxIters, sprt.passRate()));
@@ -419,11 +434,10 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     }
     if (!found)
         return false;
-    if (lmeds) {
+    if (lmeds)
         inlierMask(est, best, lmedsT2(bestScore), inliers);
-    } else {
-        inlierMask(est, best, t2, inliers);
-    }
+    else
+        inliers = mask; // the flags of best (each new best leaves its flags in mask)
     stats.numInliers = static_cast<int>(std::count(inliers.begin(), inliers.end(), 1));
     stats.score = bestScore;
     if (statsOut)

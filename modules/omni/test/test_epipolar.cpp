@@ -211,7 +211,7 @@ TEST(EpipolarPixelResidual, IsTheFirstOrderPixelDistanceOfTheEpipolarConstraint)
             if (norm(moved - cam.center) > cam.radius)
                 continue;
             const double expected = d * norm(g2) / std::sqrt(g1.dot(g1) + g2.dot(g2));
-            od::RayDerivative<double> p, q, q0;
+            od::RayDerivative p, q, q0;
             const Vec2d m1 = Vec2d(u1.x - 500, u1.y - 500) / 1000.0, m2 = Vec2d(moved.x - 500, moved.y - 500) / 1000.0;
             const Vec2d m20 = Vec2d(u2.x - 500, u2.y - 500) / 1000.0;
             ASSERT_TRUE(od::rayWithDerivative(m1[0], m1[1], cam.a, cam.b, 1000.0, p));
@@ -238,7 +238,7 @@ TEST(EpipolarPixelResidual, AnalyticGradientMatchesCentralDifferences)
         const Matx33d E0 = skew(v.t) * v.R;
         const double a = cam.a, b = cam.b;
         auto residual = [&](const Vec2d& m1, const Vec2d& m2, double aa, double bb, const Matx33d& E) {
-            od::RayDerivative<double> p, q;
+            od::RayDerivative p, q;
             if (!od::rayWithDerivative(m1[0], m1[1], aa, bb, scale, p) ||
                 !od::rayWithDerivative(m2[0], m2[1], aa, bb, scale, q))
                 return std::numeric_limits<double>::quiet_NaN(); // fails every EXPECT_NEAR
@@ -267,4 +267,17 @@ TEST(EpipolarPixelResidual, AnalyticGradientMatchesCentralDifferences)
             }
         }
     }
+}
+
+TEST(EpipolarPixelResidual, RayAngleSinCosMatchesTheLibrary)
+{
+    // sinCosRayAngle replaces std::sin / std::cos for ray angles in [0, pi]: within a few ulps of 1 everywhere.
+    double worst = 0;
+    for (int k = 0; k <= 100000; ++k) {
+        const double th = CV_PI * k / 100000.0;
+        double s, c;
+        od::sinCosRayAngle(th, s, c);
+        worst = std::max(worst, std::max(std::abs(s - std::sin(th)), std::abs(c - std::cos(th))));
+    }
+    EXPECT_LT(worst, 4e-16);
 }
