@@ -39,17 +39,34 @@ inline void sinCosRayAngle(double theta, double& s, double& c)
     c = -su * u;
 }
 
-/** The angle theta and dtheta/dr (radians per model unit) of a centred, scaled image point (x, y) at radius r;
-false where the model has no ray (theta(r) not increasing, or theta outside [0, pi]). Shared by the two below. */
-inline bool lensAngleAndRate(double x, double y, double a, double b, double& r, double& th, double& dthdr)
+/** A centred, scaled image point (model units) with what the ray functions need of it that does not depend on
+the lens: the robust loop evaluates every point under hundreds of lenses, so this is computed once per point. */
+struct PolarPoint {
+    double x = 0, y = 0;
+    double r2 = 0, r = 0; //!< radius^2 and radius
+    double ir = 0;        //!< 1 / r (0 at the centre)
+};
+
+inline PolarPoint polarOf(double x, double y)
 {
-    const double r2 = x * x + y * y;
-    const double br2 = b * r2;
+    PolarPoint p;
+    p.x = x;
+    p.y = y;
+    p.r2 = x * x + y * y;
+    p.r = std::sqrt(p.r2);
+    p.ir = p.r > 0.0 ? 1.0 / p.r : 0.0;
+    return p;
+}
+
+/** The angle theta and dtheta/dr (radians per model unit) of an image point; false where the model has no ray
+(theta(r) not increasing, or theta outside [0, pi]). Shared by the ray functions below. */
+inline bool lensAngleAndRate(const PolarPoint& p, double a, double b, double& th, double& dthdr)
+{
+    const double br2 = b * p.r2;
     if (!(br2 < 1.0 && br2 > -1.0))
         return false;
-    r = std::sqrt(r2);
     const double iden = 1.0 / (1.0 + br2);
-    th = a * r * iden;
+    th = a * p.r * iden;
     if (!(th <= CV_PI && th >= 0.0))
         return false;
     dthdr = a * (1.0 - br2) * (iden * iden);
@@ -63,11 +80,12 @@ theta = a r / (1 + b r^2),  dtheta/dr = a (1 - b r^2) / (1 + b r^2)^2. */
 inline bool rayAndPixelsPerRadian(double x, double y, double a, double b, double scale, double ray[3],
                                   double& pxPerRad)
 {
-    double r, th, dthdr;
-    if (!lensAngleAndRate(x, y, a, b, r, th, dthdr))
+    const PolarPoint p = polarOf(x, y);
+    double th, dthdr;
+    if (!lensAngleAndRate(p, a, b, th, dthdr))
         return false;
     pxPerRad = scale / dthdr;
-    if (r == 0.0) {
+    if (p.r == 0.0) {
         ray[0] = 0.0;
         ray[1] = 0.0;
         ray[2] = 1.0;
@@ -75,7 +93,7 @@ inline bool rayAndPixelsPerRadian(double x, double y, double a, double b, double
     }
     double st, ct;
     sinCosRayAngle(th, st, ct);
-    const double s = st / r;
+    const double s = st / p.r;
     ray[0] = s * x;
     ray[1] = s * y;
     ray[2] = ct;
@@ -92,30 +110,33 @@ struct RayDerivative {
     double gr, gt;
 };
 
-/** As rayAndPixelsPerRadian, with the derivative of the ray with respect to the pixel. */
-inline bool rayWithDerivative(double x, double y, double a, double b, double scale, RayDerivative& d)
+/** As rayAndPixelsPerRadian, with the derivative of the ray with respect to the pixel; invScale = 1 / scale. */
+inline bool rayWithDerivative(const PolarPoint& p, double a, double b, double invScale, RayDerivative& d)
 {
-    double r, th, dthdr;
-    if (!lensAngleAndRate(x, y, a, b, r, th, dthdr))
+    double th, dthdr;
+    if (!lensAngleAndRate(p, a, b, th, dthdr))
         return false;
-    const double is = 1.0 / scale;
-    d.gr = dthdr * is;
-    if (r == 0.0) {
+    d.gr = dthdr * invScale;
+    if (p.r == 0.0) {
         d.ray[0] = 0.0, d.ray[1] = 0.0, d.ray[2] = 1.0;
         d.ur[0] = 1.0, d.ur[1] = 0.0, d.ur[2] = 0.0;
         d.ut[0] = 0.0, d.ut[1] = 1.0, d.ut[2] = 0.0;
         d.gt = d.gr;
         return true;
     }
-    const double ir = 1.0 / r;
-    const double ex = x * ir, ey = y * ir;
+    const double ex = p.x * p.ir, ey = p.y * p.ir;
     double st, ct;
     sinCosRayAngle(th, st, ct);
     d.ray[0] = st * ex, d.ray[1] = st * ey, d.ray[2] = ct;
     d.ur[0] = ct * ex, d.ur[1] = ct * ey, d.ur[2] = -st;
     d.ut[0] = -ey, d.ut[1] = ex, d.ut[2] = 0.0;
-    d.gt = st * ir * is;
+    d.gt = st * p.ir * invScale;
     return true;
+}
+
+inline bool rayWithDerivative(double x, double y, double a, double b, double scale, RayDerivative& d)
+{
+    return rayWithDerivative(polarOf(x, y), a, b, 1.0 / scale, d);
 }
 
 /** Signed pixel residual of one correspondence: the Sampson (first-order) distance in pixels of the pair
@@ -154,22 +175,21 @@ struct LensRayDerivative {
 
 /** rayWithDerivative with the lens derivatives of LensRayDerivative (for the analytic Jacobian of the
 refinement). */
-inline bool rayWithLensDerivative(double x, double y, double a, double b, double scale, LensRayDerivative& l)
+inline bool rayWithLensDerivative(const PolarPoint& p, double a, double b, double invScale, LensRayDerivative& l)
 {
-    if (!rayWithDerivative(x, y, a, b, scale, l.d))
+    if (!rayWithDerivative(p, a, b, invScale, l.d))
         return false;
-    const double r2 = x * x + y * y, r = std::sqrt(r2);
-    const double u = b * r2, iden = 1.0 / (1.0 + u), is = 1.0 / scale;
-    l.dth[0] = r * iden;
-    l.dth[1] = -a * r * r2 * (iden * iden);
-    l.dgr[0] = (1.0 - u) * (iden * iden) * is;
-    l.dgr[1] = a * r2 * (u - 3.0) * (iden * iden * iden) * is;
-    if (r == 0.0) {
+    const double u = b * p.r2, iden = 1.0 / (1.0 + u);
+    l.dth[0] = p.r * iden;
+    l.dth[1] = -a * p.r * p.r2 * (iden * iden);
+    l.dgr[0] = (1.0 - u) * (iden * iden) * invScale;
+    l.dgr[1] = a * p.r2 * (u - 3.0) * (iden * iden * iden) * invScale;
+    if (p.r == 0.0) {
         // theta = 0 for every lens, and gt = gr there.
         l.dgt[0] = l.dgr[0];
         l.dgt[1] = l.dgr[1];
     } else {
-        const double k = l.d.ray[2] * is / r; // d gt / d theta = cos(theta) / (r scale)
+        const double k = l.d.ray[2] * invScale * p.ir; // d gt / d theta = cos(theta) / (r scale)
         l.dgt[0] = k * l.dth[0];
         l.dgt[1] = k * l.dth[1];
     }

@@ -42,6 +42,14 @@ inline double msSince(double t0) { return cpuMs() - t0; }
 // Correspondences in the paper's units: x = affine (u' - center) / scale.
 struct Correspondences {
     std::vector<Vec2d> x1, x2;
+    std::vector<PolarPoint> p1, p2; // the same points with their radii, for the residual
+    void add(const Vec2d& a, const Vec2d& b)
+    {
+        x1.push_back(a);
+        x2.push_back(b);
+        p1.push_back(polarOf(a[0], a[1]));
+        p2.push_back(polarOf(b[0], b[1]));
+    }
     double scale = 1000.0; // pixels per model unit
     double R = 0.5;        // view-field radius, model units
     double thetaM = 1.5;   // half view angle, radians
@@ -73,10 +81,11 @@ LensEssential modelOf(const LensPose& lp)
     return m;
 }
 
-inline double pairResidual2(const Vec2d& x1, const Vec2d& x2, double a, double b, const Matx33d& E, double scale)
+inline double pairResidual2(const PolarPoint& x1, const PolarPoint& x2, double a, double b, const Matx33d& E,
+                            double invScale)
 {
     RayDerivative p, q;
-    if (!rayWithDerivative(x1[0], x1[1], a, b, scale, p) || !rayWithDerivative(x2[0], x2[1], a, b, scale, q))
+    if (!rayWithDerivative(x1, a, b, invScale, p) || !rayWithDerivative(x2, a, b, invScale, q))
         return kInf;
     const double r = epipolarPixelResidual(p, q, E.val);
     return r * r;
@@ -199,7 +208,7 @@ public:
 
     LensEssentialEstimator(const Correspondences& c, int sampleSize, double a0, double b0, double fovTolerance,
                            const RefineOptions* lo)
-        : c_(c), m_(sampleSize), a0_(a0), b0_(b0), fovTol_(fovTolerance), lo_(lo)
+        : c_(c), m_(sampleSize), a0_(a0), b0_(b0), fovTol_(fovTolerance), lo_(lo), invScale_(1.0 / c.scale)
     {
     }
 
@@ -238,7 +247,10 @@ public:
         return added;
     }
 
-    double residual2(const Model& m, int i) const { return pairResidual2(c_.x1[i], c_.x2[i], m.a, m.b, m.E, c_.scale); }
+    double residual2(const Model& m, int i) const
+    {
+        return pairResidual2(c_.p1[i], c_.p2[i], m.a, m.b, m.E, invScale_);
+    }
 
     bool polish(Model& m)
     {
@@ -256,7 +268,7 @@ public:
         if (!startOf(c_, m, inlier, lp, 2 * lo_->maxPoints))
             return false;
         std::vector<uchar> in = inlier;
-        const double s = refineLensPose(c_.x1.data(), c_.x2.data(), c_.size(), lp, in, *lo_);
+        const double s = refineLensPose(c_.p1.data(), c_.p2.data(), c_.size(), lp, in, *lo_);
         if (!validLens(lp.a, lp.b, c_.R) || !withinFov(lp.a, lp.b, c_.R, c_.thetaM, fovTol_))
             return false;
         m = modelOf(lp);
@@ -269,6 +281,7 @@ private:
     int m_;
     double a0_, b0_, fovTol_;
     const RefineOptions* lo_;
+    double invScale_;
     std::vector<LensCandidate> cands_;
     std::vector<Matx33d> fs_;
     std::vector<Vec3d> r1_, r2_;
@@ -337,7 +350,7 @@ public:
         if (!lensPoseOf(c_, le, inlier, lp))
             return false;
         std::vector<uchar> in = inlier;
-        const double s = refineLensPose(c_.x1.data(), c_.x2.data(), c_.size(), lp, in, *lo_);
+        const double s = refineLensPose(c_.p1.data(), c_.p2.data(), c_.size(), lp, in, *lo_);
         m.E = lp.essential();
         giveScore(s, in, inlier, score);
         return true;
@@ -359,14 +372,15 @@ Correspondences toModelUnits(const Mat& p1, const Mat& p2, const OmniCamera& cam
     c.R = cam.radius / cam.scale;
     c.thetaM = 0.5 * cam.fov * CV_PI / 180.0;
     const int n = p1.rows;
-    c.x1.resize(n);
-    c.x2.resize(n);
+    c.x1.reserve(n);
+    c.x2.reserve(n);
+    c.p1.reserve(n);
+    c.p2.reserve(n);
     const Matx22d A = cam.affine * (1.0 / cam.scale);
     for (int i = 0; i < n; ++i) {
         const Vec2d d1(p1.at<double>(i, 0) - cam.center.x, p1.at<double>(i, 1) - cam.center.y);
         const Vec2d d2(p2.at<double>(i, 0) - cam.center.x, p2.at<double>(i, 1) - cam.center.y);
-        c.x1[i] = A * d1;
-        c.x2[i] = A * d2;
+        c.add(A * d1, A * d2);
     }
     return c;
 }
@@ -398,9 +412,10 @@ double scoreAll(const Correspondences& c, const LensEssential& m, bool lmeds, do
     buf.resize(n);
     if (inl)
         inl->resize(n);
+    const double invScale = 1.0 / c.scale;
     double s = 0;
     for (int i = 0; i < n; ++i) {
-        buf[i] = pairResidual2(c.x1[i], c.x2[i], m.a, m.b, m.E, c.scale);
+        buf[i] = pairResidual2(c.p1[i], c.p2[i], m.a, m.b, m.E, invScale);
         s += std::min(buf[i], t2);
         if (inl)
             (*inl)[i] = buf[i] < t2 ? 1 : 0;
@@ -591,8 +606,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                 c2.thetaM = c.thetaM;
                 std::vector<int> pos(n, -1);
                 for (size_t k = 0; k < sub.size(); ++k) {
-                    c2.x1.push_back(c.x1[sub[k]]);
-                    c2.x2.push_back(c.x2[sub[k]]);
+                    c2.add(c.x1[sub[k]], c.x2[sub[k]]);
                     pos[sub[k]] = static_cast<int>(k);
                 }
                 std::vector<int> order2;
@@ -667,7 +681,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             std::vector<uchar> inRefined = inl;
             // The MSAC score of the refined model and its inliers over all points, unless it kept the old set
             // (fewer than 8 would remain): then they are computed again.
-            double s = refineLensPose(c.x1.data(), c.x2.data(), n, lp, inRefined, ro);
+            double s = refineLensPose(c.p1.data(), c.p2.data(), n, lp, inRefined, ro);
             const LensEssential refined = modelOf(lp);
             if (std::count(inRefined.begin(), inRefined.end(), 1) < 8)
                 s = scoreAll(c, refined, false, t2, buf, &inRefined);

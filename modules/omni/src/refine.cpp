@@ -19,13 +19,13 @@ Matx33d LensPose::essential() const
     return tx * R;
 }
 
-void lensPoseResiduals2(const Vec2d* x1, const Vec2d* x2, int n, double a, double b, const Matx33d& E,
+void lensPoseResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const Matx33d& E,
                         double scale, double* res2)
 {
+    const double invScale = 1.0 / scale;
     for (int i = 0; i < n; ++i) {
         RayDerivative p, q;
-        if (!rayWithDerivative(x1[i][0], x1[i][1], a, b, scale, p) ||
-            !rayWithDerivative(x2[i][0], x2[i][1], a, b, scale, q)) {
+        if (!rayWithDerivative(x1[i], a, b, invScale, p) || !rayWithDerivative(x2[i], a, b, invScale, q)) {
             res2[i] = std::numeric_limits<double>::infinity();
             continue;
         }
@@ -79,7 +79,7 @@ struct Linearization {
     Vec3d b1, b2;
 };
 
-void linearize(const Vec2d* x1, const Vec2d* x2, const std::vector<int>& pts, const LensPose& m,
+void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, const LensPose& m,
                const RefineOptions& opt, double c2, Linearization& L)
 {
     tangentBasis(m.t, L.b1, L.b2);
@@ -93,13 +93,14 @@ void linearize(const Vec2d* x1, const Vec2d* x2, const std::vector<int>& pts, co
     dEdp[3] = skew(L.b1) * m.R;
     dEdp[4] = skew(L.b2) * m.R;
     const Matx33d E = m.essential();
+    const double invScale = 1.0 / opt.scale;
     L.H.setZero();
     L.g.setZero();
     L.cost = 0;
     for (int i : pts) {
         LensRayDerivative p, q;
-        if (!rayWithLensDerivative(x1[i][0], x1[i][1], m.a, m.b, opt.scale, p) ||
-            !rayWithLensDerivative(x2[i][0], x2[i][1], m.a, m.b, opt.scale, q)) {
+        if (!rayWithLensDerivative(x1[i], m.a, m.b, invScale, p) ||
+            !rayWithLensDerivative(x2[i], m.a, m.b, invScale, q)) {
             L.cost = std::numeric_limits<double>::infinity();
             return;
         }
@@ -137,7 +138,7 @@ void linearize(const Vec2d* x1, const Vec2d* x2, const std::vector<int>& pts, co
 // Levenberg-Marquardt on the points pts; returns the final robust cost. A trial step is linearised in the same
 // pass that computes its cost: steps are nearly always accepted, and the next iteration then needs no pass of
 // its own.
-double levenbergMarquardt(const Vec2d* x1, const Vec2d* x2, const std::vector<int>& pts, LensPose& m,
+double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, LensPose& m,
                           const RefineOptions& opt)
 {
     const double c2 = opt.threshold * opt.threshold;
@@ -192,7 +193,7 @@ double levenbergMarquardt(const Vec2d* x1, const Vec2d* x2, const std::vector<in
 
 } // namespace
 
-double refineLensPose(const Vec2d* x1, const Vec2d* x2, int n, LensPose& model, std::vector<uchar>& inlier,
+double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
                       const RefineOptions& opt)
 {
     CV_Assert(static_cast<int>(inlier.size()) == n && opt.threshold > 0 && opt.scale > 0);

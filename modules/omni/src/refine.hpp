@@ -3,6 +3,8 @@
 #ifndef OMNI_SRC_REFINE_HPP
 #define OMNI_SRC_REFINE_HPP
 
+#include "epipolar_residual.hpp"
+
 #include <opencv2/core.hpp>
 
 #include <vector>
@@ -33,15 +35,15 @@ struct RefineOptions {
 /** Levenberg-Marquardt of (a, b, R (so3), t (S2)) minimising the Cauchy-robust sum of the pixel epipolar
 residuals (epipolar_residual.hpp) of the correspondences with inlier[i] != 0; then the inliers are selected
 again over all n points (residual below threshold) and the refinement repeated until the set is stable.
-Only steps that lower the cost are taken, so the cost never rises. x1, x2: centred, scaled image points.
+Only steps that lower the cost are taken, so the cost never rises. x1, x2: centred, scaled image points (polarOf).
 inlier: in/out n flags (in: the start set; out: the final set, the points with residual below the threshold under
 the returned model, unless fewer than 8 would remain: then the set is left as it was). Returns the MSAC score of
 the returned model over all n points, sum of min(residual^2, threshold^2) (px^2). */
-double refineLensPose(const Vec2d* x1, const Vec2d* x2, int n, LensPose& model, std::vector<uchar>& inlier,
+double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
                       const RefineOptions& options);
 
 /** Squared pixel residuals of all n correspondences under model (inf where the lens has no ray). */
-void lensPoseResiduals2(const Vec2d* x1, const Vec2d* x2, int n, double a, double b, const Matx33d& E,
+void lensPoseResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const Matx33d& E,
                         double scale, double* res2);
 
 } // namespace detail

@@ -248,8 +248,8 @@ TEST(EpipolarPixelResidual, AnalyticGradientMatchesCentralDifferences)
             const Vec2d m1 = Vec2d(v.x1[i].x - 500, v.x1[i].y - 500) / scale;
             const Vec2d m2 = Vec2d(v.x2[i].x - 500, v.x2[i].y - 500) / scale;
             od::LensRayDerivative p, q;
-            ASSERT_TRUE(od::rayWithLensDerivative(m1[0], m1[1], a, b, scale, p));
-            ASSERT_TRUE(od::rayWithLensDerivative(m2[0], m2[1], a, b, scale, q));
+            ASSERT_TRUE(od::rayWithLensDerivative(od::polarOf(m1[0], m1[1]), a, b, 1.0 / scale, p));
+            ASSERT_TRUE(od::rayWithLensDerivative(od::polarOf(m2[0], m2[1]), a, b, 1.0 / scale, q));
             double dLens[2], dE[9];
             const double e = od::epipolarPixelResidualGradient(p, q, E0.val, dLens, dE);
             EXPECT_NEAR(e, residual(m1, m2, a, b, E0), 1e-12);

@@ -14,7 +14,7 @@ namespace {
 
 struct Data {
     omni_test::TwoViews v;
-    std::vector<Vec2d> x1, x2;
+    std::vector<od::PolarPoint> x1, x2;
 };
 
 Data make(double bR2, double outliers, double sigma, uint64_t seed)
@@ -23,8 +23,8 @@ Data make(double bR2, double outliers, double sigma, uint64_t seed)
     d.v = omni_test::makeTwoViews(OmniCamera::fromFieldOfView(Point2d(640, 480), 480, 183, bR2 / (0.48 * 0.48)), 300,
                                   outliers, sigma, seed);
     for (size_t i = 0; i < d.v.x1.size(); ++i) {
-        d.x1.push_back(Vec2d(d.v.x1[i].x - 640, d.v.x1[i].y - 480) / 1000.0);
-        d.x2.push_back(Vec2d(d.v.x2[i].x - 640, d.v.x2[i].y - 480) / 1000.0);
+        d.x1.push_back(od::polarOf((d.v.x1[i].x - 640) / 1000.0, (d.v.x1[i].y - 480) / 1000.0));
+        d.x2.push_back(od::polarOf((d.v.x2[i].x - 640) / 1000.0, (d.v.x2[i].y - 480) / 1000.0));
     }
     return d;
 }
