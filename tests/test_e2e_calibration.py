@@ -9,7 +9,6 @@ import json
 import subprocess
 
 import numpy as np
-import pytest
 
 from cvomni.calibrate import pair_errors, ray_angle_errors, relative_motion, rotation_angle_deg
 from conftest import TURNTABLE
@@ -68,13 +67,12 @@ def test_relative_rotations_within_half_a_degree(calibrated):
         assert e["rotation_deg"] < 0.5, e
 
 
-@pytest.mark.xfail(strict=True, reason="measured 8.6 deg on pair 2-3 (0.8-3.6 on the others) with the lens at 0.61 deg "
-                   "and rotations at 0.11 deg: the 3.5 cm steps' directions are weakly determined; see issue 4")
 def test_translation_directions(calibrated):
     # Not a bound of the issue: the direction of a 3.5 cm step (turntable radius 0.2 m, 10 degrees) seen in a
-    # room of a few metres. Measured 0.1-2.8 degrees in runs whose lens met the 1-degree bound; bounded loosely.
+    # room of a few metres. Measured with the bundle adjustment's noise-adapted last pass on ten renders (6 and 8
+    # frames, seeds 0-4): 0.1-2.6 degrees (this render: at most 1.1); before it (the 3 px threshold) up to 8.7.
     for e in pair_errors(calibrated["calib"], calibrated["gt"]):
-        assert e["translation_deg"] < 5.0, e
+        assert e["translation_deg"] < 3.0, e
 
 
 def test_reproducible_with_a_seed(calibrated, omni_calibrate, tmp_path):

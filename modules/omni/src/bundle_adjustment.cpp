@@ -22,6 +22,9 @@ namespace omni {
 
 namespace {
 
+//! The last pass's noise-adapted threshold is at least this fraction of BundleAdjustmentParams::threshold.
+const double kMinFinalThresholdFraction = 0.1;
+
 // ---------------------------------------------------------------------------------------------------------
 // The projection of the division model (eq. 3) through its closed-form inverse, for Ceres' automatic
 // derivatives: theta = atan2(|(x, y)|, z) holds on both hemispheres, r = 2 theta / (a + sqrt(a^2 - 4 b theta^2)).
@@ -652,7 +655,27 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
             // Re-selection: every track is triangulated again with the improved lens and poses (points that the
             // first pass left in a wrong valley would otherwise stay there) and keeps its observations within
             // the threshold of this pass.
-            const double thrPass = factor * params.threshold;
+            double thrPass = factor * params.threshold;
+            if (factor == 1.0) {
+                // The last pass keeps the observations within 3 sigma of the noise the second pass's residuals
+                // show (median / 1.1774: the median of a 2D Gaussian error's length, the Rayleigh distribution),
+                // when that is tighter than the threshold: matches a few pixels off are outliers for sub-pixel
+                // features, and least squares lets them bias the short steps of a turntable (measured on a
+                // 448 px rendered turntable with the true lens held: translation direction of one 3.5 cm step
+                // 8.6 deg with the 3 px threshold, 2.2 deg with the noise's).
+                std::vector<double> e;
+                for (int k = 0; k < K; ++k)
+                    if (use[k]) {
+                        const double ek = observationError(s, obs, k, Ainv, camera.scale);
+                        if (ek >= 0)
+                            e.push_back(ek);
+                    }
+                if (e.size() >= 10) {
+                    std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+                    const double sigma = e[e.size() / 2] / 1.1774;
+                    thrPass = std::min(thrPass, std::max(3.0 * sigma, kMinFinalThresholdFraction * params.threshold));
+                }
+            }
             std::vector<int> lost(numTracks);
             std::iota(lost.begin(), lost.end(), 0);
             for (int k = 0; k < K; ++k) {
