@@ -31,8 +31,9 @@ struct CV_EXPORTS BundleAdjustmentParams {
     /** Inlier threshold, pixels (<= 0: one pass with the robust loss on everything). The passes follow a
     coarse-to-fine schedule: the initial triangulation and the first pass (robust loss) accept errors up to
     8 x threshold, the second (robust loss) 2 x threshold, and the last pass is plain least squares on the
-    observations within threshold (the maximum-likelihood estimate under Gaussian noise). Also the
-    threshold of the final inlier mask. */
+    observations within min(threshold, 3 sigma) (the maximum-likelihood estimate under Gaussian noise), sigma
+    the noise estimated from the second pass's residuals (their median / 1.1774), at least 0.1 x threshold.
+    Also the threshold of the final inlier mask. */
     double threshold = 3.0;
     int maxIterations = 100;     //!< Levenberg-Marquardt iterations per pass (>= 1)
     bool refineLens = true;      //!< estimate a and b (false: the oracle that is given the lens)
@@ -130,6 +131,12 @@ pairs' own inlier masks, selected with a lens whose error grows to the rim, woul
 carries the lens), then bundleAdjustOmni from its camera and trajectory. The unit steps of the chained trajectory are
 first rescaled so that consecutive pairs agree on the depths of the points they share (the scale of each step,
 unobservable from two views, follows from three), when the pairs are the consecutive ones.
+
+With params.refineLens, a second start is adjusted too: the equidistant lens (b = 0) of the field of view
+(params.fovPrior when fovPriorSigma is not 0, else that of initial.camera) with every pair's motion re-estimated
+with it (findEssentialWithLens, recoverOmniPose). Forward and U-shaped paths leave the pairwise lens unobservable,
+so the median lens of `initial` can be degrees off. The result with the smaller truncated squared error over all
+tracked observations is returned. Tracks are built once, from the matches either start accepts.
 @param points1, points2, pairFrames the correspondences given to calibrateSequence.
 @param initial the result of calibrateSequence.
 @param params options.
