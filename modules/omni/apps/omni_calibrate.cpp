@@ -6,13 +6,20 @@
 //    "pairs":  [{"i", "j", "R", "t", "inliers"}],            X_j = R X_i + t, |t| = 1
 //    "poses":  [{"index", "image", "R_cw", "t_cw"}]}         X_cam = R_cw X_world + t_cw
 //
-// The chain: load the images (sorted by file name) -> the view field of every image (detectViewField; the median
-// over frames, frames that disagree are reported) -> SIFT matches of consecutive frames (matchFeatures) -> the
-// sequence (calibrateSequence, the paper's approach 1, 2 or 3) -> bundle adjustment of lens, poses and points
-// (bundleAdjustSequence, >= 3 frames) -> calib.json and, on request, undistorted views.
+// The chain: read the images (sorted by file name) -> the view field of every image (detectViewField; the median
+// over frames, frames that disagree are reported) -> SIFT features of every image inside that view field, then
+// matches of consecutive frames (matchFeatures, in its two halves) -> the sequence (calibrateSequence, the paper's
+// approach 1, 2 or 3) -> bundle adjustment of lens, poses and points (bundleAdjustSequence, >= 3 frames) ->
+// calib.json and, on request, undistorted views.
+//
+// Memory stays flat on long sequences: no stage keeps pixels. The images are decoded one at a time, for the view
+// field, again for the features (they need the common view field, known only after every image is read) and, with
+// --undistort, once more to write the views; only the view fields, the features (SIFT keypoints with 8-bit
+// descriptors, about 136 bytes each) and the matches are kept per frame.
 //
 // Nothing is written unless the whole chain succeeds; every output file is written to a temporary name in its
 // folder and renamed into place, so a reader never sees half a file.
+#include "image_features.hpp"
 #include "interrupt_cleanup.hpp"
 #include "opencv2/omni.hpp"
 
@@ -34,6 +41,7 @@
 #include <string>
 #include <vector>
 
+#include <malloc.h>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
@@ -183,14 +191,17 @@ void checkWritableFolder(const std::string& folder)
 // ---------------------------------------------------------------------------------------------------------------
 // Stage 1: the images.
 
+/** One image of the sequence. Its pixels are not kept: an image is decoded when a stage needs it and released after,
+so that memory does not grow with the length of the sequence (only the per-frame view field and features do). */
 struct Frame {
     fs::path path;
-    cv::Mat image;
+    std::string name() const { return path.filename().string(); }
 };
 
-/** Regular files of the folder, sorted by name. Files without an image extension are skipped with a warning; a file
-with an image extension that cannot be decoded is an error (dropping it would silently break the sequence). */
-std::vector<Frame> loadImages(const std::string& folder, Progress& progress)
+/** The image files of the folder: regular files sorted by name. Files without an image extension are skipped with
+a warning; a file with an image extension that cannot be decoded is an error when it is read (dropping it would
+silently break the sequence). */
+std::vector<Frame> listImages(const std::string& folder, Progress& progress)
 {
     const fs::path dir(folder);
     std::error_code ec;
@@ -228,29 +239,33 @@ std::vector<Frame> loadImages(const std::string& folder, Progress& progress)
     if (files.size() < 2)
         throw Failure("only one image in '" + folder + "' (" + files[0].filename().string() +
                       "): the calibration needs at least two views of the scene");
-
-    progress.stage("loading " + std::to_string(files.size()) + " images from " + folder);
     std::vector<Frame> frames;
-    frames.reserve(files.size());
-    for (size_t k = 0; k < files.size(); ++k) {
-        cv::Mat img;
-        try {
-            img = cv::imread(files[k].string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
-        } catch (const cv::Exception& e) {
-            throw Failure("cannot read '" + files[k].string() + "': " + e.err);
-        }
-        if (img.empty())
-            throw Failure("cannot read '" + files[k].string() +
-                          "': not an image, damaged, or a format this OpenCV cannot decode");
-        if (!frames.empty() && img.size() != frames[0].image.size())
-            throw Failure("the images differ in size: '" + frames[0].path.filename().string() + "' is " +
-                          std::to_string(frames[0].image.cols) + "x" + std::to_string(frames[0].image.rows) +
-                          " but '" + files[k].filename().string() + "' is " + std::to_string(img.cols) + "x" +
-                          std::to_string(img.rows) + "; all images must come from one camera at one resolution");
-        frames.push_back({files[k], img});
-        progress.item(static_cast<int>(k + 1), static_cast<int>(files.size()), files[k].filename().string(), false);
-    }
+    for (const fs::path& f : files)
+        frames.push_back({f});
     return frames;
+}
+
+/** The decoded image of frame k. `size` is the size of the sequence's images: empty for the first image read (it
+is set from it); every other image must have it. */
+cv::Mat readImage(const std::vector<Frame>& frames, size_t k, cv::Size& size)
+{
+    const fs::path& file = frames[k].path;
+    cv::Mat img;
+    try {
+        img = cv::imread(file.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+    } catch (const cv::Exception& e) {
+        throw Failure("cannot read '" + file.string() + "': " + e.err);
+    }
+    if (img.empty())
+        throw Failure("cannot read '" + file.string() +
+                      "': not an image, damaged, or a format this OpenCV cannot decode");
+    if (size.empty())
+        size = img.size();
+    else if (img.size() != size)
+        throw Failure("the images differ in size: '" + frames[0].name() + "' is " + std::to_string(size.width) + "x" +
+                      std::to_string(size.height) + " but '" + frames[k].name() + "' is " + std::to_string(img.cols) +
+                      "x" + std::to_string(img.rows) + "; all images must come from one camera at one resolution");
+    return img;
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -263,24 +278,40 @@ double median(std::vector<double> v)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, Progress& progress)
+/** Reads every image once: checks that it decodes and that all have one size (before any long work), and detects
+the view field in each unless it is given. Returns the fields (`ok` marks the frames where one was found). */
+std::vector<cv::omni::ViewField> readAllImages(const std::vector<Frame>& frames, bool detect, std::vector<char>& ok,
+                                               cv::Size& size, Progress& progress)
 {
-    progress.stage("detecting the view field in every image");
+    progress.stage("reading " + std::to_string(frames.size()) + " images" +
+                   (detect ? " and detecting the view field in every one" : ""));
     std::vector<cv::omni::ViewField> fields(frames.size());
-    std::vector<char> ok(frames.size(), 0);
+    ok.assign(frames.size(), 0);
     for (size_t k = 0; k < frames.size(); ++k) {
-        const std::string name = frames[k].path.filename().string();
+        const cv::Mat img = readImage(frames, k, size);
+        const int n = static_cast<int>(frames.size());
+        if (!detect) {
+            progress.item(static_cast<int>(k + 1), n, frames[k].name(), false);
+            continue;
+        }
         try {
-            fields[k] = cv::omni::detectViewField(frames[k].image);
+            fields[k] = cv::omni::detectViewField(img);
             ok[k] = 1;
-            progress.item(static_cast<int>(k + 1), static_cast<int>(frames.size()),
-                          name + ": centre (" + fmt("%.2f", fields[k].center.x) + ", " +
+            progress.item(static_cast<int>(k + 1), n,
+                          frames[k].name() + ": centre (" + fmt("%.2f", fields[k].center.x) + ", " +
                               fmt("%.2f", fields[k].center.y) + "), radius " + fmt("%.2f", fields[k].radius) +
                               (fields[k].elliptic ? " (elliptic)" : ""));
         } catch (const cv::Exception& e) {
-            progress.warn("no view field found in '" + name + "': " + e.err);
+            progress.warn("no view field found in '" + frames[k].name() + "': " + e.err);
         }
     }
+    return fields;
+}
+
+/** The view field of the lens from those of the frames: the median, frames that disagree reported and left out. */
+cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, const std::vector<cv::omni::ViewField>& fields,
+                                    const std::vector<char>& ok, Progress& progress)
+{
     std::vector<double> cx, cy, rad, a00, a01, a11;
     for (size_t k = 0; k < frames.size(); ++k)
         if (ok[k]) {
@@ -303,7 +334,7 @@ cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, Progress& 
             continue;
         const double dc = cv::norm(fields[k].center - c0), dr = std::abs(fields[k].radius - r0);
         if (dc > tol || dr > tol)
-            progress.warn("the view field of '" + frames[k].path.filename().string() + "' (centre " +
+            progress.warn("the view field of '" + frames[k].name() + "' (centre " +
                           fmt("%.1f", fields[k].center.x) + ", " + fmt("%.1f", fields[k].center.y) + ", radius " +
                           fmt("%.1f", fields[k].radius) + ") differs from the median (centre " + fmt("%.1f", c0.x) +
                           ", " + fmt("%.1f", c0.y) + ", radius " + fmt("%.1f", r0) + "); not used for the lens");
@@ -348,30 +379,60 @@ struct Matches {
     std::vector<cv::Vec2i> frames;          // (i, j) of every kept pair
 };
 
+/** The SIFT features of every frame inside the common view field, each image decoded once more and released;
+`errors[k]` is why frame k has none (empty when it has). */
+std::vector<cv::omni::detail::ImageFeatures> detectFeatures(const std::vector<Frame>& frames,
+                                                             const cv::omni::MatchFeaturesParams& mp, cv::Size& size,
+                                                             std::vector<std::string>& errors, Progress& progress)
+{
+    progress.stage("detecting SIFT features inside the view field of every image");
+    std::vector<cv::omni::detail::ImageFeatures> features(frames.size());
+    errors.assign(frames.size(), std::string());
+    for (size_t k = 0; k < frames.size(); ++k) {
+        const cv::Mat img = readImage(frames, k, size);
+        try {
+            features[k] = cv::omni::detail::detectImageFeatures(img, mp, frames[k].name());
+        } catch (const cv::Exception& e) {
+            errors[k] = e.err;
+        }
+        progress.item(static_cast<int>(k + 1), static_cast<int>(frames.size()),
+                      frames[k].name() + ": " +
+                          (errors[k].empty() ? std::to_string(features[k].points.size()) + " keypoints"
+                                             : std::string("none (see the pairs)")));
+    }
+    return features;
+}
+
 Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& vf, const Options& opt,
-                   Progress& progress)
+                   cv::Size& size, Progress& progress)
 {
     const int kMinMatches = 15;  // the 15-point model needs at least 15 correspondences
     const int numFrames = static_cast<int>(frames.size());
+    cv::omni::MatchFeaturesParams mp;
+    mp.maxFeatures = opt.maxFeatures;
+    mp.center = vf.center;
+    mp.radius = vf.radius;
+    mp.affine = vf.affine;
+    std::vector<std::string> errors;
+    const std::vector<cv::omni::detail::ImageFeatures> features = detectFeatures(frames, mp, size, errors, progress);
+
     std::vector<cv::Vec2i> todo;  // consecutive pairs first (the trajectory is chained along them), then wider gaps
     for (int gap = 1; gap <= std::min(opt.maxGap, numFrames - 1); ++gap)
         for (int i = 0; i + gap < numFrames; ++i)
             todo.emplace_back(i, i + gap);
     progress.stage("matching " + std::to_string(todo.size()) + " pairs of images (SIFT inside the view field" +
                    (opt.maxGap > 1 ? ", frames up to " + std::to_string(opt.maxGap) + " apart)" : ", consecutive)"));
-    cv::omni::MatchFeaturesParams mp;
-    mp.maxFeatures = opt.maxFeatures;
-    mp.center = vf.center;
-    mp.radius = vf.radius;
-    mp.affine = vf.affine;
     Matches m;
     for (size_t k = 0; k < todo.size(); ++k) {
         const int i = todo[k][0], j = todo[k][1];
-        const std::string names = frames[i].path.filename().string() + " - " + frames[j].path.filename().string();
+        const std::string names = frames[i].name() + " - " + frames[j].name();
         cv::Mat p1, p2;
         int count = 0;
         try {
-            count = cv::omni::matchFeatures(frames[i].image, frames[j].image, p1, p2, cv::noArray(), mp);
+            for (int f : {i, j})
+                if (!errors[f].empty())
+                    throw cv::Exception(cv::Error::StsError, errors[f], "", "", 0);
+            count = cv::omni::detail::matchImageFeatures(features[i], features[j], p1, p2, cv::noArray(), mp);
         } catch (const cv::Exception& e) {
             progress.warn("no matches for " + names + ": " + e.err);
             count = 0;
@@ -441,7 +502,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
     int nValid = 0;
     for (size_t k = 0; k < seq.pairs.size(); ++k) {
         const cv::omni::SequencePair& p = seq.pairs[k];
-        const std::string names = frames[p.i].path.filename().string() + " - " + frames[p.j].path.filename().string();
+        const std::string names = frames[p.i].name() + " - " + frames[p.j].name();
         if (p.valid) {
             ++nValid;
             const double angle = std::acos(std::min(1.0, std::max(-1.0, (cv::trace(p.R) - 1.0) / 2.0))) * 180 / CV_PI;
@@ -518,7 +579,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
     }
     for (int f = 0; f < numFrames; ++f)
         if (!res.posed[f])
-            progress.warn("frame '" + frames[f].path.filename().string() +
+            progress.warn("frame '" + frames[f].name() +
                           "' is not connected to the others by a valid pair; it has no pose in the output");
     return res;
 }
@@ -567,7 +628,7 @@ std::string calibJson(const Result& res, const std::vector<Frame>& frames)
             continue;
         nlohmann::ordered_json j;
         j["index"] = static_cast<int>(f);
-        j["image"] = frames[f].path.filename().string();
+        j["image"] = frames[f].name();
         j["R_cw"] = matToJson(res.R_cw[f]);
         j["t_cw"] = vecToJson(res.t_cw[f]);
         poses.push_back(j);
@@ -599,9 +660,9 @@ void writeTextFile(const fs::path& tmp, const std::string& text)
 }
 
 /** An undistorted image keeps the depth of the input where the format can (PNG: 8/16 bit; EXR: float). */
-fs::path undistortedName(const fs::path& dir, const Frame& f, const char* kind)
+fs::path undistortedName(const fs::path& dir, const Frame& f, int depth, const char* kind)
 {
-    const std::string ext = f.image.depth() == CV_32F || f.image.depth() == CV_64F ? ".exr" : ".png";
+    const std::string ext = depth == CV_32F || depth == CV_64F ? ".exr" : ".png";
     return dir / (f.path.stem().string() + "_" + kind + ext);
 }
 
@@ -616,7 +677,8 @@ cv::Mat forWriting(const cv::Mat& img)
 
 /** Writes every output to its temporary name, then renames them all; on any failure the temporaries are removed
 and nothing is left behind. */
-void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame>& frames, Progress& progress)
+void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame>& frames, cv::Size size,
+                  Progress& progress)
 {
     std::vector<std::pair<fs::path, fs::path>> staged;  // (temporary, final)
     std::vector<cvomni::interrupt::TempGuard> onSignal;  // the same temporaries, removed if a signal ends us
@@ -642,7 +704,7 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
             }
             // A perspective view along the optical axis (100 degrees across, the input's short side) and the
             // whole sphere as an equirectangular panorama (2:1).
-            const int s = std::min(frames[0].image.cols, frames[0].image.rows);
+            const int s = std::min(size.width, size.height);
             const cv::Size perspSize(s, s), equiSize(2 * s, s);
             progress.stage("writing a perspective (100 deg, " + std::to_string(s) + "x" + std::to_string(s) +
                            ") and an equirectangular (" + std::to_string(2 * s) + "x" + std::to_string(s) +
@@ -651,13 +713,14 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
             cv::omni::initUndistortMap(res.camera, cv::omni::PERSPECTIVE, perspSize, px, py, cv::noArray(), 100.0);
             cv::omni::initUndistortMap(res.camera, cv::omni::EQUIRECTANGULAR, equiSize, ex, ey);
             for (size_t k = 0; k < frames.size(); ++k) {
+                const cv::Mat image = readImage(frames, k, size);  // one image in memory at a time
                 const std::pair<const char*, std::pair<cv::Mat*, cv::Mat*>> views[] = {
                     {"perspective", {&px, &py}}, {"equirect", {&ex, &ey}}};
                 for (const auto& v : views) {
                     cv::Mat out;
-                    cv::remap(frames[k].image, out, *v.second.first, *v.second.second, cv::INTER_LINEAR,
+                    cv::remap(image, out, *v.second.first, *v.second.second, cv::INTER_LINEAR,
                               cv::BORDER_CONSTANT);
-                    const fs::path target = undistortedName(udir, frames[k], v.first);
+                    const fs::path target = undistortedName(udir, frames[k], image.depth(), v.first);
                     const fs::path tmp = tempPathFor(target);
                     staged.emplace_back(tmp, target);
                     onSignal.emplace_back(tmp.string());
@@ -670,8 +733,7 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
                     if (!ok)
                         throw Failure("cannot write '" + target.string() + "'");
                 }
-                progress.item(static_cast<int>(k + 1), static_cast<int>(frames.size()),
-                              frames[k].path.filename().string(), false);
+                progress.item(static_cast<int>(k + 1), static_cast<int>(frames.size()), frames[k].name(), false);
             }
         }
         const fs::path out = fs::absolute(fs::path(opt.out));
@@ -713,15 +775,19 @@ int run(const Options& opt)
     if (!opt.undistort.empty())
         checkWritableFolder(opt.undistort);
 
-    const std::vector<Frame> frames = loadImages(opt.images, progress);
+    const std::vector<Frame> frames = listImages(opt.images, progress);
+    const bool given = opt.radius > 0;
+    std::vector<char> ok;
+    cv::Size size;
+    const std::vector<cv::omni::ViewField> fields = readAllImages(frames, !given, ok, size, progress);
     cv::omni::ViewField vf;
-    if (opt.radius > 0) {
+    if (given) {
         vf.center = cv::Point2d(opt.center[0], opt.center[1]);
         vf.radius = opt.radius;
         progress.stage("view field given: centre (" + fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) +
                        "), radius " + fmt("%.2f", vf.radius) + " px");
     } else {
-        vf = commonViewField(frames, progress);
+        vf = commonViewField(frames, fields, ok, progress);
     }
     try {
         vf.camera(opt.fov).validate();
@@ -729,9 +795,9 @@ int run(const Options& opt)
         throw Failure("the view field and --fov do not make a valid lens: " + e.err);
     }
 
-    const Matches m = matchPairs(frames, vf, opt, progress);
+    const Matches m = matchPairs(frames, vf, opt, size, progress);
     const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, progress);
-    writeOutputs(opt, res, frames, progress);
+    writeOutputs(opt, res, frames, size, progress);
     if (!opt.quiet)
         std::cout << "a " << fmt("%.6f", res.camera.a) << "  b " << fmt("%.6f", res.camera.b) << "  view angle "
                   << fmt("%.3f", res.camera.fov) << " deg  centre (" << fmt("%.2f", res.camera.center.x) << ", "
@@ -748,6 +814,13 @@ int main(int argc, char** argv)
     // OpenCV reads EXR only when asked to (CVE-driven default); the renderer writes EXR, so ask unless the user said
     // otherwise.
     setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);
+#ifdef __GLIBC__
+    // Flat memory on long sequences: glibc raises its mmap threshold to the largest block freed so far (an image or
+    // a SIFT pyramid level, megabytes), after which such buffers come from the heap, where the small features kept
+    // per frame pin the freed space: the peak then grew by about 1 MB per frame more than the features (measured on
+    // 1024 px images). A fixed threshold keeps every large buffer in a mapping of its own, returned when freed.
+    mallopt(M_MMAP_THRESHOLD, 1 << 20);
+#endif
     // SIGINT/SIGTERM/SIGHUP while the outputs are written: their temporaries are removed and nothing is left
     // behind (calib.json is renamed last, so it exists only when everything else is complete).
     cvomni::interrupt::installHandlers();

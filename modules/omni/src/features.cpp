@@ -1,5 +1,5 @@
 // Point correspondences between two fisheye images: SIFT inside the view field, ratio test, mutual check.
-#include "opencv2/omni/features.hpp"
+#include "image_features.hpp"
 #include "opencv2/omni/view_field.hpp"
 
 #include <opencv2/features2d.hpp>
@@ -18,18 +18,19 @@ namespace omni {
 namespace {
 
 /** The image as 8-bit grey, as SIFT wants it. */
-Mat toGray8(InputArray input, const char* name)
+Mat toGray8(InputArray input, const std::string& name)
 {
     const Mat image = input.getMat();
     if (image.empty())
-        CV_Error(Error::StsBadArg, format("matchFeatures: %s is empty", name));
+        CV_Error(Error::StsBadArg, format("matchFeatures: %s is empty", name.c_str()));
     const int depth = image.depth(), cn = image.channels();
     if (image.dims != 2 || (cn != 1 && cn != 3 && cn != 4))
         CV_Error(Error::StsUnsupportedFormat,
-                 format("matchFeatures: %s must be a 2-D image with 1, 3 or 4 channels (got %d channels)", name, cn));
+                 format("matchFeatures: %s must be a 2-D image with 1, 3 or 4 channels (got %d channels)",
+                        name.c_str(), cn));
     if (depth != CV_8U && depth != CV_16U && depth != CV_32F && depth != CV_64F)
         CV_Error(Error::StsUnsupportedFormat,
-                 format("matchFeatures: %s must be CV_8U, CV_16U, CV_32F or CV_64F (got %s)", name,
+                 format("matchFeatures: %s must be CV_8U, CV_16U, CV_32F or CV_64F (got %s)", name.c_str(),
                         typeToString(image.type()).c_str()));
     Mat gray;
     if (cn == 1)
@@ -47,7 +48,7 @@ Mat toGray8(InputArray input, const char* name)
         gray.convertTo(out, CV_8U, 1.0 / 257.0);
     else {
         if (!checkRange(gray))
-            CV_Error(Error::StsBadArg, format("matchFeatures: %s contains NaN or infinite values", name));
+            CV_Error(Error::StsBadArg, format("matchFeatures: %s contains NaN or infinite values", name.c_str()));
         double lo, hi;
         minMaxLoc(gray, &lo, &hi);
         gray.convertTo(out, CV_8U, 255.0 / std::max(1.0, hi));
@@ -72,7 +73,7 @@ Mat viewFieldMask(Size size, Point2d c, double radius, const Matx22d& A, double 
     return mask;
 }
 
-Mat maskFor(InputArray image, const Mat& gray, const MatchFeaturesParams& p, const char* name)
+Mat maskFor(InputArray image, const Mat& gray, const MatchFeaturesParams& p, const std::string& name)
 {
     if (!p.useViewField)
         return Mat();
@@ -87,13 +88,14 @@ Mat maskFor(InputArray image, const Mat& gray, const MatchFeaturesParams& p, con
             A = vf.affine;
         } catch (const cv::Exception& e) {
             CV_Error(e.code, format("matchFeatures: %s: %s (pass the view field, or useViewField = false for "
-                                    "images without a dark surround)", name, e.err.c_str()));
+                                    "images without a dark surround)", name.c_str(), e.err.c_str()));
         }
     }
     const Mat mask = viewFieldMask(gray.size(), c, radius, A, p.rimMargin);
     if (countNonZero(mask) == 0)
         CV_Error(Error::StsBadArg, format("matchFeatures: the view field (centre (%.1f, %.1f), radius %.1f) leaves "
-                                          "no pixel of %s (%d x %d)", c.x, c.y, radius, name, gray.cols, gray.rows));
+                                          "no pixel of %s (%d x %d)",
+                                          c.x, c.y, radius, name.c_str(), gray.cols, gray.rows));
     return mask;
 }
 
@@ -121,8 +123,9 @@ void writeMat(const Mat& m, OutputArray out)
 
 } // namespace
 
-int matchFeatures(InputArray image1, InputArray image2, OutputArray points1, OutputArray points2,
-                  OutputArray scores, const MatchFeaturesParams& params)
+namespace detail {
+
+void checkMatchFeaturesParams(const MatchFeaturesParams& params)
 {
     if (params.maxFeatures < 0)
         CV_Error(Error::StsOutOfRange, format("matchFeatures: maxFeatures must be >= 0 (got %d)", params.maxFeatures));
@@ -133,20 +136,41 @@ int matchFeatures(InputArray image1, InputArray image2, OutputArray points1, Out
     if (params.useViewField && params.radius > 0 &&
         !(std::isfinite(params.center.x) && std::isfinite(params.center.y) && std::isfinite(params.radius)))
         CV_Error(Error::StsOutOfRange, "matchFeatures: the view field centre and radius must be finite");
+}
 
-    const Mat g1 = toGray8(image1, "image1"), g2 = toGray8(image2, "image2");
-    const Mat m1 = maskFor(image1, g1, params, "image1"), m2 = maskFor(image2, g2, params, "image2");
-
-    Ptr<SIFT> sift = SIFT::create(params.maxFeatures);
-    std::vector<KeyPoint> k1, k2;
-    Mat d1, d2;
-    sift->detectAndCompute(g1, m1, k1, d1);
-    sift->detectAndCompute(g2, m2, k2, d2);
-    if (k1.size() < 2 || k2.size() < 2)
+ImageFeatures detectImageFeatures(InputArray image, const MatchFeaturesParams& params, const std::string& name)
+{
+    checkMatchFeaturesParams(params);
+    const Mat gray = toGray8(image, name);
+    const Mat mask = maskFor(image, gray, params, name);
+    // OpenCV's defaults but 8-bit descriptors: SIFT rounds its descriptor values to [0, 255] for both types, so
+    // the matches are the same and the kept features take a quarter of the memory.
+    Ptr<SIFT> sift = SIFT::create(params.maxFeatures, 3, 0.04, 10, 1.6, CV_8U);
+    std::vector<KeyPoint> keypoints;
+    ImageFeatures f;
+    sift->detectAndCompute(gray, mask, keypoints, f.descriptors);
+    if (keypoints.size() < 2)
         CV_Error(Error::StsError,
                  format("matchFeatures: found only %d SIFT keypoints in %s%s: the image has no texture to match",
-                        static_cast<int>(std::min(k1.size(), k2.size())), k1.size() < 2 ? "image1" : "image2",
+                        static_cast<int>(keypoints.size()), name.c_str(),
                         params.useViewField ? " inside the view field" : ""));
+    f.points.reserve(keypoints.size());
+    for (const KeyPoint& k : keypoints)
+        f.points.push_back(k.pt);
+    return f;
+}
+
+int matchImageFeatures(const ImageFeatures& f1, const ImageFeatures& f2, OutputArray points1, OutputArray points2,
+                       OutputArray scores, const MatchFeaturesParams& params)
+{
+    checkMatchFeaturesParams(params);
+    CV_Assert(f1.descriptors.rows == static_cast<int>(f1.points.size()) &&
+              f2.descriptors.rows == static_cast<int>(f2.points.size()));
+    Mat d1, d2;  // L2 matching on float descriptors
+    f1.descriptors.convertTo(d1, CV_32F);
+    f2.descriptors.convertTo(d2, CV_32F);
+    const std::vector<Point2f>& k1 = f1.points;
+    const std::vector<Point2f>& k2 = f2.points;
 
     BFMatcher matcher(NORM_L2);
     std::vector<std::vector<DMatch>> forward;
@@ -179,13 +203,13 @@ int matchFeatures(InputArray image1, InputArray image2, OutputArray points1, Out
     };
     std::vector<Candidate> unique;
     for (const Candidate& c : kept)
-        if (seen.insert({key(k1[c.i].pt), key(k2[c.j].pt)}).second)
+        if (seen.insert({key(k1[c.i]), key(k2[c.j])}).second)
             unique.push_back(c);
 
     const int n = static_cast<int>(unique.size());
     Mat p1(n, 2, CV_64F), p2(n, 2, CV_64F), s(n, 1, CV_64F);
     for (int r = 0; r < n; ++r) {
-        const Point2f a = k1[unique[r].i].pt, b = k2[unique[r].j].pt;
+        const Point2f a = k1[unique[r].i], b = k2[unique[r].j];
         p1.at<double>(r, 0) = a.x + 0.5; // OpenCV's integer pixel centres -> the project's +0.5 convention
         p1.at<double>(r, 1) = a.y + 0.5;
         p2.at<double>(r, 0) = b.x + 0.5;
@@ -196,6 +220,16 @@ int matchFeatures(InputArray image1, InputArray image2, OutputArray points1, Out
     writeMat(p2, points2);
     writeMat(s, scores);
     return n;
+}
+
+} // namespace detail
+
+int matchFeatures(InputArray image1, InputArray image2, OutputArray points1, OutputArray points2,
+                  OutputArray scores, const MatchFeaturesParams& params)
+{
+    const detail::ImageFeatures f1 = detail::detectImageFeatures(image1, params, "image1");
+    const detail::ImageFeatures f2 = detail::detectImageFeatures(image2, params, "image2");
+    return detail::matchImageFeatures(f1, f2, points1, points2, scores, params);
 }
 
 } // namespace omni

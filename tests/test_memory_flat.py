@@ -1,0 +1,56 @@
+"""Memory of omni_calibrate on long sequences (issue 6): it keeps the features of every frame, not its pixels, so its
+peak resident memory grows with the number of frames by the features only.
+
+One rendered turntable of 1024 x 1024 colour images (3 MB of pixels each) is calibrated from its first 3 frames and
+from all 12, with --undistort (which reads every image again). A program that keeps every decoded image, as
+omni_calibrate did before, grows by at least those 3 MB per frame (measured: 3.4 to 4.8 MB per frame); the ~4000
+SIFT features of a frame (0.54 MB), its matches and its bundle-adjustment data make about 0.6 MB (measured: 311 ->
+316 MB from 3 to 12 frames). The allowance is half the pixels of a frame."""
+
+import os
+import shutil
+import subprocess
+
+import pytest
+
+from conftest import render
+
+SIZE, FRAMES, FEW = 1024, 12, 3
+
+
+def peak_rss_bytes(cmd):
+    """Runs cmd; returns its peak resident set size in bytes (wait4's rusage of that one child)."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    stderr = proc.stderr.read().decode()
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    assert proc.returncode == 0, f"{cmd[0]} failed (exit {proc.returncode}):\n{stderr}"
+    return usage.ru_maxrss * 1024  # kilobytes on Linux
+
+
+@pytest.fixture(scope="module")
+def long_turntable(omni_render, tmp_path_factory):
+    # 5 degrees apart, one sample per pixel: a few seconds of rendering
+    return render(omni_render, tmp_path_factory.mktemp("long_turntable") / "render", frames=FRAMES, step=5.0,
+                  size=SIZE, fov=183.0, b=-1.0, spp=1, seed=0)
+
+
+def test_omni_calibrate_memory_is_flat_in_the_sequence_length(omni_calibrate, long_turntable, tmp_path):
+    images = sorted((long_turntable / "images").glob("*.png"))
+    assert len(images) == FRAMES
+    peaks = {}
+    for n in (FEW, FRAMES):
+        folder = tmp_path / f"images{n}"
+        folder.mkdir()
+        for p in images[:n]:
+            shutil.copyfile(p, folder / p.name)
+        peaks[n] = peak_rss_bytes([omni_calibrate, "--images", str(folder), "--fov", "183", "--seed", "0", "--out",
+                                   str(tmp_path / f"calib{n}.json"), "--undistort", str(tmp_path / f"views{n}"),
+                                   "--quiet"])
+        assert (tmp_path / f"calib{n}.json").exists()
+        assert len(list((tmp_path / f"views{n}").glob("*.png"))) == 2 * n
+    pixels_per_frame = SIZE * SIZE * 3
+    growth_per_frame = (peaks[FRAMES] - peaks[FEW]) / (FRAMES - FEW)
+    assert growth_per_frame < 0.5 * pixels_per_frame, (
+        f"peak RSS {peaks[FEW] / 2**20:.1f} MB for {FEW} frames, {peaks[FRAMES] / 2**20:.1f} MB for {FRAMES}: "
+        f"{growth_per_frame / 2**20:.2f} MB per frame, the images are {pixels_per_frame / 2**20:.2f} MB each")
