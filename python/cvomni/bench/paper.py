@@ -9,7 +9,8 @@ correspondences with pixel noise and outliers, and/or SIFT matches of the images
 - refined: findOmniEssential with the non-linear refinement per pair, median lens, its per-pair motions;
 - bundle adjustment of the sequence started from (3) (bundleAdjustSequence), from the images alone and with
   omni_calibrate's default field-of-view prior (1 degree: forward motion leaves the lens unobservable from the
-  epipolar geometry, the epipolar lines are the radial lines that every radial model keeps);
+  epipolar geometry, the epipolar lines are the radial lines that every radial model keeps, and nearly so from
+  the tracks);
 - oracle: the true lens, the essential matrix from the rays (findEssentialWithLens), its motions;
 - Fitzgibbon [6]: the one-parameter division model of a perspective camera (cvomni.fitzgibbon), per pair, the
   median lambda and focal length; it has no rays past 90 degrees.
@@ -22,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 import time
 from pathlib import Path
 
@@ -197,11 +199,19 @@ def _chain(pair_ij, estimates, n):
     return R_cw, t_cw, posed
 
 
+def _short_error(text: str) -> str:
+    """The message of a cv::Exception without OpenCV's "OpenCV(x) file:line: error: (-n:kind)" frame."""
+    text = " ".join(text.strip().split())
+    text = re.sub(r"^OpenCV\([^)]*\) \S+:\d+: error: \([^)]*\) ", "", text)
+    text = re.sub(r" in function '[^']*'$", "", text)
+    return text[:300]
+
+
 def _ba_method(seq, ij, ba: dict, name: str) -> dict:
     """A bundle adjustment entry of perf_sequence_accuracy as a method: its lens, the relative motions of its poses."""
     m = dict(name=name, ok=ba["ok"])
     if not ba["ok"]:
-        m["error"] = ba.get("error", "")
+        m["error"] = _short_error(ba.get("error", ""))
         return m
     m["camera"] = C.camera_from_json(ba["camera"])
     Rs = [np.array(p["R_cw"]) for p in ba["poses"]]
@@ -275,7 +285,7 @@ def run_experiment(exp: str, source: str, root: Path, s: Settings, build=None, l
                 pair_cams = [C.with_lens(camera0, a, b) for a, b in m["pair_ab"] if np.isfinite(a)]
                 m["pair_ray_max"] = [np.nanmax(C.ray_angle_profile(pc.theta, truth)[1]) for pc in pair_cams if pc]
         else:
-            m["error"] = entry["error"].strip().splitlines()[0][-300:]
+            m["error"] = _short_error(entry["error"])
         methods[key] = m
     # refined, per pair
     m = dict(name="refined (LM per pair), median a, b", ok=any(r is not None for r in refined))
