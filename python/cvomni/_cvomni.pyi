@@ -576,6 +576,11 @@ def recoverOmniPose(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, 
 def undistortImage(image: numpy.typing.ArrayLike, camera: OmniCamera, mode: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike, R: typing.Any = None, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, K: typing.Any = None, interpolation: typing.SupportsInt | typing.SupportsIndex = 1, borderMode: typing.SupportsInt | typing.SupportsIndex = 0, borderValue: typing.Any = 0.0) -> numpy.ndarray:
     """
     An undistorted view of a fisheye image (initUndistortMap + cv2.remap), of the image's dtype and channels.
+    image: (H, W) or (H, W, C), C = 1, 3 or 4, of dtype bool, uint8, int8, uint16, int16, float32, float64, or any
+    other integer dtype whose values fit in int32 (a nested list is read as float64). Dtypes cv2.remap cannot
+    interpolate are interpolated in a wider one and converted back, rounded and clipped to the dtype's range
+    (INTER_CUBIC and INTER_LANCZOS4 can overshoot): bool as 0/1 (True where the interpolated value rounds to 1),
+    int8 as int16, the other integers as float64.
     interpolation: cv2.INTER_NEAREST, INTER_LINEAR (default), INTER_CUBIC or INTER_LANCZOS4; borderMode and
     borderValue (a number or up to 4) as in cv2.remap.
     

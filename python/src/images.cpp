@@ -214,6 +214,7 @@ m1type: cv2.CV_32FC1 (default: x and y maps), cv2.CV_32FC2 (map2 is None) or cv2
         [](const ArrayLike& image, const OmniCamera& camera, int mode, const ArrayLike& size, const py::object& R,
            double fov, const py::object& K, int interpolation, int borderMode, const py::object& borderValue) {
             const cv::Mat img = imageFromNumpy(image, "image");
+            const py::dtype dtype = asArray(image, "image").dtype();
             const cv::Size s = sizeFrom(size, "size");
             const cv::Mat r = optionalMatrix(R, "R", 3, 3), k = optionalMatrix(K, "K", 3, 3);
             const cv::Scalar bv = scalarFrom(borderValue);
@@ -222,7 +223,18 @@ m1type: cv2.CV_32FC1 (default: x and y maps), cv2.CV_32FC2 (map2 is None) or cv2
                 py::gil_scoped_release release;
                 cv::omni::undistortImage(img, out, camera, mode, s, r, fov, k, interpolation, borderMode, bv);
             }
-            return toNumpy(out);
+            py::array view = toNumpy(out);
+            if (view.dtype().is(dtype))
+                return view;
+            // The dtypes imageFromNumpy widened (bool and int8 to uint8 and int16; int64, uint32, ... to int32):
+            // back to the input's, saturated.
+            py::module_ np = py::module_::import("numpy");
+            if (dtype.kind() == 'b')
+                return py::reinterpret_borrow<py::array>(view.attr("astype")("bool"));
+            const py::object info = np.attr("iinfo")(dtype), builtins = py::module_::import("builtins");
+            const py::object lo = builtins.attr("max")(info.attr("min"), INT32_MIN);
+            const py::object hi = builtins.attr("min")(info.attr("max"), INT32_MAX);
+            return py::reinterpret_borrow<py::array>(np.attr("clip")(view, lo, hi).attr("astype")(dtype));
         },
         py::arg("image"), py::arg("camera"), py::arg("mode"), py::arg("size"), py::arg("R") = py::none(),
         py::arg("fov") = 0.0, py::arg("K") = py::none(), py::arg("interpolation") = static_cast<int>(cv::INTER_LINEAR),
@@ -230,6 +242,11 @@ m1type: cv2.CV_32FC1 (default: x and y maps), cv2.CV_32FC2 (map2 is None) or cv2
         []() {
             static const std::string doc = std::string(R"doc(
 An undistorted view of a fisheye image (initUndistortMap + cv2.remap), of the image's dtype and channels.
+image: (H, W) or (H, W, C), C = 1, 3 or 4, of dtype bool, uint8, int8, uint16, int16, float32, float64, or any
+other integer dtype whose values fit in int32 (a nested list is read as float64). Dtypes cv2.remap cannot
+interpolate are interpolated in a wider one and converted back, rounded and clipped to the dtype's range
+(INTER_CUBIC and INTER_LANCZOS4 can overshoot): bool as 0/1 (True where the interpolated value rounds to 1),
+int8 as int16, the other integers as float64.
 interpolation: cv2.INTER_NEAREST, INTER_LINEAR (default), INTER_CUBIC or INTER_LANCZOS4; borderMode and
 borderValue (a number or up to 4) as in cv2.remap.
 )doc") + kModes;

@@ -174,14 +174,45 @@ def test_undistortImage_any_image(image, mode, size):
         out = cvomni.undistortImage(image, CAM, mode, size, fov=90.0)
     except CLEAR:
         return
-    img = np.asarray(image)
-    if img.dtype in (np.uint8, np.uint16, np.int16, np.float32, np.float64):
-        assert out.dtype == img.dtype
-    else:  # the binding widens what cv::remap cannot take (bool, int8 -> uint8, int16, ...): same kind, no loss
-        assert out.dtype.itemsize >= img.dtype.itemsize
-        assert out.dtype.kind == img.dtype.kind or (img.dtype.kind == "b" and out.dtype.kind == "u") or (
-            img.dtype.kind in "iu" and out.dtype.kind in "iuf")
+    # the input's dtype, also those cv::remap cannot interpolate (bool, int8, int32, int64, ...); a list is float64
+    assert out.dtype == (np.float64 if isinstance(image, list) else np.asarray(image).dtype)
     assert out.shape[:2] == (size[1], size[0])
+
+
+SMALL_CAM = cvomni.OmniCamera.fromFieldOfView(center=(10.0, 8.0), radius=7.5, fov=183.0, b=-0.5)
+
+
+@PROPS
+@given(st.sampled_from([np.bool_, np.int8, np.uint8, np.int16, np.int32, np.uint32, np.int64, np.uint64]),
+       st.sampled_from([1, 3, 4]), st.sampled_from([0, 1, 2, 4]), st.integers(0, 2**32 - 1))
+def test_undistortImage_keeps_the_dtype_and_the_values(dtype, channels, interpolation, seed):
+    """Any integer or bool image comes back in its dtype, with the values of the same image interpolated in
+    float64, rounded and clipped to the dtype's range (exact for INTER_NEAREST, within 1 otherwise: remap rounds
+    at float precision)."""
+    rng = np.random.default_rng(seed)
+    info = np.iinfo(np.int32) if dtype in (np.uint32, np.int64, np.uint64) else None  # values must fit int32
+    if dtype == np.bool_:
+        img = rng.integers(0, 2, (16, 20, channels)).astype(bool)
+    else:
+        lo, hi = np.iinfo(dtype).min, np.iinfo(dtype).max
+        if info is not None:
+            lo, hi = max(lo, info.min), min(hi, info.max)
+        img = rng.integers(lo, hi, (16, 20, channels), endpoint=True, dtype=np.int64).astype(dtype)
+    if channels == 1:
+        img = img[:, :, 0]
+    args = dict(camera=SMALL_CAM, mode=cvomni.PERSPECTIVE, size=(12, 9), fov=100.0, interpolation=interpolation)
+    out = cvomni.undistortImage(img, **args)
+    assert out.dtype == img.dtype and out.shape == (9, 12) + img.shape[2:]
+    ref = cvomni.undistortImage(img.astype(np.float64), **args)
+    if dtype == np.bool_:
+        expected = np.rint(ref) >= 1
+        diff = (out != expected) & (np.abs(ref - 0.5) > 1e-6)  # at exactly 0.5 either rounding is right
+        assert not diff.any()
+        return
+    lo, hi = np.iinfo(dtype).min, np.iinfo(dtype).max
+    expected = np.clip(np.rint(ref), max(lo, -2**31), min(hi, 2**31 - 1))
+    err = np.abs(out.astype(np.float64) - expected)
+    assert err.max() <= (0 if interpolation == 0 else 1), (err.max(), dtype, interpolation)
 
 
 @PROPS

@@ -5,6 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <climits>
 #include <cmath>
 
 namespace cv {
@@ -253,13 +254,33 @@ void undistortImage(InputArray image, OutputArray undistorted, const OmniCamera&
         CV_Error(Error::StsBadArg, format("undistortImage: image must have 1 to 4 channels (got %d)", image.channels()));
     Mat m1, m2;
     initUndistortMap(camera, mode, size, m1, m2, R, fov, K, CV_32FC1);
-    Mat src = image.getMat();
-    Mat dst;
+    const Mat src = image.getMat();
+    // cv::remap interpolates 8U, 16U, 16S, 32F and 64F only: the other depths go through a wider one that holds
+    // their values exactly, and back (rounded and saturated, as remap does for its own integer depths).
+    const int depth = src.depth();
+    const int work = depth == CV_8S ? CV_16S : depth == CV_32S ? CV_64F : depth == CV_16F ? CV_32F : depth;
+    Mat in = src, dst;
+    if (work != depth)
+        src.convertTo(in, work);
     if (borderMode == BORDER_TRANSPARENT && undistorted.needed() && undistorted.size() == size &&
-        undistorted.type() == src.type())
-        dst = undistorted.getMat();
-    remap(src, dst, m1, m2, interpolation, borderMode, borderValue);
-    undistorted.assign(dst);
+        undistorted.type() == src.type()) {  // remap keeps the pixels it does not write
+        if (work == depth)
+            dst = undistorted.getMat();
+        else
+            undistorted.getMat().convertTo(dst, work);
+    }
+    remap(in, dst, m1, m2, interpolation, borderMode, borderValue);
+    if (work == depth) {
+        undistorted.assign(dst);
+    } else {
+        if (depth == CV_32S) {  // convertTo rounds double to int without saturating
+            max(dst, static_cast<double>(INT_MIN), dst);
+            min(dst, static_cast<double>(INT_MAX), dst);
+        }
+        Mat out;
+        dst.convertTo(out, depth);
+        undistorted.assign(out);
+    }
 }
 
 void undistortPoints(InputArray points, OutputArray undistorted, const OmniCamera& camera, int mode, Size size,

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <chrono>
+#include <climits>
 #include <cstdio>
 #include <string>
 
@@ -364,6 +365,40 @@ TEST(Undistort, mapTypesInterpolationAndSpeed)
     const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("[speed] 4096 x 4096 PERSPECTIVE map in %.3f s (%d threads)\n", sec, getNumThreads());
     EXPECT_LT(sec, 10.0);
+}
+
+TEST(Undistort, keepsTheDepthRemapCannotInterpolate)
+{
+    // CV_8S, CV_32S and CV_16F are interpolated in CV_16S, CV_64F and CV_32F and converted back: the type of the
+    // input, and the values of the same image interpolated in CV_64F, rounded and saturated.
+    const OmniCamera cam = cameraOf(kLens, 183.0);
+    const Size size(160, 120);
+    Mat f64;
+    fisheye().convertTo(f64, CV_64FC3);
+    const struct {
+        int type;
+        double scale, offset;
+    } cases[] = {{CV_8SC3, 255.0, -128.0}, {CV_32SC3, 4294967295.0, -2147483648.0}, {CV_16FC3, 1.0, 0.0}};
+    for (const auto& c : cases)
+        for (int interpolation : {INTER_NEAREST, INTER_LINEAR, INTER_CUBIC}) {
+            Mat img, ref, expected, out;
+            f64.convertTo(img, c.type, c.scale, c.offset);  // the whole range of the integer types
+            img.convertTo(ref, CV_64F);
+            undistortImage(img, out, cam, PERSPECTIVE, size, lookAt(20, 5), 90.0, noArray(), interpolation);
+            ASSERT_EQ(out.type(), c.type) << interpolation;
+            undistortImage(ref, expected, cam, PERSPECTIVE, size, lookAt(20, 5), 90.0, noArray(), interpolation);
+            if (c.type == CV_32SC3) {  // saturated (INTER_CUBIC overshoots the extremes)
+                max(expected, static_cast<double>(INT_MIN), expected);
+                min(expected, static_cast<double>(INT_MAX), expected);
+            }
+            expected.convertTo(expected, c.type);
+            Mat a, b;
+            out.convertTo(a, CV_64F);
+            expected.convertTo(b, CV_64F);
+            const double tol = c.type == CV_16FC3 ? 1e-3 : c.type == CV_8SC3 && interpolation != INTER_NEAREST ? 1 : 0;
+            EXPECT_LE(norm(a, b, NORM_INF), tol) << c.type << " " << interpolation;
+            EXPECT_GT(norm(a, NORM_INF), 0.0);
+        }
 }
 
 TEST(Undistort, clearErrors)

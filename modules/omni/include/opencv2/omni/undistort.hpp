@@ -92,8 +92,12 @@ CV_EXPORTS void initUndistortMap(const OmniCamera& camera, int mode, Size size, 
                                  int m1type = CV_32FC1);
 
 /** @brief Undistorts a fisheye image: initUndistortMap() then cv::remap().
-@param image the fisheye image, any type cv::remap accepts (1-4 channels).
-@param undistorted output image of the given size and the type of image.
+@param image the fisheye image: 1 to 4 channels of any depth (CV_8U, CV_8S, CV_16U, CV_16S, CV_16F, CV_32S,
+CV_32F, CV_64F).
+@param undistorted output image of the given size and of the type of image (depth and channels). The depths
+cv::remap cannot interpolate are interpolated in a wider one that holds their values exactly (CV_8S in CV_16S,
+CV_32S in CV_64F, CV_16F in CV_32F) and converted back, rounded and saturated as remap does for its integer
+depths (INTER_CUBIC and INTER_LANCZOS4 can overshoot the input's range).
 @param camera, mode, size, R, fov, K see initUndistortMap().
 @param interpolation cv::InterpolationFlags (INTER_LINEAR by default; INTER_NEAREST, INTER_CUBIC,
 INTER_LANCZOS4).
