@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Scale of cvomni (issue 6): time and peak memory of findOmniEssential on 12 500 .. 100 000 correspondences and
 of detectViewField / undistortImage on 1024 .. 4096 px images. Each measurement runs in a fresh Python process,
-which reports its own CPU time, wall time and peak resident memory (ru_maxrss) before and after the call, so
-the figures do not mix.
+which reports its own CPU time, wall time, resident memory before the call and peak resident memory (ru_maxrss,
+reset to the current RSS just before the call) after it, so the figures do not mix.
 
     PYTHONPATH=build/python .venv/bin/python scripts/bench_scale.py [--quick] [--json out.json]
 
@@ -25,12 +25,21 @@ CHILD = textwrap.dedent(r"""
     def usage():
         r = resource.getrusage(resource.RUSAGE_SELF)
         return r.ru_utime + r.ru_stime, r.ru_maxrss / 1024.0
+    def start():
+        # The peak so far is the setup's (the test image, its temporaries): reset it to the current RSS (Linux
+        # >= 4.0), so that the peak after the call minus the RSS before it is what the call itself added.
+        try:
+            with open("/proc/self/clear_refs", "w") as f:
+                f.write("5")
+        except OSError:
+            pass  # then "RSS added" is a lower bound
+        return usage()
     if kind == "essential":
         # the correspondences come from the parent (an .npz), so that the peak memory is the estimator's
         d = np.load(sys.argv[3])
         px1, px2, a_true = d["px1"], d["px2"], float(d["a"])
         prior = cvomni.OmniCamera.fromViewField(center=tuple(d["center"]), radius=float(d["radius"]), fov=float(d["fov"]))
-        cpu0, rss0 = usage(); w0 = time.perf_counter()
+        cpu0, rss0 = start(); w0 = time.perf_counter()
         E, c, mask = cvomni.findOmniEssential(px1, px2, prior, seed=1)
         wall = time.perf_counter() - w0; cpu1, rss1 = usage()
         extra = dict(inliers=int(mask.sum()), a_err=abs(c.a / a_true - 1))
@@ -40,7 +49,7 @@ CHILD = textwrap.dedent(r"""
         inside = (xx + 0.5 - size / 2) ** 2 + (yy + 0.5 - size / 2) ** 2 < (0.48 * size) ** 2
         img[inside] = np.random.default_rng(0).integers(40, 255, (int(inside.sum()), 3), dtype=np.uint8)
         cam = cvomni.OmniCamera.fromViewField(center=(size / 2, size / 2), radius=0.48 * size, fov=190.0)
-        cpu0, rss0 = usage(); w0 = time.perf_counter()
+        cpu0, rss0 = start(); w0 = time.perf_counter()
         if kind == "viewfield":
             center, radius = cvomni.detectViewField(img)
             extra = dict(radius_err=abs(radius - 0.48 * size))
