@@ -1,7 +1,9 @@
 // The one robust loop of cvomni (PoseLib style): RANSAC with MSAC scoring or LMEDS over an Estimator, with
 // an adaptive iteration count, early rejection of bad hypotheses (a T(d,d) pre-test on a few random points,
 // then scoring that stops as soon as the truncated cost exceeds the best one), PROSAC ordering when the
-// correspondences are ranked by match quality, and local optimisation (LO-RANSAC) of every new best model.
+// correspondences are ranked by match quality, and local optimisation (LO-RANSAC) of every model that beats the
+// best score so far before optimisation (so a model near the right solution is optimised even when a wrong one,
+// already optimised, scores better than it does raw).
 //
 // An Estimator provides:
 //   using Model = ...;
@@ -292,6 +294,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     std::vector<Model> models;
     std::vector<double> buf;
     double bestScore = std::numeric_limits<double>::infinity();
+    double bestRawScore = std::numeric_limits<double>::infinity(); // the best score of a model before its LO
     bool found = false;
     // LMEDS starts from the assumption of 50 % outliers (as OpenCV); both then adapt to the inlier ratio of the
     // best model (for LMEDS: the points within 2.5 robust standard deviations).
@@ -304,26 +307,26 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
         return sigma * sigma * (1 + 1e-12) + 1e-300;
     };
 
-    // LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most). maskValid: mask
-    // holds the inlier flags (t2) of model already (from its scoring pass). Returns true when mask holds the inlier
+    // LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most). maskValid: work
+    // holds the inlier flags (t2) of model already (from its scoring pass). Returns true when work holds the inlier
     // flags (t2) of the final model (RANSAC only), which spares the caller a pass.
-    std::vector<uchar> mask, next, flags(N);
+    std::vector<uchar> mask, work, next, flags(N);
     auto tryLocalOptimization = [&](Model& model, double& score, bool maskValid) {
         for (int round = 0; round < 3; ++round) {
             if (!maskValid) {
                 if (lmeds) {
                     const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(N - m, 1)) * std::sqrt(score);
                     const double s2 = sigma * sigma;
-                    mask.resize(N);
+                    work.resize(N);
                     for (int i = 0; i < N; ++i)
-                        mask[i] = est.residual2(model, i) <= s2 ? 1 : 0;
+                        work[i] = est.residual2(model, i) <= s2 ? 1 : 0;
                 } else {
-                    inlierMask(est, model, t2, mask);
+                    inlierMask(est, model, t2, work);
                 }
                 maskValid = true;
             }
             Model refined = model;
-            next = mask;
+            next = work;
             double s = std::numeric_limits<double>::quiet_NaN();
             if (!est.refine(refined, next, lmeds ? nullptr : &s))
                 return !lmeds;
@@ -338,7 +341,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             score = s;
             maskValid = nextValid;
             if (maskValid)
-                mask.swap(next);
+                work.swap(next);
         }
         return maskValid && !lmeds;
     };
@@ -359,6 +362,8 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             sprt.mS += (static_cast<double>(models.size()) - sprt.mS) / std::max(stats.iterations, 1);
         }
         const bool sprtNow = useSprt && sprt.eps > 0;
+        // Scoring stops above the best score, or with LO above the best score of a model before its LO.
+        const double bound = opt.localOptimization ? std::max(bestScore, bestRawScore) : bestScore;
         for (Model& model : models) {
             ++stats.models;
             double score;
@@ -389,8 +394,8 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
                 }
                 if (!est.polish(model))
                     continue;
-                score = sprtNow ? sprtMsacScore(est, model, t2, bestScore, sprt, start, rejected, 0, flags.data())
-                                : msacScore(est, model, t2, bestScore, nullptr, flags.data());
+                score = sprtNow ? sprtMsacScore(est, model, t2, bound, sprt, start, rejected, 0, flags.data())
+                                : msacScore(est, model, t2, bound, nullptr, flags.data());
                 if (rejected) {
                     ++stats.preRejected;
                     continue;
@@ -400,22 +405,32 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
                     continue;
                 }
             }
-            if (!(score < bestScore))
+            // LO runs on every model that beats the best score before LO so far, not only the best after LO: a
+            // minimal model near the right solution may score worse than a locally optimised wrong one, and would
+            // otherwise never be optimised (150 points, 25 % outliers, 200 degrees: 9 of 400 runs ended more than
+            // 3 % off in a, with a worse score than the solution near the truth).
+            const bool loCandidate = opt.localOptimization && score < bestRawScore;
+            if (!(score < bestScore) && !loCandidate)
                 continue;
             // RANSAC: flags hold the inlier flags of model (its scoring visited every point).
             bool haveMask = !lmeds;
             if (haveMask)
-                mask.swap(flags);
+                work.swap(flags);
             flags.resize(N);
-            if (opt.localOptimization) {
+            if (loCandidate) {
+                bestRawScore = score;
                 const int64 t0 = getTickCount();
                 haveMask = tryLocalOptimization(model, score, haveMask);
                 stats.msLocalOptimization += 1e3 * static_cast<double>(getTickCount() - t0) / getTickFrequency();
             }
+            if (!(score < bestScore))
+                continue;
             best = model;
             bestScore = score;
             found = true;
-            if (!haveMask)
+            if (haveMask)
+                mask.swap(work);
+            else
                 inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
             const int count = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
             if (useSprt) {

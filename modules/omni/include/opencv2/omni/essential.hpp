@@ -29,8 +29,9 @@ struct CV_EXPORTS OmniEssentialParams {
     int relinearizeIters = 5;     //!< re-linearisation rounds of eq. (7) at the current estimate
     double fovTolerance = 0.25;   //!< reject models whose theta(radius) differs from theta_m by more (relative)
     bool refine = true;           //!< non-linear refinement of (a, b, R, t) on the inliers (off: the paper's estimate)
-    /** Local optimisation inside the robust loops (LO-RANSAC): every new best model is refined by a few
-    Levenberg-Marquardt steps on (up to 200 of) its inliers and kept when its score improves. Only with
+    /** Local optimisation inside the robust loops (LO-RANSAC): every model that scores better than every earlier
+    model did before its optimisation is refined by a few Levenberg-Marquardt steps on (up to 100 of) its
+    inliers, and becomes the best when its refined score is. Only with
     refine = true, so that refine = false is the paper's algorithm. */
     bool localOptimization = true;
     /** Optional match quality of each correspondence (higher = better, e.g. the negated descriptor distance

@@ -1,0 +1,85 @@
+// Tests of the robust loop (robust_estimator.hpp) on a toy problem whose behaviour is scripted.
+#include "robust_estimator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace od = cv::omni::detail;
+
+namespace {
+
+/** A 1-D location problem: 60 points near 0 (the right answer) and 40 tightly near 10. The minimal "solver" is
+scripted and imprecise: the first sample gives 10.9, the second 0.95, every later one 100 (no inliers). The local
+optimisation moves a model to the mean of its inliers (threshold 1). */
+class ScriptedLocation {
+public:
+    struct Model {
+        double x;
+    };
+
+    ScriptedLocation()
+    {
+        for (int i = 0; i < 60; ++i)
+            data_.push_back(-0.4 + 0.8 * i / 59.0);
+        for (int i = 0; i < 40; ++i)
+            data_.push_back(9.8 + 0.4 * i / 39.0);
+    }
+
+    int numData() const { return static_cast<int>(data_.size()); }
+    int sampleSize() const { return 1; }
+    bool polish(Model&) { return true; }
+    int generate(const int*, std::vector<Model>& models)
+    {
+        ++calls_;
+        models.push_back(Model{calls_ == 1 ? 10.9 : calls_ == 2 ? 0.95 : 100.0});
+        return 1;
+    }
+    double residual2(const Model& m, int i) const { return (data_[i] - m.x) * (data_[i] - m.x); }
+    bool refine(Model& m, std::vector<uchar>& inlier, double*)
+    {
+        double sum = 0;
+        int count = 0;
+        for (int i = 0; i < numData(); ++i)
+            if (inlier[i]) {
+                sum += data_[i];
+                ++count;
+            }
+        if (count == 0)
+            return false;
+        m.x = sum / count;
+        return true;
+    }
+
+private:
+    std::vector<double> data_;
+    int calls_ = 0;
+};
+
+} // namespace
+
+TEST(RobustEstimate, LocalOptimisationAlsoRunsOnModelsThatOnlyBeatTheBestScoreBeforeItsOptimisation)
+{
+    // The first model, optimised, settles on the cluster at 10 (score ~60). The second, 0.95, scores ~86 before
+    // optimisation: worse than the optimised first, better than the first before its optimisation. Optimised it
+    // finds the 60 points near 0 (score ~40). Comparing raw models with the optimised best only (as LO-RANSAC
+    // is often written) would never optimise it and return 10: the drift of findOmniEssential on 150 points
+    // (a 4 % off, two outliers near the rim taken in) had this cause.
+    ScriptedLocation est;
+    od::RobustOptions opt;
+    opt.threshold = 1.0;
+    opt.preTestPoints = 0;
+    opt.maxIters = 50;
+    ScriptedLocation::Model best{0};
+    std::vector<uchar> inliers;
+    od::RobustStats stats;
+    ASSERT_TRUE(od::robustEstimate(est, opt, best, inliers, &stats));
+    EXPECT_NEAR(best.x, 0.0, 0.05);
+    int near0 = 0;
+    for (int i = 0; i < 60; ++i)
+        near0 += inliers[i];
+    EXPECT_EQ(near0, 60);
+    EXPECT_EQ(std::count(inliers.begin() + 60, inliers.end(), 1), 0);
+    EXPECT_NEAR(stats.score, 40 + 60 * 0.0544, 0.5); // 40 outliers at t^2 = 1, inliers' mean square ~0.054
+}
