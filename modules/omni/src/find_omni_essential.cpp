@@ -15,6 +15,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <tuple>
 #include <time.h>
 #include <vector>
 
@@ -393,14 +394,40 @@ void checkPointPair(const Mat& p1, const Mat& p2)
                         p2.rows));
 }
 
-void writeMask(OutputArray mask, const std::vector<uchar>& m, int n)
+// m: the flags in the canonical order (empty: all 0); canon[k] is the caller's index of the k-th.
+void writeMask(OutputArray mask, const std::vector<uchar>& m, const std::vector<int>& canon)
 {
     if (!mask.needed())
         return;
+    const int n = static_cast<int>(canon.size());
     mask.create(n, 1, CV_8U);
     Mat M = mask.getMat();
-    for (int i = 0; i < n; ++i)
-        M.at<uchar>(i) = m.empty() ? 0 : m[i];
+    for (int k = 0; k < n; ++k)
+        M.at<uchar>(canon[k]) = m.empty() ? 0 : m[k];
+}
+
+/** The canonical order of the correspondences: by match score (best first) when there are scores, then
+lexicographically by (x1, y1, x2, y2), then by index (only identical correspondences tie, and they are the same
+data). The estimate is computed on the points in this order, so it does not depend on the order they are given
+in (the samplers draw indices): a permutation gives the same bits and the permuted mask. */
+std::vector<int> canonicalOrder(const Mat& p1, const Mat& p2, const std::vector<double>& scores)
+{
+    std::vector<int> canon(p1.rows);
+    std::iota(canon.begin(), canon.end(), 0);
+    auto key = [&](int i) {
+        return std::make_tuple(scores.empty() ? 0.0 : -scores[i], p1.at<double>(i, 0), p1.at<double>(i, 1),
+                               p2.at<double>(i, 0), p2.at<double>(i, 1), i);
+    };
+    std::sort(canon.begin(), canon.end(), [&](int i, int j) { return key(i) < key(j); });
+    return canon;
+}
+
+Mat rowsInOrder(const Mat& p, const std::vector<int>& canon)
+{
+    Mat q(p.rows, p.cols, p.type());
+    for (int k = 0; k < p.rows; ++k)
+        p.row(canon[k]).copyTo(q.row(k));
+    return q;
 }
 
 // The score both stages are compared with: MSAC (sum of truncated squared residuals) or the LMEDS median;
@@ -510,10 +537,10 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
 {
     checkArguments(method, prob, threshold, maxIters, params);
     const OmniCamera prior = checkedPrior(camera0);
-    const Mat p1 = toPoints2d(points1, "points1");
-    const Mat p2 = toPoints2d(points2, "points2");
-    checkPointPair(p1, p2);
-    const int n = p1.rows;
+    const Mat p1in = toPoints2d(points1, "points1");
+    const Mat p2in = toPoints2d(points2, "points2");
+    checkPointPair(p1in, p2in);
+    const int n = p1in.rows;
     const bool twoStageable = n >= 15;
     const int minimal = (method == LEAST_SQUARES || !params.pretest9) ? 15 : 9;
     if (n < minimal)
@@ -529,11 +556,12 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         for (double s : params.matchScores)
             if (!std::isfinite(s))
                 CV_Error(Error::StsBadArg, "params.matchScores contains NaN or infinite values");
+        // PROSAC's order: the canonical order below is by score already.
         order.resize(n);
         std::iota(order.begin(), order.end(), 0);
-        std::stable_sort(order.begin(), order.end(),
-                         [&](int i, int j) { return params.matchScores[i] > params.matchScores[j]; });
     }
+    const std::vector<int> canon = canonicalOrder(p1in, p2in, params.matchScores);
+    const Mat p1 = rowsInOrder(p1in, canon), p2 = rowsInOrder(p2in, canon);
 
     const Correspondences c = toModelUnits(p1, p2, prior);
     OmniEssentialStats stats;
@@ -580,7 +608,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             have = robustEstimate(est, ro, model, inl, &stats.stage9);
             stats.ms9 = msSince(t9);
             if (!have) {
-                writeMask(mask, std::vector<uchar>(), n);
+                writeMask(mask, std::vector<uchar>(), canon);
                 if (statsOut)
                     *statsOut = stats;
                 return Mat();
@@ -635,7 +663,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             stats.ms15 = msSince(t15);
         }
         if (!have) {
-            writeMask(mask, std::vector<uchar>(), n);
+            writeMask(mask, std::vector<uchar>(), canon);
             if (statsOut)
                 *statsOut = stats;
             return Mat();
@@ -661,7 +689,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         stats.msLeastSquares = msSince(tls);
     }
     if (!have) {
-        writeMask(mask, std::vector<uchar>(), n);
+        writeMask(mask, std::vector<uchar>(), canon);
         if (statsOut)
             *statsOut = stats;
         return Mat();
@@ -698,7 +726,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     camera.a = model.a;
     camera.b = model.b;
     camera.fov = 2.0 * divisionTheta(c.R, model.a, model.b) * 180.0 / CV_PI;
-    writeMask(mask, inl, n);
+    writeMask(mask, inl, canon);
     if (statsOut)
         *statsOut = stats;
     return Mat(model.E).clone();
@@ -710,13 +738,14 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
 {
     checkArguments(RANSAC, prob, threshold, maxIters, OmniEssentialParams());
     camera.validate();
-    const Mat p1 = toPoints2d(points1, "points1");
-    const Mat p2 = toPoints2d(points2, "points2");
-    checkPointPair(p1, p2);
-    const int n = p1.rows;
+    const Mat p1in = toPoints2d(points1, "points1");
+    const Mat p2in = toPoints2d(points2, "points2");
+    checkPointPair(p1in, p2in);
+    const int n = p1in.rows;
     if (n < 8)
         CV_Error(Error::StsBadArg, format("the known-lens essential matrix needs at least 8 correspondences (got %d)", n));
-    const Correspondences c = toModelUnits(p1, p2, camera);
+    const std::vector<int> canon = canonicalOrder(p1in, p2in, std::vector<double>());
+    const Correspondences c = toModelUnits(rowsInOrder(p1in, canon), rowsInOrder(p2in, canon), camera);
     RefineOptions lo;
     lo.scale = c.scale;
     lo.threshold = threshold;
@@ -735,10 +764,10 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
     KnownLensEstimator::Model m;
     std::vector<uchar> inl;
     if (!robustEstimate(est, ro, m, inl, stats)) {
-        writeMask(mask, std::vector<uchar>(), n);
+        writeMask(mask, std::vector<uchar>(), canon);
         return Mat();
     }
-    writeMask(mask, inl, n);
+    writeMask(mask, inl, canon);
     return Mat(m.E).clone();
 }
 

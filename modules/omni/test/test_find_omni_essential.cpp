@@ -4,6 +4,7 @@
 // reproducibility, PROSAC, and the checks of bad input.
 #include "find_omni_essential.hpp"
 #include "omni_synthetic.hpp"
+#include "refine.hpp"
 #include "opencv2/omni/essential.hpp"
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <functional>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -79,15 +81,12 @@ std::string errorOf(const std::function<void()>& f)
 TEST(FindOmniEssential, NoiseFreeDataGivesTheExactLensAndPose)
 {
     // Lenses of 183 and 220 degrees, b R^2 from -0.2 to 0.2, with and without refinement (without: the paper's
-    // algorithm, exact through the re-linearised least squares). With refinement 20 % outliers too: an outlier
-    // that falls within the threshold of its epipolar curve by chance would bias the paper's linear estimate,
-    // the robust refinement is not moved by it.
+    // algorithm, exact through the re-linearised least squares).
     int seed = 1;
     for (double fov : {183.0, 220.0})
         for (double bR2 : {-0.2, 0.0, 0.2})
             for (bool refine : {true, false}) {
-                const omni_test::TwoViews v =
-                    omni_test::makeTwoViews(lens(fov, bR2), 200, refine ? 0.2 : 0.0, 0.0, seed++);
+                const omni_test::TwoViews v = omni_test::makeTwoViews(lens(fov, bR2), 200, 0.0, 0.0, seed++);
                 OmniEssentialParams params;
                 params.seed = 3;
                 params.refine = refine;
@@ -96,11 +95,51 @@ TEST(FindOmniEssential, NoiseFreeDataGivesTheExactLensAndPose)
                 EXPECT_LT(r.rayMax, 0.01) << fov << " " << bR2 << " " << refine;
                 EXPECT_LT(r.rotation, 0.01) << fov << " " << bR2 << " " << refine;
                 EXPECT_LT(r.translation, 0.01) << fov << " " << bR2 << " " << refine;
-                EXPECT_GE(r.precision, refine ? 0.98 : 1.0); // a chance outlier within 1 px
+                EXPECT_EQ(r.precision, 1.0);
                 EXPECT_EQ(r.recall, 1.0);
                 EXPECT_NEAR(r.camera.fov, fov, 0.01);
                 EXPECT_NEAR(r.camera.theta(r.camera.radius) * 360.0 / CV_PI, r.camera.fov, 1e-9);
             }
+}
+
+TEST(FindOmniEssential, NoiseFreeDataWithOutliersGivesTheBestScoreNearTheTruth)
+{
+    // With 20 % outliers the MSAC optimum is not always the truth: an outlier near the rim, where the residual is
+    // most sensitive to the lens, can be brought within the threshold (1 px) by changing the lens a little,
+    // which saves more of its truncated cost than the 160 inliers' small residuals add (measured: in about one
+    // seed in six, e.g. 220 degrees, b R^2 = 0.2: score 39.71 against the truth's 40.00, fov 220.48). The
+    // estimator must find a score no worse than the truth's, and stay near it.
+    int seed = 1;
+    for (double fov : {183.0, 220.0})
+        for (double bR2 : {-0.2, 0.0, 0.2}) {
+            const omni_test::TwoViews v = omni_test::makeTwoViews(lens(fov, bR2), 200, 0.2, 0.0, 2 * seed++ - 1);
+            OmniEssentialParams params;
+            params.seed = 3;
+            od::OmniEssentialStats st;
+            const Result r = run(v, RANSAC, 1.0, params, &st);
+            ASSERT_TRUE(r.ok) << fov << " " << bR2;
+            const OmniCamera& cam = v.camera;
+            std::vector<od::PolarPoint> p1, p2;
+            for (size_t i = 0; i < v.x1.size(); ++i) {
+                p1.push_back(od::polarOf((v.x1[i].x - cam.center.x) / cam.scale, (v.x1[i].y - cam.center.y) / cam.scale));
+                p2.push_back(od::polarOf((v.x2[i].x - cam.center.x) / cam.scale, (v.x2[i].y - cam.center.y) / cam.scale));
+            }
+            const int n = static_cast<int>(p1.size());
+            std::vector<double> r2(n);
+            const Matx33d tx(0, -v.t[2], v.t[1], v.t[2], 0, -v.t[0], -v.t[1], v.t[0], 0);
+            od::lensPoseResiduals2(p1.data(), p2.data(), n, cam.a, cam.b, tx * v.R, cam.scale, r2.data());
+            double truthScore = 0;
+            for (double e : r2)
+                truthScore += std::min(e, 1.0);
+            EXPECT_LE(st.scoreAfterRefine, truthScore + 1e-6) << fov << " " << bR2;
+            EXPECT_LT(r.rayMax, 0.3) << fov << " " << bR2;
+            EXPECT_LT(r.rotation, 0.05) << fov << " " << bR2;
+            EXPECT_LT(r.translation, 0.3) << fov << " " << bR2;
+            EXPECT_GE(r.precision, 0.98) << fov << " " << bR2;
+            EXPECT_GE(r.recall, 0.99) << fov << " " << bR2;
+            std::printf("[ noise-free, 20 %% outliers, %.0f deg, bR^2 %+.1f ] score %.3f (truth %.3f), ray %.4f deg\n",
+                        fov, bR2, st.scoreAfterRefine, truthScore, r.rayMax);
+        }
 }
 
 TEST(FindOmniEssential, Issue2TargetsAtHalfPixelNoiseAndThirtyPercentOutliers)
@@ -236,6 +275,47 @@ TEST(FindOmniEssential, SameSeedSameResult)
     EXPECT_EQ(norm(a.mask, b.mask, NORM_INF), 0.0);
     EXPECT_EQ(a.camera.a, b.camera.a);
     EXPECT_EQ(a.camera.b, b.camera.b);
+}
+
+TEST(FindOmniEssential, PermutingTheCorrespondencesPermutesTheMaskAndChangesNoBit)
+{
+    // The estimate is computed in a canonical order of the correspondences (by match score when given, then by
+    // the coordinates), so the order they are given in does not matter: RANSAC, LMEDS, LEAST_SQUARES, PROSAC.
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(190, -0.1), 150, 0.25, 0.3, 17);
+    const int n = static_cast<int>(v.x1.size());
+    std::vector<int> perm(n);
+    std::iota(perm.begin(), perm.end(), 0);
+    RNG rng(5);
+    for (int i = n - 1; i > 0; --i)
+        std::swap(perm[i], perm[rng.uniform(0, i + 1)]);
+    std::vector<double> scores(n), permutedScores(n);
+    for (int i = 0; i < n; ++i)
+        scores[i] = (v.inlier[i] ? 1.0 : 0.0) + 0.1 * (i % 7); // ties on purpose
+    for (int k = 0; k < n; ++k)
+        permutedScores[k] = scores[perm[k]];
+    for (int method : {int(RANSAC), int(LMEDS), int(LEAST_SQUARES), -1}) {
+        OmniEssentialParams params, paramsPermuted;
+        params.seed = paramsPermuted.seed = 7;
+        if (method == -1) {
+            params.matchScores = scores;
+            paramsPermuted.matchScores = permutedScores;
+        }
+        const int m = method == -1 ? int(RANSAC) : method;
+        // LEAST_SQUARES has no robust loop: outlier-free data.
+        const omni_test::TwoViews data = m == LEAST_SQUARES ? omni_test::makeTwoViews(lens(190, -0.1), n, 0, 0.3, 17) : v;
+        omni_test::TwoViews dataPermuted = data;
+        for (int k = 0; k < n; ++k) {
+            dataPermuted.x1[k] = data.x1[perm[k]];
+            dataPermuted.x2[k] = data.x2[perm[k]];
+        }
+        const Result a = run(data, m, 1.0, params), b = run(dataPermuted, m, 1.0, paramsPermuted);
+        ASSERT_TRUE(a.ok && b.ok) << method;
+        EXPECT_EQ(norm(a.E, b.E, NORM_INF), 0.0) << method;
+        EXPECT_EQ(a.camera.a, b.camera.a) << method;
+        EXPECT_EQ(a.camera.b, b.camera.b) << method;
+        for (int k = 0; k < n; ++k)
+            ASSERT_EQ(a.mask.at<uchar>(perm[k]), b.mask.at<uchar>(k)) << method << " " << k;
+    }
 }
 
 TEST(FindOmniEssential, SprtMeetsTheIssue2TargetsWithFewerSamples)
