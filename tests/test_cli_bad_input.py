@@ -165,6 +165,17 @@ def test_unwritable_output(omni_calibrate, tmp_path, out_dir):
     assert sorted(p.name for p in out_dir.iterdir()) == ["file"]
 
 
+def test_undistort_into_the_images_folder(omni_calibrate, tmp_path, out_dir):
+    # The views would become images of the sequence on the next run: refused before any work, nothing written.
+    d = tmp_path / "imgs"
+    d.mkdir()
+    fisheye_like(d / "000000.png", (64, 64))
+    fisheye_like(d / "000001.png", (64, 64))
+    proc = run(omni_calibrate, "--images", d, "--fov", 183, "--out", out_dir / "calib.json", "--undistort", d / ".")
+    check_failed(proc, out_dir, "is the --images folder")
+    assert sorted(p.name for p in d.iterdir()) == ["000000.png", "000001.png"]
+
+
 @pytest.mark.parametrize("args, phrase", [
     (["--fov", "0"], "--fov must be"),
     (["--fov", "400"], "--fov must be"),

@@ -1,5 +1,6 @@
 """Interruption: SIGINT or SIGTERM during omni_render or omni_calibrate leaves no half-written file in the output
-folder; what was finished stays, complete; a rerun with the same arguments finishes cleanly.
+folder; what was finished stays, complete; a rerun with the same arguments finishes cleanly (and removes the
+temporaries of a run killed outright, SIGKILL, which no handler can catch).
 
 Both tools write every file to a hidden temporary ('.<name>.tmp<pid>...') and rename it into place; a signal
 handler removes the temporaries in flight. The tests send the signal while a temporary exists when they can catch
@@ -114,6 +115,11 @@ def test_omni_calibrate_interrupted_then_rerun(omni_calibrate, turntable, tmp_pa
     assert not out.exists()  # calib.json is renamed last: only a complete calibration has one
     for p in sorted(undist.glob("*.png")) if undist.exists() else []:
         check_complete_png(p)
+    # A process killed outright (SIGKILL, no handler) leaves its temporaries; the rerun removes them.
+    undist.mkdir(exist_ok=True)
+    stale = [tmp_path / ".calib.tmp999999999.json", undist / ".000000_perspective.tmp999999999.png"]
+    for s in stale:
+        s.write_bytes(b"half a file")
 
     proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr

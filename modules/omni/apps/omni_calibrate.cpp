@@ -38,10 +38,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <regex>
+#include <set>
 #include <string>
 #include <vector>
 
 #include <malloc.h>
+#include <signal.h>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
@@ -675,6 +678,24 @@ cv::Mat forWriting(const cv::Mat& img)
     return out;
 }
 
+/** Removes what an earlier run that was killed outright (SIGKILL, power loss: no signal handler ran) left in `dir`
+while writing one of `targets` (file names): its temporaries ".<stem>.tmp<pid><ext>", of a process that no longer
+exists. */
+void removeDeadTemporaries(const fs::path& dir, const std::set<std::string>& targets)
+{
+    static const std::regex tempName("\\.(.+)\\.tmp([0-9]{1,9})(\\.[^.]+)?");
+    std::error_code ec;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+        const std::string name = e.path().filename().string();
+        std::smatch m;
+        if (!std::regex_match(name, m, tempName) || !targets.count(m[1].str() + m[3].str()))
+            continue;
+        const long pid = std::stol(m[2].str());
+        if (pid != static_cast<long>(getpid()) && kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH)
+            fs::remove(e.path(), ec);
+    }
+}
+
 /** Writes every output to its temporary name, then renames them all; on any failure the temporaries are removed
 and nothing is left behind. */
 void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame>& frames, cv::Size size,
@@ -702,6 +723,12 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
                 createdDir = true;
                 onSignal.emplace_back(udir.string(), true);  // removed on a signal if still empty
             }
+            std::set<std::string> views;
+            for (const Frame& f : frames)
+                for (const char* kind : {"perspective", "equirect"})
+                    for (int depth : {CV_8U, CV_32F})
+                        views.insert(undistortedName(udir, f, depth, kind).filename().string());
+            removeDeadTemporaries(udir, views);
             // A perspective view along the optical axis (100 degrees across, the input's short side) and the
             // whole sphere as an equirectangular panorama (2:1).
             const int s = std::min(size.width, size.height);
@@ -737,6 +764,7 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
             }
         }
         const fs::path out = fs::absolute(fs::path(opt.out));
+        removeDeadTemporaries(out.parent_path(), {out.filename().string()});
         const fs::path tmp = tempPathFor(out);
         staged.emplace_back(tmp, out);
         onSignal.emplace_back(tmp.string());
@@ -772,8 +800,13 @@ int run(const Options& opt)
     if (opt.radius > 0 && opt.center.size() != 2)
         throw Failure("--radius needs --center X Y");
     checkWritableFileDestination(opt.out, "the output");
-    if (!opt.undistort.empty())
+    if (!opt.undistort.empty()) {
         checkWritableFolder(opt.undistort);
+        std::error_code ec;
+        if (fs::equivalent(opt.undistort, opt.images, ec))
+            throw Failure("--undistort '" + opt.undistort + "' is the --images folder: the views written there "
+                          "would be read as images of the sequence by the next run; give another folder");
+    }
 
     const std::vector<Frame> frames = listImages(opt.images, progress);
     const bool given = opt.radius > 0;
