@@ -8,7 +8,6 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include <chrono>
 #include <climits>
 #include <cstdio>
 #include <string>
@@ -330,7 +329,7 @@ TEST(Undistort, cubemapFacesArePerspective90DegreeViews)
     }
 }
 
-TEST(Undistort, mapTypesInterpolationAndSpeed)
+TEST(Undistort, mapTypesAndInterpolation)
 {
     const OmniCamera cam = cameraOf(kLens, 183.0);
     const Size size(300, 200);
@@ -357,14 +356,7 @@ TEST(Undistort, mapTypesInterpolationAndSpeed)
     initUndistortMap(cam, PERSPECTIVE, size, k1, k2, lookAt(10, 5), 0,
                      Mat(perspectiveCameraMatrix(size, 80.0)));
     EXPECT_LT(norm(k1, a1, NORM_INF), 1e-3);
-
-    // A 4096 x 4096 map (the speed the issue asks for).
-    Mat m1, m2;
-    const auto t0 = std::chrono::steady_clock::now();
-    initUndistortMap(cam, PERSPECTIVE, Size(4096, 4096), m1, m2, Matx33d::eye(), 120.0);
-    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("[speed] 4096 x 4096 PERSPECTIVE map in %.3f s (%d threads)\n", sec, getNumThreads());
-    EXPECT_LT(sec, 10.0);
+    // (The time and memory of 4096 x 4096 maps and views: scripts/bench_scale.py, python/tests/test_scale.py.)
 }
 
 TEST(Undistort, keepsTheDepthRemapCannotInterpolate)
