@@ -600,7 +600,6 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         ro.maxIters = maxIters;
         ro.seed = params.seed;
         ro.localOptimization = useLo;
-        ro.sprt = params.sprt;
         ro.order = order.empty() ? nullptr : order.data();
         if (params.pretest9) {
             const double t9 = cpuMs();

@@ -318,30 +318,6 @@ TEST(FindOmniEssential, PermutingTheCorrespondencesPermutesTheMaskAndChangesNoBi
     }
 }
 
-TEST(FindOmniEssential, SprtMeetsTheIssue2TargetsWithFewerSamples)
-{
-    // The SPRT keeps the good models that T(1,1) rejects (a random test point is an outlier with probability 0.3),
-    // so fewer samples are drawn, and the refined estimate is as good: the issue-2 bounds on each trial.
-    int drawnT11 = 0, drawnSprt = 0;
-    for (int trial = 0; trial < 4; ++trial) {
-        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 500, 0.3, 0.5, 60 + trial);
-        for (bool sprt : {false, true}) {
-            OmniEssentialParams params;
-            params.seed = trial;
-            params.sprt = sprt;
-            od::OmniEssentialStats st;
-            const Result r = run(v, RANSAC, 1.5, params, &st);
-            ASSERT_TRUE(r.ok);
-            EXPECT_LT(r.rayMedian, 2.0) << sprt << " " << trial;
-            EXPECT_LT(r.rotation, 0.5) << sprt << " " << trial;
-            EXPECT_GT(r.precision, 0.97) << sprt << " " << trial;
-            EXPECT_GT(r.recall, 0.80) << sprt << " " << trial;
-            (sprt ? drawnSprt : drawnT11) += st.stage9.iterations;
-        }
-    }
-    EXPECT_LT(drawnSprt, 0.85 * drawnT11);
-}
-
 TEST(FindOmniEssential, ProsacOrderingNeedsFewerSamples)
 {
     // Match scores that rank the true correspondences first: PROSAC finds the model in fewer samples.

@@ -38,11 +38,6 @@ struct CV_EXPORTS OmniEssentialParams {
     or the ratio-test margin), N values: the samplers then follow PROSAC (Chum and Matas 2005), drawing from
     the best-ranked correspondences first. Empty: uniform sampling. */
     std::vector<double> matchScores;
-    /** RANSAC: Wald's sequential probability ratio test (Matas and Chum 2005) instead of the T(1,1) pre-test once
-    a first model is found. It keeps nearly all good models where T(1,1) loses the share of outliers, so fewer
-    samples are drawn (1000 points, 30 % outliers: about 15 % less time, the same accuracy over 110 seeds), but
-    other samples than with the default: off by default so that a seed keeps its result. */
-    bool sprt = false;
 };
 
 /** @brief Estimates the lens model (a, b) and the essential matrix from correspondences between two views of
@@ -63,8 +58,8 @@ singular values (1, 1, 0); an empty Mat (mask all 0, camera = camera0) when no m
 
 The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: with k = dr/dtheta (px per radian) of the
 lens at each ray, e^2 = eps * 2 / (1/k_p^2 + 1/k_q^2); the robust loops use MSAC scoring of e^2, an adaptive
-iteration count, a T(1,1) pre-test (or the SPRT, params.sprt) and early termination of scoring, and PROSAC when
-params.matchScores is given. Stage 2 uses seed + 1. With LMEDS the final inliers are within 2.5 robust standard deviations.
+iteration count, a T(1,1) pre-test and early termination of scoring, and PROSAC when params.matchScores is
+given. Stage 2 uses seed + 1. With LMEDS the final inliers are within 2.5 robust standard deviations.
 
 Stages. With refine = false (the paper's algorithm), or localOptimization = false, or pretest9 = false: the
 9-point RANSAC pre-test, the 15-point RANSAC of the two-parameter lens on its inliers, and the re-linearised
