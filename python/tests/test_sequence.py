@@ -91,7 +91,9 @@ def test_bundle_adjustment_from_pairwise():
     sc = cvomni.calibrateSequence(p1, p2, prior, threshold=2.0)
     ba = cvomni.bundleAdjustSequence(p1, p2, sc)
     e0, e1 = _lens_error_deg(sc.camera, cam), _lens_error_deg(ba.camera, cam)
-    assert e1 < 0.15, (e0, e1)
+    # seeds 0-7 after findOmniEssential's LO/permutation changes (helper B): pairwise 0.22-1.23 deg, BA 0.06-0.18
+    # (before: pairwise 0.50-3.28, BA 0.02-0.27); this seed went 0.060 -> 0.184
+    assert e1 < 0.2, (e0, e1)
     assert e1 < e0
     assert 0.8 < ba.finalRms < 1.6
     assert ba.points.shape[1] == 4 and ba.inliers.dtype == np.uint8

@@ -1,0 +1,24 @@
+"""Smoke test of the speed benchmark (python -m cvomni.bench speed): it runs and reports every estimator it has;
+the times themselves are not tested (benchmarks are programs, not timed tests)."""
+
+import importlib.util
+import math
+
+from cvomni.bench import speed
+
+
+def test_speed_benchmark_runs_and_reports_every_installed_estimator(capsys):
+    rows = speed.run(runs=1, n=200, log=lambda m: None)
+    names = set(rows)
+    assert "cvomni.findOmniEssential" in names
+    if importlib.util.find_spec("cv2"):
+        assert {"cv2.findEssentialMat USAC_DEFAULT", "cv2.findEssentialMat RANSAC"} <= names
+    if importlib.util.find_spec("poselib"):
+        assert any(n.startswith("poselib.estimate_relative_pose") for n in names)
+    for r in rows.values():
+        assert len(r["ms"]) == 1 and r["ms"][0] >= 0
+        assert math.isfinite(r["rot"][0]) and math.isfinite(r["t"][0])
+    # the estimators are right on this easy data (200 points, 30 % outliers, 0.5 px)
+    assert rows["cvomni.findOmniEssential"]["rot"][0] < 0.5
+    assert speed.main(["--runs", "1", "--n", "100"]) == 0
+    assert "x USAC" in capsys.readouterr().out
