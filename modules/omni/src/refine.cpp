@@ -35,8 +35,10 @@ void lensPoseResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, doubl
 }
 
 namespace {
-// Levenberg-Marquardt stops when a step lowers (or would lower) the robust cost by less than this fraction: 1e-6 of
-// a cost of ~700 inliers is far below what the noise moves, and 1e-9 took two more passes over the points.
+// Levenberg-Marquardt stops when a step lowers (or would lower) the robust cost by less than this fraction of it: 1e-6
+// of the cost of ~700 noisy inliers is far below what the noise moves, and 1e-9 took two more passes over the
+// points. Relative, not absolute: on exact data the whole cost is ~1e-6 px^2 while the lens, weakly observed on a
+// short baseline, is still 0.02 deg off.
 constexpr double kRelativeDecrease = 1e-6;
 
 Matx33d skew(const Vec3d& v) { return Matx33d(0, -v[2], v[1], v[2], 0, -v[0], -v[1], v[0], 0); }
@@ -163,7 +165,7 @@ double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std:
             // Converged when the step's predicted decrease (of the Gauss-Newton model) is below the tolerance: its
             // cost would not be worth a pass over the points.
             const double predicted = -(cur.g.dot(step) + 0.5 * step.dot(cur.H * step));
-            if (predicted < kRelativeDecrease * (1.0 + cur.cost))
+            if (predicted < kRelativeDecrease * cur.cost)
                 return cur.cost;
             LensPose cand = m;
             cand.a = m.a + step(0);
@@ -179,7 +181,7 @@ double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std:
                 std::swap(cur, trial);
                 lambda = std::max(lambda * 0.1, 1e-10);
                 improved = true;
-                if (decrease < kRelativeDecrease * (1.0 + cur.cost) || step.lpNorm<Eigen::Infinity>() < 1e-12)
+                if (decrease < kRelativeDecrease * cur.cost || step.lpNorm<Eigen::Infinity>() < 1e-12)
                     return cur.cost;
             } else {
                 lambda *= 10;
