@@ -658,21 +658,32 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
             double thrPass = factor * params.threshold;
             if (factor == 1.0) {
                 // The last pass keeps the observations within 3 sigma of the noise the second pass's residuals
-                // show (median / 1.1774: the median of a 2D Gaussian error's length, the Rayleigh distribution),
-                // when that is tighter than the threshold: matches a few pixels off are outliers for sub-pixel
-                // features, and least squares lets them bias the short steps of a turntable (measured on a
-                // 448 px rendered turntable with the true lens held: translation direction of one 3.5 cm step
-                // 8.6 deg with the 3 px threshold, 2.2 deg with the noise's).
+                // show, when that is tighter than the threshold: matches a few pixels off are outliers for
+                // sub-pixel features, and least squares lets them bias the short steps of a turntable (measured on
+                // a 448 px rendered turntable with the true lens held: translation direction of one 3.5 cm step
+                // 8.6 deg with the 3 px threshold, 2.2 deg with the noise's). sigma: the median residual length
+                // over 1.1774 (the median of a 2D Gaussian error's length, the Rayleigh distribution), corrected
+                // for the fit (a track of L observations has 2L residuals and 3 point parameters: the residuals
+                // shrink by sqrt((2L - 3) / 2L) on average).
                 std::vector<double> e;
+                std::vector<int> perTrack(numTracks, 0);
                 for (int k = 0; k < K; ++k)
                     if (use[k]) {
                         const double ek = observationError(s, obs, k, Ainv, camera.scale);
-                        if (ek >= 0)
+                        if (ek >= 0) {
                             e.push_back(ek);
+                            ++perTrack[obs.track[k]];
+                        }
                     }
-                if (e.size() >= 10) {
+                double measurements = 0, dof = 0;
+                for (int L : perTrack)
+                    if (L >= 2) {
+                        measurements += 2.0 * L;
+                        dof += 2.0 * L - 3.0;
+                    }
+                if (e.size() >= 10 && dof > 0) {
                     std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
-                    const double sigma = e[e.size() / 2] / 1.1774;
+                    const double sigma = e[e.size() / 2] / 1.1774 / std::sqrt(dof / measurements);
                     thrPass = std::min(thrPass, std::max(3.0 * sigma, kMinFinalThresholdFraction * params.threshold));
                 }
             }
