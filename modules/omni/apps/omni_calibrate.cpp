@@ -29,6 +29,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -38,7 +39,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -678,19 +678,34 @@ cv::Mat forWriting(const cv::Mat& img)
     return out;
 }
 
+/** The target file name and the process id of a temporary name ".<stem>.tmp<pid><ext>" (tempPathFor). */
+bool parseTemporaryName(const std::string& name, std::string& target, long& pid)
+{
+    const size_t at = name.rfind(".tmp");
+    if (name.empty() || name[0] != '.' || at == std::string::npos || at < 2)
+        return false;
+    size_t end = at + 4;
+    while (end < name.size() && std::isdigit(static_cast<unsigned char>(name[end])))
+        ++end;
+    const size_t digits = end - (at + 4);
+    const std::string ext = name.substr(end);
+    if (digits == 0 || digits > 9 || (!ext.empty() && (ext[0] != '.' || ext.find('.', 1) != std::string::npos)))
+        return false;
+    target = name.substr(1, at - 1) + ext;
+    pid = std::stol(name.substr(at + 4, digits));
+    return true;
+}
+
 /** Removes what an earlier run that was killed outright (SIGKILL, power loss: no signal handler ran) left in `dir`
-while writing one of `targets` (file names): its temporaries ".<stem>.tmp<pid><ext>", of a process that no longer
-exists. */
+while writing one of `targets` (file names): its temporaries, of a process that no longer exists. */
 void removeDeadTemporaries(const fs::path& dir, const std::set<std::string>& targets)
 {
-    static const std::regex tempName("\\.(.+)\\.tmp([0-9]{1,9})(\\.[^.]+)?");
     std::error_code ec;
     for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
-        const std::string name = e.path().filename().string();
-        std::smatch m;
-        if (!std::regex_match(name, m, tempName) || !targets.count(m[1].str() + m[3].str()))
+        std::string target;
+        long pid = 0;
+        if (!parseTemporaryName(e.path().filename().string(), target, pid) || !targets.count(target))
             continue;
-        const long pid = std::stol(m[2].str());
         if (pid != static_cast<long>(getpid()) && kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH)
             fs::remove(e.path(), ec);
     }
