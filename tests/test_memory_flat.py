@@ -2,10 +2,10 @@
 peak resident memory grows with the number of frames by the features only.
 
 One rendered turntable of 1024 x 1024 colour images (3 MB of pixels each) is calibrated from its first 3 frames and
-from all 12, with --undistort (which reads every image again). A program that keeps every decoded image, as
-omni_calibrate did before, grows by at least those 3 MB per frame (measured: 3.4 to 4.8 MB per frame); the ~4000
-SIFT features of a frame (0.54 MB), its matches and its bundle-adjustment data make about 0.6 MB (measured: 311 ->
-316 MB from 3 to 12 frames). The allowance is half the pixels of a frame."""
+from all 10 (--max-features 2000 for speed), with --undistort (which reads every image again). A program that keeps
+every decoded image, as omni_calibrate did before, grows by at least those 3 MB per frame (measured: 3.1 MB per
+frame, 3.4 to 4.8 without --max-features); now the 2000 SIFT features of a frame (0.27 MB), its matches and its
+bundle-adjustment data make 0.28 MB per frame (measured 311.0 -> 312.9 MB). The allowance is half the pixels."""
 
 import os
 import shutil
@@ -15,7 +15,7 @@ import pytest
 
 from conftest import render
 
-SIZE, FRAMES, FEW = 1024, 12, 3
+SIZE, FRAMES, FEW = 1024, 10, 3
 
 
 def peak_rss_bytes(cmd):
@@ -44,7 +44,8 @@ def test_omni_calibrate_memory_is_flat_in_the_sequence_length(omni_calibrate, lo
         folder.mkdir()
         for p in images[:n]:
             shutil.copyfile(p, folder / p.name)
-        peaks[n] = peak_rss_bytes([omni_calibrate, "--images", str(folder), "--fov", "183", "--seed", "0", "--out",
+        peaks[n] = peak_rss_bytes([omni_calibrate, "--images", str(folder), "--fov", "183", "--seed", "0",
+                                   "--max-features", "2000", "--out",
                                    str(tmp_path / f"calib{n}.json"), "--undistort", str(tmp_path / f"views{n}"),
                                    "--quiet"])
         assert (tmp_path / f"calib{n}.json").exists()
