@@ -705,6 +705,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             ro.viewRadius = c.R;
             ro.maxIters = 30;
             ro.maxRounds = 4;
+            ro.leaveOneOut = true;
             std::vector<uchar> inRefined = inl;
             // The MSAC score of the refined model and its inliers over all points, unless it kept the old set
             // (fewer than 8 would remain): then they are computed again.

@@ -74,6 +74,36 @@ double cauchy(double s, double c2) { return c2 * std::log1p(s / c2); }
 // t (delta) = t + b1 delta_1 + b2 delta_2 (b1, b2 tangent to the sphere at t), exact to first order at
 // omega = delta = 0, which is all a Jacobian needs: dE/domega_k = [t]x [e_k]x R, dE/ddelta_j = [b_j]x R. The
 // residual's gradient in E and in (a, b) is analytic (epipolarPixelResidualGradient).
+// The residual of one correspondence and its derivative in the parameters (a, b, omega, delta) of linearize.
+double residualAndJacobian(const LensRayDerivative& p, const LensRayDerivative& q, const Matx33d& E,
+                           const Matx33d* dEdp, Eigen::Matrix<double, 7, 1>& J)
+{
+    double dLens[2], dE[9];
+    const double r = epipolarPixelResidualGradient(p, q, E.val, dLens, dE);
+    J(0) = dLens[0];
+    J(1) = dLens[1];
+    for (int k = 0; k < 5; ++k) {
+        double d = 0;
+        for (int e = 0; e < 9; ++e)
+            d += dE[e] * dEdp[k].val[e];
+        J(2 + k) = d;
+    }
+    return r;
+}
+
+// d(E)/d(omega_k) = [t]x [e_k]x R and d(E)/d(delta_j) = [b_j]x R at m (the parametrisation of linearize).
+void essentialDerivatives(const LensPose& m, const Vec3d& b1, const Vec3d& b2, Matx33d* dEdp)
+{
+    const Matx33d tx = skew(m.t);
+    for (int k = 0; k < 3; ++k) {
+        Vec3d ek(0, 0, 0);
+        ek[k] = 1;
+        dEdp[k] = tx * skew(ek) * m.R;
+    }
+    dEdp[3] = skew(b1) * m.R;
+    dEdp[4] = skew(b2) * m.R;
+}
+
 struct Linearization {
     double cost = std::numeric_limits<double>::infinity();
     Eigen::Matrix<double, 7, 7> H; // parameters: a, b, omega (3), delta (2)
@@ -85,15 +115,8 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
                const RefineOptions& opt, double c2, Linearization& L)
 {
     tangentBasis(m.t, L.b1, L.b2);
-    const Matx33d tx = skew(m.t);
     Matx33d dEdp[5];
-    for (int k = 0; k < 3; ++k) {
-        Vec3d ek(0, 0, 0);
-        ek[k] = 1;
-        dEdp[k] = tx * skew(ek) * m.R;
-    }
-    dEdp[3] = skew(L.b1) * m.R;
-    dEdp[4] = skew(L.b2) * m.R;
+    essentialDerivatives(m, L.b1, L.b2, dEdp);
     const Matx33d E = m.essential();
     const double invScale = 1.0 / opt.scale;
     L.H.setZero();
@@ -106,17 +129,8 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
             L.cost = std::numeric_limits<double>::infinity();
             return;
         }
-        double dLens[2], dE[9];
-        const double r = epipolarPixelResidualGradient(p, q, E.val, dLens, dE);
         Eigen::Matrix<double, 7, 1> J;
-        J(0) = dLens[0];
-        J(1) = dLens[1];
-        for (int k = 0; k < 5; ++k) {
-            double d = 0;
-            for (int e = 0; e < 9; ++e)
-                d += dE[e] * dEdp[k].val[e];
-            J(2 + k) = d;
-        }
+        const double r = residualAndJacobian(p, q, E, dEdp, J);
         L.cost += cauchy(r * r, c2);
         // Iteratively reweighted Gauss-Newton for the Cauchy loss: weight rho'(r^2) = 1 / (1 + r^2 / c^2).
         const double wgt = 1.0 / (1.0 + r * r / c2);
@@ -193,6 +207,48 @@ double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std:
     return cur.cost;
 }
 
+// The leave-one-out test of the final set (RefineOptions::leaveOneOut): the residual of each listed point under
+// the fit without it, r / (1 - h) to first order, h its leverage w J' H^-1 J in the (Cauchy-weighted)
+// Gauss-Newton normal matrix H. A wrong match can sit on an epipolar curve of the fit because the fit bent to it
+// (the lens and the motion trade against each other, so a point at a weakly constrained place has a leverage
+// near 1): its own residual is small, the residual that the other points predict for it is not. Appends the
+// points whose leave-one-out residual is not below the threshold to rejected.
+void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, const LensPose& m,
+                        const RefineOptions& opt, std::vector<int>& rejected)
+{
+    const double c2 = opt.threshold * opt.threshold;
+    Vec3d b1, b2;
+    tangentBasis(m.t, b1, b2);
+    Matx33d dEdp[5];
+    essentialDerivatives(m, b1, b2, dEdp);
+    const Matx33d E = m.essential();
+    const double invScale = 1.0 / opt.scale;
+    std::vector<Eigen::Matrix<double, 7, 1>> J(pts.size());
+    std::vector<double> r(pts.size()), w(pts.size());
+    Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
+    for (size_t k = 0; k < pts.size(); ++k) {
+        LensRayDerivative p, q;
+        if (!rayWithLensDerivative(x1[pts[k]], m.a, m.b, invScale, p) ||
+            !rayWithLensDerivative(x2[pts[k]], m.a, m.b, invScale, q))
+            return; // the refinement keeps its set: every inlier has rays under the model it returns
+        r[k] = residualAndJacobian(p, q, E, dEdp, J[k]);
+        if (opt.fixLens)
+            J[k].head<2>().setZero();
+        w[k] = 1.0 / (1.0 + r[k] * r[k] / c2);
+        H.noalias() += w[k] * J[k] * J[k].transpose();
+    }
+    if (opt.fixLens)
+        H(0, 0) = H(1, 1) = 1.0;
+    const Eigen::LDLT<Eigen::Matrix<double, 7, 7>> ldlt(H);
+    if (ldlt.info() != Eigen::Success || !H.allFinite())
+        return;
+    for (size_t k = 0; k < pts.size(); ++k) {
+        const double h = w[k] * J[k].dot(ldlt.solve(J[k]));
+        if (!(h < 1.0) || std::abs(r[k]) >= opt.threshold * (1.0 - h))
+            rejected.push_back(pts[k]);
+    }
+}
+
 } // namespace
 
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
@@ -235,6 +291,34 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
         // point or two at the threshold moves the estimate far less than the noise, and costs a full LM run.
         if (changed * 200 <= count)
             break;
+    }
+    // The leave-one-out test of the final set, refit without the points it rejects (which then stay out: their
+    // own residual is below the threshold by construction).
+    for (int pass = 0; opt.leaveOneOut && pass < 3; ++pass) {
+        pts.clear();
+        for (int i = 0; i < n; ++i)
+            if (inlier[i])
+                pts.push_back(i);
+        std::vector<int> rejected;
+        leaveOneOutRejects(x1, x2, pts, model, opt, rejected);
+        if (rejected.empty() || pts.size() < rejected.size() + 8)
+            break;
+        for (int i : rejected)
+            inlier[i] = 0;
+        pts.clear();
+        for (int i = 0; i < n; ++i)
+            if (inlier[i])
+                pts.push_back(i);
+        levenbergMarquardt(x1, x2, pts, model, opt);
+        lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
+        fresh = true;
+        int count = 0;
+        for (int i : pts)
+            count += res2[i] < t2 ? 1 : 0;
+        if (count < 8)
+            break;
+        for (int i : pts)
+            inlier[i] = res2[i] < t2 ? 1 : 0;
     }
     if (!fresh)
         lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());

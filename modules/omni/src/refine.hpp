@@ -30,6 +30,8 @@ struct RefineOptions {
     int maxRounds = 3;       //!< rounds of refine + inlier re-selection over all points
     bool fixLens = false;    //!< refine the pose only (known lens)
     int maxPoints = 0;       //!< > 0: use at most this many inliers (evenly spread) in LM (for LO inside RANSAC)
+    bool leaveOneOut = false; //!< after the rounds, drop the inliers whose leave-one-out residual is not below
+                              //!< the threshold and refit (up to 3 passes; the final refinement of the estimate)
 };
 
 /** Levenberg-Marquardt of (a, b, R (so3), t (S2)) minimising the Cauchy-robust sum of the pixel epipolar
@@ -37,7 +39,8 @@ residuals (epipolar_residual.hpp) of the correspondences with inlier[i] != 0; th
 again over all n points (residual below threshold) and the refinement repeated until the set is stable.
 Only steps that lower the cost are taken, so the cost never rises. x1, x2: centred, scaled image points (polarOf).
 inlier: in/out n flags (in: the start set; out: the final set, the points with residual below the threshold under
-the returned model, unless fewer than 8 would remain: then the set is left as it was). Returns the MSAC score of
+the returned model, unless fewer than 8 would remain: then the set is left as it was; with leaveOneOut also without
+the points rejected by the leave-one-out test). Returns the MSAC score of
 the returned model over all n points, sum of min(residual^2, threshold^2) (px^2). */
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
                       const RefineOptions& options);

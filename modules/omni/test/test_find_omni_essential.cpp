@@ -108,7 +108,11 @@ TEST(FindOmniEssential, NoiseFreeDataWithOutliersGivesTheBestScoreNearTheTruth)
     // most sensitive to the lens, can be brought within the threshold (1 px) by changing the lens a little,
     // which saves more of its truncated cost than the 160 inliers' small residuals add (measured: in about one
     // seed in six, e.g. 220 degrees, b R^2 = 0.2: score 39.71 against the truth's 40.00, fov 220.48). The
-    // estimator must find a score no worse than the truth's, and stay near it.
+    // estimator must find a score no worse than the truth's, and stay near it. The final refinement's
+    // leave-one-out test rejects such an outlier (the fit without it predicts a residual above the threshold)
+    // and refits; at 220 degrees, b R^2 = 0.2 the refit on exactly the 160 inliers has a cost of ~1e-25 px^2 and
+    // is still 0.31 deg from the true lens (this motion leaves the lens nearly unobserved there: exact fits
+    // differ by that much), hence 0.35.
     int seed = 1;
     for (double fov : {183.0, 220.0})
         for (double bR2 : {-0.2, 0.0, 0.2}) {
@@ -132,7 +136,7 @@ TEST(FindOmniEssential, NoiseFreeDataWithOutliersGivesTheBestScoreNearTheTruth)
             for (double e : r2)
                 truthScore += std::min(e, 1.0);
             EXPECT_LE(st.scoreAfterRefine, truthScore + 1e-6) << fov << " " << bR2;
-            EXPECT_LT(r.rayMax, 0.3) << fov << " " << bR2;
+            EXPECT_LT(r.rayMax, 0.35) << fov << " " << bR2;
             EXPECT_LT(r.rotation, 0.05) << fov << " " << bR2;
             EXPECT_LT(r.translation, 0.3) << fov << " " << bR2;
             EXPECT_GE(r.precision, 0.98) << fov << " " << bR2;
