@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <vector>
 
 using namespace cv;
@@ -119,4 +120,44 @@ TEST(RefineLensPose, LowersTheCostOnNoisyDataAndFixLensKeepsTheLens)
     EXPECT_EQ(p.a, start.a);
     EXPECT_EQ(p.b, start.b);
     EXPECT_LT(omni_test::rotationAngleDeg(p.R, d.v.R), omni_test::rotationAngleDeg(start.R, d.v.R));
+}
+
+TEST(RefineLensPose, LeaveOneOutDropsTheWrongMatchesTheFitBendsTo)
+{
+    // 1 px noise, 30 % outliers, 3 px threshold, started from the truth with every point in the set: the rounds
+    // keep the outliers that the fit can bend to (their own residual ends below the threshold); the leave-one-out
+    // test drops those whose residual under the fit without them is not, and keeps the inliers.
+    int kept[2] = {0, 0}, lost[2] = {0, 0}, nearTruth = 0;
+    double ray[2] = {0, 0}, rot[2] = {0, 0};
+    for (uint64_t seed = 1; seed <= 8; ++seed)
+        for (int loo = 0; loo < 2; ++loo) {
+            Data d = make(-0.1, 0.3, 1.0, seed);
+            od::LensPose m = perturbed(d.v, 0.0, 0.0, 0.0, 0.0);
+            std::vector<uchar> in(d.x1.size(), 1);
+            od::RefineOptions o = options(3.0);
+            o.maxRounds = 4;
+            o.leaveOneOut = loo == 1;
+            od::refineLensPose(d.x1.data(), d.x2.data(), static_cast<int>(d.x1.size()), m, in, o);
+            std::vector<double> r2(in.size());
+            const Matx33d tx(0, -d.v.t[2], d.v.t[1], d.v.t[2], 0, -d.v.t[0], -d.v.t[1], d.v.t[0], 0);
+            od::lensPoseResiduals2(d.x1.data(), d.x2.data(), static_cast<int>(in.size()), d.v.camera.a, d.v.camera.b,
+                                   tx * d.v.R, 1000.0, r2.data());
+            for (size_t i = 0; i < in.size(); ++i) {
+                nearTruth += loo == 0 && !d.v.inlier[i] && r2[i] < 9.0;
+                kept[loo] += in[i] && !d.v.inlier[i];
+                lost[loo] += !in[i] && d.v.inlier[i];
+            }
+            ray[loo] += rayError(m, d.v.camera) / 8;
+            rot[loo] += omni_test::rotationAngleDeg(m.R, d.v.R) / 8;
+        }
+    std::printf("[ 8 seeds ] without / with leave-one-out: outliers kept %d / %d, inliers lost %d / %d, mean ray %.3f / "
+                "%.3f deg, rotation %.3f / %.3f deg; outliers within 3 px of the true model %d\n", kept[0], kept[1],
+                lost[0], lost[1], ray[0], ray[1], rot[0], rot[1], nearTruth);
+    // Measured: 9 / 7 kept (6 within 3 px of the truth: no epipolar test can drop those), 2 / 2 lost, ray 0.345 /
+    // 0.306 deg.
+    EXPECT_LT(kept[1], kept[0]);
+    EXPECT_LE(kept[1], nearTruth + 1);
+    EXPECT_LE(lost[1], lost[0] + 2);
+    EXPECT_LT(ray[1], ray[0]);
+    EXPECT_LE(rot[1], rot[0] + 0.01);
 }
