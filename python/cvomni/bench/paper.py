@@ -202,9 +202,9 @@ def _chain(pair_ij, estimates, n):
 def _short_error(text: str) -> str:
     """The message of a cv::Exception without OpenCV's "OpenCV(x) file:line: error: (-n:kind)" frame."""
     text = " ".join(text.strip().split())
-    text = re.sub(r"^OpenCV\([^)]*\) \S+:\d+: error: \([^)]*\) ", "", text)
+    text = re.sub(r"(in function '[^']*' > )?OpenCV\([^)]*\) \S+:\d+: error: \([^)]*\) ", "", text)
     text = re.sub(r" in function '[^']*'$", "", text)
-    return text[:300]
+    return text if len(text) <= 400 else text[:400].rsplit(" ", 1)[0] + " ..."
 
 
 def _ba_method(seq, ij, ba: dict, name: str) -> dict:

@@ -146,16 +146,17 @@ def write_report(out: Path, results: list, views: dict, settings, total_seconds:
               f"{settings.noise:g} px Gaussian noise and {100 * settings.outliers:g} % outliers; `images` = "
               "cvomni.matchFeatures (SIFT) on the rendered images, the view field from cvomni.detectViewField. "
               f"Inlier threshold {settings.threshold:g} px. Approaches (1) and (2) (the least-squares QEP over "
-              "each pair's correspondences that pass the outlier pre-test: over gross outliers it is meaningless) run with findOmniEssential's fovTolerance = {settings.ls_fov_tolerance:g} instead "
+              "each pair's correspondences that pass the outlier pre-test: over gross outliers it is meaningless) run "
+              f"with findOmniEssential's fovTolerance = {settings.ls_fov_tolerance:g} instead "
               "of the default 0.25, which rejects most of their noisy estimates.", ""]
     lines += ["Methods: (1), (2), (3) the paper's three approaches (calibrateSequence, the paper's estimate: "
               "no refinement); *refined* findOmniEssential with the non-linear refinement per pair, median lens; "
               "*ba* bundle adjustment from (3) (bundleAdjustSequence; it needs tracks of three views, which "
               "the images' matches form and the renderer's correspondences, drawn anew for every pair, do not)" +
               (f", from the images alone and with omni_calibrate's {settings.fov_sigma:g}-degree field-of-view "
-               "prior (forward translation leaves a family of lenses with nearly the same reprojection error: "
-               "from the images alone, the adjustment started at the true lens and poses of the quick forward "
-               "render lands on the same lens, 6.4 deg off, as the one started from (3))"
+               "prior (forward translation leaves a family of lenses with nearly the same reprojection error, "
+               "so from the images alone the adjustment can settle on a wrong member of it; the prior picks "
+               "the one with the stated field of view)"
                if settings.fov_sigma > 0 else "") + "; *oracle* the true lens and the essential "
               "matrix from its rays; *fitzgibbon* the one-parameter division model of a perspective camera "
               "(reference [6]) on the correspondences inside the prior's 90-degree radius, median lambda" +
