@@ -43,11 +43,7 @@ struct RobustOptions {
     double threshold = 1.0;    //!< inlier threshold (residual units, not squared)
     int maxIters = 10000;      //!< iteration limit
     uint64_t seed = 0;         //!< seed of the sampler
-    int preTestPoints = 1;     //!< d of the T(d,d) pre-test (0: off); RANSAC only, when sprt is off
-    bool sprt = false;         //!< RANSAC: Wald's sequential probability ratio test instead of T(d,d) once a first
-                               //!< model is found (before it the SPRT has no inlier ratio to test against)
-    double sprtModelCost = 100; //!< time of one minimal solve in residual evaluations (t_M of the SPRT)
-    int sprtPolishAfter = 20;   //!< points the SPRT tests on the generated model before Estimator::polish
+    int preTestPoints = 1;     //!< d of the T(d,d) pre-test (0: off); RANSAC only
     bool localOptimization = true;
     const int* order = nullptr; //!< PROSAC: data indices from the best match to the worst (null: uniform)
 };
@@ -55,7 +51,7 @@ struct RobustOptions {
 struct RobustStats {
     int iterations = 0;   //!< samples drawn
     int models = 0;       //!< hypotheses generated
-    int preRejected = 0;  //!< hypotheses rejected early: by the SPRT, or by the T(d,d) pre-test
+    int preRejected = 0;  //!< hypotheses rejected early by the T(d,d) pre-test
     int bailedOut = 0;    //!< hypotheses whose scoring stopped early
     int localOptimizations = 0;
     double msLocalOptimization = 0; //!< wall time spent in local optimisation (ms)
@@ -63,11 +59,11 @@ struct RobustStats {
     double score = std::numeric_limits<double>::infinity();
 };
 
-/** Iterations so that, with inlier ratio w, an all-inlier sample that also passes the T(d,d) test (and, with
-probability pass, the SPRT) is drawn with probability prob: log(1 - prob) / log(1 - pass w^(m + d)). */
-inline int adaptiveIterations(double w, int m, int d, double prob, int maxIters, double pass = 1.0)
+/** Iterations so that, with inlier ratio w, an all-inlier sample that also passes the T(d,d) test is drawn with
+probability prob: log(1 - prob) / log(1 - w^(m + d)). */
+inline int adaptiveIterations(double w, int m, int d, double prob, int maxIters)
 {
-    const double good = pass * std::pow(std::min(std::max(w, 0.0), 1.0), m + d);
+    const double good = std::pow(std::min(std::max(w, 0.0), 1.0), m + d);
     if (good <= 0)
         return maxIters;
     if (good >= 1)
@@ -147,79 +143,6 @@ private:
     double Tn_ = 0;
 };
 
-/** Wald's sequential probability ratio test of a hypothesis (Matas and Chum, "Randomized RANSAC with sequential
-probability ratio test", ICCV 2005), as in OpenCV's USAC. A good model makes a random point an inlier with
-probability eps, a bad one with probability delta < eps; after each point the likelihood ratio
-lambda = prod (delta / eps if inlier, (1 - delta) / (1 - eps) otherwise) and the model is rejected once
-lambda > A. A is the optimal threshold of the paper, A = tM C / mS + 1 + log A (iterated), with
-C = (1 - delta) log((1 - delta) / (1 - eps)) + delta log(delta / eps), tM the time of a minimal solve in residual
-evaluations and mS the models per sample; a good model is rejected with probability at most 1 / A, which the
-adaptive count accounts for. eps is the inlier ratio of the best model so far, delta the inlier ratio measured on
-rejected models. */
-struct Sprt {
-    double eps = 0.0;           //!< inlier ratio of a good model (0: no model yet, the test is off)
-    double delta = 0.05;        //!< inlier ratio of a bad model
-    double A = std::numeric_limits<double>::infinity();
-    double tM = 100, mS = 1;
-    double testedBad = 200, consistentBad = 10; //!< the delta estimate's counts (a prior of 5 % in 200 points)
-
-    void update()
-    {
-        delta = std::min(std::max(consistentBad / testedBad, 1e-3), 0.5);
-        A = std::numeric_limits<double>::infinity();
-        if (!(eps > delta && eps < 1))
-            return; // no information: never reject
-        const double C = (1 - delta) * std::log((1 - delta) / (1 - eps)) + delta * std::log(delta / eps);
-        if (!(C > 0))
-            return;
-        const double k = tM * C / std::max(mS, 1.0) + 1;
-        double a = k;
-        for (int it = 0; it < 10; ++it)
-            a = k + std::log(a);
-        A = a;
-    }
-    //! probability that the test accepts a good model
-    double passRate() const { return std::isfinite(A) ? 1.0 - 1.0 / A : 1.0; }
-};
-
-/** MSAC cost with the SPRT and the bound exit, points visited cyclically from start (at most limit of them,
-0: all). Returns +inf when the model is rejected (rejected = true) or its cost exceeds bound. flags (N, optional):
-the inlier flag of each visited point (all N when the cost is finite and limit is 0). */
-template <class Estimator>
-double sprtMsacScore(Estimator& est, const typename Estimator::Model& model, double t2, double bound, Sprt& sprt,
-                     int start, bool& rejected, int limit = 0, uchar* flags = nullptr)
-{
-    const int N = limit > 0 ? std::min(limit, est.numData()) : est.numData();
-    const int size = est.numData();
-    const double up = sprt.eps > 0 ? sprt.delta / sprt.eps : 1.0;
-    const double down = sprt.eps > 0 ? (1 - sprt.delta) / (1 - sprt.eps) : 1.0;
-    double cost = 0, lambda = 1;
-    int count = 0;
-    rejected = false;
-    for (int k = 0, i = start; k < N; ++k, i = i + 1 < size ? i + 1 : 0) {
-        const double r2 = est.residual2(model, i);
-        if (flags)
-            flags[i] = r2 < t2 ? 1 : 0;
-        if (r2 < t2) {
-            cost += r2;
-            ++count;
-            lambda *= up;
-        } else {
-            cost += t2;
-            lambda *= down;
-        }
-        if (lambda > sprt.A) {
-            rejected = true;
-            sprt.testedBad += k + 1;
-            sprt.consistentBad += count;
-            return std::numeric_limits<double>::infinity();
-        }
-        if (cost > bound)
-            return std::numeric_limits<double>::infinity();
-    }
-    return cost;
-}
-
 /** Truncated (MSAC) cost of model over all data, stopping once it exceeds bound (returns +inf then). flags (N,
 optional): the inlier flags, all N when the cost is finite. */
 template <class Estimator>
@@ -283,12 +206,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
         return false;
     const bool lmeds = opt.method == 4;
     const double t2 = opt.threshold * opt.threshold;
-    const bool useSprt = !lmeds && opt.sprt;
-    const int dT = lmeds ? 0 : std::max(0, std::min(opt.preTestPoints, N - m));
-    int d = dT;
-    Sprt sprt;
-    sprt.tM = opt.sprtModelCost;
-    sprt.update();
+    const int d = lmeds ? 0 : std::max(0, std::min(opt.preTestPoints, N - m));
     Sampler sampler(N, m, opt.order, opt.seed, opt.maxIters);
     std::vector<int> sample(m);
     std::vector<Model> models;
@@ -349,19 +267,13 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     for (int iter = 0; iter < std::min(needed, opt.maxIters); ++iter) {
         if (opt.order && found && iter > 0) {
             const int n = sampler.sampleSetSize();
-            if (n < N && iter >= adaptiveIterations(static_cast<double>(prefix[n]) / n, m, d, opt.prob, opt.maxIters,
-                                                    sprt.passRate()))
+            if (n < N && iter >= adaptiveIterations(static_cast<double>(prefix[n]) / n, m, d, opt.prob, opt.maxIters))
                 break;
         }
         ++stats.iterations;
         sampler.draw(sample.data());
         models.clear();
         est.generate(sample.data(), models);
-        if (useSprt && !models.empty()) {
-            // mS: running mean of the models per sample
-            sprt.mS += (static_cast<double>(models.size()) - sprt.mS) / std::max(stats.iterations, 1);
-        }
-        const bool sprtNow = useSprt && sprt.eps > 0;
         // Scoring stops above the best score, or with LO above the best score of a model before its LO.
         const double bound = opt.localOptimization ? std::max(bestScore, bestRawScore) : bestScore;
         for (Model& model : models) {
@@ -374,32 +286,15 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             } else {
                 // T(d,d): d random points must all be inliers before the full evaluation.
                 bool pass = true;
-                for (int k = 0; k < (sprtNow ? 0 : dT) && pass; ++k)
+                for (int k = 0; k < d && pass; ++k)
                     pass = est.residual2(model, sampler.uniformIndex(N)) < t2;
                 if (!pass) {
                     ++stats.preRejected;
                     continue;
                 }
-                bool rejected = false;
-                const int start = sprtNow ? sampler.uniformIndex(N) : 0;
-                // The SPRT on the model as generated (it may be a cheap approximation, see polish) for the first
-                // points, where nearly all bad models are rejected; then on the polished model over all points.
-                if (sprtNow) {
-                    sprtMsacScore(est, model, t2, std::numeric_limits<double>::infinity(), sprt, start, rejected,
-                                  opt.sprtPolishAfter);
-                    if (rejected) {
-                        ++stats.preRejected;
-                        continue;
-                    }
-                }
                 if (!est.polish(model))
                     continue;
-                score = sprtNow ? sprtMsacScore(est, model, t2, bound, sprt, start, rejected, 0, flags.data())
-                                : msacScore(est, model, t2, bound, nullptr, flags.data());
-                if (rejected) {
-                    ++stats.preRejected;
-                    continue;
-                }
+                score = msacScore(est, model, t2, bound, nullptr, flags.data());
                 if (!std::isfinite(score)) {
                     ++stats.bailedOut;
                     continue;
@@ -433,13 +328,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             else
                 inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
             const int count = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
-            if (useSprt) {
-                sprt.eps = static_cast<double>(count) / N;
-                sprt.update();
-                d = 0;
-            }
-            needed = std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, d, opt.prob,
-                                                         opt.maxIters, sprt.passRate()));
+            needed = std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, d, opt.prob, opt.maxIters));
             if (opt.order) {
                 prefix.assign(N + 1, 0);
                 for (int k = 0; k < N; ++k)
