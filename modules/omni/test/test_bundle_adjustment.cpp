@@ -1,6 +1,7 @@
 // Bundle adjustment of many views of one omnidirectional camera: tracks, exactness on noise-free data, the
 // accuracy target of issue 5 (10 views, 183 degrees, 1 px noise, 30 % outliers: ray-angle error <= 0.1 deg)
 // next to the oracle that is given the true lens, rays past 90 degrees, and bad input.
+#include "expect_error.hpp"
 #include "opencv2/omni/bundle_adjustment.hpp"
 
 #include "omni_synthetic.hpp"
@@ -17,16 +18,6 @@ using namespace cv::omni;
 using namespace omni_test;
 
 namespace {
-
-void expectThrowWith(const std::function<void()>& f, const std::string& text)
-{
-    try {
-        f();
-        ADD_FAILURE() << "expected cv::Exception containing \"" << text << "\"";
-    } catch (const cv::Exception& e) {
-        EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-    }
-}
 
 /** Observations of a sequence with track ids = world point ids (the exact tracks), from the pairs' inliers
 (or all matches). */
@@ -248,41 +239,41 @@ TEST(BundleAdjustment, BadInput)
     Mat f, t, u;
     exactTracks(s, true, f, t, u);
     const OmniCamera& cam = s.camera;
-    expectThrowWith([&] { bundleAdjustOmni(Mat(), Mat(), Mat(), cam, s.R_cw, s.t_cw); }, "observations");
-    expectThrowWith([&] { bundleAdjustOmni(f, t.rowRange(0, t.rows - 1), u, cam, s.R_cw, s.t_cw); }, "same length");
+    expectThrowsWith([&] { bundleAdjustOmni(Mat(), Mat(), Mat(), cam, s.R_cw, s.t_cw); }, "observations");
+    expectThrowsWith([&] { bundleAdjustOmni(f, t.rowRange(0, t.rows - 1), u, cam, s.R_cw, s.t_cw); }, "same length");
     Mat nanPix = u.clone();
     nanPix.at<double>(3, 1) = std::nan("");
-    expectThrowWith([&] { bundleAdjustOmni(f, t, nanPix, cam, s.R_cw, s.t_cw); }, "NaN");
+    expectThrowsWith([&] { bundleAdjustOmni(f, t, nanPix, cam, s.R_cw, s.t_cw); }, "NaN");
     Mat badFrame = f.clone();
     badFrame.at<int>(0) = 7;
-    expectThrowWith([&] { bundleAdjustOmni(badFrame, t, u, cam, s.R_cw, s.t_cw); }, "poses");
+    expectThrowsWith([&] { bundleAdjustOmni(badFrame, t, u, cam, s.R_cw, s.t_cw); }, "poses");
     Mat negTrack = t.clone();
     negTrack.at<int>(0) = -1;
-    expectThrowWith([&] { bundleAdjustOmni(f, negTrack, u, cam, s.R_cw, s.t_cw); }, "non-negative");
+    expectThrowsWith([&] { bundleAdjustOmni(f, negTrack, u, cam, s.R_cw, s.t_cw); }, "non-negative");
     std::vector<Matx33d> badR = s.R_cw;
     badR[1] = badR[1] * 2.0;
-    expectThrowWith([&] { bundleAdjustOmni(f, t, u, cam, badR, s.t_cw); }, "pose 1");
+    expectThrowsWith([&] { bundleAdjustOmni(f, t, u, cam, badR, s.t_cw); }, "pose 1");
     std::vector<Vec3d> shortT(s.t_cw.begin(), s.t_cw.end() - 1);
-    expectThrowWith([&] { bundleAdjustOmni(f, t, u, cam, s.R_cw, shortT); }, "t_cw");
+    expectThrowsWith([&] { bundleAdjustOmni(f, t, u, cam, s.R_cw, shortT); }, "t_cw");
     BundleAdjustmentParams p;
     p.lossScale = 0;
-    expectThrowWith([&] { bundleAdjustOmni(f, t, u, cam, s.R_cw, s.t_cw, p); }, "lossScale");
+    expectThrowsWith([&] { bundleAdjustOmni(f, t, u, cam, s.R_cw, s.t_cw, p); }, "lossScale");
     p = BundleAdjustmentParams();
     p.minTrackLength = 1;
-    expectThrowWith([&] { bundleAdjustOmni(f, t, u, cam, s.R_cw, s.t_cw, p); }, "minTrackLength");
+    expectThrowsWith([&] { bundleAdjustOmni(f, t, u, cam, s.R_cw, s.t_cw, p); }, "minTrackLength");
     const Mat oneFrame = Mat::zeros(f.rows, 1, CV_32S);
-    expectThrowWith([&] { bundleAdjustOmni(oneFrame, t, u, cam, s.R_cw, s.t_cw); }, "two frames");
+    expectThrowsWith([&] { bundleAdjustOmni(oneFrame, t, u, cam, s.R_cw, s.t_cw); }, "two frames");
     // Tracks of two views only (every pair its own points): nothing to adjust with minTrackLength 3, an error
     // rather than the initial estimate returned as adjusted.
     Mat twoViewTracks = t.clone();
     for (int k = 0; k < t.rows; ++k)
         twoViewTracks.at<int>(k) = 2 * t.at<int>(k) + (f.at<int>(k) == 2 ? 1 : 0);
-    expectThrowWith([&] { bundleAdjustOmni(f, twoViewTracks, u, cam, s.R_cw, s.t_cw); }, "no track has 3");
-    expectThrowWith([&] { buildTracks(std::vector<Mat>(), std::vector<Mat>(), noArray(), noArray(), f, t, u); },
+    expectThrowsWith([&] { bundleAdjustOmni(f, twoViewTracks, u, cam, s.R_cw, s.t_cw); }, "no track has 3");
+    expectThrowsWith([&] { buildTracks(std::vector<Mat>(), std::vector<Mat>(), noArray(), noArray(), f, t, u); },
                     "empty");
-    expectThrowWith([&] { buildTracks(s.points1, std::vector<Mat>{s.points2[0]}, noArray(), noArray(), f, t, u); },
+    expectThrowsWith([&] { buildTracks(s.points1, std::vector<Mat>{s.points2[0]}, noArray(), noArray(), f, t, u); },
                     "pairs");
-    expectThrowWith([&] { buildTracks(s.points1, s.points2, Mat(1, 2, CV_32S, Scalar(0)), noArray(), f, t, u); },
+    expectThrowsWith([&] { buildTracks(s.points1, s.points2, Mat(1, 2, CV_32S, Scalar(0)), noArray(), f, t, u); },
                     "pairFrames");
 }
 

@@ -1,5 +1,6 @@
 // Tests of epipolar.cpp: essentialFromRays (8-point on unit rays), oliensisError (eqs. 9-10) and
 // omniEpipolarError, and of the pixel residual of epipolar_residual.hpp.
+#include "expect_error.hpp"
 #include "epipolar_residual.hpp"
 #include "lens_solvers.hpp"
 #include "omni_synthetic.hpp"
@@ -13,6 +14,7 @@
 
 using namespace cv;
 using namespace cv::omni;
+using omni_test::errorOf;
 namespace od = cv::omni::detail;
 
 namespace {
@@ -150,16 +152,6 @@ TEST(OmniEpipolarError, MatchesOliensisAndIsScaleInvariant)
         EXPECT_GT(err.at<double>(i), 0.0);
         EXPECT_LT(err.at<double>(i), 1e-2);
     }
-}
-
-static std::string errorOf(const std::function<void()>& f)
-{
-    try {
-        f();
-    } catch (const cv::Exception& e) {
-        return e.what();
-    }
-    return "no exception";
 }
 
 TEST(OmniEpipolarError, RejectsBadInput)

@@ -1,5 +1,6 @@
 // matchFeatures on synthetic fisheye images of one random scene taken by a camera that only rotates: a match is
 // right when the rays of its two points (the test's own lens formulas) are related by the true rotation.
+#include "expect_error.hpp"
 #include "opencv2/omni/features.hpp"
 #include "synthetic_images.hpp"
 
@@ -52,16 +53,6 @@ double fractionCorrect(const Mat& p1, const Mat& p2)
         good += rotationError(Point2d(p1.at<double>(i, 0), p1.at<double>(i, 1)),
                               Point2d(p2.at<double>(i, 0), p2.at<double>(i, 1))) < 0.3;
     return p1.rows ? static_cast<double>(good) / p1.rows : 0.0;
-}
-
-void expectThrowsWith(const std::function<void()>& f, const std::string& text)
-{
-    try {
-        f();
-        ADD_FAILURE() << "expected a cv::Exception mentioning \"" << text << "\"";
-    } catch (const cv::Exception& e) {
-        EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-    }
 }
 
 } // namespace

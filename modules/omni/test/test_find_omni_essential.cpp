@@ -2,6 +2,7 @@
 // noise-free data of several lenses, the accuracy targets of issue 2 (0.5 px, 30 % outliers) and issue 5
 // (1 px, 30 % outliers, medians over trials), the refinement against the paper's estimate, the methods,
 // reproducibility, PROSAC, and the checks of bad input.
+#include "expect_error.hpp"
 #include "find_omni_essential.hpp"
 #include "omni_synthetic.hpp"
 #include "refine.hpp"
@@ -18,6 +19,7 @@
 
 using namespace cv;
 using namespace cv::omni;
+using omni_test::errorOf;
 namespace od = cv::omni::detail;
 
 namespace {
@@ -64,16 +66,6 @@ double median(std::vector<double> v)
 {
     std::sort(v.begin(), v.end());
     return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
-
-std::string errorOf(const std::function<void()>& f)
-{
-    try {
-        f();
-    } catch (const cv::Exception& e) {
-        return e.what();
-    }
-    return "no exception";
 }
 
 } // namespace

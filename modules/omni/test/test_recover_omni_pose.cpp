@@ -1,4 +1,5 @@
 // Tests of recoverOmniPose: the four decompositions of E and cheirality along rays of both hemispheres.
+#include "expect_error.hpp"
 #include "omni_synthetic.hpp"
 #include "opencv2/omni/essential.hpp"
 #include "recover_omni_pose.hpp"
@@ -10,21 +11,12 @@
 
 using namespace cv;
 using namespace cv::omni;
+using omni_test::errorOf;
 namespace od = cv::omni::detail;
 
 namespace {
 
 Matx33d skew(const Vec3d& t) { return Matx33d(0, -t[2], t[1], t[2], 0, -t[0], -t[1], t[0], 0); }
-
-std::string errorOf(const std::function<void()>& f)
-{
-    try {
-        f();
-    } catch (const cv::Exception& e) {
-        return e.what();
-    }
-    return "no exception";
-}
 
 } // namespace
 

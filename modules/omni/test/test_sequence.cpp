@@ -1,5 +1,6 @@
 // Sequences of one camera: the paper's three approaches (section 5), the trajectory chaining, the essential
 // matrix with a known lens, the bundle adjustment started from the pairwise estimates, and bad input.
+#include "expect_error.hpp"
 #include "opencv2/omni/bundle_adjustment.hpp"
 #include "opencv2/omni/sequence.hpp"
 
@@ -19,16 +20,6 @@ using namespace cv::omni;
 using namespace omni_test;
 
 namespace {
-
-void expectThrowWith(const std::function<void()>& f, const std::string& text)
-{
-    try {
-        f();
-        ADD_FAILURE() << "expected cv::Exception containing \"" << text << "\"";
-    } catch (const cv::Exception& e) {
-        EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-    }
-}
 
 OmniCamera priorOf(const OmniCamera& c) { return OmniCamera::fromViewField(c.center, c.radius, c.fov, c.scale); }
 
@@ -220,28 +211,28 @@ TEST(Sequence, BadInput)
 {
     const Sequence s = makeSequence(Motion::Turntable, 3, 0.0, 0.0, 25, 300);
     const OmniCamera prior = priorOf(s.camera);
-    expectThrowWith([&] { calibrateSequence(std::vector<Mat>(), std::vector<Mat>(), prior); }, "empty");
-    expectThrowWith([&] { calibrateSequence(s.points1, std::vector<Mat>{s.points2[0]}, prior); }, "points2 has 1");
+    expectThrowsWith([&] { calibrateSequence(std::vector<Mat>(), std::vector<Mat>(), prior); }, "empty");
+    expectThrowsWith([&] { calibrateSequence(s.points1, std::vector<Mat>{s.points2[0]}, prior); }, "points2 has 1");
     std::vector<Mat> shortP = s.points2;
     shortP[1] = shortP[1].rowRange(0, shortP[1].rows - 1);
-    expectThrowWith([&] { calibrateSequence(s.points1, shortP, prior); }, "pair 1");
+    expectThrowsWith([&] { calibrateSequence(s.points1, shortP, prior); }, "pair 1");
     std::vector<Mat> nanP = {s.points1[0].clone(), s.points1[1]};
     nanP[0].at<double>(2, 0) = std::nan("");
-    expectThrowWith([&] { calibrateSequence(nanP, s.points2, prior); }, "NaN");
-    expectThrowWith([&] { calibrateSequence(s.points1, s.points2, prior, 7); }, "approach");
-    expectThrowWith([&] { calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN, Mat(Mat_<int>(2, 2, 0))); },
+    expectThrowsWith([&] { calibrateSequence(nanP, s.points2, prior); }, "NaN");
+    expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, 7); }, "approach");
+    expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN, Mat(Mat_<int>(2, 2, 0))); },
                     "itself");
-    expectThrowWith([&] { calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN, Mat(Mat_<int>(1, 2, 0))); },
+    expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN, Mat(Mat_<int>(1, 2, 0))); },
                     "pairFrames has 1 rows");
-    expectThrowWith([&] { calibrateSequence(s.points1[0], s.points2[0], prior); }, "list");
+    expectThrowsWith([&] { calibrateSequence(s.points1[0], s.points2[0], prior); }, "list");
     OmniCamera badPrior = prior;
     badPrior.radius = -1;
-    expectThrowWith([&] { calibrateSequence(s.points1, s.points2, badPrior); }, "radius");
-    expectThrowWith([&] { findEssentialWithLens(s.points1[0].rowRange(0, 5), s.points2[0].rowRange(0, 5), s.camera); },
+    expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, badPrior); }, "radius");
+    expectThrowsWith([&] { findEssentialWithLens(s.points1[0].rowRange(0, 5), s.points2[0].rowRange(0, 5), s.camera); },
                     "at least 8");
     // bundleAdjustSequence must get the pairs calibrateSequence was given.
     const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN_RANSAC);
-    expectThrowWith([&] { bundleAdjustSequence(std::vector<Mat>{s.points1[0]}, std::vector<Mat>{s.points2[0]}, sc); },
+    expectThrowsWith([&] { bundleAdjustSequence(std::vector<Mat>{s.points1[0]}, std::vector<Mat>{s.points2[0]}, sc); },
                     "initial has 2 pairs");
 }
 
@@ -321,8 +312,8 @@ TEST(Sequence, FieldOfViewPriorPinsTheTurntableLens)
     EXPECT_LT(eHard, 0.1);         // measured 0.025 degrees
     BundleAdjustmentParams bad = soft;
     bad.fovPrior = 0;
-    expectThrowWith([&] { bundleAdjustSequence(s.points1, s.points2, sc, noArray(), bad); }, "fovPrior must be");
+    expectThrowsWith([&] { bundleAdjustSequence(s.points1, s.points2, sc, noArray(), bad); }, "fovPrior must be");
     bad = soft;
     bad.fovPriorSigma = std::numeric_limits<double>::quiet_NaN();
-    expectThrowWith([&] { bundleAdjustSequence(s.points1, s.points2, sc, noArray(), bad); }, "fovPriorSigma");
+    expectThrowsWith([&] { bundleAdjustSequence(s.points1, s.points2, sc, noArray(), bad); }, "fovPriorSigma");
 }

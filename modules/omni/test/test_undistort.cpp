@@ -2,6 +2,7 @@
 // synthetic_images.hpp: PERSPECTIVE (forward, sideways, backwards), straight lines, EQUIRECTANGULAR, CUBEMAP.
 // Bounds: a perspective view agrees with the direct pinhole render at PSNR > 40 dB (measured 46-61 dB) while the
 // same view shifted by one pixel stays below it (measured 29-34 dB); NCC > 0.995.
+#include "expect_error.hpp"
 #include "opencv2/omni/undistort.hpp"
 #include "synthetic_images.hpp"
 
@@ -38,16 +39,6 @@ Mat validMask(const Mat& mapx, int margin)
     if (margin > 0)
         erode(m, m, getStructuringElement(MORPH_RECT, Size(2 * margin + 1, 2 * margin + 1)));
     return m;
-}
-
-void expectThrowsWith(const std::function<void()>& f, const std::string& text)
-{
-    try {
-        f();
-        ADD_FAILURE() << "expected a cv::Exception mentioning \"" << text << "\"";
-    } catch (const cv::Exception& e) {
-        EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-    }
 }
 
 // A 183-degree division lens (b R^2 = -0.1) with an off-centre view field, and its fisheye image.

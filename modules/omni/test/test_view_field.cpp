@@ -1,5 +1,6 @@
 // detectViewField on synthetic fisheye images made with the lens formulas written in synthetic_images.hpp.
 // Bounds from issue 4: centre within 0.5 px, radius within 0.5 %.
+#include "expect_error.hpp"
 #include "opencv2/omni/view_field.hpp"
 #include "synthetic_images.hpp"
 
@@ -48,16 +49,6 @@ Texture darkRimTexture(double fromDeg, double toDeg, double thetaDeg, float leve
             return Vec3f::all(level);
         return base(d);
     };
-}
-
-void expectThrowsWith(const std::function<void()>& f, const std::string& text)
-{
-    try {
-        f();
-        ADD_FAILURE() << "expected a cv::Exception mentioning \"" << text << "\"";
-    } catch (const cv::Exception& e) {
-        EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
-    }
 }
 
 } // namespace
