@@ -13,9 +13,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
-#include <tuple>
 #include <time.h>
 #include <vector>
 
@@ -412,21 +412,35 @@ data). The estimate is computed on the points in this order, so it does not depe
 in (the samplers draw indices): a permutation gives the same bits and the permuted mask. */
 std::vector<int> canonicalOrder(const Mat& p1, const Mat& p2, const std::vector<double>& scores)
 {
-    std::vector<int> canon(p1.rows);
+    const int n = p1.rows;
+    std::vector<int> canon(n);
     std::iota(canon.begin(), canon.end(), 0);
-    auto key = [&](int i) {
-        return std::make_tuple(scores.empty() ? 0.0 : -scores[i], p1.at<double>(i, 0), p1.at<double>(i, 1),
-                               p2.at<double>(i, 0), p2.at<double>(i, 1), i);
-    };
-    std::sort(canon.begin(), canon.end(), [&](int i, int j) { return key(i) < key(j); });
+    // The keys in one array (n x 5: -score, x1, y1, x2, y2), compared in turn, then the index.
+    std::vector<double> keys(static_cast<size_t>(n) * 5);
+    for (int i = 0; i < n; ++i) {
+        const double* a = p1.ptr<double>(i);
+        const double* b = p2.ptr<double>(i);
+        double* k = &keys[static_cast<size_t>(i) * 5];
+        k[0] = scores.empty() ? 0.0 : -scores[i];
+        k[1] = a[0], k[2] = a[1], k[3] = b[0], k[4] = b[1];
+    }
+    std::sort(canon.begin(), canon.end(), [&](int i, int j) {
+        const double* a = &keys[static_cast<size_t>(i) * 5];
+        const double* b = &keys[static_cast<size_t>(j) * 5];
+        for (int c = 0; c < 5; ++c)
+            if (a[c] != b[c])
+                return a[c] < b[c];
+        return i < j;
+    });
     return canon;
 }
 
 Mat rowsInOrder(const Mat& p, const std::vector<int>& canon)
 {
     Mat q(p.rows, p.cols, p.type());
+    const size_t rowBytes = p.cols * p.elemSize();
     for (int k = 0; k < p.rows; ++k)
-        p.row(canon[k]).copyTo(q.row(k));
+        std::memcpy(q.ptr(k), p.ptr(canon[k]), rowBytes);
     return q;
 }
 
