@@ -614,12 +614,6 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         ro.maxIters = maxIters;
         ro.seed = params.seed;
         ro.localOptimization = useLo;
-        // The pre-test: one of two random points an inlier with local optimisation, the classical T(1,1) without.
-        // One of two passes a good model with probability 1 - (1 - w)^2 instead of w, so the adaptive count needs
-        // fewer samples (1000 points, 30 % outliers: 255 -> 195), and bad models still nearly never pass. Without
-        // LO the estimate is the best minimal model, which more samples make better (the paper's estimate lost
-        // recall with fewer).
-        ro.preTestPoints = useLo ? 2 : 1;
         ro.order = order.empty() ? nullptr : order.data();
         if (params.pretest9) {
             const double t9 = cpuMs();

@@ -1,10 +1,9 @@
 // The one robust loop of cvomni (PoseLib style): RANSAC with MSAC scoring or LMEDS over an Estimator, with
-// an adaptive iteration count, early rejection of bad hypotheses (a pre-test: one of d random points must be an
-// inlier, T(1,1) of Chum and Matas for d = 1; then scoring that stops as soon as the truncated cost exceeds the best
-// one), PROSAC ordering when the correspondences are ranked by match quality, and local optimisation (LO-RANSAC) of
-// every model that beats the best score so far before optimisation (so a model near the right solution is optimised
-// even when a wrong one, already optimised, scores better than it does raw), unless its inliers are nearly all the
-// best's already (its optimisation would find the best again).
+// an adaptive iteration count, early rejection of bad hypotheses (a T(d,d) pre-test on a few random points,
+// then scoring that stops as soon as the truncated cost exceeds the best one), PROSAC ordering when the
+// correspondences are ranked by match quality, and local optimisation (LO-RANSAC) of every model that beats the
+// best score so far before optimisation (so a model near the right solution is optimised even when a wrong one,
+// already optimised, scores better than it does raw).
 //
 // An Estimator provides:
 //   using Model = ...;
@@ -44,7 +43,7 @@ struct RobustOptions {
     double threshold = 1.0;    //!< inlier threshold (residual units, not squared)
     int maxIters = 10000;      //!< iteration limit
     uint64_t seed = 0;         //!< seed of the sampler
-    int preTestPoints = 1;     //!< d of the pre-test: one of d random points an inlier (0: off; 1: T(1,1)); RANSAC only
+    int preTestPoints = 1;     //!< d of the T(d,d) pre-test (0: off); RANSAC only
     bool localOptimization = true;
     const int* order = nullptr; //!< PROSAC: data indices from the best match to the worst (null: uniform)
 };
@@ -52,21 +51,19 @@ struct RobustOptions {
 struct RobustStats {
     int iterations = 0;   //!< samples drawn
     int models = 0;       //!< hypotheses generated
-    int preRejected = 0;  //!< hypotheses rejected early by the pre-test
+    int preRejected = 0;  //!< hypotheses rejected early by the T(d,d) pre-test
     int bailedOut = 0;    //!< hypotheses whose scoring stopped early
     int localOptimizations = 0;
-    int redundantLocalOptimizations = 0; //!< LO candidates skipped: their inliers nearly all the best's already
     double msLocalOptimization = 0; //!< wall time spent in local optimisation (ms)
     int numInliers = 0;
     double score = std::numeric_limits<double>::infinity();
 };
 
-/** Iterations so that, with inlier ratio w, an all-inlier sample that also passes the pre-test (one of d random
-points an inlier) is drawn with probability prob: log(1 - prob) / log(1 - w^m (1 - (1 - w)^d)). */
+/** Iterations so that, with inlier ratio w, an all-inlier sample that also passes the T(d,d) test is drawn with
+probability prob: log(1 - prob) / log(1 - w^(m + d)). */
 inline int adaptiveIterations(double w, int m, int d, double prob, int maxIters)
 {
-    w = std::min(std::max(w, 0.0), 1.0);
-    const double good = std::pow(w, m) * (d > 0 ? 1.0 - std::pow(1.0 - w, d) : 1.0);
+    const double good = std::pow(std::min(std::max(w, 0.0), 1.0), m + d);
     if (good <= 0)
         return maxIters;
     if (good >= 1)
@@ -217,7 +214,6 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     double bestScore = std::numeric_limits<double>::infinity();
     double bestRawScore = std::numeric_limits<double>::infinity(); // the best score of a model before its LO
     bool found = false;
-    int bestCount = 0; // inliers of best (RANSAC: the flags in mask)
     // LMEDS starts from the assumption of 50 % outliers (as OpenCV); both then adapt to the inlier ratio of the
     // best model (for LMEDS: the points within 2.5 robust standard deviations).
     int needed = lmeds ? adaptiveIterations(0.5, m, 0, opt.prob, opt.maxIters) : opt.maxIters;
@@ -288,9 +284,9 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
                     continue;
                 score = lmedsScore(est, model, buf);
             } else {
-                // The pre-test: one of d random points must be an inlier before the full evaluation.
-                bool pass = d == 0;
-                for (int k = 0; k < d && !pass; ++k)
+                // T(d,d): d random points must all be inliers before the full evaluation.
+                bool pass = true;
+                for (int k = 0; k < d && pass; ++k)
                     pass = est.residual2(model, sampler.uniformIndex(N)) < t2;
                 if (!pass) {
                     ++stats.preRejected;
@@ -308,7 +304,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             // minimal model near the right solution may score worse than a locally optimised wrong one, and would
             // otherwise never be optimised (150 points, 25 % outliers, 200 degrees: 9 of 400 runs ended more than
             // 3 % off in a, with a worse score than the solution near the truth).
-            bool loCandidate = opt.localOptimization && score < bestRawScore;
+            const bool loCandidate = opt.localOptimization && score < bestRawScore;
             if (!(score < bestScore) && !loCandidate)
                 continue;
             // RANSAC: flags hold the inlier flags of model (its scoring visited every point).
@@ -316,22 +312,6 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             if (haveMask)
                 work.swap(flags);
             flags.resize(N);
-            if (loCandidate && haveMask && found && !(score < bestScore)) {
-                // An LO that would only find the best model again is skipped: the candidate's inliers are no more
-                // than the best's and nearly all (95 %) among them. (Its own LO would fit a subset of the best's
-                // inliers, then re-select over all points: the best's fit. Measured on 1000 points, 30 % outliers:
-                // 8 LO runs per call, 5-6 of them ending at the best's score.)
-                int count = 0, shared = 0;
-                for (int i = 0; i < N; ++i) {
-                    count += work[i];
-                    shared += work[i] & mask[i];
-                }
-                if (count <= bestCount && shared >= 0.95 * count) {
-                    bestRawScore = score;
-                    ++stats.redundantLocalOptimizations;
-                    loCandidate = false;
-                }
-            }
             if (loCandidate) {
                 bestRawScore = score;
                 const int64 t0 = getTickCount();
@@ -348,7 +328,6 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             else
                 inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
             const int count = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
-            bestCount = count;
             needed = std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, d, opt.prob, opt.maxIters));
             if (opt.order) {
                 prefix.assign(N + 1, 0);
