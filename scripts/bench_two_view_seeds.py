@@ -1,0 +1,80 @@
+"""The refined two-view estimate on the noise benchmark's data, over RANSAC seeds (issue 5's two-view targets).
+
+`python -m cvomni.bench noise` gives one number per setting: the median over 5 trials of the median over the 9
+pairs of a trial, each pair estimated with one RANSAC seed. At 1 px noise that number moves with the seeds (the
+two-view lens/motion trade-off of a 0.26 m baseline leaves several inlier sets with nearly the same score, and
+which one the robust loop settles on depends on its samples). This script re-runs the refined estimate
+(findOmniEssential, refine=True, threshold max(1, 3 sigma)) on the same data with the seeds shifted by
+0, 100, 200, ... and prints each offset's medians and their spread, so that a change to the estimator is judged on
+more than one draw.
+
+    PYTHONPATH=build/python .venv/bin/python scripts/bench_two_view_seeds.py [--offsets 5] [--trials 5]
+        [--noise 1.0] [--outliers 0.15 0.30]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+import cvomni
+from cvomni.bench import common as C
+from cvomni.bench import noise as N
+
+
+def medians(cam, sigma, ratio, trials, frames, offset):
+    """Median over trials of the per-trial median over pairs: ray, R, t (deg), precision, recall."""
+    camera0 = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    threshold = max(1.0, 3.0 * sigma)
+    per_trial = []
+    for k in range(trials):
+        seed = 1000 * k + int(100 * sigma) * 7 + int(100 * ratio) * 13  # as noise.run
+        poses, pairs = N.make_sequence(cam, frames, sigma, ratio, seed)
+        rows = []
+        for p, (i, j, p1, p2, inl) in enumerate(pairs):
+            Rt, tt = N._relative(poses, i, j)
+            try:
+                E, c, mask = cvomni.findOmniEssential(p1, p2, camera0, threshold=threshold, seed=seed + p + offset,
+                                                      refine=True)
+                _, R, t, _ = cvomni.recoverOmniPose(E, p1, p2, c, mask)
+            except (ValueError, RuntimeError):
+                rows.append([np.nan] * 5)
+                continue
+            m = mask.astype(bool)
+            rows.append([N._ray_max(c, cam), C.rotation_error_deg(R, Rt), C.direction_error_deg(t, tt),
+                         (m & inl).sum() / max(m.sum(), 1), (m & inl).sum() / max(inl.sum(), 1)])
+        per_trial.append(np.nanmedian(np.array(rows, float), axis=0))
+    return np.median(np.array(per_trial), axis=0)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--offsets", type=int, default=5, help="seed offsets 0, 100, ... (default 5)")
+    p.add_argument("--trials", type=int, default=5)
+    p.add_argument("--frames", type=int, default=10)
+    p.add_argument("--noise", type=float, default=1.0)
+    p.add_argument("--outliers", type=float, nargs="+", default=[0.15, 0.30])
+    a = p.parse_args(argv)
+    if a.offsets < 1 or a.trials < 1 or a.frames < 2 or a.noise < 0 or any(not 0 <= r < 1 for r in a.outliers):
+        p.error("need offsets >= 1, trials >= 1, frames >= 2, noise >= 0 and outlier ratios in [0, 1)")
+    cam = N.true_camera()
+    print(f"refined two-view estimate, {a.noise:g} px, {a.trials} trials x {a.frames - 1} pairs, "
+          f"RANSAC seeds shifted by 0..{100 * (a.offsets - 1)}")
+    print("outliers  offset   ray deg   R deg   t deg   precision  recall")
+    for ratio in a.outliers:
+        rays = []
+        for o in range(a.offsets):
+            m = medians(cam, a.noise, ratio, a.trials, a.frames, 100 * o)
+            rays.append(m[0])
+            print(f"{100 * ratio:6.0f} %  {100 * o:6d}   {m[0]:7.3f}  {m[1]:6.3f}  {m[2]:6.3f}   {m[3]:8.4f}  {m[4]:6.4f}",
+                  flush=True)
+        r = np.array(rays)
+        print(f"{100 * ratio:6.0f} %  ray-angle over the offsets: min {r.min():.3f}, median {np.median(r):.3f}, "
+              f"mean {r.mean():.3f}, max {r.max():.3f} deg")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
