@@ -706,6 +706,14 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             ro.maxIters = 30;
             ro.maxRounds = 4;
             ro.leaveOneOut = true;
+            // Least squares on the selected set, in effect (Cauchy weight >= 0.99 below the threshold): the set is
+            // bounded by the threshold already (and cleaned by the leave-one-out test), so a Cauchy loss at the
+            // threshold only down-weights true inliers at 2-3 sigma, and the MSAC score that picks the estimate is
+            // itself least squares on the set. With it and leave-one-out passes until none drops a point, on the
+            // noise benchmark's data (1 px, 160 trials x 9 pairs, seeds 2000000+): 30 % outliers, mean ray-angle
+            // error 1.200 -> 1.144 deg (paired difference -0.057 +- 0.019), median 0.699 -> 0.669; 0 % outliers,
+            // mean 0.647 -> 0.635 (-0.013 +- 0.007). The gain is in the tail (fewer pairs far off), not typical.
+            ro.lossScale = 10.0 * ro.threshold;
             std::vector<uchar> inRefined = inl;
             // The MSAC score of the refined model and its inliers over all points, unless it kept the old set
             // (fewer than 8 would remain): then they are computed again.

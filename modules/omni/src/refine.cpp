@@ -208,15 +208,18 @@ double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std:
 }
 
 // The leave-one-out test of the final set (RefineOptions::leaveOneOut): the residual of each listed point under
-// the fit without it, r / (1 - h) to first order, h its leverage w J' H^-1 J in the (Cauchy-weighted)
-// Gauss-Newton normal matrix H. A wrong match can sit on an epipolar curve of the fit because the fit bent to it
+// the fit without it, r / (1 - h) to first order, h its leverage w J' H^-1 J in the Gauss-Newton normal matrix H
+// of the fit, weighted as levenbergMarquardt weights it (Cauchy weights at the loss scale: with the final
+// refinement's scale of 10 thresholds they are >= 0.99 and h is in effect the least-squares leverage
+// J' (sum J J')^-1 J). A wrong match can sit on an epipolar curve of the fit because the fit bent to it
 // (the lens and the motion trade against each other, so a point at a weakly constrained place has a leverage
 // near 1): its own residual is small, the residual that the other points predict for it is not. Appends the
 // points whose leave-one-out residual is not below the threshold to rejected.
 void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, const LensPose& m,
                         const RefineOptions& opt, std::vector<int>& rejected)
 {
-    const double c2 = opt.threshold * opt.threshold;
+    const double c = opt.lossScale > 0 ? opt.lossScale : opt.threshold;
+    const double c2 = c * c;
     Vec3d b1, b2;
     tangentBasis(m.t, b1, b2);
     Matx33d dEdp[5];
@@ -256,7 +259,22 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
 {
     CV_Assert(static_cast<int>(inlier.size()) == n && opt.threshold > 0 && opt.scale > 0);
     const double t2 = opt.threshold * opt.threshold;
+    // levenbergMarquardt takes the scale of its Cauchy loss from threshold.
+    RefineOptions lossOpt = opt;
+    if (opt.lossScale > 0)
+        lossOpt.threshold = opt.lossScale;
     std::vector<double> res2(n);
+    if (lossOpt.threshold > opt.threshold) {
+        // A loss scale above the threshold is no guard against gross outliers: the start set keeps only its points
+        // with residual below the threshold under the start model, so that every point the fit sees is bounded.
+        lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
+        int count = 0;
+        for (int i = 0; i < n; ++i)
+            count += inlier[i] && res2[i] < t2 ? 1 : 0;
+        if (count >= 8)
+            for (int i = 0; i < n; ++i)
+                inlier[i] = inlier[i] && res2[i] < t2 ? 1 : 0;
+    }
     std::vector<int> pts;
     bool fresh = false; // res2 holds the residuals of the current model
     for (int round = 0; round < std::max(opt.maxRounds, 1); ++round) {
@@ -272,7 +290,7 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
                 sub[k] = pts[static_cast<size_t>(k) * pts.size() / opt.maxPoints];
             pts.swap(sub);
         }
-        levenbergMarquardt(x1, x2, pts, model, opt);
+        levenbergMarquardt(x1, x2, pts, model, lossOpt);
         // Re-selection over all points under the refined model.
         lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
         fresh = true;
@@ -294,7 +312,7 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
     }
     // The leave-one-out test of the final set, refit without the points it rejects (which then stay out: their
     // own residual is below the threshold by construction).
-    for (int pass = 0; opt.leaveOneOut && pass < 3; ++pass) {
+    for (int pass = 0; opt.leaveOneOut && pass < kLeaveOneOutPasses; ++pass) {
         pts.clear();
         for (int i = 0; i < n; ++i)
             if (inlier[i])
@@ -309,7 +327,7 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
         for (int i = 0; i < n; ++i)
             if (inlier[i])
                 pts.push_back(i);
-        levenbergMarquardt(x1, x2, pts, model, opt);
+        levenbergMarquardt(x1, x2, pts, model, lossOpt);
         lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
         fresh = true;
         int count = 0;

@@ -31,14 +31,22 @@ struct RefineOptions {
     bool fixLens = false;    //!< refine the pose only (known lens)
     int maxPoints = 0;       //!< > 0: use at most this many inliers (evenly spread) in LM (for LO inside RANSAC)
     bool leaveOneOut = false; //!< after the rounds, drop the inliers whose leave-one-out residual is not below
-                              //!< the threshold and refit (up to 3 passes; the final refinement of the estimate)
+                              //!< the threshold and refit, until none is dropped (at most kLeaveOneOutPasses
+                              //!< passes; the final refinement of the estimate)
+    double lossScale = 0;    //!< scale of the Cauchy loss in pixels; 0: the threshold. The final refinement uses a
+                             //!< multiple of the threshold: in effect least squares on the selected set
 };
 
-/** Levenberg-Marquardt of (a, b, R (so3), t (S2)) minimising the Cauchy-robust sum of the pixel epipolar
-residuals (epipolar_residual.hpp) of the correspondences with inlier[i] != 0; then the inliers are selected
+/** The most refit passes of the leave-one-out test (RefineOptions::leaveOneOut); it stops earlier when a pass drops
+nothing. */
+constexpr int kLeaveOneOutPasses = 10;
+
+/** Levenberg-Marquardt of (a, b, R (so3), t (S2)) minimising the Cauchy-robust sum (scale lossScale) of the pixel
+epipolar residuals (epipolar_residual.hpp) of the correspondences with inlier[i] != 0; then the inliers are selected
 again over all n points (residual below threshold) and the refinement repeated until the set is stable.
 Only steps that lower the cost are taken, so the cost never rises. x1, x2: centred, scaled image points (polarOf).
-inlier: in/out n flags (in: the start set; out: the final set, the points with residual below the threshold under
+inlier: in/out n flags (in: the start set, with a lossScale above the threshold only its points with residual below
+the threshold under the start model, if 8 or more; out: the final set, the points with residual below the threshold under
 the returned model, unless fewer than 8 would remain: then the set is left as it was; with leaveOneOut also without
 the points rejected by the leave-one-out test). Returns the MSAC score of
 the returned model over all n points, sum of min(residual^2, threshold^2) (px^2). */

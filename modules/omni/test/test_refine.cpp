@@ -1,6 +1,7 @@
 // Tests of the Levenberg-Marquardt refinement of (a, b, R, t) (refine.cpp).
 #include "omni_synthetic.hpp"
 #include "refine.hpp"
+#include "sequence_synthetic.hpp"
 
 #include <gtest/gtest.h>
 
@@ -160,4 +161,111 @@ TEST(RefineLensPose, LeaveOneOutDropsTheWrongMatchesTheFitBendsTo)
     EXPECT_LE(lost[1], lost[0] + 2);
     EXPECT_LT(ray[1], ray[0]);
     EXPECT_LE(rot[1], rot[0] + 0.01);
+}
+
+namespace {
+
+struct PairErrors {
+    double ray = 0, rot = 0; // means over the pairs, degrees
+    int kept = 0, lost = 0;  // outliers in the final set, inliers out of it (sums over the pairs)
+};
+
+// The final refinement's setting (refineLensPose with 4 rounds and the leave-one-out test, 3 px threshold) on the
+// 9 pairs of each of 10 hand-held sequences (1 px noise, the noise benchmark's motion), started from the true
+// pose and the lens (a * aFactor, b + db) with the points flagged that start flags (all, or those within the
+// threshold of the start), with the Cauchy loss at lossScale.
+PairErrors refineSequencePairs(double outliers, double aFactor, double db, bool flagAll, double lossScale)
+{
+    PairErrors e;
+    int pairs = 0;
+    for (uint64_t seed = 300; seed < 310; ++seed) {
+        const omni_test::Sequence s =
+            omni_test::makeSequence(omni_test::Motion::General, 10, 1.0, outliers, seed, 1500, 183.0, 10.0, 1.5);
+        for (size_t k = 0; k < s.points1.size(); ++k) {
+            const int n = s.points1[k].rows;
+            std::vector<od::PolarPoint> x1(n), x2(n);
+            for (int i = 0; i < n; ++i) {
+                x1[i] = od::polarOf((s.points1[k].at<double>(i, 0) - 512) / 1000.0,
+                                    (s.points1[k].at<double>(i, 1) - 512) / 1000.0);
+                x2[i] = od::polarOf((s.points2[k].at<double>(i, 0) - 512) / 1000.0,
+                                    (s.points2[k].at<double>(i, 1) - 512) / 1000.0);
+            }
+            Matx33d R;
+            Vec3d t;
+            omni_test::relativeMotion(s, static_cast<int>(k), static_cast<int>(k) + 1, R, t);
+            od::LensPose m;
+            m.a = s.camera.a * aFactor;
+            m.b = s.camera.b + db;
+            m.R = R;
+            m.t = normalize(t);
+            std::vector<double> r2(n);
+            od::lensPoseResiduals2(x1.data(), x2.data(), n, m.a, m.b, m.essential(), 1000.0, r2.data());
+            std::vector<uchar> in(n);
+            for (int i = 0; i < n; ++i)
+                in[i] = flagAll || r2[i] < 9.0;
+            od::RefineOptions o = options(3.0);
+            o.viewRadius = 0.48;
+            o.maxRounds = 4;
+            o.leaveOneOut = true;
+            o.lossScale = lossScale;
+            od::refineLensPose(x1.data(), x2.data(), n, m, in, o);
+            for (int i = 0; i < n; ++i) {
+                e.kept += in[i] && !s.inlier[k][i];
+                e.lost += !in[i] && s.inlier[k][i];
+            }
+            e.ray += rayError(m, s.camera);
+            e.rot += omni_test::rotationAngleDeg(m.R, R);
+            ++pairs;
+        }
+    }
+    e.ray /= pairs;
+    e.rot /= pairs;
+    return e;
+}
+
+} // namespace
+
+TEST(RefineLensPose, LeastSquaresOnTheSelectedSetBeatsACauchyLossAtTheThreshold)
+{
+    // The final refinement's loss scale, 10 thresholds (in effect least squares on the set), against a Cauchy loss
+    // at the threshold, from two lenses off the truth along the lens / motion trade-off (a 8 % high with b less
+    // negative, a 6 % low with b more negative) with the points within the threshold of the start: with 30 %
+    // outliers, lower mean ray-angle and rotation errors and fewer outliers kept; without outliers, within 5 %.
+    // Measured: 30 %: ray 0.732 / 0.694 deg, rotation 0.140 / 0.135 deg, outliers kept 528 / 457; 0 %: ray
+    // 0.399 / 0.412 deg, rotation 0.087 / 0.090 deg (3 % worse here; on the noise benchmark's 1440 pairs without
+    // outliers the final refinement went 0.647 -> 0.635 deg, so the sign at 0 % is within the noise).
+    for (double outliers : {0.0, 0.3}) {
+        PairErrors e[2];
+        for (int ls = 0; ls < 2; ++ls) {
+            const PairErrors hi = refineSequencePairs(outliers, 1.08, 0.2, false, ls ? 30.0 : 0.0);
+            const PairErrors lo = refineSequencePairs(outliers, 0.94, -0.15, false, ls ? 30.0 : 0.0);
+            e[ls].ray = 0.5 * (hi.ray + lo.ray);
+            e[ls].rot = 0.5 * (hi.rot + lo.rot);
+            e[ls].kept = hi.kept + lo.kept;
+            e[ls].lost = hi.lost + lo.lost;
+        }
+        std::printf("[ %2.0f %% outliers, 180 refinements ] Cauchy at the threshold / least squares: mean ray %.4f / "
+                    "%.4f deg, rotation %.4f / %.4f deg, outliers kept %d / %d, inliers lost %d / %d\n",
+                    100 * outliers, e[0].ray, e[1].ray, e[0].rot, e[1].rot, e[0].kept, e[1].kept, e[0].lost, e[1].lost);
+        if (outliers > 0) {
+            EXPECT_LT(e[1].ray, e[0].ray);
+            EXPECT_LT(e[1].rot, e[0].rot);
+            EXPECT_LT(e[1].kept, e[0].kept);
+        } else {
+            EXPECT_LE(e[1].ray, e[0].ray * 1.05);
+            EXPECT_LE(e[1].rot, e[0].rot * 1.05);
+        }
+        EXPECT_LE(e[1].lost, e[0].lost * 1.2); // the least-squares fit loses a few more inliers at the threshold
+    }
+}
+
+TEST(RefineLensPose, ALossScaleAboveTheThresholdKeepsGrossOutliersOutOfTheFit)
+{
+    // Least squares has no guard against a gross outlier: handed every point (30 % outliers) at the true model,
+    // refineLensPose first keeps only the points within the threshold of the start. Without that, the mean
+    // ray-angle error over these 90 pairs was 19.5 deg (and 3.5 deg with the Cauchy loss at the threshold).
+    const PairErrors e = refineSequencePairs(0.3, 1.0, 0.0, true, 30.0);
+    std::printf("[ 30 %% outliers, all flagged, least squares ] mean ray %.4f deg, rotation %.4f deg\n", e.ray, e.rot);
+    EXPECT_LT(e.ray, 1.0);
+    EXPECT_LT(e.rot, 0.2);
 }
