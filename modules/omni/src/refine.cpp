@@ -157,7 +157,8 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
 double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, LensPose& m,
                           const RefineOptions& opt)
 {
-    const double c2 = opt.threshold * opt.threshold;
+    const double c = opt.lossScale > 0 ? opt.lossScale : opt.threshold; // the Cauchy loss scale
+    const double c2 = c * c;
     Linearization cur, trial;
     linearize(x1, x2, pts, m, opt, c2, cur);
     if (!std::isfinite(cur.cost))
@@ -259,12 +260,8 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
 {
     CV_Assert(static_cast<int>(inlier.size()) == n && opt.threshold > 0 && opt.scale > 0);
     const double t2 = opt.threshold * opt.threshold;
-    // levenbergMarquardt takes the scale of its Cauchy loss from threshold.
-    RefineOptions lossOpt = opt;
-    if (opt.lossScale > 0)
-        lossOpt.threshold = opt.lossScale;
     std::vector<double> res2(n);
-    if (lossOpt.threshold > opt.threshold) {
+    if (opt.lossScale > opt.threshold) {
         // A loss scale above the threshold is no guard against gross outliers: the start set keeps only its points
         // with residual below the threshold under the start model, so that every point the fit sees is bounded.
         lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
@@ -290,7 +287,7 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
                 sub[k] = pts[static_cast<size_t>(k) * pts.size() / opt.maxPoints];
             pts.swap(sub);
         }
-        levenbergMarquardt(x1, x2, pts, model, lossOpt);
+        levenbergMarquardt(x1, x2, pts, model, opt);
         // Re-selection over all points under the refined model.
         lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
         fresh = true;
@@ -327,7 +324,7 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
         for (int i = 0; i < n; ++i)
             if (inlier[i])
                 pts.push_back(i);
-        levenbergMarquardt(x1, x2, pts, model, lossOpt);
+        levenbergMarquardt(x1, x2, pts, model, opt);
         lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
         fresh = true;
         int count = 0;
