@@ -16,6 +16,9 @@ target_link_libraries(opencv_omni PUBLIC opencv_omni_camera PRIVATE Eigen3::Eige
 # The many-view bundle adjustment (bundle_adjustment.cpp) uses Ceres (Debian's libceres-dev).
 find_package(Ceres REQUIRED)
 target_link_libraries(opencv_omni PRIVATE Ceres::ceres)
+# LAPACK's dggev: the QZ of polyeig (polyeig.cpp).
+find_package(LAPACK REQUIRED)
+target_link_libraries(opencv_omni PRIVATE ${LAPACK_LIBRARIES})
 
 # One test program per test/*.cpp (test_<name>), so a test is built and run beside the code it tests.
 if(CVOMNI_BUILD_TESTS)

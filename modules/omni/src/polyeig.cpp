@@ -1,7 +1,9 @@
 // The quadratic eigenvalue problem (A0 + lambda A1 + lambda^2 A2) v = 0 of Micusik and Pajdla (CVPR 2003,
 // eq. 8), solved as MATLAB's polyeig: companion linearisation + real QZ (Tisseur and Meerbergen, SIAM Review
 // 2001, section 3.4), with the eigenvalue scaling of Fan, Lin and Van Dooren (SIMAX 2004) for backward
-// stability.
+// stability. The QZ is LAPACK's dggev (balancing, then QZ with a bounded number of sweeps): Eigen's RealQZ loops
+// forever on some badly scaled pencils (its zero-chasing branch does not count as an iteration; the fuzzer found
+// four such inputs, regressions/polyeig/qz_hang_*).
 #include "opencv2/omni/polyeig.hpp"
 
 #include <Eigen/Core>
@@ -18,6 +20,12 @@ namespace cv {
 namespace omni {
 
 namespace {
+
+// LAPACK (Fortran calling convention, the hidden lengths of the character arguments last).
+extern "C" void dggev_(const char* jobvl, const char* jobvr, const int* n, double* a, const int* lda, double* b,
+                       const int* ldb, double* alphar, double* alphai, double* beta, double* vl, const int* ldvl,
+                       double* vr, const int* ldvr, double* work, const int* lwork, int* info, size_t jobvlLen,
+                       size_t jobvrLen);
 
 using Eigen::Index;
 using Eigen::MatrixXcd;
@@ -82,6 +90,48 @@ VectorXcd normalizePhase(const VectorXcd& v)
     return u / u.norm();
 }
 
+// The generalised eigenproblem L z = mu M z by LAPACK's dggev: alphas / betas are the eigenvalues (betas >= 0),
+// Z the right eigenvectors (columns; complex pairs from dggev's real storage) when wantVectors.
+void generalizedEigen(MatrixXd L, MatrixXd M, bool wantVectors, VectorXcd& alphas, Eigen::VectorXd& betas,
+                      MatrixXcd& Z)
+{
+    const int m = static_cast<int>(L.rows());
+    Eigen::VectorXd alphar(m), alphai(m);
+    betas.resize(m);
+    MatrixXd VR(wantVectors ? m : 1, wantVectors ? m : 1);
+    const int one = 1, ldvr = static_cast<int>(VR.rows());
+    double vl = 0, query = 0;
+    int lwork = -1, info = 0;
+    const char jobvl = 'N', jobvr = wantVectors ? 'V' : 'N';
+    dggev_(&jobvl, &jobvr, &m, L.data(), &m, M.data(), &m, alphar.data(), alphai.data(), betas.data(), &vl, &one,
+           VR.data(), &ldvr, &query, &lwork, &info, 1, 1);
+    lwork = std::max(static_cast<int>(query), 8 * m + 16);
+    std::vector<double> work(static_cast<size_t>(lwork));
+    dggev_(&jobvl, &jobvr, &m, L.data(), &m, M.data(), &m, alphar.data(), alphai.data(), betas.data(), &vl, &one,
+           VR.data(), &ldvr, work.data(), &lwork, &info, 1, 1);
+    if (info != 0)
+        CV_Error(Error::StsNoConv, format("polyeig: the QZ iteration did not converge (n = %d, LAPACK dggev info %d)",
+                                          m / 2, info));
+    alphas.resize(m);
+    for (int k = 0; k < m; ++k)
+        alphas(k) = Complex(alphar(k), alphai(k));
+    if (!wantVectors)
+        return;
+    // A complex pair (alphai(k) > 0, then its conjugate): v_k = VR(:, k) + i VR(:, k + 1), v_k+1 its conjugate.
+    Z.resize(m, m);
+    for (int k = 0; k < m; ++k) {
+        if (alphai(k) == 0.0 || k + 1 == m) {
+            Z.col(k) = VR.col(k).cast<Complex>();
+        } else {
+            for (int i = 0; i < m; ++i) {
+                Z(i, k) = Complex(VR(i, k), VR(i, k + 1));
+                Z(i, k + 1) = Complex(VR(i, k), -VR(i, k + 1));
+            }
+            ++k;
+        }
+    }
+}
+
 } // namespace
 
 void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenvalues, OutputArray eigenvectors)
@@ -134,14 +184,10 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
                  format("polyeig: the coefficients cannot be balanced in double precision (norms %g, %g, %g after "
                         "dividing by the largest entry %g)", n0, n1, n2, amax));
     const bool wantVectors = eigenvectors.needed();
-    Eigen::GeneralizedEigenSolver<MatrixXd> ges;
-    ges.setMaxIterations(200 * m);
-    ges.compute(L, M, wantVectors);
-    if (ges.info() != Eigen::Success)
-        CV_Error(Error::StsNoConv, format("polyeig: the QZ iteration did not converge (n = %d)", n));
-
-    const VectorXcd alphas = ges.alphas();
-    const Eigen::VectorXd betas = ges.betas();
+    VectorXcd alphas;
+    Eigen::VectorXd betas;
+    MatrixXcd Z;
+    generalizedEigen(L, M, wantVectors, alphas, betas, Z);
     // An eigenvalue is infinite when its beta is at rounding level of the (unit-size) right-hand pencil M.
     const double infTol = 10.0 * static_cast<double>(m) * std::numeric_limits<double>::epsilon() * M.norm();
     std::vector<Complex> lambdas(static_cast<size_t>(m));
@@ -170,7 +216,6 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
     bool haveSvdA2 = false;
     int infCount = 0;
 
-    const MatrixXcd Z = ges.eigenvectors();
     Mat vectors(n, static_cast<int>(m), CV_64FC2);
     for (Index k = 0; k < m; ++k) {
         VectorXcd v;

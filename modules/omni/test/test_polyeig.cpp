@@ -217,6 +217,40 @@ TEST(Polyeig, FloatInputAndOptionalEigenvectors)
     EXPECT_LT(matchSets(values(ev32), values(ev64)), 1e-12);
 }
 
+TEST(Polyeig, BadlyScaledPencilsTerminate)
+{
+    // The pattern of the fuzzer's regressions/polyeig/qz_hang_tiny_linear_term: A2 ~ 1e92, A1 ~ 1, A0 ~ 1e-150 (zero
+    // after the scaling), so the companion pencil has entries 1e-92 beside 1. Eigen's RealQZ never returned on it;
+    // the result must come back (eigenpairs or a cv::Exception), with finite values where they are finite.
+    const int n = 8;
+    cv::Mat A0 = cv::Mat::zeros(n, n, CV_64F), A1 = cv::Mat::zeros(n, n, CV_64F), A2 = cv::Mat::zeros(n, n, CV_64F);
+    for (int k = 11; k < 56; ++k)
+        A0.at<double>(k / n, k % n) = (k % 3 ? 1e-150 : 1e-151);
+    A1.at<double>(0, 0) = -3.8;
+    A1.at<double>(3, 2) = -4.7;
+    A1.at<double>(5, 1) = 10;
+    A1.at<double>(5, 2) = 10;
+    A1.at<double>(5, 3) = 9.9;
+    A1.at<double>(5, 4) = 1;
+    A1.at<double>(5, 5) = 1;
+    for (int k = 46; k < 64; ++k)
+        A2.at<double>(k / n, k % n) = k < 52 ? 1e92 : 1e91;
+    cv::Mat ev, V;
+    try {
+        cv::omni::polyeig(A0, A1, A2, ev, V);
+    } catch (const cv::Exception&) {
+        return; // a clear failure is within the contract
+    }
+    ASSERT_EQ(ev.rows, 2 * n);
+    ASSERT_EQ(V.cols, 2 * n);
+    for (int k = 0; k < 2 * n; ++k) {
+        const cv::Vec2d l = ev.at<cv::Vec2d>(k);
+        EXPECT_FALSE(std::isnan(l[0]) || std::isnan(l[1])) << k;
+        for (int i = 0; i < n; ++i)
+            EXPECT_TRUE(std::isfinite(V.at<cv::Vec2d>(i, k)[0]) && std::isfinite(V.at<cv::Vec2d>(i, k)[1])) << k;
+    }
+}
+
 TEST(Polyeig, BadInputThrows)
 {
     const cv::Mat I = cv::Mat::eye(3, 3, CV_64F);
