@@ -150,9 +150,8 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
         A2 /= amax;
     }
     // Entries below 1e-32 of their matrix's largest, or below 1e-150 of the largest of all, are far below the
-    // rounding level of any backward-stable solver (eps times the pencil's norm); they are set to zero. Eigen's QZ
-    // loops forever when its iterates become subnormal (the zero-chasing branch does not count as an iteration),
-    // which such entries (fuzzed: 5e-324, or 1 beside 6e306) caused.
+    // rounding level of any backward-stable solver (eps times the pencil's norm); they are set to zero, so that the
+    // QZ does not iterate on subnormal numbers (fuzzed: 5e-324, or 1 beside 6e306).
     for (MatrixXd* A : {&A0, &A1, &A2}) {
         const double floor = std::max(1e-150, 1e-32 * A->cwiseAbs().maxCoeff());
         *A = A->unaryExpr([floor](double x) { return std::abs(x) < floor ? 0.0 : x; });
