@@ -175,6 +175,20 @@ int main(int argc, char** argv)
                 "15-point loop: %.0f samples, %.0f models, %.0f LO (medians)\n",
                 median(it9), median(mod9), median(pre9), median(bail9), median(lo9), median(it15), median(mod15),
                 median(lo15));
+    // Per run: OpenCV's USAC time depends much on the data (on this generator some runs take 1-2 ms, others 6-8
+    // ms), so the median ratio alone hides how often each is faster.
+    std::vector<double> ratio;
+    int faster = 0;
+    for (size_t k = 0; k < omniRefine.cpu.size() && k < cvUsac.cpu.size(); ++k) {
+        ratio.push_back(omniRefine.cpu[k] / cvUsac.cpu[k]);
+        faster += omniRefine.cpu[k] <= cvUsac.cpu[k] ? 1 : 0;
+    }
+    std::sort(ratio.begin(), ratio.end());
+    std::printf("per run, findOmniEssential (refine) / USAC_DEFAULT CPU time: min %.2f, median %.2f, max %.2f; "
+                "findOmniEssential no slower in %d of %d runs; USAC_DEFAULT CPU ms min %.2f, max %.2f\n",
+                ratio.front(), ratio[ratio.size() / 2], ratio.back(), faster, static_cast<int>(ratio.size()),
+                *std::min_element(cvUsac.cpu.begin(), cvUsac.cpu.end()),
+                *std::max_element(cvUsac.cpu.begin(), cvUsac.cpu.end()));
     std::printf("\n(x USAC: time relative to cv::findEssentialMat USAC_DEFAULT; the target of issue 5 is <= 1 for "
                 "findOmniEssential)\n");
     return 0;
