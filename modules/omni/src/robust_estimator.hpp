@@ -146,27 +146,19 @@ private:
 /** Truncated (MSAC) cost of model over all data, stopping once it exceeds bound (returns +inf then). flags (N,
 optional): the inlier flags, all N when the cost is finite. */
 template <class Estimator>
-double msacScore(Estimator& est, const typename Estimator::Model& model, double t2, double bound, int* inliers,
+double msacScore(Estimator& est, const typename Estimator::Model& model, double t2, double bound,
                  uchar* flags = nullptr)
 {
     const int N = est.numData();
     double cost = 0;
-    int count = 0;
     for (int i = 0; i < N; ++i) {
         const double r2 = est.residual2(model, i);
         if (flags)
             flags[i] = r2 < t2 ? 1 : 0;
-        if (r2 < t2) {
-            cost += r2;
-            ++count;
-        } else {
-            cost += t2;
-        }
+        cost += r2 < t2 ? r2 : t2;
         if (cost > bound)
             return std::numeric_limits<double>::infinity();
     }
-    if (inliers)
-        *inliers = count;
     return cost;
 }
 
@@ -252,7 +244,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             const bool nextValid = !std::isnan(s);
             if (!nextValid)
                 s = lmeds ? lmedsScore(est, refined, buf)
-                          : msacScore(est, refined, t2, std::numeric_limits<double>::infinity(), nullptr);
+                          : msacScore(est, refined, t2, std::numeric_limits<double>::infinity());
             if (!(s < score))
                 return !lmeds;
             model = refined;
@@ -294,7 +286,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
                 }
                 if (!est.polish(model))
                     continue;
-                score = msacScore(est, model, t2, bound, nullptr, flags.data());
+                score = msacScore(est, model, t2, bound, flags.data());
                 if (!std::isfinite(score)) {
                     ++stats.bailedOut;
                     continue;
