@@ -7,7 +7,6 @@
 #include "opencv2/omni/polyeig.hpp"
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 #include <algorithm>
