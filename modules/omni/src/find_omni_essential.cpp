@@ -305,9 +305,10 @@ public:
         d1_.resize(n);
         d2_.resize(n);
         ok_.resize(n);
+        const double invScale = 1.0 / c.scale;
         for (int i = 0; i < n; ++i) {
-            ok_[i] = rayWithDerivative(c.x1[i][0], c.x1[i][1], a, b, c.scale, d1_[i]) &&
-                     rayWithDerivative(c.x2[i][0], c.x2[i][1], a, b, c.scale, d2_[i]);
+            ok_[i] = rayWithDerivative(c.p1[i], a, b, invScale, d1_[i]) &&
+                     rayWithDerivative(c.p2[i], a, b, invScale, d2_[i]);
             if (ok_[i]) {
                 r1_[i] = Vec3d(d1_[i].ray);
                 r2_[i] = Vec3d(d2_[i].ray);
