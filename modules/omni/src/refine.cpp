@@ -69,6 +69,13 @@ Matx33d so3Exp(const Vec3d& w)
 
 double cauchy(double s, double c2) { return c2 * std::log1p(s / c2); }
 
+// The scale of the Cauchy loss (RefineOptions::lossScale, 0: the threshold), squared.
+double cauchyScale2(const RefineOptions& opt)
+{
+    const double c = opt.lossScale > 0 ? opt.lossScale : opt.threshold;
+    return c * c;
+}
+
 // The robust cost over the listed points and its Gauss-Newton normal equations at m, in one pass (+inf cost when
 // the lens has no ray for one of them). The pose is parametrised at m: R (omega) = (I + [omega]x) R and
 // t (delta) = t + b1 delta_1 + b2 delta_2 (b1, b2 tangent to the sphere at t), exact to first order at
@@ -157,8 +164,7 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
 double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, LensPose& m,
                           const RefineOptions& opt)
 {
-    const double c = opt.lossScale > 0 ? opt.lossScale : opt.threshold; // the Cauchy loss scale
-    const double c2 = c * c;
+    const double c2 = cauchyScale2(opt);
     Linearization cur, trial;
     linearize(x1, x2, pts, m, opt, c2, cur);
     if (!std::isfinite(cur.cost))
@@ -219,8 +225,7 @@ double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std:
 void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, const LensPose& m,
                         const RefineOptions& opt, std::vector<int>& rejected)
 {
-    const double c = opt.lossScale > 0 ? opt.lossScale : opt.threshold;
-    const double c2 = c * c;
+    const double c2 = cauchyScale2(opt);
     Vec3d b1, b2;
     tangentBasis(m.t, b1, b2);
     Matx33d dEdp[5];
@@ -273,12 +278,15 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
                 inlier[i] = inlier[i] && res2[i] < t2 ? 1 : 0;
     }
     std::vector<int> pts;
-    bool fresh = false; // res2 holds the residuals of the current model
-    for (int round = 0; round < std::max(opt.maxRounds, 1); ++round) {
+    auto collectInliers = [&] {
         pts.clear();
         for (int i = 0; i < n; ++i)
             if (inlier[i])
                 pts.push_back(i);
+    };
+    bool fresh = false; // res2 holds the residuals of the current model
+    for (int round = 0; round < std::max(opt.maxRounds, 1); ++round) {
+        collectInliers();
         if (pts.size() < 8)
             break;
         if (opt.maxPoints > 0 && static_cast<int>(pts.size()) > opt.maxPoints) {
@@ -310,20 +318,14 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
     // The leave-one-out test of the final set, refit without the points it rejects (which then stay out: their
     // own residual is below the threshold by construction).
     for (int pass = 0; opt.leaveOneOut && pass < kLeaveOneOutPasses; ++pass) {
-        pts.clear();
-        for (int i = 0; i < n; ++i)
-            if (inlier[i])
-                pts.push_back(i);
+        collectInliers();
         std::vector<int> rejected;
         leaveOneOutRejects(x1, x2, pts, model, opt, rejected);
         if (rejected.empty() || pts.size() < rejected.size() + 8)
             break;
         for (int i : rejected)
             inlier[i] = 0;
-        pts.clear();
-        for (int i = 0; i < n; ++i)
-            if (inlier[i])
-                pts.push_back(i);
+        collectInliers();
         levenbergMarquardt(x1, x2, pts, model, opt);
         lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
         fresh = true;
