@@ -27,6 +27,8 @@ import numpy as np
 
 import cvomni
 
+from . import common as C
+
 
 def _log(msg):
     print(msg, file=sys.stderr, flush=True)
@@ -71,12 +73,8 @@ def make_data(cam, n, outliers, noise, seed):
     return px1, px2, inlier, R, t
 
 
-def _rot_err(R_est, R):
-    c = (np.trace(R_est.T @ R) - 1) / 2
-    return float(np.degrees(np.arccos(np.clip(c, -1, 1))))
-
-
 def _dir_err(t_est, t):
+    """Angle between the translation directions, either sign (common.direction_error_deg keeps the sign)."""
     t_est = np.ravel(t_est) / np.linalg.norm(t_est)
     return float(np.degrees(np.arccos(np.clip(abs(t_est @ t), -1, 1))))
 
@@ -121,7 +119,7 @@ def run(runs=9, n=1000, outliers=0.3, noise=0.5, threshold=1.5, cv_factor=3.0, l
             add("cvomni.findOmniEssential", ms, 180.0, 180.0)
         else:
             _, Re, te, _ = cvomni.recoverOmniPose(E, px1, px2, cam_est, mask)
-            add("cvomni.findOmniEssential", ms, _rot_err(Re, R), _dir_err(te, t))
+            add("cvomni.findOmniEssential", ms, C.rotation_error_deg(Re, R), _dir_err(te, t))
         # the true rays of both views, perspective where both are in front
         q1, q2 = cam.pixelsToRays(px1), cam.pixelsToRays(px2)
         front = (q1[:, 2] > 0.05) & (q2[:, 2] > 0.05)
@@ -135,7 +133,7 @@ def run(runs=9, n=1000, outliers=0.3, noise=0.5, threshold=1.5, cv_factor=3.0, l
                     add(name, ms, 180.0, 180.0)
                     continue
                 _, Rc, tc, _ = cv2.recoverPose(E, n1, n2, np.eye(3), mask=m)
-                add(name, ms, _rot_err(Rc, R), _dir_err(tc, t))
+                add(name, ms, C.rotation_error_deg(Rc, R), _dir_err(tc, t))
         if poselib is not None:
             pcam = {"model": "SIMPLE_PINHOLE", "width": 2, "height": 2, "params": [1.0, 0.0, 0.0]}
             for name, opt in (("poselib.estimate_relative_pose (defaults)", {"success_prob": 0.999}),
@@ -143,7 +141,7 @@ def run(runs=9, n=1000, outliers=0.3, noise=0.5, threshold=1.5, cv_factor=3.0, l
                                {"success_prob": 0.999, "min_iterations": 0, "dyn_num_trials_mult": 1.0})):
                 opt = dict(opt, max_epipolar_error=thr_norm, seed=run_)
                 ms, (pose, info) = _cpu(lambda: poselib.estimate_relative_pose(n1, n2, pcam, pcam, opt, {}))
-                add(name, ms, _rot_err(pose.R, R), _dir_err(pose.t, t))
+                add(name, ms, C.rotation_error_deg(pose.R, R), _dir_err(pose.t, t))
     return rows
 
 
