@@ -20,7 +20,6 @@ import sys
 import numpy as np
 
 import cvomni
-from cvomni.bench import common as C
 from cvomni.bench import noise as N
 
 
@@ -35,16 +34,8 @@ def medians(cam, sigma, ratio, trials, frames, offset):
         rows = []
         for p, (i, j, p1, p2, inl) in enumerate(pairs):
             Rt, tt = N._relative(poses, i, j)
-            try:
-                E, c, mask = cvomni.findOmniEssential(p1, p2, camera0, threshold=threshold, seed=seed + p + offset,
-                                                      refine=True)
-                _, R, t, _ = cvomni.recoverOmniPose(E, p1, p2, c, mask)
-            except (ValueError, RuntimeError):
-                rows.append([np.nan] * 5)
-                continue
-            m = mask.astype(bool)
-            rows.append([N._ray_max(c, cam), C.rotation_error_deg(R, Rt), C.direction_error_deg(t, tt),
-                         (m & inl).sum() / max(m.sum(), 1), (m & inl).sum() / max(inl.sum(), 1)])
+            e = N.two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + p + offset, refine=True)
+            rows.append([e["ray"], e["rot"], e["tdir"], e["precision"], e["recall"]])
         per_trial.append(np.nanmedian(np.array(rows, float), axis=0))
     return np.median(np.array(per_trial), axis=0)
 

@@ -136,6 +136,19 @@ def _ray_max(cam_est, cam_true):
     return float(np.max(C.ray_angle_profile(cam_est.theta, cam_true)[1]))
 
 
+def two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed, refine):
+    """findOmniEssential (+ recoverOmniPose) on one pair: ray / rot / tdir (deg), precision / recall (NaN on failure)."""
+    try:
+        E, c, mask = cvomni.findOmniEssential(p1, p2, camera0, threshold=threshold, seed=seed, refine=refine)
+        n, R, t, _ = cvomni.recoverOmniPose(E, p1, p2, c, mask)
+    except (ValueError, RuntimeError):
+        return dict(ray=float("nan"), rot=float("nan"), tdir=float("nan"), precision=float("nan"),
+                    recall=float("nan"))
+    m = mask.astype(bool)
+    return dict(ray=_ray_max(c, cam), rot=C.rotation_error_deg(R, Rt), tdir=C.direction_error_deg(t, tt),
+                precision=float((m & inl).sum() / max(m.sum(), 1)), recall=float((m & inl).sum() / max(inl.sum(), 1)))
+
+
 def run_trial(cam, sigma, ratio, seed, frames, threshold, work: Path, build=None):
     """One trial: errors of every method, each a dict of ray / rot / tdir (/ precision / recall)."""
     poses, pairs = make_sequence(cam, frames, sigma, ratio, seed)
@@ -146,18 +159,7 @@ def run_trial(cam, sigma, ratio, seed, frames, threshold, work: Path, build=None
         Rt, tt = _relative(poses, i, j)
         for name, refine in (("paper", False), ("refined", True)):
             t0 = time.perf_counter()
-            try:
-                E, c, mask = cvomni.findOmniEssential(p1, p2, camera0, threshold=threshold, seed=seed + k,
-                                                      refine=refine)
-                n, R, t, _ = cvomni.recoverOmniPose(E, p1, p2, c, mask)
-                m = mask.astype(bool)
-                res[name].append(dict(ray=_ray_max(c, cam), rot=C.rotation_error_deg(R, Rt),
-                                      tdir=C.direction_error_deg(t, tt),
-                                      precision=float((m & inl).sum() / max(m.sum(), 1)),
-                                      recall=float((m & inl).sum() / max(inl.sum(), 1))))
-            except (ValueError, RuntimeError):
-                res[name].append(dict(ray=float("nan"), rot=float("nan"), tdir=float("nan"),
-                                      precision=float("nan"), recall=float("nan")))
+            res[name].append(two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + k, refine))
             secs[name] += time.perf_counter() - t0
     lst = C.write_pairs(work, [(i, j, p1, p2) for i, j, p1, p2, _ in pairs])
     t0 = time.perf_counter()
