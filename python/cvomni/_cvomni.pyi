@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OmniCamera', 'OmniEssentialParams', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'undistortImage', 'undistortPoints']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialParams', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'selectOmniMotion', 'undistortImage', 'undistortPoints']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -270,10 +270,52 @@ class OmniEssentialParams:
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+class OmniMotionSelection:
+    """
+    The result of selectOmniMotion: motion (OMNI_MOTION_GENERAL, OMNI_MOTION_ROTATION or OMNI_MOTION_PLANAR, the
+    model of least GRIC), the three scores, the noise level they use, the counts within the threshold, and the
+    fitted homography of the rays H (q ~ H p) and rotation R (q = R p).
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def H(self) -> numpy.ndarray:
+        ...
+    @property
+    def R(self) -> numpy.ndarray:
+        ...
+    @property
+    def gricE(self) -> float:
+        ...
+    @property
+    def gricH(self) -> float:
+        ...
+    @property
+    def gricR(self) -> float:
+        ...
+    @property
+    def inliersE(self) -> int:
+        ...
+    @property
+    def inliersH(self) -> int:
+        ...
+    @property
+    def inliersR(self) -> int:
+        ...
+    @property
+    def motion(self) -> int:
+        ...
+    @property
+    def numPoints(self) -> int:
+        ...
+    @property
+    def sigma(self) -> float:
+        ...
 class SequencePair:
     """
     One pair (i, j) of a sequence: its own lens estimate (a, b) and the relative motion X_j = R X_i + t, |t| = 1,
-    E = [t]x R; mask (N,) uint8 marks the correspondences that support it.
+    E = [t]x R (for motion OMNI_MOTION_ROTATION t is not determined by the data); mask (N,) uint8 marks the
+    correspondences that support it.
     """
     def __repr__(self) -> str:
         ...
@@ -301,6 +343,11 @@ class SequencePair:
     @property
     def mask(self) -> numpy.ndarray:
         ...
+    @property
+    def motion(self) -> int:
+        """
+        OMNI_MOTION_GENERAL, OMNI_MOTION_ROTATION (no parallax above the noise: t is not determined and the chaining keeps the centre) or OMNI_MOTION_PLANAR (a planar scene: the motion of E is ambiguous), by selectOmniMotion.
+        """
     @property
     def t(self) -> numpy.ndarray:
         ...
@@ -573,6 +620,32 @@ def recoverOmniPose(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, 
     mask : ndarray, shape (N,), uint8
         The inliers that pass cheirality.
     """
+def selectOmniMotion(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, mask: numpy.typing.ArrayLike | None = None) -> OmniMotionSelection:
+    """
+    Chooses between general motion, a planar scene and a pure rotation for a calibrated pair by Torr's GRIC
+    (Phil. Trans. R. Soc. A 356, 1998): sum min(e^2 / sigma^2, 2 (4 - d)) + n d ln 4 + k ln(4 n), with d = 3, k = 5
+    for the essential matrix, d = 2, k = 8 for a homography of the rays, d = 2, k = 3 for a rotation; e is each
+    model's first-order distance in pixels through the lens. OMNI_MOTION_ROTATION means no parallax above the noise:
+    the translation of E (and the choice between its decompositions) is not determined. OMNI_MOTION_PLANAR means the
+    points lie on one plane: E, and the lens estimated with it, may be wrong.
+    
+    Parameters
+    ----------
+    E : array_like, shape (3, 3)
+        Essential matrix of the pair (e.g. from findOmniEssential).
+    points1, points2 : array_like, shape (N, 2) or (N, 1, 2), float32 or float64
+        Pixel coordinates as in findOmniEssential, N >= 8.
+    camera : OmniCamera
+        The calibrated camera (e.g. the one findOmniEssential returns).
+    threshold : float
+        Inlier threshold in pixels (> 0), as given to findOmniEssential.
+    mask : array_like, shape (N,) or (N, 1), optional
+        The correspondences to score (non-zero), e.g. findOmniEssential's mask; all when None.
+    
+    Returns
+    -------
+    OmniMotionSelection
+    """
 def undistortImage(image: numpy.typing.ArrayLike, camera: OmniCamera, mode: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike, R: typing.Any = None, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, K: typing.Any = None, interpolation: typing.SupportsInt | typing.SupportsIndex = 1, borderMode: typing.SupportsInt | typing.SupportsIndex = 0, borderValue: typing.Any = 0.0) -> numpy.ndarray:
     """
     An undistorted view of a fisheye image (initUndistortMap + cv2.remap), of the image's dtype and channels.
@@ -623,6 +696,9 @@ CUBEMAP_UP: int = 4
 EQUIRECTANGULAR: int = 2
 LEAST_SQUARES: int = 0
 LMEDS: int = 4
+OMNI_MOTION_GENERAL: int = 0
+OMNI_MOTION_PLANAR: int = 2
+OMNI_MOTION_ROTATION: int = 1
 PERSPECTIVE: int = 1
 RANSAC: int = 8
 SEQUENCE_MEDIAN: int = 2

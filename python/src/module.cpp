@@ -11,6 +11,7 @@ namespace cvomni_py {
 void register_camera(py::module_& m);
 void register_polyeig(py::module_& m);
 void register_essential(py::module_& m);
+void register_motion_selection(py::module_& m);
 void register_images(py::module_& m);
 void register_sequence(py::module_& m);
 } // namespace cvomni_py
@@ -23,6 +24,7 @@ PYBIND11_MODULE(_cvomni, m)
     cvomni_py::register_camera(m);
     cvomni_py::register_polyeig(m);
     cvomni_py::register_essential(m);
+    cvomni_py::register_motion_selection(m);
     cvomni_py::register_images(m);
     cvomni_py::register_sequence(m);
 }

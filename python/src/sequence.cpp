@@ -97,7 +97,8 @@ void register_sequence(py::module_& m)
 
     py::class_<SequencePair>(m, "SequencePair", R"doc(
 One pair (i, j) of a sequence: its own lens estimate (a, b) and the relative motion X_j = R X_i + t, |t| = 1,
-E = [t]x R; mask (N,) uint8 marks the correspondences that support it.)doc")
+E = [t]x R (for motion OMNI_MOTION_ROTATION t is not determined by the data); mask (N,) uint8 marks the
+correspondences that support it.)doc")
         .def_readonly("i", &SequencePair::i)
         .def_readonly("j", &SequencePair::j)
         .def_readonly("valid", &SequencePair::valid)
@@ -110,6 +111,10 @@ E = [t]x R; mask (N,) uint8 marks the correspondences that support it.)doc")
             return p.mask.empty() ? toNumpy1d(cv::Mat(0, 1, CV_8U)) : toNumpy1d(p.mask);
         })
         .def_readonly("inliers", &SequencePair::inliers)
+        .def_readonly("motion", &SequencePair::motion,
+                      "OMNI_MOTION_GENERAL, OMNI_MOTION_ROTATION (no parallax above the noise: t is not determined and "
+                      "the chaining keeps the centre) or OMNI_MOTION_PLANAR (a planar scene: the motion of E is "
+                      "ambiguous), by selectOmniMotion.")
         .def("__repr__", [](const SequencePair& p) {
             return py::str("SequencePair(i={}, j={}, valid={}, a={:.5f}, b={:.5f}, inliers={})")
                 .format(p.i, p.j, p.valid, p.a, p.b, p.inliers);

@@ -512,6 +512,12 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
             progress.item(static_cast<int>(k + 1), static_cast<int>(seq.pairs.size()),
                           names + ": a " + fmt("%.4f", p.a) + ", b " + fmt("%.4f", p.b) + ", rotation " +
                               fmt("%.2f", angle) + " deg, " + std::to_string(p.inliers) + " inliers");
+            if (p.motion == cv::omni::OMNI_MOTION_ROTATION)
+                progress.warn("pair " + names + ": no parallax above the noise (a rotation, or too short a "
+                              "baseline): its translation is not observable, and the trajectory keeps the centre over it");
+            else if (p.motion == cv::omni::OMNI_MOTION_PLANAR)
+                progress.warn("pair " + names + ": the matches lie on one plane, which leaves the lens and the "
+                              "motion of the pair ambiguous");
         } else {
             progress.warn("pair " + names + ": no lens and motion found; the pair is not used");
         }
@@ -565,6 +571,8 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                 const double n = cv::norm(t);
                 if (n > 0)
                     t *= 1.0 / n;
+                else
+                    t = p.t; // the same centre: keep the pair's unit t (a rotation pair's, see the warning above)
                 p.R = R;
                 p.t = t;
             }

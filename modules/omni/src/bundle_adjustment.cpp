@@ -804,6 +804,9 @@ std::vector<uchar> startPoses(const SequenceStart& st, const std::vector<Vec2i>&
     for (int k = 1; k < numPairs; ++k) {
         const SequencePair& a = st.pairs[k - 1]; // frames k-1, k
         const SequencePair& b = st.pairs[k];     // frames k, k+1
+        scaled[k].t = b.t * s;
+        if (a.motion == OMNI_MOTION_ROTATION || b.motion == OMNI_MOTION_ROTATION)
+            continue; // no depths through a pair without parallax (and the chaining keeps its centre)
         std::vector<double> ratios;
         for (int tr = 0; tr < numTracks; ++tr) {
             auto i0 = at.find({tr, k - 1}), i1 = at.find({tr, k}), i2 = at.find({tr, k + 1});
@@ -849,6 +852,12 @@ bool equidistantStart(const std::vector<Mat>& P1, const std::vector<Mat>& P2, co
     for (size_t k = 0; k < P1.size(); ++k) {
         SequencePair& p = st.pairs[k];
         p.valid = false;
+        if (p.motion == OMNI_MOTION_ROTATION) {
+            // no parallax: t = 0 and the rotation of the initial estimate (see calibrateSequence)
+            p.valid = initial.pairs[k].valid;
+            valid += p.valid;
+            continue;
+        }
         try {
             Mat mask, Rm, tm;
             const Mat E = findEssentialWithLens(P1[k], P2[k], st.camera, RANSAC, 0.999, threshold, 10000, mask,

@@ -1,6 +1,7 @@
 // A sequence of views of one camera: the three approaches of Micusik and Pajdla (CVPR 2003, section 5), the
 // essential matrix with a known lens, and the trajectory chained from the relative motions.
 #include "opencv2/omni/sequence.hpp"
+#include "opencv2/omni/motion_selection.hpp"
 
 #include "lens_solvers.hpp"
 #include "sequence_input.hpp"
@@ -267,16 +268,18 @@ std::vector<uchar> chainRelativePoses(const std::vector<SequencePair>& pairs, in
         grew = false;
         for (int k : order) {
             const SequencePair& p = pairs[k];
+            // A pair without parallax (a rotation) does not move the centre: its unit t is not measured.
+            const Vec3d t = p.motion == OMNI_MOTION_ROTATION ? Vec3d(0, 0, 0) : p.t;
             if (posed[p.i] && !posed[p.j]) {
                 // X_j = R X_i + t and X_i = R_i X_w + t_i.
                 R_cw[p.j] = p.R * R_cw[p.i];
-                t_cw[p.j] = p.R * t_cw[p.i] + p.t;
+                t_cw[p.j] = p.R * t_cw[p.i] + t;
                 posed[p.j] = 1;
                 grew = true;
             } else if (posed[p.j] && !posed[p.i]) {
                 // X_i = R' (X_j - t).
                 R_cw[p.i] = p.R.t() * R_cw[p.j];
-                t_cw[p.i] = p.R.t() * (t_cw[p.j] - p.t);
+                t_cw[p.i] = p.R.t() * (t_cw[p.j] - t);
                 posed[p.i] = 1;
                 grew = true;
             }
@@ -387,6 +390,31 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         }
         if (E.empty()) {
             pair.valid = false;
+            continue;
+        }
+        // Is the translation observable at all? GRIC between E, a homography of the rays and a rotation.
+        OmniMotionSelection motion;
+        try {
+            motion = selectOmniMotion(E, P1[k], P2[k], lens, params.threshold, mask);
+        } catch (const cv::Exception&) {
+            motion.motion = OMNI_MOTION_GENERAL; // too few inliers to tell: the cheirality test below decides
+        }
+        pair.motion = motion.motion;
+        if (pair.motion == OMNI_MOTION_ROTATION) {
+            // No parallax above the noise: every t fits E and cheirality says nothing. The rotation is the rotation
+            // model's, the inliers are those of E, and chainRelativePoses does not move the centre over this pair.
+            mask.convertTo(pair.mask, CV_8U);
+            pair.inliers = countNonZero(pair.mask);
+            if (pair.inliers < kMinPairInliers) {
+                pair.valid = false;
+                continue;
+            }
+            pair.E = Matx33d(E.ptr<double>());
+            pair.R = motion.R;
+            Matx33d U, Vt;
+            Vec3d w;
+            SVD::compute(pair.E, w, U, Vt, SVD::FULL_UV);
+            pair.t = Vec3d(U(0, 2), U(1, 2), U(2, 2)); // E's epipole: a unit t, as the contract has it, not a measured one
             continue;
         }
         Mat Rm, tm;

@@ -9,6 +9,7 @@
 
 #include "opencv2/omni/camera.hpp"
 #include "opencv2/omni/essential.hpp"
+#include "opencv2/omni/motion_selection.hpp"
 
 namespace cv {
 namespace omni {
@@ -52,8 +53,16 @@ struct CV_EXPORTS SequencePair {
     double b = 0;           //!< b estimated from this pair alone
     Matx33d E = Matx33d::zeros(); //!< essential matrix with the lens used for the motion (see SequenceApproach)
     Matx33d R = Matx33d::eye();   //!< relative rotation, frame i to frame j
-    Vec3d t = Vec3d(0, 0, 0);     //!< relative unit translation, frame i to frame j
-    Mat mask;               //!< N x 1 CV_8U, 1 for the correspondences that are inliers of E and pass cheirality
+    /** relative unit translation, frame i to frame j (when motion is OMNI_MOTION_ROTATION: E's epipole, which the
+    data do not determine) */
+    Vec3d t = Vec3d(0, 0, 0);
+    /** the OmniMotion of the pair by selectOmniMotion (GRIC). OMNI_MOTION_ROTATION: no parallax above the noise, R is
+    the rotation model's and chainRelativePoses does not move the centre over the pair; OMNI_MOTION_PLANAR: E's
+    motion is kept, although a planar scene leaves it ambiguous */
+    int motion = OMNI_MOTION_GENERAL;
+    /** N x 1 CV_8U, 1 for the correspondences that are inliers of E and pass cheirality (for a rotation: the
+    inliers of E, cheirality needs a baseline) */
+    Mat mask;
     int inliers = 0;        //!< number of non-zero entries of mask
 };
 
@@ -74,7 +83,8 @@ struct CV_EXPORTS SequenceCalibration {
 /** @brief Chains relative motions into world-to-camera poses (the paper's trajectories, figures 8, 9a, 10a, 11b).
 
 Every step keeps the unit translation of its pair (the scale of a step is not observable from two views; the
-paper assumes unit length): for a pair (i, j) with frame i posed,
+paper assumes unit length; a pair of motion OMNI_MOTION_ROTATION does not move the centre, t = 0 below): for a
+pair (i, j) with frame i posed,
 \f$R_j = R R_i,\; t_j = R t_i + t\f$ (and the inverse motion when j is posed first), so that the optical centre
 moves by exactly |t| = 1. Frame 0 (the smallest index of the pairs) is the world frame; the chaining walks a
 spanning tree of the valid pairs that prefers consecutive frames (|j - i| = 1), then the shortest gaps.
@@ -95,8 +105,10 @@ CV_EXPORTS std::vector<uchar> chainRelativePoses(const std::vector<SequencePair>
 @param params options (threshold in pixels, confidence, iterations, seed).
 @return the common camera, every pair's lens, motion and inliers, and the chained trajectory.
 
-A pair whose estimation fails (an exception of findOmniEssential, or fewer than 15 correspondences that pass
-cheirality) is kept with valid = false; if every pair
+Every pair's motion is classified by selectOmniMotion (SequencePair::motion): a pair without parallax above the
+noise (OMNI_MOTION_ROTATION) gets the rotation model's R and leaves the centre in place in the chaining. A pair whose estimation fails (an exception of findOmniEssential, or
+fewer than 15 correspondences that pass cheirality, or for a rotation fewer than 15 inliers) is kept with
+valid = false; if every pair
 fails, cv::Exception is thrown. Empty input, different numbers of arrays, different lengths within a pair,
 non-finite coordinates or bad pair indices throw cv::Exception saying which. */
 CV_EXPORTS SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
