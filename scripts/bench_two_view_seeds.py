@@ -9,7 +9,14 @@ which one the robust loop settles on depends on its samples). This script re-run
 more than one draw.
 
     PYTHONPATH=build/python .venv/bin/python scripts/bench_two_view_seeds.py [--offsets 5] [--trials 5]
-        [--noise 1.0] [--outliers 0.15 0.30]
+        [--noise 1.0] [--outliers 0.15 0.30] [--save FILE.npz] [--compare FILE.npz]
+
+--save writes every pair's errors (ray, R, t, precision, recall per outlier ratio); --compare reads such a file of
+another build (same options) and prints the paired difference of the ray-angle error, pair by pair, with its
+standard error: an A/B of two builds on identical data and seeds, e.g. 40 trials x 4 offsets = 1440 pairs:
+
+    PYTHONPATH=old/python python scripts/bench_two_view_seeds.py --trials 40 --offsets 4 --save /tmp/old.npz
+    PYTHONPATH=new/python python scripts/bench_two_view_seeds.py --trials 40 --offsets 4 --compare /tmp/old.npz
 """
 
 from __future__ import annotations
@@ -23,8 +30,9 @@ import cvomni
 from cvomni.bench import noise as N
 
 
-def medians(cam, sigma, ratio, trials, frames, offset):
-    """Median over trials of the per-trial median over pairs: ray, R, t (deg), precision, recall."""
+def medians(cam, sigma, ratio, trials, frames, offset, pairs_out=None):
+    """Median over trials of the per-trial median over pairs: ray, R, t (deg), precision, recall (every pair's row
+    appended to pairs_out when given)."""
     camera0 = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
     threshold = max(1.0, 3.0 * sigma)
     per_trial = []
@@ -36,6 +44,8 @@ def medians(cam, sigma, ratio, trials, frames, offset):
             Rt, tt = N._relative(poses, i, j)
             e = N.two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + p + offset, refine=True)
             rows.append([e["ray"], e["rot"], e["tdir"], e["precision"], e["recall"]])
+        if pairs_out is not None:
+            pairs_out.extend(rows)
         per_trial.append(np.nanmedian(np.array(rows, float), axis=0))
     return np.median(np.array(per_trial), axis=0)
 
@@ -47,6 +57,8 @@ def main(argv=None) -> int:
     p.add_argument("--frames", type=int, default=10)
     p.add_argument("--noise", type=float, default=1.0)
     p.add_argument("--outliers", type=float, nargs="+", default=[0.15, 0.30])
+    p.add_argument("--save", help="write every pair's errors to this .npz")
+    p.add_argument("--compare", help="paired ray-angle difference against a --save file of another build")
     a = p.parse_args(argv)
     if a.offsets < 1 or a.trials < 1 or a.frames < 2 or a.noise < 0 or any(not 0 <= r < 1 for r in a.outliers):
         p.error("need offsets >= 1, trials >= 1, frames >= 2, noise >= 0 and outlier ratios in [0, 1)")
@@ -54,16 +66,36 @@ def main(argv=None) -> int:
     print(f"refined two-view estimate, {a.noise:g} px, {a.trials} trials x {a.frames - 1} pairs, "
           f"RANSAC seeds shifted by 0..{100 * (a.offsets - 1)}")
     print("outliers  offset   ray deg   R deg   t deg   precision  recall")
+    saved = {}
+    other = np.load(a.compare) if a.compare else None
     for ratio in a.outliers:
         rays = []
+        pairs = []
         for o in range(a.offsets):
-            m = medians(cam, a.noise, ratio, a.trials, a.frames, 100 * o)
+            m = medians(cam, a.noise, ratio, a.trials, a.frames, 100 * o, pairs)
             rays.append(m[0])
             print(f"{100 * ratio:6.0f} %  {100 * o:6d}   {m[0]:7.3f}  {m[1]:6.3f}  {m[2]:6.3f}   {m[3]:8.4f}  {m[4]:6.4f}",
                   flush=True)
         r = np.array(rays)
         print(f"{100 * ratio:6.0f} %  ray-angle over the offsets: min {r.min():.3f}, median {np.median(r):.3f}, "
               f"mean {r.mean():.3f}, max {r.max():.3f} deg")
+        P = np.array(pairs, float)
+        key = f"outliers_{ratio:g}"
+        saved[key] = P
+        print(f"{100 * ratio:6.0f} %  over the {len(P)} pairs: ray-angle median {np.nanmedian(P[:, 0]):.3f}, "
+              f"mean {np.nanmean(P[:, 0]):.3f} deg; precision {np.nanmean(P[:, 3]):.4f}, recall {np.nanmean(P[:, 4]):.4f}")
+        if other is not None:
+            if key not in other or other[key].shape != P.shape:
+                print(f"{100 * ratio:6.0f} %  --compare: {a.compare} has no matching pairs for this ratio")
+                continue
+            d = P[:, 0] - other[key][:, 0]
+            ok = np.isfinite(d)
+            print(f"{100 * ratio:6.0f} %  this build - {a.compare}: ray-angle mean {np.mean(d[ok]):+.3f} "
+                  f"+- {np.std(d[ok]) / np.sqrt(ok.sum()):.3f} deg (paired, {ok.sum()} pairs), median "
+                  f"{np.nanmedian(other[key][:, 0]):.3f} -> {np.nanmedian(P[:, 0]):.3f}; better by > 1 deg "
+                  f"{int((d < -1).sum())}, worse by > 1 deg {int((d > 1).sum())}")
+    if a.save:
+        np.savez(a.save, **saved)
     return 0
 
 

@@ -729,6 +729,13 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             // error 1.200 -> 1.144 deg (paired difference -0.057 +- 0.019), median 0.699 -> 0.669; 0 % outliers,
             // mean 0.647 -> 0.635 (-0.013 +- 0.007). The gain is in the tail (fewer pairs far off), not typical.
             ro.lossScale = 10.0 * ro.threshold;
+            // Cheirality in the selection (cheiralityCut): a wrong match on a wrong lens's epipolar curve lands
+            // behind a camera about half the time. On the noise benchmark's data (scripts/bench_two_view_seeds.py
+            // --trials 40 --offsets 4, 1440 pairs, 1 px): 30 % outliers, median ray-angle error 0.694 -> 0.585 deg
+            // (paired mean -0.261 +- 0.030), precision 0.9922 -> 0.9968; 15 %, 0.522 -> 0.457 (-0.106 +- 0.017);
+            // 0 %, identical.
+            ro.cheirality = true;
+            const double before = lensPoseScore(c.p1.data(), c.p2.data(), n, lp, ro);
             std::vector<uchar> inRefined = inl;
             // The MSAC score of the refined model and its inliers over all points, unless it kept the old set
             // (fewer than 8 would remain): then they are computed again.
@@ -737,7 +744,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             if (std::count(inRefined.begin(), inRefined.end(), 1) < 8)
                 s = scoreAll(c, refined, false, t2, buf, &inRefined);
             if (validLens(lp.a, lp.b, c.R) && withinFov(lp.a, lp.b, c.R, c.thetaM, params.fovTolerance) &&
-                s <= stats.scoreBeforeRefine) {
+                s <= before) {
                 model = refined;
                 stats.refined = true;
                 stats.scoreAfterRefine = s;

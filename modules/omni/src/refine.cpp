@@ -2,6 +2,7 @@
 // The residual is the pixel epipolar residual of epipolar_residual.hpp with its analytic gradient: the robust
 // loop scores exactly what is minimised here.
 #include "refine.hpp"
+#include "recover_omni_pose.hpp"
 #include "epipolar_residual.hpp"
 
 #include <Eigen/Dense>
@@ -32,6 +33,86 @@ void lensPoseResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, doubl
         const double r = epipolarPixelResidual(p, q, E.val);
         res2[i] = r * r;
     }
+}
+
+void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& m, double threshold, double scale,
+                   double* res2)
+{
+    const double t2 = threshold * threshold, invScale = 1.0 / scale;
+    std::vector<int> idx;
+    std::vector<Vec3d> r1, r2;
+    std::vector<double> decisive; // sin of the parallax above which the side a point is on is decided
+    for (int i = 0; i < n; ++i) {
+        RayDerivative p, q;
+        if (!(res2[i] < t2) || !rayWithDerivative(x1[i], m.a, m.b, invScale, p) ||
+            !rayWithDerivative(x2[i], m.a, m.b, invScale, q))
+            continue;
+        idx.push_back(i);
+        r1.emplace_back(p.ray);
+        r2.emplace_back(q.ray);
+        const double angle = 2.0 * threshold * std::max(std::max(p.gr, p.gt), std::max(q.gr, q.gt));
+        decisive.push_back(std::sin(std::min(angle, CV_PI / 2)));
+    }
+    // The four (R, t) of E = [t]x R up to sign give the same residuals: keep the one that puts most of the decided
+    // points in front (the refinement's pose may have drifted to a twin or started from one), then cut the others.
+    const Matx33d half = 2.0 * Matx33d(m.t[0] * m.t[0], m.t[0] * m.t[1], m.t[0] * m.t[2], m.t[1] * m.t[0],
+                                       m.t[1] * m.t[1], m.t[1] * m.t[2], m.t[2] * m.t[0], m.t[2] * m.t[1],
+                                       m.t[2] * m.t[2]) -
+                         Matx33d::eye(); // the half turn about t
+    // Under -t both depths change sign, so two triangulations per point score the four.
+    const Matx33d Rs[2] = {m.R, half * m.R};
+    int best = 0, bestFront = -1;
+    std::vector<signed char> side[2]; // 1: in front under t, -1: under -t, 0: under neither, 2: undecided
+    for (int v = 0; v < 2; ++v) {
+        side[v].assign(idx.size(), 0);
+        int front[2] = {0, 0};
+        for (size_t k = 0; k < idx.size(); ++k) {
+            double d1, d2;
+            if (!triangulateDepths(r1[k], r2[k], Rs[v], m.t, d1, d2) ||
+                !(norm((Rs[v] * r1[k]).cross(r2[k])) > decisive[k])) {
+                side[v][k] = 2; // undecided: parallel rays, or a parallax the noise could give
+                continue;
+            }
+            if (d1 > 0 && d2 > 0)
+                side[v][k] = 1, ++front[0];
+            else if (d1 < 0 && d2 < 0)
+                side[v][k] = -1, ++front[1];
+        }
+        for (int sgn = 0; sgn < 2; ++sgn)
+            if (front[sgn] > bestFront) {
+                bestFront = front[sgn];
+                best = 2 * v + sgn;
+            }
+    }
+    m.R = Rs[best / 2];
+    const signed char inFront = best % 2 ? -1 : 1;
+    if (best % 2)
+        m.t = -m.t;
+    for (size_t k = 0; k < idx.size(); ++k)
+        if (side[best / 2][k] != 2 && side[best / 2][k] != inFront)
+            res2[idx[k]] = std::numeric_limits<double>::infinity();
+}
+
+namespace {
+// The residuals that select inliers: lensPoseResiduals2, with cheiralityCut when the options ask for it.
+void selectionResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& m, const RefineOptions& opt,
+                         double* res2)
+{
+    lensPoseResiduals2(x1, x2, n, m.a, m.b, m.essential(), opt.scale, res2);
+    if (opt.cheirality)
+        cheiralityCut(x1, x2, n, m, opt.threshold, opt.scale, res2);
+}
+} // namespace
+
+double lensPoseScore(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose model, const RefineOptions& options)
+{
+    std::vector<double> res2(n);
+    selectionResiduals2(x1, x2, n, model, options, res2.data());
+    const double t2 = options.threshold * options.threshold;
+    double score = 0;
+    for (int i = 0; i < n; ++i)
+        score += std::min(res2[i], t2);
+    return score;
 }
 
 namespace {
@@ -269,7 +350,7 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
     if (opt.lossScale > opt.threshold) {
         // A loss scale above the threshold is no guard against gross outliers: the start set keeps only its points
         // with residual below the threshold under the start model, so that every point the fit sees is bounded.
-        lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
+        selectionResiduals2(x1, x2, n, model, opt, res2.data());
         int count = 0;
         for (int i = 0; i < n; ++i)
             count += inlier[i] && res2[i] < t2 ? 1 : 0;
@@ -297,7 +378,7 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
         }
         levenbergMarquardt(x1, x2, pts, model, opt);
         // Re-selection over all points under the refined model.
-        lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
+        selectionResiduals2(x1, x2, n, model, opt, res2.data());
         fresh = true;
         int changed = 0;
         int count = 0;
@@ -327,7 +408,7 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
             inlier[i] = 0;
         collectInliers();
         levenbergMarquardt(x1, x2, pts, model, opt);
-        lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
+        selectionResiduals2(x1, x2, n, model, opt, res2.data());
         fresh = true;
         int count = 0;
         for (int i : pts)
@@ -338,7 +419,7 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
             inlier[i] = res2[i] < t2 ? 1 : 0;
     }
     if (!fresh)
-        lensPoseResiduals2(x1, x2, n, model.a, model.b, model.essential(), opt.scale, res2.data());
+        selectionResiduals2(x1, x2, n, model, opt, res2.data());
     double score = 0;
     for (int i = 0; i < n; ++i)
         score += std::min(res2[i], t2);

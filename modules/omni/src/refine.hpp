@@ -35,6 +35,9 @@ struct RefineOptions {
                               //!< passes; the final refinement of the estimate)
     double lossScale = 0;    //!< scale of the Cauchy loss in pixels; 0: the threshold. The final refinement uses a
                              //!< multiple of the threshold: in effect least squares on the selected set
+    /** every selection also needs the point in front of both cameras under the model's (R, t) where its parallax
+    decides it (cheiralityCut); the final refinement of findOmniEssential */
+    bool cheirality = false;
 };
 
 /** The most refit passes of the leave-one-out test (RefineOptions::leaveOneOut); it stops earlier when a pass drops
@@ -47,11 +50,26 @@ again over all n points (residual below threshold) and the refinement repeated u
 Only steps that lower the cost are taken, so the cost never rises. x1, x2: centred, scaled image points (polarOf).
 inlier: in/out n flags (in: the start set, with a lossScale above the threshold only its points with residual below
 the threshold under the start model, if 8 or more; out: the final set, the points with residual below the threshold under
-the returned model, unless fewer than 8 would remain: then the set is left as it was; with leaveOneOut also without
+the returned model (and with cheirality in front of both cameras, see cheiralityCut), unless fewer than 8 would remain: then the set is left as it was; with leaveOneOut also without
 the points rejected by the leave-one-out test). Returns the MSAC score of
 the returned model over all n points, sum of min(residual^2, threshold^2) (px^2). */
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
                       const RefineOptions& options);
+
+/** Cheirality of the selection: sets res2[i] to infinity for the points within the threshold that triangulate
+behind either camera under (R, t) with a parallax (the angle between R p and q) above twice the threshold's
+angle at the pair (threshold times the largest angular rate of the two rays): a wrong match that sits on an
+epipolar curve lands anywhere on it, about half the time on the side no point can be seen from, while the
+parallax of a true point at infinity is noise, and the sign of its depth with it. First (R, t) becomes the one
+of the four decompositions of its E (t or -t, R or R turned half about t: the same residuals) that puts most
+decided points in front. */
+void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, double threshold,
+                   double scale, double* res2);
+
+/** The MSAC score over all n points, sum of min(residual^2, threshold^2), of model with the selection of options
+(with cheirality when options.cheirality): what refineLensPose returns for its result. */
+double lensPoseScore(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose model,
+                     const RefineOptions& options);
 
 /** Squared pixel residuals of all n correspondences under model (inf where the lens has no ray). */
 void lensPoseResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const Matx33d& E,

@@ -269,3 +269,122 @@ TEST(RefineLensPose, ALossScaleAboveTheThresholdKeepsGrossOutliersOutOfTheFit)
     EXPECT_LT(e.ray, 1.0);
     EXPECT_LT(e.rot, 0.2);
 }
+
+namespace {
+
+/** Data of make() with wrong matches appended that lie exactly on their epipolar curves under the true motion but
+on the side no point can be seen from (both depths negative, or of opposite signs), and one point at infinity
+(q = R p, no parallax) whose depth comes out negative from a 0.3 px nudge. Returns the number of wrong ones. */
+int addWrongSideMatches(Data& d, int count)
+{
+    const OmniCamera& cam = d.v.camera;
+    cv::RNG rng(99);
+    int added = 0;
+    for (int tries = 0; added < count && tries < 10000 * count; ++tries) {
+        const Point2d u1(640 + rng.uniform(-330.0, 330.0), 480 + rng.uniform(-330.0, 330.0));
+        Vec3d p, q;
+        if (!cam.pixelToRay(u1, p))
+            continue;
+        const double depth = rng.uniform(2.0, 8.0);
+        q = added % 2 ? -(depth * (d.v.R * p) + d.v.t) : depth * (d.v.R * p) - d.v.t;
+        Point2d u2;
+        if (!cam.rayToPixel(q, u2) || norm(u2 - Point2d(640, 480)) > 470)
+            continue;
+        d.x1.push_back(od::polarOf((u1.x - 640) / 1000.0, (u1.y - 480) / 1000.0));
+        d.x2.push_back(od::polarOf((u2.x - 640) / 1000.0, (u2.y - 480) / 1000.0));
+        ++added;
+    }
+    return added;
+}
+
+std::vector<double> residualsOf(const Data& d, const od::LensPose& m)
+{
+    std::vector<double> r2(d.x1.size());
+    od::lensPoseResiduals2(d.x1.data(), d.x2.data(), static_cast<int>(d.x1.size()), m.a, m.b, m.essential(), 1000.0,
+                           r2.data());
+    return r2;
+}
+
+od::LensPose truthOf(const Data& d)
+{
+    od::LensPose m;
+    m.a = d.v.camera.a;
+    m.b = d.v.camera.b;
+    m.R = d.v.R;
+    m.t = d.v.t;
+    return m;
+}
+
+} // namespace
+
+TEST(CheiralityCut, CutsTheWrongSideAndNotTheTruePointsFromAnyOfTheFourPoses)
+{
+    Data d = make(-0.1, 0.0, 0.5, 21);
+    const int nTrue = static_cast<int>(d.x1.size());
+    ASSERT_EQ(addWrongSideMatches(d, 20), 20);
+    // A point at infinity: q = R p, nudged 0.3 px along the epipolar curve, so that it triangulates behind.
+    {
+        Vec3d p;
+        ASSERT_TRUE(d.v.camera.pixelToRay(Point2d(700, 400), p));
+        Point2d u2;
+        ASSERT_TRUE(d.v.camera.rayToPixel(d.v.R * p + 1e-4 * d.v.t, u2));
+        Point2d u2b;
+        ASSERT_TRUE(d.v.camera.rayToPixel(d.v.R * p, u2b));
+        const Point2d u2c = u2b - 0.3 * (u2 - u2b) / norm(u2 - u2b); // the other way from the epipole's side
+        d.x1.push_back(od::polarOf((700 - 640) / 1000.0, (400 - 480) / 1000.0));
+        d.x2.push_back(od::polarOf((u2c.x - 640) / 1000.0, (u2c.y - 480) / 1000.0));
+    }
+    const int n = static_cast<int>(d.x1.size());
+    const od::LensPose truth = truthOf(d);
+    const std::vector<double> r2 = residualsOf(d, truth);
+    for (int i = nTrue; i < n; ++i)
+        ASSERT_LT(r2[i], 0.01) << i; // on their curves: the residual cannot tell them
+    // The four decompositions of the same E: t or -t, R or R turned half about t.
+    const Matx33d half = 2.0 * Matx33d(truth.t[0] * truth.t[0], truth.t[0] * truth.t[1], truth.t[0] * truth.t[2],
+                                       truth.t[1] * truth.t[0], truth.t[1] * truth.t[1], truth.t[1] * truth.t[2],
+                                       truth.t[2] * truth.t[0], truth.t[2] * truth.t[1], truth.t[2] * truth.t[2]) -
+                         Matx33d::eye();
+    for (int v = 0; v < 4; ++v) {
+        od::LensPose m = truth;
+        if (v / 2)
+            m.R = half * m.R;
+        if (v % 2)
+            m.t = -m.t;
+        std::vector<double> cut = r2;
+        od::cheiralityCut(d.x1.data(), d.x2.data(), n, m, 3.0, 1000.0, cut.data());
+        EXPECT_LT(norm(m.R - truth.R), 1e-12) << "pose " << v;
+        EXPECT_LT(norm(m.t - truth.t), 1e-12) << "pose " << v;
+        int trueCut = 0, wrongCut = 0;
+        for (int i = 0; i < nTrue; ++i)
+            trueCut += std::isinf(cut[i]);
+        for (int i = nTrue; i < n - 1; ++i)
+            wrongCut += std::isinf(cut[i]);
+        EXPECT_EQ(trueCut, 0) << "pose " << v;
+        EXPECT_EQ(wrongCut, 20) << "pose " << v;
+        EXPECT_FALSE(std::isinf(cut[n - 1])) << "pose " << v << ": no parallax, so its side is undecided";
+    }
+}
+
+TEST(CheiralityCut, RefinementWithCheiralityLeavesTheWrongSideOut)
+{
+    Data d = make(-0.1, 0.0, 0.5, 22);
+    const int nTrue = static_cast<int>(d.x1.size());
+    ASSERT_EQ(addWrongSideMatches(d, 20), 20);
+    const int n = static_cast<int>(d.x1.size());
+    for (bool cheirality : {false, true}) {
+        od::LensPose m = perturbed(d.v, 0.0, 0.0, 0.3, 2.0);
+        std::vector<uchar> in(n, 1);
+        od::RefineOptions o = options(1.5);
+        o.cheirality = cheirality;
+        const double score = od::refineLensPose(d.x1.data(), d.x2.data(), n, m, in, o);
+        int wrongIn = 0, trueIn = 0;
+        for (int i = 0; i < n; ++i)
+            (i < nTrue ? trueIn : wrongIn) += in[i];
+        EXPECT_GT(trueIn, 0.97 * nTrue) << cheirality;
+        if (cheirality)
+            EXPECT_EQ(wrongIn, 0);
+        else
+            EXPECT_GT(wrongIn, 15); // what the residual alone keeps
+        EXPECT_NEAR(score, od::lensPoseScore(d.x1.data(), d.x2.data(), n, m, o), 1e-9 * score);
+    }
+}
