@@ -113,7 +113,7 @@ refine : bool
     Non-linear refinement of (a, b, R, t) on the inliers (False gives the paper's estimate).
 localOptimization : bool
     Local optimisation inside both robust loops (LO-RANSAC): every new best model is refined by a few
-    Levenberg-Marquardt steps on (up to 200 of) its inliers and kept when its score improves. Only with
+    Levenberg-Marquardt steps on (up to 100 of) its inliers and kept when its score improves. Only with
     refine=True, so that refine=False is the paper's algorithm.
 matchScores : array_like, shape (N,), optional
     Match quality of each correspondence (higher = better, e.g. the negated descriptor distance or the

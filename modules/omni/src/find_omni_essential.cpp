@@ -629,12 +629,17 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             }
         }
         // With local optimisation the pre-test's models are already two-parameter estimates: its LO fits (a, b,
-        // R, t) by Levenberg-Marquardt on the inliers, and the final refinement follows. The 15-point RANSAC and
-        // the least-squares QEP would only give that refinement another start (measured on the issue-5 data: the
-        // same errors to three digits, 1000 points 7.7 -> 5.5 ms CPU). They run for the paper's estimate
-        // (refine = false), without local optimisation, and without the pre-test.
-        const bool skipTwoParameterStages = params.pretest9 && useLo;
-        if (twoStageable && !skipTwoParameterStages) {
+        // R, t) by Levenberg-Marquardt on the inliers, and the final refinement follows. The 15-point RANSAC still
+        // searches the lens from its own samples of the pre-test's inliers, and now and then finds the basin that
+        // the pre-test's LO missed (a lens tens of degrees off at the rim that still explains ~93 % of the
+        // inliers): on the noise benchmark's data (scripts/bench_two_view_seeds.py --trials 40 --offsets 4, 1440
+        // pairs, 1 px) the mean ray-angle error fell by 0.103 +- 0.027 deg at 30 % outliers (46 pairs better by
+        // more than 1 deg, 7 worse), 0.035 +- 0.016 at 15 %, 0.065 +- 0.034 at 0 %, for about 0.7 ms of 1000
+        // points (perf_find_omni_essential). The least-squares QEP on all inliers changed none of those 1440
+        // pairs; with LO it is skipped (it runs for the paper's estimate, refine = false, and without the
+        // pre-test).
+        const bool skipLeastSquares = params.pretest9 && useLo;
+        if (twoStageable) {
             // Stage 2 on the stage-1 inliers (all points without the pre-test), linearised at the stage-1 lens.
             const double t15 = cpuMs();
             std::vector<int> sub;
@@ -696,7 +701,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         for (int i = 0; i < n; ++i)
             if (inl[i])
                 idx.push_back(i);
-        stats.leastSquaresAccepted = twoStageable && !skipTwoParameterStages && leastSquaresLens(c, idx, model, params.relinearizeIters,
+        stats.leastSquaresAccepted = twoStageable && !skipLeastSquares && leastSquaresLens(c, idx, model, params.relinearizeIters,
                                                                       params.fovTolerance, false, t2, true, score0);
         if (!stats.leastSquaresAccepted)
             scoreKnown = score0; // model and inl unchanged

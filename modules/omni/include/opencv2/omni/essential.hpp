@@ -64,13 +64,14 @@ given. Stage 2 uses seed + 1. With LMEDS the final inliers are within 2.5 robust
 Stages. With refine = false (the paper's algorithm), or localOptimization = false, or pretest9 = false: the
 9-point RANSAC pre-test, the 15-point RANSAC of the two-parameter lens on its inliers, and the re-linearised
 least-squares estimate from all inliers. With the defaults (refine and localOptimization on) the local
-optimisation inside the 9-point loop already fits the two-parameter lens (a, b) with R, t by Levenberg-Marquardt,
-so the 15-point RANSAC and the least-squares step are skipped: on the test data they changed nothing to three
-digits and cost 40 % more time. The final refinement and inlier re-selection follow in both cases: with refine
-= true, least squares on the points within the threshold (re-selected until the set is stable), then a
-leave-one-out test: an inlier whose residual under the fit without it (r / (1 - h), h its leverage) reaches the
-threshold is dropped and the fit redone, until no inlier is dropped (wrong matches the lens/motion trade-off bends
-the fit to hide below the threshold otherwise).
+optimisation inside the 9-point loop already fits the two-parameter lens (a, b) with R, t by Levenberg-Marquardt;
+the 15-point RANSAC (with local optimisation too) runs on its inliers as a second search of the lens, and the
+least-squares step is skipped (it changed no result of 1440 benchmark pairs). The final refinement and inlier
+re-selection follow in both cases: with refine = true, least squares on the points within the threshold
+(re-selected until the set is stable; a point must also be in front of both cameras where its parallax decides
+it), then a leave-one-out test: an inlier whose residual under the fit without it (r / (1 - h), h its leverage)
+reaches the threshold is dropped and the fit redone, until no inlier is dropped (wrong matches the lens/motion
+trade-off bends the fit to hide below the threshold otherwise).
 
 The result does not depend on the order of the correspondences: they are sorted into one canonical order (match
 score, then coordinates) before sampling, and the mask is returned in the caller's order.
