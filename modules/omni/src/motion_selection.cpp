@@ -18,7 +18,8 @@ namespace {
 using detail::RayDerivative;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr int kRefits = 5; // refits of H and R on the correspondences within the threshold
+constexpr int kRefits = 5;          // refits of H and R on the correspondences within the threshold
+constexpr int kMaxFitPoints = 300;  // correspondences the Levenberg-Marquardt fits of the three models use at most
 /** The margin by which a degenerate model's GRIC must beat E's: GRIC differences are on the scale of 2 ln(Bayes
 factor), and 10 is "very strong" evidence (Kass and Raftery, JASA 1995). Below it E is kept: near the noise a
 translation is imprecise, not absent (a 5 cm turntable step seen at 1 px per degree scored within 6 of a rotation
@@ -208,18 +209,6 @@ bool raysOf(const ModelPoints& c, const std::vector<uchar>& use, double a, doubl
     return true;
 }
 
-/** Squared transfer residuals of every scored correspondence under T (infinite where it has none). */
-void transferResiduals2(const ModelPoints& c, const Transfer& T, std::vector<double>& e2)
-{
-    const size_t n = c.x1.size();
-    e2.assign(n, kInf);
-    RayDerivative p, q;
-    for (size_t i = 0; i < n; ++i)
-        if (c.scored[i] && detail::rayWithDerivative(c.x1[i], T.a, T.b, c.invScale, p) &&
-            detail::rayWithDerivative(c.x2[i], T.a, T.b, c.invScale, q))
-            e2[i] = transferResidual2(p, q, T.M);
-}
-
 /** T moved by the parameter step x: (a, b), then the rotation exp([w]x) M or the homography M + dM (row-major). */
 Transfer moved(const Transfer& T, const double* x)
 {
@@ -301,7 +290,7 @@ void refineTransfer(const ModelPoints& c, const std::vector<uchar>& use, Transfe
                 cost = r.squaredNorm();
                 lambda = std::max(1e-12, lambda * 0.3);
                 stepped = true;
-                if (drop < 1e-12 * cost)
+                if (drop < 1e-6 * cost) // as refine.cpp: far below what the noise moves
                     return;
             } else {
                 lambda *= 10;
@@ -323,19 +312,33 @@ Transfer fitTransfer(const ModelPoints& c, bool rotation, double a, double b, do
     T.rotation = rotation;
     T.a = a;
     T.b = b;
-    std::vector<RayDerivative> d1, d2;
-    raysOf(c, c.scored, a, b, d1, d2); // the scored correspondences all have rays under the camera's lens
+    // The rays of the scored correspondences under T's lens, computed again only when the lens moved.
+    std::vector<RayDerivative> d1(c.x1.size()), d2(c.x1.size());
+    std::vector<uchar> hasRay(c.x1.size(), 0);
+    double rayA = 0, rayB = 0;
+    auto refreshRays = [&](bool force) {
+        if (!force && T.a == rayA && T.b == rayB)
+            return;
+        rayA = T.a;
+        rayB = T.b;
+        for (size_t i = 0; i < c.x1.size(); ++i)
+            hasRay[i] = c.scored[i] && detail::rayWithDerivative(c.x1[i], T.a, T.b, c.invScale, d1[i]) &&
+                        detail::rayWithDerivative(c.x2[i], T.a, T.b, c.invScale, d2[i]);
+    };
+    refreshRays(true); // the scored correspondences all have rays under the camera's lens
     auto fit = [&](const std::vector<uchar>& use, const Matx33d* M0) {
         return rotation ? fitRotation(d1, d2, use) : fitHomography(d1, d2, use, M0);
     };
     std::vector<uchar> use = c.scored, in;
     T.M = fit(use, nullptr);
     auto within = [&](std::vector<uchar>& flags) {
-        transferResiduals2(c, T, e2);
-        flags.assign(e2.size(), 0);
+        refreshRays(false);
+        flags.assign(c.x1.size(), 0);
         int count = 0;
-        for (size_t i = 0; i < e2.size(); ++i)
+        for (size_t i = 0; i < c.x1.size(); ++i) {
+            e2[i] = hasRay[i] ? transferResidual2(d1[i], d2[i], T.M) : kInf;
             count += flags[i] = e2[i] < t2;
+        }
         return count;
     };
     for (int it = 0; it < kRefits; ++it) {
@@ -345,8 +348,17 @@ Transfer fitTransfer(const ModelPoints& c, bool rotation, double a, double b, do
         T.M = fit(use, &T.M);
     }
     for (int round = 0; round < 2; ++round) {
-        if (within(use) < minPoints + 2)
+        const int count = within(use);
+        if (count < minPoints + 2)
             break;
+        if (count > kMaxFitPoints) {
+            // kMaxFitPoints of them, evenly spread: the numeric Jacobian is the cost, GRIC scores them all.
+            for (size_t i = 0, k = 0, kept = 0; i < use.size(); ++i)
+                if (use[i]) {
+                    use[i] = (k++ * kMaxFitPoints) / count == kept;
+                    kept += use[i];
+                }
+        }
         refineTransfer(c, use, T);
     }
     within(use);
@@ -394,6 +406,7 @@ void refitEssential(const ModelPoints& c, const Matx33d& E, const OmniCamera& ca
     options.threshold = threshold;
     options.viewRadius = camera.radius / camera.scale;
     options.lossScale = 10.0 * threshold;
+    options.maxPoints = kMaxFitPoints;
     const int m = static_cast<int>(x1.size());
     detail::refineLensPose(x1.data(), x2.data(), m, lp, in, options);
     std::vector<double> r2(m);
