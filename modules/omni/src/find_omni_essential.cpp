@@ -7,6 +7,7 @@
 #include "epipolar_residual.hpp"
 #include "find_omni_essential.hpp"
 #include "lens_solvers.hpp"
+#include "linearization.hpp"
 #include "recover_omni_pose.hpp"
 #include "refine.hpp"
 #include "robust_estimator.hpp"
@@ -226,9 +227,12 @@ public:
         // linearisation, and scoring with it made stage 1 worse. For 15 points h1..h9 of the two-parameter QEP
         // are too poor even for the pre-test (about 30 times more samples were drawn with them).
         std::copy(sample, sample + m_, sample_);
-        if (m_ == 9)
-            solveLensOneParameter(c_.x1.data(), c_.x2.data(), sample, 9, c_.R, c_.thetaM, b0_, cands_, &fs_);
-        else
+        if (m_ == 9) {
+            if (linearized(sample))
+                solveLensOneParameter(lin1_.data(), lin2_.data(), sample, 9, c_.R, c_.thetaM, cands_, &fs_);
+            else // a point without a ray at b0 (no candidates) or not finite (the solver throws)
+                solveLensOneParameter(c_.x1.data(), c_.x2.data(), sample, 9, c_.R, c_.thetaM, b0_, cands_, &fs_);
+        } else
             solveLensTwoParameter(c_.x1.data(), c_.x2.data(), sample, 15, c_.R, a0_, b0_, cands_);
         int added = 0;
         for (size_t j = 0; j < cands_.size(); ++j) {
@@ -278,11 +282,35 @@ public:
     }
 
 private:
+    // The 9-point rays of the sample's correspondences linearised at b0, each computed on its first draw (they
+    // depend on the point alone); false when one of them has none.
+    bool linearized(const int* sample)
+    {
+        if (linState_.empty()) {
+            linState_.assign(c_.size(), 0);
+            lin1_.resize(c_.size());
+            lin2_.resize(c_.size());
+        }
+        bool ok = true;
+        for (int k = 0; k < m_; ++k) {
+            const int i = sample[k];
+            if (linState_[i] == 0)
+                linState_[i] = linearizeOneParameter(c_.x1[i], c_.R, c_.thetaM, b0_, lin1_[i]) &&
+                                       linearizeOneParameter(c_.x2[i], c_.R, c_.thetaM, b0_, lin2_[i])
+                                   ? 1
+                                   : 2;
+            ok = ok && linState_[i] == 1;
+        }
+        return ok;
+    }
+
     const Correspondences& c_;
     int m_;
     double a0_, b0_, fovTol_;
     const RefineOptions* lo_;
     double invScale_;
+    std::vector<LinearizedRay> lin1_, lin2_;
+    std::vector<uchar> linState_; //!< per point: 0 not linearised yet, 1 linearised, 2 no ray at b0
     std::vector<LensCandidate> cands_;
     std::vector<Matx33d> fs_;
     std::vector<Vec3d> r1_, r2_;

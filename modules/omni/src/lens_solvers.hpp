@@ -27,6 +27,14 @@ linearised rays (u, v, f), unit Frobenius norm): the essential matrix of the can
 int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double thetaM,
                           double b0, std::vector<LensCandidate>& out, std::vector<Matx33d>* fundamentals = nullptr);
 
+struct LinearizedRay; // linearization.hpp
+
+/** solveLensOneParameter on rays linearised already: p1[i], p2[i] are linearizeOneParameter of x1[i], x2[i] at b0
+(all valid). The same candidates, bit for bit; the robust loop linearises every point once instead of every sample's
+points each time. No argument checks beyond debug assertions. */
+int solveLensOneParameter(const LinearizedRay* p1, const LinearizedRay* p2, const int* idx, int n, double R,
+                          double thetaM, std::vector<LensCandidate>& out, std::vector<Matx33d>* fundamentals = nullptr);
+
 /** 15-point solver of the two-parameter model (eq. 8): (D1 + a D2 + a^2 D3) h = 0, 15 unknowns, linearised at
 (a0, b0); n == 15 solves the square QEP, n > 15 the paper's inverted least-squares form
 polyeig(D1'D3, D1'D2, D1'D1). Appends the real candidates with 0 < a < 10 and a valid lens over the view field

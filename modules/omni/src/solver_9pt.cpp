@@ -36,35 +36,19 @@ inline void checkPoint(const Vec2d& x, const char* who)
         CV_Error(Error::StsBadArg, format("%s: an image point is NaN or infinite", who));
 }
 
-} // namespace
-
-int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double thetaM,
-                          double b0, std::vector<LensCandidate>& out, std::vector<Matx33d>* fundamentals)
+// The QEP of the sample and its eliminated eigenproblem; rays(i, p, q) gives the linearised rays of correspondence i
+// (false: no ray at the expansion point, no candidates).
+template <class Rays>
+int solveOneParameter(const Rays& rays, const int* idx, int n, double R, double thetaM,
+                      std::vector<LensCandidate>& out, std::vector<Matx33d>* fundamentals)
 {
-    static const char* who = "solveLensOneParameter";
-    if (!x1 || !x2)
-        CV_Error(Error::StsNullPtr, format("%s: the point arrays must not be null", who));
-    if (n < kN)
-        CV_Error(Error::StsBadArg, format("%s: needs at least %d correspondences (got %d)", who, kN, n));
-    if (!(std::isfinite(R) && R > 0))
-        CV_Error(Error::StsOutOfRange, format("%s: the view-field radius R must be positive (got %g)", who, R));
-    if (!(std::isfinite(thetaM) && thetaM > 0 && thetaM < CV_PI))
-        CV_Error(Error::StsOutOfRange,
-                 format("%s: theta_m (half the view angle) must be in (0, pi) radians (got %g)", who, thetaM));
-    if (!(std::isfinite(b0) && std::abs(b0) * R * R < 1.0))
-        CV_Error(Error::StsOutOfRange,
-                 format("%s: the expansion point b0 = %g is not a valid lens (|b0| R^2 must be < 1)", who, b0));
-
     Eigen::Matrix<double, kN, kN> M0, M1;
     Eigen::Matrix<double, kN, 1> m2;
     double d1[kN], d2[kN], d3[kN];
     if (n == kN) {
         for (int k = 0; k < n; ++k) {
-            const int i = idx ? idx[k] : k;
-            checkPoint(x1[i], who);
-            checkPoint(x2[i], who);
             LinearizedRay p, q;
-            if (!linearizeOneParameter(x1[i], R, thetaM, b0, p) || !linearizeOneParameter(x2[i], R, thetaM, b0, q))
+            if (!rays(idx ? idx[k] : k, p, q))
                 return 0;
             qepRowOneParameter(p, q, d1, d2, d3);
             for (int c = 0; c < kN; ++c) {
@@ -79,11 +63,8 @@ int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
         M1.setZero();
         m2.setZero();
         for (int k = 0; k < n; ++k) {
-            const int i = idx ? idx[k] : k;
-            checkPoint(x1[i], who);
-            checkPoint(x2[i], who);
             LinearizedRay p, q;
-            if (!linearizeOneParameter(x1[i], R, thetaM, b0, p) || !linearizeOneParameter(x2[i], R, thetaM, b0, q))
+            if (!rays(idx ? idx[k] : k, p, q))
                 return 0;
             qepRowOneParameter(p, q, d1, d2, d3);
             const Eigen::Map<const Eigen::Matrix<double, kN, 1>> r1(d1), r2(d2), r3(d3);
@@ -94,7 +75,6 @@ int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
             m2 += pre * d3[8];
         }
     }
-
     Eigen::Matrix<double, kN, kN - kK> A;
     Eigen::Matrix<double, kN, kK> B0, B1;
     for (int c = 0; c < kN - kK; ++c)
@@ -121,6 +101,45 @@ int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
         }
     }
     return found;
+}
+
+} // namespace
+
+int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double thetaM,
+                          double b0, std::vector<LensCandidate>& out, std::vector<Matx33d>* fundamentals)
+{
+    static const char* who = "solveLensOneParameter";
+    if (!x1 || !x2)
+        CV_Error(Error::StsNullPtr, format("%s: the point arrays must not be null", who));
+    if (n < kN)
+        CV_Error(Error::StsBadArg, format("%s: needs at least %d correspondences (got %d)", who, kN, n));
+    if (!(std::isfinite(R) && R > 0))
+        CV_Error(Error::StsOutOfRange, format("%s: the view-field radius R must be positive (got %g)", who, R));
+    if (!(std::isfinite(thetaM) && thetaM > 0 && thetaM < CV_PI))
+        CV_Error(Error::StsOutOfRange,
+                 format("%s: theta_m (half the view angle) must be in (0, pi) radians (got %g)", who, thetaM));
+    if (!(std::isfinite(b0) && std::abs(b0) * R * R < 1.0))
+        CV_Error(Error::StsOutOfRange,
+                 format("%s: the expansion point b0 = %g is not a valid lens (|b0| R^2 must be < 1)", who, b0));
+
+    auto rays = [&](int i, LinearizedRay& p, LinearizedRay& q) {
+        checkPoint(x1[i], who);
+        checkPoint(x2[i], who);
+        return linearizeOneParameter(x1[i], R, thetaM, b0, p) && linearizeOneParameter(x2[i], R, thetaM, b0, q);
+    };
+    return solveOneParameter(rays, idx, n, R, thetaM, out, fundamentals);
+}
+
+int solveLensOneParameter(const LinearizedRay* p1, const LinearizedRay* p2, const int* idx, int n, double R,
+                          double thetaM, std::vector<LensCandidate>& out, std::vector<Matx33d>* fundamentals)
+{
+    CV_DbgAssert(p1 && p2 && n >= kN && R > 0 && thetaM > 0);
+    auto rays = [&](int i, LinearizedRay& p, LinearizedRay& q) {
+        p = p1[i];
+        q = p2[i];
+        return true;
+    };
+    return solveOneParameter(rays, idx, n, R, thetaM, out, fundamentals);
 }
 
 } // namespace detail
