@@ -8,6 +8,10 @@
 #include <opencv2/core/cvdef.h>
 
 #include <cmath>
+#include <limits>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace cv {
 namespace omni {
@@ -17,12 +21,11 @@ namespace detail {
 library's sincos: with u = theta - pi/2 in [-pi/2, pi/2], sin theta = cos u and cos theta = -sin u by their Taylor
 series to u^20 and u^21 (truncation below 2e-17; within 4e-16 of std::sin, std::cos, see test_epipolar). About a
 fifth of the robust loop's time went into sincos. */
-inline void sinCosRayAngle(double theta, double& s, double& c)
+template <class T> // double, or DoubleLanes (the same arithmetic in every lane)
+inline void sinCosRayAngle(const T& theta, T& s, T& c)
 {
-    const double u = theta - CV_PI / 2, u2 = u * u;
-    // Horner in u^2: 1/(2k)! and 1/(2k+1)! with alternating signs.
-    double cu = 1.0 / 2432902008176640000.0;            // 1/20!
-    double su = 1.0 / 51090942171709440000.0;           // 1/21!
+    const T u = theta - CV_PI / 2, u2 = u * u;
+    // Horner in u^2 from 1/20! and 1/21!: 1/(2k)! and 1/(2k+1)! with alternating signs.
     static const double kc[10] = {-1.0 / 6402373705728000.0, 1.0 / 20922789888000.0, -1.0 / 87178291200.0,
                                   1.0 / 479001600.0,         -1.0 / 3628800.0,       1.0 / 40320.0,
                                   -1.0 / 720.0,              1.0 / 24.0,             -1.0 / 2.0,
@@ -31,13 +34,32 @@ inline void sinCosRayAngle(double theta, double& s, double& c)
                                   1.0 / 6227020800.0,          -1.0 / 39916800.0,       1.0 / 362880.0,
                                   -1.0 / 5040.0,               1.0 / 120.0,             -1.0 / 6.0,
                                   1.0};
-    for (int k = 0; k < 10; ++k) {
+    T cu = (1.0 / 2432902008176640000.0) * u2 + kc[0];  // 1/20!
+    T su = (1.0 / 51090942171709440000.0) * u2 + ks[0]; // 1/21!
+    for (int k = 1; k < 10; ++k) {
         cu = cu * u2 + kc[k];
         su = su * u2 + ks[k];
     }
     s = cu;
     c = -su * u;
 }
+
+#if defined(__GNUC__)
+/** Two doubles computed side by side (GCC / Clang vector extension: element-wise IEEE arithmetic, as the scalar
+code; the build has no FMA contraction, so every lane rounds as the scalar expression does). */
+typedef double DoubleLanes __attribute__((vector_size(16)));
+#define OMNI_DOUBLE_LANES 1
+
+inline DoubleLanes sqrtLanes(const DoubleLanes& v)
+{
+#ifdef __SSE2__
+    return _mm_sqrt_pd(v);
+#else
+    const DoubleLanes s = {std::sqrt(v[0]), std::sqrt(v[1])};
+    return s;
+#endif
+}
+#endif
 
 /** A centred, scaled image point (model units) with what the ray functions need of it that does not depend on
 the lens: the robust loop evaluates every point under hundreds of lenses, so this is computed once per point. */
@@ -60,17 +82,20 @@ inline PolarPoint polarOf(double x, double y)
 
 /** The angle theta and dtheta/dr (radians per model unit) of an image point; false where the model has no ray
 (theta(r) not increasing, or theta outside [0, pi]). Shared by the ray functions below. */
+template <class T>
+inline void lensAngleAndRateOf(const T& r2, const T& r, double a, double b, T& br2, T& th, T& dthdr)
+{
+    br2 = b * r2;
+    const T iden = 1.0 / (1.0 + br2);
+    th = a * r * iden;
+    dthdr = a * (1.0 - br2) * (iden * iden);
+}
+
 inline bool lensAngleAndRate(const PolarPoint& p, double a, double b, double& th, double& dthdr)
 {
-    const double br2 = b * p.r2;
-    if (!(br2 < 1.0 && br2 > -1.0))
-        return false;
-    const double iden = 1.0 / (1.0 + br2);
-    th = a * p.r * iden;
-    if (!(th <= CV_PI && th >= 0.0))
-        return false;
-    dthdr = a * (1.0 - br2) * (iden * iden);
-    return dthdr > 0.0;
+    double br2;
+    lensAngleAndRateOf(p.r2, p.r, a, b, br2, th, dthdr);
+    return br2 < 1.0 && br2 > -1.0 && th <= CV_PI && th >= 0.0 && dthdr > 0.0;
 }
 
 /** Unit ray of a centred, scaled image point (x, y) (model units) under the lens (a, b), and
@@ -104,11 +129,28 @@ inline bool rayAndPixelsPerRadian(double x, double y, double a, double b, double
 radially turns the ray by gr radians along ur, tangentially by gt radians along ut (ur, ut: unit vectors
 orthogonal to the ray). gr = (dtheta/dr) / scale, gt = sin(theta) / (r scale): the lens is anisotropic, past
 90 degrees the tangential rate is about half the radial one. */
-struct RayDerivative {
-    double ray[3];
-    double ur[3], ut[3];
-    double gr, gt;
+template <class T>
+struct RayDerivativeOf {
+    T ray[3];
+    T ur[3], ut[3];
+    T gr, gt;
 };
+using RayDerivative = RayDerivativeOf<double>;
+
+/** The ray and its derivative off the image centre (r > 0, ir = 1 / r), from theta and dtheta/dr. */
+template <class T>
+inline void offCentreRay(const T& x, const T& y, const T& ir, const T& th, const T& dthdr, double invScale,
+                         RayDerivativeOf<T>& d)
+{
+    d.gr = dthdr * invScale;
+    const T ex = x * ir, ey = y * ir;
+    T st, ct;
+    sinCosRayAngle(th, st, ct);
+    d.ray[0] = st * ex, d.ray[1] = st * ey, d.ray[2] = ct;
+    d.ur[0] = ct * ex, d.ur[1] = ct * ey, d.ur[2] = -st;
+    d.ut[0] = -ey, d.ut[1] = ex, d.ut[2] = T();
+    d.gt = st * ir * invScale;
+}
 
 /** As rayAndPixelsPerRadian, with the derivative of the ray with respect to the pixel; invScale = 1 / scale. */
 inline bool rayWithDerivative(const PolarPoint& p, double a, double b, double invScale, RayDerivative& d)
@@ -116,21 +158,15 @@ inline bool rayWithDerivative(const PolarPoint& p, double a, double b, double in
     double th, dthdr;
     if (!lensAngleAndRate(p, a, b, th, dthdr))
         return false;
-    d.gr = dthdr * invScale;
     if (p.r == 0.0) {
+        d.gr = dthdr * invScale;
         d.ray[0] = 0.0, d.ray[1] = 0.0, d.ray[2] = 1.0;
         d.ur[0] = 1.0, d.ur[1] = 0.0, d.ur[2] = 0.0;
         d.ut[0] = 0.0, d.ut[1] = 1.0, d.ut[2] = 0.0;
         d.gt = d.gr;
         return true;
     }
-    const double ex = p.x * p.ir, ey = p.y * p.ir;
-    double st, ct;
-    sinCosRayAngle(th, st, ct);
-    d.ray[0] = st * ex, d.ray[1] = st * ey, d.ray[2] = ct;
-    d.ur[0] = ct * ex, d.ur[1] = ct * ey, d.ur[2] = -st;
-    d.ut[0] = -ey, d.ut[1] = ex, d.ut[2] = 0.0;
-    d.gt = st * p.ir * invScale;
+    offCentreRay(p.x, p.y, p.ir, th, dthdr, invScale, d);
     return true;
 }
 
@@ -145,22 +181,77 @@ inline bool rayWithDerivative(double x, double y, double a, double b, double sca
 with J the 3 x 2 derivative of the ray with respect to the pixel (RayDerivative). It is the Oliensis angle
 (eqs. 9-10: c^2 / (|E'q|^2 + |Ep|^2) to first order) with each ray's share converted to pixels through the
 lens's local derivative, radially and tangentially. Smooth in E and in the lens. */
-inline double epipolarPixelResidual(const RayDerivative& p, const RayDerivative& q, const double E[9])
+template <class T>
+inline void epipolarResidualTerms(const RayDerivativeOf<T>& p, const RayDerivativeOf<T>& q, const double E[9], T& c,
+                                  T& den)
 {
-    double Ep[3], Etq[3];
+    T Ep[3], Etq[3];
     for (int r = 0; r < 3; ++r) {
         Ep[r] = E[3 * r] * p.ray[0] + E[3 * r + 1] * p.ray[1] + E[3 * r + 2] * p.ray[2];
         Etq[r] = E[r] * q.ray[0] + E[3 + r] * q.ray[1] + E[6 + r] * q.ray[2];
     }
-    const double c = q.ray[0] * Ep[0] + q.ray[1] * Ep[1] + q.ray[2] * Ep[2];
-    const double p1 = p.gr * (p.ur[0] * Etq[0] + p.ur[1] * Etq[1] + p.ur[2] * Etq[2]);
-    const double p2 = p.gt * (p.ut[0] * Etq[0] + p.ut[1] * Etq[1]);
-    const double q1 = q.gr * (q.ur[0] * Ep[0] + q.ur[1] * Ep[1] + q.ur[2] * Ep[2]);
-    const double q2 = q.gt * (q.ut[0] * Ep[0] + q.ut[1] * Ep[1]);
-    const double den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
+    c = q.ray[0] * Ep[0] + q.ray[1] * Ep[1] + q.ray[2] * Ep[2];
+    const T p1 = p.gr * (p.ur[0] * Etq[0] + p.ur[1] * Etq[1] + p.ur[2] * Etq[2]);
+    const T p2 = p.gt * (p.ut[0] * Etq[0] + p.ut[1] * Etq[1]);
+    const T q1 = q.gr * (q.ur[0] * Ep[0] + q.ur[1] * Ep[1] + q.ur[2] * Ep[2]);
+    const T q2 = q.gt * (q.ut[0] * Ep[0] + q.ut[1] * Ep[1]);
+    den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
+}
+
+inline double epipolarPixelResidual(const RayDerivative& p, const RayDerivative& q, const double E[9])
+{
+    double c, den;
+    epipolarResidualTerms(p, q, E, c, den);
     if (!(den > 0.0))
         return 0.0;
-    return c / sqrt(den);
+    return c / std::sqrt(den);
+}
+
+/** The squared epipolarPixelResidual of the correspondence (x1, x2) under the lens (a, b) and E; +inf where the lens
+has no ray for one of the points. */
+inline double pairResidual2(const PolarPoint& x1, const PolarPoint& x2, double a, double b, const double E[9],
+                            double invScale)
+{
+    RayDerivative p, q;
+    if (!rayWithDerivative(x1, a, b, invScale, p) || !rayWithDerivative(x2, a, b, invScale, q))
+        return std::numeric_limits<double>::infinity();
+    const double r = epipolarPixelResidual(p, q, E);
+    return r * r;
+}
+
+/** pairResidual2 of the n correspondences (x1[i], x2[i]) into res2[i], bit for bit: two at a time in DoubleLanes
+where there are, the lanes off the common case (a point at the centre, no ray, den <= 0: rare) again by
+pairResidual2. The robust loop's scoring and the refinement's inlier selection spend most of their time here. */
+inline void pairResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const double E[9],
+                           double invScale, double* res2)
+{
+    int i = 0;
+#ifdef OMNI_DOUBLE_LANES
+    const DoubleLanes one = {1.0, 1.0}, zero = {0.0, 0.0}, pi = {CV_PI, CV_PI};
+    typedef decltype(one < zero) LaneMask;
+    for (; i + 2 <= n; i += 2) {
+        RayDerivativeOf<DoubleLanes> d[2];
+        LaneMask ok = {-1, -1};
+        for (int v = 0; v < 2; ++v) {
+            const PolarPoint* x = v == 0 ? x1 + i : x2 + i;
+            const DoubleLanes px = {x[0].x, x[1].x}, py = {x[0].y, x[1].y}, r2 = {x[0].r2, x[1].r2},
+                              r = {x[0].r, x[1].r}, ir = {x[0].ir, x[1].ir};
+            DoubleLanes br2, th, dthdr;
+            lensAngleAndRateOf(r2, r, a, b, br2, th, dthdr);
+            ok &= (br2 < one) & (br2 > -one) & (th <= pi) & (th >= zero) & (dthdr > zero) & (r != zero);
+            offCentreRay(px, py, ir, th, dthdr, invScale, d[v]);
+        }
+        DoubleLanes c, den;
+        epipolarResidualTerms(d[0], d[1], E, c, den);
+        ok &= den > zero;
+        const DoubleLanes e = c / sqrtLanes(den);
+        const DoubleLanes e2 = e * e;
+        for (int l = 0; l < 2; ++l)
+            res2[i + l] = ok[l] ? e2[l] : pairResidual2(x1[i + l], x2[i + l], a, b, E, invScale);
+    }
+#endif
+    for (; i < n; ++i)
+        res2[i] = pairResidual2(x1[i], x2[i], a, b, E, invScale);
 }
 
 /** A ray with its derivative with respect to the pixel (RayDerivative) and with respect to the lens (a, b):

@@ -83,16 +83,6 @@ LensEssential modelOf(const LensPose& lp)
     return m;
 }
 
-inline double pairResidual2(const PolarPoint& x1, const PolarPoint& x2, double a, double b, const Matx33d& E,
-                            double invScale)
-{
-    RayDerivative p, q;
-    if (!rayWithDerivative(x1, a, b, invScale, p) || !rayWithDerivative(x2, a, b, invScale, q))
-        return kInf;
-    const double r = epipolarPixelResidual(p, q, E.val);
-    return r * r;
-}
-
 // (a, b) is a lens over the whole view field (theta increasing up to R, theta(R) <= pi).
 inline bool validLens(double a, double b, double R)
 {
@@ -254,7 +244,13 @@ public:
 
     double residual2(const Model& m, int i) const
     {
-        return pairResidual2(c_.p1[i], c_.p2[i], m.a, m.b, m.E, invScale_);
+        return pairResidual2(c_.p1[i], c_.p2[i], m.a, m.b, m.E.val, invScale_);
+    }
+
+    //! residual2 of the points begin..end-1 into out[0..], the same values (pairResiduals2)
+    void residuals2(const Model& m, int begin, int end, double* out) const
+    {
+        pairResiduals2(&c_.p1[begin], &c_.p2[begin], end - begin, m.a, m.b, m.E.val, invScale_, out);
     }
 
     bool polish(Model& m)
@@ -484,8 +480,8 @@ double scoreAll(const Correspondences& c, const LensEssential& m, bool lmeds, do
         inl->resize(n);
     const double invScale = 1.0 / c.scale;
     double s = 0;
+    pairResiduals2(c.p1.data(), c.p2.data(), n, m.a, m.b, m.E.val, invScale, buf.data());
     for (int i = 0; i < n; ++i) {
-        buf[i] = pairResidual2(c.p1[i], c.p2[i], m.a, m.b, m.E, invScale);
         s += std::min(buf[i], t2);
         if (inl)
             (*inl)[i] = buf[i] < t2 ? 1 : 0;

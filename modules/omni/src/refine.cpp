@@ -22,16 +22,7 @@ Matx33d LensPose::essential() const
 void lensPoseResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const Matx33d& E,
                         double scale, double* res2)
 {
-    const double invScale = 1.0 / scale;
-    for (int i = 0; i < n; ++i) {
-        RayDerivative p, q;
-        if (!rayWithDerivative(x1[i], a, b, invScale, p) || !rayWithDerivative(x2[i], a, b, invScale, q)) {
-            res2[i] = std::numeric_limits<double>::infinity();
-            continue;
-        }
-        const double r = epipolarPixelResidual(p, q, E.val);
-        res2[i] = r * r;
-    }
+    pairResiduals2(x1, x2, n, a, b, E.val, 1.0 / scale, res2);
 }
 
 namespace {

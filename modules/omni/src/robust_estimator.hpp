@@ -12,6 +12,9 @@
 //   int generate(const int* sample, std::vector<Model>& models);  // appends the models of a minimal sample
 //   double residual2(const Model& m, int i);                      // squared residual (threshold units),
 //                                                                 // +inf when the model cannot map point i
+//   void residuals2(const Model& m, int begin, int end, double* out); // optional: residual2 of the points
+//                                                                 // begin..end-1, the same values (a batch,
+//                                                                 // e.g. vectorised); the scoring uses it
 //   bool polish(Model& m);                                        // called on a model of the last sample that
 //                                                                 // passed the pre-test, before the full score:
 //                                                                 // generate may give a cheap approximation,
@@ -143,6 +146,26 @@ private:
     double Tn_ = 0;
 };
 
+/** residual2 of the points begin..end-1 into out: by the Estimator's batch residuals2(model, begin, end, out) when
+it has one (which must give the same values, e.g. vectorised), else point by point. Call with 0 as the last
+argument: the batch overload (int) is the better match when it exists, else the loop (long). */
+template <class Estimator, class Model>
+auto residuals2(Estimator& est, const Model& model, int begin, int end, double* out, int)
+    -> decltype(est.residuals2(model, begin, end, out), void())
+{
+    est.residuals2(model, begin, end, out);
+}
+
+template <class Estimator, class Model>
+void residuals2(Estimator& est, const Model& model, int begin, int end, double* out, long)
+{
+    for (int i = begin; i < end; ++i)
+        out[i - begin] = est.residual2(model, i);
+}
+
+//! Points per batch of residuals2 in the scoring: the early stop wastes at most this many residuals.
+constexpr int kResidualBlock = 32;
+
 /** Truncated (MSAC) cost of model over all data, stopping once it exceeds bound (returns +inf then). flags (N,
 optional): the inlier flags, all N when the cost is finite. */
 template <class Estimator>
@@ -151,13 +174,18 @@ double msacScore(Estimator& est, const typename Estimator::Model& model, double 
 {
     const int N = est.numData();
     double cost = 0;
-    for (int i = 0; i < N; ++i) {
-        const double r2 = est.residual2(model, i);
-        if (flags)
-            flags[i] = r2 < t2 ? 1 : 0;
-        cost += r2 < t2 ? r2 : t2;
-        if (cost > bound)
-            return std::numeric_limits<double>::infinity();
+    double r2[kResidualBlock];
+    for (int begin = 0; begin < N; begin += kResidualBlock) {
+        const int end = std::min(begin + kResidualBlock, N);
+        residuals2(est, model, begin, end, r2, 0);
+        for (int i = begin; i < end; ++i) {
+            const double e2 = r2[i - begin];
+            if (flags)
+                flags[i] = e2 < t2 ? 1 : 0;
+            cost += e2 < t2 ? e2 : t2;
+            if (cost > bound)
+                return std::numeric_limits<double>::infinity();
+        }
     }
     return cost;
 }
@@ -167,8 +195,13 @@ void inlierMask(Estimator& est, const typename Estimator::Model& model, double t
 {
     const int N = est.numData();
     mask.resize(N);
-    for (int i = 0; i < N; ++i)
-        mask[i] = est.residual2(model, i) < t2 ? 1 : 0;
+    double r2[kResidualBlock];
+    for (int begin = 0; begin < N; begin += kResidualBlock) {
+        const int end = std::min(begin + kResidualBlock, N);
+        residuals2(est, model, begin, end, r2, 0);
+        for (int i = begin; i < end; ++i)
+            mask[i] = r2[i - begin] < t2 ? 1 : 0;
+    }
 }
 
 /** Least-median-of-squares score: the median squared residual. */
@@ -177,8 +210,7 @@ double lmedsScore(Estimator& est, const typename Estimator::Model& model, std::v
 {
     const int N = est.numData();
     buf.resize(N);
-    for (int i = 0; i < N; ++i)
-        buf[i] = est.residual2(model, i);
+    residuals2(est, model, 0, N, buf.data(), 0);
     std::nth_element(buf.begin(), buf.begin() + N / 2, buf.end());
     return buf[N / 2];
 }

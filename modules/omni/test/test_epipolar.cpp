@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -256,6 +257,35 @@ TEST(EpipolarPixelResidual, AnalyticGradientMatchesCentralDifferences)
                 Em.val[k] -= hE;
                 const double gE = (residual(m1, m2, a, b, Ep) - residual(m1, m2, a, b, Em)) / (2 * hE);
                 EXPECT_NEAR(dE[k], gE, 1e-5 * (1 + std::abs(gE))) << i << " " << k << " " << bR2;
+            }
+        }
+    }
+}
+
+TEST(EpipolarPixelResidual, BatchIsBitIdenticalToOnePairAtATime)
+{
+    // pairResiduals2 (two pairs at a time) gives pairResidual2's bits, also in the lanes it hands back to it: a point
+    // at the centre, points the lens has no ray for (inf), a zero E (den = 0), and an odd count (the tail).
+    const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(500, 500), 480, 200, -0.3 / (0.48 * 0.48));
+    omni_test::TwoViews v = omni_test::makeTwoViews(cam, 41, 0.3, 0.5, 12);
+    v.x1[3] = Point2d(500, 500);
+    v.x2[8] = Point2d(500, 500);
+    std::vector<od::PolarPoint> x1, x2;
+    for (size_t i = 0; i < v.x1.size(); ++i) {
+        x1.push_back(od::polarOf((v.x1[i].x - 500) / 1000.0, (v.x1[i].y - 500) / 1000.0));
+        x2.push_back(od::polarOf((v.x2[i].x - 500) / 1000.0, (v.x2[i].y - 500) / 1000.0));
+    }
+    x2[5] = od::polarOf(2.0, 0.0); // past theta = pi for this lens: no ray
+    const int n = static_cast<int>(x1.size());
+    const Matx33d E0 = skew(v.t) * v.R;
+    for (const Matx33d& E : {E0, Matx33d::zeros()}) {
+        for (double b : {cam.b, 0.0, 3.0}) {
+            std::vector<double> batch(n);
+            od::pairResiduals2(x1.data(), x2.data(), n, cam.a, b, E.val, 1e-3, batch.data());
+            for (int i = 0; i < n; ++i) {
+                const double one = od::pairResidual2(x1[i], x2[i], cam.a, b, E.val, 1e-3);
+                EXPECT_EQ(std::memcmp(&one, &batch[i], sizeof(double)), 0) << i << " " << b << " " << one << " "
+                                                                           << batch[i];
             }
         }
     }
