@@ -50,7 +50,7 @@ code; the build has no FMA contraction, so every lane rounds as the scalar expre
 typedef double DoubleLanes __attribute__((vector_size(16)));
 #define OMNI_DOUBLE_LANES 1
 
-inline DoubleLanes sqrtLanes(const DoubleLanes& v)
+inline DoubleLanes sqrtOf(const DoubleLanes& v)
 {
 #ifdef __SSE2__
     return _mm_sqrt_pd(v);
@@ -60,6 +60,7 @@ inline DoubleLanes sqrtLanes(const DoubleLanes& v)
 #endif
 }
 #endif
+inline double sqrtOf(double v) { return std::sqrt(v); }
 
 /** A centred, scaled image point (model units) with what the ray functions need of it that does not depend on
 the lens: the robust loop evaluates every point under hundreds of lenses, so this is computed once per point. */
@@ -207,6 +208,37 @@ inline double epipolarPixelResidual(const RayDerivative& p, const RayDerivative&
     return c / std::sqrt(den);
 }
 
+#ifdef OMNI_DOUBLE_LANES
+typedef decltype(DoubleLanes() < DoubleLanes()) LaneMask; //!< per lane all ones (true) or 0
+
+/** Two PolarPoints side by side. */
+struct PolarLanes {
+    DoubleLanes x, y, r2, r, ir;
+};
+
+inline PolarLanes polarLanes(const PolarPoint& p0, const PolarPoint& p1)
+{
+    PolarLanes p;
+    p.x = DoubleLanes{p0.x, p1.x};
+    p.y = DoubleLanes{p0.y, p1.y};
+    p.r2 = DoubleLanes{p0.r2, p1.r2};
+    p.r = DoubleLanes{p0.r, p1.r};
+    p.ir = DoubleLanes{p0.ir, p1.ir};
+    return p;
+}
+
+/** rayWithDerivative of two points in lanes, for the common case only: returns the lanes that are in it (the lens
+has a ray, off the centre); the others hold garbage, for the scalar functions to redo. */
+inline LaneMask rayLanes(const PolarLanes& p, double a, double b, double invScale, RayDerivativeOf<DoubleLanes>& d)
+{
+    const DoubleLanes one = {1.0, 1.0}, zero = {0.0, 0.0}, pi = {CV_PI, CV_PI};
+    DoubleLanes br2, th, dthdr;
+    lensAngleAndRateOf(p.r2, p.r, a, b, br2, th, dthdr);
+    offCentreRay(p.x, p.y, p.ir, th, dthdr, invScale, d);
+    return (br2 < one) & (br2 > -one) & (th <= pi) & (th >= zero) & (dthdr > zero) & (p.r != zero);
+}
+#endif
+
 /** The squared epipolarPixelResidual of the correspondence (x1, x2) under the lens (a, b) and E; +inf where the lens
 has no ray for one of the points. */
 inline double pairResidual2(const PolarPoint& x1, const PolarPoint& x2, double a, double b, const double E[9],
@@ -227,24 +259,15 @@ inline void pairResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, do
 {
     int i = 0;
 #ifdef OMNI_DOUBLE_LANES
-    const DoubleLanes one = {1.0, 1.0}, zero = {0.0, 0.0}, pi = {CV_PI, CV_PI};
-    typedef decltype(one < zero) LaneMask;
+    const DoubleLanes zero = {0.0, 0.0};
     for (; i + 2 <= n; i += 2) {
         RayDerivativeOf<DoubleLanes> d[2];
-        LaneMask ok = {-1, -1};
-        for (int v = 0; v < 2; ++v) {
-            const PolarPoint* x = v == 0 ? x1 + i : x2 + i;
-            const DoubleLanes px = {x[0].x, x[1].x}, py = {x[0].y, x[1].y}, r2 = {x[0].r2, x[1].r2},
-                              r = {x[0].r, x[1].r}, ir = {x[0].ir, x[1].ir};
-            DoubleLanes br2, th, dthdr;
-            lensAngleAndRateOf(r2, r, a, b, br2, th, dthdr);
-            ok &= (br2 < one) & (br2 > -one) & (th <= pi) & (th >= zero) & (dthdr > zero) & (r != zero);
-            offCentreRay(px, py, ir, th, dthdr, invScale, d[v]);
-        }
+        LaneMask ok = rayLanes(polarLanes(x1[i], x1[i + 1]), a, b, invScale, d[0]) &
+                      rayLanes(polarLanes(x2[i], x2[i + 1]), a, b, invScale, d[1]);
         DoubleLanes c, den;
         epipolarResidualTerms(d[0], d[1], E, c, den);
         ok &= den > zero;
-        const DoubleLanes e = c / sqrtLanes(den);
+        const DoubleLanes e = c / sqrtOf(den);
         const DoubleLanes e2 = e * e;
         for (int l = 0; l < 2; ++l)
             res2[i + l] = ok[l] ? e2[l] : pairResidual2(x1[i + l], x2[i + l], a, b, E, invScale);
@@ -259,10 +282,32 @@ d ray / d(a, b)[k] = ur dth[k], d ur / d(a, b)[k] = -ray dth[k], and the rates g
 (ut does not depend on the lens). theta = a r / (1 + b r^2): dtheta/da = r / (1 + b r^2),
 dtheta/db = -a r^3 / (1 + b r^2)^2; g = dtheta/dr: dg/da = (1 - b r^2) / (1 + b r^2)^2,
 dg/db = a r^2 (b r^2 - 3) / (1 + b r^2)^3. */
-struct LensRayDerivative {
-    RayDerivative d;
-    double dth[2], dgr[2], dgt[2];
+template <class T>
+struct LensRayDerivativeOf {
+    RayDerivativeOf<T> d;
+    T dth[2], dgr[2], dgt[2];
 };
+using LensRayDerivative = LensRayDerivativeOf<double>;
+
+/** The lens derivatives of LensRayDerivative (dth, dgr) at radius r (r2 = r^2), and dgt off the centre (ir = 1 / r,
+l.d.ray computed). */
+template <class T>
+inline void lensRates(const T& r2, const T& r, double a, double b, double invScale, LensRayDerivativeOf<T>& l)
+{
+    const T u = b * r2, iden = 1.0 / (1.0 + u);
+    l.dth[0] = r * iden;
+    l.dth[1] = -a * r * r2 * (iden * iden);
+    l.dgr[0] = (1.0 - u) * (iden * iden) * invScale;
+    l.dgr[1] = a * r2 * (u - 3.0) * (iden * iden * iden) * invScale;
+}
+
+template <class T>
+inline void tangentialRatesOffCentre(const T& ir, double invScale, LensRayDerivativeOf<T>& l)
+{
+    const T k = l.d.ray[2] * invScale * ir; // d gt / d theta = cos(theta) / (r scale)
+    l.dgt[0] = k * l.dth[0];
+    l.dgt[1] = k * l.dth[1];
+}
 
 /** rayWithDerivative with the lens derivatives of LensRayDerivative (for the analytic Jacobian of the
 refinement). */
@@ -270,51 +315,52 @@ inline bool rayWithLensDerivative(const PolarPoint& p, double a, double b, doubl
 {
     if (!rayWithDerivative(p, a, b, invScale, l.d))
         return false;
-    const double u = b * p.r2, iden = 1.0 / (1.0 + u);
-    l.dth[0] = p.r * iden;
-    l.dth[1] = -a * p.r * p.r2 * (iden * iden);
-    l.dgr[0] = (1.0 - u) * (iden * iden) * invScale;
-    l.dgr[1] = a * p.r2 * (u - 3.0) * (iden * iden * iden) * invScale;
+    lensRates(p.r2, p.r, a, b, invScale, l);
     if (p.r == 0.0) {
         // theta = 0 for every lens, and gt = gr there.
         l.dgt[0] = l.dgr[0];
         l.dgt[1] = l.dgr[1];
     } else {
-        const double k = l.d.ray[2] * invScale * p.ir; // d gt / d theta = cos(theta) / (r scale)
-        l.dgt[0] = k * l.dth[0];
-        l.dgt[1] = k * l.dth[1];
+        tangentialRatesOffCentre(p.ir, invScale, l);
     }
     return true;
 }
 
-/** epipolarPixelResidual of (p, q, E) and its gradient: dLens = d e / d(a, b), dE[3 r + c] = d e / d E(r, c)
-(the hand-written derivative of the formula; checked against central differences in test_epipolar). */
-inline double epipolarPixelResidualGradient(const LensRayDerivative& lp, const LensRayDerivative& lq,
-                                            const double E[9], double dLens[2], double dE[9])
+#ifdef OMNI_DOUBLE_LANES
+/** rayWithLensDerivative of two points in lanes, for the common case only (as rayLanes). */
+inline LaneMask rayWithLensDerivativeLanes(const PolarLanes& p, double a, double b, double invScale,
+                                           LensRayDerivativeOf<DoubleLanes>& l)
 {
-    const RayDerivative& p = lp.d;
-    const RayDerivative& q = lq.d;
-    double Ep[3], Etq[3];
+    const LaneMask ok = rayLanes(p, a, b, invScale, l.d);
+    lensRates(p.r2, p.r, a, b, invScale, l);
+    tangentialRatesOffCentre(p.ir, invScale, l);
+    return ok;
+}
+#endif
+
+/** epipolarPixelResidualGradient without the check of den (its value is returned in den): the same arithmetic for
+double and DoubleLanes. */
+template <class T>
+inline T epipolarResidualGradientOf(const LensRayDerivativeOf<T>& lp, const LensRayDerivativeOf<T>& lq,
+                                    const double E[9], T& den, T dLens[2], T dE[9])
+{
+    const RayDerivativeOf<T>& p = lp.d;
+    const RayDerivativeOf<T>& q = lq.d;
+    T Ep[3], Etq[3];
     for (int r = 0; r < 3; ++r) {
         Ep[r] = E[3 * r] * p.ray[0] + E[3 * r + 1] * p.ray[1] + E[3 * r + 2] * p.ray[2];
         Etq[r] = E[r] * q.ray[0] + E[3 + r] * q.ray[1] + E[6 + r] * q.ray[2];
     }
-    auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
-    const double c = dot(q.ray, Ep);
-    const double P1 = dot(p.ur, Etq), P2 = dot(p.ut, Etq), Q1 = dot(q.ur, Ep), Q2 = dot(q.ut, Ep);
-    const double p1 = p.gr * P1, p2 = p.gt * P2, q1 = q.gr * Q1, q2 = q.gt * Q2;
-    const double den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
-    if (!(den > 0.0)) {
-        dLens[0] = dLens[1] = 0.0;
-        for (int k = 0; k < 9; ++k)
-            dE[k] = 0.0;
-        return 0.0;
-    }
-    const double s = 1.0 / std::sqrt(den);
-    const double e = c * s, k = e * s;
+    auto dot = [](const T* u, const T* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
+    const T c = dot(q.ray, Ep);
+    const T P1 = dot(p.ur, Etq), P2 = dot(p.ut, Etq), Q1 = dot(q.ur, Ep), Q2 = dot(q.ut, Ep);
+    const T p1 = p.gr * P1, p2 = p.gt * P2, q1 = q.gr * Q1, q2 = q.gt * Q2;
+    den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
+    const T s = 1.0 / sqrtOf(den);
+    const T e = c * s, k = e * s;
     // de = s (dc - k (p1 dp1 + p2 dp2 + q1 dq1 + q2 dq2)).
     // E: dc = q_r p_c, dp1 = gr_p q_r ur_p,c, dp2 = gt_p q_r ut_p,c, dq1 = gr_q ur_q,r p_c, dq2 = gt_q ut_q,r p_c.
-    double u[3], v[3];
+    T u[3], v[3];
     for (int i = 0; i < 3; ++i) {
         u[i] = p.ray[i] - k * (p1 * p.gr * p.ur[i] + p2 * p.gt * p.ut[i]);
         v[i] = k * (q1 * q.gr * q.ur[i] + q2 * q.gt * q.ut[i]);
@@ -323,22 +369,38 @@ inline double epipolarPixelResidualGradient(const LensRayDerivative& lp, const L
         for (int cc = 0; cc < 3; ++cc)
             dE[3 * r + cc] = s * (q.ray[r] * u[cc] - v[r] * p.ray[cc]);
     // The lens, forward: dray = ur dth, dur = -ray dth, dgr, dgt.
-    double Eur[3], Etur[3]; // E ur_p, E' ur_q
+    T Eur[3], Etur[3]; // E ur_p, E' ur_q
     for (int r = 0; r < 3; ++r) {
         Eur[r] = E[3 * r] * p.ur[0] + E[3 * r + 1] * p.ur[1] + E[3 * r + 2] * p.ur[2];
         Etur[r] = E[r] * q.ur[0] + E[3 + r] * q.ur[1] + E[6 + r] * q.ur[2];
     }
-    const double cP = dot(q.ray, Eur), cQ = dot(q.ur, Ep); // dc / dth_p, dc / dth_q
-    const double P1p = -dot(p.ray, Etq), P1q = dot(p.ur, Etur), P2q = dot(p.ut, Etur);
-    const double Q1q = -dot(q.ray, Ep), Q1p = dot(q.ur, Eur), Q2p = dot(q.ut, Eur);
+    const T cP = dot(q.ray, Eur), cQ = dot(q.ur, Ep); // dc / dth_p, dc / dth_q
+    const T P1p = -dot(p.ray, Etq), P1q = dot(p.ur, Etur), P2q = dot(p.ut, Etur);
+    const T Q1q = -dot(q.ray, Ep), Q1p = dot(q.ur, Eur), Q2p = dot(q.ut, Eur);
     for (int j = 0; j < 2; ++j) {
-        const double tp = lp.dth[j], tq = lq.dth[j];
-        const double dc = cP * tp + cQ * tq;
-        const double dp1 = lp.dgr[j] * P1 + p.gr * (P1p * tp + P1q * tq);
-        const double dp2 = lp.dgt[j] * P2 + p.gt * (P2q * tq);
-        const double dq1 = lq.dgr[j] * Q1 + q.gr * (Q1q * tq + Q1p * tp);
-        const double dq2 = lq.dgt[j] * Q2 + q.gt * (Q2p * tp);
+        const T tp = lp.dth[j], tq = lq.dth[j];
+        const T dc = cP * tp + cQ * tq;
+        const T dp1 = lp.dgr[j] * P1 + p.gr * (P1p * tp + P1q * tq);
+        const T dp2 = lp.dgt[j] * P2 + p.gt * (P2q * tq);
+        const T dq1 = lq.dgr[j] * Q1 + q.gr * (Q1q * tq + Q1p * tp);
+        const T dq2 = lq.dgt[j] * Q2 + q.gt * (Q2p * tp);
         dLens[j] = s * (dc - k * (p1 * dp1 + p2 * dp2 + q1 * dq1 + q2 * dq2));
+    }
+    return e;
+}
+
+/** epipolarPixelResidual of (p, q, E) and its gradient: dLens = d e / d(a, b), dE[3 r + c] = d e / d E(r, c)
+(the hand-written derivative of the formula; checked against central differences in test_epipolar). */
+inline double epipolarPixelResidualGradient(const LensRayDerivative& lp, const LensRayDerivative& lq,
+                                            const double E[9], double dLens[2], double dE[9])
+{
+    double den;
+    const double e = epipolarResidualGradientOf(lp, lq, E, den, dLens, dE);
+    if (!(den > 0.0)) {
+        dLens[0] = dLens[1] = 0.0;
+        for (int k = 0; k < 9; ++k)
+            dE[k] = 0.0;
+        return 0.0;
     }
     return e;
 }

@@ -73,21 +73,50 @@ double cauchyScale2(const RefineOptions& opt)
 // omega = delta = 0, which is all a Jacobian needs: dE/domega_k = [t]x [e_k]x R, dE/ddelta_j = [b_j]x R. The
 // residual's gradient in E and in (a, b) is analytic (epipolarPixelResidualGradient).
 // The residual of one correspondence and its derivative in the parameters (a, b, omega, delta) of linearize.
+template <class T> // double or DoubleLanes
+void poseJacobian(const T dLens[2], const T dE[9], const Matx33d* dEdp, T J[7])
+{
+    J[0] = dLens[0];
+    J[1] = dLens[1];
+    for (int k = 0; k < 5; ++k) {
+        T d = T();
+        for (int e = 0; e < 9; ++e)
+            d += dE[e] * dEdp[k].val[e];
+        J[2 + k] = d;
+    }
+}
+
 double residualAndJacobian(const LensRayDerivative& p, const LensRayDerivative& q, const Matx33d& E,
-                           const Matx33d* dEdp, Eigen::Matrix<double, 7, 1>& J)
+                           const Matx33d* dEdp, double J[7])
 {
     double dLens[2], dE[9];
     const double r = epipolarPixelResidualGradient(p, q, E.val, dLens, dE);
-    J(0) = dLens[0];
-    J(1) = dLens[1];
-    for (int k = 0; k < 5; ++k) {
-        double d = 0;
-        for (int e = 0; e < 9; ++e)
-            d += dE[e] * dEdp[k].val[e];
-        J(2 + k) = d;
-    }
+    poseJacobian(dLens, dE, dEdp, J);
     return r;
 }
+
+// residualAndJacobian of the correspondences i0 and i1 side by side (DoubleLanes), the same bits; ok[l] false
+// where lane l is off the common case (a point at the centre, no ray, den <= 0): the caller redoes it alone.
+#ifdef OMNI_DOUBLE_LANES
+void residualAndJacobianPair(const PolarPoint* x1, const PolarPoint* x2, int i0, int i1, double a, double b,
+                             double invScale, const Matx33d& E, const Matx33d* dEdp, double r[2], double J[2][7],
+                             bool ok[2])
+{
+    LensRayDerivativeOf<DoubleLanes> p, q;
+    LaneMask good = rayWithLensDerivativeLanes(polarLanes(x1[i0], x1[i1]), a, b, invScale, p) &
+                    rayWithLensDerivativeLanes(polarLanes(x2[i0], x2[i1]), a, b, invScale, q);
+    DoubleLanes den, dLens[2], dE[9], Jl[7];
+    const DoubleLanes e = epipolarResidualGradientOf(p, q, E.val, den, dLens, dE);
+    good &= den > DoubleLanes{0.0, 0.0};
+    poseJacobian(dLens, dE, dEdp, Jl);
+    for (int l = 0; l < 2; ++l) {
+        ok[l] = good[l] != 0;
+        r[l] = e[l];
+        for (int c = 0; c < 7; ++c)
+            J[l][c] = Jl[c][l];
+    }
+}
+#endif
 
 // d(E)/d(omega_k) = [t]x [e_k]x R and d(E)/d(delta_j) = [b_j]x R at m (the parametrisation of linearize).
 void essentialDerivatives(const LensPose& m, const Vec3d& b1, const Vec3d& b2, Matx33d* dEdp)
@@ -120,24 +149,50 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
     L.H.setZero();
     L.g.setZero();
     L.cost = 0;
-    for (int i : pts) {
+    // One correspondence by the scalar functions; false when the lens has no ray for it.
+    auto single = [&](int i, double& r, double J[7]) {
         LensRayDerivative p, q;
         if (!rayWithLensDerivative(x1[i], m.a, m.b, invScale, p) ||
-            !rayWithLensDerivative(x2[i], m.a, m.b, invScale, q)) {
-            L.cost = std::numeric_limits<double>::infinity();
-            return;
-        }
-        Eigen::Matrix<double, 7, 1> J;
-        const double r = residualAndJacobian(p, q, E, dEdp, J);
+            !rayWithLensDerivative(x2[i], m.a, m.b, invScale, q))
+            return false;
+        r = residualAndJacobian(p, q, E, dEdp, J);
+        return true;
+    };
+    auto accumulate = [&](double r, const double J[7]) {
         L.cost += cauchy(r * r, c2);
         // Iteratively reweighted Gauss-Newton for the Cauchy loss: weight rho'(r^2) = 1 / (1 + r^2 / c^2).
         const double wgt = 1.0 / (1.0 + r * r / c2);
         for (int c = 0; c < 7; ++c) {
-            const double wj = wgt * J(c);
+            const double wj = wgt * J[c];
             for (int k = c; k < 7; ++k)
-                L.H(k, c) += wj * J(k); // the lower triangle; mirrored below
+                L.H(k, c) += wj * J[k]; // the lower triangle; mirrored below
             L.g(c) += wj * r;
         }
+    };
+    // Two at a time (residualAndJacobianPair), summed in the order of pts as one at a time.
+    const size_t n = pts.size();
+    size_t k = 0;
+#ifdef OMNI_DOUBLE_LANES
+    for (; k + 2 <= n; k += 2) {
+        double r[2], J[2][7];
+        bool ok[2];
+        residualAndJacobianPair(x1, x2, pts[k], pts[k + 1], m.a, m.b, invScale, E, dEdp, r, J, ok);
+        for (int l = 0; l < 2; ++l) {
+            if (!ok[l] && !single(pts[k + l], r[l], J[l])) {
+                L.cost = std::numeric_limits<double>::infinity();
+                return;
+            }
+            accumulate(r[l], J[l]);
+        }
+    }
+#endif
+    for (; k < n; ++k) {
+        double r, J[7];
+        if (!single(pts[k], r, J)) {
+            L.cost = std::numeric_limits<double>::infinity();
+            return;
+        }
+        accumulate(r, J);
     }
     L.H.triangularView<Eigen::StrictlyUpper>() = L.H.transpose();
     if (opt.fixLens) {
@@ -231,7 +286,7 @@ void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::v
         if (!rayWithLensDerivative(x1[pts[k]], m.a, m.b, invScale, p) ||
             !rayWithLensDerivative(x2[pts[k]], m.a, m.b, invScale, q))
             return; // the refinement keeps its set: every inlier has rays under the model it returns
-        r[k] = residualAndJacobian(p, q, E, dEdp, J[k]);
+        r[k] = residualAndJacobian(p, q, E, dEdp, J[k].data());
         if (opt.fixLens)
             J[k].head<2>().setZero();
         w[k] = 1.0 / (1.0 + r[k] * r[k] / c2);

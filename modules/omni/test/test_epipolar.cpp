@@ -291,6 +291,47 @@ TEST(EpipolarPixelResidual, BatchIsBitIdenticalToOnePairAtATime)
     }
 }
 
+#ifdef OMNI_DOUBLE_LANES
+TEST(EpipolarPixelResidual, GradientLanesAreBitIdenticalToTheScalarGradient)
+{
+    // The refinement's residual and gradient two pairs at a time (rayWithLensDerivativeLanes,
+    // epipolarResidualGradientOf in DoubleLanes) against epipolarPixelResidualGradient, in the lanes they report as
+    // the common case; a point at the centre must be reported off it.
+    const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(500, 500), 480, 200, -0.3 / (0.48 * 0.48));
+    omni_test::TwoViews v = omni_test::makeTwoViews(cam, 40, 0.3, 0.5, 13);
+    v.x1[6] = Point2d(500, 500);
+    const Matx33d E = skew(v.t) * v.R;
+    auto polar = [](const Point2d& u) { return od::polarOf((u.x - 500) / 1000.0, (u.y - 500) / 1000.0); };
+    int compared = 0;
+    for (size_t i = 0; i + 1 < v.x1.size(); i += 2) {
+        od::LensRayDerivativeOf<od::DoubleLanes> p, q;
+        const od::LaneMask ok =
+            od::rayWithLensDerivativeLanes(od::polarLanes(polar(v.x1[i]), polar(v.x1[i + 1])), cam.a, cam.b, 1e-3, p) &
+            od::rayWithLensDerivativeLanes(od::polarLanes(polar(v.x2[i]), polar(v.x2[i + 1])), cam.a, cam.b, 1e-3, q);
+        od::DoubleLanes den, dLens[2], dE[9];
+        const od::DoubleLanes e = od::epipolarResidualGradientOf(p, q, E.val, den, dLens, dE);
+        for (int l = 0; l < 2; ++l) {
+            EXPECT_EQ(ok[l] != 0, i + l != 6) << i + l;
+            if (!ok[l])
+                continue;
+            od::LensRayDerivative ps, qs;
+            ASSERT_TRUE(od::rayWithLensDerivative(polar(v.x1[i + l]), cam.a, cam.b, 1e-3, ps));
+            ASSERT_TRUE(od::rayWithLensDerivative(polar(v.x2[i + l]), cam.a, cam.b, 1e-3, qs));
+            double dLensS[2], dES[9];
+            const double es = od::epipolarPixelResidualGradient(ps, qs, E.val, dLensS, dES);
+            const double el = e[l];
+            EXPECT_EQ(std::memcmp(&es, &el, sizeof(double)), 0) << i + l;
+            for (int k = 0; k < 2; ++k)
+                EXPECT_EQ(dLensS[k], dLens[k][l]) << i + l;
+            for (int k = 0; k < 9; ++k)
+                EXPECT_EQ(dES[k], dE[k][l]) << i + l;
+            ++compared;
+        }
+    }
+    EXPECT_GE(compared, 30);
+}
+#endif
+
 TEST(EpipolarPixelResidual, RayAngleSinCosMatchesTheLibrary)
 {
     // sinCosRayAngle replaces std::sin / std::cos for ray angles in [0, pi]: within a few ulps of 1 everywhere.
