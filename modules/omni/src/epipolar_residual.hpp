@@ -8,9 +8,10 @@
 #include <opencv2/core/cvdef.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
-#ifdef __SSE2__
-#include <emmintrin.h>
+#if defined(__x86_64__) || defined(__SSE2__)
+#include <immintrin.h>
 #endif
 
 namespace cv {
@@ -45,22 +46,46 @@ inline void sinCosRayAngle(const T& theta, T& s, T& c)
 }
 
 #if defined(__GNUC__)
-/** Two doubles computed side by side (GCC / Clang vector extension: element-wise IEEE arithmetic, as the scalar
-code; the build has no FMA contraction, so every lane rounds as the scalar expression does). */
+/** Doubles computed side by side (GCC / Clang vector extension: element-wise IEEE arithmetic, as the scalar code;
+the build has no FMA contraction, so every lane rounds as the scalar expression does): two in SSE2 registers (any
+x86-64), and four in AVX registers in the functions compiled for AVX2 (target attribute; called only when the CPU
+has it). The lane-generic templates below take and give vectors by reference only (a vector returned by value from
+a function not compiled for AVX changes the ABI), and the AVX2 entry points inline them (flatten). */
 typedef double DoubleLanes __attribute__((vector_size(16)));
 #define OMNI_DOUBLE_LANES 1
+#if defined(__x86_64__)
+typedef double DoubleLanes4 __attribute__((vector_size(32)));
+#define OMNI_AVX2_LANES 1
+#endif
 
-inline DoubleLanes sqrtOf(const DoubleLanes& v)
+template <class V>
+using LaneMaskOf = decltype(V() < V()); //!< per lane all ones (true) or 0
+template <class V>
+constexpr int laneCount()
+{
+    return static_cast<int>(sizeof(V) / sizeof(double));
+}
+
+inline void sqrtOf(const DoubleLanes& v, DoubleLanes& s)
 {
 #ifdef __SSE2__
-    return _mm_sqrt_pd(v);
+    s = _mm_sqrt_pd(v);
 #else
-    const DoubleLanes s = {std::sqrt(v[0]), std::sqrt(v[1])};
-    return s;
+    s = DoubleLanes{std::sqrt(v[0]), std::sqrt(v[1])};
 #endif
 }
+#ifdef OMNI_AVX2_LANES
+__attribute__((target("avx2"))) inline void sqrtOf(const DoubleLanes4& v, DoubleLanes4& s) { s = _mm256_sqrt_pd(v); }
+
+//! whether the CPU runs the AVX2 functions (checked once)
+inline bool cpuHasAvx2()
+{
+    static const bool has = __builtin_cpu_supports("avx2");
+    return has;
+}
 #endif
-inline double sqrtOf(double v) { return std::sqrt(v); }
+#endif
+inline void sqrtOf(double v, double& s) { s = std::sqrt(v); }
 
 /** A centred, scaled image point (model units) with what the ray functions need of it that does not depend on
 the lens: the robust loop evaluates every point under hundreds of lenses, so this is computed once per point. */
@@ -209,33 +234,40 @@ inline double epipolarPixelResidual(const RayDerivative& p, const RayDerivative&
 }
 
 #ifdef OMNI_DOUBLE_LANES
-typedef decltype(DoubleLanes() < DoubleLanes()) LaneMask; //!< per lane all ones (true) or 0
-
-/** Two PolarPoints side by side. */
+/** PolarPoints side by side. */
+template <class V>
 struct PolarLanes {
-    DoubleLanes x, y, r2, r, ir;
+    V x, y, r2, r, ir;
 };
 
-inline PolarLanes polarLanes(const PolarPoint& p0, const PolarPoint& p1)
+/** The points x[idx[l]] (x[l] when idx is null) in the lanes of p. */
+template <class V>
+inline void polarLanes(const PolarPoint* x, const int* idx, PolarLanes<V>& p)
 {
-    PolarLanes p;
-    p.x = DoubleLanes{p0.x, p1.x};
-    p.y = DoubleLanes{p0.y, p1.y};
-    p.r2 = DoubleLanes{p0.r2, p1.r2};
-    p.r = DoubleLanes{p0.r, p1.r};
-    p.ir = DoubleLanes{p0.ir, p1.ir};
-    return p;
+    constexpr int L = laneCount<V>();
+    double f[5][L];
+    for (int l = 0; l < L; ++l) {
+        const PolarPoint& q = x[idx ? idx[l] : l];
+        f[0][l] = q.x, f[1][l] = q.y, f[2][l] = q.r2, f[3][l] = q.r, f[4][l] = q.ir;
+    }
+    std::memcpy(&p.x, f[0], sizeof(V));
+    std::memcpy(&p.y, f[1], sizeof(V));
+    std::memcpy(&p.r2, f[2], sizeof(V));
+    std::memcpy(&p.r, f[3], sizeof(V));
+    std::memcpy(&p.ir, f[4], sizeof(V));
 }
 
-/** rayWithDerivative of two points in lanes, for the common case only: returns the lanes that are in it (the lens
-has a ray, off the centre); the others hold garbage, for the scalar functions to redo. */
-inline LaneMask rayLanes(const PolarLanes& p, double a, double b, double invScale, RayDerivativeOf<DoubleLanes>& d)
+/** rayWithDerivative of points in lanes, for the common case only: ok is cleared in the lanes off it (no ray, or at
+the centre), which hold garbage, for the scalar functions to redo. */
+template <class V>
+inline void rayLanes(const PolarLanes<V>& p, double a, double b, double invScale, RayDerivativeOf<V>& d,
+                     LaneMaskOf<V>& ok)
 {
-    const DoubleLanes one = {1.0, 1.0}, zero = {0.0, 0.0}, pi = {CV_PI, CV_PI};
-    DoubleLanes br2, th, dthdr;
+    const V zero = V(), one = zero + 1.0, pi = zero + CV_PI;
+    V br2, th, dthdr;
     lensAngleAndRateOf(p.r2, p.r, a, b, br2, th, dthdr);
     offCentreRay(p.x, p.y, p.ir, th, dthdr, invScale, d);
-    return (br2 < one) & (br2 > -one) & (th <= pi) & (th >= zero) & (dthdr > zero) & (p.r != zero);
+    ok &= (br2 < one) & (br2 > -one) & (th <= pi) & (th >= zero) & (dthdr > zero) & (p.r != zero);
 }
 #endif
 
@@ -251,27 +283,57 @@ inline double pairResidual2(const PolarPoint& x1, const PolarPoint& x2, double a
     return r * r;
 }
 
-/** pairResidual2 of the n correspondences (x1[i], x2[i]) into res2[i], bit for bit: two at a time in DoubleLanes
-where there are, the lanes off the common case (a point at the centre, no ray, den <= 0: rare) again by
-pairResidual2. The robust loop's scoring and the refinement's inlier selection spend most of their time here. */
+#ifdef OMNI_DOUBLE_LANES
+/** pairResiduals2 of the first n - n % laneCount<V>() correspondences, in lanes of V; returns how many. */
+template <class V>
+inline int pairResiduals2Lanes(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b,
+                               const double E[9], double invScale, double* res2)
+{
+    constexpr int L = laneCount<V>();
+    int i = 0;
+    for (; i + L <= n; i += L) {
+        PolarLanes<V> p1, p2;
+        polarLanes(x1 + i, nullptr, p1);
+        polarLanes(x2 + i, nullptr, p2);
+        RayDerivativeOf<V> d1, d2;
+        LaneMaskOf<V> ok = V() == V(); // all lanes
+        rayLanes(p1, a, b, invScale, d1, ok);
+        rayLanes(p2, a, b, invScale, d2, ok);
+        V c, den, root;
+        epipolarResidualTerms(d1, d2, E, c, den);
+        ok &= den > V();
+        sqrtOf(den, root);
+        const V e = c / root;
+        const V e2 = e * e;
+        for (int l = 0; l < L; ++l)
+            res2[i + l] = ok[l] ? e2[l] : pairResidual2(x1[i + l], x2[i + l], a, b, E, invScale);
+    }
+    return i;
+}
+#endif
+#ifdef OMNI_AVX2_LANES
+__attribute__((target("avx2"), flatten)) inline int pairResiduals2Avx2(const PolarPoint* x1, const PolarPoint* x2,
+                                                                         int n, double a, double b, const double E[9],
+                                                                         double invScale, double* res2)
+{
+    return pairResiduals2Lanes<DoubleLanes4>(x1, x2, n, a, b, E, invScale, res2);
+}
+#endif
+
+/** pairResidual2 of the n correspondences (x1[i], x2[i]) into res2[i], bit for bit: four (AVX2) or two at a time in
+vector lanes, the lanes off the common case (a point at the centre, no ray, den <= 0: rare) again by pairResidual2.
+The robust loop's scoring and the refinement's inlier selection spend most of their time here. */
 inline void pairResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const double E[9],
                            double invScale, double* res2)
 {
     int i = 0;
+#ifdef OMNI_AVX2_LANES
+    if (cpuHasAvx2())
+        i = pairResiduals2Avx2(x1, x2, n, a, b, E, invScale, res2);
+    else
+#endif
 #ifdef OMNI_DOUBLE_LANES
-    const DoubleLanes zero = {0.0, 0.0};
-    for (; i + 2 <= n; i += 2) {
-        RayDerivativeOf<DoubleLanes> d[2];
-        LaneMask ok = rayLanes(polarLanes(x1[i], x1[i + 1]), a, b, invScale, d[0]) &
-                      rayLanes(polarLanes(x2[i], x2[i + 1]), a, b, invScale, d[1]);
-        DoubleLanes c, den;
-        epipolarResidualTerms(d[0], d[1], E, c, den);
-        ok &= den > zero;
-        const DoubleLanes e = c / sqrtOf(den);
-        const DoubleLanes e2 = e * e;
-        for (int l = 0; l < 2; ++l)
-            res2[i + l] = ok[l] ? e2[l] : pairResidual2(x1[i + l], x2[i + l], a, b, E, invScale);
-    }
+        i = pairResiduals2Lanes<DoubleLanes>(x1, x2, n, a, b, E, invScale, res2);
 #endif
     for (; i < n; ++i)
         res2[i] = pairResidual2(x1[i], x2[i], a, b, E, invScale);
@@ -327,22 +389,28 @@ inline bool rayWithLensDerivative(const PolarPoint& p, double a, double b, doubl
 }
 
 #ifdef OMNI_DOUBLE_LANES
-/** rayWithLensDerivative of two points in lanes, for the common case only (as rayLanes). */
-inline LaneMask rayWithLensDerivativeLanes(const PolarLanes& p, double a, double b, double invScale,
-                                           LensRayDerivativeOf<DoubleLanes>& l)
+/** rayWithLensDerivative of points in lanes, for the common case only (as rayLanes). */
+template <class V>
+inline void rayWithLensDerivativeLanes(const PolarLanes<V>& p, double a, double b, double invScale,
+                                       LensRayDerivativeOf<V>& l, LaneMaskOf<V>& ok)
 {
-    const LaneMask ok = rayLanes(p, a, b, invScale, l.d);
+    rayLanes(p, a, b, invScale, l.d, ok);
     lensRates(p.r2, p.r, a, b, invScale, l);
     tangentialRatesOffCentre(p.ir, invScale, l);
-    return ok;
 }
 #endif
 
 /** epipolarPixelResidualGradient without the check of den (its value is returned in den): the same arithmetic for
 double and DoubleLanes. */
 template <class T>
-inline T epipolarResidualGradientOf(const LensRayDerivativeOf<T>& lp, const LensRayDerivativeOf<T>& lq,
-                                    const double E[9], T& den, T dLens[2], T dE[9])
+inline void dot3(const T* u, const T* v, T& d)
+{
+    d = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+}
+
+template <class T>
+inline void epipolarResidualGradientOf(const LensRayDerivativeOf<T>& lp, const LensRayDerivativeOf<T>& lq,
+                                       const double E[9], T& e, T& den, T dLens[2], T dE[9])
 {
     const RayDerivativeOf<T>& p = lp.d;
     const RayDerivativeOf<T>& q = lq.d;
@@ -351,13 +419,16 @@ inline T epipolarResidualGradientOf(const LensRayDerivativeOf<T>& lp, const Lens
         Ep[r] = E[3 * r] * p.ray[0] + E[3 * r + 1] * p.ray[1] + E[3 * r + 2] * p.ray[2];
         Etq[r] = E[r] * q.ray[0] + E[3 + r] * q.ray[1] + E[6 + r] * q.ray[2];
     }
-    auto dot = [](const T* u, const T* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
-    const T c = dot(q.ray, Ep);
-    const T P1 = dot(p.ur, Etq), P2 = dot(p.ut, Etq), Q1 = dot(q.ur, Ep), Q2 = dot(q.ut, Ep);
+    T c, P1, P2, Q1, Q2;
+    dot3(q.ray, Ep, c);
+    dot3(p.ur, Etq, P1), dot3(p.ut, Etq, P2), dot3(q.ur, Ep, Q1), dot3(q.ut, Ep, Q2);
     const T p1 = p.gr * P1, p2 = p.gt * P2, q1 = q.gr * Q1, q2 = q.gt * Q2;
     den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
-    const T s = 1.0 / sqrtOf(den);
-    const T e = c * s, k = e * s;
+    T root;
+    sqrtOf(den, root);
+    const T s = 1.0 / root;
+    e = c * s;
+    const T k = e * s;
     // de = s (dc - k (p1 dp1 + p2 dp2 + q1 dq1 + q2 dq2)).
     // E: dc = q_r p_c, dp1 = gr_p q_r ur_p,c, dp2 = gt_p q_r ut_p,c, dq1 = gr_q ur_q,r p_c, dq2 = gt_q ut_q,r p_c.
     T u[3], v[3];
@@ -374,9 +445,11 @@ inline T epipolarResidualGradientOf(const LensRayDerivativeOf<T>& lp, const Lens
         Eur[r] = E[3 * r] * p.ur[0] + E[3 * r + 1] * p.ur[1] + E[3 * r + 2] * p.ur[2];
         Etur[r] = E[r] * q.ur[0] + E[3 + r] * q.ur[1] + E[6 + r] * q.ur[2];
     }
-    const T cP = dot(q.ray, Eur), cQ = dot(q.ur, Ep); // dc / dth_p, dc / dth_q
-    const T P1p = -dot(p.ray, Etq), P1q = dot(p.ur, Etur), P2q = dot(p.ut, Etur);
-    const T Q1q = -dot(q.ray, Ep), Q1p = dot(q.ur, Eur), Q2p = dot(q.ut, Eur);
+    T cP, cQ, P1p, P1q, P2q, Q1q, Q1p, Q2p;
+    dot3(q.ray, Eur, cP), dot3(q.ur, Ep, cQ); // dc / dth_p, dc / dth_q
+    dot3(p.ray, Etq, P1p), dot3(p.ur, Etur, P1q), dot3(p.ut, Etur, P2q);
+    dot3(q.ray, Ep, Q1q), dot3(q.ur, Eur, Q1p), dot3(q.ut, Eur, Q2p);
+    P1p = -P1p, Q1q = -Q1q;
     for (int j = 0; j < 2; ++j) {
         const T tp = lp.dth[j], tq = lq.dth[j];
         const T dc = cP * tp + cQ * tq;
@@ -386,7 +459,6 @@ inline T epipolarResidualGradientOf(const LensRayDerivativeOf<T>& lp, const Lens
         const T dq2 = lq.dgt[j] * Q2 + q.gt * (Q2p * tp);
         dLens[j] = s * (dc - k * (p1 * dp1 + p2 * dp2 + q1 * dq1 + q2 * dq2));
     }
-    return e;
 }
 
 /** epipolarPixelResidual of (p, q, E) and its gradient: dLens = d e / d(a, b), dE[3 r + c] = d e / d E(r, c)
@@ -394,8 +466,8 @@ inline T epipolarResidualGradientOf(const LensRayDerivativeOf<T>& lp, const Lens
 inline double epipolarPixelResidualGradient(const LensRayDerivative& lp, const LensRayDerivative& lq,
                                             const double E[9], double dLens[2], double dE[9])
 {
-    double den;
-    const double e = epipolarResidualGradientOf(lp, lq, E, den, dLens, dE);
+    double e, den;
+    epipolarResidualGradientOf(lp, lq, E, e, den, dLens, dE);
     if (!(den > 0.0)) {
         dLens[0] = dLens[1] = 0.0;
         for (int k = 0; k < 9; ++k)

@@ -73,7 +73,7 @@ double cauchyScale2(const RefineOptions& opt)
 // omega = delta = 0, which is all a Jacobian needs: dE/domega_k = [t]x [e_k]x R, dE/ddelta_j = [b_j]x R. The
 // residual's gradient in E and in (a, b) is analytic (epipolarPixelResidualGradient).
 // The residual of one correspondence and its derivative in the parameters (a, b, omega, delta) of linearize.
-template <class T> // double or DoubleLanes
+template <class T> // double or vector lanes
 void poseJacobian(const T dLens[2], const T dE[9], const Matx33d* dEdp, T J[7])
 {
     J[0] = dLens[0];
@@ -95,26 +95,41 @@ double residualAndJacobian(const LensRayDerivative& p, const LensRayDerivative& 
     return r;
 }
 
-// residualAndJacobian of the correspondences i0 and i1 side by side (DoubleLanes), the same bits; ok[l] false
-// where lane l is off the common case (a point at the centre, no ray, den <= 0): the caller redoes it alone.
 #ifdef OMNI_DOUBLE_LANES
-void residualAndJacobianPair(const PolarPoint* x1, const PolarPoint* x2, int i0, int i1, double a, double b,
-                             double invScale, const Matx33d& E, const Matx33d* dEdp, double r[2], double J[2][7],
-                             bool ok[2])
+// residualAndJacobian of the correspondences idx[0 .. L-1] side by side in the L lanes of V, the same bits; ok[l]
+// false where lane l is off the common case (a point at the centre, no ray, den <= 0): the caller redoes it alone.
+template <class V>
+void residualAndJacobianLanes(const PolarPoint* x1, const PolarPoint* x2, const int* idx, double a, double b,
+                              double invScale, const Matx33d& E, const Matx33d* dEdp, double* r, double (*J)[7],
+                              bool* ok)
 {
-    LensRayDerivativeOf<DoubleLanes> p, q;
-    LaneMask good = rayWithLensDerivativeLanes(polarLanes(x1[i0], x1[i1]), a, b, invScale, p) &
-                    rayWithLensDerivativeLanes(polarLanes(x2[i0], x2[i1]), a, b, invScale, q);
-    DoubleLanes den, dLens[2], dE[9], Jl[7];
-    const DoubleLanes e = epipolarResidualGradientOf(p, q, E.val, den, dLens, dE);
-    good &= den > DoubleLanes{0.0, 0.0};
+    PolarLanes<V> p1, p2;
+    polarLanes(x1, idx, p1);
+    polarLanes(x2, idx, p2);
+    LensRayDerivativeOf<V> p, q;
+    LaneMaskOf<V> good = V() == V(); // all lanes
+    rayWithLensDerivativeLanes(p1, a, b, invScale, p, good);
+    rayWithLensDerivativeLanes(p2, a, b, invScale, q, good);
+    V e, den, dLens[2], dE[9], Jl[7];
+    epipolarResidualGradientOf(p, q, E.val, e, den, dLens, dE);
+    good &= den > V();
     poseJacobian(dLens, dE, dEdp, Jl);
-    for (int l = 0; l < 2; ++l) {
+    for (int l = 0; l < laneCount<V>(); ++l) {
         ok[l] = good[l] != 0;
         r[l] = e[l];
         for (int c = 0; c < 7; ++c)
             J[l][c] = Jl[c][l];
     }
+}
+#endif
+#ifdef OMNI_AVX2_LANES
+__attribute__((target("avx2"), flatten)) void residualAndJacobianAvx2(const PolarPoint* x1, const PolarPoint* x2,
+                                                                        const int* idx, double a, double b,
+                                                                        double invScale, const Matx33d& E,
+                                                                        const Matx33d* dEdp, double* r,
+                                                                        double (*J)[7], bool* ok)
+{
+    residualAndJacobianLanes<DoubleLanes4>(x1, x2, idx, a, b, invScale, E, dEdp, r, J, ok);
 }
 #endif
 
@@ -169,15 +184,26 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
             L.g(c) += wj * r;
         }
     };
-    // Two at a time (residualAndJacobianPair), summed in the order of pts as one at a time.
+    // Four (AVX2) or two at a time (residualAndJacobianLanes), summed in the order of pts as one at a time.
     const size_t n = pts.size();
     size_t k = 0;
 #ifdef OMNI_DOUBLE_LANES
-    for (; k + 2 <= n; k += 2) {
-        double r[2], J[2][7];
-        bool ok[2];
-        residualAndJacobianPair(x1, x2, pts[k], pts[k + 1], m.a, m.b, invScale, E, dEdp, r, J, ok);
-        for (int l = 0; l < 2; ++l) {
+#ifdef OMNI_AVX2_LANES
+    const bool avx2 = cpuHasAvx2();
+#else
+    const bool avx2 = false;
+#endif
+    const size_t lanes = avx2 ? 4 : 2;
+    for (; k + lanes <= n; k += lanes) {
+        double r[4], J[4][7];
+        bool ok[4];
+#ifdef OMNI_AVX2_LANES
+        if (avx2)
+            residualAndJacobianAvx2(x1, x2, &pts[k], m.a, m.b, invScale, E, dEdp, r, J, ok);
+        else
+#endif
+            residualAndJacobianLanes<DoubleLanes>(x1, x2, &pts[k], m.a, m.b, invScale, E, dEdp, r, J, ok);
+        for (size_t l = 0; l < lanes; ++l) {
             if (!ok[l] && !single(pts[k + l], r[l], J[l])) {
                 L.cost = std::numeric_limits<double>::infinity();
                 return;

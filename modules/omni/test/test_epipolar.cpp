@@ -280,55 +280,116 @@ TEST(EpipolarPixelResidual, BatchIsBitIdenticalToOnePairAtATime)
     const Matx33d E0 = skew(v.t) * v.R;
     for (const Matx33d& E : {E0, Matx33d::zeros()}) {
         for (double b : {cam.b, 0.0, 3.0}) {
-            std::vector<double> batch(n);
-            od::pairResiduals2(x1.data(), x2.data(), n, cam.a, b, E.val, 1e-3, batch.data());
+            std::vector<double> batch(n), two(n, -1.0);
+            od::pairResiduals2(x1.data(), x2.data(), n, cam.a, b, E.val, 1e-3, batch.data()); // AVX2 if the CPU has it
+#ifdef OMNI_DOUBLE_LANES
+            const int done = od::pairResiduals2Lanes<od::DoubleLanes>(x1.data(), x2.data(), n, cam.a, b, E.val, 1e-3,
+                                                                      two.data());
+            EXPECT_EQ(done, n - n % 2);
+#endif
             for (int i = 0; i < n; ++i) {
                 const double one = od::pairResidual2(x1[i], x2[i], cam.a, b, E.val, 1e-3);
                 EXPECT_EQ(std::memcmp(&one, &batch[i], sizeof(double)), 0) << i << " " << b << " " << one << " "
                                                                            << batch[i];
+#ifdef OMNI_DOUBLE_LANES
+                if (i < done) {
+                    EXPECT_EQ(std::memcmp(&one, &two[i], sizeof(double)), 0) << i << " " << b;
+                }
+#endif
             }
         }
     }
 }
 
 #ifdef OMNI_DOUBLE_LANES
+// The residual and gradient of the refinement in the lanes of V for the points idx (as refine.cpp's linearize):
+// e, dLens, dE per lane, ok where the lane is in the common case.
+template <class V>
+void gradientLanes(const od::PolarPoint* x1, const od::PolarPoint* x2, const int* idx, double a, double b,
+                   const Matx33d& E, double* e, double (*dLens)[2], double (*dE)[9], bool* ok)
+{
+    od::PolarLanes<V> p1, p2;
+    od::polarLanes(x1, idx, p1);
+    od::polarLanes(x2, idx, p2);
+    od::LensRayDerivativeOf<V> p, q;
+    od::LaneMaskOf<V> good = V() == V();
+    od::rayWithLensDerivativeLanes(p1, a, b, 1e-3, p, good);
+    od::rayWithLensDerivativeLanes(p2, a, b, 1e-3, q, good);
+    V ev, den, dl[2], de[9];
+    od::epipolarResidualGradientOf(p, q, E.val, ev, den, dl, de);
+    for (int l = 0; l < od::laneCount<V>(); ++l) {
+        ok[l] = good[l] != 0;
+        e[l] = ev[l];
+        for (int k = 0; k < 2; ++k)
+            dLens[l][k] = dl[k][l];
+        for (int k = 0; k < 9; ++k)
+            dE[l][k] = de[k][l];
+    }
+}
+
+#ifdef OMNI_AVX2_LANES
+__attribute__((target("avx2"), flatten)) void gradientLanesAvx2(const od::PolarPoint* x1, const od::PolarPoint* x2,
+                                                                  const int* idx, double a, double b,
+                                                                  const Matx33d& E, double* e, double (*dLens)[2],
+                                                                  double (*dE)[9], bool* ok)
+{
+    gradientLanes<od::DoubleLanes4>(x1, x2, idx, a, b, E, e, dLens, dE, ok);
+}
+#endif
+
 TEST(EpipolarPixelResidual, GradientLanesAreBitIdenticalToTheScalarGradient)
 {
-    // The refinement's residual and gradient two pairs at a time (rayWithLensDerivativeLanes,
-    // epipolarResidualGradientOf in DoubleLanes) against epipolarPixelResidualGradient, in the lanes they report as
-    // the common case; a point at the centre must be reported off it.
+    // The refinement's residual and gradient two (SSE2) or four (AVX2, when the CPU has it) pairs at a time against
+    // epipolarPixelResidualGradient, in the lanes they report as the common case; a point at the centre must be
+    // reported off it.
     const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(500, 500), 480, 200, -0.3 / (0.48 * 0.48));
     omni_test::TwoViews v = omni_test::makeTwoViews(cam, 40, 0.3, 0.5, 13);
     v.x1[6] = Point2d(500, 500);
     const Matx33d E = skew(v.t) * v.R;
-    auto polar = [](const Point2d& u) { return od::polarOf((u.x - 500) / 1000.0, (u.y - 500) / 1000.0); };
-    int compared = 0;
-    for (size_t i = 0; i + 1 < v.x1.size(); i += 2) {
-        od::LensRayDerivativeOf<od::DoubleLanes> p, q;
-        const od::LaneMask ok =
-            od::rayWithLensDerivativeLanes(od::polarLanes(polar(v.x1[i]), polar(v.x1[i + 1])), cam.a, cam.b, 1e-3, p) &
-            od::rayWithLensDerivativeLanes(od::polarLanes(polar(v.x2[i]), polar(v.x2[i + 1])), cam.a, cam.b, 1e-3, q);
-        od::DoubleLanes den, dLens[2], dE[9];
-        const od::DoubleLanes e = od::epipolarResidualGradientOf(p, q, E.val, den, dLens, dE);
-        for (int l = 0; l < 2; ++l) {
-            EXPECT_EQ(ok[l] != 0, i + l != 6) << i + l;
-            if (!ok[l])
-                continue;
-            od::LensRayDerivative ps, qs;
-            ASSERT_TRUE(od::rayWithLensDerivative(polar(v.x1[i + l]), cam.a, cam.b, 1e-3, ps));
-            ASSERT_TRUE(od::rayWithLensDerivative(polar(v.x2[i + l]), cam.a, cam.b, 1e-3, qs));
-            double dLensS[2], dES[9];
-            const double es = od::epipolarPixelResidualGradient(ps, qs, E.val, dLensS, dES);
-            const double el = e[l];
-            EXPECT_EQ(std::memcmp(&es, &el, sizeof(double)), 0) << i + l;
-            for (int k = 0; k < 2; ++k)
-                EXPECT_EQ(dLensS[k], dLens[k][l]) << i + l;
-            for (int k = 0; k < 9; ++k)
-                EXPECT_EQ(dES[k], dE[k][l]) << i + l;
-            ++compared;
-        }
+    std::vector<od::PolarPoint> x1, x2;
+    for (size_t i = 0; i < v.x1.size(); ++i) {
+        x1.push_back(od::polarOf((v.x1[i].x - 500) / 1000.0, (v.x1[i].y - 500) / 1000.0));
+        x2.push_back(od::polarOf((v.x2[i].x - 500) / 1000.0, (v.x2[i].y - 500) / 1000.0));
     }
-    EXPECT_GE(compared, 30);
+    std::vector<int> idx(x1.size());
+    for (size_t i = 0; i < idx.size(); ++i)
+        idx[i] = static_cast<int>((7 * i) % idx.size()); // not in order, as LM's subsets
+    std::vector<int> widths = {2};
+#ifdef OMNI_AVX2_LANES
+    if (od::cpuHasAvx2())
+        widths.push_back(4);
+#endif
+    for (int L : widths) {
+        int compared = 0;
+        for (size_t k = 0; k + L <= idx.size(); k += L) {
+            double e[4], dLens[4][2], dE[4][9];
+            bool ok[4];
+#ifdef OMNI_AVX2_LANES
+            if (L == 4)
+                gradientLanesAvx2(x1.data(), x2.data(), &idx[k], cam.a, cam.b, E, e, dLens, dE, ok);
+            else
+#endif
+                gradientLanes<od::DoubleLanes>(x1.data(), x2.data(), &idx[k], cam.a, cam.b, E, e, dLens, dE, ok);
+            for (int l = 0; l < L; ++l) {
+                const int i = idx[k + l];
+                EXPECT_EQ(ok[l], i != 6) << i;
+                if (!ok[l])
+                    continue;
+                od::LensRayDerivative ps, qs;
+                ASSERT_TRUE(od::rayWithLensDerivative(x1[i], cam.a, cam.b, 1e-3, ps));
+                ASSERT_TRUE(od::rayWithLensDerivative(x2[i], cam.a, cam.b, 1e-3, qs));
+                double dLensS[2], dES[9];
+                const double es = od::epipolarPixelResidualGradient(ps, qs, E.val, dLensS, dES);
+                EXPECT_EQ(std::memcmp(&es, &e[l], sizeof(double)), 0) << i << " " << L;
+                for (int j = 0; j < 2; ++j)
+                    EXPECT_EQ(dLensS[j], dLens[l][j]) << i << " " << L;
+                for (int j = 0; j < 9; ++j)
+                    EXPECT_EQ(dES[j], dE[l][j]) << i << " " << L;
+                ++compared;
+            }
+        }
+        EXPECT_GE(compared, 30) << L;
+    }
 }
 #endif
 
