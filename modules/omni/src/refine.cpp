@@ -133,6 +133,54 @@ __attribute__((target("avx2"), flatten)) void residualAndJacobianAvx2(const Pola
 }
 #endif
 
+// f(k, r, J) for k = 0, 1, ... in order, with the residual r and Jacobian J (residualAndJacobian) of the
+// correspondence pts[k], computed four (AVX2) or two at a time (residualAndJacobianLanes); the rare lanes off the
+// common case by the scalar functions. False at the first point the lens has no ray for (f is not called for it).
+template <class F>
+bool forEachResidualAndJacobian(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, double a,
+                                double b, double invScale, const Matx33d& E, const Matx33d* dEdp, F&& f)
+{
+    auto single = [&](int i, double& r, double J[7]) {
+        LensRayDerivative p, q;
+        if (!rayWithLensDerivative(x1[i], a, b, invScale, p) || !rayWithLensDerivative(x2[i], a, b, invScale, q))
+            return false;
+        r = residualAndJacobian(p, q, E, dEdp, J);
+        return true;
+    };
+    const size_t n = pts.size();
+    size_t k = 0;
+#ifdef OMNI_DOUBLE_LANES
+#ifdef OMNI_AVX2_LANES
+    const bool avx2 = cpuHasAvx2();
+#else
+    const bool avx2 = false;
+#endif
+    const size_t lanes = avx2 ? 4 : 2;
+    for (; k + lanes <= n; k += lanes) {
+        double r[4], J[4][7];
+        bool ok[4];
+#ifdef OMNI_AVX2_LANES
+        if (avx2)
+            residualAndJacobianAvx2(x1, x2, &pts[k], a, b, invScale, E, dEdp, r, J, ok);
+        else
+#endif
+            residualAndJacobianLanes<DoubleLanes>(x1, x2, &pts[k], a, b, invScale, E, dEdp, r, J, ok);
+        for (size_t l = 0; l < lanes; ++l) {
+            if (!ok[l] && !single(pts[k + l], r[l], J[l]))
+                return false;
+            f(k + l, r[l], J[l]);
+        }
+    }
+#endif
+    for (; k < n; ++k) {
+        double r, J[7];
+        if (!single(pts[k], r, J))
+            return false;
+        f(k, r, J);
+    }
+    return true;
+}
+
 // d(E)/d(omega_k) = [t]x [e_k]x R and d(E)/d(delta_j) = [b_j]x R at m (the parametrisation of linearize).
 void essentialDerivatives(const LensPose& m, const Vec3d& b1, const Vec3d& b2, Matx33d* dEdp)
 {
@@ -164,16 +212,7 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
     L.H.setZero();
     L.g.setZero();
     L.cost = 0;
-    // One correspondence by the scalar functions; false when the lens has no ray for it.
-    auto single = [&](int i, double& r, double J[7]) {
-        LensRayDerivative p, q;
-        if (!rayWithLensDerivative(x1[i], m.a, m.b, invScale, p) ||
-            !rayWithLensDerivative(x2[i], m.a, m.b, invScale, q))
-            return false;
-        r = residualAndJacobian(p, q, E, dEdp, J);
-        return true;
-    };
-    auto accumulate = [&](double r, const double J[7]) {
+    auto accumulate = [&](size_t, double r, const double J[7]) {
         L.cost += cauchy(r * r, c2);
         // Iteratively reweighted Gauss-Newton for the Cauchy loss: weight rho'(r^2) = 1 / (1 + r^2 / c^2).
         const double wgt = 1.0 / (1.0 + r * r / c2);
@@ -184,41 +223,9 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
             L.g(c) += wj * r;
         }
     };
-    // Four (AVX2) or two at a time (residualAndJacobianLanes), summed in the order of pts as one at a time.
-    const size_t n = pts.size();
-    size_t k = 0;
-#ifdef OMNI_DOUBLE_LANES
-#ifdef OMNI_AVX2_LANES
-    const bool avx2 = cpuHasAvx2();
-#else
-    const bool avx2 = false;
-#endif
-    const size_t lanes = avx2 ? 4 : 2;
-    for (; k + lanes <= n; k += lanes) {
-        double r[4], J[4][7];
-        bool ok[4];
-#ifdef OMNI_AVX2_LANES
-        if (avx2)
-            residualAndJacobianAvx2(x1, x2, &pts[k], m.a, m.b, invScale, E, dEdp, r, J, ok);
-        else
-#endif
-            residualAndJacobianLanes<DoubleLanes>(x1, x2, &pts[k], m.a, m.b, invScale, E, dEdp, r, J, ok);
-        for (size_t l = 0; l < lanes; ++l) {
-            if (!ok[l] && !single(pts[k + l], r[l], J[l])) {
-                L.cost = std::numeric_limits<double>::infinity();
-                return;
-            }
-            accumulate(r[l], J[l]);
-        }
-    }
-#endif
-    for (; k < n; ++k) {
-        double r, J[7];
-        if (!single(pts[k], r, J)) {
-            L.cost = std::numeric_limits<double>::infinity();
-            return;
-        }
-        accumulate(r, J);
+    if (!forEachResidualAndJacobian(x1, x2, pts, m.a, m.b, invScale, E, dEdp, accumulate)) {
+        L.cost = std::numeric_limits<double>::infinity();
+        return;
     }
     L.H.triangularView<Eigen::StrictlyUpper>() = L.H.transpose();
     if (opt.fixLens) {
@@ -307,17 +314,16 @@ void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::v
     std::vector<Eigen::Matrix<double, 7, 1>> J(pts.size());
     std::vector<double> r(pts.size()), w(pts.size());
     Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
-    for (size_t k = 0; k < pts.size(); ++k) {
-        LensRayDerivative p, q;
-        if (!rayWithLensDerivative(x1[pts[k]], m.a, m.b, invScale, p) ||
-            !rayWithLensDerivative(x2[pts[k]], m.a, m.b, invScale, q))
-            return; // the refinement keeps its set: every inlier has rays under the model it returns
-        r[k] = residualAndJacobian(p, q, E, dEdp, J[k].data());
+    auto add = [&](size_t k, double rk, const double Jk[7]) {
+        r[k] = rk;
+        J[k] = Eigen::Map<const Eigen::Matrix<double, 7, 1>>(Jk);
         if (opt.fixLens)
             J[k].head<2>().setZero();
         w[k] = 1.0 / (1.0 + r[k] * r[k] / c2);
         H.noalias() += w[k] * J[k] * J[k].transpose();
-    }
+    };
+    if (!forEachResidualAndJacobian(x1, x2, pts, m.a, m.b, invScale, E, dEdp, add))
+        return; // the refinement keeps its set: every inlier has rays under the model it returns
     if (opt.fixLens)
         H(0, 0) = H(1, 1) = 1.0;
     const Eigen::LDLT<Eigen::Matrix<double, 7, 7>> ldlt(H);
