@@ -22,7 +22,7 @@ namespace detail {
 library's sincos: with u = theta - pi/2 in [-pi/2, pi/2], sin theta = cos u and cos theta = -sin u by their Taylor
 series to u^20 and u^21 (truncation below 2e-17; within 4e-16 of std::sin, std::cos, see test_epipolar). About a
 fifth of the robust loop's time went into sincos. */
-template <class T> // double, or DoubleLanes (the same arithmetic in every lane)
+template <class T> // double, or vector lanes (the same arithmetic in every lane)
 inline void sinCosRayAngle(const T& theta, T& s, T& c)
 {
     const T u = theta - CV_PI / 2, u2 = u * u;
@@ -106,8 +106,8 @@ inline PolarPoint polarOf(double x, double y)
     return p;
 }
 
-/** The angle theta and dtheta/dr (radians per model unit) of an image point; false where the model has no ray
-(theta(r) not increasing, or theta outside [0, pi]). Shared by the ray functions below. */
+/** theta, dtheta/dr and b r^2 at radius r (r2 = r^2), without the checks of lensAngleAndRate (the lanes check them
+per lane). */
 template <class T>
 inline void lensAngleAndRateOf(const T& r2, const T& r, double a, double b, T& br2, T& th, T& dthdr)
 {
@@ -117,6 +117,8 @@ inline void lensAngleAndRateOf(const T& r2, const T& r, double a, double b, T& b
     dthdr = a * (1.0 - br2) * (iden * iden);
 }
 
+/** The angle theta and dtheta/dr (radians per model unit) of an image point; false where the model has no ray
+(theta(r) not increasing, or theta outside [0, pi]). Shared by the ray functions below. */
 inline bool lensAngleAndRate(const PolarPoint& p, double a, double b, double& th, double& dthdr)
 {
     double br2;
@@ -201,12 +203,7 @@ inline bool rayWithDerivative(double x, double y, double a, double b, double sca
     return rayWithDerivative(polarOf(x, y), a, b, 1.0 / scale, d);
 }
 
-/** Signed pixel residual of one correspondence: the Sampson (first-order) distance in pixels of the pair
-(u1, u2) to the epipolar constraint q(u2)' E p(u1) = 0,
-  e = c / sqrt(|J_p' E' q|^2 + |J_q' E p|^2),  c = q' E p,
-with J the 3 x 2 derivative of the ray with respect to the pixel (RayDerivative). It is the Oliensis angle
-(eqs. 9-10: c^2 / (|E'q|^2 + |Ep|^2) to first order) with each ray's share converted to pixels through the
-lens's local derivative, radially and tangentially. Smooth in E and in the lens. */
+/** The numerator c = q' E p and the squared denominator den of epipolarPixelResidual (below). */
 template <class T>
 inline void epipolarResidualTerms(const RayDerivativeOf<T>& p, const RayDerivativeOf<T>& q, const double E[9], T& c,
                                   T& den)
@@ -224,6 +221,12 @@ inline void epipolarResidualTerms(const RayDerivativeOf<T>& p, const RayDerivati
     den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
 }
 
+/** Signed pixel residual of one correspondence: the Sampson (first-order) distance in pixels of the pair
+(u1, u2) to the epipolar constraint q(u2)' E p(u1) = 0,
+  e = c / sqrt(|J_p' E' q|^2 + |J_q' E p|^2),  c = q' E p,
+with J the 3 x 2 derivative of the ray with respect to the pixel (RayDerivative). It is the Oliensis angle
+(eqs. 9-10: c^2 / (|E'q|^2 + |Ep|^2) to first order) with each ray's share converted to pixels through the
+lens's local derivative, radially and tangentially. Smooth in E and in the lens. */
 inline double epipolarPixelResidual(const RayDerivative& p, const RayDerivative& q, const double E[9])
 {
     double c, den;
@@ -400,14 +403,14 @@ inline void rayWithLensDerivativeLanes(const PolarLanes<V>& p, double a, double 
 }
 #endif
 
-/** epipolarPixelResidualGradient without the check of den (its value is returned in den): the same arithmetic for
-double and DoubleLanes. */
 template <class T>
 inline void dot3(const T* u, const T* v, T& d)
 {
     d = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
 }
 
+/** epipolarPixelResidualGradient (below) without the check of den: e, den and the gradient, the same arithmetic for
+double and vector lanes. */
 template <class T>
 inline void epipolarResidualGradientOf(const LensRayDerivativeOf<T>& lp, const LensRayDerivativeOf<T>& lq,
                                        const double E[9], T& e, T& den, T dLens[2], T dE[9])
