@@ -8,6 +8,11 @@
 #include <opencv2/core/cvdef.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
+#if defined(__x86_64__) || defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 namespace cv {
 namespace omni {
@@ -17,12 +22,11 @@ namespace detail {
 library's sincos: with u = theta - pi/2 in [-pi/2, pi/2], sin theta = cos u and cos theta = -sin u by their Taylor
 series to u^20 and u^21 (truncation below 2e-17; within 4e-16 of std::sin, std::cos, see test_epipolar). About a
 fifth of the robust loop's time went into sincos. */
-inline void sinCosRayAngle(double theta, double& s, double& c)
+template <class T> // double, or vector lanes (the same arithmetic in every lane)
+inline void sinCosRayAngle(const T& theta, T& s, T& c)
 {
-    const double u = theta - CV_PI / 2, u2 = u * u;
-    // Horner in u^2: 1/(2k)! and 1/(2k+1)! with alternating signs.
-    double cu = 1.0 / 2432902008176640000.0;            // 1/20!
-    double su = 1.0 / 51090942171709440000.0;           // 1/21!
+    const T u = theta - CV_PI / 2, u2 = u * u;
+    // Horner in u^2 from 1/20! and 1/21!: 1/(2k)! and 1/(2k+1)! with alternating signs.
     static const double kc[10] = {-1.0 / 6402373705728000.0, 1.0 / 20922789888000.0, -1.0 / 87178291200.0,
                                   1.0 / 479001600.0,         -1.0 / 3628800.0,       1.0 / 40320.0,
                                   -1.0 / 720.0,              1.0 / 24.0,             -1.0 / 2.0,
@@ -31,13 +35,57 @@ inline void sinCosRayAngle(double theta, double& s, double& c)
                                   1.0 / 6227020800.0,          -1.0 / 39916800.0,       1.0 / 362880.0,
                                   -1.0 / 5040.0,               1.0 / 120.0,             -1.0 / 6.0,
                                   1.0};
-    for (int k = 0; k < 10; ++k) {
+    T cu = (1.0 / 2432902008176640000.0) * u2 + kc[0];  // 1/20!
+    T su = (1.0 / 51090942171709440000.0) * u2 + ks[0]; // 1/21!
+    for (int k = 1; k < 10; ++k) {
         cu = cu * u2 + kc[k];
         su = su * u2 + ks[k];
     }
     s = cu;
     c = -su * u;
 }
+
+#if defined(__GNUC__)
+/** Doubles computed side by side (GCC / Clang vector extension: element-wise IEEE arithmetic, as the scalar code;
+the build has no FMA contraction, so every lane rounds as the scalar expression does): two in SSE2 registers (any
+x86-64), and four in AVX registers in the functions compiled for AVX2 (target attribute; called only when the CPU
+has it). The lane-generic templates below take and give vectors by reference only (a vector returned by value from
+a function not compiled for AVX changes the ABI), and the AVX2 entry points inline them (flatten). */
+typedef double DoubleLanes __attribute__((vector_size(16)));
+#define OMNI_DOUBLE_LANES 1
+#if defined(__x86_64__)
+typedef double DoubleLanes4 __attribute__((vector_size(32)));
+#define OMNI_AVX2_LANES 1
+#endif
+
+template <class V>
+using LaneMaskOf = decltype(V() < V()); //!< per lane all ones (true) or 0
+template <class V>
+constexpr int laneCount()
+{
+    return static_cast<int>(sizeof(V) / sizeof(double));
+}
+
+inline void sqrtOf(const DoubleLanes& v, DoubleLanes& s)
+{
+#ifdef __SSE2__
+    s = _mm_sqrt_pd(v);
+#else
+    s = DoubleLanes{std::sqrt(v[0]), std::sqrt(v[1])};
+#endif
+}
+#ifdef OMNI_AVX2_LANES
+__attribute__((target("avx2"))) inline void sqrtOf(const DoubleLanes4& v, DoubleLanes4& s) { s = _mm256_sqrt_pd(v); }
+
+//! whether the CPU runs the AVX2 functions (checked once)
+inline bool cpuHasAvx2()
+{
+    static const bool has = __builtin_cpu_supports("avx2");
+    return has;
+}
+#endif
+#endif
+inline void sqrtOf(double v, double& s) { s = std::sqrt(v); }
 
 /** A centred, scaled image point (model units) with what the ray functions need of it that does not depend on
 the lens: the robust loop evaluates every point under hundreds of lenses, so this is computed once per point. */
@@ -58,19 +106,24 @@ inline PolarPoint polarOf(double x, double y)
     return p;
 }
 
+/** theta, dtheta/dr and b r^2 at radius r (r2 = r^2), without the checks of lensAngleAndRate (the lanes check them
+per lane). */
+template <class T>
+inline void lensAngleAndRateOf(const T& r2, const T& r, double a, double b, T& br2, T& th, T& dthdr)
+{
+    br2 = b * r2;
+    const T iden = 1.0 / (1.0 + br2);
+    th = a * r * iden;
+    dthdr = a * (1.0 - br2) * (iden * iden);
+}
+
 /** The angle theta and dtheta/dr (radians per model unit) of an image point; false where the model has no ray
 (theta(r) not increasing, or theta outside [0, pi]). Shared by the ray functions below. */
 inline bool lensAngleAndRate(const PolarPoint& p, double a, double b, double& th, double& dthdr)
 {
-    const double br2 = b * p.r2;
-    if (!(br2 < 1.0 && br2 > -1.0))
-        return false;
-    const double iden = 1.0 / (1.0 + br2);
-    th = a * p.r * iden;
-    if (!(th <= CV_PI && th >= 0.0))
-        return false;
-    dthdr = a * (1.0 - br2) * (iden * iden);
-    return dthdr > 0.0;
+    double br2;
+    lensAngleAndRateOf(p.r2, p.r, a, b, br2, th, dthdr);
+    return br2 < 1.0 && br2 > -1.0 && th <= CV_PI && th >= 0.0 && dthdr > 0.0;
 }
 
 /** Unit ray of a centred, scaled image point (x, y) (model units) under the lens (a, b), and
@@ -104,11 +157,28 @@ inline bool rayAndPixelsPerRadian(double x, double y, double a, double b, double
 radially turns the ray by gr radians along ur, tangentially by gt radians along ut (ur, ut: unit vectors
 orthogonal to the ray). gr = (dtheta/dr) / scale, gt = sin(theta) / (r scale): the lens is anisotropic, past
 90 degrees the tangential rate is about half the radial one. */
-struct RayDerivative {
-    double ray[3];
-    double ur[3], ut[3];
-    double gr, gt;
+template <class T>
+struct RayDerivativeOf {
+    T ray[3];
+    T ur[3], ut[3];
+    T gr, gt;
 };
+using RayDerivative = RayDerivativeOf<double>;
+
+/** The ray and its derivative off the image centre (r > 0, ir = 1 / r), from theta and dtheta/dr. */
+template <class T>
+inline void offCentreRay(const T& x, const T& y, const T& ir, const T& th, const T& dthdr, double invScale,
+                         RayDerivativeOf<T>& d)
+{
+    d.gr = dthdr * invScale;
+    const T ex = x * ir, ey = y * ir;
+    T st, ct;
+    sinCosRayAngle(th, st, ct);
+    d.ray[0] = st * ex, d.ray[1] = st * ey, d.ray[2] = ct;
+    d.ur[0] = ct * ex, d.ur[1] = ct * ey, d.ur[2] = -st;
+    d.ut[0] = -ey, d.ut[1] = ex, d.ut[2] = T();
+    d.gt = st * ir * invScale;
+}
 
 /** As rayAndPixelsPerRadian, with the derivative of the ray with respect to the pixel; invScale = 1 / scale. */
 inline bool rayWithDerivative(const PolarPoint& p, double a, double b, double invScale, RayDerivative& d)
@@ -116,27 +186,39 @@ inline bool rayWithDerivative(const PolarPoint& p, double a, double b, double in
     double th, dthdr;
     if (!lensAngleAndRate(p, a, b, th, dthdr))
         return false;
-    d.gr = dthdr * invScale;
     if (p.r == 0.0) {
+        d.gr = dthdr * invScale;
         d.ray[0] = 0.0, d.ray[1] = 0.0, d.ray[2] = 1.0;
         d.ur[0] = 1.0, d.ur[1] = 0.0, d.ur[2] = 0.0;
         d.ut[0] = 0.0, d.ut[1] = 1.0, d.ut[2] = 0.0;
         d.gt = d.gr;
         return true;
     }
-    const double ex = p.x * p.ir, ey = p.y * p.ir;
-    double st, ct;
-    sinCosRayAngle(th, st, ct);
-    d.ray[0] = st * ex, d.ray[1] = st * ey, d.ray[2] = ct;
-    d.ur[0] = ct * ex, d.ur[1] = ct * ey, d.ur[2] = -st;
-    d.ut[0] = -ey, d.ut[1] = ex, d.ut[2] = 0.0;
-    d.gt = st * p.ir * invScale;
+    offCentreRay(p.x, p.y, p.ir, th, dthdr, invScale, d);
     return true;
 }
 
 inline bool rayWithDerivative(double x, double y, double a, double b, double scale, RayDerivative& d)
 {
     return rayWithDerivative(polarOf(x, y), a, b, 1.0 / scale, d);
+}
+
+/** The numerator c = q' E p and the squared denominator den of epipolarPixelResidual (below). */
+template <class T>
+inline void epipolarResidualTerms(const RayDerivativeOf<T>& p, const RayDerivativeOf<T>& q, const double E[9], T& c,
+                                  T& den)
+{
+    T Ep[3], Etq[3];
+    for (int r = 0; r < 3; ++r) {
+        Ep[r] = E[3 * r] * p.ray[0] + E[3 * r + 1] * p.ray[1] + E[3 * r + 2] * p.ray[2];
+        Etq[r] = E[r] * q.ray[0] + E[3 + r] * q.ray[1] + E[6 + r] * q.ray[2];
+    }
+    c = q.ray[0] * Ep[0] + q.ray[1] * Ep[1] + q.ray[2] * Ep[2];
+    const T p1 = p.gr * (p.ur[0] * Etq[0] + p.ur[1] * Etq[1] + p.ur[2] * Etq[2]);
+    const T p2 = p.gt * (p.ut[0] * Etq[0] + p.ut[1] * Etq[1]);
+    const T q1 = q.gr * (q.ur[0] * Ep[0] + q.ur[1] * Ep[1] + q.ur[2] * Ep[2]);
+    const T q2 = q.gt * (q.ut[0] * Ep[0] + q.ut[1] * Ep[1]);
+    den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
 }
 
 /** Signed pixel residual of one correspondence: the Sampson (first-order) distance in pixels of the pair
@@ -147,20 +229,117 @@ with J the 3 x 2 derivative of the ray with respect to the pixel (RayDerivative)
 lens's local derivative, radially and tangentially. Smooth in E and in the lens. */
 inline double epipolarPixelResidual(const RayDerivative& p, const RayDerivative& q, const double E[9])
 {
-    double Ep[3], Etq[3];
-    for (int r = 0; r < 3; ++r) {
-        Ep[r] = E[3 * r] * p.ray[0] + E[3 * r + 1] * p.ray[1] + E[3 * r + 2] * p.ray[2];
-        Etq[r] = E[r] * q.ray[0] + E[3 + r] * q.ray[1] + E[6 + r] * q.ray[2];
-    }
-    const double c = q.ray[0] * Ep[0] + q.ray[1] * Ep[1] + q.ray[2] * Ep[2];
-    const double p1 = p.gr * (p.ur[0] * Etq[0] + p.ur[1] * Etq[1] + p.ur[2] * Etq[2]);
-    const double p2 = p.gt * (p.ut[0] * Etq[0] + p.ut[1] * Etq[1]);
-    const double q1 = q.gr * (q.ur[0] * Ep[0] + q.ur[1] * Ep[1] + q.ur[2] * Ep[2]);
-    const double q2 = q.gt * (q.ut[0] * Ep[0] + q.ut[1] * Ep[1]);
-    const double den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
+    double c, den;
+    epipolarResidualTerms(p, q, E, c, den);
     if (!(den > 0.0))
         return 0.0;
-    return c / sqrt(den);
+    return c / std::sqrt(den);
+}
+
+#ifdef OMNI_DOUBLE_LANES
+/** PolarPoints side by side. */
+template <class V>
+struct PolarLanes {
+    V x, y, r2, r, ir;
+};
+
+/** The points x[idx[l]] (x[l] when idx is null) in the lanes of p. */
+template <class V>
+inline void polarLanes(const PolarPoint* x, const int* idx, PolarLanes<V>& p)
+{
+    constexpr int L = laneCount<V>();
+    double f[5][L];
+    for (int l = 0; l < L; ++l) {
+        const PolarPoint& q = x[idx ? idx[l] : l];
+        f[0][l] = q.x, f[1][l] = q.y, f[2][l] = q.r2, f[3][l] = q.r, f[4][l] = q.ir;
+    }
+    std::memcpy(&p.x, f[0], sizeof(V));
+    std::memcpy(&p.y, f[1], sizeof(V));
+    std::memcpy(&p.r2, f[2], sizeof(V));
+    std::memcpy(&p.r, f[3], sizeof(V));
+    std::memcpy(&p.ir, f[4], sizeof(V));
+}
+
+/** rayWithDerivative of points in lanes, for the common case only: ok is cleared in the lanes off it (no ray, or at
+the centre), which hold garbage, for the scalar functions to redo. */
+template <class V>
+inline void rayLanes(const PolarLanes<V>& p, double a, double b, double invScale, RayDerivativeOf<V>& d,
+                     LaneMaskOf<V>& ok)
+{
+    const V zero = V(), one = zero + 1.0, pi = zero + CV_PI;
+    V br2, th, dthdr;
+    lensAngleAndRateOf(p.r2, p.r, a, b, br2, th, dthdr);
+    offCentreRay(p.x, p.y, p.ir, th, dthdr, invScale, d);
+    ok &= (br2 < one) & (br2 > -one) & (th <= pi) & (th >= zero) & (dthdr > zero) & (p.r != zero);
+}
+#endif
+
+/** The squared epipolarPixelResidual of the correspondence (x1, x2) under the lens (a, b) and E; +inf where the lens
+has no ray for one of the points. */
+inline double pairResidual2(const PolarPoint& x1, const PolarPoint& x2, double a, double b, const double E[9],
+                            double invScale)
+{
+    RayDerivative p, q;
+    if (!rayWithDerivative(x1, a, b, invScale, p) || !rayWithDerivative(x2, a, b, invScale, q))
+        return std::numeric_limits<double>::infinity();
+    const double r = epipolarPixelResidual(p, q, E);
+    return r * r;
+}
+
+#ifdef OMNI_DOUBLE_LANES
+/** pairResiduals2 of the first n - n % laneCount<V>() correspondences, in lanes of V; returns how many. */
+template <class V>
+inline int pairResiduals2Lanes(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b,
+                               const double E[9], double invScale, double* res2)
+{
+    constexpr int L = laneCount<V>();
+    int i = 0;
+    for (; i + L <= n; i += L) {
+        PolarLanes<V> p1, p2;
+        polarLanes(x1 + i, nullptr, p1);
+        polarLanes(x2 + i, nullptr, p2);
+        RayDerivativeOf<V> d1, d2;
+        LaneMaskOf<V> ok = V() == V(); // all lanes
+        rayLanes(p1, a, b, invScale, d1, ok);
+        rayLanes(p2, a, b, invScale, d2, ok);
+        V c, den, root;
+        epipolarResidualTerms(d1, d2, E, c, den);
+        ok &= den > V();
+        sqrtOf(den, root);
+        const V e = c / root;
+        const V e2 = e * e;
+        for (int l = 0; l < L; ++l)
+            res2[i + l] = ok[l] ? e2[l] : pairResidual2(x1[i + l], x2[i + l], a, b, E, invScale);
+    }
+    return i;
+}
+#endif
+#ifdef OMNI_AVX2_LANES
+__attribute__((target("avx2"), flatten)) inline int pairResiduals2Avx2(const PolarPoint* x1, const PolarPoint* x2,
+                                                                         int n, double a, double b, const double E[9],
+                                                                         double invScale, double* res2)
+{
+    return pairResiduals2Lanes<DoubleLanes4>(x1, x2, n, a, b, E, invScale, res2);
+}
+#endif
+
+/** pairResidual2 of the n correspondences (x1[i], x2[i]) into res2[i], bit for bit: four (AVX2) or two at a time in
+vector lanes, the lanes off the common case (a point at the centre, no ray, den <= 0: rare) again by pairResidual2.
+The robust loop's scoring and the refinement's inlier selection spend most of their time here. */
+inline void pairResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const double E[9],
+                           double invScale, double* res2)
+{
+    int i = 0;
+#ifdef OMNI_AVX2_LANES
+    if (cpuHasAvx2())
+        i = pairResiduals2Avx2(x1, x2, n, a, b, E, invScale, res2);
+    else
+#endif
+#ifdef OMNI_DOUBLE_LANES
+        i = pairResiduals2Lanes<DoubleLanes>(x1, x2, n, a, b, E, invScale, res2);
+#endif
+    for (; i < n; ++i)
+        res2[i] = pairResidual2(x1[i], x2[i], a, b, E, invScale);
 }
 
 /** A ray with its derivative with respect to the pixel (RayDerivative) and with respect to the lens (a, b):
@@ -168,10 +347,32 @@ d ray / d(a, b)[k] = ur dth[k], d ur / d(a, b)[k] = -ray dth[k], and the rates g
 (ut does not depend on the lens). theta = a r / (1 + b r^2): dtheta/da = r / (1 + b r^2),
 dtheta/db = -a r^3 / (1 + b r^2)^2; g = dtheta/dr: dg/da = (1 - b r^2) / (1 + b r^2)^2,
 dg/db = a r^2 (b r^2 - 3) / (1 + b r^2)^3. */
-struct LensRayDerivative {
-    RayDerivative d;
-    double dth[2], dgr[2], dgt[2];
+template <class T>
+struct LensRayDerivativeOf {
+    RayDerivativeOf<T> d;
+    T dth[2], dgr[2], dgt[2];
 };
+using LensRayDerivative = LensRayDerivativeOf<double>;
+
+/** The lens derivatives of LensRayDerivative (dth, dgr) at radius r (r2 = r^2), and dgt off the centre (ir = 1 / r,
+l.d.ray computed). */
+template <class T>
+inline void lensRates(const T& r2, const T& r, double a, double b, double invScale, LensRayDerivativeOf<T>& l)
+{
+    const T u = b * r2, iden = 1.0 / (1.0 + u);
+    l.dth[0] = r * iden;
+    l.dth[1] = -a * r * r2 * (iden * iden);
+    l.dgr[0] = (1.0 - u) * (iden * iden) * invScale;
+    l.dgr[1] = a * r2 * (u - 3.0) * (iden * iden * iden) * invScale;
+}
+
+template <class T>
+inline void tangentialRatesOffCentre(const T& ir, double invScale, LensRayDerivativeOf<T>& l)
+{
+    const T k = l.d.ray[2] * invScale * ir; // d gt / d theta = cos(theta) / (r scale)
+    l.dgt[0] = k * l.dth[0];
+    l.dgt[1] = k * l.dth[1];
+}
 
 /** rayWithDerivative with the lens derivatives of LensRayDerivative (for the analytic Jacobian of the
 refinement). */
@@ -179,51 +380,61 @@ inline bool rayWithLensDerivative(const PolarPoint& p, double a, double b, doubl
 {
     if (!rayWithDerivative(p, a, b, invScale, l.d))
         return false;
-    const double u = b * p.r2, iden = 1.0 / (1.0 + u);
-    l.dth[0] = p.r * iden;
-    l.dth[1] = -a * p.r * p.r2 * (iden * iden);
-    l.dgr[0] = (1.0 - u) * (iden * iden) * invScale;
-    l.dgr[1] = a * p.r2 * (u - 3.0) * (iden * iden * iden) * invScale;
+    lensRates(p.r2, p.r, a, b, invScale, l);
     if (p.r == 0.0) {
         // theta = 0 for every lens, and gt = gr there.
         l.dgt[0] = l.dgr[0];
         l.dgt[1] = l.dgr[1];
     } else {
-        const double k = l.d.ray[2] * invScale * p.ir; // d gt / d theta = cos(theta) / (r scale)
-        l.dgt[0] = k * l.dth[0];
-        l.dgt[1] = k * l.dth[1];
+        tangentialRatesOffCentre(p.ir, invScale, l);
     }
     return true;
 }
 
-/** epipolarPixelResidual of (p, q, E) and its gradient: dLens = d e / d(a, b), dE[3 r + c] = d e / d E(r, c)
-(the hand-written derivative of the formula; checked against central differences in test_epipolar). */
-inline double epipolarPixelResidualGradient(const LensRayDerivative& lp, const LensRayDerivative& lq,
-                                            const double E[9], double dLens[2], double dE[9])
+#ifdef OMNI_DOUBLE_LANES
+/** rayWithLensDerivative of points in lanes, for the common case only (as rayLanes). */
+template <class V>
+inline void rayWithLensDerivativeLanes(const PolarLanes<V>& p, double a, double b, double invScale,
+                                       LensRayDerivativeOf<V>& l, LaneMaskOf<V>& ok)
 {
-    const RayDerivative& p = lp.d;
-    const RayDerivative& q = lq.d;
-    double Ep[3], Etq[3];
+    rayLanes(p, a, b, invScale, l.d, ok);
+    lensRates(p.r2, p.r, a, b, invScale, l);
+    tangentialRatesOffCentre(p.ir, invScale, l);
+}
+#endif
+
+template <class T>
+inline void dot3(const T* u, const T* v, T& d)
+{
+    d = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+}
+
+/** epipolarPixelResidualGradient (below) without the check of den: e, den and the gradient, the same arithmetic for
+double and vector lanes. */
+template <class T>
+inline void epipolarResidualGradientOf(const LensRayDerivativeOf<T>& lp, const LensRayDerivativeOf<T>& lq,
+                                       const double E[9], T& e, T& den, T dLens[2], T dE[9])
+{
+    const RayDerivativeOf<T>& p = lp.d;
+    const RayDerivativeOf<T>& q = lq.d;
+    T Ep[3], Etq[3];
     for (int r = 0; r < 3; ++r) {
         Ep[r] = E[3 * r] * p.ray[0] + E[3 * r + 1] * p.ray[1] + E[3 * r + 2] * p.ray[2];
         Etq[r] = E[r] * q.ray[0] + E[3 + r] * q.ray[1] + E[6 + r] * q.ray[2];
     }
-    auto dot = [](const double* u, const double* v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; };
-    const double c = dot(q.ray, Ep);
-    const double P1 = dot(p.ur, Etq), P2 = dot(p.ut, Etq), Q1 = dot(q.ur, Ep), Q2 = dot(q.ut, Ep);
-    const double p1 = p.gr * P1, p2 = p.gt * P2, q1 = q.gr * Q1, q2 = q.gt * Q2;
-    const double den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
-    if (!(den > 0.0)) {
-        dLens[0] = dLens[1] = 0.0;
-        for (int k = 0; k < 9; ++k)
-            dE[k] = 0.0;
-        return 0.0;
-    }
-    const double s = 1.0 / std::sqrt(den);
-    const double e = c * s, k = e * s;
+    T c, P1, P2, Q1, Q2;
+    dot3(q.ray, Ep, c);
+    dot3(p.ur, Etq, P1), dot3(p.ut, Etq, P2), dot3(q.ur, Ep, Q1), dot3(q.ut, Ep, Q2);
+    const T p1 = p.gr * P1, p2 = p.gt * P2, q1 = q.gr * Q1, q2 = q.gt * Q2;
+    den = p1 * p1 + p2 * p2 + q1 * q1 + q2 * q2;
+    T root;
+    sqrtOf(den, root);
+    const T s = 1.0 / root;
+    e = c * s;
+    const T k = e * s;
     // de = s (dc - k (p1 dp1 + p2 dp2 + q1 dq1 + q2 dq2)).
     // E: dc = q_r p_c, dp1 = gr_p q_r ur_p,c, dp2 = gt_p q_r ut_p,c, dq1 = gr_q ur_q,r p_c, dq2 = gt_q ut_q,r p_c.
-    double u[3], v[3];
+    T u[3], v[3];
     for (int i = 0; i < 3; ++i) {
         u[i] = p.ray[i] - k * (p1 * p.gr * p.ur[i] + p2 * p.gt * p.ut[i]);
         v[i] = k * (q1 * q.gr * q.ur[i] + q2 * q.gt * q.ut[i]);
@@ -232,22 +443,39 @@ inline double epipolarPixelResidualGradient(const LensRayDerivative& lp, const L
         for (int cc = 0; cc < 3; ++cc)
             dE[3 * r + cc] = s * (q.ray[r] * u[cc] - v[r] * p.ray[cc]);
     // The lens, forward: dray = ur dth, dur = -ray dth, dgr, dgt.
-    double Eur[3], Etur[3]; // E ur_p, E' ur_q
+    T Eur[3], Etur[3]; // E ur_p, E' ur_q
     for (int r = 0; r < 3; ++r) {
         Eur[r] = E[3 * r] * p.ur[0] + E[3 * r + 1] * p.ur[1] + E[3 * r + 2] * p.ur[2];
         Etur[r] = E[r] * q.ur[0] + E[3 + r] * q.ur[1] + E[6 + r] * q.ur[2];
     }
-    const double cP = dot(q.ray, Eur), cQ = dot(q.ur, Ep); // dc / dth_p, dc / dth_q
-    const double P1p = -dot(p.ray, Etq), P1q = dot(p.ur, Etur), P2q = dot(p.ut, Etur);
-    const double Q1q = -dot(q.ray, Ep), Q1p = dot(q.ur, Eur), Q2p = dot(q.ut, Eur);
+    T cP, cQ, P1p, P1q, P2q, Q1q, Q1p, Q2p;
+    dot3(q.ray, Eur, cP), dot3(q.ur, Ep, cQ); // dc / dth_p, dc / dth_q
+    dot3(p.ray, Etq, P1p), dot3(p.ur, Etur, P1q), dot3(p.ut, Etur, P2q);
+    dot3(q.ray, Ep, Q1q), dot3(q.ur, Eur, Q1p), dot3(q.ut, Eur, Q2p);
+    P1p = -P1p, Q1q = -Q1q;
     for (int j = 0; j < 2; ++j) {
-        const double tp = lp.dth[j], tq = lq.dth[j];
-        const double dc = cP * tp + cQ * tq;
-        const double dp1 = lp.dgr[j] * P1 + p.gr * (P1p * tp + P1q * tq);
-        const double dp2 = lp.dgt[j] * P2 + p.gt * (P2q * tq);
-        const double dq1 = lq.dgr[j] * Q1 + q.gr * (Q1q * tq + Q1p * tp);
-        const double dq2 = lq.dgt[j] * Q2 + q.gt * (Q2p * tp);
+        const T tp = lp.dth[j], tq = lq.dth[j];
+        const T dc = cP * tp + cQ * tq;
+        const T dp1 = lp.dgr[j] * P1 + p.gr * (P1p * tp + P1q * tq);
+        const T dp2 = lp.dgt[j] * P2 + p.gt * (P2q * tq);
+        const T dq1 = lq.dgr[j] * Q1 + q.gr * (Q1q * tq + Q1p * tp);
+        const T dq2 = lq.dgt[j] * Q2 + q.gt * (Q2p * tp);
         dLens[j] = s * (dc - k * (p1 * dp1 + p2 * dp2 + q1 * dq1 + q2 * dq2));
+    }
+}
+
+/** epipolarPixelResidual of (p, q, E) and its gradient: dLens = d e / d(a, b), dE[3 r + c] = d e / d E(r, c)
+(the hand-written derivative of the formula; checked against central differences in test_epipolar). */
+inline double epipolarPixelResidualGradient(const LensRayDerivative& lp, const LensRayDerivative& lq,
+                                            const double E[9], double dLens[2], double dE[9])
+{
+    double e, den;
+    epipolarResidualGradientOf(lp, lq, E, e, den, dLens, dE);
+    if (!(den > 0.0)) {
+        dLens[0] = dLens[1] = 0.0;
+        for (int k = 0; k < 9; ++k)
+            dE[k] = 0.0;
+        return 0.0;
     }
     return e;
 }

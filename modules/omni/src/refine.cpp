@@ -23,16 +23,7 @@ Matx33d LensPose::essential() const
 void lensPoseResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const Matx33d& E,
                         double scale, double* res2)
 {
-    const double invScale = 1.0 / scale;
-    for (int i = 0; i < n; ++i) {
-        RayDerivative p, q;
-        if (!rayWithDerivative(x1[i], a, b, invScale, p) || !rayWithDerivative(x2[i], a, b, invScale, q)) {
-            res2[i] = std::numeric_limits<double>::infinity();
-            continue;
-        }
-        const double r = epipolarPixelResidual(p, q, E.val);
-        res2[i] = r * r;
-    }
+    pairResiduals2(x1, x2, n, a, b, E.val, 1.0 / scale, res2);
 }
 
 void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& m, double threshold, double scale,
@@ -163,20 +154,112 @@ double cauchyScale2(const RefineOptions& opt)
 // omega = delta = 0, which is all a Jacobian needs: dE/domega_k = [t]x [e_k]x R, dE/ddelta_j = [b_j]x R. The
 // residual's gradient in E and in (a, b) is analytic (epipolarPixelResidualGradient).
 // The residual of one correspondence and its derivative in the parameters (a, b, omega, delta) of linearize.
+template <class T> // double or vector lanes
+void poseJacobian(const T dLens[2], const T dE[9], const Matx33d* dEdp, T J[7])
+{
+    J[0] = dLens[0];
+    J[1] = dLens[1];
+    for (int k = 0; k < 5; ++k) {
+        T d = T();
+        for (int e = 0; e < 9; ++e)
+            d += dE[e] * dEdp[k].val[e];
+        J[2 + k] = d;
+    }
+}
+
 double residualAndJacobian(const LensRayDerivative& p, const LensRayDerivative& q, const Matx33d& E,
-                           const Matx33d* dEdp, Eigen::Matrix<double, 7, 1>& J)
+                           const Matx33d* dEdp, double J[7])
 {
     double dLens[2], dE[9];
     const double r = epipolarPixelResidualGradient(p, q, E.val, dLens, dE);
-    J(0) = dLens[0];
-    J(1) = dLens[1];
-    for (int k = 0; k < 5; ++k) {
-        double d = 0;
-        for (int e = 0; e < 9; ++e)
-            d += dE[e] * dEdp[k].val[e];
-        J(2 + k) = d;
-    }
+    poseJacobian(dLens, dE, dEdp, J);
     return r;
+}
+
+#ifdef OMNI_DOUBLE_LANES
+// residualAndJacobian of the correspondences idx[0 .. L-1] side by side in the L lanes of V, the same bits; ok[l]
+// false where lane l is off the common case (a point at the centre, no ray, den <= 0): the caller redoes it alone.
+template <class V>
+void residualAndJacobianLanes(const PolarPoint* x1, const PolarPoint* x2, const int* idx, double a, double b,
+                              double invScale, const Matx33d& E, const Matx33d* dEdp, double* r, double (*J)[7],
+                              bool* ok)
+{
+    PolarLanes<V> p1, p2;
+    polarLanes(x1, idx, p1);
+    polarLanes(x2, idx, p2);
+    LensRayDerivativeOf<V> p, q;
+    LaneMaskOf<V> good = V() == V(); // all lanes
+    rayWithLensDerivativeLanes(p1, a, b, invScale, p, good);
+    rayWithLensDerivativeLanes(p2, a, b, invScale, q, good);
+    V e, den, dLens[2], dE[9], Jl[7];
+    epipolarResidualGradientOf(p, q, E.val, e, den, dLens, dE);
+    good &= den > V();
+    poseJacobian(dLens, dE, dEdp, Jl);
+    for (int l = 0; l < laneCount<V>(); ++l) {
+        ok[l] = good[l] != 0;
+        r[l] = e[l];
+        for (int c = 0; c < 7; ++c)
+            J[l][c] = Jl[c][l];
+    }
+}
+#endif
+#ifdef OMNI_AVX2_LANES
+__attribute__((target("avx2"), flatten)) void residualAndJacobianAvx2(const PolarPoint* x1, const PolarPoint* x2,
+                                                                        const int* idx, double a, double b,
+                                                                        double invScale, const Matx33d& E,
+                                                                        const Matx33d* dEdp, double* r,
+                                                                        double (*J)[7], bool* ok)
+{
+    residualAndJacobianLanes<DoubleLanes4>(x1, x2, idx, a, b, invScale, E, dEdp, r, J, ok);
+}
+#endif
+
+// f(k, r, J) for k = 0, 1, ... in order, with the residual r and Jacobian J (residualAndJacobian) of the
+// correspondence pts[k], computed four (AVX2) or two at a time (residualAndJacobianLanes); the rare lanes off the
+// common case by the scalar functions. False at the first point the lens has no ray for (f is not called for it).
+template <class F>
+bool forEachResidualAndJacobian(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, double a,
+                                double b, double invScale, const Matx33d& E, const Matx33d* dEdp, F&& f)
+{
+    auto single = [&](int i, double& r, double J[7]) {
+        LensRayDerivative p, q;
+        if (!rayWithLensDerivative(x1[i], a, b, invScale, p) || !rayWithLensDerivative(x2[i], a, b, invScale, q))
+            return false;
+        r = residualAndJacobian(p, q, E, dEdp, J);
+        return true;
+    };
+    const size_t n = pts.size();
+    size_t k = 0;
+#ifdef OMNI_DOUBLE_LANES
+#ifdef OMNI_AVX2_LANES
+    const bool avx2 = cpuHasAvx2();
+#else
+    const bool avx2 = false;
+#endif
+    const size_t lanes = avx2 ? 4 : 2;
+    for (; k + lanes <= n; k += lanes) {
+        double r[4], J[4][7];
+        bool ok[4];
+#ifdef OMNI_AVX2_LANES
+        if (avx2)
+            residualAndJacobianAvx2(x1, x2, &pts[k], a, b, invScale, E, dEdp, r, J, ok);
+        else
+#endif
+            residualAndJacobianLanes<DoubleLanes>(x1, x2, &pts[k], a, b, invScale, E, dEdp, r, J, ok);
+        for (size_t l = 0; l < lanes; ++l) {
+            if (!ok[l] && !single(pts[k + l], r[l], J[l]))
+                return false;
+            f(k + l, r[l], J[l]);
+        }
+    }
+#endif
+    for (; k < n; ++k) {
+        double r, J[7];
+        if (!single(pts[k], r, J))
+            return false;
+        f(k, r, J);
+    }
+    return true;
 }
 
 // d(E)/d(omega_k) = [t]x [e_k]x R and d(E)/d(delta_j) = [b_j]x R at m (the parametrisation of linearize).
@@ -210,24 +293,20 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
     L.H.setZero();
     L.g.setZero();
     L.cost = 0;
-    for (int i : pts) {
-        LensRayDerivative p, q;
-        if (!rayWithLensDerivative(x1[i], m.a, m.b, invScale, p) ||
-            !rayWithLensDerivative(x2[i], m.a, m.b, invScale, q)) {
-            L.cost = std::numeric_limits<double>::infinity();
-            return;
-        }
-        Eigen::Matrix<double, 7, 1> J;
-        const double r = residualAndJacobian(p, q, E, dEdp, J);
+    auto accumulate = [&](size_t, double r, const double J[7]) {
         L.cost += cauchy(r * r, c2);
         // Iteratively reweighted Gauss-Newton for the Cauchy loss: weight rho'(r^2) = 1 / (1 + r^2 / c^2).
         const double wgt = 1.0 / (1.0 + r * r / c2);
         for (int c = 0; c < 7; ++c) {
-            const double wj = wgt * J(c);
+            const double wj = wgt * J[c];
             for (int k = c; k < 7; ++k)
-                L.H(k, c) += wj * J(k); // the lower triangle; mirrored below
+                L.H(k, c) += wj * J[k]; // the lower triangle; mirrored below
             L.g(c) += wj * r;
         }
+    };
+    if (!forEachResidualAndJacobian(x1, x2, pts, m.a, m.b, invScale, E, dEdp, accumulate)) {
+        L.cost = std::numeric_limits<double>::infinity();
+        return;
     }
     L.H.triangularView<Eigen::StrictlyUpper>() = L.H.transpose();
     if (opt.fixLens) {
@@ -316,17 +395,16 @@ void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::v
     std::vector<Eigen::Matrix<double, 7, 1>> J(pts.size());
     std::vector<double> r(pts.size()), w(pts.size());
     Eigen::Matrix<double, 7, 7> H = Eigen::Matrix<double, 7, 7>::Zero();
-    for (size_t k = 0; k < pts.size(); ++k) {
-        LensRayDerivative p, q;
-        if (!rayWithLensDerivative(x1[pts[k]], m.a, m.b, invScale, p) ||
-            !rayWithLensDerivative(x2[pts[k]], m.a, m.b, invScale, q))
-            return; // the refinement keeps its set: every inlier has rays under the model it returns
-        r[k] = residualAndJacobian(p, q, E, dEdp, J[k]);
+    auto add = [&](size_t k, double rk, const double Jk[7]) {
+        r[k] = rk;
+        J[k] = Eigen::Map<const Eigen::Matrix<double, 7, 1>>(Jk);
         if (opt.fixLens)
             J[k].head<2>().setZero();
         w[k] = 1.0 / (1.0 + r[k] * r[k] / c2);
         H.noalias() += w[k] * J[k] * J[k].transpose();
-    }
+    };
+    if (!forEachResidualAndJacobian(x1, x2, pts, m.a, m.b, invScale, E, dEdp, add))
+        return; // the refinement keeps its set: every inlier has rays under the model it returns
     if (opt.fixLens)
         H(0, 0) = H(1, 1) = 1.0;
     const Eigen::LDLT<Eigen::Matrix<double, 7, 7>> ldlt(H);
