@@ -126,18 +126,14 @@ inline bool lensAngleAndRate(const PolarPoint& p, double a, double b, double& th
     return br2 < 1.0 && br2 > -1.0 && th <= CV_PI && th >= 0.0 && dthdr > 0.0;
 }
 
-/** Unit ray of a centred, scaled image point (x, y) (model units) under the lens (a, b), and
-pxPerRad = dr/dtheta in pixels per radian at that radius (scale: pixels per model unit). Returns false where
-the model has no ray (as modelPointToRay: theta(r) not increasing, or theta outside [0, pi]).
-theta = a r / (1 + b r^2),  dtheta/dr = a (1 - b r^2) / (1 + b r^2)^2. */
-inline bool rayAndPixelsPerRadian(double x, double y, double a, double b, double scale, double ray[3],
-                                  double& pxPerRad)
+/** Unit ray of a centred, scaled image point (model units, polarOf) under the lens (a, b). Returns false where the
+model has no ray (as modelPointToRay: theta(r) not increasing, or theta outside [0, pi]).
+theta = a r / (1 + b r^2). */
+inline bool rayOfPoint(const PolarPoint& p, double a, double b, double ray[3])
 {
-    const PolarPoint p = polarOf(x, y);
     double th, dthdr;
     if (!lensAngleAndRate(p, a, b, th, dthdr))
         return false;
-    pxPerRad = scale / dthdr;
     if (p.r == 0.0) {
         ray[0] = 0.0;
         ray[1] = 0.0;
@@ -147,8 +143,8 @@ inline bool rayAndPixelsPerRadian(double x, double y, double a, double b, double
     double st, ct;
     sinCosRayAngle(th, st, ct);
     const double s = st / p.r;
-    ray[0] = s * x;
-    ray[1] = s * y;
+    ray[0] = s * p.x;
+    ray[1] = s * p.y;
     ray[2] = ct;
     return true;
 }
@@ -180,7 +176,7 @@ inline void offCentreRay(const T& x, const T& y, const T& ir, const T& th, const
     d.gt = st * ir * invScale;
 }
 
-/** As rayAndPixelsPerRadian, with the derivative of the ray with respect to the pixel; invScale = 1 / scale. */
+/** As rayOfPoint, with the derivative of the ray with respect to the pixel; invScale = 1 / scale. */
 inline bool rayWithDerivative(const PolarPoint& p, double a, double b, double invScale, RayDerivative& d)
 {
     double th, dthdr;

@@ -103,9 +103,8 @@ bool raysOf(const Correspondences& c, const int* idx, int n, double a, double b,
     r2.resize(n);
     for (int k = 0; k < n; ++k) {
         const int i = idx ? idx[k] : k;
-        double p[3], q[3], kp, kq;
-        if (!rayAndPixelsPerRadian(c.x1[i][0], c.x1[i][1], a, b, c.scale, p, kp) ||
-            !rayAndPixelsPerRadian(c.x2[i][0], c.x2[i][1], a, b, c.scale, q, kq))
+        double p[3], q[3];
+        if (!rayOfPoint(c.p1[i], a, b, p) || !rayOfPoint(c.p2[i], a, b, q))
             return false;
         r1[k] = Vec3d(p);
         r2[k] = Vec3d(q);
@@ -120,9 +119,8 @@ bool essentialOfLens(const Correspondences& c, const std::vector<int>& idx, doub
     r1.reserve(idx.size());
     r2.reserve(idx.size());
     for (int i : idx) {
-        double p[3], q[3], kp, kq;
-        if (rayAndPixelsPerRadian(c.x1[i][0], c.x1[i][1], a, b, c.scale, p, kp) &&
-            rayAndPixelsPerRadian(c.x2[i][0], c.x2[i][1], a, b, c.scale, q, kq)) {
+        double p[3], q[3];
+        if (rayOfPoint(c.p1[i], a, b, p) && rayOfPoint(c.p2[i], a, b, q)) {
             r1.emplace_back(p);
             r2.emplace_back(q);
         }
@@ -139,21 +137,15 @@ bool lensPoseOf(const Correspondences& c, const LensEssential& m, const std::vec
     for (int i = 0; i < c.size(); ++i)
         if (inlier[i])
             idx.push_back(i);
-    if (maxPoints > 0 && static_cast<int>(idx.size()) > maxPoints) {
-        std::vector<int> sub(maxPoints);
-        for (int k = 0; k < maxPoints; ++k)
-            sub[k] = idx[static_cast<size_t>(k) * idx.size() / maxPoints];
-        idx.swap(sub);
-    }
+    keepEvenlySpread(idx, maxPoints);
     std::vector<Vec3d> r1, r2;
     std::vector<uchar> use(idx.size(), 1);
     r1.resize(idx.size());
     r2.resize(idx.size());
     for (size_t k = 0; k < idx.size(); ++k) {
-        double p[3], q[3], kp, kq;
+        double p[3], q[3];
         const int i = idx[k];
-        if (!rayAndPixelsPerRadian(c.x1[i][0], c.x1[i][1], m.a, m.b, c.scale, p, kp) ||
-            !rayAndPixelsPerRadian(c.x2[i][0], c.x2[i][1], m.a, m.b, c.scale, q, kq)) {
+        if (!rayOfPoint(c.p1[i], m.a, m.b, p) || !rayOfPoint(c.p2[i], m.a, m.b, q)) {
             use[k] = 0;
             continue;
         }

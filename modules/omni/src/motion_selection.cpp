@@ -353,11 +353,14 @@ Transfer fitTransfer(const ModelPoints& c, bool rotation, double a, double b, do
             break;
         if (count > kMaxFitPoints) {
             // kMaxFitPoints of them, evenly spread: the numeric Jacobian is the cost, GRIC scores them all.
-            for (size_t i = 0, k = 0, kept = 0; i < use.size(); ++i)
-                if (use[i]) {
-                    use[i] = (k++ * kMaxFitPoints) / count == kept;
-                    kept += use[i];
-                }
+            std::vector<int> idx;
+            for (int i = 0; i < static_cast<int>(use.size()); ++i)
+                if (use[i])
+                    idx.push_back(i);
+            detail::keepEvenlySpread(idx, kMaxFitPoints);
+            use.assign(use.size(), 0);
+            for (int i : idx)
+                use[i] = 1;
         }
         refineTransfer(c, use, T);
     }

@@ -448,12 +448,7 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
         collectInliers();
         if (pts.size() < 8)
             break;
-        if (opt.maxPoints > 0 && static_cast<int>(pts.size()) > opt.maxPoints) {
-            std::vector<int> sub(opt.maxPoints);
-            for (int k = 0; k < opt.maxPoints; ++k)
-                sub[k] = pts[static_cast<size_t>(k) * pts.size() / opt.maxPoints];
-            pts.swap(sub);
-        }
+        keepEvenlySpread(pts, opt.maxPoints);
         levenbergMarquardt(x1, x2, pts, model, opt);
         // Re-selection over all points under the refined model.
         selectionResiduals2(x1, x2, n, model, opt, res2.data());

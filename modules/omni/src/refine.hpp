@@ -40,6 +40,18 @@ struct RefineOptions {
     bool cheirality = false;
 };
 
+/** At most maxPoints of the indices idx, evenly spread: idx[k size / maxPoints] for k < maxPoints (unchanged when
+maxPoints <= 0 or idx is no longer). The local optimisation and the fits of selectOmniMotion work on such a subset. */
+inline void keepEvenlySpread(std::vector<int>& idx, int maxPoints)
+{
+    if (maxPoints <= 0 || static_cast<int>(idx.size()) <= maxPoints)
+        return;
+    std::vector<int> sub(maxPoints);
+    for (int k = 0; k < maxPoints; ++k)
+        sub[k] = idx[static_cast<size_t>(k) * idx.size() / maxPoints];
+    idx.swap(sub);
+}
+
 /** The most refit passes of the leave-one-out test (RefineOptions::leaveOneOut); it stops earlier when a pass drops
 nothing. */
 constexpr int kLeaveOneOutPasses = 10;

@@ -256,15 +256,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     auto tryLocalOptimization = [&](Model& model, double& score, bool maskValid) {
         for (int round = 0; round < 3; ++round) {
             if (!maskValid) {
-                if (lmeds) {
-                    const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(N - m, 1)) * std::sqrt(score);
-                    const double s2 = sigma * sigma;
-                    work.resize(N);
-                    for (int i = 0; i < N; ++i)
-                        work[i] = est.residual2(model, i) <= s2 ? 1 : 0;
-                } else {
-                    inlierMask(est, model, t2, work);
-                }
+                inlierMask(est, model, lmeds ? lmedsT2(score) : t2, work);
                 maskValid = true;
             }
             Model refined = model;
