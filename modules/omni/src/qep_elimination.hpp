@@ -141,6 +141,35 @@ int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Ma
     return count;
 }
 
+/** solveEliminatedQep on the QEP (M0 + lambda M1 + lambda^2 m2 e') h = 0 in its natural column order, as both
+solvers build it: M1 is non-zero only in the columns lambdaCols, the quadratic term only in column lambdaCols[q],
+and freeCols are the other N - K. lambdas as solveEliminatedQep; vectors (when non-null) receive h in the natural
+order. */
+template <int N, int K>
+int solveColumnStructuredQep(const Eigen::Matrix<double, N, N>& M0, const Eigen::Matrix<double, N, N>& M1,
+                             const Eigen::Matrix<double, N, 1>& m2, const int (&freeCols)[N - K],
+                             const int (&lambdaCols)[K], int q, double lo, double hi, double imagTol, double* lambdas,
+                             Eigen::Matrix<double, N, 1>* vectors)
+{
+    Eigen::Matrix<double, N, N - K> A;
+    Eigen::Matrix<double, N, K> B0, B1;
+    for (int c = 0; c < N - K; ++c)
+        A.col(c) = M0.col(freeCols[c]);
+    for (int c = 0; c < K; ++c) {
+        B0.col(c) = M0.col(lambdaCols[c]);
+        B1.col(c) = M1.col(lambdaCols[c]);
+    }
+    Eigen::Matrix<double, N, 1> v[K + 1];
+    const int found = solveEliminatedQep<N, K>(A, B0, B1, m2, q, lo, hi, imagTol, lambdas, vectors ? v : nullptr);
+    for (int j = 0; vectors && j < found; ++j) {
+        for (int c = 0; c < N - K; ++c)
+            vectors[j](freeCols[c]) = v[j](c);
+        for (int c = 0; c < K; ++c)
+            vectors[j](lambdaCols[c]) = v[j](N - K + c);
+    }
+    return found;
+}
+
 } // namespace detail
 } // namespace omni
 } // namespace cv

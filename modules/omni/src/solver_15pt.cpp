@@ -108,26 +108,14 @@ int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
         M0.triangularView<Eigen::StrictlyLower>() = M0.transpose();
     }
 
-    Eigen::Matrix<double, kN, kN - kK> A;
-    Eigen::Matrix<double, kN, kK> B0, B1;
-    for (int c = 0; c < kN - kK; ++c)
-        A.col(c) = M0.col(kFreeCols[c]);
-    for (int c = 0; c < kK; ++c) {
-        B0.col(c) = M0.col(kLambdaCols[c]);
-        B1.col(c) = M1.col(kLambdaCols[c]);
-    }
-
     double as[kK + 1];
     Eigen::Matrix<double, kN, 1> hs[kK + 1];
-    const int found = solveEliminatedQep<kN, kK>(A, B0, B1, m2, kQuadratic, 0.0, 10.0, kImagTol, as, hs);
+    const int found = solveColumnStructuredQep<kN, kK>(M0, M1, m2, kFreeCols, kLambdaCols, kQuadratic, 0.0, 10.0,
+                                                       kImagTol, as, hs);
 
     int added = 0;
     for (int j = 0; j < found; ++j) {
-        double h[kN];
-        for (int c = 0; c < kN - kK; ++c)
-            h[kFreeCols[c]] = hs[j](c);
-        for (int c = 0; c < kK; ++c)
-            h[kLambdaCols[c]] = hs[j](kN - kK + c);
+        const double* h = hs[j].data();
         const double num[6] = {h[9], h[10], h[11], h[12], h[13], h[14]};
         const double den[6] = {h[2], h[5], h[6], h[7], h[8], h[13]};
         double sn = 0.0, sd = 0.0;

@@ -75,30 +75,15 @@ int solveOneParameter(const Rays& rays, const int* idx, int n, double R, double 
             m2 += pre * d3[8];
         }
     }
-    Eigen::Matrix<double, kN, kN - kK> A;
-    Eigen::Matrix<double, kN, kK> B0, B1;
-    for (int c = 0; c < kN - kK; ++c)
-        A.col(c) = M0.col(kFreeCols[c]);
-    for (int c = 0; c < kK; ++c) {
-        B0.col(c) = M0.col(kLambdaCols[c]);
-        B1.col(c) = M1.col(kLambdaCols[c]);
-    }
-
     const double bMax = 1.0 / (R * R);
     double bs[kK + 1];
     Eigen::Matrix<double, kN, 1> fs[kK + 1];
-    const int found = solveEliminatedQep<kN, kK>(A, B0, B1, m2, kQuadratic, -bMax, bMax, 1e-6, bs,
-                                                 fundamentals ? fs : nullptr);
+    const int found = solveColumnStructuredQep<kN, kK>(M0, M1, m2, kFreeCols, kLambdaCols, kQuadratic, -bMax, bMax,
+                                                       1e-6, bs, fundamentals ? fs : nullptr);
     for (int j = 0; j < found; ++j) {
         out.push_back(LensCandidate{(1.0 + bs[j] * R * R) * thetaM / R, bs[j]});
-        if (fundamentals) {
-            Matx33d F;
-            for (int c = 0; c < kN - kK; ++c)
-                F.val[kFreeCols[c]] = fs[j](c);
-            for (int c = 0; c < kK; ++c)
-                F.val[kLambdaCols[c]] = fs[j](kN - kK + c);
-            fundamentals->push_back(F);
-        }
+        if (fundamentals)
+            fundamentals->push_back(Matx33d(fs[j].data())); // F11..F33, row-major as Matx
     }
     return found;
 }
