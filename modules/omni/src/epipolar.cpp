@@ -1,6 +1,7 @@
 // Epipolar geometry of unit rays (Micusik and Pajdla, CVPR 2003, section 3): the essential matrix of ray pairs
 // (the 8-point algorithm on the sphere) and the Oliensis error of eqs. (9)-(10).
 #include "opencv2/omni/essential.hpp"
+#include "essential_input.hpp"
 #include "lens_solvers.hpp"
 
 #include <Eigen/Dense>
@@ -150,18 +151,11 @@ void omniEpipolarError(InputArray rays1, InputArray rays2, InputArray E_, Output
     if (r1.rows != r2.rows)
         CV_Error(Error::StsUnmatchedSizes,
                  format("rays1 and rays2 must have the same number of rays (got %d and %d)", r1.rows, r2.rows));
-    Mat Em = E_.getMat();
-    if (Em.empty() || Em.total() != 9 || Em.channels() != 1 || (Em.depth() != CV_32F && Em.depth() != CV_64F))
-        CV_Error(Error::StsBadArg, "E must be a 3x3 float32 or float64 matrix");
-    Mat E64;
-    Em.reshape(1, 3).convertTo(E64, CV_64F);
-    if (!checkRange(E64, true, nullptr, -DBL_MAX, DBL_MAX))
-        CV_Error(Error::StsBadArg, "E contains NaN or infinite values");
-    Matx33d E(E64.ptr<double>());
+    Matx33d E = detail::essentialArgument(E_);
     // eps is quadratic in E: scale E so that its two largest singular values average 1, as for an essential
     // matrix [t]x R with |t| = 1.
     Mat w;
-    SVD::compute(E64, w, SVD::NO_UV);
+    SVD::compute(Mat(E), w, SVD::NO_UV);
     const double s = 0.5 * (w.at<double>(0) + w.at<double>(1));
     if (!(s > 0))
         CV_Error(Error::StsBadArg, "E must have rank 2 (its two largest singular values are zero)");

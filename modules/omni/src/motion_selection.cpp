@@ -1,6 +1,7 @@
 // selectOmniMotion: Torr's GRIC between the essential matrix, a homography of the rays and a rotation.
 #include "opencv2/omni/motion_selection.hpp"
 #include "epipolar_residual.hpp"
+#include "essential_input.hpp"
 #include "refine.hpp"
 
 #include <Eigen/Dense>
@@ -427,37 +428,16 @@ void refitEssential(const ModelPoints& c, const Matx33d& E, const OmniCamera& ca
 OmniMotionSelection selectOmniMotion(InputArray E_, InputArray points1, InputArray points2, const OmniCamera& camera,
                                      double threshold, InputArray mask_)
 {
-    Mat Em = E_.getMat();
-    if (Em.empty() || Em.total() != 9 || Em.channels() != 1 || (Em.depth() != CV_32F && Em.depth() != CV_64F))
-        CV_Error(Error::StsBadArg, "E must be a 3x3 float32 or float64 matrix");
-    Mat E64;
-    Em.reshape(1, 3).convertTo(E64, CV_64F);
-    if (!checkRange(E64, true, nullptr, -DBL_MAX, DBL_MAX))
-        CV_Error(Error::StsBadArg, "E contains NaN or infinite values");
-    if (!(norm(E64) > 0))
+    const Matx33d E = detail::essentialArgument(E_);
+    if (!(norm(E) > 0))
         CV_Error(Error::StsBadArg, "E must not be zero");
     if (!(threshold > 0) || !std::isfinite(threshold))
         CV_Error(Error::StsOutOfRange, format("threshold must be a finite number of pixels > 0 (got %g)", threshold));
     camera.validate();
-    const Mat p1 = toPoints2d(points1, "points1");
-    const Mat p2 = toPoints2d(points2, "points2");
-    if (p1.rows != p2.rows)
-        CV_Error(Error::StsUnmatchedSizes,
-                 format("points1 and points2 must have the same number of points (got %d and %d)", p1.rows,
-                        p2.rows));
+    Mat p1, p2;
+    detail::pointPairArguments(points1, points2, p1, p2);
     const int n = p1.rows;
-    std::vector<uchar> scored(n, 1);
-    if (!mask_.empty()) {
-        Mat m = mask_.getMat();
-        if (static_cast<int>(m.total()) != n || m.channels() != 1 || m.depth() != CV_8U)
-            CV_Error(Error::StsBadArg,
-                     format("mask must be an N x 1 uint8 array with N = %d (got %d elements, depth %d)", n,
-                            static_cast<int>(m.total()), m.depth()));
-        if (!m.isContinuous())
-            m = m.clone();
-        for (int i = 0; i < n; ++i)
-            scored[i] = m.ptr<uchar>()[i] ? 1 : 0;
-    }
+    std::vector<uchar> scored = detail::maskArgument(mask_, n);
 
     // The correspondences in model units (as findOmniEssential: affine (u - c) / scale) and their rays.
     ModelPoints c;
@@ -488,7 +468,6 @@ OmniMotionSelection selectOmniMotion(InputArray E_, InputArray points1, InputArr
     out.numPoints = numPoints;
     const double t2 = threshold * threshold;
     std::vector<double> eE(n, kInf), eH(n, kInf), eR(n, kInf);
-    const Matx33d E(E64.ptr<double>());
     for (int i = 0; i < n; ++i)
         if (scored[i]) {
             const double e = detail::epipolarPixelResidual(d1[i], d2[i], E.val);

@@ -1,5 +1,6 @@
 // recoverOmniPose: the four decompositions of E = [t]x R and cheirality along rays that may point backwards.
 #include "opencv2/omni/essential.hpp"
+#include "essential_input.hpp"
 #include "recover_omni_pose.hpp"
 
 #include <algorithm>
@@ -100,36 +101,15 @@ int poseFromEssential(const Matx33d& E, const Vec3d* rays1, const Vec3d* rays2, 
 int recoverOmniPose(InputArray E_, InputArray points1, InputArray points2, const OmniCamera& camera,
                     OutputArray R_, OutputArray t_, InputOutputArray mask)
 {
-    Mat Em = E_.getMat();
-    if (Em.empty() || Em.total() != 9 || Em.channels() != 1 || (Em.depth() != CV_32F && Em.depth() != CV_64F))
-        CV_Error(Error::StsBadArg, "E must be a 3x3 float32 or float64 matrix");
-    Mat E64;
-    Em.reshape(1, 3).convertTo(E64, CV_64F);
-    if (!checkRange(E64, true, nullptr, -DBL_MAX, DBL_MAX))
-        CV_Error(Error::StsBadArg, "E contains NaN or infinite values");
+    const Matx33d E = detail::essentialArgument(E_);
     camera.validate();
-    const Mat p1 = toPoints2d(points1, "points1");
-    const Mat p2 = toPoints2d(points2, "points2");
-    if (p1.rows != p2.rows)
-        CV_Error(Error::StsUnmatchedSizes,
-                 format("points1 and points2 must have the same number of points (got %d and %d)", p1.rows,
-                        p2.rows));
+    Mat p1, p2;
+    detail::pointPairArguments(points1, points2, p1, p2);
     const int n = p1.rows;
     if (n < 1)
         CV_Error(Error::StsBadArg, "recoverOmniPose needs at least one correspondence (got 0)");
-
-    std::vector<uchar> use(n, 1);
-    if (mask.needed() && !mask.empty()) {
-        Mat m = mask.getMat();
-        if (static_cast<int>(m.total()) != n || m.channels() != 1 || m.depth() != CV_8U)
-            CV_Error(Error::StsBadArg,
-                     format("mask must be an N x 1 uint8 array with N = %d (got %d elements, depth %d)", n,
-                            static_cast<int>(m.total()), m.depth()));
-        if (!m.isContinuous())
-            m = m.clone();
-        for (int i = 0; i < n; ++i)
-            use[i] = m.ptr<uchar>()[i] ? 1 : 0;
-    }
+    // The inliers to use (all when the mask is empty or not given).
+    std::vector<uchar> use = detail::maskArgument(mask.needed() ? mask : noArray(), n);
     std::vector<Vec3d> r1(n), r2(n);
     for (int i = 0; i < n; ++i) {
         const bool ok1 = camera.pixelToRay(Point2d(p1.at<double>(i, 0), p1.at<double>(i, 1)), r1[i]);
@@ -140,7 +120,7 @@ int recoverOmniPose(InputArray E_, InputArray points1, InputArray points2, const
     Matx33d R;
     Vec3d t;
     std::vector<uchar> inFront(n, 0);
-    const int count = detail::poseFromEssential(Matx33d(E64.ptr<double>()), r1.data(), r2.data(), n, use.data(),
+    const int count = detail::poseFromEssential(E, r1.data(), r2.data(), n, use.data(),
                                                 R, t, inFront.data());
     if (count < 0)
         CV_Error(Error::StsBadArg, "E is not an essential matrix (it must have rank 2 with two non-zero "
