@@ -11,8 +11,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <regex>
 #include <set>
+#include <string>
 #include <signal.h>
 #include <unistd.h>
 
@@ -52,6 +52,49 @@ void RenderSettings::validate() const
 }
 
 namespace {
+
+// The names the renderer writes (a run cleans out those of an earlier, longer run): "<6 digits>.png|exr" for a
+// frame, "<6 digits>_<6 digits>.txt" for a pair.
+bool digitsAt(const std::string& s, size_t begin, size_t end)
+{
+    if (end <= begin || end > s.size())
+        return false;
+    for (size_t i = begin; i < end; ++i)
+        if (s[i] < '0' || s[i] > '9')
+            return false;
+    return true;
+}
+
+bool isFrameName(const std::string& name)
+{
+    return name.size() == 10 && digitsAt(name, 0, 6) && (name.compare(6, 4, ".png") == 0 || name.compare(6, 4, ".exr") == 0);
+}
+
+bool isPairName(const std::string& name)
+{
+    return name.size() == 17 && digitsAt(name, 0, 6) && name[6] == '_' && digitsAt(name, 7, 13) &&
+           name.compare(13, 4, ".txt") == 0;
+}
+
+// A temporary the atomic writes leave while they write, ".<name>.tmp<pid>_<n>.<png|exr|txt|json>": true and its pid.
+bool temporaryOfProcess(const std::string& name, long& pid)
+{
+    const size_t dot = name.rfind('.');
+    if (name.size() < 2 || name[0] != '.' || dot == std::string::npos)
+        return false;
+    const std::string ext = name.substr(dot + 1);
+    if (ext != "png" && ext != "exr" && ext != "txt" && ext != "json")
+        return false;
+    const size_t us = name.rfind('_', dot);
+    if (us == std::string::npos || !digitsAt(name, us + 1, dot))
+        return false;
+    const size_t tmp = name.rfind(".tmp", us);
+    if (tmp == std::string::npos || tmp < 2 || !digitsAt(name, tmp + 4, us))
+        return false;
+    pid = std::stol(name.substr(tmp + 4, us - tmp - 4));
+    return true;
+}
+
 
 class ProgressBar {
 public:
@@ -112,20 +155,16 @@ void removeStaleFiles(const fs::path& out, int frames, const nlohmann::json& pai
         if (p.contains("noisy_file"))
             keep.insert(p["noisy_file"].get<std::string>());
     }
-    const std::regex frameName("[0-9]{6}\\.(png|exr)"), pairName("[0-9]{6}_[0-9]{6}\\.txt");
     // Temporaries of an earlier run that was killed (SIGKILL, power loss: no signal handler ran) while writing:
     // ".<name>.tmp<pid>_<n>.<ext>" of a process that no longer exists.
-    const std::regex tempName("\\..+\\.tmp([0-9]+)_[0-9]+\\.(png|exr|txt|json)");
     auto removeDeadTemporaries = [&](const fs::path& dir) {
         std::error_code ec;
         if (!fs::is_directory(dir, ec))
             return;
         for (const auto& e : fs::directory_iterator(dir, ec)) {
-            std::smatch m;
-            const std::string name = e.path().filename().string();
-            if (!std::regex_match(name, m, tempName))
+            long pid = 0;
+            if (!temporaryOfProcess(e.path().filename().string(), pid))
                 continue;
-            const long pid = std::stol(m[1].str());
             if (pid != long(getpid()) && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH)
                 fs::remove(e.path(), ec);
         }
@@ -138,7 +177,7 @@ void removeStaleFiles(const fs::path& out, int frames, const nlohmann::json& pai
             continue;
         for (const auto& e : fs::directory_iterator(out / sub, ec)) {
             const std::string name = e.path().filename().string();
-            const bool ours = std::regex_match(name, std::string(sub).rfind("corr", 0) == 0 ? pairName : frameName);
+            const bool ours = std::string(sub).rfind("corr", 0) == 0 ? isPairName(name) : isFrameName(name);
             if (ours && !keep.count(std::string(sub) + "/" + name))
                 fs::remove(e.path(), ec);
         }

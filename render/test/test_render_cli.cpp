@@ -1,6 +1,8 @@
 // omni_render refuses bad input with a clear message and a non-zero exit code, and writes nothing partial.
 #include "render_test_utils.hpp"
 
+#include <fstream>
+
 using namespace rt;
 
 namespace {
@@ -106,7 +108,15 @@ TEST(RenderCli, ARerunIntoTheSameFolderLeavesOneSequence)
     const fs::path dir = tempDir("cli_rerun");
     ASSERT_EQ(runRender("--frames 3 --width 24 --height 24 --spp 1 --all-pairs --out " + dir.string(), "cli_rerun").code, 0);
     ASSERT_TRUE(fs::exists(dir / "images/000002.png"));
+    // Files the renderer does not write are the user's: a rerun leaves them, however close their names.
+    const char* others[] = {"images/0000020.png", "images/000002.jpg", "images/notes.png", "depth/00000a.exr",
+                            "correspondences/000000_00002.txt", "correspondences/000000-000002.txt",
+                            "images/.000002.tmp_1.png", "images/000002.tmp1_1.png"};
+    for (const char* f : others)
+        std::ofstream(dir / f) << "mine";
     ASSERT_EQ(runRender("--frames 2 --width 24 --height 24 --spp 1 --out " + dir.string(), "cli_rerun2").code, 0);
+    for (const char* f : others)
+        EXPECT_TRUE(fs::exists(dir / f)) << f;
     EXPECT_FALSE(fs::exists(dir / "images/000002.png"));
     EXPECT_FALSE(fs::exists(dir / "depth/000002.exr"));
     EXPECT_FALSE(fs::exists(dir / "correspondences/000000_000002.txt"));
