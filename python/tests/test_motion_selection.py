@@ -109,3 +109,35 @@ def test_bad_input(cam):
     with pytest.raises(TypeError):
         cvomni.selectOmniMotion(E, p1, p2, "not a camera")
     assert cvomni.selectOmniMotion(E, p1, p2, cam).numPoints == 40
+
+
+def test_random_input_gives_a_finite_result_or_a_clear_error(cam):
+    """Degenerate and random input (identical points, no parallax, rank-1 or tiny E, any threshold, with and without
+    a mask): a finite selection or a ValueError that says what is wrong, never NaN or a crash."""
+    rng = np.random.default_rng(0)
+    finite = 0
+    for k in range(600):
+        n = int(rng.integers(1, 60))
+        p1, p2 = rng.uniform(0, 1024, (n, 2)), rng.uniform(0, 1024, (n, 2))
+        kind = k % 6
+        if kind == 1:
+            p2 = p1.copy()
+        elif kind == 2:
+            p1[:], p2[:] = p1[0], p2[0]
+        elif kind == 3:
+            p1, p2 = p1 * 1e-9, p2 * 1e9
+        E = rng.normal(size=(3, 3))
+        if kind == 4:
+            E = np.outer(rng.normal(size=3), rng.normal(size=3))
+        elif kind == 5:
+            E = np.eye(3) * 1e-300
+        mask = None if k % 2 else (rng.random(n) < 0.7).astype(np.uint8)
+        try:
+            s = cvomni.selectOmniMotion(E, p1, p2, cam, threshold=float(10 ** rng.uniform(-3, 3)), mask=mask)
+        except ValueError as e:
+            assert "at least 8" in str(e) or "must not be zero" in str(e), e
+            continue
+        assert all(np.isfinite([s.gricE, s.gricH, s.gricR, s.sigma])) and s.motion in (0, 1, 2)
+        assert np.isfinite(s.H).all() and np.isfinite(s.R).all()
+        finite += 1
+    assert finite > 200
