@@ -184,7 +184,8 @@ double gric(const std::vector<double>& e2, const std::vector<uchar>& scored, dou
 /** The scored correspondences in model units (as findOmniEssential: affine (u - c) / scale). */
 struct ModelPoints {
     std::vector<detail::PolarPoint> x1, x2;
-    std::vector<uchar> scored;
+    std::vector<uchar> scored;          //!< selected by the mask, with rays under the camera's lens
+    std::vector<RayDerivative> d1, d2;  //!< those rays (of the scored correspondences)
     double invScale = 1e-3;
 };
 
@@ -195,19 +196,23 @@ struct Transfer {
     Matx33d M = Matx33d::eye();
 };
 
-/** Rays with their pixel derivatives of the correspondences with use[i] under the lens (a, b); false if one of them
-has no ray. */
+/** Rays with their pixel derivatives under the lens (a, b) of the correspondences with use[i]; has[i] = 1 where
+both rays exist. Returns whether every used correspondence has them. */
 bool raysOf(const ModelPoints& c, const std::vector<uchar>& use, double a, double b, std::vector<RayDerivative>& d1,
-            std::vector<RayDerivative>& d2)
+            std::vector<RayDerivative>& d2, std::vector<uchar>& has)
 {
     const size_t n = c.x1.size();
     d1.resize(n);
     d2.resize(n);
+    has.assign(n, 0);
+    bool all = true;
     for (size_t i = 0; i < n; ++i)
-        if (use[i] && !(detail::rayWithDerivative(c.x1[i], a, b, c.invScale, d1[i]) &&
-                        detail::rayWithDerivative(c.x2[i], a, b, c.invScale, d2[i])))
-            return false;
-    return true;
+        if (use[i]) {
+            has[i] = detail::rayWithDerivative(c.x1[i], a, b, c.invScale, d1[i]) &&
+                     detail::rayWithDerivative(c.x2[i], a, b, c.invScale, d2[i]);
+            all = all && has[i];
+        }
+    return all;
 }
 
 /** T moved by the parameter step x: (a, b), then the rotation exp([w]x) M or the homography M + dM (row-major). */
@@ -217,16 +222,7 @@ Transfer moved(const Transfer& T, const double* x)
     U.a += x[0];
     U.b += x[1];
     if (T.rotation) {
-        // exp([w]x) = I + sin(th) K + (1 - cos(th)) K^2, K = [w / th]x.
-        const Vec3d w(x[2], x[3], x[4]);
-        const double th = norm(w);
-        Matx33d dR = Matx33d::eye();
-        if (th > 0) {
-            const Vec3d k = w * (1.0 / th);
-            const Matx33d K(0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0);
-            dR += std::sin(th) * K + (1.0 - std::cos(th)) * (K * K);
-        }
-        U.M = dR * T.M;
+        U.M = detail::so3Exp(Vec3d(x[2], x[3], x[4])) * T.M;
     } else {
         for (int k = 0; k < 9; ++k)
             U.M.val[k] += x[2 + k];
@@ -241,8 +237,9 @@ void refineTransfer(const ModelPoints& c, const std::vector<uchar>& use, Transfe
 {
     const int P = T.rotation ? 5 : 11;
     std::vector<RayDerivative> d1, d2;
+    std::vector<uchar> has;
     auto residuals = [&](const Transfer& U, Eigen::VectorXd& r) {
-        if (!raysOf(c, use, U.a, U.b, d1, d2))
+        if (!raysOf(c, use, U.a, U.b, d1, d2, has))
             return false;
         int m = 0;
         for (size_t i = 0; i < use.size(); ++i)
@@ -313,27 +310,25 @@ Transfer fitTransfer(const ModelPoints& c, bool rotation, double a, double b, do
     T.rotation = rotation;
     T.a = a;
     T.b = b;
-    // The rays of the scored correspondences under T's lens, computed again only when the lens moved.
-    std::vector<RayDerivative> d1(c.x1.size()), d2(c.x1.size());
-    std::vector<uchar> hasRay(c.x1.size(), 0);
-    double rayA = 0, rayB = 0;
-    auto refreshRays = [&](bool force) {
-        if (!force && T.a == rayA && T.b == rayB)
+    // The rays of the scored correspondences under T's lens: the camera's to start with (T's lens is the camera's),
+    // computed again only when the lens moved.
+    std::vector<RayDerivative> d1 = c.d1, d2 = c.d2;
+    std::vector<uchar> hasRay = c.scored;
+    double rayA = a, rayB = b;
+    auto refreshRays = [&] {
+        if (T.a == rayA && T.b == rayB)
             return;
         rayA = T.a;
         rayB = T.b;
-        for (size_t i = 0; i < c.x1.size(); ++i)
-            hasRay[i] = c.scored[i] && detail::rayWithDerivative(c.x1[i], T.a, T.b, c.invScale, d1[i]) &&
-                        detail::rayWithDerivative(c.x2[i], T.a, T.b, c.invScale, d2[i]);
+        raysOf(c, c.scored, T.a, T.b, d1, d2, hasRay);
     };
-    refreshRays(true); // the scored correspondences all have rays under the camera's lens
     auto fit = [&](const std::vector<uchar>& use, const Matx33d* M0) {
         return rotation ? fitRotation(d1, d2, use) : fitHomography(d1, d2, use, M0);
     };
     std::vector<uchar> use = c.scored, in;
     T.M = fit(use, nullptr);
     auto within = [&](std::vector<uchar>& flags) {
-        refreshRays(false);
+        refreshRays();
         flags.assign(c.x1.size(), 0);
         int count = 0;
         for (size_t i = 0; i < c.x1.size(); ++i) {
@@ -412,15 +407,14 @@ void refitEssential(const ModelPoints& c, const Matx33d& E, const OmniCamera& ca
     options.lossScale = 10.0 * threshold;
     options.maxPoints = kMaxFitPoints;
     const int m = static_cast<int>(x1.size());
-    detail::refineLensPose(x1.data(), x2.data(), m, lp, in, options);
+    // refineLensPose returns the truncated sum of the refit over the m points (no cheirality here: neither H nor R
+    // has one).
+    if (!(detail::refineLensPose(x1.data(), x2.data(), m, lp, in, options) < before))
+        return;
     std::vector<double> r2(m);
     detail::lensPoseResiduals2(x1.data(), x2.data(), m, lp.a, lp.b, lp.essential(), camera.scale, r2.data());
-    double after = 0;
     for (int k = 0; k < m; ++k)
-        after += std::min(r2[k], t2);
-    if (after < before)
-        for (int k = 0; k < m; ++k)
-            e2[at[k]] = r2[k];
+        e2[at[k]] = r2[k];
 }
 
 } // namespace
@@ -445,24 +439,19 @@ OmniMotionSelection selectOmniMotion(InputArray E_, InputArray points1, InputArr
     c.x2.resize(n);
     c.invScale = 1.0 / camera.scale;
     const Matx22d A = camera.affine * c.invScale;
-    std::vector<RayDerivative> d1(n), d2(n);
-    int numPoints = 0;
     for (int i = 0; i < n; ++i) {
-        if (!scored[i])
-            continue;
         const Vec2d x1 = A * Vec2d(p1.at<double>(i, 0) - camera.center.x, p1.at<double>(i, 1) - camera.center.y);
         const Vec2d x2 = A * Vec2d(p2.at<double>(i, 0) - camera.center.x, p2.at<double>(i, 1) - camera.center.y);
         c.x1[i] = detail::polarOf(x1[0], x1[1]);
         c.x2[i] = detail::polarOf(x2[0], x2[1]);
-        scored[i] = detail::rayWithDerivative(c.x1[i], camera.a, camera.b, c.invScale, d1[i]) &&
-                    detail::rayWithDerivative(c.x2[i], camera.a, camera.b, c.invScale, d2[i]);
-        numPoints += scored[i];
     }
+    raysOf(c, scored, camera.a, camera.b, c.d1, c.d2, c.scored);
+    scored = c.scored;
+    const int numPoints = static_cast<int>(std::count(scored.begin(), scored.end(), 1));
     if (numPoints < 8)
         CV_Error(Error::StsBadArg,
                  format("selectOmniMotion needs at least 8 correspondences that the mask selects and the lens maps "
                         "in both views (got %d of %d)", numPoints, n));
-    c.scored = scored;
 
     OmniMotionSelection out;
     out.numPoints = numPoints;
@@ -470,7 +459,7 @@ OmniMotionSelection selectOmniMotion(InputArray E_, InputArray points1, InputArr
     std::vector<double> eE(n, kInf), eH(n, kInf), eR(n, kInf);
     for (int i = 0; i < n; ++i)
         if (scored[i]) {
-            const double e = detail::epipolarPixelResidual(d1[i], d2[i], E.val);
+            const double e = detail::epipolarPixelResidual(c.d1[i], c.d2[i], E.val);
             eE[i] = e * e;
         }
     refitEssential(c, E, camera, threshold, eE);

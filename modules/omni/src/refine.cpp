@@ -26,6 +26,15 @@ void lensPoseResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, doubl
     pairResiduals2(x1, x2, n, a, b, E.val, 1.0 / scale, res2);
 }
 
+Matx33d so3Exp(const Vec3d& w)
+{
+    const double th = norm(w);
+    const Matx33d K(0, -w[2], w[1], w[2], 0, -w[0], -w[1], w[0], 0);
+    if (th < 1e-12)
+        return Matx33d::eye() + K;
+    return Matx33d::eye() + (std::sin(th) / th) * K + ((1.0 - std::cos(th)) / (th * th)) * (K * K);
+}
+
 void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& m, double threshold, double scale,
                    double* res2)
 {
@@ -127,16 +136,6 @@ bool validLens(double a, double b, double R)
 {
     const double bR2 = b * R * R;
     return a > 0 && std::abs(bR2) < 1.0 && a * R / (1.0 + bR2) <= CV_PI;
-}
-
-// exp([w]x), Rodrigues' formula.
-Matx33d so3Exp(const Vec3d& w)
-{
-    const double th = norm(w);
-    const Matx33d K(0, -w[2], w[1], w[2], 0, -w[0], -w[1], w[0], 0);
-    if (th < 1e-12)
-        return Matx33d::eye() + K;
-    return Matx33d::eye() + (std::sin(th) / th) * K + ((1.0 - std::cos(th)) / (th * th)) * (K * K);
 }
 
 double cauchy(double s, double c2) { return c2 * std::log1p(s / c2); }

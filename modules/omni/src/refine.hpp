@@ -68,6 +68,9 @@ the returned model over all n points, sum of min(residual^2, threshold^2) (px^2)
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
                       const RefineOptions& options);
 
+/** exp([w]x), Rodrigues' formula: the rotation by |w| about w (the pose steps of the refinements). */
+Matx33d so3Exp(const Vec3d& w);
+
 /** Cheirality of the selection: sets res2[i] to infinity for the points within the threshold that triangulate
 behind either camera under (R, t) with a parallax (the angle between R p and q) above twice the threshold's
 angle at the pair (threshold times the largest angular rate of the two rays): a wrong match that sits on an
