@@ -757,6 +757,8 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             // 0 %, identical.
             ro.cheirality = true;
             const double before = lensPoseScore(c.p1.data(), c.p2.data(), n, lp, ro);
+            // The statistics compare the two scores under the same selection (with cheirality).
+            stats.scoreBeforeRefine = stats.scoreAfterRefine = before;
             std::vector<uchar> inRefined = inl;
             // The MSAC score of the refined model and its inliers over all points, unless it kept the old set
             // (fewer than 8 would remain): then they are computed again.
