@@ -804,11 +804,10 @@ std::vector<uchar> startPoses(const SequenceStart& st, const std::vector<Vec2i>&
     for (int k = 1; k < numPairs; ++k) {
         const SequencePair& a = st.pairs[k - 1]; // frames k-1, k
         const SequencePair& b = st.pairs[k];     // frames k, k+1
-        scaled[k].t = b.t * s;
-        if (a.motion == OMNI_MOTION_ROTATION || b.motion == OMNI_MOTION_ROTATION)
-            continue; // no depths through a pair without parallax (and the chaining keeps its centre)
+        // No depths through a pair without parallax (and the chaining keeps its centre): the scale carries over.
+        const bool parallax = a.motion != OMNI_MOTION_ROTATION && b.motion != OMNI_MOTION_ROTATION;
         std::vector<double> ratios;
-        for (int tr = 0; tr < numTracks; ++tr) {
+        for (int tr = 0; parallax && tr < numTracks; ++tr) {
             auto i0 = at.find({tr, k - 1}), i1 = at.find({tr, k}), i2 = at.find({tr, k + 1});
             if (i0 == at.end() || i1 == at.end() || i2 == at.end())
                 continue;
@@ -853,7 +852,7 @@ bool equidistantStart(const std::vector<Mat>& P1, const std::vector<Mat>& P2, co
         SequencePair& p = st.pairs[k];
         p.valid = false;
         if (p.motion == OMNI_MOTION_ROTATION) {
-            // no parallax: t = 0 and the rotation of the initial estimate (see calibrateSequence)
+            // no parallax: the initial estimate's rotation (its unit t is not measured and the chaining ignores it)
             p.valid = initial.pairs[k].valid;
             valid += p.valid;
             continue;
