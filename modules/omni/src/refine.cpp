@@ -55,10 +55,7 @@ void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& 
     }
     // The four (R, t) of E = [t]x R up to sign give the same residuals: keep the one that puts most of the decided
     // points in front (the refinement's pose may have drifted to a twin or started from one), then cut the others.
-    const Matx33d half = 2.0 * Matx33d(m.t[0] * m.t[0], m.t[0] * m.t[1], m.t[0] * m.t[2], m.t[1] * m.t[0],
-                                       m.t[1] * m.t[1], m.t[1] * m.t[2], m.t[2] * m.t[0], m.t[2] * m.t[1],
-                                       m.t[2] * m.t[2]) -
-                         Matx33d::eye(); // the half turn about t
+    const Matx33d half = 2.0 * (m.t * m.t.t()) - Matx33d::eye(); // the half turn about t
     // Under -t both depths change sign, so two triangulations per point score the four.
     const Matx33d Rs[2] = {m.R, half * m.R};
     int best = 0, bestFront = -1;

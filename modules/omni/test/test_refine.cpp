@@ -340,10 +340,7 @@ TEST(CheiralityCut, CutsTheWrongSideAndNotTheTruePointsFromAnyOfTheFourPoses)
     for (int i = nTrue; i < n; ++i)
         ASSERT_LT(r2[i], 0.01) << i; // on their curves: the residual cannot tell them
     // The four decompositions of the same E: t or -t, R or R turned half about t.
-    const Matx33d half = 2.0 * Matx33d(truth.t[0] * truth.t[0], truth.t[0] * truth.t[1], truth.t[0] * truth.t[2],
-                                       truth.t[1] * truth.t[0], truth.t[1] * truth.t[1], truth.t[1] * truth.t[2],
-                                       truth.t[2] * truth.t[0], truth.t[2] * truth.t[1], truth.t[2] * truth.t[2]) -
-                         Matx33d::eye();
+    const Matx33d half = 2.0 * (truth.t * truth.t.t()) - Matx33d::eye();
     for (int v = 0; v < 4; ++v) {
         od::LensPose m = truth;
         if (v / 2)
