@@ -1,6 +1,6 @@
-// The checks of the arguments that the functions of an estimated pair share (recoverOmniPose, selectOmniMotion,
-// omniEpipolarError): an essential matrix, two point arrays of one length, an optional N x 1 uint8 mask. Each throws
-// cv::Exception saying what is wrong.
+// The checks of the arguments that the functions of a pair of views share (findOmniEssential, findEssentialWithLens,
+// recoverOmniPose, selectOmniMotion, omniEpipolarError): an essential matrix, two point arrays of one length, an
+// optional N x 1 uint8 mask. Each throws cv::Exception saying what is wrong.
 #ifndef OMNI_SRC_ESSENTIAL_INPUT_HPP
 #define OMNI_SRC_ESSENTIAL_INPUT_HPP
 

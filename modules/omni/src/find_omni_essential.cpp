@@ -6,6 +6,7 @@
 #include "division_model.hpp"
 #include "epipolar_residual.hpp"
 #include "find_omni_essential.hpp"
+#include "essential_input.hpp"
 #include "lens_solvers.hpp"
 #include "linearization.hpp"
 #include "recover_omni_pose.hpp"
@@ -403,13 +404,6 @@ Correspondences toModelUnits(const Mat& p1, const Mat& p2, const OmniCamera& cam
     return c;
 }
 
-void checkPointPair(const Mat& p1, const Mat& p2)
-{
-    if (p1.rows != p2.rows)
-        CV_Error(Error::StsUnmatchedSizes,
-                 format("points1 and points2 must have the same number of points (got %d and %d)", p1.rows,
-                        p2.rows));
-}
 
 // m: the flags in the canonical order (empty: all 0); canon[k] is the caller's index of the k-th.
 void writeMask(OutputArray mask, const std::vector<uchar>& m, const std::vector<int>& canon)
@@ -568,9 +562,8 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
 {
     checkArguments(method, prob, threshold, maxIters, params);
     const OmniCamera prior = checkedPrior(camera0);
-    const Mat p1in = toPoints2d(points1, "points1");
-    const Mat p2in = toPoints2d(points2, "points2");
-    checkPointPair(p1in, p2in);
+    Mat p1in, p2in;
+    pointPairArguments(points1, points2, p1in, p2in);
     const int n = p1in.rows;
     const bool twoStageable = n >= 15;
     const int minimal = (method == LEAST_SQUARES || !params.pretest9) ? 15 : 9;
@@ -791,9 +784,8 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
 {
     checkArguments(RANSAC, prob, threshold, maxIters, OmniEssentialParams());
     camera.validate();
-    const Mat p1in = toPoints2d(points1, "points1");
-    const Mat p2in = toPoints2d(points2, "points2");
-    checkPointPair(p1in, p2in);
+    Mat p1in, p2in;
+    pointPairArguments(points1, points2, p1in, p2in);
     const int n = p1in.rows;
     if (n < 8)
         CV_Error(Error::StsBadArg, format("the known-lens essential matrix needs at least 8 correspondences (got %d)", n));

@@ -3,6 +3,7 @@
 #include "opencv2/omni/sequence.hpp"
 #include "opencv2/omni/motion_selection.hpp"
 
+#include "essential_input.hpp"
 #include "lens_solvers.hpp"
 #include "sequence_input.hpp"
 
@@ -126,11 +127,8 @@ Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCame
                           double prob, double threshold, int maxIters, OutputArray mask, uint64_t seed)
 {
     camera.validate();
-    const Mat p1 = toPoints2d(points1, "points1");
-    const Mat p2 = toPoints2d(points2, "points2");
-    if (p1.rows != p2.rows)
-        CV_Error(Error::StsUnmatchedSizes, format("points1 and points2 must have the same number of points "
-                                                  "(got %d and %d)", p1.rows, p2.rows));
+    Mat p1, p2;
+    detail::pointPairArguments(points1, points2, p1, p2);
     if (p1.rows < 8)
         CV_Error(Error::StsBadArg, format("the essential matrix needs at least 8 correspondences (got %d)", p1.rows));
     if (method != RANSAC && method != LEAST_SQUARES)
