@@ -30,22 +30,21 @@ import cvomni
 from cvomni.bench import noise as N
 
 
-def medians(cam, sigma, ratio, trials, frames, offset, pairs_out=None):
-    """Median over trials of the per-trial median over pairs: ray, R, t (deg), precision, recall (every pair's row
-    appended to pairs_out when given)."""
+def medians(cam, sigma, ratio, trials, frames, offset, pairs_out):
+    """Median over trials of the per-trial median over pairs: ray, R, t (deg), precision, recall; every pair's row
+    is appended to pairs_out."""
     camera0 = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
     threshold = max(1.0, 3.0 * sigma)
     per_trial = []
     for k in range(trials):
-        seed = 1000 * k + int(100 * sigma) * 7 + int(100 * ratio) * 13  # as noise.run
+        seed = N.trial_seed(k, sigma, ratio)  # the data of noise.run's trial k
         poses, pairs = N.make_sequence(cam, frames, sigma, ratio, seed)
         rows = []
         for p, (i, j, p1, p2, inl) in enumerate(pairs):
             Rt, tt = N._relative(poses, i, j)
             e = N.two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + p + offset, refine=True)
             rows.append([e["ray"], e["rot"], e["tdir"], e["precision"], e["recall"]])
-        if pairs_out is not None:
-            pairs_out.extend(rows)
+        pairs_out.extend(rows)
         per_trial.append(np.nanmedian(np.array(rows, float), axis=0))
     return np.median(np.array(per_trial), axis=0)
 

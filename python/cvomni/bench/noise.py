@@ -223,6 +223,11 @@ def run_trial(cam, sigma, ratio, seed, frames, threshold, work: Path, build=None
     return res, secs
 
 
+def trial_seed(k, sigma, ratio, seed=0):
+    """The data seed of trial k of a setting (noise sigma px, outlier ratio)."""
+    return seed + 1000 * k + int(100 * sigma) * 7 + int(100 * ratio) * 13
+
+
 def run(out: Path, trials=5, frames=10, noise_levels=NOISE_LEVELS, outlier_ratios=OUTLIER_RATIOS,
         threshold=1.0, seed=0, build=None, log=print):
     """Both sweeps; returns the rows [{sweep, noise, outliers, method, ray, rot, tdir, precision, recall}]."""
@@ -238,8 +243,7 @@ def run(out: Path, trials=5, frames=10, noise_levels=NOISE_LEVELS, outlier_ratio
             per = {m: [] for m in METHODS}
             secs = {m: 0.0 for m in METHODS}
             for k in range(trials):
-                trial_seed = seed + 1000 * k + int(100 * sigma) * 7 + int(100 * ratio) * 13
-                r, sc = run_trial(cam, sigma, ratio, trial_seed, frames, max(threshold, 3.0 * sigma),
+                r, sc = run_trial(cam, sigma, ratio, trial_seed(k, sigma, ratio, seed), frames, max(threshold, 3.0 * sigma),
                                   out / "work" / f"n{sigma:g}_o{ratio:g}_t{k}", build)
                 for m in METHODS:
                     # a trial's value is the median over its pairs; the reported value the median over trials
