@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <cmath>
 #include <vector>
 
 namespace cv {
@@ -28,6 +29,18 @@ int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
                           double b0, std::vector<LensCandidate>& out, std::vector<Matx33d>* fundamentals = nullptr);
 
 struct LinearizedRay; // linearization.hpp
+
+/** The checks every lens solver (and the re-linearisations) makes of its input first: the point arrays, at least
+minimal correspondences, a positive view-field radius R; who names the function in the messages. */
+inline void checkSolverInput(const Vec2d* x1, const Vec2d* x2, int n, int minimal, double R, const char* who)
+{
+    if (!x1 || !x2)
+        CV_Error(Error::StsNullPtr, format("%s: the point arrays must not be null", who));
+    if (n < minimal)
+        CV_Error(Error::StsBadArg, format("%s: needs at least %d correspondences (got %d)", who, minimal, n));
+    if (!(std::isfinite(R) && R > 0))
+        CV_Error(Error::StsOutOfRange, format("%s: the view-field radius R must be positive (got %g)", who, R));
+}
 
 /** solveLensOneParameter on rays linearised already: p1[i], p2[i] are linearizeOneParameter of x1[i], x2[i] at b0
 (all valid). The same candidates, bit for bit; the robust loop linearises every point once instead of every sample's

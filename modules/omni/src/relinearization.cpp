@@ -61,12 +61,7 @@ int iterate(Solve solve, double R, LensCandidate& lens, int maxRounds, double to
 void checkCommon(const Vec2d* x1, const Vec2d* x2, int n, int minimal, double R, int maxRounds, double tol,
                  const char* who)
 {
-    if (!x1 || !x2)
-        CV_Error(Error::StsNullPtr, format("%s: the point arrays must not be null", who));
-    if (n < minimal)
-        CV_Error(Error::StsBadArg, format("%s: needs at least %d correspondences (got %d)", who, minimal, n));
-    if (!(std::isfinite(R) && R > 0))
-        CV_Error(Error::StsOutOfRange, format("%s: the view-field radius R must be positive (got %g)", who, R));
+    checkSolverInput(x1, x2, n, minimal, R, who);
     if (maxRounds < 1)
         CV_Error(Error::StsOutOfRange, format("%s: maxRounds must be >= 1 (got %d)", who, maxRounds));
     if (!(std::isfinite(tol) && tol > 0))

@@ -39,14 +39,6 @@ constexpr int kFreeCols[kN - kK] = {0, 1, 3, 4, 9, 10, 11, 12, 14};
 constexpr int kQuadratic = 4; // index of F33 in kLambdaCols
 constexpr double kImagTol = 0.1; // see the header comment
 
-void checkArguments(const Vec2d* x1, const Vec2d* x2, int n, int minimal, const char* who)
-{
-    if (!x1 || !x2)
-        CV_Error(Error::StsNullPtr, format("%s: the point arrays must not be null", who));
-    if (n < minimal)
-        CV_Error(Error::StsBadArg, format("%s: needs at least %d correspondences (got %d)", who, minimal, n));
-}
-
 inline void checkPoint(const Vec2d& x, const char* who)
 {
     if (!(std::isfinite(x[0]) && std::isfinite(x[1])))
@@ -60,9 +52,7 @@ int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
                           std::vector<Matx33d>* fundamentals)
 {
     static const char* who = "solveLensTwoParameter";
-    checkArguments(x1, x2, n, kN, who);
-    if (!(std::isfinite(R) && R > 0))
-        CV_Error(Error::StsOutOfRange, format("%s: the view-field radius R must be positive (got %g)", who, R));
+    checkSolverInput(x1, x2, n, kN, R, who);
     if (!(std::isfinite(a0) && a0 > 0 && std::isfinite(b0)))
         CV_Error(Error::StsOutOfRange,
                  format("%s: the expansion point needs a > 0 and a finite b (got a0 = %g, b0 = %g)", who, a0, b0));

@@ -94,12 +94,7 @@ int solveLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
                           double b0, std::vector<LensCandidate>& out, std::vector<Matx33d>* fundamentals)
 {
     static const char* who = "solveLensOneParameter";
-    if (!x1 || !x2)
-        CV_Error(Error::StsNullPtr, format("%s: the point arrays must not be null", who));
-    if (n < kN)
-        CV_Error(Error::StsBadArg, format("%s: needs at least %d correspondences (got %d)", who, kN, n));
-    if (!(std::isfinite(R) && R > 0))
-        CV_Error(Error::StsOutOfRange, format("%s: the view-field radius R must be positive (got %g)", who, R));
+    checkSolverInput(x1, x2, n, kN, R, who);
     if (!(std::isfinite(thetaM) && thetaM > 0 && thetaM < CV_PI))
         CV_Error(Error::StsOutOfRange,
                  format("%s: theta_m (half the view angle) must be in (0, pi) radians (got %g)", who, thetaM));
