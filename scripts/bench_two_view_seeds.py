@@ -9,9 +9,10 @@ which one the robust loop settles on depends on its samples). This script re-run
 more than one draw.
 
     PYTHONPATH=build/python .venv/bin/python scripts/bench_two_view_seeds.py [--offsets 5] [--trials 5]
-        [--noise 1.0] [--outliers 0.15 0.30] [--save FILE.npz] [--compare FILE.npz]
+        [--noise 1.0] [--outliers 0.15 0.30] [--save FILE.npz] [--compare FILE.npz] [--true-inliers]
 
---save writes every pair's errors (ray, R, t, precision, recall per outlier ratio); --compare reads such a file of
+--true-inliers hands the estimator only the true correspondences of every pair: the floor of these data with the
+outliers removed. --save writes every pair's errors (ray, R, t, precision, recall per outlier ratio); --compare reads such a file of
 another build (same options) and prints the paired difference of the ray-angle error, pair by pair, with its
 standard error: an A/B of two builds on identical data and seeds, e.g. 40 trials x 4 offsets = 1440 pairs:
 
@@ -30,7 +31,7 @@ import cvomni
 from cvomni.bench import noise as N
 
 
-def medians(cam, sigma, ratio, trials, frames, offset, pairs_out):
+def medians(cam, sigma, ratio, trials, frames, offset, pairs_out, true_inliers=False):
     """Median over trials of the per-trial median over pairs: ray, R, t (deg), precision, recall; every pair's row
     is appended to pairs_out."""
     camera0 = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
@@ -42,6 +43,8 @@ def medians(cam, sigma, ratio, trials, frames, offset, pairs_out):
         rows = []
         for p, (i, j, p1, p2, inl) in enumerate(pairs):
             Rt, tt = N._relative(poses, i, j)
+            if true_inliers:  # the floor: the same estimator on the true correspondences alone
+                p1, p2, inl = p1[inl], p2[inl], inl[inl]
             e = N.two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + p + offset, refine=True)
             rows.append([e["ray"], e["rot"], e["tdir"], e["precision"], e["recall"]])
         pairs_out.extend(rows)
@@ -58,6 +61,8 @@ def main(argv=None) -> int:
     p.add_argument("--outliers", type=float, nargs="+", default=[0.15, 0.30])
     p.add_argument("--save", help="write every pair's errors to this .npz")
     p.add_argument("--compare", help="paired ray-angle difference against a --save file of another build")
+    p.add_argument("--true-inliers", action="store_true",
+                   help="give the estimator only the true correspondences (the floor that the outliers leave)")
     a = p.parse_args(argv)
     if a.offsets < 1 or a.trials < 1 or a.frames < 2 or a.noise < 0 or any(not 0 <= r < 1 for r in a.outliers):
         p.error("need offsets >= 1, trials >= 1, frames >= 2, noise >= 0 and outlier ratios in [0, 1)")
@@ -71,7 +76,7 @@ def main(argv=None) -> int:
         rays = []
         pairs = []
         for o in range(a.offsets):
-            m = medians(cam, a.noise, ratio, a.trials, a.frames, 100 * o, pairs)
+            m = medians(cam, a.noise, ratio, a.trials, a.frames, 100 * o, pairs, a.true_inliers)
             rays.append(m[0])
             print(f"{100 * ratio:6.0f} %  {100 * o:6d}   {m[0]:7.3f}  {m[1]:6.3f}  {m[2]:6.3f}   {m[3]:8.4f}  {m[4]:6.4f}",
                   flush=True)
