@@ -9,9 +9,10 @@ which one the robust loop settles on depends on its samples). This script re-run
 more than one draw.
 
     PYTHONPATH=build/python .venv/bin/python scripts/bench_two_view_seeds.py [--offsets 5] [--trials 5]
-        [--noise 1.0] [--outliers 0.15 0.30] [--save FILE.npz] [--compare FILE.npz] [--true-inliers]
+        [--noise 1.0] [--outliers 0.15 0.30] [--save FILE.npz] [--compare FILE.npz] [--true-inliers] [--paper]
 
---true-inliers hands the estimator only the true correspondences of every pair: the floor of these data with the
+--paper runs the paper's estimate (refine=False: no local optimisation, no final refinement) instead of the refined
+one. --true-inliers hands the estimator only the true correspondences of every pair: the floor of these data with the
 outliers removed. --save writes every pair's errors (ray, R, t, precision, recall per outlier ratio); --compare reads such a file of
 another build (same options) and prints the paired difference of the ray-angle error, pair by pair, with its
 standard error: an A/B of two builds on identical data and seeds, e.g. 40 trials x 4 offsets = 1440 pairs:
@@ -31,7 +32,7 @@ import cvomni
 from cvomni.bench import noise as N
 
 
-def medians(cam, sigma, ratio, trials, frames, offset, pairs_out, true_inliers=False):
+def medians(cam, sigma, ratio, trials, frames, offset, pairs_out, true_inliers=False, refine=True):
     """Median over trials of the per-trial median over pairs: ray, R, t (deg), precision, recall; every pair's row
     is appended to pairs_out."""
     camera0 = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
@@ -45,7 +46,7 @@ def medians(cam, sigma, ratio, trials, frames, offset, pairs_out, true_inliers=F
             Rt, tt = N._relative(poses, i, j)
             if true_inliers:  # the floor: the same estimator on the true correspondences alone
                 p1, p2, inl = p1[inl], p2[inl], inl[inl]
-            e = N.two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + p + offset, refine=True)
+            e = N.two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + p + offset, refine=refine)
             rows.append([e["ray"], e["rot"], e["tdir"], e["precision"], e["recall"]])
         pairs_out.extend(rows)
         per_trial.append(np.nanmedian(np.array(rows, float), axis=0))
@@ -63,11 +64,12 @@ def main(argv=None) -> int:
     p.add_argument("--compare", help="paired ray-angle difference against a --save file of another build")
     p.add_argument("--true-inliers", action="store_true",
                    help="give the estimator only the true correspondences (the floor that the outliers leave)")
+    p.add_argument("--paper", action="store_true", help="the paper's estimate (refine=False) instead of the refined one")
     a = p.parse_args(argv)
     if a.offsets < 1 or a.trials < 1 or a.frames < 2 or a.noise < 0 or any(not 0 <= r < 1 for r in a.outliers):
         p.error("need offsets >= 1, trials >= 1, frames >= 2, noise >= 0 and outlier ratios in [0, 1)")
     cam = N.true_camera()
-    print(f"refined two-view estimate, {a.noise:g} px, {a.trials} trials x {a.frames - 1} pairs, "
+    print(f"{'paper' if a.paper else 'refined'} two-view estimate, {a.noise:g} px, {a.trials} trials x {a.frames - 1} pairs, "
           f"RANSAC seeds shifted by 0..{100 * (a.offsets - 1)}")
     print("outliers  offset   ray deg   R deg   t deg   precision  recall")
     saved = {}
@@ -76,7 +78,7 @@ def main(argv=None) -> int:
         rays = []
         pairs = []
         for o in range(a.offsets):
-            m = medians(cam, a.noise, ratio, a.trials, a.frames, 100 * o, pairs, a.true_inliers)
+            m = medians(cam, a.noise, ratio, a.trials, a.frames, 100 * o, pairs, a.true_inliers, not a.paper)
             rays.append(m[0])
             print(f"{100 * ratio:6.0f} %  {100 * o:6d}   {m[0]:7.3f}  {m[1]:6.3f}  {m[2]:6.3f}   {m[3]:8.4f}  {m[4]:6.4f}",
                   flush=True)
@@ -98,6 +100,11 @@ def main(argv=None) -> int:
                   f"+- {np.std(d[ok]) / np.sqrt(ok.sum()):.3f} deg (paired, {ok.sum()} pairs), median "
                   f"{np.nanmedian(other[key][:, 0]):.3f} -> {np.nanmedian(P[:, 0]):.3f}; better by > 1 deg "
                   f"{int((d < -1).sum())}, worse by > 1 deg {int((d > 1).sum())}")
+            for col, name in ((3, "precision"), (4, "recall")):
+                dc = P[:, col] - other[key][:, col]
+                okc = np.isfinite(dc)
+                print(f"{100 * ratio:6.0f} %  this build - {a.compare}: {name} mean {np.mean(dc[okc]):+.4f} "
+                      f"+- {np.std(dc[okc]) / np.sqrt(okc.sum()):.4f} (paired)")
     if a.save:
         np.savez(a.save, **saved)
     return 0

@@ -498,7 +498,7 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         Non-linear refinement of (a, b, R, t) on the inliers (False gives the paper's estimate).
     localOptimization : bool
         Local optimisation inside both robust loops (LO-RANSAC): every new best model is refined by a few
-        Levenberg-Marquardt steps on (up to 200 of) its inliers and kept when its score improves. Only with
+        Levenberg-Marquardt steps on (up to 100 of) its inliers and kept when its score improves. Only with
         refine=True, so that refine=False is the paper's algorithm.
     matchScores : array_like, shape (N,), optional
         Match quality of each correspondence (higher = better, e.g. the negated descriptor distance or the
@@ -515,9 +515,10 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
     mask : ndarray, shape (N,), uint8
         1 for inliers. Points the model cannot map are outliers.
     
-    The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: with k = dr/dtheta (px per radian) of
-    the lens at each ray, e^2 = eps * 2 / (1/k_p^2 + 1/k_q^2); the robust loops use MSAC scoring, an adaptive
-    iteration count, a T(1,1) pre-test and early termination of scoring. Stage 2 uses seed + 1. With LMEDS
+    The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: the Sampson distance of the pair to
+    q' E p = 0 through the lens's radial and tangential derivative at each ray; the robust loops use MSAC scoring,
+    an adaptive iteration count, Wald's sequential probability ratio test (Matas and Chum, ICCV 2005) to reject bad
+    hypotheses early, and early termination of scoring. Stage 2 uses seed + 1. With LMEDS
     the final inliers are within 2.5 robust standard deviations.
     
     The GIL is released during the estimation. Bad input (too few points, mismatched lengths, NaN/inf,

@@ -130,9 +130,10 @@ camera : OmniCamera
 mask : ndarray, shape (N,), uint8
     1 for inliers. Points the model cannot map are outliers.
 
-The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: with k = dr/dtheta (px per radian) of
-the lens at each ray, e^2 = eps * 2 / (1/k_p^2 + 1/k_q^2); the robust loops use MSAC scoring, an adaptive
-iteration count, a T(1,1) pre-test and early termination of scoring. Stage 2 uses seed + 1. With LMEDS
+The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: the Sampson distance of the pair to
+q' E p = 0 through the lens's radial and tangential derivative at each ray; the robust loops use MSAC scoring,
+an adaptive iteration count, Wald's sequential probability ratio test (Matas and Chum, ICCV 2005) to reject bad
+hypotheses early, and early termination of scoring. Stage 2 uses seed + 1. With LMEDS
 the final inliers are within 2.5 robust standard deviations.
 
 The GIL is released during the estimation. Bad input (too few points, mismatched lengths, NaN/inf,

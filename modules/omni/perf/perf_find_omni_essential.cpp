@@ -82,7 +82,7 @@ int main(int argc, char** argv)
         cvUsac("cv::findEssentialMat USAC_DEFAULT");
     int perspectiveCount = 0;
     // Per-stage wall times of findOmniEssential (refine on), and the loop statistics.
-    std::vector<double> stLo9, st9, st15, stLs, stRef, it9, mod9, pre9, bail9, lo9, it15, mod15, lo15;
+    std::vector<double> stLo9, st9, st15, stLs, stRef, it9, mod9, pre9, chk9, bail9, lo9, it15, mod15, lo15;
     for (int run = 0; run < runs; ++run) {
         const omni_test::TwoViews v = omni_test::makeTwoViews(truth, n, 0.3, noise, 1000 + run);
         auto poseError = [&](const Mat& E, const OmniCamera& cam, const Mat& mask, Row& row) {
@@ -111,7 +111,8 @@ int main(int argc, char** argv)
                 st9.push_back(st.ms9), stLo9.push_back(st.stage9.msLocalOptimization), st15.push_back(st.ms15), stLs.push_back(st.msLeastSquares);
                 stRef.push_back(st.msRefine);
                 it9.push_back(st.stage9.iterations), mod9.push_back(st.stage9.models);
-                pre9.push_back(st.stage9.preRejected), bail9.push_back(st.stage9.bailedOut);
+                pre9.push_back(st.stage9.sprtRejected), bail9.push_back(st.stage9.bailedOut);
+                chk9.push_back(st.stage9.models > 0 ? double(st.stage9.sprtChecked) / st.stage9.models : 0.0);
                 lo9.push_back(st.stage9.localOptimizations), it15.push_back(st.stage15.iterations);
                 mod15.push_back(st.stage15.models), lo15.push_back(st.stage15.localOptimizations);
             }
@@ -171,9 +172,9 @@ int main(int argc, char** argv)
     std::printf("\nfindOmniEssential (refine), median CPU ms per stage: 9-point loop %.2f (LO %.2f), 15-point loop "
                 "%.2f, least squares %.2f, refinement %.2f\n",
                 median(st9), median(stLo9), median(st15), median(stLs), median(stRef));
-    std::printf("9-point loop: %.0f samples, %.0f models, %.0f pre-rejected, %.0f bailed out, %.0f LO; "
+    std::printf("9-point loop: %.0f samples, %.0f models, %.0f rejected by the SPRT (%.1f points checked per model), %.0f bailed out, %.0f LO; "
                 "15-point loop: %.0f samples, %.0f models, %.0f LO (medians)\n",
-                median(it9), median(mod9), median(pre9), median(bail9), median(lo9), median(it15), median(mod15),
+                median(it9), median(mod9), median(pre9), median(chk9), median(bail9), median(lo9), median(it15), median(mod15),
                 median(lo15));
     // Per run: OpenCV's USAC time depends much on the data (on this generator some runs take 1-2 ms, others 6-8
     // ms), so the median ratio alone hides how often each is faster.

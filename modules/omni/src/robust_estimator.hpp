@@ -1,6 +1,6 @@
 // The one robust loop of cvomni (PoseLib style): RANSAC with MSAC scoring or LMEDS over an Estimator, with
-// an adaptive iteration count, early rejection of bad hypotheses (a T(d,d) pre-test on a few random points,
-// then scoring that stops as soon as the truncated cost exceeds the best one), PROSAC ordering when the
+// an adaptive iteration count, early rejection of bad hypotheses (Wald's sequential probability ratio test on
+// points in random order, then scoring that stops as soon as the truncated cost exceeds the best one), PROSAC ordering when the
 // correspondences are ranked by match quality, and local optimisation (LO-RANSAC) of every model that beats the
 // best score so far before optimisation (so a model near the right solution is optimised even when a wrong one,
 // already optimised, scores better than it does raw).
@@ -16,7 +16,7 @@
 //                                                                 // begin..end-1, the same values (a batch,
 //                                                                 // e.g. vectorised); the scoring uses it
 //   bool polish(Model& m);                                        // called on a model of the last sample that
-//                                                                 // passed the pre-test, before the full score:
+//                                                                 // passed the SPRT, before the full score:
 //                                                                 // generate may give a cheap approximation,
 //                                                                 // polish the exact model (false drops it)
 //   bool refine(Model& m, std::vector<uchar>& inlier, double* score); // local optimisation from an inlier
@@ -46,7 +46,7 @@ struct RobustOptions {
     double threshold = 1.0;    //!< inlier threshold (residual units, not squared)
     int maxIters = 10000;      //!< iteration limit
     uint64_t seed = 0;         //!< seed of the sampler
-    int preTestPoints = 1;     //!< d of the T(d,d) pre-test (0: off); RANSAC only
+    bool sprt = true;          //!< early rejection of hypotheses by the SPRT (sprtTest); RANSAC only
     bool localOptimization = true;
     const int* order = nullptr; //!< PROSAC: data indices from the best match to the worst (null: uniform)
 };
@@ -54,7 +54,8 @@ struct RobustOptions {
 struct RobustStats {
     int iterations = 0;   //!< samples drawn
     int models = 0;       //!< hypotheses generated
-    int preRejected = 0;  //!< hypotheses rejected early by the T(d,d) pre-test
+    int sprtRejected = 0; //!< hypotheses rejected early by the SPRT
+    int sprtChecked = 0;  //!< points the SPRT checked, over all hypotheses
     int bailedOut = 0;    //!< hypotheses whose scoring stopped early
     int localOptimizations = 0;
     double msLocalOptimization = 0; //!< wall time spent in local optimisation (ms)
@@ -62,21 +63,93 @@ struct RobustStats {
     double score = std::numeric_limits<double>::infinity();
 };
 
-/** Iterations so that, with inlier ratio w, an all-inlier sample that also passes the T(d,d) test is drawn with
-probability prob: log(1 - prob) / log(1 - w^(m + d)). */
-inline int adaptiveIterations(double w, int m, int d, double prob, int maxIters)
+/** Iterations so that, with inlier ratio w, an all-inlier sample whose model also passes the early rejection (with
+probability pass) is drawn with probability prob: log(1 - prob) / log(1 - pass w^m). */
+inline int adaptiveIterations(double w, int m, double pass, double prob, int maxIters)
 {
-    const double good = std::pow(std::min(std::max(w, 0.0), 1.0), m + d);
+    const double good = pass * std::pow(std::min(std::max(w, 0.0), 1.0), m);
     if (good <= 0)
         return maxIters;
     if (good >= 1)
         return 1;
-    // log1p: for tiny w^(m+d), log(1 - x) rounds to 0.
+    // log1p: for tiny w^m, log(1 - x) rounds to 0.
     const double k = std::log1p(-prob) / std::log1p(-good);
     if (!(k < maxIters))
         return maxIters;
     return std::max(1, static_cast<int>(std::ceil(k)));
 }
+
+/** Wald's sequential probability ratio test of a hypothesis (Matas and Chum, "Randomized RANSAC with Sequential
+Probability Ratio Test", ICCV 2005). The points are checked one at a time; each one consistent with the model
+(residual below the threshold) multiplies the likelihood ratio lambda by delta / epsilon, each other one by
+(1 - delta) / (1 - epsilon), where epsilon is the probability that a point is consistent with a good model (the inlier
+ratio) and delta that it is consistent with a bad one. The model is rejected when lambda exceeds A and passes on to the
+full scoring when lambda falls below 1 / A (or every point has been checked).
+Under a good model whose points are consistent with probability epsilon or more, lambda is a non-negative
+supermartingale of mean at most 1, so it ever exceeds A with probability at most 1 / A (Ville's inequality) whatever
+delta is: epsilon must not be overestimated, delta only sets how fast bad models go. The loop takes epsilon as a share
+of the best model's inlier ratio (a minimal model is noisier than the optimised best) and delta from the points of the
+models it rejected. */
+class SprtTest {
+public:
+    static constexpr double kA = 100;              //!< rejection bound: a good model fails with probability <= 1 / A
+    static constexpr double kEpsilonShare = 0.8;   //!< epsilon = this share of the best model's inlier ratio
+    static constexpr double kEpsilonStart = 0.3;   //!< epsilon before any model is found, and its least value
+    static constexpr double kDeltaStart = 0.05;    //!< delta before any model is rejected
+
+    //! the probability that a good model passes (the loop's adaptive iteration count divides by it)
+    static constexpr double passProbability() { return 1.0 - 1.0 / kA; }
+
+    /** check(i) true when point i is consistent; order: a random permutation of the N points, checked cyclically
+    from start. Returns true when the model passes. */
+    template <class Check>
+    bool run(const Check& check, const int* order, int N, int start, RobustStats& stats)
+    {
+        const double logA = std::log(kA);
+        const double up = std::log((1 - delta_) / (1 - epsilon_)), down = std::log(delta_ / epsilon_);
+        double logLambda = 0;
+        int consistent = 0;
+        for (int k = 0, j = start; k < N; ++k, j = j + 1 < N ? j + 1 : 0) {
+            const bool in = check(order[j]);
+            consistent += in;
+            logLambda += in ? down : up;
+            if (logLambda > logA) {
+                stats.sprtChecked += k + 1;
+                ++stats.sprtRejected;
+                rejectedChecked_ += k + 1;
+                rejectedConsistent_ += consistent;
+                updateDelta();
+                return false;
+            }
+            if (logLambda < -logA) {
+                stats.sprtChecked += k + 1;
+                return true;
+            }
+        }
+        stats.sprtChecked += N;
+        return true;
+    }
+
+    //! a new best model with this inlier ratio
+    void setBestInlierRatio(double w)
+    {
+        epsilon_ = std::max(kEpsilonStart, std::min(kEpsilonShare * w, 0.99));
+        updateDelta();
+    }
+
+private:
+    void updateDelta()
+    {
+        // The consistent share of the points of rejected models (a smoothed mean: it starts at kDeltaStart), below
+        // epsilon (the test needs delta < epsilon).
+        const double prior = 20;
+        delta_ = (rejectedConsistent_ + prior * kDeltaStart) / (rejectedChecked_ + prior);
+        delta_ = std::min(std::max(delta_, 0.01), 0.5 * epsilon_);
+    }
+
+    double epsilon_ = kEpsilonStart, delta_ = kDeltaStart;
+    double rejectedChecked_ = 0, rejectedConsistent_ = 0;
+};
 
 /** PROSAC sampler (Chum and Matas, CVPR 2005): draws from the n best-ranked points, n growing with the
 iteration count so that after T_N draws the sampling is uniform over all N. Without an order: uniform. */
@@ -230,8 +303,21 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
         return false;
     const bool lmeds = opt.method == 4;
     const double t2 = opt.threshold * opt.threshold;
-    const int d = lmeds ? 0 : std::max(0, std::min(opt.preTestPoints, N - m));
+    const bool sprt = !lmeds && opt.sprt;
+    const double pass = sprt ? SprtTest::passProbability() : 1.0;
     Sampler sampler(N, m, opt.order, opt.seed, opt.maxIters);
+    // The SPRT checks points in one random order, from a random start for every model (so that no few points decide
+    // for all models).
+    SprtTest sprtTest;
+    std::vector<int> sprtOrder;
+    if (sprt) {
+        sprtOrder.resize(N);
+        for (int i = 0; i < N; ++i) {
+            const int j = sampler.uniformIndex(i + 1);
+            sprtOrder[i] = sprtOrder[j];
+            sprtOrder[j] = i;
+        }
+    }
     std::vector<int> sample(m);
     std::vector<Model> models;
     std::vector<double> buf;
@@ -240,7 +326,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     bool found = false;
     // LMEDS starts from the assumption of 50 % outliers (as OpenCV); both then adapt to the inlier ratio of the
     // best model (for LMEDS: the points within 2.5 robust standard deviations).
-    int needed = lmeds ? adaptiveIterations(0.5, m, 0, opt.prob, opt.maxIters) : opt.maxIters;
+    int needed = lmeds ? adaptiveIterations(0.5, m, 1.0, opt.prob, opt.maxIters) : opt.maxIters;
     // PROSAC's maximality: the count is also met when the best model's inlier ratio among the n best-ranked
     // points (the set being sampled) makes an all-inlier sample from it likely enough. prefix[n] counts them.
     std::vector<int> prefix;
@@ -283,7 +369,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     for (int iter = 0; iter < std::min(needed, opt.maxIters); ++iter) {
         if (opt.order && found && iter > 0) {
             const int n = sampler.sampleSetSize();
-            if (n < N && iter >= adaptiveIterations(static_cast<double>(prefix[n]) / n, m, d, opt.prob, opt.maxIters))
+            if (n < N && iter >= adaptiveIterations(static_cast<double>(prefix[n]) / n, m, pass, opt.prob, opt.maxIters))
                 break;
         }
         ++stats.iterations;
@@ -300,14 +386,9 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
                     continue;
                 score = lmedsScore(est, model, buf);
             } else {
-                // T(d,d): d random points must all be inliers before the full evaluation.
-                bool pass = true;
-                for (int k = 0; k < d && pass; ++k)
-                    pass = est.residual2(model, sampler.uniformIndex(N)) < t2;
-                if (!pass) {
-                    ++stats.preRejected;
+                if (sprt && !sprtTest.run([&](int i) { return est.residual2(model, i) < t2; }, sprtOrder.data(), N,
+                                          sampler.uniformIndex(N), stats))
                     continue;
-                }
                 if (!est.polish(model))
                     continue;
                 score = msacScore(est, model, t2, bound, flags.data());
@@ -344,7 +425,9 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             else
                 inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
             const int count = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
-            needed = std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, d, opt.prob, opt.maxIters));
+            needed = std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, pass, opt.prob, opt.maxIters));
+            if (sprt)
+                sprtTest.setBestInlierRatio(static_cast<double>(count) / N);
             if (opt.order) {
                 prefix.assign(N + 1, 0);
                 for (int k = 0; k < N; ++k)

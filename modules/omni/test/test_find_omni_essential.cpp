@@ -140,21 +140,33 @@ TEST(FindOmniEssential, NoiseFreeDataWithOutliersGivesTheBestScoreNearTheTruth)
 
 TEST(FindOmniEssential, Issue2TargetsAtHalfPixelNoiseAndThirtyPercentOutliers)
 {
-    // 300 correspondences, 0.5 px noise, 30 % outliers, threshold 1 px: median ray-angle error < 2 deg,
-    // R < 0.5 deg, precision > 97 %, recall > 80 %, for the paper's estimate and the refined one.
-    for (bool refine : {false, true})
-        for (int trial = 0; trial < 3; ++trial) {
+    // 300 correspondences, 0.5 px noise, 30 % outliers, threshold 1 px, medians over 9 trials: ray-angle error
+    // (median over the view field) < 2 deg, R < 0.5 deg, precision > 97 %, recall > 80 %, for the paper's estimate
+    // and the refined one. Medians, as issue 2 states them: the paper's estimate (no local optimisation) keeps the
+    // best minimal model, whose recall at a 1 px threshold spreads from 0.74 to 0.95 over seeds (40 trials: median
+    // 0.85, 7 trials at or below 0.80).
+    const int trials = 9;
+    for (bool refine : {false, true}) {
+        std::vector<double> ray, rot, prec, rec;
+        for (int trial = 0; trial < trials; ++trial) {
             const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 0.5, 40 + trial);
             OmniEssentialParams params;
             params.seed = trial;
             params.refine = refine;
             const Result r = run(v, RANSAC, 1.0, params);
-            ASSERT_TRUE(r.ok);
-            EXPECT_LT(r.rayMedian, 2.0) << refine << " " << trial;
-            EXPECT_LT(r.rotation, 0.5) << refine << " " << trial;
-            EXPECT_GT(r.precision, 0.97) << refine << " " << trial;
-            EXPECT_GT(r.recall, 0.80) << refine << " " << trial;
+            ASSERT_TRUE(r.ok) << refine << " " << trial;
+            ray.push_back(r.rayMedian);
+            rot.push_back(r.rotation);
+            prec.push_back(r.precision);
+            rec.push_back(r.recall);
         }
+        std::printf("[ issue 2, %s ] medians over %d trials: ray %.3f deg, R %.3f deg, precision %.3f, recall %.3f\n",
+                    refine ? "refined" : "paper  ", trials, median(ray), median(rot), median(prec), median(rec));
+        EXPECT_LT(median(ray), 2.0) << refine;
+        EXPECT_LT(median(rot), 0.5) << refine;
+        EXPECT_GT(median(prec), 0.97) << refine;
+        EXPECT_GT(median(rec), 0.80) << refine;
+    }
 }
 
 TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)

@@ -69,7 +69,7 @@ TEST(RobustEstimate, LocalOptimisationAlsoRunsOnModelsThatOnlyBeatTheBestScoreBe
     ScriptedLocation est;
     od::RobustOptions opt;
     opt.threshold = 1.0;
-    opt.preTestPoints = 0;
+    opt.sprt = false;
     opt.maxIters = 50;
     ScriptedLocation::Model best{0};
     std::vector<uchar> inliers;
@@ -82,4 +82,61 @@ TEST(RobustEstimate, LocalOptimisationAlsoRunsOnModelsThatOnlyBeatTheBestScoreBe
     EXPECT_EQ(near0, 60);
     EXPECT_EQ(std::count(inliers.begin() + 60, inliers.end(), 1), 0);
     EXPECT_NEAR(stats.score, 40 + 60 * 0.0544, 0.5); // 40 outliers at t^2 = 1, inliers' mean square ~0.054
+}
+
+namespace {
+// Runs the SPRT once on N points each consistent with probability p (a Bernoulli draw per point, fixed by rng);
+// returns whether the model passed, and adds the points checked to checked.
+bool sprtOnce(od::SprtTest& test, double p, int N, cv::RNG& rng, od::RobustStats& stats)
+{
+    std::vector<uchar> consistent(N);
+    std::vector<int> order(N);
+    for (int i = 0; i < N; ++i) {
+        consistent[i] = rng.uniform(0.0, 1.0) < p;
+        order[i] = i;
+    }
+    return test.run([&](int i) { return consistent[i] != 0; }, order.data(), N, rng.uniform(0, N), stats);
+}
+} // namespace
+
+TEST(Sprt, GoodModelsPassBadOnesAreRejectedAfterAFewPoints)
+{
+    // Inlier ratio 0.6 (epsilon = 0.8 x 0.6 = 0.48): a good model whose points are consistent with probability 0.6
+    // (or only 0.48, the epsilon assumed) fails with probability at most 1 / A = 1 %, whatever delta the test
+    // has learnt; a bad one (consistent points 2 %) is rejected, after about ten points.
+    cv::RNG rng(7);
+    od::SprtTest test;
+    test.setBestInlierRatio(0.6);
+    od::RobustStats bad;
+    int rejected = 0;
+    const int trials = 4000, N = 1000;
+    for (int k = 0; k < trials; ++k)
+        rejected += !sprtOnce(test, 0.02, N, rng, bad);
+    std::printf("bad: rejected %d of %d, %.2f points\n", rejected, trials, double(bad.sprtChecked) / trials);
+    EXPECT_GT(rejected, 0.97 * trials);
+    EXPECT_EQ(bad.sprtRejected, rejected);
+    EXPECT_LT(static_cast<double>(bad.sprtChecked) / trials, 15.0);
+    for (double p : {0.6, 0.48}) {
+        od::RobustStats good;
+        int passed = 0;
+        for (int k = 0; k < trials; ++k)
+            passed += sprtOnce(test, p, N, rng, good);
+        std::printf("p %.2f passed %d of %d, %.2f points\n", p, passed, trials, double(good.sprtChecked) / trials);
+        EXPECT_GE(passed, (1.0 - 1.0 / od::SprtTest::kA) * trials - 3 * std::sqrt(trials / od::SprtTest::kA)) << p;
+        EXPECT_LT(static_cast<double>(good.sprtChecked) / trials, 10.0) << p; // passes after a few consistent points
+    }
+    // Fewer than the points a decision needs: the model passes.
+    od::RobustStats few;
+    EXPECT_TRUE(sprtOnce(test, 0.0, 3, rng, few));
+    EXPECT_EQ(few.sprtChecked, 3);
+}
+
+TEST(Sprt, AdaptiveIterationsAllowForTheGoodModelsItRejects)
+{
+    // log(1 - 0.99) / log(1 - pass w^m): w = 0.5, m = 4, pass 1 -> 71.2; pass 0.99 -> 71.9.
+    EXPECT_EQ(od::adaptiveIterations(0.5, 4, 1.0, 0.99, 10000), 72);
+    EXPECT_EQ(od::adaptiveIterations(0.5, 4, 0.99, 0.99, 10000),
+              static_cast<int>(std::ceil(std::log(0.01) / std::log(1 - 0.99 / 16))));
+    EXPECT_EQ(od::adaptiveIterations(0.0, 4, 0.99, 0.99, 500), 500);
+    EXPECT_EQ(od::adaptiveIterations(1.0, 4, 1.0, 0.99, 500), 1);
 }

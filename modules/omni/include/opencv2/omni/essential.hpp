@@ -56,10 +56,11 @@ N x 1 x 2, CV_32F or CV_64F), N >= 15 (>= 9 when the 15-point stage cannot run, 
 @return the 3x3 CV_64F essential matrix E = [t]x R with q' E p = 0 for rays p (view 1) and q (view 2),
 singular values (1, 1, 0); an empty Mat (mask all 0, camera = camera0) when no model is found.
 
-The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: with k = dr/dtheta (px per radian) of the
-lens at each ray, e^2 = eps * 2 / (1/k_p^2 + 1/k_q^2); the robust loops use MSAC scoring of e^2, an adaptive
-iteration count, a T(1,1) pre-test and early termination of scoring, and PROSAC when params.matchScores is
-given. Stage 2 uses seed + 1. With LMEDS the final inliers are within 2.5 robust standard deviations.
+The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: the Sampson distance of the pair to
+q' E p = 0 through the lens's radial and tangential derivative at each ray; the robust loops use MSAC scoring of
+its square, an adaptive iteration count, Wald's sequential probability ratio test (Matas and Chum, ICCV 2005) on
+points in random order to reject bad hypotheses early, early termination of scoring, and PROSAC when
+params.matchScores is given. Stage 2 uses seed + 1. With LMEDS the final inliers are within 2.5 robust standard deviations.
 
 Stages. With refine = false (the paper's algorithm), or localOptimization = false, or pretest9 = false: the
 9-point RANSAC pre-test, the 15-point RANSAC of the two-parameter lens on its inliers, and the re-linearised
