@@ -238,12 +238,21 @@ void refineTransfer(const ModelPoints& c, const std::vector<uchar>& use, Transfe
     const int P = T.rotation ? 5 : 11;
     std::vector<RayDerivative> d1, d2;
     std::vector<uchar> has;
+    // The rays of the lens they were last computed for: the steps of M alone (all but two Jacobian columns, and
+    // every trial step of a rotation's) keep the lens, and the rays are most of the cost.
+    double rayA = NAN, rayB = NAN;
+    bool raysOk = false;
+    int m = 0;
+    for (size_t i = 0; i < use.size(); ++i)
+        m += use[i];
     auto residuals = [&](const Transfer& U, Eigen::VectorXd& r) {
-        if (!raysOf(c, use, U.a, U.b, d1, d2, has))
+        if (!(U.a == rayA && U.b == rayB)) {
+            rayA = U.a;
+            rayB = U.b;
+            raysOk = raysOf(c, use, U.a, U.b, d1, d2, has);
+        }
+        if (!raysOk)
             return false;
-        int m = 0;
-        for (size_t i = 0; i < use.size(); ++i)
-            m += use[i];
         r.resize(2 * m);
         int k = 0;
         for (size_t i = 0; i < use.size(); ++i) {
