@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialParams', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'selectOmniMotion', 'undistortImage', 'undistortPoints']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialParams', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -646,6 +646,36 @@ def selectOmniMotion(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike,
     Returns
     -------
     OmniMotionSelection
+    """
+def solveOmniMinimal(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera) -> list:
+    """
+    All real solutions of a minimal sample: the lens and the essential matrix of 9 or 15 correspondences (Micusik
+    and Pajdla, CVPR 2003), for a robust loop of one's own; findOmniEssential draws these hypotheses.
+    
+    9 correspondences: the one-parameter solver with the field-of-view prior (section 2.1 ad ii),
+    a = (1 + b R^2) theta_m / R, the QEP (D1 + b D2 + b^2 D3) f = 0 linearised at b = camera0.b (a 6 x 6
+    eigenproblem). 15 correspondences: the two-parameter solver (eq. 8), (D1 + a D2 + a^2 D3) h = 0 linearised at
+    (camera0.a, camera0.b) (7 x 7). Every real solution whose lens is valid over the view field is returned, with the
+    8-point E of the sample's rays under its lens.
+    
+    Parameters
+    ----------
+    points1, points2 : array_like, shape (N, 2) or (N, 1, 2), float32 or float64
+        Exactly 9 or 15 correspondences in pixels.
+    camera0 : OmniCamera
+        Centre, radius, field of view (the prior theta(radius) = fov / 2) and the expansion point (a, b), e.g.
+        OmniCamera.fromViewField(center, radius, fov).
+    
+    Returns
+    -------
+    list of (OmniCamera, ndarray (3, 3))
+        Per solution, camera0 with its a, b (and fov, the view angle at radius) and E (q' E p = 0, unit norm).
+        Empty for a degenerate sample.
+    
+    Raises
+    ------
+    ValueError
+        A count other than 9 or 15, mismatched lengths, NaN, an invalid camera.
     """
 def undistortImage(image: numpy.typing.ArrayLike, camera: OmniCamera, mode: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike, R: typing.Any = None, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, K: typing.Any = None, interpolation: typing.SupportsInt | typing.SupportsIndex = 1, borderMode: typing.SupportsInt | typing.SupportsIndex = 0, borderValue: typing.Any = 0.0) -> numpy.ndarray:
     """

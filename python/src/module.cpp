@@ -12,6 +12,7 @@ void register_camera(py::module_& m);
 void register_polyeig(py::module_& m);
 void register_essential(py::module_& m);
 void register_motion_selection(py::module_& m);
+void register_minimal_solvers(py::module_& m);
 void register_images(py::module_& m);
 void register_sequence(py::module_& m);
 } // namespace cvomni_py
@@ -25,6 +26,7 @@ PYBIND11_MODULE(_cvomni, m)
     cvomni_py::register_polyeig(m);
     cvomni_py::register_essential(m);
     cvomni_py::register_motion_selection(m);
+    cvomni_py::register_minimal_solvers(m);
     cvomni_py::register_images(m);
     cvomni_py::register_sequence(m);
 }

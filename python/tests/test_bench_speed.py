@@ -20,5 +20,11 @@ def test_speed_benchmark_runs_and_reports_every_installed_estimator(capsys):
         assert math.isfinite(r["rot"][0]) and math.isfinite(r["t"][0])
     # the estimators are right on this easy data (200 points, 30 % outliers, 0.5 px)
     assert rows["cvomni.findOmniEssential"]["rot"][0] < 0.5
+    minimal = speed.run_minimal(samples=20)
+    assert {"cvomni.solveOmniMinimal, 9 points", "cvomni.solveOmniMinimal, 15 points"} <= set(minimal)
+    if importlib.util.find_spec("poselib"):
+        assert "poselib.relpose_5pt, 5 rays" in minimal
+    assert all(us > 0 for us in minimal.values())
     assert speed.main(["--runs", "1", "--n", "100"]) == 0
-    assert "x USAC" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "x USAC" in out and "x 5pt" in out

@@ -1,6 +1,7 @@
 // The checks of the arguments that the functions of a pair of views share (findOmniEssential, findEssentialWithLens,
-// recoverOmniPose, selectOmniMotion, omniEpipolarError): an essential matrix, two point arrays of one length, an
-// optional N x 1 uint8 mask. Each throws cv::Exception saying what is wrong.
+// recoverOmniPose, selectOmniMotion, omniEpipolarError, solveOmniMinimal): an essential matrix, two point arrays of one
+// length, an optional N x 1 uint8 mask, and the pixels in model units. Each check throws cv::Exception saying what is
+// wrong.
 #ifndef OMNI_SRC_ESSENTIAL_INPUT_HPP
 #define OMNI_SRC_ESSENTIAL_INPUT_HPP
 
@@ -55,6 +56,14 @@ inline std::vector<uchar> maskArgument(InputArray mask, int n)
     for (int i = 0; i < n; ++i)
         flags[i] = m.ptr<uchar>()[i] ? 1 : 0;
     return flags;
+}
+
+/** The pixel (u, v) in the lens model's units: A (u - c) / scale (camera's affine A, centre c), whose radius r the
+model theta = a r / (1 + b r^2) takes. */
+inline Vec2d modelPointOf(const OmniCamera& camera, double u, double v)
+{
+    const Matx22d A = camera.affine * (1.0 / camera.scale);
+    return A * Vec2d(u - camera.center.x, v - camera.center.y);
 }
 
 } // namespace detail

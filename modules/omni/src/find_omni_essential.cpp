@@ -395,12 +395,9 @@ Correspondences toModelUnits(const Mat& p1, const Mat& p2, const OmniCamera& cam
     c.x2.reserve(n);
     c.p1.reserve(n);
     c.p2.reserve(n);
-    const Matx22d A = cam.affine * (1.0 / cam.scale);
-    for (int i = 0; i < n; ++i) {
-        const Vec2d d1(p1.at<double>(i, 0) - cam.center.x, p1.at<double>(i, 1) - cam.center.y);
-        const Vec2d d2(p2.at<double>(i, 0) - cam.center.x, p2.at<double>(i, 1) - cam.center.y);
-        c.add(A * d1, A * d2);
-    }
+    for (int i = 0; i < n; ++i)
+        c.add(modelPointOf(cam, p1.at<double>(i, 0), p1.at<double>(i, 1)),
+              modelPointOf(cam, p2.at<double>(i, 0), p2.at<double>(i, 1)));
     return c;
 }
 

@@ -447,10 +447,9 @@ OmniMotionSelection selectOmniMotion(InputArray E_, InputArray points1, InputArr
     c.x1.resize(n);
     c.x2.resize(n);
     c.invScale = 1.0 / camera.scale;
-    const Matx22d A = camera.affine * c.invScale;
     for (int i = 0; i < n; ++i) {
-        const Vec2d x1 = A * Vec2d(p1.at<double>(i, 0) - camera.center.x, p1.at<double>(i, 1) - camera.center.y);
-        const Vec2d x2 = A * Vec2d(p2.at<double>(i, 0) - camera.center.x, p2.at<double>(i, 1) - camera.center.y);
+        const Vec2d x1 = detail::modelPointOf(camera, p1.at<double>(i, 0), p1.at<double>(i, 1));
+        const Vec2d x2 = detail::modelPointOf(camera, p2.at<double>(i, 0), p2.at<double>(i, 1));
         c.x1[i] = detail::polarOf(x1[0], x1[1]);
         c.x2[i] = detail::polarOf(x2[0], x2[1]);
     }

@@ -12,6 +12,10 @@ front of both views, 30 % of view 2 replaced by random points), in the same run,
   omni threshold converted with the lens's angle per pixel at the centre (a / scale), times 3 so that they find
   about as many of the true inliers (as perf_find_omni_essential does).
 
+The minimal solvers run side by side too, on samples of the true correspondences of the same data:
+cvomni.solveOmniMinimal on 9 points (one-parameter lens) and on 15 (two-parameter), and poselib.relpose_5pt on 5
+true rays (the calibrated 5-point solver), each called through its Python binding (the binding's cost, a few
+microseconds, is in all three; perf_lens_solvers times the C++ solves alone). Ratios are to relpose_5pt.
 PoseLib runs twice: with its defaults but success_prob 0.999 (its defaults draw at least 1000 samples and three
 times the adaptive count), and with the adaptive count of the others (min_iterations 0, dyn_num_trials_mult 1).
 The table gives the median CPU time, the ratio to USAC_DEFAULT, and the median rotation and translation errors.
@@ -145,6 +149,39 @@ def run(runs=9, n=1000, outliers=0.3, noise=0.5, threshold=1.5, cv_factor=3.0, l
     return rows
 
 
+def run_minimal(samples=2000, seed=0):
+    """Microseconds per call of the minimal solvers on random samples of true correspondences (one data set):
+    {name: us}; PoseLib's row is missing when it is not installed."""
+    try:
+        import poselib
+    except ImportError:
+        poselib = None
+    R_view = 480.0 / 1000.0
+    cam = cvomni.OmniCamera.fromFieldOfView(center=(640.0, 480.0), radius=480.0, fov=183.0, b=-0.15 / R_view ** 2)
+    prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    px1, px2, _, _, _ = make_data(cam, 1000, 0.0, 0.5, 1000 + seed)
+    q1, q2 = cam.pixelsToRays(px1), cam.pixelsToRays(px2)
+    rng = np.random.default_rng(seed)
+    out = {}
+    for name, m in (("cvomni.solveOmniMinimal, 9 points", 9), ("cvomni.solveOmniMinimal, 15 points", 15)):
+        idx = [np.ascontiguousarray(rng.choice(1000, m, replace=False)) for _ in range(samples)]
+        a1 = [np.ascontiguousarray(px1[i]) for i in idx]
+        a2 = [np.ascontiguousarray(px2[i]) for i in idx]
+        t0 = time.thread_time()
+        for u, v in zip(a1, a2):
+            cvomni.solveOmniMinimal(u, v, prior)
+        out[name] = 1e6 * (time.thread_time() - t0) / samples
+    if poselib is not None:
+        idx = [rng.choice(1000, 5, replace=False) for _ in range(samples)]
+        r1 = [np.ascontiguousarray(q1[i]) for i in idx]
+        r2 = [np.ascontiguousarray(q2[i]) for i in idx]
+        t0 = time.thread_time()
+        for u, v in zip(r1, r2):
+            poselib.relpose_5pt(u, v)
+        out["poselib.relpose_5pt, 5 rays"] = 1e6 * (time.thread_time() - t0) / samples
+    return out
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m cvomni.bench speed", description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=int, default=9)
@@ -165,6 +202,12 @@ def main(argv=None) -> int:
         ms = float(np.median(r["ms"]))
         ratio = f"{ms / ref_ms:8.2f}" if ref_ms else f"{'-':>8s}"
         print(f"{name:50s} {ms:8.2f} {ratio} {np.median(r['rot']):8.3f} {np.median(r['t']):8.3f}")
+    minimal = run_minimal()
+    ref_us = minimal.get("poselib.relpose_5pt, 5 rays")
+    print(f"\n{'minimal solver, one call through its Python binding':50s} {'us':>8s} {'x 5pt':>8s}")
+    for name, us in minimal.items():
+        ratio = f"{us / ref_us:8.2f}" if ref_us else f"{'-':>8s}"
+        print(f"{name:50s} {us:8.2f} {ratio}")
     return 0
 
 

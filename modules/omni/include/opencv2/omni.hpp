@@ -13,6 +13,7 @@ correspondences between views of a rigid scene, without a calibration target.
 #include "opencv2/omni/polyeig.hpp"
 #include "opencv2/omni/essential.hpp"
 #include "opencv2/omni/motion_selection.hpp"
+#include "opencv2/omni/minimal_solvers.hpp"
 #include "opencv2/omni/sequence.hpp"
 #include "opencv2/omni/bundle_adjustment.hpp"
 #include "opencv2/omni/view_field.hpp"
