@@ -273,8 +273,9 @@ class OmniEssentialParams:
 class OmniMotionSelection:
     """
     The result of selectOmniMotion: motion (OMNI_MOTION_GENERAL, OMNI_MOTION_ROTATION or OMNI_MOTION_PLANAR, the
-    model of least GRIC), the three scores, the noise level they use, the counts within the threshold, and the
-    fitted homography of the rays H (q ~ H p) and rotation R (q = R p).
+    model of least GRIC), the three scores, the noise level they use, the counts within the threshold, the
+    fitted homography of the rays H (q ~ H p) and rotation R (q = R p), and the cameras with the lens each of the two
+    was refined with (cameraH, cameraR).
     """
     def __repr__(self) -> str:
         ...
@@ -284,6 +285,16 @@ class OmniMotionSelection:
     @property
     def R(self) -> numpy.ndarray:
         ...
+    @property
+    def cameraH(self) -> OmniCamera:
+        """
+        camera with the lens the homography was refined with (a plane leaves E's lens ambiguous)
+        """
+    @property
+    def cameraR(self) -> OmniCamera:
+        """
+        camera with the lens the rotation was refined with (without parallax it observes the lens better than E)
+        """
     @property
     def gricE(self) -> float:
         ...

@@ -18,8 +18,9 @@ void register_motion_selection(py::module_& m)
     auto matx = [](const cv::Matx33d& v) { return toNumpy(cv::Mat(v)); };
     py::class_<OmniMotionSelection>(m, "OmniMotionSelection", R"doc(
 The result of selectOmniMotion: motion (OMNI_MOTION_GENERAL, OMNI_MOTION_ROTATION or OMNI_MOTION_PLANAR, the
-model of least GRIC), the three scores, the noise level they use, the counts within the threshold, and the
-fitted homography of the rays H (q ~ H p) and rotation R (q = R p).)doc")
+model of least GRIC), the three scores, the noise level they use, the counts within the threshold, the
+fitted homography of the rays H (q ~ H p) and rotation R (q = R p), and the cameras with the lens each of the two
+was refined with (cameraH, cameraR).)doc")
         .def_readonly("motion", &OmniMotionSelection::motion)
         .def_readonly("gricE", &OmniMotionSelection::gricE)
         .def_readonly("gricH", &OmniMotionSelection::gricH)
@@ -31,6 +32,11 @@ fitted homography of the rays H (q ~ H p) and rotation R (q = R p).)doc")
         .def_readonly("inliersR", &OmniMotionSelection::inliersR)
         .def_property_readonly("H", [matx](const OmniMotionSelection& s) { return matx(s.H); })
         .def_property_readonly("R", [matx](const OmniMotionSelection& s) { return matx(s.R); })
+        .def_readonly("cameraH", &OmniMotionSelection::cameraH,
+                      "camera with the lens the homography was refined with (a plane leaves E's lens ambiguous)")
+        .def_readonly("cameraR", &OmniMotionSelection::cameraR,
+                      "camera with the lens the rotation was refined with (without parallax it observes the lens "
+                      "better than E)")
         .def("__repr__", [](const OmniMotionSelection& s) {
             static const char* names[] = {"general", "rotation", "planar"};
             return py::str("OmniMotionSelection(motion={} ({}), gricE={:.1f}, gricH={:.1f}, gricR={:.1f}, "

@@ -65,6 +65,11 @@ def test_general_rotation_planar(cam, seed):
     assert s.motion == cvomni.OMNI_MOTION_ROTATION, s
     assert rotation_angle_deg(s.R, R_TRUE) < 0.2
     assert s.R.shape == (3, 3) and abs(np.linalg.det(s.R) - 1) < 1e-9
+    # the lens the rotation was refined with: within a few tenths of a degree of the truth over the view field
+    r = np.linspace(0, cam.radius, 50)  # pixels
+    err = np.degrees(np.abs(s.cameraR.theta(r) - cam.theta(r)))
+    assert isinstance(s.cameraR, cvomni.OmniCamera) and err.max() < 0.6, err.max()
+    assert s.cameraH.center == s.cameraR.center == cam.center
 
     s = select(cam, *pair(cam, [0.2, 0.0, 0.1], seed, planar=True))
     assert s.motion == cvomni.OMNI_MOTION_PLANAR, s

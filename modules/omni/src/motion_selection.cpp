@@ -478,8 +478,20 @@ OmniMotionSelection selectOmniMotion(InputArray E_, InputArray points1, InputArr
     out.sigma = noiseOfInliers(inlier2, threshold);
     const double sigma = out.sigma;
 
-    out.R = fitTransfer(c, true, camera.a, camera.b, t2, eR).M;
-    out.H = fitTransfer(c, false, camera.a, camera.b, t2, eH).M;
+    const Transfer rotation = fitTransfer(c, true, camera.a, camera.b, t2, eR);
+    const Transfer homography = fitTransfer(c, false, camera.a, camera.b, t2, eH);
+    out.R = rotation.M;
+    out.H = homography.M;
+    auto withLens = [&](const Transfer& T) {
+        OmniCamera cam = camera;
+        cam.a = T.a;
+        cam.b = T.b;
+        const double R = camera.radius / camera.scale;
+        cam.fov = 2.0 * (T.a * R / (1.0 + T.b * R * R)) * 180.0 / CV_PI;
+        return cam;
+    };
+    out.cameraR = withLens(rotation);
+    out.cameraH = withLens(homography);
 
     auto count = [&](const std::vector<double>& e2) {
         int c = 0;

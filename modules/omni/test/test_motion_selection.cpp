@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <vector>
 
 namespace {
@@ -66,10 +68,12 @@ TwoViews makePair(Scene scene, const cv::Matx33d& R, const cv::Vec3d& t, int n, 
 const cv::Matx33d kR = omni_test::rotationFromAxisAngle(cv::Vec3d(0.05, 0.1, 0.02));
 
 /** findOmniEssential (threshold 3 px at 1 px noise), then selectOmniMotion on its estimate and mask. */
-cv::omni::OmniMotionSelection selectOnEstimate(const TwoViews& d, double threshold = 3.0)
+cv::omni::OmniMotionSelection selectOnEstimate(const TwoViews& d, double threshold = 3.0,
+                                               OmniCamera* estimated = nullptr)
 {
     const OmniCamera prior = OmniCamera::fromViewField(kCamera.center, kCamera.radius, kCamera.fov);
-    OmniCamera camera;
+    OmniCamera local;
+    OmniCamera& camera = estimated ? *estimated : local;
     cv::Mat mask;
     cv::omni::OmniEssentialParams params;
     params.seed = 1;
@@ -93,13 +97,30 @@ TEST(SelectOmniMotion, GeneralMotionIsGeneral)
 
 TEST(SelectOmniMotion, PureRotationIsRotationWithItsRotation)
 {
+    // The rotation's own lens (cameraR) observes the lens better than E's, whose translation is noise: medians over
+    // the seeds of the largest ray-angle error over the view field.
+    std::vector<double> errR, errE;
     for (uint64_t seed = 1; seed <= 4; ++seed) {
         const TwoViews d = makePair(Scene::Depth, kR, cv::Vec3d(0, 0, 0), 300, 1.0, 0.3, seed);
-        const cv::omni::OmniMotionSelection s = selectOnEstimate(d);
+        OmniCamera estimated;
+        const cv::omni::OmniMotionSelection s = selectOnEstimate(d, 3.0, &estimated);
         EXPECT_EQ(s.motion, cv::omni::OMNI_MOTION_ROTATION) << "seed " << seed;
         EXPECT_LT(omni_test::rotationAngleDeg(s.R, kR), 0.2) << "seed " << seed;
         EXPECT_GT(s.inliersR, 0.95 * s.numPoints) << "seed " << seed;
+        double rayMax, rayMedian;
+        omni_test::rayAngleErrorDeg(s.cameraR, kCamera, rayMax, rayMedian);
+        errR.push_back(rayMax);
+        omni_test::rayAngleErrorDeg(estimated, kCamera, rayMax, rayMedian);
+        errE.push_back(rayMax);
+        EXPECT_EQ(s.cameraR.center, kCamera.center);
+        EXPECT_EQ(s.cameraH.radius, kCamera.radius);
+        std::printf("[ pure rotation, seed %d ] ray-angle error: the rotation's lens %.3f deg, E's %.3f deg\n",
+                    int(seed), errR.back(), errE.back());
     }
+    std::sort(errR.begin(), errR.end());
+    std::sort(errE.begin(), errE.end());
+    EXPECT_LT(errR[1] + errR[2], errE[1] + errE[2]); // the medians
+    EXPECT_LT(0.5 * (errR[1] + errR[2]), 0.3);
     // Noise-free: sigma is clamped at threshold / 10, and the rotation still wins (fewer dimensions, parameters).
     const TwoViews d = makePair(Scene::Depth, kR, cv::Vec3d(0, 0, 0), 200, 0.0, 0.0, 7);
     const cv::omni::OmniMotionSelection s = selectOnEstimate(d, 1.0);

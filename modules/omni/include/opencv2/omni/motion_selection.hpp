@@ -40,6 +40,12 @@ struct CV_EXPORTS OmniMotionSelection {
     int inliersE = 0, inliersH = 0, inliersR = 0; //!< of them, those within the threshold of each model
     Matx33d H = Matx33d::eye(); //!< the homography of the rays, q ~ H p, |H| = 1 (Frobenius)
     Matx33d R = Matx33d::eye(); //!< the rotation, q = R p
+    /** camera with the lens (a, b, and fov, the view angle at radius) that the homography was refined with: where
+    the points lie on a plane (OMNI_MOTION_PLANAR) E leaves the lens ambiguous, H does not */
+    OmniCamera cameraH;
+    /** camera with the lens the rotation was refined with: where there is no parallax (OMNI_MOTION_ROTATION) the
+    rotation of the rays, q = R p, observes the lens better than E, whose translation is noise */
+    OmniCamera cameraR;
 };
 
 /** @brief Chooses between general motion, a planar scene and a pure rotation for a calibrated pair, by Torr's
