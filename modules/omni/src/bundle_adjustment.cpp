@@ -3,6 +3,7 @@
 #include "opencv2/omni/bundle_adjustment.hpp"
 #include "opencv2/omni/essential.hpp"
 
+#include "division_model.hpp"
 #include "sequence_input.hpp"
 #include "triangulation.hpp"
 
@@ -707,12 +708,8 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     }
 
     // Results in the caller's world: X_cam = R' (R0 X + t0) + t' with t' = -R' C'.
-    out.camera = camera;
-    out.camera.a = s.lens[0];
-    out.camera.b = s.lens[1];
+    out.camera = detail::cameraWithLens(camera, s.lens[0], s.lens[1]);
     out.camera.center = Point2d(s.centre[0], s.centre[1]);
-    const double Rm = camera.radius / camera.scale;
-    out.camera.fov = std::min(359.999, 2.0 * (s.lens[0] * Rm / (1.0 + s.lens[1] * Rm * Rm)) * 180.0 / CV_PI);
     out.camera.validate();
     out.R_cw.resize(F);
     out.t_cw.resize(F);

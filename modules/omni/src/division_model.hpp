@@ -5,6 +5,9 @@
 
 #include <opencv2/core.hpp>
 
+#include "opencv2/omni/camera.hpp"
+
+#include <algorithm>
 #include <cmath>
 
 namespace cv {
@@ -13,6 +16,26 @@ namespace detail {
 
 /** theta = a r / (1 + b r^2), r in model units. */
 inline double divisionTheta(double r, double a, double b) { return a * r / (1.0 + b * r * r); }
+
+/** (a, b) is a lens over the whole view field of radius R (model units): theta increasing up to R (|b| R^2 < 1) and
+theta(R) <= pi, a > 0, both finite. */
+inline bool validLens(double a, double b, double R)
+{
+    const double bR2 = b * R * R;
+    return std::isfinite(a) && std::isfinite(b) && a > 0 && std::abs(bR2) < 1.0 && a * R / (1.0 + bR2) <= CV_PI;
+}
+
+/** camera with the lens (a, b): its fov becomes the lens's view angle at the radius, 2 theta(radius / scale) (at most
+359.999 degrees: OmniCamera takes fov in (0, 360), and a lens reaching theta = pi at the rim is valid). The result of
+every estimator that fits a lens. */
+inline OmniCamera cameraWithLens(const OmniCamera& camera, double a, double b)
+{
+    OmniCamera out = camera;
+    out.a = a;
+    out.b = b;
+    out.fov = std::min(359.999, 2.0 * divisionTheta(camera.radius / camera.scale, a, b) * 180.0 / CV_PI);
+    return out;
+}
 
 /** The unit ray of a centred, scaled image point (x, y) (model units) under (a, b); false where the model has no
 ray (theta(r) not increasing there, or theta > pi). */

@@ -84,13 +84,6 @@ LensEssential modelOf(const LensPose& lp)
     return m;
 }
 
-// (a, b) is a lens over the whole view field (theta increasing up to R, theta(R) <= pi).
-inline bool validLens(double a, double b, double R)
-{
-    const double bR2 = b * R * R;
-    return std::isfinite(a) && std::isfinite(b) && a > 0 && std::abs(bR2) < 1.0 && a * R / (1.0 + bR2) <= CV_PI;
-}
-
 // The field-of-view check of notes.md: an angular score can be won by collapsing the view field.
 inline bool withinFov(double a, double b, double R, double thetaM, double tol)
 {
@@ -766,9 +759,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         }
     }
     stats.msRefine = msSince(tref);
-    camera.a = model.a;
-    camera.b = model.b;
-    camera.fov = 2.0 * divisionTheta(c.R, model.a, model.b) * 180.0 / CV_PI;
+    camera = cameraWithLens(camera, model.a, model.b);
     writeMask(mask, inl, canon);
     if (statsOut)
         *statsOut = stats;

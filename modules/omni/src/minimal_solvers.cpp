@@ -27,6 +27,11 @@ std::vector<OmniMinimalSolution> solveOmniMinimal(InputArray points1, InputArray
         x2[i] = detail::modelPointOf(camera0, p2.at<double>(i, 0), p2.at<double>(i, 1));
     }
     const double R = camera0.radius / camera0.scale, thetaM = 0.5 * camera0.fov * CV_PI / 180.0;
+    std::vector<detail::PolarPoint> q1(n), q2(n); // the same points for the rays of every candidate
+    for (int i = 0; i < n; ++i) {
+        q1[i] = detail::polarOf(x1[i][0], x1[i][1]);
+        q2[i] = detail::polarOf(x2[i][0], x2[i][1]);
+    }
     std::vector<detail::LensCandidate> candidates;
     if (n == 9)
         detail::solveLensOneParameter(x1.data(), x2.data(), nullptr, n, R, thetaM, camera0.b, candidates);
@@ -38,16 +43,12 @@ std::vector<OmniMinimalSolution> solveOmniMinimal(InputArray points1, InputArray
     for (const detail::LensCandidate& l : candidates) {
         bool mapped = true;
         for (int i = 0; i < n && mapped; ++i)
-            mapped = detail::rayOfPoint(detail::polarOf(x1[i][0], x1[i][1]), l.a, l.b, r1[i].val) &&
-                     detail::rayOfPoint(detail::polarOf(x2[i][0], x2[i][1]), l.a, l.b, r2[i].val);
+            mapped = detail::rayOfPoint(q1[i], l.a, l.b, r1[i].val) && detail::rayOfPoint(q2[i], l.a, l.b, r2[i].val);
         OmniMinimalSolution s;
         if (!mapped || !detail::essentialFromRays(r1.data(), r2.data(), nullptr, n, s.E))
             continue;
         s.E *= 1.0 / norm(s.E);
-        s.camera = camera0;
-        s.camera.a = l.a;
-        s.camera.b = l.b;
-        s.camera.fov = 2.0 * detail::divisionTheta(R, l.a, l.b) * 180.0 / CV_PI;
+        s.camera = detail::cameraWithLens(camera0, l.a, l.b);
         out.push_back(s);
     }
     return out;

@@ -1,5 +1,6 @@
 // selectOmniMotion: Torr's GRIC between the essential matrix, a homography of the rays and a rotation.
 #include "opencv2/omni/motion_selection.hpp"
+#include "division_model.hpp"
 #include "epipolar_residual.hpp"
 #include "essential_input.hpp"
 #include "refine.hpp"
@@ -482,16 +483,8 @@ OmniMotionSelection selectOmniMotion(InputArray E_, InputArray points1, InputArr
     const Transfer homography = fitTransfer(c, false, camera.a, camera.b, t2, eH);
     out.R = rotation.M;
     out.H = homography.M;
-    auto withLens = [&](const Transfer& T) {
-        OmniCamera cam = camera;
-        cam.a = T.a;
-        cam.b = T.b;
-        const double R = camera.radius / camera.scale;
-        cam.fov = 2.0 * (T.a * R / (1.0 + T.b * R * R)) * 180.0 / CV_PI;
-        return cam;
-    };
-    out.cameraR = withLens(rotation);
-    out.cameraH = withLens(homography);
+    out.cameraR = detail::cameraWithLens(camera, rotation.a, rotation.b);
+    out.cameraH = detail::cameraWithLens(camera, homography.a, homography.b);
 
     auto count = [&](const std::vector<double>& e2) {
         int c = 0;

@@ -2,6 +2,7 @@
 // The residual is the pixel epipolar residual of epipolar_residual.hpp with its analytic gradient: the robust
 // loop scores exactly what is minimised here.
 #include "refine.hpp"
+#include "division_model.hpp"
 #include "recover_omni_pose.hpp"
 #include "epipolar_residual.hpp"
 
@@ -126,13 +127,6 @@ void tangentBasis(const Vec3d& t, Vec3d& b1, Vec3d& b2)
     const Vec3d ref = std::abs(t[0]) < 0.6 ? Vec3d(1, 0, 0) : Vec3d(0, 1, 0);
     b1 = normalize(t.cross(ref));
     b2 = t.cross(b1);
-}
-
-// (a, b) must be a lens over the whole view field: theta increasing up to R and theta(R) <= pi.
-bool validLens(double a, double b, double R)
-{
-    const double bR2 = b * R * R;
-    return a > 0 && std::abs(bR2) < 1.0 && a * R / (1.0 + bR2) <= CV_PI;
 }
 
 double cauchy(double s, double c2) { return c2 * std::log1p(s / c2); }

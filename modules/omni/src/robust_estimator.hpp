@@ -1,9 +1,9 @@
 // The one robust loop of cvomni (PoseLib style): RANSAC with MSAC scoring or LMEDS over an Estimator, with
 // an adaptive iteration count, early rejection of bad hypotheses (Wald's sequential probability ratio test on
-// points in random order, then scoring that stops as soon as the truncated cost exceeds the best one), PROSAC ordering when the
-// correspondences are ranked by match quality, and local optimisation (LO-RANSAC) of every model that beats the
-// best score so far before optimisation (so a model near the right solution is optimised even when a wrong one,
-// already optimised, scores better than it does raw).
+// points in random order, then scoring that stops as soon as the truncated cost exceeds the best one), PROSAC
+// ordering when the correspondences are ranked by match quality, and local optimisation (LO-RANSAC) of every model
+// that beats the best score so far before optimisation (so a model near the right solution is optimised even when a
+// wrong one, already optimised, scores better than it does raw).
 //
 // An Estimator provides:
 //   using Model = ...;
@@ -46,7 +46,7 @@ struct RobustOptions {
     double threshold = 1.0;    //!< inlier threshold (residual units, not squared)
     int maxIters = 10000;      //!< iteration limit
     uint64_t seed = 0;         //!< seed of the sampler
-    bool sprt = true;          //!< early rejection of hypotheses by the SPRT (sprtTest); RANSAC only
+    bool sprt = true;          //!< early rejection of hypotheses by the SPRT (SprtTest); RANSAC only
     bool localOptimization = true;
     const int* order = nullptr; //!< PROSAC: data indices from the best match to the worst (null: uniform)
 };
@@ -369,7 +369,8 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     for (int iter = 0; iter < std::min(needed, opt.maxIters); ++iter) {
         if (opt.order && found && iter > 0) {
             const int n = sampler.sampleSetSize();
-            if (n < N && iter >= adaptiveIterations(static_cast<double>(prefix[n]) / n, m, pass, opt.prob, opt.maxIters))
+            if (n < N &&
+                iter >= adaptiveIterations(static_cast<double>(prefix[n]) / n, m, pass, opt.prob, opt.maxIters))
                 break;
         }
         ++stats.iterations;
@@ -425,7 +426,8 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             else
                 inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
             const int count = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
-            needed = std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, pass, opt.prob, opt.maxIters));
+            needed =
+                std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, pass, opt.prob, opt.maxIters));
             if (sprt)
                 sprtTest.setBestInlierRatio(static_cast<double>(count) / N);
             if (opt.order) {

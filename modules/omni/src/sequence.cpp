@@ -3,6 +3,7 @@
 #include "opencv2/omni/sequence.hpp"
 #include "opencv2/omni/motion_selection.hpp"
 
+#include "division_model.hpp"
 #include "essential_input.hpp"
 #include "lens_solvers.hpp"
 #include "sequence_input.hpp"
@@ -366,11 +367,8 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         CV_Error(Error::StsError, "the lens could not be estimated from any pair of the sequence");
 
     // The common lens: the medians of a and b over the pairs (section 5).
-    const double aHat = median(as), bHat = median(bs);
-    const double R = prior.radius / prior.scale;
-    const double fovHat = 2.0 * (aHat * R / (1.0 + bHat * R * R)) * 180.0 / CV_PI;
-    out.camera = OmniCamera(aHat, bHat, prior.center, prior.radius, std::min(fovHat, 359.999), prior.scale);
-    out.camera.affine = prior.affine;
+    out.camera = detail::cameraWithLens(prior, median(as), median(bs));
+    out.camera.validate();
 
     for (int k = 0; k < numPairs; ++k) {
         SequencePair& pair = out.pairs[k];

@@ -28,8 +28,8 @@ struct CV_EXPORTS OmniMinimalSolution {
   half the view angle, both of camera0), so the linearised rays (eq. 7, expanded at b = camera0.b) make the
   epipolar constraint the quadratic eigenvalue problem \f$(D_1 + b D_2 + b^2 D_3) f = 0\f$ in the nine entries of F;
   D2 and D3 touch 5 of its columns, which leaves a 6 x 6 eigenproblem.
-- 15 correspondences: the two-parameter solver (eq. 8), \f$(D_1 + a D_2 + a^2 D_3) h = 0\f$ in 15 unknowns, linearised at
-  (camera0.a, camera0.b), b chosen from the six products of h; a 7 x 7 eigenproblem.
+- 15 correspondences: the two-parameter solver (eq. 8), \f$(D_1 + a D_2 + a^2 D_3) h = 0\f$ in 15 unknowns,
+  linearised at (camera0.a, camera0.b), b chosen from the six products of h; a 7 x 7 eigenproblem.
 
 Every real eigenvalue whose lens is valid over the view field (theta increasing up to the radius, theta <= pi) is a
 solution; its E is the 8-point estimate from the sample's rays under that lens, projected to the essential manifold
