@@ -9,14 +9,17 @@ which one the robust loop settles on depends on its samples). This script re-run
 more than one draw.
 
     PYTHONPATH=build/python .venv/bin/python scripts/bench_two_view_seeds.py [--offsets 5] [--trials 5]
-        [--noise 1.0] [--outliers 0.15 0.30] [--save FILE.npz] [--compare FILE.npz] [--true-inliers] [--paper]
+        [--noise 1.0] [--outliers 0.15 0.30] [--save FILE.npz] [--compare FILE.npz] [--true-inliers]
+        [--paper | --bundle]
 
 --paper runs the paper's estimate (refine=False: no local optimisation, no final refinement) instead of the refined
-one; --bundle follows the refined one by the two-view gold standard (bundleAdjustOmni of the two frames on its inliers,
-a scene point per correspondence): with --true-inliers, the floor of any estimator on these data. --true-inliers hands the estimator only the true correspondences of every pair: the floor of these data with the
-outliers removed. --save writes every pair's errors (ray, R, t, precision, recall per outlier ratio); --compare reads such a file of
-another build (same options) and prints the paired difference of the ray-angle error, pair by pair, with its
-standard error: an A/B of two builds on identical data and seeds, e.g. 40 trials x 4 offsets = 1440 pairs:
+one; --bundle follows the refined one by the two-view gold standard (bundleAdjustOmni of the two frames on its
+inliers, a scene point per correspondence): with --true-inliers, the floor of any estimator on these data.
+--true-inliers hands the estimator only the true correspondences of every pair: the floor of these data with the
+outliers removed. --save writes every pair's errors (ray, R, t, precision, recall per outlier ratio); --compare reads
+such a file of another build (same options) and prints the paired difference of the ray-angle error (and of the
+precision and recall), pair by pair, with its standard error: an A/B of two builds on identical data and seeds,
+e.g. 40 trials x 4 offsets = 1440 pairs:
 
     PYTHONPATH=old/python python scripts/bench_two_view_seeds.py --trials 40 --offsets 4 --save /tmp/old.npz
     PYTHONPATH=new/python python scripts/bench_two_view_seeds.py --trials 40 --offsets 4 --compare /tmp/old.npz
@@ -30,31 +33,7 @@ import sys
 import numpy as np
 
 import cvomni
-from cvomni.bench import common as C
 from cvomni.bench import noise as N
-
-
-def bundle_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed):
-    """The refined estimate, then the two-view gold standard: bundleAdjustOmni of the two frames on its inliers
-    (a scene point per correspondence, squared reprojection error in pixels, lens and pose free, no parallax cut).
-    Errors as noise.two_view_errors; precision and recall of findOmniEssential's mask."""
-    try:
-        E, c, mask = cvomni.findOmniEssential(p1, p2, camera0, threshold=threshold, seed=seed, refine=True)
-        _, R, t, _ = cvomni.recoverOmniPose(E, p1, p2, c, mask)
-        m = mask.astype(bool)
-        k = int(m.sum())
-        frames = np.r_[np.zeros(k), np.ones(k)].astype(np.int32)
-        tracks = np.r_[np.arange(k), np.arange(k)].astype(np.int32)
-        res = cvomni.bundleAdjustOmni(frames, tracks, np.vstack([p1[m], p2[m]]), c, [np.eye(3), R],
-                                      [np.zeros(3), np.ravel(t)], loss=cvomni.BA_LOSS_SQUARED, threshold=threshold,
-                                      minTrackLength=2, minTriangulationAngle=0.0)
-    except (ValueError, RuntimeError):
-        return dict(ray=float("nan"), rot=float("nan"), tdir=float("nan"), precision=float("nan"),
-                    recall=float("nan"))
-    R2, t2 = res.R_cw[1], np.ravel(res.t_cw[1])  # frame 0 keeps the identity (the gauge)
-    return dict(ray=N._ray_max(res.camera, cam), rot=C.rotation_error_deg(R2, Rt),
-                tdir=C.direction_error_deg(t2 / np.linalg.norm(t2), tt),
-                precision=float((m & inl).sum() / max(m.sum(), 1)), recall=float((m & inl).sum() / max(inl.sum(), 1)))
 
 
 def medians(cam, sigma, ratio, trials, frames, offset, pairs_out, true_inliers=False, refine=True, bundle=False):
@@ -71,10 +50,8 @@ def medians(cam, sigma, ratio, trials, frames, offset, pairs_out, true_inliers=F
             Rt, tt = N._relative(poses, i, j)
             if true_inliers:  # the floor: the same estimator on the true correspondences alone
                 p1, p2, inl = p1[inl], p2[inl], inl[inl]
-            if bundle:
-                e = bundle_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + p + offset)
-            else:
-                e = N.two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + p + offset, refine=refine)
+            e = N.two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + p + offset, refine=refine,
+                                  bundle=bundle)
             rows.append([e["ray"], e["rot"], e["tdir"], e["precision"], e["recall"]])
         pairs_out.extend(rows)
         per_trial.append(np.nanmedian(np.array(rows, float), axis=0))
@@ -92,7 +69,8 @@ def main(argv=None) -> int:
     p.add_argument("--compare", help="paired ray-angle difference against a --save file of another build")
     p.add_argument("--true-inliers", action="store_true",
                    help="give the estimator only the true correspondences (the floor that the outliers leave)")
-    p.add_argument("--paper", action="store_true", help="the paper's estimate (refine=False) instead of the refined one")
+    p.add_argument("--paper", action="store_true",
+                   help="the paper's estimate (refine=False) instead of the refined one")
     p.add_argument("--bundle", action="store_true",
                    help="the refined estimate followed by the two-view bundle adjustment (the gold standard)")
     a = p.parse_args(argv)
@@ -101,7 +79,8 @@ def main(argv=None) -> int:
     if a.offsets < 1 or a.trials < 1 or a.frames < 2 or a.noise < 0 or any(not 0 <= r < 1 for r in a.outliers):
         p.error("need offsets >= 1, trials >= 1, frames >= 2, noise >= 0 and outlier ratios in [0, 1)")
     cam = N.true_camera()
-    print(f"{'paper' if a.paper else 'bundle-adjusted' if a.bundle else 'refined'} two-view estimate, {a.noise:g} px, {a.trials} trials x {a.frames - 1} pairs, "
+    kind = "paper" if a.paper else "bundle-adjusted" if a.bundle else "refined"
+    print(f"{kind} two-view estimate, {a.noise:g} px, {a.trials} trials x {a.frames - 1} pairs, "
           f"RANSAC seeds shifted by 0..{100 * (a.offsets - 1)}")
     print("outliers  offset   ray deg   R deg   t deg   precision  recall")
     saved = {}

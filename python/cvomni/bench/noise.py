@@ -136,15 +136,27 @@ def _ray_max(cam_est, cam_true):
     return float(np.max(C.ray_angle_profile(cam_est.theta, cam_true)[1]))
 
 
-def two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed, refine):
-    """findOmniEssential (+ recoverOmniPose) on one pair: ray / rot / tdir (deg), precision / recall (NaN on failure)."""
+def two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed, refine, bundle=False):
+    """findOmniEssential (+ recoverOmniPose) on one pair: ray / rot / tdir (deg), precision / recall (NaN on failure).
+    bundle: then the two-view gold standard, bundleAdjustOmni of the two frames on the inliers (a scene point per
+    correspondence, squared reprojection error in pixels, lens and pose free, no parallax cut); the precision and
+    recall stay those of findOmniEssential's mask."""
     try:
         E, c, mask = cvomni.findOmniEssential(p1, p2, camera0, threshold=threshold, seed=seed, refine=refine)
         n, R, t, _ = cvomni.recoverOmniPose(E, p1, p2, c, mask)
+        m = mask.astype(bool)
+        if bundle:
+            k = int(m.sum())
+            frames = np.r_[np.zeros(k), np.ones(k)].astype(np.int32)
+            tracks = np.r_[np.arange(k), np.arange(k)].astype(np.int32)
+            res = cvomni.bundleAdjustOmni(frames, tracks, np.vstack([p1[m], p2[m]]), c, [np.eye(3), R],
+                                          [np.zeros(3), np.ravel(t)], loss=cvomni.BA_LOSS_SQUARED,
+                                          threshold=threshold, minTrackLength=2, minTriangulationAngle=0.0)
+            c, R, t = res.camera, res.R_cw[1], np.ravel(res.t_cw[1])  # frame 0 keeps the identity (the gauge)
+            t = t / np.linalg.norm(t)
     except (ValueError, RuntimeError):
         return dict(ray=float("nan"), rot=float("nan"), tdir=float("nan"), precision=float("nan"),
                     recall=float("nan"))
-    m = mask.astype(bool)
     return dict(ray=_ray_max(c, cam), rot=C.rotation_error_deg(R, Rt), tdir=C.direction_error_deg(t, tt),
                 precision=float((m & inl).sum() / max(m.sum(), 1)), recall=float((m & inl).sum() / max(inl.sum(), 1)))
 

@@ -83,6 +83,13 @@ def _dir_err(t_est, t):
     return float(np.degrees(np.arccos(np.clip(abs(t_est @ t), -1, 1))))
 
 
+def _cameras():
+    """The benchmark's camera (183 deg, b R^2 = -0.15, radius 480 px) and the prior every cvomni estimator gets."""
+    R_view = 480.0 / 1000.0
+    cam = cvomni.OmniCamera.fromFieldOfView(center=(640.0, 480.0), radius=480.0, fov=183.0, b=-0.15 / R_view ** 2)
+    return cam, cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+
+
 def _cpu(f):
     t0 = time.thread_time()
     out = f()
@@ -103,9 +110,7 @@ def run(runs=9, n=1000, outliers=0.3, noise=0.5, threshold=1.5, cv_factor=3.0, l
         log("cvomni.bench speed: poselib (pip poselib) is not installed: PoseLib rows skipped")
     if cv2 is not None:
         cv2.setNumThreads(1)
-    R_view = 480.0 / 1000.0
-    cam = cvomni.OmniCamera.fromFieldOfView(center=(640.0, 480.0), radius=480.0, fov=183.0, b=-0.15 / R_view ** 2)
-    prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    cam, prior = _cameras()
     thr_norm = cv_factor * threshold * cam.a / cam.scale  # radians per pixel at the centre
     rows = {}
 
@@ -156,29 +161,26 @@ def run_minimal(samples=2000, seed=0):
         import poselib
     except ImportError:
         poselib = None
-    R_view = 480.0 / 1000.0
-    cam = cvomni.OmniCamera.fromFieldOfView(center=(640.0, 480.0), radius=480.0, fov=183.0, b=-0.15 / R_view ** 2)
-    prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    cam, prior = _cameras()
     px1, px2, _, _, _ = make_data(cam, 1000, 0.0, 0.5, 1000 + seed)
     q1, q2 = cam.pixelsToRays(px1), cam.pixelsToRays(px2)
     rng = np.random.default_rng(seed)
-    out = {}
-    for name, m in (("cvomni.solveOmniMinimal, 9 points", 9), ("cvomni.solveOmniMinimal, 15 points", 15)):
-        idx = [np.ascontiguousarray(rng.choice(1000, m, replace=False)) for _ in range(samples)]
-        a1 = [np.ascontiguousarray(px1[i]) for i in idx]
-        a2 = [np.ascontiguousarray(px2[i]) for i in idx]
+
+    def us_per_call(solve, d1, d2, m):
+        picks = [rng.choice(len(d1), m, replace=False) for _ in range(samples)]
+        a1 = [np.ascontiguousarray(d1[i]) for i in picks]
+        a2 = [np.ascontiguousarray(d2[i]) for i in picks]
         t0 = time.thread_time()
         for u, v in zip(a1, a2):
-            cvomni.solveOmniMinimal(u, v, prior)
-        out[name] = 1e6 * (time.thread_time() - t0) / samples
+            solve(u, v)
+        return 1e6 * (time.thread_time() - t0) / samples
+
+    out = {}
+    for m in (9, 15):
+        out[f"cvomni.solveOmniMinimal, {m} points"] = us_per_call(lambda u, v: cvomni.solveOmniMinimal(u, v, prior),
+                                                                  px1, px2, m)
     if poselib is not None:
-        idx = [rng.choice(1000, 5, replace=False) for _ in range(samples)]
-        r1 = [np.ascontiguousarray(q1[i]) for i in idx]
-        r2 = [np.ascontiguousarray(q2[i]) for i in idx]
-        t0 = time.thread_time()
-        for u, v in zip(r1, r2):
-            poselib.relpose_5pt(u, v)
-        out["poselib.relpose_5pt, 5 rays"] = 1e6 * (time.thread_time() - t0) / samples
+        out["poselib.relpose_5pt, 5 rays"] = us_per_call(poselib.relpose_5pt, q1, q2, 5)
     return out
 
 
