@@ -215,6 +215,14 @@ class OmniEssentialParams:
     def __repr__(self) -> str:
         ...
     @property
+    def fovPriorSigma(self) -> float:
+        """
+        The field-of-view prior of the final refinement, centred on camera0.fov, in degrees: 0 no prior; > 0 the standard deviation of camera0.fov (weighted as against one pixel of noise); < 0 camera0.fov is exact (only b is refined).
+        """
+    @fovPriorSigma.setter
+    def fovPriorSigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def fovTolerance(self) -> float:
         """
         Reject models whose theta(radius) differs from theta_m by more (relative).
@@ -476,7 +484,7 @@ def findEssentialWithLens(points1: numpy.typing.ArrayLike, points2: numpy.typing
     """
     The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask).
     """
-def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None) -> tuple[numpy.ndarray | None, OmniCamera, numpy.ndarray]:
+def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple[numpy.ndarray | None, OmniCamera, numpy.ndarray]:
     """
     Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
     omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
@@ -515,6 +523,13 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         Match quality of each correspondence (higher = better, e.g. the negated descriptor distance or the
         ratio-test margin): the samplers then follow PROSAC (Chum and Matas 2005), drawing from the
         best-ranked correspondences first. None: uniform sampling.
+    fovPriorSigma : float
+        The field-of-view prior of the final refinement, centred on camera0.fov, in degrees: 0 (the default)
+        no prior, the lens from the correspondences alone; > 0 the standard deviation of camera0.fov, the term
+        ((2 theta(radius) - fov) / fovPriorSigma)^2 added to the squared pixel residuals (weighted as against one
+        pixel of noise, as bundleAdjustOmni's fovPriorSigma); < 0 camera0.fov is exact and only b is refined (the
+        paper's one-parameter lens). Two views leave the scale of theta weakly observed on a short baseline: a lens
+        specification's view angle pins the rim, as far as the specification is right.
     
     Returns
     -------

@@ -38,18 +38,23 @@ also a keyword argument of findOmniEssential; this class documents them and thei
         .def_readwrite("matchScores", &OmniEssentialParams::matchScores,
                        "Optional match quality per correspondence (higher = better), N values: the samplers then "
                        "follow PROSAC. Empty: uniform sampling.")
+        .def_readwrite("fovPriorSigma", &OmniEssentialParams::fovPriorSigma,
+                       "The field-of-view prior of the final refinement, centred on camera0.fov, in degrees: 0 no "
+                       "prior; > 0 the standard deviation of camera0.fov (weighted as against one pixel of noise); "
+                       "< 0 camera0.fov is exact (only b is refined).")
         .def("__repr__", [](const OmniEssentialParams& p) {
             return py::str("OmniEssentialParams(seed={}, pretest9={}, relinearizeIters={}, fovTolerance={}, "
-                           "refine={}, localOptimization={}, matchScores=<{} values>)")
+                           "refine={}, localOptimization={}, matchScores=<{} values>, fovPriorSigma={})")
                 .format(p.seed, p.pretest9, p.relinearizeIters, p.fovTolerance, p.refine, p.localOptimization,
-                        p.matchScores.size());
+                        p.matchScores.size(), p.fovPriorSigma);
         });
 
     m.def(
         "findOmniEssential",
         [](const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera0, int method, double prob,
            double threshold, int maxIters, uint64_t seed, bool pretest9, int relinearizeIters, double fovTolerance,
-           bool refine, bool localOptimization, const py::typing::Optional<ArrayLike>& matchScores) {
+           bool refine, bool localOptimization, const py::typing::Optional<ArrayLike>& matchScores,
+           double fovPriorSigma) {
             const cv::Mat p1 = points2dFromNumpy(points1, "points1");
             const cv::Mat p2 = points2dFromNumpy(points2, "points2");
             OmniEssentialParams params;
@@ -59,6 +64,7 @@ also a keyword argument of findOmniEssential; this class documents them and thei
             params.fovTolerance = fovTolerance;
             params.refine = refine;
             params.localOptimization = localOptimization;
+            params.fovPriorSigma = fovPriorSigma;
             if (!matchScores.is_none()) {
                 const cv::Mat scores = vectorFromNumpy(matchScores, "matchScores");
                 params.matchScores.assign(scores.begin<double>(), scores.end<double>());
@@ -81,7 +87,7 @@ also a keyword argument of findOmniEssential; this class documents them and thei
         py::arg("seed") = defaults.seed, py::arg("pretest9") = defaults.pretest9,
         py::arg("relinearizeIters") = defaults.relinearizeIters, py::arg("fovTolerance") = defaults.fovTolerance,
         py::arg("refine") = defaults.refine, py::arg("localOptimization") = defaults.localOptimization,
-        py::arg("matchScores") = py::none(), R"doc(
+        py::arg("matchScores") = py::none(), py::arg("fovPriorSigma") = defaults.fovPriorSigma, R"doc(
 Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
 omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
 RANSAC pre-test, a 15-point two-parameter RANSAC on what survives, then the estimate from all inliers.
@@ -119,6 +125,13 @@ matchScores : array_like, shape (N,), optional
     Match quality of each correspondence (higher = better, e.g. the negated descriptor distance or the
     ratio-test margin): the samplers then follow PROSAC (Chum and Matas 2005), drawing from the
     best-ranked correspondences first. None: uniform sampling.
+fovPriorSigma : float
+    The field-of-view prior of the final refinement, centred on camera0.fov, in degrees: 0 (the default)
+    no prior, the lens from the correspondences alone; > 0 the standard deviation of camera0.fov, the term
+    ((2 theta(radius) - fov) / fovPriorSigma)^2 added to the squared pixel residuals (weighted as against one
+    pixel of noise, as bundleAdjustOmni's fovPriorSigma); < 0 camera0.fov is exact and only b is refined (the
+    paper's one-parameter lens). Two views leave the scale of theta weakly observed on a short baseline: a lens
+    specification's view angle pins the rim, as far as the specification is right.
 
 Returns
 -------

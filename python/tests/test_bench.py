@@ -96,8 +96,8 @@ def test_noise_benchmark_tiny(tmp_path):
     assert _is_png(out / "accuracy_vs_noise_outliers.png")
     report = (out / "noise_report.md").read_text()
     rows = json.loads((out / "noise_summary.json").read_text())
-    assert {r["method"] for r in rows} == {"paper", "refined", "many-view", "many-view-from-truth", "oracle",
-                                           "oracle-many-view"}
+    assert {r["method"] for r in rows} == {"paper", "refined", "refined-fov-prior", "many-view",
+                                           "many-view-from-truth", "oracle", "oracle-many-view"}
     assert {r["sweep"] for r in rows} == {"noise", "outliers"}
     for r in rows:
         for q in ("rot", "tdir"):

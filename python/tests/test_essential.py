@@ -122,6 +122,19 @@ def test_noise_and_outliers(cam):
     assert rotation_angle_deg(R, R_TRUE) < 0.5
 
 
+def test_fov_prior(cam):
+    # camera0.fov as a prior of the final refinement: exact (< 0) puts theta(radius) on it, a tight one near it,
+    # 0 (the default) leaves the lens to the correspondences.
+    px1, px2, *_ = two_views(cam, 300, R_TRUE, T_TRUE, seed=5, noise=1.0, outliers=0.3)
+    prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov + 3.0)
+    fov = {s: cvomni.findOmniEssential(px1, px2, prior, threshold=3.0, seed=2, fovPriorSigma=s)[1].fov
+           for s in (0.0, 0.05, -1.0)}
+    assert abs(fov[0.0] - prior.fov) > 1.0, fov  # the correspondences alone say about 184.7
+    assert abs(fov[0.05] - prior.fov) < 0.2, fov
+    assert abs(fov[-1.0] - prior.fov) < 1e-9, fov
+    assert cvomni.OmniEssentialParams().fovPriorSigma == 0.0
+
+
 def test_seed_reproducible_and_float32(cam):
     px1, px2, *_ = two_views(cam, 100, R_TRUE, T_TRUE, seed=6, noise=0.3, outliers=0.2)
     prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)

@@ -527,6 +527,11 @@ void checkArguments(int method, double prob, double threshold, int maxIters, con
     if (params.relinearizeIters < 0)
         CV_Error(Error::StsOutOfRange,
                  format("params.relinearizeIters must be >= 0 (got %d)", params.relinearizeIters));
+    if (!std::isfinite(params.fovPriorSigma))
+        CV_Error(Error::StsOutOfRange,
+                 format("params.fovPriorSigma must be finite, in degrees (0: no prior, > 0: the standard deviation of "
+                        "camera0.fov, < 0: camera0.fov is exact) (got %g)",
+                        params.fovPriorSigma));
     if (!(params.fovTolerance > 0 && std::isfinite(params.fovTolerance)))
         CV_Error(Error::StsOutOfRange,
                  format("params.fovTolerance must be positive and finite (got %g)", params.fovTolerance));
@@ -739,7 +744,14 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             // (paired mean -0.261 +- 0.030), precision 0.9922 -> 0.9968; 15 %, 0.522 -> 0.457 (-0.106 +- 0.017);
             // 0 %, identical.
             ro.cheirality = true;
-            const double before = lensPoseScore(c.p1.data(), c.p2.data(), n, lp, ro);
+            // The field-of-view prior, centred on camera0's fov: the refinement minimises its term with the
+            // residuals, and the refined model is kept when the sum does not rise. The exact prior first moves the
+            // start onto theta(R) = theta_m (a of b).
+            ro.fovPriorSigma = params.fovPriorSigma;
+            ro.thetaM = c.thetaM;
+            if (ro.fovPriorSigma < 0)
+                lp.a = aOnViewField(lp.b, ro);
+            const double before = lensPoseScore(c.p1.data(), c.p2.data(), n, lp, ro) + fovPriorCost(lp.a, lp.b, ro);
             // The statistics compare the two scores under the same selection (with cheirality).
             stats.scoreBeforeRefine = stats.scoreAfterRefine = before;
             std::vector<uchar> inRefined = inl;
@@ -749,6 +761,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             const LensEssential refined = modelOf(lp);
             if (std::count(inRefined.begin(), inRefined.end(), 1) < 8)
                 s = scoreAll(c, refined, false, t2, buf, &inRefined);
+            s += fovPriorCost(lp.a, lp.b, ro);
             if (validLens(lp.a, lp.b, c.R) && withinFov(lp.a, lp.b, c.R, c.thetaM, params.fovTolerance) &&
                 s <= before) {
                 model = refined;

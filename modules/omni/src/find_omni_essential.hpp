@@ -21,7 +21,7 @@ struct OmniEssentialStats {
     bool leastSquaresAccepted = false; //!< the re-linearised LS estimate on all inliers improved the score
     bool refined = false;       //!< the non-linear refinement ran and was kept
     //! MSAC scores (px^2) over all points of the start and the result of the final refinement, with its selection
-    //! (cheirality included) when it runs
+    //! (cheirality included) when it runs, plus the field-of-view prior's term when params.fovPriorSigma > 0
     double scoreBeforeRefine = 0, scoreAfterRefine = 0;
     //! thread CPU time (ms) of the stages: 9-point loop, 15-point loop, least squares on all inliers, final refinement
     double ms9 = 0, ms15 = 0, msLeastSquares = 0, msRefine = 0;

@@ -265,6 +265,49 @@ void essentialDerivatives(const LensPose& m, const Vec3d& b1, const Vec3d& b2, M
     dEdp[4] = skew(b2) * m.R;
 }
 
+// The exact prior (RefineOptions::fovPriorSigma < 0) ties a to b: a = thetaM (1 + b R^2) / R, da/db = thetaM R.
+bool exactPrior(const RefineOptions& opt) { return opt.fovPriorSigma < 0 && !opt.fixLens; }
+
+// The soft prior's residual rho = (2 theta(R) - 2 thetaM) / sigma (degrees over degrees) and its derivative in
+// (a, b); false when the prior is off or exact.
+bool fovPriorResidual(double a, double b, const RefineOptions& opt, double& rho, double J[2])
+{
+    if (!(opt.fovPriorSigma > 0) || opt.fixLens)
+        return false;
+    const double R = opt.viewRadius, d = 1.0 + b * R * R, w = 360.0 / CV_PI / opt.fovPriorSigma;
+    rho = w * (a * R / d - opt.thetaM);
+    J[0] = w * R / d;
+    J[1] = -w * a * R * R * R / (d * d);
+    return true;
+}
+
+// The normal equations H, g of (a, b, ...) with the field-of-view prior: its term added (soft), or the step in a
+// tied to the step in b (exact: H <- T' H T, g <- T' g, T the step (db, ...) -> (thetaM R db, db, ...), a's row and
+// column then the identity).
+void applyFovPrior(double a, double b, const RefineOptions& opt, Eigen::Matrix<double, 7, 7>& H,
+                   Eigen::Matrix<double, 7, 1>& g, double* cost)
+{
+    double rho, J[2];
+    if (fovPriorResidual(a, b, opt, rho, J)) {
+        for (int r = 0; r < 2; ++r) {
+            for (int c = 0; c < 2; ++c)
+                H(r, c) += J[r] * J[c];
+            g(r) += J[r] * rho;
+        }
+        if (cost)
+            *cost += rho * rho;
+    } else if (exactPrior(opt)) {
+        const double k = opt.thetaM * opt.viewRadius;
+        H.row(1) += k * H.row(0);
+        H.col(1) += k * H.col(0);
+        g(1) += k * g(0);
+        H.row(0).setZero();
+        H.col(0).setZero();
+        H(0, 0) = 1.0;
+        g(0) = 0.0;
+    }
+}
+
 struct Linearization {
     double cost = std::numeric_limits<double>::infinity();
     Eigen::Matrix<double, 7, 7> H; // parameters: a, b, omega (3), delta (2)
@@ -299,6 +342,7 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
         return;
     }
     L.H.triangularView<Eigen::StrictlyUpper>() = L.H.transpose();
+    applyFovPrior(m.a, m.b, opt, L.H, L.g, &L.cost);
     if (opt.fixLens) {
         // No step in (a, b): identity rows and columns with a zero gradient.
         L.H.topRows<2>().setZero();
@@ -339,8 +383,8 @@ double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std:
             if (predicted < kRelativeDecrease * cur.cost)
                 return cur.cost;
             LensPose cand = m;
-            cand.a = m.a + step(0);
             cand.b = m.b + step(1);
+            cand.a = exactPrior(opt) ? aOnViewField(cand.b, opt) : m.a + step(0);
             cand.R = so3Exp(Vec3d(step(2), step(3), step(4))) * m.R;
             cand.t = normalize(m.t + cur.b1 * step(5) + cur.b2 * step(6));
             trial.cost = std::numeric_limits<double>::infinity();
@@ -397,6 +441,13 @@ void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::v
         return; // the refinement keeps its set: every inlier has rays under the model it returns
     if (opt.fixLens)
         H(0, 0) = H(1, 1) = 1.0;
+    Eigen::Matrix<double, 7, 1> unusedG = Eigen::Matrix<double, 7, 1>::Zero();
+    applyFovPrior(m.a, m.b, opt, H, unusedG, nullptr);
+    if (exactPrior(opt)) // the leverage of each point under the one-parameter lens: J <- T' J
+        for (auto& Jk : J) {
+            Jk(1) += opt.thetaM * opt.viewRadius * Jk(0);
+            Jk(0) = 0.0;
+        }
     const Eigen::LDLT<Eigen::Matrix<double, 7, 7>> ldlt(H);
     if (ldlt.info() != Eigen::Success || !H.allFinite())
         return;
@@ -409,10 +460,19 @@ void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::v
 
 } // namespace
 
+double fovPriorCost(double a, double b, const RefineOptions& options)
+{
+    double rho, J[2];
+    return fovPriorResidual(a, b, options, rho, J) ? rho * rho : 0.0;
+}
+
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
                       const RefineOptions& opt)
 {
     CV_Assert(static_cast<int>(inlier.size()) == n && opt.threshold > 0 && opt.scale > 0);
+    CV_Assert(std::isfinite(opt.fovPriorSigma) && (opt.fovPriorSigma == 0 || opt.thetaM > 0));
+    if (exactPrior(opt))
+        model.a = aOnViewField(model.b, opt);
     const double t2 = opt.threshold * opt.threshold;
     std::vector<double> res2(n);
     if (opt.lossScale > opt.threshold) {

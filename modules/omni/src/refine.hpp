@@ -38,7 +38,24 @@ struct RefineOptions {
     /** every selection also needs the point in front of both cameras under the model's (R, t) where its parallax
     decides it (cheiralityCut); the final refinement of findOmniEssential */
     bool cheirality = false;
+    /** The field-of-view prior (findOmniEssential's OmniEssentialParams::fovPriorSigma): 0 off; > 0 the standard
+    deviation in degrees of the full view angle 2 theta(viewRadius) about 2 thetaM, the cost term
+    ((2 theta(viewRadius) - 2 thetaM) / fovPriorSigma)^2 added to the squared pixel residuals (so weighted as against
+    residuals of one pixel of noise, as BundleAdjustmentParams::fovPriorSigma); < 0 theta(viewRadius) = thetaM
+    exactly (the paper's one-parameter lens, a = thetaM (1 + b R^2) / R): only b is estimated, a follows. */
+    double fovPriorSigma = 0;
+    double thetaM = 0; //!< half view angle of the prior at viewRadius, radians (read when fovPriorSigma != 0)
 };
+
+/** The prior's term of the cost (RefineOptions::fovPriorSigma): 0 when off or exact. */
+double fovPriorCost(double a, double b, const RefineOptions& options);
+
+/** a of the one-parameter lens of b: theta(viewRadius) = thetaM (the exact prior, fovPriorSigma < 0). */
+inline double aOnViewField(double b, const RefineOptions& options)
+{
+    const double R = options.viewRadius;
+    return options.thetaM * (1.0 + b * R * R) / R;
+}
 
 /** At most maxPoints of the indices idx, evenly spread: idx[k size / maxPoints] for k < maxPoints (unchanged when
 maxPoints <= 0 or idx is no longer). The local optimisation and the fits of selectOmniMotion work on such a subset. */
@@ -59,7 +76,8 @@ constexpr int kLeaveOneOutPasses = 10;
 /** Levenberg-Marquardt of (a, b, R (so3), t (S2)) minimising the Cauchy-robust sum (scale lossScale) of the pixel
 epipolar residuals (epipolar_residual.hpp) of the correspondences with inlier[i] != 0; then the inliers are selected
 again over all n points (residual below threshold) and the refinement repeated until the set is stable.
-Only steps that lower the cost are taken, so the cost never rises. x1, x2: centred, scaled image points (polarOf).
+Only steps that lower the cost are taken, so the cost never rises. With the field-of-view prior
+(options.fovPriorSigma) the cost has its term too; with the exact prior the start lens is first moved onto it (a of b). x1, x2: centred, scaled image points (polarOf).
 inlier: in/out n flags (in: the start set, with a lossScale above the threshold only its points with residual below
 the threshold under the start model, if 8 or more; out: the final set, the points with residual below the threshold under
 the returned model (and with cheirality in front of both cameras, see cheiralityCut), unless fewer than 8 would remain: then the set is left as it was; with leaveOneOut also without

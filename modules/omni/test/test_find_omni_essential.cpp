@@ -218,6 +218,61 @@ TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
     EXPECT_LT(median(tra[1]), median(tra[0]));
 }
 
+TEST(FindOmniEssential, FieldOfViewPriorPinsTheRim)
+{
+    // The data of the issue 5 test. Two views leave the scale of theta weakly observed, and the largest ray-angle
+    // error is at the rim: the prior of camera0.fov (here the true view angle) pins it.
+    std::vector<double> ray[3]; // no prior, 1 degree, exact
+    const double sigmas[3] = {0.0, 1.0, -1.0};
+    for (int trial = 0; trial < 9; ++trial) {
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 1.0, 100 + trial);
+        for (int k = 0; k < 3; ++k) {
+            OmniEssentialParams params;
+            params.seed = trial;
+            params.fovPriorSigma = sigmas[k];
+            const Result r = run(v, RANSAC, 3.0, params);
+            ASSERT_TRUE(r.ok);
+            ray[k].push_back(r.rayMax);
+            if (sigmas[k] < 0) { // exact: theta(radius) = fov / 2, only b refined
+                EXPECT_NEAR(r.camera.fov, 183.0, 1e-9) << trial;
+            }
+        }
+    }
+    std::printf("[ fov prior ] median ray-angle error (max over field): no prior %.3f, 1 deg %.3f, exact %.3f deg\n",
+                median(ray[0]), median(ray[1]), median(ray[2]));
+    EXPECT_LT(median(ray[1]), median(ray[0]));
+    EXPECT_LT(median(ray[2]), median(ray[1]));
+
+    // A prior 3 degrees off the truth: a tight one moves the estimate to it (it is used), a loose one does not.
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 1.0, 100);
+    OmniCamera prior = priorOf(v.camera);
+    prior.fov = 186.0;
+    double fov[3];
+    const double offSigmas[3] = {0.0, 0.05, -1.0};
+    for (int k = 0; k < 3; ++k) {
+        OmniEssentialParams params;
+        params.fovPriorSigma = offSigmas[k];
+        OmniCamera cam;
+        Mat mask;
+        ASSERT_FALSE(findOmniEssential(v.x1, v.x2, prior, cam, RANSAC, 0.999, 3.0, 10000, mask, params).empty());
+        fov[k] = cam.fov;
+    }
+    EXPECT_GT(std::abs(fov[0] - 186.0), 1.0); // the images say 183
+    EXPECT_LT(std::abs(fov[1] - 186.0), 0.2);
+    EXPECT_NEAR(fov[2], 186.0, 1e-9);
+    // The prior belongs to the refinement: the paper's estimate ignores it.
+    OmniEssentialParams paper, paperPrior;
+    paper.refine = paperPrior.refine = false;
+    paperPrior.fovPriorSigma = 0.05;
+    OmniCamera c1, c2;
+    Mat m1, m2;
+    const Mat E1 = findOmniEssential(v.x1, v.x2, prior, c1, RANSAC, 0.999, 3.0, 10000, m1, paper);
+    const Mat E2 = findOmniEssential(v.x1, v.x2, prior, c2, RANSAC, 0.999, 3.0, 10000, m2, paperPrior);
+    EXPECT_EQ(c1.a, c2.a);
+    EXPECT_EQ(c1.b, c2.b);
+    EXPECT_EQ(norm(E1, E2, NORM_INF), 0.0);
+}
+
 TEST(FindOmniEssential, LeastSquaresAndLmeds)
 {
     // LEAST_SQUARES (no robust loop) is exact on clean noise-free data; LMEDS copes with 30 % outliers.
@@ -434,6 +489,11 @@ TEST(FindOmniEssential, BadInputThrowsWithAClearMessage)
         EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, thr, 100, P), "threshold must be positive"));
     EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 0, P), "maxIters must be >= 1"));
     EXPECT_TRUE(has(call(v.x1, v.x2, prior, 3, 0.99, 1, 100, P), "method must be RANSAC"));
+    for (double sigma : {double(NAN), double(INFINITY), -double(INFINITY)}) {
+        OmniEssentialParams badPrior;
+        badPrior.fovPriorSigma = sigma;
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badPrior), "fovPriorSigma must be finite"));
+    }
     OmniEssentialParams badTol;
     badTol.fovTolerance = 0;
     EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badTol), "fovTolerance"));

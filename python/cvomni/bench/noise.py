@@ -12,6 +12,8 @@ pairs of a trial).
 Methods:
 - paper: findOmniEssential(refine=False) per pair (the paper's 9-then-15-point RANSAC), recoverOmniPose;
 - refined: findOmniEssential(refine=True) per pair;
+- refined-fov-prior: the same with the field-of-view prior of the lens specification (fovPriorSigma=1, centred on
+  the true 183 degrees, as omni_calibrate's default --fov-sigma): the rim the two views leave weakly observed;
 - many-view: the bundle adjustment of the whole sequence (bundleAdjustSequence, started from approach (3)
   of calibrateSequence with refined pairs), its lens and the relative motions of its poses;
 - oracle: the true lens, the essential matrix from its rays (findEssentialWithLens: 8-point RANSAC, linear, no
@@ -49,7 +51,8 @@ NOISE_LEVELS = (0.0, 0.5, 1.0, 1.5, 2.0)
 OUTLIER_RATIOS = (0.0, 0.15, 0.30, 0.45, 0.60)
 NOISE_SWEEP_OUTLIERS = 0.30   # outlier ratio while the noise varies
 OUTLIER_SWEEP_NOISE = 1.0     # noise while the outlier ratio varies
-METHODS = ("paper", "refined", "many-view", "many-view-from-truth", "oracle", "oracle-many-view")
+FOV_PRIOR_SIGMA = 1.0         # degrees: refined-fov-prior's fovPriorSigma (omni_calibrate's --fov-sigma default)
+METHODS = ("paper", "refined", "refined-fov-prior", "many-view", "many-view-from-truth", "oracle", "oracle-many-view")
 CIRCLE_RADIUS = 1.5           # m: consecutive optical centres 0.26 m apart (10 degrees on the circle)
 
 
@@ -136,13 +139,15 @@ def _ray_max(cam_est, cam_true):
     return float(np.max(C.ray_angle_profile(cam_est.theta, cam_true)[1]))
 
 
-def two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed, refine, bundle=False):
+def two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed, refine, bundle=False, fov_sigma=0.0):
     """findOmniEssential (+ recoverOmniPose) on one pair: ray / rot / tdir (deg), precision / recall (NaN on failure).
     bundle: then the two-view gold standard, bundleAdjustOmni of the two frames on the inliers (a scene point per
     correspondence, squared reprojection error in pixels, lens and pose free, no parallax cut); the precision and
-    recall stay those of findOmniEssential's mask."""
+    recall stay those of findOmniEssential's mask. fov_sigma: findOmniEssential's fovPriorSigma (camera0.fov the
+    prior; the bundle adjustment gets the same prior)."""
     try:
-        E, c, mask = cvomni.findOmniEssential(p1, p2, camera0, threshold=threshold, seed=seed, refine=refine)
+        E, c, mask = cvomni.findOmniEssential(p1, p2, camera0, threshold=threshold, seed=seed, refine=refine,
+                                              fovPriorSigma=fov_sigma)
         n, R, t, _ = cvomni.recoverOmniPose(E, p1, p2, c, mask)
         m = mask.astype(bool)
         if bundle:
@@ -151,7 +156,8 @@ def two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed, refine, 
             tracks = np.r_[np.arange(k), np.arange(k)].astype(np.int32)
             res = cvomni.bundleAdjustOmni(frames, tracks, np.vstack([p1[m], p2[m]]), c, [np.eye(3), R],
                                           [np.zeros(3), np.ravel(t)], loss=cvomni.BA_LOSS_SQUARED,
-                                          threshold=threshold, minTrackLength=2, minTriangulationAngle=0.0)
+                                          threshold=threshold, minTrackLength=2, minTriangulationAngle=0.0,
+                                          fovPrior=camera0.fov, fovPriorSigma=fov_sigma)
             c, R, t = res.camera, res.R_cw[1], np.ravel(res.t_cw[1])  # frame 0 keeps the identity (the gauge)
             t = t / np.linalg.norm(t)
     except (ValueError, RuntimeError):
@@ -169,9 +175,11 @@ def run_trial(cam, sigma, ratio, seed, frames, threshold, work: Path, build=None
     secs = {m: 0.0 for m in METHODS}
     for k, (i, j, p1, p2, inl) in enumerate(pairs):
         Rt, tt = _relative(poses, i, j)
-        for name, refine in (("paper", False), ("refined", True)):
+        for name, refine, sigma in (("paper", False, 0.0), ("refined", True, 0.0),
+                                    ("refined-fov-prior", True, FOV_PRIOR_SIGMA)):
             t0 = time.perf_counter()
-            res[name].append(two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + k, refine))
+            res[name].append(two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + k, refine,
+                                             fov_sigma=sigma))
             secs[name] += time.perf_counter() - t0
     lst = C.write_pairs(work, [(i, j, p1, p2) for i, j, p1, p2, _ in pairs])
     t0 = time.perf_counter()
@@ -278,7 +286,8 @@ def plot(rows, path: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(2, 3, figsize=(11, 6))
-    style = {"paper": ("tab:red", "o"), "refined": ("tab:green", "^"), "many-view": ("tab:purple", "s"),
+    style = {"paper": ("tab:red", "o"), "refined": ("tab:green", "^"), "refined-fov-prior": ("tab:olive", "v"),
+             "many-view": ("tab:purple", "s"),
              "many-view-from-truth": ("tab:pink", "D"), "oracle": ("0.4", "d"), "oracle-many-view": ("k", "*")}
     for r_, (sweep, xkey, xlabel) in enumerate((("noise", "noise", f"pixel noise sigma (px), "
                                                 f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers"),
@@ -319,7 +328,8 @@ def write_report(out: Path, rows, trials, frames, total, command) -> Path:
              f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers, outlier sweep at {OUTLIER_SWEEP_NOISE:g} px noise "
              "(both pass through issue 5's target setting, 1 px and 30 %). Inlier threshold max(1 px, 3 sigma) "
              "for every method. Ray-angle error: max over the view "
-             "field; many-view: bundle adjustment of the sequence (images only, no field-of-view prior); "
+             f"field; refined-fov-prior: refined with the field-of-view prior (fovPriorSigma={FOV_PRIOR_SIGMA:g} "
+             "degree about the true view angle, as omni_calibrate's default --fov-sigma); many-view: bundle adjustment of the sequence (images only, no field-of-view prior); "
              "many-view-from-truth: the same adjustment started from the true lens and poses, the "
              "maximum-likelihood estimate these data allow (many-view at its level: the error is the data's, not "
              "the estimator's); oracle: the true lens and the linear essential "

@@ -38,6 +38,14 @@ struct CV_EXPORTS OmniEssentialParams {
     or the ratio-test margin), N values: the samplers then follow PROSAC (Chum and Matas 2005), drawing from
     the best-ranked correspondences first. Empty: uniform sampling. */
     std::vector<double> matchScores;
+    /** The field-of-view prior of the final refinement (refine = true), centred on camera0.fov, in degrees: 0 (the
+    default) no prior, the lens from the correspondences alone; > 0 the standard deviation of camera0.fov, the term
+    ((2 theta(radius) - fov) / fovPriorSigma)^2 added to the squared pixel residuals (weighted as against one pixel
+    of noise, as BundleAdjustmentParams::fovPriorSigma); < 0 camera0.fov is exact: theta(radius) = fov / 2 and only
+    b is refined (the paper's one-parameter lens, section 3). Two views leave the scale of theta weakly observed
+    on a short baseline, and the view-field rim then carries most of the lens error: a lens specification's
+    view angle pins it, as far as the specification is right. */
+    double fovPriorSigma = 0;
 };
 
 /** @brief Estimates the lens model (a, b) and the essential matrix from correspondences between two views of
