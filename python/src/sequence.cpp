@@ -170,7 +170,8 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
     m.def(
         "calibrateSequence",
         [](const py::object& points1, const py::object& points2, const OmniCamera& camera0, int approach,
-           const py::object& pairFrames, double prob, double threshold, int maxIters, uint64_t seed, bool refine) {
+           const py::object& pairFrames, double prob, double threshold, int maxIters, uint64_t seed, bool refine,
+           double fovPriorSigma) {
             const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
             const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
             cv::omni::SequenceParams params;
@@ -179,17 +180,20 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
             params.maxIters = maxIters;
             params.essential.seed = seed;
             params.essential.refine = refine;
+            params.essential.fovPriorSigma = fovPriorSigma;
             py::gil_scoped_release release;
             return cv::omni::calibrateSequence(p1, p2, camera0, approach, frames, params);
         },
         py::arg("points1"), py::arg("points2"), py::arg("camera0"),
         py::arg("approach") = static_cast<int>(cv::omni::SEQUENCE_MEDIAN_RANSAC), py::arg("pairFrames") = py::none(),
         py::arg("prob") = 0.999, py::arg("threshold") = 1.0, py::arg("maxIters") = 10000, py::arg("seed") = 0,
-        py::arg("refine") = true,
+        py::arg("refine") = true, py::arg("fovPriorSigma") = 0.0,
         R"doc(
 Calibrates one camera from a sequence with the paper's approach 1, 2 or 3 (section 5). points1[k] (frame i_k)
 matches points2[k] (frame j_k); pairFrames (M, 2) gives (i_k, j_k), None = consecutive (k, k + 1).
-camera0 supplies centre, radius and fov. Returns a SequenceCalibration.)doc");
+camera0 supplies centre, radius and fov. seed, refine and fovPriorSigma are those of every pair's
+findOmniEssential (fovPriorSigma, degrees: the field-of-view prior about camera0.fov, 0 none). Returns a
+SequenceCalibration.)doc");
 
     m.def(
         "findEssentialWithLens",

@@ -491,6 +491,9 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
     cv::omni::SequenceParams sp;
     sp.threshold = opt.threshold;
     sp.essential.seed = opt.seed;
+    // The user's --fov as the prior of every pair's refinement too: with two images there is no bundle adjustment,
+    // and in a sequence the pairs' median lens starts it.
+    sp.essential.fovPriorSigma = opt.fovSigma;
 
     progress.stage(std::string("estimating the lens and the motions (") + approachName(opt.approach) + ")");
     const auto t0 = std::chrono::steady_clock::now();
@@ -900,7 +903,8 @@ int main(int argc, char** argv)
                    "FC-E8): the paper's prior theta_m = fov / 2")
         ->required();
     app.add_option("--fov-sigma", opt.fovSigma,
-                   "Uncertainty of --fov in degrees (its standard deviation), used by the bundle adjustment: "
+                   "Uncertainty of --fov in degrees (its standard deviation), used by the refinement of every "
+                   "pair (findOmniEssential's fovPriorSigma) and by the bundle adjustment: "
                    "--fov is a prior of the lens, not exact, and it pins the lens that turntables and short "
                    "sequences leave weakly constrained. 0: no prior (the lens from the images only); negative: "
                    "--fov is exact (the paper's one-parameter model a = (1 + b R^2) theta_m / R)")
