@@ -6,11 +6,12 @@ frames) within 0.5 px in the centre and 0.5 % in the radius. The images only: om
 the nominal field of view, nothing from ground_truth.json."""
 
 import json
+import shutil
 import subprocess
 
 import numpy as np
 
-from cvomni.calibrate import pair_errors, ray_angle_errors, relative_motion, rotation_angle_deg
+from cvomni.calibrate import load_json, pair_errors, ray_angle_errors, relative_motion, rotation_angle_deg
 from conftest import TURNTABLE
 
 
@@ -80,3 +81,22 @@ def test_reproducible_with_a_seed(calibrated, omni_calibrate, tmp_path):
     subprocess.run([omni_calibrate, "--images", str(calibrated["images"]), "--fov", str(TURNTABLE["fov"]),
                     "--out", str(out), "--seed", "0", "--quiet"], check=True, capture_output=True)
     assert json.loads(out.read_text()) == calibrated["calib"]
+
+
+def test_two_images_take_the_fov_prior(turntable, omni_calibrate, tmp_path):
+    # Two images have no bundle adjustment: --fov-sigma reaches the pair's refinement (findOmniEssential's
+    # fovPriorSigma). Exact (< 0): the view angle at the radius is --fov; none (0): the images' own.
+    images = tmp_path / "images"
+    images.mkdir()
+    for f in sorted((turntable / "images").iterdir())[:2]:
+        shutil.copy(f, images / f.name)
+    fov = {}
+    for sigma in ("0", "-1"):
+        out = tmp_path / f"calib{sigma}.json"
+        proc = subprocess.run([omni_calibrate, "--images", str(images), "--fov", str(TURNTABLE["fov"]), "--out",
+                               str(out), "--fov-sigma", sigma, "--seed", "0", "--quiet"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr
+        fov[sigma] = load_json(out)["camera"]["fov_deg"]
+    assert abs(fov["-1"] - TURNTABLE["fov"]) < 1e-6, fov
+    assert abs(fov["0"] - TURNTABLE["fov"]) > 1e-3, fov

@@ -103,6 +103,12 @@ def test_bundle_adjustment_from_pairwise():
     assert _lens_error_deg(hard.camera, cam) < 0.15
     with pytest.raises(ValueError, match="fovPrior must be"):
         cvomni.bundleAdjustSequence(p1, p2, sc, fovPriorSigma=1.0)
+    # the same prior in every pair's findOmniEssential: exact puts each pair's view angle on camera0.fov
+    exact = cvomni.calibrateSequence(p1, p2, prior, threshold=2.0, fovPriorSigma=-1.0)
+    R = prior.radius / prior.scale
+    assert sum(p.valid for p in exact.pairs) >= 5
+    for p in (p for p in exact.pairs if p.valid):
+        assert abs(2 * np.degrees(p.a * R / (1 + p.b * R * R)) - cam.fov) < 1e-9
 
 
 def test_build_tracks():
