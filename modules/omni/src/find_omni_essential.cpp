@@ -751,13 +751,15 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             ro.thetaM = c.thetaM;
             if (ro.fovPriorSigma < 0)
                 lp.a = aOnViewField(lp.b, ro);
-            const double before = lensPoseScore(c.p1.data(), c.p2.data(), n, lp, ro) + fovPriorCost(lp.a, lp.b, ro);
-            // The statistics compare the two scores under the same selection (with cheirality).
-            stats.scoreBeforeRefine = stats.scoreAfterRefine = before;
+            const double priorBefore = fovPriorCost(lp.a, lp.b, ro);
             std::vector<uchar> inRefined = inl;
             // The MSAC score of the refined model and its inliers over all points, unless it kept the old set
-            // (fewer than 8 would remain): then they are computed again.
-            double s = refineLensPose(c.p1.data(), c.p2.data(), n, lp, inRefined, ro);
+            // (fewer than 8 would remain): then they are computed again. before: the start's, with the same
+            // selection (cheirality included), what the statistics compare.
+            double before;
+            double s = refineLensPose(c.p1.data(), c.p2.data(), n, lp, inRefined, ro, &before);
+            before += priorBefore;
+            stats.scoreBeforeRefine = stats.scoreAfterRefine = before;
             const LensEssential refined = modelOf(lp);
             if (std::count(inRefined.begin(), inRefined.end(), 1) < 8)
                 s = scoreAll(c, refined, false, t2, buf, &inRefined);

@@ -100,20 +100,6 @@ void selectionResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, Lens
     if (opt.cheirality)
         cheiralityCut(x1, x2, n, m, opt.threshold, opt.scale, res2);
 }
-} // namespace
-
-double lensPoseScore(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose model, const RefineOptions& options)
-{
-    std::vector<double> res2(n);
-    selectionResiduals2(x1, x2, n, model, options, res2.data());
-    const double t2 = options.threshold * options.threshold;
-    double score = 0;
-    for (int i = 0; i < n; ++i)
-        score += std::min(res2[i], t2);
-    return score;
-}
-
-namespace {
 // Levenberg-Marquardt stops when a step lowers (or would lower) the robust cost by less than this fraction of it: 1e-6
 // of the cost of ~700 noisy inliers is far below what the noise moves, and 1e-9 took two more passes over the
 // points. Relative, not absolute: on exact data the whole cost is ~1e-6 px^2 while the lens, weakly observed on a
@@ -467,7 +453,7 @@ double fovPriorCost(double a, double b, const RefineOptions& options)
 }
 
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
-                      const RefineOptions& opt)
+                      const RefineOptions& opt, double* startScore)
 {
     CV_Assert(static_cast<int>(inlier.size()) == n && opt.threshold > 0 && opt.scale > 0);
     CV_Assert(std::isfinite(opt.fovPriorSigma) && (opt.fovPriorSigma == 0 || opt.thetaM > 0));
@@ -475,10 +461,16 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
         model.a = aOnViewField(model.b, opt);
     const double t2 = opt.threshold * opt.threshold;
     std::vector<double> res2(n);
+    if (startScore || opt.lossScale > opt.threshold)
+        selectionResiduals2(x1, x2, n, model, opt, res2.data());
+    if (startScore) {
+        *startScore = 0;
+        for (int i = 0; i < n; ++i)
+            *startScore += std::min(res2[i], t2);
+    }
     if (opt.lossScale > opt.threshold) {
         // A loss scale above the threshold is no guard against gross outliers: the start set keeps only its points
         // with residual below the threshold under the start model, so that every point the fit sees is bounded.
-        selectionResiduals2(x1, x2, n, model, opt, res2.data());
         int count = 0;
         for (int i = 0; i < n; ++i)
             count += inlier[i] && res2[i] < t2 ? 1 : 0;

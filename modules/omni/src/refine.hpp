@@ -82,9 +82,10 @@ inlier: in/out n flags (in: the start set, with a lossScale above the threshold 
 the threshold under the start model, if 8 or more; out: the final set, the points with residual below the threshold under
 the returned model (and with cheirality in front of both cameras, see cheiralityCut), unless fewer than 8 would remain: then the set is left as it was; with leaveOneOut also without
 the points rejected by the leave-one-out test). Returns the MSAC score of
-the returned model over all n points, sum of min(residual^2, threshold^2) (px^2). */
+the returned model over all n points, sum of min(residual^2, threshold^2) (px^2); startScore (optional) receives that
+of the start model (after the exact prior's move), with the same selection, from the same pass. */
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
-                      const RefineOptions& options);
+                      const RefineOptions& options, double* startScore = nullptr);
 
 /** exp([w]x), Rodrigues' formula: the rotation by |w| about w (the pose steps of the refinements). */
 Matx33d so3Exp(const Vec3d& w);
@@ -98,11 +99,6 @@ of the four decompositions of its E (t or -t, R or R turned half about t: the sa
 decided points in front. */
 void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, double threshold,
                    double scale, double* res2);
-
-/** The MSAC score over all n points, sum of min(residual^2, threshold^2), of model with the selection of options
-(with cheirality when options.cheirality): what refineLensPose returns for its result. */
-double lensPoseScore(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose model,
-                     const RefineOptions& options);
 
 /** Squared pixel residuals of all n correspondences under model (inf where the lens has no ray). */
 void lensPoseResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const Matx33d& E,

@@ -382,6 +382,19 @@ TEST(CheiralityCut, RefinementWithCheiralityLeavesTheWrongSideOut)
             EXPECT_EQ(wrongIn, 0);
         else
             EXPECT_GT(wrongIn, 15); // what the residual alone keeps
-        EXPECT_NEAR(score, od::lensPoseScore(d.x1.data(), d.x2.data(), n, m, o), 1e-9 * score);
+        // The returned score is the MSAC score of the returned model with the selection (cheirality included).
+        std::vector<double> r2(n);
+        od::lensPoseResiduals2(d.x1.data(), d.x2.data(), n, m.a, m.b, m.essential(), o.scale, r2.data());
+        if (cheirality)
+            od::cheiralityCut(d.x1.data(), d.x2.data(), n, m, o.threshold, o.scale, r2.data());
+        double expected = 0;
+        for (double e : r2)
+            expected += std::min(e, o.threshold * o.threshold);
+        EXPECT_NEAR(score, expected, 1e-9 * score);
+        // And what it gives as the start score when it starts there.
+        double start = 0;
+        std::vector<uchar> again = in;
+        od::refineLensPose(d.x1.data(), d.x2.data(), n, m, again, o, &start);
+        EXPECT_NEAR(start, expected, 1e-9 * score);
     }
 }
