@@ -23,7 +23,7 @@ from cvomni.bench import common
 
 def _tools():
     try:
-        return common.find_tool("omni_render"), common.find_tool("perf_sequence_accuracy")
+        return common.find_executable("omni_render"), common.find_executable("perf_sequence_accuracy")
     except FileNotFoundError as e:
         pytest.skip(f"benchmark programs not built: {e}")
 

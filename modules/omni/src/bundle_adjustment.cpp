@@ -405,13 +405,8 @@ int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArr
                 InputArrayOfArrays masks, OutputArray frameIds, OutputArray trackIds, OutputArray pixels,
                 double tolerance)
 {
-    const std::vector<Mat> P1 = detail::toPointList(points1, "points1");
-    const std::vector<Mat> P2 = detail::toPointList(points2, "points2");
-    if (P1.empty())
-        CV_Error(Error::StsBadArg, "the sequence is empty: points1 and points2 must hold at least one pair");
-    if (P1.size() != P2.size())
-        CV_Error(Error::StsUnmatchedSizes, format("points1 has %d pairs of frames but points2 has %d",
-                                                  static_cast<int>(P1.size()), static_cast<int>(P2.size())));
+    std::vector<Mat> P1, P2;
+    detail::toPointListPairs(points1, points2, P1, P2);
     if (!(tolerance >= 0 && std::isfinite(tolerance)))
         CV_Error(Error::StsOutOfRange, format("tolerance must be >= 0 (got %g)", tolerance));
     const int numPairs = static_cast<int>(P1.size());
@@ -431,9 +426,6 @@ int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArr
     std::vector<Point2d> nodePix;
     std::vector<std::pair<int, int>> links;
     for (int k = 0; k < numPairs; ++k) {
-        if (P1[k].rows != P2[k].rows)
-            CV_Error(Error::StsUnmatchedSizes, format("pair %d: points1[%d] has %d points but points2[%d] has %d", k,
-                                                      k, P1[k].rows, k, P2[k].rows));
         Mat mk;
         if (!M.empty() && !M[k].empty()) {
             if (static_cast<int>(M[k].total()) != P1[k].rows)
@@ -883,13 +875,8 @@ BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArr
                                             OutputArray trackIdsOut, OutputArray pixelsOut)
 {
     checkParams(params);
-    const std::vector<Mat> P1 = detail::toPointList(points1, "points1");
-    const std::vector<Mat> P2 = detail::toPointList(points2, "points2");
-    if (P1.empty())
-        CV_Error(Error::StsBadArg, "the sequence is empty: points1 and points2 must hold at least one pair");
-    if (P1.size() != P2.size())
-        CV_Error(Error::StsUnmatchedSizes, format("points1 has %d pairs of frames but points2 has %d",
-                                                  static_cast<int>(P1.size()), static_cast<int>(P2.size())));
+    std::vector<Mat> P1, P2;
+    detail::toPointListPairs(points1, points2, P1, P2);
     const int numPairs = static_cast<int>(P1.size());
     if (static_cast<int>(initial.pairs.size()) != numPairs)
         CV_Error(Error::StsUnmatchedSizes, format("initial has %d pairs but %d pairs of point arrays are given",
@@ -906,9 +893,6 @@ BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArr
         if (p.i >= F || p.j >= F)
             CV_Error(Error::StsBadArg, format("pair %d refers to frame %d but initial has %d poses", k,
                                               std::max(p.i, p.j), F));
-        if (P1[k].rows != P2[k].rows)
-            CV_Error(Error::StsUnmatchedSizes, format("pair %d: points1[%d] has %d points but points2[%d] has %d", k,
-                                                      k, P1[k].rows, k, P2[k].rows));
     }
 
     // Two starts: the sequence's estimate, and the prior's equidistant lens with the motions re-estimated with it.

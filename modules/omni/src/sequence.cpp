@@ -88,6 +88,23 @@ std::vector<Mat> toPointList(InputArrayOfArrays arrays, const char* what)
     return out;
 }
 
+void toPointListPairs(InputArrayOfArrays points1, InputArrayOfArrays points2, std::vector<Mat>& P1,
+                      std::vector<Mat>& P2)
+{
+    P1 = toPointList(points1, "points1");
+    P2 = toPointList(points2, "points2");
+    if (P1.empty())
+        CV_Error(Error::StsBadArg, "the sequence is empty: points1 and points2 must hold at least one pair");
+    if (P1.size() != P2.size())
+        CV_Error(Error::StsUnmatchedSizes, format("points1 has %d pairs of frames but points2 has %d",
+                                                  static_cast<int>(P1.size()), static_cast<int>(P2.size())));
+    for (size_t k = 0; k < P1.size(); ++k)
+        if (P1[k].rows != P2[k].rows)
+            CV_Error(Error::StsUnmatchedSizes, format("pair %d: points1[%d] has %d points but points2[%d] has %d",
+                                                      static_cast<int>(k), static_cast<int>(k), P1[k].rows,
+                                                      static_cast<int>(k), P2[k].rows));
+}
+
 std::vector<Vec2i> pairFrameIndices(InputArray pairFrames, int numPairs)
 {
     std::vector<Vec2i> frames;
@@ -291,18 +308,9 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
                                       const OmniCamera& camera0, int approach, InputArray pairFrames,
                                       const SequenceParams& params)
 {
-    const std::vector<Mat> P1 = detail::toPointList(points1, "points1");
-    const std::vector<Mat> P2 = detail::toPointList(points2, "points2");
-    if (P1.empty())
-        CV_Error(Error::StsBadArg, "the sequence is empty: points1 and points2 must hold at least one pair");
-    if (P1.size() != P2.size())
-        CV_Error(Error::StsUnmatchedSizes, format("points1 has %d pairs of frames but points2 has %d",
-                                                  static_cast<int>(P1.size()), static_cast<int>(P2.size())));
+    std::vector<Mat> P1, P2;
+    detail::toPointListPairs(points1, points2, P1, P2);
     const int numPairs = static_cast<int>(P1.size());
-    for (int k = 0; k < numPairs; ++k)
-        if (P1[k].rows != P2[k].rows)
-            CV_Error(Error::StsUnmatchedSizes, format("pair %d: points1[%d] has %d points but points2[%d] has %d", k,
-                                                      k, P1[k].rows, k, P2[k].rows));
     if (approach != SEQUENCE_PER_PAIR && approach != SEQUENCE_MEDIAN && approach != SEQUENCE_MEDIAN_RANSAC)
         CV_Error(Error::StsBadArg, format("approach must be SEQUENCE_PER_PAIR (1), SEQUENCE_MEDIAN (2) or "
                                           "SEQUENCE_MEDIAN_RANSAC (3) (got %d)", approach));

@@ -6,38 +6,16 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 
 import cvomni
+from cvomni.calibrate import find_executable
 
 # Bins of r / R over the view field for the ray-angle tables; the last one reaches the rim.
 RADIUS_BINS = (0.0, 0.25, 0.5, 0.75, 0.9, 1.0)
-
-
-def find_tool(name: str, build: str | os.PathLike | None = None) -> str:
-    """Path of a program of the build tree: `build`/bin, $CVOMNI_BUILD/bin, the bin folder of the build tree
-    this package sits in (<build>/python/cvomni -> <build>/bin), build/bin of the source tree, the PATH."""
-    cands = []
-    if build:
-        cands.append(Path(build) / "bin" / name)
-    if os.environ.get("CVOMNI_BUILD"):
-        cands.append(Path(os.environ["CVOMNI_BUILD"]) / "bin" / name)
-    pkg = Path(cvomni.__file__).resolve().parent
-    cands.append(pkg.parent.parent / "bin" / name)
-    cands.append(pkg.parent.parent / "build" / "bin" / name)
-    for c in cands:
-        if c.is_file() and os.access(c, os.X_OK):
-            return str(c)
-    found = shutil.which(name)
-    if found:
-        return found
-    raise FileNotFoundError(f"{name} not found (looked in {', '.join(map(str, cands))} and PATH): build it "
-                            f"(cmake --build <build> --target {name}) or pass --build")
 
 
 def write_pairs(folder: Path, pairs) -> Path:
@@ -57,7 +35,7 @@ def run_sequence_tool(pair_list: Path, camera0, out: Path, *, approaches=(1, 2, 
                       seed=0, refine=False, oracle=None, ls_fov_tolerance=0.0, fov_sigma=0.0, build=None,
                       timeout=1800) -> dict:
     """Runs perf_sequence_accuracy sequence on the pair list and returns its JSON (see that program)."""
-    cmd = [find_tool("perf_sequence_accuracy", build), "sequence", "--pairs", str(pair_list),
+    cmd = [find_executable("perf_sequence_accuracy", build), "sequence", "--pairs", str(pair_list),
            "--camera0", ",".join(repr(float(x)) for x in (camera0.center[0], camera0.center[1], camera0.radius,
                                                           camera0.fov)),
            "--approaches", ",".join(str(a) for a in approaches), "--ba", str(int(ba_from or 0)),

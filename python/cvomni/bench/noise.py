@@ -375,7 +375,7 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     try:
-        C.find_tool("perf_sequence_accuracy", args.build)
+        C.find_executable("perf_sequence_accuracy", args.build)
     except FileNotFoundError as e:
         print(f"cvomni.bench noise: {e}", file=sys.stderr)
         return 2
