@@ -3,6 +3,7 @@
 #include "division_model.hpp"
 #include "epipolar_residual.hpp"
 #include "essential_input.hpp"
+#include "recover_omni_pose.hpp"
 #include "refine.hpp"
 
 #include <Eigen/Dense>
@@ -398,18 +399,12 @@ void refitEssential(const ModelPoints& c, const Matx33d& E, const OmniCamera& ca
         }
     if (std::count(in.begin(), in.end(), 1) < 8)
         return;
-    Matx33d U, Vt;
-    Vec3d w;
-    SVD::compute(E, w, U, Vt, SVD::FULL_UV);
-    if (determinant(U) < 0)
-        U = -U;
-    if (determinant(Vt) < 0)
-        Vt = -Vt;
     detail::LensPose lp;
     lp.a = camera.a;
     lp.b = camera.b;
-    lp.R = U * Matx33d(0, -1, 0, 1, 0, 0, 0, 0, 1) * Vt;
-    lp.t = Vec3d(U(0, 2), U(1, 2), U(2, 2));
+    Matx33d Rb;
+    if (!detail::essentialDecompositions(E, lp.R, Rb, lp.t)) // any of the four: the residuals depend on E alone
+        return;
     detail::RefineOptions options;
     options.scale = camera.scale;
     options.threshold = threshold;

@@ -25,21 +25,31 @@ bool triangulateDepths(const Vec3d& p, const Vec3d& q, const Matx33d& R, const V
     return std::isfinite(d1) && std::isfinite(d2);
 }
 
-int poseFromEssential(const Matx33d& E, const Vec3d* rays1, const Vec3d* rays2, int n, const uchar* use,
-                      Matx33d& Rout, Vec3d& tout, uchar* inFront)
+bool essentialDecompositions(const Matx33d& E, Matx33d& Ra, Matx33d& Rb, Vec3d& t)
 {
     Matx33d U, Vt;
     Vec3d w;
     SVD::compute(E, w, U, Vt, SVD::FULL_UV);
     if (!(w[0] > 0) || !(w[1] > 1e-6 * w[0]) || !std::isfinite(w[0]))
-        return -1;
+        return false;
     if (determinant(U) < 0)
         U = -U;
     if (determinant(Vt) < 0)
         Vt = -Vt;
     const Matx33d W(0, -1, 0, 1, 0, 0, 0, 0, 1);
-    const Matx33d Ra = U * W * Vt, Rb = U * W.t() * Vt;
-    const Vec3d u3(U(0, 2), U(1, 2), U(2, 2));
+    Ra = U * W * Vt;
+    Rb = U * W.t() * Vt;
+    t = Vec3d(U(0, 2), U(1, 2), U(2, 2));
+    return true;
+}
+
+int poseFromEssential(const Matx33d& E, const Vec3d* rays1, const Vec3d* rays2, int n, const uchar* use,
+                      Matx33d& Rout, Vec3d& tout, uchar* inFront)
+{
+    Matx33d Ra, Rb;
+    Vec3d u3;
+    if (!essentialDecompositions(E, Ra, Rb, u3))
+        return -1;
     const Matx33d Rs[4] = {Ra, Ra, Rb, Rb};
     const Vec3d ts[4] = {u3, -u3, u3, -u3};
     // R: of Ra and Rb, the one whose better sign of t puts most points in front (the twisted pair puts few: its

@@ -14,6 +14,12 @@ d2 q = d1 R p + t, in the least-squares (mid-point) sense. Returns false when th
 bool triangulateDepths(const Vec3d& p, const Vec3d& q, const Matx33d& R, const Vec3d& t, double& d1,
                        double& d2);
 
+/** The decompositions of E = [t]x R (Hartley and Zisserman, result 9.19): E = U diag(1, 1, 0) V' with
+det U = det V = 1, R = U W V' (Ra) or U W' V' (Rb), t = +- the third column of U (the epipole of the second view).
+Each of the four (R, t) gives E up to sign, so any one fits the same residuals. Returns false unless E has two
+non-zero singular values (w1 > 1e-6 w0). */
+bool essentialDecompositions(const Matx33d& E, Matx33d& Ra, Matx33d& Rb, Vec3d& t);
+
 /** Chooses among the four decompositions (R, t) of E = [t]x R the one that puts most points in front of both
 cameras (positive depth along both unit rays, whatever their direction): R by that count, the sign of t by a
 vote weighted by each point's parallax (a full vote from 0.5 degrees up), since near-parallel rays (far

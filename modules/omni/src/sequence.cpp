@@ -6,6 +6,7 @@
 #include "division_model.hpp"
 #include "essential_input.hpp"
 #include "lens_solvers.hpp"
+#include "recover_omni_pose.hpp"
 #include "sequence_input.hpp"
 
 #include <algorithm>
@@ -415,10 +416,10 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
             }
             pair.E = Matx33d(E.ptr<double>());
             pair.R = motion.R;
-            Matx33d U, Vt;
-            Vec3d w;
-            SVD::compute(pair.E, w, U, Vt, SVD::FULL_UV);
-            pair.t = Vec3d(U(0, 2), U(1, 2), U(2, 2)); // E's epipole: a unit t, as the contract has it, not a measured one
+            // E's epipole: a unit t, as the contract has it, not a measured one
+            Matx33d Ra, Rb;
+            if (!detail::essentialDecompositions(pair.E, Ra, Rb, pair.t))
+                pair.t = Vec3d(0, 0, 1);
             continue;
         }
         Mat Rm, tm;
