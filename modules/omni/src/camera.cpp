@@ -1,6 +1,7 @@
 // The division model of Micusik and Pajdla (CVPR 2003, eqs. 3-4): the one definition of the lens.
 #include "opencv2/omni/camera.hpp"
 #include "division_model.hpp"
+#include "epipolar_residual.hpp"
 
 #include <cmath>
 
@@ -128,7 +129,12 @@ bool OmniCamera::pixelToRay(const Point2d& pixel, Vec3d& ray) const
     const Point2d d = pixel - center;
     const double x = affine(0, 0) * d.x + affine(0, 1) * d.y;
     const double y = affine(1, 0) * d.x + affine(1, 1) * d.y;
-    return detail::modelPointToRay(x / scale, y / scale, a, b, ray);
+    // The estimators' ray (the one definition of the lens): polarOf, theta = a r / (1 + b r^2), its sine and cosine.
+    double r[3];
+    if (!detail::rayOfPoint(detail::polarOf(x / scale, y / scale), a, b, r))
+        return false;
+    ray = Vec3d(r);
+    return true;
 }
 
 bool OmniCamera::rayToPixel(const Vec3d& ray, Point2d& pixel) const

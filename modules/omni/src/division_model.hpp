@@ -37,27 +37,6 @@ inline OmniCamera cameraWithLens(const OmniCamera& camera, double a, double b)
     return out;
 }
 
-/** The unit ray of a centred, scaled image point (x, y) (model units) under (a, b); false where the model has no
-ray (theta(r) not increasing there, or theta > pi). */
-inline bool modelPointToRay(double x, double y, double a, double b, Vec3d& ray)
-{
-    const double r2 = x * x + y * y;
-    const double br2 = b * r2;
-    if (!(br2 < 1.0 && br2 > -1.0))
-        return false;
-    const double r = std::sqrt(r2);
-    const double th = a * r / (1.0 + br2);
-    if (!(th <= CV_PI && th >= 0.0))
-        return false;
-    if (r == 0.0) {
-        ray = Vec3d(0, 0, 1);
-        return true;
-    }
-    const double s = std::sin(th) / r;
-    ray = Vec3d(s * x, s * y, std::cos(th));
-    return true;
-}
-
 } // namespace detail
 } // namespace omni
 } // namespace cv

@@ -127,7 +127,7 @@ inline bool lensAngleAndRate(const PolarPoint& p, double a, double b, double& th
 }
 
 /** Unit ray of a centred, scaled image point (model units, polarOf) under the lens (a, b). Returns false where the
-model has no ray (as modelPointToRay: theta(r) not increasing, or theta outside [0, pi]).
+model has no ray (theta(r) not increasing, or theta outside [0, pi]); OmniCamera::pixelToRay is this ray.
 theta = a r / (1 + b r^2). */
 inline bool rayOfPoint(const PolarPoint& p, double a, double b, double ray[3])
 {
