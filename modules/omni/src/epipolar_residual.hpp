@@ -6,6 +6,7 @@
 #define OMNI_SRC_EPIPOLAR_RESIDUAL_HPP
 
 #include <opencv2/core/cvdef.h>
+#include <opencv2/core/matx.hpp>
 
 #include <cmath>
 #include <cstring>
@@ -146,6 +147,19 @@ inline bool rayOfPoint(const PolarPoint& p, double a, double b, double ray[3])
     ray[0] = s * p.x;
     ray[1] = s * p.y;
     ray[2] = ct;
+    return true;
+}
+
+/** The rays of the correspondences idx[0 .. n-1] (0 .. n-1 when idx is null) under the lens (a, b) into r1, r2;
+false when the lens has no ray for one of them. */
+inline bool raysOfPairs(const PolarPoint* x1, const PolarPoint* x2, const int* idx, int n, double a, double b,
+                        Vec3d* r1, Vec3d* r2)
+{
+    for (int k = 0; k < n; ++k) {
+        const int i = idx ? idx[k] : k;
+        if (!rayOfPoint(x1[i], a, b, r1[k].val) || !rayOfPoint(x2[i], a, b, r2[k].val))
+            return false;
+    }
     return true;
 }
 

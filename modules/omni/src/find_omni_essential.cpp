@@ -95,15 +95,7 @@ bool raysOf(const Correspondences& c, const int* idx, int n, double a, double b,
 {
     r1.resize(n);
     r2.resize(n);
-    for (int k = 0; k < n; ++k) {
-        const int i = idx ? idx[k] : k;
-        double p[3], q[3];
-        if (!rayOfPoint(c.p1[i], a, b, p) || !rayOfPoint(c.p2[i], a, b, q))
-            return false;
-        r1[k] = Vec3d(p);
-        r2[k] = Vec3d(q);
-    }
-    return true;
+    return raysOfPairs(c.p1.data(), c.p2.data(), idx, n, a, b, r1.data(), r2.data());
 }
 
 // E of (a, b) from the listed correspondences (those the lens maps).

@@ -41,11 +41,9 @@ std::vector<OmniMinimalSolution> solveOmniMinimal(InputArray points1, InputArray
     std::vector<OmniMinimalSolution> out;
     std::vector<Vec3d> r1(n), r2(n);
     for (const detail::LensCandidate& l : candidates) {
-        bool mapped = true;
-        for (int i = 0; i < n && mapped; ++i)
-            mapped = detail::rayOfPoint(q1[i], l.a, l.b, r1[i].val) && detail::rayOfPoint(q2[i], l.a, l.b, r2[i].val);
         OmniMinimalSolution s;
-        if (!mapped || !detail::essentialFromRays(r1.data(), r2.data(), nullptr, n, s.E))
+        if (!detail::raysOfPairs(q1.data(), q2.data(), nullptr, n, l.a, l.b, r1.data(), r2.data()) ||
+            !detail::essentialFromRays(r1.data(), r2.data(), nullptr, n, s.E))
             continue;
         s.E *= 1.0 / norm(s.E);
         s.camera = detail::cameraWithLens(camera0, l.a, l.b);
