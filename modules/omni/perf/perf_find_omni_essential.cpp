@@ -185,11 +185,18 @@ int main(int argc, char** argv)
         faster += omniRefine.cpu[k] <= cvUsac.cpu[k] ? 1 : 0;
     }
     std::sort(ratio.begin(), ratio.end());
+    auto mean = [](const std::vector<double>& v) {
+        double s = 0;
+        for (double x : v)
+            s += x;
+        return v.empty() ? NAN : s / v.size();
+    };
     std::printf("per run, findOmniEssential (refine) / USAC_DEFAULT CPU time: min %.2f, median %.2f, max %.2f; "
-                "findOmniEssential no slower in %d of %d runs; USAC_DEFAULT CPU ms min %.2f, max %.2f\n",
+                "findOmniEssential no slower in %d of %d runs; USAC_DEFAULT CPU ms min %.2f, max %.2f; mean CPU ms "
+                "findOmniEssential %.2f, USAC_DEFAULT %.2f\n",
                 ratio.front(), ratio[ratio.size() / 2], ratio.back(), faster, static_cast<int>(ratio.size()),
                 *std::min_element(cvUsac.cpu.begin(), cvUsac.cpu.end()),
-                *std::max_element(cvUsac.cpu.begin(), cvUsac.cpu.end()));
+                *std::max_element(cvUsac.cpu.begin(), cvUsac.cpu.end()), mean(omniRefine.cpu), mean(cvUsac.cpu));
     std::printf("\n(x USAC: time relative to cv::findEssentialMat USAC_DEFAULT; the target of issue 5 is <= 1 for "
                 "findOmniEssential)\n");
     return 0;
