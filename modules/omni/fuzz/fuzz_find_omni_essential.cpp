@@ -130,6 +130,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
         for (long k = 0; k < count; ++k)
             params.matchScores.push_back(fdp.remaining_bytes() ? anyDouble(fdp) : 1.0);
     }
+    // Last, so that the inputs of the corpus keep their meaning: the field-of-view prior (any value, NaN included).
+    if (fdp.remaining_bytes() && fdp.ConsumeBool())
+        params.fovPriorSigma = fdp.ConsumeBool() ? -1.0 : anyDouble(fdp);
 
     cv::omni::OmniCamera cam;
     cv::Mat E, mask;
