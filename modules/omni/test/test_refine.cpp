@@ -398,3 +398,50 @@ TEST(CheiralityCut, RefinementWithCheiralityLeavesTheWrongSideOut)
         EXPECT_NEAR(start, expected, 1e-9 * score);
     }
 }
+
+TEST(RefineLensPose, FieldOfViewPriorIsMinimisedWithTheResiduals)
+{
+    // Noisy data, a prior 2 degrees off the true view angle: at the refined lens the derivatives in a and b of the
+    // residuals' cost and of the prior's term cancel (central differences, the pose held): the prior is minimised
+    // with the residuals, and theta(R) lies between the images' and the prior's. The exact prior puts theta(R) on
+    // the prior.
+    Data d = make(-0.1, 0.0, 0.5, 23);
+    const int n = static_cast<int>(d.x1.size());
+    const double thetaTrue = d.v.camera.theta(d.v.camera.radius);
+    od::RefineOptions o = options(1.5);
+    o.maxIters = 100;
+    o.maxRounds = 1; // one fit on the start set (all points: no outliers here), no re-selection after it
+    o.thetaM = thetaTrue + 1.0 * CV_PI / 180.0; // full view angle 2 degrees off
+    o.fovPriorSigma = 0.5;
+    od::LensPose m = perturbed(d.v, 0.0, 0.0, 0.1, 0.5);
+    std::vector<uchar> in(n, 1);
+    od::refineLensPose(d.x1.data(), d.x2.data(), n, m, in, o);
+    const double c2 = o.threshold * o.threshold;
+    auto residualCost = [&](double a, double b) {
+        std::vector<double> r2(n);
+        od::LensPose q = m;
+        od::lensPoseResiduals2(d.x1.data(), d.x2.data(), n, a, b, q.essential(), o.scale, r2.data());
+        double s = 0;
+        for (int i = 0; i < n; ++i)
+            s += c2 * std::log1p(r2[i] / c2);
+        return s;
+    };
+    const double ha = 1e-7 * m.a, hb = 1e-7 / (0.48 * 0.48);
+    const double gaData = (residualCost(m.a + ha, m.b) - residualCost(m.a - ha, m.b)) / (2 * ha);
+    const double gaPrior = (od::fovPriorCost(m.a + ha, m.b, o) - od::fovPriorCost(m.a - ha, m.b, o)) / (2 * ha);
+    const double gbData = (residualCost(m.a, m.b + hb) - residualCost(m.a, m.b - hb)) / (2 * hb);
+    const double gbPrior = (od::fovPriorCost(m.a, m.b + hb, o) - od::fovPriorCost(m.a, m.b - hb, o)) / (2 * hb);
+    EXPECT_GT(std::abs(gaPrior), 0.0);
+    EXPECT_LT(std::abs(gaData + gaPrior), 0.01 * std::abs(gaPrior)) << gaData << " " << gaPrior;
+    EXPECT_LT(std::abs(gbData + gbPrior), 0.01 * std::abs(gbPrior)) << gbData << " " << gbPrior;
+    const double thetaR = m.a * 0.48 / (1 + m.b * 0.48 * 0.48);
+    EXPECT_GT(thetaR, thetaTrue);
+    EXPECT_LT(thetaR, o.thetaM);
+
+    o.fovPriorSigma = -1; // exact
+    od::LensPose e = perturbed(d.v, 0.0, 0.0, 0.1, 0.5);
+    std::vector<uchar> in2(n, 1);
+    od::refineLensPose(d.x1.data(), d.x2.data(), n, e, in2, o);
+    EXPECT_NEAR(e.a * 0.48 / (1 + e.b * 0.48 * 0.48), o.thetaM, 1e-12);
+    EXPECT_EQ(od::fovPriorCost(e.a, e.b, o), 0.0);
+}
