@@ -8,10 +8,11 @@ the nominal field of view, nothing from ground_truth.json."""
 import json
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 
-from cvomni.calibrate import load_json, pair_errors, ray_angle_errors, relative_motion, rotation_angle_deg
+from cvomni.calibrate import calibrate_folder, load_json, pair_errors, ray_angle_errors, relative_motion, rotation_angle_deg
 from conftest import TURNTABLE
 
 
@@ -90,13 +91,14 @@ def test_two_images_take_the_fov_prior(turntable, omni_calibrate, tmp_path):
     images.mkdir()
     for f in sorted((turntable / "images").iterdir())[:2]:
         shutil.copy(f, images / f.name)
-    fov = {}
-    for sigma in ("0", "-1"):
-        out = tmp_path / f"calib{sigma}.json"
-        proc = subprocess.run([omni_calibrate, "--images", str(images), "--fov", str(TURNTABLE["fov"]), "--out",
-                               str(out), "--fov-sigma", sigma, "--seed", "0", "--quiet"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
-        assert proc.returncode == 0, proc.stderr
-        fov[sigma] = load_json(out)["camera"]["fov_deg"]
-    assert abs(fov["-1"] - TURNTABLE["fov"]) < 1e-6, fov
-    assert abs(fov["0"] - TURNTABLE["fov"]) > 1e-3, fov
+    out = tmp_path / "calib0.json"
+    proc = subprocess.run([omni_calibrate, "--images", str(images), "--fov", str(TURNTABLE["fov"]), "--out",
+                           str(out), "--fov-sigma", "0", "--seed", "0", "--quiet"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    free = load_json(out)["camera"]["fov_deg"]
+    # the same through the Python wrapper (fov_sigma is --fov-sigma)
+    exact = calibrate_folder(images, TURNTABLE["fov"], tmp_path / "calib-exact.json", fov_sigma=-1.0, seed=0,
+                             build=Path(omni_calibrate).parent.parent)["camera"]["fov_deg"]
+    assert abs(exact - TURNTABLE["fov"]) < 1e-6, (exact, free)
+    assert abs(free - TURNTABLE["fov"]) > 1e-3, (exact, free)
