@@ -182,6 +182,8 @@ def test_undistort_into_the_images_folder(omni_calibrate, tmp_path, out_dir):
     (["--fov", "183", "--threshold", "-1"], "--threshold"),
     (["--fov", "183", "--center", "10", "10"], "--center needs --radius"),
     (["--fov", "183", "--radius", "100"], "--radius needs --center"),
+    (["--fov", "183", "--fov-sigma", "nan"], "--fov-sigma must be a finite"),
+    (["--fov", "183", "--fov-sigma", "1e-9"], "--fov-sigma 1e-09 is too small"),
 ])
 def test_bad_values(omni_calibrate, tmp_path, out_dir, args, phrase):
     (tmp_path / "imgs").mkdir()

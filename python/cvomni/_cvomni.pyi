@@ -529,7 +529,7 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         The field-of-view prior of the final refinement, centred on camera0.fov, in degrees: 0 (the default)
         no prior, the lens from the correspondences alone; > 0 the standard deviation of camera0.fov, the term
         ((2 theta(radius) - fov) / fovPriorSigma)^2 added to the squared pixel residuals (weighted as against one
-        pixel of noise, as bundleAdjustOmni's fovPriorSigma); < 0 camera0.fov is exact and only b is refined (the
+        pixel of noise, as bundleAdjustOmni's fovPriorSigma; at least 1e-6); < 0 camera0.fov is exact and only b is refined (the
         paper's one-parameter lens). Two views leave the scale of theta weakly observed on a short baseline: a lens
         specification's view angle pins the rim, as far as the specification is right.
     

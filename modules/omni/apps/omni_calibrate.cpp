@@ -814,6 +814,10 @@ int run(const Options& opt)
     // Check everything that does not need the images first, and the destinations before the long work.
     if (!std::isfinite(opt.fovSigma))
         throw Failure("--fov-sigma must be a finite number of degrees (got " + fmt("%g", opt.fovSigma) + ")");
+    if (opt.fovSigma > 0 && opt.fovSigma < 1e-6)
+        throw Failure("--fov-sigma " + fmt("%g", opt.fovSigma) +
+                      " is too small to weigh against the residuals (>= 1e-6 degrees); a negative value makes --fov "
+                      "exact");
     if (!(opt.fov > 0 && opt.fov < 360))
         throw Failure("--fov must be the lens's full view angle in degrees, in (0, 360) (got " + fmt("%g", opt.fov) +
                       ")");

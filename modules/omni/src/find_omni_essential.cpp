@@ -524,6 +524,13 @@ void checkArguments(int method, double prob, double threshold, int maxIters, con
                  format("params.fovPriorSigma must be finite, in degrees (0: no prior, > 0: the standard deviation of "
                         "camera0.fov, < 0: camera0.fov is exact) (got %g)",
                         params.fovPriorSigma));
+    // Below a micro-degree the prior's weight (1 / sigma^2 against squared pixels) leaves the range of doubles; such a
+    // prior is the exact one.
+    if (params.fovPriorSigma > 0 && params.fovPriorSigma < 1e-6)
+        CV_Error(Error::StsOutOfRange,
+                 format("params.fovPriorSigma = %g degrees is too small to weigh against the residuals (>= 1e-6); "
+                        "a negative value makes camera0.fov exact",
+                        params.fovPriorSigma));
     if (!(params.fovTolerance > 0 && std::isfinite(params.fovTolerance)))
         CV_Error(Error::StsOutOfRange,
                  format("params.fovTolerance must be positive and finite (got %g)", params.fovTolerance));

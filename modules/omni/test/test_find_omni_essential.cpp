@@ -494,6 +494,11 @@ TEST(FindOmniEssential, BadInputThrowsWithAClearMessage)
         badPrior.fovPriorSigma = sigma;
         EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badPrior), "fovPriorSigma must be finite"));
     }
+    for (double sigma : {1e-7, 1e-300}) {
+        OmniEssentialParams tiny;
+        tiny.fovPriorSigma = sigma;
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, tiny), "too small to weigh"));
+    }
     OmniEssentialParams badTol;
     badTol.fovTolerance = 0;
     EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badTol), "fovTolerance"));

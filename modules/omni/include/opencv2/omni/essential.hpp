@@ -41,7 +41,7 @@ struct CV_EXPORTS OmniEssentialParams {
     /** The field-of-view prior of the final refinement (refine = true), centred on camera0.fov, in degrees: 0 (the
     default) no prior, the lens from the correspondences alone; > 0 the standard deviation of camera0.fov, the term
     ((2 theta(radius) - fov) / fovPriorSigma)^2 added to the squared pixel residuals (weighted as against one pixel
-    of noise, as BundleAdjustmentParams::fovPriorSigma); < 0 camera0.fov is exact: theta(radius) = fov / 2 and only
+    of noise, as BundleAdjustmentParams::fovPriorSigma; at least 1e-6); < 0 camera0.fov is exact: theta(radius) = fov / 2 and only
     b is refined (the paper's one-parameter lens, section 3). Two views leave the scale of theta weakly observed
     on a short baseline, and the view-field rim then carries most of the lens error: a lens specification's
     view angle pins it, as far as the specification is right. */
