@@ -744,12 +744,10 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             // 0 %, identical.
             ro.cheirality = true;
             // The field-of-view prior, centred on camera0's fov: the refinement minimises its term with the
-            // residuals, and the refined model is kept when the sum does not rise. The exact prior first moves the
-            // start onto theta(R) = theta_m (a of b).
+            // residuals, and the refined model is kept when the sum does not rise (the exact prior has no term:
+            // refineLensPose moves the start onto theta(R) = theta_m and keeps it there).
             ro.fovPriorSigma = params.fovPriorSigma;
             ro.thetaM = c.thetaM;
-            if (ro.fovPriorSigma < 0)
-                lp.a = aOnViewField(lp.b, ro);
             const double priorBefore = fovPriorCost(lp.a, lp.b, ro);
             std::vector<uchar> inRefined = inl;
             // The MSAC score of the refined model and its inliers over all points, unless it kept the old set

@@ -77,7 +77,8 @@ constexpr int kLeaveOneOutPasses = 10;
 epipolar residuals (epipolar_residual.hpp) of the correspondences with inlier[i] != 0; then the inliers are selected
 again over all n points (residual below threshold) and the refinement repeated until the set is stable.
 Only steps that lower the cost are taken, so the cost never rises. With the field-of-view prior
-(options.fovPriorSigma) the cost has its term too; with the exact prior the start lens is first moved onto it (a of b). x1, x2: centred, scaled image points (polarOf).
+(options.fovPriorSigma) the cost has its term too; with the exact prior the start lens is first moved onto it (a of
+b). x1, x2: centred, scaled image points (polarOf).
 inlier: in/out n flags (in: the start set, with a lossScale above the threshold only its points with residual below
 the threshold under the start model, if 8 or more; out: the final set, the points with residual below the threshold under
 the returned model (and with cheirality in front of both cameras, see cheiralityCut), unless fewer than 8 would remain: then the set is left as it was; with leaveOneOut also without

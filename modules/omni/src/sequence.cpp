@@ -416,10 +416,10 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
             }
             pair.E = Matx33d(E.ptr<double>());
             pair.R = motion.R;
-            // E's epipole: a unit t, as the contract has it, not a measured one
+            // E's epipole: a unit t, as the contract has it, not a measured one (findOmniEssential's E has rank 2,
+            // so it has one)
             Matx33d Ra, Rb;
-            if (!detail::essentialDecompositions(pair.E, Ra, Rb, pair.t))
-                pair.t = Vec3d(0, 0, 1);
+            pair.valid = detail::essentialDecompositions(pair.E, Ra, Rb, pair.t);
             continue;
         }
         Mat Rm, tm;
