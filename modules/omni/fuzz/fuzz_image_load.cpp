@@ -9,14 +9,24 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <vector>
 
-extern "C" int LLVMFuzzerInitialize(int*, char***)
+#include <unistd.h>
+
+extern "C" int LLVMFuzzerInitialize(int*, char*** argv)
 {
-    setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);  // as omni_calibrate's main()
-    // A corrupt header may announce a huge image: keep decoding inside the fuzzer's memory limit.
-    setenv("OPENCV_IO_MAX_IMAGE_PIXELS", "4194304", 0);
+    // A corrupt header may announce a huge image (a 30000 x 30000 PNG of 167 bytes): keep decoding inside the
+    // fuzzer's memory limit. OpenCV reads OPENCV_IO_MAX_IMAGE_PIXELS once, while libopencv_imgcodecs is loaded,
+    // before this function runs; so when it is not set the harness sets it and starts itself again.
+    if (!std::getenv("OPENCV_IO_MAX_IMAGE_PIXELS")) {
+        setenv("OPENCV_IO_MAX_IMAGE_PIXELS", "4194304", 1);
+        execv("/proc/self/exe", *argv);
+        std::perror("fuzz_image_load: cannot restart itself with OPENCV_IO_MAX_IMAGE_PIXELS set");
+        std::abort();
+    }
+    setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);  // as omni_calibrate's main(); OpenCV reads this one lazily
     cv::setNumThreads(1);
     return 0;
 }
