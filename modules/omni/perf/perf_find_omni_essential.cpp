@@ -4,6 +4,7 @@
 // data in the same run, single-threaded. OpenCV needs perspective points: it gets the correspondences whose
 // rays both have z > 0, as x/z, y/z with K = I, and the threshold converted with the lens's angle per pixel at
 // the centre.
+// Ends with the runs in the order of USAC_DEFAULT's time (it has two modes on these data: about 1-2 ms, or about 7).
 //   usage: perf_find_omni_essential [runs=7] [noise_px=0.5] [threshold_px=1.5] [n=1000] [opencv_threshold_factor=3]
 #include "../test/omni_synthetic.hpp"
 #include "find_omni_essential.hpp"
@@ -197,6 +198,18 @@ int main(int argc, char** argv)
                 ratio.front(), ratio[ratio.size() / 2], ratio.back(), faster, static_cast<int>(ratio.size()),
                 *std::min_element(cvUsac.cpu.begin(), cvUsac.cpu.end()),
                 *std::max_element(cvUsac.cpu.begin(), cvUsac.cpu.end()), mean(omniRefine.cpu), mean(cvUsac.cpu));
+    // The runs in the order of USAC_DEFAULT's time: its two modes next to findOmniEssential's steady time.
+    std::vector<int> byUsac(omniRefine.cpu.size());
+    for (size_t k = 0; k < byUsac.size(); ++k)
+        byUsac[k] = static_cast<int>(k);
+    std::sort(byUsac.begin(), byUsac.end(), [&](int i, int j) { return cvUsac.cpu[i] < cvUsac.cpu[j]; });
+    std::printf("\nper run, in the order of USAC_DEFAULT's CPU time:\n%5s %28s %34s\n", "run",
+                "findOmniEssential (refine)", "USAC_DEFAULT");
+    std::printf("%5s %8s %9s %9s %8s %9s %9s %8s\n", "", "cpu ms", "rot deg", "t deg", "cpu ms", "rot deg", "t deg",
+                "ratio");
+    for (int k : byUsac)
+        std::printf("%5d %8.2f %9.3f %9.3f %8.2f %9.3f %9.3f %8.2f\n", k, omniRefine.cpu[k], omniRefine.rot[k],
+                    omniRefine.tra[k], cvUsac.cpu[k], cvUsac.rot[k], cvUsac.tra[k], omniRefine.cpu[k] / cvUsac.cpu[k]);
     std::printf("\n(x USAC: time relative to cv::findEssentialMat USAC_DEFAULT; the target of issue 5 is <= 1 for "
                 "findOmniEssential)\n");
     return 0;
