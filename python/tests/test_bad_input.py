@@ -25,6 +25,14 @@ import cvomni
         (dict(b=5.0), r"b = 5 makes theta\(r\) non-monotonic"),
         (dict(scale=0.0), r"scale must be positive and finite"),
         (dict(center=(math.nan, 1.0)), r"center must be finite"),
+        # Numbers no lens has, on which the model's arithmetic overflowed or lost its precision (found by
+        # fuzz_camera): they are refused, not computed with.
+        (dict(center=(-7.9e307, 1.0)), r"center \(-7.9e\+307, 1\) must lie within 2\^31 px"),
+        (dict(radius=9.7e307, scale=9.7e307), r"radius 9.7e\+307 px must be below 2\^31 px"),
+        (dict(radius=1e9, scale=1e-3, a=1e-12), r"radius / scale = 1e\+12 must be in \[1e-6, 1e6\]"),
+        (dict(radius=1e-4, scale=1e3), r"radius / scale = 1e-07 must be in \[1e-6, 1e6\]"),
+        (dict(a=1e-301), r"the lens a = 1e-301, b = 0 sees only 5e-302 rad at the view field's radius"),
+        (dict(a=1e308), r"the lens a = 1e\+308, b = 0 reaches theta = 5e\+307 rad at the view field's radius, past pi"),
     ],
 )
 def test_bad_camera_parameters(kwargs, message):

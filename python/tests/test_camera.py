@@ -169,8 +169,35 @@ def test_setters_validate_and_keep_the_old_value(cam183):
         cam183.affine = np.zeros((2, 2))
     with pytest.raises(ValueError, match=r"affine must have shape \(2, 2\)"):
         cam183.affine = np.eye(3)
+    # an ellipse 1e308 times longer than wide is no lens's (its inverse overflowed; found by fuzz_camera)
+    with pytest.raises(ValueError, match=r"affine's singular values \(.*\) must lie in \[1e-3, 1e3\]"):
+        cam183.affine = [[0.66, 1.5e308], [0.0, 0.55]]
+    with pytest.raises(ValueError, match=r"affine's singular values"):
+        cam183.affine = [[1e-4, 0.0], [0.0, 1e4]]
+    np.testing.assert_array_equal(cam183.affine, np.eye(2))
+    cam183.affine = [[1.2, 0.1], [0.0, 0.9]]  # a real view-field ellipse is fine
     cam183.center = [10.0, 20.0]
     assert cam183.center == (10.0, 20.0)
+
+
+def test_extreme_rays_and_lenses_stay_finite():
+    """Found by fuzz_camera: a ray with a component of 1e308 overflowed its pixel to inf; a lens whose a^2
+    underflowed got twice the radius from radiusOf; a centre or a radius at 1e308 px overflowed the maps."""
+    cam = cvomni.OmniCamera.fromFieldOfView((640.0, 480.0), 480.0, 183.0, -0.4)
+    px, mask = cam.raysToPixels(np.array([[-0.49, -1.7976931348623133e308, 0.23], [1e300, 1e300, -1e300]]),
+                                return_mask=True)
+    assert np.isfinite(px).all() and mask.tolist() == [1, 1]
+    # the direction of each ray, at the radius of its angle
+    for p, th in zip(px, [math.atan2(1.7976931348623133e308, 0.23), math.atan2(math.hypot(1e300, 1e300), -1e300)]):
+        assert np.linalg.norm(p - (640.0, 480.0)) == pytest.approx(cam.radiusOf(th), rel=1e-12)
+    # the widest and narrowest R = radius / scale accepted: theta and its inverse stay exact to rounding
+    for radius, scale in [(1e6, 1.0), (1.0, 1e6)]:
+        c = cvomni.OmniCamera.fromFieldOfView((0.0, 0.0), radius, 190.0, 0.3 / (radius / scale) ** 2, scale)
+        for r in np.linspace(0.0, radius, 7):
+            assert c.radiusOf(c.theta(r)) == pytest.approx(r, rel=1e-12, abs=1e-12 * radius)
+    # undistortion maps of a valid camera are finite everywhere (unseen pixels far outside the source)
+    m1, m2 = cvomni.initUndistortMap(cam, cvomni.PERSPECTIVE, (32, 24), fov=170.0)
+    assert np.isfinite(m1).all() and np.isfinite(m2).all()
 
 
 from hypothesis import given, settings, strategies as st  # noqa: E402

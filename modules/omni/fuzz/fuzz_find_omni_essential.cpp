@@ -1,15 +1,18 @@
-// libFuzzer harness of findOmniEssential and recoverOmniPose: raw bytes -> camera prior, options and points.
+// libFuzzer harness of findOmniEssential, recoverOmniPose and selectOmniMotion: raw bytes -> camera prior, options
+// and points.
 //
 // The first byte chooses how the points are made:
 //   even: raw doubles (any value, NaN, inf, huge, tiny, duplicated), to exercise the input checks;
 //   odd:  a synthetic two-view scene of a camera whose parameters come from the bytes, perturbed by bytes, so
 //         that the estimator's deep paths (QEP solvers, candidate selection, refinement, pose) are reached.
 // Contract: either a cv::Exception, or E empty / 3x3 finite with an N x 1 0/1 mask and a valid camera; then
-// recoverOmniPose either throws or returns a rotation and a unit translation.
+// recoverOmniPose either throws or returns a rotation and a unit translation; selectOmniMotion on the estimate throws
+// or returns one of the three motions, finite scores and models, and valid cameras of its H and R.
 #include "fuzz_common.hpp"
 
 #include "opencv2/omni/camera.hpp"
 #include "opencv2/omni/essential.hpp"
+#include "opencv2/omni/motion_selection.hpp"
 
 #include <fuzzer/FuzzedDataProvider.h>
 #include <opencv2/calib3d.hpp>
@@ -180,5 +183,33 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     FUZZ_CHECK(cv::norm(R.t() * R, cv::Mat::eye(3, 3, CV_64F), cv::NORM_INF) < 1e-6, "R orthonormal");
     FUZZ_CHECK(cv::determinant(R) > 0, "R is a rotation");
     FUZZ_CHECK(std::fabs(cv::norm(t) - 1.0) < 1e-6, "|t| = 1");
+
+    // The motion model of the estimate, as calibrateSequence asks for it.
+    cv::omni::OmniMotionSelection sel;
+    try {
+        sel = cv::omni::selectOmniMotion(E, p1, p2, cam, threshold, mask);
+    } catch (const cv::Exception&) {
+        return 0;
+    }
+    FUZZ_CHECK(sel.motion == cv::omni::OMNI_MOTION_GENERAL || sel.motion == cv::omni::OMNI_MOTION_ROTATION ||
+                   sel.motion == cv::omni::OMNI_MOTION_PLANAR,
+               "motion is one of the three");
+    FUZZ_CHECK(std::isfinite(sel.gricE) && std::isfinite(sel.gricH) && std::isfinite(sel.gricR), "GRICs finite");
+    FUZZ_CHECK(sel.sigma >= threshold / 10 * (1 - 1e-12) && sel.sigma <= threshold * (1 + 1e-12),
+               "sigma in [threshold / 10, threshold]");
+    FUZZ_CHECK(sel.numPoints >= 8 && sel.numPoints <= n, "8 <= numPoints <= N");
+    FUZZ_CHECK(sel.inliersE <= sel.numPoints && sel.inliersH <= sel.numPoints && sel.inliersR <= sel.numPoints,
+               "inliers <= numPoints");
+    FUZZ_CHECK(cvomni_fuzz::allFinite(cv::Mat(sel.H)) && cvomni_fuzz::allFinite(cv::Mat(sel.R)), "H, R finite");
+    FUZZ_CHECK(cv::norm(sel.R.t() * sel.R - cv::Matx33d::eye(), cv::NORM_INF) < 1e-6 && cv::determinant(sel.R) > 0,
+               "R is a rotation");
+    for (const cv::omni::OmniCamera* c : {&sel.cameraH, &sel.cameraR}) {
+        try {
+            c->validate();
+        } catch (const cv::Exception& e) {
+            std::fprintf(stderr, "%s\n", e.what());
+            FUZZ_CHECK(false, "the lenses of H and R are valid cameras");
+        }
+    }
     return 0;
 }

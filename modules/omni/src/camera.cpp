@@ -72,8 +72,14 @@ void OmniCamera::validate() const
     // The view field first (findOmniEssential ignores a, b of its prior), then the model.
     if (!(std::isfinite(center.x) && std::isfinite(center.y)))
         CV_Error(Error::StsOutOfRange, "center must be finite");
+    if (!(std::abs(center.x) < 2147483648.0 && std::abs(center.y) < 2147483648.0))
+        CV_Error(Error::StsOutOfRange,
+                 format("center (%g, %g) must lie within 2^31 px of the origin (an image's coordinates)", center.x,
+                        center.y));
     if (!(std::isfinite(radius) && radius > 0))
         CV_Error(Error::StsOutOfRange, format("radius must be positive and finite (got %g)", radius));
+    if (!(radius < 2147483648.0))
+        CV_Error(Error::StsOutOfRange, format("radius %g px must be below 2^31 px (an image's coordinates)", radius));
     if (!(std::isfinite(fov) && fov > 0 && fov < 360))
         CV_Error(Error::StsOutOfRange, format("fov must be in (0, 360) degrees (got %g)", fov));
     if (!(std::isfinite(scale) && scale > 0))
@@ -85,11 +91,37 @@ void OmniCamera::validate() const
     const double det = affine(0, 0) * affine(1, 1) - affine(0, 1) * affine(1, 0);
     if (!(std::isfinite(det) && std::abs(det) > 1e-12))
         CV_Error(Error::StsOutOfRange, "affine must be a finite, invertible 2x2 matrix");
+    // Its singular values (the view-field ellipse's axes relative to the circle's radius), in closed form for 2x2:
+    // s1 s2 = |det|, s1^2 + s2^2 = |A|_F^2. An ellipse of a lens is nearly a circle; [1e-3, 1e3] bounds the
+    // round trip u -> A (u - c) -> u to rounding (entries of 1e308 made A^-1 infinite).
+    const double f2 = affine(0, 0) * affine(0, 0) + affine(0, 1) * affine(0, 1) + affine(1, 0) * affine(1, 0) +
+                      affine(1, 1) * affine(1, 1);
+    const double gap = std::sqrt(std::max(0.0, f2 * f2 - 4.0 * det * det));
+    const double sMax = std::sqrt(0.5 * (f2 + gap)), sMin = std::abs(det) / sMax;
+    if (!(std::isfinite(f2) && sMax <= 1e3 && sMin >= 1e-3))
+        CV_Error(Error::StsOutOfRange,
+                 format("affine's singular values (%g, %g) must lie in [1e-3, 1e3]: it maps the view-field ellipse to "
+                        "the circle of radius", sMin, sMax));
     const double R = radius / scale;
+    // Bounds far outside any lens (radii of 1 to 1e5 px at scale 1000 give R = 1e-3 .. 100), inside which the
+    // model's arithmetic stays exact to rounding: R = 1e304 with a = 1e-304 overflowed R^2, a = 1e-301 lost theta.
+    if (!(R >= 1e-6 && R <= 1e6))
+        CV_Error(Error::StsOutOfRange,
+                 format("radius / scale = %g must be in [1e-6, 1e6] (the view field's radius in model units; radius "
+                        "%g px, scale %g px per unit)", R, radius, scale));
     if (!(std::abs(b) * R * R < 1.0))
         CV_Error(Error::StsOutOfRange,
                  format("b = %g makes theta(r) non-monotonic inside the view field (|b| R^2 = %g must be < 1, "
                         "R = radius / scale = %g)", b, std::abs(b) * R * R, R));
+    const double thetaR = detail::divisionTheta(R, a, b);
+    if (!(thetaR >= detail::kMinViewTheta))
+        CV_Error(Error::StsOutOfRange,
+                 format("the lens a = %g, b = %g sees only %g rad at the view field's radius (theta(R) = a R / (1 + b "
+                        "R^2) must be at least %g)", a, b, thetaR, detail::kMinViewTheta));
+    if (!(thetaR <= CV_PI * (1 + 1e-12)))
+        CV_Error(Error::StsOutOfRange,
+                 format("the lens a = %g, b = %g reaches theta = %g rad at the view field's radius, past pi: a ray "
+                        "has no angle beyond pi (theta(R) = a R / (1 + b R^2))", a, b, thetaR));
 }
 
 double OmniCamera::theta(double r) const
@@ -101,11 +133,19 @@ double OmniCamera::radiusOf(double th) const
 {
     if (!(th >= 0.0 && th <= CV_PI))
         return -1.0;
-    const double disc = a * a - 4.0 * b * th * th;
-    if (disc < 0)
-        return -1.0;
-    // 2 theta / (a + sqrt(disc)) is eq. (3) without its cancellation, and holds for b = 0 and theta = 0.
-    return scale * 2.0 * th / (a + std::sqrt(disc));
+    // 2 theta / (a + sqrt(a^2 - 4 b theta^2)) is eq. (3) without its cancellation, and holds for b = 0 and
+    // theta = 0. The root is taken without squaring a (a^2 under- or overflows for extreme a: a = 1e-305 gave
+    // twice the radius): hypot(a, s) for b <= 0, sqrt((a - s) (a + s)) for b > 0, with s = 2 theta sqrt(|b|).
+    const double s = 2.0 * th * std::sqrt(std::abs(b));
+    double root;
+    if (b <= 0) {
+        root = std::hypot(a, s);
+    } else {
+        if (a < s)
+            return -1.0;
+        root = std::sqrt((a - s) * (a + s));
+    }
+    return scale * (2.0 * th / (a + root));
 }
 
 double OmniCamera::maxTheta() const
@@ -148,7 +188,7 @@ bool OmniCamera::rayToPixel(const Vec3d& ray, Point2d& pixel) const
         return false;
     Point2d x(0, 0);
     if (xy > 0)
-        x = Point2d(rho * ray[0] / xy, rho * ray[1] / xy);
+        x = Point2d(rho * (ray[0] / xy), rho * (ray[1] / xy)); // the direction first: rho * 1e308 overflowed
     const Matx22d inv = affine.inv();
     pixel = center + Point2d(inv(0, 0) * x.x + inv(0, 1) * x.y, inv(1, 0) * x.x + inv(1, 1) * x.y);
     return true;

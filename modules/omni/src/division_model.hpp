@@ -17,12 +17,18 @@ namespace detail {
 /** theta = a r / (1 + b r^2), r in model units. */
 inline double divisionTheta(double r, double a, double b) { return a * r / (1.0 + b * r * r); }
 
+/** The smallest view angle (radians) a lens may have at the radius of its view field (OmniCamera::validate): below
+it the rays lose the precision of their pixels. */
+constexpr double kMinViewTheta = 1e-6;
+
 /** (a, b) is a lens over the whole view field of radius R (model units): theta increasing up to R (|b| R^2 < 1) and
-theta(R) <= pi, a > 0, both finite. */
+kMinViewTheta <= theta(R) <= pi, a > 0, both finite. */
 inline bool validLens(double a, double b, double R)
 {
     const double bR2 = b * R * R;
-    return std::isfinite(a) && std::isfinite(b) && a > 0 && std::abs(bR2) < 1.0 && a * R / (1.0 + bR2) <= CV_PI;
+    const double thetaR = a * R / (1.0 + bR2);
+    return std::isfinite(a) && std::isfinite(b) && a > 0 && std::abs(bR2) < 1.0 && thetaR <= CV_PI &&
+           thetaR >= kMinViewTheta;
 }
 
 /** camera with the lens (a, b): its fov becomes the lens's view angle at the radius, 2 theta(radius / scale) (at most

@@ -540,7 +540,7 @@ void checkArguments(int method, double prob, double threshold, int maxIters, con
 OmniCamera checkedPrior(const OmniCamera& camera0)
 {
     OmniCamera prior = camera0;
-    prior.a = 1e-3; // any valid lens: validate() then checks the view field alone
+    prior.a = camera0.scale / camera0.radius; // theta(R) = 1 rad: validate() then checks the view field alone
     prior.b = 0.0;
     prior.validate();
     prior.a = 0.5 * camera0.fov * CV_PI / 180.0 / (camera0.radius / camera0.scale); // a0 = theta_m / R

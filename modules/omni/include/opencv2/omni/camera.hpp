@@ -27,7 +27,10 @@ camera frame (x right, y down, z the optical axis); past 90 degrees it points ba
 for one scene direction up to \f$\theta = \pi\f$. Equidistant = division with b = 0.
 
 The lens is valid where \f$\theta(r)\f$ increases, i.e. \f$1 - b r^2 > 0\f$ (and \f$1 + b r^2 > 0\f$), and where
-\f$\theta \le \pi\f$. The constructor checks that the whole view field (r up to radius / scale) is valid.
+\f$\theta \le \pi\f$. The constructor checks that the whole view field (r up to radius / scale) is valid, and
+that the numbers are those of a lens: radius / scale in [1e-6, 1e6], \f$\theta\f$(radius) in [1e-6, \f$\pi\f$] rad,
+the centre within 2^31 px of the origin, the radius below 2^31 px, and the singular values of affine in
+[1e-3, 1e3].
 
 This class is the one definition of the lens in cvomni: the estimator, the undistortion and the renderer
 all use it.
@@ -50,8 +53,9 @@ public:
     @param radius view-field radius in pixels, > 0.
     @param fov full view angle at radius in degrees, in (0, 360).
     @param scale pixels per model unit, > 0.
-    Throws cv::Exception when a parameter is not finite or out of range, or when theta(r) is not
-    increasing over the view field. */
+    Throws cv::Exception when a parameter is not finite or out of range (radius / scale outside [1e-6, 1e6], the
+    centre or the radius beyond 2^31 px), when theta(r) is not increasing over the view field, or when
+    theta(radius) is below 1e-6 rad or past pi. validate() checks the same, and affine too. */
     OmniCamera(double a, double b, Point2d center, double radius, double fov, double scale = 1000.0);
 
     /** @brief The paper's starting point: a0 = theta_m / R, b0 = 0 (section 2.1; algorithm step 2 has it

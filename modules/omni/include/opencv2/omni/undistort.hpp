@@ -115,7 +115,8 @@ CV_EXPORTS void undistortImage(InputArray image, OutputArray undistorted, const 
 @param undistorted output N x 2 CV_64F, in this project's pixel convention. Coordinates are returned wherever
 the view's projection is defined, also outside the output image (a PERSPECTIVE view: for rays in front of it;
 EQUIRECTANGULAR: always; CUBEMAP: on the face the ray points to); (-1, -1) where it is not (behind a
-PERSPECTIVE view) or where the point lies outside the view field.
+PERSPECTIVE view, or so near its plane that the coordinates pass the doubles) or where the point lies outside
+the view field.
 @param camera, mode, size, R, fov, K as in initUndistortMap().
 @param mask optional output N x 1 CV_8U, 1 where the point lies in the view field and its image inside the
 output image. */
