@@ -146,3 +146,12 @@ def test_random_input_gives_a_finite_result_or_a_clear_error(cam):
         assert np.isfinite(s.H).all() and np.isfinite(s.R).all()
         finite += 1
     assert finite > 200
+
+
+def test_huge_threshold_keeps_the_scores_finite(cam):
+    """Found by fuzz_find_omni_essential: under a threshold of 1e307 px sigma^2 is inf, and an outlier that H or R
+    sends more than 90 degrees away from its ray (e^2 = inf) made GRIC NaN; it is capped as every outlier is."""
+    p1, p2 = pair(cam, [0.2, 0, 0.1], 6, n=60, outliers=0.5)
+    E = np.array([[0, -0.1, 0], [0.1, 0, -0.2], [0, 0.2, 0]]) @ R_TRUE
+    s = cvomni.selectOmniMotion(E, p1, p2, cam, threshold=2.5e307)
+    assert np.isfinite([s.gricE, s.gricH, s.gricR]).all() and s.motion in (0, 1, 2)

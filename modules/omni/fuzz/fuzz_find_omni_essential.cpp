@@ -194,6 +194,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     FUZZ_CHECK(sel.motion == cv::omni::OMNI_MOTION_GENERAL || sel.motion == cv::omni::OMNI_MOTION_ROTATION ||
                    sel.motion == cv::omni::OMNI_MOTION_PLANAR,
                "motion is one of the three");
+    if (!(std::isfinite(sel.gricE) && std::isfinite(sel.gricH) && std::isfinite(sel.gricR)))
+        std::fprintf(stderr, "GRIC E %g H %g R %g, sigma %g, threshold %g, %d points, inliers %d %d %d; camera a %.17g "
+                     "b %.17g radius %g scale %g\n", sel.gricE, sel.gricH, sel.gricR, sel.sigma, threshold,
+                     sel.numPoints, sel.inliersE, sel.inliersH, sel.inliersR, cam.a, cam.b, cam.radius, cam.scale);
     FUZZ_CHECK(std::isfinite(sel.gricE) && std::isfinite(sel.gricH) && std::isfinite(sel.gricR), "GRICs finite");
     FUZZ_CHECK(sel.sigma >= threshold / 10 * (1 - 1e-12) && sel.sigma <= threshold * (1 + 1e-12),
                "sigma in [threshold / 10, threshold]");
