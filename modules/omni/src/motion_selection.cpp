@@ -191,6 +191,7 @@ struct ModelPoints {
     std::vector<uchar> scored;          //!< selected by the mask, with rays under the camera's lens
     std::vector<RayDerivative> d1, d2;  //!< those rays (of the scored correspondences)
     double invScale = 1e-3;
+    double viewRadius = 1.0; //!< radius of the view field in model units: the lens must stay valid up to it
 };
 
 /** A transfer model of rays with its own lens: q ~ M p through theta = a r / (1 + b r^2). */
@@ -294,7 +295,10 @@ void refineTransfer(const ModelPoints& c, const std::vector<uchar>& use, Transfe
             Transfer U = moved(T, x.data());
             if (!U.rotation)
                 U.M *= 1.0 / norm(U.M);
-            if (x.allFinite() && residuals(U, rNew) && rNew.size() == r.size() && rNew.squaredNorm() < cost) {
+            // A step to a lens that is not one over the whole view field (theta decreasing or past pi before the
+            // rim, found by fuzz_find_omni_essential: a view angle of -16 degrees) is refused as a rising cost.
+            if (x.allFinite() && detail::validLens(U.a, U.b, c.viewRadius) && residuals(U, rNew) &&
+                rNew.size() == r.size() && rNew.squaredNorm() < cost) {
                 const double drop = cost - rNew.squaredNorm();
                 T = U;
                 r = rNew;
@@ -445,6 +449,7 @@ OmniMotionSelection selectOmniMotion(InputArray E_, InputArray points1, InputArr
     c.x1.resize(n);
     c.x2.resize(n);
     c.invScale = 1.0 / camera.scale;
+    c.viewRadius = camera.radius / camera.scale;
     for (int i = 0; i < n; ++i) {
         const Vec2d x1 = detail::modelPointOf(camera, p1.at<double>(i, 0), p1.at<double>(i, 1));
         const Vec2d x2 = detail::modelPointOf(camera, p2.at<double>(i, 0), p2.at<double>(i, 1));
