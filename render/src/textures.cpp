@@ -146,7 +146,11 @@ std::vector<std::string> listTextureFiles(const std::string& dir)
 
 TextureLibrary::TextureLibrary()
 {
-    ts_ = OIIO::TextureSystem::create(false);
+    // The process's shared TextureSystem: a private one (create(false)) leaked about 25 KB at every destroy
+    // (OpenImageIO 2.4; 5000 scenes in one process grew by 124 MB, and the scene-loader fuzzer ran out of memory).
+    // The attributes are the same for every scene; add() invalidates a file before it reads it, so that a scene
+    // sees its textures as they are now, as a private cache did.
+    ts_ = OIIO::TextureSystem::create(true);
     ts_->attribute("automip", 1);
     ts_->attribute("autotile", 64);
     ts_->attribute("max_memory_MB", 1024.0f);
@@ -164,6 +168,7 @@ int TextureLibrary::add(const std::string& path)
     if (!fs::is_regular_file(path, ec))
         CV_Error(cv::Error::StsBadArg, "texture file " + path + " does not exist");
     const OIIO::ustring name(path);
+    ts_->invalidate(name);
     const OIIO::ImageSpec* spec = ts_->imagespec(name);
     if (!spec)
         CV_Error(cv::Error::StsBadArg, "cannot read texture " + path + ": " + ts_->geterror());

@@ -2,6 +2,8 @@
 // deterministic for a seed (whatever the thread count), user textures and OBJ scenes are used.
 #include "render_test_utils.hpp"
 
+#include "scene.hpp"
+
 #include <opencv2/imgproc.hpp>
 
 using namespace rt;
@@ -139,4 +141,64 @@ TEST(RenderAppearance, UserTexturesAndObjScenes)
     EXPECT_GT(c2[1], 0.3f);
     EXPECT_NEAR(d2.at<float>(32, 32), 2.0f, 0.01f); // the quad is at z = 2, the pixel near the axis
     EXPECT_EQ(i2.at<cv::Vec3f>(32, 2)[1], 0.0f);   // outside the quad (and the view field): black
+}
+
+namespace {
+
+long residentKb()
+{
+    std::ifstream f("/proc/self/status");
+    std::string key;
+    long kb = -1;
+    while (f >> key)
+        if (key == "VmRSS:") {
+            f >> kb;
+            break;
+        }
+    return kb;
+}
+
+} // namespace
+
+TEST(RenderAppearance, ScenesInOneProcessShareTexturesAndSeeThemFresh)
+{
+    // Many scenes in one process (Python's render(), the scene-loader fuzzer): a private OpenImageIO
+    // TextureSystem per scene leaked about 25 KB at its destruction (2000 scenes: +50 MB); the shared one does not.
+    // A texture rewritten between two scenes is read again, not served from the shared cache.
+    const fs::path dir = tempDir("scenes_in_one_process");
+    auto writeScene = [&](const cv::Scalar& rgb) {
+        cvomni::render::writeImage8((dir / "t.png").string(), cv::Mat(8, 8, CV_8UC3, rgb));
+        std::ofstream(dir / "q.mtl") << "newmtl m\nKd 1 1 1\nmap_Kd t.png\n";
+        std::ofstream(dir / "q.obj") << "mtllib q.mtl\nv -1 -1 2\nv 1 -1 2\nv 1 1 2\nvt 0 0\nvt 1 0\nvt 1 1\n"
+                                        "usemtl m\nf 1/1 2/2 3/3\n";
+    };
+    cvomni::render::SceneSettings s;
+    s.name = "file";
+    s.file = (dir / "q.obj").string();
+    s.textureCache = textureCache();
+    auto colourOf = [&](const cvomni::render::Scene& scene) {
+        return scene.textures().lookup(scene.material(0).texture, 0.5f, 0.5f, 0, 0, 0, 0);
+    };
+    writeScene(cv::Scalar(255, 0, 0));
+    {
+        const cvomni::render::Scene red(s);
+        EXPECT_GT(colourOf(red)[0], 0.9f);
+        EXPECT_LT(colourOf(red)[1], 0.1f);
+    }
+    writeScene(cv::Scalar(0, 255, 0));
+    {
+        const cvomni::render::Scene green(s);
+        EXPECT_LT(colourOf(green)[0], 0.1f);
+        EXPECT_GT(colourOf(green)[1], 0.9f);
+    }
+#if defined(__SANITIZE_ADDRESS__)
+    GTEST_SKIP() << "AddressSanitizer keeps freed memory in quarantine: resident memory says nothing here";
+#endif
+    for (int i = 0; i < 200; ++i) // the first scenes fill OpenImageIO's and the allocator's pools
+        cvomni::render::Scene warm(s);
+    const long before = residentKb();
+    for (int i = 0; i < 2000; ++i)
+        cvomni::render::Scene scene(s);
+    const long grown = residentKb() - before;
+    EXPECT_LT(grown, 10 * 1024) << "resident memory grew by " << grown << " KB over 2000 scenes";
 }
