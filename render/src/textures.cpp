@@ -158,8 +158,12 @@ TextureLibrary::TextureLibrary()
 
 TextureLibrary::~TextureLibrary()
 {
-    if (ts_)
-        OIIO::TextureSystem::destroy(ts_);
+    if (!ts_)
+        return;
+    // The shared cache drops this scene's tiles (up to max_memory_MB would stay otherwise, after the scene).
+    for (const std::string& f : files_)
+        ts_->invalidate(OIIO::ustring(f));
+    OIIO::TextureSystem::destroy(ts_);
 }
 
 int TextureLibrary::add(const std::string& path)
