@@ -23,19 +23,7 @@
 namespace {
 
 using cv::omni::OmniCamera;
-
-double anyDouble(FuzzedDataProvider& fdp)
-{
-    switch (fdp.ConsumeIntegralInRange<int>(0, 9)) {
-    case 0: return std::numeric_limits<double>::quiet_NaN();
-    case 1: return std::numeric_limits<double>::infinity();
-    case 2: return -std::numeric_limits<double>::infinity();
-    case 3: return 0.0;
-    case 4: return 1e300;
-    case 5: return 1e-300;
-    default: return fdp.ConsumeFloatingPoint<double>();
-    }
-}
+using cvomni_fuzz::anyDouble;
 
 /** A plausible value most of the time (so that the deep paths are reached), any double otherwise. */
 double value(FuzzedDataProvider& fdp, double lo, double hi)

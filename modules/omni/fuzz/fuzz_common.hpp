@@ -3,10 +3,12 @@
 #ifndef CVOMNI_FUZZ_COMMON_HPP
 #define CVOMNI_FUZZ_COMMON_HPP
 
+#include <fuzzer/FuzzedDataProvider.h>
 #include <opencv2/core.hpp>
 
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 
 #define FUZZ_CHECK(cond, what)                                                                            \
     do {                                                                                                  \
@@ -18,6 +20,20 @@
     } while (0)
 
 namespace cvomni_fuzz {
+
+/** A double from the bytes, the awkward ones (NaN, +-inf, 0, 1e300, 1e-300) half of the time. */
+inline double anyDouble(FuzzedDataProvider& fdp)
+{
+    switch (fdp.ConsumeIntegralInRange<int>(0, 9)) {
+    case 0: return std::numeric_limits<double>::quiet_NaN();
+    case 1: return std::numeric_limits<double>::infinity();
+    case 2: return -std::numeric_limits<double>::infinity();
+    case 3: return 0.0;
+    case 4: return 1e300;
+    case 5: return 1e-300;
+    default: return fdp.ConsumeFloatingPoint<double>();
+    }
+}
 
 inline bool allFinite(const cv::Mat& m)
 {

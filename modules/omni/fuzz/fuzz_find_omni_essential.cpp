@@ -24,18 +24,7 @@
 
 namespace {
 
-double anyDouble(FuzzedDataProvider& fdp)
-{
-    switch (fdp.ConsumeIntegralInRange<int>(0, 9)) {
-    case 0: return std::numeric_limits<double>::quiet_NaN();
-    case 1: return std::numeric_limits<double>::infinity();
-    case 2: return -std::numeric_limits<double>::infinity();
-    case 3: return 0.0;
-    case 4: return 1e300;
-    case 5: return 1e-300;
-    default: return fdp.ConsumeFloatingPoint<double>();
-    }
-}
+using cvomni_fuzz::anyDouble;
 
 cv::Matx33d rotation(const cv::Vec3d& w)
 {
