@@ -101,7 +101,7 @@ void OmniCamera::validate() const
     if (!(std::isfinite(f2) && sMax <= 1e3 && sMin >= 1e-3))
         CV_Error(Error::StsOutOfRange,
                  format("affine's singular values (%g, %g) must lie in [1e-3, 1e3]: it maps the view-field ellipse to "
-                        "the circle of radius", sMin, sMax));
+                        "a circle, and a lens's ellipse is nearly one", sMin, sMax));
     const double R = radius / scale;
     // Bounds far outside any lens (radii of 1 to 1e5 px at scale 1000 give R = 1e-3 .. 100), inside which the
     // model's arithmetic stays exact to rounding: R = 1e304 with a = 1e-304 overflowed R^2, a = 1e-301 lost theta.

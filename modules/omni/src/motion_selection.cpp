@@ -177,8 +177,8 @@ double gric(const std::vector<double>& e2, const std::vector<uchar>& scored, dou
 {
     const double cap = 2.0 * (4 - d), s2 = sigma * sigma;
     double sum = 0;
-    // Not min(e2 / s2, cap): a correspondence without a ray (e2 = inf) under the sigma^2 of a 1e307 px threshold
-    // (inf) made it NaN.
+    // Not min(e2 / s2, cap): a residual of inf (no ray, or a transfer more than 90 degrees from its ray) over the
+    // sigma^2 of a 1e307 px threshold (inf) made it NaN.
     for (size_t i = 0; i < e2.size(); ++i)
         if (scored[i])
             sum += e2[i] < cap * s2 ? e2[i] / s2 : cap;
