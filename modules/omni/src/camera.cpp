@@ -10,6 +10,9 @@ namespace omni {
 
 namespace {
 
+//! 2^31 px: no image reaches it (OpenCV's sizes are ints).
+constexpr double kMaxPixelCoordinate = 2147483648.0;
+
 Mat toPointsNd(InputArray input, int dims, const char* what)
 {
     Mat m = input.getMat();
@@ -72,13 +75,15 @@ void OmniCamera::validate() const
     // The view field first (findOmniEssential ignores a, b of its prior), then the model.
     if (!(std::isfinite(center.x) && std::isfinite(center.y)))
         CV_Error(Error::StsOutOfRange, "center must be finite");
-    if (!(std::abs(center.x) < 2147483648.0 && std::abs(center.y) < 2147483648.0))
+    // The centre and the radius within an image's coordinates (OpenCV's sizes are ints): with the bounds on affine
+    // below, every pixel of the view field then fits a float map (a centre at 1e300 px made the maps infinite).
+    if (!(std::abs(center.x) < kMaxPixelCoordinate && std::abs(center.y) < kMaxPixelCoordinate))
         CV_Error(Error::StsOutOfRange,
                  format("center (%g, %g) must lie within 2^31 px of the origin (an image's coordinates)", center.x,
                         center.y));
     if (!(std::isfinite(radius) && radius > 0))
         CV_Error(Error::StsOutOfRange, format("radius must be positive and finite (got %g)", radius));
-    if (!(radius < 2147483648.0))
+    if (!(radius < kMaxPixelCoordinate))
         CV_Error(Error::StsOutOfRange, format("radius %g px must be below 2^31 px (an image's coordinates)", radius));
     if (!(std::isfinite(fov) && fov > 0 && fov < 360))
         CV_Error(Error::StsOutOfRange, format("fov must be in (0, 360) degrees (got %g)", fov));

@@ -16,8 +16,6 @@ namespace {
 /** Where the maps send output pixels the lens does not see: far enough outside the source image for any
 interpolation kernel (Lanczos4 reaches 4 pixels), and within CV_16S for convertMaps. */
 const float kOutside = -100.f;
-//! Source coordinates at or beyond this are outside every image (OpenCV's sizes are ints).
-constexpr double kMaxSourceCoordinate = 2147483648.0;
 
 /** A face's cell in the 4 x 3 horizontal cross (column, row). */
 const Point kFaceCell[6] = {Point(1, 1), Point(2, 1), Point(3, 1), Point(0, 1), Point(1, 0), Point(1, 2)};
@@ -216,10 +214,7 @@ void initUndistortMap(const OmniCamera& camera, int mode, Size size, OutputArray
                     seen = camera.rayToPixel(rowStart + static_cast<double>(x) * step, p);
                 else
                     seen = viewDirection(v, x + 0.5, y + 0.5, d) && camera.rayToPixel(Rt * d, p);
-                // Beyond 2^31 a source pixel is outside any image, and a float might not hold it (a centre at
-                // 1e300 px made the maps infinite).
-                if (seen && inViewField(camera, p) && std::abs(p.x) < kMaxSourceCoordinate &&
-                    std::abs(p.y) < kMaxSourceCoordinate) {
+                if (seen && inViewField(camera, p)) {
                     px[x] = static_cast<float>(p.x - 0.5); // cv::remap's coordinates: pixel centres at integers
                     py[x] = static_cast<float>(p.y - 0.5);
                 } else {
