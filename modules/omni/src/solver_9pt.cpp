@@ -6,13 +6,15 @@
 // model by "D1'" of the QEP written in a: since a = (1 + b R^2) theta_m / R is affine in b, the constant term in a is
 // D(b = -1/R^2), the rows at a = 0. Premultiplying by D(b)' at the root itself would make the pencil singular
 // (rank D < 9 there on exact data: D1' = D(0)' fails for the equidistant lens b = 0); b = -1/R^2 is never a valid
-// lens, so D(-1/R^2)' D(b) is singular only at the roots. The eigenvalue is b (not 1/b: b may be 0). D2 touches the columns F13, F23, F31, F32, F33 and D3 only F33: the four
-// b-free columns are eliminated (qep_elimination.hpp), leaving a 6 x 6 generalised eigenproblem (instead of the
-// 18 x 18 companion pencil; det is of degree 6 in b).
+// lens, so D(-1/R^2)' D(b) is singular only at the roots. The eigenvalue is b (not 1/b: b may be 0).
+// D2 touches the columns F13, F23, F31, F32, F33 and D3 only F33: the four b-free columns are eliminated
+// (qep_elimination.hpp), leaving the determinant of a 5 x 5 QEP, a polynomial of degree 6 in b (instead of the
+// 18 x 18 companion pencil).
 //
-// Candidates: every real eigenvalue b (|Im b| <= 1e-6 max(1, |b|); unlike the 15-point solver, a looser tolerance
-// gained nothing on noise-free minimal samples) whose lens is valid over the view field,
-// |b| R^2 < 1; a follows from the prior, and theta(R) = theta_m by construction.
+// Candidates: every real root b of that polynomial whose lens is valid over the view field, |b| R^2 < 1, found
+// on the polynomial itself (real_roots.hpp: imagTol = 0 in solveEliminatedQep, about 9 -> 6 us per solve against
+// the eigenvalues of the 6 x 6 pencil; unlike the 15-point solver, a tolerance for nearly real pairs gained
+// nothing on noise-free minimal samples); a follows from the prior, and theta(R) = theta_m by construction.
 #include "lens_solvers.hpp"
 #include "linearization.hpp"
 #include "qep_elimination.hpp"
@@ -79,7 +81,7 @@ int solveOneParameter(const Rays& rays, const int* idx, int n, double R, double 
     double bs[kK + 1];
     Eigen::Matrix<double, kN, 1> fs[kK + 1];
     const int found = solveColumnStructuredQep<kN, kK>(M0, M1, m2, kFreeCols, kLambdaCols, kQuadratic, -bMax, bMax,
-                                                       1e-6, bs, fundamentals ? fs : nullptr);
+                                                       0.0, bs, fundamentals ? fs : nullptr);
     for (int j = 0; j < found; ++j) {
         out.push_back(LensCandidate{(1.0 + bs[j] * R * R) * thetaM / R, bs[j]});
         if (fundamentals)
