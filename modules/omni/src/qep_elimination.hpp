@@ -1,18 +1,19 @@
 // The small eigenproblem inside the QEPs of Micusik and Pajdla (CVPR 2003, eq. 8): D2 and D3 touch only K of
 // the N columns (K = 6 of 15 in the two-parameter model, 5 of 9 in the one-parameter model), and D3 only one.
-// Eliminating the N - K columns that carry no lambda leaves a K x K QEP whose quadratic term has rank one, i.e.
-// a (K + 1) x (K + 1) generalised eigenproblem instead of the 2N x 2N companion pencil.
+// Eliminating the N - K columns that carry no lambda leaves a K x K QEP whose quadratic term has rank one: its
+// determinant is a polynomial of degree K + 1 in lambda, solved on the interval of valid lenses instead of the
+// eigenvalues of the 2N x 2N companion pencil.
 #ifndef OMNI_SRC_QEP_ELIMINATION_HPP
 #define OMNI_SRC_QEP_ELIMINATION_HPP
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/QR>
 
 #include "real_roots.hpp"
 
 #include <cmath>
+#include <complex>
 
 namespace cv {
 namespace omni {
@@ -23,31 +24,27 @@ namespace detail {
 for the real lambda in the open interval (lo, hi).
 
 Elimination: A = Q [R; 0] (Householder QR). The last K rows of Q' (call them Nt) annihilate A, so
-det M(lambda) = 0 iff Nt (B0 + lambda B1 + lambda^2 b2 e_q') y = 0 has a solution y != 0. With z = lambda y_q
-this is the linear pencil of size K + 1
-    [-Nt B0  0] [y]          [Nt B1  Nt b2] [y]
-    [  0     1] [z] = lambda [ e_q'    0  ] [z]
-(det is of degree K + 1 in lambda, the number of finite eigenvalues of the original QEP).
-The lambda-free unknowns follow by back-substitution: x = -R^-1 (Q' (B0 + lambda B1 + lambda^2 b2 e_q') y)_top.
+det M(lambda) = 0 iff G(lambda) y = 0 has a solution y != 0, G(lambda) = Nt (B0 + lambda B1 + lambda^2 b2 e_q')
+(K x K). det G is a polynomial of degree K + 1 in lambda (the number of finite eigenvalues of the QEP), here
+interpolated at K + 2 Chebyshev points of [lo, hi] (lo, hi finite) and solved there (real_roots.hpp): no Schur
+iteration, no heap.
+The null vector y at each lambda comes from a full-pivoting LU of G(lambda); the lambda-free unknowns follow by
+back-substitution: x = -R^-1 (Q' (B0 + lambda B1 + lambda^2 b2 e_q') y)_top.
 
-The real eigenvalues, two ways:
-- imagTol > 0: the eigenvalues of the pencil (Eigen's real Schur form of its standard form), those with
-  |Im lambda| <= imagTol max(1, |Re lambda|) (the real part is taken, once per complex pair): a root that noise
-  split into a nearly real pair is kept.
-- imagTol == 0: the real roots of det Nt (B0 + lambda B1 + lambda^2 b2 e_q'), a polynomial of degree K + 1,
-  interpolated at K + 2 Chebyshev points of [lo, hi] (lo, hi finite) and solved by real_roots.hpp: cheaper (no
-  Schur iteration), and only sign changes of det (a tangency, a pair with vanishing imaginary part, is not a root).
-In both cases the null vector at each real lambda comes from a full-pivoting LU of the K x K matrix above.
-Returns how many were written to lambdas (at most K + 1); when vectors is non-null it receives, per eigenvalue,
-the unit null vector [x; y] (A-part first, then the K lambda columns). Returns 0 when A is rank deficient
-(degenerate sample) or the pencil singular. Everything is fixed-size: no heap allocation. */
+The lambdas returned: the real roots of det G in (lo, hi) (its sign changes; a tangency is not a root), and with
+imagTol > 0 also the real parts of the nearly real pairs, |Im lambda| <= imagTol max(1, |Re lambda|), one per
+pair: a root that noise split into a complex pair shows as a local minimum of |det G| on the real line, from which
+Newton's method in the complex plane finds the pair (nearlyRealPair). A pair too far from the real axis to leave
+a minimum there is not found (the eigenvalues of the pencil, the earlier method, found those too).
+Returns how many were written to lambdas (at most K + 1); when vectors is non-null it receives, per lambda, the unit
+null vector [x; y] (A-part first, then the K lambda columns). Returns 0 when A is rank deficient (degenerate
+sample) or G singular for every lambda (|det G| below 1e-13 of Hadamard's bound at every point). */
 template <int N, int K>
 int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Matrix<double, N, K>& B0,
                        const Eigen::Matrix<double, N, K>& B1, const Eigen::Matrix<double, N, 1>& b2, int q,
                        double lo, double hi, double imagTol, double* lambdas, Eigen::Matrix<double, N, 1>* vectors)
 {
     constexpr int M = N - K;
-    typedef Eigen::Matrix<double, K + 1, K + 1> Pencil;
     Eigen::HouseholderQR<Eigen::Matrix<double, N, M>> qr(A);
     const auto& QR = qr.matrixQR();
     double dmax = 0.0, dmin = HUGE_VAL;
@@ -71,73 +68,51 @@ int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Ma
         g.col(q) += (l * l) * Cb.col(2 * K);
         return g;
     };
-    double real[K + 1];
-    int nReal = 0;
-    if (imagTol == 0) {
-        constexpr int D = K + 1;
-        const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
-        double f[D + 1], c[D + 1], t[D];
-        for (int k = 0; k <= D; ++k)
-            f[k] = G(mid + half * chebyshevNode<D>(k)).determinant();
-        chebyshevInterpolation<D>(f, c);
-        double cmax = 0.0;
-        for (double ci : c)
-            cmax = std::max(cmax, std::abs(ci));
-        if (!(cmax > 0) || !std::isfinite(cmax))
-            return 0;
-        for (double& ci : c)
-            ci /= cmax;
-        const int nt = realRootsInUnitInterval<D>(c, t);
-        for (int k = 0; k < nt; ++k)
-            real[nReal++] = mid + half * t[k];
-    } else {
-        Pencil P = Pencil::Zero(), Q = Pencil::Zero();
-        P.template topLeftCorner<K, K>() = -Cb.template leftCols<K>();
-        P(K, K) = 1.0;
-        Q.template topLeftCorner<K, K>() = Cb.template middleCols<K>(K);
-        Q.template topRightCorner<K, 1>() = Cb.col(2 * K);
-        Q(K, q) = 1.0;
-
-        // The pencil P v = lambda Q v as a standard eigenproblem, inverting the better conditioned of the two:
-        // Q^-1 P (eigenvalues lambda) or P^-1 Q (eigenvalues 1 / lambda; P is singular when lambda = 0 is a root,
-        // e.g. the equidistant lens b = 0 expanded at itself). Eigen's real QZ would do without the inverse but
-        // allocates on the heap in its sweeps; the standard solver on fixed-size matrices does not.
-        const Eigen::PartialPivLU<Pencil> luQ(Q), luP(P);
-        // Conditioning proxy: the spread of the pivots (cheaper than rcond()).
-        auto pivotRatio = [](const Eigen::PartialPivLU<Pencil>& lu) {
-            const Eigen::Matrix<double, K + 1, 1> d = lu.matrixLU().diagonal().cwiseAbs();
-            const double dmax = d.maxCoeff();
-            return dmax > 0 ? d.minCoeff() / dmax : 0.0;
-        };
-        const double rq = pivotRatio(luQ), rp = pivotRatio(luP);
-        if (!(std::max(rq, rp) > 1e-14))
-            return 0;
-        const bool inverted = rp > rq;
-        const Pencil S = inverted ? Pencil(luP.solve(Q)) : Pencil(luQ.solve(P));
-        // A non-finite S would make the Schur iteration fail, and EigenSolver::info() then asserts (in builds
-        // without NDEBUG) instead of reporting it.
-        if (!S.allFinite())
-            return 0;
-        Eigen::EigenSolver<Pencil> es;
-        es.compute(S, false);
-        if (es.info() != Eigen::Success)
-            return 0;
-        for (int k = 0; k < K + 1; ++k) {
-            std::complex<double> l = es.eigenvalues()(k);
-            if (inverted) {
-                if (l == 0.0)
-                    continue; // an infinite lambda
-                l = 1.0 / l;
-            }
-            const double re = l.real(), im = l.imag();
-            // A complex pair within the tolerance gives one candidate (its member with Im > 0).
-            if (!std::isfinite(re) || !(re > lo && re < hi) || im < 0.0 ||
-                std::abs(im) > imagTol * std::max(1.0, std::abs(re)))
-                continue;
-            real[nReal++] = re;
-        }
+    // det G on [lo, hi] as a polynomial in t, lambda = mid + half t: its values at the Chebyshev points, each
+    // against Hadamard's bound (the product of the column norms) to tell a singular QEP (every lambda a root).
+    constexpr int D = K + 1;
+    const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+    double f[D + 1], c[D + 1];
+    double fmax = 0.0, relmax = 0.0;
+    for (int k = 0; k <= D; ++k) {
+        const Eigen::Matrix<double, K, K> g = G(mid + half * chebyshevNode<D>(k));
+        f[k] = g.determinant();
+        double bound = 1.0;
+        for (int j = 0; j < K; ++j)
+            bound *= g.col(j).norm();
+        fmax = std::max(fmax, std::abs(f[k]));
+        relmax = std::max(relmax, bound > 0 ? std::abs(f[k]) / bound : 0.0);
     }
+    if (!(fmax > 0) || !std::isfinite(fmax) || !(relmax > 1e-13))
+        return 0;
+    for (double& fk : f)
+        fk /= fmax;
+    chebyshevInterpolation<D>(f, c);
 
+    double t[D], crit[D - 1];
+    int nCrit = 0;
+    const int nt = realRootsInUnitInterval<D>(c, t, imagTol > 0 ? crit : nullptr, &nCrit);
+    double real[D];
+    int nReal = 0;
+    for (int k = 0; k < nt; ++k)
+        real[nReal++] = mid + half * t[k];
+    // Nearly real pairs: at the local minima of |det| on the real line (one per pair, once).
+    std::complex<double> pairs[D - 1];
+    int nPairs = 0;
+    for (int k = 0; k < (imagTol > 0 ? nCrit : 0); ++k) {
+        std::complex<double> z;
+        if (!nearlyRealPair<D>(c, crit[k], z))
+            continue;
+        const double re = mid + half * z.real(), im = half * z.imag();
+        bool seen = false;
+        for (int j = 0; j < nPairs; ++j)
+            seen = seen || std::abs(z - pairs[j]) <= 1e-9;
+        if (seen || !(re > lo && re < hi) || !(im > 0) || im > imagTol * std::max(1.0, std::abs(re)) ||
+            nReal == D)
+            continue;
+        pairs[nPairs++] = z;
+        real[nReal++] = re;
+    }
     int count = 0;
     for (int k = 0; k < nReal; ++k) {
         const double re = real[k];

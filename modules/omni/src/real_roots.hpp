@@ -14,6 +14,7 @@
 #include <array>
 #include <cfloat>
 #include <cmath>
+#include <complex>
 
 namespace cv {
 namespace omni {
@@ -70,15 +71,22 @@ inline void chebyshevInterpolation(const double (&f)[D + 1], double (&c)[D + 1])
 
 /** The real roots of p(t) = c[0] + ... + c[D] t^D in the open interval (-1, 1), increasing, written to roots
 (room for D); returns how many. A root is a sign change of p between two consecutive critical points (or the ends
-of the interval), refined to about machine precision. */
+of the interval), refined to about machine precision. critical (optional, room for D - 1): the critical points of p
+in (-1, 1) (the real roots of p' found on the way), increasing, their count in *nCritical. */
 template <int D>
-int realRootsInUnitInterval(const double (&c)[D + 1], double* roots)
+int realRootsInUnitInterval(const double (&c)[D + 1], double* roots, double* critical = nullptr,
+                            int* nCritical = nullptr)
 {
     static_assert(D >= 1 && D <= 12, "small degrees only");
     // Level j is the derivative of p of order D - j, of degree j; its coefficients are c[i + m] (i + m)! / i!.
     double levelRoots[D]; // the roots found at the level below, increasing
     int nLevel = 0;
     for (int j = 1; j <= D; ++j) {
+        if (j == D && critical) {
+            for (int k = 0; k < nLevel; ++k)
+                critical[k] = levelRoots[k];
+            *nCritical = nLevel;
+        }
         const int m = D - j;
         double d[D + 1];
         for (int i = 0; i <= j; ++i) {
@@ -93,18 +101,23 @@ int realRootsInUnitInterval(const double (&c)[D + 1], double* roots)
                 v = v * t + d[i];
             return v;
         };
+        auto valueAndSlope = [&](double t, double& v, double& dv) {
+            v = d[j];
+            dv = 0.0;
+            for (int i = j - 1; i >= 0; --i) {
+                dv = dv * t + v;
+                v = v * t + d[i];
+            }
+        };
         auto magnitude = [&](double t) { // sum |d_i| |t|^i, the scale of Horner's rounding error
             double v = std::abs(d[j]);
             for (int i = j - 1; i >= 0; --i)
                 v = v * std::abs(t) + std::abs(d[i]);
             return v;
         };
-        auto slope = [&](double t) {
-            double v = j * d[j];
-            for (int i = j - 1; i >= 1; --i)
-                v = v * t + i * d[i];
-            return v;
-        };
+        // The critical points need only bracket the roots of the level above (a tangency is not reported anyway,
+        // and nearlyRealPair refines its start); the roots of p go to the rounding of its evaluation.
+        const double tol = j < D ? 1e-8 : 1e-15;
         // The brackets: -1, the critical points (the roots of the level below), 1.
         double ends[D + 1];
         int nEnds = 0;
@@ -117,22 +130,26 @@ int realRootsInUnitInterval(const double (&c)[D + 1], double* roots)
         for (int k = 1; k < nEnds; ++k) {
             const double hi = ends[k], fhi = value(hi);
             if (flo != 0 && fhi != 0 && (flo < 0) != (fhi < 0)) {
-                // Newton from the middle, each step kept inside the bracket [a, b] that holds the sign change.
+                // Newton from the secant's root, each step kept inside the bracket [a, b] that holds the sign
+                // change.
                 const bool rising = flo < 0;
-                double a = lo, b = hi, t = 0.5 * (lo + hi);
+                double a = lo, b = hi, t = lo - flo * (hi - lo) / (fhi - flo);
+                if (!(t > a && t < b))
+                    t = 0.5 * (a + b);
+                // Converged when f is within the rounding error of Horner's rule (then the step is noise).
+                const double noise = 4 * j * DBL_EPSILON * magnitude(t);
                 for (int it = 0; it < 100; ++it) {
-                    const double f = value(t);
-                    // Converged when f is within the rounding error of Horner's rule (then the step is noise).
-                    if (std::abs(f) <= 4 * j * DBL_EPSILON * magnitude(t))
+                    double f, s;
+                    valueAndSlope(t, f, s);
+                    if (std::abs(f) <= noise)
                         break;
                     ((f < 0) == rising ? a : b) = t;
-                    const double s = slope(t);
                     double next = s != 0 ? t - f / s : 0.5 * (a + b);
                     if (!(next > a && next < b))
                         next = 0.5 * (a + b);
-                    const bool converged = std::abs(next - t) <= 1e-15;
+                    const bool converged = std::abs(next - t) <= tol;
                     t = next;
-                    if (converged || !(b - a > 1e-15))
+                    if (converged || !(b - a > tol))
                         break;
                 }
                 levelRoots[found++] = t;
@@ -147,6 +164,43 @@ int realRootsInUnitInterval(const double (&c)[D + 1], double* roots)
     for (int k = 0; k < nLevel; ++k)
         roots[k] = levelRoots[k];
     return nLevel;
+}
+
+/** A complex root near the real axis close to t0, a critical point of p where |p| has a local minimum above zero
+(p(t0) p''(t0) > 0): there p ~ k ((t - x)^2 + y^2) for a pair x +- i y, so y^2 ~ 2 p(t0) / p''(t0). Newton's method in
+the complex plane from t0 + i sqrt(2 p(t0) / p''(t0)) refines it. Returns false when t0 is no such minimum or
+Newton does not converge; else z (Im z > 0). */
+template <int D>
+bool nearlyRealPair(const double (&c)[D + 1], double t0, std::complex<double>& z)
+{
+    double p = c[D], dp = 0.0, ddp = 0.0; // p, p', p''/2 at t0 by Horner
+    for (int i = D - 1; i >= 0; --i) {
+        ddp = ddp * t0 + dp;
+        dp = dp * t0 + p;
+        p = p * t0 + c[i];
+    }
+    if (!(p * ddp > 0))
+        return false;
+    z = std::complex<double>(t0, std::sqrt(p / ddp));
+    for (int it = 0; it < 30; ++it) {
+        std::complex<double> v = c[D], dv = 0.0;
+        for (int i = D - 1; i >= 0; --i) {
+            dv = dv * z + v;
+            v = v * z + c[i];
+        }
+        if (dv == 0.0)
+            return false;
+        const std::complex<double> step = v / dv;
+        z -= step;
+        if (!(std::isfinite(z.real()) && std::isfinite(z.imag())))
+            return false;
+        if (std::abs(step) <= 1e-14 * std::max(1.0, std::abs(z))) {
+            if (z.imag() < 0)
+                z = std::conj(z);
+            return true;
+        }
+    }
+    return false;
 }
 
 } // namespace detail

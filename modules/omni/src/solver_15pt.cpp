@@ -4,14 +4,16 @@
 // n == 15: the square QEP. n > 15: the paper's least-squares form, the QEP premultiplied by D1'
 // (polyeig(D1'D3, D1'D2, D1'D1) with eigenvalues 1/a in the paper; the same equations in a are solved here).
 // In both cases D2 (and D1'D2) has non-zero columns only at F13, F23, F31, F32, F33, bF33 and D3 only at F33, so
-// the nine a-free columns are eliminated (qep_elimination.hpp): a 7 x 7 generalised eigenproblem instead of the
-// 30 x 30 companion pencil (at most 7 finite eigenvalues: the degree of det in a).
+// the nine a-free columns are eliminated (qep_elimination.hpp): the determinant of a 6 x 6 QEP, a polynomial of
+// degree 7 in a (at most 7 finite eigenvalues), instead of the 30 x 30 companion pencil.
 //
 // Candidate extraction, for every real eigenvalue a with 0 < a < 10. "Real" has a loose tolerance,
 // |Im a| <= 0.1 max(1, |a|) (the real part is taken, once per pair): one linearisation away from the truth moves
 // the roots by the linearisation bias, and a root near the true a often splits into a complex pair. On noise-free
 // minimal samples of a 183-degree lens expanded at (theta_m / R, 0) this raised the fraction of samples whose
-// candidates re-linearise to the truth from 64-93 % to 69-100 % (b R^2 in [-0.3, 0.2]) for +0.3 candidates/solve.
+// candidates re-linearise to the truth from 64-93 % to 69-100 % (b R^2 in [-0.3, 0.2]) for +0.3 candidates/solve
+// (measured with the eigenvalues of the 7 x 7 pencil; the pairs found now from the local minima of |det| keep those
+// fractions within 0.4 % in perf_lens_solvers, for up to 0.5 fewer candidates/solve).
 // For every such a:
 // - b in one step, as the least-squares ratio of the six products of h over their factors,
 //     b = sum_i n_i d_i / sum_i d_i^2,  (n_i) = (bF13, bF23, bF31, bF32, bF33, b^2 F33),

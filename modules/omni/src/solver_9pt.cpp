@@ -12,9 +12,9 @@
 // 18 x 18 companion pencil).
 //
 // Candidates: every real root b of that polynomial whose lens is valid over the view field, |b| R^2 < 1, found
-// on the polynomial itself (real_roots.hpp: imagTol = 0 in solveEliminatedQep, about 9 -> 6 us per solve against
-// the eigenvalues of the 6 x 6 pencil; unlike the 15-point solver, a tolerance for nearly real pairs gained
-// nothing on noise-free minimal samples); a follows from the prior, and theta(R) = theta_m by construction.
+// on the polynomial itself (imagTol = 0 in solveEliminatedQep: unlike the 15-point solver, a tolerance for nearly
+// real pairs gained nothing on noise-free minimal samples); a follows from the prior, and theta(R) = theta_m by
+// construction.
 #include "lens_solvers.hpp"
 #include "linearization.hpp"
 #include "qep_elimination.hpp"

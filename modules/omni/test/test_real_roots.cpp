@@ -15,9 +15,9 @@ namespace {
 
 constexpr int kD = 6;
 
-// The monomial coefficients of k prod (t - r_i) prod (t - z_j)(t - conj z_j), degree kD.
-void fromRoots(const std::vector<double>& real, const std::vector<std::complex<double>>& pairs, double k,
-               double (&c)[kD + 1])
+// The monomial coefficients of k prod (t - r_i) prod (t - z_j)(t - conj z_j).
+std::vector<double> polynomialOf(const std::vector<double>& real, const std::vector<std::complex<double>>& pairs,
+                                 double k)
 {
     std::vector<double> p{k};
     auto times = [&p](const std::vector<double>& q) {
@@ -31,8 +31,17 @@ void fromRoots(const std::vector<double>& real, const std::vector<std::complex<d
         times({-r, 1.0});
     for (std::complex<double> z : pairs)
         times({std::norm(z), -2.0 * z.real(), 1.0});
-    ASSERT_LE(p.size(), size_t(kD + 1));
-    std::fill(c, c + kD + 1, 0.0);
+    return p;
+}
+
+// polynomialOf in an array of degree D (zeros above its own degree).
+template <int D = kD>
+void fromRoots(const std::vector<double>& real, const std::vector<std::complex<double>>& pairs, double k,
+               double (&c)[D + 1])
+{
+    const std::vector<double> p = polynomialOf(real, pairs, k);
+    ASSERT_LE(p.size(), size_t(D + 1));
+    std::fill(c, c + D + 1, 0.0);
     std::copy(p.begin(), p.end(), c);
 }
 
@@ -139,4 +148,46 @@ TEST(ChebyshevInterpolation, ReproducesAPolynomialOfItsDegree)
     }
     EXPECT_NEAR(d::chebyshevNode<kD>(0), std::cos(CV_PI / 14), 1e-15);
     EXPECT_NEAR(d::chebyshevNode<kD>(kD), -std::cos(CV_PI / 14), 1e-15);
+}
+
+TEST(RealRoots, NearlyRealPairsFromTheMinimaOfTheModulus)
+{
+    // Roots -0.6, 0.1, 0.7 and the pair 0.4 +- 0.01i near the axis (degree 6); the same and -0.2 +- 0.5i, far from
+    // the axis (degree 7).
+    const std::complex<double> nearPair(0.4, 0.01), farPair(-0.2, 0.5);
+    double c[kD + 1];
+    fromRoots({-0.6, 0.1, 0.7}, {nearPair}, 1.5, c);
+    double c7[kD + 2];
+    fromRoots<kD + 1>({-0.6, 0.1, 0.7}, {nearPair, farPair}, 1.5, c7);
+    for (int degree : {kD, kD + 1}) {
+        SCOPED_TRACE(degree);
+        double roots[kD + 1], crit[kD];
+        int nCrit = 0, n;
+        if (degree == kD)
+            n = d::realRootsInUnitInterval<kD>(c, roots, crit, &nCrit);
+        else
+            n = d::realRootsInUnitInterval<kD + 1>(c7, roots, crit, &nCrit);
+        ASSERT_EQ(n, 3);
+        EXPECT_NEAR(roots[0], -0.6, 1e-12);
+        EXPECT_NEAR(roots[1], 0.1, 1e-12);
+        EXPECT_NEAR(roots[2], 0.7, 1e-12);
+        // Every critical point is tried: only the minimum of |p| near 0.4 gives the pair.
+        int pairs = 0;
+        for (int k = 0; k < nCrit; ++k) {
+            std::complex<double> z;
+            const bool ok =
+                degree == kD ? d::nearlyRealPair<kD>(c, crit[k], z) : d::nearlyRealPair<kD + 1>(c7, crit[k], z);
+            if (!ok || std::abs(z - nearPair) > 1e-3)
+                continue;
+            ++pairs;
+            EXPECT_NEAR(z.real(), 0.4, 1e-12);
+            EXPECT_NEAR(z.imag(), 0.01, 1e-12);
+        }
+        EXPECT_EQ(pairs, 1);
+    }
+    // At a maximum of |p| (p p'' < 0) there is no pair to find.
+    double q[kD + 1];
+    fromRoots({-0.5, 0.5}, {}, 1.0, q); // -0.25 + t^2: minimum at 0 with p < 0 < p'', a maximum of |p|
+    std::complex<double> z;
+    EXPECT_FALSE(d::nearlyRealPair<kD>(q, 0.0, z));
 }
