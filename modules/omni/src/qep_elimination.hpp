@@ -38,7 +38,8 @@ Newton's method in the complex plane finds the pair (nearlyRealPair). A pair too
 a minimum there is not found (the eigenvalues of the pencil, the earlier method, found those too).
 Returns how many were written to lambdas (at most K + 1); when vectors is non-null it receives, per lambda, the unit
 null vector [x; y] (A-part first, then the K lambda columns). Returns 0 when A is rank deficient (degenerate
-sample) or G singular for every lambda (|det G| below 1e-13 of Hadamard's bound at every point). */
+sample), when G is singular for every lambda (|det G| below 1e-13 of Hadamard's bound at every point) or when det G
+is not finite. */
 template <int N, int K>
 int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Matrix<double, N, K>& B0,
                        const Eigen::Matrix<double, N, K>& B1, const Eigen::Matrix<double, N, 1>& b2, int q,
@@ -77,13 +78,15 @@ int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Ma
     for (int k = 0; k <= D; ++k) {
         const Eigen::Matrix<double, K, K> g = G(mid + half * chebyshevNode<D>(k));
         f[k] = g.determinant();
+        if (!std::isfinite(f[k]))
+            return 0;
         double bound = 1.0;
         for (int j = 0; j < K; ++j)
             bound *= g.col(j).norm();
         fmax = std::max(fmax, std::abs(f[k]));
         relmax = std::max(relmax, bound > 0 ? std::abs(f[k]) / bound : 0.0);
     }
-    if (!(fmax > 0) || !std::isfinite(fmax) || !(relmax > 1e-13))
+    if (!(fmax > 0) || !(relmax > 1e-13))
         return 0;
     for (double& fk : f)
         fk /= fmax;
