@@ -681,10 +681,10 @@ def solveOmniMinimal(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arra
     and Pajdla, CVPR 2003), for a robust loop of one's own; findOmniEssential draws these hypotheses.
     
     9 correspondences: the one-parameter solver with the field-of-view prior (section 2.1 ad ii),
-    a = (1 + b R^2) theta_m / R, the QEP (D1 + b D2 + b^2 D3) f = 0 linearised at b = camera0.b (a 6 x 6
-    eigenproblem). 15 correspondences: the two-parameter solver (eq. 8), (D1 + a D2 + a^2 D3) h = 0 linearised at
-    (camera0.a, camera0.b) (7 x 7). Every real solution whose lens is valid over the view field is returned, with the
-    8-point E of the sample's rays under its lens.
+    a = (1 + b R^2) theta_m / R, the QEP (D1 + b D2 + b^2 D3) f = 0 linearised at b = camera0.b (the roots of a
+    polynomial of degree 6 in b). 15 correspondences: the two-parameter solver (eq. 8), (D1 + a D2 + a^2 D3) h = 0
+    linearised at (camera0.a, camera0.b) (degree 7 in a). Every real solution whose lens is valid over the view field
+    is returned, with the 8-point E of the sample's rays under its lens.
     
     Parameters
     ----------

@@ -27,14 +27,16 @@ struct CV_EXPORTS OmniMinimalSolution {
   \f$\theta = a r / (1 + b r^2)\f$ with \f$a = (1 + b R^2)\,\theta_m / R\f$ (R the view-field radius, \f$\theta_m\f$
   half the view angle, both of camera0), so the linearised rays (eq. 7, expanded at b = camera0.b) make the
   epipolar constraint the quadratic eigenvalue problem \f$(D_1 + b D_2 + b^2 D_3) f = 0\f$ in the nine entries of F;
-  D2 and D3 touch 5 of its columns, which leaves a 6 x 6 eigenproblem.
+  D2 and D3 touch 5 of its columns, which leaves the determinant of a 5 x 5 QEP, a polynomial of degree 6 in b.
 - 15 correspondences: the two-parameter solver (eq. 8), \f$(D_1 + a D_2 + a^2 D_3) h = 0\f$ in 15 unknowns,
-  linearised at (camera0.a, camera0.b), b chosen from the six products of h; a 7 x 7 eigenproblem.
+  linearised at (camera0.a, camera0.b), b chosen from the six products of h; a polynomial of degree 7 in a, whose
+  nearly real complex pairs (|Im a| <= 0.1 max(1, |a|), the linearisation's bias) count as real.
 
-Every real eigenvalue whose lens is valid over the view field (theta increasing up to the radius, theta <= pi) is a
+Every real root whose lens is valid over the view field (theta increasing up to the radius, theta <= pi) is a
 solution; its E is the 8-point estimate from the sample's rays under that lens, projected to the essential manifold
 (the linearised F is only as good as the linearisation). These are the hypotheses findOmniEssential draws in its
-two stages; around 4 us (9 points) and 10 us (15 points) per call (perf_lens_solvers), no allocation in the solve.
+two stages; no allocation in the solve, about 5-7 us (9 points) and 15-20 us (15 points) per call on a slow
+2-core machine (perf_lens_solvers).
 @param points1, points2 exactly 9 or 15 correspondences in pixels (N x 2 or N x 1 two-channel, float or double).
 @param camera0 the centre, radius, field of view (the prior: theta(radius) = fov / 2) and scale, and the
 expansion point (a, b) of the linearisation (OmniCamera::fromViewField gives the paper's a0 = theta_m / R, b0 = 0).
