@@ -1,6 +1,7 @@
-// The real roots of a polynomial of small degree within (-1, 1), for the 9-point solver's eliminated QEP
-// (qep_elimination.hpp): det of the small QEP is a polynomial of degree 6 in b, and only its real roots on the valid
-// lenses matter. Cheaper than the eigenvalues of the companion pencil (no Schur iteration, no heap).
+// The real roots of a polynomial of small degree within (-1, 1), for the lens solvers' eliminated QEPs
+// (qep_elimination.hpp): det of the small QEP is a polynomial of degree 6 in b (9 points) or 7 in a (15 points), and
+// only its roots on the valid lenses matter. Cheaper than the eigenvalues of the companion pencil (no Schur
+// iteration, no heap).
 //
 // Isolation by derivatives: p is monotonic between consecutive real roots of p', so the roots of p^(k) bracket
 // those of p^(k-1); from the linear p^(D-1) up to p each bracket with a sign change holds exactly one root, found
@@ -20,12 +21,11 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-//! p(t) = c[0] + c[1] t + ... + c[D] t^D by Horner's rule.
-template <int D>
-inline double evalPolynomial(const double* c, double t)
+//! p(t) = c[0] + c[1] t + ... + c[degree] t^degree by Horner's rule.
+inline double evalPolynomial(const double* c, int degree, double t)
 {
-    double v = c[D];
-    for (int i = D - 1; i >= 0; --i)
+    double v = c[degree];
+    for (int i = degree - 1; i >= 0; --i)
         v = v * t + c[i];
     return v;
 }
@@ -95,12 +95,6 @@ int realRootsInUnitInterval(const double (&c)[D + 1], double* roots, double* cri
                 f *= k;
             d[i] = c[i + m] * f;
         }
-        auto value = [&](double t) {
-            double v = d[j];
-            for (int i = j - 1; i >= 0; --i)
-                v = v * t + d[i];
-            return v;
-        };
         auto valueAndSlope = [&](double t, double& v, double& dv) {
             v = d[j];
             dv = 0.0;
@@ -126,9 +120,9 @@ int realRootsInUnitInterval(const double (&c)[D + 1], double* roots, double* cri
             ends[nEnds++] = levelRoots[k];
         ends[nEnds++] = 1.0;
         int found = 0;
-        double lo = ends[0], flo = value(lo);
+        double lo = ends[0], flo = evalPolynomial(d, j, lo);
         for (int k = 1; k < nEnds; ++k) {
-            const double hi = ends[k], fhi = value(hi);
+            const double hi = ends[k], fhi = evalPolynomial(d, j, hi);
             if (flo != 0 && fhi != 0 && (flo < 0) != (fhi < 0)) {
                 // Newton from the secant's root, each step kept inside the bracket [a, b] that holds the sign
                 // change.

@@ -141,7 +141,7 @@ TEST(ChebyshevInterpolation, ReproducesAPolynomialOfItsDegree)
         for (double& ci : c)
             ci = rng.uniform(-2.0, 2.0);
         for (int k = 0; k <= kD; ++k)
-            f[k] = d::evalPolynomial<kD>(c, d::chebyshevNode<kD>(k));
+            f[k] = d::evalPolynomial(c, kD, d::chebyshevNode<kD>(k));
         d::chebyshevInterpolation<kD>(f, back);
         for (int i = 0; i <= kD; ++i)
             EXPECT_NEAR(back[i], c[i], 1e-13) << "trial " << trial << ", coefficient " << i;
