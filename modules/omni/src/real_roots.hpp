@@ -30,11 +30,17 @@ inline double evalPolynomial(const double* c, int degree, double t)
     return v;
 }
 
-//! The k-th of the D + 1 Chebyshev points of the first kind on [-1, 1], cos(pi (k + 1/2) / (D + 1)).
+//! The k-th of the D + 1 Chebyshev points of the first kind on [-1, 1], cos(pi (k + 1/2) / (D + 1)) (computed once).
 template <int D>
 inline double chebyshevNode(int k)
 {
-    return std::cos(CV_PI * (k + 0.5) / (D + 1));
+    static const std::array<double, D + 1> nodes = [] {
+        std::array<double, D + 1> x{};
+        for (int j = 0; j <= D; ++j)
+            x[j] = std::cos(CV_PI * (j + 0.5) / (D + 1));
+        return x;
+    }();
+    return nodes[k];
 }
 
 /** The monomial coefficients c[0..D] of the polynomial of degree D through the values f[k] at chebyshevNode<D>(k),
