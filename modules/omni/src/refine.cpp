@@ -312,21 +312,35 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
     L.H.setZero();
     L.g.setZero();
     L.cost = 0;
+    // H = sum w J J' by blocks of points: the rows sqrt(w) J' of kBlock points, then each entry of H's lower
+    // triangle as the dot product of two contiguous columns (vectorised; point by point, the outer products took
+    // most of linearize's own instructions: 84 -> 46 M under callgrind on perf_find_omni_essential's data).
+    constexpr int kBlock = 32;
+    Eigen::Matrix<double, kBlock, 7> block;
+    int filled = 0;
+    auto flush = [&] {
+        block.bottomRows(kBlock - filled).setZero();
+        for (int c = 0; c < 7; ++c)
+            for (int k = c; k < 7; ++k)
+                L.H(k, c) += block.col(k).dot(block.col(c));
+        filled = 0;
+    };
     auto accumulate = [&](size_t, double r, const double J[7]) {
         L.cost += cauchy(r * r, c2);
         // Iteratively reweighted Gauss-Newton for the Cauchy loss: weight rho'(r^2) = 1 / (1 + r^2 / c^2).
         const double wgt = 1.0 / (1.0 + r * r / c2);
-        for (int c = 0; c < 7; ++c) {
-            const double wj = wgt * J[c];
-            for (int k = c; k < 7; ++k)
-                L.H(k, c) += wj * J[k]; // the lower triangle; mirrored below
-            L.g(c) += wj * r;
-        }
+        const Eigen::Map<const Eigen::Matrix<double, 7, 1>> j(J);
+        L.g += (wgt * r) * j;
+        block.row(filled++) = std::sqrt(wgt) * j.transpose();
+        if (filled == kBlock)
+            flush();
     };
     if (!forEachResidualAndJacobian(x1, x2, pts, m.a, m.b, invScale, E, dEdp, accumulate)) {
         L.cost = std::numeric_limits<double>::infinity();
         return;
     }
+    if (filled > 0)
+        flush();
     L.H.triangularView<Eigen::StrictlyUpper>() = L.H.transpose();
     applyFovPrior(m.a, m.b, opt, L.H, L.g, &L.cost);
     if (opt.fixLens) {
