@@ -297,17 +297,18 @@ inline double pairResidual2(const PolarPoint& x1, const PolarPoint& x2, double a
 }
 
 #ifdef OMNI_DOUBLE_LANES
-/** pairResiduals2 of the first n - n % laneCount<V>() correspondences, in lanes of V; returns how many. */
+/** pairResiduals2 of the first n - n % laneCount<V>() correspondences, in lanes of V; returns how many. The
+correspondences are (x1[idx[k]], x2[idx[k]]) for k < n, or (x1[k], x2[k]) when idx is null. */
 template <class V>
-inline int pairResiduals2Lanes(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b,
-                               const double E[9], double invScale, double* res2)
+inline int pairResiduals2Lanes(const PolarPoint* x1, const PolarPoint* x2, const int* idx, int n, double a,
+                               double b, const double E[9], double invScale, double* res2)
 {
     constexpr int L = laneCount<V>();
     int i = 0;
     for (; i + L <= n; i += L) {
         PolarLanes<V> p1, p2;
-        polarLanes(x1 + i, nullptr, p1);
-        polarLanes(x2 + i, nullptr, p2);
+        polarLanes(idx ? x1 : x1 + i, idx ? idx + i : nullptr, p1);
+        polarLanes(idx ? x2 : x2 + i, idx ? idx + i : nullptr, p2);
         RayDerivativeOf<V> d1, d2;
         LaneMaskOf<V> ok = V() == V(); // all lanes
         rayLanes(p1, a, b, invScale, d1, ok);
@@ -318,38 +319,51 @@ inline int pairResiduals2Lanes(const PolarPoint* x1, const PolarPoint* x2, int n
         sqrtOf(den, root);
         const V e = c / root;
         const V e2 = e * e;
-        for (int l = 0; l < L; ++l)
-            res2[i + l] = ok[l] ? e2[l] : pairResidual2(x1[i + l], x2[i + l], a, b, E, invScale);
+        for (int l = 0; l < L; ++l) {
+            const int j = idx ? idx[i + l] : i + l;
+            res2[i + l] = ok[l] ? e2[l] : pairResidual2(x1[j], x2[j], a, b, E, invScale);
+        }
     }
     return i;
 }
 #endif
 #ifdef OMNI_AVX2_LANES
 __attribute__((target("avx2"), flatten)) inline int pairResiduals2Avx2(const PolarPoint* x1, const PolarPoint* x2,
-                                                                         int n, double a, double b, const double E[9],
-                                                                         double invScale, double* res2)
+                                                                         const int* idx, int n, double a, double b,
+                                                                         const double E[9], double invScale,
+                                                                         double* res2)
 {
-    return pairResiduals2Lanes<DoubleLanes4>(x1, x2, n, a, b, E, invScale, res2);
+    return pairResiduals2Lanes<DoubleLanes4>(x1, x2, idx, n, a, b, E, invScale, res2);
 }
 #endif
 
-/** pairResidual2 of the n correspondences (x1[i], x2[i]) into res2[i], bit for bit: four (AVX2) or two at a time in
-vector lanes, the lanes off the common case (a point at the centre, no ray, den <= 0: rare) again by pairResidual2.
-The robust loop's scoring and the refinement's inlier selection spend most of their time here. */
-inline void pairResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const double E[9],
-                           double invScale, double* res2)
+/** pairResidual2 of the n correspondences (x1[idx[k]], x2[idx[k]]) into res2[k] (idx null: (x1[k], x2[k])), bit for
+bit: four (AVX2) or two at a time in vector lanes, the lanes off the common case (a point at the centre, no ray,
+den <= 0: rare) again by pairResidual2. The robust loop's scoring and early rejection and the refinement's inlier
+selection spend most of their time here. */
+inline void pairResiduals2At(const PolarPoint* x1, const PolarPoint* x2, const int* idx, int n, double a, double b,
+                             const double E[9], double invScale, double* res2)
 {
-    int i = 0;
+    int k = 0;
 #ifdef OMNI_AVX2_LANES
     if (cpuHasAvx2())
-        i = pairResiduals2Avx2(x1, x2, n, a, b, E, invScale, res2);
+        k = pairResiduals2Avx2(x1, x2, idx, n, a, b, E, invScale, res2);
     else
 #endif
 #ifdef OMNI_DOUBLE_LANES
-        i = pairResiduals2Lanes<DoubleLanes>(x1, x2, n, a, b, E, invScale, res2);
+        k = pairResiduals2Lanes<DoubleLanes>(x1, x2, idx, n, a, b, E, invScale, res2);
 #endif
-    for (; i < n; ++i)
-        res2[i] = pairResidual2(x1[i], x2[i], a, b, E, invScale);
+    for (; k < n; ++k) {
+        const int j = idx ? idx[k] : k;
+        res2[k] = pairResidual2(x1[j], x2[j], a, b, E, invScale);
+    }
+}
+
+//! pairResiduals2At of the first n correspondences, (x1[i], x2[i]) into res2[i].
+inline void pairResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, double a, double b, const double E[9],
+                           double invScale, double* res2)
+{
+    pairResiduals2At(x1, x2, nullptr, n, a, b, E, invScale, res2);
 }
 
 /** A ray with its derivative with respect to the pixel (RayDerivative) and with respect to the lens (a, b):

@@ -231,6 +231,12 @@ public:
         pairResiduals2(&c_.p1[begin], &c_.p2[begin], end - begin, m.a, m.b, m.E.val, invScale_, out);
     }
 
+    //! residual2 of the points idx[0..n-1] into out[0..], the same values (pairResiduals2At)
+    void residuals2At(const Model& m, const int* idx, int n, double* out) const
+    {
+        pairResiduals2At(c_.p1.data(), c_.p2.data(), idx, n, m.a, m.b, m.E.val, invScale_, out);
+    }
+
     bool polish(Model& m)
     {
         if (m_ != 9)

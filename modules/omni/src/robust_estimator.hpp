@@ -100,8 +100,12 @@ public:
     //! the probability that a good model passes (the loop's adaptive iteration count divides by it)
     static constexpr double passProbability() { return 1.0 - 1.0 / kA; }
 
-    /** check(i) true when point i is consistent; order: a random permutation of the N points, checked cyclically
-    from start. Returns true when the model passes. */
+    //! points handed to check at a time (the test still decides after each point: at most kBlock - 1 extra)
+    static constexpr int kBlock = 4;
+
+    /** check(idx, n, in) sets in[k] (k < n <= kBlock) when point idx[k] is consistent, n at a time so that the
+    estimator can evaluate them side by side; order: a random permutation of the N points, checked cyclically from
+    start. Returns true when the model passes. */
     template <class Check>
     bool run(const Check& check, const int* order, int N, int start, RobustStats& stats)
     {
@@ -109,8 +113,18 @@ public:
         const double up = std::log((1 - delta_) / (1 - epsilon_)), down = std::log(delta_ / epsilon_);
         double logLambda = 0;
         int consistent = 0;
-        for (int k = 0, j = start; k < N; ++k, j = j + 1 < N ? j + 1 : 0) {
-            const bool in = check(order[j]);
+        int idx[kBlock];
+        bool flags[kBlock];
+        int have = 0, next = 0; // flags[next..have-1] are those of the next points
+        for (int k = 0, j = start; k < N; ++k) {
+            if (next == have) {
+                have = std::min(kBlock, N - k);
+                for (int b = 0; b < have; ++b, j = j + 1 < N ? j + 1 : 0)
+                    idx[b] = order[j];
+                check(idx, have, flags);
+                next = 0;
+            }
+            const bool in = flags[next++];
             consistent += in;
             logLambda += in ? down : up;
             if (logLambda > logA) {
@@ -218,6 +232,22 @@ private:
     int t_ = 0, n_ = 0, TN_ = 0, TnPrime_ = 0;
     double Tn_ = 0;
 };
+
+/** residual2 of the points idx[0..n-1] into out: by the Estimator's batch residuals2At(model, idx, n, out) when it
+has one (which must give the same values), else point by point; 0 as the last argument, as residuals2. */
+template <class Estimator, class Model>
+auto residuals2At(Estimator& est, const Model& model, const int* idx, int n, double* out, int)
+    -> decltype(est.residuals2At(model, idx, n, out), void())
+{
+    est.residuals2At(model, idx, n, out);
+}
+
+template <class Estimator, class Model>
+void residuals2At(Estimator& est, const Model& model, const int* idx, int n, double* out, long)
+{
+    for (int k = 0; k < n; ++k)
+        out[k] = est.residual2(model, idx[k]);
+}
 
 /** residual2 of the points begin..end-1 into out: by the Estimator's batch residuals2(model, begin, end, out) when
 it has one (which must give the same values, e.g. vectorised), else point by point. Call with 0 as the last
@@ -387,8 +417,13 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
                     continue;
                 score = lmedsScore(est, model, buf);
             } else {
-                if (sprt && !sprtTest.run([&](int i) { return est.residual2(model, i) < t2; }, sprtOrder.data(), N,
-                                          sampler.uniformIndex(N), stats))
+                auto consistent = [&](const int* idx, int n, bool* in) {
+                    double r2[SprtTest::kBlock];
+                    residuals2At(est, model, idx, n, r2, 0);
+                    for (int k = 0; k < n; ++k)
+                        in[k] = r2[k] < t2;
+                };
+                if (sprt && !sprtTest.run(consistent, sprtOrder.data(), N, sampler.uniformIndex(N), stats))
                     continue;
                 if (!est.polish(model))
                     continue;

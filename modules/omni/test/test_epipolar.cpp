@@ -264,8 +264,9 @@ TEST(EpipolarPixelResidual, AnalyticGradientMatchesCentralDifferences)
 
 TEST(EpipolarPixelResidual, BatchIsBitIdenticalToOnePairAtATime)
 {
-    // pairResiduals2 (two pairs at a time) gives pairResidual2's bits, also in the lanes it hands back to it: a point
-    // at the centre, points the lens has no ray for (inf), a zero E (den = 0), and an odd count (the tail).
+    // pairResiduals2 (two pairs at a time) and pairResiduals2At (indexed) give pairResidual2's bits, also in the lanes
+    // they hand back to it: a point at the centre, points the lens has no ray for (inf), a zero E (den = 0), and an
+    // odd count (the tail).
     const OmniCamera cam = OmniCamera::fromFieldOfView(Point2d(500, 500), 480, 200, -0.3 / (0.48 * 0.48));
     omni_test::TwoViews v = omni_test::makeTwoViews(cam, 41, 0.3, 0.5, 12);
     v.x1[3] = Point2d(500, 500);
@@ -283,10 +284,25 @@ TEST(EpipolarPixelResidual, BatchIsBitIdenticalToOnePairAtATime)
             std::vector<double> batch(n), two(n, -1.0);
             od::pairResiduals2(x1.data(), x2.data(), n, cam.a, b, E.val, 1e-3, batch.data()); // AVX2 if the CPU has it
 #ifdef OMNI_DOUBLE_LANES
-            const int done = od::pairResiduals2Lanes<od::DoubleLanes>(x1.data(), x2.data(), n, cam.a, b, E.val, 1e-3,
-                                                                      two.data());
+            const int done = od::pairResiduals2Lanes<od::DoubleLanes>(x1.data(), x2.data(), nullptr, n, cam.a, b,
+                                                                      E.val, 1e-3, two.data());
             EXPECT_EQ(done, n - n % 2);
 #endif
+            // Indexed (the early rejection's batches): the points in a scrambled order with repeats, the special
+            // ones among them, an odd count.
+            std::vector<int> idx;
+            for (int k = 0; k < 23; ++k)
+                idx.push_back((7 * k + 3) % n);
+            idx.push_back(3);
+            idx.push_back(5);
+            idx.push_back(8);
+            std::vector<double> at(idx.size(), -1.0);
+            od::pairResiduals2At(x1.data(), x2.data(), idx.data(), static_cast<int>(idx.size()), cam.a, b, E.val, 1e-3,
+                                 at.data());
+            for (size_t k = 0; k < idx.size(); ++k) {
+                const double one = od::pairResidual2(x1[idx[k]], x2[idx[k]], cam.a, b, E.val, 1e-3);
+                EXPECT_EQ(std::memcmp(&one, &at[k], sizeof(double)), 0) << "indexed " << k << " " << b;
+            }
             for (int i = 0; i < n; ++i) {
                 const double one = od::pairResidual2(x1[i], x2[i], cam.a, b, E.val, 1e-3);
                 EXPECT_EQ(std::memcmp(&one, &batch[i], sizeof(double)), 0) << i << " " << b << " " << one << " "

@@ -95,7 +95,11 @@ bool sprtOnce(od::SprtTest& test, double p, int N, cv::RNG& rng, od::RobustStats
         consistent[i] = rng.uniform(0.0, 1.0) < p;
         order[i] = i;
     }
-    return test.run([&](int i) { return consistent[i] != 0; }, order.data(), N, rng.uniform(0, N), stats);
+    auto check = [&](const int* idx, int n, bool* in) {
+        for (int k = 0; k < n; ++k)
+            in[k] = consistent[idx[k]] != 0;
+    };
+    return test.run(check, order.data(), N, rng.uniform(0, N), stats);
 }
 } // namespace
 
