@@ -97,8 +97,8 @@ def test_noise_benchmark_tiny(tmp_path):
     report = (out / "noise_report.md").read_text()
     rows = json.loads((out / "noise_summary.json").read_text())
     assert {r["method"] for r in rows} == {"paper", "refined", "refined-fov-prior", "many-view",
-                                           "many-view-from-truth", "oracle", "oracle-many-view"}
-    assert {r["sweep"] for r in rows} == {"noise", "outliers"}
+                                           "many-view-from-truth", "oracle", "oracle-many-view", "gold-standard"}
+    assert {r["sweep"] for r in rows} == {"noise", "outliers", "rotation"}
     for r in rows:
         for q in ("rot", "tdir"):
             assert r[q] is not None and math.isfinite(r[q]) and 0 <= r[q] <= 180, r
@@ -110,6 +110,17 @@ def test_noise_benchmark_tiny(tmp_path):
     # the adjustment started at the truth stays there on noise-free data
     assert exact["many-view-from-truth"]["ray"] < 1e-3 and exact["many-view-from-truth"]["rot"] < 1e-3
     assert common.fmt(exact["paper"]["ray"]) in report
+    # two views vs rotation: every method on both rotations; at 20 degrees the refined lens and the two-view floor
+    # within a degree over the field; at 5 degrees (the lens weakly observed) the field-of-view prior helps
+    two = {(r["rotation"], r["method"]): r for r in rows if r["sweep"] == "rotation"}
+    assert set(two) == {(rot, m) for rot in (5.0, 20.0)
+                        for m in ("paper", "refined", "refined-fov-prior", "gold-standard")}
+    for r in two.values():
+        assert r["ray"] is not None and math.isfinite(r["ray"]) and r["ray"] >= 0, r
+    assert two[(20.0, "refined")]["ray"] < 1.0 and two[(20.0, "gold-standard")]["ray"] < 1.0
+    assert two[(5.0, "refined-fov-prior")]["ray"] < two[(5.0, "refined")]["ray"]
+    assert two[(20.0, "gold-standard")]["precision"] is None  # not reported: it is given the true matches
+    assert "## two views vs rotation" in report and common.fmt(two[(20.0, "refined")]["ray"]) in report
 
 
 def test_line_straightness_measure(tmp_path):

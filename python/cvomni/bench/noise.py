@@ -1,4 +1,5 @@
-"""Accuracy vs pixel noise and vs outlier ratio on synthetic correspondences (issue 5, "Benchmarks").
+"""Accuracy vs pixel noise, vs outlier ratio and (two views) vs rotation on synthetic correspondences (issue 5,
+"Benchmarks").
 
 A 183-degree division lens (radius 480 px, b R^2 = -0.1) moved like a hand-held camera: its centre on a circle
 (radius 1.5 m, 10 degrees a frame: 0.26 m between consecutive centres), the optical axis horizontal and radial
@@ -23,6 +24,16 @@ Methods:
 - many-view-from-truth: the bundle adjustment (lens free) on the same tracks started from the true lens and poses:
   the maximum-likelihood estimate the data allow, the floor of the many-view lens (when many-view matches it, its
   error is the data's, not the estimator's).
+
+Two views vs their rotation (the sweep "rotation", at 1 px and 30 % outliers): the lens of one pair is observed
+through the rotation between its views (a small rotation trades against the scale of theta), so the two-view
+estimates are also measured on independent pairs of general motion, as in the C++ tests: a rotation of 5, 10, 20
+or 40 degrees about a random axis, a translation of TWO_VIEW_BASELINE m in a random direction, 300 correspondences of
+points at depths of 2-8 m along rays spread evenly over the first view (those the second view sees), outliers as
+above, TWO_VIEW_PAIRS pairs per trial; the methods paper, refined and refined-fov-prior as above, and
+- gold-standard: the two-view bundle adjustment (bundleAdjustOmni of the two frames, a scene point per
+  correspondence, lens and pose free) of the true correspondences alone, started from the refined estimate on them:
+  the floor of two views of these data, which no estimator beats but by a prior.
 
 Inlier threshold: max(1 px, 3 sigma) for every method (a 1 px threshold at 1 px noise keeps about half of the
 inliers). Errors: ray-angle = max over the view field of |theta_est(r) - theta_true(r)| (degrees); rotation = angle of
@@ -54,6 +65,11 @@ OUTLIER_SWEEP_NOISE = 1.0     # noise while the outlier ratio varies
 FOV_PRIOR_SIGMA = 1.0         # degrees: refined-fov-prior's fovPriorSigma (omni_calibrate's --fov-sigma default)
 METHODS = ("paper", "refined", "refined-fov-prior", "many-view", "many-view-from-truth", "oracle", "oracle-many-view")
 CIRCLE_RADIUS = 1.5           # m: consecutive optical centres 0.26 m apart (10 degrees on the circle)
+ROTATIONS = (5.0, 10.0, 20.0, 40.0)  # degrees: the rotation sweep of independent two-view pairs
+TWO_VIEW_METHODS = ("paper", "refined", "refined-fov-prior", "gold-standard")
+TWO_VIEW_BASELINE = 0.26      # m, as between consecutive views of the sequence
+TWO_VIEW_NOISE, TWO_VIEW_OUTLIERS = 1.0, 0.30  # the rotation sweep's setting (issue 5's target)
+TWO_VIEW_PAIRS = 40           # independent pairs per trial of the rotation sweep (a pair costs ~0.1 s)
 
 
 def true_camera(fov=183.0, radius=480.0, b_r2=-0.10):
@@ -114,6 +130,68 @@ def make_sequence(cam, frames, sigma, outlier_ratio, seed, per_pair=300, num_poi
         p2[out] = np.asarray(cam.center) + np.column_stack([rr * np.cos(ph), rr * np.sin(ph)])
         pairs.append((f, f + 1, p1, p2, ~out))
     return poses, pairs
+
+
+def make_two_views(cam, rotation_deg, sigma, outlier_ratio, rng, n=300, baseline=TWO_VIEW_BASELINE):
+    """One pair of general motion: R by rotation_deg about a random axis, t of length baseline in a random direction
+    (X2 = R X1 + t); the inliers are points at depths of 2-8 m along rays spread evenly over the first view's field
+    (area-uniform pixels) that the second view sees, the outliers a random point of the field in each view.
+    Returns p1, p2 (n x 2 pixels, noisy), is_inlier, R, unit t."""
+    axis = rng.normal(size=3)
+    R = _rodrigues(math.radians(rotation_deg) * axis / np.linalg.norm(axis))
+    t = rng.normal(size=3)
+    t *= baseline / np.linalg.norm(t)
+    centre = np.asarray(cam.center, float)
+
+    def in_field(k):
+        rr = (cam.radius - 1.0) * np.sqrt(rng.random(k))
+        ph = rng.uniform(0, 2 * math.pi, k)
+        return centre + np.column_stack([rr * np.cos(ph), rr * np.sin(ph)])
+
+    n_in = n - int(round(outlier_ratio * n))
+    u1s, u2s = [], []
+    have = 0
+    while have < n_in:
+        u1 = in_field(4 * n)
+        rays, ok1 = cam.pixelsToRays(u1, return_mask=True)
+        X2 = (rng.uniform(2.0, 8.0, len(u1))[:, None] * rays) @ R.T + t
+        u2, ok2 = cam.raysToPixels(X2, return_mask=True)
+        ok = ok1.astype(bool) & ok2.astype(bool) & (np.linalg.norm(u2 - centre, axis=1) < cam.radius - 1.0)
+        u1s.append(u1[ok])
+        u2s.append(u2[ok])
+        have += int(ok.sum())
+    p1 = np.vstack(u1s)[:n_in]
+    p2 = np.vstack(u2s)[:n_in]
+    if sigma > 0:
+        p1 = p1 + rng.normal(0.0, sigma, p1.shape)
+        p2 = p2 + rng.normal(0.0, sigma, p2.shape)
+    p1 = np.vstack([p1, in_field(n - n_in)])
+    p2 = np.vstack([p2, in_field(n - n_in)])
+    inl = np.r_[np.ones(n_in, bool), np.zeros(n - n_in, bool)]
+    perm = rng.permutation(n)
+    return p1[perm], p2[perm], inl[perm], R, t / baseline
+
+
+def run_two_view_trial(cam, rotation_deg, sigma, ratio, seed, pairs, threshold):
+    """One trial of the rotation sweep: the errors of every two-view method on `pairs` independent pairs."""
+    rng = np.random.default_rng(seed)
+    camera0 = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    res = {m: [] for m in TWO_VIEW_METHODS}
+    secs = {m: 0.0 for m in TWO_VIEW_METHODS}
+    for k in range(pairs):
+        p1, p2, inl, Rt, tt = make_two_views(cam, rotation_deg, sigma, ratio, rng)
+        for name, refine, fov_sigma, bundle in (("paper", False, 0.0, False), ("refined", True, 0.0, False),
+                                                ("refined-fov-prior", True, FOV_PRIOR_SIGMA, False),
+                                                ("gold-standard", True, 0.0, True)):
+            q1, q2, qi = (p1[inl], p2[inl], inl[inl]) if bundle else (p1, p2, inl)
+            t0 = time.perf_counter()
+            e = two_view_errors(cam, camera0, q1, q2, qi, Rt, tt, threshold, seed + k, refine, bundle=bundle,
+                                fov_sigma=fov_sigma)
+            if bundle:  # given the true correspondences only: no inlier precision or recall to report
+                e["precision"] = e["recall"] = float("nan")
+            res[name].append(e)
+            secs[name] += time.perf_counter() - t0
+    return res, secs
 
 
 def _rodrigues(w):
@@ -249,8 +327,9 @@ def trial_seed(k, sigma, ratio, seed=0):
 
 
 def run(out: Path, trials=5, frames=10, noise_levels=NOISE_LEVELS, outlier_ratios=OUTLIER_RATIOS,
-        threshold=1.0, seed=0, build=None, log=print):
-    """Both sweeps; returns the rows [{sweep, noise, outliers, method, ray, rot, tdir, precision, recall}]."""
+        threshold=1.0, seed=0, build=None, log=print, rotations=ROTATIONS, two_view_pairs=TWO_VIEW_PAIRS):
+    """The three sweeps; returns the rows [{sweep, noise, outliers, method, ray, rot, tdir, precision, recall}]
+    (the rotation sweep's rows also have rotation, degrees; each of its trials has two_view_pairs pairs)."""
     cam = true_camera()
     settings = [("noise", s, NOISE_SWEEP_OUTLIERS) for s in noise_levels] + \
                [("outliers", OUTLIER_SWEEP_NOISE, r) for r in outlier_ratios]
@@ -278,6 +357,24 @@ def run(out: Path, trials=5, frames=10, noise_levels=NOISE_LEVELS, outlier_ratio
             for q in ("ray", "rot", "tdir", "precision", "recall"):
                 row[q] = C.nanmedian([t[q] for t in per[m]])
             rows.append(row)
+    sigma, ratio = TWO_VIEW_NOISE, TWO_VIEW_OUTLIERS
+    for rot in rotations:
+        log(f"  two views, rotation {rot:g} deg ({sigma:g} px, {100 * ratio:g} % outliers): {trials} trial(s)")
+        per = {m: [] for m in TWO_VIEW_METHODS}
+        secs = {m: 0.0 for m in TWO_VIEW_METHODS}
+        for k in range(trials):
+            r, sc = run_two_view_trial(cam, rot, sigma, ratio, trial_seed(k, sigma, ratio, seed) + int(rot) * 17,
+                                       two_view_pairs, max(threshold, 3.0 * sigma))
+            for m in TWO_VIEW_METHODS:
+                per[m].append({q: C.nanmedian([e.get(q) for e in r[m]])
+                               for q in ("ray", "rot", "tdir", "precision", "recall")})
+                secs[m] += sc[m]
+        for m in TWO_VIEW_METHODS:
+            row = dict(sweep="rotation", noise=sigma, outliers=ratio, rotation=rot, method=m, trials=trials,
+                       pairs_per_trial=two_view_pairs, seconds_per_trial=secs[m] / trials)
+            for q in ("ray", "rot", "tdir", "precision", "recall"):
+                row[q] = C.nanmedian([t[q] for t in per[m]])
+            rows.append(row)
     return rows
 
 
@@ -285,18 +382,21 @@ def plot(rows, path: Path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(2, 3, figsize=(11, 6))
+    fig, axes = plt.subplots(3, 3, figsize=(11, 9))
     style = {"paper": ("tab:red", "o"), "refined": ("tab:green", "^"), "refined-fov-prior": ("tab:olive", "v"),
              "many-view": ("tab:purple", "s"),
-             "many-view-from-truth": ("tab:pink", "D"), "oracle": ("0.4", "d"), "oracle-many-view": ("k", "*")}
+             "many-view-from-truth": ("tab:pink", "D"), "oracle": ("0.4", "d"), "oracle-many-view": ("k", "*"),
+             "gold-standard": ("tab:cyan", "P")}
     for r_, (sweep, xkey, xlabel) in enumerate((("noise", "noise", f"pixel noise sigma (px), "
                                                 f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers"),
                                                ("outliers", "outliers", f"outlier ratio, "
-                                                f"{OUTLIER_SWEEP_NOISE:g} px noise"))):
+                                                f"{OUTLIER_SWEEP_NOISE:g} px noise"),
+                                               ("rotation", "rotation", f"two views: rotation (deg), "
+                                                f"{TWO_VIEW_NOISE:g} px, {100 * TWO_VIEW_OUTLIERS:g} % outliers"))):
         for c_, (q, ylabel) in enumerate((("ray", "ray-angle error, max over field (deg)"),
                                           ("rot", "rotation error (deg)"), ("tdir", "translation direction (deg)"))):
             ax = axes[r_][c_]
-            for m in METHODS:
+            for m in (TWO_VIEW_METHODS if sweep == "rotation" else METHODS):
                 if m.startswith("oracle") and q == "ray":
                     continue
                 sel = [r for r in rows if r["sweep"] == sweep and r["method"] == m]
@@ -308,7 +408,9 @@ def plot(rows, path: Path):
             ax.set_ylabel(ylabel, fontsize=8)
             ax.grid(True, which="both", alpha=0.3)
     axes[0][1].legend(fontsize=7)
-    fig.suptitle("cvomni: accuracy vs noise and outliers (183 deg, 300 points, medians over trials)", fontsize=10)
+    axes[2][1].legend(fontsize=7)
+    fig.suptitle("cvomni: accuracy vs noise and outliers, and of two views vs rotation (183 deg, 300 points, "
+                 "medians over trials)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -316,6 +418,7 @@ def plot(rows, path: Path):
 
 
 def write_report(out: Path, rows, trials, frames, total, command) -> Path:
+    two_view_pairs = next((r["pairs_per_trial"] for r in rows if r["sweep"] == "rotation"), 0)
     cam = true_camera()
     lines = ["# cvomni: accuracy vs noise and outliers", "",
              f"Command: `{command}`. Total time {total:.0f} s.", "",
@@ -334,19 +437,28 @@ def write_report(out: Path, rows, trials, frames, total, command) -> Path:
              "maximum-likelihood estimate these data allow (many-view at its level: the error is the data's, not "
              "the estimator's); oracle: the true lens and the linear essential "
              "matrix of its rays (findEssentialWithLens, no non-linear refinement, so its pose is no floor for the "
-             "refined estimates); oracle-many-view: the bundle adjustment with the true lens held fixed.", ""]
+             "refined estimates); oracle-many-view: the bundle adjustment with the true lens held fixed.", "",
+             f"Two views vs rotation: independent pairs of general motion at {TWO_VIEW_NOISE:g} px and "
+             f"{100 * TWO_VIEW_OUTLIERS:g} % outliers, a rotation of the given angle about a random axis and a "
+             f"translation of {TWO_VIEW_BASELINE:g} m in a random direction, 300 correspondences of points at depths "
+             f"of 2-8 m spread evenly over the first view, {two_view_pairs} pairs per trial; gold-standard: the two-view "
+             "bundle adjustment of the true correspondences alone (lens and pose free), the floor of two views of "
+             "these data. The lens of one pair is observed through its rotation: the consecutive views of the "
+             "sequence above turn by about 10 degrees.", ""]
     header = ["noise (px)", "outliers (%)", "method", "ray-angle (deg)", "rotation (deg)", "translation (deg)",
               "precision", "recall", "time / trial (s)"]
-    for sweep in ("noise", "outliers"):
-        lines += [f"## vs {'pixel noise' if sweep == 'noise' else 'outlier ratio'}", ""]
+    titles = {"noise": "vs pixel noise", "outliers": "vs outlier ratio", "rotation": "two views vs rotation"}
+    for sweep in ("noise", "outliers", "rotation"):
+        lines += [f"## {titles[sweep]}", ""]
         table = []
         for r in rows:
             if r["sweep"] != sweep:
                 continue
-            table.append([f"{r['noise']:g}", f"{100 * r['outliers']:g}", r["method"],
+            table.append(([f"{r['rotation']:g}"] if sweep == "rotation" else []) +
+                         [f"{r['noise']:g}", f"{100 * r['outliers']:g}", r["method"],
                           "—" if r["method"].startswith("oracle") else C.fmt(r["ray"]), C.fmt(r["rot"]), C.fmt(r["tdir"]),
                           C.fmt(r["precision"]), C.fmt(r["recall"]), C.fmt(r["seconds_per_trial"], 2)])
-        lines += [C.md_table(header, table), ""]
+        lines += [C.md_table((["rotation (deg)"] if sweep == "rotation" else []) + header, table), ""]
     f = plot(rows, out / "accuracy_vs_noise_outliers.png")
     lines += [f"![{f}]({f})", ""]
     path = out / "noise_report.md"
@@ -357,7 +469,8 @@ def write_report(out: Path, rows, trials, frames, total, command) -> Path:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m cvomni.bench noise",
                                 description="Accuracy vs pixel noise (0-2 px) and vs outlier ratio (0-60 %) on "
-                                            "synthetic correspondences of a 183-degree lens.")
+                                            "synthetic correspondences of a 183-degree lens, and of two views vs "
+                                            "their rotation (5-40 degrees).")
     p.add_argument("--quick", action="store_true", help="2 trials, 6 views")
     p.add_argument("--tiny", action="store_true", help="1 trial, 4 views, two settings per sweep (smoke test)")
     p.add_argument("--trials", type=int, default=None, help="trials per setting (default 5)")
@@ -372,6 +485,8 @@ def main(argv=None) -> int:
         trials = args.trials
     noise_levels = (0.0, 1.0) if args.tiny else NOISE_LEVELS
     ratios = (0.0, 0.30) if args.tiny else OUTLIER_RATIOS
+    rotations = (5.0, 20.0) if args.tiny else ROTATIONS
+    two_view_pairs = 3 if args.tiny else 10 if args.quick else TWO_VIEW_PAIRS
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     try:
@@ -381,7 +496,8 @@ def main(argv=None) -> int:
         return 2
     t0 = time.perf_counter()
     rows = run(out, trials=trials, frames=frames, noise_levels=noise_levels, outlier_ratios=ratios,
-               seed=args.seed, build=args.build, log=lambda m: print(m, file=sys.stderr, flush=True))
+               seed=args.seed, build=args.build, log=lambda m: print(m, file=sys.stderr, flush=True),
+               rotations=rotations, two_view_pairs=two_view_pairs)
     total = time.perf_counter() - t0
     cmd = "python -m cvomni.bench noise " + " ".join(argv if argv is not None else sys.argv[2:])
     path = write_report(out, rows, trials, frames, total, cmd.strip())
