@@ -11,20 +11,6 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-bool triangulateDepths(const Vec3d& p, const Vec3d& q, const Matx33d& R, const Vec3d& t, double& d1, double& d2)
-{
-    // d1 (R p) - d2 q = -t for unit rays: normal equations [1 -c; -c 1] (d1, d2) = (-Rp.t, q.t), c = Rp.q.
-    const Vec3d a = R * p;
-    const double c = a.dot(q);
-    const double det = 1.0 - c * c;
-    if (!(det > 1e-12))
-        return false;
-    const double at = a.dot(t), bt = q.dot(t);
-    d1 = (-at + c * bt) / det;
-    d2 = (-c * at + bt) / det;
-    return std::isfinite(d1) && std::isfinite(d2);
-}
-
 bool essentialDecompositions(const Matx33d& E, Matx33d& Ra, Matx33d& Rb, Vec3d& t)
 {
     Matx33d U, Vt;

@@ -5,14 +5,29 @@
 
 #include <opencv2/core.hpp>
 
+#include <cmath>
+
 namespace cv {
 namespace omni {
 namespace detail {
 
 /** Depths (d1, d2) of the point X with X = d1 p (camera 1) and X = R' (d2 q - t) (camera 2), i.e.
-d2 q = d1 R p + t, in the least-squares (mid-point) sense. Returns false when the rays are parallel. */
-bool triangulateDepths(const Vec3d& p, const Vec3d& q, const Matx33d& R, const Vec3d& t, double& d1,
-                       double& d2);
+d2 q = d1 R p + t, in the least-squares (mid-point) sense, for unit rays p, q. Returns false when the rays are
+parallel. Inline: the cheirality tests call it for every point under two or four poses. */
+inline bool triangulateDepths(const Vec3d& p, const Vec3d& q, const Matx33d& R, const Vec3d& t, double& d1,
+                              double& d2)
+{
+    // d1 (R p) - d2 q = -t for unit rays: normal equations [1 -c; -c 1] (d1, d2) = (-Rp.t, q.t), c = Rp.q.
+    const Vec3d a = R * p;
+    const double c = a.dot(q);
+    const double det = 1.0 - c * c;
+    if (!(det > 1e-12))
+        return false;
+    const double at = a.dot(t), bt = q.dot(t);
+    d1 = (-at + c * bt) / det;
+    d2 = (-c * at + bt) / det;
+    return std::isfinite(d1) && std::isfinite(d2);
+}
 
 /** The decompositions of E = [t]x R (Hartley and Zisserman, result 9.19): E = U diag(1, 1, 0) V' with
 det U = det V = 1, R = U W V' (Ra) or U W' V' (Rb), t = +- the third column of U (the epipole of the second view).
