@@ -66,7 +66,20 @@ int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Ma
     C.template leftCols<K>() = B0;
     C.template middleCols<K>(K) = B1;
     C.col(2 * K) = b2;
-    C.applyOnTheLeft(qr.householderQ().transpose());
+    // C <- Q' C = H_{M-1} ... H_0 C, H_k = I - tau_k v_k v_k' (v_k = (0..0, 1, QR(k+1.., k))), by hand: Eigen's
+    // Householder sequence runs each reflection as a dynamic-size product, a call per column block.
+    for (int k = 0; k < M; ++k) {
+        const double tau = qr.hCoeffs()(k);
+        for (int col = 0; col < 2 * K + 1; ++col) {
+            double dot = C(k, col);
+            for (int i = k + 1; i < N; ++i)
+                dot += QR(i, k) * C(i, col);
+            dot *= tau;
+            C(k, col) -= dot;
+            for (int i = k + 1; i < N; ++i)
+                C(i, col) -= dot * QR(i, k);
+        }
+    }
 
     // G(lambda) = Nt (B0 + lambda B1 + lambda^2 b2 e_q'), whose determinant vanishes at the eigenvalues.
     const auto Cb = C.template bottomRows<K>();
