@@ -266,6 +266,9 @@ void residuals2(Estimator& est, const Model& model, int begin, int end, double* 
         out[i - begin] = est.residual2(model, i);
 }
 
+//! LO skips a model that adds fewer than 1 / kLoNovelShare of the best model's inlier count to its inliers.
+constexpr int kLoNovelShare = 100;
+
 //! Points per batch of residuals2 in the scoring: the early stop wastes at most this many residuals.
 constexpr int kResidualBlock = 32;
 
@@ -354,6 +357,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     double bestScore = std::numeric_limits<double>::infinity();
     double bestRawScore = std::numeric_limits<double>::infinity(); // the best score of a model before its LO
     bool found = false;
+    int bestCount = 0; // inliers of best (mask)
     // LMEDS starts from the assumption of 50 % outliers (as OpenCV); both then adapt to the inlier ratio of the
     // best model (for LMEDS: the points within 2.5 robust standard deviations).
     int needed = lmeds ? adaptiveIterations(0.5, m, 1.0, opt.prob, opt.maxIters) : opt.maxIters;
@@ -436,8 +440,21 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             // LO runs on every model that beats the best score before LO so far, not only the best after LO: a
             // minimal model near the right solution may score worse than a locally optimised wrong one, and would
             // otherwise never be optimised (150 points, 25 % outliers, 200 degrees: 9 of 400 runs ended more than
-            // 3 % off in a, with a worse score than the solution near the truth).
-            const bool loCandidate = opt.localOptimization && score < bestRawScore;
+            // 3 % off in a, with a worse score than the solution near the truth). Except a model whose inliers are
+            // (nearly) all inliers of the best already: its LO starts in the best's basin and returns there. Once
+            // the right model is found, each further all-inlier sample is such a model (on the 1000 points of
+            // perf_find_omni_essential they added 1 to 4 points to the best's 700, and their LO's three rounds
+            // ended within 1 % of its score); a wrong best and a model near the right solution differ by many.
+            bool loCandidate = opt.localOptimization && score < bestRawScore;
+            if (loCandidate && found && !lmeds) {
+                int novel = 0; // the model's inliers (flags: it was scored over every point) outside the best's
+                for (int i = 0; i < N; ++i)
+                    novel += flags[i] & (mask[i] ^ 1);
+                if (novel * kLoNovelShare < bestCount) {
+                    bestRawScore = score;
+                    loCandidate = false;
+                }
+            }
             if (!(score < bestScore) && !loCandidate)
                 continue;
             // RANSAC: flags hold the inlier flags of model (its scoring visited every point).
@@ -461,6 +478,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
             else
                 inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
             const int count = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
+            bestCount = count;
             needed =
                 std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, pass, opt.prob, opt.maxIters));
             if (sprt)
