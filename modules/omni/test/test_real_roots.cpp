@@ -191,3 +191,37 @@ TEST(RealRoots, NearlyRealPairsFromTheMinimaOfTheModulus)
     std::complex<double> z;
     EXPECT_FALSE(d::nearlyRealPair<kD>(q, 0.0, z));
 }
+
+TEST(RealRoots, CriticalPointsAreTheRootsOfTheDerivative)
+{
+    cv::RNG rng(3003);
+    for (int trial = 0; trial < 500; ++trial) {
+        std::vector<double> real;
+        for (int i = 0; i < kD; ++i)
+            real.push_back(rng.uniform(-1.2, 1.2));
+        double c[kD + 1];
+        fromRoots(real, {}, 1.0, c);
+        double dc[kD];
+        for (int i = 0; i < kD; ++i)
+            dc[i] = (i + 1) * c[i + 1];
+        double roots[kD], crit[kD - 1], want[kD - 1];
+        int nCrit = -1;
+        d::realRootsInUnitInterval<kD>(c, roots, crit, &nCrit);
+        const int nWant = d::realRootsInUnitInterval<kD - 1>(dc, want);
+        ASSERT_EQ(nCrit, nWant) << "trial " << trial;
+        for (int k = 0; k < nCrit; ++k)
+            EXPECT_EQ(crit[k], want[k]) << "trial " << trial;
+    }
+}
+
+TEST(RealRoots, APairAlmostOnTheAxisEndsAtTheFinestSubdivision)
+{
+    // 0.3 +- 1e-13 i: the Bernstein coefficients keep two sign changes near 0.3 down to the finest interval, where
+    // p has the same sign at both ends: no root there (the pair is a tangency to rounding), nor twice 0.3.
+    double c[kD + 1];
+    fromRoots({-0.5, 0.8}, {{0.3, 1e-13}, {0.0, 1.5}}, 1.0, c);
+    double got[kD];
+    ASSERT_EQ(d::realRootsInUnitInterval<kD>(c, got), 2);
+    EXPECT_NEAR(got[0], -0.5, 1e-12);
+    EXPECT_NEAR(got[1], 0.8, 1e-12);
+}
