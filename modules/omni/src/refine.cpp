@@ -42,7 +42,11 @@ void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& 
     const double t2 = threshold * threshold, invScale = 1.0 / scale;
     std::vector<int> idx;
     std::vector<Vec3d> r1, r2;
-    std::vector<double> decisive; // sin of the parallax above which the side a point is on is decided
+    std::vector<double> decisive; // sin^2 of the parallax above which the side a point is on is decided
+    idx.reserve(n);
+    r1.reserve(n);
+    r2.reserve(n);
+    decisive.reserve(n);
     for (int i = 0; i < n; ++i) {
         RayDerivative p, q;
         if (!(res2[i] < t2) || !rayWithDerivative(x1[i], m.a, m.b, invScale, p) ||
@@ -52,7 +56,9 @@ void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& 
         r1.emplace_back(p.ray);
         r2.emplace_back(q.ray);
         const double angle = 2.0 * threshold * std::max(std::max(p.gr, p.gt), std::max(q.gr, q.gt));
-        decisive.push_back(std::sin(std::min(angle, CV_PI / 2)));
+        double sinAngle, cosAngle;
+        sinCosRayAngle(std::min(angle, CV_PI / 2), sinAngle, cosAngle);
+        decisive.push_back(sinAngle * sinAngle);
     }
     // The four (R, t) of E = [t]x R up to sign give the same residuals: keep the one that puts most of the decided
     // points in front (the refinement's pose may have drifted to a twin or started from one), then cut the others.
@@ -66,8 +72,8 @@ void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& 
         int front[2] = {0, 0};
         for (size_t k = 0; k < idx.size(); ++k) {
             double d1, d2;
-            if (!triangulateDepths(r1[k], r2[k], Rs[v], m.t, d1, d2) ||
-                !(norm((Rs[v] * r1[k]).cross(r2[k])) > decisive[k])) {
+            const Vec3d w = (Rs[v] * r1[k]).cross(r2[k]); // |w| = sin of the parallax
+            if (!triangulateDepths(r1[k], r2[k], Rs[v], m.t, d1, d2) || !(w.dot(w) > decisive[k])) {
                 side[v][k] = 2; // undecided: parallel rays, or a parallax the noise could give
                 continue;
             }
