@@ -606,7 +606,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     model.a = prior.a;
     model.b = 0.0;
     bool have = false;
-    double scoreKnown = kInf; // MSAC score of model over all points with inl its inliers, when known
+    double scoreKnown = kInf; // MSAC score (t2) of model over all points with inl its inliers, when known
     std::vector<uchar> inl;
     camera = camera0;
 
@@ -630,6 +630,8 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             LensEssentialEstimator est(c, 9, prior.a, 0.0, params.fovTolerance, useLo ? &lo : nullptr);
             have = robustEstimate(est, ro, model, inl, &stats.stage9);
             stats.ms9 = msSince(t9);
+            if (!lmeds) // the loop's score is the MSAC score over all points, its mask the inliers
+                scoreKnown = stats.stage9.score;
             if (!have) {
                 writeMask(mask, std::vector<uchar>(), canon);
                 if (statsOut)
@@ -682,9 +684,13 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                 std::vector<uchar> inl2;
                 if (robustEstimate(est, ro2, m2, inl2, &stats.stage15)) {
                     // The 15-point model replaces the pre-test's when it scores better over all points.
-                    if (!have || scoreAll(c, m2, lmeds, t2, buf) < scoreAll(c, model, lmeds, t2, buf)) {
+                    std::vector<uchar> inlAll;
+                    const double s2 = scoreAll(c, m2, lmeds, t2, buf, lmeds ? nullptr : &inlAll);
+                    if (!have || s2 < (std::isfinite(scoreKnown) ? scoreKnown : scoreAll(c, model, lmeds, t2, buf))) {
                         model = m2;
                         have = true;
+                        scoreKnown = lmeds ? kInf : s2;
+                        inl.swap(inlAll);
                     }
                 }
             }
@@ -705,15 +711,14 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         }
         // The estimate from all inliers: the re-linearised least-squares QEP (kept when it scores better).
         const double tls = cpuMs();
-        const double score0 = scoreAll(c, model, false, t2, buf, &inl);
+        const double score0 = std::isfinite(scoreKnown) ? scoreKnown : scoreAll(c, model, false, t2, buf, &inl);
         std::vector<int> idx;
         for (int i = 0; i < n; ++i)
             if (inl[i])
                 idx.push_back(i);
         stats.leastSquaresAccepted = twoStageable && !skipLeastSquares && leastSquaresLens(c, idx, model, params.relinearizeIters,
                                                                       params.fovTolerance, false, t2, true, score0);
-        if (!stats.leastSquaresAccepted)
-            scoreKnown = score0; // model and inl unchanged
+        scoreKnown = stats.leastSquaresAccepted ? kInf : score0; // else model and inl are unchanged
         stats.msLeastSquares = msSince(tls);
     }
     if (!have) {
