@@ -412,8 +412,6 @@ in (the samplers draw indices): a permutation gives the same bits and the permut
 std::vector<int> canonicalOrder(const Mat& p1, const Mat& p2, const std::vector<double>& scores)
 {
     const int n = p1.rows;
-    std::vector<int> canon(n);
-    std::iota(canon.begin(), canon.end(), 0);
     // The keys in one array (n x 5: -score, x1, y1, x2, y2), compared in turn, then the index.
     std::vector<double> keys(static_cast<size_t>(n) * 5);
     for (int i = 0; i < n; ++i) {
@@ -423,14 +421,30 @@ std::vector<int> canonicalOrder(const Mat& p1, const Mat& p2, const std::vector<
         k[0] = scores.empty() ? 0.0 : -scores[i];
         k[1] = a[0], k[2] = a[1], k[3] = b[0], k[4] = b[1];
     }
-    std::sort(canon.begin(), canon.end(), [&](int i, int j) {
-        const double* a = &keys[static_cast<size_t>(i) * 5];
-        const double* b = &keys[static_cast<size_t>(j) * 5];
+    // Sorted by the first key that varies (the score, else x1) beside the index, the others consulted on a tie only:
+    // the comparisons read contiguous pairs (indirect comparisons of all five keys took 2.5 % of findOmniEssential's
+    // time).
+    const int first = scores.empty() ? 1 : 0;
+    struct Ranked {
+        double key;
+        int index;
+    };
+    std::vector<Ranked> ranked(n);
+    for (int i = 0; i < n; ++i)
+        ranked[i] = Ranked{keys[static_cast<size_t>(i) * 5 + first], i};
+    std::sort(ranked.begin(), ranked.end(), [&](const Ranked& x, const Ranked& y) {
+        if (x.key != y.key)
+            return x.key < y.key;
+        const double* a = &keys[static_cast<size_t>(x.index) * 5];
+        const double* b = &keys[static_cast<size_t>(y.index) * 5];
         for (int c = 0; c < 5; ++c)
             if (a[c] != b[c])
                 return a[c] < b[c];
-        return i < j;
+        return x.index < y.index;
     });
+    std::vector<int> canon(n);
+    for (int k = 0; k < n; ++k)
+        canon[k] = ranked[k].index;
     return canon;
 }
 
