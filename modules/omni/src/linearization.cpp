@@ -2,6 +2,7 @@
 // two-parameter lens (15 unknowns h) and the one-parameter lens with the field-of-view prior (9 unknowns F).
 // The table after eq. (8) was lost in the text; it is re-derived in ../shared/paper/notes.md.
 #include "linearization.hpp"
+#include "epipolar_residual.hpp"
 
 #include <cmath>
 
@@ -11,21 +12,21 @@ namespace detail {
 
 namespace {
 
-// sin(g) / g, exact to rounding near 0 too.
-inline double sinc(double g) { return std::abs(g) < 1e-4 ? 1.0 - g * g / 6.0 : std::sin(g) / g; }
-
-// theta = k r with k = a / (1 + b r^2). Writes k sinc(theta) = sin(theta) / r, which stays finite at r = 0, so
-// that f = cos(theta) / (k sinc) and r^2 / sin^2(theta) = 1 / (k sinc)^2 hold at the centre as well.
-inline bool lensAt(double r, double a, double b, double& g, double& ksinc)
+// theta = k r with k = a / (1 + b r^2). Writes cos(theta) and k sinc(theta) = sin(theta) / r, which stays finite at
+// r = 0, so that f = cos(theta) / (k sinc) and r^2 / sin^2(theta) = 1 / (k sinc)^2 hold at the centre as well (sin
+// and cos by sinCosRayAngle, the residual's: libm's took most of the time here).
+inline bool lensAt(double r, double a, double b, double& cosg, double& ksinc)
 {
     const double q = 1.0 + b * r * r;
     if (!(q > 0.0) || !(a > 0.0))
         return false;
     const double k = a / q;
-    g = k * r;
+    const double g = k * r;
     if (!(g >= 0.0 && g < CV_PI))
         return false;
-    ksinc = k * sinc(g);
+    double sing;
+    sinCosRayAngle(g, sing, cosg);
+    ksinc = k * (g < 1e-4 ? 1.0 - g * g / 6.0 : sing / g); // sinc(g), exact to rounding near 0 too
     return ksinc > 0.0 && std::isfinite(ksinc);
 }
 
@@ -38,10 +39,10 @@ inline bool finiteRay(const LinearizedRay& p)
 
 bool rayDepth(double r, double a, double b, double& f)
 {
-    double g, ks;
-    if (!lensAt(r, a, b, g, ks))
+    double cosg, ks;
+    if (!lensAt(r, a, b, cosg, ks))
         return false;
-    f = std::cos(g) / ks;
+    f = cosg / ks;
     return std::isfinite(f);
 }
 
@@ -49,11 +50,11 @@ bool linearizeTwoParameter(const Vec2d& x, double a0, double b0, LinearizedRay& 
 {
     const double r2 = x[0] * x[0] + x[1] * x[1];
     const double r = std::sqrt(r2);
-    double g, ks;
-    if (!lensAt(r, a0, b0, g, ks))
+    double cosg, ks;
+    if (!lensAt(r, a0, b0, cosg, ks))
         return false;
     const double q = 1.0 + b0 * r2;
-    const double f = std::cos(g) / ks;
+    const double f = cosg / ks;
     // df/dg = -r / sin^2 g, dg/da = r / (1 + b0 r^2), dg/db = -a0 r^3 / (1 + b0 r^2)^2.
     const double fa = -1.0 / (q * ks * ks);
     const double fb = -(a0 * r2 / q) * fa;
@@ -70,11 +71,11 @@ bool linearizeOneParameter(const Vec2d& x, double R, double thetaM, double b0, L
     const double r2 = x[0] * x[0] + x[1] * x[1];
     const double r = std::sqrt(r2);
     const double a0 = (1.0 + b0 * R * R) * thetaM / R;
-    double g, ks;
-    if (!lensAt(r, a0, b0, g, ks))
+    double cosg, ks;
+    if (!lensAt(r, a0, b0, cosg, ks))
         return false;
     const double q = 1.0 + b0 * r2;
-    const double f = std::cos(g) / ks;
+    const double f = cosg / ks;
     // g(b) = theta_m (1 + b R^2) r / (R (1 + b r^2)): dg/db = (theta_m / R) r (R^2 - r^2) / (1 + b r^2)^2, and
     // df/db = -(r / sin^2 g) dg/db = -(theta_m / R) (R^2 - r^2) / ((1 + b r^2)^2 (k sinc)^2).
     const double fb = -(thetaM / R) * (R * R - r2) / (q * q * ks * ks);
