@@ -457,8 +457,10 @@ void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::v
     const Eigen::LDLT<Eigen::Matrix<double, 7, 7>> ldlt(H);
     if (ldlt.info() != Eigen::Success || !H.allFinite())
         return;
+    // H^-1 once (a solve per point took most of this function's time).
+    const Eigen::Matrix<double, 7, 7> Hinv = ldlt.solve(Eigen::Matrix<double, 7, 7>::Identity());
     for (size_t k = 0; k < pts.size(); ++k) {
-        const double h = w[k] * J[k].dot(ldlt.solve(J[k]));
+        const double h = w[k] * J[k].dot(Hinv * J[k]);
         if (!(h < 1.0) || std::abs(r[k]) >= opt.threshold * (1.0 - h))
             rejected.push_back(pts[k]);
     }
