@@ -16,6 +16,24 @@ bool projectToEssential(const Matx33d& F, Matx33d& E, bool closedForm);
 
 namespace {
 
+// x <- (L L')^-1 x for the lower-triangular 9 x 9 L, by the two substitutions written out (Eigen's LLT::solve ran
+// them as dynamic-size blocks: a third of essentialFromRays' instructions).
+inline void choleskySolve(const Eigen::Matrix<double, 9, 9>& L, Eigen::Matrix<double, 9, 1>& x)
+{
+    for (int i = 0; i < 9; ++i) {
+        double v = x(i);
+        for (int j = 0; j < i; ++j)
+            v -= L(i, j) * x(j);
+        x(i) = v / L(i, i);
+    }
+    for (int i = 8; i >= 0; --i) {
+        double v = x(i);
+        for (int j = i + 1; j < 9; ++j)
+            v -= L(j, i) * x(j);
+        x(i) = v / L(i, i);
+    }
+}
+
 // The unit eigenvector of the smallest eigenvalue of the 9x9 A'A (lower triangle filled). Inverse iteration with
 // a Cholesky factor of A'A + mu I (mu tiny, so that an exactly singular A'A factors too): every step multiplies
 // the error by (lambda0 + mu) / (lambda1 + mu), so a well-determined E converges in a few steps, about ten times
@@ -31,10 +49,14 @@ bool smallestEigenvector(Eigen::Matrix<double, 9, 9>& AtA, Eigen::Matrix<double,
     S.diagonal().array() += 1e-13 * tr;
     Eigen::LLT<Eigen::Matrix<double, 9, 9>> llt(S);
     if (llt.info() == Eigen::Success) {
+        const Eigen::Matrix<double, 9, 9> L = llt.matrixL();
         e << 0.41, 0.29, 0.33, -0.27, 0.35, 0.31, 0.30, -0.34, 0.36; // generic start
         bool converged = false;
-        for (int it = 0; it < 16 && !converged; ++it) {
-            Eigen::Matrix<double, 9, 1> next = llt.solve(e);
+        // Up to 64 steps: with noisy rays the ratio of the two smallest eigenvalues is often 0.3 to 0.7 (about 5 % of the
+        // speed benchmark's calls took 33 or more steps), and a step costs 1/200 of the fall-back.
+        for (int it = 0; it < 64 && !converged; ++it) {
+            Eigen::Matrix<double, 9, 1> next = e;
+            choleskySolve(L, next);
             const double nn = next.norm();
             if (!(nn > 0) || !std::isfinite(nn))
                 break;
@@ -48,7 +70,7 @@ bool smallestEigenvector(Eigen::Matrix<double, 9, 9>& AtA, Eigen::Matrix<double,
             f << 0.3, -0.25, 0.4, 0.35, -0.3, 0.28, -0.37, 0.32, 0.29;
             for (int it = 0; it < 3; ++it) {
                 f -= e * e.dot(f);
-                f = llt.solve(f);
+                choleskySolve(L, f);
                 f -= e * e.dot(f);
                 const double nf = f.norm();
                 if (!(nf > 0) || !std::isfinite(nf))
@@ -81,10 +103,11 @@ bool essentialFromRays(const Vec3d* rays1, const Vec3d* rays2, const int* idx, i
         const int i = idx ? idx[k] : k;
         const Vec3d& p = rays1[i];
         const Vec3d& q = rays2[i];
-        Eigen::Matrix<double, 9, 1> row;
-        row << q[0] * p[0], q[0] * p[1], q[0] * p[2], q[1] * p[0], q[1] * p[1], q[1] * p[2], q[2] * p[0],
-            q[2] * p[1], q[2] * p[2];
-        AtA.selfadjointView<Eigen::Lower>().rankUpdate(row);
+        const double row[9] = {q[0] * p[0], q[0] * p[1], q[0] * p[2], q[1] * p[0], q[1] * p[1],
+                               q[1] * p[2], q[2] * p[0], q[2] * p[1], q[2] * p[2]};
+        for (int c = 0; c < 9; ++c) // the lower triangle
+            for (int r = c; r < 9; ++r)
+                AtA(r, c) += row[r] * row[c];
     }
     Eigen::Matrix<double, 9, 1> e;
     if (!smallestEigenvector(AtA, e))
