@@ -20,25 +20,25 @@ namespace omni {
 namespace detail {
 
 /** sin and cos of an angle in [0, pi] (every ray angle of the model), without the argument reduction of the
-library's sincos: with u = theta - pi/2 in [-pi/2, pi/2], sin theta = cos u and cos theta = -sin u by their Taylor
-series to u^20 and u^21 (truncation below 2e-17; within 4e-16 of std::sin, std::cos, see test_epipolar). About a
-fifth of the robust loop's time went into sincos. */
+library's sincos: with u = theta - pi/2 in [-pi/2, pi/2], sin theta = cos u and cos theta = -sin u, each by a
+polynomial of degree 8 in u^2 (for sin u, u times one) fitted on [0, (pi/2)^2] with double coefficients
+(scripts/fit_ray_angle_sincos.py: off by 4e-18 and 4e-19 in exact arithmetic). Within 4e-16 of std::sin and std::cos
+(test_epipolar), as the Taylor series to u^20 and u^21 that they replaced (two terms more each). About a fifth of
+the robust loop's time went into the library's sincos. */
 template <class T> // double, or vector lanes (the same arithmetic in every lane)
 inline void sinCosRayAngle(const T& theta, T& s, T& c)
 {
     const T u = theta - CV_PI / 2, u2 = u * u;
-    // Horner in u^2 from 1/20! and 1/21!: 1/(2k)! and 1/(2k+1)! with alternating signs.
-    static const double kc[10] = {-1.0 / 6402373705728000.0, 1.0 / 20922789888000.0, -1.0 / 87178291200.0,
-                                  1.0 / 479001600.0,         -1.0 / 3628800.0,       1.0 / 40320.0,
-                                  -1.0 / 720.0,              1.0 / 24.0,             -1.0 / 2.0,
-                                  1.0};
-    static const double ks[10] = {-1.0 / 121645100408832000.0, 1.0 / 355687428096000.0, -1.0 / 1307674368000.0,
-                                  1.0 / 6227020800.0,          -1.0 / 39916800.0,       1.0 / 362880.0,
-                                  -1.0 / 5040.0,               1.0 / 120.0,             -1.0 / 6.0,
-                                  1.0};
-    T cu = (1.0 / 2432902008176640000.0) * u2 + kc[0];  // 1/20!
-    T su = (1.0 / 51090942171709440000.0) * u2 + ks[0]; // 1/21!
-    for (int k = 1; k < 10; ++k) {
+    // Horner in u^2, highest degree first.
+    static const double kc[9] = {4.610553272855442e-14,  -1.1463065914762553e-11, 2.087656885285851e-09,
+                                 -2.7557316549668987e-07, 2.4801587279449574e-05, -0.0013888888888787681,
+                                 0.04166666666666444,     -0.49999999999999983,   1.0};
+    static const double ks[9] = {2.7222513990157356e-15, -7.643097271161346e-13,  1.605894391970652e-10,
+                                 -2.5052106959886534e-08, 2.7557319212127685e-06, -0.00019841269841215254,
+                                 0.008333333333333212,    -0.16666666666666666,   1.0};
+    T cu = kc[0] * u2 + kc[1];
+    T su = ks[0] * u2 + ks[1];
+    for (int k = 2; k < 9; ++k) {
         cu = cu * u2 + kc[k];
         su = su * u2 + ks[k];
     }

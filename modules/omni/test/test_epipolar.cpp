@@ -413,8 +413,8 @@ TEST(EpipolarPixelResidual, RayAngleSinCosMatchesTheLibrary)
 {
     // sinCosRayAngle replaces std::sin / std::cos for ray angles in [0, pi]: within a few ulps of 1 everywhere.
     double worst = 0;
-    for (int k = 0; k <= 100000; ++k) {
-        const double th = CV_PI * k / 100000.0;
+    for (int k = 0; k <= 2000000; ++k) {
+        const double th = CV_PI * k / 2000000.0;
         double s, c;
         od::sinCosRayAngle(th, s, c);
         worst = std::max(worst, std::max(std::abs(s - std::sin(th)), std::abs(c - std::cos(th))));
