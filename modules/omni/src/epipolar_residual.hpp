@@ -8,6 +8,7 @@
 #include <opencv2/core/cvdef.h>
 #include <opencv2/core/matx.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -357,6 +358,80 @@ inline void pairResiduals2At(const PolarPoint* x1, const PolarPoint* x2, const i
         const int j = idx ? idx[k] : k;
         res2[k] = pairResidual2(x1[j], x2[j], a, b, E, invScale);
     }
+}
+
+/** The rays of the correspondence (x1, x2) under the lens (a, b) and the largest of their pixel rates (gr, gt of
+both: radians per pixel), what the cheirality test needs of it; false where the lens has no ray for one of them. */
+inline bool rayPairWithRate(const PolarPoint& x1, const PolarPoint& x2, double a, double b, double invScale,
+                            Vec3d& r1, Vec3d& r2, double& rate)
+{
+    RayDerivative p, q;
+    if (!rayWithDerivative(x1, a, b, invScale, p) || !rayWithDerivative(x2, a, b, invScale, q))
+        return false;
+    r1 = Vec3d(p.ray);
+    r2 = Vec3d(q.ray);
+    rate = std::max(std::max(p.gr, p.gt), std::max(q.gr, q.gt));
+    return true;
+}
+
+#ifdef OMNI_DOUBLE_LANES
+/** rayPairWithRate of the correspondences idx[0 .. n - n % laneCount<V>() - 1] in lanes of V (the lanes off the common
+case by rayPairWithRate); returns how many. */
+template <class V>
+inline int rayPairsWithRateLanes(const PolarPoint* x1, const PolarPoint* x2, const int* idx, int n, double a,
+                                 double b, double invScale, Vec3d* r1, Vec3d* r2, double* rate, unsigned char* ok)
+{
+    constexpr int L = laneCount<V>();
+    int i = 0;
+    for (; i + L <= n; i += L) {
+        PolarLanes<V> p1, p2;
+        polarLanes(x1, idx + i, p1);
+        polarLanes(x2, idx + i, p2);
+        RayDerivativeOf<V> d1, d2;
+        LaneMaskOf<V> good = V() == V(); // all lanes
+        rayLanes(p1, a, b, invScale, d1, good);
+        rayLanes(p2, a, b, invScale, d2, good);
+        for (int l = 0; l < L; ++l) {
+            const int k = i + l;
+            if (!good[l]) {
+                ok[k] = rayPairWithRate(x1[idx[k]], x2[idx[k]], a, b, invScale, r1[k], r2[k], rate[k]);
+                continue;
+            }
+            r1[k] = Vec3d(d1.ray[0][l], d1.ray[1][l], d1.ray[2][l]);
+            r2[k] = Vec3d(d2.ray[0][l], d2.ray[1][l], d2.ray[2][l]);
+            rate[k] = std::max(std::max(d1.gr[l], d1.gt[l]), std::max(d2.gr[l], d2.gt[l]));
+            ok[k] = 1;
+        }
+    }
+    return i;
+}
+#endif
+#ifdef OMNI_AVX2_LANES
+__attribute__((target("avx2"), flatten)) inline int rayPairsWithRateAvx2(const PolarPoint* x1, const PolarPoint* x2,
+                                                                           const int* idx, int n, double a, double b,
+                                                                           double invScale, Vec3d* r1, Vec3d* r2,
+                                                                           double* rate, unsigned char* ok)
+{
+    return rayPairsWithRateLanes<DoubleLanes4>(x1, x2, idx, n, a, b, invScale, r1, r2, rate, ok);
+}
+#endif
+
+/** rayPairWithRate of the correspondences idx[0 .. n-1] into r1[k], r2[k], rate[k], ok[k] (its result), bit for bit:
+four (AVX2) or two at a time in vector lanes, as pairResiduals2At. */
+inline void rayPairsWithRate(const PolarPoint* x1, const PolarPoint* x2, const int* idx, int n, double a, double b,
+                             double invScale, Vec3d* r1, Vec3d* r2, double* rate, unsigned char* ok)
+{
+    int k = 0;
+#ifdef OMNI_AVX2_LANES
+    if (cpuHasAvx2())
+        k = rayPairsWithRateAvx2(x1, x2, idx, n, a, b, invScale, r1, r2, rate, ok);
+    else
+#endif
+#ifdef OMNI_DOUBLE_LANES
+        k = rayPairsWithRateLanes<DoubleLanes>(x1, x2, idx, n, a, b, invScale, r1, r2, rate, ok);
+#endif
+    for (; k < n; ++k)
+        ok[k] = rayPairWithRate(x1[idx[k]], x2[idx[k]], a, b, invScale, r1[k], r2[k], rate[k]);
 }
 
 //! pairResiduals2At of the first n correspondences, (x1[i], x2[i]) into res2[i].

@@ -40,26 +40,27 @@ void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& 
                    double* res2)
 {
     const double t2 = threshold * threshold, invScale = 1.0 / scale;
+    // The points below the threshold with their rays (in vector lanes) and decisive parallax, those the lens maps.
     std::vector<int> idx;
-    std::vector<Vec3d> r1, r2;
-    std::vector<double> decisive; // sin^2 of the parallax above which the side a point is on is decided
     idx.reserve(n);
-    r1.reserve(n);
-    r2.reserve(n);
-    decisive.reserve(n);
-    for (int i = 0; i < n; ++i) {
-        RayDerivative p, q;
-        if (!(res2[i] < t2) || !rayWithDerivative(x1[i], m.a, m.b, invScale, p) ||
-            !rayWithDerivative(x2[i], m.a, m.b, invScale, q))
+    for (int i = 0; i < n; ++i)
+        if (res2[i] < t2)
+            idx.push_back(i);
+    const int nc = static_cast<int>(idx.size());
+    std::vector<Vec3d> r1(nc), r2(nc);
+    std::vector<double> rate(nc), decisive(nc); // decisive: sin^2 of the parallax that decides a point's side
+    std::vector<uchar> ok(nc);
+    rayPairsWithRate(x1, x2, idx.data(), nc, m.a, m.b, invScale, r1.data(), r2.data(), rate.data(), ok.data());
+    int kept = 0;
+    for (int k = 0; k < nc; ++k) {
+        if (!ok[k])
             continue;
-        idx.push_back(i);
-        r1.emplace_back(p.ray);
-        r2.emplace_back(q.ray);
-        const double angle = 2.0 * threshold * std::max(std::max(p.gr, p.gt), std::max(q.gr, q.gt));
         double sinAngle, cosAngle;
-        sinCosRayAngle(std::min(angle, CV_PI / 2), sinAngle, cosAngle);
-        decisive.push_back(sinAngle * sinAngle);
+        sinCosRayAngle(std::min(2.0 * threshold * rate[k], CV_PI / 2), sinAngle, cosAngle);
+        idx[kept] = idx[k], r1[kept] = r1[k], r2[kept] = r2[k], decisive[kept] = sinAngle * sinAngle;
+        ++kept;
     }
+    idx.resize(kept), r1.resize(kept), r2.resize(kept), decisive.resize(kept);
     // The four (R, t) of E = [t]x R up to sign give the same residuals: keep the one that puts most of the decided
     // points in front (the refinement's pose may have drifted to a twin or started from one), then cut the others.
     const Matx33d half = 2.0 * (m.t * m.t.t()) - Matx33d::eye(); // the half turn about t
