@@ -128,16 +128,19 @@ bool projectToEssential(const Matx33d& F_, Matx33d& E, bool closedForm)
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
     // closedForm: Eigen's closed-form 3x3 solver (about 5 times faster, a little less accurate when two
     // singular values nearly coincide); the iterative one otherwise.
+    const Eigen::Matrix3d M = F.transpose() * F;
     if (closedForm)
-        es.computeDirect(F.transpose() * F);
-    else
-        es.compute(F.transpose() * F);
+        es.computeDirect(M);
+    // Near a double eigenvalue 0 (F of rank one) the closed form is off by up to about 4e-9 of the largest (an
+    // exact rank-one F gave +-7e-7 for 196): the iterative solver decides there.
+    if (!closedForm || !(es.eigenvalues()(1) > 1e-6 * es.eigenvalues()(2)))
+        es.compute(M);
     const Eigen::Vector3d s2 = es.eigenvalues(); // ascending
     if (!(s2(2) > 0) || !std::isfinite(s2(2)))
         return false;
     // Two singular values of the same order are needed; (s0, ~0, ~0) would be the projection of a rank-1
-    // matrix, which carries no rotation.
-    if (!(s2(1) > 1e-16 * s2(2)))
+    // matrix, which carries no rotation (the bound is above the iterative solver's rounding, about 1e-16).
+    if (!(s2(1) > 1e-12 * s2(2)))
         return false;
     const Eigen::Vector3d v1 = es.eigenvectors().col(2), v2 = es.eigenvectors().col(1);
     const Eigen::Matrix3d P =

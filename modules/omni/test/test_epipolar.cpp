@@ -421,3 +421,33 @@ TEST(EpipolarPixelResidual, RayAngleSinCosMatchesTheLibrary)
     }
     EXPECT_LT(worst, 4e-16);
 }
+
+TEST(EssentialFromFundamental, IsTheNearestEssentialMatrixOfTheSvd)
+{
+    // U diag(1, 1, 0) V' of F = U S V', for generic matrices and for nearly essential ones (the solvers'), any scale.
+    cv::RNG rng(4101);
+    double worst = 0;
+    for (int trial = 0; trial < 2000; ++trial) {
+        Matx33d F;
+        for (double& f : F.val)
+            f = rng.uniform(-1.0, 1.0);
+        Mat w, u, vt;
+        SVD::compute(Mat(F), w, u, vt);
+        if (trial % 2) { // singular values 1, 1 - e, d
+            const Matx33d S = Matx33d::diag(Vec3d(1.0, 1.0 - rng.uniform(0.0, 0.5), rng.uniform(0.0, 0.3)));
+            F = Matx33d(Mat(u * Mat(S) * vt)) * rng.uniform(1e-3, 1e3);
+            SVD::compute(Mat(F), w, u, vt);
+        }
+        const Matx33d want(Mat(u * Mat(Matx33d::diag(Vec3d(1, 1, 0))) * vt));
+        Matx33d E;
+        ASSERT_TRUE(od::essentialFromFundamental(F, E)) << "trial " << trial;
+        for (int i = 0; i < 9; ++i)
+            worst = std::max(worst, std::abs(E.val[i] - want.val[i]));
+    }
+    EXPECT_LT(worst, 1e-10);
+    // Rank one (no rotation) and non-finite matrices have no projection.
+    Matx33d E;
+    EXPECT_FALSE(od::essentialFromFundamental(Matx33d(1, 2, 3, 2, 4, 6, 3, 6, 9), E));
+    EXPECT_FALSE(od::essentialFromFundamental(Matx33d::zeros(), E));
+    EXPECT_FALSE(od::essentialFromFundamental(Matx33d(1, 0, 0, 0, 1, 0, 0, 0, std::nan("")), E));
+}
