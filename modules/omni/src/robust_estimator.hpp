@@ -3,7 +3,7 @@
 // points in random order, then scoring that stops as soon as the truncated cost exceeds the best one), PROSAC
 // ordering when the correspondences are ranked by match quality, and local optimisation (LO-RANSAC) of every model
 // that beats the best score so far before optimisation (so a model near the right solution is optimised even when a
-// wrong one, already optimised, scores better than it does raw).
+// wrong one, already optimised, scores better than it does raw), unless its inliers are nearly all the best model's.
 //
 // An Estimator provides:
 //   using Model = ...;

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 namespace od = cv::omni::detail;
@@ -11,15 +13,16 @@ namespace od = cv::omni::detail;
 namespace {
 
 /** A 1-D location problem: 60 points near 0 (the right answer) and 40 tightly near 10. The minimal "solver" is
-scripted and imprecise: the first sample gives 10.9, the second 0.95, every later one 100 (no inliers). The local
-optimisation moves a model to the mean of its inliers (threshold 1). */
+scripted and imprecise: the samples give the script's models in turn (by default 10.9, then 0.95), every later one
+100 (no inliers). The local optimisation moves a model to the mean of its inliers (threshold 1); refined lists the
+models it started from. */
 class ScriptedLocation {
 public:
     struct Model {
         double x;
     };
 
-    ScriptedLocation()
+    explicit ScriptedLocation(std::vector<double> script = {10.9, 0.95}) : script_(std::move(script))
     {
         for (int i = 0; i < 60; ++i)
             data_.push_back(-0.4 + 0.8 * i / 59.0);
@@ -32,13 +35,14 @@ public:
     bool polish(Model&) { return true; }
     int generate(const int*, std::vector<Model>& models)
     {
+        models.push_back(Model{calls_ < static_cast<int>(script_.size()) ? script_[calls_] : 100.0});
         ++calls_;
-        models.push_back(Model{calls_ == 1 ? 10.9 : calls_ == 2 ? 0.95 : 100.0});
         return 1;
     }
     double residual2(const Model& m, int i) const { return (data_[i] - m.x) * (data_[i] - m.x); }
     bool refine(Model& m, std::vector<uchar>& inlier, double*)
     {
+        refined.push_back(m.x);
         double sum = 0;
         int count = 0;
         for (int i = 0; i < numData(); ++i)
@@ -52,8 +56,11 @@ public:
         return true;
     }
 
+    std::vector<double> refined;
+
 private:
     std::vector<double> data_;
+    std::vector<double> script_;
     int calls_ = 0;
 };
 
@@ -82,6 +89,27 @@ TEST(RobustEstimate, LocalOptimisationAlsoRunsOnModelsThatOnlyBeatTheBestScoreBe
     EXPECT_EQ(near0, 60);
     EXPECT_EQ(std::count(inliers.begin() + 60, inliers.end(), 1), 0);
     EXPECT_NEAR(stats.score, 40 + 60 * 0.0544, 0.5); // 40 outliers at t^2 = 1, inliers' mean square ~0.054
+}
+
+TEST(RobustEstimate, NoLocalOptimisationForAModelInsideTheBestModelsInliers)
+{
+    // 0.95 finds the 60 points near 0 by its optimisation (three rounds: from 0.95, 0.18, 0). 0.5 and then -0.3 each
+    // score better raw than the raw models before them, but their inliers are the best model's: their optimisation
+    // would return there, and does not run (without the rule both ran, and ended at 0 again). 9.9 (the cluster at
+    // 10) scores worse than the raw models before it: no candidate. The result is the optimised first.
+    ScriptedLocation est({0.95, 0.5, -0.3, 9.9});
+    od::RobustOptions opt;
+    opt.threshold = 1.0;
+    opt.sprt = false;
+    opt.maxIters = 50;
+    ScriptedLocation::Model best{0};
+    std::vector<uchar> inliers;
+    ASSERT_TRUE(od::robustEstimate(est, opt, best, inliers));
+    EXPECT_NEAR(best.x, 0.0, 1e-12);
+    ASSERT_EQ(est.refined.size(), 3u);
+    EXPECT_EQ(est.refined.front(), 0.95);
+    EXPECT_EQ(std::count(inliers.begin(), inliers.begin() + 60, 1), 60);
+    EXPECT_EQ(std::count(inliers.begin() + 60, inliers.end(), 1), 0);
 }
 
 namespace {
