@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <limits>
 #if defined(__x86_64__) || defined(__SSE2__)
@@ -271,6 +272,32 @@ inline void polarLanes(const PolarPoint* x, const int* idx, PolarLanes<V>& p)
     std::memcpy(&p.ir, f[4], sizeof(V));
 }
 
+#ifdef OMNI_AVX2_LANES
+/** polarLanes for four lanes, with the same values: x, y, r2, r of a point are contiguous, so four loads and a 4 x 4
+transpose in registers (the scalar stores and vector loads of the generic form stalled on store forwarding: about a
+third of pairResiduals2Avx2's cycles under perf). */
+__attribute__((target("avx2"))) inline void polarLanes(const PolarPoint* x, const int* idx,
+                                                        PolarLanes<DoubleLanes4>& p)
+{
+    static_assert(sizeof(PolarPoint) == 5 * sizeof(double) && offsetof(PolarPoint, y) == sizeof(double) &&
+                      offsetof(PolarPoint, r2) == 2 * sizeof(double) && offsetof(PolarPoint, r) == 3 * sizeof(double),
+                  "PolarPoint: x, y, r2, r, ir in this order");
+    const PolarPoint& a = x[idx ? idx[0] : 0];
+    const PolarPoint& b = x[idx ? idx[1] : 1];
+    const PolarPoint& c = x[idx ? idx[2] : 2];
+    const PolarPoint& d = x[idx ? idx[3] : 3];
+    const __m256d pa = _mm256_loadu_pd(&a.x), pb = _mm256_loadu_pd(&b.x), pc = _mm256_loadu_pd(&c.x),
+                  pd = _mm256_loadu_pd(&d.x);
+    const __m256d ab0 = _mm256_unpacklo_pd(pa, pb), ab1 = _mm256_unpackhi_pd(pa, pb); // (a.x b.x a.r2 b.r2), (a.y ..)
+    const __m256d cd0 = _mm256_unpacklo_pd(pc, pd), cd1 = _mm256_unpackhi_pd(pc, pd);
+    p.x = DoubleLanes4(_mm256_permute2f128_pd(ab0, cd0, 0x20));
+    p.y = DoubleLanes4(_mm256_permute2f128_pd(ab1, cd1, 0x20));
+    p.r2 = DoubleLanes4(_mm256_permute2f128_pd(ab0, cd0, 0x31));
+    p.r = DoubleLanes4(_mm256_permute2f128_pd(ab1, cd1, 0x31));
+    p.ir = DoubleLanes4(_mm256_set_pd(d.ir, c.ir, b.ir, a.ir));
+}
+#endif
+
 /** rayWithDerivative of points in lanes, for the common case only: ok is cleared in the lanes off it (no ray, or at
 the centre), which hold garbage, for the scalar functions to redo. */
 template <class V>
@@ -320,6 +347,13 @@ inline int pairResiduals2Lanes(const PolarPoint* x1, const PolarPoint* x2, const
         sqrtOf(den, root);
         const V e = c / root;
         const V e2 = e * e;
+        bool all = true;
+        for (int l = 0; l < L; ++l)
+            all = all && ok[l];
+        if (all) { // the common case, stored as one vector
+            std::memcpy(res2 + i, &e2, sizeof(V));
+            continue;
+        }
         for (int l = 0; l < L; ++l) {
             const int j = idx ? idx[i + l] : i + l;
             res2[i + l] = ok[l] ? e2[l] : pairResidual2(x1[j], x2[j], a, b, E, invScale);
