@@ -64,6 +64,17 @@ private:
     int calls_ = 0;
 };
 
+// The robust loop on the scripted problem: threshold 1, no SPRT (every model is scored), up to 50 samples.
+bool estimateScripted(ScriptedLocation& est, ScriptedLocation::Model& best, std::vector<uchar>& inliers,
+                      od::RobustStats* stats = nullptr)
+{
+    od::RobustOptions opt;
+    opt.threshold = 1.0;
+    opt.sprt = false;
+    opt.maxIters = 50;
+    return od::robustEstimate(est, opt, best, inliers, stats);
+}
+
 } // namespace
 
 TEST(RobustEstimate, LocalOptimisationAlsoRunsOnModelsThatOnlyBeatTheBestScoreBeforeItsOptimisation)
@@ -74,14 +85,10 @@ TEST(RobustEstimate, LocalOptimisationAlsoRunsOnModelsThatOnlyBeatTheBestScoreBe
     // is often written) would never optimise it and return 10: the drift of findOmniEssential on 150 points
     // (a 4 % off, two outliers near the rim taken in) had this cause.
     ScriptedLocation est;
-    od::RobustOptions opt;
-    opt.threshold = 1.0;
-    opt.sprt = false;
-    opt.maxIters = 50;
     ScriptedLocation::Model best{0};
     std::vector<uchar> inliers;
     od::RobustStats stats;
-    ASSERT_TRUE(od::robustEstimate(est, opt, best, inliers, &stats));
+    ASSERT_TRUE(estimateScripted(est, best, inliers, &stats));
     EXPECT_NEAR(best.x, 0.0, 0.05);
     int near0 = 0;
     for (int i = 0; i < 60; ++i)
@@ -98,13 +105,9 @@ TEST(RobustEstimate, NoLocalOptimisationForAModelInsideTheBestModelsInliers)
     // would return there, and does not run (without the rule both ran, and ended at 0 again). 9.9 (the cluster at
     // 10) scores worse than the raw models before it: no candidate. The result is the optimised first.
     ScriptedLocation est({0.95, 0.5, -0.3, 9.9});
-    od::RobustOptions opt;
-    opt.threshold = 1.0;
-    opt.sprt = false;
-    opt.maxIters = 50;
     ScriptedLocation::Model best{0};
     std::vector<uchar> inliers;
-    ASSERT_TRUE(od::robustEstimate(est, opt, best, inliers));
+    ASSERT_TRUE(estimateScripted(est, best, inliers));
     EXPECT_NEAR(best.x, 0.0, 1e-12);
     ASSERT_EQ(est.refined.size(), 3u);
     EXPECT_EQ(est.refined.front(), 0.95);
