@@ -52,8 +52,9 @@ bool smallestEigenvector(Eigen::Matrix<double, 9, 9>& AtA, Eigen::Matrix<double,
         const Eigen::Matrix<double, 9, 9> L = llt.matrixL();
         e << 0.41, 0.29, 0.33, -0.27, 0.35, 0.31, 0.30, -0.34, 0.36; // generic start
         bool converged = false;
-        // Up to 64 steps: with noisy rays the ratio of the two smallest eigenvalues is often 0.3 to 0.7 (about 5 % of the
-        // speed benchmark's calls took 33 or more steps), and a step costs 1/200 of the fall-back.
+        // Up to 64 steps: with noisy rays the ratio of the two smallest eigenvalues is often 0.3 to 0.7 (about 5 % of
+        // the speed benchmark's calls took 33 or more steps), and a step costs about 1/200 of the fall-back's
+        // instructions.
         for (int it = 0; it < 64 && !converged; ++it) {
             Eigen::Matrix<double, 9, 1> next = e;
             choleskySolve(L, next);

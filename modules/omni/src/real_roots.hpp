@@ -21,15 +21,6 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-//! p(t) = c[0] + c[1] t + ... + c[degree] t^degree by Horner's rule.
-inline double evalPolynomial(const double* c, int degree, double t)
-{
-    double v = c[degree];
-    for (int i = degree - 1; i >= 0; --i)
-        v = v * t + c[i];
-    return v;
-}
-
 //! The k-th of the D + 1 Chebyshev points of the first kind on [-1, 1], cos(pi (k + 1/2) / (D + 1)) (computed once).
 template <int D>
 inline double chebyshevNode(int k)
@@ -190,8 +181,8 @@ interval is halved (de Casteljau), down to 2^-kMaxDepth of (-1, 1), where a sign
 root and none is not (a tangency, or a complex pair that close to the axis). It replaced an isolation by derivatives
 (the roots of p^(k) bracket those of p^(k-1)) that took 40 % of the 9-point solve: on that solver's polynomials of
 the speed benchmark's data it finds the same roots in less than half the time, and perf_lens_solvers' 9-point solve
-went from 4.6-5.1 to 3.4-4.5 us with the same candidates. critical (optional, room for D - 1): the critical points of p in (-1, 1) (the
-real roots of p'), increasing, their count in *nCritical. */
+went from 4.6-5.1 to 3.4-4.5 us with the same candidates. critical (optional, room for D - 1): the critical points
+of p in (-1, 1) (the real roots of p'), increasing, their count in *nCritical. */
 template <int D>
 int realRootsInUnitInterval(const double (&c)[D + 1], double* roots, double* critical = nullptr,
                             int* nCritical = nullptr)

@@ -45,6 +45,15 @@ void fromRoots(const std::vector<double>& real, const std::vector<std::complex<d
     std::copy(p.begin(), p.end(), c);
 }
 
+// p(t) = c[0] + c[1] t + ... + c[degree] t^degree by Horner's rule.
+double evalPolynomial(const double* c, int degree, double t)
+{
+    double v = c[degree];
+    for (int i = degree - 1; i >= 0; --i)
+        v = v * t + c[i];
+    return v;
+}
+
 std::vector<double> inside(std::vector<double> r)
 {
     r.erase(std::remove_if(r.begin(), r.end(), [](double x) { return !(x > -1 && x < 1); }), r.end());
@@ -141,7 +150,7 @@ TEST(ChebyshevInterpolation, ReproducesAPolynomialOfItsDegree)
         for (double& ci : c)
             ci = rng.uniform(-2.0, 2.0);
         for (int k = 0; k <= kD; ++k)
-            f[k] = d::evalPolynomial(c, kD, d::chebyshevNode<kD>(k));
+            f[k] = evalPolynomial(c, kD, d::chebyshevNode<kD>(k));
         d::chebyshevInterpolation<kD>(f, back);
         for (int i = 0; i <= kD; ++i)
             EXPECT_NEAR(back[i], c[i], 1e-13) << "trial " << trial << ", coefficient " << i;
