@@ -6,7 +6,9 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace cv {
 namespace omni {
@@ -16,78 +18,168 @@ bool projectToEssential(const Matx33d& F, Matx33d& E, bool closedForm);
 
 namespace {
 
-// x <- (L L')^-1 x for the lower-triangular 9 x 9 L, by the two substitutions written out (Eigen's LLT::solve ran
-// them as dynamic-size blocks: a third of essentialFromRays' instructions).
-inline void choleskySolve(const Eigen::Matrix<double, 9, 9>& L, Eigen::Matrix<double, 9, 1>& x)
+// The smallest eigenvalue of a symmetric tridiagonal matrix (diagonal d, off-diagonal o) and its unit eigenvector:
+// Newton's method on log det(T - x I) = sum_i log q_i from x = 0 up (q_i the pivots of the LDL' factorisation of
+// T - x I, d/dx log q_i from the same recurrence), then two steps of inverse iteration on T - x I. det(T - x I) has
+// only real roots, all >= 0 here (T is similar to the positive semidefinite A'A), so the iteration rises
+// monotonically to the smallest, quadratically once near it (Newton's method on a polynomial with real roots, from
+// below the smallest; at a double root linearly, halving the distance per step). x then sits at lambda0 to rounding,
+// and each inverse step reduces the other eigenvectors by (lambda0 - x) / (lambda1 - x). count: how many eigenvalues
+// are below tiny (a Sturm count). False when Newton's method has not converged in 100 steps or x is not finite.
+bool smallestTridiagonalEigenpair(const double (&d)[9], const double (&o)[8], double tiny, double (&y)[9], int& count)
 {
+    double o2[8], o2max = 1;
+    for (int i = 0; i < 8; ++i) {
+        o2[i] = o[i] * o[i];
+        o2max = std::max(o2max, o2[i]);
+    }
+    double scale = 0; // Gershgorin's bound on |T|
+    for (int i = 0; i < 9; ++i)
+        scale = std::max(scale, std::abs(d[i]) + (i > 0 ? std::abs(o[i - 1]) : 0.0) + (i < 8 ? std::abs(o[i]) : 0.0));
+    if (!(scale > 0) || !std::isfinite(scale))
+        return false;
+    // A pivot smaller than this is taken as -pivMin in the count, as LAPACK's bisection (dstebz) does, so that
+    // o^2 / q stays finite.
+    const double pivMin = std::numeric_limits<double>::min() * o2max;
+    count = 0;
+    double q = d[0] - tiny;
     for (int i = 0; i < 9; ++i) {
-        double v = x(i);
-        for (int j = 0; j < i; ++j)
-            v -= L(i, j) * x(j);
-        x(i) = v / L(i, i);
+        if (i > 0)
+            q = d[i] - tiny - o2[i - 1] / q;
+        if (std::abs(q) < pivMin)
+            q = -pivMin;
+        count += q < 0;
     }
-    for (int i = 8; i >= 0; --i) {
-        double v = x(i);
-        for (int j = i + 1; j < 9; ++j)
-            v -= L(j, i) * x(j);
-        x(i) = v / L(i, i);
+    double x = 0;
+    for (int it = 0; it < 100; ++it) {
+        // sum_i q_i' / q_i with q_i' = d q_i / dx = -1 + o_{i-1}^2 q_{i-1}' / q_{i-1}^2.
+        double q = d[0] - x, dq = -1, sum = 0;
+        bool below = q > pivMin;
+        for (int i = 0; i < 9; ++i) {
+            const double r = 1.0 / q;
+            sum += dq * r;
+            if (i == 8)
+                break;
+            dq = -1 + o2[i] * dq * r * r;
+            q = d[i + 1] - x - o2[i] * r;
+            below = below && q > pivMin;
+        }
+        if (!below || !(sum < 0) || !std::isfinite(sum))
+            break; // at the smallest eigenvalue to rounding (or past it by rounding: still as good for the vector)
+        const double step = -1.0 / sum;
+        x += step;
+        if (step <= 1e-15 * x || step <= 1e-17 * scale)
+            break;
+        if (it == 99)
+            return false; // a (nearly) double eigenvalue: Newton's method converges linearly there
     }
+    if (!std::isfinite(x))
+        return false;
+    // Inverse iteration: (T - x I) y = y twice, from (1, ..., 1). A pivot below the rounding of T (x is lambda0 to
+    // the last bits) becomes that rounding: a perturbation of T at the level of its own errors.
+    const double pivFloor = 1e-16 * scale;
+    double l[8], piv[9];
+    piv[0] = d[0] - x;
+    for (int i = 0; i < 9; ++i) {
+        if (std::abs(piv[i]) < pivFloor)
+            piv[i] = piv[i] < 0 ? -pivFloor : pivFloor;
+        if (i == 8)
+            break;
+        l[i] = o[i] / piv[i];
+        piv[i + 1] = d[i + 1] - x - l[i] * o[i];
+    }
+    for (double& v : y)
+        v = 1.0;
+    for (int step = 0; step < 2; ++step) {
+        for (int i = 1; i < 9; ++i)
+            y[i] -= l[i - 1] * y[i - 1];
+        y[8] /= piv[8];
+        for (int i = 7; i >= 0; --i)
+            y[i] = y[i] / piv[i] - l[i] * y[i + 1];
+        double n2 = 0;
+        for (double v : y)
+            n2 += v * v;
+        const double inv = 1.0 / std::sqrt(n2);
+        if (!std::isfinite(inv) || !(inv > 0))
+            return false;
+        for (double& v : y)
+            v *= inv;
+    }
+    return true;
 }
 
-// The unit eigenvector of the smallest eigenvalue of the 9x9 A'A (lower triangle filled). Inverse iteration with
-// a Cholesky factor of A'A + mu I (mu tiny, so that an exactly singular A'A factors too): every step multiplies
-// the error by (lambda0 + mu) / (lambda1 + mu), so a well-determined E converges in a few steps, about ten times
-// faster than a full 9x9 eigen decomposition (which remains the fall-back). False when the null space is not
-// one-dimensional (the rays do not determine E).
-bool smallestEigenvector(Eigen::Matrix<double, 9, 9>& AtA, Eigen::Matrix<double, 9, 1>& e)
+// The unit eigenvector of the smallest eigenvalue of the 9x9 A'A (lower triangle filled): Householder
+// tridiagonalisation Q' A'A Q = T (Golub and Van Loan, algorithm 8.3.1), T's smallest eigenpair
+// (smallestTridiagonalEigenpair), back by Q. Its cost does not depend on the gap between the two smallest
+// eigenvalues. Inverse iteration on A'A itself, the earlier method, took 3 to 64 steps with noisy rays, and many
+// more for the wrong lenses of minimal samples, before a full eigen decomposition; the essential matrices of
+// solveOmniMinimal's solutions took 19.5 K instructions each on the speed benchmark's samples, now 12.5 K
+// (callgrind). False when the null space is not one-dimensional (the second smallest eigenvalue below 1e-14 of the
+// trace: the rays do not determine E).
+bool smallestEigenvector(const Eigen::Matrix<double, 9, 9>& AtA, Eigen::Matrix<double, 9, 1>& e)
 {
-    AtA.triangularView<Eigen::StrictlyUpper>() = AtA.transpose();
-    const double tr = AtA.trace();
+    double S[9][9];
+    for (int c = 0; c < 9; ++c)
+        for (int r = c; r < 9; ++r)
+            S[r][c] = S[c][r] = AtA(r, c);
+    double tr = 0;
+    for (int i = 0; i < 9; ++i)
+        tr += S[i][i];
     if (!(tr > 0) || !std::isfinite(tr))
         return false;
-    Eigen::Matrix<double, 9, 9> S = AtA;
-    S.diagonal().array() += 1e-13 * tr;
-    Eigen::LLT<Eigen::Matrix<double, 9, 9>> llt(S);
-    if (llt.info() == Eigen::Success) {
-        const Eigen::Matrix<double, 9, 9> L = llt.matrixL();
-        e << 0.41, 0.29, 0.33, -0.27, 0.35, 0.31, 0.30, -0.34, 0.36; // generic start
-        bool converged = false;
-        // Up to 64 steps: with noisy rays the ratio of the two smallest eigenvalues is often 0.3 to 0.7 (about 5 % of
-        // the speed benchmark's calls took 33 or more steps), and a step costs about 1/200 of the fall-back's
-        // instructions.
-        for (int it = 0; it < 64 && !converged; ++it) {
-            Eigen::Matrix<double, 9, 1> next = e;
-            choleskySolve(L, next);
-            const double nn = next.norm();
-            if (!(nn > 0) || !std::isfinite(nn))
-                break;
-            next /= nn;
-            converged = std::min((next - e).squaredNorm(), (next + e).squaredNorm()) < 1e-24;
-            e = next;
+    double v[7][9], beta[7], d[9], o[8];
+    for (int k = 0; k < 7; ++k) {
+        // H_k = I - beta v v' on rows and columns k + 1.. maps S(k+1.., k) onto a multiple of the first axis.
+        double alpha2 = 0;
+        for (int i = k + 1; i < 9; ++i)
+            alpha2 += S[i][k] * S[i][k];
+        const double alpha = std::sqrt(alpha2), x0 = S[k + 1][k];
+        const double s = x0 >= 0 ? -alpha : alpha;
+        o[k] = s;
+        beta[k] = 0;
+        if (alpha == 0)
+            continue;
+        for (int i = k + 1; i < 9; ++i)
+            v[k][i] = S[i][k];
+        v[k][k + 1] = x0 - s;
+        beta[k] = 1.0 / (alpha * (alpha + std::abs(x0))); // 2 / v'v
+        // B <- H B H for the trailing block B: p = beta B v, w = p - (beta p'v / 2) v, B -= v w' + w v'.
+        double p[9], pv = 0;
+        for (int i = k + 1; i < 9; ++i) {
+            double sum = 0;
+            for (int j = k + 1; j < 9; ++j)
+                sum += S[i][j] * v[k][j];
+            p[i] = beta[k] * sum;
+            pv += p[i] * v[k][i];
         }
-        if (converged) {
-            // The second smallest eigenvalue, by inverse iteration orthogonal to e: near zero = degenerate.
-            Eigen::Matrix<double, 9, 1> f;
-            f << 0.3, -0.25, 0.4, 0.35, -0.3, 0.28, -0.37, 0.32, 0.29;
-            for (int it = 0; it < 3; ++it) {
-                f -= e * e.dot(f);
-                choleskySolve(L, f);
-                f -= e * e.dot(f);
-                const double nf = f.norm();
-                if (!(nf > 0) || !std::isfinite(nf))
-                    return false;
-                f /= nf;
-            }
-            return f.dot(AtA * f) > 1e-14 * tr;
-        }
+        const double K = 0.5 * beta[k] * pv;
+        for (int i = k + 1; i < 9; ++i)
+            p[i] -= K * v[k][i];
+        for (int i = k + 1; i < 9; ++i)
+            for (int j = k + 1; j < 9; ++j)
+                S[i][j] -= v[k][i] * p[j] + p[i] * v[k][j];
     }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(AtA);
-    if (eig.info() != Eigen::Success)
+    for (int i = 0; i < 9; ++i)
+        d[i] = S[i][i];
+    o[7] = S[8][7];
+    double y[9];
+    int below = 0;
+    if (!smallestTridiagonalEigenpair(d, o, 1e-14 * tr, y, below) || below > 1)
         return false;
-    if (!(eig.eigenvalues()(1) > 1e-14 * std::max(eig.eigenvalues()(8), 1e-300)))
-        return false;
-    e = eig.eigenvectors().col(0);
-    return true;
+    // e = Q y = H_0 H_1 ... H_6 y.
+    for (int k = 6; k >= 0; --k) {
+        if (beta[k] == 0)
+            continue;
+        double dot = 0;
+        for (int i = k + 1; i < 9; ++i)
+            dot += v[k][i] * y[i];
+        dot *= beta[k];
+        for (int i = k + 1; i < 9; ++i)
+            y[i] -= dot * v[k][i];
+    }
+    for (int i = 0; i < 9; ++i)
+        e(i) = y[i];
+    return e.allFinite();
 }
 
 } // namespace

@@ -81,6 +81,57 @@ TEST(EssentialFromRays, ExactOnNoiseFreeRaysOfBothHemispheres)
     }
 }
 
+// The least-squares E of noisy and of unrelated ray pairs (the wrong lenses of minimal samples) is the SVD's: the
+// right singular vector of the smallest singular value of A (rows q (x) p) as F, projected to U diag(1, 1, 0) V'
+// by F's SVD, within the eigenvector's conditioning (1e-13 over the relative gap of the two smallest eigenvalues of
+// A'A). The count of the comparisons whose gap leaves a meaningful tolerance is checked too.
+TEST(EssentialFromRays, IsTheSvdSolutionOnNoisyAndUnrelatedRays)
+{
+    RNG rng(29);
+    int compared = 0;
+    for (int trial = 0; trial < 600; ++trial) {
+        const int n = (trial % 4 == 0) ? 8 : (trial % 4 == 1) ? 9 : (trial % 4 == 2) ? 15 : 40;
+        const double noise = (trial / 4) % 3 == 0 ? 1e-3 : (trial / 4) % 3 == 1 ? 3e-2 : -1.0; // -1: unrelated
+        Matx33d R;
+        Vec3d t;
+        std::vector<Vec3d> p, q;
+        makeRays(n, 1000 + trial, R, t, p, q);
+        for (int i = 0; i < n; ++i) {
+            if (noise < 0)
+                q[i] = normalize(Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1)));
+            else {
+                p[i] = normalize(p[i] + Vec3d(rng.gaussian(noise), rng.gaussian(noise), rng.gaussian(noise)));
+                q[i] = normalize(q[i] + Vec3d(rng.gaussian(noise), rng.gaussian(noise), rng.gaussian(noise)));
+            }
+        }
+        Mat A(n, 9, CV_64F);
+        for (int i = 0; i < n; ++i)
+            for (int r = 0; r < 3; ++r)
+                for (int c = 0; c < 3; ++c)
+                    A.at<double>(i, 3 * r + c) = q[i][r] * p[i][c];
+        Mat w, u, vt;
+        SVD::compute(A, w, u, vt, SVD::FULL_UV);
+        const double s8 = w.at<double>(7), s9 = n > 8 ? w.at<double>(8) : 0.0;
+        const double relGap = (s8 * s8 - s9 * s9) / std::pow(norm(A), 2);
+        Matx33d F;
+        for (int k = 0; k < 9; ++k)
+            F.val[k] = vt.at<double>(8, k);
+        Matx33d Uf, Vft;
+        Vec3d wf;
+        SVD::compute(F, wf, Uf, Vft, SVD::FULL_UV);
+        const Matx33d Eref = Uf * Matx33d::diag(Vec3d(1, 1, 0)) * Vft;
+        Matx33d E;
+        ASSERT_TRUE(od::essentialFromRays(p.data(), q.data(), nullptr, n, E)) << trial;
+        const double tol = 1e-13 / relGap + 1e-11;
+        if (tol > 1e-4)
+            continue; // E is not determined to a meaningful tolerance
+        ++compared;
+        EXPECT_LT(std::min(norm(E - Eref, NORM_INF), norm(E + Eref, NORM_INF)), tol)
+            << "trial " << trial << " n " << n << " noise " << noise << " relative gap " << relGap;
+    }
+    EXPECT_GT(compared, 550);
+}
+
 TEST(EssentialFromRays, IndexedSubsetAndDegenerateInput)
 {
     Matx33d R, E;
