@@ -114,8 +114,9 @@ bool smallestTridiagonalEigenpair(const double (&d)[9], const double (&o)[8], do
 // eigenvalues. Inverse iteration on A'A itself, the earlier method, took 3 to 64 steps with noisy rays, and many
 // more for the wrong lenses of minimal samples, before a full eigen decomposition; the essential matrices of
 // solveOmniMinimal's solutions took 19.5 K instructions each on the speed benchmark's samples, now 12.5 K
-// (callgrind). False when the null space is not one-dimensional (the second smallest eigenvalue below 1e-14 of the
-// trace: the rays do not determine E).
+// (callgrind). The reflections are written out: Eigen::Tridiagonalization runs them as dynamic-size blocks, and with
+// it the call took 17.8 K instructions. False when the null space is not one-dimensional (the second smallest
+// eigenvalue below 1e-14 of the trace: the rays do not determine E).
 bool smallestEigenvector(const Eigen::Matrix<double, 9, 9>& AtA, Eigen::Matrix<double, 9, 1>& e)
 {
     double S[9][9];
