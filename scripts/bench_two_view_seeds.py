@@ -10,14 +10,15 @@ more than one draw.
 
     PYTHONPATH=build/python .venv/bin/python scripts/bench_two_view_seeds.py [--offsets 5] [--trials 5]
         [--noise 1.0] [--outliers 0.15 0.30] [--save FILE.npz] [--compare FILE.npz] [--true-inliers]
-        [--paper | --bundle] [--fov-sigma S] [--fov-offset D]
+        [--paper | --bundle] [--fov-sigma S] [--fov-offset D] [--fov-check Z]
 
 --paper runs the paper's estimate (refine=False: no local optimisation, no final refinement) instead of the refined
 one; --bundle follows the refined one by the two-view gold standard (bundleAdjustOmni of the two frames on its
 inliers, a scene point per correspondence): with --true-inliers, the floor of any estimator on these data.
 --fov-sigma S gives findOmniEssential (and the --bundle adjustment) the field-of-view prior fovPriorSigma=S
 (0 none, the default; < 0 exact), centred on the true view angle plus --fov-offset D degrees (a lens specification
-D degrees off; camera0.fov, the 9-point stage's theta_m, moves with it even without a prior).
+D degrees off; camera0.fov, the 9-point stage's theta_m, moves with it even without a prior); --fov-check Z is
+findOmniEssential's fovPriorCheck (the prior-data conflict above which the prior is dropped; 0 never, default 3).
 --true-inliers hands the estimator only the true correspondences of every pair: the floor of these data with the
 outliers removed. --save writes every pair's errors (ray, R, t, precision, recall per outlier ratio); --compare reads
 such a file of another build (same options) and prints the paired difference of the ray-angle error (and of the
@@ -40,7 +41,7 @@ from cvomni.bench import noise as N
 
 
 def medians(cam, sigma, ratio, trials, frames, offset, pairs_out, true_inliers=False, refine=True, bundle=False,
-            fov_sigma=0.0, fov_offset=0.0):
+            fov_sigma=0.0, fov_offset=0.0, fov_check=3.0):
     """Median over trials of the per-trial median over pairs: ray, R, t (deg), precision, recall; every pair's row
     is appended to pairs_out."""
     camera0 = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov + fov_offset)
@@ -55,7 +56,7 @@ def medians(cam, sigma, ratio, trials, frames, offset, pairs_out, true_inliers=F
             if true_inliers:  # the floor: the same estimator on the true correspondences alone
                 p1, p2, inl = p1[inl], p2[inl], inl[inl]
             e = N.two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed + p + offset, refine=refine,
-                                  bundle=bundle, fov_sigma=fov_sigma)
+                                  bundle=bundle, fov_sigma=fov_sigma, fov_check=fov_check)
             rows.append([e["ray"], e["rot"], e["tdir"], e["precision"], e["recall"]])
         pairs_out.extend(rows)
         per_trial.append(np.nanmedian(np.array(rows, float), axis=0))
@@ -81,11 +82,15 @@ def main(argv=None) -> int:
                    help="findOmniEssential's fovPriorSigma, degrees (0: no prior; < 0: exact)")
     p.add_argument("--fov-offset", type=float, default=0.0,
                    help="camera0.fov (the prior) minus the true view angle, degrees")
+    p.add_argument("--fov-check", type=float, default=3.0,
+                   help="findOmniEssential's fovPriorCheck (standard deviations; 0: the prior is never dropped)")
     a = p.parse_args(argv)
     if a.paper and a.bundle:
         p.error("--paper and --bundle exclude each other")
     if not (np.isfinite(a.fov_sigma) and np.isfinite(a.fov_offset)):
         p.error("--fov-sigma and --fov-offset must be finite")
+    if not (np.isfinite(a.fov_check) and a.fov_check >= 0):
+        p.error("--fov-check must be finite and >= 0")
     if a.offsets < 1 or a.trials < 1 or a.frames < 2 or a.noise < 0 or any(not 0 <= r < 1 for r in a.outliers):
         p.error("need offsets >= 1, trials >= 1, frames >= 2, noise >= 0 and outlier ratios in [0, 1)")
     cam = N.true_camera()
@@ -93,7 +98,8 @@ def main(argv=None) -> int:
     print(f"{kind} two-view estimate, {a.noise:g} px, {a.trials} trials x {a.frames - 1} pairs, "
           f"RANSAC seeds shifted by 0..{100 * (a.offsets - 1)}"
           + (f", fov prior sigma {a.fov_sigma:g} deg" if a.fov_sigma else "")
-          + (f", camera0.fov {a.fov_offset:+g} deg off" if a.fov_offset else ""))
+          + (f", camera0.fov {a.fov_offset:+g} deg off" if a.fov_offset else "")
+          + (f", prior check {a.fov_check:g}" if a.fov_sigma > 0 else ""))
     print("outliers  offset   ray deg   R deg   t deg   precision  recall")
     saved = {}
     other = np.load(a.compare) if a.compare else None
@@ -102,7 +108,7 @@ def main(argv=None) -> int:
         pairs = []
         for o in range(a.offsets):
             m = medians(cam, a.noise, ratio, a.trials, a.frames, 100 * o, pairs, a.true_inliers, not a.paper, a.bundle,
-                        a.fov_sigma, a.fov_offset)
+                        a.fov_sigma, a.fov_offset, a.fov_check)
             rays.append(m[0])
             print(f"{100 * ratio:6.0f} %  {100 * o:6d}   {m[0]:7.3f}  {m[1]:6.3f}  {m[2]:6.3f}   {m[3]:8.4f}  {m[4]:6.4f}",
                   flush=True)

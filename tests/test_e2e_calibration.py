@@ -102,3 +102,17 @@ def test_two_images_take_the_fov_prior(turntable, omni_calibrate, tmp_path):
                              build=Path(omni_calibrate).parent.parent)["camera"]["fov_deg"]
     assert abs(exact - TURNTABLE["fov"]) < 1e-6, (exact, free)
     assert abs(free - TURNTABLE["fov"]) > 1e-3, (exact, free)
+
+
+def test_a_view_angle_the_images_contradict_is_not_used(calibrated, omni_calibrate, tmp_path):
+    # --fov 17 degrees off the lens: the bundle adjustment's test of the prior finds that the images contradict it
+    # (measured 11.7 standard deviations) and adjusts without it, with a warning; the right --fov is kept silently.
+    assert "the prior was not used" not in calibrated["proc"].stderr
+    out = tmp_path / "wrong.json"
+    proc = subprocess.run([omni_calibrate, "--images", str(calibrated["images"]), "--fov", str(TURNTABLE["fov"] + 17),
+                           "--out", str(out), "--seed", "0"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert "standard deviations from --fov 200.00" in proc.stderr and "the prior was not used" in proc.stderr
+    # the images' own view angle (the turntable leaves it weakly observed: 186.0 measured), not the prior's
+    assert abs(load_json(out)["camera"]["fov_deg"] - TURNTABLE["fov"]) < 5.0

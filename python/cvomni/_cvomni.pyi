@@ -215,6 +215,14 @@ class OmniEssentialParams:
     def __repr__(self) -> str:
         ...
     @property
+    def fovPriorCheck(self) -> float:
+        """
+        The test of the soft prior against the correspondences, in standard deviations: the final refinement runs again without the prior, and when the two fits' prior-data conflict exceeds this, the estimate without the prior is returned. 0: the prior is always used.
+        """
+    @fovPriorCheck.setter
+    def fovPriorCheck(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def fovPriorSigma(self) -> float:
         """
         The field-of-view prior of the final refinement, centred on camera0.fov, in degrees: 0 no prior; > 0 the standard deviation of camera0.fov (weighted as against one pixel of noise); < 0 camera0.fov is exact (only b is refined).
@@ -414,6 +422,16 @@ class BundleAdjustmentResult:
     def finalRms(self) -> float:
         ...
     @property
+    def fovPriorConflict(self) -> float:
+        """
+        With the soft field-of-view prior and its test: the prior-data conflict in standard deviations; 0 otherwise.
+        """
+    @property
+    def fovPriorDropped(self) -> bool:
+        """
+        The conflict exceeded fovPriorCheck: the result is the adjustment without the prior.
+        """
+    @property
     def initialRms(self) -> float:
         ...
     @property
@@ -438,13 +456,13 @@ def buildTracks(points1: typing.Any, points2: typing.Any, pairFrames: typing.Any
     """
     Tracks from pairwise matches (union-find on (frame, pixel)) -> (frameIds, trackIds, pixels).
     """
-def bundleAdjustOmni(frameIds: numpy.typing.ArrayLike, trackIds: numpy.typing.ArrayLike, pixels: numpy.typing.ArrayLike, camera: OmniCamera, R_cw: collections.abc.Sequence, t_cw: collections.abc.Sequence, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> BundleAdjustmentResult:
+def bundleAdjustOmni(frameIds: numpy.typing.ArrayLike, trackIds: numpy.typing.ArrayLike, pixels: numpy.typing.ArrayLike, camera: OmniCamera, R_cw: collections.abc.Sequence, t_cw: collections.abc.Sequence, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0) -> BundleAdjustmentResult:
     """
-    Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact).
+    Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never).
     """
-def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: SequenceCalibration, pairFrames: typing.Any = None, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> BundleAdjustmentResult:
+def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: SequenceCalibration, pairFrames: typing.Any = None, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0) -> BundleAdjustmentResult:
     """
-    Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact).
+    Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never).
     """
 def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> SequenceCalibration:
     """
@@ -486,7 +504,7 @@ def findEssentialWithLens(points1: numpy.typing.ArrayLike, points2: numpy.typing
     """
     The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask).
     """
-def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple[numpy.ndarray | None, OmniCamera, numpy.ndarray]:
+def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0) -> tuple[numpy.ndarray | None, OmniCamera, numpy.ndarray]:
     """
     Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
     omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
@@ -532,6 +550,15 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         pixel of noise, as bundleAdjustOmni's fovPriorSigma; at least 1e-6); < 0 camera0.fov is exact and only b is refined (the
         paper's one-parameter lens). Two views leave the scale of theta weakly observed on a short baseline: a lens
         specification's view angle pins the rim, as far as the specification is right.
+    fovPriorCheck : float
+        The test of the soft prior (fovPriorSigma > 0) against the correspondences, in standard deviations
+        (>= 0): the final refinement runs again without the prior, from the prior's result, and the prior-data
+        conflict z = |fov_D - fov| / sqrt(sigma_D^2 + fovPriorSigma^2) follows from the two fits (fov_D the view
+        angle without the prior, sigma_D its standard deviation from the rise of the cost and the noise of the
+        residuals). When z exceeds fovPriorCheck (3, the default: a consistent prior does that by chance 0.27 %
+        of the time), camera0.fov is wrong by more than the prior allows and the estimate without it is
+        returned. Where the data hardly constrain the view angle, z stays small and the prior is kept. 0: the
+        prior is always used.
     
     Returns
     -------

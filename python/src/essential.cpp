@@ -42,11 +42,15 @@ also a keyword argument of findOmniEssential; this class documents them and thei
                        "The field-of-view prior of the final refinement, centred on camera0.fov, in degrees: 0 no "
                        "prior; > 0 the standard deviation of camera0.fov (weighted as against one pixel of noise); "
                        "< 0 camera0.fov is exact (only b is refined).")
+        .def_readwrite("fovPriorCheck", &OmniEssentialParams::fovPriorCheck,
+                       "The test of the soft prior against the correspondences, in standard deviations: the final "
+                       "refinement runs again without the prior, and when the two fits' prior-data conflict exceeds "
+                       "this, the estimate without the prior is returned. 0: the prior is always used.")
         .def("__repr__", [](const OmniEssentialParams& p) {
             return py::str("OmniEssentialParams(seed={}, pretest9={}, relinearizeIters={}, fovTolerance={}, "
-                           "refine={}, localOptimization={}, matchScores=<{} values>, fovPriorSigma={})")
+                           "refine={}, localOptimization={}, matchScores=<{} values>, fovPriorSigma={}, fovPriorCheck={})")
                 .format(p.seed, p.pretest9, p.relinearizeIters, p.fovTolerance, p.refine, p.localOptimization,
-                        p.matchScores.size(), p.fovPriorSigma);
+                        p.matchScores.size(), p.fovPriorSigma, p.fovPriorCheck);
         });
 
     m.def(
@@ -54,7 +58,7 @@ also a keyword argument of findOmniEssential; this class documents them and thei
         [](const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera0, int method, double prob,
            double threshold, int maxIters, uint64_t seed, bool pretest9, int relinearizeIters, double fovTolerance,
            bool refine, bool localOptimization, const py::typing::Optional<ArrayLike>& matchScores,
-           double fovPriorSigma) {
+           double fovPriorSigma, double fovPriorCheck) {
             const cv::Mat p1 = points2dFromNumpy(points1, "points1");
             const cv::Mat p2 = points2dFromNumpy(points2, "points2");
             OmniEssentialParams params;
@@ -65,6 +69,7 @@ also a keyword argument of findOmniEssential; this class documents them and thei
             params.refine = refine;
             params.localOptimization = localOptimization;
             params.fovPriorSigma = fovPriorSigma;
+            params.fovPriorCheck = fovPriorCheck;
             if (!matchScores.is_none()) {
                 const cv::Mat scores = vectorFromNumpy(matchScores, "matchScores");
                 params.matchScores.assign(scores.begin<double>(), scores.end<double>());
@@ -87,7 +92,8 @@ also a keyword argument of findOmniEssential; this class documents them and thei
         py::arg("seed") = defaults.seed, py::arg("pretest9") = defaults.pretest9,
         py::arg("relinearizeIters") = defaults.relinearizeIters, py::arg("fovTolerance") = defaults.fovTolerance,
         py::arg("refine") = defaults.refine, py::arg("localOptimization") = defaults.localOptimization,
-        py::arg("matchScores") = py::none(), py::arg("fovPriorSigma") = defaults.fovPriorSigma, R"doc(
+        py::arg("matchScores") = py::none(), py::arg("fovPriorSigma") = defaults.fovPriorSigma,
+        py::arg("fovPriorCheck") = defaults.fovPriorCheck, R"doc(
 Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
 omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
 RANSAC pre-test, a 15-point two-parameter RANSAC on what survives, then the estimate from all inliers.
@@ -132,6 +138,15 @@ fovPriorSigma : float
     pixel of noise, as bundleAdjustOmni's fovPriorSigma; at least 1e-6); < 0 camera0.fov is exact and only b is refined (the
     paper's one-parameter lens). Two views leave the scale of theta weakly observed on a short baseline: a lens
     specification's view angle pins the rim, as far as the specification is right.
+fovPriorCheck : float
+    The test of the soft prior (fovPriorSigma > 0) against the correspondences, in standard deviations
+    (>= 0): the final refinement runs again without the prior, from the prior's result, and the prior-data
+    conflict z = |fov_D - fov| / sqrt(sigma_D^2 + fovPriorSigma^2) follows from the two fits (fov_D the view
+    angle without the prior, sigma_D its standard deviation from the rise of the cost and the noise of the
+    residuals). When z exceeds fovPriorCheck (3, the default: a consistent prior does that by chance 0.27 %
+    of the time), camera0.fov is wrong by more than the prior allows and the estimate without it is
+    returned. Where the data hardly constrain the view angle, z stays small and the prior is kept. 0: the
+    prior is always used.
 
 Returns
 -------

@@ -61,7 +61,7 @@ cv::Vec3d toVec3(const py::handle& obj, const char* name)
 
 BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, int maxIterations, bool refineLens,
                                 bool refineCenter, int minTrackLength, double minTriangulationAngle,
-                                double trackTolerance, double fovPrior, double fovPriorSigma)
+                                double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck)
 {
     BundleAdjustmentParams p;
     p.loss = loss;
@@ -75,6 +75,7 @@ BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, in
     p.trackTolerance = trackTolerance;
     p.fovPrior = fovPrior;
     p.fovPriorSigma = fovPriorSigma;
+    p.fovPriorCheck = fovPriorCheck;
     return p;
 }
 
@@ -82,7 +83,8 @@ BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, in
     py::arg("loss") = static_cast<int>(cv::omni::BA_LOSS_HUBER), py::arg("lossScale") = 1.0,                   \
     py::arg("threshold") = 3.0, py::arg("maxIterations") = 100, py::arg("refineLens") = true,                   \
     py::arg("refineCenter") = false, py::arg("minTrackLength") = 3, py::arg("minTriangulationAngle") = 0.5,     \
-    py::arg("trackTolerance") = 1e-3, py::arg("fovPrior") = 0.0, py::arg("fovPriorSigma") = 0.0
+    py::arg("trackTolerance") = 1e-3, py::arg("fovPrior") = 0.0, py::arg("fovPriorSigma") = 0.0,   \
+    py::arg("fovPriorCheck") = 3.0
 
 } // namespace
 
@@ -165,7 +167,12 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
         .def_readonly("initialRms", &BundleAdjustmentResult::initialRms)
         .def_readonly("finalRms", &BundleAdjustmentResult::finalRms)
         .def_readonly("numInliers", &BundleAdjustmentResult::numInliers)
-        .def_readonly("iterations", &BundleAdjustmentResult::iterations);
+        .def_readonly("iterations", &BundleAdjustmentResult::iterations)
+        .def_readonly("fovPriorConflict", &BundleAdjustmentResult::fovPriorConflict,
+                      "With the soft field-of-view prior and its test: the prior-data conflict in standard "
+                      "deviations; 0 otherwise.")
+        .def_readonly("fovPriorDropped", &BundleAdjustmentResult::fovPriorDropped,
+                      "The conflict exceeded fovPriorCheck: the result is the adjustment without the prior.");
 
     m.def(
         "calibrateSequence",
@@ -247,7 +254,7 @@ SequenceCalibration.)doc");
         [](const ArrayLike& frameIds, const ArrayLike& trackIds, const ArrayLike& pixels, const OmniCamera& camera,
            const py::sequence& R_cw, const py::sequence& t_cw, int loss, double lossScale, double threshold,
            int maxIterations, bool refineLens, bool refineCenter, int minTrackLength, double minTriangulationAngle,
-           double trackTolerance, double fovPrior, double fovPriorSigma) {
+           double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck) {
             const cv::Mat f = indexMatrix(frameIds, "frameIds", true), t = indexMatrix(trackIds, "trackIds", true);
             const cv::Mat u = points2dFromNumpy(pixels, "pixels");
             std::vector<cv::Matx33d> R;
@@ -258,7 +265,7 @@ SequenceCalibration.)doc");
                 tr.push_back(toVec3(h, "t_cw"));
             const BundleAdjustmentParams p = baParams(loss, lossScale, threshold, maxIterations, refineLens,
                                                       refineCenter, minTrackLength, minTriangulationAngle,
-                                                      trackTolerance, fovPrior, fovPriorSigma);
+                                                      trackTolerance, fovPrior, fovPriorSigma, fovPriorCheck);
             py::gil_scoped_release release;
             return cv::omni::bundleAdjustOmni(f, t, u, camera, R, tr, p);
         },
@@ -266,26 +273,29 @@ SequenceCalibration.)doc");
         py::arg("t_cw"), CVOMNI_BA_ARGS,
         "Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult. "
         "fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of "
-        "the full view angle at the view-field radius, < 0: that angle is exact).");
+        "the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): "
+        "the soft prior is dropped when the images contradict it by more (0: never).");
 
     m.def(
         "bundleAdjustSequence",
         [](const py::object& points1, const py::object& points2, const SequenceCalibration& initial,
            const py::object& pairFrames, int loss, double lossScale, double threshold, int maxIterations,
            bool refineLens, bool refineCenter, int minTrackLength, double minTriangulationAngle,
-           double trackTolerance, double fovPrior, double fovPriorSigma) {
+           double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck) {
             const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
             const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
             const BundleAdjustmentParams p = baParams(loss, lossScale, threshold, maxIterations, refineLens,
                                                       refineCenter, minTrackLength, minTriangulationAngle,
-                                                      trackTolerance, fovPrior, fovPriorSigma);
+                                                      trackTolerance, fovPrior, fovPriorSigma, fovPriorCheck);
             py::gil_scoped_release release;
             return cv::omni::bundleAdjustSequence(p1, p2, initial, frames, p);
         },
         py::arg("points1"), py::arg("points2"), py::arg("initial"), py::arg("pairFrames") = py::none(), CVOMNI_BA_ARGS,
         "Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. "
         "fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: "
-        "the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact).");
+        "the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); "
+        "fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more "
+        "(0: never).");
 }
 
 } // namespace cvomni_py

@@ -156,10 +156,12 @@ def test_estimator_non_finite_and_dtypes():
 
 @pytest.mark.parametrize("kwargs", [dict(prob=0.0), dict(prob=1.5), dict(threshold=0.0), dict(threshold=-1.0),
                                     dict(maxIters=0), dict(method=3), dict(fovPriorSigma=float("nan")),
-                                    dict(fovPriorSigma=float("inf")), dict(fovPriorSigma=1e-300)])
+                                    dict(fovPriorSigma=float("inf")), dict(fovPriorSigma=1e-300),
+                                    dict(fovPriorCheck=-1.0), dict(fovPriorCheck=float("nan"))])
 def test_estimator_bad_parameters(kwargs):
     cam, p1, p2 = synthetic_pair(40)
-    with pytest.raises(ValueError, match=r"prob|threshold|maxIters|method|fovPriorSigma must be finite|too small"):
+    with pytest.raises(ValueError,
+                       match=r"prob|threshold|maxIters|method|fovPriorSigma must be finite|too small|fovPriorCheck must"):
         cvomni.findOmniEssential(p1, p2, cam, **kwargs)
 
 

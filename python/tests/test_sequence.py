@@ -103,6 +103,15 @@ def test_bundle_adjustment_from_pairwise():
     assert _lens_error_deg(hard.camera, cam) < 0.15
     with pytest.raises(ValueError, match="fovPrior must be"):
         cvomni.bundleAdjustSequence(p1, p2, sc, fovPriorSigma=1.0)
+    # a soft prior is tested against the images: the right view angle is kept, one 6 degrees off is dropped
+    right = cvomni.bundleAdjustSequence(p1, p2, sc, fovPrior=cam.fov, fovPriorSigma=1.0)
+    assert not right.fovPriorDropped and 0 <= right.fovPriorConflict < 3, right.fovPriorConflict
+    wrong = cvomni.bundleAdjustSequence(p1, p2, sc, fovPrior=cam.fov + 6.0, fovPriorSigma=1.0)
+    assert wrong.fovPriorDropped and wrong.fovPriorConflict > 3, wrong.fovPriorConflict
+    assert abs(wrong.camera.fov - cam.fov) < 0.5 and _lens_error_deg(wrong.camera, cam) < 0.2
+    assert ba.fovPriorConflict == 0 and not ba.fovPriorDropped  # no prior, no test
+    with pytest.raises(ValueError, match="fovPriorCheck must be"):
+        cvomni.bundleAdjustSequence(p1, p2, sc, fovPrior=cam.fov, fovPriorSigma=1.0, fovPriorCheck=-1.0)
     # the same prior in every pair's findOmniEssential: exact puts each pair's view angle on camera0.fov
     exact = cvomni.calibrateSequence(p1, p2, prior, threshold=2.0, fovPriorSigma=-1.0)
     R = prior.radius / prior.scale

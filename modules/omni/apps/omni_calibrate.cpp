@@ -580,6 +580,11 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                 p.t = t;
             }
             const double secsBa = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+            if (ba.fovPriorDropped)
+                progress.warn("the images give a view angle of " + fmt("%.2f", ba.camera.fov) + " deg at the radius, " +
+                              fmt("%.1f", ba.fovPriorConflict) + " standard deviations from --fov " +
+                              fmt("%.2f", opt.fov) + " (--fov-sigma " + fmt("%g", opt.fovSigma) +
+                              "): the prior was not used; check --fov");
             progress.stage("adjusted lens: a " + fmt("%.5f", res.camera.a) + ", b " + fmt("%.5f", res.camera.b) +
                            ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
                            " px over " + std::to_string(ba.numInliers) + " observations (" + fmt("%.1f", secsBa) +

@@ -125,6 +125,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     // Last, so that the inputs of the corpus keep their meaning: the field-of-view prior (any value, NaN included).
     if (fdp.remaining_bytes() && fdp.ConsumeBool())
         params.fovPriorSigma = fdp.ConsumeBool() ? -1.0 : anyDouble(fdp);
+    if (fdp.remaining_bytes() && fdp.ConsumeBool()) // and its test against the correspondences
+        params.fovPriorCheck = fdp.ConsumeBool() ? 0.0 : anyDouble(fdp);
 
     cv::omni::OmniCamera cam;
     cv::Mat E, mask;

@@ -4,6 +4,7 @@
 #include "opencv2/omni/essential.hpp"
 
 #include "division_model.hpp"
+#include "fov_prior_conflict.hpp"
 #include "sequence_input.hpp"
 #include "triangulation.hpp"
 
@@ -288,6 +289,8 @@ void triangulateTracks(State& s, const Observations& obs, const std::vector<std:
 
 struct PassResult {
     int iterations = 0;
+    double cost = 0; //!< the final cost, sum of the (robust) squared residuals with the prior's term (no 1/2)
+    int dof = 0;     //!< residuals minus parameters (3 a point, 6 a pose, the lens, less the gauge's 7)
 };
 
 PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,
@@ -309,10 +312,13 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
 
     const int K = static_cast<int>(obs.frame.size());
     int added = 0;
+    std::vector<uchar> trackUsed(s.X.size(), 0), frameUsed(s.rot.size(), 0);
     for (int k = 0; k < K; ++k) {
         if (!use[k] || !s.hasX[obs.track[k]])
             continue;
         const int f = obs.frame[k];
+        trackUsed[obs.track[k]] = 1;
+        frameUsed[f] = 1;
         auto* cost = new ceres::AutoDiffCostFunction<ReprojectionError, 2, 3, 3, 4, 2, 2>(
             new ReprojectionError(obs.pix[k], Ainv, cam0.scale));
         problem.AddResidualBlock(cost, loss.get(), s.rot[f].val, s.C[f].val, s.X[obs.track[k]].val, s.lens, s.centre);
@@ -370,6 +376,11 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     out.iterations = static_cast<int>(summary.iterations.size());
+    out.cost = 2.0 * summary.final_cost;
+    const int lensParams = !params.refineLens ? 0 : params.fovPriorSigma < 0 ? 1 : 2;
+    out.dof = 2 * added - 3 * static_cast<int>(std::count(trackUsed.begin(), trackUsed.end(), 1)) -
+              6 * static_cast<int>(std::count(frameUsed.begin(), frameUsed.end(), 1)) + 7 - lensParams -
+              (params.refineCenter ? 2 : 0);
     return out;
 }
 
@@ -391,6 +402,9 @@ void checkParams(const BundleAdjustmentParams& p)
                                               p.minTriangulationAngle));
     if (!(p.trackTolerance >= 0 && std::isfinite(p.trackTolerance)))
         CV_Error(Error::StsOutOfRange, format("trackTolerance must be >= 0 (got %g)", p.trackTolerance));
+    if (!(std::isfinite(p.fovPriorCheck) && p.fovPriorCheck >= 0))
+        CV_Error(Error::StsOutOfRange, format("fovPriorCheck must be >= 0 and finite, in standard deviations (0: the "
+                                              "prior is never tested) (got %g)", p.fovPriorCheck));
     if (!std::isfinite(p.fovPriorSigma))
         CV_Error(Error::StsOutOfRange, "fovPriorSigma must be finite (0: no prior, > 0: degrees, < 0: exact)");
     if (p.fovPriorSigma != 0 && !(p.fovPrior > 0 && p.fovPrior < 360))
@@ -643,7 +657,13 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     held.refineCenter = false;
     out.iterations += solvePass(s, obs, use, camera, Ainv, held, params.loss, refFrame, scaleFrame).iterations;
 
-    if (params.threshold > 0) {
+    PassResult last; // the last pass with the lens free, and its loss
+    int lastLoss = params.loss;
+    if (params.threshold <= 0) {
+        // One pass with the robust loss on everything.
+        last = solvePass(s, obs, use, camera, Ainv, params, params.loss, refFrame, scaleFrame);
+        out.iterations += last.iterations;
+    } else {
         for (double factor : {2.0, 1.0}) {
             // Re-selection: every track is triangulated again with the improved lens and poses (points that the
             // first pass left in a wrong valley would otherwise stay there) and keeps its observations within
@@ -694,8 +714,28 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
             pruneTracks();
             // The last pass is least squares on the inliers: the maximum-likelihood estimate under Gaussian
             // noise (the robust loss down-weights good observations too).
-            const int loss = factor == 1.0 ? BA_LOSS_SQUARED : params.loss;
-            out.iterations += solvePass(s, obs, use, camera, Ainv, params, loss, refFrame, scaleFrame).iterations;
+            lastLoss = factor == 1.0 ? BA_LOSS_SQUARED : params.loss;
+            last = solvePass(s, obs, use, camera, Ainv, params, lastLoss, refFrame, scaleFrame);
+            out.iterations += last.iterations;
+        }
+    }
+    if (params.refineLens && params.fovPriorSigma > 0 && params.fovPriorCheck > 0) {
+        // The test of the prior against the images (fov_prior_conflict.hpp): the last pass again without it, from
+        // its result, on the same observations.
+        State free = s;
+        BundleAdjustmentParams noPrior = params;
+        noPrior.fovPriorSigma = 0;
+        const PassResult pf = solvePass(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame, scaleFrame);
+        out.iterations += pf.iterations;
+        const double R = camera.radius / camera.scale;
+        const double fovFree = 360.0 / CV_PI * free.lens[0] * R / (1.0 + free.lens[1] * R * R);
+        if (pf.dof > 0 && std::isfinite(fovFree)) {
+            out.fovPriorConflict = detail::fovPriorConflict(last.cost - pf.cost, fovFree - params.fovPrior,
+                                                            params.fovPriorSigma, pf.cost / pf.dof);
+            if (out.fovPriorConflict > params.fovPriorCheck && detail::validLens(free.lens[0], free.lens[1], R)) {
+                s = free;
+                out.fovPriorDropped = true;
+            }
         }
     }
 

@@ -6,6 +6,7 @@
 #include "division_model.hpp"
 #include "epipolar_residual.hpp"
 #include "find_omni_essential.hpp"
+#include "fov_prior_conflict.hpp"
 #include "essential_input.hpp"
 #include "lens_solvers.hpp"
 #include "linearization.hpp"
@@ -551,6 +552,11 @@ void checkArguments(int method, double prob, double threshold, int maxIters, con
                  format("params.fovPriorSigma = %g degrees is too small to weigh against the residuals (>= 1e-6); "
                         "a negative value makes camera0.fov exact",
                         params.fovPriorSigma));
+    if (!(params.fovPriorCheck >= 0 && std::isfinite(params.fovPriorCheck)))
+        CV_Error(Error::StsOutOfRange,
+                 format("params.fovPriorCheck must be >= 0 and finite, in standard deviations (0: the prior is never "
+                        "tested) (got %g)",
+                        params.fovPriorCheck));
     if (!(params.fovTolerance > 0 && std::isfinite(params.fovTolerance)))
         CV_Error(Error::StsOutOfRange,
                  format("params.fovTolerance must be positive and finite (got %g)", params.fovTolerance));
@@ -566,6 +572,44 @@ OmniCamera checkedPrior(const OmniCamera& camera0)
     prior.a = 0.5 * camera0.fov * CV_PI / 180.0 / (camera0.radius / camera0.scale); // a0 = theta_m / R
     prior.validate();
     return prior;
+}
+
+// The test of the field-of-view prior against the correspondences (OmniEssentialParams::fovPriorCheck): the final
+// refinement again without the prior, from the prior's result lp (MSAC score with the prior's term sPrior), and the
+// conflict of the two (fov_prior_conflict.hpp). When it exceeds the check, the lens specification is wrong by more
+// than the prior and the data allow together: the data's own estimate replaces model and inl.
+void testFovPrior(const Correspondences& c, const OmniEssentialParams& params, const RefineOptions& withPrior,
+                  const LensPose& lp, double sPrior, LensEssential& model, std::vector<uchar>& inl,
+                  OmniEssentialStats& stats)
+{
+    RefineOptions ro = withPrior;
+    ro.fovPriorSigma = 0;
+    LensPose free = lp;
+    std::vector<uchar> inFree = inl;
+    const double sFree = refineLensPose(c.p1.data(), c.p2.data(), c.size(), free, inFree, ro);
+    if (!(validLens(free.a, free.b, c.R) && withinFov(free.a, free.b, c.R, c.thetaM, params.fovTolerance)))
+        return;
+    // The noise from the free fit's inliers: the mean squared residual over n - 7 degrees of freedom.
+    std::vector<double> res2(c.size());
+    lensPoseResiduals2(c.p1.data(), c.p2.data(), c.size(), free.a, free.b, free.essential(), c.scale, res2.data());
+    double sum = 0;
+    int count = 0;
+    for (int i = 0; i < c.size(); ++i)
+        if (inFree[i] && std::isfinite(res2[i])) {
+            sum += res2[i];
+            ++count;
+        }
+    if (count <= 7)
+        return;
+    const double degrees = 360.0 / CV_PI;
+    const double delta = degrees * (free.a * c.R / (1.0 + free.b * c.R * c.R) - c.thetaM);
+    stats.fovPriorConflict = fovPriorConflict(sPrior - sFree, delta, params.fovPriorSigma, sum / (count - 7));
+    if (stats.fovPriorConflict > params.fovPriorCheck) {
+        model = modelOf(free);
+        inl.swap(inFree);
+        stats.scoreAfterRefine = sFree;
+        stats.fovPriorDropped = true;
+    }
 }
 
 } // namespace
@@ -792,6 +836,8 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                 stats.refined = true;
                 stats.scoreAfterRefine = s;
                 inl.swap(inRefined);
+                if (params.fovPriorSigma > 0 && params.fovPriorCheck > 0)
+                    testFovPrior(c, params, ro, lp, s, model, inl, stats);
             }
         }
     }

@@ -23,6 +23,10 @@ struct OmniEssentialStats {
     //! MSAC scores (px^2) over all points of the start and the result of the final refinement, with its selection
     //! (cheirality included) when it runs, plus the field-of-view prior's term when params.fovPriorSigma > 0
     double scoreBeforeRefine = 0, scoreAfterRefine = 0;
+    //! with the field-of-view prior (fovPriorSigma > 0, fovPriorCheck > 0): its conflict with the correspondences in
+    //! standard deviations (fov_prior_conflict.hpp), and whether it exceeded the check (the result is then without it)
+    double fovPriorConflict = 0;
+    bool fovPriorDropped = false;
     //! thread CPU time (ms) of the stages: 9-point loop, 15-point loop, least squares on all inliers, final refinement
     double ms9 = 0, ms15 = 0, msLeastSquares = 0, msRefine = 0;
 };

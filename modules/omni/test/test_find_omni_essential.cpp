@@ -243,15 +243,19 @@ TEST(FindOmniEssential, FieldOfViewPriorPinsTheRim)
     EXPECT_LT(median(ray[1]), median(ray[0]));
     EXPECT_LT(median(ray[2]), median(ray[1]));
 
-    // A prior 3 degrees off the truth: a tight one moves the estimate to it (it is used), a loose one does not.
+    // A prior 3 degrees off the truth: a tight one moves the estimate to it when it is not tested against the
+    // images (fovPriorCheck = 0); tested, it contradicts them by far more than 3 standard deviations and is
+    // dropped (the images say 183); the exact one is never tested.
     const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 1.0, 100);
     OmniCamera prior = priorOf(v.camera);
     prior.fov = 186.0;
-    double fov[3];
-    const double offSigmas[3] = {0.0, 0.05, -1.0};
-    for (int k = 0; k < 3; ++k) {
+    double fov[4];
+    const double offSigmas[4] = {0.0, 0.05, 0.05, -1.0};
+    const double checks[4] = {3.0, 0.0, 3.0, 3.0};
+    for (int k = 0; k < 4; ++k) {
         OmniEssentialParams params;
         params.fovPriorSigma = offSigmas[k];
+        params.fovPriorCheck = checks[k];
         OmniCamera cam;
         Mat mask;
         ASSERT_FALSE(findOmniEssential(v.x1, v.x2, prior, cam, RANSAC, 0.999, 3.0, 10000, mask, params).empty());
@@ -259,7 +263,13 @@ TEST(FindOmniEssential, FieldOfViewPriorPinsTheRim)
     }
     EXPECT_GT(std::abs(fov[0] - 186.0), 1.0); // the images say 183
     EXPECT_LT(std::abs(fov[1] - 186.0), 0.2);
-    EXPECT_NEAR(fov[2], 186.0, 1e-9);
+    std::printf("[ fov prior 3 deg off ] view angle: no prior %.3f, tight prior unchecked %.3f, checked %.3f deg\n",
+                fov[0], fov[1], fov[2]);
+    // Dropped: the refinement without the prior, from the prior's result (measured 182.67 against 182.35 from the
+    // robust loop's start).
+    EXPECT_LT(std::abs(fov[2] - 183.0), 1.0);
+    EXPECT_GT(std::abs(fov[2] - 186.0), 2.0);
+    EXPECT_NEAR(fov[3], 186.0, 1e-9);
     // The prior belongs to the refinement: the paper's estimate ignores it.
     OmniEssentialParams paper, paperPrior;
     paper.refine = paperPrior.refine = false;
@@ -493,6 +503,11 @@ TEST(FindOmniEssential, BadInputThrowsWithAClearMessage)
         OmniEssentialParams badPrior;
         badPrior.fovPriorSigma = sigma;
         EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badPrior), "fovPriorSigma must be finite"));
+    }
+    for (double check : {-1.0, double(NAN), double(INFINITY)}) {
+        OmniEssentialParams badCheck;
+        badCheck.fovPriorCheck = check;
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badCheck), "fovPriorCheck must be >= 0"));
     }
     for (double sigma : {1e-7, 1e-300}) {
         OmniEssentialParams tiny;

@@ -312,10 +312,55 @@ TEST(Sequence, FieldOfViewPriorPinsTheTurntableLens)
     EXPECT_NEAR(r1.camera.fov, s.camera.fov, 2.0);
     EXPECT_LT(eSoft, 0.5 * eNone); // measured 0.21 against 0.69 degrees
     EXPECT_LT(eHard, 0.1);         // measured 0.025 degrees
+    // The images of a turntable hardly constrain the view angle, so they do not contradict the prior: it stays.
+    EXPECT_FALSE(r1.fovPriorDropped);
+    EXPECT_LT(r1.fovPriorConflict, 3.0);
     BundleAdjustmentParams bad = soft;
     bad.fovPrior = 0;
     expectThrowsWith([&] { bundleAdjustSequence(s.points1, s.points2, sc, noArray(), bad); }, "fovPrior must be");
     bad = soft;
     bad.fovPriorSigma = std::numeric_limits<double>::quiet_NaN();
     expectThrowsWith([&] { bundleAdjustSequence(s.points1, s.points2, sc, noArray(), bad); }, "fovPriorSigma");
+    for (double check : {-1.0, std::numeric_limits<double>::infinity()}) {
+        bad = soft;
+        bad.fovPriorCheck = check;
+        expectThrowsWith([&] { bundleAdjustSequence(s.points1, s.points2, sc, noArray(), bad); }, "fovPriorCheck");
+    }
+}
+
+TEST(Sequence, FieldOfViewPriorThatTheImagesContradictIsDropped)
+{
+    // A lens specification 6 degrees off (a 1-degree prior): 10 views of a general motion pin the view angle to a
+    // few hundredths of a degree, so the prior-data conflict is about 6 standard deviations and the images' own lens
+    // wins. Without the test the prior pulls the lens past issue 5's bound (measured 0.170 deg, fov 0.34 deg off;
+    // tested 0.008 deg). The right specification is kept.
+    const Sequence s = makeSequence(Motion::General, 10, 1.0, 0.3, 24);
+    SequenceParams sp;
+    sp.threshold = 2.0;
+    const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_MEDIAN_RANSAC,
+                                                     noArray(), sp);
+    BundleAdjustmentParams right;
+    right.fovPrior = s.camera.fov;
+    right.fovPriorSigma = 1.0;
+    BundleAdjustmentParams wrong = right, unchecked = right;
+    wrong.fovPrior = unchecked.fovPrior = s.camera.fov + 6.0;
+    unchecked.fovPriorCheck = 0;
+    const BundleAdjustmentResult rRight = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), right);
+    const BundleAdjustmentResult rWrong = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), wrong);
+    const BundleAdjustmentResult rUnchecked = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), unchecked);
+    std::printf("[ fov prior 6 deg off, 10 views ] conflict %.2f (right prior %.2f); ray-angle max: checked %.3f deg "
+                "(fov %.2f), unchecked %.3f deg (fov %.2f), right prior %.3f deg\n",
+                rWrong.fovPriorConflict, rRight.fovPriorConflict, lensErrorDeg(rWrong.camera, s.camera),
+                rWrong.camera.fov, lensErrorDeg(rUnchecked.camera, s.camera), rUnchecked.camera.fov,
+                lensErrorDeg(rRight.camera, s.camera));
+    EXPECT_FALSE(rRight.fovPriorDropped);
+    EXPECT_LT(rRight.fovPriorConflict, 3.0);
+    EXPECT_TRUE(rWrong.fovPriorDropped);
+    EXPECT_GT(rWrong.fovPriorConflict, 4.0);
+    EXPECT_LE(lensErrorDeg(rWrong.camera, s.camera), 0.1); // issue 5's many-view bound, as without a prior
+    EXPECT_NEAR(rWrong.camera.fov, s.camera.fov, 0.3);
+    EXPECT_FALSE(rUnchecked.fovPriorDropped);
+    EXPECT_EQ(rUnchecked.fovPriorConflict, 0.0); // not tested
+    EXPECT_GT(std::abs(rUnchecked.camera.fov - s.camera.fov), 0.2);
+    EXPECT_GT(lensErrorDeg(rUnchecked.camera, s.camera), 0.1);
 }

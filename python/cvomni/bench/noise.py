@@ -217,15 +217,16 @@ def _ray_max(cam_est, cam_true):
     return float(np.max(C.ray_angle_profile(cam_est.theta, cam_true)[1]))
 
 
-def two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed, refine, bundle=False, fov_sigma=0.0):
+def two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed, refine, bundle=False, fov_sigma=0.0,
+                    fov_check=3.0):
     """findOmniEssential (+ recoverOmniPose) on one pair: ray / rot / tdir (deg), precision / recall (NaN on failure).
     bundle: then the two-view gold standard, bundleAdjustOmni of the two frames on the inliers (a scene point per
     correspondence, squared reprojection error in pixels, lens and pose free, no parallax cut); the precision and
     recall stay those of findOmniEssential's mask. fov_sigma: findOmniEssential's fovPriorSigma (camera0.fov the
-    prior; the bundle adjustment gets the same prior)."""
+    prior; the bundle adjustment gets the same prior); fov_check: its fovPriorCheck."""
     try:
         E, c, mask = cvomni.findOmniEssential(p1, p2, camera0, threshold=threshold, seed=seed, refine=refine,
-                                              fovPriorSigma=fov_sigma)
+                                              fovPriorSigma=fov_sigma, fovPriorCheck=fov_check)
         n, R, t, _ = cvomni.recoverOmniPose(E, p1, p2, c, mask)
         m = mask.astype(bool)
         if bundle:

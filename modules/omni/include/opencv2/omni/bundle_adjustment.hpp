@@ -54,6 +54,16 @@ struct CV_EXPORTS BundleAdjustmentParams {
     - < 0: the field of view is exact, the paper's one-parameter model \f$a = (1 + b R^2)\,\theta_m / R\f$
       (section 3, \f$\theta_m\f$ = fovPrior / 2): only b is estimated, a follows from it. */
     double fovPriorSigma = 0;
+    /** The test of the soft prior (fovPriorSigma > 0, lens refined) against the images, in standard deviations: the
+    last pass runs again without the prior, from its result and on the same observations, and the prior-data
+    conflict \f$z = |\mathrm{fov}_D - \mathrm{fovPrior}| / \sqrt{\sigma_D^2 + \mathrm{fovPriorSigma}^2}\f$
+    follows from the two fits (\f$\mathrm{fov}_D\f$ the view angle without the prior, \f$\sigma_D\f$ its
+    standard deviation from the rise of the cost between them and the noise of the residuals;
+    BundleAdjustmentResult::fovPriorConflict). When z exceeds fovPriorCheck (3: a right prior does that by chance
+    0.27 % of the time), fovPrior is wrong by more than the prior and the images allow together, and the result is
+    the adjustment without the prior (fovPriorDropped). Where the images hardly constrain the view angle (a
+    turntable) z stays small and the prior is kept. 0: the prior is always used; >= 0. */
+    double fovPriorCheck = 3.0;
     /** Tracks with fewer inlier observations are not used (>= 2). 3 by default: an outlier match that is
     consistent with the epipolar geometry of its pair is a perfect two-view "point"; a third view exposes it. */
     int minTrackLength = 3;
@@ -80,6 +90,10 @@ struct CV_EXPORTS BundleAdjustmentResult {
     double finalRms = 0;          //!< RMS reprojection error (pixels) of the final inliers
     int numInliers = 0;           //!< number of final inlier observations
     int iterations = 0;           //!< solver iterations over all passes
+    /** With the soft field-of-view prior and its test (fovPriorSigma > 0, fovPriorCheck > 0): the prior-data
+    conflict in standard deviations (see BundleAdjustmentParams::fovPriorCheck); 0 otherwise. */
+    double fovPriorConflict = 0;
+    bool fovPriorDropped = false; //!< the conflict exceeded fovPriorCheck: the result is without the prior
 };
 
 /** @brief Builds tracks (points seen in several frames) from pairwise matches by union-find on (frame, pixel):
