@@ -6,6 +6,7 @@ a warning (test_e2e_calibration); a file with an image extension that does not d
 no image at all is an error."""
 
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -92,6 +93,20 @@ def test_undecodable_image_file(omni_calibrate, tmp_path, out_dir):
     (d / "000001.png").write_text("this is not a PNG")
     proc = run(omni_calibrate, "--images", d, "--fov", 183, "--out", out_dir / "calib.json")
     check_failed(proc, out_dir, "cannot read", "000001.png")
+
+
+def test_damaged_exr_header_is_refused_before_decoding(omni_calibrate, tmp_path, out_dir):
+    # The fuzzer's input (regressions/image_load): an OpenEXR header whose string attribute claims 2 GB in a 4 KB
+    # file. OpenEXR allocated it (2.2 GB) before failing; the header is now checked against the file first.
+    d = tmp_path / "exr"
+    d.mkdir()
+    fisheye_like(d / "000000.png", (128, 128))
+    bomb = Path(__file__).resolve().parent.parent / "modules/omni/fuzz/regressions/image_load" / \
+        "oom-0e3783349d7c83c5e5a70a9c7361e92189cc2313"
+    (d / "000001.exr").write_bytes(bomb.read_bytes())
+    proc = run(omni_calibrate, "--images", d, "--fov", 183, "--out", out_dir / "calib.json")
+    check_failed(proc, out_dir, "cannot read", "000001.exr", "a damaged OpenEXR header",
+                 "'capDate' claims 1996488723 bytes")
 
 
 def test_images_of_different_sizes(omni_calibrate, tmp_path, out_dir):

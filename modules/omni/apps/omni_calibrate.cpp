@@ -19,6 +19,7 @@
 //
 // Nothing is written unless the whole chain succeeds; every output file is written to a temporary name in its
 // folder and renamed into place, so a reader never sees half a file.
+#include "exr_header.hpp"
 #include "image_features.hpp"
 #include "interrupt_cleanup.hpp"
 #include "opencv2/omni.hpp"
@@ -253,6 +254,21 @@ is set from it); every other image must have it. */
 cv::Mat readImage(const std::vector<Frame>& frames, size_t k, cv::Size& size)
 {
     const fs::path& file = frames[k].path;
+    {
+        // OpenEXR allocates what a header announces before it reads it (a damaged 4 KB file: 2 GB), so its header
+        // is checked against the file first (exr_header.hpp).
+        std::ifstream in(file, std::ios::binary);
+        unsigned char magic[4] = {0, 0, 0, 0};
+        in.read(reinterpret_cast<char*>(magic), 4);
+        if (in && cv::omni::detail::isExr(magic, 4)) {
+            in.seekg(0);
+            const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
+                                                   std::istreambuf_iterator<char>());
+            std::string why;
+            if (!cv::omni::detail::exrHeaderFits(bytes.data(), bytes.size(), &why))
+                throw Failure("cannot read '" + file.string() + "': a damaged OpenEXR header (" + why + ")");
+        }
+    }
     cv::Mat img;
     try {
         img = cv::imread(file.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);

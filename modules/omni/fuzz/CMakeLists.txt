@@ -4,7 +4,7 @@
 # after the fix): `fuzz_X -runs=0 corpus/X regressions/X` executes every file once and fails on any crash.
 foreach(name find_omni_essential polyeig image_load camera)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
-  target_include_directories(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../src)
   target_link_libraries(fuzz_${name} PRIVATE opencv_omni)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   if(CVOMNI_BUILD_TESTS)

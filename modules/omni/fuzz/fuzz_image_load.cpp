@@ -4,6 +4,7 @@
 // a cv::Exception, or a view field inside sensible bounds; never a crash, a hang or a NaN centre.
 #include "fuzz_common.hpp"
 
+#include "exr_header.hpp"
 #include "opencv2/omni/view_field.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -34,6 +35,9 @@ extern "C" int LLVMFuzzerInitialize(int*, char*** argv)
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
 {
     if (size == 0)
+        return 0;
+    // omni_calibrate checks an OpenEXR header against the file before OpenCV decodes it (exr_header.hpp).
+    if (cv::omni::detail::isExr(data, size) && !cv::omni::detail::exrHeaderFits(data, size, nullptr))
         return 0;
     const std::vector<uchar> buf(data, data + size);
     cv::Mat img;

@@ -1,0 +1,138 @@
+#include "exr_header.hpp"
+
+#include <cstdint>
+#include <cstring>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+namespace {
+
+int32_t readInt32(const unsigned char* p)
+{
+    const uint32_t u = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
+    int32_t v;
+    std::memcpy(&v, &u, sizeof v);
+    return v;
+}
+
+// Scan lines per chunk of each compression (the "compression" attribute, OpenEXR's Compression enum).
+int linesPerChunk(int compression)
+{
+    switch (compression) {
+    case 0: // NONE
+    case 1: // RLE
+    case 2: // ZIPS
+        return 1;
+    case 3: // ZIP
+    case 5: // PXR24
+        return 16;
+    case 4: // PIZ
+    case 6: // B44
+    case 7: // B44A
+    case 8: // DWAA
+        return 32;
+    case 9: // DWAB
+        return 256;
+    default:
+        return 0;
+    }
+}
+
+bool fail(std::string* why, const std::string& what)
+{
+    if (why)
+        *why = what;
+    return false;
+}
+
+} // namespace
+
+bool isExr(const unsigned char* data, size_t size)
+{
+    return data && size >= 4 && data[0] == 0x76 && data[1] == 0x2f && data[2] == 0x31 && data[3] == 0x01;
+}
+
+bool exrHeaderFits(const unsigned char* data, size_t size, std::string* why)
+{
+    if (!isExr(data, size))
+        return fail(why, "not an OpenEXR file");
+    if (size < 8)
+        return fail(why, "the version field is cut off");
+    const uint32_t version = static_cast<uint32_t>(readInt32(data + 4));
+    const bool tiled = version & 0x200, longNames = version & 0x400, deep = version & 0x800,
+               multiPart = version & 0x1000;
+    const size_t maxName = longNames ? 255 : 31;
+    size_t pos = 8;
+    // A null-terminated name of 1..maxName bytes at pos (0 bytes: the end of a header); false when it does not end.
+    auto name = [&](size_t& len) {
+        len = 0;
+        while (pos + len < size && data[pos + len] != 0 && len <= maxName)
+            ++len;
+        if (pos + len >= size || len > maxName)
+            return false;
+        pos += len + 1;
+        return true;
+    };
+    bool haveWindow = false;
+    int32_t window[4] = {0, 0, 0, 0};
+    int compression = -1;
+    for (;;) { // the headers: one, or in a multi-part file a list ended by an empty header (a lone null byte)
+        for (;;) { // the attributes of a header, ended by an empty name
+            size_t len;
+            if (!name(len))
+                return fail(why, "an attribute name does not end within " + std::to_string(maxName) + " bytes");
+            if (len == 0)
+                break;
+            const std::string attr(reinterpret_cast<const char*>(data + pos - len - 1), len);
+            size_t typeLen;
+            if (!name(typeLen) || typeLen == 0)
+                return fail(why, "the type of attribute '" + attr + "' does not end within " +
+                                     std::to_string(maxName) + " bytes");
+            const std::string type(reinterpret_cast<const char*>(data + pos - typeLen - 1), typeLen);
+            if (pos + 4 > size)
+                return fail(why, "the size of attribute '" + attr + "' is cut off");
+            const int32_t valueSize = readInt32(data + pos);
+            pos += 4;
+            if (valueSize < 0 || static_cast<size_t>(valueSize) > size - pos)
+                return fail(why, "attribute '" + attr + "' claims " + std::to_string(valueSize) + " bytes but " +
+                                     std::to_string(size - pos) + " follow");
+            if (attr == "dataWindow" && type == "box2i" && valueSize == 16) {
+                for (int k = 0; k < 4; ++k)
+                    window[k] = readInt32(data + pos + 4 * k);
+                haveWindow = true;
+            } else if (attr == "compression" && type == "compression" && valueSize == 1) {
+                compression = data[pos];
+            }
+            pos += static_cast<size_t>(valueSize);
+        }
+        if (!multiPart)
+            break;
+        if (pos >= size)
+            return fail(why, "the list of headers is cut off");
+        if (data[pos] == 0) {
+            ++pos;
+            break;
+        }
+    }
+    if (multiPart || tiled || deep)
+        return true; // their chunk tables depend on more than the data window: OpenEXR's own checks
+    if (!haveWindow)
+        return fail(why, "no dataWindow attribute");
+    const int64_t w = int64_t(window[2]) - window[0] + 1, h = int64_t(window[3]) - window[1] + 1;
+    if (w < 1 || h < 1 || w > (int64_t(1) << 20) || h > (int64_t(1) << 20))
+        return fail(why, "the data window is " + std::to_string(w) + " x " + std::to_string(h) +
+                             " pixels (1 to 2^20 on a side)");
+    const int lines = linesPerChunk(compression);
+    if (lines == 0)
+        return fail(why, "unknown compression " + std::to_string(compression));
+    const int64_t chunks = (h + lines - 1) / lines;
+    if (static_cast<uint64_t>(chunks) * 8 > size - pos)
+        return fail(why, "the table of " + std::to_string(chunks) + " chunk offsets does not fit in the file");
+    return true;
+}
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
