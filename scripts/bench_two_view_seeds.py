@@ -18,7 +18,7 @@ inliers, a scene point per correspondence): with --true-inliers, the floor of an
 --fov-sigma S gives findOmniEssential (and the --bundle adjustment) the field-of-view prior fovPriorSigma=S
 (0 none, the default; < 0 exact), centred on the true view angle plus --fov-offset D degrees (a lens specification
 D degrees off; camera0.fov, the 9-point stage's theta_m, moves with it even without a prior); --fov-check Z is
-findOmniEssential's fovPriorCheck (the prior-data conflict above which the prior is dropped; 0 never, default 3).
+findOmniEssential's fovPriorCheck (the prior-data conflict above which the prior is dropped; 0, the default, never).
 --true-inliers hands the estimator only the true correspondences of every pair: the floor of these data with the
 outliers removed. --save writes every pair's errors (ray, R, t, precision, recall per outlier ratio); --compare reads
 such a file of another build (same options) and prints the paired difference of the ray-angle error (and of the
@@ -41,7 +41,7 @@ from cvomni.bench import noise as N
 
 
 def medians(cam, sigma, ratio, trials, frames, offset, pairs_out, true_inliers=False, refine=True, bundle=False,
-            fov_sigma=0.0, fov_offset=0.0, fov_check=3.0):
+            fov_sigma=0.0, fov_offset=0.0, fov_check=0.0):
     """Median over trials of the per-trial median over pairs: ray, R, t (deg), precision, recall; every pair's row
     is appended to pairs_out."""
     camera0 = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov + fov_offset)
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
                    help="findOmniEssential's fovPriorSigma, degrees (0: no prior; < 0: exact)")
     p.add_argument("--fov-offset", type=float, default=0.0,
                    help="camera0.fov (the prior) minus the true view angle, degrees")
-    p.add_argument("--fov-check", type=float, default=3.0,
+    p.add_argument("--fov-check", type=float, default=0.0,
                    help="findOmniEssential's fovPriorCheck (standard deviations; 0: the prior is never dropped)")
     a = p.parse_args(argv)
     if a.paper and a.bundle:
@@ -99,7 +99,7 @@ def main(argv=None) -> int:
           f"RANSAC seeds shifted by 0..{100 * (a.offsets - 1)}"
           + (f", fov prior sigma {a.fov_sigma:g} deg" if a.fov_sigma else "")
           + (f", camera0.fov {a.fov_offset:+g} deg off" if a.fov_offset else "")
-          + (f", prior check {a.fov_check:g}" if a.fov_sigma > 0 else ""))
+          + (f", prior check {a.fov_check:g}" if a.fov_sigma > 0 and a.fov_check > 0 else ""))
     print("outliers  offset   ray deg   R deg   t deg   precision  recall")
     saved = {}
     other = np.load(a.compare) if a.compare else None

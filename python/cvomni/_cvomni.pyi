@@ -217,7 +217,7 @@ class OmniEssentialParams:
     @property
     def fovPriorCheck(self) -> float:
         """
-        The test of the soft prior against the correspondences, in standard deviations: the final refinement runs again without the prior, and when the two fits' prior-data conflict exceeds this, the estimate without the prior is returned. 0: the prior is always used.
+        The test of the soft prior against the correspondences, in standard deviations (0, the default: off): the final refinement runs again without the prior, and when the two fits' prior-data conflict exceeds this, the estimate without the prior is returned.
         """
     @fovPriorCheck.setter
     def fovPriorCheck(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
@@ -504,7 +504,7 @@ def findEssentialWithLens(points1: numpy.typing.ArrayLike, points2: numpy.typing
     """
     The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask).
     """
-def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0) -> tuple[numpy.ndarray | None, OmniCamera, numpy.ndarray]:
+def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple[numpy.ndarray | None, OmniCamera, numpy.ndarray]:
     """
     Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
     omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
@@ -552,13 +552,14 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         specification's view angle pins the rim, as far as the specification is right.
     fovPriorCheck : float
         The test of the soft prior (fovPriorSigma > 0) against the correspondences, in standard deviations
-        (>= 0): the final refinement runs again without the prior, from the prior's result, and the prior-data
-        conflict z = |fov_D - fov| / sqrt(sigma_D^2 + fovPriorSigma^2) follows from the two fits (fov_D the view
-        angle without the prior, sigma_D its standard deviation from the rise of the cost and the noise of the
-        residuals). When z exceeds fovPriorCheck (3, the default: a consistent prior does that by chance 0.27 %
-        of the time), camera0.fov is wrong by more than the prior allows and the estimate without it is
-        returned. Where the data hardly constrain the view angle, z stays small and the prior is kept. 0: the
-        prior is always used.
+        (>= 0); 0 (the default) off. When > 0 the final refinement runs again without the prior, from the prior's
+        result, both fits are compared on the points they both keep, and the prior-data conflict
+        z = |fov_D - fov| / sqrt(sigma_D^2 + fovPriorSigma^2) follows from them (fov_D the view angle without the
+        prior, sigma_D its standard deviation from the rise of the cost and the noise of the residuals). When z
+        exceeds fovPriorCheck (3: a right prior does that by chance 0.27 % of the time under Gaussian noise),
+        camera0.fov is taken to be wrong and the estimate without the prior is returned; where the data hardly
+        constrain the view angle, z stays small and the prior is kept. Off by default: two views can prefer a
+        wrong view angle with confidence (bundleAdjustOmni's test, on many views, is on by default).
     
     Returns
     -------

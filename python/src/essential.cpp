@@ -43,9 +43,9 @@ also a keyword argument of findOmniEssential; this class documents them and thei
                        "prior; > 0 the standard deviation of camera0.fov (weighted as against one pixel of noise); "
                        "< 0 camera0.fov is exact (only b is refined).")
         .def_readwrite("fovPriorCheck", &OmniEssentialParams::fovPriorCheck,
-                       "The test of the soft prior against the correspondences, in standard deviations: the final "
-                       "refinement runs again without the prior, and when the two fits' prior-data conflict exceeds "
-                       "this, the estimate without the prior is returned. 0: the prior is always used.")
+                       "The test of the soft prior against the correspondences, in standard deviations (0, the "
+                       "default: off): the final refinement runs again without the prior, and when the two fits' "
+                       "prior-data conflict exceeds this, the estimate without the prior is returned.")
         .def("__repr__", [](const OmniEssentialParams& p) {
             return py::str("OmniEssentialParams(seed={}, pretest9={}, relinearizeIters={}, fovTolerance={}, "
                            "refine={}, localOptimization={}, matchScores=<{} values>, fovPriorSigma={}, fovPriorCheck={})")
@@ -140,13 +140,14 @@ fovPriorSigma : float
     specification's view angle pins the rim, as far as the specification is right.
 fovPriorCheck : float
     The test of the soft prior (fovPriorSigma > 0) against the correspondences, in standard deviations
-    (>= 0): the final refinement runs again without the prior, from the prior's result, and the prior-data
-    conflict z = |fov_D - fov| / sqrt(sigma_D^2 + fovPriorSigma^2) follows from the two fits (fov_D the view
-    angle without the prior, sigma_D its standard deviation from the rise of the cost and the noise of the
-    residuals). When z exceeds fovPriorCheck (3, the default: a consistent prior does that by chance 0.27 %
-    of the time), camera0.fov is wrong by more than the prior allows and the estimate without it is
-    returned. Where the data hardly constrain the view angle, z stays small and the prior is kept. 0: the
-    prior is always used.
+    (>= 0); 0 (the default) off. When > 0 the final refinement runs again without the prior, from the prior's
+    result, both fits are compared on the points they both keep, and the prior-data conflict
+    z = |fov_D - fov| / sqrt(sigma_D^2 + fovPriorSigma^2) follows from them (fov_D the view angle without the
+    prior, sigma_D its standard deviation from the rise of the cost and the noise of the residuals). When z
+    exceeds fovPriorCheck (3: a right prior does that by chance 0.27 % of the time under Gaussian noise),
+    camera0.fov is taken to be wrong and the estimate without the prior is returned; where the data hardly
+    constrain the view angle, z stays small and the prior is kept. Off by default: two views can prefer a
+    wrong view angle with confidence (bundleAdjustOmni's test, on many views, is on by default).
 
 Returns
 -------

@@ -132,18 +132,18 @@ def test_fov_prior(cam):
            for s, c in ((0.0, 3.0), (0.05, 0.0), (0.05, 3.0), (-1.0, 3.0))}
     assert abs(fov[0.0, 3.0] - prior.fov) > 1.0, fov  # the correspondences alone say about 184.7
     assert abs(fov[0.05, 0.0] - prior.fov) < 0.2, fov  # untested, the tight prior holds the lens 3 degrees off
-    # tested against the correspondences (the default), it is kept: from the prior's result they move the view
-    # angle only 1.3 degrees, for 1.5 px^2 of cost (a conflict of 1.2 standard deviations)
+    # tested against the correspondences (fovPriorCheck=3), it is kept: they hardly tell 186 from their own 184.7
     assert abs(fov[0.05, 3.0] - prior.fov) < 0.2, fov
     assert abs(fov[-1.0, 3.0] - prior.fov) < 1e-9, fov
     # 12 degrees off, the prior contradicts them and is dropped: the lens is the correspondences' own
     far = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov + 12.0)
-    checked = cvomni.findOmniEssential(px1, px2, far, threshold=3.0, seed=2, fovPriorSigma=1.0)[1].fov
+    checked = cvomni.findOmniEssential(px1, px2, far, threshold=3.0, seed=2, fovPriorSigma=1.0,
+                                       fovPriorCheck=3.0)[1].fov
     unchecked = cvomni.findOmniEssential(px1, px2, far, threshold=3.0, seed=2, fovPriorSigma=1.0,
                                          fovPriorCheck=0.0)[1].fov
     assert abs(checked - fov[0.0, 3.0]) < 0.1 and abs(unchecked - cam.fov) > 5.0, (checked, unchecked)
     assert cvomni.OmniEssentialParams().fovPriorSigma == 0.0
-    assert cvomni.OmniEssentialParams().fovPriorCheck == 3.0
+    assert cvomni.OmniEssentialParams().fovPriorCheck == 0.0  # off by default for two views
 
 
 def test_seed_reproducible_and_float32(cam):

@@ -574,36 +574,60 @@ OmniCamera checkedPrior(const OmniCamera& camera0)
     return prior;
 }
 
-// The test of the field-of-view prior against the correspondences (OmniEssentialParams::fovPriorCheck): the final
-// refinement again without the prior, from the prior's result lp (MSAC score with the prior's term sPrior), and the
-// conflict of the two (fov_prior_conflict.hpp). When it exceeds the check, the lens specification is wrong by more
-// than the prior and the data allow together: the data's own estimate replaces model and inl.
+// The test of the field-of-view prior against the correspondences (OmniEssentialParams::fovPriorCheck), from the
+// prior's result lp (its final set inl). The final refinement without the prior, from lp, gives the data's own
+// estimate; the two are then compared on the points that both keep, S: each refit there (one Levenberg-Marquardt
+// fit, with and without the prior), and the conflict follows from the two costs on S (fov_prior_conflict.hpp: sums
+// of squared residuals over the same points, in units of the noise that S shows). Not the MSAC scores over all
+// points: a point that one lens takes in and the other leaves out moves those by up to a threshold^2, several times
+// the noise's variance (bench_two_view_seeds --trials 40 --offsets 2 --outliers 0.3 --fov-sigma 1 --fov-check 3,
+// 720 pairs, the right prior: mean ray-angle error 0.348 deg here, 0.368 with the MSAC scores, 0.327 untested;
+// 10 degrees off: 0.993 and 1.028 against 3.375). When the conflict exceeds the check, the specification is wrong by
+// more than the prior and the data allow together: the data's own estimate replaces model and inl.
 void testFovPrior(const Correspondences& c, const OmniEssentialParams& params, const RefineOptions& withPrior,
-                  const LensPose& lp, double sPrior, LensEssential& model, std::vector<uchar>& inl,
-                  OmniEssentialStats& stats)
+                  const LensPose& lp, LensEssential& model, std::vector<uchar>& inl, OmniEssentialStats& stats)
 {
+    const int n = c.size();
     RefineOptions ro = withPrior;
     ro.fovPriorSigma = 0;
     LensPose free = lp;
     std::vector<uchar> inFree = inl;
-    const double sFree = refineLensPose(c.p1.data(), c.p2.data(), c.size(), free, inFree, ro);
+    const double sFree = refineLensPose(c.p1.data(), c.p2.data(), n, free, inFree, ro);
     if (!(validLens(free.a, free.b, c.R) && withinFov(free.a, free.b, c.R, c.thetaM, params.fovTolerance)))
         return;
-    // The noise from the free fit's inliers: the mean squared residual over n - 7 degrees of freedom.
-    std::vector<double> res2(c.size());
-    lensPoseResiduals2(c.p1.data(), c.p2.data(), c.size(), free.a, free.b, free.essential(), c.scale, res2.data());
-    double sum = 0;
+    std::vector<uchar> both(n);
     int count = 0;
-    for (int i = 0; i < c.size(); ++i)
-        if (inFree[i] && std::isfinite(res2[i])) {
-            sum += res2[i];
-            ++count;
-        }
-    if (count <= 7)
+    for (int i = 0; i < n; ++i) {
+        both[i] = inl[i] && inFree[i] ? 1 : 0;
+        count += both[i];
+    }
+    if (count < 16)
+        return;
+    // One fit of each on S (maxRounds 1, no leave-one-out: the Levenberg-Marquardt fit on the set given), and each
+    // one's sum of squared residuals there.
+    auto fitOnBoth = [&](LensPose m, const RefineOptions& base, double& cost) {
+        RefineOptions once = base;
+        once.maxRounds = 1;
+        once.leaveOneOut = false;
+        std::vector<uchar> sel = both;
+        refineLensPose(c.p1.data(), c.p2.data(), n, m, sel, once);
+        std::vector<double> r2(n);
+        lensPoseResiduals2(c.p1.data(), c.p2.data(), n, m.a, m.b, m.essential(), c.scale, r2.data());
+        cost = 0;
+        for (int i = 0; i < n; ++i)
+            if (both[i])
+                cost += r2[i];
+        return m;
+    };
+    double dPrior, dFree;
+    const LensPose onPrior = fitOnBoth(lp, withPrior, dPrior);
+    const LensPose onFree = fitOnBoth(free, ro, dFree);
+    if (!std::isfinite(dPrior) || !std::isfinite(dFree))
         return;
     const double degrees = 360.0 / CV_PI;
-    const double delta = degrees * (free.a * c.R / (1.0 + free.b * c.R * c.R) - c.thetaM);
-    stats.fovPriorConflict = fovPriorConflict(sPrior - sFree, delta, params.fovPriorSigma, sum / (count - 7));
+    const double delta = degrees * (onFree.a * c.R / (1.0 + onFree.b * c.R * c.R) - c.thetaM);
+    stats.fovPriorConflict = fovPriorConflict(dPrior + fovPriorCost(onPrior.a, onPrior.b, withPrior) - dFree, delta,
+                                              params.fovPriorSigma, dFree / (count - 7));
     if (stats.fovPriorConflict > params.fovPriorCheck) {
         model = modelOf(free);
         inl.swap(inFree);
@@ -837,7 +861,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                 stats.scoreAfterRefine = s;
                 inl.swap(inRefined);
                 if (params.fovPriorSigma > 0 && params.fovPriorCheck > 0)
-                    testFovPrior(c, params, ro, lp, s, model, inl, stats);
+                    testFovPrior(c, params, ro, lp, model, inl, stats);
             }
         }
     }

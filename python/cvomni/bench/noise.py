@@ -218,7 +218,7 @@ def _ray_max(cam_est, cam_true):
 
 
 def two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed, refine, bundle=False, fov_sigma=0.0,
-                    fov_check=3.0):
+                    fov_check=0.0):
     """findOmniEssential (+ recoverOmniPose) on one pair: ray / rot / tdir (deg), precision / recall (NaN on failure).
     bundle: then the two-view gold standard, bundleAdjustOmni of the two frames on the inliers (a scene point per
     correspondence, squared reprojection error in pixels, lens and pose free, no parallax cut); the precision and

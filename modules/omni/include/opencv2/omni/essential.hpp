@@ -46,15 +46,19 @@ struct CV_EXPORTS OmniEssentialParams {
     on a short baseline, and the view-field rim then carries most of the lens error: a lens specification's
     view angle pins it, as far as the specification is right. */
     double fovPriorSigma = 0;
-    /** The test of the soft prior (fovPriorSigma > 0) against the correspondences: the final refinement runs again
-    without the prior, from the prior's result, and the prior-data conflict
-    \f$z = |\mathrm{fov}_D - \mathrm{fov}| / \sqrt{\sigma_D^2 + \mathrm{fovPriorSigma}^2}\f$ is computed from the
-    two fits, \f$\mathrm{fov}_D\f$ the view angle at radius of the fit without the prior and \f$\sigma_D\f$ its
-    standard deviation (from the rise of the cost between the fits and the noise of the residuals). When z exceeds
-    fovPriorCheck, camera0.fov is inconsistent with the data (a consistent one does that by chance 0.27 % of the
-    time at 3) and the estimate without the prior is returned. Where the data hardly constrain the view angle
-    (\f$\sigma_D\f$ large) z stays small and the prior is kept. 0: the prior is always used; >= 0. */
-    double fovPriorCheck = 3.0;
+    /** The test of the soft prior (fovPriorSigma > 0) against the correspondences, in standard deviations; 0 (the
+    default) off. When > 0 the final refinement runs again without the prior, from the prior's result, both fits are
+    compared on the points they both keep, and the prior-data conflict
+    \f$z = |\mathrm{fov}_D - \mathrm{fov}| / \sqrt{\sigma_D^2 + \mathrm{fovPriorSigma}^2}\f$ follows from them
+    (\f$\mathrm{fov}_D\f$ the view angle at radius without the prior, \f$\sigma_D\f$ its standard deviation from
+    the rise of the cost and the noise of the residuals). When z exceeds fovPriorCheck (3: a right prior does that
+    by chance 0.27 % of the time under Gaussian noise), camera0.fov is taken to be wrong and the estimate without
+    the prior is returned; where the data hardly constrain the view angle, z stays small and the prior is kept.
+    Off by default because two views can prefer a wrong view angle with confidence: on a rendered 183-degree
+    turntable pair turned by 40 degrees (0.25 px of noise in the residuals) the test replaced the prior's estimate,
+    181.9 degrees, by the correspondences' own, 174.8. On many views it was right in every case measured
+    (BundleAdjustmentParams::fovPriorCheck is on by default). >= 0. */
+    double fovPriorCheck = 0;
 };
 
 /** @brief Estimates the lens model (a, b) and the essential matrix from correspondences between two views of
