@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <vector>
 
 namespace cv {
 namespace omni {
@@ -61,8 +62,7 @@ bool exrHeaderFits(const unsigned char* data, size_t size, std::string* why)
     if (size < 8)
         return fail(why, "the version field is cut off");
     const uint32_t version = static_cast<uint32_t>(readInt32(data + 4));
-    const bool tiled = version & 0x200, longNames = version & 0x400, deep = version & 0x800,
-               multiPart = version & 0x1000;
+    const bool singleTiled = version & 0x200, longNames = version & 0x400, multiPart = version & 0x1000;
     const size_t maxName = longNames ? 255 : 31;
     size_t pos = 8;
     // A null-terminated name of 1..maxName bytes at pos (0 bytes: the end of a header); false when it does not end.
@@ -75,10 +75,18 @@ bool exrHeaderFits(const unsigned char* data, size_t size, std::string* why)
         pos += len + 1;
         return true;
     };
-    bool haveWindow = false;
-    int32_t window[4] = {0, 0, 0, 0};
-    int compression = -1;
+    // What each part's table of chunk offsets depends on.
+    struct Part {
+        bool haveWindow = false;
+        int32_t window[4] = {0, 0, 0, 0};
+        int compression = -1;
+        bool tiled = false;
+        uint32_t tileX = 0, tileY = 0;
+    };
+    std::vector<Part> parts;
     for (;;) { // the headers: one, or in a multi-part file a list ended by an empty header (a lone null byte)
+        Part part;
+        part.tiled = singleTiled && !multiPart;
         for (;;) { // the attributes of a header, ended by an empty name
             size_t len;
             if (!name(len))
@@ -98,15 +106,23 @@ bool exrHeaderFits(const unsigned char* data, size_t size, std::string* why)
             if (valueSize < 0 || static_cast<size_t>(valueSize) > size - pos)
                 return fail(why, "attribute '" + attr + "' claims " + std::to_string(valueSize) + " bytes but " +
                                      std::to_string(size - pos) + " follow");
+            const unsigned char* value = data + pos;
             if (attr == "dataWindow" && type == "box2i" && valueSize == 16) {
                 for (int k = 0; k < 4; ++k)
-                    window[k] = readInt32(data + pos + 4 * k);
-                haveWindow = true;
+                    part.window[k] = readInt32(value + 4 * k);
+                part.haveWindow = true;
             } else if (attr == "compression" && type == "compression" && valueSize == 1) {
-                compression = data[pos];
+                part.compression = value[0];
+            } else if (attr == "tiles" && type == "tiledesc" && valueSize == 9) {
+                part.tileX = static_cast<uint32_t>(readInt32(value));
+                part.tileY = static_cast<uint32_t>(readInt32(value + 4));
+            } else if (attr == "type" && type == "string") {
+                const std::string kind(reinterpret_cast<const char*>(value), static_cast<size_t>(valueSize));
+                part.tiled = kind == "tiledimage" || kind == "deeptile";
             }
             pos += static_cast<size_t>(valueSize);
         }
+        parts.push_back(part);
         if (!multiPart)
             break;
         if (pos >= size)
@@ -116,20 +132,29 @@ bool exrHeaderFits(const unsigned char* data, size_t size, std::string* why)
             break;
         }
     }
-    if (multiPart || tiled || deep)
-        return true; // their chunk tables depend on more than the data window: OpenEXR's own checks
-    if (!haveWindow)
-        return fail(why, "no dataWindow attribute");
-    const int64_t w = int64_t(window[2]) - window[0] + 1, h = int64_t(window[3]) - window[1] + 1;
-    if (w < 1 || h < 1 || w > (int64_t(1) << 20) || h > (int64_t(1) << 20))
-        return fail(why, "the data window is " + std::to_string(w) + " x " + std::to_string(h) +
-                             " pixels (1 to 2^20 on a side)");
-    const int lines = linesPerChunk(compression);
-    if (lines == 0)
-        return fail(why, "unknown compression " + std::to_string(compression));
-    const int64_t chunks = (h + lines - 1) / lines;
-    if (static_cast<uint64_t>(chunks) * 8 > size - pos)
-        return fail(why, "the table of " + std::to_string(chunks) + " chunk offsets does not fit in the file");
+    // Every part's offset table (8 bytes a chunk; of a tiled part's full-resolution level at least) is in the file.
+    uint64_t chunks = 0;
+    for (const Part& part : parts) {
+        if (!part.haveWindow)
+            return fail(why, "no dataWindow attribute");
+        const int64_t w = int64_t(part.window[2]) - part.window[0] + 1;
+        const int64_t h = int64_t(part.window[3]) - part.window[1] + 1;
+        if (w < 1 || h < 1 || w > (int64_t(1) << 20) || h > (int64_t(1) << 20))
+            return fail(why, "the data window is " + std::to_string(w) + " x " + std::to_string(h) +
+                                 " pixels (1 to 2^20 on a side)");
+        if (part.tiled) {
+            if (part.tileX < 1 || part.tileY < 1)
+                return fail(why, "a tiled part without a tile size");
+            chunks += uint64_t((w + part.tileX - 1) / part.tileX) * uint64_t((h + part.tileY - 1) / part.tileY);
+        } else {
+            const int lines = linesPerChunk(part.compression);
+            if (lines == 0)
+                return fail(why, "unknown compression " + std::to_string(part.compression));
+            chunks += uint64_t((h + lines - 1) / lines);
+        }
+        if (chunks > (size - pos) / 8)
+            return fail(why, "the table of " + std::to_string(chunks) + " chunk offsets does not fit in the file");
+    }
     return true;
 }
 

@@ -17,11 +17,12 @@ namespace detail {
 /** True when data starts with the OpenEXR magic number (0x76 0x2f 0x31 0x01). */
 bool isExr(const unsigned char* data, size_t size);
 
-/** Whether the OpenEXR file in data[0, size) (the whole file) has a header that fits it: every attribute's name and
+/** Whether the OpenEXR file in data[0, size) (the whole file) has headers that fit it: every attribute's name and
 type name end within their length limit (31 bytes, 255 with the long-names flag), every value fits in the bytes
-that follow it, and for a single-part scan-line image the data window is at most 2^20 pixels on a side (OpenCV's
-own limit) and its table of chunk offsets (8 bytes per chunk of the compression's lines) fits in the file. On false,
-why (when not null) says what does not fit. Files that are not OpenEXR: false, "not an OpenEXR file". */
+that follow it, every part's data window is at most 2^20 pixels on a side (OpenCV's own limit), and the parts'
+tables of chunk offsets (8 bytes a chunk: of the compression's scan lines, or of a tiled part's tiles at full
+resolution) fit in what follows the headers. On false, why (when not null) says what does not fit. Files that are
+not OpenEXR: false, "not an OpenEXR file". */
 bool exrHeaderFits(const unsigned char* data, size_t size, std::string* why);
 
 } // namespace detail

@@ -50,6 +50,50 @@ void putInt32(std::vector<unsigned char>& f, size_t at, int32_t v)
 
 } // namespace
 
+// A single-part tiled header with the attributes the check reads: dataWindow (w x h), compression ZIP and tiles
+// (tx x ty, one level), followed by extra bytes (where the offset table would be).
+std::vector<unsigned char> tiledHeader(int w, int h, int tx, int ty, size_t extra)
+{
+    std::vector<unsigned char> f = {0x76, 0x2f, 0x31, 0x01, 2, 0x02, 0, 0}; // version 2, the tiled flag (0x200)
+    auto attr = [&](const std::string& name, const std::string& type, const std::vector<int32_t>& ints,
+                    size_t bytes) {
+        f.insert(f.end(), name.begin(), name.end());
+        f.push_back(0);
+        f.insert(f.end(), type.begin(), type.end());
+        f.push_back(0);
+        f.resize(f.size() + 4);
+        putInt32(f, f.size() - 4, static_cast<int32_t>(bytes));
+        const size_t at = f.size();
+        f.resize(at + bytes, 0);
+        for (size_t k = 0; k < ints.size(); ++k)
+            putInt32(f, at + 4 * k, ints[k]);
+    };
+    attr("compression", "compression", {}, 1);
+    f.back() = 3; // ZIP
+    attr("dataWindow", "box2i", {0, 0, w - 1, h - 1}, 16);
+    attr("tiles", "tiledesc", {tx, ty}, 9);
+    f.push_back(0); // the end of the header
+    f.resize(f.size() + extra, 0);
+    return f;
+}
+
+TEST(ExrHeader, TiledOffsetTablesMustFit)
+{
+    std::string why;
+    // 1024 x 1024 in 64 x 64 tiles: 256 offsets, 2048 bytes.
+    std::vector<unsigned char> f = tiledHeader(1024, 1024, 64, 64, 2048);
+    EXPECT_TRUE(od::exrHeaderFits(f.data(), f.size(), &why)) << why;
+    f = tiledHeader(1024, 1024, 64, 64, 2047);
+    EXPECT_FALSE(od::exrHeaderFits(f.data(), f.size(), &why));
+    EXPECT_NE(why.find("256 chunk offsets"), std::string::npos) << why;
+    // One-pixel tiles: 2^20 offsets (8 MB) announced by a header of a hundred bytes.
+    f = tiledHeader(1024, 1024, 1, 1, 2048);
+    EXPECT_FALSE(od::exrHeaderFits(f.data(), f.size(), &why));
+    f = tiledHeader(1024, 1024, 0, 64, 2048);
+    EXPECT_FALSE(od::exrHeaderFits(f.data(), f.size(), &why));
+    EXPECT_NE(why.find("tile size"), std::string::npos) << why;
+}
+
 TEST(ExrHeader, FilesOpenCVWritesFit)
 {
     cv::Mat img(48, 64, CV_32FC3);
