@@ -145,26 +145,14 @@ TEST(BundleAdjustment, NoiseFreeRecoversLensAndPosesExactly)
     EXPECT_LT(r.finalRms, 1e-4);
     EXPECT_GT(r.numInliers, 0.95 * f.rows); // tracks under minTriangulationAngle are left out
     EXPECT_GT(r.initialRms, 1.0);
-}
-
-TEST(BundleAdjustment, NoThresholdIsOneRobustPassWithTheLensFree)
-{
     // threshold <= 0: after the pass with the lens held, one pass with the robust loss on every observation, the
     // lens free (it used to stop after the held pass and return the start's lens).
-    const Sequence s = makeSequence(Motion::Turntable, 10, 0.0, 0.0, 11);
-    Mat f, t, u;
-    exactTracks(s, true, f, t, u);
-    OmniCamera cam0;
-    std::vector<Matx33d> R;
-    std::vector<Vec3d> tr;
-    perturbedStart(s, 5, cam0, R, tr);
-    BundleAdjustmentParams p;
-    p.threshold = 0;
-    const BundleAdjustmentResult r = bundleAdjustOmni(f, t, u, cam0, R, tr, p);
-    double maxErr, med;
-    rayAngleErrorDeg(r.camera, s.camera, maxErr, med);
+    BundleAdjustmentParams noThreshold;
+    noThreshold.threshold = 0;
+    const BundleAdjustmentResult r0 = bundleAdjustOmni(f, t, u, cam0, R, tr, noThreshold);
+    rayAngleErrorDeg(r0.camera, s.camera, maxErr, med);
     EXPECT_LT(maxErr, 1e-4);
-    EXPECT_LT(r.finalRms, 1e-4);
+    EXPECT_LT(r0.finalRms, 1e-4);
 }
 
 TEST(BundleAdjustment, RaysPast90DegreesWith220DegreeLens)

@@ -47,6 +47,14 @@ PairErrors pairErrors(const Sequence& s, const SequenceCalibration& sc)
     return e;
 }
 
+/** calibrateSequence with approach (3), the pairs' inlier threshold in pixels, from the prior of the true view field. */
+SequenceCalibration medianRansac(const Sequence& s, double threshold)
+{
+    SequenceParams sp;
+    sp.threshold = threshold;
+    return calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_MEDIAN_RANSAC, noArray(), sp);
+}
+
 double lensErrorDeg(const OmniCamera& est, const OmniCamera& truth)
 {
     double mx, md;
@@ -178,10 +186,7 @@ TEST(Sequence, BundleAdjustmentFromPairwiseEstimates)
     // Issue 5's target: 10 views, 183 degrees, 1 px noise, 30 % outliers -> ray-angle error <= 0.1 deg.
     // General motion: rotations about one axis only (the turntable) leave the scale of theta weakly observed.
     const Sequence s = makeSequence(Motion::General, 10, 1.0, 0.3, 24);
-    SequenceParams sp;
-    sp.threshold = 2.0;
-    const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_MEDIAN_RANSAC,
-                                                     noArray(), sp);
+    const SequenceCalibration sc = medianRansac(s, 2.0);
     const PairErrors e0 = pairErrors(s, sc);
     const BundleAdjustmentResult ba = bundleAdjustSequence(s.points1, s.points2, sc);
     SequenceCalibration oracleStart = sc;
@@ -285,10 +290,7 @@ TEST(Sequence, FieldOfViewPriorPinsTheTurntableLens)
     // A 6-frame turntable (rotations about one axis: the scale of theta trades against the rotation angle), 0.5 px
     // noise, 10 % outliers. The user's field of view (183 degrees) as a prior of 1 degree, and as exact.
     const Sequence s = makeSequence(Motion::Turntable, 6, 0.5, 0.1, 31);
-    SequenceParams sp;
-    sp.threshold = 1.5;
-    const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_MEDIAN_RANSAC,
-                                                     noArray(), sp);
+    const SequenceCalibration sc = medianRansac(s, 1.5);
     BundleAdjustmentParams none;
     const BundleAdjustmentResult r0 = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), none);
     BundleAdjustmentParams unused = none; // a centre without a sigma is not read: the same result
@@ -335,10 +337,7 @@ TEST(Sequence, FieldOfViewPriorThatTheImagesContradictIsDropped)
     // wins. Without the test the prior pulls the lens past issue 5's bound (measured 0.170 deg, fov 0.34 deg off;
     // tested 0.008 deg). The right specification is kept.
     const Sequence s = makeSequence(Motion::General, 10, 1.0, 0.3, 24);
-    SequenceParams sp;
-    sp.threshold = 2.0;
-    const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_MEDIAN_RANSAC,
-                                                     noArray(), sp);
+    const SequenceCalibration sc = medianRansac(s, 2.0);
     BundleAdjustmentParams right;
     right.fovPrior = s.camera.fov;
     right.fovPriorSigma = 1.0;
