@@ -199,6 +199,8 @@ def test_undistort_into_the_images_folder(omni_calibrate, tmp_path, out_dir):
     (["--fov", "183", "--radius", "100"], "--radius needs --center"),
     (["--fov", "183", "--fov-sigma", "nan"], "--fov-sigma must be a finite"),
     (["--fov", "183", "--fov-sigma", "1e-9"], "--fov-sigma 1e-09 is too small"),
+    (["--fov", "183", "--fov-check", "-1"], "--fov-check must be >= 0"),
+    (["--fov", "183", "--fov-check", "inf"], "--fov-check must be >= 0"),
 ])
 def test_bad_values(omni_calibrate, tmp_path, out_dir, args, phrase):
     (tmp_path / "imgs").mkdir()
@@ -218,6 +220,6 @@ def test_help_explains_every_flag(omni_calibrate):
     proc = run(omni_calibrate, "--help")
     assert proc.returncode == 0
     for flag in ["--images", "--fov", "--out", "--undistort", "--approach", "--bundle", "--no-bundle", "--seed",
-                 "--threshold", "--max-features", "--center", "--radius", "--quiet"]:
+                 "--threshold", "--max-features", "--center", "--radius", "--quiet", "--fov-sigma", "--fov-check"]:
         assert flag in proc.stdout, flag
     assert "calib.json" in proc.stdout

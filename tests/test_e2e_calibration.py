@@ -116,3 +116,7 @@ def test_a_view_angle_the_images_contradict_is_not_used(calibrated, omni_calibra
     assert "standard deviations from --fov 200.00" in proc.stderr and "the prior was not used" in proc.stderr
     # the images' own view angle (the turntable leaves it weakly observed: 186.0 measured), not the prior's
     assert abs(load_json(out)["camera"]["fov_deg"] - TURNTABLE["fov"]) < 5.0
+    # --fov-check 0: the prior is used whatever the images say (through the Python wrapper)
+    forced = calibrate_folder(calibrated["images"], TURNTABLE["fov"] + 17, tmp_path / "forced.json", seed=0,
+                              fov_check=0.0, build=Path(omni_calibrate).parent.parent)["camera"]["fov_deg"]
+    assert abs(forced - (TURNTABLE["fov"] + 17)) < 2.0, forced

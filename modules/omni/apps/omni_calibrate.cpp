@@ -62,6 +62,7 @@ struct Options {
     std::string images;
     double fov = 0;
     double fovSigma = 1.0;
+    double fovCheck = 3.0;
     std::string out;
     std::string undistort;
     int approach = cv::omni::SEQUENCE_MEDIAN_RANSAC;
@@ -569,6 +570,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
             // alone leave the scale of theta weakly observed.
             bp.fovPrior = opt.fov;
             bp.fovPriorSigma = opt.fovSigma;
+            bp.fovPriorCheck = opt.fovCheck;
             bp.numThreads = 1;  // one thread: the same seed gives the same bits (parallel sums are not associative)
             const auto t1 = std::chrono::steady_clock::now();
             cv::omni::BundleAdjustmentResult ba =
@@ -839,6 +841,9 @@ int run(const Options& opt)
         throw Failure("--fov-sigma " + fmt("%g", opt.fovSigma) +
                       " is too small to weigh against the residuals (>= 1e-6 degrees); a negative value makes --fov "
                       "exact");
+    if (!(opt.fovCheck >= 0 && std::isfinite(opt.fovCheck)))
+        throw Failure("--fov-check must be >= 0 and finite, in standard deviations (0: the prior is never tested) "
+                      "(got " + fmt("%g", opt.fovCheck) + ")");
     if (!(opt.fov > 0 && opt.fov < 360))
         throw Failure("--fov must be the lens's full view angle in degrees, in (0, 360) (got " + fmt("%g", opt.fov) +
                       ")");
@@ -933,6 +938,12 @@ int main(int argc, char** argv)
                    "--fov is a prior of the lens, not exact, and it pins the lens that turntables and short "
                    "sequences leave weakly constrained. 0: no prior (the lens from the images only); negative: "
                    "--fov is exact (the paper's one-parameter model a = (1 + b R^2) theta_m / R)")
+        ->capture_default_str();
+    app.add_option("--fov-check", opt.fovCheck,
+                   "The bundle adjustment's test of the --fov-sigma prior against the images, in standard deviations: "
+                   "when the view angle the images give alone is further from --fov than this (the prior and the "
+                   "images' own uncertainty combined), --fov is taken to be wrong, the adjustment is without it, and "
+                   "a warning says so. 0: the prior is always used")
         ->capture_default_str();
     app.add_option("--out", opt.out, "Output calib.json (written atomically: a temporary file, then renamed)")
         ->required();
