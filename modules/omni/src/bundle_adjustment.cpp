@@ -728,7 +728,7 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
         const PassResult pf = solvePass(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame, scaleFrame);
         out.iterations += pf.iterations;
         const double R = camera.radius / camera.scale;
-        const double fovFree = 360.0 / CV_PI * free.lens[0] * R / (1.0 + free.lens[1] * R * R);
+        const double fovFree = 360.0 / CV_PI * detail::divisionTheta(R, free.lens[0], free.lens[1]);
         if (pf.dof > 0 && std::isfinite(fovFree)) {
             out.fovPriorConflict = detail::fovPriorConflict(last.cost - pf.cost, fovFree - params.fovPrior,
                                                             params.fovPriorSigma, pf.cost / pf.dof);

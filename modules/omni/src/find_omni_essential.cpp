@@ -625,7 +625,7 @@ void testFovPrior(const Correspondences& c, const OmniEssentialParams& params, c
     if (!std::isfinite(dPrior) || !std::isfinite(dFree))
         return;
     const double degrees = 360.0 / CV_PI;
-    const double delta = degrees * (onFree.a * c.R / (1.0 + onFree.b * c.R * c.R) - c.thetaM);
+    const double delta = degrees * (divisionTheta(c.R, onFree.a, onFree.b) - c.thetaM);
     stats.fovPriorConflict = fovPriorConflict(dPrior + fovPriorCost(onPrior.a, onPrior.b, withPrior) - dFree, delta,
                                               params.fovPriorSigma, dFree / (count - 7));
     if (stats.fovPriorConflict > params.fovPriorCheck) {
