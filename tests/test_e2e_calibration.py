@@ -18,7 +18,11 @@ from conftest import TURNTABLE
 
 def test_calib_json_has_the_contract_format(calibrated):
     calib = calibrated["calib"]
-    assert list(calib) == ["camera", "pairs", "poses"]
+    # the contract's three keys, then (an addition: bundle adjusted) the lens's standard deviations in degrees
+    assert list(calib) == ["camera", "pairs", "poses", "lens_std"]
+    std = calib["lens_std"]
+    assert set(std) == {"fov_deg", "ray_angle_deg"}
+    assert 0 < std["fov_deg"] < 5 and 0.5 * std["fov_deg"] <= std["ray_angle_deg"] < 5, std
     cam = calib["camera"]
     assert {"a", "b", "scale", "center", "radius", "fov_deg"} <= set(cam)
     assert set(cam) - {"a", "b", "scale", "center", "radius", "fov_deg"} <= {"affine"}
@@ -97,6 +101,7 @@ def test_two_images_take_the_fov_prior(turntable, omni_calibrate, tmp_path):
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     free = load_json(out)["camera"]["fov_deg"]
+    assert "lens_std" not in load_json(out)  # no bundle adjustment, no standard deviations
     # the same through the Python wrapper (fov_sigma is --fov-sigma)
     exact = calibrate_folder(images, TURNTABLE["fov"], tmp_path / "calib-exact.json", fov_sigma=-1.0, seed=0,
                              build=Path(omni_calibrate).parent.parent)["camera"]["fov_deg"]
@@ -114,8 +119,12 @@ def test_a_view_angle_the_images_contradict_is_not_used(calibrated, omni_calibra
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     assert "standard deviations from --fov 200.00" in proc.stderr and "the prior was not used" in proc.stderr
-    # the images' own view angle (the turntable leaves it weakly observed: 186.0 measured), not the prior's
-    assert abs(load_json(out)["camera"]["fov_deg"] - TURNTABLE["fov"]) < 5.0
+    # the images' own view angle (the turntable leaves it weakly observed: 186.0 measured), not the prior's, and the
+    # standard deviation of the images alone, wider than with the right prior
+    wrong = load_json(out)
+    assert abs(wrong["camera"]["fov_deg"] - TURNTABLE["fov"]) < 5.0
+    assert wrong["lens_std"]["fov_deg"] > calibrated["calib"]["lens_std"]["fov_deg"], wrong["lens_std"]
+    assert "lens uncertainty (one standard deviation): view angle" in proc.stderr
     # --fov-check 0: the prior is used whatever the images say (through the Python wrapper)
     forced = calibrate_folder(calibrated["images"], TURNTABLE["fov"] + 17, tmp_path / "forced.json", seed=0,
                               fov_check=0.0, build=Path(omni_calibrate).parent.parent)["camera"]["fov_deg"]

@@ -432,6 +432,11 @@ class BundleAdjustmentResult:
         The conflict exceeded fovPriorCheck: the result is the adjustment without the prior.
         """
     @property
+    def fovStdDev(self) -> float:
+        """
+        Degrees: standard deviation of the view angle at the radius; inf when the images leave the lens undetermined (no covariance), 0 when the lens is held.
+        """
+    @property
     def initialRms(self) -> float:
         ...
     @property
@@ -441,6 +446,11 @@ class BundleAdjustmentResult:
     def iterations(self) -> int:
         ...
     @property
+    def lensCovariance(self) -> numpy.ndarray:
+        """
+        (2, 2) covariance of the adjusted (a, b): Gauss-Newton, the noise from the residuals, poses and points marginalised, the prior included when used; zeros when not known.
+        """
+    @property
     def numInliers(self) -> int:
         ...
     @property
@@ -449,6 +459,11 @@ class BundleAdjustmentResult:
     @property
     def points(self) -> numpy.ndarray:
         ...
+    @property
+    def rayAngleStdDev(self) -> float:
+        """
+        Degrees: the largest standard deviation of theta over the view field; inf / 0 as fovStdDev.
+        """
     @property
     def t_cw(self) -> list:
         ...

@@ -172,7 +172,17 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
                       "With the soft field-of-view prior and its test: the prior-data conflict in standard "
                       "deviations; 0 otherwise.")
         .def_readonly("fovPriorDropped", &BundleAdjustmentResult::fovPriorDropped,
-                      "The conflict exceeded fovPriorCheck: the result is the adjustment without the prior.");
+                      "The conflict exceeded fovPriorCheck: the result is the adjustment without the prior.")
+        .def_property_readonly(
+            "lensCovariance",
+            [](const BundleAdjustmentResult& r) { return toNumpy(cv::Mat(r.lensCovariance)); },
+            "(2, 2) covariance of the adjusted (a, b): Gauss-Newton, the noise from the residuals, poses and points "
+            "marginalised, the prior included when used; zeros when not known.")
+        .def_readonly("fovStdDev", &BundleAdjustmentResult::fovStdDev,
+                      "Degrees: standard deviation of the view angle at the radius; inf when the images leave the "
+                      "lens undetermined (no covariance), 0 when the lens is held.")
+        .def_readonly("rayAngleStdDev", &BundleAdjustmentResult::rayAngleStdDev,
+                      "Degrees: the largest standard deviation of theta over the view field; inf / 0 as fovStdDev.");
 
     m.def(
         "calibrateSequence",

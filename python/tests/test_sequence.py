@@ -110,6 +110,16 @@ def test_bundle_adjustment_from_pairwise():
     assert wrong.fovPriorDropped and wrong.fovPriorConflict > 3, wrong.fovPriorConflict
     assert abs(wrong.camera.fov - cam.fov) < 0.5 and _lens_error_deg(wrong.camera, cam) < 0.2
     assert ba.fovPriorConflict == 0 and not ba.fovPriorDropped  # no prior, no test
+    # the lens's standard deviations: the view angle's error is within a few of them; the prior narrows them, the
+    # exact prior leaves none at the radius, and the one dropped reports those of the images alone
+    assert ba.lensCovariance.shape == (2, 2) and ba.lensCovariance[0, 0] > 0
+    assert 0 < ba.fovStdDev < 1.0 and 0.5 * ba.fovStdDev <= ba.rayAngleStdDev < 1.0
+    assert abs(ba.camera.fov - cam.fov) < 4 * ba.fovStdDev, (ba.camera.fov - cam.fov, ba.fovStdDev)
+    assert right.fovStdDev < min(ba.fovStdDev, 1.0)
+    assert hard.fovStdDev < 1e-6 and hard.rayAngleStdDev > 0
+    assert abs(wrong.fovStdDev - ba.fovStdDev) < 0.2 * ba.fovStdDev
+    held = cvomni.bundleAdjustSequence(p1, p2, sc, refineLens=False)
+    assert held.fovStdDev == 0 and held.rayAngleStdDev == 0 and not held.lensCovariance.any()
     with pytest.raises(ValueError, match="fovPriorCheck must be"):
         cvomni.bundleAdjustSequence(p1, p2, sc, fovPrior=cam.fov, fovPriorSigma=1.0, fovPriorCheck=-1.0)
     # the same prior in every pair's findOmniEssential: exact puts each pair's view angle on camera0.fov

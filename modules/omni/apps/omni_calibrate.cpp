@@ -4,7 +4,8 @@
 //
 //   {"camera": {"a", "b", "scale", "center", "radius", "fov_deg"},
 //    "pairs":  [{"i", "j", "R", "t", "inliers"}],            X_j = R X_i + t, |t| = 1
-//    "poses":  [{"index", "image", "R_cw", "t_cw"}]}         X_cam = R_cw X_world + t_cw
+//    "poses":  [{"index", "image", "R_cw", "t_cw"}],         X_cam = R_cw X_world + t_cw
+//    "lens_std": {"fov_deg", "ray_angle_deg"}}               after a bundle adjustment: standard deviations (deg)
 //
 // The chain: read the images (sorted by file name) -> the view field of every image (detectViewField; the median
 // over frames, frames that disagree are reported) -> SIFT features of every image inside that view field, then
@@ -485,6 +486,9 @@ struct Result {
     std::vector<cv::Vec3d> t_cw;
     std::vector<uchar> posed;
     bool bundleAdjusted = false;
+    // The bundle adjustment's standard deviations of the view angle and of theta over the view field (degrees;
+    // +inf: the images leave the lens undetermined).
+    double fovStdDev = 0, rayAngleStdDev = 0;
 };
 
 const char* approachName(int a)
@@ -585,6 +589,8 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                     res.t_cw[f] = ba.t_cw[f];
                 }
             res.bundleAdjusted = true;
+            res.fovStdDev = ba.fovStdDev;
+            res.rayAngleStdDev = ba.rayAngleStdDev;
             // The pairwise motions from the adjusted poses (unit translation, as the contract has it).
             for (cv::omni::SequencePair& p : res.pairs) {
                 const cv::Matx33d R = res.R_cw[p.j] * res.R_cw[p.i].t();
@@ -607,6 +613,14 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                            ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
                            " px over " + std::to_string(ba.numInliers) + " observations (" + fmt("%.1f", secsBa) +
                            " s)");
+            if (std::isfinite(ba.fovStdDev))
+                progress.stage("lens uncertainty (one standard deviation): view angle " + fmt("%.2f", ba.camera.fov) +
+                               " +- " + fmt("%.3f", ba.fovStdDev) + " deg, theta at most +- " +
+                               fmt("%.3f", ba.rayAngleStdDev) + " deg over the view field");
+            else
+                progress.warn("the images leave the lens undetermined (the bundle adjustment's normal equations are "
+                              "singular): the motion cannot calibrate it; give --fov with --fov-sigma, or images "
+                              "with more rotation and translation");
         } catch (const cv::Exception& e) {
             progress.warn("the bundle adjustment failed (" + e.err + "); keeping the pairwise estimate");
         }
@@ -674,6 +688,14 @@ std::string calibJson(const Result& res, const std::vector<Frame>& frames)
     root["camera"] = cam;
     root["pairs"] = pairs;
     root["poses"] = poses;
+    if (res.bundleAdjusted) {
+        // The bundle adjustment's standard deviations (degrees), null when the images leave the lens undetermined.
+        nlohmann::ordered_json u;
+        auto value = [](double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(); };
+        u["fov_deg"] = value(res.fovStdDev);
+        u["ray_angle_deg"] = value(res.rayAngleStdDev);
+        root["lens_std"] = u;
+    }
     return root.dump(2) + "\n";
 }
 
@@ -921,7 +943,9 @@ int main(int argc, char** argv)
         "theta = a r / (1 + b r^2) and the camera motion come from feature matches between consecutive images "
         "(sorted by file name). Writes calib.json: {\"camera\": {a, b, scale, center, radius, fov_deg}, \"pairs\": "
         "[{i, j, R, t, inliers}] (X_j = R X_i + t, |t| = 1), \"poses\": [{index, image, R_cw, t_cw}] (X_cam = R_cw "
-        "X_world + t_cw, frame 0 is the world)}. Nothing is written unless the calibration succeeds. Exit code 0 on "
+        "X_world + t_cw, frame 0 is the world), \"lens_std\": {fov_deg, ray_angle_deg} (after a bundle adjustment: "
+        "the standard deviations of the view angle and of theta over the view field in degrees, null when the images "
+        "leave the lens undetermined)}. Nothing is written unless the calibration succeeds. Exit code 0 on "
         "success, 1 on bad input or a failed calibration, > 1 on a bad command line."};
     app.add_option("--images", opt.images,
                    "Folder of the images (png, jpg, tif, exr, ...; all of one size, from one lens). They are taken in "

@@ -294,6 +294,8 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
             j.key("final_rms"); j.num(ba.finalRms); os << ", ";
             j.key("inliers"); os << ba.numInliers << ", ";
             j.key("iterations"); os << ba.iterations << ", ";
+            j.key("fov_std"); j.num(ba.fovStdDev); os << ", ";
+            j.key("ray_angle_std"); j.num(ba.rayAngleStdDev); os << ", ";
             j.key("poses"); writePoses(j, ba.R_cw, ba.t_cw, nullptr);
         } catch (const cv::Exception& e) {
             j.key("ok"); os << "false, ";

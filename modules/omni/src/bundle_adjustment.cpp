@@ -13,6 +13,8 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include <Eigen/SparseCholesky>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -291,11 +293,64 @@ struct PassResult {
     int iterations = 0;
     double cost = 0; //!< the final cost, sum of the (robust) squared residuals with the prior's term (no 1/2)
     int dof = 0;     //!< residuals minus parameters (3 a point, 6 a pose, the lens, less the gauge's 7)
+    bool lensCovarianceKnown = false; //!< lensCovariance holds the covariance of (a, b) (when asked for)
+    Matx22d lensCovariance;
 };
+
+/** The covariance of the lens (a, b) at the solution of problem: sigma^2 (J'J)^-1's lens block over the reprojection
+residuals alone (the poses, the points and a free centre marginalised; an exact prior's manifold gives its rank-one
+ambient covariance), sigma^2 their cost over dof; then the soft prior's information, which bears on the lens alone,
+added by Sherman-Morrison: C - C j (1 + j' C j)^-1 j' C with j the derivative of its residual. The prior's residual
+block is removed from problem. J is Ceres' Jacobian of the free blocks in the order of blocks (the lens first), J'J
+factored by a sparse LDL' (the same bits on every run: Ceres' Covariance orders the blocks by their addresses).
+False when J'J is singular to working precision (the images leave the lens, or the motion, undetermined). */
+bool lensCovarianceOf(ceres::Problem& problem, ceres::ResidualBlockId prior, double* lens,
+                      const std::vector<double*>& blocks, const ceres::Manifold* lensManifold, int dof,
+                      const BundleAdjustmentParams& params, double R, Matx22d& cov)
+{
+    if (prior)
+        problem.RemoveResidualBlock(prior);
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks.push_back(lens);
+    for (double* b : blocks)
+        if (b != lens && problem.HasParameterBlock(b) && !problem.IsParameterBlockConstant(b))
+            eo.parameter_blocks.push_back(b);
+    double cost = 0;
+    ceres::CRSMatrix J;
+    if (dof <= 0 || !problem.Evaluate(eo, &cost, nullptr, nullptr, &J))
+        return false;
+    const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>> Jm(
+        J.num_rows, J.num_cols, static_cast<int>(J.values.size()), J.rows.data(), J.cols.data(), J.values.data());
+    const Eigen::SparseMatrix<double> H = Jm.transpose() * Jm;
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
+    if (ldlt.info() != Eigen::Success)
+        return false;
+    const Eigen::VectorXd d = ldlt.vectorD(), hp = ldlt.permutationP() * Eigen::VectorXd(H.diagonal());
+    for (Eigen::Index i = 0; i < d.size(); ++i)
+        if (!(d(i) > 1e-12 * hp(i)))
+            return false;
+    const int k = lensManifold ? lensManifold->TangentSize() : 2;
+    const Eigen::MatrixXd X = ldlt.solve(Eigen::MatrixXd::Identity(H.rows(), k));
+    const double noise2 = 2.0 * cost / dof;
+    if (k == 2) {
+        cov = Matx22d(X(0, 0), X(0, 1), X(1, 0), X(1, 1)) * noise2;
+    } else {
+        double dir[2];
+        lensManifold->PlusJacobian(lens, dir);
+        cov = Matx22d(dir[0] * dir[0], dir[0] * dir[1], dir[1] * dir[0], dir[1] * dir[1]) * (X(0, 0) * noise2);
+    }
+    if (prior) {
+        const double dd = 1.0 + lens[1] * R * R, w = 360.0 / CV_PI / params.fovPriorSigma;
+        const Vec2d j(w * R / dd, -w * lens[0] * R * R * R / (dd * dd));
+        const Vec2d Cj = cov * j;
+        cov -= Cj * Cj.t() * (1.0 / (1.0 + j.dot(Cj)));
+    }
+    return cov.val[0] >= 0 && cov.val[3] >= 0 && std::isfinite(cov.val[0] + cov.val[1] + cov.val[2] + cov.val[3]);
+}
 
 PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,
                      const Matx22d& Ainv, const BundleAdjustmentParams& params, int lossType, int refFrame,
-                     int scaleFrame)
+                     int scaleFrame, bool wantLensCovariance = false)
 {
     // The loss and the manifolds are shared by many blocks: owned here, not by the problem.
     std::unique_ptr<ceres::LossFunction> loss;
@@ -338,6 +393,7 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
             problem.SetManifold(s.X[t].val, &sphere4);
     const double Rrim = cam0.radius / cam0.scale;
     FixedFovManifold fixedFov(Rrim, 0.5 * params.fovPrior * CV_PI / 180.0);
+    ceres::ResidualBlockId prior = nullptr;
     if (!params.refineLens) {
         problem.SetParameterBlockConstant(s.lens);
     } else if (params.fovPriorSigma < 0) {
@@ -345,9 +401,9 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
         problem.SetManifold(s.lens, &fixedFov);
     } else {
         if (params.fovPriorSigma > 0)
-            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FovPriorError, 1, 2>(
-                                         new FovPriorError(Rrim, params.fovPrior, params.fovPriorSigma)),
-                                     nullptr, s.lens);
+            prior = problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FovPriorError, 1, 2>(
+                                                 new FovPriorError(Rrim, params.fovPrior, params.fovPriorSigma)),
+                                             nullptr, s.lens);
         // Keep the lens valid over the view field: a > 0 and |b| R^2 < 1 (camera.hpp).
         const double R = cam0.radius / cam0.scale;
         problem.SetParameterLowerBound(s.lens, 0, 1e-6);
@@ -381,6 +437,19 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
     out.dof = 2 * added - 3 * static_cast<int>(std::count(trackUsed.begin(), trackUsed.end(), 1)) -
               6 * static_cast<int>(std::count(frameUsed.begin(), frameUsed.end(), 1)) + 7 - lensParams -
               (params.refineCenter ? 2 : 0);
+    if (wantLensCovariance && params.refineLens) {
+        std::vector<double*> blocks{s.centre};
+        for (size_t f = 0; f < s.rot.size(); ++f) {
+            blocks.push_back(s.rot[f].val);
+            blocks.push_back(s.C[f].val);
+        }
+        for (size_t t = 0; t < s.X.size(); ++t)
+            if (s.hasX[t])
+                blocks.push_back(s.X[t].val);
+        out.lensCovarianceKnown =
+            lensCovarianceOf(problem, prior, s.lens, blocks, params.fovPriorSigma < 0 ? &fixedFov : nullptr, out.dof,
+                             params, Rrim, out.lensCovariance);
+    }
     return out;
 }
 
@@ -661,7 +730,7 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     int lastLoss = params.loss;
     if (params.threshold <= 0) {
         // One pass with the robust loss on everything.
-        last = solvePass(s, obs, use, camera, Ainv, params, params.loss, refFrame, scaleFrame);
+        last = solvePass(s, obs, use, camera, Ainv, params, params.loss, refFrame, scaleFrame, true);
         out.iterations += last.iterations;
     } else {
         for (double factor : {2.0, 1.0}) {
@@ -715,7 +784,7 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
             // The last pass is least squares on the inliers: the maximum-likelihood estimate under Gaussian
             // noise (the robust loss down-weights good observations too).
             lastLoss = factor == 1.0 ? BA_LOSS_SQUARED : params.loss;
-            last = solvePass(s, obs, use, camera, Ainv, params, lastLoss, refFrame, scaleFrame);
+            last = solvePass(s, obs, use, camera, Ainv, params, lastLoss, refFrame, scaleFrame, factor == 1.0);
             out.iterations += last.iterations;
         }
     }
@@ -725,7 +794,7 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
         State free = s;
         BundleAdjustmentParams noPrior = params;
         noPrior.fovPriorSigma = 0;
-        const PassResult pf = solvePass(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame, scaleFrame);
+        const PassResult pf = solvePass(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame, scaleFrame, true);
         out.iterations += pf.iterations;
         const double R = camera.radius / camera.scale;
         const double fovFree = 360.0 / CV_PI * detail::divisionTheta(R, free.lens[0], free.lens[1]);
@@ -735,10 +804,20 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
             if (out.fovPriorConflict > params.fovPriorCheck && detail::validLens(free.lens[0], free.lens[1], R)) {
                 s = free;
                 out.fovPriorDropped = true;
+                last.lensCovarianceKnown = pf.lensCovarianceKnown;
+                last.lensCovariance = pf.lensCovariance;
             }
         }
     }
 
+    if (params.refineLens) {
+        out.fovStdDev = out.rayAngleStdDev = std::numeric_limits<double>::infinity();
+        if (last.lensCovarianceKnown) {
+            out.lensCovariance = last.lensCovariance;
+            detail::lensStdDevs(s.lens[0], s.lens[1], camera.radius / camera.scale, out.lensCovariance,
+                                out.fovStdDev, out.rayAngleStdDev);
+        }
+    }
     // Results in the caller's world: X_cam = R' (R0 X + t0) + t' with t' = -R' C'.
     out.camera = detail::cameraWithLens(camera, s.lens[0], s.lens[1]);
     out.camera.center = Point2d(s.centre[0], s.centre[1]);

@@ -1,6 +1,7 @@
 // Bundle adjustment of many views of one omnidirectional camera: tracks, exactness on noise-free data, the
 // accuracy target of issue 5 (10 views, 183 degrees, 1 px noise, 30 % outliers: ray-angle error <= 0.1 deg)
-// next to the oracle that is given the true lens, rays past 90 degrees, and bad input.
+// next to the oracle that is given the true lens, rays past 90 degrees, the lens's standard deviations against its
+// errors, and bad input.
 #include "expect_error.hpp"
 #include "opencv2/omni/bundle_adjustment.hpp"
 
@@ -285,3 +286,91 @@ TEST(BundleAdjustment, BadInput)
                     "pairFrames");
 }
 
+
+namespace {
+
+/** Bundle adjustment of a noisy sequence (1 px, inlier tracks) from a perturbed truth, with params. */
+BundleAdjustmentResult adjustNoisy(Motion motion, int frames, uint64_t seed, const BundleAdjustmentParams& params,
+                                   Sequence& s)
+{
+    s = makeSequence(motion, frames, 1.0, 0.0, seed, 500);
+    std::vector<Mat> masks;
+    for (const auto& in : s.inlier)
+        masks.push_back(Mat(in, true));
+    Mat f, t, u;
+    buildTracks(s.points1, s.points2, noArray(), masks, f, t, u);
+    OmniCamera cam0;
+    std::vector<Matx33d> R;
+    std::vector<Vec3d> tr;
+    perturbedStart(s, seed + 1, cam0, R, tr, 0.5, 0.02);
+    return bundleAdjustOmni(f, t, u, cam0, R, tr, params);
+}
+
+} // namespace
+
+TEST(BundleAdjustment, LensStandardDeviationsMatchItsErrors)
+{
+    // Over 16 noisy sequences, the error of the view angle in units of the reported fovStdDev is a standard normal
+    // when the covariance is right: its RMS near 1 (0.5-1.6 holds it with a wide margin for 16 draws), and the
+    // largest ray-angle error over the view field within a few rayAngleStdDev.
+    std::vector<double> z;
+    int within = 0;
+    for (int k = 0; k < 16; ++k) {
+        Sequence s;
+        const BundleAdjustmentResult r = adjustNoisy(Motion::General, 8, 300 + k, BundleAdjustmentParams(), s);
+        ASSERT_TRUE(std::isfinite(r.fovStdDev) && r.fovStdDev > 0) << r.fovStdDev;
+        ASSERT_TRUE(std::isfinite(r.rayAngleStdDev) && r.rayAngleStdDev > 0) << r.rayAngleStdDev;
+        EXPECT_GE(r.rayAngleStdDev, 0.5 * r.fovStdDev - 1e-12); // theta(R) is half the view angle
+        EXPECT_GT(r.lensCovariance(0, 0), 0);
+        EXPECT_NEAR(r.lensCovariance(0, 1), r.lensCovariance(1, 0), 1e-12 * std::abs(r.lensCovariance(0, 1)) + 1e-300);
+        z.push_back((r.camera.fov - s.camera.fov) / r.fovStdDev);
+        double maxErr, med;
+        rayAngleErrorDeg(r.camera, s.camera, maxErr, med);
+        within += maxErr <= 3 * r.rayAngleStdDev;
+        std::printf("[ lens sd ] seed %d: view angle %+.4f deg, sd %.4f (z %+.2f); ray-angle error %.4f, sd %.4f\n",
+                    300 + k, r.camera.fov - s.camera.fov, r.fovStdDev, z.back(), maxErr, r.rayAngleStdDev);
+    }
+    double ss = 0;
+    for (double v : z)
+        ss += v * v;
+    const double rmsZ = std::sqrt(ss / z.size());
+    std::printf("[ lens sd ] RMS z %.2f, ray-angle error within 3 sd in %d of 16\n", rmsZ, within);
+    EXPECT_GT(rmsZ, 0.5);
+    EXPECT_LT(rmsZ, 1.6);
+    EXPECT_GE(within, 14);
+}
+
+TEST(BundleAdjustment, LensStandardDeviationsOfPriorsAndHeldLens)
+{
+    Sequence s;
+    BundleAdjustmentParams none;
+    const BundleAdjustmentResult r0 = adjustNoisy(Motion::General, 6, 400, none, s);
+    // A soft prior narrows the view angle towards its own sigma (never below what both give together).
+    BundleAdjustmentParams soft;
+    soft.fovPrior = s.camera.fov;
+    soft.fovPriorSigma = 0.05;
+    const BundleAdjustmentResult r1 = adjustNoisy(Motion::General, 6, 400, soft, s);
+    EXPECT_LT(r1.fovStdDev, r0.fovStdDev);
+    EXPECT_LT(r1.fovStdDev, 0.05);
+    EXPECT_GT(r1.fovStdDev, 1.0 / std::sqrt(1.0 / (0.05 * 0.05) + 1.0 / (r0.fovStdDev * r0.fovStdDev)) * 0.8);
+    // An exact prior fixes the view angle: no uncertainty there, some inside.
+    BundleAdjustmentParams exact;
+    exact.fovPrior = s.camera.fov;
+    exact.fovPriorSigma = -1;
+    const BundleAdjustmentResult r2 = adjustNoisy(Motion::General, 6, 400, exact, s);
+    EXPECT_LT(r2.fovStdDev, 1e-6);
+    EXPECT_GT(r2.rayAngleStdDev, 1e-4);
+    // The lens held: nothing to report.
+    BundleAdjustmentParams held;
+    held.refineLens = false;
+    const BundleAdjustmentResult r3 = adjustNoisy(Motion::General, 6, 400, held, s);
+    EXPECT_EQ(r3.fovStdDev, 0);
+    EXPECT_EQ(r3.rayAngleStdDev, 0);
+    EXPECT_EQ(cv::norm(r3.lensCovariance), 0);
+    // A turntable observes the lens far worse than a general motion (the scale of theta trades against the rotation
+    // angle), and the deviations say so.
+    const BundleAdjustmentResult r4 = adjustNoisy(Motion::Turntable, 6, 400, none, s);
+    std::printf("[ lens sd ] general %.4f deg, soft prior %.4f, exact %.2g (ray %.4f), turntable %.4f\n",
+                r0.fovStdDev, r1.fovStdDev, r2.fovStdDev, r2.rayAngleStdDev, r4.fovStdDev);
+    EXPECT_GT(r4.fovStdDev, 3 * r0.fovStdDev);
+}

@@ -94,6 +94,19 @@ struct CV_EXPORTS BundleAdjustmentResult {
     conflict in standard deviations (see BundleAdjustmentParams::fovPriorCheck); 0 otherwise. */
     double fovPriorConflict = 0;
     bool fovPriorDropped = false; //!< the conflict exceeded fovPriorCheck: the result is without the prior
+    /** The covariance of the adjusted (a, b) (paper's units): the Gauss-Newton covariance of the last pass over its
+    reprojection errors, the noise variance estimated from them (their sum of squares over the degrees of freedom),
+    the poses, the points and a refined centre marginalised, and the soft prior's information added when the result
+    uses it (an exact prior, fovPriorSigma < 0, leaves a rank-one covariance along its line). Zero when it is not
+    known (refineLens = false, or see fovStdDev). */
+    Matx22d lensCovariance;
+    /** Degrees, from lensCovariance to first order: the standard deviation of the view angle at the radius (that of
+    camera.fov), and the largest standard deviation of theta over the view field (the scale of the ray-angle error
+    the result can be expected to have). +inf when the images leave the lens undetermined: the normal equations of
+    the last pass are rank deficient, so there is no covariance (a motion that cannot calibrate, e.g. a pure
+    rotation about one axis without a prior); 0 when the lens is held (refineLens = false). */
+    double fovStdDev = 0;
+    double rayAngleStdDev = 0; //!< see fovStdDev
 };
 
 /** @brief Builds tracks (points seen in several frames) from pairwise matches by union-find on (frame, pixel):
