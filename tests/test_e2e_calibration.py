@@ -22,7 +22,7 @@ def test_calib_json_has_the_contract_format(calibrated):
     assert list(calib) == ["camera", "pairs", "poses", "lens_std"]
     std = calib["lens_std"]
     assert set(std) == {"fov_deg", "ray_angle_deg"}
-    assert 0 < std["fov_deg"] < 5 and 0.5 * std["fov_deg"] <= std["ray_angle_deg"] < 5, std
+    assert 0 < std["fov_deg"] < 5 and 0.5 * std["fov_deg"] * (1 - 1e-9) <= std["ray_angle_deg"] < 5, std
     cam = calib["camera"]
     assert {"a", "b", "scale", "center", "radius", "fov_deg"} <= set(cam)
     assert set(cam) - {"a", "b", "scale", "center", "radius", "fov_deg"} <= {"affine"}
@@ -97,15 +97,20 @@ def test_two_images_take_the_fov_prior(turntable, omni_calibrate, tmp_path):
         shutil.copy(f, images / f.name)
     out = tmp_path / "calib0.json"
     proc = subprocess.run([omni_calibrate, "--images", str(images), "--fov", str(TURNTABLE["fov"]), "--out",
-                           str(out), "--fov-sigma", "0", "--seed", "0", "--quiet"],
+                           str(out), "--fov-sigma", "0", "--seed", "0"],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     free = load_json(out)["camera"]["fov_deg"]
-    assert "lens_std" not in load_json(out)  # no bundle adjustment, no standard deviations
+    # no bundle adjustment: the standard deviations of the pair's lens (omniLensUncertainty)
+    std = load_json(out)["lens_std"]
+    assert 0 < std["fov_deg"] < 10 and std["ray_angle_deg"] >= 0.5 * std["fov_deg"] * (1 - 1e-9), std
+    assert "lens uncertainty (one standard deviation)" in proc.stderr
     # the same through the Python wrapper (fov_sigma is --fov-sigma)
-    exact = calibrate_folder(images, TURNTABLE["fov"], tmp_path / "calib-exact.json", fov_sigma=-1.0, seed=0,
-                             build=Path(omni_calibrate).parent.parent)["camera"]["fov_deg"]
+    exact_calib = calibrate_folder(images, TURNTABLE["fov"], tmp_path / "calib-exact.json", fov_sigma=-1.0, seed=0,
+                                   build=Path(omni_calibrate).parent.parent)
+    exact = exact_calib["camera"]["fov_deg"]
     assert abs(exact - TURNTABLE["fov"]) < 1e-6, (exact, free)
+    assert exact_calib["lens_std"]["fov_deg"] < 1e-6 < exact_calib["lens_std"]["ray_angle_deg"]
     assert abs(free - TURNTABLE["fov"]) > 1e-3, (exact, free)
 
 

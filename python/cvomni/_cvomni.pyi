@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialParams', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -285,6 +285,21 @@ class OmniEssentialParams:
         """
     @seed.setter
     def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class OmniLensUncertainty:
+    """
+    The first-order uncertainty of a two-view lens (omniLensUncertainty): lensCovariance (2, 2) of (a, b), and in
+    degrees fovStdDev (the view angle at the radius) and rayAngleStdDev (the largest over the view field of theta);
+    inf (and a zero covariance) when the correspondences leave the lens undetermined.
+    """
+    @property
+    def fovStdDev(self) -> float:
+        ...
+    @property
+    def lensCovariance(self) -> numpy.ndarray:
+        ...
+    @property
+    def rayAngleStdDev(self) -> float:
         ...
 class OmniMotionSelection:
     """
@@ -641,6 +656,25 @@ def omniEpipolarError(rays1: numpy.typing.ArrayLike, rays2: numpy.typing.ArrayLi
     Returns
     -------
     errors : ndarray, shape (N,), float64
+    """
+def omniLensUncertainty(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, R: numpy.typing.ArrayLike, t: numpy.typing.ArrayLike, mask: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> OmniLensUncertainty:
+    """
+    The first-order covariance of the lens of a two-view estimate -> OmniLensUncertainty: the Gauss-Newton normal
+    matrix of (a, b, R, t) for the pixel epipolar residuals of the inliers (as findOmniEssential refines them), the
+    pose marginalised, the noise from the residuals.
+    
+    Parameters
+    ----------
+    points1, points2 : array_like, shape (N, 2)
+        Pixel coordinates as in findOmniEssential.
+    camera : OmniCamera
+        The estimated camera (e.g. findOmniEssential's).
+    R : array_like (3, 3), t : array_like (3,)
+        The relative pose X2 = R X1 + t (e.g. recoverOmniPose's); t of any non-zero length.
+    mask : array_like (N,), optional
+        The inliers (non-zero) to use; all when None; at least 8.
+    fovPriorSigma : float
+        The field-of-view prior of the estimate (degrees; 0 none, < 0 exact), as findOmniEssential's.
     """
 def perspectiveCameraMatrix(size: numpy.typing.ArrayLike, fov: typing.SupportsFloat | typing.SupportsIndex) -> numpy.ndarray:
     """

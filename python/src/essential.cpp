@@ -222,6 +222,53 @@ mask : ndarray, shape (N,), uint8
     The inliers that pass cheirality.
 )doc");
 
+    py::class_<cv::omni::OmniLensUncertainty>(m, "OmniLensUncertainty", R"doc(
+The first-order uncertainty of a two-view lens (omniLensUncertainty): lensCovariance (2, 2) of (a, b), and in
+degrees fovStdDev (the view angle at the radius) and rayAngleStdDev (the largest over the view field of theta);
+inf (and a zero covariance) when the correspondences leave the lens undetermined.)doc")
+        .def_property_readonly("lensCovariance",
+                               [](const cv::omni::OmniLensUncertainty& u) { return toNumpy(cv::Mat(u.lensCovariance)); })
+        .def_readonly("fovStdDev", &cv::omni::OmniLensUncertainty::fovStdDev)
+        .def_readonly("rayAngleStdDev", &cv::omni::OmniLensUncertainty::rayAngleStdDev);
+
+    m.def(
+        "omniLensUncertainty",
+        [](const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera, const ArrayLike& R,
+           const ArrayLike& t, const py::typing::Optional<ArrayLike>& mask, double fovPriorSigma) {
+            const cv::Mat p1 = points2dFromNumpy(points1, "points1");
+            const cv::Mat p2 = points2dFromNumpy(points2, "points2");
+            const cv::Mat Rm = matrixFromNumpy(R, "R", 3, 3);
+            const cv::Mat tv = vectorFromNumpy(t, "t");
+            cv::Mat m8;
+            if (!mask.is_none()) {
+                m8 = maskFromNumpy(mask, "mask");
+                if (m8.rows != p1.rows)
+                    throw py::value_error("mask must have one entry per point (got " + std::to_string(m8.rows) +
+                                          " for " + std::to_string(p1.rows) + " points)");
+            }
+            py::gil_scoped_release release;
+            return cv::omni::omniLensUncertainty(p1, p2, camera, Rm, tv, m8, fovPriorSigma);
+        },
+        py::arg("points1"), py::arg("points2"), py::arg("camera"), py::arg("R"), py::arg("t"),
+        py::arg("mask") = py::none(), py::arg("fovPriorSigma") = 0.0, R"doc(
+The first-order covariance of the lens of a two-view estimate -> OmniLensUncertainty: the Gauss-Newton normal
+matrix of (a, b, R, t) for the pixel epipolar residuals of the inliers (as findOmniEssential refines them), the
+pose marginalised, the noise from the residuals.
+
+Parameters
+----------
+points1, points2 : array_like, shape (N, 2)
+    Pixel coordinates as in findOmniEssential.
+camera : OmniCamera
+    The estimated camera (e.g. findOmniEssential's).
+R : array_like (3, 3), t : array_like (3,)
+    The relative pose X2 = R X1 + t (e.g. recoverOmniPose's); t of any non-zero length.
+mask : array_like (N,), optional
+    The inliers (non-zero) to use; all when None; at least 8.
+fovPriorSigma : float
+    The field-of-view prior of the estimate (degrees; 0 none, < 0 exact), as findOmniEssential's.
+)doc");
+
     m.def(
         "omniEpipolarError",
         [](const ArrayLike& rays1, const ArrayLike& rays2, const ArrayLike& E) {

@@ -122,6 +122,28 @@ def test_noise_and_outliers(cam):
     assert rotation_angle_deg(R, R_TRUE) < 0.5
 
 
+def test_lens_uncertainty(cam):
+    # the first-order standard deviations of the two-view lens: the error is within a few of them, a prior narrows
+    # them, and bad input is refused clearly
+    px1, px2, *_ = two_views(cam, 300, R_TRUE, T_TRUE, seed=5, noise=1.0, outliers=0.3)
+    prior = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
+    E, est, mask = cvomni.findOmniEssential(px1, px2, prior, threshold=3.0, seed=2)
+    _, R, t, _ = cvomni.recoverOmniPose(E, px1, px2, est, mask=mask)
+    u = cvomni.omniLensUncertainty(px1, px2, est, R, t, mask)
+    assert u.lensCovariance.shape == (2, 2) and u.lensCovariance[0, 0] > 0
+    assert 0 < u.fovStdDev < 5 and u.rayAngleStdDev >= 0.5 * u.fovStdDev * (1 - 1e-9)
+    assert abs(est.fov - cam.fov) < 4 * u.fovStdDev, (est.fov - cam.fov, u.fovStdDev)
+    soft = cvomni.omniLensUncertainty(px1, px2, est, R, t, mask, fovPriorSigma=0.5)
+    assert soft.fovStdDev < min(u.fovStdDev, 0.5)
+    assert cvomni.omniLensUncertainty(px1, px2, est, R, t, mask, fovPriorSigma=-1).fovStdDev < 1e-9
+    with pytest.raises(ValueError, match="rotation"):
+        cvomni.omniLensUncertainty(px1, px2, est, 2 * R, t, mask)
+    with pytest.raises(ValueError, match="at least 8"):
+        cvomni.omniLensUncertainty(px1, px2, est, R, t, np.zeros(len(px1), np.uint8))
+    with pytest.raises(ValueError, match="one entry per point"):
+        cvomni.omniLensUncertainty(px1, px2, est, R, t, mask[:-1])
+
+
 def test_fov_prior(cam):
     # camera0.fov as a prior of the final refinement: exact (< 0) puts theta(radius) on it, a tight one near it,
     # 0 (the default) leaves the lens to the correspondences.

@@ -113,7 +113,7 @@ def test_bundle_adjustment_from_pairwise():
     # the lens's standard deviations: the view angle's error is within a few of them; the prior narrows them, the
     # exact prior leaves none at the radius, and the one dropped reports those of the images alone
     assert ba.lensCovariance.shape == (2, 2) and ba.lensCovariance[0, 0] > 0
-    assert 0 < ba.fovStdDev < 1.0 and 0.5 * ba.fovStdDev <= ba.rayAngleStdDev < 1.0
+    assert 0 < ba.fovStdDev < 1.0 and 0.5 * ba.fovStdDev * (1 - 1e-9) <= ba.rayAngleStdDev < 1.0
     assert abs(ba.camera.fov - cam.fov) < 4 * ba.fovStdDev, (ba.camera.fov - cam.fov, ba.fovStdDev)
     assert right.fovStdDev < min(ba.fovStdDev, 1.0)
     assert hard.fovStdDev < 1e-6 and hard.rayAngleStdDev > 0

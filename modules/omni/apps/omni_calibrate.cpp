@@ -5,7 +5,7 @@
 //   {"camera": {"a", "b", "scale", "center", "radius", "fov_deg"},
 //    "pairs":  [{"i", "j", "R", "t", "inliers"}],            X_j = R X_i + t, |t| = 1
 //    "poses":  [{"index", "image", "R_cw", "t_cw"}],         X_cam = R_cw X_world + t_cw
-//    "lens_std": {"fov_deg", "ray_angle_deg"}}               after a bundle adjustment: standard deviations (deg)
+//    "lens_std": {"fov_deg", "ray_angle_deg"}}               standard deviations (deg): bundle adjusted or one pair
 //
 // The chain: read the images (sorted by file name) -> the view field of every image (detectViewField; the median
 // over frames, frames that disagree are reported) -> SIFT features of every image inside that view field, then
@@ -486,10 +486,23 @@ struct Result {
     std::vector<cv::Vec3d> t_cw;
     std::vector<uchar> posed;
     bool bundleAdjusted = false;
-    // The bundle adjustment's standard deviations of the view angle and of theta over the view field (degrees;
-    // +inf: the images leave the lens undetermined).
+    // The standard deviations of the view angle and of theta over the view field (degrees; +inf: the images leave
+    // the lens undetermined): the bundle adjustment's, or of the one pair of two images (omniLensUncertainty).
+    bool haveLensStd = false;
     double fovStdDev = 0, rayAngleStdDev = 0;
 };
+
+void reportLensStd(const Result& res, Progress& progress)
+{
+    if (std::isfinite(res.fovStdDev))
+        progress.stage("lens uncertainty (one standard deviation): view angle " + fmt("%.2f", res.camera.fov) + " +- " +
+                       fmt("%.3f", res.fovStdDev) + " deg, theta at most +- " + fmt("%.3f", res.rayAngleStdDev) +
+                       " deg over the view field");
+    else
+        progress.warn("the images leave the lens undetermined (the normal equations of its fit are singular): the "
+                      "motion cannot calibrate it; give --fov with --fov-sigma, or images with more rotation and "
+                      "translation");
+}
 
 const char* approachName(int a)
 {
@@ -589,6 +602,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                     res.t_cw[f] = ba.t_cw[f];
                 }
             res.bundleAdjusted = true;
+            res.haveLensStd = true;
             res.fovStdDev = ba.fovStdDev;
             res.rayAngleStdDev = ba.rayAngleStdDev;
             // The pairwise motions from the adjusted poses (unit translation, as the contract has it).
@@ -613,20 +627,30 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                            ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
                            " px over " + std::to_string(ba.numInliers) + " observations (" + fmt("%.1f", secsBa) +
                            " s)");
-            if (std::isfinite(ba.fovStdDev))
-                progress.stage("lens uncertainty (one standard deviation): view angle " + fmt("%.2f", ba.camera.fov) +
-                               " +- " + fmt("%.3f", ba.fovStdDev) + " deg, theta at most +- " +
-                               fmt("%.3f", ba.rayAngleStdDev) + " deg over the view field");
-            else
-                progress.warn("the images leave the lens undetermined (the bundle adjustment's normal equations are "
-                              "singular): the motion cannot calibrate it; give --fov with --fov-sigma, or images "
-                              "with more rotation and translation");
+            reportLensStd(res, progress);
         } catch (const cv::Exception& e) {
             progress.warn("the bundle adjustment failed (" + e.err + "); keeping the pairwise estimate");
         }
     } else if (opt.bundle) {
         progress.stage("bundle adjustment skipped: it needs at least 3 posed frames (" + std::to_string(numPosed) +
                        " here)");
+    }
+    if (!res.bundleAdjusted && res.pairs.size() == 1) {
+        // One pair (two images): the uncertainty of its lens from its inliers.
+        const cv::omni::SequencePair& p = res.pairs[0];
+        size_t pairIndex = 0; // of p among the matched pairs
+        while (!seq.pairs[pairIndex].valid)
+            ++pairIndex;
+        try {
+            const cv::omni::OmniLensUncertainty u = cv::omni::omniLensUncertainty(
+                m.points1[pairIndex], m.points2[pairIndex], res.camera, p.R, p.t, p.mask, opt.fovSigma);
+            res.haveLensStd = true;
+            res.fovStdDev = u.fovStdDev;
+            res.rayAngleStdDev = u.rayAngleStdDev;
+            reportLensStd(res, progress);
+        } catch (const cv::Exception& e) {
+            progress.warn("no uncertainty of the lens (" + e.err + ")");
+        }
     }
     for (int f = 0; f < numFrames; ++f)
         if (!res.posed[f])
@@ -688,8 +712,8 @@ std::string calibJson(const Result& res, const std::vector<Frame>& frames)
     root["camera"] = cam;
     root["pairs"] = pairs;
     root["poses"] = poses;
-    if (res.bundleAdjusted) {
-        // The bundle adjustment's standard deviations (degrees), null when the images leave the lens undetermined.
+    if (res.haveLensStd) {
+        // The lens's standard deviations (degrees), null when the images leave the lens undetermined.
         nlohmann::ordered_json u;
         auto value = [](double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(); };
         u["fov_deg"] = value(res.fovStdDev);
@@ -943,9 +967,9 @@ int main(int argc, char** argv)
         "theta = a r / (1 + b r^2) and the camera motion come from feature matches between consecutive images "
         "(sorted by file name). Writes calib.json: {\"camera\": {a, b, scale, center, radius, fov_deg}, \"pairs\": "
         "[{i, j, R, t, inliers}] (X_j = R X_i + t, |t| = 1), \"poses\": [{index, image, R_cw, t_cw}] (X_cam = R_cw "
-        "X_world + t_cw, frame 0 is the world), \"lens_std\": {fov_deg, ray_angle_deg} (after a bundle adjustment: "
-        "the standard deviations of the view angle and of theta over the view field in degrees, null when the images "
-        "leave the lens undetermined)}. Nothing is written unless the calibration succeeds. Exit code 0 on "
+        "X_world + t_cw, frame 0 is the world), \"lens_std\": {fov_deg, ray_angle_deg} (after a bundle adjustment, or "
+        "of the one pair of two images: the standard deviations of the view angle and of theta over the view field in "
+        "degrees, null when the images leave the lens undetermined)}. Nothing is written unless the calibration succeeds. Exit code 0 on "
         "success, 1 on bad input or a failed calibration, > 1 on a bad command line."};
     app.add_option("--images", opt.images,
                    "Folder of the images (png, jpg, tif, exr, ...; all of one size, from one lens). They are taken in "

@@ -29,6 +29,25 @@ inline Matx33d essentialArgument(InputArray E)
     return Matx33d(E64.ptr<double>());
 }
 
+/** R as a Matx33d: a 3x3 float32 or float64 rotation (R'R = I within 1e-6, det R = +1). */
+inline Matx33d rotationArgument(InputArray R)
+{
+    const Mat m = R.getMat();
+    if (m.total() != 9 || (m.depth() != CV_32F && m.depth() != CV_64F) || m.channels() != 1)
+        CV_Error(Error::StsBadArg, format("R must be a 3x3 CV_32F or CV_64F rotation matrix (got %d x %d, type %s)",
+                                          m.rows, m.cols, typeToString(m.type()).c_str()));
+    Mat d;
+    m.reshape(1, 3).convertTo(d, CV_64F);
+    const Matx33d Rm(d.ptr<double>());
+    if (!checkRange(d))
+        CV_Error(Error::StsBadArg, "R contains NaN or infinite values");
+    const double orth = norm(Mat(Rm.t() * Rm - Matx33d::eye()), NORM_INF);
+    if (!(orth < 1e-6 && determinant(Rm) > 0))
+        CV_Error(Error::StsBadArg, format("R must be a rotation (R'R = I, det R = +1): |R'R - I| = %.3g, det = %.6g",
+                                          orth, determinant(Rm)));
+    return Rm;
+}
+
 /** points1, points2 as N x 2 CV_64F (toPoints2d), of the same N. */
 inline void pointPairArguments(InputArray points1, InputArray points2, Mat& p1, Mat& p2)
 {

@@ -469,6 +469,48 @@ void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::v
 
 } // namespace
 
+bool lensPoseCovariance(const PolarPoint* x1, const PolarPoint* x2, int n, const LensPose& model,
+                        const std::vector<uchar>& inlier, const RefineOptions& options, Matx22d& cov)
+{
+    CV_Assert(static_cast<int>(inlier.size()) == n && options.threshold > 0 && options.scale > 0);
+    std::vector<int> pts;
+    for (int i = 0; i < n; ++i)
+        if (inlier[i])
+            pts.push_back(i);
+    const bool exact = exactPrior(options);
+    const int params = exact ? 6 : 7;
+    if (static_cast<int>(pts.size()) < std::max(8, params + 1))
+        return false;
+    // Least squares on the pixel residuals alone: a Cauchy scale far above them (weights 1 to 1e-12), no soft prior.
+    RefineOptions ls = options;
+    ls.lossScale = 1e6 * options.threshold;
+    ls.fovPriorSigma = exact ? options.fovPriorSigma : 0.0;
+    Linearization L;
+    linearize(x1, x2, pts, model, ls, cauchyScale2(ls), L);
+    if (!std::isfinite(L.cost) || !L.H.allFinite())
+        return false;
+    const Eigen::LDLT<Eigen::Matrix<double, 7, 7>> ldlt(L.H);
+    const Eigen::Matrix<double, 7, 1> d = ldlt.vectorD(), hp = ldlt.transpositionsP() * L.H.diagonal();
+    for (int i = 0; i < 7; ++i)
+        if (ldlt.info() != Eigen::Success || !(d(i) > 1e-12 * hp(i)))
+            return false;
+    const Eigen::Matrix<double, 7, 7> Hinv = ldlt.solve(Eigen::Matrix<double, 7, 7>::Identity());
+    const double noise2 = L.cost / (static_cast<double>(pts.size()) - params);
+    if (exact) {
+        // applyFovPrior tied a to b: the step in b carries a's, da/db = thetaM R.
+        const double k = options.thetaM * options.viewRadius, vb = Hinv(1, 1) * noise2;
+        cov = Matx22d(k * k * vb, k * vb, k * vb, vb);
+    } else {
+        cov = Matx22d(Hinv(0, 0), Hinv(0, 1), Hinv(1, 0), Hinv(1, 1)) * noise2;
+        double rho, J[2];
+        if (fovPriorResidual(model.a, model.b, options, rho, J)) {
+            const Vec2d j(J[0], J[1]), Cj = cov * j;
+            cov -= Cj * Cj.t() * (1.0 / (1.0 + j.dot(Cj)));
+        }
+    }
+    return cov.val[0] >= 0 && cov.val[3] >= 0 && std::isfinite(cov.val[0] + cov.val[1] + cov.val[2] + cov.val[3]);
+}
+
 double fovPriorCost(double a, double b, const RefineOptions& options)
 {
     double rho, J[2];

@@ -88,6 +88,15 @@ of the start model (after the exact prior's move), with the same selection, from
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
                       const RefineOptions& options, double* startScore = nullptr);
 
+/** The covariance of the lens (a, b) of model, to first order, from the pixel epipolar residuals of the points with
+inlier[i] != 0: sigma^2 (H^-1)_{ab}, H the Gauss-Newton normal matrix of (a, b, R, t) in least squares (the pose
+marginalised), sigma^2 the residuals' sum of squares over their count less the parameters. With options'
+field-of-view prior: soft, its information added (Sherman-Morrison on the pixel-only covariance); exact, the
+rank-one covariance along a = thetaM (1 + b R^2) / R. False with fewer than 8 points or a normal matrix singular to
+working precision (the correspondences leave the lens or the motion undetermined). */
+bool lensPoseCovariance(const PolarPoint* x1, const PolarPoint* x2, int n, const LensPose& model,
+                        const std::vector<uchar>& inlier, const RefineOptions& options, Matx22d& cov);
+
 /** exp([w]x), Rodrigues' formula: the rotation by |w| about w (the pose steps of the refinements). */
 Matx33d so3Exp(const Vec3d& w);
 

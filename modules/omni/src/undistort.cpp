@@ -2,6 +2,7 @@
 // direction, the fisheye ray R' d and, through OmniCamera::rayToPixel (the one definition of the lens), the
 // fisheye pixel to sample with cv::remap.
 #include "opencv2/omni/undistort.hpp"
+#include "essential_input.hpp"
 
 #include <opencv2/imgproc.hpp>
 
@@ -20,25 +21,7 @@ const float kOutside = -100.f;
 /** A face's cell in the 4 x 3 horizontal cross (column, row). */
 const Point kFaceCell[6] = {Point(1, 1), Point(2, 1), Point(3, 1), Point(0, 1), Point(1, 0), Point(1, 2)};
 
-Matx33d rotationOrIdentity(InputArray R)
-{
-    if (R.empty())
-        return Matx33d::eye();
-    const Mat m = R.getMat();
-    if (m.total() != 9 || (m.depth() != CV_32F && m.depth() != CV_64F) || m.channels() != 1)
-        CV_Error(Error::StsBadArg, format("R must be a 3x3 CV_32F or CV_64F rotation matrix (got %d x %d, type %s)",
-                                          m.rows, m.cols, typeToString(m.type()).c_str()));
-    Mat d;
-    m.reshape(1, 3).convertTo(d, CV_64F);
-    const Matx33d Rm(d.ptr<double>());
-    if (!checkRange(d))
-        CV_Error(Error::StsBadArg, "R contains NaN or infinite values");
-    const double orth = norm(Mat(Rm.t() * Rm - Matx33d::eye()), NORM_INF);
-    if (!(orth < 1e-6 && determinant(Rm) > 0))
-        CV_Error(Error::StsBadArg, format("R must be a rotation (R'R = I, det R = +1): |R'R - I| = %.3g, det = %.6g",
-                                          orth, determinant(Rm)));
-    return Rm;
-}
+Matx33d rotationOrIdentity(InputArray R) { return R.empty() ? Matx33d::eye() : detail::rotationArgument(R); }
 
 /** Everything a view needs to turn an output pixel into a fisheye ray and back. */
 struct View {

@@ -117,6 +117,35 @@ that pass cheirality.
 CV_EXPORTS int recoverOmniPose(InputArray E, InputArray points1, InputArray points2, const OmniCamera& camera,
                                OutputArray R, OutputArray t, InputOutputArray mask = noArray());
 
+/** @brief The uncertainty of a lens estimated from two views.
+
+To first order: the Gauss-Newton normal matrix H of (a, b, R, t) (t on the unit sphere) for the pixel epipolar
+residuals of the inliers under camera and (R, t), as findOmniEssential's refinement minimises them, and
+\f$\Sigma_{ab} = \sigma^2 (H^{-1})_{ab}\f$, the pose marginalised, with the noise variance \f$\sigma^2\f$ their sum of
+squares over their number less the 7 parameters. With fovPriorSigma > 0 (degrees, as OmniEssentialParams) the
+prior's information is added; < 0 (the view angle exact) the covariance is along the line of that prior.
+*/
+struct CV_EXPORTS OmniLensUncertainty {
+    Matx22d lensCovariance;    //!< covariance of (a, b), paper's units; zero when undetermined
+    /** Degrees: the standard deviation of the view angle at the radius, and the largest standard deviation of theta
+    over the view field. +inf when the correspondences leave the lens undetermined (H singular to working
+    precision, e.g. points all near the centre). */
+    double fovStdDev = 0;
+    double rayAngleStdDev = 0; //!< see fovStdDev
+};
+
+/** @brief The covariance of the lens of a two-view estimate (OmniLensUncertainty), e.g. of findOmniEssential's
+camera with recoverOmniPose's R, t and mask.
+@param points1, points2 N x 2 pixel coordinates as in findOmniEssential.
+@param camera the estimated camera (its a, b; centre, radius, scale, affine).
+@param R 3x3 rotation, @param t 3-vector translation (any non-zero length) of X2 = R X1 + t.
+@param mask N x 1 CV_8U inliers to use (all if empty); at least 8.
+@param fovPriorSigma the field-of-view prior the estimate was made with (0: none).
+Throws cv::Exception on malformed input (sizes, NaN, R not a rotation, t zero, fewer than 8 inliers). */
+CV_EXPORTS OmniLensUncertainty omniLensUncertainty(InputArray points1, InputArray points2, const OmniCamera& camera,
+                                                   InputArray R, InputArray t, InputArray mask = noArray(),
+                                                   double fovPriorSigma = 0);
+
 /** @brief The Oliensis error (Micusik and Pajdla eqs. 9-10) of each correspondence:
 \f$\epsilon = A/2 - \sqrt{A^2/4 - B}\f$, \f$A = p^\top E^\top E p + q^\top E E^\top q\f$, \f$B = (q^\top E p)^2\f$.
 E is scaled internally so that its two largest singular values average 1 (eps is quadratic in E); for an
