@@ -79,7 +79,12 @@ def main() -> int:
         tt, te = np.degrees(theta_of_radius(ct, r)), np.degrees(theta_of_radius(ce, r))
         print(f"  theta({frac:4.2f} R) (deg)  {tt:10.3f}  {te:11.3f}   (error {te - tt:+.3f})")
     err = ray_angle_errors(ce, ct, step=2.0)
-    print(f"  ray-angle error over the view field: median {np.median(err):.3f} deg, max {err.max():.3f} deg\n")
+    print(f"  ray-angle error over the view field: median {np.median(err):.3f} deg, max {err.max():.3f} deg")
+    std = calib.get("lens_std")
+    if std and std["fov_deg"] is not None:
+        print(f"  the calibration's own standard deviations: view angle {std['fov_deg']:.3f} deg, theta up to "
+              f"{std['ray_angle_deg']:.3f} deg (with the --fov prior)")
+    print()
 
     print("pair    true rotation   rotation error   translation direction error   inliers")
     pe = pair_errors(calib, gt)
