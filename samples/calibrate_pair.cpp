@@ -44,11 +44,16 @@ int main(int argc, char** argv)
         }
 
         // Steps 2-4: 9-point RANSAC with the field-of-view prior, then 15-point RANSAC for (a, b), the essential
-        // matrix from all inliers, refined. threshold: 1 px of epipolar error.
+        // matrix from all inliers, refined. threshold: 1 px of epipolar error. The nominal view angle is also a soft
+        // prior of the refinement, good to about a degree (as omni_calibrate's --fov-sigma 1): two views leave the
+        // scale of theta weakly observed, and a small rotation (a turntable's 10 degrees) can end tens of degrees
+        // off at the rim without it.
+        cv::omni::OmniEssentialParams params;
+        params.fovPriorSigma = 1.0;
         cv::omni::OmniCamera camera;
         cv::Mat inliers;
         const cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, cv::omni::RANSAC, 0.999,
-                                                      1.0, 10000, inliers);
+                                                      1.0, 10000, inliers, params);
         if (E.empty()) {
             std::cerr << "no lens and essential matrix found\n";
             return 1;
@@ -59,7 +64,12 @@ int main(int argc, char** argv)
         cv::Mat R, t;
         const int good = cv::omni::recoverOmniPose(E, points1, points2, camera, R, t, inliers);
 
-        std::printf("lens: a = %.5f, b = %.5f, view angle %.2f deg at the radius\n", camera.a, camera.b, camera.fov);
+        // How well the two views determine the lens: first-order standard deviations from the inliers.
+        const cv::omni::OmniLensUncertainty u =
+            cv::omni::omniLensUncertainty(points1, points2, camera, R, t, inliers, params.fovPriorSigma);
+        std::printf("lens: a = %.5f, b = %.5f, view angle %.2f +- %.2f deg at the radius (theta within +- %.2f deg "
+                    "over the view field, one standard deviation)\n",
+                    camera.a, camera.b, camera.fov, u.fovStdDev, u.rayAngleStdDev);
         for (double frac : {0.25, 0.5, 0.75, 1.0})
             std::printf("  theta(%.2f R) = %.2f deg\n", frac, camera.theta(frac * camera.radius) * 180.0 / CV_PI);
         std::cout << "R =\n" << R << "\nt = " << t.t() << "\n" << good << " of " << n << " matches are inliers\n";

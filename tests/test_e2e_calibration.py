@@ -6,11 +6,13 @@ frames) within 0.5 px in the centre and 0.5 % in the radius. The images only: om
 the nominal field of view, nothing from ground_truth.json."""
 
 import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from cvomni.calibrate import calibrate_folder, load_json, pair_errors, ray_angle_errors, relative_motion, rotation_angle_deg
 from conftest import TURNTABLE
@@ -134,3 +136,20 @@ def test_a_view_angle_the_images_contradict_is_not_used(calibrated, omni_calibra
     forced = calibrate_folder(calibrated["images"], TURNTABLE["fov"] + 17, tmp_path / "forced.json", seed=0,
                               fov_check=0.0, build=Path(omni_calibrate).parent.parent)["camera"]["fov_deg"]
     assert abs(forced - (TURNTABLE["fov"] + 17)) < 2.0, forced
+
+
+def test_the_pair_sample_reports_its_lens_and_uncertainty(turntable, omni_calibrate):
+    # samples/calibrate_pair.cpp, the C++ program a user copies from: two rendered images in, the lens with its
+    # standard deviations, the motion and the inliers out (its view angle within 4 of its deviations of the truth).
+    exe = Path(omni_calibrate).parent / "calibrate_pair"
+    if not exe.exists():
+        pytest.skip("calibrate_pair is not built")
+    frames = sorted((turntable / "images").iterdir())[:2]
+    proc = subprocess.run([str(exe), str(frames[0]), str(frames[1]), str(TURNTABLE["fov"])],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    m = re.search(r"view angle ([0-9.]+) \+- ([0-9.]+) deg at the radius \(theta within \+- ([0-9.]+) deg", proc.stdout)
+    assert m, proc.stdout
+    fov, sd, ray_sd = (float(g) for g in m.groups())
+    assert 0 < sd < 10 and ray_sd > 0 and abs(fov - TURNTABLE["fov"]) < 4 * sd + 0.01, proc.stdout
+    assert re.search(r"\d+ of \d+ matches are inliers", proc.stdout), proc.stdout
