@@ -5,6 +5,7 @@
 
 #include "division_model.hpp"
 #include "fov_prior_conflict.hpp"
+#include "lens_covariance.hpp"
 #include "sequence_input.hpp"
 #include "triangulation.hpp"
 
@@ -299,9 +300,8 @@ struct PassResult {
 
 /** The covariance of the lens (a, b) at the solution of problem: sigma^2 (J'J)^-1's lens block over the reprojection
 residuals alone (the poses, the points and a free centre marginalised; an exact prior's manifold gives its rank-one
-ambient covariance), sigma^2 their cost over dof; then the soft prior's information, which bears on the lens alone,
-added by Sherman-Morrison: C - C j (1 + j' C j)^-1 j' C with j the derivative of its residual. The prior's residual
-block is removed from problem. J is Ceres' Jacobian of the free blocks in the order of blocks (the lens first), J'J
+ambient covariance), sigma^2 their cost over dof; then the soft prior's information added (withFovPriorInformation).
+The prior's residual block is removed from problem. J is Ceres' Jacobian of the free blocks in the order of blocks (the lens first), J'J
 factored by a sparse LDL' (the same bits on every run: Ceres' Covariance orders the blocks by their addresses).
 False when J'J is singular to working precision (the images leave the lens, or the motion, undetermined). */
 bool lensCovarianceOf(ceres::Problem& problem, ceres::ResidualBlockId prior, double* lens,
@@ -339,13 +339,9 @@ bool lensCovarianceOf(ceres::Problem& problem, ceres::ResidualBlockId prior, dou
         lensManifold->PlusJacobian(lens, dir);
         cov = Matx22d(dir[0] * dir[0], dir[0] * dir[1], dir[1] * dir[0], dir[1] * dir[1]) * (X(0, 0) * noise2);
     }
-    if (prior) {
-        const double dd = 1.0 + lens[1] * R * R, w = 360.0 / CV_PI / params.fovPriorSigma;
-        const Vec2d j(w * R / dd, -w * lens[0] * R * R * R / (dd * dd));
-        const Vec2d Cj = cov * j;
-        cov -= Cj * Cj.t() * (1.0 / (1.0 + j.dot(Cj)));
-    }
-    return cov.val[0] >= 0 && cov.val[3] >= 0 && std::isfinite(cov.val[0] + cov.val[1] + cov.val[2] + cov.val[3]);
+    if (prior)
+        cov = detail::withFovPriorInformation(cov, lens[0], lens[1], R, params.fovPriorSigma);
+    return detail::usableCovariance(cov);
 }
 
 PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,

@@ -43,24 +43,6 @@ inline OmniCamera cameraWithLens(const OmniCamera& camera, double a, double b)
     return out;
 }
 
-/** Degrees: the standard deviation of the view angle at the radius R (2 theta(R)), fovStd, and the largest standard
-deviation of theta(r) over the view field, rayStd (on 64 radii up to R), of the lens (a, b) of covariance cov, to
-first order: d theta = (r / d, -a r^3 / d^2) . (da, db), d = 1 + b r^2. */
-inline void lensStdDevs(double a, double b, double R, const Matx22d& cov, double& fovStd, double& rayStd)
-{
-    constexpr int kRadii = 64;
-    double sd = 0;
-    rayStd = 0;
-    for (int k = 1; k <= kRadii; ++k) {
-        const double r = R * k / kRadii, d = 1.0 + b * r * r, g0 = r / d, g1 = -a * r * r * r / (d * d);
-        const double v = g0 * g0 * cov(0, 0) + g0 * g1 * (cov(0, 1) + cov(1, 0)) + g1 * g1 * cov(1, 1);
-        sd = std::sqrt(std::max(v, 0.0));
-        rayStd = std::max(rayStd, sd);
-    }
-    rayStd *= 180.0 / CV_PI;
-    fovStd = 2.0 * sd * 180.0 / CV_PI; // sd: at r = R
-}
-
 } // namespace detail
 } // namespace omni
 } // namespace cv

@@ -3,6 +3,7 @@
 #include "opencv2/omni/essential.hpp"
 #include "division_model.hpp"
 #include "essential_input.hpp"
+#include "lens_covariance.hpp"
 #include "refine.hpp"
 
 #include <cmath>

@@ -5,6 +5,7 @@
 #include "division_model.hpp"
 #include "recover_omni_pose.hpp"
 #include "epipolar_residual.hpp"
+#include "lens_covariance.hpp"
 
 #include <Eigen/Dense>
 
@@ -502,13 +503,10 @@ bool lensPoseCovariance(const PolarPoint* x1, const PolarPoint* x2, int n, const
         cov = Matx22d(k * k * vb, k * vb, k * vb, vb);
     } else {
         cov = Matx22d(Hinv(0, 0), Hinv(0, 1), Hinv(1, 0), Hinv(1, 1)) * noise2;
-        double rho, J[2];
-        if (fovPriorResidual(model.a, model.b, options, rho, J)) {
-            const Vec2d j(J[0], J[1]), Cj = cov * j;
-            cov -= Cj * Cj.t() * (1.0 / (1.0 + j.dot(Cj)));
-        }
+        if (options.fovPriorSigma > 0 && !options.fixLens)
+            cov = withFovPriorInformation(cov, model.a, model.b, options.viewRadius, options.fovPriorSigma);
     }
-    return cov.val[0] >= 0 && cov.val[3] >= 0 && std::isfinite(cov.val[0] + cov.val[1] + cov.val[2] + cov.val[3]);
+    return usableCovariance(cov);
 }
 
 double fovPriorCost(double a, double b, const RefineOptions& options)

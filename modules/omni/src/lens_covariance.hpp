@@ -1,0 +1,55 @@
+// The covariance of a lens (a, b) and what it says (the bundle adjustment's and omniLensUncertainty's): the
+// standard deviations of theta over the view field, and the information of the soft field-of-view prior added.
+#ifndef OMNI_SRC_LENS_COVARIANCE_HPP
+#define OMNI_SRC_LENS_COVARIANCE_HPP
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+/** Degrees: the standard deviation of the view angle at the radius R (2 theta(R)), fovStd, and the largest standard
+deviation of theta(r) over the view field, rayStd (on 64 radii up to R), of the lens (a, b) of covariance cov, to
+first order: d theta = (r / d, -a r^3 / d^2) . (da, db), d = 1 + b r^2. */
+inline void lensStdDevs(double a, double b, double R, const Matx22d& cov, double& fovStd, double& rayStd)
+{
+    constexpr int kRadii = 64;
+    double sd = 0;
+    rayStd = 0;
+    for (int k = 1; k <= kRadii; ++k) {
+        const double r = R * k / kRadii, d = 1.0 + b * r * r, g0 = r / d, g1 = -a * r * r * r / (d * d);
+        const double v = g0 * g0 * cov(0, 0) + g0 * g1 * (cov(0, 1) + cov(1, 0)) + g1 * g1 * cov(1, 1);
+        sd = std::sqrt(std::max(v, 0.0));
+        rayStd = std::max(rayStd, sd);
+    }
+    rayStd *= 180.0 / CV_PI;
+    fovStd = 2.0 * sd * 180.0 / CV_PI; // sd: at r = R
+}
+
+/** cov, the covariance of (a, b) from the pixel residuals alone, with the information of the soft field-of-view
+prior added: its residual (2 theta(R) - fov) / sigmaDeg (degrees) has the derivative j = 360 / (pi sigmaDeg) (R / d,
+-a R^3 / d^2), d = 1 + b R^2, and the covariance becomes cov - cov j (1 + j' cov j)^-1 j' cov (Sherman-Morrison):
+the prior bears on the lens alone, so it adds to the lens's marginal information whatever else was marginalised. */
+inline Matx22d withFovPriorInformation(const Matx22d& cov, double a, double b, double R, double sigmaDeg)
+{
+    const double d = 1.0 + b * R * R, w = 360.0 / CV_PI / sigmaDeg;
+    const Vec2d j(w * R / d, -w * a * R * R * R / (d * d));
+    const Vec2d Cj = cov * j;
+    return cov - Cj * Cj.t() * (1.0 / (1.0 + j.dot(Cj)));
+}
+
+/** cov is a covariance the results may report: finite, with non-negative variances. */
+inline bool usableCovariance(const Matx22d& cov)
+{
+    return cov.val[0] >= 0 && cov.val[3] >= 0 && std::isfinite(cov.val[0] + cov.val[1] + cov.val[2] + cov.val[3]);
+}
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
+
+#endif
