@@ -113,6 +113,14 @@ def test_two_images_take_the_fov_prior(turntable, omni_calibrate, tmp_path):
     exact = exact_calib["camera"]["fov_deg"]
     assert abs(exact - TURNTABLE["fov"]) < 1e-6, (exact, free)
     assert exact_calib["lens_std"]["fov_deg"] < 1e-6 < exact_calib["lens_std"]["ray_angle_deg"]
+    # the default 1-degree prior: two turntable views say little of the view angle on their own (the pair's deviation
+    # stays near the prior's), and omni_calibrate says so
+    proc = subprocess.run([omni_calibrate, "--images", str(images), "--fov", str(TURNTABLE["fov"]), "--out",
+                           str(tmp_path / "calib1.json"), "--seed", "0"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert "the lens rests mostly on --fov (--fov-sigma 1)" in proc.stderr, proc.stderr
+    assert load_json(tmp_path / "calib1.json")["lens_std"]["fov_deg"] <= 1.0
     assert abs(free - TURNTABLE["fov"]) > 1e-3, (exact, free)
 
 

@@ -492,13 +492,23 @@ struct Result {
     double fovStdDev = 0, rayAngleStdDev = 0;
 };
 
-void reportLensStd(const Result& res, Progress& progress)
+/** The lens's standard deviations; priorSigma > 0: the soft prior of that sigma is in them. */
+void reportLensStd(const Result& res, double priorSigma, Progress& progress)
 {
-    if (std::isfinite(res.fovStdDev))
+    if (std::isfinite(res.fovStdDev)) {
         progress.stage("lens uncertainty (one standard deviation): view angle " + fmt("%.2f", res.camera.fov) + " +- " +
                        fmt("%.3f", res.fovStdDev) + " deg, theta at most +- " + fmt("%.3f", res.rayAngleStdDev) +
                        " deg over the view field");
-    else
+        // The prior acts on the view angle alone, so 1 / sd^2 = 1 / sd_images^2 + 1 / sigma^2: the images' own
+        // share. Below half of the information, the view angle is mostly --fov's.
+        if (priorSigma > 0 && res.fovStdDev > std::sqrt(0.5) * priorSigma) {
+            const double info = 1.0 / (res.fovStdDev * res.fovStdDev) - 1.0 / (priorSigma * priorSigma);
+            progress.warn("the images determine the view angle only to +- " +
+                          (info > 0 ? fmt("%.2f", 1.0 / std::sqrt(info)) : std::string("(nothing)")) +
+                          " deg on their own: the lens rests mostly on --fov (--fov-sigma " + fmt("%g", priorSigma) +
+                          "); images with more rotation, or translation across the view, calibrate it better");
+        }
+    } else
         progress.warn("the images leave the lens undetermined (the normal equations of its fit are singular): the "
                       "motion cannot calibrate it; give --fov with --fov-sigma, or images with more rotation and "
                       "translation");
@@ -627,7 +637,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                            ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
                            " px over " + std::to_string(ba.numInliers) + " observations (" + fmt("%.1f", secsBa) +
                            " s)");
-            reportLensStd(res, progress);
+            reportLensStd(res, ba.fovPriorDropped ? 0.0 : opt.fovSigma, progress);
         } catch (const cv::Exception& e) {
             progress.warn("the bundle adjustment failed (" + e.err + "); keeping the pairwise estimate");
         }
@@ -647,7 +657,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
             res.haveLensStd = true;
             res.fovStdDev = u.fovStdDev;
             res.rayAngleStdDev = u.rayAngleStdDev;
-            reportLensStd(res, progress);
+            reportLensStd(res, opt.fovSigma, progress);
         } catch (const cv::Exception& e) {
             progress.warn("no uncertainty of the lens (" + e.err + ")");
         }
