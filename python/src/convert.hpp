@@ -210,6 +210,18 @@ inline cv::Mat maskFromNumpy(const py::handle& obj, const char* name)
     return out;
 }
 
+/** An optional per-point mask (None: empty) of n points: maskFromNumpy, then ValueError unless it has n entries. */
+inline cv::Mat pointMaskFromNumpy(const py::handle& obj, int n, const char* name)
+{
+    if (obj.is_none())
+        return cv::Mat();
+    cv::Mat m = maskFromNumpy(obj, name);
+    if (m.rows != n)
+        throw py::value_error(std::string(name) + " must have one entry per point (got " + std::to_string(m.rows) +
+                              " for " + std::to_string(n) + " points)");
+    return m;
+}
+
 /** An image: (H, W) or (H, W, C) with C in {1, 3, 4}. uint8 -> CV_8U, uint16 -> CV_16U, int16 -> CV_16S,
 float32 -> CV_32F, float64 -> CV_64F, bool -> CV_8U (0/1), int8 -> CV_16S, other integers -> CV_32S when the values
 fit (ValueError otherwise). The pixels are copied into a continuous Mat. */

@@ -176,13 +176,7 @@ bad parameters) raises ValueError (TypeError for a wrong dtype).
             const cv::Mat e = matrixFromNumpy(E, "E", 3, 3);
             const cv::Mat p1 = points2dFromNumpy(points1, "points1");
             const cv::Mat p2 = points2dFromNumpy(points2, "points2");
-            cv::Mat maskIO;
-            if (!mask.is_none()) {
-                maskIO = maskFromNumpy(mask, "mask");
-                if (maskIO.rows != p1.rows)
-                    throw py::value_error("mask must have one entry per point (got " + std::to_string(maskIO.rows) +
-                                          " for " + std::to_string(p1.rows) + " points)");
-            }
+            cv::Mat maskIO = pointMaskFromNumpy(mask, p1.rows, "mask");
             cv::Mat R, t;
             int n = 0;
             {
@@ -239,13 +233,7 @@ inf (and a zero covariance) when the correspondences leave the lens undetermined
             const cv::Mat p2 = points2dFromNumpy(points2, "points2");
             const cv::Mat Rm = matrixFromNumpy(R, "R", 3, 3);
             const cv::Mat tv = vectorFromNumpy(t, "t");
-            cv::Mat m8;
-            if (!mask.is_none()) {
-                m8 = maskFromNumpy(mask, "mask");
-                if (m8.rows != p1.rows)
-                    throw py::value_error("mask must have one entry per point (got " + std::to_string(m8.rows) +
-                                          " for " + std::to_string(p1.rows) + " points)");
-            }
+            cv::Mat m8 = pointMaskFromNumpy(mask, p1.rows, "mask");
             py::gil_scoped_release release;
             return cv::omni::omniLensUncertainty(p1, p2, camera, Rm, tv, m8, fovPriorSigma);
         },

@@ -51,13 +51,7 @@ was refined with (cameraH, cameraR).)doc")
             const cv::Mat e = matrixFromNumpy(E, "E", 3, 3);
             const cv::Mat p1 = points2dFromNumpy(points1, "points1");
             const cv::Mat p2 = points2dFromNumpy(points2, "points2");
-            cv::Mat maskIn;
-            if (!mask.is_none()) {
-                maskIn = maskFromNumpy(mask, "mask");
-                if (maskIn.rows != p1.rows)
-                    throw py::value_error("mask must have one entry per point (got " + std::to_string(maskIn.rows) +
-                                          " for " + std::to_string(p1.rows) + " points)");
-            }
+            cv::Mat maskIn = pointMaskFromNumpy(mask, p1.rows, "mask");
             py::gil_scoped_release release;
             return cv::omni::selectOmniMotion(e, p1, p2, camera, threshold, maskIn);
         },
