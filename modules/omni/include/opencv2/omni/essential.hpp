@@ -124,9 +124,10 @@ residuals of the inliers under camera and (R, t), as findOmniEssential's refinem
 \f$\Sigma_{ab} = \sigma^2 (H^{-1})_{ab}\f$, the pose marginalised, with the noise variance \f$\sigma^2\f$ their sum of
 squares over their number less the parameters (7; 6 with the exact prior). With fovPriorSigma > 0 (degrees, as
 OmniEssentialParams) the prior's information is added; < 0 (the view angle exact) the covariance is along the line
-of that prior. A first-order covariance describes the valley the estimate is in: on synthetic pairs the view-angle
-error is 1.2 (no outliers) to 1.5 (30 %) of fovStdDev in RMS, and an estimate in a second minimum (a small
-rotation about one axis, no prior) can be many deviations off (scripts/bench_two_view_lens_std.py, README).
+of that prior. A first-order covariance sees only the local width of the cost's valley: on synthetic pairs the
+view-angle error is 1.2 (no outliers) to 1.5 (30 %) of fovStdDev in RMS (scripts/bench_two_view_lens_std.py), and
+along a valley that curves (a small rotation about one axis, no prior) an estimate can be many deviations off
+(README).
 */
 struct CV_EXPORTS OmniLensUncertainty {
     Matx22d lensCovariance;    //!< covariance of (a, b), paper's units; zero when undetermined
