@@ -126,7 +126,8 @@ squares over their number less the parameters (7; 6 with the exact prior). With 
 OmniEssentialParams) the prior's information is added; < 0 (the view angle exact) the covariance is along the line
 of that prior. A first-order covariance sees only the local width of the cost's valley: on synthetic pairs the
 view-angle error is 1.2 (no outliers) to 1.5 (30 %) of fovStdDev in RMS (scripts/bench_two_view_lens_std.py), and
-an estimate left in another valley (a small rotation about one axis, no prior) can be many deviations off (README).
+where the valley curves (a small rotation about one axis, no prior) the estimate can be many deviations off
+(README).
 */
 struct CV_EXPORTS OmniLensUncertainty {
     Matx22d lensCovariance;    //!< covariance of (a, b), paper's units; zero when undetermined
