@@ -325,10 +325,9 @@ bool lensCovarianceOf(ceres::Problem& problem, ceres::ResidualBlockId prior, dou
     const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
     if (ldlt.info() != Eigen::Success)
         return false;
-    const Eigen::VectorXd d = ldlt.vectorD(), hp = ldlt.permutationP() * Eigen::VectorXd(H.diagonal());
-    for (Eigen::Index i = 0; i < d.size(); ++i)
-        if (!(d(i) > 1e-12 * hp(i)))
-            return false;
+    if (!detail::definiteToWorkingPrecision(ldlt.vectorD(),
+                                            Eigen::VectorXd(ldlt.permutationP() * Eigen::VectorXd(H.diagonal()))))
+        return false;
     const int k = lensManifold ? lensManifold->TangentSize() : 2;
     const Eigen::MatrixXd X = ldlt.solve(Eigen::MatrixXd::Identity(H.rows(), k));
     const double noise2 = 2.0 * cost / dof;

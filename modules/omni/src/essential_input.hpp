@@ -6,6 +6,7 @@
 #define OMNI_SRC_ESSENTIAL_INPUT_HPP
 
 #include "opencv2/omni/camera.hpp"
+#include "epipolar_residual.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -83,6 +84,18 @@ inline Vec2d modelPointOf(const OmniCamera& camera, double u, double v)
 {
     const Matx22d A = camera.affine * (1.0 / camera.scale);
     return A * Vec2d(u - camera.center.x, v - camera.center.y);
+}
+
+/** The pixels p (N x 2 CV_64F, as pointPairArguments gives them) as polar model points (modelPointOf, polarOf): what
+the pixel epipolar residuals take. */
+inline std::vector<PolarPoint> polarPointsOf(const OmniCamera& camera, const Mat& p)
+{
+    std::vector<PolarPoint> out(p.rows);
+    for (int i = 0; i < p.rows; ++i) {
+        const Vec2d x = modelPointOf(camera, p.at<double>(i, 0), p.at<double>(i, 1));
+        out[i] = polarOf(x[0], x[1]);
+    }
+    return out;
 }
 
 } // namespace detail

@@ -42,6 +42,18 @@ inline Matx22d withFovPriorInformation(const Matx22d& cov, double a, double b, d
     return cov - Cj * Cj.t() * (1.0 / (1.0 + j.dot(Cj)));
 }
 
+/** The normal matrix of an LDL' factorisation is positive definite to working precision: every pivot d(i) positive
+and above 1e-12 of the matrix's diagonal entry in the same (pivoted) order, hp(i). Otherwise the data leave some
+parameter undetermined, and there is no covariance. */
+template <class Pivots, class Diagonal>
+bool definiteToWorkingPrecision(const Pivots& d, const Diagonal& hp)
+{
+    for (int i = 0; i < static_cast<int>(d.size()); ++i)
+        if (!(d(i) > 1e-12 * hp(i)))
+            return false;
+    return true;
+}
+
 /** cov is a covariance the results may report: finite, with non-negative variances. */
 inline bool usableCovariance(const Matx22d& cov)
 {

@@ -43,13 +43,7 @@ OmniLensUncertainty omniLensUncertainty(InputArray points1, InputArray points2, 
         CV_Error(Error::StsBadArg, "t must be finite and non-zero");
     model.t = tv * (1.0 / tn);
 
-    std::vector<detail::PolarPoint> x1(n), x2(n);
-    for (int i = 0; i < n; ++i) {
-        const Vec2d a = detail::modelPointOf(camera, p1.at<double>(i, 0), p1.at<double>(i, 1));
-        const Vec2d b = detail::modelPointOf(camera, p2.at<double>(i, 0), p2.at<double>(i, 1));
-        x1[i] = detail::polarOf(a[0], a[1]);
-        x2[i] = detail::polarOf(b[0], b[1]);
-    }
+    const std::vector<detail::PolarPoint> x1 = detail::polarPointsOf(camera, p1), x2 = detail::polarPointsOf(camera, p2);
     detail::RefineOptions opt;
     opt.scale = camera.scale;
     opt.viewRadius = camera.radius / camera.scale;

@@ -446,16 +446,10 @@ OmniMotionSelection selectOmniMotion(InputArray E_, InputArray points1, InputArr
 
     // The correspondences in model units (as findOmniEssential: affine (u - c) / scale) and their rays.
     ModelPoints c;
-    c.x1.resize(n);
-    c.x2.resize(n);
+    c.x1 = detail::polarPointsOf(camera, p1);
+    c.x2 = detail::polarPointsOf(camera, p2);
     c.invScale = 1.0 / camera.scale;
     c.viewRadius = camera.radius / camera.scale;
-    for (int i = 0; i < n; ++i) {
-        const Vec2d x1 = detail::modelPointOf(camera, p1.at<double>(i, 0), p1.at<double>(i, 1));
-        const Vec2d x2 = detail::modelPointOf(camera, p2.at<double>(i, 0), p2.at<double>(i, 1));
-        c.x1[i] = detail::polarOf(x1[0], x1[1]);
-        c.x2[i] = detail::polarOf(x2[0], x2[1]);
-    }
     raysOf(c, scored, camera.a, camera.b, c.d1, c.d2, c.scored);
     scored = c.scored;
     const int numPoints = static_cast<int>(std::count(scored.begin(), scored.end(), 1));

@@ -491,10 +491,9 @@ bool lensPoseCovariance(const PolarPoint* x1, const PolarPoint* x2, int n, const
     if (!std::isfinite(L.cost) || !L.H.allFinite())
         return false;
     const Eigen::LDLT<Eigen::Matrix<double, 7, 7>> ldlt(L.H);
-    const Eigen::Matrix<double, 7, 1> d = ldlt.vectorD(), hp = ldlt.transpositionsP() * L.H.diagonal();
-    for (int i = 0; i < 7; ++i)
-        if (ldlt.info() != Eigen::Success || !(d(i) > 1e-12 * hp(i)))
-            return false;
+    if (ldlt.info() != Eigen::Success ||
+        !definiteToWorkingPrecision(ldlt.vectorD(), Eigen::Matrix<double, 7, 1>(ldlt.transpositionsP() * L.H.diagonal())))
+        return false;
     const Eigen::Matrix<double, 7, 7> Hinv = ldlt.solve(Eigen::Matrix<double, 7, 7>::Identity());
     const double noise2 = L.cost / (static_cast<double>(pts.size()) - params);
     if (exact) {
