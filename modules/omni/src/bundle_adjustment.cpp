@@ -20,6 +20,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <numeric>
 
 namespace cv {
@@ -29,6 +30,20 @@ namespace {
 
 //! The last pass's noise-adapted threshold is at least this fraction of BundleAdjustmentParams::threshold.
 const double kMinFinalThresholdFraction = 0.1;
+
+// Ceres reports its minimiser's own events through glog ("Linear solver failure. Failed to compute a finite step."
+// when Levenberg-Marquardt retries a step with more damping). In a process that has not set glog up, glog prints
+// them to stderr, after "Logging before InitGoogleLogging() is written to STDERR", beside the tools' messages, and
+// they say nothing the result does not: only errors are let through then. A program that initialises glog before
+// the first adjustment keeps its own settings.
+void quietUninitialisedGlog()
+{
+    static std::once_flag once;
+    std::call_once(once, [] {
+        if (!google::IsGoogleLoggingInitialized())
+            FLAGS_minloglevel = std::max<int>(FLAGS_minloglevel, google::GLOG_ERROR);
+    });
+}
 
 // ---------------------------------------------------------------------------------------------------------
 // The projection of the division model (eq. 3) through its closed-form inverse, for Ceres' automatic
@@ -425,6 +440,7 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
     so.logging_type = ceres::SILENT;
     so.minimizer_progress_to_stdout = false;
     ceres::Solver::Summary summary;
+    quietUninitialisedGlog();
     ceres::Solve(so, &problem, &summary);
     out.iterations = static_cast<int>(summary.iterations.size());
     out.cost = 2.0 * summary.final_cost;

@@ -8,6 +8,7 @@
 #include "omni_synthetic.hpp"
 #include "sequence_synthetic.hpp"
 
+#include <glog/logging.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -154,6 +155,24 @@ TEST(BundleAdjustment, NoiseFreeRecoversLensAndPosesExactly)
     rayAngleErrorDeg(r0.camera, s.camera, maxErr, med);
     EXPECT_LT(maxErr, 1e-4);
     EXPECT_LT(r0.finalRms, 1e-4);
+}
+
+TEST(BundleAdjustment, CeresWarningsStayOffStderrWhereGlogIsNotSetUp)
+{
+    // This test program never initialises glog: Ceres' warnings on its own iterations ("Linear solver failure.
+    // Failed to compute a finite step.", LOG(WARNING) inside Ceres) would reach stderr; errors still do.
+    ASSERT_FALSE(google::IsGoogleLoggingInitialized());
+    const Sequence s = makeSequence(Motion::Turntable, 4, 0.5, 0.0, 12);
+    Mat f, t, u;
+    exactTracks(s, true, f, t, u);
+    const BundleAdjustmentResult r = bundleAdjustOmni(f, t, u, s.camera, s.R_cw, s.t_cw);
+    ASSERT_GT(r.numInliers, 0);
+    testing::internal::CaptureStderr();
+    LOG(WARNING) << "a warning of the minimiser";
+    LOG(ERROR) << "an error of the minimiser";
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_EQ(err.find("a warning of the minimiser"), std::string::npos) << err;
+    EXPECT_NE(err.find("an error of the minimiser"), std::string::npos) << err;
 }
 
 TEST(BundleAdjustment, RaysPast90DegreesWith220DegreeLens)

@@ -146,7 +146,10 @@ Three passes with tightening inlier thresholds (see BundleAdjustmentParams::thre
 @param params options.
 @return the adjusted camera, poses, points, per-observation errors and inliers. Throws cv::Exception on
 malformed input (mismatched lengths, NaN, frame indices without a pose, negative ids) or when fewer than two
-frames are observed. */
+frames are observed.
+@note Ceres logs through glog. In a process that has not initialised glog (google::InitGoogleLogging) when the
+first adjustment runs, glog's level is raised to errors (FLAGS_minloglevel), so that Ceres' warnings on its own
+iterations do not reach stderr; initialise glog first to keep them. */
 CV_EXPORTS BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds, InputArray pixels,
                                                    const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
                                                    const std::vector<Vec3d>& t_cw,
