@@ -27,4 +27,4 @@ def test_speed_benchmark_runs_and_reports_every_installed_estimator(capsys):
     assert all(us > 0 for us in minimal.values())
     assert speed.main(["--runs", "1", "--n", "100"]) == 0
     out = capsys.readouterr().out
-    assert "x USAC" in out and "paired" in out and "x 5pt" in out
+    assert "x USAC" in out and "min-max" in out and "paired" in out and "x 5pt" in out

@@ -18,7 +18,7 @@ true rays (the calibrated 5-point solver), each called through its Python bindin
 microseconds, is in all three; perf_lens_solvers times the C++ solves alone). Ratios are to relpose_5pt.
 PoseLib runs twice: with its defaults but success_prob 0.999 (its defaults draw at least 1000 samples and three
 times the adaptive count), and with the adaptive count of the others (min_iterations 0, dyn_num_trials_mult 1).
-The table gives the median CPU time, its ratio to USAC_DEFAULT's median, the run-by-run (paired) ratio to
+The table gives the median CPU time and its range over the runs, its ratio to USAC_DEFAULT's median, the run-by-run (paired) ratio to
 USAC_DEFAULT on the same data (its median, and in how many runs the estimator was no slower), and the median rotation
 and translation errors.
 """
@@ -201,17 +201,18 @@ def main(argv=None) -> int:
     ref_ms = float(np.median(ref["ms"])) if ref else None
     print(f"{args.n} correspondences, {100 * args.outliers:.0f} % outliers, {args.noise} px noise, 183 deg, "
           f"{args.runs} runs, one thread, thread CPU time")
-    print(f"{'estimator':50s} {'cpu ms':>8s} {'x USAC':>8s} {'paired':>8s} {'<= USAC':>9s} {'rot deg':>8s} "
-          f"{'t deg':>8s}")
+    print(f"{'estimator':50s} {'cpu ms':>8s} {'min-max':>13s} {'x USAC':>8s} {'paired':>8s} {'<= USAC':>9s} "
+          f"{'rot deg':>8s} {'t deg':>8s}")
     for name, r in rows.items():
         ms = float(np.median(r["ms"]))
+        spread = f"{min(r['ms']):6.2f}-{max(r['ms']):<6.2f}"
         ratio = f"{ms / ref_ms:8.2f}" if ref_ms else f"{'-':>8s}"
         if ref:
             per_run = np.asarray(r["ms"]) / np.maximum(np.asarray(ref["ms"]), 1e-9)
             paired = f"{np.median(per_run):8.2f} {int(np.sum(per_run <= 1.0)):4d}/{len(per_run):<4d}"
         else:
             paired = f"{'-':>8s} {'-':>9s}"
-        print(f"{name:50s} {ms:8.2f} {ratio} {paired} {np.median(r['rot']):8.3f} {np.median(r['t']):8.3f}")
+        print(f"{name:50s} {ms:8.2f} {spread} {ratio} {paired} {np.median(r['rot']):8.3f} {np.median(r['t']):8.3f}")
     minimal = run_minimal()
     ref_us = minimal.get("poselib.relpose_5pt, 5 rays")
     print(f"\n{'minimal solver, one call through its Python binding':50s} {'us':>8s} {'x 5pt':>8s}")
