@@ -18,9 +18,9 @@ true rays (the calibrated 5-point solver), each called through its Python bindin
 microseconds, is in all three; perf_lens_solvers times the C++ solves alone). Ratios are to relpose_5pt.
 PoseLib runs twice: with its defaults but success_prob 0.999 (its defaults draw at least 1000 samples and three
 times the adaptive count), and with the adaptive count of the others (min_iterations 0, dyn_num_trials_mult 1).
-The table gives the median CPU time and its range over the runs, its ratio to USAC_DEFAULT's median, the run-by-run (paired) ratio to
-USAC_DEFAULT on the same data (its median, and in how many runs the estimator was no slower), and the median rotation
-and translation errors.
+The table gives the median CPU time and its range over the runs, its ratio to USAC_DEFAULT's median, the
+run-by-run (paired) ratio to USAC_DEFAULT on the same data (its median, and in how many runs the estimator was no
+slower), and the median rotation and translation errors.
 """
 
 from __future__ import annotations
