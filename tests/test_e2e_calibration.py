@@ -9,6 +9,7 @@ import json
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -161,3 +162,19 @@ def test_the_pair_sample_reports_its_lens_and_uncertainty(turntable, omni_calibr
     fov, sd, ray_sd = (float(g) for g in m.groups())
     assert 0 < sd < 10 and ray_sd > 0 and abs(fov - TURNTABLE["fov"]) < 4 * sd + 0.01, proc.stdout
     assert re.search(r"\d+ of \d+ matches are inliers", proc.stdout), proc.stdout
+
+
+def test_the_sequence_sample_reports_lens_and_trajectory(turntable):
+    # samples/calibrate_sequence.py, the Python program a user copies from: the images in, the lens, one line per
+    # frame of the trajectory, and (next to a ground_truth.json) the errors, within issue 4's 1 degree.
+    sample = Path(__file__).resolve().parent.parent / "samples" / "calibrate_sequence.py"
+    proc = subprocess.run([sys.executable, str(sample), str(turntable / "images"), "--fov", str(TURNTABLE["fov"])],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert re.search(r"lens: a = [0-9.]+, b = -?[0-9.]+, view angle [0-9.]+ deg", proc.stdout), proc.stdout
+    frames = re.findall(r"^\s+\d+\s+\d{6}\.png\s+\(", proc.stdout, flags=re.M)
+    assert len(frames) == TURNTABLE["frames"], proc.stdout
+    m = re.search(r"ray-angle error over the view field median ([0-9.]+) deg, max ([0-9.]+) deg", proc.stdout)
+    assert m, proc.stdout
+    assert float(m.group(2)) < 1.0, proc.stdout
+    assert len(re.findall(r"pair \d+-\d+: rotation error [0-9.]+ deg", proc.stdout)) == TURNTABLE["frames"] - 1

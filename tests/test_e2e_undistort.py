@@ -8,9 +8,14 @@ fisheye whose pixels are coarser than the perspective view's), by the renderers'
 estimate. Bounds: with the estimated lens NCC > 0.8 (perspective) and > 0.85 (panorama): about what a lens within
 issue 4's 1 degree gives (1 degree is 3-6 px at the rim of the 100-degree view). With the true lens
 (cvomni.undistortImage) NCC > 0.95 and > 0.9 (measured 0.962 and 0.988), and the control: the same view shifted
-by 4 px falls below the bound, so the bound does detect a misplaced view."""
+by 4 px falls below the bound, so the bound does detect a misplaced view. samples/undistort.py (numpy, from
+calib.json) is held to the same bounds (measured 0.960 and 0.986; turned by 3 degrees its perspective view gave
+0.525)."""
 
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -77,6 +82,25 @@ def test_equirectangular_view_matches_an_equirect_render(calibrated, direct):
     score = ncc(view, ref, valid)
     print(f"estimated lens, equirectangular: NCC {score:.3f}")
     assert score > 0.85, f"NCC {score:.3f}"
+
+
+def test_the_undistort_sample_matches_the_direct_renders(calibrated, direct, tmp_path):
+    # samples/undistort.py, the numpy version a user copies from, with the calib.json omni_calibrate wrote: its
+    # perspective view (100 degrees, straight ahead) and its panorama against the direct renders, the bounds above.
+    sample = Path(__file__).resolve().parent.parent / "samples" / "undistort.py"
+    s = TURNTABLE["size"]
+    out = tmp_path / "view"
+    image = calibrated["images"] / "000000.png"
+    proc = subprocess.run([sys.executable, str(sample), str(calibrated["out"]), str(image), "--fov", "100", "--size",
+                           str(s), "--out", str(out)],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    for name, ref, shape, bound in (("perspective", direct[0], (s, s), 0.8), ("equirect", direct[1], (s, 2 * s), 0.85)):
+        view = grey(f"{out}_{name}.png")
+        assert view.shape == shape, name
+        score = ncc(view, grey(ref), erode(view > 0, 4))
+        print(f"samples/undistort.py, {name}: NCC {score:.3f}")
+        assert score > bound, f"{name}: NCC {score:.3f}"
 
 
 @pytest.mark.skipif(not hasattr(cvomni, "undistortImage"), reason="cvomni.undistortImage is not bound")
