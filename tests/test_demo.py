@@ -1,0 +1,23 @@
+"""`make demo` (samples/demo.py), the README's first command: render a turntable, calibrate it from the images, print
+the estimate against the truth. Run here smaller than the demo's default (5 frames of 384 px instead of 8 of 512)
+and held to issue 4's bound on the lens (1 degree of ray angle over the view field)."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+from conftest import build_folder
+
+
+def test_the_demo_calibrates_its_turntable(omni_render, tmp_path):
+    demo = Path(__file__).resolve().parent.parent / "samples" / "demo.py"
+    proc = subprocess.run([sys.executable, str(demo), "--build", str(build_folder()), "--out", str(tmp_path / "demo"),
+                           "--frames", "5", "--size", "384"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    m = re.search(r"ray-angle error over the view field: median ([0-9.]+) deg, max ([0-9.]+) deg", proc.stdout)
+    assert m, proc.stdout
+    assert float(m.group(2)) < 1.0, proc.stdout
+    assert (tmp_path / "demo" / "calib.json").is_file()
+    assert re.search(r"^median\s+[0-9.]+ deg\s+[0-9.]+ deg", proc.stdout, flags=re.M), proc.stdout
