@@ -18,6 +18,9 @@ from cvomni.calibrate import find_executable, load_json
 # small and quick (448 px, 2 samples per pixel: about 1 s of rendering per frame on two cores).
 TURNTABLE = dict(frames=6, step=10.0, size=448, fov=183.0, b=-1.0, spp=2, seed=0)
 
+# The Python samples a user copies from (samples/*.py), which the end-to-end tests run as programs.
+SAMPLES = Path(__file__).resolve().parent.parent / "samples"
+
 
 def build_folder():
     if os.environ.get("CVOMNI_BUILD"):

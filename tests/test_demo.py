@@ -5,13 +5,11 @@ and held to issue 4's bound on the lens (1 degree of ray angle over the view fie
 import re
 import subprocess
 import sys
-from pathlib import Path
-
-from conftest import build_folder
+from conftest import SAMPLES, build_folder
 
 
 def test_the_demo_calibrates_its_turntable(omni_render, tmp_path):
-    demo = Path(__file__).resolve().parent.parent / "samples" / "demo.py"
+    demo = SAMPLES / "demo.py"
     proc = subprocess.run([sys.executable, str(demo), "--build", str(build_folder()), "--out", str(tmp_path / "demo"),
                            "--frames", "5", "--size", "384"],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=900)

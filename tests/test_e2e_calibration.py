@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from cvomni.calibrate import calibrate_folder, load_json, pair_errors, ray_angle_errors, relative_motion, rotation_angle_deg
-from conftest import TURNTABLE
+from conftest import SAMPLES, TURNTABLE
 
 
 def test_calib_json_has_the_contract_format(calibrated):
@@ -167,7 +167,7 @@ def test_the_pair_sample_reports_its_lens_and_uncertainty(turntable, omni_calibr
 def test_the_sequence_sample_reports_lens_and_trajectory(turntable):
     # samples/calibrate_sequence.py, the Python program a user copies from: the images in, the lens, one line per
     # frame of the trajectory, and (next to a ground_truth.json) the errors, within issue 4's 1 degree.
-    sample = Path(__file__).resolve().parent.parent / "samples" / "calibrate_sequence.py"
+    sample = SAMPLES / "calibrate_sequence.py"
     proc = subprocess.run([sys.executable, str(sample), str(turntable / "images"), "--fov", str(TURNTABLE["fov"])],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr

@@ -15,7 +15,6 @@ calib.json) is held to the same bounds (measured 0.960 and 0.986; turned by 3 de
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,7 +22,10 @@ from PIL import Image
 
 import cvomni
 
-from conftest import TURNTABLE, render
+from conftest import SAMPLES, TURNTABLE, render
+
+# The NCC bounds with the estimated lens (see above).
+PERSPECTIVE_NCC, EQUIRECT_NCC = 0.8, 0.85
 
 
 def grey(path):
@@ -68,7 +70,7 @@ def test_perspective_view_matches_a_pinhole_render(calibrated, direct):
     assert valid.mean() > 0.9  # a 100-degree view lies inside a 183-degree field
     score = ncc(view, ref, valid)
     print(f"estimated lens, perspective: NCC {score:.3f}")
-    assert score > 0.8, f"NCC {score:.3f}"
+    assert score > PERSPECTIVE_NCC, f"NCC {score:.3f}"
 
 
 def test_equirectangular_view_matches_an_equirect_render(calibrated, direct):
@@ -81,13 +83,13 @@ def test_equirectangular_view_matches_an_equirect_render(calibrated, direct):
     assert 0.4 < valid.mean() < 0.6
     score = ncc(view, ref, valid)
     print(f"estimated lens, equirectangular: NCC {score:.3f}")
-    assert score > 0.85, f"NCC {score:.3f}"
+    assert score > EQUIRECT_NCC, f"NCC {score:.3f}"
 
 
 def test_the_undistort_sample_matches_the_direct_renders(calibrated, direct, tmp_path):
     # samples/undistort.py, the numpy version a user copies from, with the calib.json omni_calibrate wrote: its
     # perspective view (100 degrees, straight ahead) and its panorama against the direct renders, the bounds above.
-    sample = Path(__file__).resolve().parent.parent / "samples" / "undistort.py"
+    sample = SAMPLES / "undistort.py"
     s = TURNTABLE["size"]
     out = tmp_path / "view"
     image = calibrated["images"] / "000000.png"
@@ -95,7 +97,8 @@ def test_the_undistort_sample_matches_the_direct_renders(calibrated, direct, tmp
                            str(s), "--out", str(out)],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
-    for name, ref, shape, bound in (("perspective", direct[0], (s, s), 0.8), ("equirect", direct[1], (s, 2 * s), 0.85)):
+    for name, ref, shape, bound in (("perspective", direct[0], (s, s), PERSPECTIVE_NCC),
+                                    ("equirect", direct[1], (s, 2 * s), EQUIRECT_NCC)):
         view = grey(f"{out}_{name}.png")
         assert view.shape == shape, name
         score = ncc(view, grey(ref), erode(view > 0, 4))
