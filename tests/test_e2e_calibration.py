@@ -28,7 +28,11 @@ def test_calib_json_has_the_contract_format(calibrated):
     assert 0 < std["fov_deg"] < 5 and 0.5 * std["fov_deg"] * (1 - 1e-9) <= std["ray_angle_deg"] < 5, std
     cam = calib["camera"]
     assert {"a", "b", "scale", "center", "radius", "fov_deg"} <= set(cam)
-    assert set(cam) - {"a", "b", "scale", "center", "radius", "fov_deg"} <= {"affine"}
+    assert set(cam) - {"a", "b", "scale", "center", "radius", "fov_deg"} <= {"affine", "model", "params", "width",
+                                                                              "height"}
+    # the second round's additions: the model and its parameters, and the image size
+    assert cam["model"] == "division" and cam["params"] == [cam["a"], cam["b"]]
+    assert cam["width"] == cam["height"] == TURNTABLE["size"]
     assert len(cam["center"]) == 2 and cam["scale"] == 1000.0
     n = TURNTABLE["frames"]
     assert [(p["i"], p["j"]) for p in calib["pairs"]] == [(k, k + 1) for k in range(n - 1)]

@@ -2,17 +2,18 @@
 # opencv_omni_camera is the lens alone (camera.cpp): the renderer links only that, the one definition of the
 # lens. opencv_omni is everything else; its sources are globbed so that one concept = one file can be added
 # without editing this file.
-add_library(opencv_omni_camera STATIC src/camera.cpp)
+add_library(opencv_omni_camera STATIC src/camera.cpp src/lens_models.cpp)
 target_include_directories(opencv_omni_camera PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                               PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(opencv_omni_camera SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(opencv_omni_camera PUBLIC ${OpenCV_LIBS})
 
-file(GLOB OMNI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM OMNI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/camera.cpp)
+file(GLOB_RECURSE OMNI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+list(REMOVE_ITEM OMNI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/camera.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/lens_models.cpp)
 add_library(opencv_omni STATIC ${OMNI_SOURCES})
 target_include_directories(opencv_omni PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(opencv_omni PUBLIC opencv_omni_camera PRIVATE Eigen3::Eigen Threads::Threads)
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(opencv_omni PUBLIC opencv_omni_camera PRIVATE Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json)
 # The many-view bundle adjustment (bundle_adjustment.cpp) uses Ceres (Debian's libceres-dev).
 find_package(Ceres REQUIRED)
 target_link_libraries(opencv_omni PRIVATE Ceres::ceres)

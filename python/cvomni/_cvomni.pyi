@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -35,6 +35,28 @@ class OmniCamera:
         a = (1 + b R^2) theta_m / R (section 2.1 ad ii), R = radius / scale. Also available as `from_field_of_view`.
         """
     @staticmethod
+    def fromModel(model: str, params: typing.Any, width: typing.SupportsInt | typing.SupportsIndex, height: typing.SupportsInt | typing.SupportsIndex, radius: typing.SupportsFloat | typing.SupportsIndex = -1.0, fov: typing.SupportsFloat | typing.SupportsIndex = -1.0) -> OmniCamera:
+        """
+        A camera of any lens model (see lensModelNames()).
+        
+        Parameters
+        ----------
+        model : str
+            'division', 'equidistant', 'kb', 'ds', 'eucm', 'mei', 'ocam' or 'radial_poly'.
+        params : sequence of float
+            The model's parameters in the order of lensModelParamNames(model); pixel coordinates in cvomni's
+            convention (pixel centres at +0.5).
+        width, height : int
+            The image size in pixels.
+        radius : float
+            View-field radius in pixels around the principal point; <= 0: where the lens reaches fov / 2 when fov > 0,
+            otherwise the largest circle about the principal point inside the image where the lens is valid.
+        fov : float
+            Full view angle at the radius in degrees; <= 0: the lens's own.
+        
+        Raises ValueError naming the model and the parameter on bad input. Also available as `from_model`.
+        """
+    @staticmethod
     def fromViewField(center: numpy.typing.ArrayLike, radius: typing.SupportsFloat | typing.SupportsIndex, fov: typing.SupportsFloat | typing.SupportsIndex, scale: typing.SupportsFloat | typing.SupportsIndex = 1000.0) -> OmniCamera:
         """
         The paper's starting point (section 2.1): a0 = theta_m / R, b0 = 0, i.e. the equidistant lens whose view
@@ -46,6 +68,28 @@ class OmniCamera:
         """
         The division lens with a given b whose view field of radius R spans `fov` degrees:
         a = (1 + b R^2) theta_m / R (section 2.1 ad ii), R = radius / scale. Also available as `from_field_of_view`.
+        """
+    @staticmethod
+    def from_model(model: str, params: typing.Any, width: typing.SupportsInt | typing.SupportsIndex, height: typing.SupportsInt | typing.SupportsIndex, radius: typing.SupportsFloat | typing.SupportsIndex = -1.0, fov: typing.SupportsFloat | typing.SupportsIndex = -1.0) -> OmniCamera:
+        """
+        A camera of any lens model (see lensModelNames()).
+        
+        Parameters
+        ----------
+        model : str
+            'division', 'equidistant', 'kb', 'ds', 'eucm', 'mei', 'ocam' or 'radial_poly'.
+        params : sequence of float
+            The model's parameters in the order of lensModelParamNames(model); pixel coordinates in cvomni's
+            convention (pixel centres at +0.5).
+        width, height : int
+            The image size in pixels.
+        radius : float
+            View-field radius in pixels around the principal point; <= 0: where the lens reaches fov / 2 when fov > 0,
+            otherwise the largest circle about the principal point inside the image where the lens is valid.
+        fov : float
+            Full view angle at the radius in degrees; <= 0: the lens's own.
+        
+        Raises ValueError naming the model and the parameter on bad input. Also available as `from_model`.
         """
     @staticmethod
     def from_view_field(center: numpy.typing.ArrayLike, radius: typing.SupportsFloat | typing.SupportsIndex, fov: typing.SupportsFloat | typing.SupportsIndex, scale: typing.SupportsFloat | typing.SupportsIndex = 1000.0) -> OmniCamera:
@@ -60,7 +104,7 @@ class OmniCamera:
         ...
     def __eq__(self, arg0: OmniCamera) -> bool:
         ...
-    def __getstate__(self) -> tuple[float, float, float, float, float, float, float, float, float, float, float]:
+    def __getstate__(self) -> tuple:
         ...
     def __init__(self, a: typing.SupportsFloat | typing.SupportsIndex, b: typing.SupportsFloat | typing.SupportsIndex, center: numpy.typing.ArrayLike, radius: typing.SupportsFloat | typing.SupportsIndex, fov: typing.SupportsFloat | typing.SupportsIndex, scale: typing.SupportsFloat | typing.SupportsIndex = 1000.0) -> None:
         """
@@ -115,6 +159,10 @@ class OmniCamera:
             1 where the ray is valid, 0 otherwise.
         
         NaN or infinite coordinates raise ValueError.
+        """
+    def principalPoint(self) -> tuple[float, float]:
+        """
+        The image of the optical axis, pixels (u, v).
         """
     def radiusOf(self, theta: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> typing.Any:
         """
@@ -190,6 +238,30 @@ class OmniCamera:
     def fov(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def height(self) -> int:
+        """
+        Image height in pixels (0: unknown).
+        """
+    @height.setter
+    def height(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def model(self) -> str:
+        """
+        The lens model: 'division' (a, b), 'equidistant' (a) or one of lensModelNames().
+        """
+    @model.setter
+    def model(self, arg1: str) -> None:
+        ...
+    @property
+    def params(self) -> list[float]:
+        """
+        The lens model's parameters (a list, in the order of lensModelParamNames(model)); [a, b] for division.
+        """
+    @params.setter
+    def params(self, arg1: typing.Any) -> None:
+        ...
+    @property
     def radius(self) -> float:
         """
         Radius of the view field in pixels (after affine).
@@ -204,6 +276,14 @@ class OmniCamera:
         """
     @scale.setter
     def scale(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def width(self) -> int:
+        """
+        Image width in pixels (0: unknown).
+        """
+    @width.setter
+    def width(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
 class OmniEssentialParams:
     """
@@ -466,6 +546,11 @@ class BundleAdjustmentResult:
         (2, 2) covariance of the adjusted (a, b): Gauss-Newton, the noise from the residuals, poses and points marginalised, the prior included when used; zeros when not known.
         """
     @property
+    def lensParamCovariance(self) -> typing.Any:
+        """
+        (K, K) covariance of camera.params (held parameters 0); None when not known.
+        """
+    @property
     def numInliers(self) -> int:
         ...
     @property
@@ -486,13 +571,13 @@ def buildTracks(points1: typing.Any, points2: typing.Any, pairFrames: typing.Any
     """
     Tracks from pairwise matches (union-find on (frame, pixel)) -> (frameIds, trackIds, pixels).
     """
-def bundleAdjustOmni(frameIds: numpy.typing.ArrayLike, trackIds: numpy.typing.ArrayLike, pixels: numpy.typing.ArrayLike, camera: OmniCamera, R_cw: collections.abc.Sequence, t_cw: collections.abc.Sequence, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0) -> BundleAdjustmentResult:
+def bundleAdjustOmni(frameIds: numpy.typing.ArrayLike, trackIds: numpy.typing.ArrayLike, pixels: numpy.typing.ArrayLike, camera: OmniCamera, R_cw: collections.abc.Sequence, t_cw: collections.abc.Sequence, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = '') -> BundleAdjustmentResult:
     """
-    Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never).
+    Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never). lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).
     """
-def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: SequenceCalibration, pairFrames: typing.Any = None, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0) -> BundleAdjustmentResult:
+def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: SequenceCalibration, pairFrames: typing.Any = None, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = '') -> BundleAdjustmentResult:
     """
-    Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never).
+    Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never). lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).
     """
 def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> SequenceCalibration:
     """
@@ -501,6 +586,15 @@ def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCam
     camera0 supplies centre, radius and fov. seed, refine and fovPriorSigma are those of every pair's
     findOmniEssential (fovPriorSigma, degrees: the field-of-view prior about camera0.fov, 0 none). Returns a
     SequenceCalibration.
+    """
+def convertCamera(camera: OmniCamera, model: str) -> tuple[OmniCamera, float]:
+    """
+    The camera in another lens model: a least-squares fit of the rays over the view field.
+    
+    Returns (camera, maxAngularErrorDeg): the fitted camera and the largest angle in degrees between the two
+    cameras' rays over a dense grid of the view field (180 where the target has no ray; 0 when the model is the
+    source's). For division and equidistant the centre moves to the fitted principal point and the radius grows to
+    cover the source's view field.
     """
 def cubemapFaceRect(face: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike) -> tuple[int, int, int, int]:
     """
@@ -625,6 +719,14 @@ def initUndistortMap(camera: OmniCamera, mode: typing.SupportsInt | typing.Suppo
     sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
     this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
     """
+def lensModelNames() -> list[str]:
+    """
+    The names of the lens models OmniCamera.model can take.
+    """
+def lensModelParamNames(model: str) -> list[str]:
+    """
+    The parameter names of a lens model, in the order of OmniCamera.params.
+    """
 def matchFeatures(image1: numpy.typing.ArrayLike, image2: numpy.typing.ArrayLike, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, ratio: typing.SupportsFloat | typing.SupportsIndex = 0.8, crossCheck: bool = True, useViewField: bool = True, rimMargin: typing.SupportsFloat | typing.SupportsIndex = 0.03, center: typing.Any = None, radius: typing.Any = None, affine: typing.Any = None, return_scores: bool = False) -> tuple:
     """
     Point correspondences between two fisheye images: SIFT inside the view field (a band of rimMargin * radius
@@ -638,6 +740,10 @@ def matchFeatures(image1: numpy.typing.ArrayLike, image2: numpy.typing.ArrayLike
     top-left corner of the top-left pixel), best match first; with return_scores=True also scores (N,), the
     distinctiveness 1 - d1/d2 (higher is better: pass it as findOmniEssential's matchScores for PROSAC).
     Raises ValueError naming the image when one is empty, has no view field or no texture.
+    """
+def maxRayAngleBetween(reference: OmniCamera, other: OmniCamera) -> float:
+    """
+    The largest angle (degrees) between two cameras' rays over the view field of the first.
     """
 def omniEpipolarError(rays1: numpy.typing.ArrayLike, rays2: numpy.typing.ArrayLike, E: numpy.typing.ArrayLike) -> numpy.ndarray:
     """
@@ -698,6 +804,11 @@ def polyeig(A0: numpy.typing.ArrayLike, A1: numpy.typing.ArrayLike, A2: numpy.ty
         Column k is the unit-norm eigenvector of eigenvalues[k].
     
     Raises ValueError on mismatched sizes, non-square or empty matrices and non-finite entries.
+    """
+def readCamera(path: str, format: typing.Any = None, index: typing.SupportsInt | typing.SupportsIndex = 0) -> OmniCamera:
+    """
+    Reads a camera from a calibration file: cvomni's calib.json or ground_truth.json (format 'cvomni'; None: detected
+    from the content). index picks a camera of a rig file. Raises ValueError naming the file and the key.
     """
 def recoverOmniPose(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, mask: numpy.typing.ArrayLike | None = None) -> tuple[int, numpy.ndarray, numpy.ndarray, numpy.ndarray]:
     """

@@ -2,6 +2,8 @@
 #include "convert.hpp"
 
 #include "opencv2/omni/camera.hpp"
+#include "opencv2/omni/lens.hpp"
+#include "opencv2/omni/io.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -45,6 +47,14 @@ std::string reprOf(const OmniCamera& c)
 {
     auto r = [](double x) { return py::repr(py::float_(x)).cast<std::string>(); };
     std::ostringstream s;
+    if (c.model != "division" && c.model != "equidistant") {
+        s << "OmniCamera(model=" << py::repr(py::str(c.model)).cast<std::string>() << ", params=[";
+        for (size_t k = 0; k < c.params.size(); ++k)
+            s << (k ? ", " : "") << r(c.params[k]);
+        s << "], center=(" << r(c.center.x) << ", " << r(c.center.y) << "), radius=" << r(c.radius)
+          << ", fov=" << r(c.fov) << ", width=" << c.width << ", height=" << c.height << ")";
+        return s.str();
+    }
     s << "OmniCamera(a=" << r(c.a) << ", b=" << r(c.b) << ", center=(" << r(c.center.x) << ", " << r(c.center.y)
       << "), radius=" << r(c.radius) << ", fov=" << r(c.fov) << ", scale=" << r(c.scale);
     if (c.affine != cv::Matx22d::eye())
@@ -54,16 +64,16 @@ std::string reprOf(const OmniCamera& c)
     return s.str();
 }
 
-py::typing::Tuple<float, float, float, float, float, float, float, float, float, float, float> stateOf(const OmniCamera& c)
+py::tuple stateOf(const OmniCamera& c)
 {
-    return py::make_tuple(c.a, c.b, c.center.x, c.center.y, c.radius, c.fov, c.scale, c.affine(0, 0),
-                          c.affine(0, 1), c.affine(1, 0), c.affine(1, 1));
+    return py::make_tuple(c.a, c.b, c.center.x, c.center.y, c.radius, c.fov, c.scale, c.affine(0, 0), c.affine(0, 1),
+                          c.affine(1, 0), c.affine(1, 1), c.model, c.params, c.width, c.height);
 }
 
 OmniCamera fromState(const py::tuple& t)
 {
-    if (t.size() != 11)
-        throw py::value_error("invalid OmniCamera state (expected 11 values, got " + std::to_string(t.size()) + ")");
+    if (t.size() != 11 && t.size() != 15)
+        throw py::value_error("invalid OmniCamera state (expected 15 values, got " + std::to_string(t.size()) + ")");
     OmniCamera c;
     c.a = t[0].cast<double>();
     c.b = t[1].cast<double>();
@@ -72,8 +82,28 @@ OmniCamera fromState(const py::tuple& t)
     c.fov = t[5].cast<double>();
     c.scale = t[6].cast<double>();
     c.affine = cv::Matx22d(t[7].cast<double>(), t[8].cast<double>(), t[9].cast<double>(), t[10].cast<double>());
+    if (t.size() == 15) {
+        c.model = t[11].cast<std::string>();
+        c.params = t[12].cast<std::vector<double>>();
+        c.width = t[13].cast<int>();
+        c.height = t[14].cast<int>();
+    }
     c.validate();
     return c;
+}
+
+std::vector<double> paramsFrom(const py::handle& obj)
+{
+    std::vector<double> p;
+    try {
+        for (const py::handle& v : py::iter(obj))
+            p.push_back(py::cast<double>(v));
+    } catch (const py::error_already_set&) {
+        throw py::type_error("params must be a sequence of numbers");
+    } catch (const py::cast_error&) {
+        throw py::type_error("params must be a sequence of numbers");
+    }
+    return p;
 }
 
 template <typename Fn>
@@ -200,6 +230,67 @@ a = (1 + b R^2) theta_m / R (section 2.1 ad ii), R = radius / scale. Also availa
             },
             "A of the paper's step 1, a 2x2 float64 array (a copy): maps the view-field ellipse to a circle.");
 
+    cls.def_property(
+           "model", [](const OmniCamera& c) { return c.model; },
+           [](OmniCamera& c, const std::string& v) { setValidated(c, [&v](OmniCamera& n) { n.model = v; }); },
+           "The lens model: 'division' (a, b), 'equidistant' (a) or one of lensModelNames().")
+        .def_property(
+            "params", [](const OmniCamera& c) { return c.lensParams(); },
+            [](OmniCamera& c, const py::object& v) {
+                const std::vector<double> p = paramsFrom(v);
+                setValidated(c, [&p](OmniCamera& n) {
+                    if (n.model == "division" || n.model == "equidistant") {
+                        if (p.size() != (n.model == "division" ? 2u : 1u))
+                            throw py::value_error("the " + n.model + " lens takes " +
+                                                  (n.model == "division" ? "2 parameters (a, b)" : "1 parameter (a)") +
+                                                  ", got " + std::to_string(p.size()));
+                        n.a = p[0];
+                        n.b = n.model == "division" ? p[1] : 0.0;
+                    } else {
+                        n.params = p;
+                    }
+                });
+            },
+            "The lens model's parameters (a list, in the order of lensModelParamNames(model)); [a, b] for division.")
+        .def_property(
+            "width", [](const OmniCamera& c) { return c.width; },
+            [](OmniCamera& c, int v) { setValidated(c, [v](OmniCamera& n) { n.width = v; }); },
+            "Image width in pixels (0: unknown).")
+        .def_property(
+            "height", [](const OmniCamera& c) { return c.height; },
+            [](OmniCamera& c, int v) { setValidated(c, [v](OmniCamera& n) { n.height = v; }); },
+            "Image height in pixels (0: unknown).");
+
+    auto fromModel = [](const std::string& model, const py::object& params, int width, int height, double radius,
+                        double fov) { return OmniCamera::fromModel(model, paramsFrom(params), width, height, radius, fov); };
+    const char* fromModelDoc = R"doc(
+A camera of any lens model (see lensModelNames()).
+
+Parameters
+----------
+model : str
+    'division', 'equidistant', 'kb', 'ds', 'eucm', 'mei', 'ocam' or 'radial_poly'.
+params : sequence of float
+    The model's parameters in the order of lensModelParamNames(model); pixel coordinates in cvomni's
+    convention (pixel centres at +0.5).
+width, height : int
+    The image size in pixels.
+radius : float
+    View-field radius in pixels around the principal point; <= 0: where the lens reaches fov / 2 when fov > 0,
+    otherwise the largest circle about the principal point inside the image where the lens is valid.
+fov : float
+    Full view angle at the radius in degrees; <= 0: the lens's own.
+
+Raises ValueError naming the model and the parameter on bad input. Also available as `from_model`.
+)doc";
+    for (const char* name : {"fromModel", "from_model"})
+        cls.def_static(name, fromModel, py::arg("model"), py::arg("params"), py::arg("width"), py::arg("height"),
+                       py::arg("radius") = -1.0, py::arg("fov") = -1.0, fromModelDoc);
+    cls.def("principalPoint", [](const OmniCamera& c) {
+        const cv::Point2d p = c.principalPoint();
+        return py::make_tuple(p.x, p.y);
+    }, "The image of the optical axis, pixels (u, v).");
+
     cls.def("theta", py::vectorize([](OmniCamera& c, double r) {
                 return c.theta(finiteScalar(r, "r"));
             }),
@@ -301,6 +392,40 @@ mask : ndarray, shape (N,), uint8  (only with return_mask=True)
     cls.def("__deepcopy__", [](const OmniCamera& c, const py::dict&) { return OmniCamera(c); }, py::arg("memo"));
     cls.def(py::pickle(&stateOf, &fromState));
     cls.attr("__hash__") = py::none();
+
+    m.def("lensModelNames", &cv::omni::lensModelNames, "The names of the lens models OmniCamera.model can take.");
+    m.def("lensModelParamNames", &cv::omni::lensModelParamNames, py::arg("model"),
+          "The parameter names of a lens model, in the order of OmniCamera.params.");
+    m.def(
+        "convertCamera",
+        [](const OmniCamera& camera, const std::string& model) {
+            OmniCamera out;
+            double err;
+            {
+                py::gil_scoped_release release;
+                err = cv::omni::convertCamera(camera, model, out);
+            }
+            return py::make_tuple(out, err);
+        },
+        py::arg("camera"), py::arg("model"), R"doc(
+The camera in another lens model: a least-squares fit of the rays over the view field.
+
+Returns (camera, maxAngularErrorDeg): the fitted camera and the largest angle in degrees between the two
+cameras' rays over a dense grid of the view field (180 where the target has no ray; 0 when the model is the
+source's). For division and equidistant the centre moves to the fitted principal point and the radius grows to
+cover the source's view field.
+)doc");
+    m.def(
+        "readCamera",
+        [](const std::string& path, const py::object& format, int index) {
+            return cv::omni::readCamera(path, format.is_none() ? std::string() : format.cast<std::string>(), index);
+        },
+        py::arg("path"), py::arg("format") = py::none(), py::arg("index") = 0, R"doc(
+Reads a camera from a calibration file: cvomni's calib.json or ground_truth.json (format 'cvomni'; None: detected
+from the content). index picks a camera of a rig file. Raises ValueError naming the file and the key.
+)doc");
+    m.def("maxRayAngleBetween", &cv::omni::maxRayAngleBetween, py::arg("reference"), py::arg("other"),
+          "The largest angle (degrees) between two cameras' rays over the view field of the first.");
 }
 
 } // namespace cvomni_py

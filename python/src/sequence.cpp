@@ -61,9 +61,11 @@ cv::Vec3d toVec3(const py::handle& obj, const char* name)
 
 BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, int maxIterations, bool refineLens,
                                 bool refineCenter, int minTrackLength, double minTriangulationAngle,
-                                double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck)
+                                double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck,
+                                const std::string& lensModel)
 {
     BundleAdjustmentParams p;
+    p.lensModel = lensModel;
     p.loss = loss;
     p.lossScale = lossScale;
     p.threshold = threshold;
@@ -84,7 +86,7 @@ BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, in
     py::arg("threshold") = 3.0, py::arg("maxIterations") = 100, py::arg("refineLens") = true,                   \
     py::arg("refineCenter") = false, py::arg("minTrackLength") = 3, py::arg("minTriangulationAngle") = 0.5,     \
     py::arg("trackTolerance") = 1e-3, py::arg("fovPrior") = 0.0, py::arg("fovPriorSigma") = 0.0,   \
-    py::arg("fovPriorCheck") = 3.0
+    py::arg("fovPriorCheck") = 3.0, py::arg("lensModel") = std::string()
 
 } // namespace
 
@@ -178,6 +180,12 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
             [](const BundleAdjustmentResult& r) { return toNumpy(cv::Mat(r.lensCovariance)); },
             "(2, 2) covariance of the adjusted (a, b): Gauss-Newton, the noise from the residuals, poses and points "
             "marginalised, the prior included when used; zeros when not known.")
+        .def_property_readonly(
+            "lensParamCovariance",
+            [](const BundleAdjustmentResult& r) {
+                return r.lensParamCovariance.empty() ? py::object(py::none()) : py::object(toNumpy(r.lensParamCovariance));
+            },
+            "(K, K) covariance of camera.params (held parameters 0); None when not known.")
         .def_readonly("fovStdDev", &BundleAdjustmentResult::fovStdDev,
                       "Degrees: standard deviation of the view angle at the radius; inf when the images leave the "
                       "lens undetermined (no covariance), 0 when the lens is held.")
@@ -264,7 +272,8 @@ SequenceCalibration.)doc");
         [](const ArrayLike& frameIds, const ArrayLike& trackIds, const ArrayLike& pixels, const OmniCamera& camera,
            const py::sequence& R_cw, const py::sequence& t_cw, int loss, double lossScale, double threshold,
            int maxIterations, bool refineLens, bool refineCenter, int minTrackLength, double minTriangulationAngle,
-           double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck) {
+           double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck,
+           const std::string& lensModel) {
             const cv::Mat f = indexMatrix(frameIds, "frameIds", true), t = indexMatrix(trackIds, "trackIds", true);
             const cv::Mat u = points2dFromNumpy(pixels, "pixels");
             std::vector<cv::Matx33d> R;
@@ -275,7 +284,8 @@ SequenceCalibration.)doc");
                 tr.push_back(toVec3(h, "t_cw"));
             const BundleAdjustmentParams p = baParams(loss, lossScale, threshold, maxIterations, refineLens,
                                                       refineCenter, minTrackLength, minTriangulationAngle,
-                                                      trackTolerance, fovPrior, fovPriorSigma, fovPriorCheck);
+                                                      trackTolerance, fovPrior, fovPriorSigma, fovPriorCheck,
+                                                      lensModel);
             py::gil_scoped_release release;
             return cv::omni::bundleAdjustOmni(f, t, u, camera, R, tr, p);
         },
@@ -284,19 +294,22 @@ SequenceCalibration.)doc");
         "Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult. "
         "fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of "
         "the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): "
-        "the soft prior is dropped when the images contradict it by more (0: never).");
+        "the soft prior is dropped when the images contradict it by more (0: never)."
+        " lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).");
 
     m.def(
         "bundleAdjustSequence",
         [](const py::object& points1, const py::object& points2, const SequenceCalibration& initial,
            const py::object& pairFrames, int loss, double lossScale, double threshold, int maxIterations,
            bool refineLens, bool refineCenter, int minTrackLength, double minTriangulationAngle,
-           double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck) {
+           double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck,
+           const std::string& lensModel) {
             const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
             const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
             const BundleAdjustmentParams p = baParams(loss, lossScale, threshold, maxIterations, refineLens,
                                                       refineCenter, minTrackLength, minTriangulationAngle,
-                                                      trackTolerance, fovPrior, fovPriorSigma, fovPriorCheck);
+                                                      trackTolerance, fovPrior, fovPriorSigma, fovPriorCheck,
+                                                      lensModel);
             py::gil_scoped_release release;
             return cv::omni::bundleAdjustSequence(p1, p2, initial, frames, p);
         },
@@ -305,7 +318,8 @@ SequenceCalibration.)doc");
         "fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: "
         "the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); "
         "fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more "
-        "(0: never).");
+        "(0: never)."
+        " lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).");
 }
 
 } // namespace cvomni_py

@@ -5,7 +5,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <vector>
 #include <cstdio>
 #include <sstream>
 
@@ -38,6 +41,25 @@ cv::Vec3d parseVec3(const std::string& s, const char* what)
     const cv::Vec4d v = parseMarker(s + ",1");
     (void)what;
     return cv::Vec3d(v[0], v[1], v[2]);
+}
+
+// A comma-separated list of finite numbers (--params).
+std::vector<double> parseList(const std::string& s, const char* flag)
+{
+    std::vector<double> out;
+    size_t pos = 0;
+    while (pos <= s.size()) {
+        const size_t end = std::min(s.find(',', pos), s.size());
+        const std::string item = s.substr(pos, end - pos);
+        char* stop = nullptr;
+        const double v = std::strtod(item.c_str(), &stop);
+        if (item.empty() || stop != item.c_str() + item.size() || !std::isfinite(v))
+            CV_Error(cv::Error::StsBadArg, cv::format("%s: '%s' is not a finite number (expected P1,P2,...)", flag,
+                                                      item.c_str()));
+        out.push_back(v);
+        pos = end + 1;
+    }
+    return out;
 }
 
 } // namespace
@@ -91,7 +113,14 @@ int main(int argc, char** argv)
     app.add_option("--height", s.height, "Image height, pixels (default: --width when only that is given)");
     app.add_option("--model", s.model, "Camera model: division (theta = a r / (1 + b r^2)), equidistant (b = 0), "
                                        "pinhole (fov horizontal) or equirect (fov horizontal, fov*height/width vertical)")
-        ->check(CLI::IsMember({"division", "equidistant", "pinhole", "equirect"}));
+        ->check(CLI::IsMember({"division", "equidistant", "pinhole", "equirect", "kb", "ds", "eucm", "mei", "ocam",
+                               "radial_poly"}));
+    std::string paramsStr;
+    app.add_option("--params", paramsStr, "The lens's parameters P1,P2,... for --model kb|ds|eucm|mei|ocam|radial_poly, "
+                                          "in that model's order (cv::omni::lensModelParamNames; pixel coordinates "
+                                          "with pixel centres at +0.5)");
+    app.add_option("--lens", s.lensFile, "A camera file to render through (calib.json, ground_truth.json, or any "
+                                         "file cv::omni::readCamera reads); replaces --model and its parameters");
     app.add_option("--fov", s.fov, "Field of view, degrees: the full angle at --radius for the fisheye models; "
                                    "a follows from theta(radius) = fov / 2");
     double radius = 0;
@@ -133,6 +162,9 @@ int main(int argc, char** argv)
             const cv::Vec3d c = parseVec3(centerStr + ",0", "--center");
             s.center = cv::Point2d(c[0], c[1]);
         }
+        s.fovGiven = app.count("--fov") > 0;
+        if (!paramsStr.empty())
+            s.params = parseList(paramsStr, "--params");
         if (s.model == "equirect" && !app.count("--fov"))
             s.fov = 360;
         if (s.model == "pinhole" && !app.count("--fov"))

@@ -22,6 +22,7 @@ std::string cameraModelName(CameraModel model)
     case CameraModel::Equidistant: return "equidistant";
     case CameraModel::Pinhole: return "pinhole";
     case CameraModel::Equirect: return "equirect";
+    case CameraModel::Lens: return "lens";
     }
     return "?";
 }
@@ -65,6 +66,8 @@ RenderCamera::RenderCamera(CameraModel model, int width, int height, double fov,
                      cv::format("a pinhole camera needs fov < 180 degrees (got %g)", fov));
         focal_ = 0.5 * width / std::tan(0.5 * fov * CV_PI / 180.0);
         break;
+    case CameraModel::Lens:
+        CV_Error(cv::Error::StsBadArg, "a lens model's camera is made from its cv::omni::OmniCamera");
     case CameraModel::Equirect:
         lonSpan_ = fov * CV_PI / 180.0;
         latSpan_ = lonSpan_ * height / width;
@@ -74,6 +77,19 @@ RenderCamera::RenderCamera(CameraModel model, int width, int height, double fov,
                                 "use a wider image or a smaller fov", latSpan_ * 180.0 / CV_PI));
         break;
     }
+}
+
+RenderCamera::RenderCamera(const cv::omni::OmniCamera& lens)
+    : model_(CameraModel::Lens), width_(lens.width), height_(lens.height), fov_(lens.fov), lens_(lens),
+      center_(lens.center)
+{
+    if (width_ <= 0 || height_ <= 0)
+        CV_Error(cv::Error::StsOutOfRange,
+                 cv::format("the lens needs an image size (got %d x %d)", width_, height_));
+    if (width_ > 32768 || height_ > 32768)
+        CV_Error(cv::Error::StsOutOfRange,
+                 cv::format("image size %d x %d is larger than 32768 x 32768", width_, height_));
+    lens_.validate();
 }
 
 bool RenderCamera::inViewField(const cv::Point2d& p) const
@@ -94,6 +110,7 @@ bool RenderCamera::pixelToRay(const cv::Point2d& p, cv::Vec3d& ray) const
     switch (model_) {
     case CameraModel::Division:
     case CameraModel::Equidistant:
+    case CameraModel::Lens:
         return lens_.pixelToRay(p, ray);
     case CameraModel::Pinhole: {
         const cv::Vec3d d((p.x - center_.x) / focal_, (p.y - center_.y) / focal_, 1.0);
@@ -119,6 +136,7 @@ bool RenderCamera::rayToPixel(const cv::Vec3d& ray, cv::Point2d& p) const
     switch (model_) {
     case CameraModel::Division:
     case CameraModel::Equidistant:
+    case CameraModel::Lens:
         if (!lens_.rayToPixel(ray, q))
             return false;
         break;
@@ -143,16 +161,20 @@ bool RenderCamera::rayToPixel(const cv::Vec3d& ray, cv::Point2d& p) const
 nlohmann::json RenderCamera::toJson() const
 {
     nlohmann::json j;
-    j["model"] = cameraModelName(model_);
+    j["model"] = isFisheye() ? lens_.model : cameraModelName(model_);
     j["width"] = width_;
     j["height"] = height_;
     j["fov_deg"] = fov_;
     if (isFisheye()) {
-        j["a"] = lens_.a;
-        j["b"] = lens_.b;
-        j["scale"] = lens_.scale;
+        j["params"] = lens_.lensParams();
+        const bool paper = lens_.model == "division" || lens_.model == "equidistant";
+        j["a"] = paper ? nlohmann::json(lens_.a) : nlohmann::json(nullptr);
+        j["b"] = paper ? nlohmann::json(lens_.b) : nlohmann::json(nullptr);
+        j["scale"] = paper ? nlohmann::json(lens_.scale) : nlohmann::json(nullptr);
         j["center"] = {lens_.center.x, lens_.center.y};
         j["radius"] = lens_.radius;
+        if (lens_.affine != cv::Matx22d::eye())
+            j["affine"] = {{lens_.affine(0, 0), lens_.affine(0, 1)}, {lens_.affine(1, 0), lens_.affine(1, 1)}};
     } else {
         j["a"] = nullptr;
         j["b"] = nullptr;

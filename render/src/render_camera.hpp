@@ -13,7 +13,7 @@
 namespace cvomni {
 namespace render {
 
-enum class CameraModel { Division, Equidistant, Pinhole, Equirect };
+enum class CameraModel { Division, Equidistant, Pinhole, Equirect, Lens };
 
 CameraModel parseCameraModel(const std::string& name); //!< throws cv::Exception on an unknown name
 std::string cameraModelName(CameraModel model);
@@ -33,12 +33,19 @@ public:
     Throws cv::Exception with a clear message on nonsensical parameters. */
     RenderCamera(CameraModel model, int width, int height, double fov, double radius, double b,
                  cv::Point2d center);
+    /** A camera of any lens model of cv::omni (kb, ds, eucm, mei, ocam, radial_poly, or division and equidistant
+    with their view field): it renders through lens.pixelToRay inside lens's view field and the image
+    (lens.width x lens.height). Throws cv::Exception when the lens is not valid or has no image size. */
+    explicit RenderCamera(const cv::omni::OmniCamera& lens);
 
     CameraModel model() const { return model_; }
     int width() const { return width_; }
     int height() const { return height_; }
     double fov() const { return fov_; }
-    bool isFisheye() const { return model_ == CameraModel::Division || model_ == CameraModel::Equidistant; }
+    bool isFisheye() const
+    {
+        return model_ == CameraModel::Division || model_ == CameraModel::Equidistant || model_ == CameraModel::Lens;
+    }
     const cv::omni::OmniCamera& lens() const { return lens_; } //!< valid for the fisheye models only
     double focal() const { return focal_; }                     //!< pinhole only
 

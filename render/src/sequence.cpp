@@ -5,6 +5,7 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -13,6 +14,10 @@
 #include <memory>
 #include <set>
 #include <string>
+
+#include <opencv2/omni/io.hpp>
+#include <opencv2/omni/lens.hpp>
+
 #include <signal.h>
 #include <unistd.h>
 
@@ -23,6 +28,36 @@ namespace render {
 
 RenderCamera RenderSettings::camera() const
 {
+    if (!lensFile.empty()) {
+        cv::omni::OmniCamera lens = cv::omni::readCamera(lensFile);
+        if (lens.width <= 0 || lens.height <= 0) {
+            lens.width = width;
+            lens.height = height;
+        }
+        return RenderCamera(lens);
+    }
+    const std::vector<std::string> models = cv::omni::lensModelNames();
+    const bool lensModel = model != "division" && model != "equidistant" &&
+                           std::find(models.begin(), models.end(), model) != models.end();
+    if (lensModel) {
+        if (params.empty())
+            CV_Error(cv::Error::StsBadArg, cv::format("--model %s needs --params (%s)", model.c_str(), [&] {
+                         std::string s;
+                         for (const std::string& n : cv::omni::lensModelParamNames(model))
+                             s += (s.empty() ? "" : ",") + n;
+                         return s;
+                     }().c_str()));
+        cv::omni::OmniCamera lens = cv::omni::OmniCamera::fromModel(model, params, width, height,
+                                                                    std::isnan(radius) ? -1.0 : radius,
+                                                                    fovGiven ? fov : -1.0);
+        if (center.x >= 0 && center.y >= 0)
+            lens.center = center; // the view field's centre; the principal point is in params
+        return RenderCamera(lens);
+    }
+    if (!params.empty())
+        CV_Error(cv::Error::StsBadArg, cv::format("--params is for the lens models kb, ds, eucm, mei, ocam and "
+                                                  "radial_poly; --model %s takes --fov, --radius and --b",
+                                                  model.c_str()));
     const CameraModel m = parseCameraModel(model);
     if (width <= 0 || height <= 0)
         CV_Error(cv::Error::StsOutOfRange, cv::format("--width and --height must be positive (got %d x %d)", width, height));

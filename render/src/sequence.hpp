@@ -21,6 +21,9 @@ struct RenderSettings {
     double fov = 183;        //!< degrees
     double radius = std::nan(""); //!< view-field radius in pixels; NaN -> 0.48 min(width, height)
     double b = 0;
+    std::vector<double> params; //!< the lens's parameters for the models of cv::omni beyond division (--params)
+    std::string lensFile;       //!< a camera file (--lens; any file cv::omni::readCamera reads)
+    bool fovGiven = false;      //!< --fov was given (for --params: the view field reaches fov / 2)
     cv::Point2d center = cv::Point2d(-1, -1); //!< negative -> (width / 2, height / 2)
     int spp = 2;
     uint64_t seed = 0;

@@ -64,6 +64,7 @@ struct Options {
     double fov = 0;
     double fovSigma = 1.0;
     double fovCheck = 3.0;
+    std::string lensModel = "division";
     std::string out;
     std::string undistort;
     int approach = cv::omni::SEQUENCE_MEDIAN_RANSAC;
@@ -598,6 +599,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
             bp.fovPrior = opt.fov;
             bp.fovPriorSigma = opt.fovSigma;
             bp.fovPriorCheck = opt.fovCheck;
+            bp.lensModel = opt.lensModel;
             bp.numThreads = 1;  // one thread: the same seed gives the same bits (parallel sums are not associative)
             const auto t1 = std::chrono::steady_clock::now();
             cv::omni::BundleAdjustmentResult ba =
@@ -662,6 +664,14 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
             progress.warn("no uncertainty of the lens (" + e.err + ")");
         }
     }
+    if (opt.lensModel != "auto" && res.camera.model != opt.lensModel) {
+        // No adjustment in the requested model: the pairs' division lens, represented in it.
+        cv::omni::OmniCamera c;
+        const double err = cv::omni::convertCamera(res.camera, opt.lensModel, c);
+        progress.warn("--lens-model " + opt.lensModel + ": no bundle adjustment in it; the division lens of the pairs "
+                      "is converted into it (largest ray-angle difference " + fmt("%.4f", err) + " deg)");
+        res.camera = c;
+    }
     for (int f = 0; f < numFrames; ++f)
         if (!res.posed[f])
             progress.warn("frame '" + frames[f].name() +
@@ -688,12 +698,20 @@ nlohmann::ordered_json vecToJson(const cv::Vec3d& t)
 std::string calibJson(const Result& res, const std::vector<Frame>& frames)
 {
     nlohmann::ordered_json cam;
-    cam["a"] = res.camera.a;
-    cam["b"] = res.camera.b;
-    cam["scale"] = res.camera.scale;
+    cam["model"] = res.camera.model;
+    cam["params"] = res.camera.lensParams();
+    if (res.camera.model == "division" || res.camera.model == "equidistant") {
+        cam["a"] = res.camera.a;
+        cam["b"] = res.camera.b;
+        cam["scale"] = res.camera.scale;
+    }
     cam["center"] = {res.camera.center.x, res.camera.center.y};
     cam["radius"] = res.camera.radius;
     cam["fov_deg"] = res.camera.fov;
+    if (res.camera.width > 0 && res.camera.height > 0) {
+        cam["width"] = res.camera.width;
+        cam["height"] = res.camera.height;
+    }
     if (cv::norm(res.camera.affine - cv::Matx22d::eye(), cv::NORM_INF) > 0)  // only for an elliptic view field
         cam["affine"] = {{res.camera.affine(0, 0), res.camera.affine(0, 1)},
                          {res.camera.affine(1, 0), res.camera.affine(1, 1)}};
@@ -873,7 +891,10 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
         const fs::path tmp = tempPathFor(out);
         staged.emplace_back(tmp, out);
         onSignal.emplace_back(tmp.string());
-        writeTextFile(tmp, calibJson(res, frames));
+        Result withSize = res;
+        withSize.camera.width = size.width;
+        withSize.camera.height = size.height;
+        writeTextFile(tmp, calibJson(withSize, frames));
         for (const auto& s : staged) {  // calib.json last: it is there only when everything is
             std::error_code ec;
             fs::rename(s.first, s.second, ec);
@@ -897,6 +918,9 @@ int run(const Options& opt)
         throw Failure("--fov-sigma " + fmt("%g", opt.fovSigma) +
                       " is too small to weigh against the residuals (>= 1e-6 degrees); a negative value makes --fov "
                       "exact");
+    if (opt.fovSigma < 0 && opt.lensModel != "division")
+        throw Failure("a negative --fov-sigma (the view angle exact) is the division lens's one-parameter model; with "
+                      "--lens-model " + opt.lensModel + " give a positive --fov-sigma");
     if (!(opt.fovCheck >= 0 && std::isfinite(opt.fovCheck)))
         throw Failure("--fov-check must be >= 0 and finite, in standard deviations (0: the prior is never tested) "
                       "(got " + fmt("%g", opt.fovCheck) + ")");
@@ -1002,6 +1026,13 @@ int main(int argc, char** argv)
                    "when the view angle the images give alone is further from --fov than this (the prior and the "
                    "images' own uncertainty combined), --fov is taken to be wrong, the adjustment is without it, and "
                    "a warning says so. 0: the prior is always used")
+        ->capture_default_str();
+    app.add_option("--lens-model", opt.lensModel,
+                   "The lens model of the bundle adjustment: division (Micusik and Pajdla's, the pairs' model), kb "
+                   "(Kannala-Brandt), ds (double sphere), eucm (extended unified), or auto (division, then the "
+                   "others from it, the one of the least information criterion). The pairs are always estimated in "
+                   "the division model (the QEP)")
+        ->check(CLI::IsMember({"division", "kb", "ds", "eucm", "mei", "radial_poly", "ocam", "auto"}))
         ->capture_default_str();
     app.add_option("--out", opt.out, "Output calib.json (written atomically: a temporary file, then renamed)")
         ->required();

@@ -2,9 +2,12 @@
 // tracks by union-find, robust triangulation, and Ceres on the reprojection error through the division model.
 #include "opencv2/omni/bundle_adjustment.hpp"
 #include "opencv2/omni/essential.hpp"
+#include "opencv2/omni/lens.hpp"
 
+#include "ceres_logging.hpp"
 #include "division_model.hpp"
 #include "fov_prior_conflict.hpp"
+#include "lens/lens_models.hpp"
 #include "lens_covariance.hpp"
 #include "sequence_input.hpp"
 #include "triangulation.hpp"
@@ -30,20 +33,6 @@ namespace {
 
 //! The last pass's noise-adapted threshold is at least this fraction of BundleAdjustmentParams::threshold.
 const double kMinFinalThresholdFraction = 0.1;
-
-// Ceres reports its minimiser's own events through glog ("Linear solver failure. Failed to compute a finite step."
-// when Levenberg-Marquardt retries a step with more damping). In a process that has not set glog up, glog prints
-// them to stderr, after "Logging before InitGoogleLogging() is written to STDERR", beside the tools' messages, and
-// they say nothing the result does not: only errors are let through then. A program that initialises glog before
-// the first adjustment keeps its own settings.
-void quietUninitialisedGlog()
-{
-    static std::once_flag once;
-    std::call_once(once, [] {
-        if (!google::IsGoogleLoggingInitialized())
-            FLAGS_minloglevel = std::max<int>(FLAGS_minloglevel, google::GLOG_ERROR);
-    });
-}
 
 // ---------------------------------------------------------------------------------------------------------
 // The projection of the division model (eq. 3) through its closed-form inverse, for Ceres' automatic
@@ -120,6 +109,120 @@ struct FovPriorError {
 
     double R_, fov_, sigma_;
 };
+
+/** Reprojection error of one observation through a lens model M other than the paper's (the types of lens/): its parameters
+are one block (the principal point among them), the frame carries the image size. */
+template <class M>
+struct ModelReprojectionError {
+    ModelReprojectionError(const Point2d& u, const lens::LensFrame<double>& f) : u_(u), f_(f) {}
+
+    template <typename T>
+    bool operator()(const T* rot, const T* C, const T* X, const T* lens, T* res) const
+    {
+        const T p[3] = {X[0] - C[0] * X[3], X[1] - C[1] * X[3], X[2] - C[2] * X[3]};
+        T q[3];
+        ceres::AngleAxisRotatePoint(rot, p, q);
+        lens::LensFrame<T> f;
+        f.width = f_.width;
+        f.height = f_.height;
+        T u, v;
+        if (!M::project(lens, f, q, u, v))
+            return false;
+        res[0] = u - T(u_.x);
+        res[1] = v - T(u_.y);
+        return true;
+    }
+    // For the dynamic (variable-size) parameter block of ocam.
+    template <typename T>
+    bool operator()(T const* const* b, T* res) const
+    {
+        return (*this)(b[0], b[1], b[2], b[3], res);
+    }
+
+    Point2d u_;
+    lens::LensFrame<double> f_;
+};
+
+/** The field-of-view prior of a model other than the paper's: (2 mean theta over the view field's rim - fov) / sigma
+in degrees, theta of kRimPoints pixels of the rim. */
+template <class M>
+struct ModelFovPriorError {
+    static constexpr int kRimPoints = 16;
+    ModelFovPriorError(const OmniCamera& c, double fovDeg, double sigmaDeg) : fov_(fovDeg), sigma_(sigmaDeg)
+    {
+        const Matx22d inv = c.affine.inv();
+        for (int k = 0; k < kRimPoints; ++k) {
+            const double phi = 2 * CV_PI * k / kRimPoints, x = c.radius * std::cos(phi), y = c.radius * std::sin(phi);
+            rim_[k] = c.center + Point2d(inv(0, 0) * x + inv(0, 1) * y, inv(1, 0) * x + inv(1, 1) * y);
+        }
+        f_.width = c.width;
+        f_.height = c.height;
+    }
+
+    template <typename T>
+    bool operator()(const T* lens, T* res) const
+    {
+        using std::atan2;
+        using std::sqrt;
+        lens::LensFrame<T> f;
+        f.width = f_.width;
+        f.height = f_.height;
+        T sum = T(0);
+        for (const Point2d& px : rim_) {
+            T r[3];
+            if (!M::unproject(lens, f, T(px.x), T(px.y), r))
+                return false;
+            sum += atan2(sqrt(r[0] * r[0] + r[1] * r[1]), r[2]);
+        }
+        res[0] = (T(2.0 * 180.0 / CV_PI / kRimPoints) * sum - T(fov_)) / T(sigma_);
+        return true;
+    }
+    template <typename T>
+    bool operator()(T const* const* b, T* res) const
+    {
+        return (*this)(b[0], res);
+    }
+
+    Point2d rim_[kRimPoints];
+    lens::LensFrame<double> f_;
+    double fov_, sigma_;
+};
+
+/** The parameters of a model the adjustment holds: the principal point unless it is refined, mei's skew, ocam's
+coefficient count, its shear and its world2cam polynomial (which the projection does not use). */
+std::vector<int> heldModelParams(lens::ModelId id, const std::vector<double>& p, bool refineCentre)
+{
+    std::vector<int> held;
+    switch (id) {
+    case lens::ModelId::KannalaBrandt:
+    case lens::ModelId::DoubleSphere:
+    case lens::ModelId::Eucm:
+        if (!refineCentre)
+            held = {2, 3};
+        break;
+    case lens::ModelId::Mei:
+        held = {3};
+        if (!refineCentre)
+            held.insert(held.end(), {4, 5});
+        break;
+    case lens::ModelId::Ocam: {
+        held = {3, 4, 5};
+        if (!refineCentre)
+            held.insert(held.end(), {0, 1});
+        for (int k = 6 + static_cast<int>(p[5]); k < static_cast<int>(p.size()); ++k)
+            held.push_back(k);
+        break;
+    }
+    case lens::ModelId::RadialPoly:
+        if (!refineCentre)
+            held = {4, 5};
+        break;
+    default:
+        break;
+    }
+    std::sort(held.begin(), held.end());
+    return held;
+}
 
 /** The hard field-of-view constraint: the lens (a, b) moves on the line a = (1 + b R^2) theta_m / R, the
 paper's one-parameter model, with one degree of freedom along (theta_m R, 1). */
@@ -202,8 +305,12 @@ std::vector<int> toIndexVector(InputArray arr, const char* what)
 
 /** The state of the adjustment, in the gauge frame (the world of the reference frame's camera). */
 struct State {
-    double lens[2];
+    double lens[2];          // the paper's lens (a, b)
     double centre[2];
+    bool paper = true;       // the lens is the paper's (division, equidistant); otherwise params of model
+    lens::ModelId model = lens::ModelId::Division;
+    std::vector<double> params;
+    double frameWidth = 0, frameHeight = 0; // the image size (radial_poly's principal point is relative to it)
     std::vector<Vec3d> rot;  // angle-axis of R_cw
     std::vector<Vec3d> C;    // optical centres
     std::vector<Vec4d> X;    // homogeneous points
@@ -220,11 +327,48 @@ double observationError(const State& s, const Observations& obs, int k, const Ma
     const int t = obs.track[k];
     if (!s.hasX[t])
         return -1;
-    const ReprojectionError f(obs.pix[k], Ainv, scale);
     double res[2];
-    f(s.rot[obs.frame[k]].val, s.C[obs.frame[k]].val, s.X[t].val, s.lens, s.centre, res);
+    if (s.paper) {
+        const ReprojectionError f(obs.pix[k], Ainv, scale);
+        f(s.rot[obs.frame[k]].val, s.C[obs.frame[k]].val, s.X[t].val, s.lens, s.centre, res);
+    } else {
+        lens::LensFrame<double> fr;
+        fr.width = s.frameWidth;
+        fr.height = s.frameHeight;
+        const bool ok = lens::visitModel(s.model, [&](auto m) {
+            const ModelReprojectionError<decltype(m)> f(obs.pix[k], fr);
+            return f(s.rot[obs.frame[k]].val, s.C[obs.frame[k]].val, s.X[t].val, s.params.data(), res);
+        });
+        if (!ok)
+            return -1;
+    }
     const double e = std::hypot(res[0], res[1]);
     return std::isfinite(e) ? e : -1;
+}
+
+/** The camera of a state: cam0's view field with the state's lens (fov: the lens's view angle, at the rim). */
+OmniCamera cameraOf(const State& s, const OmniCamera& cam0)
+{
+    if (s.paper) {
+        OmniCamera c = detail::cameraWithLens(cam0, s.lens[0], s.lens[1]);
+        c.model = cam0.model;
+        c.center = Point2d(s.centre[0], s.centre[1]);
+        return c;
+    }
+    OmniCamera c = cam0;
+    c.params = s.params;
+    const Matx22d inv = c.affine.inv();
+    double sum = 0;
+    const int K = 64;
+    for (int k = 0; k < K; ++k) {
+        const double phi = 2 * CV_PI * k / K, x = c.radius * std::cos(phi), y = c.radius * std::sin(phi);
+        Vec3d r;
+        if (!c.pixelToRay(c.center + Point2d(inv(0, 0) * x + inv(0, 1) * y, inv(1, 0) * x + inv(1, 1) * y), r))
+            return c; // no ray on the rim: the caller's validate() says so
+        sum += std::atan2(std::hypot(r[0], r[1]), r[2]);
+    }
+    c.fov = std::min(359.999, 2.0 * sum / K * 180.0 / CV_PI);
+    return c;
 }
 
 /** Triangulates every listed track from its observations with the current state, dropping the worst
@@ -233,10 +377,7 @@ void triangulateTracks(State& s, const Observations& obs, const std::vector<std:
                        const std::vector<int>& which, const OmniCamera& cam0, const Matx22d& Ainv, double threshold,
                        double minAngle, std::vector<uchar>& use)
 {
-    OmniCamera cam = cam0;
-    cam.a = s.lens[0];
-    cam.b = s.lens[1];
-    cam.center = Point2d(s.centre[0], s.centre[1]);
+    const OmniCamera cam = cameraOf(s, cam0);
     std::vector<Matx33d> R(s.rot.size());
     std::vector<Vec3d> t(s.rot.size());
     for (size_t f = 0; f < s.rot.size(); ++f) {
@@ -311,6 +452,7 @@ struct PassResult {
     int dof = 0;     //!< residuals minus parameters (3 a point, 6 a pose, the lens, less the gauge's 7)
     bool lensCovarianceKnown = false; //!< lensCovariance holds the covariance of (a, b) (when asked for)
     Matx22d lensCovariance;
+    Mat paramCovariance; //!< a model other than the paper's: the covariance of all its parameters (when known)
 };
 
 /** The covariance of the lens (a, b) at the solution of problem: sigma^2 (J'J)^-1's lens block over the reprojection
@@ -358,6 +500,157 @@ bool lensCovarianceOf(ceres::Problem& problem, ceres::ResidualBlockId prior, dou
     return detail::usableCovariance(cov);
 }
 
+// The cost functions of a model other than the paper's, by its type (fixed-size blocks, or dynamic for ocam).
+ceres::CostFunction* modelReprojectionCost(const State& s, const Point2d& u, const lens::LensFrame<double>& fr)
+{
+    return lens::visitModel(s.model, [&](auto m) -> ceres::CostFunction* {
+        using M = decltype(m);
+        if constexpr (M::kNumParams > 0) {
+            return new ceres::AutoDiffCostFunction<ModelReprojectionError<M>, 2, 3, 3, 4, M::kNumParams>(
+                new ModelReprojectionError<M>(u, fr));
+        } else {
+            auto* c = new ceres::DynamicAutoDiffCostFunction<ModelReprojectionError<M>, 8>(
+                new ModelReprojectionError<M>(u, fr));
+            for (int b : {3, 3, 4, static_cast<int>(s.params.size())})
+                c->AddParameterBlock(b);
+            c->SetNumResiduals(2);
+            return c;
+        }
+    });
+}
+
+ceres::CostFunction* modelFovPriorCost(const State& s, const OmniCamera& cam0, const BundleAdjustmentParams& params)
+{
+    return lens::visitModel(s.model, [&](auto m) -> ceres::CostFunction* {
+        using M = decltype(m);
+        auto* f = new ModelFovPriorError<M>(cam0, params.fovPrior, params.fovPriorSigma);
+        if constexpr (M::kNumParams > 0) {
+            return new ceres::AutoDiffCostFunction<ModelFovPriorError<M>, 1, M::kNumParams>(f);
+        } else {
+            auto* c = new ceres::DynamicAutoDiffCostFunction<ModelFovPriorError<M>, 8>(f);
+            c->AddParameterBlock(static_cast<int>(s.params.size()));
+            c->SetNumResiduals(1);
+            return c;
+        }
+    });
+}
+
+/** The covariance of all the parameters of a model other than the paper's (held ones: 0), as lensCovarianceOf: the
+Gauss-Newton covariance of the free parameters (the tangent space of manifold, or all) over the reprojection residuals,
+poses and points marginalised, sigma^2 their cost over dof, the soft prior's information added. */
+bool modelParamCovariance(ceres::Problem& problem, ceres::ResidualBlockId prior, std::vector<double>& lens,
+                          const std::vector<double*>& blocks, const ceres::Manifold* manifold, int dof, Mat& cov)
+{
+    const int n = static_cast<int>(lens.size());
+    const int kt = manifold ? manifold->TangentSize() : n;
+    Eigen::MatrixXd P = Eigen::MatrixXd::Identity(n, kt); // tangent -> ambient
+    if (manifold) {
+        std::vector<double> J(static_cast<size_t>(n) * kt);
+        manifold->PlusJacobian(lens.data(), J.data());
+        for (int r = 0; r < n; ++r)
+            for (int c = 0; c < kt; ++c)
+                P(r, c) = J[static_cast<size_t>(r) * kt + c];
+    }
+    Eigen::VectorXd jp = Eigen::VectorXd::Zero(kt); // the prior's gradient in the tangent space
+    bool withPrior = false;
+    if (prior) {
+        ceres::Problem::EvaluateOptions eo;
+        eo.residual_blocks = {prior};
+        eo.parameter_blocks = {lens.data()};
+        ceres::CRSMatrix Jp;
+        double c0 = 0;
+        if (problem.Evaluate(eo, &c0, nullptr, nullptr, &Jp) && Jp.num_rows == 1) {
+            for (int k = Jp.rows[0]; k < Jp.rows[1]; ++k)
+                jp(Jp.cols[k]) = Jp.values[k];
+            withPrior = true;
+        }
+        problem.RemoveResidualBlock(prior);
+    }
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks.push_back(lens.data());
+    for (double* b : blocks)
+        if (problem.HasParameterBlock(b) && !problem.IsParameterBlockConstant(b))
+            eo.parameter_blocks.push_back(b);
+    double cost = 0;
+    ceres::CRSMatrix J;
+    if (dof <= 0 || problem.IsParameterBlockConstant(lens.data()) || !problem.Evaluate(eo, &cost, nullptr, nullptr, &J))
+        return false;
+    const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>> Jm(
+        J.num_rows, J.num_cols, static_cast<int>(J.values.size()), J.rows.data(), J.cols.data(), J.values.data());
+    const Eigen::SparseMatrix<double> H = Jm.transpose() * Jm;
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(H);
+    if (ldlt.info() != Eigen::Success ||
+        !detail::definiteToWorkingPrecision(ldlt.vectorD(),
+                                            Eigen::VectorXd(ldlt.permutationP() * Eigen::VectorXd(H.diagonal()))))
+        return false;
+    const Eigen::MatrixXd X = ldlt.solve(Eigen::MatrixXd::Identity(H.rows(), kt));
+    Eigen::MatrixXd St = X.topRows(kt) * (2.0 * cost / dof);
+    St = 0.5 * (St + St.transpose());
+    if (withPrior) { // Sherman-Morrison: the prior bears on the lens alone
+        const Eigen::VectorXd Sj = St * jp;
+        St -= Sj * Sj.transpose() / (1.0 + jp.dot(Sj));
+    }
+    const Eigen::MatrixXd S = P * St * P.transpose();
+    if (!S.allFinite())
+        return false;
+    cov.create(n, n, CV_64F);
+    for (int r = 0; r < n; ++r)
+        for (int c = 0; c < n; ++c)
+            cov.at<double>(r, c) = S(r, c);
+    return true;
+}
+
+/** Degrees: the standard deviations of the view angle (twice the mean angle over the rim) and the largest of the ray
+angle over the view field, of a camera of a model other than the paper's whose parameters have covariance cov, to
+first order (central differences of the ray angles in the parameters). */
+void modelStdDevs(const OmniCamera& c, const Mat& cov, double& fovStd, double& rayStd)
+{
+    const int n = static_cast<int>(c.params.size());
+    const Matx22d inv = c.affine.inv();
+    std::vector<Point2d> px;
+    const int spokes = 16, radii = 8;
+    for (int j = 1; j <= radii; ++j)
+        for (int k = 0; k < spokes; ++k) {
+            const double t = static_cast<double>(j) / radii, phi = 2 * CV_PI * k / spokes;
+            const double x = c.radius * t * std::cos(phi), y = c.radius * t * std::sin(phi);
+            px.push_back(c.center + Point2d(inv(0, 0) * x + inv(0, 1) * y, inv(1, 0) * x + inv(1, 1) * y));
+        }
+    auto angles = [&](const OmniCamera& cam, std::vector<double>& a) {
+        a.resize(px.size());
+        for (size_t i = 0; i < px.size(); ++i) {
+            Vec3d r;
+            if (!cam.pixelToRay(px[i], r))
+                return false;
+            a[i] = std::atan2(std::hypot(r[0], r[1]), r[2]);
+        }
+        return true;
+    };
+    Mat G = Mat::zeros(static_cast<int>(px.size()), n, CV_64F);
+    for (int k = 0; k < n; ++k) {
+        if (cov.at<double>(k, k) <= 0)
+            continue;
+        const double h = 1e-4 * std::sqrt(cov.at<double>(k, k));
+        OmniCamera cp = c, cm = c;
+        cp.params[k] += h;
+        cm.params[k] -= h;
+        std::vector<double> ap, am;
+        if (!angles(cp, ap) || !angles(cm, am))
+            continue;
+        for (size_t i = 0; i < px.size(); ++i)
+            G.at<double>(static_cast<int>(i), k) = (ap[i] - am[i]) / (2 * h);
+    }
+    const Mat V = G * cov * G.t();
+    rayStd = 0;
+    for (int i = 0; i < V.rows; ++i)
+        rayStd = std::max(rayStd, std::sqrt(std::max(V.at<double>(i, i), 0.0)));
+    Mat rim = Mat::zeros(1, n, CV_64F); // the mean angle over the outermost ring
+    for (int k = 0; k < spokes; ++k)
+        rim += G.row((radii - 1) * spokes + k) / spokes;
+    const Mat vr = rim * cov * rim.t();
+    fovStd = 2.0 * std::sqrt(std::max(vr.at<double>(0, 0), 0.0)) * 180.0 / CV_PI;
+    rayStd *= 180.0 / CV_PI;
+}
+
 PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,
                      const Matx22d& Ainv, const BundleAdjustmentParams& params, int lossType, int refFrame,
                      int scaleFrame, bool wantLensCovariance = false)
@@ -384,9 +677,19 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
         const int f = obs.frame[k];
         trackUsed[obs.track[k]] = 1;
         frameUsed[f] = 1;
-        auto* cost = new ceres::AutoDiffCostFunction<ReprojectionError, 2, 3, 3, 4, 2, 2>(
-            new ReprojectionError(obs.pix[k], Ainv, cam0.scale));
-        problem.AddResidualBlock(cost, loss.get(), s.rot[f].val, s.C[f].val, s.X[obs.track[k]].val, s.lens, s.centre);
+        if (s.paper) {
+            auto* cost = new ceres::AutoDiffCostFunction<ReprojectionError, 2, 3, 3, 4, 2, 2>(
+                new ReprojectionError(obs.pix[k], Ainv, cam0.scale));
+            problem.AddResidualBlock(cost, loss.get(), s.rot[f].val, s.C[f].val, s.X[obs.track[k]].val, s.lens,
+                                     s.centre);
+        } else {
+            lens::LensFrame<double> fr;
+            fr.width = s.frameWidth;
+            fr.height = s.frameHeight;
+            problem.AddResidualBlock(modelReprojectionCost(s, obs.pix[k], fr), loss.get(),
+                                     std::vector<double*>{s.rot[f].val, s.C[f].val, s.X[obs.track[k]].val,
+                                                          s.params.data()});
+        }
         ++added;
     }
     PassResult out;
@@ -404,7 +707,27 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
     const double Rrim = cam0.radius / cam0.scale;
     FixedFovManifold fixedFov(Rrim, 0.5 * params.fovPrior * CV_PI / 180.0);
     ceres::ResidualBlockId prior = nullptr;
-    if (!params.refineLens) {
+    std::unique_ptr<ceres::Manifold> heldManifold;
+    int heldCount = 0;
+    if (!s.paper) {
+        // A model with its own principal point: its parameters are one block, some of them held.
+        double* lensBlock = s.params.data();
+        const int n = static_cast<int>(s.params.size());
+        const std::vector<int> held = heldModelParams(s.model, s.params, params.refineCenter);
+        if (!params.refineLens || static_cast<int>(held.size()) >= n) {
+            problem.SetParameterBlockConstant(lensBlock);
+            heldCount = n;
+        } else {
+            heldCount = static_cast<int>(held.size());
+            if (!held.empty()) {
+                heldManifold.reset(new ceres::SubsetManifold(n, held));
+                problem.SetManifold(lensBlock, heldManifold.get());
+            }
+            if (params.fovPriorSigma > 0)
+                prior = problem.AddResidualBlock(modelFovPriorCost(s, cam0, params), nullptr,
+                                                 std::vector<double*>{lensBlock});
+        }
+    } else if (!params.refineLens) {
         problem.SetParameterBlockConstant(s.lens);
     } else if (params.fovPriorSigma < 0) {
         // The field of view is exact: a follows from b (the start is on the line, see bundleAdjustOmni).
@@ -440,15 +763,29 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
     so.logging_type = ceres::SILENT;
     so.minimizer_progress_to_stdout = false;
     ceres::Solver::Summary summary;
-    quietUninitialisedGlog();
+    detail::quietUninitialisedGlog();
     ceres::Solve(so, &problem, &summary);
     out.iterations = static_cast<int>(summary.iterations.size());
     out.cost = 2.0 * summary.final_cost;
-    const int lensParams = !params.refineLens ? 0 : params.fovPriorSigma < 0 ? 1 : 2;
+    const int lensParams = !s.paper ? static_cast<int>(s.params.size()) - heldCount
+                           : !params.refineLens            ? 0
+                           : params.fovPriorSigma < 0      ? 1
+                                                           : 2;
     out.dof = 2 * added - 3 * static_cast<int>(std::count(trackUsed.begin(), trackUsed.end(), 1)) -
               6 * static_cast<int>(std::count(frameUsed.begin(), frameUsed.end(), 1)) + 7 - lensParams -
-              (params.refineCenter ? 2 : 0);
-    if (wantLensCovariance && params.refineLens) {
+              (params.refineCenter && s.paper ? 2 : 0);
+    if (wantLensCovariance && params.refineLens && !s.paper) {
+        std::vector<double*> blocks;
+        for (size_t f = 0; f < s.rot.size(); ++f) {
+            blocks.push_back(s.rot[f].val);
+            blocks.push_back(s.C[f].val);
+        }
+        for (size_t t = 0; t < s.X.size(); ++t)
+            if (s.hasX[t])
+                blocks.push_back(s.X[t].val);
+        out.lensCovarianceKnown = modelParamCovariance(problem, prior, s.params, blocks, heldManifold.get(), out.dof,
+                                                      out.paramCovariance);
+    } else if (wantLensCovariance && params.refineLens) {
         std::vector<double*> blocks{s.centre};
         for (size_t f = 0; f < s.rot.size(); ++f) {
             blocks.push_back(s.rot[f].val);
@@ -487,6 +824,12 @@ void checkParams(const BundleAdjustmentParams& p)
                                               "prior is never tested) (got %g)", p.fovPriorCheck));
     if (!std::isfinite(p.fovPriorSigma))
         CV_Error(Error::StsOutOfRange, "fovPriorSigma must be finite (0: no prior, > 0: degrees, < 0: exact)");
+    if (!p.lensModel.empty() && p.lensModel != "auto") {
+        lens::ModelId id;
+        if (!lens::modelIdOf(p.lensModel, id))
+            CV_Error(Error::StsBadArg, format("lensModel '%s' is not a lens model (division, kb, ds, eucm, mei, ocam, "
+                                              "radial_poly, or auto)", p.lensModel.c_str()));
+    }
     if (p.fovPriorSigma != 0 && !(p.fovPrior > 0 && p.fovPrior < 360))
         CV_Error(Error::StsOutOfRange, format("fovPrior must be the field of view in (0, 360) degrees when "
                                               "fovPriorSigma is set (got fovPrior %g, fovPriorSigma %g)",
@@ -593,12 +936,19 @@ int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArr
     return numTracks;
 }
 
-BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds, InputArray pixels,
-                                        const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
-                                        const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
+namespace {
+
+/** bundleAdjustOmni in the camera's own model. */
+BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, InputArray pixels,
+                                     const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
+                                     const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
 {
-    checkParams(params);
     camera.validate();
+    const bool paper = camera.model == "division" || camera.model == "equidistant";
+    if (!paper && params.fovPriorSigma < 0)
+        CV_Error(Error::StsBadArg, format("an exact view angle (fovPriorSigma < 0) is the division lens's one-parameter "
+                                          "model; the %s lens takes a soft prior (fovPriorSigma > 0)",
+                                          camera.model.c_str()));
     Observations obs;
     obs.frame = toIndexVector(frameIds, "frameIds");
     obs.track = toIndexVector(trackIds, "trackIds");
@@ -642,7 +992,14 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     State s;
     s.lens[0] = camera.a;
     s.lens[1] = camera.b;
-    if (params.refineLens && params.fovPriorSigma != 0) {
+    s.paper = paper;
+    if (!paper) {
+        lens::modelIdOf(camera.model, s.model);
+        s.params = camera.params;
+        s.frameWidth = camera.width;
+        s.frameHeight = camera.height;
+    }
+    if (paper && params.refineLens && params.fovPriorSigma != 0) {
         // Start at the prior's field of view: on the one-parameter line a = (1 + b R^2) theta_m / R with the given
         // b (the exact field of view stays on it). The first pass holds the lens and selects the inliers and
         // triangulates with it: a start a few degrees off (the pairwise median on a turntable) would leave the
@@ -808,30 +1165,44 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
         const PassResult pf = solvePass(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame, scaleFrame, true);
         out.iterations += pf.iterations;
         const double R = camera.radius / camera.scale;
-        const double fovFree = 360.0 / CV_PI * detail::divisionTheta(R, free.lens[0], free.lens[1]);
+        const OmniCamera freeCam = cameraOf(free, camera);
+        const double fovFree =
+            paper ? 360.0 / CV_PI * detail::divisionTheta(R, free.lens[0], free.lens[1]) : freeCam.fov;
+        bool freeValid = paper ? detail::validLens(free.lens[0], free.lens[1], R) : true;
+        if (!paper) {
+            try {
+                freeCam.validate();
+            } catch (const cv::Exception&) {
+                freeValid = false;
+            }
+        }
         if (pf.dof > 0 && std::isfinite(fovFree)) {
             out.fovPriorConflict = detail::fovPriorConflict(last.cost - pf.cost, fovFree - params.fovPrior,
                                                             params.fovPriorSigma, pf.cost / pf.dof);
-            if (out.fovPriorConflict > params.fovPriorCheck && detail::validLens(free.lens[0], free.lens[1], R)) {
+            if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
                 s = free;
                 out.fovPriorDropped = true;
                 last.lensCovarianceKnown = pf.lensCovarianceKnown;
                 last.lensCovariance = pf.lensCovariance;
+                last.paramCovariance = pf.paramCovariance;
             }
         }
     }
 
     if (params.refineLens) {
         out.fovStdDev = out.rayAngleStdDev = std::numeric_limits<double>::infinity();
-        if (last.lensCovarianceKnown) {
+        if (last.lensCovarianceKnown && !paper) {
+            out.lensParamCovariance = last.paramCovariance;
+            modelStdDevs(cameraOf(s, camera), out.lensParamCovariance, out.fovStdDev, out.rayAngleStdDev);
+        } else if (last.lensCovarianceKnown) {
             out.lensCovariance = last.lensCovariance;
+            out.lensParamCovariance = Mat(last.lensCovariance).clone();
             detail::lensStdDevs(s.lens[0], s.lens[1], camera.radius / camera.scale, out.lensCovariance,
                                 out.fovStdDev, out.rayAngleStdDev);
         }
     }
     // Results in the caller's world: X_cam = R' (R0 X + t0) + t' with t' = -R' C'.
-    out.camera = detail::cameraWithLens(camera, s.lens[0], s.lens[1]);
-    out.camera.center = Point2d(s.centre[0], s.centre[1]);
+    out.camera = cameraOf(s, camera);
     out.camera.validate();
     out.R_cw.resize(F);
     out.t_cw.resize(F);
@@ -871,6 +1242,69 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     }
     out.finalRms = rms(fin, &out.numInliers);
     return out;
+}
+
+/** The Bayesian information criterion of an adjustment over all its observations: 2K ln(cost / 2K) + k ln(2K), the
+cost the squared errors truncated at the threshold (an observation left out counts as an outlier), k the free lens
+parameters. */
+double informationCriterion(const BundleAdjustmentResult& r, const BundleAdjustmentParams& params)
+{
+    const int K = r.errors.rows;
+    const double thr2 = params.threshold > 0 ? params.threshold * params.threshold : DBL_MAX;
+    double cost = 0;
+    for (int k = 0; k < K; ++k) {
+        const double e = r.errors.at<double>(k);
+        cost += e >= 0 ? std::min(e * e, thr2) : thr2;
+    }
+    lens::ModelId id = lens::ModelId::Division;
+    lens::modelIdOf(r.camera.model, id);
+    const bool paper = r.camera.model == "division" || r.camera.model == "equidistant";
+    const int k = paper ? 2 + (params.refineCenter ? 2 : 0)
+                        : static_cast<int>(r.camera.params.size() -
+                                           heldModelParams(id, r.camera.params, params.refineCenter).size());
+    const double n = 2.0 * K;
+    return n * std::log(std::max(cost, 1e-300) / n) + k * std::log(n);
+}
+
+} // namespace
+
+BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds, InputArray pixels,
+                                        const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
+                                        const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
+{
+    checkParams(params);
+    camera.validate();
+    OmniCamera start = camera;
+    if (start.model == "equidistant")
+        start.model = "division"; // the adjustment frees b
+    const std::string target = params.lensModel.empty() ? start.model : params.lensModel;
+    if (target != "auto") {
+        if (target != start.model)
+            convertCamera(camera, target, start);
+        return adjustInModel(frameIds, trackIds, pixels, start, R_cw, t_cw, params);
+    }
+    // "auto": the division lens first, then the richer models from it, the one of the least information criterion.
+    if (start.model != "division")
+        convertCamera(camera, "division", start);
+    BundleAdjustmentResult best = adjustInModel(frameIds, trackIds, pixels, start, R_cw, t_cw, params);
+    double bestScore = informationCriterion(best, params);
+    const BundleAdjustmentResult division = best;
+    for (const char* model : {"kb", "ds", "eucm"}) {
+        try {
+            OmniCamera c;
+            convertCamera(division.camera, model, c);
+            BundleAdjustmentResult r = adjustInModel(frameIds, trackIds, pixels, c, division.R_cw, division.t_cw,
+                                                     params);
+            const double score = informationCriterion(r, params);
+            if (score < bestScore) {
+                bestScore = score;
+                best = r;
+            }
+        } catch (const cv::Exception&) {
+            // a model that cannot hold this lens is not a candidate
+        }
+    }
+    return best;
 }
 
 namespace {

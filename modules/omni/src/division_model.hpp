@@ -37,10 +37,22 @@ every estimator that fits a lens. */
 inline OmniCamera cameraWithLens(const OmniCamera& camera, double a, double b)
 {
     OmniCamera out = camera;
+    out.model = "division";
+    out.params.clear();
     out.a = a;
     out.b = b;
     out.fov = std::min(359.999, 2.0 * divisionTheta(camera.radius / camera.scale, a, b) * 180.0 / CV_PI);
     return out;
+}
+
+/** Throws cv::Exception when camera's lens is not the paper's (division or equidistant): for the estimators that are
+written in the division model's parameters a, b. */
+inline void requirePaperLens(const OmniCamera& camera, const char* what)
+{
+    if (camera.model != "division" && camera.model != "equidistant")
+        CV_Error(Error::StsBadArg,
+                 format("%s works on the division lens (a, b) of Micusik and Pajdla; the camera's model is '%s': convert "
+                        "it first (convertCamera(camera, \"division\"))", what, camera.model.c_str()));
 }
 
 } // namespace detail

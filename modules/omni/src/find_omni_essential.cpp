@@ -879,6 +879,7 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
 {
     checkArguments(RANSAC, prob, threshold, maxIters, OmniEssentialParams());
     camera.validate();
+    requirePaperLens(camera, "findEssentialKnownLens");
     Mat p1in, p2in;
     pointPairArguments(points1, points2, p1in, p2in);
     const int n = p1in.rows;

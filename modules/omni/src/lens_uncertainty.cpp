@@ -17,6 +17,7 @@ OmniLensUncertainty omniLensUncertainty(InputArray points1, InputArray points2, 
                                         InputArray R, InputArray t, InputArray mask, double fovPriorSigma)
 {
     camera.validate();
+    detail::requirePaperLens(camera, "omniLensUncertainty");
     Mat p1, p2;
     detail::pointPairArguments(points1, points2, p1, p2);
     const int n = p1.rows;

@@ -433,6 +433,7 @@ void refitEssential(const ModelPoints& c, const Matx33d& E, const OmniCamera& ca
 OmniMotionSelection selectOmniMotion(InputArray E_, InputArray points1, InputArray points2, const OmniCamera& camera,
                                      double threshold, InputArray mask_)
 {
+    detail::requirePaperLens(camera, "selectOmniMotion");
     const Matx33d E = detail::essentialArgument(E_);
     if (!(norm(E) > 0))
         CV_Error(Error::StsBadArg, "E must not be zero");

@@ -146,6 +146,7 @@ Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCame
                           double prob, double threshold, int maxIters, OutputArray mask, uint64_t seed)
 {
     camera.validate();
+    detail::requirePaperLens(camera, "findEssentialWithLens");
     Mat p1, p2;
     detail::pointPairArguments(points1, points2, p1, p2);
     if (p1.rows < 8)

@@ -10,6 +10,8 @@ correspondences between views of a rigid scene, without a calibration target.
 */
 
 #include "opencv2/omni/camera.hpp"
+#include "opencv2/omni/lens.hpp"
+#include "opencv2/omni/io.hpp"
 #include "opencv2/omni/polyeig.hpp"
 #include "opencv2/omni/essential.hpp"
 #include "opencv2/omni/motion_selection.hpp"

@@ -6,6 +6,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <string>
 #include <vector>
 
 #include "opencv2/omni/camera.hpp"
@@ -72,6 +73,14 @@ struct CV_EXPORTS BundleAdjustmentParams {
     double minTriangulationAngle = 0.5;
     double trackTolerance = 1e-3; //!< pixels: observations of one frame closer than this are one point (buildTracks)
     int numThreads = 1;          //!< threads of the solver
+    /** The lens model the adjustment estimates (opencv2/omni/lens.hpp): empty (the default) the camera's own; a model
+    name ("division", "kb", "ds", "eucm", ...): the camera is first converted into it (convertCamera), then adjusted
+    in it, its parameters (the principal point among them only with refineCenter) together with the poses and
+    points; "auto": the division lens, then kb, ds and eucm started from its result, and the one with the least
+    Bayesian information criterion over the observations (2K ln(cost / 2K) + k ln(2K), the squared errors truncated
+    at the threshold, k the free lens parameters) is returned. The exact prior (fovPriorSigma < 0) is the division
+    lens's alone; for the other models the soft prior is on twice the mean ray angle over the view field's rim. */
+    std::string lensModel;
 };
 
 /** @brief The result of a bundle adjustment. Observations are indexed as in the input (frameIds, trackIds,
@@ -107,6 +116,9 @@ struct CV_EXPORTS BundleAdjustmentResult {
     rotation about one axis without a prior); 0 when the lens is held (refineLens = false). */
     double fovStdDev = 0;
     double rayAngleStdDev = 0; //!< see fovStdDev
+    /** The covariance of camera.lensParams() (K x K CV_64F, the units of the parameters; held parameters 0), from the
+    last pass as lensCovariance; empty when it is not known. */
+    Mat lensParamCovariance;
 };
 
 /** @brief Builds tracks (points seen in several frames) from pairwise matches by union-find on (frame, pixel):

@@ -4,6 +4,9 @@
 
 #include <opencv2/core.hpp>
 
+#include <string>
+#include <vector>
+
 namespace cv {
 namespace omni {
 
@@ -32,6 +35,13 @@ that the numbers are those of a lens: radius / scale in [1e-6, 1e6], \f$\theta\f
 the centre within 2^31 px of the origin, the radius below 2^31 px, and the singular values of affine in
 [1e-3, 1e3].
 
+Other lens models (`model`, `params`; the definitions and their parameters are listed in opencv2/omni/lens.hpp):
+"equidistant" (theta = a r in the same frame), "kb" (Kannala-Brandt), "ds" (double sphere), "eucm" (extended
+unified), "mei" (unified with radial-tangential distortion), "ocam" (Scaramuzza) and "radial_poly" (WoodScape).
+They carry their own principal point and focal lengths in params; for them the view field (center, radius,
+affine) only bounds the part of the image that sees the scene, and fov is twice the mean ray angle over its rim.
+Pixel coordinates in params follow cvomni's convention above.
+
 This class is the one definition of the lens in cvomni: the estimator, the undistortion and the renderer
 all use it.
 */
@@ -44,6 +54,14 @@ public:
     double fov = 180.0;        //!< full view angle at radius, degrees (the prior theta_m = fov / 2)
     double scale = 1000.0;     //!< pixels per model unit (the paper's u := u / 1000)
     Matx22d affine = Matx22d::eye(); //!< A of the paper's step 1: maps the view-field ellipse to a circle
+    /** The lens model: "division" (the default: a, b above), "equidistant" (a, with b = 0), or one of the models of
+    opencv2/omni/lens.hpp, whose parameters are in params. */
+    std::string model = "division";
+    /** The parameters of the lens model, in that model's order (lensModelParamNames). Not read for "division" and
+    "equidistant", whose parameters are a and b (lensParams() gives them as a vector). */
+    std::vector<double> params;
+    int width = 0;  //!< image width in pixels (0: unknown; radial_poly needs it)
+    int height = 0; //!< image height in pixels (0: unknown)
 
     OmniCamera() = default;
 
@@ -67,13 +85,37 @@ public:
     static OmniCamera fromFieldOfView(Point2d center, double radius, double fov, double b,
                                       double scale = 1000.0);
 
+    /** @brief A camera of any lens model.
+    @param model a name of lensModelNames().
+    @param params its parameters (lensModelParamNames(model)); for "division" {a, b}, for "equidistant" {a}, both in
+    the frame of the view field (centred on the principal point, scale 1000).
+    @param width, height the image size in pixels (> 0).
+    @param radius the view-field radius in pixels around the principal point; <= 0: the radius where the lens reaches
+    fov / 2 when fov > 0, otherwise the largest circle about the principal point that lies inside the image and
+    where the lens is valid.
+    @param fov the full view angle at radius in degrees; <= 0: the lens's own (twice its mean ray angle over the rim).
+    Throws cv::Exception naming the model and the parameter when the model is unknown, the number of parameters is
+    wrong, a value is not finite or out of its range, or the lens is not valid over the view field. */
+    static OmniCamera fromModel(const std::string& model, const std::vector<double>& params, int width, int height,
+                                double radius = -1, double fov = -1);
+
+    /** @brief The lens's parameters as a vector, in the order of lensModelParamNames(model): {a, b} for division,
+    {a} for equidistant, params otherwise. */
+    std::vector<double> lensParams() const;
+
+    /** @brief The principal point in pixels: the image of the optical axis (the view field's centre for division
+    and equidistant). */
+    Point2d principalPoint() const;
+
     /** @brief Angle to the optical axis (radians) of an image point at distance r pixels from the centre
-    (after affine). */
+    (after affine). For the models with a principal point of their own: of the point at distance r from it along
+    +u. */
     double theta(double r) const;
 
     /** @brief Distance from the centre in pixels of the image of a ray at angle theta (radians) to the
-    optical axis: the closed-form inverse of theta(r). Returns a negative value where the model has no
-    image of that angle (theta beyond the largest angle the lens maps). */
+    optical axis: the closed-form inverse of theta(r) (for the other models its numerical inverse, along +u).
+    Returns a negative value where the model has no image of that angle (theta beyond the largest angle the lens
+    maps). */
     double radiusOf(double theta) const;
 
     /** @brief The largest angle (radians) the model maps monotonically: a / (2 sqrt(b)) for b > 0,

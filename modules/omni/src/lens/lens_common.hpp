@@ -1,0 +1,137 @@
+// What every lens model shares: the image frame the paper's models are written in (the view field's centre, affine
+// and scale), the scalar part of an automatic-differentiation number, and the safe radial inversion.
+#ifndef OMNI_SRC_LENS_LENS_COMMON_HPP
+#define OMNI_SRC_LENS_LENS_COMMON_HPP
+
+#include <opencv2/core/matx.hpp>
+
+#include <cmath>
+#include <string>
+
+namespace cv {
+namespace omni {
+namespace lens {
+
+/** The value of a number of any of the scalar types the models are templated on: double, or an automatic
+differentiation number (ceres::Jet: its member a, recursively). */
+inline double scalarOf(double x) { return x; }
+template <class J>
+inline auto scalarOf(const J& j) -> decltype(scalarOf(j.a))
+{
+    return scalarOf(j.a);
+}
+
+/** The image frame of the paper's models (division, equidistant): x = affine (u - center) / scale, the view
+field's centre and affine; and the image size (radial_poly's principal point is relative to its centre). */
+template <class T>
+struct LensFrame {
+    T cx = T(0), cy = T(0); //!< the view field's centre, pixels
+    Matx22d affine = Matx22d::eye();
+    Matx22d affineInv = Matx22d::eye();
+    double scale = 1000.0;
+    double width = 0, height = 0; //!< image size in pixels (0: unknown)
+
+    void toModel(const T& u, const T& v, T& x, T& y) const
+    {
+        const T du = u - cx, dv = v - cy;
+        x = (affine(0, 0) * du + affine(0, 1) * dv) / scale;
+        y = (affine(1, 0) * du + affine(1, 1) * dv) / scale;
+    }
+    void fromModel(const T& x, const T& y, T& u, T& v) const
+    {
+        u = cx + scale * (affineInv(0, 0) * x + affineInv(0, 1) * y);
+        v = cy + scale * (affineInv(1, 0) * x + affineInv(1, 1) * y);
+    }
+};
+
+/** The unit ray of a point at radius r (> 0) in direction (x, y) / r of the image plane, at angle theta to the
+optical axis. */
+template <class T>
+inline void rayOfAngle(const T& x, const T& y, const T& r, const T& theta, T ray[3])
+{
+    using std::cos;
+    using std::sin;
+    const T s = sin(theta) / r;
+    ray[0] = s * x;
+    ray[1] = s * y;
+    ray[2] = cos(theta);
+}
+
+/** The angle theta in [0, thetaMax] at which an increasing radial map rho(theta) (rho(0) = 0) reaches rho:
+Newton's method safeguarded by bisection, in double, then one Newton step in T, which carries the derivatives of
+the root exactly (the implicit function theorem: d theta = -(d rho(theta) - d rho) / rho'(theta)). rhoOf(t, r, dr)
+evaluates rho and its derivative in theta at t: rhoD with the parameters' values (double), rhoT with the
+parameters as T. False when rho exceeds rho(thetaMax). */
+template <class T, class RhoD, class RhoT>
+inline bool invertRadial(const RhoD& rhoD, const RhoT& rhoT, const T& rho, double thetaMax, T& theta)
+{
+    const double target = scalarOf(rho);
+    double hiRho, d;
+    rhoD(thetaMax, hiRho, d);
+    if (!(target >= 0) || !(target <= hiRho))
+        return false;
+    double lo = 0, hi = thetaMax, t = thetaMax * target / hiRho;
+    for (int it = 0; it < 100; ++it) {
+        double r, dr;
+        rhoD(t, r, dr);
+        const double f = r - target;
+        if (f > 0)
+            hi = t;
+        else
+            lo = t;
+        double next = dr > 0 ? t - f / dr : 0.5 * (lo + hi);
+        if (!(next > lo && next < hi))
+            next = 0.5 * (lo + hi);
+        if (std::abs(next - t) <= 1e-15 * std::max(1.0, t)) {
+            t = next;
+            break;
+        }
+        t = next;
+        if (hi - lo <= 1e-15 * std::max(1.0, t))
+            break;
+    }
+    T r, dr;
+    const T tt = T(t);
+    rhoT(tt, r, dr);
+    if (!(scalarOf(dr) > 0))
+        return false;
+    theta = tt - (r - rho) / dr;
+    return true;
+}
+
+/** The first angle in (0, pi] where an odd-polynomial-like radial map stops increasing (its derivative drho/dtheta
+reaches 0), or pi: scanned on a grid, then bisected. drhoOf(t) is the derivative at t. */
+template <class DRho>
+inline double firstStationaryAngle(const DRho& drhoOf, double limit = CV_PI)
+{
+    const int steps = 256;
+    double prev = 0;
+    for (int k = 1; k <= steps; ++k) {
+        const double t = limit * k / steps;
+        if (!(drhoOf(t) > 0)) {
+            double lo = prev, hi = t;
+            for (int it = 0; it < 60; ++it) {
+                const double mid = 0.5 * (lo + hi);
+                (drhoOf(mid) > 0 ? lo : hi) = mid;
+            }
+            return lo;
+        }
+        prev = t;
+    }
+    return limit;
+}
+
+/** "" when every value is finite, else the message naming the first that is not. */
+inline std::string finiteParams(const char* model, const double* p, int n, const char* const* names)
+{
+    for (int k = 0; k < n; ++k)
+        if (!std::isfinite(p[k]))
+            return std::string("the ") + model + " lens's parameter " + names[k] + " must be finite";
+    return "";
+}
+
+} // namespace lens
+} // namespace omni
+} // namespace cv
+
+#endif
