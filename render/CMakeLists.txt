@@ -13,6 +13,7 @@ list(REMOVE_ITEM RENDER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/omni_render.cpp)
 add_library(cvomni_render STATIC ${RENDER_SOURCES})
 target_include_directories(cvomni_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
                                    ${PROJECT_SOURCE_DIR}/modules/omni/src) # interrupt_cleanup.hpp, shared with omni_calibrate
+target_compile_definitions(cvomni_render PRIVATE CVOMNI_ROOM_PHOTO_TEXTURES="${CMAKE_CURRENT_SOURCE_DIR}/textures")
 target_link_libraries(cvomni_render PUBLIC opencv_omni_camera embree OpenImageIO::OpenImageIO TBB::tbb
                       nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader Threads::Threads)
 

@@ -68,7 +68,9 @@ def _vec(v, n: int, name: str) -> str:
 def render(out: str | os.PathLike, *, scene: str = "room", motion: str = "turntable", frames: int = 36,
            step: Optional[float] = None, width: int = 1024, height: Optional[int] = None, model: str = "division",
            fov: Optional[float] = None, radius: Optional[float] = None, b: float = 0.0, center=None, spp: int = 2,
-           seed: int = 0, points: int = 500, all_pairs: bool = False, noise: float = 0.0, outliers: float = 0.0,
+           seed: int = 0, points: int = 500, all_pairs: bool = False, match_noise: float = 0.0,
+           outliers: float = 0.0, noise: Optional[float] = None, vignette: Optional[float] = None,
+           glare: Optional[float] = None, jpeg: Optional[int] = None, affine=None, preset: Optional[str] = None,
            axis: Optional[str] = None, turntable_radius: Optional[float] = None, turntable_center=None,
            start_angle: Optional[float] = None, start=None, heading: Optional[float] = None,
            scene_file: str | os.PathLike | None = None, texture_dir: str | os.PathLike | None = None,
@@ -78,16 +80,34 @@ def render(out: str | os.PathLike, *, scene: str = "room", motion: str = "turnta
     """Renders a sequence into ``out`` with ``omni_render`` (flags as in ``omni_render --help``; ``None`` keeps the
     program's default) and returns it loaded. ``markers`` is a list of (x, y, z) or (x, y, z, radius).
 
+    ``match_noise`` / ``outliers`` perturb the correspondences of correspondences_noisy/ (``--match-noise``,
+    ``--outliers``). The photometric flags change the images only: ``noise`` the sensor-noise sigma in 8-bit
+    levels (``--noise``), ``vignette`` S in [0, 1], ``glare``, ``jpeg`` the JPEG quality (images/*.jpg).
+    ``affine`` is the 2x2 OmniCamera affine of an elliptic view field (4 numbers, row-major). ``preset="realistic"``
+    is ``omni_render --preset realistic`` (room-photo, JPEG 85, vignetting, noise, a clipped 190-degree field);
+    with it, ``height`` (None) and the other photometric keywords left None keep the preset's values.
+
     Raises ValueError with the program's message when it refuses the input (bad parameters, a missing file, an
     unwritable folder), RuntimeError when it fails otherwise."""
     cmd = [find_renderer(executable), "--out", str(out), "--scene", str(scene), "--motion", str(motion),
-           "--frames", str(int(frames)), "--width", str(int(width)), "--height", str(int(height or width)),
+           "--frames", str(int(frames)), "--width", str(int(width)),
            "--model", str(model), "--b", repr(float(b)), "--spp", str(int(spp)), "--seed", str(int(seed)),
-           "--points", str(int(points)), "--noise", repr(float(noise)), "--outliers", repr(float(outliers)),
-           "--threads", str(int(threads))]
+           "--points", str(int(points)), "--match-noise", repr(float(match_noise)),
+           "--outliers", repr(float(outliers)), "--threads", str(int(threads))]
+    if height is not None or preset is None:
+        cmd += ["--height", str(int(height or width))]
+    if preset is not None:
+        cmd += ["--preset", str(preset)]
+    if jpeg is not None:
+        if isinstance(jpeg, bool) or not isinstance(jpeg, (int, np.integer)):
+            raise TypeError(f"jpeg must be an int quality in 1..100 (got {jpeg!r})")
+        cmd += ["--jpeg", str(int(jpeg))]
+    if affine is not None:
+        cmd += ["--affine", _vec(affine, 4, "affine")]
     opt = {"--step": step, "--fov": fov, "--radius": radius, "--axis": axis, "--turntable-radius": turntable_radius,
            "--start-angle": start_angle, "--heading": heading, "--scene-file": scene_file,
-           "--texture-dir": texture_dir, "--texture-cache": texture_cache}
+           "--texture-dir": texture_dir, "--texture-cache": texture_cache, "--noise": noise,
+           "--vignette": vignette, "--glare": glare}
     for flag, value in opt.items():
         if value is not None:
             cmd += [flag, repr(float(value)) if isinstance(value, (int, float)) else str(value)]
@@ -144,7 +164,7 @@ class Sequence:
 
     @property
     def camera(self) -> dict:
-        """The "camera" object: model, a, b, scale, center, radius, fov_deg, width, height."""
+        """The "camera" object: model, a, b, scale, center, radius, affine (fisheye), fov_deg, width, height."""
         return self.ground_truth["camera"]
 
     @property
@@ -185,7 +205,7 @@ class Sequence:
         if entry is None:
             raise ValueError(f"no correspondences for the pair ({i}, {j}); pairs: {self.pairs}")
         if noisy and "noisy_file" not in entry:
-            raise ValueError("this sequence was rendered without --noise/--outliers")
+            raise ValueError("this sequence was rendered without --match-noise/--outliers")
         path = self.root / entry["noisy_file" if noisy else "file"]
         cols = 8 if noisy else 7
         data = np.loadtxt(path, ndmin=2) if path.stat().st_size else np.zeros((0, cols))
@@ -211,7 +231,10 @@ class Sequence:
         (a0 = theta_m / R, b0 = 0): what findOmniEssential takes as camera0."""
         from . import OmniCamera  # noqa: PLC0415 - the compiled part of the package
         c = self.camera
-        return OmniCamera.fromViewField(center=tuple(c["center"]), radius=c["radius"], fov=c["fov_deg"])
+        cam = OmniCamera.fromViewField(center=tuple(c["center"]), radius=c["radius"], fov=c["fov_deg"])
+        if "affine" in c:
+            cam.affine = np.array(c["affine"], dtype=float)
+        return cam
 
     def true_camera(self):
         """The camera the sequence was rendered with, as a cvomni.OmniCamera (fisheye models only)."""
@@ -219,8 +242,11 @@ class Sequence:
         c = self.camera
         if c["model"] not in ("division", "equidistant"):
             raise ValueError(f"the {c['model']} model is not an OmniCamera")
-        return OmniCamera(a=c["a"], b=c["b"], center=tuple(c["center"]), radius=c["radius"], fov=c["fov_deg"],
-                          scale=c["scale"])
+        cam = OmniCamera(a=c["a"], b=c["b"], center=tuple(c["center"]), radius=c["radius"], fov=c["fov_deg"],
+                         scale=c["scale"])
+        if "affine" in c:
+            cam.affine = np.array(c["affine"], dtype=float)
+        return cam
 
 
 def load(out: str | os.PathLike) -> Sequence:

@@ -41,7 +41,7 @@ def seq(tmp_path_factory):
     out = tmp_path_factory.mktemp("render") / "seq"
     cache = tmp_path_factory.mktemp("textures")
     return cr.render(out, frames=3, width=96, height=80, spp=1, b=-0.3, radius=38, all_pairs=True, points=300,
-                     noise=0.8, outliers=0.2, texture_cache=cache)
+                     match_noise=0.8, outliers=0.2, texture_cache=cache)
 
 
 def test_files_and_ground_truth(seq):

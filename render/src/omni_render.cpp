@@ -40,6 +40,28 @@ cv::Vec3d parseVec3(const std::string& s, const char* what)
     return cv::Vec3d(v[0], v[1], v[2]);
 }
 
+/** "A00,A01,A10,A11" -> the 2x2 matrix; the message names --affine. */
+cv::Matx22d parseAffine(const std::string& s)
+{
+    std::stringstream ss(s);
+    std::vector<double> v;
+    std::string item;
+    const std::string msg = "--affine must be A00,A01,A10,A11, four finite numbers (got '" + s + "')";
+    while (std::getline(ss, item, ',')) {
+        try {
+            size_t used = 0;
+            v.push_back(std::stod(item, &used));
+            if (used != item.size() || !std::isfinite(v.back()))
+                throw std::invalid_argument(item);
+        } catch (const std::exception&) {
+            CV_Error(cv::Error::StsBadArg, msg);
+        }
+    }
+    if (v.size() != 4)
+        CV_Error(cv::Error::StsBadArg, msg);
+    return cv::Matx22d(v[0], v[1], v[2], v[3]);
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -49,7 +71,7 @@ int main(int argc, char** argv)
     // folder has none and a rerun with the same arguments starts cleanly.
     cvomni::interrupt::installHandlers();
     RenderSettings s;
-    std::string motion = "turntable", start, turntableCenter, centerStr;
+    std::string motion = "turntable", start, turntableCenter, centerStr, affineStr, preset;
     std::vector<std::string> markers;
     double step = std::nan("");
     unsigned long long seed = 0;
@@ -60,8 +82,10 @@ int main(int argc, char** argv)
                  "library's units, every frame's R_cw and t_cw: X_cam = R_cw X_world + t_cw)."};
     app.option_defaults()->always_capture_default()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
     app.add_option("--scene", s.scene.name, "Scene: room (a textured office-sized box with a dozen objects), "
-                                            "empty (markers only) or file (--scene-file)")
-        ->check(CLI::IsMember({"room", "empty", "file"}));
+                                            "room-photo (the room in CC0 photographs, blank walls and a window "
+                                            "onto a sky brighter than white), empty (markers only) or file "
+                                            "(--scene-file)")
+        ->check(CLI::IsMember({"room", "room-photo", "empty", "file"}));
     app.add_option("--scene-file", s.scene.file, "Wavefront OBJ (+ MTL with texture paths) to render; implies --scene file");
     app.add_option("--texture-dir", s.scene.textureDir,
                    "Folder of image files (png, jpg, tif, exr) to texture the room with instead of generated textures");
@@ -103,9 +127,24 @@ int main(int argc, char** argv)
     app.add_option("--seed", seed, "Seed of the scene layout, textures, sampling and correspondences");
     app.add_option("--points", s.points, "Correspondences per pair (at most)");
     app.add_flag("--all-pairs", s.allPairs, "Correspondences for every pair of frames, not only consecutive ones");
-    app.add_option("--noise", s.noise, "Gaussian pixel noise sigma of correspondences_noisy/ (the exact files are "
-                                       "always written)");
+    app.add_option("--match-noise", s.matchNoise, "Gaussian pixel noise sigma of correspondences_noisy/ (the exact "
+                                                  "files are always written)");
     app.add_option("--outliers", s.outliers, "Fraction of outliers in correspondences_noisy/, in [0, 1)");
+    app.add_option("--affine", affineStr, "Elliptic view field: the 2x2 OmniCamera affine A00,A01,A10,A11, "
+                                          "|A (u - center)| <= radius inside the field (default 1,0,0,1)");
+    app.add_option("--vignette", s.photometry.vignette, "Vignetting S in [0, 1]: the radiance times "
+                   "1 - S (1 - cos^4(pi/2 rho)), rho the distance from the view-field centre over its radius "
+                   "(0 none, 1 black at the rim)");
+    app.add_option("--glare", s.photometry.glare, "Glare G: light brighter than white spreads as G times a Gaussian "
+                   "(sigma 2 % of the image size) of its excess, across the view-field rim too");
+    app.add_option("--noise", s.photometry.noise, "Sensor noise: Gaussian sigma in 8-bit levels added to every "
+                   "pixel of the images (seeded; geometry and correspondences untouched)");
+    app.add_option("--jpeg", s.photometry.jpeg, "Write images/%06d.jpg at this JPEG quality (1..100) instead of PNG")
+        ->default_str("PNG");
+    app.add_option("--preset", preset, "realistic: --scene room-photo --jpeg 85 --vignette 0.6 --noise 2 --fov 190 "
+                   "--height 3/4 width --radius 0.6 height (a full-frame fisheye: the circle cut by the top and "
+                   "bottom of the image); flags given explicitly win")
+        ->check(CLI::IsMember({"realistic"}));
     app.add_option("--threads", s.threads, "Worker threads (0 = all cores); the output does not depend on it");
     app.add_flag("--quiet", s.quiet, "No progress bar");
     app.add_option("--out", s.out, "Output folder");
@@ -117,8 +156,25 @@ int main(int argc, char** argv)
     try {
         if (!s.scene.file.empty() && s.scene.name == "room")
             s.scene.name = "file";
-        if (app.count("--width") && !app.count("--height"))
+        if (app.count("--jpeg") && s.photometry.jpeg == 0)
+            CV_Error(cv::Error::StsOutOfRange, "--jpeg must be a JPEG quality in 1..100 (got 0; leave it out for PNG)");
+        if (preset == "realistic") {
+            if (!app.count("--scene") && s.scene.file.empty()) s.scene.name = "room-photo";
+            if (!app.count("--jpeg")) s.photometry.jpeg = 85;
+            if (!app.count("--vignette")) s.photometry.vignette = 0.6;
+            if (!app.count("--noise")) s.photometry.noise = 2.0;
+            if (!app.count("--fov")) s.fov = 190;
+            if (!app.count("--height")) s.height = (3 * s.width + 2) / 4;
+            if (!app.count("--radius")) radius = 0.6 * s.height;
+        } else if (app.count("--width") && !app.count("--height"))
             s.height = s.width;
+        if (preset == "realistic" && !app.count("--radius"))
+            s.radius = radius;
+        if (!affineStr.empty()) {
+            s.affine = parseAffine(affineStr);
+            if (s.model != "division" && s.model != "equidistant")
+                CV_Error(cv::Error::StsBadArg, "--affine applies to the fisheye models (division, equidistant) only");
+        }
         s.seed = seed;
         if (app.count("--radius"))
             s.radius = radius;

@@ -76,6 +76,20 @@ RenderCamera::RenderCamera(CameraModel model, int width, int height, double fov,
     }
 }
 
+void RenderCamera::setAffine(const cv::Matx22d& A)
+{
+    if (!isFisheye())
+        CV_Error(cv::Error::StsBadArg, "--affine applies to the fisheye models (division, equidistant) only");
+    cv::omni::OmniCamera lens = lens_;
+    lens.affine = A;
+    try {
+        lens.validate();
+    } catch (const cv::Exception& e) {
+        CV_Error(cv::Error::StsOutOfRange, "--affine: " + e.err);
+    }
+    lens_ = lens;
+}
+
 bool RenderCamera::inViewField(const cv::Point2d& p) const
 {
     if (!(p.x >= 0 && p.y >= 0 && p.x <= width_ && p.y <= height_))
@@ -153,6 +167,8 @@ nlohmann::json RenderCamera::toJson() const
         j["scale"] = lens_.scale;
         j["center"] = {lens_.center.x, lens_.center.y};
         j["radius"] = lens_.radius;
+        const cv::Matx22d& A = lens_.affine;
+        j["affine"] = {{A(0, 0), A(0, 1)}, {A(1, 0), A(1, 1)}};
     } else {
         j["a"] = nullptr;
         j["b"] = nullptr;

@@ -42,6 +42,11 @@ public:
     const cv::omni::OmniCamera& lens() const { return lens_; } //!< valid for the fisheye models only
     double focal() const { return focal_; }                     //!< pinhole only
 
+    /** Sets the fisheye's affine A (OmniCamera::affine: A (u - center) maps the view-field ellipse to the
+    circle of the radius). Throws cv::Exception for a non-fisheye model or an A that OmniCamera refuses
+    (not finite, singular values outside [1e-3, 1e3]). */
+    void setAffine(const cv::Matx22d& A);
+
     /** Ray of an image point; false where the image has no ray (outside the view field or the image). */
     bool pixelToRay(const cv::Point2d& pixel, cv::Vec3d& ray) const;
     /** Pixel of a ray; false where the ray is not imaged inside the view field and the image. */

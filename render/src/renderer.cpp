@@ -197,6 +197,7 @@ RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pos
     RenderedFrame out;
     out.color.create(H, W, CV_8UC3);
     out.depth.create(H, W, CV_32FC1);
+    out.radiance.create(H, W, CV_32FC3);
     const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile, nt = tx * ty;
     const double footprint = 1.0 / std::sqrt(double(spp));
     std::atomic<int> done{0};
@@ -228,6 +229,7 @@ RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pos
                         sum += shadeSample(scene, o, d, pf);
                     }
                     sum *= 1.0f / float(spp);
+                    out.radiance.at<cv::Vec3f>(y, x) = sum;
                     cv::Vec3b& px = out.color.at<cv::Vec3b>(y, x);
                     for (int c = 0; c < 3; ++c)
                         px[c] = cv::saturate_cast<uchar>(sum[c] * 255.0f + 0.5f);

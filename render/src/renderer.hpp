@@ -15,6 +15,7 @@ namespace render {
 struct RenderedFrame {
     cv::Mat color; //!< CV_8UC3, RGB
     cv::Mat depth; //!< CV_32FC1, distance along the ray of the pixel centre; 0 outside the view field / no hit
+    cv::Mat radiance; //!< CV_32FC3, RGB, the mean of the samples before quantisation (1 = white; may exceed 1)
 };
 
 /** World ray of an image point: origin the camera centre, unit direction R_cw^T d_cam. */

@@ -23,7 +23,7 @@ nlohmann::json SceneSettings::toJson() const
     for (const auto& v : markers)
         m.push_back({{"position", {v[0], v[1], v[2]}}, {"radius", v[3]}});
     j["markers"] = m;
-    if (name == "room") {
+    if (name == "room" || name == "room-photo") {
         j["room"] = {{"x", {-3.0, 3.0}}, {"y", {-1.5, 1.3}}, {"z", {-3.0, 3.0}},
                      {"note", "world frame: x right, y down (floor at y = 1.3), z forward, metres"}};
     }
@@ -366,12 +366,14 @@ Scene::Scene(const SceneSettings& s)
 {
     if (s.name == "room")
         buildRoom(s);
+    else if (s.name == "room-photo")
+        buildRoomPhoto(s);
     else if (s.name == "file") {
         if (s.file.empty())
             CV_Error(cv::Error::StsBadArg, "--scene file needs --scene-file PATH.obj");
         loadObj(s.file);
     } else if (s.name != "empty")
-        CV_Error(cv::Error::StsBadArg, "unknown scene '" + s.name + "' (expected room, empty or file)");
+        CV_Error(cv::Error::StsBadArg, "unknown scene '" + s.name + "' (expected room, room-photo, empty or file)");
     for (const auto& m : s.markers)
         addMarker(m);
     if (tris_.empty())

@@ -28,7 +28,7 @@ struct Obstacle {
 };
 
 struct SceneSettings {
-    std::string name = "room";     //!< "room", "empty" or "file"
+    std::string name = "room";     //!< "room", "room-photo", "empty" or "file"
     std::string file;              //!< OBJ path for name == "file"
     std::string textureDir;        //!< image files to texture the room with instead of generated ones
     std::string textureCache;      //!< folder for generated textures (default: defaultTextureCache())
@@ -37,6 +37,10 @@ struct SceneSettings {
 
     nlohmann::json toJson() const;
 };
+
+/** The folder of room-photo's photographs (with sky/): $CVOMNI_ROOM_PHOTO_TEXTURES, else the source tree's
+render/textures (compiled in). */
+std::string roomPhotoTextureDir();
 
 class Scene {
 public:
@@ -78,6 +82,7 @@ public:
 
 private:
     void buildRoom(const SceneSettings& s);
+    void buildRoomPhoto(const SceneSettings& s); // room_photo.cpp
     void loadObj(const std::string& path);
     void addMarker(const cv::Vec4d& m);
     void commit();

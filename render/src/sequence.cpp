@@ -28,7 +28,10 @@ RenderCamera RenderSettings::camera() const
         CV_Error(cv::Error::StsOutOfRange, cv::format("--width and --height must be positive (got %d x %d)", width, height));
     const double r = std::isnan(radius) ? 0.48 * std::min(width, height) : radius;
     const cv::Point2d c = center.x >= 0 && center.y >= 0 ? center : cv::Point2d(0.5 * width, 0.5 * height);
-    return RenderCamera(m, width, height, fov, r, b, c);
+    RenderCamera cam(m, width, height, fov, r, b, c);
+    if (affine != cv::Matx22d::eye())
+        cam.setAffine(affine);
+    return cam;
 }
 
 void RenderSettings::validate() const
@@ -41,12 +44,13 @@ void RenderSettings::validate() const
         CV_Error(cv::Error::StsOutOfRange, cv::format("--spp %d is unreasonably large (at most 4096)", spp));
     if (points < 1)
         CV_Error(cv::Error::StsOutOfRange, cv::format("--points must be at least 1 (got %d)", points));
-    if (!(std::isfinite(noise) && noise >= 0))
-        CV_Error(cv::Error::StsOutOfRange, cv::format("--noise must be >= 0 px (got %g)", noise));
+    if (!(std::isfinite(matchNoise) && matchNoise >= 0))
+        CV_Error(cv::Error::StsOutOfRange, cv::format("--match-noise must be >= 0 px (got %g)", matchNoise));
     if (!(std::isfinite(outliers) && outliers >= 0 && outliers < 1))
         CV_Error(cv::Error::StsOutOfRange, cv::format("--outliers must be a fraction in [0, 1) (got %g)", outliers));
     if (threads < 0)
         CV_Error(cv::Error::StsOutOfRange, cv::format("--threads must be >= 0 (got %d)", threads));
+    photometry.validate();
     camera();
     makeTrajectory(motion);
 }
@@ -67,7 +71,8 @@ bool digitsAt(const std::string& s, size_t begin, size_t end)
 
 bool isFrameName(const std::string& name)
 {
-    return name.size() == 10 && digitsAt(name, 0, 6) && (name.compare(6, 4, ".png") == 0 || name.compare(6, 4, ".exr") == 0);
+    return name.size() == 10 && digitsAt(name, 0, 6) && (name.compare(6, 4, ".png") == 0 || name.compare(6, 4, ".jpg") == 0 ||
+                                                  name.compare(6, 4, ".exr") == 0);
 }
 
 bool isPairName(const std::string& name)
@@ -83,7 +88,7 @@ bool temporaryOfProcess(const std::string& name, long& pid)
     if (name.size() < 2 || name[0] != '.' || dot == std::string::npos)
         return false;
     const std::string ext = name.substr(dot + 1);
-    if (ext != "png" && ext != "exr" && ext != "txt" && ext != "json")
+    if (ext != "png" && ext != "jpg" && ext != "exr" && ext != "txt" && ext != "json")
         return false;
     const size_t us = name.rfind('_', dot);
     if (us == std::string::npos || !digitsAt(name, us + 1, dot))
@@ -143,12 +148,12 @@ nlohmann::json matJson(const cv::Matx33d& R)
 /** Removes files of an earlier run into the same folder that this run did not write (frames past the
 current count, pairs not rendered now), so that a folder of images is one sequence (omni_calibrate reads all
 images of a folder). Only names omni_render writes are touched. */
-void removeStaleFiles(const fs::path& out, int frames, const nlohmann::json& pairs)
+void removeStaleFiles(const fs::path& out, const nlohmann::json& frames, const nlohmann::json& pairs)
 {
     std::set<std::string> keep;
-    for (int k = 0; k < frames; ++k) {
-        keep.insert(cv::format("images/%06d.png", k));
-        keep.insert(cv::format("depth/%06d.exr", k));
+    for (const auto& f : frames) {
+        keep.insert(f["image"].get<std::string>());
+        keep.insert(f["depth"].get<std::string>());
     }
     for (const auto& p : pairs) {
         keep.insert(p["file"].get<std::string>());
@@ -200,7 +205,7 @@ void renderSequence(const RenderSettings& s)
     ensureWritableFolder((out / "images").string());
     ensureWritableFolder((out / "depth").string());
     ensureWritableFolder((out / "correspondences").string());
-    const bool noisy = s.noise > 0 || s.outliers > 0;
+    const bool noisy = s.matchNoise > 0 || s.outliers > 0;
     if (noisy)
         ensureWritableFolder((out / "correspondences_noisy").string());
 
@@ -217,9 +222,16 @@ void renderSequence(const RenderSettings& s)
     for (size_t k = 0; k < poses.size(); ++k) {
         const RenderedFrame f = renderFrame(scene, cam, poses[k], s.spp, s.seed, int(k),
                                             [&](int done, int total) { bar.update(int(k), done, total); });
-        const std::string image = cv::format("images/%06d.png", int(k));
+        const std::string image = cv::format("images/%06d.", int(k)) + s.photometry.extension();
         const std::string depth = cv::format("depth/%06d.exr", int(k));
-        writeImage8((out / image).string(), f.color);
+        const cv::Mat color = s.photometry.changes(f.radiance)
+                                  ? developImage(f.radiance, cam, s.photometry, s.seed, int(k)) : f.color;
+        if (s.photometry.jpeg > 0) {
+            const std::vector<unsigned char> jpg = encodeJpeg(color, s.photometry.jpeg);
+            writeText((out / image).string(), std::string(jpg.begin(), jpg.end()));
+        } else {
+            writeImage8((out / image).string(), color);
+        }
         writeFloatExr((out / depth).string(), f.depth);
         const cv::Vec3d C = poses[k].center();
         frames.push_back({{"index", int(k)}, {"image", image}, {"depth", depth}, {"R_cw", matJson(poses[k].R_cw)},
@@ -242,7 +254,7 @@ void renderSequence(const RenderSettings& s)
             nlohmann::json pj = {{"i", i}, {"j", j}, {"file", file}, {"count", c.size()}};
             if (noisy) {
                 const std::string nf = cv::format("correspondences_noisy/%06d_%06d.txt", i, j);
-                writeText((out / nf).string(), formatNoisyCorrespondences(c, cam, s.noise, s.outliers, pairSeed));
+                writeText((out / nf).string(), formatNoisyCorrespondences(c, cam, s.matchNoise, s.outliers, pairSeed));
                 pj["noisy_file"] = nf;
             }
             pairs.push_back(pj);
@@ -261,14 +273,15 @@ void renderSequence(const RenderSettings& s)
     gt["scene"]["textures"] = tex;
     gt["motion"] = s.motion.toJson();
     gt["render"] = {{"spp", s.spp}, {"seed", s.seed}, {"points_per_pair", s.points}, {"all_pairs", s.allPairs},
-                    {"noise_px", s.noise}, {"outliers", s.outliers}};
+                    {"match_noise_px", s.matchNoise}, {"outliers", s.outliers},
+                    {"photometry", s.photometry.toJson()}};
     gt["conventions"] = {
         {"pixels", "(u, v) = (column, row), origin at the top-left corner of the top-left pixel, centres at +0.5"},
         {"pose", "X_cam = R_cw X_world + t_cw; camera x right, y down, z optical axis"},
-        {"model", "theta = a r / (1 + b r^2), r = |u - center| / scale"},
+        {"model", "theta = a r / (1 + b r^2), r = |affine (u - center)| / scale"},
         {"depth", "float32 distance along the ray of the pixel centre, 0 outside the view field or where no surface"},
         {"correspondences", "u1 v1 u2 v2 X Y Z (world); correspondences_noisy adds a column inlier (1/0)"}};
-    removeStaleFiles(out, int(poses.size()), pairs);
+    removeStaleFiles(out, frames, pairs);
     writeText((out / "ground_truth.json").string(), gt.dump(2) + "\n");
 }
 

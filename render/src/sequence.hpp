@@ -4,6 +4,7 @@
 #define CVOMNI_RENDER_SEQUENCE_HPP
 
 #include "motion.hpp"
+#include "photometry.hpp"
 #include "render_camera.hpp"
 #include "scene.hpp"
 
@@ -22,12 +23,14 @@ struct RenderSettings {
     double radius = std::nan(""); //!< view-field radius in pixels; NaN -> 0.48 min(width, height)
     double b = 0;
     cv::Point2d center = cv::Point2d(-1, -1); //!< negative -> (width / 2, height / 2)
+    cv::Matx22d affine = cv::Matx22d::eye();  //!< fisheye: OmniCamera::affine (view-field ellipse -> circle)
+    PhotometrySettings photometry;            //!< vignetting, glare, sensor noise, JPEG
     int spp = 2;
     uint64_t seed = 0;
     std::string out = "render_out";
     bool allPairs = false;   //!< correspondences for every pair i < j, not only consecutive ones
     int points = 500;        //!< correspondences per pair (at most)
-    double noise = 0;        //!< sigma of the pixel noise of correspondences_noisy/, px
+    double matchNoise = 0;   //!< sigma of the pixel noise of correspondences_noisy/, px (--match-noise)
     double outliers = 0;     //!< fraction of outliers in correspondences_noisy/
     int threads = 0;         //!< 0 = all cores
     bool quiet = false;      //!< no progress bar

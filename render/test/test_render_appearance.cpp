@@ -67,7 +67,7 @@ TEST(RenderAppearance, PatchesAroundCorrespondencesAgree)
 TEST(RenderAppearance, DeterministicForASeedWhateverTheThreads)
 {
     const fs::path a = tempDir("det_a"), b = tempDir("det_b"), c = tempDir("det_c");
-    const std::string args = "--frames 2 --width 96 --height 80 --spp 3 --seed 1 --noise 0.5 --outliers 0.2 ";
+    const std::string args = "--frames 2 --width 96 --height 80 --spp 3 --seed 1 --match-noise 0.5 --outliers 0.2 ";
     ASSERT_EQ(runRender(args + "--threads 1 --out " + a.string(), "det_a").code, 0);
     ASSERT_EQ(runRender(args + "--threads 2 --out " + b.string(), "det_b").code, 0);
     ASSERT_EQ(runRender("--frames 2 --width 96 --height 80 --spp 3 --seed 2 --out " + c.string(), "det_c").code, 0);
@@ -85,7 +85,7 @@ TEST(RenderAppearance, DeterministicForASeedWhateverTheThreads)
 TEST(RenderAppearance, NoisyCorrespondencesHaveTheStatedNoiseAndOutliers)
 {
     const fs::path dir = tempDir("noisy");
-    ASSERT_EQ(runRender("--frames 2 --width 200 --height 200 --spp 1 --points 600 --noise 1.5 --outliers 0.25 "
+    ASSERT_EQ(runRender("--frames 2 --width 200 --height 200 --spp 1 --points 600 --match-noise 1.5 --outliers 0.25 "
                         "--out " + dir.string(), "noisy").code, 0);
     const auto exact = readCorrespondences(dir / "correspondences/000000_000001.txt");
     std::ifstream f(dir / "correspondences_noisy/000000_000001.txt");

@@ -45,7 +45,7 @@ TEST(RenderCli, RefusesBadMotionsAndScenes)
     expectRefused("--axis 0,0,0", "non-zero", "axis0");
     expectRefused("--motion forward --frames 200 --step 0.1", "outside the room", "leaves");
     expectRefused("--turntable-radius -1", "--turntable-radius must be >= 0", "ttr");
-    expectRefused("--noise -1", "--noise must be >= 0", "noise");
+    expectRefused("--match-noise -1", "--match-noise must be >= 0", "noise");
     expectRefused("--outliers 1.5", "--outliers must be a fraction", "outliers");
     expectRefused("--marker 1,2", "--marker must be", "marker");
     expectRefused("--scene empty", "needs at least one --marker", "empty");
@@ -84,7 +84,7 @@ TEST(RenderCli, HelpExplainsTheFlags)
     std::stringstream ss;
     ss << f.rdbuf();
     for (const char* flag : {"--scene", "--motion", "--frames", "--step", "--width", "--height", "--model", "--fov",
-                             "--radius", "--b", "--spp", "--seed", "--out", "--all-pairs", "--noise", "--outliers",
+                             "--radius", "--b", "--spp", "--seed", "--out", "--all-pairs", "--match-noise", "--outliers",
                              "--axis", "--turntable-radius", "--scene-file", "--texture-dir", "--threads"})
         EXPECT_NE(ss.str().find(flag), std::string::npos) << flag;
 }
@@ -109,7 +109,7 @@ TEST(RenderCli, ARerunIntoTheSameFolderLeavesOneSequence)
     ASSERT_EQ(runRender("--frames 3 --width 24 --height 24 --spp 1 --all-pairs --out " + dir.string(), "cli_rerun").code, 0);
     ASSERT_TRUE(fs::exists(dir / "images/000002.png"));
     // Files the renderer does not write are the user's: a rerun leaves them, however close their names.
-    const char* others[] = {"images/0000020.png", "images/000002.jpg", "images/notes.png", "depth/00000a.exr",
+    const char* others[] = {"images/0000020.png", "images/000002.jpeg", "images/notes.png", "depth/00000a.exr",
                             "correspondences/000000_00002.txt", "correspondences/000000-000002.txt",
                             "images/.000002.tmp_1.png", "images/000002.tmp1_1.png"};
     for (const char* f : others)

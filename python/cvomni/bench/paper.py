@@ -104,7 +104,7 @@ def _render(folder: Path, exp: str, s: Settings, model="division", frames=None, 
     if model in ("division", "equidistant"):
         kw.update(radius=radius, b=b)
     if noise:
-        kw.update(noise=s.noise, outliers=s.outliers)
+        kw.update(match_noise=s.noise, outliers=s.outliers)
     if exp == "turntable":
         kw.update(turntable_radius=0.3)
     return crender.render(folder, **kw)
