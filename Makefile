@@ -5,7 +5,7 @@ PY     := $(abspath $(VENV))/bin/python
 JOBS   ?= $(shell nproc)
 CMAKE_ARGS ?=
 
-.PHONY: all setup configure build test test-hardening demo clean
+.PHONY: all setup configure build test test-hardening demo demo-realistic clean
 
 all: build
 
@@ -31,6 +31,9 @@ test-hardening: setup
 
 demo: build
 	PYTHONPATH=$(abspath $(BUILD))/python $(PY) samples/demo.py --build $(BUILD)
+
+demo-realistic: build
+	PYTHONPATH=$(abspath $(BUILD))/python $(PY) samples/demo.py --build $(BUILD) --realistic
 
 clean:
 	rm -rf $(BUILD) $(BUILD).configure.log

@@ -8,7 +8,11 @@
 3. this script prints the estimate against the truth: a, b, theta at a few radii, the ray-angle error over the
    whole view field, and per pair the rotation and translation-direction errors.
 
-Run from the source tree:  PYTHONPATH=build/python .venv/bin/python samples/demo.py --build build
+With --realistic the render is omni_render's realistic preset instead: the room in photographs with a window
+onto a bright sky, JPEG 85, vignetting, sensor noise, and a 190-degree circle clipped by the top and bottom of a
+4:3 sensor (a full-frame fisheye); the lens error is then over the part of the view field inside the image.
+
+Run from the source tree:  PYTHONPATH=build/python .venv/bin/python samples/demo.py --build build [--realistic]
 """
 
 from __future__ import annotations
@@ -30,13 +34,20 @@ def main() -> int:
     ap.add_argument("--build", default="build", help="build folder with bin/omni_render and bin/omni_calibrate")
     ap.add_argument("--out", default=None, help="demo folder (default <build>/demo)")
     ap.add_argument("--frames", type=int, default=8)
-    ap.add_argument("--step", type=float, default=10.0, help="turntable step, degrees")
+    ap.add_argument("--step", type=float, default=None, help="turntable step, degrees (default 10, 8 with --realistic)")
     ap.add_argument("--size", type=int, default=512, help="image width and height, pixels")
-    ap.add_argument("--fov", type=float, default=183.0, help="field of view of the rendered lens, degrees")
+    ap.add_argument("--fov", type=float, default=None,
+                    help="field of view of the rendered lens, degrees (default 183, 190 with --realistic)")
     ap.add_argument("--b", type=float, default=-1.0, help="division-model b of the rendered lens (paper's units)")
     ap.add_argument("--spp", type=int, default=1, help="samples per pixel of the renderer")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--realistic", action="store_true",
+                    help="omni_render --preset realistic: photographs, JPEG 85, vignetting, noise, a clipped field")
     args = ap.parse_args()
+    if args.fov is None:
+        args.fov = 190.0 if args.realistic else 183.0
+    if args.step is None:
+        args.step = 8.0 if args.realistic else 10.0
 
     build = Path(args.build).resolve()
     out = Path(args.out) if args.out else build / "demo"
@@ -46,19 +57,26 @@ def main() -> int:
     out.mkdir(parents=True)
 
     t0 = time.time()
-    subprocess.run([find_executable("omni_render", build), "--scene", "room", "--motion", "turntable",
+    # The realistic preset's blank walls and dim rim leave the radial turntable's pairs too few matches across the
+    # view: its optical axis is tilted out of the table's plane instead, on a wider circle.
+    scene = (["--preset", "realistic", "--axis", "1,-0.25,0.35", "--turntable-radius", "0.35"] if args.realistic
+             else ["--scene", "room", "--height", str(args.size)])
+    subprocess.run([find_executable("omni_render", build), *scene, "--motion", "turntable",
                     "--frames", str(args.frames), "--step", str(args.step), "--width", str(args.size),
-                    "--height", str(args.size), "--model", "division", "--fov", str(args.fov), "--b", str(args.b),
+                    "--model", "division", "--fov", str(args.fov), "--b", str(args.b),
                     "--spp", str(args.spp), "--seed", str(args.seed), "--quiet", "--out", str(render_dir)],
                    check=True)
     t1 = time.time()
-    print(f"rendered {args.frames} frames ({args.size}x{args.size}, {args.fov:g} deg, b = {args.b:g}, "
-          f"turntable step {args.step:g} deg) in {t1 - t0:.1f} s -> {render_dir}")
+    ct = load_json(render_dir / "ground_truth.json")["camera"]
+    what = "realistic preset: photographs, JPEG, vignetting, noise, " if args.realistic else ""
+    print(f"rendered {args.frames} frames ({what}{ct['width']}x{ct['height']}, view-field radius {ct['radius']:g} px, "
+          f"{args.fov:g} deg, b = {args.b:g}, turntable step {args.step:g} deg) in {t1 - t0:.1f} s -> {render_dir}")
 
     # The calibration sees the images and the nominal field of view, nothing else.
     proc = subprocess.run([find_executable("omni_calibrate", build), "--images", str(render_dir / "images"),
                            "--fov", str(args.fov), "--out", str(calib_path), "--undistort", str(undist_dir),
-                           "--seed", str(args.seed)], stdout=subprocess.PIPE, text=True)
+                           "--seed", str(args.seed)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    sys.stderr.write(proc.stderr)
     if proc.returncode != 0:
         print("omni_calibrate failed", file=sys.stderr)
         return 1
@@ -78,7 +96,7 @@ def main() -> int:
         r = frac * ct["radius"]
         tt, te = np.degrees(theta_of_radius(ct, r)), np.degrees(theta_of_radius(ce, r))
         print(f"  theta({frac:4.2f} R) (deg)  {tt:10.3f}  {te:11.3f}   (error {te - tt:+.3f})")
-    err = ray_angle_errors(ce, ct, step=2.0)
+    err = ray_angle_errors(ce, ct, step=2.0, image_size=(ct["width"], ct["height"]))
     print(f"  ray-angle error over the view field: median {np.median(err):.3f} deg, max {err.max():.3f} deg")
     std = calib.get("lens_std")
     if std and std["fov_deg"] is not None:

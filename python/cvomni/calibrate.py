@@ -127,15 +127,19 @@ def rays_of_pixels(cam: dict, pixels) -> np.ndarray:
     return np.column_stack([np.sin(th)[:, None] * d, np.cos(th)])
 
 
-def ray_angle_errors(est: dict, true: dict, step: float = 4.0) -> np.ndarray:
+def ray_angle_errors(est: dict, true: dict, step: float = 4.0, image_size=None) -> np.ndarray:
     """Angles (degrees) between the estimated and the true ray of every pixel of a grid (spacing step px) inside
-    the true view field |u - c| <= radius: the lens error over the view field, centre error included."""
+    the true view field |u - c| <= radius: the lens error over the view field, centre error included. With
+    image_size (width, height), only the pixels inside the image too (a view field clipped by the sensor)."""
     c = np.asarray(true["center"], dtype=float)
     R = float(true["radius"])
     g = np.arange(-R, R + 1e-9, step)
     uu, vv = np.meshgrid(c[0] + g, c[1] + g)
     px = np.column_stack([uu.ravel(), vv.ravel()])
     px = px[np.linalg.norm(px - c, axis=1) <= R]
+    if image_size is not None:
+        w, h = float(image_size[0]), float(image_size[1])
+        px = px[(px[:, 0] >= 0) & (px[:, 0] <= w) & (px[:, 1] >= 0) & (px[:, 1] <= h)]
     r1, r2 = rays_of_pixels(est, px), rays_of_pixels(true, px)
     return vector_angle_deg(r1, r2)
 

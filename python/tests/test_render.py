@@ -106,6 +106,11 @@ def test_library_camera_agrees_with_the_ground_truth(seq):
     (dict(texture_dir="/nonexistent/textures"), "does not exist"),
     (dict(scene_file="/nonexistent/scene.obj"), "does not exist"),
     (dict(motion="spiral"), "spiral"),
+    (dict(vignette=1.5), "--vignette must be in [0, 1]"),
+    (dict(noise=float("nan")), "--noise"),
+    (dict(jpeg=101), "--jpeg must be a JPEG quality in 1..100"),
+    (dict(match_noise=-1), "--match-noise must be >= 0"),
+    (dict(affine=(1, 0, 0, 0)), "--affine"),
 ])
 def test_bad_input_raises_value_error(tmp_path, kwargs, message):
     args = dict(frames=1, width=16, spp=1, texture_cache=tmp_path / "tex")
@@ -135,3 +140,37 @@ def test_finds_the_renderer_through_the_environment(monkeypatch):
     monkeypatch.setenv("CVOMNI_RENDER", "/nonexistent/omni_render")
     with pytest.raises(FileNotFoundError, match="CVOMNI_RENDER"):
         cr.find_renderer()
+
+
+def test_realistic_preset_with_an_elliptic_field(tmp_path):
+    """preset="realistic" (room-photo, JPEG, vignetting, noise, the 190-degree circle clipped by a 4:3 sensor) with
+    an affine: the images are JPEG, the ground truth records the affine, and the library's camera built from it
+    (true_camera) reprojects the exact correspondences, which all lie inside the image."""
+    A = np.array([[1.0, 0.05], [0.0, 0.9]])
+    seq = cr.render(tmp_path / "real", preset="realistic", frames=2, width=160, spp=1, affine=A.ravel(),
+                    texture_cache=tmp_path / "tex")
+    cam = seq.camera
+    assert (cam["width"], cam["height"], cam["fov_deg"]) == (160, 120, 190.0)
+    assert cam["radius"] == pytest.approx(72.0) and cam["radius"] > cam["height"] / 2
+    np.testing.assert_array_equal(np.array(cam["affine"]), A)
+    assert seq.image_path(1).suffix == ".jpg" and seq.image(1).shape == (120, 160, 3)
+    assert seq.ground_truth["render"]["photometry"]["jpeg_quality"] == 85
+    c = seq.correspondences(0, 1)
+    assert len(c) > 100
+    for p in (c.points1, c.points2):
+        assert p[:, 1].min() >= 0 and p[:, 1].max() <= 120 and p[:, 0].min() >= 0 and p[:, 0].max() <= 160
+    import cvomni
+    if not hasattr(cvomni, "OmniCamera"):
+        pytest.skip("the compiled part of cvomni is not built")
+    R, t = seq.pose(0)
+    uv = np.asarray(seq.true_camera().raysToPixels(c.X @ R.T + t))
+    assert np.abs(uv - c.points1).max() < 1e-6
+    # Control: the same camera without the affine misses the points.
+    plain = seq.true_camera()
+    plain.affine = np.eye(2)
+    assert np.abs(np.asarray(plain.raysToPixels(c.X @ R.T + t)) - c.points1).max() > 1.0
+
+
+def test_jpeg_quality_must_be_an_int(tmp_path):
+    with pytest.raises(TypeError, match="jpeg"):
+        cr.render(tmp_path / "out", frames=1, width=16, jpeg=85.5)
