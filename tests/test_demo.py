@@ -24,7 +24,7 @@ def test_the_demo_calibrates_its_turntable(omni_render, tmp_path):
 def test_the_realistic_demo_calibrates_its_clipped_jpeg_turntable(omni_render, tmp_path):
     """samples/demo.py --realistic: the realistic preset (photographs, JPEG 85, vignetting, sensor noise, the
     190-degree circle clipped by a 4:3 sensor), small (5 frames 512 x 384), calibrated from the images alone and held
-    to issue 4's bound of 1 degree (measured 0.19 max; at 384 x 288 it was 0.75, and 5.7 on the radial turntable)."""
+    to issue 4's bound of 1 degree (measured 0.70 max; 5.7 on the demo's radial turntable, docs/benchmarks.md)."""
     demo = SAMPLES / "demo.py"
     proc = subprocess.run([sys.executable, str(demo), "--build", str(build_folder()), "--out", str(tmp_path / "demo"),
                            "--frames", "5", "--size", "512", "--realistic"],
