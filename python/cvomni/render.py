@@ -71,6 +71,7 @@ def render(out: str | os.PathLike, *, scene: str = "room", motion: str = "turnta
            seed: int = 0, points: int = 500, all_pairs: bool = False, match_noise: float = 0.0,
            outliers: float = 0.0, noise: Optional[float] = None, vignette: Optional[float] = None,
            glare: Optional[float] = None, jpeg: Optional[int] = None, affine=None, preset: Optional[str] = None,
+           motion_blur: Optional[float] = None,
            axis: Optional[str] = None, turntable_radius: Optional[float] = None, turntable_center=None,
            start_angle: Optional[float] = None, start=None, heading: Optional[float] = None,
            scene_file: str | os.PathLike | None = None, texture_dir: str | os.PathLike | None = None,
@@ -82,7 +83,8 @@ def render(out: str | os.PathLike, *, scene: str = "room", motion: str = "turnta
 
     ``match_noise`` / ``outliers`` perturb the correspondences of correspondences_noisy/ (``--match-noise``,
     ``--outliers``). The photometric flags change the images only: ``noise`` the sensor-noise sigma in 8-bit
-    levels (``--noise``), ``vignette`` S in [0, 1], ``glare``, ``jpeg`` the JPEG quality (images/*.jpg).
+    levels (``--noise``), ``vignette`` S in [0, 1], ``glare``, ``jpeg`` the JPEG quality (images/*.jpg);
+    ``motion_blur`` the exposure as a fraction of the frame step (``--motion-blur``).
     ``affine`` is the 2x2 OmniCamera affine of an elliptic view field (4 numbers, row-major). ``preset="realistic"``
     is ``omni_render --preset realistic`` (room-photo, JPEG 85, vignetting, noise, a clipped 190-degree field);
     with it, ``height`` (None) and the other photometric keywords left None keep the preset's values.
@@ -107,7 +109,7 @@ def render(out: str | os.PathLike, *, scene: str = "room", motion: str = "turnta
     opt = {"--step": step, "--fov": fov, "--radius": radius, "--axis": axis, "--turntable-radius": turntable_radius,
            "--start-angle": start_angle, "--heading": heading, "--scene-file": scene_file,
            "--texture-dir": texture_dir, "--texture-cache": texture_cache, "--noise": noise,
-           "--vignette": vignette, "--glare": glare}
+           "--vignette": vignette, "--glare": glare, "--motion-blur": motion_blur}
     for flag, value in opt.items():
         if value is not None:
             cmd += [flag, repr(float(value)) if isinstance(value, (int, float)) else str(value)]

@@ -141,6 +141,9 @@ int main(int argc, char** argv)
                    "pixel of the images (seeded; geometry and correspondences untouched)");
     app.add_option("--jpeg", s.photometry.jpeg, "Write images/%06d.jpg at this JPEG quality (1..100) instead of PNG")
         ->default_str("PNG");
+    app.add_option("--motion-blur", s.motionBlur, "Motion blur: the exposure spans this fraction of a frame step "
+                   "around each frame's pose (in [0, 1]), sampled within --spp (use 4 or more); the ground truth "
+                   "is the pose at the middle of the exposure");
     app.add_option("--preset", preset, "realistic: --scene room-photo --jpeg 85 --vignette 0.6 --noise 2 --fov 190 "
                    "--height 3/4 width --radius 0.6 height (a full-frame fisheye: the circle cut by the top and "
                    "bottom of the image); flags given explicitly win")

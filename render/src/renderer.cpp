@@ -189,10 +189,67 @@ cv::Vec3f shadeSample(const Scene& scene, const cv::Vec3d& o, const cv::Vec3d& d
 
 } // namespace
 
+namespace {
+
+/** exp of a rotation vector (Rodrigues). */
+cv::Matx33d expRotation(const cv::Vec3d& w)
+{
+    const double th = cv::norm(w);
+    if (th < 1e-15)
+        return cv::Matx33d::eye();
+    const cv::Vec3d k = w / th;
+    const cv::Matx33d K(0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0);
+    return cv::Matx33d::eye() + std::sin(th) * K + (1 - std::cos(th)) * (K * K);
+}
+
+/** log of a rotation: the rotation vector. */
+cv::Vec3d logRotation(const cv::Matx33d& R)
+{
+    const double c = std::max(-1.0, std::min(1.0, 0.5 * (R(0, 0) + R(1, 1) + R(2, 2) - 1)));
+    const double th = std::acos(c);
+    const cv::Vec3d v(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
+    if (th < 1e-12)
+        return 0.5 * v;
+    if (CV_PI - th < 1e-6) { // half a turn: the axis from R + I
+        const cv::Matx33d B = 0.5 * (R + cv::Matx33d::eye());
+        int i = 0;
+        for (int k = 1; k < 3; ++k)
+            if (B(k, k) > B(i, i)) i = k;
+        cv::Vec3d axis(B(0, i), B(1, i), B(2, i));
+        return th * axis / cv::norm(axis);
+    }
+    return th / (2 * std::sin(th)) * v;
+}
+
+} // namespace
+
+Pose MotionBlur::at(const Pose& pose, double tau) const
+{
+    const Pose* n = tau >= 0 ? (next ? next : previous) : (previous ? previous : next);
+    if (!n || tau == 0)
+        return pose;
+    // |tau| towards the neighbour on its side, or -|tau| towards the other one (mirrored).
+    const double s = (tau >= 0) == (n == next) ? std::abs(tau) : -std::abs(tau);
+    // World-to-camera rotations; the relative rotation R_n R^T is applied on the camera side.
+    const cv::Vec3d w = logRotation(n->R_cw * pose.R_cw.t());
+    Pose p;
+    p.R_cw = expRotation(s * w) * pose.R_cw;
+    const cv::Vec3d C = pose.center() + s * (n->center() - pose.center());
+    p.t_cw = -(p.R_cw * C);
+    return p;
+}
+
 RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
                           int frame, const std::function<void(int, int)>& progress)
 {
+    return renderFrame(scene, cam, pose, spp, seed, frame, MotionBlur{}, progress);
+}
+
+RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
+                          int frame, const MotionBlur& blur, const std::function<void(int, int)>& progress)
+{
     CV_Assert(spp >= 1);
+    const bool blurred = blur.fraction > 0 && (blur.previous || blur.next);
     const int W = cam.width(), H = cam.height();
     RenderedFrame out;
     out.color.create(H, W, CV_8UC3);
@@ -204,10 +261,19 @@ RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pos
     std::mutex m;
     tbb::parallel_for(tbb::blocked_range<int>(0, nt, 1), [&](const tbb::blocked_range<int>& r) {
         std::vector<cv::Point2d> samples;
+        std::vector<int> slots;
         for (int tile = r.begin(); tile < r.end(); ++tile) {
             const int x0 = (tile % tx) * kTile, y0 = (tile / tx) * kTile;
             for (int y = y0; y < std::min(H, y0 + kTile); ++y)
                 for (int x = x0; x < std::min(W, x0 + kTile); ++x) {
+                    PixelRng trng{splitmix(~seed ^ splitmix(uint64_t(frame) * 0x9E3779B97F4A7C15ull ^
+                                                            splitmix((uint64_t(x) << 32) | uint32_t(y))))};
+                    if (blurred) { // a random permutation of the time strata over the samples
+                        slots.resize(spp);
+                        for (int i = 0; i < spp; ++i) slots[i] = i;
+                        for (int i = spp - 1; i > 0; --i)
+                            std::swap(slots[i], slots[int(trng.uniform() * (i + 1)) % (i + 1)]);
+                    }
                     // Depth: the ray of the pixel centre (u + 0.5, v + 0.5), so that it is exact geometry.
                     const PixelFrame pf = pixelFrame(cam, pose, cv::Point2d(x + 0.5, y + 0.5), footprint);
                     float depth = 0;
@@ -218,9 +284,14 @@ RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pos
                     out.depth.at<float>(y, x) = depth;
                     pixelSamples(spp, seed, frame, x, y, samples);
                     cv::Vec3f sum(0, 0, 0);
-                    for (const auto& s : samples) {
+                    for (size_t i = 0; i < samples.size(); ++i) {
+                        const cv::Point2d& s = samples[i];
                         cv::Vec3d o, d;
-                        if (spp == 1 && pf.valid) {
+                        if (blurred) {
+                            const double tau = blur.fraction * ((slots[i] + trng.uniform()) / spp - 0.5);
+                            if (!worldRay(cam, blur.at(pose, tau), cv::Point2d(x + s.x, y + s.y), o, d))
+                                continue;
+                        } else if (spp == 1 && pf.valid) {
                             o = pf.origin;
                             d = pf.dir;
                         } else if (!worldRay(cam, pose, cv::Point2d(x + s.x, y + s.y), o, d)) {

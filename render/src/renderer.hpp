@@ -37,6 +37,23 @@ void pixelSamples(int spp, uint64_t seed, int frame, int x, int y, std::vector<c
 RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
                           int frame, const std::function<void(int, int)>& progress = {});
 
+/** @brief Motion blur: the exposure of a frame spans the times tau in [-fraction / 2, fraction / 2] frame steps
+around the frame's pose. At time tau the camera is on the way to the next pose (tau > 0) or from the previous one
+(tau < 0): the rotation along the geodesic, R(tau) = exp(|tau| log(R_n R^T)) R, the centre on the segment,
+C(tau) = C + |tau| (C_n - C). A missing neighbour (the first or the last frame) is the other one mirrored. */
+struct MotionBlur {
+    double fraction = 0;           //!< of a frame step, in [0, 1]; 0 = none
+    const Pose* previous = nullptr; //!< pose of the frame before, if any
+    const Pose* next = nullptr;     //!< pose of the frame after, if any
+    /** The pose at time tau (frame steps) around pose. */
+    Pose at(const Pose& pose, double tau) const;
+};
+
+/** renderFrame with motion blur: sample i of a pixel is taken at its own time, stratified over the samples
+(a hash of seed, frame and pixel permutes the strata). The depth stays that of the frame's pose (tau = 0). */
+RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
+                          int frame, const MotionBlur& blur, const std::function<void(int, int)>& progress = {});
+
 /** The bare primary-ray loop over the same rays as renderFrame (camera model + rtcIntersect1, no shading,
 no textures): for the benchmark. Returns the number of hits. */
 size_t tracePrimaryRays(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,

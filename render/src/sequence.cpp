@@ -51,6 +51,9 @@ void RenderSettings::validate() const
     if (threads < 0)
         CV_Error(cv::Error::StsOutOfRange, cv::format("--threads must be >= 0 (got %d)", threads));
     photometry.validate();
+    if (!(std::isfinite(motionBlur) && motionBlur >= 0 && motionBlur <= 1))
+        CV_Error(cv::Error::StsOutOfRange,
+                 cv::format("--motion-blur must be a fraction of the frame step in [0, 1] (got %g)", motionBlur));
     camera();
     makeTrajectory(motion);
 }
@@ -220,7 +223,11 @@ void renderSequence(const RenderSettings& s)
     ProgressBar bar(!s.quiet, int(poses.size()));
     nlohmann::json frames = nlohmann::json::array();
     for (size_t k = 0; k < poses.size(); ++k) {
-        const RenderedFrame f = renderFrame(scene, cam, poses[k], s.spp, s.seed, int(k),
+        MotionBlur blur;
+        blur.fraction = s.motionBlur;
+        blur.previous = k > 0 ? &poses[k - 1] : nullptr;
+        blur.next = k + 1 < poses.size() ? &poses[k + 1] : nullptr;
+        const RenderedFrame f = renderFrame(scene, cam, poses[k], s.spp, s.seed, int(k), blur,
                                             [&](int done, int total) { bar.update(int(k), done, total); });
         const std::string image = cv::format("images/%06d.", int(k)) + s.photometry.extension();
         const std::string depth = cv::format("depth/%06d.exr", int(k));
@@ -274,7 +281,7 @@ void renderSequence(const RenderSettings& s)
     gt["motion"] = s.motion.toJson();
     gt["render"] = {{"spp", s.spp}, {"seed", s.seed}, {"points_per_pair", s.points}, {"all_pairs", s.allPairs},
                     {"match_noise_px", s.matchNoise}, {"outliers", s.outliers},
-                    {"photometry", s.photometry.toJson()}};
+                    {"photometry", s.photometry.toJson()}, {"motion_blur", s.motionBlur}};
     gt["conventions"] = {
         {"pixels", "(u, v) = (column, row), origin at the top-left corner of the top-left pixel, centres at +0.5"},
         {"pose", "X_cam = R_cw X_world + t_cw; camera x right, y down, z optical axis"},

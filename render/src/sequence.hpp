@@ -25,6 +25,7 @@ struct RenderSettings {
     cv::Point2d center = cv::Point2d(-1, -1); //!< negative -> (width / 2, height / 2)
     cv::Matx22d affine = cv::Matx22d::eye();  //!< fisheye: OmniCamera::affine (view-field ellipse -> circle)
     PhotometrySettings photometry;            //!< vignetting, glare, sensor noise, JPEG
+    double motionBlur = 0;   //!< exposure as a fraction of the frame step, in [0, 1] (renderer.hpp, MotionBlur)
     int spp = 2;
     uint64_t seed = 0;
     std::string out = "render_out";

@@ -351,6 +351,46 @@ TEST(RenderRealistic, PresetIsAClippedFullFrameJpegWithVignettingAndNoise)
     EXPECT_EQ(g2["scene"]["name"], "room");
 }
 
+TEST(RenderRealistic, MotionBlurIsCentredOnTheFrameAndLeavesTheGeometry)
+{
+    const std::string args = "--frames 3 --step 6 --width 112 --height 112 --spp 9 --seed 4 ";
+    const fs::path sharp = tempDir("blur_sharp"), blur = tempDir("blur_on");
+    ASSERT_EQ(runRender(args + "--out " + sharp.string(), "blur_sharp").code, 0);
+    ASSERT_EQ(runRender(args + "--motion-blur 1 --out " + blur.string(), "blur_on").code, 0);
+    for (const char* f : {"correspondences/000000_000001.txt", "correspondences/000001_000002.txt", "depth/000001.exr"})
+        EXPECT_EQ(fileBytes(sharp / f), fileBytes(blur / f)) << f;
+    EXPECT_EQ(readJson(blur / "ground_truth.json")["render"]["motion_blur"].get<double>(), 1.0);
+    auto grey = [](const fs::path& p) {
+        cv::Mat g;
+        cv::cvtColor(levels(p), g, cv::COLOR_RGB2GRAY);
+        return g;
+    };
+    const cv::Mat b1 = grey(blur / "images/000001.png");
+    const cv::Mat s0 = grey(sharp / "images/000000.png"), s1 = grey(sharp / "images/000001.png"),
+                  s2 = grey(sharp / "images/000002.png");
+    // Less detail along the motion (the turntable turns about the vertical: horizontal blur).
+    auto gradientX = [](const cv::Mat& g) {
+        cv::Mat dx;
+        cv::Sobel(g, dx, CV_32F, 1, 0);
+        return cv::norm(dx, cv::NORM_L1);
+    };
+    EXPECT_LT(gradientX(b1), 0.8 * gradientX(s1));
+    // Centred on the frame's pose: closer to frame 1 than to its neighbours.
+    auto ncc = [](const cv::Mat& a, const cv::Mat& b) {
+        cv::Mat r;
+        cv::matchTemplate(a, b, r, cv::TM_CCOEFF_NORMED);
+        return double(r.at<float>(0, 0));
+    };
+    EXPECT_GT(ncc(b1, s1), ncc(b1, s0) + 0.02);
+    EXPECT_GT(ncc(b1, s1), ncc(b1, s2) + 0.02);
+    // Control: no motion, no blur (the same image as without --motion-blur).
+    const fs::path still = tempDir("blur_still"), stillBlur = tempDir("blur_still_on");
+    const std::string st = "--frames 2 --step 0 --width 64 --height 64 --spp 4 ";
+    ASSERT_EQ(runRender(st + "--out " + still.string(), "blur_still").code, 0);
+    ASSERT_EQ(runRender(st + "--motion-blur 1 --out " + stillBlur.string(), "blur_still_on").code, 0);
+    EXPECT_EQ(fileBytes(still / "images/000000.png"), fileBytes(stillBlur / "images/000000.png"));
+}
+
 TEST(RenderRealistic, RefusesBadPhotometryAndAffine)
 {
     const std::pair<const char*, const char*> cases[] = {
@@ -373,6 +413,9 @@ TEST(RenderRealistic, RefusesBadPhotometryAndAffine)
         {"--preset photographic", "--preset"},
         {"--scene rooms", "--scene"},
         {"--match-noise nan", "--match-noise"},
+        {"--motion-blur -0.1", "--motion-blur must be a fraction of the frame step in [0, 1]"},
+        {"--motion-blur 1.5", "--motion-blur must be a fraction of the frame step in [0, 1]"},
+        {"--motion-blur nan", "--motion-blur"},
     };
     int k = 0;
     for (const auto& c : cases) {
