@@ -92,6 +92,20 @@ RenderCamera::RenderCamera(const cv::omni::OmniCamera& lens)
     lens_.validate();
 }
 
+void RenderCamera::setAffine(const cv::Matx22d& A)
+{
+    if (!isFisheye())
+        CV_Error(cv::Error::StsBadArg, "--affine applies to the lens models, not to the pinhole and equirect views");
+    cv::omni::OmniCamera lens = lens_;
+    lens.affine = A;
+    try {
+        lens.validate();
+    } catch (const cv::Exception& e) {
+        CV_Error(cv::Error::StsOutOfRange, "--affine: " + e.err);
+    }
+    lens_ = lens;
+}
+
 bool RenderCamera::inViewField(const cv::Point2d& p) const
 {
     if (!(p.x >= 0 && p.y >= 0 && p.x <= width_ && p.y <= height_))
@@ -173,8 +187,8 @@ nlohmann::json RenderCamera::toJson() const
         j["scale"] = paper ? nlohmann::json(lens_.scale) : nlohmann::json(nullptr);
         j["center"] = {lens_.center.x, lens_.center.y};
         j["radius"] = lens_.radius;
-        if (lens_.affine != cv::Matx22d::eye())
-            j["affine"] = {{lens_.affine(0, 0), lens_.affine(0, 1)}, {lens_.affine(1, 0), lens_.affine(1, 1)}};
+        const cv::Matx22d& A = lens_.affine;
+        j["affine"] = {{A(0, 0), A(0, 1)}, {A(1, 0), A(1, 1)}};
     } else {
         j["a"] = nullptr;
         j["b"] = nullptr;

@@ -4,6 +4,7 @@
 #define CVOMNI_RENDER_SEQUENCE_HPP
 
 #include "motion.hpp"
+#include "photometry.hpp"
 #include "render_camera.hpp"
 #include "scene.hpp"
 
@@ -25,12 +26,15 @@ struct RenderSettings {
     std::string lensFile;       //!< a camera file (--lens; any file cv::omni::readCamera reads)
     bool fovGiven = false;      //!< --fov was given (for --params: the view field reaches fov / 2)
     cv::Point2d center = cv::Point2d(-1, -1); //!< negative -> (width / 2, height / 2)
+    cv::Matx22d affine = cv::Matx22d::eye();  //!< fisheye: OmniCamera::affine (view-field ellipse -> circle)
+    PhotometrySettings photometry;            //!< vignetting, glare, sensor noise, JPEG
+    double motionBlur = 0;   //!< exposure as a fraction of the frame step, in [0, 1] (renderer.hpp, MotionBlur)
     int spp = 2;
     uint64_t seed = 0;
     std::string out = "render_out";
     bool allPairs = false;   //!< correspondences for every pair i < j, not only consecutive ones
     int points = 500;        //!< correspondences per pair (at most)
-    double noise = 0;        //!< sigma of the pixel noise of correspondences_noisy/, px
+    double matchNoise = 0;   //!< sigma of the pixel noise of correspondences_noisy/, px (--match-noise)
     double outliers = 0;     //!< fraction of outliers in correspondences_noisy/
     int threads = 0;         //!< 0 = all cores
     bool quiet = false;      //!< no progress bar
