@@ -7,6 +7,7 @@
 namespace cvomni_py {
 
 using cv::omni::OmniCamera;
+using cv::omni::OmniEssentialInfo;
 using cv::omni::OmniEssentialParams;
 
 void register_essential(py::module_& m)
@@ -14,6 +15,27 @@ void register_essential(py::module_& m)
     m.attr("LEAST_SQUARES") = static_cast<int>(cv::omni::LEAST_SQUARES);
     m.attr("LMEDS") = static_cast<int>(cv::omni::LMEDS);
     m.attr("RANSAC") = static_cast<int>(cv::omni::RANSAC);
+
+    m.attr("THRESHOLD_AUTO") = cv::omni::THRESHOLD_AUTO;
+
+    py::class_<OmniEssentialInfo>(m, "OmniEssentialInfo", R"doc(
+What findOmniEssential measured beside its estimate (findOmniEssential(..., return_info=True)): the noise
+scale of the correspondences and the inlier threshold of the final selection.
+)doc")
+        .def(py::init<>())
+        .def_readonly("noiseSigma", &OmniEssentialInfo::noiseSigma,
+                      "Pixels: the noise scale of the inliers, the standard deviation of Gaussian noise in each "
+                      "coordinate of each point that their epipolar residuals show under the returned model; "
+                      "estimated whatever the threshold, 0 when no model was found.")
+        .def_readonly("threshold", &OmniEssentialInfo::threshold,
+                      "Pixels: the inlier threshold used (the given one, or 3 noiseSigma when estimated).")
+        .def_readonly("thresholdEstimated", &OmniEssentialInfo::thresholdEstimated,
+                      "The threshold was estimated from the data (threshold=None or THRESHOLD_AUTO).")
+        .def_readonly("numInliers", &OmniEssentialInfo::numInliers, "Inliers of the returned mask.")
+        .def("__repr__", [](const OmniEssentialInfo& i) {
+            return py::str("OmniEssentialInfo(noiseSigma={}, threshold={}, thresholdEstimated={}, numInliers={})")
+                .format(i.noiseSigma, i.threshold, i.thresholdEstimated, i.numInliers);
+        });
 
     const OmniEssentialParams defaults;
     py::class_<OmniEssentialParams>(m, "OmniEssentialParams", R"doc(
@@ -56,9 +78,10 @@ also a keyword argument of findOmniEssential; this class documents them and thei
     m.def(
         "findOmniEssential",
         [](const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera0, int method, double prob,
-           double threshold, int maxIters, uint64_t seed, bool pretest9, int relinearizeIters, double fovTolerance,
-           bool refine, bool localOptimization, const py::typing::Optional<ArrayLike>& matchScores,
-           double fovPriorSigma, double fovPriorCheck) {
+           const std::optional<double>& threshold, int maxIters, uint64_t seed, bool pretest9,
+           int relinearizeIters, double fovTolerance, bool refine, bool localOptimization,
+           const py::typing::Optional<ArrayLike>& matchScores, double fovPriorSigma, double fovPriorCheck,
+           bool returnInfo) {
             const cv::Mat p1 = points2dFromNumpy(points1, "points1");
             const cv::Mat p2 = points2dFromNumpy(points2, "points2");
             OmniEssentialParams params;
@@ -75,25 +98,27 @@ also a keyword argument of findOmniEssential; this class documents them and thei
                 params.matchScores.assign(scores.begin<double>(), scores.end<double>());
             }
             OmniCamera camera;
+            OmniEssentialInfo info;
             cv::Mat E, mask;
             {
                 py::gil_scoped_release release;
-                E = cv::omni::findOmniEssential(p1, p2, camera0, camera, method, prob, threshold, maxIters, mask,
-                                                params);
+                E = cv::omni::findOmniEssential(p1, p2, camera0, camera, info, method, prob,
+                                                threshold.value_or(cv::omni::THRESHOLD_AUTO), maxIters, mask, params);
             }
             if (mask.empty())
                 mask = cv::Mat::zeros(p1.rows, 1, CV_8U);
             py::object e = E.empty() ? py::object(py::none()) : py::object(toNumpy(E));
-            return py::typing::Tuple<py::typing::Optional<py::array>, OmniCamera, py::array>(
-                py::make_tuple(e, camera, toNumpy1d(mask)));
+            if (returnInfo)
+                return py::tuple(py::make_tuple(e, camera, toNumpy1d(mask), info));
+            return py::tuple(py::make_tuple(e, camera, toNumpy1d(mask)));
         },
         py::arg("points1"), py::arg("points2"), py::arg("camera0"), py::arg("method") = static_cast<int>(cv::omni::RANSAC),
-        py::arg("prob") = 0.999, py::arg("threshold") = 1.0, py::arg("maxIters") = 10000,
+        py::arg("prob") = 0.999, py::arg("threshold") = py::none(), py::arg("maxIters") = 10000,
         py::arg("seed") = defaults.seed, py::arg("pretest9") = defaults.pretest9,
         py::arg("relinearizeIters") = defaults.relinearizeIters, py::arg("fovTolerance") = defaults.fovTolerance,
         py::arg("refine") = defaults.refine, py::arg("localOptimization") = defaults.localOptimization,
         py::arg("matchScores") = py::none(), py::arg("fovPriorSigma") = defaults.fovPriorSigma,
-        py::arg("fovPriorCheck") = defaults.fovPriorCheck, R"doc(
+        py::arg("fovPriorCheck") = defaults.fovPriorCheck, py::kw_only(), py::arg("return_info") = false, R"doc(
 Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
 omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
 RANSAC pre-test, a 15-point two-parameter RANSAC on what survives, then the estimate from all inliers.
@@ -109,8 +134,10 @@ method : int
     RANSAC, LMEDS or LEAST_SQUARES (no robust loop).
 prob : float
     Confidence of the robust loop, in (0, 1).
-threshold : float
-    Inlier threshold in pixels (> 0): the Oliensis angle converted to pixels at the ray.
+threshold : float or None
+    Inlier threshold in pixels (> 0): the Oliensis angle converted to pixels at the ray. None (the default) or
+    THRESHOLD_AUTO (0): estimated from the data, 3 times the noise scale of the residuals (a truncation-corrected
+    median, iterated with the refinement; see the C++ documentation). Negative, NaN and inf raise ValueError.
 maxIters : int
     Iteration limit of each robust stage, >= 1.
 seed : int
@@ -148,6 +175,9 @@ fovPriorCheck : float
     camera0.fov is taken to be wrong and the estimate without the prior is returned; where the data hardly
     constrain the view angle, z stays small and the prior is kept. Off by default: two views can prefer a
     wrong view angle with confidence (bundleAdjustOmni's test, on many views, is on by default).
+return_info : bool, keyword only
+    Also return an OmniEssentialInfo (the estimated noise scale noiseSigma and the threshold used) as a fourth
+    element.
 
 Returns
 -------
@@ -158,6 +188,8 @@ camera : OmniCamera
     camera0 with the estimated a and b.
 mask : ndarray, shape (N,), uint8
     1 for inliers. Points the model cannot map are outliers.
+info : OmniEssentialInfo
+    Only with return_info=True.
 
 The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: the Sampson distance of the pair to
 q' E p = 0 through the lens's radial and tangential derivative at each ray; the robust loops use MSAC scoring,

@@ -10,6 +10,7 @@
 #include "essential_input.hpp"
 #include "lens_solvers.hpp"
 #include "linearization.hpp"
+#include "noise_scale.hpp"
 #include "recover_omni_pose.hpp"
 #include "refine.hpp"
 #include "robust_estimator.hpp"
@@ -481,6 +482,16 @@ double scoreAll(const Correspondences& c, const LensEssential& m, bool lmeds, do
     return buf[n / 2];
 }
 
+// The pixel residuals (not squared) of model over all points: what the noise scale is estimated from.
+std::vector<double> pixelResiduals(const Correspondences& c, const LensEssential& m)
+{
+    std::vector<double> r(c.size());
+    pairResiduals2(c.p1.data(), c.p2.data(), c.size(), m.a, m.b, m.E.val, 1.0 / c.scale, r.data());
+    for (double& x : r)
+        x = std::sqrt(x);
+    return r;
+}
+
 /** The re-linearised least-squares estimate (eq. 8 with the paper's inverted form over n > 15 points): expand at
 the current lens, solve, keep the candidate with the best score, until the score stops improving. */
 bool leastSquaresLens(const Correspondences& c, const std::vector<int>& idx, LensEssential& model, int rounds,
@@ -533,8 +544,11 @@ void checkArguments(int method, double prob, double threshold, int maxIters, con
                         LEAST_SQUARES, method));
     if (!(prob > 0 && prob < 1))
         CV_Error(Error::StsOutOfRange, format("prob must be in (0, 1) (got %g)", prob));
-    if (!(threshold > 0 && std::isfinite(threshold)))
-        CV_Error(Error::StsOutOfRange, format("threshold must be positive and finite, in pixels (got %g)", threshold));
+    if (!(threshold >= 0 && std::isfinite(threshold)))
+        CV_Error(Error::StsOutOfRange,
+                 format("threshold must be a positive, finite number of pixels, or THRESHOLD_AUTO (0) to estimate it "
+                        "from the data (got %g)",
+                        threshold));
     if (maxIters < 1)
         CV_Error(Error::StsOutOfRange, format("maxIters must be >= 1 (got %d)", maxIters));
     if (params.relinearizeIters < 0)
@@ -643,6 +657,11 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                           const OmniEssentialParams& params, OmniEssentialStats* statsOut)
 {
     checkArguments(method, prob, threshold, maxIters, params);
+    // THRESHOLD_AUTO: the first stage runs at a start threshold, and the threshold follows the noise scale of the
+    // models' residuals from then on (noise_scale.hpp).
+    const bool autoThreshold = threshold == THRESHOLD_AUTO;
+    if (autoThreshold)
+        threshold = kNoiseStartThreshold;
     const OmniCamera prior = checkedPrior(camera0);
     Mat p1in, p2in;
     pointPairArguments(points1, points2, p1in, p2in);
@@ -683,6 +702,22 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     lo.maxRounds = 1;
     lo.maxPoints = 100;
     const bool useLo = params.refine && params.localOptimization;
+    double sigma = 0; // the noise scale last estimated (auto), px
+    // The threshold from the residuals of m (auto only): t2 and the local optimisation's threshold follow it, and
+    // inl becomes m's inliers, scoreKnown its MSAC score at the new threshold.
+    auto adaptThreshold = [&](const LensEssential& m, std::vector<uchar>& inlOut, double& scoreOut, int fitted) {
+        if (!autoThreshold)
+            return;
+        double thr;
+        const double s = estimateNoiseScale(pixelResiduals(c, m), std::sqrt(t2), fitted, thr);
+        if (!(s > 0))
+            return; // too few residuals below the cut: keep the threshold
+        sigma = s;
+        threshold = thr;
+        t2 = thr * thr;
+        lo.threshold = thr;
+        scoreOut = scoreAll(c, m, false, t2, buf, &inlOut);
+    };
 
     LensEssential model;
     model.a = prior.a;
@@ -698,6 +733,8 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         have = leastSquaresLens(c, all, model, std::max(params.relinearizeIters, 1), params.fovTolerance, false, t2,
                                 false);
         stats.leastSquaresAccepted = have;
+        if (have)
+            adaptThreshold(model, inl, scoreKnown, 0);
     } else {
         RobustOptions ro;
         ro.method = method;
@@ -719,6 +756,11 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                 if (statsOut)
                     *statsOut = stats;
                 return Mat();
+            }
+            if (!lmeds) {
+                // The second stage searches among the inliers at the data's threshold.
+                adaptThreshold(model, inl, scoreKnown, 0);
+                ro.threshold = threshold;
             }
         }
         // With local optimisation the pre-test's models are already two-parameter estimates: its LO fits (a, b,
@@ -778,6 +820,8 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             }
             stats.ms15 = msSince(t15);
         }
+        if (have && !lmeds && !params.pretest9)
+            adaptThreshold(model, inl, scoreKnown, 0); // the first threshold of a single-stage loop
         if (!have) {
             writeMask(mask, std::vector<uchar>(), canon);
             if (statsOut)
@@ -787,9 +831,11 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         if (lmeds) {
             // LMEDS has no threshold: 2.5 robust standard deviations of the residual, as OpenCV.
             const double med = scoreAll(c, model, true, t2, buf);
-            const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(n - 15, 1)) * std::sqrt(med);
-            t2 = std::max(sigma * sigma, 1e-300);
+            const double cut = 2.5 * 1.4826 * (1 + 5.0 / std::max(n - 15, 1)) * std::sqrt(med);
+            sigma = cut / 2.5;
+            t2 = std::max(cut * cut, 1e-300);
             lo.threshold = std::sqrt(t2);
+            threshold = lo.threshold;
         }
         // The estimate from all inliers: the re-linearised least-squares QEP (kept when it scores better).
         const double tls = cpuMs();
@@ -812,59 +858,93 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     stats.scoreBeforeRefine = std::isfinite(scoreKnown) ? scoreKnown : scoreAll(c, model, false, t2, buf, &inl);
     stats.scoreAfterRefine = stats.scoreBeforeRefine;
     const double tref = cpuMs();
-    if (params.refine) {
-        LensPose lp;
-        if (startOf(c, model, inl, lp, 0)) {
-            RefineOptions ro;
-            ro.scale = c.scale;
-            ro.threshold = std::sqrt(t2);
-            ro.viewRadius = c.R;
-            ro.maxIters = 30;
-            ro.maxRounds = 4;
-            ro.leaveOneOut = true;
-            // Least squares on the selected set, in effect (Cauchy weight >= 0.99 below the threshold): the set is
-            // bounded by the threshold already (and cleaned by the leave-one-out test), so a Cauchy loss at the
-            // threshold only down-weights true inliers at 2-3 sigma, and the MSAC score that picks the estimate is
-            // itself least squares on the set. With it and leave-one-out passes until none drops a point, on the
-            // noise benchmark's data (1 px, 160 trials x 9 pairs, seeds 2000000+): 30 % outliers, mean ray-angle
-            // error 1.200 -> 1.144 deg (paired difference -0.057 +- 0.019), median 0.699 -> 0.669; 0 % outliers,
-            // mean 0.647 -> 0.635 (-0.013 +- 0.007). The gain is in the tail (fewer pairs far off), not typical.
-            ro.lossScale = 10.0 * ro.threshold;
-            // Cheirality in the selection (cheiralityCut): a wrong match on a wrong lens's epipolar curve lands
-            // behind a camera about half the time. On the noise benchmark's data (scripts/bench_two_view_seeds.py
-            // --trials 40 --offsets 4, 1440 pairs, 1 px): 30 % outliers, median ray-angle error 0.694 -> 0.585 deg
-            // (paired mean -0.261 +- 0.030), precision 0.9922 -> 0.9968; 15 %, 0.522 -> 0.457 (-0.106 +- 0.017);
-            // 0 %, identical.
-            ro.cheirality = true;
-            // The field-of-view prior, centred on camera0's fov: the refinement minimises its term with the
-            // residuals, and the refined model is kept when the sum does not rise (the exact prior has no term:
-            // refineLensPose moves the start onto theta(R) = theta_m and keeps it there).
-            ro.fovPriorSigma = params.fovPriorSigma;
-            ro.thetaM = c.thetaM;
-            const double priorBefore = fovPriorCost(lp.a, lp.b, ro);
-            std::vector<uchar> inRefined = inl;
-            // The MSAC score of the refined model and its inliers over all points, unless it kept the old set
-            // (fewer than 8 would remain): then they are computed again. before: the start's, with the same
-            // selection (cheirality included), what the statistics compare.
-            double before;
-            double s = refineLensPose(c.p1.data(), c.p2.data(), n, lp, inRefined, ro, &before);
-            before += priorBefore;
-            stats.scoreBeforeRefine = stats.scoreAfterRefine = before;
-            const LensEssential refined = modelOf(lp);
-            if (std::count(inRefined.begin(), inRefined.end(), 1) < 8)
-                s = scoreAll(c, refined, false, t2, buf, &inRefined);
-            s += fovPriorCost(lp.a, lp.b, ro);
-            if (validLens(lp.a, lp.b, c.R) && withinFov(lp.a, lp.b, c.R, c.thetaM, params.fovTolerance) &&
-                s <= before) {
-                model = refined;
-                stats.refined = true;
-                stats.scoreAfterRefine = s;
-                inl.swap(inRefined);
-                if (params.fovPriorSigma > 0 && params.fovPriorCheck > 0)
-                    testFovPrior(c, params, ro, lp, model, inl, stats);
+    // With THRESHOLD_AUTO the scale is estimated again from the refined model's residuals, and the refinement repeated
+    // at the new threshold while it moves by more than 5 % (twice at most). sigmaFinal: the scale of the returned
+    // model's residuals, when known.
+    const int fitted = params.fovPriorSigma < 0 ? 6 : 7;
+    double sigmaFinal = -1;
+    for (int pass = 0;; ++pass) {
+        if (params.refine) {
+            ++stats.refinePasses;
+            LensPose lp;
+            if (startOf(c, model, inl, lp, 0)) {
+                RefineOptions ro;
+                ro.scale = c.scale;
+                ro.threshold = std::sqrt(t2);
+                ro.viewRadius = c.R;
+                ro.maxIters = 30;
+                ro.maxRounds = 4;
+                ro.leaveOneOut = true;
+                // Least squares on the selected set, in effect (Cauchy weight >= 0.99 below the threshold): the set is
+                // bounded by the threshold already (and cleaned by the leave-one-out test), so a Cauchy loss at the
+                // threshold only down-weights true inliers at 2-3 sigma, and the MSAC score that picks the estimate is
+                // itself least squares on the set. With it and leave-one-out passes until none drops a point, on the
+                // noise benchmark's data (1 px, 160 trials x 9 pairs, seeds 2000000+): 30 % outliers, mean ray-angle
+                // error 1.200 -> 1.144 deg (paired difference -0.057 +- 0.019), median 0.699 -> 0.669; 0 % outliers,
+                // mean 0.647 -> 0.635 (-0.013 +- 0.007). The gain is in the tail (fewer pairs far off), not typical.
+                ro.lossScale = 10.0 * ro.threshold;
+                // Cheirality in the selection (cheiralityCut): a wrong match on a wrong lens's epipolar curve lands
+                // behind a camera about half the time. On the noise benchmark's data (scripts/bench_two_view_seeds.py
+                // --trials 40 --offsets 4, 1440 pairs, 1 px): 30 % outliers, median ray-angle error 0.694 -> 0.585 deg
+                // (paired mean -0.261 +- 0.030), precision 0.9922 -> 0.9968; 15 %, 0.522 -> 0.457 (-0.106 +- 0.017);
+                // 0 %, identical.
+                ro.cheirality = true;
+                // The field-of-view prior, centred on camera0's fov: the refinement minimises its term with the
+                // residuals, and the refined model is kept when the sum does not rise (the exact prior has no term:
+                // refineLensPose moves the start onto theta(R) = theta_m and keeps it there).
+                ro.fovPriorSigma = params.fovPriorSigma;
+                ro.thetaM = c.thetaM;
+                const double priorBefore = fovPriorCost(lp.a, lp.b, ro);
+                std::vector<uchar> inRefined = inl;
+                // The MSAC score of the refined model and its inliers over all points, unless it kept the old set
+                // (fewer than 8 would remain): then they are computed again. before: the start's, with the same
+                // selection (cheirality included), what the statistics compare.
+                double before;
+                double s = refineLensPose(c.p1.data(), c.p2.data(), n, lp, inRefined, ro, &before);
+                before += priorBefore;
+                stats.scoreBeforeRefine = stats.scoreAfterRefine = before;
+                const LensEssential refined = modelOf(lp);
+                if (std::count(inRefined.begin(), inRefined.end(), 1) < 8)
+                    s = scoreAll(c, refined, false, t2, buf, &inRefined);
+                s += fovPriorCost(lp.a, lp.b, ro);
+                if (validLens(lp.a, lp.b, c.R) && withinFov(lp.a, lp.b, c.R, c.thetaM, params.fovTolerance) &&
+                    s <= before) {
+                    model = refined;
+                    stats.refined = true;
+                    stats.scoreAfterRefine = s;
+                    inl.swap(inRefined);
+                    if (params.fovPriorSigma > 0 && params.fovPriorCheck > 0)
+                        testFovPrior(c, params, ro, lp, model, inl, stats);
+                }
             }
         }
+        if (lmeds || !autoThreshold)
+            break;
+        double thr;
+        const double sNew = estimateNoiseScale(pixelResiduals(c, model), std::sqrt(t2), fitted, thr);
+        if (!(sNew > 0))
+            break;
+        sigma = sigmaFinal = sNew;
+        const double tNow = std::sqrt(t2);
+        if (!(std::abs(thr - tNow) > 0.05 * tNow) || pass == 2)
+            break;
+        sigmaFinal = -1;
+        threshold = thr;
+        t2 = thr * thr;
+        lo.threshold = thr;
+        scoreAll(c, model, false, t2, buf, &inl);
+        if (!params.refine)
+            break;
     }
+    if (lmeds)
+        sigmaFinal = sigma;
+    if (sigmaFinal < 0) {
+        double thr;
+        sigmaFinal = estimateNoiseScale(pixelResiduals(c, model), threshold, fitted, thr);
+    }
+    stats.noiseSigma = sigmaFinal;
+    stats.threshold = threshold;
+    stats.thresholdEstimated = autoThreshold;
     stats.msRefine = msSince(tref);
     camera = cameraWithLens(camera, model.a, model.b);
     writeMask(mask, inl, canon);
@@ -877,6 +957,8 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
                            double threshold, int maxIters, uint64_t seed, bool localOptimization, OutputArray mask,
                            RobustStats* stats)
 {
+    if (!(threshold > 0))
+        CV_Error(Error::StsOutOfRange, format("the known-lens estimate needs a positive threshold (got %g)", threshold));
     checkArguments(RANSAC, prob, threshold, maxIters, OmniEssentialParams());
     camera.validate();
     Mat p1in, p2in;
@@ -919,6 +1001,27 @@ Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& 
 {
     return detail::findOmniEssentialImpl(points1, points2, camera0, camera, method, prob, threshold, maxIters, mask,
                                          params, nullptr);
+}
+
+Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
+                      OmniEssentialInfo& info, int method, double prob, double threshold, int maxIters,
+                      OutputArray mask, const OmniEssentialParams& params)
+{
+    detail::OmniEssentialStats stats;
+    Mat m;
+    const Mat E = detail::findOmniEssentialImpl(points1, points2, camera0, camera, method, prob, threshold, maxIters,
+                                                m, params, &stats);
+    info = OmniEssentialInfo();
+    info.thresholdEstimated = threshold == THRESHOLD_AUTO;
+    info.threshold = threshold;
+    if (!E.empty()) {
+        info.noiseSigma = stats.noiseSigma;
+        info.threshold = stats.threshold;
+        info.numInliers = countNonZero(m);
+    }
+    if (mask.needed())
+        m.copyTo(mask);
+    return E;
 }
 
 } // namespace omni

@@ -27,6 +27,10 @@ struct OmniEssentialStats {
     //! standard deviations (fov_prior_conflict.hpp), and whether it exceeded the check (the result is then without it)
     double fovPriorConflict = 0;
     bool fovPriorDropped = false;
+    //! the noise scale of the inliers under the result and the threshold of its selection (OmniEssentialInfo), px
+    double noiseSigma = 0, threshold = 0;
+    bool thresholdEstimated = false;
+    int refinePasses = 0; //!< final refinements run (more than one when the estimated threshold moved after one)
     //! thread CPU time (ms) of the stages: 9-point loop, 15-point loop, least squares on all inliers, final refinement
     double ms9 = 0, ms15 = 0, msLeastSquares = 0, msRefine = 0;
 };

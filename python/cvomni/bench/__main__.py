@@ -1,4 +1,4 @@
-"""python -m cvomni.bench [noise | speed] [--quick | --tiny] [--out DIR] ... (see cvomni.bench)."""
+"""python -m cvomni.bench [noise | speed | threshold] [--quick | --tiny] [--out DIR] ... (see cvomni.bench)."""
 
 from __future__ import annotations
 
@@ -21,6 +21,9 @@ def main(argv=None) -> int:
     if argv and argv[0] == "speed":
         from . import speed
         return speed.main(argv[1:])
+    if argv and argv[0] == "threshold":
+        from . import threshold
+        return threshold.main(argv[1:])
     if argv and argv[0] == "paper":
         argv = argv[1:]
     p = argparse.ArgumentParser(prog="python -m cvomni.bench",

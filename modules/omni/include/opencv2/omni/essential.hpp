@@ -22,6 +22,24 @@ enum OmniEstimationMethod {
     RANSAC = 8         //!< 9-point RANSAC pre-test, then 15-point RANSAC (the paper's algorithm)
 };
 
+/** @brief The threshold argument of findOmniEssential (and SequenceParams::threshold) that asks for the inlier
+threshold to be estimated from the data: the noise scale sigma of the correspondences is estimated from the epipolar
+residuals of the robust loop's model (a truncation-corrected median, see findOmniEssential) and the threshold is
+3 sigma. */
+constexpr double THRESHOLD_AUTO = 0.0;
+
+/** @brief What findOmniEssential measured beside its estimate (the overload that takes it): the noise scale of the
+correspondences and the inlier threshold of the final selection. */
+struct CV_EXPORTS OmniEssentialInfo {
+    /** Pixels: the noise scale of the inliers, the standard deviation sigma of Gaussian noise in each coordinate of
+    each point that their epipolar residuals show under the returned model (the pixel residual is a Sampson distance:
+    sigma itself for such noise); estimated whatever the threshold, 0 when no model was found. */
+    double noiseSigma = 0;
+    double threshold = 0;            //!< pixels: the inlier threshold used (the given one, or 3 noiseSigma)
+    bool thresholdEstimated = false; //!< threshold was THRESHOLD_AUTO: the threshold followed noiseSigma
+    int numInliers = 0;              //!< inliers of the returned mask
+};
+
 /** @brief Options of findOmniEssential beyond OpenCV's usual (method, prob, threshold, maxIters). */
 struct CV_EXPORTS OmniEssentialParams {
     uint64_t seed = 0;            //!< seed of the random sampler: the same seed gives the same result
@@ -70,7 +88,8 @@ N x 1 x 2, CV_32F or CV_64F), N >= 15 (>= 9 when the 15-point stage cannot run, 
 @param camera output: camera0 with the estimated a and b (fov set to the estimated view angle at radius).
 @param method RANSAC, LMEDS or LEAST_SQUARES.
 @param prob confidence of the robust loop, in (0, 1).
-@param threshold inlier threshold in pixels (> 0): the Oliensis angle converted to pixels at the ray.
+@param threshold inlier threshold in pixels (> 0): the Oliensis angle converted to pixels at the ray; THRESHOLD_AUTO (0,
+the default): estimated from the data (see below). Negative, NaN and infinite values are refused.
 @param maxIters iteration limit of each robust stage, >= 1.
 @param mask optional output N x 1 CV_8U, 1 for inliers. Points the model cannot map are outliers.
 @param params further options, see OmniEssentialParams.
@@ -81,7 +100,8 @@ The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: the Sampson dis
 q' E p = 0 through the lens's radial and tangential derivative at each ray; the robust loops use MSAC scoring of
 its square, an adaptive iteration count, Wald's sequential probability ratio test (Matas and Chum, ICCV 2005) on
 points in random order to reject bad hypotheses early, early termination of scoring, and PROSAC when
-params.matchScores is given. Stage 2 uses seed + 1. With LMEDS the final inliers are within 2.5 robust standard deviations.
+params.matchScores is given. Stage 2 uses seed + 1. With LMEDS the final inliers are within 2.5 robust standard deviations
+(whatever the threshold; OmniEssentialInfo::noiseSigma is then that standard deviation).
 
 Stages. With refine = false (the paper's algorithm), or localOptimization = false, or pretest9 = false: the
 9-point RANSAC pre-test, the 15-point RANSAC of the two-parameter lens on its inliers, and the re-linearised
@@ -95,12 +115,31 @@ it), then a leave-one-out test: an inlier whose residual under the fit without i
 reaches the threshold is dropped and the fit redone, until no inlier is dropped (wrong matches the lens/motion
 trade-off bends the fit to hide below the threshold otherwise).
 
+The threshold estimated from the data (threshold = THRESHOLD_AUTO). The noise scale sigma is a robust estimate from
+the pixel residuals r of a model: the median m of those below a cut c, corrected for the truncation, solves
+\f$\mathrm{erf}(m / (\sqrt 2 \sigma)) = \mathrm{erf}(c / (\sqrt 2 \sigma)) / 2\f$ (r is a Sampson distance, to first
+order |N(0, sigma^2)| for inliers with noise sigma per coordinate; outliers spread over the view field and few fall
+below the cut); the cut then moves to 3 sigma and the estimate is repeated until the cut settles, and the threshold
+is that cut, within [0.05, 50] pixels. The robust loop's first stage runs with a threshold of 8 pixels; its model's
+residuals give the first scale, with which the second stage and the refinement run; after each refinement the scale
+is estimated again from the refined model's residuals (corrected for the 7 parameters fitted) and the refinement is
+repeated with the new threshold while it moves by more than 5 % (at most twice more). This is a measured alternative
+to MAGSAC++'s marginalisation over sigma (Barath et al., CVPR 2020) and to the a-contrario threshold of AC-RANSAC
+(Moisan et al., IPOL 2012): one extra pass over the residuals per estimate, inside the existing stages.
+
 The result does not depend on the order of the correspondences: they are sorted into one canonical order (match
 score, then coordinates) before sampling, and the mask is returned in the caller's order.
 */
 CV_EXPORTS Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0,
                                  OmniCamera& camera, int method = RANSAC, double prob = 0.999,
-                                 double threshold = 1.0, int maxIters = 10000, OutputArray mask = noArray(),
+                                 double threshold = THRESHOLD_AUTO, int maxIters = 10000, OutputArray mask = noArray(),
+                                 const OmniEssentialParams& params = OmniEssentialParams());
+
+/** @overload
+@param info output: the noise scale of the correspondences and the threshold used (OmniEssentialInfo). */
+CV_EXPORTS Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0,
+                                 OmniCamera& camera, OmniEssentialInfo& info, int method = RANSAC, double prob = 0.999,
+                                 double threshold = THRESHOLD_AUTO, int maxIters = 10000, OutputArray mask = noArray(),
                                  const OmniEssentialParams& params = OmniEssentialParams());
 
 /** @brief Recovers the relative pose X2 = R X1 + t, |t| = 1, from an essential matrix, choosing among the four
