@@ -936,8 +936,6 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         if (!params.refine)
             break;
     }
-    if (lmeds)
-        sigmaFinal = sigma;
     if (sigmaFinal < 0) {
         double thr;
         sigmaFinal = estimateNoiseScale(pixelResiduals(c, model), threshold, fitted, thr);

@@ -101,7 +101,7 @@ q' E p = 0 through the lens's radial and tangential derivative at each ray; the 
 its square, an adaptive iteration count, Wald's sequential probability ratio test (Matas and Chum, ICCV 2005) on
 points in random order to reject bad hypotheses early, early termination of scoring, and PROSAC when
 params.matchScores is given. Stage 2 uses seed + 1. With LMEDS the final inliers are within 2.5 robust standard deviations
-(whatever the threshold; OmniEssentialInfo::noiseSigma is then that standard deviation).
+(whatever the threshold).
 
 Stages. With refine = false (the paper's algorithm), or localOptimization = false, or pretest9 = false: the
 9-point RANSAC pre-test, the 15-point RANSAC of the two-parameter lens on its inliers, and the re-linearised
