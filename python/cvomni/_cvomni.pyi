@@ -7,7 +7,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'matchFeatures', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -205,6 +205,35 @@ class OmniCamera:
     @scale.setter
     def scale(self, arg1: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class OmniEssentialInfo:
+    """
+    What findOmniEssential measured beside its estimate (findOmniEssential(..., return_info=True)): the noise
+    scale of the correspondences and the inlier threshold of the final selection.
+    """
+    def __init__(self) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def noiseSigma(self) -> float:
+        """
+        Pixels: the noise scale of the inliers, the standard deviation of Gaussian noise in each coordinate of each point that their epipolar residuals show under the returned model; estimated whatever the threshold, 0 when no model was found.
+        """
+    @property
+    def numInliers(self) -> int:
+        """
+        Inliers of the returned mask.
+        """
+    @property
+    def threshold(self) -> float:
+        """
+        Pixels: the inlier threshold used (the given one, or 3 noiseSigma when estimated).
+        """
+    @property
+    def thresholdEstimated(self) -> bool:
+        """
+        The threshold was estimated from the data (threshold=None or THRESHOLD_AUTO).
+        """
 class OmniEssentialParams:
     """
     Options of findOmniEssential beyond OpenCV's usual (method, prob, threshold, maxIters). Every field is
@@ -411,6 +440,11 @@ class SequenceCalibration:
     def camera(self) -> OmniCamera:
         ...
     @property
+    def noiseSigma(self) -> float:
+        """
+        Pixels: the noise scale of the correspondences, the median of the valid pairs' estimates.
+        """
+    @property
     def pairs(self) -> list[SequencePair]:
         ...
     @property
@@ -419,6 +453,11 @@ class SequenceCalibration:
     @property
     def t_cw(self) -> list:
         ...
+    @property
+    def threshold(self) -> float:
+        """
+        Pixels: the threshold of the motions with the common lens (the given one, or 3 noiseSigma).
+        """
 class BundleAdjustmentResult:
     """
     The result of a bundle adjustment: camera, world-to-camera poses, homogeneous points (numTracks, 4) with
@@ -494,12 +533,14 @@ def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: Sequ
     """
     Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never).
     """
-def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> SequenceCalibration:
+def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> SequenceCalibration:
     """
     Calibrates one camera from a sequence with the paper's approach 1, 2 or 3 (section 5). points1[k] (frame i_k)
     matches points2[k] (frame j_k); pairFrames (M, 2) gives (i_k, j_k), None = consecutive (k, k + 1).
     camera0 supplies centre, radius and fov. seed, refine and fovPriorSigma are those of every pair's
-    findOmniEssential (fovPriorSigma, degrees: the field-of-view prior about camera0.fov, 0 none). Returns a
+    findOmniEssential (fovPriorSigma, degrees: the field-of-view prior about camera0.fov, 0 none). threshold: pixels,
+    None (the default) or THRESHOLD_AUTO to estimate it from the data (every pair's own, and 3 times their median noise
+    scale for the motions with the common lens; SequenceCalibration.noiseSigma and .threshold report them). Returns a
     SequenceCalibration.
     """
 def cubemapFaceRect(face: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike) -> tuple[int, int, int, int]:
@@ -534,7 +575,7 @@ def findEssentialWithLens(points1: numpy.typing.ArrayLike, points2: numpy.typing
     """
     The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask).
     """
-def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple[numpy.ndarray | None, OmniCamera, numpy.ndarray]:
+def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0, *, return_info: bool = False) -> tuple:
     """
     Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
     omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
@@ -551,8 +592,10 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         RANSAC, LMEDS or LEAST_SQUARES (no robust loop).
     prob : float
         Confidence of the robust loop, in (0, 1).
-    threshold : float
-        Inlier threshold in pixels (> 0): the Oliensis angle converted to pixels at the ray.
+    threshold : float or None
+        Inlier threshold in pixels (> 0): the Oliensis angle converted to pixels at the ray. None (the default) or
+        THRESHOLD_AUTO (0): estimated from the data, 3 times the noise scale of the residuals (a truncation-corrected
+        median, iterated with the refinement; see the C++ documentation). Negative, NaN and inf raise ValueError.
     maxIters : int
         Iteration limit of each robust stage, >= 1.
     seed : int
@@ -590,6 +633,9 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         camera0.fov is taken to be wrong and the estimate without the prior is returned; where the data hardly
         constrain the view angle, z stays small and the prior is kept. Off by default: two views can prefer a
         wrong view angle with confidence (bundleAdjustOmni's test, on many views, is on by default).
+    return_info : bool, keyword only
+        Also return an OmniEssentialInfo (the estimated noise scale noiseSigma and the threshold used) as a fourth
+        element.
     
     Returns
     -------
@@ -600,6 +646,8 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         camera0 with the estimated a and b.
     mask : ndarray, shape (N,), uint8
         1 for inliers. Points the model cannot map are outliers.
+    info : OmniEssentialInfo
+        Only with return_info=True.
     
     The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: the Sampson distance of the pair to
     q' E p = 0 through the lens's radial and tangential derivative at each ray; the robust loops use MSAC scoring,
@@ -840,3 +888,4 @@ RANSAC: int = 8
 SEQUENCE_MEDIAN: int = 2
 SEQUENCE_MEDIAN_RANSAC: int = 3
 SEQUENCE_PER_PAIR: int = 1
+THRESHOLD_AUTO: float = 0.0

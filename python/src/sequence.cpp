@@ -128,6 +128,10 @@ X_cam = R_cw X_world + t_cw, frame 0 the world, unit translation per step as in 
         .def_readonly("approach", &SequenceCalibration::approach)
         .def_readonly("camera", &SequenceCalibration::camera)
         .def_readonly("pairs", &SequenceCalibration::pairs)
+        .def_readonly("noiseSigma", &SequenceCalibration::noiseSigma,
+                      "Pixels: the noise scale of the correspondences, the median of the valid pairs' estimates.")
+        .def_readonly("threshold", &SequenceCalibration::threshold,
+                      "Pixels: the threshold of the motions with the common lens (the given one, or 3 noiseSigma).")
         .def_property_readonly("R_cw", [](const SequenceCalibration& s) {
             py::list l;
             for (const auto& R : s.R_cw)
@@ -187,13 +191,13 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
     m.def(
         "calibrateSequence",
         [](const py::object& points1, const py::object& points2, const OmniCamera& camera0, int approach,
-           const py::object& pairFrames, double prob, double threshold, int maxIters, uint64_t seed, bool refine,
-           double fovPriorSigma) {
+           const py::object& pairFrames, double prob, const std::optional<double>& threshold, int maxIters,
+           uint64_t seed, bool refine, double fovPriorSigma) {
             const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
             const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
             cv::omni::SequenceParams params;
             params.prob = prob;
-            params.threshold = threshold;
+            params.threshold = threshold.value_or(cv::omni::THRESHOLD_AUTO);
             params.maxIters = maxIters;
             params.essential.seed = seed;
             params.essential.refine = refine;
@@ -203,13 +207,15 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
         },
         py::arg("points1"), py::arg("points2"), py::arg("camera0"),
         py::arg("approach") = static_cast<int>(cv::omni::SEQUENCE_MEDIAN_RANSAC), py::arg("pairFrames") = py::none(),
-        py::arg("prob") = 0.999, py::arg("threshold") = 1.0, py::arg("maxIters") = 10000, py::arg("seed") = 0,
+        py::arg("prob") = 0.999, py::arg("threshold") = py::none(), py::arg("maxIters") = 10000, py::arg("seed") = 0,
         py::arg("refine") = true, py::arg("fovPriorSigma") = 0.0,
         R"doc(
 Calibrates one camera from a sequence with the paper's approach 1, 2 or 3 (section 5). points1[k] (frame i_k)
 matches points2[k] (frame j_k); pairFrames (M, 2) gives (i_k, j_k), None = consecutive (k, k + 1).
 camera0 supplies centre, radius and fov. seed, refine and fovPriorSigma are those of every pair's
-findOmniEssential (fovPriorSigma, degrees: the field-of-view prior about camera0.fov, 0 none). Returns a
+findOmniEssential (fovPriorSigma, degrees: the field-of-view prior about camera0.fov, 0 none). threshold: pixels,
+None (the default) or THRESHOLD_AUTO to estimate it from the data (every pair's own, and 3 times their median noise
+scale for the motions with the common lens; SequenceCalibration.noiseSigma and .threshold report them). Returns a
 SequenceCalibration.)doc");
 
     m.def(

@@ -154,7 +154,8 @@ def test_estimator_non_finite_and_dtypes():
         cvomni.findOmniEssential(p1, p2, "not a camera")
 
 
-@pytest.mark.parametrize("kwargs", [dict(prob=0.0), dict(prob=1.5), dict(threshold=0.0), dict(threshold=-1.0),
+@pytest.mark.parametrize("kwargs", [dict(prob=0.0), dict(prob=1.5), dict(threshold=float("nan")), dict(threshold=-1.0),
+                                    dict(threshold=float("inf")),
                                     dict(maxIters=0), dict(method=3), dict(fovPriorSigma=float("nan")),
                                     dict(fovPriorSigma=float("inf")), dict(fovPriorSigma=1e-300),
                                     dict(fovPriorCheck=-1.0), dict(fovPriorCheck=float("nan"))])

@@ -69,7 +69,7 @@ struct Options {
     int approach = cv::omni::SEQUENCE_MEDIAN_RANSAC;
     bool bundle = true;
     uint64_t seed = 0;
-    double threshold = 1.0;
+    double threshold = cv::omni::THRESHOLD_AUTO; // pixels; THRESHOLD_AUTO (0): estimated from the matches
     int maxFeatures = 0;
     int maxGap = 1;
     std::vector<double> center;
@@ -573,6 +573,8 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
         throw Failure("the calibration failed: no pair of images gave a lens and a motion");
     progress.stage("lens: a " + fmt("%.5f", seq.camera.a) + ", b " + fmt("%.5f", seq.camera.b) + ", view angle " +
                    fmt("%.2f", seq.camera.fov) + " deg at the radius (" + fmt("%.1f", secs) + " s)");
+    progress.stage("noise of the matches: " + fmt("%.3f", seq.noiseSigma) + " px (median over the pairs), inlier threshold " +
+                   fmt("%.3f", seq.threshold) + " px" + (opt.threshold == cv::omni::THRESHOLD_AUTO ? " (estimated)" : " (--threshold)"));
 
     Result res;
     res.camera = seq.camera;
@@ -592,7 +594,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
         progress.stage("bundle adjustment of the lens, " + std::to_string(numPosed) + " poses and the scene points");
         try {
             cv::omni::BundleAdjustmentParams bp;
-            bp.threshold = std::max(3.0, 3.0 * opt.threshold);
+            bp.threshold = std::max(3.0, 3.0 * seq.threshold);
             // The user's --fov is a prior of the lens, not exact: on turntables and short sequences the images
             // alone leave the scale of theta weakly observed.
             bp.fovPrior = opt.fov;
@@ -903,8 +905,8 @@ int run(const Options& opt)
     if (!(opt.fov > 0 && opt.fov < 360))
         throw Failure("--fov must be the lens's full view angle in degrees, in (0, 360) (got " + fmt("%g", opt.fov) +
                       ")");
-    if (!(opt.threshold > 0) || !std::isfinite(opt.threshold))
-        throw Failure("--threshold must be a positive number of pixels");
+    if (!(opt.threshold >= 0) || !std::isfinite(opt.threshold))
+        throw Failure("--threshold must be a positive number of pixels, or auto (0) to estimate it from the matches");
     if (opt.maxFeatures < 0)
         throw Failure("--max-features must be >= 0 (0 keeps every keypoint)");
     if (opt.center.size() == 2 && !(opt.radius > 0))
@@ -1020,8 +1022,10 @@ int main(int argc, char** argv)
                  "posed (default: on)");
     app.add_option("--seed", opt.seed, "Seed of the random samplers: the same seed gives the same result")
         ->capture_default_str();
-    app.add_option("--threshold", opt.threshold,
-                   "Inlier threshold in pixels (the Oliensis epipolar error converted to pixels)")
+    std::string thresholdArg = "auto";
+    app.add_option("--threshold", thresholdArg,
+                   "Inlier threshold in pixels (the Oliensis epipolar error converted to pixels), or auto: 3 times the "
+                   "noise scale estimated from the matches of every pair (printed)")
         ->capture_default_str();
     app.add_option("--max-features", opt.maxFeatures,
                    "Keep the N strongest SIFT keypoints per image (0 keeps all; fewer is faster)")
@@ -1045,6 +1049,19 @@ int main(int argc, char** argv)
         return app.exit(e);
     }
     try {
+        if (thresholdArg == "auto") {
+            opt.threshold = cv::omni::THRESHOLD_AUTO;
+        } else {
+            size_t used = 0;
+            try {
+                opt.threshold = std::stod(thresholdArg, &used);
+            } catch (const std::exception&) {
+                used = 0;
+            }
+            if (used != thresholdArg.size() || !(opt.threshold > 0) || !std::isfinite(opt.threshold))
+                throw Failure("--threshold must be a positive number of pixels, or auto to estimate it from the "
+                              "matches (got '" + thresholdArg + "')");
+        }
         return run(opt);
     } catch (const Failure& e) {
         std::cerr << "omni_calibrate: error: " << e.what() << std::endl;

@@ -6,6 +6,7 @@
 #include "division_model.hpp"
 #include "essential_input.hpp"
 #include "lens_solvers.hpp"
+#include "noise_scale.hpp"
 #include "recover_omni_pose.hpp"
 #include "sequence_input.hpp"
 
@@ -319,6 +320,11 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
     OmniCamera prior = OmniCamera::fromViewField(camera0.center, camera0.radius, camera0.fov, camera0.scale);
     prior.affine = camera0.affine;
     prior.validate();
+    if (!(params.threshold >= 0 && std::isfinite(params.threshold)))
+        CV_Error(Error::StsOutOfRange,
+                 format("params.threshold must be a positive, finite number of pixels, or THRESHOLD_AUTO (0) to "
+                        "estimate it from the data (got %g)",
+                        params.threshold));
 
     SequenceCalibration out;
     out.approach = approach;
@@ -327,16 +333,17 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
     // Per pair: E with the pair's lens, the mask of the correspondences it was estimated from (full length), and
     // for the least-squares approaches those correspondences themselves.
     std::vector<Mat> pairE(numPairs), pairMask(numPairs), Q1(numPairs), Q2(numPairs);
-    std::vector<double> as, bs;
+    std::vector<double> as, bs, sigmas;
     for (int k = 0; k < numPairs; ++k) {
         SequencePair& pair = out.pairs[k];
         pair.i = frames[k][0];
         pair.j = frames[k][1];
         OmniEssentialParams ep = params.essential;
         ep.seed = params.essential.seed + static_cast<uint64_t>(k);
+        OmniEssentialInfo info;
         try {
-            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], RANSAC, params.prob, params.threshold,
-                                         params.maxIters, pairMask[k], ep);
+            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], info, RANSAC, params.prob,
+                                         params.threshold, params.maxIters, pairMask[k], ep);
             if (approach != SEQUENCE_MEDIAN_RANSAC && !pairE[k].empty()) {
                 // Approaches (1) and (2): the least-squares QEP over the pair's correspondences. The paper uses all
                 // of them; ours pass the outlier pre-test (the inliers of the robust estimate) first: over gross
@@ -355,8 +362,9 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
                         P2[k].row(idx[r]).copyTo(Q2[k].row(static_cast<int>(r)));
                     }
                     Mat lsMask;
+                    // The pair's own threshold (the robust estimate's, when estimated) for the refinement.
                     pairE[k] = findOmniEssential(Q1[k], Q2[k], prior, pairCamera[k], LEAST_SQUARES, params.prob,
-                                                 params.threshold, params.maxIters, lsMask, ep);
+                                                 info.threshold, params.maxIters, lsMask, ep);
                 }
             }
         } catch (const cv::Exception&) {
@@ -371,9 +379,20 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         pair.valid = true;
         as.push_back(pair.a);
         bs.push_back(pair.b);
+        if (info.noiseSigma > 0)
+            sigmas.push_back(info.noiseSigma);
     }
     if (as.empty())
         CV_Error(Error::StsError, "the lens could not be estimated from any pair of the sequence");
+    // The threshold of the motions with the common lens: the given one, or 3 times the pairs' median noise scale.
+    out.noiseSigma = sigmas.empty() ? 0.0 : median(sigmas);
+    const double thr = params.threshold != THRESHOLD_AUTO ? params.threshold
+                       : out.noiseSigma > 0
+                           ? std::min(std::max(detail::kNoiseThresholdSigmas * out.noiseSigma,
+                                               detail::kNoiseThresholdFloor),
+                                      detail::kNoiseThresholdCeiling)
+                           : detail::kNoiseStartThreshold;
+    out.threshold = thr;
 
     // The common lens: the medians of a and b over the pairs (section 5).
     out.camera = detail::cameraWithLens(prior, median(as), median(bs));
@@ -386,11 +405,11 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         Mat E = pairE[k], mask = pairMask[k];
         const OmniCamera& lens = approach == SEQUENCE_PER_PAIR ? pairCamera[k] : out.camera;
         if (approach == SEQUENCE_MEDIAN_RANSAC) {
-            E = findEssentialWithLens(P1[k], P2[k], lens, RANSAC, params.prob, params.threshold, params.maxIters,
-                                      mask, params.essential.seed + static_cast<uint64_t>(k));
+            E = findEssentialWithLens(P1[k], P2[k], lens, RANSAC, params.prob, thr, params.maxIters, mask,
+                                      params.essential.seed + static_cast<uint64_t>(k));
         } else if (approach == SEQUENCE_MEDIAN) {
             // E of the common lens by least squares over the pair's pre-tested correspondences.
-            E = findEssentialWithLens(Q1[k], Q2[k], lens, LEAST_SQUARES, params.prob, params.threshold,
+            E = findEssentialWithLens(Q1[k], Q2[k], lens, LEAST_SQUARES, params.prob, thr,
                                       params.maxIters, noArray(), params.essential.seed + static_cast<uint64_t>(k));
         }
         if (E.empty()) {
@@ -400,7 +419,7 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         // Is the translation observable at all? GRIC between E, a homography of the rays and a rotation.
         OmniMotionSelection motion;
         try {
-            motion = selectOmniMotion(E, P1[k], P2[k], lens, params.threshold, mask);
+            motion = selectOmniMotion(E, P1[k], P2[k], lens, thr, mask);
         } catch (const cv::Exception&) {
             motion.motion = OMNI_MOTION_GENERAL; // too few inliers to tell: the cheirality test below decides
         }

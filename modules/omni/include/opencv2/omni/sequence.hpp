@@ -36,7 +36,10 @@ enum SequenceApproach {
 /** @brief Options of calibrateSequence. */
 struct CV_EXPORTS SequenceParams {
     double prob = 0.999;     //!< confidence of every robust loop, in (0, 1)
-    double threshold = 1.0;  //!< inlier threshold in pixels (> 0), for findOmniEssential and the essential on rays
+    /** Inlier threshold in pixels (> 0), for findOmniEssential and the essential on rays; THRESHOLD_AUTO (0, the
+    default): every pair's findOmniEssential estimates its own (OmniEssentialInfo), and the essential matrices on the
+    rays of the common lens and the motion selection use 3 times the median of the pairs' noise scales. */
+    double threshold = THRESHOLD_AUTO;
     int maxIters = 10000;    //!< iteration limit of every robust stage, >= 1
     /** Options handed to findOmniEssential (its seed is also the seed of the 8-point RANSAC on rays; pair k uses
     seed + k so that pairs do not share samples). */
@@ -78,6 +81,11 @@ struct CV_EXPORTS SequenceCalibration {
     std::vector<Matx33d> R_cw;
     std::vector<Vec3d> t_cw;               //!< world-to-camera translation of every frame
     std::vector<uchar> posed;              //!< 1 for the frames the chaining reached (the others keep identity)
+    /** Pixels: the noise scale of the correspondences, the median of the valid pairs' OmniEssentialInfo::noiseSigma,
+    and the threshold the motions with the common lens were estimated with (SequenceParams::threshold, or 3 times
+    noiseSigma when that is THRESHOLD_AUTO). */
+    double noiseSigma = 0;
+    double threshold = 0;
 };
 
 /** @brief Chains relative motions into world-to-camera poses (the paper's trajectories, figures 8, 9a, 10a, 11b).
