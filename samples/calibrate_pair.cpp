@@ -44,7 +44,8 @@ int main(int argc, char** argv)
         }
 
         // Steps 2-4: 9-point RANSAC with the field-of-view prior, then 15-point RANSAC for (a, b), the essential
-        // matrix from all inliers, refined. threshold: 1 px of epipolar error. The nominal view angle is also a soft
+        // matrix from all inliers, refined. The inlier threshold is estimated from the matches (THRESHOLD_AUTO: 3 times
+        // their noise scale, reported in info); a number of pixels instead is used as given. The nominal view angle is also a soft
         // prior of the refinement, good to about a degree (as omni_calibrate's --fov-sigma 1): two views leave the
         // scale of theta weakly observed, and a small rotation (a turntable's 10 degrees) can end tens of degrees
         // off at the rim without it.
@@ -52,12 +53,14 @@ int main(int argc, char** argv)
         params.fovPriorSigma = 1.0;
         cv::omni::OmniCamera camera;
         cv::Mat inliers;
-        const cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, cv::omni::RANSAC, 0.999,
-                                                      1.0, 10000, inliers, params);
+        cv::omni::OmniEssentialInfo info;
+        const cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, info, cv::omni::RANSAC, 0.999,
+                                                      cv::omni::THRESHOLD_AUTO, 10000, inliers, params);
         if (E.empty()) {
             std::cerr << "no lens and essential matrix found\n";
             return 1;
         }
+        std::printf("noise of the matches %.3f px, inlier threshold %.3f px\n", info.noiseSigma, info.threshold);
 
         // The motion X2 = R X1 + t (|t| = 1) of the four decompositions of E whose points lie in front of both
         // cameras, for rays that may point backwards (theta > 90 degrees).

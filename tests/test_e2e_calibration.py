@@ -108,6 +108,11 @@ def test_two_images_take_the_fov_prior(turntable, omni_calibrate, tmp_path):
     std = load_json(out)["lens_std"]
     assert 0 < std["fov_deg"] < 10 and std["ray_angle_deg"] >= 0.5 * std["fov_deg"] * (1 - 1e-9), std
     assert "lens uncertainty (one standard deviation)" in proc.stderr
+    # the threshold is estimated by default, and the noise it follows printed
+    m = re.search(r"noise of the matches: ([0-9.]+) px \(median over the pairs\), inlier threshold ([0-9.]+) px "
+                  r"\(estimated\)", proc.stderr)
+    assert m, proc.stderr
+    assert 0 < float(m.group(1)) < 3 and abs(float(m.group(2)) - 3 * float(m.group(1))) < 0.01, proc.stderr
     # the same through the Python wrapper (fov_sigma is --fov-sigma)
     exact_calib = calibrate_folder(images, TURNTABLE["fov"], tmp_path / "calib-exact.json", fov_sigma=-1.0, seed=0,
                                    build=Path(omni_calibrate).parent.parent)
@@ -162,6 +167,8 @@ def test_the_pair_sample_reports_its_lens_and_uncertainty(turntable, omni_calibr
     fov, sd, ray_sd = (float(g) for g in m.groups())
     assert 0 < sd < 10 and ray_sd > 0 and abs(fov - TURNTABLE["fov"]) < 4 * sd + 0.01, proc.stdout
     assert re.search(r"\d+ of \d+ matches are inliers", proc.stdout), proc.stdout
+    m = re.search(r"noise of the matches ([0-9.]+) px, inlier threshold ([0-9.]+) px", proc.stdout)
+    assert m and 0 < float(m.group(1)) < 3 and float(m.group(2)) > 0, proc.stdout
 
 
 def test_the_sequence_sample_reports_lens_and_trajectory(turntable):

@@ -6,6 +6,7 @@
 // the centre.
 // Ends with the runs in the order of USAC_DEFAULT's time (it has two modes on these data: about 1-2 ms, or about 7).
 //   usage: perf_find_omni_essential [runs=7] [noise_px=0.5] [threshold_px=1.5] [n=1000] [opencv_threshold_factor=3]
+// threshold_px 0 (THRESHOLD_AUTO): findOmniEssential estimates its threshold; the oracle and OpenCV then get 1.5 px.
 #include "../test/omni_synthetic.hpp"
 #include "find_omni_essential.hpp"
 #include "opencv2/omni/essential.hpp"
@@ -69,6 +70,7 @@ int main(int argc, char** argv)
     const int runs = argc > 1 ? std::atoi(argv[1]) : 7;
     const double noise = argc > 2 ? std::atof(argv[2]) : 0.5;
     const double thr = argc > 3 ? std::atof(argv[3]) : 1.5;
+    const double thrRef = thr > 0 ? thr : 1.5; // the oracle's and OpenCV's (they take no THRESHOLD_AUTO)
     const int n = argc > 4 ? std::atoi(argv[4]) : 1000;
     // OpenCV's threshold is a Sampson distance on the normalised plane z = 1, where one pixel of this lens is
     // a / scale at the centre and grows as 1 / cos^2(theta) off-axis: the factor widens it so that OpenCV finds
@@ -122,7 +124,7 @@ int main(int argc, char** argv)
         {
             Mat E, mask;
             const double ms = timeMs([&] {
-                E = od::findEssentialKnownLens(v.x1, v.x2, truth, 0.999, thr, 10000, run, true, mask, nullptr);
+                E = od::findEssentialKnownLens(v.x1, v.x2, truth, 0.999, thrRef, 10000, run, true, mask, nullptr);
             }, oracle.cpu);
             oracle.ms.push_back(ms);
             poseError(E, truth, mask, oracle);
@@ -137,7 +139,7 @@ int main(int argc, char** argv)
             n2.emplace_back(q[0] / q[2], q[1] / q[2]);
         }
         perspectiveCount = static_cast<int>(n1.size());
-        const double thrNorm = cvFactor * thr * truth.a / truth.scale; // radians per pixel at the centre
+        const double thrNorm = cvFactor * thrRef * truth.a / truth.scale; // radians per pixel at the centre
         for (int method : {int(cv::RANSAC), int(cv::USAC_DEFAULT)}) {
             Mat E, mask;
             Row& row = method == cv::RANSAC ? cvRansac : cvUsac;
@@ -157,12 +159,13 @@ int main(int argc, char** argv)
             row.extra.push_back(countNonZero(mask));
         }
     }
+    const std::string thrText = thr > 0 ? cv::format("%.2f px", thr) : std::string("estimated (THRESHOLD_AUTO)");
     std::printf("findOmniEssential benchmark: %d correspondences (30 %% outliers), 183 deg, %.2f px noise, threshold "
-                "%.2f px, %d runs, 1 thread\n",
-                n, noise, thr, runs);
+                "%s, %d runs, 1 thread\n",
+                n, noise, thrText.c_str(), runs);
     std::printf("OpenCV gets the %d correspondences (last run) with both rays at z > 0, as perspective points, threshold "
                 "%.1f x %.2f px x (a / scale)\n\n",
-                perspectiveCount, cvFactor, thr);
+                perspectiveCount, cvFactor, thrRef);
     std::printf("%-42s %10s %10s %10s %10s %10s %10s %12s\n", "estimator", "median ms", "x USAC", "cpu ms", "x USAC",
                 "rot deg", "t deg", "inliers");
     const double usac = median(cvUsac.ms), usacCpu = median(cvUsac.cpu);

@@ -5,7 +5,8 @@ python -m cvomni.bench speed [--runs 9] [--n 1000] [--outliers 0.3] [--noise 0.5
 The same synthetic two-view data for all (a 183 degree camera, b R^2 = -0.15, the correspondences of points in
 front of both views, 30 % of view 2 replaced by random points), in the same run, one thread, thread CPU time:
 
-* cvomni.findOmniEssential: the lens (a, b) and E from the pixels, told only the view field;
+* cvomni.findOmniEssential: the lens (a, b) and E from the pixels, told only the view field, with --threshold, and
+  with its default (threshold auto: estimated from the data);
 * cv2.findEssentialMat (RANSAC and USAC_DEFAULT) and poselib.estimate_relative_pose, told the true camera: they
   get the true rays as perspective points x/z, y/z (K = I), which exist only for the correspondences whose rays
   are both in front (z > 0.05): a pinhole model cannot take rays past 90 degrees. Their threshold is the
@@ -131,6 +132,14 @@ def run(runs=9, n=1000, outliers=0.3, noise=0.5, threshold=1.5, cv_factor=3.0, l
         else:
             _, Re, te, _ = cvomni.recoverOmniPose(E, px1, px2, cam_est, mask)
             add("cvomni.findOmniEssential", ms, C.rotation_error_deg(Re, R), _dir_err(te, t))
+        # its default: the threshold estimated from the data
+        ms, (E, cam_est, mask) = _cpu(lambda: cvomni.findOmniEssential(px1, px2, prior, seed=run_))
+        name = "cvomni.findOmniEssential (threshold auto)"
+        if E is None:
+            add(name, ms, 180.0, 180.0)
+        else:
+            _, Re, te, _ = cvomni.recoverOmniPose(E, px1, px2, cam_est, mask)
+            add(name, ms, C.rotation_error_deg(Re, R), _dir_err(te, t))
         # the true rays of both views, perspective where both are in front
         q1, q2 = cam.pixelsToRays(px1), cam.pixelsToRays(px2)
         front = (q1[:, 2] > 0.05) & (q2[:, 2] > 0.05)
