@@ -112,7 +112,7 @@ def test_two_images_take_the_fov_prior(turntable, omni_calibrate, tmp_path):
     m = re.search(r"noise of the matches: ([0-9.]+) px \(median over the pairs\), inlier threshold ([0-9.]+) px "
                   r"\(estimated\)", proc.stderr)
     assert m, proc.stderr
-    assert 0 < float(m.group(1)) < 3 and abs(float(m.group(2)) - 3 * float(m.group(1))) < 0.01, proc.stderr
+    assert 0 < float(m.group(1)) < 3 and abs(float(m.group(2)) - max(3 * float(m.group(1)), 0.05)) < 0.01, proc.stderr
     # the same through the Python wrapper (fov_sigma is --fov-sigma)
     exact_calib = calibrate_folder(images, TURNTABLE["fov"], tmp_path / "calib-exact.json", fov_sigma=-1.0, seed=0,
                                    build=Path(omni_calibrate).parent.parent)
