@@ -57,6 +57,8 @@ def test_committed_stubs_match_the_module():
     stub_fields = {n.name for n in params.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
     assert stub_fields == {n for n in dir(cvomni.OmniEssentialParams) if not n.startswith("_")}, hint
     fn = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "findOmniEssential")
-    assert [a.arg for a in fn.args.args] == [  # noqa: E501 (the keyword list of the bound function)
+    # the positional-or-keyword parameters, then "*" and the keyword-only ones (return_info), as the docstring lists them
+    stub_args = [a.arg for a in fn.args.args] + (["*"] + [a.arg for a in fn.args.kwonlyargs] if fn.args.kwonlyargs else [])
+    assert stub_args == [  # noqa: E501 (the keyword list of the bound function)
         a.split(":")[0].strip() for a in cvomni.findOmniEssential.__doc__.splitlines()[0].split("(", 1)[1].rsplit(")", 1)[0].split(", ")
     ]
