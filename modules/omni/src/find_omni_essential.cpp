@@ -702,7 +702,6 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     lo.maxRounds = 1;
     lo.maxPoints = 100;
     const bool useLo = params.refine && params.localOptimization;
-    double sigma = 0; // the noise scale last estimated (auto), px
     // The threshold from the residuals of m (auto only): t2 and the local optimisation's threshold follow it, and
     // inl becomes m's inliers, scoreKnown its MSAC score at the new threshold.
     auto adaptThreshold = [&](const LensEssential& m, std::vector<uchar>& inlOut, double& scoreOut, int fitted) {
@@ -712,7 +711,6 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         const double s = estimateNoiseScale(pixelResiduals(c, m), std::sqrt(t2), fitted, thr);
         if (!(s > 0))
             return; // too few residuals below the cut: keep the threshold
-        sigma = s;
         threshold = thr;
         t2 = thr * thr;
         lo.threshold = thr;
@@ -832,7 +830,6 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
             // LMEDS has no threshold: 2.5 robust standard deviations of the residual, as OpenCV.
             const double med = scoreAll(c, model, true, t2, buf);
             const double cut = 2.5 * 1.4826 * (1 + 5.0 / std::max(n - 15, 1)) * std::sqrt(med);
-            sigma = cut / 2.5;
             t2 = std::max(cut * cut, 1e-300);
             lo.threshold = std::sqrt(t2);
             threshold = lo.threshold;
@@ -924,7 +921,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         const double sNew = estimateNoiseScale(pixelResiduals(c, model), std::sqrt(t2), fitted, thr);
         if (!(sNew > 0))
             break;
-        sigma = sigmaFinal = sNew;
+        sigmaFinal = sNew;
         const double tNow = std::sqrt(t2);
         if (!(std::abs(thr - tNow) > 0.05 * tNow) || pass == 2)
             break;

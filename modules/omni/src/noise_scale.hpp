@@ -21,11 +21,11 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-//! The threshold at this many noise scales: 2.97 sigma keeps 99.7 % of Gaussian inliers.
+//! The threshold at this many noise scales (3 sigma keeps 99.73 % of Gaussian inliers).
 constexpr double kNoiseThresholdSigmas = 3.0;
 //! The least estimated threshold, pixels.
 constexpr double kNoiseThresholdFloor = 0.05;
-//! The largest estimated threshold, pixels (a scale above a sixth of it is no longer told from the outliers).
+//! The largest estimated threshold, pixels.
 constexpr double kNoiseThresholdCeiling = 50.0;
 //! The cut of the robust loop before any scale is known, pixels: the loop's model, the first scale estimate from
 //! its residuals, and the threshold then follows the data (up or down).
