@@ -829,8 +829,8 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         if (lmeds) {
             // LMEDS has no threshold: 2.5 robust standard deviations of the residual, as OpenCV.
             const double med = scoreAll(c, model, true, t2, buf);
-            const double cut = 2.5 * 1.4826 * (1 + 5.0 / std::max(n - 15, 1)) * std::sqrt(med);
-            t2 = std::max(cut * cut, 1e-300);
+            const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(n - 15, 1)) * std::sqrt(med);
+            t2 = std::max(sigma * sigma, 1e-300);
             lo.threshold = std::sqrt(t2);
             threshold = lo.threshold;
         }
