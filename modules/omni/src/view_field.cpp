@@ -2,9 +2,13 @@
 // bounds the illuminated part of the sensor, from radial brightness profiles and a robust conic fit.
 #include "opencv2/omni/view_field.hpp"
 
+#include "robust_estimator.hpp"
+
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <functional>
 #include <vector>
@@ -21,6 +25,9 @@ OmniCamera ViewField::camera(double fov, double scale) const
 }
 
 namespace {
+
+//! The most rays detectViewField casts (ViewFieldParams::rays): far more than one per pixel of the rim.
+const int kMaxViewFieldRays = 65536;
 
 // ---------------------------------------------------------------------------------------------------------------
 // Image preparation
@@ -80,8 +87,9 @@ double medianOf(std::vector<float> v)
     return v[mid];
 }
 
-/** Pixels of m (every stride-th row and column) inside (inside = true) or outside the circle (c, r). */
-std::vector<float> samplesRelativeTo(const Mat& m, Point2d c, double r, bool inside)
+/** Pixels of m (every stride-th row and column) inside (inside = true) or outside the circle (c, r), on usable
+pixels only (usable: CV_8U, non-zero = usable; empty = all). */
+std::vector<float> samplesRelativeTo(const Mat& m, Point2d c, double r, bool inside, const Mat& usable)
 {
     const int stride = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(m.total()) / 250000.0)));
     std::vector<float> out;
@@ -89,7 +97,7 @@ std::vector<float> samplesRelativeTo(const Mat& m, Point2d c, double r, bool ins
         const float* row = m.ptr<float>(y);
         for (int x = 0; x < m.cols; x += stride) {
             const double d = std::hypot(x + 0.5 - c.x, y + 0.5 - c.y);
-            if ((d < r) == inside)
+            if ((d < r) == inside && (usable.empty() || usable.at<uchar>(y, x)))
                 out.push_back(row[x]);
         }
     }
@@ -311,58 +319,112 @@ double fitScore(const Conic& e, const std::vector<Point2d>& pts, double t, doubl
     return score;
 }
 
-FitResult robustFit(const std::vector<Point2d>& pts, bool ellipse, Point2d roughCentre, double roughRadius,
-                    double threshold)
-{
-    const int n = static_cast<int>(pts.size());
-    RNG rng(0x5eed0f1e1dULL);
-    const int sampleSize = ellipse ? 5 : 3;
-    Conic best;
-    double bestScore = DBL_MAX;
-    int bestInliers = 0;
-    int maxIters = ellipse ? 3000 : 1000;
-    for (int it = 0; it < maxIters; ++it) {
-        int idx[5];
-        for (int k = 0; k < sampleSize; ++k) {
-            bool fresh;
-            do {
-                idx[k] = rng.uniform(0, n);
-                fresh = true;
-                for (int j = 0; j < k; ++j)
-                    fresh = fresh && idx[j] != idx[k];
-            } while (!fresh);
-        }
+/** The circle (3-point samples) or the ellipse (5-point samples) through boundary points, as an Estimator of the
+project's robust loop (robust_estimator.hpp): residual = the geometric distance to the curve, in pixels. Only
+plausible view fields are hypotheses: a centre near the rough one, a size comparable to it, mild ellipticity. */
+class ConicEstimator {
+public:
+    using Model = Conic;
+
+    ConicEstimator(const std::vector<Point2d>& pts, bool ellipse, Point2d roughCentre, double roughRadius)
+        : pts_(pts), ellipse_(ellipse), c0_(roughCentre), r0_(roughRadius)
+    {
+    }
+
+    int numData() const { return static_cast<int>(pts_.size()); }
+    int sampleSize() const { return ellipse_ ? 5 : 3; }
+
+    int generate(const int* idx, std::vector<Conic>& models) const
+    {
         Conic e;
-        if (ellipse) {
-            if (!ellipseFrom5(pts, idx, roughCentre, roughRadius, e))
-                continue;
+        if (ellipse_) {
+            if (!ellipseFrom5(pts_, idx, c0_, r0_, e))
+                return 0;
         } else {
             Point2d c;
             double r;
-            if (!circleFrom3(pts[idx[0]], pts[idx[1]], pts[idx[2]], c, r))
-                continue;
+            if (!circleFrom3(pts_[idx[0]], pts_[idx[1]], pts_[idx[2]], c, r))
+                return 0;
             e = circleConic(c, r);
         }
         double s1, s2, ang;
         conicAxes(e, s1, s2, ang);
-        // Plausible view fields only: a centre near the rough one, a size comparable to it, mild ellipticity.
-        if (!(s2 > 0.2 * roughRadius && s1 < 5.0 * roughRadius && s2 > 0.5 * s1) ||
-            norm(e.c - roughCentre) > 2.0 * roughRadius)
-            continue;
-        int inl = 0;
-        const double score = fitScore(e, pts, threshold, bestScore, &inl);
-        if (score < bestScore) {
-            bestScore = score;
-            best = e;
-            bestInliers = inl;
-            const double w = static_cast<double>(inl) / n;
-            const double needed = std::log(1e-4) / std::log(std::max(1e-12, 1.0 - std::pow(w, sampleSize)));
-            maxIters = std::min(maxIters, std::max(50, static_cast<int>(std::ceil(needed))));
-        }
+        if (!(s2 > 0.2 * r0_ && s1 < 5.0 * r0_ && s2 > 0.5 * s1) || norm(e.c - c0_) > 2.0 * r0_)
+            return 0;
+        models.push_back(e);
+        return 1;
     }
+
+    double residual2(const Conic& e, int i) const
+    {
+        const double d = conicDistance(e, pts_[i]);
+        return d * d;
+    }
+
+    bool polish(Conic&) const { return true; }
+
+    /** Least squares on the geometric distance of the inliers (local optimisation). */
+    bool refine(Conic& e, std::vector<uchar>& inlier, double*) const
+    {
+        std::vector<int> use;
+        for (int i = 0; i < numData(); ++i)
+            if (inlier[i])
+                use.push_back(i);
+        if (static_cast<int>(use.size()) < sampleSize() + 3)
+            return false;
+        return refineOn(use, e);
+    }
+
+    /** Levenberg-Marquardt on the geometric distance of the points `use`, from e; false when it gives no valid
+    curve. */
+    bool refineOn(const std::vector<int>& use, Conic& e) const
+    {
+        double s1, s2, ang;
+        conicAxes(e, s1, s2, ang);
+        const double s = r0_; // steps relative to the size of the field
+        if (ellipse_) {
+            std::vector<double> p{e.c.x, e.c.y, e.m11, e.m12, e.m22};
+            const double mStep = 1e-6 / (s1 * s2);
+            refineConic(pts_, use, p, conicFromEllipseParams, {1e-6 * s, 1e-6 * s, mStep, mStep, mStep});
+            const Conic refined = conicFromEllipseParams(p.data());
+            if (!conicIsValidEllipse(refined))
+                return false;
+            e = refined;
+            return true;
+        }
+        std::vector<double> p{e.c.x, e.c.y, std::sqrt(s1 * s2)};
+        refineConic(pts_, use, p, [](const double* q) { return circleConic(Point2d(q[0], q[1]), q[2]); },
+                    {1e-6 * s, 1e-6 * s, 1e-6 * s});
+        if (!(p[2] > 0))
+            return false;
+        e = circleConic(Point2d(p[0], p[1]), p[2]);
+        return true;
+    }
+
+private:
+    const std::vector<Point2d>& pts_;
+    bool ellipse_;
+    Point2d c0_;
+    double r0_;
+};
+
+FitResult robustFit(const std::vector<Point2d>& pts, bool ellipse, Point2d roughCentre, double roughRadius,
+                    double threshold)
+{
+    const int n = static_cast<int>(pts.size());
+    const int sampleSize = ellipse ? 5 : 3;
+    ConicEstimator est(pts, ellipse, roughCentre, roughRadius);
+    detail::RobustOptions opt;
+    opt.threshold = threshold;
+    opt.prob = 0.9999;
+    opt.maxIters = ellipse ? 3000 : 1000;
+    opt.seed = 0x5eed0f1e1dULL;
+    Conic best;
+    std::vector<uchar> mask;
     FitResult out;
     out.score = DBL_MAX;
-    if (bestInliers < sampleSize + 3)
+    if (!detail::robustEstimate(est, opt, best, mask) ||
+        static_cast<int>(std::count(mask.begin(), mask.end(), 1)) < sampleSize + 3)
         return out;
 
     // Iteratively reweighted refinement: fit the geometric distance on the inliers, re-select with 3 sigma.
@@ -381,25 +443,7 @@ FitResult robustFit(const std::vector<Point2d>& pts, bool ellipse, Point2d rough
         use.swap(next);
         if (same && round > 1)
             break;
-        const double s = roughRadius; // steps relative to the size of the field
-        if (ellipse) {
-            double s1, s2, ang;
-            conicAxes(e, s1, s2, ang);
-            std::vector<double> p{e.c.x, e.c.y, e.m11, e.m12, e.m22};
-            const double mStep = 1e-6 / (s1 * s2);
-            refineConic(pts, use, p, conicFromEllipseParams, {1e-6 * s, 1e-6 * s, mStep, mStep, mStep});
-            const Conic refined = conicFromEllipseParams(p.data());
-            if (conicIsValidEllipse(refined))
-                e = refined;
-        } else {
-            double s1, s2, ang;
-            conicAxes(e, s1, s2, ang);
-            std::vector<double> p{e.c.x, e.c.y, std::sqrt(s1 * s2)};
-            refineConic(pts, use, p, [](const double* q) { return circleConic(Point2d(q[0], q[1]), q[2]); },
-                        {1e-6 * s, 1e-6 * s, 1e-6 * s});
-            if (p[2] > 0)
-                e = circleConic(Point2d(p[0], p[1]), p[2]);
-        }
+        est.refineOn(use, e);
         // Robust spread of the residuals of the points used; the next round keeps those within 3 sigma.
         std::vector<float> absd;
         for (int i : use)
@@ -426,7 +470,10 @@ struct Levels {
     double background = 0; // brightness outside the field
     double threshold = 0;  // brightness that counts as inside the field
     double minSlope = 0;   // smallest radial slope of a boundary, brightness per pixel
+    double minStep = 0;    // smallest brightness step across the boundary (guided search)
 };
+
+inline Point2d c2p(Point2d c, double r, double dx, double dy) { return Point2d(c.x + r * dx, c.y + r * dy); }
 
 /** Distance along (dx, dy) from c to the border of the image (kept `margin` pixels inside). */
 double distanceToBorder(Point2d c, double dx, double dy, Size size, double margin)
@@ -519,22 +566,118 @@ int coverageDegrees(const std::vector<Point2d>& pts, const std::vector<int>& use
     return 10 * static_cast<int>(std::count(bins, bins + 36, true));
 }
 
+/** Radius of the conic along the unit direction (dx, dy) from its centre: 1 / sqrt(d' M d). */
+inline double conicRadiusAlong(const Conic& e, double dx, double dy)
+{
+    return 1.0 / std::sqrt(e.m11 * dx * dx + 2.0 * e.m12 * dx * dy + e.m22 * dy * dy);
+}
+
+/** Boundary points near a known curve: on each ray from its centre, walked inwards over [rho - window, rho +
+window] (rho the curve's radius on that ray), the outermost local maximum of the radial slope -dI/dr where the
+brightness steps up by at least lv.minStep across 5 px. Unlike boundaryPoints() no brightness level decides: a dim
+rim (vignetting, a dark scene) still shows a step, which is what marks the boundary. */
+std::vector<Point2d> guidedBoundaryPoints(const Mat& smooth, const Mat& gx, const Mat& gy, const Conic& e, int rays,
+                                          double window, const Levels& lv)
+{
+    const double h = 0.5;
+    const double across = 2.5; // half the distance over which the step is measured, pixels
+    std::vector<Point2d> out;
+    out.reserve(rays);
+    const Size size = smooth.size();
+    for (int k = 0; k < rays; ++k) {
+        const double alpha = 2.0 * CV_PI * (k + 0.5) / rays;
+        const double dx = std::cos(alpha), dy = std::sin(alpha);
+        const double rho = conicRadiusAlong(e, dx, dy);
+        const double border = distanceToBorder(e.c, dx, dy, size, 1.0);
+        const double rOut = rho + window;
+        if (!(border > rOut + across + 1.0))
+            continue; // the boundary on this ray is at or beyond the image border: nothing to see
+        const double rIn = std::max(across + 1.0, rho - window);
+        const int count = static_cast<int>((rOut - rIn) / h);
+        if (count < 3)
+            continue;
+        auto at = [&](double r) { return c2p(e.c, r, dx, dy); };
+        auto slope = [&](int j) {
+            const Point2d p = at(rOut - j * h);
+            return -(sampleAt(gx, p.x, p.y) * dx + sampleAt(gy, p.x, p.y) * dy);
+        };
+        // The first (outermost) slope maximum with a step across it, then the strongest maximum within the step's
+        // width inwards of it: on a faint rim, noise puts weak maxima on the flank of the edge.
+        std::vector<double> sl(count + 1);
+        for (int j = 0; j <= count; ++j)
+            sl[j] = slope(j);
+        int first = -1;
+        for (int j = 1; j < count && first < 0; ++j)
+            if (sl[j] >= sl[j - 1] && sl[j] > sl[j + 1] && sl[j] > lv.minSlope) {
+                const double r = rOut - j * h;
+                const Point2d pIn = at(r - across), pOut = at(r + across);
+                if (sampleAt(smooth, pIn.x, pIn.y) - sampleAt(smooth, pOut.x, pOut.y) > lv.minStep)
+                    first = j;
+            }
+        if (first < 0)
+            continue;
+        int peak = first;
+        const int last = std::min(count - 1, first + static_cast<int>(2.0 * across / h));
+        for (int j = first + 1; j <= last; ++j)
+            if (sl[j] >= sl[j - 1] && sl[j] > sl[j + 1] && sl[j] > sl[peak])
+                peak = j;
+        const double den = sl[peak - 1] - 2.0 * sl[peak] + sl[peak + 1];
+        const double delta = den < 0 ? 0.5 * (sl[peak - 1] - sl[peak + 1]) / den : 0.0;
+        out.push_back(at(rOut - (peak + delta) * h));
+    }
+    return out;
+}
+
+/** The points of pts that lie on usable pixels (usable: CV_8U, non-zero = usable; empty = all). */
+std::vector<Point2d> usablePoints(const std::vector<Point2d>& pts, const Mat& usable)
+{
+    if (usable.empty())
+        return pts;
+    std::vector<Point2d> out;
+    out.reserve(pts.size());
+    for (const Point2d& p : pts) {
+        const int x = static_cast<int>(std::floor(p.x)), y = static_cast<int>(std::floor(p.y));
+        if (x >= 0 && y >= 0 && x < usable.cols && y < usable.rows && usable.at<uchar>(y, x))
+            out.push_back(p);
+    }
+    return out;
+}
+
 } // namespace
 
 ViewField detectViewField(InputArray image, const ViewFieldParams& params)
 {
-    CV_Assert(params.rays >= 0);
-    if (!(params.ellipseTolerance >= 0) || !(params.minContrast > 0 && params.minContrast < 1))
-        CV_Error(Error::StsOutOfRange, format("detectViewField: need ellipseTolerance >= 0 and minContrast in "
-                                              "(0, 1) (got %g and %g)", params.ellipseTolerance,
+    if (params.rays < 0 || params.rays > kMaxViewFieldRays)
+        CV_Error(Error::StsOutOfRange, format("detectViewField: rays must be in [0, %d] (0 chooses about one ray "
+                                              "per 2 px of circumference; got %d)", kMaxViewFieldRays, params.rays));
+    if (!(params.ellipseTolerance >= 0 && params.ellipseTolerance < 1e6) ||
+        !(params.minContrast > 0 && params.minContrast < 1))
+        CV_Error(Error::StsOutOfRange, format("detectViewField: need ellipseTolerance in [0, 1e6) px and "
+                                              "minContrast in (0, 1) (got %g and %g)", params.ellipseTolerance,
                                               params.minContrast));
     const Mat bright = brightnessOf(image);
+    Mat usable;
+    if (!params.mask.empty()) {
+        if (params.mask.size() != bright.size() || params.mask.type() != CV_8UC1)
+            CV_Error(Error::StsBadArg, format("detectViewField: the mask must be CV_8UC1 of the image's size %d x "
+                                              "%d (got %s, %d x %d)", bright.cols, bright.rows,
+                                              typeToString(params.mask.type()).c_str(), params.mask.cols,
+                                              params.mask.rows));
+        // Boundary points need their 2.5 px neighbourhood on usable pixels (the step across the boundary).
+        erode(params.mask != 0, usable, getStructuringElement(MORPH_ELLIPSE, Size(7, 7)), Point(-1, -1), 1,
+              BORDER_CONSTANT, Scalar(255));
+        if (countNonZero(params.mask) == 0)
+            CV_Error(Error::StsBadArg, "detectViewField: the mask marks no pixel as usable");
+    }
     double lo, hi;
-    minMaxLoc(bright, &lo, &hi);
+    if (params.mask.empty())
+        minMaxLoc(bright, &lo, &hi);
+    else
+        minMaxLoc(bright, &lo, &hi, nullptr, nullptr, params.mask);
     if (!(hi - lo > 1e-6 * std::max(1.0, std::abs(hi))))
         CV_Error(Error::StsBadArg,
-                 format("detectViewField: image has no contrast (every pixel is %g): no view field to detect "
-                        "(an all-black or all-white image?)", lo));
+                 format("detectViewField: image has no contrast (every%s pixel is %g): no view field to detect "
+                        "(an all-black or all-white image?)", params.mask.empty() ? "" : " usable", lo));
     Mat norm01 = (bright - lo) / (hi - lo);
 
     // 1. A rough circle: convex hull of the largest bright region (Otsu), its smallest enclosing circle. Dark
@@ -546,6 +689,8 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
     Mat mask;
     const double otsu = threshold(u8, mask, 0, 255, THRESH_BINARY | THRESH_OTSU);
     threshold(u8, mask, std::max(1.0, 0.5 * otsu), 255, THRESH_BINARY);
+    if (!params.mask.empty())
+        mask.setTo(0, params.mask == 0);
     morphologyEx(mask, mask, MORPH_OPEN, getStructuringElement(MORPH_ELLIPSE, Size(5, 5)));
     std::vector<std::vector<Point>> contours;
     findContours(mask, contours, RETR_EXTERNAL, CHAIN_APPROX_SIMPLE);
@@ -572,7 +717,7 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
                  format("detectViewField: the bright region is tiny (radius %.1f px): no view field found", r0));
 
     // 2. Brightness levels: the background outside the rough circle, the field inside it.
-    const std::vector<float> outside = samplesRelativeTo(smooth, c0, 1.03 * r0 + 3.0, false);
+    const std::vector<float> outside = samplesRelativeTo(smooth, c0, 1.03 * r0 + 3.0, false, params.mask);
     if (outside.size() < 50)
         CV_Error(Error::StsError, "detectViewField: the bright area fills the image, there is no dark border "
                                   "around it: no view field found");
@@ -581,7 +726,7 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
     for (size_t i = 0; i < outside.size(); ++i)
         dev[i] = static_cast<float>(std::abs(outside[i] - bg));
     const double noise = 1.4826 * medianOf(dev);
-    const double fg = medianOf(samplesRelativeTo(smooth, c0, 0.9 * r0, true));
+    const double fg = medianOf(samplesRelativeTo(smooth, c0, 0.9 * r0, true, params.mask));
     if (!(fg - bg > std::max(6.0 * noise, 0.02)))
         CV_Error(Error::StsError,
                  format("detectViewField: the field is not brighter than its surroundings (median %.3f inside, "
@@ -590,23 +735,39 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
     lv.background = bg;
     lv.threshold = bg + std::max(5.0 * noise, params.minContrast * (fg - bg));
     lv.minSlope = 0.05 * (lv.threshold - bg);
+    // A step at the rim: well above the noise of the smoothed background, and at least 1 % of the field's
+    // contrast (also when the background is free of noise).
+    lv.minStep = std::max(5.0 * noise, 0.01 * (fg - bg));
 
     Mat gx, gy;
     Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0, BORDER_REPLICATE);
     Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0, BORDER_REPLICATE);
 
-    // 3. Rays from the rough centre, robust fit; then once more from the fitted centre, searching near it.
+    // 3. Rays from the rough centre, robust fit; then once more from the fitted centre, searching near it; then
+    //    twice near the fitted curve for the step that marks the boundary (guidedBoundaryPoints), in a window
+    //    that shrinks with the fit's spread.
     const Size size = bright.size();
     const double diag = std::hypot(size.width, size.height);
     Point2d c = c0;
     double rMin = 0.2 * r0, rMax = 2.0 * diag;
     FitResult circle, ellipse;
-    std::vector<Point2d> pts;
+    std::vector<Point2d> pts, outline; // outline: the points of the last search from the outside in
     const double threshold = std::max(1.5, 0.0015 * r0);
-    for (int pass = 0; pass < 2; ++pass) {
+    const FitResult* used = nullptr;
+    for (int pass = 0; pass < 4; ++pass) {
         const int rays = params.rays > 0 ? params.rays
                                          : std::min(4096, std::max(360, static_cast<int>(CV_PI * r0)));
-        pts = boundaryPoints(smooth, gx, gy, c, rMin, rMax, rays, lv);
+        if (pass < 2) {
+            pts = usablePoints(boundaryPoints(smooth, gx, gy, c, rMin, rMax, rays, lv), usable);
+            outline = pts;
+        } else {
+            const double window = pass == 2 ? std::max(6.0, 0.04 * r0) : std::max(3.0, 4.0 * used->rms + 1.5);
+            std::vector<Point2d> guided = usablePoints(guidedBoundaryPoints(smooth, gx, gy, used->conic, rays,
+                                                                            window, lv), usable);
+            if (guided.size() < 12)
+                break; // no step near the curve: keep the fit of the previous pass
+            pts.swap(guided);
+        }
         if (pts.size() < 12)
             CV_Error(Error::StsError,
                      format("detectViewField: the view-field boundary was found on only %d of %d rays: no "
@@ -615,20 +776,19 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
         circle = robustFit(pts, false, c, r0, threshold);
         if (params.allowEllipse)
             ellipse = robustFit(pts, true, c, r0, threshold);
-        const FitResult& used =
-            (params.allowEllipse && !ellipse.inliers.empty() && ellipse.score < circle.score) ? ellipse : circle;
-        if (used.inliers.empty())
+        used = (params.allowEllipse && !ellipse.inliers.empty() && ellipse.score < circle.score) ? &ellipse : &circle;
+        if (used->inliers.empty())
             CV_Error(Error::StsError, format("detectViewField: no circle or ellipse fits the %d boundary points "
                                              "found", static_cast<int>(pts.size())));
         double s1, s2, ang;
-        conicAxes(used.conic, s1, s2, ang);
-        c = used.conic.c;
+        conicAxes(used->conic, s1, s2, ang);
+        c = used->conic.c;
         r0 = std::sqrt(s1 * s2);
         if (!(s1 < diag && Rect2d(0, 0, size.width, size.height).contains(c)))
             CV_Error(Error::StsError,
                      format("detectViewField: the best %s through the boundary points (centre (%.1f, %.1f), "
                             "semi-axes %.1f and %.1f px) is not a plausible view field: no view field found",
-                            &used == &ellipse ? "ellipse" : "circle", c.x, c.y, s1, s2));
+                            used == &ellipse ? "ellipse" : "circle", c.x, c.y, s1, s2));
         rMin = 0.5 * s2;
         rMax = 1.1 * s1 + 5.0;
     }
@@ -656,14 +816,18 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
                                          "90): cannot fit the view field reliably", arc));
     // The view field's boundary is the outermost edge: dark scene content puts boundary points inside the curve,
     // never outside. Many points well outside mean the bright region is not a circle or an ellipse.
+    // The points of the search from the outside in see the whole outline of the bright region.
     int beyond = 0;
-    for (const Point2d& p : pts)
+    for (const Point2d& p : outline)
         if (conicDistance(chosen->conic, p) > std::max(3.0, 4.0 * threshold))
             ++beyond;
-    if (beyond > 0.1 * static_cast<double>(pts.size()))
+    if (beyond > 0.1 * static_cast<double>(outline.size()))
         CV_Error(Error::StsError, format("detectViewField: %d of %d boundary points lie outside the best %s: the "
                                          "bright region is not a circular or elliptic view field", beyond,
-                                         static_cast<int>(pts.size()), chosen == &ellipse ? "ellipse" : "circle"));
+                                         static_cast<int>(outline.size()), chosen == &ellipse ? "ellipse" : "circle"));
+    if (std::getenv("VF_DEBUG"))
+        for (const Point2d& p : pts)
+            std::printf("P %.3f %.3f %.3f\n", p.x, p.y, conicDistance(chosen->conic, p));
     double s1, s2, ang;
     conicAxes(chosen->conic, s1, s2, ang);
     vf.center = chosen->conic.c;

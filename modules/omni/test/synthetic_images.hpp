@@ -187,6 +187,124 @@ inline Mat renderPinhole(Size size, double fovDeg, const Matx33d& R, const Textu
     return img;
 }
 
+// ---------------------------------------------------------------------------------------------------------------
+// What real sensors add to a fisheye image (applied to a CV_32FC3 render in [0, 1] of lens L; values may exceed 1
+// until toSensor8 clips them, as a saturated sensor does).
+
+/** |A (u - c)| / radius at the centre of pixel (x, y): 1 on the view-field boundary. */
+inline double normalisedRadius(const TestLens& L, double u, double v)
+{
+    const double dx = u - L.c.x, dy = v - L.c.y;
+    return std::hypot(L.A(0, 0) * dx + L.A(0, 1) * dy, L.A(1, 0) * dx + L.A(1, 1) * dy) / L.radius;
+}
+
+/** Azimuth of pixel (u, v) about the lens centre after the affine, degrees in [0, 360), v down. */
+inline double azimuthDeg(const TestLens& L, double u, double v)
+{
+    const double dx = u - L.c.x, dy = v - L.c.y;
+    double a = std::atan2(L.A(1, 0) * dx + L.A(1, 1) * dy, L.A(0, 0) * dx + L.A(0, 1) * dy) * 180.0 / CV_PI;
+    return a < 0 ? a + 360.0 : a;
+}
+
+/** Whether azimuth a (degrees) lies in the arc [from, from + span) (wrapping at 360). */
+inline bool inArc(double a, double from, double span)
+{
+    const double d = std::fmod(a - from + 720.0, 360.0);
+    return d < span;
+}
+
+/** Vignetting that fades to rimGain of the brightness at the rim: gain(rho) = 1 - (1 - rimGain) rho^4
+(rho = normalisedRadius), so the image darkens towards the border and the step at the rim is rimGain times the
+scene. */
+inline void applyVignetting(Mat& img, const TestLens& L, double rimGain)
+{
+    for (int y = 0; y < img.rows; ++y)
+        for (int x = 0; x < img.cols; ++x) {
+            const double r = std::min(1.0, normalisedRadius(L, x + 0.5, y + 0.5));
+            img.at<cv::Vec3f>(y, x) *= static_cast<float>(1.0 - (1.0 - rimGain) * r * r * r * r);
+        }
+}
+
+/** An indoor scene dark near the rim: the brightness falls smoothly from 1 at rho = from to gain at the rim over
+the azimuths [az0, az0 + span). */
+inline void darkenRim(Mat& img, const TestLens& L, double from, double gain, double az0 = 0, double span = 360)
+{
+    for (int y = 0; y < img.rows; ++y)
+        for (int x = 0; x < img.cols; ++x) {
+            const double r = normalisedRadius(L, x + 0.5, y + 0.5);
+            if (r <= from || !inArc(azimuthDeg(L, x + 0.5, y + 0.5), az0, span))
+                continue;
+            const double t = std::min(1.0, (r - from) / (1.0 - from));
+            const double s = t * t * (3 - 2 * t);
+            img.at<cv::Vec3f>(y, x) *= static_cast<float>(1.0 - (1.0 - gain) * s);
+        }
+}
+
+/** The camera's own body (or the operator) in front of the rim over the azimuths [az0, az0 + span): inside the
+field where rho > 1 - depth * bulge(azimuth) (a rounded shape, deepest at the middle of the arc), the pixels take
+the body's colour, modulated by a fixed pattern (its texture does not move with the scene). 3 x 3 samples a pixel
+for the body's edge. */
+inline void addBody(Mat& img, const TestLens& L, double az0, double span, double depth, cv::Vec3f colour,
+                    double texture = 0.3)
+{
+    for (int y = 0; y < img.rows; ++y)
+        for (int x = 0; x < img.cols; ++x) {
+            int covered = 0, field = 0; // samples on the body, and in the view field
+            for (int sy = 0; sy < 3; ++sy)
+                for (int sx = 0; sx < 3; ++sx) {
+                    const double u = x + (sx + 0.5) / 3, v = y + (sy + 0.5) / 3;
+                    const double r = normalisedRadius(L, u, v);
+                    if (r > 1.0)
+                        continue;
+                    ++field;
+                    const double a = azimuthDeg(L, u, v);
+                    if (!inArc(a, az0, span))
+                        continue;
+                    const double t = std::fmod(a - az0 + 720.0, 360.0) / span; // 0..1 along the arc
+                    const double bulge = std::sqrt(std::max(0.0, std::sin(CV_PI * t)));
+                    if (r > 1.0 - depth * bulge)
+                        ++covered;
+                }
+            if (!covered)
+                continue;
+            const float pattern =
+                static_cast<float>(1.0 + texture * std::sin(0.21 * x + 0.5 * std::sin(0.13 * y)) * std::cos(0.17 * y));
+            // The body replaces the scene on its share of the pixel's view-field part (the scene was rendered with
+            // the same coverage of the field).
+            const float w = static_cast<float>(covered) / field;
+            img.at<cv::Vec3f>(y, x) = (1 - w) * img.at<cv::Vec3f>(y, x) + (covered / 9.0f) * pattern * colour;
+        }
+}
+
+/** Bright windows at the rim over the azimuths [az0, az0 + span) (rho in [1 - depth, 1], brightness `level`, far
+above the sensor's saturation) whose glare bleeds across the boundary: glare * Gaussian(sigma) of the windows is
+added everywhere, outside the field too. */
+inline void addBleeding(Mat& img, const TestLens& L, double az0, double span, double depth, double level,
+                        double sigma, double glare)
+{
+    Mat windows(img.size(), CV_32FC3, cv::Scalar::all(0));
+    for (int y = 0; y < img.rows; ++y)
+        for (int x = 0; x < img.cols; ++x) {
+            const double r = normalisedRadius(L, x + 0.5, y + 0.5);
+            if (r > 1.0 - depth && r <= 1.0 && inArc(azimuthDeg(L, x + 0.5, y + 0.5), az0, span))
+                windows.at<cv::Vec3f>(y, x) = cv::Vec3f::all(static_cast<float>(level));
+        }
+    Mat bloom;
+    cv::GaussianBlur(windows, bloom, Size(), sigma);
+    img = cv::max(img, windows) + glare * bloom;
+}
+
+/** An 8-bit sensor: Gaussian noise of sigma (in 8-bit levels) over a black level, then rounding and clipping. */
+inline Mat toSensor8(const Mat& img, double sigma, uint64_t seed, double blackLevel = 2.0)
+{
+    Mat noise(img.size(), CV_32FC3);
+    cv::RNG rng(seed);
+    rng.fill(noise, cv::RNG::NORMAL, cv::Scalar::all(blackLevel), cv::Scalar::all(sigma));
+    Mat u8;
+    Mat(img * 255.0 + noise).convertTo(u8, CV_8UC3);
+    return u8;
+}
+
 /** Normalised cross-correlation of two single-channel or multi-channel images over a mask (CV_8U). */
 inline double ncc(const Mat& a, const Mat& b, const Mat& mask)
 {

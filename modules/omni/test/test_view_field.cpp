@@ -6,8 +6,12 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <cstdlib>
 
 #include <cstdio>
+#include <functional>
+#include <vector>
 #include <string>
 
 using namespace cv;
@@ -209,4 +213,115 @@ TEST(ViewField, clearErrors)
     ViewFieldParams bad;
     bad.minContrast = 2.0;
     expectThrowsWith([&] { detectViewField(persp, bad); }, "minContrast");
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// View fields as real sensors give them: every frame of a sequence (the scene turns in front of the lens), each
+// cause of a wrong field on its own, the centre within 0.5 px and the radius within 0.2 %.
+
+namespace {
+
+const double kSeqRadiusTol = 0.002; // relative
+
+/** One cause applied to a render (CV_32FC3) of frame k, returning the 8-bit sensor image. */
+using Cause = std::function<Mat(Mat render, const TestLens& L, int k)>;
+
+/** Frame k of the sequence: the random panorama turned by 23 k degrees about the vertical and tilted a little. */
+Mat sequenceFrame(Size size, const TestLens& L, int k)
+{
+    static const Mat pano = randomPanorama(Size(720, 360), 11, 1500);
+    return renderFisheye(size, L, equirectTexture(pano), rotY(23.0 * k) * rotX(5.0 * std::sin(k)), 2);
+}
+
+struct SequenceErrors {
+    double centre = 0, radius = 0; // worst over the frames (px, relative)
+};
+
+SequenceErrors runSequence(const char* what, Size size, const TestLens& L, const Cause& cause, int frames,
+                           const ViewFieldParams& params = ViewFieldParams(), std::vector<Mat>* images = nullptr)
+{
+    SequenceErrors worst;
+    for (int k = 0; k < frames; ++k) {
+        const Mat img = cause(sequenceFrame(size, L, k), L, k);
+        if (images)
+            images->push_back(img);
+        if (const char* dump = std::getenv("VF_DUMP"))
+            cv::imwrite(std::string(dump) + "/" + what + std::to_string(k) + ".png", img);
+        ViewField vf;
+        try {
+            vf = detectViewField(img, params);
+        } catch (const cv::Exception& e) {
+            std::printf("[%s] frame %d: %s\n", what, k, e.err.c_str());
+            worst.centre = worst.radius = 1e9;
+            continue;
+        }
+        const double dc = norm(vf.center - L.c), dr = std::abs(vf.radius - L.radius) / L.radius;
+        std::printf("[%s] frame %d: centre error %.3f px, radius error %.4f %% (%d of %d inliers)\n", what, k, dc,
+                    100 * dr, vf.inliers, vf.boundaryPoints);
+        worst.centre = std::max(worst.centre, dc);
+        worst.radius = std::max(worst.radius, dr);
+    }
+    return worst;
+}
+
+void expectSequence(const SequenceErrors& e, const char* what)
+{
+    EXPECT_LT(e.centre, kCentreTol) << what;
+    EXPECT_LT(e.radius, kSeqRadiusTol) << what;
+}
+
+const int kFrames = 5;
+
+} // namespace
+
+TEST(ViewFieldCauses, vignettingIntoTheBorder)
+{
+    // The brightness falls to 12 % at the rim (cos^4-like), sensor noise 1.5 levels.
+    const TestLens L = TestLens::make(Point2d(320.6, 241.3), 220.0, 190.0);
+    const Cause vignette = [](Mat f, const TestLens& lens, int k) {
+        applyVignetting(f, lens, 0.12);
+        return toSensor8(f, 1.5, 100 + k);
+    };
+    expectSequence(runSequence("vignetting", Size(640, 480), L, vignette, kFrames), "vignetting");
+}
+
+TEST(ViewFieldCauses, indoorSceneDarkAtTheRim)
+{
+    // The scene falls to 6 % of its brightness at the rim over 270 degrees (a dim room), noise 1.5 levels.
+    const TestLens L = TestLens::make(Point2d(319.2, 240.4), 215.0, 185.0);
+    const Cause dark = [](Mat f, const TestLens& lens, int k) {
+        darkenRim(f, lens, 0.75, 0.06, 40.0 * k, 270.0);
+        return toSensor8(f, 1.5, 200 + k);
+    };
+    expectSequence(runSequence("dark rim", Size(640, 480), L, dark, kFrames), "dark rim");
+}
+
+TEST(ViewFieldCauses, bodyOverAThirdOfTheRim)
+{
+    // A dark grey body over 130 degrees of the rim, reaching 30 % of the radius in.
+    const TestLens L = TestLens::make(Point2d(321.7, 239.5), 218.0, 190.0);
+    const Cause body = [](Mat f, const TestLens& lens, int k) {
+        addBody(f, lens, 60.0, 130.0, 0.3, Vec3f::all(0.04f));
+        return toSensor8(f, 1.5, 300 + k);
+    };
+    expectSequence(runSequence("body", Size(640, 480), L, body, kFrames), "body");
+}
+
+TEST(ViewFieldCauses, brightWindowsBleeding)
+{
+    // Saturated windows at the rim over 100 degrees whose glare (sigma 6 px) crosses the boundary.
+    const TestLens L = TestLens::make(Point2d(318.4, 242.2), 216.0, 185.0);
+    const Cause bleed = [](Mat f, const TestLens& lens, int k) {
+        addBleeding(f, lens, 200.0 + 30.0 * k, 100.0, 0.2, 8.0, 6.0, 0.15);
+        return toSensor8(f, 1.5, 400 + k);
+    };
+    expectSequence(runSequence("bleeding", Size(640, 480), L, bleed, kFrames), "bleeding");
+}
+
+TEST(ViewFieldCauses, fullFrameCircleClippedBySensor)
+{
+    // A "full-frame" fisheye: the circle (radius 1.2 x half the height) cut at the top and bottom.
+    const TestLens L = TestLens::make(Point2d(320.3, 200.6), 240.0, 190.0);
+    const Cause clipped = [](Mat f, const TestLens&, int k) { return toSensor8(f, 1.5, 500 + k); };
+    expectSequence(runSequence("clipped", Size(640, 400), L, clipped, kFrames), "clipped");
 }

@@ -44,8 +44,8 @@ struct CV_EXPORTS ViewField {
 
 /** @brief Parameters of detectViewField(). The defaults suit renders and ordinary fisheye photographs. */
 struct CV_EXPORTS ViewFieldParams {
-    /** Rays cast from the rough centre; 0 chooses about one ray per 2 pixels of circumference (at least 360,
-    at most 4096). */
+    /** Rays cast from the rough centre, in [0, 65536]; 0 chooses about one ray per 2 pixels of circumference
+    (at least 360, at most 4096). */
     int rays = 0;
     /** Allow an elliptic view field. When false, or when the best ellipse differs from the best circle by
     less than ellipseTolerance, a circle is returned (affine = identity). */
@@ -55,6 +55,10 @@ struct CV_EXPORTS ViewFieldParams {
     /** Smallest rise above the background (fraction of the median brightness inside the field) that counts
     as the lens's illuminated area when walking a ray from the outside in. */
     double minContrast = 0.08;
+    /** Optional CV_8UC1 mask of the image's size: non-zero = usable pixels. Masked-out pixels (the camera's
+    body, a tripod, a date stamp) give no boundary point and no brightness level; a boundary point needs its 3 px
+    neighbourhood usable. Empty: every pixel is usable. */
+    Mat mask;
 };
 
 /** @brief Finds the view field of a fisheye lens in an image (the paper's step 1).
