@@ -742,6 +742,12 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
     Mat gx, gy;
     Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0, BORDER_REPLICATE);
     Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0, BORDER_REPLICATE);
+    // The guided search locates the step on a finer gradient: smoothing moves the slope's peak towards the side
+    // that slopes (by sigma^2 slope / step: vignetting inside the rim, glare outside it).
+    Mat fine, fineGx, fineGy;
+    GaussianBlur(norm01, fine, Size(), 0.5, 0.5, BORDER_REPLICATE);
+    Sobel(fine, fineGx, CV_32F, 1, 0, 1, 0.5, 0, BORDER_REPLICATE);
+    Sobel(fine, fineGy, CV_32F, 0, 1, 1, 0.5, 0, BORDER_REPLICATE);
 
     // 3. Rays from the rough centre, robust fit; then once more from the fitted centre, searching near it; then
     //    twice near the fitted curve for the step that marks the boundary (guidedBoundaryPoints), in a window
@@ -754,7 +760,7 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
     std::vector<Point2d> pts, outline; // outline: the points of the last search from the outside in
     const double threshold = std::max(1.5, 0.0015 * r0);
     const FitResult* used = nullptr;
-    for (int pass = 0; pass < 4; ++pass) {
+    for (int pass = 0; pass < (params.refineAtStep ? 4 : 2); ++pass) {
         const int rays = params.rays > 0 ? params.rays
                                          : std::min(4096, std::max(360, static_cast<int>(CV_PI * r0)));
         if (pass < 2) {
@@ -762,8 +768,8 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
             outline = pts;
         } else {
             const double window = pass == 2 ? std::max(6.0, 0.04 * r0) : std::max(3.0, 4.0 * used->rms + 1.5);
-            std::vector<Point2d> guided = usablePoints(guidedBoundaryPoints(smooth, gx, gy, used->conic, rays,
-                                                                            window, lv), usable);
+            std::vector<Point2d> guided = usablePoints(guidedBoundaryPoints(smooth, fineGx, fineGy, used->conic,
+                                                                            rays, window, lv), usable);
             if (guided.size() < 12)
                 break; // no step near the curve: keep the fit of the previous pass
             pts.swap(guided);

@@ -249,6 +249,9 @@ inline void addBody(Mat& img, const TestLens& L, double az0, double span, double
 {
     for (int y = 0; y < img.rows; ++y)
         for (int x = 0; x < img.cols; ++x) {
+            const double rc = normalisedRadius(L, x + 0.5, y + 0.5);
+            if (rc < 1.0 - depth - 0.02 || rc > 1.02)
+                continue;
             int covered = 0, field = 0; // samples on the body, and in the view field
             for (int sy = 0; sy < 3; ++sy)
                 for (int sx = 0; sx < 3; ++sx) {

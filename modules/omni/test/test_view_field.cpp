@@ -11,6 +11,8 @@
 
 #include <cstdio>
 #include <functional>
+#include <map>
+#include <tuple>
 #include <vector>
 #include <string>
 
@@ -230,8 +232,18 @@ using Cause = std::function<Mat(Mat render, const TestLens& L, int k)>;
 Mat sequenceFrame(Size size, const TestLens& L, int k)
 {
     static const Mat pano = randomPanorama(Size(720, 360), 11, 1500);
-    return renderFisheye(size, L, equirectTexture(pano), rotY(23.0 * k) * rotX(5.0 * std::sin(k)), 2);
+    // The renders are cached: the causes and their controls share the lens kCauseLens.
+    static std::map<std::tuple<int, int, double, double, double, int>, Mat> cache;
+    const auto key = std::make_tuple(size.width, size.height, L.c.x, L.c.y, L.radius, k);
+    auto it = cache.find(key);
+    if (it == cache.end())
+        it = cache.emplace(key, renderFisheye(size, L, equirectTexture(pano), rotY(23.0 * k) * rotX(5.0 * std::sin(k)),
+                                              2)).first;
+    return it->second.clone();
 }
+
+//! The lens of the cause tests: a 190-degree circle in a 640 x 480 image.
+const TestLens kCauseLens = TestLens::make(Point2d(320.6, 241.3), 218.0, 190.0);
 
 struct SequenceErrors {
     double centre = 0, radius = 0; // worst over the frames (px, relative)
@@ -276,46 +288,70 @@ const int kFrames = 5;
 
 TEST(ViewFieldCauses, vignettingIntoTheBorder)
 {
-    // The brightness falls to 12 % at the rim (cos^4-like), sensor noise 1.5 levels.
-    const TestLens L = TestLens::make(Point2d(320.6, 241.3), 220.0, 190.0);
+    // The brightness falls to 5 % at the rim (cos^4-like), sensor noise 1.5 levels.
+    const TestLens L = kCauseLens;
     const Cause vignette = [](Mat f, const TestLens& lens, int k) {
-        applyVignetting(f, lens, 0.12);
+        applyVignetting(f, lens, 0.05);
         return toSensor8(f, 1.5, 100 + k);
     };
     expectSequence(runSequence("vignetting", Size(640, 480), L, vignette, kFrames), "vignetting");
+    // Control: the threshold walk alone puts the rim inside the true one.
+    ViewFieldParams walk;
+    walk.refineAtStep = false;
+    EXPECT_GT(runSequence("vignetting, walk only", Size(640, 480), L, vignette, 2, walk).radius, kSeqRadiusTol);
 }
 
 TEST(ViewFieldCauses, indoorSceneDarkAtTheRim)
 {
-    // The scene falls to 6 % of its brightness at the rim over 270 degrees (a dim room), noise 1.5 levels.
-    const TestLens L = TestLens::make(Point2d(319.2, 240.4), 215.0, 185.0);
+    // The scene falls to 3 % of its brightness at the rim over 300 degrees (a dim room), noise 1.5 levels.
+    const TestLens L = kCauseLens;
     const Cause dark = [](Mat f, const TestLens& lens, int k) {
-        darkenRim(f, lens, 0.75, 0.06, 40.0 * k, 270.0);
+        darkenRim(f, lens, 0.7, 0.03, 40.0 * k, 300.0);
         return toSensor8(f, 1.5, 200 + k);
     };
     expectSequence(runSequence("dark rim", Size(640, 480), L, dark, kFrames), "dark rim");
+    // Control: the threshold walk alone fits a smaller circle inside the dark rim.
+    ViewFieldParams walk;
+    walk.refineAtStep = false;
+    EXPECT_GT(runSequence("dark rim, walk only", Size(640, 480), L, dark, 2, walk).radius, 5 * kSeqRadiusTol);
 }
 
 TEST(ViewFieldCauses, bodyOverAThirdOfTheRim)
 {
-    // A dark grey body over 130 degrees of the rim, reaching 30 % of the radius in.
-    const TestLens L = TestLens::make(Point2d(321.7, 239.5), 218.0, 190.0);
+    // A nearly black body (3 % grey, textured) over 140 degrees of the rim, reaching 35 % of the radius in.
+    const TestLens L = kCauseLens;
     const Cause body = [](Mat f, const TestLens& lens, int k) {
-        addBody(f, lens, 60.0, 130.0, 0.3, Vec3f::all(0.04f));
+        addBody(f, lens, 60.0 + 10.0 * k, 140.0, 0.35, Vec3f::all(0.03f));
         return toSensor8(f, 1.5, 300 + k);
     };
     expectSequence(runSequence("body", Size(640, 480), L, body, kFrames), "body");
+    // Control: the body is in the data: walked from the outside in, over a quarter of the rays end on its inner
+    // edge, off the fitted circle.
+    ViewFieldParams walk;
+    walk.refineAtStep = false;
+    const ViewField vf = detectViewField(body(sequenceFrame(Size(640, 480), L, 0), L, 0), walk);
+    EXPECT_LT(vf.inliers, 0.75 * vf.boundaryPoints);
 }
 
 TEST(ViewFieldCauses, brightWindowsBleeding)
 {
-    // Saturated windows at the rim over 100 degrees whose glare (sigma 6 px) crosses the boundary.
-    const TestLens L = TestLens::make(Point2d(318.4, 242.2), 216.0, 185.0);
+    // Saturated windows at the rim over 120 degrees whose glare (sigma 8 px) crosses the boundary.
+    const TestLens L = kCauseLens;
     const Cause bleed = [](Mat f, const TestLens& lens, int k) {
-        addBleeding(f, lens, 200.0 + 30.0 * k, 100.0, 0.2, 8.0, 6.0, 0.15);
+        addBleeding(f, lens, 200.0 + 30.0 * k, 120.0, 0.2, 8.0, 8.0, 0.12);
         return toSensor8(f, 1.5, 400 + k);
     };
     expectSequence(runSequence("bleeding", Size(640, 480), L, bleed, kFrames), "bleeding");
+    // Control: the glare is in the data: 3 px outside the field, on the windows' arc, it is far above the black
+    // border (at least 40 levels).
+    const Mat img = bleed(sequenceFrame(Size(640, 480), L, 0), L, 0);
+    auto levelAt = [&](double rho) {
+        const double a = (200.0 + 60.0) * CV_PI / 180.0;
+        const Point p(static_cast<int>(L.c.x + rho * std::cos(a)), static_cast<int>(L.c.y + rho * std::sin(a)));
+        const Vec3b v = img.at<Vec3b>(p);
+        return std::max({v[0], v[1], v[2]});
+    };
+    EXPECT_GT(levelAt(L.radius + 3), 40);
 }
 
 TEST(ViewFieldCauses, fullFrameCircleClippedBySensor)
@@ -324,4 +360,12 @@ TEST(ViewFieldCauses, fullFrameCircleClippedBySensor)
     const TestLens L = TestLens::make(Point2d(320.3, 200.6), 240.0, 190.0);
     const Cause clipped = [](Mat f, const TestLens&, int k) { return toSensor8(f, 1.5, 500 + k); };
     expectSequence(runSequence("clipped", Size(640, 400), L, clipped, kFrames), "clipped");
+    // Control: the visible arcs are all there is: masked out, no field is found (a clear error, not a guess).
+    const Mat img = clipped(sequenceFrame(Size(640, 400), L, 0), L, 0);
+    ViewFieldParams p;
+    p.mask = Mat(img.size(), CV_8U, Scalar(255));
+    p.mask.colRange(0, 200).setTo(0);
+    p.mask.colRange(440, 640).setTo(0);
+    EXPECT_THROW(detectViewField(img, p), cv::Exception);
 }
+

@@ -55,6 +55,10 @@ struct CV_EXPORTS ViewFieldParams {
     /** Smallest rise above the background (fraction of the median brightness inside the field) that counts
     as the lens's illuminated area when walking a ray from the outside in. */
     double minContrast = 0.08;
+    /** Locate the boundary, once a curve is fitted, at the brightness step nearest the outside within a window
+    around it (step 4 of detectViewField()); false keeps the points of the threshold walk (step 2), which a
+    dim rim (vignetting, a dark scene) moves inwards. */
+    bool refineAtStep = true;
     /** Optional CV_8UC1 mask of the image's size: non-zero = usable pixels. Masked-out pixels (the camera's
     body, a tripod, a date stamp) give no boundary point and no brightness level; a boundary point needs its 3 px
     neighbourhood usable. Empty: every pixel is usable. */
