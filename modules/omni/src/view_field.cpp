@@ -3,6 +3,7 @@
 #include "opencv2/omni/view_field.hpp"
 
 #include "robust_estimator.hpp"
+#include "view_field_brightness.hpp"
 
 #include <opencv2/imgproc.hpp>
 
@@ -24,39 +25,32 @@ OmniCamera ViewField::camera(double fov, double scale) const
     return cam;
 }
 
-namespace {
-
-//! The most rays detectViewField casts (ViewFieldParams::rays): far more than one per pixel of the rim.
-const int kMaxViewFieldRays = 65536;
-
-// ---------------------------------------------------------------------------------------------------------------
-// Image preparation
+namespace detail {
 
 /** Brightness of the image as CV_32F, one channel: the brightest colour channel, integers scaled to [0, 1]. */
-Mat brightnessOf(InputArray input)
+Mat viewFieldBrightness(InputArray input, const char* caller)
 {
     const Mat image = input.getMat();
     if (image.empty())
-        CV_Error(Error::StsBadArg, "detectViewField: image is empty");
+        CV_Error(Error::StsBadArg, format("%s: image is empty", caller));
     if (image.dims != 2)
-        CV_Error(Error::StsBadArg, format("detectViewField: image must be 2-dimensional (got %d dims)", image.dims));
+        CV_Error(Error::StsBadArg, format("%s: image must be 2-dimensional (got %d dims)", caller, image.dims));
     const int depth = image.depth(), cn = image.channels();
     if (depth != CV_8U && depth != CV_16U && depth != CV_32F && depth != CV_64F)
         CV_Error(Error::StsUnsupportedFormat,
-                 format("detectViewField: image depth must be CV_8U, CV_16U, CV_32F or CV_64F (got %s)",
+                 format("%s: image depth must be CV_8U, CV_16U, CV_32F or CV_64F (got %s)", caller,
                         typeToString(image.type()).c_str()));
     if (cn != 1 && cn != 3 && cn != 4)
-        CV_Error(Error::StsUnsupportedFormat,
-                 format("detectViewField: image must have 1, 3 or 4 channels (got %d)", cn));
+        CV_Error(Error::StsUnsupportedFormat, format("%s: image must have 1, 3 or 4 channels (got %d)", caller, cn));
     if (image.rows < 16 || image.cols < 16)
-        CV_Error(Error::StsBadSize,
-                 format("detectViewField: image is too small (%d x %d, at least 16 x 16)", image.cols, image.rows));
+        CV_Error(Error::StsBadSize, format("%s: image is too small (%d x %d, at least 16 x 16)", caller, image.cols,
+                                           image.rows));
     const double unit = depth == CV_8U ? 1.0 / 255.0 : depth == CV_16U ? 1.0 / 65535.0 : 1.0;
     Mat f;
     image.convertTo(f, CV_MAKETYPE(CV_32F, cn), unit);
     if ((depth == CV_32F || depth == CV_64F) && !checkRange(f, true, nullptr, -FLT_MAX, FLT_MAX))
-        CV_Error(Error::StsBadArg, "detectViewField: image contains NaN or infinite values (or values beyond "
-                                   "the float range)");
+        CV_Error(Error::StsBadArg, format("%s: image contains NaN or infinite values (or values beyond the float "
+                                          "range)", caller));
     if (cn == 1)
         return f;
     std::vector<Mat> planes;
@@ -64,6 +58,16 @@ Mat brightnessOf(InputArray input)
     Mat b = max(planes[0], planes[1]);
     return max(b, planes[2]);
 }
+
+} // namespace detail
+
+namespace {
+
+//! The most rays detectViewField casts (ViewFieldParams::rays): far more than one per pixel of the rim.
+const int kMaxViewFieldRays = 65536;
+
+// ---------------------------------------------------------------------------------------------------------------
+// Image preparation
 
 /** Bilinear sample at (u, v) in the project's convention (pixel centres at +0.5); (u, v) must lie inside. */
 inline float sampleAt(const Mat& m, double u, double v)
@@ -655,7 +659,7 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
         CV_Error(Error::StsOutOfRange, format("detectViewField: need ellipseTolerance in [0, 1e6) px and "
                                               "minContrast in (0, 1) (got %g and %g)", params.ellipseTolerance,
                                               params.minContrast));
-    const Mat bright = brightnessOf(image);
+    const Mat bright = detail::viewFieldBrightness(image, "detectViewField");
     Mat usable;
     if (!params.mask.empty()) {
         if (params.mask.size() != bright.size() || params.mask.type() != CV_8UC1)

@@ -369,3 +369,140 @@ TEST(ViewFieldCauses, fullFrameCircleClippedBySensor)
     EXPECT_THROW(detectViewField(img, p), cv::Exception);
 }
 
+
+// ---------------------------------------------------------------------------------------------------------------
+// The frames together: ViewFieldSequence.
+
+TEST(ViewFieldSequence, framesTogetherWhereNoFrameShowsTheField)
+{
+    // Every frame sees the rim over 60 degrees only (the scene black beyond 70 % of the radius elsewhere, as the
+    // border); the window turns by 60 degrees from frame to frame.
+    const TestLens L = kCauseLens;
+    const Size size(640, 480);
+    const Cause window = [](Mat f, const TestLens& lens, int k) {
+        darkenRim(f, lens, 0.7, 0.0, 60.0 * k + 60.0, 300.0);
+        return toSensor8(f, 1.5, 600 + k);
+    };
+    ViewFieldSequence seq;
+    int failed = 0;
+    for (int k = 0; k < 6; ++k) {
+        const Mat img = window(sequenceFrame(size, L, k), L, k);
+        seq.add(img);
+        // Control: no frame alone gives the field (an error, or a field off the tolerance).
+        try {
+            const ViewField one = detectViewField(img);
+            failed += norm(one.center - L.c) > kCentreTol || std::abs(one.radius - L.radius) > kSeqRadiusTol * L.radius;
+        } catch (const cv::Exception& e) {
+            std::printf("[one frame of six] frame %d: %s\n", k, e.err.c_str());
+            ++failed;
+        }
+    }
+    EXPECT_EQ(failed, 6);
+    EXPECT_EQ(seq.frames(), 6);
+    const ViewField vf = seq.detect();
+    const double dc = norm(vf.center - L.c), dr = std::abs(vf.radius - L.radius) / L.radius;
+    std::printf("[frames together] centre error %.3f px, radius error %.4f %%\n", dc, 100 * dr);
+    EXPECT_LT(dc, kCentreTol);
+    EXPECT_LT(dr, kSeqRadiusTol);
+}
+
+TEST(ViewFieldSequence, staticBodyFoundAndLeftOut)
+{
+    // A grey, textured body (the rig) over 120 degrees of the rim, 30 % of the radius deep, in every frame.
+    const TestLens L = kCauseLens;
+    const Size size(640, 480);
+    const auto withBody = [&](int k, double az0) {
+        Mat f = sequenceFrame(size, L, k);
+        addBody(f, L, az0, 120.0, 0.3, Vec3f::all(0.35f), 0.5);
+        return toSensor8(f, 1.5, 700 + k);
+    };
+    // The body's true pixels (centres inside its shape, 2 px inside its edge).
+    Mat truth(size, CV_8U, Scalar(0)), field(size, CV_8U, Scalar(0));
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+            const double r = normalisedRadius(L, x + 0.5, y + 0.5), a = azimuthDeg(L, x + 0.5, y + 0.5);
+            field.at<uchar>(y, x) = r < 1.0 - 2.0 / L.radius ? 255 : 0;
+            if (!inArc(a, 200.0, 120.0) || r > 1.0 - 2.0 / L.radius)
+                continue;
+            const double t = std::fmod(a - 200.0 + 720.0, 360.0) / 120.0;
+            if (r > 1.0 - 0.3 * std::sqrt(std::sin(CV_PI * t)) + 2.0 / L.radius)
+                truth.at<uchar>(y, x) = 255;
+        }
+    ViewFieldSequence seq, moving;
+    for (int k = 0; k < 6; ++k) {
+        seq.add(withBody(k, 200.0));
+        moving.add(withBody(k, 200.0 + 50.0 * k)); // control: a body that moves is not static
+    }
+    const Mat still = seq.staticPixels();
+    const double found = countNonZero(still & truth) / static_cast<double>(countNonZero(truth));
+    const double wrong = countNonZero(still & field & ~truth) / static_cast<double>(countNonZero(field & ~truth));
+    std::printf("[static body] %.1f %% of the body found, %.2f %% of the rest of the field flagged\n", 100 * found,
+                100 * wrong);
+    EXPECT_GT(found, 0.9);
+    EXPECT_LT(wrong, 0.03);
+    const Mat stillMoving = moving.staticPixels();
+    EXPECT_LT(countNonZero(stillMoving & truth), 0.1 * countNonZero(truth));
+    // Fewer than 3 frames: nothing is told static.
+    ViewFieldSequence two;
+    two.add(withBody(0, 200.0));
+    two.add(withBody(1, 200.0));
+    EXPECT_EQ(countNonZero(two.staticPixels()), 0);
+
+    const ViewField vf = seq.detect();
+    const double dc = norm(vf.center - L.c), dr = std::abs(vf.radius - L.radius) / L.radius;
+    std::printf("[static body, frames together] centre error %.3f px, radius error %.4f %%\n", dc, 100 * dr);
+    EXPECT_LT(dc, kCentreTol);
+    EXPECT_LT(dr, kSeqRadiusTol);
+}
+
+TEST(ViewFieldSequence, clearErrors)
+{
+    ViewFieldSequence seq;
+    expectThrowsWith([&] { seq.detect(); }, "no frame");
+    EXPECT_TRUE(seq.staticPixels().empty());
+    seq.add(Mat(100, 120, CV_8U, Scalar(3)));
+    expectThrowsWith([&] { seq.add(Mat(100, 100, CV_8U, Scalar(3))); }, "one size");
+    expectThrowsWith([&] { seq.add(Mat()); }, "ViewFieldSequence::add: image is empty");
+    expectThrowsWith([&] { seq.staticPixels(0.0); }, "tolerance");
+}
+
+TEST(ViewField, userMask)
+{
+    // A bright label burnt in over the rim (a date stamp touching the field), masked out: the rest of the rim gives
+    // the field. Control: a mask that leaves only the label's corner fails.
+    const TestLens L = kCauseLens;
+    Mat img = toSensor8(sequenceFrame(Size(640, 480), L, 0), 1.5, 800);
+    rectangle(img, Rect(380, 400, 260, 80), Scalar::all(230), FILLED);
+    ViewFieldParams p;
+    p.mask = Mat(img.size(), CV_8U, Scalar(255));
+    p.mask(Rect(370, 390, 270, 90)).setTo(0);
+    expectField(detectViewField(img, p), L, "user mask");
+    ViewFieldParams wrong;
+    wrong.mask = Mat(img.size(), CV_8U, Scalar(0));
+    wrong.mask(Rect(320, 300, 320, 180)).setTo(255);
+    bool off = true;
+    try {
+        const ViewField vf = detectViewField(img, wrong);
+        off = norm(vf.center - L.c) > kCentreTol || std::abs(vf.radius - L.radius) > kRadiusTol * L.radius;
+    } catch (const cv::Exception&) {
+    }
+    EXPECT_TRUE(off);
+    ViewFieldParams bad;
+    bad.mask = Mat(10, 10, CV_8U, Scalar(255));
+    expectThrowsWith([&] { detectViewField(img, bad); }, "mask must be CV_8UC1");
+    bad.mask = Mat(img.size(), CV_8U, Scalar(0));
+    expectThrowsWith([&] { detectViewField(img, bad); }, "no pixel");
+}
+
+TEST(ViewField, raysBounded)
+{
+    const TestLens L = kCauseLens;
+    const Mat img = toSensor8(sequenceFrame(Size(640, 480), L, 0), 1.5, 801);
+    ViewFieldParams p;
+    p.rays = 10000000;
+    expectThrowsWith([&] { detectViewField(img, p); }, "rays must be in [0, 65536]");
+    p.rays = -1;
+    expectThrowsWith([&] { detectViewField(img, p); }, "rays must be in [0, 65536]");
+    p.rays = 720;
+    expectField(detectViewField(img, p), L, "720 rays");
+}

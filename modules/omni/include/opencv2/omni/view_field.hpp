@@ -100,6 +100,56 @@ CV_EXPORTS ViewField detectViewField(InputArray image, const ViewFieldParams& pa
 CV_EXPORTS RotatedRect detectViewField(InputArray image, CV_OUT Point2d& center, CV_OUT double& radius,
                                        OutputArray affine = noArray(), bool allowEllipse = true);
 
+/** @brief The view field seen by a sequence of images from one camera, and the pixels that do not change over it.
+
+Where one frame cannot show the whole boundary (a dark room at the rim, the sun bleeding across it, a hand over
+the lens), the frames together can: the scene moves in front of the lens, the boundary stays. The sequence keeps,
+per pixel, the maximum of the brightness over the frames (the view field at its most visible) and the minimum and
+maximum of the lightly smoothed brightness. Pixels inside the field that stay the same while the scene moves are
+the camera's own body, a tripod or the operator: staticPixels() finds them, and detect() leaves them out of the
+boundary fit. Memory: three CV_32F images of the frame size, whatever the number of frames.
+
+@code
+    cv::omni::ViewFieldSequence seq;
+    for (const cv::Mat& img : images)
+        seq.add(img);
+    cv::omni::ViewField vf = seq.detect();        // the field of all frames together
+    cv::Mat usable = ~seq.staticPixels();         // 255 where features may be detected
+@endcode
+*/
+class CV_EXPORTS ViewFieldSequence {
+public:
+    /** @brief Adds a frame: the image types of detectViewField(); every frame of one size. Throws cv::Exception
+    on an image detectViewField() refuses or of another size than the first. */
+    void add(InputArray image);
+
+    //! the number of frames added
+    int frames() const { return frames_; }
+
+    /** @brief The per-pixel maximum of the brightness (the brightest colour channel, integers scaled to [0, 1])
+    over the frames, CV_32F; empty before the first frame. */
+    Mat maxImage() const { return max_; }
+
+    /** @brief The pixels whose content does not change over the sequence: CV_8U, 255 where the smoothed
+    brightness (Gaussian, sigma 1.5 px) varied by less than `tolerance` times the image's brightness range over
+    the frames while brighter than the dark border by more than that, in connected regions of at least `minArea`
+    pixels, widened by 2 px. All 0 with fewer than 3 frames (nothing can be told static). Uniform scene areas
+    that no motion changes (a clear sky, a blank wall) count as static too: they hold no features either.
+    @param tolerance in (0, 1).
+    @param minArea pixels, >= 1. */
+    Mat staticPixels(double tolerance = 0.02, int minArea = 200) const;
+
+    /** @brief The view field of the frames together: detectViewField() on maxImage(), the static pixels
+    (staticPixels() with its defaults, 3 frames or more) and the pixels params.mask marks unusable left out.
+    Where the static pixels leave too little of the rim to fit, they are used after all. Throws cv::Exception
+    as detectViewField() does, and when no frame was added. */
+    ViewField detect(const ViewFieldParams& params = ViewFieldParams()) const;
+
+private:
+    int frames_ = 0;
+    Mat max_, smoothMin_, smoothMax_;
+};
+
 //! @}
 
 } // namespace omni
