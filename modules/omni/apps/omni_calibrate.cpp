@@ -74,6 +74,7 @@ struct Options {
     int maxGap = 1;
     std::vector<double> center;
     double radius = 0;
+    std::string mask;  // --mask FILE; empty: mask.png in the images folder, if there is one
     bool quiet = false;
 };
 
@@ -207,6 +208,9 @@ struct Frame {
 /** The image files of the folder: regular files sorted by name. Files without an image extension are skipped with
 a warning; a file with an image extension that cannot be decoded is an error when it is read (dropping it would
 silently break the sequence). */
+//! The mask of usable pixels that an images folder may hold (used when --mask is not given).
+const char* const kMaskName = "mask.png";
+
 std::vector<Frame> listImages(const std::string& folder, Progress& progress)
 {
     const fs::path dir(folder);
@@ -225,6 +229,8 @@ std::vector<Frame> listImages(const std::string& folder, Progress& progress)
         const std::string name = e.path().filename().string();
         if (name.empty() || name[0] == '.')
             continue;  // hidden files (editor swap files, .DS_Store, ...)
+        if (name == kMaskName)
+            continue;  // the mask of usable pixels, not a frame
         if (e.is_directory(ec))
             continue;
         if (hasImageExtension(e.path()))
@@ -302,8 +308,11 @@ double median(std::vector<double> v)
 /** Reads every image once: checks that it decodes and that all have one size (before any long work), and detects
 the view field in each unless it is given. Returns the fields (`ok` marks the frames where one was found). */
 std::vector<cv::omni::ViewField> readAllImages(const std::vector<Frame>& frames, bool detect, std::vector<char>& ok,
-                                               cv::Size& size, Progress& progress)
+                                               cv::Size& size, const cv::Mat& mask, cv::omni::ViewFieldSequence& seq,
+                                               Progress& progress)
 {
+    cv::omni::ViewFieldParams params;
+    params.mask = mask;
     progress.stage("reading " + std::to_string(frames.size()) + " images" +
                    (detect ? " and detecting the view field in every one" : ""));
     std::vector<cv::omni::ViewField> fields(frames.size());
@@ -311,12 +320,16 @@ std::vector<cv::omni::ViewField> readAllImages(const std::vector<Frame>& frames,
     for (size_t k = 0; k < frames.size(); ++k) {
         const cv::Mat img = readImage(frames, k, size);
         const int n = static_cast<int>(frames.size());
+        if (!mask.empty() && mask.size() != size)
+            throw Failure("the mask is " + std::to_string(mask.cols) + "x" + std::to_string(mask.rows) +
+                          " but the images are " + std::to_string(size.width) + "x" + std::to_string(size.height));
+        seq.add(img);
         if (!detect) {
             progress.item(static_cast<int>(k + 1), n, frames[k].name(), false);
             continue;
         }
         try {
-            fields[k] = cv::omni::detectViewField(img);
+            fields[k] = cv::omni::detectViewField(img, params);
             ok[k] = 1;
             progress.item(static_cast<int>(k + 1), n,
                           frames[k].name() + ": centre (" + fmt("%.2f", fields[k].center.x) + ", " +
@@ -330,8 +343,28 @@ std::vector<cv::omni::ViewField> readAllImages(const std::vector<Frame>& frames,
 }
 
 /** The view field of the lens from those of the frames: the median, frames that disagree reported and left out. */
+/** The view field of the frames together (ViewFieldSequence::detect), where the frames one by one give none. */
+cv::omni::ViewField jointViewField(const cv::omni::ViewFieldSequence& seq, const cv::Mat& mask, const std::string& why,
+                                   Progress& progress)
+{
+    cv::omni::ViewFieldParams params;
+    params.mask = mask;
+    cv::omni::ViewField vf;
+    try {
+        vf = seq.detect(params);
+    } catch (const cv::Exception& e) {
+        throw Failure(why + "; the images together give none either (" + e.err +
+                      "); give the view field with --center X Y --radius R");
+    }
+    progress.stage(why + "; the view field of the " + std::to_string(seq.frames()) + " images together: centre (" +
+                   fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) + "), radius " + fmt("%.2f", vf.radius) +
+                   " px" + (vf.elliptic ? ", elliptic" : ""));
+    return vf;
+}
+
 cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, const std::vector<cv::omni::ViewField>& fields,
-                                    const std::vector<char>& ok, Progress& progress)
+                                    const std::vector<char>& ok, const cv::omni::ViewFieldSequence& seq,
+                                    const cv::Mat& mask, Progress& progress)
 {
     std::vector<double> cx, cy, rad, a00, a01, a11;
     for (size_t k = 0; k < frames.size(); ++k)
@@ -341,8 +374,7 @@ cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, const std:
             rad.push_back(fields[k].radius);
         }
     if (cx.empty())
-        throw Failure("the view field of the lens was found in none of the images (the area outside the lens "
-                      "must be darker than the image inside it); give it with --center X Y --radius R");
+        return jointViewField(seq, mask, "the view field was found in none of the images one by one", progress);
 
     // One lens took every image: a frame whose field differs from the median by more than 1 % of the radius
     // (at least 1.5 px) is reported and left out of the median.
@@ -363,8 +395,8 @@ cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, const std:
             agree.push_back(static_cast<int>(k));
     }
     if (2 * agree.size() < cx.size() || agree.empty())
-        throw Failure("the view fields of the images disagree (fewer than half lie within " + fmt("%.1f", tol) +
-                      " px of the median): are they from one camera? Give the field with --center X Y --radius R");
+        return jointViewField(seq, mask, "the view fields of the images one by one disagree (fewer than half lie within " +
+                                             fmt("%.1f", tol) + " px of the median)", progress);
 
     cx.clear(), cy.clear(), rad.clear();
     for (int k : agree) {
@@ -390,6 +422,48 @@ cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, const std:
                    "), radius " + fmt("%.2f", vf.radius) + " px (median of " + std::to_string(agree.size()) +
                    " images)" + (vf.elliptic ? ", elliptic" : ""));
     return vf;
+}
+
+/** The user's mask of usable pixels (non-zero = usable): --mask FILE, else mask.png in the images folder; empty
+when there is neither. */
+cv::Mat readMask(const Options& opt, Progress& progress)
+{
+    const fs::path file = opt.mask.empty() ? fs::path(opt.images) / kMaskName : fs::path(opt.mask);
+    std::error_code ec;
+    if (opt.mask.empty() && !fs::is_regular_file(file, ec))
+        return cv::Mat();
+    const std::string what = opt.mask.empty() ? "the mask '" + file.string() + "'" : "--mask '" + opt.mask + "'";
+    if (!fs::is_regular_file(file, ec))
+        throw Failure(what + " is not a file");
+    cv::Mat m;
+    try {
+        m = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+    } catch (const cv::Exception& e) {
+        throw Failure("cannot read " + what + ": " + e.err);
+    }
+    if (m.empty())
+        throw Failure("cannot read " + what + ": not an image, damaged, or a format this OpenCV cannot decode");
+    m = m != 0;
+    if (cv::countNonZero(m) == 0)
+        throw Failure(what + " marks no pixel as usable (non-zero = usable)");
+    progress.stage("mask " + file.string() + ": " + fmt("%.1f", 100.0 * cv::countNonZero(m) / m.total()) +
+                   " % of the pixels usable");
+    return m;
+}
+
+/** The pixels features may use: the user's mask less the static pixels of the sequence (the camera's body). */
+cv::Mat usablePixels(const cv::Mat& mask, const cv::omni::ViewFieldSequence& seq, Progress& progress)
+{
+    const cv::Mat still = seq.staticPixels();
+    if (still.empty() || cv::countNonZero(still) == 0)
+        return mask;
+    cv::Mat usable = still == 0;
+    if (!mask.empty())
+        usable &= mask;
+    progress.stage("static pixels (the camera body, content that does not change over the images): " +
+                   fmt("%.1f", 100.0 * cv::countNonZero(still) / still.total()) + " % of the image, left out of the "
+                   "features");
+    return usable;
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -424,8 +498,8 @@ std::vector<cv::omni::detail::ImageFeatures> detectFeatures(const std::vector<Fr
     return features;
 }
 
-Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& vf, const Options& opt,
-                   cv::Size& size, Progress& progress)
+Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& vf, const cv::Mat& usable,
+                   const Options& opt, cv::Size& size, Progress& progress)
 {
     const int kMinMatches = 15;  // the 15-point model needs at least 15 correspondences
     const int numFrames = static_cast<int>(frames.size());
@@ -434,6 +508,7 @@ Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& 
     mp.center = vf.center;
     mp.radius = vf.radius;
     mp.affine = vf.affine;
+    mp.mask = usable;
     std::vector<std::string> errors;
     const std::vector<cv::omni::detail::ImageFeatures> features = detectFeatures(frames, mp, size, errors, progress);
 
@@ -924,7 +999,9 @@ int run(const Options& opt)
     const bool given = opt.radius > 0;
     std::vector<char> ok;
     cv::Size size;
-    const std::vector<cv::omni::ViewField> fields = readAllImages(frames, !given, ok, size, progress);
+    const cv::Mat mask = readMask(opt, progress);
+    cv::omni::ViewFieldSequence seq;
+    const std::vector<cv::omni::ViewField> fields = readAllImages(frames, !given, ok, size, mask, seq, progress);
     cv::omni::ViewField vf;
     if (given) {
         vf.center = cv::Point2d(opt.center[0], opt.center[1]);
@@ -932,7 +1009,7 @@ int run(const Options& opt)
         progress.stage("view field given: centre (" + fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) +
                        "), radius " + fmt("%.2f", vf.radius) + " px");
     } else {
-        vf = commonViewField(frames, fields, ok, progress);
+        vf = commonViewField(frames, fields, ok, seq, mask, progress);
     }
     try {
         vf.camera(opt.fov).validate();
@@ -940,7 +1017,7 @@ int run(const Options& opt)
         throw Failure("the view field and --fov do not make a valid lens: " + e.err);
     }
 
-    const Matches m = matchPairs(frames, vf, opt, size, progress);
+    const Matches m = matchPairs(frames, vf, usablePixels(mask, seq, progress), opt, size, progress);
     const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, progress);
     writeOutputs(opt, res, frames, size, progress);
     if (!opt.quiet)
@@ -1037,6 +1114,10 @@ int main(int argc, char** argv)
                    "top-left pixel); with --radius it replaces the detection of the view field")
         ->expected(2);
     app.add_option("--radius", opt.radius, "View-field radius in pixels; with --center");
+    app.add_option("--mask", opt.mask,
+                   "Image of the usable pixels (non-zero = usable), the size of the images: masked-out pixels (the "
+                   "camera body, a tripod, a date stamp) are used neither for the view field nor for features. "
+                   "Default: mask.png in the --images folder, if there is one");
     app.add_flag("--quiet", opt.quiet, "No progress (warnings and errors are still printed on stderr)");
 
     try {

@@ -73,10 +73,30 @@ Mat viewFieldMask(Size size, Point2d c, double radius, const Matx22d& A, double 
     return mask;
 }
 
+/** The user's mask of usable pixels (MatchFeaturesParams::mask), eroded so that a keypoint keeps 4 px from the
+unusable ones; empty when there is none. */
+Mat usableFor(const Mat& gray, const MatchFeaturesParams& p, const std::string& name)
+{
+    if (p.mask.empty())
+        return Mat();
+    if (p.mask.size() != gray.size() || p.mask.type() != CV_8UC1)
+        CV_Error(Error::StsBadArg, format("matchFeatures: the mask must be CV_8UC1 of the size of %s, %d x %d (got "
+                                          "%s, %d x %d)", name.c_str(), gray.cols, gray.rows,
+                                          typeToString(p.mask.type()).c_str(), p.mask.cols, p.mask.rows));
+    Mat usable;
+    erode(p.mask != 0, usable, getStructuringElement(MORPH_ELLIPSE, Size(9, 9)), Point(-1, -1), 1, BORDER_CONSTANT,
+          Scalar(255));
+    return usable;
+}
+
 Mat maskFor(InputArray image, const Mat& gray, const MatchFeaturesParams& p, const std::string& name)
 {
-    if (!p.useViewField)
-        return Mat();
+    const Mat usable = usableFor(gray, p, name);
+    if (!p.useViewField) {
+        if (!usable.empty() && countNonZero(usable) == 0)
+            CV_Error(Error::StsBadArg, format("matchFeatures: the mask leaves no usable pixel of %s", name.c_str()));
+        return usable;
+    }
     Point2d c = p.center;
     double radius = p.radius;
     Matx22d A = p.affine;
@@ -91,11 +111,14 @@ Mat maskFor(InputArray image, const Mat& gray, const MatchFeaturesParams& p, con
                                     "images without a dark surround)", name.c_str(), e.err.c_str()));
         }
     }
-    const Mat mask = viewFieldMask(gray.size(), c, radius, A, p.rimMargin);
+    Mat mask = viewFieldMask(gray.size(), c, radius, A, p.rimMargin);
+    if (!usable.empty())
+        mask &= usable;
     if (countNonZero(mask) == 0)
-        CV_Error(Error::StsBadArg, format("matchFeatures: the view field (centre (%.1f, %.1f), radius %.1f) leaves "
-                                          "no pixel of %s (%d x %d)",
-                                          c.x, c.y, radius, name.c_str(), gray.cols, gray.rows));
+        CV_Error(Error::StsBadArg, format("matchFeatures: the view field (centre (%.1f, %.1f), radius %.1f)%s "
+                                          "leaves no pixel of %s (%d x %d)",
+                                          c.x, c.y, radius, usable.empty() ? "" : " and the mask", name.c_str(),
+                                          gray.cols, gray.rows));
     return mask;
 }
 

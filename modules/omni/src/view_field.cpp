@@ -761,7 +761,7 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
     Point2d c = c0;
     double rMin = 0.2 * r0, rMax = 2.0 * diag;
     FitResult circle, ellipse;
-    std::vector<Point2d> pts, outline; // outline: the points of the last search from the outside in
+    std::vector<Point2d> pts, outline; // outline: the points of the first search, from the image border inwards
     const double threshold = std::max(1.5, 0.0015 * r0);
     const FitResult* used = nullptr;
     for (int pass = 0; pass < (params.refineAtStep ? 4 : 2); ++pass) {
@@ -769,7 +769,8 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
                                          : std::min(4096, std::max(360, static_cast<int>(CV_PI * r0)));
         if (pass < 2) {
             pts = usablePoints(boundaryPoints(smooth, gx, gy, c, rMin, rMax, rays, lv), usable);
-            outline = pts;
+            if (pass == 0)
+                outline = pts;
         } else {
             const double window = pass == 2 ? std::max(6.0, 0.04 * r0) : std::max(3.0, 4.0 * used->rms + 1.5);
             std::vector<Point2d> guided = usablePoints(guidedBoundaryPoints(smooth, fineGx, fineGy, used->conic,
@@ -826,7 +827,8 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
                                          "90): cannot fit the view field reliably", arc));
     // The view field's boundary is the outermost edge: dark scene content puts boundary points inside the curve,
     // never outside. Many points well outside mean the bright region is not a circle or an ellipse.
-    // The points of the search from the outside in see the whole outline of the bright region.
+    // The points of the first search, from the image border inwards, see the whole outline of the bright region: a
+    // dark scene over most of the rim must not pass for a smaller field inside the real one.
     int beyond = 0;
     for (const Point2d& p : outline)
         if (conicDistance(chosen->conic, p) > std::max(3.0, 4.0 * threshold))

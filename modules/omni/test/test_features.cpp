@@ -141,6 +141,37 @@ TEST(MatchFeatures, optionsAndOutputTypes)
     EXPECT_GT(matchFeatures(v1, v2, w1, w2, noArray(), whole), 50);
 }
 
+TEST(MatchFeatures, userMask)
+{
+    // The left half of the image masked out (a camera body in view): no match has a point there, nor within 4 px
+    // of the mask's edge. Control: without the mask, many do.
+    MatchFeaturesParams p;
+    p.center = kLens.c;
+    p.radius = kLens.radius;
+    Mat m1, m2;
+    const int nAll = matchFeatures(pair().img1, pair().img2, m1, m2, noArray(), p);
+    int leftAll = 0;
+    for (int i = 0; i < nAll; ++i)
+        leftAll += m1.at<double>(i, 0) < 400 + 4 || m2.at<double>(i, 0) < 400 + 4;
+    p.mask = Mat(pair().img1.size(), CV_8U, Scalar(255));
+    p.mask.colRange(0, 400).setTo(0);
+    Mat q1, q2;
+    const int n = matchFeatures(pair().img1, pair().img2, q1, q2, noArray(), p);
+    int left = 0;
+    for (int i = 0; i < n; ++i)
+        left += q1.at<double>(i, 0) < 400 + 4 || q2.at<double>(i, 0) < 400 + 4;
+    std::printf("[mask] %d matches, %d on the masked side (without the mask: %d of %d)\n", n, left, leftAll, nAll);
+    EXPECT_GT(n, 30);
+    EXPECT_EQ(left, 0);
+    EXPECT_GT(leftAll, 30);
+    MatchFeaturesParams bad = p;
+    bad.mask = Mat(10, 10, CV_8U, Scalar(255));
+    Mat b1, b2;
+    expectThrowsWith([&] { matchFeatures(pair().img1, pair().img2, b1, b2, noArray(), bad); }, "mask must be CV_8UC1");
+    bad.mask = Mat(pair().img1.size(), CV_8U, Scalar(0));
+    expectThrowsWith([&] { matchFeatures(pair().img1, pair().img2, b1, b2, noArray(), bad); }, "and the mask");
+}
+
 TEST(MatchFeatures, clearErrors)
 {
     Mat p1, p2;

@@ -391,6 +391,8 @@ TEST(ViewFieldSequence, framesTogetherWhereNoFrameShowsTheField)
         // Control: no frame alone gives the field (an error, or a field off the tolerance).
         try {
             const ViewField one = detectViewField(img);
+            std::printf("[one frame of six] frame %d: centre error %.2f px, radius error %.3f %%\n", k,
+                        norm(one.center - L.c), 100 * std::abs(one.radius - L.radius) / L.radius);
             failed += norm(one.center - L.c) > kCentreTol || std::abs(one.radius - L.radius) > kSeqRadiusTol * L.radius;
         } catch (const cv::Exception& e) {
             std::printf("[one frame of six] frame %d: %s\n", k, e.err.c_str());

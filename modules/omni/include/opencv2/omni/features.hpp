@@ -29,6 +29,11 @@ struct CV_EXPORTS MatchFeaturesParams {
     Point2d center = Point2d(0, 0);
     double radius = 0;
     Matx22d affine = Matx22d::eye();
+    /** Optional CV_8UC1 mask of the image's size (both images, when they differ in size: each must match):
+    non-zero = usable pixels. Keypoints are detected only on usable pixels at least 4 px from an unusable one
+    (the camera's body, a tripod: content that moves with the camera and would match itself); combined with the
+    view field. Empty: every pixel is usable. */
+    Mat mask;
 };
 
 /** @brief Point correspondences between two images of a fisheye camera: OpenCV's SIFT keypoints inside the view
