@@ -510,7 +510,7 @@ def cubemapFaceRotation(face: typing.SupportsInt | typing.SupportsIndex) -> nump
     """
     Rotation of a CUBEMAP face (CUBEMAP_FRONT ... CUBEMAP_DOWN): d_face = cubemapFaceRotation(face) @ d_cube. Face k equals the PERSPECTIVE view (s, s), fov 90, R = cubemapFaceRotation(k) @ R.
     """
-def detectViewField(image: numpy.typing.ArrayLike, allowEllipse: bool = True, rays: typing.SupportsInt | typing.SupportsIndex = 0, ellipseTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.5, minContrast: typing.SupportsFloat | typing.SupportsIndex = 0.08, return_ellipse: bool = False) -> tuple:
+def detectViewField(image: numpy.typing.ArrayLike, allowEllipse: bool = True, rays: typing.SupportsInt | typing.SupportsIndex = 0, ellipseTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.5, minContrast: typing.SupportsFloat | typing.SupportsIndex = 0.08, return_ellipse: bool = False, mask: typing.Any = None, refineAtStep: bool = True) -> tuple:
     """
     The view field of a fisheye image (the paper's step 1): its circle, or ellipse.
     
@@ -526,8 +526,10 @@ def detectViewField(image: numpy.typing.ArrayLike, allowEllipse: bool = True, ra
     for a circular field): exactly OmniCamera's center, radius and affine.
     
     allowEllipse=False fits a circle only; an ellipse is reported only when its semi-axes differ by more than
-    ellipseTolerance pixels. rays: number of rays (0 = automatic). minContrast: rise above the background, as a
-    fraction of the median brightness inside, that counts as inside the field.
+    ellipseTolerance pixels. rays: number of rays in [0, 65536] (0 = automatic). minContrast: rise above the
+    background, as a fraction of the median brightness inside, that counts as inside the field. mask: optional
+    (H, W) array, non-zero = usable pixels (masked-out pixels give no boundary point). refineAtStep=False keeps the
+    boundary points of the threshold walk instead of the brightness step near the fitted curve.
     Raises ValueError when no view field is found (e.g. an all-black or all-white image), saying why.
     """
 def findEssentialWithLens(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> tuple[typing.Any, numpy.ndarray]:

@@ -59,9 +59,17 @@ void register_images(py::module_& m)
     m.def(
         "detectViewField",
         [](const ArrayLike& image, bool allowEllipse, int rays, double ellipseTolerance, double minContrast,
-           bool return_ellipse) -> py::tuple {
+           bool return_ellipse, const py::object& mask, bool refineAtStep) -> py::tuple {
             const cv::Mat img = imageFromNumpy(image, "image");
             cv::omni::ViewFieldParams p;
+            if (!mask.is_none()) {
+                const cv::Mat m = imageFromNumpy(mask, "mask");
+                if (m.channels() != 1 || m.size() != img.size())
+                    throw py::value_error("mask must be a 2-d array of the image's height and width (non-zero = "
+                                          "usable pixels)");
+                p.mask = m != 0;
+            }
+            p.refineAtStep = refineAtStep;
             p.allowEllipse = allowEllipse;
             if (rays < 0)
                 throw py::value_error("rays must be >= 0 (0 chooses automatically)");
@@ -81,7 +89,8 @@ void register_images(py::module_& m)
             return py::make_tuple(pointTuple(vf.center), vf.radius, ellipse, toNumpy(cv::Mat(vf.affine)));
         },
         py::arg("image"), py::arg("allowEllipse") = true, py::arg("rays") = 0, py::arg("ellipseTolerance") = 0.5,
-        py::arg("minContrast") = 0.08, py::arg("return_ellipse") = false,
+        py::arg("minContrast") = 0.08, py::arg("return_ellipse") = false, py::arg("mask") = py::none(),
+        py::arg("refineAtStep") = true,
         R"doc(
 The view field of a fisheye image (the paper's step 1): its circle, or ellipse.
 
@@ -97,8 +106,10 @@ the 2x2 matrix A, symmetric with det 1, such that the boundary is |A (u - center
 for a circular field): exactly OmniCamera's center, radius and affine.
 
 allowEllipse=False fits a circle only; an ellipse is reported only when its semi-axes differ by more than
-ellipseTolerance pixels. rays: number of rays (0 = automatic). minContrast: rise above the background, as a
-fraction of the median brightness inside, that counts as inside the field.
+ellipseTolerance pixels. rays: number of rays in [0, 65536] (0 = automatic). minContrast: rise above the
+background, as a fraction of the median brightness inside, that counts as inside the field. mask: optional
+(H, W) array, non-zero = usable pixels (masked-out pixels give no boundary point). refineAtStep=False keeps the
+boundary points of the threshold walk instead of the brightness step near the fitted curve.
 Raises ValueError when no view field is found (e.g. an all-black or all-white image), saying why.
 )doc");
 

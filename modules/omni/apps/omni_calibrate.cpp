@@ -373,8 +373,10 @@ cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, const std:
             cy.push_back(fields[k].center.y);
             rad.push_back(fields[k].radius);
         }
-    if (cx.empty())
-        return jointViewField(seq, mask, "the view field was found in none of the images one by one", progress);
+    // Frames that show too little of the rim give no field; the frames together may show all of it.
+    if (2 * cx.size() < frames.size())
+        return jointViewField(seq, mask, "the view field was found in " + std::to_string(cx.size()) + " of the " +
+                                             std::to_string(frames.size()) + " images one by one", progress);
 
     // One lens took every image: a frame whose field differs from the median by more than 1 % of the radius
     // (at least 1.5 px) is reported and left out of the median.
@@ -395,8 +397,8 @@ cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, const std:
             agree.push_back(static_cast<int>(k));
     }
     if (2 * agree.size() < cx.size() || agree.empty())
-        return jointViewField(seq, mask, "the view fields of the images one by one disagree (fewer than half lie within " +
-                                             fmt("%.1f", tol) + " px of the median)", progress);
+        throw Failure("the view fields of the images disagree (fewer than half lie within " + fmt("%.1f", tol) +
+                      " px of the median): are they from one camera? Give the field with --center X Y --radius R");
 
     cx.clear(), cy.clear(), rad.clear();
     for (int k : agree) {

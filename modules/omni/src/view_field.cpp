@@ -772,7 +772,7 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
             if (pass == 0)
                 outline = pts;
         } else {
-            const double window = pass == 2 ? std::max(6.0, 0.04 * r0) : std::max(3.0, 4.0 * used->rms + 1.5);
+            const double window = pass == 2 ? std::max(6.0, 0.06 * r0) : std::max(3.0, 4.0 * used->rms + 1.5);
             std::vector<Point2d> guided = usablePoints(guidedBoundaryPoints(smooth, fineGx, fineGy, used->conic,
                                                                             rays, window, lv), usable);
             if (guided.size() < 12)

@@ -73,11 +73,20 @@ the rim. It
 2. casts rays from the rough centre and walks each one inwards from the image border: the first place where
    the (slightly smoothed) brightness rises clearly above the background outside the field is the view-field
    boundary on that ray, located to sub-pixel precision at the peak of the radial derivative. Rays whose rim
-   is dark give a point further in, and rays that leave the image before the field ends give none;
-3. fits a circle and an ellipse to these points robustly (RANSAC, then iteratively reweighted
-   Gauss-Newton on the geometric distance with 3-sigma outlier rejection), and repeats steps 2-3 once from
-   the fitted centre.
-An ellipse is returned only when it beats the circle by more than params.ellipseTolerance.
+   is dark give a point further in, and rays that leave the image before the field ends give none, so a
+   circle clipped by the image borders (a "full-frame" fisheye) is fitted to its visible arcs;
+3. fits a circle and an ellipse to these points with the project's robust loop (RANSAC on 3- and 5-point
+   samples, MSAC scoring and local optimisation on the geometric distance), then iteratively reweighted
+   Gauss-Newton with 3-sigma outlier rejection, and repeats steps 2-3 once from the fitted centre;
+4. (params.refineAtStep) searches each ray again in a window around the fitted curve for the outermost
+   significant brightness step (a rise of at least 5 noise standard deviations, or 1 % of the field's contrast,
+   across 5 px), located on a finer gradient, and fits again; twice, the window shrinking with the fit's
+   spread. A rim that vignetting or a dark scene makes dim, or that a dark body covers, still shows a step
+   where the threshold walk saw none.
+An ellipse is returned only when it beats the circle by more than params.ellipseTolerance. The points of the
+first search must not lie outside the result (more than 10 % of them beyond it is an error): a scene dark over
+most of the rim does not pass for a smaller field inside the true one. Where no single frame shows enough of
+the rim, ViewFieldSequence finds the field of the frames together.
 
 @param image the fisheye image: 1, 3 or 4 channels (the brightest colour channel is used; a 4th channel is
 ignored), CV_8U, CV_16U, CV_32F or CV_64F. The area outside the view field must be darker than the field
@@ -85,7 +94,11 @@ ignored), CV_8U, CV_16U, CV_32F or CV_64F. The area outside the view field must 
 @param params see ViewFieldParams.
 @return the view field. Throws cv::Exception with a message saying why when the image is empty, of an
 unsupported type, contains NaN or infinite values, has no contrast (all black, all white), has no dark
-border around a bright field, or when too few boundary points fit one circle or ellipse.
+border around a bright field, when too few boundary points fit one circle or ellipse or they cover less than
+90 degrees of it, when the bright region is not a circle or an ellipse, on a mask of the wrong type or size,
+and on parameters out of range (rays in [0, 65536], ellipseTolerance in [0, 1e6), minContrast in (0, 1)). No
+fallback is guessed: a caller that knows the lens may fall back on OmniCamera::fromViewField() with the image
+centre and its own radius.
 */
 CV_EXPORTS ViewField detectViewField(InputArray image, const ViewFieldParams& params = ViewFieldParams());
 
