@@ -1,5 +1,5 @@
 // End to end: detectViewField on images rendered by omni_render, against the view field the renderer was given
-// (issue 4: centre within 0.5 px, radius within 0.5 %). The lenses differ in size, position, aspect of the image,
+// (centre within 0.5 px, radius within 0.2 %). The lenses differ in size, position, aspect of the image,
 // field of view (up to 220 degrees) and distortion b, and every frame of a short sequence is checked: the scene
 // content near the rim (dark corners, the floor, bright ceiling) changes from frame to frame.
 #include "opencv2/omni/view_field.hpp"
@@ -50,7 +50,7 @@ fs::path render(const Lens& lens, int frames)
 
 class ViewFieldOnRenders : public ::testing::TestWithParam<Lens> {};
 
-TEST_P(ViewFieldOnRenders, CentreWithinHalfPixelRadiusWithinHalfPercent)
+TEST_P(ViewFieldOnRenders, CentreWithinHalfPixelRadiusWithinAFifthPercent)
 {
     const Lens lens = GetParam();
     const fs::path dir = render(lens, 3);
@@ -70,7 +70,7 @@ TEST_P(ViewFieldOnRenders, CentreWithinHalfPixelRadiusWithinHalfPercent)
                     100 * std::abs(vf.radius - R) / R);
         EXPECT_LT(cv::norm(vf.center - c), 0.5) << lens.name << " " << image << ": centre (" << vf.center.x << ", "
                                                 << vf.center.y << ") vs (" << c.x << ", " << c.y << ")";
-        EXPECT_LT(std::abs(vf.radius - R) / R, 0.005)
+        EXPECT_LT(std::abs(vf.radius - R) / R, 0.002)
             << lens.name << " " << image << ": radius " << vf.radius << " vs " << R;
         EXPECT_FALSE(vf.elliptic) << lens.name << " " << image << ": a circular field reported as an ellipse";
     }

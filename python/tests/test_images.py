@@ -186,6 +186,26 @@ def test_view_field_no_dark_border():
         cvomni.detectViewField(img, rays=-1)
 
 
+def test_view_field_rays_bound_and_mask(fisheye):
+    with pytest.raises(ValueError, match=r"rays must be in \[0, 65536\]"):
+        cvomni.detectViewField(fisheye, rays=10**7)
+    # A bright block over the rim at the right, masked out: the rest of the rim gives the field.
+    img = fisheye.copy()
+    img[200:380, 540:] = 255
+    mask = np.full(img.shape, 255, np.uint8)
+    mask[190:390, 530:] = 0
+    center, radius = cvomni.detectViewField(img, mask=mask)
+    assert math.hypot(center[0] - CENTER[0], center[1] - CENTER[1]) < 0.5
+    assert abs(radius - RADIUS) / RADIUS < 0.005
+    # Control: a mask that leaves only the block's corner gives no field.
+    wrong = np.zeros(img.shape, np.uint8)
+    wrong[150:430, 480:] = 255
+    with pytest.raises(ValueError):
+        cvomni.detectViewField(img, mask=wrong)
+    with pytest.raises(ValueError, match="mask must be a 2-d array"):
+        cvomni.detectViewField(img, mask=np.ones((10, 10), np.uint8))
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # matchFeatures
 

@@ -8,8 +8,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <functional>
 #include <vector>
@@ -57,6 +55,14 @@ Mat viewFieldBrightness(InputArray input, const char* caller)
     split(f, planes);
     Mat b = max(planes[0], planes[1]);
     return max(b, planes[2]);
+}
+
+void checkViewFieldMask(const Mat& mask, Size size, const char* caller)
+{
+    if (mask.size() != size || mask.type() != CV_8UC1)
+        CV_Error(Error::StsBadArg, format("%s: the mask must be CV_8UC1 of the image's size %d x %d (got %s, %d x %d)",
+                                          caller, size.width, size.height, typeToString(mask.type()).c_str(),
+                                          mask.cols, mask.rows));
 }
 
 } // namespace detail
@@ -662,11 +668,7 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
     const Mat bright = detail::viewFieldBrightness(image, "detectViewField");
     Mat usable;
     if (!params.mask.empty()) {
-        if (params.mask.size() != bright.size() || params.mask.type() != CV_8UC1)
-            CV_Error(Error::StsBadArg, format("detectViewField: the mask must be CV_8UC1 of the image's size %d x "
-                                              "%d (got %s, %d x %d)", bright.cols, bright.rows,
-                                              typeToString(params.mask.type()).c_str(), params.mask.cols,
-                                              params.mask.rows));
+        detail::checkViewFieldMask(params.mask, bright.size(), "detectViewField");
         // Boundary points need their 2.5 px neighbourhood on usable pixels (the step across the boundary).
         erode(params.mask != 0, usable, getStructuringElement(MORPH_ELLIPSE, Size(7, 7)), Point(-1, -1), 1,
               BORDER_CONSTANT, Scalar(255));
@@ -837,9 +839,6 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
         CV_Error(Error::StsError, format("detectViewField: %d of %d boundary points lie outside the best %s: the "
                                          "bright region is not a circular or elliptic view field", beyond,
                                          static_cast<int>(outline.size()), chosen == &ellipse ? "ellipse" : "circle"));
-    if (std::getenv("VF_DEBUG"))
-        for (const Point2d& p : pts)
-            std::printf("P %.3f %.3f %.3f\n", p.x, p.y, conicDistance(chosen->conic, p));
     double s1, s2, ang;
     conicAxes(chosen->conic, s1, s2, ang);
     vf.center = chosen->conic.c;

@@ -1,4 +1,5 @@
-// The brightness image that the view-field detection works on, shared by detectViewField and ViewFieldSequence.
+// The brightness image that the view-field detection works on, and the check of its mask: shared by detectViewField
+// and ViewFieldSequence.
 #ifndef OMNI_SRC_VIEW_FIELD_BRIGHTNESS_HPP
 #define OMNI_SRC_VIEW_FIELD_BRIGHTNESS_HPP
 
@@ -13,6 +14,9 @@ Throws cv::Exception, its message starting with `caller`, when the image is empt
 unsupported depth (CV_8U, CV_16U, CV_32F, CV_64F) or channel count (1, 3, 4), smaller than 16 x 16, or holds NaN
 or infinite values. */
 Mat viewFieldBrightness(InputArray image, const char* caller);
+
+/** Throws cv::Exception, its message starting with `caller`, unless mask is CV_8UC1 of the given size. */
+void checkViewFieldMask(const Mat& mask, Size size, const char* caller);
 
 } // namespace detail
 } // namespace omni

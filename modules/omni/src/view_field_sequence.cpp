@@ -95,11 +95,7 @@ ViewField ViewFieldSequence::detect(const ViewFieldParams& params) const
     ViewFieldParams p = params;
     Mat usable = still == 0;
     if (!params.mask.empty()) {
-        if (params.mask.size() != max_.size() || params.mask.type() != CV_8UC1)
-            CV_Error(Error::StsBadArg, format("ViewFieldSequence::detect: the mask must be CV_8UC1 of the frames' size "
-                                              "%d x %d (got %s, %d x %d)", max_.cols, max_.rows,
-                                              typeToString(params.mask.type()).c_str(), params.mask.cols,
-                                              params.mask.rows));
+        detail::checkViewFieldMask(params.mask, max_.size(), "ViewFieldSequence::detect");
         usable &= params.mask != 0;
     }
     p.mask = usable;

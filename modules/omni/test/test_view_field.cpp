@@ -6,8 +6,6 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <cstdlib>
 
 #include <cstdio>
 #include <functional>
@@ -215,6 +213,9 @@ TEST(ViewField, clearErrors)
     ViewFieldParams bad;
     bad.minContrast = 2.0;
     expectThrowsWith([&] { detectViewField(persp, bad); }, "minContrast");
+    ViewFieldParams huge;
+    huge.ellipseTolerance = 1e300;
+    expectThrowsWith([&] { detectViewField(persp, huge); }, "ellipseTolerance in [0, 1e6)");
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -257,8 +258,6 @@ SequenceErrors runSequence(const char* what, Size size, const TestLens& L, const
         const Mat img = cause(sequenceFrame(size, L, k), L, k);
         if (images)
             images->push_back(img);
-        if (const char* dump = std::getenv("VF_DUMP"))
-            cv::imwrite(std::string(dump) + "/" + what + std::to_string(k) + ".png", img);
         ViewField vf;
         try {
             vf = detectViewField(img, params);
