@@ -485,6 +485,13 @@ struct Levels {
 
 inline Point2d c2p(Point2d c, double r, double dx, double dy) { return Point2d(c.x + r * dx, c.y + r * dy); }
 
+/** Unit direction of ray k of `rays`, evenly spaced, half a step off the axes. */
+inline Point2d rayDirection(int k, int rays)
+{
+    const double alpha = 2.0 * CV_PI * (k + 0.5) / rays;
+    return Point2d(std::cos(alpha), std::sin(alpha));
+}
+
 /** Distance along (dx, dy) from c to the border of the image (kept `margin` pixels inside). */
 double distanceToBorder(Point2d c, double dx, double dy, Size size, double margin)
 {
@@ -513,8 +520,8 @@ std::vector<Point2d> boundaryPoints(const Mat& smooth, const Mat& gx, const Mat&
     out.reserve(rays);
     const Size size = smooth.size();
     for (int k = 0; k < rays; ++k) {
-        const double alpha = 2.0 * CV_PI * (k + 0.5) / rays;
-        const double dx = std::cos(alpha), dy = std::sin(alpha);
+        const Point2d d = rayDirection(k, rays);
+        const double dx = d.x, dy = d.y;
         // Centre may lie outside the image when the field is cut: start where the ray enters the image.
         const double rEnd = std::min(rMax, distanceToBorder(c, dx, dy, size, 1.0));
         if (!(rEnd > rMin + 10.0))
@@ -595,8 +602,8 @@ std::vector<Point2d> guidedBoundaryPoints(const Mat& smooth, const Mat& gx, cons
     out.reserve(rays);
     const Size size = smooth.size();
     for (int k = 0; k < rays; ++k) {
-        const double alpha = 2.0 * CV_PI * (k + 0.5) / rays;
-        const double dx = std::cos(alpha), dy = std::sin(alpha);
+        const Point2d d = rayDirection(k, rays);
+        const double dx = d.x, dy = d.y;
         const double rho = conicRadiusAlong(e, dx, dy);
         const double border = distanceToBorder(e.c, dx, dy, size, 1.0);
         const double rOut = rho + window;

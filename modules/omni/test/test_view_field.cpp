@@ -283,6 +283,15 @@ void expectSequence(const SequenceErrors& e, const char* what)
 
 const int kFrames = 5;
 
+/** The field of a sequence's frames together against the truth, at the bounds of every frame. */
+void expectSequenceField(const ViewField& vf, const TestLens& L, const char* what)
+{
+    const double dc = norm(vf.center - L.c), dr = std::abs(vf.radius - L.radius) / L.radius;
+    std::printf("[%s] centre error %.3f px, radius error %.4f %%\n", what, dc, 100 * dr);
+    EXPECT_LT(dc, kCentreTol) << what;
+    EXPECT_LT(dr, kSeqRadiusTol) << what;
+}
+
 } // namespace
 
 TEST(ViewFieldCauses, vignettingIntoTheBorder)
@@ -400,11 +409,7 @@ TEST(ViewFieldSequence, framesTogetherWhereNoFrameShowsTheField)
     }
     EXPECT_EQ(failed, 6);
     EXPECT_EQ(seq.frames(), 6);
-    const ViewField vf = seq.detect();
-    const double dc = norm(vf.center - L.c), dr = std::abs(vf.radius - L.radius) / L.radius;
-    std::printf("[frames together] centre error %.3f px, radius error %.4f %%\n", dc, 100 * dr);
-    EXPECT_LT(dc, kCentreTol);
-    EXPECT_LT(dr, kSeqRadiusTol);
+    expectSequenceField(seq.detect(), L, "frames together");
 }
 
 TEST(ViewFieldSequence, staticBodyFoundAndLeftOut)
@@ -449,11 +454,7 @@ TEST(ViewFieldSequence, staticBodyFoundAndLeftOut)
     two.add(withBody(1, 200.0));
     EXPECT_EQ(countNonZero(two.staticPixels()), 0);
 
-    const ViewField vf = seq.detect();
-    const double dc = norm(vf.center - L.c), dr = std::abs(vf.radius - L.radius) / L.radius;
-    std::printf("[static body, frames together] centre error %.3f px, radius error %.4f %%\n", dc, 100 * dr);
-    EXPECT_LT(dc, kCentreTol);
-    EXPECT_LT(dr, kSeqRadiusTol);
+    expectSequenceField(seq.detect(), L, "static body, frames together");
 }
 
 TEST(ViewFieldSequence, clearErrors)
