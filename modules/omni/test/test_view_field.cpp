@@ -8,6 +8,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cstdio>
+#include <functional>
+#include <map>
+#include <tuple>
+#include <vector>
 #include <string>
 
 using namespace cv;
@@ -209,4 +213,298 @@ TEST(ViewField, clearErrors)
     ViewFieldParams bad;
     bad.minContrast = 2.0;
     expectThrowsWith([&] { detectViewField(persp, bad); }, "minContrast");
+    ViewFieldParams huge;
+    huge.ellipseTolerance = 1e300;
+    expectThrowsWith([&] { detectViewField(persp, huge); }, "ellipseTolerance in [0, 1e6)");
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// View fields as real sensors give them: every frame of a sequence (the scene turns in front of the lens), each
+// cause of a wrong field on its own, the centre within 0.5 px and the radius within 0.2 %.
+
+namespace {
+
+const double kSeqRadiusTol = 0.002; // relative
+
+/** One cause applied to a render (CV_32FC3) of frame k, returning the 8-bit sensor image. */
+using Cause = std::function<Mat(Mat render, const TestLens& L, int k)>;
+
+/** Frame k of the sequence: the random panorama turned by 23 k degrees about the vertical and tilted a little. */
+Mat sequenceFrame(Size size, const TestLens& L, int k)
+{
+    static const Mat pano = randomPanorama(Size(720, 360), 11, 1500);
+    // The renders are cached: the causes and their controls share the lens kCauseLens.
+    static std::map<std::tuple<int, int, double, double, double, int>, Mat> cache;
+    const auto key = std::make_tuple(size.width, size.height, L.c.x, L.c.y, L.radius, k);
+    auto it = cache.find(key);
+    if (it == cache.end())
+        it = cache.emplace(key, renderFisheye(size, L, equirectTexture(pano), rotY(23.0 * k) * rotX(5.0 * std::sin(k)),
+                                              2)).first;
+    return it->second.clone();
+}
+
+//! The lens of the cause tests: a 190-degree circle in a 640 x 480 image.
+const TestLens kCauseLens = TestLens::make(Point2d(320.6, 241.3), 218.0, 190.0);
+
+struct SequenceErrors {
+    double centre = 0, radius = 0; // worst over the frames (px, relative)
+};
+
+SequenceErrors runSequence(const char* what, Size size, const TestLens& L, const Cause& cause, int frames,
+                           const ViewFieldParams& params = ViewFieldParams(), std::vector<Mat>* images = nullptr)
+{
+    SequenceErrors worst;
+    for (int k = 0; k < frames; ++k) {
+        const Mat img = cause(sequenceFrame(size, L, k), L, k);
+        if (images)
+            images->push_back(img);
+        ViewField vf;
+        try {
+            vf = detectViewField(img, params);
+        } catch (const cv::Exception& e) {
+            std::printf("[%s] frame %d: %s\n", what, k, e.err.c_str());
+            worst.centre = worst.radius = 1e9;
+            continue;
+        }
+        const double dc = norm(vf.center - L.c), dr = std::abs(vf.radius - L.radius) / L.radius;
+        std::printf("[%s] frame %d: centre error %.3f px, radius error %.4f %% (%d of %d inliers)\n", what, k, dc,
+                    100 * dr, vf.inliers, vf.boundaryPoints);
+        worst.centre = std::max(worst.centre, dc);
+        worst.radius = std::max(worst.radius, dr);
+    }
+    return worst;
+}
+
+void expectSequence(const SequenceErrors& e, const char* what)
+{
+    EXPECT_LT(e.centre, kCentreTol) << what;
+    EXPECT_LT(e.radius, kSeqRadiusTol) << what;
+}
+
+const int kFrames = 5;
+
+/** The field of a sequence's frames together against the truth, at the bounds of every frame. */
+void expectSequenceField(const ViewField& vf, const TestLens& L, const char* what)
+{
+    const double dc = norm(vf.center - L.c), dr = std::abs(vf.radius - L.radius) / L.radius;
+    std::printf("[%s] centre error %.3f px, radius error %.4f %%\n", what, dc, 100 * dr);
+    EXPECT_LT(dc, kCentreTol) << what;
+    EXPECT_LT(dr, kSeqRadiusTol) << what;
+}
+
+} // namespace
+
+TEST(ViewFieldCauses, vignettingIntoTheBorder)
+{
+    // The brightness falls to 5 % at the rim (cos^4-like), sensor noise 1.5 levels.
+    const TestLens L = kCauseLens;
+    const Cause vignette = [](Mat f, const TestLens& lens, int k) {
+        applyVignetting(f, lens, 0.05);
+        return toSensor8(f, 1.5, 100 + k);
+    };
+    expectSequence(runSequence("vignetting", Size(640, 480), L, vignette, kFrames), "vignetting");
+    // Control: the threshold walk alone puts the rim inside the true one.
+    ViewFieldParams walk;
+    walk.refineAtStep = false;
+    EXPECT_GT(runSequence("vignetting, walk only", Size(640, 480), L, vignette, 2, walk).radius, kSeqRadiusTol);
+}
+
+TEST(ViewFieldCauses, indoorSceneDarkAtTheRim)
+{
+    // The scene falls to 3 % of its brightness at the rim over 300 degrees (a dim room), noise 1.5 levels.
+    const TestLens L = kCauseLens;
+    const Cause dark = [](Mat f, const TestLens& lens, int k) {
+        darkenRim(f, lens, 0.7, 0.03, 40.0 * k, 300.0);
+        return toSensor8(f, 1.5, 200 + k);
+    };
+    expectSequence(runSequence("dark rim", Size(640, 480), L, dark, kFrames), "dark rim");
+    // Control: the threshold walk alone fits a smaller circle inside the dark rim.
+    ViewFieldParams walk;
+    walk.refineAtStep = false;
+    EXPECT_GT(runSequence("dark rim, walk only", Size(640, 480), L, dark, 2, walk).radius, 5 * kSeqRadiusTol);
+}
+
+TEST(ViewFieldCauses, bodyOverAThirdOfTheRim)
+{
+    // A nearly black body (3 % grey, textured) over 140 degrees of the rim, reaching 35 % of the radius in.
+    const TestLens L = kCauseLens;
+    const Cause body = [](Mat f, const TestLens& lens, int k) {
+        addBody(f, lens, 60.0 + 10.0 * k, 140.0, 0.35, Vec3f::all(0.03f));
+        return toSensor8(f, 1.5, 300 + k);
+    };
+    expectSequence(runSequence("body", Size(640, 480), L, body, kFrames), "body");
+    // Control: the body is in the data: walked from the outside in, over a quarter of the rays end on its inner
+    // edge, off the fitted circle.
+    ViewFieldParams walk;
+    walk.refineAtStep = false;
+    const ViewField vf = detectViewField(body(sequenceFrame(Size(640, 480), L, 0), L, 0), walk);
+    EXPECT_LT(vf.inliers, 0.75 * vf.boundaryPoints);
+}
+
+TEST(ViewFieldCauses, brightWindowsBleeding)
+{
+    // Saturated windows at the rim over 120 degrees whose glare (sigma 8 px) crosses the boundary.
+    const TestLens L = kCauseLens;
+    const Cause bleed = [](Mat f, const TestLens& lens, int k) {
+        addBleeding(f, lens, 200.0 + 30.0 * k, 120.0, 0.2, 8.0, 8.0, 0.12);
+        return toSensor8(f, 1.5, 400 + k);
+    };
+    expectSequence(runSequence("bleeding", Size(640, 480), L, bleed, kFrames), "bleeding");
+    // Control: the glare is in the data: 3 px outside the field, on the windows' arc, it is far above the black
+    // border (at least 40 levels).
+    const Mat img = bleed(sequenceFrame(Size(640, 480), L, 0), L, 0);
+    auto levelAt = [&](double rho) {
+        const double a = (200.0 + 60.0) * CV_PI / 180.0;
+        const Point p(static_cast<int>(L.c.x + rho * std::cos(a)), static_cast<int>(L.c.y + rho * std::sin(a)));
+        const Vec3b v = img.at<Vec3b>(p);
+        return std::max({v[0], v[1], v[2]});
+    };
+    EXPECT_GT(levelAt(L.radius + 3), 40);
+}
+
+TEST(ViewFieldCauses, fullFrameCircleClippedBySensor)
+{
+    // A "full-frame" fisheye: the circle (radius 1.2 x half the height) cut at the top and bottom.
+    const TestLens L = TestLens::make(Point2d(320.3, 200.6), 240.0, 190.0);
+    const Cause clipped = [](Mat f, const TestLens&, int k) { return toSensor8(f, 1.5, 500 + k); };
+    expectSequence(runSequence("clipped", Size(640, 400), L, clipped, kFrames), "clipped");
+    // Control: the visible arcs are all there is: masked out, no field is found (a clear error, not a guess).
+    const Mat img = clipped(sequenceFrame(Size(640, 400), L, 0), L, 0);
+    ViewFieldParams p;
+    p.mask = Mat(img.size(), CV_8U, Scalar(255));
+    p.mask.colRange(0, 200).setTo(0);
+    p.mask.colRange(440, 640).setTo(0);
+    EXPECT_THROW(detectViewField(img, p), cv::Exception);
+}
+
+
+// ---------------------------------------------------------------------------------------------------------------
+// The frames together: ViewFieldSequence.
+
+TEST(ViewFieldSequence, framesTogetherWhereNoFrameShowsTheField)
+{
+    // Every frame sees the rim over 60 degrees only (the scene black beyond 70 % of the radius elsewhere, as the
+    // border); the window turns by 60 degrees from frame to frame.
+    const TestLens L = kCauseLens;
+    const Size size(640, 480);
+    const Cause window = [](Mat f, const TestLens& lens, int k) {
+        darkenRim(f, lens, 0.7, 0.0, 60.0 * k + 60.0, 300.0);
+        return toSensor8(f, 1.5, 600 + k);
+    };
+    ViewFieldSequence seq;
+    int failed = 0;
+    for (int k = 0; k < 6; ++k) {
+        const Mat img = window(sequenceFrame(size, L, k), L, k);
+        seq.add(img);
+        // Control: no frame alone gives the field (an error, or a field off the tolerance).
+        try {
+            const ViewField one = detectViewField(img);
+            std::printf("[one frame of six] frame %d: centre error %.2f px, radius error %.3f %%\n", k,
+                        norm(one.center - L.c), 100 * std::abs(one.radius - L.radius) / L.radius);
+            failed += norm(one.center - L.c) > kCentreTol || std::abs(one.radius - L.radius) > kSeqRadiusTol * L.radius;
+        } catch (const cv::Exception& e) {
+            std::printf("[one frame of six] frame %d: %s\n", k, e.err.c_str());
+            ++failed;
+        }
+    }
+    EXPECT_EQ(failed, 6);
+    EXPECT_EQ(seq.frames(), 6);
+    expectSequenceField(seq.detect(), L, "frames together");
+}
+
+TEST(ViewFieldSequence, staticBodyFoundAndLeftOut)
+{
+    // A grey, textured body (the rig) over 120 degrees of the rim, 30 % of the radius deep, in every frame.
+    const TestLens L = kCauseLens;
+    const Size size(640, 480);
+    const auto withBody = [&](int k, double az0) {
+        Mat f = sequenceFrame(size, L, k);
+        addBody(f, L, az0, 120.0, 0.3, Vec3f::all(0.35f), 0.5);
+        return toSensor8(f, 1.5, 700 + k);
+    };
+    // The body's true pixels (centres inside its shape, 2 px inside its edge).
+    Mat truth(size, CV_8U, Scalar(0)), field(size, CV_8U, Scalar(0));
+    for (int y = 0; y < size.height; ++y)
+        for (int x = 0; x < size.width; ++x) {
+            const double r = normalisedRadius(L, x + 0.5, y + 0.5), a = azimuthDeg(L, x + 0.5, y + 0.5);
+            field.at<uchar>(y, x) = r < 1.0 - 2.0 / L.radius ? 255 : 0;
+            if (!inArc(a, 200.0, 120.0) || r > 1.0 - 2.0 / L.radius)
+                continue;
+            const double t = std::fmod(a - 200.0 + 720.0, 360.0) / 120.0;
+            if (r > 1.0 - 0.3 * std::sqrt(std::sin(CV_PI * t)) + 2.0 / L.radius)
+                truth.at<uchar>(y, x) = 255;
+        }
+    ViewFieldSequence seq, moving;
+    for (int k = 0; k < 6; ++k) {
+        seq.add(withBody(k, 200.0));
+        moving.add(withBody(k, 200.0 + 50.0 * k)); // control: a body that moves is not static
+    }
+    const Mat still = seq.staticPixels();
+    const double found = countNonZero(still & truth) / static_cast<double>(countNonZero(truth));
+    const double wrong = countNonZero(still & field & ~truth) / static_cast<double>(countNonZero(field & ~truth));
+    std::printf("[static body] %.1f %% of the body found, %.2f %% of the rest of the field flagged\n", 100 * found,
+                100 * wrong);
+    EXPECT_GT(found, 0.9);
+    EXPECT_LT(wrong, 0.03);
+    const Mat stillMoving = moving.staticPixels();
+    EXPECT_LT(countNonZero(stillMoving & truth), 0.1 * countNonZero(truth));
+    // Fewer than 3 frames: nothing is told static.
+    ViewFieldSequence two;
+    two.add(withBody(0, 200.0));
+    two.add(withBody(1, 200.0));
+    EXPECT_EQ(countNonZero(two.staticPixels()), 0);
+
+    expectSequenceField(seq.detect(), L, "static body, frames together");
+}
+
+TEST(ViewFieldSequence, clearErrors)
+{
+    ViewFieldSequence seq;
+    expectThrowsWith([&] { seq.detect(); }, "no frame");
+    EXPECT_TRUE(seq.staticPixels().empty());
+    seq.add(Mat(100, 120, CV_8U, Scalar(3)));
+    expectThrowsWith([&] { seq.add(Mat(100, 100, CV_8U, Scalar(3))); }, "one size");
+    expectThrowsWith([&] { seq.add(Mat()); }, "ViewFieldSequence::add: image is empty");
+    expectThrowsWith([&] { seq.staticPixels(0.0); }, "tolerance");
+}
+
+TEST(ViewField, userMask)
+{
+    // A bright label burnt in over the rim (a date stamp touching the field), masked out: the rest of the rim gives
+    // the field. Control: a mask that leaves only the label's corner fails.
+    const TestLens L = kCauseLens;
+    Mat img = toSensor8(sequenceFrame(Size(640, 480), L, 0), 1.5, 800);
+    rectangle(img, Rect(380, 400, 260, 80), Scalar::all(230), FILLED);
+    ViewFieldParams p;
+    p.mask = Mat(img.size(), CV_8U, Scalar(255));
+    p.mask(Rect(370, 390, 270, 90)).setTo(0);
+    expectField(detectViewField(img, p), L, "user mask");
+    ViewFieldParams wrong;
+    wrong.mask = Mat(img.size(), CV_8U, Scalar(0));
+    wrong.mask(Rect(320, 300, 320, 180)).setTo(255);
+    bool off = true;
+    try {
+        const ViewField vf = detectViewField(img, wrong);
+        off = norm(vf.center - L.c) > kCentreTol || std::abs(vf.radius - L.radius) > kRadiusTol * L.radius;
+    } catch (const cv::Exception&) {
+    }
+    EXPECT_TRUE(off);
+    ViewFieldParams bad;
+    bad.mask = Mat(10, 10, CV_8U, Scalar(255));
+    expectThrowsWith([&] { detectViewField(img, bad); }, "mask must be CV_8UC1");
+    bad.mask = Mat(img.size(), CV_8U, Scalar(0));
+    expectThrowsWith([&] { detectViewField(img, bad); }, "no pixel");
+}
+
+TEST(ViewField, raysBounded)
+{
+    const TestLens L = kCauseLens;
+    const Mat img = toSensor8(sequenceFrame(Size(640, 480), L, 0), 1.5, 801);
+    ViewFieldParams p;
+    p.rays = 10000000;
+    expectThrowsWith([&] { detectViewField(img, p); }, "rays must be in [0, 65536]");
+    p.rays = -1;
+    expectThrowsWith([&] { detectViewField(img, p); }, "rays must be in [0, 65536]");
+    p.rays = 720;
+    expectField(detectViewField(img, p), L, "720 rays");
 }

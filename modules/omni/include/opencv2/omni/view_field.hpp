@@ -44,8 +44,8 @@ struct CV_EXPORTS ViewField {
 
 /** @brief Parameters of detectViewField(). The defaults suit renders and ordinary fisheye photographs. */
 struct CV_EXPORTS ViewFieldParams {
-    /** Rays cast from the rough centre; 0 chooses about one ray per 2 pixels of circumference (at least 360,
-    at most 4096). */
+    /** Rays cast from the rough centre, in [0, 65536]; 0 chooses about one ray per 2 pixels of circumference
+    (at least 360, at most 4096). */
     int rays = 0;
     /** Allow an elliptic view field. When false, or when the best ellipse differs from the best circle by
     less than ellipseTolerance, a circle is returned (affine = identity). */
@@ -55,6 +55,14 @@ struct CV_EXPORTS ViewFieldParams {
     /** Smallest rise above the background (fraction of the median brightness inside the field) that counts
     as the lens's illuminated area when walking a ray from the outside in. */
     double minContrast = 0.08;
+    /** Locate the boundary, once a curve is fitted, at the brightness step nearest the outside within a window
+    around it (step 4 of detectViewField()); false keeps the points of the threshold walk (step 2), which a
+    dim rim (vignetting, a dark scene) moves inwards. */
+    bool refineAtStep = true;
+    /** Optional CV_8UC1 mask of the image's size: non-zero = usable pixels. Masked-out pixels (the camera's
+    body, a tripod, a date stamp) give no boundary point and no brightness level; a boundary point needs its 3 px
+    neighbourhood usable. Empty: every pixel is usable. */
+    Mat mask;
 };
 
 /** @brief Finds the view field of a fisheye lens in an image (the paper's step 1).
@@ -65,11 +73,20 @@ the rim. It
 2. casts rays from the rough centre and walks each one inwards from the image border: the first place where
    the (slightly smoothed) brightness rises clearly above the background outside the field is the view-field
    boundary on that ray, located to sub-pixel precision at the peak of the radial derivative. Rays whose rim
-   is dark give a point further in, and rays that leave the image before the field ends give none;
-3. fits a circle and an ellipse to these points robustly (RANSAC, then iteratively reweighted
-   Gauss-Newton on the geometric distance with 3-sigma outlier rejection), and repeats steps 2-3 once from
-   the fitted centre.
-An ellipse is returned only when it beats the circle by more than params.ellipseTolerance.
+   is dark give a point further in, and rays that leave the image before the field ends give none, so a
+   circle clipped by the image borders (a "full-frame" fisheye) is fitted to its visible arcs;
+3. fits a circle and an ellipse to these points with the project's robust loop (RANSAC on 3- and 5-point
+   samples, MSAC scoring and local optimisation on the geometric distance), then iteratively reweighted
+   Gauss-Newton with 3-sigma outlier rejection, and repeats steps 2-3 once from the fitted centre;
+4. (params.refineAtStep) searches each ray again in a window around the fitted curve for the outermost
+   significant brightness step (a rise of at least 5 noise standard deviations, or 1 % of the field's contrast,
+   across 5 px), located on a finer gradient, and fits again; twice, the window shrinking with the fit's
+   spread. A rim that vignetting or a dark scene makes dim, or that a dark body covers, still shows a step
+   where the threshold walk saw none.
+An ellipse is returned only when it beats the circle by more than params.ellipseTolerance. The points of the
+first search must not lie outside the result (more than 10 % of them beyond it is an error): a scene dark over
+most of the rim does not pass for a smaller field inside the true one. Where no single frame shows enough of
+the rim, ViewFieldSequence finds the field of the frames together.
 
 @param image the fisheye image: 1, 3 or 4 channels (the brightest colour channel is used; a 4th channel is
 ignored), CV_8U, CV_16U, CV_32F or CV_64F. The area outside the view field must be darker than the field
@@ -77,7 +94,11 @@ ignored), CV_8U, CV_16U, CV_32F or CV_64F. The area outside the view field must 
 @param params see ViewFieldParams.
 @return the view field. Throws cv::Exception with a message saying why when the image is empty, of an
 unsupported type, contains NaN or infinite values, has no contrast (all black, all white), has no dark
-border around a bright field, or when too few boundary points fit one circle or ellipse.
+border around a bright field, when too few boundary points fit one circle or ellipse or they cover less than
+90 degrees of it, when the bright region is not a circle or an ellipse, on a mask of the wrong type or size,
+and on parameters out of range (rays in [0, 65536], ellipseTolerance in [0, 1e6), minContrast in (0, 1)). No
+fallback is guessed: a caller that knows the lens may fall back on OmniCamera::fromViewField() with the image
+centre and its own radius.
 */
 CV_EXPORTS ViewField detectViewField(InputArray image, const ViewFieldParams& params = ViewFieldParams());
 
@@ -91,6 +112,56 @@ CV_EXPORTS ViewField detectViewField(InputArray image, const ViewFieldParams& pa
 */
 CV_EXPORTS RotatedRect detectViewField(InputArray image, CV_OUT Point2d& center, CV_OUT double& radius,
                                        OutputArray affine = noArray(), bool allowEllipse = true);
+
+/** @brief The view field seen by a sequence of images from one camera, and the pixels that do not change over it.
+
+Where one frame cannot show the whole boundary (a dark room at the rim, the sun bleeding across it, a hand over
+the lens), the frames together can: the scene moves in front of the lens, the boundary stays. The sequence keeps,
+per pixel, the maximum of the brightness over the frames (the view field at its most visible) and the minimum and
+maximum of the lightly smoothed brightness. Pixels inside the field that stay the same while the scene moves are
+the camera's own body, a tripod or the operator: staticPixels() finds them, and detect() leaves them out of the
+boundary fit. Memory: three CV_32F images of the frame size, whatever the number of frames.
+
+@code
+    cv::omni::ViewFieldSequence seq;
+    for (const cv::Mat& img : images)
+        seq.add(img);
+    cv::omni::ViewField vf = seq.detect();        // the field of all frames together
+    cv::Mat usable = ~seq.staticPixels();         // 255 where features may be detected
+@endcode
+*/
+class CV_EXPORTS ViewFieldSequence {
+public:
+    /** @brief Adds a frame: the image types of detectViewField(); every frame of one size. Throws cv::Exception
+    on an image detectViewField() refuses or of another size than the first. */
+    void add(InputArray image);
+
+    //! the number of frames added
+    int frames() const { return frames_; }
+
+    /** @brief The per-pixel maximum of the brightness (the brightest colour channel, integers scaled to [0, 1])
+    over the frames, CV_32F; empty before the first frame. */
+    Mat maxImage() const { return max_; }
+
+    /** @brief The pixels whose content does not change over the sequence: CV_8U, 255 where the smoothed
+    brightness (Gaussian, sigma 1.5 px) varied by less than `tolerance` times the image's brightness range over
+    the frames while brighter than the dark border by more than that, in connected regions of at least `minArea`
+    pixels, widened by 2 px. All 0 with fewer than 3 frames (nothing can be told static). Uniform scene areas
+    that no motion changes (a clear sky, a blank wall) count as static too: they hold no features either.
+    @param tolerance in (0, 1).
+    @param minArea pixels, >= 1. */
+    Mat staticPixels(double tolerance = 0.02, int minArea = 200) const;
+
+    /** @brief The view field of the frames together: detectViewField() on maxImage(), the static pixels
+    (staticPixels() with its defaults, 3 frames or more) and the pixels params.mask marks unusable left out.
+    Where the static pixels leave too little of the rim to fit, they are used after all. Throws cv::Exception
+    as detectViewField() does, and when no frame was added. */
+    ViewField detect(const ViewFieldParams& params = ViewFieldParams()) const;
+
+private:
+    int frames_ = 0;
+    Mat max_, smoothMin_, smoothMax_;
+};
 
 //! @}
 
