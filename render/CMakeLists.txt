@@ -11,9 +11,8 @@ find_package(tinyobjloader REQUIRED)
 file(GLOB RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM RENDER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/omni_render.cpp)
 add_library(cvomni_render STATIC ${RENDER_SOURCES})
-target_include_directories(cvomni_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
-                                   ${PROJECT_SOURCE_DIR}/modules/omni/src) # interrupt_cleanup.hpp, shared with omni_calibrate
-target_link_libraries(cvomni_render PUBLIC opencv_omni_camera embree OpenImageIO::OpenImageIO TBB::tbb
+target_include_directories(cvomni_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(cvomni_render PUBLIC opencv_omni_camera cvomni_tools embree OpenImageIO::OpenImageIO TBB::tbb
                       nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader Threads::Threads)
 
 add_executable(omni_render src/omni_render.cpp)

@@ -44,6 +44,9 @@ if(CVOMNI_BUILD_PERF)
   endforeach()
 endif()
 
+# Code of the command-line tools only (not part of opencv_omni).
+add_subdirectory(tools)
+
 # Command-line tools (omni_calibrate).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/CMakeLists.txt)
   add_subdirectory(apps)

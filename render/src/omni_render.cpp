@@ -1,10 +1,12 @@
 // omni_render: renders a fisheye sequence of a textured scene under the paper's motions, with exact ground
 // truth (architecture.md, "Command-line tools" and "Files").
+#include "cli_parse.hpp"
 #include "interrupt_cleanup.hpp"
 #include "sequence.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -15,28 +17,15 @@ namespace {
 
 cv::Vec4d parseMarker(const std::string& s)
 {
-    std::stringstream ss(s);
-    std::vector<double> v;
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-        try {
-            size_t used = 0;
-            v.push_back(std::stod(item, &used));
-            if (used != item.size())
-                throw std::invalid_argument(item);
-        } catch (const std::exception&) {
-            CV_Error(cv::Error::StsBadArg, "--marker must be X,Y,Z or X,Y,Z,RADIUS in metres (got '" + s + "')");
-        }
-    }
-    if (v.size() != 3 && v.size() != 4)
-        CV_Error(cv::Error::StsBadArg, "--marker must be X,Y,Z or X,Y,Z,RADIUS in metres (got '" + s + "')");
-    return cv::Vec4d(v[0], v[1], v[2], v.size() == 4 ? v[3] : 0.02);
+    const bool withRadius = std::count(s.begin(), s.end(), ',') == 3;
+    const std::vector<double> v = withRadius ? cvomni::tools::parseVector(s, "--marker", 4, "X,Y,Z,RADIUS (metres)")
+                                             : cvomni::tools::parseVector(s, "--marker", 3, "X,Y,Z or X,Y,Z,RADIUS (metres)");
+    return cv::Vec4d(v[0], v[1], v[2], withRadius ? v[3] : 0.02);
 }
 
-cv::Vec3d parseVec3(const std::string& s, const char* what)
+cv::Vec3d parseVec3(const std::string& s, const char* flag)
 {
-    const cv::Vec4d v = parseMarker(s + ",1");
-    (void)what;
+    const std::vector<double> v = cvomni::tools::parseVector(s, flag, 3, "X,Y,Z");
     return cv::Vec3d(v[0], v[1], v[2]);
 }
 
@@ -100,7 +89,8 @@ int main(int argc, char** argv)
     app.add_option("--center", centerStr, "View-field centre CX,CY in pixels (default width/2, height/2)");
     app.add_option("--b", s.b, "Division-model parameter b (paper's units, r in thousands of pixels)");
     app.add_option("--spp", s.spp, "Samples per pixel (stratified; 1 = the pixel centre)");
-    app.add_option("--seed", seed, "Seed of the scene layout, textures, sampling and correspondences");
+    app.add_option("--seed", seed, "Seed of the scene layout, textures, sampling and correspondences")
+        ->check(cvomni::tools::integerIn(0, 9223372036854775807LL));
     app.add_option("--points", s.points, "Correspondences per pair (at most)");
     app.add_flag("--all-pairs", s.allPairs, "Correspondences for every pair of frames, not only consecutive ones");
     app.add_option("--noise", s.noise, "Gaussian pixel noise sigma of correspondences_noisy/ (the exact files are "
@@ -108,13 +98,23 @@ int main(int argc, char** argv)
     app.add_option("--outliers", s.outliers, "Fraction of outliers in correspondences_noisy/, in [0, 1)");
     app.add_option("--threads", s.threads, "Worker threads (0 = all cores); the output does not depend on it");
     app.add_flag("--quiet", s.quiet, "No progress bar");
-    app.add_option("--out", s.out, "Output folder");
+    app.add_option("--out", s.out, "Output folder (locked while it is written: DIR/.cvomni.lock, see SECURITY.md)");
+    app.add_option("--max-image-pixels", s.scene.maxImagePixels,
+                   "A texture (--texture-dir, an OBJ's map_Kd) whose header claims more pixels is refused before "
+                   "it is decoded")
+        ->check(cvomni::tools::integerIn(1, 1LL << 40));
+    app.add_flag("--allow-outside-paths", s.scene.allowOutsidePaths,
+                 "Let the OBJ's mtllib and map_Kd name files outside the OBJ's folder (absolute paths, '..')");
+    // NaN and inf are refused for every floating-point flag (each message names its flag).
+    cvomni::tools::requireFiniteFloats(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
     }
     try {
+        if (s.out.empty())
+            CV_Error(cv::Error::StsBadArg, "--out must name a folder (got an empty name)");
         if (!s.scene.file.empty() && s.scene.name == "room")
             s.scene.name = "file";
         if (app.count("--width") && !app.count("--height"))
@@ -130,7 +130,7 @@ int main(int argc, char** argv)
         if (!start.empty()) s.motion.start = parseVec3(start, "--start");
         if (!turntableCenter.empty()) s.motion.turntableCenter = parseVec3(turntableCenter, "--turntable-center");
         if (!centerStr.empty()) {
-            const cv::Vec3d c = parseVec3(centerStr + ",0", "--center");
+            const std::vector<double> c = cvomni::tools::parseVector(centerStr, "--center", 2, "CX,CY (pixels)");
             s.center = cv::Point2d(c[0], c[1]);
         }
         if (s.model == "equirect" && !app.count("--fov"))

@@ -1,7 +1,9 @@
 #include "output.hpp"
 
 #include "interrupt_cleanup.hpp"
+#include "safe_output.hpp"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <atomic>
@@ -10,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
@@ -19,35 +22,17 @@ namespace render {
 
 namespace {
 
-/** A temporary name beside path that keeps its extension (OpenImageIO picks the format from it). */
-std::string tempName(const std::string& path)
-{
-    static std::atomic<int> counter{0};
-    const fs::path p(path);
-    const std::string name = "." + p.stem().string() + cv::format(".tmp%d_%d", static_cast<int>(getpid()),
-                                                                    counter++) + p.extension().string();
-    return (p.parent_path() / name).string();
-}
-
-void commit(const std::string& tmp, const std::string& path)
-{
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        CV_Error(cv::Error::StsError, "cannot rename " + tmp + " to " + path + ": " + ec.message());
-    }
-}
-
+/** Encodes the image in memory with OpenImageIO (the format from the extension of path), then writes it with the
+one output writer (safe_output.hpp). */
 void writeOiio(const std::string& path, const cv::Mat& image, OIIO::TypeDesc type,
                const std::vector<std::string>& channels)
 {
     CV_Assert(image.isContinuous());
-    const std::string tmp = tempName(path);
-    const interrupt::TempGuard guard(tmp);  // removed if a signal ends the process before the rename
     auto out = OIIO::ImageOutput::create(path);
     if (!out)
         CV_Error(cv::Error::StsError, "cannot write " + path + ": " + OIIO::geterror());
+    if (!out->supports("ioproxy"))
+        CV_Error(cv::Error::StsError, "cannot write " + path + ": its format cannot be encoded in memory");
     OIIO::ImageSpec spec(image.cols, image.rows, image.channels(), type);
     if (!channels.empty())
         spec.channelnames = channels;
@@ -55,14 +40,13 @@ void writeOiio(const std::string& path, const cv::Mat& image, OIIO::TypeDesc typ
         spec.attribute("compression", "zip");
     // No time stamp, so that a render is byte-for-byte reproducible.
     spec.attribute("DateTime", "");
-    bool ok = out->open(tmp, spec) && out->write_image(type, image.data) && out->close();
-    if (!ok) {
-        const std::string err = out->geterror();
-        std::error_code ec;
-        fs::remove(tmp, ec);
-        CV_Error(cv::Error::StsError, "cannot write " + path + ": " + err);
-    }
-    commit(tmp, path);
+    std::vector<unsigned char> bytes;
+    OIIO::Filesystem::IOVecOutput memory(bytes);
+    const bool ok = out->set_ioproxy(&memory) && out->open(path, spec) && out->write_image(type, image.data) &&
+                    out->close();
+    if (!ok)
+        CV_Error(cv::Error::StsError, "cannot write " + path + ": " + out->geterror());
+    tools::writeFileAtomically(path, bytes);
 }
 
 } // namespace
@@ -77,13 +61,17 @@ void ensureWritableFolder(const std::string& dir, const std::string& what)
     fs::create_directories(dir, ec);
     if (ec)
         CV_Error(cv::Error::StsError, "cannot create " + what + " " + dir + ": " + ec.message());
+    // A probe created the way the writer creates its temporaries (a new file, never through a symbolic link).
     const std::string probe = (fs::path(dir) / cv::format(".write_test_%d", static_cast<int>(getpid()))).string();
-    const interrupt::TempGuard guard(probe);
-    FILE* f = std::fopen(probe.c_str(), "wb");
-    if (!f)
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd < 0) {
+        if (errno == EEXIST || errno == ELOOP)
+            return;  // something is there already: the writer's own checks decide
         CV_Error(cv::Error::StsError, what + " " + dir + " is not writable: " + std::strerror(errno));
-    std::fclose(f);
-    fs::remove(probe, ec);
+    }
+    const interrupt::TempGuard guard(probe);
+    ::close(fd);
+    ::unlink(probe.c_str());
 }
 
 void writeImage8(const std::string& path, const cv::Mat& image)
@@ -100,19 +88,7 @@ void writeFloatExr(const std::string& path, const cv::Mat& image)
 
 void writeText(const std::string& path, const std::string& text)
 {
-    const std::string tmp = tempName(path);
-    const interrupt::TempGuard guard(tmp);
-    {
-        std::ofstream f(tmp, std::ios::binary);
-        f << text;
-        f.flush();
-        if (!f) {
-            std::error_code ec;
-            fs::remove(tmp, ec);
-            CV_Error(cv::Error::StsError, "cannot write " + path);
-        }
-    }
-    commit(tmp, path);
+    tools::writeFileAtomically(path, text);
 }
 
 cv::Mat readImageFloat(const std::string& path)

@@ -1,9 +1,14 @@
 #include "scene.hpp"
+#include "image_limits.hpp"
 #include "output.hpp"
 
 #include <tiny_obj_loader.h>
 
+#include <cerrno>
+#include <cfloat>
 #include <cmath>
+#include <cstdlib>
+#include <sstream>
 #include <filesystem>
 #include <map>
 
@@ -242,6 +247,142 @@ void Scene::buildRoom(const SceneSettings& s)
     }
 }
 
+namespace {
+
+/** The file a name in the OBJ or its MTL (mtllib, map_Kd) stands for: relative names against the OBJ's folder. Unless
+allowOutside, the file (symbolic links resolved) must lie inside that folder: ".." out of it and absolute paths
+elsewhere are refused (a scene file from elsewhere must not make the renderer read /etc/passwd). */
+fs::path resolveScenePath(const fs::path& objDir, const std::string& name, bool allowOutside, const std::string& what,
+                          const std::string& objPath)
+{
+    if (name.empty())
+        CV_Error(cv::Error::StsBadArg, "scene file " + objPath + ": an empty " + what + " name");
+    const fs::path p(name);
+    const fs::path candidate = p.is_absolute() ? p : objDir / p;
+    if (allowOutside)
+        return candidate;
+    std::error_code ec;
+    const fs::path root = fs::weakly_canonical(fs::absolute(objDir, ec), ec);
+    const fs::path full = fs::weakly_canonical(fs::absolute(candidate, ec), ec);
+    auto r = root.begin();
+    auto f = full.begin();
+    for (; r != root.end() && f != full.end() && *r == *f; ++r, ++f) {
+    }
+    const bool inside = r == root.end() || (std::next(r) == root.end() && r->empty());
+    if (!inside || full == root)
+        CV_Error(cv::Error::StsBadArg, "scene file " + objPath + ": " + what + " '" + name + "' is outside the "
+                                       "OBJ's folder " + root.string() + "; --allow-outside-paths allows it");
+    return candidate;
+}
+
+/** Reads an MTL named by mtllib through resolveScenePath; the first failure is kept for loadObj to report. */
+class SceneMaterialReader : public tinyobj::MaterialReader {
+public:
+    SceneMaterialReader(fs::path dir, bool allowOutside, std::string objPath)
+        : dir_(std::move(dir)), allowOutside_(allowOutside), objPath_(std::move(objPath))
+    {
+    }
+    bool operator()(const std::string& matId, std::vector<tinyobj::material_t>* materials,
+                    std::map<std::string, int>* matMap, std::string* warn, std::string* err) override
+    {
+        try {
+            const fs::path file = resolveScenePath(dir_, matId, allowOutside_, "material library (mtllib)", objPath_);
+            std::error_code ec;
+            if (!fs::is_regular_file(file, ec))
+                CV_Error(cv::Error::StsBadArg, "scene file " + objPath_ + " names a material library that cannot "
+                                               "be read: '" + matId + "' (" + file.string() + ") is not a file");
+            const std::vector<unsigned char> bytes = tools::readFileBytes(file.string(), uint64_t(1) << 28);
+            std::istringstream in(std::string(bytes.begin(), bytes.end()));
+            tinyobj::LoadMtl(matMap, materials, &in, warn, err);
+            return true;
+        } catch (const cv::Exception& e) {
+            if (error.empty())
+                error = e.err;
+            return false;
+        }
+    }
+    std::string error;
+
+private:
+    fs::path dir_;
+    bool allowOutside_;
+    std::string objPath_;
+};
+
+/** The numbers of a "v"/"vt"/"vn" line must be finite and fit a float (tinyobjloader reads "nan" and "1e999" as
+something); the indices of an "f"/"l"/"p" line must be integers that name an element defined before the line
+(1..n, or -n..-1 counting back), and a face has at most maxFaceVertices vertices. */
+void checkObjText(const std::string& text, const std::string& path, int maxFaceVertices)
+{
+    long long counts[3] = {0, 0, 0};  // v, vt, vn so far
+    const char* const names[3] = {"vertex", "texture coordinate", "normal"};
+    std::istringstream lines(text);
+    std::string line;
+    long long lineNo = 0;
+    auto fail = [&](const std::string& why) {
+        CV_Error(cv::Error::StsBadArg, cv::format("scene file %s, line %lld: ", path.c_str(), lineNo) + why);
+    };
+    while (std::getline(lines, line)) {
+        ++lineNo;
+        std::istringstream tokens(line);
+        std::string key;
+        if (!(tokens >> key))
+            continue;
+        if (key == "v" || key == "vt" || key == "vn") {
+            std::string t;
+            int k = 0;
+            while (tokens >> t) {
+                if (t[0] == '#')
+                    break;
+                char* end = nullptr;
+                const double x = std::strtod(t.c_str(), &end);
+                if (end == t.c_str() || *end != '\0')
+                    fail("'" + t + "' is not a number");
+                if (!std::isfinite(x) || std::fabs(x) > FLT_MAX)
+                    fail("'" + t + "' is not a finite number (or too large for a float)");
+                ++k;
+            }
+            const int need = key == "vt" ? 1 : 3;
+            if (k < need)
+                fail(cv::format("a '%s' line needs at least %d numbers", key.c_str(), need));
+            ++counts[key == "v" ? 0 : key == "vt" ? 1 : 2];
+        } else if (key == "f" || key == "l" || key == "p") {
+            std::string t;
+            long long n = 0;
+            while (tokens >> t) {
+                if (t[0] == '#')
+                    break;
+                if (++n > maxFaceVertices && key == "f")
+                    fail(cv::format("a face with more than %d vertices (the limit of a polygon)", maxFaceVertices));
+                size_t start = 0;
+                for (int part = 0; part < 3 && start <= t.size(); ++part) {
+                    const size_t slash = t.find('/', start);
+                    const std::string idx = t.substr(start, slash == std::string::npos ? std::string::npos : slash - start);
+                    start = slash == std::string::npos ? t.size() + 1 : slash + 1;
+                    if (idx.empty() && part > 0)
+                        continue;  // "1//3": no texture coordinate
+                    const bool neg = !idx.empty() && idx[0] == '-';
+                    const std::string digits = neg ? idx.substr(1) : idx;
+                    if (digits.empty() || digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos)
+                        fail("'" + t + "' is not an index (an integer, or v/vt/vn integers)");
+                    const long long i = std::stoll(idx);
+                    if (i == 0 || i > counts[part] || -i > counts[part])
+                        fail(cv::format("'%s' names %s %lld, but %lld are defined before this line", t.c_str(),
+                                        names[part], i, counts[part]));
+                    if (slash == std::string::npos)
+                        break;
+                }
+                if (std::count(t.begin(), t.end(), '/') > 2)
+                    fail("'" + t + "' is not an index (an integer, or v/vt/vn integers)");
+            }
+            if (key == "f" && n < 3)
+                fail("a face needs at least 3 vertices");
+        }
+    }
+}
+
+} // namespace
+
 void Scene::loadObj(const std::string& path)
 {
     std::error_code ec;
@@ -251,10 +392,16 @@ void Scene::loadObj(const std::string& path)
     std::vector<tinyobj::shape_t> shapes;
     std::vector<tinyobj::material_t> mats;
     std::string warn, err;
-    const std::string dir = fs::path(path).parent_path().string();
-    const std::string base = dir.empty() ? std::string("./") : dir + "/";
-    if (!tinyobj::LoadObj(&attrib, &shapes, &mats, &warn, &err, path.c_str(), base.c_str(), true))
+    const fs::path dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : fs::path(".");
+    const std::vector<unsigned char> bytes = tools::readFileBytes(path, uint64_t(1) << 31);
+    const std::string text(bytes.begin(), bytes.end());
+    checkObjText(text, path, settings_.maxFaceVertices);
+    std::istringstream in(text);
+    SceneMaterialReader reader(dir, settings_.allowOutsidePaths, path);
+    if (!tinyobj::LoadObj(&attrib, &shapes, &mats, &warn, &err, &in, &reader, true))
         CV_Error(cv::Error::StsBadArg, "cannot read scene file " + path + ": " + err);
+    if (!reader.error.empty())
+        CV_Error(cv::Error::StsBadArg, reader.error);
     const std::string msgs = warn + err;
     if (msgs.find("aterial file") != std::string::npos || msgs.find("Failed to load material") != std::string::npos)
         CV_Error(cv::Error::StsBadArg, "scene file " + path + " names a material library that cannot be read: " + msgs);
@@ -263,9 +410,8 @@ void Scene::loadObj(const std::string& path)
         Material mm;
         mm.color = cv::Vec3f(m.diffuse[0], m.diffuse[1], m.diffuse[2]);
         if (!m.diffuse_texname.empty()) {
-            fs::path t(m.diffuse_texname);
-            if (t.is_relative())
-                t = fs::path(base) / t;
+            const fs::path t = resolveScenePath(dir, m.diffuse_texname, settings_.allowOutsidePaths,
+                                                "texture (map_Kd) of material '" + m.name + "'", path);
             if (!fs::is_regular_file(t, ec))
                 CV_Error(cv::Error::StsBadArg, "material '" + m.name + "' of " + path +
                                                    " names a missing texture: " + t.string());
@@ -362,8 +508,9 @@ void Scene::addMarker(const cv::Vec4d& m)
         addTriangle(c + r * v[t[0]], c + r * v[t[1]], c + r * v[t[2]], {0, 0}, {0, 0}, {0, 0}, mat);
 }
 
-Scene::Scene(const SceneSettings& s)
+Scene::Scene(const SceneSettings& s) : settings_(s)
 {
+    textures_.setMaxPixels(s.maxImagePixels);
     if (s.name == "room")
         buildRoom(s);
     else if (s.name == "file") {
@@ -447,7 +594,7 @@ void Scene::checkCameraPosition(const cv::Vec3d& c, int frame) const
         for (int k = 0; k < 3; ++k)
             if (!(c[k] > lo_[k] + m && c[k] < hi_[k] - m))
                 CV_Error(cv::Error::StsOutOfRange,
-                         cv::format("frame %d: the camera centre (%.3f, %.3f, %.3f) is outside the room "
+                         cv::format("frame %d: the camera centre (%.4g, %.4g, %.4g) is outside the room "
                                     "x [%.1f, %.1f], y [%.1f, %.1f], z [%.1f, %.1f]; shorten the path "
                                     "(--frames, --step) or move its start",
                                     frame, c[0], c[1], c[2], lo_[0], hi_[0], lo_[1], hi_[1], lo_[2], hi_[2]));
@@ -457,7 +604,7 @@ void Scene::checkCameraPosition(const cv::Vec3d& c, int frame) const
             inside = inside && c[k] > o.lo[k] - m && c[k] < o.hi[k] + m;
         if (inside)
             CV_Error(cv::Error::StsOutOfRange,
-                     cv::format("frame %d: the camera centre (%.3f, %.3f, %.3f) is inside an object of the scene; "
+                     cv::format("frame %d: the camera centre (%.4g, %.4g, %.4g) is inside an object of the scene; "
                                 "shorten the path (--frames, --step) or move its start", frame, c[0], c[1], c[2]));
     }
 }

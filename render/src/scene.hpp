@@ -34,6 +34,9 @@ struct SceneSettings {
     std::string textureCache;      //!< folder for generated textures (default: defaultTextureCache())
     uint64_t seed = 0;
     std::vector<cv::Vec4d> markers; //!< (x, y, z, radius) white emissive spheres
+    uint64_t maxImagePixels = uint64_t(1) << 28; //!< a texture whose header claims more pixels is refused
+    bool allowOutsidePaths = false; //!< the OBJ's mtllib and map_Kd may name files outside the OBJ's folder
+    int maxFaceVertices = 10000;    //!< a face of the OBJ with more vertices is refused
 
     nlohmann::json toJson() const;
 };
@@ -84,6 +87,7 @@ private:
 
     RTCDevice device_ = nullptr;
     RTCScene scene_ = nullptr;
+    SceneSettings settings_;
     TextureLibrary textures_;
     std::vector<Material> materials_;
     std::vector<cv::Vec3f> verts_;

@@ -1,7 +1,9 @@
 #include "sequence.hpp"
 #include "correspondences.hpp"
+#include "folder_lock.hpp"
 #include "output.hpp"
 #include "renderer.hpp"
+#include "safe_output.hpp"
 
 #include <tbb/global_control.h>
 
@@ -48,6 +50,11 @@ void RenderSettings::validate() const
     if (threads < 0)
         CV_Error(cv::Error::StsOutOfRange, cv::format("--threads must be >= 0 (got %d)", threads));
     camera();
+    // The noisy correspondences are redrawn until inside the view field: a sigma of a sizeable part of the image
+    // would leave nearly none there (and noise that large is no pixel noise).
+    if (noise > 0.05 * std::min(width, height))
+        CV_Error(cv::Error::StsOutOfRange, cv::format("--noise %g px is more than 5 %% of the image's short side "
+                                                      "(%d px)", noise, std::min(width, height)));
     makeTrajectory(motion);
 }
 
@@ -75,26 +82,6 @@ bool isPairName(const std::string& name)
     return name.size() == 17 && digitsAt(name, 0, 6) && name[6] == '_' && digitsAt(name, 7, 13) &&
            name.compare(13, 4, ".txt") == 0;
 }
-
-// A temporary the atomic writes leave while they write, ".<name>.tmp<pid>_<n>.<png|exr|txt|json>": true and its pid.
-bool temporaryOfProcess(const std::string& name, long& pid)
-{
-    const size_t dot = name.rfind('.');
-    if (name.size() < 2 || name[0] != '.' || dot == std::string::npos)
-        return false;
-    const std::string ext = name.substr(dot + 1);
-    if (ext != "png" && ext != "exr" && ext != "txt" && ext != "json")
-        return false;
-    const size_t us = name.rfind('_', dot);
-    if (us == std::string::npos || !digitsAt(name, us + 1, dot))
-        return false;
-    const size_t tmp = name.rfind(".tmp", us);
-    if (tmp == std::string::npos || tmp < 2 || !digitsAt(name, tmp + 4, us))
-        return false;
-    pid = std::stol(name.substr(tmp + 4, us - tmp - 4));
-    return true;
-}
-
 
 class ProgressBar {
 public:
@@ -158,16 +145,11 @@ void removeStaleFiles(const fs::path& out, int frames, const nlohmann::json& pai
     // Temporaries of an earlier run that was killed (SIGKILL, power loss: no signal handler ran) while writing:
     // ".<name>.tmp<pid>_<n>.<ext>" of a process that no longer exists.
     auto removeDeadTemporaries = [&](const fs::path& dir) {
-        std::error_code ec;
-        if (!fs::is_directory(dir, ec))
-            return;
-        for (const auto& e : fs::directory_iterator(dir, ec)) {
-            long pid = 0;
-            if (!temporaryOfProcess(e.path().filename().string(), pid))
-                continue;
-            if (pid != long(getpid()) && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH)
-                fs::remove(e.path(), ec);
-        }
+        tools::removeDeadTemporaries(dir.string(), [](const std::string& target) {
+            const size_t dot = target.rfind('.');
+            const std::string ext = dot == std::string::npos ? std::string() : target.substr(dot + 1);
+            return ext == "png" || ext == "exr" || ext == "txt" || ext == "json";
+        });
     };
     removeDeadTemporaries(out);
     for (const char* sub : {"images", "depth", "correspondences", "correspondences_noisy"}) {
@@ -196,7 +178,9 @@ void renderSequence(const RenderSettings& s)
     const std::vector<Pose> poses = makeTrajectory(s.motion);
 
     const fs::path out(s.out);
-    ensureWritableFolder(s.out);
+    ensureWritableFolder(s.out, "--out folder");
+    // One writer at a time: a second run into the same folder would mix its files with this one's.
+    const tools::FolderLock lock(s.out, "omni_render");
     ensureWritableFolder((out / "images").string());
     ensureWritableFolder((out / "depth").string());
     ensureWritableFolder((out / "correspondences").string());

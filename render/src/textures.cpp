@@ -1,4 +1,5 @@
 #include "textures.hpp"
+#include "image_limits.hpp"
 #include "output.hpp"
 
 #include <OpenImageIO/imageio.h>
@@ -144,7 +145,7 @@ std::vector<std::string> listTextureFiles(const std::string& dir)
     return files;
 }
 
-TextureLibrary::TextureLibrary()
+TextureLibrary::TextureLibrary(uint64_t maxPixels) : maxPixels_(maxPixels)
 {
     // The process's shared TextureSystem: a private one (create(false)) leaked about 25 KB at every destroy
     // (OpenImageIO 2.4; 5000 scenes in one process grew by 124 MB, and the scene-loader fuzzer ran out of memory).
@@ -171,6 +172,22 @@ int TextureLibrary::add(const std::string& path)
     std::error_code ec;
     if (!fs::is_regular_file(path, ec))
         CV_Error(cv::Error::StsBadArg, "texture file " + path + " does not exist");
+    // Before any pixel is decoded: the size its header claims (from the bytes, and as OpenImageIO reads the
+    // header: ImageInput::open reads no pixels), a damaged OpenEXR header, a PNG or JPEG cut short.
+    tools::checkImageBytes(path, tools::readFileBytes(path), maxPixels_, "--max-image-pixels");
+    {
+        auto in = OIIO::ImageInput::open(path);
+        if (!in)
+            CV_Error(cv::Error::StsBadArg, "cannot read texture " + path + ": " + OIIO::geterror());
+        const OIIO::ImageSpec& h = in->spec();
+        const uint64_t w = uint64_t(std::max(h.width, 0)), hh = uint64_t(std::max(h.height, 0)),
+                       d = uint64_t(std::max(h.depth, 1));
+        if (w == 0 || hh == 0)
+            CV_Error(cv::Error::StsBadArg, "cannot read texture " + path + ": its header claims no pixels");
+        if (double(w) * double(hh) * double(d) > double(maxPixels_))
+            CV_Error(cv::Error::StsBadArg,
+                     tools::tooLargeMessage(path, w, hh * d, maxPixels_, "--max-image-pixels"));
+    }
     const OIIO::ustring name(path);
     ts_->invalidate(name);
     const OIIO::ImageSpec* spec = ts_->imagespec(name);

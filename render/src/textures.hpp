@@ -33,12 +33,16 @@ std::vector<std::string> listTextureFiles(const std::string& dir);
 /** The texture files of a scene, looked up through one OpenImageIO TextureSystem. */
 class TextureLibrary {
 public:
-    TextureLibrary();
+    /** maxPixels: a texture whose header claims more pixels is refused (image_limits.hpp). */
+    explicit TextureLibrary(uint64_t maxPixels = uint64_t(1) << 28);
     ~TextureLibrary();
     TextureLibrary(const TextureLibrary&) = delete;
     TextureLibrary& operator=(const TextureLibrary&) = delete;
 
-    /** Adds an image file; throws cv::Exception if it does not exist or cannot be read. Returns its id. */
+    /** Adds an image file; throws cv::Exception if it does not exist or cannot be read, if its header claims more
+    pixels than the limit (checked before any pixel is decoded), or if it is a truncated PNG or JPEG. Returns its
+    id. */
+    void setMaxPixels(uint64_t maxPixels) { maxPixels_ = maxPixels; }
     int add(const std::string& path);
     /** Generates (or finds in the cache) texture `index` of `seed` and adds it. */
     int addGenerated(const std::string& cacheDir, uint64_t seed, int index);
@@ -54,6 +58,7 @@ private:
     std::vector<std::string> files_;
     std::vector<void*> handles_;
     std::vector<int> channels_;
+    uint64_t maxPixels_;
 };
 
 } // namespace render

@@ -5,7 +5,7 @@
 foreach(name find_omni_essential polyeig image_load camera)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
   target_include_directories(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../src)
-  target_link_libraries(fuzz_${name} PRIVATE opencv_omni)
+  target_link_libraries(fuzz_${name} PRIVATE opencv_omni cvomni_tools)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   if(CVOMNI_BUILD_TESTS)
     add_test(NAME fuzz_${name}_regressions

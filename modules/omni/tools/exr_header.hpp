@@ -1,11 +1,12 @@
-// The check of an OpenEXR file's header before OpenEXR reads it (omni_calibrate's images, its fuzz harness).
+// The check of an OpenEXR file's header before OpenEXR reads it (image_limits.hpp: the images and textures of the
+// tools; the image fuzz harness).
 // OpenEXR allocates what a header announces before it reads it: a 4 KB file whose string attribute claims 2 GB
 // made the decoder take 2.2 GB (fuzz_image_load, regressions/image_load/oom-0e37...). The layout checked is that of
 // the OpenEXR file format (openexr.com, "OpenEXR File Layout"): the magic number, a version field with flags, then
 // per part a header of attributes (name, type name, both null-terminated; a 4-byte little-endian size; the value),
 // ended by an empty name; a multi-part file ends its list of headers with an empty header.
-#ifndef OMNI_SRC_EXR_HEADER_HPP
-#define OMNI_SRC_EXR_HEADER_HPP
+#ifndef CVOMNI_TOOLS_EXR_HEADER_HPP
+#define CVOMNI_TOOLS_EXR_HEADER_HPP
 
 #include <cstddef>
 #include <string>
