@@ -178,7 +178,7 @@ void renderSequence(const RenderSettings& s)
     const std::vector<Pose> poses = makeTrajectory(s.motion);
 
     const fs::path out(s.out);
-    ensureWritableFolder(s.out, "--out folder");
+    ensureWritableFolder(s.out);
     // One writer at a time: a second run into the same folder would mix its files with this one's.
     const tools::FolderLock lock(s.out, "omni_render");
     ensureWritableFolder((out / "images").string());
@@ -188,9 +188,12 @@ void renderSequence(const RenderSettings& s)
     if (noisy)
         ensureWritableFolder((out / "correspondences_noisy").string());
 
-    // A previous ground truth would describe a mix of old and new files while this run is under way.
+    // A previous ground truth would describe a mix of old and new files while this run is under way. It is
+    // replaced only when it is a regular file (safe_output.hpp), which is checked before anything is written.
+    tools::checkOutputTarget((out / "ground_truth.json").string());
     std::error_code ec;
-    fs::remove(out / "ground_truth.json", ec);
+    if (fs::is_regular_file(fs::symlink_status(out / "ground_truth.json", ec)))
+        fs::remove(out / "ground_truth.json", ec);
 
     const Scene scene(s.scene);
     for (size_t k = 0; k < poses.size(); ++k)

@@ -20,9 +20,12 @@
 //
 // Nothing is written unless the whole chain succeeds; every output file is written to a temporary name in its
 // folder and renamed into place, so a reader never sees half a file.
-#include "exr_header.hpp"
+#include "cli_parse.hpp"
+#include "folder_lock.hpp"
 #include "image_features.hpp"
+#include "image_limits.hpp"
 #include "interrupt_cleanup.hpp"
+#include "safe_output.hpp"
 #include "opencv2/omni.hpp"
 
 #include <CLI/CLI.hpp>
@@ -41,6 +44,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
@@ -75,7 +79,11 @@ struct Options {
     std::vector<double> center;
     double radius = 0;
     bool quiet = false;
+    uint64_t maxImagePixels = cvomni::tools::kDefaultMaxImagePixels;
 };
+
+/** --max-image-pixels: an image whose header claims more pixels is refused before it is decoded. */
+uint64_t gMaxImagePixels = cvomni::tools::kDefaultMaxImagePixels;
 
 // ---------------------------------------------------------------------------------------------------------------
 // Progress on stderr: one line per stage and per item, or a bar redrawn in place when stderr is a terminal.
@@ -159,6 +167,8 @@ bool hasImageExtension(const fs::path& p)
 /** The folder a file will be written into must exist and be writable. */
 void checkWritableFileDestination(const std::string& file, const char* what)
 {
+    if (file.empty())
+        throw Failure(std::string(what) + " must name a file (got an empty name)");
     const fs::path p = fs::absolute(fs::path(file));
     if (p.filename().empty())
         throw Failure(std::string(what) + " '" + file + "' names a folder, not a file");
@@ -172,11 +182,18 @@ void checkWritableFileDestination(const std::string& file, const char* what)
     if (access(dir.c_str(), W_OK | X_OK) != 0)
         throw Failure(std::string("cannot write ") + what + " '" + file + "': the folder '" + dir.string() +
                       "' is not writable (" + std::strerror(errno) + ")");
+    try {
+        cvomni::tools::checkOutputTarget(file, what);  // a device, a FIFO, ... is never replaced
+    } catch (const cv::Exception& e) {
+        throw Failure(e.err);
+    }
 }
 
 /** The undistortion folder must be a writable folder, or not exist yet inside a writable one. */
 void checkWritableFolder(const std::string& folder)
 {
+    if (folder.empty())
+        throw Failure("--undistort must name a folder (got an empty name)");
     const fs::path p = fs::absolute(fs::path(folder));
     std::error_code ec;
     if (fs::exists(p, ec)) {
@@ -256,26 +273,19 @@ is set from it); every other image must have it. */
 cv::Mat readImage(const std::vector<Frame>& frames, size_t k, cv::Size& size)
 {
     const fs::path& file = frames[k].path;
-    {
-        // OpenEXR allocates what a header announces before it reads it (a damaged 4 KB file: 2 GB), so its header
-        // is checked against the file first (exr_header.hpp).
-        std::ifstream in(file, std::ios::binary);
-        unsigned char magic[4] = {0, 0, 0, 0};
-        in.read(reinterpret_cast<char*>(magic), 4);
-        if (in && cv::omni::detail::isExr(magic, 4)) {
-            in.seekg(0);
-            const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
-                                                   std::istreambuf_iterator<char>());
-            std::string why;
-            if (!cv::omni::detail::exrHeaderFits(bytes.data(), bytes.size(), &why))
-                throw Failure("cannot read '" + file.string() + "': a damaged OpenEXR header (" + why + ")");
-        }
-    }
+    // The file is read once and decoded from memory, after the checks of image_limits.hpp: the size its header
+    // claims against --max-image-pixels, a damaged OpenEXR header (OpenEXR allocates what a header announces), a
+    // PNG or JPEG cut short (the decoders only warn).
     cv::Mat img;
     try {
-        img = cv::imread(file.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+        const std::vector<unsigned char> bytes = cvomni::tools::readFileBytes(file.string());
+        cvomni::tools::checkImageBytes(file.string(), bytes, gMaxImagePixels, "--max-image-pixels");
+        img = cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
     } catch (const cv::Exception& e) {
-        throw Failure("cannot read '" + file.string() + "': " + e.err);
+        if (e.err.find("CV_IO_MAX_IMAGE_PIXELS") != std::string::npos)
+            throw Failure("cannot read '" + file.string() + "': its header claims more pixels than OpenCV decodes "
+                          "(2^30; the environment variable OPENCV_IO_MAX_IMAGE_PIXELS raises that)");
+        throw Failure(e.err.rfind("cannot read", 0) == 0 ? e.err : "cannot read '" + file.string() + "': " + e.err);
     }
     if (img.empty())
         throw Failure("cannot read '" + file.string() +
@@ -733,25 +743,6 @@ std::string calibJson(const Result& res, const std::vector<Frame>& frames)
     return root.dump(2) + "\n";
 }
 
-fs::path tempPathFor(const fs::path& target)
-{
-    // Same folder (rename() is atomic only within one file system) and same extension (imwrite picks the encoder
-    // by it).
-    return target.parent_path() /
-           ("." + target.stem().string() + ".tmp" + std::to_string(getpid()) + target.extension().string());
-}
-
-void writeTextFile(const fs::path& tmp, const std::string& text)
-{
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f)
-        throw Failure("cannot create '" + tmp.string() + "': " + std::strerror(errno));
-    f << text;
-    f.close();
-    if (!f)
-        throw Failure("cannot write '" + tmp.string() + "' (disk full?)");
-}
-
 /** An undistorted image keeps the depth of the input where the format can (PNG: 8/16 bit; EXR: float). */
 fs::path undistortedName(const fs::path& dir, const Frame& f, int depth, const char* kind)
 {
@@ -768,54 +759,31 @@ cv::Mat forWriting(const cv::Mat& img)
     return out;
 }
 
-/** The target file name and the process id of a temporary name ".<stem>.tmp<pid><ext>" (tempPathFor). */
-bool parseTemporaryName(const std::string& name, std::string& target, long& pid)
-{
-    const size_t at = name.rfind(".tmp");
-    if (name.empty() || name[0] != '.' || at == std::string::npos || at < 2)
-        return false;
-    size_t end = at + 4;
-    while (end < name.size() && std::isdigit(static_cast<unsigned char>(name[end])))
-        ++end;
-    const size_t digits = end - (at + 4);
-    const std::string ext = name.substr(end);
-    if (digits == 0 || digits > 9 || (!ext.empty() && (ext[0] != '.' || ext.find('.', 1) != std::string::npos)))
-        return false;
-    target = name.substr(1, at - 1) + ext;
-    pid = std::stol(name.substr(at + 4, digits));
-    return true;
-}
-
-/** Removes what an earlier run that was killed outright (SIGKILL, power loss: no signal handler ran) left in `dir`
-while writing one of `targets` (file names): its temporaries, of a process that no longer exists. */
-void removeDeadTemporaries(const fs::path& dir, const std::set<std::string>& targets)
-{
-    std::error_code ec;
-    for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
-        std::string target;
-        long pid = 0;
-        if (!parseTemporaryName(e.path().filename().string(), target, pid) || !targets.count(target))
-            continue;
-        if (pid != static_cast<long>(getpid()) && kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH)
-            fs::remove(e.path(), ec);
-    }
-}
-
-/** Writes every output to its temporary name, then renames them all; on any failure the temporaries are removed
-and nothing is left behind. */
+/** Encodes and stages every output (safe_output.hpp: a temporary beside its target), then renames them all,
+calib.json last; on any failure the temporaries are removed and nothing is left behind. The --undistort folder is
+locked while it is written (folder_lock.hpp). */
 void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame>& frames, cv::Size size,
                   Progress& progress)
 {
-    std::vector<std::pair<fs::path, fs::path>> staged;  // (temporary, final)
-    std::vector<cvomni::interrupt::TempGuard> onSignal;  // the same temporaries, removed if a signal ends us
+    std::vector<cvomni::tools::StagedFile> staged;  // removed by their destructors unless committed
+    std::unique_ptr<cvomni::tools::FolderLock> lock;
+    std::unique_ptr<cvomni::interrupt::TempGuard> dirGuard;  // the folder this run created, removed on a signal
     bool createdDir = false;
     fs::path udir;
     auto cleanup = [&]() {
+        staged.clear();
+        lock.reset();
         std::error_code ec;
-        for (const auto& s : staged)
-            fs::remove(s.first, ec);
         if (createdDir)
             fs::remove(udir, ec);  // only succeeds when it is still empty
+    };
+    auto isUndistortedName = [&](const std::string& target) {
+        for (const Frame& f : frames)
+            for (const char* kind : {"perspective", "equirect"})
+                for (int depth : {CV_8U, CV_32F})
+                    if (undistortedName(udir, f, depth, kind).filename().string() == target)
+                        return true;
+        return false;
     };
     try {
         if (!opt.undistort.empty()) {
@@ -826,14 +794,14 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
                 if (ec)
                     throw Failure("cannot create the --undistort folder '" + opt.undistort + "': " + ec.message());
                 createdDir = true;
-                onSignal.emplace_back(udir.string(), true);  // removed on a signal if still empty
+                dirGuard = std::make_unique<cvomni::interrupt::TempGuard>(udir.string(), true);
             }
-            std::set<std::string> views;
-            for (const Frame& f : frames)
-                for (const char* kind : {"perspective", "equirect"})
-                    for (int depth : {CV_8U, CV_32F})
-                        views.insert(undistortedName(udir, f, depth, kind).filename().string());
-            removeDeadTemporaries(udir, views);
+            try {
+                lock = std::make_unique<cvomni::tools::FolderLock>(udir.string(), "omni_calibrate");
+            } catch (const cv::Exception& e) {
+                throw Failure(e.err);
+            }
+            cvomni::tools::removeDeadTemporaries(udir.string(), isUndistortedName);
             // A perspective view along the optical axis (100 degrees across, the input's short side) and the
             // whole sphere as an equirectangular panorama (2:1).
             const int s = std::min(size.width, size.height);
@@ -853,37 +821,37 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
                     cv::remap(image, out, *v.second.first, *v.second.second, cv::INTER_LINEAR,
                               cv::BORDER_CONSTANT);
                     const fs::path target = undistortedName(udir, frames[k], image.depth(), v.first);
-                    const fs::path tmp = tempPathFor(target);
-                    staged.emplace_back(tmp, target);
-                    onSignal.emplace_back(tmp.string());
-                    bool ok = false;
+                    std::vector<unsigned char> bytes;
                     try {
-                        ok = cv::imwrite(tmp.string(), forWriting(out));
+                        if (!cv::imencode(target.extension().string(), forWriting(out), bytes))
+                            throw Failure("cannot write '" + target.string() + "': the encoder failed");
+                        staged.emplace_back(target.string(), bytes.data(), bytes.size());
                     } catch (const cv::Exception& e) {
-                        throw Failure("cannot write '" + target.string() + "': " + e.err);
+                        throw Failure(e.err.rfind("cannot write", 0) == 0 ? e.err
+                                                                           : "cannot write '" + target.string() +
+                                                                                 "': " + e.err);
                     }
-                    if (!ok)
-                        throw Failure("cannot write '" + target.string() + "'");
                 }
                 progress.item(static_cast<int>(k + 1), static_cast<int>(frames.size()), frames[k].name(), false);
             }
         }
         const fs::path out = fs::absolute(fs::path(opt.out));
-        removeDeadTemporaries(out.parent_path(), {out.filename().string()});
-        const fs::path tmp = tempPathFor(out);
-        staged.emplace_back(tmp, out);
-        onSignal.emplace_back(tmp.string());
-        writeTextFile(tmp, calibJson(res, frames));
-        for (const auto& s : staged) {  // calib.json last: it is there only when everything is
-            std::error_code ec;
-            fs::rename(s.first, s.second, ec);
-            if (ec)
-                throw Failure("cannot move '" + s.first.string() + "' to '" + s.second.string() + "': " + ec.message());
+        const std::string outName = out.filename().string();
+        cvomni::tools::removeDeadTemporaries(out.parent_path().string(),
+                                             [&](const std::string& t) { return t == outName; });
+        const std::string json = calibJson(res, frames);
+        try {
+            staged.emplace_back(out.string(), json.data(), json.size());
+            for (cvomni::tools::StagedFile& f : staged)  // calib.json last: it is there only when everything is
+                f.commit();
+        } catch (const cv::Exception& e) {
+            throw Failure(e.err);
         }
     } catch (...) {
         cleanup();
         throw;
     }
+    lock.reset();
     progress.stage("wrote " + opt.out);
 }
 
@@ -903,10 +871,11 @@ int run(const Options& opt)
     if (!(opt.fov > 0 && opt.fov < 360))
         throw Failure("--fov must be the lens's full view angle in degrees, in (0, 360) (got " + fmt("%g", opt.fov) +
                       ")");
-    if (!(opt.threshold > 0) || !std::isfinite(opt.threshold))
-        throw Failure("--threshold must be a positive number of pixels");
+    if (!(opt.threshold > 0 && opt.threshold <= 1000))
+        throw Failure("--threshold must be a number of pixels in (0, 1000] (got " + fmt("%g", opt.threshold) + ")");
     if (opt.maxFeatures < 0)
         throw Failure("--max-features must be >= 0 (0 keeps every keypoint)");
+    gMaxImagePixels = opt.maxImagePixels;
     if (opt.center.size() == 2 && !(opt.radius > 0))
         throw Failure("--center needs --radius R (the view-field radius in pixels, > 0)");
     if (opt.radius > 0 && opt.center.size() != 2)
@@ -1019,6 +988,7 @@ int main(int argc, char** argv)
                  "Refine the lens, every pose and the scene points by bundle adjustment when at least 3 frames are "
                  "posed (default: on)");
     app.add_option("--seed", opt.seed, "Seed of the random samplers: the same seed gives the same result")
+        ->check(cvomni::tools::integerIn(0, 9223372036854775807LL))
         ->capture_default_str();
     app.add_option("--threshold", opt.threshold,
                    "Inlier threshold in pixels (the Oliensis epipolar error converted to pixels)")
@@ -1030,7 +1000,7 @@ int main(int argc, char** argv)
                    "Also match images up to N apart in the sequence (pairs (i, i+1), ..., (i, i+N)): more pairs "
                    "for the lens median and more observations for the bundle adjustment, at the cost of matching "
                    "time (N - 1 more pairs per frame). 1: consecutive images only")
-        ->check(CLI::PositiveNumber)
+        ->check(cvomni::tools::integerIn(1, 1000000))
         ->capture_default_str();
     app.add_option("--center", opt.center,
                    "View-field centre X Y in pixels ((u, v) = (column, row), origin at the top-left corner of the "
@@ -1038,6 +1008,12 @@ int main(int argc, char** argv)
         ->expected(2);
     app.add_option("--radius", opt.radius, "View-field radius in pixels; with --center");
     app.add_flag("--quiet", opt.quiet, "No progress (warnings and errors are still printed on stderr)");
+    app.add_option("--max-image-pixels", opt.maxImagePixels,
+                   "An image whose header claims more pixels is refused before it is decoded")
+        ->check(cvomni::tools::integerIn(1, 1LL << 40))
+        ->capture_default_str();
+    // NaN and inf are refused for every floating-point flag (each message names its flag).
+    cvomni::tools::requireFiniteFloats(app);
 
     try {
         app.parse(argc, argv);

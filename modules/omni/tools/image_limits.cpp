@@ -233,7 +233,7 @@ bool imageIsComplete(const unsigned char* d, size_t n, std::string* why)
             if (d[i] == 0xFF && d[i + 1] == 0xDA)
                 lastScan = i;
         if (lastScan == std::string::npos)
-            return fail("a JPEG without image data (no start-of-scan marker)");
+            return fail("a JPEG cut short: it ends before its image data (no start-of-scan marker)");
         for (size_t i = lastScan + 2; i + 1 < n; ++i)
             if (d[i] == 0xFF && d[i + 1] == 0xD9)
                 return true;

@@ -145,7 +145,14 @@ void StagedFile::commit()
 {
     if (done_)
         return;
-    checkOutputTarget(target_);  // the target may have been replaced while the file was written
+    try {
+        checkOutputTarget(target_);  // the target may have been replaced while the file was written
+    } catch (...) {
+        ::unlink(tmp_.c_str());
+        done_ = true;
+        guard_.reset();
+        throw;
+    }
     if (::rename(tmp_.c_str(), target_.c_str()) != 0) {
         const int e = errno;
         ::unlink(tmp_.c_str());
