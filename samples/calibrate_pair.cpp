@@ -3,6 +3,9 @@
 //
 //   calibrate_pair image1.png image2.png [fov_deg=183]
 //   e.g. build/bin/calibrate_pair build/demo/render/images/000000.png build/demo/render/images/000001.png 183
+#include "cli_parse.hpp"     // the tools' strict numbers (modules/omni/tools)
+#include "image_limits.hpp"  // the checks of an image file before it is decoded
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/omni.hpp>
 
@@ -12,15 +15,30 @@
 
 int main(int argc, char** argv)
 {
-    if (argc < 3) {
+    if (argc < 3 || argc > 4) {
         std::cerr << "usage: calibrate_pair image1 image2 [fov_deg=183]\n";
         return 2;
     }
-    const double fov = argc > 3 ? std::atof(argv[3]) : 183.0;  // the lens's nominal view angle: the only prior
     try {
-        const cv::Mat img1 = cv::imread(argv[1]), img2 = cv::imread(argv[2]);
-        if (img1.empty() || img2.empty()) {
-            std::cerr << "cannot read " << (img1.empty() ? argv[1] : argv[2]) << "\n";
+        // The lens's nominal view angle: the only prior.
+        const double fov = argc > 3 ? cvomni::tools::parseNumber(argv[3], "fov_deg") : 183.0;
+        cvomni::tools::checkRange(fov, "fov_deg", 0, 360, true, true, "degrees");
+        cv::Mat images[2];
+        for (int k = 0; k < 2; ++k) {
+            const std::vector<unsigned char> bytes = cvomni::tools::readFileBytes(argv[1 + k]);
+            cvomni::tools::checkImageBytes(argv[1 + k], bytes, cvomni::tools::kDefaultMaxImagePixels, "the sample's pixel limit");
+            images[k] = cv::imdecode(bytes, cv::IMREAD_COLOR);
+            if (images[k].empty()) {
+                std::cerr << "cannot read " << argv[1 + k] << "\n";
+                return 1;
+            }
+        }
+        const cv::Mat img1 = images[0], img2 = images[1];
+        // One lens, one resolution: the view field of the first image is that of the second.
+        if (img1.size() != img2.size()) {
+            std::cerr << "error: the images differ in size: " << argv[1] << " is " << img1.cols << "x" << img1.rows
+                      << " but " << argv[2] << " is " << img2.cols << "x" << img2.rows
+                      << "; both must come from one camera at one resolution\n";
             return 1;
         }
 

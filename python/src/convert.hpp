@@ -201,6 +201,8 @@ inline cv::Mat maskFromNumpy(const py::handle& obj, const char* name)
         throw py::value_error(std::string(name) + " must have shape (N,) or (N, 1) (got shape " +
                               shapeString(a) + ")");
     py::module_ np = py::module_::import("numpy");
+    if (kind == 'f' && np.attr("isnan")(a).attr("any")().cast<bool>())
+        throw py::value_error(std::string(name) + " has NaN entries (a mask is 0 or non-zero, NaN is neither)");
     py::array flat = py::reinterpret_borrow<py::array>(
         np.attr("ascontiguousarray")(np.attr("not_equal")(a.attr("reshape")(-1), 0), "dtype"_a = "uint8"));
     const int n = static_cast<int>(flat.shape(0));
@@ -265,6 +267,20 @@ inline cv::Mat imageFromNumpy(const py::handle& obj, const char* name)
     cv::Mat out(static_cast<int>(c.shape(0)), static_cast<int>(c.shape(1)), CV_MAKETYPE(depth, channels));
     std::memcpy(out.data, c.data(), out.total() * out.elemSize());
     return out;
+}
+
+/** imageFromNumpy for the functions that take 8- and 16-bit unsigned and floating-point images only
+(detectViewField, matchFeatures): TypeError naming the numpy dtype (not OpenCV's type) for any other. */
+inline cv::Mat unsignedOrFloatImageFromNumpy(const py::handle& obj, const char* name, const char* fn)
+{
+    const py::array a = asArray(obj, name);
+    const char kind = a.dtype().kind();
+    const auto size = a.dtype().itemsize();
+    const bool ok = kind == 'b' || (kind == 'u' && (size == 1 || size == 2)) || (kind == 'f' && (size == 4 || size == 8));
+    if (!ok)
+        throw py::type_error(std::string(fn) + ": " + name + " must be an array of dtype uint8, uint16, float32 or "
+                             "float64 (got dtype " + dtypeString(a) + ")");
+    return imageFromNumpy(obj, name);
 }
 
 /** Dtype of a Mat's depth. */

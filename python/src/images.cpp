@@ -60,7 +60,7 @@ void register_images(py::module_& m)
         "detectViewField",
         [](const ArrayLike& image, bool allowEllipse, int rays, double ellipseTolerance, double minContrast,
            bool return_ellipse) -> py::tuple {
-            const cv::Mat img = imageFromNumpy(image, "image");
+            const cv::Mat img = unsignedOrFloatImageFromNumpy(image, "image", "detectViewField");
             cv::omni::ViewFieldParams p;
             p.allowEllipse = allowEllipse;
             if (rays < 0)
@@ -108,8 +108,8 @@ Raises ValueError when no view field is found (e.g. an all-black or all-white im
         [](const ArrayLike& image1, const ArrayLike& image2, int maxFeatures, double ratio, bool crossCheck,
            bool useViewField, double rimMargin, const py::object& center, const py::object& radius,
            const py::object& affine, bool return_scores) -> py::tuple {
-            const cv::Mat i1 = imageFromNumpy(image1, "image1");
-            const cv::Mat i2 = imageFromNumpy(image2, "image2");
+            const cv::Mat i1 = unsignedOrFloatImageFromNumpy(image1, "image1", "matchFeatures");
+            const cv::Mat i2 = unsignedOrFloatImageFromNumpy(image2, "image2", "matchFeatures");
             cv::omni::MatchFeaturesParams p;
             p.maxFeatures = maxFeatures;
             p.ratio = ratio;

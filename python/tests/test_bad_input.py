@@ -191,3 +191,41 @@ def test_polyeig_bad_input():
         cvomni.polyeig(a, bad, a)
     with pytest.raises(TypeError, match=r"A2 must be a float32 or float64 array"):
         cvomni.polyeig(a, a, np.eye(3, dtype=np.complex128))
+
+
+def test_int64_image_error_names_the_numpy_dtype():
+    img = np.zeros((64, 64, 3), np.int64)
+    for call in (lambda: cvomni.detectViewField(img), lambda: cvomni.matchFeatures(img, img)):
+        with pytest.raises(TypeError, match=r"must be an array of dtype uint8, uint16, float32 or float64 "
+                                            r"\(got dtype int64\)") as e:
+            call()
+        assert "CV_32S" not in str(e.value)
+    disc = np.zeros((64, 64), np.uint16)
+    yy, xx = np.mgrid[0:64, 0:64]
+    disc[(xx - 31.5) ** 2 + (yy - 31.5) ** 2 < 28 ** 2] = 40000
+    assert abs(cvomni.detectViewField(disc)[1] - 28) < 1.5  # a control: an accepted dtype
+
+
+@pytest.mark.parametrize("kwargs, message", [(dict(fov=-10.0), r"fov must be positive, or 0"),
+                                             (dict(borderMode=99), r"borderMode must be BORDER_CONSTANT")])
+def test_undistortion_refuses_a_negative_fov_and_an_unknown_border_mode(kwargs, message):
+    cam = cvomni.OmniCamera.fromFieldOfView(np.array([32.0, 32.0]), 30, 183.0, 0.0)
+    img = np.full((64, 64, 3), 100, np.uint8)
+    with pytest.raises(ValueError, match=message):
+        cvomni.undistortImage(img, cam, cvomni.PERSPECTIVE, (32, 32), **kwargs)
+    if "fov" in kwargs:
+        with pytest.raises(ValueError, match=message):
+            cvomni.initUndistortMap(cam, cvomni.PERSPECTIVE, (32, 32), **kwargs)
+    # Controls: the default (fov 0) and a border mode of cv2.remap are accepted.
+    assert cvomni.undistortImage(img, cam, cvomni.PERSPECTIVE, (32, 32), fov=0.0).shape == (32, 32, 3)
+    assert cvomni.undistortImage(img, cam, cvomni.PERSPECTIVE, (32, 32), borderMode=1).shape == (32, 32, 3)
+
+
+def test_a_mask_with_nan_is_refused():
+    cam, p1, p2 = synthetic_pair(40)
+    mask = np.ones(40)
+    mask[3] = np.nan
+    with pytest.raises(ValueError, match=r"mask has NaN entries"):
+        cvomni.recoverOmniPose(np.eye(3), p1, p2, cam, mask=mask)
+    with pytest.raises(ValueError, match=r"mask has NaN entries"):
+        cvomni.recoverOmniPose(np.eye(3), p1, p2, cam, mask=np.full(40, np.nan))

@@ -44,6 +44,8 @@ View makeView(int mode, Size size, InputArray R, double fov, InputArray K, const
         CV_Error(Error::StsBadSize, format("%s: size must be positive (got %d x %d)", fn, size.width, size.height));
     if (!std::isfinite(fov))
         CV_Error(Error::StsOutOfRange, format("%s: fov must be finite", fn));
+    if (fov < 0)
+        CV_Error(Error::StsOutOfRange, format("%s: fov must be positive, or 0 for the mode's default (got %g)", fn, fov));
     v.R = rotationOrIdentity(R);
     switch (mode) {
     case PERSPECTIVE: {
@@ -236,6 +238,11 @@ void undistortImage(InputArray image, OutputArray undistorted, const OmniCamera&
     if (image.channels() > 4)
         CV_Error(Error::StsBadArg, format("undistortImage: image must have 1 to 4 channels (got %d)", image.channels()));
     Mat m1, m2;
+    if (borderMode != BORDER_CONSTANT && borderMode != BORDER_REPLICATE && borderMode != BORDER_REFLECT &&
+        borderMode != BORDER_WRAP && borderMode != BORDER_REFLECT_101 && borderMode != BORDER_TRANSPARENT)
+        CV_Error(Error::StsBadArg, format("undistortImage: borderMode must be BORDER_CONSTANT, BORDER_REPLICATE, "
+                                          "BORDER_REFLECT, BORDER_WRAP, BORDER_REFLECT_101 or BORDER_TRANSPARENT "
+                                          "(got %d)", borderMode));
     initUndistortMap(camera, mode, size, m1, m2, R, fov, K, CV_32FC1);
     const Mat src = image.getMat();
     // cv::remap interpolates 8U, 16U, 16S, 32F and 64F only: the other depths go through a wider one that holds

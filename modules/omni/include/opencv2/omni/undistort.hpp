@@ -76,7 +76,7 @@ CV_EXPORTS Matx33d perspectiveCameraMatrix(Size size, double fov);
 @param R optional 3x3 rotation from the fisheye camera frame to the virtual camera frame (identity when
 empty). It must be a rotation (orthonormal, det +1, to 1e-6).
 @param fov PERSPECTIVE: horizontal angle in degrees in (0, 180), EQUIRECTANGULAR: horizontal span in (0, 360];
-<= 0 takes the default (90 and 360). Ignored for CUBEMAP.
+0 takes the default (90 and 360); negative is an error. Ignored for CUBEMAP.
 @param K optional 3x3 camera matrix of the PERSPECTIVE view in this project's pixel convention; overrides fov.
 @param m1type CV_32FC1 (default), CV_32FC2 or CV_16SC2.
 
@@ -102,7 +102,8 @@ depths (INTER_CUBIC and INTER_LANCZOS4 can overshoot the input's range).
 @param interpolation cv::InterpolationFlags (INTER_LINEAR by default; INTER_NEAREST, INTER_CUBIC,
 INTER_LANCZOS4).
 @param borderMode cv::BorderTypes: BORDER_CONSTANT (default) fills what the lens does not see with
-borderValue.
+borderValue; BORDER_REPLICATE, BORDER_REFLECT, BORDER_WRAP, BORDER_REFLECT_101 and BORDER_TRANSPARENT as in
+cv::remap; any other value is an error.
 @param borderValue the fill value. */
 CV_EXPORTS void undistortImage(InputArray image, OutputArray undistorted, const OmniCamera& camera, int mode,
                                Size size, InputArray R = noArray(), double fov = 0, InputArray K = noArray(),
