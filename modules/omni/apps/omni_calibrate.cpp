@@ -168,7 +168,7 @@ bool hasImageExtension(const fs::path& p)
 void checkWritableFileDestination(const std::string& file, const char* what)
 {
     if (file.empty())
-        throw Failure(std::string(what) + " must name a file (got an empty name)");
+        throw Failure("--out must name a file (got an empty name)");
     const fs::path p = fs::absolute(fs::path(file));
     if (p.filename().empty())
         throw Failure(std::string(what) + " '" + file + "' names a folder, not a file");
