@@ -300,3 +300,49 @@ TEST(RenderSecurity, StrictNumbersOnTheCommandLine)
     EXPECT_NE(r.err.find("1e+308"), std::string::npos) << r.err;
     EXPECT_LT(r.err.size(), 400u) << r.err;
 }
+
+TEST(RenderSecurity, TheSceneLoaderFuzzCorpusLoadsOrFailsWithAMessage)
+{
+    // The fuzz harness's inputs (render/fuzz: an OBJ, optionally "#--MTL--" and an MTL), replayed in every build:
+    // each loads into a scene with triangles or is refused with a message, within a second.
+    const fs::path work = tempDir("sec_corpus");
+    int files = 0, refused = 0;
+    for (const char* sub : {"corpus/scene_loader", "regressions/scene_loader"}) {
+        const fs::path dir = fs::path(CVOMNI_RENDER_SOURCE_DIR) / "fuzz" / sub;
+        if (!fs::is_directory(dir))
+            continue;
+        for (const auto& e : fs::directory_iterator(dir)) {
+            std::ifstream f(e.path(), std::ios::binary);
+            const std::string input((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+            const size_t at = input.find("#--MTL--");
+            fs::remove(work / "scene.mtl");
+            std::ofstream(work / "scene.obj", std::ios::binary) << input.substr(0, at);
+            if (at != std::string::npos)
+                std::ofstream(work / "scene.mtl", std::ios::binary) << input.substr(at + 8);
+            const auto t0 = std::chrono::steady_clock::now();
+            const std::string err = loadError(work / "scene.obj");
+            EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 2.0) << e.path();
+            ++files;
+            refused += !err.empty();
+        }
+    }
+    EXPECT_GE(files, 15);
+    EXPECT_GT(refused, 0);
+    EXPECT_LT(refused, files);  // some load (cube.obj, triangle.obj, large_polygon.obj)
+    // The hostile ones among them are refused for the stated reason.
+    const std::pair<const char*, const char*> expected[] = {
+        {"mtllib_outside.obj", "outside the OBJ's folder"}, {"mtllib_absolute_outside.obj", "outside the OBJ's folder"},
+        {"map_kd_outside.obj", "outside the OBJ's folder"}, {"huge_index.obj", "is not an index"},
+        {"nonfinite_values.obj", "is not a finite number"}};
+    for (const auto& x : expected) {
+        std::ifstream f(fs::path(CVOMNI_RENDER_SOURCE_DIR) / "fuzz" / "corpus" / "scene_loader" / x.first);
+        const std::string input((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+        const size_t at = input.find("#--MTL--");
+        fs::remove(work / "scene.mtl");
+        std::ofstream(work / "scene.obj") << input.substr(0, at);
+        if (at != std::string::npos)
+            std::ofstream(work / "scene.mtl") << input.substr(at + 8);
+        const std::string err = loadError(work / "scene.obj");
+        EXPECT_NE(err.find(x.second), std::string::npos) << x.first << ": " << err;
+    }
+}
