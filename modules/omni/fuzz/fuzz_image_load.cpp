@@ -1,10 +1,11 @@
-// libFuzzer harness of omni_calibrate's image path: bytes -> cv::imdecode exactly as omni_calibrate reads a file
+// libFuzzer harness of omni_calibrate's image path: bytes -> the checks before decoding (image_limits.hpp) ->
+// cv::imdecode exactly as omni_calibrate reads a file
 // (IMREAD_ANYDEPTH | IMREAD_ANYCOLOR, EXR enabled), then detectViewField on what decodes (any depth, 1-4
 // channels), as omni_calibrate's stage 2 does. Truncated or corrupt PNG/JPEG/EXR/TIFF must give an empty Mat,
 // a cv::Exception, or a view field inside sensible bounds; never a crash, a hang or a NaN centre.
 #include "fuzz_common.hpp"
 
-#include "exr_header.hpp"
+#include "image_limits.hpp"
 #include "opencv2/omni/view_field.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -36,10 +37,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
 {
     if (size == 0)
         return 0;
-    // omni_calibrate checks an OpenEXR header against the file before OpenCV decodes it (exr_header.hpp).
-    if (cv::omni::detail::isExr(data, size) && !cv::omni::detail::exrHeaderFits(data, size, nullptr))
-        return 0;
+    // omni_calibrate checks the file before OpenCV decodes it (image_limits.hpp: the size its header claims, an
+    // OpenEXR header against the file, a PNG or JPEG cut short); the harness holds it to the fuzzer's memory.
     const std::vector<uchar> buf(data, data + size);
+    try {
+        cvomni::tools::checkImageBytes("input", buf, uint64_t(1) << 22);
+    } catch (const cv::Exception&) {
+        return 0;
+    }
     cv::Mat img;
     try {
         img = cv::imdecode(buf, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
