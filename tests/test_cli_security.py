@@ -174,6 +174,8 @@ def test_a_truncated_image_is_an_error_naming_it(omni_calibrate, small, tmp_path
     (["--radius", "nan", "--center", "10", "10"], "--radius: 'nan' is not a number"),
     (["--center", "nan", "10", "--radius", "5"], "--center: 'nan' is not a number"),
     (["--max-image-pixels", "-5"], "--max-image-pixels: must be an integer"),
+    (["--center", "1e308", "1", "--radius", "1e308"], "--center 1e+308 1 must lie inside the images (256x256)"),
+    (["--center", "100", "100", "--radius", "1e308"], "--radius 1e+308 is larger than the images' diagonal"),
 ])
 def test_strict_numbers(omni_calibrate, small, tmp_path, args, message):
     proc = run(omni_calibrate, "--images", small, "--fov", 183, "--out", tmp_path / "calib.json", *args)

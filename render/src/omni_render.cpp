@@ -18,8 +18,9 @@ namespace {
 cv::Vec4d parseMarker(const std::string& s)
 {
     const bool withRadius = std::count(s.begin(), s.end(), ',') == 3;
-    const std::vector<double> v = withRadius ? cvomni::tools::parseVector(s, "--marker", 4, "X,Y,Z,RADIUS (metres)")
-                                             : cvomni::tools::parseVector(s, "--marker", 3, "X,Y,Z or X,Y,Z,RADIUS (metres)");
+    const std::vector<double> v =
+        withRadius ? cvomni::tools::parseVector(s, "--marker", 4, "X,Y,Z,RADIUS (metres)")
+                   : cvomni::tools::parseVector(s, "--marker", 3, "X,Y,Z or X,Y,Z,RADIUS (metres)");
     return cv::Vec4d(v[0], v[1], v[2], withRadius ? v[3] : 0.02);
 }
 

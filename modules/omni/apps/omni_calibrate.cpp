@@ -896,6 +896,13 @@ int run(const Options& opt)
     const std::vector<cv::omni::ViewField> fields = readAllImages(frames, !given, ok, size, progress);
     cv::omni::ViewField vf;
     if (given) {
+        if (!(opt.center[0] >= 0 && opt.center[0] <= size.width && opt.center[1] >= 0 && opt.center[1] <= size.height))
+            throw Failure("--center " + fmt("%g", opt.center[0]) + " " + fmt("%g", opt.center[1]) +
+                          " must lie inside the images (" + std::to_string(size.width) + "x" +
+                          std::to_string(size.height) + ")");
+        if (opt.radius > std::hypot(size.width, size.height))
+            throw Failure("--radius " + fmt("%g", opt.radius) + " is larger than the images' diagonal (" +
+                          fmt("%g", std::hypot(size.width, size.height)) + " px)");
         vf.center = cv::Point2d(opt.center[0], opt.center[1]);
         vf.radius = opt.radius;
         progress.stage("view field given: centre (" + fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) +
