@@ -197,15 +197,26 @@ def test_undistort_into_the_images_folder(omni_calibrate, tmp_path, out_dir):
     (["--fov", "183", "--threshold", "-1"], "--threshold"),
     (["--fov", "183", "--center", "10", "10"], "--center needs --radius"),
     (["--fov", "183", "--radius", "100"], "--radius needs --center"),
-    (["--fov", "183", "--fov-sigma", "nan"], "--fov-sigma must be a finite"),
     (["--fov", "183", "--fov-sigma", "1e-9"], "--fov-sigma 1e-09 is too small"),
     (["--fov", "183", "--fov-check", "-1"], "--fov-check must be >= 0"),
-    (["--fov", "183", "--fov-check", "inf"], "--fov-check must be >= 0"),
 ])
 def test_bad_values(omni_calibrate, tmp_path, out_dir, args, phrase):
     (tmp_path / "imgs").mkdir()
     proc = run(omni_calibrate, "--images", tmp_path / "imgs", "--out", out_dir / "calib.json", *args)
     check_failed(proc, out_dir, phrase)
+
+
+@pytest.mark.parametrize("args, phrase", [
+    (["--fov", "183", "--fov-sigma", "nan"], "--fov-sigma: 'nan' is not a number"),
+    (["--fov", "183", "--fov-check", "inf"], "--fov-check: 'inf' is not a finite number"),
+])
+def test_non_finite_values_are_a_bad_command_line(omni_calibrate, tmp_path, out_dir, args, phrase):
+    """NaN and inf are refused while the command line is parsed (cli_parse.hpp): exit code > 1, the flag named."""
+    (tmp_path / "imgs").mkdir()
+    proc = run(omni_calibrate, "--images", tmp_path / "imgs", "--out", out_dir / "calib.json", *args)
+    assert proc.returncode not in (0, 1), proc.stderr
+    assert phrase in proc.stderr, proc.stderr
+    assert list(out_dir.iterdir()) == []
 
 
 def test_bad_command_line(omni_calibrate, tmp_path, out_dir):
