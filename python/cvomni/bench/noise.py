@@ -86,8 +86,9 @@ def _look_along(axis, C_):
     return R, -R @ C_
 
 
-def make_sequence(cam, frames, sigma, outlier_ratio, seed, per_pair=300, num_points=1500):
-    """Poses (R_cw, t_cw), and per consecutive pair (points1, points2, is_inlier)."""
+def make_sequence(cam, frames, sigma, outlier_ratio, seed, per_pair=300, num_points=1500, step_deg=10.0):
+    """Poses (R_cw, t_cw), and per consecutive pair (points1, points2, is_inlier); step_deg: degrees along the circle
+    between consecutive centres."""
     rng = np.random.default_rng(seed)
     lim = np.array([4.0, 1.5, 4.0])
     X = rng.uniform(-lim, lim, size=(num_points, 3))
@@ -97,7 +98,7 @@ def make_sequence(cam, frames, sigma, outlier_ratio, seed, per_pair=300, num_poi
         X[k, face[k] // 2] = lim[face[k] // 2] * (1 if face[k] % 2 else -1)
     poses = []
     for f in range(frames):
-        phi = math.radians(10.0 * f)
+        phi = math.radians(step_deg * f)
         d = np.array([math.sin(phi), 0.0, math.cos(phi)])
         R, t = _look_along(d, CIRCLE_RADIUS * d)
         # pan, tilt and roll about changing axes (as the C++ tests' general motion)
@@ -246,9 +247,10 @@ def two_view_errors(cam, camera0, p1, p2, inl, Rt, tt, threshold, seed, refine, 
                 precision=float((m & inl).sum() / max(m.sum(), 1)), recall=float((m & inl).sum() / max(inl.sum(), 1)))
 
 
-def run_trial(cam, sigma, ratio, seed, frames, threshold, work: Path, build=None):
-    """One trial: errors of every method, each a dict of ray / rot / tdir (/ precision / recall)."""
-    poses, pairs = make_sequence(cam, frames, sigma, ratio, seed)
+def run_trial(cam, sigma, ratio, seed, frames, threshold, work: Path, build=None, step_deg=10.0):
+    """One trial: errors of every method, each a dict of ray / rot / tdir (/ precision / recall); step_deg as in
+    make_sequence."""
+    poses, pairs = make_sequence(cam, frames, sigma, ratio, seed, step_deg=step_deg)
     camera0 = cvomni.OmniCamera.fromViewField(center=cam.center, radius=cam.radius, fov=cam.fov)
     res = {m: [] for m in METHODS}
     secs = {m: 0.0 for m in METHODS}
