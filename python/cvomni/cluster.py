@@ -102,7 +102,7 @@ def slurm_cluster(args, name: str = "cvomni"):
               processes=args.slurm_cores, memory=args.slurm_memory, walltime=args.slurm_walltime,
               job_name=name, python=sys.executable,
               job_script_prologue=list(args.slurm_setup),
-              scheduler_options={"dashboard_address": None})
+              scheduler_options={"dashboard_address": ":0"})
     kw = {k: v for k, v in kw.items() if v is not None}
     return jq.SLURMCluster(**kw)
 
@@ -135,7 +135,7 @@ def open_client(args, name: str = "cvomni", stream=None):
     else:
         n = args.workers if args.workers is not None else (os.cpu_count() or 1)
         # The workers inherit this environment; each runs one task at a time on one thread.
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                                silence_logs=40)
     try:
         client = Client(cluster)

@@ -229,8 +229,8 @@ def run_tasks(tasks: Iterable[Task], fn: Callable[[dict, Path], None], *, client
         for t in todo:
             for attempt in range(retries + 1):
                 try:
-                    if _execute(fn, t.params, str(t.output)):
-                        stats.computed += 1
+                    _execute(fn, t.params, str(t.output))
+                    stats.computed += 1
                     progress.update(True)
                     break
                 except Exception as e:  # noqa: BLE001 - a task's failure is reported, the others go on
@@ -249,8 +249,9 @@ def run_tasks(tasks: Iterable[Task], fn: Callable[[dict, Path], None], *, client
         for f in as_completed(list(futures)):
             t = futures[f]
             if f.status == "finished":
-                if f.result():
-                    stats.computed += 1
+                # False: the output was found written when the task started (by an earlier attempt whose worker
+                # was lost after it finished, or by another run): computed all the same
+                stats.computed += 1
                 progress.update(True)
             else:
                 try:
