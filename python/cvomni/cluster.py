@@ -52,6 +52,9 @@ def add_cluster_arguments(p: argparse.ArgumentParser) -> None:
     s.add_argument("--slurm-walltime", default="01:00:00", metavar="TIME",
                    help="time limit per job, [D-]HH:MM[:SS] (default 01:00:00)")
     s.add_argument("--slurm-jobs", type=int, default=2, metavar="N", help="jobs to submit (default 2)")
+    s.add_argument("--slurm-interface", metavar="NAME",
+                   help="network interface the workers and the scheduler talk over, e.g. ib0 (default: the "
+                        "host's address)")
     s.add_argument("--slurm-setup", action="append", default=[], metavar="COMMAND",
                    help="a shell line run in each job before the worker starts, e.g. 'source venv/bin/activate' "
                         "(repeatable)")
@@ -74,7 +77,8 @@ def check_cluster_arguments(p: argparse.ArgumentParser, args) -> None:
                 "(--slurm-jobs and --slurm-cores size a Slurm cluster)")
     if args.scheduler is not None and not args.scheduler.strip():
         p.error("--scheduler must be an address (tcp://host:8786) or a scheduler file")
-    slurm_flags = {"--slurm-queue": args.slurm_queue, "--slurm-account": args.slurm_account}
+    slurm_flags = {"--slurm-queue": args.slurm_queue, "--slurm-account": args.slurm_account,
+                   "--slurm-interface": args.slurm_interface}
     if not args.slurm:
         given = [f for f, v in slurm_flags.items() if v is not None] + (["--slurm-setup"] if args.slurm_setup
                                                                          else [])
@@ -96,13 +100,16 @@ def is_serial(args) -> bool:
 
 def slurm_cluster(args, name: str = "cvomni"):
     """The dask_jobqueue.SLURMCluster of the --slurm-* flags (not scaled: no job submitted yet). Each job runs
-    --slurm-cores worker processes of one thread, with the memory split between them."""
+    --slurm-cores worker processes of one thread, with the memory split between them, started by this process's
+    Python executable (a path the compute nodes must see: a shared virtual environment)."""
     jq = require("dask_jobqueue", "dask-jobqueue", "--slurm")
     kw = dict(queue=args.slurm_queue, account=args.slurm_account, cores=args.slurm_cores,
               processes=args.slurm_cores, memory=args.slurm_memory, walltime=args.slurm_walltime,
               job_name=name, python=sys.executable,
               job_script_prologue=list(args.slurm_setup),
-              scheduler_options={"dashboard_address": ":0"})
+              interface=args.slurm_interface,
+              scheduler_options=dict({"dashboard_address": ":0"},
+                                     **({"interface": args.slurm_interface} if args.slurm_interface else {})))
     kw = {k: v for k, v in kw.items() if v is not None}
     return jq.SLURMCluster(**kw)
 

@@ -10,7 +10,7 @@ end every finished sequence of the grid is listed in ``DIR/index.csv`` (and ``in
 installed) and the first frame of each is shown in ``DIR/contact_sheet.png``.
 
     python -m cvomni.dataset --quick --workers 2 --out DIR
-    python -m cvomni.dataset --motions turntable,forward --fov 183,200,220 --b -0.1,0 --seeds 0-99 --frames 30 \\
+    python -m cvomni.dataset --motions turntable,forward --fov 183,200,220 --b=-0.1,0 --seeds 0-99 --frames 30 \\
         --width 1024 --scheduler tcp://host:8786 --out /shared/fisheye_set
 
 Exit status: 0 when every task finished, 1 when some failed, 2 for bad arguments or a folder locked by another
@@ -245,7 +245,8 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--models", type=_list("--models", MODELS), help=f"lens models: {', '.join(MODELS)}")
     g.add_argument("--fov", type=_float_list("--fov"), metavar="LIST", help="fields of view (degrees)")
     g.add_argument("--b", type=_float_list("--b"), metavar="LIST",
-                   help="division-model b (r in thousands of pixels, as omni_render --b)")
+                   help="division-model b (r in thousands of pixels, as omni_render --b); a list that starts with a "
+                        "minus sign takes the = form: --b=-0.1,0")
     g.add_argument("--seeds", type=_seeds, metavar="LIST", help="scene seeds, e.g. 0-9 (one sequence each)")
     g.add_argument("--frames", type=int, metavar="N", help="frames per sequence (>= 2)")
     g.add_argument("--width", type=int, metavar="PX", help="image width and height (pixels)")

@@ -228,6 +228,7 @@ def plot(summary, out: Path) -> list:
     import matplotlib  # noqa: PLC0415
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
+    from matplotlib import ticker  # noqa: PLC0415
     from .tasks import atomic_write_bytes  # noqa: PLC0415
     labels = {"b_r2": "b R^2", "fov": "field of view (deg)", "rotation": "rotation between the views (deg)",
               "step": "step between views (deg on the circle)", "noise": "pixel noise sigma (px)",
@@ -260,6 +261,10 @@ def plot(summary, out: Path) -> list:
                     ax.plot([x for x, _ in pts], [max(y, 1e-6) if math.isfinite(y) else float("nan")
                                                   for _, y in pts], marker="o", ms=3, label=m)
                 ax.set_yscale("log")
+                # plain labels: the default mathtext ones make the figure several times slower to draw
+                ax.yaxis.set_major_formatter(ticker.LogFormatter(labelOnlyBase=True))
+                ax.yaxis.set_minor_formatter(ticker.NullFormatter())
+                ax.tick_params(labelsize=7)
                 ax.set_xlabel(labels[a], fontsize=8)
                 ax.set_ylabel(ylabel, fontsize=8)
                 ax.grid(True, which="both", alpha=0.3)
@@ -267,7 +272,8 @@ def plot(summary, out: Path) -> list:
             axs[i][0].set_title(others, fontsize=7, loc="left")
         axs[0][2].legend(fontsize=6)
         fig.suptitle(f"cvomni sweep, {kind}: medians over trials", fontsize=10)
-        fig.tight_layout()
+        fig.subplots_adjust(left=0.07, right=0.98, bottom=0.12 / len(swept) ** 0.5, top=1 - 0.1 / len(swept) ** 0.5,
+                            wspace=0.3, hspace=0.55)
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=80)
         plt.close(fig)
@@ -319,7 +325,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--kinds", type=_kinds, help=f"trials to run: {', '.join(KINDS)} (default both)")
     g = p.add_argument_group("the grid")
     g.add_argument("--b-r2", dest="b_r2", type=_float_list("--b-r2"), metavar="LIST",
-                   help="lens distortion b R^2 (R = 480 px / 1000), e.g. -0.3,-0.1,0")
+                   help="lens distortion b R^2 (R = 480 px / 1000); a list that starts with a minus sign takes the = form: "
+                        "--b-r2=-0.3,-0.1,0")
     g.add_argument("--fov", type=_float_list("--fov"), metavar="LIST", help="fields of view (degrees)")
     g.add_argument("--rotation", type=_float_list("--rotation"), metavar="LIST",
                    help="two-view: rotation between the views (degrees, about a random axis)")

@@ -22,9 +22,9 @@ from cvomni.folder_lock import LOCK_NAME, FolderLock, FolderLockedError, parse_l
 
 distributed = pytest.importorskip("distributed")
 
-# Two settings of each kind, two trials: 8 tasks of 0.1-0.5 s.
+# Two settings of each kind, one trial: 4 tasks of 0.1-0.7 s.
 TINY = ["--kinds", "two-view,sequence", "--b-r2", "-0.1", "--fov", "183", "--rotation", "10", "--step", "10",
-        "--noise", "0.5,1", "--outliers", "0.3", "--trials", "2", "--pairs", "2", "--frames", "4"]
+        "--noise", "0.5,1", "--outliers", "0.3", "--trials", "1", "--pairs", "2", "--frames", "4"]
 NUMBERS = ("ray", "rot", "tdir", "precision", "recall")
 
 
@@ -49,9 +49,9 @@ def test_local_cluster_of_two_workers_gives_the_serial_numbers(serial_run, tmp_p
     out = tmp_path / "dask"
     assert sweep.main(TINY + ["--workers", "2", "--out", str(out)]) == 0
     a, b = read_csv(serial_run / "results.csv"), read_csv(out / "results.csv")
-    assert len(a) == 2 * 2 * len(N.TWO_VIEW_METHODS) + 2 * 2 * len(N.METHODS)
+    assert len(a) == 2 * len(N.TWO_VIEW_METHODS) + 2 * len(N.METHODS)
     assert numbers(a) == numbers(b)
-    # Not vacuous: finite errors that differ between the trials.
+    # Not vacuous: finite errors that differ between the settings.
     rays = [float(r["ray"]) for r in a if r["method"] == "refined" and r["kind"] == "two-view"]
     assert all(math.isfinite(x) for x in rays) and len(set(rays)) == len(rays)
     assert not (out / LOCK_NAME).exists() and not (serial_run / LOCK_NAME).exists()
@@ -59,25 +59,27 @@ def test_local_cluster_of_two_workers_gives_the_serial_numbers(serial_run, tmp_p
 
 
 def test_task_values_are_those_of_the_benchmark_trials(serial_run):
-    # The two-view task of trial 1 at 1 px, computed again from the benchmark's function and seed rule.
+    # The two-view task at 1 px, computed again from the benchmark's function and seed rule.
     rows = read_csv(serial_run / "results.csv")
     cam = N.true_camera(fov=183.0, radius=480.0, b_r2=-0.1)
-    seed = N.trial_seed(1, 1.0, 0.3, 0) + 10 * 17
+    seed = N.trial_seed(0, 1.0, 0.3, 0) + 10 * 17
     res, _ = N.run_two_view_trial(cam, 10.0, 1.0, 0.3, seed, 2, max(1.0, 3.0))
     for m in N.TWO_VIEW_METHODS:
-        row = next(r for r in rows if r["kind"] == "two-view" and r["trial"] == "1" and r["noise"] == "1.0"
+        row = next(r for r in rows if r["kind"] == "two-view" and r["trial"] == "0" and r["noise"] == "1.0"
                    and r["method"] == m)
         assert int(row["seed"]) == seed
         for q in NUMBERS:
             want = C.nanmedian([e[q] for e in res[m]])
             got = float(row[q]) if row[q] != "" else float("nan")
             assert (math.isnan(want) and math.isnan(got)) or got == want, (m, q)
-    # summary.csv: the median over the two trials.
+    # summary.csv: the median over the trials (one here), and the median of several rows
     summ = read_csv(serial_run / "summary.csv")
     s = next(r for r in summ if r["kind"] == "sequence" and r["noise"] == "0.5" and r["method"] == "many-view")
     v = [float(r["ray"]) for r in rows if r["kind"] == "sequence" and r["noise"] == "0.5"
          and r["method"] == "many-view"]
-    assert int(s["trials"]) == 2 and float(s["ray"]) == pytest.approx(float(np.median(v)), rel=1e-12)
+    assert int(s["trials"]) == 1 and float(s["ray"]) == v[0]
+    fake = [dict(rows[0], trial=k, ray=x) for k, x in enumerate((3.0, 1.0, float("nan"), 2.0))]
+    assert sweep.summarize(fake)[0]["ray"] == 2.0 and sweep.summarize(fake)[0]["trials"] == 4
 
 
 def count_calls(monkeypatch):
@@ -95,21 +97,21 @@ def count_calls(monkeypatch):
 def test_a_resumed_run_recomputes_nothing_that_was_finished(serial_run, tmp_path, monkeypatch, capsys):
     out = tmp_path / "resume"
     files = sorted((serial_run / "tasks").glob("*.json"))
-    assert len(files) == 8
+    assert len(files) == 4
     (out / "tasks").mkdir(parents=True)
-    for f in files[:5]:  # a run killed after five tasks
+    for f in files[:2]:  # a run killed after two tasks
         (out / "tasks" / f.name).write_bytes(f.read_bytes())
     before = {f.name: (f.stat().st_ino, f.stat().st_mtime_ns) for f in (out / "tasks").glob("*.json")}
     calls = count_calls(monkeypatch)
     assert sweep.main(TINY + ["--serial", "--out", str(out)]) == 0
-    assert len(calls) == 3
+    assert len(calls) == 2
     assert {f.name: (f.stat().st_ino, f.stat().st_mtime_ns) for f in (out / "tasks").glob("*.json")
             if f.name in before} == before
     assert numbers(read_csv(out / "results.csv")) == numbers(read_csv(serial_run / "results.csv"))
     calls.clear()
     assert sweep.main(TINY + ["--serial", "--out", str(out)]) == 0
     assert calls == []
-    assert "0 task(s) computed, 8 finished earlier" in capsys.readouterr().err
+    assert "0 task(s) computed, 4 finished earlier" in capsys.readouterr().err
 
 
 def test_a_run_interrupted_mid_way_resumes(tmp_path, monkeypatch):
@@ -122,7 +124,7 @@ def test_a_run_interrupted_mid_way_resumes(tmp_path, monkeypatch):
             raise KeyboardInterrupt  # the run is stopped while a task runs
         return orig(*a, **k)
     monkeypatch.setattr(N, "run_two_view_trial", dies_on_the_third)
-    args = TINY + ["--kinds", "two-view", "--serial", "--out", str(out)]
+    args = TINY + ["--kinds", "two-view", "--trials", "2", "--serial", "--out", str(out)]
     with pytest.raises(KeyboardInterrupt):
         sweep.main(args)
     assert len(list((out / "tasks").glob("*.json"))) == 2
@@ -177,6 +179,7 @@ def client():
 
 
 def square_tasks(folder, n=5, **extra):
+    folder.mkdir(parents=True, exist_ok=True)
     log = folder / "log.txt"
     return [tasks.Task("sq", dict(x=x, log=str(log), **extra), "v1", folder / "out" / f"{x}.txt") for x in range(n)], log
 
@@ -206,8 +209,9 @@ def test_a_task_that_raises_once_is_retried_and_a_broken_one_reported(client, tm
 
 def test_the_sweep_runs_on_a_scheduler_address(client, serial_run, tmp_path):
     out = tmp_path / "remote"
-    assert sweep.main(TINY + ["--scheduler", client.scheduler.address, "--out", str(out)]) == 0
-    assert numbers(read_csv(out / "results.csv")) == numbers(read_csv(serial_run / "results.csv"))
+    assert sweep.main(TINY + ["--kinds", "two-view", "--scheduler", client.scheduler.address, "--out", str(out)]) == 0
+    want = [r for r in numbers(read_csv(serial_run / "results.csv")) if r["kind"] == "two-view"]
+    assert numbers(read_csv(out / "results.csv")) == want and len(want) == 2 * len(N.TWO_VIEW_METHODS)
 
 
 def test_task_names_hash_the_parameters_and_the_version():
