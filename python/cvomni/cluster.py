@@ -140,10 +140,13 @@ def open_client(args, name: str = "cvomni", stream=None):
         print(f"{name}: Slurm cluster at {cluster.scheduler_address}, {args.slurm_jobs} job(s) of "
               f"{args.slurm_cores} worker(s) requested", file=stream, flush=True)
     else:
+        import dask  # noqa: PLC0415
         n = args.workers if args.workers is not None else (os.cpu_count() or 1)
-        # The workers inherit this environment; each runs one task at a time on one thread.
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                               silence_logs=40)
+        # The workers inherit this environment and configuration; each runs one task at a time on one thread,
+        # without the statistical profiler (a stack sample every 10 ms: CPU time the tasks do not need).
+        with dask.config.set({"distributed.worker.profile.enabled": False}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                   silence_logs=40)
     try:
         client = Client(cluster)
         try:

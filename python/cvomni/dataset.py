@@ -230,15 +230,15 @@ def _seeds(text):
 def parser() -> argparse.ArgumentParser:
     from .cluster import add_cluster_arguments  # noqa: PLC0415
     from .sweep import _float_list  # noqa: PLC0415
+    def flags(d):
+        return ", ".join(f"--{k} {','.join(str(x) for x in v) if isinstance(v, tuple) else v}" for k, v in d.items())
     p = argparse.ArgumentParser(prog="python -m cvomni.dataset", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog="Lists are comma-separated; the grid is their product. Defaults: " +
-                                       ", ".join(f"--{k} {','.join(str(x) for x in v) if isinstance(v, tuple) else v}"
-                                                 for k, v in DEFAULT.items()) + ".")
+                                       flags(DEFAULT) + ".")
     p.add_argument("--out", default="dataset_out", help="output folder (default dataset_out)")
     p.add_argument("--quick", action="store_true",
-                   help="a small grid (" + ", ".join(f"--{k} {','.join(str(x) for x in v) if isinstance(v, tuple) else v}"
-                                                     for k, v in QUICK.items()) + "); flags given too override it")
+                   help="a small grid (" + flags(QUICK) + "); flags given too override it")
     g = p.add_argument_group("the grid")
     g.add_argument("--scenes", type=_list("--scenes", SCENES), help=f"scenes: {', '.join(SCENES)}")
     g.add_argument("--motions", type=_list("--motions", MOTIONS), help=f"motions: {', '.join(MOTIONS)}")

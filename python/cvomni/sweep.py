@@ -159,8 +159,11 @@ def gather(tasks) -> list:
     for t in tasks:
         if not t.output.exists():
             continue
-        with open(t.output, encoding="utf-8") as f:
-            doc = json.load(f)
+        try:
+            with open(t.output, encoding="utf-8") as f:
+                doc = json.load(f)
+        except ValueError as e:
+            raise ValueError(f"{t.output} is not a task output ({e}): delete it and run again") from None
         p = doc["params"]
         for r in doc["rows"]:
             row = {c: p.get(c) for c in COLUMNS}
@@ -325,8 +328,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--kinds", type=_kinds, help=f"trials to run: {', '.join(KINDS)} (default both)")
     g = p.add_argument_group("the grid")
     g.add_argument("--b-r2", dest="b_r2", type=_float_list("--b-r2"), metavar="LIST",
-                   help="lens distortion b R^2 (R = 480 px / 1000); a list that starts with a minus sign takes the = form: "
-                        "--b-r2=-0.3,-0.1,0")
+                   help="lens distortion b R^2 (R = 480 px / 1000); a list that starts with a minus sign takes "
+                        "the = form: --b-r2=-0.3,-0.1,0")
     g.add_argument("--fov", type=_float_list("--fov"), metavar="LIST", help="fields of view (degrees)")
     g.add_argument("--rotation", type=_float_list("--rotation"), metavar="LIST",
                    help="two-view: rotation between the views (degrees, about a random axis)")
@@ -360,7 +363,8 @@ def parse_args(argv=None):
         p.error(f"--frames must be >= 3 (got {args.frames})")
     checks = {"noise": (lambda v: 0 <= v <= 20, "in [0, 20] px"), "outliers": (lambda v: 0 <= v <= 0.9, "in [0, 0.9]"),
               "rotation": (lambda v: 0 < v < 180, "in (0, 180) degrees"),
-              "step": (lambda v: 0 < v < 90, "in (0, 90) degrees"), "fov": (lambda v: 0 < v < 360, "in (0, 360) degrees"),
+              "step": (lambda v: 0 < v < 90, "in (0, 90) degrees"),
+              "fov": (lambda v: 0 < v < 360, "in (0, 360) degrees"),
               "b_r2": (lambda v: True, "")}
     for a, (ok, what) in checks.items():
         bad = [v for v in getattr(args, a) if not ok(v)]
@@ -386,7 +390,8 @@ def main(argv=None) -> int:
     from .folder_lock import FolderLock, FolderLockedError  # noqa: PLC0415
     from .tasks import atomic_write_text, run_tasks  # noqa: PLC0415
     p, args = parse_args(argv)
-    if "sequence" in args.kinds:
+    if "sequence" in args.kinds and (args.build is not None or not (args.scheduler or args.slurm)):
+        # (remote workers find their own unless --build is given)
         from .calibrate import find_executable  # noqa: PLC0415
         try:
             find_executable("perf_sequence_accuracy", args.build)

@@ -58,7 +58,8 @@ def test_local_cluster_of_two_workers_renders_the_serial_files(serial_run, tmp_p
         assert {"ground_truth.json", "images/000002.png", "depth/000002.exr", "flow/000000_000001.npy",
                 "flow/000001_000002.npy", "correspondences/000001_000002.txt"} <= names
     # the two seeds are different scenes (the comparison above is not of identical files)
-    assert digest(serial_run / a[0]["path"])["images/000000.png"] != digest(serial_run / a[1]["path"])["images/000000.png"]
+    first = [digest(serial_run / r["path"])["images/000000.png"] for r in a]
+    assert first[0] != first[1]
     assert (out / "contact_sheet.png").stat().st_size > 1000 and not (out / LOCK_NAME).exists()
     gt = json.loads((serial_run / a[0]["path"] / "ground_truth.json").read_text())
     assert gt["camera"]["fov_deg"] == 190.0 and gt["camera"]["width"] == 96 and len(gt["frames"]) == 3

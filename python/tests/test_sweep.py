@@ -181,7 +181,8 @@ def client():
 def square_tasks(folder, n=5, **extra):
     folder.mkdir(parents=True, exist_ok=True)
     log = folder / "log.txt"
-    return [tasks.Task("sq", dict(x=x, log=str(log), **extra), "v1", folder / "out" / f"{x}.txt") for x in range(n)], log
+    ts = [tasks.Task("sq", dict(x=x, log=str(log), **extra), "v1", folder / "out" / f"{x}.txt") for x in range(n)]
+    return ts, log
 
 
 def test_a_task_whose_worker_is_killed_is_retried(client, tmp_path):
