@@ -58,9 +58,9 @@ COLUMNS = ("kind", "b_r2", "fov", "rotation", "step", "noise", "outliers", "tria
 DEFAULT = dict(kinds=KINDS, b_r2=(-0.3, -0.1, 0.0), fov=(183.0, 200.0), rotation=(5.0, 10.0, 20.0, 40.0),
                step=(10.0,), noise=(0.0, 0.5, 1.0, 1.5, 2.0), outliers=(0.0, 0.15, 0.30, 0.45, 0.60), trials=5,
                pairs=40, frames=10)
-# --quick: 108 tasks of 0.5-1.5 s each (72 two-view, 36 sequence trials: a few minutes on 2 workers).
+# --quick: 144 tasks of 0.5-1.5 s each (96 two-view, 48 sequence trials: a few minutes on 2 workers).
 QUICK = dict(kinds=KINDS, b_r2=(-0.1, 0.0), fov=(183.0,), rotation=(5.0, 20.0), step=(10.0,),
-             noise=(0.5, 1.0, 2.0), outliers=(0.0, 0.30), trials=3, pairs=10, frames=6)
+             noise=(0.5, 1.0, 2.0), outliers=(0.0, 0.30), trials=4, pairs=10, frames=6)
 
 
 def _bench():
