@@ -266,7 +266,7 @@ def plot(summary, out: Path) -> list:
                 ax.set_yscale("log")
                 # plain labels: the default mathtext ones make the figure several times slower to draw
                 ax.yaxis.set_major_formatter(ticker.LogFormatter(labelOnlyBase=True))
-                ax.yaxis.set_minor_formatter(ticker.NullFormatter())
+                ax.yaxis.set_minor_formatter(ticker.LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
                 ax.tick_params(labelsize=7)
                 ax.set_xlabel(labels[a], fontsize=8)
                 ax.set_ylabel(ylabel, fontsize=8)
