@@ -356,3 +356,13 @@ def test_the_package_imports_without_dask():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=os.environ.copy())
     assert r.returncode == 0, r.stderr
     assert "ERR" in r.stdout and "dask[distributed]" in r.stdout
+
+
+def test_the_sequence_step_is_the_angle_between_consecutive_centres():
+    cam = N.true_camera()
+    for step in (10.0, 25.0):
+        poses, pairs = N.make_sequence(cam, 3, 0.0, 0.0, 1, step_deg=step)
+        c = [-R.T @ t for R, t in poses]
+        chord = 2 * N.CIRCLE_RADIUS * math.sin(math.radians(step) / 2)
+        assert np.linalg.norm(c[1] - c[0]) == pytest.approx(chord, rel=1e-12)
+        assert np.linalg.norm(c[2] - c[1]) == pytest.approx(chord, rel=1e-12) and len(pairs) == 2
