@@ -8,11 +8,17 @@ target_include_directories(opencv_omni_camera PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_include_directories(opencv_omni_camera SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(opencv_omni_camera PUBLIC ${OpenCV_LIBS})
 
-file(GLOB OMNI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB OMNI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
 list(REMOVE_ITEM OMNI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/camera.cpp)
+# TEMPORARY until the lens models (OmniCamera.model / params, fromModel, convertCamera) are on this branch.
+list(REMOVE_ITEM OMNI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/io/camera_io.cpp)
 add_library(opencv_omni STATIC ${OMNI_SOURCES})
 target_include_directories(opencv_omni PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(opencv_omni PUBLIC opencv_omni_camera PRIVATE Eigen3::Eigen Threads::Threads)
+# The camera file formats (src/io: cvomni, Basalt and WoodScape JSON).
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(opencv_omni PRIVATE nlohmann_json::nlohmann_json)
 # The many-view bundle adjustment (bundle_adjustment.cpp) uses Ceres (Debian's libceres-dev).
 find_package(Ceres REQUIRED)
 target_link_libraries(opencv_omni PRIVATE Ceres::ceres)

@@ -1,0 +1,201 @@
+// readCamera / writeCamera: a file's LensRecord to an OmniCamera (fromModel) and back, converting the lens with
+// convertCamera when the format does not hold the camera's model. The error writeCamera reports is measured on
+// what the file holds: the written text is read back and its rays are compared with the camera's over the view
+// field, up to the angle the format's tool maps.
+#include "opencv2/omni/io.hpp"
+
+#include "camera_format.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace cv {
+namespace omni {
+namespace {
+
+std::string readWholeFile(const std::string& path)
+{
+    std::ifstream f(path, std::ios::binary);
+    if (!f)
+        CV_Error(Error::StsError, "'" + path + "': cannot open the file");
+    std::ostringstream s;
+    s << f.rdbuf();
+    if (f.bad())
+        CV_Error(Error::StsError, "'" + path + "': cannot read the file");
+    return s.str();
+}
+
+/** The camera of a record; errors name the file. */
+OmniCamera cameraOf(const io::LensRecord& r, const std::string& path)
+{
+    try {
+        if (r.hasViewField && (r.model == "division" || r.model == "equidistant")) {
+            OmniCamera cam(r.params.at(0), r.model == "division" ? r.params.at(1) : 0.0, r.center, r.radius,
+                           r.fovDeg, r.scale);
+            cam.affine = r.affine;
+            cam.model = r.model;
+            cam.params = r.params;
+            cam.width = r.width;
+            cam.height = r.height;
+            cam.validate();
+            return cam;
+        }
+        OmniCamera cam = OmniCamera::fromModel(r.model, r.params, r.width, r.height,
+                                               r.hasViewField ? r.radius : -1.0);
+        if (r.hasViewField) {
+            cam.center = r.center;
+            cam.affine = r.affine;
+            cam.fov = r.fovDeg;
+            cam.validate();
+        }
+        return cam;
+    } catch (const cv::Exception& e) {
+        io::fileError(path, "", e.err);
+    }
+}
+
+io::LensRecord recordOf(const OmniCamera& cam)
+{
+    io::LensRecord r;
+    r.model = cam.model;
+    r.params = cam.params;
+    if (r.model == "division")
+        r.params = {cam.a, cam.b};
+    else if (r.model == "equidistant")
+        r.params = {cam.a};
+    r.width = cam.width;
+    r.height = cam.height;
+    r.hasViewField = true;
+    r.center = cam.center;
+    r.radius = cam.radius;
+    r.fovDeg = cam.fov;
+    r.scale = cam.scale;
+    r.affine = cam.affine;
+    return r;
+}
+
+std::string chooseModel(const io::CameraFormat& f, const OmniCamera& camera, const std::string& model)
+{
+    const bool any = f.models.empty();
+    auto holds = [&](const std::string& m) { return any || std::find(f.models.begin(), f.models.end(), m) != f.models.end(); };
+    if (!model.empty()) {
+        if (!holds(model)) {
+            std::string names;
+            for (const std::string& m : f.models)
+                names += (names.empty() ? "" : ", ") + m;
+            CV_Error(Error::StsBadArg, "writeCamera: format '" + f.name + "' does not hold the model '" + model +
+                                           "' (it holds " + names + ")");
+        }
+        return model;
+    }
+    return holds(camera.model) ? camera.model : f.models.front();
+}
+
+/** Largest angle (degrees) between the rays of a and b over a's view field, at pixels whose ray (under a) is at
+most maxThetaDeg from the optical axis. */
+double maxRayAngleDeg(const OmniCamera& a, const OmniCamera& b, double maxThetaDeg)
+{
+    const Matx22d Ainv = a.affine.inv();
+    std::vector<Point2d> pts;
+    const int rings = 60, perRing = 180;
+    for (int i = 1; i <= rings; ++i) {
+        const double rho = a.radius * (1.0 - 1e-9) * i / rings;
+        for (int k = 0; k < perRing; ++k) {
+            const double phi = 2 * CV_PI * (k + 0.5 * (i % 2)) / perRing;
+            const Vec2d x = Ainv * Vec2d(rho * std::cos(phi), rho * std::sin(phi));
+            pts.emplace_back(a.center.x + x[0], a.center.y + x[1]);
+        }
+    }
+    pts.push_back(a.center);
+    Mat ra, rb, ma, mb;
+    a.pixelsToRays(pts, ra, ma);
+    b.pixelsToRays(pts, rb, mb);
+    const double cosMax = std::cos(maxThetaDeg * CV_PI / 180.0);
+    double worst = 0;
+    for (int i = 0; i < ra.rows; ++i) {
+        if (!ma.at<uchar>(i))
+            continue;
+        const Vec3d u(ra.ptr<double>(i));
+        if (u[2] < cosMax - 1e-12)
+            continue;
+        if (!mb.at<uchar>(i))
+            return 180.0;  // the file has no ray where the camera has one
+        const Vec3d v(rb.ptr<double>(i));
+        const double ang = std::atan2(norm(u.cross(v)), u.dot(v)) * 180.0 / CV_PI;
+        worst = std::max(worst, ang);
+    }
+    return worst;
+}
+
+} // namespace
+
+std::vector<std::string> cameraFileFormats()
+{
+    std::vector<std::string> names;
+    for (const io::CameraFormat& f : io::cameraFormats())
+        names.push_back(f.name);
+    return names;
+}
+
+std::vector<std::string> cameraFileFormatModels(const std::string& format)
+{
+    const io::CameraFormat& f = io::cameraFormat(format);
+    return f.models.empty() ? lensModelNames() : f.models;
+}
+
+OmniCamera readCamera(const std::string& path, const std::string& format, int index)
+{
+    const std::string text = readWholeFile(path);
+    const io::CameraFormat& f = format.empty() ? io::detectCameraFormat(text, path) : io::cameraFormat(format);
+    const std::vector<io::LensRecord> cams = f.read(text, path);
+    if (index < 0 || index >= static_cast<int>(cams.size()))
+        io::fileError(path, "", "camera index " + std::to_string(index) + " is past the file's " +
+                                    std::to_string(cams.size()) + " camera(s)");
+    return cameraOf(cams[index], path);
+}
+
+double writeCamera(const OmniCamera& camera, const std::string& path, const std::string& format,
+                   const std::string& model, CameraExport* report)
+{
+    const io::CameraFormat& f = io::cameraFormat(format);
+    camera.validate();
+    if (f.name != "cvomni" && (camera.width <= 0 || camera.height <= 0))
+        CV_Error(Error::StsBadArg, "writeCamera: format '" + f.name +
+                                       "' needs the image size (the camera's width and height are not set)");
+    const std::string target = chooseModel(f, camera, model);
+    OmniCamera out = camera;
+    if (target != camera.model)
+        convertCamera(camera, target, out);
+    io::LensRecord r = recordOf(out);
+    {
+        const size_t slash = path.find_last_of('/');
+        std::string stem = slash == std::string::npos ? path : path.substr(slash + 1);
+        stem = stem.substr(0, stem.find('.'));
+        r.name = stem.empty() ? "cam0" : stem;
+    }
+    const std::string text = f.write(r);
+    // What the file holds, read back as its tool would.
+    const std::vector<io::LensRecord> back = f.read(text, path);
+    CV_Assert(!back.empty());
+    OmniCamera written = cameraOf(back[0], path);
+    written.center = camera.center;
+    written.radius = camera.radius;
+    written.affine = camera.affine;
+    const double held = std::min(f.heldAngleDeg(back[0]), camera.fov / 2);
+    const double err = camera.model == written.model && camera.params == written.params
+                           ? 0.0
+                           : maxRayAngleDeg(camera, written, held);
+    writeTextFileAtomically(path, text);
+    if (report) {
+        report->format = f.name;
+        report->model = target;
+        report->maxAngularErrorDeg = err;
+        report->heldAngleDeg = held;
+    }
+    return err;
+}
+
+} // namespace omni
+} // namespace cv

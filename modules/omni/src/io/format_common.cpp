@@ -1,0 +1,112 @@
+// The registry of camera file formats and the helpers they share.
+#include "camera_format.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cctype>
+
+namespace cv {
+namespace omni {
+namespace io {
+
+void fileError(const std::string& path, const std::string& key, const std::string& what)
+{
+    std::string msg = "'" + path + "': ";
+    if (!key.empty())
+        msg += "key '" + key + "': ";
+    CV_Error(Error::StsParseError, msg + what);
+}
+
+void checkParams(const LensRecord& record, size_t n, const std::string& path)
+{
+    if (record.params.size() != n)
+        fileError(path, "", record.model + " needs " + std::to_string(n) + " parameters, got " +
+                                std::to_string(record.params.size()));
+    for (size_t i = 0; i < n; ++i)
+        if (!std::isfinite(record.params[i]))
+            fileError(path, "", record.model + " parameter " + std::to_string(i) + " is not finite");
+}
+
+std::string numberText(double x)
+{
+    char buf[40];
+    std::snprintf(buf, sizeof(buf), "%.17g", x);
+    std::string s(buf);
+    // "%.17g" gives the exact double; a shorter form reads back the same when it does.
+    for (int precision = 6; precision < 17; ++precision) {
+        std::snprintf(buf, sizeof(buf), "%.*g", precision, x);
+        if (std::strtod(buf, nullptr) == x) {
+            s = buf;
+            break;
+        }
+    }
+    // YAML and JSON readers take "1" as an integer: keep a real number recognisable.
+    if (s.find_first_of(".eEn") == std::string::npos)
+        s += ".0";
+    return s;
+}
+
+double kbHeldAngleDeg(const double k[4], double dMax, double thetaMaxDeg)
+{
+    const int steps = 20000;
+    double prev = 0;
+    for (int i = 1; i <= steps; ++i) {
+        const double t = thetaMaxDeg * CV_PI / 180.0 * i / steps;
+        const double t2 = t * t;
+        const double d = t * (1 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))));
+        if (d >= dMax || d <= prev) {
+            if (d <= prev)  // stops increasing: the last increasing angle
+                return thetaMaxDeg * (i - 1) / steps;
+            // linear interpolation to d = dMax
+            const double f = (dMax - prev) / (d - prev);
+            return thetaMaxDeg * (i - 1 + f) / steps;
+        }
+        prev = d;
+    }
+    return thetaMaxDeg;
+}
+
+bool startsWith(const std::string& text, char c)
+{
+    for (char ch : text) {
+        if (std::isspace(static_cast<unsigned char>(ch)))
+            continue;
+        return ch == c;
+    }
+    return false;
+}
+
+const std::vector<CameraFormat>& cameraFormats()
+{
+    static const std::vector<CameraFormat> formats = {
+        cvomniFormat(),        basaltFormat(),        woodscapeFormat(), kalibrFormat(),
+        opencvOmnidirFormat(), opencvFisheyeFormat(), ocamcalibFormat(), colmapFormat(),
+    };
+    return formats;
+}
+
+const CameraFormat& cameraFormat(const std::string& name)
+{
+    std::string names;
+    for (const CameraFormat& f : cameraFormats()) {
+        if (f.name == name)
+            return f;
+        names += (names.empty() ? "" : ", ") + f.name;
+    }
+    CV_Error(Error::StsBadArg, "unknown camera file format '" + name + "' (formats: " + names + ")");
+}
+
+const CameraFormat& detectCameraFormat(const std::string& text, const std::string& path)
+{
+    for (const CameraFormat& f : cameraFormats())
+        if (f.detect(text))
+            return f;
+    std::string names;
+    for (const CameraFormat& f : cameraFormats())
+        names += (names.empty() ? "" : ", ") + f.name;
+    fileError(path, "", "not a camera file of a known format (" + names + "); give the format to read it as");
+}
+
+} // namespace io
+} // namespace omni
+} // namespace cv
