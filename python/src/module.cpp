@@ -15,6 +15,7 @@ void register_motion_selection(py::module_& m);
 void register_minimal_solvers(py::module_& m);
 void register_images(py::module_& m);
 void register_sequence(py::module_& m);
+void register_interop(py::module_& m);
 } // namespace cvomni_py
 
 PYBIND11_MODULE(_cvomni, m)
@@ -29,4 +30,5 @@ PYBIND11_MODULE(_cvomni, m)
     cvomni_py::register_minimal_solvers(m);
     cvomni_py::register_images(m);
     cvomni_py::register_sequence(m);
+    cvomni_py::register_interop(m);
 }

@@ -6,3 +6,10 @@ add_executable(omni_calibrate omni_calibrate.cpp)
 target_link_libraries(omni_calibrate PRIVATE opencv_omni CLI11::CLI11 nlohmann_json::nlohmann_json)
 # interrupt_cleanup.hpp, shared with omni_render
 target_include_directories(omni_calibrate PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
+
+# omni_convert: a calibration file of one tool to another's (opencv2/omni/io.hpp).
+# TEMPORARY condition until the lens models are on this branch (readCamera / writeCamera need them).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../src/io/camera_io.cpp AND CVOMNI_LENS_MODELS)
+  add_executable(omni_convert omni_convert.cpp)
+  target_link_libraries(omni_convert PRIVATE opencv_omni CLI11::CLI11)
+endif()

@@ -2,7 +2,7 @@
 # whole tree with -fsanitize=fuzzer-no-link,address,undefined; each harness links libFuzzer's main.
 # Each harness also gets a ctest that replays its seed corpus and regressions/ (inputs that once crashed it, kept
 # after the fix): `fuzz_X -runs=0 corpus/X regressions/X` executes every file once and fails on any crash.
-foreach(name find_omni_essential polyeig image_load camera)
+foreach(name find_omni_essential polyeig image_load camera camera_file)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
   target_include_directories(fuzz_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/../src)
   target_link_libraries(fuzz_${name} PRIVATE opencv_omni)

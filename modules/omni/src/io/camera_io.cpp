@@ -27,6 +27,51 @@ std::string readWholeFile(const std::string& path)
     return s.str();
 }
 
+/** The principal point of a lens model's params (cvomni convention). */
+Point2d principalPoint(const io::LensRecord& r)
+{
+    const std::vector<double>& p = r.params;
+    if ((r.model == "kb" || r.model == "ds" || r.model == "eucm") && p.size() >= 4)
+        return Point2d(p[2], p[3]);
+    if (r.model == "mei" && p.size() >= 6)
+        return Point2d(p[4], p[5]);
+    if (r.model == "ocam" && p.size() >= 2)
+        return Point2d(p[1], p[0]);  // (row, column)
+    if (r.model == "radial_poly" && p.size() >= 6)
+        return Point2d(r.width / 2.0 + p[4], r.height / 2.0 + p[5]);
+    return Point2d(r.width / 2.0, r.height / 2.0);
+}
+
+/** fromModel's view field (the largest circle around the principal point inside the image) or, where the lens is
+not valid that far (a circular fisheye whose lens was fitted to its circle only, in a wider image), the largest
+radius where it is. */
+OmniCamera fromModelInImage(const io::LensRecord& r)
+{
+    try {
+        return OmniCamera::fromModel(r.model, r.params, r.width, r.height);
+    } catch (const cv::Exception&) {
+        const Point2d c = principalPoint(r);
+        double hi = std::min(std::min(c.x, r.width - c.x), std::min(c.y, r.height - c.y)), lo = 0;
+        OmniCamera best;
+        bool found = false;
+        for (int i = 0; i < 40 && hi > 1; ++i) {
+            const double mid = found ? 0.5 * (lo + hi) : 0.5 * hi;
+            try {
+                best = OmniCamera::fromModel(r.model, r.params, r.width, r.height, mid);
+                found = true;
+                lo = mid;
+            } catch (const cv::Exception&) {
+                hi = mid;
+            }
+            if (found && hi - lo < 0.01)
+                break;
+        }
+        if (!found)
+            throw;
+        return best;
+    }
+}
+
 /** The camera of a record; errors name the file. */
 OmniCamera cameraOf(const io::LensRecord& r, const std::string& path)
 {
@@ -42,8 +87,8 @@ OmniCamera cameraOf(const io::LensRecord& r, const std::string& path)
             cam.validate();
             return cam;
         }
-        OmniCamera cam = OmniCamera::fromModel(r.model, r.params, r.width, r.height,
-                                               r.hasViewField ? r.radius : -1.0);
+        OmniCamera cam = r.hasViewField ? OmniCamera::fromModel(r.model, r.params, r.width, r.height, r.radius)
+                                        : fromModelInImage(r);
         if (r.hasViewField) {
             cam.center = r.center;
             cam.affine = r.affine;
@@ -179,7 +224,15 @@ double writeCamera(const OmniCamera& camera, const std::string& path, const std:
     // What the file holds, read back as its tool would.
     const std::vector<io::LensRecord> back = f.read(text, path);
     CV_Assert(!back.empty());
-    OmniCamera written = cameraOf(back[0], path);
+    OmniCamera written;
+    try {
+        written = back[0].hasViewField
+                      ? cameraOf(back[0], path)
+                      : OmniCamera::fromModel(back[0].model, back[0].params, back[0].width, back[0].height,
+                                              camera.radius);
+    } catch (const cv::Exception&) {
+        written = cameraOf(back[0], path);
+    }
     written.center = camera.center;
     written.radius = camera.radius;
     written.affine = camera.affine;

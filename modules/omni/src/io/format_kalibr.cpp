@@ -3,7 +3,7 @@
 // n-1 in camera n), cam_overlaps, camera_model, distortion_coeffs, distortion_model, intrinsics, resolution,
 // rostopic. Kalibr's pixel centres are at integer coordinates (OpenCV's corner detector): cu, cv are cvomni's minus
 // 0.5. The camera/distortion pairs cvomni holds, with Kalibr's intrinsics order:
-//   omni + radtan       [xi, fu, fv, pu, pv], [k1, k2, r1, r2]  -> mei (s = 0)
+//   omni + radtan       [xi, fu, fv, pu, pv], [k1, k2, r1, r2]  -> mei (s = 0; a skew is not written)
 //   ds + none           [xi, alpha, fu, fv, pu, pv]              -> ds
 //   eucm + none         [alpha, beta, fu, fv, pu, pv]            -> eucm
 //   pinhole + equidistant [fu, fv, pu, pv], [k1, k2, k3, k4]     -> kb (a pinhole projection first: rays in front
@@ -297,9 +297,7 @@ std::string write(const LensRecord& r)
     std::vector<double> in, d;
     if (r.model == "mei") {
         CV_Assert(p.size() == 10);
-        // Kalibr's omni projection has no skew.
-        if (std::abs(p[3]) > 1e-9 * std::abs(p[1]))
-            CV_Error(Error::StsBadArg, "kalibr: the omni-radtan model has no skew (mei s = " + numberText(p[3]) + ")");
+        // Kalibr's omni projection has no skew: written without it (writeCamera measures what that costs).
         model = "omni";
         dist = "radtan";
         in = {p[0], p[1], p[2], p[4] + off, p[5] + off};

@@ -52,31 +52,65 @@ FileStorage openYaml(const std::string& text, const std::string& path)
     return fs;
 }
 
-/** The first present of the names, read as a CV_64F matrix of `count` elements. */
-Mat readMatrix(const FileStorage& fs, const std::vector<std::string>& names, int count, const std::string& path)
+/** The numbers of a FileStorage matrix (an !!opencv-matrix map {rows, cols, dt, data}, a plain list, or a
+number), checked before anything is allocated from the file's rows and cols. */
+std::vector<double> matrixNumbers(const FileNode& n, const std::string& name, const std::string& path)
+{
+    std::vector<double> v;
+    FileNode data = n;
+    size_t expected = 0;
+    if (n.isReal() || n.isInt())
+        return {static_cast<double>(n)};
+    if (n.isMap()) {
+        const FileNode rows = n["rows"], cols = n["cols"];
+        if (!rows.isInt() || !cols.isInt())
+            fileError(path, name + ".rows", "rows and cols must be integers");
+        const int r = static_cast<int>(rows), c = static_cast<int>(cols);
+        if (r < 1 || c < 1 || r > 16 || c > 16)
+            fileError(path, name, "is not a small matrix (rows " + std::to_string(r) + ", cols " + std::to_string(c) +
+                                      ")");
+        expected = static_cast<size_t>(r) * c;
+        data = n["data"];
+        if (!data.isSeq())
+            fileError(path, name + ".data", "missing or not a list");
+    } else if (!n.isSeq()) {
+        fileError(path, name, "is not a matrix of numbers");
+    }
+    if (data.size() > 256)
+        fileError(path, name, "is not a small matrix");
+    for (FileNodeIterator it = data.begin(); it != data.end(); ++it) {
+        if (!(*it).isReal() && !(*it).isInt())
+            fileError(path, name, "is not a matrix of numbers");
+        v.push_back(static_cast<double>(*it));
+    }
+    if (expected && v.size() != expected)
+        fileError(path, name + ".data", "has " + std::to_string(v.size()) + " numbers for " +
+                                            std::to_string(expected) + " elements");
+    return v;
+}
+
+/** The first present of the names: `count` finite numbers. */
+std::vector<double> readMatrix(const FileStorage& fs, const std::vector<std::string>& names, size_t count,
+                               const std::string& path)
 {
     for (const std::string& name : names) {
         const FileNode n = fs[name];
         if (n.empty() || n.isNone())
             continue;
-        Mat m;
+        std::vector<double> v;
         try {
-            if (n.isReal() || n.isInt())
-                m = Mat(1, 1, CV_64F, Scalar(static_cast<double>(n)));
-            else
-                n >> m;
+            v = matrixNumbers(n, name, path);
         } catch (const cv::Exception& e) {
+            if (e.code == Error::StsParseError)
+                throw;
             fileError(path, name, "is not a matrix (" + e.err + ")");
         }
-        if (m.empty() || m.channels() != 1)
-            fileError(path, name, "is not a matrix of numbers");
-        m.convertTo(m, CV_64F);
-        if (static_cast<int>(m.total()) != count)
-            fileError(path, name, "needs " + std::to_string(count) + " elements, got " + std::to_string(m.total()));
-        for (int i = 0; i < count; ++i)
-            if (!std::isfinite(m.at<double>(i)))
+        if (v.size() != count)
+            fileError(path, name, "needs " + std::to_string(count) + " elements, got " + std::to_string(v.size()));
+        for (size_t i = 0; i < count; ++i)
+            if (!std::isfinite(v[i]))
                 fileError(path, name, "element " + std::to_string(i) + " is not finite");
-        return m.reshape(1, 1);
+        return v;
     }
     fileError(path, names[0], "missing");
 }
@@ -94,10 +128,10 @@ int readSize(const FileStorage& fs, const char* name, const std::string& path)
     return static_cast<int>(x);
 }
 
-Mat readK(const FileStorage& fs, const std::string& path)
+std::vector<double> readK(const FileStorage& fs, const std::string& path)
 {
-    Mat K = readMatrix(fs, {"camera_matrix", "K"}, 9, path);
-    const double* k = K.ptr<double>();
+    const std::vector<double> K = readMatrix(fs, {"camera_matrix", "K"}, 9, path);
+    const double* k = K.data();
     if (k[3] != 0 || k[6] != 0 || k[7] != 0 || k[8] != 1)
         fileError(path, "camera_matrix", "is not a camera matrix [fx s cx; 0 fy cy; 0 0 1]");
     return K;
@@ -106,15 +140,15 @@ Mat readK(const FileStorage& fs, const std::string& path)
 std::vector<LensRecord> readOmnidir(const std::string& text, const std::string& path)
 {
     FileStorage fs = openYaml(text, path);
-    const Mat K = readK(fs, path);
-    const Mat D = readMatrix(fs, {"distortion_coefficients", "D"}, 4, path);
-    const Mat xi = readMatrix(fs, {"xi"}, 1, path);
-    const double* k = K.ptr<double>();
-    const double* d = D.ptr<double>();
+    const std::vector<double> K = readK(fs, path);
+    const std::vector<double> D = readMatrix(fs, {"distortion_coefficients", "D"}, 4, path);
+    const std::vector<double> xi = readMatrix(fs, {"xi"}, 1, path);
+    const double* k = K.data();
+    const double* d = D.data();
     const double off = -kOpenCVPixelOffset;
     LensRecord r;
     r.model = "mei";
-    r.params = {xi.at<double>(0), k[0], k[4], k[1], k[2] + off, k[5] + off, d[0], d[1], d[2], d[3]};
+    r.params = {xi[0], k[0], k[4], k[1], k[2] + off, k[5] + off, d[0], d[1], d[2], d[3]};
     r.width = readSize(fs, "image_width", path);
     r.height = readSize(fs, "image_height", path);
     return {r};
@@ -123,24 +157,22 @@ std::vector<LensRecord> readOmnidir(const std::string& text, const std::string& 
 std::vector<LensRecord> readFisheye(const std::string& text, const std::string& path)
 {
     FileStorage fs = openYaml(text, path);
-    const Mat K = readK(fs, path);
-    const FileNode dn = fs["distortion_coefficients"].empty() ? fs["D"] : fs["distortion_coefficients"];
-    if (!dn.empty() && !dn.isNone()) {
-        Mat D;
-        try {
-            dn >> D;
-        } catch (const cv::Exception&) {
-        }
-        if (!D.empty() && D.total() != 4)
-            fileError(path, "distortion_coefficients",
-                      "has " + std::to_string(D.total()) +
-                          " coefficients: a pinhole calibration, not cv::fisheye's (k1, k2, k3, k4)");
+    const std::vector<double> K = readK(fs, path);
+    for (const char* name : {"distortion_coefficients", "D"}) {
+        const FileNode dn = fs[name];
+        if (dn.empty() || dn.isNone())
+            continue;
+        const std::vector<double> D = matrixNumbers(dn, name, path);
+        if (D.size() != 4)
+            fileError(path, name, "has " + std::to_string(D.size()) +
+                                      " coefficients: a pinhole calibration, not cv::fisheye's (k1, k2, k3, k4)");
+        break;
     }
-    const Mat D = readMatrix(fs, {"distortion_coefficients", "D"}, 4, path);
-    const double* k = K.ptr<double>();
+    const std::vector<double> D = readMatrix(fs, {"distortion_coefficients", "D"}, 4, path);
+    const double* k = K.data();
     if (k[1] != 0)
         fileError(path, "camera_matrix", "has a skew; cvomni's kb model has none");
-    const double* d = D.ptr<double>();
+    const double* d = D.data();
     const double off = -kOpenCVPixelOffset;
     LensRecord r;
     r.model = "kb";
