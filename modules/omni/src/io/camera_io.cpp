@@ -3,6 +3,7 @@
 // what the file holds: the written text is read back and its rays are compared with the camera's over the view
 // field, up to the angle the format's tool maps.
 #include "opencv2/omni/io.hpp"
+#include "opencv2/omni/lens.hpp"
 
 #include "camera_format.hpp"
 
@@ -27,51 +28,6 @@ std::string readWholeFile(const std::string& path)
     return s.str();
 }
 
-/** The principal point of a lens model's params (cvomni convention). */
-Point2d principalPoint(const io::LensRecord& r)
-{
-    const std::vector<double>& p = r.params;
-    if ((r.model == "kb" || r.model == "ds" || r.model == "eucm") && p.size() >= 4)
-        return Point2d(p[2], p[3]);
-    if (r.model == "mei" && p.size() >= 6)
-        return Point2d(p[4], p[5]);
-    if (r.model == "ocam" && p.size() >= 2)
-        return Point2d(p[1], p[0]);  // (row, column)
-    if (r.model == "radial_poly" && p.size() >= 6)
-        return Point2d(r.width / 2.0 + p[4], r.height / 2.0 + p[5]);
-    return Point2d(r.width / 2.0, r.height / 2.0);
-}
-
-/** fromModel's view field (the largest circle around the principal point inside the image) or, where the lens is
-not valid that far (a circular fisheye whose lens was fitted to its circle only, in a wider image), the largest
-radius where it is. */
-OmniCamera fromModelInImage(const io::LensRecord& r)
-{
-    try {
-        return OmniCamera::fromModel(r.model, r.params, r.width, r.height);
-    } catch (const cv::Exception&) {
-        const Point2d c = principalPoint(r);
-        double hi = std::min(std::min(c.x, r.width - c.x), std::min(c.y, r.height - c.y)), lo = 0;
-        OmniCamera best;
-        bool found = false;
-        for (int i = 0; i < 40 && hi > 1; ++i) {
-            const double mid = found ? 0.5 * (lo + hi) : 0.5 * hi;
-            try {
-                best = OmniCamera::fromModel(r.model, r.params, r.width, r.height, mid);
-                found = true;
-                lo = mid;
-            } catch (const cv::Exception&) {
-                hi = mid;
-            }
-            if (found && hi - lo < 0.01)
-                break;
-        }
-        if (!found)
-            throw;
-        return best;
-    }
-}
-
 /** The camera of a record; errors name the file. */
 OmniCamera cameraOf(const io::LensRecord& r, const std::string& path)
 {
@@ -88,7 +44,7 @@ OmniCamera cameraOf(const io::LensRecord& r, const std::string& path)
             return cam;
         }
         OmniCamera cam = r.hasViewField ? OmniCamera::fromModel(r.model, r.params, r.width, r.height, r.radius)
-                                        : fromModelInImage(r);
+                                        : OmniCamera::fromModel(r.model, r.params, r.width, r.height);
         if (r.hasViewField) {
             cam.center = r.center;
             cam.affine = r.affine;
