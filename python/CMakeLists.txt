@@ -8,8 +8,11 @@ find_package(pybind11 2.13 CONFIG REQUIRED)  # py::typing::Union, Optional
 set(CVOMNI_PY_OUT ${CMAKE_BINARY_DIR}/python/cvomni)
 
 file(GLOB CVOMNI_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-# TEMPORARY until the lens models are on this branch (interop.cpp binds readCamera / writeCamera).
-list(REMOVE_ITEM CVOMNI_PY_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/interop.cpp)
+# TEMPORARY until the lens models are merged (interop.cpp binds readCamera / writeCamera).
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/modules/omni/include/opencv2/omni/lens.hpp)
+  list(REMOVE_ITEM CVOMNI_PY_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/interop.cpp)
+  add_compile_definitions(CVOMNI_NO_INTEROP)
+endif()
 pybind11_add_module(_cvomni MODULE ${CVOMNI_PY_SOURCES})
 target_link_libraries(_cvomni PRIVATE opencv_omni)
 set_target_properties(_cvomni PROPERTIES

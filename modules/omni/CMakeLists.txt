@@ -11,8 +11,11 @@ target_link_libraries(opencv_omni_camera PUBLIC ${OpenCV_LIBS})
 file(GLOB OMNI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
 list(REMOVE_ITEM OMNI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/camera.cpp)
-# TEMPORARY until the lens models (OmniCamera.model / params, fromModel, convertCamera) are on this branch.
-list(REMOVE_ITEM OMNI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/io/camera_io.cpp)
+# TEMPORARY until the lens models (lens.hpp: OmniCamera.model / params, fromModel, convertCamera) are merged:
+# readCamera / writeCamera (src/io/camera_io.cpp) need them.
+if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/include/opencv2/omni/lens.hpp)
+  list(REMOVE_ITEM OMNI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/io/camera_io.cpp)
+endif()
 add_library(opencv_omni STATIC ${OMNI_SOURCES})
 target_include_directories(opencv_omni PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(opencv_omni PUBLIC opencv_omni_camera PRIVATE Eigen3::Eigen Threads::Threads)

@@ -7,19 +7,11 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <filesystem>
+#include <optional>
 
 namespace cvomni_py {
 
 namespace {
-
-std::string optionalText(const py::object& o, const char* what)
-{
-    if (o.is_none())
-        return std::string();
-    if (!py::isinstance<py::str>(o))
-        throw py::type_error(std::string(what) + " must be a str or None");
-    return o.cast<std::string>();
-}
 
 void requireFile(const std::filesystem::path& path)
 {
@@ -41,9 +33,9 @@ void register_interop(py::module_& m)
           "The lens models a format holds, its default first. ValueError on an unknown format.");
     m.def(
         "readCamera",
-        [](const std::filesystem::path& path, const py::object& format, int index) {
+        [](const std::filesystem::path& path, const std::optional<std::string>& format, int index) {
             requireFile(path);
-            const std::string f = optionalText(format, "format");
+            const std::string f = format.value_or(std::string());
             py::gil_scoped_release release;
             return cv::omni::readCamera(path.string(), f, index);
         },
@@ -56,8 +48,8 @@ void register_interop(py::module_& m)
     m.def(
         "writeCamera",
         [](const cv::omni::OmniCamera& camera, const std::filesystem::path& path, const std::string& format,
-           const py::object& model) {
-            const std::string mdl = optionalText(model, "model");
+           const std::optional<std::string>& model) {
+            const std::string mdl = model.value_or(std::string());
             py::gil_scoped_release release;
             return cv::omni::writeCamera(camera, path.string(), format, mdl);
         },
@@ -70,8 +62,8 @@ void register_interop(py::module_& m)
     m.def(
         "exportCamera",
         [](const cv::omni::OmniCamera& camera, const std::filesystem::path& path, const std::string& format,
-           const py::object& model) {
-            const std::string mdl = optionalText(model, "model");
+           const std::optional<std::string>& model) {
+            const std::string mdl = model.value_or(std::string());
             cv::omni::CameraExport r;
             {
                 py::gil_scoped_release release;

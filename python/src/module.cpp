@@ -15,7 +15,9 @@ void register_motion_selection(py::module_& m);
 void register_minimal_solvers(py::module_& m);
 void register_images(py::module_& m);
 void register_sequence(py::module_& m);
+#ifndef CVOMNI_NO_INTEROP  // TEMPORARY until the lens models are merged
 void register_interop(py::module_& m);
+#endif
 } // namespace cvomni_py
 
 PYBIND11_MODULE(_cvomni, m)
@@ -30,5 +32,7 @@ PYBIND11_MODULE(_cvomni, m)
     cvomni_py::register_minimal_solvers(m);
     cvomni_py::register_images(m);
     cvomni_py::register_sequence(m);
+#ifndef CVOMNI_NO_INTEROP
     cvomni_py::register_interop(m);
+#endif
 }

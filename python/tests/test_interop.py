@@ -125,7 +125,7 @@ def test_opencv_omnidir_yaml_is_read_by_cv2_omnidir(lens, tmp_path):
 
 def test_opencv_fisheye_yaml_is_read_by_cv2_fisheye(lens, tmp_path):
     rep = cvomni.exportCamera(lens, tmp_path / "fisheye.yml", "opencv-fisheye")
-    assert rep["model"] == "kb" and rep["heldAngleDeg"] < 90.0
+    assert rep["model"] == "kb" and rep["heldAngleDeg"] <= 90.0
     fs = cv2.FileStorage(str(tmp_path / "fisheye.yml"), cv2.FILE_STORAGE_READ)
     K, D = fs.getNode("camera_matrix").mat(), fs.getNode("distortion_coefficients").mat().reshape(4, 1)
     px, rays = held_part(*view_field_pixels(lens), rep["heldAngleDeg"] - 0.5)

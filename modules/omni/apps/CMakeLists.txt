@@ -8,8 +8,8 @@ target_link_libraries(omni_calibrate PRIVATE opencv_omni CLI11::CLI11 nlohmann_j
 target_include_directories(omni_calibrate PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../src)
 
 # omni_convert: a calibration file of one tool to another's (opencv2/omni/io.hpp).
-# TEMPORARY condition until the lens models are on this branch (readCamera / writeCamera need them).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../src/io/camera_io.cpp AND CVOMNI_LENS_MODELS)
+# TEMPORARY condition until the lens models are merged (readCamera / writeCamera need them).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../include/opencv2/omni/lens.hpp)
   add_executable(omni_convert omni_convert.cpp)
   target_link_libraries(omni_convert PRIVATE opencv_omni CLI11::CLI11)
 endif()

@@ -52,6 +52,10 @@
 namespace fs = std::filesystem;
 using cv::omni::OmniCamera;
 
+#if __has_include("opencv2/omni/lens.hpp")  // TEMPORARY until the lens models are merged (--export needs them)
+#define CVOMNI_EXPORT 1
+#endif
+
 namespace {
 
 /** A user-facing failure: its message is printed as "omni_calibrate: error: <message>" and the exit code is 1. */
@@ -75,6 +79,7 @@ struct Options {
     std::vector<double> center;
     double radius = 0;
     bool quiet = false;
+    std::vector<std::string> exports;  // FORMAT:PATH
 };
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -887,6 +892,43 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
     progress.stage("wrote " + opt.out);
 }
 
+#ifdef CVOMNI_EXPORT
+/** --export FORMAT:PATH split and checked (FORMAT one of cv::omni::cameraFileFormats()). */
+std::pair<std::string, std::string> exportTarget(const std::string& arg)
+{
+    const size_t colon = arg.find(':');
+    const std::vector<std::string> formats = cv::omni::cameraFileFormats();
+    std::string names;
+    for (const std::string& f : formats)
+        names += (names.empty() ? "" : ", ") + f;
+    if (colon == std::string::npos || colon == 0 || colon + 1 == arg.size())
+        throw Failure("--export '" + arg + "' is not FORMAT:PATH (formats: " + names + ")");
+    const std::string format = arg.substr(0, colon);
+    if (std::find(formats.begin(), formats.end(), format) == formats.end())
+        throw Failure("--export '" + arg + "': unknown format '" + format + "' (formats: " + names + ")");
+    return {format, arg.substr(colon + 1)};
+}
+
+/** The calibrated camera written in the other tools' formats (after calib.json). */
+void writeExports(const Options& opt, OmniCamera camera, cv::Size size, Progress& progress)
+{
+    camera.width = size.width;
+    camera.height = size.height;
+    for (const std::string& e : opt.exports) {
+        const auto target = exportTarget(e);
+        cv::omni::CameraExport r;
+        try {
+            cv::omni::writeCamera(camera, target.second, target.first, std::string(), &r);
+        } catch (const cv::Exception& ex) {
+            throw Failure("--export " + e + ": " + ex.err + " (" + opt.out + " is written)");
+        }
+        progress.stage("exported " + target.second + " (" + r.format + ", model " + r.model +
+                       "): max angular error " + fmt("%.4f", r.maxAngularErrorDeg) + " deg, rays held up to " +
+                       fmt("%.2f", r.heldAngleDeg) + " deg");
+    }
+}
+#endif
+
 int run(const Options& opt)
 {
     Progress progress(opt.quiet);
@@ -912,6 +954,10 @@ int run(const Options& opt)
     if (opt.radius > 0 && opt.center.size() != 2)
         throw Failure("--radius needs --center X Y");
     checkWritableFileDestination(opt.out, "the output");
+#ifdef CVOMNI_EXPORT
+    for (const std::string& e : opt.exports)
+        checkWritableFileDestination(exportTarget(e).second, "--export");
+#endif
     if (!opt.undistort.empty()) {
         checkWritableFolder(opt.undistort);
         std::error_code ec;
@@ -943,6 +989,9 @@ int run(const Options& opt)
     const Matches m = matchPairs(frames, vf, opt, size, progress);
     const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, progress);
     writeOutputs(opt, res, frames, size, progress);
+#ifdef CVOMNI_EXPORT
+    writeExports(opt, res.camera, size, progress);
+#endif
     if (!opt.quiet)
         std::cout << "a " << fmt("%.6f", res.camera.a) << "  b " << fmt("%.6f", res.camera.b) << "  view angle "
                   << fmt("%.3f", res.camera.fov) << " deg  centre (" << fmt("%.2f", res.camera.center.x) << ", "
@@ -1037,6 +1086,13 @@ int main(int argc, char** argv)
                    "top-left pixel); with --radius it replaces the detection of the view field")
         ->expected(2);
     app.add_option("--radius", opt.radius, "View-field radius in pixels; with --center");
+#ifdef CVOMNI_EXPORT
+    app.add_option("--export", opt.exports,
+                   "Also write the camera as FORMAT's file at PATH, after calib.json (repeatable): FORMAT one of "
+                   "cvomni, basalt, kalibr, ocamcalib, opencv-omnidir, opencv-fisheye, colmap, woodscape; the lens is "
+                   "refitted to the format's model and the fit error is printed (see omni_convert)")
+        ->type_name("FORMAT:PATH");
+#endif
     app.add_flag("--quiet", opt.quiet, "No progress (warnings and errors are still printed on stderr)");
 
     try {

@@ -4,6 +4,8 @@
 #ifndef OPENCV_OMNI_IO_CAMERA_FORMAT_HPP
 #define OPENCV_OMNI_IO_CAMERA_FORMAT_HPP
 
+#include "opencv2/omni/camera.hpp"
+
 #include <opencv2/core.hpp>
 
 #include <string>
@@ -57,6 +59,10 @@ CameraFormat opencvOmnidirFormat();
 CameraFormat opencvFisheyeFormat();
 CameraFormat colmapFormat();
 CameraFormat woodscapeFormat();
+
+/** readCamera of cvomni's own files (calib.json, ground_truth.json; cvomni_json.cpp): the camera object as
+omni_calibrate and omni_render write it, validated. */
+OmniCamera readCvomniCamera(const std::string& path, const std::string& format, int index);
 
 // Helpers shared by the formats (format_common.cpp).
 

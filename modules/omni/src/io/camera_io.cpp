@@ -94,12 +94,10 @@ std::string chooseModel(const io::CameraFormat& f, const OmniCamera& camera, con
     return holds(camera.model) ? camera.model : f.models.front();
 }
 
-/** Largest angle (degrees) between the rays of a and b over a's view field, at pixels whose ray (under a) is at
-most maxThetaDeg from the optical axis. */
-double maxRayAngleDeg(const OmniCamera& a, const OmniCamera& b, double maxThetaDeg)
+/** Pixels of a polar grid over a camera's view field (the rim included) and their rays. */
+void viewFieldRays(const OmniCamera& a, std::vector<Point2d>& pts, Mat& rays, Mat& mask)
 {
     const Matx22d Ainv = a.affine.inv();
-    std::vector<Point2d> pts;
     const int rings = 60, perRing = 180;
     for (int i = 1; i <= rings; ++i) {
         const double rho = a.radius * (1.0 - 1e-9) * i / rings;
@@ -110,8 +108,29 @@ double maxRayAngleDeg(const OmniCamera& a, const OmniCamera& b, double maxThetaD
         }
     }
     pts.push_back(a.center);
+    a.pixelsToRays(pts, rays, mask);
+}
+
+/** The largest angle (degrees) between a ray of the camera's view field and the optical axis. */
+double viewFieldHalfAngleDeg(const OmniCamera& a)
+{
+    std::vector<Point2d> pts;
+    Mat rays, mask;
+    viewFieldRays(a, pts, rays, mask);
+    double worst = 0;
+    for (int i = 0; i < rays.rows; ++i)
+        if (mask.at<uchar>(i))
+            worst = std::max(worst, std::acos(std::max(-1.0, std::min(1.0, rays.at<double>(i, 2)))));
+    return worst * 180.0 / CV_PI;
+}
+
+/** Largest angle (degrees) between the rays of a and b over a's view field, at pixels whose ray (under a) is at
+most maxThetaDeg from the optical axis. */
+double maxRayAngleDeg(const OmniCamera& a, const OmniCamera& b, double maxThetaDeg)
+{
+    std::vector<Point2d> pts;
     Mat ra, rb, ma, mb;
-    a.pixelsToRays(pts, ra, ma);
+    viewFieldRays(a, pts, ra, ma);
     b.pixelsToRays(pts, rb, mb);
     const double cosMax = std::cos(maxThetaDeg * CV_PI / 180.0);
     double worst = 0;
@@ -150,6 +169,8 @@ OmniCamera readCamera(const std::string& path, const std::string& format, int in
 {
     const std::string text = readWholeFile(path);
     const io::CameraFormat& f = format.empty() ? io::detectCameraFormat(text, path) : io::cameraFormat(format);
+    if (f.name == "cvomni")
+        return io::readCvomniCamera(path, f.name, index);
     const std::vector<io::LensRecord> cams = f.read(text, path);
     if (index < 0 || index >= static_cast<int>(cams.size()))
         io::fileError(path, "", "camera index " + std::to_string(index) + " is past the file's " +
@@ -192,7 +213,7 @@ double writeCamera(const OmniCamera& camera, const std::string& path, const std:
     written.center = camera.center;
     written.radius = camera.radius;
     written.affine = camera.affine;
-    const double held = std::min(f.heldAngleDeg(back[0]), camera.fov / 2);
+    const double held = std::min(f.heldAngleDeg(back[0]), viewFieldHalfAngleDeg(camera));
     const double err = camera.model == written.model && camera.params == written.params
                            ? 0.0
                            : maxRayAngleDeg(camera, written, held);
