@@ -82,6 +82,7 @@ struct Options {
     std::string mask;  // --mask FILE; empty: mask.png in the images folder, if there is one
     bool quiet = false;
     uint64_t maxImagePixels = cvomni::tools::kDefaultMaxImagePixels;
+    std::vector<std::string> exports;  // FORMAT:PATH
 };
 
 /** --max-image-pixels: an image whose header claims more pixels is refused before it is decoded. */
@@ -955,6 +956,41 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
     progress.stage("wrote " + opt.out);
 }
 
+/** --export FORMAT:PATH split and checked (FORMAT one of cv::omni::cameraFileFormats()). */
+std::pair<std::string, std::string> exportTarget(const std::string& arg)
+{
+    const size_t colon = arg.find(':');
+    const std::vector<std::string> formats = cv::omni::cameraFileFormats();
+    std::string names;
+    for (const std::string& f : formats)
+        names += (names.empty() ? "" : ", ") + f;
+    if (colon == std::string::npos || colon == 0 || colon + 1 == arg.size())
+        throw Failure("--export '" + arg + "' is not FORMAT:PATH (formats: " + names + ")");
+    const std::string format = arg.substr(0, colon);
+    if (std::find(formats.begin(), formats.end(), format) == formats.end())
+        throw Failure("--export '" + arg + "': unknown format '" + format + "' (formats: " + names + ")");
+    return {format, arg.substr(colon + 1)};
+}
+
+/** The calibrated camera written in the other tools' formats (after calib.json). */
+void writeExports(const Options& opt, OmniCamera camera, cv::Size size, Progress& progress)
+{
+    camera.width = size.width;
+    camera.height = size.height;
+    for (const std::string& e : opt.exports) {
+        const auto target = exportTarget(e);
+        cv::omni::CameraExport r;
+        try {
+            cv::omni::writeCamera(camera, target.second, target.first, std::string(), &r);
+        } catch (const cv::Exception& ex) {
+            throw Failure("--export " + e + ": " + ex.err + " (" + opt.out + " is written)");
+        }
+        progress.stage("exported " + target.second + " (" + r.format + ", model " + r.model +
+                       "): max angular error " + fmt("%.4f", r.maxAngularErrorDeg) + " deg, rays held up to " +
+                       fmt("%.2f", r.heldAngleDeg) + " deg");
+    }
+}
+
 int run(const Options& opt)
 {
     Progress progress(opt.quiet);
@@ -985,6 +1021,8 @@ int run(const Options& opt)
     if (opt.radius > 0 && opt.center.size() != 2)
         throw Failure("--radius needs --center X Y");
     checkWritableFileDestination(opt.out, "the output");
+    for (const std::string& e : opt.exports)
+        checkWritableFileDestination(exportTarget(e).second, "--export");
     if (!opt.undistort.empty()) {
         checkWritableFolder(opt.undistort);
         std::error_code ec;
@@ -1025,6 +1063,7 @@ int run(const Options& opt)
     const Matches m = matchPairs(frames, vf, usablePixels(mask, seq, progress), opt, size, progress);
     const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, progress);
     writeOutputs(opt, res, frames, size, progress);
+    writeExports(opt, res.camera, size, progress);
     if (!opt.quiet)
         std::cout << "a " << fmt("%.6f", res.camera.a) << "  b " << fmt("%.6f", res.camera.b) << "  view angle "
                   << fmt("%.3f", res.camera.fov) << " deg  centre (" << fmt("%.2f", res.camera.center.x) << ", "
@@ -1133,6 +1172,11 @@ int main(int argc, char** argv)
                    "Image of the usable pixels (non-zero = usable), the size of the images: masked-out pixels (the "
                    "camera body, a tripod, a date stamp) are used neither for the view field nor for features. "
                    "Default: mask.png in the --images folder, if there is one");
+    app.add_option("--export", opt.exports,
+                   "Also write the camera as FORMAT's file at PATH, after calib.json (repeatable): FORMAT one of "
+                   "cvomni, basalt, kalibr, ocamcalib, opencv-omnidir, opencv-fisheye, colmap, woodscape; the lens is "
+                   "refitted to the format's model and the fit error is printed (see omni_convert)")
+        ->type_name("FORMAT:PATH");
     app.add_flag("--quiet", opt.quiet, "No progress (warnings and errors are still printed on stderr)");
     app.add_option("--max-image-pixels", opt.maxImagePixels,
                    "An image whose header claims more pixels is refused before it is decoded")
