@@ -33,6 +33,12 @@ stamp="$venv/.req-stamp"
 if [ ! -f "$stamp" ] || ! cmp -s "$req" "$stamp"; then
   echo "setup: installing Python packages into $venv"
   "$venv/bin/python" -m pip install -q --upgrade pip
+  # opencv-contrib-python-headless provides cv2 (with cv2.omnidir): the plain wheel beside it would shadow it.
+  if "$venv/bin/python" -m pip show -q opencv-python-headless >/dev/null 2>&1; then
+    "$venv/bin/python" -m pip uninstall -q -y opencv-python-headless
+    # both wheels write cv2/: reinstall the contrib one over what the uninstall removed
+    "$venv/bin/python" -m pip install -q --force-reinstall --no-deps opencv-contrib-python-headless
+  fi
   "$venv/bin/python" -m pip install -q -r "$req"
   cp "$req" "$stamp"
 fi
