@@ -166,7 +166,7 @@ def test_a_truncated_image_is_an_error_naming_it(omni_calibrate, small, tmp_path
 # ---- the command line -------------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("args, message", [
-    (["--threshold", "1e308"], "--threshold must be a number of pixels in (0, 1000] (got 1e+308)"),
+    (["--threshold", "1e308"], "--threshold must be a number of pixels in (0, 1000], or auto (0) to estimate it from the matches (got 1e+308)"),
     (["--seed", "-1"], "--seed: must be an integer"),
     (["--max-gap", "0"], "--max-gap: must be an integer in [1, 1000000] (got 0)"),
     (["--fov", "nan"], "--fov: 'nan' is not a number"),

@@ -6,8 +6,9 @@ from __future__ import annotations
 import collections.abc
 import numpy
 import numpy.typing
+import os
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -285,6 +286,35 @@ class OmniCamera:
     @width.setter
     def width(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+class OmniEssentialInfo:
+    """
+    What findOmniEssential measured beside its estimate (findOmniEssential(..., return_info=True)): the noise
+    scale of the correspondences and the inlier threshold of the final selection.
+    """
+    def __init__(self) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def noiseSigma(self) -> float:
+        """
+        Pixels: the noise scale of the inliers, the standard deviation of Gaussian noise in each coordinate of each point that their epipolar residuals show under the returned model; estimated whatever the threshold, 0 when no model was found.
+        """
+    @property
+    def numInliers(self) -> int:
+        """
+        Inliers of the returned mask.
+        """
+    @property
+    def threshold(self) -> float:
+        """
+        Pixels: the inlier threshold used (the given one, or 3 noiseSigma when estimated).
+        """
+    @property
+    def thresholdEstimated(self) -> bool:
+        """
+        The threshold was estimated from the data (threshold=None or THRESHOLD_AUTO).
+        """
 class OmniEssentialParams:
     """
     Options of findOmniEssential beyond OpenCV's usual (method, prob, threshold, maxIters). Every field is
@@ -491,6 +521,11 @@ class SequenceCalibration:
     def camera(self) -> OmniCamera:
         ...
     @property
+    def noiseSigma(self) -> float:
+        """
+        Pixels: the noise scale of the correspondences, the median of the valid pairs' estimates.
+        """
+    @property
     def pairs(self) -> list[SequencePair]:
         ...
     @property
@@ -499,6 +534,11 @@ class SequenceCalibration:
     @property
     def t_cw(self) -> list:
         ...
+    @property
+    def threshold(self) -> float:
+        """
+        Pixels: the threshold of the motions with the common lens (the given one, or 3 noiseSigma).
+        """
 class BundleAdjustmentResult:
     """
     The result of a bundle adjustment: camera, world-to-camera poses, homogeneous points (numTracks, 4) with
@@ -579,13 +619,23 @@ def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: Sequ
     """
     Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never). lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).
     """
-def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> SequenceCalibration:
+def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> SequenceCalibration:
     """
     Calibrates one camera from a sequence with the paper's approach 1, 2 or 3 (section 5). points1[k] (frame i_k)
     matches points2[k] (frame j_k); pairFrames (M, 2) gives (i_k, j_k), None = consecutive (k, k + 1).
     camera0 supplies centre, radius and fov. seed, refine and fovPriorSigma are those of every pair's
-    findOmniEssential (fovPriorSigma, degrees: the field-of-view prior about camera0.fov, 0 none). Returns a
+    findOmniEssential (fovPriorSigma, degrees: the field-of-view prior about camera0.fov, 0 none). threshold: pixels,
+    None (the default) or THRESHOLD_AUTO to estimate it from the data (every pair's own, and 3 times their median noise
+    scale for the motions with the common lens; SequenceCalibration.noiseSigma and .threshold report them). Returns a
     SequenceCalibration.
+    """
+def cameraFileFormatModels(format: str) -> list[str]:
+    """
+    The lens models a format holds, its default first. ValueError on an unknown format.
+    """
+def cameraFileFormats() -> list[str]:
+    """
+    The camera file formats of readCamera / writeCamera: cvomni, basalt, kalibr, ocamcalib, opencv-omnidir, opencv-fisheye, colmap, woodscape.
     """
 def convertCamera(camera: OmniCamera, model: str) -> tuple[OmniCamera, float]:
     """
@@ -626,11 +676,15 @@ def detectViewField(image: numpy.typing.ArrayLike, allowEllipse: bool = True, ra
     boundary points of the threshold walk instead of the brightness step near the fitted curve.
     Raises ValueError when no view field is found (e.g. an all-black or all-white image), saying why.
     """
+def exportCamera(camera: OmniCamera, path: os.PathLike | str | bytes, format: str, model: str | None = None) -> dict:
+    """
+    As writeCamera, returning {'format', 'model', 'maxAngularErrorDeg', 'heldAngleDeg'}: heldAngleDeg is the largest angle to the optical axis up to which the file's tool maps rays (fov / 2 when it holds the whole view field; below 90 for Kalibr's pinhole-equi, cv::fisheye and COLMAP).
+    """
 def findEssentialWithLens(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> tuple[typing.Any, numpy.ndarray]:
     """
     The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask).
     """
-def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> tuple[numpy.ndarray | None, OmniCamera, numpy.ndarray]:
+def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0, *, return_info: bool = False) -> tuple:
     """
     Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
     omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
@@ -647,8 +701,10 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         RANSAC, LMEDS or LEAST_SQUARES (no robust loop).
     prob : float
         Confidence of the robust loop, in (0, 1).
-    threshold : float
-        Inlier threshold in pixels (> 0): the Oliensis angle converted to pixels at the ray.
+    threshold : float or None
+        Inlier threshold in pixels (> 0): the Oliensis angle converted to pixels at the ray. None (the default) or
+        THRESHOLD_AUTO (0): estimated from the data, 3 times the noise scale of the residuals (a truncation-corrected
+        median, iterated with the refinement; see the C++ documentation). Negative, NaN and inf raise ValueError.
     maxIters : int
         Iteration limit of each robust stage, >= 1.
     seed : int
@@ -686,6 +742,9 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         camera0.fov is taken to be wrong and the estimate without the prior is returned; where the data hardly
         constrain the view angle, z stays small and the prior is kept. Off by default: two views can prefer a
         wrong view angle with confidence (bundleAdjustOmni's test, on many views, is on by default).
+    return_info : bool, keyword only
+        Also return an OmniEssentialInfo (the estimated noise scale noiseSigma and the threshold used) as a fourth
+        element.
     
     Returns
     -------
@@ -696,6 +755,8 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         camera0 with the estimated a and b.
     mask : ndarray, shape (N,), uint8
         1 for inliers. Points the model cannot map are outliers.
+    info : OmniEssentialInfo
+        Only with return_info=True.
     
     The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: the Sampson distance of the pair to
     q' E p = 0 through the lens's radial and tangential derivative at each ray; the robust loops use MSAC scoring,
@@ -807,10 +868,16 @@ def polyeig(A0: numpy.typing.ArrayLike, A1: numpy.typing.ArrayLike, A2: numpy.ty
     
     Raises ValueError on mismatched sizes, non-square or empty matrices and non-finite entries.
     """
+@typing.overload
 def readCamera(path: str, format: typing.Any = None, index: typing.SupportsInt | typing.SupportsIndex = 0) -> OmniCamera:
     """
     Reads a camera from a calibration file: cvomni's calib.json or ground_truth.json (format 'cvomni'; None: detected
     from the content). index picks a camera of a rig file. Raises ValueError naming the file and the key.
+    """
+@typing.overload
+def readCamera(path: os.PathLike | str | bytes, format: str | None = None, index: typing.SupportsInt | typing.SupportsIndex = 0) -> OmniCamera:
+    """
+    Reads a camera from a calibration file (format: one of cameraFileFormats(), or None to detect it from the content; index: the camera of a multi-camera file). The camera is in cvomni's pixel convention (pixel centres at +0.5); each format's own convention is converted. FileNotFoundError for a missing file, ValueError naming the file and the key for a bad one (missing key, unknown model, NaN, truncated, unknown format, index past the cameras).
     """
 def recoverOmniPose(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, mask: numpy.typing.ArrayLike | None = None) -> tuple[int, numpy.ndarray, numpy.ndarray, numpy.ndarray]:
     """
@@ -932,6 +999,10 @@ def undistortPoints(points: numpy.typing.ArrayLike, camera: OmniCamera, mode: ty
     sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
     this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
     """
+def writeCamera(camera: OmniCamera, path: os.PathLike | str | bytes, format: str, model: str | None = None) -> float:
+    """
+    Writes the camera as format's file (atomically: complete or not at all), converting its lens to the format's model (model, or the camera's own when the format holds it, else the format's default) by a least-squares fit of rays over the view field. Returns the largest angle in degrees between the camera's rays and the file's over the view field up to the angle the format's tool maps (0 when exact); exportCamera also says that angle.
+    """
 BA_LOSS_CAUCHY: int = 2
 BA_LOSS_HUBER: int = 1
 BA_LOSS_SQUARED: int = 0
@@ -953,3 +1024,4 @@ RANSAC: int = 8
 SEQUENCE_MEDIAN: int = 2
 SEQUENCE_MEDIAN_RANSAC: int = 3
 SEQUENCE_PER_PAIR: int = 1
+THRESHOLD_AUTO: float = 0.0

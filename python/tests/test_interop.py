@@ -249,8 +249,11 @@ def test_ocamcalib_file_against_scaramuzzas_code(lens, tmp_path):
     nrm = np.hypot(X, Y)
     rho = np.polyval(invpol[::-1], np.arctan(Z / np.maximum(nrm, 1e-12)))
     x, y = X / np.maximum(nrm, 1e-12) * rho, Y / np.maximum(nrm, 1e-12) * rho
-    back = lens.pixelsToRays(np.column_stack([x * e + y + yc, x * c + y * d + xc]) + 0.5)
-    assert angles_deg(back, rays)[nrm > 1e-9].max() < 0.05
+    back, inside = lens.pixelsToRays(np.column_stack([x * e + y + yc, x * c + y * d + xc]) + 0.5, return_mask=True)
+    inside = inside.ravel() > 0
+    # a rim ray's pixel may land a hair past the view field, where the camera has no ray
+    assert inside[off_axis_deg(rays) < off_axis_deg(rays).max() - 0.1].all()
+    assert angles_deg(back[inside], rays[inside])[nrm[inside] > 1e-9].max() < 0.05
 
 
 def test_woodscape_file_against_its_projection_py(lens, tmp_path):

@@ -102,7 +102,7 @@ def test_read_camera_reads_calib_json_and_rigs(tmp_path):
     assert back.model == "ds" and back.params == pytest.approx(cam.params) and back.radius == cam.radius
     (tmp_path / "rig.json").write_text(json.dumps({"rig": [{"name": "a", "camera": obj}, {"name": "b", "camera": obj}]}))
     assert cvomni.readCamera(str(tmp_path / "rig.json"), index=1).model == "ds"
-    with pytest.raises(ValueError, match="index 2 is past the rig's 2 cameras"):
+    with pytest.raises(ValueError, match="camera index 2 is past the file's 2 camera"):
         cvomni.readCamera(str(tmp_path / "rig.json"), index=2)
     # Old division files have no "model".
     (tmp_path / "old.json").write_text(json.dumps({"camera": {"a": 3.2, "b": -0.3, "scale": 1000, "center": [512, 512],
@@ -111,7 +111,7 @@ def test_read_camera_reads_calib_json_and_rigs(tmp_path):
     bad = dict(obj)
     del bad["params"]
     (tmp_path / "bad.json").write_text(json.dumps({"camera": bad}))
-    with pytest.raises(ValueError, match=r"bad\.json: camera has no \"params\""):
+    with pytest.raises(ValueError, match=r"bad\.json': key 'camera\.params': missing"):
         cvomni.readCamera(str(tmp_path / "bad.json"))
     (tmp_path / "trunc.json").write_text(json.dumps({"camera": obj})[:40])
     with pytest.raises(ValueError, match="not valid JSON"):

@@ -409,7 +409,7 @@ TEST(RenderRealistic, RefusesBadPhotometryAndAffine)
         {"--affine 1,0,0,nan", "--affine must be A00,A01,A10,A11"},
         {"--affine 1,0,0,x", "--affine must be A00,A01,A10,A11"},
         {"--affine 1,1,1,1", "--affine"},
-        {"--affine 1,0,0,1 --model pinhole --fov 90", "--affine applies to the fisheye models"},
+        {"--affine 1,0,0,1 --model pinhole --fov 90", "--affine applies to the lens models"},
         {"--preset photographic", "--preset"},
         {"--scene rooms", "--scene"},
         {"--match-noise nan", "--match-noise"},

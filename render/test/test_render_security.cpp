@@ -284,7 +284,7 @@ TEST(RenderSecurity, StrictNumbersOnTheCommandLine)
         {"--fov inf", "--fov: 'inf' is not a finite number"},
         {"--b nan", "--b: 'nan'"},
         {"--seed -1", "--seed: must be an integer"},
-        {"--noise 1e6", "--noise 1e+06 px is more than 5 % of the image's short side"},
+        {"--match-noise 1e6", "--match-noise 1e+06 px is more than 5 % of the image's short side"},
         {"--out ''", "--out must name a folder"},
     };
     for (const auto& c : cases) {

@@ -183,7 +183,7 @@ std::vector<std::vector<double>> startsFor(lens::ModelId id, const OmniCamera& s
 
 // OCamCalib's world2cam polynomial of an ocam lens: rho as a polynomial of the elevation atan(z / |(x, y)|) (its
 // own frame, theta - pi/2 in cvomni's), fitted over the view field's angles, of the degree that holds it to 0.01 px
-// (at most 20).
+// (at most 20; the most accurate degree otherwise).
 std::vector<double> fitInversePolynomial(const std::vector<double>& p, double thetaMax)
 {
     const int n = static_cast<int>(p[5]);
@@ -206,6 +206,7 @@ std::vector<double> fitInversePolynomial(const std::vector<double>& p, double th
         rho.push_back(0.5 * (lo + hi));
     }
     std::vector<double> best;
+    double bestWorst = std::numeric_limits<double>::infinity();
     for (int deg = 4; deg <= 20; ++deg) {
         std::vector<std::vector<double>> A;
         for (double e : el) {
@@ -214,13 +215,17 @@ std::vector<double> fitInversePolynomial(const std::vector<double>& p, double th
                 row[k] = std::pow(e, k);
             A.push_back(row);
         }
-        best = leastSquares(A, rho);
+        const std::vector<double> c = leastSquares(A, rho);
         double worst = 0;
         for (size_t i = 0; i < el.size(); ++i) {
             double r = 0;
             for (int k = deg; k >= 0; --k)
-                r = r * el[i] + best[k];
+                r = r * el[i] + c[k];
             worst = std::max(worst, std::abs(r - rho[i]));
+        }
+        if (worst < bestWorst) {
+            best = c;
+            bestWorst = worst;
         }
         if (worst < 0.01)
             break;
@@ -329,7 +334,8 @@ double convertCamera(const OmniCamera& camera, const std::string& model, OmniCam
         } else {
             c.params = p;
             if (id == lens::ModelId::Ocam) {
-                const std::vector<double> inv = fitInversePolynomial(p, std::min(CV_PI, 1.05 * camera.maxTheta()));
+                const std::vector<double> inv = fitInversePolynomial(
+                    p, std::min(CV_PI, 1.02 * *std::max_element(s.theta.begin(), s.theta.end())));
                 c.params.resize(6 + static_cast<size_t>(p[5]));
                 c.params.insert(c.params.end(), inv.begin(), inv.end());
             }

@@ -1,5 +1,6 @@
 // The registry of camera file formats and the helpers they share.
 #include "camera_format.hpp"
+#include "json_fields.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -101,6 +102,8 @@ const CameraFormat& detectCameraFormat(const std::string& text, const std::strin
     for (const CameraFormat& f : cameraFormats())
         if (f.detect(text))
             return f;
+    if (startsWith(text, '{'))
+        parseJson(text, path); // a broken JSON file: say where it breaks
     std::string names;
     for (const CameraFormat& f : cameraFormats())
         names += (names.empty() ? "" : ", ") + f.name;
