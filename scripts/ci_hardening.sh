@@ -40,8 +40,8 @@ if [ "${HARDENING_SKIP_FUZZ:-0}" != 1 ]; then
   mkdir -p "$FUZZ_BUILD"
   CC=clang CXX=clang++ cmake -S . -B "$FUZZ_BUILD" "${COMMON[@]}" -DCVOMNI_FUZZ=ON > "$FUZZ_BUILD/configure.log" 2>&1 \
     || { cat "$FUZZ_BUILD/configure.log"; exit 1; }
-  FUZZERS=(find_omni_essential polyeig image_load camera)
-  targets=(fuzz_find_omni_essential fuzz_polyeig fuzz_image_load fuzz_camera)
+  FUZZERS=(find_omni_essential polyeig image_load camera camera_file)
+  targets=(fuzz_find_omni_essential fuzz_polyeig fuzz_image_load fuzz_camera fuzz_camera_file)
   if grep -q "^fuzz_scene_loader:" <(ninja -C "$FUZZ_BUILD" -t targets all 2>/dev/null); then
     FUZZERS+=(scene_loader); targets+=(fuzz_scene_loader)
   fi
