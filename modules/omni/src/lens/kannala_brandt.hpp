@@ -41,53 +41,23 @@ struct KannalaBrandtLens {
     template <class T>
     static bool unproject(const T* p, const LensFrame<T>&, const T& u, const T& v, T ray[3])
     {
-        using std::sqrt;
-        const T mx = (u - p[2]) / p[0], my = (v - p[3]) / p[1];
-        const T r2 = mx * mx + my * my;
-        if (!(scalarOf(r2) > 0)) {
-            ray[0] = T(0), ray[1] = T(0), ray[2] = T(1);
-            return true;
-        }
-        const T r = sqrt(r2);
         double pd[kNumParams];
         for (int k = 0; k < kNumParams; ++k)
             pd[k] = scalarOf(p[k]);
-        T theta;
-        if (!invertRadial([&](double t, double& d, double& dd) { distortion(pd, t, d, dd); },
-                          [&](const T& t, T& d, T& dd) { distortion(p, t, d, dd); }, r, maxTheta(pd), theta))
-            return false;
-        rayOfAngle(mx, my, r, theta, ray);
-        return true;
+        return radialRay([&](double t, double& d, double& dd) { distortion(pd, t, d, dd); },
+                         [&](const T& t, T& d, T& dd) { distortion(p, t, d, dd); }, maxTheta(pd), (u - p[2]) / p[0],
+                         (v - p[3]) / p[1], ray);
     }
 
     template <class T>
     static bool project(const T* p, const LensFrame<T>&, const T* ray, T& u, T& v)
     {
-        using std::atan2;
-        using std::sqrt;
-        const T rho2 = ray[0] * ray[0] + ray[1] * ray[1];
-        const T n2 = rho2 + ray[2] * ray[2];
-        if (!(scalarOf(n2) > 0))
-            return false;
         double pd[kNumParams];
         for (int k = 0; k < kNumParams; ++k)
             pd[k] = scalarOf(p[k]);
-        T mx, my;
-        if (scalarOf(rho2) > 1e-20 * scalarOf(n2)) {
-            const T rho = sqrt(rho2);
-            const T theta = atan2(rho, ray[2]);
-            if (!(scalarOf(theta) <= maxTheta(pd)))
-                return false;
-            T d, dd;
-            distortion(p, theta, d, dd);
-            mx = d * ray[0] / rho;
-            my = d * ray[1] / rho;
-        } else if (scalarOf(ray[2]) > 0) {
-            mx = ray[0] / ray[2]; // d(theta) / rho -> 1 / z on the axis
-            my = ray[1] / ray[2];
-        } else {
+        T mx, my; // d(theta) / rho -> 1 on the axis
+        if (!radialPoint([&](const T& t, T& d, T& dd) { distortion(p, t, d, dd); }, maxTheta(pd), T(1), ray, mx, my))
             return false;
-        }
         u = p[0] * mx + p[2];
         v = p[1] * my + p[3];
         return true;

@@ -99,6 +99,56 @@ inline bool invertRadial(const RhoD& rhoD, const RhoT& rhoT, const T& rho, doubl
     return true;
 }
 
+/** Pixel -> ray of a radially symmetric model rho(theta) (kb, radial_poly): the image-plane point (x, y) at radius
+r = |(x, y)| has the ray at the angle theta where rho(theta) = r (invertRadial, up to thetaMax), towards (x, y).
+rhoD and rhoT as invertRadial's. False past rho(thetaMax). */
+template <class T, class RhoD, class RhoT>
+inline bool radialRay(const RhoD& rhoD, const RhoT& rhoT, double thetaMax, const T& x, const T& y, T ray[3])
+{
+    using std::sqrt;
+    const T r2 = x * x + y * y;
+    if (!(scalarOf(r2) > 0)) {
+        ray[0] = T(0), ray[1] = T(0), ray[2] = T(1);
+        return true;
+    }
+    const T r = sqrt(r2);
+    T theta;
+    if (!invertRadial(rhoD, rhoT, r, thetaMax, theta))
+        return false;
+    rayOfAngle(x, y, r, theta, ray);
+    return true;
+}
+
+/** Ray -> image-plane point of a radially symmetric model: (x, y) = rho(theta) (ray_x, ray_y) / |(ray_x, ray_y)|,
+theta the ray's angle to the axis; on the axis rho'(0) (ray_x, ray_y) / ray_z (slope0 = rho'(0)), which carries the
+derivatives there. rhoT(theta, rho, drho) as invertRadial's. False for a null ray, one past thetaMax or one straight
+backwards. */
+template <class T, class RhoT>
+inline bool radialPoint(const RhoT& rhoT, double thetaMax, const T& slope0, const T* ray, T& x, T& y)
+{
+    using std::atan2;
+    using std::sqrt;
+    const T n2 = ray[0] * ray[0] + ray[1] * ray[1];
+    if (!(scalarOf(n2 + ray[2] * ray[2]) > 0))
+        return false;
+    if (scalarOf(n2) > 1e-20 * scalarOf(n2 + ray[2] * ray[2])) {
+        const T n = sqrt(n2);
+        const T theta = atan2(n, ray[2]);
+        if (!(scalarOf(theta) <= thetaMax))
+            return false;
+        T rho, drho;
+        rhoT(theta, rho, drho);
+        x = rho * ray[0] / n;
+        y = rho * ray[1] / n;
+        return true;
+    }
+    if (!(scalarOf(ray[2]) > 0))
+        return false;
+    x = slope0 * ray[0] / ray[2];
+    y = slope0 * ray[1] / ray[2];
+    return true;
+}
+
 /** The first angle in (0, pi] where an odd-polynomial-like radial map stops increasing (its derivative drho/dtheta
 reaches 0), or pi: scanned on a grid, then bisected. drhoOf(t) is the derivative at t. */
 template <class DRho>

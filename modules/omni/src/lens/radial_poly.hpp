@@ -40,54 +40,23 @@ struct RadialPolyLens {
     template <class T>
     static bool unproject(const T* p, const LensFrame<T>& f, const T& u, const T& v, T ray[3])
     {
-        using std::sqrt;
-        const T dx = u - (T(0.5 * f.width) + p[4]);
-        const T dy = (v - (T(0.5 * f.height) + p[5])) / p[6];
-        const T r2 = dx * dx + dy * dy;
-        if (!(scalarOf(r2) > 0)) {
-            ray[0] = T(0), ray[1] = T(0), ray[2] = T(1);
-            return true;
-        }
-        const T r = sqrt(r2);
         double pd[kNumParams];
         for (int k = 0; k < kNumParams; ++k)
             pd[k] = scalarOf(p[k]);
-        T theta;
-        if (!invertRadial([&](double t, double& q, double& dq) { radius(pd, t, q, dq); },
-                          [&](const T& t, T& q, T& dq) { radius(p, t, q, dq); }, r, maxTheta(pd), theta))
-            return false;
-        rayOfAngle(dx, dy, r, theta, ray);
-        return true;
+        return radialRay([&](double t, double& q, double& dq) { radius(pd, t, q, dq); },
+                         [&](const T& t, T& q, T& dq) { radius(p, t, q, dq); }, maxTheta(pd),
+                         u - (T(0.5 * f.width) + p[4]), (v - (T(0.5 * f.height) + p[5])) / p[6], ray);
     }
 
     template <class T>
     static bool project(const T* p, const LensFrame<T>& f, const T* ray, T& u, T& v)
     {
-        using std::atan2;
-        using std::sqrt;
-        const T rho2 = ray[0] * ray[0] + ray[1] * ray[1];
-        const T n2 = rho2 + ray[2] * ray[2];
-        if (!(scalarOf(n2) > 0))
-            return false;
         double pd[kNumParams];
         for (int k = 0; k < kNumParams; ++k)
             pd[k] = scalarOf(p[k]);
-        T dx, dy;
-        if (scalarOf(rho2) > 1e-20 * scalarOf(n2)) {
-            const T n = sqrt(rho2);
-            const T theta = atan2(n, ray[2]);
-            if (!(scalarOf(theta) <= maxTheta(pd)))
-                return false;
-            T q, dq;
-            radius(p, theta, q, dq);
-            dx = q * ray[0] / n;
-            dy = q * ray[1] / n;
-        } else if (scalarOf(ray[2]) > 0) {
-            dx = p[0] * ray[0] / ray[2]; // rho / n -> k1 / z on the axis
-            dy = p[0] * ray[1] / ray[2];
-        } else {
+        T dx, dy; // rho / n -> k1 on the axis
+        if (!radialPoint([&](const T& t, T& q, T& dq) { radius(p, t, q, dq); }, maxTheta(pd), p[0], ray, dx, dy))
             return false;
-        }
         u = T(0.5 * f.width) + p[4] + dx;
         v = T(0.5 * f.height) + p[5] + p[6] * dy;
         return true;
