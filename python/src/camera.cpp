@@ -415,15 +415,6 @@ cameras' rays over a dense grid of the view field (180 where the target has no r
 source's). For division and equidistant the centre moves to the fitted principal point and the radius grows to
 cover the source's view field.
 )doc");
-    m.def(
-        "readCamera",
-        [](const std::string& path, const py::object& format, int index) {
-            return cv::omni::readCamera(path, format.is_none() ? std::string() : format.cast<std::string>(), index);
-        },
-        py::arg("path"), py::arg("format") = py::none(), py::arg("index") = 0, R"doc(
-Reads a camera from a calibration file: cvomni's calib.json or ground_truth.json (format 'cvomni'; None: detected
-from the content). index picks a camera of a rig file. Raises ValueError naming the file and the key.
-)doc");
     m.def("maxRayAngleBetween", &cv::omni::maxRayAngleBetween, py::arg("reference"), py::arg("other"),
           "The largest angle (degrees) between two cameras' rays over the view field of the first.");
 }
