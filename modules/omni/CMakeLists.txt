@@ -13,7 +13,9 @@ list(REMOVE_ITEM OMNI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/camera.cpp ${CMAKE
 add_library(opencv_omni STATIC ${OMNI_SOURCES})
 target_include_directories(opencv_omni PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 find_package(nlohmann_json 3 REQUIRED)
-target_link_libraries(opencv_omni PUBLIC opencv_omni_camera PRIVATE Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json)
+# writeCamera writes through the tools' one output writer (tools/safe_output.hpp).
+target_link_libraries(opencv_omni PUBLIC opencv_omni_camera PRIVATE Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json
+                      cvomni_tools)
 # The many-view bundle adjustment (bundle_adjustment.cpp) uses Ceres (Debian's libceres-dev).
 find_package(Ceres REQUIRED)
 target_link_libraries(opencv_omni PRIVATE Ceres::ceres)

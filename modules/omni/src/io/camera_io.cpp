@@ -6,6 +6,7 @@
 #include "opencv2/omni/lens.hpp"
 
 #include "camera_format.hpp"
+#include "safe_output.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -215,7 +216,7 @@ double writeCamera(const OmniCamera& camera, const std::string& path, const std:
     const double err = camera.model == written.model && camera.params == written.params
                            ? 0.0
                            : maxRayAngleDeg(camera, written, held);
-    writeTextFileAtomically(path, text);
+    cvomni::tools::writeFileAtomically(path, text); // the tools' one writer: a regular target only, O_EXCL temporary, fsync
     if (report) {
         report->format = f.name;
         report->model = target;

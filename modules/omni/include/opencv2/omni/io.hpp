@@ -78,10 +78,6 @@ Throws cv::Exception on an unknown format, a model the format does not hold, or 
 CV_EXPORTS double writeCamera(const OmniCamera& camera, const std::string& path, const std::string& format,
                               const std::string& model = std::string(), CameraExport* report = nullptr);
 
-/** @brief Writes text to path atomically: a temporary file in the same folder, then rename(); on any failure the
-temporary is removed and path is left as it was. Throws cv::Exception naming path. */
-CV_EXPORTS void writeTextFileAtomically(const std::string& path, const std::string& text);
-
 //! @}
 
 } // namespace omni
