@@ -179,6 +179,12 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
                       "deviations; 0 otherwise.")
         .def_readonly("fovPriorDropped", &BundleAdjustmentResult::fovPriorDropped,
                       "The conflict exceeded fovPriorCheck: the result is the adjustment without the prior.")
+        .def_readonly("fovPriorProfiled", &BundleAdjustmentResult::fovPriorProfiled,
+                      "The two-fit test found a conflict and the profile of the cost at the prior's view angle "
+                      "decided it (fovPriorConflict is then the profile's).")
+        .def_readonly("fovProfileStdDev", &BundleAdjustmentResult::fovProfileStdDev,
+                      "With fovPriorProfiled: the images' standard deviation of the view angle (degrees) along the "
+                      "profile of the cost; infinity otherwise.")
         .def_property_readonly(
             "lensCovariance",
             [](const BundleAdjustmentResult& r) { return toNumpy(cv::Mat(r.lensCovariance)); },

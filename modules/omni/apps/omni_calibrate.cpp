@@ -724,7 +724,11 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                 progress.warn("the images give a view angle of " + fmt("%.2f", ba.camera.fov) + " deg at the radius, " +
                               fmt("%.1f", ba.fovPriorConflict) + " standard deviations from --fov " +
                               fmt("%.2f", opt.fov) + " (--fov-sigma " + fmt("%g", opt.fovSigma) +
-                              "): the prior was not used; check --fov");
+                              "): the prior was not used; check --fov" +
+                              (ba.fovPriorProfiled ? " (the images alone: " + fmt("%.2f", ba.camera.fov) + " +- " +
+                                                         fmt("%.2f", ba.fovProfileStdDev) +
+                                                         " deg along the profile of the cost)"
+                                                   : std::string()));
             progress.stage("adjusted lens: a " + fmt("%.5f", res.camera.a) + ", b " + fmt("%.5f", res.camera.b) +
                            ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
                            " px over " + std::to_string(ba.numInliers) + " observations (" + fmt("%.1f", secsBa) +

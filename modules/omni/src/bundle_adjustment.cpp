@@ -801,6 +801,41 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
     return out;
 }
 
+/** The data's cost with the view angle held at params.fovPrior, the rest re-solved from s (the fit with the soft
+prior), less freeCost (the data's minimum): the profile of the cost along the view angle at the prior's value. The
+division lens holds it exactly (its one-parameter line); another model by a prior a thousand times tighter, whose
+own term is taken out of the cost. -1 when the pass fails or leaves the lens invalid. */
+double fovProfileDrop(const State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& camera,
+                      const Matx22d& Ainv, const BundleAdjustmentParams& params, int loss, int refFrame,
+                      int scaleFrame, double freeCost, int& iterations)
+{
+    State held = s;
+    BundleAdjustmentParams pin = params;
+    pin.fovPriorCheck = 0;
+    double priorTerm = 0;
+    try {
+        if (held.paper) {
+            const double R = camera.radius / camera.scale, thetaM = 0.5 * params.fovPrior * CV_PI / 180.0;
+            held.lens[0] = (1.0 + held.lens[1] * R * R) * thetaM / R; // onto the line of the exact view angle
+            if (!(held.lens[0] > 0) || !detail::validLens(held.lens[0], held.lens[1], R))
+                return -1;
+            pin.fovPriorSigma = -1;
+            const PassResult r = solvePass(held, obs, use, camera, Ainv, pin, loss, refFrame, scaleFrame);
+            iterations += r.iterations;
+            return r.cost - freeCost;
+        }
+        pin.fovPriorSigma = 1e-3 * params.fovPriorSigma;
+        const PassResult r = solvePass(held, obs, use, camera, Ainv, pin, loss, refFrame, scaleFrame);
+        iterations += r.iterations;
+        const OmniCamera c = cameraOf(held, camera);
+        c.validate();
+        priorTerm = std::pow((c.fov - params.fovPrior) / pin.fovPriorSigma, 2);
+        return r.cost - priorTerm - freeCost;
+    } catch (const cv::Exception&) {
+        return -1;
+    }
+}
+
 void checkParams(const BundleAdjustmentParams& p)
 {
     if (p.loss != BA_LOSS_SQUARED && p.loss != BA_LOSS_HUBER && p.loss != BA_LOSS_CAUCHY)
@@ -1177,8 +1212,19 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
             }
         }
         if (pf.dof > 0 && std::isfinite(fovFree)) {
-            out.fovPriorConflict = detail::fovPriorConflict(last.cost - pf.cost, fovFree - params.fovPrior,
-                                                            params.fovPriorSigma, pf.cost / pf.dof);
+            const double delta = fovFree - params.fovPrior, noise2 = pf.cost / pf.dof;
+            out.fovPriorConflict = detail::fovPriorConflict(last.cost - pf.cost, delta, params.fovPriorSigma, noise2);
+            if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
+                // Before the prior is dropped: the profile of the data's cost at the prior's view angle itself (the
+                // last pass again with the view angle held at fovPrior), which sees a valley that curves.
+                const double drop = fovProfileDrop(s, obs, use, camera, Ainv, params, lastLoss, refFrame, scaleFrame,
+                                                   pf.cost, out.iterations);
+                if (drop >= 0) {
+                    out.fovPriorConflict = detail::fovPriorConflictProfile(drop, delta, params.fovPriorSigma, noise2,
+                                                                           &out.fovProfileStdDev);
+                    out.fovPriorProfiled = true;
+                }
+            }
             if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
                 s = free;
                 out.fovPriorDropped = true;

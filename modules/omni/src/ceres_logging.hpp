@@ -12,15 +12,14 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-/** Raises glog's level to fatal errors, once, where glog is not initialised (a program that initialises glog first
-keeps its own settings). Called before every Ceres solve of the library, whose callers read the solver's summary:
-a start that fails (a residual evaluated outside the lens's validity, say) is reported by the library itself. */
+/** Raises glog's level to errors, once, where glog is not initialised (a program that initialises glog first keeps
+its own settings). Called before every Ceres solve of the library. */
 inline void quietUninitialisedGlog()
 {
     static std::once_flag once;
     std::call_once(once, [] {
         if (!google::IsGoogleLoggingInitialized())
-            FLAGS_minloglevel = std::max<int>(FLAGS_minloglevel, google::GLOG_FATAL);
+            FLAGS_minloglevel = std::max<int>(FLAGS_minloglevel, google::GLOG_ERROR);
     });
 }
 

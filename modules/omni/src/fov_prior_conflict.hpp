@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace cv {
 namespace omni {
@@ -40,6 +41,29 @@ inline double fovPriorConflict(double costDrop, double delta, double sigmaP, dou
     const double s2 = std::max(delta * delta / costDrop - sigmaP * sigmaP, 0.0);
     const double var = std::max(noise2, 0.0) * s2 + sigmaP * sigmaP;
     return std::abs(delta) / std::sqrt(var);
+}
+
+/** The conflict from the profile of the data's cost along the view angle, for where the valley of the cost curves
+(a turntable): the rise of the data's cost D from its optimum to the prior's view angle itself, the other parameters
+re-solved with the view angle held at fov0 (profileDrop = D(x | fov = fov0) - min D, the same weighting as D).
+fovPriorConflict infers the valley's width s^2 from the fit with the prior, that is from the curvature near fov0 when
+the prior is tight; here the secant through the two ends gives it, s^2 = delta^2 / profileDrop, as exact on a
+quadratic valley and right at fov0 on a curved one. z then as fovPriorConflict: |delta| / sqrt(noise2 s^2 +
+sigmaP^2). dataSigma (optional) receives sqrt(noise2 s^2), degrees: the data's standard deviation of the view angle
+along that secant. Returns 0 (and dataSigma infinity) when the drop is not positive: the data do not tell fov0 from
+their own view angle. */
+inline double fovPriorConflictProfile(double profileDrop, double delta, double sigmaP, double noise2,
+                                      double* dataSigma = nullptr)
+{
+    if (dataSigma)
+        *dataSigma = std::numeric_limits<double>::infinity();
+    if (!(profileDrop > 0) || !(sigmaP > 0) || !std::isfinite(delta) || !std::isfinite(profileDrop))
+        return 0.0;
+    const double s2 = delta * delta / profileDrop;
+    const double data2 = std::max(noise2, 0.0) * s2;
+    if (dataSigma)
+        *dataSigma = std::sqrt(data2);
+    return std::abs(delta) / std::sqrt(data2 + sigmaP * sigmaP);
 }
 
 } // namespace detail

@@ -52,3 +52,28 @@ TEST(FovPriorConflict, ExceedsThreeByChanceAsOftenAsANormal)
         EXPECT_NEAR(double(over3) / n, 0.0027, 0.0006) << s2;
     }
 }
+
+TEST(FovPriorConflict, TheProfileAgreesOnAQuadraticValleyAndMeasuresACurvedOne)
+{
+    // Quadratic valley D(x) = D0 + (x - xD)^2 / s2: the profile's rise at the prior's angle f is delta^2 / s2, and the
+    // profile's z is the two fits' z.
+    const double s2 = 0.3, sigmaP = 1.0, delta = -4.0, noise2 = 0.5;
+    double sd = 0;
+    const double zProfile = od::fovPriorConflictProfile(delta * delta / s2, delta, sigmaP, noise2, &sd);
+    EXPECT_NEAR(zProfile, od::fovPriorConflict(delta * delta / (s2 + sigmaP * sigmaP), delta, sigmaP, noise2), 1e-12);
+    EXPECT_NEAR(zProfile, std::abs(delta) / std::sqrt(noise2 * s2 + sigmaP * sigmaP), 1e-12);
+    EXPECT_NEAR(sd, std::sqrt(noise2 * s2), 1e-12);
+    // A valley that flattens away from the data's optimum, D(x) = D0 + s^-2 (x - xD)^2 / (1 + ((x - xD) / w)^2): the
+    // fit with a tight prior sees the slope near f, the profile the cost at f itself; the profile's z is the secant's.
+    const double w = 1.0, rise = (delta * delta / s2) / (1.0 + std::pow(delta / w, 2));
+    const double z = od::fovPriorConflictProfile(rise, delta, sigmaP, noise2, &sd);
+    EXPECT_NEAR(sd, std::sqrt(noise2 * delta * delta / rise), 1e-12);
+    EXPECT_NEAR(z, std::abs(delta) / std::sqrt(sd * sd + sigmaP * sigmaP), 1e-12);
+    EXPECT_LT(z, zProfile); // flatter than its curvature: less conflict
+    // No rise: the data cannot tell f from their own optimum; bad input is no conflict either.
+    EXPECT_EQ(od::fovPriorConflictProfile(0.0, delta, sigmaP, noise2, &sd), 0.0);
+    EXPECT_TRUE(std::isinf(sd));
+    EXPECT_EQ(od::fovPriorConflictProfile(NAN, delta, sigmaP, noise2), 0.0);
+    EXPECT_EQ(od::fovPriorConflictProfile(1.0, NAN, sigmaP, noise2), 0.0);
+    EXPECT_EQ(od::fovPriorConflictProfile(1.0, delta, 0.0, noise2), 0.0);
+}

@@ -6,6 +6,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -60,7 +61,10 @@ struct CV_EXPORTS BundleAdjustmentParams {
     conflict \f$z = |\mathrm{fov}_D - \mathrm{fovPrior}| / \sqrt{\sigma_D^2 + \mathrm{fovPriorSigma}^2}\f$
     follows from the two fits (\f$\mathrm{fov}_D\f$ the view angle without the prior, \f$\sigma_D\f$ its
     standard deviation from the rise of the cost between them and the noise of the residuals;
-    BundleAdjustmentResult::fovPriorConflict). When z exceeds fovPriorCheck (3: a right prior does that by chance
+    BundleAdjustmentResult::fovPriorConflict). Where that z exceeds fovPriorCheck, the last pass runs once more with
+    the view angle held at fovPrior, and \f$\sigma_D\f$ comes from the rise of the data's cost between their optimum
+    and that point of its profile instead (fovPriorProfiled): a valley that curves (a turntable's) is as wide at
+    fovPrior as the profile says, not as its curvature near the prior extrapolates. When z still exceeds fovPriorCheck (3: a right prior does that by chance
     0.27 % of the time), fovPrior is wrong by more than the prior and the images allow together, and the result is
     the adjustment without the prior (fovPriorDropped). Where the images hardly constrain the view angle (a
     turntable) z stays small and the prior is kept. 0: the prior is always used; >= 0. */
@@ -103,6 +107,14 @@ struct CV_EXPORTS BundleAdjustmentResult {
     conflict in standard deviations (see BundleAdjustmentParams::fovPriorCheck); 0 otherwise. */
     double fovPriorConflict = 0;
     bool fovPriorDropped = false; //!< the conflict exceeded fovPriorCheck: the result is without the prior
+    /** True when the two-fit test found a conflict and the profile decided it: the last pass again with the view
+    angle held at fovPrior, the conflict (fovPriorConflict) then from the rise of the cost between the data's optimum
+    and that profile point (a turntable's valley curves: the two fits alone see its curvature at the prior). */
+    bool fovPriorProfiled = false;
+    /** With fovPriorProfiled: the data's standard deviation of the view angle (degrees) along the profile (the secant
+    from the data's optimum to fovPrior); infinity otherwise. Where the valley curves it is the interval to report
+    rather than fovStdDev's first-order one. */
+    double fovProfileStdDev = std::numeric_limits<double>::infinity();
     /** The covariance of the adjusted (a, b) (paper's units): the Gauss-Newton covariance of the last pass over its
     reprojection errors, the noise variance estimated from them (their sum of squares over the degrees of freedom),
     the poses, the points and a refined centre marginalised, and the soft prior's information added when the result
