@@ -3,6 +3,7 @@
 #include "convert.hpp"
 
 #include "opencv2/omni/features.hpp"
+#include "opencv2/omni/guided_matching.hpp"
 #include "opencv2/omni/undistort.hpp"
 #include "opencv2/omni/view_field.hpp"
 
@@ -50,6 +51,50 @@ cv::Scalar scalarFrom(const py::object& obj)
 }
 
 py::tuple pointTuple(const cv::Point2d& p) { return py::make_tuple(p.x, p.y); }
+
+cv::omni::MatchFeaturesParams matchParamsFrom(int maxFeatures, double ratio, bool crossCheck, bool useViewField,
+                                              double rimMargin, const py::object& center, const py::object& radius,
+                                              const py::object& affine, bool rootSift, bool perspectiveRim, double fov,
+                                              double rimAngle)
+{
+    cv::omni::MatchFeaturesParams p;
+    p.maxFeatures = maxFeatures;
+    p.ratio = ratio;
+    p.crossCheck = crossCheck;
+    p.useViewField = useViewField;
+    p.rimMargin = rimMargin;
+    p.rootSift = rootSift;
+    p.perspectiveRim = perspectiveRim;
+    p.fov = fov;
+    p.rimAngle = rimAngle;
+    if (center.is_none() != radius.is_none())
+        throw py::value_error("pass both center and radius of the view field, or neither (then it is "
+                              "detected in each image)");
+    if (!center.is_none()) {
+        p.center = point2dFrom(center, "center");
+        p.radius = radius.cast<double>();
+        if (!(p.radius > 0))
+            throw py::value_error("radius must be positive (got " + py::repr(py::float_(p.radius)).cast<std::string>() +
+                                  ")");
+    }
+    if (!affine.is_none()) {
+        const cv::Mat A = matrixFromNumpy(affine, "affine", 2, 2);
+        p.affine = cv::Matx22d(A.at<double>(0, 0), A.at<double>(0, 1), A.at<double>(1, 0), A.at<double>(1, 1));
+    }
+    return p;
+}
+
+py::tuple matchesTuple(cv::Mat p1, cv::Mat p2, cv::Mat s, bool return_scores)
+{
+    if (p1.empty()) {
+        p1 = cv::Mat(0, 2, CV_64F);
+        p2 = cv::Mat(0, 2, CV_64F);
+        s = cv::Mat(0, 1, CV_64F);
+    }
+    if (return_scores)
+        return py::make_tuple(toNumpy(p1), toNumpy(p2), toNumpy1d(s));
+    return py::make_tuple(toNumpy(p1), toNumpy(p2));
+}
 
 } // namespace
 
@@ -118,59 +163,83 @@ Raises ValueError when no view field is found (e.g. an all-black or all-white im
         "matchFeatures",
         [](const ArrayLike& image1, const ArrayLike& image2, int maxFeatures, double ratio, bool crossCheck,
            bool useViewField, double rimMargin, const py::object& center, const py::object& radius,
-           const py::object& affine, bool return_scores) -> py::tuple {
+           const py::object& affine, bool return_scores, bool rootSift, bool perspectiveRim, double fov,
+           double rimAngle) -> py::tuple {
             const cv::Mat i1 = unsignedOrFloatImageFromNumpy(image1, "image1", "matchFeatures");
             const cv::Mat i2 = unsignedOrFloatImageFromNumpy(image2, "image2", "matchFeatures");
-            cv::omni::MatchFeaturesParams p;
-            p.maxFeatures = maxFeatures;
-            p.ratio = ratio;
-            p.crossCheck = crossCheck;
-            p.useViewField = useViewField;
-            p.rimMargin = rimMargin;
-            if (center.is_none() != radius.is_none())
-                throw py::value_error("pass both center and radius of the view field, or neither (then it is "
-                                      "detected in each image)");
-            if (!center.is_none()) {
-                p.center = point2dFrom(center, "center");
-                p.radius = radius.cast<double>();
-                if (!(p.radius > 0))
-                    throw py::value_error("radius must be positive (got " +
-                                          py::repr(py::float_(p.radius)).cast<std::string>() + ")");
-            }
-            if (!affine.is_none()) {
-                const cv::Mat A = matrixFromNumpy(affine, "affine", 2, 2);
-                p.affine = cv::Matx22d(A.at<double>(0, 0), A.at<double>(0, 1), A.at<double>(1, 0), A.at<double>(1, 1));
-            }
+            cv::omni::MatchFeaturesParams p = matchParamsFrom(maxFeatures, ratio, crossCheck, useViewField, rimMargin,
+                                                              center, radius, affine, rootSift, perspectiveRim, fov,
+                                                              rimAngle);
             cv::Mat p1, p2, s;
             {
                 py::gil_scoped_release release;
                 cv::omni::matchFeatures(i1, i2, p1, p2, s, p);
             }
-            if (p1.empty()) {
-                p1 = cv::Mat(0, 2, CV_64F);
-                p2 = cv::Mat(0, 2, CV_64F);
-                s = cv::Mat(0, 1, CV_64F);
-            }
-            if (return_scores)
-                return py::make_tuple(toNumpy(p1), toNumpy(p2), toNumpy1d(s));
-            return py::make_tuple(toNumpy(p1), toNumpy(p2));
+            return matchesTuple(p1, p2, s, return_scores);
         },
         py::arg("image1"), py::arg("image2"), py::arg("maxFeatures") = 0, py::arg("ratio") = 0.8,
         py::arg("crossCheck") = true, py::arg("useViewField") = true, py::arg("rimMargin") = 0.03,
         py::arg("center") = py::none(), py::arg("radius") = py::none(), py::arg("affine") = py::none(),
-        py::arg("return_scores") = false,
+        py::arg("return_scores") = false, py::arg("rootSift") = true, py::arg("perspectiveRim") = false,
+        py::arg("fov") = 0.0, py::arg("rimAngle") = 55.0,
         R"doc(
 Point correspondences between two fisheye images: SIFT inside the view field (a band of rimMargin * radius
-+ 3 px at the rim excluded), Lowe's ratio test (ratio), mutual check (crossCheck), duplicates removed.
++ 3 px at the rim excluded), RootSIFT descriptors (rootSift, default True: each descriptor L1-normalised and
+square-rooted), Lowe's ratio test (ratio), mutual check (crossCheck), duplicates removed.
 
 center, radius (and affine): the view field when known, used for both images; otherwise detected in each
 (detectViewField). useViewField=False uses the whole image (pictures without a dark surround).
 maxFeatures: keep the strongest SIFT keypoints of each image (0 = all).
+perspectiveRim=True (needs center, radius and fov, the view angle at radius in degrees): the keypoints more than
+rimAngle degrees off the axis are detected and described on 8 perspective views of the rim (resampled with the
+equidistant lens of the view field) and mapped back, so that the rim's radial compression does not change them.
 
 Returns (points1, points2), float64 arrays of shape (N, 2) in pixels of the original images (origin at the
 top-left corner of the top-left pixel), best match first; with return_scores=True also scores (N,), the
 distinctiveness 1 - d1/d2 (higher is better: pass it as findOmniEssential's matchScores for PROSAC).
 Raises ValueError naming the image when one is empty, has no view field or no texture.
+)doc");
+
+    m.def(
+        "guidedMatchFeatures",
+        [](const ArrayLike& image1, const ArrayLike& image2, const OmniCamera& camera, const py::object& E,
+           double noiseSigma, double sigmas, double minThreshold, double ratio, bool crossCheck, int maxFeatures,
+           bool useViewField, double rimMargin, const py::object& center, const py::object& radius,
+           const py::object& affine, bool rootSift, bool perspectiveRim, double fov, double rimAngle,
+           bool return_scores) -> py::tuple {
+            const cv::Mat i1 = unsignedOrFloatImageFromNumpy(image1, "image1", "guidedMatchFeatures");
+            const cv::Mat i2 = unsignedOrFloatImageFromNumpy(image2, "image2", "guidedMatchFeatures");
+            const cv::Mat e = E.is_none() ? cv::Mat() : matrixFromNumpy(E, "E");
+            cv::omni::MatchFeaturesParams fp = matchParamsFrom(maxFeatures, 0.8, true, useViewField, rimMargin, center,
+                                                               radius, affine, rootSift, perspectiveRim, fov, rimAngle);
+            cv::omni::GuidedMatchParams gp;
+            gp.sigmas = sigmas;
+            gp.minThreshold = minThreshold;
+            gp.ratio = ratio;
+            gp.crossCheck = crossCheck;
+            cv::Mat p1, p2, s;
+            {
+                py::gil_scoped_release release;
+                cv::omni::guidedMatchFeatures(i1, i2, camera, e, noiseSigma, p1, p2, s, gp, fp);
+            }
+            return matchesTuple(p1, p2, s, return_scores);
+        },
+        py::arg("image1"), py::arg("image2"), py::arg("camera"), py::arg("E"), py::arg("noiseSigma"),
+        py::arg("sigmas") = 3.0, py::arg("minThreshold") = 1.0, py::arg("ratio") = 0.8, py::arg("crossCheck") = true,
+        py::arg("maxFeatures") = 0, py::arg("useViewField") = true, py::arg("rimMargin") = 0.03,
+        py::arg("center") = py::none(), py::arg("radius") = py::none(), py::arg("affine") = py::none(),
+        py::arg("rootSift") = true, py::arg("perspectiveRim") = false, py::arg("fov") = 0.0,
+        py::arg("rimAngle") = 55.0, py::arg("return_scores") = false,
+        R"doc(
+Guided matching: the features of both images (as matchFeatures detects them: maxFeatures, the view field,
+rootSift, perspectiveRim) matched again under the epipolar geometry of a first estimate, e.g.
+findOmniEssential's (E, camera, info.noiseSigma). A pair of keypoints is a candidate when the Sampson distance
+in pixels of its rays to y' E x = 0 (through the lens's derivative) is below max(sigmas * noiseSigma,
+minThreshold); Lowe's ratio test (ratio) runs among the candidates only, then the mutual check (crossCheck).
+
+camera: OmniCamera of both images (any lens model). E: 3x3 essential matrix (q' E p = 0). noiseSigma: pixels.
+Returns (points1, points2) (and scores with return_scores=True), as matchFeatures, best first.
+Raises ValueError naming the argument on bad input (E not 3x3 or NaN, noiseSigma negative, ...).
 )doc");
 
     // ---- undistortion -----------------------------------------------------------------------------------------

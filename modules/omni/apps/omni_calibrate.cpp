@@ -76,6 +76,9 @@ struct Options {
     uint64_t seed = 0;
     double threshold = cv::omni::THRESHOLD_AUTO; // pixels; THRESHOLD_AUTO (0): estimated from the matches
     int maxFeatures = 0;
+    bool rootSift = true;       // --no-root-sift: plain SIFT descriptors
+    bool rimViews = false;      // --rim-views: the rim's keypoints from perspective views
+    bool guidedMatching = true; // --no-guided-matching: the first matches only
     int maxGap = 1;
     std::vector<double> center;
     double radius = 0;
@@ -523,6 +526,10 @@ Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& 
     mp.radius = vf.radius;
     mp.affine = vf.affine;
     mp.mask = usable;
+    mp.rootSift = opt.rootSift;
+    mp.perspectiveRim = opt.rimViews;
+    mp.fov = opt.fov;
+    const OmniCamera camera0 = vf.camera(opt.fov);
     std::vector<std::string> errors;
     const std::vector<cv::omni::detail::ImageFeatures> features = detectFeatures(frames, mp, size, errors, progress);
 
@@ -530,7 +537,10 @@ Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& 
     for (int gap = 1; gap <= std::min(opt.maxGap, numFrames - 1); ++gap)
         for (int i = 0; i + gap < numFrames; ++i)
             todo.emplace_back(i, i + gap);
-    progress.stage("matching " + std::to_string(todo.size()) + " pairs of images (SIFT inside the view field" +
+    progress.stage("matching " + std::to_string(todo.size()) + " pairs of images (" +
+                   std::string(opt.rootSift ? "RootSIFT" : "SIFT") + " inside the view field" +
+                   (opt.rimViews ? ", the rim from perspective views" : "") +
+                   (opt.guidedMatching ? ", then guided by a first estimate per pair" : "") +
                    (opt.maxGap > 1 ? ", frames up to " + std::to_string(opt.maxGap) + " apart)" : ", consecutive)"));
     Matches m;
     for (size_t k = 0; k < todo.size(); ++k) {
@@ -538,17 +548,45 @@ Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& 
         const std::string names = frames[i].name() + " - " + frames[j].name();
         cv::Mat p1, p2;
         int count = 0;
+        std::string guidedNote;
         try {
             for (int f : {i, j})
                 if (!errors[f].empty())
                     throw cv::Exception(cv::Error::StsError, errors[f], "", "", 0);
             count = cv::omni::detail::matchImageFeatures(features[i], features[j], p1, p2, cv::noArray(), mp);
+            if (opt.guidedMatching && count >= kMinMatches) {
+                // Guided matching: a first lens and E from these matches, then the matches searched again under
+                // their epipolar geometry (guidedMatchFeatures); the estimation proper runs on those.
+                cv::omni::OmniEssentialParams ep;
+                ep.seed = opt.seed;
+                ep.fovPriorSigma = opt.fovSigma;
+                cv::omni::OmniCamera cam;
+                cv::omni::OmniEssentialInfo info;
+                const cv::Mat E = cv::omni::findOmniEssential(p1, p2, camera0, cam, info, cv::omni::RANSAC, 0.999,
+                                                              opt.threshold, 10000, cv::noArray(), ep);
+                if (!E.empty()) {
+                    cv::Mat g1, g2;
+                    const int guided = cv::omni::guidedMatchFeatures(features[i], features[j], cam, E,
+                                                                     info.noiseSigma, g1, g2);
+                    // A first estimate its own guided matches do not outnumber is not trusted (a wrong E gathers
+                    // few matches along its curves).
+                    if (guided >= std::max(kMinMatches, info.numInliers)) {
+                        guidedNote = " (" + std::to_string(count) + " before guided matching, " +
+                                     std::to_string(info.numInliers) + " inliers of the first estimate)";
+                        p1 = g1;
+                        p2 = g2;
+                        count = guided;
+                    } else
+                        guidedNote = " (guided matching not used: " + std::to_string(guided) + " guided matches for " +
+                                     std::to_string(info.numInliers) + " inliers of the first estimate)";
+                }
+            }
         } catch (const cv::Exception& e) {
             progress.warn("no matches for " + names + ": " + e.err);
             count = 0;
         }
         progress.item(static_cast<int>(k + 1), static_cast<int>(todo.size()),
-                      names + ": " + std::to_string(count) + " matches");
+                      names + ": " + std::to_string(count) + " matches" + guidedNote);
         if (count < kMinMatches) {
             progress.warn("pair " + names + " has " + std::to_string(count) + " matches (at least " +
                           std::to_string(kMinMatches) + " needed); the pair is not used");
@@ -1157,6 +1195,15 @@ int main(int argc, char** argv)
     app.add_option("--max-features", opt.maxFeatures,
                    "Keep the N strongest SIFT keypoints per image (0 keeps all; fewer is faster)")
         ->capture_default_str();
+    app.add_flag("--root-sift,!--no-root-sift", opt.rootSift,
+                 "RootSIFT descriptors (L1-normalised, square-rooted SIFT; default: on)");
+    app.add_flag("--rim-views,!--no-rim-views", opt.rimViews,
+                 "Detect and describe the keypoints beyond 55 degrees off the axis on perspective views of the images "
+                 "(the fisheye rim's stretch undone; slower; default: off)");
+    app.add_flag("--guided-matching,!--no-guided-matching", opt.guidedMatching,
+                 "Per pair, estimate a first lens and essential matrix from the matches, then match again along its "
+                 "epipolar curves (ratio test among the candidates within 3 noise scales) and estimate from those "
+                 "(default: on)");
     app.add_option("--max-gap", opt.maxGap,
                    "Also match images up to N apart in the sequence (pairs (i, i+1), ..., (i, i+N)): more pairs "
                    "for the lens median and more observations for the bundle adjustment, at the cost of matching "

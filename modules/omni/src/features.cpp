@@ -1,5 +1,7 @@
-// Point correspondences between two fisheye images: SIFT inside the view field, ratio test, mutual check.
+// Point correspondences between two fisheye images: SIFT (RootSIFT) inside the view field, ratio test, mutual check.
 #include "image_features.hpp"
+#include "rim_views.hpp"
+#include "root_sift.hpp"
 #include "opencv2/omni/view_field.hpp"
 
 #include <opencv2/features2d.hpp>
@@ -122,8 +124,12 @@ Mat maskFor(InputArray image, const Mat& gray, const MatchFeaturesParams& p, con
     return mask;
 }
 
-/** Writes N x 2 CV_64F points into an output of any fixed or free type. */
-void writeMat(const Mat& m, OutputArray out)
+} // namespace
+
+namespace detail {
+
+/** See image_features.hpp. */
+void writePointsOut(const Mat& m, OutputArray out)
 {
     if (!out.needed())
         return;
@@ -144,9 +150,6 @@ void writeMat(const Mat& m, OutputArray out)
     }
 }
 
-} // namespace
-
-namespace detail {
 
 void checkMatchFeaturesParams(const MatchFeaturesParams& params)
 {
@@ -159,6 +162,17 @@ void checkMatchFeaturesParams(const MatchFeaturesParams& params)
     if (params.useViewField && params.radius > 0 &&
         !(std::isfinite(params.center.x) && std::isfinite(params.center.y) && std::isfinite(params.radius)))
         CV_Error(Error::StsOutOfRange, "matchFeatures: the view field centre and radius must be finite");
+    if (params.perspectiveRim) {
+        if (!(params.radius > 0) || !params.useViewField)
+            CV_Error(Error::StsBadArg, "matchFeatures: perspectiveRim needs the view field (useViewField, center and "
+                                       "radius > 0)");
+        if (!(params.fov > 0 && params.fov < 360))
+            CV_Error(Error::StsOutOfRange, format("matchFeatures: perspectiveRim needs fov, the view angle at radius, in "
+                                                  "(0, 360) degrees (got %g)", params.fov));
+        if (!(params.rimAngle > 0 && params.rimAngle < 90))
+            CV_Error(Error::StsOutOfRange,
+                     format("matchFeatures: rimAngle must be in (0, 90) degrees (got %g)", params.rimAngle));
+    }
 }
 
 ImageFeatures detectImageFeatures(InputArray image, const MatchFeaturesParams& params, const std::string& name)
@@ -170,30 +184,69 @@ ImageFeatures detectImageFeatures(InputArray image, const MatchFeaturesParams& p
     // the matches are the same and the kept features take a quarter of the memory.
     Ptr<SIFT> sift = SIFT::create(params.maxFeatures, 3, 0.04, 10, 1.6, CV_8U);
     std::vector<KeyPoint> keypoints;
-    ImageFeatures f;
-    sift->detectAndCompute(gray, mask, keypoints, f.descriptors);
+    Mat descriptors;
+    if (params.perspectiveRim) {
+        const OmniCamera lens = OmniCamera::fromViewField(params.center, params.radius, params.fov);
+        OmniCamera withAffine = lens;
+        withAffine.affine = params.affine;
+        detectWithRimViews(gray, mask, withAffine, params.rimAngle, *sift, keypoints, descriptors);
+    } else
+        sift->detectAndCompute(gray, mask, keypoints, descriptors);
     if (keypoints.size() < 2)
         CV_Error(Error::StsError,
                  format("matchFeatures: found only %d SIFT keypoints in %s%s: the image has no texture to match",
                         static_cast<int>(keypoints.size()), name.c_str(),
                         params.useViewField ? " inside the view field" : ""));
+    ImageFeatures f;
+    f.descriptors = params.rootSift ? rootSiftDescriptors(descriptors) : descriptors;
     f.points.reserve(keypoints.size());
     for (const KeyPoint& k : keypoints)
-        f.points.push_back(k.pt);
+        f.points.emplace_back(k.pt.x + 0.5, k.pt.y + 0.5); // OpenCV's integer pixel centres -> the +0.5 convention
     return f;
+}
+
+Mat matchableDescriptors(const ImageFeatures& f, const std::string& function, const std::string& name)
+{
+    const Mat& d = f.descriptors;
+    if (d.rows != static_cast<int>(f.points.size()) || (!d.empty() && (d.channels() != 1 || d.cols < 1)))
+        CV_Error(Error::StsBadArg, format("%s: %s must have one single-channel descriptor row per point (got %d "
+                                          "points, %d x %d %s descriptors)", function.c_str(), name.c_str(),
+                                          static_cast<int>(f.points.size()), d.rows, d.cols,
+                                          typeToString(d.type()).c_str()));
+    if (!d.empty() && d.depth() != CV_8U && d.depth() != CV_32F)
+        CV_Error(Error::StsUnsupportedFormat, format("%s: %s's descriptors must be CV_8U or CV_32F (got %s)",
+                                                     function.c_str(), name.c_str(), typeToString(d.type()).c_str()));
+    for (const Point2d& p : f.points)
+        if (!(std::isfinite(p.x) && std::isfinite(p.y)))
+            CV_Error(Error::StsBadArg, format("%s: %s has a point with NaN or infinite coordinates", function.c_str(),
+                                              name.c_str()));
+    Mat out;
+    d.convertTo(out, CV_32F);
+    if (!checkRange(out))
+        CV_Error(Error::StsBadArg, format("%s: %s's descriptors contain NaN or infinite values", function.c_str(),
+                                          name.c_str()));
+    return out;
 }
 
 int matchImageFeatures(const ImageFeatures& f1, const ImageFeatures& f2, OutputArray points1, OutputArray points2,
                        OutputArray scores, const MatchFeaturesParams& params)
 {
     checkMatchFeaturesParams(params);
-    CV_Assert(f1.descriptors.rows == static_cast<int>(f1.points.size()) &&
-              f2.descriptors.rows == static_cast<int>(f2.points.size()));
-    Mat d1, d2;  // L2 matching on float descriptors
-    f1.descriptors.convertTo(d1, CV_32F);
-    f2.descriptors.convertTo(d2, CV_32F);
-    const std::vector<Point2f>& k1 = f1.points;
-    const std::vector<Point2f>& k2 = f2.points;
+    const Mat d1 = matchableDescriptors(f1, "matchFeatures", "features1"); // L2 matching on float descriptors
+    const Mat d2 = matchableDescriptors(f2, "matchFeatures", "features2");
+    if (d1.cols != d2.cols || f1.descriptors.type() != f2.descriptors.type())
+        CV_Error(Error::StsBadArg, format("matchFeatures: features1 and features2 must have descriptors of one type "
+                                          "and length (got %s x %d and %s x %d: SIFT and RootSIFT mixed?)",
+                                          typeToString(f1.descriptors.type()).c_str(), d1.cols,
+                                          typeToString(f2.descriptors.type()).c_str(), d2.cols));
+    if (d1.rows < 2 || d2.rows < 2) {
+        writePointsOut(Mat(), points1);
+        writePointsOut(Mat(), points2);
+        writePointsOut(Mat(), scores);
+        return 0;
+    }
+    const std::vector<Point2d>& k1 = f1.points;
+    const std::vector<Point2d>& k2 = f2.points;
 
     BFMatcher matcher(NORM_L2);
     std::vector<std::vector<DMatch>> forward;
@@ -221,7 +274,7 @@ int matchImageFeatures(const ImageFeatures& f1, const ImageFeatures& f2, OutputA
 
     // One match per pair of locations (SIFT repeats a keypoint for each dominant orientation).
     std::set<std::pair<long long, long long>> seen;
-    auto key = [](const Point2f& p) {
+    auto key = [](const Point2d& p) {
         return (static_cast<long long>(std::lround(p.x * 100.0)) << 32) ^ std::lround(p.y * 100.0);
     };
     std::vector<Candidate> unique;
@@ -232,20 +285,31 @@ int matchImageFeatures(const ImageFeatures& f1, const ImageFeatures& f2, OutputA
     const int n = static_cast<int>(unique.size());
     Mat p1(n, 2, CV_64F), p2(n, 2, CV_64F), s(n, 1, CV_64F);
     for (int r = 0; r < n; ++r) {
-        const Point2f a = k1[unique[r].i], b = k2[unique[r].j];
-        p1.at<double>(r, 0) = a.x + 0.5; // OpenCV's integer pixel centres -> the project's +0.5 convention
-        p1.at<double>(r, 1) = a.y + 0.5;
-        p2.at<double>(r, 0) = b.x + 0.5;
-        p2.at<double>(r, 1) = b.y + 0.5;
+        const Point2d a = k1[unique[r].i], b = k2[unique[r].j];
+        p1.at<double>(r, 0) = a.x;
+        p1.at<double>(r, 1) = a.y;
+        p2.at<double>(r, 0) = b.x;
+        p2.at<double>(r, 1) = b.y;
         s.at<double>(r) = 1.0 - unique[r].score; // distinctiveness: higher is better
     }
-    writeMat(p1, points1);
-    writeMat(p2, points2);
-    writeMat(s, scores);
+    writePointsOut(p1, points1);
+    writePointsOut(p2, points2);
+    writePointsOut(s, scores);
     return n;
 }
 
 } // namespace detail
+
+ImageFeatures detectFeatures(InputArray image, const MatchFeaturesParams& params)
+{
+    return detail::detectImageFeatures(image, params, "image");
+}
+
+int matchFeatures(const ImageFeatures& features1, const ImageFeatures& features2, OutputArray points1,
+                  OutputArray points2, OutputArray scores, const MatchFeaturesParams& params)
+{
+    return detail::matchImageFeatures(features1, features2, points1, points2, scores, params);
+}
 
 int matchFeatures(InputArray image1, InputArray image2, OutputArray points1, OutputArray points2,
                   OutputArray scores, const MatchFeaturesParams& params)

@@ -12,11 +12,8 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-/** The SIFT keypoints of one image inside its view field, as matchFeatures() detects them. */
-struct ImageFeatures {
-    std::vector<Point2f> points;  //!< OpenCV keypoint positions (pixel centres at integer coordinates)
-    Mat descriptors;              //!< N x 128 CV_8U (SIFT's descriptor values are integers in [0, 255])
-};
+/** The features of one image (the public ImageFeatures: points in the project's +0.5 convention). */
+using ImageFeatures = cv::omni::ImageFeatures;
 
 /** Throws on MatchFeaturesParams out of range (the checks of matchFeatures). */
 void checkMatchFeaturesParams(const MatchFeaturesParams& params);
@@ -27,9 +24,15 @@ pixel, fewer than two keypoints. */
 ImageFeatures detectImageFeatures(InputArray image, const MatchFeaturesParams& params, const std::string& name);
 
 /** matchFeatures() on detected features: ratio test, mutual check, one match per pair of locations, sorted by
-distinctiveness; writes the points in the project's +0.5 convention. Returns the number of matches. */
+distinctiveness. Returns the number of matches. */
 int matchImageFeatures(const ImageFeatures& f1, const ImageFeatures& f2, OutputArray points1, OutputArray points2,
                        OutputArray scores, const MatchFeaturesParams& params);
+
+/** Writes N x 2 (or N x 1) CV_64F values into an output of any fixed or free type (an empty m: 0 rows). */
+void writePointsOut(const Mat& m, OutputArray out);
+
+/** The descriptors as CV_32F rows for L2 matching, checked against the points: `name` names the set. */
+Mat matchableDescriptors(const ImageFeatures& f, const std::string& function, const std::string& name);
 
 } // namespace detail
 } // namespace omni

@@ -4,6 +4,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <vector>
+
 namespace cv {
 namespace omni {
 
@@ -34,10 +36,41 @@ struct CV_EXPORTS MatchFeaturesParams {
     (the camera's body, a tripod: content that moves with the camera and would match itself); combined with the
     view field. Empty: every pixel is usable. */
     Mat mask;
+    /** RootSIFT (Arandjelovic and Zisserman, CVPR 2012): each SIFT descriptor d is L1-normalised and square-rooted,
+    \f$d' = \sqrt{d / \|d\|_1}\f$, so that the L2 distance of two descriptors compares them as the Hellinger kernel
+    of their histograms does (a large bin no longer outweighs many small ones). The descriptors become CV_32F with
+    unit L2 norm; the ratio test and the mutual check are unchanged. On by default: on the realistic renders it gave
+    more correct matches and more inliers per pair than plain SIFT (docs/benchmarks.md, "Matching on realistic
+    renders"). */
+    bool rootSift = true;
+    /** Descriptors that survive the fisheye rim: keypoints whose ray lies more than rimAngle degrees off the optical
+    axis are detected and described on perspective views of the image instead of on the fisheye image itself (see
+    detectFeatures()). Needs the view field (center, radius > 0, affine) and the view angle fov. Off by default (its
+    cost and gain: docs/benchmarks.md, "Matching on realistic renders"). */
+    bool perspectiveRim = false;
+    /** Degrees: the full view angle at radius (OmniCamera's fov), the equidistant guess of the lens from which the
+    perspective views are resampled (OmniCamera::fromViewField); > 0 with perspectiveRim, ignored otherwise. */
+    double fov = 0;
+    /** Degrees off the optical axis beyond which perspectiveRim takes the keypoints from the perspective views, in
+    (0, 90). */
+    double rimAngle = 55;
+};
+
+/** @brief The keypoints of one image and their descriptors, as matchFeatures() detects them (detectFeatures()).
+Keep them to match one image with many others without detecting again. */
+struct CV_EXPORTS ImageFeatures {
+    /** Keypoint positions in pixels in this project's convention ((u, v) = (column, row), origin at the top-left
+    corner of the top-left pixel; OpenCV's keypoint position + (0.5, 0.5)). */
+    std::vector<Point2d> points;
+    /** N x 128 descriptors, one row per point: CV_8U for SIFT (its values are integers in [0, 255]), CV_32F for
+    RootSIFT (MatchFeaturesParams::rootSift). */
+    Mat descriptors;
 };
 
 /** @brief Point correspondences between two images of a fisheye camera: OpenCV's SIFT keypoints inside the view
-field, brute-force L2 matching, Lowe's ratio test and a mutual check.
+field (RootSIFT descriptors by default), brute-force L2 matching, Lowe's ratio test and a mutual check.
+detectFeatures() then matchFeatures() on the features. To match again under the epipolar geometry of a first
+estimate, see guidedMatchFeatures().
 
 @param image1, image2 the images: 1, 3 or 4 channels, CV_8U, CV_16U (scaled by 1/257), CV_32F or CV_64F (taken
 as [0, 1], scaled down when brighter). They may differ in size.
@@ -57,6 +90,41 @@ SIFT keypoints; and on parameters out of range.
 */
 CV_EXPORTS int matchFeatures(InputArray image1, InputArray image2, OutputArray points1, OutputArray points2,
                              OutputArray scores = noArray(), const MatchFeaturesParams& params = MatchFeaturesParams());
+
+/** @brief The SIFT features of one image inside its view field: the first half of matchFeatures().
+
+@param image as matchFeatures()'s images.
+@param params see MatchFeaturesParams (maxFeatures, the view field, the mask, rootSift, perspectiveRim).
+@return the features (at least two).
+
+With params.perspectiveRim, the keypoints within rimAngle of the optical axis are SIFT's on the fisheye image, and
+those farther out come from 8 perspective views (pinhole images of 80 degrees, resampled with
+initUndistortMap from the equidistant lens of the view field, OmniCamera::fromViewField(center, radius, fov)), whose
+axes lie on a cone halfway between rimAngle and the view field's edge, 45 degrees apart in azimuth. A keypoint found
+in a view is kept when the view's axis is the nearest to its ray (so that each direction is described once) and
+its ray lies beyond rimAngle; its position is mapped back through the same lens to the fisheye image, so it is
+exact whatever the error of that guess (the guess only makes the views' local appearance more or less perspective).
+Why: near the rim of a fisheye the image is compressed radially (by a factor theta / sin(theta) against the
+tangential direction for an equidistant lens, 1.6 at 95 degrees), and a point that moves between the centre of one
+view and the rim of the other looks stretched differently in the two: SIFT, which is invariant to scale and rotation
+but not to such a stretch, misses it. The views undo the stretch locally. Perspective views rather than resampled
+patches per keypoint, because SIFT then also detects on the undistorted image (the rim keypoints are found where
+they are stable), and the cost is one remap per view.
+
+Throws cv::Exception as matchFeatures() does for one image (its name in the messages is "image"), and on
+perspectiveRim without the view field or fov.
+*/
+CV_EXPORTS ImageFeatures detectFeatures(InputArray image, const MatchFeaturesParams& params = MatchFeaturesParams());
+
+/** @brief The second half of matchFeatures(): matches features detected by detectFeatures() with the same
+params (rootSift alike on both sides).
+@param features1, features2 the features of the two images.
+@param points1, points2, scores, params as matchFeatures().
+@return the number of matches. Throws cv::Exception when a set has descriptors that do not fit its points, or the
+two sets have descriptors of different types or lengths. */
+CV_EXPORTS int matchFeatures(const ImageFeatures& features1, const ImageFeatures& features2, OutputArray points1,
+                             OutputArray points2, OutputArray scores = noArray(),
+                             const MatchFeaturesParams& params = MatchFeaturesParams());
 
 //! @}
 
