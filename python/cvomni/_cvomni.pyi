@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -767,6 +767,18 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
     The GIL is released during the estimation. Bad input (too few points, mismatched lengths, NaN/inf,
     bad parameters) raises ValueError (TypeError for a wrong dtype).
     """
+def guidedMatchFeatures(image1: numpy.typing.ArrayLike, image2: numpy.typing.ArrayLike, camera: OmniCamera, E: typing.Any, noiseSigma: typing.SupportsFloat | typing.SupportsIndex, sigmas: typing.SupportsFloat | typing.SupportsIndex = 3.0, minThreshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, ratio: typing.SupportsFloat | typing.SupportsIndex = 0.8, crossCheck: bool = True, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, useViewField: bool = True, rimMargin: typing.SupportsFloat | typing.SupportsIndex = 0.03, center: typing.Any = None, radius: typing.Any = None, affine: typing.Any = None, rootSift: bool = True, perspectiveRim: bool = False, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, rimAngle: typing.SupportsFloat | typing.SupportsIndex = 55.0, return_scores: bool = False) -> tuple:
+    """
+    Guided matching: the features of both images (as matchFeatures detects them: maxFeatures, the view field,
+    rootSift, perspectiveRim) matched again under the epipolar geometry of a first estimate, e.g.
+    findOmniEssential's (E, camera, info.noiseSigma). A pair of keypoints is a candidate when the Sampson distance
+    in pixels of its rays to y' E x = 0 (through the lens's derivative) is below max(sigmas * noiseSigma,
+    minThreshold); Lowe's ratio test (ratio) runs among the candidates only, then the mutual check (crossCheck).
+    
+    camera: OmniCamera of both images (any lens model). E: 3x3 essential matrix (q' E p = 0). noiseSigma: pixels.
+    Returns (points1, points2) (and scores with return_scores=True), as matchFeatures, best first.
+    Raises ValueError naming the argument on bad input (E not 3x3 or NaN, noiseSigma negative, ...).
+    """
 def initUndistortMap(camera: OmniCamera, mode: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike, R: typing.Any = None, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, K: typing.Any = None, m1type: typing.SupportsInt | typing.SupportsIndex = 5) -> tuple[numpy.ndarray, typing.Any]:
     """
     Maps for cv2.remap of an undistorted view of a fisheye image: (map1, map2), in cv2.remap's coordinates.
@@ -790,14 +802,18 @@ def lensModelParamNames(model: str) -> list[str]:
     """
     The parameter names of a lens model, in the order of OmniCamera.params.
     """
-def matchFeatures(image1: numpy.typing.ArrayLike, image2: numpy.typing.ArrayLike, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, ratio: typing.SupportsFloat | typing.SupportsIndex = 0.8, crossCheck: bool = True, useViewField: bool = True, rimMargin: typing.SupportsFloat | typing.SupportsIndex = 0.03, center: typing.Any = None, radius: typing.Any = None, affine: typing.Any = None, return_scores: bool = False) -> tuple:
+def matchFeatures(image1: numpy.typing.ArrayLike, image2: numpy.typing.ArrayLike, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, ratio: typing.SupportsFloat | typing.SupportsIndex = 0.8, crossCheck: bool = True, useViewField: bool = True, rimMargin: typing.SupportsFloat | typing.SupportsIndex = 0.03, center: typing.Any = None, radius: typing.Any = None, affine: typing.Any = None, return_scores: bool = False, rootSift: bool = True, perspectiveRim: bool = False, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, rimAngle: typing.SupportsFloat | typing.SupportsIndex = 55.0) -> tuple:
     """
     Point correspondences between two fisheye images: SIFT inside the view field (a band of rimMargin * radius
-    + 3 px at the rim excluded), Lowe's ratio test (ratio), mutual check (crossCheck), duplicates removed.
+    + 3 px at the rim excluded), RootSIFT descriptors (rootSift, default True: each descriptor L1-normalised and
+    square-rooted), Lowe's ratio test (ratio), mutual check (crossCheck), duplicates removed.
     
     center, radius (and affine): the view field when known, used for both images; otherwise detected in each
     (detectViewField). useViewField=False uses the whole image (pictures without a dark surround).
     maxFeatures: keep the strongest SIFT keypoints of each image (0 = all).
+    perspectiveRim=True (needs center, radius and fov, the view angle at radius in degrees): the keypoints more than
+    rimAngle degrees off the axis are detected and described on 8 perspective views of the rim (resampled with the
+    equidistant lens of the view field) and mapped back, so that the rim's radial compression does not change them.
     
     Returns (points1, points2), float64 arrays of shape (N, 2) in pixels of the original images (origin at the
     top-left corner of the top-left pixel), best match first; with return_scores=True also scores (N,), the

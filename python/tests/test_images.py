@@ -1,4 +1,4 @@
-"""The image functions from Python: detectViewField, matchFeatures, undistortion.
+"""The image functions from Python: detectViewField, matchFeatures, guidedMatchFeatures, undistortion.
 
 The fisheye, pinhole and equirectangular images are rendered here with numpy from the lens formulas written
 out again (theta = a r / (1 + b r^2), pixel centres at +0.5), so the bindings are checked against the paper's
@@ -257,6 +257,69 @@ def test_match_features_errors(rotated_pair):
         cvomni.matchFeatures(img1, img1, center=(300.0, 300.0))
     with pytest.raises(ValueError, match="image1.*shape"):
         cvomni.matchFeatures(np.zeros((10, 10, 5), np.uint8), img1)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# RootSIFT, the rim's perspective views, guided matching
+
+
+def skew(t):
+    return np.array([[0, -t[2], t[1]], [t[2], 0, -t[0]], [-t[1], t[0], 0]], dtype=float)
+
+
+def sampson_px(p1, p2, E, h=0.25):
+    """The pixel Sampson distance of each pair to y' E x = 0 through the test's lens (central differences)."""
+    args = (A183, 0.0, (300.0, 300.0), 285.0)
+    x, _ = lens_rays(p1[:, 0], p1[:, 1], *args)
+    y, _ = lens_rays(p2[:, 0], p2[:, 1], *args)
+    En = E / np.linalg.norm(E)
+    f = np.sum(y * (x @ En.T), axis=1)
+
+    def grad(p, w):
+        cols = []
+        for d in ((h, 0.0), (0.0, h)):
+            rp, _ = lens_rays(p[:, 0] + d[0], p[:, 1] + d[1], *args)
+            rm, _ = lens_rays(p[:, 0] - d[0], p[:, 1] - d[1], *args)
+            cols.append(np.sum(w * (rp - rm), axis=1) / (2 * h))
+        return np.column_stack(cols)
+
+    g1, g2 = grad(p1, y @ En), grad(p2, x @ En.T)
+    return np.abs(f) / np.sqrt(np.sum(g1 ** 2, axis=1) + np.sum(g2 ** 2, axis=1))
+
+
+def test_root_sift_and_rim_views(rotated_pair):
+    img1, img2, R2 = rotated_pair
+    vf = dict(center=(300.0, 300.0), radius=285.0)
+    for kw in (dict(rootSift=False), dict(rootSift=True), dict(perspectiveRim=True, fov=183.0)):
+        p1, p2 = cvomni.matchFeatures(img1, img2, **vf, **kw)
+        assert p1.shape[0] > 80, kw
+        assert np.mean(rotation_errors_deg(p1, p2, R2) < 0.4) > 0.85, kw
+    with pytest.raises(ValueError, match="perspectiveRim needs fov"):
+        cvomni.matchFeatures(img1, img2, perspectiveRim=True, **vf)
+
+
+def test_guided_match_features(rotated_pair):
+    img1, img2, R2 = rotated_pair
+    vf = dict(center=(300.0, 300.0), radius=285.0)
+    camera = cvomni.OmniCamera(A183, 0.0, (300.0, 300.0), 285.0, 183.0)
+    E = skew([0.6, -0.3, 0.74]) @ R2  # the scene is at infinity: any t holds for the right matches
+    u1, u2 = cvomni.matchFeatures(img1, img2, **vf)
+    g1, g2, s = cvomni.guidedMatchFeatures(img1, img2, camera, E, 0.3, return_scores=True, **vf)
+    right_u = np.sum(rotation_errors_deg(u1, u2, R2) < 0.4)
+    right_g = np.sum(rotation_errors_deg(g1, g2, R2) < 0.4)
+    assert g1.shape == g2.shape and s.shape == (g1.shape[0],) and np.all(np.diff(s) <= 0)
+    assert right_g > right_u
+    assert np.all(sampson_px(g1, g2, E) < max(3 * 0.3, 1.0) * 1.01)
+    with pytest.raises(ValueError, match="E must be a 3 x 3"):
+        cvomni.guidedMatchFeatures(img1, img2, camera, np.eye(2), 0.3, **vf)
+    with pytest.raises(ValueError, match="E contains NaN"):
+        cvomni.guidedMatchFeatures(img1, img2, camera, np.full((3, 3), np.nan), 0.3, **vf)
+    with pytest.raises(ValueError, match="noiseSigma"):
+        cvomni.guidedMatchFeatures(img1, img2, camera, E, -1.0, **vf)
+    with pytest.raises(ValueError, match="params.ratio"):
+        cvomni.guidedMatchFeatures(img1, img2, camera, E, 0.3, ratio=1.5, **vf)
+    with pytest.raises(ValueError, match="image1 is empty"):
+        cvomni.guidedMatchFeatures(np.zeros((0, 0), np.uint8), img2, camera, E, 0.3, **vf)
 
 
 # ---------------------------------------------------------------------------------------------------------------
