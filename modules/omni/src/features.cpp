@@ -199,6 +199,7 @@ ImageFeatures detectImageFeatures(InputArray image, const MatchFeaturesParams& p
                         params.useViewField ? " inside the view field" : ""));
     ImageFeatures f;
     f.descriptors = params.rootSift ? rootSiftDescriptors(descriptors) : descriptors;
+    f.rootSift = params.rootSift;
     f.points.reserve(keypoints.size());
     for (const KeyPoint& k : keypoints)
         f.points.emplace_back(k.pt.x + 0.5, k.pt.y + 0.5); // OpenCV's integer pixel centres -> the +0.5 convention
@@ -234,11 +235,11 @@ int matchImageFeatures(const ImageFeatures& f1, const ImageFeatures& f2, OutputA
     checkMatchFeaturesParams(params);
     const Mat d1 = matchableDescriptors(f1, "matchFeatures", "features1"); // L2 matching on float descriptors
     const Mat d2 = matchableDescriptors(f2, "matchFeatures", "features2");
-    if (d1.cols != d2.cols || f1.descriptors.type() != f2.descriptors.type())
+    if (d1.cols != d2.cols || f1.rootSift != f2.rootSift)
         CV_Error(Error::StsBadArg, format("matchFeatures: features1 and features2 must have descriptors of one type "
-                                          "and length (got %s x %d and %s x %d: SIFT and RootSIFT mixed?)",
-                                          typeToString(f1.descriptors.type()).c_str(), d1.cols,
-                                          typeToString(f2.descriptors.type()).c_str(), d2.cols));
+                                          "and length (got %s of length %d and %s of length %d: SIFT and RootSIFT mixed?)",
+                                          f1.rootSift ? "RootSIFT" : "SIFT", d1.cols, f2.rootSift ? "RootSIFT" : "SIFT",
+                                          d2.cols));
     if (d1.rows < 2 || d2.rows < 2) {
         writePointsOut(Mat(), points1);
         writePointsOut(Mat(), points2);

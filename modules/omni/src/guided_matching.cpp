@@ -148,11 +148,11 @@ int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& fea
         CV_Error(Error::StsBadArg, format("%s: features2 is empty (no keypoints)", kFn));
     const Mat d1 = detail::matchableDescriptors(features1, kFn, "features1");
     const Mat d2 = detail::matchableDescriptors(features2, kFn, "features2");
-    if (d1.cols != d2.cols || features1.descriptors.type() != features2.descriptors.type())
+    if (d1.cols != d2.cols || features1.rootSift != features2.rootSift)
         CV_Error(Error::StsBadArg, format("%s: features1 and features2 must have descriptors of one type and length "
-                                          "(got %s x %d and %s x %d: SIFT and RootSIFT mixed?)", kFn,
-                                          typeToString(features1.descriptors.type()).c_str(), d1.cols,
-                                          typeToString(features2.descriptors.type()).c_str(), d2.cols));
+                                          "(got %s of length %d and %s of length %d: SIFT and RootSIFT mixed?)", kFn,
+                                          features1.rootSift ? "RootSIFT" : "SIFT", d1.cols,
+                                          features2.rootSift ? "RootSIFT" : "SIFT", d2.cols));
     if (!(noiseSigma >= 0 && std::isfinite(noiseSigma)))
         CV_Error(Error::StsOutOfRange, format("%s: noiseSigma must be >= 0 and finite (got %g)", kFn, noiseSigma));
     const Matx33d Em = essentialFrom(E);

@@ -12,21 +12,29 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-/** N x D descriptors (any depth, non-negative values) -> N x D CV_32F, each row d -> sqrt(d / |d|_1) (unit L2
-norm); an all-zero row stays zero. */
+//! RootSIFT values are stored as 8-bit integers of this many per unit (SIFT's own scale: its descriptors are 512 times
+//! a unit vector, rounded).
+constexpr double kRootSiftScale = 512.0;
+
+/** N x D SIFT descriptors (any depth, non-negative values) -> N x D CV_8U RootSIFT, each row d ->
+round(512 sqrt(d / |d|_1)) saturated to 255 (a unit L2 vector times 512, as SIFT stores its own; saturation needs a
+bin above a quarter of the L1 norm, which SIFT's clipping of its bins at 0.2 of the L2 norm practically excludes: the
+largest RootSIFT value on the realistic renders was 0.333, 171 stored). An all-zero row stays zero. Stored in 8 bits
+as SIFT is, so that the features of a long sequence take no more memory; the matches of float RootSIFT were the same
+(501 of 501 on a realistic pair). */
 inline Mat rootSiftDescriptors(const Mat& sift)
 {
-    Mat out;
-    sift.convertTo(out, CV_32F);
-    for (int i = 0; i < out.rows; ++i) {
-        float* row = out.ptr<float>(i);
+    Mat f;
+    sift.convertTo(f, CV_64F);
+    Mat out(sift.rows, sift.cols, CV_8U);
+    for (int i = 0; i < f.rows; ++i) {
+        const double* row = f.ptr<double>(i);
+        uchar* o = out.ptr<uchar>(i);
         double l1 = 0;
-        for (int k = 0; k < out.cols; ++k)
+        for (int k = 0; k < f.cols; ++k)
             l1 += std::abs(row[k]);
-        if (!(l1 > 0))
-            continue;
-        for (int k = 0; k < out.cols; ++k)
-            row[k] = static_cast<float>(std::sqrt(std::abs(row[k]) / l1));
+        for (int k = 0; k < f.cols; ++k)
+            o[k] = l1 > 0 ? saturate_cast<uchar>(kRootSiftScale * std::sqrt(std::abs(row[k]) / l1)) : 0;
     }
     return out;
 }

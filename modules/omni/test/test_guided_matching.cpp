@@ -107,9 +107,12 @@ TEST(RootSift, descriptorIsTheSquareRootOfTheL1NormalisedSift)
     ASSERT_EQ(fs.points.size(), fr.points.size());
     ASSERT_GT(fs.points.size(), 300u);
     EXPECT_EQ(fs.descriptors.type(), CV_8U);
-    EXPECT_EQ(fr.descriptors.type(), CV_32F);
+    EXPECT_EQ(fr.descriptors.type(), CV_8U);
+    EXPECT_FALSE(fs.rootSift);
+    EXPECT_TRUE(fr.rootSift);
     ASSERT_EQ(fr.descriptors.size(), fs.descriptors.size());
-    double worst = 0;
+    // RootSIFT: d' = sqrt(d / |d|_1), a unit vector, stored as round(512 d').
+    double worst = 0, worstNorm = 0;
     for (int i = 0; i < fs.descriptors.rows; ++i) {
         EXPECT_EQ(fs.points[i], fr.points[i]);
         double l1 = 0, l2 = 0;
@@ -118,13 +121,15 @@ TEST(RootSift, descriptorIsTheSquareRootOfTheL1NormalisedSift)
         ASSERT_GT(l1, 0);
         for (int k = 0; k < 128; ++k) {
             const double expected = std::sqrt(fs.descriptors.at<uchar>(i, k) / l1);
-            const double got = fr.descriptors.at<float>(i, k);
+            const double got = fr.descriptors.at<uchar>(i, k) / 512.0;
             worst = std::max(worst, std::abs(expected - got));
             l2 += got * got;
         }
-        EXPECT_NEAR(l2, 1.0, 1e-5);
+        worstNorm = std::max(worstNorm, std::abs(std::sqrt(l2) - 1.0));
     }
-    EXPECT_LT(worst, 1e-6);
+    EXPECT_LE(worst, 0.5 / 512 + 1e-12); // the rounding only
+    EXPECT_LT(worstNorm, 0.02);
+    EXPECT_GT(worst, 0.0);               // not SIFT itself
     // Both descriptors match as well on this pair: most of the matches right.
     Mat p1, p2;
     const int n = matchFeatures(pair().img1, pair().img2, p1, p2, noArray(), root);
@@ -247,7 +252,7 @@ TEST(GuidedMatching, badInputsNameTheArgument)
     nanPoint.points[3].x = std::numeric_limits<double>::quiet_NaN();
     expectThrowsWith([&] { guidedMatchFeatures(nanPoint, f2, cam, E, 0.3, q1, q2); }, "features1 has a point with NaN");
     ImageFeatures nanDesc = f2;
-    nanDesc.descriptors = f2.descriptors.clone();
+    f2.descriptors.convertTo(nanDesc.descriptors, CV_32F); // float descriptors are accepted too
     nanDesc.descriptors.at<float>(0, 0) = std::numeric_limits<float>::quiet_NaN();
     expectThrowsWith([&] { guidedMatchFeatures(f1, nanDesc, cam, E, 0.3, q1, q2); }, "features2's descriptors contain NaN");
     ImageFeatures shortDesc = f2;

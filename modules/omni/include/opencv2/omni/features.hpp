@@ -62,9 +62,11 @@ struct CV_EXPORTS ImageFeatures {
     /** Keypoint positions in pixels in this project's convention ((u, v) = (column, row), origin at the top-left
     corner of the top-left pixel; OpenCV's keypoint position + (0.5, 0.5)). */
     std::vector<Point2d> points;
-    /** N x 128 descriptors, one row per point: CV_8U for SIFT (its values are integers in [0, 255]), CV_32F for
-    RootSIFT (MatchFeaturesParams::rootSift). */
+    /** N x 128 CV_8U descriptors, one row per point: SIFT's (integers in [0, 255], 512 times a unit vector), or
+    RootSIFT's round(512 sqrt(d / |d|_1)) of SIFT's d (MatchFeaturesParams::rootSift). */
     Mat descriptors;
+    /** The descriptors are RootSIFT: two sets match only when they agree. */
+    bool rootSift = false;
 };
 
 /** @brief Point correspondences between two images of a fisheye camera: OpenCV's SIFT keypoints inside the view
@@ -121,7 +123,7 @@ params (rootSift alike on both sides).
 @param features1, features2 the features of the two images.
 @param points1, points2, scores, params as matchFeatures().
 @return the number of matches. Throws cv::Exception when a set has descriptors that do not fit its points, or the
-two sets have descriptors of different types or lengths. */
+two sets have descriptors of different lengths or kinds (SIFT and RootSIFT). */
 CV_EXPORTS int matchFeatures(const ImageFeatures& features1, const ImageFeatures& features2, OutputArray points1,
                              OutputArray points2, OutputArray scores = noArray(),
                              const MatchFeaturesParams& params = MatchFeaturesParams());
