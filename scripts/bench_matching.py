@@ -6,7 +6,8 @@ scripts/bench_realistic.py.
 
 For every consecutive pair and every variant: the matches, how many are right (the ground truth: the depth of each
 point carried into the other frame by the true lens and poses lands within --tol px of its match, both ways), then
-findOmniEssential on them (the true view field, the view angle as the only prior, seed 0): the inliers, the right
+findOmniEssential on them as omni_calibrate runs it per pair (the true view field, the view angle as a prior of 1
+degree, seed 0): the inliers, the right
 inliers, the inlier ratio, and the lens error afterwards (ray angle against the true lens over the view field inside
 the image, median over the pairs of each pair's median). Then omni_calibrate on the whole folder with each
 configuration: its time and lens error.
@@ -85,10 +86,11 @@ class Truth:
 
 
 def estimate(p1, p2, camera0):
-    """findOmniEssential with the defaults (threshold estimated, seed 0): E, camera, mask, info."""
+    """findOmniEssential as omni_calibrate runs it per pair (threshold estimated, the view angle as a prior of 1 degree,
+    seed 0): E, camera, mask, info."""
     if len(p1) < 15:
         return None, None, np.zeros(len(p1), dtype=bool), None
-    E, cam, mask, info = cvomni.findOmniEssential(p1, p2, camera0, seed=0, return_info=True)
+    E, cam, mask, info = cvomni.findOmniEssential(p1, p2, camera0, seed=0, fovPriorSigma=1.0, return_info=True)
     return E, cam, np.asarray(mask).astype(bool).ravel(), info
 
 
