@@ -767,13 +767,14 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
     The GIL is released during the estimation. Bad input (too few points, mismatched lengths, NaN/inf,
     bad parameters) raises ValueError (TypeError for a wrong dtype).
     """
-def guidedMatchFeatures(image1: numpy.typing.ArrayLike, image2: numpy.typing.ArrayLike, camera: OmniCamera, E: typing.Any, noiseSigma: typing.SupportsFloat | typing.SupportsIndex, sigmas: typing.SupportsFloat | typing.SupportsIndex = 3.0, minThreshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, ratio: typing.SupportsFloat | typing.SupportsIndex = 0.8, crossCheck: bool = True, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, useViewField: bool = True, rimMargin: typing.SupportsFloat | typing.SupportsIndex = 0.03, center: typing.Any = None, radius: typing.Any = None, affine: typing.Any = None, rootSift: bool = True, perspectiveRim: bool = False, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, rimAngle: typing.SupportsFloat | typing.SupportsIndex = 55.0, return_scores: bool = False) -> tuple:
+def guidedMatchFeatures(image1: numpy.typing.ArrayLike, image2: numpy.typing.ArrayLike, camera: OmniCamera, E: typing.Any, noiseSigma: typing.SupportsFloat | typing.SupportsIndex, sigmas: typing.SupportsFloat | typing.SupportsIndex = 3.0, minThreshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, ratio: typing.SupportsFloat | typing.SupportsIndex = 0.8, rivalFactor: typing.SupportsFloat | typing.SupportsIndex = 3.0, crossCheck: bool = True, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, useViewField: bool = True, rimMargin: typing.SupportsFloat | typing.SupportsIndex = 0.03, center: typing.Any = None, radius: typing.Any = None, affine: typing.Any = None, rootSift: bool = True, perspectiveRim: bool = False, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, rimAngle: typing.SupportsFloat | typing.SupportsIndex = 55.0, return_scores: bool = False) -> tuple:
     """
     Guided matching: the features of both images (as matchFeatures detects them: maxFeatures, the view field,
     rootSift, perspectiveRim) matched again under the epipolar geometry of a first estimate, e.g.
     findOmniEssential's (E, camera, info.noiseSigma). A pair of keypoints is a candidate when the Sampson distance
     in pixels of its rays to y' E x = 0 (through the lens's derivative) is below max(sigmas * noiseSigma,
-    minThreshold); Lowe's ratio test (ratio) runs among the candidates only, then the mutual check (crossCheck).
+    minThreshold); Lowe's ratio test (ratio) runs among the candidates only (against the best other keypoint within
+    rivalFactor times that bound), then the mutual check (crossCheck).
     
     camera: OmniCamera of both images (any lens model). E: 3x3 essential matrix (q' E p = 0). noiseSigma: pixels.
     Returns (points1, points2) (and scores with return_scores=True), as matchFeatures, best first.

@@ -203,7 +203,8 @@ Raises ValueError naming the image when one is empty, has no view field or no te
     m.def(
         "guidedMatchFeatures",
         [](const ArrayLike& image1, const ArrayLike& image2, const OmniCamera& camera, const py::object& E,
-           double noiseSigma, double sigmas, double minThreshold, double ratio, bool crossCheck, int maxFeatures,
+           double noiseSigma, double sigmas, double minThreshold, double ratio, double rivalFactor, bool crossCheck,
+           int maxFeatures,
            bool useViewField, double rimMargin, const py::object& center, const py::object& radius,
            const py::object& affine, bool rootSift, bool perspectiveRim, double fov, double rimAngle,
            bool return_scores) -> py::tuple {
@@ -216,6 +217,7 @@ Raises ValueError naming the image when one is empty, has no view field or no te
             gp.sigmas = sigmas;
             gp.minThreshold = minThreshold;
             gp.ratio = ratio;
+            gp.rivalFactor = rivalFactor;
             gp.crossCheck = crossCheck;
             cv::Mat p1, p2, s;
             {
@@ -225,7 +227,8 @@ Raises ValueError naming the image when one is empty, has no view field or no te
             return matchesTuple(p1, p2, s, return_scores);
         },
         py::arg("image1"), py::arg("image2"), py::arg("camera"), py::arg("E"), py::arg("noiseSigma"),
-        py::arg("sigmas") = 3.0, py::arg("minThreshold") = 1.0, py::arg("ratio") = 0.8, py::arg("crossCheck") = true,
+        py::arg("sigmas") = 3.0, py::arg("minThreshold") = 1.0, py::arg("ratio") = 0.8, py::arg("rivalFactor") = 3.0,
+        py::arg("crossCheck") = true,
         py::arg("maxFeatures") = 0, py::arg("useViewField") = true, py::arg("rimMargin") = 0.03,
         py::arg("center") = py::none(), py::arg("radius") = py::none(), py::arg("affine") = py::none(),
         py::arg("rootSift") = true, py::arg("perspectiveRim") = false, py::arg("fov") = 0.0,
@@ -235,7 +238,8 @@ Guided matching: the features of both images (as matchFeatures detects them: max
 rootSift, perspectiveRim) matched again under the epipolar geometry of a first estimate, e.g.
 findOmniEssential's (E, camera, info.noiseSigma). A pair of keypoints is a candidate when the Sampson distance
 in pixels of its rays to y' E x = 0 (through the lens's derivative) is below max(sigmas * noiseSigma,
-minThreshold); Lowe's ratio test (ratio) runs among the candidates only, then the mutual check (crossCheck).
+minThreshold); Lowe's ratio test (ratio) runs among the candidates only (against the best other keypoint within
+rivalFactor times that bound), then the mutual check (crossCheck).
 
 camera: OmniCamera of both images (any lens model). E: 3x3 essential matrix (q' E p = 0). noiseSigma: pixels.
 Returns (points1, points2) (and scores with return_scores=True), as matchFeatures, best first.

@@ -515,6 +515,42 @@ std::vector<cv::omni::detail::ImageFeatures> detectFeatures(const std::vector<Fr
     return features;
 }
 
+/** Guided matching of one pair: a first lens and E from the matches p1, p2 (findOmniEssential as the estimation
+runs it), then the features matched again under that epipolar geometry (guidedMatchFeatures). Replaces p1, p2 and
+count with the guided matches when they are at least as many as the first estimate's inliers (a wrong E gathers few
+matches along its curves); a first estimate that fails keeps the first matches. Returns what happened, for the
+progress line. */
+std::string guidedRematch(const cv::omni::ImageFeatures& f1, const cv::omni::ImageFeatures& f2,
+                          const OmniCamera& camera0, const Options& opt, int minMatches, cv::Mat& p1, cv::Mat& p2,
+                          int& count)
+{
+    cv::omni::OmniEssentialParams ep;
+    ep.seed = opt.seed;
+    ep.fovPriorSigma = opt.fovSigma;
+    OmniCamera cam;
+    cv::omni::OmniEssentialInfo info;
+    cv::Mat E, g1, g2;
+    int guided = 0;
+    try {
+        E = cv::omni::findOmniEssential(p1, p2, camera0, cam, info, cv::omni::RANSAC, 0.999, opt.threshold, 10000,
+                                        cv::noArray(), ep);
+        if (E.empty())
+            return " (guided matching not used: no first estimate)";
+        guided = cv::omni::guidedMatchFeatures(f1, f2, cam, E, info.noiseSigma, g1, g2);
+    } catch (const cv::Exception& e) {
+        return " (guided matching not used: " + e.err + ")";
+    }
+    if (guided < std::max(minMatches, info.numInliers))
+        return " (guided matching not used: " + std::to_string(guided) + " guided matches for " +
+               std::to_string(info.numInliers) + " inliers of the first estimate)";
+    const std::string note = " (" + std::to_string(count) + " before guided matching, " +
+                             std::to_string(info.numInliers) + " inliers of the first estimate)";
+    p1 = g1;
+    p2 = g2;
+    count = guided;
+    return note;
+}
+
 Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& vf, const cv::Mat& usable,
                    const Options& opt, cv::Size& size, Progress& progress)
 {
@@ -554,33 +590,8 @@ Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& 
                 if (!errors[f].empty())
                     throw cv::Exception(cv::Error::StsError, errors[f], "", "", 0);
             count = cv::omni::detail::matchImageFeatures(features[i], features[j], p1, p2, cv::noArray(), mp);
-            if (opt.guidedMatching && count >= kMinMatches) {
-                // Guided matching: a first lens and E from these matches, then the matches searched again under
-                // their epipolar geometry (guidedMatchFeatures); the estimation proper runs on those.
-                cv::omni::OmniEssentialParams ep;
-                ep.seed = opt.seed;
-                ep.fovPriorSigma = opt.fovSigma;
-                cv::omni::OmniCamera cam;
-                cv::omni::OmniEssentialInfo info;
-                const cv::Mat E = cv::omni::findOmniEssential(p1, p2, camera0, cam, info, cv::omni::RANSAC, 0.999,
-                                                              opt.threshold, 10000, cv::noArray(), ep);
-                if (!E.empty()) {
-                    cv::Mat g1, g2;
-                    const int guided = cv::omni::guidedMatchFeatures(features[i], features[j], cam, E,
-                                                                     info.noiseSigma, g1, g2);
-                    // A first estimate its own guided matches do not outnumber is not trusted (a wrong E gathers
-                    // few matches along its curves).
-                    if (guided >= std::max(kMinMatches, info.numInliers)) {
-                        guidedNote = " (" + std::to_string(count) + " before guided matching, " +
-                                     std::to_string(info.numInliers) + " inliers of the first estimate)";
-                        p1 = g1;
-                        p2 = g2;
-                        count = guided;
-                    } else
-                        guidedNote = " (guided matching not used: " + std::to_string(guided) + " guided matches for " +
-                                     std::to_string(info.numInliers) + " inliers of the first estimate)";
-                }
-            }
+            if (opt.guidedMatching && count >= kMinMatches)
+                guidedNote = guidedRematch(features[i], features[j], camera0, opt, kMinMatches, p1, p2, count);
         } catch (const cv::Exception& e) {
             progress.warn("no matches for " + names + ": " + e.err);
             count = 0;

@@ -81,6 +81,9 @@ void checkParams(const GuidedMatchParams& p)
     if (!(p.minThreshold >= 0 && std::isfinite(p.minThreshold)))
         CV_Error(Error::StsOutOfRange,
                  format("%s: params.minThreshold must be >= 0 and finite (got %g)", kFn, p.minThreshold));
+    if (!(p.rivalFactor >= 1 && std::isfinite(p.rivalFactor)))
+        CV_Error(Error::StsOutOfRange,
+                 format("%s: params.rivalFactor must be >= 1 and finite (got %g)", kFn, p.rivalFactor));
     if (!(p.ratio > 0 && p.ratio <= 1))
         CV_Error(Error::StsOutOfRange, format("%s: params.ratio must be in (0, 1] (got %g)", kFn, p.ratio));
 }
@@ -117,23 +120,11 @@ inline float distance2(const float* a, const float* b, int n)
     return s;
 }
 
-/** Best and second-best candidate of one keypoint: the second is the best at another location (SIFT repeats a
-keypoint for each dominant orientation; its twin is not a rival). */
+/** The best candidate of one keypoint (squared descriptor distance d1) and the best rival's (d2). */
 struct Best {
     int index = -1;
     float d1 = std::numeric_limits<float>::infinity(), d2 = std::numeric_limits<float>::infinity();
 };
-
-void offer(Best& b, int index, float d, const std::vector<Point2d>& locations)
-{
-    if (d < b.d1) {
-        if (b.index >= 0 && norm(locations[b.index] - locations[index]) > 1e-3)
-            b.d2 = b.d1;
-        b.d1 = d;
-        b.index = index;
-    } else if (d < b.d2 && norm(locations[b.index] - locations[index]) > 1e-3)
-        b.d2 = d;
-}
 
 } // namespace
 
@@ -169,7 +160,13 @@ int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& fea
         b[j] = Em.t() * r2.ray[j];
 
     // The candidates of each keypoint of image 1 with their descriptor distances (rows in parallel).
-    std::vector<std::vector<std::pair<int, float>>> cand(n1);
+    struct Candidate {
+        int j;
+        float distance;
+        bool inBound; // within the bound (a match); otherwise a rival only (within rivalFactor times it)
+    };
+    std::vector<std::vector<Candidate>> cand(n1);
+    const double rival2 = bound2 * params.rivalFactor * params.rivalFactor;
     const int len = d1.cols;
     parallel_for_(Range(0, n1), [&](const Range& range) {
         for (int i = range.start; i < range.end; ++i) {
@@ -189,18 +186,35 @@ int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& fea
                 const double g2x = Jq(0, 0) * ai[0] + Jq(1, 0) * ai[1] + Jq(2, 0) * ai[2];
                 const double g2y = Jq(0, 1) * ai[0] + Jq(1, 1) * ai[1] + Jq(2, 1) * ai[2];
                 const double g = g1x * g1x + g1y * g1y + g2x * g2x + g2y * g2y;
-                if (f * f < bound2 * g)
-                    cand[i].emplace_back(j, distance2(di, d2.ptr<float>(j), len));
+                if (f * f < rival2 * g)
+                    cand[i].push_back({j, distance2(di, d2.ptr<float>(j), len), f * f < bound2 * g});
             }
         }
     });
 
+    // The best candidate within the bound of each keypoint, both ways; for image 1's keypoints also the best rival at
+    // another location (SIFT repeats a keypoint for each dominant orientation; its twin is not a rival).
     std::vector<Best> forward(n1), backward(n2);
     for (int i = 0; i < n1; ++i)
-        for (const auto& c : cand[i]) {
-            offer(forward[i], c.first, c.second, features2.points);
-            offer(backward[c.first], i, c.second, features1.points);
-        }
+        for (const Candidate& c : cand[i])
+            if (c.inBound) {
+                if (c.distance < forward[i].d1) {
+                    forward[i].d1 = c.distance;
+                    forward[i].index = c.j;
+                }
+                if (c.distance < backward[c.j].d1) {
+                    backward[c.j].d1 = c.distance;
+                    backward[c.j].index = i;
+                }
+            }
+    for (int i = 0; i < n1; ++i) {
+        Best& f = forward[i];
+        if (f.index < 0)
+            continue;
+        for (const Candidate& c : cand[i])
+            if (c.j != f.index && c.distance < f.d2 && norm(features2.points[c.j] - features2.points[f.index]) > 1e-3)
+                f.d2 = c.distance;
+    }
 
     struct Match {
         double ratio;

@@ -220,6 +220,10 @@ TEST(GuidedMatching, moreRightMatchesThanUnguidedAndNoneOffTheEpipolarBound)
     EXPECT_LT(nTight, nGuided);
     for (int i = 0; i < nTight; ++i)
         EXPECT_LT(sampson(row(h1, i), row(h2, i), E), 0.2 * 1.01) << i;
+    // Rivals only among the candidates (rivalFactor 1): the ratio test refuses no more.
+    GuidedMatchParams noRivals = gp;
+    noRivals.rivalFactor = 1.0;
+    EXPECT_GE(guidedMatchFeatures(f1, f2, trueCamera(), Mat(E), sigma, h1, h2, noArray(), noRivals), nGuided);
     // A wrong E (another rotation) gathers few right matches.
     Mat w1, w2;
     guidedMatchFeatures(f1, f2, trueCamera(), Mat(skew(kT) * rotY(25.0)), sigma, w1, w2, noArray(), gp);
@@ -269,6 +273,9 @@ TEST(GuidedMatching, badInputsNameTheArgument)
     bad = GuidedMatchParams();
     bad.sigmas = -2;
     expectThrowsWith([&] { guidedMatchFeatures(f1, f2, cam, E, 0.3, q1, q2, noArray(), bad); }, "params.sigmas");
+    bad = GuidedMatchParams();
+    bad.rivalFactor = 0.5;
+    expectThrowsWith([&] { guidedMatchFeatures(f1, f2, cam, E, 0.3, q1, q2, noArray(), bad); }, "params.rivalFactor");
     bad = GuidedMatchParams();
     bad.minThreshold = std::numeric_limits<double>::infinity();
     expectThrowsWith([&] { guidedMatchFeatures(f1, f2, cam, E, 0.3, q1, q2, noArray(), bad); }, "params.minThreshold");

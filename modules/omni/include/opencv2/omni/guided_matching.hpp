@@ -21,10 +21,14 @@ struct CV_EXPORTS GuidedMatchParams {
     /** The least epipolar bound in pixels, whatever the noise scale: keypoint positions have an error of their own
     (SIFT's sub-pixel fit, JPEG) that a small estimated scale of the first matches can understate; >= 0. */
     double minThreshold = 1.0;
-    /** Lowe's ratio test among the candidates of a keypoint only (the best against the second-best descriptor
-    distance of the keypoints that satisfy the epipolar bound), in (0, 1]. A keypoint with a single candidate
-    passes it (nothing to compare it with; its score is then 1 - ratio). */
+    /** Lowe's ratio test among the candidates of a keypoint only: the best descriptor distance of the keypoints
+    within the epipolar bound against the best of the others within rivalFactor times the bound (the rivals); in
+    (0, 1]. A keypoint without a rival passes it (its score is then 1 - ratio). */
     double ratio = 0.8;
+    /** The rivals of the ratio test lie within this many times the epipolar bound, >= 1 (1: the candidates
+    themselves). Wider than the bound because a first estimate's E is itself uncertain: a look-alike just outside the
+    bound makes the best candidate as ambiguous as one inside it. */
+    double rivalFactor = 3.0;
     /** Keep a match only when each point is the other's best candidate. */
     bool crossCheck = true;
 };
