@@ -172,14 +172,17 @@ def main() -> int:
         rows.append((name, stats, secs))
 
     n = len(seq) - 1
-    print(f"\n{n} consecutive pairs, {args.width} x {ct['height']}, tolerance {args.tol:g} px; medians over the pairs\n")
+    print(f"\n{n} consecutive pairs, {args.width} x {ct['height']}, tolerance {args.tol:g} px; medians over the pairs "
+          "(right matches: also the fraction of all); time: this loop's, the guided variants detect the features twice "
+          "(guidedMatchFeatures' image overload)\n")
     print("| variant | matches | right matches | right beyond 80 deg | inliers | right inliers | inlier ratio "
-          "| lens error median / max (deg) | time (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "| wrong inliers (sum) | lens error median / max (deg) | time (s) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name, s, secs in rows:
         med = lambda k: float(np.nanmedian(s[k]))  # noqa: E731
         print(f"| {name} | {med('matches'):.0f} | {med('correct'):.0f} ({np.sum(s['correct']) / max(1, np.sum(s['matches'])):.1%}) "
               f"| {med('rim_correct'):.0f} | {med('inliers'):.0f} | {med('correct_inliers'):.0f} | {med('ratio'):.1%} "
+              f"| {np.sum(s['inliers']) - np.sum(s['correct_inliers'])} "
               f"| {med('lens_med'):.3f} / {med('lens_max'):.3f} | {secs:.1f} |")
 
     if args.no_calibrate:
