@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/omni.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -48,13 +49,15 @@ int main(int argc, char** argv)
         const cv::omni::OmniCamera camera0 = vf.camera(fov);
         std::printf("view field: centre (%.2f, %.2f), radius %.2f px\n", vf.center.x, vf.center.y, vf.radius);
 
-        // Correspondences: SIFT inside the view field, ratio test and mutual check, best matches first.
+        // Correspondences: RootSIFT inside the view field, ratio test and mutual check, best matches first. The
+        // features are kept for the guided matching below.
         cv::omni::MatchFeaturesParams mp;
         mp.center = vf.center;
         mp.radius = vf.radius;
         mp.affine = vf.affine;
+        const cv::omni::ImageFeatures f1 = cv::omni::detectFeatures(img1, mp), f2 = cv::omni::detectFeatures(img2, mp);
         cv::Mat points1, points2;
-        const int n = cv::omni::matchFeatures(img1, img2, points1, points2, cv::noArray(), mp);
+        int n = cv::omni::matchFeatures(f1, f2, points1, points2, cv::noArray(), mp);
         std::printf("%d matches\n", n);
         if (n < 15) {
             std::cerr << "too few matches for the 15-point model\n";
@@ -72,11 +75,33 @@ int main(int argc, char** argv)
         cv::omni::OmniCamera camera;
         cv::Mat inliers;
         cv::omni::OmniEssentialInfo info;
-        const cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, info, cv::omni::RANSAC, 0.999,
-                                                      cv::omni::THRESHOLD_AUTO, 10000, inliers, params);
+        cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, info, cv::omni::RANSAC, 0.999,
+                                                cv::omni::THRESHOLD_AUTO, 10000, inliers, params);
         if (E.empty()) {
             std::cerr << "no lens and essential matrix found\n";
             return 1;
+        }
+
+        // Guided matching: the features matched again along the epipolar curves of this first estimate (within 3
+        // noise scales), then the estimate again from those matches (more of them, and fewer wrong ones).
+        cv::Mat g1, g2;
+        const int guided = cv::omni::guidedMatchFeatures(f1, f2, camera, E, info.noiseSigma, g1, g2);
+        std::printf("guided matching: %d matches (first estimate: %d inliers)\n", guided, info.numInliers);
+        if (guided >= std::max(15, info.numInliers)) {
+            cv::omni::OmniCamera again;
+            cv::omni::OmniEssentialInfo againInfo;
+            cv::Mat againInliers;
+            const cv::Mat E2 = cv::omni::findOmniEssential(g1, g2, camera0, again, againInfo, cv::omni::RANSAC, 0.999,
+                                                           cv::omni::THRESHOLD_AUTO, 10000, againInliers, params);
+            if (!E2.empty()) {
+                E = E2;
+                camera = again;
+                info = againInfo;
+                inliers = againInliers;
+                points1 = g1;
+                points2 = g2;
+                n = guided;
+            }
         }
         std::printf("noise of the matches %.3f px, inlier threshold %.3f px\n", info.noiseSigma, info.threshold);
 
