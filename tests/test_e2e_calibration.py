@@ -189,3 +189,27 @@ def test_the_sequence_sample_reports_lens_and_trajectory(turntable):
     assert m, proc.stdout
     assert float(m.group(2)) < 1.0, proc.stdout
     assert len(re.findall(r"pair \d+-\d+: rotation error [0-9.]+ deg", proc.stdout)) == TURNTABLE["frames"] - 1
+
+
+def test_guided_matching_is_the_default_and_can_be_turned_off(calibrated, omni_calibrate, tmp_path):
+    # The pair stage matches again under a first estimate per pair (guidedMatchFeatures) and says so; with
+    # --no-guided-matching (and --no-root-sift: plain SIFT, the matching before) it does not, and still calibrates.
+    # Both within issue 4's bound of 1 degree of ray angle over the view field.
+    runs = {}
+    for name, flags in (("guided", []), ("plain", ["--no-guided-matching", "--no-root-sift"])):
+        out = tmp_path / f"{name}.json"
+        proc = subprocess.run([omni_calibrate, "--images", str(calibrated["images"]), "--fov", str(TURNTABLE["fov"]),
+                               "--out", str(out), "--seed", "0", *flags], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        runs[name] = (proc.stderr, load_json(out))
+    guided, plain = runs["guided"][0], runs["plain"][0]
+    assert "RootSIFT inside the view field, then guided by a first estimate per pair" in guided, guided
+    notes = re.findall(r": (\d+) matches \((\d+) before guided matching, (\d+) inliers of the first estimate\)", guided)
+    assert notes, guided
+    for after, before, inliers in notes:
+        assert int(after) >= int(inliers)
+    assert "guided matching" not in plain and "(SIFT inside the view field, consecutive)" in plain, plain
+    gt = calibrated["gt"]
+    for name in runs:
+        err = ray_angle_errors(runs[name][1]["camera"], gt["camera"])
+        assert err.max() < 1.0, (name, err.max())
