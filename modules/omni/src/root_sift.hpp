@@ -18,10 +18,9 @@ constexpr double kRootSiftScale = 512.0;
 
 /** N x D SIFT descriptors (any depth, non-negative values) -> N x D CV_8U RootSIFT, each row d ->
 round(512 sqrt(d / |d|_1)) saturated to 255 (a unit L2 vector times 512, as SIFT stores its own; saturation needs a
-bin above a quarter of the L1 norm, which SIFT's clipping of its bins at 0.2 of the L2 norm practically excludes: the
-largest RootSIFT value on the realistic renders was 0.333, 171 stored). An all-zero row stays zero. Stored in 8 bits
-as SIFT is, so that the features of a long sequence take no more memory; the matches of float RootSIFT were the same
-(501 of 501 on a realistic pair). */
+bin above a quarter of the L1 norm, which SIFT's clipping of its bins at 0.2 of the L2 norm practically excludes).
+An all-zero row stays zero. Stored in 8 bits as SIFT is, so that the features of a long sequence take no more
+memory; the rounding leaves the matches of float RootSIFT as they were (docs/benchmarks.md). */
 inline Mat rootSiftDescriptors(const Mat& sift)
 {
     Mat f;

@@ -39,16 +39,14 @@ struct CV_EXPORTS MatchFeaturesParams {
     /** RootSIFT (Arandjelovic and Zisserman, CVPR 2012): each SIFT descriptor d is L1-normalised and square-rooted,
     \f$d' = \sqrt{d / \|d\|_1}\f$, so that the L2 distance of two descriptors compares them as the Hellinger kernel
     of their histograms does (a large bin no longer outweighs many small ones). The descriptors become CV_32F with
-    unit L2 norm; the ratio test and the mutual check are unchanged. On by default: on two realistic renders (scripts/bench_matching.py) it gave 1 to 2 % more
-right matches than plain SIFT and a larger fraction of them right (docs/benchmarks.md, "Matching on realistic
-renders"), at no measurable cost. */
+    unit L2 norm; the ratio test and the mutual check are unchanged. On by default: it measured better than plain SIFT on the realistic renders, at no measurable
+cost (docs/benchmarks.md, "Matching on realistic renders"). */
     bool rootSift = true;
     /** Descriptors that survive the fisheye rim: keypoints whose ray lies more than rimAngle degrees off the optical
     axis are detected and described on perspective views of the image instead of on the fisheye image itself (see
-    detectFeatures()). Needs the view field (center, radius > 0, affine) and the view angle fov. Off by default: on
-    the realistic renders it gave 7 to 10 % more right matches for 2.2 times the time of omni_calibrate
-    (docs/benchmarks.md, "Matching on realistic renders"). maxFeatures applies to each SIFT image (the fisheye image
-    and each view). */
+    detectFeatures()). Needs the view field (center, radius > 0, affine) and the view angle fov. Off by default: more
+    right matches for about twice the detection time (docs/benchmarks.md, "Matching on realistic renders").
+    maxFeatures applies to each SIFT image (the fisheye image and each view). */
     bool perspectiveRim = false;
     /** Degrees: the full view angle at radius (OmniCamera's fov), the equidistant guess of the lens from which the
     perspective views are resampled (OmniCamera::fromViewField); > 0 with perspectiveRim, ignored otherwise. */

@@ -61,7 +61,8 @@ distances among its candidates).
 @param params see GuidedMatchParams.
 @return the number of matches N (0 is not an error). Points the lens cannot map have no candidate.
 
-Cost: the epipolar distance of all N1 N2 pairs (a few multiply-adds each), descriptor distances only for candidates.
+Cost: the epipolar distance of all N1 N2 pairs (a few multiply-adds each, rows in parallel), descriptor distances only
+for the candidates and their rivals: less than the brute-force matching of matchFeatures().
 Throws cv::Exception naming the argument on: features whose descriptors do not fit their points or each other, an
 empty feature set, NaN points or descriptors, E not 3 x 3, non-finite or zero, noiseSigma negative or not finite,
 parameters out of range.
