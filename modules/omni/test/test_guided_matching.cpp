@@ -207,8 +207,9 @@ TEST(GuidedMatching, moreRightMatchesThanUnguidedAndNoneOffTheEpipolarBound)
     const double bound = std::max(gp.sigmas * sigma, gp.minThreshold);
     for (int i = 0; i < nGuided; ++i) {
         EXPECT_LT(sampson(row(g1, i), row(g2, i), E), bound * 1.01) << i;
-        if (i)
+        if (i) {
             EXPECT_GE(s.at<double>(i - 1), s.at<double>(i));
+        }
     }
     // The scale of E does not matter; a tighter bound keeps fewer matches, all within it.
     Mat h1, h2;
