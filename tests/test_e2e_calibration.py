@@ -209,6 +209,10 @@ def test_guided_matching_is_the_default_and_can_be_turned_off(calibrated, omni_c
     for after, before, inliers in notes:
         assert int(after) >= int(inliers)
     assert "guided matching" not in plain and "(SIFT inside the view field, consecutive)" in plain, plain
+    # calibrate_folder passes the switches on: the same calibration as the command line's.
+    again = calibrate_folder(calibrated["images"], TURNTABLE["fov"], tmp_path / "plain-py.json", seed=0,
+                             guided_matching=False, root_sift=False)
+    assert again == runs["plain"][1]
     gt = calibrated["gt"]
     for name in runs:
         err = ray_angle_errors(runs[name][1]["camera"], gt["camera"])

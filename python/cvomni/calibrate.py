@@ -74,12 +74,14 @@ def load_json(path: str | os.PathLike) -> dict:
 def calibrate_folder(images: str | os.PathLike, fov: float, out: str | os.PathLike, *, undistort=None,
                      approach: int = 3, bundle: bool = True, seed: int = 0, threshold: float | None = None,
                      max_features: int = 0, center=None, radius=None, fov_sigma: float = 1.0, fov_check: float = 3.0,
+                     guided_matching: bool = True, root_sift: bool = True, rim_views: bool = False,
                      quiet: bool = True,
                      build=None, timeout: float | None = None) -> dict:
     """Runs ``omni_calibrate`` on a folder of images and returns the parsed calib.json.
 
     Parameters are those of the command line (see ``omni_calibrate --help``; fov_sigma is --fov-sigma, fov_check
-    --fov-check; threshold None, the default, is --threshold auto). Raises RuntimeError with the tool's
+    --fov-check; threshold None, the default, is --threshold auto; guided_matching, root_sift and rim_views are
+    --[no-]guided-matching, --[no-]root-sift and --[no-]rim-views). Raises RuntimeError with the tool's
     error message when it fails (the tool then writes nothing)."""
     cmd = [find_executable("omni_calibrate", build), "--images", str(images), "--fov", repr(float(fov)),
            "--out", str(out), "--approach", str(int(approach)), "--seed", str(int(seed)),
@@ -87,6 +89,9 @@ def calibrate_folder(images: str | os.PathLike, fov: float, out: str | os.PathLi
            "--max-features", str(int(max_features)),
            "--fov-sigma", repr(float(fov_sigma)), "--fov-check", repr(float(fov_check))]
     cmd.append("--bundle" if bundle else "--no-bundle")
+    cmd.append("--guided-matching" if guided_matching else "--no-guided-matching")
+    cmd.append("--root-sift" if root_sift else "--no-root-sift")
+    cmd.append("--rim-views" if rim_views else "--no-rim-views")
     if undistort is not None:
         cmd += ["--undistort", str(undistort)]
     if center is not None or radius is not None:
