@@ -196,7 +196,10 @@ def test_polyeig_bad_input():
 
 def test_int64_image_error_names_the_numpy_dtype():
     img = np.zeros((64, 64, 3), np.int64)
-    for call in (lambda: cvomni.detectViewField(img), lambda: cvomni.matchFeatures(img, img)):
+    cam = cvomni.OmniCamera.fromViewField((32.0, 32.0), 30.0, 183.0)
+    E = np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 0]])
+    for call in (lambda: cvomni.detectViewField(img), lambda: cvomni.matchFeatures(img, img),
+                 lambda: cvomni.guidedMatchFeatures(img, img, cam, E, 0.5)):
         with pytest.raises(TypeError, match=r"must be an array of dtype uint8, uint16, float32 or float64 "
                                             r"\(got dtype int64\)") as e:
             call()
