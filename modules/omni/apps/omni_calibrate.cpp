@@ -76,6 +76,9 @@ struct Options {
     uint64_t seed = 0;
     double threshold = cv::omni::THRESHOLD_AUTO; // pixels; THRESHOLD_AUTO (0): estimated from the matches
     int maxFeatures = 0;
+    bool rootSift = true;       // --no-root-sift: plain SIFT descriptors
+    bool rimViews = false;      // --rim-views: the rim's keypoints from perspective views
+    bool guidedMatching = true; // --no-guided-matching: the first matches only
     int maxGap = 1;
     std::vector<double> center;
     double radius = 0;
@@ -512,6 +515,42 @@ std::vector<cv::omni::detail::ImageFeatures> detectFeatures(const std::vector<Fr
     return features;
 }
 
+/** Guided matching of one pair: a first lens and E from the matches p1, p2 (findOmniEssential as the estimation
+runs it), then the features matched again under that epipolar geometry (guidedMatchFeatures). Replaces p1, p2 and
+count with the guided matches when they are at least as many as the first estimate's inliers (a wrong E gathers few
+matches along its curves); a first estimate that fails keeps the first matches. Returns what happened, for the
+progress line. */
+std::string guidedRematch(const cv::omni::ImageFeatures& f1, const cv::omni::ImageFeatures& f2,
+                          const OmniCamera& camera0, const Options& opt, int minMatches, cv::Mat& p1, cv::Mat& p2,
+                          int& count)
+{
+    cv::omni::OmniEssentialParams ep;
+    ep.seed = opt.seed;
+    ep.fovPriorSigma = opt.fovSigma;
+    OmniCamera cam;
+    cv::omni::OmniEssentialInfo info;
+    cv::Mat E, g1, g2;
+    int guided = 0;
+    try {
+        E = cv::omni::findOmniEssential(p1, p2, camera0, cam, info, cv::omni::RANSAC, 0.999, opt.threshold, 10000,
+                                        cv::noArray(), ep);
+        if (E.empty())
+            return " (guided matching not used: no first estimate)";
+        guided = cv::omni::guidedMatchFeatures(f1, f2, cam, E, info.noiseSigma, g1, g2);
+    } catch (const cv::Exception& e) {
+        return " (guided matching not used: " + e.err + ")";
+    }
+    if (guided < std::max(minMatches, info.numInliers))
+        return " (guided matching not used: " + std::to_string(guided) + " guided matches for " +
+               std::to_string(info.numInliers) + " inliers of the first estimate)";
+    const std::string note = " (" + std::to_string(count) + " before guided matching, " +
+                             std::to_string(info.numInliers) + " inliers of the first estimate)";
+    p1 = g1;
+    p2 = g2;
+    count = guided;
+    return note;
+}
+
 Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& vf, const cv::Mat& usable,
                    const Options& opt, cv::Size& size, Progress& progress)
 {
@@ -523,6 +562,10 @@ Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& 
     mp.radius = vf.radius;
     mp.affine = vf.affine;
     mp.mask = usable;
+    mp.rootSift = opt.rootSift;
+    mp.perspectiveRim = opt.rimViews;
+    mp.fov = opt.fov;
+    const OmniCamera camera0 = vf.camera(opt.fov);
     std::vector<std::string> errors;
     const std::vector<cv::omni::detail::ImageFeatures> features = detectFeatures(frames, mp, size, errors, progress);
 
@@ -530,7 +573,10 @@ Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& 
     for (int gap = 1; gap <= std::min(opt.maxGap, numFrames - 1); ++gap)
         for (int i = 0; i + gap < numFrames; ++i)
             todo.emplace_back(i, i + gap);
-    progress.stage("matching " + std::to_string(todo.size()) + " pairs of images (SIFT inside the view field" +
+    progress.stage("matching " + std::to_string(todo.size()) + " pairs of images (" +
+                   std::string(opt.rootSift ? "RootSIFT" : "SIFT") + " inside the view field" +
+                   (opt.rimViews ? ", the rim from perspective views" : "") +
+                   (opt.guidedMatching ? ", then guided by a first estimate per pair" : "") +
                    (opt.maxGap > 1 ? ", frames up to " + std::to_string(opt.maxGap) + " apart)" : ", consecutive)"));
     Matches m;
     for (size_t k = 0; k < todo.size(); ++k) {
@@ -538,17 +584,20 @@ Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& 
         const std::string names = frames[i].name() + " - " + frames[j].name();
         cv::Mat p1, p2;
         int count = 0;
+        std::string guidedNote;
         try {
             for (int f : {i, j})
                 if (!errors[f].empty())
                     throw cv::Exception(cv::Error::StsError, errors[f], "", "", 0);
             count = cv::omni::detail::matchImageFeatures(features[i], features[j], p1, p2, cv::noArray(), mp);
+            if (opt.guidedMatching && count >= kMinMatches)
+                guidedNote = guidedRematch(features[i], features[j], camera0, opt, kMinMatches, p1, p2, count);
         } catch (const cv::Exception& e) {
             progress.warn("no matches for " + names + ": " + e.err);
             count = 0;
         }
         progress.item(static_cast<int>(k + 1), static_cast<int>(todo.size()),
-                      names + ": " + std::to_string(count) + " matches");
+                      names + ": " + std::to_string(count) + " matches" + guidedNote);
         if (count < kMinMatches) {
             progress.warn("pair " + names + " has " + std::to_string(count) + " matches (at least " +
                           std::to_string(kMinMatches) + " needed); the pair is not used");
@@ -1161,6 +1210,15 @@ int main(int argc, char** argv)
     app.add_option("--max-features", opt.maxFeatures,
                    "Keep the N strongest SIFT keypoints per image (0 keeps all; fewer is faster)")
         ->capture_default_str();
+    app.add_flag("--root-sift,!--no-root-sift", opt.rootSift,
+                 "RootSIFT descriptors (L1-normalised, square-rooted SIFT; default: on)");
+    app.add_flag("--rim-views,!--no-rim-views", opt.rimViews,
+                 "Detect and describe the keypoints beyond 55 degrees off the axis on perspective views of the images "
+                 "(the fisheye rim's stretch undone; slower; default: off)");
+    app.add_flag("--guided-matching,!--no-guided-matching", opt.guidedMatching,
+                 "Per pair, estimate a first lens and essential matrix from the matches, then match again along its "
+                 "epipolar curves (ratio test among the candidates within 3 noise scales) and estimate from those "
+                 "(default: on)");
     app.add_option("--max-gap", opt.maxGap,
                    "Also match images up to N apart in the sequence (pairs (i, i+1), ..., (i, i+N)): more pairs "
                    "for the lens median and more observations for the bundle adjustment, at the cost of matching "
