@@ -24,6 +24,7 @@
 #include "folder_lock.hpp"
 #include "image_features.hpp"
 #include "image_limits.hpp"
+#include "keyframe_overlap.hpp"
 #include "interrupt_cleanup.hpp"
 #include "safe_output.hpp"
 #include "opencv2/omni.hpp"
@@ -32,6 +33,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <algorithm>
 #include <cctype>
@@ -65,6 +67,12 @@ struct Failure : std::runtime_error {
 
 struct Options {
     std::string images;
+    std::string video;              // --video FILE (instead of --images)
+    double keyframeStep = -1;       // --keyframe-step DEG; < 0: not given (5 with --video, every image with --images)
+    double keyframeTracks = 0.5;    // --keyframe-tracks FRACTION
+    int maxKeyframes = 100;         // --max-keyframes N
+    int loopPairs = 2;              // --loop-pairs N
+    bool maxGapGiven = false;
     double fov = 0;
     double fovSigma = 1.0;
     double fovCheck = 3.0;
@@ -121,6 +129,42 @@ public:
         }
     }
 
+    /** Starts the clock of the ETA of ticks(). */
+    void startClock()
+    {
+        start_ = std::chrono::steady_clock::now();
+        lastLine_ = start_ - std::chrono::hours(1);
+    }
+
+    /** Item k (1-based) of about n (n <= 0: unknown) with the rate and the time left since startClock(). On a
+    terminal a bar; otherwise a line at most once a second, and at the last item (k == n) or when `force`. */
+    void tick(int k, int n, const std::string& msg, bool force = false)
+    {
+        if (quiet_)
+            return;
+        const auto now = std::chrono::steady_clock::now();
+        const double secs = std::chrono::duration<double>(now - start_).count();
+        std::string eta = fmt("%.1f", secs > 0 ? k / secs : 0.0) + " /s";
+        if (n > 0 && k <= n && secs > 0 && k > 0)
+            eta += ", ETA " + duration((n - k) * secs / k);
+        else if (n <= 0)
+            eta += ", " + duration(secs) + " so far";
+        const std::string text = msg + " (" + eta + ")";
+        if (tty_) {
+            item(k, n > 0 ? std::max(n, k) : k, text);
+            if (n <= 0 || k >= n)
+                endBarIfOpen();
+            return;
+        }
+        if (force || k == n || k == 1 || std::chrono::duration<double>(now - lastLine_).count() >= 1.0) {
+            lastLine_ = now;
+            std::cerr << "  " << k << "/" << (n > 0 ? std::to_string(n) : std::string("?")) << " " << text
+                      << std::endl;
+        }
+    }
+
+    void endBarIfOpen() { endBar(); }
+
     void warn(const std::string& msg)
     {
         endBar();  // warnings are printed even with --quiet
@@ -135,9 +179,27 @@ private:
             barOpen_ = false;
         }
     }
+    static std::string duration(double s)
+    {
+        char buf[32];
+        if (s < 60)
+            std::snprintf(buf, sizeof buf, "%.0f s", s);
+        else if (s < 3600)
+            std::snprintf(buf, sizeof buf, "%d min %02d s", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
+        else
+            std::snprintf(buf, sizeof buf, "%d h %02d min", static_cast<int>(s) / 3600, (static_cast<int>(s) / 60) % 60);
+        return buf;
+    }
+    static std::string fmt(const char* f, double x)
+    {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, f, x);
+        return buf;
+    }
     bool quiet_;
     bool tty_;
     bool barOpen_ = false;
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), lastLine_;
 };
 
 std::string lower(std::string s)
@@ -221,7 +283,9 @@ void checkWritableFolder(const std::string& folder)
 so that memory does not grow with the length of the sequence (only the per-frame view field and features do). */
 struct Frame {
     fs::path path;
-    std::string name() const { return path.filename().string(); }
+    std::string label;  // the name in messages and in calib.json when not the file's (a video's frame)
+    int index = 0;      // the frame's number in the input (the image's in the sorted folder, the video's frame)
+    std::string name() const { return label.empty() ? path.filename().string() : label; }
 };
 
 /** The image files of the folder: regular files sorted by name. Files without an image extension are skipped with
@@ -272,7 +336,7 @@ std::vector<Frame> listImages(const std::string& folder, Progress& progress)
                       "): the calibration needs at least two views of the scene");
     std::vector<Frame> frames;
     for (const fs::path& f : files)
-        frames.push_back({f});
+        frames.push_back({f, std::string(), static_cast<int>(frames.size())});
     return frames;
 }
 
@@ -374,7 +438,7 @@ cv::omni::ViewField jointViewField(const cv::omni::ViewFieldSequence& seq, const
     return vf;
 }
 
-cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, const std::vector<cv::omni::ViewField>& fields,
+cv::omni::ViewField commonViewField(const std::vector<std::string>& frames, const std::vector<cv::omni::ViewField>& fields,
                                     const std::vector<char>& ok, const cv::omni::ViewFieldSequence& seq,
                                     const cv::Mat& mask, Progress& progress)
 {
@@ -401,7 +465,7 @@ cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, const std:
             continue;
         const double dc = cv::norm(fields[k].center - c0), dr = std::abs(fields[k].radius - r0);
         if (dc > tol || dr > tol)
-            progress.warn("the view field of '" + frames[k].name() + "' (centre " +
+            progress.warn("the view field of '" + frames[k] + "' (centre " +
                           fmt("%.1f", fields[k].center.x) + ", " + fmt("%.1f", fields[k].center.y) + ", radius " +
                           fmt("%.1f", fields[k].radius) + ") differs from the median (centre " + fmt("%.1f", c0.x) +
                           ", " + fmt("%.1f", c0.y) + ", radius " + fmt("%.1f", r0) + "); not used for the lens");
@@ -442,6 +506,8 @@ cv::omni::ViewField commonViewField(const std::vector<Frame>& frames, const std:
 when there is neither. */
 cv::Mat readMask(const Options& opt, Progress& progress)
 {
+    if (opt.mask.empty() && opt.images.empty())
+        return cv::Mat();  // --video: only --mask
     const fs::path file = opt.mask.empty() ? fs::path(opt.images) / kMaskName : fs::path(opt.mask);
     std::error_code ec;
     if (opt.mask.empty() && !fs::is_regular_file(file, ec))
@@ -785,7 +851,7 @@ nlohmann::ordered_json vecToJson(const cv::Vec3d& t)
     return nlohmann::ordered_json::array({t[0], t[1], t[2]});
 }
 
-std::string calibJson(const Result& res, const std::vector<Frame>& frames)
+std::string calibJson(const Result& res, const std::vector<Frame>& frames, int numInputFrames)
 {
     nlohmann::ordered_json cam;
     cam["model"] = res.camera.model;
@@ -808,8 +874,8 @@ std::string calibJson(const Result& res, const std::vector<Frame>& frames)
     nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
     for (const cv::omni::SequencePair& p : res.pairs) {
         nlohmann::ordered_json j;
-        j["i"] = p.i;
-        j["j"] = p.j;
+        j["i"] = frames[p.i].index;
+        j["j"] = frames[p.j].index;
         j["R"] = matToJson(p.R);
         j["t"] = vecToJson(p.t);
         j["inliers"] = p.inliers;
@@ -820,7 +886,7 @@ std::string calibJson(const Result& res, const std::vector<Frame>& frames)
         if (!res.posed[f])
             continue;
         nlohmann::ordered_json j;
-        j["index"] = static_cast<int>(f);
+        j["index"] = frames[f].index;
         j["image"] = frames[f].name();
         j["R_cw"] = matToJson(res.R_cw[f]);
         j["t_cw"] = vecToJson(res.t_cw[f]);
@@ -830,6 +896,16 @@ std::string calibJson(const Result& res, const std::vector<Frame>& frames)
     root["camera"] = cam;
     root["pairs"] = pairs;
     root["poses"] = poses;
+    if (numInputFrames >= 0) {
+        // Keyframes (--video, --keyframe-step): how many frames the input had and which were used.
+        nlohmann::ordered_json k;
+        k["frames"] = numInputFrames;
+        nlohmann::ordered_json sel = nlohmann::ordered_json::array();
+        for (const Frame& f : frames)
+            sel.push_back(f.index);
+        k["selected"] = sel;
+        root["keyframes"] = k;
+    }
     if (res.haveLensStd) {
         // The lens's standard deviations (degrees), null when the images leave the lens undetermined.
         nlohmann::ordered_json u;
@@ -861,7 +937,7 @@ cv::Mat forWriting(const cv::Mat& img)
 calib.json last; on any failure the temporaries are removed and nothing is left behind. The --undistort folder is
 locked while it is written (folder_lock.hpp). */
 void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame>& frames, cv::Size size,
-                  Progress& progress)
+                  Progress& progress, int numInputFrames = -1)
 {
     std::vector<cvomni::tools::StagedFile> staged;  // removed by their destructors unless committed
     std::unique_ptr<cvomni::tools::FolderLock> lock;
@@ -940,7 +1016,7 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
         Result withSize = res;
         withSize.camera.width = size.width;
         withSize.camera.height = size.height;
-        const std::string json = calibJson(withSize, frames);
+        const std::string json = calibJson(withSize, frames, numInputFrames);
         try {
             staged.emplace_back(out.string(), json.data(), json.size());
             for (cvomni::tools::StagedFile& f : staged)  // calib.json last: it is there only when everything is
@@ -991,6 +1067,402 @@ void writeExports(const Options& opt, OmniCamera camera, cv::Size size, Progress
     }
 }
 
+// ---------------------------------------------------------------------------------------------------------------
+// Long sequences (--video FILE, or --images DIR with --keyframe-step): the frames are decoded one at a time, twice
+// (the view field, then the keyframes with their features); only the keyframes' features are kept.
+
+/** The frames of a video file or of an images folder, decoded one at a time, from the start again by rewind(). */
+class FrameSource {
+public:
+    virtual ~FrameSource() = default;
+    /** The next frame, checked (decodes, the size of the first); false at the end. */
+    virtual bool next(cv::Mat& image) = 0;
+    virtual void rewind() = 0;
+    /** The number of frames, when known before the end (a video's header may not say: 0). */
+    virtual int countHint() const = 0;
+    /** The name of frame k in messages and in calib.json. */
+    virtual std::string name(int k) const = 0;
+    /** The file of frame k (the video itself for a video). */
+    virtual fs::path path(int k) const = 0;
+    virtual std::string what() const = 0;  // "video 'x.avi'" / "image folder 'dir'"
+};
+
+class FolderSource : public FrameSource {
+public:
+    explicit FolderSource(std::vector<Frame> frames, std::string folder) : frames_(std::move(frames)), folder_(folder) {}
+    bool next(cv::Mat& image) override
+    {
+        if (k_ >= frames_.size())
+            return false;
+        image = readImage(frames_, k_++, size_);
+        return true;
+    }
+    void rewind() override { k_ = 0; }
+    int countHint() const override { return static_cast<int>(frames_.size()); }
+    std::string name(int k) const override { return frames_[static_cast<size_t>(k)].name(); }
+    fs::path path(int k) const override { return frames_[static_cast<size_t>(k)].path; }
+    std::string what() const override { return "image folder '" + folder_ + "'"; }
+
+private:
+    std::vector<Frame> frames_;
+    std::string folder_;
+    size_t k_ = 0;
+    cv::Size size_;
+};
+
+class VideoSource : public FrameSource {
+public:
+    explicit VideoSource(std::string file) : file_(std::move(file)) { open(); }
+    bool next(cv::Mat& image) override
+    {
+        cv::Mat frame;
+        bool ok = false;
+        try {
+            ok = cap_.read(frame);
+        } catch (const cv::Exception& e) {
+            throw Failure("cannot decode frame " + std::to_string(k_) + " of the video '" + file_ + "': " + e.err);
+        }
+        if (!ok || frame.empty()) {
+            if (k_ == 0)
+                throw Failure("the video '" + file_ + "' has no frame that this OpenCV can decode (empty, damaged, "
+                              "or a codec it lacks)");
+            if (count_ > 0 && k_ < count_ && !warned_) {
+                std::cerr << "omni_calibrate: warning: the video '" << file_ << "' ended after " << k_ << " of the "
+                          << count_ << " frames its header announces (damaged or cut short?)" << std::endl;
+                warned_ = true;
+            }
+            return false;
+        }
+        if (size_.empty())
+            size_ = frame.size();
+        else if (frame.size() != size_)
+            throw Failure("the frames of the video '" + file_ + "' differ in size: frame 0 is " +
+                          std::to_string(size_.width) + "x" + std::to_string(size_.height) + " but frame " +
+                          std::to_string(k_) + " is " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
+                          "; all frames must come from one camera at one resolution");
+        ++k_;
+        image = frame;
+        return true;
+    }
+    void rewind() override
+    {
+        cap_.release();
+        open();
+    }
+    int countHint() const override { return count_; }
+    std::string name(int k) const override
+    {
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "#%06d", k);
+        return fs::path(file_).filename().string() + buf;
+    }
+    fs::path path(int) const override { return fs::path(file_); }
+    std::string what() const override { return "video '" + file_ + "'"; }
+
+private:
+    void open()
+    {
+        std::error_code ec;
+        if (!fs::exists(file_, ec))
+            throw Failure("the video '" + file_ + "' does not exist");
+        if (!fs::is_regular_file(file_, ec))  // a folder, a FIFO or a device would block or mislead the decoder
+            throw Failure("--video '" + file_ + "' is not a regular file");
+        if (access(file_.c_str(), R_OK) != 0)
+            throw Failure("cannot read the video '" + file_ + "': " + std::strerror(errno));
+        if (fs::file_size(file_, ec) == 0)
+            throw Failure("the video '" + file_ + "' is empty (0 bytes)");
+        k_ = 0;
+        bool opened = false;
+        for (int api : {static_cast<int>(cv::CAP_FFMPEG), static_cast<int>(cv::CAP_OPENCV_MJPEG)}) {
+            try {
+                opened = cap_.open(file_, api);
+            } catch (const cv::Exception&) {
+                opened = false;
+            }
+            if (opened)
+                break;
+        }
+        if (!opened)
+            throw Failure("cannot open the video '" + file_ + "': not a video, damaged, or a container or codec this "
+                          "OpenCV cannot decode (its backends: FFmpeg, MJPEG)");
+        const double n = cap_.get(cv::CAP_PROP_FRAME_COUNT);
+        count_ = n > 0 && n < 1e9 ? static_cast<int>(n) : 0;
+        const double w = cap_.get(cv::CAP_PROP_FRAME_WIDTH), h = cap_.get(cv::CAP_PROP_FRAME_HEIGHT);
+        if (w > 0 && h > 0 && w * h > static_cast<double>(gMaxImagePixels))
+            throw Failure("the video '" + file_ + "' is " + std::to_string(static_cast<long long>(w)) + "x" +
+                          std::to_string(static_cast<long long>(h)) + ", more pixels per frame than --max-image-pixels " +
+                          std::to_string(gMaxImagePixels));
+    }
+    std::string file_;
+    cv::VideoCapture cap_;
+    int k_ = 0, count_ = 0;
+    bool warned_ = false;
+    cv::Size size_;
+};
+
+/** A keyframe: its frame number and its features (the pixels are not kept). */
+struct Keyframe {
+    int index = 0;
+    cv::omni::detail::ImageFeatures features;
+    std::string error;  // why it has no features
+};
+
+/** Pass 1: every frame decoded once, for the view field (detected in up to about 60 frames spread over the
+sequence, and the frames together) and to count them. */
+cv::omni::ViewField videoViewField(FrameSource& src, const Options& opt, const cv::Mat& mask, cv::Size& size,
+                                   cv::omni::ViewFieldSequence& seq, int& numFrames, Progress& progress)
+{
+    const bool given = opt.radius > 0;
+    const int hint = src.countHint();
+    const int stride = hint > 60 ? (hint + 59) / 60 : 1;
+    progress.stage("reading the " + src.what() + (hint > 0 ? " (" + std::to_string(hint) + " frames)" : "") +
+                   (given ? "" : ": the view field in every " + (stride > 1 ? std::to_string(stride) + "th frame" : std::string("frame"))));
+    cv::omni::ViewFieldParams params;
+    params.mask = mask;
+    std::vector<cv::omni::ViewField> fields;
+    std::vector<char> ok;
+    std::vector<std::string> names;
+    cv::Mat img;
+    int k = 0;
+    progress.startClock();
+    while (src.next(img)) {
+        if (size.empty())
+            size = img.size();
+        if (!mask.empty() && mask.size() != size)
+            throw Failure("the mask is " + std::to_string(mask.cols) + "x" + std::to_string(mask.rows) +
+                          " but the frames of the " + src.what() + " are " + std::to_string(size.width) + "x" +
+                          std::to_string(size.height));
+        try {
+            seq.add(img);
+        } catch (const cv::Exception& e) {
+            throw Failure("frame " + src.name(k) + " of the " + src.what() + ": " + e.err);
+        }
+        if (!given && k % stride == 0) {
+            names.push_back(src.name(k));
+            fields.emplace_back();
+            ok.push_back(0);
+            try {
+                fields.back() = cv::omni::detectViewField(img, params);
+                ok.back() = 1;
+            } catch (const cv::Exception& e) {
+                progress.warn("no view field found in " + src.name(k) + ": " + e.err);
+            }
+        }
+        ++k;
+        progress.tick(k, hint, src.name(k - 1));
+    }
+    progress.endBarIfOpen();
+    numFrames = k;
+    if (k < 2)
+        throw Failure("the " + src.what() + " has only one frame: the calibration needs at least two views");
+    if (given) {
+        cv::omni::ViewField vf;
+        vf.center = cv::Point2d(opt.center[0], opt.center[1]);
+        vf.radius = opt.radius;
+        return vf;
+    }
+    return commonViewField(names, fields, ok, seq, mask, progress);
+}
+
+/** Pass 2: the keyframes (KeyframeSelector) and their SIFT features. At --max-keyframes, every other keyframe is
+dropped and the step doubled, so that a video of any length ends with at most that many, spread over all of it. */
+std::vector<Keyframe> selectKeyframes(FrameSource& src, const cv::omni::ViewField& vf, const cv::Mat& usable,
+                                      const cv::omni::MatchFeaturesParams& mp, const Options& opt, int numFrames,
+                                      Progress& progress)
+{
+    cv::omni::KeyframeParams kp;
+    kp.minAngle = opt.keyframeStep > 0 ? opt.keyframeStep : 90.0;
+    if (opt.keyframeStep == 0)
+        kp.maxFrameGap = 1;  // --keyframe-step 0: every frame
+    kp.minTrackedFraction = opt.keyframeTracks;
+    kp.mask = usable;
+    std::unique_ptr<cv::omni::KeyframeSelector> sel;
+    try {
+        sel = std::make_unique<cv::omni::KeyframeSelector>(vf.camera(opt.fov), kp);
+    } catch (const cv::Exception& e) {
+        throw Failure("the keyframe selection: " + e.err);
+    }
+    progress.stage("choosing keyframes: a new one when the tracked points moved " + fmt("%g", kp.minAngle) +
+                   " deg on the sphere (median), or fewer than " + fmt("%.0f", 100 * kp.minTrackedFraction) +
+                   " % of them are still tracked; SIFT features of each");
+    std::vector<Keyframe> keys;
+    cv::Mat img, last;
+    cv::omni::KeyframeDecision d;
+    src.rewind();
+    progress.startClock();
+    int k = 0;
+    auto addKey = [&](const cv::Mat& image, int index) {
+        Keyframe key;
+        key.index = index;
+        try {
+            key.features = cv::omni::detail::detectImageFeatures(image, mp, src.name(index));
+        } catch (const cv::Exception& e) {
+            key.error = e.err;
+        }
+        keys.push_back(std::move(key));
+    };
+    while (src.next(img)) {
+        d = sel->add(img);
+        if (d.keyframe) {
+            addKey(img, k);
+            if (opt.maxKeyframes > 0 && static_cast<int>(keys.size()) > opt.maxKeyframes) {
+                std::vector<Keyframe> kept;
+                for (size_t i = 0; i < keys.size(); i += 2)
+                    kept.push_back(std::move(keys[i]));
+                keys = std::move(kept);
+                cv::omni::KeyframeParams p = sel->params();
+                p.minAngle = std::min(90.0, 2 * p.minAngle);
+                if (p.maxFrameGap > 0)
+                    p.maxFrameGap *= 2;
+                sel->setParams(p);
+                progress.warn("more than --max-keyframes " + std::to_string(opt.maxKeyframes) +
+                              " keyframes: every other one dropped, the step is now " + fmt("%g", p.minAngle) + " deg");
+            }
+        }
+        last = img;
+        ++k;
+        progress.tick(k, numFrames,
+                      std::to_string(keys.size()) + " keyframes, " + src.name(k - 1) + ": moved " +
+                          fmt("%.2f", d.medianAngle) + " deg, " + std::to_string(d.tracked) + " tracks" +
+                          (d.keyframe ? std::string(", keyframe (") + d.reason + ")" : std::string()),
+                      d.keyframe);
+    }
+    progress.endBarIfOpen();
+    // The end of the sequence is worth a keyframe when it moved half a step since the last one.
+    if (!d.keyframe && !last.empty() && d.medianAngle >= 0.5 * sel->params().minAngle)
+        addKey(last, k - 1);
+    last.release();
+    if (keys.size() < 2)
+        throw Failure("only one keyframe in the " + src.what() + " (" + std::to_string(numFrames) +
+                      " frames): the tracked points moved less than --keyframe-step " + fmt("%g", opt.keyframeStep) +
+                      " deg over it. Does the camera move? A smaller --keyframe-step takes smaller motions");
+    progress.stage(std::to_string(keys.size()) + " keyframes of " + std::to_string(numFrames) + " frames");
+    return keys;
+}
+
+/** The pairs of keyframes matched: up to --max-gap apart, then loop closures (keyframe_overlap.hpp). */
+Matches matchKeyframes(const std::vector<Keyframe>& keys, const std::vector<Frame>& frames,
+                       const cv::omni::MatchFeaturesParams& mp, const Options& opt, int maxGap, Progress& progress)
+{
+    const int kMinMatches = 15, kMinLoopMatches = 40;
+    std::vector<cv::Mat> globals(keys.size());
+    int loops = 0;
+    if (opt.loopPairs > 0 && static_cast<int>(keys.size()) > maxGap + 1) {
+        std::vector<cv::Mat> desc;
+        int total = 0;
+        for (const Keyframe& k : keys) {
+            desc.push_back(k.features.descriptors);
+            total += k.features.descriptors.rows;
+        }
+        if (total >= 256) {
+            cv::omni::detail::KeyframeVocabulary voc;
+            voc.train(desc, 64, 20000, opt.seed);
+            for (size_t k = 0; k < keys.size(); ++k)
+                globals[k] = voc.describe(keys[k].features.descriptors);
+        }
+    }
+    const double kMinSimilarity = 0.5;
+    const std::vector<cv::Vec2i> todo =
+        cv::omni::detail::keyframePairs(globals, maxGap, globals.empty() || globals[0].empty() ? 0 : opt.loopPairs,
+                                        kMinSimilarity);
+    int numNear = 0;
+    for (const cv::Vec2i& p : todo)
+        numNear += p[1] - p[0] <= maxGap;
+    progress.stage("matching " + std::to_string(todo.size()) + " pairs of keyframes (" + std::to_string(numNear) +
+                   " up to " + std::to_string(maxGap) + " apart, " + std::to_string(todo.size() - numNear) +
+                   " loop-closure candidates by their bag of words)");
+    Matches m;
+    progress.startClock();
+    for (size_t t = 0; t < todo.size(); ++t) {
+        const int i = todo[t][0], j = todo[t][1];
+        const bool loop = j - i > maxGap;
+        const std::string names = frames[i].name() + " - " + frames[j].name();
+        cv::Mat p1, p2;
+        int count = 0;
+        if (keys[i].error.empty() && keys[j].error.empty()) {
+            try {
+                count = cv::omni::detail::matchImageFeatures(keys[i].features, keys[j].features, p1, p2,
+                                                             cv::noArray(), mp);
+            } catch (const cv::Exception& e) {
+                progress.warn("no matches for " + names + ": " + e.err);
+            }
+        } else if (!loop) {
+            progress.warn("no matches for " + names + ": " + (keys[i].error.empty() ? keys[j].error : keys[i].error));
+        }
+        progress.tick(static_cast<int>(t + 1), static_cast<int>(todo.size()),
+                      names + ": " + std::to_string(count) + " matches" + (loop ? " (loop closure)" : ""));
+        if (count < (loop ? kMinLoopMatches : kMinMatches)) {
+            if (!loop)
+                progress.warn("pair " + names + " has " + std::to_string(count) + " matches (at least " +
+                              std::to_string(kMinMatches) + " needed); the pair is not used");
+            continue;
+        }
+        loops += loop;
+        m.points1.push_back(p1);
+        m.points2.push_back(p2);
+        m.frames.emplace_back(i, j);
+    }
+    progress.endBarIfOpen();
+    if (loops > 0)
+        progress.stage(std::to_string(loops) + " loop-closure pairs kept (" + std::to_string(kMinLoopMatches) +
+                       " matches or more)");
+    if (m.frames.empty())
+        throw Failure("nothing matches: no pair of keyframes has " + std::to_string(kMinMatches) +
+                      " or more feature matches. The frames must show one rigid, textured scene");
+    return m;
+}
+
+/** --video, or --images with --keyframe-step: the keyframes instead of every frame. */
+int runKeyframes(const Options& opt, Progress& progress)
+{
+    std::unique_ptr<FrameSource> src;
+    if (!opt.video.empty())
+        src = std::make_unique<VideoSource>(opt.video);
+    else
+        src = std::make_unique<FolderSource>(listImages(opt.images, progress), opt.images);
+    const cv::Mat mask = readMask(opt, progress);
+    cv::Size size;
+    cv::omni::ViewFieldSequence seq;
+    int numFrames = 0;
+    const cv::omni::ViewField vf = videoViewField(*src, opt, mask, size, seq, numFrames, progress);
+    if (opt.radius > 0) {
+        if (!(opt.center[0] >= 0 && opt.center[0] <= size.width && opt.center[1] >= 0 && opt.center[1] <= size.height))
+            throw Failure("--center " + fmt("%g", opt.center[0]) + " " + fmt("%g", opt.center[1]) +
+                          " must lie inside the frames (" + std::to_string(size.width) + "x" +
+                          std::to_string(size.height) + ")");
+        progress.stage("view field given: centre (" + fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) +
+                       "), radius " + fmt("%.2f", vf.radius) + " px");
+    }
+    try {
+        vf.camera(opt.fov).validate();
+    } catch (const cv::Exception& e) {
+        throw Failure("the view field and --fov do not make a valid lens: " + e.err);
+    }
+    const cv::Mat usable = usablePixels(mask, seq, progress);
+    cv::omni::MatchFeaturesParams mp;
+    mp.maxFeatures = opt.maxFeatures;
+    mp.center = vf.center;
+    mp.radius = vf.radius;
+    mp.affine = vf.affine;
+    mp.mask = usable;
+    const std::vector<Keyframe> keys = selectKeyframes(*src, vf, usable, mp, opt, numFrames, progress);
+    std::vector<Frame> frames;
+    for (const Keyframe& k : keys)
+        frames.push_back({src->path(k.index), src->name(k.index), k.index});
+    const int maxGap = opt.maxGapGiven ? opt.maxGap : 3;
+    const Matches m = matchKeyframes(keys, frames, mp, opt, maxGap, progress);
+    const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, progress);
+    writeOutputs(opt, res, frames, size, progress, numFrames);
+    writeExports(opt, res.camera, size, progress);
+    if (!opt.quiet)
+        std::cout << "a " << fmt("%.6f", res.camera.a) << "  b " << fmt("%.6f", res.camera.b) << "  view angle "
+                  << fmt("%.3f", res.camera.fov) << " deg  centre (" << fmt("%.2f", res.camera.center.x) << ", "
+                  << fmt("%.2f", res.camera.center.y) << ")  radius " << fmt("%.2f", res.camera.radius) << "  pairs "
+                  << res.pairs.size() << "  keyframes " << frames.size() << "/" << numFrames
+                  << (res.bundleAdjusted ? "  (bundle adjusted)" : "") << "\n";
+    return 0;
+}
+
 int run(const Options& opt)
 {
     Progress progress(opt.quiet);
@@ -1020,6 +1492,16 @@ int run(const Options& opt)
         throw Failure("--center needs --radius R (the view-field radius in pixels, > 0)");
     if (opt.radius > 0 && opt.center.size() != 2)
         throw Failure("--radius needs --center X Y");
+    if (opt.images.empty() == opt.video.empty())
+        throw Failure(opt.images.empty() ? "give the frames: --images DIR or --video FILE"
+                                         : "--images and --video exclude each other: give one");
+    if (opt.keyframeStep != -1 && !(opt.keyframeStep >= 0 && opt.keyframeStep < 90))
+        throw Failure("--keyframe-step must be in [0, 90) degrees (0: every frame) (got " + fmt("%g", opt.keyframeStep) +
+                      ")");
+    if (!(opt.keyframeTracks >= 0 && opt.keyframeTracks < 1))
+        throw Failure("--keyframe-tracks must be a fraction in [0, 1) (got " + fmt("%g", opt.keyframeTracks) + ")");
+    if (!opt.video.empty() && !opt.undistort.empty())
+        throw Failure("--undistort is for --images (the views of every image); with --video it is not available");
     checkWritableFileDestination(opt.out, "the output");
     for (const std::string& e : opt.exports)
         checkWritableFileDestination(exportTarget(e).second, "--export");
@@ -1029,6 +1511,12 @@ int run(const Options& opt)
         if (fs::equivalent(opt.undistort, opt.images, ec))
             throw Failure("--undistort '" + opt.undistort + "' is the --images folder: the views written there "
                           "would be read as images of the sequence by the next run; give another folder");
+    }
+    if (!opt.video.empty() || opt.keyframeStep >= 0) {
+        Options o = opt;
+        if (o.keyframeStep < 0)
+            o.keyframeStep = 5.0;
+        return runKeyframes(o, progress);
     }
 
     const std::vector<Frame> frames = listImages(opt.images, progress);
@@ -1052,7 +1540,10 @@ int run(const Options& opt)
         progress.stage("view field given: centre (" + fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) +
                        "), radius " + fmt("%.2f", vf.radius) + " px");
     } else {
-        vf = commonViewField(frames, fields, ok, seq, mask, progress);
+        std::vector<std::string> names;
+        for (const Frame& f : frames)
+            names.push_back(f.name());
+        vf = commonViewField(names, fields, ok, seq, mask, progress);
     }
     try {
         vf.camera(opt.fov).validate();
@@ -1105,8 +1596,32 @@ int main(int argc, char** argv)
     app.add_option("--images", opt.images,
                    "Folder of the images (png, jpg, tif, exr, ...; all of one size, from one lens). They are taken in "
                    "the order of their file names and consecutive images are matched. Files without an image "
-                   "extension are skipped with a warning; an image file that cannot be decoded is an error")
-        ->required();
+                   "extension are skipped with a warning; an image file that cannot be decoded is an error. Every "
+                   "image is used unless --keyframe-step is given");
+    app.add_option("--video", opt.video,
+                   "A video file instead of --images (any container and codec of OpenCV's FFmpeg backend: mp4, avi, "
+                   "mkv, ...): decoded one frame at a time, twice (the view field, then the keyframes); only the "
+                   "keyframes' features are kept, so memory does not grow with its length. calib.json's poses are "
+                   "the keyframes', \"index\" the frame number in the video");
+    app.add_option("--keyframe-step", opt.keyframeStep,
+                   "Keyframes: a new one when the points tracked from the last keyframe (Lucas-Kanade) have moved "
+                   "this many degrees on the sphere (median, rays through the view field's lens), or when --keyframe-"
+                   "tracks of them are lost. Default 5 with --video; with --images the keyframes are chosen only when "
+                   "it is given. 0: every frame")
+        ->type_name("DEG");
+    app.add_option("--keyframe-tracks", opt.keyframeTracks,
+                   "Keyframes: a new one when fewer than this fraction of the last keyframe's tracked points remain")
+        ->capture_default_str();
+    app.add_option("--max-keyframes", opt.maxKeyframes,
+                   "At most N keyframes: past it, every other keyframe is dropped and the step doubled (the "
+                   "keyframes stay spread over the whole video). 0: no limit")
+        ->check(cvomni::tools::integerIn(0, 1000000))
+        ->capture_default_str();
+    app.add_option("--loop-pairs", opt.loopPairs,
+                   "Keyframes: also match each keyframe with up to N earlier ones, beyond --max-gap, whose bag of "
+                   "SIFT words is alike (loop closure; a pair is kept with 40 matches or more). 0: none")
+        ->check(cvomni::tools::integerIn(0, 1000))
+        ->capture_default_str();
     app.add_option("--fov", opt.fov,
                    "Full view angle of the lens in degrees at the edge of its view field (e.g. 183 for a Nikon "
                    "FC-E8): the paper's prior theta_m = fov / 2")
@@ -1160,7 +1675,7 @@ int main(int argc, char** argv)
     app.add_option("--max-gap", opt.maxGap,
                    "Also match images up to N apart in the sequence (pairs (i, i+1), ..., (i, i+N)): more pairs "
                    "for the lens median and more observations for the bundle adjustment, at the cost of matching "
-                   "time (N - 1 more pairs per frame). 1: consecutive images only")
+                   "time (N - 1 more pairs per frame). 1: consecutive images only. With keyframes the default is 3")
         ->check(cvomni::tools::integerIn(1, 1000000))
         ->capture_default_str();
     app.add_option("--center", opt.center,
@@ -1190,6 +1705,7 @@ int main(int argc, char** argv)
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
     }
+    opt.maxGapGiven = app.count("--max-gap") > 0;
     try {
         if (thresholdArg == "auto") {
             opt.threshold = cv::omni::THRESHOLD_AUTO;
