@@ -68,10 +68,10 @@ struct Failure : std::runtime_error {
 struct Options {
     std::string images;
     std::string video;              // --video FILE (instead of --images)
-    double keyframeStep = -1;       // --keyframe-step DEG; < 0: not given (5 with --video, every image with --images)
+    double keyframeStep = -1;       // --keyframe-step DEG; < 0: not given (10 with --video, every image with --images)
     double keyframeTracks = 0.5;    // --keyframe-tracks FRACTION
     int maxKeyframes = 100;         // --max-keyframes N
-    int loopPairs = 2;              // --loop-pairs N
+    int loopPairs = 0;              // --loop-pairs N
     bool maxGapGiven = false;
     double fov = 0;
     double fovSigma = 1.0;
@@ -1515,7 +1515,7 @@ int run(const Options& opt)
     if (!opt.video.empty() || opt.keyframeStep >= 0) {
         Options o = opt;
         if (o.keyframeStep < 0)
-            o.keyframeStep = 5.0;
+            o.keyframeStep = 10.0;
         return runKeyframes(o, progress);
     }
 
@@ -1606,7 +1606,7 @@ int main(int argc, char** argv)
     app.add_option("--keyframe-step", opt.keyframeStep,
                    "Keyframes: a new one when the points tracked from the last keyframe (Lucas-Kanade) have moved "
                    "this many degrees on the sphere (median, rays through the view field's lens), or when --keyframe-"
-                   "tracks of them are lost. Default 5 with --video; with --images the keyframes are chosen only when "
+                   "tracks of them are lost. Default 10 with --video; with --images the keyframes are chosen only when "
                    "it is given. 0: every frame")
         ->type_name("DEG");
     app.add_option("--keyframe-tracks", opt.keyframeTracks,
@@ -1619,7 +1619,9 @@ int main(int argc, char** argv)
         ->capture_default_str();
     app.add_option("--loop-pairs", opt.loopPairs,
                    "Keyframes: also match each keyframe with up to N earlier ones, beyond --max-gap, whose bag of "
-                   "SIFT words is alike (loop closure; a pair is kept with 40 matches or more). 0: none")
+                   "SIFT words is alike (loop closure; a pair is kept with 40 matches or more). 0: none (the default: on "
+                   "rendered turntables these wide pairs pulled the bundle adjustment's lens 8 degrees off, see "
+                   "docs/benchmarks.md)")
         ->check(cvomni::tools::integerIn(0, 1000))
         ->capture_default_str();
     app.add_option("--fov", opt.fov,
