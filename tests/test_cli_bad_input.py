@@ -234,6 +234,7 @@ def test_help_explains_every_flag(omni_calibrate):
     proc = run(omni_calibrate, "--help")
     assert proc.returncode == 0
     for flag in ["--images", "--fov", "--out", "--undistort", "--approach", "--bundle", "--no-bundle", "--seed",
-                 "--threshold", "--max-features", "--center", "--radius", "--quiet", "--fov-sigma", "--fov-check"]:
+                 "--threshold", "--max-features", "--center", "--radius", "--quiet", "--fov-sigma", "--fov-check",
+                 "--video", "--keyframe-step", "--keyframe-tracks", "--max-keyframes", "--loop-pairs"]:
         assert flag in proc.stdout, flag
     assert "calib.json" in proc.stdout

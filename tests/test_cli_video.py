@@ -155,3 +155,17 @@ def test_frames_of_different_sizes_are_refused(omni_calibrate, turntable60, tmp_
     out = tmp_path / "calib.json"
     check_refused(run(omni_calibrate, "--images", images, "--keyframe-step", "5", "--fov", VIDEO["fov"], "--out", out,
                       timeout=60), out, "the images differ in size", "'000003.png' is 300x300")
+
+
+def test_memory_is_flat_in_the_video_length(omni_calibrate, turntable60, tmp_path):
+    # The first 20 frames and all 60 as videos: a program that kept the decoded frames would grow by their pixels
+    # (320 x 320 x 3 bytes, 0.3 MB a frame: 12 MB for the 40 more); --video keeps the keyframes' features only
+    # (measured: 107.0 and 107.1 MB peak). The allowance is half the pixels.
+    from test_memory_flat import peak_rss_bytes
+    peaks = {}
+    for n in (20, 60):
+        video = write_video(turntable60 / "images", tmp_path / f"first{n}.avi", frames=n)
+        peaks[n] = peak_rss_bytes([omni_calibrate, "--video", str(video), "--fov", str(VIDEO["fov"]), "--out",
+                                   str(tmp_path / f"calib{n}.json"), "--quiet", "--seed", "0"])
+    pixels = 40 * 320 * 320 * 3
+    assert peaks[60] - peaks[20] < 0.5 * pixels, f"peak RSS {peaks[20] / 2**20:.1f} -> {peaks[60] / 2**20:.1f} MB"

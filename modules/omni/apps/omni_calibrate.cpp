@@ -18,6 +18,13 @@
 // --undistort, once more to write the views; only the view fields, the features (SIFT keypoints with 8-bit
 // descriptors, about 136 bytes each) and the matches are kept per frame.
 //
+// Long sequences (--video FILE, or --images DIR with --keyframe-step DEG): the frames are decoded one at a time, twice:
+// the view field (in up to about 60 frames spread over the sequence, and the frames together), then the keyframes
+// (cv::omni::KeyframeSelector: corners tracked from the last keyframe, a new one when their rays moved --keyframe-step
+// degrees, or --keyframe-tracks of them are lost), with the SIFT features of each keyframe; the keyframes up to
+// --max-gap apart (3 by default) and, with --loop-pairs, earlier keyframes of a similar bag of SIFT words are matched,
+// and the same sequence and bundle adjustment follow. Only the keyframes' features are kept (at most --max-keyframes).
+//
 // Nothing is written unless the whole chain succeeds; every output file is written to a temporary name in its
 // folder and renamed into place, so a reader never sees half a file.
 #include "cli_parse.hpp"
@@ -1585,9 +1592,9 @@ int main(int argc, char** argv)
     Options opt;
     CLI::App app{
         "omni_calibrate: self-calibration of an omnidirectional (fisheye, possibly > 180 degree) camera from a folder "
-        "of images of a rigid scene, after Micusik and Pajdla, CVPR 2003. No calibration target: the lens model "
-        "theta = a r / (1 + b r^2) and the camera motion come from feature matches between consecutive images "
-        "(sorted by file name). Writes calib.json: {\"camera\": {a, b, scale, center, radius, fov_deg}, \"pairs\": "
+        "of images (--images) or a video (--video) of a rigid scene, after Micusik and Pajdla, CVPR 2003. No "
+        "calibration target: the lens model theta = a r / (1 + b r^2) and the camera motion come from feature matches "
+        "between consecutive images (sorted by file name), or between keyframes of the video. Writes calib.json: {\"camera\": {a, b, scale, center, radius, fov_deg}, \"pairs\": "
         "[{i, j, R, t, inliers}] (X_j = R X_i + t, |t| = 1), \"poses\": [{index, image, R_cw, t_cw}] (X_cam = R_cw "
         "X_world + t_cw, frame 0 is the world), \"lens_std\": {fov_deg, ray_angle_deg} (after a bundle adjustment, or "
         "of the one pair of two images: the standard deviations of the view angle and of theta over the view field in "
