@@ -1437,6 +1437,9 @@ int runKeyframes(const Options& opt, Progress& progress)
             throw Failure("--center " + fmt("%g", opt.center[0]) + " " + fmt("%g", opt.center[1]) +
                           " must lie inside the frames (" + std::to_string(size.width) + "x" +
                           std::to_string(size.height) + ")");
+        if (opt.radius > std::hypot(size.width, size.height))
+            throw Failure("--radius " + fmt("%g", opt.radius) + " is larger than the frames' diagonal (" +
+                          fmt("%g", std::hypot(size.width, size.height)) + " px)");
         progress.stage("view field given: centre (" + fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) +
                        "), radius " + fmt("%.2f", vf.radius) + " px");
     }
