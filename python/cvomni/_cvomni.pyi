@@ -623,7 +623,7 @@ class KeyframeSelector:
     maxBackwardError (pixels), rimMargin (fraction of the radius left out at the rim), mask ((H, W) array,
     non-zero = usable pixels, or None).
     """
-    def __init__(self, camera: OmniCamera, minAngle: typing.SupportsFloat | typing.SupportsIndex = 5.0, minTrackedFraction: typing.SupportsFloat | typing.SupportsIndex = 0.5, maxFrameGap: typing.SupportsInt | typing.SupportsIndex = 0, maxCorners: typing.SupportsInt | typing.SupportsIndex = 300, minCornerDistance: typing.SupportsFloat | typing.SupportsIndex = 10.0, winSize: typing.SupportsInt | typing.SupportsIndex = 21, maxLevel: typing.SupportsInt | typing.SupportsIndex = 3, maxBackwardError: typing.SupportsFloat | typing.SupportsIndex = 1.0, rimMargin: typing.SupportsFloat | typing.SupportsIndex = 0.05, mask: typing.Any = None) -> None:
+    def __init__(self, camera: OmniCamera, minAngle: typing.SupportsFloat | typing.SupportsIndex = 10.0, minTrackedFraction: typing.SupportsFloat | typing.SupportsIndex = 0.5, maxFrameGap: typing.SupportsInt | typing.SupportsIndex = 0, maxCorners: typing.SupportsInt | typing.SupportsIndex = 300, minCornerDistance: typing.SupportsFloat | typing.SupportsIndex = 10.0, winSize: typing.SupportsInt | typing.SupportsIndex = 21, maxLevel: typing.SupportsInt | typing.SupportsIndex = 3, maxBackwardError: typing.SupportsFloat | typing.SupportsIndex = 1.0, rimMargin: typing.SupportsFloat | typing.SupportsIndex = 0.05, mask: typing.Any = None) -> None:
         ...
     def add(self, image: numpy.typing.ArrayLike) -> dict:
         """

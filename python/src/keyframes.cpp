@@ -48,7 +48,7 @@ non-zero = usable pixels, or None).
                  }
                  return std::make_unique<cv::omni::KeyframeSelector>(camera, p);
              }),
-             py::arg("camera"), py::arg("minAngle") = 5.0, py::arg("minTrackedFraction") = 0.5,
+             py::arg("camera"), py::arg("minAngle") = 10.0, py::arg("minTrackedFraction") = 0.5,
              py::arg("maxFrameGap") = 0, py::arg("maxCorners") = 300, py::arg("minCornerDistance") = 10.0,
              py::arg("winSize") = 21, py::arg("maxLevel") = 3, py::arg("maxBackwardError") = 1.0,
              py::arg("rimMargin") = 0.05, py::arg("mask") = py::none())

@@ -18,8 +18,9 @@ namespace omni {
 struct CV_EXPORTS KeyframeParams {
     /** A new keyframe when the median angle between the rays of the points tracked from the last keyframe and
     their rays in the current frame reaches this many degrees (the displacement on the sphere: a rotation's
-    angle, or the parallax of a translation). In (0, 180). */
-    double minAngle = 5.0;
+    angle, or the parallax of a translation). In (0, 180). 10 by default: with smaller steps (5 and 8 degrees) the
+    bundle adjustment of rendered turntables ended degrees off (docs/benchmarks.md, "Long videos"). */
+    double minAngle = 10.0;
     /** A new keyframe when fewer than this fraction of the points detected in the last keyframe are still
     tracked (the view changed too much for the tracks to follow: occlusion, fast motion). In [0, 1). */
     double minTrackedFraction = 0.5;
