@@ -1344,6 +1344,10 @@ std::vector<Keyframe> selectKeyframes(FrameSource& src, const cv::omni::ViewFiel
                       " frames): the tracked points moved less than --keyframe-step " + fmt("%g", opt.keyframeStep) +
                       " deg over it. Does the camera move? A smaller --keyframe-step takes smaller motions");
     progress.stage(std::to_string(keys.size()) + " keyframes of " + std::to_string(numFrames) + " frames");
+    if (keys.size() < 3)
+        progress.warn("only " + std::to_string(keys.size()) + " keyframes: one pair and no bundle adjustment. The "
+                      "tracked points moved little on the sphere (a short video, or a translation, whose median "
+                      "parallax grows slowly); a smaller --keyframe-step (e.g. 3) takes more keyframes");
     return keys;
 }
 
