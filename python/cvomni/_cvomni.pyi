@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -567,6 +567,16 @@ class BundleAdjustmentResult:
         The conflict exceeded fovPriorCheck: the result is the adjustment without the prior.
         """
     @property
+    def fovPriorProfiled(self) -> bool:
+        """
+        The two-fit test found a conflict and the profile of the cost at the prior's view angle decided it (fovPriorConflict is then the profile's).
+        """
+    @property
+    def fovProfileStdDev(self) -> float:
+        """
+        With fovPriorProfiled: the images' standard deviation of the view angle (degrees) along the profile of the cost; infinity otherwise.
+        """
+    @property
     def fovStdDev(self) -> float:
         """
         Degrees: standard deviation of the view angle at the radius; inf when the images leave the lens undetermined (no covariance), 0 when the lens is held.
@@ -607,6 +617,42 @@ class BundleAdjustmentResult:
     @property
     def t_cw(self) -> list:
         ...
+class KeyframeSelector:
+    """
+    Chooses the keyframes of a sequence (a video) one frame at a time, so that redundant frames are skipped.
+    
+    Corners detected in a keyframe inside the lens's view field are followed frame to frame by pyramidal
+    Lucas-Kanade optical flow (forward-backward checked). Through the lens (camera: the current guess, e.g. the
+    view field with the nominal view angle) every tracked point is a ray; a frame becomes the next keyframe when
+    fewer than minTrackedFraction of the keyframe's corners are still tracked, when the median angle between the
+    tracks' rays in the keyframe and now reaches minAngle degrees, or after maxFrameGap frames (0: no limit); the
+    first frame is always one. Memory does not grow with the sequence; nothing is random.
+    
+    The keyword arguments are the C++ KeyframeParams: minAngle (degrees, in (0, 180)), minTrackedFraction (in
+    [0, 1)), maxFrameGap (>= 0), maxCorners (>= 8), minCornerDistance (pixels), winSize (odd, >= 5), maxLevel,
+    maxBackwardError (pixels), rimMargin (fraction of the radius left out at the rim), mask ((H, W) array,
+    non-zero = usable pixels, or None).
+    """
+    def __init__(self, camera: OmniCamera, minAngle: typing.SupportsFloat | typing.SupportsIndex = 10.0, minTrackedFraction: typing.SupportsFloat | typing.SupportsIndex = 0.5, maxFrameGap: typing.SupportsInt | typing.SupportsIndex = 0, maxCorners: typing.SupportsInt | typing.SupportsIndex = 300, minCornerDistance: typing.SupportsFloat | typing.SupportsIndex = 10.0, winSize: typing.SupportsInt | typing.SupportsIndex = 21, maxLevel: typing.SupportsInt | typing.SupportsIndex = 3, maxBackwardError: typing.SupportsFloat | typing.SupportsIndex = 1.0, rimMargin: typing.SupportsFloat | typing.SupportsIndex = 0.05, mask: typing.Any = None) -> None:
+        ...
+    def add(self, image: numpy.typing.ArrayLike) -> dict:
+        """
+        Adds the next frame ((H, W) or (H, W, C) array, C = 1, 3 (BGR) or 4, uint8, uint16 or float in [0, 1]; every
+        frame of one size) and returns what was measured: {"keyframe": bool, "frame": its index, "medianAngle": the
+        median ray displacement (degrees) of the tracks since the last keyframe, "tracked", "detected" (the corners of
+        the last keyframe, the new one's for a keyframe), "reason": "first", "angle", "tracks", "gap" or ""}.
+        Raises ValueError on an empty image or one of another size than the first frame or the mask.
+        """
+    @property
+    def frames(self) -> int:
+        """
+        The number of frames added so far.
+        """
+    @property
+    def keyframes(self) -> list[int]:
+        """
+        The indices (among the frames added) of the keyframes so far, increasing.
+        """
 def buildTracks(points1: typing.Any, points2: typing.Any, pairFrames: typing.Any = None, masks: typing.Any = None, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray]:
     """
     Tracks from pairwise matches (union-find on (frame, pixel)) -> (frameIds, trackIds, pixels).
@@ -885,13 +931,6 @@ def polyeig(A0: numpy.typing.ArrayLike, A1: numpy.typing.ArrayLike, A2: numpy.ty
     
     Raises ValueError on mismatched sizes, non-square or empty matrices and non-finite entries.
     """
-@typing.overload
-def readCamera(path: str, format: typing.Any = None, index: typing.SupportsInt | typing.SupportsIndex = 0) -> OmniCamera:
-    """
-    Reads a camera from a calibration file: cvomni's calib.json or ground_truth.json (format 'cvomni'; None: detected
-    from the content). index picks a camera of a rig file. Raises ValueError naming the file and the key.
-    """
-@typing.overload
 def readCamera(path: os.PathLike | str | bytes, format: str | None = None, index: typing.SupportsInt | typing.SupportsIndex = 0) -> OmniCamera:
     """
     Reads a camera from a calibration file (format: one of cameraFileFormats(), or None to detect it from the content; index: the camera of a multi-camera file). The camera is in cvomni's pixel convention (pixel centres at +0.5); each format's own convention is converted. FileNotFoundError for a missing file, ValueError naming the file and the key for a bad one (missing key, unknown model, NaN, truncated, unknown format, index past the cameras).
