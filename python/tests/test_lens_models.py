@@ -120,5 +120,5 @@ def test_read_camera_reads_calib_json_and_rigs(tmp_path):
     (tmp_path / "nan.json").write_text(json.dumps({"camera": bad}).replace("NaN", "NaN"))
     with pytest.raises(ValueError):
         cvomni.readCamera(str(tmp_path / "nan.json"))
-    with pytest.raises(ValueError, match="cannot open"):
+    with pytest.raises(FileNotFoundError, match="missing.json': no such file"):
         cvomni.readCamera(str(tmp_path / "missing.json"))
