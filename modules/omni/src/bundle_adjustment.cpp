@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -222,6 +223,29 @@ std::vector<int> heldModelParams(lens::ModelId id, const std::vector<double>& p,
     }
     std::sort(held.begin(), held.end());
     return held;
+}
+
+/** A range a model's parameter must stay in (the ranges its checkParams accepts). */
+struct ParamBound {
+    int index;
+    double lo, hi;
+};
+
+/** The ranges of a model's parameters while the adjustment moves them (Ceres projects every step onto them): positive
+focal lengths, ds's xi in (-1, 1) and alpha in [0, 1), eucm's alpha in [0, 1) and beta > 0, mei's xi >= 0,
+radial_poly's k1 and aspect ratio positive. Without them a weakly determined direction (ds's xi, alpha and focal
+length trade against each other over a wide field) walks out of the model. */
+std::vector<ParamBound> modelParamBounds(lens::ModelId id)
+{
+    const double eps = 1e-6, big = std::numeric_limits<double>::max();
+    switch (id) {
+    case lens::ModelId::KannalaBrandt: return {{0, eps, big}, {1, eps, big}};
+    case lens::ModelId::DoubleSphere: return {{0, eps, big}, {1, eps, big}, {4, -1 + eps, 1 - eps}, {5, 0, 1 - eps}};
+    case lens::ModelId::Eucm: return {{0, eps, big}, {1, eps, big}, {4, 0, 1 - eps}, {5, eps, big}};
+    case lens::ModelId::Mei: return {{0, 0, big}, {1, eps, big}, {2, eps, big}};
+    case lens::ModelId::RadialPoly: return {{0, eps, big}, {6, eps, big}};
+    default: return {};
+    }
 }
 
 /** The hard field-of-view constraint: the lens (a, b) moves on the line a = (1 + b R^2) theta_m / R, the
@@ -723,6 +747,10 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
                 heldManifold.reset(new ceres::SubsetManifold(n, held));
                 problem.SetManifold(lensBlock, heldManifold.get());
             }
+            for (const ParamBound& b : modelParamBounds(s.model)) {
+                problem.SetParameterLowerBound(lensBlock, b.index, std::min(b.lo, s.params[b.index]));
+                problem.SetParameterUpperBound(lensBlock, b.index, std::max(b.hi, s.params[b.index]));
+            }
             if (params.fovPriorSigma > 0)
                 prior = problem.AddResidualBlock(modelFovPriorCost(s, cam0, params), nullptr,
                                                  std::vector<double*>{lensBlock});
@@ -743,7 +771,7 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
         problem.SetParameterLowerBound(s.lens, 1, -0.999 / (R * R));
         problem.SetParameterUpperBound(s.lens, 1, 0.999 / (R * R));
     }
-    if (!params.refineCenter)
+    if (s.paper && !params.refineCenter) // the other models hold their principal point in their own block (above)
         problem.SetParameterBlockConstant(s.centre);
 
     ceres::Solver::Options so;
@@ -1244,26 +1272,57 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
     return out;
 }
 
-/** The Bayesian information criterion of an adjustment over all its observations: 2K ln(cost / 2K) + k ln(2K), the
-cost the squared errors truncated at the threshold (an observation left out counts as an outlier), k the free lens
-parameters. */
-double informationCriterion(const BundleAdjustmentResult& r, const BundleAdjustmentParams& params)
+/** The Bayesian information criterion of an adjustment over the observations of mask: 2K ln(cost / 2K) + k ln(2K), the
+cost the squared errors truncated at the threshold, K the observations, k the free lens parameters. The candidates of
+"auto" are compared over one mask, the observations every one of them reconstructs: an observation one candidate
+leaves out would cost it the whole truncation (threshold^2, some twenty times the noise's squared error), and a few
+tracks more or less (parallax, track length) outweigh the parameters' penalty. */
+double informationCriterion(const BundleAdjustmentResult& r, const std::vector<uchar>& mask,
+                            const BundleAdjustmentParams& params)
 {
-    const int K = r.errors.rows;
     const double thr2 = params.threshold > 0 ? params.threshold * params.threshold : DBL_MAX;
     double cost = 0;
-    for (int k = 0; k < K; ++k) {
-        const double e = r.errors.at<double>(k);
-        cost += e >= 0 ? std::min(e * e, thr2) : thr2;
-    }
+    int K = 0;
+    for (int k = 0; k < r.errors.rows; ++k)
+        if (mask[k]) {
+            const double e = r.errors.at<double>(k);
+            cost += std::min(e * e, thr2);
+            ++K;
+        }
     lens::ModelId id = lens::ModelId::Division;
     lens::modelIdOf(r.camera.model, id);
     const bool paper = r.camera.model == "division" || r.camera.model == "equidistant";
     const int k = paper ? 2 + (params.refineCenter ? 2 : 0)
                         : static_cast<int>(r.camera.params.size() -
                                            heldModelParams(id, r.camera.params, params.refineCenter).size());
-    const double n = 2.0 * K;
+    const double n = 2.0 * std::max(K, 1);
     return n * std::log(std::max(cost, 1e-300) / n) + k * std::log(n);
+}
+
+} // namespace
+
+namespace {
+
+/** The adjustment in the target model from a camera of any model: the camera converted into it (convertCamera), then
+adjusted. ds goes through eucm: its xi, alpha and focal length trade against each other, and the ds lens nearest a
+division lens lies between the two basins real lenses fall in (xi near 0, and xi past its bound 1), where the
+adjustment stalls on the bound of xi (measured on a TUM-VI-like lens: 1.6 deg from the division lens, 0.1 deg through
+eucm). The adjusted eucm lens is close to the right basin (ds with xi = 0 is eucm with beta = 1). */
+BundleAdjustmentResult adjustAs(InputArray frameIds, InputArray trackIds, InputArray pixels, const OmniCamera& from,
+                                const std::string& target, const std::vector<Matx33d>& R_cw,
+                                const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
+{
+    if (target == "ds" && from.model != "ds" && from.model != "eucm") {
+        const BundleAdjustmentResult eucm = adjustAs(frameIds, trackIds, pixels, from, "eucm", R_cw, t_cw, params);
+        BundleAdjustmentResult r = adjustAs(frameIds, trackIds, pixels, eucm.camera, "ds", eucm.R_cw, eucm.t_cw, params);
+        r.initialRms = eucm.initialRms;
+        r.iterations += eucm.iterations;
+        return r;
+    }
+    OmniCamera c = from;
+    if (target != from.model)
+        convertCamera(from, target, c);
+    return adjustInModel(frameIds, trackIds, pixels, c, R_cw, t_cw, params);
 }
 
 } // namespace
@@ -1278,33 +1337,41 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     if (start.model == "equidistant")
         start.model = "division"; // the adjustment frees b
     const std::string target = params.lensModel.empty() ? start.model : params.lensModel;
-    if (target != "auto") {
-        if (target != start.model)
-            convertCamera(camera, target, start);
-        return adjustInModel(frameIds, trackIds, pixels, start, R_cw, t_cw, params);
-    }
-    // "auto": the division lens first, then the richer models from it, the one of the least information criterion.
-    if (start.model != "division")
-        convertCamera(camera, "division", start);
-    BundleAdjustmentResult best = adjustInModel(frameIds, trackIds, pixels, start, R_cw, t_cw, params);
-    double bestScore = informationCriterion(best, params);
-    const BundleAdjustmentResult division = best;
-    for (const char* model : {"kb", "ds", "eucm"}) {
+    if (target != "auto")
+        return adjustAs(frameIds, trackIds, pixels, start, target, R_cw, t_cw, params);
+    // "auto": the division lens first, then the richer models from it (ds from eucm's result, see adjustAs), the one
+    // of the least information criterion over the observations all of them reconstruct.
+    std::vector<BundleAdjustmentResult> results{
+        adjustAs(frameIds, trackIds, pixels, start, "division", R_cw, t_cw, params)};
+    int eucm = -1;
+    for (const char* model : {"kb", "eucm", "ds"}) {
+        const bool fromEucm = std::string(model) == "ds";
+        if (fromEucm && eucm < 0)
+            continue; // eucm could not hold the lens
+        const BundleAdjustmentResult& from = results[fromEucm ? eucm : 0];
         try {
-            OmniCamera c;
-            convertCamera(division.camera, model, c);
-            BundleAdjustmentResult r = adjustInModel(frameIds, trackIds, pixels, c, division.R_cw, division.t_cw,
-                                                     params);
-            const double score = informationCriterion(r, params);
-            if (score < bestScore) {
-                bestScore = score;
-                best = r;
-            }
+            results.push_back(
+                adjustAs(frameIds, trackIds, pixels, from.camera, model, from.R_cw, from.t_cw, params));
+            if (std::string(model) == "eucm")
+                eucm = static_cast<int>(results.size()) - 1;
         } catch (const cv::Exception&) {
             // a model that cannot hold this lens is not a candidate
         }
     }
-    return best;
+    std::vector<uchar> mask(results[0].errors.rows, 1);
+    for (const BundleAdjustmentResult& r : results)
+        for (int k = 0; k < r.errors.rows; ++k)
+            mask[k] = mask[k] && r.errors.at<double>(k) >= 0;
+    size_t best = 0;
+    double bestScore = DBL_MAX;
+    for (size_t c = 0; c < results.size(); ++c) {
+        const double score = informationCriterion(results[c], mask, params);
+        if (score < bestScore) {
+            bestScore = score;
+            best = c;
+        }
+    }
+    return results[best];
 }
 
 namespace {

@@ -76,10 +76,14 @@ struct CV_EXPORTS BundleAdjustmentParams {
     /** The lens model the adjustment estimates (opencv2/omni/lens.hpp): empty (the default) the camera's own; a model
     name ("division", "kb", "ds", "eucm", ...): the camera is first converted into it (convertCamera), then adjusted
     in it, its parameters (the principal point among them only with refineCenter) together with the poses and
-    points; "auto": the division lens, then kb, ds and eucm started from its result, and the one with the least
-    Bayesian information criterion over the observations (2K ln(cost / 2K) + k ln(2K), the squared errors truncated
-    at the threshold, k the free lens parameters) is returned. The exact prior (fovPriorSigma < 0) is the division
-    lens's alone; for the other models the soft prior is on twice the mean ray angle over the view field's rim. */
+    points, each kept within the range of the model (positive focal lengths, ds's xi in (-1, 1), ...). "ds" is
+    reached through "eucm" (the camera adjusted in eucm first, its result converted into ds and adjusted again): the
+    ds lens nearest a division lens lies where the adjustment stalls on the bound of xi. "auto": the division lens,
+    then kb and eucm started from its result and ds from eucm's, and the one with the least Bayesian information
+    criterion is returned: 2K ln(cost / 2K) + k ln(2K) over the K observations that every candidate reconstructs, the
+    squared errors truncated at the threshold, k the free lens parameters. The exact prior (fovPriorSigma < 0) is
+    the division lens's alone; for the other models the soft prior is on twice the mean ray angle over the view
+    field's rim. */
     std::string lensModel;
 };
 
