@@ -1344,7 +1344,7 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     std::vector<BundleAdjustmentResult> results{
         adjustAs(frameIds, trackIds, pixels, start, "division", R_cw, t_cw, params)};
     int eucm = -1;
-    for (const char* model : {"kb", "eucm", "ds"}) {
+    for (const char* model : {"kb", "radial_poly", "eucm", "ds"}) {
         const bool fromEucm = std::string(model) == "ds";
         if (fromEucm && eucm < 0)
             continue; // eucm could not hold the lens

@@ -79,7 +79,7 @@ struct CV_EXPORTS BundleAdjustmentParams {
     points, each kept within the range of the model (positive focal lengths, ds's xi in (-1, 1), ...). "ds" is
     reached through "eucm" (the camera adjusted in eucm first, its result converted into ds and adjusted again): the
     ds lens nearest a division lens lies where the adjustment stalls on the bound of xi. "auto": the division lens,
-    then kb and eucm started from its result and ds from eucm's, and the one with the least Bayesian information
+    then kb, radial_poly and eucm started from its result and ds from eucm's, and the one with the least Bayesian information
     criterion is returned: 2K ln(cost / 2K) + k ln(2K) over the K observations that every candidate reconstructs, the
     squared errors truncated at the threshold, k the free lens parameters. The exact prior (fovPriorSigma < 0) is
     the division lens's alone; for the other models the soft prior is on twice the mean ray angle over the view
