@@ -613,9 +613,12 @@ const char* approachName(int a)
 }
 
 Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf, const Options& opt,
-                 const std::vector<Frame>& frames, Progress& progress)
+                 const std::vector<Frame>& frames, cv::Size size, Progress& progress)
 {
     OmniCamera camera0 = vf.camera(opt.fov);
+    // The image size: radial_poly's principal point is relative to the image centre (--lens-model radial_poly, auto).
+    camera0.width = size.width;
+    camera0.height = size.height;
     cv::Mat pairFrames(static_cast<int>(m.frames.size()), 2, CV_32S);
     for (size_t k = 0; k < m.frames.size(); ++k) {
         pairFrames.at<int>(static_cast<int>(k), 0) = m.frames[k][0];
@@ -1061,7 +1064,7 @@ int run(const Options& opt)
     }
 
     const Matches m = matchPairs(frames, vf, usablePixels(mask, seq, progress), opt, size, progress);
-    const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, progress);
+    const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, size, progress);
     writeOutputs(opt, res, frames, size, progress);
     writeExports(opt, res.camera, size, progress);
     if (!opt.quiet)

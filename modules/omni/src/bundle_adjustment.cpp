@@ -1466,6 +1466,8 @@ bool equidistantStart(const std::vector<Mat>& P1, const std::vector<Mat>& P2, co
         return false;
     st.camera = OmniCamera::fromViewField(c.center, c.radius, fovDeg, c.scale);
     st.camera.affine = c.affine;
+    st.camera.width = c.width; // radial_poly's principal point is relative to the image centre
+    st.camera.height = c.height;
     st.pairs = initial.pairs;
     int valid = 0;
     for (size_t k = 0; k < P1.size(); ++k) {
