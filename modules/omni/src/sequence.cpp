@@ -320,6 +320,8 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
     const std::vector<Vec2i> frames = detail::pairFrameIndices(pairFrames, numPairs);
     OmniCamera prior = OmniCamera::fromViewField(camera0.center, camera0.radius, camera0.fov, camera0.scale);
     prior.affine = camera0.affine;
+    prior.width = camera0.width; // the image size goes on to the adjustment (radial_poly's principal point needs it)
+    prior.height = camera0.height;
     prior.validate();
     if (!(params.threshold >= 0 && std::isfinite(params.threshold)))
         CV_Error(Error::StsOutOfRange,
