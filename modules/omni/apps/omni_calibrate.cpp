@@ -603,6 +603,17 @@ void reportLensStd(const Result& res, double priorSigma, Progress& progress)
                       "translation");
 }
 
+/** The lens in words: "a A, b B" for the paper's models, "MODEL P1, P2, ..." (its parameters) for the others. */
+std::string lensText(const OmniCamera& c, const char* numberFormat, const char* separator)
+{
+    if (c.model == "division" || c.model == "equidistant")
+        return std::string("a ") + fmt(numberFormat, c.a) + separator + "b " + fmt(numberFormat, c.b);
+    std::string s = c.model;
+    for (size_t k = 0; k < c.params.size(); ++k)
+        s += (k ? ", " : " ") + fmt("%.6g", c.params[k]);
+    return s;
+}
+
 const char* approachName(int a)
 {
     switch (a) {
@@ -728,8 +739,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                               fmt("%.1f", ba.fovPriorConflict) + " standard deviations from --fov " +
                               fmt("%.2f", opt.fov) + " (--fov-sigma " + fmt("%g", opt.fovSigma) +
                               "): the prior was not used; check --fov");
-            progress.stage("adjusted lens: a " + fmt("%.5f", res.camera.a) + ", b " + fmt("%.5f", res.camera.b) +
-                           ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
+            progress.stage("adjusted lens: " + lensText(res.camera, "%.5f", ", ") + ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
                            " px over " + std::to_string(ba.numInliers) + " observations (" + fmt("%.1f", secsBa) +
                            " s)");
             reportLensStd(res, ba.fovPriorDropped ? 0.0 : opt.fovSigma, progress);
@@ -1068,7 +1078,7 @@ int run(const Options& opt)
     writeOutputs(opt, res, frames, size, progress);
     writeExports(opt, res.camera, size, progress);
     if (!opt.quiet)
-        std::cout << "a " << fmt("%.6f", res.camera.a) << "  b " << fmt("%.6f", res.camera.b) << "  view angle "
+        std::cout << lensText(res.camera, "%.6f", "  ") << "  view angle "
                   << fmt("%.3f", res.camera.fov) << " deg  centre (" << fmt("%.2f", res.camera.center.x) << ", "
                   << fmt("%.2f", res.camera.center.y) << ")  radius " << fmt("%.2f", res.camera.radius) << "  pairs "
                   << res.pairs.size() << "/" << frames.size() - 1
