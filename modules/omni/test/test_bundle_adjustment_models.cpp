@@ -139,6 +139,32 @@ TEST(BundleAdjustmentModels, KannalaBrandtRecoveredFromTheDivisionLens)
     EXPECT_LT(kb.finalRms, 0.4);
 }
 
+TEST(BundleAdjustmentModels, RadialPolyOfWoodScapeRecoveredFromTheDivisionLens)
+{
+    // WoodScape's front camera at 0.8 of its size: its principal point is relative to the image centre, so the
+    // adjustment needs the camera's image size.
+    const OmniCamera truth = OmniCamera::fromModel(
+        "radial_poly", {339.749 * 0.8, -31.988 * 0.8, 48.275 * 0.8, -7.201 * 0.8, 3.942 * 0.8, -3.093 * 0.8, 1.0}, 1024,
+        773, -1, 190.0);
+    const Scene s = makeScene(truth, 10, 0.3, 25);
+    double fitErr = 0;
+    const BundleAdjustmentResult r = adjustFromDivision(s, "radial_poly", fitErr);
+    const double err = maxRayAngleBetween(s.camera, r.camera);
+    std::printf("WoodScape radial_poly: division fit %.3f deg, radial_poly BA %.4f deg (rms %.3f px)\n", fitErr, err,
+                r.finalRms);
+    EXPECT_EQ(r.camera.model, "radial_poly");
+    EXPECT_GT(fitErr, 0.3);
+    EXPECT_LT(err, 0.1);
+    EXPECT_LT(err, 0.25 * fitErr);
+    OmniCamera division;
+    convertCamera(s.camera, "division", division);
+    division.width = division.height = 0;
+    BundleAdjustmentParams p;
+    p.lensModel = "radial_poly";
+    expectThrowsWith([&] { bundleAdjustOmni(s.frames, s.tracks, s.pixels, division, s.R_cw, s.t_cw, p); },
+                     "image size");
+}
+
 TEST(BundleAdjustmentModels, AutoKeepsDivisionOnDivisionDataAndLeavesItOnOthers)
 {
     const Scene sd = makeScene(sequenceCamera(), 10, 0.3, 23);
