@@ -189,3 +189,24 @@ def test_the_sequence_sample_reports_lens_and_trajectory(turntable):
     assert m, proc.stdout
     assert float(m.group(2)) < 1.0, proc.stdout
     assert len(re.findall(r"pair \d+-\d+: rotation error [0-9.]+ deg", proc.stdout)) == TURNTABLE["frames"] - 1
+
+
+
+def test_lens_models_other_than_division(calibrated, turntable, omni_calibrate, tmp_path):
+    # --lens-model radial_poly: its principal point is relative to the image centre, so the adjustment needs the
+    # image size (it failed without it: "radial_poly needs the image size"). The lens is adjusted in the model (the
+    # summary line prints its parameters) and stays within issue 4's degree of the rendered division lens.
+    import cvomni
+
+    out = tmp_path / "calib_rp.json"
+    proc = subprocess.run([omni_calibrate, "--images", str(calibrated["images"]), "--fov", str(TURNTABLE["fov"]),
+                           "--lens-model", "radial_poly", "--out", str(out), "--seed", "0"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert "bundle adjustment failed" not in proc.stderr and "no bundle adjustment in it" not in proc.stderr, \
+        proc.stderr
+    assert proc.stdout.startswith("radial_poly "), proc.stdout
+    est = cvomni.readCamera(str(out))
+    truth = cvomni.readCamera(str(turntable / "ground_truth.json"))
+    assert est.model == "radial_poly"
+    assert cvomni.maxRayAngleBetween(truth, est) < 1.0
