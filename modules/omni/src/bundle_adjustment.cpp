@@ -1306,15 +1306,16 @@ namespace {
 /** The adjustment in the target model from a camera of any model: the camera converted into it (convertCamera), then
 adjusted. ds goes through eucm: its xi, alpha and focal length trade against each other, and the ds lens nearest a
 division lens lies between the two basins real lenses fall in (xi near 0, and xi past its bound 1), where the
-adjustment stalls on the bound of xi (measured on a TUM-VI-like lens: 1.6 deg from the division lens, 0.1 deg through
-eucm). The adjusted eucm lens is close to the right basin (ds with xi = 0 is eucm with beta = 1). */
+adjustment stalls on the bound of xi (measured on a TUM-VI-like lens: 1.6 deg from the division lens, 0.055 deg
+through eucm). The adjusted eucm lens is close to the right basin (ds with xi = 0 is eucm with beta = 1). */
 BundleAdjustmentResult adjustAs(InputArray frameIds, InputArray trackIds, InputArray pixels, const OmniCamera& from,
                                 const std::string& target, const std::vector<Matx33d>& R_cw,
                                 const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
 {
     if (target == "ds" && from.model != "ds" && from.model != "eucm") {
         const BundleAdjustmentResult eucm = adjustAs(frameIds, trackIds, pixels, from, "eucm", R_cw, t_cw, params);
-        BundleAdjustmentResult r = adjustAs(frameIds, trackIds, pixels, eucm.camera, "ds", eucm.R_cw, eucm.t_cw, params);
+        BundleAdjustmentResult r =
+            adjustAs(frameIds, trackIds, pixels, eucm.camera, "ds", eucm.R_cw, eucm.t_cw, params);
         r.initialRms = eucm.initialRms;
         r.iterations += eucm.iterations;
         return r;

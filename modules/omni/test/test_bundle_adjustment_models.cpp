@@ -1,7 +1,8 @@
 // Bundle adjustment in the lens models other than the paper's (BundleAdjustmentParams::lensModel): from the division
-// lens convertCamera fits to a double-sphere (TUM-VI-like) or a Kannala-Brandt lens, and from perturbed poses, the
-// adjustment in that model recovers the lens well below the division model's own error; "auto" keeps division on
-// division data and picks a richer model on the others; the covariance of the model's parameters; bad model names.
+// lens convertCamera fits to a double-sphere (TUM-VI-like), a Kannala-Brandt or a radial_poly (WoodScape) lens, and
+// from perturbed poses, the adjustment in that model recovers the lens well below the division model's own error;
+// "auto" keeps division on division data and picks a richer model on the others; the covariance of the model's
+// parameters; bad model names.
 #include "expect_error.hpp"
 #include "opencv2/omni/bundle_adjustment.hpp"
 #include "opencv2/omni/lens.hpp"
@@ -175,13 +176,15 @@ TEST(BundleAdjustmentModels, AutoKeepsDivisionOnDivisionDataAndLeavesItOnOthers)
 
     const Scene sds = makeScene(tumviCamera(), 10, 0.3, 21);
     const BundleAdjustmentResult onDs = adjustFromDivision(sds, "auto", fitErr);
-    std::printf("auto on ds data: %s, %.4f deg\n", onDs.camera.model.c_str(), maxRayAngleBetween(sds.camera, onDs.camera));
+    std::printf("auto on ds data: %s, %.4f deg\n", onDs.camera.model.c_str(),
+                maxRayAngleBetween(sds.camera, onDs.camera));
     EXPECT_NE(onDs.camera.model, "division");
     EXPECT_LT(maxRayAngleBetween(sds.camera, onDs.camera), 0.1);
 
     const Scene skb = makeScene(kbCamera(), 10, 0.3, 22);
     const BundleAdjustmentResult onKb = adjustFromDivision(skb, "auto", fitErr);
-    std::printf("auto on kb data: %s, %.4f deg\n", onKb.camera.model.c_str(), maxRayAngleBetween(skb.camera, onKb.camera));
+    std::printf("auto on kb data: %s, %.4f deg\n", onKb.camera.model.c_str(),
+                maxRayAngleBetween(skb.camera, onKb.camera));
     EXPECT_NE(onKb.camera.model, "division");
     EXPECT_LT(maxRayAngleBetween(skb.camera, onKb.camera), 0.1);
 }
