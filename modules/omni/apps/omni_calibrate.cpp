@@ -725,6 +725,17 @@ void reportLensStd(const Result& res, double priorSigma, Progress& progress)
                       "translation");
 }
 
+/** The lens in words: "a A, b B" for the paper's models, "MODEL P1, P2, ..." (its parameters) for the others. */
+std::string lensText(const OmniCamera& c, const char* numberFormat, const char* separator)
+{
+    if (c.model == "division" || c.model == "equidistant")
+        return std::string("a ") + fmt(numberFormat, c.a) + separator + "b " + fmt(numberFormat, c.b);
+    std::string s = c.model;
+    for (size_t k = 0; k < c.params.size(); ++k)
+        s += (k ? ", " : " ") + fmt("%.6g", c.params[k]);
+    return s;
+}
+
 const char* approachName(int a)
 {
     switch (a) {
@@ -735,9 +746,12 @@ const char* approachName(int a)
 }
 
 Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf, const Options& opt,
-                 const std::vector<Frame>& frames, Progress& progress)
+                 const std::vector<Frame>& frames, cv::Size size, Progress& progress)
 {
     OmniCamera camera0 = vf.camera(opt.fov);
+    // The image size: radial_poly's principal point is relative to the image centre (--lens-model radial_poly, auto).
+    camera0.width = size.width;
+    camera0.height = size.height;
     cv::Mat pairFrames(static_cast<int>(m.frames.size()), 2, CV_32S);
     for (size_t k = 0; k < m.frames.size(); ++k) {
         pairFrames.at<int>(static_cast<int>(k), 0) = m.frames[k][0];
@@ -851,8 +865,7 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                                                          fmt("%.2f", ba.fovProfileStdDev) +
                                                          " deg along the profile of the cost)"
                                                    : std::string()));
-            progress.stage("adjusted lens: a " + fmt("%.5f", res.camera.a) + ", b " + fmt("%.5f", res.camera.b) +
-                           ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
+            progress.stage("adjusted lens: " + lensText(res.camera, "%.5f", ", ") + ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
                            " px over " + std::to_string(ba.numInliers) + " observations (" + fmt("%.1f", secsBa) +
                            " s)");
             reportLensStd(res, ba.fovPriorDropped ? 0.0 : opt.fovSigma, progress);
@@ -1619,11 +1632,11 @@ int run(const Options& opt)
     }
 
     const Matches m = matchPairs(frames, vf, usablePixels(mask, seq, progress), opt, size, progress);
-    const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, progress);
+    const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, size, progress);
     writeOutputs(opt, res, frames, size, progress);
     writeExports(opt, res.camera, size, progress);
     if (!opt.quiet)
-        std::cout << "a " << fmt("%.6f", res.camera.a) << "  b " << fmt("%.6f", res.camera.b) << "  view angle "
+        std::cout << lensText(res.camera, "%.6f", "  ") << "  view angle "
                   << fmt("%.3f", res.camera.fov) << " deg  centre (" << fmt("%.2f", res.camera.center.x) << ", "
                   << fmt("%.2f", res.camera.center.y) << ")  radius " << fmt("%.2f", res.camera.radius) << "  pairs "
                   << res.pairs.size() << "/" << frames.size() - 1
