@@ -865,7 +865,8 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
                                                          fmt("%.2f", ba.fovProfileStdDev) +
                                                          " deg along the profile of the cost)"
                                                    : std::string()));
-            progress.stage("adjusted lens: " + lensText(res.camera, "%.5f", ", ") + ", reprojection RMS " + fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
+            progress.stage("adjusted lens: " + lensText(res.camera, "%.5f", ", ") + ", reprojection RMS " +
+                           fmt("%.3f", ba.initialRms) + " -> " + fmt("%.3f", ba.finalRms) +
                            " px over " + std::to_string(ba.numInliers) + " observations (" + fmt("%.1f", secsBa) +
                            " s)");
             reportLensStd(res, ba.fovPriorDropped ? 0.0 : opt.fovSigma, progress);
@@ -1531,11 +1532,11 @@ int runKeyframes(const Options& opt, Progress& progress)
         frames.push_back({src->path(k.index), src->name(k.index), k.index});
     const int maxGap = opt.maxGapGiven ? opt.maxGap : 3;
     const Matches m = matchKeyframes(keys, frames, mp, opt, maxGap, progress);
-    const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, progress);
+    const Result res = calibrate(m, static_cast<int>(frames.size()), vf, opt, frames, size, progress);
     writeOutputs(opt, res, frames, size, progress, numFrames);
     writeExports(opt, res.camera, size, progress);
     if (!opt.quiet)
-        std::cout << "a " << fmt("%.6f", res.camera.a) << "  b " << fmt("%.6f", res.camera.b) << "  view angle "
+        std::cout << lensText(res.camera, "%.6f", "  ") << "  view angle "
                   << fmt("%.3f", res.camera.fov) << " deg  centre (" << fmt("%.2f", res.camera.center.x) << ", "
                   << fmt("%.2f", res.camera.center.y) << ")  radius " << fmt("%.2f", res.camera.radius) << "  pairs "
                   << res.pairs.size() << "  keyframes " << frames.size() << "/" << numFrames
