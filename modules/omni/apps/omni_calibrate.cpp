@@ -745,6 +745,17 @@ const char* approachName(int a)
     }
 }
 
+/** A view field given by --center and --radius must lie in the images (`what`: "images" or "frames"). */
+void checkGivenViewField(const Options& opt, cv::Size size, const std::string& what)
+{
+    if (!(opt.center[0] >= 0 && opt.center[0] <= size.width && opt.center[1] >= 0 && opt.center[1] <= size.height))
+        throw Failure("--center " + fmt("%g", opt.center[0]) + " " + fmt("%g", opt.center[1]) + " must lie inside the " +
+                      what + " (" + std::to_string(size.width) + "x" + std::to_string(size.height) + ")");
+    if (opt.radius > std::hypot(size.width, size.height))
+        throw Failure("--radius " + fmt("%g", opt.radius) + " is larger than the " + what + "' diagonal (" +
+                      fmt("%g", std::hypot(size.width, size.height)) + " px)");
+}
+
 Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf, const Options& opt,
                  const std::vector<Frame>& frames, cv::Size size, Progress& progress)
 {
@@ -1504,13 +1515,7 @@ int runKeyframes(const Options& opt, Progress& progress)
     int numFrames = 0;
     const cv::omni::ViewField vf = videoViewField(*src, opt, mask, size, seq, numFrames, progress);
     if (opt.radius > 0) {
-        if (!(opt.center[0] >= 0 && opt.center[0] <= size.width && opt.center[1] >= 0 && opt.center[1] <= size.height))
-            throw Failure("--center " + fmt("%g", opt.center[0]) + " " + fmt("%g", opt.center[1]) +
-                          " must lie inside the frames (" + std::to_string(size.width) + "x" +
-                          std::to_string(size.height) + ")");
-        if (opt.radius > std::hypot(size.width, size.height))
-            throw Failure("--radius " + fmt("%g", opt.radius) + " is larger than the frames' diagonal (" +
-                          fmt("%g", std::hypot(size.width, size.height)) + " px)");
+        checkGivenViewField(opt, size, "frames");
         progress.stage("view field given: centre (" + fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) +
                        "), radius " + fmt("%.2f", vf.radius) + " px");
     }
@@ -1609,13 +1614,7 @@ int run(const Options& opt)
     const std::vector<cv::omni::ViewField> fields = readAllImages(frames, !given, ok, size, mask, seq, progress);
     cv::omni::ViewField vf;
     if (given) {
-        if (!(opt.center[0] >= 0 && opt.center[0] <= size.width && opt.center[1] >= 0 && opt.center[1] <= size.height))
-            throw Failure("--center " + fmt("%g", opt.center[0]) + " " + fmt("%g", opt.center[1]) +
-                          " must lie inside the images (" + std::to_string(size.width) + "x" +
-                          std::to_string(size.height) + ")");
-        if (opt.radius > std::hypot(size.width, size.height))
-            throw Failure("--radius " + fmt("%g", opt.radius) + " is larger than the images' diagonal (" +
-                          fmt("%g", std::hypot(size.width, size.height)) + " px)");
+        checkGivenViewField(opt, size, "images");
         vf.center = cv::Point2d(opt.center[0], opt.center[1]);
         vf.radius = opt.radius;
         progress.stage("view field given: centre (" + fmt("%.2f", vf.center.x) + ", " + fmt("%.2f", vf.center.y) +
