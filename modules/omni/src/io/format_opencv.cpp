@@ -46,6 +46,9 @@ FileStorage openYaml(const std::string& text, const std::string& path)
         fs.open(text, FileStorage::READ | FileStorage::MEMORY | FileStorage::FORMAT_YAML);
     } catch (const cv::Exception& e) {
         fileError(path, "", "not a valid OpenCV FileStorage YAML (" + e.err + ")");
+    } catch (const std::exception& e) {
+        // OpenCV's parser lets some malformed input through as std::length_error and the like (found by fuzzing).
+        fileError(path, "", std::string("not a valid OpenCV FileStorage YAML (") + e.what() + ")");
     }
     if (!fs.isOpened())
         fileError(path, "", "not a valid OpenCV FileStorage YAML");
