@@ -299,7 +299,7 @@ def main(argv=None) -> int:
     from .cluster import open_client  # noqa: PLC0415
     from .folder_lock import FolderLock, FolderLockedError  # noqa: PLC0415
     from .sweep import write_tables  # noqa: PLC0415
-    from .tasks import atomic_write_text, run_tasks  # noqa: PLC0415
+    from .tasks import atomic_write_text, report, run_tasks  # noqa: PLC0415
     p, args = parse_args(argv)
     out = Path(args.out)
     try:
@@ -327,14 +327,7 @@ def main(argv=None) -> int:
         written = write_tables(rows, out, "index", INDEX_COLUMNS)
         sheet = contact_sheet(rows, out)
         written += [sheet] if sheet else []
-        print(f"cvomni.dataset: {stats.computed} sequence(s) rendered, {stats.skipped} finished earlier, "
-              f"{len(stats.failed)} failed, {stats.seconds:.1f} s; wrote " + ", ".join(str(w) for w in written),
-              file=sys.stderr)
-        if stats.failed:
-            print(f"cvomni.dataset: {len(stats.failed)} task(s) failed; rerun the same command to retry them",
-                  file=sys.stderr)
-            return 1
-        return 0
+        return report("cvomni.dataset", stats, written, "sequence(s) rendered")
     finally:
         signal.signal(signal.SIGTERM, old)
         lock.release()

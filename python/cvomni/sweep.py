@@ -388,7 +388,7 @@ def main(argv=None) -> int:
     from . import sweep as this  # the importable module (not __main__), so that the workers can load its functions
     from .cluster import open_client  # noqa: PLC0415
     from .folder_lock import FolderLock, FolderLockedError  # noqa: PLC0415
-    from .tasks import atomic_write_text, run_tasks  # noqa: PLC0415
+    from .tasks import atomic_write_text, report, run_tasks  # noqa: PLC0415
     p, args = parse_args(argv)
     if "sequence" in args.kinds and (args.build is not None or not (args.scheduler or args.slurm)):
         # (remote workers find their own unless --build is given)
@@ -425,14 +425,7 @@ def main(argv=None) -> int:
         written += write_tables(summary, out, "summary", ("kind",) + AXES + ("pairs", "frames", "method", "trials") +
                                 METRICS + ("seconds",))
         written += plot(summary, out)
-        print(f"cvomni.sweep: {stats.computed} task(s) computed, {stats.skipped} finished earlier, "
-              f"{len(stats.failed)} failed, {stats.seconds:.1f} s; wrote " + ", ".join(str(w) for w in written),
-              file=sys.stderr)
-        if stats.failed:
-            print(f"cvomni.sweep: {len(stats.failed)} task(s) failed; rerun the same command to retry them",
-                  file=sys.stderr)
-            return 1
-        return 0
+        return report("cvomni.sweep", stats, written)
     finally:
         signal.signal(signal.SIGTERM, old)
         lock.release()

@@ -146,6 +146,17 @@ class RunStats:
     seconds: float = 0.0
 
 
+
+def report(name: str, stats: RunStats, written, done: str = "task(s) computed") -> int:
+    """The closing lines of a run on stderr (what was computed, skipped and failed, and the files written); the
+    command's exit code: 1 when a task failed (a rerun of the same command retries them), 0 otherwise."""
+    print(f"{name}: {stats.computed} {done}, {stats.skipped} finished earlier, {len(stats.failed)} failed, "
+          f"{stats.seconds:.1f} s; wrote " + ", ".join(str(w) for w in written), file=sys.stderr)
+    if stats.failed:
+        print(f"{name}: {len(stats.failed)} task(s) failed; rerun the same command to retry them", file=sys.stderr)
+        return 1
+    return 0
+
 def _duration(s: float) -> str:
     if not math.isfinite(s):
         return "?"
