@@ -624,11 +624,9 @@ std::string guidedRematch(const cv::omni::ImageFeatures& f1, const cv::omni::Ima
     return note;
 }
 
-Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& vf, const cv::Mat& usable,
-                   const Options& opt, cv::Size& size, Progress& progress)
+/** The feature options of every frame: the view field, the usable pixels and the matching flags. */
+cv::omni::MatchFeaturesParams featureParams(const cv::omni::ViewField& vf, const cv::Mat& usable, const Options& opt)
 {
-    const int kMinMatches = 15;  // the 15-point model needs at least 15 correspondences
-    const int numFrames = static_cast<int>(frames.size());
     cv::omni::MatchFeaturesParams mp;
     mp.maxFeatures = opt.maxFeatures;
     mp.center = vf.center;
@@ -638,6 +636,15 @@ Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& 
     mp.rootSift = opt.rootSift;
     mp.perspectiveRim = opt.rimViews;
     mp.fov = opt.fov;
+    return mp;
+}
+
+Matches matchPairs(const std::vector<Frame>& frames, const cv::omni::ViewField& vf, const cv::Mat& usable,
+                   const Options& opt, cv::Size& size, Progress& progress)
+{
+    const int kMinMatches = 15;  // the 15-point model needs at least 15 correspondences
+    const int numFrames = static_cast<int>(frames.size());
+    const cv::omni::MatchFeaturesParams mp = featureParams(vf, usable, opt);
     const OmniCamera camera0 = vf.camera(opt.fov);
     std::vector<std::string> errors;
     const std::vector<cv::omni::detail::ImageFeatures> features = detectFeatures(frames, mp, size, errors, progress);
@@ -1525,12 +1532,7 @@ int runKeyframes(const Options& opt, Progress& progress)
         throw Failure("the view field and --fov do not make a valid lens: " + e.err);
     }
     const cv::Mat usable = usablePixels(mask, seq, progress);
-    cv::omni::MatchFeaturesParams mp;
-    mp.maxFeatures = opt.maxFeatures;
-    mp.center = vf.center;
-    mp.radius = vf.radius;
-    mp.affine = vf.affine;
-    mp.mask = usable;
+    const cv::omni::MatchFeaturesParams mp = featureParams(vf, usable, opt);
     const std::vector<Keyframe> keys = selectKeyframes(*src, vf, usable, mp, opt, numFrames, progress);
     std::vector<Frame> frames;
     for (const Keyframe& k : keys)
