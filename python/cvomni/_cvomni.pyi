@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'stitchPanorama', 'undistortImage', 'undistortPoints', 'writeCamera']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -1017,6 +1017,22 @@ def solveOmniMinimal(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arra
     ------
     ValueError
         A count other than 9 or 15, mismatched lengths, NaN, an invalid camera.
+    """
+def stitchPanorama(images: collections.abc.Sequence, cameras: collections.abc.Sequence[OmniCamera], R_cr: collections.abc.Sequence, size: numpy.typing.ArrayLike, masks: typing.Any = None, R: typing.Any = None, interpolation: typing.SupportsInt | typing.SupportsIndex = 1, blendWidth: typing.SupportsFloat | typing.SupportsIndex = 16.0, return_coverage: bool = False) -> typing.Any:
+    """
+    The 360-degree equirectangular panorama of a rig's images taken at one instant, blended across the seams.
+    
+    images: one image per camera, all of one dtype (uint8, uint16 or float32) and channel count (1, 3 or 4).
+    cameras: the OmniCamera of each. R_cr: the 3x3 rotation of each camera from the rig frame (X_cam = R_cr X_rig +
+    t_cr; the translations are left out: the panorama is the view from the rig's centre). size: (2h, h).
+    masks: None, or one (H, W) array (or None) per camera, non-zero = usable pixels. R: rotation rig -> panorama
+    (identity: camera 0's axis at the centre, its -y up). blendWidth: pixels of the fisheye images over which cameras
+    are blended at a seam (0: hard seams). Each direction is taken from the camera that sees it furthest from the edge
+    of its usable pixels, the others blended within blendWidth of the seams.
+    Returns the panorama (the images' dtype), or (panorama, coverage) with return_coverage=True: coverage (h, 2h) uint8
+    counts the cameras blended into each pixel (2 or more at the seams).
+    Raises ValueError naming the argument on bad input (counts that differ, a size that is not (2h, h), an R_cr that
+    is not a rotation, a mask of the wrong size, ...), TypeError on an unsupported dtype.
     """
 def undistortImage(image: numpy.typing.ArrayLike, camera: OmniCamera, mode: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike, R: typing.Any = None, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, K: typing.Any = None, interpolation: typing.SupportsInt | typing.SupportsIndex = 1, borderMode: typing.SupportsInt | typing.SupportsIndex = 0, borderValue: typing.Any = 0.0) -> numpy.ndarray:
     """

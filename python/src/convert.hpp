@@ -24,6 +24,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <cmath>
 #include <complex>
 #include <cstdint>
 #include <cstring>
@@ -281,6 +282,20 @@ inline cv::Mat unsignedOrFloatImageFromNumpy(const py::handle& obj, const char* 
         throw py::type_error(std::string(fn) + ": " + name + " must be an array of dtype uint8, uint16, float32 or "
                              "float64 (got dtype " + dtypeString(a) + ")");
     return imageFromNumpy(obj, name);
+}
+
+/** An image size (width, height): two positive integers below 10^6. */
+inline cv::Size sizeFrom(const py::handle& obj, const char* name)
+{
+    const cv::Mat s = pointsFromNumpy(obj, 2, name);
+    if (s.rows != 1)
+        throw py::value_error(std::string(name) + " must be (width, height)");
+    const double w = s.at<double>(0, 0), h = s.at<double>(0, 1);
+    if (!(w == std::floor(w) && h == std::floor(h) && w > 0 && h > 0 && w < 1e6 && h < 1e6))
+        throw py::value_error(std::string(name) + " must be two positive integers (width, height) (got (" +
+                              py::repr(py::float_(w)).cast<std::string>() + ", " +
+                              py::repr(py::float_(h)).cast<std::string>() + "))");
+    return cv::Size(static_cast<int>(w), static_cast<int>(h));
 }
 
 /** Dtype of a Mat's depth. */

@@ -15,19 +15,6 @@ using cv::omni::OmniCamera;
 
 namespace {
 
-cv::Size sizeFrom(const py::handle& obj, const char* name)
-{
-    const cv::Mat s = pointsFromNumpy(obj, 2, name);
-    if (s.rows != 1)
-        throw py::value_error(std::string(name) + " must be (width, height)");
-    const double w = s.at<double>(0, 0), h = s.at<double>(0, 1);
-    if (!(w == std::floor(w) && h == std::floor(h) && w > 0 && h > 0 && w < 1e6 && h < 1e6))
-        throw py::value_error(std::string(name) + " must be two positive integers (width, height) (got (" +
-                              py::repr(py::float_(w)).cast<std::string>() + ", " +
-                              py::repr(py::float_(h)).cast<std::string>() + "))");
-    return cv::Size(static_cast<int>(w), static_cast<int>(h));
-}
-
 cv::Mat optionalMatrix(const py::object& obj, const char* name, int rows, int cols)
 {
     if (obj.is_none())
