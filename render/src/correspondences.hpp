@@ -6,6 +6,7 @@
 #include "render_camera.hpp"
 #include "scene.hpp"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,15 @@ survivors, deterministic for the seed), in row order of frame i. */
 std::vector<Correspondence> findCorrespondences(const Scene& scene, const RenderCamera& cam, const Pose& pi,
                                                 const Pose& pj, int count, uint64_t seed);
 
+/** findCorrespondences between two views that may be two cameras (of a rig) and in which the scene may change
+between the views (the rig body moves with the rig): view i is traced in the scene as it stands when the
+function is called, then beforeJ() (if given) is run, e.g. to move the rig body to view j's pose, and the
+visibility in view j is checked in the scene as it stands then. Points on the rig body (Scene::isRigBody) are
+left out: they move with the cameras. With camI = camJ and no beforeJ this is findCorrespondences. */
+std::vector<Correspondence> findCorrespondences(Scene& scene, const RenderCamera& camI, const Pose& pi,
+                                                const RenderCamera& camJ, const Pose& pj, int count, uint64_t seed,
+                                                const std::function<void()>& beforeJ);
+
 /** The exact file: one line "u1 v1 u2 v2 X Y Z" per point. */
 std::string formatCorrespondences(const std::vector<Correspondence>& c);
 
@@ -33,6 +43,10 @@ the view field) and a fraction of outliers (the second point replaced by a rando
 field); one line "u1 v1 u2 v2 X Y Z inlier" (inlier 1 or 0). */
 std::string formatNoisyCorrespondences(const std::vector<Correspondence>& c, const RenderCamera& cam, double sigma,
                                        double outliers, uint64_t seed);
+/** formatNoisyCorrespondences for two cameras: the first points are kept inside camI's view field, the second
+ones (and the outliers) inside camJ's. */
+std::string formatNoisyCorrespondences(const std::vector<Correspondence>& c, const RenderCamera& camI,
+                                       const RenderCamera& camJ, double sigma, double outliers, uint64_t seed);
 
 } // namespace render
 } // namespace cvomni

@@ -2,6 +2,7 @@
 // truth (architecture.md, "Command-line tools" and "Files").
 #include "cli_parse.hpp"
 #include "interrupt_cleanup.hpp"
+#include "rig.hpp"
 #include "sequence.hpp"
 
 #include <CLI/CLI.hpp>
@@ -134,6 +135,13 @@ int main(int argc, char** argv)
                                           "with pixel centres at +0.5)");
     app.add_option("--lens", s.lensFile, "A camera file to render through (calib.json, ground_truth.json, or any "
                                          "file cv::omni::readCamera reads); replaces --model and its parameters");
+    app.add_option("--rig", s.rig, "Render a rig instead of one camera: ring4 (four cameras turned by 90 degrees "
+                                   "about the vertical, 0.08 m from the hub's centre, 220 degrees each), dual (two "
+                                   "lenses back to back, 0.03 m apart, 200 degrees each), or a rig file FILE.json "
+                                   "(render/README.md, \"Rigs\"). The lens flags give the built-in rigs' lens; the "
+                                   "motion moves the rig. Writes images/<camera>/%06d.png and mask.png, "
+                                   "depth/<camera>/, correspondences/<cam>_<frame>__<cam>_<frame>.txt")
+        ->default_str("one camera");
     app.add_option("--fov", s.fov, "Field of view, degrees: the full angle at --radius for the fisheye models; "
                                    "a follows from theta(radius) = fov / 2");
     double radius = 0;
@@ -228,6 +236,8 @@ int main(int argc, char** argv)
             s.fov = 360;
         if (s.model == "pinhole" && !app.count("--fov"))
             s.fov = 90;
+        if (!s.rig.empty() && !app.count("--fov") && rigDefaultFov(s.rig) > 0)
+            s.fov = rigDefaultFov(s.rig);
         for (const auto& m : markers)
             s.scene.markers.push_back(parseMarker(m));
         renderSequence(s);

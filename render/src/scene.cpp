@@ -52,6 +52,19 @@ void embreeError(void*, RTCError code, const char* str)
 
 } // namespace
 
+std::string textureCacheFor(const SceneSettings& s)
+{
+    if (!s.textureCache.empty())
+        return s.textureCache;
+    std::string cache = defaultTextureCache();
+    try {
+        ensureWritableFolder(cache, "texture cache folder");
+    } catch (const cv::Exception&) { // e.g. a read-only home in CI: fall back to the temp folder
+        cache = (fs::temp_directory_path() / "cvomni-textures").string();
+    }
+    return cache;
+}
+
 int Scene::addMaterial(const Material& m)
 {
     materials_.push_back(m);
@@ -161,15 +174,7 @@ void Scene::buildRoom(const SceneSettings& s)
         for (int i = 0; i < nTex; ++i)
             tex[i] = ids[(i + rng.uniform(0, int(ids.size()))) % ids.size()];
     } else {
-        std::string cache = s.textureCache;
-        if (cache.empty()) {
-            cache = defaultTextureCache();
-            try {
-                ensureWritableFolder(cache, "texture cache folder");
-            } catch (const cv::Exception&) { // e.g. a read-only home in CI: fall back to the temp folder
-                cache = (fs::temp_directory_path() / "cvomni-textures").string();
-            }
-        }
+        const std::string cache = textureCacheFor(s);
         for (int i = 0; i < nTex; ++i)
             tex[i] = textures_.addGenerated(cache, s.seed, i);
     }
@@ -508,7 +513,7 @@ void Scene::addMarker(const cv::Vec4d& m)
         addTriangle(c + r * v[t[0]], c + r * v[t[1]], c + r * v[t[2]], {0, 0}, {0, 0}, {0, 0}, mat);
 }
 
-Scene::Scene(const SceneSettings& s) : settings_(s)
+Scene::Scene(const SceneSettings& s, const std::vector<BodyBox>& rigBody) : settings_(s)
 {
     textures_.setMaxPixels(s.maxImagePixels);
     if (s.name == "room")
@@ -523,9 +528,64 @@ Scene::Scene(const SceneSettings& s) : settings_(s)
         CV_Error(cv::Error::StsBadArg, "unknown scene '" + s.name + "' (expected room, room-photo, empty or file)");
     for (const auto& m : s.markers)
         addMarker(m);
+    if (!rigBody.empty())
+        addRigBody(rigBody);
     if (tris_.empty())
         CV_Error(cv::Error::StsBadArg, "the scene is empty: scene 'empty' needs at least one --marker");
     commit();
+}
+
+void Scene::addRigBody(const std::vector<BodyBox>& boxes)
+{
+    // Generated textures past the room's 24, light grey, so that the body carries
+    // corners and blobs like the scene: a calibrator that ignored the masks would match them.
+    const std::string cache = textureCacheFor(settings_);
+    const int textures[2] = {textures_.addGenerated(cache, settings_.seed, 24), textures_.addGenerated(cache, settings_.seed, 25)};
+    bodyFirstTriangle_ = tris_.size();
+    bodyFirstVertex_ = verts_.size();
+    for (size_t k = 0; k < boxes.size(); ++k) {
+        const BodyBox& b = boxes[k];
+        const int mat = addMaterial(Material{textures[k % 2], cv::Vec3f(0.9f, 0.9f, 0.95f), false});
+        cv::Vec3f c[8];
+        for (int i = 0; i < 8; ++i) {
+            const cv::Vec3d local((i & 1 ? 0.5 : -0.5) * b.size[0], (i & 2 ? 0.5 : -0.5) * b.size[1],
+                                  (i & 4 ? 0.5 : -0.5) * b.size[2]);
+            c[i] = cv::Vec3f(b.R * local + b.center);
+        }
+        // Six faces, counter-clockwise seen from outside; 5 cm texture tiles (the body is a few cm across).
+        const float tex = 0.05f;
+        addQuad(c[0], c[2], c[3], c[1], tex, mat); // -z
+        addQuad(c[4], c[5], c[7], c[6], tex, mat); // +z
+        addQuad(c[0], c[4], c[6], c[2], tex, mat); // -x
+        addQuad(c[1], c[3], c[7], c[5], tex, mat); // +x
+        addQuad(c[0], c[1], c[5], c[4], tex, mat); // -y
+        addQuad(c[2], c[6], c[7], c[3], tex, mat); // +y
+    }
+    bodyTriangles_ = tris_.size() - bodyFirstTriangle_;
+    for (size_t i = bodyFirstVertex_; i < verts_.size(); ++i)
+        bodyVertices_.push_back(cv::Vec3d(verts_[i]));
+}
+
+void Scene::placeRigBody(const cv::Matx33d& R_rw, const cv::Vec3d& t_rw)
+{
+    if (bodyTriangles_ == 0)
+        return;
+    RTCGeometry geom = rtcGetGeometry(scene_, 0);
+    float* vb = static_cast<float*>(rtcGetGeometryBufferData(geom, RTC_BUFFER_TYPE_VERTEX, 0));
+    CV_Assert(vb);
+    const cv::Matx33d R_wr = R_rw.t();
+    for (size_t i = 0; i < bodyVertices_.size(); ++i) {
+        const cv::Vec3f p(R_wr * (bodyVertices_[i] - t_rw));
+        verts_[bodyFirstVertex_ + i] = p;
+        for (int k = 0; k < 3; ++k)
+            vb[3 * (bodyFirstVertex_ + i) + k] = p[k];
+    }
+    rtcUpdateGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0);
+    rtcCommitGeometry(geom);
+    rtcCommitScene(scene_);
+    const RTCError e = rtcGetDeviceError(device_);
+    if (e != RTC_ERROR_NONE)
+        CV_Error(cv::Error::StsError, cv::format("Embree failed to rebuild the scene around the rig (error %d)", int(e)));
 }
 
 void Scene::commit()

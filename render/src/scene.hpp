@@ -41,14 +41,28 @@ struct SceneSettings {
     nlohmann::json toJson() const;
 };
 
+/** A box of a rig's own body (the hub and housings that hold the cameras), in the rig frame (metres):
+X_rig = R X_box + center, the box spanning [-size / 2, size / 2] along each axis of its own frame. */
+struct BodyBox {
+    cv::Matx33d R = cv::Matx33d::eye();
+    cv::Vec3d center = cv::Vec3d(0, 0, 0);
+    cv::Vec3d size = cv::Vec3d(0, 0, 0);
+};
+
+/** The folder generated textures are cached in for these settings: settings.textureCache, else
+defaultTextureCache() when it is writable, else the temp folder's cvomni-textures. */
+std::string textureCacheFor(const SceneSettings& settings);
+
 /** The folder of room-photo's photographs (with sky/): $CVOMNI_ROOM_PHOTO_TEXTURES, else the source tree's
 render/textures (compiled in). */
 std::string roomPhotoTextureDir();
 
 class Scene {
 public:
-    /** Builds a scene; throws cv::Exception on a missing file or texture, or an unknown name. */
-    explicit Scene(const SceneSettings& settings);
+    /** Builds a scene; throws cv::Exception on a missing file or texture, or an unknown name. With a rig body,
+    its boxes (textured with generated textures, so that they carry features) are added after everything else
+    and move with the rig (placeRigBody); until then they stand in the rig frame = the world frame. */
+    explicit Scene(const SceneSettings& settings, const std::vector<BodyBox>& rigBody = {});
     ~Scene();
     Scene(const Scene&) = delete;
     Scene& operator=(const Scene&) = delete;
@@ -71,6 +85,12 @@ public:
     const std::vector<Obstacle>& obstacles() const { return obstacles_; }
     size_t triangleCount() const { return tris_.size(); }
 
+    /** Moves the rig body to a frame's pose, X_rig = R_rw X_world + t_rw, and rebuilds the BVH. Not thread-safe:
+    no ray may be traced meanwhile. No effect without a rig body. */
+    void placeRigBody(const cv::Matx33d& R_rw, const cv::Vec3d& t_rw);
+    /** True when triangle prim belongs to the rig body. */
+    bool isRigBody(unsigned prim) const { return bodyTriangles_ > 0 && prim >= bodyFirstTriangle_; }
+
     /** Throws cv::Exception if a camera centre is outside the room or inside an object (0.05 m margin). */
     void checkCameraPosition(const cv::Vec3d& c, int frame) const;
 
@@ -88,6 +108,7 @@ private:
     void buildRoomPhoto(const SceneSettings& s); // room_photo.cpp
     void loadObj(const std::string& path);
     void addMarker(const cv::Vec4d& m);
+    void addRigBody(const std::vector<BodyBox>& boxes);
     void commit();
 
     RTCDevice device_ = nullptr;
@@ -103,6 +124,8 @@ private:
     cv::Vec3f light_ = cv::Vec3f(0, -0.6f, 0);
     bool hasBounds_ = false;
     cv::Vec3d lo_, hi_;
+    size_t bodyFirstTriangle_ = 0, bodyTriangles_ = 0, bodyFirstVertex_ = 0;
+    std::vector<cv::Vec3d> bodyVertices_; //!< the rig body's vertices in the rig frame
 };
 
 } // namespace render

@@ -2,6 +2,8 @@
 #include "correspondences.hpp"
 #include "folder_lock.hpp"
 #include "output.hpp"
+#include "progress_bar.hpp"
+#include "rig_sequence.hpp"
 #include "renderer.hpp"
 #include "safe_output.hpp"
 
@@ -117,56 +119,21 @@ bool digitsAt(const std::string& s, size_t begin, size_t end)
     return true;
 }
 
+} // namespace
+
 bool isFrameName(const std::string& name)
 {
     return name.size() == 10 && digitsAt(name, 0, 6) && (name.compare(6, 4, ".png") == 0 || name.compare(6, 4, ".jpg") == 0 ||
                                                   name.compare(6, 4, ".exr") == 0);
 }
 
+namespace {
+
 bool isPairName(const std::string& name)
 {
     return name.size() == 17 && digitsAt(name, 0, 6) && name[6] == '_' && digitsAt(name, 7, 13) &&
            name.compare(13, 4, ".txt") == 0;
 }
-
-class ProgressBar {
-public:
-    ProgressBar(bool enabled, int frames) : enabled_(enabled), frames_(frames), start_(clock::now()) {}
-    void update(int frame, int done, int total)
-    {
-        if (!enabled_)
-            return;
-        const double f = (frame + double(done) / total) / frames_;
-        const int percent = int(f * 100 + 0.5);
-        if (percent == last_ && done != total)
-            return; // redraw only when the percentage changes
-        last_ = percent;
-        const int width = 30, fill = int(f * width + 0.5);
-        const double el = std::chrono::duration<double>(clock::now() - start_).count();
-        std::fprintf(stderr, "\romni_render [%.*s%*s] %3d%%  frame %d/%d  %.1fs", fill,
-                     "##############################", width - fill, "", int(f * 100 + 0.5), frame + 1, frames_, el);
-        std::fflush(stderr);
-    }
-    void message(const std::string& m)
-    {
-        if (!enabled_)
-            return;
-        std::fprintf(stderr, "\r%-78s", m.c_str());
-        std::fflush(stderr);
-    }
-    void finish()
-    {
-        if (enabled_)
-            std::fprintf(stderr, "\n");
-    }
-
-private:
-    using clock = std::chrono::steady_clock;
-    bool enabled_;
-    int frames_;
-    int last_ = -1;
-    clock::time_point start_;
-};
 
 nlohmann::json matJson(const cv::Matx33d& R)
 {
@@ -214,8 +181,25 @@ void removeStaleFiles(const fs::path& out, const nlohmann::json& frames, const n
 
 } // namespace
 
+void writeFrameImage(const std::string& path, const RenderedFrame& f, const RenderCamera& cam,
+                     const PhotometrySettings& photometry, uint64_t seed, int frame)
+{
+    const cv::Mat color = photometry.changes(f.radiance) ? developImage(f.radiance, cam, photometry, seed, frame)
+                                                         : f.color;
+    if (photometry.jpeg > 0) {
+        const std::vector<unsigned char> jpg = encodeJpeg(color, photometry.jpeg);
+        writeText(path, std::string(jpg.begin(), jpg.end()));
+    } else {
+        writeImage8(path, color);
+    }
+}
+
 void renderSequence(const RenderSettings& s)
 {
+    if (!s.rig.empty()) {
+        renderRigSequence(s);
+        return;
+    }
     s.validate();
     std::unique_ptr<tbb::global_control> limit;
     if (s.threads > 0)
@@ -256,14 +240,7 @@ void renderSequence(const RenderSettings& s)
                                             [&](int done, int total) { bar.update(int(k), done, total); });
         const std::string image = cv::format("images/%06d.", int(k)) + s.photometry.extension();
         const std::string depth = cv::format("depth/%06d.exr", int(k));
-        const cv::Mat color = s.photometry.changes(f.radiance)
-                                  ? developImage(f.radiance, cam, s.photometry, s.seed, int(k)) : f.color;
-        if (s.photometry.jpeg > 0) {
-            const std::vector<unsigned char> jpg = encodeJpeg(color, s.photometry.jpeg);
-            writeText((out / image).string(), std::string(jpg.begin(), jpg.end()));
-        } else {
-            writeImage8((out / image).string(), color);
-        }
+        writeFrameImage((out / image).string(), f, cam, s.photometry, s.seed, int(k));
         writeFloatExr((out / depth).string(), f.depth);
         const cv::Vec3d C = poses[k].center();
         frames.push_back({{"index", int(k)}, {"image", image}, {"depth", depth}, {"R_cw", matJson(poses[k].R_cw)},

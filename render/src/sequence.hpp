@@ -24,6 +24,7 @@ struct RenderSettings {
     double b = 0;
     std::vector<double> params; //!< the lens's parameters for the models of cv::omni beyond division (--params)
     std::string lensFile;       //!< a camera file (--lens; any file cv::omni::readCamera reads)
+    std::string rig;            //!< --rig: "ring4", "dual" or a rig file; empty = one camera (rig.hpp)
     bool fovGiven = false;      //!< --fov was given (for --params: the view field reaches fov / 2)
     cv::Point2d center = cv::Point2d(-1, -1); //!< negative -> (width / 2, height / 2)
     cv::Matx22d affine = cv::Matx22d::eye();  //!< fisheye: OmniCamera::affine (view-field ellipse -> circle)
@@ -45,7 +46,17 @@ struct RenderSettings {
     void validate() const;
 };
 
-/** Renders the sequence into settings.out; throws cv::Exception on bad settings, missing files, or an
+struct RenderedFrame;
+
+/** True for the names omni_render gives a frame's files: "<6 digits>.png|jpg|exr". */
+bool isFrameName(const std::string& name);
+
+/** Writes a rendered frame's image: developed through the photometry (photometry.hpp) when it changes the
+radiance, as PNG or as JPEG of photometry.jpeg. */
+void writeFrameImage(const std::string& path, const RenderedFrame& f, const RenderCamera& cam,
+                     const PhotometrySettings& photometry, uint64_t seed, int frame);
+
+/** Renders the sequence (or, with settings.rig, the rig's sequence: rig_sequence.hpp) into settings.out; throws cv::Exception on bad settings, missing files, or an
 unwritable output folder. */
 void renderSequence(const RenderSettings& settings);
 
