@@ -329,13 +329,13 @@ Rig readRigFile(const std::string& path, const RenderSettings& defaults)
         std::string where = cv::format("camera %d", int(i));
         if (!j.is_object())
             e.fail(where, "must be an object (got " + j.dump() + ")");
-        e.onlyKeys(j, {"name", "lens", "model", "params", "a", "b", "fov", "radius", "center", "width", "height",
-                       "affine", "R_cr", "t_cr"}, where);
         if (!j.contains("name") || !j["name"].is_string())
             e.fail(where, "needs a \"name\" (a string)");
         const std::string name = j["name"].get<std::string>();
         checkName(e, name, where);
         where = "camera '" + name + "'";
+        e.onlyKeys(j, {"name", "lens", "model", "params", "a", "b", "fov", "radius", "center", "width", "height",
+                       "affine", "R_cr", "t_cr"}, where);
         if (!names.insert(name).second)
             e.fail(where, "the name is used twice");
         RigCamera cam{name, fileCamera(e, j, defaults, dir, where)};
