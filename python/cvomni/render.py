@@ -2,7 +2,8 @@
 renderer of render/) and reads what it writes.
 
 ``render(out, ...)`` takes the command line's flags as keyword arguments and returns a ``Sequence``;
-``load(out)`` opens a folder written earlier. A ``Sequence`` gives the ground truth (``ground_truth.json``),
+``load(out)`` opens a folder written earlier (a ``RigSequence`` for ``render(out, rig="ring4"|"dual"|FILE)``). A
+``Sequence`` gives the ground truth (``ground_truth.json``),
 the world-to-camera poses (X_cam = R_cw X_world + t_cw), the relative motion of a pair in the library's
 convention (X_j = R X_i + t, |t| = 1), and the correspondences (``u1 v1 u2 v2 X Y Z``) as numpy arrays.
 
@@ -30,7 +31,7 @@ from typing import Iterable, Optional, Sequence as _Seq
 
 import numpy as np
 
-__all__ = ["find_renderer", "render", "load", "Sequence", "Correspondences"]
+__all__ = ["find_renderer", "render", "load", "Sequence", "RigSequence", "Correspondences"]
 
 
 def find_renderer(executable: str | os.PathLike | None = None) -> str:
@@ -71,7 +72,7 @@ def render(out: str | os.PathLike, *, scene: str = "room", motion: str = "turnta
            seed: int = 0, points: int = 500, all_pairs: bool = False, match_noise: float = 0.0,
            outliers: float = 0.0, noise: Optional[float] = None, vignette: Optional[float] = None,
            glare: Optional[float] = None, jpeg: Optional[int] = None, affine=None, preset: Optional[str] = None,
-           motion_blur: Optional[float] = None,
+           motion_blur: Optional[float] = None, rig: str | os.PathLike | None = None,
            axis: Optional[str] = None, turntable_radius: Optional[float] = None, turntable_center=None,
            start_angle: Optional[float] = None, start=None, heading: Optional[float] = None,
            scene_file: str | os.PathLike | None = None, texture_dir: str | os.PathLike | None = None,
@@ -85,6 +86,8 @@ def render(out: str | os.PathLike, *, scene: str = "room", motion: str = "turnta
     ``--outliers``). The photometric flags change the images only: ``noise`` the sensor-noise sigma in 8-bit
     levels (``--noise``), ``vignette`` S in [0, 1], ``glare``, ``jpeg`` the JPEG quality (images/*.jpg);
     ``motion_blur`` the exposure as a fraction of the frame step (``--motion-blur``).
+    ``rig`` renders a rig (``--rig``: "ring4", "dual" or a rig file, render/README.md "Rigs") and returns a
+    ``RigSequence``; ``fov`` None keeps the built-in rig's (220 or 200 degrees).
     ``affine`` is the 2x2 OmniCamera affine of an elliptic view field (4 numbers, row-major). ``preset="realistic"``
     is ``omni_render --preset realistic`` (room-photo, JPEG 85, vignetting, noise, a clipped 190-degree field);
     with it, ``height`` (None) and the other photometric keywords left None keep the preset's values.
@@ -108,11 +111,11 @@ def render(out: str | os.PathLike, *, scene: str = "room", motion: str = "turnta
         cmd += ["--affine", _vec(affine, 4, "affine")]
     opt = {"--step": step, "--fov": fov, "--radius": radius, "--axis": axis, "--turntable-radius": turntable_radius,
            "--start-angle": start_angle, "--heading": heading, "--scene-file": scene_file,
-           "--texture-dir": texture_dir, "--texture-cache": texture_cache, "--noise": noise,
+           "--texture-dir": texture_dir, "--texture-cache": texture_cache, "--noise": noise, "--rig": rig,
            "--vignette": vignette, "--glare": glare, "--motion-blur": motion_blur}
     for flag, value in opt.items():
         if value is not None:
-            cmd += [flag, repr(float(value)) if isinstance(value, (int, float)) else str(value)]
+            cmd += [flag, repr(float(value)) if isinstance(value, (int, float)) else os.fspath(value)]
     if center is not None:
         cmd += ["--center", _vec(center, 2, "center")]
     if turntable_center is not None:
@@ -208,13 +211,7 @@ class Sequence:
             raise ValueError(f"no correspondences for the pair ({i}, {j}); pairs: {self.pairs}")
         if noisy and "noisy_file" not in entry:
             raise ValueError("this sequence was rendered without --match-noise/--outliers")
-        path = self.root / entry["noisy_file" if noisy else "file"]
-        cols = 8 if noisy else 7
-        data = np.loadtxt(path, ndmin=2) if path.stat().st_size else np.zeros((0, cols))
-        data = data.reshape(-1, cols)
-        return Correspondences(points1=np.ascontiguousarray(data[:, 0:2]), points2=np.ascontiguousarray(data[:, 2:4]),
-                               X=np.ascontiguousarray(data[:, 4:7]),
-                               inlier=data[:, 7].astype(bool) if noisy else None)
+        return _load_correspondences(self.root / entry["noisy_file" if noisy else "file"], noisy)
 
     def image_path(self, k: int) -> Path:
         return self.root / self.frames[k]["image"]
@@ -251,6 +248,117 @@ class Sequence:
         return cam
 
 
-def load(out: str | os.PathLike) -> Sequence:
-    """Opens a folder written by omni_render."""
+def _load_correspondences(path: Path, noisy: bool) -> Correspondences:
+    cols = 8 if noisy else 7
+    data = np.loadtxt(path, ndmin=2) if path.stat().st_size else np.zeros((0, cols))
+    data = data.reshape(-1, cols)
+    return Correspondences(points1=np.ascontiguousarray(data[:, 0:2]), points2=np.ascontiguousarray(data[:, 2:4]),
+                           X=np.ascontiguousarray(data[:, 4:7]), inlier=data[:, 7].astype(bool) if noisy else None)
+
+
+class RigSequence:
+    """A rendered rig folder (``omni_render --rig``; render/README.md, "Rigs"): cameras with their lenses and
+    extrinsics (X_cam = R_cr X_rig + t_cr, the first camera in name order is the rig frame), the rig's pose per frame
+    (X_rig = R_rw X_world + t_rw), the masks of the rig body, and the correspondences between views
+    (camera, frame)."""
+
+    def __init__(self, root: str | os.PathLike):
+        self.root = Path(root)
+        gt_path = self.root / "ground_truth.json"
+        if not gt_path.is_file():
+            raise ValueError(f"{gt_path} does not exist: not a complete omni_render output folder")
+        with open(gt_path, encoding="utf-8") as f:
+            self.ground_truth = json.load(f)
+        if "rig" not in self.ground_truth:
+            raise ValueError(f"{gt_path} is not a rig's ground truth (no \"rig\"); use cvomni.render.Sequence")
+        self._cams = {c["name"]: c for c in self.ground_truth["rig"]}
+
+    @property
+    def names(self) -> list:
+        """The cameras' names, in name order (the first is the rig frame)."""
+        return [c["name"] for c in self.ground_truth["rig"]]
+
+    @property
+    def frames(self) -> list:
+        return self.ground_truth["frames"]
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def _camera(self, name: str) -> dict:
+        if name not in self._cams:
+            raise ValueError(f"no camera {name!r} in the rig (cameras: {self.names})")
+        return self._cams[name]
+
+    def camera(self, name: str) -> dict:
+        """The "camera" object of a camera (as the single-camera ground truth's)."""
+        return self._camera(name)["camera"]
+
+    def extrinsics(self, name: str):
+        """(R_cr (3, 3), t_cr (3,)) of a camera: X_cam = R_cr X_rig + t_cr."""
+        c = self._camera(name)
+        return np.array(c["R_cr"], dtype=float), np.array(c["t_cr"], dtype=float)
+
+    def rig_pose(self, k: int):
+        """(R_rw, t_rw) of frame k: X_rig = R_rw X_world + t_rw."""
+        f = self.frames[k]
+        return np.array(f["R_rw"], dtype=float), np.array(f["t_rw"], dtype=float)
+
+    def pose(self, name: str, k: int):
+        """World-to-camera pose of a camera at frame k: (R_cw, t_cw) = (R_cr R_rw, R_cr t_rw + t_cr)."""
+        R_cr, t_cr = self.extrinsics(name)
+        R_rw, t_rw = self.rig_pose(k)
+        return R_cr @ R_rw, R_cr @ t_rw + t_cr
+
+    @property
+    def pairs(self) -> list:
+        """(camera_i, frame_i, camera_j, frame_j) of the pairs with correspondence files."""
+        return [(p["camera_i"], p["frame_i"], p["camera_j"], p["frame_j"]) for p in self.ground_truth["pairs"]]
+
+    def correspondences(self, camera_i: str, frame_i: int, camera_j: str, frame_j: int,
+                        noisy: bool = False) -> Correspondences:
+        """The correspondences between view (camera_i, frame_i) (points1) and view (camera_j, frame_j) (points2)."""
+        key = (camera_i, frame_i, camera_j, frame_j)
+        entry = next((p for p in self.ground_truth["pairs"]
+                      if (p["camera_i"], p["frame_i"], p["camera_j"], p["frame_j"]) == key), None)
+        if entry is None:
+            raise ValueError(f"no correspondences for the views {key}; pairs: {self.pairs}")
+        if noisy and "noisy_file" not in entry:
+            raise ValueError("this rig was rendered without --match-noise/--outliers")
+        return _load_correspondences(self.root / entry["noisy_file" if noisy else "file"], noisy)
+
+    def image_path(self, name: str, k: int) -> Path:
+        self._camera(name)
+        return self.root / next(v["image"] for v in self.frames[k]["views"] if v["camera"] == name)
+
+    def depth_path(self, name: str, k: int) -> Path:
+        self._camera(name)
+        return self.root / next(v["depth"] for v in self.frames[k]["views"] if v["camera"] == name)
+
+    def mask_path(self, name: str) -> Path:
+        return self.root / self._camera(name)["mask"]
+
+    def mask(self, name: str) -> np.ndarray:
+        """The camera's usable pixels, (H, W) bool (in the view field, not the rig body); needs Pillow."""
+        from PIL import Image  # noqa: PLC0415 - optional dependency
+        with Image.open(self.mask_path(name)) as im:
+            return np.asarray(im.convert("L")) > 0
+
+    def true_camera(self, name: str):
+        """A camera's lens as a cvomni.OmniCamera (cvomni.readCamera of its "camera" object)."""
+        from . import readCamera  # noqa: PLC0415 - the compiled part of the package
+        import tempfile  # noqa: PLC0415
+        with tempfile.TemporaryDirectory() as d:
+            path = Path(d) / "camera.json"
+            path.write_text(json.dumps({"camera": self.camera(name)}), encoding="utf-8")
+            return readCamera(str(path))
+
+
+def load(out: str | os.PathLike) -> "Sequence | RigSequence":
+    """Opens a folder written by omni_render: a RigSequence for a rig, a Sequence otherwise."""
+    gt = Path(out) / "ground_truth.json"
+    if gt.is_file():
+        with open(gt, encoding="utf-8") as f:
+            if "rig" in json.load(f):
+                return RigSequence(out)
     return Sequence(out)
