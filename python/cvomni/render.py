@@ -345,13 +345,10 @@ class RigSequence:
             return np.asarray(im.convert("L")) > 0
 
     def true_camera(self, name: str):
-        """A camera's lens as a cvomni.OmniCamera (cvomni.readCamera of its "camera" object)."""
+        """A camera's lens as a cvomni.OmniCamera: cvomni.readCamera(ground_truth.json, index=its place)."""
         from . import readCamera  # noqa: PLC0415 - the compiled part of the package
-        import tempfile  # noqa: PLC0415
-        with tempfile.TemporaryDirectory() as d:
-            path = Path(d) / "camera.json"
-            path.write_text(json.dumps({"camera": self.camera(name)}), encoding="utf-8")
-            return readCamera(str(path))
+        self._camera(name)
+        return readCamera(str(self.root / "ground_truth.json"), index=self.names.index(name))
 
 
 def load(out: str | os.PathLike) -> "Sequence | RigSequence":
