@@ -81,7 +81,7 @@ const RigRun& ring4()
 const RigRun& dual()
 {
     static RigRun r = render("rig_dual", "--rig dual --frames 2 --width 160 --spp 1 --points 300 --motion side "
-                                         "--step 0.1");
+                                         "--step 0.1 --all-pairs");
     return r;
 }
 
@@ -201,7 +201,22 @@ TEST(RenderRig, DualIsBackToBackAndOverlapsAtTheRims)
     EXPECT_LT(cv::norm(C1 - cv::Vec3d(0, 0, -0.03)), 1e-12);
     EXPECT_EQ(c1["camera"]["fov_deg"], 200.0);
     const auto counts = checkPairs(r);
+    // --all-pairs: the two cameras at each instant, each camera over time, and each camera with the other one at
+    // the other instant.
+    EXPECT_EQ(counts.size(), 6u);
     EXPECT_GE(counts.at("cam0_0__cam1_0"), 50u);
+    EXPECT_GE(counts.at("cam1_0__cam0_1"), 50u);
+    // No correspondence is hidden by the body: a pixel's ray does not meet a body box before the point.
+    for (const auto& p : r.gt["pairs"]) {
+        const std::string a = p["camera_i"], b = p["camera_j"];
+        const int i = p["frame_i"], j = p["frame_j"];
+        int hidden = 0;
+        for (const auto& c : readCorrespondences(r.dir / p["file"].get<std::string>())) {
+            const double ta = bodyHit(r.gt, r.camera(a), c.p1), tb = bodyHit(r.gt, r.camera(b), c.p2);
+            hidden += (ta > 0 && ta < cv::norm(r.toCamera(a, i, c.X))) || (tb > 0 && tb < cv::norm(r.toCamera(b, j, c.X)));
+        }
+        EXPECT_EQ(hidden, 0) << p["file"];
+    }
     // Between the two lenses of an instant the points lie in the rim band both see: theta near 90 degrees.
     for (const auto& p : r.gt["pairs"]) {
         if (p["frame_i"] != p["frame_j"])
