@@ -192,6 +192,23 @@ void checkName(const RigFileError& e, const std::string& name, const std::string
                       "and not contain \"__\" (it names the camera's folders and correspondence files)");
 }
 
+/** A division / equidistant camera with its a as given (and b, radius, centre of s): the field of view follows,
+2 theta(radius) with theta = a r / (1 + b r^2), r = radius / 1000. */
+RenderCamera lensOfA(const RenderSettings& s, double a)
+{
+    const double R = std::isnan(s.radius) ? 0.48 * std::min(s.width, s.height) : s.radius;
+    const cv::Point2d c = s.center.x >= 0 && s.center.y >= 0 ? s.center : cv::Point2d(0.5 * s.width, 0.5 * s.height);
+    const double r = R / 1000.0, theta = a * r / (1 + s.b * r * r);
+    cv::omni::OmniCamera lens(a, s.b, c, R, 2 * theta * 180.0 / CV_PI);
+    lens.model = s.model;
+    lens.width = s.width;
+    lens.height = s.height;
+    RenderCamera cam(lens);
+    if (s.affine != cv::Matx22d::eye())
+        cam.setAffine(s.affine);
+    return cam;
+}
+
 /** The lens of one camera of a rig file (render/README.md, "Rigs"). */
 RenderCamera fileCamera(const RigFileError& e, const nlohmann::json& j, const RenderSettings& defaults,
                         const fs::path& dir, const std::string& where)
@@ -259,24 +276,12 @@ RenderCamera fileCamera(const RigFileError& e, const nlohmann::json& j, const Re
     if (paper && !j.contains("lens") && !j.contains("fov") && !j.contains("a"))
         e.fail(where, "the " + s.model + " model needs \"fov\" (degrees at \"radius\") or \"a\"");
     try {
-        if (j.contains("a")) { // the lens as given: its field of view follows from theta(radius)
+        if (j.contains("a")) {
             if (j.contains("fov"))
                 e.fail(where, "give \"a\" or \"fov\", not both (the field of view follows from a, b and radius)");
             if (s.model == "equidistant" && s.b != 0)
                 e.fail(where, "the equidistant model has b = 0; use \"model\": \"division\"");
-            const double a = e.number(j, "a", where);
-            const double R = std::isnan(s.radius) ? 0.48 * std::min(s.width, s.height) : s.radius;
-            const cv::Point2d c = s.center.x >= 0 && s.center.y >= 0 ? s.center
-                                                                      : cv::Point2d(0.5 * s.width, 0.5 * s.height);
-            const double r = R / 1000.0, theta = a * r / (1 + s.b * r * r);
-            cv::omni::OmniCamera lens(a, s.b, c, R, 2 * theta * 180.0 / CV_PI);
-            lens.model = s.model;
-            lens.width = s.width;
-            lens.height = s.height;
-            RenderCamera cam(lens);
-            if (s.affine != cv::Matx22d::eye())
-                cam.setAffine(s.affine);
-            return cam;
+            return lensOfA(s, e.number(j, "a", where));
         }
         return s.camera();
     } catch (const cv::Exception& ex) {
@@ -284,6 +289,40 @@ RenderCamera fileCamera(const RigFileError& e, const nlohmann::json& j, const Re
             throw;
         e.fail(where, ex.err);
     }
+}
+
+/** The "body" of a rig file: boxes in the rig frame, none of which may hold an optical centre. */
+std::vector<BodyBox> readBody(const RigFileError& e, const nlohmann::json& body, const std::vector<RigCamera>& cameras)
+{
+    if (!body.is_array())
+        e.fail("", "\"body\" must be a list of boxes {\"center\", \"size\", \"R\"} (rig frame, metres)");
+    std::vector<BodyBox> out;
+    for (size_t k = 0; k < body.size(); ++k) {
+        const std::string where = cv::format("body box %d", int(k));
+        const nlohmann::json& j = body[k];
+        if (!j.is_object())
+            e.fail(where, "must be an object {\"center\", \"size\", \"R\"} (got " + j.dump() + ")");
+        e.onlyKeys(j, {"center", "size", "R"}, where);
+        if (!j.contains("center") || !j.contains("size"))
+            e.fail(where, "needs \"center\" and \"size\" (metres, rig frame)");
+        const std::vector<double> c = e.numbers(j, "center", 3, where), sz = e.numbers(j, "size", 3, where);
+        for (double v : sz)
+            if (!(v > 0 && v < 100))
+                e.fail(where, "\"size\" must be three lengths in (0, 100) metres");
+        const BodyBox b = box(j.contains("R") ? e.rotation(j, "R", where) : cv::Matx33d::eye(),
+                              cv::Vec3d(c[0], c[1], c[2]), cv::Vec3d(sz[0], sz[1], sz[2]));
+        for (const RigCamera& cam : cameras) {
+            const cv::Vec3d local = b.R.t() * (cam.centerInRig() - b.center);
+            bool inside = true;
+            for (int i = 0; i < 3; ++i)
+                inside = inside && std::abs(local[i]) < 0.5 * b.size[i];
+            if (inside)
+                e.fail(where, "camera '" + cam.name + "' has its optical centre inside this box (it would see "
+                              "nothing else)");
+        }
+        out.push_back(b);
+    }
+    return out;
 }
 
 Rig readRigFile(const std::string& path, const RenderSettings& defaults)
@@ -357,35 +396,8 @@ Rig readRigFile(const std::string& path, const RenderSettings& defaults)
             if (cv::norm(rig.cameras[a].centerInRig() - rig.cameras[b].centerInRig()) < 1e-3)
                 e.fail("cameras '" + rig.cameras[a].name + "' and '" + rig.cameras[b].name + "'",
                        "their optical centres are less than 1 mm apart (\"t_cr\")");
-    if (hasBody) {
-        if (!body.is_array())
-            e.fail("", "\"body\" must be a list of boxes {\"center\", \"size\", \"R\"} (rig frame, metres)");
-        for (size_t k = 0; k < body.size(); ++k) {
-            const std::string where = cv::format("body box %d", int(k));
-            const nlohmann::json& j = body[k];
-            if (!j.is_object())
-                e.fail(where, "must be an object {\"center\", \"size\", \"R\"} (got " + j.dump() + ")");
-            e.onlyKeys(j, {"center", "size", "R"}, where);
-            if (!j.contains("center") || !j.contains("size"))
-                e.fail(where, "needs \"center\" and \"size\" (metres, rig frame)");
-            const std::vector<double> c = e.numbers(j, "center", 3, where), sz = e.numbers(j, "size", 3, where);
-            for (double v : sz)
-                if (!(v > 0 && v < 100))
-                    e.fail(where, "\"size\" must be three lengths in (0, 100) metres");
-            BodyBox b = box(j.contains("R") ? e.rotation(j, "R", where) : cv::Matx33d::eye(),
-                            cv::Vec3d(c[0], c[1], c[2]), cv::Vec3d(sz[0], sz[1], sz[2]));
-            for (const RigCamera& cam : rig.cameras) {
-                const cv::Vec3d local = b.R.t() * (cam.centerInRig() - b.center);
-                bool inside = true;
-                for (int i = 0; i < 3; ++i)
-                    inside = inside && std::abs(local[i]) < 0.5 * b.size[i];
-                if (inside)
-                    e.fail(where, "camera '" + cam.name + "' has its optical centre inside this box (it would see "
-                                  "nothing else)");
-            }
-            rig.body.push_back(b);
-        }
-    }
+    if (hasBody)
+        rig.body = readBody(e, body, rig.cameras);
     return rig;
 }
 

@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <set>
 
@@ -19,7 +20,7 @@ namespace fs = std::filesystem;
 namespace cvomni {
 namespace render {
 
-cv::Mat rigBodyMask(const Rig& rig, size_t camera, const Scene& bodyOnly)
+cv::Mat rigBodyMask(const Rig& rig, size_t camera, const Scene* bodyOnly)
 {
     const RigCamera& rc = rig.cameras[camera];
     const RenderCamera& cam = rc.camera;
@@ -33,7 +34,7 @@ cv::Mat rigBodyMask(const Rig& rig, size_t camera, const Scene& bodyOnly)
             return false;
         cv::Vec3d dir = R_rc * d;
         dir = dir / cv::norm(dir);
-        return traceRay(bodyOnly, C, dir) > 0;
+        return bodyOnly && traceRay(*bodyOnly, C, dir) > 0;
     };
     tbb::parallel_for(tbb::blocked_range<int>(0, cam.height()), [&](const tbb::blocked_range<int>& rows) {
         for (int y = rows.begin(); y < rows.end(); ++y)
@@ -187,6 +188,124 @@ nlohmann::json rigGroundTruth(const RenderSettings& s, const Rig& rig, const Sce
 
 } // namespace
 
+namespace {
+
+/** The output of one rig run: the scene with the body, the body's placement, the files written. */
+class RigWriter {
+public:
+    RigWriter(const RenderSettings& s, const Rig& rig, const std::vector<Pose>& poses, Scene& scene)
+        : s_(s), rig_(rig), poses_(poses), scene_(scene), out_(s.out),
+          bar_(!s.quiet, int(poses.size() * rig.cameras.size()))
+    {
+    }
+
+    void writeMasks()
+    {
+        std::unique_ptr<Scene> body;
+        if (!rig_.body.empty()) {
+            bar_.message("omni_render: masks of the rig body");
+            SceneSettings bodyOnly;
+            bodyOnly.name = "empty";
+            bodyOnly.seed = s_.scene.seed;
+            bodyOnly.textureCache = textureCacheFor(s_.scene);
+            body = std::make_unique<Scene>(bodyOnly, rig_.body);
+        }
+        for (size_t c = 0; c < rig_.cameras.size(); ++c)
+            write("images/" + rig_.cameras[c].name + "/mask.png",
+                  [&](const std::string& path) { writeImage8(path, rigBodyMask(rig_, c, body.get())); });
+    }
+
+    /** Renders every camera at every frame; returns ground_truth.json's "frames". */
+    nlohmann::json renderViews()
+    {
+        const int nc = int(rig_.cameras.size());
+        nlohmann::json frames = nlohmann::json::array();
+        for (int k = 0; k < int(poses_.size()); ++k) {
+            place(k);
+            const std::string name = cv::format("%06d", k);
+            nlohmann::json views = nlohmann::json::array();
+            for (int c = 0; c < nc; ++c) {
+                const RigCamera& rc = rig_.cameras[c];
+                const Pose p = rc.pose(poses_[k]);
+                const int id = k * nc + c; // sampling and sensor noise of its own for each camera
+                const RenderedFrame f = renderFrame(scene_, rc.camera, p, s_.spp, s_.seed, id,
+                                                    [&](int done, int total) { bar_.update(id, done, total); });
+                const std::string image = "images/" + rc.name + "/" + name + "." + s_.photometry.extension();
+                const std::string depth = "depth/" + rc.name + "/" + name + ".exr";
+                write(image, [&](const std::string& path) {
+                    writeFrameImage(path, f, rc.camera, s_.photometry, s_.seed, id);
+                });
+                write(depth, [&](const std::string& path) { writeFloatExr(path, f.depth); });
+                views.push_back({{"camera", rc.name}, {"image", image}, {"depth", depth}, {"R_cw", matJson(p.R_cw)},
+                                 {"t_cw", vecJson(p.t_cw)}, {"center_w", vecJson(p.center())}});
+            }
+            frames.push_back({{"name", name}, {"index", k}, {"R_rw", matJson(poses_[k].R_cw)},
+                              {"t_rw", vecJson(poses_[k].t_cw)}, {"center_w", vecJson(poses_[k].center())},
+                              {"views", views}});
+        }
+        return frames;
+    }
+
+    /** The correspondences of every pair of rigPairs; returns ground_truth.json's "pairs". */
+    nlohmann::json findPairs()
+    {
+        const bool noisy = s_.matchNoise > 0 || s_.outliers > 0;
+        const uint64_t nf = poses_.size();
+        const std::vector<RigPair> todo = rigPairs(int(rig_.cameras.size()), int(nf), s_.allPairs);
+        nlohmann::json pairs = nlohmann::json::array();
+        for (size_t n = 0; n < todo.size(); ++n) {
+            const RigPair& q = todo[n];
+            bar_.message(cv::format("omni_render: correspondences %d/%d", int(n) + 1, int(todo.size())));
+            const RigCamera &A = rig_.cameras[q.a], &B = rig_.cameras[q.b];
+            const uint64_t seed = s_.seed * 1000003ull + (q.a * nf + q.i) * 7919ull * 65536 + q.b * nf + q.j;
+            place(q.i);
+            const auto c = findCorrespondences(scene_, A.camera, A.pose(poses_[q.i]), B.camera, B.pose(poses_[q.j]),
+                                               s_.points, seed, [&] { place(q.j); });
+            const std::string stem = cv::format("%s_%06d__%s_%06d", A.name.c_str(), q.i, B.name.c_str(), q.j);
+            const std::string file = "correspondences/" + stem + ".txt", noisyFile = "correspondences_noisy/" + stem + ".txt";
+            nlohmann::json pj = {{"camera_i", A.name}, {"frame_i", q.i}, {"camera_j", B.name}, {"frame_j", q.j},
+                                 {"file", file}, {"count", c.size()}};
+            write(file, [&](const std::string& path) { writeText(path, formatCorrespondences(c)); });
+            if (noisy) {
+                pj["noisy_file"] = noisyFile;
+                write(noisyFile, [&](const std::string& path) {
+                    writeText(path, formatNoisyCorrespondences(c, A.camera, B.camera, s_.matchNoise, s_.outliers, seed));
+                });
+            }
+            pairs.push_back(pj);
+        }
+        bar_.finish();
+        return pairs;
+    }
+
+    const std::set<std::string>& written() const { return keep_; }
+
+private:
+    void write(const std::string& rel, const std::function<void(const std::string&)>& writer)
+    {
+        writer((out_ / rel).string());
+        keep_.insert(rel);
+    }
+    /** Moves the rig body to frame k's pose (rebuilding the BVH only when it moves). */
+    void place(int k)
+    {
+        if (k != placed_)
+            scene_.placeRigBody(poses_[k].R_cw, poses_[k].t_cw);
+        placed_ = k;
+    }
+
+    const RenderSettings& s_;
+    const Rig& rig_;
+    const std::vector<Pose>& poses_;
+    Scene& scene_;
+    const fs::path out_;
+    ProgressBar bar_;
+    std::set<std::string> keep_;
+    int placed_ = -1;
+};
+
+} // namespace
+
 void renderRigSequence(const RenderSettings& s)
 {
     s.validate();
@@ -200,18 +319,17 @@ void renderRigSequence(const RenderSettings& s)
     std::vector<Pose> poses;
     for (const Pose& p : makeTrajectory(s.motion))
         poses.push_back(rig.poseAt(p));
-    const int nc = int(rig.cameras.size()), nf = int(poses.size());
 
     const fs::path out(s.out);
     ensureWritableFolder(s.out);
+    // One writer at a time; the previous ground truth goes first (it would describe a mix of old and new files).
     const tools::FolderLock lock(s.out, "omni_render");
     for (const RigCamera& c : rig.cameras) {
         ensureWritableFolder((out / "images" / c.name).string());
         ensureWritableFolder((out / "depth" / c.name).string());
     }
     ensureWritableFolder((out / "correspondences").string());
-    const bool noisy = s.matchNoise > 0 || s.outliers > 0;
-    if (noisy)
+    if (s.matchNoise > 0 || s.outliers > 0)
         ensureWritableFolder((out / "correspondences_noisy").string());
     tools::checkOutputTarget((out / "ground_truth.json").string());
     std::error_code ec;
@@ -219,100 +337,16 @@ void renderRigSequence(const RenderSettings& s)
         fs::remove(out / "ground_truth.json", ec);
 
     Scene scene(s.scene, rig.body);
-    for (int k = 0; k < nf; ++k)
+    for (size_t k = 0; k < poses.size(); ++k)
         for (const RigCamera& c : rig.cameras)
-            scene.checkCameraPosition(c.pose(poses[k]).center(), k);
+            scene.checkCameraPosition(c.pose(poses[k]).center(), int(k));
 
-    std::set<std::string> keep;
-    ProgressBar bar(!s.quiet, nf * nc);
-    if (!rig.body.empty()) {
-        bar.message("omni_render: masks of the rig body");
-        SceneSettings bodyOnly;
-        bodyOnly.name = "empty";
-        bodyOnly.seed = s.scene.seed;
-        bodyOnly.textureCache = textureCacheFor(s.scene);
-        const Scene body(bodyOnly, rig.body);
-        for (int c = 0; c < nc; ++c) {
-            const std::string file = "images/" + rig.cameras[c].name + "/mask.png";
-            writeImage8((out / file).string(), rigBodyMask(rig, size_t(c), body));
-            keep.insert(file);
-        }
-    } else {
-        for (int c = 0; c < nc; ++c) {
-            const RenderCamera& cam = rig.cameras[c].camera;
-            cv::Mat mask(cam.height(), cam.width(), CV_8UC1, cv::Scalar(0));
-            for (int y = 0; y < cam.height(); ++y)
-                for (int x = 0; x < cam.width(); ++x)
-                    mask.at<uchar>(y, x) = cam.inViewField(cv::Point2d(x + 0.5, y + 0.5)) ? 255 : 0;
-            const std::string file = "images/" + rig.cameras[c].name + "/mask.png";
-            writeImage8((out / file).string(), mask);
-            keep.insert(file);
-        }
-    }
-
-    int placed = -1; // the frame whose pose the rig body stands at
-    auto place = [&](int k) {
-        if (k != placed)
-            scene.placeRigBody(poses[k].R_cw, poses[k].t_cw);
-        placed = k;
-    };
-    nlohmann::json frames = nlohmann::json::array();
-    for (int k = 0; k < nf; ++k) {
-        place(k);
-        const std::string name = cv::format("%06d", k);
-        nlohmann::json views = nlohmann::json::array();
-        for (int c = 0; c < nc; ++c) {
-            const RigCamera& rc = rig.cameras[c];
-            const Pose p = rc.pose(poses[k]);
-            const int id = k * nc + c; // sampling and sensor noise of its own for each camera
-            const RenderedFrame f = renderFrame(scene, rc.camera, p, s.spp, s.seed, id,
-                                                [&](int done, int total) { bar.update(id, done, total); });
-            const std::string image = "images/" + rc.name + "/" + name + "." + s.photometry.extension();
-            const std::string depth = "depth/" + rc.name + "/" + name + ".exr";
-            writeFrameImage((out / image).string(), f, rc.camera, s.photometry, s.seed, id);
-            writeFloatExr((out / depth).string(), f.depth);
-            keep.insert(image);
-            keep.insert(depth);
-            views.push_back({{"camera", rc.name}, {"image", image}, {"depth", depth}, {"R_cw", matJson(p.R_cw)},
-                             {"t_cw", vecJson(p.t_cw)}, {"center_w", vecJson(p.center())}});
-        }
-        frames.push_back({{"name", name}, {"index", k}, {"R_rw", matJson(poses[k].R_cw)},
-                          {"t_rw", vecJson(poses[k].t_cw)}, {"center_w", vecJson(poses[k].center())},
-                          {"views", views}});
-    }
-
-    const std::vector<RigPair> todo = rigPairs(nc, nf, s.allPairs);
-    nlohmann::json pairs = nlohmann::json::array();
-    for (size_t n = 0; n < todo.size(); ++n) {
-        const RigPair& q = todo[n];
-        bar.message(cv::format("omni_render: correspondences %d/%d", int(n) + 1, int(todo.size())));
-        const RigCamera &A = rig.cameras[q.a], &B = rig.cameras[q.b];
-        const uint64_t pairSeed = s.seed * 1000003ull + (uint64_t(q.a) * nf + q.i) * 7919ull * 64 * 1024 +
-                                  uint64_t(q.b) * nf + q.j;
-        place(q.i);
-        const auto c = findCorrespondences(scene, A.camera, A.pose(poses[q.i]), B.camera, B.pose(poses[q.j]),
-                                           s.points, pairSeed, [&] { place(q.j); });
-        const std::string stem = cv::format("%s_%06d__%s_%06d", A.name.c_str(), q.i, B.name.c_str(), q.j);
-        const std::string file = "correspondences/" + stem + ".txt";
-        writeText((out / file).string(), formatCorrespondences(c));
-        keep.insert(file);
-        nlohmann::json pj = {{"camera_i", A.name}, {"frame_i", q.i}, {"camera_j", B.name}, {"frame_j", q.j},
-                             {"file", file}, {"count", c.size()}};
-        if (noisy) {
-            const std::string nfile = "correspondences_noisy/" + stem + ".txt";
-            writeText((out / nfile).string(),
-                      formatNoisyCorrespondences(c, A.camera, B.camera, s.matchNoise, s.outliers, pairSeed));
-            pj["noisy_file"] = nfile;
-            keep.insert(nfile);
-        }
-        pairs.push_back(pj);
-    }
-    bar.finish();
-
+    RigWriter writer(s, rig, poses, scene);
+    writer.writeMasks();
     nlohmann::json gt = rigGroundTruth(s, rig, scene);
-    gt["frames"] = frames;
-    gt["pairs"] = pairs;
-    removeStaleRigFiles(out, keep);
+    gt["frames"] = writer.renderViews();
+    gt["pairs"] = writer.findPairs();
+    removeStaleRigFiles(out, writer.written());
     writeText((out / "ground_truth.json").string(), gt.dump(2) + "\n");
 }
 

@@ -11,8 +11,9 @@ namespace cvomni {
 namespace render {
 
 /** The usable pixels of a rig camera (CV_8UC1, 255 usable, 0 not): inside the camera's view field (the pixel
-centre) and with none of the rays of the pixel's centre and four corners meeting the rig's body. */
-cv::Mat rigBodyMask(const Rig& rig, size_t camera, const Scene& bodyOnly);
+centre) and with none of the rays of the pixel's centre and four corners meeting the rig's body. bodyOnly: a scene
+of the rig body alone, standing in the rig frame (nullptr: no body, the view field alone). */
+cv::Mat rigBodyMask(const Rig& rig, size_t camera, const Scene* bodyOnly);
 
 /** Renders settings.rig (makeRig) under settings.motion into settings.out; throws cv::Exception on bad settings,
 a bad rig, or an unwritable output folder. */
