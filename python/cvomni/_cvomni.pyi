@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CALIBRATE_ITEM', 'CALIBRATE_STAGE', 'CALIBRATE_WARNING', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'CalibrateImagesResult', 'CalibrateProgress', 'CalibratedFrame', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateImages', 'calibrateSequence', 'calibrateVideo', 'calibrationJson', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCalibration', 'writeCamera']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -653,6 +653,126 @@ class KeyframeSelector:
         """
         The indices (among the frames added) of the keyframes so far, increasing.
         """
+class CalibrateProgress:
+    """
+    One progress report of calibrateImages / calibrateVideo: kind (CALIBRATE_STAGE, CALIBRATE_ITEM or
+    CALIBRATE_WARNING), message; for an item, item (1-based) of count (<= 0: unknown), line (worth a log line of its
+    own), timed (a video pass: elapsed seconds since it began), force.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def count(self) -> int:
+        ...
+    @property
+    def elapsed(self) -> float:
+        ...
+    @property
+    def force(self) -> bool:
+        ...
+    @property
+    def item(self) -> int:
+        ...
+    @property
+    def kind(self) -> int:
+        ...
+    @property
+    def line(self) -> bool:
+        ...
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def timed(self) -> bool:
+        ...
+class CalibratedFrame:
+    """
+    One frame of a calibration: path, name (as in calib.json), index (in the input: the image's in the sorted folder,
+    the video's frame), posed, the world-to-camera pose R_cw, t_cw (X_cam = R_cw X_world + t_cw), and unposedReason
+    (why it has no pose; empty when posed).
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def R_cw(self) -> numpy.ndarray:
+        ...
+    @property
+    def index(self) -> int:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def path(self) -> str:
+        ...
+    @property
+    def posed(self) -> bool:
+        ...
+    @property
+    def t_cw(self) -> numpy.ndarray:
+        ...
+    @property
+    def unposedReason(self) -> str:
+        ...
+class CalibrateImagesResult:
+    """
+    The result of calibrateImages / calibrateVideo: camera (OmniCamera, with the images' width and height), frames
+    (CalibratedFrame: every image, or the keyframes), pairs (SequencePair: i, j index frames; X_j = R X_i + t, |t| =
+    1), viewField (dict: center, radius, affine, elliptic), imageSize (width, height), numInputFrames, keyframes,
+    numPairsMatched, noiseSigma and threshold (pixels), bundleAdjusted, haveLensStd, fovStdDev and rayAngleStdDev
+    (degrees; inf when the images leave the lens undetermined), warnings. json() is the calib.json text.
+    """
+    def __repr__(self) -> str:
+        ...
+    def json(self) -> str:
+        """
+        The calibration as calib.json text (calibrationJson).
+        """
+    @property
+    def bundleAdjusted(self) -> bool:
+        ...
+    @property
+    def camera(self) -> OmniCamera:
+        ...
+    @property
+    def fovStdDev(self) -> float:
+        ...
+    @property
+    def frames(self) -> list[CalibratedFrame]:
+        ...
+    @property
+    def haveLensStd(self) -> bool:
+        ...
+    @property
+    def imageSize(self) -> tuple[int, int]:
+        ...
+    @property
+    def keyframes(self) -> bool:
+        ...
+    @property
+    def noiseSigma(self) -> float:
+        ...
+    @property
+    def numInputFrames(self) -> int:
+        ...
+    @property
+    def numPairsMatched(self) -> int:
+        ...
+    @property
+    def pairs(self) -> list[SequencePair]:
+        ...
+    @property
+    def rayAngleStdDev(self) -> float:
+        ...
+    @property
+    def threshold(self) -> float:
+        ...
+    @property
+    def viewField(self) -> dict:
+        ...
+    @property
+    def warnings(self) -> list[str]:
+        ...
 def buildTracks(points1: typing.Any, points2: typing.Any, pairFrames: typing.Any = None, masks: typing.Any = None, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray]:
     """
     Tracks from pairwise matches (union-find on (frame, pixel)) -> (frameIds, trackIds, pixels).
@@ -665,6 +785,25 @@ def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: Sequ
     """
     Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never). lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).
     """
+def calibrateImages(images: typing.Any, fov: typing.SupportsFloat | typing.SupportsIndex, *, fovSigma: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = 'division', approach: typing.SupportsInt | typing.SupportsIndex = 3, bundle: bool = True, seed: typing.SupportsInt | typing.SupportsIndex = 0, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, center: typing.Any = None, radius: typing.Any = None, mask: typing.Any = None, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, rootSift: bool = True, rimViews: bool = False, guidedMatching: bool = True, maxGap: typing.SupportsInt | typing.SupportsIndex = 0, maxImagePixels: typing.SupportsInt | typing.SupportsIndex = 268435456, keyframeStep: typing.SupportsFloat | typing.SupportsIndex | None = None, keyframeTracks: typing.SupportsFloat | typing.SupportsIndex = 0.5, maxKeyframes: typing.SupportsInt | typing.SupportsIndex = 100, loopPairs: typing.SupportsInt | typing.SupportsIndex = 0, progress: typing.Any = None) -> CalibrateImagesResult:
+    """
+    Calibrates an omnidirectional camera from images of a rigid scene: images is a folder (its image files sorted
+    by name; mask.png is the mask of usable pixels) or a list of image files in the order of the sequence. The chain of
+    omni_calibrate: the view field (detected, or given), RootSIFT features inside it, the pairs matched (guided by a
+    first estimate), the paper's sequence approach, and the bundle adjustment. Returns a CalibrateImagesResult.
+    
+    fov: the lens's full view angle in degrees at the edge of its view field, in (0, 360) (the paper's prior
+    theta_m = fov / 2). The keyword arguments are CalibrateImagesParams (the flags of omni_calibrate, which the
+    messages name): fovSigma (degrees, the prior's standard deviation; 0 none, negative: fov exact), fovCheck,
+    lensModel ("division", "kb", "ds", "eucm", "mei", "radial_poly", "ocam", "auto"), approach (1, 2, 3), bundle,
+    seed, threshold (pixels; None: estimated), center (x, y) with radius (pixels: the view field given; None:
+    detected), mask (a file name, or an (H, W) array, non-zero = usable pixels; None: mask.png of the folder if there
+    is one), maxFeatures (0: all), rootSift, rimViews, guidedMatching, maxGap (0: 1 for every image, 3 for keyframes),
+    maxImagePixels, keyframeStep (degrees; None: every image / 10 for a video), keyframeTracks, maxKeyframes,
+    loopPairs. progress: None or a callable receiving a CalibrateProgress for every stage, item and warning.
+    Raises ValueError with what was wrong and where (a missing folder, an unreadable image, images of different
+    sizes, options out of range, nothing that matches); Ctrl-C raises KeyboardInterrupt at the next report.
+    """
 def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> SequenceCalibration:
     """
     Calibrates one camera from a sequence with the paper's approach 1, 2 or 3 (section 5). points1[k] (frame i_k)
@@ -674,6 +813,27 @@ def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCam
     None (the default) or THRESHOLD_AUTO to estimate it from the data (every pair's own, and 3 times their median noise
     scale for the motions with the common lens; SequenceCalibration.noiseSigma and .threshold report them). Returns a
     SequenceCalibration.
+    """
+def calibrateVideo(file: typing.Any, fov: typing.SupportsFloat | typing.SupportsIndex, *, fovSigma: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = 'division', approach: typing.SupportsInt | typing.SupportsIndex = 3, bundle: bool = True, seed: typing.SupportsInt | typing.SupportsIndex = 0, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, center: typing.Any = None, radius: typing.Any = None, mask: typing.Any = None, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, rootSift: bool = True, rimViews: bool = False, guidedMatching: bool = True, maxGap: typing.SupportsInt | typing.SupportsIndex = 0, maxImagePixels: typing.SupportsInt | typing.SupportsIndex = 268435456, keyframeStep: typing.SupportsFloat | typing.SupportsIndex | None = None, keyframeTracks: typing.SupportsFloat | typing.SupportsIndex = 0.5, maxKeyframes: typing.SupportsInt | typing.SupportsIndex = 100, loopPairs: typing.SupportsInt | typing.SupportsIndex = 0, progress: typing.Any = None) -> CalibrateImagesResult:
+    """
+    Calibrates an omnidirectional camera from a video file of a rigid scene through its keyframes (keyframeStep
+    degrees of motion on the sphere, 10 by default); result.frames are the keyframes, their index the frame number.
+    
+    fov: the lens's full view angle in degrees at the edge of its view field, in (0, 360) (the paper's prior
+    theta_m = fov / 2). The keyword arguments are CalibrateImagesParams (the flags of omni_calibrate, which the
+    messages name): fovSigma (degrees, the prior's standard deviation; 0 none, negative: fov exact), fovCheck,
+    lensModel ("division", "kb", "ds", "eucm", "mei", "radial_poly", "ocam", "auto"), approach (1, 2, 3), bundle,
+    seed, threshold (pixels; None: estimated), center (x, y) with radius (pixels: the view field given; None:
+    detected), mask (a file name, or an (H, W) array, non-zero = usable pixels; None: mask.png of the folder if there
+    is one), maxFeatures (0: all), rootSift, rimViews, guidedMatching, maxGap (0: 1 for every image, 3 for keyframes),
+    maxImagePixels, keyframeStep (degrees; None: every image / 10 for a video), keyframeTracks, maxKeyframes,
+    loopPairs. progress: None or a callable receiving a CalibrateProgress for every stage, item and warning.
+    Raises ValueError with what was wrong and where (a missing folder, an unreadable image, images of different
+    sizes, options out of range, nothing that matches); Ctrl-C raises KeyboardInterrupt at the next report.
+    """
+def calibrationJson(result: CalibrateImagesResult) -> str:
+    """
+    The calibration as calib.json text: camera, pairs, poses (keyframes, lens_std).
     """
 def cameraFileFormatModels(format: str) -> list[str]:
     """
@@ -1055,6 +1215,10 @@ def undistortPoints(points: numpy.typing.ArrayLike, camera: OmniCamera, mode: ty
     sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
     this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
     """
+def writeCalibration(result: CalibrateImagesResult, path: typing.Any) -> None:
+    """
+    Writes calib.json completely or not at all (a temporary file renamed into place).
+    """
 def writeCamera(camera: OmniCamera, path: os.PathLike | str | bytes, format: str, model: str | None = None) -> float:
     """
     Writes the camera as format's file (atomically: complete or not at all), converting its lens to the format's model (model, or the camera's own when the format holds it, else the format's default) by a least-squares fit of rays over the view field. Returns the largest angle in degrees between the camera's rays and the file's over the view field up to the angle the format's tool maps (0 when exact); exportCamera also says that angle.
@@ -1062,6 +1226,9 @@ def writeCamera(camera: OmniCamera, path: os.PathLike | str | bytes, format: str
 BA_LOSS_CAUCHY: int = 2
 BA_LOSS_HUBER: int = 1
 BA_LOSS_SQUARED: int = 0
+CALIBRATE_ITEM: int = 1
+CALIBRATE_STAGE: int = 0
+CALIBRATE_WARNING: int = 2
 CUBEMAP: int = 3
 CUBEMAP_BACK: int = 2
 CUBEMAP_DOWN: int = 5

@@ -1,11 +1,11 @@
 """The whole chain from a folder of fisheye images to a calibrated camera, and its evaluation against ground truth.
 
-``calibrate_folder`` runs the command-line tool ``omni_calibrate`` (images -> view field -> SIFT matches ->
-the paper's sequence approach -> bundle adjustment -> calib.json) and returns the parsed calib.json. The other
-functions compare a calibration with the ground truth written by ``omni_render`` (ground_truth.json), in plain
-numpy with the formulas of the contract, independently of the C++ library:
+``calibrate_folder`` runs the library's chain (``cvomni.calibrateImages``: images -> view field -> SIFT matches ->
+the paper's sequence approach -> bundle adjustment), writes calib.json as ``omni_calibrate`` does, and returns it
+parsed. The other functions compare a calibration with the ground truth written by ``omni_render``
+(ground_truth.json): the rays of a "camera" object through the library's OmniCamera (``camera_of``), the motions in
+plain numpy with the formulas of the contract:
 
-- the division model theta = a r / (1 + b r^2), r = |A (u - c)| / scale, ray = (sin(theta) x / |x|, cos(theta));
 - relative motion X_j = R X_i + t, |t| = 1, from world-to-camera poses X_cam = R_cw X_world + t_cw.
 
 Example::
@@ -24,15 +24,21 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import subprocess
+import sys
+import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
+from . import _cvomni
+
 __all__ = [
+    "CalibrationError",
     "find_executable",
     "calibrate_folder",
     "load_json",
+    "camera_of",
     "rays_of_pixels",
     "theta_of_radius",
     "ray_angle_errors",
@@ -41,6 +47,11 @@ __all__ = [
     "relative_motion",
     "pair_errors",
 ]
+
+
+class CalibrationError(RuntimeError, ValueError):
+    """A calibration that failed: bad input (a ValueError, as the library raises it) or images that do not
+    calibrate (a RuntimeError, as calibrate_folder raised when it ran the command-line tool)."""
 
 
 def find_executable(name: str, build: str | os.PathLike | None = None) -> str:
@@ -71,66 +82,129 @@ def load_json(path: str | os.PathLike) -> dict:
         return json.load(f)
 
 
+def _printer(quiet: bool, timeout: float | None):
+    """The progress callable of calibrate_folder: omni_calibrate's lines on stderr unless quiet, and the timeout."""
+    start = time.monotonic()
+
+    def report(p):
+        if timeout is not None and time.monotonic() - start > timeout:
+            raise TimeoutError(f"calibrate_folder: the calibration took more than {timeout} s")
+        if quiet:
+            return
+        if p.kind == _cvomni.CALIBRATE_WARNING:
+            print(f"omni_calibrate: warning: {p.message}", file=sys.stderr)
+        elif p.kind == _cvomni.CALIBRATE_ITEM:
+            if p.line and (not p.timed or p.force or p.item in (1, p.count)):
+                print(f"  {p.item}/{p.count if p.count > 0 else '?'} {p.message}", file=sys.stderr)
+        else:
+            print(f"omni_calibrate: {p.message}", file=sys.stderr)
+
+    return report
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _write_undistorted(result, folder: Path) -> None:
+    """omni_calibrate --undistort's views of every frame: a perspective view of 100 degrees along the axis (the
+    short side square) and the whole sphere (2:1), PNG (EXR for float images)."""
+    os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")
+    try:
+        import cv2
+    except ImportError as e:
+        raise ImportError("calibrate_folder(undistort=...) needs OpenCV's Python package (cv2) to read and write the "
+                          "images; install opencv-python-headless, or run omni_calibrate --undistort") from e
+    folder.mkdir(parents=True, exist_ok=True)
+    w, h = result.imageSize
+    s = min(w, h)
+    views = (("perspective", _cvomni.PERSPECTIVE, (s, s), 100.0), ("equirect", _cvomni.EQUIRECTANGULAR, (2 * s, s), 0.0))
+    for frame in result.frames:
+        image = cv2.imread(frame.path, cv2.IMREAD_ANYDEPTH | cv2.IMREAD_ANYCOLOR)
+        if image is None:
+            raise CalibrationError(f"cannot read '{frame.path}'")
+        for kind, mode, size, fov in views:
+            out = _cvomni.undistortImage(image, result.camera, mode, size, fov=fov)
+            ext = ".exr" if out.dtype in (np.float32, np.float64) else ".png"
+            if out.dtype == np.float64:
+                out = out.astype(np.float32)
+            elif out.dtype not in (np.uint8, np.uint16, np.float32):
+                out = out.astype(np.uint16)
+            ok, data = cv2.imencode(ext, out)
+            if not ok:
+                raise CalibrationError(f"cannot encode the {kind} view of '{frame.path}'")
+            _write_atomically(folder / f"{Path(frame.path).stem}_{kind}{ext}", data.tobytes())
+
+
 def calibrate_folder(images: str | os.PathLike, fov: float, out: str | os.PathLike, *, undistort=None,
                      approach: int = 3, bundle: bool = True, seed: int = 0, threshold: float | None = None,
                      max_features: int = 0, center=None, radius=None, fov_sigma: float = 1.0, fov_check: float = 3.0,
                      guided_matching: bool = True, root_sift: bool = True, rim_views: bool = False,
                      quiet: bool = True,
                      build=None, timeout: float | None = None) -> dict:
-    """Runs ``omni_calibrate`` on a folder of images and returns the parsed calib.json.
+    """Calibrates a folder of images with ``cvomni.calibrateImages``, writes calib.json to ``out`` (as
+    ``omni_calibrate`` writes it: the same numbers for the same options) and returns it parsed.
 
     Parameters are those of the command line (see ``omni_calibrate --help``; fov_sigma is --fov-sigma, fov_check
     --fov-check; threshold None, the default, is --threshold auto; guided_matching, root_sift and rim_views are
-    --[no-]guided-matching, --[no-]root-sift and --[no-]rim-views). Raises RuntimeError with the tool's
-    error message when it fails (the tool then writes nothing)."""
-    cmd = [find_executable("omni_calibrate", build), "--images", str(images), "--fov", repr(float(fov)),
-           "--out", str(out), "--approach", str(int(approach)), "--seed", str(int(seed)),
-           "--threshold", "auto" if threshold is None or threshold == 0 else repr(float(threshold)),
-           "--max-features", str(int(max_features)),
-           "--fov-sigma", repr(float(fov_sigma)), "--fov-check", repr(float(fov_check))]
-    cmd.append("--bundle" if bundle else "--no-bundle")
-    cmd.append("--guided-matching" if guided_matching else "--no-guided-matching")
-    cmd.append("--root-sift" if root_sift else "--no-root-sift")
-    cmd.append("--rim-views" if rim_views else "--no-rim-views")
+    --[no-]guided-matching, --[no-]root-sift and --[no-]rim-views; undistort a folder for the undistorted views,
+    which needs cv2). quiet=False prints omni_calibrate's progress on stderr. build is not used (the calibration runs
+    in this process); timeout (seconds) raises TimeoutError at the first progress report after it. Raises
+    CalibrationError (a RuntimeError and a ValueError) with the library's message when the calibration fails; then
+    nothing is written."""
+    if (center is None) != (radius is None):
+        raise ValueError("center and radius go together (the view field given instead of detected)")
+    view_field = {} if center is None else {"center": (float(center[0]), float(center[1])), "radius": float(radius)}
+    try:
+        result = _cvomni.calibrateImages(
+            os.fspath(images), float(fov), fovSigma=float(fov_sigma), fovCheck=float(fov_check),
+            approach=int(approach), bundle=bool(bundle), seed=int(seed),
+            threshold=None if threshold is None or threshold == 0 else float(threshold),
+            maxFeatures=int(max_features), guidedMatching=bool(guided_matching), rootSift=bool(root_sift),
+            rimViews=bool(rim_views), progress=_printer(quiet, timeout), **view_field)
+    except ValueError as e:
+        raise CalibrationError(str(e)) from e
     if undistort is not None:
-        cmd += ["--undistort", str(undistort)]
-    if center is not None or radius is not None:
-        if center is None or radius is None:
-            raise ValueError("center and radius go together (the view field given instead of detected)")
-        cmd += ["--center", repr(float(center[0])), repr(float(center[1])), "--radius", repr(float(radius))]
-    if quiet:
-        cmd.append("--quiet")
-    proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=timeout)
-    if proc.returncode != 0:
-        raise RuntimeError(f"omni_calibrate failed (exit {proc.returncode}): {proc.stderr.strip()}")
-    return load_json(out)
+        _write_undistorted(result, Path(undistort))
+    text = result.json()
+    _write_atomically(Path(out), text.encode("utf-8"))
+    return json.loads(text)
 
 
-def _camera_fields(cam: dict):
-    a, b = float(cam["a"]), float(cam["b"])
-    scale = float(cam.get("scale", 1000.0))
-    c = np.asarray(cam["center"], dtype=float).reshape(2)
-    A = np.asarray(cam.get("affine", np.eye(2)), dtype=float).reshape(2, 2)
-    return a, b, scale, c, A
+def camera_of(cam: dict) -> _cvomni.OmniCamera:
+    """The OmniCamera of a "camera" object of calib.json or ground_truth.json (division: a, b, scale, center,
+    radius, affine; other models: read as the file would be, by readCamera)."""
+    if cam.get("model", "division") in ("division", "equidistant") and "a" in cam:
+        c = _cvomni.OmniCamera.fromViewField(np.asarray(cam["center"], dtype=float).reshape(2),
+                                             float(cam.get("radius", 1.0)), 180.0, float(cam.get("scale", 1000.0)))
+        c.a, c.b = float(cam["a"]), float(cam["b"])
+        if 0 < float(cam.get("fov_deg", 0)) < 360:
+            c.fov = float(cam["fov_deg"])
+        if "affine" in cam:
+            c.affine = np.asarray(cam["affine"], dtype=float).reshape(2, 2)
+        return c
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "camera.json"
+        path.write_text(json.dumps({"camera": cam}), encoding="utf-8")
+        return _cvomni.readCamera(str(path))
 
 
 def theta_of_radius(cam: dict, r_px) -> np.ndarray:
-    """theta (radians) at distances r_px (pixels, after the affine) from the centre: a r / (1 + b r^2)."""
-    a, b, scale, _, _ = _camera_fields(cam)
-    r = np.asarray(r_px, dtype=float) / scale
-    return a * r / (1.0 + b * r * r)
+    """theta (radians) at distances r_px (pixels, after the affine) from the centre (OmniCamera.theta)."""
+    return camera_of(cam).theta(np.asarray(r_px, dtype=float))
 
 
 def rays_of_pixels(cam: dict, pixels) -> np.ndarray:
     """Unit rays (N x 3) of pixels (N x 2) under a camera given as the "camera" object of calib.json or
-    ground_truth.json: x = A (u - c), theta = theta(|x|), ray = (sin(theta) x / |x|, cos(theta))."""
-    _, _, _, c, A = _camera_fields(cam)
-    x = (np.asarray(pixels, dtype=float).reshape(-1, 2) - c) @ A.T
-    rpx = np.linalg.norm(x, axis=1)
-    th = theta_of_radius(cam, rpx)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        d = np.where(rpx[:, None] > 0, x / rpx[:, None], 0.0)
-    return np.column_stack([np.sin(th)[:, None] * d, np.cos(th)])
+    ground_truth.json (OmniCamera.pixelsToRays of camera_of(cam))."""
+    return camera_of(cam).pixelsToRays(np.asarray(pixels, dtype=float).reshape(-1, 2))
 
 
 def ray_angle_errors(est: dict, true: dict, step: float = 4.0, image_size=None) -> np.ndarray:

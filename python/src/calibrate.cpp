@@ -96,9 +96,9 @@ std::string pathOf(const py::handle& obj, const char* name)
     throw py::type_error(std::string(name) + " must be a path (str or os.PathLike)");
 }
 
-/** Registers `name`(input, fov, **options) calling run(input, params, progress) without the GIL. */
+/** Registers `name`(input, fov, **options) calling run(input, params, progress); `input` names the input. */
 template <typename Run>
-void defCalibrate(py::module_& m, const char* name, Run run, const char* doc)
+void defCalibrate(py::module_& m, const char* name, const char* input, Run run, const char* doc)
 {
     m.def(
         name,
@@ -115,7 +115,7 @@ void defCalibrate(py::module_& m, const char* name, Run run, const char* doc)
             const cv::omni::CalibrateProgressCallback callback = progressFrom(progress);
             return run(input, params, callback);
         },
-        py::arg("images"), py::arg("fov"), py::kw_only(), py::arg("fovSigma") = 1.0, py::arg("fovCheck") = 3.0,
+        py::arg(input), py::arg("fov"), py::kw_only(), py::arg("fovSigma") = 1.0, py::arg("fovCheck") = 3.0,
         py::arg("lensModel") = "division", py::arg("approach") = static_cast<int>(cv::omni::SEQUENCE_MEDIAN_RANSAC),
         py::arg("bundle") = true, py::arg("seed") = 0, py::arg("threshold") = py::none(),
         py::arg("center") = py::none(), py::arg("radius") = py::none(), py::arg("mask") = py::none(),
@@ -255,8 +255,8 @@ first estimate), the paper's sequence approach, and the bundle adjustment. Retur
 Calibrates an omnidirectional camera from a video file of a rigid scene through its keyframes (keyframeStep
 degrees of motion on the sphere, 10 by default); result.frames are the keyframes, their index the frame number.
 )doc") + kOptionsDoc;
-    defCalibrate(m, "calibrateImages", calibrateImagesOf, imagesDoc.c_str());
-    defCalibrate(m, "calibrateVideo", calibrateVideoOf, videoDoc.c_str());
+    defCalibrate(m, "calibrateImages", "images", calibrateImagesOf, imagesDoc.c_str());
+    defCalibrate(m, "calibrateVideo", "file", calibrateVideoOf, videoDoc.c_str());
 
     m.def("calibrationJson", &cv::omni::calibrationJson, py::arg("result"),
           "The calibration as calib.json text: camera, pairs, poses (keyframes, lens_std).");
