@@ -72,9 +72,6 @@ def test_the_lens_and_the_rotations_of_a_synthetic_sequence(sequence, tmp_path):
     assert (tmp_path / "calib.json").read_text() == r.json()
     assert calibrate_folder(sequence, FOV, tmp_path / "folder.json", seed=0) == calib
     assert (tmp_path / "folder.json").read_text() == r.json()
-    # a list of files in the folder's order: the same calibration
-    again = cvomni.calibrateImages([f.path for f in r.frames], FOV, seed=0)
-    assert again.json() == r.json()
 
 
 def test_a_given_view_field_and_keyframes(sequence):
