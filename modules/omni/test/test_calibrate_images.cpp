@@ -54,6 +54,22 @@ const fs::path& sequenceFolder()
     return dir;
 }
 
+/** Two small noise images: enough for the checks that come before any calibration. */
+const fs::path& plainFolder()
+{
+    static const fs::path dir = [] {
+        const fs::path d = freshFolder("plain");
+        cv::RNG rng(7);
+        for (const char* name : {"000000.png", "000001.png"}) {
+            Mat img(64, 64, CV_8UC3);
+            rng.fill(img, cv::RNG::UNIFORM, 0, 256);
+            cv::imwrite((d / name).string(), img);
+        }
+        return d;
+    }();
+    return dir;
+}
+
 CalibrateImagesParams params190()
 {
     CalibrateImagesParams p;
@@ -180,20 +196,20 @@ TEST(CalibrateImages, BadFoldersAndFiles)
     expectThrowsWith([&] { cv::omni::calibrateImages(empty.string(), p); }, "1 other file(s) skipped");
 
     const fs::path one = freshFolder("one");
-    fs::copy_file(sequenceFolder() / "000000.png", one / "000000.png");
+    fs::copy_file(plainFolder() / "000000.png", one / "000000.png");
     expectThrowsWith([&] { cv::omni::calibrateImages(one.string(), p); }, "only one image");
 
     const fs::path broken = freshFolder("broken");
-    fs::copy_file(sequenceFolder() / "000000.png", broken / "000000.png");
+    fs::copy_file(plainFolder() / "000000.png", broken / "000000.png");
     std::ofstream(broken / "000001.png") << "this is not a PNG";
     expectThrowsWith([&] { cv::omni::calibrateImages(broken.string(), p); },
                      "cannot read '" + (broken / "000001.png").string() + "'");
 
     const fs::path sizes = freshFolder("sizes");
-    fs::copy_file(sequenceFolder() / "000000.png", sizes / "000000.png");
+    fs::copy_file(plainFolder() / "000000.png", sizes / "000000.png");
     cv::imwrite((sizes / "000001.png").string(), Mat(200, 300, CV_8UC3, cv::Scalar::all(90)));
     expectThrowsWith([&] { cv::omni::calibrateImages(sizes.string(), p); }, "the images differ in size");
-    expectThrowsWith([&] { cv::omni::calibrateImages(sizes.string(), p); }, "480x480 but '000001.png' is 300x200");
+    expectThrowsWith([&] { cv::omni::calibrateImages(sizes.string(), p); }, "64x64 but '000001.png' is 300x200");
 
     expectThrowsWith([&] { cv::omni::calibrateImages(std::vector<std::string>{(one / "000000.png").string()}, p); },
                      "at least two images (got 1)");
@@ -209,13 +225,13 @@ TEST(CalibrateImages, BadMasks)
 {
     CalibrateImagesParams p = params190();
     p.mask = Mat(100, 100, CV_8U, cv::Scalar(255));
-    expectThrowsWith([&] { cv::omni::calibrateImages(sequenceFolder().string(), p); },
-                     "the mask is 100x100 but the images are 480x480");
-    p.mask = Mat(kSize, CV_8U, cv::Scalar(0));
-    expectThrowsWith([&] { cv::omni::calibrateImages(sequenceFolder().string(), p); }, "marks no pixel as usable");
+    expectThrowsWith([&] { cv::omni::calibrateImages(plainFolder().string(), p); },
+                     "the mask is 100x100 but the images are 64x64");
+    p.mask = Mat(64, 64, CV_8U, cv::Scalar(0));
+    expectThrowsWith([&] { cv::omni::calibrateImages(plainFolder().string(), p); }, "marks no pixel as usable");
     p.mask = Mat();
     p.maskFile = "/nonexistent/mask.png";
-    expectThrowsWith([&] { cv::omni::calibrateImages(sequenceFolder().string(), p); }, "is not a file");
+    expectThrowsWith([&] { cv::omni::calibrateImages(plainFolder().string(), p); }, "is not a file");
 }
 
 TEST(CalibrateImages, OptionsOutOfRange)
@@ -245,7 +261,7 @@ TEST(CalibrateImages, OptionsOutOfRange)
     // A given view field outside the images is found once their size is known.
     CalibrateImagesParams p = params190();
     p.center = Point2d(900, 100);
-    p.radius = 200;
-    expectThrowsWith([&] { cv::omni::calibrateImages(sequenceFolder().string(), p); },
-                     "--center 900 100 must lie inside the images (480x480)");
+    p.radius = 20;
+    expectThrowsWith([&] { cv::omni::calibrateImages(plainFolder().string(), p); },
+                     "--center 900 100 must lie inside the images (64x64)");
 }
