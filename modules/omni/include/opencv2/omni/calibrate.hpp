@@ -136,7 +136,7 @@ struct CV_EXPORTS CalibrateImagesResult {
     /** Frames of the input (images, or the video's frames); keyframes: whether they were chosen from them. */
     int numInputFrames = 0;
     bool keyframes = false;
-    /** Pairs matched and pairs with enough matches for the estimation. */
+    /** The pairs of frames whose features were matched (those with 15 matches or more were estimated). */
     int numPairsMatched = 0;
     /** The noise of the matches (median over the pairs) and the inlier threshold used, pixels. */
     double noiseSigma = 0, threshold = 0;
