@@ -70,8 +70,14 @@ def test_the_lens_and_the_rotations_of_a_synthetic_sequence(sequence, tmp_path):
     assert [p["index"] for p in calib["poses"]] == list(range(FRAMES)) and calib["camera"]["width"] == SIZE[0]
     cvomni.writeCalibration(r, tmp_path / "calib.json")
     assert (tmp_path / "calib.json").read_text() == r.json()
-    assert calibrate_folder(sequence, FOV, tmp_path / "folder.json", seed=0) == calib
+    assert calibrate_folder(sequence, FOV, tmp_path / "folder.json", seed=0, undistort=tmp_path / "views") == calib
     assert (tmp_path / "folder.json").read_text() == r.json()
+    # and omni_calibrate --undistort's views: 100 degrees square and the whole sphere 2:1, the short side of the input
+    for k in range(FRAMES):
+        persp = cv2.imread(str(tmp_path / "views" / f"{k:06d}_perspective.png"))
+        equi = cv2.imread(str(tmp_path / "views" / f"{k:06d}_equirect.png"))
+        assert persp.shape == (400, 400, 3) and equi.shape == (400, 800, 3)
+        assert persp.mean() > 50 and 0.3 < (equi.max(axis=2) > 0).mean() < 0.7  # 190 of 360 degrees of longitude
 
 
 def test_a_given_view_field_and_keyframes(sequence):
