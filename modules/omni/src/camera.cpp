@@ -174,7 +174,7 @@ OmniCamera OmniCamera::fromFieldOfView(Point2d center, double radius, double fov
         CV_Error(Error::StsOutOfRange, format("fov must be in (0, 360) degrees (got %g)", fov));
     const double R = radius / scale;
     const double thetaM = 0.5 * fov * CV_PI / 180.0;
-    return OmniCamera((1.0 + b * R * R) * thetaM / R, b, center, radius, fov, scale);
+    return OmniCamera(lens::DivisionLens::aOfViewAngle(b, R, thetaM), b, center, radius, fov, scale);
 }
 
 void OmniCamera::validate() const
@@ -233,25 +233,28 @@ void OmniCamera::validate() const
             CV_Error(Error::StsOutOfRange, f);
         return;
     }
-    if (!(std::isfinite(a) && a > 0))
-        CV_Error(Error::StsOutOfRange, format("a must be positive and finite (got %g)", a));
-    if (!std::isfinite(b))
-        CV_Error(Error::StsOutOfRange, format("b must be finite (got %g)", b));
-    if (model == "equidistant" && b != 0)
+    if (model == "equidistant" && b != 0 && std::isfinite(a) && a > 0 && std::isfinite(b))
         CV_Error(Error::StsOutOfRange, format("the equidistant lens has b = 0 (got b = %g)", b));
-    if (!(std::abs(b) * R * R < 1.0))
+    // The division lens's one validity rule over the view field (lens::DivisionLens::fieldProblem), with its reason.
+    using Problem = lens::DivisionLens::FieldProblem;
+    const double thetaR = detail::divisionTheta(R, a, b);
+    switch (lens::DivisionLens::fieldProblem(a, b, R)) {
+    case Problem::Ok: break;
+    case Problem::BadA: CV_Error(Error::StsOutOfRange, format("a must be positive and finite (got %g)", a));
+    case Problem::BadB: CV_Error(Error::StsOutOfRange, format("b must be finite (got %g)", b));
+    case Problem::NotMonotonic:
         CV_Error(Error::StsOutOfRange,
                  format("b = %g makes theta(r) non-monotonic inside the view field (|b| R^2 = %g must be < 1, "
                         "R = radius / scale = %g)", b, std::abs(b) * R * R, R));
-    const double thetaR = detail::divisionTheta(R, a, b);
-    if (!(thetaR >= detail::kMinViewTheta))
+    case Problem::TooNarrow:
         CV_Error(Error::StsOutOfRange,
                  format("the lens a = %g, b = %g sees only %g rad at the view field's radius (theta(R) = a R / (1 + b "
-                        "R^2) must be at least %g)", a, b, thetaR, detail::kMinViewTheta));
-    if (!(thetaR <= CV_PI * (1 + 1e-12)))
+                        "R^2) must be at least %g)", a, b, thetaR, lens::DivisionLens::kMinViewTheta));
+    case Problem::PastPi:
         CV_Error(Error::StsOutOfRange,
                  format("the lens a = %g, b = %g reaches theta = %g rad at the view field's radius, past pi: a ray "
                         "has no angle beyond pi (theta(R) = a R / (1 + b R^2))", a, b, thetaR));
+    }
 }
 
 double OmniCamera::theta(double r) const
@@ -366,19 +369,8 @@ double OmniCamera::radiusOf(double th) const
             return -1.0;
         return norm(px - pp);
     }
-    // 2 theta / (a + sqrt(a^2 - 4 b theta^2)) is eq. (3) without its cancellation, and holds for b = 0 and
-    // theta = 0. The root is taken without squaring a (a^2 under- or overflows for extreme a: a = 1e-305 gave
-    // twice the radius): hypot(a, s) for b <= 0, sqrt((a - s) (a + s)) for b > 0, with s = 2 theta sqrt(|b|).
-    const double s = 2.0 * th * std::sqrt(std::abs(b));
-    double root;
-    if (b <= 0) {
-        root = std::hypot(a, s);
-    } else {
-        if (a < s)
-            return -1.0;
-        root = std::sqrt((a - s) * (a + s));
-    }
-    return scale * (2.0 * th / (a + root));
+    const double r = lens::DivisionLens::radiusOfAngle(th, a, b);
+    return r < 0 ? -1.0 : scale * r;
 }
 
 double OmniCamera::maxTheta() const

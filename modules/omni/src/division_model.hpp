@@ -1,11 +1,12 @@
-// The division model in the paper's units (Micusik and Pajdla, CVPR 2003, eqs. 3-4), for the estimator's
-// inner loops. OmniCamera (camera.cpp) is the public face of the same formulas.
+// The division lens (Micusik and Pajdla, CVPR 2003, eqs. 3-4) as the estimators use it: short names for the
+// definition in lens/division.hpp, and the camera of an estimated lens.
 #ifndef OMNI_SRC_DIVISION_MODEL_HPP
 #define OMNI_SRC_DIVISION_MODEL_HPP
 
 #include <opencv2/core.hpp>
 
 #include "opencv2/omni/camera.hpp"
+#include "lens/division.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -14,22 +15,14 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-/** theta = a r / (1 + b r^2), r in model units. */
-inline double divisionTheta(double r, double a, double b) { return a * r / (1.0 + b * r * r); }
+/** theta = a r / (1 + b r^2), r in model units: lens::DivisionLens::theta. */
+inline double divisionTheta(double r, double a, double b) { return lens::DivisionLens::theta(r, a, b); }
 
-/** The smallest view angle (radians) a lens may have at the radius of its view field (OmniCamera::validate): below
-it the rays lose the precision of their pixels. */
-constexpr double kMinViewTheta = 1e-6;
+/** The smallest view angle (radians) a lens may have at the radius of its view field: lens::DivisionLens. */
+constexpr double kMinViewTheta = lens::DivisionLens::kMinViewTheta;
 
-/** (a, b) is a lens over the whole view field of radius R (model units): theta increasing up to R (|b| R^2 < 1) and
-kMinViewTheta <= theta(R) <= pi, a > 0, both finite. */
-inline bool validLens(double a, double b, double R)
-{
-    const double bR2 = b * R * R;
-    const double thetaR = a * R / (1.0 + bR2);
-    return std::isfinite(a) && std::isfinite(b) && a > 0 && std::abs(bR2) < 1.0 && thetaR <= CV_PI &&
-           thetaR >= kMinViewTheta;
-}
+/** (a, b) is a lens over the whole view field of radius R (model units): lens::DivisionLens::validOverField. */
+inline bool validLens(double a, double b, double R) { return lens::DivisionLens::validOverField(a, b, R); }
 
 /** camera with the lens (a, b): its fov becomes the lens's view angle at the radius, 2 theta(radius / scale) (at most
 359.999 degrees: OmniCamera takes fov in (0, 360), and a lens reaching theta = pi at the rim is valid). The result of

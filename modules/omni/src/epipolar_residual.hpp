@@ -5,6 +5,8 @@
 #ifndef OMNI_SRC_EPIPOLAR_RESIDUAL_HPP
 #define OMNI_SRC_EPIPOLAR_RESIDUAL_HPP
 
+#include "lens/division.hpp"
+
 #include <opencv2/core/cvdef.h>
 #include <opencv2/core/matx.hpp>
 
@@ -109,29 +111,19 @@ inline PolarPoint polarOf(double x, double y)
     return p;
 }
 
-/** theta, dtheta/dr and b r^2 at radius r (r2 = r^2), without the checks of lensAngleAndRate (the lanes check them
-per lane). */
-template <class T>
-inline void lensAngleAndRateOf(const T& r2, const T& r, double a, double b, T& br2, T& th, T& dthdr)
-{
-    br2 = b * r2;
-    const T iden = 1.0 / (1.0 + br2);
-    th = a * r * iden;
-    dthdr = a * (1.0 - br2) * (iden * iden);
-}
-
-/** The angle theta and dtheta/dr (radians per model unit) of an image point; false where the model has no ray
-(theta(r) not increasing, or theta outside [0, pi]). Shared by the ray functions below. */
+/** The angle theta and dtheta/dr (radians per model unit) of an image point under the division lens (a, b)
+(lens::DivisionLens::angleAndRate); false where the lens has no ray (lens::DivisionLens::inDomain). Shared by the ray
+functions below. */
 inline bool lensAngleAndRate(const PolarPoint& p, double a, double b, double& th, double& dthdr)
 {
     double br2;
-    lensAngleAndRateOf(p.r2, p.r, a, b, br2, th, dthdr);
-    return br2 < 1.0 && br2 > -1.0 && th <= CV_PI && th >= 0.0 && dthdr > 0.0;
+    lens::DivisionLens::angleAndRate(p.r2, p.r, a, b, br2, th, dthdr);
+    return lens::DivisionLens::inDomain(br2, th, dthdr);
 }
 
 /** Unit ray of a centred, scaled image point (model units, polarOf) under the lens (a, b). Returns false where the
 model has no ray (theta(r) not increasing, or theta outside [0, pi]); OmniCamera::pixelToRay is this ray.
-theta = a r / (1 + b r^2). */
+theta = a r / (1 + b r^2) (lens::DivisionLens), its sine and cosine by sinCosRayAngle. */
 inline bool rayOfPoint(const PolarPoint& p, double a, double b, double ray[3])
 {
     double th, dthdr;
@@ -304,11 +296,11 @@ template <class V>
 inline void rayLanes(const PolarLanes<V>& p, double a, double b, double invScale, RayDerivativeOf<V>& d,
                      LaneMaskOf<V>& ok)
 {
-    const V zero = V(), one = zero + 1.0, pi = zero + CV_PI;
     V br2, th, dthdr;
-    lensAngleAndRateOf(p.r2, p.r, a, b, br2, th, dthdr);
+    lens::DivisionLens::angleAndRate(p.r2, p.r, a, b, br2, th, dthdr);
     offCentreRay(p.x, p.y, p.ir, th, dthdr, invScale, d);
-    ok &= (br2 < one) & (br2 > -one) & (th <= pi) & (th >= zero) & (dthdr > zero) & (p.r != zero);
+    lens::DivisionLens::keepInDomain(br2, th, dthdr, ok);
+    ok &= p.r != V();
 }
 #endif
 
@@ -477,9 +469,7 @@ inline void pairResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, do
 
 /** A ray with its derivative with respect to the pixel (RayDerivative) and with respect to the lens (a, b):
 d ray / d(a, b)[k] = ur dth[k], d ur / d(a, b)[k] = -ray dth[k], and the rates gr, gt change by dgr[k], dgt[k]
-(ut does not depend on the lens). theta = a r / (1 + b r^2): dtheta/da = r / (1 + b r^2),
-dtheta/db = -a r^3 / (1 + b r^2)^2; g = dtheta/dr: dg/da = (1 - b r^2) / (1 + b r^2)^2,
-dg/db = a r^2 (b r^2 - 3) / (1 + b r^2)^3. */
+(ut does not depend on the lens): dth and dgr / invScale are lens::DivisionLens::paramRates. */
 template <class T>
 struct LensRayDerivativeOf {
     RayDerivativeOf<T> d;
@@ -492,11 +482,10 @@ l.d.ray computed). */
 template <class T>
 inline void lensRates(const T& r2, const T& r, double a, double b, double invScale, LensRayDerivativeOf<T>& l)
 {
-    const T u = b * r2, iden = 1.0 / (1.0 + u);
-    l.dth[0] = r * iden;
-    l.dth[1] = -a * r * r2 * (iden * iden);
-    l.dgr[0] = (1.0 - u) * (iden * iden) * invScale;
-    l.dgr[1] = a * r2 * (u - 3.0) * (iden * iden * iden) * invScale;
+    T dg[2];
+    lens::DivisionLens::paramRates(r2, r, a, b, l.dth, dg);
+    l.dgr[0] = dg[0] * invScale;
+    l.dgr[1] = dg[1] * invScale;
 }
 
 template <class T>

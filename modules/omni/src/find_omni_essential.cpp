@@ -89,7 +89,7 @@ LensEssential modelOf(const LensPose& lp)
 // The field-of-view check of notes.md: an angular score can be won by collapsing the view field.
 inline bool withinFov(double a, double b, double R, double thetaM, double tol)
 {
-    return std::abs(a * R / (1.0 + b * R * R) - thetaM) <= tol * thetaM;
+    return std::abs(divisionTheta(R, a, b) - thetaM) <= tol * thetaM;
 }
 
 bool raysOf(const Correspondences& c, const int* idx, int n, double a, double b, std::vector<Vec3d>& r1,

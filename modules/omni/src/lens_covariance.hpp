@@ -3,6 +3,8 @@
 #ifndef OMNI_SRC_LENS_COVARIANCE_HPP
 #define OMNI_SRC_LENS_COVARIANCE_HPP
 
+#include "lens/division.hpp"
+
 #include <opencv2/core.hpp>
 
 #include <algorithm>
@@ -14,15 +16,17 @@ namespace detail {
 
 /** Degrees: the standard deviation of the view angle at the radius R (2 theta(R)), fovStd, and the largest standard
 deviation of theta(r) over the view field, rayStd (on 64 radii up to R), of the lens (a, b) of covariance cov, to
-first order: d theta = (r / d, -a r^3 / d^2) . (da, db), d = 1 + b r^2. */
+first order: d theta = dtheta/d(a, b) . (da, db) (lens::DivisionLens::paramRates). */
 inline void lensStdDevs(double a, double b, double R, const Matx22d& cov, double& fovStd, double& rayStd)
 {
     constexpr int kRadii = 64;
     double sd = 0;
     rayStd = 0;
     for (int k = 1; k <= kRadii; ++k) {
-        const double r = R * k / kRadii, d = 1.0 + b * r * r, g0 = r / d, g1 = -a * r * r * r / (d * d);
-        const double v = g0 * g0 * cov(0, 0) + g0 * g1 * (cov(0, 1) + cov(1, 0)) + g1 * g1 * cov(1, 1);
+        const double r = R * k / kRadii;
+        double g[2], dg[2];
+        lens::DivisionLens::paramRates(r * r, r, a, b, g, dg);
+        const double v = g[0] * g[0] * cov(0, 0) + g[0] * g[1] * (cov(0, 1) + cov(1, 0)) + g[1] * g[1] * cov(1, 1);
         sd = std::sqrt(std::max(v, 0.0));
         rayStd = std::max(rayStd, sd);
     }
@@ -31,13 +35,15 @@ inline void lensStdDevs(double a, double b, double R, const Matx22d& cov, double
 }
 
 /** cov, the covariance of (a, b) from the pixel residuals alone, with the information of the soft field-of-view
-prior added: its residual (2 theta(R) - fov) / sigmaDeg (degrees) has the derivative j = 360 / (pi sigmaDeg) (R / d,
--a R^3 / d^2), d = 1 + b R^2, and the covariance becomes cov - cov j (1 + j' cov j)^-1 j' cov (Sherman-Morrison):
+prior added: its residual (2 theta(R) - fov) / sigmaDeg (degrees) has the derivative j = 360 / (pi sigmaDeg)
+dtheta(R)/d(a, b) (lens::DivisionLens::paramRates), and the covariance becomes cov - cov j (1 + j' cov j)^-1 j' cov (Sherman-Morrison):
 the prior bears on the lens alone, so it adds to the lens's marginal information whatever else was marginalised. */
 inline Matx22d withFovPriorInformation(const Matx22d& cov, double a, double b, double R, double sigmaDeg)
 {
-    const double d = 1.0 + b * R * R, w = 360.0 / CV_PI / sigmaDeg;
-    const Vec2d j(w * R / d, -w * a * R * R * R / (d * d));
+    const double w = 360.0 / CV_PI / sigmaDeg;
+    double g[2], dg[2];
+    lens::DivisionLens::paramRates(R * R, R, a, b, g, dg);
+    const Vec2d j(w * g[0], w * g[1]);
     const Vec2d Cj = cov * j;
     return cov - Cj * Cj.t() * (1.0 / (1.0 + j.dot(Cj)));
 }

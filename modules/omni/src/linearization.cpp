@@ -12,18 +12,18 @@ namespace detail {
 
 namespace {
 
-// theta = k r with k = a / (1 + b r^2). Writes cos(theta) and k sinc(theta) = sin(theta) / r, which stays finite at
-// r = 0, so that f = cos(theta) / (k sinc) and r^2 / sin^2(theta) = 1 / (k sinc)^2 hold at the centre as well (sin
-// and cos by sinCosRayAngle, the residual's: libm's took most of the time here).
+// The expansion lens at the radius r: theta = g = k r with k = a / (1 + b r^2) (the division lens,
+// lens::DivisionLens::angleAndRate, and its validity rule, inDomain; and g < pi, where f = r cot(g) is infinite).
+// Writes cos(theta) and k sinc(theta) = sin(theta) / r, which stays finite at r = 0, so that f = cos(theta) / (k sinc)
+// and r^2 / sin^2(theta) = 1 / (k sinc)^2 hold at the centre as well (sin and cos by sinCosRayAngle, the
+// residual's: libm's took most of the time here).
 inline bool lensAt(double r, double a, double b, double& cosg, double& ksinc)
 {
-    const double q = 1.0 + b * r * r;
-    if (!(q > 0.0) || !(a > 0.0))
+    double br2, g, dgdr;
+    lens::DivisionLens::angleAndRate(r * r, r, a, b, br2, g, dgdr);
+    if (!lens::DivisionLens::inDomain(br2, g, dgdr) || !(g < CV_PI))
         return false;
-    const double k = a / q;
-    const double g = k * r;
-    if (!(g >= 0.0 && g < CV_PI))
-        return false;
+    const double k = a / (1.0 + br2);
     double sing;
     sinCosRayAngle(g, sing, cosg);
     ksinc = k * (g < 1e-4 ? 1.0 - g * g / 6.0 : sing / g); // sinc(g), exact to rounding near 0 too
@@ -55,7 +55,8 @@ bool linearizeTwoParameter(const Vec2d& x, double a0, double b0, LinearizedRay& 
         return false;
     const double q = 1.0 + b0 * r2;
     const double f = cosg / ks;
-    // df/dg = -r / sin^2 g, dg/da = r / (1 + b0 r^2), dg/db = -a0 r^3 / (1 + b0 r^2)^2.
+    // df/dg = -r / sin^2 g, and dg/d(a, b) = (r / (1 + b0 r^2), -a0 r^3 / (1 + b0 r^2)^2) (the lens's
+    // lens::DivisionLens::paramRates), written with k sinc g so that it holds at r = 0.
     const double fa = -1.0 / (q * ks * ks);
     const double fb = -(a0 * r2 / q) * fa;
     p.u = x[0];
@@ -70,7 +71,7 @@ bool linearizeOneParameter(const Vec2d& x, double R, double thetaM, double b0, L
 {
     const double r2 = x[0] * x[0] + x[1] * x[1];
     const double r = std::sqrt(r2);
-    const double a0 = (1.0 + b0 * R * R) * thetaM / R;
+    const double a0 = lens::DivisionLens::aOfViewAngle(b0, R, thetaM);
     double cosg, ks;
     if (!lensAt(r, a0, b0, cosg, ks))
         return false;

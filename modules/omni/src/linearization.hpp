@@ -13,7 +13,7 @@ namespace omni {
 namespace detail {
 
 /** A ray linearised around an expansion point (eq. 7): p(a, b) ~ (u, v, w + a s + b t).
-Two-parameter model at (a0, b0), with f(r) = r / tan(theta(r)), theta = a r / (1 + b r^2):
+Two-parameter model at (a0, b0), with f(r) = r / tan(theta(r)), theta = a r / (1 + b r^2) (lens::DivisionLens):
   s = f_a = -r^2 / ((1 + b0 r^2) sin^2 g),  t = f_b = -(a0 r^2 / (1 + b0 r^2)) f_a,  g = a0 r / (1 + b0 r^2),
   w = f(a0, b0) - a0 s - b0 t.
 One-parameter model (field-of-view prior a = (1 + b R^2) theta_m / R) at b0: s = 0,
@@ -24,7 +24,8 @@ struct LinearizedRay {
 };
 
 /** f(r) = r cot(theta(r)) of the two-parameter model, the third coordinate of the ray (u, v, f). Returns false
-where the model has no such ray: 1 + b r^2 <= 0, or theta outside [0, pi) (f infinite at theta = pi). */
+where the lens has no ray (lens::DivisionLens::inDomain: |b r^2| >= 1, a <= 0 or theta outside [0, pi]) and at
+theta = pi (f infinite there). */
 bool rayDepth(double r, double a, double b, double& f);
 
 /** Linearisation of the two-parameter model at (a0, b0) of the image point x (model units). Returns false where

@@ -259,7 +259,8 @@ void essentialDerivatives(const LensPose& m, const Vec3d& b1, const Vec3d& b2, M
     dEdp[4] = skew(b2) * m.R;
 }
 
-// The exact prior (RefineOptions::fovPriorSigma < 0) ties a to b: a = thetaM (1 + b R^2) / R, da/db = thetaM R.
+// The exact prior (RefineOptions::fovPriorSigma < 0) ties a to b: a = thetaM (1 + b R^2) / R, da/db = thetaM R
+// (lens::DivisionLens::aOfViewAngle).
 bool exactPrior(const RefineOptions& opt) { return opt.fovPriorSigma < 0 && !opt.fixLens; }
 
 // The soft prior's residual rho = (2 theta(R) - 2 thetaM) / sigma (degrees over degrees) and its derivative in
@@ -268,10 +269,12 @@ bool fovPriorResidual(double a, double b, const RefineOptions& opt, double& rho,
 {
     if (!(opt.fovPriorSigma > 0) || opt.fixLens)
         return false;
-    const double R = opt.viewRadius, d = 1.0 + b * R * R, w = 360.0 / CV_PI / opt.fovPriorSigma;
-    rho = w * (a * R / d - opt.thetaM);
-    J[0] = w * R / d;
-    J[1] = -w * a * R * R * R / (d * d);
+    const double R = opt.viewRadius, w = 360.0 / CV_PI / opt.fovPriorSigma;
+    double dth[2], dg[2];
+    lens::DivisionLens::paramRates(R * R, R, a, b, dth, dg);
+    rho = w * (lens::DivisionLens::theta(R, a, b) - opt.thetaM);
+    J[0] = w * dth[0];
+    J[1] = w * dth[1];
     return true;
 }
 

@@ -53,8 +53,7 @@ double fovPriorCost(double a, double b, const RefineOptions& options);
 /** a of the one-parameter lens of b: theta(viewRadius) = thetaM (the exact prior, fovPriorSigma < 0). */
 inline double aOnViewField(double b, const RefineOptions& options)
 {
-    const double R = options.viewRadius;
-    return options.thetaM * (1.0 + b * R * R) / R;
+    return lens::DivisionLens::aOfViewAngle(b, options.viewRadius, options.thetaM);
 }
 
 /** At most maxPoints of the indices idx, evenly spread: idx[k size / maxPoints] for k < maxPoints (unchanged when

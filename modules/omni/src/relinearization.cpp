@@ -3,6 +3,7 @@
 // and solving again converges to the exact model, since the linearised ray is exact at its expansion point and
 // the true lens is then an exact eigenvalue of the QEP.
 #include "lens_solvers.hpp"
+#include "division_model.hpp"
 #include "linearization.hpp"
 
 #include <cmath>
@@ -20,9 +21,7 @@ double lensDistance(const LensCandidate& l1, const LensCandidate& l2, double R)
     double d = 0.0;
     for (int k = 1; k <= 4; ++k) {
         const double r = 0.25 * k * R;
-        const double t1 = l1.a * r / (1.0 + l1.b * r * r);
-        const double t2 = l2.a * r / (1.0 + l2.b * r * r);
-        d = std::max(d, std::abs(t1 - t2));
+        d = std::max(d, std::abs(divisionTheta(r, l1.a, l1.b) - divisionTheta(r, l2.a, l2.b)));
     }
     return d;
 }

@@ -19,10 +19,12 @@
 //     b = sum_i n_i d_i / sum_i d_i^2,  (n_i) = (bF13, bF23, bF31, bF32, bF33, b^2 F33),
 //                                        (d_i) = (F13,  F23,  F31,  F32,  F33,  bF33),
 //   which weighs each ratio by its denominator (a noisy small factor does not decide b);
-// - rejected when the lens is invalid over the view field, |b| R^2 >= 1 (theta(r) not monotonic), or when the
-//   field of view is meaningless, theta(R) = a R / (1 + b R^2) not in (0, pi]. A collapsed field of view
+// - rejected when (a, b) is not a lens over the view field (the division lens's one rule,
+//   lens::DivisionLens::fieldProblem): |b| R^2 >= 1 (theta(r) not monotonic), or a field of view that is
+//   meaningless, theta(R) not in [1e-6, pi]. A collapsed field of view
 //   (theta(R) far from theta_m) is for the caller to reject with its own tolerance.
 #include "lens_solvers.hpp"
+#include "lens/division.hpp"
 #include "linearization.hpp"
 #include "qep_elimination.hpp"
 
@@ -118,11 +120,7 @@ int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
         if (!(sd > 0))
             continue;
         const double a = as[j], b = sn / sd;
-        const double bR2 = b * R * R;
-        if (!std::isfinite(b) || !(std::abs(bR2) < 1.0))
-            continue;
-        const double thetaR = a * R / (1.0 + bR2);
-        if (!(thetaR > 0.0 && thetaR <= CV_PI))
+        if (!lens::DivisionLens::validOverField(a, b, R))
             continue;
         out.push_back(LensCandidate{a, b});
         if (fundamentals)

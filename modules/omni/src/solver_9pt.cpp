@@ -16,6 +16,7 @@
 // real pairs gained nothing on noise-free minimal samples); a follows from the prior, and theta(R) = theta_m by
 // construction.
 #include "lens_solvers.hpp"
+#include "lens/division.hpp"
 #include "linearization.hpp"
 #include "qep_elimination.hpp"
 
@@ -83,7 +84,7 @@ int solveOneParameter(const Rays& rays, const int* idx, int n, double R, double 
     const int found = solveColumnStructuredQep<kN, kK>(M0, M1, m2, kFreeCols, kLambdaCols, kQuadratic, -bMax, bMax,
                                                        0.0, bs, fundamentals ? fs : nullptr);
     for (int j = 0; j < found; ++j) {
-        out.push_back(LensCandidate{(1.0 + bs[j] * R * R) * thetaM / R, bs[j]});
+        out.push_back(LensCandidate{lens::DivisionLens::aOfViewAngle(bs[j], R, thetaM), bs[j]});
         if (fundamentals)
             fundamentals->push_back(Matx33d(fs[j].data())); // F11..F33, row-major as Matx
     }

@@ -22,7 +22,7 @@ namespace {
 
 const double kR = 0.48; // view-field radius in model units (480 px)
 
-OmniCamera lens(double fov, double bR2) { return OmniCamera::fromFieldOfView(Point2d(640, 480), 480, fov, bR2 / (kR * kR)); }
+OmniCamera lensCamera(double fov, double bR2) { return OmniCamera::fromFieldOfView(Point2d(640, 480), 480, fov, bR2 / (kR * kR)); }
 OmniCamera priorOf(const OmniCamera& c) { return OmniCamera::fromViewField(c.center, c.radius, c.fov); }
 
 // P(|N(0, s^2)| < x), the half-normal distribution function.
@@ -106,7 +106,7 @@ TEST(NoiseScale, ResidualsWithOutliersGiveTheInliersScale)
 
 TEST(AdaptiveThreshold, DefaultKeepsTheInliersAtLowAndHighNoiseAndReportsTheNoise)
 {
-    const OmniCamera truth = lens(183, -0.1);
+    const OmniCamera truth = lensCamera(183, -0.1);
     for (double sigma : {0.25, 3.0})
         for (uint64_t seed : {11, 12}) {
             const omni_test::TwoViews v = omni_test::makeTwoViews(truth, 300, 0.3, sigma, seed);
@@ -140,7 +140,7 @@ TEST(AdaptiveThreshold, DefaultKeepsTheInliersAtLowAndHighNoiseAndReportsTheNois
 
 TEST(AdaptiveThreshold, NoiseFreeDataStopAtTheFloor)
 {
-    const OmniCamera truth = lens(183, -0.1);
+    const OmniCamera truth = lensCamera(183, -0.1);
     const omni_test::TwoViews v = omni_test::makeTwoViews(truth, 200, 0.3, 0.0, 21);
     OmniCamera cam;
     OmniEssentialInfo info;
@@ -156,7 +156,7 @@ TEST(AdaptiveThreshold, NoiseFreeDataStopAtTheFloor)
 
 TEST(AdaptiveThreshold, ExplicitThresholdIsUsedAsGiven)
 {
-    const OmniCamera truth = lens(183, -0.1);
+    const OmniCamera truth = lensCamera(183, -0.1);
     const omni_test::TwoViews v = omni_test::makeTwoViews(truth, 300, 0.3, 1.0, 31);
     OmniCamera cam1, cam2;
     OmniEssentialInfo info;
@@ -199,7 +199,7 @@ TEST(AdaptiveThreshold, ExplicitThresholdIsUsedAsGiven)
 
 TEST(AdaptiveThreshold, BadThresholdsAreRefused)
 {
-    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, 0.0), 30, 0.0, 0.0, 13);
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, 0.0), 30, 0.0, 0.0, 13);
     OmniCamera cam;
     OmniEssentialInfo info;
     for (double thr : {-1.0, -1e-9, double(NAN), double(INFINITY), -double(INFINITY)}) {

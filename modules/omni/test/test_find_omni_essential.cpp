@@ -26,7 +26,7 @@ namespace {
 
 const double kR = 0.48; // view-field radius in model units (480 px)
 
-OmniCamera lens(double fov, double bR2) { return OmniCamera::fromFieldOfView(Point2d(640, 480), 480, fov, bR2 / (kR * kR)); }
+OmniCamera lensCamera(double fov, double bR2) { return OmniCamera::fromFieldOfView(Point2d(640, 480), 480, fov, bR2 / (kR * kR)); }
 OmniCamera priorOf(const OmniCamera& c) { return OmniCamera::fromViewField(c.center, c.radius, c.fov); }
 
 struct Result {
@@ -78,7 +78,7 @@ TEST(FindOmniEssential, NoiseFreeDataGivesTheExactLensAndPose)
     for (double fov : {183.0, 220.0})
         for (double bR2 : {-0.2, 0.0, 0.2})
             for (bool refine : {true, false}) {
-                const omni_test::TwoViews v = omni_test::makeTwoViews(lens(fov, bR2), 200, 0.0, 0.0, seed++);
+                const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(fov, bR2), 200, 0.0, 0.0, seed++);
                 OmniEssentialParams params;
                 params.seed = 3;
                 params.refine = refine;
@@ -108,7 +108,7 @@ TEST(FindOmniEssential, NoiseFreeDataWithOutliersGivesTheBestScoreNearTheTruth)
     int seed = 1;
     for (double fov : {183.0, 220.0})
         for (double bR2 : {-0.2, 0.0, 0.2}) {
-            const omni_test::TwoViews v = omni_test::makeTwoViews(lens(fov, bR2), 200, 0.2, 0.0, 2 * seed++ - 1);
+            const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(fov, bR2), 200, 0.2, 0.0, 2 * seed++ - 1);
             OmniEssentialParams params;
             params.seed = 3;
             od::OmniEssentialStats st;
@@ -149,7 +149,7 @@ TEST(FindOmniEssential, Issue2TargetsAtHalfPixelNoiseAndThirtyPercentOutliers)
     for (bool refine : {false, true}) {
         std::vector<double> ray, rot, prec, rec;
         for (int trial = 0; trial < trials; ++trial) {
-            const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 0.5, 40 + trial);
+            const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, -0.15), 300, 0.3, 0.5, 40 + trial);
             OmniEssentialParams params;
             params.seed = trial;
             params.refine = refine;
@@ -177,7 +177,7 @@ TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
     std::vector<double> ray[2], rot[2], tra[2], prec[2], rec[2], oracleRot, oracleTra;
     const int trials = 9;
     for (int trial = 0; trial < trials; ++trial) {
-        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 1.0, 100 + trial);
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, -0.15), 300, 0.3, 1.0, 100 + trial);
         {
             // The floor: the true lens given, the pose estimated robustly (8-point MSAC + LO of the pose).
             Mat mask, R, t;
@@ -225,7 +225,7 @@ TEST(FindOmniEssential, FieldOfViewPriorPinsTheRim)
     std::vector<double> ray[3]; // no prior, 1 degree, exact
     const double sigmas[3] = {0.0, 1.0, -1.0};
     for (int trial = 0; trial < 9; ++trial) {
-        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 1.0, 100 + trial);
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, -0.15), 300, 0.3, 1.0, 100 + trial);
         for (int k = 0; k < 3; ++k) {
             OmniEssentialParams params;
             params.seed = trial;
@@ -246,7 +246,7 @@ TEST(FindOmniEssential, FieldOfViewPriorPinsTheRim)
     // A prior 3 degrees off the truth: a tight one moves the estimate to it when it is not tested against the
     // images (fovPriorCheck = 0); tested, it contradicts them by far more than 3 standard deviations and is
     // dropped (the images say 183); the exact one is never tested.
-    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.3, 1.0, 100);
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, -0.15), 300, 0.3, 1.0, 100);
     OmniCamera prior = priorOf(v.camera);
     prior.fov = 186.0;
     double fov[4];
@@ -287,7 +287,7 @@ TEST(FindOmniEssential, LeastSquaresAndLmeds)
 {
     // LEAST_SQUARES (no robust loop) is exact on clean noise-free data; LMEDS copes with 30 % outliers.
     {
-        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 150, 0.0, 0.0, 7);
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, -0.1), 150, 0.0, 0.0, 7);
         OmniEssentialParams params;
         params.refine = false;
         const Result r = run(v, LEAST_SQUARES, 1.0, params);
@@ -297,7 +297,7 @@ TEST(FindOmniEssential, LeastSquaresAndLmeds)
         EXPECT_EQ(r.recall, 1.0);
     }
     {
-        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 300, 0.3, 0.5, 8);
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, -0.1), 300, 0.3, 0.5, 8);
         OmniEssentialParams params;
         const Result r = run(v, LMEDS, 1.0, params);
         ASSERT_TRUE(r.ok);
@@ -312,7 +312,7 @@ TEST(FindOmniEssential, WithoutThePretestAndWithOnlyThePretest)
 {
     // pretest9 = false: the 15-point RANSAC on all points from the prior lens (a0, 0).
     {
-        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 200, 0.1, 0.5, 14);
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, -0.1), 200, 0.1, 0.5, 14);
         OmniEssentialParams params;
         params.pretest9 = false;
         od::OmniEssentialStats stats;
@@ -326,7 +326,7 @@ TEST(FindOmniEssential, WithoutThePretestAndWithOnlyThePretest)
     }
     // 12 correspondences: too few for the 15-point stage, the 9-point pre-test alone gives the lens.
     {
-        const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 12, 0.0, 0.0, 15);
+        const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, -0.1), 12, 0.0, 0.0, 15);
         OmniEssentialParams params;
         od::OmniEssentialStats stats;
         const Result r = run(v, RANSAC, 1.0, params, &stats);
@@ -339,7 +339,7 @@ TEST(FindOmniEssential, WithoutThePretestAndWithOnlyThePretest)
 
 TEST(FindOmniEssential, SameSeedSameResult)
 {
-    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 200, 0.3, 0.5, 9);
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, -0.15), 200, 0.3, 0.5, 9);
     OmniEssentialParams params;
     params.seed = 42;
     const Result a = run(v, RANSAC, 1.0, params), b = run(v, RANSAC, 1.0, params);
@@ -354,7 +354,7 @@ TEST(FindOmniEssential, PermutingTheCorrespondencesPermutesTheMaskAndChangesNoBi
 {
     // The estimate is computed in a canonical order of the correspondences (by match score when given, then by
     // the coordinates), so the order they are given in does not matter: RANSAC, LMEDS, LEAST_SQUARES, PROSAC.
-    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(190, -0.1), 150, 0.25, 0.3, 17);
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(190, -0.1), 150, 0.25, 0.3, 17);
     const int n = static_cast<int>(v.x1.size());
     std::vector<int> perm(n);
     std::iota(perm.begin(), perm.end(), 0);
@@ -375,7 +375,7 @@ TEST(FindOmniEssential, PermutingTheCorrespondencesPermutesTheMaskAndChangesNoBi
         }
         const int m = method == -1 ? int(RANSAC) : method;
         // LEAST_SQUARES has no robust loop: outlier-free data.
-        const omni_test::TwoViews data = m == LEAST_SQUARES ? omni_test::makeTwoViews(lens(190, -0.1), n, 0, 0.3, 17) : v;
+        const omni_test::TwoViews data = m == LEAST_SQUARES ? omni_test::makeTwoViews(lensCamera(190, -0.1), n, 0, 0.3, 17) : v;
         omni_test::TwoViews dataPermuted = data;
         for (int k = 0; k < n; ++k) {
             dataPermuted.x1[k] = data.x1[perm[k]];
@@ -394,7 +394,7 @@ TEST(FindOmniEssential, PermutingTheCorrespondencesPermutesTheMaskAndChangesNoBi
 TEST(FindOmniEssential, ProsacOrderingNeedsFewerSamples)
 {
     // Match scores that rank the true correspondences first: PROSAC finds the model in fewer samples.
-    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 300, 0.5, 0.5, 10);
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, -0.15), 300, 0.5, 0.5, 10);
     OmniEssentialParams uniform, prosac;
     uniform.seed = prosac.seed = 5;
     RNG rng(3);
@@ -412,7 +412,7 @@ TEST(FindOmniEssential, ProsacOrderingNeedsFewerSamples)
 TEST(FindOmniEssential, PointsTheModelCannotMapAreOutliers)
 {
     // Points far outside the view field (beyond where the division lens is defined) are outliers, not errors.
-    omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, 0.2), 200, 0.0, 0.0, 11);
+    omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, 0.2), 200, 0.0, 0.0, 11);
     for (int i = 0; i < 10; ++i)
         v.x1[i] = v.camera.center + Point2d(5000.0 + i, -3000.0);
     OmniEssentialParams params;
@@ -426,7 +426,7 @@ TEST(FindOmniEssential, PointsTheModelCannotMapAreOutliers)
 TEST(FindOmniEssential, FailureGivesAnEmptyMatrix)
 {
     // Pure noise: nothing consistent; an empty E, an all-zero mask and camera = camera0, never a throw.
-    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, 0.0), 40, 1.0, 0.0, 12);
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, 0.0), 40, 1.0, 0.0, 12);
     OmniCamera cam;
     Mat mask;
     OmniEssentialParams params;
@@ -441,7 +441,7 @@ TEST(FindOmniEssential, FailureGivesAnEmptyMatrix)
 
 TEST(FindOmniEssential, BadInputThrowsWithAClearMessage)
 {
-    const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, 0.0), 30, 0.0, 0.0, 13);
+    const omni_test::TwoViews v = omni_test::makeTwoViews(lensCamera(183, 0.0), 30, 0.0, 0.0, 13);
     const OmniCamera prior = priorOf(v.camera);
     OmniCamera cam;
     auto call = [&](InputArray p1, InputArray p2, const OmniCamera& c0, int method, double prob, double thr,

@@ -10,7 +10,12 @@ namespace lens {
 
 /** theta = a r / (1 + b r^2), r = |affine (u - center)| / scale (the view field's centre and affine: the paper's
 frame). Parameters {a, b}. Valid where theta(r) increases (|b| r^2 < 1) and theta <= pi. Its inverse, the
-projection, is r = 2 theta / (a + sqrt(a^2 - 4 b theta^2)). */
+projection, is r = 2 theta / (a + sqrt(a^2 - 4 b theta^2)).
+
+This is the one definition of the division lens: its angle, its derivatives in r, a and b, its inverse and its
+validity rules are the static functions below, templated on the scalar (double, the vector lanes of the robust loop,
+ceres::Jet), and every user of the lens (the estimators' rays, the SIMD residuals, the refinement, the covariance,
+OmniCamera) calls them. */
 struct DivisionLens {
     static constexpr const char* kName = "division";
     static constexpr int kNumParams = 2;
@@ -20,6 +25,106 @@ struct DivisionLens {
         return n;
     }
 
+    /** The smallest view angle (radians) a lens may have at the radius of its view field: below it the rays lose
+    the precision of their pixels. */
+    static constexpr double kMinViewTheta = 1e-6;
+
+    /** theta(r) = a r / (1 + b r^2) (eq. 3), r in model units. */
+    template <class T, class P>
+    static T theta(const T& r, const P& a, const P& b)
+    {
+        return a * r / (1.0 + b * r * r);
+    }
+
+    /** theta, its derivative dtheta/dr = a (1 - b r^2) / (1 + b r^2)^2 and b r^2 at the radius r (r2 = r^2): the
+    form the estimators' inner loops evaluate (one division), for any scalar T (double, vector lanes, Jets) with
+    the parameters of type P (double, or T). The point's validity is inDomain(br2, th, dthdr). */
+    template <class T, class P>
+    static void angleAndRate(const T& r2, const T& r, const P& a, const P& b, T& br2, T& th, T& dthdr)
+    {
+        br2 = b * r2;
+        const T iden = 1.0 / (1.0 + br2);
+        th = a * r * iden;
+        dthdr = a * (1.0 - br2) * (iden * iden);
+    }
+
+    /** The one validity rule of an image point under the lens (angleAndRate's br2, th, dthdr): the model has a ray
+    where theta(r) increases (|b r^2| < 1 and dtheta/dr > 0, so a > 0) and 0 <= theta <= pi. ok &= the rule: a bool
+    for double and Jets, a lane mask for vector lanes (every lane evaluated, no short circuit; by reference, as
+    vectors cross functions here). */
+    template <class T, class Mask>
+    static void keepInDomain(const T& br2, const T& th, const T& dthdr, Mask& ok)
+    {
+        const T zero = T(), one = zero + 1.0, pi = zero + CV_PI;
+        ok &= (br2 < one) & (br2 > -one) & (th <= pi) & (th >= zero) & (dthdr > zero);
+    }
+    template <class T>
+    static bool inDomain(const T& br2, const T& th, const T& dthdr)
+    {
+        bool ok = true;
+        keepInDomain(br2, th, dthdr, ok);
+        return ok;
+    }
+
+    /** The derivatives in the parameters at the radius r (r2 = r^2): dth = dtheta/d(a, b) = (r / (1 + b r^2),
+    -a r^3 / (1 + b r^2)^2), and dg = d(dtheta/dr)/d(a, b) = ((1 - b r^2) / (1 + b r^2)^2,
+    a r^2 (b r^2 - 3) / (1 + b r^2)^3). */
+    template <class T>
+    static void paramRates(const T& r2, const T& r, double a, double b, T dth[2], T dg[2])
+    {
+        const T u = b * r2, iden = 1.0 / (1.0 + u);
+        dth[0] = r * iden;
+        dth[1] = -a * r * r2 * (iden * iden);
+        dg[0] = (1.0 - u) * (iden * iden);
+        dg[1] = a * r2 * (u - 3.0) * (iden * iden * iden);
+    }
+
+    /** The radius (model units) of the angle th in [0, pi]: 2 theta / (a + sqrt(a^2 - 4 b theta^2)), eq. (3)
+    inverted without its cancellation, which holds for b = 0 and theta = 0 too. The root is taken without squaring
+    a (a^2 under- or overflows for extreme a): hypot(a, s) for b <= 0, sqrt((a - s) (a + s)) for b > 0, with
+    s = 2 theta sqrt(|b|). -1 where the lens has no such angle (b > 0 and theta past its peak a / (2 sqrt b)). */
+    static double radiusOfAngle(double th, double a, double b)
+    {
+        const double s = 2.0 * th * std::sqrt(std::abs(b));
+        double root;
+        if (b <= 0) {
+            root = std::hypot(a, s);
+        } else {
+            if (a < s)
+                return -1.0;
+            root = std::sqrt((a - s) * (a + s));
+        }
+        return 2.0 * th / (a + root);
+    }
+
+    /** a of the one-parameter lens whose view angle at the radius R (model units) is thetaM (the paper's
+    field-of-view prior, section 2.1 ad ii): theta(R) = thetaM, a = (1 + b R^2) thetaM / R; da/db = thetaM R. */
+    template <class P>
+    static P aOfViewAngle(const P& b, double R, double thetaM)
+    {
+        return (1.0 + b * R * R) * thetaM / R;
+    }
+
+    /** Why (a, b) is not a lens over the whole view field of radius R (model units), or Ok: the one validity rule
+    of a lens, shared by OmniCamera::validate and every estimator. */
+    enum class FieldProblem { Ok, BadA, BadB, NotMonotonic, TooNarrow, PastPi };
+    static FieldProblem fieldProblem(double a, double b, double R)
+    {
+        if (!(std::isfinite(a) && a > 0))
+            return FieldProblem::BadA;
+        if (!std::isfinite(b))
+            return FieldProblem::BadB;
+        if (!(std::abs(b * R * R) < 1.0))
+            return FieldProblem::NotMonotonic; // theta(r) increasing up to R
+        const double thetaR = theta(R, a, b);
+        if (!(thetaR >= kMinViewTheta))
+            return FieldProblem::TooNarrow;
+        if (!(thetaR <= CV_PI * (1 + 1e-12))) // a lens reaching pi at the rim, up to rounding, is one
+            return FieldProblem::PastPi;
+        return FieldProblem::Ok;
+    }
+    static bool validOverField(double a, double b, double R) { return fieldProblem(a, b, R) == FieldProblem::Ok; }
+
     template <class T>
     static bool unproject(const T* p, const LensFrame<T>& f, const T& u, const T& v, T ray[3])
     {
@@ -27,16 +132,16 @@ struct DivisionLens {
         T x, y;
         f.toModel(u, v, x, y);
         const T r2 = x * x + y * y;
-        const T br2 = p[1] * r2;
-        if (!(br2 < T(1) && br2 > T(-1)))
-            return false;
         if (!(scalarOf(r2) > 0)) {
+            if (!inDomain(T(0), T(0), p[0])) // theta = 0, dtheta/dr = a at the centre
+                return false;
             ray[0] = T(0), ray[1] = T(0), ray[2] = T(1);
             return true;
         }
         const T r = sqrt(r2);
-        const T theta = p[0] * r / (T(1) + br2);
-        if (!(theta >= T(0) && theta <= T(CV_PI)))
+        T br2, theta, dthdr;
+        angleAndRate(r2, r, p[0], p[1], br2, theta, dthdr);
+        if (!inDomain(br2, theta, dthdr))
             return false;
         rayOfAngle(x, y, r, theta, ray);
         return true;
