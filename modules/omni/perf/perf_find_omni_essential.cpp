@@ -123,8 +123,11 @@ int main(int argc, char** argv)
         }
         {
             Mat E, mask;
+            od::RobustOptions ro;
+            ro.threshold = thrRef;
+            ro.seed = run;
             const double ms = timeMs([&] {
-                E = od::findEssentialKnownLens(v.x1, v.x2, truth, 0.999, thrRef, 10000, run, true, mask, nullptr);
+                E = od::findEssentialKnownLens(v.x1, v.x2, truth, cv::omni::RANSAC, ro, false, mask, nullptr);
             }, oracle.cpu);
             oracle.ms.push_back(ms);
             poseError(E, truth, mask, oracle);

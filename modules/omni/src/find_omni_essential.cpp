@@ -350,6 +350,16 @@ public:
         return r * r;
     }
 
+    /** The 8-point algorithm on every correspondence the lens maps (least squares, no sampling). */
+    bool fitAll(Model& m) const
+    {
+        std::vector<int> idx;
+        for (int i = 0; i < numData(); ++i)
+            if (ok_[i])
+                idx.push_back(i);
+        return idx.size() >= 8 && essentialFromRays(r1_.data(), r2_.data(), idx.data(), static_cast<int>(idx.size()), m.E);
+    }
+
     bool refine(Model& m, std::vector<uchar>& inlier, double* score)
     {
         if (!lo_)
@@ -948,20 +958,23 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     return Mat(model.E).clone();
 }
 
-Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, double prob,
-                           double threshold, int maxIters, uint64_t seed, bool localOptimization, OutputArray mask,
-                           RobustStats* stats)
+Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,
+                           const RobustOptions& options, bool finalRefinement, OutputArray mask, RobustStats* stats)
 {
+    if (method != RANSAC && method != LEAST_SQUARES)
+        CV_Error(Error::StsBadFlag, format("method must be RANSAC (%d) or LEAST_SQUARES (%d) (got %d)", RANSAC,
+                                           LEAST_SQUARES, method));
+    const double threshold = options.threshold;
     if (!(threshold > 0))
         CV_Error(Error::StsOutOfRange, format("the known-lens estimate needs a positive threshold (got %g)", threshold));
-    checkArguments(RANSAC, prob, threshold, maxIters, OmniEssentialParams());
+    checkArguments(RANSAC, options.prob, threshold, options.maxIters, OmniEssentialParams());
     camera.validate();
-    requirePaperLens(camera, "findEssentialKnownLens");
+    requirePaperLens(camera, "the essential matrix of a known lens");
     Mat p1in, p2in;
     pointPairArguments(points1, points2, p1in, p2in);
     const int n = p1in.rows;
     if (n < 8)
-        CV_Error(Error::StsBadArg, format("the known-lens essential matrix needs at least 8 correspondences (got %d)", n));
+        CV_Error(Error::StsBadArg, format("the essential matrix needs at least 8 correspondences (got %d)", n));
     const std::vector<int> canon = canonicalOrder(p1in, p2in, std::vector<double>());
     const Correspondences c = toModelUnits(rowsInOrder(p1in, canon), rowsInOrder(p2in, canon), camera);
     RefineOptions lo;
@@ -972,18 +985,33 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
     lo.maxRounds = 1;
     lo.maxPoints = 100;
     lo.fixLens = true;
-    KnownLensEstimator est(c, camera.a, camera.b, localOptimization ? &lo : nullptr);
-    RobustOptions ro;
-    ro.prob = prob;
-    ro.threshold = threshold;
-    ro.maxIters = maxIters;
-    ro.seed = seed;
-    ro.localOptimization = localOptimization;
+    KnownLensEstimator est(c, camera.a, camera.b, options.localOptimization ? &lo : nullptr);
+    RobustOptions ro = options;
+    ro.method = RANSAC;
     KnownLensEstimator::Model m;
     std::vector<uchar> inl;
-    if (!robustEstimate(est, ro, m, inl, stats)) {
+    const bool found = method == LEAST_SQUARES ? est.fitAll(m) : robustEstimate(est, ro, m, inl, stats);
+    if (!found) {
         writeMask(mask, std::vector<uchar>(), canon);
         return Mat();
+    }
+    if (method == LEAST_SQUARES)
+        inlierMask(est, m, threshold * threshold, inl);
+    LensEssential le;
+    le.a = camera.a;
+    le.b = camera.b;
+    le.E = m.E;
+    LensPose lp;
+    if (finalRefinement && method == RANSAC && lensPoseOf(c, le, inl, lp)) {
+        // The pose on all the inliers, selected again (with cheirality) as findOmniEssential's final refinement.
+        RefineOptions fin = lo;
+        fin.maxIters = 30;
+        fin.maxRounds = 4;
+        fin.maxPoints = 0;
+        fin.lossScale = 10.0 * threshold;
+        fin.cheirality = true;
+        refineLensPose(c.p1.data(), c.p2.data(), n, lp, inl, fin);
+        m.E = lp.essential();
     }
     writeMask(mask, inl, canon);
     return Mat(m.E).clone();

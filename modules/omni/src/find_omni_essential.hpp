@@ -40,12 +40,15 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                           int method, double prob, double threshold, int maxIters, OutputArray mask,
                           const OmniEssentialParams& params, OmniEssentialStats* stats);
 
-/** The robust essential matrix of a known lens (the oracle): 8-point minimal samples on the true rays, MSAC on
-the same pixel residual, LO by refining the pose with the lens fixed (if localOptimization). Points in pixels;
-returns E (empty when it fails), mask (N x 1 CV_8U) and the loop statistics. */
-Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, double prob,
-                           double threshold, int maxIters, uint64_t seed, bool localOptimization, OutputArray mask,
-                           RobustStats* stats);
+/** The essential matrix of a known lens (findEssentialWithLens, and the oracle the self-calibration is compared
+with). method RANSAC: the robust loop (robustEstimate) on 8-point minimal samples of the rays, MSAC on the pixel
+residual (epipolar_residual.hpp), LO by refining the pose with the lens fixed (options.localOptimization); then, with
+finalRefinement, the pose refined on all the inliers, selected again with cheirality (refineLensPose). method
+LEAST_SQUARES: the 8-point algorithm on every correspondence the lens maps, the inliers those within the threshold.
+Points in pixels; options: prob, threshold (px), maxIters, seed, localOptimization. Returns E (empty when it fails),
+mask (N x 1 CV_8U) and the loop's statistics. Throws cv::Exception on bad arguments. */
+Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,
+                           const RobustOptions& options, bool finalRefinement, OutputArray mask, RobustStats* stats);
 
 } // namespace detail
 } // namespace omni

@@ -5,6 +5,7 @@
 
 #include "division_model.hpp"
 #include "essential_input.hpp"
+#include "find_omni_essential.hpp"
 #include "lens_solvers.hpp"
 #include "noise_scale.hpp"
 #include "recover_omni_pose.hpp"
@@ -31,42 +32,6 @@ double median(std::vector<double> v)
     if (v.size() % 2)
         return hi;
     return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + h));
-}
-
-/** d theta / d r per pixel at an image point: the local derivative of eq. (3),
-a (1 - b r^2) / (1 + b r^2)^2 / scale with r in model units (the affine A is ignored). */
-double angleperPixel(const OmniCamera& camera, const Point2d& pixel)
-{
-    const double r = norm(pixel - camera.center) / camera.scale;
-    const double br2 = camera.b * r * r;
-    const double d = camera.a * (1.0 - br2) / ((1.0 + br2) * (1.0 + br2)) / camera.scale;
-    return d > 0 ? d : camera.a / camera.scale;
-}
-
-/** Oliensis errors and the per-correspondence thresholds decide the inliers; returns the MSAC cost. */
-double scoreEssential(const Matx33d& E, const std::vector<Vec3d>& r1, const std::vector<Vec3d>& r2,
-                      const std::vector<uchar>& valid, const std::vector<double>& thr2, std::vector<uchar>& in,
-                      int& count)
-{
-    const size_t n = r1.size();
-    in.assign(n, 0);
-    count = 0;
-    double cost = 0;
-    for (size_t k = 0; k < n; ++k) {
-        if (!valid[k]) {
-            cost += 1.0;
-            continue;
-        }
-        const double e = detail::oliensisError(r1[k], r2[k], E) / thr2[k];
-        if (e < 1.0) {
-            in[k] = 1;
-            ++count;
-            cost += e;
-        } else {
-            cost += 1.0;
-        }
-    }
-    return cost;
 }
 
 } // namespace
@@ -146,115 +111,12 @@ std::vector<Vec2i> pairFrameIndices(InputArray pairFrames, int numPairs)
 Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,
                           double prob, double threshold, int maxIters, OutputArray mask, uint64_t seed)
 {
-    camera.validate();
-    detail::requirePaperLens(camera, "findEssentialWithLens");
-    Mat p1, p2;
-    detail::pointPairArguments(points1, points2, p1, p2);
-    if (p1.rows < 8)
-        CV_Error(Error::StsBadArg, format("the essential matrix needs at least 8 correspondences (got %d)", p1.rows));
-    if (method != RANSAC && method != LEAST_SQUARES)
-        CV_Error(Error::StsBadArg, format("method must be RANSAC or LEAST_SQUARES (got %d)", method));
-    if (!(prob > 0 && prob < 1))
-        CV_Error(Error::StsOutOfRange, format("prob must be in (0, 1) (got %g)", prob));
-    if (!(threshold > 0 && std::isfinite(threshold)))
-        CV_Error(Error::StsOutOfRange, format("threshold must be positive (got %g)", threshold));
-    if (maxIters < 1)
-        CV_Error(Error::StsOutOfRange, format("maxIters must be >= 1 (got %d)", maxIters));
-
-    const int n = p1.rows;
-    std::vector<Vec3d> r1(n), r2(n);
-    std::vector<uchar> valid(n);
-    std::vector<double> thr2(n);
-    std::vector<int> usable;
-    for (int k = 0; k < n; ++k) {
-        const Point2d u1(p1.at<double>(k, 0), p1.at<double>(k, 1)), u2(p2.at<double>(k, 0), p2.at<double>(k, 1));
-        valid[k] = camera.pixelToRay(u1, r1[k]) && camera.pixelToRay(u2, r2[k]);
-        // The Oliensis error is the squared sine of an angle; the threshold is that of `threshold` pixels.
-        const double ang = threshold * 0.5 * (angleperPixel(camera, u1) + angleperPixel(camera, u2));
-        thr2[k] = std::pow(std::sin(std::min(ang, 0.5 * CV_PI)), 2);
-        if (valid[k])
-            usable.push_back(k);
-    }
-    const int m = static_cast<int>(usable.size());
-    Mat empty;
-    if (m < 8) {
-        if (mask.needed())
-            Mat(Mat::zeros(n, 1, CV_8U)).copyTo(mask);
-        return empty;
-    }
-
-    Matx33d best;
-    bool found = false;
-    std::vector<uchar> in;
-    int count = 0;
-    if (method == LEAST_SQUARES) {
-        found = detail::essentialFromRays(r1.data(), r2.data(), usable.data(), m, best);
-    } else {
-        RNG rng(seed);
-        double bestCost = DBL_MAX;
-        int iters = maxIters;
-        int sample[8];
-        for (int it = 0; it < iters; ++it) {
-            for (int s = 0; s < 8; ++s) {
-                bool dup;
-                do {
-                    sample[s] = usable[rng.uniform(0, m)];
-                    dup = std::find(sample, sample + s, sample[s]) != sample + s;
-                } while (dup);
-            }
-            Matx33d E;
-            if (!detail::essentialFromRays(r1.data(), r2.data(), sample, 8, E))
-                continue;
-            const double cost = scoreEssential(E, r1, r2, valid, thr2, in, count);
-            if (cost < bestCost) {
-                bestCost = cost;
-                best = E;
-                found = true;
-                // Adaptive iteration count for an inlier ratio count / n and 8-point samples.
-                const double w = static_cast<double>(count) / n;
-                const double pAll = std::pow(w, 8);
-                // log1p: for a tiny pAll, log(1 - pAll) rounds to 0 and the count would be -inf.
-                const double logMiss = std::log1p(-std::min(pAll, 1.0 - 1e-12));
-                if (logMiss < 0) {
-                    const double need = std::log(1 - prob) / logMiss;
-                    if (need < iters)
-                        iters = std::max(it + 1, static_cast<int>(std::ceil(need)));
-                }
-            }
-        }
-    }
-    if (!found) {
-        if (mask.needed())
-            Mat(Mat::zeros(n, 1, CV_8U)).copyTo(mask);
-        return empty;
-    }
-    scoreEssential(best, r1, r2, valid, thr2, in, count);
-    if (method == RANSAC) {
-        // Re-estimation on the inliers (the minimal model has the noise of 8 points only), while it gains.
-        for (int round = 0; round < 5 && count >= 8; ++round) {
-            std::vector<int> idx;
-            for (int k = 0; k < n; ++k)
-                if (in[k])
-                    idx.push_back(k);
-            Matx33d E;
-            if (!detail::essentialFromRays(r1.data(), r2.data(), idx.data(), static_cast<int>(idx.size()), E))
-                break;
-            std::vector<uchar> in2;
-            int count2 = 0;
-            scoreEssential(E, r1, r2, valid, thr2, in2, count2);
-            if (count2 < count)
-                break;
-            const bool same = in2 == in;
-            best = E;
-            in.swap(in2);
-            count = count2;
-            if (same)
-                break;
-        }
-    }
-    if (mask.needed())
-        Mat(in, true).reshape(1, n).copyTo(mask);
-    return Mat(best, true);
+    detail::RobustOptions ro;
+    ro.prob = prob;
+    ro.threshold = threshold;
+    ro.maxIters = maxIters;
+    ro.seed = seed;
+    return detail::findEssentialKnownLens(points1, points2, camera, method, ro, true, mask, nullptr);
 }
 
 std::vector<uchar> chainRelativePoses(const std::vector<SequencePair>& pairs, int numFrames,

@@ -181,7 +181,10 @@ TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
         {
             // The floor: the true lens given, the pose estimated robustly (8-point MSAC + LO of the pose).
             Mat mask, R, t;
-            const Mat E = od::findEssentialKnownLens(v.x1, v.x2, v.camera, 0.999, 3.0, 10000, trial, true, mask, nullptr);
+            od::RobustOptions ro;
+            ro.threshold = 3.0;
+            ro.seed = trial;
+            const Mat E = od::findEssentialKnownLens(v.x1, v.x2, v.camera, cv::omni::RANSAC, ro, false, mask, nullptr);
             ASSERT_FALSE(E.empty());
             recoverOmniPose(E, v.x1, v.x2, v.camera, R, t, mask);
             oracleRot.push_back(omni_test::rotationAngleDeg(Matx33d(R), v.R));

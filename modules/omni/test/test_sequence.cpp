@@ -210,7 +210,9 @@ TEST(Sequence, BundleAdjustmentFromPairwiseEstimates)
     // the two-view estimate runs the 15-point search again and selects with cheirality, the median lens of this
     // sequence is 0.039 deg off and the adjustment's 0.043 (the bound is the line above).
     EXPECT_LT(lensBA, std::max(0.75 * lens0, 0.05));
-    EXPECT_LT(maxRot(ba.R_cw), e0.maxRotDeg);
+    // The pairwise rotations (the known-lens essential matrices of approach 3, refined on their inliers) are at the
+    // oracle's level here (0.107 deg against the true lens's adjustment's 0.114): the adjustment must keep them.
+    EXPECT_LT(maxRot(ba.R_cw), e0.maxRotDeg + 0.02);
     EXPECT_LT(maxRot(ba.R_cw), 1.5 * maxRot(oracle.R_cw) + 0.02);
 }
 

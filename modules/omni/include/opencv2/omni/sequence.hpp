@@ -126,13 +126,15 @@ CV_EXPORTS SequenceCalibration calibrateSequence(InputArrayOfArrays points1, Inp
                                                  const SequenceParams& params = SequenceParams());
 
 /** @brief The essential matrix of ray correspondences of a camera with a known lens: the 8-point algorithm on
-unit rays (valid past 90 degrees) inside RANSAC scored by the Oliensis error (eqs. 9-10), then re-estimated on
-the inliers. The pixel threshold is converted to an angle per correspondence with the local derivative of
-theta(r) of the camera.
+unit rays (valid past 90 degrees) inside the robust loop of findOmniEssential (MSAC on the same pixel epipolar
+residual, the Oliensis angle of eqs. 9-10 converted to pixels through the lens, with local optimisation of the pose),
+then the pose refined on all the inliers, which are selected again (residual below the threshold, in front of both
+cameras). The correspondences are used in a canonical order: a permutation gives the same E and the permuted mask.
 @param points1, points2 N x 2 pixels, N >= 8.
 @param camera the calibrated camera.
-@param method RANSAC or LEAST_SQUARES (all correspondences).
-@param prob, threshold, maxIters as in findOmniEssential.
+@param method RANSAC, or LEAST_SQUARES (the 8-point algorithm on every correspondence the lens maps, no sampling
+and no refinement).
+@param prob, threshold, maxIters as in findOmniEssential (threshold in pixels, > 0).
 @param mask optional output N x 1 CV_8U inliers (for LEAST_SQUARES: those within the threshold).
 @param seed seed of the sampler.
 @return the 3x3 CV_64F essential matrix, q' E p = 0; empty when no model was found. */
