@@ -72,9 +72,11 @@ struct DivisionLens {
     template <class T>
     static void paramRates(const T& r2, const T& r, double a, double b, T dth[2], T dg[2])
     {
-        const T u = b * r2, iden = 1.0 / (1.0 + u);
-        dth[0] = r * iden;
-        dth[1] = -a * r * r2 * (iden * iden);
+        // dth by division, r^3 as ((a r) r) r: along the exact prior's line, da = thetaM R db, the two terms of
+        // dtheta(R) then cancel exactly, and the covariance gives the view angle no deviation (lens_covariance.hpp).
+        const T u = b * r2, d = 1.0 + u, iden = 1.0 / d;
+        dth[0] = r / d;
+        dth[1] = -a * r * r * r / (d * d);
         dg[0] = (1.0 - u) * (iden * iden);
         dg[1] = a * r2 * (u - 3.0) * (iden * iden * iden);
     }
