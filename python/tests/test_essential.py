@@ -135,7 +135,8 @@ def test_lens_uncertainty(cam):
     assert abs(est.fov - cam.fov) < 4 * u.fovStdDev, (est.fov - cam.fov, u.fovStdDev)
     soft = cvomni.omniLensUncertainty(px1, px2, est, R, t, mask, fovPriorSigma=0.5)
     assert soft.fovStdDev < min(u.fovStdDev, 0.5)
-    assert cvomni.omniLensUncertainty(px1, px2, est, R, t, mask, fovPriorSigma=-1).fovStdDev < 1e-9
+    # exact: none at the radius, up to rounding (the root of a variance that cancels: about sqrt(eps) of the deviation)
+    assert cvomni.omniLensUncertainty(px1, px2, est, R, t, mask, fovPriorSigma=-1).fovStdDev < 1e-7 * u.fovStdDev
     with pytest.raises(ValueError, match="rotation"):
         cvomni.omniLensUncertainty(px1, px2, est, 2 * R, t, mask)
     with pytest.raises(ValueError, match="at least 8"):

@@ -409,7 +409,7 @@ bool OmniCamera::pixelToRay(const Point2d& pixel, Vec3d& ray) const
     const Point2d d = pixel - center;
     const double x = affine(0, 0) * d.x + affine(0, 1) * d.y;
     const double y = affine(1, 0) * d.x + affine(1, 1) * d.y;
-    // The estimators' ray (the one definition of the lens): polarOf, theta = a r / (1 + b r^2), its sine and cosine.
+    // The estimators' ray: polarOf, theta of lens::DivisionLens (the one definition of the lens), its sine and cosine.
     double r[3];
     if (!detail::rayOfPoint(detail::polarOf(x / scale, y / scale), a, b, r))
         return false;

@@ -91,7 +91,7 @@ int relinearizeLensOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx
     if (!(std::isfinite(lens.b) && std::abs(lens.b) * R * R < 1.0))
         CV_Error(Error::StsOutOfRange,
                  format("%s: the starting b = %g is not a valid lens (|b| R^2 must be < 1)", who, lens.b));
-    LensCandidate start{(1.0 + lens.b * R * R) * thetaM / R, lens.b};
+    LensCandidate start{lens::DivisionLens::aOfViewAngle(lens.b, R, thetaM), lens.b};
     auto solve = [&](const LensCandidate& at, std::vector<LensCandidate>& out) {
         return solveLensOneParameter(x1, x2, idx, n, R, thetaM, at.b, out);
     };

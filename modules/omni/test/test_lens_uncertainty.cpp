@@ -82,9 +82,10 @@ TEST(LensUncertainty, PriorsAndDeterminism)
     const OmniLensUncertainty soft = omniLensUncertainty(e.data.x1, e.data.x2, e.camera, e.R, e.t, e.mask, sigma);
     EXPECT_NEAR(soft.fovStdDev, 1 / std::sqrt(1 / (sigma * sigma) + 1 / (none.fovStdDev * none.fovStdDev)),
                 1e-6 * none.fovStdDev);
-    // Exact: none at the radius, some inside.
+    // Exact: none at the radius (up to rounding: the square root of a variance that cancels, about sqrt(eps) of
+    // the deviation without the prior), some inside.
     const OmniLensUncertainty exact = omniLensUncertainty(e.data.x1, e.data.x2, e.camera, e.R, e.t, e.mask, -1.0);
-    EXPECT_LT(exact.fovStdDev, 1e-9);
+    EXPECT_LT(exact.fovStdDev, 1e-7 * none.fovStdDev);
     EXPECT_GT(exact.rayAngleStdDev, 1e-3);
     // The outliers (mask empty: all points) inflate the noise estimate and so the deviations.
     const OmniLensUncertainty all = omniLensUncertainty(e.data.x1, e.data.x2, e.camera, e.R, e.t);

@@ -17,8 +17,8 @@ Methods:
   the true 183 degrees, as omni_calibrate's default --fov-sigma): the rim the two views leave weakly observed;
 - many-view: the bundle adjustment of the whole sequence (bundleAdjustSequence, started from approach (3)
   of calibrateSequence with refined pairs), its lens and the relative motions of its poses;
-- oracle: the true lens, the essential matrix from its rays (findEssentialWithLens: 8-point RANSAC, linear, no
-  non-linear refinement) and recoverOmniPose;
+- oracle: the true lens, the essential matrix from its rays (findEssentialWithLens: 8-point samples in the robust
+  loop, the pose refined on the inliers with the lens fixed) and recoverOmniPose;
 - oracle-many-view: the bundle adjustment of poses and points with the true lens held fixed (refineLens=false),
   started from the oracle's pairs: the floor of the many-view poses;
 - many-view-from-truth: the bundle adjustment (lens free) on the same tracks started from the true lens and poses:
@@ -438,9 +438,9 @@ def write_report(out: Path, rows, trials, frames, total, command) -> Path:
              "degree about the true view angle, as omni_calibrate's default --fov-sigma); many-view: bundle adjustment of the sequence (images only, no field-of-view prior); "
              "many-view-from-truth: the same adjustment started from the true lens and poses, the "
              "maximum-likelihood estimate these data allow (many-view at its level: the error is the data's, not "
-             "the estimator's); oracle: the true lens and the linear essential "
-             "matrix of its rays (findEssentialWithLens, no non-linear refinement, so its pose is no floor for the "
-             "refined estimates); oracle-many-view: the bundle adjustment with the true lens held fixed.", "",
+             "the estimator's); oracle: the true lens and the essential "
+             "matrix of its rays (findEssentialWithLens: the robust loop, then the pose refined on the inliers with "
+             "the lens fixed); oracle-many-view: the bundle adjustment with the true lens held fixed.", "",
              f"Two views vs rotation: independent pairs of general motion at {TWO_VIEW_NOISE:g} px and "
              f"{100 * TWO_VIEW_OUTLIERS:g} % outliers, a rotation of the given angle about a random axis and a "
              f"translation of {TWO_VIEW_BASELINE:g} m in a random direction, 300 correspondences of points at depths "

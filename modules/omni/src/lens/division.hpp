@@ -72,11 +72,9 @@ struct DivisionLens {
     template <class T>
     static void paramRates(const T& r2, const T& r, double a, double b, T dth[2], T dg[2])
     {
-        // dth by division, r^3 as ((a r) r) r: along the exact prior's line, da = thetaM R db, the two terms of
-        // dtheta(R) then cancel exactly, and the covariance gives the view angle no deviation (lens_covariance.hpp).
-        const T u = b * r2, d = 1.0 + u, iden = 1.0 / d;
-        dth[0] = r / d;
-        dth[1] = -a * r * r * r / (d * d);
+        const T u = b * r2, iden = 1.0 / (1.0 + u);
+        dth[0] = r * iden;
+        dth[1] = -a * r * r2 * (iden * iden);
         dg[0] = (1.0 - u) * (iden * iden);
         dg[1] = a * r2 * (u - 3.0) * (iden * iden * iden);
     }
@@ -166,7 +164,9 @@ struct DivisionLens {
             if (!(disc > T(0)))
                 return false;
             const T r = T(2) * th / (p[0] + sqrt(disc));
-            if (!(p[1] * r * r < T(1) && p[1] * r * r > T(-1)))
+            T br2, thr, dthdr; // the image point's, under the one validity rule
+            angleAndRate(r * r, r, p[0], p[1], br2, thr, dthdr);
+            if (!inDomain(br2, th, dthdr))
                 return false;
             k = r / rho;
         } else if (scalarOf(ray[2]) > 0) {
