@@ -321,3 +321,55 @@ TEST(LensModels, NamesAndParameterNames)
 }
 
 } // namespace
+
+// The division lens's one definition (lens::DivisionLens), which the estimators' rays, the SIMD residuals, the
+// refinement, the covariance and OmniCamera call: against eq. (3) written again here, its derivatives against central
+// differences, its inverse, and its two validity rules.
+TEST(DivisionLens, TheOneDefinitionIsEquationThreeWithItsDerivativesAndRules)
+{
+    using L = cv::omni::lens::DivisionLens;
+    const double lenses[3][2] = {{2.8, -0.65}, {3.3, -0.08}, {2.4, 0.9}};
+    for (const auto& ab : lenses) {
+        const double a = ab[0], b = ab[1];
+        for (double r = 0.05; r < 0.5; r += 0.07) {
+            const double th = a * r / (1 + b * r * r), g = a * (1 - b * r * r) / ((1 + b * r * r) * (1 + b * r * r));
+            double br2, t, dthdr;
+            L::angleAndRate(r * r, r, a, b, br2, t, dthdr);
+            EXPECT_NEAR(L::theta(r, a, b), th, 1e-15);
+            EXPECT_NEAR(t, th, 1e-15);
+            EXPECT_NEAR(dthdr, g, 1e-14);
+            EXPECT_NEAR(br2, b * r * r, 1e-16);
+            EXPECT_TRUE(L::inDomain(br2, t, dthdr));
+            const double h = 1e-6;
+            EXPECT_NEAR(dthdr, (L::theta(r + h, a, b) - L::theta(r - h, a, b)) / (2 * h), 1e-8);
+            double dth[2], dg[2];
+            L::paramRates(r * r, r, a, b, dth, dg);
+            auto rate = [&](double aa, double bb) { return aa * (1 - bb * r * r) / ((1 + bb * r * r) * (1 + bb * r * r)); };
+            EXPECT_NEAR(dth[0], (L::theta(r, a + h, b) - L::theta(r, a - h, b)) / (2 * h), 1e-8);
+            EXPECT_NEAR(dth[1], (L::theta(r, a, b + h) - L::theta(r, a, b - h)) / (2 * h), 1e-8);
+            EXPECT_NEAR(dg[0], (rate(a + h, b) - rate(a - h, b)) / (2 * h), 1e-8);
+            EXPECT_NEAR(dg[1], (rate(a, b + h) - rate(a, b - h)) / (2 * h), 1e-8);
+            EXPECT_NEAR(L::radiusOfAngle(th, a, b), r, 1e-14);
+        }
+        // The one-parameter lens of a view angle reaches it at the radius.
+        EXPECT_NEAR(L::theta(0.48, L::aOfViewAngle(b, 0.48, 1.6), b), 1.6, 1e-15);
+    }
+    // The point's rule: |b r^2| < 1, dtheta/dr > 0 and theta in [0, pi].
+    double br2, t, g;
+    L::angleAndRate(1.0, 1.0, 2.0, 1.0, br2, t, g); // b r^2 = 1: theta stops increasing
+    EXPECT_FALSE(L::inDomain(br2, t, g));
+    L::angleAndRate(1.0, 1.0, 4.0, 0.2, br2, t, g); // theta = 3.33 > pi
+    EXPECT_FALSE(L::inDomain(br2, t, g));
+    L::angleAndRate(0.04, 0.2, -1.0, 0.0, br2, t, g); // a < 0
+    EXPECT_FALSE(L::inDomain(br2, t, g));
+    EXPECT_LT(L::radiusOfAngle(2.0, 2.0, 1.0), 0); // past the peak a / (2 sqrt b) = 1
+    // The lens's rule over the view field, with its reasons.
+    using P = L::FieldProblem;
+    EXPECT_EQ(L::fieldProblem(2.8, -0.65, 0.48), P::Ok);
+    EXPECT_EQ(L::fieldProblem(0.0, 0.0, 0.48), P::BadA);
+    EXPECT_EQ(L::fieldProblem(2.8, NAN, 0.48), P::BadB);
+    EXPECT_EQ(L::fieldProblem(2.8, 1.01 / (0.48 * 0.48), 0.48), P::NotMonotonic);
+    EXPECT_EQ(L::fieldProblem(1e-9, 0.0, 0.48), P::TooNarrow);
+    EXPECT_EQ(L::fieldProblem(7.0, 0.0, 0.48), P::PastPi);
+    EXPECT_EQ(L::fieldProblem(CV_PI / 0.48, 0.0, 0.48), P::Ok); // theta = pi at the rim is a lens
+}
