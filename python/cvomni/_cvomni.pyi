@@ -557,6 +557,11 @@ class BundleAdjustmentResult:
     def finalRms(self) -> float:
         ...
     @property
+    def fovJackknifeStdDev(self) -> float:
+        """
+        When the profile still found a conflict: the jackknife over groups of frames of the images' view angle without the prior (degrees), which the conflict then also uses; infinity otherwise.
+        """
+    @property
     def fovPriorConflict(self) -> float:
         """
         With the soft field-of-view prior and its test: the prior-data conflict in standard deviations; 0 otherwise.

@@ -185,6 +185,9 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
         .def_readonly("fovProfileStdDev", &BundleAdjustmentResult::fovProfileStdDev,
                       "With fovPriorProfiled: the images' standard deviation of the view angle (degrees) along the "
                       "profile of the cost; infinity otherwise.")
+        .def_readonly("fovJackknifeStdDev", &BundleAdjustmentResult::fovJackknifeStdDev,
+                      "When the profile still found a conflict: the jackknife over groups of frames of the images' "
+                      "view angle without the prior (degrees), which the conflict then also uses; infinity otherwise.")
         .def_property_readonly(
             "lensCovariance",
             [](const BundleAdjustmentResult& r) { return toNumpy(cv::Mat(r.lensCovariance)); },

@@ -34,6 +34,8 @@ namespace {
 
 //! The last pass's noise-adapted threshold is at least this fraction of BundleAdjustmentParams::threshold.
 const double kMinFinalThresholdFraction = 0.1;
+//! The prior's test deals the frames into at most this many groups for its jackknife (fovJackknifeStdDev).
+const int kJackknifeGroups = 8;
 
 // ---------------------------------------------------------------------------------------------------------
 // The projection of the division model (eq. 3) through its closed-form inverse, for Ceres' automatic
@@ -864,6 +866,64 @@ double fovProfileDrop(const State& s, const Observations& obs, const std::vector
     }
 }
 
+/** The delete-a-group jackknife of the data's view angle (degrees): the frames dealt into G = min(frames,
+kJackknifeGroups) groups (frame f in group f mod G), the fit without the prior (noPrior) again from `free` without each
+group's observations, and sqrt((G - 1) / G sum_g (fov_g - mean)^2). It assumes the frames exchangeable, not the
+pixel errors independent: it sees what the frames disagree on (a weakly determined lens, errors shared within a frame).
+The gauge of a group that holds refFrame is the first other frame with observations, its scale left free. -1 with
+fewer than 4 frames or when fewer than 3 groups fit. */
+double fovJackknifeStdDev(const State& free, const Observations& obs, const std::vector<uchar>& use,
+                          const OmniCamera& camera, const Matx22d& Ainv, const BundleAdjustmentParams& noPrior, int loss,
+                          int refFrame, int scaleFrame, int& iterations)
+{
+    const int numFrames = static_cast<int>(free.rot.size());
+    if (numFrames < 4)
+        return -1;
+    const int G = std::min(numFrames, kJackknifeGroups);
+    const double R = camera.radius / camera.scale;
+    std::vector<double> fovs;
+    for (int g = 0; g < G; ++g) {
+        std::vector<uchar> sub(use);
+        std::vector<uchar> observed(static_cast<size_t>(numFrames), 0);
+        for (size_t k = 0; k < sub.size(); ++k) {
+            if (obs.frame[k] % G == g)
+                sub[k] = 0;
+            else if (sub[k])
+                observed[static_cast<size_t>(obs.frame[k])] = 1;
+        }
+        int ref = refFrame, scale = scaleFrame;
+        if (refFrame % G == g) {
+            ref = static_cast<int>(std::find(observed.begin(), observed.end(), 1) - observed.begin());
+            scale = -1;
+            if (ref >= numFrames)
+                continue;
+        } else if (scaleFrame >= 0 && scaleFrame % G == g) {
+            scale = -1;
+        }
+        State st = free;
+        try {
+            const PassResult r = solvePass(st, obs, sub, camera, Ainv, noPrior, loss, ref, scale);
+            iterations += r.iterations;
+            if (r.dof <= 0)
+                continue;
+            const double fov = st.paper ? 360.0 / CV_PI * detail::divisionTheta(R, st.lens[0], st.lens[1])
+                                        : cameraOf(st, camera).fov;
+            if (std::isfinite(fov))
+                fovs.push_back(fov);
+        } catch (const cv::Exception&) {
+        }
+    }
+    const int n = static_cast<int>(fovs.size());
+    if (n < 3)
+        return -1;
+    double mean = 0, ss = 0;
+    for (double f : fovs)
+        mean += f / n;
+    for (double f : fovs)
+        ss += (f - mean) * (f - mean);
+    return std::sqrt((n - 1.0) / n * ss);
+}
+
 void checkParams(const BundleAdjustmentParams& p)
 {
     if (p.loss != BA_LOSS_SQUARED && p.loss != BA_LOSS_HUBER && p.loss != BA_LOSS_CAUCHY)
@@ -1251,6 +1311,18 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
                     out.fovPriorConflict = detail::fovPriorConflictProfile(drop, delta, params.fovPriorSigma, noise2,
                                                                            &out.fovProfileStdDev);
                     out.fovPriorProfiled = true;
+                }
+            }
+            if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
+                // Before the prior is dropped: how much the frames disagree on the data's view angle (the jackknife),
+                // which sees a lens the motion leaves weakly determined where the curvature and the profile, both
+                // resting on independent pixel errors, do not.
+                const double sd = fovJackknifeStdDev(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame,
+                                                     scaleFrame, out.iterations);
+                if (sd >= 0) {
+                    out.fovJackknifeStdDev = sd;
+                    out.fovPriorConflict = std::min(
+                        out.fovPriorConflict, std::abs(delta) / std::hypot(sd, params.fovPriorSigma));
                 }
             }
             if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {

@@ -17,6 +17,10 @@ namespace pipeline {
 
 namespace {
 
+/** The bundle adjustment is kept only where its inlier observations are at least this fraction of the two
+observations of every inlier match of the pairs. */
+const double kMinBundleObservationFraction = 0.05;
+
 const char* approachName(int a)
 {
     switch (a) {
@@ -171,6 +175,18 @@ void bundleAdjust(const Matches& m, const Mat& pairFrames, const SequenceCalibra
         ba.camera.validate();
         if (!std::isfinite(ba.finalRms) || ba.numInliers <= 0)
             throw Exception(Error::StsError, "no inliers or a non-finite error", "", "", 0);
+        // Without parallax (a rotation, or too short a baseline) the adjustment triangulates almost none of the
+        // matches, and a lens fitted to those few is worse than the pairs' lens from all of them.
+        int pairInliers = 0;
+        for (const SequencePair& p : seq.pairs)
+            if (p.valid)
+                pairInliers += p.inliers;
+        if (ba.numInliers < kMinBundleObservationFraction * 2.0 * pairInliers)
+            throw Exception(Error::StsError,
+                            "it reconstructs " + std::to_string(ba.numInliers) + " observations of the pairs' " +
+                                std::to_string(pairInliers) +
+                                " inlier matches: the motion has too little parallax for the scene points",
+                            "", "", 0);
         res.camera = ba.camera;
         for (size_t f = 0; f < ba.R_cw.size() && f < res.frames.size(); ++f)
             if (res.frames[f].posed) {
@@ -190,7 +206,12 @@ void bundleAdjust(const Matches& m, const Mat& pairFrames, const SequenceCalibra
                           "): the prior was not used; check --fov" +
                           (ba.fovPriorProfiled ? " (the images alone: " + fmt("%.2f", ba.camera.fov) + " +- " +
                                                      fmt("%.2f", ba.fovProfileStdDev) +
-                                                     " deg along the profile of the cost)"
+                                                     " deg along the profile of the cost" +
+                                                     (std::isfinite(ba.fovJackknifeStdDev)
+                                                          ? ", +- " + fmt("%.2f", ba.fovJackknifeStdDev) +
+                                                                " over the frames"
+                                                          : std::string()) +
+                                                     ")"
                                                : std::string()));
         reporter.stage("adjusted lens: " + lensText(res.camera) + ", reprojection RMS " + fmt("%.3f", ba.initialRms) +
                        " -> " + fmt("%.3f", ba.finalRms) + " px over " + std::to_string(ba.numInliers) +
