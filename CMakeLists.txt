@@ -42,6 +42,17 @@ if(CVOMNI_BUILD_TESTS)
 endif()
 
 add_subdirectory(modules/omni)
+# `pip install .` builds the renderer when its Debian packages are there (libembree-dev, libopenimageio-dev) and
+# otherwise installs the library and omni_calibrate / omni_convert alone, rather than failing the whole install.
+if(SKBUILD AND CVOMNI_BUILD_RENDER)
+  find_package(embree 3 QUIET)
+  find_package(OpenImageIO QUIET)
+  if(NOT embree_FOUND OR NOT OpenImageIO_FOUND)
+    message(WARNING "cvomni: Embree or OpenImageIO not found, so the wheel has no omni_render "
+                    "(apt-get install libembree-dev libopenimageio-dev, then pip install . again)")
+    set(CVOMNI_BUILD_RENDER OFF)
+  endif()
+endif()
 if(CVOMNI_BUILD_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
   add_subdirectory(render)
 endif()
@@ -71,5 +82,28 @@ if(CVOMNI_BUILD_PYTHON AND TARGET cvomni_python AND EXISTS ${CMAKE_CURRENT_SOURC
     DEPENDS ${CVOMNI_BENCH_PY} COMMENT "cvomni: copying cvomni/bench" VERBATIM)
   if(SKBUILD)
     install(FILES ${CVOMNI_BENCH_PY} DESTINATION cvomni/bench)
+  endif()
+endif()
+
+# pip install . (scikit-build-core, pyproject.toml builds the target cvomni_wheel): the Python package and the
+# command-line tools, installed as the environment's commands (<venv>/bin). The tools link the cvomni libraries
+# statically and OpenCV, Ceres, Embree and OpenImageIO from the system, so they need no RPATH; a wheel built here
+# runs where those system libraries are, which is the machine that built it from source.
+if(SKBUILD)
+  set(CVOMNI_WHEEL_TOOLS)
+  foreach(tool omni_calibrate omni_convert omni_render)
+    if(TARGET ${tool})
+      list(APPEND CVOMNI_WHEEL_TOOLS ${tool})
+    endif()
+  endforeach()
+  add_custom_target(cvomni_wheel DEPENDS cvomni_python ${CVOMNI_WHEEL_TOOLS})
+  if(TARGET cvomni_bench_files)
+    add_dependencies(cvomni_wheel cvomni_bench_files)
+  endif()
+  install(TARGETS ${CVOMNI_WHEEL_TOOLS} RUNTIME DESTINATION ${SKBUILD_SCRIPTS_DIR})
+  # omni_render --scene room-photo finds its photographs here (<venv>/share/cvomni/textures) when the source
+  # tree it was built from is gone.
+  if(TARGET omni_render)
+    install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/render/textures/ DESTINATION ${SKBUILD_DATA_DIR}/share/cvomni/textures)
   endif()
 endif()

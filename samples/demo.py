@@ -13,6 +13,7 @@ onto a bright sky, JPEG 85, vignetting, sensor noise, and a 190-degree circle cl
 4:3 sensor (a full-frame fisheye); the lens error is then over the part of the view field inside the image.
 
 Run from the source tree:  PYTHONPATH=build/python .venv/bin/python samples/demo.py --build build [--realistic]
+or after `pip install .`:  python samples/demo.py [--realistic]
 """
 
 from __future__ import annotations
@@ -31,8 +32,10 @@ from cvomni.calibrate import (find_executable, load_json, pair_errors, ray_angle
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--build", default="build", help="build folder with bin/omni_render and bin/omni_calibrate")
-    ap.add_argument("--out", default=None, help="demo folder (default <build>/demo)")
+    ap.add_argument("--build", default=None,
+                    help="build folder with bin/omni_render and bin/omni_calibrate (default: the commands that "
+                         "`pip install .` installed, else build/bin of the source tree, else the PATH)")
+    ap.add_argument("--out", default=None, help="demo folder (default <build>/demo, or ./cvomni-demo without --build)")
     ap.add_argument("--frames", type=int, default=8)
     ap.add_argument("--step", type=float, default=None, help="turntable step, degrees (default 10, 8 with --realistic)")
     ap.add_argument("--size", type=int, default=512, help="image width and height, pixels")
@@ -49,8 +52,8 @@ def main() -> int:
     if args.step is None:
         args.step = 8.0 if args.realistic else 10.0
 
-    build = Path(args.build).resolve()
-    out = Path(args.out) if args.out else build / "demo"
+    build = Path(args.build).resolve() if args.build else None
+    out = Path(args.out) if args.out else (build / "demo" if build else Path("cvomni-demo"))
     render_dir, calib_path, undist_dir = out / "render", out / "calib.json", out / "undistorted"
     if out.exists():
         shutil.rmtree(out)

@@ -8,6 +8,8 @@ numpy with the formulas of the contract, independently of the C++ library:
 - the division model theta = a r / (1 + b r^2), r = |A (u - c)| / scale, ray = (sin(theta) x / |x|, cos(theta));
 - relative motion X_j = R X_i + t, |t| = 1, from world-to-camera poses X_cam = R_cw X_world + t_cw.
 
+``python -m cvomni.calibrate ARGS`` runs ``omni_calibrate ARGS`` (``--help`` lists them).
+
 Example::
 
     from cvomni.calibrate import calibrate_folder, load_json, ray_angle_errors, pair_errors
@@ -25,6 +27,8 @@ import json
 import os
 import shutil
 import subprocess
+import sys
+import sysconfig
 from pathlib import Path
 
 import numpy as np
@@ -44,8 +48,9 @@ __all__ = [
 
 
 def find_executable(name: str, build: str | os.PathLike | None = None) -> str:
-    """Path of a cvomni program (``omni_calibrate``, ``omni_render``): ``<build>/bin/<name>`` when build is given,
-    else ``$CVOMNI_BUILD/bin``, else the ``bin`` folder next to this package's build folder (``<build>/python``),
+    """Path of a cvomni program (``omni_calibrate``, ``omni_render``, ``omni_convert``): ``<build>/bin/<name>`` when
+    build is given, else ``$CVOMNI_BUILD/bin``, else the ``bin`` folder next to this package's build folder
+    (``<build>/python``), else the commands folder of this Python environment (where ``pip install .`` puts them),
     else ``build/bin`` of the source tree, else the PATH. Raises FileNotFoundError naming the places it looked."""
     candidates = []
     if build is not None:
@@ -54,6 +59,7 @@ def find_executable(name: str, build: str | os.PathLike | None = None) -> str:
         candidates.append(Path(os.environ["CVOMNI_BUILD"]) / "bin" / name)
     here = Path(__file__).resolve().parent  # <build>/python/cvomni or <source>/python/cvomni
     candidates.append(here.parent.parent / "bin" / name)
+    candidates.append(Path(sysconfig.get_path("scripts")) / name)
     candidates.append(here.parent.parent / "build" / "bin" / name)
     for c in candidates:
         if c.is_file() and os.access(c, os.X_OK):
@@ -189,3 +195,24 @@ def pair_errors(calib: dict, gt: dict) -> list[dict]:
                     "rotation_deg": rotation_angle_deg(Re, Rt),
                     "translation_deg": float(vector_angle_deg(te, tt))})
     return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m cvomni.calibrate ARGS``: runs ``omni_calibrate ARGS`` (found as find_executable finds it) in
+    this process's place and returns its exit code; 2 with a message when the program is not found."""
+    args = sys.argv[1:] if argv is None else list(argv)
+    try:
+        exe = find_executable("omni_calibrate")
+    except FileNotFoundError as e:
+        print(f"python -m cvomni.calibrate: {e}", file=sys.stderr)
+        return 2
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        return subprocess.call([exe, *args])
+    except KeyboardInterrupt:  # the program got the same SIGINT and cleans up after itself
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

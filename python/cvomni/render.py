@@ -24,6 +24,7 @@ import json
 import os
 import shutil
 import subprocess
+import sysconfig
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Optional, Sequence as _Seq
@@ -47,6 +48,7 @@ def find_renderer(executable: str | os.PathLike | None = None) -> str:
         candidates.append(Path(os.environ["CVOMNI_BUILD"]) / "bin" / "omni_render")
     here = Path(__file__).resolve().parent
     candidates.append(here.parent.parent / "bin" / "omni_render")
+    candidates.append(Path(sysconfig.get_path("scripts")) / "omni_render")  # pip install .
     candidates.append(here.parent.parent / "build" / "bin" / "omni_render")
     for c in candidates:
         if c.is_file() and os.access(c, os.X_OK):

@@ -15,10 +15,22 @@ std::string roomPhotoTextureDir()
     if (const char* env = std::getenv("CVOMNI_ROOM_PHOTO_TEXTURES"); env && *env)
         return env;
 #ifdef CVOMNI_ROOM_PHOTO_TEXTURES
-    return CVOMNI_ROOM_PHOTO_TEXTURES;
+    const std::string source = CVOMNI_ROOM_PHOTO_TEXTURES;
 #else
-    return "render/textures";
+    const std::string source = "render/textures";
 #endif
+    // The source tree it was built from, else where `pip install .` puts them: <prefix>/share/cvomni/textures
+    // beside <prefix>/bin/omni_render.
+    std::error_code ec;
+    if (fs::is_directory(fs::path(source) / "sky", ec))
+        return source;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+        const fs::path installed = exe.parent_path().parent_path() / "share" / "cvomni" / "textures";
+        if (fs::is_directory(installed / "sky", ec))
+            return installed.string();
+    }
+    return source;
 }
 
 namespace {
