@@ -75,7 +75,7 @@ int main(int argc, char** argv)
         cv::omni::OmniCamera camera;
         cv::Mat inliers;
         cv::omni::OmniEssentialInfo info;
-        cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, info, cv::omni::RANSAC, 0.999,
+        cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, info, cv::omni::OMNI_RANSAC, 0.999,
                                                 cv::omni::THRESHOLD_AUTO, 10000, inliers, params);
         if (E.empty()) {
             std::cerr << "no lens and essential matrix found\n";
@@ -91,7 +91,7 @@ int main(int argc, char** argv)
             cv::omni::OmniCamera again;
             cv::omni::OmniEssentialInfo againInfo;
             cv::Mat againInliers;
-            const cv::Mat E2 = cv::omni::findOmniEssential(g1, g2, camera0, again, againInfo, cv::omni::RANSAC, 0.999,
+            const cv::Mat E2 = cv::omni::findOmniEssential(g1, g2, camera0, again, againInfo, cv::omni::OMNI_RANSAC, 0.999,
                                                            cv::omni::THRESHOLD_AUTO, 10000, againInliers, params);
             if (!E2.empty()) {
                 E = E2;

@@ -54,10 +54,10 @@ CHILD = textwrap.dedent(r"""
             center, radius = cvomni.detectViewField(img)
             extra = dict(radius_err=abs(radius - 0.48 * size))
         elif kind == "equirect":
-            out = cvomni.undistortImage(img, cam, cvomni.EQUIRECTANGULAR, (2 * size, size))
+            out = cvomni.undistortImage(img, cam, cvomni.UNDISTORT_EQUIRECTANGULAR, (2 * size, size))
             extra = dict(out_mpix=out.shape[0] * out.shape[1] / 1e6)
         else:
-            out = cvomni.undistortImage(img, cam, cvomni.PERSPECTIVE, (size, size), fov=100.0)
+            out = cvomni.undistortImage(img, cam, cvomni.UNDISTORT_PERSPECTIVE, (size, size), fov=100.0)
             extra = dict(out_mpix=out.shape[0] * out.shape[1] / 1e6)
         wall = time.perf_counter() - w0; cpu1, rss1 = usage()
     print(json.dumps(dict(kind=kind, size=size, cpu=cpu1 - cpu0, wall=wall, rss_before_mb=rss0, rss_peak_mb=rss1, **extra)))

@@ -114,8 +114,8 @@ def test_undistortion_with_the_true_lens_matches_direct_renders(turntable, direc
     cam = cvomni.OmniCamera(gt["a"], gt["b"], gt["center"], gt["radius"], gt["fov_deg"], gt["scale"])
     fisheye = np.asarray(Image.open(turntable / "images" / "000000.png").convert("L"))
     s = TURNTABLE["size"]
-    for mode, size, fov, ref, bound in [(cvomni.PERSPECTIVE, (s, s), 100.0, direct[0], 0.95),
-                                        (cvomni.EQUIRECTANGULAR, (2 * s, s), 360.0, direct[1], 0.9)]:
+    for mode, size, fov, ref, bound in [(cvomni.UNDISTORT_PERSPECTIVE, (s, s), 100.0, direct[0], 0.95),
+                                        (cvomni.UNDISTORT_EQUIRECTANGULAR, (2 * s, s), 360.0, direct[1], 0.9)]:
         view = cvomni.undistortImage(fisheye, cam, mode, size, fov=fov).astype(np.float64)
         valid = erode(view > 0, 4)
         score = ncc(view, grey(ref), valid)

@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_LEAST_SQUARES', 'OMNI_LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OMNI_RANSAC', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'UNDISTORT_CUBEMAP', 'UNDISTORT_EQUIRECTANGULAR', 'UNDISTORT_PERSPECTIVE', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -694,11 +694,11 @@ def convertCamera(camera: OmniCamera, model: str) -> tuple[OmniCamera, float]:
     """
 def cubemapFaceRect(face: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike) -> tuple[int, int, int, int]:
     """
-    (x, y, width, height) of a face in a CUBEMAP image of size (4s, 3s).
+    (x, y, width, height) of a face in a UNDISTORT_CUBEMAP image of size (4s, 3s).
     """
 def cubemapFaceRotation(face: typing.SupportsInt | typing.SupportsIndex) -> numpy.ndarray:
     """
-    Rotation of a CUBEMAP face (CUBEMAP_FRONT ... CUBEMAP_DOWN): d_face = cubemapFaceRotation(face) @ d_cube. Face k equals the PERSPECTIVE view (s, s), fov 90, R = cubemapFaceRotation(k) @ R.
+    Rotation of a UNDISTORT_CUBEMAP face (CUBEMAP_FRONT ... CUBEMAP_DOWN): d_face = cubemapFaceRotation(face) @ d_cube. Face k equals the UNDISTORT_PERSPECTIVE view (s, s), fov 90, R = cubemapFaceRotation(k) @ R.
     """
 def detectViewField(image: numpy.typing.ArrayLike, allowEllipse: bool = True, rays: typing.SupportsInt | typing.SupportsIndex = 0, ellipseTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.5, minContrast: typing.SupportsFloat | typing.SupportsIndex = 0.08, return_ellipse: bool = False, mask: typing.Any = None, refineAtStep: bool = True) -> tuple:
     """
@@ -744,7 +744,8 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         The prior: centre, radius and field of view of the view field (a, b ignored), e.g.
         OmniCamera.fromViewField(center, radius, fov).
     method : int
-        RANSAC, LMEDS or LEAST_SQUARES (no robust loop).
+        OMNI_RANSAC, OMNI_LMEDS or OMNI_LEAST_SQUARES (no robust loop); RANSAC, LMEDS and LEAST_SQUARES are
+        the previous names of the same values.
     prob : float
         Confidence of the robust loop, in (0, 1).
     threshold : float or None
@@ -807,7 +808,7 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
     The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: the Sampson distance of the pair to
     q' E p = 0 through the lens's radial and tangential derivative at each ray; the robust loops use MSAC scoring,
     an adaptive iteration count, Wald's sequential probability ratio test (Matas and Chum, ICCV 2005) to reject bad
-    hypotheses early, and early termination of scoring. Stage 2 uses seed + 1. With LMEDS
+    hypotheses early, and early termination of scoring. Stage 2 uses seed + 1. With OMNI_LMEDS
     the final inliers are within 2.5 robust standard deviations.
     
     The GIL is released during the estimation. Bad input (too few points, mismatched lengths, NaN/inf,
@@ -831,14 +832,14 @@ def initUndistortMap(camera: OmniCamera, mode: typing.SupportsInt | typing.Suppo
     Maps for cv2.remap of an undistorted view of a fisheye image: (map1, map2), in cv2.remap's coordinates.
     m1type: cv2.CV_32FC1 (default: x and y maps), cv2.CV_32FC2 (map2 is None) or cv2.CV_16SC2.
     
-    mode: PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
-    horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), EQUIRECTANGULAR
+    mode: UNDISTORT_PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
+    horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), UNDISTORT_EQUIRECTANGULAR
     (longitude (u/w - 1/2) fov across, latitude (v/h - 1/2) fov h/w down, direction (cos lat sin lon, sin lat,
     cos lat cos lon); default fov 360 with w = 2h: the whole sphere, optical axis at the centre, up at the top),
-    or CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
+    or UNDISTORT_CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
     back in the middle row; down below front).
     size: (width, height) of the view. R: 3x3 rotation from the fisheye camera frame to the view's (the ray
-    sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
+    sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a UNDISTORT_PERSPECTIVE view (in
     this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
     """
 def lensModelNames() -> list[str]:
@@ -910,7 +911,7 @@ def omniLensUncertainty(points1: numpy.typing.ArrayLike, points2: numpy.typing.A
     """
 def perspectiveCameraMatrix(size: numpy.typing.ArrayLike, fov: typing.SupportsFloat | typing.SupportsIndex) -> numpy.ndarray:
     """
-    K of the default PERSPECTIVE view: f = (w/2) / tan(fov/2), principal point (w/2, h/2) in this project's pixel convention (origin at the top-left corner of the top-left pixel).
+    K of the default UNDISTORT_PERSPECTIVE view: f = (w/2) / tan(fov/2), principal point (w/2, h/2) in this project's pixel convention (origin at the top-left corner of the top-left pixel).
     """
 def polyeig(A0: numpy.typing.ArrayLike, A1: numpy.typing.ArrayLike, A2: numpy.typing.ArrayLike) -> tuple[numpy.ndarray, numpy.ndarray]:
     """
@@ -1029,30 +1030,30 @@ def undistortImage(image: numpy.typing.ArrayLike, camera: OmniCamera, mode: typi
     interpolation: cv2.INTER_NEAREST, INTER_LINEAR (default), INTER_CUBIC or INTER_LANCZOS4; borderMode and
     borderValue (a number or up to 4) as in cv2.remap.
     
-    mode: PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
-    horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), EQUIRECTANGULAR
+    mode: UNDISTORT_PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
+    horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), UNDISTORT_EQUIRECTANGULAR
     (longitude (u/w - 1/2) fov across, latitude (v/h - 1/2) fov h/w down, direction (cos lat sin lon, sin lat,
     cos lat cos lon); default fov 360 with w = 2h: the whole sphere, optical axis at the centre, up at the top),
-    or CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
+    or UNDISTORT_CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
     back in the middle row; down below front).
     size: (width, height) of the view. R: 3x3 rotation from the fisheye camera frame to the view's (the ray
-    sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
+    sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a UNDISTORT_PERSPECTIVE view (in
     this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
     """
 def undistortPoints(points: numpy.typing.ArrayLike, camera: OmniCamera, mode: typing.SupportsInt | typing.SupportsIndex, size: numpy.typing.ArrayLike, R: typing.Any = None, fov: typing.SupportsFloat | typing.SupportsIndex = 0.0, K: typing.Any = None, return_mask: bool = False) -> typing.Any:
     """
     Where fisheye pixels (N, 2) appear in an undistorted view: (N, 2) float64 in the view's pixels, (-1, -1)
-    where undefined (outside the view field, behind a PERSPECTIVE view). With return_mask=True also a bool mask
+    where undefined (outside the view field, behind a UNDISTORT_PERSPECTIVE view). With return_mask=True also a bool mask
     (N,), True where the point lies in the view field and inside the view image.
     
-    mode: PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
-    horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), EQUIRECTANGULAR
+    mode: UNDISTORT_PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
+    horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), UNDISTORT_EQUIRECTANGULAR
     (longitude (u/w - 1/2) fov across, latitude (v/h - 1/2) fov h/w down, direction (cos lat sin lon, sin lat,
     cos lat cos lon); default fov 360 with w = 2h: the whole sphere, optical axis at the centre, up at the top),
-    or CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
+    or UNDISTORT_CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
     back in the middle row; down below front).
     size: (width, height) of the view. R: 3x3 rotation from the fisheye camera frame to the view's (the ray
-    sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
+    sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a UNDISTORT_PERSPECTIVE view (in
     this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
     """
 def writeCamera(camera: OmniCamera, path: os.PathLike | str | bytes, format: str, model: str | None = None) -> float:
@@ -1072,12 +1073,18 @@ CUBEMAP_UP: int = 4
 EQUIRECTANGULAR: int = 2
 LEAST_SQUARES: int = 0
 LMEDS: int = 4
+OMNI_LEAST_SQUARES: int = 0
+OMNI_LMEDS: int = 4
 OMNI_MOTION_GENERAL: int = 0
 OMNI_MOTION_PLANAR: int = 2
 OMNI_MOTION_ROTATION: int = 1
+OMNI_RANSAC: int = 8
 PERSPECTIVE: int = 1
 RANSAC: int = 8
 SEQUENCE_MEDIAN: int = 2
 SEQUENCE_MEDIAN_RANSAC: int = 3
 SEQUENCE_PER_PAIR: int = 1
 THRESHOLD_AUTO: float = 0.0
+UNDISTORT_CUBEMAP: int = 3
+UNDISTORT_EQUIRECTANGULAR: int = 2
+UNDISTORT_PERSPECTIVE: int = 1

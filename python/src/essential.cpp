@@ -12,9 +12,13 @@ using cv::omni::OmniEssentialParams;
 
 void register_essential(py::module_& m)
 {
-    m.attr("LEAST_SQUARES") = static_cast<int>(cv::omni::LEAST_SQUARES);
-    m.attr("LMEDS") = static_cast<int>(cv::omni::LMEDS);
-    m.attr("RANSAC") = static_cast<int>(cv::omni::RANSAC);
+    m.attr("OMNI_LEAST_SQUARES") = static_cast<int>(cv::omni::OMNI_LEAST_SQUARES);
+    m.attr("OMNI_LMEDS") = static_cast<int>(cv::omni::OMNI_LMEDS);
+    m.attr("OMNI_RANSAC") = static_cast<int>(cv::omni::OMNI_RANSAC);
+    // The previous names, kept for one release (deprecated in C++, where they clash with cv::RANSAC).
+    m.attr("LEAST_SQUARES") = static_cast<int>(cv::omni::OMNI_LEAST_SQUARES);
+    m.attr("LMEDS") = static_cast<int>(cv::omni::OMNI_LMEDS);
+    m.attr("RANSAC") = static_cast<int>(cv::omni::OMNI_RANSAC);
 
     m.attr("THRESHOLD_AUTO") = cv::omni::THRESHOLD_AUTO;
 
@@ -102,7 +106,8 @@ also a keyword argument of findOmniEssential; this class documents them and thei
             cv::Mat E, mask;
             {
                 py::gil_scoped_release release;
-                E = cv::omni::findOmniEssential(p1, p2, camera0, camera, info, method, prob,
+                E = cv::omni::findOmniEssential(p1, p2, camera0, camera, info,
+                                                static_cast<cv::omni::OmniEstimationMethod>(method), prob,
                                                 threshold.value_or(cv::omni::THRESHOLD_AUTO), maxIters, mask, params);
             }
             if (mask.empty())
@@ -112,7 +117,7 @@ also a keyword argument of findOmniEssential; this class documents them and thei
                 return py::tuple(py::make_tuple(e, camera, toNumpy1d(mask), info));
             return py::tuple(py::make_tuple(e, camera, toNumpy1d(mask)));
         },
-        py::arg("points1"), py::arg("points2"), py::arg("camera0"), py::arg("method") = static_cast<int>(cv::omni::RANSAC),
+        py::arg("points1"), py::arg("points2"), py::arg("camera0"), py::arg("method") = static_cast<int>(cv::omni::OMNI_RANSAC),
         py::arg("prob") = 0.999, py::arg("threshold") = py::none(), py::arg("maxIters") = 10000,
         py::arg("seed") = defaults.seed, py::arg("pretest9") = defaults.pretest9,
         py::arg("relinearizeIters") = defaults.relinearizeIters, py::arg("fovTolerance") = defaults.fovTolerance,
@@ -131,7 +136,8 @@ camera0 : OmniCamera
     The prior: centre, radius and field of view of the view field (a, b ignored), e.g.
     OmniCamera.fromViewField(center, radius, fov).
 method : int
-    RANSAC, LMEDS or LEAST_SQUARES (no robust loop).
+    OMNI_RANSAC, OMNI_LMEDS or OMNI_LEAST_SQUARES (no robust loop); RANSAC, LMEDS and LEAST_SQUARES are
+    the previous names of the same values.
 prob : float
     Confidence of the robust loop, in (0, 1).
 threshold : float or None
@@ -194,7 +200,7 @@ info : OmniEssentialInfo
 The inlier residual is the Oliensis angle (eqs. 9-10) in pixels: the Sampson distance of the pair to
 q' E p = 0 through the lens's radial and tangential derivative at each ray; the robust loops use MSAC scoring,
 an adaptive iteration count, Wald's sequential probability ratio test (Matas and Chum, ICCV 2005) to reject bad
-hypotheses early, and early termination of scoring. Stage 2 uses seed + 1. With LMEDS
+hypotheses early, and early termination of scoring. Stage 2 uses seed + 1. With OMNI_LMEDS
 the final inliers are within 2.5 robust standard deviations.
 
 The GIL is released during the estimation. Bad input (too few points, mismatched lengths, NaN/inf,

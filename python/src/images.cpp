@@ -247,9 +247,13 @@ Raises ValueError naming the argument on bad input (E not 3x3 or NaN, noiseSigma
 )doc");
 
     // ---- undistortion -----------------------------------------------------------------------------------------
-    m.attr("PERSPECTIVE") = static_cast<int>(cv::omni::PERSPECTIVE);
-    m.attr("EQUIRECTANGULAR") = static_cast<int>(cv::omni::EQUIRECTANGULAR);
-    m.attr("CUBEMAP") = static_cast<int>(cv::omni::CUBEMAP);
+    m.attr("UNDISTORT_PERSPECTIVE") = static_cast<int>(cv::omni::UNDISTORT_PERSPECTIVE);
+    m.attr("UNDISTORT_EQUIRECTANGULAR") = static_cast<int>(cv::omni::UNDISTORT_EQUIRECTANGULAR);
+    m.attr("UNDISTORT_CUBEMAP") = static_cast<int>(cv::omni::UNDISTORT_CUBEMAP);
+    // The previous names, kept for one release (deprecated in C++).
+    m.attr("PERSPECTIVE") = static_cast<int>(cv::omni::UNDISTORT_PERSPECTIVE);
+    m.attr("EQUIRECTANGULAR") = static_cast<int>(cv::omni::UNDISTORT_EQUIRECTANGULAR);
+    m.attr("CUBEMAP") = static_cast<int>(cv::omni::UNDISTORT_CUBEMAP);
     m.attr("CUBEMAP_FRONT") = static_cast<int>(cv::omni::CUBEMAP_FRONT);
     m.attr("CUBEMAP_RIGHT") = static_cast<int>(cv::omni::CUBEMAP_RIGHT);
     m.attr("CUBEMAP_BACK") = static_cast<int>(cv::omni::CUBEMAP_BACK);
@@ -258,14 +262,14 @@ Raises ValueError naming the argument on bad input (E not 3x3 or NaN, noiseSigma
     m.attr("CUBEMAP_DOWN") = static_cast<int>(cv::omni::CUBEMAP_DOWN);
 
     static const char* kModes = R"doc(
-mode: PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
-horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), EQUIRECTANGULAR
+mode: UNDISTORT_PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
+horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), UNDISTORT_EQUIRECTANGULAR
 (longitude (u/w - 1/2) fov across, latitude (v/h - 1/2) fov h/w down, direction (cos lat sin lon, sin lat,
 cos lat cos lon); default fov 360 with w = 2h: the whole sphere, optical axis at the centre, up at the top),
-or CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
+or UNDISTORT_CUBEMAP (six 90-degree faces in a horizontal cross of size (4s, 3s): up above front; left, front, right,
 back in the middle row; down below front).
 size: (width, height) of the view. R: 3x3 rotation from the fisheye camera frame to the view's (the ray
-sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a PERSPECTIVE view (in
+sampled for a view direction d is R' d), identity when None. K: 3x3 camera matrix of a UNDISTORT_PERSPECTIVE view (in
 this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
 )doc";
 
@@ -278,7 +282,7 @@ this project's pixel convention), overrides fov. Directions the lens does not se
             cv::Mat m1, m2;
             {
                 py::gil_scoped_release release;
-                cv::omni::initUndistortMap(camera, mode, s, m1, m2, r, fov, k, m1type);
+                cv::omni::initUndistortMap(camera, static_cast<cv::omni::UndistortMode>(mode), s, m1, m2, r, fov, k, m1type);
             }
             py::object second = m2.empty() ? py::object(py::none()) : py::object(toNumpy(m2));
             return py::make_tuple(toNumpy(m1), second);
@@ -305,7 +309,7 @@ m1type: cv2.CV_32FC1 (default: x and y maps), cv2.CV_32FC2 (map2 is None) or cv2
             cv::Mat out;
             {
                 py::gil_scoped_release release;
-                cv::omni::undistortImage(img, out, camera, mode, s, r, fov, k, interpolation, borderMode, bv);
+                cv::omni::undistortImage(img, out, camera, static_cast<cv::omni::UndistortMode>(mode), s, r, fov, k, interpolation, borderMode, bv);
             }
             py::array view = toNumpy(out);
             if (view.dtype().is(dtype))
@@ -345,7 +349,7 @@ borderValue (a number or up to 4) as in cv2.remap.
             const cv::Size s = sizeFrom(size, "size");
             const cv::Mat r = optionalMatrix(R, "R", 3, 3), k = optionalMatrix(K, "K", 3, 3);
             cv::Mat out, mask;
-            cv::omni::undistortPoints(p, out, camera, mode, s, r, fov, k, mask);
+            cv::omni::undistortPoints(p, out, camera, static_cast<cv::omni::UndistortMode>(mode), s, r, fov, k, mask);
             if (return_mask)
                 return py::make_tuple(toNumpy(out), toNumpy1d(mask).attr("astype")("bool"));
             return toNumpy(out);
@@ -355,31 +359,31 @@ borderValue (a number or up to 4) as in cv2.remap.
         []() {
             static const std::string doc = std::string(R"doc(
 Where fisheye pixels (N, 2) appear in an undistorted view: (N, 2) float64 in the view's pixels, (-1, -1)
-where undefined (outside the view field, behind a PERSPECTIVE view). With return_mask=True also a bool mask
+where undefined (outside the view field, behind a UNDISTORT_PERSPECTIVE view). With return_mask=True also a bool mask
 (N,), True where the point lies in the view field and inside the view image.
 )doc") + kModes;
             return doc.c_str();
         }());
 
     m.def(
-        "cubemapFaceRotation", [](int face) { return toNumpy(cv::Mat(cv::omni::cubemapFaceRotation(face))); },
+        "cubemapFaceRotation", [](int face) { return toNumpy(cv::Mat(cv::omni::cubemapFaceRotation(static_cast<cv::omni::CubemapFace>(face)))); },
         py::arg("face"),
-        "Rotation of a CUBEMAP face (CUBEMAP_FRONT ... CUBEMAP_DOWN): d_face = cubemapFaceRotation(face) @ d_cube. "
-        "Face k equals the PERSPECTIVE view (s, s), fov 90, R = cubemapFaceRotation(k) @ R.");
+        "Rotation of a UNDISTORT_CUBEMAP face (CUBEMAP_FRONT ... CUBEMAP_DOWN): d_face = cubemapFaceRotation(face) @ d_cube. "
+        "Face k equals the UNDISTORT_PERSPECTIVE view (s, s), fov 90, R = cubemapFaceRotation(k) @ R.");
     m.def(
         "cubemapFaceRect",
         [](int face, const ArrayLike& size) {
-            const cv::Rect r = cv::omni::cubemapFaceRect(face, sizeFrom(size, "size"));
+            const cv::Rect r = cv::omni::cubemapFaceRect(static_cast<cv::omni::CubemapFace>(face), sizeFrom(size, "size"));
             return py::make_tuple(r.x, r.y, r.width, r.height);
         },
-        py::arg("face"), py::arg("size"), "(x, y, width, height) of a face in a CUBEMAP image of size (4s, 3s).");
+        py::arg("face"), py::arg("size"), "(x, y, width, height) of a face in a UNDISTORT_CUBEMAP image of size (4s, 3s).");
     m.def(
         "perspectiveCameraMatrix",
         [](const ArrayLike& size, double fov) {
             return toNumpy(cv::Mat(cv::omni::perspectiveCameraMatrix(sizeFrom(size, "size"), fov)));
         },
         py::arg("size"), py::arg("fov"),
-        "K of the default PERSPECTIVE view: f = (w/2) / tan(fov/2), principal point (w/2, h/2) in this project's "
+        "K of the default UNDISTORT_PERSPECTIVE view: f = (w/2) / tan(fov/2), principal point (w/2, h/2) in this project's "
         "pixel convention (origin at the top-left corner of the top-left pixel).");
 }
 

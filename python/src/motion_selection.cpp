@@ -21,7 +21,7 @@ The result of selectOmniMotion: motion (OMNI_MOTION_GENERAL, OMNI_MOTION_ROTATIO
 model of least GRIC), the three scores, the noise level they use, the counts within the threshold, the
 fitted homography of the rays H (q ~ H p) and rotation R (q = R p), and the cameras with the lens each of the two
 was refined with (cameraH, cameraR).)doc")
-        .def_readonly("motion", &OmniMotionSelection::motion)
+        .def_property_readonly("motion", [](const OmniMotionSelection& s) { return int(s.motion); })
         .def_readonly("gricE", &OmniMotionSelection::gricE)
         .def_readonly("gricH", &OmniMotionSelection::gricH)
         .def_readonly("gricR", &OmniMotionSelection::gricR)
@@ -41,7 +41,7 @@ was refined with (cameraH, cameraR).)doc")
             static const char* names[] = {"general", "rotation", "planar"};
             return py::str("OmniMotionSelection(motion={} ({}), gricE={:.1f}, gricH={:.1f}, gricR={:.1f}, "
                            "sigma={:.3f}, numPoints={})")
-                .format(s.motion, names[s.motion], s.gricE, s.gricH, s.gricR, s.sigma, s.numPoints);
+                .format(int(s.motion), names[s.motion], s.gricE, s.gricH, s.gricR, s.sigma, s.numPoints);
         });
 
     m.def(

@@ -66,7 +66,7 @@ BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, in
 {
     BundleAdjustmentParams p;
     p.lensModel = lensModel;
-    p.loss = loss;
+    p.loss = static_cast<cv::omni::BundleAdjustmentLoss>(loss);
     p.lossScale = lossScale;
     p.threshold = threshold;
     p.maxIterations = maxIterations;
@@ -115,7 +115,7 @@ correspondences that support it.)doc")
             return p.mask.empty() ? toNumpy1d(cv::Mat(0, 1, CV_8U)) : toNumpy1d(p.mask);
         })
         .def_readonly("inliers", &SequencePair::inliers)
-        .def_readonly("motion", &SequencePair::motion,
+        .def_property_readonly("motion", [](const SequencePair& p) { return int(p.motion); },
                       "OMNI_MOTION_GENERAL, OMNI_MOTION_ROTATION (no parallax above the noise: t is not determined and "
                       "the chaining keeps the centre) or OMNI_MOTION_PLANAR (a planar scene: the motion of E is "
                       "ambiguous), by selectOmniMotion.")
@@ -127,7 +127,7 @@ correspondences that support it.)doc")
     py::class_<SequenceCalibration>(m, "SequenceCalibration", R"doc(
 The calibration of a sequence: the common camera, the pairs, and the chained trajectory (world-to-camera poses
 X_cam = R_cw X_world + t_cw, frame 0 the world, unit translation per step as in the paper).)doc")
-        .def_readonly("approach", &SequenceCalibration::approach)
+        .def_property_readonly("approach", [](const SequenceCalibration& s) { return int(s.approach); })
         .def_readonly("camera", &SequenceCalibration::camera)
         .def_readonly("pairs", &SequenceCalibration::pairs)
         .def_readonly("noiseSigma", &SequenceCalibration::noiseSigma,
@@ -217,7 +217,8 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
             params.essential.refine = refine;
             params.essential.fovPriorSigma = fovPriorSigma;
             py::gil_scoped_release release;
-            return cv::omni::calibrateSequence(p1, p2, camera0, approach, frames, params);
+            return cv::omni::calibrateSequence(p1, p2, camera0, static_cast<cv::omni::SequenceApproach>(approach), frames,
+                                               params);
         },
         py::arg("points1"), py::arg("points2"), py::arg("camera0"),
         py::arg("approach") = static_cast<int>(cv::omni::SEQUENCE_MEDIAN_RANSAC), py::arg("pairFrames") = py::none(),
@@ -240,14 +241,14 @@ SequenceCalibration.)doc");
             cv::Mat E, mask;
             {
                 py::gil_scoped_release release;
-                E = cv::omni::findEssentialWithLens(p1, p2, camera, method, prob, threshold, maxIters, mask, seed);
+                E = cv::omni::findEssentialWithLens(p1, p2, camera, static_cast<cv::omni::OmniEstimationMethod>(method), prob, threshold, maxIters, mask, seed);
             }
             if (mask.empty())
                 mask = cv::Mat::zeros(p1.rows, 1, CV_8U);
             py::object e = E.empty() ? py::object(py::none()) : py::object(toNumpy(E));
             return py::make_tuple(e, toNumpy1d(mask));
         },
-        py::arg("points1"), py::arg("points2"), py::arg("camera"), py::arg("method") = static_cast<int>(cv::omni::RANSAC),
+        py::arg("points1"), py::arg("points2"), py::arg("camera"), py::arg("method") = static_cast<int>(cv::omni::OMNI_RANSAC),
         py::arg("prob") = 0.999, py::arg("threshold") = 1.0, py::arg("maxIters") = 10000, py::arg("seed") = 0,
         "The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask).");
 

@@ -216,13 +216,13 @@ def test_undistortion_refuses_a_negative_fov_and_an_unknown_border_mode(kwargs, 
     cam = cvomni.OmniCamera.fromFieldOfView(np.array([32.0, 32.0]), 30, 183.0, 0.0)
     img = np.full((64, 64, 3), 100, np.uint8)
     with pytest.raises(ValueError, match=message):
-        cvomni.undistortImage(img, cam, cvomni.PERSPECTIVE, (32, 32), **kwargs)
+        cvomni.undistortImage(img, cam, cvomni.UNDISTORT_PERSPECTIVE, (32, 32), **kwargs)
     if "fov" in kwargs:
         with pytest.raises(ValueError, match=message):
-            cvomni.initUndistortMap(cam, cvomni.PERSPECTIVE, (32, 32), **kwargs)
+            cvomni.initUndistortMap(cam, cvomni.UNDISTORT_PERSPECTIVE, (32, 32), **kwargs)
     # Controls: the default (fov 0) and a border mode of cv2.remap are accepted.
-    assert cvomni.undistortImage(img, cam, cvomni.PERSPECTIVE, (32, 32), fov=0.0).shape == (32, 32, 3)
-    assert cvomni.undistortImage(img, cam, cvomni.PERSPECTIVE, (32, 32), borderMode=1).shape == (32, 32, 3)
+    assert cvomni.undistortImage(img, cam, cvomni.UNDISTORT_PERSPECTIVE, (32, 32), fov=0.0).shape == (32, 32, 3)
+    assert cvomni.undistortImage(img, cam, cvomni.UNDISTORT_PERSPECTIVE, (32, 32), borderMode=1).shape == (32, 32, 3)
 
 
 def test_a_mask_with_nan_is_refused():

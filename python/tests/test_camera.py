@@ -196,7 +196,7 @@ def test_extreme_rays_and_lenses_stay_finite():
         for r in np.linspace(0.0, radius, 7):
             assert c.radiusOf(c.theta(r)) == pytest.approx(r, rel=1e-12, abs=1e-12 * radius)
     # undistortion maps of a valid camera are finite everywhere (unseen pixels far outside the source)
-    m1, m2 = cvomni.initUndistortMap(cam, cvomni.PERSPECTIVE, (32, 24), fov=170.0)
+    m1, m2 = cvomni.initUndistortMap(cam, cvomni.UNDISTORT_PERSPECTIVE, (32, 24), fov=170.0)
     assert np.isfinite(m1).all() and np.isfinite(m2).all()
 
 

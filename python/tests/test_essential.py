@@ -21,7 +21,21 @@ def cam():
 
 
 def test_constants():
-    assert (cvomni.LEAST_SQUARES, cvomni.LMEDS, cvomni.RANSAC) == (0, 4, 8)
+    assert (cvomni.OMNI_LEAST_SQUARES, cvomni.OMNI_LMEDS, cvomni.OMNI_RANSAC) == (0, 4, 8)
+    assert (cvomni.UNDISTORT_PERSPECTIVE, cvomni.UNDISTORT_EQUIRECTANGULAR, cvomni.UNDISTORT_CUBEMAP) == (1, 2, 3)
+
+
+def test_previous_constant_names_still_work(cam):
+    # the unprefixed names of the first release stay for one more, equal to the prefixed ones
+    assert (cvomni.LEAST_SQUARES, cvomni.LMEDS, cvomni.RANSAC) == (
+        cvomni.OMNI_LEAST_SQUARES, cvomni.OMNI_LMEDS, cvomni.OMNI_RANSAC)
+    assert (cvomni.PERSPECTIVE, cvomni.EQUIRECTANGULAR, cvomni.CUBEMAP) == (
+        cvomni.UNDISTORT_PERSPECTIVE, cvomni.UNDISTORT_EQUIRECTANGULAR, cvomni.UNDISTORT_CUBEMAP)
+    for name in ("LEAST_SQUARES", "LMEDS", "RANSAC", "PERSPECTIVE", "EQUIRECTANGULAR", "CUBEMAP"):
+        assert name in cvomni.__all__
+    old = cvomni.initUndistortMap(cam, cvomni.PERSPECTIVE, (16, 12))
+    new = cvomni.initUndistortMap(cam, cvomni.UNDISTORT_PERSPECTIVE, (16, 12))
+    assert all(np.array_equal(a, b) for a, b in zip(old, new))
 
 
 def test_oliensis_error_against_formula(cam):

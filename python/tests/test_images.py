@@ -329,23 +329,23 @@ def test_guided_match_features(rotated_pair):
 def test_perspective_matches_direct_render(fisheye, camera):
     for R, fov, size in [(np.eye(3), 90.0, (320, 240)), (rot_y(65.0).T, 40.0, (200, 160)),
                          ((rot_y(-60.0) @ rot_x(25.0)).T, 50.0, (200, 200))]:
-        view = cvomni.undistortImage(fisheye.astype(np.float32) / 255, camera, cvomni.PERSPECTIVE, size, R=R,
+        view = cvomni.undistortImage(fisheye.astype(np.float32) / 255, camera, cvomni.UNDISTORT_PERSPECTIVE, size, R=R,
                                      fov=fov)
         assert view.shape == (size[1], size[0]) and view.dtype == np.float32
         direct = render_pinhole(size, fov, R, checker)
         assert ncc(view[2:-2, 2:-2], direct[2:-2, 2:-2]) > 0.99
     # uint8 in, uint8 out; the maps and the K form agree.
-    view8 = cvomni.undistortImage(fisheye, camera, cvomni.PERSPECTIVE, (320, 240), fov=90.0)
+    view8 = cvomni.undistortImage(fisheye, camera, cvomni.UNDISTORT_PERSPECTIVE, (320, 240), fov=90.0)
     assert view8.dtype == np.uint8 and view8.shape == (240, 320)
     K = cvomni.perspectiveCameraMatrix((320, 240), 90.0)
     np.testing.assert_allclose(K, [[160, 0, 160], [0, 160, 120], [0, 0, 1]], atol=1e-9)
-    m1, m2 = cvomni.initUndistortMap(camera, cvomni.PERSPECTIVE, (320, 240), fov=90.0)
-    k1, k2 = cvomni.initUndistortMap(camera, cvomni.PERSPECTIVE, (320, 240), K=K)
+    m1, m2 = cvomni.initUndistortMap(camera, cvomni.UNDISTORT_PERSPECTIVE, (320, 240), fov=90.0)
+    k1, k2 = cvomni.initUndistortMap(camera, cvomni.UNDISTORT_PERSPECTIVE, (320, 240), K=K)
     assert m1.shape == (240, 320) and m1.dtype == np.float32
     np.testing.assert_allclose(m1, k1, atol=1e-3)
     # The centre of the view looks along the optical axis: the map points at the fisheye centre (remap coordinates).
     assert abs(0.5 * (m1[119, 159] + m1[120, 160]) + 0.5 - CENTER[0]) < 0.5
-    both, none = cvomni.initUndistortMap(camera, cvomni.PERSPECTIVE, (32, 24), m1type=13)  # cv2.CV_32FC2
+    both, none = cvomni.initUndistortMap(camera, cvomni.UNDISTORT_PERSPECTIVE, (32, 24), m1type=13)  # cv2.CV_32FC2
     assert both.shape == (24, 32, 2) and none is None
 
 
@@ -359,7 +359,7 @@ def test_straight_lines_and_backwards(camera):
     fish = np.stack([CENTER[0] + rho * np.cos(az), CENTER[1] + rho * np.sin(az)], axis=1)
     fish = fish[rho < RADIUS]
     R = rot_y(70.0).T
-    und, mask = cvomni.undistortPoints(fish, camera, cvomni.PERSPECTIVE, (640, 480), R=R, fov=100.0,
+    und, mask = cvomni.undistortPoints(fish, camera, cvomni.UNDISTORT_PERSPECTIVE, (640, 480), R=R, fov=100.0,
                                        return_mask=True)
     pts = und[mask]
     assert len(pts) > 50
@@ -371,14 +371,14 @@ def test_straight_lines_and_backwards(camera):
     img = render_fisheye((600, 600), a, 0.0, (300.0, 300.0), 290.0, checker).astype(np.float32)
     cam = cvomni.OmniCamera.fromViewField(center=(300.0, 300.0), radius=290.0, fov=270.0)
     R = rot_y(120.0).T
-    view = cvomni.undistortImage(img, cam, cvomni.PERSPECTIVE, (160, 120), R=R, fov=30.0, borderValue=-1.0)
+    view = cvomni.undistortImage(img, cam, cvomni.UNDISTORT_PERSPECTIVE, (160, 120), R=R, fov=30.0, borderValue=-1.0)
     assert np.all(view >= 0)
     assert ncc(view[2:-2, 2:-2], render_pinhole((160, 120), 30.0, R, checker)[2:-2, 2:-2]) > 0.99
 
 
 def test_equirectangular_and_cubemap(fisheye, camera):
     img = fisheye.astype(np.float32) / 255
-    eq = cvomni.undistortImage(img, camera, cvomni.EQUIRECTANGULAR, (360, 180), borderValue=-1.0)
+    eq = cvomni.undistortImage(img, camera, cvomni.UNDISTORT_EQUIRECTANGULAR, (360, 180), borderValue=-1.0)
     assert eq.shape == (180, 360)
     lat = ((np.arange(180) + 0.5) / 180 - 0.5) * math.pi
     w = np.cos(lat)[:, None] * np.ones((1, 360))
@@ -387,10 +387,10 @@ def test_equirectangular_and_cubemap(fisheye, camera):
     assert eq[90, 0] == -1.0 and eq[90, 180] >= 0  # behind / in front
 
     s = 64
-    cube = cvomni.undistortImage(img, camera, cvomni.CUBEMAP, (4 * s, 3 * s), R=rot_y(10.0).T)
+    cube = cvomni.undistortImage(img, camera, cvomni.UNDISTORT_CUBEMAP, (4 * s, 3 * s), R=rot_y(10.0).T)
     for face in range(6):
         x, y, fw, fh = cvomni.cubemapFaceRect(face, (4 * s, 3 * s))
-        view = cvomni.undistortImage(img, camera, cvomni.PERSPECTIVE, (s, s),
+        view = cvomni.undistortImage(img, camera, cvomni.UNDISTORT_PERSPECTIVE, (s, s),
                                      R=cvomni.cubemapFaceRotation(face) @ rot_y(10.0).T, fov=90.0)
         np.testing.assert_allclose(cube[y:y + fh, x:x + fw], view, atol=1e-5)
     assert cvomni.cubemapFaceRect(cvomni.CUBEMAP_UP, (4 * s, 3 * s)) == (s, 0, s, s)
@@ -403,11 +403,11 @@ def test_equirectangular_and_cubemap(fisheye, camera):
     (dict(R=np.eye(2)), ValueError, r"R must have shape \(3, 3\)"),
     (dict(R=2 * np.eye(3)), ValueError, "must be a rotation"),
     (dict(fov=200.0), ValueError, r"fov in \(0, 180\)"),
-    (dict(mode=cvomni.CUBEMAP, size=(100, 100)), ValueError, r"\(4 s, 3 s\)"),
+    (dict(mode=cvomni.UNDISTORT_CUBEMAP, size=(100, 100)), ValueError, r"\(4 s, 3 s\)"),
     (dict(interpolation=42), ValueError, "interpolation"),
 ])
 def test_undistort_errors(fisheye, camera, kwargs, error, message):
-    args = dict(mode=cvomni.PERSPECTIVE, size=(64, 48))
+    args = dict(mode=cvomni.UNDISTORT_PERSPECTIVE, size=(64, 48))
     args.update(kwargs)
     with pytest.raises(error, match=message):
         cvomni.undistortImage(fisheye, camera, **args)

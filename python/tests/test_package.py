@@ -10,7 +10,7 @@ from cvomni import _cvomni
 STUB = pathlib.Path(_cvomni.__file__).resolve().parent / "_cvomni.pyi"
 
 API = ["OmniCamera", "findOmniEssential", "recoverOmniPose", "polyeig", "omniEpipolarError",
-       "RANSAC", "LMEDS", "LEAST_SQUARES"]
+       "OMNI_RANSAC", "OMNI_LMEDS", "OMNI_LEAST_SQUARES", "RANSAC", "LMEDS", "LEAST_SQUARES"]
 
 
 def test_contract_names_are_exported():

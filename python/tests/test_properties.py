@@ -104,7 +104,7 @@ def test_raysToPixels_any_array(rays):
 
 
 @PROPS
-@given(WEIRD, WEIRD, st.sampled_from([cvomni.RANSAC, cvomni.LMEDS, cvomni.LEAST_SQUARES, 3, -1]),
+@given(WEIRD, WEIRD, st.sampled_from([cvomni.OMNI_RANSAC, cvomni.OMNI_LMEDS, cvomni.OMNI_LEAST_SQUARES, 3, -1]),
        st.sampled_from([1.0, 0.0, -1.0, math.nan, math.inf, 1e-12]))
 def test_findOmniEssential_any_arrays(p1, p2, method, threshold):
     prior = cvomni.OmniCamera.fromViewField(center=CAM.center, radius=CAM.radius, fov=CAM.fov)
@@ -166,7 +166,7 @@ IMAGE_SHAPES = st.sampled_from([(0, 0), (1, 1), (8, 8), (24, 32), (24, 32, 1), (
 
 
 @PROPS
-@given(any_array(IMAGE_SHAPES), st.sampled_from([cvomni.PERSPECTIVE, cvomni.EQUIRECTANGULAR, cvomni.CUBEMAP, 7]),
+@given(any_array(IMAGE_SHAPES), st.sampled_from([cvomni.UNDISTORT_PERSPECTIVE, cvomni.UNDISTORT_EQUIRECTANGULAR, cvomni.UNDISTORT_CUBEMAP, 7]),
        st.sampled_from([(16, 12), (0, 0), (-1, 5), (12, 9)]))
 def test_undistortImage_any_image(image, mode, size):
     try:
@@ -199,7 +199,7 @@ def test_undistortImage_keeps_the_dtype_and_the_values(dtype, channels, interpol
         img = rng.integers(lo, hi, (16, 20, channels), endpoint=True, dtype=np.int64).astype(dtype)
     if channels == 1:
         img = img[:, :, 0]
-    args = dict(camera=SMALL_CAM, mode=cvomni.PERSPECTIVE, size=(12, 9), fov=100.0, interpolation=interpolation)
+    args = dict(camera=SMALL_CAM, mode=cvomni.UNDISTORT_PERSPECTIVE, size=(12, 9), fov=100.0, interpolation=interpolation)
     out = cvomni.undistortImage(img, **args)
     assert out.dtype == img.dtype and out.shape == (9, 12) + img.shape[2:]
     ref = cvomni.undistortImage(img.astype(np.float64), **args)
@@ -290,10 +290,10 @@ def essential_distance(E1, E2):
 
 
 @settings(max_examples=8, deadline=None, derandomize=True)
-@given(st.integers(0, 2**32 - 1), st.sampled_from([cvomni.RANSAC, cvomni.LMEDS, cvomni.LEAST_SQUARES]),
+@given(st.integers(0, 2**32 - 1), st.sampled_from([cvomni.OMNI_RANSAC, cvomni.OMNI_LMEDS, cvomni.OMNI_LEAST_SQUARES]),
        st.booleans())
 def test_findOmniEssential_permutation_invariant(seed, method, scores):
-    outliers = 0.0 if method == cvomni.LEAST_SQUARES else 0.25
+    outliers = 0.0 if method == cvomni.OMNI_LEAST_SQUARES else 0.25
     px1, px2, _, _, inlier = two_views(CAM_P, 150, R_P, T_P, seed=seed % 1000, noise=0.3, outliers=outliers)
     perm = np.random.default_rng(seed).permutation(len(px1))
     # PROSAC scores with ties: the canonical order breaks them by the coordinates
@@ -305,11 +305,11 @@ def test_findOmniEssential_permutation_invariant(seed, method, scores):
     np.testing.assert_array_equal(E1, E2)
     assert c1.a == c2.a and c1.b == c2.b and c1.fov == c2.fov
     np.testing.assert_array_equal(m1[perm], m2)
-    if method == cvomni.LMEDS:
+    if method == cvomni.OMNI_LMEDS:
         return  # exactness only: LMEDS on 150 points with 25 % outliers is often far off (a by 20-110 %, any order)
     m1 = m1.ravel().astype(bool)
     assert abs(c1.a - CAM_P.a) < 0.05 * CAM_P.a
-    if method == cvomni.RANSAC:
+    if method == cvomni.OMNI_RANSAC:
         assert np.count_nonzero(m1 & ~inlier) <= 2 and np.count_nonzero(m1) >= 0.8 * np.count_nonzero(inlier)
 
 

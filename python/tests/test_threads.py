@@ -31,7 +31,7 @@ def fisheye_image(size, seed, channels=3, dtype=np.uint8):
 
 def test_findOmniEssential_threads_equal_sequential():
     data = [two_views(CAM, 100 + 20 * k, R_TRUE, T_TRUE, seed=40 + k, noise=0.4, outliers=0.2) for k in range(6)]
-    jobs = [(d, m) for d in data for m in (cvomni.RANSAC, cvomni.LMEDS)]
+    jobs = [(d, m) for d in data for m in (cvomni.OMNI_RANSAC, cvomni.OMNI_LMEDS)]
 
     def run(job):
         d, method = job
@@ -50,9 +50,9 @@ def test_findOmniEssential_threads_equal_sequential():
 
 
 @pytest.mark.parametrize("mode, size, kwargs", [
-    (cvomni.PERSPECTIVE, (300, 240), dict(fov=100.0)),
-    (cvomni.EQUIRECTANGULAR, (400, 200), {}),
-    (cvomni.CUBEMAP, (4 * 96, 3 * 96), {}),
+    (cvomni.UNDISTORT_PERSPECTIVE, (300, 240), dict(fov=100.0)),
+    (cvomni.UNDISTORT_EQUIRECTANGULAR, (400, 200), {}),
+    (cvomni.UNDISTORT_CUBEMAP, (4 * 96, 3 * 96), {}),
 ])
 def test_undistortImage_threads_equal_sequential(mode, size, kwargs):
     images = [fisheye_image(800, seed=k, channels=(1, 3, 4)[k % 3],
@@ -107,5 +107,5 @@ def test_heavy_calls_release_the_gil():
     during, seconds = progress_while(lambda: [cvomni.findOmniEssential(d[0], d[1], PRIOR, seed=1) for _ in range(10)])
     assert seconds > 0.02 and during > 1000, (during, seconds)
     img = fisheye_image(1024, seed=1)
-    during, seconds = progress_while(lambda: cvomni.undistortImage(img, CAM, cvomni.EQUIRECTANGULAR, (2048, 1024)))
+    during, seconds = progress_while(lambda: cvomni.undistortImage(img, CAM, cvomni.UNDISTORT_EQUIRECTANGULAR, (2048, 1024)))
     assert seconds > 0.02 and during > 1000, (during, seconds)

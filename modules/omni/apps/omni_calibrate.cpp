@@ -605,7 +605,7 @@ std::string guidedRematch(const cv::omni::ImageFeatures& f1, const cv::omni::Ima
     cv::Mat E, g1, g2;
     int guided = 0;
     try {
-        E = cv::omni::findOmniEssential(p1, p2, camera0, cam, info, cv::omni::RANSAC, 0.999, opt.threshold, 10000,
+        E = cv::omni::findOmniEssential(p1, p2, camera0, cam, info, cv::omni::OMNI_RANSAC, 0.999, opt.threshold, 10000,
                                         cv::noArray(), ep);
         if (E.empty())
             return " (guided matching not used: no first estimate)";
@@ -786,7 +786,8 @@ Result calibrate(const Matches& m, int numFrames, const cv::omni::ViewField& vf,
     const auto t0 = std::chrono::steady_clock::now();
     cv::omni::SequenceCalibration seq;
     try {
-        seq = cv::omni::calibrateSequence(m.points1, m.points2, camera0, opt.approach, pairFrames, sp);
+        seq = cv::omni::calibrateSequence(m.points1, m.points2, camera0,
+                                           cv::omni::SequenceApproach(opt.approach), pairFrames, sp);
     } catch (const cv::Exception& e) {
         throw Failure("the calibration failed: no pair of images gave a lens and a motion (" + e.err +
                       "). Are the images of one rigid scene, taken by one lens of the given --fov?");
@@ -1076,8 +1077,8 @@ void writeOutputs(const Options& opt, const Result& res, const std::vector<Frame
                            ") and an equirectangular (" + std::to_string(2 * s) + "x" + std::to_string(s) +
                            ") view of every image to " + opt.undistort);
             cv::Mat px, py, ex, ey;
-            cv::omni::initUndistortMap(res.camera, cv::omni::PERSPECTIVE, perspSize, px, py, cv::noArray(), 100.0);
-            cv::omni::initUndistortMap(res.camera, cv::omni::EQUIRECTANGULAR, equiSize, ex, ey);
+            cv::omni::initUndistortMap(res.camera, cv::omni::UNDISTORT_PERSPECTIVE, perspSize, px, py, cv::noArray(), 100.0);
+            cv::omni::initUndistortMap(res.camera, cv::omni::UNDISTORT_EQUIRECTANGULAR, equiSize, ex, ey);
             for (size_t k = 0; k < frames.size(); ++k) {
                 const cv::Mat image = readImage(frames, k, size);  // one image in memory at a time
                 const std::pair<const char*, std::pair<cv::Mat*, cv::Mat*>> views[] = {

@@ -173,10 +173,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     }
 
     // The undistortion: maps and points of a fuzzed view (small sizes: every input must stay fast).
-    const int modes[] = {cv::omni::PERSPECTIVE, cv::omni::EQUIRECTANGULAR, cv::omni::CUBEMAP, 0, 7};
-    const int mode = modes[fdp.ConsumeIntegralInRange<int>(0, 4)];
+    using cv::omni::UndistortMode;
+    const UndistortMode modes[] = {cv::omni::UNDISTORT_PERSPECTIVE, cv::omni::UNDISTORT_EQUIRECTANGULAR,
+                                   cv::omni::UNDISTORT_CUBEMAP, UndistortMode(0), UndistortMode(7)};
+    const UndistortMode mode = modes[fdp.ConsumeIntegralInRange<int>(0, 4)];
     const int side = fdp.ConsumeIntegralInRange<int>(0, 24);
-    cv::Size sz = mode == cv::omni::CUBEMAP && fdp.ConsumeBool() ? cv::Size(4 * side, 3 * side)
+    cv::Size sz = mode == cv::omni::UNDISTORT_CUBEMAP && fdp.ConsumeBool() ? cv::Size(4 * side, 3 * side)
                                                                   : cv::Size(fdp.ConsumeIntegralInRange<int>(-1, 48),
                                                                              fdp.ConsumeIntegralInRange<int>(-1, 48));
     const double fov = fdp.ConsumeBool() ? 0.0 : value(fdp, 1, 360);

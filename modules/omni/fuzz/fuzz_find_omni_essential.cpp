@@ -40,8 +40,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     FuzzedDataProvider fdp(data, size);
     const int mode = fdp.ConsumeIntegral<uint8_t>();
     const bool synthetic = mode & 1;
-    const int methods[] = {cv::omni::RANSAC, cv::omni::LMEDS, cv::omni::LEAST_SQUARES, 1, -3};
-    const int method = methods[(mode >> 1) % 5];
+    using cv::omni::OmniEstimationMethod;
+    const OmniEstimationMethod methods[] = {cv::omni::OMNI_RANSAC, cv::omni::OMNI_LMEDS, cv::omni::OMNI_LEAST_SQUARES,
+                                            OmniEstimationMethod(1), OmniEstimationMethod(-3)};
+    const OmniEstimationMethod method = methods[(mode >> 1) % 5];
 
     cv::omni::OmniCamera cam0, truth;
     std::vector<cv::Point2d> p1, p2;

@@ -108,7 +108,7 @@ int main(int argc, char** argv)
             Mat E, mask;
             od::OmniEssentialStats st;
             Row& row = refine ? omniRefine : omniPaper;
-            const double ms = timeMs([&] { E = od::findOmniEssentialImpl(v.x1, v.x2, prior, est, cv::omni::RANSAC, 0.999, thr, 10000, mask, params, &st); }, row.cpu);
+            const double ms = timeMs([&] { E = od::findOmniEssentialImpl(v.x1, v.x2, prior, est, cv::omni::OMNI_RANSAC, 0.999, thr, 10000, mask, params, &st); }, row.cpu);
             row.ms.push_back(ms);
             if (refine) {
                 st9.push_back(st.ms9), stLo9.push_back(st.stage9.msLocalOptimization), st15.push_back(st.ms15), stLs.push_back(st.msLeastSquares);

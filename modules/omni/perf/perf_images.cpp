@@ -36,17 +36,17 @@ int main()
     const OmniCamera cam(big.a, big.b, big.c, big.radius, 183.0);
     Mat m1, m2;
     std::printf("%-44s %8.3f s\n", "initUndistortMap PERSPECTIVE 4096 x 4096",
-                bestOf3([&] { initUndistortMap(cam, PERSPECTIVE, Size(4096, 4096), m1, m2, noArray(), 120.0); }));
+                bestOf3([&] { initUndistortMap(cam, UNDISTORT_PERSPECTIVE, Size(4096, 4096), m1, m2, noArray(), 120.0); }));
     std::printf("%-44s %8.3f s\n", "initUndistortMap EQUIRECTANGULAR 4096 x 2048",
-                bestOf3([&] { initUndistortMap(cam, EQUIRECTANGULAR, Size(4096, 2048), m1, m2); }));
+                bestOf3([&] { initUndistortMap(cam, UNDISTORT_EQUIRECTANGULAR, Size(4096, 2048), m1, m2); }));
     std::printf("%-44s %8.3f s\n", "initUndistortMap CUBEMAP 4096 x 3072",
-                bestOf3([&] { initUndistortMap(cam, CUBEMAP, Size(4096, 3072), m1, m2); }));
+                bestOf3([&] { initUndistortMap(cam, UNDISTORT_CUBEMAP, Size(4096, 3072), m1, m2); }));
 
     Mat fish;
     renderFisheye(Size(2048, 2048), big, checkerTexture(6.0), Matx33d::eye(), 1).convertTo(fish, CV_8UC3, 255.0);
     Mat out;
     std::printf("%-44s %8.3f s\n", "undistortImage 8UC3 2048 x 2048 PERSPECTIVE",
-                bestOf3([&] { undistortImage(fish, out, cam, PERSPECTIVE, Size(2048, 2048), noArray(), 100.0); }));
+                bestOf3([&] { undistortImage(fish, out, cam, UNDISTORT_PERSPECTIVE, Size(2048, 2048), noArray(), 100.0); }));
     ViewField vf;
     const double tv = bestOf3([&] { vf = detectViewField(fish); });
     std::printf("%-44s %8.3f s   centre error %.3f px, radius error %.4f %%\n", "detectViewField 2048 x 2048", tv,

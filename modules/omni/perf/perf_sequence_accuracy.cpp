@@ -231,7 +231,7 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
             if (approach != cv::omni::SEQUENCE_MEDIAN_RANSAC && lsFovTolerance > 0)
                 ap.essential.fovTolerance = lsFovTolerance;
             cv::omni::SequenceCalibration cal =
-                cv::omni::calibrateSequence(p1, p2, camera0, approach, pairFrames, ap);
+                cv::omni::calibrateSequence(p1, p2, camera0, cv::omni::SequenceApproach(approach), pairFrames, ap);
             const double secs = secondsSince(t0);
             results[approach] = cal;
             j.key("ok"); os << "true, ";
@@ -332,7 +332,7 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
             const auto t0 = Clock::now();
             try {
                 cv::Mat mask;
-                cv::Mat E = cv::omni::findEssentialWithLens(p1[k], p2[k], truth, cv::omni::RANSAC, params.prob,
+                cv::Mat E = cv::omni::findEssentialWithLens(p1[k], p2[k], truth, cv::omni::OMNI_RANSAC, params.prob,
                                                             params.threshold, params.maxIters, mask,
                                                             params.essential.seed + k);
                 if (E.empty())

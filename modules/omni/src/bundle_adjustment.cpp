@@ -1528,7 +1528,7 @@ bool equidistantStart(const std::vector<Mat>& P1, const std::vector<Mat>& P2, co
         }
         try {
             Mat mask, Rm, tm;
-            const Mat E = findEssentialWithLens(P1[k], P2[k], st.camera, RANSAC, 0.999, threshold, 10000, mask,
+            const Mat E = findEssentialWithLens(P1[k], P2[k], st.camera, OMNI_RANSAC, 0.999, threshold, 10000, mask,
                                                 static_cast<uint64_t>(k));
             if (E.empty() || recoverOmniPose(E, P1[k], P2[k], st.camera, Rm, tm, mask) < 15)
                 continue;

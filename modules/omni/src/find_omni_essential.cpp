@@ -538,10 +538,10 @@ bool leastSquaresLens(const Correspondences& c, const std::vector<int>& idx, Len
 
 void checkArguments(int method, double prob, double threshold, int maxIters, const OmniEssentialParams& params)
 {
-    if (method != RANSAC && method != LMEDS && method != LEAST_SQUARES)
+    if (method != OMNI_RANSAC && method != OMNI_LMEDS && method != OMNI_LEAST_SQUARES)
         CV_Error(Error::StsBadFlag,
-                 format("method must be RANSAC (%d), LMEDS (%d) or LEAST_SQUARES (%d) (got %d)", RANSAC, LMEDS,
-                        LEAST_SQUARES, method));
+                 format("method must be OMNI_RANSAC (%d), OMNI_LMEDS (%d) or OMNI_LEAST_SQUARES (%d) (got %d)",
+                        OMNI_RANSAC, OMNI_LMEDS, OMNI_LEAST_SQUARES, int(method)));
     if (!(prob > 0 && prob < 1))
         CV_Error(Error::StsOutOfRange, format("prob must be in (0, 1) (got %g)", prob));
     if (!(threshold >= 0 && std::isfinite(threshold)))
@@ -653,7 +653,7 @@ void testFovPrior(const Correspondences& c, const OmniEssentialParams& params, c
 } // namespace
 
 Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
-                          int method, double prob, double threshold, int maxIters, OutputArray mask,
+                          OmniEstimationMethod method, double prob, double threshold, int maxIters, OutputArray mask,
                           const OmniEssentialParams& params, OmniEssentialStats* statsOut)
 {
     checkArguments(method, prob, threshold, maxIters, params);
@@ -667,7 +667,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     pointPairArguments(points1, points2, p1in, p2in);
     const int n = p1in.rows;
     const bool twoStageable = n >= 15;
-    const int minimal = (method == LEAST_SQUARES || !params.pretest9) ? 15 : 9;
+    const int minimal = (method == OMNI_LEAST_SQUARES || !params.pretest9) ? 15 : 9;
     if (n < minimal)
         CV_Error(Error::StsBadArg,
                  format("findOmniEssential needs at least %d correspondences for this method (got %d)%s", minimal, n,
@@ -690,7 +690,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
 
     const Correspondences c = toModelUnits(p1, p2, prior);
     OmniEssentialStats stats;
-    const bool lmeds = method == LMEDS;
+    const bool lmeds = method == OMNI_LMEDS;
     double t2 = threshold * threshold;
     std::vector<double> buf;
 
@@ -725,7 +725,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     std::vector<uchar> inl;
     camera = camera0;
 
-    if (method == LEAST_SQUARES) {
+    if (method == OMNI_LEAST_SQUARES) {
         std::vector<int> all(n);
         std::iota(all.begin(), all.end(), 0);
         have = leastSquaresLens(c, all, model, std::max(params.relinearizeIters, 1), params.fovTolerance, false, t2,
@@ -954,7 +954,7 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
 {
     if (!(threshold > 0))
         CV_Error(Error::StsOutOfRange, format("the known-lens estimate needs a positive threshold (got %g)", threshold));
-    checkArguments(RANSAC, prob, threshold, maxIters, OmniEssentialParams());
+    checkArguments(OMNI_RANSAC, prob, threshold, maxIters, OmniEssentialParams());
     camera.validate();
     requirePaperLens(camera, "findEssentialKnownLens");
     Mat p1in, p2in;
@@ -992,7 +992,7 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
 } // namespace detail
 
 Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
-                      int method, double prob, double threshold, int maxIters, OutputArray mask,
+                      OmniEstimationMethod method, double prob, double threshold, int maxIters, OutputArray mask,
                       const OmniEssentialParams& params)
 {
     return detail::findOmniEssentialImpl(points1, points2, camera0, camera, method, prob, threshold, maxIters, mask,
@@ -1000,7 +1000,7 @@ Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& 
 }
 
 Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
-                      OmniEssentialInfo& info, int method, double prob, double threshold, int maxIters,
+                      OmniEssentialInfo& info, OmniEstimationMethod method, double prob, double threshold, int maxIters,
                       OutputArray mask, const OmniEssentialParams& params)
 {
     detail::OmniEssentialStats stats;

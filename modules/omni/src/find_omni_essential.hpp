@@ -37,7 +37,7 @@ struct OmniEssentialStats {
 
 /** findOmniEssential with its statistics (stats may be null). */
 Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
-                          int method, double prob, double threshold, int maxIters, OutputArray mask,
+                          OmniEstimationMethod method, double prob, double threshold, int maxIters, OutputArray mask,
                           const OmniEssentialParams& params, OmniEssentialStats* stats);
 
 /** The robust essential matrix of a known lens (the oracle): 8-point minimal samples on the true rays, MSAC on

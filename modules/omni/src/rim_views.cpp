@@ -75,7 +75,7 @@ void detectWithRimViews(const Mat& gray, const Mat& mask, const OmniCamera& lens
     for (int v = 0; v < kRimViews; ++v) {
         const Matx33d R = viewRotation(axes[v]);
         Mat map1, map2, view, viewMask;
-        initUndistortMap(lens, PERSPECTIVE, size, map1, map2, Mat(R), 0, Mat(K));
+        initUndistortMap(lens, UNDISTORT_PERSPECTIVE, size, map1, map2, Mat(R), 0, Mat(K));
         remap(gray, view, map1, map2, INTER_LINEAR, BORDER_CONSTANT, Scalar(0));
         remap(usable, viewMask, map1, map2, INTER_NEAREST, BORDER_CONSTANT, Scalar(0));
         // Keep SIFT's support off the resampled mask's jagged edge.

@@ -31,6 +31,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "opencv2/omni/essential.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -41,7 +43,7 @@ namespace omni {
 namespace detail {
 
 struct RobustOptions {
-    int method = 8;            //!< 8 = RANSAC (MSAC scoring), 4 = LMEDS (OpenCV's values)
+    OmniEstimationMethod method = OMNI_RANSAC; //!< OMNI_RANSAC (MSAC scoring) or OMNI_LMEDS
     double prob = 0.999;       //!< confidence of the adaptive iteration count
     double threshold = 1.0;    //!< inlier threshold (residual units, not squared)
     int maxIters = 10000;      //!< iteration limit
@@ -334,7 +336,7 @@ bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator
     RobustStats stats;
     if (N < m)
         return false;
-    const bool lmeds = opt.method == 4;
+    const bool lmeds = opt.method == OMNI_LMEDS;
     const double t2 = opt.threshold * opt.threshold;
     const bool sprt = !lmeds && opt.sprt;
     const double pass = sprt ? SprtTest::passProbability() : 1.0;

@@ -35,7 +35,7 @@ double median(std::vector<double> v)
 
 /** d theta / d r per pixel at an image point: the local derivative of eq. (3),
 a (1 - b r^2) / (1 + b r^2)^2 / scale with r in model units (the affine A is ignored). */
-double angleperPixel(const OmniCamera& camera, const Point2d& pixel)
+double anglePerPixel(const OmniCamera& camera, const Point2d& pixel)
 {
     const double r = norm(pixel - camera.center) / camera.scale;
     const double br2 = camera.b * r * r;
@@ -143,7 +143,7 @@ std::vector<Vec2i> pairFrameIndices(InputArray pairFrames, int numPairs)
 
 } // namespace detail
 
-Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,
+Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCamera& camera, OmniEstimationMethod method,
                           double prob, double threshold, int maxIters, OutputArray mask, uint64_t seed)
 {
     camera.validate();
@@ -152,8 +152,9 @@ Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCame
     detail::pointPairArguments(points1, points2, p1, p2);
     if (p1.rows < 8)
         CV_Error(Error::StsBadArg, format("the essential matrix needs at least 8 correspondences (got %d)", p1.rows));
-    if (method != RANSAC && method != LEAST_SQUARES)
-        CV_Error(Error::StsBadArg, format("method must be RANSAC or LEAST_SQUARES (got %d)", method));
+    if (method != OMNI_RANSAC && method != OMNI_LEAST_SQUARES)
+        CV_Error(Error::StsBadArg, format("method must be OMNI_RANSAC (%d) or OMNI_LEAST_SQUARES (%d) (got %d)", OMNI_RANSAC,
+                                          OMNI_LEAST_SQUARES, int(method)));
     if (!(prob > 0 && prob < 1))
         CV_Error(Error::StsOutOfRange, format("prob must be in (0, 1) (got %g)", prob));
     if (!(threshold > 0 && std::isfinite(threshold)))
@@ -170,7 +171,7 @@ Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCame
         const Point2d u1(p1.at<double>(k, 0), p1.at<double>(k, 1)), u2(p2.at<double>(k, 0), p2.at<double>(k, 1));
         valid[k] = camera.pixelToRay(u1, r1[k]) && camera.pixelToRay(u2, r2[k]);
         // The Oliensis error is the squared sine of an angle; the threshold is that of `threshold` pixels.
-        const double ang = threshold * 0.5 * (angleperPixel(camera, u1) + angleperPixel(camera, u2));
+        const double ang = threshold * 0.5 * (anglePerPixel(camera, u1) + anglePerPixel(camera, u2));
         thr2[k] = std::pow(std::sin(std::min(ang, 0.5 * CV_PI)), 2);
         if (valid[k])
             usable.push_back(k);
@@ -187,7 +188,7 @@ Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCame
     bool found = false;
     std::vector<uchar> in;
     int count = 0;
-    if (method == LEAST_SQUARES) {
+    if (method == OMNI_LEAST_SQUARES) {
         found = detail::essentialFromRays(r1.data(), r2.data(), usable.data(), m, best);
     } else {
         RNG rng(seed);
@@ -229,7 +230,7 @@ Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCame
         return empty;
     }
     scoreEssential(best, r1, r2, valid, thr2, in, count);
-    if (method == RANSAC) {
+    if (method == OMNI_RANSAC) {
         // Re-estimation on the inliers (the minimal model has the noise of 8 points only), while it gains.
         for (int round = 0; round < 5 && count >= 8; ++round) {
             std::vector<int> idx;
@@ -308,7 +309,7 @@ std::vector<uchar> chainRelativePoses(const std::vector<SequencePair>& pairs, in
 }
 
 SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
-                                      const OmniCamera& camera0, int approach, InputArray pairFrames,
+                                      const OmniCamera& camera0, SequenceApproach approach, InputArray pairFrames,
                                       const SequenceParams& params)
 {
     std::vector<Mat> P1, P2;
@@ -345,7 +346,7 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         ep.seed = params.essential.seed + static_cast<uint64_t>(k);
         OmniEssentialInfo info;
         try {
-            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], info, RANSAC, params.prob,
+            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], info, OMNI_RANSAC, params.prob,
                                          params.threshold, params.maxIters, pairMask[k], ep);
             if (approach != SEQUENCE_MEDIAN_RANSAC && !pairE[k].empty()) {
                 // Approaches (1) and (2): the least-squares QEP over the pair's correspondences. The paper uses all
@@ -366,7 +367,7 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
                     }
                     Mat lsMask;
                     // The pair's own threshold (the robust estimate's, when estimated) for the refinement.
-                    pairE[k] = findOmniEssential(Q1[k], Q2[k], prior, pairCamera[k], LEAST_SQUARES, params.prob,
+                    pairE[k] = findOmniEssential(Q1[k], Q2[k], prior, pairCamera[k], OMNI_LEAST_SQUARES, params.prob,
                                                  info.threshold, params.maxIters, lsMask, ep);
                 }
             }
@@ -408,11 +409,11 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         Mat E = pairE[k], mask = pairMask[k];
         const OmniCamera& lens = approach == SEQUENCE_PER_PAIR ? pairCamera[k] : out.camera;
         if (approach == SEQUENCE_MEDIAN_RANSAC) {
-            E = findEssentialWithLens(P1[k], P2[k], lens, RANSAC, params.prob, thr, params.maxIters, mask,
+            E = findEssentialWithLens(P1[k], P2[k], lens, OMNI_RANSAC, params.prob, thr, params.maxIters, mask,
                                       params.essential.seed + static_cast<uint64_t>(k));
         } else if (approach == SEQUENCE_MEDIAN) {
             // E of the common lens by least squares over the pair's pre-tested correspondences.
-            E = findEssentialWithLens(Q1[k], Q2[k], lens, LEAST_SQUARES, params.prob, thr,
+            E = findEssentialWithLens(Q1[k], Q2[k], lens, OMNI_LEAST_SQUARES, params.prob, thr,
                                       params.maxIters, noArray(), params.essential.seed + static_cast<uint64_t>(k));
         }
         if (E.empty()) {

@@ -25,7 +25,7 @@ Matx33d rotationOrIdentity(InputArray R) { return R.empty() ? Matx33d::eye() : d
 
 /** Everything a view needs to turn an output pixel into a fisheye ray and back. */
 struct View {
-    int mode = PERSPECTIVE;
+    int mode = UNDISTORT_PERSPECTIVE;
     Size size;
     Matx33d R = Matx33d::eye();     // fisheye -> virtual
     Matx33d K = Matx33d::eye();     // PERSPECTIVE
@@ -48,7 +48,7 @@ View makeView(int mode, Size size, InputArray R, double fov, InputArray K, const
         CV_Error(Error::StsOutOfRange, format("%s: fov must be positive, or 0 for the mode's default (got %g)", fn, fov));
     v.R = rotationOrIdentity(R);
     switch (mode) {
-    case PERSPECTIVE: {
+    case UNDISTORT_PERSPECTIVE: {
         if (!K.empty()) {
             const Mat k = K.getMat();
             if (k.total() != 9 || k.channels() != 1 || (k.depth() != CV_32F && k.depth() != CV_64F))
@@ -62,37 +62,37 @@ View makeView(int mode, Size size, InputArray R, double fov, InputArray K, const
             const double f = fov <= 0 ? 90.0 : fov;
             if (!(f > 0 && f < 180))
                 CV_Error(Error::StsOutOfRange,
-                         format("%s: a PERSPECTIVE view needs fov in (0, 180) degrees (got %g)", fn, fov));
+                         format("%s: a UNDISTORT_PERSPECTIVE view needs fov in (0, 180) degrees (got %g)", fn, fov));
             v.K = perspectiveCameraMatrix(size, f);
         }
         v.Kinv = v.K.inv();
         break;
     }
-    case EQUIRECTANGULAR: {
+    case UNDISTORT_EQUIRECTANGULAR: {
         const double f = fov <= 0 ? 360.0 : fov;
         if (!(f > 0 && f <= 360))
             CV_Error(Error::StsOutOfRange,
-                     format("%s: an EQUIRECTANGULAR view needs fov in (0, 360] degrees (got %g)", fn, fov));
+                     format("%s: a UNDISTORT_EQUIRECTANGULAR view needs fov in (0, 360] degrees (got %g)", fn, fov));
         v.lonSpan = f * CV_PI / 180.0;
         v.latSpan = v.lonSpan * size.height / size.width;
         if (!(v.latSpan <= CV_PI * (1 + 1e-12)))
             CV_Error(Error::StsBadSize,
-                     format("%s: EQUIRECTANGULAR latitude span fov * height / width = %g degrees exceeds 180 (use "
+                     format("%s: UNDISTORT_EQUIRECTANGULAR latitude span fov * height / width = %g degrees exceeds 180 (use "
                             "width >= 2 height for the whole sphere)", fn, v.latSpan * 180.0 / CV_PI));
         break;
     }
-    case CUBEMAP: {
+    case UNDISTORT_CUBEMAP: {
         if (size.width % 4 != 0 || size.height % 3 != 0 || size.width / 4 != size.height / 3)
-            CV_Error(Error::StsBadSize, format("%s: a CUBEMAP (horizontal cross) needs size (4 s, 3 s) (got %d x %d)",
+            CV_Error(Error::StsBadSize, format("%s: a UNDISTORT_CUBEMAP view (horizontal cross) needs size (4 s, 3 s) (got %d x %d)",
                                                fn, size.width, size.height));
         v.face = size.width / 4;
         for (int k = 0; k < 6; ++k)
-            v.faceR[k] = cubemapFaceRotation(k);
+            v.faceR[k] = cubemapFaceRotation(CubemapFace(k));
         break;
     }
     default:
-        CV_Error(Error::StsBadFlag, format("%s: unknown mode %d (expected PERSPECTIVE = 1, EQUIRECTANGULAR = 2 or "
-                                           "CUBEMAP = 3)", fn, mode));
+        CV_Error(Error::StsBadFlag, format("%s: unknown mode %d (expected UNDISTORT_PERSPECTIVE = 1, "
+                                           "UNDISTORT_EQUIRECTANGULAR = 2 or UNDISTORT_CUBEMAP = 3)", fn, mode));
     }
     return v;
 }
@@ -102,10 +102,10 @@ a cubemap. */
 inline bool viewDirection(const View& v, double u, double w, Vec3d& d)
 {
     switch (v.mode) {
-    case PERSPECTIVE:
+    case UNDISTORT_PERSPECTIVE:
         d = v.Kinv * Vec3d(u, w, 1.0);
         return true;
-    case EQUIRECTANGULAR: {
+    case UNDISTORT_EQUIRECTANGULAR: {
         const double lon = (u / v.size.width - 0.5) * v.lonSpan;
         const double lat = (w / v.size.height - 0.5) * v.latSpan;
         const double cl = std::cos(lat);
@@ -137,7 +137,7 @@ inline bool inViewField(const OmniCamera& cam, const Point2d& p)
 
 } // namespace
 
-Matx33d cubemapFaceRotation(int face)
+Matx33d cubemapFaceRotation(CubemapFace face)
 {
     // Rows: the face camera's x, y, z axes in the cube frame.
     switch (face) {
@@ -152,12 +152,12 @@ Matx33d cubemapFaceRotation(int face)
     }
 }
 
-Rect cubemapFaceRect(int face, Size size)
+Rect cubemapFaceRect(CubemapFace face, Size size)
 {
     if (face < 0 || face > 5)
         CV_Error(Error::StsOutOfRange, format("cubemap face must be in 0..5 (got %d)", face));
     if (size.width <= 0 || size.width % 4 != 0 || size.height % 3 != 0 || size.width / 4 != size.height / 3)
-        CV_Error(Error::StsBadSize, format("a CUBEMAP (horizontal cross) needs size (4 s, 3 s) (got %d x %d)",
+        CV_Error(Error::StsBadSize, format("a UNDISTORT_CUBEMAP view (horizontal cross) needs size (4 s, 3 s) (got %d x %d)",
                                            size.width, size.height));
     const int s = size.width / 4;
     return Rect(kFaceCell[face].x * s, kFaceCell[face].y * s, s, s);
@@ -173,7 +173,7 @@ Matx33d perspectiveCameraMatrix(Size size, double fov)
     return Matx33d(f, 0, 0.5 * size.width, 0, f, 0.5 * size.height, 0, 0, 1);
 }
 
-void initUndistortMap(const OmniCamera& camera, int mode, Size size, OutputArray map1, OutputArray map2,
+void initUndistortMap(const OmniCamera& camera, UndistortMode mode, Size size, OutputArray map1, OutputArray map2,
                       InputArray R, double fov, InputArray K, int m1type)
 {
     camera.validate();
@@ -195,7 +195,7 @@ void initUndistortMap(const OmniCamera& camera, int mode, Size size, OutputArray
                 Vec3d d;
                 Point2d p;
                 bool seen;
-                if (v.mode == PERSPECTIVE)
+                if (v.mode == UNDISTORT_PERSPECTIVE)
                     seen = camera.rayToPixel(rowStart + static_cast<double>(x) * step, p);
                 else
                     seen = viewDirection(v, x + 0.5, y + 0.5, d) && camera.rayToPixel(Rt * d, p);
@@ -225,7 +225,7 @@ void initUndistortMap(const OmniCamera& camera, int mode, Size size, OutputArray
     }
 }
 
-void undistortImage(InputArray image, OutputArray undistorted, const OmniCamera& camera, int mode, Size size,
+void undistortImage(InputArray image, OutputArray undistorted, const OmniCamera& camera, UndistortMode mode, Size size,
                     InputArray R, double fov, InputArray K, int interpolation, int borderMode,
                     const Scalar& borderValue)
 {
@@ -273,7 +273,7 @@ void undistortImage(InputArray image, OutputArray undistorted, const OmniCamera&
     }
 }
 
-void undistortPoints(InputArray points, OutputArray undistorted, const OmniCamera& camera, int mode, Size size,
+void undistortPoints(InputArray points, OutputArray undistorted, const OmniCamera& camera, UndistortMode mode, Size size,
                      InputArray R, double fov, InputArray K, OutputArray mask)
 {
     camera.validate();
@@ -289,7 +289,7 @@ void undistortPoints(InputArray points, OutputArray undistorted, const OmniCamer
         if (inViewField(camera, px) && camera.pixelToRay(px, ray)) {
             const Vec3d d = v.R * ray;
             switch (v.mode) {
-            case PERSPECTIVE: {
+            case UNDISTORT_PERSPECTIVE: {
                 const Vec3d h = v.K * d;
                 // A ray grazing the view's plane (d_z of 1e-300) projects beyond the doubles: not defined.
                 if (d[2] > 0 && h[2] != 0 && std::isfinite(h[0] / h[2]) && std::isfinite(h[1] / h[2])) {
@@ -298,7 +298,7 @@ void undistortPoints(InputArray points, OutputArray undistorted, const OmniCamer
                 }
                 break;
             }
-            case EQUIRECTANGULAR: {
+            case UNDISTORT_EQUIRECTANGULAR: {
                 const double lon = std::atan2(d[0], d[2]);
                 const double lat = std::asin(std::max(-1.0, std::min(1.0, d[1] / std::sqrt(d.dot(d)))));
                 q = Point2d((lon / v.lonSpan + 0.5) * size.width, (lat / v.latSpan + 0.5) * size.height);

@@ -113,7 +113,7 @@ TEST(AdaptiveThreshold, DefaultKeepsTheInliersAtLowAndHighNoiseAndReportsTheNois
             OmniCamera cam;
             Mat mask;
             // The default arguments: what a user writes.
-            const Mat E = findOmniEssential(v.x1, v.x2, priorOf(truth), cam, RANSAC, 0.999, THRESHOLD_AUTO, 10000,
+            const Mat E = findOmniEssential(v.x1, v.x2, priorOf(truth), cam, OMNI_RANSAC, 0.999, THRESHOLD_AUTO, 10000,
                                             mask);
             ASSERT_FALSE(E.empty());
             const Scores s = scoresOf(mask, v.inlier);
@@ -121,7 +121,7 @@ TEST(AdaptiveThreshold, DefaultKeepsTheInliersAtLowAndHighNoiseAndReportsTheNois
             EXPECT_GE(s.precision, 0.99) << sigma << " px, seed " << seed;
             OmniEssentialInfo info;
             Mat mask2;
-            const Mat E2 = findOmniEssential(v.x1, v.x2, priorOf(truth), cam, info, RANSAC, 0.999, THRESHOLD_AUTO,
+            const Mat E2 = findOmniEssential(v.x1, v.x2, priorOf(truth), cam, info, OMNI_RANSAC, 0.999, THRESHOLD_AUTO,
                                              10000, mask2);
             EXPECT_EQ(norm(E, E2, NORM_INF), 0.0); // the overload changes nothing
             EXPECT_EQ(norm(mask, mask2, NORM_INF), 0.0);
@@ -132,7 +132,7 @@ TEST(AdaptiveThreshold, DefaultKeepsTheInliersAtLowAndHighNoiseAndReportsTheNois
             // Control: the old fixed threshold of 1 px cuts most of the inliers at 3 px of noise.
             if (sigma > 1) {
                 Mat fixedMask;
-                findOmniEssential(v.x1, v.x2, priorOf(truth), cam, RANSAC, 0.999, 1.0, 10000, fixedMask);
+                findOmniEssential(v.x1, v.x2, priorOf(truth), cam, OMNI_RANSAC, 0.999, 1.0, 10000, fixedMask);
                 EXPECT_LT(scoresOf(fixedMask, v.inlier).recall, 0.6);
             }
         }
@@ -145,7 +145,7 @@ TEST(AdaptiveThreshold, NoiseFreeDataStopAtTheFloor)
     OmniCamera cam;
     OmniEssentialInfo info;
     Mat mask;
-    ASSERT_FALSE(findOmniEssential(v.x1, v.x2, priorOf(truth), cam, info, RANSAC, 0.999, THRESHOLD_AUTO, 10000, mask)
+    ASSERT_FALSE(findOmniEssential(v.x1, v.x2, priorOf(truth), cam, info, OMNI_RANSAC, 0.999, THRESHOLD_AUTO, 10000, mask)
                      .empty());
     EXPECT_EQ(info.threshold, od::kNoiseThresholdFloor);
     EXPECT_LT(info.noiseSigma, 1e-3);
@@ -161,8 +161,8 @@ TEST(AdaptiveThreshold, ExplicitThresholdIsUsedAsGiven)
     OmniCamera cam1, cam2;
     OmniEssentialInfo info;
     Mat m1, m2;
-    const Mat E1 = findOmniEssential(v.x1, v.x2, priorOf(truth), cam1, RANSAC, 0.999, 3.0, 10000, m1);
-    const Mat E2 = findOmniEssential(v.x1, v.x2, priorOf(truth), cam2, info, RANSAC, 0.999, 3.0, 10000, m2);
+    const Mat E1 = findOmniEssential(v.x1, v.x2, priorOf(truth), cam1, OMNI_RANSAC, 0.999, 3.0, 10000, m1);
+    const Mat E2 = findOmniEssential(v.x1, v.x2, priorOf(truth), cam2, info, OMNI_RANSAC, 0.999, 3.0, 10000, m2);
     ASSERT_FALSE(E1.empty());
     EXPECT_EQ(norm(E1, E2, NORM_INF), 0.0);
     EXPECT_EQ(norm(m1, m2, NORM_INF), 0.0);
@@ -179,7 +179,7 @@ TEST(AdaptiveThreshold, ExplicitThresholdIsUsedAsGiven)
     EXPECT_GT(std::abs(autoInfo.threshold - 3.0), 0.01);
     // LMEDS selects by its own robust standard deviation; the reported scale is that of its inliers all the same.
     OmniEssentialInfo lmeds;
-    ASSERT_FALSE(findOmniEssential(v.x1, v.x2, priorOf(truth), cam3, lmeds, LMEDS).empty());
+    ASSERT_FALSE(findOmniEssential(v.x1, v.x2, priorOf(truth), cam3, lmeds, OMNI_LMEDS).empty());
     EXPECT_NEAR(lmeds.noiseSigma, 1.0, 0.12);
     // LEAST_SQUARES on the inliers alone, with the estimated threshold for its refinement.
     std::vector<Point2d> in1, in2;
@@ -190,7 +190,7 @@ TEST(AdaptiveThreshold, ExplicitThresholdIsUsedAsGiven)
         }
     OmniEssentialInfo ls;
     Mat lsMask;
-    ASSERT_FALSE(findOmniEssential(in1, in2, priorOf(truth), cam3, ls, LEAST_SQUARES, 0.999, THRESHOLD_AUTO, 10000,
+    ASSERT_FALSE(findOmniEssential(in1, in2, priorOf(truth), cam3, ls, OMNI_LEAST_SQUARES, 0.999, THRESHOLD_AUTO, 10000,
                                    lsMask)
                      .empty());
     EXPECT_NEAR(ls.noiseSigma, 1.0, 0.12);
@@ -203,7 +203,7 @@ TEST(AdaptiveThreshold, BadThresholdsAreRefused)
     OmniCamera cam;
     OmniEssentialInfo info;
     for (double thr : {-1.0, -1e-9, double(NAN), double(INFINITY), -double(INFINITY)}) {
-        const std::string msg = errorOf([&] { findOmniEssential(v.x1, v.x2, priorOf(v.camera), cam, info, RANSAC, 0.99, thr); });
+        const std::string msg = errorOf([&] { findOmniEssential(v.x1, v.x2, priorOf(v.camera), cam, info, OMNI_RANSAC, 0.99, thr); });
         EXPECT_NE(msg.find("threshold must be a positive, finite number of pixels, or THRESHOLD_AUTO"), std::string::npos)
             << msg;
     }

@@ -40,7 +40,7 @@ Result run(const omni_test::TwoViews& v, int method, double threshold, const Omn
            od::OmniEssentialStats* stats = nullptr)
 {
     Result r;
-    r.E = od::findOmniEssentialImpl(v.x1, v.x2, priorOf(v.camera), r.camera, method, 0.999, threshold, 10000,
+    r.E = od::findOmniEssentialImpl(v.x1, v.x2, priorOf(v.camera), r.camera, OmniEstimationMethod(method), 0.999, threshold, 10000,
                                     r.mask, params, stats);
     if (r.E.empty())
         return r;
@@ -82,7 +82,7 @@ TEST(FindOmniEssential, NoiseFreeDataGivesTheExactLensAndPose)
                 OmniEssentialParams params;
                 params.seed = 3;
                 params.refine = refine;
-                const Result r = run(v, RANSAC, 1.0, params);
+                const Result r = run(v, OMNI_RANSAC, 1.0, params);
                 ASSERT_TRUE(r.ok) << fov << " " << bR2 << " " << refine;
                 EXPECT_LT(r.rayMax, 0.01) << fov << " " << bR2 << " " << refine;
                 EXPECT_LT(r.rotation, 0.01) << fov << " " << bR2 << " " << refine;
@@ -112,7 +112,7 @@ TEST(FindOmniEssential, NoiseFreeDataWithOutliersGivesTheBestScoreNearTheTruth)
             OmniEssentialParams params;
             params.seed = 3;
             od::OmniEssentialStats st;
-            const Result r = run(v, RANSAC, 1.0, params, &st);
+            const Result r = run(v, OMNI_RANSAC, 1.0, params, &st);
             ASSERT_TRUE(r.ok) << fov << " " << bR2;
             const OmniCamera& cam = v.camera;
             std::vector<od::PolarPoint> p1, p2;
@@ -153,7 +153,7 @@ TEST(FindOmniEssential, Issue2TargetsAtHalfPixelNoiseAndThirtyPercentOutliers)
             OmniEssentialParams params;
             params.seed = trial;
             params.refine = refine;
-            const Result r = run(v, RANSAC, 1.0, params);
+            const Result r = run(v, OMNI_RANSAC, 1.0, params);
             ASSERT_TRUE(r.ok) << refine << " " << trial;
             ray.push_back(r.rayMedian);
             rot.push_back(r.rotation);
@@ -191,7 +191,7 @@ TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
             OmniEssentialParams params;
             params.seed = trial;
             params.refine = refine != 0;
-            const Result r = run(v, RANSAC, 3.0, params);
+            const Result r = run(v, OMNI_RANSAC, 3.0, params);
             ASSERT_TRUE(r.ok);
             ray[refine].push_back(r.rayMax);
             rot[refine].push_back(r.rotation);
@@ -230,7 +230,7 @@ TEST(FindOmniEssential, FieldOfViewPriorPinsTheRim)
             OmniEssentialParams params;
             params.seed = trial;
             params.fovPriorSigma = sigmas[k];
-            const Result r = run(v, RANSAC, 3.0, params);
+            const Result r = run(v, OMNI_RANSAC, 3.0, params);
             ASSERT_TRUE(r.ok);
             ray[k].push_back(r.rayMax);
             if (sigmas[k] < 0) { // exact: theta(radius) = fov / 2, only b refined
@@ -258,7 +258,7 @@ TEST(FindOmniEssential, FieldOfViewPriorPinsTheRim)
         params.fovPriorCheck = checks[k];
         OmniCamera cam;
         Mat mask;
-        ASSERT_FALSE(findOmniEssential(v.x1, v.x2, prior, cam, RANSAC, 0.999, 3.0, 10000, mask, params).empty());
+        ASSERT_FALSE(findOmniEssential(v.x1, v.x2, prior, cam, OMNI_RANSAC, 0.999, 3.0, 10000, mask, params).empty());
         fov[k] = cam.fov;
     }
     EXPECT_GT(std::abs(fov[0] - 186.0), 1.0); // the images say 183
@@ -276,8 +276,8 @@ TEST(FindOmniEssential, FieldOfViewPriorPinsTheRim)
     paperPrior.fovPriorSigma = 0.05;
     OmniCamera c1, c2;
     Mat m1, m2;
-    const Mat E1 = findOmniEssential(v.x1, v.x2, prior, c1, RANSAC, 0.999, 3.0, 10000, m1, paper);
-    const Mat E2 = findOmniEssential(v.x1, v.x2, prior, c2, RANSAC, 0.999, 3.0, 10000, m2, paperPrior);
+    const Mat E1 = findOmniEssential(v.x1, v.x2, prior, c1, OMNI_RANSAC, 0.999, 3.0, 10000, m1, paper);
+    const Mat E2 = findOmniEssential(v.x1, v.x2, prior, c2, OMNI_RANSAC, 0.999, 3.0, 10000, m2, paperPrior);
     EXPECT_EQ(c1.a, c2.a);
     EXPECT_EQ(c1.b, c2.b);
     EXPECT_EQ(norm(E1, E2, NORM_INF), 0.0);
@@ -290,7 +290,7 @@ TEST(FindOmniEssential, LeastSquaresAndLmeds)
         const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 150, 0.0, 0.0, 7);
         OmniEssentialParams params;
         params.refine = false;
-        const Result r = run(v, LEAST_SQUARES, 1.0, params);
+        const Result r = run(v, OMNI_LEAST_SQUARES, 1.0, params);
         ASSERT_TRUE(r.ok);
         EXPECT_LT(r.rayMax, 0.01);
         EXPECT_LT(r.rotation, 0.01);
@@ -299,7 +299,7 @@ TEST(FindOmniEssential, LeastSquaresAndLmeds)
     {
         const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 300, 0.3, 0.5, 8);
         OmniEssentialParams params;
-        const Result r = run(v, LMEDS, 1.0, params);
+        const Result r = run(v, OMNI_LMEDS, 1.0, params);
         ASSERT_TRUE(r.ok);
         EXPECT_LT(r.rayMax, 1.0);
         EXPECT_LT(r.rotation, 0.5);
@@ -316,7 +316,7 @@ TEST(FindOmniEssential, WithoutThePretestAndWithOnlyThePretest)
         OmniEssentialParams params;
         params.pretest9 = false;
         od::OmniEssentialStats stats;
-        const Result r = run(v, RANSAC, 1.5, params, &stats);
+        const Result r = run(v, OMNI_RANSAC, 1.5, params, &stats);
         ASSERT_TRUE(r.ok);
         EXPECT_EQ(stats.stage9.iterations, 0);
         EXPECT_GT(stats.stage15.iterations, 0);
@@ -329,7 +329,7 @@ TEST(FindOmniEssential, WithoutThePretestAndWithOnlyThePretest)
         const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.1), 12, 0.0, 0.0, 15);
         OmniEssentialParams params;
         od::OmniEssentialStats stats;
-        const Result r = run(v, RANSAC, 1.0, params, &stats);
+        const Result r = run(v, OMNI_RANSAC, 1.0, params, &stats);
         ASSERT_TRUE(r.ok);
         EXPECT_EQ(stats.stage15.iterations, 0);
         EXPECT_LT(r.rayMax, 0.05);
@@ -342,7 +342,7 @@ TEST(FindOmniEssential, SameSeedSameResult)
     const omni_test::TwoViews v = omni_test::makeTwoViews(lens(183, -0.15), 200, 0.3, 0.5, 9);
     OmniEssentialParams params;
     params.seed = 42;
-    const Result a = run(v, RANSAC, 1.0, params), b = run(v, RANSAC, 1.0, params);
+    const Result a = run(v, OMNI_RANSAC, 1.0, params), b = run(v, OMNI_RANSAC, 1.0, params);
     ASSERT_TRUE(a.ok && b.ok);
     EXPECT_EQ(norm(a.E, b.E, NORM_INF), 0.0);
     EXPECT_EQ(norm(a.mask, b.mask, NORM_INF), 0.0);
@@ -366,16 +366,16 @@ TEST(FindOmniEssential, PermutingTheCorrespondencesPermutesTheMaskAndChangesNoBi
         scores[i] = (v.inlier[i] ? 1.0 : 0.0) + 0.1 * (i % 7); // ties on purpose
     for (int k = 0; k < n; ++k)
         permutedScores[k] = scores[perm[k]];
-    for (int method : {int(RANSAC), int(LMEDS), int(LEAST_SQUARES), -1}) {
+    for (int method : {int(OMNI_RANSAC), int(OMNI_LMEDS), int(OMNI_LEAST_SQUARES), -1}) {
         OmniEssentialParams params, paramsPermuted;
         params.seed = paramsPermuted.seed = 7;
         if (method == -1) {
             params.matchScores = scores;
             paramsPermuted.matchScores = permutedScores;
         }
-        const int m = method == -1 ? int(RANSAC) : method;
+        const int m = method == -1 ? int(OMNI_RANSAC) : method;
         // LEAST_SQUARES has no robust loop: outlier-free data.
-        const omni_test::TwoViews data = m == LEAST_SQUARES ? omni_test::makeTwoViews(lens(190, -0.1), n, 0, 0.3, 17) : v;
+        const omni_test::TwoViews data = m == OMNI_LEAST_SQUARES ? omni_test::makeTwoViews(lens(190, -0.1), n, 0, 0.3, 17) : v;
         omni_test::TwoViews dataPermuted = data;
         for (int k = 0; k < n; ++k) {
             dataPermuted.x1[k] = data.x1[perm[k]];
@@ -401,7 +401,7 @@ TEST(FindOmniEssential, ProsacOrderingNeedsFewerSamples)
     for (uchar in : v.inlier)
         prosac.matchScores.push_back((in ? 1.0 : 0.0) + rng.uniform(0.0, 0.8));
     od::OmniEssentialStats su, sp;
-    const Result ru = run(v, RANSAC, 1.0, uniform, &su), rp = run(v, RANSAC, 1.0, prosac, &sp);
+    const Result ru = run(v, OMNI_RANSAC, 1.0, uniform, &su), rp = run(v, OMNI_RANSAC, 1.0, prosac, &sp);
     ASSERT_TRUE(ru.ok && rp.ok);
     EXPECT_LT(rp.rotation, 0.5);
     EXPECT_GT(rp.precision, 0.97);
@@ -416,7 +416,7 @@ TEST(FindOmniEssential, PointsTheModelCannotMapAreOutliers)
     for (int i = 0; i < 10; ++i)
         v.x1[i] = v.camera.center + Point2d(5000.0 + i, -3000.0);
     OmniEssentialParams params;
-    const Result r = run(v, RANSAC, 1.0, params);
+    const Result r = run(v, OMNI_RANSAC, 1.0, params);
     ASSERT_TRUE(r.ok);
     for (int i = 0; i < 10; ++i)
         EXPECT_EQ(r.mask.at<uchar>(i), 0);
@@ -431,7 +431,7 @@ TEST(FindOmniEssential, FailureGivesAnEmptyMatrix)
     Mat mask;
     OmniEssentialParams params;
     const OmniCamera prior = priorOf(v.camera);
-    const Mat E = findOmniEssential(v.x1, v.x2, prior, cam, RANSAC, 0.99, 0.01, 200, mask, params);
+    const Mat E = findOmniEssential(v.x1, v.x2, prior, cam, OMNI_RANSAC, 0.99, 0.01, 200, mask, params);
     EXPECT_TRUE(E.empty());
     ASSERT_EQ(mask.rows, 40);
     EXPECT_EQ(countNonZero(mask), 0);
@@ -446,7 +446,8 @@ TEST(FindOmniEssential, BadInputThrowsWithAClearMessage)
     OmniCamera cam;
     auto call = [&](InputArray p1, InputArray p2, const OmniCamera& c0, int method, double prob, double thr,
                     int iters, const OmniEssentialParams& params) {
-        return errorOf([&] { findOmniEssential(p1, p2, c0, cam, method, prob, thr, iters, noArray(), params); });
+        return errorOf([&] { findOmniEssential(p1, p2, c0, cam, OmniEstimationMethod(method), prob, thr, iters, noArray(),
+                                           params); });
     };
     const OmniEssentialParams P;
     auto has = [](const std::string& msg, const char* text) {
@@ -454,77 +455,77 @@ TEST(FindOmniEssential, BadInputThrowsWithAClearMessage)
                                                    : ::testing::AssertionFailure() << "message: " << msg;
     };
     std::vector<Point2d> few(v.x1.begin(), v.x1.begin() + 8), few2(v.x2.begin(), v.x2.begin() + 8);
-    EXPECT_TRUE(has(call(few, few2, prior, RANSAC, 0.99, 1, 100, P), "at least 9 correspondences"));
+    EXPECT_TRUE(has(call(few, few2, prior, OMNI_RANSAC, 0.99, 1, 100, P), "at least 9 correspondences"));
     std::vector<Point2d> twelve(v.x1.begin(), v.x1.begin() + 12), twelve2(v.x2.begin(), v.x2.begin() + 12);
-    EXPECT_TRUE(has(call(twelve, twelve2, prior, LEAST_SQUARES, 0.99, 1, 100, P), "at least 15 correspondences"));
+    EXPECT_TRUE(has(call(twelve, twelve2, prior, OMNI_LEAST_SQUARES, 0.99, 1, 100, P), "at least 15 correspondences"));
     OmniEssentialParams noPretest;
     noPretest.pretest9 = false;
-    EXPECT_TRUE(has(call(twelve, twelve2, prior, RANSAC, 0.99, 1, 100, noPretest), "at least 15 correspondences"));
-    EXPECT_TRUE(has(call(std::vector<Point2d>(), std::vector<Point2d>(), prior, RANSAC, 0.99, 1, 100, P),
+    EXPECT_TRUE(has(call(twelve, twelve2, prior, OMNI_RANSAC, 0.99, 1, 100, noPretest), "at least 15 correspondences"));
+    EXPECT_TRUE(has(call(std::vector<Point2d>(), std::vector<Point2d>(), prior, OMNI_RANSAC, 0.99, 1, 100, P),
                     "at least 9 correspondences"));
     std::vector<Point2d> shorter(v.x2.begin(), v.x2.end() - 1);
-    EXPECT_TRUE(has(call(v.x1, shorter, prior, RANSAC, 0.99, 1, 100, P), "same number of points"));
+    EXPECT_TRUE(has(call(v.x1, shorter, prior, OMNI_RANSAC, 0.99, 1, 100, P), "same number of points"));
     std::vector<Point2d> nan = v.x1;
     nan[3].x = NAN;
-    EXPECT_TRUE(has(call(nan, v.x2, prior, RANSAC, 0.99, 1, 100, P), "NaN or infinite"));
+    EXPECT_TRUE(has(call(nan, v.x2, prior, OMNI_RANSAC, 0.99, 1, 100, P), "NaN or infinite"));
     std::vector<Point2d> inf = v.x2;
     inf[5].y = INFINITY;
-    EXPECT_TRUE(has(call(v.x1, inf, prior, RANSAC, 0.99, 1, 100, P), "NaN or infinite"));
-    EXPECT_TRUE(has(call(Mat(30, 3, CV_64F, Scalar(1)), v.x2, prior, RANSAC, 0.99, 1, 100, P), "N x 2"));
-    EXPECT_TRUE(has(call(Mat(30, 2, CV_32S, Scalar(1)), v.x2, prior, RANSAC, 0.99, 1, 100, P), "float32 or float64"));
+    EXPECT_TRUE(has(call(v.x1, inf, prior, OMNI_RANSAC, 0.99, 1, 100, P), "NaN or infinite"));
+    EXPECT_TRUE(has(call(Mat(30, 3, CV_64F, Scalar(1)), v.x2, prior, OMNI_RANSAC, 0.99, 1, 100, P), "N x 2"));
+    EXPECT_TRUE(has(call(Mat(30, 2, CV_32S, Scalar(1)), v.x2, prior, OMNI_RANSAC, 0.99, 1, 100, P), "float32 or float64"));
     // Accepted layouts: N x 2 float32 and N x 1 x 2 float64.
     Mat f32, c2;
     Mat(v.x1).reshape(1).convertTo(f32, CV_32F);
     Mat(v.x2).copyTo(c2);
-    EXPECT_EQ(call(f32, c2, prior, RANSAC, 0.99, 1, 100, P), "no exception");
+    EXPECT_EQ(call(f32, c2, prior, OMNI_RANSAC, 0.99, 1, 100, P), "no exception");
     OmniCamera badRadius = prior;
     badRadius.radius = 0;
-    EXPECT_TRUE(has(call(v.x1, v.x2, badRadius, RANSAC, 0.99, 1, 100, P), "radius must be positive"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, badRadius, OMNI_RANSAC, 0.99, 1, 100, P), "radius must be positive"));
     badRadius.radius = -5;
-    EXPECT_TRUE(has(call(v.x1, v.x2, badRadius, RANSAC, 0.99, 1, 100, P), "radius must be positive"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, badRadius, OMNI_RANSAC, 0.99, 1, 100, P), "radius must be positive"));
     for (double fov : {0.0, -10.0, 360.0, 400.0}) {
         OmniCamera badFov = prior;
         badFov.fov = fov;
-        EXPECT_TRUE(has(call(v.x1, v.x2, badFov, RANSAC, 0.99, 1, 100, P), "fov must be in (0, 360)"));
+        EXPECT_TRUE(has(call(v.x1, v.x2, badFov, OMNI_RANSAC, 0.99, 1, 100, P), "fov must be in (0, 360)"));
     }
     OmniCamera badCentre = prior;
     badCentre.center.x = NAN;
-    EXPECT_TRUE(has(call(v.x1, v.x2, badCentre, RANSAC, 0.99, 1, 100, P), "center must be finite"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, badCentre, OMNI_RANSAC, 0.99, 1, 100, P), "center must be finite"));
     OmniCamera badAffine = prior;
     badAffine.affine = Matx22d(1, 2, 2, 4);
-    EXPECT_TRUE(has(call(v.x1, v.x2, badAffine, RANSAC, 0.99, 1, 100, P), "affine"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, badAffine, OMNI_RANSAC, 0.99, 1, 100, P), "affine"));
     for (double prob : {0.0, 1.0, -0.5, 1.5, double(NAN)})
-        EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, prob, 1, 100, P), "prob must be in (0, 1)"));
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, prob, 1, 100, P), "prob must be in (0, 1)"));
     // 0 is THRESHOLD_AUTO (test_adaptive_threshold.cpp); every other value must be a positive number of pixels.
     for (double thr : {-1.0, -1e-300, double(NAN), double(INFINITY), -double(INFINITY)})
-        EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, thr, 100, P), "threshold must be a positive"));
-    EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 0, P), "maxIters must be >= 1"));
-    EXPECT_TRUE(has(call(v.x1, v.x2, prior, 3, 0.99, 1, 100, P), "method must be RANSAC"));
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, thr, 100, P), "threshold must be a positive"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, 1, 0, P), "maxIters must be >= 1"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, 3, 0.99, 1, 100, P), "method must be OMNI_RANSAC"));
     for (double sigma : {double(NAN), double(INFINITY), -double(INFINITY)}) {
         OmniEssentialParams badPrior;
         badPrior.fovPriorSigma = sigma;
-        EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badPrior), "fovPriorSigma must be finite"));
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, 1, 100, badPrior), "fovPriorSigma must be finite"));
     }
     for (double check : {-1.0, double(NAN), double(INFINITY)}) {
         OmniEssentialParams badCheck;
         badCheck.fovPriorCheck = check;
-        EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badCheck), "fovPriorCheck must be >= 0"));
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, 1, 100, badCheck), "fovPriorCheck must be >= 0"));
     }
     for (double sigma : {1e-7, 1e-300}) {
         OmniEssentialParams tiny;
         tiny.fovPriorSigma = sigma;
-        EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, tiny), "too small to weigh"));
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, 1, 100, tiny), "too small to weigh"));
     }
     OmniEssentialParams badTol;
     badTol.fovTolerance = 0;
-    EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badTol), "fovTolerance"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, 1, 100, badTol), "fovTolerance"));
     OmniEssentialParams badRelin;
     badRelin.relinearizeIters = -1;
-    EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badRelin), "relinearizeIters"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, 1, 100, badRelin), "relinearizeIters"));
     OmniEssentialParams badScores;
     badScores.matchScores.assign(5, 1.0);
-    EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badScores), "matchScores"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, 1, 100, badScores), "matchScores"));
     badScores.matchScores.assign(v.x1.size(), 1.0);
     badScores.matchScores[2] = NAN;
-    EXPECT_TRUE(has(call(v.x1, v.x2, prior, RANSAC, 0.99, 1, 100, badScores), "matchScores contains NaN"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, 1, 100, badScores), "matchScores contains NaN"));
 }

@@ -33,7 +33,7 @@ bool estimate(uint64_t seed, double outliers, double fovPriorSigma, Estimate& e)
     params.fovPriorSigma = fovPriorSigma;
     const Mat E = findOmniEssential(e.data.x1, e.data.x2, OmniCamera::fromViewField(kTruth.center, kTruth.radius,
                                                                                     kTruth.fov),
-                                    e.camera, RANSAC, 0.999, 3.0, 10000, e.mask, params);
+                                    e.camera, OMNI_RANSAC, 0.999, 3.0, 10000, e.mask, params);
     if (E.empty())
         return false;
     recoverOmniPose(E, e.data.x1, e.data.x2, e.camera, e.R, e.t, e.mask);

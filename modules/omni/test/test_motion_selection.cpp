@@ -78,7 +78,7 @@ cv::omni::OmniMotionSelection selectOnEstimate(const TwoViews& d, double thresho
     cv::omni::OmniEssentialParams params;
     params.seed = 1;
     const cv::Mat E =
-        cv::omni::findOmniEssential(d.x1, d.x2, prior, camera, cv::omni::RANSAC, 0.999, threshold, 10000, mask, params);
+        cv::omni::findOmniEssential(d.x1, d.x2, prior, camera, cv::omni::OMNI_RANSAC, 0.999, threshold, 10000, mask, params);
     return cv::omni::selectOmniMotion(E, d.x1, d.x2, camera, threshold, mask);
 }
 

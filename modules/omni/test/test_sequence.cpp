@@ -107,7 +107,7 @@ TEST(Sequence, ChainingIsExactOnNoiseFreeMotions)
 TEST(Sequence, ThreeApproachesNoiseFree)
 {
     const Sequence s = makeSequence(Motion::Turntable, 5, 0.0, 0.0, 22);
-    for (int approach : {SEQUENCE_PER_PAIR, SEQUENCE_MEDIAN, SEQUENCE_MEDIAN_RANSAC}) {
+    for (SequenceApproach approach : {SEQUENCE_PER_PAIR, SEQUENCE_MEDIAN, SEQUENCE_MEDIAN_RANSAC}) {
         const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, priorOf(s.camera), approach);
         const PairErrors e = pairErrors(s, sc);
         std::printf("[ noise-free approach %d ] lens %.2e deg (pairs %.2e), rotation %.2e deg, translation %.2e deg\n",
@@ -226,7 +226,7 @@ TEST(Sequence, BadInput)
     std::vector<Mat> nanP = {s.points1[0].clone(), s.points1[1]};
     nanP[0].at<double>(2, 0) = std::nan("");
     expectThrowsWith([&] { calibrateSequence(nanP, s.points2, prior); }, "NaN");
-    expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, 7); }, "approach");
+    expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, SequenceApproach(7)); }, "approach");
     expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN, Mat(Mat_<int>(2, 2, 0))); },
                     "itself");
     expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN, Mat(Mat_<int>(1, 2, 0))); },
@@ -249,7 +249,7 @@ TEST(Sequence, EssentialWithKnownLensPast90Degrees)
     const OmniCamera cam = sequenceCamera(220.0);
     const TwoViews d = makeTwoViews(cam, 300, 0.3, 1.0, 26);
     Mat mask;
-    const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::RANSAC, 0.999, 2.0, 10000, mask, 3);
+    const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::OMNI_RANSAC, 0.999, 2.0, 10000, mask, 3);
     ASSERT_FALSE(E.empty());
     Mat R, t;
     Mat m = mask.clone();
@@ -274,7 +274,7 @@ TEST(Sequence, EssentialWithKnownLensKeepsSearchingAfterABadFirstSample)
     for (uint64_t seed = 0; seed < 12; ++seed) {
         const TwoViews d = makeTwoViews(cam, 300, 0.4, 0.5, 100 + seed);
         Mat mask;
-        const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::RANSAC, 0.999, 1.0, 10000, mask, seed);
+        const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::OMNI_RANSAC, 0.999, 1.0, 10000, mask, seed);
         ASSERT_FALSE(E.empty()) << "seed " << seed;
         int tp = 0, truth = 0;
         for (int n = 0; n < mask.rows; ++n) {

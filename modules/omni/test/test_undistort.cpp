@@ -57,8 +57,8 @@ void comparePerspective(const TestLens& L, double lensFov, const Mat& fish, cons
 {
     const OmniCamera cam = cameraOf(L, lensFov);
     Mat und, mx, my;
-    undistortImage(fish, und, cam, PERSPECTIVE, size, R, viewFov);
-    initUndistortMap(cam, PERSPECTIVE, size, mx, my, R, viewFov);
+    undistortImage(fish, und, cam, UNDISTORT_PERSPECTIVE, size, R, viewFov);
+    initUndistortMap(cam, UNDISTORT_PERSPECTIVE, size, mx, my, R, viewFov);
     const Mat direct = renderPinhole(size, viewFov, R, kScene, Matx33d::eye(), 3);
     const Mat mask = validMask(mx, 2);
     const double valid = countNonZero(mask) / static_cast<double>(mask.total());
@@ -139,7 +139,7 @@ TEST(Undistort, straightLinesStayStraight)
                 fishPts.push_back(p);
         }
         Mat und, mask;
-        undistortPoints(fishPts, und, cam, PERSPECTIVE, size, c.R, c.fov, noArray(), mask);
+        undistortPoints(fishPts, und, cam, UNDISTORT_PERSPECTIVE, size, c.R, c.fov, noArray(), mask);
         std::vector<Point2d> inView;
         for (int i = 0; i < und.rows; ++i)
             if (mask.at<uchar>(i))
@@ -150,7 +150,7 @@ TEST(Undistort, straightLinesStayStraight)
         EXPECT_LT(res, 0.5);
         // The map sends those view pixels back to the fisheye points (bilinear lookup in the float map).
         Mat mx, my;
-        initUndistortMap(cam, PERSPECTIVE, size, mx, my, c.R, c.fov);
+        initUndistortMap(cam, UNDISTORT_PERSPECTIVE, size, mx, my, c.R, c.fov);
         double worst = 0;
         for (int i = 0, j = 0; i < und.rows; ++i) {
             if (!mask.at<uchar>(i))
@@ -182,7 +182,7 @@ TEST(Undistort, renderedLineIsStraightInTheImage)
     const OmniCamera cam = cameraOf(kLens, 183.0);
     const Matx33d R = lookAt(-30.0, 10.0);
     Mat und;
-    undistortImage(fish, und, cam, PERSPECTIVE, Size(500, 400), R, 100.0);
+    undistortImage(fish, und, cam, UNDISTORT_PERSPECTIVE, Size(500, 400), R, 100.0);
     Mat g;
     cvtColor(und, g, COLOR_BGR2GRAY);
     std::vector<Point2d> centre;
@@ -207,8 +207,8 @@ TEST(Undistort, equirectangularWholeSphere)
     const OmniCamera cam = cameraOf(kLens, 183.0);
     const Size size(720, 360);
     Mat mx, my, und;
-    initUndistortMap(cam, EQUIRECTANGULAR, size, mx, my);
-    undistortImage(fisheye(), und, cam, EQUIRECTANGULAR, size, noArray(), 0, noArray(), INTER_LINEAR,
+    initUndistortMap(cam, UNDISTORT_EQUIRECTANGULAR, size, mx, my);
+    undistortImage(fisheye(), und, cam, UNDISTORT_EQUIRECTANGULAR, size, noArray(), 0, noArray(), INTER_LINEAR,
                    BORDER_CONSTANT, Scalar::all(0.25));
     // Direct render of the scene in the documented convention.
     Mat direct(size, CV_32FC3);
@@ -256,7 +256,7 @@ TEST(Undistort, equirectangularWholeSphere)
                 eqPts.emplace_back(x + 0.5, y + 0.5);
             }
     Mat back, bmask;
-    undistortPoints(fishPts, back, cam, EQUIRECTANGULAR, size, noArray(), 0, noArray(), bmask);
+    undistortPoints(fishPts, back, cam, UNDISTORT_EQUIRECTANGULAR, size, noArray(), 0, noArray(), bmask);
     double worst = 0;
     for (size_t i = 0; i < eqPts.size(); ++i) {
         if (!bmask.at<uchar>(static_cast<int>(i)))
@@ -277,18 +277,18 @@ TEST(Undistort, cubemapFacesArePerspective90DegreeViews)
     const Size size(4 * s, 3 * s);
     const Matx33d R = lookAt(15.0, -10.0);
     Mat cx, cy;
-    initUndistortMap(cam, CUBEMAP, size, cx, cy, R);
+    initUndistortMap(cam, UNDISTORT_CUBEMAP, size, cx, cy, R);
     Mat cube;
-    undistortImage(fisheye(), cube, cam, CUBEMAP, size, R, 0, noArray(), INTER_LINEAR, BORDER_CONSTANT,
+    undistortImage(fisheye(), cube, cam, UNDISTORT_CUBEMAP, size, R, 0, noArray(), INTER_LINEAR, BORDER_CONSTANT,
                    Scalar::all(0.5));
     for (int k = 0; k < 6; ++k) {
         Mat px, py, view;
-        const Matx33d Rk = cubemapFaceRotation(k) * R;
-        initUndistortMap(cam, PERSPECTIVE, Size(s, s), px, py, Rk, 90.0);
-        const Rect r = cubemapFaceRect(k, size);
+        const Matx33d Rk = cubemapFaceRotation(CubemapFace(k)) * R;
+        initUndistortMap(cam, UNDISTORT_PERSPECTIVE, Size(s, s), px, py, Rk, 90.0);
+        const Rect r = cubemapFaceRect(CubemapFace(k), size);
         EXPECT_LT(norm(cx(r), px, NORM_INF), 1e-3) << "face " << k;
         EXPECT_LT(norm(cy(r), py, NORM_INF), 1e-3) << "face " << k;
-        undistortImage(fisheye(), view, cam, PERSPECTIVE, Size(s, s), Rk, 90.0, noArray(), INTER_LINEAR,
+        undistortImage(fisheye(), view, cam, UNDISTORT_PERSPECTIVE, Size(s, s), Rk, 90.0, noArray(), INTER_LINEAR,
                        BORDER_CONSTANT, Scalar::all(0.5));
         EXPECT_LT(norm(cube(r), view, NORM_INF), 1e-5) << "face " << k;
     }
@@ -296,7 +296,7 @@ TEST(Undistort, cubemapFacesArePerspective90DegreeViews)
     EXPECT_EQ(cube.at<Vec3f>(s / 2, s / 2), Vec3f::all(0.5f));
     EXPECT_EQ(cube.at<Vec3f>(5 * s / 2, 7 * s / 2), Vec3f::all(0.5f));
     // Neighbouring faces share their edges: the direction at the middle of a shared edge is the same from both.
-    auto edgeDir = [](int face, Vec3d faceDir) { return normalize(cubemapFaceRotation(face).t() * faceDir); };
+    auto edgeDir = [](CubemapFace face, Vec3d faceDir) { return normalize(cubemapFaceRotation(face).t() * faceDir); };
     const Vec3d L(-1, 0, 1), Rr(1, 0, 1), T(0, -1, 1), B(0, 1, 1);
     EXPECT_LT(norm(edgeDir(CUBEMAP_FRONT, Rr) - edgeDir(CUBEMAP_RIGHT, L)), 1e-12);
     EXPECT_LT(norm(edgeDir(CUBEMAP_RIGHT, Rr) - edgeDir(CUBEMAP_BACK, L)), 1e-12);
@@ -309,7 +309,7 @@ TEST(Undistort, cubemapFacesArePerspective90DegreeViews)
     // undistortPoints puts a fisheye point on the face it looks at, where that face's map sends it back.
     std::vector<Point2d> pts{Point2d(900, 500), Point2d(512, 100), Point2d(300, 700), Point2d(512.3, 500.8)};
     Mat q, qm;
-    undistortPoints(pts, q, cam, CUBEMAP, size, R, 0, noArray(), qm);
+    undistortPoints(pts, q, cam, UNDISTORT_CUBEMAP, size, R, 0, noArray(), qm);
     for (int i = 0; i < q.rows; ++i) {
         ASSERT_TRUE(qm.at<uchar>(i));
         Mat sx, sy;
@@ -325,9 +325,9 @@ TEST(Undistort, mapTypesAndInterpolation)
     const OmniCamera cam = cameraOf(kLens, 183.0);
     const Size size(300, 200);
     Mat a1, a2, b1, b2, c1, c2;
-    initUndistortMap(cam, PERSPECTIVE, size, a1, a2, lookAt(10, 5), 80.0);
-    initUndistortMap(cam, PERSPECTIVE, size, b1, b2, lookAt(10, 5), 80.0, noArray(), CV_32FC2);
-    initUndistortMap(cam, PERSPECTIVE, size, c1, c2, lookAt(10, 5), 80.0, noArray(), CV_16SC2);
+    initUndistortMap(cam, UNDISTORT_PERSPECTIVE, size, a1, a2, lookAt(10, 5), 80.0);
+    initUndistortMap(cam, UNDISTORT_PERSPECTIVE, size, b1, b2, lookAt(10, 5), 80.0, noArray(), CV_32FC2);
+    initUndistortMap(cam, UNDISTORT_PERSPECTIVE, size, c1, c2, lookAt(10, 5), 80.0, noArray(), CV_16SC2);
     EXPECT_EQ(b1.type(), CV_32FC2);
     EXPECT_TRUE(b2.empty());
     EXPECT_EQ(c1.type(), CV_16SC2);
@@ -339,12 +339,12 @@ TEST(Undistort, mapTypesAndInterpolation)
     EXPECT_EQ(norm(ra, rb, NORM_INF), 0.0);
     EXPECT_LE(norm(ra, rc, NORM_INF), 2.0); // fixed-point maps: 1/32 pixel
     Mat nearest;
-    undistortImage(u8, nearest, cam, PERSPECTIVE, size, lookAt(10, 5), 80.0, noArray(), INTER_NEAREST);
+    undistortImage(u8, nearest, cam, UNDISTORT_PERSPECTIVE, size, lookAt(10, 5), 80.0, noArray(), INTER_NEAREST);
     EXPECT_EQ(nearest.type(), CV_8UC3);
     EXPECT_EQ(nearest.size(), size);
     // A K given explicitly equals the fov it stands for.
     Mat k1, k2;
-    initUndistortMap(cam, PERSPECTIVE, size, k1, k2, lookAt(10, 5), 0,
+    initUndistortMap(cam, UNDISTORT_PERSPECTIVE, size, k1, k2, lookAt(10, 5), 0,
                      Mat(perspectiveCameraMatrix(size, 80.0)));
     EXPECT_LT(norm(k1, a1, NORM_INF), 1e-3);
     // (The time and memory of 4096 x 4096 maps and views: scripts/bench_scale.py, python/tests/test_scale.py.)
@@ -367,9 +367,9 @@ TEST(Undistort, keepsTheDepthRemapCannotInterpolate)
             Mat img, ref, expected, out;
             f64.convertTo(img, c.type, c.scale, c.offset);  // the whole range of the integer types
             img.convertTo(ref, CV_64F);
-            undistortImage(img, out, cam, PERSPECTIVE, size, lookAt(20, 5), 90.0, noArray(), interpolation);
+            undistortImage(img, out, cam, UNDISTORT_PERSPECTIVE, size, lookAt(20, 5), 90.0, noArray(), interpolation);
             ASSERT_EQ(out.type(), c.type) << interpolation;
-            undistortImage(ref, expected, cam, PERSPECTIVE, size, lookAt(20, 5), 90.0, noArray(), interpolation);
+            undistortImage(ref, expected, cam, UNDISTORT_PERSPECTIVE, size, lookAt(20, 5), 90.0, noArray(), interpolation);
             if (c.type == CV_32SC3) {  // saturated (INTER_CUBIC overshoots the extremes)
                 max(expected, static_cast<double>(INT_MIN), expected);
                 min(expected, static_cast<double>(INT_MAX), expected);
@@ -388,29 +388,29 @@ TEST(Undistort, clearErrors)
 {
     const OmniCamera cam = cameraOf(kLens, 183.0);
     Mat m1, m2, out;
-    expectThrowsWith([&] { initUndistortMap(cam, 7, Size(10, 10), m1, m2); }, "unknown mode 7");
-    expectThrowsWith([&] { initUndistortMap(cam, PERSPECTIVE, Size(10, 10), m1, m2, noArray(), 180.0); },
+    expectThrowsWith([&] { initUndistortMap(cam, UndistortMode(7), Size(10, 10), m1, m2); }, "unknown mode 7");
+    expectThrowsWith([&] { initUndistortMap(cam, UNDISTORT_PERSPECTIVE, Size(10, 10), m1, m2, noArray(), 180.0); },
                      "fov in (0, 180)");
-    expectThrowsWith([&] { initUndistortMap(cam, EQUIRECTANGULAR, Size(100, 50), m1, m2, noArray(), 400.0); },
+    expectThrowsWith([&] { initUndistortMap(cam, UNDISTORT_EQUIRECTANGULAR, Size(100, 50), m1, m2, noArray(), 400.0); },
                      "fov in (0, 360]");
-    expectThrowsWith([&] { initUndistortMap(cam, EQUIRECTANGULAR, Size(100, 100), m1, m2); }, "exceeds 180");
-    expectThrowsWith([&] { initUndistortMap(cam, CUBEMAP, Size(100, 100), m1, m2); }, "(4 s, 3 s)");
-    expectThrowsWith([&] { initUndistortMap(cam, PERSPECTIVE, Size(0, 10), m1, m2); }, "size must be positive");
-    expectThrowsWith([&] { initUndistortMap(cam, PERSPECTIVE, Size(10, 10), m1, m2, Mat(Matx33d::eye() * 2.0)); },
+    expectThrowsWith([&] { initUndistortMap(cam, UNDISTORT_EQUIRECTANGULAR, Size(100, 100), m1, m2); }, "exceeds 180");
+    expectThrowsWith([&] { initUndistortMap(cam, UNDISTORT_CUBEMAP, Size(100, 100), m1, m2); }, "(4 s, 3 s)");
+    expectThrowsWith([&] { initUndistortMap(cam, UNDISTORT_PERSPECTIVE, Size(0, 10), m1, m2); }, "size must be positive");
+    expectThrowsWith([&] { initUndistortMap(cam, UNDISTORT_PERSPECTIVE, Size(10, 10), m1, m2, Mat(Matx33d::eye() * 2.0)); },
                      "must be a rotation");
-    expectThrowsWith([&] { initUndistortMap(cam, PERSPECTIVE, Size(10, 10), m1, m2, Mat::eye(2, 2, CV_64F)); },
+    expectThrowsWith([&] { initUndistortMap(cam, UNDISTORT_PERSPECTIVE, Size(10, 10), m1, m2, Mat::eye(2, 2, CV_64F)); },
                      "3x3");
-    expectThrowsWith([&] { initUndistortMap(cam, PERSPECTIVE, Size(10, 10), m1, m2, noArray(), 0,
+    expectThrowsWith([&] { initUndistortMap(cam, UNDISTORT_PERSPECTIVE, Size(10, 10), m1, m2, noArray(), 0,
                                             Mat::zeros(3, 3, CV_64F)); }, "invertible");
-    expectThrowsWith([&] { initUndistortMap(cam, PERSPECTIVE, Size(10, 10), m1, m2, noArray(), 0, noArray(),
+    expectThrowsWith([&] { initUndistortMap(cam, UNDISTORT_PERSPECTIVE, Size(10, 10), m1, m2, noArray(), 0, noArray(),
                                             CV_8U); }, "m1type");
-    expectThrowsWith([&] { undistortImage(Mat(), out, cam, PERSPECTIVE, Size(10, 10)); }, "image is empty");
-    expectThrowsWith([&] { undistortImage(fisheye(), out, cam, PERSPECTIVE, Size(10, 10), noArray(), 0, noArray(),
+    expectThrowsWith([&] { undistortImage(Mat(), out, cam, UNDISTORT_PERSPECTIVE, Size(10, 10)); }, "image is empty");
+    expectThrowsWith([&] { undistortImage(fisheye(), out, cam, UNDISTORT_PERSPECTIVE, Size(10, 10), noArray(), 0, noArray(),
                                           99); }, "interpolation");
     OmniCamera bad = cam;
     bad.radius = -1;
-    expectThrowsWith([&] { initUndistortMap(bad, PERSPECTIVE, Size(10, 10), m1, m2); }, "radius");
-    expectThrowsWith([&] { cubemapFaceRotation(6); }, "face");
+    expectThrowsWith([&] { initUndistortMap(bad, UNDISTORT_PERSPECTIVE, Size(10, 10), m1, m2); }, "radius");
+    expectThrowsWith([&] { cubemapFaceRotation(CubemapFace(6)); }, "face");
     Mat nanPts = (Mat_<double>(1, 2) << std::nan(""), 1.0), q;
-    expectThrowsWith([&] { undistortPoints(nanPts, q, cam, PERSPECTIVE, Size(10, 10)); }, "NaN");
+    expectThrowsWith([&] { undistortPoints(nanPts, q, cam, UNDISTORT_PERSPECTIVE, Size(10, 10)); }, "NaN");
 }

@@ -366,8 +366,8 @@ def perspective_views(result: dict, root: Path, s: Settings, build=None) -> dict
                          noise=False)
     ref_img = ref.image(0).astype(np.float64)
     img = seq.image(0)
-    our_view = cvomni.undistortImage(img, ours, cvomni.PERSPECTIVE, (size, size), fov=120.0).astype(np.float64)
-    true_view = cvomni.undistortImage(img, result["truth"], cvomni.PERSPECTIVE, (size, size),
+    our_view = cvomni.undistortImage(img, ours, cvomni.UNDISTORT_PERSPECTIVE, (size, size), fov=120.0).astype(np.float64)
+    true_view = cvomni.undistortImage(img, result["truth"], cvomni.UNDISTORT_PERSPECTIVE, (size, size),
                                       fov=120.0).astype(np.float64)
     # Fitzgibbon's: rays of the perspective view through the division model (front hemisphere only)
     K = cvomni.perspectiveCameraMatrix((size, size), 120.0)

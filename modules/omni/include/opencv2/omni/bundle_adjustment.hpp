@@ -20,7 +20,7 @@ namespace omni {
 //! @{
 
 //! Robust losses of the bundle adjustment, applied to the squared reprojection error in pixels.
-enum BundleAdjustmentLoss {
+enum BundleAdjustmentLoss : int {
     BA_LOSS_SQUARED = 0, //!< plain least squares
     BA_LOSS_HUBER = 1,   //!< Huber: quadratic up to lossScale pixels, linear beyond
     BA_LOSS_CAUCHY = 2   //!< Cauchy: log(1 + (e / lossScale)^2)
@@ -28,7 +28,7 @@ enum BundleAdjustmentLoss {
 
 /** @brief Options of the bundle adjustment. */
 struct CV_EXPORTS BundleAdjustmentParams {
-    int loss = BA_LOSS_HUBER;    //!< a BundleAdjustmentLoss
+    BundleAdjustmentLoss loss = BA_LOSS_HUBER; //!< the robust loss
     double lossScale = 1.0;      //!< scale of the robust loss, pixels (> 0)
     /** Inlier threshold, pixels (<= 0: one pass with the robust loss on everything). The passes follow a
     coarse-to-fine schedule: the initial triangulation and the first pass (robust loss) accept errors up to

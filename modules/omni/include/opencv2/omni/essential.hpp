@@ -15,11 +15,18 @@ namespace omni {
 //! @addtogroup omni
 //! @{
 
-//! Estimation methods of findOmniEssential. RANSAC and LMEDS carry OpenCV's calib3d values.
-enum OmniEstimationMethod {
-    LEAST_SQUARES = 0, //!< no robust loop: the QEP over all correspondences, re-linearised
-    LMEDS = 4,         //!< least median of squares (9-point pre-test, then 15-point)
-    RANSAC = 8         //!< 9-point RANSAC pre-test, then 15-point RANSAC (the paper's algorithm)
+/** @brief Estimation methods of findOmniEssential, findEssentialWithLens and calibrateSequence.
+
+OMNI_RANSAC and OMNI_LMEDS carry the values of OpenCV's cv::RANSAC and cv::LMEDS. The names without the OMNI_
+prefix are the previous spelling, kept for one release: they are deprecated because, under
+`using namespace cv; using namespace cv::omni;`, they are ambiguous with calib3d's cv::RANSAC and cv::LMEDS. */
+enum OmniEstimationMethod : int {
+    OMNI_LEAST_SQUARES = 0, //!< no robust loop: the QEP over all correspondences, re-linearised
+    OMNI_LMEDS = 4,         //!< least median of squares (9-point pre-test, then 15-point)
+    OMNI_RANSAC = 8,        //!< 9-point RANSAC pre-test, then 15-point RANSAC (the paper's algorithm)
+    LEAST_SQUARES [[deprecated("use cv::omni::OMNI_LEAST_SQUARES")]] = OMNI_LEAST_SQUARES,
+    LMEDS [[deprecated("use cv::omni::OMNI_LMEDS")]] = OMNI_LMEDS,
+    RANSAC [[deprecated("use cv::omni::OMNI_RANSAC")]] = OMNI_RANSAC
 };
 
 /** @brief The threshold argument of findOmniEssential (and SequenceParams::threshold) that asks for the inlier
@@ -131,14 +138,15 @@ The result does not depend on the order of the correspondences: they are sorted 
 score, then coordinates) before sampling, and the mask is returned in the caller's order.
 */
 CV_EXPORTS Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0,
-                                 OmniCamera& camera, int method = RANSAC, double prob = 0.999,
+                                 OmniCamera& camera, OmniEstimationMethod method = OMNI_RANSAC, double prob = 0.999,
                                  double threshold = THRESHOLD_AUTO, int maxIters = 10000, OutputArray mask = noArray(),
                                  const OmniEssentialParams& params = OmniEssentialParams());
 
 /** @overload
 @param info output: the noise scale of the correspondences and the threshold used (OmniEssentialInfo). */
 CV_EXPORTS Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0,
-                                 OmniCamera& camera, OmniEssentialInfo& info, int method = RANSAC, double prob = 0.999,
+                                 OmniCamera& camera, OmniEssentialInfo& info, OmniEstimationMethod method = OMNI_RANSAC,
+                                 double prob = 0.999,
                                  double threshold = THRESHOLD_AUTO, int maxIters = 10000, OutputArray mask = noArray(),
                                  const OmniEssentialParams& params = OmniEssentialParams());
 

@@ -14,7 +14,7 @@ namespace omni {
 //! @{
 
 //! The motion models that selectOmniMotion compares.
-enum OmniMotion {
+enum OmniMotion : int {
     /** The essential matrix explains the correspondences best: the scene has depth and the camera translated
     enough for it to show (the translation direction is observable). */
     OMNI_MOTION_GENERAL = 0,
@@ -31,7 +31,7 @@ enum OmniMotion {
 
 /** @brief The result of selectOmniMotion: the chosen model, the three scores, and the two degenerate models. */
 struct CV_EXPORTS OmniMotionSelection {
-    int motion = OMNI_MOTION_GENERAL; //!< the OmniMotion chosen (see selectOmniMotion)
+    OmniMotion motion = OMNI_MOTION_GENERAL; //!< the motion chosen (see selectOmniMotion)
     double gricE = 0;  //!< GRIC of the essential matrix (lower is better)
     double gricH = 0;  //!< GRIC of the homography of the rays
     double gricR = 0;  //!< GRIC of the rotation

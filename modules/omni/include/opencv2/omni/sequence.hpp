@@ -18,17 +18,17 @@ namespace omni {
 //! @{
 
 /** @brief The paper's three approaches to a sequence of one camera (section 5, figures 7 and 8). */
-enum SequenceApproach {
+enum SequenceApproach : int {
     /** (1) a, b and E estimated for every pair independently by the least-squares QEP (findOmniEssential with
-    LEAST_SQUARES); every pair keeps its own lens (figure 8a). The paper uses all correspondences; here they pass
-    an outlier pre-test first (the inliers of findOmniEssential with RANSAC): over gross outliers the
+    OMNI_LEAST_SQUARES); every pair keeps its own lens (figure 8a). The paper uses all correspondences; here they pass
+    an outlier pre-test first (the inliers of findOmniEssential with OMNI_RANSAC): over gross outliers the
     least-squares lens is meaningless. */
     SEQUENCE_PER_PAIR = 1,
     /** (2) one lens \f$\hat a, \hat b\f$, the medians of the per-pair estimates of (1); then E for every pair by
     least squares over its pre-tested correspondences, as rays of that common lens (figure 8b). */
     SEQUENCE_MEDIAN = 2,
     /** (3) as (2), but the per-pair lens comes from the 9-point then 15-point RANSAC (findOmniEssential with
-    RANSAC), and E of every pair with the common lens is estimated robustly (8-point RANSAC on the rays,
+    OMNI_RANSAC), and E of every pair with the common lens is estimated robustly (8-point RANSAC on the rays,
     Oliensis error); the paper's best (figure 8c). */
     SEQUENCE_MEDIAN_RANSAC = 3
 };
@@ -62,7 +62,7 @@ struct CV_EXPORTS SequencePair {
     /** the OmniMotion of the pair by selectOmniMotion (GRIC). OMNI_MOTION_ROTATION: no parallax above the noise, R is
     the rotation model's and chainRelativePoses does not move the centre over the pair; OMNI_MOTION_PLANAR: E's
     motion is kept, although a planar scene leaves it ambiguous */
-    int motion = OMNI_MOTION_GENERAL;
+    OmniMotion motion = OMNI_MOTION_GENERAL;
     /** N x 1 CV_8U, 1 for the correspondences that are inliers of E and pass cheirality (for a rotation: the
     inliers of E, cheirality needs a baseline) */
     Mat mask;
@@ -71,7 +71,7 @@ struct CV_EXPORTS SequencePair {
 
 /** @brief The calibration of a sequence: one camera, the pairwise motions, and the trajectory. */
 struct CV_EXPORTS SequenceCalibration {
-    int approach = SEQUENCE_MEDIAN_RANSAC; //!< the SequenceApproach that produced it
+    SequenceApproach approach = SEQUENCE_MEDIAN_RANSAC; //!< the approach that produced it
     /** The common camera: for (2) and (3) the median lens; for (1) the median too, although every pair's motion
     was computed with that pair's own lens. fov is the view angle at radius of that lens. */
     OmniCamera camera;
@@ -121,7 +121,7 @@ fails, cv::Exception is thrown. Empty input, different numbers of arrays, differ
 non-finite coordinates or bad pair indices throw cv::Exception saying which. */
 CV_EXPORTS SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
                                                  const OmniCamera& camera0,
-                                                 int approach = SEQUENCE_MEDIAN_RANSAC,
+                                                 SequenceApproach approach = SEQUENCE_MEDIAN_RANSAC,
                                                  InputArray pairFrames = noArray(),
                                                  const SequenceParams& params = SequenceParams());
 
@@ -131,13 +131,14 @@ the inliers. The pixel threshold is converted to an angle per correspondence wit
 theta(r) of the camera.
 @param points1, points2 N x 2 pixels, N >= 8.
 @param camera the calibrated camera.
-@param method RANSAC or LEAST_SQUARES (all correspondences).
+@param method OMNI_RANSAC or OMNI_LEAST_SQUARES (all correspondences).
 @param prob, threshold, maxIters as in findOmniEssential.
-@param mask optional output N x 1 CV_8U inliers (for LEAST_SQUARES: those within the threshold).
+@param mask optional output N x 1 CV_8U inliers (for OMNI_LEAST_SQUARES: those within the threshold).
 @param seed seed of the sampler.
 @return the 3x3 CV_64F essential matrix, q' E p = 0; empty when no model was found. */
 CV_EXPORTS Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCamera& camera,
-                                     int method = RANSAC, double prob = 0.999, double threshold = 1.0,
+                                     OmniEstimationMethod method = OMNI_RANSAC, double prob = 0.999,
+                                     double threshold = 1.0,
                                      int maxIters = 10000, OutputArray mask = noArray(), uint64_t seed = 0);
 
 //! @}
