@@ -25,7 +25,7 @@ test: build
 	PYTHONPATH=$(abspath $(BUILD))/python $(PY) -m pytest -q python/tests tests
 	@$(MAKE) --no-print-directory test-hardening
 
-# Issue 6: ASan+UBSan build + ctest (build-asan) and bounded libFuzzer runs (build-fuzz, clang); see the script.
+# ASan+UBSan build + ctest (build-asan) and bounded libFuzzer runs (build-fuzz, clang); see the script.
 test-hardening: setup
 	JOBS=$(JOBS) bash scripts/ci_hardening.sh
 

@@ -3,7 +3,7 @@
 a division lens by cvomni.exportCamera (convertCamera's least-squares fit of the rays over the view field, then the
 file read back and its rays compared with the lens's over the view field, up to the angle the format's tool maps).
 
-Lenses: the issue's 183-degree division lens with b R^2 = -0.14 (1280 x 960, radius 470 px) and the demo's lens
+Lenses: a harder 183-degree division lens with b R^2 = -0.14 (1280 x 960, radius 470 px) and the demo's lens
 (samples/demo.py: 512 x 512, 183 degrees, b = -1 in the paper's units, radius 0.48 x 512 px).
 
     PYTHONPATH=build/python .venv/bin/python scripts/bench_interop.py [--markdown]
@@ -17,7 +17,7 @@ from pathlib import Path
 import cvomni
 
 
-def issue_lens():
+def hard_lens():
     radius, scale = 470.0, 1000.0
     cam = cvomni.OmniCamera.fromFieldOfView(center=(640.5, 480.25), radius=radius, fov=183.0,
                                             b=-0.14 / (radius / scale) ** 2, scale=scale)
@@ -49,7 +49,7 @@ def main():
     ap.add_argument("--markdown", action="store_true", help="print markdown tables")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:
-        for name, cam in (("issue lens (183 deg, b R^2 = -0.14)", issue_lens()),
+        for name, cam in (("hard lens (183 deg, b R^2 = -0.14)", hard_lens()),
                           ("demo lens (183 deg, b = -1, 512 px)", demo_lens())):
             bR2 = cam.b * (cam.radius / cam.scale) ** 2
             print(f"\n{name}: b R^2 = {bR2:.4f}, view field {cam.fov / 2:.2f} deg off axis")

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Scale of cvomni (issue 6): time and peak memory of findOmniEssential on 12 500 .. 100 000 correspondences and
+"""Scale of cvomni: time and peak memory of findOmniEssential on 12 500 .. 100 000 correspondences and
 of detectViewField / undistortImage on 1024 .. 4096 px images. Each measurement runs in a fresh Python process,
 which reports its own CPU time, wall time, resident memory before the call and peak resident memory (ru_maxrss,
 reset to the current RSS just before the call) after it, so the figures do not mix.

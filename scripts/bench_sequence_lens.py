@@ -1,4 +1,4 @@
-"""The many-view lens over many sequences of the noise benchmark's main setting (issue 5's 10-view target), next to
+"""The many-view lens over many sequences of the noise benchmark's main setting (the 10-view accuracy target), next to
 its floor, and the bundle adjustment's own standard deviations against the errors it makes.
 
 `python -m cvomni.bench noise` gives the 10-view lens error as the median of 5 trials; that median moves by a few

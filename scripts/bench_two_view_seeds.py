@@ -1,4 +1,4 @@
-"""The refined two-view estimate on the noise benchmark's data, over RANSAC seeds (issue 5's two-view targets).
+"""The refined two-view estimate on the noise benchmark's data, over RANSAC seeds (the two-view accuracy targets).
 
 `python -m cvomni.bench noise` gives one number per setting: the median over 5 trials of the median over the 9
 pairs of a trial, each pair estimated with one RANSAC seed. At 1 px noise that number moves with the seeds (the

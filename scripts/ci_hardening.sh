@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Hardening checks of cvomni (issue 6), run by `make test-hardening` (and so by `make test` and .ci/run):
+# Hardening checks of cvomni, run by `make test-hardening` (and so by `make test` and .ci/run):
 #  1. an AddressSanitizer + UndefinedBehaviorSanitizer build (GCC, -DCVOMNI_SANITIZE=ON) of the library, the
 #     renderer, omni_calibrate and their C++ tests, and ctest in it;
 #  2. the libFuzzer harnesses (clang 14, -DCVOMNI_FUZZ=ON): each replays its seed corpus and regressions/, then

@@ -14,7 +14,7 @@ import pytest
 import cvomni
 from cvomni.calibrate import find_executable, load_json
 
-# The turntable of issue 4's end-to-end bound: a 183-degree division lens (b != 0), 6 frames 10 degrees apart,
+# The turntable of the end-to-end bound: a 183-degree division lens (b != 0), 6 frames 10 degrees apart,
 # small and quick (448 px, 2 samples per pixel: about 1 s of rendering per frame on two cores).
 TURNTABLE = dict(frames=6, step=10.0, size=448, fov=183.0, b=-1.0, spp=2, seed=0)
 

@@ -1,4 +1,4 @@
-"""omni_calibrate on long sequences (issue 25, item 2): --video FILE and --images DIR --keyframe-step DEG choose
+"""omni_calibrate on long sequences: --video FILE and --images DIR --keyframe-step DEG choose
 keyframes by the displacement of tracked points on the sphere, match them (up to --max-gap apart, and loop-closure
 pairs), and calibrate from the keyframes alone. A rendered turntable of 60 frames at 1 degree per frame (a 30 fps
 video turning 30 degrees a second), small (320 px, 1 sample per pixel) so that the render takes about 20 s."""

@@ -1,6 +1,6 @@
 """`make demo` (samples/demo.py), the README's first command: render a turntable, calibrate it from the images, print
 the estimate against the truth. Run here smaller than the demo's default (5 frames of 384 px instead of 8 of 512)
-and held to issue 4's bound on the lens (1 degree of ray angle over the view field)."""
+and held to the end-to-end bound on the lens (1 degree of ray angle over the view field)."""
 
 import re
 import subprocess
@@ -24,7 +24,7 @@ def test_the_demo_calibrates_its_turntable(omni_render, tmp_path):
 def test_the_realistic_demo_calibrates_its_clipped_jpeg_turntable(omni_render, tmp_path):
     """samples/demo.py --realistic: the realistic preset (photographs, JPEG 85, vignetting, sensor noise, the
     190-degree circle clipped by a 4:3 sensor), small (5 frames 512 x 384), calibrated from the images alone and held
-    to issue 4's bound of 1 degree (measured 0.70 max; 5.7 on the demo's radial turntable, docs/benchmarks.md)."""
+    to the end-to-end bound of 1 degree (measured 0.70 max; 5.7 on the demo's radial turntable, docs/benchmarks.md)."""
     demo = SAMPLES / "demo.py"
     proc = subprocess.run([sys.executable, str(demo), "--build", str(build_folder()), "--out", str(tmp_path / "demo"),
                            "--frames", "5", "--size", "512", "--realistic"],

@@ -1,6 +1,6 @@
 """End to end: rendered fisheye images -> omni_calibrate -> calib.json, against the renderer's ground truth.
 
-Issue 4's bounds on a 183-degree turntable of 6 frames: the camera within 1 degree of ray angle over the whole
+The end-to-end bounds on a 183-degree turntable of 6 frames: the camera within 1 degree of ray angle over the whole
 view field, the relative rotations within 0.5 degree; the view field (detected from the images, median over the
 frames) within 0.5 px in the centre and 0.5 % in the radius. The images only: omni_calibrate gets the folder and
 the nominal field of view, nothing from ground_truth.json."""
@@ -81,7 +81,7 @@ def test_relative_rotations_within_half_a_degree(calibrated):
 
 
 def test_translation_directions(calibrated):
-    # Not a bound of the issue: the direction of a 3.5 cm step (turntable radius 0.2 m, 10 degrees) seen in a
+    # Not one of the end-to-end bounds: the direction of a 3.5 cm step (turntable radius 0.2 m, 10 degrees) seen in a
     # room of a few metres. Measured with the bundle adjustment's noise-adapted last pass on ten renders (6 and 8
     # frames, seeds 0-4): 0.1-2.6 degrees (this render: at most 1.1); before it (the 3 px threshold) up to 8.7.
     for e in pair_errors(calibrated["calib"], calibrated["gt"]):
@@ -177,7 +177,7 @@ def test_the_pair_sample_reports_its_lens_and_uncertainty(turntable, omni_calibr
 
 def test_the_sequence_sample_reports_lens_and_trajectory(turntable):
     # samples/calibrate_sequence.py, the Python program a user copies from: the images in, the lens, one line per
-    # frame of the trajectory, and (next to a ground_truth.json) the errors, within issue 4's 1 degree.
+    # frame of the trajectory, and (next to a ground_truth.json) the errors, within the end-to-end bound of 1 degree.
     sample = SAMPLES / "calibrate_sequence.py"
     proc = subprocess.run([sys.executable, str(sample), str(turntable / "images"), "--fov", str(TURNTABLE["fov"])],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
@@ -194,7 +194,7 @@ def test_the_sequence_sample_reports_lens_and_trajectory(turntable):
 def test_guided_matching_is_the_default_and_can_be_turned_off(calibrated, omni_calibrate, tmp_path):
     # The pair stage matches again under a first estimate per pair (guidedMatchFeatures) and says so; with
     # --no-guided-matching (and --no-root-sift: plain SIFT, the matching before) it does not, and still calibrates.
-    # Both within issue 4's bound of 1 degree of ray angle over the view field.
+    # Both within the end-to-end bound of 1 degree of ray angle over the view field.
     runs = {}
     for name, flags in (("guided", []), ("plain", ["--no-guided-matching", "--no-root-sift"])):
         out = tmp_path / f"{name}.json"
@@ -222,7 +222,7 @@ def test_guided_matching_is_the_default_and_can_be_turned_off(calibrated, omni_c
 def test_lens_models_other_than_division(calibrated, turntable, omni_calibrate, tmp_path):
     # --lens-model radial_poly: its principal point is relative to the image centre, so the adjustment needs the
     # image size (it failed without it: "radial_poly needs the image size"). The lens is adjusted in the model (the
-    # summary line prints its parameters) and stays within issue 4's degree of the rendered division lens.
+    # summary line prints its parameters) and stays within the end-to-end bound's degree of the rendered division lens.
     import cvomni
 
     out = tmp_path / "calib_rp.json"

@@ -6,7 +6,7 @@ Measure: normalised cross-correlation (NCC) of the grey values over the valid re
 has image content, a band of 4 px at its boundary excluded). The two images differ by resampling (bilinear from a
 fisheye whose pixels are coarser than the perspective view's), by the renderers' own sampling, and by the lens
 estimate. Bounds: with the estimated lens NCC > 0.8 (perspective) and > 0.85 (panorama): about what a lens within
-issue 4's 1 degree gives (1 degree is 3-6 px at the rim of the 100-degree view). With the true lens
+the end-to-end bound of 1 degree gives (1 degree is 3-6 px at the rim of the 100-degree view). With the true lens
 (cvomni.undistortImage) NCC > 0.95 and > 0.9 (measured 0.962 and 0.988), and the control: the same view shifted
 by 4 px falls below the bound, so the bound does detect a misplaced view. samples/undistort.py (numpy, from
 calib.json) is held to the same bounds (measured 0.960 and 0.986; turned by 3 degrees its perspective view gave

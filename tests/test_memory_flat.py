@@ -1,4 +1,4 @@
-"""Memory of omni_calibrate on long sequences (issue 6): it keeps the features of every frame, not its pixels, so its
+"""Memory of omni_calibrate on long sequences: it keeps the features of every frame, not its pixels, so its
 peak resident memory grows with the number of frames by the features only.
 
 One rendered turntable of 1024 x 1024 colour images (3 MB of pixels each) is calibrated from its first 3 frames and

@@ -20,7 +20,7 @@ TOL = 0.005  # degrees on top of the reported error
 
 @pytest.fixture
 def lens():
-    """The issue's 183-degree division lens, b R^2 = -0.14, a full circle in a 4:3 image."""
+    """A harder 183-degree division lens, b R^2 = -0.14, a full circle in a 4:3 image."""
     radius, scale = 470.0, 1000.0
     b = -0.14 / (radius / scale) ** 2
     cam = cvomni.OmniCamera.fromFieldOfView(center=(640.5, 480.25), radius=radius, fov=183.0, b=b, scale=scale)

@@ -1,4 +1,4 @@
-"""Scale (issue 6): 100 000 correspondences and 4096 x 4096 images work, with memory bounded and CPU time that
+"""Scale: 100 000 correspondences and 4096 x 4096 images work, with memory bounded and CPU time that
 grows linearly. A cheap version of scripts/bench_scale.py (which prints the full table); each measurement runs in
 a fresh process that reports its own CPU time and peak resident memory."""
 

@@ -1,5 +1,5 @@
-"""Accuracy vs pixel noise, vs outlier ratio and (two views) vs rotation on synthetic correspondences (issue 5,
-"Benchmarks").
+"""Accuracy vs pixel noise, vs outlier ratio and (two views) vs rotation on synthetic correspondences
+(the tables of docs/benchmarks.md).
 
 A 183-degree division lens (radius 480 px, b R^2 = -0.1) moved like a hand-held camera: its centre on a circle
 (radius 1.5 m, 10 degrees a frame: 0.26 m between consecutive centres), the optical axis horizontal and radial
@@ -68,7 +68,7 @@ CIRCLE_RADIUS = 1.5           # m: consecutive optical centres 0.26 m apart (10 
 ROTATIONS = (5.0, 10.0, 20.0, 40.0)  # degrees: the rotation sweep of independent two-view pairs
 TWO_VIEW_METHODS = ("paper", "refined", "refined-fov-prior", "gold-standard")
 TWO_VIEW_BASELINE = 0.26      # m, as between consecutive views of the sequence
-TWO_VIEW_NOISE, TWO_VIEW_OUTLIERS = 1.0, 0.30  # the rotation sweep's setting (issue 5's target)
+TWO_VIEW_NOISE, TWO_VIEW_OUTLIERS = 1.0, 0.30  # the rotation sweep's setting (the accuracy target's)
 TWO_VIEW_PAIRS = 40           # independent pairs per trial of the rotation sweep (a pair costs ~0.1 s)
 
 
@@ -432,7 +432,7 @@ def write_report(out: Path, rows, trials, frames, total, command) -> Path:
              f"keeps its features; {trials} trial(s) per setting (fixed seeds), each the median over its "
              f"{frames - 1} pairs; the table gives the median over trials. Noise sweep at "
              f"{100 * NOISE_SWEEP_OUTLIERS:g} % outliers, outlier sweep at {OUTLIER_SWEEP_NOISE:g} px noise "
-             "(both pass through issue 5's target setting, 1 px and 30 %). Inlier threshold max(1 px, 3 sigma) "
+             "(both pass through the accuracy target's setting, 1 px and 30 %). Inlier threshold max(1 px, 3 sigma) "
              "for every method. Ray-angle error: max over the view "
              f"field; refined-fov-prior: refined with the field-of-view prior (fovPriorSigma={FOV_PRIOR_SIGMA:g} "
              "degree about the true view angle, as omni_calibrate's default --fov-sigma); many-view: bundle adjustment of the sequence (images only, no field-of-view prior); "

@@ -1,4 +1,4 @@
-"""Speed benchmark (issue 5): findOmniEssential next to OpenCV's and PoseLib's calibrated essential-matrix estimators.
+"""Speed benchmark: findOmniEssential next to OpenCV's and PoseLib's calibrated essential-matrix estimators.
 
 python -m cvomni.bench speed [--runs 9] [--n 1000] [--outliers 0.3] [--noise 0.5] [--threshold 1.5]
 
