@@ -1,6 +1,6 @@
 // omni_calibrate: from a folder of fisheye images of a rigid scene to a calibrated omnidirectional camera, the
 // pairwise motions and the trajectory (Micusik and Pajdla, CVPR 2003: algorithm of section 4, sequences of
-// section 5), written as calib.json in the format of the contract (shared/design/architecture.md):
+// section 5), written as calib.json:
 //
 //   {"camera": {"a", "b", "scale", "center", "radius", "fov_deg"},
 //    "pairs":  [{"i", "j", "R", "t", "inliers"}],            X_j = R X_i + t, |t| = 1

@@ -213,7 +213,7 @@ int main(int argc, char** argv)
     for (int k : byUsac)
         std::printf("%5d %8.2f %9.3f %9.3f %8.2f %9.3f %9.3f %8.2f\n", k, omniRefine.cpu[k], omniRefine.rot[k],
                     omniRefine.tra[k], cvUsac.cpu[k], cvUsac.rot[k], cvUsac.tra[k], omniRefine.cpu[k] / cvUsac.cpu[k]);
-    std::printf("\n(x USAC: time relative to cv::findEssentialMat USAC_DEFAULT; the target of issue 5 is <= 1 for "
+    std::printf("\n(x USAC: time relative to cv::findEssentialMat USAC_DEFAULT; the speed target is <= 1 for "
                 "findOmniEssential)\n");
     return 0;
 }

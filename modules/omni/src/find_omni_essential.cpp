@@ -1,6 +1,6 @@
 // findOmniEssential: the algorithm of section 4 of Micusik and Pajdla (CVPR 2003). A 9-point RANSAC of the
 // one-parameter lens with the field-of-view prior as the pre-test, a 15-point RANSAC of the two-parameter lens on
-// its inliers, the re-linearised least-squares estimate from all inliers, and (beyond the paper, issue 5) the
+// its inliers, the re-linearised least-squares estimate from all inliers, and (beyond the paper) the
 // Levenberg-Marquardt refinement of (a, b, R, t), also used as the local optimisation of the robust loops.
 #include "opencv2/omni/essential.hpp"
 #include "division_model.hpp"

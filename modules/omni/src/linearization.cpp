@@ -1,6 +1,7 @@
 // The linearised ray of eq. (7) and the rows of D1, D2, D3 of eq. (8) (Micusik and Pajdla, CVPR 2003), for the
 // two-parameter lens (15 unknowns h) and the one-parameter lens with the field-of-view prior (9 unknowns F).
-// The table after eq. (8) was lost in the text; it is re-derived in ../shared/paper/notes.md.
+// The table after eq. (8) is missing from the published text: the rows here are derived again by expanding
+// q' F p with the linearised rays (linearization.hpp writes them out).
 #include "linearization.hpp"
 #include "epipolar_residual.hpp"
 

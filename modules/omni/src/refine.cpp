@@ -1,4 +1,4 @@
-// Levenberg-Marquardt refinement of (a, b, R, t) on the inliers, with inlier re-selection (issue 5 item 1).
+// Levenberg-Marquardt refinement of (a, b, R, t) on the inliers, with inlier re-selection.
 // The residual is the pixel epipolar residual of epipolar_residual.hpp with its analytic gradient: the robust
 // loop scores exactly what is minimised here.
 #include "refine.hpp"

@@ -1,4 +1,4 @@
-// Non-linear refinement of the lens (a, b) and the relative pose (R, t) on the inliers (issue 5 item 1): the
+// Non-linear refinement of the lens (a, b) and the relative pose (R, t) on the inliers: the
 // paper's estimate is "a starting point for a bundle adjustment"; this is the two-view version of it.
 #ifndef OMNI_SRC_REFINE_HPP
 #define OMNI_SRC_REFINE_HPP

@@ -1,5 +1,6 @@
 // Re-linearisation (Micusik and Pajdla, CVPR 2003, eq. 7 expanded at the current estimate): one linearisation
-// at (a0, 0) leaves a bias even on noise-free data (../shared/paper/notes.md); expanding again at the estimate
+// at (a0, 0) leaves a bias even on noise-free data (the true lens is away from the expansion point, where
+// the linearised ray is not exact); expanding again at the estimate
 // and solving again converges to the exact model, since the linearised ray is exact at its expansion point and
 // the true lens is then an exact eigenvalue of the QEP.
 #include "lens_solvers.hpp"

@@ -1,5 +1,5 @@
 // Bundle adjustment of many views of one omnidirectional camera: tracks, exactness on noise-free data, the
-// accuracy target of issue 5 (10 views, 183 degrees, 1 px noise, 30 % outliers: ray-angle error <= 0.1 deg)
+// many-view accuracy target (10 views, 183 degrees, 1 px noise, 30 % outliers: ray-angle error <= 0.1 deg)
 // next to the oracle that is given the true lens, rays past 90 degrees, the lens's standard deviations against its
 // errors, and bad input.
 #include "expect_error.hpp"
@@ -204,7 +204,7 @@ struct TargetRun {
     int inliers, observations;
 };
 
-/** Issue 5's sequence: 10 views, 183 degrees, 1 px noise, 30 % outliers, general motion, from a perturbed truth.
+/** The many-view target's sequence: 10 views, 183 degrees, 1 px noise, 30 % outliers, general motion, from a perturbed truth.
 trueMasks: tracks from the true-inlier matches only (what a perfect pairwise RANSAC keeps); otherwise from all
 matches, the outliers inside the tracks. */
 TargetRun runTarget(bool trueMasks)

@@ -1,6 +1,6 @@
 // Tests of findOmniEssential on synthetic two-view data (omni_synthetic.hpp, fixed seeds): exactness on
-// noise-free data of several lenses, the accuracy targets of issue 2 (0.5 px, 30 % outliers) and issue 5
-// (1 px, 30 % outliers, medians over trials), the refinement against the paper's estimate, the methods,
+// noise-free data of several lenses, the accuracy targets at 0.5 px and at
+// 1 px noise (30 % outliers, medians over trials), the refinement against the paper's estimate, the methods,
 // reproducibility, PROSAC, and the checks of bad input.
 #include "expect_error.hpp"
 #include "find_omni_essential.hpp"
@@ -138,11 +138,11 @@ TEST(FindOmniEssential, NoiseFreeDataWithOutliersGivesTheBestScoreNearTheTruth)
         }
 }
 
-TEST(FindOmniEssential, Issue2TargetsAtHalfPixelNoiseAndThirtyPercentOutliers)
+TEST(FindOmniEssential, TargetsAtHalfPixelNoiseAndThirtyPercentOutliers)
 {
     // 300 correspondences, 0.5 px noise, 30 % outliers, threshold 1 px, medians over 9 trials: ray-angle error
     // (median over the view field) < 2 deg, R < 0.5 deg, precision > 97 %, recall > 80 %, for the paper's estimate
-    // and the refined one. Medians, as issue 2 states them: the paper's estimate (no local optimisation) keeps the
+    // and the refined one. Medians, as the targets are stated: the paper's estimate (no local optimisation) keeps the
     // best minimal model, whose recall at a 1 px threshold spreads from 0.74 to 0.95 over seeds (40 trials: median
     // 0.85, 7 trials at or below 0.80).
     const int trials = 9;
@@ -160,7 +160,7 @@ TEST(FindOmniEssential, Issue2TargetsAtHalfPixelNoiseAndThirtyPercentOutliers)
             prec.push_back(r.precision);
             rec.push_back(r.recall);
         }
-        std::printf("[ issue 2, %s ] medians over %d trials: ray %.3f deg, R %.3f deg, precision %.3f, recall %.3f\n",
+        std::printf("[ 0.5 px, %s ] medians over %d trials: ray %.3f deg, R %.3f deg, precision %.3f, recall %.3f\n",
                     refine ? "refined" : "paper  ", trials, median(ray), median(rot), median(prec), median(rec));
         EXPECT_LT(median(ray), 2.0) << refine;
         EXPECT_LT(median(rot), 0.5) << refine;
@@ -169,10 +169,10 @@ TEST(FindOmniEssential, Issue2TargetsAtHalfPixelNoiseAndThirtyPercentOutliers)
     }
 }
 
-TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
+TEST(FindOmniEssential, TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
 {
     // 183 degrees, 300 correspondences, 1 px noise, 30 % outliers, threshold 3 px (3 sigma), medians over
-    // 9 trials. Targets of issue 5: ray-angle error over the view field (the largest over all radii)
+    // 9 trials. Targets: ray-angle error over the view field (the largest over all radii)
     // <= 0.5 deg, rotation <= 0.2 deg, translation direction <= 1 deg, precision >= 99 %, recall >= 95 %.
     std::vector<double> ray[2], rot[2], tra[2], prec[2], rec[2], oracleRot, oracleTra;
     const int trials = 9;
@@ -201,11 +201,11 @@ TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
         }
     }
     for (int refine = 0; refine < 2; ++refine)
-        std::printf("[ issue 5 ] %s: median ray-angle error (max over field) %.3f deg, rotation %.3f deg, "
+        std::printf("[ 1 px ] %s: median ray-angle error (max over field) %.3f deg, rotation %.3f deg, "
                     "translation %.3f deg, precision %.4f, recall %.4f\n",
                     refine ? "refined" : "paper  ", median(ray[refine]), median(rot[refine]), median(tra[refine]),
                     median(prec[refine]), median(rec[refine]));
-    std::printf("[ issue 5 ] oracle (true lens): rotation %.3f deg, translation %.3f deg\n", median(oracleRot),
+    std::printf("[ 1 px ] oracle (true lens): rotation %.3f deg, translation %.3f deg\n", median(oracleRot),
                 median(oracleTra));
     EXPECT_LE(median(ray[1]), 0.5);
     EXPECT_LE(median(rot[1]), 0.2);
@@ -220,7 +220,7 @@ TEST(FindOmniEssential, Issue5TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
 
 TEST(FindOmniEssential, FieldOfViewPriorPinsTheRim)
 {
-    // The data of the issue 5 test. Two views leave the scale of theta weakly observed, and the largest ray-angle
+    // The data of the 1 px targets test. Two views leave the scale of theta weakly observed, and the largest ray-angle
     // error is at the rim: the prior of camera0.fov (here the true view angle) pins it.
     std::vector<double> ray[3]; // no prior, 1 degree, exact
     const double sigmas[3] = {0.0, 1.0, -1.0};

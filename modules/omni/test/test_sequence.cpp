@@ -183,7 +183,7 @@ TEST(Sequence, RansacApproachWithNoiseAndOutliers)
 
 TEST(Sequence, BundleAdjustmentFromPairwiseEstimates)
 {
-    // Issue 5's target: 10 views, 183 degrees, 1 px noise, 30 % outliers -> ray-angle error <= 0.1 deg.
+    // The many-view accuracy target: 10 views, 183 degrees, 1 px noise, 30 % outliers -> ray-angle error <= 0.1 deg.
     // General motion: rotations about one axis only (the turntable) leave the scale of theta weakly observed.
     const Sequence s = makeSequence(Motion::General, 10, 1.0, 0.3, 24);
     const SequenceCalibration sc = medianRansac(s, 2.0);
@@ -208,7 +208,7 @@ TEST(Sequence, BundleAdjustmentFromPairwiseEstimates)
     // Better than the pairwise lens when that is off (it was 0.102 deg here, and the adjustment 0.48-0.58 x that over
     // the changes of the two-view estimator and the adjustment's last-pass threshold), or within 0.05 deg: since
     // the two-view estimate runs the 15-point search again and selects with cheirality, the median lens of this
-    // sequence is 0.039 deg off and the adjustment's 0.043 (the issue's bound is the line above).
+    // sequence is 0.039 deg off and the adjustment's 0.043 (the target's bound is the line above).
     EXPECT_LT(lensBA, std::max(0.75 * lens0, 0.05));
     EXPECT_LT(maxRot(ba.R_cw), e0.maxRotDeg);
     EXPECT_LT(maxRot(ba.R_cw), 1.5 * maxRot(oracle.R_cw) + 0.02);
@@ -334,7 +334,7 @@ TEST(Sequence, FieldOfViewPriorThatTheImagesContradictIsDropped)
 {
     // A lens specification 6 degrees off (a 1-degree prior): 10 views of a general motion pin the view angle to a
     // few hundredths of a degree, so the prior-data conflict is about 6 standard deviations and the images' own lens
-    // wins. Without the test the prior pulls the lens past issue 5's bound (measured 0.170 deg, fov 0.34 deg off;
+    // wins. Without the test the prior pulls the lens past the many-view bound (measured 0.170 deg, fov 0.34 deg off;
     // tested 0.008 deg). The right specification is kept.
     const Sequence s = makeSequence(Motion::General, 10, 1.0, 0.3, 24);
     const SequenceCalibration sc = medianRansac(s, 2.0);
@@ -356,7 +356,7 @@ TEST(Sequence, FieldOfViewPriorThatTheImagesContradictIsDropped)
     EXPECT_LT(rRight.fovPriorConflict, 3.0);
     EXPECT_TRUE(rWrong.fovPriorDropped);
     EXPECT_GT(rWrong.fovPriorConflict, 4.0);
-    EXPECT_LE(lensErrorDeg(rWrong.camera, s.camera), 0.1); // issue 5's many-view bound, as without a prior
+    EXPECT_LE(lensErrorDeg(rWrong.camera, s.camera), 0.1); // the many-view bound, as without a prior
     EXPECT_NEAR(rWrong.camera.fov, s.camera.fov, 0.3);
     EXPECT_FALSE(rUnchecked.fovPriorDropped);
     EXPECT_EQ(rUnchecked.fovPriorConflict, 0.0); // not tested

@@ -1,5 +1,5 @@
 // detectViewField on synthetic fisheye images made with the lens formulas written in synthetic_images.hpp.
-// Bounds from issue 4: centre within 0.5 px, radius within 0.5 %.
+// Bounds: centre within 0.5 px, radius within 0.5 % (what the end-to-end calibration needs of the field).
 #include "expect_error.hpp"
 #include "opencv2/omni/view_field.hpp"
 #include "synthetic_images.hpp"

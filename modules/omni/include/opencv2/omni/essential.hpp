@@ -79,10 +79,9 @@ struct CV_EXPORTS OmniEssentialParams {
     the rise of the cost and the noise of the residuals). When z exceeds fovPriorCheck (3: a right prior does that
     by chance 0.27 % of the time under Gaussian noise), camera0.fov is taken to be wrong and the estimate without
     the prior is returned; where the data hardly constrain the view angle, z stays small and the prior is kept.
-    Off by default because two views can prefer a wrong view angle with confidence: on a rendered 183-degree
-    turntable pair turned by 40 degrees (0.25 px of noise in the residuals) the test replaced the prior's estimate,
-    181.9 degrees, by the correspondences' own, 174.8. On many views it was right in every case measured
-    (BundleAdjustmentParams::fovPriorCheck is on by default). >= 0. */
+    Off by default because two views can prefer a wrong view angle with confidence, and the test would then drop a
+    right prior; many views pin the view angle, and there BundleAdjustmentParams::fovPriorCheck is on by default (docs/benchmarks.md, "When the view
+    angle you give is wrong"). >= 0. */
     double fovPriorCheck = 0;
 };
 
@@ -115,7 +114,8 @@ Stages. With refine = false (the paper's algorithm), or localOptimization = fals
 least-squares estimate from all inliers. With the defaults (refine and localOptimization on) the local
 optimisation inside the 9-point loop already fits the two-parameter lens (a, b) with R, t by Levenberg-Marquardt;
 the 15-point RANSAC (with local optimisation too) runs on its inliers as a second search of the lens, and the
-least-squares step is skipped (it changed no result of 1440 benchmark pairs). The final refinement and inlier
+least-squares step is skipped (the refinement that follows supersedes it; docs/benchmarks.md, "Stages of
+findOmniEssential"). The final refinement and inlier
 re-selection follow in both cases: with refine = true, least squares on the points within the threshold
 (re-selected until the set is stable; a point must also be in front of both cameras where its parallax decides
 it), then a leave-one-out test: an inlier whose residual under the fit without it (r / (1 - h), h its leverage)
@@ -130,7 +130,7 @@ below the cut); the cut then moves to 3 sigma and the estimate is repeated until
 is that cut, within [0.05, 50] pixels. The robust loop's first stage runs with a threshold of 8 pixels; its model's
 residuals give the first scale, with which the second stage and the refinement run; after each refinement the scale
 is estimated again from the refined model's residuals (corrected for the 7 parameters fitted) and the refinement is
-repeated with the new threshold while it moves by more than 5 % (at most twice more). This is a measured alternative
+repeated with the new threshold while it moves by more than 5 % (at most twice more). This is an alternative
 to MAGSAC++'s marginalisation over sigma (Barath et al., CVPR 2020) and to the a-contrario threshold of AC-RANSAC
 (Moisan et al., IPOL 2012): one extra pass over the residuals per estimate, inside the existing stages.
 
@@ -171,10 +171,9 @@ residuals of the inliers under camera and (R, t), as findOmniEssential's refinem
 \f$\Sigma_{ab} = \sigma^2 (H^{-1})_{ab}\f$, the pose marginalised, with the noise variance \f$\sigma^2\f$ their sum of
 squares over their number less the parameters (7; 6 with the exact prior). With fovPriorSigma > 0 (degrees, as
 OmniEssentialParams) the prior's information is added; < 0 (the view angle exact) the covariance is along the line
-of that prior. A first-order covariance sees only the local width of the cost's valley: on synthetic pairs the
-view-angle error is 1.2 (no outliers) to 1.5 (30 %) of fovStdDev in RMS (scripts/bench_two_view_lens_std.py), and
-where the valley curves (a small rotation about one axis, no prior) the estimate can be many deviations off
-(README).
+of that prior. A first-order covariance sees only the local width of the cost's valley: for two views it is
+somewhat optimistic, and where the valley curves (a small rotation about one axis, no prior) the estimate can be
+many deviations off (docs/benchmarks.md, "How sure the calibration is").
 */
 struct CV_EXPORTS OmniLensUncertainty {
     Matx22d lensCovariance;    //!< covariance of (a, b), paper's units; zero when undetermined

@@ -35,9 +35,7 @@ struct CV_EXPORTS OmniMinimalSolution {
 Every real root whose lens is valid over the view field (theta increasing up to the radius, theta <= pi) is a
 solution; its E is the 8-point estimate from the sample's rays under that lens, projected to the essential manifold
 (the linearised F is only as good as the linearisation). These are the hypotheses findOmniEssential draws in its
-two stages; no allocation in the solve, about 4 us (9 points) and 14 us (15 points) per call on a slow
-2-core machine (perf_lens_solvers); the whole call, with each solution's E and camera, 13-19 us and 22-25 us through
-the Python binding (python -m cvomni.bench speed).
+two stages. The solve allocates nothing (its time: docs/benchmarks.md, "Minimal solvers").
 @param points1, points2 exactly 9 or 15 correspondences in pixels (N x 2 or N x 1 two-channel, float or double).
 @param camera0 the centre, radius, field of view (the prior: theta(radius) = fov / 2) and scale, and the
 expansion point (a, b) of the linearisation (OmniCamera::fromViewField gives the paper's a0 = theta_m / R, b0 = 0).
