@@ -86,7 +86,7 @@ def test_python_m_cvomni_calibrate_runs_the_command(venv):
     # Its exit code is the command's: a bad command line is > 1, with the command's message.
     proc = subprocess.run([str(py), "-m", "cvomni.calibrate", "--no-such-flag"], stdout=subprocess.PIPE,
                           stderr=subprocess.STDOUT, text=True, timeout=60, env=clean_env(), cwd=venv)
-    assert proc.returncode > 1 and "no-such-flag" in proc.stdout, proc.stdout
+    assert proc.returncode > 1 and "Run with --help" in proc.stdout, proc.stdout
 
 
 def test_the_demo_runs_through_the_installed_commands(venv, tmp_path):

@@ -1066,8 +1066,8 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
         // Start at the prior's field of view: on the one-parameter line a = (1 + b R^2) theta_m / R with the given
         // b (the exact field of view stays on it). The first pass holds the lens and selects the inliers and
         // triangulates with it: a start a few degrees off (the pairwise median on a turntable) would leave the
-        // prior to pull the lens out of a valley of wrong points (measured on a 6-frame render: 176.7 instead of
-        // 183 degrees, RMS 0.36 px over 1054 observations, against 0.23 px over 2136 from the prior's start).
+        // prior to pull the lens out of a valley of wrong points, which it does not do (docs/benchmarks.md,
+        // "Choices in the code").
         const double R = camera.radius / camera.scale, thetaM = 0.5 * params.fovPrior * CV_PI / 180.0;
         s.lens[0] = (1.0 + s.lens[1] * R * R) * thetaM / R;
         if (!(s.lens[0] > 0))
@@ -1172,9 +1172,8 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
             if (factor == 1.0) {
                 // The last pass keeps the observations within 3 sigma of the noise the second pass's residuals
                 // show, when that is tighter than the threshold: matches a few pixels off are outliers for
-                // sub-pixel features, and least squares lets them bias the short steps of a turntable (measured on
-                // a 448 px rendered turntable with the true lens held: translation direction of one 3.5 cm step
-                // 8.6 deg with the 3 px threshold, 2.2 deg with the noise's). sigma: the median residual length
+                // sub-pixel features, and least squares lets them bias the short steps of a turntable
+                // (docs/benchmarks.md, "Choices in the code"). sigma: the median residual length
                 // over 1.1774 (the median of a 2D Gaussian error's length, the Rayleigh distribution), corrected
                 // for the fit (a track of L observations has 2L residuals and 3 point parameters: the residuals
                 // shrink by sqrt((2L - 3) / 2L) on average).
@@ -1352,8 +1351,8 @@ namespace {
 /** The adjustment in the target model from a camera of any model: the camera converted into it (convertCamera), then
 adjusted. ds goes through eucm: its xi, alpha and focal length trade against each other, and the ds lens nearest a
 division lens lies between the two basins real lenses fall in (xi near 0, and xi past its bound 1), where the
-adjustment stalls on the bound of xi (measured on a TUM-VI-like lens: 1.6 deg from the division lens, 0.055 deg
-through eucm). The adjusted eucm lens is close to the right basin (ds with xi = 0 is eucm with beta = 1). */
+adjustment stalls on the bound of xi (docs/benchmarks.md, "Choices in the code"). The adjusted eucm lens is close to
+the right basin (ds with xi = 0 is eucm with beta = 1). */
 BundleAdjustmentResult adjustAs(InputArray frameIds, InputArray trackIds, InputArray pixels, const OmniCamera& from,
                                 const std::string& target, const std::vector<Matx33d>& R_cw,
                                 const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
@@ -1578,8 +1577,8 @@ BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArr
     // Two starts: the sequence's estimate, and the prior's equidistant lens with the motions re-estimated with it.
     // Forward and U-shaped paths leave the pairwise lens unobservable (their epipolar lines are radial, and every
     // radial model keeps them), so their median lens can be far off and its motions with it; the adjustment from
-    // there stays in a wrong valley (measured on a rendered U-shape: ray-angle max 5.8 deg, RMS 0.50 px, against
-    // 0.10 deg, RMS 0.20 px from the equidistant start). The start whose result explains the observations better
+    // there stays in a wrong valley (docs/benchmarks.md, "Choices in the code"). The start whose result explains
+    // the observations better
     // (truncated squared error) wins. With the lens held (refineLens = false) only the first start is used.
     std::vector<SequenceStart> starts(1);
     starts[0].camera = initial.camera;

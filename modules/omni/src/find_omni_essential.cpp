@@ -764,13 +764,10 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         // With local optimisation the pre-test's models are already two-parameter estimates: its LO fits (a, b,
         // R, t) by Levenberg-Marquardt on the inliers, and the final refinement follows. The 15-point RANSAC still
         // searches the lens from its own samples of the pre-test's inliers, and now and then finds the basin that
-        // the pre-test's LO missed (a lens tens of degrees off at the rim that still explains ~93 % of the
-        // inliers): on the noise benchmark's data (scripts/bench_two_view_seeds.py --trials 40 --offsets 4, 1440
-        // pairs, 1 px) the mean ray-angle error fell by 0.103 +- 0.027 deg at 30 % outliers (46 pairs better by
-        // more than 1 deg, 7 worse), 0.035 +- 0.016 at 15 %, 0.065 +- 0.034 at 0 %, for about 0.7 ms of 1000
-        // points (perf_find_omni_essential). The least-squares QEP on all inliers changed none of those 1440
-        // pairs; with LO it is skipped (it runs for the paper's estimate, refine = false, and without the
-        // pre-test).
+        // the pre-test's LO missed (a lens tens of degrees off at the rim that still explains most of the
+        // inliers), which lowers the mean error at a small cost in time (docs/benchmarks.md, "Choices in the
+        // code"). The least-squares QEP on all inliers then changes nothing; with LO it is skipped (it runs for the
+        // paper's estimate, refine = false, and without the pre-test).
         const bool skipLeastSquares = params.pretest9 && useLo;
         if (twoStageable) {
             // Stage 2 on the stage-1 inliers (all points without the pre-test), linearised at the stage-1 lens.
@@ -796,8 +793,9 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                 RobustOptions ro2 = ro;
                 ro2.seed = params.seed + 1;
                 // Local optimisation in stage 2 too: the data are nearly all inliers, but a noisy 15-point model
-                // finds only ~89 % of them, and the adaptive count then wants ~40 samples; the first LO raises the
-                // best inlier ratio to the true one and the loop stops after ~5 (1000 points: 2.5 -> 1.5 ms CPU).
+                // finds only part of them, and the adaptive count then wants many samples; the first LO raises the
+                // best inlier ratio to the true one and the loop stops early (docs/benchmarks.md, "Choices in
+                // the code").
                 const bool lo2 = useLo;
                 ro2.localOptimization = lo2;
                 ro2.order = order2.empty() ? nullptr : order2.data();

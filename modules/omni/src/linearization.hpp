@@ -1,6 +1,7 @@
 // The linearisation of the omnidirectional ray (Micusik and Pajdla, CVPR 2003, eq. 7), the matrices D1, D2, D3 of
 // the quadratic eigenvalue problem (eq. 8) for both lens models, and re-linearisation. The rows are derived again
-// below from eq. (7), the paper's table of them being missing from its text. All quantities in the paper's units (centred image points divided by the scale).
+// below from eq. (7), the paper's table of them being missing from its text. All quantities in the paper's units
+// (centred image points divided by the scale).
 #ifndef OMNI_SRC_LINEARIZATION_HPP
 #define OMNI_SRC_LINEARIZATION_HPP
 

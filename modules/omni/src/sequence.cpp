@@ -153,8 +153,8 @@ Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCame
     if (p1.rows < 8)
         CV_Error(Error::StsBadArg, format("the essential matrix needs at least 8 correspondences (got %d)", p1.rows));
     if (method != OMNI_RANSAC && method != OMNI_LEAST_SQUARES)
-        CV_Error(Error::StsBadArg, format("method must be OMNI_RANSAC (%d) or OMNI_LEAST_SQUARES (%d) (got %d)", OMNI_RANSAC,
-                                          OMNI_LEAST_SQUARES, int(method)));
+        CV_Error(Error::StsBadArg, format("method must be OMNI_RANSAC (%d) or OMNI_LEAST_SQUARES (%d) (got %d)",
+                                          OMNI_RANSAC, OMNI_LEAST_SQUARES, int(method)));
     if (!(prob > 0 && prob < 1))
         CV_Error(Error::StsOutOfRange, format("prob must be in (0, 1) (got %g)", prob));
     if (!(threshold > 0 && std::isfinite(threshold)))
@@ -351,8 +351,8 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
             if (approach != SEQUENCE_MEDIAN_RANSAC && !pairE[k].empty()) {
                 // Approaches (1) and (2): the least-squares QEP over the pair's correspondences. The paper uses all
                 // of them; ours pass the outlier pre-test (the inliers of the robust estimate) first: over gross
-                // outliers the least-squares lens is meaningless (measured on noise-free synthetic pairs with 10 %
-                // outliers: 23-30 deg of ray-angle error; over the inliers: exact, and 0.3-1.1 deg at 0.5 px).
+                // outliers the least-squares lens is meaningless
+                // (docs/benchmarks.md, "Choices in the code").
                 std::vector<int> idx;
                 for (int n = 0; n < pairMask[k].rows; ++n)
                     if (pairMask[k].at<uchar>(n))

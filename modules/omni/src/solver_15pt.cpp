@@ -9,11 +9,9 @@
 //
 // Candidate extraction, for every real eigenvalue a with 0 < a < 10. "Real" has a loose tolerance,
 // |Im a| <= 0.1 max(1, |a|) (the real part is taken, once per pair): one linearisation away from the truth moves
-// the roots by the linearisation bias, and a root near the true a often splits into a complex pair. On noise-free
-// minimal samples of a 183-degree lens expanded at (theta_m / R, 0) this raised the fraction of samples whose
-// candidates re-linearise to the truth from 64-93 % to 69-100 % (b R^2 in [-0.3, 0.2]) for +0.3 candidates/solve
-// (measured with the eigenvalues of the 7 x 7 pencil; the pairs found now from the local minima of |det| keep those
-// fractions within 0.4 % in perf_lens_solvers, for up to 0.5 fewer candidates/solve).
+// the roots by the linearisation bias, and a root near the true a often splits into a complex pair; counting the
+// nearly real pairs finds the truth from more samples for a few more candidates per solve
+// (docs/benchmarks.md, "Choices in the code").
 // For every such a:
 // - b in one step, as the least-squares ratio of the six products of h over their factors,
 //     b = sum_i n_i d_i / sum_i d_i^2,  (n_i) = (bF13, bF23, bF31, bF32, bF33, b^2 F33),

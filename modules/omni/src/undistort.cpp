@@ -77,13 +77,14 @@ View makeView(int mode, Size size, InputArray R, double fov, InputArray K, const
         v.latSpan = v.lonSpan * size.height / size.width;
         if (!(v.latSpan <= CV_PI * (1 + 1e-12)))
             CV_Error(Error::StsBadSize,
-                     format("%s: UNDISTORT_EQUIRECTANGULAR latitude span fov * height / width = %g degrees exceeds 180 (use "
-                            "width >= 2 height for the whole sphere)", fn, v.latSpan * 180.0 / CV_PI));
+                     format("%s: UNDISTORT_EQUIRECTANGULAR latitude span fov * height / width = %g degrees exceeds "
+                            "180 (use width >= 2 height for the whole sphere)", fn, v.latSpan * 180.0 / CV_PI));
         break;
     }
     case UNDISTORT_CUBEMAP: {
         if (size.width % 4 != 0 || size.height % 3 != 0 || size.width / 4 != size.height / 3)
-            CV_Error(Error::StsBadSize, format("%s: a UNDISTORT_CUBEMAP view (horizontal cross) needs size (4 s, 3 s) (got %d x %d)",
+            CV_Error(Error::StsBadSize, format("%s: a UNDISTORT_CUBEMAP view (horizontal cross) needs size (4 s, 3 s) "
+                                               "(got %d x %d)",
                                                fn, size.width, size.height));
         v.face = size.width / 4;
         for (int k = 0; k < 6; ++k)
@@ -157,7 +158,8 @@ Rect cubemapFaceRect(CubemapFace face, Size size)
     if (face < 0 || face > 5)
         CV_Error(Error::StsOutOfRange, format("cubemap face must be in 0..5 (got %d)", face));
     if (size.width <= 0 || size.width % 4 != 0 || size.height % 3 != 0 || size.width / 4 != size.height / 3)
-        CV_Error(Error::StsBadSize, format("a UNDISTORT_CUBEMAP view (horizontal cross) needs size (4 s, 3 s) (got %d x %d)",
+        CV_Error(Error::StsBadSize, format("a UNDISTORT_CUBEMAP view (horizontal cross) needs size (4 s, 3 s) "
+                                           "(got %d x %d)",
                                            size.width, size.height));
     const int s = size.width / 4;
     return Rect(kFaceCell[face].x * s, kFaceCell[face].y * s, s, s);
@@ -273,8 +275,8 @@ void undistortImage(InputArray image, OutputArray undistorted, const OmniCamera&
     }
 }
 
-void undistortPoints(InputArray points, OutputArray undistorted, const OmniCamera& camera, UndistortMode mode, Size size,
-                     InputArray R, double fov, InputArray K, OutputArray mask)
+void undistortPoints(InputArray points, OutputArray undistorted, const OmniCamera& camera, UndistortMode mode,
+                     Size size, InputArray R, double fov, InputArray K, OutputArray mask)
 {
     camera.validate();
     const View v = makeView(mode, size, R, fov, K, "undistortPoints");

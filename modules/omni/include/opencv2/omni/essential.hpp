@@ -80,8 +80,8 @@ struct CV_EXPORTS OmniEssentialParams {
     by chance 0.27 % of the time under Gaussian noise), camera0.fov is taken to be wrong and the estimate without
     the prior is returned; where the data hardly constrain the view angle, z stays small and the prior is kept.
     Off by default because two views can prefer a wrong view angle with confidence, and the test would then drop a
-    right prior; many views pin the view angle, and there BundleAdjustmentParams::fovPriorCheck is on by default (docs/benchmarks.md, "When the view
-    angle you give is wrong"). >= 0. */
+    right prior; many views pin the view angle, and there BundleAdjustmentParams::fovPriorCheck is on by default
+    (docs/benchmarks.md, "When the view angle you give is wrong"). >= 0. */
     double fovPriorCheck = 0;
 };
 

@@ -44,7 +44,8 @@ enum UndistortMode : int {
     @endcode
     front looks along +z, right along +x, back along -z, left along -x, up along -y, down along +y (all after
     R); adjacent faces share their edges in the picture. The six empty cells are filled with the border
-    value. Face k is exactly the UNDISTORT_PERSPECTIVE view of size (s, s), fov 90, rotation cubemapFaceRotation(k) * R. */
+    value. Face k is exactly the UNDISTORT_PERSPECTIVE view of size (s, s), fov 90, rotation
+    cubemapFaceRotation(k) * R. */
     UNDISTORT_CUBEMAP = 3,
     PERSPECTIVE [[deprecated("use cv::omni::UNDISTORT_PERSPECTIVE")]] = UNDISTORT_PERSPECTIVE,
     EQUIRECTANGULAR [[deprecated("use cv::omni::UNDISTORT_EQUIRECTANGULAR")]] = UNDISTORT_EQUIRECTANGULAR,
@@ -69,8 +70,8 @@ CV_EXPORTS Matx33d cubemapFaceRotation(CubemapFace face);
 Throws cv::Exception when face is not a CubemapFace or the size is not (4s, 3s). */
 CV_EXPORTS Rect cubemapFaceRect(CubemapFace face, Size size);
 
-/** @brief The camera matrix of the default UNDISTORT_PERSPECTIVE view: f = (w/2) / tan(fov/2), principal point (w/2, h/2)
-in this project's pixel convention (OpenCV's integer-centre convention has (w-1)/2). */
+/** @brief The camera matrix of the default UNDISTORT_PERSPECTIVE view: f = (w/2) / tan(fov/2), principal point
+(w/2, h/2) in this project's pixel convention (OpenCV's integer-centre convention has (w-1)/2). */
 CV_EXPORTS Matx33d perspectiveCameraMatrix(Size size, double fov);
 
 /** @brief Computes the maps of an undistortion, for cv::remap.
@@ -115,7 +116,8 @@ borderValue; BORDER_REPLICATE, BORDER_REFLECT, BORDER_WRAP, BORDER_REFLECT_101 a
 cv::remap; any other value is an error.
 @param borderValue the fill value. */
 CV_EXPORTS void undistortImage(InputArray image, OutputArray undistorted, const OmniCamera& camera,
-                               UndistortMode mode, Size size, InputArray R = noArray(), double fov = 0, InputArray K = noArray(),
+                               UndistortMode mode, Size size, InputArray R = noArray(), double fov = 0,
+                               InputArray K = noArray(),
                                int interpolation = INTER_LINEAR, int borderMode = BORDER_CONSTANT,
                                const Scalar& borderValue = Scalar());
 
@@ -131,8 +133,8 @@ the view field.
 @param mask optional output N x 1 CV_8U, 1 where the point lies in the view field and its image inside the
 output image. */
 CV_EXPORTS void undistortPoints(InputArray points, OutputArray undistorted, const OmniCamera& camera,
-                                UndistortMode mode, Size size, InputArray R = noArray(), double fov = 0, InputArray K = noArray(),
-                                OutputArray mask = noArray());
+                                UndistortMode mode, Size size, InputArray R = noArray(), double fov = 0,
+                                InputArray K = noArray(), OutputArray mask = noArray());
 
 //! @}
 
