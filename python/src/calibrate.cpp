@@ -42,7 +42,7 @@ CalibrateImagesParams paramsFrom(const Options& o)
     p.fovSigma = o.fovSigma;
     p.fovCheck = o.fovCheck;
     p.lensModel = o.lensModel;
-    p.approach = o.approach;
+    p.approach = static_cast<cv::omni::SequenceApproach>(o.approach);
     p.bundle = o.bundle;
     p.seed = o.seed;
     p.threshold = o.threshold.value_or(cv::omni::THRESHOLD_AUTO);

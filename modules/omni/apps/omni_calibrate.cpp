@@ -312,8 +312,8 @@ void stageUndistortedViews(const Options& opt, const CalibrateImagesResult& res,
                    ") and an equirectangular (" + std::to_string(2 * s) + "x" + std::to_string(s) +
                    ") view of every image to " + opt.undistort);
     cv::Mat px, py, ex, ey;
-    cv::omni::initUndistortMap(res.camera, cv::omni::PERSPECTIVE, perspSize, px, py, cv::noArray(), 100.0);
-    cv::omni::initUndistortMap(res.camera, cv::omni::EQUIRECTANGULAR, equiSize, ex, ey);
+    cv::omni::initUndistortMap(res.camera, cv::omni::UNDISTORT_PERSPECTIVE, perspSize, px, py, cv::noArray(), 100.0);
+    cv::omni::initUndistortMap(res.camera, cv::omni::UNDISTORT_EQUIRECTANGULAR, equiSize, ex, ey);
     const std::pair<const char*, std::pair<cv::Mat*, cv::Mat*>> views[] = {{"perspective", {&px, &py}},
                                                                            {"equirect", {&ex, &ey}}};
     for (size_t k = 0; k < res.frames.size(); ++k) {
@@ -438,7 +438,7 @@ cv::omni::CalibrateImagesParams calibrationParams(const Options& opt)
     p.fovSigma = opt.fovSigma;
     p.fovCheck = opt.fovCheck;
     p.lensModel = opt.lensModel;
-    p.approach = opt.approach;
+    p.approach = static_cast<cv::omni::SequenceApproach>(opt.approach);
     p.bundle = opt.bundle;
     p.seed = opt.seed;
     p.threshold = opt.threshold;

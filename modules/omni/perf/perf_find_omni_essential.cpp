@@ -108,7 +108,7 @@ int main(int argc, char** argv)
             Mat E, mask;
             od::OmniEssentialStats st;
             Row& row = refine ? omniRefine : omniPaper;
-            const double ms = timeMs([&] { E = od::findOmniEssentialImpl(v.x1, v.x2, prior, est, cv::omni::RANSAC, 0.999, thr, 10000, mask, params, &st); }, row.cpu);
+            const double ms = timeMs([&] { E = od::findOmniEssentialImpl(v.x1, v.x2, prior, est, cv::omni::OMNI_RANSAC, 0.999, thr, 10000, mask, params, &st); }, row.cpu);
             row.ms.push_back(ms);
             if (refine) {
                 st9.push_back(st.ms9), stLo9.push_back(st.stage9.msLocalOptimization), st15.push_back(st.ms15), stLs.push_back(st.msLeastSquares);
@@ -216,7 +216,7 @@ int main(int argc, char** argv)
     for (int k : byUsac)
         std::printf("%5d %8.2f %9.3f %9.3f %8.2f %9.3f %9.3f %8.2f\n", k, omniRefine.cpu[k], omniRefine.rot[k],
                     omniRefine.tra[k], cvUsac.cpu[k], cvUsac.rot[k], cvUsac.tra[k], omniRefine.cpu[k] / cvUsac.cpu[k]);
-    std::printf("\n(x USAC: time relative to cv::findEssentialMat USAC_DEFAULT; the target of issue 5 is <= 1 for "
+    std::printf("\n(x USAC: time relative to cv::findEssentialMat USAC_DEFAULT; the speed target is <= 1 for "
                 "findOmniEssential)\n");
     return 0;
 }

@@ -1,6 +1,6 @@
 // findOmniEssential: the algorithm of section 4 of Micusik and Pajdla (CVPR 2003). A 9-point RANSAC of the
 // one-parameter lens with the field-of-view prior as the pre-test, a 15-point RANSAC of the two-parameter lens on
-// its inliers, the re-linearised least-squares estimate from all inliers, and (beyond the paper, issue 5) the
+// its inliers, the re-linearised least-squares estimate from all inliers, and (beyond the paper) the
 // Levenberg-Marquardt refinement of (a, b, R, t), also used as the local optimisation of the robust loops.
 #include "opencv2/omni/essential.hpp"
 #include "division_model.hpp"
@@ -548,10 +548,10 @@ bool leastSquaresLens(const Correspondences& c, const std::vector<int>& idx, Len
 
 void checkArguments(int method, double prob, double threshold, int maxIters, const OmniEssentialParams& params)
 {
-    if (method != RANSAC && method != LMEDS && method != LEAST_SQUARES)
+    if (method != OMNI_RANSAC && method != OMNI_LMEDS && method != OMNI_LEAST_SQUARES)
         CV_Error(Error::StsBadFlag,
-                 format("method must be RANSAC (%d), LMEDS (%d) or LEAST_SQUARES (%d) (got %d)", RANSAC, LMEDS,
-                        LEAST_SQUARES, method));
+                 format("method must be OMNI_RANSAC (%d), OMNI_LMEDS (%d) or OMNI_LEAST_SQUARES (%d) (got %d)",
+                        OMNI_RANSAC, OMNI_LMEDS, OMNI_LEAST_SQUARES, int(method)));
     if (!(prob > 0 && prob < 1))
         CV_Error(Error::StsOutOfRange, format("prob must be in (0, 1) (got %g)", prob));
     if (!(threshold >= 0 && std::isfinite(threshold)))
@@ -663,7 +663,7 @@ void testFovPrior(const Correspondences& c, const OmniEssentialParams& params, c
 } // namespace
 
 Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
-                          int method, double prob, double threshold, int maxIters, OutputArray mask,
+                          OmniEstimationMethod method, double prob, double threshold, int maxIters, OutputArray mask,
                           const OmniEssentialParams& params, OmniEssentialStats* statsOut)
 {
     checkArguments(method, prob, threshold, maxIters, params);
@@ -677,7 +677,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     pointPairArguments(points1, points2, p1in, p2in);
     const int n = p1in.rows;
     const bool twoStageable = n >= 15;
-    const int minimal = (method == LEAST_SQUARES || !params.pretest9) ? 15 : 9;
+    const int minimal = (method == OMNI_LEAST_SQUARES || !params.pretest9) ? 15 : 9;
     if (n < minimal)
         CV_Error(Error::StsBadArg,
                  format("findOmniEssential needs at least %d correspondences for this method (got %d)%s", minimal, n,
@@ -700,7 +700,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
 
     const Correspondences c = toModelUnits(p1, p2, prior);
     OmniEssentialStats stats;
-    const bool lmeds = method == LMEDS;
+    const bool lmeds = method == OMNI_LMEDS;
     double t2 = threshold * threshold;
     std::vector<double> buf;
 
@@ -735,7 +735,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     std::vector<uchar> inl;
     camera = camera0;
 
-    if (method == LEAST_SQUARES) {
+    if (method == OMNI_LEAST_SQUARES) {
         std::vector<int> all(n);
         std::iota(all.begin(), all.end(), 0);
         have = leastSquaresLens(c, all, model, std::max(params.relinearizeIters, 1), params.fovTolerance, false, t2,
@@ -774,13 +774,10 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
         // With local optimisation the pre-test's models are already two-parameter estimates: its LO fits (a, b,
         // R, t) by Levenberg-Marquardt on the inliers, and the final refinement follows. The 15-point RANSAC still
         // searches the lens from its own samples of the pre-test's inliers, and now and then finds the basin that
-        // the pre-test's LO missed (a lens tens of degrees off at the rim that still explains ~93 % of the
-        // inliers): on the noise benchmark's data (scripts/bench_two_view_seeds.py --trials 40 --offsets 4, 1440
-        // pairs, 1 px) the mean ray-angle error fell by 0.103 +- 0.027 deg at 30 % outliers (46 pairs better by
-        // more than 1 deg, 7 worse), 0.035 +- 0.016 at 15 %, 0.065 +- 0.034 at 0 %, for about 0.7 ms of 1000
-        // points (perf_find_omni_essential). The least-squares QEP on all inliers changed none of those 1440
-        // pairs; with LO it is skipped (it runs for the paper's estimate, refine = false, and without the
-        // pre-test).
+        // the pre-test's LO missed (a lens tens of degrees off at the rim that still explains most of the
+        // inliers), which lowers the mean error at a small cost in time (docs/benchmarks.md, "Choices in the
+        // code"). The least-squares QEP on all inliers then changes nothing; with LO it is skipped (it runs for the
+        // paper's estimate, refine = false, and without the pre-test).
         const bool skipLeastSquares = params.pretest9 && useLo;
         if (twoStageable) {
             // Stage 2 on the stage-1 inliers (all points without the pre-test), linearised at the stage-1 lens.
@@ -806,8 +803,9 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
                 RobustOptions ro2 = ro;
                 ro2.seed = params.seed + 1;
                 // Local optimisation in stage 2 too: the data are nearly all inliers, but a noisy 15-point model
-                // finds only ~89 % of them, and the adaptive count then wants ~40 samples; the first LO raises the
-                // best inlier ratio to the true one and the loop stops after ~5 (1000 points: 2.5 -> 1.5 ms CPU).
+                // finds only part of them, and the adaptive count then wants many samples; the first LO raises the
+                // best inlier ratio to the true one and the loop stops early (docs/benchmarks.md, "Choices in
+                // the code").
                 const bool lo2 = useLo;
                 ro2.localOptimization = lo2;
                 ro2.order = order2.empty() ? nullptr : order2.data();
@@ -967,7 +965,7 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
     const double threshold = options.threshold;
     if (!(threshold > 0))
         CV_Error(Error::StsOutOfRange, format("the known-lens estimate needs a positive threshold (got %g)", threshold));
-    checkArguments(RANSAC, options.prob, threshold, options.maxIters, OmniEssentialParams());
+    checkArguments(OMNI_RANSAC, options.prob, threshold, options.maxIters, OmniEssentialParams());
     camera.validate();
     requirePaperLens(camera, "the essential matrix of a known lens");
     Mat p1in, p2in;
@@ -1020,7 +1018,7 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
 } // namespace detail
 
 Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
-                      int method, double prob, double threshold, int maxIters, OutputArray mask,
+                      OmniEstimationMethod method, double prob, double threshold, int maxIters, OutputArray mask,
                       const OmniEssentialParams& params)
 {
     return detail::findOmniEssentialImpl(points1, points2, camera0, camera, method, prob, threshold, maxIters, mask,
@@ -1028,7 +1026,7 @@ Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& 
 }
 
 Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
-                      OmniEssentialInfo& info, int method, double prob, double threshold, int maxIters,
+                      OmniEssentialInfo& info, OmniEstimationMethod method, double prob, double threshold, int maxIters,
                       OutputArray mask, const OmniEssentialParams& params)
 {
     detail::OmniEssentialStats stats;

@@ -108,7 +108,7 @@ std::vector<Vec2i> pairFrameIndices(InputArray pairFrames, int numPairs)
 
 } // namespace detail
 
-Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,
+Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCamera& camera, OmniEstimationMethod method,
                           double prob, double threshold, int maxIters, OutputArray mask, uint64_t seed)
 {
     detail::RobustOptions ro;
@@ -170,7 +170,7 @@ std::vector<uchar> chainRelativePoses(const std::vector<SequencePair>& pairs, in
 }
 
 SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
-                                      const OmniCamera& camera0, int approach, InputArray pairFrames,
+                                      const OmniCamera& camera0, SequenceApproach approach, InputArray pairFrames,
                                       const SequenceParams& params)
 {
     std::vector<Mat> P1, P2;
@@ -207,13 +207,13 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         ep.seed = params.essential.seed + static_cast<uint64_t>(k);
         OmniEssentialInfo info;
         try {
-            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], info, RANSAC, params.prob,
+            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], info, OMNI_RANSAC, params.prob,
                                          params.threshold, params.maxIters, pairMask[k], ep);
             if (approach != SEQUENCE_MEDIAN_RANSAC && !pairE[k].empty()) {
                 // Approaches (1) and (2): the least-squares QEP over the pair's correspondences. The paper uses all
                 // of them; ours pass the outlier pre-test (the inliers of the robust estimate) first: over gross
-                // outliers the least-squares lens is meaningless (measured on noise-free synthetic pairs with 10 %
-                // outliers: 23-30 deg of ray-angle error; over the inliers: exact, and 0.3-1.1 deg at 0.5 px).
+                // outliers the least-squares lens is meaningless
+                // (docs/benchmarks.md, "Choices in the code").
                 std::vector<int> idx;
                 for (int n = 0; n < pairMask[k].rows; ++n)
                     if (pairMask[k].at<uchar>(n))
@@ -228,7 +228,7 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
                     }
                     Mat lsMask;
                     // The pair's own threshold (the robust estimate's, when estimated) for the refinement.
-                    pairE[k] = findOmniEssential(Q1[k], Q2[k], prior, pairCamera[k], LEAST_SQUARES, params.prob,
+                    pairE[k] = findOmniEssential(Q1[k], Q2[k], prior, pairCamera[k], OMNI_LEAST_SQUARES, params.prob,
                                                  info.threshold, params.maxIters, lsMask, ep);
                 }
             }
@@ -270,11 +270,11 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         Mat E = pairE[k], mask = pairMask[k];
         const OmniCamera& lens = approach == SEQUENCE_PER_PAIR ? pairCamera[k] : out.camera;
         if (approach == SEQUENCE_MEDIAN_RANSAC) {
-            E = findEssentialWithLens(P1[k], P2[k], lens, RANSAC, params.prob, thr, params.maxIters, mask,
+            E = findEssentialWithLens(P1[k], P2[k], lens, OMNI_RANSAC, params.prob, thr, params.maxIters, mask,
                                       params.essential.seed + static_cast<uint64_t>(k));
         } else if (approach == SEQUENCE_MEDIAN) {
             // E of the common lens by least squares over the pair's pre-tested correspondences.
-            E = findEssentialWithLens(Q1[k], Q2[k], lens, LEAST_SQUARES, params.prob, thr,
+            E = findEssentialWithLens(Q1[k], Q2[k], lens, OMNI_LEAST_SQUARES, params.prob, thr,
                                       params.maxIters, noArray(), params.essential.seed + static_cast<uint64_t>(k));
         }
         if (E.empty()) {

@@ -107,7 +107,7 @@ TEST(Sequence, ChainingIsExactOnNoiseFreeMotions)
 TEST(Sequence, ThreeApproachesNoiseFree)
 {
     const Sequence s = makeSequence(Motion::Turntable, 5, 0.0, 0.0, 22);
-    for (int approach : {SEQUENCE_PER_PAIR, SEQUENCE_MEDIAN, SEQUENCE_MEDIAN_RANSAC}) {
+    for (SequenceApproach approach : {SEQUENCE_PER_PAIR, SEQUENCE_MEDIAN, SEQUENCE_MEDIAN_RANSAC}) {
         const SequenceCalibration sc = calibrateSequence(s.points1, s.points2, priorOf(s.camera), approach);
         const PairErrors e = pairErrors(s, sc);
         std::printf("[ noise-free approach %d ] lens %.2e deg (pairs %.2e), rotation %.2e deg, translation %.2e deg\n",
@@ -183,7 +183,7 @@ TEST(Sequence, RansacApproachWithNoiseAndOutliers)
 
 TEST(Sequence, BundleAdjustmentFromPairwiseEstimates)
 {
-    // Issue 5's target: 10 views, 183 degrees, 1 px noise, 30 % outliers -> ray-angle error <= 0.1 deg.
+    // The many-view accuracy target: 10 views, 183 degrees, 1 px noise, 30 % outliers -> ray-angle error <= 0.1 deg.
     // General motion: rotations about one axis only (the turntable) leave the scale of theta weakly observed.
     const Sequence s = makeSequence(Motion::General, 10, 1.0, 0.3, 24);
     const SequenceCalibration sc = medianRansac(s, 2.0);
@@ -208,7 +208,7 @@ TEST(Sequence, BundleAdjustmentFromPairwiseEstimates)
     // Better than the pairwise lens when that is off (it was 0.102 deg here, and the adjustment 0.48-0.58 x that over
     // the changes of the two-view estimator and the adjustment's last-pass threshold), or within 0.05 deg: since
     // the two-view estimate runs the 15-point search again and selects with cheirality, the median lens of this
-    // sequence is 0.039 deg off and the adjustment's 0.043 (the issue's bound is the line above).
+    // sequence is 0.039 deg off and the adjustment's 0.043 (the target's bound is the line above).
     EXPECT_LT(lensBA, std::max(0.75 * lens0, 0.05));
     // The pairwise rotations (the known-lens essential matrices of approach 3, refined on their inliers) are at the
     // oracle's level here (0.107 deg against the true lens's adjustment's 0.114): the adjustment must keep them.
@@ -228,7 +228,7 @@ TEST(Sequence, BadInput)
     std::vector<Mat> nanP = {s.points1[0].clone(), s.points1[1]};
     nanP[0].at<double>(2, 0) = std::nan("");
     expectThrowsWith([&] { calibrateSequence(nanP, s.points2, prior); }, "NaN");
-    expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, 7); }, "approach");
+    expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, SequenceApproach(7)); }, "approach");
     expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN, Mat(Mat_<int>(2, 2, 0))); },
                     "itself");
     expectThrowsWith([&] { calibrateSequence(s.points1, s.points2, prior, SEQUENCE_MEDIAN, Mat(Mat_<int>(1, 2, 0))); },
@@ -251,7 +251,7 @@ TEST(Sequence, EssentialWithKnownLensPast90Degrees)
     const OmniCamera cam = sequenceCamera(220.0);
     const TwoViews d = makeTwoViews(cam, 300, 0.3, 1.0, 26);
     Mat mask;
-    const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::RANSAC, 0.999, 2.0, 10000, mask, 3);
+    const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::OMNI_RANSAC, 0.999, 2.0, 10000, mask, 3);
     ASSERT_FALSE(E.empty());
     Mat R, t;
     Mat m = mask.clone();
@@ -276,7 +276,7 @@ TEST(Sequence, EssentialWithKnownLensKeepsSearchingAfterABadFirstSample)
     for (uint64_t seed = 0; seed < 12; ++seed) {
         const TwoViews d = makeTwoViews(cam, 300, 0.4, 0.5, 100 + seed);
         Mat mask;
-        const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::RANSAC, 0.999, 1.0, 10000, mask, seed);
+        const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::OMNI_RANSAC, 0.999, 1.0, 10000, mask, seed);
         ASSERT_FALSE(E.empty()) << "seed " << seed;
         int tp = 0, truth = 0;
         for (int n = 0; n < mask.rows; ++n) {
@@ -361,7 +361,7 @@ TEST(Sequence, FieldOfViewPriorThatTheImagesContradictIsDropped)
 {
     // A lens specification 6 degrees off (a 1-degree prior): 10 views of a general motion pin the view angle to a
     // few hundredths of a degree, so the prior-data conflict is about 6 standard deviations and the images' own lens
-    // wins. Without the test the prior pulls the lens past issue 5's bound (measured 0.170 deg, fov 0.34 deg off;
+    // wins. Without the test the prior pulls the lens past the many-view bound (measured 0.170 deg, fov 0.34 deg off;
     // tested 0.008 deg). The right specification is kept.
     const Sequence s = makeSequence(Motion::General, 10, 1.0, 0.3, 24);
     const SequenceCalibration sc = medianRansac(s, 2.0);
@@ -383,7 +383,7 @@ TEST(Sequence, FieldOfViewPriorThatTheImagesContradictIsDropped)
     EXPECT_LT(rRight.fovPriorConflict, 3.0);
     EXPECT_TRUE(rWrong.fovPriorDropped);
     EXPECT_GT(rWrong.fovPriorConflict, 4.0);
-    EXPECT_LE(lensErrorDeg(rWrong.camera, s.camera), 0.1); // issue 5's many-view bound, as without a prior
+    EXPECT_LE(lensErrorDeg(rWrong.camera, s.camera), 0.1); // the many-view bound, as without a prior
     EXPECT_NEAR(rWrong.camera.fov, s.camera.fov, 0.3);
     EXPECT_FALSE(rUnchecked.fovPriorDropped);
     EXPECT_EQ(rUnchecked.fovPriorConflict, 0.0); // not tested

@@ -38,8 +38,8 @@ struct CV_EXPORTS CalibrateImagesParams {
     /** The lens model of the bundle adjustment: "division", "kb", "ds", "eucm", "mei", "radial_poly", "ocam" or
     "auto". The pairs are always estimated in the division model (the QEP). */
     std::string lensModel = "division";
-    /** The paper's sequence approach, a SequenceApproach. */
-    int approach = SEQUENCE_MEDIAN_RANSAC;
+    /** The paper's sequence approach, SEQUENCE_PER_PAIR (1), SEQUENCE_MEDIAN (2) or SEQUENCE_MEDIAN_RANSAC (3). */
+    SequenceApproach approach = SEQUENCE_MEDIAN_RANSAC;
     /** Refine the lens, the poses and the scene points by bundle adjustment (at least 3 posed frames). */
     bool bundle = true;
     /** Seed of the random samplers: the same seed gives the same result. */
