@@ -1,0 +1,298 @@
+// The residuals of the bundle adjustments (bundleAdjustOmni, calibrateRig) for Ceres' automatic derivatives: the
+// reprojection error of one observation through the paper's division lens or any lens model of lens/, and the
+// field-of-view prior.
+#ifndef OMNI_SRC_ADJUSTMENT_REPROJECTION_ERROR_HPP
+#define OMNI_SRC_ADJUSTMENT_REPROJECTION_ERROR_HPP
+
+#include "opencv2/omni/camera.hpp"
+
+#include "../lens/lens_models.hpp"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <cmath>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+// ---------------------------------------------------------------------------------------------------------
+// The projection of the division model (eq. 3) through its closed-form inverse, for Ceres' automatic
+// derivatives: theta = atan2(|(x, y)|, z) holds on both hemispheres, r = 2 theta / (a + sqrt(a^2 - 4 b theta^2)).
+
+template <typename T>
+inline void projectDivision(const T* v, const T& a, const T& b, const T* centre, const Matx22d& Ainv, double scale, T* pix)
+{
+    using std::atan2;
+    using std::sqrt;
+    const T rho2 = v[0] * v[0] + v[1] * v[1];
+    const T n2 = rho2 + v[2] * v[2];
+    T k;            // model radius per unit of |(x, y)|
+    T dx = v[0], dy = v[1];
+    if (rho2 > T(1e-20) * n2) {
+        const T rho = sqrt(rho2);
+        const T th = atan2(rho, v[2]);
+        T disc = a * a - T(4) * b * th * th;
+        // An angle the lens has no image of (b > 0, theta beyond a / (2 sqrt b)): the rim of the model.
+        if (disc < T(1e-12) * a * a)
+            disc = T(1e-12) * a * a;
+        k = T(2) * th / ((a + sqrt(disc)) * rho);
+    } else if (v[2] > T(0)) {
+        // On the optical axis theta / rho -> 1 / z and r -> theta / a.
+        k = T(1) / (a * v[2]);
+    } else {
+        // The backward axis (theta = pi) has no direction in the image: a fixed point of the image of pi.
+        T disc = a * a - T(4) * b * T(CV_PI * CV_PI);
+        if (disc < T(1e-12) * a * a)
+            disc = T(1e-12) * a * a;
+        k = T(2 * CV_PI) / (a + sqrt(disc));
+        dx = T(1);
+        dy = T(0);
+    }
+    const T x = T(scale) * k * dx, y = T(scale) * k * dy;
+    pix[0] = centre[0] + T(Ainv(0, 0)) * x + T(Ainv(0, 1)) * y;
+    pix[1] = centre[1] + T(Ainv(1, 0)) * x + T(Ainv(1, 1)) * y;
+}
+
+/** Reprojection error of one observation: camera rotation (angle-axis), optical centre C, homogeneous point
+(X, W), lens (a, b), view-field centre. The point seen from the camera lies along R (X - C W). */
+struct ReprojectionError {
+    ReprojectionError(const Point2d& u, const Matx22d& Ainv, double scale) : u_(u), Ainv_(Ainv), scale_(scale) {}
+
+    template <typename T>
+    bool operator()(const T* rot, const T* C, const T* X, const T* lens, const T* centre, T* res) const
+    {
+        const T p[3] = {X[0] - C[0] * X[3], X[1] - C[1] * X[3], X[2] - C[2] * X[3]};
+        T q[3];
+        ceres::AngleAxisRotatePoint(rot, p, q);
+        T pix[2];
+        projectDivision(q, lens[0], lens[1], centre, Ainv_, scale_, pix);
+        res[0] = pix[0] - T(u_.x);
+        res[1] = pix[1] - T(u_.y);
+        return true;
+    }
+
+    Point2d u_;
+    Matx22d Ainv_;
+    double scale_;
+};
+
+/** The field-of-view prior: (2 theta(R) - fov) / sigma in degrees, theta(R) = a R / (1 + b R^2). */
+struct FovPriorError {
+    FovPriorError(double R, double fovDeg, double sigmaDeg) : R_(R), fov_(fovDeg), sigma_(sigmaDeg) {}
+
+    template <typename T>
+    bool operator()(const T* lens, T* res) const
+    {
+        const T theta = lens[0] * T(R_) / (T(1) + lens[1] * T(R_ * R_));
+        res[0] = (T(2.0 * 180.0 / CV_PI) * theta - T(fov_)) / T(sigma_);
+        return true;
+    }
+
+    double R_, fov_, sigma_;
+};
+
+/** Reprojection error of one observation through a lens model M other than the paper's (the types of lens/): its parameters
+are one block (the principal point among them), the frame carries the image size. */
+template <class M>
+struct ModelReprojectionError {
+    ModelReprojectionError(const Point2d& u, const lens::LensFrame<double>& f) : u_(u), f_(f) {}
+
+    template <typename T>
+    bool operator()(const T* rot, const T* C, const T* X, const T* lens, T* res) const
+    {
+        const T p[3] = {X[0] - C[0] * X[3], X[1] - C[1] * X[3], X[2] - C[2] * X[3]};
+        T q[3];
+        ceres::AngleAxisRotatePoint(rot, p, q);
+        lens::LensFrame<T> f;
+        f.width = f_.width;
+        f.height = f_.height;
+        T u, v;
+        if (!M::project(lens, f, q, u, v))
+            return false;
+        res[0] = u - T(u_.x);
+        res[1] = v - T(u_.y);
+        return true;
+    }
+    // For the dynamic (variable-size) parameter block of ocam.
+    template <typename T>
+    bool operator()(T const* const* b, T* res) const
+    {
+        return (*this)(b[0], b[1], b[2], b[3], res);
+    }
+
+    Point2d u_;
+    lens::LensFrame<double> f_;
+};
+
+/** The field-of-view prior of a model other than the paper's: (2 mean theta over the view field's rim - fov) / sigma
+in degrees, theta of kRimPoints pixels of the rim. */
+template <class M>
+struct ModelFovPriorError {
+    static constexpr int kRimPoints = 16;
+    ModelFovPriorError(const OmniCamera& c, double fovDeg, double sigmaDeg) : fov_(fovDeg), sigma_(sigmaDeg)
+    {
+        const Matx22d inv = c.affine.inv();
+        for (int k = 0; k < kRimPoints; ++k) {
+            const double phi = 2 * CV_PI * k / kRimPoints, x = c.radius * std::cos(phi), y = c.radius * std::sin(phi);
+            rim_[k] = c.center + Point2d(inv(0, 0) * x + inv(0, 1) * y, inv(1, 0) * x + inv(1, 1) * y);
+        }
+        f_.width = c.width;
+        f_.height = c.height;
+    }
+
+    template <typename T>
+    bool operator()(const T* lens, T* res) const
+    {
+        using std::atan2;
+        using std::sqrt;
+        lens::LensFrame<T> f;
+        f.width = f_.width;
+        f.height = f_.height;
+        T sum = T(0);
+        for (const Point2d& px : rim_) {
+            T r[3];
+            if (!M::unproject(lens, f, T(px.x), T(px.y), r))
+                return false;
+            sum += atan2(sqrt(r[0] * r[0] + r[1] * r[1]), r[2]);
+        }
+        res[0] = (T(2.0 * 180.0 / CV_PI / kRimPoints) * sum - T(fov_)) / T(sigma_);
+        return true;
+    }
+    template <typename T>
+    bool operator()(T const* const* b, T* res) const
+    {
+        return (*this)(b[0], res);
+    }
+
+    Point2d rim_[kRimPoints];
+    lens::LensFrame<double> f_;
+    double fov_, sigma_;
+};
+
+// The cost functions of a model other than the paper's, by its type (fixed-size blocks, or dynamic for ocam).
+inline ceres::CostFunction* modelReprojectionCost(lens::ModelId model, int numParams, const Point2d& u,
+                                                  const lens::LensFrame<double>& fr)
+{
+    return lens::visitModel(model, [&](auto m) -> ceres::CostFunction* {
+        using M = decltype(m);
+        if constexpr (M::kNumParams > 0) {
+            return new ceres::AutoDiffCostFunction<ModelReprojectionError<M>, 2, 3, 3, 4, M::kNumParams>(
+                new ModelReprojectionError<M>(u, fr));
+        } else {
+            auto* c = new ceres::DynamicAutoDiffCostFunction<ModelReprojectionError<M>, 8>(
+                new ModelReprojectionError<M>(u, fr));
+            for (int b : {3, 3, 4, numParams})
+                c->AddParameterBlock(b);
+            c->SetNumResiduals(2);
+            return c;
+        }
+    });
+}
+
+inline ceres::CostFunction* modelFovPriorCost(lens::ModelId model, int numParams, const OmniCamera& cam0, double fovDeg,
+                                              double sigmaDeg)
+{
+    return lens::visitModel(model, [&](auto m) -> ceres::CostFunction* {
+        using M = decltype(m);
+        auto* f = new ModelFovPriorError<M>(cam0, fovDeg, sigmaDeg);
+        if constexpr (M::kNumParams > 0) {
+            return new ceres::AutoDiffCostFunction<ModelFovPriorError<M>, 1, M::kNumParams>(f);
+        } else {
+            auto* c = new ceres::DynamicAutoDiffCostFunction<ModelFovPriorError<M>, 8>(f);
+            c->AddParameterBlock(numParams);
+            c->SetNumResiduals(1);
+            return c;
+        }
+    });
+}
+
+/** The direction of a homogeneous world point (X, W) in a camera of a rig: X_rig = R_f (X - C_f W) (the rig's pose in
+frame f, angle-axis and centre), then X_cam = R_c (X_rig - C_c W) (the camera's pose in the rig). */
+template <typename T>
+inline void rigToCamera(const T* rotF, const T* CF, const T* rotC, const T* CC, const T* X, T* q)
+{
+    const T p[3] = {X[0] - CF[0] * X[3], X[1] - CF[1] * X[3], X[2] - CF[2] * X[3]};
+    T r[3];
+    ceres::AngleAxisRotatePoint(rotF, p, r);
+    const T s[3] = {r[0] - CC[0] * X[3], r[1] - CC[1] * X[3], r[2] - CC[2] * X[3]};
+    ceres::AngleAxisRotatePoint(rotC, s, q);
+}
+
+/** Reprojection error of one observation of a camera of a rig, the paper's lens (a, b) and view-field centre. */
+struct RigReprojectionError {
+    RigReprojectionError(const Point2d& u, const Matx22d& Ainv, double scale) : u_(u), Ainv_(Ainv), scale_(scale) {}
+
+    template <typename T>
+    bool operator()(const T* rotF, const T* CF, const T* rotC, const T* CC, const T* X, const T* lens,
+                    const T* centre, T* res) const
+    {
+        T q[3], pix[2];
+        rigToCamera(rotF, CF, rotC, CC, X, q);
+        projectDivision(q, lens[0], lens[1], centre, Ainv_, scale_, pix);
+        res[0] = pix[0] - T(u_.x);
+        res[1] = pix[1] - T(u_.y);
+        return true;
+    }
+
+    Point2d u_;
+    Matx22d Ainv_;
+    double scale_;
+};
+
+/** Reprojection error of one observation of a camera of a rig through a lens model M other than the paper's. */
+template <class M>
+struct RigModelReprojectionError {
+    RigModelReprojectionError(const Point2d& u, const lens::LensFrame<double>& f) : u_(u), f_(f) {}
+
+    template <typename T>
+    bool operator()(const T* rotF, const T* CF, const T* rotC, const T* CC, const T* X, const T* lens, T* res) const
+    {
+        T q[3];
+        rigToCamera(rotF, CF, rotC, CC, X, q);
+        lens::LensFrame<T> f;
+        f.width = f_.width;
+        f.height = f_.height;
+        T u, v;
+        if (!M::project(lens, f, q, u, v))
+            return false;
+        res[0] = u - T(u_.x);
+        res[1] = v - T(u_.y);
+        return true;
+    }
+    template <typename T>
+    bool operator()(T const* const* b, T* res) const
+    {
+        return (*this)(b[0], b[1], b[2], b[3], b[4], b[5], res);
+    }
+
+    Point2d u_;
+    lens::LensFrame<double> f_;
+};
+
+/** The cost of RigModelReprojectionError for the model (fixed-size blocks, or dynamic for ocam). */
+inline ceres::CostFunction* rigModelReprojectionCost(lens::ModelId model, int numParams, const Point2d& u,
+                                                     const lens::LensFrame<double>& fr)
+{
+    return lens::visitModel(model, [&](auto m) -> ceres::CostFunction* {
+        using M = decltype(m);
+        if constexpr (M::kNumParams > 0) {
+            return new ceres::AutoDiffCostFunction<RigModelReprojectionError<M>, 2, 3, 3, 3, 3, 4, M::kNumParams>(
+                new RigModelReprojectionError<M>(u, fr));
+        } else {
+            auto* c = new ceres::DynamicAutoDiffCostFunction<RigModelReprojectionError<M>, 8>(
+                new RigModelReprojectionError<M>(u, fr));
+            for (int b : {3, 3, 3, 3, 4, numParams})
+                c->AddParameterBlock(b);
+            c->SetNumResiduals(2);
+            return c;
+        }
+    });
+}
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
+
+#endif
