@@ -9,6 +9,7 @@
 #include "adjustment/adjustment_params.hpp"
 #include "adjustment/lens_block.hpp"
 #include "adjustment/reprojection_error.hpp"
+#include "adjustment/residual_noise.hpp"
 #include "adjustment/robust_triangulation.hpp"
 #include "adjustment/solver_options.hpp"
 #include "ceres_logging.hpp"
@@ -457,17 +458,9 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
                             ++perTrack[obs.track[k]];
                         }
                     }
-                double measurements = 0, dof = 0;
-                for (int L : perTrack)
-                    if (L >= 2) {
-                        measurements += 2.0 * L;
-                        dof += 2.0 * L - 3.0;
-                    }
-                if (e.size() >= 10 && dof > 0) {
-                    std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
-                    const double sigma = e[e.size() / 2] / 1.1774 / std::sqrt(dof / measurements);
+                const double sigma = detail::residualNoiseSigma(e, perTrack);
+                if (sigma >= 0)
                     thrPass = std::min(thrPass, std::max(3.0 * sigma, kMinFinalThresholdFraction * params.threshold));
-                }
             }
             std::vector<int> lost(numTracks);
             std::iota(lost.begin(), lost.end(), 0);

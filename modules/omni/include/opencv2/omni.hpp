@@ -22,6 +22,7 @@ correspondences between views of a rigid scene, without a calibration target.
 #include "opencv2/omni/undistort.hpp"
 #include "opencv2/omni/features.hpp"
 #include "opencv2/omni/guided_matching.hpp"
+#include "opencv2/omni/rig.hpp"
 
 #include "opencv2/omni/keyframes.hpp"
 #include "opencv2/omni/io.hpp"

@@ -1,0 +1,396 @@
+// Self-calibration of a rig (calibrateRig, opencv2/omni/rig.hpp): the checks, the initialisation, the tracks of the
+// views, the adjustment in the division lens and then in each camera's model; the cameras no pair links to camera 0
+// calibrated alone.
+#include "opencv2/omni/rig.hpp"
+#include "opencv2/omni/lens.hpp"
+#include "opencv2/omni/sequence.hpp"
+
+#include "rig_adjustment.hpp"
+#include "rig_initialisation.hpp"
+
+#include "../adjustment/adjustment_params.hpp"
+#include "../lens/lens_models.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+namespace cv {
+namespace omni {
+
+RigCalibrationParams::RigCalibrationParams()
+{
+    adjustment.minTrackLength = 2;
+    adjustment.minTriangulationAngle = 0.25;
+}
+
+namespace {
+
+using detail::RigInput;
+using detail::RigPairEstimate;
+
+/** The lens model camera c is adjusted in ("division" for empty and "equidistant"). */
+std::string targetModel(const RigCalibrationParams& params, int c)
+{
+    std::string m = params.lensModels.empty() || params.lensModels[c].empty() ? params.adjustment.lensModel
+                                                                              : params.lensModels[c];
+    if (m.empty() || m == "equidistant")
+        m = "division";
+    return m;
+}
+
+/** The matches of pair k that the adjustment may use: those within a loose epipolar threshold of the pair's motion
+through the initial lenses (4 x threshold pixels, at least 4, as an angle through the view field's mean angle per
+pixel); for a pair without parallax, of its rotation. */
+Mat looseMatches(const RigInput& in, int k, const RigPairEstimate& e, const std::vector<OmniCamera>& lenses,
+                 double threshold)
+{
+    const RigPair& p = in.pairs[k];
+    Mat mask = Mat::zeros(p.points1.rows, 1, CV_8U);
+    if (!e.valid)
+        return mask;
+    const OmniCamera& c1 = lenses[p.camera1];
+    const double ang = std::min(0.5 * CV_PI, 4.0 * std::max(threshold, 1.0) * 0.5 * c1.fov * CV_PI / 180 / c1.radius);
+    const Matx33d Tx(0, -e.t[2], e.t[1], e.t[2], 0, -e.t[0], -e.t[1], e.t[0], 0);
+    const Matx33d E = Tx * e.R;
+    for (int n = 0; n < p.points1.rows; ++n) {
+        Vec3d m1, m2;
+        if (!in.usable[k].at<uchar>(n) ||
+            !c1.pixelToRay(Point2d(p.points1.at<double>(n, 0), p.points1.at<double>(n, 1)), m1) ||
+            !lenses[p.camera2].pixelToRay(Point2d(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1)), m2))
+            continue;
+        bool ok;
+        if (e.translation) {
+            // the sine of the angle between m2 and the epipolar plane of m1
+            const Vec3d nrm = E * m1;
+            ok = norm(nrm) > 0 && std::abs(m2.dot(nrm)) / norm(nrm) < std::sin(ang);
+        } else {
+            ok = norm((e.R * m1).cross(m2)) < std::sin(ang) && (e.R * m1).dot(m2) > 0;
+        }
+        mask.at<uchar>(n) = ok;
+    }
+    return mask;
+}
+
+/** Per pair, the index of every match's observation on either side in obs (-1: none), by the pixel in its view. */
+void matchObservations(const RigInput& in, const detail::RigObservations& obs, double tol,
+                       std::vector<std::vector<Vec2i>>& at)
+{
+    std::map<int, std::vector<std::pair<Point2d, int>>> byView;
+    for (size_t k = 0; k < obs.camera.size(); ++k)
+        byView[in.view(obs.camera[k], obs.frame[k])].push_back({obs.pix[k], static_cast<int>(k)});
+    for (auto& v : byView)
+        std::sort(v.second.begin(), v.second.end(),
+                  [](const std::pair<Point2d, int>& a, const std::pair<Point2d, int>& b) { return a.first.x < b.first.x; });
+    auto find = [&](int view, const Point2d& u) {
+        auto it = byView.find(view);
+        if (it == byView.end())
+            return -1;
+        const auto& list = it->second;
+        auto lo = std::lower_bound(list.begin(), list.end(), u.x - tol,
+                                   [](const std::pair<Point2d, int>& a, double x) { return a.first.x < x; });
+        for (; lo != list.end() && lo->first.x <= u.x + tol; ++lo)
+            if (std::abs(lo->first.y - u.y) <= tol)
+                return lo->second;
+        return -1;
+    };
+    at.resize(in.pairs.size());
+    for (size_t k = 0; k < in.pairs.size(); ++k) {
+        const RigPair& p = in.pairs[k];
+        at[k].assign(p.points1.rows, Vec2i(-1, -1));
+        for (int n = 0; n < p.points1.rows; ++n) {
+            at[k][n][0] = find(in.view(p.camera1, p.frame1), Point2d(p.points1.at<double>(n, 0), p.points1.at<double>(n, 1)));
+            at[k][n][1] = find(in.view(p.camera2, p.frame2), Point2d(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1)));
+        }
+    }
+}
+
+/** The lenses converted into the models of stage (ds reached through eucm: see bundleAdjustOmni's lensModel). */
+std::vector<OmniCamera> convertedLenses(const std::vector<OmniCamera>& from, const std::vector<std::string>& stage,
+                                        const std::vector<std::string>& names, bool shared)
+{
+    std::vector<OmniCamera> out(from.size());
+    for (size_t c = 0; c < from.size(); ++c) {
+        const size_t src = shared ? 0 : c;
+        try {
+            if (from[src].model == stage[src])
+                out[c] = from[src];
+            else
+                convertCamera(from[src], stage[src], out[c]);
+        } catch (const cv::Exception& e) {
+            CV_Error(Error::StsError, format("camera '%s': its lens cannot be converted into the %s model: %s",
+                                             names[c].c_str(), stage[src].c_str(), e.err.c_str()));
+        }
+        if (shared) { // the shared lens with this camera's view field
+            OmniCamera v = from[c];
+            v.model = out[c].model;
+            v.params = out[c].params;
+            v.a = out[c].a;
+            v.b = out[c].b;
+            out[c] = v;
+        }
+    }
+    return out;
+}
+
+/** The calibration of the linked cameras (linked) as one rig: out's cameras, frames, errors and inliers. */
+void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, const std::vector<uchar>& linked,
+                     const RigCalibrationParams& params, RigCalibration& out)
+{
+    const int C = static_cast<int>(in.cameras.size()), F = in.numFrames;
+    const std::vector<OmniCamera> lenses = detail::initialLenses(in, est, params.sharedLens);
+    detail::reestimateMotions(in, lenses, est);
+    const detail::RigPoses poses = detail::initialRigPoses(in, est, linked, params.baseline);
+    // Tracks over the views of the linked cameras.
+    std::vector<Mat> P1, P2, masks;
+    Mat pairViews(0, 2, CV_32S);
+    for (size_t k = 0; k < in.pairs.size(); ++k) {
+        const RigPair& p = in.pairs[k];
+        if (!linked[p.camera1] || !linked[p.camera2] || poses.frameRoot[p.frame1] < 0 || poses.frameRoot[p.frame2] < 0)
+            continue;
+        P1.push_back(p.points1);
+        P2.push_back(p.points2);
+        masks.push_back(looseMatches(in, static_cast<int>(k), est[k], lenses, params.adjustment.threshold));
+        pairViews.push_back(Mat(Matx<int, 1, 2>(in.view(p.camera1, p.frame1), in.view(p.camera2, p.frame2))));
+    }
+    Mat vid, tid, pix;
+    const int numTracks = buildTracks(P1, P2, pairViews, masks, vid, tid, pix, params.adjustment.trackTolerance);
+    detail::RigObservations obs;
+    obs.numTracks = numTracks;
+    for (int k = 0; k < vid.rows; ++k) {
+        obs.camera.push_back(vid.at<int>(k) / F);
+        obs.frame.push_back(vid.at<int>(k) % F);
+        obs.track.push_back(tid.at<int>(k));
+        obs.pix.emplace_back(pix.at<double>(k, 0), pix.at<double>(k, 1));
+    }
+    if (numTracks == 0)
+        CV_Error(Error::StsError, "calibrateRig: the matches of the linked cameras form no track");
+
+    detail::RigAdjustment adj = detail::adjustRig(obs, lenses, poses, params.adjustment, params.sharedLens);
+    out.iterations += adj.iterations;
+    // The other lens models, from the adjusted division lenses (ds through eucm).
+    std::vector<std::string> target(C), stage(C);
+    bool other = false, ds = false;
+    for (int c = 0; c < C; ++c) {
+        target[c] = targetModel(params, c);
+        stage[c] = target[c] == "ds" ? "eucm" : target[c];
+        other = other || (linked[c] && target[c] != "division");
+        ds = ds || (linked[c] && target[c] == "ds");
+    }
+    if (other) {
+        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, stage, in.names, params.sharedLens), adj.poses,
+                                params.adjustment, params.sharedLens);
+        out.iterations += adj.iterations;
+    }
+    if (ds) {
+        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, target, in.names, params.sharedLens), adj.poses,
+                                params.adjustment, params.sharedLens);
+        out.iterations += adj.iterations;
+    }
+
+    double sum = 0;
+    for (int c = 0; c < C; ++c) {
+        if (!linked[c])
+            continue;
+        RigCameraCalibration& rc = out.cameras[c];
+        rc.camera = adj.cameras[c];
+        rc.R_cr = adj.poses.R_cr[c];
+        rc.t_cr = adj.poses.t_cr[c];
+        rc.extrinsicKnown = true;
+        rc.fovStdDev = adj.fovStdDev[c];
+        rc.rayAngleStdDev = adj.rayAngleStdDev[c];
+        rc.lensParamCovariance = adj.lensParamCovariance[c];
+        rc.rotationStdDev = adj.rotationStdDev[c];
+        rc.translationDirectionStdDev = adj.translationDirectionStdDev[c];
+        double sc = 0;
+        for (size_t k = 0; k < obs.camera.size(); ++k)
+            if (obs.camera[k] == c && adj.inliers[k]) {
+                ++rc.numInliers;
+                sc += adj.errors[k] * adj.errors[k];
+            }
+        sum += sc;
+        out.numInliers += rc.numInliers;
+        rc.finalRms = rc.numInliers ? std::sqrt(sc / rc.numInliers) : 0;
+    }
+    out.finalRms = out.numInliers ? std::sqrt(sum / out.numInliers) : 0;
+    for (int f = 0; f < F; ++f) {
+        out.R_rw[f] = adj.poses.R_rw[f];
+        out.t_rw[f] = adj.poses.t_rw[f];
+        out.framePosed[f] = poses.frameRoot[f] >= 0 && poses.frameRoot[f] == poses.frameRoot[obs.frame[0]];
+    }
+    std::vector<std::vector<Vec2i>> at;
+    matchObservations(in, obs, params.adjustment.trackTolerance, at);
+    for (size_t k = 0; k < in.pairs.size(); ++k) {
+        const RigPair& p = in.pairs[k];
+        if (!linked[p.camera1] || !linked[p.camera2])
+            continue;
+        for (int n = 0; n < p.points1.rows; ++n) {
+            const int o1 = at[k][n][0], o2 = at[k][n][1];
+            if (o1 < 0 || o2 < 0 || obs.track[o1] != obs.track[o2] || adj.errors[o1] < 0 || adj.errors[o2] < 0)
+                continue;
+            out.errors[k].at<double>(n) = std::max(adj.errors[o1], adj.errors[o2]);
+            out.inliers[k].at<uchar>(n) = adj.inliers[o1] && adj.inliers[o2];
+        }
+    }
+}
+
+/** Camera c calibrated from its own frames alone (calibrateSequence, bundleAdjustSequence); with rigFrame, it is the
+rig's frame (camera 0 of a rig no other camera links to): the frames' poses are its own. */
+void calibrateAlone(const RigInput& in, int c, bool rigFrame, const RigCalibrationParams& params, RigCalibration& out)
+{
+    std::vector<Mat> P1, P2;
+    std::vector<int> which;
+    Mat pf(0, 2, CV_32S);
+    for (size_t k = 0; k < in.pairs.size(); ++k) {
+        const RigPair& p = in.pairs[k];
+        if (p.camera1 != c || p.camera2 != c)
+            continue;
+        Mat q1, q2;
+        for (int n = 0; n < p.points1.rows; ++n)
+            if (in.usable[k].at<uchar>(n)) {
+                q1.push_back(p.points1.row(n));
+                q2.push_back(p.points2.row(n));
+            }
+        if (q1.rows < params.minPairMatches)
+            continue;
+        P1.push_back(q1);
+        P2.push_back(q2);
+        which.push_back(static_cast<int>(k));
+        pf.push_back(Mat(Matx<int, 1, 2>(p.frame1, p.frame2)));
+    }
+    if (P1.empty())
+        CV_Error(Error::StsBadArg,
+                 format("camera '%s' shares no pair of one instant with the cameras linked to camera '%s' and has no "
+                        "pair of its own frames over time with %d or more usable matches: it cannot be calibrated",
+                        in.names[c].c_str(), in.names[0].c_str(), params.minPairMatches));
+    const OmniCamera& v = in.cameras[c];
+    OmniCamera prior = OmniCamera::fromViewField(v.center, v.radius, v.fov, v.scale);
+    prior.affine = v.affine;
+    prior.width = v.width;
+    prior.height = v.height;
+    SequenceParams sp;
+    sp.essential = params.essential;
+    const SequenceCalibration seq = calibrateSequence(P1, P2, prior, SEQUENCE_MEDIAN_RANSAC, pf, sp);
+    BundleAdjustmentParams bp = params.adjustment;
+    bp.fovPrior = v.fov;
+    const std::string model = targetModel(params, c);
+    bp.lensModel = model == "division" ? std::string() : model;
+    Mat fid, tid, pix;
+    const BundleAdjustmentResult r = bundleAdjustSequence(P1, P2, seq, pf, bp, fid, tid, pix);
+    out.iterations += r.iterations;
+    RigCameraCalibration& rc = out.cameras[c];
+    rc.camera = r.camera;
+    rc.extrinsicKnown = rigFrame;
+    rc.fovStdDev = r.fovStdDev;
+    rc.rayAngleStdDev = r.rayAngleStdDev;
+    rc.lensParamCovariance = r.lensParamCovariance;
+    const double inf = std::numeric_limits<double>::infinity();
+    rc.rotationStdDev = rc.translationDirectionStdDev = rigFrame ? 0 : inf;
+    rc.numInliers = r.numInliers;
+    rc.finalRms = r.finalRms;
+    if (rigFrame) {
+        out.numInliers = r.numInliers;
+        out.finalRms = r.finalRms;
+        for (int f = 0; f < in.numFrames && f < static_cast<int>(r.R_cw.size()); ++f) {
+            out.framePosed[f] = f < static_cast<int>(seq.posed.size()) && seq.posed[f];
+            out.R_rw[f] = r.R_cw[f];
+            out.t_rw[f] = r.t_cw[f];
+        }
+    }
+    // The errors of the matches: the observations of their (frame, pixel).
+    std::map<std::pair<int, std::pair<double, double>>, int> obsAt;
+    for (int k = 0; k < fid.rows; ++k)
+        obsAt[{fid.at<int>(k), {pix.at<double>(k, 0), pix.at<double>(k, 1)}}] = k;
+    for (size_t i = 0; i < which.size(); ++i) {
+        const RigPair& p = in.pairs[which[i]];
+        for (int n = 0; n < p.points1.rows; ++n) {
+            auto a = obsAt.find({p.frame1, {p.points1.at<double>(n, 0), p.points1.at<double>(n, 1)}});
+            auto b = obsAt.find({p.frame2, {p.points2.at<double>(n, 0), p.points2.at<double>(n, 1)}});
+            if (a == obsAt.end() || b == obsAt.end() || tid.at<int>(a->second) != tid.at<int>(b->second))
+                continue;
+            const double e1 = r.errors.at<double>(a->second), e2 = r.errors.at<double>(b->second);
+            if (e1 < 0 || e2 < 0)
+                continue;
+            out.errors[which[i]].at<double>(n) = std::max(e1, e2);
+            out.inliers[which[i]].at<uchar>(n) = r.inliers.at<uchar>(a->second) && r.inliers.at<uchar>(b->second);
+        }
+    }
+}
+
+} // namespace
+
+RigCalibration calibrateRig(const std::vector<RigCamera>& cameras, const std::vector<RigPair>& pairs,
+                            const RigCalibrationParams& params)
+{
+    const RigInput in = detail::checkRigInput(cameras, pairs, params);
+    BundleAdjustmentParams checked = params.adjustment;
+    checked.fovPrior = in.cameras[0].fov; // each camera's own prior (checked as a camera)
+    detail::checkAdjustmentParams(checked);
+    const int C = static_cast<int>(in.cameras.size()), F = in.numFrames;
+    for (int c = 0; c < C; ++c) {
+        const std::string m = targetModel(params, c);
+        lens::ModelId id;
+        if (m != "auto" && !lens::modelIdOf(m, id))
+            CV_Error(Error::StsBadArg, format("camera '%s': lens model '%s' is not a lens model (division, kb, ds, eucm, "
+                                              "mei, ocam, radial_poly, or auto)", in.names[c].c_str(), m.c_str()));
+        if (params.sharedLens && targetModel(params, c) != targetModel(params, 0))
+            CV_Error(Error::StsBadArg, format("sharedLens: camera '%s' asks for the %s model but camera '%s' for %s",
+                                              in.names[c].c_str(), m.c_str(), in.names[0].c_str(),
+                                              targetModel(params, 0).c_str()));
+        if (params.sharedLens && m != "division" &&
+            (in.cameras[c].width != in.cameras[0].width || in.cameras[c].height != in.cameras[0].height))
+            CV_Error(Error::StsBadArg, format("sharedLens in the %s model: camera '%s' has %d x %d images but camera "
+                                              "'%s' %d x %d (the model's principal point is shared)", m.c_str(),
+                                              in.names[c].c_str(), in.cameras[c].width, in.cameras[c].height,
+                                              in.names[0].c_str(), in.cameras[0].width, in.cameras[0].height));
+    }
+    // Every camera needs a pair to be calibrated from.
+    std::vector<int> usablePairs(C, 0);
+    for (size_t k = 0; k < in.pairs.size(); ++k)
+        if (countNonZero(in.usable[k]) >= params.minPairMatches) {
+            ++usablePairs[in.pairs[k].camera1];
+            if (in.pairs[k].camera2 != in.pairs[k].camera1)
+                ++usablePairs[in.pairs[k].camera2];
+        }
+    for (int c = 0; c < C; ++c)
+        if (usablePairs[c] == 0)
+            CV_Error(Error::StsBadArg,
+                     format("camera '%s' has no pair with %d or more usable matches: it overlaps no other camera at one "
+                            "instant and has no pairs of its own frames over time", in.names[c].c_str(),
+                            params.minPairMatches));
+
+    RigCalibration out;
+    out.cameras.resize(C);
+    for (int c = 0; c < C; ++c) {
+        out.cameras[c].name = in.names[c];
+        out.cameras[c].camera = in.cameras[c];
+    }
+    out.R_rw.assign(F, Matx33d::eye());
+    out.t_rw.assign(F, Vec3d(0, 0, 0));
+    out.framePosed.assign(F, 0);
+    for (const RigPair& p : in.pairs) {
+        out.inliers.push_back(Mat::zeros(p.points1.rows, 1, CV_8U));
+        out.errors.push_back(Mat(p.points1.rows, 1, CV_64F, Scalar(-1)));
+    }
+
+    std::vector<RigPairEstimate> est;
+    std::vector<uchar> linked(C, 0);
+    if (C > 1) {
+        est = detail::estimateRigPairs(in, params);
+        linked = detail::camerasLinkedToFirst(in, est);
+    }
+    const int numLinked = static_cast<int>(std::count(linked.begin(), linked.end(), 1));
+    for (int c = 0; c < C; ++c)
+        if (linked[c] && targetModel(params, c) == "auto" && numLinked >= 2)
+            CV_Error(Error::StsBadArg, format("camera '%s': the lens model 'auto' is for a camera calibrated alone; "
+                                              "name the model of a camera of the rig", in.names[c].c_str()));
+    if (numLinked >= 2)
+        calibrateLinked(in, est, linked, params, out);
+    for (int c = 0; c < C; ++c)
+        if (numLinked < 2 || !linked[c])
+            calibrateAlone(in, c, c == 0, params, out);
+    return out;
+}
+
+} // namespace omni
+} // namespace cv

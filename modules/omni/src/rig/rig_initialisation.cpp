@@ -1,0 +1,445 @@
+// The initialisation of a rig's calibration (rig_initialisation.hpp).
+#include "rig_initialisation.hpp"
+
+#include "opencv2/omni/essential.hpp"
+#include "opencv2/omni/motion_selection.hpp"
+
+#include "../lens_solvers.hpp"
+#include "../recover_omni_pose.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <queue>
+
+namespace cv {
+namespace omni {
+namespace detail {
+
+namespace {
+
+/** The pixel of camera `from` at u in the view field of camera `to`: the same offset from the centre, after affine,
+in units of the radius. */
+Point2d intoViewField(const Point2d& u, const OmniCamera& from, const OmniCamera& to)
+{
+    const Vec2d x = from.affine * Vec2d(u.x - from.center.x, u.y - from.center.y) * (to.radius / from.radius);
+    const Vec2d y = to.affine.inv() * x;
+    return to.center + Point2d(y[0], y[1]);
+}
+
+double median(std::vector<double> v)
+{
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+}
+
+/** The rotation nearest M (Frobenius). */
+Matx33d nearestRotation(const Matx33d& M)
+{
+    Matx33d U, Vt;
+    Vec3d w;
+    SVD::compute(M, w, U, Vt);
+    Matx33d R = U * Vt;
+    if (determinant(R) < 0) {
+        U(0, 2) = -U(0, 2);
+        U(1, 2) = -U(1, 2);
+        U(2, 2) = -U(2, 2);
+        R = U * Vt;
+    }
+    return R;
+}
+
+Matx33d skew(const Vec3d& v) { return Matx33d(0, -v[2], v[1], v[2], 0, -v[0], -v[1], v[0], 0); }
+
+/** An edge of a rotation graph: R_b = R R_a for nodes a, b, weight w. */
+struct RotationEdge {
+    int a, b;
+    Matx33d R;
+    double w;
+};
+
+/** Rotations of the nodes reached from the roots (in order) over the edges: a spanning tree that takes the heaviest
+edge first (Prim), then ten rounds of averaging every non-root node over all its edges (the chordal mean). Returns per
+node the root of its component (-1: not reached). */
+std::vector<int> averageRotations(int n, const std::vector<int>& roots, const std::vector<RotationEdge>& edges,
+                                  std::vector<Matx33d>& R)
+{
+    R.assign(n, Matx33d::eye());
+    std::vector<int> root(n, -1);
+    for (int r : roots) {
+        if (root[r] >= 0)
+            continue;
+        root[r] = r;
+        using Item = std::pair<double, int>; // weight, edge
+        std::priority_queue<Item> queue;
+        auto push = [&](int node) {
+            for (size_t e = 0; e < edges.size(); ++e)
+                if ((edges[e].a == node && root[edges[e].b] < 0) || (edges[e].b == node && root[edges[e].a] < 0))
+                    queue.push({edges[e].w, static_cast<int>(e)});
+        };
+        push(r);
+        while (!queue.empty()) {
+            const RotationEdge& e = edges[queue.top().second];
+            queue.pop();
+            if (root[e.a] >= 0 && root[e.b] >= 0)
+                continue;
+            const int next = root[e.a] >= 0 ? e.b : e.a;
+            R[next] = next == e.b ? e.R * R[e.a] : e.R.t() * R[e.b];
+            root[next] = r;
+            push(next);
+        }
+    }
+    for (int round = 0; round < 10; ++round)
+        for (int v = 0; v < n; ++v) {
+            if (root[v] < 0 || root[v] == v)
+                continue;
+            Matx33d M = Matx33d::zeros();
+            for (const RotationEdge& e : edges) {
+                if (e.b == v && root[e.a] >= 0)
+                    M += e.w * (e.R * R[e.a]);
+                else if (e.a == v && root[e.b] >= 0)
+                    M += e.w * (e.R.t() * R[e.b]);
+            }
+            R[v] = nearestRotation(M);
+        }
+    return root;
+}
+
+} // namespace
+
+OmniCamera lensOfCamera(const OmniCamera& viewField, double alpha, double beta)
+{
+    const double R = viewField.radius / viewField.scale;
+    OmniCamera c = viewField;
+    c.model = "division";
+    c.params.clear();
+    c.a = alpha / R;
+    c.b = beta / (R * R);
+    const double theta = c.a * R / (1 + c.b * R * R);
+    c.fov = 2 * theta * 180 / CV_PI;
+    return c;
+}
+
+std::vector<RigPairEstimate> estimateRigPairs(const RigInput& in, const RigCalibrationParams& params)
+{
+    std::vector<RigPairEstimate> est(in.pairs.size());
+    for (size_t k = 0; k < in.pairs.size(); ++k) {
+        const RigPair& p = in.pairs[k];
+        const Mat& use = in.usable[k];
+        if (countNonZero(use) < params.minPairMatches)
+            continue;
+        const OmniCamera& c1 = in.cameras[p.camera1];
+        const OmniCamera& c2 = in.cameras[p.camera2];
+        Mat q1, q2;
+        std::vector<int> idx;
+        for (int n = 0; n < p.points1.rows; ++n) {
+            if (!use.at<uchar>(n))
+                continue;
+            const Point2d u2(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1));
+            const Point2d v2 = p.camera1 == p.camera2 ? u2 : intoViewField(u2, c2, c1);
+            q1.push_back(Mat(Matx12d(p.points1.at<double>(n, 0), p.points1.at<double>(n, 1))));
+            q2.push_back(Mat(Matx12d(v2.x, v2.y)));
+            idx.push_back(n);
+        }
+        OmniCamera prior = OmniCamera::fromViewField(c1.center, c1.radius, c1.fov, c1.scale), lens;
+        prior.affine = c1.affine;
+        OmniEssentialParams ep = params.essential;
+        ep.seed += static_cast<uint64_t>(k);
+        OmniEssentialInfo info;
+        Mat mask;
+        try {
+            const Mat E = findOmniEssential(q1, q2, prior, lens, info, RANSAC, 0.999, THRESHOLD_AUTO, 10000, mask, ep);
+            if (E.empty() || countNonZero(mask) < params.minPairMatches)
+                continue;
+            RigPairEstimate& e = est[k];
+            const double R = c1.radius / c1.scale;
+            e.alpha = lens.a * R;
+            e.beta = lens.b * R * R;
+            e.inliers = Mat::zeros(p.points1.rows, 1, CV_8U);
+            for (size_t i = 0; i < idx.size(); ++i)
+                e.inliers.at<uchar>(idx[i]) = mask.at<uchar>(static_cast<int>(i)) ? 1 : 0;
+            e.numInliers = countNonZero(e.inliers);
+            if (p.camera1 == p.camera2) {
+                try {
+                    e.translation =
+                        selectOmniMotion(E, q1, q2, lens, 3 * std::max(info.noiseSigma, 0.1), mask).motion !=
+                        OMNI_MOTION_ROTATION;
+                } catch (const cv::Exception&) {
+                    e.translation = true; // too few inliers to tell
+                }
+            }
+            e.valid = true;
+        } catch (const cv::Exception&) {
+            // a pair the paper's estimate cannot hold does not initialise
+        }
+    }
+    return est;
+}
+
+std::vector<OmniCamera> initialLenses(const RigInput& in, const std::vector<RigPairEstimate>& est, bool shared)
+{
+    const int C = static_cast<int>(in.cameras.size());
+    std::vector<std::vector<double>> ownA(C), ownB(C), crossA(C), crossB(C);
+    std::vector<double> allA, allB;
+    for (size_t k = 0; k < est.size(); ++k) {
+        if (!est[k].valid)
+            continue;
+        const RigPair& p = in.pairs[k];
+        allA.push_back(est[k].alpha);
+        allB.push_back(est[k].beta);
+        if (p.camera1 == p.camera2) {
+            ownA[p.camera1].push_back(est[k].alpha);
+            ownB[p.camera1].push_back(est[k].beta);
+        } else {
+            for (int c : {p.camera1, p.camera2}) {
+                crossA[c].push_back(est[k].alpha);
+                crossB[c].push_back(est[k].beta);
+            }
+        }
+    }
+    std::vector<OmniCamera> lenses(C);
+    for (int c = 0; c < C; ++c) {
+        const OmniCamera& v = in.cameras[c];
+        const std::vector<double>& A = shared ? allA : !ownA[c].empty() ? ownA[c] : crossA[c];
+        const std::vector<double>& B = shared ? allB : !ownB[c].empty() ? ownB[c] : crossB[c];
+        if (A.empty()) {
+            lenses[c] = lensOfCamera(v, 0.5 * v.fov * CV_PI / 180, 0);
+            continue;
+        }
+        try {
+            // The paper's one-parameter start (section 3): the view angle of the view field, b the median's.
+            const double beta = median(B);
+            lenses[c] = lensOfCamera(v, (1 + beta) * 0.5 * v.fov * CV_PI / 180, beta);
+            lenses[c].validate();
+        } catch (const cv::Exception&) {
+            lenses[c] = lensOfCamera(v, 0.5 * v.fov * CV_PI / 180, 0); // the medians of a and b are not a lens
+        }
+    }
+    return lenses;
+}
+
+void reestimateMotions(const RigInput& in, const std::vector<OmniCamera>& lenses, std::vector<RigPairEstimate>& est)
+{
+    for (size_t k = 0; k < est.size(); ++k) {
+        RigPairEstimate& e = est[k];
+        if (!e.valid)
+            continue;
+        e.valid = false;
+        const RigPair& p = in.pairs[k];
+        std::vector<Vec3d> r1, r2;
+        std::vector<int> idx;
+        for (int n = 0; n < p.points1.rows; ++n) {
+            Vec3d m1, m2;
+            if (e.inliers.at<uchar>(n) &&
+                lenses[p.camera1].pixelToRay(Point2d(p.points1.at<double>(n, 0), p.points1.at<double>(n, 1)), m1) &&
+                lenses[p.camera2].pixelToRay(Point2d(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1)), m2)) {
+                r1.push_back(m1);
+                r2.push_back(m2);
+                idx.push_back(static_cast<int>(r1.size()) - 1);
+            }
+        }
+        const int n = static_cast<int>(r1.size());
+        if (n < 8)
+            continue;
+        if (!e.translation) {
+            // No parallax: the rotation of the rays, r2 = R r1 (Procrustes).
+            Matx33d M = Matx33d::zeros();
+            for (int i = 0; i < n; ++i)
+                M += Matx33d(r2[i][0] * r1[i][0], r2[i][0] * r1[i][1], r2[i][0] * r1[i][2], r2[i][1] * r1[i][0],
+                             r2[i][1] * r1[i][1], r2[i][1] * r1[i][2], r2[i][2] * r1[i][0], r2[i][2] * r1[i][1],
+                             r2[i][2] * r1[i][2]);
+            e.R = nearestRotation(M);
+            e.t = Vec3d(0, 0, 0);
+            e.valid = true;
+            continue;
+        }
+        Matx33d E;
+        if (!essentialFromRays(r1.data(), r2.data(), idx.data(), n, E))
+            continue;
+        Matx33d R;
+        Vec3d t;
+        if (poseFromEssential(E, r1.data(), r2.data(), n, nullptr, R, t, nullptr) < std::min(n, 8))
+            continue;
+        // The translation again with R held: m2 . (t x R m1) = 0, i.e. t . (R m1 x m2) = 0, the smallest singular
+        // vector of those normals (three unknowns instead of the eight of E: the short baselines of a rig leave E's
+        // translation poorly conditioned), its sign the one more points lie in front of.
+        Matx33d N = Matx33d::zeros();
+        for (int i = 0; i < n; ++i) {
+            const Vec3d q = (R * r1[i]).cross(r2[i]);
+            N += q * q.t();
+        }
+        Matx33d U, Vt;
+        Vec3d w;
+        SVD::compute(N, w, U, Vt);
+        Vec3d tl(Vt(2, 0), Vt(2, 1), Vt(2, 2));
+        int front = 0;
+        for (int i = 0; i < n; ++i) {
+            double d1, d2;
+            if (triangulateDepths(r1[i], r2[i], R, tl, d1, d2))
+                front += (d1 > 0 && d2 > 0) - (d1 < 0 && d2 < 0);
+        }
+        e.R = R;
+        e.t = front >= 0 ? tl : -tl;
+        e.valid = true;
+    }
+}
+
+std::vector<uchar> camerasLinkedToFirst(const RigInput& in, const std::vector<RigPairEstimate>& est)
+{
+    const int C = static_cast<int>(in.cameras.size());
+    std::vector<uchar> linked(C, 0);
+    linked[0] = 1;
+    for (bool grew = true; grew;) {
+        grew = false;
+        for (size_t k = 0; k < est.size(); ++k) {
+            const RigPair& p = in.pairs[k];
+            if (!est[k].valid || p.camera1 == p.camera2 || p.frame1 != p.frame2 ||
+                linked[p.camera1] == linked[p.camera2])
+                continue;
+            linked[p.camera1] = linked[p.camera2] = 1;
+            grew = true;
+        }
+    }
+    return linked;
+}
+
+RigPoses initialRigPoses(const RigInput& in, const std::vector<RigPairEstimate>& est, const std::vector<uchar>& posed,
+                         double baseline)
+{
+    const int C = static_cast<int>(in.cameras.size()), F = in.numFrames;
+    RigPoses out;
+    out.cameraPosed = posed;
+    // Rotations of the cameras in the rig: R_c2 = R R_c1 for a pair of one instant.
+    std::vector<RotationEdge> camEdges, frameEdges;
+    std::vector<int> cross, own;
+    for (size_t k = 0; k < est.size(); ++k) {
+        const RigPair& p = in.pairs[k];
+        if (!est[k].valid || !posed[p.camera1] || !posed[p.camera2])
+            continue;
+        if (p.camera1 != p.camera2 && p.frame1 == p.frame2) {
+            camEdges.push_back({p.camera1, p.camera2, est[k].R, static_cast<double>(est[k].numInliers)});
+            cross.push_back(static_cast<int>(k));
+        } else if (p.camera1 == p.camera2) {
+            own.push_back(static_cast<int>(k));
+        }
+    }
+    averageRotations(C, {0}, camEdges, out.R_cr);
+    // Rotations of the rig at the frames: R_c R_f2 = R R_c R_f1 for a pair of camera c over time.
+    for (int k : own) {
+        const RigPair& p = in.pairs[k];
+        const Matx33d& Rc = out.R_cr[p.camera1];
+        frameEdges.push_back({p.frame1, p.frame2, Rc.t() * est[k].R * Rc, static_cast<double>(est[k].numInliers)});
+    }
+    std::vector<uchar> observed(F, 0);
+    for (const RigPair& p : in.pairs)
+        if (posed[p.camera1] && posed[p.camera2])
+            observed[p.frame1] = observed[p.frame2] = 1;
+    std::vector<int> roots;
+    for (int f = 0; f < F; ++f)
+        if (observed[f])
+            roots.push_back(f);
+    out.frameRoot = averageRotations(F, roots, frameEdges, out.R_rw);
+
+    // The cameras' centres O_c in the rig: d x (O_c1 - O_c2) = 0 with d = R_c2' t (one instant), O_0 = 0, by the
+    // smallest singular vector; scaled to the baseline.
+    std::vector<int> var(C, -1);
+    int nv = 0;
+    for (int c = 1; c < C; ++c)
+        if (posed[c])
+            var[c] = nv++;
+    std::vector<Vec3d> O(C, Vec3d(0, 0, 0));
+    if (nv > 0) {
+        Mat A = Mat::zeros(3 * static_cast<int>(cross.size()), 3 * nv, CV_64F);
+        for (size_t i = 0; i < cross.size(); ++i) {
+            const RigPair& p = in.pairs[cross[i]];
+            const Matx33d S = skew(out.R_cr[p.camera2].t() * est[cross[i]].t) * std::sqrt(est[cross[i]].numInliers);
+            for (int r = 0; r < 3; ++r)
+                for (int c = 0; c < 3; ++c) {
+                    if (var[p.camera1] >= 0)
+                        A.at<double>(3 * static_cast<int>(i) + r, 3 * var[p.camera1] + c) += S(r, c);
+                    if (var[p.camera2] >= 0)
+                        A.at<double>(3 * static_cast<int>(i) + r, 3 * var[p.camera2] + c) -= S(r, c);
+                }
+        }
+        Mat w, u, vt;
+        SVD::compute(A, w, u, vt, SVD::FULL_UV);
+        const Mat x = vt.row(vt.rows - 1);
+        for (int c = 1; c < C; ++c)
+            if (var[c] >= 0)
+                O[c] = Vec3d(x.at<double>(3 * var[c]), x.at<double>(3 * var[c] + 1), x.at<double>(3 * var[c] + 2));
+        int scaleCam = posed.size() > 1 && posed[1] ? 1 : -1;
+        for (int c = 1; c < C && scaleCam < 0; ++c)
+            if (posed[c])
+                scaleCam = c;
+        double vote = 0;
+        for (int k : cross) {
+            const RigPair& p = in.pairs[k];
+            vote += (out.R_cr[p.camera2].t() * est[k].t).dot(O[p.camera1] - O[p.camera2]);
+        }
+        const double s = (vote < 0 ? -1 : 1) * baseline / std::max(norm(O[scaleCam]), 1e-12);
+        for (Vec3d& o : O)
+            o *= s;
+    }
+    out.t_cr.resize(C);
+    for (int c = 0; c < C; ++c)
+        out.t_cr[c] = -(out.R_cr[c] * O[c]);
+
+    // The rig's centres O_f in the world: d x (O_f1 - O_f2 + k) = 0, k = (R_f1' - R_f2') O_c, d = (R_c R_f2)' t for a
+    // pair of camera c over time, least squares with the roots at 0; and a weak step of baseline along d (1e-3 of the
+    // weight) where the rig's rotation leaves the length of a step undetermined (a translation of the rig).
+    std::vector<int> fvar(F, -1);
+    int nf = 0;
+    for (int f = 0; f < F; ++f)
+        if (out.frameRoot[f] >= 0 && out.frameRoot[f] != f)
+            fvar[f] = nf++;
+    std::vector<Vec3d> Of(F, Vec3d(0, 0, 0));
+    if (nf > 0) {
+        Mat N = Mat::zeros(3 * nf, 3 * nf, CV_64F), g = Mat::zeros(3 * nf, 1, CV_64F);
+        auto addRows = [&](const Matx33d& S, const Vec3d& rhs, int f1, int f2) {
+            // rows S (O_f1 - O_f2) = rhs
+            const Matx33d StS = S.t() * S;
+            const Vec3d Str = S.t() * rhs;
+            const int v[2] = {fvar[f1], fvar[f2]};
+            const double sg[2] = {1, -1};
+            for (int i = 0; i < 2; ++i) {
+                if (v[i] < 0)
+                    continue;
+                for (int r = 0; r < 3; ++r) {
+                    g.at<double>(3 * v[i] + r) += sg[i] * Str[r];
+                    for (int j = 0; j < 2; ++j)
+                        if (v[j] >= 0)
+                            for (int c = 0; c < 3; ++c)
+                                N.at<double>(3 * v[i] + r, 3 * v[j] + c) += sg[i] * sg[j] * StS(r, c);
+                }
+            }
+        };
+        for (int k : own) {
+            const RigPair& p = in.pairs[k];
+            const int c = p.camera1, f1 = p.frame1, f2 = p.frame2;
+            if (out.frameRoot[f1] < 0 || out.frameRoot[f1] != out.frameRoot[f2])
+                continue;
+            const Vec3d kk = (out.R_rw[f1].t() - out.R_rw[f2].t()) * O[c];
+            const Vec3d d = (out.R_cr[c] * out.R_rw[f2]).t() * est[k].t;
+            const double w = std::sqrt(est[k].numInliers);
+            if (est[k].translation) {
+                const Matx33d S = skew(d) * w;
+                addRows(S, -(S * kk), f1, f2);
+            }
+            const double weak = 1e-3 * w, step = est[k].translation ? baseline : 0.0;
+            addRows(Matx33d::eye() * weak, (step * d - kk) * weak, f1, f2);
+        }
+        Mat x;
+        solve(N, g, x, DECOMP_SVD);
+        for (int f = 0; f < F; ++f)
+            if (fvar[f] >= 0)
+                Of[f] = Vec3d(x.at<double>(3 * fvar[f]), x.at<double>(3 * fvar[f] + 1), x.at<double>(3 * fvar[f] + 2));
+    }
+    out.t_rw.resize(F);
+    for (int f = 0; f < F; ++f)
+        out.t_rw[f] = -(out.R_rw[f] * Of[f]);
+    return out;
+}
+
+} // namespace detail
+} // namespace omni
+} // namespace cv
