@@ -26,6 +26,9 @@ RigCalibrationParams::RigCalibrationParams()
 
 namespace {
 
+//! Degrees: the soft field-of-view prior of the first adjustment of a rig seen at instants only (see calibrateLinked).
+const double kStartFovSigma = 1.0;
+
 using detail::RigInput;
 using detail::RigPairEstimate;
 
@@ -133,6 +136,17 @@ std::vector<OmniCamera> convertedLenses(const std::vector<OmniCamera>& from, con
     return out;
 }
 
+/** The squared reprojection errors truncated at the threshold (3 px where none), those not reconstructed counted at
+it. */
+double truncatedCost(const detail::RigAdjustment& a, double threshold)
+{
+    const double thr = threshold > 0 ? threshold : 3.0;
+    double cost = 0;
+    for (double e : a.errors)
+        cost += e >= 0 && e < thr ? e * e : thr * thr;
+    return cost;
+}
+
 /** The calibration of the linked cameras (linked) as one rig: out's cameras, frames, errors and inliers. */
 void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, const std::vector<uchar>& linked,
                      const RigCalibrationParams& params, RigCalibration& out)
@@ -166,8 +180,34 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
     if (numTracks == 0)
         CV_Error(Error::StsError, "calibrateRig: the matches of the linked cameras form no track");
 
-    detail::RigAdjustment adj = detail::adjustRig(obs, lenses, poses, params.adjustment, params.sharedLens);
+    bool motion = false;
+    for (size_t k = 0; k < in.pairs.size(); ++k)
+        motion = motion || (est[k].valid && est[k].translation && in.pairs[k].camera1 == in.pairs[k].camera2 &&
+                            linked[in.pairs[k].camera1]);
+    // Instants only: over the short baselines between the cameras the lens's scale of theta trades against the
+    // parallax, and without the motion of the rig the adjustment can settle in a valley where the cameras' offsets are
+    // mirrored and many observations no longer fit (measured on ring4, one frame, 0.1 px: 2565 inliers and the lenses
+    // 1.2 deg off, against 3453 and 0.017 deg). The first adjustment therefore holds the view angle near each view
+    // field's (a soft prior of kStartFovSigma), and the result is adjusted again with the caller's prior (none by
+    // default) from there; the better of the two is kept.
+    BundleAdjustmentParams first = params.adjustment;
+    const bool continuation = !motion && first.fovPriorSigma == 0 && first.refineLens;
+    if (continuation)
+        first.fovPriorSigma = kStartFovSigma;
+    detail::RigAdjustment adj = detail::adjustRig(obs, lenses, poses, first, params.sharedLens);
     out.iterations += adj.iterations;
+    BundleAdjustmentParams used = first; // the options of the result kept, for the other lens models
+    if (continuation) {
+        // Kept where it explains the observations better (the squared errors truncated at the threshold, those not
+        // reconstructed counted at it): the adjustment without the prior can also walk from there into the valley.
+        const detail::RigAdjustment free = detail::adjustRig(obs, adj.cameras, adj.poses, params.adjustment,
+                                                             params.sharedLens);
+        out.iterations += free.iterations;
+        if (truncatedCost(free, params.adjustment.threshold) <= truncatedCost(adj, params.adjustment.threshold)) {
+            adj = free;
+            used = params.adjustment;
+        }
+    }
     // The other lens models, from the adjusted division lenses (ds through eucm).
     std::vector<std::string> target(C), stage(C);
     bool other = false, ds = false;
@@ -178,13 +218,13 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
         ds = ds || (linked[c] && target[c] == "ds");
     }
     if (other) {
-        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, stage, in.names, params.sharedLens), adj.poses,
-                                params.adjustment, params.sharedLens);
+        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, stage, in.names, params.sharedLens), adj.poses, used,
+                                params.sharedLens);
         out.iterations += adj.iterations;
     }
     if (ds) {
-        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, target, in.names, params.sharedLens), adj.poses,
-                                params.adjustment, params.sharedLens);
+        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, target, in.names, params.sharedLens), adj.poses, used,
+                                params.sharedLens);
         out.iterations += adj.iterations;
     }
 
