@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'RigCalibration', 'RigCameraCalibration', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateRig', 'calibrateSequence', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'undistortImage', 'undistortPoints', 'writeCamera']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -653,6 +653,94 @@ class KeyframeSelector:
         """
         The indices (among the frames added) of the keyframes so far, increasing.
         """
+class RigCameraCalibration:
+    """
+    The calibration of one camera of a rig: its lens (camera, in its model), its pose in the rig X_cam = R_cr X_rig + t_cr
+    (camera 0 is the rig frame), whether that pose is known (extrinsicKnown false: the camera shares no match with the
+    cameras linked to camera 0 and its lens comes from its own frames alone), and the uncertainties in degrees.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def R_cr(self) -> numpy.ndarray:
+        ...
+    @property
+    def camera(self) -> OmniCamera:
+        ...
+    @property
+    def extrinsicKnown(self) -> bool:
+        ...
+    @property
+    def finalRms(self) -> float:
+        ...
+    @property
+    def fovStdDev(self) -> float:
+        """
+        Degrees: standard deviation of the view angle at the radius (inf: undetermined).
+        """
+    @property
+    def lensParamCovariance(self) -> typing.Any:
+        """
+        (K, K) covariance of camera.lensParams(); None when not known.
+        """
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def numInliers(self) -> int:
+        ...
+    @property
+    def rayAngleStdDev(self) -> float:
+        """
+        Degrees: the largest standard deviation of the ray angle over the view field.
+        """
+    @property
+    def rotationStdDev(self) -> float:
+        """
+        Degrees: the largest standard deviation of R_cr over its axes (0 for camera 0, inf unknown).
+        """
+    @property
+    def t_cr(self) -> numpy.ndarray:
+        ...
+    @property
+    def translationDirectionStdDev(self) -> float:
+        """
+        Degrees: the standard deviation of the direction of the camera's centre in the rig.
+        """
+class RigCalibration:
+    """
+    The calibration of a rig: cameras (RigCameraCalibration, in the input order), the rig's pose at every frame
+    X_rig = R_rw X_world + t_rw (the world is the rig at the first posed frame; framePosed 0: not determined), and per pair
+    the inlier mask (N,) uint8 and the reprojection error (N,) (the larger of the match's two, pixels; -1 not
+    reconstructed).
+    """
+    @property
+    def R_rw(self) -> list:
+        ...
+    @property
+    def cameras(self) -> list[RigCameraCalibration]:
+        ...
+    @property
+    def errors(self) -> list:
+        ...
+    @property
+    def finalRms(self) -> float:
+        ...
+    @property
+    def framePosed(self) -> numpy.ndarray:
+        ...
+    @property
+    def inliers(self) -> list:
+        ...
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def numInliers(self) -> int:
+        ...
+    @property
+    def t_rw(self) -> list:
+        ...
 def buildTracks(points1: typing.Any, points2: typing.Any, pairFrames: typing.Any = None, masks: typing.Any = None, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray]:
     """
     Tracks from pairwise matches (union-find on (frame, pixel)) -> (frameIds, trackIds, pixels).
@@ -664,6 +752,23 @@ def bundleAdjustOmni(frameIds: numpy.typing.ArrayLike, trackIds: numpy.typing.Ar
 def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: SequenceCalibration, pairFrames: typing.Any = None, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = '') -> BundleAdjustmentResult:
     """
     Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never). lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).
+    """
+def calibrateRig(cameras: collections.abc.Sequence[OmniCamera], pairs: typing.Any, *, names: collections.abc.Sequence[str] | None = None, masks: typing.Any = None, sharedLens: bool = False, baseline: typing.SupportsFloat | typing.SupportsIndex = 1.0, lensModel: str = '', lensModels: collections.abc.Sequence[str] | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 2, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.25, minPairMatches: typing.SupportsInt | typing.SupportsIndex = 15, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> RigCalibration:
+    """
+    Self-calibrates a rig of omnidirectional cameras from correspondences -> RigCalibration: every lens, every camera's
+    pose in the rig (camera 0 is the rig frame) and the rig's pose at every frame, the rig held rigid in one bundle
+    adjustment initialised by findOmniEssential on every pair.
+    
+    cameras: one OmniCamera per camera with its view field (center, radius, fov: the prior's view angle) and its image
+    size (width, height); its lens is not read. pairs: (camera1, frame1, camera2, frame2, points1, points2) tuples, or dicts
+    of those keys with the optional imageSize1, imageSize2 (width, height): the matches between view (camera1, frame1) and
+    view (camera2, frame2), one camera over time or two cameras at one instant. names: the cameras' names (default '0',
+    '1', ...); masks: one 2-D array per camera (non-zero = usable pixels) or None. baseline: the distance between cameras 0
+    and 1 (the scale). lensModel: '' (division) or a model name for every camera, lensModels one per camera (overrides;
+    'auto' only for a camera calibrated alone); sharedLens: one lens for all. fovPriorSigma (degrees): the soft prior on each
+    camera's view angle (0 none, < 0 exact). threshold, loss, lossScale, maxIterations, refineCenter, minTrackLength,
+    minTriangulationAngle: the bundle adjustment's options; minPairMatches: the matches a pair needs to initialise; seed:
+    findOmniEssential's. ValueError/TypeError on bad input (which camera, pair or key).
     """
 def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> SequenceCalibration:
     """

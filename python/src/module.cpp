@@ -17,6 +17,7 @@ void register_images(py::module_& m);
 void register_sequence(py::module_& m);
 void register_interop(py::module_& m);
 void register_keyframes(py::module_& m);
+void register_rig(py::module_& m);
 } // namespace cvomni_py
 
 PYBIND11_MODULE(_cvomni, m)
@@ -33,4 +34,5 @@ PYBIND11_MODULE(_cvomni, m)
     cvomni_py::register_sequence(m);
     cvomni_py::register_interop(m);
     cvomni_py::register_keyframes(m);
+    cvomni_py::register_rig(m);
 }
