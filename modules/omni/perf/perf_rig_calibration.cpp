@@ -3,7 +3,7 @@
 // from its own frames (calibrateSequence + bundleAdjustSequence, through a rig of that camera) for comparison.
 //
 //   perf_rig_calibration [--layout ring4|dual] [--frames N] [--models m0,m1,...] [--seeds K] [--sigma PX]
-//                        [--outliers RATIO] [--points N] [--fov-sigma DEG]
+//                        [--outliers RATIO] [--points N] [--fov-sigma DEG] [--fov-error DEG]
 #include "opencv2/omni/lens.hpp"
 #include "opencv2/omni/rig.hpp"
 
@@ -20,7 +20,7 @@ int main(int argc, char** argv)
 {
     omni_test::RigSpec spec;
     int seeds = 1;
-    double fovSigma = 0;
+    double fovSigma = 0, fovError = 0;
     for (int i = 1; i + 1 < argc; i += 2) {
         if (!std::strcmp(argv[i], "--layout"))
             spec.layout = argv[i + 1];
@@ -32,6 +32,8 @@ int main(int argc, char** argv)
             spec.sigma = std::atof(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--outliers"))
             spec.outlierRatio = std::atof(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--fov-error"))
+            fovError = std::atof(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--fov-sigma"))
             fovSigma = std::atof(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--points"))
@@ -46,8 +48,9 @@ int main(int argc, char** argv)
             return 2;
         }
     }
-    std::printf("layout %s, %d frame(s), %d points, noise %.2f px, %.0f %% outliers, field-of-view prior %g deg, models:",
-                spec.layout.c_str(), spec.frames, spec.numPoints, spec.sigma, 100 * spec.outlierRatio, fovSigma);
+    std::printf("layout %s, %d frame(s), %d points, noise %.2f px, %.0f %% outliers, field-of-view prior %g deg, "
+                "view angle given %+g deg off, models:",
+                spec.layout.c_str(), spec.frames, spec.numPoints, spec.sigma, 100 * spec.outlierRatio, fovSigma, fovError);
     for (const std::string& m : spec.models)
         std::printf(" %s", m.c_str());
     std::printf("\n");
@@ -55,7 +58,9 @@ int main(int argc, char** argv)
     const int firstSeed = std::getenv("RIG_SEED") ? std::atoi(std::getenv("RIG_SEED")) : 1;
     for (int s = 0; s < seeds; ++s) {
         spec.seed = firstSeed + s;
-        const omni_test::SyntheticRig rig = omni_test::makeRig(spec);
+        omni_test::SyntheticRig rig = omni_test::makeRig(spec);
+        for (omni::RigCamera& rc : rig.cameras) // the view angle the user gives, off by fovError
+            rc.camera.fov += fovError;
         omni::RigCalibrationParams params;
         params.baseline = rig.baseline;
         params.adjustment.fovPriorSigma = fovSigma;

@@ -1,6 +1,7 @@
 // Synthetic rigs for the rig calibration tests and benchmark: ring4 (four 220-degree cameras turned by 90 degrees about
 // the vertical, 0.08 m from the centre, looking outwards) and dual (two 200-degree lenses back to back, 0.03 m apart),
-// each camera with its own lens (division, or a model converted from it), moving through a room of points; the
+// each camera with its own lens (division, ds or eucm of typical parameters, or another model converted from the
+// division lens), moving through a room of points; the
 // matches of every camera over consecutive frames and of every two cameras at one instant, with Gaussian pixel noise
 // and outliers. Generated with the public OmniCamera, convertCamera and buildTracks-free geometry only.
 #ifndef OMNI_TEST_RIG_SYNTHETIC_HPP
@@ -95,8 +96,19 @@ inline SyntheticRig makeRig(const RigSpec& spec)
         div.height = S;
         const std::string model = c < static_cast<int>(spec.models.size()) ? spec.models[c] : "division";
         omni::OmniCamera lens = div;
-        if (model != "division")
+        if (model == "ds" || model == "eucm") {
+            // A lens of the model's own kind (ds: xi -0.2, alpha 0.6; eucm: alpha 0.6, beta 1.1, as fitted to real
+            // wide lenses), its focal length such that the view field's rim sees fov / 2.
+            std::vector<double> p = model == "ds" ? std::vector<double>{1000, 1000, centre.x, centre.y, -0.2, 0.6}
+                                                  : std::vector<double>{1000, 1000, centre.x, centre.y, 0.6, 1.1};
+            const double th = 0.5 * fov * CV_PI / 180.0;
+            Point2d u;
+            omni::OmniCamera::fromModel(model, p, S, S, 50, -1).rayToPixel(Vec3d(std::sin(th), 0, std::cos(th)), u);
+            p[0] = p[1] = 1000 * radius / (u.x - centre.x);
+            lens = omni::OmniCamera::fromModel(model, p, S, S, radius, -1);
+        } else if (model != "division") {
             omni::convertCamera(div, model, lens);
+        }
         rig.truth.push_back(lens);
         omni::RigCamera rc;
         rc.name = format("cam%d", c);

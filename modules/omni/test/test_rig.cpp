@@ -53,20 +53,30 @@ void expectRig(const omni_test::SyntheticRig& rig, const omni::RigCalibration& r
 
 } // namespace
 
-TEST(Rig, Ring4OneInstantMixedModels)
+TEST(Rig, Ring4OneInstant)
 {
     omni_test::RigSpec spec;
     spec.frames = 1;
     spec.sigma = 0.2;
     spec.numPoints = 800;
-    spec.models = {"ds", "kb", "division", "eucm"};
     const omni_test::SyntheticRig rig = omni_test::makeRig(spec);
-    const omni::RigCalibration r = omni::calibrateRig(rig.cameras, rig.pairs, paramsFor(rig, spec.models));
-    // One instant: the lens's scale of theta trades against the depths over the short baselines (0.76 deg measured
-    // here); a mirrored rig would be 180 degrees off.
-    expectRig(rig, r, 1.0, 0.1, 5.0);
+    const omni::RigCalibration r = omni::calibrateRig(rig.cameras, rig.pairs, paramsFor(rig, {}));
+    // One instant: the lens's scale of theta trades against the depths over the short baselines (a mirrored rig would
+    // be 180 degrees off); the view fields' view angle (here the true one) holds it.
+    expectRig(rig, r, 0.3, 0.1, 3.0);
     EXPECT_EQ(r.framePosed, std::vector<uchar>{1});
     EXPECT_LT(r.finalRms, 0.4);
+}
+
+TEST(Rig, Ring4OverFramesMixedModels)
+{
+    omni_test::RigSpec spec;
+    spec.frames = 3;
+    spec.numPoints = 800;
+    spec.models = {"kb", "division", "eucm", "division"};
+    const omni_test::SyntheticRig rig = omni_test::makeRig(spec);
+    const omni::RigCalibration r = omni::calibrateRig(rig.cameras, rig.pairs, paramsFor(rig, spec.models));
+    expectRig(rig, r, 0.2, 0.05, 2.0);
 }
 
 TEST(Rig, Ring4OverFrames)

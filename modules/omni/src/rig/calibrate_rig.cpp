@@ -115,14 +115,26 @@ std::vector<OmniCamera> convertedLenses(const std::vector<OmniCamera>& from, con
     std::vector<OmniCamera> out(from.size());
     for (size_t c = 0; c < from.size(); ++c) {
         const size_t src = shared ? 0 : c;
-        try {
-            if (from[src].model == stage[src])
-                out[c] = from[src];
-            else
+        if (from[src].model == stage[src]) {
+            out[c] = from[src];
+        } else {
+            try {
                 convertCamera(from[src], stage[src], out[c]);
-        } catch (const cv::Exception& e) {
-            CV_Error(Error::StsError, format("camera '%s': its lens cannot be converted into the %s model: %s",
-                                             names[c].c_str(), stage[src].c_str(), e.err.c_str()));
+            } catch (const cv::Exception&) {
+                // No lens of the model is valid over the view field near this one: from the equidistant lens of the
+                // view field's view angle instead.
+                OmniCamera eq = OmniCamera::fromViewField(from[src].center, from[src].radius, from[src].fov,
+                                                          from[src].scale);
+                eq.affine = from[src].affine;
+                eq.width = from[src].width;
+                eq.height = from[src].height;
+                try {
+                    convertCamera(eq, stage[src], out[c]);
+                } catch (const cv::Exception& e) {
+                    CV_Error(Error::StsError, format("camera '%s': its lens cannot be converted into the %s model: %s",
+                                                     names[c].c_str(), stage[src].c_str(), e.err.c_str()));
+                }
+            }
         }
         if (shared) { // the shared lens with this camera's view field
             OmniCamera v = from[c];
@@ -188,26 +200,17 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
     // parallax, and without the motion of the rig the adjustment can settle in a valley where the cameras' offsets are
     // mirrored and many observations no longer fit (measured on ring4, one frame, 0.1 px: 2565 inliers and the lenses
     // 1.2 deg off, against 3453 and 0.017 deg). The first adjustment therefore holds the view angle near each view
-    // field's (a soft prior of kStartFovSigma), and the result is adjusted again with the caller's prior (none by
-    // default) from there; the better of the two is kept.
+    // field's (a soft prior of kStartFovSigma), in every lens model, and the result is adjusted again with the
+    // caller's prior (none by default) from there; the better of the two is kept.
+    std::vector<double> priors; // every camera's view field's view angle
+    for (const OmniCamera& c : in.cameras)
+        priors.push_back(c.fov);
     BundleAdjustmentParams first = params.adjustment;
     const bool continuation = !motion && first.fovPriorSigma == 0 && first.refineLens;
     if (continuation)
         first.fovPriorSigma = kStartFovSigma;
-    detail::RigAdjustment adj = detail::adjustRig(obs, lenses, poses, first, params.sharedLens);
+    detail::RigAdjustment adj = detail::adjustRig(obs, lenses, poses, priors, first, params.sharedLens);
     out.iterations += adj.iterations;
-    BundleAdjustmentParams used = first; // the options of the result kept, for the other lens models
-    if (continuation) {
-        // Kept where it explains the observations better (the squared errors truncated at the threshold, those not
-        // reconstructed counted at it): the adjustment without the prior can also walk from there into the valley.
-        const detail::RigAdjustment free = detail::adjustRig(obs, adj.cameras, adj.poses, params.adjustment,
-                                                             params.sharedLens);
-        out.iterations += free.iterations;
-        if (truncatedCost(free, params.adjustment.threshold) <= truncatedCost(adj, params.adjustment.threshold)) {
-            adj = free;
-            used = params.adjustment;
-        }
-    }
     // The other lens models, from the adjusted division lenses (ds through eucm).
     std::vector<std::string> target(C), stage(C);
     bool other = false, ds = false;
@@ -218,14 +221,24 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
         ds = ds || (linked[c] && target[c] == "ds");
     }
     if (other) {
-        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, stage, in.names, params.sharedLens), adj.poses, used,
-                                params.sharedLens);
+        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, stage, in.names, params.sharedLens), adj.poses,
+                                priors, first, params.sharedLens);
         out.iterations += adj.iterations;
     }
     if (ds) {
-        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, target, in.names, params.sharedLens), adj.poses, used,
-                                params.sharedLens);
+        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, target, in.names, params.sharedLens), adj.poses,
+                                priors, first, params.sharedLens);
         out.iterations += adj.iterations;
+    }
+    if (continuation) {
+        // Without the start's prior, kept where it explains the observations better (the squared errors truncated at
+        // the threshold, those not reconstructed counted at it): from there too the adjustment can walk into the
+        // valley.
+        const detail::RigAdjustment free = detail::adjustRig(obs, adj.cameras, adj.poses, priors, params.adjustment,
+                                                             params.sharedLens);
+        out.iterations += free.iterations;
+        if (truncatedCost(free, params.adjustment.threshold) <= truncatedCost(adj, params.adjustment.threshold))
+            adj = free;
     }
 
     double sum = 0;
@@ -253,10 +266,13 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
         rc.finalRms = rc.numInliers ? std::sqrt(sc / rc.numInliers) : 0;
     }
     out.finalRms = out.numInliers ? std::sqrt(sum / out.numInliers) : 0;
+    int world = -1; // the root of the first frame's component: the world
+    for (int f = 0; f < F && world < 0; ++f)
+        world = poses.frameRoot[f];
     for (int f = 0; f < F; ++f) {
         out.R_rw[f] = adj.poses.R_rw[f];
         out.t_rw[f] = adj.poses.t_rw[f];
-        out.framePosed[f] = poses.frameRoot[f] >= 0 && poses.frameRoot[f] == poses.frameRoot[obs.frame[0]];
+        out.framePosed[f] = poses.frameRoot[f] >= 0 && poses.frameRoot[f] == world;
     }
     std::vector<std::vector<Vec2i>> at;
     matchObservations(in, obs, params.adjustment.trackTolerance, at);
@@ -373,6 +389,10 @@ RigCalibration calibrateRig(const std::vector<RigCamera>& cameras, const std::ve
         if (m != "auto" && !lens::modelIdOf(m, id))
             CV_Error(Error::StsBadArg, format("camera '%s': lens model '%s' is not a lens model (division, kb, ds, eucm, "
                                               "mei, ocam, radial_poly, or auto)", in.names[c].c_str(), m.c_str()));
+        if (params.adjustment.fovPriorSigma < 0 && m != "division")
+            CV_Error(Error::StsBadArg, format("camera '%s': an exact view angle (fovPriorSigma < 0) is the division lens's "
+                                              "one-parameter model; the %s lens takes a soft prior (fovPriorSigma > 0)",
+                                              in.names[c].c_str(), m.c_str()));
         if (params.sharedLens && targetModel(params, c) != targetModel(params, 0))
             CV_Error(Error::StsBadArg, format("sharedLens: camera '%s' asks for the %s model but camera '%s' for %s",
                                               in.names[c].c_str(), m.c_str(), in.names[0].c_str(),

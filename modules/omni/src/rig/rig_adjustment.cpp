@@ -33,7 +33,8 @@ const double kMinFinalThresholdFraction = 0.1;
 and centre in the rig), the rig's poses (angle-axis and centre in the world), homogeneous points. */
 struct RigState {
     bool shared = false;
-    std::vector<OmniCamera> base;            // per camera: the view field, the model, fov the prior's centre
+    std::vector<OmniCamera> base;            // per camera: the view field and the model
+    std::vector<double> fovPrior;            // per camera: the prior's view angle, degrees
     std::vector<uchar> paper;                // per lens block
     std::vector<lens::ModelId> model;        // per lens block
     std::vector<std::array<double, 2>> ab;   // per lens block: the paper's (a, b)
@@ -369,7 +370,7 @@ RigPass solveRigPass(RigState& s, const RigObservations& obs, const std::vector<
         if (!lensUsed[l])
             continue;
         BundleAdjustmentParams p = params;
-        p.fovPrior = s.base[l].fov;
+        p.fovPrior = s.fovPrior[l];
         constrainLens(problem, lbs[l], s.base[l], p);
     }
     for (int c = 0; c < C; ++c) // every camera's centre of the paper's lens (constrainLens holds its block's own)
@@ -397,13 +398,14 @@ RigPass solveRigPass(RigState& s, const RigObservations& obs, const std::vector<
 } // namespace
 
 RigAdjustment adjustRig(const RigObservations& obs, const std::vector<OmniCamera>& cameras, const RigPoses& start,
-                        const BundleAdjustmentParams& params, bool shared)
+                        const std::vector<double>& fovPriors, const BundleAdjustmentParams& params, bool shared)
 {
     const int C = static_cast<int>(cameras.size()), F = static_cast<int>(start.R_rw.size());
     const int K = static_cast<int>(obs.camera.size());
     RigState s;
     s.shared = shared;
     s.base = cameras;
+    s.fovPrior = fovPriors;
     const int L = shared ? 1 : C;
     for (int l = 0; l < L; ++l) {
         const OmniCamera& c = cameras[l];

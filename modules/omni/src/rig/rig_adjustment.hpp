@@ -31,9 +31,9 @@ struct RigAdjustment {
 /** The adjustment from the cameras (each in its own lens model; with shared, camera 0's lens is every camera's) and the
 poses of `start` (the cameras of start.cameraPosed take part; frames are held at the root of their component, see
 RigPoses). Passes, thresholds and track rules of params as bundleAdjustOmni; the field-of-view prior of each camera is
-centred on its own fov. Throws cv::Exception when no track can be reconstructed. */
+centred on fovPriors[c] (degrees). Throws cv::Exception when no track can be reconstructed. */
 RigAdjustment adjustRig(const RigObservations& obs, const std::vector<OmniCamera>& cameras, const RigPoses& start,
-                        const BundleAdjustmentParams& params, bool shared);
+                        const std::vector<double>& fovPriors, const BundleAdjustmentParams& params, bool shared);
 
 } // namespace detail
 } // namespace omni

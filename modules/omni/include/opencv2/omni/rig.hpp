@@ -74,8 +74,8 @@ struct CV_EXPORTS RigCameraCalibration {
     OmniCamera camera;             //!< the lens, in the camera's model, with its view field
     Matx33d R_cr = Matx33d::eye(); //!< rig to camera: X_cam = R_cr X_rig + t_cr (camera 0: identity)
     Vec3d t_cr = Vec3d(0, 0, 0);   //!< rig to camera translation
-    /** False when the camera shares no match with the cameras linked to camera 0 (at one instant or across
-    instants): its lens then comes from its own frames alone (calibrateSequence and bundleAdjustSequence), R_cr, t_cr
+    /** False when the camera shares no pair of one instant with the cameras linked to camera 0 (linked by such
+    pairs): its lens then comes from its own frames alone (calibrateSequence and bundleAdjustSequence), R_cr, t_cr
     are identity and zero, they are unknown. */
     bool extrinsicKnown = true;
     /** Degrees: the lens's uncertainty as BundleAdjustmentResult gives it (the standard deviation of the view angle
@@ -132,7 +132,15 @@ bundleAdjustOmni (see BundleAdjustmentParams::threshold). Gauge: camera 0 is the
 frame is the world, and camera 1's distance to camera 0 is baseline (the next camera with a known extrinsic when camera 1
 has none). Lens models other than the division lens are reached from the adjusted division lenses (convertCamera, ds
 through eucm, as bundleAdjustOmni), each adjusted again with the rest. The uncertainties are the Gauss-Newton
-covariances of the last pass, the noise from its residuals, all other parameters marginalised.
+covariances of the last pass, the noise from its residuals, all other parameters marginalised (a soft prior's
+information added to its lens).
+
+A rig seen at instants only (no pair over time with a translation): over the short baselines between its cameras the
+lenses' scale of theta trades against the parallax, and the adjustment can settle where the cameras' offsets are
+mirrored and many observations no longer fit. There the adjustments (in the division lens, then in the other models)
+take a soft prior of 1 degree on every view angle about its view field's fov, the result is adjusted again with params'
+own prior (none by default), and the one whose squared errors truncated at the threshold are smaller is returned (with
+the 1-degree prior where that one is).
 
 A camera with pairs over time but none with the linked cameras is calibrated alone (calibrateSequence, then
 bundleAdjustSequence with params.adjustment and its lens model): its extrinsic is unknown (extrinsicKnown false). A rig
