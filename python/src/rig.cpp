@@ -59,8 +59,8 @@ cv::omni::RigPair pairFrom(const py::handle& obj, int k)
         throw py::type_error(where + " must be a tuple (camera1, frame1, camera2, frame2, points1, points2) or a dict");
     const py::sequence s = py::reinterpret_borrow<py::sequence>(obj);
     if (py::len(s) != 6)
-        throw py::value_error(where + " must have 6 entries (camera1, frame1, camera2, frame2, points1, points2), got " +
-                              std::to_string(py::len(s)));
+        throw py::value_error(where + " must have 6 entries (camera1, frame1, camera2, frame2, points1, points2), " +
+                              "got " + std::to_string(py::len(s)));
     p.camera1 = intField(s[0], "camera1", where);
     p.frame1 = intField(s[1], "frame1", where);
     p.camera2 = intField(s[2], "camera2", where);
@@ -99,7 +99,8 @@ cameras linked to camera 0 and its lens comes from its own frames alone), and th
         .def_property_readonly(
             "lensParamCovariance",
             [](const RigCameraCalibration& c) {
-                return c.lensParamCovariance.empty() ? py::object(py::none()) : py::object(toNumpy(c.lensParamCovariance));
+                return c.lensParamCovariance.empty() ? py::object(py::none())
+                                                     : py::object(toNumpy(c.lensParamCovariance));
             },
             "(K, K) covariance of camera.lensParams(); None when not known.")
         .def_readonly("rotationStdDev", &RigCameraCalibration::rotationStdDev,
@@ -121,7 +122,8 @@ reconstructed).)doc")
         .def_readonly("cameras", &RigCalibration::cameras)
         .def_property_readonly("R_rw", [](const RigCalibration& r) { return listOf(r.R_rw, matx); })
         .def_property_readonly("t_rw", [](const RigCalibration& r) { return listOf(r.t_rw, vec); })
-        .def_property_readonly("framePosed", [](const RigCalibration& r) { return toNumpy1d(cv::Mat(r.framePosed, true)); })
+        .def_property_readonly("framePosed",
+                               [](const RigCalibration& r) { return toNumpy1d(cv::Mat(r.framePosed, true)); })
         .def_property_readonly("inliers", [](const RigCalibration& r) {
             return listOf(r.inliers, [](const cv::Mat& m) { return toNumpy1d(m); });
         })
@@ -134,8 +136,9 @@ reconstructed).)doc")
 
     m.def(
         "calibrateRig",
-        [](const std::vector<OmniCamera>& cameras, const py::object& pairs, const std::optional<std::vector<std::string>>& names,
-           const py::object& masks, bool sharedLens, double baseline, const std::string& lensModel,
+        [](const std::vector<OmniCamera>& cameras, const py::object& pairs,
+           const std::optional<std::vector<std::string>>& names, const py::object& masks, bool sharedLens,
+           double baseline, const std::string& lensModel,
            const std::optional<std::vector<std::string>>& lensModels, double fovPriorSigma, double threshold, int loss,
            double lossScale, int maxIterations, bool refineCenter, int minTrackLength, double minTriangulationAngle,
            int minPairMatches, uint64_t seed) {
@@ -192,7 +195,8 @@ reconstructed).)doc")
             py::gil_scoped_release release;
             return cv::omni::calibrateRig(rig, ps, params);
         },
-        py::arg("cameras"), py::arg("pairs"), py::kw_only(), py::arg("names") = py::none(), py::arg("masks") = py::none(),
+        py::arg("cameras"), py::arg("pairs"), py::kw_only(), py::arg("names") = py::none(),
+        py::arg("masks") = py::none(),
         py::arg("sharedLens") = false, py::arg("baseline") = 1.0, py::arg("lensModel") = std::string(),
         py::arg("lensModels") = py::none(), py::arg("fovPriorSigma") = 0.0, py::arg("threshold") = 3.0,
         py::arg("loss") = static_cast<int>(cv::omni::BA_LOSS_HUBER), py::arg("lossScale") = 1.0,

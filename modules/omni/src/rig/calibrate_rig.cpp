@@ -82,9 +82,10 @@ void matchObservations(const RigInput& in, const detail::RigObservations& obs, d
     std::map<int, std::vector<std::pair<Point2d, int>>> byView;
     for (size_t k = 0; k < obs.camera.size(); ++k)
         byView[in.view(obs.camera[k], obs.frame[k])].push_back({obs.pix[k], static_cast<int>(k)});
+    using Entry = std::pair<Point2d, int>;
     for (auto& v : byView)
         std::sort(v.second.begin(), v.second.end(),
-                  [](const std::pair<Point2d, int>& a, const std::pair<Point2d, int>& b) { return a.first.x < b.first.x; });
+                  [](const Entry& a, const Entry& b) { return a.first.x < b.first.x; });
     auto find = [&](int view, const Point2d& u) {
         auto it = byView.find(view);
         if (it == byView.end())
@@ -102,8 +103,9 @@ void matchObservations(const RigInput& in, const detail::RigObservations& obs, d
         const RigPair& p = in.pairs[k];
         at[k].assign(p.points1.rows, Vec2i(-1, -1));
         for (int n = 0; n < p.points1.rows; ++n) {
-            at[k][n][0] = find(in.view(p.camera1, p.frame1), Point2d(p.points1.at<double>(n, 0), p.points1.at<double>(n, 1)));
-            at[k][n][1] = find(in.view(p.camera2, p.frame2), Point2d(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1)));
+            const Point2d u1(p.points1.at<double>(n, 0), p.points1.at<double>(n, 1));
+            const Point2d u2(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1));
+            at[k][n] = Vec2i(find(in.view(p.camera1, p.frame1), u1), find(in.view(p.camera2, p.frame2), u2));
         }
     }
 }
