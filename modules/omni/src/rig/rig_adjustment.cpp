@@ -15,8 +15,10 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <array>
 #include <cfloat>
+#include <limits>
 #include <memory>
 #include <numeric>
 
