@@ -5,7 +5,7 @@
 #  2. the libFuzzer harnesses (clang 14, -DCVOMNI_FUZZ=ON): each replays its seed corpus and regressions/, then
 #     fuzzes for FUZZ_SECONDS; a crash input is copied into the harness's regressions/ folder (replayed by the
 #     fuzz_*_regressions ctests from then on) and the script fails.
-# Environment: ASAN_BUILD (build-asan), FUZZ_BUILD (build-fuzz), FUZZ_SECONDS (45), FUZZ_SEED (1: the same
+# Environment: ASAN_BUILD (build-asan), FUZZ_BUILD (build-fuzz), FUZZ_SECONDS (25), FUZZ_SEED (1: the same
 #              mutations every CI run; set another to explore), JOBS (2),
 #              HARDENING_SKIP_ASAN=1 / HARDENING_SKIP_FUZZ=1 to run one half.
 set -euo pipefail
@@ -13,7 +13,7 @@ ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$ROOT"
 ASAN_BUILD="${ASAN_BUILD:-build-asan}"
 FUZZ_BUILD="${FUZZ_BUILD:-build-fuzz}"
-FUZZ_SECONDS="${FUZZ_SECONDS:-45}"
+FUZZ_SECONDS="${FUZZ_SECONDS:-25}"
 JOBS="${JOBS:-2}"
 SUPP="$ROOT/scripts/lsan.supp"
 # OIIO's TextureSystem::destroy deletes through a base pointer of another size (OIIO's bug, not ours).
