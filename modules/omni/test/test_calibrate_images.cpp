@@ -8,6 +8,8 @@
 #include "opencv2/omni/calibrate.hpp"
 
 #include <gtest/gtest.h>
+
+#include <unistd.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include <filesystem>
@@ -27,10 +29,12 @@ const TestLens kLens = TestLens::make(Point2d(240.5, 239.5), 225.0, 190.0, -0.4)
 const int kFrames = 4;
 const double kStepDeg = 12.0;
 
-/** A fresh folder under the test's temporary directory. */
+/** A fresh folder under the test's temporary directory, of this process (ctest runs the tests of this file as
+parallel processes, which must not remove each other's folders). */
 fs::path freshFolder(const std::string& name)
 {
-    const fs::path dir = fs::path(::testing::TempDir()) / ("cvomni_calibrate_images_" + name);
+    const fs::path dir = fs::path(::testing::TempDir()) /
+                         ("cvomni_calibrate_images_" + std::to_string(::getpid()) + "_" + name);
     fs::remove_all(dir);
     fs::create_directories(dir);
     return dir;
