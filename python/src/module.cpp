@@ -19,6 +19,7 @@ void register_interop(py::module_& m);
 void register_keyframes(py::module_& m);
 void register_panorama(py::module_& m);
 void register_calibrate(py::module_& m);
+void register_rig(py::module_& m);
 } // namespace cvomni_py
 
 PYBIND11_MODULE(_cvomni, m)
@@ -37,4 +38,5 @@ PYBIND11_MODULE(_cvomni, m)
     cvomni_py::register_keyframes(m);
     cvomni_py::register_panorama(m);
     cvomni_py::register_calibrate(m);
+    cvomni_py::register_rig(m);
 }
