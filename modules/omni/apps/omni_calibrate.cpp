@@ -21,6 +21,7 @@
 
 #include <CLI/CLI.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -81,6 +82,10 @@ struct Options {
     bool quiet = false;
     uint64_t maxImagePixels = cvomni::tools::kDefaultMaxImagePixels;
     std::vector<std::string> exports;  // FORMAT:PATH
+    std::string rig;                   // --rig DIR (instead of --images): RIG/<camera>/<frame>.png
+    bool sharedLens = false;           // --shared-lens
+    double baseline = 1.0;             // --baseline M
+    std::string panorama;              // --panorama DIR
 };
 
 // Progress on stderr: one line per stage and per item, or a bar redrawn in place when stderr is a terminal.
@@ -232,41 +237,43 @@ void checkWritableFileDestination(const std::string& file, const char* what)
     }
 }
 
-/** The undistortion folder must be a writable folder, or not exist yet inside a writable one. */
-void checkWritableFolder(const std::string& folder)
+/** An output folder (`flag`: --undistort, --panorama) must be a writable folder, or not exist yet inside a writable
+one. */
+void checkWritableFolder(const std::string& folder, const std::string& flag = "--undistort")
 {
     if (folder.empty())
-        throw Failure("--undistort must name a folder (got an empty name)");
+        throw Failure(flag + " must name a folder (got an empty name)");
     const fs::path p = fs::absolute(fs::path(folder));
     std::error_code ec;
     if (fs::exists(p, ec)) {
         if (!fs::is_directory(p, ec))
-            throw Failure("--undistort '" + folder + "' exists and is not a folder");
+            throw Failure(flag + " '" + folder + "' exists and is not a folder");
         if (access(p.c_str(), W_OK | X_OK) != 0)
-            throw Failure("--undistort folder '" + folder + "' is not writable (" + std::strerror(errno) + ")");
+            throw Failure(flag + " folder '" + folder + "' is not writable (" + std::strerror(errno) + ")");
         return;
     }
     fs::path parent = p.parent_path();
     while (!parent.empty() && !fs::exists(parent, ec))
         parent = parent.parent_path();
     if (parent.empty() || !fs::is_directory(parent, ec) || access(parent.c_str(), W_OK | X_OK) != 0)
-        throw Failure("cannot create the --undistort folder '" + folder + "': '" + parent.string() +
+        throw Failure("cannot create the " + flag + " folder '" + folder + "': '" + parent.string() +
                       "' is not a writable folder");
 }
 
-/** The decoded image of a frame, for the undistorted views (the library checked it when it calibrated). */
-cv::Mat readImage(const CalibratedFrame& frame, uint64_t maxPixels)
+/** The decoded image of a file, for the undistorted views and the panoramas (the library checked it when it
+calibrated). */
+cv::Mat readImage(const std::string& path, uint64_t maxPixels)
 {
     cv::Mat img;
     try {
-        const std::vector<unsigned char> bytes = cvomni::tools::readFileBytes(frame.path);
-        cvomni::tools::checkImageBytes(frame.path, bytes, maxPixels, "--max-image-pixels");
+        const std::vector<unsigned char> bytes = cvomni::tools::readFileBytes(path);
+        cvomni::tools::checkImageBytes(path, bytes, maxPixels, "--max-image-pixels");
         img = cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
     } catch (const cv::Exception& e) {
-        throw Failure(e.err.rfind("cannot read", 0) == 0 ? e.err : "cannot read '" + frame.path + "': " + e.err);
+        throw Failure(e.err.rfind("cannot read", 0) == 0 ? e.err : "cannot read '" + path + "': " + e.err);
     }
     if (img.empty())
-        throw Failure("cannot read '" + frame.path + "': not an image, damaged, or a format this OpenCV cannot decode");
+        throw Failure("cannot read '" + path + "': not an image, damaged, or a format this OpenCV cannot decode");
     return img;
 }
 
@@ -317,7 +324,7 @@ void stageUndistortedViews(const Options& opt, const CalibrateImagesResult& res,
     const std::pair<const char*, std::pair<cv::Mat*, cv::Mat*>> views[] = {{"perspective", {&px, &py}},
                                                                            {"equirect", {&ex, &ey}}};
     for (size_t k = 0; k < res.frames.size(); ++k) {
-        const cv::Mat image = readImage(res.frames[k], opt.maxImagePixels);  // one image in memory at a time
+        const cv::Mat image = readImage(res.frames[k].path, opt.maxImagePixels);  // one image in memory at a time
         for (const auto& v : views) {
             cv::Mat out;
             cv::remap(image, out, *v.second.first, *v.second.second, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
@@ -397,6 +404,215 @@ void writeOutputs(const Options& opt, const CalibrateImagesResult& res, Progress
     progress.stage("wrote " + opt.out);
 }
 
+// ---------------------------------------------------------------------------------------------------------------
+// Rigs (--rig): calibrateRigImages, then the rig's calib.json and the panoramas (--panorama).
+
+/** The frames whose panorama is written: those at least two cameras of known pose saw, and at least half of them. */
+std::vector<int> panoramaFrames(const cv::omni::CalibrateRigImagesResult& res)
+{
+    int known = 0;
+    for (const cv::omni::RigCameraCalibration& c : res.rig.cameras)
+        known += c.extrinsicKnown;
+    std::vector<int> frames;
+    for (size_t f = 0; f < res.frameNames.size(); ++f) {
+        int seen = 0;
+        for (size_t c = 0; c < res.images.size(); ++c)
+            seen += res.rig.cameras[c].extrinsicKnown && !res.images[c][f].empty();
+        if (seen >= 2 && 2 * seen >= known)
+            frames.push_back(static_cast<int>(f));
+    }
+    return frames;
+}
+
+/** The panorama of frame f (stitchPanorama with the estimated lenses and rotations, the masks applied; a camera
+without an image of f, or of unknown pose, takes no part), encoded as PNG. */
+std::vector<unsigned char> encodePanorama(const Options& opt, const cv::omni::CalibrateRigImagesResult& res, int f,
+                                          const std::string& target)
+{
+    std::vector<cv::Mat> images, masks;
+    std::vector<OmniCamera> cameras;
+    std::vector<cv::Matx33d> R;
+    int h = 0, type = -1;
+    for (size_t c = 0; c < res.images.size(); ++c) {
+        const cv::Size size = res.imageSizes[c];
+        const bool take = res.rig.cameras[c].extrinsicKnown && !res.images[c][f].empty();
+        cv::Mat img = take ? readImage(res.images[c][f], opt.maxImagePixels) : cv::Mat();
+        if (!img.empty() && img.channels() == 1)
+            cv::cvtColor(img, img, cv::COLOR_GRAY2BGR); // a grey camera beside colour ones
+        if (!img.empty() && img.channels() == 4)
+            cv::cvtColor(img, img, cv::COLOR_BGRA2BGR);
+        if (!img.empty() && type < 0)
+            type = img.type();
+        if (!img.empty() && img.type() != type)
+            throw Failure("--panorama: the images of frame '" + res.frameNames[f] + "' differ in depth ('" +
+                          res.images[c][f] + "'); a panorama needs one pixel type");
+        images.push_back(img);
+        masks.push_back(!take ? cv::Mat::zeros(size, CV_8U)
+                              : res.masks[c].empty() ? cv::Mat(size, CV_8U, cv::Scalar(255)) : res.masks[c]);
+        cameras.push_back(res.rig.cameras[c].camera);
+        R.push_back(res.rig.cameras[c].extrinsicKnown ? res.rig.cameras[c].R_cr : cv::Matx33d::eye());
+        h = std::max(h, size.height);
+    }
+    for (size_t c = 0; c < images.size(); ++c)
+        if (images[c].empty())
+            images[c] = cv::Mat::zeros(res.imageSizes[c], type);
+    cv::Mat pano;
+    std::vector<unsigned char> bytes;
+    try {
+        cv::omni::stitchPanorama(images, cameras, R, cv::Size(2 * h, h), pano, masks);
+        if (!cv::imencode(".png", forWriting(pano), bytes))
+            throw Failure("cannot write '" + target + "': the encoder failed");
+    } catch (const cv::Exception& e) {
+        throw Failure("--panorama: frame '" + res.frameNames[f] + "': " + e.err);
+    }
+    return bytes;
+}
+
+/** The panoramas (staged) and the rig's calib.json, committed together, calib.json last; nothing is left behind on a
+failure. The --panorama folder is locked while it is written. */
+void writeRigOutputs(const Options& opt, const cv::omni::CalibrateRigImagesResult& res, Progress& progress)
+{
+    std::vector<cvomni::tools::StagedFile> staged;
+    std::unique_ptr<cvomni::tools::FolderLock> lock;
+    std::unique_ptr<cvomni::interrupt::TempGuard> dirGuard;
+    bool createdDir = false;
+    const fs::path pdir(opt.panorama);
+    try {
+        if (!opt.panorama.empty()) {
+            std::error_code ec;
+            if (!fs::exists(pdir, ec)) {
+                fs::create_directories(pdir, ec);
+                if (ec)
+                    throw Failure("cannot create the --panorama folder '" + opt.panorama + "': " + ec.message());
+                createdDir = true;
+                dirGuard = std::make_unique<cvomni::interrupt::TempGuard>(pdir.string(), true);
+            }
+            try {
+                lock = std::make_unique<cvomni::tools::FolderLock>(pdir.string(), "omni_calibrate");
+            } catch (const cv::Exception& e) {
+                throw Failure(e.err);
+            }
+            const std::vector<int> frames = panoramaFrames(res);
+            cvomni::tools::removeDeadTemporaries(pdir.string(), [&](const std::string& t) {
+                for (int f : frames)
+                    if (t == res.frameNames[f] + ".png")
+                        return true;
+                return false;
+            });
+            progress.stage("writing the panorama of " + std::to_string(frames.size()) + " frame(s) to " + opt.panorama);
+            if (frames.empty())
+                progress.warn("--panorama: no frame was seen by two or more cameras of known pose; no panorama");
+            for (size_t k = 0; k < frames.size(); ++k) {
+                const std::string target = (pdir / (res.frameNames[frames[k]] + ".png")).string();
+                const std::vector<unsigned char> bytes = encodePanorama(opt, res, frames[k], target);
+                try {
+                    staged.emplace_back(target, bytes.data(), bytes.size());
+                } catch (const cv::Exception& e) {
+                    throw Failure(e.err.rfind("cannot write", 0) == 0 ? e.err : "cannot write '" + target + "': " + e.err);
+                }
+                progress.item(static_cast<int>(k + 1), static_cast<int>(frames.size()), res.frameNames[frames[k]],
+                              false);
+            }
+        }
+        const fs::path out = fs::absolute(fs::path(opt.out));
+        const std::string outName = out.filename().string();
+        cvomni::tools::removeDeadTemporaries(out.parent_path().string(),
+                                             [&](const std::string& t) { return t == outName; });
+        const std::string json = cv::omni::rigCalibrationJson(res);
+        try {
+            staged.emplace_back(out.string(), json.data(), json.size());
+            for (cvomni::tools::StagedFile& f : staged)
+                f.commit();
+        } catch (const cv::Exception& e) {
+            throw Failure(e.err);
+        }
+    } catch (...) {
+        staged.clear();
+        lock.reset();
+        std::error_code ec;
+        if (createdDir)
+            fs::remove(pdir, ec);
+        throw;
+    }
+    lock.reset();
+    progress.stage("wrote " + opt.out);
+}
+
+/** The rig's summary on stdout: per camera its lens, its view angle and its pose in the rig. */
+void printRig(const cv::omni::CalibrateRigImagesResult& res)
+{
+    for (const cv::omni::RigCameraCalibration& c : res.rig.cameras) {
+        std::cout << c.name << ": " << lensText(c.camera) << "  view angle " << fmt("%.3f", c.camera.fov)
+                  << " deg  centre (" << fmt("%.2f", c.camera.center.x) << ", " << fmt("%.2f", c.camera.center.y)
+                  << ")  radius " << fmt("%.2f", c.camera.radius);
+        if (c.extrinsicKnown) {
+            cv::Vec3d rvec;
+            cv::Rodrigues(cv::Mat(c.R_cr), rvec);
+            std::cout << "  rotation " << fmt("%.3f", cv::norm(rvec) * 180 / CV_PI) << " deg  t_cr (" << fmt("%.4f", c.t_cr[0])
+                      << ", " << fmt("%.4f", c.t_cr[1]) << ", " << fmt("%.4f", c.t_cr[2]) << ")";
+        } else {
+            std::cout << "  pose in the rig unknown (no overlap)";
+        }
+        std::cout << "\n";
+    }
+}
+
+/** The options of the rig calibration from the command line's. */
+cv::omni::CalibrateRigImagesParams rigParams(const Options& opt, const cv::omni::CalibrateImagesParams& images)
+{
+    cv::omni::CalibrateRigImagesParams p;
+    p.images = images;
+    p.sharedLens = opt.sharedLens;
+    p.baseline = opt.baseline;
+    return p;
+}
+
+/** The checks of --rig's options against the others. */
+void checkRigOptions(const Options& opt, const cv::omni::CalibrateRigImagesParams& params)
+{
+    if (!opt.undistort.empty())
+        throw Failure("--undistort is for --images; with --rig, --panorama DIR writes the panorama of every frame");
+    if (!opt.exports.empty())
+        throw Failure("--export writes one camera; with --rig convert a camera of calib.json with omni_convert "
+                      "(cv::omni::readCamera reads camera k of a rig's calib.json)");
+    if (!opt.mask.empty())
+        throw Failure("--mask is for --images: a rig's masks are the mask.png of each camera's folder");
+    if (opt.keyframeStep != -1)
+        throw Failure("--keyframe-step is for --images and --video; with --rig every frame is used");
+    if (opt.center.size() == 2 && !(opt.radius > 0))
+        throw Failure("--center needs --radius R (the view-field radius in pixels, > 0)");
+    if (opt.radius > 0 && opt.center.size() != 2)
+        throw Failure("--radius needs --center X Y");
+    try {
+        params.validate();
+    } catch (const cv::Exception& e) {
+        throw Failure(e.err);
+    }
+    checkWritableFileDestination(opt.out, "the output");
+    if (!opt.panorama.empty()) {
+        checkWritableFolder(opt.panorama, "--panorama");
+        std::error_code ec;
+        const fs::path p = fs::weakly_canonical(fs::absolute(opt.panorama), ec);
+        const fs::path r = fs::weakly_canonical(fs::absolute(opt.rig), ec);
+        if (std::mismatch(r.begin(), r.end(), p.begin(), p.end()).first == r.end())
+            throw Failure("--panorama '" + opt.panorama + "' is inside the --rig folder: the panoramas would be read "
+                          "as a camera by the next run; give another folder");
+    }
+}
+
+int runRig(const Options& opt, const cv::omni::CalibrateImagesParams& images)
+{
+    Progress progress(opt.quiet);
+    const cv::omni::CalibrateRigImagesParams params = rigParams(opt, images);
+    checkRigOptions(opt, params);
+    const auto report = [&progress](const cv::omni::CalibrateProgress& p) { progress.report(p); };
+    const cv::omni::CalibrateRigImagesResult res = cv::omni::calibrateRigImages(opt.rig, params, report);
+    writeRigOutputs(opt, res, progress);
+    if (!opt.quiet)
+        printRig(res);
+    return 0;
+}
+
 /** --export FORMAT:PATH split and checked (FORMAT one of cv::omni::cameraFileFormats()). */
 std::pair<std::string, std::string> exportTarget(const std::string& arg)
 {
@@ -473,8 +689,10 @@ void checkOptions(const Options& opt, const cv::omni::CalibrateImagesParams& par
     if (opt.radius > 0 && opt.center.size() != 2)
         throw Failure("--radius needs --center X Y");
     if (opt.images.empty() == opt.video.empty())
-        throw Failure(opt.images.empty() ? "give the frames: --images DIR or --video FILE"
+        throw Failure(opt.images.empty() ? "give the frames: --images DIR, --video FILE or --rig DIR"
                                          : "--images and --video exclude each other: give one");
+    if (!opt.panorama.empty())
+        throw Failure("--panorama is for --rig (the panorama of a rig's cameras at every frame)");
     if (opt.keyframeStep != -1 && !(opt.keyframeStep >= 0 && opt.keyframeStep < 90))
         throw Failure("--keyframe-step must be in [0, 90) degrees (0: every frame) (got " + fmt("%g", opt.keyframeStep) +
                       ")");
@@ -496,6 +714,11 @@ int run(const Options& opt)
 {
     Progress progress(opt.quiet);
     const cv::omni::CalibrateImagesParams params = calibrationParams(opt);
+    if (!opt.rig.empty()) {
+        if (!opt.images.empty() || !opt.video.empty())
+            throw Failure("--rig excludes --images and --video: give one");
+        return runRig(opt, params);
+    }
     checkOptions(opt, params);
     const auto report = [&progress](const cv::omni::CalibrateProgress& p) { progress.report(p); };
     const CalibrateImagesResult res = opt.video.empty() ? cv::omni::calibrateImages(opt.images, params, report)
@@ -554,6 +777,24 @@ int main(int argc, char** argv)
                    "mkv, ...): decoded one frame at a time, twice (the view field, then the keyframes); only the "
                    "keyframes' features are kept, so memory does not grow with its length. calib.json's poses are "
                    "the keyframes', \"index\" the frame number in the video");
+    app.add_option("--rig", opt.rig,
+                   "A rig's folder instead of --images: RIG/<camera>/<frame>.png|jpg, one sub-folder per camera (in "
+                   "name order; the first is the rig frame), the same frame name for the images of one instant (a "
+                   "camera may miss frames), and optionally RIG/<camera>/mask.png (non-zero = usable: the rig's own "
+                   "body zero). Every lens, every camera's pose in the rig and the rig's pose at every frame are "
+                   "estimated together from each camera's consecutive frames and every two cameras at each instant. "
+                   "calib.json is then {\"rig\": [{name, camera, R_cr, t_cr, extrinsic_known, lens_std, "
+                   "extrinsic_std, inliers, rms_px}], \"frames\": [{name, index, posed, R_rw, t_rw, views}], \"pairs\": "
+                   "[...]} with X_cam = R_cr X_rig + t_cr and X_rig = R_rw X_world + t_rw");
+    app.add_flag("--shared-lens", opt.sharedLens, "--rig: one lens for every camera (the same lens parameters)");
+    app.add_option("--baseline", opt.baseline,
+                   "--rig: the scale, the distance between cameras 0 and 1 (metres, or any unit: t_cr and t_rw are in it)")
+        ->capture_default_str();
+    app.add_option("--panorama", opt.panorama,
+                   "--rig: also write the equirectangular 360-degree panorama of every frame seen by two or more "
+                   "cameras (and at least half of them) into this folder (created if needed) as <frame>.png, stitched "
+                   "with the estimated calibration and blended across the seams, the masks applied (2h x h, h the "
+                   "cameras' image height). A wrong calibration shows as a double image at the seams");
     app.add_option("--keyframe-step", opt.keyframeStep,
                    "Keyframes: a new one when the points tracked from the last keyframe (Lucas-Kanade) have moved "
                    "this many degrees on the sphere (median, rays through the view field's lens), or when --keyframe-"

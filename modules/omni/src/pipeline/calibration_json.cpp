@@ -1,4 +1,5 @@
-// calib.json: the camera, the pairwise motions, the poses, the keyframes and the lens's uncertainty.
+// calib.json: the camera, the pairwise motions, the poses, the keyframes and the lens's uncertainty; and a rig's
+// calib.json: every camera with its pose in the rig, and the rig's pose at every frame.
 #include "opencv2/omni/calibrate.hpp"
 
 #include "safe_output.hpp"
@@ -45,6 +46,12 @@ nlohmann::ordered_json cameraJson(const OmniCamera& c)
     if (norm(c.affine - Matx22d::eye(), NORM_INF) > 0)  // only for an elliptic view field
         cam["affine"] = {{c.affine(0, 0), c.affine(0, 1)}, {c.affine(1, 0), c.affine(1, 1)}};
     return cam;
+}
+
+/** A number, or null where it is not finite (undetermined). */
+nlohmann::ordered_json finiteOrNull(double x)
+{
+    return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json();
 }
 
 int frameIndex(const CalibrateImagesResult& res, int k)
@@ -95,9 +102,8 @@ std::string calibrationJson(const CalibrateImagesResult& res)
     if (res.haveLensStd) {
         // The lens's standard deviations (degrees), null when the images leave the lens undetermined.
         nlohmann::ordered_json u;
-        auto value = [](double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(); };
-        u["fov_deg"] = value(res.fovStdDev);
-        u["ray_angle_deg"] = value(res.rayAngleStdDev);
+        u["fov_deg"] = finiteOrNull(res.fovStdDev);
+        u["ray_angle_deg"] = finiteOrNull(res.rayAngleStdDev);
         root["lens_std"] = u;
     }
     return root.dump(2) + "\n";
@@ -106,6 +112,68 @@ std::string calibrationJson(const CalibrateImagesResult& res)
 void writeCalibration(const CalibrateImagesResult& result, const std::string& path)
 {
     cvomni::tools::writeFileAtomically(path, calibrationJson(result));
+}
+
+std::string rigCalibrationJson(const CalibrateRigImagesResult& res)
+{
+    const RigCalibration& rig = res.rig;
+    nlohmann::ordered_json cams = nlohmann::ordered_json::array();
+    for (const RigCameraCalibration& c : rig.cameras) {
+        nlohmann::ordered_json j;
+        j["name"] = c.name;
+        j["camera"] = cameraJson(c.camera);
+        j["R_cr"] = matToJson(c.R_cr);
+        j["t_cr"] = vecToJson(c.t_cr);
+        j["extrinsic_known"] = c.extrinsicKnown;
+        // Standard deviations in degrees, null when undetermined (lens) or unknown (extrinsic).
+        j["lens_std"] = {{"fov_deg", finiteOrNull(c.fovStdDev)}, {"ray_angle_deg", finiteOrNull(c.rayAngleStdDev)}};
+        j["extrinsic_std"] = {{"rotation_deg", finiteOrNull(c.rotationStdDev)},
+                              {"translation_direction_deg", finiteOrNull(c.translationDirectionStdDev)}};
+        j["inliers"] = c.numInliers;
+        j["rms_px"] = c.finalRms;
+        cams.push_back(j);
+    }
+    nlohmann::ordered_json frames = nlohmann::ordered_json::array();
+    for (size_t f = 0; f < res.frameNames.size(); ++f) {
+        const bool posed = f < rig.framePosed.size() && rig.framePosed[f];
+        nlohmann::ordered_json j;
+        j["name"] = res.frameNames[f];
+        j["index"] = static_cast<int>(f);
+        j["posed"] = posed;
+        j["R_rw"] = matToJson(posed ? rig.R_rw[f] : Matx33d::eye());
+        j["t_rw"] = vecToJson(posed ? rig.t_rw[f] : Vec3d(0, 0, 0));
+        nlohmann::ordered_json views = nlohmann::ordered_json::array();
+        for (size_t c = 0; c < res.images.size(); ++c)
+            if (!res.images[c][f].empty())
+                views.push_back({{"camera", rig.cameras[c].name}, {"image", res.images[c][f]}});
+        j["views"] = views;
+        frames.push_back(j);
+    }
+    nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
+    for (const RigImagePair& p : res.pairs) {
+        if (!p.used)
+            continue;
+        nlohmann::ordered_json j;
+        j["camera_i"] = rig.cameras[p.camera1].name;
+        j["frame_i"] = res.frameNames[p.frame1];
+        j["camera_j"] = rig.cameras[p.camera2].name;
+        j["frame_j"] = res.frameNames[p.frame2];
+        j["matches"] = p.matches;
+        j["inliers"] = p.inliers;
+        pairs.push_back(j);
+    }
+    nlohmann::ordered_json root;
+    root["rig"] = cams;
+    root["frames"] = frames;
+    root["pairs"] = pairs;
+    root["rms_px"] = rig.finalRms;
+    root["inliers"] = rig.numInliers;
+    return root.dump(2) + "\n";
+}
+
+void writeRigCalibration(const CalibrateRigImagesResult& result, const std::string& path)
+{
+    cvomni::tools::writeFileAtomically(path, rigCalibrationJson(result));
 }
 
 } // namespace omni

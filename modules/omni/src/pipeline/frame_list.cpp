@@ -50,14 +50,15 @@ std::string sizeText(int width, int height)
 
 /* Files without an image extension are skipped with a warning; a file with an image extension that cannot be
 decoded is an error when it is read (dropping it would silently break the sequence). */
-std::vector<Frame> listImages(const std::string& folder, Reporter& reporter)
+std::vector<std::string> listImageFiles(const std::string& folder, const std::string& flag, const std::string& shown,
+                                        Reporter& reporter)
 {
     const fs::path dir(folder);
     std::error_code ec;
     if (!fs::exists(dir, ec))
         fail("the image folder '" + folder + "' does not exist");
     if (!fs::is_directory(dir, ec))
-        fail("--images '" + folder + "' is not a folder");
+        fail(flag + " '" + folder + "' is not a folder");
 
     std::vector<fs::path> files;
     std::vector<std::string> skipped;
@@ -80,19 +81,28 @@ std::vector<Frame> listImages(const std::string& folder, Reporter& reporter)
     std::sort(files.begin(), files.end());
     std::sort(skipped.begin(), skipped.end());
     for (const std::string& s : skipped)
-        reporter.warn("skipping '" + s + "': not an image file (by its extension)");
+        reporter.warn("skipping '" + shown + s + "': not an image file (by its extension)");
     if (files.empty())
         fail("no image files in '" + folder + "'" +
              (skipped.empty() ? std::string(" (the folder is empty)")
                               : " (" + std::to_string(skipped.size()) +
                                     " other file(s) skipped; images need an extension such as .png, .jpg, "
                                     ".tif or .exr)"));
+    std::vector<std::string> out;
+    for (const fs::path& f : files)
+        out.push_back(f.string());
+    return out;
+}
+
+std::vector<Frame> listImages(const std::string& folder, Reporter& reporter)
+{
+    const std::vector<std::string> files = listImageFiles(folder, "--images", std::string(), reporter);
     if (files.size() < 2)
-        fail("only one image in '" + folder + "' (" + files[0].filename().string() +
+        fail("only one image in '" + folder + "' (" + fs::path(files[0]).filename().string() +
              "): the calibration needs at least two views of the scene");
     std::vector<Frame> frames;
-    for (const fs::path& f : files)
-        frames.push_back({f.string(), std::string(), static_cast<int>(frames.size())});
+    for (const std::string& f : files)
+        frames.push_back({f, std::string(), static_cast<int>(frames.size())});
     return frames;
 }
 

@@ -13,14 +13,26 @@ namespace pipeline {
 
 namespace {
 
+/** Consecutive pairs first (the trajectory is chained along them), then wider gaps. */
+std::vector<Vec2i> pairsToMatch(int numFrames, int maxGap)
+{
+    std::vector<Vec2i> todo;
+    for (int gap = 1; gap <= std::min(maxGap, numFrames - 1); ++gap)
+        for (int i = 0; i + gap < numFrames; ++i)
+            todo.emplace_back(i, i + gap);
+    return todo;
+}
+
+} // namespace
+
 /** The features of every frame inside the common view field, each image decoded once more and released;
 `errors[k]` is why frame k has none (empty when it has). */
-std::vector<detail::ImageFeatures> detectFeatures(const std::vector<Frame>& frames, const MatchFeaturesParams& mp,
+std::vector<ImageFeatures> detectFeatures(const std::vector<Frame>& frames, const MatchFeaturesParams& mp,
                                                   Size size, uint64_t maxPixels, std::vector<std::string>& errors,
                                                   Reporter& reporter)
 {
     reporter.stage("detecting SIFT features inside the view field of every image");
-    std::vector<detail::ImageFeatures> features(frames.size());
+    std::vector<ImageFeatures> features(frames.size());
     errors.assign(frames.size(), std::string());
     for (size_t k = 0; k < frames.size(); ++k) {
         const Mat img = readImage(frames, k, size, maxPixels);
@@ -70,18 +82,6 @@ std::string guidedRematch(const ImageFeatures& f1, const ImageFeatures& f2, cons
     count = guided;
     return note;
 }
-
-/** Consecutive pairs first (the trajectory is chained along them), then wider gaps. */
-std::vector<Vec2i> pairsToMatch(int numFrames, int maxGap)
-{
-    std::vector<Vec2i> todo;
-    for (int gap = 1; gap <= std::min(maxGap, numFrames - 1); ++gap)
-        for (int i = 0; i + gap < numFrames; ++i)
-            todo.emplace_back(i, i + gap);
-    return todo;
-}
-
-} // namespace
 
 MatchFeaturesParams featureParams(const ViewField& vf, const Mat& usable, const CalibrateImagesParams& params)
 {

@@ -60,8 +60,12 @@ struct Frame {
 //! The mask of usable pixels that an images folder may hold (used when no mask is given).
 extern const char* const kMaskName;
 
-/** The image files of a folder, sorted by name (frame_list.cpp). */
+/** The image files of a folder, sorted by name (frame_list.cpp): at least two. */
 std::vector<Frame> listImages(const std::string& folder, Reporter& reporter);
+/** The image files of a folder, sorted by name, at least one (`flag` names the folder's option in messages, `shown`
+prefixes the names of the files skipped). */
+std::vector<std::string> listImageFiles(const std::string& folder, const std::string& flag, const std::string& shown,
+                                        Reporter& reporter);
 /** The frames of a list of image files, in its order. */
 std::vector<Frame> imageFrames(const std::vector<std::string>& files);
 /** The decoded image of frame k; `size`: empty for the first image read (set from it), else every image's. */
@@ -122,6 +126,15 @@ constexpr int kMinMatches = 15;
 
 /** The feature options of every frame: the view field, the usable pixels and the matching options. */
 MatchFeaturesParams featureParams(const ViewField& vf, const Mat& usable, const CalibrateImagesParams& params);
+/** The features of every frame inside the view field and usable pixels of mp, each image decoded once more and
+released; `errors[k]` is why frame k has none (empty when it has) (pair_matching.cpp). */
+std::vector<ImageFeatures> detectFeatures(const std::vector<Frame>& frames, const MatchFeaturesParams& mp, Size size,
+                                          uint64_t maxPixels, std::vector<std::string>& errors, Reporter& reporter);
+/** Guided matching of one pair of images of one lens (camera0: its view field and params.fov): a first lens and E from
+the matches p1, p2, then the features matched again under that geometry; replaces p1, p2 and count when that gives at
+least as many matches as the first estimate's inliers. Returns what happened, for the progress line. */
+std::string guidedRematch(const ImageFeatures& f1, const ImageFeatures& f2, const OmniCamera& camera0,
+                          const CalibrateImagesParams& params, Mat& p1, Mat& p2, int& count);
 /** The features of every image, then every pair up to params.maxGap apart matched (pair_matching.cpp). */
 Matches matchPairs(const std::vector<Frame>& frames, const SequenceViewField& svf, const CalibrateImagesParams& params,
                    Reporter& reporter);

@@ -5,6 +5,7 @@
 
 #include "opencv2/omni/camera.hpp"
 #include "opencv2/omni/essential.hpp"
+#include "opencv2/omni/rig.hpp"
 #include "opencv2/omni/sequence.hpp"
 #include "opencv2/omni/view_field.hpp"
 
@@ -202,6 +203,92 @@ CV_EXPORTS std::string calibrationJson(const CalibrateImagesResult& result);
 /** @brief Writes calibrationJson(result) to `path`, completely or not at all (a temporary file renamed into
 place). @throws cv::Exception when the file cannot be written. */
 CV_EXPORTS void writeCalibration(const CalibrateImagesResult& result, const std::string& path);
+
+// ---------------------------------------------------------------------------------------------------------------
+// Rigs: several cameras fixed to each other, a folder of images per camera.
+
+/** @brief Options of calibrateRigImages(). */
+struct CV_EXPORTS CalibrateRigImagesParams {
+    /** The options shared with calibrateImages(), for every camera: fov (required; every camera's view angle unless
+    fovs says otherwise), fovSigma (the prior of the pairs and of the rig's adjustment), fovCheck, lensModel (every
+    camera's unless lensModels says otherwise; not "auto" for a linked camera), seed, threshold, the feature options
+    (maxFeatures, rootSift, rimViews, guidedMatching), maxImagePixels, and center with radius (when given, the view
+    field of every camera). Not used here: approach, bundle, maxGap, the keyframe options, mask and maskFile (each
+    camera's mask is its folder's mask.png). */
+    CalibrateImagesParams images;
+    /** Per camera (in name order), the full view angle in degrees (overrides images.fov); empty: images.fov for all. */
+    std::vector<double> fovs;
+    /** Per camera, the lens model (overrides images.lensModel where not empty); empty: images.lensModel for all. */
+    std::vector<std::string> lensModels;
+    /** One lens for every camera (RigCalibrationParams::sharedLens). */
+    bool sharedLens = false;
+    /** The scale: the distance between cameras 0 and 1, in the caller's unit (> 0). */
+    double baseline = 1.0;
+
+    /** Throws cv::Exception (StsOutOfRange) naming the option out of range (by its omni_calibrate flag). */
+    void validate() const;
+};
+
+/** @brief One pair of views whose features were matched by calibrateRigImages(). */
+struct CV_EXPORTS RigImagePair {
+    int camera1 = 0, frame1 = 0, camera2 = 0, frame2 = 0; //!< the views (indices of cameras and frames)
+    int matches = 0;  //!< the matches found (after guided matching where it ran)
+    bool used = false; //!< given to calibrateRig (at least 15 matches)
+    int inliers = 0;  //!< the matches both of whose observations are inliers of the final adjustment
+};
+
+/** @brief The result of calibrateRigImages(). */
+struct CV_EXPORTS CalibrateRigImagesResult {
+    /** The calibration: the cameras (names, lenses with their view fields and image sizes, R_cr, t_cr, the
+    uncertainties) and the rig's pose at every frame (frames in the order of frameNames). */
+    RigCalibration rig;
+    std::vector<std::string> frameNames;  //!< the frames (instants): the images' names without extension, sorted
+    /** Per camera, per frame: the image file (empty where the camera has no image of that frame). */
+    std::vector<std::vector<std::string>> images;
+    /** Per camera: its mask.png (CV_8U, 255 usable; empty when the folder has none). */
+    std::vector<Mat> masks;
+    std::vector<ViewField> viewFields; //!< per camera: the view field used (given or detected)
+    std::vector<Size> imageSizes;      //!< per camera: the size of its images
+    std::vector<RigImagePair> pairs;   //!< every pair of views matched
+    std::vector<std::string> warnings; //!< the warnings, also given to the progress callback
+};
+
+/** @brief Self-calibrates a rig of omnidirectional cameras from a folder of images: every camera's lens, its pose in
+the rig and the rig's pose at every instant (calibrateRig()).
+
+The folder holds one sub-folder per camera (RIG/<camera>/<frame>.png|jpg|...; the cameras in name order, camera 0 is
+the rig frame; the same frame name is the same instant; a camera may miss frames) and optionally
+RIG/<camera>/mask.png (non-zero = usable pixels: the rig's own body zero). Per camera, as calibrateImages() does for
+one: its images are read once and checked (they decode, one size per camera, the mask's size), the view field given or
+detected (the images of the camera jointly), the usable pixels (the mask less the camera's static pixels), SIFT
+(RootSIFT) features inside them. Pairs: each camera's consecutive frames (re-matched under a first estimate of the
+pair, guidedMatchFeatures, as calibrateImages does: one lens), and every two cameras at each instant they both have
+(the features matched without guidance: the first estimate of such a pair would be between two lenses that are not yet
+known); the pairs with at least 15 matches go to calibrateRig() with the cameras' view fields and masks, fovSigma as
+the field-of-view prior centred on each camera's fov.
+
+@param folder the rig folder.
+@param params the options; params.images.fov is required.
+@param progress optional progress callback.
+@throws cv::Exception with a message that says what was wrong and where: a missing folder, no camera sub-folders, a
+camera without images, an image that cannot be decoded, images of different sizes within one camera (naming both
+files), a mask of another size, options out of range, no view field, and calibrateRig's errors (a camera with no
+usable pair, too few matches).
+*/
+CV_EXPORTS CalibrateRigImagesResult calibrateRigImages(const std::string& folder, const CalibrateRigImagesParams& params,
+                                                       const CalibrateProgressCallback& progress = CalibrateProgressCallback());
+
+/** @brief The rig's calibration as calib.json text: {"rig": [{"name", "camera": {... as calibrationJson()'s
+"camera"}, "R_cr", "t_cr", "extrinsic_known", "lens_std": {"fov_deg", "ray_angle_deg"}, "extrinsic_std":
+{"rotation_deg", "translation_direction_deg"}, "inliers", "rms_px"}], "frames": [{"name", "index", "posed", "R_rw",
+"t_rw", "views": [{"camera", "image"}]}], "pairs": [{"camera_i", "frame_i", "camera_j", "frame_j", "matches",
+"inliers"}], "rms_px", "inliers"}; uncertainties null where undetermined or unknown. readCamera(path, index = k) reads
+camera k of it. */
+CV_EXPORTS std::string rigCalibrationJson(const CalibrateRigImagesResult& result);
+
+/** @brief Writes rigCalibrationJson(result) to `path`, completely or not at all. @throws cv::Exception when the file
+cannot be written. */
+CV_EXPORTS void writeRigCalibration(const CalibrateRigImagesResult& result, const std::string& path);
 
 //! @}
 
