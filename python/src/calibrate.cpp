@@ -166,6 +166,43 @@ loopPairs. progress: None or a callable receiving a CalibrateProgress for every 
 Raises ValueError with what was wrong and where (a missing folder, an unreadable image, images of different
 sizes, options out of range, nothing that matches); Ctrl-C raises KeyboardInterrupt at the next report.)doc";
 
+/** calibrateRigImages(folder, fov, **options). */
+cv::omni::CalibrateRigImagesResult calibrateRigImagesOf(
+    const py::object& folder, double fov, const std::optional<std::vector<double>>& fovs,
+    const std::optional<std::vector<std::string>>& lensModels, bool sharedLens, double baseline, double fovSigma,
+    double fovCheck, const std::string& lensModel, uint64_t seed, std::optional<double> threshold,
+    const py::object& center, const py::object& radius, int maxFeatures, bool rootSift, bool rimViews,
+    bool guidedMatching, uint64_t maxImagePixels, const py::object& progress)
+{
+    Options o;
+    o.fov = fov;
+    o.fovSigma = fovSigma;
+    o.fovCheck = fovCheck;
+    o.lensModel = lensModel;
+    o.seed = seed;
+    o.threshold = threshold;
+    o.center = center;
+    o.radius = radius;
+    o.mask = py::none();
+    o.maxFeatures = maxFeatures;
+    o.rootSift = rootSift;
+    o.rimViews = rimViews;
+    o.guidedMatching = guidedMatching;
+    o.maxImagePixels = maxImagePixels;
+    cv::omni::CalibrateRigImagesParams params;
+    params.images = paramsFrom(o);
+    if (fovs)
+        params.fovs = *fovs;
+    if (lensModels)
+        params.lensModels = *lensModels;
+    params.sharedLens = sharedLens;
+    params.baseline = baseline;
+    const std::string path = pathOf(folder, "folder");
+    const cv::omni::CalibrateProgressCallback callback = progressFrom(progress);
+    py::gil_scoped_release release;
+    return cv::omni::calibrateRigImages(path, params, callback);
+}
+
 } // namespace
 
 void register_calibrate(py::module_& m)
@@ -257,6 +294,92 @@ degrees of motion on the sphere, 10 by default); result.frames are the keyframes
 )doc") + kOptionsDoc;
     defCalibrate(m, "calibrateImages", "images", calibrateImagesOf, imagesDoc.c_str());
     defCalibrate(m, "calibrateVideo", "file", calibrateVideoOf, videoDoc.c_str());
+
+    py::class_<cv::omni::CalibrateRigImagesResult>(m, "CalibrateRigImagesResult", R"doc(
+The result of calibrateRigImages: rig (RigCalibration: cameras with their lenses, R_cr, t_cr and uncertainties; the
+rig's pose R_rw, t_rw at every frame), frameNames (the instants, sorted), images (per camera, per frame: the file, ''
+where the camera has none), masks (per camera: (H, W) uint8, 255 usable, or None), viewFields (per camera: dict center,
+radius, affine, elliptic), imageSizes (per camera: (width, height)), pairs (dicts camera1, frame1, camera2, frame2,
+matches, used, inliers: every pair of views matched), warnings. json() is the rig's calib.json text.)doc")
+        .def_readonly("rig", &cv::omni::CalibrateRigImagesResult::rig)
+        .def_readonly("frameNames", &cv::omni::CalibrateRigImagesResult::frameNames)
+        .def_readonly("images", &cv::omni::CalibrateRigImagesResult::images)
+        .def_property_readonly("masks",
+                               [](const cv::omni::CalibrateRigImagesResult& r) {
+                                   py::list l;
+                                   for (const cv::Mat& mk : r.masks)
+                                       l.append(mk.empty() ? py::object(py::none()) : py::object(toNumpy(mk)));
+                                   return l;
+                               })
+        .def_property_readonly("viewFields",
+                               [](const cv::omni::CalibrateRigImagesResult& r) {
+                                   py::list l;
+                                   for (const cv::omni::ViewField& vf : r.viewFields) {
+                                       py::dict d;
+                                       d["center"] = py::make_tuple(vf.center.x, vf.center.y);
+                                       d["radius"] = vf.radius;
+                                       d["affine"] = toNumpy(cv::Mat(vf.affine));
+                                       d["elliptic"] = vf.elliptic;
+                                       l.append(d);
+                                   }
+                                   return l;
+                               })
+        .def_property_readonly("imageSizes",
+                               [](const cv::omni::CalibrateRigImagesResult& r) {
+                                   py::list l;
+                                   for (const cv::Size& sz : r.imageSizes)
+                                       l.append(py::make_tuple(sz.width, sz.height));
+                                   return l;
+                               })
+        .def_property_readonly("pairs",
+                               [](const cv::omni::CalibrateRigImagesResult& r) {
+                                   py::list l;
+                                   for (const cv::omni::RigImagePair& p : r.pairs) {
+                                       py::dict d;
+                                       d["camera1"] = p.camera1;
+                                       d["frame1"] = p.frame1;
+                                       d["camera2"] = p.camera2;
+                                       d["frame2"] = p.frame2;
+                                       d["matches"] = p.matches;
+                                       d["used"] = p.used;
+                                       d["inliers"] = p.inliers;
+                                       l.append(d);
+                                   }
+                                   return l;
+                               })
+        .def_readonly("warnings", &cv::omni::CalibrateRigImagesResult::warnings)
+        .def("json", &cv::omni::rigCalibrationJson, "The rig's calib.json text (rigCalibrationJson).")
+        .def("__repr__", [](const cv::omni::CalibrateRigImagesResult& r) {
+            return py::str("CalibrateRigImagesResult(cameras={}, frames={}, pairs={}, rms={:.3f})")
+                .format(r.rig.cameras.size(), r.frameNames.size(), r.pairs.size(), r.rig.finalRms);
+        });
+
+    m.def("calibrateRigImages", &calibrateRigImagesOf, py::arg("folder"), py::arg("fov"), py::kw_only(),
+          py::arg("fovs") = py::none(), py::arg("lensModels") = py::none(), py::arg("sharedLens") = false,
+          py::arg("baseline") = 1.0, py::arg("fovSigma") = 1.0, py::arg("fovCheck") = 3.0,
+          py::arg("lensModel") = "division", py::arg("seed") = 0, py::arg("threshold") = py::none(),
+          py::arg("center") = py::none(), py::arg("radius") = py::none(), py::arg("maxFeatures") = 0,
+          py::arg("rootSift") = true, py::arg("rimViews") = false, py::arg("guidedMatching") = true,
+          py::arg("maxImagePixels") = uint64_t(1) << 28, py::arg("progress") = py::none(), R"doc(
+Self-calibrates a rig of omnidirectional cameras from a folder of images -> CalibrateRigImagesResult, as
+omni_calibrate --rig: folder/<camera>/<frame>.png|jpg (cameras in name order, the first is the rig frame; the same frame
+name is the same instant; a camera may miss frames) and folder/<camera>/mask.png (non-zero = usable). Per camera its
+view field (detected, or center and radius for every camera), its features; each camera's consecutive frames and every
+two cameras at each instant matched; then calibrateRig.
+
+fov: every camera's full view angle in degrees (fovs: one per camera, overrides). lensModel: every camera's model
+(lensModels: one per camera); sharedLens: one lens for all; baseline: the distance between cameras 0 and 1 (the scale).
+fovSigma, fovCheck, seed, threshold, center, radius, maxFeatures, rootSift, rimViews, guidedMatching, maxImagePixels: as
+calibrateImages. progress: None or a callable receiving a CalibrateProgress. Raises ValueError saying what was wrong and
+where (a missing folder, a camera without images, images of two sizes in one camera, a camera with no usable pair).)doc");
+    m.def("rigCalibrationJson", &cv::omni::rigCalibrationJson, py::arg("result"),
+          "The rig's calibration as calib.json text: rig (cameras), frames, pairs.");
+    m.def(
+        "writeRigCalibration",
+        [](const cv::omni::CalibrateRigImagesResult& result, const py::object& path) {
+            cv::omni::writeRigCalibration(result, pathOf(path, "path"));
+        },
+        py::arg("result"), py::arg("path"), "Writes the rig's calib.json completely or not at all.");
 
     m.def("calibrationJson", &cv::omni::calibrationJson, py::arg("result"),
           "The calibration as calib.json text: camera, pairs, poses (keyframes, lens_std).");

@@ -86,6 +86,7 @@ struct Options {
     bool sharedLens = false;           // --shared-lens
     double baseline = 1.0;             // --baseline M
     std::string panorama;              // --panorama DIR
+    std::string lensModels;            // --lens-models M0,M1,... (one per camera of --rig)
 };
 
 // Progress on stderr: one line per stage and per item, or a bar redrawn in place when stderr is a terminal.
@@ -564,6 +565,20 @@ cv::omni::CalibrateRigImagesParams rigParams(const Options& opt, const cv::omni:
     p.images = images;
     p.sharedLens = opt.sharedLens;
     p.baseline = opt.baseline;
+    if (!opt.lensModels.empty()) {
+        std::string item;
+        for (size_t k = 0; k <= opt.lensModels.size(); ++k) {
+            if (k == opt.lensModels.size() || opt.lensModels[k] == ',') {
+                if (item.empty())
+                    throw Failure("--lens-models '" + opt.lensModels + "' must be a comma-separated list of lens "
+                                  "models, one per camera (an empty entry)");
+                p.lensModels.push_back(item);
+                item.clear();
+            } else {
+                item += opt.lensModels[k];
+            }
+        }
+    }
     return p;
 }
 
@@ -691,8 +706,9 @@ void checkOptions(const Options& opt, const cv::omni::CalibrateImagesParams& par
     if (opt.images.empty() == opt.video.empty())
         throw Failure(opt.images.empty() ? "give the frames: --images DIR, --video FILE or --rig DIR"
                                          : "--images and --video exclude each other: give one");
-    if (!opt.panorama.empty())
-        throw Failure("--panorama is for --rig (the panorama of a rig's cameras at every frame)");
+    if (!opt.panorama.empty() || opt.sharedLens || !opt.lensModels.empty())
+        throw Failure(std::string(!opt.panorama.empty() ? "--panorama" : opt.sharedLens ? "--shared-lens" : "--lens-models") +
+                      " is for --rig (a rig's cameras)");
     if (opt.keyframeStep != -1 && !(opt.keyframeStep >= 0 && opt.keyframeStep < 90))
         throw Failure("--keyframe-step must be in [0, 90) degrees (0: every frame) (got " + fmt("%g", opt.keyframeStep) +
                       ")");
@@ -790,6 +806,10 @@ int main(int argc, char** argv)
     app.add_option("--baseline", opt.baseline,
                    "--rig: the scale, the distance between cameras 0 and 1 (metres, or any unit: t_cr and t_rw are in it)")
         ->capture_default_str();
+    app.add_option("--lens-models", opt.lensModels,
+                   "--rig: the lens model of each camera, in name order, comma-separated (e.g. ds,kb), instead of "
+                   "--lens-model for all")
+        ->type_name("M0,M1,...");
     app.add_option("--panorama", opt.panorama,
                    "--rig: also write the equirectangular 360-degree panorama of every frame seen by two or more "
                    "cameras (and at least half of them) into this folder (created if needed) as <frame>.png, stitched "

@@ -28,11 +28,11 @@ std::string fieldText(const ViewField& vf)
 /** Reads every image once: checks that it decodes and that all have one size (before any long work), and detects
 the view field in each when `detect`. Returns the fields (`ok` marks the frames where one was found). */
 std::vector<ViewField> readAllImages(const std::vector<Frame>& frames, bool detect, uint64_t maxPixels,
-                                     std::vector<char>& ok, Size& size, const Mat& mask, ViewFieldSequence& seq,
-                                     Reporter& reporter)
+                                     std::vector<char>& ok, Size& size, const Mat& mask, const Mat& fieldMask,
+                                     ViewFieldSequence& seq, Reporter& reporter)
 {
     ViewFieldParams params;
-    params.mask = mask;
+    params.mask = fieldMask;
     reporter.stage("reading " + std::to_string(frames.size()) + " images" +
                    (detect ? " and detecting the view field in every one" : ""));
     std::vector<ViewField> fields(frames.size());
@@ -58,6 +58,18 @@ std::vector<ViewField> readAllImages(const std::vector<Frame>& frames, bool dete
         }
     }
     return fields;
+}
+
+/** True when the mask is zero on nearly all (95 %) of the image border: it masks the outside of the view field too,
+and the dark border the detection of the view field needs. */
+bool masksTheOutside(const Mat& mask)
+{
+    if (mask.empty())
+        return false;
+    const int w = mask.cols, h = mask.rows;
+    const int border = countNonZero(mask.row(0) == 0) + countNonZero(mask.row(h - 1) == 0) +
+                       countNonZero(mask.col(0) == 0) + countNonZero(mask.col(w - 1) == 0);
+    return border >= 0.95 * 2 * (w + h);
 }
 
 /** The view field of the frames together (ViewFieldSequence::detect), where the frames one by one give none. */
@@ -181,15 +193,22 @@ SequenceViewField imagesViewField(const std::vector<Frame>& frames, const Mat& m
     SequenceViewField out;
     out.mask = mask;
     ViewFieldSequence seq;
+    // A mask that also zeroes the outside of the view field (a rendered rig's does) would hide the dark border the
+    // detection looks for: the field is then detected in the images alone, and the mask restricts the features.
+    const bool outside = !given && masksTheOutside(mask);
+    if (outside)
+        reporter.stage("the mask covers the image border (the outside of the view field): the view field is detected "
+                       "without it");
+    const Mat fieldMask = outside ? Mat() : mask;
     const std::vector<ViewField> fields =
-        readAllImages(frames, !given, params.maxImagePixels, ok, out.size, mask, seq, reporter);
+        readAllImages(frames, !given, params.maxImagePixels, ok, out.size, mask, fieldMask, seq, reporter);
     if (given) {
         out.viewField = givenViewField(params, out.size, "images", reporter);
     } else {
         std::vector<std::string> names;
         for (const Frame& f : frames)
             names.push_back(f.name());
-        out.viewField = commonViewField(names, fields, ok, seq, mask, reporter);
+        out.viewField = commonViewField(names, fields, ok, seq, fieldMask, reporter);
     }
     checkLens(out.viewField, params.fov);
     out.usable = usablePixels(mask, seq, reporter);
