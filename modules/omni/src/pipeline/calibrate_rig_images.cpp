@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <map>
 
+#include "opencv2/omni/guided_matching.hpp"
+
 namespace fs = std::filesystem;
 
 namespace cv {
@@ -223,6 +225,62 @@ std::vector<RigPair> matchRigPairs(const std::vector<RigFolderCamera>& cams, con
     return pairs;
 }
 
+/** Guided matching of a pair of two cameras under the rig's first calibration: camera 2's keypoints are carried into
+camera 1's lens (their rays through camera 2's lens, projected by camera 1's: a view with camera 1's lens and camera 2's
+orientation), then matched along the epipolar curves of the two cameras' relative pose (E = [t]x R, X_2 = R X_1 + t),
+within 3 noise scales of the pair's inlier reprojection errors. Replaces the pair's points when that gives at least as
+many matches as its inliers. Returns the number of guided matches (0 when not used). */
+int guidedCrossRematch(const ImageFeatures& f1, const ImageFeatures& f2, const RigCameraCalibration& c1,
+                       const RigCameraCalibration& c2, const Mat& errors, const Mat& inliers, RigPair& pair)
+{
+    std::vector<double> e;
+    for (int n = 0; n < errors.rows; ++n)
+        if (inliers.at<uchar>(n) && errors.at<double>(n) >= 0)
+            e.push_back(errors.at<double>(n));
+    if (e.size() < static_cast<size_t>(kMinMatches))
+        return 0;
+    std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+    const double sigma = std::max(0.3, 1.4826 * e[e.size() / 2]);
+    ImageFeatures g2;
+    g2.rootSift = f2.rootSift;
+    std::vector<int> from; // the keypoint of f2 of each of g2
+    for (size_t n = 0; n < f2.points.size(); ++n) {
+        Vec3d ray;
+        Point2d q;
+        if (!c2.camera.pixelToRay(f2.points[n], ray) || !c1.camera.rayToPixel(ray, q))
+            continue;
+        g2.points.push_back(q);
+        from.push_back(static_cast<int>(n));
+    }
+    if (g2.points.size() < static_cast<size_t>(kMinMatches))
+        return 0;
+    g2.descriptors.create(static_cast<int>(from.size()), f2.descriptors.cols, f2.descriptors.type());
+    for (size_t n = 0; n < from.size(); ++n)
+        f2.descriptors.row(from[n]).copyTo(g2.descriptors.row(static_cast<int>(n)));
+    const Matx33d R = c2.R_cr * c1.R_cr.t();
+    const Vec3d t = c2.t_cr - R * c1.t_cr;
+    const Matx33d E = Matx33d(0, -t[2], t[1], t[2], 0, -t[0], -t[1], t[0], 0) * R;
+    Mat p1, q2;
+    const int guided = guidedMatchFeatures(f1, g2, c1.camera, Mat(E), sigma, p1, q2);
+    if (guided < std::max(kMinMatches, countNonZero(inliers)))
+        return 0;
+    // Back to camera 2's pixels: the carried keypoints are found again by their position.
+    std::map<std::pair<double, double>, int> at;
+    for (size_t n = 0; n < g2.points.size(); ++n)
+        at[{g2.points[n].x, g2.points[n].y}] = from[n];
+    Mat p2(guided, 2, CV_64F);
+    for (int n = 0; n < guided; ++n) {
+        const auto it = at.find({q2.at<double>(n, 0), q2.at<double>(n, 1)});
+        if (it == at.end())
+            return 0;
+        p2.at<double>(n, 0) = f2.points[it->second].x;
+        p2.at<double>(n, 1) = f2.points[it->second].y;
+    }
+    pair.points1 = p1;
+    pair.points2 = p2;
+    return guided;
+}
+
 /** The options of calibrateRig from those of the images. */
 RigCalibrationParams rigParams(const CalibrateRigImagesParams& params, int numCameras)
 {
@@ -244,6 +302,57 @@ RigCalibrationParams rigParams(const CalibrateRigImagesParams& params, int numCa
     rp.essential.fovPriorSigma = ip.fovSigma;
     rp.minPairMatches = kMinMatches;
     return rp;
+}
+
+/** Every pair of two cameras of known pose matched again under the first calibration (guidedCrossRematch); the
+pairs' match counts updated. Returns whether any pair changed. */
+bool guideCrossPairs(const std::vector<RigFolderCamera>& cams, const std::vector<CameraFeatures>& feats,
+                     CalibrateRigImagesResult& res, std::vector<RigPair>& pairs, Reporter& reporter)
+{
+    std::vector<std::map<int, int>> position(cams.size()); // per camera: instant -> its frame in the camera's list
+    for (size_t c = 0; c < cams.size(); ++c)
+        for (size_t k = 0; k < cams[c].instant.size(); ++k)
+            position[c][cams[c].instant[k]] = static_cast<int>(k);
+    std::vector<int> todo;
+    for (size_t k = 0; k < pairs.size(); ++k)
+        if (pairs[k].camera1 != pairs[k].camera2 && res.rig.cameras[pairs[k].camera1].extrinsicKnown &&
+            res.rig.cameras[pairs[k].camera2].extrinsicKnown)
+            todo.push_back(static_cast<int>(k));
+    if (todo.empty())
+        return false;
+    reporter.stage("matching the " + std::to_string(todo.size()) + " pairs of two cameras again, guided by the rig's "
+                   "first calibration (camera 2's keypoints carried into camera 1's lens, along the epipolar curves "
+                   "of their relative pose)");
+    std::vector<int> pairOf; // the entry of res.pairs of every used pair
+    for (size_t k = 0; k < res.pairs.size(); ++k)
+        if (res.pairs[k].used)
+            pairOf.push_back(static_cast<int>(k));
+    bool changed = false;
+    for (size_t n = 0; n < todo.size(); ++n) {
+        RigPair& p = pairs[todo[n]];
+        const int k1 = position[p.camera1].at(p.frame1), k2 = position[p.camera2].at(p.frame2);
+        const int before = p.points1.rows, inl = countNonZero(res.rig.inliers[todo[n]]);
+        int guided = 0;
+        try {
+            guided = guidedCrossRematch(feats[p.camera1].features[k1], feats[p.camera2].features[k2],
+                                        res.rig.cameras[p.camera1], res.rig.cameras[p.camera2],
+                                        res.rig.errors[todo[n]], res.rig.inliers[todo[n]], p);
+        } catch (const Exception& e) {
+            reporter.warn("guided matching of " + cams[p.camera1].frames[k1].name() + " - " +
+                          cams[p.camera2].frames[k2].name() + " not used: " + e.err);
+        }
+        if (guided > 0) {
+            res.pairs[pairOf[todo[n]]].matches = guided;
+            changed = true;
+        }
+        reporter.item(static_cast<int>(n + 1), static_cast<int>(todo.size()),
+                      cams[p.camera1].frames[k1].name() + " - " + cams[p.camera2].frames[k2].name() + ": " +
+                          (guided > 0 ? std::to_string(guided) + " matches (" + std::to_string(before) +
+                                            " before, " + std::to_string(inl) + " inliers)"
+                                      : "guided matching not used (" + std::to_string(before) + " matches, " +
+                                            std::to_string(inl) + " inliers)"));
+    }
+    return changed;
 }
 
 void reportCalibration(const RigCalibration& rig, Reporter& reporter)
@@ -283,7 +392,7 @@ CalibrateRigImagesResult calibrateRigImages(const std::string& folder, const Cal
             camParams[c].fov = params.fovs[c];
         feats.push_back(pipeline::cameraFeatures(cams[c], camParams[c], reporter));
     }
-    const std::vector<RigPair> pairs = pipeline::matchRigPairs(cams, feats, camParams, F, res.pairs, reporter);
+    std::vector<RigPair> pairs = pipeline::matchRigPairs(cams, feats, camParams, F, res.pairs, reporter);
 
     std::vector<RigCamera> rigCams(C);
     for (int c = 0; c < C; ++c) {
@@ -296,7 +405,12 @@ CalibrateRigImagesResult calibrateRigImages(const std::string& folder, const Cal
     reporter.stage("calibrating the rig from " + std::to_string(pairs.size()) + " pairs (" +
                    (params.sharedLens ? "one lens for all cameras" : "one lens per camera") + ", model " +
                    (params.lensModels.empty() ? params.images.lensModel : std::string("per camera")) + ")");
-    res.rig = calibrateRig(rigCams, pairs, pipeline::rigParams(params, C));
+    const RigCalibrationParams rp = pipeline::rigParams(params, C);
+    res.rig = calibrateRig(rigCams, pairs, rp);
+    if (params.images.guidedMatching && pipeline::guideCrossPairs(cams, feats, res, pairs, reporter)) {
+        reporter.stage("calibrating the rig again from the guided matches");
+        res.rig = calibrateRig(rigCams, pairs, rp);
+    }
     pipeline::reportCalibration(res.rig, reporter);
 
     for (size_t k = 0, used = 0; k < res.pairs.size(); ++k)
