@@ -300,7 +300,7 @@ The result of calibrateRigImages: rig (RigCalibration: cameras with their lenses
 rig's pose R_rw, t_rw at every frame), frameNames (the instants, sorted), images (per camera, per frame: the file, ''
 where the camera has none), masks (per camera: (H, W) uint8, 255 usable, or None), viewFields (per camera: dict center,
 radius, affine, elliptic), imageSizes (per camera: (width, height)), pairs (dicts camera1, frame1, camera2, frame2,
-matches, used, inliers: every pair of views matched), warnings. json() is the rig's calib.json text.)doc")
+matches, used, inliers, points1, points2 (N, 2) the matches given to calibrateRig: every pair of views matched), warnings. json() is the rig's calib.json text.)doc")
         .def_readonly("rig", &cv::omni::CalibrateRigImagesResult::rig)
         .def_readonly("frameNames", &cv::omni::CalibrateRigImagesResult::frameNames)
         .def_readonly("images", &cv::omni::CalibrateRigImagesResult::images)
@@ -343,6 +343,8 @@ matches, used, inliers: every pair of views matched), warnings. json() is the ri
                                        d["matches"] = p.matches;
                                        d["used"] = p.used;
                                        d["inliers"] = p.inliers;
+                                       d["points1"] = toNumpy(p.points1.empty() ? cv::Mat(0, 2, CV_64F) : p.points1);
+                                       d["points2"] = toNumpy(p.points2.empty() ? cv::Mat(0, 2, CV_64F) : p.points2);
                                        l.append(d);
                                    }
                                    return l;

@@ -200,6 +200,10 @@ std::vector<RigPair> matchRigPairs(const std::vector<RigFolderCamera>& cams, con
         rp.frame2 = cams[v.c2].instant[v.k2];
         rp.matches = count;
         rp.used = count >= kMinMatches;
+        if (rp.used) {
+            rp.points1 = p1;
+            rp.points2 = p2;
+        }
         matched.push_back(rp);
         if (!rp.used) {
             // Cameras that do not overlap are normal in a rig: only say so when a camera's own frames fail.
@@ -343,6 +347,8 @@ bool guideCrossPairs(const std::vector<RigFolderCamera>& cams, const std::vector
         }
         if (guided > 0) {
             res.pairs[pairOf[todo[n]]].matches = guided;
+            res.pairs[pairOf[todo[n]]].points1 = p.points1;
+            res.pairs[pairOf[todo[n]]].points2 = p.points2;
             changed = true;
         }
         reporter.item(static_cast<int>(n + 1), static_cast<int>(todo.size()),

@@ -235,6 +235,7 @@ struct CV_EXPORTS RigImagePair {
     int matches = 0;  //!< the matches found (after guided matching where it ran)
     bool used = false; //!< given to calibrateRig (at least 15 matches)
     int inliers = 0;  //!< the matches both of whose observations are inliers of the final adjustment
+    Mat points1, points2; //!< the matches given to calibrateRig (N x 2 CV_64F pixels; empty when not used)
 };
 
 /** @brief The result of calibrateRigImages(). */
