@@ -271,3 +271,22 @@ def test_python_calibrate_rig_images(ring4):
         cvomni.calibrateRigImages("/nonexistent/rig", 220)
     with pytest.raises(TypeError):
         cvomni.calibrateRigImages(3, 220)
+
+
+def test_sample_calibrate_rig(dual, tmp_path):
+    """samples/calibrate_rig.py, the program a user copies from, on the rendered dual rig: a line per camera with its
+    lens and pose (and, from the ground truth, its errors), calib.json and the panorama written."""
+    import sys
+    from conftest import SAMPLES, build_folder
+    proc = subprocess.run([sys.executable, str(SAMPLES / "calibrate_rig.py"), str(dual["out"] / "images"), "--fov",
+                           "200", "--out", str(tmp_path / "o"), "--build", str(build_folder())],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = [line.split() for line in proc.stdout.splitlines()[1:] if line.startswith("cam")]
+    assert [r[0] for r in rows] == ["cam0", "cam1"], proc.stdout
+    lens_err = [float(r[-2].rstrip("d")) for r in rows]
+    rot_err = float(rows[1][-1].rstrip("d"))
+    assert max(lens_err) < 3.0 and rot_err < 2.0, proc.stdout
+    assert cvomni.readCamera(str(tmp_path / "o" / "calib.json"), index=1).fov > 150
+    pano = cv2.imread(str(tmp_path / "o" / "panorama.png"))
+    assert pano.shape == (SIZE, 2 * SIZE, 3)
