@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CALIBRATE_ITEM', 'CALIBRATE_STAGE', 'CALIBRATE_WARNING', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'CalibrateImagesResult', 'CalibrateProgress', 'CalibratedFrame', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'RigCalibration', 'RigCameraCalibration', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateImages', 'calibrateRig', 'calibrateSequence', 'calibrateVideo', 'calibrationJson', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'selectOmniMotion', 'solveOmniMinimal', 'stitchPanorama', 'undistortImage', 'undistortPoints', 'writeCalibration', 'writeCamera']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CALIBRATE_ITEM', 'CALIBRATE_STAGE', 'CALIBRATE_WARNING', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'CalibrateImagesResult', 'CalibrateProgress', 'CalibrateRigImagesResult', 'CalibratedFrame', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'RigCalibration', 'RigCameraCalibration', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateImages', 'calibrateRig', 'calibrateRigImages', 'calibrateSequence', 'calibrateVideo', 'calibrationJson', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'rigCalibrationJson', 'selectOmniMotion', 'solveOmniMinimal', 'stitchPanorama', 'undistortImage', 'undistortPoints', 'writeCalibration', 'writeCamera', 'writeRigCalibration']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -653,6 +653,94 @@ class KeyframeSelector:
         """
         The indices (among the frames added) of the keyframes so far, increasing.
         """
+class RigCameraCalibration:
+    """
+    The calibration of one camera of a rig: its lens (camera, in its model), its pose in the rig X_cam = R_cr X_rig + t_cr
+    (camera 0 is the rig frame), whether that pose is known (extrinsicKnown false: the camera shares no match with the
+    cameras linked to camera 0 and its lens comes from its own frames alone), and the uncertainties in degrees.
+    """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def R_cr(self) -> numpy.ndarray:
+        ...
+    @property
+    def camera(self) -> OmniCamera:
+        ...
+    @property
+    def extrinsicKnown(self) -> bool:
+        ...
+    @property
+    def finalRms(self) -> float:
+        ...
+    @property
+    def fovStdDev(self) -> float:
+        """
+        Degrees: standard deviation of the view angle at the radius (inf: undetermined).
+        """
+    @property
+    def lensParamCovariance(self) -> typing.Any:
+        """
+        (K, K) covariance of camera.lensParams(); None when not known.
+        """
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def numInliers(self) -> int:
+        ...
+    @property
+    def rayAngleStdDev(self) -> float:
+        """
+        Degrees: the largest standard deviation of the ray angle over the view field.
+        """
+    @property
+    def rotationStdDev(self) -> float:
+        """
+        Degrees: the largest standard deviation of R_cr over its axes (0 for camera 0, inf unknown).
+        """
+    @property
+    def t_cr(self) -> numpy.ndarray:
+        ...
+    @property
+    def translationDirectionStdDev(self) -> float:
+        """
+        Degrees: the standard deviation of the direction of the camera's centre in the rig.
+        """
+class RigCalibration:
+    """
+    The calibration of a rig: cameras (RigCameraCalibration, in the input order), the rig's pose at every frame
+    X_rig = R_rw X_world + t_rw (the world is the rig at the first posed frame; framePosed 0: not determined), and per pair
+    the inlier mask (N,) uint8 and the reprojection error (N,) (the larger of the match's two, pixels; -1 not
+    reconstructed).
+    """
+    @property
+    def R_rw(self) -> list:
+        ...
+    @property
+    def cameras(self) -> list[RigCameraCalibration]:
+        ...
+    @property
+    def errors(self) -> list:
+        ...
+    @property
+    def finalRms(self) -> float:
+        ...
+    @property
+    def framePosed(self) -> numpy.ndarray:
+        ...
+    @property
+    def inliers(self) -> list:
+        ...
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def numInliers(self) -> int:
+        ...
+    @property
+    def t_rw(self) -> list:
+        ...
 class CalibrateProgress:
     """
     One progress report of calibrateImages / calibrateVideo: kind (CALIBRATE_STAGE, CALIBRATE_ITEM or
@@ -773,93 +861,43 @@ class CalibrateImagesResult:
     @property
     def warnings(self) -> list[str]:
         ...
-class RigCameraCalibration:
+class CalibrateRigImagesResult:
     """
-    The calibration of one camera of a rig: its lens (camera, in its model), its pose in the rig X_cam = R_cr X_rig + t_cr
-    (camera 0 is the rig frame), whether that pose is known (extrinsicKnown false: the camera shares no match with the
-    cameras linked to camera 0 and its lens comes from its own frames alone), and the uncertainties in degrees.
+    The result of calibrateRigImages: rig (RigCalibration: cameras with their lenses, R_cr, t_cr and uncertainties; the
+    rig's pose R_rw, t_rw at every frame), frameNames (the instants, sorted), images (per camera, per frame: the file, ''
+    where the camera has none), masks (per camera: (H, W) uint8, 255 usable, or None), viewFields (per camera: dict center,
+    radius, affine, elliptic), imageSizes (per camera: (width, height)), pairs (dicts camera1, frame1, camera2, frame2,
+    matches, used, inliers, points1, points2 (N, 2) the matches given to calibrateRig: every pair of views matched), warnings. json() is the rig's calib.json text.
     """
     def __repr__(self) -> str:
         ...
-    @property
-    def R_cr(self) -> numpy.ndarray:
-        ...
-    @property
-    def camera(self) -> OmniCamera:
-        ...
-    @property
-    def extrinsicKnown(self) -> bool:
-        ...
-    @property
-    def finalRms(self) -> float:
-        ...
-    @property
-    def fovStdDev(self) -> float:
+    def json(self) -> str:
         """
-        Degrees: standard deviation of the view angle at the radius (inf: undetermined).
+        The rig's calib.json text (rigCalibrationJson).
         """
     @property
-    def lensParamCovariance(self) -> typing.Any:
-        """
-        (K, K) covariance of camera.lensParams(); None when not known.
-        """
-    @property
-    def name(self) -> str:
+    def frameNames(self) -> list[str]:
         ...
     @property
-    def numInliers(self) -> int:
+    def imageSizes(self) -> list:
         ...
     @property
-    def rayAngleStdDev(self) -> float:
-        """
-        Degrees: the largest standard deviation of the ray angle over the view field.
-        """
-    @property
-    def rotationStdDev(self) -> float:
-        """
-        Degrees: the largest standard deviation of R_cr over its axes (0 for camera 0, inf unknown).
-        """
-    @property
-    def t_cr(self) -> numpy.ndarray:
+    def images(self) -> list[list[str]]:
         ...
     @property
-    def translationDirectionStdDev(self) -> float:
-        """
-        Degrees: the standard deviation of the direction of the camera's centre in the rig.
-        """
-class RigCalibration:
-    """
-    The calibration of a rig: cameras (RigCameraCalibration, in the input order), the rig's pose at every frame
-    X_rig = R_rw X_world + t_rw (the world is the rig at the first posed frame; framePosed 0: not determined), and per pair
-    the inlier mask (N,) uint8 and the reprojection error (N,) (the larger of the match's two, pixels; -1 not
-    reconstructed).
-    """
-    @property
-    def R_rw(self) -> list:
+    def masks(self) -> list:
         ...
     @property
-    def cameras(self) -> list[RigCameraCalibration]:
+    def pairs(self) -> list:
         ...
     @property
-    def errors(self) -> list:
+    def rig(self) -> RigCalibration:
         ...
     @property
-    def finalRms(self) -> float:
+    def viewFields(self) -> list:
         ...
     @property
-    def framePosed(self) -> numpy.ndarray:
-        ...
-    @property
-    def inliers(self) -> list:
-        ...
-    @property
-    def iterations(self) -> int:
-        ...
-    @property
-    def numInliers(self) -> int:
-        ...
-    @property
-    def t_rw(self) -> list:
+    def warnings(self) -> list[str]:
         ...
 def buildTracks(points1: typing.Any, points2: typing.Any, pairFrames: typing.Any = None, masks: typing.Any = None, tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray]:
     """
@@ -908,6 +946,20 @@ def calibrateRig(cameras: collections.abc.Sequence[OmniCamera], pairs: typing.An
     camera's view angle (0 none, < 0 exact). threshold, loss, lossScale, maxIterations, refineCenter, minTrackLength,
     minTriangulationAngle: the bundle adjustment's options; minPairMatches: the matches a pair needs to initialise; seed:
     findOmniEssential's. ValueError/TypeError on bad input (which camera, pair or key).
+    """
+def calibrateRigImages(folder: typing.Any, fov: typing.SupportsFloat | typing.SupportsIndex, *, fovs: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] | None = None, lensModels: collections.abc.Sequence[str] | None = None, sharedLens: bool = False, baseline: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovSigma: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = 'division', seed: typing.SupportsInt | typing.SupportsIndex = 0, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, center: typing.Any = None, radius: typing.Any = None, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, rootSift: bool = True, rimViews: bool = False, guidedMatching: bool = True, maxImagePixels: typing.SupportsInt | typing.SupportsIndex = 268435456, progress: typing.Any = None) -> CalibrateRigImagesResult:
+    """
+    Self-calibrates a rig of omnidirectional cameras from a folder of images -> CalibrateRigImagesResult, as
+    omni_calibrate --rig: folder/<camera>/<frame>.png|jpg (cameras in name order, the first is the rig frame; the same frame
+    name is the same instant; a camera may miss frames) and folder/<camera>/mask.png (non-zero = usable). Per camera its
+    view field (detected, or center and radius for every camera), its features; each camera's consecutive frames and every
+    two cameras at each instant matched; then calibrateRig.
+    
+    fov: every camera's full view angle in degrees (fovs: one per camera, overrides). lensModel: every camera's model
+    (lensModels: one per camera); sharedLens: one lens for all; baseline: the distance between cameras 0 and 1 (the scale).
+    fovSigma, fovCheck, seed, threshold, center, radius, maxFeatures, rootSift, rimViews, guidedMatching, maxImagePixels: as
+    calibrateImages. progress: None or a callable receiving a CalibrateProgress. Raises ValueError saying what was wrong and
+    where (a missing folder, a camera without images, images of two sizes in one camera, a camera with no usable pair).
     """
 def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> SequenceCalibration:
     """
@@ -1227,6 +1279,10 @@ def recoverOmniPose(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, 
     mask : ndarray, shape (N,), uint8
         The inliers that pass cheirality.
     """
+def rigCalibrationJson(result: CalibrateRigImagesResult) -> str:
+    """
+    The rig's calibration as calib.json text: rig (cameras), frames, pairs.
+    """
 def selectOmniMotion(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, mask: numpy.typing.ArrayLike | None = None) -> OmniMotionSelection:
     """
     Chooses between general motion, a planar scene and a pure rotation for a calibrated pair by Torr's GRIC
@@ -1343,6 +1399,10 @@ def writeCalibration(result: CalibrateImagesResult, path: typing.Any) -> None:
 def writeCamera(camera: OmniCamera, path: os.PathLike | str | bytes, format: str, model: str | None = None) -> float:
     """
     Writes the camera as format's file (atomically: complete or not at all), converting its lens to the format's model (model, or the camera's own when the format holds it, else the format's default) by a least-squares fit of rays over the view field. Returns the largest angle in degrees between the camera's rays and the file's over the view field up to the angle the format's tool maps (0 when exact); exportCamera also says that angle.
+    """
+def writeRigCalibration(result: CalibrateRigImagesResult, path: typing.Any) -> None:
+    """
+    Writes the rig's calib.json completely or not at all.
     """
 BA_LOSS_CAUCHY: int = 2
 BA_LOSS_HUBER: int = 1

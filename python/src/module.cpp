@@ -37,6 +37,6 @@ PYBIND11_MODULE(_cvomni, m)
     cvomni_py::register_interop(m);
     cvomni_py::register_keyframes(m);
     cvomni_py::register_panorama(m);
-    cvomni_py::register_calibrate(m);
     cvomni_py::register_rig(m);
+    cvomni_py::register_calibrate(m); // after rig: CalibrateRigImagesResult holds a RigCalibration
 }
