@@ -126,6 +126,31 @@ def panorama_check(out, calib, gt):
     return {k: (min(v) if k != "seam_pixels" else v) for k, v in res.items()}
 
 
+def true_correspondences_check(out, per_pair=400, noise=0.3, seed=0):
+    """calibrateRig alone, on the renderer's exact correspondences (per_pair of each pair, Gaussian noise of `noise`
+    px, fixed seed) with the default options and with the 1-degree field-of-view prior omni_calibrate uses: the
+    lenses' errors (degrees), to tell the matching's share of an error from calibrateRig's."""
+    gt = json.load(open(os.path.join(out, "ground_truth.json")))
+    names = [r["name"] for r in gt["rig"]]
+    cams = [cvomni.readCamera(os.path.join(out, "ground_truth.json"), index=k) for k in range(len(names))]
+    rng = np.random.default_rng(seed)
+    pairs = []
+    for p in gt["pairs"]:
+        d = np.loadtxt(os.path.join(out, p["file"]), ndmin=2)
+        if len(d) > per_pair:
+            d = d[rng.choice(len(d), per_pair, replace=False)]
+        d[:, :4] += rng.normal(0, noise, (len(d), 4))
+        pairs.append((names.index(p["camera_i"]), int(p["frame_i"]), names.index(p["camera_j"]), int(p["frame_j"]),
+                      d[:, 0:2], d[:, 2:4]))
+    res = {}
+    for sigma in (0.0, 1.0):
+        r = cvomni.calibrateRig(cams, pairs, lensModels=[c.model for c in cams] if len({c.model for c in cams}) > 1
+                                else None, fovPriorSigma=sigma)
+        res[f"fov_sigma_{sigma:g}"] = [cvomni.maxRayAngleBetween(cams[k], r.cameras[k].camera)
+                                       for k in range(len(names))]
+    return res
+
+
 def evaluate(out, calib, alone):
     """The errors of calib.json against ground_truth.json (and of each camera calibrated alone)."""
     gt = json.load(open(os.path.join(out, "ground_truth.json")))
@@ -177,9 +202,44 @@ def bench_case(name, render_args, fov, args, lens_models=None):
         alone[cam] = a if rc2 == 0 else None
     cams, gt = evaluate(out, calib, alone)
     pano = panorama_check(out, calib, gt)
+    true_corr = true_correspondences_check(out)
     npanos = len([f for f in os.listdir(os.path.join(out, "panorama")) if f.endswith(".png")])
     return {"case": name, "render": render_args, "fov": fov, "lens_models": lens_models, "calibrate_seconds": secs,
-            "cameras": cams, "panorama": pano, "panoramas_written": npanos, "frames": len(gt["frames"])}
+            "cameras": cams, "panorama": pano, "panoramas_written": npanos, "true_correspondences_lens_deg": true_corr, "frames": len(gt["frames"])}
+
+
+TARGETS = {"ring4_1": (0.2, 0.1, None), "ring4_5": (0.05, 0.05, 1.0), "dual_5": (0.1, 0.1, None),
+           "mixed_5": (0.1, 0.1, None)}
+
+
+def markdown(results):
+    """The figures of results.json as a markdown table: per case the worst camera against the issue's targets."""
+    def f(x, d=3):
+        return "-" if x is None else f"{x:.{d}f}"
+
+    rows = ["| case | lens, rig (max over cameras) | lens, each camera alone | rotation | translation direction | "
+            "panorama NCC (high-pass) | 1-degree controls (yaw / pitch) | rig on true correspondences |",
+            "|---|---|---|---|---|---|---|---|"]
+    for name, r in results.items():
+        if name.startswith("_") or "cameras" not in r:
+            continue
+        lens_t, rot_t, dir_t = TARGETS.get(name, (None, None, None))
+        cams = r["cameras"]
+        lens = max(c["lens_deg"] for c in cams)
+        alone = [c.get("alone_lens_deg") for c in cams]
+        rot = max((c["rotation_deg"] for c in cams if "rotation_deg" in c), default=None)
+        tdir = max((c["translation_direction_deg"] for c in cams if "translation_direction_deg" in c), default=None)
+        p = r["panorama"]
+        tc = r.get("true_correspondences_lens_deg", {}).get("fov_sigma_1")
+        per = " / ".join(f(c["lens_deg"]) for c in cams)
+        rows.append(
+            f"| {name} | {f(lens)} ({per}; target {f(lens_t, 2)}) | "
+            f"{' / '.join(f(a) for a in alone) if any(a is not None for a in alone) else 'n/a (one frame)'} | "
+            f"{f(rot)} (target {f(rot_t, 2)}) | {f(tdir, 2)}{'' if dir_t is None else f' (target {dir_t:g})'} | "
+            f"{f(p['est'])} ({f(p['est_highpass'])}) | {f(p['yaw1'])} / {f(p['pitch1'])} "
+            f"({f(p['yaw1_highpass'])} / {f(p['pitch1_highpass'])}) | "
+            f"{'-' if tc is None else ' / '.join(f(x) for x in tc)} |")
+    return "\n".join(rows)
 
 
 def main():
@@ -189,6 +249,9 @@ def main():
     ap.add_argument("--spp", type=int, default=2)
     ap.add_argument("--cases", default="ring4_1,ring4_5,dual_5,mixed_5")
     ap.add_argument("--redo", action="store_true")
+    ap.add_argument("--table", action="store_true", help="only print results.json as a markdown table")
+    ap.add_argument("--add-true-correspondences", action="store_true",
+                    help="only add calibrateRig on the true correspondences to the cases of results.json without it")
     args = ap.parse_args()
     os.makedirs(args.work, exist_ok=True)
     results_path = os.path.join(args.work, "results.json")
@@ -200,6 +263,18 @@ def main():
         "dual_5": (["--rig", "dual", "--motion", "u-shape", "--frames", "5", "--step", "0.1"], 200, None),
         "mixed_5": (["--rig", mixed_file, "--motion", "u-shape", "--frames", "5", "--step", "0.1"], 200, "ds,kb"),
     }
+    if args.table:
+        print(markdown(results))
+        return
+    if args.add_true_correspondences:
+        for name in args.cases.split(","):
+            if name in results and "true_correspondences_lens_deg" not in results[name]:
+                results[name]["true_correspondences_lens_deg"] = true_correspondences_check(
+                    os.path.join(args.work, name))
+                with open(results_path, "w") as f:
+                    json.dump(results, f, indent=1)
+                print(name, results[name]["true_correspondences_lens_deg"], flush=True)
+        return
     for name in args.cases.split(","):
         if name in results:
             continue
