@@ -195,7 +195,7 @@ def bench_case(name, render_args, fov, args, lens_models=None):
             continue
         a = os.path.join(out, f"alone_{cam}.json")
         cmd = [os.path.join(BIN, "omni_calibrate"), "--images", os.path.join(out, "images", cam), "--fov", str(fov),
-               "--out", a, "--quiet"]
+               "--out", a, "--quiet", "--rim-views"]  # as --rig does by default
         if lens_models:
             cmd += ["--lens-model", lens_models.split(",")[sorted(os.listdir(os.path.join(out, "images"))).index(cam)]]
         rc2, _ = run(cmd, os.path.join(args.work, f"{name}_alone_{cam}.log"))

@@ -15,6 +15,11 @@ namespace fs = std::filesystem;
 namespace cv {
 namespace omni {
 
+CalibrateRigImagesParams::CalibrateRigImagesParams()
+{
+    images.rimViews = true;
+}
+
 void CalibrateRigImagesParams::validate() const
 {
     using pipeline::fmt;
@@ -166,8 +171,8 @@ std::vector<RigPair> matchRigPairs(const std::vector<RigFolderCamera>& cams, con
     const std::vector<ViewPair> todo = viewPairs(cams, numFrames);
     const CalibrateImagesParams& params = camParams[0];
     reporter.stage("matching " + std::to_string(todo.size()) + " pairs of views (" +
-                   std::string(params.rootSift ? "RootSIFT" : "SIFT") +
-                   " inside the view fields; each camera's consecutive frames" +
+                   std::string(params.rootSift ? "RootSIFT" : "SIFT") + " inside the view fields" +
+                   (params.rimViews ? ", the rim from perspective views" : "") + "; each camera's consecutive frames" +
                    (params.guidedMatching ? " guided by a first estimate per pair" : "") +
                    ", every two cameras at each instant)");
     std::vector<RigPair> pairs;
