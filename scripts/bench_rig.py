@@ -250,11 +250,12 @@ def main():
     ap.add_argument("--cases", default="ring4_1,ring4_5,dual_5,mixed_5")
     ap.add_argument("--redo", action="store_true")
     ap.add_argument("--table", action="store_true", help="only print results.json as a markdown table")
+    ap.add_argument("--results", default=None, help="the results file (default WORK/results.json)")
     ap.add_argument("--add-true-correspondences", action="store_true",
                     help="only add calibrateRig on the true correspondences to the cases of results.json without it")
     args = ap.parse_args()
     os.makedirs(args.work, exist_ok=True)
-    results_path = os.path.join(args.work, "results.json")
+    results_path = args.results or os.path.join(args.work, "results.json")
     results = json.load(open(results_path)) if os.path.exists(results_path) and not args.redo else {}
     mixed_file = os.path.join(args.work, "mixed_rig.json")
     cases = {
