@@ -242,6 +242,29 @@ def markdown(results):
     return "\n".join(rows)
 
 
+def readme_rows(results):
+    """The README's rows: per case the worst camera, the targets, each camera alone, the panorama's high-pass NCC."""
+    labels = {"ring4_1": "ring4, 1 frame", "ring4_5": "ring4, 5 frames", "dual_5": "dual 200 deg, 5 frames",
+              "mixed_5": "dual, ds + kb lenses, 5 frames"}
+    rows = []
+    for name, r in results.items():
+        if name.startswith("_") or "cameras" not in r:
+            continue
+        lens_t, rot_t, dir_t = TARGETS[name]
+        cams = r["cameras"]
+        lens = max(c["lens_deg"] for c in cams)
+        rot = max(c["rotation_deg"] for c in cams if "rotation_deg" in c)
+        tdir = max(c["translation_direction_deg"] for c in cams if "translation_direction_deg" in c)
+        alone = [c.get("alone_lens_deg") for c in cams]
+        alone_text = "n/a" if all(a is None for a in alone) else f"{max(a for a in alone if a is not None):.3f}"
+        p = r["panorama"]
+        ok = lambda x, t: "" if t is None else (" (met)" if x <= t else " (not met)")  # noqa: E731
+        rows.append(f"| {labels[name]} | {lens:.3f}{ok(lens, lens_t)} | {lens_t:g} | {rot:.3f}{ok(rot, rot_t)} | "
+                    f"{rot_t:g} | {tdir:.2f}{ok(tdir, dir_t)} | {alone_text} | {p['est_highpass']:.3f} "
+                    f"({p['yaw1_highpass']:.3f}, {p['pitch1_highpass']:.3f}) |")
+    return "\n".join(rows)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--work", default="/tmp/bench_rig")
@@ -266,6 +289,8 @@ def main():
     }
     if args.table:
         print(markdown(results))
+        print()
+        print(readme_rows(results))
         return
     if args.add_true_correspondences:
         for name in args.cases.split(","):
