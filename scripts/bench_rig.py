@@ -7,7 +7,8 @@ report per camera
     readCamera(ground_truth.json, index=k), and the estimated one, readCamera(calib.json, index=k)),
   - the extrinsic rotation error (the angle of R_cr_est R_cr_true^T) and the direction error of the camera's centre in
     the rig (-R_cr^T t_cr, est against true),
-  - the same lens calibrated alone from the camera's own frames (omni_calibrate --images RIG/<camera>) when it has two
+  - the same lens calibrated alone from the camera's own frames (omni_calibrate --images RIG/<camera>, --rim-views
+    with --rim-views) when it has two
     or more,
 and the panorama check: the panorama (cvomni.stitchPanorama, the masks applied) of every frame from the estimated
 calibration against the one from the true calibration, NCC over the seams (the true panorama's coverage >= 2), with
@@ -185,6 +186,8 @@ def bench_case(name, render_args, fov, args, lens_models=None):
            "--out", calib, "--panorama", os.path.join(out, "panorama")]
     if lens_models:
         cmd += ["--lens-models", lens_models]
+    if args.rim_views:
+        cmd += ["--rim-views"]
     rc, secs = run(cmd, os.path.join(args.work, name + "_calibrate.log"))
     if rc != 0:
         return {"case": name, "error": open(os.path.join(args.work, name + "_calibrate.log")).read()[-2000:]}
@@ -195,7 +198,7 @@ def bench_case(name, render_args, fov, args, lens_models=None):
             continue
         a = os.path.join(out, f"alone_{cam}.json")
         cmd = [os.path.join(BIN, "omni_calibrate"), "--images", os.path.join(out, "images", cam), "--fov", str(fov),
-               "--out", a, "--quiet", "--rim-views"]  # as --rig does by default
+               "--out", a, "--quiet"] + (["--rim-views"] if args.rim_views else [])
         if lens_models:
             cmd += ["--lens-model", lens_models.split(",")[sorted(os.listdir(os.path.join(out, "images"))).index(cam)]]
         rc2, _ = run(cmd, os.path.join(args.work, f"{name}_alone_{cam}.log"))
@@ -272,6 +275,7 @@ def main():
     ap.add_argument("--spp", type=int, default=2)
     ap.add_argument("--cases", default="ring4_1,ring4_5,dual_5,mixed_5")
     ap.add_argument("--redo", action="store_true")
+    ap.add_argument("--rim-views", action="store_true", help="calibrate (the rig and each camera alone) with --rim-views")
     ap.add_argument("--table", action="store_true", help="only print results.json as a markdown table")
     ap.add_argument("--results", default=None, help="the results file (default WORK/results.json)")
     ap.add_argument("--add-true-correspondences", action="store_true",

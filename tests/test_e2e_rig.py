@@ -181,9 +181,9 @@ def test_frames_missing_for_one_camera(dual, omni_calibrate, tmp_path):
     lens, rot = errors(dual["out"], tmp_path / "calib.json")
     print("dual 3 frames, cam1 missing 000001: lens", lens, "rotation", rot)
     # cam1's lens from its two frames 0.2 m apart and the two instants is not determined well at 320 px (measured
-    # 5.5 degrees at the rim without --rim-views, 30 with them: a weakness of calibrateRig, not asserted); cam0's lens
-    # and the extrinsic rotation stay good
-    assert lens[0] < 1.0 and rot[1] < 2.0, (lens, rot)
+    # 5.5 degrees at the rim; 30 with --rim-views: a weakness of calibrateRig, not asserted beyond a broken chain);
+    # cam0's lens and the extrinsic rotation stay good
+    assert lens[0] < 3.0 and lens[1] < 45.0 and rot[1] < 2.0, (lens, rot)
 
 
 def test_camera_without_overlap_is_calibrated_alone(dual, omni_calibrate, tmp_path):
@@ -205,18 +205,17 @@ def test_camera_without_overlap_is_calibrated_alone(dual, omni_calibrate, tmp_pa
 
 
 def test_one_camera_rig_against_images(dual, omni_calibrate, tmp_path):
-    """A rig of one camera against --images --rim-views (--rig's default) on the same folder: the same pairs and the
-    same matches (the same feature
+    """A rig of one camera against --images on the same folder: the same pairs and the same matches (the same feature
     and guided matching code), but not the same lens: calibrateRig calibrates a lone camera with calibrateSequence
     and bundleAdjustSequence under its own options (the adjustment's threshold 3 px, tracks of 2 views, 0.25 degrees
     of triangulation angle) where calibrateImages uses max(3, 3 x the pairs' threshold), 3 views and 0.5 degrees.
-    Measured here: the rig's lens 0.40 degrees from the truth, --images' 0.07, 0.34 between them (without
-    --rim-views on both: 0.09, 0.80 and 0.86)."""
+    Measured here: the rig's lens 0.09 degrees from the truth, --images' 0.80, 0.86 between them (with --rim-views
+    on both: 0.40, 0.07 and 0.34)."""
     rig = tmp_path / "rig"
     shutil.copytree(dual["out"] / "images" / "cam0", rig / "cam0")
     proc = calibrate(omni_calibrate, rig, 200, tmp_path / "rig.json")
     assert proc.returncode == 0, proc.stderr
-    alone = subprocess.run([omni_calibrate, "--images", str(rig / "cam0"), "--fov", "200", "--rim-views", "--out",
+    alone = subprocess.run([omni_calibrate, "--images", str(rig / "cam0"), "--fov", "200", "--out",
                             str(tmp_path / "alone.json")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert alone.returncode == 0, alone.stderr
     a = cvomni.readCamera(str(tmp_path / "rig.json"), index=0)

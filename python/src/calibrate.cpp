@@ -361,7 +361,7 @@ matches, used, inliers, points1, points2 (N, 2) the matches given to calibrateRi
           py::arg("baseline") = 1.0, py::arg("fovSigma") = 1.0, py::arg("fovCheck") = 3.0,
           py::arg("lensModel") = "division", py::arg("seed") = 0, py::arg("threshold") = py::none(),
           py::arg("center") = py::none(), py::arg("radius") = py::none(), py::arg("maxFeatures") = 0,
-          py::arg("rootSift") = true, py::arg("rimViews") = true, py::arg("guidedMatching") = true,
+          py::arg("rootSift") = true, py::arg("rimViews") = false, py::arg("guidedMatching") = true,
           py::arg("maxImagePixels") = uint64_t(1) << 28, py::arg("progress") = py::none(), R"doc(
 Self-calibrates a rig of omnidirectional cameras from a folder of images -> CalibrateRigImagesResult, as
 omni_calibrate --rig: folder/<camera>/<frame>.png|jpg (cameras in name order, the first is the rig frame; the same frame
@@ -371,8 +371,7 @@ two cameras at each instant matched; then calibrateRig.
 
 fov: every camera's full view angle in degrees (fovs: one per camera, overrides). lensModel: every camera's model
 (lensModels: one per camera); sharedLens: one lens for all; baseline: the distance between cameras 0 and 1 (the scale).
-fovSigma, fovCheck, seed, threshold, center, radius, maxFeatures, rootSift, rimViews (on by default here: the cameras
-overlap at their rims), guidedMatching, maxImagePixels: as calibrateImages. progress: None or a callable receiving a CalibrateProgress. Raises ValueError saying what was wrong and
+fovSigma, fovCheck, seed, threshold, center, radius, maxFeatures, rootSift, rimViews, guidedMatching, maxImagePixels: as calibrateImages. progress: None or a callable receiving a CalibrateProgress. Raises ValueError saying what was wrong and
 where (a missing folder, a camera without images, images of two sizes in one camera, a camera with no usable pair).)doc");
     m.def("rigCalibrationJson", &cv::omni::rigCalibrationJson, py::arg("result"),
           "The rig's calibration as calib.json text: rig (cameras), frames, pairs.");

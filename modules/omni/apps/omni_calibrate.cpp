@@ -87,7 +87,6 @@ struct Options {
     double baseline = 1.0;             // --baseline M
     std::string panorama;              // --panorama DIR
     std::string lensModels;            // --lens-models M0,M1,... (one per camera of --rig)
-    bool rimViewsGiven = false;        // --rim-views or --no-rim-views given (on by default with --rig)
 };
 
 // Progress on stderr: one line per stage and per item, or a bar redrawn in place when stderr is a terminal.
@@ -564,8 +563,6 @@ cv::omni::CalibrateRigImagesParams rigParams(const Options& opt, const cv::omni:
 {
     cv::omni::CalibrateRigImagesParams p;
     p.images = images;
-    if (!opt.rimViewsGiven)
-        p.images.rimViews = true; // a rig's cameras overlap at their rims
     p.sharedLens = opt.sharedLens;
     p.baseline = opt.baseline;
     if (!opt.lensModels.empty()) {
@@ -893,8 +890,7 @@ int main(int argc, char** argv)
                  "RootSIFT descriptors (L1-normalised, square-rooted SIFT; default: on)");
     app.add_flag("--rim-views,!--no-rim-views", opt.rimViews,
                  "Detect and describe the keypoints beyond 55 degrees off the axis on perspective views of the images "
-                 "(the fisheye rim's stretch undone; slower; default: off, on with --rig, where the cameras overlap at their "
-                 "rims)");
+                 "(the fisheye rim's stretch undone; slower; default: off)");
     app.add_flag("--guided-matching,!--no-guided-matching", opt.guidedMatching,
                  "Per pair, estimate a first lens and essential matrix from the matches, then match again along its "
                  "epipolar curves (ratio test among the candidates within 3 noise scales) and estimate from those "
@@ -933,7 +929,6 @@ int main(int argc, char** argv)
         return app.exit(e);
     }
     opt.maxGapGiven = app.count("--max-gap") > 0;
-    opt.rimViewsGiven = app.count("--rim-views") + app.count("--no-rim-views") > 0;
     try {
         if (thresholdArg == "auto") {
             opt.threshold = cv::omni::THRESHOLD_AUTO;

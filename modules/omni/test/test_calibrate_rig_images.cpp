@@ -99,5 +99,4 @@ TEST(CalibrateRigImages, OptionsOutOfRange)
     p = params200();
     p.images.fov = 0;
     expectThrowsWith([&] { p.validate(); }, "--fov must be");
-    EXPECT_TRUE(params200().images.rimViews); // a rig's cameras overlap at their rims
 }

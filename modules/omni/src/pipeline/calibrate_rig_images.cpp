@@ -15,11 +15,6 @@ namespace fs = std::filesystem;
 namespace cv {
 namespace omni {
 
-CalibrateRigImagesParams::CalibrateRigImagesParams()
-{
-    images.rimViews = true;
-}
-
 void CalibrateRigImagesParams::validate() const
 {
     using pipeline::fmt;

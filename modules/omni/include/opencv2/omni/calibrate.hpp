@@ -209,13 +209,10 @@ CV_EXPORTS void writeCalibration(const CalibrateImagesResult& result, const std:
 
 /** @brief Options of calibrateRigImages(). */
 struct CV_EXPORTS CalibrateRigImagesParams {
-    CalibrateRigImagesParams();
-
     /** The options shared with calibrateImages(), for every camera: fov (required; every camera's view angle unless
     fovs says otherwise), fovSigma (the prior of the pairs and of the rig's adjustment), fovCheck, lensModel (every
     camera's unless lensModels says otherwise; not "auto" for a linked camera), seed, threshold, the feature options
-    (maxFeatures, rootSift, rimViews, guidedMatching; rimViews is on by default here: a rig's cameras overlap at
-their rims, beyond 55 degrees off the axis), maxImagePixels, and center with radius (when given, the view
+    (maxFeatures, rootSift, rimViews, guidedMatching), maxImagePixels, and center with radius (when given, the view
     field of every camera). Not used here: approach, bundle, maxGap, the keyframe options, mask and maskFile (each
     camera's mask is its folder's mask.png). */
     CalibrateImagesParams images;
