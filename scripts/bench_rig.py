@@ -216,7 +216,7 @@ TARGETS = {"ring4_1": (0.2, 0.1, None), "ring4_5": (0.05, 0.05, 1.0), "dual_5": 
 
 
 def markdown(results):
-    """The figures of results.json as a markdown table: per case the worst camera against the issue's targets."""
+    """The figures of results.json as a markdown table: per case the worst camera against the accuracy targets (TARGETS)."""
     def f(x, d=3):
         return "-" if x is None else f"{x:.{d}f}"
 
