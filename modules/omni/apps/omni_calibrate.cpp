@@ -344,64 +344,85 @@ void stageUndistortedViews(const Options& opt, const CalibrateImagesResult& res,
     }
 }
 
+/** An output folder (--undistort, --panorama) while it is written: created when missing (and then removed again on a
+signal or a failure while it is still empty), and locked (folder_lock.hpp). */
+struct OutputFolder {
+    fs::path dir;
+    bool created = false;
+    std::unique_ptr<cvomni::interrupt::TempGuard> guard;
+    std::unique_ptr<cvomni::tools::FolderLock> lock;
+
+    void open(const std::string& folder, const char* flag)
+    {
+        dir = fs::path(folder);
+        std::error_code ec;
+        if (!fs::exists(dir, ec)) {
+            fs::create_directories(dir, ec);
+            if (ec)
+                throw Failure(std::string("cannot create the ") + flag + " folder '" + folder + "': " + ec.message());
+            created = true;
+            guard = std::make_unique<cvomni::interrupt::TempGuard>(dir.string(), true);
+        }
+        try {
+            lock = std::make_unique<cvomni::tools::FolderLock>(dir.string(), "omni_calibrate");
+        } catch (const cv::Exception& e) {
+            throw Failure(e.err);
+        }
+    }
+    /** After a failure: unlocked, and removed if this run created it and it is still empty. */
+    void abandon()
+    {
+        lock.reset();
+        std::error_code ec;
+        if (created)
+            fs::remove(dir, ec);  // only succeeds when it is still empty
+    }
+};
+
+/** Stages calib.json (`json` at opt.out) after the staged outputs and commits them all, calib.json last: it is there
+only when everything is. */
+void commitWithCalibration(const Options& opt, const std::string& json, std::vector<cvomni::tools::StagedFile>& staged)
+{
+    const fs::path out = fs::absolute(fs::path(opt.out));
+    const std::string outName = out.filename().string();
+    cvomni::tools::removeDeadTemporaries(out.parent_path().string(), [&](const std::string& t) { return t == outName; });
+    try {
+        staged.emplace_back(out.string(), json.data(), json.size());
+        for (cvomni::tools::StagedFile& f : staged)
+            f.commit();
+    } catch (const cv::Exception& e) {
+        throw Failure(e.err);
+    }
+}
+
 /** Encodes and stages every output (safe_output.hpp: a temporary beside its target), then renames them all,
 calib.json last; on any failure the temporaries are removed and nothing is left behind. The --undistort folder is
 locked while it is written (folder_lock.hpp). */
 void writeOutputs(const Options& opt, const CalibrateImagesResult& res, Progress& progress)
 {
     std::vector<cvomni::tools::StagedFile> staged;  // removed by their destructors unless committed
-    std::unique_ptr<cvomni::tools::FolderLock> lock;
-    std::unique_ptr<cvomni::interrupt::TempGuard> dirGuard;  // the folder this run created, removed on a signal
-    bool createdDir = false;
-    fs::path udir;
+    OutputFolder folder;
     auto isUndistortedName = [&](const std::string& target) {
         for (const CalibratedFrame& f : res.frames)
             for (const char* kind : {"perspective", "equirect"})
                 for (int depth : {CV_8U, CV_32F})
-                    if (undistortedName(udir, f, depth, kind).filename().string() == target)
+                    if (undistortedName(folder.dir, f, depth, kind).filename().string() == target)
                         return true;
         return false;
     };
     try {
         if (!opt.undistort.empty()) {
-            udir = fs::path(opt.undistort);
-            std::error_code ec;
-            if (!fs::exists(udir, ec)) {
-                fs::create_directories(udir, ec);
-                if (ec)
-                    throw Failure("cannot create the --undistort folder '" + opt.undistort + "': " + ec.message());
-                createdDir = true;
-                dirGuard = std::make_unique<cvomni::interrupt::TempGuard>(udir.string(), true);
-            }
-            try {
-                lock = std::make_unique<cvomni::tools::FolderLock>(udir.string(), "omni_calibrate");
-            } catch (const cv::Exception& e) {
-                throw Failure(e.err);
-            }
-            cvomni::tools::removeDeadTemporaries(udir.string(), isUndistortedName);
-            stageUndistortedViews(opt, res, udir, staged, progress);
+            folder.open(opt.undistort, "--undistort");
+            cvomni::tools::removeDeadTemporaries(folder.dir.string(), isUndistortedName);
+            stageUndistortedViews(opt, res, folder.dir, staged, progress);
         }
-        const fs::path out = fs::absolute(fs::path(opt.out));
-        const std::string outName = out.filename().string();
-        cvomni::tools::removeDeadTemporaries(out.parent_path().string(),
-                                             [&](const std::string& t) { return t == outName; });
-        const std::string json = cv::omni::calibrationJson(res);
-        try {
-            staged.emplace_back(out.string(), json.data(), json.size());
-            for (cvomni::tools::StagedFile& f : staged)  // calib.json last: it is there only when everything is
-                f.commit();
-        } catch (const cv::Exception& e) {
-            throw Failure(e.err);
-        }
+        commitWithCalibration(opt, cv::omni::calibrationJson(res), staged);
     } catch (...) {
         staged.clear();
-        lock.reset();
-        std::error_code ec;
-        if (createdDir)
-            fs::remove(udir, ec);  // only succeeds when it is still empty
+        folder.abandon();
         throw;
     }
-    lock.reset();
+    folder.lock.reset();
     progress.stage("wrote " + opt.out);
 }
 
@@ -474,27 +495,12 @@ failure. The --panorama folder is locked while it is written. */
 void writeRigOutputs(const Options& opt, const cv::omni::CalibrateRigImagesResult& res, Progress& progress)
 {
     std::vector<cvomni::tools::StagedFile> staged;
-    std::unique_ptr<cvomni::tools::FolderLock> lock;
-    std::unique_ptr<cvomni::interrupt::TempGuard> dirGuard;
-    bool createdDir = false;
-    const fs::path pdir(opt.panorama);
+    OutputFolder folder;
     try {
         if (!opt.panorama.empty()) {
-            std::error_code ec;
-            if (!fs::exists(pdir, ec)) {
-                fs::create_directories(pdir, ec);
-                if (ec)
-                    throw Failure("cannot create the --panorama folder '" + opt.panorama + "': " + ec.message());
-                createdDir = true;
-                dirGuard = std::make_unique<cvomni::interrupt::TempGuard>(pdir.string(), true);
-            }
-            try {
-                lock = std::make_unique<cvomni::tools::FolderLock>(pdir.string(), "omni_calibrate");
-            } catch (const cv::Exception& e) {
-                throw Failure(e.err);
-            }
+            folder.open(opt.panorama, "--panorama");
             const std::vector<int> frames = panoramaFrames(res);
-            cvomni::tools::removeDeadTemporaries(pdir.string(), [&](const std::string& t) {
+            cvomni::tools::removeDeadTemporaries(folder.dir.string(), [&](const std::string& t) {
                 for (int f : frames)
                     if (t == res.frameNames[f] + ".png")
                         return true;
@@ -504,7 +510,7 @@ void writeRigOutputs(const Options& opt, const cv::omni::CalibrateRigImagesResul
             if (frames.empty())
                 progress.warn("--panorama: no frame was seen by two or more cameras of known pose; no panorama");
             for (size_t k = 0; k < frames.size(); ++k) {
-                const std::string target = (pdir / (res.frameNames[frames[k]] + ".png")).string();
+                const std::string target = (folder.dir / (res.frameNames[frames[k]] + ".png")).string();
                 const std::vector<unsigned char> bytes = encodePanorama(opt, res, frames[k], target);
                 try {
                     staged.emplace_back(target, bytes.data(), bytes.size());
@@ -515,27 +521,13 @@ void writeRigOutputs(const Options& opt, const cv::omni::CalibrateRigImagesResul
                               false);
             }
         }
-        const fs::path out = fs::absolute(fs::path(opt.out));
-        const std::string outName = out.filename().string();
-        cvomni::tools::removeDeadTemporaries(out.parent_path().string(),
-                                             [&](const std::string& t) { return t == outName; });
-        const std::string json = cv::omni::rigCalibrationJson(res);
-        try {
-            staged.emplace_back(out.string(), json.data(), json.size());
-            for (cvomni::tools::StagedFile& f : staged)
-                f.commit();
-        } catch (const cv::Exception& e) {
-            throw Failure(e.err);
-        }
+        commitWithCalibration(opt, cv::omni::rigCalibrationJson(res), staged);
     } catch (...) {
         staged.clear();
-        lock.reset();
-        std::error_code ec;
-        if (createdDir)
-            fs::remove(pdir, ec);
+        folder.abandon();
         throw;
     }
-    lock.reset();
+    folder.lock.reset();
     progress.stage("wrote " + opt.out);
 }
 
