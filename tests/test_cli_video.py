@@ -140,7 +140,7 @@ def test_bad_videos_are_refused_naming_the_file(omni_calibrate, turntable60, tmp
                   f"--video '{tmp_path}' is not a regular file")
     check_refused(run(omni_calibrate, "--video", one, "--images", turntable60 / "images", *args, timeout=60), out,
                   "--images and --video exclude each other")
-    check_refused(run(omni_calibrate, *args, timeout=60), out, "give the frames: --images DIR or --video FILE")
+    check_refused(run(omni_calibrate, *args, timeout=60), out, "give the frames: --images DIR, --video FILE or --rig DIR")
     check_refused(run(omni_calibrate, "--video", one, "--keyframe-step", "95", *args, timeout=60), out,
                   "--keyframe-step must be in [0, 90)")
 
