@@ -4,6 +4,7 @@
 #include "opencv2/omni/panorama.hpp"
 #include "opencv2/omni/undistort.hpp"
 #include "essential_input.hpp"
+#include "in_view_field.hpp"
 
 #include <opencv2/imgproc.hpp>
 
@@ -75,19 +76,16 @@ void checkPanoramaInputs(const std::vector<Mat>& imgs, const std::vector<Mat>& m
     }
 }
 
-/** The usable pixels of a camera: inside the view field |A (u - c)| <= radius (pixel centres at +0.5) and non-zero
-in the mask when there is one. */
+/** The usable pixels of a camera: inside the view field (pixel centres at +0.5) and non-zero in the mask when there
+is one. */
 Mat usablePixels(const OmniCamera& cam, Size imageSize, const Mat& mask)
 {
     Mat usable(imageSize, CV_8U);
-    const Matx22d& A = cam.affine;
     for (int y = 0; y < imageSize.height; ++y) {
         uchar* row = usable.ptr<uchar>(y);
         const uchar* m = mask.empty() ? nullptr : mask.ptr<uchar>(y);
-        for (int x = 0; x < imageSize.width; ++x) {
-            const Vec2d d = A * Vec2d(x + 0.5 - cam.center.x, y + 0.5 - cam.center.y);
-            row[x] = (d[0] * d[0] + d[1] * d[1] <= cam.radius * cam.radius && (!m || m[x])) ? 255 : 0;
-        }
+        for (int x = 0; x < imageSize.width; ++x)
+            row[x] = (detail::inViewField(cam, Point2d(x + 0.5, y + 0.5)) && (!m || m[x])) ? 255 : 0;
     }
     return usable;
 }

@@ -3,6 +3,7 @@
 // fisheye pixel to sample with cv::remap.
 #include "opencv2/omni/undistort.hpp"
 #include "essential_input.hpp"
+#include "in_view_field.hpp"
 
 #include <opencv2/imgproc.hpp>
 
@@ -127,14 +128,6 @@ inline bool viewDirection(const View& v, double u, double w, Vec3d& d)
     }
 }
 
-/** True where a fisheye pixel lies in the view field |A (p - c)| <= radius. */
-inline bool inViewField(const OmniCamera& cam, const Point2d& p)
-{
-    const Point2d q = p - cam.center;
-    const double x = cam.affine(0, 0) * q.x + cam.affine(0, 1) * q.y;
-    const double y = cam.affine(1, 0) * q.x + cam.affine(1, 1) * q.y;
-    return x * x + y * y <= cam.radius * cam.radius * (1.0 + 1e-12);
-}
 
 } // namespace
 
@@ -201,7 +194,7 @@ void initUndistortMap(const OmniCamera& camera, UndistortMode mode, Size size, O
                     seen = camera.rayToPixel(rowStart + static_cast<double>(x) * step, p);
                 else
                     seen = viewDirection(v, x + 0.5, y + 0.5, d) && camera.rayToPixel(Rt * d, p);
-                if (seen && inViewField(camera, p)) {
+                if (seen && detail::inViewField(camera, p)) {
                     px[x] = static_cast<float>(p.x - 0.5); // cv::remap's coordinates: pixel centres at integers
                     py[x] = static_cast<float>(p.y - 0.5);
                 } else {
@@ -288,7 +281,7 @@ void undistortPoints(InputArray points, OutputArray undistorted, const OmniCamer
         Point2d q(-1, -1);
         bool defined = false;
         Vec3d ray;
-        if (inViewField(camera, px) && camera.pixelToRay(px, ray)) {
+        if (detail::inViewField(camera, px) && camera.pixelToRay(px, ray)) {
             const Vec3d d = v.R * ray;
             switch (v.mode) {
             case UNDISTORT_PERSPECTIVE: {
