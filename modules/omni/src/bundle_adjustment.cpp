@@ -70,7 +70,8 @@ double observationError(const State& s, const Observations& obs, int k, const Ma
     double res[2];
     if (s.paper) {
         const ReprojectionError f(obs.pix[k], Ainv, scale);
-        f(s.rot[obs.frame[k]].val, s.C[obs.frame[k]].val, s.X[t].val, s.lens, s.centre, res);
+        if (!f(s.rot[obs.frame[k]].val, s.C[obs.frame[k]].val, s.X[t].val, s.lens, s.centre, res))
+            return -1;
     } else {
         lens::LensFrame<double> fr;
         fr.width = s.frameWidth;
@@ -249,7 +250,7 @@ double fovProfileDrop(const State& s, const Observations& obs, const std::vector
     try {
         if (held.paper) {
             const double R = camera.radius / camera.scale, thetaM = 0.5 * params.fovPrior * CV_PI / 180.0;
-            held.lens[0] = (1.0 + held.lens[1] * R * R) * thetaM / R; // onto the line of the exact view angle
+            held.lens[0] = lens::DivisionLens::aOfViewAngle(held.lens[1], R, thetaM); // onto the exact view angle's line
             if (!(held.lens[0] > 0) || !detail::validLens(held.lens[0], held.lens[1], R))
                 return -1;
             pin.fovPriorSigma = -1;
@@ -393,13 +394,13 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
         s.frameHeight = camera.height;
     }
     if (paper && params.refineLens && params.fovPriorSigma != 0) {
-        // Start at the prior's field of view: on the one-parameter line a = (1 + b R^2) theta_m / R with the given
-        // b (the exact field of view stays on it). The first pass holds the lens and selects the inliers and
+        // Start at the prior's field of view: on the one-parameter line of the given b
+        // (lens::DivisionLens::aOfViewAngle; the exact field of view stays on it). The first pass holds the lens and selects the inliers and
         // triangulates with it: a start a few degrees off (the pairwise median on a turntable) would leave the
         // prior to pull the lens out of a valley of wrong points, which it does not do (docs/benchmarks.md,
         // "Choices in the code").
         const double R = camera.radius / camera.scale, thetaM = 0.5 * params.fovPrior * CV_PI / 180.0;
-        s.lens[0] = (1.0 + s.lens[1] * R * R) * thetaM / R;
+        s.lens[0] = lens::DivisionLens::aOfViewAngle(s.lens[1], R, thetaM);
         if (!(s.lens[0] > 0))
             CV_Error(Error::StsBadArg, format("the exact field of view %g deg with the initial b = %g gives a "
                                               "non-positive a", params.fovPrior, camera.b));
