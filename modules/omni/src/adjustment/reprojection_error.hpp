@@ -55,6 +55,25 @@ struct ReprojectionError {
     double scale_;
 };
 
+/** ReprojectionError with the view-field centre held: a constant of the cost, not a parameter block, so that the
+automatic derivatives carry two numbers fewer. */
+struct HeldCentreReprojectionError {
+    HeldCentreReprojectionError(const Point2d& u, const Matx22d& Ainv, double scale, const Point2d& centre)
+        : e_(u, Ainv, scale), centre_(centre)
+    {
+    }
+
+    template <typename T>
+    bool operator()(const T* rot, const T* C, const T* X, const T* lens, T* res) const
+    {
+        const T centre[2] = {T(centre_.x), T(centre_.y)};
+        return e_(rot, C, X, lens, centre, res);
+    }
+
+    ReprojectionError e_;
+    Point2d centre_;
+};
+
 /** The field-of-view prior: (2 theta(R) - fov) / sigma in degrees, theta of lens::DivisionLens. */
 struct FovPriorError {
     FovPriorError(double R, double fovDeg, double sigmaDeg) : R_(R), fov_(fovDeg), sigma_(sigmaDeg) {}
