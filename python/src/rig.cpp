@@ -188,8 +188,8 @@ reconstructed).)doc")
             params.adjustment.lossScale = lossScale;
             params.adjustment.maxIterations = maxIterations;
             params.adjustment.refineCenter = refineCenter;
-            params.adjustment.minTrackLength = minTrackLength;
-            params.adjustment.minTriangulationAngle = minTriangulationAngle;
+            params.minTrackLength = minTrackLength;
+            params.minTriangulationAngle = minTriangulationAngle;
             params.minPairMatches = minPairMatches;
             params.essential.seed = seed;
             py::gil_scoped_release release;
@@ -214,8 +214,9 @@ view (camera2, frame2), one camera over time or two cameras at one instant. name
 '1', ...); masks: one 2-D array per camera (non-zero = usable pixels) or None. baseline: the distance between cameras 0
 and 1 (the scale). lensModel: '' (division) or a model name for every camera, lensModels one per camera (overrides;
 'auto' only for a camera calibrated alone); sharedLens: one lens for all. fovPriorSigma (degrees): the soft prior on each
-camera's view angle (0 none, < 0 exact). threshold, loss, lossScale, maxIterations, refineCenter, minTrackLength,
-minTriangulationAngle: the bundle adjustment's options; minPairMatches: the matches a pair needs to initialise; seed:
+camera's view angle (0 none, < 0 exact). threshold, loss, lossScale, maxIterations, refineCenter: the bundle
+adjustment's options; minTrackLength, minTriangulationAngle: the rig adjustment's track rules (a camera calibrated alone
+keeps bundleAdjustSequence's defaults, 3 and 0.5); minPairMatches: the matches a pair needs to initialise; seed:
 findOmniEssential's. ValueError/TypeError on bad input (which camera, pair or key).)doc");
 }
 

@@ -3,7 +3,7 @@
 // from its own frames (calibrateSequence + bundleAdjustSequence, through a rig of that camera) for comparison.
 //
 //   perf_rig_calibration [--layout ring4|dual] [--frames N] [--models m0,m1,...] [--seeds K] [--sigma PX]
-//                        [--outliers RATIO] [--points N] [--fov-sigma DEG] [--fov-error DEG]
+//                        [--outliers RATIO] [--points N] [--fov-sigma DEG] [--fov-error DEG] [--motion general|u-shape]
 #include "opencv2/omni/lens.hpp"
 #include "opencv2/omni/rig.hpp"
 
@@ -36,6 +36,8 @@ int main(int argc, char** argv)
             fovError = std::atof(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--fov-sigma"))
             fovSigma = std::atof(argv[i + 1]);
+        else if (!std::strcmp(argv[i], "--motion"))
+            spec.motion = argv[i + 1];
         else if (!std::strcmp(argv[i], "--points"))
             spec.numPoints = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--models")) {
@@ -48,9 +50,9 @@ int main(int argc, char** argv)
             return 2;
         }
     }
-    std::printf("layout %s, %d frame(s), %d points, noise %.2f px, %.0f %% outliers, field-of-view prior %g deg, "
+    std::printf("layout %s, %s motion, %d frame(s), %d points, noise %.2f px, %.0f %% outliers, field-of-view prior %g deg, "
                 "view angle given %+g deg off, models:",
-                spec.layout.c_str(), spec.frames, spec.numPoints, spec.sigma, 100 * spec.outlierRatio, fovSigma, fovError);
+                spec.layout.c_str(), spec.motion.c_str(), spec.frames, spec.numPoints, spec.sigma, 100 * spec.outlierRatio, fovSigma, fovError);
     for (const std::string& m : spec.models)
         std::printf(" %s", m.c_str());
     std::printf("\n");

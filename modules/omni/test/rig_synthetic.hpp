@@ -40,6 +40,10 @@ struct RigSpec {
     int numPoints = 2000;
     uint64_t seed = 1;
     int size = 800;                   // square images
+    /** "general": steps of about 0.25 m, turning and tilting by up to 15 degrees; "u-shape": steps of 0.1 m along the
+    body's z axis (the dual's optical axes: a translation that leaves the lens undetermined), turning by 90 degrees
+    about the vertical before every even frame. */
+    std::string motion = "general";
 };
 
 /** The camera of the rig looking along `axis` (rig body frame, y down) from centre C: X_cam = R X_body + t. */
@@ -128,13 +132,26 @@ inline SyntheticRig makeRig(const RigSpec& spec)
         }
         world.push_back(X);
     }
-    // A general motion of the body: steps of about 0.25 m, turning and tilting by up to 15 degrees.
+    // The motion of the body.
+    Matx33d Rbw = Matx33d::eye();
+    Vec3d Cb(0, 0, 0);
     for (int f = 0; f < spec.frames; ++f) {
         const double d2r = CV_PI / 180.0;
-        const Vec3d w(8 * d2r * std::sin(0.9 * f + 0.3), 15 * d2r * std::sin(0.6 * f), 6 * d2r * std::sin(0.5 * f + 1));
-        Matx33d Rbw;
-        Rodrigues(w, Rbw);
-        const Vec3d Cb(0.25 * f - 0.5, 0.1 * std::sin(1.3 * f), 0.15 * std::cos(0.8 * f));
+        if (spec.motion == "u-shape") {
+            if (f > 0) {
+                if (f % 2 == 0) { // a 90-degree turn about the vertical, then the step
+                    Matx33d T;
+                    Rodrigues(Vec3d(0, 90 * d2r, 0), T);
+                    Rbw = T * Rbw;
+                }
+                Cb += Rbw.t() * Vec3d(0, 0, 0.1); // along the body's z axis
+            }
+        } else {
+            const Vec3d w(8 * d2r * std::sin(0.9 * f + 0.3), 15 * d2r * std::sin(0.6 * f),
+                          6 * d2r * std::sin(0.5 * f + 1));
+            Rodrigues(w, Rbw);
+            Cb = Vec3d(0.25 * f - 0.5, 0.1 * std::sin(1.3 * f), 0.15 * std::cos(0.8 * f));
+        }
         const Vec3d tbw = -(Rbw * Cb);
         // X_rig = X_cam0 = Rb0 (Rbw X + tbw) + tb0
         rig.R_rw.push_back(Rb[0] * Rbw);

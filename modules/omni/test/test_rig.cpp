@@ -120,6 +120,20 @@ TEST(Rig, DualBackToBackRimBand)
     expectRig(rig, r, 0.15, 0.1, 5.0);
 }
 
+TEST(Rig, DualStepsAlongTheAxes)
+{
+    // Steps along the dual's optical axes (every radial line kept: those pairs leave the lens undetermined, their own
+    // lens can be tens of degrees off) and 90-degree turns: the lens comes from the pairs that determine it.
+    omni_test::RigSpec spec;
+    spec.layout = "dual";
+    spec.motion = "u-shape";
+    spec.frames = 5;
+    spec.numPoints = 700;
+    const omni_test::SyntheticRig rig = omni_test::makeRig(spec);
+    const omni::RigCalibration r = omni::calibrateRig(rig.cameras, rig.pairs, paramsFor(rig, {}));
+    expectRig(rig, r, 0.1, 0.05, 3.0);
+}
+
 TEST(Rig, SharedLens)
 {
     omni_test::RigSpec spec;
@@ -226,7 +240,7 @@ TEST(Rig, OneCameraIsCalibrateSequence)
     prior.height = v.height;
     const omni::SequenceCalibration seq =
         omni::calibrateSequence(P1, P2, prior, omni::SEQUENCE_MEDIAN_RANSAC, pf, omni::SequenceParams());
-    omni::BundleAdjustmentParams bp = params.adjustment;
+    omni::BundleAdjustmentParams bp; // bundleAdjustSequence's defaults: the rig's track rules are not a lone camera's
     bp.fovPrior = v.fov;
     const omni::BundleAdjustmentResult b = omni::bundleAdjustSequence(P1, P2, seq, pf, bp);
     EXPECT_EQ(r.cameras[0].camera.a, b.camera.a);

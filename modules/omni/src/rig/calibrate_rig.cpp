@@ -19,12 +19,6 @@
 namespace cv {
 namespace omni {
 
-RigCalibrationParams::RigCalibrationParams()
-{
-    adjustment.minTrackLength = 2;
-    adjustment.minTriangulationAngle = 0.25;
-}
-
 namespace {
 
 //! Degrees: the soft field-of-view prior of the first adjustment of a rig seen at instants only (see calibrateLinked).
@@ -168,7 +162,7 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
 {
     const int C = static_cast<int>(in.cameras.size()), F = in.numFrames;
     const std::vector<OmniCamera> lenses = detail::initialLenses(in, est, params.sharedLens);
-    detail::reestimateMotions(in, lenses, est);
+    detail::reestimateMotions(in, lenses, est, params.essential.seed);
     const detail::RigPoses poses = detail::initialRigPoses(in, est, linked, params.baseline);
     // Tracks over the views of the linked cameras.
     std::vector<Mat> P1, P2, masks;
@@ -208,7 +202,10 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
     std::vector<double> priors; // every camera's view field's view angle
     for (const OmniCamera& c : in.cameras)
         priors.push_back(c.fov);
-    BundleAdjustmentParams first = params.adjustment;
+    BundleAdjustmentParams rigAdjustment = params.adjustment; // with the rig's track rules
+    rigAdjustment.minTrackLength = params.minTrackLength;
+    rigAdjustment.minTriangulationAngle = params.minTriangulationAngle;
+    BundleAdjustmentParams first = rigAdjustment;
     const bool continuation = !motion && first.fovPriorSigma == 0 && first.refineLens;
     if (continuation)
         first.fovPriorSigma = kStartFovSigma;
@@ -237,7 +234,7 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
         // Without the start's prior, kept where it explains the observations better (the squared errors truncated at
         // the threshold, those not reconstructed counted at it): from there too the adjustment can walk into the
         // valley.
-        const detail::RigAdjustment free = detail::adjustRig(obs, adj.cameras, adj.poses, priors, params.adjustment,
+        const detail::RigAdjustment free = detail::adjustRig(obs, adj.cameras, adj.poses, priors, rigAdjustment,
                                                              params.sharedLens);
         out.iterations += free.iterations;
         if (truncatedCost(free, params.adjustment.threshold) <= truncatedCost(adj, params.adjustment.threshold))

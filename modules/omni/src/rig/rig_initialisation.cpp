@@ -3,12 +3,14 @@
 
 #include "opencv2/omni/essential.hpp"
 #include "opencv2/omni/motion_selection.hpp"
+#include "opencv2/omni/sequence.hpp"
 
 #include "../lens_solvers.hpp"
 #include "../recover_omni_pose.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <queue>
 
@@ -159,6 +161,7 @@ std::vector<RigPairEstimate> estimateRigPairs(const RigInput& in, const RigCalib
             for (size_t i = 0; i < idx.size(); ++i)
                 e.inliers.at<uchar>(idx[i]) = mask.at<uchar>(static_cast<int>(i)) ? 1 : 0;
             e.numInliers = countNonZero(e.inliers);
+            e.threshold = info.threshold;
             if (p.camera1 == p.camera2) {
                 try {
                     e.translation =
@@ -176,111 +179,233 @@ std::vector<RigPairEstimate> estimateRigPairs(const RigInput& in, const RigCalib
     return est;
 }
 
+namespace {
+
+/** The motion of ray pairs r2 ~ R r1 + t: with translation, E by the 8-point algorithm (or the given one), the pose by
+cheirality and t again with R held; without, the rotation of the rays (Procrustes), t = 0. False where it fails. */
+bool motionOfRays(const std::vector<Vec3d>& r1, const std::vector<Vec3d>& r2, bool translation, Matx33d& R, Vec3d& t,
+                  const Matx33d* givenE = nullptr)
+{
+    const int n = static_cast<int>(r1.size());
+    if (n < 8)
+        return false;
+    if (!translation) {
+        Matx33d M = Matx33d::zeros();
+        for (int i = 0; i < n; ++i)
+            M += r2[i] * r1[i].t();
+        R = nearestRotation(M);
+        t = Vec3d(0, 0, 0);
+        return true;
+    }
+    std::vector<int> idx(n);
+    std::iota(idx.begin(), idx.end(), 0);
+    Matx33d E;
+    if (givenE)
+        E = *givenE;
+    else if (!essentialFromRays(r1.data(), r2.data(), idx.data(), n, E))
+        return false;
+    if (poseFromEssential(E, r1.data(), r2.data(), n, nullptr, R, t, nullptr) < std::min(n, 8))
+        return false;
+    // The translation again with R held: m2 . (t x R m1) = 0, i.e. t . (R m1 x m2) = 0, the smallest singular vector
+    // of those normals (three unknowns instead of the eight of E: the short baselines of a rig leave E's translation
+    // poorly conditioned), its sign the one more points lie in front of.
+    Matx33d N = Matx33d::zeros();
+    for (int i = 0; i < n; ++i) {
+        const Vec3d q = (R * r1[i]).cross(r2[i]);
+        N += q * q.t();
+    }
+    Matx33d U, Vt;
+    Vec3d w;
+    SVD::compute(N, w, U, Vt);
+    const Vec3d tl(Vt(2, 0), Vt(2, 1), Vt(2, 2));
+    int front = 0;
+    for (int i = 0; i < n; ++i) {
+        double d1, d2;
+        if (triangulateDepths(r1[i], r2[i], R, tl, d1, d2))
+            front += (d1 > 0 && d2 > 0) - (d1 < 0 && d2 < 0);
+    }
+    t = front >= 0 ? tl : -tl;
+    return true;
+}
+
+/** The inlier rays of pair k through the lenses l1, l2. */
+void inlierRays(const RigPair& p, const Mat& inliers, const OmniCamera& l1, const OmniCamera& l2,
+                std::vector<Vec3d>& r1, std::vector<Vec3d>& r2)
+{
+    r1.clear();
+    r2.clear();
+    for (int n = 0; n < p.points1.rows; ++n) {
+        Vec3d m1, m2;
+        if (inliers.at<uchar>(n) && l1.pixelToRay(Point2d(p.points1.at<double>(n, 0), p.points1.at<double>(n, 1)), m1) &&
+            l2.pixelToRay(Point2d(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1)), m2)) {
+            r1.push_back(m1);
+            r2.push_back(m2);
+        }
+    }
+}
+
+bool validLens(const OmniCamera& c)
+{
+    try {
+        c.validate();
+        return true;
+    } catch (const cv::Exception&) {
+        return false;
+    }
+}
+
+//! Pixels: the epipolar errors of a lens's consensus (lensConsensusCost) are truncated here.
+const double kConsensusTruncation = 3.0;
+
+/** How badly the lenses l1, l2 explain pair k: its motion again on its inlier rays (motionOfRays), then every
+inlier's angle from its epipolar plane (from R m1 without translation) in pixels of the first view field's mean angle
+per pixel, squared and truncated at kConsensusTruncation; an inlier without a ray counts at the truncation. */
+double pairCost(const RigInput& in, int k, const RigPairEstimate& e, const OmniCamera& l1, const OmniCamera& l2)
+{
+    std::vector<Vec3d> r1, r2;
+    inlierRays(in.pairs[k], e.inliers, l1, l2, r1, r2);
+    const double cap = kConsensusTruncation * kConsensusTruncation;
+    const double missing = (e.numInliers - static_cast<double>(r1.size())) * cap;
+    Matx33d R;
+    Vec3d t;
+    if (!motionOfRays(r1, r2, e.translation, R, t))
+        return e.numInliers * cap;
+    const double perPixel = 0.5 * in.cameras[in.pairs[k].camera1].fov * CV_PI / 180 / in.cameras[in.pairs[k].camera1].radius;
+    double cost = missing;
+    for (size_t i = 0; i < r1.size(); ++i) {
+        const Vec3d Rm = R * r1[i];
+        double s;
+        if (e.translation) {
+            const Vec3d nrm = t.cross(Rm);
+            s = norm(nrm) > 0 ? std::abs(r2[i].dot(nrm)) / norm(nrm) : 1.0;
+        } else {
+            s = Rm.dot(r2[i]) > 0 ? norm(Rm.cross(r2[i])) : 1.0;
+        }
+        const double px = std::asin(std::min(s, 1.0)) / perPixel;
+        cost += std::min(px * px, cap);
+    }
+    return cost;
+}
+
+} // namespace
+
 std::vector<OmniCamera> initialLenses(const RigInput& in, const std::vector<RigPairEstimate>& est, bool shared)
 {
     const int C = static_cast<int>(in.cameras.size());
-    std::vector<std::vector<double>> ownA(C), ownB(C), crossA(C), crossB(C);
-    std::vector<double> allA, allB;
+    std::vector<std::vector<int>> own(C), cross(C);
+    std::vector<int> all;
     for (size_t k = 0; k < est.size(); ++k) {
         if (!est[k].valid)
             continue;
         const RigPair& p = in.pairs[k];
-        allA.push_back(est[k].alpha);
-        allB.push_back(est[k].beta);
+        all.push_back(static_cast<int>(k));
         if (p.camera1 == p.camera2) {
-            ownA[p.camera1].push_back(est[k].alpha);
-            ownB[p.camera1].push_back(est[k].beta);
+            own[p.camera1].push_back(static_cast<int>(k));
         } else {
-            for (int c : {p.camera1, p.camera2}) {
-                crossA[c].push_back(est[k].alpha);
-                crossB[c].push_back(est[k].beta);
-            }
+            cross[p.camera1].push_back(static_cast<int>(k));
+            cross[p.camera2].push_back(static_cast<int>(k));
         }
     }
     std::vector<OmniCamera> lenses(C);
     for (int c = 0; c < C; ++c) {
         const OmniCamera& v = in.cameras[c];
-        const std::vector<double>& A = shared ? allA : !ownA[c].empty() ? ownA[c] : crossA[c];
-        const std::vector<double>& B = shared ? allB : !ownB[c].empty() ? ownB[c] : crossB[c];
-        if (A.empty()) {
-            lenses[c] = lensOfCamera(v, 0.5 * v.fov * CV_PI / 180, 0);
+        lenses[c] = lensOfCamera(v, 0.5 * v.fov * CV_PI / 180, 0);
+        const std::vector<int>& ks = shared ? all : !own[c].empty() ? own[c] : cross[c];
+        if (ks.empty())
             continue;
+        // The paper's one-parameter lens (section 3): the view angle of the view field, b from a pair. The candidates:
+        // every pair's b and their median; the one whose lens explains these pairs best (pairCost, every camera of a
+        // pair with the candidate in units of its own radius). A pair's lens can be far off where its motion does not
+        // determine it (a translation along the axis keeps every radial line: any radial lens fits it), so the median
+        // of a few pairs is not enough.
+        auto costOf = [&](double beta, OmniCamera& lens) {
+            std::vector<OmniCamera> cand(C);
+            for (int d = 0; d < C; ++d)
+                cand[d] = lensOfCamera(in.cameras[d], (1 + beta) * 0.5 * in.cameras[d].fov * CV_PI / 180, beta);
+            double cost = 0;
+            for (int k : ks) {
+                const RigPair& p = in.pairs[k];
+                if (!validLens(cand[p.camera1]) || !validLens(cand[p.camera2]))
+                    return std::numeric_limits<double>::infinity();
+                cost += pairCost(in, k, est[k], cand[p.camera1], cand[p.camera2]);
+            }
+            lens = cand[c];
+            return cost;
+        };
+        std::vector<double> betas;
+        for (int k : ks)
+            betas.push_back(est[k].beta);
+        betas.push_back(median(betas));
+        std::sort(betas.begin(), betas.end());
+        std::vector<double> costs;
+        for (double beta : betas) {
+            OmniCamera l;
+            costs.push_back(costOf(beta, l));
         }
-        try {
-            // The paper's one-parameter start (section 3): the view angle of the view field, b the median's.
-            const double beta = median(B);
-            lenses[c] = lensOfCamera(v, (1 + beta) * 0.5 * v.fov * CV_PI / 180, beta);
-            lenses[c].validate();
-        } catch (const cv::Exception&) {
-            lenses[c] = lensOfCamera(v, 0.5 * v.fov * CV_PI / 180, 0); // the medians of a and b are not a lens
-        }
+        const int i = static_cast<int>(std::min_element(costs.begin(), costs.end()) - costs.begin());
+        if (std::isfinite(costs[i]))
+            costOf(betas[i], lenses[c]);
     }
     return lenses;
 }
 
-void reestimateMotions(const RigInput& in, const std::vector<OmniCamera>& lenses, std::vector<RigPairEstimate>& est)
+void reestimateMotions(const RigInput& in, const std::vector<OmniCamera>& lenses, std::vector<RigPairEstimate>& est,
+                       uint64_t seed)
 {
+    // One threshold: the median of the pairs' (a pair's own follows the noise of its own lens's fit).
+    std::vector<double> thresholds;
+    for (const RigPairEstimate& e : est)
+        if (e.valid && e.threshold > 0)
+            thresholds.push_back(e.threshold);
+    const double threshold = thresholds.empty() ? 1.0 : std::max(median(thresholds), 0.3);
     for (size_t k = 0; k < est.size(); ++k) {
         RigPairEstimate& e = est[k];
         if (!e.valid)
             continue;
-        e.valid = false;
         const RigPair& p = in.pairs[k];
-        std::vector<Vec3d> r1, r2;
-        std::vector<int> idx;
-        for (int n = 0; n < p.points1.rows; ++n) {
-            Vec3d m1, m2;
-            if (e.inliers.at<uchar>(n) &&
-                lenses[p.camera1].pixelToRay(Point2d(p.points1.at<double>(n, 0), p.points1.at<double>(n, 1)), m1) &&
-                lenses[p.camera2].pixelToRay(Point2d(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1)), m2)) {
-                r1.push_back(m1);
-                r2.push_back(m2);
-                idx.push_back(static_cast<int>(r1.size()) - 1);
+        const OmniCamera& l1 = lenses[p.camera1];
+        const OmniCamera& l2 = lenses[p.camera2];
+        Matx33d E_;
+        bool haveE = false;
+        if (e.translation) {
+            // The inliers again, robustly, through the lenses: the first view's lens for both views (the second's
+            // points carried into it by their rays), 8-point RANSAC on the rays at the pair's threshold.
+            Mat q1, q2;
+            std::vector<int> idx;
+            for (int n = 0; n < p.points1.rows; ++n) {
+                if (!in.usable[k].at<uchar>(n))
+                    continue;
+                const Point2d u1(p.points1.at<double>(n, 0), p.points1.at<double>(n, 1));
+                Point2d u2(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1));
+                Vec3d m1, m2;
+                if (!l1.pixelToRay(u1, m1) || !l2.pixelToRay(u2, m2) || (p.camera1 != p.camera2 && !l1.rayToPixel(m2, u2)))
+                    continue;
+                q1.push_back(Mat(Matx12d(u1.x, u1.y)));
+                q2.push_back(Mat(Matx12d(u2.x, u2.y)));
+                idx.push_back(n);
+            }
+            Mat mask;
+            haveE = false;
+            if (q1.rows >= 8) {
+                try {
+                    const Mat E = findEssentialWithLens(q1, q2, l1, OMNI_RANSAC, 0.999, threshold,
+                                                        10000, mask, seed + k);
+                    if (!E.empty() && countNonZero(mask) >= 8) {
+                        E_ = Matx33d(E);
+                        haveE = true;
+                        e.inliers = Mat::zeros(p.points1.rows, 1, CV_8U);
+                        for (size_t i = 0; i < idx.size(); ++i)
+                            e.inliers.at<uchar>(idx[i]) = mask.at<uchar>(static_cast<int>(i)) ? 1 : 0;
+                        e.numInliers = countNonZero(e.inliers);
+                    }
+                } catch (const cv::Exception&) {
+                    // keep the inliers of findOmniEssential
+                }
             }
         }
-        const int n = static_cast<int>(r1.size());
-        if (n < 8)
-            continue;
-        if (!e.translation) {
-            // No parallax: the rotation of the rays, r2 = R r1 (Procrustes).
-            Matx33d M = Matx33d::zeros();
-            for (int i = 0; i < n; ++i)
-                M += Matx33d(r2[i][0] * r1[i][0], r2[i][0] * r1[i][1], r2[i][0] * r1[i][2], r2[i][1] * r1[i][0],
-                             r2[i][1] * r1[i][1], r2[i][1] * r1[i][2], r2[i][2] * r1[i][0], r2[i][2] * r1[i][1],
-                             r2[i][2] * r1[i][2]);
-            e.R = nearestRotation(M);
-            e.t = Vec3d(0, 0, 0);
-            e.valid = true;
-            continue;
-        }
-        Matx33d E;
-        if (!essentialFromRays(r1.data(), r2.data(), idx.data(), n, E))
-            continue;
-        Matx33d R;
-        Vec3d t;
-        if (poseFromEssential(E, r1.data(), r2.data(), n, nullptr, R, t, nullptr) < std::min(n, 8))
-            continue;
-        // The translation again with R held: m2 . (t x R m1) = 0, i.e. t . (R m1 x m2) = 0, the smallest singular
-        // vector of those normals (three unknowns instead of the eight of E: the short baselines of a rig leave E's
-        // translation poorly conditioned), its sign the one more points lie in front of.
-        Matx33d N = Matx33d::zeros();
-        for (int i = 0; i < n; ++i) {
-            const Vec3d q = (R * r1[i]).cross(r2[i]);
-            N += q * q.t();
-        }
-        Matx33d U, Vt;
-        Vec3d w;
-        SVD::compute(N, w, U, Vt);
-        Vec3d tl(Vt(2, 0), Vt(2, 1), Vt(2, 2));
-        int front = 0;
-        for (int i = 0; i < n; ++i) {
-            double d1, d2;
-            if (triangulateDepths(r1[i], r2[i], R, tl, d1, d2))
-                front += (d1 > 0 && d2 > 0) - (d1 < 0 && d2 < 0);
-        }
-        e.R = R;
-        e.t = front >= 0 ? tl : -tl;
-        e.valid = true;
+        std::vector<Vec3d> r1, r2;
+        inlierRays(p, e.inliers, l1, l2, r1, r2);
+        e.valid = motionOfRays(r1, r2, e.translation, e.R, e.t, haveE ? &E_ : nullptr);
     }
 }
 

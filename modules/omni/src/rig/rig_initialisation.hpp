@@ -14,17 +14,21 @@ second camera's points brought into the first's view field: scaled by the ratio 
 selectOmniMotion on the pairs over time. */
 std::vector<RigPairEstimate> estimateRigPairs(const RigInput& in, const RigCalibrationParams& params);
 
-/** Every camera's division lens: beta the median over its valid pairs over time, or where it has none over its valid
-pairs with other cameras (over all valid pairs with shared), and alpha the one that gives the view field's view angle
-with it (the paper's one-parameter lens, section 3): the pairs of a rig's cameras at one instant have short baselines,
-and their lens trades its scale of theta against the depths of the points (measured on ring4, one frame: the median
-alpha gave a start degrees off at the rim, from which the adjustment could reach the mirrored rig). A camera without a
-valid pair keeps the equidistant lens of its view field. */
+/** Every camera's division lens, the paper's one-parameter lens (section 3): alpha gives the view field's view angle
+with beta (the pairs of a rig's cameras at one instant have short baselines, and their lens trades its scale of theta
+against the depths of the points), beta that of one of the camera's valid pairs over time, or where it has none of its
+valid pairs with other cameras (of all valid pairs with shared), or their median: the one whose lens explains those
+pairs best (their motions again on their inlier rays through it, the epipolar errors truncated at 3 px). A pair's own
+lens can be tens of degrees off where its motion leaves the lens undetermined (a translation along the axis keeps
+every radial line). A camera without a valid pair keeps the equidistant lens of its view field. */
 std::vector<OmniCamera> initialLenses(const RigInput& in, const std::vector<RigPairEstimate>& est, bool shared);
 
-/** Every valid pair's motion again on its inlier rays through the lenses: E by the 8-point algorithm on the rays, the
-pose by cheirality; the rotation of rays (Procrustes) for a pair without parallax. A pair that fails becomes invalid. */
-void reestimateMotions(const RigInput& in, const std::vector<OmniCamera>& lenses, std::vector<RigPairEstimate>& est);
+/** Every valid pair's motion again through the lenses: a pair with parallax its inliers again by findEssentialWithLens
+(the second view's points carried into the first view's lens by their rays; seed + pair index), then E by the 8-point
+algorithm on the inlier rays, the pose by cheirality and the translation again with the rotation held; the rotation of
+the inlier rays (Procrustes) for a pair without parallax. A pair that fails becomes invalid. */
+void reestimateMotions(const RigInput& in, const std::vector<OmniCamera>& lenses, std::vector<RigPairEstimate>& est,
+                       uint64_t seed);
 
 /** The cameras linked to camera 0 by valid pairs of one instant. */
 std::vector<uchar> camerasLinkedToFirst(const RigInput& in, const std::vector<RigPairEstimate>& est);

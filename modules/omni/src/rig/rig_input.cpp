@@ -38,6 +38,11 @@ RigInput checkRigInput(const std::vector<RigCamera>& cameras, const std::vector<
         CV_Error(Error::StsOutOfRange, format("baseline must be a positive distance (got %g)", params.baseline));
     if (params.minPairMatches < 9)
         CV_Error(Error::StsOutOfRange, format("minPairMatches must be >= 9 (got %d)", params.minPairMatches));
+    if (params.minTrackLength < 2)
+        CV_Error(Error::StsOutOfRange, format("minTrackLength must be >= 2 observations (got %d)", params.minTrackLength));
+    if (!(params.minTriangulationAngle >= 0 && params.minTriangulationAngle < 90))
+        CV_Error(Error::StsOutOfRange, format("minTriangulationAngle must be in [0, 90) degrees (got %g)",
+                                              params.minTriangulationAngle));
     const int C = static_cast<int>(cameras.size());
     if (!params.lensModels.empty() && static_cast<int>(params.lensModels.size()) != C)
         CV_Error(Error::StsUnmatchedSizes, format("lensModels has %d entries but the rig has %d cameras",

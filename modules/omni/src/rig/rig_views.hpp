@@ -34,6 +34,7 @@ struct RigPairEstimate {
     double alpha = 0, beta = 0;
     Mat inliers; //!< N x 1 CV_8U
     int numInliers = 0;
+    double threshold = 0; //!< pixels: the inlier threshold of findOmniEssential (given, or 3 times the noise's scale)
     Matx33d R = Matx33d::eye();
     Vec3d t = Vec3d(0, 0, 0);
     bool translation = true;

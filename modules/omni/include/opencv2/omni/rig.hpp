@@ -46,16 +46,19 @@ struct CV_EXPORTS RigPair {
 
 /** @brief Options of calibrateRig. */
 struct CV_EXPORTS RigCalibrationParams {
-    RigCalibrationParams();
-
     /** The options of the bundle adjustment: the robust loss, the threshold and its schedule of passes, the
     iterations, refineCenter, the track rules, the threads and the lens model (lensModel: empty or "division" the
     paper's lens; a model name of opencv2/omni/lens.hpp, "auto" included, for every camera; see lensModels). The
     field-of-view prior: fovPriorSigma as there (0 none, > 0 soft, < 0 exact), centred on each camera's own
     RigCamera::camera.fov (adjustment.fovPrior is not read; the prior's test fovPriorCheck applies to a camera
-    calibrated alone only: the rig's adjustment keeps the prior). minTrackLength is 2 and minTriangulationAngle 0.25 degrees by default here: a point
-    of one instant is often seen by two cameras only, across a short baseline. */
+    calibrated alone only: the rig's adjustment keeps the prior). Its track rules (minTrackLength,
+    minTriangulationAngle) are those of a camera calibrated alone; the rig's own are minTrackLength and
+    minTriangulationAngle below. */
     BundleAdjustmentParams adjustment;
+    /** The track rules of the rig's adjustment (in place of adjustment's): a point of one instant is often seen by two
+    cameras only, across a short baseline. >= 2 observations; degrees >= 0. */
+    int minTrackLength = 2;
+    double minTriangulationAngle = 0.25;
     /** Per camera, the lens model (overrides adjustment.lensModel where not empty); empty: adjustment.lensModel for
     all. "auto" is accepted only for a camera calibrated alone (see calibrateRig). */
     std::vector<std::string> lensModels;
