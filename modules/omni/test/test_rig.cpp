@@ -128,7 +128,7 @@ TEST(Rig, DualStepsAlongTheAxes)
     spec.layout = "dual";
     spec.motion = "u-shape";
     spec.frames = 5;
-    spec.numPoints = 700;
+    spec.numPoints = 1000;
     const omni_test::SyntheticRig rig = omni_test::makeRig(spec);
     const omni::RigCalibration r = omni::calibrateRig(rig.cameras, rig.pairs, paramsFor(rig, {}));
     expectRig(rig, r, 0.1, 0.05, 3.0);
