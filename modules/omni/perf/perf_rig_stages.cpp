@@ -3,6 +3,7 @@
 // adjustment from that start and from the true start, and calibrateRig itself.
 //
 //   perf_rig_stages RENDER_DIR [--per-pair N] [--noise PX] [--seed S] [--fov-sigma DEG] [--models m0,m1]
+//                   [--true-lens-motions]   (also the pairs' motions through the true lenses)
 #include "opencv2/omni/io.hpp"
 #include "opencv2/omni/lens.hpp"
 #include "opencv2/omni/rig.hpp"
@@ -73,7 +74,7 @@ int main(int argc, char** argv)
 {
     if (argc < 2) {
         std::fprintf(stderr, "usage: perf_rig_stages RENDER_DIR [--per-pair N] [--noise PX] [--seed S] "
-                             "[--fov-sigma DEG] [--models m0,m1]\n");
+                             "[--fov-sigma DEG] [--models m0,m1] [--true-lens-motions]\n");
         return 2;
     }
     const std::string dir = argv[1];
@@ -81,7 +82,15 @@ int main(int argc, char** argv)
     double noise = 0.3, fovSigma = 1.0;
     uint64_t seed = 0;
     std::vector<std::string> models;
-    for (int i = 2; i + 1 < argc; i += 2) {
+    bool trueLensMotions = false;
+    for (int i = 2; i < argc; i += 2) {
+        if (!std::strcmp(argv[i], "--true-lens-motions")) {
+            trueLensMotions = true;
+            --i;
+            continue;
+        }
+        if (i + 1 >= argc)
+            break;
         if (!std::strcmp(argv[i], "--per-pair"))
             perPair = std::atoi(argv[i + 1]);
         else if (!std::strcmp(argv[i], "--noise"))
@@ -152,8 +161,6 @@ int main(int argc, char** argv)
     }
     omni::RigCalibrationParams params;
     params.adjustment.fovPriorSigma = fovSigma;
-    if (std::getenv("MAXIT"))
-        params.adjustment.maxIterations = std::atoi(std::getenv("MAXIT"));
     params.lensModels = models;
     params.baseline = norm(gt.R_cr[1].t() * gt.t_cr[1]);
     const int C = static_cast<int>(cams.size()), F = static_cast<int>(gt.R_rw.size());
@@ -192,7 +199,7 @@ int main(int argc, char** argv)
     for (int c = 0; c < C; ++c)
         std::printf("initial lens cam%d: %.4f deg (fov %.2f, b %.4f)\n", c, omni::maxRayAngleBetween(gt.lens[c], lenses[c]),
                     lenses[c].fov, lenses[c].b);
-    if (std::getenv("TRUE_LENS_MOTIONS")) {
+    if (trueLensMotions) {
         std::vector<omni::detail::RigPairEstimate> t = est;
         omni::detail::reestimateMotions(in, gt.lens, t, 0);
         std::swap(t, est);
