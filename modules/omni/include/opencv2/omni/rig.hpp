@@ -123,12 +123,14 @@ the pose of camera c at frame f is \f$R_{cw} = R_{cr} R_{rw}\f$, \f$t_{cw} = R_{
 Initialisation (the paper's method on every pair): findOmniEssential (the division lens and E from the quadratic
 eigenvalue problem) on every pair of at least minPairMatches matches, those of two cameras first brought into the first
 camera's view field (the second's scaled by the ratio of the radii about the centres). Every camera's lens is the
-median (in units of its view-field radius) over its own pairs over time, or over its pairs with other cameras where it
-has none (over all pairs with sharedLens). Every pair's motion is then estimated again on its inlier rays of those
-lenses; the extrinsic rotations are chained over a spanning tree of the camera pairs (the most matches first) and
-averaged over all of them, the frames' rotations likewise over the pairs over time, and the translations solve the
-linear epipolar constraints of the unit translations: first the cameras' centres in the rig (scaled to the baseline),
-then the rig's centre at every frame.
+paper's one-parameter lens (the view field's view angle) with the b, among its own pairs' over time (or, where it has
+none, its pairs' with other cameras; all pairs' with sharedLens) and their median, that explains those pairs best (a
+pair's own lens is far off where its motion leaves the lens undetermined, as a translation along the axis does). Every
+pair's motion is then estimated again through those lenses (findEssentialWithLens on its matches, the second view's
+carried into the first view's lens, at the pairs' median threshold); the extrinsic rotations are chained over a
+spanning tree of the camera pairs (the most matches first) and averaged over all of them, the frames' rotations
+likewise over the pairs over time, and the translations solve the linear epipolar constraints of the unit
+translations: first the cameras' centres in the rig (scaled to the baseline), then the rig's centre at every frame.
 
 Adjustment: the matches link into tracks of views (buildTracks), triangulated robustly; then one bundle adjustment of
 every lens, extrinsic, frame pose and point, minimising the robust sum of squared reprojection errors in the passes of
