@@ -4,6 +4,9 @@ VENV   ?= .venv
 PY     := $(abspath $(VENV))/bin/python
 JOBS   ?= $(shell nproc)
 CMAKE_ARGS ?=
+# ccache (installed by setup; looked up when configuring, after setup) serves the same objects again to the
+# wheel's own build of the same sources (`pip install .`, tests/test_pip_install.py).
+LAUNCHER = $$(command -v ccache >/dev/null && echo -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
 
 .PHONY: all setup configure build test test-hardening demo demo-realistic clean
 
@@ -14,7 +17,7 @@ setup:
 
 configure: setup
 	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release \
-	  -DPython_EXECUTABLE=$(PY) -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir) $(CMAKE_ARGS) > $(BUILD).configure.log 2>&1 \
+	  -DPython_EXECUTABLE=$(PY) -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir) $(LAUNCHER) $(CMAKE_ARGS) > $(BUILD).configure.log 2>&1 \
 	  || (cat $(BUILD).configure.log; exit 1)
 
 build: configure
@@ -22,7 +25,7 @@ build: configure
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
-	PYTHONPATH=$(abspath $(BUILD))/python $(PY) -m pytest -q python/tests tests
+	PYTHONPATH=$(abspath $(BUILD))/python $(PY) -m pytest -q -n $(JOBS) --dist loadfile python/tests tests
 	@$(MAKE) --no-print-directory test-hardening
 
 # ASan+UBSan build + ctest (build-asan) and bounded libFuzzer runs (build-fuzz, clang); see the script.

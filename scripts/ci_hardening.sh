@@ -23,6 +23,8 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 # Only what the tests need: no Python module, no benchmarks; -O1 keeps the instrumented build and tests quick.
 COMMON=(-G Ninja -DCVOMNI_BUILD_PYTHON=OFF -DCVOMNI_BUILD_PERF=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
         "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG")
+# gold links the instrumented programs in about half the time of the default linker (binutils has both).
+if command -v ld.gold >/dev/null; then COMMON+=(-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=gold); fi
 t0=$(date +%s)
 
 if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then

@@ -2,14 +2,19 @@
 """Writes render/textures/ (the photographs of omni_render --scene room-photo) from the CC0 / public-domain
 images of the scikit-image wheel: each resized to at most 512 px on its long side, RGB, JPEG quality 90.
 
+    .venv/bin/pip install scikit-image   # not in requirements-dev.txt: only this script needs it
     .venv/bin/python scripts/make_room_photo_textures.py [--out render/textures]
 
 The licence of each image is in render/textures/README.md (from scikit-image's docstrings)."""
 import argparse
 from pathlib import Path
 
-import skimage.data as data
 from PIL import Image
+
+try:
+    import skimage.data as data
+except ImportError:
+    raise SystemExit("make_room_photo_textures.py needs scikit-image: .venv/bin/pip install scikit-image")
 
 SURFACES = ["brick", "gravel", "grass", "camera", "chelsea", "coffee", "astronaut", "text"]
 SKY = ["rocket"]

@@ -7,7 +7,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 DEB_PKGS=(build-essential cmake ninja-build pkg-config git
   libopencv-dev libeigen3-dev libembree-dev libopenimageio-dev openimageio-tools libtbb-dev
   libgtest-dev libbenchmark-dev libceres-dev libatlas-base-dev nlohmann-json3-dev libcli11-dev libtinyobjloader-dev
-  python3 python3-dev python3-venv clang libclang-rt-14-dev)
+  python3 python3-dev python3-venv clang libclang-rt-14-dev ccache)
 
 missing=()
 for p in "${DEB_PKGS[@]}"; do

@@ -4,7 +4,8 @@ environment they work there on their own, and the demo runs through them.
 
 Cost: the wheel is built with this environment's scikit-build-core and pybind11 (--no-build-isolation) in the
 source tree's fixed build folder (pyproject.toml: build-wheel/{wheel_tag}), so after the first run it is an
-incremental build; the first one compiles the library, the bindings and the tools from scratch. The new
+incremental build; the first one compiles the library, the bindings and the tools, which ccache (when installed,
+as scripts/setup.sh does) serves from the dev build's objects. The new
 environment gets the wheel without its dependencies and borrows this environment's numpy through a .pth file, so
 the test needs no network (what pip resolves from PyPI is pip's business, not the wheel's)."""
 
@@ -37,13 +38,24 @@ def run(cmd, timeout, **kw):
     return proc.stdout
 
 
+def dev_build_compiler():
+    """-C options that give the wheel's build the compiler of the dev build (its CMakeCache.txt), if known."""
+    cache = build_folder() / "CMakeCache.txt"
+    for line in cache.read_text().splitlines() if cache.is_file() else []:
+        if line.startswith("CMAKE_CXX_COMPILER:"):
+            return ["-C", "cmake.define.CMAKE_CXX_COMPILER=" + line.split("=", 1)[1]]
+    return []
+
+
 @pytest.fixture(scope="module")
 def venv(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("pip_install")
     wheels = tmp / "wheels"
     cmd = [sys.executable, "-m", "pip", "wheel", "--no-build-isolation", "--no-deps", "-q", "-w", wheels, ROOT]
     if shutil.which("ccache"):
-        cmd[5:5] = ["-C", "cmake.define.CMAKE_CXX_COMPILER_LAUNCHER=ccache"]
+        # The dev build's compiler, by the same name: ccache then serves the objects `make build` compiled
+        # (scikit-build-core would otherwise pick g++ where CMake picked c++, and ccache hashes the name).
+        cmd[5:5] = ["-C", "cmake.define.CMAKE_CXX_COMPILER_LAUNCHER=ccache", *dev_build_compiler()]
     run(cmd, timeout=3600, env=clean_env())
     wheel = sorted(wheels.glob("cvomni-*.whl"))
     assert len(wheel) == 1, wheel
