@@ -34,9 +34,9 @@ PYBIND11_MODULE(_cvomni, m)
     cvomni_py::register_minimal_solvers(m);
     cvomni_py::register_images(m);
     cvomni_py::register_sequence(m);
-    cvomni_py::register_interop(m);
     cvomni_py::register_keyframes(m);
     cvomni_py::register_panorama(m);
     cvomni_py::register_rig(m);
+    cvomni_py::register_interop(m); // after rig: readRig / writeRig take and give RigCameraCalibration
     cvomni_py::register_calibrate(m); // after rig: CalibrateRigImagesResult holds a RigCalibration
 }

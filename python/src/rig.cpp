@@ -4,6 +4,8 @@
 
 #include "opencv2/omni/rig.hpp"
 
+#include <limits>
+
 namespace cvomni_py {
 
 using cv::omni::OmniCamera;
@@ -86,7 +88,29 @@ void register_rig(py::module_& m)
     py::class_<RigCameraCalibration>(m, "RigCameraCalibration", R"doc(
 The calibration of one camera of a rig: its lens (camera, in its model), its pose in the rig X_cam = R_cr X_rig + t_cr
 (camera 0 is the rig frame), whether that pose is known (extrinsicKnown false: the camera shares no match with the
-cameras linked to camera 0 and its lens comes from its own frames alone), and the uncertainties in degrees.)doc")
+cameras linked to camera 0 and its lens comes from its own frames alone), and the uncertainties in degrees.
+RigCameraCalibration(name, camera, R_cr=None, t_cr=None, extrinsicKnown=True) makes one (for writeRig): R_cr (3, 3)
+and t_cr (3,) default to the identity and zero; the uncertainties are then unknown (inf) and numInliers 0.)doc")
+        .def(py::init([](const std::string& name, const OmniCamera& camera, const py::object& R, const py::object& t,
+                         bool extrinsicKnown) {
+                 RigCameraCalibration c;
+                 c.name = name;
+                 c.camera = camera;
+                 if (!R.is_none())
+                     c.R_cr = cv::Matx33d(matrixFromNumpy(R, "R_cr", 3, 3));
+                 if (!t.is_none()) {
+                     const cv::Mat v = vectorFromNumpy(t, "t_cr");
+                     if (v.rows != 3)
+                         throw py::value_error("t_cr must have shape (3,) (got " + std::to_string(v.rows) + " values)");
+                     c.t_cr = cv::Vec3d(v.at<double>(0), v.at<double>(1), v.at<double>(2));
+                 }
+                 c.extrinsicKnown = extrinsicKnown;
+                 const double unknown = std::numeric_limits<double>::infinity();
+                 c.fovStdDev = c.rayAngleStdDev = c.rotationStdDev = c.translationDirectionStdDev = unknown;
+                 return c;
+             }),
+             py::arg("name"), py::arg("camera"), py::arg("R_cr") = py::none(), py::arg("t_cr") = py::none(),
+             py::arg("extrinsicKnown") = true)
         .def_readonly("name", &RigCameraCalibration::name)
         .def_readonly("camera", &RigCameraCalibration::camera)
         .def_property_readonly("R_cr", [](const RigCameraCalibration& c) { return matx(c.R_cr); })

@@ -550,76 +550,6 @@ void printRig(const cv::omni::CalibrateRigImagesResult& res)
     }
 }
 
-/** The options of the rig calibration from the command line's. */
-cv::omni::CalibrateRigImagesParams rigParams(const Options& opt, const cv::omni::CalibrateImagesParams& images)
-{
-    cv::omni::CalibrateRigImagesParams p;
-    p.images = images;
-    p.sharedLens = opt.sharedLens;
-    p.baseline = opt.baseline;
-    if (!opt.lensModels.empty()) {
-        std::string item;
-        for (size_t k = 0; k <= opt.lensModels.size(); ++k) {
-            if (k == opt.lensModels.size() || opt.lensModels[k] == ',') {
-                if (item.empty())
-                    throw Failure("--lens-models '" + opt.lensModels + "' must be a comma-separated list of lens "
-                                  "models, one per camera (an empty entry)");
-                p.lensModels.push_back(item);
-                item.clear();
-            } else {
-                item += opt.lensModels[k];
-            }
-        }
-    }
-    return p;
-}
-
-/** The checks of --rig's options against the others. */
-void checkRigOptions(const Options& opt, const cv::omni::CalibrateRigImagesParams& params)
-{
-    if (!opt.undistort.empty())
-        throw Failure("--undistort is for --images; with --rig, --panorama DIR writes the panorama of every frame");
-    if (!opt.exports.empty())
-        throw Failure("--export writes one camera; with --rig convert a camera of calib.json with omni_convert "
-                      "(cv::omni::readCamera reads camera k of a rig's calib.json)");
-    if (!opt.mask.empty())
-        throw Failure("--mask is for --images: a rig's masks are the mask.png of each camera's folder");
-    if (opt.keyframeStep != -1)
-        throw Failure("--keyframe-step is for --images and --video; with --rig every frame is used");
-    if (opt.center.size() == 2 && !(opt.radius > 0))
-        throw Failure("--center needs --radius R (the view-field radius in pixels, > 0)");
-    if (opt.radius > 0 && opt.center.size() != 2)
-        throw Failure("--radius needs --center X Y");
-    try {
-        params.validate();
-    } catch (const cv::Exception& e) {
-        throw Failure(e.err);
-    }
-    checkWritableFileDestination(opt.out, "the output");
-    if (!opt.panorama.empty()) {
-        checkWritableFolder(opt.panorama, "--panorama");
-        std::error_code ec;
-        const fs::path p = fs::weakly_canonical(fs::absolute(opt.panorama), ec);
-        const fs::path r = fs::weakly_canonical(fs::absolute(opt.rig), ec);
-        if (std::mismatch(r.begin(), r.end(), p.begin(), p.end()).first == r.end())
-            throw Failure("--panorama '" + opt.panorama + "' is inside the --rig folder: the panoramas would be read "
-                          "as a camera by the next run; give another folder");
-    }
-}
-
-int runRig(const Options& opt, const cv::omni::CalibrateImagesParams& images)
-{
-    Progress progress(opt.quiet);
-    const cv::omni::CalibrateRigImagesParams params = rigParams(opt, images);
-    checkRigOptions(opt, params);
-    const auto report = [&progress](const cv::omni::CalibrateProgress& p) { progress.report(p); };
-    const cv::omni::CalibrateRigImagesResult res = cv::omni::calibrateRigImages(opt.rig, params, report);
-    writeRigOutputs(opt, res, progress);
-    if (!opt.quiet)
-        printRig(res);
-    return 0;
-}
-
 /** --export FORMAT:PATH split and checked (FORMAT one of cv::omni::cameraFileFormats()). */
 std::pair<std::string, std::string> exportTarget(const std::string& arg)
 {
@@ -651,6 +581,120 @@ void writeExports(const Options& opt, const OmniCamera& camera, Progress& progre
                        "): max angular error " + fmt("%.4f", r.maxAngularErrorDeg) + " deg, rays held up to " +
                        fmt("%.2f", r.heldAngleDeg) + " deg");
     }
+}
+
+/** The file of one camera of a rig for a format that holds one camera: PATH with "_<camera>" before its extension
+(calib_results.txt -> calib_results_cam0.txt). */
+std::string cameraExportPath(const std::string& path, const std::string& camera)
+{
+    const fs::path p(path);
+    return (p.parent_path() / (p.stem().string() + "_" + camera + p.extension().string())).string();
+}
+
+/** The calibrated rig written in the other tools' formats (after calib.json): the rig formats (cvomni, basalt,
+kalibr) as one file with every camera and its pose in the rig; the others as one file per camera
+(cameraExportPath), which holds its lens and not its pose. */
+void writeRigExports(const Options& opt, const cv::omni::RigCalibration& rig, Progress& progress)
+{
+    const std::vector<std::string> rigFormats = cv::omni::rigFileFormats();
+    for (const std::string& e : opt.exports) {
+        const auto target = exportTarget(e);
+        try {
+            if (std::find(rigFormats.begin(), rigFormats.end(), target.first) != rigFormats.end()) {
+                const std::vector<cv::omni::CameraExport> r = cv::omni::writeRig(rig.cameras, target.second,
+                                                                                  target.first);
+                progress.stage("exported " + target.second + " (" + target.first + ", " + std::to_string(r.size()) +
+                               " cameras with their poses in the rig)");
+                for (size_t c = 0; c < r.size(); ++c)
+                    progress.stage("  " + rig.cameras[c].name + ": model " + r[c].model + ", max angular error " +
+                                   fmt("%.4f", r[c].maxAngularErrorDeg) + " deg, rays held up to " +
+                                   fmt("%.2f", r[c].heldAngleDeg) + " deg");
+                continue;
+            }
+            for (const cv::omni::RigCameraCalibration& c : rig.cameras) {
+                const std::string path = cameraExportPath(target.second, c.name);
+                cv::omni::CameraExport r;
+                cv::omni::writeCamera(c.camera, path, target.first, std::string(), &r);
+                progress.stage("exported " + path + " (" + r.format + ", model " + r.model + "): max angular error " +
+                               fmt("%.4f", r.maxAngularErrorDeg) + " deg, rays held up to " +
+                               fmt("%.2f", r.heldAngleDeg) + " deg");
+            }
+            progress.stage("  (" + target.first + " holds one camera: one file per camera, its lens only; the poses "
+                           "in the rig are in " + opt.out + ")");
+        } catch (const cv::Exception& ex) {
+            throw Failure("--export " + e + ": " + ex.err + " (" + opt.out + " is written)");
+        }
+    }
+}
+
+/** The options of the rig calibration from the command line's. */
+cv::omni::CalibrateRigImagesParams rigParams(const Options& opt, const cv::omni::CalibrateImagesParams& images)
+{
+    cv::omni::CalibrateRigImagesParams p;
+    p.images = images;
+    p.sharedLens = opt.sharedLens;
+    p.baseline = opt.baseline;
+    if (!opt.lensModels.empty()) {
+        std::string item;
+        for (size_t k = 0; k <= opt.lensModels.size(); ++k) {
+            if (k == opt.lensModels.size() || opt.lensModels[k] == ',') {
+                if (item.empty())
+                    throw Failure("--lens-models '" + opt.lensModels + "' must be a comma-separated list of lens "
+                                  "models, one per camera (an empty entry)");
+                p.lensModels.push_back(item);
+                item.clear();
+            } else {
+                item += opt.lensModels[k];
+            }
+        }
+    }
+    return p;
+}
+
+/** The checks of --rig's options against the others. */
+void checkRigOptions(const Options& opt, const cv::omni::CalibrateRigImagesParams& params)
+{
+    if (!opt.undistort.empty())
+        throw Failure("--undistort is for --images; with --rig, --panorama DIR writes the panorama of every frame");
+    if (!opt.mask.empty())
+        throw Failure("--mask is for --images: a rig's masks are the mask.png of each camera's folder");
+    if (opt.keyframeStep != -1)
+        throw Failure("--keyframe-step is for --images and --video; with --rig every frame is used");
+    if (opt.center.size() == 2 && !(opt.radius > 0))
+        throw Failure("--center needs --radius R (the view-field radius in pixels, > 0)");
+    if (opt.radius > 0 && opt.center.size() != 2)
+        throw Failure("--radius needs --center X Y");
+    try {
+        params.validate();
+    } catch (const cv::Exception& e) {
+        throw Failure(e.err);
+    }
+    checkWritableFileDestination(opt.out, "the output");
+    for (const std::string& e : opt.exports)
+        checkWritableFileDestination(exportTarget(e).second, "--export");
+    if (!opt.panorama.empty()) {
+        checkWritableFolder(opt.panorama, "--panorama");
+        std::error_code ec;
+        const fs::path p = fs::weakly_canonical(fs::absolute(opt.panorama), ec);
+        const fs::path r = fs::weakly_canonical(fs::absolute(opt.rig), ec);
+        if (std::mismatch(r.begin(), r.end(), p.begin(), p.end()).first == r.end())
+            throw Failure("--panorama '" + opt.panorama + "' is inside the --rig folder: the panoramas would be read "
+                          "as a camera by the next run; give another folder");
+    }
+}
+
+int runRig(const Options& opt, const cv::omni::CalibrateImagesParams& images)
+{
+    Progress progress(opt.quiet);
+    const cv::omni::CalibrateRigImagesParams params = rigParams(opt, images);
+    checkRigOptions(opt, params);
+    const auto report = [&progress](const cv::omni::CalibrateProgress& p) { progress.report(p); };
+    const cv::omni::CalibrateRigImagesResult res = cv::omni::calibrateRigImages(opt.rig, params, report);
+    writeRigOutputs(opt, res, progress);
+    writeRigExports(opt, res.rig, progress);
+    if (!opt.quiet)
+        printRig(res);
+    return 0;
 }
 
 /** The options of the library from the command line's. */
@@ -905,7 +949,10 @@ int main(int argc, char** argv)
     app.add_option("--export", opt.exports,
                    "Also write the camera as FORMAT's file at PATH, after calib.json (repeatable): FORMAT one of "
                    "cvomni, basalt, kalibr, ocamcalib, opencv-omnidir, opencv-fisheye, colmap, woodscape; the lens is "
-                   "refitted to the format's model and the fit error is printed (see omni_convert)")
+                   "refitted to the format's model and the fit error is printed (see omni_convert). With --rig: cvomni, "
+                   "basalt (T_imu_cam) and kalibr (T_cn_cnm1) get every camera and its pose in the rig in one file; "
+                   "the other formats hold one camera: one file per camera, PATH with _<camera> before its extension "
+                   "(calib_results.txt -> calib_results_cam0.txt), its lens only")
         ->type_name("FORMAT:PATH");
     app.add_flag("--quiet", opt.quiet, "No progress (warnings and errors are still printed on stderr)");
     app.add_option("--max-image-pixels", opt.maxImagePixels,

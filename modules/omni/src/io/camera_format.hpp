@@ -29,6 +29,20 @@ struct LensRecord {
     std::string name;           //!< camera name, where the format has one (written by woodscape, cvomni rigs)
 };
 
+/** A camera of a rig as a file holds it: its lens and its pose in the rig, X_cam = R_cr X_rig + t_cr (the rig frame is
+the file's own: Basalt's IMU, Kalibr's cam0, cvomni's rig). cvomni's own files also carry the calibration's
+uncertainties and fit (hasStatistics). */
+struct RigRecord {
+    LensRecord lens;
+    Matx33d R_cr = Matx33d::eye();
+    Vec3d t_cr = Vec3d(0, 0, 0);
+    bool extrinsicKnown = true;
+    bool hasStatistics = false;  //!< the fields below are the file's (cvomni); otherwise unknown
+    double fovStdDev = 0, rayAngleStdDev = 0, rotationStdDev = 0, translationDirectionStdDev = 0;  //!< +inf: unknown
+    int numInliers = 0;
+    double finalRms = 0;
+};
+
 /** One file format. */
 struct CameraFormat {
     std::string name;                    //!< "basalt", "kalibr", ...
@@ -41,6 +55,11 @@ struct CameraFormat {
     /** The largest ray angle to the optical axis (degrees) that the format's tool maps for this lens; 180 when
     nothing but the lens bounds it. */
     double (*heldAngleDeg)(const LensRecord& record);
+    /** A rig's cameras with their poses (nullptr: the format holds one camera and no pose); throws cv::Exception
+    naming path and the key on a bad file, a missing pose or a transform that is not a rigid motion. */
+    std::vector<RigRecord> (*readRig)(const std::string& text, const std::string& path) = nullptr;
+    /** The file's text for a rig (every lens.model one of models; every pose known and a rigid motion). */
+    std::string (*writeRig)(const std::vector<RigRecord>& rig) = nullptr;
 };
 
 /** Every format, in the order detection tries them. */
@@ -71,6 +90,13 @@ std::string numberText(double x);
 /** The ray angle (degrees) where the Kannala-Brandt radius d(theta) = theta (1 + k1 theta^2 + ... + k4 theta^8)
 first reaches dMax or stops increasing, searched up to thetaMaxDeg; thetaMaxDeg when it does neither. */
 double kbHeldAngleDeg(const double k[4], double dMax, double thetaMaxDeg);
+/** Throws unless R is a rotation (orthonormal to 1e-6, determinant +1) of finite numbers ("'<path>': key '<key>':
+... is not a rotation"). */
+void checkRotation(const Matx33d& R, const std::string& key, const std::string& path);
+/** The unit quaternion (x, y, z, w) of a rotation, w >= 0 (Eigen's and Sophus' order of the coefficients). */
+Vec4d quaternionOf(const Matx33d& R);
+/** The rotation of a unit quaternion (x, y, z, w). */
+Matx33d rotationOf(const Vec4d& q);
 /** True when the first character that is not white space is c. */
 bool startsWith(const std::string& text, char c);
 

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace cv {
@@ -78,7 +79,8 @@ io::LensRecord recordOf(const OmniCamera& cam)
     return r;
 }
 
-std::string chooseModel(const io::CameraFormat& f, const OmniCamera& camera, const std::string& model)
+std::string chooseModel(const io::CameraFormat& f, const OmniCamera& camera, const std::string& model,
+                        const std::string& caller)
 {
     const bool any = f.models.empty();
     auto holds = [&](const std::string& m) { return any || std::find(f.models.begin(), f.models.end(), m) != f.models.end(); };
@@ -87,7 +89,7 @@ std::string chooseModel(const io::CameraFormat& f, const OmniCamera& camera, con
             std::string names;
             for (const std::string& m : f.models)
                 names += (names.empty() ? "" : ", ") + m;
-            CV_Error(Error::StsBadArg, "writeCamera: format '" + f.name + "' does not hold the model '" + model +
+            CV_Error(Error::StsBadArg, caller + ": format '" + f.name + "' does not hold the model '" + model +
                                            "' (it holds " + names + ")");
         }
         return model;
@@ -150,6 +152,55 @@ double maxRayAngleDeg(const OmniCamera& a, const OmniCamera& b, double maxThetaD
     return worst;
 }
 
+std::string join(const std::vector<std::string>& names)
+{
+    std::string s;
+    for (const std::string& n : names)
+        s += (s.empty() ? "" : ", ") + n;
+    return s;
+}
+
+/** The camera as the record written into format f: its lens converted to the model written (chooseModel). */
+io::LensRecord recordIn(const io::CameraFormat& f, const OmniCamera& camera, const std::string& model,
+                        const std::string& caller)
+{
+    camera.validate();
+    if (f.name != "cvomni" && (camera.width <= 0 || camera.height <= 0))
+        CV_Error(Error::StsBadArg, caller + ": format '" + f.name +
+                                       "' needs the image size (the camera's width and height are not set)");
+    const std::string target = chooseModel(f, camera, model, caller);
+    OmniCamera out = camera;
+    if (target != camera.model)
+        convertCamera(camera, target, out);
+    return recordOf(out);
+}
+
+/** What a file holds of a camera, given the record read back from its text: the error over the view field up to the
+angle the format's tool maps. */
+CameraExport measureWritten(const io::CameraFormat& f, const OmniCamera& camera, const std::string& target,
+                            const io::LensRecord& back, const std::string& path)
+{
+    OmniCamera written;
+    try {
+        written = back.hasViewField
+                      ? cameraOf(back, path)
+                      : OmniCamera::fromModel(back.model, back.params, back.width, back.height, camera.radius);
+    } catch (const cv::Exception&) {
+        written = cameraOf(back, path);
+    }
+    written.center = camera.center;
+    written.radius = camera.radius;
+    written.affine = camera.affine;
+    CameraExport e;
+    e.format = f.name;
+    e.model = target;
+    e.heldAngleDeg = std::min(f.heldAngleDeg(back), viewFieldHalfAngleDeg(camera));
+    e.maxAngularErrorDeg = camera.model == written.model && camera.params == written.params
+                               ? 0.0
+                               : maxRayAngleDeg(camera, written, e.heldAngleDeg);
+    return e;
+}
+
 } // namespace
 
 std::vector<std::string> cameraFileFormats()
@@ -181,15 +232,7 @@ double writeCamera(const OmniCamera& camera, const std::string& path, const std:
                    const std::string& model, CameraExport* report)
 {
     const io::CameraFormat& f = io::cameraFormat(format);
-    camera.validate();
-    if (f.name != "cvomni" && (camera.width <= 0 || camera.height <= 0))
-        CV_Error(Error::StsBadArg, "writeCamera: format '" + f.name +
-                                       "' needs the image size (the camera's width and height are not set)");
-    const std::string target = chooseModel(f, camera, model);
-    OmniCamera out = camera;
-    if (target != camera.model)
-        convertCamera(camera, target, out);
-    io::LensRecord r = recordOf(out);
+    io::LensRecord r = recordIn(f, camera, model, "writeCamera");
     {
         const size_t slash = path.find_last_of('/');
         std::string stem = slash == std::string::npos ? path : path.substr(slash + 1);
@@ -200,30 +243,99 @@ double writeCamera(const OmniCamera& camera, const std::string& path, const std:
     // What the file holds, read back as its tool would.
     const std::vector<io::LensRecord> back = f.read(text, path);
     CV_Assert(!back.empty());
-    OmniCamera written;
-    try {
-        written = back[0].hasViewField
-                      ? cameraOf(back[0], path)
-                      : OmniCamera::fromModel(back[0].model, back[0].params, back[0].width, back[0].height,
-                                              camera.radius);
-    } catch (const cv::Exception&) {
-        written = cameraOf(back[0], path);
-    }
-    written.center = camera.center;
-    written.radius = camera.radius;
-    written.affine = camera.affine;
-    const double held = std::min(f.heldAngleDeg(back[0]), viewFieldHalfAngleDeg(camera));
-    const double err = camera.model == written.model && camera.params == written.params
-                           ? 0.0
-                           : maxRayAngleDeg(camera, written, held);
+    const CameraExport e = measureWritten(f, camera, r.model, back[0], path);
     cvomni::tools::writeFileAtomically(path, text); // the tools' one writer: a regular target only, O_EXCL temporary, fsync
-    if (report) {
-        report->format = f.name;
-        report->model = target;
-        report->maxAngularErrorDeg = err;
-        report->heldAngleDeg = held;
+    if (report)
+        *report = e;
+    return e.maxAngularErrorDeg;
+}
+
+std::vector<std::string> rigFileFormats()
+{
+    std::vector<std::string> names;
+    for (const io::CameraFormat& f : io::cameraFormats())
+        if (f.readRig)
+            names.push_back(f.name);
+    return names;
+}
+
+std::vector<RigCameraCalibration> readRig(const std::string& path, const std::string& format)
+{
+    const std::string text = readWholeFile(path);
+    const io::CameraFormat& f = format.empty() ? io::detectCameraFormat(text, path) : io::cameraFormat(format);
+    if (!f.readRig)
+        io::fileError(path, "", "format '" + f.name + "' holds one camera and no pose in a rig (the rig formats: " +
+                                    join(rigFileFormats()) + "); read its camera with readCamera");
+    std::vector<RigCameraCalibration> rig;
+    for (const io::RigRecord& r : f.readRig(text, path)) {
+        RigCameraCalibration c;
+        c.name = r.lens.name.empty() ? "cam" + std::to_string(rig.size()) : r.lens.name;
+        c.camera = cameraOf(r.lens, path);
+        c.R_cr = r.R_cr;
+        c.t_cr = r.t_cr;
+        c.extrinsicKnown = r.extrinsicKnown;
+        const double unknown = std::numeric_limits<double>::infinity();
+        c.fovStdDev = r.hasStatistics ? r.fovStdDev : unknown;
+        c.rayAngleStdDev = r.hasStatistics ? r.rayAngleStdDev : unknown;
+        c.rotationStdDev = r.hasStatistics ? r.rotationStdDev : unknown;
+        c.translationDirectionStdDev = r.hasStatistics ? r.translationDirectionStdDev : unknown;
+        c.numInliers = r.numInliers;
+        c.finalRms = r.finalRms;
+        rig.push_back(c);
     }
-    return err;
+    return rig;
+}
+
+std::vector<CameraExport> writeRig(const std::vector<RigCameraCalibration>& rig, const std::string& path,
+                                   const std::string& format, const std::string& model)
+{
+    const io::CameraFormat& f = io::cameraFormat(format);
+    if (!f.writeRig)
+        CV_Error(Error::StsBadArg, "writeRig: format '" + f.name + "' holds one camera and no pose in a rig (the rig "
+                                   "formats: " + join(rigFileFormats()) + "); write each camera with writeCamera");
+    if (rig.empty())
+        CV_Error(Error::StsBadArg, "writeRig: the rig has no camera");
+    std::vector<io::RigRecord> records;
+    for (size_t i = 0; i < rig.size(); ++i) {
+        const RigCameraCalibration& c = rig[i];
+        const std::string who = "writeRig: camera " + std::to_string(i) + " ('" + c.name + "')";
+        if (f.name != "cvomni" && !c.extrinsicKnown)
+            CV_Error(Error::StsBadArg, who + ": its pose in the rig is unknown (extrinsicKnown is false); format '" +
+                                           f.name + "' needs every camera's pose (cvomni's own rig file holds it)");
+        try {
+            io::checkRotation(c.R_cr, "R_cr", "writeRig");
+        } catch (const cv::Exception&) {
+            CV_Error(Error::StsBadArg, who + ": R_cr is not a rotation (orthonormal, determinant +1, finite)");
+        }
+        if (!std::isfinite(c.t_cr[0]) || !std::isfinite(c.t_cr[1]) || !std::isfinite(c.t_cr[2]))
+            CV_Error(Error::StsBadArg, who + ": t_cr is not finite");
+        io::RigRecord r;
+        try {
+            r.lens = recordIn(f, c.camera, model, "writeRig");
+        } catch (const cv::Exception& e) {
+            CV_Error(e.code, who + ": " + e.err);
+        }
+        r.lens.name = c.name;
+        r.R_cr = c.R_cr;
+        r.t_cr = c.t_cr;
+        r.extrinsicKnown = c.extrinsicKnown;
+        r.hasStatistics = c.numInliers > 0;
+        r.fovStdDev = c.fovStdDev;
+        r.rayAngleStdDev = c.rayAngleStdDev;
+        r.rotationStdDev = c.rotationStdDev;
+        r.translationDirectionStdDev = c.translationDirectionStdDev;
+        r.numInliers = c.numInliers;
+        r.finalRms = c.finalRms;
+        records.push_back(r);
+    }
+    const std::string text = f.writeRig(records);
+    const std::vector<io::RigRecord> back = f.readRig(text, path);
+    CV_Assert(back.size() == rig.size());
+    std::vector<CameraExport> exports;
+    for (size_t i = 0; i < rig.size(); ++i)
+        exports.push_back(measureWritten(f, rig[i].camera, records[i].lens.model, back[i].lens, path));
+    cvomni::tools::writeFileAtomically(path, text);
+    return exports;
 }
 
 } // namespace omni

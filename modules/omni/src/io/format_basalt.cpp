@@ -1,9 +1,12 @@
 // Basalt's calibration JSON (the cereal archive of basalt::Calibration: {"value0": {"T_imu_cam", "intrinsics",
-// "resolution", "vignette", the IMU's biases and noises, ...}}), as its data/*_calib.json files are laid out.
+// "resolution", the IMU's biases and noises, ..., "vignette"}}).
 // Cameras: "intrinsics"[i] = {"camera_type": "ds" | "eucm" | "kb4", "intrinsics": {"fx", "fy", "cx", "cy", ...}}
 // with "resolution"[i] = [width, height]. Basalt's pixel centres are at integer coordinates (its corners come
-// from the AprilGrid detector in OpenCV's convention): cx, cy are cvomni's minus 0.5. T_imu_cam[i] is the pose
-// of camera i in the IMU frame (p, q); a single camera is written with the identity.
+// from the AprilGrid detector in OpenCV's convention): cx, cy are cvomni's minus 0.5. T_imu_cam[i] = {px, py, pz,
+// qx, qy, qz, qw} is Sophus' SE3 T_i_c of camera i, which maps camera points to the IMU: p_imu = R(q) p_cam + p.
+// A rig is written with its rig frame as the IMU (X_cam = R_cr X_rig + t_cr: R(q) = R_cr^T, p = -R_cr^T t_cr),
+// a single camera with the identity. The keys are in the order Basalt's cereal serializer writes them (the vignette
+// last; no vignetting is calibrated here, and the IMU's entries are Basalt's EuRoC defaults).
 #include "camera_format.hpp"
 #include "json_fields.hpp"
 
@@ -74,16 +77,51 @@ std::vector<LensRecord> read(const std::string& text, const std::string& path)
     return cams;
 }
 
-Json identityPose()
+std::vector<RigRecord> readRig(const std::string& text, const std::string& path)
 {
-    Json p;
-    for (const char* k : {"px", "py", "pz", "qx", "qy", "qz"})
-        p[k] = 0.0;
-    p["qw"] = 1.0;
+    const std::vector<LensRecord> lenses = read(text, path);
+    const Json root = parseJson(text, path);
+    const Json& v = root.at("value0");
+    const Json& T = member(v, "T_imu_cam", "value0", path);
+    if (!T.is_array() || T.size() != lenses.size())
+        fileError(path, "value0.T_imu_cam", "needs one pose per camera of value0.intrinsics (" +
+                                                std::to_string(lenses.size()) + "), got " +
+                                                (T.is_array() ? std::to_string(T.size()) : std::string("no array")));
+    std::vector<RigRecord> rig;
+    for (size_t i = 0; i < lenses.size(); ++i) {
+        const std::string where = "value0.T_imu_cam[" + std::to_string(i) + "]";
+        const Vec3d p(numberAt(T[i], "px", where, path), numberAt(T[i], "py", where, path),
+                      numberAt(T[i], "pz", where, path));
+        const Vec4d q(numberAt(T[i], "qx", where, path), numberAt(T[i], "qy", where, path),
+                      numberAt(T[i], "qz", where, path), numberAt(T[i], "qw", where, path));
+        if (std::abs(norm(q) - 1) > 1e-6)
+            fileError(path, where, "the quaternion (qx, qy, qz, qw) has norm " + numberText(norm(q)) +
+                                       ", not 1: not a rotation");
+        const Matx33d R_ic = rotationOf(q / norm(q));
+        RigRecord r;
+        r.lens = lenses[i];
+        r.R_cr = R_ic.t();
+        r.t_cr = -(R_ic.t() * p);
+        rig.push_back(r);
+    }
+    return rig;
+}
+
+Json pose(const Matx33d& R, const Vec3d& t)
+{
+    const Vec4d q = quaternionOf(R);
+    Json p;  // + 0.0: no negative zeros in the file
+    p["px"] = t[0] + 0.0;
+    p["py"] = t[1] + 0.0;
+    p["pz"] = t[2] + 0.0;
+    p["qx"] = q[0] + 0.0;
+    p["qy"] = q[1] + 0.0;
+    p["qz"] = q[2] + 0.0;
+    p["qw"] = q[3] + 0.0;
     return p;
 }
 
-std::string write(const LensRecord& r)
+Json intrinsics(const LensRecord& r)
 {
     const BasaltModel* bm = nullptr;
     for (const BasaltModel& m : basaltModels())
@@ -96,11 +134,23 @@ std::string write(const LensRecord& r)
     Json cam;
     cam["camera_type"] = bm->type;
     cam["intrinsics"] = k;
+    return cam;
+}
+
+std::string writeRig(const std::vector<RigRecord>& rig)
+{
+    CV_Assert(!rig.empty());
+    Json T = Json::array(), intr = Json::array(), res = Json::array();
+    for (const RigRecord& c : rig) {
+        CV_Assert(c.extrinsicKnown);
+        T.push_back(pose(c.R_cr.t(), -(c.R_cr.t() * c.t_cr)));  // T_i_c: camera to IMU (the rig frame)
+        intr.push_back(intrinsics(c.lens));
+        res.push_back(Json::array({c.lens.width, c.lens.height}));
+    }
     Json v;
-    v["T_imu_cam"] = Json::array({identityPose()});
-    v["intrinsics"] = Json::array({cam});
-    v["resolution"] = Json::array({Json::array({r.width, r.height})});
-    v["vignette"] = Json::array();
+    v["T_imu_cam"] = T;
+    v["intrinsics"] = intr;
+    v["resolution"] = res;
     v["calib_accel_bias"] = std::vector<double>(9, 0.0);
     v["calib_gyro_bias"] = std::vector<double>(12, 0.0);
     // No IMU: Basalt's defaults of its EuRoC calibration, so that a camera-only file still loads.
@@ -109,14 +159,22 @@ std::string write(const LensRecord& r)
     v["gyro_noise_std"] = 0.000282;
     v["accel_bias_std"] = 0.001;
     v["gyro_bias_std"] = 0.0001;
-    v["T_mocap_world"] = identityPose();
-    v["T_imu_marker"] = identityPose();
+    v["T_mocap_world"] = pose(Matx33d::eye(), Vec3d(0, 0, 0));
+    v["T_imu_marker"] = pose(Matx33d::eye(), Vec3d(0, 0, 0));
     v["mocap_time_offset_ns"] = 0;
     v["mocap_to_imu_offset_ns"] = 0;
     v["cam_time_offset_ns"] = 0;
+    v["vignette"] = Json::array();  // no vignetting calibrated
     Json root;
     root["value0"] = v;
     return root.dump(4) + "\n";
+}
+
+std::string write(const LensRecord& r)
+{
+    RigRecord c;
+    c.lens = r;
+    return writeRig({c});
 }
 
 double held(const LensRecord&)
@@ -128,7 +186,7 @@ double held(const LensRecord&)
 
 CameraFormat basaltFormat()
 {
-    return {"basalt", {"kb", "eucm", "ds"}, detect, read, write, held};
+    return {"basalt", {"kb", "eucm", "ds"}, detect, read, write, held, readRig, writeRig};
 }
 
 } // namespace io

@@ -67,6 +67,49 @@ double kbHeldAngleDeg(const double k[4], double dMax, double thetaMaxDeg)
     return thetaMaxDeg;
 }
 
+void checkRotation(const Matx33d& R, const std::string& key, const std::string& path)
+{
+    for (int i = 0; i < 9; ++i)
+        if (!std::isfinite(R.val[i]))
+            fileError(path, key, "is not finite");
+    const double off = norm(R.t() * R - Matx33d::eye(), NORM_INF);
+    if (off > 1e-6)
+        fileError(path, key, "is not a rotation (R^T R differs from the identity by " + numberText(off) + ")");
+    if (determinant(R) < 0)
+        fileError(path, key, "is not a rotation (a reflection: its determinant is -1)");
+}
+
+Vec4d quaternionOf(const Matx33d& R)
+{
+    // Shepperd's method: from the largest of the four squared components, the others by the off-diagonal terms.
+    const double tr = R(0, 0) + R(1, 1) + R(2, 2);
+    Vec4d q;  // x, y, z, w
+    if (tr >= R(0, 0) && tr >= R(1, 1) && tr >= R(2, 2)) {
+        const double s = 2 * std::sqrt(1 + tr);
+        q = Vec4d((R(2, 1) - R(1, 2)) / s, (R(0, 2) - R(2, 0)) / s, (R(1, 0) - R(0, 1)) / s, s / 4);
+    } else if (R(0, 0) >= R(1, 1) && R(0, 0) >= R(2, 2)) {
+        const double s = 2 * std::sqrt(1 + R(0, 0) - R(1, 1) - R(2, 2));
+        q = Vec4d(s / 4, (R(0, 1) + R(1, 0)) / s, (R(0, 2) + R(2, 0)) / s, (R(2, 1) - R(1, 2)) / s);
+    } else if (R(1, 1) >= R(2, 2)) {
+        const double s = 2 * std::sqrt(1 - R(0, 0) + R(1, 1) - R(2, 2));
+        q = Vec4d((R(0, 1) + R(1, 0)) / s, s / 4, (R(1, 2) + R(2, 1)) / s, (R(0, 2) - R(2, 0)) / s);
+    } else {
+        const double s = 2 * std::sqrt(1 - R(0, 0) - R(1, 1) + R(2, 2));
+        q = Vec4d((R(0, 2) + R(2, 0)) / s, (R(1, 2) + R(2, 1)) / s, s / 4, (R(1, 0) - R(0, 1)) / s);
+    }
+    if (q[3] < 0)
+        q = -q;
+    return q / norm(q);
+}
+
+Matx33d rotationOf(const Vec4d& q)
+{
+    const double x = q[0], y = q[1], z = q[2], w = q[3];
+    return Matx33d(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+                   2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+                   2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y));
+}
+
 bool startsWith(const std::string& text, char c)
 {
     for (char ch : text) {
