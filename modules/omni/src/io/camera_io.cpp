@@ -309,12 +309,13 @@ std::vector<CameraExport> writeRig(const std::vector<RigCameraCalibration>& rig,
         }
         if (!std::isfinite(c.t_cr[0]) || !std::isfinite(c.t_cr[1]) || !std::isfinite(c.t_cr[2]))
             CV_Error(Error::StsBadArg, who + ": t_cr is not finite");
-        io::RigRecord r;
         try {
-            r.lens = recordIn(f, c.camera, model, "writeRig");
+            c.camera.validate();
         } catch (const cv::Exception& e) {
             CV_Error(e.code, who + ": " + e.err);
         }
+        io::RigRecord r;
+        r.lens = recordIn(f, c.camera, model, who);
         r.lens.name = c.name;
         r.R_cr = c.R_cr;
         r.t_cr = c.t_cr;
