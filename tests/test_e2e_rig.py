@@ -36,10 +36,13 @@ def calibrate(omni_calibrate, rig, fov, out, *extra):
 
 @pytest.fixture(scope="module")
 def ring4(omni_render, omni_calibrate, tmp_path_factory):
-    """ring4, one frame: rendered, calibrated from its images with --panorama."""
+    """ring4, one frame: rendered, calibrated from its images with --panorama and the rig's exports (the rig formats
+    and one of one camera: COLMAP's cameras.txt, one per camera)."""
     root = tmp_path_factory.mktemp("ring4")
     out = render_rig(omni_render, root / "render", "ring4", 1)
-    proc = calibrate(omni_calibrate, out / "images", 220, root / "calib.json", "--panorama", str(root / "pano"))
+    proc = calibrate(omni_calibrate, out / "images", 220, root / "calib.json", "--panorama", str(root / "pano"),
+                     "--export", f"basalt:{root / 'basalt.json'}", "--export", f"kalibr:{root / 'camchain.yaml'}",
+                     "--export", f"cvomni:{root / 'rig.json'}", "--export", f"colmap:{root / 'cameras.txt'}")
     assert proc.returncode == 0, proc.stderr
     return {"out": out, "root": root, "calib": root / "calib.json", "proc": proc}
 
@@ -90,6 +93,33 @@ def test_ring4_one_frame_calib_json(ring4):
     assert all(p["inliers"] >= 15 for p in calib["pairs"])
     # the summary on stdout, one line per camera
     assert [line.split(":")[0] for line in ring4["proc"].stdout.splitlines()] == ["cam0", "cam1", "cam2", "cam3"]
+
+
+def test_ring4_exports(ring4):
+    """--rig --export: the rig formats hold every camera with its pose of calib.json, each lens within the error
+    printed; COLMAP's cameras.txt (one camera) is written once per camera, cameras_<camera>.txt."""
+    root, calib = ring4["root"], ring4["calib"]
+    rig = json.loads(calib.read_text())["rig"]
+    stderr = ring4["proc"].stderr
+    for fmt, name in [("basalt", "basalt.json"), ("kalibr", "camchain.yaml"), ("cvomni", "rig.json")]:
+        assert f"exported {root / name} ({fmt}, 4 cameras with their poses in the rig)" in stderr, stderr
+        back = cvomni.readRig(root / name, fmt)
+        assert len(back) == 4
+        for k, (c, b) in enumerate(zip(rig, back)):
+            np.testing.assert_allclose(b.R_cr, c["R_cr"], rtol=0, atol=1e-9)
+            np.testing.assert_allclose(b.t_cr, c["t_cr"], rtol=0, atol=1e-9)
+            lens = cvomni.readCamera(calib, index=k)
+            line = re.search(rf"^omni_calibrate:   {c['name']}: model (\w+), max angular error ([0-9.]+) deg",
+                             stderr[stderr.index(f"exported {root / name}"):], flags=re.M)
+            assert line and line.group(1) == b.camera.model, stderr
+            assert cvomni.maxRayAngleBetween(lens, b.camera) <= float(line.group(2)) + 0.005
+    assert [c.name for c in cvomni.readRig(root / "rig.json")] == ["cam0", "cam1", "cam2", "cam3"]
+    for k, c in enumerate(rig):
+        path = root / f"cameras_{c['name']}.txt"
+        assert f"exported {path} (colmap, model kb)" in stderr
+        assert cvomni.readCamera(path, "colmap").model == "kb"
+    assert not (root / "cameras.txt").exists()
+    assert "colmap holds one camera: one file per camera, its lens only" in stderr
 
 
 def test_ring4_one_frame_lenses_and_rotations(ring4):
@@ -254,6 +284,11 @@ def test_rig_bad_input(ring4, omni_calibrate, tmp_path):
     assert proc.returncode == 1 and "inside the --rig folder" in proc.stderr
     proc = calibrate(omni_calibrate, ring4["out"] / "images", 220, out, "--lens-models", "ds,kb")
     assert proc.returncode == 1 and "lens models given for 2 cameras but the rig has 4" in proc.stderr
+    proc = calibrate(omni_calibrate, ring4["out"] / "images", 220, out, "--export", f"nonsense:{tmp_path / 'x'}")
+    assert proc.returncode == 1 and "unknown format 'nonsense'" in proc.stderr
+    proc = calibrate(omni_calibrate, ring4["out"] / "images", 220, out, "--export",
+                     f"kalibr:{tmp_path / 'no' / 'camchain.yaml'}")
+    assert proc.returncode == 1 and "cannot write --export" in proc.stderr and "does not exist" in proc.stderr
     assert not out.exists()
     proc = subprocess.run([omni_calibrate, "--images", str(ring4["out"] / "images" / "cam0"), "--fov", "220",
                            "--out", str(out), "--panorama", str(tmp_path / "p")], stderr=subprocess.PIPE, text=True)
