@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CALIBRATE_ITEM', 'CALIBRATE_STAGE', 'CALIBRATE_WARNING', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'CalibrateImagesResult', 'CalibrateProgress', 'CalibrateRigImagesResult', 'CalibratedFrame', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_LEAST_SQUARES', 'OMNI_LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OMNI_RANSAC', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'RigCalibration', 'RigCameraCalibration', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'UNDISTORT_CUBEMAP', 'UNDISTORT_EQUIRECTANGULAR', 'UNDISTORT_PERSPECTIVE', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateImages', 'calibrateRig', 'calibrateRigImages', 'calibrateSequence', 'calibrateVideo', 'calibrationJson', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'recoverOmniPose', 'rigCalibrationJson', 'selectOmniMotion', 'solveOmniMinimal', 'stitchPanorama', 'undistortImage', 'undistortPoints', 'writeCalibration', 'writeCamera', 'writeRigCalibration']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CALIBRATE_ITEM', 'CALIBRATE_STAGE', 'CALIBRATE_WARNING', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'CalibrateImagesResult', 'CalibrateProgress', 'CalibrateRigImagesResult', 'CalibratedFrame', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_LEAST_SQUARES', 'OMNI_LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OMNI_RANSAC', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'RigCalibration', 'RigCameraCalibration', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'UNDISTORT_CUBEMAP', 'UNDISTORT_EQUIRECTANGULAR', 'UNDISTORT_PERSPECTIVE', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateImages', 'calibrateRig', 'calibrateRigImages', 'calibrateSequence', 'calibrateVideo', 'calibrationJson', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'readRig', 'recoverOmniPose', 'rigCalibrationJson', 'rigFileFormats', 'selectOmniMotion', 'solveOmniMinimal', 'stitchPanorama', 'undistortImage', 'undistortPoints', 'writeCalibration', 'writeCamera', 'writeRig', 'writeRigCalibration']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -663,7 +663,11 @@ class RigCameraCalibration:
     The calibration of one camera of a rig: its lens (camera, in its model), its pose in the rig X_cam = R_cr X_rig + t_cr
     (camera 0 is the rig frame), whether that pose is known (extrinsicKnown false: the camera shares no match with the
     cameras linked to camera 0 and its lens comes from its own frames alone), and the uncertainties in degrees.
+    RigCameraCalibration(name, camera, R_cr=None, t_cr=None, extrinsicKnown=True) makes one (for writeRig): R_cr (3, 3)
+    and t_cr (3,) default to the identity and zero; the uncertainties are then unknown (inf) and numInliers 0.
     """
+    def __init__(self, name: str, camera: OmniCamera, R_cr: typing.Any = None, t_cr: typing.Any = None, extrinsicKnown: bool = True) -> None:
+        ...
     def __repr__(self) -> str:
         ...
     @property
@@ -1257,6 +1261,10 @@ def readCamera(path: os.PathLike | str | bytes, format: str | None = None, index
     """
     Reads a camera from a calibration file (format: one of cameraFileFormats(), or None to detect it from the content; index: the camera of a multi-camera file). The camera is in cvomni's pixel convention (pixel centres at +0.5); each format's own convention is converted. FileNotFoundError for a missing file, ValueError naming the file and the key for a bad one (missing key, unknown model, NaN, truncated, unknown format, index past the cameras).
     """
+def readRig(path: os.PathLike | str | bytes, format: str | None = None) -> list[RigCameraCalibration]:
+    """
+    Reads a rig from a multi-camera file (format: one of rigFileFormats(), or None to detect it) -> list of RigCameraCalibration: name, camera, R_cr, t_cr (X_cam = R_cr X_rig + t_cr, in the file's rig frame: Basalt's IMU, Kalibr's cam0, cvomni's rig) and extrinsicKnown; the uncertainties where the file has them (a rig's calib.json), inf otherwise. Basalt's T_imu_cam maps camera points to the IMU; Kalibr's T_cn_cnm1 maps camera n-1's points to camera n. FileNotFoundError for a missing file, ValueError naming the file and the key for a bad one (a missing pose or camera, a rotation that is not one, NaN, a format that holds one camera).
+    """
 def recoverOmniPose(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, mask: numpy.typing.ArrayLike | None = None) -> tuple[int, numpy.ndarray, numpy.ndarray, numpy.ndarray]:
     """
     Recovers the relative pose X2 = R X1 + t, |t| = 1, from an essential matrix, choosing among the four
@@ -1287,6 +1295,10 @@ def recoverOmniPose(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, 
 def rigCalibrationJson(result: CalibrateRigImagesResult) -> str:
     """
     The rig's calibration as calib.json text: rig (cameras), frames, pairs.
+    """
+def rigFileFormats() -> list[str]:
+    """
+    The file formats that hold a rig (several cameras with their poses): cvomni, basalt, kalibr.
     """
 def selectOmniMotion(E: numpy.typing.ArrayLike, points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, mask: numpy.typing.ArrayLike | None = None) -> OmniMotionSelection:
     """
@@ -1404,6 +1416,10 @@ def writeCalibration(result: CalibrateImagesResult, path: typing.Any) -> None:
 def writeCamera(camera: OmniCamera, path: os.PathLike | str | bytes, format: str, model: str | None = None) -> float:
     """
     Writes the camera as format's file (atomically: complete or not at all), converting its lens to the format's model (model, or the camera's own when the format holds it, else the format's default) by a least-squares fit of rays over the view field. Returns the largest angle in degrees between the camera's rays and the file's over the view field up to the angle the format's tool maps (0 when exact); exportCamera also says that angle.
+    """
+def writeRig(rig: typing.Any, path: os.PathLike | str | bytes, format: str, model: str | None = None) -> list:
+    """
+    Writes a rig (a RigCalibration or a list of RigCameraCalibration) into a multi-camera file (format: one of rigFileFormats()), atomically, every lens converted as writeCamera converts it (model: for every camera, or None for each camera's own when the format holds it). Basalt gets T_imu_cam with the rig frame as the IMU, Kalibr T_cn_cnm1 from camera n-1 to camera n. Returns per camera {'format', 'model', 'maxAngularErrorDeg', 'heldAngleDeg'} as exportCamera. ValueError naming the camera for a pose that is unknown (extrinsicKnown False: cvomni's file only) or not a rigid motion, a model the format does not hold, a format that holds one camera (use writeCamera).
     """
 def writeRigCalibration(result: CalibrateRigImagesResult, path: typing.Any) -> None:
     """

@@ -82,7 +82,7 @@ def rig():
     return dual_rig()
 
 
-def test_calibrate_rig_dual(rig):
+def test_calibrate_rig_dual(rig, tmp_path):
     views, truth, R_cr, C_c, pairs = rig
     r = cvomni.calibrateRig(views, pairs, names=["front", "back"], baseline=0.03, lensModels=["division", "kb"])
     assert [c.name for c in r.cameras] == ["front", "back"]
@@ -98,6 +98,12 @@ def test_calibrate_rig_dual(rig):
     assert len(r.inliers) == len(pairs) and r.inliers[0].shape == (len(pairs[0][4]),)
     assert 0 < r.finalRms < 1.0
     assert np.isfinite(r.cameras[1].rotationStdDev) and r.cameras[1].rotationStdDev > 0
+    # the result as a rig file (writeRig takes the RigCalibration): cvomni's keeps the uncertainties and the fit
+    assert [e["maxAngularErrorDeg"] for e in cvomni.writeRig(r, tmp_path / "rig.json", "cvomni")] == [0, 0]
+    back = cvomni.readRig(tmp_path / "rig.json")
+    assert [c.name for c in back] == ["front", "back"] and back[1].camera.model == "kb"
+    assert back[1].camera.params == r.cameras[1].camera.params and np.array_equal(back[1].R_cr, r.cameras[1].R_cr)
+    assert back[1].rotationStdDev == r.cameras[1].rotationStdDev and back[1].numInliers == r.cameras[1].numInliers
 
 
 def test_calibrate_rig_bad_input(rig):
