@@ -5,6 +5,7 @@
 #include <tiny_obj_loader.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cfloat>
 #include <cmath>
 #include <cstdlib>
@@ -41,6 +42,22 @@ cv::Vec3f rotY(const cv::Vec3f& p, float phi)
 {
     const float c = std::cos(phi), s = std::sin(phi);
     return cv::Vec3f(c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2]);
+}
+
+/** Embree's memory monitor: the bytes it holds now and at most. */
+bool countEmbreeMemory(void* user, ssize_t bytes, bool)
+{
+    auto* m = static_cast<MemoryCount*>(user);
+    const long long v = (m->now += bytes);
+    long long p = m->peak.load();
+    while (v > p && !m->peak.compare_exchange_weak(p, v)) {
+    }
+    return true;
+}
+
+double secondsSince(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void embreeError(void*, RTCError code, const char* str)
@@ -515,6 +532,7 @@ void Scene::addMarker(const cv::Vec4d& m)
 
 Scene::Scene(const SceneSettings& s, const std::vector<BodyBox>& rigBody) : settings_(s)
 {
+    const auto t0 = std::chrono::steady_clock::now();
     textures_.setMaxPixels(s.maxImagePixels);
     if (s.name == "room")
         buildRoom(s);
@@ -532,7 +550,20 @@ Scene::Scene(const SceneSettings& s, const std::vector<BodyBox>& rigBody) : sett
         addRigBody(rigBody);
     if (tris_.empty())
         CV_Error(cv::Error::StsBadArg, "the scene is empty: scene 'empty' needs at least one --marker");
+    loadSeconds_ = secondsSince(t0);
+    const auto t1 = std::chrono::steady_clock::now();
     commit();
+    bvhSeconds_ = secondsSince(t1);
+}
+
+SceneStats Scene::stats() const
+{
+    SceneStats st;
+    st.loadSeconds = loadSeconds_;
+    st.bvhSeconds = bvhSeconds_;
+    st.embreeBytes = size_t(std::max(0LL, embreeMemory_.now.load()));
+    st.embreePeakBytes = size_t(std::max(0LL, embreeMemory_.peak.load()));
+    return st;
 }
 
 void Scene::addRigBody(const std::vector<BodyBox>& boxes)
@@ -594,6 +625,7 @@ void Scene::commit()
     if (!device_)
         CV_Error(cv::Error::StsError, cv::format("cannot create an Embree device (error %d)", rtcGetDeviceError(nullptr)));
     rtcSetDeviceErrorFunction(device_, embreeError, nullptr);
+    rtcSetDeviceMemoryMonitorFunction(device_, countEmbreeMemory, &embreeMemory_);
     scene_ = rtcNewScene(device_);
     rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
     RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);

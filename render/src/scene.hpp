@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -57,6 +58,19 @@ std::string textureCacheFor(const SceneSettings& settings);
 render/textures (compiled in). */
 std::string roomPhotoTextureDir();
 
+/** What building a scene cost (for the benchmark). */
+struct SceneStats {
+    double loadSeconds = 0;  //!< the mesh: a built-in scene's, or reading the OBJ, its materials and textures
+    double bvhSeconds = 0;   //!< Embree's build of the BVH (geometry buffers and rtcCommitScene)
+    size_t embreeBytes = 0;  //!< memory Embree holds after the build (its memory monitor)
+    size_t embreePeakBytes = 0; //!< the most Embree held during the build
+};
+
+/** Bytes held now and at most (Embree's memory monitor counts them). */
+struct MemoryCount {
+    std::atomic<long long> now{0}, peak{0};
+};
+
 class Scene {
 public:
     /** Builds a scene; throws cv::Exception on a missing file or texture, or an unknown name. With a rig body,
@@ -84,6 +98,7 @@ public:
     cv::Vec3d boundsHi() const { return hi_; }
     const std::vector<Obstacle>& obstacles() const { return obstacles_; }
     size_t triangleCount() const { return tris_.size(); }
+    SceneStats stats() const;
 
     /** Moves the rig body to a frame's pose, X_rig = R_rw X_world + t_rw, and rebuilds the BVH. Not thread-safe:
     no ray may be traced meanwhile. No effect without a rig body. */
@@ -126,6 +141,8 @@ private:
     cv::Vec3d lo_, hi_;
     size_t bodyFirstTriangle_ = 0, bodyTriangles_ = 0, bodyFirstVertex_ = 0;
     std::vector<cv::Vec3d> bodyVertices_; //!< the rig body's vertices in the rig frame
+    double loadSeconds_ = 0, bvhSeconds_ = 0;
+    MemoryCount embreeMemory_;
 };
 
 } // namespace render
