@@ -611,6 +611,7 @@ void Scene::placeRigBody(const cv::Matx33d& R_rw, const cv::Vec3d& t_rw)
         for (int k = 0; k < 3; ++k)
             vb[3 * (bodyFirstVertex_ + i) + k] = p[k];
     }
+    computeNormals(bodyFirstTriangle_);
     rtcUpdateGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0);
     rtcCommitGeometry(geom);
     rtcCommitScene(scene_);
@@ -621,6 +622,7 @@ void Scene::placeRigBody(const cv::Matx33d& R_rw, const cv::Vec3d& t_rw)
 
 void Scene::commit()
 {
+    computeNormals(0);
     device_ = rtcNewDevice(nullptr);
     if (!device_)
         CV_Error(cv::Error::StsError, cv::format("cannot create an Embree device (error %d)", rtcGetDeviceError(nullptr)));
@@ -673,12 +675,15 @@ cv::Vec2f Scene::barycentricOf(unsigned prim, const cv::Vec3f& p) const
     return cv::Vec2f((d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den);
 }
 
-cv::Vec3f Scene::normal(unsigned prim) const
+void Scene::computeNormals(size_t first)
 {
-    const cv::Vec3i& t = tris_[prim];
-    const cv::Vec3f n = (verts_[t[1]] - verts_[t[0]]).cross(verts_[t[2]] - verts_[t[0]]);
-    const float l = static_cast<float>(cv::norm(n));
-    return l > 0 ? n / l : cv::Vec3f(0, 0, 1);
+    normals_.resize(tris_.size());
+    for (size_t i = first; i < tris_.size(); ++i) {
+        const cv::Vec3i& t = tris_[i];
+        const cv::Vec3f n = (verts_[t[1]] - verts_[t[0]]).cross(verts_[t[2]] - verts_[t[0]]);
+        const float l = static_cast<float>(cv::norm(n));
+        normals_[i] = l > 0 ? n / l : cv::Vec3f(0, 0, 1);
+    }
 }
 
 void Scene::checkCameraPosition(const cv::Vec3d& c, int frame) const

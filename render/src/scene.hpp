@@ -89,7 +89,7 @@ public:
     /** Barycentrics of a world point projected onto the plane of triangle prim. */
     cv::Vec2f barycentricOf(unsigned prim, const cv::Vec3f& p) const;
     /** Unit geometric normal of triangle prim (orientation as stored). */
-    cv::Vec3f normal(unsigned prim) const;
+    const cv::Vec3f& normal(unsigned prim) const { return normals_[prim]; }
 
     cv::Vec3f lightPosition() const { return light_; }
     /** True when the scene is a closed room the cameras must stay inside. */
@@ -125,6 +125,7 @@ private:
     void addMarker(const cv::Vec4d& m);
     void addRigBody(const std::vector<BodyBox>& boxes);
     void commit();
+    void computeNormals(size_t first);
 
     RTCDevice device_ = nullptr;
     RTCScene scene_ = nullptr;
@@ -135,6 +136,7 @@ private:
     std::vector<cv::Vec2f> uvs_;
     std::vector<cv::Vec3i> tris_;
     std::vector<int> triMaterial_;
+    std::vector<cv::Vec3f> normals_; //!< of the triangles, computed at the build
     std::vector<Obstacle> obstacles_;
     cv::Vec3f light_ = cv::Vec3f(0, -0.6f, 0);
     bool hasBounds_ = false;
