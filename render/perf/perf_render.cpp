@@ -120,14 +120,19 @@ std::string writeLargeRoom(const fs::path& dir, int n)
 }
 
 /** The full render against the bare trace of the same rays, printed; returns full / bare (wall). */
-double fullAgainstBare(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, int repeats)
+double fullAgainstBare(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, int repeats,
+                       RayTracing tracing)
 {
-    renderFrame(scene, cam, pose, spp, 0, 0); // warm-up: textures read and mip-mapped
+    const MotionBlur still;
+    auto render = [&] { renderFrame(scene, cam, pose, spp, 0, 0, still, {}, tracing); };
+    render(); // warm-up
     size_t hits = 0;
-    const Timing full = best(repeats, [&] { renderFrame(scene, cam, pose, spp, 0, 0); });
-    const Timing bare = best(repeats, [&] { hits = tracePrimaryRays(scene, cam, pose, spp, 0, 0); });
+    const Timing full = best(repeats, render);
+    const Timing bare = best(repeats, [&] { hits = tracePrimaryRays(scene, cam, pose, spp, 0, 0, tracing); });
     const double samples = double(cam.width()) * cam.height() * spp;
-    std::printf("  rays per frame: %.0f samples, %zu of them hit (the view field covers %.1f %% of the image)\n",
+    std::printf("  %s: %.0f sample rays, %zu of them hit (the view field covers %.1f %% of the image)\n",
+                tracing == RayTracing::Stream ? "rays traced as streams (rtcIntersect1M, a tile row at a time)"
+                                              : "rays traced one at a time (rtcIntersect1)",
                 samples, hits, 100.0 * hits / samples);
     std::printf("  full render : %.3f s wall, %.3f s CPU  %.2f M samples/s (%.2f M per CPU-s; + 1 depth ray a pixel)\n",
                 full.wall, full.cpu, samples / full.wall * 1e-6, samples / full.cpu * 1e-6);
@@ -179,7 +184,7 @@ int main(int argc, char** argv)
                 std::printf("  memory: Embree %.0f MB (peak %.0f MB during the build); process +%.0f MB resident "
                             "after the load, +%.0f MB at the peak\n", st.embreeBytes / 1048576.0,
                             st.embreePeakBytes / 1048576.0, rss1 - rss0, peak - rss0);
-                fullAgainstBare(scene, cam, pose, spp, repeats);
+                fullAgainstBare(scene, cam, pose, spp, repeats, RayTracing::Stream);
             }
             fs::remove_all(dir);
         }
@@ -189,7 +194,8 @@ int main(int argc, char** argv)
         const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         std::printf("default scene: room, %zu triangles, built in %.3f s (BVH %.3f s)\n", scene.triangleCount(), build,
                     scene.stats().bvhSeconds);
-        fullAgainstBare(scene, cam, pose, spp, repeats);
+        fullAgainstBare(scene, cam, pose, spp, repeats, RayTracing::Single);
+        fullAgainstBare(scene, cam, pose, spp, repeats, RayTracing::Stream);
 
         const int cores = int(std::thread::hardware_concurrency());
         Timing one, all;

@@ -11,12 +11,37 @@ namespace render {
 
 namespace {
 
-/** i modulo n in [0, n). */
+/** i modulo n in [0, n); the taps of a coordinate in [0, 1) are at most two texels outside [0, n). */
 inline int wrap(int i, int n)
 {
+    if (i < 0)
+        i += n;
+    else if (i >= n)
+        i -= n;
+    if (unsigned(i) < unsigned(n))
+        return i;
     i %= n;
     return i < 0 ? i + n : i;
 }
+
+/** The weights exp(-8 x^2) of n probes at x = (i + 0.5) / n - 1/2, normalised to a sum of 1: row n, column i. */
+struct ProbeWeights {
+    float w[MipTexture::maxAnisotropy + 1][MipTexture::maxAnisotropy];
+    ProbeWeights()
+    {
+        for (int n = 1; n <= MipTexture::maxAnisotropy; ++n) {
+            float sum = 0;
+            for (int i = 0; i < n; ++i) {
+                const float x = (i + 0.5f) / n - 0.5f;
+                sum += (w[n][i] = std::exp(-8 * x * x));
+            }
+            for (int i = 0; i < n; ++i)
+                w[n][i] /= sum;
+        }
+    }
+};
+
+const ProbeWeights probeWeights;
 
 /** The fractional part of a coordinate (period 1), 0 for one that is not finite. */
 inline float periodic(float s)
@@ -107,48 +132,18 @@ template <typename T> cv::Vec3f MipTexture::bilinear(int level, float s, float t
     return rgbOf(a * cv::v_setall_f32(1 - fy) + b * cv::v_setall_f32(fy));
 }
 
-template <typename T> cv::Vec3f MipTexture::bspline(float s, float t) const
-{
-    const cv::Mat& m = levels_[0];
-    const float x = s * m.cols - 0.5f, y = t * m.rows - 0.5f;
-    const float fx0 = std::floor(x), fy0 = std::floor(y);
-    auto weights = [](float f, float w[4]) {
-        const float f2 = f * f, f3 = f2 * f;
-        w[0] = (1 - f) * (1 - f) * (1 - f) * (1.0f / 6);
-        w[1] = (3 * f3 - 6 * f2 + 4) * (1.0f / 6);
-        w[2] = (-3 * f3 + 3 * f2 + 3 * f + 1) * (1.0f / 6);
-        w[3] = f3 * (1.0f / 6);
-    };
-    float wx[4], wy[4];
-    weights(x - fx0, wx);
-    weights(y - fy0, wy);
-    int xs[4];
-    for (int i = 0; i < 4; ++i)
-        xs[i] = wrap(int(fx0) - 1 + i, m.cols);
-    cv::v_float32x4 sum = cv::v_setzero_f32();
-    for (int j = 0; j < 4; ++j) {
-        const T* r = m.ptr<T>(wrap(int(fy0) - 1 + j, m.rows));
-        cv::v_float32x4 row = texel<T>(r, xs[0]) * cv::v_setall_f32(wx[0]);
-        for (int i = 1; i < 4; ++i)
-            row = cv::v_muladd(texel<T>(r, xs[i]), cv::v_setall_f32(wx[i]), row);
-        sum = cv::v_muladd(row, cv::v_setall_f32(wy[j]), sum);
-    }
-    return rgbOf(sum);
-}
-
 template <typename T> cv::Vec3f MipTexture::probe(float s, float t, float lod) const
 {
     s = periodic(s);
     t = periodic(t);
     if (!(lod > 0))
-        return bspline<T>(s, t);
+        return bilinear<T>(0, s, t);
     const int last = levels() - 1;
     const int l0 = int(lod);
     if (l0 >= last)
         return bilinear<T>(last, s, t);
     const float f = lod - float(l0);
-    const cv::Vec3f a = l0 == 0 ? bspline<T>(s, t) : bilinear<T>(l0, s, t);
-    return a * (1 - f) + bilinear<T>(l0 + 1, s, t) * f;
+    return bilinear<T>(l0, s, t) * (1 - f) + bilinear<T>(l0 + 1, s, t) * f;
 }
 
 cv::Vec3f MipTexture::sample(float s, float t, float dsdx, float dtdx, float dsdy, float dtdy) const
@@ -171,14 +166,13 @@ cv::Vec3f MipTexture::sample(float s, float t, float dsdx, float dtdx, float dsd
         sum = isFloat_ ? probe<float>(s, t, lod) : probe<uchar>(s, t, lod);
         return sum * scale_;
     }
-    float wsum = 0;
+    const float* w = probeWeights.w[n];
     for (int i = 0; i < n; ++i) {
-        const float x = (i + 0.5f) / n - 0.5f, w = std::exp(-8 * x * x);
+        const float x = (i + 0.5f) / n - 0.5f;
         const float si = s + x * ax / W, ti = t + x * ay / H;
-        sum += w * (isFloat_ ? probe<float>(si, ti, lod) : probe<uchar>(si, ti, lod));
-        wsum += w;
+        sum += w[i] * (isFloat_ ? probe<float>(si, ti, lod) : probe<uchar>(si, ti, lod));
     }
-    return sum * (scale_ / wsum);
+    return sum * scale_;
 }
 
 } // namespace render

@@ -1,5 +1,5 @@
 // A texture held in memory as a mip-map pyramid, sampled with the footprint of a ray's differentials:
-// periodic in both directions, cubic B-spline on the finest level, bilinear on the coarser ones, anisotropic.
+// periodic in both directions, trilinear, anisotropic.
 #ifndef CVOMNI_RENDER_MIP_TEXTURE_HPP
 #define CVOMNI_RENDER_MIP_TEXTURE_HPP
 
@@ -20,8 +20,7 @@ sample() filters over the footprint spanned by the two derivative vectors (ds/dx
 L and l the longer and shorter vector's lengths in texels of level 0 (l raised to L / maxAnisotropy), it takes
 n = ceil(L / l) (at most maxAnisotropy) probes spread along the longer vector over [-L/2, L/2], weighted by
 exp(-8 x^2) at the relative positions x in (-1/2, 1/2), each probe interpolated between the levels floor(lod)
-and floor(lod) + 1, lod = log2(l) (lod <= 0: level 0 alone). A probe of level 0 is a uniform cubic B-spline over
-4 x 4 texels; one of a coarser level is bilinear. */
+and floor(lod) + 1, lod = log2(l) (lod <= 0: level 0 alone; past the last level, the last), bilinear in each. */
 class MipTexture {
 public:
     static constexpr int maxAnisotropy = 16;
@@ -42,7 +41,6 @@ public:
 private:
     template <typename T> cv::Vec3f probe(float s, float t, float lod) const;
     template <typename T> cv::Vec3f bilinear(int level, float s, float t) const;
-    template <typename T> cv::Vec3f bspline(float s, float t) const;
 
     std::vector<cv::Mat> levels_; //!< CV_8UC4 or CV_32FC4, RGB + unused
     bool isFloat_ = false;

@@ -143,18 +143,16 @@ Hit intersect(const Scene& scene, const cv::Vec3d& o, const cv::Vec3d& d)
     return h;
 }
 
-/** Texture coordinates where the ray (o, d) meets the plane of triangle prim through hit point p. */
-cv::Vec2f uvOnPlane(const Scene& scene, unsigned prim, const cv::Vec3f& n, const cv::Vec3f& p, const cv::Vec3d& o,
-                    const cv::Vec3d& d, bool& ok)
+/** Where the ray (o, d + dd) meets the plane through p of normal n, less p; false when it runs along the plane. */
+bool shiftOnPlane(const cv::Vec3f& n, const cv::Vec3f& p, const cv::Vec3d& o, const cv::Vec3d& d, const cv::Vec3d& dd,
+                  cv::Vec3f& shift)
 {
-    const cv::Vec3f of(o), df(d);
+    const cv::Vec3f of(o), df(d + dd);
     const float den = n.dot(df);
-    ok = std::abs(den) > 1e-6f;
-    if (!ok)
-        return cv::Vec2f(0, 0);
-    const float t = n.dot(p - of) / den;
-    const cv::Vec2f bc = scene.barycentricOf(prim, of + t * df);
-    return scene.uvAt(prim, bc[0], bc[1]);
+    if (!(std::abs(den) > 1e-6f))
+        return false;
+    shift = of + (n.dot(p - of) / den) * df - p;
+    return true;
 }
 
 /** The radiance of a sample ray (o, d) that hit h; ddx, ddy: how the ray direction changes over one sample
@@ -173,16 +171,17 @@ cv::Vec3f shade(const Scene& scene, const cv::Vec3d& o, const cv::Vec3d& d, cons
     cv::Vec3f albedo = m.color;
     if (m.texture >= 0) {
         const cv::Vec2f uv = scene.uvAt(prim, h.b1, h.b2);
-        // Ray differentials: where the rays one sample footprint away meet the plane of the hit triangle.
+        // Ray differentials: where the rays one sample footprint away meet the plane of the hit triangle, carried
+        // into texture coordinates by the triangle's uv gradient.
         cv::Vec2f dx(0, 0), dy(0, 0);
-        bool ok = false;
-        if (ddx != cv::Vec3d(0, 0, 0)) {
-            const cv::Vec2f uv2 = uvOnPlane(scene, prim, n, P, o, d + ddx, ok);
-            if (ok) dx = uv2 - uv;
-        }
-        if (ddy != cv::Vec3d(0, 0, 0)) {
-            const cv::Vec2f uv2 = uvOnPlane(scene, prim, n, P, o, d + ddy, ok);
-            if (ok) dy = uv2 - uv;
+        cv::Vec3f shift;
+        const bool hasX = ddx != cv::Vec3d(0, 0, 0), hasY = ddy != cv::Vec3d(0, 0, 0);
+        if (hasX || hasY) {
+            const cv::Matx23f J = scene.uvGradient(prim);
+            if (hasX && shiftOnPlane(n, P, o, d, ddx, shift))
+                dx = J * shift;
+            if (hasY && shiftOnPlane(n, P, o, d, ddy, shift))
+                dy = J * shift;
         }
         albedo = albedo.mul(scene.textures().lookup(m.texture, uv[0], uv[1], dx[0], dx[1], dy[0], dy[1]));
     }
@@ -323,64 +322,148 @@ struct FrameJob {
     int spp;
     uint64_t seed;
     int frame;
+    RayTracing tracing;
 };
 
-void renderTile(const FrameJob& job, const FrameRays& rays, const Tile& t, CentreRays& centres, RenderedFrame& out)
+/** Rays traced together (a row of a tile): Embree's ray layout, and the rays in double precision for the shading. */
+class RayBatch {
+public:
+    void clear()
+    {
+        hits_.clear();
+        org_.clear();
+        dir_.clear();
+    }
+    void add(const cv::Vec3d& o, const cv::Vec3d& d)
+    {
+        RTCRayHit rh;
+        fillRay(rh.ray, o, d, std::numeric_limits<float>::infinity());
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        hits_.push_back(rh);
+        org_.push_back(o);
+        dir_.push_back(d);
+    }
+    size_t size() const { return hits_.size(); }
+    const cv::Vec3d& origin(size_t i) const { return org_[i]; }
+    const cv::Vec3d& dir(size_t i) const { return dir_[i]; }
+    Hit hit(size_t i) const
+    {
+        const RTCRayHit& rh = hits_[i];
+        Hit h;
+        if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
+            h.t = rh.ray.tfar;
+            h.prim = rh.hit.primID;
+            h.b1 = rh.hit.u;
+            h.b2 = rh.hit.v;
+        }
+        return h;
+    }
+    /** Traces every ray of the batch to its closest hit. */
+    void trace(const Scene& scene, RayTracing mode)
+    {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        if (mode == RayTracing::Stream) {
+            ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+            rtcIntersect1M(scene.rtc(), &ctx, hits_.data(), unsigned(hits_.size()), sizeof(RTCRayHit));
+        } else {
+            for (RTCRayHit& rh : hits_)
+                rtcIntersect1(scene.rtc(), &ctx, &rh);
+        }
+    }
+
+private:
+    std::vector<RTCRayHit> hits_;
+    std::vector<cv::Vec3d> org_, dir_;
+};
+
+/** A tile's scratch space: its centre rays, a row's rays, the samples of a pixel. */
+struct TileScratch {
+    CentreRays centres;
+    RayBatch batch;
+    std::vector<int> first;  //!< per pixel of the row: its first ray in the batch (its centre ray, if any, first)
+    std::vector<cv::Point2d> samples;
+    std::vector<int> slots;
+};
+
+/** The rays of row y of tile t into the batch: per pixel its centre ray (if it has one) then its sample rays. */
+void rowRays(const FrameJob& job, const FrameRays& rays, const Tile& t, int y, TileScratch& w)
 {
     const int spp = job.spp;
-    const double footprint = 1.0 / std::sqrt(double(spp));
-    std::vector<cv::Point2d> samples;
-    std::vector<int> slots(spp);
-    centres.compute(rays, t);
-    for (int y = t.y0; y < t.y1; ++y)
-        for (int x = t.x0; x < t.x1; ++x) {
-            PixelRng trng = timeRng(job.seed, job.frame, x, y);
-            if (job.blurred) { // a random permutation of the time strata over the samples
-                for (int i = 0; i < spp; ++i) slots[i] = i;
-                for (int i = spp - 1; i > 0; --i)
-                    std::swap(slots[i], slots[int(trng.uniform() * (i + 1)) % (i + 1)]);
+    w.batch.clear();
+    w.first.assign(size_t(t.x1 - t.x0 + 1), 0);
+    w.slots.resize(spp);
+    for (int x = t.x0; x < t.x1; ++x) {
+        w.first[x - t.x0] = int(w.batch.size());
+        const bool centreValid = w.centres.valid(x, y);
+        if (centreValid)
+            w.batch.add(rays.origin, w.centres.dir(x, y));
+        PixelRng trng = timeRng(job.seed, job.frame, x, y);
+        if (job.blurred) { // a random permutation of the time strata over the samples
+            for (int i = 0; i < spp; ++i) w.slots[i] = i;
+            for (int i = spp - 1; i > 0; --i)
+                std::swap(w.slots[i], w.slots[int(trng.uniform() * (i + 1)) % (i + 1)]);
+        }
+        pixelSamples(spp, job.seed, job.frame, x, y, w.samples);
+        for (int i = 0; i < spp; ++i) {
+            const cv::Point2d p(x + w.samples[i].x, y + w.samples[i].y);
+            cv::Vec3d o = rays.origin, d;
+            if (job.blurred) {
+                const double tau = job.blur.fraction * ((w.slots[i] + trng.uniform()) / spp - 0.5);
+                if (!worldRay(job.cam, job.blur.at(job.pose, tau), p, o, d))
+                    continue;
+            } else if (spp == 1 && centreValid) {
+                d = w.centres.dir(x, y);
+            } else if (!rays.dir(p, d)) {
+                continue; // outside the view field: black
             }
+            w.batch.add(o, d);
+        }
+    }
+    w.first[t.x1 - t.x0] = int(w.batch.size());
+}
+
+void renderTile(const FrameJob& job, const FrameRays& rays, const Tile& t, TileScratch& w, RenderedFrame& out)
+{
+    const double footprint = 1.0 / std::sqrt(double(job.spp));
+    w.centres.compute(rays, t);
+    for (int y = t.y0; y < t.y1; ++y) {
+        rowRays(job, rays, t, y, w);
+        w.batch.trace(job.scene, job.tracing);
+        for (int x = t.x0; x < t.x1; ++x) {
+            int k = w.first[x - t.x0];
+            const int end = w.first[x - t.x0 + 1];
             // Depth: the ray of the pixel centre (u + 0.5, v + 0.5), so that it is exact geometry.
-            const bool centreValid = centres.valid(x, y);
             float depth = 0;
-            if (centreValid) {
-                const double d = traceRay(job.scene, rays.origin, centres.dir(x, y));
-                depth = d > 0 ? float(d) : 0.0f;
+            if (w.centres.valid(x, y)) {
+                const Hit h = w.batch.hit(size_t(k++));
+                depth = h.t > 0 ? h.t : 0.0f;
             }
             out.depth.at<float>(y, x) = depth;
-            const cv::Vec3d ddx = centres.differential(x, y, false, footprint);
-            const cv::Vec3d ddy = centres.differential(x, y, true, footprint);
-            pixelSamples(spp, job.seed, job.frame, x, y, samples);
+            const cv::Vec3d ddx = w.centres.differential(x, y, false, footprint);
+            const cv::Vec3d ddy = w.centres.differential(x, y, true, footprint);
             cv::Vec3f sum(0, 0, 0);
-            for (size_t i = 0; i < samples.size(); ++i) {
-                const cv::Point2d p(x + samples[i].x, y + samples[i].y);
-                cv::Vec3d o = rays.origin, d;
-                if (job.blurred) {
-                    const double tau = job.blur.fraction * ((slots[i] + trng.uniform()) / spp - 0.5);
-                    if (!worldRay(job.cam, job.blur.at(job.pose, tau), p, o, d))
-                        continue;
-                } else if (spp == 1 && centreValid) {
-                    d = centres.dir(x, y);
-                } else if (!rays.dir(p, d)) {
-                    continue; // outside the view field: black
-                }
-                sum += shade(job.scene, o, d, intersect(job.scene, o, d), ddx, ddy);
-            }
-            sum *= 1.0f / float(spp);
+            for (; k < end; ++k)
+                sum += shade(job.scene, w.batch.origin(size_t(k)), w.batch.dir(size_t(k)), w.batch.hit(size_t(k)), ddx, ddy);
+            sum *= 1.0f / float(job.spp);
             out.radiance.at<cv::Vec3f>(y, x) = sum;
             cv::Vec3b& px = out.color.at<cv::Vec3b>(y, x);
             for (int c = 0; c < 3; ++c)
                 px[c] = cv::saturate_cast<uchar>(sum[c] * 255.0f + 0.5f);
         }
+    }
 }
 
 } // namespace
 
 RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
-                          int frame, const MotionBlur& blur, const std::function<void(int, int)>& progress)
+                          int frame, const MotionBlur& blur, const std::function<void(int, int)>& progress,
+                          RayTracing tracing)
 {
     CV_Assert(spp >= 1);
-    const FrameJob job{scene, cam, pose, blur, blur.fraction > 0 && (blur.previous || blur.next), spp, seed, frame};
+    const FrameJob job{scene, cam,  pose,  blur, blur.fraction > 0 && (blur.previous || blur.next),
+                       spp,   seed, frame, tracing};
     const FrameRays rays(cam, pose);
     const int W = cam.width(), H = cam.height();
     RenderedFrame out;
@@ -391,9 +474,9 @@ RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pos
     std::atomic<int> done{0};
     std::mutex m;
     tbb::parallel_for(tbb::blocked_range<int>(0, nt, 1), [&](const tbb::blocked_range<int>& r) {
-        CentreRays centres;
+        TileScratch scratch;
         for (int tile = r.begin(); tile < r.end(); ++tile) {
-            renderTile(job, rays, tileOf(tile, W, H), centres, out);
+            renderTile(job, rays, tileOf(tile, W, H), scratch, out);
             const int n = ++done;
             if (progress) {
                 std::lock_guard<std::mutex> lock(m);
@@ -404,7 +487,8 @@ RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pos
     return out;
 }
 
-size_t tracePrimaryRays(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed, int frame)
+size_t tracePrimaryRays(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
+                        int frame, RayTracing tracing)
 {
     const FrameRays rays(cam, pose);
     const int W = cam.width(), H = cam.height();
@@ -412,18 +496,24 @@ size_t tracePrimaryRays(const Scene& scene, const RenderCamera& cam, const Pose&
     std::atomic<size_t> hits{0};
     tbb::parallel_for(tbb::blocked_range<int>(0, nt, 1), [&](const tbb::blocked_range<int>& r) {
         std::vector<cv::Point2d> samples;
+        RayBatch batch;
         size_t local = 0;
         for (int tile = r.begin(); tile < r.end(); ++tile) {
             const Tile t = tileOf(tile, W, H);
-            for (int y = t.y0; y < t.y1; ++y)
+            for (int y = t.y0; y < t.y1; ++y) {
+                batch.clear();
                 for (int x = t.x0; x < t.x1; ++x) {
                     pixelSamples(spp, seed, frame, x, y, samples);
                     for (const auto& s : samples) {
                         cv::Vec3d d;
-                        if (rays.dir(cv::Point2d(x + s.x, y + s.y), d) && intersect(scene, rays.origin, d).t > 0)
-                            ++local;
+                        if (rays.dir(cv::Point2d(x + s.x, y + s.y), d))
+                            batch.add(rays.origin, d);
                     }
                 }
+                batch.trace(scene, tracing);
+                for (size_t i = 0; i < batch.size(); ++i)
+                    local += batch.hit(i).t > 0;
+            }
         }
         hits += local;
     });

@@ -664,15 +664,20 @@ cv::Vec2f Scene::uvAt(unsigned prim, float b1, float b2) const
     return (1 - b1 - b2) * uvs_[t[0]] + b1 * uvs_[t[1]] + b2 * uvs_[t[2]];
 }
 
-cv::Vec2f Scene::barycentricOf(unsigned prim, const cv::Vec3f& p) const
+cv::Matx23f Scene::uvGradient(unsigned prim) const
 {
+    // Barycentrics of p + dp: b + G^-1 (e1 . dp, e2 . dp), G the Gram matrix of the edges; uv moves by U db.
     const cv::Vec3i& t = tris_[prim];
-    const cv::Vec3f e1 = verts_[t[1]] - verts_[t[0]], e2 = verts_[t[2]] - verts_[t[0]], q = p - verts_[t[0]];
-    const float d00 = e1.dot(e1), d01 = e1.dot(e2), d11 = e2.dot(e2), d20 = q.dot(e1), d21 = q.dot(e2);
+    const cv::Vec3f e1 = verts_[t[1]] - verts_[t[0]], e2 = verts_[t[2]] - verts_[t[0]];
+    const float d00 = e1.dot(e1), d01 = e1.dot(e2), d11 = e2.dot(e2);
     const float den = d00 * d11 - d01 * d01;
     if (!(std::abs(den) > 0))
-        return cv::Vec2f(0, 0);
-    return cv::Vec2f((d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den);
+        return cv::Matx23f::zeros();
+    const cv::Matx22f Ginv(d11 / den, -d01 / den, -d01 / den, d00 / den);
+    const cv::Vec2f u1 = uvs_[t[1]] - uvs_[t[0]], u2 = uvs_[t[2]] - uvs_[t[0]];
+    const cv::Matx22f U(u1[0], u2[0], u1[1], u2[1]);
+    const cv::Matx23f E(e1[0], e1[1], e1[2], e2[0], e2[1], e2[2]);
+    return (U * Ginv) * E;
 }
 
 void Scene::computeNormals(size_t first)

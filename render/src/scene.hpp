@@ -86,8 +86,9 @@ public:
     const Material& material(unsigned prim) const { return materials_[triMaterial_[prim]]; }
     /** Texture coordinates of a point with barycentrics (b1, b2) on triangle prim. */
     cv::Vec2f uvAt(unsigned prim, float b1, float b2) const;
-    /** Barycentrics of a world point projected onto the plane of triangle prim. */
-    cv::Vec2f barycentricOf(unsigned prim, const cv::Vec3f& p) const;
+    /** The gradient of the texture coordinates along the plane of triangle prim: uv(p + dp) = uv(p) + J dp for
+    dp in the plane (a zero J for a degenerate triangle). */
+    cv::Matx23f uvGradient(unsigned prim) const;
     /** Unit geometric normal of triangle prim (orientation as stored). */
     const cv::Vec3f& normal(unsigned prim) const { return normals_[prim]; }
 
