@@ -117,9 +117,11 @@ size_t MipTexture::bytes() const
     return n;
 }
 
-template <typename T> cv::Vec3f MipTexture::bilinear(int level, float s, float t) const
+namespace {
+
+/** Bilinear interpolation of a level at (s, t) in [0, 1) (periodic). */
+template <typename T> inline cv::v_float32x4 bilinear(const cv::Mat& m, float s, float t)
 {
-    const cv::Mat& m = levels_[level];
     const float x = s * m.cols - 0.5f, y = t * m.rows - 0.5f;
     const float fx0 = std::floor(x), fy0 = std::floor(y);
     const float fx = x - fx0, fy = y - fy0;
@@ -129,21 +131,29 @@ template <typename T> cv::Vec3f MipTexture::bilinear(int level, float s, float t
     const cv::v_float32x4 wx0 = cv::v_setall_f32(1 - fx), wx1 = cv::v_setall_f32(fx);
     const cv::v_float32x4 a = texel<T>(r0, x0) * wx0 + texel<T>(r0, x1) * wx1;
     const cv::v_float32x4 b = texel<T>(r1, x0) * wx0 + texel<T>(r1, x1) * wx1;
-    return rgbOf(a * cv::v_setall_f32(1 - fy) + b * cv::v_setall_f32(fy));
+    return a * cv::v_setall_f32(1 - fy) + b * cv::v_setall_f32(fy);
 }
 
-template <typename T> cv::Vec3f MipTexture::probe(float s, float t, float lod) const
+} // namespace
+
+template <typename T>
+cv::Vec3f MipTexture::filter(float s, float t, float ax, float ay, int n, int level, float blend) const
 {
-    s = periodic(s);
-    t = periodic(t);
-    if (!(lod > 0))
-        return bilinear<T>(0, s, t);
-    const int last = levels() - 1;
-    const int l0 = int(lod);
-    if (l0 >= last)
-        return bilinear<T>(last, s, t);
-    const float f = lod - float(l0);
-    return bilinear<T>(l0, s, t) * (1 - f) + bilinear<T>(l0 + 1, s, t) * f;
+    // ax, ay: the longer footprint vector in texture coordinates; blend: the weight of level + 1.
+    const cv::Mat& m0 = levels_[level];
+    const cv::Mat& m1 = levels_[std::min(level + 1, levels() - 1)];
+    const cv::v_float32x4 w0 = cv::v_setall_f32(1 - blend), w1 = cv::v_setall_f32(blend);
+    const float* w = probeWeights.w[n];
+    cv::v_float32x4 sum = cv::v_setzero_f32();
+    for (int i = 0; i < n; ++i) {
+        const float x = n == 1 ? 0.0f : (i + 0.5f) / n - 0.5f;
+        const float si = periodic(s + x * ax), ti = periodic(t + x * ay);
+        cv::v_float32x4 v = bilinear<T>(m0, si, ti);
+        if (blend > 0)
+            v = v * w0 + bilinear<T>(m1, si, ti) * w1;
+        sum = cv::v_muladd(v, cv::v_setall_f32(w[i] * scale_), sum);
+    }
+    return rgbOf(sum);
 }
 
 cv::Vec3f MipTexture::sample(float s, float t, float dsdx, float dtdx, float dsdy, float dtdy) const
@@ -159,20 +169,17 @@ cv::Vec3f MipTexture::sample(float s, float t, float dsdx, float dtdx, float dsd
         std::swap(la, lb);
     }
     const float minor = std::max(lb, la / maxAnisotropy);
-    const float lod = minor > 0 ? std::log2(minor) : -1.0f;
-    const int n = minor > 0 ? std::min(maxAnisotropy, int(std::ceil(la / minor - 1e-3f))) : 1;
-    cv::Vec3f sum(0, 0, 0);
-    if (n <= 1) {
-        sum = isFloat_ ? probe<float>(s, t, lod) : probe<uchar>(s, t, lod);
-        return sum * scale_;
+    const int n = minor > 0 ? std::max(1, std::min(maxAnisotropy, int(std::ceil(la / minor - 1e-3f)))) : 1;
+    // The levels: floor(lod) and the next one, lod = log2(minor); level 0 alone when magnified, the last past it.
+    const float lod = minor > 1 ? std::log2(minor) : 0.0f;
+    int level = int(lod);
+    float blend = lod - float(level);
+    if (level >= levels() - 1) {
+        level = levels() - 1;
+        blend = 0;
     }
-    const float* w = probeWeights.w[n];
-    for (int i = 0; i < n; ++i) {
-        const float x = (i + 0.5f) / n - 0.5f;
-        const float si = s + x * ax / W, ti = t + x * ay / H;
-        sum += w[i] * (isFloat_ ? probe<float>(si, ti, lod) : probe<uchar>(si, ti, lod));
-    }
-    return sum * scale_;
+    return isFloat_ ? filter<float>(s, t, ax / W, ay / H, n, level, blend)
+                    : filter<uchar>(s, t, ax / W, ay / H, n, level, blend);
 }
 
 } // namespace render

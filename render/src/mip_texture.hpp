@@ -39,8 +39,7 @@ public:
     cv::Vec3f sample(float s, float t, float dsdx, float dtdx, float dsdy, float dtdy) const;
 
 private:
-    template <typename T> cv::Vec3f probe(float s, float t, float lod) const;
-    template <typename T> cv::Vec3f bilinear(int level, float s, float t) const;
+    template <typename T> cv::Vec3f filter(float s, float t, float ax, float ay, int n, int level, float blend) const;
 
     std::vector<cv::Mat> levels_; //!< CV_8UC4 or CV_32FC4, RGB + unused
     bool isFloat_ = false;

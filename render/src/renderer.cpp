@@ -155,10 +155,24 @@ bool shiftOnPlane(const cv::Vec3f& n, const cv::Vec3f& p, const cv::Vec3d& o, co
     return true;
 }
 
+/** The uv gradient of the last triangle shaded (the samples of a pixel mostly hit the same one). */
+struct GradientCache {
+    unsigned prim = ~0u;
+    cv::Matx23f J;
+    const cv::Matx23f& of(const Scene& scene, unsigned p)
+    {
+        if (p != prim) {
+            J = scene.uvGradient(p);
+            prim = p;
+        }
+        return J;
+    }
+};
+
 /** The radiance of a sample ray (o, d) that hit h; ddx, ddy: how the ray direction changes over one sample
 footprint in u and in v (zero where unknown). */
 cv::Vec3f shade(const Scene& scene, const cv::Vec3d& o, const cv::Vec3d& d, const Hit& h, const cv::Vec3d& ddx,
-                const cv::Vec3d& ddy)
+                const cv::Vec3d& ddy, GradientCache& gradients)
 {
     if (h.t < 0)
         return cv::Vec3f(0, 0, 0);
@@ -177,7 +191,7 @@ cv::Vec3f shade(const Scene& scene, const cv::Vec3d& o, const cv::Vec3d& d, cons
         cv::Vec3f shift;
         const bool hasX = ddx != cv::Vec3d(0, 0, 0), hasY = ddy != cv::Vec3d(0, 0, 0);
         if (hasX || hasY) {
-            const cv::Matx23f J = scene.uvGradient(prim);
+            const cv::Matx23f& J = gradients.of(scene, prim);
             if (hasX && shiftOnPlane(n, P, o, d, ddx, shift))
                 dx = J * shift;
             if (hasY && shiftOnPlane(n, P, o, d, ddy, shift))
@@ -385,6 +399,7 @@ struct TileScratch {
     std::vector<int> first;  //!< per pixel of the row: its first ray in the batch (its centre ray, if any, first)
     std::vector<cv::Point2d> samples;
     std::vector<int> slots;
+    GradientCache gradients;
 };
 
 /** The rays of row y of tile t into the batch: per pixel its centre ray (if it has one) then its sample rays. */
@@ -445,7 +460,8 @@ void renderTile(const FrameJob& job, const FrameRays& rays, const Tile& t, TileS
             const cv::Vec3d ddy = w.centres.differential(x, y, true, footprint);
             cv::Vec3f sum(0, 0, 0);
             for (; k < end; ++k)
-                sum += shade(job.scene, w.batch.origin(size_t(k)), w.batch.dir(size_t(k)), w.batch.hit(size_t(k)), ddx, ddy);
+                sum += shade(job.scene, w.batch.origin(size_t(k)), w.batch.dir(size_t(k)), w.batch.hit(size_t(k)), ddx, ddy,
+                             w.gradients);
             sum *= 1.0f / float(job.spp);
             out.radiance.at<cv::Vec3f>(y, x) = sum;
             cv::Vec3b& px = out.color.at<cv::Vec3b>(y, x);
