@@ -99,6 +99,7 @@ public:
     cv::Vec3d boundsHi() const { return hi_; }
     const std::vector<Obstacle>& obstacles() const { return obstacles_; }
     size_t triangleCount() const { return tris_.size(); }
+    size_t vertexCount() const { return verts_.size(); }
     SceneStats stats() const;
 
     /** Moves the rig body to a frame's pose, X_rig = R_rw X_world + t_rw, and rebuilds the BVH. Not thread-safe:
