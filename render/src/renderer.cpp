@@ -136,13 +136,6 @@ struct Hit {
     float b1 = 0, b2 = 0;
 };
 
-Hit intersect(const Scene& scene, const cv::Vec3d& o, const cv::Vec3d& d)
-{
-    Hit h;
-    h.t = float(traceRay(scene, o, d, &h.prim, &h.b1, &h.b2));
-    return h;
-}
-
 /** Where the ray (o, d + dd) meets the plane through p of normal n, less p; false when it runs along the plane. */
 bool shiftOnPlane(const cv::Vec3f& n, const cv::Vec3f& p, const cv::Vec3d& o, const cv::Vec3d& d, const cv::Vec3d& dd,
                   cv::Vec3f& shift)
