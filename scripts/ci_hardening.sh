@@ -23,14 +23,16 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 # Only what the tests need: no Python module, no benchmarks; -O1 keeps the instrumented build and tests quick.
 COMMON=(-G Ninja -DCVOMNI_BUILD_PYTHON=OFF -DCVOMNI_BUILD_PERF=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
         "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG")
-# gold links the instrumented programs in about half the time of the default linker (binutils has both).
-if command -v ld.gold >/dev/null; then COMMON+=(-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=gold); fi
+# gold links GCC's instrumented programs in about half the time of the default linker (binutils has both; with
+# clang's libFuzzer runtime it warns on every ASan symbol, so the fuzz build keeps the default).
+ASAN_LINK=()
+if command -v ld.gold >/dev/null; then ASAN_LINK=(-DCMAKE_EXE_LINKER_FLAGS=-fuse-ld=gold); fi
 t0=$(date +%s)
 
 if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then
   echo "== ASan + UBSan build ($ASAN_BUILD)"
   mkdir -p "$ASAN_BUILD"
-  cmake -S . -B "$ASAN_BUILD" "${COMMON[@]}" -DCVOMNI_SANITIZE=ON > "$ASAN_BUILD/configure.log" 2>&1 \
+  cmake -S . -B "$ASAN_BUILD" "${COMMON[@]}" "${ASAN_LINK[@]}" -DCVOMNI_SANITIZE=ON > "$ASAN_BUILD/configure.log" 2>&1 \
     || { cat "$ASAN_BUILD/configure.log"; exit 1; }
   cmake --build "$ASAN_BUILD" -j "$JOBS"
   echo "== ctest under ASan + UBSan"
