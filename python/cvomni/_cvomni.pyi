@@ -952,8 +952,9 @@ def calibrateRig(cameras: collections.abc.Sequence[OmniCamera], pairs: typing.An
     '1', ...); masks: one 2-D array per camera (non-zero = usable pixels) or None. baseline: the distance between cameras 0
     and 1 (the scale). lensModel: '' (division) or a model name for every camera, lensModels one per camera (overrides;
     'auto' only for a camera calibrated alone); sharedLens: one lens for all. fovPriorSigma (degrees): the soft prior on each
-    camera's view angle (0 none, < 0 exact). threshold, loss, lossScale, maxIterations, refineCenter, minTrackLength,
-    minTriangulationAngle: the bundle adjustment's options; minPairMatches: the matches a pair needs to initialise; seed:
+    camera's view angle (0 none, < 0 exact). threshold, loss, lossScale, maxIterations, refineCenter: the bundle
+    adjustment's options; minTrackLength, minTriangulationAngle: the rig adjustment's track rules (a camera calibrated alone
+    keeps bundleAdjustSequence's defaults, 3 and 0.5); minPairMatches: the matches a pair needs to initialise; seed:
     findOmniEssential's. ValueError/TypeError on bad input (which camera, pair or key).
     """
 def calibrateRigImages(folder: typing.Any, fov: typing.SupportsFloat | typing.SupportsIndex, *, fovs: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] | None = None, lensModels: collections.abc.Sequence[str] | None = None, sharedLens: bool = False, baseline: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovSigma: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = 'division', seed: typing.SupportsInt | typing.SupportsIndex = 0, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, center: typing.Any = None, radius: typing.Any = None, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, rootSift: bool = True, rimViews: bool = False, guidedMatching: bool = True, maxImagePixels: typing.SupportsInt | typing.SupportsIndex = 268435456, progress: typing.Any = None) -> CalibrateRigImagesResult:
