@@ -4,6 +4,8 @@
 
 #include "opencv2/omni/rig.hpp"
 
+#include <limits>
+
 namespace cvomni_py {
 
 using cv::omni::OmniCamera;
@@ -86,7 +88,29 @@ void register_rig(py::module_& m)
     py::class_<RigCameraCalibration>(m, "RigCameraCalibration", R"doc(
 The calibration of one camera of a rig: its lens (camera, in its model), its pose in the rig X_cam = R_cr X_rig + t_cr
 (camera 0 is the rig frame), whether that pose is known (extrinsicKnown false: the camera shares no match with the
-cameras linked to camera 0 and its lens comes from its own frames alone), and the uncertainties in degrees.)doc")
+cameras linked to camera 0 and its lens comes from its own frames alone), and the uncertainties in degrees.
+RigCameraCalibration(name, camera, R_cr=None, t_cr=None, extrinsicKnown=True) makes one (for writeRig): R_cr (3, 3)
+and t_cr (3,) default to the identity and zero; the uncertainties are then unknown (inf) and numInliers 0.)doc")
+        .def(py::init([](const std::string& name, const OmniCamera& camera, const py::object& R, const py::object& t,
+                         bool extrinsicKnown) {
+                 RigCameraCalibration c;
+                 c.name = name;
+                 c.camera = camera;
+                 if (!R.is_none())
+                     c.R_cr = cv::Matx33d(matrixFromNumpy(R, "R_cr", 3, 3));
+                 if (!t.is_none()) {
+                     const cv::Mat v = vectorFromNumpy(t, "t_cr");
+                     if (v.rows != 3)
+                         throw py::value_error("t_cr must have shape (3,) (got " + std::to_string(v.rows) + " values)");
+                     c.t_cr = cv::Vec3d(v.at<double>(0), v.at<double>(1), v.at<double>(2));
+                 }
+                 c.extrinsicKnown = extrinsicKnown;
+                 const double unknown = std::numeric_limits<double>::infinity();
+                 c.fovStdDev = c.rayAngleStdDev = c.rotationStdDev = c.translationDirectionStdDev = unknown;
+                 return c;
+             }),
+             py::arg("name"), py::arg("camera"), py::arg("R_cr") = py::none(), py::arg("t_cr") = py::none(),
+             py::arg("extrinsicKnown") = true)
         .def_readonly("name", &RigCameraCalibration::name)
         .def_readonly("camera", &RigCameraCalibration::camera)
         .def_property_readonly("R_cr", [](const RigCameraCalibration& c) { return matx(c.R_cr); })
@@ -188,8 +212,8 @@ reconstructed).)doc")
             params.adjustment.lossScale = lossScale;
             params.adjustment.maxIterations = maxIterations;
             params.adjustment.refineCenter = refineCenter;
-            params.adjustment.minTrackLength = minTrackLength;
-            params.adjustment.minTriangulationAngle = minTriangulationAngle;
+            params.minTrackLength = minTrackLength;
+            params.minTriangulationAngle = minTriangulationAngle;
             params.minPairMatches = minPairMatches;
             params.essential.seed = seed;
             py::gil_scoped_release release;
@@ -214,8 +238,9 @@ view (camera2, frame2), one camera over time or two cameras at one instant. name
 '1', ...); masks: one 2-D array per camera (non-zero = usable pixels) or None. baseline: the distance between cameras 0
 and 1 (the scale). lensModel: '' (division) or a model name for every camera, lensModels one per camera (overrides;
 'auto' only for a camera calibrated alone); sharedLens: one lens for all. fovPriorSigma (degrees): the soft prior on each
-camera's view angle (0 none, < 0 exact). threshold, loss, lossScale, maxIterations, refineCenter, minTrackLength,
-minTriangulationAngle: the bundle adjustment's options; minPairMatches: the matches a pair needs to initialise; seed:
+camera's view angle (0 none, < 0 exact). threshold, loss, lossScale, maxIterations, refineCenter: the bundle
+adjustment's options; minTrackLength, minTriangulationAngle: the rig adjustment's track rules (a camera calibrated alone
+keeps bundleAdjustSequence's defaults, 3 and 0.5); minPairMatches: the matches a pair needs to initialise; seed:
 findOmniEssential's. ValueError/TypeError on bad input (which camera, pair or key).)doc");
 }
 
