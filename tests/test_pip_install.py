@@ -38,13 +38,25 @@ def run(cmd, timeout, **kw):
     return proc.stdout
 
 
-def dev_build_compiler():
-    """-C options that give the wheel's build the compiler of the dev build (its CMakeCache.txt), if known."""
-    cache = build_folder() / "CMakeCache.txt"
+def cached_compiler(cache):
     for line in cache.read_text().splitlines() if cache.is_file() else []:
         if line.startswith("CMAKE_CXX_COMPILER:"):
-            return ["-C", "cmake.define.CMAKE_CXX_COMPILER=" + line.split("=", 1)[1]]
-    return []
+            return line.split("=", 1)[1]
+    return None
+
+
+def dev_build_compiler():
+    """-C options that give the wheel's build the compiler of the dev build (its CMakeCache.txt), if known. A wheel
+    build folder configured with another compiler loses its cache first: CMake would otherwise delete it itself and
+    configure again without scikit-build-core's settings (Python, pybind11)."""
+    compiler = cached_compiler(build_folder() / "CMakeCache.txt")
+    if compiler is None:
+        return []
+    for cache in (ROOT / "build-wheel").glob("*/CMakeCache.txt"):
+        if cached_compiler(cache) != compiler:
+            cache.unlink()
+            shutil.rmtree(cache.parent / "CMakeFiles", ignore_errors=True)
+    return ["-C", "cmake.define.CMAKE_CXX_COMPILER=" + compiler]
 
 
 @pytest.fixture(scope="module")
