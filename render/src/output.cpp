@@ -63,13 +63,13 @@ void ensureWritableFolder(const std::string& dir, const std::string& what)
         CV_Error(cv::Error::StsError, "cannot create " + what + " " + dir + ": " + ec.message());
     // A probe created the way the writer creates its temporaries (a new file, never through a symbolic link).
     const std::string probe = (fs::path(dir) / cv::format(".write_test_%d", static_cast<int>(getpid()))).string();
+    const interrupt::Deferral section;  // the probe is never left behind by a signal
     const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
     if (fd < 0) {
         if (errno == EEXIST || errno == ELOOP)
             return;  // something is there already: the writer's own checks decide
         CV_Error(cv::Error::StsError, what + " " + dir + " is not writable: " + std::strerror(errno));
     }
-    const interrupt::TempGuard guard(probe);
     ::close(fd);
     ::unlink(probe.c_str());
 }

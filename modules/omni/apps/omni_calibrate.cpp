@@ -357,11 +357,15 @@ struct OutputFolder {
         dir = fs::path(folder);
         std::error_code ec;
         if (!fs::exists(dir, ec)) {
-            fs::create_directories(dir, ec);
+            {
+                const cvomni::interrupt::Deferral section;  // no signal between the creation and the registration
+                fs::create_directories(dir, ec);
+                if (!ec)
+                    guard = std::make_unique<cvomni::interrupt::TempGuard>(dir.string(), true);
+            }
             if (ec)
                 throw Failure(std::string("cannot create the ") + flag + " folder '" + folder + "': " + ec.message());
             created = true;
-            guard = std::make_unique<cvomni::interrupt::TempGuard>(dir.string(), true);
         }
         try {
             lock = std::make_unique<cvomni::tools::FolderLock>(dir.string(), "omni_calibrate");

@@ -106,9 +106,14 @@ FolderLock::FolderLock(const std::string& dir, const std::string& tool)
 {
     const std::string line = lockLine(tool);
     for (int attempt = 0; attempt < 3; ++attempt) {
-        const int fd = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+        int fd;
+        {
+            const interrupt::Deferral section;  // no signal between the lock's creation and its registration
+            fd = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+            if (fd >= 0)
+                guard_ = std::make_unique<interrupt::TempGuard>(path_);
+        }
         if (fd >= 0) {
-            guard_ = std::make_unique<interrupt::TempGuard>(path_);
             const bool ok = ::write(fd, line.data(), line.size()) == ssize_t(line.size());
             ::close(fd);
             if (!ok) {
@@ -146,7 +151,9 @@ FolderLock::~FolderLock()
     if (guard_) {
         std::string held;
         LockInfo info;
-        if (readLock(path_, held) && parseLockLine(held, info) && info.pid == long(::getpid()))
+        const bool ours = readLock(path_, held) && parseLockLine(held, info) && info.pid == long(::getpid());
+        const interrupt::Deferral section;
+        if (ours)
             ::unlink(path_.c_str());
         guard_.reset();
     }

@@ -3,7 +3,8 @@
 // or SIGHUP arrives, then lets the signal terminate the process as usual (exit status "killed by signal").
 //
 // The registry is a fixed table of slots written with atomics only, so that the handler is async-signal-safe
-// (it calls unlink, rmdir, signal and raise, nothing else). Header-only, shared by omni_render and omni_calibrate.
+// (it calls unlink, rmdir, signal and raise, nothing else). A file is created and registered inside a Deferral, so
+// that a signal between the two cannot leave it behind. Header-only, shared by omni_render and omni_calibrate.
 #ifndef CVOMNI_INTERRUPT_CLEANUP_HPP
 #define CVOMNI_INTERRUPT_CLEANUP_HPP
 
@@ -32,7 +33,20 @@ inline Slot* slots()
 }
 constexpr int kSlots = 256;
 
-inline void handler(int sig)
+inline std::atomic<int>& dyingSignal()
+{
+    static std::atomic<int> sig{0};  // the signal being handled, 0 while none is
+    return sig;
+}
+
+inline std::atomic<int>& deferrals()
+{
+    static std::atomic<int> n{0};  // the Deferral sections in progress, over all threads
+    return n;
+}
+
+/** Removes what is registered and ends the process with the signal. Idempotent (two threads may both get here). */
+inline void cleanUpAndDie(int sig)
 {
     Slot* t = slots();
     for (int i = 0; i < kSlots; ++i)
@@ -43,6 +57,15 @@ inline void handler(int sig)
             ::rmdir(t[i].path);
     std::signal(sig, SIG_DFL);
     std::raise(sig);
+}
+
+inline void handler(int sig)
+{
+    int none = 0;
+    dyingSignal().compare_exchange_strong(none, sig);
+    // A thread between creating a file and registering it: the last such thread to leave does the clean-up.
+    if (deferrals().load() == 0)
+        cleanUpAndDie(dyingSignal().load());
 }
 
 } // namespace detail
@@ -65,6 +88,32 @@ inline void installHandlers()
         sigaction(sig, &sa, nullptr);
     }
 }
+
+/** A section in which a file or folder is created (or removed) and its registration changed, so that a signal
+never falls between the two: while any Deferral exists, in any thread, the handler leaves the clean-up to the last
+one to end. Keep the section to the system calls and the registration (no waiting, no long work). */
+class Deferral {
+public:
+    Deferral()
+    {
+        detail::deferrals().fetch_add(1);
+        if (detail::dyingSignal().load() != 0) {  // the process is ending: create nothing more
+            leave();
+            for (;;)
+                ::pause();  // the last section to leave ends the process
+        }
+    }
+    ~Deferral() { leave(); }
+    Deferral(const Deferral&) = delete;
+    Deferral& operator=(const Deferral&) = delete;
+
+private:
+    static void leave()
+    {
+        if (detail::deferrals().fetch_sub(1) == 1 && detail::dyingSignal().load() != 0)
+            detail::cleanUpAndDie(detail::dyingSignal().load());
+    }
+};
 
 /** Registers a temporary file (or, with folder = true, a folder this run created and should remove if it is
 still empty) for removal on a signal, for the guard's lifetime. Paths longer than 4095 bytes, or more than 256 at

@@ -107,10 +107,13 @@ StagedFile::StagedFile(const std::string& target, const void* data, size_t size)
         tmp_ = (fs::path(dir) / ("." + t.stem().string() + ".tmp" + std::to_string(::getpid()) + "_" +
                                  randomDigits() + t.extension().string()))
                    .string();
-        fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
-        if (fd >= 0) {
-            guard_ = std::make_unique<interrupt::TempGuard>(tmp_);  // ours: removed if a signal ends the process
-        } else {
+        {
+            const interrupt::Deferral section;  // no signal between the file's creation and its registration
+            fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+            if (fd >= 0)
+                guard_ = std::make_unique<interrupt::TempGuard>(tmp_);  // ours: removed if a signal ends the process
+        }
+        if (fd < 0) {
             const int e = errno;
             if (e != EEXIST)
                 CV_Error(cv::Error::StsError, "cannot write '" + target + "': cannot create a temporary file in '" +
@@ -153,16 +156,19 @@ void StagedFile::commit()
         guard_.reset();
         throw;
     }
-    if (::rename(tmp_.c_str(), target_.c_str()) != 0) {
-        const int e = errno;
-        ::unlink(tmp_.c_str());
+    int renamed, e;
+    {
+        const interrupt::Deferral section;
+        renamed = ::rename(tmp_.c_str(), target_.c_str());
+        e = errno;
+        if (renamed != 0)
+            ::unlink(tmp_.c_str());
         done_ = true;
         guard_.reset();
+    }
+    if (renamed != 0)
         CV_Error(cv::Error::StsError, "cannot write '" + target_ + "': cannot rename its temporary '" + tmp_ +
                                           "' over it: " + errnoText(e));
-    }
-    done_ = true;
-    guard_.reset();
     fsyncFolder(folderOf(target_));
 }
 
