@@ -193,13 +193,14 @@ void checkName(const RigFileError& e, const std::string& name, const std::string
 }
 
 /** A division / equidistant camera with its a as given (and b, radius, centre of s): the field of view follows,
-2 theta(radius) with theta = a r / (1 + b r^2), r = radius / 1000. */
+2 theta(radius) (OmniCamera::theta). */
 RenderCamera lensOfA(const RenderSettings& s, double a)
 {
     const double R = std::isnan(s.radius) ? 0.48 * std::min(s.width, s.height) : s.radius;
     const cv::Point2d c = s.center.x >= 0 && s.center.y >= 0 ? s.center : cv::Point2d(0.5 * s.width, 0.5 * s.height);
-    const double r = R / 1000.0, theta = a * r / (1 + s.b * r * r);
-    cv::omni::OmniCamera lens(a, s.b, c, R, 2 * theta * 180.0 / CV_PI);
+    cv::omni::OmniCamera lens(a, s.b, c, R, 180.0); // the lens checked, then its own view angle
+    lens.fov = 2 * lens.theta(R) * 180.0 / CV_PI;
+    lens.validate();
     lens.model = s.model;
     lens.width = s.width;
     lens.height = s.height;

@@ -70,7 +70,8 @@ double observationError(const State& s, const Observations& obs, int k, const Ma
     double res[2];
     if (s.paper) {
         const ReprojectionError f(obs.pix[k], Ainv, scale);
-        f(s.rot[obs.frame[k]].val, s.C[obs.frame[k]].val, s.X[t].val, s.lens, s.centre, res);
+        if (!f(s.rot[obs.frame[k]].val, s.C[obs.frame[k]].val, s.X[t].val, s.lens, s.centre, res))
+            return -1;
     } else {
         lens::LensFrame<double> fr;
         fr.width = s.frameWidth;
@@ -131,106 +132,148 @@ void triangulateTracks(State& s, const Observations& obs, const std::vector<std:
 
 struct PassResult {
     int iterations = 0;
+    bool solved = false; //!< Ceres' solution is usable (false: e.g. the start could not be evaluated)
     double cost = 0; //!< the final cost, sum of the (robust) squared residuals with the prior's term (no 1/2)
     int dof = 0;     //!< residuals minus parameters (3 a point, 6 a pose, the lens, less the gauge's 7)
-    bool lensCovarianceKnown = false; //!< lensCovariance holds the covariance of (a, b) (when asked for)
-    Matx22d lensCovariance;
-    Mat paramCovariance; //!< a model other than the paper's: the covariance of all its parameters (when known)
 };
 
-PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,
-                     const Matx22d& Ainv, const BundleAdjustmentParams& params, int lossType, int refFrame,
-                     int scaleFrame, bool wantLensCovariance = false)
-{
-    // The loss and the manifolds are shared by many blocks: owned here, not by the problem.
-    std::unique_ptr<ceres::LossFunction> loss(detail::adjustmentLoss(lossType, params));
+/** The covariance of the adjusted lens (covarianceOfPass). */
+struct LensCovariance {
+    bool known = false;  //!< lensCovariance (the paper's lens) or paramCovariance (another model) holds it
+    Matx22d lensCovariance; //!< of (a, b)
+    Mat paramCovariance;    //!< a model other than the paper's: of all its parameters
+};
+
+/** The problem of one pass: the reprojection errors of the observations in use (lossType's loss), the gauge (refFrame
+held, scaleFrame's centre on the unit sphere), the points on the unit sphere, the lens block (detail::constrainLens).
+The loss and the manifolds are shared by many blocks: owned here, not by the problem. Built in place (the problem
+points at its members). */
+struct PassProblem {
+    std::unique_ptr<ceres::LossFunction> loss;
     ceres::SphereManifold<3> sphere3;
     ceres::SphereManifold<4> sphere4;
-    ceres::Problem::Options po;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(po);
-
-    const int K = static_cast<int>(obs.frame.size());
-    int added = 0;
-    std::vector<uchar> trackUsed(s.X.size(), 0), frameUsed(s.rot.size(), 0);
-    for (int k = 0; k < K; ++k) {
-        if (!use[k] || !s.hasX[obs.track[k]])
-            continue;
-        const int f = obs.frame[k];
-        trackUsed[obs.track[k]] = 1;
-        frameUsed[f] = 1;
-        if (s.paper) {
-            auto* cost = new ceres::AutoDiffCostFunction<ReprojectionError, 2, 3, 3, 4, 2, 2>(
-                new ReprojectionError(obs.pix[k], Ainv, cam0.scale));
-            problem.AddResidualBlock(cost, loss.get(), s.rot[f].val, s.C[f].val, s.X[obs.track[k]].val, s.lens,
-                                     s.centre);
-        } else {
-            lens::LensFrame<double> fr;
-            fr.width = s.frameWidth;
-            fr.height = s.frameHeight;
-            problem.AddResidualBlock(detail::modelReprojectionCost(s.model, static_cast<int>(s.params.size()), obs.pix[k], fr),
-                                     loss.get(),
-                                     std::vector<double*>{s.rot[f].val, s.C[f].val, s.X[obs.track[k]].val,
-                                                          s.params.data()});
-        }
-        ++added;
-    }
-    PassResult out;
-    if (added == 0)
-        return out;
-    if (problem.HasParameterBlock(s.rot[refFrame].val)) {
-        problem.SetParameterBlockConstant(s.rot[refFrame].val);
-        problem.SetParameterBlockConstant(s.C[refFrame].val);
-    }
-    if (scaleFrame >= 0 && problem.HasParameterBlock(s.C[scaleFrame].val))
-        problem.SetManifold(s.C[scaleFrame].val, &sphere3);
-    for (size_t t = 0; t < s.X.size(); ++t)
-        if (s.hasX[t] && problem.HasParameterBlock(s.X[t].val))
-            problem.SetManifold(s.X[t].val, &sphere4);
-    const double Rrim = cam0.radius / cam0.scale;
+    std::unique_ptr<ceres::Problem> problem;
     detail::LensBlock lb;
-    lb.paper = s.paper;
-    lb.model = s.model;
-    lb.ab = s.lens;
-    lb.centre = s.centre;
-    lb.params = &s.params;
-    detail::constrainLens(problem, lb, cam0, params);
+    int added = 0; //!< the observations in the problem
+    int dof = 0;   //!< PassResult::dof
 
+    PassProblem(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,
+                const Matx22d& Ainv, const BundleAdjustmentParams& params, int lossType, int refFrame, int scaleFrame)
+        : loss(detail::adjustmentLoss(lossType, params))
+    {
+        ceres::Problem::Options po;
+        po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+        po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+        problem.reset(new ceres::Problem(po));
+        const int K = static_cast<int>(obs.frame.size());
+        std::vector<uchar> trackUsed(s.X.size(), 0), frameUsed(s.rot.size(), 0);
+        for (int k = 0; k < K; ++k) {
+            if (!use[k] || !s.hasX[obs.track[k]])
+                continue;
+            const int f = obs.frame[k];
+            trackUsed[obs.track[k]] = 1;
+            frameUsed[f] = 1;
+            double* X = s.X[obs.track[k]].val;
+            if (s.paper && params.refineCenter) {
+                problem->AddResidualBlock(new ceres::AutoDiffCostFunction<ReprojectionError, 2, 3, 3, 4, 2, 2>(
+                                              new ReprojectionError(obs.pix[k], Ainv, cam0.scale)),
+                                          loss.get(), s.rot[f].val, s.C[f].val, X, s.lens, s.centre);
+            } else if (s.paper) {
+                problem->AddResidualBlock(
+                    new ceres::AutoDiffCostFunction<detail::HeldCentreReprojectionError, 2, 3, 3, 4, 2>(
+                        new detail::HeldCentreReprojectionError(obs.pix[k], Ainv, cam0.scale,
+                                                                Point2d(s.centre[0], s.centre[1]))),
+                    loss.get(), s.rot[f].val, s.C[f].val, X, s.lens);
+            } else {
+                lens::LensFrame<double> fr;
+                fr.width = s.frameWidth;
+                fr.height = s.frameHeight;
+                problem->AddResidualBlock(
+                    detail::modelReprojectionCost(s.model, static_cast<int>(s.params.size()), obs.pix[k], fr),
+                    loss.get(), std::vector<double*>{s.rot[f].val, s.C[f].val, X, s.params.data()});
+            }
+            ++added;
+        }
+        if (added == 0)
+            return;
+        if (problem->HasParameterBlock(s.rot[refFrame].val)) {
+            problem->SetParameterBlockConstant(s.rot[refFrame].val);
+            problem->SetParameterBlockConstant(s.C[refFrame].val);
+        }
+        if (scaleFrame >= 0 && problem->HasParameterBlock(s.C[scaleFrame].val))
+            problem->SetManifold(s.C[scaleFrame].val, &sphere3);
+        for (size_t t = 0; t < s.X.size(); ++t)
+            if (s.hasX[t] && problem->HasParameterBlock(s.X[t].val))
+                problem->SetManifold(s.X[t].val, &sphere4);
+        lb.paper = s.paper;
+        lb.model = s.model;
+        lb.ab = s.lens;
+        lb.centre = s.centre;
+        lb.params = &s.params;
+        detail::constrainLens(*problem, lb, cam0, params);
+        dof = 2 * added - 3 * static_cast<int>(std::count(trackUsed.begin(), trackUsed.end(), 1)) -
+              6 * static_cast<int>(std::count(frameUsed.begin(), frameUsed.end(), 1)) + 7 - lb.freeParams -
+              (params.refineCenter && s.paper ? 2 : 0);
+    }
+};
+
+/** The relative decrease of the cost at which a pass that only prepares the next (the held pass, the robust pass
+before the re-selection) stops: Ceres' default. The passes whose result is returned or compared run to
+adjustmentSolverOptions' tolerance. */
+const double kPreparingPassTolerance = 1e-4;
+
+/** One pass of Levenberg-Marquardt on the observations in use, from s (PassProblem); functionTolerance: the relative
+decrease of the cost at which it stops (0: adjustmentSolverOptions'). */
+PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,
+                     const Matx22d& Ainv, const BundleAdjustmentParams& params, int lossType, int refFrame,
+                     int scaleFrame, double functionTolerance = 0)
+{
+    PassProblem pp(s, obs, use, cam0, Ainv, params, lossType, refFrame, scaleFrame);
+    PassResult out;
+    if (pp.added == 0)
+        return out;
     ceres::Solver::Options so = detail::adjustmentSolverOptions(params, static_cast<int>(s.rot.size()));
+    if (functionTolerance > 0)
+        so.function_tolerance = functionTolerance;
     ceres::Solver::Summary summary;
     detail::quietUninitialisedGlog();
-    ceres::Solve(so, &problem, &summary);
+    ceres::Solve(so, pp.problem.get(), &summary);
     out.iterations = static_cast<int>(summary.iterations.size());
+    out.solved = summary.IsSolutionUsable();
     out.cost = 2.0 * summary.final_cost;
-    const int lensParams = lb.freeParams;
-    out.dof = 2 * added - 3 * static_cast<int>(std::count(trackUsed.begin(), trackUsed.end(), 1)) -
-              6 * static_cast<int>(std::count(frameUsed.begin(), frameUsed.end(), 1)) + 7 - lensParams -
-              (params.refineCenter && s.paper ? 2 : 0);
-    if (wantLensCovariance && params.refineLens && !s.paper) {
-        std::vector<double*> blocks;
-        for (size_t f = 0; f < s.rot.size(); ++f) {
-            blocks.push_back(s.rot[f].val);
-            blocks.push_back(s.C[f].val);
-        }
-        for (size_t t = 0; t < s.X.size(); ++t)
-            if (s.hasX[t])
-                blocks.push_back(s.X[t].val);
-        out.lensCovarianceKnown = detail::modelParamCovariance(problem, lb.prior, s.params, blocks, lb.manifold.get(),
-                                                              out.dof, out.paramCovariance);
-    } else if (wantLensCovariance && params.refineLens) {
-        std::vector<double*> blocks{s.centre};
-        for (size_t f = 0; f < s.rot.size(); ++f) {
-            blocks.push_back(s.rot[f].val);
-            blocks.push_back(s.C[f].val);
-        }
-        for (size_t t = 0; t < s.X.size(); ++t)
-            if (s.hasX[t])
-                blocks.push_back(s.X[t].val);
-        out.lensCovarianceKnown =
-            detail::lensCovarianceOf(problem, lb.prior, s.lens, blocks, lb.manifold.get(), out.dof, params, Rrim,
-                                     out.lensCovariance);
+    out.dof = pp.dof;
+    return out;
+}
+
+/** The covariance of the lens of s, the result of a pass of these observations, params and loss: the Gauss-Newton
+covariance of the lens block alone (detail::lensCovarianceOf, detail::modelParamCovariance), the poses, the points
+and a free centre marginalised. Computed once, for the adjustment's result. */
+LensCovariance covarianceOfPass(State& s, const Observations& obs, const std::vector<uchar>& use,
+                                const OmniCamera& cam0, const Matx22d& Ainv, const BundleAdjustmentParams& params,
+                                int lossType, int refFrame, int scaleFrame)
+{
+    LensCovariance out;
+    if (!params.refineLens)
+        return out;
+    PassProblem pp(s, obs, use, cam0, Ainv, params, lossType, refFrame, scaleFrame);
+    if (pp.added == 0)
+        return out;
+    std::vector<double*> blocks;
+    if (s.paper)
+        blocks.push_back(s.centre);
+    for (size_t f = 0; f < s.rot.size(); ++f) {
+        blocks.push_back(s.rot[f].val);
+        blocks.push_back(s.C[f].val);
     }
+    for (size_t t = 0; t < s.X.size(); ++t)
+        if (s.hasX[t])
+            blocks.push_back(s.X[t].val);
+    if (s.paper)
+        out.known = detail::lensCovarianceOf(*pp.problem, pp.lb.prior, s.lens, blocks, pp.lb.manifold.get(), pp.dof,
+                                             params, cam0.radius / cam0.scale, out.lensCovariance);
+    else
+        out.known = detail::modelParamCovariance(*pp.problem, pp.lb.prior, s.params, blocks, pp.lb.manifold.get(),
+                                                 pp.dof, out.paramCovariance);
     return out;
 }
 
@@ -249,17 +292,19 @@ double fovProfileDrop(const State& s, const Observations& obs, const std::vector
     try {
         if (held.paper) {
             const double R = camera.radius / camera.scale, thetaM = 0.5 * params.fovPrior * CV_PI / 180.0;
-            held.lens[0] = (1.0 + held.lens[1] * R * R) * thetaM / R; // onto the line of the exact view angle
+            held.lens[0] = lens::DivisionLens::aOfViewAngle(held.lens[1], R, thetaM); // onto the exact view angle's line
             if (!(held.lens[0] > 0) || !detail::validLens(held.lens[0], held.lens[1], R))
                 return -1;
             pin.fovPriorSigma = -1;
             const PassResult r = solvePass(held, obs, use, camera, Ainv, pin, loss, refFrame, scaleFrame);
             iterations += r.iterations;
-            return r.cost - freeCost;
+            return r.solved ? r.cost - freeCost : -1;
         }
         pin.fovPriorSigma = 1e-3 * params.fovPriorSigma;
         const PassResult r = solvePass(held, obs, use, camera, Ainv, pin, loss, refFrame, scaleFrame);
         iterations += r.iterations;
+        if (!r.solved)
+            return -1;
         const OmniCamera c = cameraOf(held, camera);
         c.validate();
         priorTerm = std::pow((c.fov - params.fovPrior) / pin.fovPriorSigma, 2);
@@ -307,7 +352,7 @@ double fovJackknifeStdDev(const State& free, const Observations& obs, const std:
         try {
             const PassResult r = solvePass(st, obs, sub, camera, Ainv, noPrior, loss, ref, scale);
             iterations += r.iterations;
-            if (r.dof <= 0)
+            if (!r.solved || r.dof <= 0)
                 continue;
             const double fov = st.paper ? 360.0 / CV_PI * detail::divisionTheta(R, st.lens[0], st.lens[1])
                                         : cameraOf(st, camera).fov;
@@ -393,13 +438,13 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
         s.frameHeight = camera.height;
     }
     if (paper && params.refineLens && params.fovPriorSigma != 0) {
-        // Start at the prior's field of view: on the one-parameter line a = (1 + b R^2) theta_m / R with the given
-        // b (the exact field of view stays on it). The first pass holds the lens and selects the inliers and
+        // Start at the prior's field of view: on the one-parameter line of the given b
+        // (lens::DivisionLens::aOfViewAngle; the exact field of view stays on it). The first pass holds the lens and selects the inliers and
         // triangulates with it: a start a few degrees off (the pairwise median on a turntable) would leave the
         // prior to pull the lens out of a valley of wrong points, which it does not do (docs/benchmarks.md,
         // "Choices in the code").
         const double R = camera.radius / camera.scale, thetaM = 0.5 * params.fovPrior * CV_PI / 180.0;
-        s.lens[0] = (1.0 + s.lens[1] * R * R) * thetaM / R;
+        s.lens[0] = lens::DivisionLens::aOfViewAngle(s.lens[1], R, thetaM);
         if (!(s.lens[0] > 0))
             CV_Error(Error::StsBadArg, format("the exact field of view %g deg with the initial b = %g gives a "
                                               "non-positive a", params.fovPrior, camera.b));
@@ -481,17 +526,20 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
     BundleAdjustmentResult out;
     out.initialRms = rms(use, nullptr);
     // Poses and points first, with the lens held: a start whose poses are a degree off would otherwise drag the
-    // lens into a wrong valley (the scale of theta trades against the rotation angles).
+    // lens into a wrong valley (the scale of theta trades against the rotation angles). The pass only prepares the
+    // re-selection, which triangulates every track again: it stops at Ceres' default tolerance (run to 1e-9 it
+    // crawled through a hundred iterations for the last 0.3 % of the cost, most of the adjustment's time).
     BundleAdjustmentParams held = params;
     held.refineLens = false;
     held.refineCenter = false;
-    out.iterations += solvePass(s, obs, use, camera, Ainv, held, params.loss, refFrame, scaleFrame).iterations;
+    out.iterations += solvePass(s, obs, use, camera, Ainv, held, params.loss, refFrame, scaleFrame,
+                                kPreparingPassTolerance).iterations;
 
     PassResult last; // the last pass with the lens free, and its loss
     int lastLoss = params.loss;
     if (params.threshold <= 0) {
         // One pass with the robust loss on everything.
-        last = solvePass(s, obs, use, camera, Ainv, params, params.loss, refFrame, scaleFrame, true);
+        last = solvePass(s, obs, use, camera, Ainv, params, params.loss, refFrame, scaleFrame);
         out.iterations += last.iterations;
     } else {
         for (double factor : {2.0, 1.0}) {
@@ -535,8 +583,10 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
             pruneTracks();
             // The last pass is least squares on the inliers: the maximum-likelihood estimate under Gaussian
             // noise (the robust loss down-weights good observations too).
+            // The robust pass prepares the last one's re-selection: Ceres' default tolerance.
             lastLoss = factor == 1.0 ? BA_LOSS_SQUARED : params.loss;
-            last = solvePass(s, obs, use, camera, Ainv, params, lastLoss, refFrame, scaleFrame, factor == 1.0);
+            last = solvePass(s, obs, use, camera, Ainv, params, lastLoss, refFrame, scaleFrame,
+                             factor == 1.0 ? 0.0 : kPreparingPassTolerance);
             out.iterations += last.iterations;
         }
     }
@@ -546,7 +596,7 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
         State free = s;
         BundleAdjustmentParams noPrior = params;
         noPrior.fovPriorSigma = 0;
-        const PassResult pf = solvePass(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame, scaleFrame, true);
+        const PassResult pf = solvePass(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame, scaleFrame);
         out.iterations += pf.iterations;
         const double R = camera.radius / camera.scale;
         const OmniCamera freeCam = cameraOf(free, camera);
@@ -589,21 +639,24 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
             if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
                 s = free;
                 out.fovPriorDropped = true;
-                last.lensCovarianceKnown = pf.lensCovarianceKnown;
-                last.lensCovariance = pf.lensCovariance;
-                last.paramCovariance = pf.paramCovariance;
             }
         }
     }
 
     if (params.refineLens) {
+        // The covariance once, of the result: the last pass's problem (without the prior when it was dropped).
+        BundleAdjustmentParams finalParams = params;
+        if (out.fovPriorDropped)
+            finalParams.fovPriorSigma = 0;
+        const LensCovariance cov =
+            covarianceOfPass(s, obs, use, camera, Ainv, finalParams, lastLoss, refFrame, scaleFrame);
         out.fovStdDev = out.rayAngleStdDev = std::numeric_limits<double>::infinity();
-        if (last.lensCovarianceKnown && !paper) {
-            out.lensParamCovariance = last.paramCovariance;
+        if (cov.known && !paper) {
+            out.lensParamCovariance = cov.paramCovariance;
             detail::modelStdDevs(cameraOf(s, camera), out.lensParamCovariance, out.fovStdDev, out.rayAngleStdDev);
-        } else if (last.lensCovarianceKnown) {
-            out.lensCovariance = last.lensCovariance;
-            out.lensParamCovariance = Mat(last.lensCovariance).clone();
+        } else if (cov.known) {
+            out.lensCovariance = cov.lensCovariance;
+            out.lensParamCovariance = Mat(cov.lensCovariance).clone();
             detail::lensStdDevs(s.lens[0], s.lens[1], camera.radius / camera.scale, out.lensCovariance,
                                 out.fovStdDev, out.rayAngleStdDev);
         }

@@ -110,11 +110,15 @@ std::vector<std::vector<double>> startsFor(lens::ModelId id, const OmniCamera& s
         for (size_t i = 0; i < s.px.size(); ++i)
             if (s.theta[i] > thetaMax)
                 thetaMax = s.theta[i], rMax = norm(src.affine * (s.px[i] - pp));
-        const double R = rMax / 1000.0, a0 = thetaMax / R;
+        // The lenses through the widest sample's angle at its radius (the paper's one-parameter lens), of b R^2 in a few
+        // values, in the model units of the fit's frame (src.scale).
+        const double R = rMax / src.scale;
         if (id == lens::ModelId::Equidistant)
-            return {{a0}};
-        for (double bR2 : {0.0, -0.2, 0.2, -0.5})
-            out.push_back({(1 + bR2) * a0, bR2 / (R * R)});
+            return {{lens::DivisionLens::aOfViewAngle(0.0, R, thetaMax)}};
+        for (double bR2 : {0.0, -0.2, 0.2, -0.5}) {
+            const double b = bR2 / (R * R);
+            out.push_back({lens::DivisionLens::aOfViewAngle(b, R, thetaMax), b});
+        }
         return out;
     }
     case lens::ModelId::KannalaBrandt: {

@@ -593,7 +593,7 @@ OmniCamera checkedPrior(const OmniCamera& camera0)
     prior.a = camera0.scale / camera0.radius; // theta(R) = 1 rad: validate() then checks the view field alone
     prior.b = 0.0;
     prior.validate();
-    prior.a = 0.5 * camera0.fov * CV_PI / 180.0 / (camera0.radius / camera0.scale); // a0 = theta_m / R
+    prior.a = lens::DivisionLens::aOfViewAngle(0.0, camera0.radius / camera0.scale, 0.5 * camera0.fov * CV_PI / 180.0);
     prior.validate();
     return prior;
 }

@@ -14,7 +14,8 @@ namespace detail {
 namespace {
 
 // The expansion lens at the radius r: theta = g = k r with k = a / (1 + b r^2) (the division lens,
-// lens::DivisionLens::angleAndRate, and its validity rule, inDomain; and g < pi, where f = r cot(g) is infinite).
+// lens::DivisionLens::angleAndRate and angleOverRadius, and its validity rule, inDomain; and g < pi, where
+// f = r cot(g) is infinite).
 // Writes cos(theta) and k sinc(theta) = sin(theta) / r, which stays finite at r = 0, so that f = cos(theta) / (k sinc)
 // and r^2 / sin^2(theta) = 1 / (k sinc)^2 hold at the centre as well (sin and cos by sinCosRayAngle, the
 // residual's: libm's took most of the time here).
@@ -24,7 +25,7 @@ inline bool lensAt(double r, double a, double b, double& cosg, double& ksinc)
     lens::DivisionLens::angleAndRate(r * r, r, a, b, br2, g, dgdr);
     if (!lens::DivisionLens::inDomain(br2, g, dgdr) || !(g < CV_PI))
         return false;
-    const double k = a / (1.0 + br2);
+    const double k = lens::DivisionLens::angleOverRadius(r * r, a, b);
     double sing;
     sinCosRayAngle(g, sing, cosg);
     ksinc = k * (g < 1e-4 ? 1.0 - g * g / 6.0 : sing / g); // sinc(g), exact to rounding near 0 too

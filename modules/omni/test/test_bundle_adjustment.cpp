@@ -5,6 +5,8 @@
 #include "expect_error.hpp"
 #include "opencv2/omni/bundle_adjustment.hpp"
 
+#include "adjustment/lens_block.hpp"
+
 #include "omni_synthetic.hpp"
 #include "sequence_synthetic.hpp"
 
@@ -124,6 +126,47 @@ TEST(BuildTracks, UnionFindOnPixelsAndInconsistentTracks)
     // A tolerance of zero splits A's observations that differ by up to 8e-5 px: three tracks of two.
     EXPECT_EQ(buildTracks(p1, p2, frames, masks, f, t, u, 0.0), 3);
     EXPECT_EQ(f.rows, 6);
+}
+
+namespace {
+
+// b - bTarget: a pull on the lens's b, for the validity rule's test.
+struct PullB {
+    double target;
+    template <typename T>
+    bool operator()(const T* ab, T* res) const
+    {
+        res[0] = ab[1] - T(target);
+        return true;
+    }
+};
+
+} // namespace
+
+// The paper's lens in the adjustment stays a lens over the view field (the one rule, |b R^2| < 1 with theta(R) in
+// (0, pi]): a pull of b to 3 / R^2 moves it up to the rule's edge and no further; without the rule's block it goes on.
+TEST(BundleAdjustment, PaperLensStaysValidOverTheViewField)
+{
+    const double R = 0.48;
+    for (bool rule : {true, false}) {
+        double ab[2] = {3.0, 0.0};
+        ceres::Problem problem;
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PullB, 1, 2>(new PullB{3.0 / (R * R)}), nullptr, ab);
+        if (rule)
+            problem.AddResidualBlock(new cv::omni::detail::PaperLensValidity(R), nullptr, ab);
+        ceres::Solver::Options o;
+        o.max_num_iterations = 200;
+        ceres::Solver::Summary sum;
+        ceres::Solve(o, &problem, &sum);
+        const double bR2 = ab[1] * R * R;
+        if (rule) {
+            EXPECT_LT(bR2, 1.0);
+            EXPECT_GT(bR2, 0.9);
+            EXPECT_TRUE(OmniCamera(ab[0], ab[1], Point2d(500, 500), R * 1000, 190).b == ab[1]); // valid, no throw
+        } else {
+            EXPECT_NEAR(bR2, 3.0, 1e-6);
+        }
+    }
 }
 
 TEST(BundleAdjustment, NoiseFreeRecoversLensAndPosesExactly)

@@ -373,3 +373,62 @@ TEST(DivisionLens, TheOneDefinitionIsEquationThreeWithItsDerivativesAndRules)
     EXPECT_EQ(L::fieldProblem(7.0, 0.0, 0.48), P::PastPi);
     EXPECT_EQ(L::fieldProblem(CV_PI / 0.48, 0.0, 0.48), P::Ok); // theta = pi at the rim is a lens
 }
+
+// The division lens's projection for the bundle adjustments' automatic derivatives (lens::DivisionLens::project with
+// ceres::Jet): the image of eq. (3) inverted, written again here, on both hemispheres; the derivatives in a and b
+// against central differences, at b = 0 too (the sequence adjustment's equidistant start); and OmniCamera's rule:
+// no image of an angle past the peak a / (2 sqrt b), nor of the backward axis.
+TEST(DivisionLens, JetProjectionIsTheCameraOneWithDerivativesAtBZero)
+{
+    using L = cv::omni::lens::DivisionLens;
+    using Jet = ceres::Jet<double, 2>;
+    const double scale = 1000.0;
+    const Point2d centre(401.5, 398.0);
+    const cv::Matx22d affine(1.02, 0.01, 0.0, 0.98);
+    cv::omni::lens::LensFrame<Jet> fj;
+    fj.cx = Jet(centre.x), fj.cy = Jet(centre.y), fj.affine = affine, fj.affineInv = affine.inv(), fj.scale = scale;
+    const double lenses[3][2] = {{3.1, -1.2}, {3.3, 0.0}, {2.9, 0.8}};
+    auto imageOf = [&](double a, double b, const Vec3d& X) { // eq. (3) inverted, then the view field's frame
+        const double th = std::atan2(std::hypot(X[0], X[1]), X[2]), phi = std::atan2(X[1], X[0]);
+        const double r = 2 * th / (a + std::sqrt(a * a - 4 * b * th * th)); // (a - sqrt(.)) / (2 b theta), no cancellation
+        const cv::Vec2d m = affine.inv() * cv::Vec2d(r * std::cos(phi), r * std::sin(phi)) * scale;
+        return centre + Point2d(m[0], m[1]);
+    };
+    for (const auto& ab : lenses) {
+        const double a = ab[0], b = ab[1];
+        OmniCamera cam(a, b, centre, 400.0, 190.0);
+        cam.affine = affine;
+        for (double th : {0.3, 1.2, 1.6, 1.9}) { // beyond 90 degrees too, below the peak a / (2 sqrt b)
+            if (b > 0 && th >= a / (2 * std::sqrt(b)))
+                continue;
+            const Vec3d X(std::sin(th) * std::cos(0.7), std::sin(th) * std::sin(0.7), std::cos(th));
+            const Jet p[2] = {Jet(a, 0), Jet(b, 1)}, q[3] = {Jet(X[0]), Jet(X[1]), Jet(X[2])};
+            Jet u, v;
+            ASSERT_TRUE(L::project(p, fj, q, u, v)) << a << " " << b << " " << th;
+            const Point2d want = imageOf(a, b, X);
+            EXPECT_NEAR(u.a, want.x, 1e-9);
+            EXPECT_NEAR(v.a, want.y, 1e-9);
+            Point2d px;
+            ASSERT_TRUE(cam.rayToPixel(X, px));
+            EXPECT_NEAR(u.a, px.x, 1e-9);
+            EXPECT_NEAR(v.a, px.y, 1e-9);
+            const double h = 1e-7;
+            const Point2d da = (imageOf(a + h, b, X) - imageOf(a - h, b, X)) / (2 * h);
+            const Point2d db = (imageOf(a, b + h, X) - imageOf(a, b - h, X)) / (2 * h);
+            ASSERT_TRUE(std::isfinite(u.v[1]) && std::isfinite(v.v[1]));
+            EXPECT_NEAR(u.v[0], da.x, 1e-5 * (1 + std::abs(da.x)));
+            EXPECT_NEAR(v.v[0], da.y, 1e-5 * (1 + std::abs(da.y)));
+            EXPECT_NEAR(u.v[1], db.x, 1e-5 * (1 + std::abs(db.x)));
+            EXPECT_NEAR(v.v[1], db.y, 1e-5 * (1 + std::abs(db.y)));
+        }
+    }
+    // Past the peak of theta(r) (b = 0.8, a = 2.9: a / (2 sqrt b) = 1.62 rad) neither has an image.
+    const Jet p[2] = {Jet(2.9, 0), Jet(0.8, 1)};
+    const Vec3d far(std::sin(1.7), 0.0, std::cos(1.7));
+    const Jet q[3] = {Jet(far[0]), Jet(far[1]), Jet(far[2])}, back[3] = {Jet(0), Jet(0), Jet(-1)};
+    Jet u, v;
+    EXPECT_FALSE(L::project(p, fj, q, u, v));
+    Point2d px;
+    EXPECT_FALSE(OmniCamera(2.9, 0.8, centre, 400.0, 150.0).rayToPixel(far, px));
+    EXPECT_FALSE(L::project(p, fj, back, u, v));
+}

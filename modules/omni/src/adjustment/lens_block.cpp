@@ -92,21 +92,20 @@ void constrainLens(ceres::Problem& problem, LensBlock& lb, const OmniCamera& cam
     if (!params.refineLens) {
         problem.SetParameterBlockConstant(lb.ab);
         lb.freeParams = 0;
-    } else if (params.fovPriorSigma < 0) {
-        // The field of view is exact: a follows from b (the start is on the line).
-        lb.manifold.reset(new FixedFovManifold(Rrim, 0.5 * params.fovPrior * CV_PI / 180.0));
-        problem.SetManifold(lb.ab, lb.manifold.get());
-        lb.freeParams = 1;
     } else {
-        if (params.fovPriorSigma > 0)
-            lb.prior = problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FovPriorError, 1, 2>(
-                                                    new FovPriorError(Rrim, params.fovPrior, params.fovPriorSigma)),
-                                                nullptr, lb.ab);
-        // Keep the lens valid over the view field: a > 0 and |b| R^2 < 1 (camera.hpp).
-        problem.SetParameterLowerBound(lb.ab, 0, 1e-6);
-        problem.SetParameterLowerBound(lb.ab, 1, -0.999 / (Rrim * Rrim));
-        problem.SetParameterUpperBound(lb.ab, 1, 0.999 / (Rrim * Rrim));
-        lb.freeParams = 2;
+        if (params.fovPriorSigma < 0) {
+            // The field of view is exact: a follows from b (the start is on the line).
+            lb.manifold.reset(new FixedFovManifold(Rrim, 0.5 * params.fovPrior * CV_PI / 180.0));
+            problem.SetManifold(lb.ab, lb.manifold.get());
+            lb.freeParams = 1;
+        } else {
+            if (params.fovPriorSigma > 0)
+                lb.prior = problem.AddResidualBlock(new ceres::AutoDiffCostFunction<FovPriorError, 1, 2>(
+                                                        new FovPriorError(Rrim, params.fovPrior, params.fovPriorSigma)),
+                                                    nullptr, lb.ab);
+            lb.freeParams = 2;
+        }
+        problem.AddResidualBlock(new PaperLensValidity(Rrim), nullptr, lb.ab); // the lens stays one over the field
     }
     if (!params.refineCenter && problem.HasParameterBlock(lb.centre))
         problem.SetParameterBlockConstant(lb.centre);

@@ -34,13 +34,13 @@ radial_poly's k1 and aspect ratio positive. Without them a weakly determined dir
 length trade against each other over a wide field) walks out of the model. */
 std::vector<ParamBound> modelParamBounds(lens::ModelId id);
 
-/** The hard field-of-view constraint: the lens (a, b) moves on the line a = (1 + b R^2) theta_m / R, the
-paper's one-parameter model, with one degree of freedom along (theta_m R, 1). */
+/** The hard field-of-view constraint: the lens (a, b) moves on the line of the paper's one-parameter model
+(lens::DivisionLens::aOfViewAngle), with one degree of freedom along (da/db, 1) (aOfViewAngleRate). */
 class FixedFovManifold : public ceres::Manifold {
 public:
     FixedFovManifold(double R, double thetaM)
     {
-        const double dx = thetaM * R, dy = 1.0, n = std::sqrt(dx * dx + dy * dy);
+        const double dx = lens::DivisionLens::aOfViewAngleRate(R, thetaM), dy = 1.0, n = std::sqrt(dx * dx + dy * dy);
         dir_[0] = dx / n;
         dir_[1] = dy / n;
     }
@@ -74,6 +74,26 @@ private:
     double dir_[2];
 };
 
+/** The one validity rule of the paper's lens over the view field (lens::DivisionLens::validOverField) as a residual
+block of the lens (a, b): its residual is 0 (no cost, no information), and its evaluation fails where (a, b) is no lens
+over the view field of radius R (model units), so that Ceres rejects every step that leaves the rule. */
+class PaperLensValidity : public ceres::SizedCostFunction<1, 2> {
+public:
+    explicit PaperLensValidity(double R) : R_(R) {}
+    bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override
+    {
+        if (!lens::DivisionLens::validOverField(p[0][0], p[0][1], R_))
+            return false;
+        residuals[0] = 0;
+        if (jacobians && jacobians[0])
+            jacobians[0][0] = jacobians[0][1] = 0;
+        return true;
+    }
+
+private:
+    double R_;
+};
+
 /** The lens of one camera as parameters of an adjustment: the paper's (a, b) with the view-field centre, or the
 parameters of another model (its principal point among them). The arrays are the caller's; constrainLens fills the
 rest. */
@@ -91,7 +111,7 @@ struct LensBlock {
 
 /** Sets up the lens block of a problem whose residuals are added: held (refineLens false), the paper's lens on the
 line of an exact field of view (fovPriorSigma < 0), the soft prior added (fovPriorSigma > 0), the ranges of the model's
-parameters, the paper's centre held unless refineCenter. cam0 gives the view field (its radius / scale: the paper's R).
+parameters (the paper's lens: its validity rule, PaperLensValidity), the paper's centre held unless refineCenter. cam0 gives the view field (its radius / scale: the paper's R).
 */
 void constrainLens(ceres::Problem& problem, LensBlock& lb, const OmniCamera& cam0, const BundleAdjustmentParams& params);
 

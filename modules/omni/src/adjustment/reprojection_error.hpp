@@ -17,46 +17,22 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-// ---------------------------------------------------------------------------------------------------------
-// The projection of the division model (eq. 3) through its closed-form inverse, for Ceres' automatic
-// derivatives: theta = atan2(|(x, y)|, z) holds on both hemispheres, r = 2 theta / (a + sqrt(a^2 - 4 b theta^2)).
-
+/** The image of the direction q (camera frame) through the paper's lens (a, b) = lens, centred on centre, in the view
+field's affine and scale: lens::DivisionLens::project. False where the lens has no image of q. */
 template <typename T>
-inline void projectDivision(const T* v, const T& a, const T& b, const T* centre, const Matx22d& Ainv, double scale, T* pix)
+inline bool projectPaperLens(const T* q, const T* lens, const T* centre, const Matx22d& Ainv, double scale, T* pix)
 {
-    using std::atan2;
-    using std::sqrt;
-    const T rho2 = v[0] * v[0] + v[1] * v[1];
-    const T n2 = rho2 + v[2] * v[2];
-    T k;            // model radius per unit of |(x, y)|
-    T dx = v[0], dy = v[1];
-    if (rho2 > T(1e-20) * n2) {
-        const T rho = sqrt(rho2);
-        const T th = atan2(rho, v[2]);
-        T disc = a * a - T(4) * b * th * th;
-        // An angle the lens has no image of (b > 0, theta beyond a / (2 sqrt b)): the rim of the model.
-        if (disc < T(1e-12) * a * a)
-            disc = T(1e-12) * a * a;
-        k = T(2) * th / ((a + sqrt(disc)) * rho);
-    } else if (v[2] > T(0)) {
-        // On the optical axis theta / rho -> 1 / z and r -> theta / a.
-        k = T(1) / (a * v[2]);
-    } else {
-        // The backward axis (theta = pi) has no direction in the image: a fixed point of the image of pi.
-        T disc = a * a - T(4) * b * T(CV_PI * CV_PI);
-        if (disc < T(1e-12) * a * a)
-            disc = T(1e-12) * a * a;
-        k = T(2 * CV_PI) / (a + sqrt(disc));
-        dx = T(1);
-        dy = T(0);
-    }
-    const T x = T(scale) * k * dx, y = T(scale) * k * dy;
-    pix[0] = centre[0] + T(Ainv(0, 0)) * x + T(Ainv(0, 1)) * y;
-    pix[1] = centre[1] + T(Ainv(1, 0)) * x + T(Ainv(1, 1)) * y;
+    lens::LensFrame<T> f;
+    f.cx = centre[0];
+    f.cy = centre[1];
+    f.affineInv = Ainv;
+    f.scale = scale;
+    return lens::DivisionLens::project(lens, f, q, pix[0], pix[1]);
 }
 
 /** Reprojection error of one observation: camera rotation (angle-axis), optical centre C, homogeneous point
-(X, W), lens (a, b), view-field centre. The point seen from the camera lies along R (X - C W). */
+(X, W), lens (a, b), view-field centre. The point seen from the camera lies along R (X - C W). False where the lens has
+no image of it. */
 struct ReprojectionError {
     ReprojectionError(const Point2d& u, const Matx22d& Ainv, double scale) : u_(u), Ainv_(Ainv), scale_(scale) {}
 
@@ -67,7 +43,8 @@ struct ReprojectionError {
         T q[3];
         ceres::AngleAxisRotatePoint(rot, p, q);
         T pix[2];
-        projectDivision(q, lens[0], lens[1], centre, Ainv_, scale_, pix);
+        if (!projectPaperLens(q, lens, centre, Ainv_, scale_, pix))
+            return false;
         res[0] = pix[0] - T(u_.x);
         res[1] = pix[1] - T(u_.y);
         return true;
@@ -78,14 +55,33 @@ struct ReprojectionError {
     double scale_;
 };
 
-/** The field-of-view prior: (2 theta(R) - fov) / sigma in degrees, theta(R) = a R / (1 + b R^2). */
+/** ReprojectionError with the view-field centre held: a constant of the cost, not a parameter block, so that the
+automatic derivatives carry two numbers fewer. */
+struct HeldCentreReprojectionError {
+    HeldCentreReprojectionError(const Point2d& u, const Matx22d& Ainv, double scale, const Point2d& centre)
+        : e_(u, Ainv, scale), centre_(centre)
+    {
+    }
+
+    template <typename T>
+    bool operator()(const T* rot, const T* C, const T* X, const T* lens, T* res) const
+    {
+        const T centre[2] = {T(centre_.x), T(centre_.y)};
+        return e_(rot, C, X, lens, centre, res);
+    }
+
+    ReprojectionError e_;
+    Point2d centre_;
+};
+
+/** The field-of-view prior: (2 theta(R) - fov) / sigma in degrees, theta of lens::DivisionLens. */
 struct FovPriorError {
     FovPriorError(double R, double fovDeg, double sigmaDeg) : R_(R), fov_(fovDeg), sigma_(sigmaDeg) {}
 
     template <typename T>
     bool operator()(const T* lens, T* res) const
     {
-        const T theta = lens[0] * T(R_) / (T(1) + lens[1] * T(R_ * R_));
+        const T theta = lens::DivisionLens::theta(T(R_), lens[0], lens[1]);
         res[0] = (T(2.0 * 180.0 / CV_PI) * theta - T(fov_)) / T(sigma_);
         return true;
     }
@@ -230,7 +226,8 @@ struct RigReprojectionError {
     {
         T q[3], pix[2];
         rigToCamera(rotF, CF, rotC, CC, X, q);
-        projectDivision(q, lens[0], lens[1], centre, Ainv_, scale_, pix);
+        if (!projectPaperLens(q, lens, centre, Ainv_, scale_, pix))
+            return false;
         res[0] = pix[0] - T(u_.x);
         res[1] = pix[1] - T(u_.y);
         return true;

@@ -25,9 +25,10 @@ struct SequenceStart {
 };
 
 /** The matches of pair k the adjustment may use with a start: those within a loose epipolar threshold of the
-pair's E (4 x threshold pixels through the start's lens). The pair's own inliers were selected with the pairwise
-lens, whose error grows to the rim: its tight mask would drop the periphery, which carries the information on
-the lens. */
+pair's E (4 x threshold pixels through the start's lens: the angle of a pixel, the lens's view angle over the view
+field's radius, theta(radius) / radius, the mean of dtheta/dr along a radius). The pair's own inliers were selected
+with the pairwise lens, whose error grows to the rim: its tight mask would drop the periphery, which carries the
+information on the lens. */
 void addLooseMatches(const Mat& p1, const Mat& p2, const SequencePair& p, const OmniCamera& cam, double threshold,
                      Mat& mask)
 {
@@ -37,8 +38,7 @@ void addLooseMatches(const Mat& p1, const Mat& p2, const SequencePair& p, const 
     cam.pixelsToRays(p1, r1, v1);
     cam.pixelsToRays(p2, r2, v2);
     omniEpipolarError(r1, r2, Mat(p.E), err);
-    const double ang =
-        std::min(0.5 * CV_PI, 4.0 * std::max(threshold, 1.0) * cam.a * (1.0 + std::abs(cam.b) * 0.25) / cam.scale);
+    const double ang = std::min(0.5 * CV_PI, 4.0 * std::max(threshold, 1.0) * cam.theta(cam.radius) / cam.radius);
     const double thr2 = std::pow(std::sin(ang), 2);
     for (int n = 0; n < p1.rows; ++n)
         if (v1.at<uchar>(n) && v2.at<uchar>(n) && err.at<double>(n) < thr2)

@@ -4,6 +4,8 @@
 
 #include "lens_common.hpp"
 
+#include <type_traits>
+
 namespace cv {
 namespace omni {
 namespace lens {
@@ -34,6 +36,14 @@ struct DivisionLens {
     static T theta(const T& r, const P& a, const P& b)
     {
         return a * r / (1.0 + b * r * r);
+    }
+
+    /** theta / r = a / (1 + b r^2) at the radius r (r2 = r^2): the angle per unit of radius, finite at r = 0 (where it
+    is a = dtheta/dr). */
+    template <class T, class P>
+    static T angleOverRadius(const T& r2, const P& a, const P& b)
+    {
+        return a / (1.0 + b * r2);
     }
 
     /** theta, its derivative dtheta/dr = a (1 - b r^2) / (1 + b r^2)^2 and b r^2 at the radius r (r2 = r^2): the
@@ -104,6 +114,9 @@ struct DivisionLens {
     {
         return (1.0 + b * R * R) * thetaM / R;
     }
+    /** da/db = thetaM R on the line of aOfViewAngle: the one direction (da, db) = (thetaM R, 1) db along which the view
+    angle at R stays thetaM. */
+    static double aOfViewAngleRate(double R, double thetaM) { return thetaM * R; }
 
     /** Why (a, b) is not a lens over the whole view field of radius R (model units), or Ok: the one validity rule
     of a lens, shared by OmniCamera::validate and every estimator. */
@@ -147,6 +160,33 @@ struct DivisionLens {
         return true;
     }
 
+    /** The radius (model units) of the angle th for any scalar T (double, ceres::Jet): false where the lens has no
+    such angle, by radiusOfAngle's rule on the values (the one rule, OmniCamera::rayToPixel's), and, for Jets, at the
+    peak itself (b > 0, theta = a / (2 sqrt b)), where the radius has no derivative. A double is radiusOfAngle's;
+    a Jet is 2 theta / (a + sqrt(a^2 - 4 b theta^2)), the same value, whose derivatives exist at b = 0 (those of
+    radiusOfAngle's sqrt|b| do not). */
+    template <class T, class P>
+    static bool radiusOfAngle(const T& th, const P& a, const P& b, T& r)
+    {
+        using std::sqrt;
+        const double rd = radiusOfAngle(scalarOf(th), scalarOf(a), scalarOf(b));
+        if (!(rd >= 0))
+            return false;
+        if constexpr (std::is_same<T, double>::value) {
+            r = rd;
+        } else {
+            const T disc = a * a - 4.0 * b * th * th;
+            if (!(scalarOf(disc) > 0))
+                return false;
+            r = 2.0 * th / (a + sqrt(disc));
+        }
+        return true;
+    }
+
+    /** Ray -> pixel for any scalar T (double, ceres::Jet: the bundle adjustments' reprojection): the ray's angle
+    theta = atan2(|(x, y)|, z) on both hemispheres, its radius by radiusOfAngle (the one validity rule), towards
+    (x, y). On the axis theta / |(x, y)| -> 1 / z and r -> theta / a, which carries the derivatives there. False for a
+    null ray, an angle the lens has no image of, and the backward axis (no direction in the image). */
     template <class T>
     static bool project(const T* p, const LensFrame<T>& f, const T* ray, T& u, T& v)
     {
@@ -159,20 +199,14 @@ struct DivisionLens {
         T k; // model radius per unit of |(x, y)|
         if (scalarOf(rho2) > 1e-20 * scalarOf(n2)) {
             const T rho = sqrt(rho2);
-            const T th = atan2(rho, ray[2]);
-            const T disc = p[0] * p[0] - T(4) * p[1] * th * th;
-            if (!(disc > T(0)))
-                return false;
-            const T r = T(2) * th / (p[0] + sqrt(disc));
-            T br2, thr, dthdr; // the image point's, under the one validity rule
-            angleAndRate(r * r, r, p[0], p[1], br2, thr, dthdr);
-            if (!inDomain(br2, th, dthdr))
+            T r;
+            if (!radiusOfAngle(atan2(rho, ray[2]), p[0], p[1], r))
                 return false;
             k = r / rho;
         } else if (scalarOf(ray[2]) > 0) {
-            k = T(1) / (p[0] * ray[2]); // on the axis theta / rho -> 1 / z
+            k = T(1) / (p[0] * ray[2]);
         } else {
-            return false; // the backward axis has no direction in the image
+            return false;
         }
         f.fromModel(k * ray[0], k * ray[1], u, v);
         return true;

@@ -64,7 +64,9 @@ double observationError(const RigState& s, const RigObservations& obs, int k)
     double res[2];
     if (s.paper[l]) {
         const RigReprojectionError e(obs.pix[k], s.base[c].affine.inv(), s.base[c].scale);
-        e(s.rotF[f].val, s.CF[f].val, s.rotC[c].val, s.CC[c].val, s.X[t].val, s.ab[l].data(), s.centre[c].data(), res);
+        if (!e(s.rotF[f].val, s.CF[f].val, s.rotC[c].val, s.CC[c].val, s.X[t].val, s.ab[l].data(), s.centre[c].data(),
+               res))
+            return -1;
     } else {
         lens::LensFrame<double> fr;
         fr.width = s.base[c].width;

@@ -35,7 +35,9 @@ struct CV_EXPORTS BundleAdjustmentParams {
     8 x threshold, the second (robust loss) 2 x threshold, and the last pass is plain least squares on the
     observations within min(threshold, 3 sigma) (the maximum-likelihood estimate under Gaussian noise), sigma
     the noise estimated from the second pass's residuals (their median / 1.1774), at least 0.1 x threshold.
-    Also the threshold of the final inlier mask. */
+    The passes before a re-selection (the first, with the lens held, and the second) stop at a relative decrease
+    of the cost of 1e-4 per iteration; the last pass, and the passes whose costs the prior's test compares, at 1e-9.
+    The lens's covariance is computed once, for the result. Also the threshold of the final inlier mask. */
     double threshold = 3.0;
     int maxIterations = 100;     //!< Levenberg-Marquardt iterations per pass (>= 1)
     bool refineLens = true;      //!< estimate a and b (false: the oracle that is given the lens)
@@ -168,7 +170,9 @@ errors in pixels,
 
 with the projection \f$\pi_{a,b}\f$ through the closed-form inverse of the division model (eq. 3),
 \f$\theta = \mathrm{atan2}(\sqrt{x^2 + y^2}, z)\f$, \f$r = 2\theta / (a + \sqrt{a^2 - 4 b \theta^2})\f$: valid
-for rays past 90 degrees (no division by z) and for points at infinity (homogeneous points).
+for rays past 90 degrees (no division by z) and for points at infinity (homogeneous points). An observation whose
+point has no image through the lens (an angle past the peak of theta(r)) has no error: the solver rejects a step that
+leads there, and the lens stays valid over the view field (OmniCamera::validate's rule).
 
 Initialisation: every track is triangulated from its rays (linear, then the observations above the threshold
 of the pass are dropped one by one). Gauge: the first frame of the observations keeps its pose, and the
