@@ -43,14 +43,36 @@ void fillRay(RTCRay& r, const cv::Vec3d& o, const cv::Vec3d& d, float tfar)
 
 } // namespace
 
+namespace {
+
+/** The world rays of a frame: the rotation to the world and the optical centre of the pose computed once. */
+struct FrameRays {
+    const RenderCamera& cam;
+    cv::Matx33d R_wc;
+    cv::Vec3d origin;
+
+    FrameRays(const RenderCamera& c, const Pose& pose) : cam(c), R_wc(pose.R_cw.t()), origin(pose.center()) {}
+
+    /** The unit world direction of an image point; false where it has no ray. */
+    bool dir(const cv::Point2d& pixel, cv::Vec3d& d) const
+    {
+        cv::Vec3d r;
+        if (!cam.pixelToRay(pixel, r))
+            return false;
+        d = R_wc * r;
+        d = d / cv::norm(d);
+        return true;
+    }
+};
+
+} // namespace
+
 bool worldRay(const RenderCamera& cam, const Pose& pose, const cv::Point2d& pixel, cv::Vec3d& origin, cv::Vec3d& dir)
 {
-    cv::Vec3d d;
-    if (!cam.pixelToRay(pixel, d))
+    const FrameRays rays(cam, pose);
+    if (!rays.dir(pixel, dir))
         return false;
-    dir = pose.R_cw.t() * d;
-    dir = dir / cv::norm(dir);
-    origin = pose.center();
+    origin = rays.origin;
     return true;
 }
 
@@ -107,76 +129,66 @@ void pixelSamples(int spp, uint64_t seed, int frame, int x, int y, std::vector<c
 
 namespace {
 
-/** Texture coordinates where the ray (o, d) meets the plane of triangle prim through hit point p. */
-cv::Vec2f uvOnPlane(const Scene& scene, unsigned prim, const cv::Vec3f& n, const cv::Vec3f& p, const cv::Vec3d& o,
-                    const cv::Vec3d& d, bool& ok)
-{
-    const cv::Vec3f of(o), df(d);
-    const float den = n.dot(df);
-    ok = std::abs(den) > 1e-6f;
-    if (!ok)
-        return cv::Vec2f(0, 0);
-    const float t = n.dot(p - of) / den;
-    const cv::Vec2f bc = scene.barycentricOf(prim, of + t * df);
-    return scene.uvAt(prim, bc[0], bc[1]);
-}
-
-/** World-space ray differentials of a pixel: how the ray direction changes over one sample footprint in
-u and in v (one-sided, towards the inside of the view field near its rim). */
-struct PixelFrame {
-    cv::Vec3d origin, dir;     //!< ray of the pixel centre (valid = false when it has none)
-    cv::Vec3d ddx, ddy;        //!< direction change over the footprint in u and v
-    bool valid = false;
-};
-
-PixelFrame pixelFrame(const RenderCamera& cam, const Pose& pose, const cv::Point2d& centre, double footprint)
-{
-    PixelFrame f;
-    f.valid = worldRay(cam, pose, centre, f.origin, f.dir);
-    for (int axis = 0; axis < 2; ++axis) {
-        cv::Vec3d& dd = axis == 0 ? f.ddx : f.ddy;
-        dd = cv::Vec3d(0, 0, 0);
-        for (double sgn : {1.0, -1.0}) {
-            const cv::Point2d q = centre + (axis == 0 ? cv::Point2d(sgn * footprint, 0) : cv::Point2d(0, sgn * footprint));
-            cv::Vec3d o2, d2, d0;
-            if (worldRay(cam, pose, q, o2, d2)) {
-                if (f.valid)
-                    d0 = f.dir;
-                else if (!worldRay(cam, pose, centre - (q - centre), o2, d0))
-                    continue;
-                dd = sgn * (d2 - d0);
-                break;
-            }
-        }
-    }
-    return f;
-}
-
-cv::Vec3f shadeSample(const Scene& scene, const cv::Vec3d& o, const cv::Vec3d& d, const PixelFrame& pf)
-{
+/** The closest hit of a ray: distance t (< 0: none), triangle and barycentrics. */
+struct Hit {
+    float t = -1;
     unsigned prim = 0;
     float b1 = 0, b2 = 0;
-    const double t = traceRay(scene, o, d, &prim, &b1, &b2);
-    if (t < 0)
+};
+
+/** Where the ray (o, d + dd) meets the plane through p of normal n, less p; false when it runs along the plane. */
+bool shiftOnPlane(const cv::Vec3f& n, const cv::Vec3f& p, const cv::Vec3d& o, const cv::Vec3d& d, const cv::Vec3d& dd,
+                  cv::Vec3f& shift)
+{
+    const cv::Vec3f of(o), df(d + dd);
+    const float den = n.dot(df);
+    if (!(std::abs(den) > 1e-6f))
+        return false;
+    shift = of + (n.dot(p - of) / den) * df - p;
+    return true;
+}
+
+/** The uv gradient of the last triangle shaded (the samples of a pixel mostly hit the same one). */
+struct GradientCache {
+    unsigned prim = ~0u;
+    cv::Matx23f J;
+    const cv::Matx23f& of(const Scene& scene, unsigned p)
+    {
+        if (p != prim) {
+            J = scene.uvGradient(p);
+            prim = p;
+        }
+        return J;
+    }
+};
+
+/** The radiance of a sample ray (o, d) that hit h; ddx, ddy: how the ray direction changes over one sample
+footprint in u and in v (zero where unknown). */
+cv::Vec3f shade(const Scene& scene, const cv::Vec3d& o, const cv::Vec3d& d, const Hit& h, const cv::Vec3d& ddx,
+                const cv::Vec3d& ddy, GradientCache& gradients)
+{
+    if (h.t < 0)
         return cv::Vec3f(0, 0, 0);
+    const unsigned prim = h.prim;
     const Material& m = scene.material(prim);
-    const cv::Vec3f P = cv::Vec3f(o + t * d);
+    const cv::Vec3f P = cv::Vec3f(o + double(h.t) * d);
     cv::Vec3f n = scene.normal(prim);
     if (n.dot(cv::Vec3f(d)) > 0)
         n = -n;
     cv::Vec3f albedo = m.color;
     if (m.texture >= 0) {
-        const cv::Vec2f uv = scene.uvAt(prim, b1, b2);
-        // Ray differentials: where the rays one sample footprint away meet the plane of the hit triangle.
+        const cv::Vec2f uv = scene.uvAt(prim, h.b1, h.b2);
+        // Ray differentials: where the rays one sample footprint away meet the plane of the hit triangle, carried
+        // into texture coordinates by the triangle's uv gradient.
         cv::Vec2f dx(0, 0), dy(0, 0);
-        bool ok = false;
-        if (pf.ddx != cv::Vec3d(0, 0, 0)) {
-            const cv::Vec2f uv2 = uvOnPlane(scene, prim, n, P, o, d + pf.ddx, ok);
-            if (ok) dx = uv2 - uv;
-        }
-        if (pf.ddy != cv::Vec3d(0, 0, 0)) {
-            const cv::Vec2f uv2 = uvOnPlane(scene, prim, n, P, o, d + pf.ddy, ok);
-            if (ok) dy = uv2 - uv;
+        cv::Vec3f shift;
+        const bool hasX = ddx != cv::Vec3d(0, 0, 0), hasY = ddy != cv::Vec3d(0, 0, 0);
+        if (hasX || hasY) {
+            const cv::Matx23f& J = gradients.of(scene, prim);
+            if (hasX && shiftOnPlane(n, P, o, d, ddx, shift))
+                dx = J * shift;
+            if (hasY && shiftOnPlane(n, P, o, d, ddy, shift))
+                dy = J * shift;
         }
         albedo = albedo.mul(scene.textures().lookup(m.texture, uv[0], uv[1], dx[0], dx[1], dy[0], dy[1]));
     }
@@ -245,66 +257,235 @@ RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pos
     return renderFrame(scene, cam, pose, spp, seed, frame, MotionBlur{}, progress);
 }
 
+namespace {
+
+/** A rectangle of the image, [x0, x1) x [y0, y1). */
+struct Tile {
+    int x0, y0, x1, y1;
+};
+
+Tile tileOf(int index, int W, int H)
+{
+    const int tx = (W + kTile - 1) / kTile;
+    const int x0 = (index % tx) * kTile, y0 = (index / tx) * kTile;
+    return Tile{x0, y0, std::min(W, x0 + kTile), std::min(H, y0 + kTile)};
+}
+
+/** The centre rays (u + 0.5, v + 0.5) of a tile's pixels and of the ring of pixels around it, and from them the
+ray differentials of each pixel: the change of the centre ray to the next pixel (to the previous one where the
+next has no ray, across the pixel where the pixel itself has none) times the sample footprint. */
+class CentreRays {
+public:
+    void compute(const FrameRays& rays, const Tile& t)
+    {
+        x0_ = t.x0 - 1;
+        y0_ = t.y0 - 1;
+        w_ = t.x1 - t.x0 + 2;
+        const int h = t.y1 - t.y0 + 2;
+        dir_.resize(size_t(w_) * h);
+        valid_.resize(size_t(w_) * h);
+        for (int j = 0; j < h; ++j)
+            for (int i = 0; i < w_; ++i) {
+                const size_t k = size_t(j) * w_ + i;
+                valid_[k] = rays.dir(cv::Point2d(x0_ + i + 0.5, y0_ + j + 0.5), dir_[k]);
+            }
+    }
+    bool valid(int x, int y) const { return valid_[index(x, y)]; }
+    const cv::Vec3d& dir(int x, int y) const { return dir_[index(x, y)]; }
+    /** The differential along x (step 1) or y (step the row length) of pixel (x, y). */
+    cv::Vec3d differential(int x, int y, bool alongY, double footprint) const
+    {
+        const size_t k = index(x, y), step = alongY ? size_t(w_) : 1;
+        const bool c = valid_[k], next = valid_[k + step], prev = valid_[k - step];
+        if (c && next)
+            return footprint * (dir_[k + step] - dir_[k]);
+        if (c && prev)
+            return footprint * (dir_[k] - dir_[k - step]);
+        if (next && prev)
+            return 0.5 * footprint * (dir_[k + step] - dir_[k - step]);
+        return cv::Vec3d(0, 0, 0);
+    }
+
+private:
+    size_t index(int x, int y) const { return size_t(y - y0_) * w_ + (x - x0_); }
+    int x0_ = 0, y0_ = 0, w_ = 0;
+    std::vector<cv::Vec3d> dir_;
+    std::vector<uchar> valid_;
+};
+
+/** The time-strata permutation of a pixel's samples under motion blur, and its random stream. */
+PixelRng timeRng(uint64_t seed, int frame, int x, int y)
+{
+    return PixelRng{splitmix(~seed ^ splitmix(uint64_t(frame) * 0x9E3779B97F4A7C15ull ^
+                                              splitmix((uint64_t(x) << 32) | uint32_t(y))))};
+}
+
+struct FrameJob {
+    const Scene& scene;
+    const RenderCamera& cam;
+    const Pose& pose;
+    const MotionBlur& blur;
+    bool blurred;
+    int spp;
+    uint64_t seed;
+    int frame;
+    RayTracing tracing;
+};
+
+/** Rays traced together (a row of a tile): Embree's ray layout, and the rays in double precision for the shading. */
+class RayBatch {
+public:
+    void clear()
+    {
+        hits_.clear();
+        org_.clear();
+        dir_.clear();
+    }
+    void add(const cv::Vec3d& o, const cv::Vec3d& d)
+    {
+        RTCRayHit rh;
+        fillRay(rh.ray, o, d, std::numeric_limits<float>::infinity());
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        hits_.push_back(rh);
+        org_.push_back(o);
+        dir_.push_back(d);
+    }
+    size_t size() const { return hits_.size(); }
+    const cv::Vec3d& origin(size_t i) const { return org_[i]; }
+    const cv::Vec3d& dir(size_t i) const { return dir_[i]; }
+    Hit hit(size_t i) const
+    {
+        const RTCRayHit& rh = hits_[i];
+        Hit h;
+        if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
+            h.t = rh.ray.tfar;
+            h.prim = rh.hit.primID;
+            h.b1 = rh.hit.u;
+            h.b2 = rh.hit.v;
+        }
+        return h;
+    }
+    /** Traces every ray of the batch to its closest hit. */
+    void trace(const Scene& scene, RayTracing mode)
+    {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        if (mode == RayTracing::Stream) {
+            ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+            rtcIntersect1M(scene.rtc(), &ctx, hits_.data(), unsigned(hits_.size()), sizeof(RTCRayHit));
+        } else {
+            for (RTCRayHit& rh : hits_)
+                rtcIntersect1(scene.rtc(), &ctx, &rh);
+        }
+    }
+
+private:
+    std::vector<RTCRayHit> hits_;
+    std::vector<cv::Vec3d> org_, dir_;
+};
+
+/** A tile's scratch space: its centre rays, a row's rays, the samples of a pixel. */
+struct TileScratch {
+    CentreRays centres;
+    RayBatch batch;
+    std::vector<int> first;  //!< per pixel of the row: its first ray in the batch (its centre ray, if any, first)
+    std::vector<cv::Point2d> samples;
+    std::vector<int> slots;
+    GradientCache gradients;
+};
+
+/** The rays of row y of tile t into the batch: per pixel its centre ray (if it has one) then its sample rays. */
+void rowRays(const FrameJob& job, const FrameRays& rays, const Tile& t, int y, TileScratch& w)
+{
+    const int spp = job.spp;
+    w.batch.clear();
+    w.first.assign(size_t(t.x1 - t.x0 + 1), 0);
+    w.slots.resize(spp);
+    for (int x = t.x0; x < t.x1; ++x) {
+        w.first[x - t.x0] = int(w.batch.size());
+        const bool centreValid = w.centres.valid(x, y);
+        if (centreValid)
+            w.batch.add(rays.origin, w.centres.dir(x, y));
+        PixelRng trng = timeRng(job.seed, job.frame, x, y);
+        if (job.blurred) { // a random permutation of the time strata over the samples
+            for (int i = 0; i < spp; ++i) w.slots[i] = i;
+            for (int i = spp - 1; i > 0; --i)
+                std::swap(w.slots[i], w.slots[int(trng.uniform() * (i + 1)) % (i + 1)]);
+        }
+        pixelSamples(spp, job.seed, job.frame, x, y, w.samples);
+        for (int i = 0; i < spp; ++i) {
+            const cv::Point2d p(x + w.samples[i].x, y + w.samples[i].y);
+            cv::Vec3d o = rays.origin, d;
+            if (job.blurred) {
+                const double tau = job.blur.fraction * ((w.slots[i] + trng.uniform()) / spp - 0.5);
+                if (!worldRay(job.cam, job.blur.at(job.pose, tau), p, o, d))
+                    continue;
+            } else if (spp == 1 && centreValid) {
+                d = w.centres.dir(x, y);
+            } else if (!rays.dir(p, d)) {
+                continue; // outside the view field: black
+            }
+            w.batch.add(o, d);
+        }
+    }
+    w.first[t.x1 - t.x0] = int(w.batch.size());
+}
+
+void renderTile(const FrameJob& job, const FrameRays& rays, const Tile& t, TileScratch& w, RenderedFrame& out)
+{
+    const double footprint = 1.0 / std::sqrt(double(job.spp));
+    w.centres.compute(rays, t);
+    for (int y = t.y0; y < t.y1; ++y) {
+        rowRays(job, rays, t, y, w);
+        w.batch.trace(job.scene, job.tracing);
+        for (int x = t.x0; x < t.x1; ++x) {
+            int k = w.first[x - t.x0];
+            const int end = w.first[x - t.x0 + 1];
+            // Depth: the ray of the pixel centre (u + 0.5, v + 0.5), so that it is exact geometry.
+            float depth = 0;
+            if (w.centres.valid(x, y)) {
+                const Hit h = w.batch.hit(size_t(k++));
+                depth = h.t > 0 ? h.t : 0.0f;
+            }
+            out.depth.at<float>(y, x) = depth;
+            const cv::Vec3d ddx = w.centres.differential(x, y, false, footprint);
+            const cv::Vec3d ddy = w.centres.differential(x, y, true, footprint);
+            cv::Vec3f sum(0, 0, 0);
+            for (; k < end; ++k)
+                sum += shade(job.scene, w.batch.origin(size_t(k)), w.batch.dir(size_t(k)), w.batch.hit(size_t(k)), ddx, ddy,
+                             w.gradients);
+            sum *= 1.0f / float(job.spp);
+            out.radiance.at<cv::Vec3f>(y, x) = sum;
+            cv::Vec3b& px = out.color.at<cv::Vec3b>(y, x);
+            for (int c = 0; c < 3; ++c)
+                px[c] = cv::saturate_cast<uchar>(sum[c] * 255.0f + 0.5f);
+        }
+    }
+}
+
+} // namespace
+
 RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
-                          int frame, const MotionBlur& blur, const std::function<void(int, int)>& progress)
+                          int frame, const MotionBlur& blur, const std::function<void(int, int)>& progress,
+                          RayTracing tracing)
 {
     CV_Assert(spp >= 1);
-    const bool blurred = blur.fraction > 0 && (blur.previous || blur.next);
+    const FrameJob job{scene, cam,  pose,  blur, blur.fraction > 0 && (blur.previous || blur.next),
+                       spp,   seed, frame, tracing};
+    const FrameRays rays(cam, pose);
     const int W = cam.width(), H = cam.height();
     RenderedFrame out;
     out.color.create(H, W, CV_8UC3);
     out.depth.create(H, W, CV_32FC1);
     out.radiance.create(H, W, CV_32FC3);
-    const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile, nt = tx * ty;
-    const double footprint = 1.0 / std::sqrt(double(spp));
+    const int nt = ((W + kTile - 1) / kTile) * ((H + kTile - 1) / kTile);
     std::atomic<int> done{0};
     std::mutex m;
     tbb::parallel_for(tbb::blocked_range<int>(0, nt, 1), [&](const tbb::blocked_range<int>& r) {
-        std::vector<cv::Point2d> samples;
-        std::vector<int> slots;
+        TileScratch scratch;
         for (int tile = r.begin(); tile < r.end(); ++tile) {
-            const int x0 = (tile % tx) * kTile, y0 = (tile / tx) * kTile;
-            for (int y = y0; y < std::min(H, y0 + kTile); ++y)
-                for (int x = x0; x < std::min(W, x0 + kTile); ++x) {
-                    PixelRng trng{splitmix(~seed ^ splitmix(uint64_t(frame) * 0x9E3779B97F4A7C15ull ^
-                                                            splitmix((uint64_t(x) << 32) | uint32_t(y))))};
-                    if (blurred) { // a random permutation of the time strata over the samples
-                        slots.resize(spp);
-                        for (int i = 0; i < spp; ++i) slots[i] = i;
-                        for (int i = spp - 1; i > 0; --i)
-                            std::swap(slots[i], slots[int(trng.uniform() * (i + 1)) % (i + 1)]);
-                    }
-                    // Depth: the ray of the pixel centre (u + 0.5, v + 0.5), so that it is exact geometry.
-                    const PixelFrame pf = pixelFrame(cam, pose, cv::Point2d(x + 0.5, y + 0.5), footprint);
-                    float depth = 0;
-                    if (pf.valid) {
-                        const double t = traceRay(scene, pf.origin, pf.dir);
-                        depth = t > 0 ? float(t) : 0.0f;
-                    }
-                    out.depth.at<float>(y, x) = depth;
-                    pixelSamples(spp, seed, frame, x, y, samples);
-                    cv::Vec3f sum(0, 0, 0);
-                    for (size_t i = 0; i < samples.size(); ++i) {
-                        const cv::Point2d& s = samples[i];
-                        cv::Vec3d o, d;
-                        if (blurred) {
-                            const double tau = blur.fraction * ((slots[i] + trng.uniform()) / spp - 0.5);
-                            if (!worldRay(cam, blur.at(pose, tau), cv::Point2d(x + s.x, y + s.y), o, d))
-                                continue;
-                        } else if (spp == 1 && pf.valid) {
-                            o = pf.origin;
-                            d = pf.dir;
-                        } else if (!worldRay(cam, pose, cv::Point2d(x + s.x, y + s.y), o, d)) {
-                            continue; // outside the view field: black
-                        }
-                        sum += shadeSample(scene, o, d, pf);
-                    }
-                    sum *= 1.0f / float(spp);
-                    out.radiance.at<cv::Vec3f>(y, x) = sum;
-                    cv::Vec3b& px = out.color.at<cv::Vec3b>(y, x);
-                    for (int c = 0; c < 3; ++c)
-                        px[c] = cv::saturate_cast<uchar>(sum[c] * 255.0f + 0.5f);
-                }
+            renderTile(job, rays, tileOf(tile, W, H), scratch, out);
             const int n = ++done;
             if (progress) {
                 std::lock_guard<std::mutex> lock(m);
@@ -315,25 +496,33 @@ RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pos
     return out;
 }
 
-size_t tracePrimaryRays(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed, int frame)
+size_t tracePrimaryRays(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
+                        int frame, RayTracing tracing)
 {
+    const FrameRays rays(cam, pose);
     const int W = cam.width(), H = cam.height();
-    const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile, nt = tx * ty;
+    const int nt = ((W + kTile - 1) / kTile) * ((H + kTile - 1) / kTile);
     std::atomic<size_t> hits{0};
     tbb::parallel_for(tbb::blocked_range<int>(0, nt, 1), [&](const tbb::blocked_range<int>& r) {
         std::vector<cv::Point2d> samples;
+        RayBatch batch;
         size_t local = 0;
         for (int tile = r.begin(); tile < r.end(); ++tile) {
-            const int x0 = (tile % tx) * kTile, y0 = (tile / tx) * kTile;
-            for (int y = y0; y < std::min(H, y0 + kTile); ++y)
-                for (int x = x0; x < std::min(W, x0 + kTile); ++x) {
+            const Tile t = tileOf(tile, W, H);
+            for (int y = t.y0; y < t.y1; ++y) {
+                batch.clear();
+                for (int x = t.x0; x < t.x1; ++x) {
                     pixelSamples(spp, seed, frame, x, y, samples);
                     for (const auto& s : samples) {
-                        cv::Vec3d o, d;
-                        if (worldRay(cam, pose, cv::Point2d(x + s.x, y + s.y), o, d) && traceRay(scene, o, d) > 0)
-                            ++local;
+                        cv::Vec3d d;
+                        if (rays.dir(cv::Point2d(x + s.x, y + s.y), d))
+                            batch.add(rays.origin, d);
                     }
                 }
+                batch.trace(scene, tracing);
+                for (size_t i = 0; i < batch.size(); ++i)
+                    local += batch.hit(i).t > 0;
+            }
         }
         hits += local;
     });

@@ -33,6 +33,10 @@ bool unoccluded(const Scene& scene, const cv::Vec3d& origin, const cv::Vec3d& di
 k x k grid when spp = k^2, otherwise jittered N-rooks strata. Deterministic in (seed, frame, x, y). */
 void pixelSamples(int spp, uint64_t seed, int frame, int x, int y, std::vector<cv::Point2d>& out);
 
+/** How the renderer hands its rays to Embree: one at a time (rtcIntersect1), or the rays of a row of a tile
+together as a coherent stream (rtcIntersect1M). Both give the same hits. */
+enum class RayTracing { Single, Stream };
+
 /** Renders a frame. progress(done, total) is called (from any thread, serialised) after each tile. */
 RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
                           int frame, const std::function<void(int, int)>& progress = {});
@@ -52,12 +56,13 @@ struct MotionBlur {
 /** renderFrame with motion blur: sample i of a pixel is taken at its own time, stratified over the samples
 (a hash of seed, frame and pixel permutes the strata). The depth stays that of the frame's pose (tau = 0). */
 RenderedFrame renderFrame(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
-                          int frame, const MotionBlur& blur, const std::function<void(int, int)>& progress = {});
+                          int frame, const MotionBlur& blur, const std::function<void(int, int)>& progress = {},
+                          RayTracing tracing = RayTracing::Stream);
 
-/** The bare primary-ray loop over the same rays as renderFrame (camera model + rtcIntersect1, no shading,
-no textures): for the benchmark. Returns the number of hits. */
+/** The bare trace of renderFrame's sample rays: the same rays generated and traced the same way, without the
+depth rays, the shading, the textures and the output; for the benchmark. Returns the number of hits. */
 size_t tracePrimaryRays(const Scene& scene, const RenderCamera& cam, const Pose& pose, int spp, uint64_t seed,
-                        int frame);
+                        int frame, RayTracing tracing = RayTracing::Stream);
 
 } // namespace render
 } // namespace cvomni

@@ -5,12 +5,15 @@
 #include <tiny_obj_loader.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cfloat>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
+#include <string_view>
 #include <filesystem>
 #include <map>
+#include <unordered_map>
 
 namespace fs = std::filesystem;
 
@@ -41,6 +44,22 @@ cv::Vec3f rotY(const cv::Vec3f& p, float phi)
 {
     const float c = std::cos(phi), s = std::sin(phi);
     return cv::Vec3f(c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2]);
+}
+
+/** Embree's memory monitor: the bytes it holds now and at most. */
+bool countEmbreeMemory(void* user, ssize_t bytes, bool)
+{
+    auto* m = static_cast<MemoryCount*>(user);
+    const long long v = (m->now += bytes);
+    long long p = m->peak.load();
+    while (v > p && !m->peak.compare_exchange_weak(p, v)) {
+    }
+    return true;
+}
+
+double secondsSince(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void embreeError(void*, RTCError code, const char* str)
@@ -317,68 +336,120 @@ private:
 /** The numbers of a "v"/"vt"/"vn" line must be finite and fit a float (tinyobjloader reads "nan" and "1e999" as
 something); the indices of an "f"/"l"/"p" line must be integers that name an element defined before the line
 (1..n, or -n..-1 counting back), and a face has at most maxFaceVertices vertices. */
-void checkObjText(const std::string& text, const std::string& path, int maxFaceVertices)
+/** A stream over bytes in memory, without a copy. */
+struct BytesBuffer : std::streambuf {
+    explicit BytesBuffer(std::vector<unsigned char>& bytes)
+    {
+        char* p = reinterpret_cast<char*>(bytes.data());
+        setg(p, p, p + bytes.size());
+    }
+};
+
+/** The whitespace of an OBJ line (std::isspace in the C locale, '\n' excepted: it ends the line). */
+inline bool isBlank(char c)
+{
+    return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+
+/** The next token of a line from pos (empty at the end of the line). */
+std::string_view nextToken(std::string_view line, size_t& pos)
+{
+    while (pos < line.size() && isBlank(line[pos]))
+        ++pos;
+    const size_t start = pos;
+    while (pos < line.size() && !isBlank(line[pos]))
+        ++pos;
+    return line.substr(start, pos - start);
+}
+
+/** True when t is a finite number that fits a float, as strtod reads the whole token. Plain decimals
+([+-]digits[.digits], at most 30 digits before the point) are checked without strtod. */
+bool isFiniteFloat(std::string_view t)
+{
+    size_t i = t[0] == '+' || t[0] == '-' ? 1 : 0;
+    size_t intDigits = 0, fracDigits = 0;
+    while (i < t.size() && t[i] >= '0' && t[i] <= '9') { ++i; ++intDigits; }
+    if (i < t.size() && t[i] == '.')
+        for (++i; i < t.size() && t[i] >= '0' && t[i] <= '9'; ++i) ++fracDigits;
+    if (i == t.size() && intDigits + fracDigits > 0 && intDigits <= 30)
+        return true;
+    const std::string copy(t);
+    char* end = nullptr;
+    const double x = std::strtod(copy.c_str(), &end);
+    return end != copy.c_str() && *end == '\0' && std::isfinite(x) && std::fabs(x) <= FLT_MAX;
+}
+
+/** The numbers of a "v"/"vt"/"vn" line must be finite and fit a float (tinyobjloader reads "nan" and "1e999" as
+something); the indices of an "f"/"l"/"p" line must be integers that name an element defined before the line
+(1..n, or -n..-1 counting back), and a face has at most maxFaceVertices vertices. */
+void checkObjText(std::string_view text, const std::string& path, int maxFaceVertices)
 {
     long long counts[3] = {0, 0, 0};  // v, vt, vn so far
     const char* const names[3] = {"vertex", "texture coordinate", "normal"};
-    std::istringstream lines(text);
-    std::string line;
     long long lineNo = 0;
     auto fail = [&](const std::string& why) {
         CV_Error(cv::Error::StsBadArg, cv::format("scene file %s, line %lld: ", path.c_str(), lineNo) + why);
     };
-    while (std::getline(lines, line)) {
+    const std::string_view all = text;
+    for (size_t begin = 0; begin < all.size();) {
+        size_t eol = all.find('\n', begin);
+        if (eol == std::string_view::npos)
+            eol = all.size();
+        const std::string_view line = all.substr(begin, eol - begin);
+        begin = eol + 1;
         ++lineNo;
-        std::istringstream tokens(line);
-        std::string key;
-        if (!(tokens >> key))
+        size_t pos = 0;
+        const std::string_view key = nextToken(line, pos);
+        if (key.empty())
             continue;
         if (key == "v" || key == "vt" || key == "vn") {
-            std::string t;
             int k = 0;
-            while (tokens >> t) {
-                if (t[0] == '#')
-                    break;
-                char* end = nullptr;
-                const double x = std::strtod(t.c_str(), &end);
-                if (end == t.c_str() || *end != '\0')
-                    fail("'" + t + "' is not a number");
-                if (!std::isfinite(x) || std::fabs(x) > FLT_MAX)
-                    fail("'" + t + "' is not a finite number (or too large for a float)");
+            for (std::string_view t = nextToken(line, pos); !t.empty() && t[0] != '#'; t = nextToken(line, pos)) {
+                if (!isFiniteFloat(t)) {
+                    const std::string copy(t);
+                    char* end = nullptr;
+                    std::strtod(copy.c_str(), &end);
+                    if (end == copy.c_str() || *end != '\0')
+                        fail("'" + copy + "' is not a number");
+                    fail("'" + copy + "' is not a finite number (or too large for a float)");
+                }
                 ++k;
             }
             const int need = key == "vt" ? 1 : 3;
             if (k < need)
-                fail(cv::format("a '%s' line needs at least %d numbers", key.c_str(), need));
+                fail(cv::format("a '%s' line needs at least %d numbers", std::string(key).c_str(), need));
             ++counts[key == "v" ? 0 : key == "vt" ? 1 : 2];
         } else if (key == "f" || key == "l" || key == "p") {
-            std::string t;
             long long n = 0;
-            while (tokens >> t) {
-                if (t[0] == '#')
-                    break;
+            for (std::string_view t = nextToken(line, pos); !t.empty() && t[0] != '#'; t = nextToken(line, pos)) {
                 if (++n > maxFaceVertices && key == "f")
                     fail(cv::format("a face with more than %d vertices (the limit of a polygon)", maxFaceVertices));
+                auto notIndex = [&] { fail("'" + std::string(t) + "' is not an index (an integer, or v/vt/vn integers)"); };
                 size_t start = 0;
                 for (int part = 0; part < 3 && start <= t.size(); ++part) {
                     const size_t slash = t.find('/', start);
-                    const std::string idx = t.substr(start, slash == std::string::npos ? std::string::npos : slash - start);
-                    start = slash == std::string::npos ? t.size() + 1 : slash + 1;
+                    const std::string_view idx = t.substr(start, slash == std::string_view::npos ? std::string_view::npos
+                                                                                                 : slash - start);
+                    start = slash == std::string_view::npos ? t.size() + 1 : slash + 1;
                     if (idx.empty() && part > 0)
                         continue;  // "1//3": no texture coordinate
                     const bool neg = !idx.empty() && idx[0] == '-';
-                    const std::string digits = neg ? idx.substr(1) : idx;
-                    if (digits.empty() || digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos)
-                        fail("'" + t + "' is not an index (an integer, or v/vt/vn integers)");
-                    const long long i = std::stoll(idx);
+                    const std::string_view digits = neg ? idx.substr(1) : idx;
+                    if (digits.empty() || digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string_view::npos)
+                        notIndex();
+                    long long i = 0;
+                    for (char c : digits)
+                        i = 10 * i + (c - '0');
+                    if (neg)
+                        i = -i;
                     if (i == 0 || i > counts[part] || -i > counts[part])
-                        fail(cv::format("'%s' names %s %lld, but %lld are defined before this line", t.c_str(),
-                                        names[part], i, counts[part]));
-                    if (slash == std::string::npos)
+                        fail(cv::format("'%s' names %s %lld, but %lld are defined before this line",
+                                        std::string(t).c_str(), names[part], i, counts[part]));
+                    if (slash == std::string_view::npos)
                         break;
                 }
                 if (std::count(t.begin(), t.end(), '/') > 2)
-                    fail("'" + t + "' is not an index (an integer, or v/vt/vn integers)");
+                    notIndex();
             }
             if (key == "f" && n < 3)
                 fail("a face needs at least 3 vertices");
@@ -398,10 +469,11 @@ void Scene::loadObj(const std::string& path)
     std::vector<tinyobj::material_t> mats;
     std::string warn, err;
     const fs::path dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : fs::path(".");
-    const std::vector<unsigned char> bytes = tools::readFileBytes(path, uint64_t(1) << 31);
-    const std::string text(bytes.begin(), bytes.end());
+    std::vector<unsigned char> bytes = tools::readFileBytes(path, uint64_t(1) << 31);
+    const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
     checkObjText(text, path, settings_.maxFaceVertices);
-    std::istringstream in(text);
+    BytesBuffer buffer(bytes);
+    std::istream in(&buffer);
     SceneMaterialReader reader(dir, settings_.allowOutsidePaths, path);
     if (!tinyobj::LoadObj(&attrib, &shapes, &mats, &warn, &err, &in, &reader, true))
         CV_Error(cv::Error::StsBadArg, "cannot read scene file " + path + ": " + err);
@@ -427,6 +499,30 @@ void Scene::loadObj(const std::string& path)
     }
     const int grey = addMaterial(Material{-1, cv::Vec3f(0.7f, 0.7f, 0.7f), false});
     cv::Vec3d lo(1e30, 1e30, 1e30), hi(-1e30, -1e30, -1e30);
+    // Each (vertex, texture coordinate) pair of the file is one vertex of the mesh, shared by the faces that use it.
+    const size_t fileVertices = attrib.vertices.size() / 3;
+    std::vector<int> meshVertex(fileVertices, -1), meshVertexTex(fileVertices, -1);
+    std::unordered_map<uint64_t, int> otherPairs;
+    auto vertexOf = [&](const tinyobj::index_t& idx, const cv::Vec3f& p, const cv::Vec2f& t) {
+        int& first = meshVertex[size_t(idx.vertex_index)];
+        if (first >= 0 && meshVertexTex[size_t(idx.vertex_index)] == idx.texcoord_index)
+            return first;
+        int* slot = &first;
+        if (first >= 0) {
+            const uint64_t key = (uint64_t(uint32_t(idx.vertex_index)) << 32) | uint32_t(idx.texcoord_index);
+            const auto it = otherPairs.find(key);
+            if (it != otherPairs.end())
+                return it->second;
+            slot = &otherPairs[key];
+        } else {
+            meshVertexTex[size_t(idx.vertex_index)] = idx.texcoord_index;
+        }
+        *slot = int(verts_.size());
+        verts_.push_back(p);
+        uvs_.push_back(t);
+        return *slot;
+    };
+    tris_.reserve(tris_.size() + attrib.vertices.size() / 3 * 2);
     for (const auto& sh : shapes) {
         size_t off = 0;
         for (size_t f = 0; f < sh.mesh.num_face_vertices.size(); ++f) {
@@ -466,8 +562,11 @@ void Scene::loadObj(const std::string& path)
                 }
             }
             const int mid = sh.mesh.material_ids.empty() ? -1 : sh.mesh.material_ids[f];
-            addTriangle(p[0], p[1], p[2], t[0], t[1], t[2],
-                        mid >= 0 && mid < int(matIds.size()) ? matIds[mid] : grey);
+            int v[3];
+            for (int k = 0; k < 3; ++k)
+                v[k] = vertexOf(sh.mesh.indices[off + k], p[k], t[k]);
+            tris_.emplace_back(v[0], v[1], v[2]);
+            triMaterial_.push_back(mid >= 0 && mid < int(matIds.size()) ? matIds[mid] : grey);
             off += nv;
         }
     }
@@ -515,6 +614,7 @@ void Scene::addMarker(const cv::Vec4d& m)
 
 Scene::Scene(const SceneSettings& s, const std::vector<BodyBox>& rigBody) : settings_(s)
 {
+    const auto t0 = std::chrono::steady_clock::now();
     textures_.setMaxPixels(s.maxImagePixels);
     if (s.name == "room")
         buildRoom(s);
@@ -532,7 +632,20 @@ Scene::Scene(const SceneSettings& s, const std::vector<BodyBox>& rigBody) : sett
         addRigBody(rigBody);
     if (tris_.empty())
         CV_Error(cv::Error::StsBadArg, "the scene is empty: scene 'empty' needs at least one --marker");
+    loadSeconds_ = secondsSince(t0);
+    const auto t1 = std::chrono::steady_clock::now();
     commit();
+    bvhSeconds_ = secondsSince(t1);
+}
+
+SceneStats Scene::stats() const
+{
+    SceneStats st;
+    st.loadSeconds = loadSeconds_;
+    st.bvhSeconds = bvhSeconds_;
+    st.embreeBytes = size_t(std::max(0LL, embreeMemory_.now.load()));
+    st.embreePeakBytes = size_t(std::max(0LL, embreeMemory_.peak.load()));
+    return st;
 }
 
 void Scene::addRigBody(const std::vector<BodyBox>& boxes)
@@ -571,15 +684,10 @@ void Scene::placeRigBody(const cv::Matx33d& R_rw, const cv::Vec3d& t_rw)
     if (bodyTriangles_ == 0)
         return;
     RTCGeometry geom = rtcGetGeometry(scene_, 0);
-    float* vb = static_cast<float*>(rtcGetGeometryBufferData(geom, RTC_BUFFER_TYPE_VERTEX, 0));
-    CV_Assert(vb);
     const cv::Matx33d R_wr = R_rw.t();
-    for (size_t i = 0; i < bodyVertices_.size(); ++i) {
-        const cv::Vec3f p(R_wr * (bodyVertices_[i] - t_rw));
-        verts_[bodyFirstVertex_ + i] = p;
-        for (int k = 0; k < 3; ++k)
-            vb[3 * (bodyFirstVertex_ + i) + k] = p[k];
-    }
+    for (size_t i = 0; i < bodyVertices_.size(); ++i) // the buffer Embree shares
+        verts_[bodyFirstVertex_ + i] = cv::Vec3f(R_wr * (bodyVertices_[i] - t_rw));
+    computeNormals(bodyFirstTriangle_);
     rtcUpdateGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0);
     rtcCommitGeometry(geom);
     rtcCommitScene(scene_);
@@ -590,25 +698,25 @@ void Scene::placeRigBody(const cv::Matx33d& R_rw, const cv::Vec3d& t_rw)
 
 void Scene::commit()
 {
+    computeNormals(0);
     device_ = rtcNewDevice(nullptr);
     if (!device_)
         CV_Error(cv::Error::StsError, cv::format("cannot create an Embree device (error %d)", rtcGetDeviceError(nullptr)));
     rtcSetDeviceErrorFunction(device_, embreeError, nullptr);
+    rtcSetDeviceMemoryMonitorFunction(device_, countEmbreeMemory, &embreeMemory_);
     scene_ = rtcNewScene(device_);
     rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
     RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                            3 * sizeof(float), verts_.size()));
-    unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                  3 * sizeof(unsigned), tris_.size()));
-    if (!vb || !ib)
-        CV_Error(cv::Error::StsNoMem, "Embree could not allocate the scene buffers");
-    for (size_t i = 0; i < verts_.size(); ++i)
-        for (int k = 0; k < 3; ++k)
-            vb[3 * i + k] = verts_[i][k];
-    for (size_t i = 0; i < tris_.size(); ++i)
-        for (int k = 0; k < 3; ++k)
-            ib[3 * i + k] = unsigned(tris_[i][k]);
+    // Embree reads the mesh's own arrays (no copies). It may read a vertex as 16 bytes: the vertex array keeps
+    // room for one more, and is not resized after this (placeRigBody moves vertices in place).
+    verts_.push_back(cv::Vec3f(0, 0, 0));
+    verts_.pop_back();
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, verts_.data(), 0, sizeof(cv::Vec3f),
+                               verts_.size());
+    rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, tris_.data(), 0, sizeof(cv::Vec3i),
+                               tris_.size());
+    if (rtcGetDeviceError(device_) != RTC_ERROR_NONE)
+        CV_Error(cv::Error::StsNoMem, "Embree could not take the scene buffers");
     rtcCommitGeometry(geom);
     rtcAttachGeometry(scene_, geom);
     rtcReleaseGeometry(geom);
@@ -630,23 +738,31 @@ cv::Vec2f Scene::uvAt(unsigned prim, float b1, float b2) const
     return (1 - b1 - b2) * uvs_[t[0]] + b1 * uvs_[t[1]] + b2 * uvs_[t[2]];
 }
 
-cv::Vec2f Scene::barycentricOf(unsigned prim, const cv::Vec3f& p) const
+cv::Matx23f Scene::uvGradient(unsigned prim) const
 {
+    // Barycentrics of p + dp: b + G^-1 (e1 . dp, e2 . dp), G the Gram matrix of the edges; uv moves by U db.
     const cv::Vec3i& t = tris_[prim];
-    const cv::Vec3f e1 = verts_[t[1]] - verts_[t[0]], e2 = verts_[t[2]] - verts_[t[0]], q = p - verts_[t[0]];
-    const float d00 = e1.dot(e1), d01 = e1.dot(e2), d11 = e2.dot(e2), d20 = q.dot(e1), d21 = q.dot(e2);
+    const cv::Vec3f e1 = verts_[t[1]] - verts_[t[0]], e2 = verts_[t[2]] - verts_[t[0]];
+    const float d00 = e1.dot(e1), d01 = e1.dot(e2), d11 = e2.dot(e2);
     const float den = d00 * d11 - d01 * d01;
     if (!(std::abs(den) > 0))
-        return cv::Vec2f(0, 0);
-    return cv::Vec2f((d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den);
+        return cv::Matx23f::zeros();
+    const cv::Matx22f Ginv(d11 / den, -d01 / den, -d01 / den, d00 / den);
+    const cv::Vec2f u1 = uvs_[t[1]] - uvs_[t[0]], u2 = uvs_[t[2]] - uvs_[t[0]];
+    const cv::Matx22f U(u1[0], u2[0], u1[1], u2[1]);
+    const cv::Matx23f E(e1[0], e1[1], e1[2], e2[0], e2[1], e2[2]);
+    return (U * Ginv) * E;
 }
 
-cv::Vec3f Scene::normal(unsigned prim) const
+void Scene::computeNormals(size_t first)
 {
-    const cv::Vec3i& t = tris_[prim];
-    const cv::Vec3f n = (verts_[t[1]] - verts_[t[0]]).cross(verts_[t[2]] - verts_[t[0]]);
-    const float l = static_cast<float>(cv::norm(n));
-    return l > 0 ? n / l : cv::Vec3f(0, 0, 1);
+    normals_.resize(tris_.size());
+    for (size_t i = first; i < tris_.size(); ++i) {
+        const cv::Vec3i& t = tris_[i];
+        const cv::Vec3f n = (verts_[t[1]] - verts_[t[0]]).cross(verts_[t[2]] - verts_[t[0]]);
+        const float l = static_cast<float>(cv::norm(n));
+        normals_[i] = l > 0 ? n / l : cv::Vec3f(0, 0, 1);
+    }
 }
 
 void Scene::checkCameraPosition(const cv::Vec3d& c, int frame) const

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -57,6 +58,19 @@ std::string textureCacheFor(const SceneSettings& settings);
 render/textures (compiled in). */
 std::string roomPhotoTextureDir();
 
+/** What building a scene cost (for the benchmark). */
+struct SceneStats {
+    double loadSeconds = 0;  //!< the mesh: a built-in scene's, or reading the OBJ, its materials and textures
+    double bvhSeconds = 0;   //!< Embree's build of the BVH (geometry buffers and rtcCommitScene)
+    size_t embreeBytes = 0;  //!< memory Embree holds after the build (its memory monitor)
+    size_t embreePeakBytes = 0; //!< the most Embree held during the build
+};
+
+/** Bytes held now and at most (Embree's memory monitor counts them). */
+struct MemoryCount {
+    std::atomic<long long> now{0}, peak{0};
+};
+
 class Scene {
 public:
     /** Builds a scene; throws cv::Exception on a missing file or texture, or an unknown name. With a rig body,
@@ -72,10 +86,11 @@ public:
     const Material& material(unsigned prim) const { return materials_[triMaterial_[prim]]; }
     /** Texture coordinates of a point with barycentrics (b1, b2) on triangle prim. */
     cv::Vec2f uvAt(unsigned prim, float b1, float b2) const;
-    /** Barycentrics of a world point projected onto the plane of triangle prim. */
-    cv::Vec2f barycentricOf(unsigned prim, const cv::Vec3f& p) const;
+    /** The gradient of the texture coordinates along the plane of triangle prim: uv(p + dp) = uv(p) + J dp for
+    dp in the plane (a zero J for a degenerate triangle). */
+    cv::Matx23f uvGradient(unsigned prim) const;
     /** Unit geometric normal of triangle prim (orientation as stored). */
-    cv::Vec3f normal(unsigned prim) const;
+    const cv::Vec3f& normal(unsigned prim) const { return normals_[prim]; }
 
     cv::Vec3f lightPosition() const { return light_; }
     /** True when the scene is a closed room the cameras must stay inside. */
@@ -84,6 +99,8 @@ public:
     cv::Vec3d boundsHi() const { return hi_; }
     const std::vector<Obstacle>& obstacles() const { return obstacles_; }
     size_t triangleCount() const { return tris_.size(); }
+    size_t vertexCount() const { return verts_.size(); }
+    SceneStats stats() const;
 
     /** Moves the rig body to a frame's pose, X_rig = R_rw X_world + t_rw, and rebuilds the BVH. Not thread-safe:
     no ray may be traced meanwhile. No effect without a rig body. */
@@ -110,6 +127,7 @@ private:
     void addMarker(const cv::Vec4d& m);
     void addRigBody(const std::vector<BodyBox>& boxes);
     void commit();
+    void computeNormals(size_t first);
 
     RTCDevice device_ = nullptr;
     RTCScene scene_ = nullptr;
@@ -120,12 +138,15 @@ private:
     std::vector<cv::Vec2f> uvs_;
     std::vector<cv::Vec3i> tris_;
     std::vector<int> triMaterial_;
+    std::vector<cv::Vec3f> normals_; //!< of the triangles, computed at the build
     std::vector<Obstacle> obstacles_;
     cv::Vec3f light_ = cv::Vec3f(0, -0.6f, 0);
     bool hasBounds_ = false;
     cv::Vec3d lo_, hi_;
     size_t bodyFirstTriangle_ = 0, bodyTriangles_ = 0, bodyFirstVertex_ = 0;
     std::vector<cv::Vec3d> bodyVertices_; //!< the rig body's vertices in the rig frame
+    double loadSeconds_ = 0, bvhSeconds_ = 0;
+    MemoryCount embreeMemory_;
 };
 
 } // namespace render

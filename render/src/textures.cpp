@@ -3,7 +3,6 @@
 #include "output.hpp"
 
 #include <OpenImageIO/imageio.h>
-#include <OpenImageIO/texture.h>
 
 #include <opencv2/imgproc.hpp>
 
@@ -145,26 +144,14 @@ std::vector<std::string> listTextureFiles(const std::string& dir)
     return files;
 }
 
-TextureLibrary::TextureLibrary(uint64_t maxPixels) : maxPixels_(maxPixels)
-{
-    // The process's shared TextureSystem: a private one (create(false)) leaked about 25 KB at every destroy
-    // (OpenImageIO 2.4; 5000 scenes in one process grew by 124 MB, and the scene-loader fuzzer ran out of memory).
-    // The attributes are the same for every scene; add() invalidates a file before it reads it, so that a scene
-    // sees its textures as they are now, as a private cache did.
-    ts_ = OIIO::TextureSystem::create(true);
-    ts_->attribute("automip", 1);
-    ts_->attribute("autotile", 64);
-    ts_->attribute("max_memory_MB", 1024.0f);
-}
+TextureLibrary::TextureLibrary(uint64_t maxPixels) : maxPixels_(maxPixels) {}
 
-TextureLibrary::~TextureLibrary()
+size_t TextureLibrary::bytes() const
 {
-    if (!ts_)
-        return;
-    // The shared cache drops this scene's tiles (up to max_memory_MB would stay otherwise, after the scene).
-    for (const std::string& f : files_)
-        ts_->invalidate(OIIO::ustring(f));
-    OIIO::TextureSystem::destroy(ts_);
+    size_t n = 0;
+    for (const auto& t : textures_)
+        n += t->bytes();
+    return n;
 }
 
 int TextureLibrary::add(const std::string& path)
@@ -175,27 +162,28 @@ int TextureLibrary::add(const std::string& path)
     // Before any pixel is decoded: the size its header claims (from the bytes, and as OpenImageIO reads the
     // header: ImageInput::open reads no pixels), a damaged OpenEXR header, a PNG or JPEG cut short.
     tools::checkImageBytes(path, tools::readFileBytes(path), maxPixels_, "--max-image-pixels");
-    {
-        auto in = OIIO::ImageInput::open(path);
-        if (!in)
-            CV_Error(cv::Error::StsBadArg, "cannot read texture " + path + ": " + OIIO::geterror());
-        const OIIO::ImageSpec& h = in->spec();
-        const uint64_t w = uint64_t(std::max(h.width, 0)), hh = uint64_t(std::max(h.height, 0)),
-                       d = uint64_t(std::max(h.depth, 1));
-        if (w == 0 || hh == 0)
-            CV_Error(cv::Error::StsBadArg, "cannot read texture " + path + ": its header claims no pixels");
-        if (double(w) * double(hh) * double(d) > double(maxPixels_))
-            CV_Error(cv::Error::StsBadArg,
-                     tools::tooLargeMessage(path, w, hh * d, maxPixels_, "--max-image-pixels"));
-    }
-    const OIIO::ustring name(path);
-    ts_->invalidate(name);
-    const OIIO::ImageSpec* spec = ts_->imagespec(name);
-    if (!spec)
-        CV_Error(cv::Error::StsBadArg, "cannot read texture " + path + ": " + ts_->geterror());
+    auto in = OIIO::ImageInput::open(path);
+    if (!in)
+        CV_Error(cv::Error::StsBadArg, "cannot read texture " + path + ": " + OIIO::geterror());
+    const OIIO::ImageSpec& h = in->spec();
+    const uint64_t w = uint64_t(std::max(h.width, 0)), hh = uint64_t(std::max(h.height, 0)),
+                   d = uint64_t(std::max(h.depth, 1));
+    if (w == 0 || hh == 0 || h.nchannels < 1)
+        CV_Error(cv::Error::StsBadArg, "cannot read texture " + path + ": its header claims no pixels");
+    if (double(w) * double(hh) * double(d) > double(maxPixels_))
+        CV_Error(cv::Error::StsBadArg, tools::tooLargeMessage(path, w, hh * d, maxPixels_, "--max-image-pixels"));
+    if (d > 1)
+        CV_Error(cv::Error::StsBadArg, "cannot use texture " + path + ": it is a volume (depth " +
+                                           std::to_string(d) + "), a texture is an image");
+    // 8-bit files keep 8-bit texels (a quarter of the memory); any other format is read as float.
+    const bool eightBit = h.format == OIIO::TypeDesc::UINT8;
+    const int nc = std::min(h.nchannels, 4);
+    cv::Mat pixels(int(hh), int(w), CV_MAKETYPE(eightBit ? CV_8U : CV_32F, nc));
+    if (!in->read_image(0, 0, 0, nc, eightBit ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT, pixels.data))
+        CV_Error(cv::Error::StsBadArg, "cannot read texture " + path + ": " + in->geterror());
+    in->close();
+    textures_.push_back(std::make_unique<MipTexture>(pixels));
     files_.push_back(path);
-    handles_.push_back(ts_->get_texture_handle(name));
-    channels_.push_back(spec->nchannels);
     return size() - 1;
 }
 
@@ -209,21 +197,6 @@ int TextureLibrary::addGenerated(const std::string& cacheDir, uint64_t seed, int
         writeImage8(path, generateTexture(seed, index)); // temp + rename: safe with concurrent renders
     }
     return add(path);
-}
-
-cv::Vec3f TextureLibrary::lookup(int id, float s, float t, float dsdx, float dtdx, float dsdy, float dtdy) const
-{
-    OIIO::TextureOpt opt;
-    opt.swrap = opt.twrap = OIIO::TextureOpt::WrapPeriodic;
-    float rgb[3] = {0, 0, 0};
-    auto* handle = static_cast<OIIO::TextureSystem::TextureHandle*>(handles_[id]);
-    const int nc = std::min(3, channels_[id]);
-    ts_->texture(handle, ts_->get_perthread_info(), opt, s, t, dsdx, dtdx, dsdy, dtdy, nc, rgb);
-    if (nc == 1)
-        rgb[1] = rgb[2] = rgb[0];
-    else if (nc == 2)
-        rgb[2] = 0;
-    return cv::Vec3f(rgb[0], rgb[1], rgb[2]);
 }
 
 } // namespace render

@@ -162,9 +162,9 @@ long residentKb()
 
 TEST(RenderAppearance, ScenesInOneProcessShareTexturesAndSeeThemFresh)
 {
-    // Many scenes in one process (Python's render(), the scene-loader fuzzer): a private OpenImageIO
-    // TextureSystem per scene leaked about 25 KB at its destruction (2000 scenes: +50 MB); the shared one does not.
-    // A texture rewritten between two scenes is read again, not served from the shared cache.
+    // Many scenes in one process (Python's render(), the scene-loader fuzzer): each scene's textures go with it
+    // (an OpenImageIO TextureSystem per scene once leaked about 25 KB at each destruction: 2000 scenes, +50 MB).
+    // A texture rewritten between two scenes is read again, not served from an earlier read.
     const fs::path dir = tempDir("scenes_in_one_process");
     auto writeScene = [&](const cv::Scalar& rgb) {
         cvomni::render::writeImage8((dir / "t.png").string(), cv::Mat(8, 8, CV_8UC3, rgb));
