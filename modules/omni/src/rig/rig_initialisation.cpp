@@ -228,18 +228,43 @@ bool motionOfRays(const std::vector<Vec3d>& r1, const std::vector<Vec3d>& r2, bo
     return true;
 }
 
-/** The inlier rays of pair k through the lenses l1, l2. */
+/** Radians per pixel of lens l at pixel u (ray m): the mean of the angles between m and the rays one pixel away,
+towards the centre and across the radius; 0 where neither has a ray. */
+double anglePerPixel(const OmniCamera& l, const Point2d& u, const Vec3d& m)
+{
+    Point2d d = u - l.center;
+    const double n = std::hypot(d.x, d.y);
+    d = n > 1e-9 ? d * (1.0 / n) : Point2d(1, 0);
+    double sum = 0;
+    int count = 0;
+    for (const Point2d& step : {d, Point2d(-d.y, d.x)}) {
+        Vec3d q;
+        if (l.pixelToRay(u - step, q)) {
+            sum += std::atan2(norm(m.cross(q)), m.dot(q));
+            ++count;
+        }
+    }
+    return count ? sum / count : 0;
+}
+
+/** The inlier rays of pair k through the lenses l1, l2; with perPixel2, the second view's radians per pixel at each
+(anglePerPixel). */
 void inlierRays(const RigPair& p, const Mat& inliers, const OmniCamera& l1, const OmniCamera& l2,
-                std::vector<Vec3d>& r1, std::vector<Vec3d>& r2)
+                std::vector<Vec3d>& r1, std::vector<Vec3d>& r2, std::vector<double>* perPixel2 = nullptr)
 {
     r1.clear();
     r2.clear();
+    if (perPixel2)
+        perPixel2->clear();
     for (int n = 0; n < p.points1.rows; ++n) {
         Vec3d m1, m2;
+        const Point2d u2(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1));
         if (inliers.at<uchar>(n) && l1.pixelToRay(Point2d(p.points1.at<double>(n, 0), p.points1.at<double>(n, 1)), m1) &&
-            l2.pixelToRay(Point2d(p.points2.at<double>(n, 0), p.points2.at<double>(n, 1)), m2)) {
+            l2.pixelToRay(u2, m2)) {
             r1.push_back(m1);
             r2.push_back(m2);
+            if (perPixel2)
+                perPixel2->push_back(anglePerPixel(l2, u2, m2));
         }
     }
 }
@@ -258,19 +283,23 @@ bool validLens(const OmniCamera& c)
 const double kConsensusTruncation = 3.0;
 
 /** How badly the lenses l1, l2 explain pair k: its motion again on its inlier rays (motionOfRays), then every
-inlier's angle from its epipolar plane (from R m1 without translation) in pixels of the first view field's mean angle
-per pixel, squared and truncated at kConsensusTruncation; an inlier without a ray counts at the truncation. */
+inlier's angle from its epipolar plane (from R m1 without translation) in pixels of the second view through l2 (the
+angle over l2's radians per pixel there), squared and truncated at kConsensusTruncation; an inlier without a ray
+counts at the truncation. In pixels of the candidate lens, not of one angle per pixel for the whole view field: a
+lens that crowds the rays near the axis shrinks every angle there, and must not explain the matches better for it
+(measured on the dual rig, 3 frames of a u-shape at 320 px: such a lens, b = -41, won for camera 0 and it ended 76
+degrees off). */
 double pairCost(const RigInput& in, int k, const RigPairEstimate& e, const OmniCamera& l1, const OmniCamera& l2)
 {
     std::vector<Vec3d> r1, r2;
-    inlierRays(in.pairs[k], e.inliers, l1, l2, r1, r2);
+    std::vector<double> perPixel2;
+    inlierRays(in.pairs[k], e.inliers, l1, l2, r1, r2, &perPixel2);
     const double cap = kConsensusTruncation * kConsensusTruncation;
     const double missing = (e.numInliers - static_cast<double>(r1.size())) * cap;
     Matx33d R;
     Vec3d t;
     if (!motionOfRays(r1, r2, e.translation, R, t))
         return e.numInliers * cap;
-    const double perPixel = 0.5 * in.cameras[in.pairs[k].camera1].fov * CV_PI / 180 / in.cameras[in.pairs[k].camera1].radius;
     double cost = missing;
     for (size_t i = 0; i < r1.size(); ++i) {
         const Vec3d Rm = R * r1[i];
@@ -281,7 +310,7 @@ double pairCost(const RigInput& in, int k, const RigPairEstimate& e, const OmniC
         } else {
             s = Rm.dot(r2[i]) > 0 ? norm(Rm.cross(r2[i])) : 1.0;
         }
-        const double px = std::asin(std::min(s, 1.0)) / perPixel;
+        const double px = perPixel2[i] > 0 ? std::asin(std::min(s, 1.0)) / perPixel2[i] : kConsensusTruncation;
         cost += std::min(px * px, cap);
     }
     return cost;

@@ -18,7 +18,8 @@ std::vector<RigPairEstimate> estimateRigPairs(const RigInput& in, const RigCalib
 with beta (the pairs of a rig's cameras at one instant have short baselines, and their lens trades its scale of theta
 against the depths of the points), beta that of one of the camera's valid pairs over time, or where it has none of its
 valid pairs with other cameras (of all valid pairs with shared), or their median: the one whose lens explains those
-pairs best (their motions again on their inlier rays through it, the epipolar errors truncated at 3 px). A pair's own
+pairs best (their motions again on their inlier rays through it, the epipolar errors in pixels of the candidate
+lens, truncated at 3 px). A pair's own
 lens can be tens of degrees off where its motion leaves the lens undetermined (a translation along the axis keeps
 every radial line). A camera without a valid pair keeps the equidistant lens of its view field. */
 std::vector<OmniCamera> initialLenses(const RigInput& in, const std::vector<RigPairEstimate>& est, bool shared);

@@ -124,9 +124,9 @@ Initialisation (the paper's method on every pair): findOmniEssential (the divisi
 eigenvalue problem) on every pair of at least minPairMatches matches, those of two cameras first brought into the first
 camera's view field (the second's scaled by the ratio of the radii about the centres). Every camera's lens is the
 paper's one-parameter lens (the view field's view angle) with the b, among its own pairs' over time (or, where it has
-none, its pairs' with other cameras; all pairs' with sharedLens) and their median, that explains those pairs best (a
-pair's own lens is far off where its motion leaves the lens undetermined, as a translation along the axis does). Every
-pair's motion is then estimated again through those lenses (findEssentialWithLens on its matches, the second view's
+none, its pairs' with other cameras; all pairs' with sharedLens) and their median, that explains those pairs best (by
+their epipolar errors in pixels of the candidate lens; a pair's own lens is far off where its motion leaves the lens
+undetermined, as a translation along the axis does). Every pair's motion is then estimated again through those lenses (findEssentialWithLens on its matches, the second view's
 carried into the first view's lens, at the pairs' median threshold); the extrinsic rotations are chained over a
 spanning tree of the camera pairs (the most matches first) and averaged over all of them, the frames' rotations
 likewise over the pairs over time, and the translations solve the linear epipolar constraints of the unit
