@@ -229,8 +229,9 @@ def test_frames_missing_for_one_camera(dual, omni_calibrate, tmp_path):
     assert lens[0] < 3.0 and rot[1] < 2.0, (lens, rot)
     # cam1's lens from its one pair over time (000000 to 000002, 0.2 m) and the two instants is not determined at
     # 320 px: measured from 5.5 to 48 degrees off as the renders and the initialisation change (a weakness of
-    # calibrateRig, issue 22). Off by more than a broken chain's bound, calib.json must not claim it: its ray-angle
-    # standard deviation is then unknown (null) or at least a tenth of the error.
+    # calibrateRig: docs/benchmarks.md, "How often a small rig fails"). Off by more than a broken chain's bound,
+    # calib.json must not claim it: its ray-angle standard deviation is then unknown (null) or at least a tenth of the
+    # error.
     std = calib["rig"][1]["lens_std"]["ray_angle_deg"]
     assert lens[1] < 45.0 or std is None or std > 0.1 * lens[1], (lens, std)
 
