@@ -5,6 +5,7 @@
 #include "opencv2/omni/motion_selection.hpp"
 #include "opencv2/omni/sequence.hpp"
 
+#include "../lens/division.hpp"
 #include "../lens_solvers.hpp"
 #include "../recover_omni_pose.hpp"
 
@@ -117,9 +118,14 @@ OmniCamera lensOfCamera(const OmniCamera& viewField, double alpha, double beta)
     c.params.clear();
     c.a = alpha / R;
     c.b = beta / (R * R);
-    const double theta = c.a * R / (1 + c.b * R * R);
-    c.fov = 2 * theta * 180 / CV_PI;
+    c.fov = 2 * lens::DivisionLens::theta(R, c.a, c.b) * 180 / CV_PI;
     return c;
+}
+
+OmniCamera oneParameterLens(const OmniCamera& viewField, double beta)
+{
+    const double R = viewField.radius / viewField.scale, thetaM = 0.5 * viewField.fov * CV_PI / 180;
+    return lensOfCamera(viewField, lens::DivisionLens::aOfViewAngle(beta / (R * R), R, thetaM) * R, beta);
 }
 
 std::vector<RigPairEstimate> estimateRigPairs(const RigInput& in, const RigCalibrationParams& params)
@@ -338,7 +344,7 @@ std::vector<OmniCamera> initialLenses(const RigInput& in, const std::vector<RigP
     std::vector<OmniCamera> lenses(C);
     for (int c = 0; c < C; ++c) {
         const OmniCamera& v = in.cameras[c];
-        lenses[c] = lensOfCamera(v, 0.5 * v.fov * CV_PI / 180, 0);
+        lenses[c] = oneParameterLens(v, 0);
         const std::vector<int>& ks = shared ? all : !own[c].empty() ? own[c] : cross[c];
         if (ks.empty())
             continue;
@@ -350,7 +356,7 @@ std::vector<OmniCamera> initialLenses(const RigInput& in, const std::vector<RigP
         auto costOf = [&](double beta, OmniCamera& lens) {
             std::vector<OmniCamera> cand(C);
             for (int d = 0; d < C; ++d)
-                cand[d] = lensOfCamera(in.cameras[d], (1 + beta) * 0.5 * in.cameras[d].fov * CV_PI / 180, beta);
+                cand[d] = oneParameterLens(in.cameras[d], beta);
             double cost = 0;
             for (int k : ks) {
                 const RigPair& p = in.pairs[k];

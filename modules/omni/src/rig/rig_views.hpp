@@ -53,6 +53,9 @@ struct RigPoses {
 /** The lens of a camera from dimensionless (alpha, beta): the division lens of its view field. */
 OmniCamera lensOfCamera(const OmniCamera& viewField, double alpha, double beta);
 
+/** The paper's one-parameter lens of the view field (its view angle at its radius, section 3) with beta = b R^2. */
+OmniCamera oneParameterLens(const OmniCamera& viewField, double beta);
+
 } // namespace detail
 } // namespace omni
 } // namespace cv
