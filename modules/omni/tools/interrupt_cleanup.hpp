@@ -3,13 +3,14 @@
 // or SIGHUP arrives, then lets the signal terminate the process as usual (exit status "killed by signal").
 //
 // The registry is a fixed table of slots written with atomics only, so that the handler is async-signal-safe
-// (it calls unlink, rmdir, signal and raise, nothing else). A file is created and registered inside a Deferral, so
+// (it calls unlink, rmdir, signal, pthread_sigmask and raise, nothing else). A file is created and registered inside a Deferral, so
 // that a signal between the two cannot leave it behind. Header-only, shared by omni_render and omni_calibrate.
 #ifndef CVOMNI_INTERRUPT_CLEANUP_HPP
 #define CVOMNI_INTERRUPT_CLEANUP_HPP
 
 #include <atomic>
 #include <csignal>
+#include <pthread.h>
 #include <cstring>
 #include <string>
 #include <unistd.h>
@@ -56,7 +57,12 @@ inline void cleanUpAndDie(int sig)
         if (t[i].state.load() == kFolder)
             ::rmdir(t[i].path);
     std::signal(sig, SIG_DFL);
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, sig);
+    pthread_sigmask(SIG_UNBLOCK, &set, nullptr); // from a thread that blocks it, raise would only leave it pending
     std::raise(sig);
+    ::_exit(128 + sig); // not reached unless the signal could not end the process
 }
 
 inline void handler(int sig)

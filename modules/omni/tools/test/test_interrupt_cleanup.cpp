@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -13,6 +14,7 @@
 #include <thread>
 
 #include <fcntl.h>
+#include <pthread.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -102,6 +104,36 @@ TEST(InterruptCleanup, SignalInAnotherThreadWaitsForTheDeferral)
         static TempGuard g(tmp.string());
     });
     ASSERT_TRUE(WIFSIGNALED(status)) << "child exit " << WEXITSTATUS(status);
+    EXPECT_FALSE(fs::exists(tmp));
+}
+
+TEST(InterruptCleanup, LastDeferralInAThreadThatBlocksTheSignalStillEndsTheProcess)
+{
+    TempDir d;
+    const fs::path tmp = d.path / ".e.tmp5.png";
+    const int status = inChild([&] {
+        std::atomic<int> stage{0};
+        std::thread b([&] {
+            sigset_t set;
+            sigemptyset(&set);
+            sigaddset(&set, SIGTERM);
+            pthread_sigmask(SIG_BLOCK, &set, nullptr);
+            Deferral section;
+            touch(tmp);
+            static TempGuard g(tmp.string());
+            stage = 1;
+            while (stage.load() != 2)
+                ::usleep(1000);
+        }); // leaving the section here, in the blocking thread, must end the process
+        while (stage.load() != 1)
+            ::usleep(1000);
+        ::kill(::getpid(), SIGTERM); // handled by this thread (b blocks it): deferred to b's section
+        stage = 2;
+        b.join();
+        ::_exit(6); // the process went on after the signal
+    });
+    ASSERT_TRUE(WIFSIGNALED(status)) << "child exit " << WEXITSTATUS(status);
+    EXPECT_EQ(WTERMSIG(status), SIGTERM);
     EXPECT_FALSE(fs::exists(tmp));
 }
 
