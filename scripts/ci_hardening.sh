@@ -7,8 +7,7 @@
 #     fuzz_*_regressions ctests from then on) and the script fails.
 # Environment: ASAN_BUILD (build-asan), FUZZ_BUILD (build-fuzz), FUZZ_SECONDS (25), FUZZ_SEED (1: the same
 #              mutations every CI run; set another to explore), JOBS (2),
-#              HARDENING_SKIP_ASAN=1 / HARDENING_SKIP_FUZZ=1 to run one half, HARDENING_ASAN_ALL=1 to run the
-#              statistical tests under ASan too (left out by default, see below).
+#              HARDENING_SKIP_ASAN=1 / HARDENING_SKIP_FUZZ=1 to run one half.
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$ROOT"
@@ -37,12 +36,7 @@ if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then
     || { cat "$ASAN_BUILD/configure.log"; exit 1; }
   cmake --build "$ASAN_BUILD" -j "$JOBS"
   echo "== ctest under ASan + UBSan"
-  # Every test but the statistical ones that repeat a whole calibration over many trials or frames (each over 30 s
-  # under ASan, together about a third of its ctest time): they run in the plain ctest, and their code is the code of
-  # the quick tests. HARDENING_ASAN_ALL=1 runs them too.
-  SLOW='^(BundleAdjustment\.(LensStandardDeviationsMatchItsErrors|LensStandardDeviationsOfPriorsAndHeldLens|TargetWithOutliersInTracks)|Sequence\.(FieldOfViewPriorThatTheImagesContradictIsDropped|FieldOfViewPriorPinsTheTurntableLens|BundleAdjustmentFromPairwiseEstimates)|Rig\.(DualBackToBackRimBand|FramesMissingForOneCamera|Ring4OverFramesMixedModels|DualStepsAlongTheAxes))$'
-  if [ "${HARDENING_ASAN_ALL:-0}" = 1 ]; then SLOW='^$'; fi
-  (cd "$ASAN_BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 1200 -E "$SLOW")
+  (cd "$ASAN_BUILD" && ctest --output-on-failure -j "$JOBS" --timeout 1200)
 fi
 
 if [ "${HARDENING_SKIP_FUZZ:-0}" != 1 ]; then
