@@ -285,7 +285,7 @@ bool validLens(const OmniCamera& c)
     }
 }
 
-//! Pixels: the epipolar errors of a lens's consensus (lensConsensusCost) are truncated here.
+//! Pixels: the epipolar errors of a lens's consensus (pairCost) are truncated here.
 const double kConsensusTruncation = 3.0;
 
 /** How badly the lenses l1, l2 explain pair k: its motion again on its inlier rays (motionOfRays), then every
@@ -353,33 +353,30 @@ std::vector<OmniCamera> initialLenses(const RigInput& in, const std::vector<RigP
         // pair with the candidate in units of its own radius). A pair's lens can be far off where its motion does not
         // determine it (a translation along the axis keeps every radial line: any radial lens fits it), so the median
         // of a few pairs is not enough.
-        auto costOf = [&](double beta, OmniCamera& lens) {
+        std::vector<double> betas;
+        for (int k : ks)
+            betas.push_back(est[k].beta);
+        betas.push_back(median(betas));
+        std::sort(betas.begin(), betas.end());
+        double best = std::numeric_limits<double>::infinity(); // the first of the least costs wins
+        for (double beta : betas) {
             std::vector<OmniCamera> cand(C);
             for (int d = 0; d < C; ++d)
                 cand[d] = oneParameterLens(in.cameras[d], beta);
             double cost = 0;
             for (int k : ks) {
                 const RigPair& p = in.pairs[k];
-                if (!validLens(cand[p.camera1]) || !validLens(cand[p.camera2]))
-                    return std::numeric_limits<double>::infinity();
+                if (!validLens(cand[p.camera1]) || !validLens(cand[p.camera2])) {
+                    cost = std::numeric_limits<double>::infinity();
+                    break;
+                }
                 cost += pairCost(in, k, est[k], cand[p.camera1], cand[p.camera2]);
             }
-            lens = cand[c];
-            return cost;
-        };
-        std::vector<double> betas;
-        for (int k : ks)
-            betas.push_back(est[k].beta);
-        betas.push_back(median(betas));
-        std::sort(betas.begin(), betas.end());
-        std::vector<double> costs;
-        for (double beta : betas) {
-            OmniCamera l;
-            costs.push_back(costOf(beta, l));
+            if (cost < best) {
+                best = cost;
+                lenses[c] = cand[c];
+            }
         }
-        const int i = static_cast<int>(std::min_element(costs.begin(), costs.end()) - costs.begin());
-        if (std::isfinite(costs[i]))
-            costOf(betas[i], lenses[c]);
     }
     return lenses;
 }
