@@ -1,6 +1,7 @@
 // Tests of the lock of an output folder (folder_lock.hpp): its file and format, a second writer refused with the
 // holder named, a stale lock (a dead process of this host) taken over, a live one of another host respected.
 #include "folder_lock.hpp"
+#include "temp_dir.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -17,14 +18,8 @@ using namespace cvomni::tools;
 
 namespace {
 
-struct TempDir {
-    fs::path path;
-    TempDir()
-    {
-        char tmpl[] = "/tmp/cvomni_lock_XXXXXX";
-        path = ::mkdtemp(tmpl);
-    }
-    ~TempDir() { fs::remove_all(path); }
+struct TempDir : cvomni::test::TempDir {
+    TempDir() : cvomni::test::TempDir("cvomni_lock_") {}
 };
 
 std::string readAll(const fs::path& p)

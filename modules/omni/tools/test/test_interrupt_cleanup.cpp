@@ -3,6 +3,7 @@
 // registration (inside a Deferral) waits for the registration, so the file is removed too; a folder is removed only
 // when empty; what was released stays.
 #include "interrupt_cleanup.hpp"
+#include "temp_dir.hpp"
 
 #include <gtest/gtest.h>
 
@@ -23,14 +24,8 @@ using namespace cvomni::interrupt;
 
 namespace {
 
-struct TempDir {
-    fs::path path;
-    TempDir()
-    {
-        char tmpl[] = "/tmp/cvomni_interrupt_XXXXXX";
-        path = ::mkdtemp(tmpl);
-    }
-    ~TempDir() { fs::remove_all(path); }
+struct TempDir : cvomni::test::TempDir {
+    TempDir() : cvomni::test::TempDir("cvomni_interrupt_") {}
 };
 
 /** Runs body in a forked child with the handlers installed; returns the child's wait status. */

@@ -1,6 +1,7 @@
 // Tests of the one output writer (safe_output.hpp): what it refuses to replace, the temporary it creates (an
 // unpredictable name, never through a symbolic link, mode 0644 under the umask), and what it leaves on failure.
 #include "safe_output.hpp"
+#include "temp_dir.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -22,14 +23,8 @@ using namespace cvomni::tools;
 
 namespace {
 
-struct TempDir {
-    fs::path path;
-    TempDir()
-    {
-        char tmpl[] = "/tmp/cvomni_safe_output_XXXXXX";
-        path = ::mkdtemp(tmpl);
-    }
-    ~TempDir() { fs::remove_all(path); }
+struct TempDir : cvomni::test::TempDir {
+    TempDir() : cvomni::test::TempDir("cvomni_safe_output_") {}
 };
 
 std::string readAll(const fs::path& p)
