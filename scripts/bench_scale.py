@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Scale of cvomni: time and peak memory of findOmniEssential on 12 500 .. 100 000 correspondences and
 of detectViewField / undistortImage on 1024 .. 4096 px images. Each measurement runs in a fresh Python process,
-which reports its own CPU time, wall time, resident memory before the call and peak resident memory (ru_maxrss,
-reset to the current RSS just before the call) after it, so the figures do not mix.
+which reports its own CPU time, wall time, resident memory before the call and peak resident memory after it
+(VmRSS and VmHWM of /proc/self/status, the peak reset to the current RSS just before the call), so the figures do
+not mix. Not ru_maxrss: a child starts with its parent's peak there (execve keeps the old memory's peak), so a
+measurement run from a big process reported that process's memory.
 
     PYTHONPATH=build/python .venv/bin/python scripts/bench_scale.py [--quick] [--json out.json]
 
@@ -22,9 +24,17 @@ CHILD = textwrap.dedent(r"""
     import numpy as np
     import cvomni
     kind, size = sys.argv[1], int(sys.argv[2])
-    def usage():
+    def status_mb(key):
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith(key + ":"):
+                    return int(line.split()[1]) / 1024.0
+        raise RuntimeError(f"no {key} in /proc/self/status")
+    def cpu():
         r = resource.getrusage(resource.RUSAGE_SELF)
-        return r.ru_utime + r.ru_stime, r.ru_maxrss / 1024.0
+        return r.ru_utime + r.ru_stime
+    def usage():
+        return cpu(), status_mb("VmHWM")
     def start():
         # The peak so far is the setup's (the test image, its temporaries): reset it to the current RSS (Linux
         # >= 4.0), so that the peak after the call minus the RSS before it is what the call itself added.
@@ -32,8 +42,8 @@ CHILD = textwrap.dedent(r"""
             with open("/proc/self/clear_refs", "w") as f:
                 f.write("5")
         except OSError:
-            pass  # then "RSS added" is a lower bound
-        return usage()
+            pass  # then the peak is the process's whole life's, and "RSS added" an upper bound
+        return cpu(), status_mb("VmRSS")
     if kind == "essential":
         # the correspondences come from the parent (an .npz), so that the peak memory is the estimator's
         d = np.load(sys.argv[3])

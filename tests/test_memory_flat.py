@@ -10,6 +10,7 @@ bundle-adjustment data make 0.28 MB per frame (measured 311.0 -> 312.9 MB). The 
 import os
 import shutil
 import subprocess
+import sys
 
 import pytest
 
@@ -18,14 +19,25 @@ from conftest import render
 SIZE, FRAMES, FEW = 1024, 10, 3
 
 
+# Runs the command given after it and prints its peak resident memory (kB). A process starts with the peak of the
+# memory it was executed from (execve keeps the old memory's peak in ru_maxrss), so the command is started from
+# this small process rather than from the test's, which may be far bigger than the command measured.
+LAUNCHER = """
+import os, subprocess, sys
+proc = subprocess.Popen(sys.argv[1:], stdout=subprocess.DEVNULL)
+_, status, usage = os.wait4(proc.pid, 0)
+print(os.waitstatus_to_exitcode(status), usage.ru_maxrss)
+"""
+
+
 def peak_rss_bytes(cmd):
-    """Runs cmd; returns its peak resident set size in bytes (wait4's rusage of that one child)."""
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    stderr = proc.stderr.read().decode()
-    _, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    assert proc.returncode == 0, f"{cmd[0]} failed (exit {proc.returncode}):\n{stderr}"
-    return usage.ru_maxrss * 1024  # kilobytes on Linux
+    """Runs cmd; returns its peak resident set size in bytes."""
+    proc = subprocess.run([sys.executable, "-c", LAUNCHER, *map(str, cmd)], stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE, text=True)
+    assert proc.returncode == 0, f"the launcher failed:\n{proc.stderr}"
+    code, kb = map(int, proc.stdout.split())
+    assert code == 0, f"{cmd[0]} failed (exit {code}):\n{proc.stderr}"
+    return kb * 1024  # kilobytes on Linux
 
 
 @pytest.fixture(scope="module")
