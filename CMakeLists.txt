@@ -109,9 +109,9 @@ if(SKBUILD)
 endif()
 
 # Under the sanitizers, the sources that include CLI11 (the tools' command lines) compile at -O0: UBSan's checks
-# make GCC's optimiser several times slower on CLI11's templates, and no test spends its time there. Everything
+# make the optimiser several times slower on CLI11's templates, and no test spends its time there. Everything
 # else keeps the build type's -O1 (the tests' own sources too: at -O0 some run twice as long).
-if(CVOMNI_SANITIZE)
+if(CVOMNI_SANITIZE OR CVOMNI_FUZZ)
   foreach(t omni_calibrate omni_convert omni_render cvomni_tools test_cli_parse)
     if(TARGET ${t})
       target_compile_options(${t} PRIVATE -O0)

@@ -140,6 +140,19 @@ def test_an_image_claiming_100000_squared_is_refused_before_decoding(omni_calibr
     assert not (tmp_path / "calib.json").exists()
 
 
+@pytest.mark.parametrize("given", [False, True])
+def test_a_mask_claiming_100000_squared_is_refused_before_decoding(omni_calibrate, small, tmp_path, given):
+    # the folder's mask.png, and a mask given by --mask, are read through the same checks as the images
+    images = copy_images(small, tmp_path / "images")
+    mask = tmp_path / "mask.png" if given else images / "mask.png"
+    lying_png(mask, 100000, 100000)
+    proc = calibrate(omni_calibrate, images, tmp_path / "calib.json", *(["--mask", mask] if given else []))
+    assert proc.returncode == 1
+    assert f"'{mask}' claims 100000 x 100000 pixels" in proc.stderr, proc.stderr
+    assert "CV_IO_MAX_IMAGE_PIXELS" not in proc.stderr
+    assert not (tmp_path / "calib.json").exists()
+
+
 def test_max_image_pixels_is_the_users_limit(omni_calibrate, small, tmp_path):
     proc = calibrate(omni_calibrate, small, tmp_path / "calib.json", "--max-image-pixels", 256 * 256 - 1)
     assert proc.returncode == 1

@@ -36,6 +36,8 @@ from pathlib import Path
 import numpy as np
 
 from . import _cvomni
+from .folder_lock import FolderLock
+from .tasks import atomic_write_bytes, check_output_target
 
 __all__ = [
     "CalibrationError",
@@ -108,17 +110,6 @@ def _printer(quiet: bool, timeout: float | None):
     return report
 
 
-def _write_atomically(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _write_undistorted(result, folder: Path) -> None:
     """omni_calibrate --undistort's views of every frame: a perspective view of 100 degrees along the axis (the
     short side square) and the whole sphere (2:1), PNG (EXR for float images)."""
@@ -146,7 +137,7 @@ def _write_undistorted(result, folder: Path) -> None:
             ok, data = cv2.imencode(ext, out)
             if not ok:
                 raise CalibrationError(f"cannot encode the {kind} view of '{frame.path}'")
-            _write_atomically(folder / f"{Path(frame.path).stem}_{kind}{ext}", data.tobytes())
+            atomic_write_bytes(folder / f"{Path(frame.path).stem}_{kind}{ext}", data.tobytes(), "undistort")
 
 
 def calibrate_folder(images: str | os.PathLike, fov: float, out: str | os.PathLike, *, undistort=None,
@@ -164,10 +155,13 @@ def calibrate_folder(images: str | os.PathLike, fov: float, out: str | os.PathLi
     which needs cv2). quiet=False prints omni_calibrate's progress on stderr. build is not used (the calibration runs
     in this process); timeout (seconds) raises TimeoutError at the first progress report after it. Raises
     CalibrationError (a RuntimeError and a ValueError) with the library's message when the calibration fails; then
-    nothing is written."""
+    nothing is written. ``out`` and the undistorted views replace regular files only (ValueError for a device, a FIFO,
+    a folder or a dangling link), and the undistort folder is locked while it is written (FolderLockedError when
+    another run holds it)."""
     if (center is None) != (radius is None):
         raise ValueError("center and radius go together (the view field given instead of detected)")
     view_field = {} if center is None else {"center": (float(center[0]), float(center[1])), "radius": float(radius)}
+    check_output_target(out, "out")  # before the work, as omni_calibrate checks --out
     try:
         result = _cvomni.calibrateImages(
             os.fspath(images), float(fov), fovSigma=float(fov_sigma), fovCheck=float(fov_check),
@@ -178,9 +172,11 @@ def calibrate_folder(images: str | os.PathLike, fov: float, out: str | os.PathLi
     except ValueError as e:
         raise CalibrationError(str(e)) from e
     if undistort is not None:
-        _write_undistorted(result, Path(undistort))
+        # the folder's lock, as omni_calibrate --undistort takes it: a second writer is refused
+        with FolderLock(undistort, tool="calibrate_folder"):
+            _write_undistorted(result, Path(undistort))
     text = result.json()
-    _write_atomically(Path(out), text.encode("utf-8"))
+    atomic_write_bytes(out, text.encode("utf-8"), "out")
     return json.loads(text)
 
 

@@ -21,6 +21,7 @@ import json
 import math
 import os
 import shutil
+import stat
 import sys
 import tempfile
 import time
@@ -85,10 +86,31 @@ def _fsync_dir(folder: Path) -> None:
         os.close(fd)
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Writes ``data`` to ``path`` completely or not at all: a temporary file in the same folder, fsync, then
-    os.replace (and an fsync of the folder)."""
+def check_output_target(path: str | os.PathLike, what: str = "output") -> None:
+    """Raises ValueError when ``path`` exists and is not a regular file once symbolic links are followed (a device,
+    a FIFO, a socket, a folder, a dangling link): the writers replace nothing else (the rule of the C++ tools'
+    writer, modules/omni/tools/safe_output.hpp)."""
     path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        if os.path.islink(path):
+            raise ValueError(f"{what} '{path}' is a symbolic link to nothing: only a regular file is replaced") from None
+        return
+    if not stat.S_ISREG(st.st_mode):
+        kind = ("a folder" if stat.S_ISDIR(st.st_mode) else "a character device" if stat.S_ISCHR(st.st_mode) else
+                "a block device" if stat.S_ISBLK(st.st_mode) else "a FIFO" if stat.S_ISFIFO(st.st_mode) else
+                "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        raise ValueError(f"{what} '{path}' exists and is {kind}: only a regular file is replaced")
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, what: str = "output") -> Path:
+    """Writes ``data`` to ``path`` completely or not at all: a temporary file in the same folder (an unpredictable
+    name, created exclusively), fsync, then os.replace (and an fsync of the folder). A target that exists and is not
+    a regular file is refused (check_output_target, before the write and again before the rename); ``what`` names
+    the output in that message."""
+    path = Path(path)
+    check_output_target(path, what)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -96,6 +118,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+        check_output_target(path, what)  # it may have been replaced while the file was written
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

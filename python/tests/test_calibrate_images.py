@@ -3,6 +3,7 @@ world of random blocks, rendered with numpy from the division model written out 
 an empty folder, an unreadable file, images of different sizes, options out of range."""
 
 import json
+import os
 import math
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 
 import cvomni
 from cvomni.calibrate import CalibrationError, calibrate_folder
+from cvomni.folder_lock import FolderLock, FolderLockedError
 from test_images import a_for, block_scene, lens_rays, render_fisheye, rot_x, rot_y
 
 cv2 = pytest.importorskip("cv2")
@@ -78,6 +80,22 @@ def test_the_lens_and_the_rotations_of_a_synthetic_sequence(sequence, tmp_path):
         equi = cv2.imread(str(tmp_path / "views" / f"{k:06d}_equirect.png"))
         assert persp.shape == (400, 400, 3) and equi.shape == (400, 800, 3)
         assert persp.mean() > 50 and 0.3 < (equi.max(axis=2) > 0).mean() < 0.7  # 190 of 360 degrees of longitude
+
+
+def test_calibrate_folder_replaces_no_device_and_respects_the_lock(sequence, tmp_path):
+    # --out and the undistorted views go through the one Python writer: a FIFO is refused before any work, and the
+    # undistort folder held by a live run (this process's lock) is refused too; nothing is written then
+    fifo = tmp_path / "calib.json"
+    os.mkfifo(fifo)
+    with pytest.raises(ValueError, match="out '.*calib.json' exists and is a FIFO"):
+        calibrate_folder(sequence, FOV, fifo, seed=0)
+    assert fifo.is_fifo()
+    views = tmp_path / "views"
+    with FolderLock(views, tool="holder"):
+        with pytest.raises(FolderLockedError, match="in use by another run"):
+            calibrate_folder(sequence, FOV, tmp_path / "out.json", seed=0, undistort=views)
+        assert sorted(p.name for p in views.iterdir()) == [".cvomni.lock"]
+    assert not (tmp_path / "out.json").exists()
 
 
 def test_a_given_view_field_and_keyframes(sequence):

@@ -6,6 +6,7 @@ retried, atomic outputs, the output-folder lock, the Slurm job script and bad fl
 import csv
 import math
 import os
+import stat
 import socket
 import subprocess
 import sys
@@ -240,6 +241,28 @@ def test_atomic_write_leaves_the_old_file_or_the_new_one(tmp_path, monkeypatch):
     assert p.read_text() == "old\n" and sorted(x.name for x in tmp_path.iterdir()) == ["r.json"]
     tasks.atomic_write_text(p, "new\n")
     assert p.read_text() == "new\n" and sorted(x.name for x in tmp_path.iterdir()) == ["r.json"]
+
+
+def test_atomic_write_replaces_only_a_regular_file(tmp_path):
+    # a FIFO, a folder, a link to a FIFO and a dangling link stay what they are; a link to a regular file is followed
+    # by the check (the file it names is regular) and replaced by the new file, as os.replace does
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    (tmp_path / "folder").mkdir()
+    (tmp_path / "to_fifo").symlink_to(fifo)
+    (tmp_path / "dangling").symlink_to(tmp_path / "nothing")
+    for name, kind in (("fifo", "a FIFO"), ("folder", "a folder"), ("to_fifo", "a FIFO"),
+                       ("dangling", "a symbolic link to nothing")):
+        with pytest.raises(ValueError, match=f"'{tmp_path / name}' (exists and )?is {kind}"):
+            tasks.atomic_write_text(tmp_path / name, "x\n")
+    assert fifo.is_fifo() and (tmp_path / "folder").is_dir() and (tmp_path / "to_fifo").is_symlink()
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["dangling", "fifo", "folder", "to_fifo"]  # no temporaries
+    if os.geteuid() == 0:  # a character device (as root only): /dev/null's numbers
+        dev = tmp_path / "null"
+        os.mknod(dev, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+        with pytest.raises(ValueError, match="is a character device"):
+            tasks.atomic_write_text(dev, "x\n")
+        assert stat.S_ISCHR(os.lstat(dev).st_mode)
 
 
 def test_atomic_folder_appears_complete_or_not_at_all(tmp_path):

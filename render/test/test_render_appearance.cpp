@@ -191,8 +191,12 @@ TEST(RenderAppearance, ScenesInOneProcessShareTexturesAndSeeThemFresh)
         EXPECT_LT(colourOf(green)[0], 0.1f);
         EXPECT_GT(colourOf(green)[1], 0.9f);
     }
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) // GCC
     GTEST_SKIP() << "AddressSanitizer keeps freed memory in quarantine: resident memory says nothing here";
+#elif defined(__has_feature) // clang
+#if __has_feature(address_sanitizer)
+    GTEST_SKIP() << "AddressSanitizer keeps freed memory in quarantine: resident memory says nothing here";
+#endif
 #endif
     for (int i = 0; i < 200; ++i) // the first scenes fill OpenImageIO's and the allocator's pools
         cvomni::render::Scene warm(s);

@@ -127,7 +127,7 @@ int main(int argc, char** argv)
             ro.threshold = thrRef;
             ro.seed = run;
             const double ms = timeMs([&] {
-                E = od::findEssentialKnownLens(v.x1, v.x2, truth, cv::omni::RANSAC, ro, false, mask, nullptr);
+                E = od::findEssentialKnownLens(v.x1, v.x2, truth, cv::omni::OMNI_RANSAC, ro, false, mask, nullptr);
             }, oracle.cpu);
             oracle.ms.push_back(ms);
             poseError(E, truth, mask, oracle);

@@ -318,12 +318,14 @@ double fovProfileDrop(const State& s, const Observations& obs, const std::vector
 kJackknifeGroups) groups (frame f in group f mod G), the fit without the prior (noPrior) again from `free` without each
 group's observations, and sqrt((G - 1) / G sum_g (fov_g - mean)^2). It assumes the frames exchangeable, not the
 pixel errors independent: it sees what the frames disagree on (a weakly determined lens, errors shared within a frame).
-The gauge of a group that holds refFrame is the first other frame with observations, its scale left free. -1 with
-fewer than 4 frames or when fewer than 3 groups fit. */
+The gauge of a group that holds refFrame is the first other frame with observations, its scale left free. `groups`
+receives the number of groups that fitted (the estimate's degrees of freedom are one fewer). -1 with fewer than 4
+frames or when fewer than 3 groups fit. */
 double fovJackknifeStdDev(const State& free, const Observations& obs, const std::vector<uchar>& use,
                           const OmniCamera& camera, const Matx22d& Ainv, const BundleAdjustmentParams& noPrior, int loss,
-                          int refFrame, int scaleFrame, int& iterations)
+                          int refFrame, int scaleFrame, int& iterations, int& groups)
 {
+    groups = 0;
     const int numFrames = static_cast<int>(free.rot.size());
     if (numFrames < 4)
         return -1;
@@ -364,6 +366,7 @@ double fovJackknifeStdDev(const State& free, const Observations& obs, const std:
     const int n = static_cast<int>(fovs.size());
     if (n < 3)
         return -1;
+    groups = n;
     double mean = 0, ss = 0;
     for (double f : fovs)
         mean += f / n;
@@ -628,12 +631,13 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
                 // Before the prior is dropped: how much the frames disagree on the data's view angle (the jackknife),
                 // which sees a lens the motion leaves weakly determined where the curvature and the profile, both
                 // resting on independent pixel errors, do not.
+                int groups = 0;
                 const double sd = fovJackknifeStdDev(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame,
-                                                     scaleFrame, out.iterations);
+                                                     scaleFrame, out.iterations, groups);
                 if (sd >= 0) {
                     out.fovJackknifeStdDev = sd;
-                    out.fovPriorConflict = std::min(
-                        out.fovPriorConflict, std::abs(delta) / std::hypot(sd, params.fovPriorSigma));
+                    out.fovPriorConflict = std::min(out.fovPriorConflict, detail::fovPriorConflictJackknife(
+                                                        delta, sd, params.fovPriorSigma, groups));
                 }
             }
             if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {

@@ -88,10 +88,13 @@ bool modelRayToPixel(lens::ModelId id, const double* p, const lens::LensFrame<do
 {
     if (!(std::isfinite(ray[0]) && std::isfinite(ray[1]) && std::isfinite(ray[2])))
         return false;
-    const double n = norm(ray);
-    if (!(n > 0 && std::isfinite(n)))
+    // By the largest component first: the norm of a ray with a component near 1e308 overflows.
+    const double m = std::max({std::abs(ray[0]), std::abs(ray[1]), std::abs(ray[2])});
+    if (!(m > 0))
         return false;
-    const double r[3] = {ray[0] / n, ray[1] / n, ray[2] / n};
+    const Vec3d s = ray / m;
+    const double n = norm(s);
+    const double r[3] = {s[0] / n, s[1] / n, s[2] / n};
     double u, v;
     const bool ok = lens::visitModel(id, [&](auto m) { return decltype(m)::project(p, f, r, u, v); });
     if (!ok || !(std::isfinite(u) && std::isfinite(v)))
@@ -419,23 +422,13 @@ bool OmniCamera::pixelToRay(const Point2d& pixel, Vec3d& ray) const
 
 bool OmniCamera::rayToPixel(const Vec3d& ray, Point2d& pixel) const
 {
-    if (!isPaperModel(model)) {
-        lens::ModelId id;
+    lens::ModelId id = lens::ModelId::Division;
+    if (!isPaperModel(model))
         return lens::modelIdOf(model, id) && modelRayToPixel(id, params.data(), frameOf(*this), ray, pixel);
-    }
-    const double xy = std::hypot(ray[0], ray[1]);
-    if (!(std::isfinite(xy) && std::isfinite(ray[2])) || (xy == 0.0 && ray[2] == 0.0))
-        return false;
-    const double th = std::atan2(xy, ray[2]);
-    const double rho = radiusOf(th);
-    if (rho < 0)
-        return false;
-    Point2d x(0, 0);
-    if (xy > 0)
-        x = Point2d(rho * (ray[0] / xy), rho * (ray[1] / xy)); // the direction first: rho * 1e308 overflowed
-    const Matx22d inv = affine.inv();
-    pixel = center + Point2d(inv(0, 0) * x.x + inv(0, 1) * x.y, inv(1, 0) * x.x + inv(1, 1) * x.y);
-    return true;
+    // The paper's lens is lens::DivisionLens with (a, b) (b = 0 for the equidistant one): its projection, the one
+    // the bundle adjustments use.
+    const double ab[2] = {a, b};
+    return modelRayToPixel(id, ab, frameOf(*this), ray, pixel);
 }
 
 void OmniCamera::pixelsToRays(InputArray points, OutputArray rays, OutputArray mask) const

@@ -959,9 +959,9 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
 Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,
                            const RobustOptions& options, bool finalRefinement, OutputArray mask, RobustStats* stats)
 {
-    if (method != RANSAC && method != LEAST_SQUARES)
-        CV_Error(Error::StsBadFlag, format("method must be RANSAC (%d) or LEAST_SQUARES (%d) (got %d)", RANSAC,
-                                           LEAST_SQUARES, method));
+    if (method != OMNI_RANSAC && method != OMNI_LEAST_SQUARES)
+        CV_Error(Error::StsBadFlag, format("method must be OMNI_RANSAC (%d) or OMNI_LEAST_SQUARES (%d) (got %d)",
+                                           OMNI_RANSAC, OMNI_LEAST_SQUARES, method));
     const double threshold = options.threshold;
     if (!(threshold > 0))
         CV_Error(Error::StsOutOfRange, format("the known-lens estimate needs a positive threshold (got %g)", threshold));
@@ -985,22 +985,22 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
     lo.fixLens = true;
     KnownLensEstimator est(c, camera.a, camera.b, options.localOptimization ? &lo : nullptr);
     RobustOptions ro = options;
-    ro.method = RANSAC;
+    ro.method = OMNI_RANSAC;
     KnownLensEstimator::Model m;
     std::vector<uchar> inl;
-    const bool found = method == LEAST_SQUARES ? est.fitAll(m) : robustEstimate(est, ro, m, inl, stats);
+    const bool found = method == OMNI_LEAST_SQUARES ? est.fitAll(m) : robustEstimate(est, ro, m, inl, stats);
     if (!found) {
         writeMask(mask, std::vector<uchar>(), canon);
         return Mat();
     }
-    if (method == LEAST_SQUARES)
+    if (method == OMNI_LEAST_SQUARES)
         inlierMask(est, m, threshold * threshold, inl);
     LensEssential le;
     le.a = camera.a;
     le.b = camera.b;
     le.E = m.E;
     LensPose lp;
-    if (finalRefinement && method == RANSAC && lensPoseOf(c, le, inl, lp)) {
+    if (finalRefinement && method == OMNI_RANSAC && lensPoseOf(c, le, inl, lp)) {
         // The pose on all the inliers, selected again (with cheirality) as findOmniEssential's final refinement.
         RefineOptions fin = lo;
         fin.maxIters = 30;

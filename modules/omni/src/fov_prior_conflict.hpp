@@ -9,6 +9,8 @@
 #include <cmath>
 #include <limits>
 
+#include <opencv2/core/cvdef.h>
+
 namespace cv {
 namespace omni {
 namespace detail {
@@ -64,6 +66,73 @@ inline double fovPriorConflictProfile(double profileDrop, double delta, double s
     if (dataSigma)
         *dataSigma = std::sqrt(data2);
     return std::abs(delta) / std::sqrt(data2 + sigmaP * sigmaP);
+}
+
+/** P(|T| > t) for Student's t with nu >= 1 degrees of freedom (an integer; Abramowitz and Stegun 26.7.3 and 26.7.4,
+with theta = atan(t / sqrt(nu))). */
+inline double studentTwoSidedTail(double t, int nu)
+{
+    t = std::abs(t);
+    if (std::isnan(t) || nu < 1)
+        return std::numeric_limits<double>::quiet_NaN();
+    const double th = std::atan(t / std::sqrt(static_cast<double>(nu)));
+    const double c2 = std::cos(th) * std::cos(th), s = std::sin(th);
+    double inside; // P(|T| <= t)
+    if (nu % 2 == 1) {
+        // (2 / pi) (theta + sin theta (cos theta + 2/3 cos^3 theta + ... + 2 4 ... (nu - 3) / (1 3 ... (nu - 2)) cos^(nu - 2) theta))
+        double term = std::cos(th), sum = nu >= 3 ? term : 0.0;
+        for (int j = 3; j <= nu - 2; j += 2) {
+            term *= c2 * (j - 1) / j;
+            sum += term;
+        }
+        inside = 2.0 / CV_PI * (th + s * sum);
+    } else {
+        // sin theta (1 + 1/2 cos^2 theta + ... + 1 3 ... (nu - 3) / (2 4 ... (nu - 2)) cos^(nu - 2) theta)
+        double term = 1.0, sum = 1.0;
+        for (int j = 2; j <= nu - 2; j += 2) {
+            term *= c2 * (j - 1) / j;
+            sum += term;
+        }
+        inside = s * sum;
+    }
+    return std::min(1.0, std::max(0.0, 1.0 - inside));
+}
+
+/** The standard normal deviate z >= 0 of the two-sided tail p: P(|Z| > z) = erfc(z / sqrt(2)) = p (bisection;
+p in (0, 1], 0 gives infinity). */
+inline double normalDeviateOfTwoSidedTail(double p)
+{
+    if (!(p > 0))
+        return std::numeric_limits<double>::infinity();
+    if (p >= 1)
+        return 0.0;
+    double lo = 0, hi = 40;
+    for (int i = 0; i < 200 && hi - lo > 1e-12; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (std::erfc(mid / std::sqrt(2.0)) > p ? lo : hi) = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+/** The conflict from the frames (the delete-a-group jackknife, BundleAdjustmentResult::fovJackknifeStdDev), in the
+same standard deviations as fovPriorConflict. delta as there; jackSigma the jackknife's standard deviation of the
+data's view angle from `groups` fits (>= 2). That standard deviation is itself an estimate of groups - 1 degrees of
+freedom, so t = |delta| / sqrt(jackSigma^2 + sigmaP^2) is not normal: as in Welch's t test it is read as Student's
+t with the Welch-Satterthwaite degrees of freedom nu = (jackSigma^2 + sigmaP^2)^2 / (jackSigma^4 / (groups - 1))
+(the prior's variance known; rounded down), and returned as the normal deviate of the same two-sided tail. With 5
+frames and sigmaP = 1 a t of 3.2 (jackSigma 1.5) then reads as 2.5, where a normal 3.2 would happen by chance 0.14 %
+of the time.
+Returns 0 when the inputs say nothing (delta or jackSigma not finite, fewer than 2 groups). */
+inline double fovPriorConflictJackknife(double delta, double jackSigma, double sigmaP, int groups)
+{
+    if (!std::isfinite(delta) || !std::isfinite(jackSigma) || jackSigma < 0 || !(sigmaP > 0) || groups < 2)
+        return 0.0;
+    const double v = jackSigma * jackSigma + sigmaP * sigmaP;
+    const double t = std::abs(delta) / std::sqrt(v);
+    const double nu = v * v * (groups - 1) / std::pow(jackSigma, 4); // infinite for jackSigma 0
+    if (!(nu < 1e4))                                                 // as good as normal
+        return t;
+    return normalDeviateOfTwoSidedTail(studentTwoSidedTail(t, static_cast<int>(std::floor(nu))));
 }
 
 } // namespace detail

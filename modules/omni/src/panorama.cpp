@@ -103,7 +103,7 @@ Mat edgeDistance(const Mat& usable)
 for d_p is R_cr R' d_p, so the view's rotation fisheye -> panorama is R R_cr'). */
 void cameraMaps(const OmniCamera& camera, const Matx33d& R, const Matx33d& R_cr, Size size, Mat& map1, Mat& map2)
 {
-    initUndistortMap(camera, EQUIRECTANGULAR, size, map1, map2, Mat(R * R_cr.t()), 360.0);
+    initUndistortMap(camera, UNDISTORT_EQUIRECTANGULAR, size, map1, map2, Mat(R * R_cr.t()), 360.0);
 }
 
 } // namespace

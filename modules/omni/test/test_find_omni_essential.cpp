@@ -184,7 +184,7 @@ TEST(FindOmniEssential, TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
             od::RobustOptions ro;
             ro.threshold = 3.0;
             ro.seed = trial;
-            const Mat E = od::findEssentialKnownLens(v.x1, v.x2, v.camera, cv::omni::RANSAC, ro, false, mask, nullptr);
+            const Mat E = od::findEssentialKnownLens(v.x1, v.x2, v.camera, cv::omni::OMNI_RANSAC, ro, false, mask, nullptr);
             ASSERT_FALSE(E.empty());
             recoverOmniPose(E, v.x1, v.x2, v.camera, R, t, mask);
             oracleRot.push_back(omni_test::rotationAngleDeg(Matx33d(R), v.R));

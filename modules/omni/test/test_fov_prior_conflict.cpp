@@ -1,5 +1,6 @@
 // Tests of the prior-data conflict of the field-of-view prior (fov_prior_conflict.hpp): its identity on the linear
-// Gaussian model, and that it is a standard normal's absolute value under a consistent prior.
+// Gaussian model, that it is a standard normal's absolute value under a consistent prior, and the jackknife's
+// Student-t reading.
 #include "fov_prior_conflict.hpp"
 
 #include <opencv2/core.hpp>
@@ -76,4 +77,62 @@ TEST(FovPriorConflict, TheProfileAgreesOnAQuadraticValleyAndMeasuresACurvedOne)
     EXPECT_EQ(od::fovPriorConflictProfile(NAN, delta, sigmaP, noise2), 0.0);
     EXPECT_EQ(od::fovPriorConflictProfile(1.0, NAN, sigmaP, noise2), 0.0);
     EXPECT_EQ(od::fovPriorConflictProfile(1.0, delta, 0.0, noise2), 0.0);
+}
+
+TEST(FovPriorConflict, StudentTailMatchesClosedFormsAndTables)
+{
+    // nu = 1 (Cauchy): P(|T| > t) = 1 - 2 atan(t) / pi; nu = 2: 1 - t / sqrt(2 + t^2).
+    for (double t : {0.1, 1.0, 3.0, 30.0}) {
+        EXPECT_NEAR(od::studentTwoSidedTail(t, 1), 1.0 - 2.0 * std::atan(t) / CV_PI, 1e-14);
+        EXPECT_NEAR(od::studentTwoSidedTail(t, 2), 1.0 - t / std::sqrt(2.0 + t * t), 1e-14);
+        EXPECT_NEAR(od::studentTwoSidedTail(-t, 2), od::studentTwoSidedTail(t, 2), 1e-15);
+    }
+    // Tables: t(0.975; 4) = 2.776445, t(0.995; 7) = 3.499483, t(0.975; 30) = 2.042272.
+    EXPECT_NEAR(od::studentTwoSidedTail(2.776445, 4), 0.05, 1e-6);
+    EXPECT_NEAR(od::studentTwoSidedTail(3.499483, 7), 0.01, 1e-6);
+    EXPECT_NEAR(od::studentTwoSidedTail(2.042272, 30), 0.05, 1e-6);
+    // Many degrees of freedom: the normal's tail.
+    // Many degrees of freedom: the normal's tail, to first order in 1 / nu larger by (t^4 + 2 t^2 - 1) / (4 nu).
+    const double t = 3.0, nu = 5000, normal = std::erfc(t / std::sqrt(2.0));
+    EXPECT_NEAR(od::studentTwoSidedTail(t, 5000) / normal, 1.0 + (std::pow(t, 4) + 2 * t * t - 1) / (4 * nu), 1e-4);
+    EXPECT_TRUE(std::isnan(od::studentTwoSidedTail(1.0, 0)));
+    EXPECT_TRUE(std::isnan(od::studentTwoSidedTail(NAN, 3)));
+    for (double z : {0.0, 0.5, 3.0, 6.0})
+        EXPECT_NEAR(od::normalDeviateOfTwoSidedTail(std::erfc(z / std::sqrt(2.0))), z, 1e-9);
+    EXPECT_TRUE(std::isinf(od::normalDeviateOfTwoSidedTail(0.0)));
+}
+
+TEST(FovPriorConflict, TheJackknifesConflictIsCalibratedUnderAConsistentPrior)
+{
+    // A consistent prior: delta ~ N(0, sigmaJ^2 + sigmaP^2), the jackknife's variance an estimate of sigmaJ^2 from
+    // groups - 1 degrees of freedom (sigmaJ^2 chi^2 / (groups - 1)). z > 3 must happen about 0.27 % of the time: the
+    // t reading is exact for sigmaP = 0; with sigmaP near sigmaJ the Welch-Satterthwaite degrees of freedom, from the
+    // estimated sd, make it somewhat liberal at this tail (measured 0.61 % with 5 groups), where the plain ratio
+    // |delta| / sqrt(sd^2 + sigmaP^2) read as normal is twice that again.
+    cv::RNG rng(20261224);
+    const int trials = 200000;
+    for (int groups : {5, 8})
+    for (double sigmaP : {1e-6, 1.0}) {
+        const double sigmaJ = 1.5;
+        int over = 0, overNaive = 0;
+        for (int i = 0; i < trials; ++i) {
+            double chi2 = 0;
+            for (int k = 0; k < groups - 1; ++k)
+                chi2 += std::pow(rng.gaussian(1.0), 2);
+            const double sd = sigmaJ * std::sqrt(chi2 / (groups - 1));
+            const double delta = rng.gaussian(std::hypot(sigmaJ, sigmaP));
+            over += od::fovPriorConflictJackknife(delta, sd, sigmaP, groups) > 3.0;
+            overNaive += std::abs(delta) / std::hypot(sd, sigmaP) > 3.0;
+        }
+        const double rate = static_cast<double>(over) / trials;
+        EXPECT_GT(rate, 0.0027 / 2) << groups << " " << sigmaP;
+        EXPECT_LT(rate, sigmaP < 1e-3 ? 0.0027 * 1.15 : 0.0027 * 2.5) << groups << " " << sigmaP;
+        EXPECT_GT(overNaive, (sigmaP < 1e-3 ? 3 : 1.5) * over) << groups << " " << sigmaP;
+    }
+    // A large delta is still a conflict; the prior's variance alone (sd 0) is the normal z; bad input says nothing.
+    EXPECT_GT(od::fovPriorConflictJackknife(17.0, 1.5, 1.0, 6), 3.0);
+    EXPECT_NEAR(od::fovPriorConflictJackknife(4.0, 0.0, 2.0, 5), 2.0, 1e-12);
+    EXPECT_EQ(od::fovPriorConflictJackknife(NAN, 1.0, 1.0, 5), 0.0);
+    EXPECT_EQ(od::fovPriorConflictJackknife(4.0, INFINITY, 1.0, 5), 0.0);
+    EXPECT_EQ(od::fovPriorConflictJackknife(4.0, 1.0, 1.0, 1), 0.0);
 }

@@ -40,12 +40,14 @@ void expectRig(const omni_test::SyntheticRig& rig, const omni::RigCalibration& r
         EXPECT_EQ(rc.camera.model, rig.truth[c].model);
         EXPECT_LE(omni::maxRayAngleBetween(rig.truth[c], rc.camera), lensDeg);
         EXPECT_LE(rotationAngleDeg(rc.R_cr, rig.R_cr[c]), rotDeg);
-        if (c > 0)
+        if (c > 0) {
             EXPECT_LE(angleDeg(centreInRig(rc.R_cr, rc.t_cr), centreInRig(rig.R_cr[c], rig.t_cr[c])), dirDeg);
+        }
         EXPECT_GT(rc.numInliers, 100);
         EXPECT_TRUE(std::isfinite(rc.rayAngleStdDev) && rc.rayAngleStdDev > 0);
-        if (c > 0)
+        if (c > 0) {
             EXPECT_TRUE(std::isfinite(rc.rotationStdDev) && rc.rotationStdDev > 0);
+        }
     }
     // The baseline is the scale.
     EXPECT_NEAR(norm(centreInRig(r.cameras[1].R_cr, r.cameras[1].t_cr)), rig.baseline, 1e-9);

@@ -294,16 +294,16 @@ TEST(Sequence, EssentialWithKnownLensIgnoresTheOrderAndFitsAllByLeastSquares)
     const OmniCamera cam = sequenceCamera(183.0);
     const TwoViews d = makeTwoViews(cam, 200, 0.3, 0.5, 41);
     Mat mask, maskRev;
-    const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::RANSAC, 0.999, 1.5, 10000, mask, 7);
+    const Mat E = findEssentialWithLens(d.x1, d.x2, cam, cv::omni::OMNI_RANSAC, 0.999, 1.5, 10000, mask, 7);
     const std::vector<cv::Point2d> x1r(d.x1.rbegin(), d.x1.rend()), x2r(d.x2.rbegin(), d.x2.rend());
-    const Mat Er = findEssentialWithLens(x1r, x2r, cam, cv::omni::RANSAC, 0.999, 1.5, 10000, maskRev, 7);
+    const Mat Er = findEssentialWithLens(x1r, x2r, cam, cv::omni::OMNI_RANSAC, 0.999, 1.5, 10000, maskRev, 7);
     ASSERT_FALSE(E.empty());
     EXPECT_EQ(cv::norm(E, Er, cv::NORM_INF), 0.0);
     for (int n = 0; n < mask.rows; ++n)
         EXPECT_EQ(mask.at<uchar>(n), maskRev.at<uchar>(mask.rows - 1 - n));
     const TwoViews clean = makeTwoViews(cam, 60, 0.0, 0.0, 42);
     Mat all;
-    const Mat Els = findEssentialWithLens(clean.x1, clean.x2, cam, cv::omni::LEAST_SQUARES, 0.999, 1.0, 10000, all);
+    const Mat Els = findEssentialWithLens(clean.x1, clean.x2, cam, cv::omni::OMNI_LEAST_SQUARES, 0.999, 1.0, 10000, all);
     ASSERT_FALSE(Els.empty());
     const Vec3d& t = clean.t;
     const Matx33d Et = Matx33d(0, -t[2], t[1], t[2], 0, -t[0], -t[1], t[0], 0) * clean.R; // [t]x R

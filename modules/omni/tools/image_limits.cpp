@@ -272,14 +272,25 @@ std::vector<unsigned char> readFileBytes(const std::string& path, uint64_t maxBy
     return bytes;
 }
 
+namespace {
+
+/** Millions of pixels as a person writes them: 4 significant digits, never an exponent ("10000", "0.0655"). */
+std::string millions(double pixels)
+{
+    const double m = pixels / 1e6;
+    return m >= 1000 ? cv::format("%.0f", m) : cv::format("%.4g", m);
+}
+
+} // namespace
+
 std::string tooLargeMessage(const std::string& path, uint64_t width, uint64_t height, uint64_t maxPixels,
                             const std::string& flag)
 {
-    const double pixels = double(width) * double(height);
-    return cv::format("'%s' claims %llu x %llu pixels (%.4g million), more than %s %llu (%.4g million); raise %s if "
+    return cv::format("'%s' claims %llu x %llu pixels (%s million), more than %s %llu (%s million); raise %s if "
                       "the image is really that large",
-                      path.c_str(), (unsigned long long)width, (unsigned long long)height, pixels / 1e6, flag.c_str(),
-                      (unsigned long long)maxPixels, double(maxPixels) / 1e6, flag.c_str());
+                      path.c_str(), (unsigned long long)width, (unsigned long long)height,
+                      millions(double(width) * double(height)).c_str(), flag.c_str(), (unsigned long long)maxPixels,
+                      millions(double(maxPixels)).c_str(), flag.c_str());
 }
 
 void checkImageBytes(const std::string& path, const std::vector<unsigned char>& bytes, uint64_t maxPixels,

@@ -4,6 +4,7 @@
 #include "opencv2/omni/essential.hpp"
 
 #include "adjustment_params.hpp"
+#include "loose_matches.hpp"
 
 #include "../sequence_input.hpp"
 #include "../triangulation.hpp"
@@ -25,10 +26,7 @@ struct SequenceStart {
 };
 
 /** The matches of pair k the adjustment may use with a start: those within a loose epipolar threshold of the
-pair's E (4 x threshold pixels through the start's lens: the angle of a pixel, the lens's view angle over the view
-field's radius, theta(radius) / radius, the mean of dtheta/dr along a radius). The pair's own inliers were selected
-with the pairwise lens, whose error grows to the rim: its tight mask would drop the periphery, which carries the
-information on the lens. */
+pair's E through the start's lens (detail::looseEpipolarAngle). */
 void addLooseMatches(const Mat& p1, const Mat& p2, const SequencePair& p, const OmniCamera& cam, double threshold,
                      Mat& mask)
 {
@@ -38,7 +36,7 @@ void addLooseMatches(const Mat& p1, const Mat& p2, const SequencePair& p, const 
     cam.pixelsToRays(p1, r1, v1);
     cam.pixelsToRays(p2, r2, v2);
     omniEpipolarError(r1, r2, Mat(p.E), err);
-    const double ang = std::min(0.5 * CV_PI, 4.0 * std::max(threshold, 1.0) * cam.theta(cam.radius) / cam.radius);
+    const double ang = detail::looseEpipolarAngle(cam, threshold);
     const double thr2 = std::pow(std::sin(ang), 2);
     for (int n = 0; n < p1.rows; ++n)
         if (v1.at<uchar>(n) && v2.at<uchar>(n) && err.at<double>(n) < thr2)
@@ -123,7 +121,7 @@ bool equidistantStart(const std::vector<Mat>& P1, const std::vector<Mat>& P2, co
         }
         try {
             Mat mask, Rm, tm;
-            const Mat E = findEssentialWithLens(P1[k], P2[k], st.camera, RANSAC, 0.999, threshold, 10000, mask,
+            const Mat E = findEssentialWithLens(P1[k], P2[k], st.camera, OMNI_RANSAC, 0.999, threshold, 10000, mask,
                                                 static_cast<uint64_t>(k));
             if (E.empty() || recoverOmniPose(E, P1[k], P2[k], st.camera, Rm, tm, mask) < 15)
                 continue;

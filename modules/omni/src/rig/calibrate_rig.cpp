@@ -9,6 +9,7 @@
 #include "rig_initialisation.hpp"
 
 #include "../adjustment/adjustment_params.hpp"
+#include "../adjustment/loose_matches.hpp"
 #include "../lens/lens_models.hpp"
 
 #include <algorithm>
@@ -38,8 +39,8 @@ std::string targetModel(const RigCalibrationParams& params, int c)
 }
 
 /** The matches of pair k that the adjustment may use: those within a loose epipolar threshold of the pair's motion
-through the initial lenses (4 x threshold pixels, at least 4, as an angle through the view field's mean angle per
-pixel); for a pair without parallax, of its rotation. */
+through the initial lenses (looseEpipolarAngle of the first camera's); for a pair without parallax, of its
+rotation. */
 Mat looseMatches(const RigInput& in, int k, const RigPairEstimate& e, const std::vector<OmniCamera>& lenses,
                  double threshold)
 {
@@ -48,7 +49,7 @@ Mat looseMatches(const RigInput& in, int k, const RigPairEstimate& e, const std:
     if (!e.valid)
         return mask;
     const OmniCamera& c1 = lenses[p.camera1];
-    const double ang = std::min(0.5 * CV_PI, 4.0 * std::max(threshold, 1.0) * 0.5 * c1.fov * CV_PI / 180 / c1.radius);
+    const double ang = detail::looseEpipolarAngle(c1, threshold);
     const Matx33d Tx(0, -e.t[2], e.t[1], e.t[2], 0, -e.t[0], -e.t[1], e.t[0], 0);
     const Matx33d E = Tx * e.R;
     for (int n = 0; n < p.points1.rows; ++n) {

@@ -156,7 +156,7 @@ std::vector<RigPairEstimate> estimateRigPairs(const RigInput& in, const RigCalib
         OmniEssentialInfo info;
         Mat mask;
         try {
-            const Mat E = findOmniEssential(q1, q2, prior, lens, info, RANSAC, 0.999, THRESHOLD_AUTO, 10000, mask, ep);
+            const Mat E = findOmniEssential(q1, q2, prior, lens, info, OMNI_RANSAC, 0.999, THRESHOLD_AUTO, 10000, mask, ep);
             if (E.empty() || countNonZero(mask) < params.minPairMatches)
                 continue;
             RigPairEstimate& e = est[k];

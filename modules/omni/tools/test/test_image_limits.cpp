@@ -75,7 +75,7 @@ TEST(ImageLimits, APngClaiming100000SquaredIsRefusedWithItsSizeAndTheFlag)
     putBe32(b, 16, 100000);
     putBe32(b, 20, 100000);
     const std::string err = errorOf("tex/big.png", b, kDefaultMaxImagePixels);
-    EXPECT_NE(err.find("'tex/big.png' claims 100000 x 100000 pixels"), std::string::npos) << err;
+    EXPECT_NE(err.find("'tex/big.png' claims 100000 x 100000 pixels (10000 million)"), std::string::npos) << err;
     EXPECT_NE(err.find("--max-image-pixels"), std::string::npos) << err;
     EXPECT_EQ(err.find("CV_IO_MAX_IMAGE_PIXELS"), std::string::npos) << err;
     EXPECT_EQ(errorOf("tex/big.png", b, uint64_t(100000) * 100000), "");  // a raised limit lets it through

@@ -67,10 +67,11 @@ struct CV_EXPORTS BundleAdjustmentParams {
     the view angle held at fovPrior, and \f$\sigma_D\f$ comes from the rise of the data's cost between their optimum
     and that point of its profile instead (fovPriorProfiled): a valley that curves (a turntable's) is as wide at
     fovPrior as the profile says, not as its curvature near the prior extrapolates. Where z still exceeds fovPriorCheck,
-the frames are asked too: the delete-a-group jackknife of the view angle without the prior
-(BundleAdjustmentResult::fovJackknifeStdDev) replaces \f$\sigma_D\f$ where it is larger (a lens the motion leaves
-weakly determined, or errors shared within frames, as JPEG's). When z still exceeds fovPriorCheck (3: a right prior does that by chance
-    0.27 % of the time), fovPrior is wrong by more than the prior and the images allow together, and the result is
+    the frames are asked too: the delete-a-group jackknife of the view angle without the prior
+    (BundleAdjustmentResult::fovJackknifeStdDev) replaces \f$\sigma_D\f$ where that lowers z (a lens the motion
+    leaves weakly determined, or errors shared within frames, as JPEG's); estimated from few groups, it makes z a
+    Student t, which is read at the normal deviate of the same tail. When z still exceeds fovPriorCheck (3: a right
+    prior does that by chance 0.27 % of the time), fovPrior is wrong by more than the prior and the images allow together, and the result is
     the adjustment without the prior (fovPriorDropped). Where the images hardly constrain the view angle (a
     turntable) z stays small and the prior is kept. 0: the prior is always used; >= 0. */
     double fovPriorCheck = 3.0;
@@ -126,9 +127,11 @@ struct CV_EXPORTS BundleAdjustmentResult {
     double fovProfileStdDev = std::numeric_limits<double>::infinity();
     /** When the profile still finds a conflict: the delete-a-group jackknife of the data's view angle (degrees), the
     fit without the prior again without each of min(frames, 8) groups of frames (frame f in group f mod 8), from at
-    least 4 frames; infinity when not computed. fovPriorConflict is then the smaller of the profile's z and
-    |fov_D - fovPrior| / sqrt(jackknife^2 + fovPriorSigma^2): the prior is dropped only when the frames agree that it
-    is wrong. */
+    least 4 frames; infinity when not computed. fovPriorConflict is then the smaller of the profile's z and the
+    jackknife's: t = |fov_D - fovPrior| / sqrt(jackknife^2 + fovPriorSigma^2), read as Student's t of the
+    Welch-Satterthwaite degrees of freedom (the jackknife's are groups - 1) and given as the normal deviate of the
+    same two-sided tail. The
+    prior is dropped only when the frames agree that it is wrong. */
     double fovJackknifeStdDev = std::numeric_limits<double>::infinity();
     /** The covariance of the adjusted (a, b) (paper's units): the Gauss-Newton covariance of the last pass over its
     reprojection errors, the noise variance estimated from them (their sum of squares over the degrees of freedom),

@@ -142,7 +142,8 @@ public:
 
     /** @brief Ray of one pixel; returns false (and leaves ray untouched) where the model has no ray. */
     bool pixelToRay(const Point2d& pixel, Vec3d& ray) const;
-    /** @brief Pixel of one ray; returns false where the model has no image of it. */
+    /** @brief Pixel of one ray; returns false where the model has no image of it (the backward axis too where the
+    lens reaches theta = pi: its image is the circle of that angle, not one pixel). */
     bool rayToPixel(const Vec3d& ray, Point2d& pixel) const;
 
     /** @brief Throws cv::Exception with a message saying what is wrong if the parameters are invalid. */
