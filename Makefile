@@ -28,7 +28,8 @@ test: build
 	PYTHONPATH=$(abspath $(BUILD))/python $(PY) -m pytest -q -n $(JOBS) --dist loadfile python/tests tests
 	@$(MAKE) --no-print-directory test-hardening
 
-# ASan+UBSan build + ctest (build-asan) and bounded libFuzzer runs (build-fuzz, clang); see the script.
+# One clang build with ASan + UBSan and the libFuzzer harnesses (build-hardening): ctest in it, then bounded
+# libFuzzer runs; see the script.
 test-hardening: setup
 	JOBS=$(JOBS) bash scripts/ci_hardening.sh
 

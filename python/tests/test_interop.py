@@ -368,3 +368,27 @@ def test_write_failure_leaves_the_old_file(lens, tmp_path):
     assert p.read_text() == "old" and sorted(x.name for x in tmp_path.iterdir()) == ["calib.json"]
     with pytest.raises(ValueError, match="no_such_dir"):
         cvomni.writeCamera(lens, tmp_path / "no_such_dir" / "c.json", "cvomni")
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Fit error against the best fit each model allows, on the harder lens (b R^2 = -0.14)
+
+# The best fit each model allows of that lens's theta(r), by a multi-start least-squares fit (degrees, measured
+# outside cvomni when the bounds were set); cvomni's fit must be within 25 % of it or 0.01 degrees.
+BEST_FIT_DEG = {"ds": 0.32, "eucm": 0.14, "mei": 0.03, "radial_poly": 0.009}
+
+
+@pytest.mark.parametrize("fmt,model", [(f, m) for f in ("basalt", "kalibr", "ocamcalib", "opencv-omnidir",
+                                                        "opencv-fisheye", "colmap", "woodscape")
+                                       for m in cvomni.cameraFileFormatModels(f)])
+def test_fit_error_of_each_format_and_model(lens, tmp_path, fmt, model):
+    rep = cvomni.exportCamera(lens, tmp_path / "cam", fmt, model=model)
+    err = rep["maxAngularErrorDeg"]
+    assert np.isfinite(err) and err >= 0
+    if model in ("kb", "ocam"):
+        assert err <= 0.02, rep
+    else:
+        assert err <= max(1.25 * BEST_FIT_DEG[model], BEST_FIT_DEG[model] + 0.01), rep
+    # the angle held: the whole field, but below 90 degrees for the formats whose tool maps a plane
+    below_90 = fmt in ("opencv-fisheye", "colmap") or (fmt == "kalibr" and model == "kb")
+    assert rep["heldAngleDeg"] == pytest.approx(90.0 if below_90 else lens.fov / 2, abs=0.5), rep
