@@ -41,9 +41,11 @@ def omni_render():
         pytest.skip("omni_render is not built (CVOMNI_BUILD_RENDER=OFF)")
 
 
-def render(omni_render, out, *, frames, step, size, fov, b, spp, seed, model="division", height=None, extra=()):
-    """Runs omni_render (room scene, turntable; width size, height `height` or size) and returns the folder."""
-    cmd = [omni_render, "--scene", "room", "--motion", "turntable", "--frames", str(frames), "--step", str(step),
+def render(omni_render, out, *, frames, step, size, fov, b, spp, seed, model="division", height=None, extra=(),
+           motion="turntable"):
+    """Runs omni_render (room scene, turntable by default; width size, height `height` or size) and returns the
+    folder."""
+    cmd = [omni_render, "--scene", "room", "--motion", motion, "--frames", str(frames), "--step", str(step),
            "--width", str(size), "--height", str(height or size), "--model", model, "--fov", str(fov),
            "--spp", str(spp),
            "--seed", str(seed), "--quiet", "--out", str(out), *extra]

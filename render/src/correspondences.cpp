@@ -27,7 +27,11 @@ std::vector<Candidate> traceCandidates(const Scene& scene, const RenderCamera& c
     std::vector<Candidate> out;
     for (int y = 0; y < gy; ++y)
         for (int x = 0; x < gx; ++x) {
-            const cv::Point2d p((x + rng.uniform(0.05, 0.95)) * W / gx, (y + rng.uniform(0.05, 0.95)) * H / gy);
+            // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+            // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+            const auto ry = (y + rng.uniform(0.05, 0.95)) * H / gy;
+            const auto rx = (x + rng.uniform(0.05, 0.95)) * W / gx;
+            const cv::Point2d p(rx, ry);
             cv::Vec3d o, d;
             if (!worldRay(cam, pi, p, o, d))
                 continue;
@@ -138,7 +142,9 @@ std::string formatNoisyCorrespondences(const std::vector<Correspondence>& c, con
         if (sigma <= 0)
             return p;
         for (int tries = 0; tries < 100; ++tries) {
-            const cv::Point2d q = p + cv::Point2d(rng.gaussian(sigma), rng.gaussian(sigma));
+            const auto ry = rng.gaussian(sigma);
+            const auto rx = rng.gaussian(sigma);
+            const cv::Point2d q = p + cv::Point2d(rx, ry);
             if (cam.inViewField(q))
                 return q;
         }
@@ -146,7 +152,9 @@ std::string formatNoisyCorrespondences(const std::vector<Correspondence>& c, con
     };
     auto randomPixel = [&]() {
         while (true) {
-            const cv::Point2d q(rng.uniform(0.0, double(camJ.width())), rng.uniform(0.0, double(camJ.height())));
+            const auto ry2 = rng.uniform(0.0, double(camJ.height()));
+            const auto rx2 = rng.uniform(0.0, double(camJ.width()));
+            const cv::Point2d q(rx2, ry2);
             if (camJ.inViewField(q))
                 return q;
         }

@@ -216,8 +216,11 @@ int main(int argc, char** argv)
                 CV_Error(cv::Error::StsBadArg, "--affine applies to the lens models, not to the pinhole and equirect views");
         }
         s.seed = seed;
-        if (app.count("--radius"))
+        if (app.count("--radius")) {
+            if (!(radius >= 1.0))
+                CV_Error(cv::Error::StsOutOfRange, cv::format("--radius must be at least 1 pixel (got %g)", radius));
             s.radius = radius;
+        }
         s.scene.seed = seed;
         s.motion.type = parseMotion(motion);
         s.motion.step = std::isnan(step) ? defaultStep(s.motion.type) : step;

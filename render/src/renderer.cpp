@@ -115,16 +115,24 @@ void pixelSamples(int spp, uint64_t seed, int frame, int x, int y, std::vector<c
     const int k = int(std::lround(std::sqrt(double(spp))));
     if (k * k == spp) {
         for (int j = 0; j < k; ++j)
-            for (int i = 0; i < k; ++i)
-                out.emplace_back((i + rng.uniform()) / k, (j + rng.uniform()) / k);
+            for (int i = 0; i < k; ++i) {
+                // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+                // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+                const auto ry = (j + rng.uniform()) / k;
+                const auto rx = (i + rng.uniform()) / k;
+                out.emplace_back(rx, ry);
+            }
         return;
     }
     std::vector<int> perm(spp);
     for (int i = 0; i < spp; ++i) perm[i] = i;
     for (int i = spp - 1; i > 0; --i)
         std::swap(perm[i], perm[int(rng.uniform() * (i + 1)) % (i + 1)]);
-    for (int i = 0; i < spp; ++i)
-        out.emplace_back((i + rng.uniform()) / spp, (perm[i] + rng.uniform()) / spp);
+    for (int i = 0; i < spp; ++i) {
+        const auto ry2 = (perm[i] + rng.uniform()) / spp;
+        const auto rx2 = (i + rng.uniform()) / spp;
+        out.emplace_back(rx2, ry2);
+    }
 }
 
 namespace {

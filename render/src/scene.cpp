@@ -379,11 +379,21 @@ bool isFiniteFloat(std::string_view t)
     return end != copy.c_str() && *end == '\0' && std::isfinite(x) && std::fabs(x) <= FLT_MAX;
 }
 
+//! Faces of more vertices than this are large polygons, whose vertices count against kMaxLargePolygonVertices.
+const int kLargePolygon = 32;
+/** The most vertices all large polygons of a file may hold together: tinyobjloader triangulates a polygon by ear
+clipping, in time quadratic in its vertices, so many polygons near maxFaceVertices would take minutes while each
+passes that limit. 10^5 bounds the work to that of ten polygons of 10^4; small faces (triangles, quads, up to
+kLargePolygon vertices) cost time linear in the file. */
+const long long kMaxLargePolygonVertices = 100000;
+
 /** The numbers of a "v"/"vt"/"vn" line must be finite and fit a float (tinyobjloader reads "nan" and "1e999" as
 something); the indices of an "f"/"l"/"p" line must be integers that name an element defined before the line
-(1..n, or -n..-1 counting back), and a face has at most maxFaceVertices vertices. */
+(1..n, or -n..-1 counting back); a face has at most maxFaceVertices vertices, and the large polygons of the file
+(more than kLargePolygon vertices) at most kMaxLargePolygonVertices together. */
 void checkObjText(std::string_view text, const std::string& path, int maxFaceVertices)
 {
+    long long largePolygonVertices = 0;
     long long counts[3] = {0, 0, 0};  // v, vt, vn so far
     const char* const names[3] = {"vertex", "texture coordinate", "normal"};
     long long lineNo = 0;
@@ -453,6 +463,10 @@ void checkObjText(std::string_view text, const std::string& path, int maxFaceVer
             }
             if (key == "f" && n < 3)
                 fail("a face needs at least 3 vertices");
+            if (key == "f" && n > kLargePolygon && (largePolygonVertices += n) > kMaxLargePolygonVertices)
+                fail(cv::format("the faces of more than %d vertices hold more than %lld vertices together (their "
+                                "triangulation takes time quadratic in each face's vertices): split them into smaller "
+                                "faces", kLargePolygon, kMaxLargePolygonVertices));
         }
     }
 }
@@ -774,7 +788,7 @@ void Scene::checkCameraPosition(const cv::Vec3d& c, int frame) const
                 CV_Error(cv::Error::StsOutOfRange,
                          cv::format("frame %d: the camera centre (%.4g, %.4g, %.4g) is outside the room "
                                     "x [%.1f, %.1f], y [%.1f, %.1f], z [%.1f, %.1f]; shorten the path "
-                                    "(--frames, --step) or move its start",
+                                    "(--frames, --step; --turntable-radius on a turntable) or move its start",
                                     frame, c[0], c[1], c[2], lo_[0], hi_[0], lo_[1], hi_[1], lo_[2], hi_[2]));
     for (const auto& o : obstacles_) {
         bool inside = true;
@@ -783,7 +797,8 @@ void Scene::checkCameraPosition(const cv::Vec3d& c, int frame) const
         if (inside)
             CV_Error(cv::Error::StsOutOfRange,
                      cv::format("frame %d: the camera centre (%.4g, %.4g, %.4g) is inside an object of the scene; "
-                                "shorten the path (--frames, --step) or move its start", frame, c[0], c[1], c[2]));
+                                "shorten the path (--frames, --step; --turntable-radius on a turntable) or move its start",
+                                frame, c[0], c[1], c[2]));
     }
 }
 

@@ -54,7 +54,12 @@ cv::Mat periodicNoise(cv::RNG& rng, int size, int cells)
 
 cv::Scalar randomColour(cv::RNG& rng)
 {
-    return cv::Scalar(rng.uniform(0, 256), rng.uniform(0, 256), rng.uniform(0, 256));
+    // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+    // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+    const auto rz = rng.uniform(0, 256);
+    const auto ry = rng.uniform(0, 256);
+    const auto rx = rng.uniform(0, 256);
+    return cv::Scalar(rx, ry, rz);
 }
 
 } // namespace
@@ -84,7 +89,9 @@ cv::Mat generateTexture(uint64_t seed, int index, int size)
     for (int k = 0; k < shapes; ++k) {
         const int kind = rng.uniform(0, 6);
         const cv::Scalar col = randomColour(rng);
-        const cv::Point c(rng.uniform(0, size), rng.uniform(0, size));
+        const auto ry = rng.uniform(0, size);
+        const auto rx = rng.uniform(0, size);
+        const cv::Point c(rx, ry);
         const int s = rng.uniform(size / 40, size / 8);
         const int s2 = rng.uniform(size / 40, size / 8);
         const double angle = rng.uniform(0.0, 180.0);

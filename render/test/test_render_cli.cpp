@@ -28,7 +28,7 @@ TEST(RenderCli, RefusesNonsensicalCameraParameters)
     expectRefused("--width 0", "must be positive", "width0");
     expectRefused("--height -5", "must be positive", "height");
     expectRefused("--spp 0", "--spp must be at least 1", "spp0");
-    expectRefused("--radius -3", "radius must be positive", "radius");
+    expectRefused("--radius -3", "--radius must be at least 1 pixel (got -3)", "radius");
     // theta(r) = a r / (1 + b r^2) stops increasing at r = 1/sqrt(b): here 1/sqrt(50) = 0.14 < R = 0.015 * ...
     expectRefused("--radius 15 --b 5000", "non-monotonic", "bmono");
     expectRefused("--model equidistant --b 0.1", "equidistant model has b = 0", "equib");

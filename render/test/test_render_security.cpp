@@ -127,6 +127,24 @@ TEST(RenderSecurity, AHugeFaceIsRefusedQuickly)
         f << "\n";
     }
     EXPECT_EQ(loadError(d / "ok.obj"), "");
+    // Many faces, each under the limit, whose triangulation together would take minutes: refused before it.
+    {
+        std::ofstream f(d / "many.obj");
+        const int m = 9000, faces = 12;
+        for (int i = 0; i < m; ++i)
+            f << "v " << std::cos(2 * CV_PI * i / m) << " " << std::sin(2 * CV_PI * i / m) << " 2\n";
+        for (int k = 0; k < faces; ++k) {
+            f << "f";
+            for (int i = 1; i <= m; ++i)
+                f << " " << i;
+            f << "\n";
+        }
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    const std::string many = loadError(d / "many.obj");
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), 5.0);
+    EXPECT_NE(many.find("line 9012: the faces of more than 32 vertices hold more than 100000 vertices together"),
+              std::string::npos) << many;
 }
 
 TEST(RenderSecurity, BadIndicesAndNonFiniteValuesAreRefused)
@@ -280,6 +298,8 @@ TEST(RenderSecurity, StrictNumbersOnTheCommandLine)
         {"--turntable-center 1,2", "--turntable-center must be X,Y,Z"},
         {"--marker 1,2,3,4,5", "--marker must be"},
         {"--radius nan", "--radius: 'nan' is not a number"},
+        {"--radius 1e-320", "--radius must be at least 1 pixel (got 9.99989e-321)"},
+        {"--radius 0.5", "--radius must be at least 1 pixel (got 0.5)"},
         {"--step nan", "--step: 'nan' is not a number"},
         {"--fov inf", "--fov: 'inf' is not a finite number"},
         {"--b nan", "--b: 'nan'"},
@@ -298,6 +318,7 @@ TEST(RenderSecurity, StrictNumbersOnTheCommandLine)
                                   "sec_cli_ttr");
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("1e+308"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--turntable-radius on a turntable"), std::string::npos) << r.err;
     EXPECT_LT(r.err.size(), 400u) << r.err;
 }
 

@@ -90,7 +90,7 @@ TEST(RenderTracing, MipTextureFiltersAsItsFormulasSay)
     // A float texture keeps values above 1.
     const MipTexture hdr(cv::Mat(4, 4, CV_32FC3, cv::Scalar(6, 2, 0.5)));
     EXPECT_NEAR(hdr.sample(0.1f, 0.7f, 0.01f, 0, 0, 0.01f)[0], 6.0f, 1e-5);
-    EXPECT_THROW(MipTexture(cv::Mat()), cv::Exception);
+    EXPECT_THROW(MipTexture{cv::Mat()}, cv::Exception);
     EXPECT_THROW(MipTexture(cv::Mat(4, 4, CV_16UC3)), cv::Exception);
 }
 

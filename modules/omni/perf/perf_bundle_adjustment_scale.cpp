@@ -66,7 +66,12 @@ Data makeData(int frames, uint64_t seed)
     RNG rng(seed);
     std::vector<Vec3d> world;
     for (int k = 0; k < 1000; ++k) {
-        Vec3d X(rng.uniform(-4.0, 4.0), rng.uniform(-1.5, 1.5), rng.uniform(-4.0, 4.0));
+        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+        const auto rz = rng.uniform(-4.0, 4.0);
+        const auto ry = rng.uniform(-1.5, 1.5);
+        const auto rx = rng.uniform(-4.0, 4.0);
+        Vec3d X(rx, ry, rz);
         const int face = rng.uniform(0, 6);
         const double lim[3] = {4.0, 1.5, 4.0};
         X[face / 2] = face % 2 ? lim[face / 2] : -lim[face / 2];
@@ -96,7 +101,9 @@ Data makeData(int frames, uint64_t seed)
                 const double rr = (d.truth.radius - 1.0) * std::sqrt(rng.uniform(0.0, 1.0)), ph = rng.uniform(0.0, 6.3);
                 u = d.truth.center + Point2d(rr * std::cos(ph), rr * std::sin(ph));
             } else {
-                u += Point2d(rng.gaussian(0.5), rng.gaussian(0.5));
+                const auto ry2 = rng.gaussian(0.5);
+                const auto rx2 = rng.gaussian(0.5);
+                u += Point2d(rx2, ry2);
             }
             fr.push_back(f);
             tr.push_back(static_cast<int>(i) + static_cast<int>(world.size()) * ((f + offset[i]) / kWindow));
@@ -112,8 +119,14 @@ Data makeData(int frames, uint64_t seed)
     d.R0 = d.R;
     d.t0 = d.t;
     for (int k = 1; k < frames; ++k) {
-        const Vec3d w = normalize(Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1))) * (CV_PI / 180);
-        const Vec3d C = -(d.R[k].t() * d.t[k]) + Vec3d(rng.gaussian(0.03), rng.gaussian(0.03), rng.gaussian(0.03));
+        const auto rz3 = rng.gaussian(1);
+        const auto ry3 = rng.gaussian(1);
+        const auto rx3 = rng.gaussian(1);
+        const Vec3d w = normalize(Vec3d(rx3, ry3, rz3)) * (CV_PI / 180);
+        const auto rz4 = rng.gaussian(0.03);
+        const auto ry4 = rng.gaussian(0.03);
+        const auto rx4 = rng.gaussian(0.03);
+        const Vec3d C = -(d.R[k].t() * d.t[k]) + Vec3d(rx4, ry4, rz4);
         Matx33d Rw;
         Rodrigues(w, Rw);
         d.R0[k] = Rw * d.R[k];

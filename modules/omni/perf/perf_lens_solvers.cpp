@@ -30,11 +30,19 @@ struct Sample {
 
 Sample makeSample(cv::RNG& rng, const cv::omni::OmniCamera& cam, int n)
 {
-    cv::Vec3d axis(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1));
+    // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+    // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+    const auto rz = rng.gaussian(1);
+    const auto ry = rng.gaussian(1);
+    const auto rx = rng.gaussian(1);
+    cv::Vec3d axis(rx, ry, rz);
     axis = cv::normalize(axis) * rng.uniform(0.0, 0.35);
     cv::Matx33d R;
     cv::Rodrigues(axis, R);
-    const cv::Vec3d t = cv::normalize(cv::Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1))) * 0.5;
+    const auto rz2 = rng.gaussian(1);
+    const auto ry2 = rng.gaussian(1);
+    const auto rx2 = rng.gaussian(1);
+    const cv::Vec3d t = cv::normalize(cv::Vec3d(rx2, ry2, rz2)) * 0.5;
     Sample s;
     while (static_cast<int>(s.x1.size()) < n) {
         const double rho = kRadiusPx * std::sqrt(rng.uniform(0.0, 1.0)) * 0.999, phi = rng.uniform(0.0, 2 * CV_PI);

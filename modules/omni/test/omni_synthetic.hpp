@@ -50,10 +50,18 @@ inline TwoViews makeTwoViews(const cv::omni::OmniCamera& cam, int n, double outl
     cv::RNG rng(seed);
     TwoViews d;
     d.camera = cam;
-    cv::Vec3d axis(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1));
+    // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+    // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+    const auto rz = rng.gaussian(1);
+    const auto ry = rng.gaussian(1);
+    const auto rx = rng.gaussian(1);
+    cv::Vec3d axis(rx, ry, rz);
     axis = cv::normalize(axis);
     d.R = rotationFromAxisAngle(axis * (rotationDeg * CV_PI / 180.0));
-    d.t = cv::normalize(cv::Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1)));
+    const auto rz2 = rng.gaussian(1);
+    const auto ry2 = rng.gaussian(1);
+    const auto rx2 = rng.gaussian(1);
+    d.t = cv::normalize(cv::Vec3d(rx2, ry2, rz2));
     const int nOut = static_cast<int>(std::lround(outlierRatio * n));
     auto inDisk = [&](double margin) {
         const double rr = (cam.radius - margin) * std::sqrt(rng.uniform(0.0, 1.0));
@@ -71,8 +79,12 @@ inline TwoViews makeTwoViews(const cv::omni::OmniCamera& cam, int n, double outl
         cv::Point2d u2;
         if (!cam.rayToPixel(X2, u2) || cv::norm(u2 - cam.center) > cam.radius - 1.0)
             continue;
-        d.x1.push_back(u1 + cv::Point2d(rng.gaussian(sigma), rng.gaussian(sigma)));
-        d.x2.push_back(u2 + cv::Point2d(rng.gaussian(sigma), rng.gaussian(sigma)));
+        const auto ry3 = rng.gaussian(sigma);
+        const auto rx3 = rng.gaussian(sigma);
+        d.x1.push_back(u1 + cv::Point2d(rx3, ry3));
+        const auto ry4 = rng.gaussian(sigma);
+        const auto rx4 = rng.gaussian(sigma);
+        d.x2.push_back(u2 + cv::Point2d(rx4, ry4));
         d.inlier.push_back(1);
     }
     for (int k = 0; k < nOut; ++k) {

@@ -124,7 +124,12 @@ inline SyntheticRig makeRig(const RigSpec& spec)
     // A room around the rig: the box [-4, 4] x [-1.5, 1.5] x [-4, 4] m (y down), three in four points on its faces.
     std::vector<Vec3d> world;
     for (int k = 0; k < spec.numPoints; ++k) {
-        Vec3d X(rng.uniform(-4.0, 4.0), rng.uniform(-1.5, 1.5), rng.uniform(-4.0, 4.0));
+        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+        const auto rz = rng.uniform(-4.0, 4.0);
+        const auto ry = rng.uniform(-1.5, 1.5);
+        const auto rx = rng.uniform(-4.0, 4.0);
+        Vec3d X(rx, ry, rz);
         if (k % 4 != 0) {
             const int face = rng.uniform(0, 6);
             const double lim[3] = {4.0, 1.5, 4.0};
@@ -170,7 +175,9 @@ inline SyntheticRig makeRig(const RigSpec& spec)
                 Point2d u;
                 if (!lens.rayToPixel(Xc, u) || norm(u - v.center) > v.radius - 1.0)
                     continue;
-                seen[c][f][static_cast<int>(i)] = u + Point2d(rng.gaussian(spec.sigma), rng.gaussian(spec.sigma));
+                const auto ry2 = rng.gaussian(spec.sigma);
+                const auto rx2 = rng.gaussian(spec.sigma);
+                seen[c][f][static_cast<int>(i)] = u + Point2d(rx2, ry2);
             }
         }
     auto addPair = [&](int c1, int f1, int c2, int f2) {

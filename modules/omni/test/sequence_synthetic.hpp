@@ -59,7 +59,12 @@ inline Sequence makeSequence(Motion motion, int frames, double sigma, double out
     s.camera = sequenceCamera(fov);
     const cv::omni::OmniCamera& cam = s.camera;
     for (int k = 0; k < numPoints; ++k) {
-        cv::Vec3d X(rng.uniform(-4.0, 4.0), rng.uniform(-1.5, 1.5), rng.uniform(-4.0, 4.0));
+        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+        const auto rz = rng.uniform(-4.0, 4.0);
+        const auto ry = rng.uniform(-1.5, 1.5);
+        const auto rx = rng.uniform(-4.0, 4.0);
+        cv::Vec3d X(rx, ry, rz);
         if (k % 4 != 0) { // three in four on a wall, floor or ceiling
             const int face = rng.uniform(0, 6);
             const double lim[3] = {4.0, 1.5, 4.0};
@@ -107,7 +112,9 @@ inline Sequence makeSequence(Motion motion, int frames, double sigma, double out
             cv::Point2d u;
             if (!cam.rayToPixel(Xc, u) || cv::norm(u - cam.center) > cam.radius - 1.0)
                 continue;
-            seen[f][i] = u + cv::Point2d(rng.gaussian(sigma), rng.gaussian(sigma));
+            const auto ry2 = rng.gaussian(sigma);
+            const auto rx2 = rng.gaussian(sigma);
+            seen[f][i] = u + cv::Point2d(rx2, ry2);
         }
     for (int f = 0; f + 1 < frames; ++f) {
         std::vector<cv::Point2d> a, b;

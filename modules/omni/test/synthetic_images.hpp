@@ -126,14 +126,19 @@ inline Mat randomPanorama(Size size, uint64_t seed, int shapes = 2500)
     cv::RNG rng(seed);
     Mat pano(size, CV_32FC3, cv::Scalar::all(0.5));
     for (int i = 0; i < shapes; ++i) {
-        const cv::Point p(rng.uniform(0, size.width), rng.uniform(0, size.height));
+        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+        const auto ry = rng.uniform(0, size.height);
+        const auto rx = rng.uniform(0, size.width);
+        const cv::Point p(rx, ry);
         const int s = rng.uniform(3, std::max(4, size.width / 40));
         const float g = rng.uniform(0.05f, 0.95f);
         const cv::Scalar col(g, rng.uniform(0.05f, 0.95f), 1.0f - g);
-        if (i % 2)
-            cv::ellipse(pano, p, Size(s, rng.uniform(2, s + 1)), rng.uniform(0.0, 180.0), 0, 360, col, cv::FILLED,
-                        cv::LINE_AA);
-        else
+        if (i % 2) {
+            const double angle = rng.uniform(0.0, 180.0);
+            const int h = rng.uniform(2, s + 1);
+            cv::ellipse(pano, p, Size(s, h), angle, 0, 360, col, cv::FILLED, cv::LINE_AA);
+        } else
             cv::rectangle(pano, cv::Rect(p.x, p.y, s, rng.uniform(2, s + 1)), col, cv::FILLED);
     }
     cv::GaussianBlur(pano, pano, Size(), 0.8);

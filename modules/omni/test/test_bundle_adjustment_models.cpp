@@ -54,7 +54,11 @@ Scene makeScene(const OmniCamera& cam, int numFrames, double sigma, uint64_t see
                 continue;
             f.push_back(fr);
             t.push_back(static_cast<int>(i));
-            u.push_back(q + Point2d(rng.gaussian(sigma), rng.gaussian(sigma)));
+            // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+            // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+            const auto ry = rng.gaussian(sigma);
+            const auto rx = rng.gaussian(sigma);
+            u.push_back(q + Point2d(rx, ry));
         }
     Mat(f, true).copyTo(s.frames);
     Mat(t, true).copyTo(s.tracks);
@@ -69,8 +73,14 @@ void perturbPoses(const Scene& s, uint64_t seed, std::vector<Matx33d>& R, std::v
     R = s.R_cw;
     t = s.t_cw;
     for (size_t f = 2; f < R.size(); ++f) {
-        const Vec3d w = normalize(Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1))) * (CV_PI / 180);
-        const Vec3d C = -(R[f].t() * t[f]) + Vec3d(rng.gaussian(0.05), rng.gaussian(0.05), rng.gaussian(0.05));
+        const auto rz = rng.gaussian(1);
+        const auto ry = rng.gaussian(1);
+        const auto rx = rng.gaussian(1);
+        const Vec3d w = normalize(Vec3d(rx, ry, rz)) * (CV_PI / 180);
+        const auto rz2 = rng.gaussian(0.05);
+        const auto ry2 = rng.gaussian(0.05);
+        const auto rx2 = rng.gaussian(0.05);
+        const Vec3d C = -(R[f].t() * t[f]) + Vec3d(rx2, ry2, rz2);
         R[f] = rotationFromAxisAngle(w) * R[f];
         t[f] = -(R[f] * C);
     }

@@ -26,12 +26,24 @@ Matx33d skew(const Vec3d& t) { return Matx33d(0, -t[2], t[1], t[2], 0, -t[0], -t
 void makeRays(int n, uint64_t seed, Matx33d& R, Vec3d& t, std::vector<Vec3d>& p, std::vector<Vec3d>& q)
 {
     RNG rng(seed);
-    R = omni_test::rotationFromAxisAngle(Vec3d(rng.gaussian(0.5), rng.gaussian(0.5), rng.gaussian(0.5)));
-    t = normalize(Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1)));
+    // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+    // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+    const auto rz = rng.gaussian(0.5);
+    const auto ry = rng.gaussian(0.5);
+    const auto rx = rng.gaussian(0.5);
+    R = omni_test::rotationFromAxisAngle(Vec3d(rx, ry, rz));
+    const auto rz2 = rng.gaussian(1);
+    const auto ry2 = rng.gaussian(1);
+    const auto rx2 = rng.gaussian(1);
+    t = normalize(Vec3d(rx2, ry2, rz2));
     p.clear();
     q.clear();
     while (static_cast<int>(p.size()) < n) {
-        const Vec3d X1 = normalize(Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1))) * rng.uniform(2.0, 8.0);
+        const double depth = rng.uniform(2.0, 8.0);
+        const auto rz3 = rng.gaussian(1);
+        const auto ry3 = rng.gaussian(1);
+        const auto rx3 = rng.gaussian(1);
+        const Vec3d X1 = normalize(Vec3d(rx3, ry3, rz3)) * depth;
         const Vec3d X2 = R * X1 + t;
         p.push_back(normalize(X1));
         q.push_back(normalize(X2));
@@ -97,11 +109,20 @@ TEST(EssentialFromRays, IsTheSvdSolutionOnNoisyAndUnrelatedRays)
         std::vector<Vec3d> p, q;
         makeRays(n, 1000 + trial, R, t, p, q);
         for (int i = 0; i < n; ++i) {
-            if (noise < 0)
-                q[i] = normalize(Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1)));
-            else {
-                p[i] = normalize(p[i] + Vec3d(rng.gaussian(noise), rng.gaussian(noise), rng.gaussian(noise)));
-                q[i] = normalize(q[i] + Vec3d(rng.gaussian(noise), rng.gaussian(noise), rng.gaussian(noise)));
+            if (noise < 0) {
+                const auto rz = rng.gaussian(1);
+                const auto ry = rng.gaussian(1);
+                const auto rx = rng.gaussian(1);
+                q[i] = normalize(Vec3d(rx, ry, rz));
+            } else {
+                const auto pz = rng.gaussian(noise);
+                const auto py = rng.gaussian(noise);
+                const auto px = rng.gaussian(noise);
+                p[i] = normalize(p[i] + Vec3d(px, py, pz));
+                const auto qz = rng.gaussian(noise);
+                const auto qy = rng.gaussian(noise);
+                const auto qx = rng.gaussian(noise);
+                q[i] = normalize(q[i] + Vec3d(qx, qy, qz));
             }
         }
         Mat A(n, 9, CV_64F);
@@ -157,8 +178,14 @@ TEST(OliensisError, IsTheLeastSumOfSquaredSinesToAnEpipolarPlanePair)
     E = skew(t) * R;
     for (int k = 0; k < 5; ++k) {
         // Perturb both rays off their epipolar planes by up to ~25 degrees.
-        const Vec3d pp = normalize(p[k] + Vec3d(rng.gaussian(0.3), rng.gaussian(0.3), rng.gaussian(0.3)));
-        const Vec3d qq = normalize(q[k] + Vec3d(rng.gaussian(0.3), rng.gaussian(0.3), rng.gaussian(0.3)));
+        const auto rz = rng.gaussian(0.3);
+        const auto ry = rng.gaussian(0.3);
+        const auto rx = rng.gaussian(0.3);
+        const Vec3d pp = normalize(p[k] + Vec3d(rx, ry, rz));
+        const auto rz2 = rng.gaussian(0.3);
+        const auto ry2 = rng.gaussian(0.3);
+        const auto rx2 = rng.gaussian(0.3);
+        const Vec3d qq = normalize(q[k] + Vec3d(rx2, ry2, rz2));
         const double eps = od::oliensisError(pp, qq, E);
         EXPECT_NEAR(eps, bruteForceOliensis(pp, qq, E), 1e-8);
         EXPECT_NEAR(od::oliensisError(p[k], q[k], E), 0.0, 1e-20);
@@ -485,7 +512,9 @@ TEST(EssentialFromFundamental, IsTheNearestEssentialMatrixOfTheSvd)
         Mat w, u, vt;
         SVD::compute(Mat(F), w, u, vt);
         if (trial % 2) { // singular values 1, 1 - e, d
-            const Matx33d S = Matx33d::diag(Vec3d(1.0, 1.0 - rng.uniform(0.0, 0.5), rng.uniform(0.0, 0.3)));
+            const auto rz = rng.uniform(0.0, 0.3);
+            const auto ry = 1.0 - rng.uniform(0.0, 0.5);
+            const Matx33d S = Matx33d::diag(Vec3d(1.0, ry, rz));
             F = Matx33d(Mat(u * Mat(S) * vt)) * rng.uniform(1e-3, 1e3);
             SVD::compute(Mat(F), w, u, vt);
         }

@@ -55,7 +55,12 @@ struct Scene {
 
 cv::Matx33d randomRotation(cv::RNG& rng, double maxAngle)
 {
-    cv::Vec3d axis(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1));
+    // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+    // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+    const auto rz = rng.gaussian(1);
+    const auto ry = rng.gaussian(1);
+    const auto rx = rng.gaussian(1);
+    cv::Vec3d axis(rx, ry, rz);
     axis = cv::normalize(axis) * rng.uniform(0.0, maxAngle);
     cv::Matx33d R;
     cv::Rodrigues(axis, R);
@@ -67,7 +72,10 @@ Scene makeScene(cv::RNG& rng, double a, double b, int n, double noisePx = 0.0)
 {
     Scene s{cv::omni::OmniCamera(a, b, kCenter, kRadiusPx, kFov, kScale), {}, {}};
     const cv::Matx33d R = randomRotation(rng, 0.35);
-    const cv::Vec3d t = cv::normalize(cv::Vec3d(rng.gaussian(1), rng.gaussian(1), rng.gaussian(1))) * 0.5;
+    const auto rz = rng.gaussian(1);
+    const auto ry = rng.gaussian(1);
+    const auto rx = rng.gaussian(1);
+    const cv::Vec3d t = cv::normalize(cv::Vec3d(rx, ry, rz)) * 0.5;
     while (static_cast<int>(s.x1.size()) < n) {
         const double rho = kRadiusPx * std::sqrt(rng.uniform(0.0, 1.0)) * 0.999, phi = rng.uniform(0.0, 2 * CV_PI);
         const cv::Point2d u1 = kCenter + cv::Point2d(rho * std::cos(phi), rho * std::sin(phi));
@@ -78,7 +86,11 @@ Scene makeScene(cv::RNG& rng, double a, double b, int n, double noisePx = 0.0)
         cv::Point2d u2;
         if (!s.cam.rayToPixel(X2, u2) || cv::norm(u2 - kCenter) > kRadiusPx)
             continue;
-        const cv::Point2d e1(rng.gaussian(noisePx), rng.gaussian(noisePx)), e2(rng.gaussian(noisePx), rng.gaussian(noisePx));
+        const auto e1y = rng.gaussian(noisePx);
+        const auto e1x = rng.gaussian(noisePx);
+        const auto e2y = rng.gaussian(noisePx);
+        const auto e2x = rng.gaussian(noisePx);
+        const cv::Point2d e1(e1x, e1y), e2(e2x, e2y);
         s.x1.emplace_back((u1.x + e1.x - kCenter.x) / kScale, (u1.y + e1.y - kCenter.y) / kScale);
         s.x2.emplace_back((u2.x + e2.x - kCenter.x) / kScale, (u2.y + e2.y - kCenter.y) / kScale);
     }
@@ -307,7 +319,8 @@ TEST(LensSolvers, CandidatesAreValidLenses)
         const double b = rng.uniform(-0.3, 0.2) / (kR * kR);
         const Scene s = makeScene(rng, aOnPrior(b), b, 15, 3.0);
         std::vector<LensCandidate> out;
-        d::solveLensTwoParameter(s.x1.data(), s.x2.data(), nullptr, 15, kR, rng.uniform(2.0, 4.5), rng.uniform(-1.0, 1.0), out);
+        const double b0 = rng.uniform(-1.0, 1.0), a0 = rng.uniform(2.0, 4.5);
+        d::solveLensTwoParameter(s.x1.data(), s.x2.data(), nullptr, 15, kR, a0, b0, out);
         d::solveLensOneParameter(s.x1.data(), s.x2.data(), nullptr, 9, kR, kThetaM, rng.uniform(-1.0, 1.0), out);
         for (const LensCandidate& c : out) {
             ASSERT_TRUE(std::isfinite(c.a) && std::isfinite(c.b));

@@ -72,8 +72,13 @@ TEST(RealRoots, RandomRootsInsideAndOutsideAndComplexPairs)
         for (int i = 0; i < kD - 2 * nPairs; ++i)
             real.push_back(rng.uniform(-1.5, 1.5));
         std::vector<std::complex<double>> pairs;
-        for (int j = 0; j < nPairs; ++j)
-            pairs.emplace_back(rng.uniform(-1.5, 1.5), rng.uniform(0.01, 1.0));
+        for (int j = 0; j < nPairs; ++j) {
+            // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+            // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+            const auto ry = rng.uniform(0.01, 1.0);
+            const auto rx = rng.uniform(-1.5, 1.5);
+            pairs.emplace_back(rx, ry);
+        }
         double c[kD + 1];
         fromRoots(real, pairs, rng.uniform(-3.0, 3.0) + 3.5, c);
         const std::vector<double> want = inside(real);

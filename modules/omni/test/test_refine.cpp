@@ -281,7 +281,11 @@ int addWrongSideMatches(Data& d, int count)
     cv::RNG rng(99);
     int added = 0;
     for (int tries = 0; added < count && tries < 10000 * count; ++tries) {
-        const Point2d u1(640 + rng.uniform(-330.0, 330.0), 480 + rng.uniform(-330.0, 330.0));
+        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
+        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
+        const auto ry = 480 + rng.uniform(-330.0, 330.0);
+        const auto rx = 640 + rng.uniform(-330.0, 330.0);
+        const Point2d u1(rx, ry);
         Vec3d p, q;
         if (!cam.pixelToRay(u1, p))
             continue;
