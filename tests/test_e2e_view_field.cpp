@@ -29,6 +29,9 @@ struct Lens {
     double step;  // degrees for the turntable, metres otherwise
 };
 
+//! gtest prints a parameter by its name (its bytes otherwise).
+void PrintTo(const Lens& lens, std::ostream* os) { *os << lens.name; }
+
 /** Renders a few frames of the room with the given lens into a fresh folder; returns the folder. */
 fs::path render(const Lens& lens, int frames)
 {

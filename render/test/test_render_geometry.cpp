@@ -122,6 +122,9 @@ struct MarkerCase {
     std::vector<cv::Vec2d> thetaPhi;  // marker directions: angle to the optical axis, azimuth (degrees)
 };
 
+//! gtest prints a parameter by its name (its bytes otherwise).
+void PrintTo(const MarkerCase& c, std::ostream* os) { *os << c.name; }
+
 class RenderMarkers : public ::testing::TestWithParam<MarkerCase> {};
 
 TEST_P(RenderMarkers, AppearWhereTheFormulasPutThem)

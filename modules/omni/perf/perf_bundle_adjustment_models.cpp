@@ -7,6 +7,7 @@
 
 #include "../test/omni_synthetic.hpp"
 #include "../test/sequence_synthetic.hpp"
+#include "../test/random_draws.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -44,11 +45,7 @@ Data makeData(const OmniCamera& cam, uint64_t seed)
                 continue;
             f.push_back(fr);
             tr.push_back(static_cast<int>(i));
-            // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-            // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-            const auto ry = rng.gaussian(0.3);
-            const auto rx = rng.gaussian(0.3);
-            u.push_back(q + Point2d(rx, ry));
+            u.push_back(q + omni_test::gaussianPoint(rng, 0.3));
         }
     Mat(f, true).copyTo(d.frames);
     Mat(tr, true).copyTo(d.tracks);
@@ -56,14 +53,8 @@ Data makeData(const OmniCamera& cam, uint64_t seed)
     d.R0 = d.R;
     d.t0 = d.t;
     for (size_t k = 2; k < d.R0.size(); ++k) {
-        const auto rz2 = rng.gaussian(1);
-        const auto ry2 = rng.gaussian(1);
-        const auto rx2 = rng.gaussian(1);
-        const Vec3d w = normalize(Vec3d(rx2, ry2, rz2)) * (CV_PI / 180);
-        const auto rz3 = rng.gaussian(0.05);
-        const auto ry3 = rng.gaussian(0.05);
-        const auto rx3 = rng.gaussian(0.05);
-        const Vec3d C = -(d.R[k].t() * d.t[k]) + Vec3d(rx3, ry3, rz3);
+        const Vec3d w = normalize(omni_test::gaussianVec3(rng, 1)) * (CV_PI / 180);
+        const Vec3d C = -(d.R[k].t() * d.t[k]) + omni_test::gaussianVec3(rng, 0.05);
         d.R0[k] = rotationFromAxisAngle(w) * d.R[k];
         d.t0[k] = -(d.R0[k] * C);
     }

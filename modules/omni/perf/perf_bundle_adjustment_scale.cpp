@@ -17,6 +17,7 @@
 #include "adjustment/robust_triangulation.hpp"
 #include "ceres_logging.hpp"
 #include "triangulation.hpp"
+#include "../test/random_draws.hpp"
 
 #include <opencv2/calib3d.hpp>
 
@@ -66,12 +67,7 @@ Data makeData(int frames, uint64_t seed)
     RNG rng(seed);
     std::vector<Vec3d> world;
     for (int k = 0; k < 1000; ++k) {
-        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-        const auto rz = rng.uniform(-4.0, 4.0);
-        const auto ry = rng.uniform(-1.5, 1.5);
-        const auto rx = rng.uniform(-4.0, 4.0);
-        Vec3d X(rx, ry, rz);
+        Vec3d X = omni_test::uniformVec3(rng, {-4.0, -1.5, -4.0}, {4.0, 1.5, 4.0});
         const int face = rng.uniform(0, 6);
         const double lim[3] = {4.0, 1.5, 4.0};
         X[face / 2] = face % 2 ? lim[face / 2] : -lim[face / 2];
@@ -101,9 +97,7 @@ Data makeData(int frames, uint64_t seed)
                 const double rr = (d.truth.radius - 1.0) * std::sqrt(rng.uniform(0.0, 1.0)), ph = rng.uniform(0.0, 6.3);
                 u = d.truth.center + Point2d(rr * std::cos(ph), rr * std::sin(ph));
             } else {
-                const auto ry2 = rng.gaussian(0.5);
-                const auto rx2 = rng.gaussian(0.5);
-                u += Point2d(rx2, ry2);
+                u += omni_test::gaussianPoint(rng, 0.5);
             }
             fr.push_back(f);
             tr.push_back(static_cast<int>(i) + static_cast<int>(world.size()) * ((f + offset[i]) / kWindow));
@@ -119,14 +113,8 @@ Data makeData(int frames, uint64_t seed)
     d.R0 = d.R;
     d.t0 = d.t;
     for (int k = 1; k < frames; ++k) {
-        const auto rz3 = rng.gaussian(1);
-        const auto ry3 = rng.gaussian(1);
-        const auto rx3 = rng.gaussian(1);
-        const Vec3d w = normalize(Vec3d(rx3, ry3, rz3)) * (CV_PI / 180);
-        const auto rz4 = rng.gaussian(0.03);
-        const auto ry4 = rng.gaussian(0.03);
-        const auto rx4 = rng.gaussian(0.03);
-        const Vec3d C = -(d.R[k].t() * d.t[k]) + Vec3d(rx4, ry4, rz4);
+        const Vec3d w = normalize(omni_test::gaussianVec3(rng, 1)) * (CV_PI / 180);
+        const Vec3d C = -(d.R[k].t() * d.t[k]) + omni_test::gaussianVec3(rng, 0.03);
         Matx33d Rw;
         Rodrigues(w, Rw);
         d.R0[k] = Rw * d.R[k];

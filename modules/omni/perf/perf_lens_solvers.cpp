@@ -7,6 +7,7 @@
 #include "linearization.hpp"
 #include "opencv2/omni/camera.hpp"
 #include "opencv2/omni/polyeig.hpp"
+#include "../test/random_draws.hpp"
 
 #include <opencv2/calib3d.hpp>
 
@@ -30,19 +31,11 @@ struct Sample {
 
 Sample makeSample(cv::RNG& rng, const cv::omni::OmniCamera& cam, int n)
 {
-    // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-    // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-    const auto rz = rng.gaussian(1);
-    const auto ry = rng.gaussian(1);
-    const auto rx = rng.gaussian(1);
-    cv::Vec3d axis(rx, ry, rz);
+    cv::Vec3d axis = omni_test::gaussianVec3(rng, 1);
     axis = cv::normalize(axis) * rng.uniform(0.0, 0.35);
     cv::Matx33d R;
     cv::Rodrigues(axis, R);
-    const auto rz2 = rng.gaussian(1);
-    const auto ry2 = rng.gaussian(1);
-    const auto rx2 = rng.gaussian(1);
-    const cv::Vec3d t = cv::normalize(cv::Vec3d(rx2, ry2, rz2)) * 0.5;
+    const cv::Vec3d t = cv::normalize(omni_test::gaussianVec3(rng, 1)) * 0.5;
     Sample s;
     while (static_cast<int>(s.x1.size()) < n) {
         const double rho = kRadiusPx * std::sqrt(rng.uniform(0.0, 1.0)) * 0.999, phi = rng.uniform(0.0, 2 * CV_PI);

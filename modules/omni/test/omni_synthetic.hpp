@@ -5,6 +5,7 @@
 #define OMNI_TEST_OMNI_SYNTHETIC_HPP
 
 #include "opencv2/omni/camera.hpp"
+#include "random_draws.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -50,18 +51,10 @@ inline TwoViews makeTwoViews(const cv::omni::OmniCamera& cam, int n, double outl
     cv::RNG rng(seed);
     TwoViews d;
     d.camera = cam;
-    // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-    // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-    const auto rz = rng.gaussian(1);
-    const auto ry = rng.gaussian(1);
-    const auto rx = rng.gaussian(1);
-    cv::Vec3d axis(rx, ry, rz);
+    cv::Vec3d axis = omni_test::gaussianVec3(rng, 1);
     axis = cv::normalize(axis);
     d.R = rotationFromAxisAngle(axis * (rotationDeg * CV_PI / 180.0));
-    const auto rz2 = rng.gaussian(1);
-    const auto ry2 = rng.gaussian(1);
-    const auto rx2 = rng.gaussian(1);
-    d.t = cv::normalize(cv::Vec3d(rx2, ry2, rz2));
+    d.t = cv::normalize(omni_test::gaussianVec3(rng, 1));
     const int nOut = static_cast<int>(std::lround(outlierRatio * n));
     auto inDisk = [&](double margin) {
         const double rr = (cam.radius - margin) * std::sqrt(rng.uniform(0.0, 1.0));
@@ -79,12 +72,8 @@ inline TwoViews makeTwoViews(const cv::omni::OmniCamera& cam, int n, double outl
         cv::Point2d u2;
         if (!cam.rayToPixel(X2, u2) || cv::norm(u2 - cam.center) > cam.radius - 1.0)
             continue;
-        const auto ry3 = rng.gaussian(sigma);
-        const auto rx3 = rng.gaussian(sigma);
-        d.x1.push_back(u1 + cv::Point2d(rx3, ry3));
-        const auto ry4 = rng.gaussian(sigma);
-        const auto rx4 = rng.gaussian(sigma);
-        d.x2.push_back(u2 + cv::Point2d(rx4, ry4));
+        d.x1.push_back(u1 + omni_test::gaussianPoint(rng, sigma));
+        d.x2.push_back(u2 + omni_test::gaussianPoint(rng, sigma));
         d.inlier.push_back(1);
     }
     for (int k = 0; k < nOut; ++k) {

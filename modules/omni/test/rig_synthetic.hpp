@@ -10,6 +10,7 @@
 #include "opencv2/omni/camera.hpp"
 #include "opencv2/omni/lens.hpp"
 #include "opencv2/omni/rig.hpp"
+#include "random_draws.hpp"
 
 #include <opencv2/calib3d.hpp>
 
@@ -124,12 +125,7 @@ inline SyntheticRig makeRig(const RigSpec& spec)
     // A room around the rig: the box [-4, 4] x [-1.5, 1.5] x [-4, 4] m (y down), three in four points on its faces.
     std::vector<Vec3d> world;
     for (int k = 0; k < spec.numPoints; ++k) {
-        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-        const auto rz = rng.uniform(-4.0, 4.0);
-        const auto ry = rng.uniform(-1.5, 1.5);
-        const auto rx = rng.uniform(-4.0, 4.0);
-        Vec3d X(rx, ry, rz);
+        Vec3d X = omni_test::uniformVec3(rng, {-4.0, -1.5, -4.0}, {4.0, 1.5, 4.0});
         if (k % 4 != 0) {
             const int face = rng.uniform(0, 6);
             const double lim[3] = {4.0, 1.5, 4.0};
@@ -175,9 +171,7 @@ inline SyntheticRig makeRig(const RigSpec& spec)
                 Point2d u;
                 if (!lens.rayToPixel(Xc, u) || norm(u - v.center) > v.radius - 1.0)
                     continue;
-                const auto ry2 = rng.gaussian(spec.sigma);
-                const auto rx2 = rng.gaussian(spec.sigma);
-                seen[c][f][static_cast<int>(i)] = u + Point2d(rx2, ry2);
+                seen[c][f][static_cast<int>(i)] = u + omni_test::gaussianPoint(rng, spec.sigma);
             }
         }
     auto addPair = [&](int c1, int f1, int c2, int f2) {

@@ -6,6 +6,7 @@
 #define OMNI_TEST_SEQUENCE_SYNTHETIC_HPP
 
 #include "opencv2/omni/camera.hpp"
+#include "random_draws.hpp"
 
 #include <opencv2/calib3d.hpp>
 
@@ -59,12 +60,7 @@ inline Sequence makeSequence(Motion motion, int frames, double sigma, double out
     s.camera = sequenceCamera(fov);
     const cv::omni::OmniCamera& cam = s.camera;
     for (int k = 0; k < numPoints; ++k) {
-        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-        const auto rz = rng.uniform(-4.0, 4.0);
-        const auto ry = rng.uniform(-1.5, 1.5);
-        const auto rx = rng.uniform(-4.0, 4.0);
-        cv::Vec3d X(rx, ry, rz);
+        cv::Vec3d X = omni_test::uniformVec3(rng, {-4.0, -1.5, -4.0}, {4.0, 1.5, 4.0});
         if (k % 4 != 0) { // three in four on a wall, floor or ceiling
             const int face = rng.uniform(0, 6);
             const double lim[3] = {4.0, 1.5, 4.0};
@@ -112,9 +108,7 @@ inline Sequence makeSequence(Motion motion, int frames, double sigma, double out
             cv::Point2d u;
             if (!cam.rayToPixel(Xc, u) || cv::norm(u - cam.center) > cam.radius - 1.0)
                 continue;
-            const auto ry2 = rng.gaussian(sigma);
-            const auto rx2 = rng.gaussian(sigma);
-            seen[f][i] = u + cv::Point2d(rx2, ry2);
+            seen[f][i] = u + omni_test::gaussianPoint(rng, sigma);
         }
     for (int f = 0; f + 1 < frames; ++f) {
         std::vector<cv::Point2d> a, b;

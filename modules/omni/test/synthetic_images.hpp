@@ -126,8 +126,6 @@ inline Mat randomPanorama(Size size, uint64_t seed, int shapes = 2500)
     cv::RNG rng(seed);
     Mat pano(size, CV_32FC3, cv::Scalar::all(0.5));
     for (int i = 0; i < shapes; ++i) {
-        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
         const auto ry = rng.uniform(0, size.height);
         const auto rx = rng.uniform(0, size.width);
         const cv::Point p(rx, ry);

@@ -9,6 +9,7 @@
 
 #include "omni_synthetic.hpp"
 #include "sequence_synthetic.hpp"
+#include "random_draws.hpp"
 
 #include <glog/logging.h>
 #include <gtest/gtest.h>
@@ -76,16 +77,8 @@ void perturbedStart(const Sequence& s, uint64_t seed, OmniCamera& cam, std::vect
     R = s.R_cw;
     t = s.t_cw;
     for (size_t f = 2; f < R.size(); ++f) {
-        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-        const auto rz = rng.gaussian(1);
-        const auto ry = rng.gaussian(1);
-        const auto rx = rng.gaussian(1);
-        const Vec3d w = normalize(Vec3d(rx, ry, rz)) * (rotDeg * CV_PI / 180);
-        const auto rz2 = rng.gaussian(centreM);
-        const auto ry2 = rng.gaussian(centreM);
-        const auto rx2 = rng.gaussian(centreM);
-        const Vec3d C = -(R[f].t() * t[f]) + Vec3d(rx2, ry2, rz2);
+        const Vec3d w = normalize(omni_test::gaussianVec3(rng, 1)) * (rotDeg * CV_PI / 180);
+        const Vec3d C = -(R[f].t() * t[f]) + omni_test::gaussianVec3(rng, centreM);
         R[f] = rotationFromAxisAngle(w) * R[f];
         t[f] = -(R[f] * C);
     }

@@ -9,6 +9,7 @@
 
 #include "omni_synthetic.hpp"
 #include "sequence_synthetic.hpp"
+#include "random_draws.hpp"
 
 #include <gtest/gtest.h>
 
@@ -54,11 +55,7 @@ Scene makeScene(const OmniCamera& cam, int numFrames, double sigma, uint64_t see
                 continue;
             f.push_back(fr);
             t.push_back(static_cast<int>(i));
-            // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-            // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-            const auto ry = rng.gaussian(sigma);
-            const auto rx = rng.gaussian(sigma);
-            u.push_back(q + Point2d(rx, ry));
+            u.push_back(q + omni_test::gaussianPoint(rng, sigma));
         }
     Mat(f, true).copyTo(s.frames);
     Mat(t, true).copyTo(s.tracks);
@@ -73,14 +70,8 @@ void perturbPoses(const Scene& s, uint64_t seed, std::vector<Matx33d>& R, std::v
     R = s.R_cw;
     t = s.t_cw;
     for (size_t f = 2; f < R.size(); ++f) {
-        const auto rz = rng.gaussian(1);
-        const auto ry = rng.gaussian(1);
-        const auto rx = rng.gaussian(1);
-        const Vec3d w = normalize(Vec3d(rx, ry, rz)) * (CV_PI / 180);
-        const auto rz2 = rng.gaussian(0.05);
-        const auto ry2 = rng.gaussian(0.05);
-        const auto rx2 = rng.gaussian(0.05);
-        const Vec3d C = -(R[f].t() * t[f]) + Vec3d(rx2, ry2, rz2);
+        const Vec3d w = normalize(omni_test::gaussianVec3(rng, 1)) * (CV_PI / 180);
+        const Vec3d C = -(R[f].t() * t[f]) + omni_test::gaussianVec3(rng, 0.05);
         R[f] = rotationFromAxisAngle(w) * R[f];
         t[f] = -(R[f] * C);
     }

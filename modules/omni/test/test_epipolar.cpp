@@ -5,6 +5,7 @@
 #include "lens_solvers.hpp"
 #include "omni_synthetic.hpp"
 #include "opencv2/omni/essential.hpp"
+#include "random_draws.hpp"
 
 #include <gtest/gtest.h>
 
@@ -26,24 +27,13 @@ Matx33d skew(const Vec3d& t) { return Matx33d(0, -t[2], t[1], t[2], 0, -t[0], -t
 void makeRays(int n, uint64_t seed, Matx33d& R, Vec3d& t, std::vector<Vec3d>& p, std::vector<Vec3d>& q)
 {
     RNG rng(seed);
-    // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-    // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-    const auto rz = rng.gaussian(0.5);
-    const auto ry = rng.gaussian(0.5);
-    const auto rx = rng.gaussian(0.5);
-    R = omni_test::rotationFromAxisAngle(Vec3d(rx, ry, rz));
-    const auto rz2 = rng.gaussian(1);
-    const auto ry2 = rng.gaussian(1);
-    const auto rx2 = rng.gaussian(1);
-    t = normalize(Vec3d(rx2, ry2, rz2));
+    R = omni_test::rotationFromAxisAngle(omni_test::gaussianVec3(rng, 0.5));
+    t = normalize(omni_test::gaussianVec3(rng, 1));
     p.clear();
     q.clear();
     while (static_cast<int>(p.size()) < n) {
         const double depth = rng.uniform(2.0, 8.0);
-        const auto rz3 = rng.gaussian(1);
-        const auto ry3 = rng.gaussian(1);
-        const auto rx3 = rng.gaussian(1);
-        const Vec3d X1 = normalize(Vec3d(rx3, ry3, rz3)) * depth;
+        const Vec3d X1 = normalize(omni_test::gaussianVec3(rng, 1)) * depth;
         const Vec3d X2 = R * X1 + t;
         p.push_back(normalize(X1));
         q.push_back(normalize(X2));
@@ -110,10 +100,7 @@ TEST(EssentialFromRays, IsTheSvdSolutionOnNoisyAndUnrelatedRays)
         makeRays(n, 1000 + trial, R, t, p, q);
         for (int i = 0; i < n; ++i) {
             if (noise < 0) {
-                const auto rz = rng.gaussian(1);
-                const auto ry = rng.gaussian(1);
-                const auto rx = rng.gaussian(1);
-                q[i] = normalize(Vec3d(rx, ry, rz));
+                q[i] = normalize(omni_test::gaussianVec3(rng, 1));
             } else {
                 const auto pz = rng.gaussian(noise);
                 const auto py = rng.gaussian(noise);
@@ -178,14 +165,8 @@ TEST(OliensisError, IsTheLeastSumOfSquaredSinesToAnEpipolarPlanePair)
     E = skew(t) * R;
     for (int k = 0; k < 5; ++k) {
         // Perturb both rays off their epipolar planes by up to ~25 degrees.
-        const auto rz = rng.gaussian(0.3);
-        const auto ry = rng.gaussian(0.3);
-        const auto rx = rng.gaussian(0.3);
-        const Vec3d pp = normalize(p[k] + Vec3d(rx, ry, rz));
-        const auto rz2 = rng.gaussian(0.3);
-        const auto ry2 = rng.gaussian(0.3);
-        const auto rx2 = rng.gaussian(0.3);
-        const Vec3d qq = normalize(q[k] + Vec3d(rx2, ry2, rz2));
+        const Vec3d pp = normalize(p[k] + omni_test::gaussianVec3(rng, 0.3));
+        const Vec3d qq = normalize(q[k] + omni_test::gaussianVec3(rng, 0.3));
         const double eps = od::oliensisError(pp, qq, E);
         EXPECT_NEAR(eps, bruteForceOliensis(pp, qq, E), 1e-8);
         EXPECT_NEAR(od::oliensisError(p[k], q[k], E), 0.0, 1e-20);

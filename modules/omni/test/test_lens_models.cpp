@@ -39,6 +39,9 @@ struct Case {
     double minFovDeg; // the view field reaches past 90 degrees where the lens does
 };
 
+//! gtest prints a parameter by its name (its bytes otherwise).
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
 std::vector<Case> cases()
 {
     return {

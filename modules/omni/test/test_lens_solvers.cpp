@@ -4,6 +4,7 @@
 #include "linearization.hpp"
 #include "opencv2/omni/camera.hpp"
 #include "opencv2/omni/polyeig.hpp"
+#include "random_draws.hpp"
 
 #include <opencv2/calib3d.hpp>
 
@@ -55,12 +56,7 @@ struct Scene {
 
 cv::Matx33d randomRotation(cv::RNG& rng, double maxAngle)
 {
-    // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-    // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-    const auto rz = rng.gaussian(1);
-    const auto ry = rng.gaussian(1);
-    const auto rx = rng.gaussian(1);
-    cv::Vec3d axis(rx, ry, rz);
+    cv::Vec3d axis = omni_test::gaussianVec3(rng, 1);
     axis = cv::normalize(axis) * rng.uniform(0.0, maxAngle);
     cv::Matx33d R;
     cv::Rodrigues(axis, R);
@@ -72,10 +68,7 @@ Scene makeScene(cv::RNG& rng, double a, double b, int n, double noisePx = 0.0)
 {
     Scene s{cv::omni::OmniCamera(a, b, kCenter, kRadiusPx, kFov, kScale), {}, {}};
     const cv::Matx33d R = randomRotation(rng, 0.35);
-    const auto rz = rng.gaussian(1);
-    const auto ry = rng.gaussian(1);
-    const auto rx = rng.gaussian(1);
-    const cv::Vec3d t = cv::normalize(cv::Vec3d(rx, ry, rz)) * 0.5;
+    const cv::Vec3d t = cv::normalize(omni_test::gaussianVec3(rng, 1)) * 0.5;
     while (static_cast<int>(s.x1.size()) < n) {
         const double rho = kRadiusPx * std::sqrt(rng.uniform(0.0, 1.0)) * 0.999, phi = rng.uniform(0.0, 2 * CV_PI);
         const cv::Point2d u1 = kCenter + cv::Point2d(rho * std::cos(phi), rho * std::sin(phi));

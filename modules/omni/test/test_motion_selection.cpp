@@ -6,6 +6,7 @@
 
 #include "expect_error.hpp"
 #include "omni_synthetic.hpp"
+#include "random_draws.hpp"
 
 #include <gtest/gtest.h>
 
@@ -53,14 +54,8 @@ TwoViews makePair(Scene scene, const cv::Matx33d& R, const cv::Vec3d& t, int n, 
         cv::Point2d u2;
         if (!kCamera.rayToPixel(R * (depth * p) + t, u2) || cv::norm(u2 - kCamera.center) > kCamera.radius - 1.0)
             continue;
-        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-        const auto ry = rng.gaussian(sigma);
-        const auto rx = rng.gaussian(sigma);
-        d.x1.push_back(u1 + cv::Point2d(rx, ry));
-        const auto ry2 = rng.gaussian(sigma);
-        const auto rx2 = rng.gaussian(sigma);
-        d.x2.push_back(u2 + cv::Point2d(rx2, ry2));
+        d.x1.push_back(u1 + omni_test::gaussianPoint(rng, sigma));
+        d.x2.push_back(u2 + omni_test::gaussianPoint(rng, sigma));
         d.inlier.push_back(1);
     }
     for (int k = 0; k < nOut; ++k) {

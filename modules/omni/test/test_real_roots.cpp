@@ -73,8 +73,6 @@ TEST(RealRoots, RandomRootsInsideAndOutsideAndComplexPairs)
             real.push_back(rng.uniform(-1.5, 1.5));
         std::vector<std::complex<double>> pairs;
         for (int j = 0; j < nPairs; ++j) {
-            // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-            // (GCC last to first, clang first to last), and the data must not depend on the compiler.
             const auto ry = rng.uniform(0.01, 1.0);
             const auto rx = rng.uniform(-1.5, 1.5);
             pairs.emplace_back(rx, ry);

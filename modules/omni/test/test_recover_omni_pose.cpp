@@ -3,6 +3,7 @@
 #include "omni_synthetic.hpp"
 #include "opencv2/omni/essential.hpp"
 #include "recover_omni_pose.hpp"
+#include "random_draws.hpp"
 
 #include <gtest/gtest.h>
 
@@ -56,12 +57,7 @@ TEST(RecoverOmniPose, DepthAlongTheRayNotZ)
     std::vector<Vec3d> p, q;
     RNG rng(2);
     while (p.size() < 30) {
-        // One draw per statement, the last component first: a function's arguments are evaluated in an unspecified order
-        // (GCC last to first, clang first to last), and the data must not depend on the compiler.
-        const auto rz = rng.uniform(-6.0, -2.0);
-        const auto ry = rng.uniform(-3.0, 3.0);
-        const auto rx = rng.uniform(-3.0, 3.0);
-        const Vec3d X1(rx, ry, rz);
+        const Vec3d X1 = omni_test::uniformVec3(rng, {-3.0, -3.0, -6.0}, {3.0, 3.0, -2.0});
         const Vec3d X2 = R * X1 + t;
         if (X2[2] >= 0)
             continue;
@@ -155,19 +151,13 @@ TEST(RecoverOmniPose, SmallTurntableBaselineDecidedByPointsWithParallax)
     std::vector<Vec3d> p, q;
     auto jitter = [&](const Vec3d& v) {
         const double s = 1e-4; // 0.006 degrees of noise
-        const auto rz = rng.gaussian(s);
-        const auto ry = rng.gaussian(s);
-        const auto rx = rng.gaussian(s);
-        return normalize(v + Vec3d(rx, ry, rz));
+        return normalize(v + omni_test::gaussianVec3(rng, s));
     };
     for (int i = 0; i < 100; ++i) {
         const bool near = i < 30;
         const double depth = near ? rng.uniform(2.0, 4.0) : 300.0;
         // Directions all around, both hemispheres of the 183-degree camera.
-        const auto rz2 = rng.uniform(-0.2, 1.0);
-        const auto ry2 = rng.uniform(-0.5, 0.5);
-        const auto rx2 = rng.uniform(-1.0, 1.0);
-        const Vec3d dir = normalize(Vec3d(rx2, ry2, rz2));
+        const Vec3d dir = normalize(omni_test::uniformVec3(rng, {-1.0, -0.5, -0.2}, {1.0, 0.5, 1.0}));
         const Vec3d X1 = depth * dir; // camera-1 frame
         Vec3d X2 = R * X1 + baseline * t;
         if (!near)
