@@ -66,7 +66,8 @@ bool buildQepOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
 /** Re-linearisation of the two-parameter model (notes.md: one linearisation at b0 = 0 is biased). Starting from
 lens, repeats: expand at the current (a, b), solve with solveLensTwoParameter (square for n == 15, the
 least-squares form for n > 15), and move to the candidate closest to the current lens (largest difference of
-theta(r) at r = R/4, R/2, 3R/4, R), until a and b change by less than tol (|da| / a and |db| R^2) or maxRounds.
+theta(r) at r = R/4, R/2, 3R/4, R), until a and b change by less than tol (|da| / a and |db| R^2), or by less than
+1e-6 and no less than in the round before (the rounding floor of a nearly double root), or maxRounds.
 The nearest candidate is taken, not the best-scoring one: this refines a given estimate and never jumps to another
 solution (the robust loop chooses between solutions). n >= 15 correspondences, R > 0 the view-field radius in model
 units. On success lens holds the converged (a, b) and the function returns the number of rounds (>= 1); it

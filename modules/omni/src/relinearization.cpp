@@ -7,6 +7,7 @@
 #include "division_model.hpp"
 #include "linearization.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -27,12 +28,19 @@ double lensDistance(const LensCandidate& l1, const LensCandidate& l2, double R)
     return d;
 }
 
+/** A change of the lens below this (|da| / a, |db| R^2) that no longer shrinks from one round to the next is the
+rounding floor of the solve: where the QEP has two nearly equal roots near the lens, their eigenvectors are nearly
+parallel and the root is known only to about 1e-10 (two candidates 7e-4 apart in b R^2 were seen on noise-free data),
+so a round can never move by less than tol = 1e-10. */
+const double kStallTol = 1e-6;
+
 template <typename Solve>
 int iterate(Solve solve, double R, LensCandidate& lens, int maxRounds, double tol)
 {
     LensCandidate cur = lens;
     std::vector<LensCandidate> cands;
     cands.reserve(8);
+    double lastStep = HUGE_VAL;
     for (int round = 1; round <= maxRounds; ++round) {
         cands.clear();
         if (solve(cur, cands) <= 0)
@@ -47,8 +55,9 @@ int iterate(Solve solve, double R, LensCandidate& lens, int maxRounds, double to
             }
         }
         const LensCandidate next = *best;
-        const bool converged = std::abs(next.a - cur.a) <= tol * std::abs(cur.a) &&
-                               std::abs(next.b - cur.b) * R * R <= tol;
+        const double step = std::max(std::abs(next.a - cur.a) / std::abs(cur.a), std::abs(next.b - cur.b) * R * R);
+        const bool converged = step <= tol || (step >= lastStep && step <= kStallTol);
+        lastStep = step;
         cur = next;
         if (converged) {
             lens = cur;

@@ -169,6 +169,32 @@ TEST(LensSolvers, MinimalSamplesRecoverTheTruthAfterRelinearization)
     EXPECT_GE(found9, trials * 85 / 100);
 }
 
+TEST(LensSolvers, RelinearizationStopsAtTheRoundingFloorOfANearlyDoubleRoot)
+{
+    // 300 scenes of 300 noise-free points (seeds 1 to 60, each lens of kBR2). In some the QEP has a second root
+    // close to the truth (seed 6, b R^2 = 0: 7e-4 apart in b R^2), which holds the solve's own precision near 1e-10:
+    // the iteration must still stop there, on the truth, from the one-linearisation start (it gave up on 4 of these
+    // scenes when it demanded a change below 1e-10). One scene is left (seed 53, b R^2 = -0.3): the nearest
+    // candidate of each round wanders from near the truth to another root (b R^2 = 0.84); the iteration follows the
+    // nearest root by design, and the robust loop, which scores its candidates, is not misled there.
+    int converged = 0, total = 0;
+    for (int seed = 1; seed <= 60; ++seed) {
+        cv::RNG rng(seed);
+        for (double bR2 : kBR2) {
+            const double b = bR2 / (kR * kR), a = aOnPrior(b);
+            const Scene s = makeScene(rng, a, b, 300);
+            LensCandidate lens{kThetaM / kR, 0.0};
+            const int rounds = d::relinearizeLensTwoParameter(s.x1.data(), s.x2.data(), nullptr, 300, kR, lens);
+            ++total;
+            const bool ok = rounds > 0 && std::abs(lens.a - a) <= 1e-6 * a && std::abs(lens.b * kR * kR - bR2) <= 1e-6;
+            converged += ok;
+            if (!ok)
+                std::printf("not converged to the truth: seed %d, b R^2 %g (%d rounds)\n", seed, bR2, rounds);
+        }
+    }
+    EXPECT_GE(converged, total - 1);
+}
+
 TEST(LensSolvers, LeastSquaresOn300PointsIsExactAfterRelinearization)
 {
     cv::RNG rng(1003);
