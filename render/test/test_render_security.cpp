@@ -97,52 +97,48 @@ TEST(RenderSecurity, AnAbsolutePathInsideTheFolderWorks)
     EXPECT_EQ(loadError(d / "sub" / "s.obj", true), "");
 }
 
-TEST(RenderSecurity, AHugeFaceIsRefusedQuickly)
+namespace {
+
+/** An OBJ of n vertices on a circle and `faces` faces, each the polygon through all of them. */
+void writePolygonObj(const fs::path& path, int n, int faces)
 {
-    const fs::path d = tempDir("sec_huge_face");
-    const int n = 200000;
-    {
-        std::ofstream f(d / "big.obj");
-        for (int i = 0; i < n; ++i)
-            f << "v " << std::cos(2 * CV_PI * i / n) << " " << std::sin(2 * CV_PI * i / n) << " 2\n";
+    std::ofstream f(path);
+    for (int i = 0; i < n; ++i)
+        f << "v " << std::cos(2 * CV_PI * i / n) << " " << std::sin(2 * CV_PI * i / n) << " 2\n";
+    for (int k = 0; k < faces; ++k) {
         f << "f";
         for (int i = 1; i <= n; ++i)
             f << " " << i;
         f << "\n";
     }
+}
+
+/** loadError of path, and the seconds it took. */
+std::string timedLoadError(const fs::path& path, double& secs)
+{
     const auto t0 = std::chrono::steady_clock::now();
-    const std::string err = loadError(d / "big.obj");
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const std::string err = loadError(path);
+    secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return err;
+}
+
+} // namespace
+
+TEST(RenderSecurity, AHugeFaceIsRefusedQuickly)
+{
+    const fs::path d = tempDir("sec_huge_face");
+    double secs = 0;
+    writePolygonObj(d / "big.obj", 200000, 1);
+    const std::string err = timedLoadError(d / "big.obj", secs);
     EXPECT_NE(err.find("a face with more than 10000 vertices"), std::string::npos) << err;
     EXPECT_LT(secs, 5.0);
     // A polygon at the limit is triangulated (a control: the limit is not 0).
-    {
-        std::ofstream f(d / "ok.obj");
-        const int m = 2000;
-        for (int i = 0; i < m; ++i)
-            f << "v " << std::cos(2 * CV_PI * i / m) << " " << std::sin(2 * CV_PI * i / m) << " 2\n";
-        f << "f";
-        for (int i = 1; i <= m; ++i)
-            f << " " << i;
-        f << "\n";
-    }
+    writePolygonObj(d / "ok.obj", 2000, 1);
     EXPECT_EQ(loadError(d / "ok.obj"), "");
     // Many faces, each under the limit, whose triangulation together would take minutes: refused before it.
-    {
-        std::ofstream f(d / "many.obj");
-        const int m = 9000, faces = 12;
-        for (int i = 0; i < m; ++i)
-            f << "v " << std::cos(2 * CV_PI * i / m) << " " << std::sin(2 * CV_PI * i / m) << " 2\n";
-        for (int k = 0; k < faces; ++k) {
-            f << "f";
-            for (int i = 1; i <= m; ++i)
-                f << " " << i;
-            f << "\n";
-        }
-    }
-    const auto t1 = std::chrono::steady_clock::now();
-    const std::string many = loadError(d / "many.obj");
-    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), 5.0);
+    writePolygonObj(d / "many.obj", 9000, 12);
+    const std::string many = timedLoadError(d / "many.obj", secs);
+    EXPECT_LT(secs, 5.0);
     EXPECT_NE(many.find("line 9012: the faces of more than 32 vertices hold more than 100000 vertices together"),
               std::string::npos) << many;
 }
