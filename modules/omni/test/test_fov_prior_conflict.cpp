@@ -106,9 +106,10 @@ TEST(FovPriorConflict, TheJackknifesConflictIsCalibratedUnderAConsistentPrior)
 {
     // A consistent prior: delta ~ N(0, sigmaJ^2 + sigmaP^2), the jackknife's variance an estimate of sigmaJ^2 from
     // groups - 1 degrees of freedom (sigmaJ^2 chi^2 / (groups - 1)). z > 3 must happen about 0.27 % of the time: the
-    // t reading is exact for sigmaP = 0; with sigmaP near sigmaJ the Welch-Satterthwaite degrees of freedom, from the
-    // estimated sd, make it somewhat liberal at this tail (measured 0.61 % with 5 groups), where the plain ratio
-    // |delta| / sqrt(sd^2 + sigmaP^2) read as normal is twice that again.
+    // t reading is exact for sigmaP = 0 (measured 0.30 % with 5 groups, 0.26 % with 8); with sigmaP near sigmaJ the
+    // Welch-Satterthwaite degrees of freedom, from the estimated sd, make it somewhat liberal at this tail (0.59 % and
+    // 0.37 %), where the plain ratio |delta| / sqrt(sd^2 + sigmaP^2) read as normal gives 1.2 % and 0.8 % (4.0 % and
+    // 2.0 % for sigmaP near 0).
     cv::RNG rng(20261224);
     const int trials = 200000;
     for (int groups : {5, 8})
