@@ -4,7 +4,9 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <random>
@@ -49,6 +51,26 @@ std::string randomDigits()
     }();
     return cv::format("%012llu", static_cast<unsigned long long>(gen() % 1000000000000ull));
 }
+
+bool isHexDigit(char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); }
+
+} // namespace
+
+std::string temporaryHostTag()
+{
+    static const std::string tag = [] {
+        char host[256] = {0};
+        if (::gethostname(host, sizeof(host) - 1) != 0)
+            host[0] = '\0';
+        uint32_t h = 2166136261u;  // FNV-1a
+        for (const char* c = host; *c; ++c)
+            h = (h ^ static_cast<unsigned char>(*c)) * 16777619u;
+        return cv::format("%08x", h);
+    }();
+    return tag;
+}
+
+namespace {
 
 bool writeAll(int fd, const void* data, size_t size)
 {
@@ -105,7 +127,7 @@ StagedFile::StagedFile(const std::string& target, const void* data, size_t size)
     int fd = -1;
     for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
         tmp_ = (fs::path(dir) / ("." + t.stem().string() + ".tmp" + std::to_string(::getpid()) + "_" +
-                                 randomDigits() + t.extension().string()))
+                                 randomDigits() + "-" + temporaryHostTag() + t.extension().string()))
                    .string();
         {
             const interrupt::Deferral section;  // no signal between the file's creation and its registration
@@ -178,8 +200,10 @@ void writeFileAtomically(const std::string& path, const void* data, size_t size)
     f.commit();
 }
 
-bool parseTemporaryName(const std::string& name, std::string& target, long& pid)
+bool parseTemporaryName(const std::string& name, std::string& target, long& pid, std::string* host)
 {
+    if (host)
+        host->clear();
     const size_t at = name.rfind(".tmp");
     if (name.size() < 2 || name[0] != '.' || at == std::string::npos || at < 2)
         return false;
@@ -197,6 +221,12 @@ bool parseTemporaryName(const std::string& name, std::string& target, long& pid)
         if (r == end + 1)
             return false;
         end = r;
+        if (end + 9 <= name.size() && name[end] == '-' &&
+            std::all_of(name.begin() + long(end) + 1, name.begin() + long(end) + 9, isHexDigit)) {
+            if (host)
+                *host = name.substr(end + 1, 8);
+            end += 9;
+        }
     }
     const std::string ext = name.substr(end);
     if (!ext.empty() && (ext[0] != '.' || ext.find('.', 1) != std::string::npos))
@@ -212,10 +242,12 @@ void removeDeadTemporaries(const std::string& dir, const std::function<bool(cons
         return;
     while (const dirent* e = ::readdir(d)) {
         const std::string name = e->d_name;
-        std::string target;
+        std::string target, host;
         long pid = 0;
-        if (!parseTemporaryName(name, target, pid) || (keepTarget && !keepTarget(target)))
+        if (!parseTemporaryName(name, target, pid, &host) || (keepTarget && !keepTarget(target)))
             continue;
+        if (!host.empty() && host != temporaryHostTag())
+            continue;  // another host's: its pid says nothing here
         if (pid == long(::getpid()) || pid <= 0 || ::kill(pid_t(pid), 0) == 0 || errno != ESRCH)
             continue;
         const std::string path = (fs::path(dir) / name).string();

@@ -4,7 +4,7 @@
 // writeFileAtomically(target, bytes):
 //  - refuses a target that exists and is not a regular file (a device, a FIFO, a socket, a folder, or a symbolic
 //    link to one of those);
-//  - creates its temporary in the target's folder, ".<stem>.tmp<pid>_<12 random digits><ext>", with
+//  - creates its temporary in the target's folder, ".<stem>.tmp<pid>_<12 random digits>-<host tag><ext>", with
 //    open(O_CREAT | O_EXCL | O_NOFOLLOW, 0644 & ~umask): a name nobody can guess in advance, and never a file
 //    (or a symbolic link) that exists already;
 //  - writes, fsyncs the file, renames it over the target, fsyncs the folder;
@@ -63,12 +63,19 @@ private:
     bool done_ = false;
 };
 
-/** The target name and the process id of a temporary name ".<stem>.tmp<pid>[_<digits>]<ext>" (the writer's, and
-that of earlier versions of the tools): false for any other name. */
-bool parseTemporaryName(const std::string& name, std::string& target, long& pid);
+/** 8 hex digits of this host (a hash of its name): the temporaries' names carry it, so that a run on one host
+never takes another host's live temporary in a shared (NFS) folder for a dead one. */
+std::string temporaryHostTag();
 
-/** Removes from dir the temporaries (regular files, not symbolic links) of processes of this host that no longer
-exist (left by a run killed outright: SIGKILL, power loss), for targets accepted by `keep` (all when empty). */
+/** The target name, the process id and the host tag of a temporary name ".<stem>.tmp<pid>[_<digits>[-<host tag>]]<ext>"
+(the writer's, and those of earlier versions of the tools, without the tag or the digits; host receives "" then):
+false for any other name. */
+bool parseTemporaryName(const std::string& name, std::string& target, long& pid, std::string* host = nullptr);
+
+/** Removes from dir the temporaries (regular files, not symbolic links) of processes that no longer exist on this
+host (left by a run killed outright: SIGKILL, power loss), for targets accepted by `keep` (all when empty). A
+temporary that carries another host's tag is left alone; one without a tag (an earlier version's) is taken as this
+host's. */
 void removeDeadTemporaries(const std::string& dir, const std::function<bool(const std::string&)>& target = {});
 
 } // namespace tools

@@ -121,14 +121,18 @@ TEST(SafeOutput, TemporaryNamesAreUnpredictableAndNeverFollowALink)
         StagedFile f(t.string(), "data", 4);
         const std::string name = fs::path(f.temporary()).filename().string();
         EXPECT_EQ(name.rfind(".calib.tmp" + std::to_string(::getpid()) + "_", 0), 0u) << name;
-        EXPECT_EQ(name.size(), std::string(".calib.tmp_.json").size() + std::to_string(::getpid()).size() + 12);
+        EXPECT_EQ(name.size(), std::string(".calib.tmp_-.json").size() + std::to_string(::getpid()).size() + 12 + 8);
+        const std::string tag = "-" + temporaryHostTag() + ".json";
+        EXPECT_EQ(name.compare(name.size() - tag.size(), tag.size(), tag), 0) << name;
         EXPECT_FALSE(fs::is_symlink(f.temporary()));
         temps.insert(name);
         std::string target;
         long pid = 0;
-        EXPECT_TRUE(parseTemporaryName(name, target, pid));
+        std::string host;
+        EXPECT_TRUE(parseTemporaryName(name, target, pid, &host));
         EXPECT_EQ(target, "calib.json");
         EXPECT_EQ(pid, long(::getpid()));
+        EXPECT_EQ(host, temporaryHostTag());
         f.commit();
     }
     EXPECT_EQ(temps.size(), 20u);  // 20 different names
@@ -165,14 +169,30 @@ TEST(SafeOutput, TheTargetReplacedByAFifoBeforeTheRenameIsNotReplaced)
 TEST(SafeOutput, DeadTemporariesAreRemovedOthersKept)
 {
     TempDir d;
-    // pid 999999999 exists on no Linux system (pid_max is at most 2^22).
-    for (const char* n : {".calib.tmp999999999.json", ".000000.tmp999999999_0.png", ".a.tmp999999999_123456789012.txt"})
+    // pid 999999999 exists on no Linux system (pid_max is at most 2^22). The tag of another host: this one's with its
+    // first digit changed.
+    std::string other = temporaryHostTag();
+    other[0] = other[0] == '0' ? '1' : '0';
+    const std::string ours = ".c.tmp999999999_123456789012-" + temporaryHostTag() + ".txt";
+    const std::string theirs = ".d.tmp999999999_123456789012-" + other + ".txt";
+    for (const std::string& n : {std::string(".calib.tmp999999999.json"), std::string(".000000.tmp999999999_0.png"),
+                                 std::string(".a.tmp999999999_123456789012.txt"), ours, theirs})
         std::ofstream(d.path / n) << "x";
     const std::string mine = ".b.tmp" + std::to_string(::getpid()) + "_1.txt";
     std::ofstream(d.path / mine) << "x";
     std::ofstream(d.path / ".notatemp.json") << "x";
     fs::create_symlink("/etc/hostname", d.path / ".link.tmp999999999.txt");  // a link is never removed
     removeDeadTemporaries(d.path.string(), [](const std::string& t) { return t != "a.txt"; });
-    EXPECT_EQ(names(d.path),
-              (std::set<std::string>{".a.tmp999999999_123456789012.txt", mine, ".notatemp.json", ".link.tmp999999999.txt"}));
+    EXPECT_EQ(names(d.path), (std::set<std::string>{".a.tmp999999999_123456789012.txt", mine, ".notatemp.json",
+                                                    ".link.tmp999999999.txt", theirs}));
+    // The names parse with their tag, the older ones without.
+    std::string target, host;
+    long pid = 0;
+    EXPECT_TRUE(parseTemporaryName(theirs, target, pid, &host));
+    EXPECT_EQ(target, "d.txt");
+    EXPECT_EQ(host, other);
+    EXPECT_TRUE(parseTemporaryName(".calib.tmp999999999.json", target, pid, &host));
+    EXPECT_EQ(target, "calib.json");
+    EXPECT_EQ(host, "");
+    EXPECT_FALSE(parseTemporaryName(".d.tmp999999999_123-abc.txt", target, pid, &host));  // a short tag is not one
 }
