@@ -70,13 +70,13 @@ int main(int argc, char** argv)
         // prior of the refinement, good to about a degree (as omni_calibrate's --fov-sigma 1): two views leave the
         // scale of theta weakly observed, and a small rotation (a turntable's 10 degrees) can end tens of degrees
         // off at the rim without it.
-        cv::omni::OmniEssentialParams params;
-        params.fovPriorSigma = 1.0;
+        const cv::omni::RobustOptions robust; // OMNI_RANSAC, THRESHOLD_AUTO, confidence 0.999, seed 0
+        cv::omni::RefineOptions refine;
+        refine.fovPriorSigma = 1.0;
         cv::omni::OmniCamera camera;
         cv::Mat inliers;
         cv::omni::OmniEssentialInfo info;
-        cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, info, cv::omni::OMNI_RANSAC, 0.999,
-                                                cv::omni::THRESHOLD_AUTO, 10000, inliers, params);
+        cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, robust, refine, inliers, &info);
         if (E.empty()) {
             std::cerr << "no lens and essential matrix found\n";
             return 1;
@@ -91,8 +91,8 @@ int main(int argc, char** argv)
             cv::omni::OmniCamera again;
             cv::omni::OmniEssentialInfo againInfo;
             cv::Mat againInliers;
-            const cv::Mat E2 = cv::omni::findOmniEssential(g1, g2, camera0, again, againInfo, cv::omni::OMNI_RANSAC, 0.999,
-                                                           cv::omni::THRESHOLD_AUTO, 10000, againInliers, params);
+            const cv::Mat E2 =
+                cv::omni::findOmniEssential(g1, g2, camera0, again, robust, refine, againInliers, &againInfo);
             if (!E2.empty()) {
                 E = E2;
                 camera = again;
@@ -112,7 +112,7 @@ int main(int argc, char** argv)
 
         // How well the two views determine the lens: first-order standard deviations from the inliers.
         const cv::omni::OmniLensUncertainty u =
-            cv::omni::omniLensUncertainty(points1, points2, camera, R, t, inliers, params.fovPriorSigma);
+            cv::omni::omniLensUncertainty(points1, points2, camera, R, t, inliers, refine.fovPriorSigma);
         std::printf("lens: a = %.5f, b = %.5f, view angle %.2f +- %.2f deg at the radius (theta within +- %.2f deg "
                     "over the view field, one standard deviation)\n",
                     camera.a, camera.b, camera.fov, u.fovStdDev, u.rayAngleStdDev);

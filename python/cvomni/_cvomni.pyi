@@ -8,7 +8,7 @@ import numpy
 import numpy.typing
 import os
 import typing
-__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'CALIBRATE_ITEM', 'CALIBRATE_STAGE', 'CALIBRATE_WARNING', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'CalibrateImagesResult', 'CalibrateProgress', 'CalibrateRigImagesResult', 'CalibratedFrame', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_LEAST_SQUARES', 'OMNI_LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OMNI_RANSAC', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'RigCalibration', 'RigCameraCalibration', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'UNDISTORT_CUBEMAP', 'UNDISTORT_EQUIRECTANGULAR', 'UNDISTORT_PERSPECTIVE', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateImages', 'calibrateRig', 'calibrateRigImages', 'calibrateSequence', 'calibrateVideo', 'calibrationJson', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'readRig', 'recoverOmniPose', 'rigCalibrationJson', 'rigFileFormats', 'selectOmniMotion', 'solveOmniMinimal', 'stitchPanorama', 'undistortImage', 'undistortPoints', 'writeCalibration', 'writeCamera', 'writeRig', 'writeRigCalibration']
+__all__: list[str] = ['BA_LOSS_CAUCHY', 'BA_LOSS_HUBER', 'BA_LOSS_SQUARED', 'BundleAdjustmentResult', 'BundleOptions', 'CALIBRATE_ITEM', 'CALIBRATE_STAGE', 'CALIBRATE_WARNING', 'CUBEMAP', 'CUBEMAP_BACK', 'CUBEMAP_DOWN', 'CUBEMAP_FRONT', 'CUBEMAP_LEFT', 'CUBEMAP_RIGHT', 'CUBEMAP_UP', 'CalibrateImagesResult', 'CalibrateProgress', 'CalibrateRigImagesResult', 'CalibratedFrame', 'EQUIRECTANGULAR', 'KeyframeSelector', 'LEAST_SQUARES', 'LMEDS', 'OMNI_LEAST_SQUARES', 'OMNI_LMEDS', 'OMNI_MOTION_GENERAL', 'OMNI_MOTION_PLANAR', 'OMNI_MOTION_ROTATION', 'OMNI_RANSAC', 'OmniCamera', 'OmniEssentialInfo', 'OmniEssentialParams', 'OmniLensUncertainty', 'OmniMotionSelection', 'PERSPECTIVE', 'RANSAC', 'RefineOptions', 'RigCalibration', 'RigCameraCalibration', 'RobustOptions', 'SEQUENCE_MEDIAN', 'SEQUENCE_MEDIAN_RANSAC', 'SEQUENCE_PER_PAIR', 'SequenceCalibration', 'SequencePair', 'THRESHOLD_AUTO', 'UNDISTORT_CUBEMAP', 'UNDISTORT_EQUIRECTANGULAR', 'UNDISTORT_PERSPECTIVE', 'buildTracks', 'bundleAdjustOmni', 'bundleAdjustSequence', 'calibrateImages', 'calibrateRig', 'calibrateRigImages', 'calibrateSequence', 'calibrateVideo', 'calibrationJson', 'cameraFileFormatModels', 'cameraFileFormats', 'convertCamera', 'cubemapFaceRect', 'cubemapFaceRotation', 'detectViewField', 'exportCamera', 'findEssentialWithLens', 'findOmniEssential', 'guidedMatchFeatures', 'initUndistortMap', 'lensModelNames', 'lensModelParamNames', 'matchFeatures', 'maxRayAngleBetween', 'omniEpipolarError', 'omniLensUncertainty', 'perspectiveCameraMatrix', 'polyeig', 'readCamera', 'readRig', 'recoverOmniPose', 'rigCalibrationJson', 'rigFileFormats', 'selectOmniMotion', 'solveOmniMinimal', 'stitchPanorama', 'undistortImage', 'undistortPoints', 'writeCalibration', 'writeCamera', 'writeRig', 'writeRigCalibration']
 class OmniCamera:
     """
     The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
@@ -286,6 +286,281 @@ class OmniCamera:
     @width.setter
     def width(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
+class RobustOptions:
+    """
+    Options of a robust loop (PoseLib's RansacOptions in shape): findOmniEssential(robust=...),
+    findEssentialWithLens(robust=...), calibrateSequence(robust=...), calibrateRig(robust=...),
+    calibrateImages(robust=...). The same options give the same result; a call that runs several loops derives each
+    loop's seed from seed (seed + k for pair k).
+    """
+    def __init__(self, *, method: typing.SupportsInt | typing.SupportsIndex = 8, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, confidence: typing.SupportsFloat | typing.SupportsIndex = 0.999, maxIterations: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def validate(self) -> None:
+        """
+        Raises ValueError naming the field that is out of range.
+        """
+    @property
+    def confidence(self) -> float:
+        """
+        The probability that the loop draws one all-inlier sample, in (0, 1).
+        """
+    @confidence.setter
+    def confidence(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def maxIterations(self) -> int:
+        """
+        Iteration limit of each robust stage, >= 1.
+        """
+    @maxIterations.setter
+    def maxIterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def method(self) -> int:
+        """
+        OMNI_RANSAC (the default), OMNI_LMEDS or OMNI_LEAST_SQUARES; a sequence, a rig and calibrateImages take OMNI_RANSAC only.
+        """
+    @method.setter
+    def method(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        """
+        Seed of the random sampler.
+        """
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def threshold(self) -> float:
+        """
+        Inlier threshold in pixels (> 0); THRESHOLD_AUTO (0; None sets it) estimates it from the data.
+        """
+    @threshold.setter
+    def threshold(self, arg1: typing.SupportsFloat | typing.SupportsIndex | None) -> None:
+        ...
+class RefineOptions:
+    """
+    Options of the refinement of a two-view estimate (the lens (a, b) with R, t, by Levenberg-Marquardt on the pixel
+    epipolar residuals of the inliers): findOmniEssential(params=...), calibrateSequence(params=...),
+    calibrateRig(params=...). OmniEssentialParams extends it.
+    """
+    def __init__(self, *, refine: bool = True, localOptimization: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def fovPriorCheck(self) -> float:
+        """
+        The test of the soft prior against the correspondences, in standard deviations (0, the default: off): the final refinement runs again without the prior, and when the two fits' prior-data conflict exceeds this, the estimate without the prior is returned.
+        """
+    @fovPriorCheck.setter
+    def fovPriorCheck(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def fovPriorSigma(self) -> float:
+        """
+        The field-of-view prior of the final refinement, centred on the prior camera's fov, in degrees: 0 no prior; > 0 the standard deviation of that fov (weighted as against one pixel of noise); < 0 the fov is exact (only b is refined).
+        """
+    @fovPriorSigma.setter
+    def fovPriorSigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def localOptimization(self) -> bool:
+        """
+        Local optimisation inside the robust loops (LO-RANSAC): every new best model is refined by a few Levenberg-Marquardt steps on its inliers and kept when its score improves. Only with refine = True.
+        """
+    @localOptimization.setter
+    def localOptimization(self, arg0: bool) -> None:
+        ...
+    @property
+    def refine(self) -> bool:
+        """
+        Non-linear refinement of (a, b, R, t) on the inliers (False: the paper's estimate).
+        """
+    @refine.setter
+    def refine(self, arg0: bool) -> None:
+        ...
+class OmniEssentialParams(RefineOptions):
+    """
+    Options of findOmniEssential beyond the robust loop's: the refinement (RefineOptions, which it extends), the seed (read
+    when no RobustOptions is given) and the stages of the lens's estimation. Every field is also a keyword argument of
+    findOmniEssential.
+    """
+    @typing.overload
+    def __init__(self, *, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+        ...
+    @typing.overload
+    def __init__(self, options: RefineOptions) -> None:
+        """
+        The refinement's options, the other fields at their defaults.
+        """
+    def __repr__(self) -> str:
+        ...
+    @property
+    def fovTolerance(self) -> float:
+        """
+        Reject models whose theta(radius) differs from theta_m by more (relative).
+        """
+    @fovTolerance.setter
+    def fovTolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def matchScores(self) -> list[float]:
+        """
+        Optional match quality per correspondence (higher = better), N values: the samplers then follow PROSAC. Empty: uniform sampling.
+        """
+    @matchScores.setter
+    def matchScores(self, arg0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:
+        ...
+    @property
+    def pretest9(self) -> bool:
+        """
+        Run the 9-point one-parameter RANSAC as a pre-test (section 2.1).
+        """
+    @pretest9.setter
+    def pretest9(self, arg0: bool) -> None:
+        ...
+    @property
+    def relinearizeIters(self) -> int:
+        """
+        Re-linearisation rounds of eq. (7) at the current estimate.
+        """
+    @relinearizeIters.setter
+    def relinearizeIters(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        """
+        Seed of the random sampler, read when no RobustOptions is given (robust.seed is otherwise).
+        """
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+class BundleOptions:
+    """
+    Options of the bundle adjustment: bundleAdjustOmni(options=...), bundleAdjustSequence(options=...),
+    calibrateRig(bundle=...). Every field is also a keyword argument of bundleAdjustOmni; see the C++ documentation of
+    cv::omni::BundleOptions for the schedule of passes and the prior's test.
+    """
+    def __init__(self, *, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, numThreads: typing.SupportsInt | typing.SupportsIndex = 1, lensModel: str = '') -> None:
+        ...
+    def __repr__(self) -> str:
+        ...
+    @property
+    def fovPrior(self) -> float:
+        """
+        Degrees: the centre of the field-of-view prior (read when fovPriorSigma is not 0).
+        """
+    @fovPrior.setter
+    def fovPrior(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def fovPriorCheck(self) -> float:
+        """
+        The test of the soft prior against the images, in standard deviations (0: never).
+        """
+    @fovPriorCheck.setter
+    def fovPriorCheck(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def fovPriorSigma(self) -> float:
+        """
+        Degrees: 0 no prior, > 0 its standard deviation, < 0 the view angle exact.
+        """
+    @fovPriorSigma.setter
+    def fovPriorSigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lensModel(self) -> str:
+        """
+        The model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., 'auto').
+        """
+    @lensModel.setter
+    def lensModel(self, arg0: str) -> None:
+        ...
+    @property
+    def loss(self) -> int:
+        """
+        BA_LOSS_SQUARED, BA_LOSS_HUBER (the default) or BA_LOSS_CAUCHY.
+        """
+    @loss.setter
+    def loss(self, arg1: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lossScale(self) -> float:
+        """
+        Scale of the robust loss, pixels (> 0).
+        """
+    @lossScale.setter
+    def lossScale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def maxIterations(self) -> int:
+        """
+        Levenberg-Marquardt iterations per pass.
+        """
+    @maxIterations.setter
+    def maxIterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def minTrackLength(self) -> int:
+        """
+        Tracks with fewer inliers are not used.
+        """
+    @minTrackLength.setter
+    def minTrackLength(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def minTriangulationAngle(self) -> float:
+        """
+        Degrees: tracks whose rays meet at a smaller angle are not used.
+        """
+    @minTriangulationAngle.setter
+    def minTriangulationAngle(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def numThreads(self) -> int:
+        """
+        Threads of the solver.
+        """
+    @numThreads.setter
+    def numThreads(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def refineCenter(self) -> bool:
+        """
+        Estimate the view-field centre too.
+        """
+    @refineCenter.setter
+    def refineCenter(self, arg0: bool) -> None:
+        ...
+    @property
+    def refineLens(self) -> bool:
+        """
+        Estimate the lens (False: it is held).
+        """
+    @refineLens.setter
+    def refineLens(self, arg0: bool) -> None:
+        ...
+    @property
+    def threshold(self) -> float:
+        """
+        Inlier threshold, pixels, of the coarse-to-fine passes and the final mask (<= 0: one pass).
+        """
+    @threshold.setter
+    def threshold(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def trackTolerance(self) -> float:
+        """
+        Pixels: observations of one frame closer than this are one point.
+        """
+    @trackTolerance.setter
+    def trackTolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
 class OmniEssentialInfo:
     """
     What findOmniEssential measured beside its estimate (findOmniEssential(..., return_info=True)): the noise
@@ -315,87 +590,6 @@ class OmniEssentialInfo:
         """
         The threshold was estimated from the data (threshold=None or THRESHOLD_AUTO).
         """
-class OmniEssentialParams:
-    """
-    Options of findOmniEssential beyond OpenCV's usual (method, prob, threshold, maxIters). Every field is
-    also a keyword argument of findOmniEssential; this class documents them and their defaults.
-    """
-    def __init__(self) -> None:
-        ...
-    def __repr__(self) -> str:
-        ...
-    @property
-    def fovPriorCheck(self) -> float:
-        """
-        The test of the soft prior against the correspondences, in standard deviations (0, the default: off): the final refinement runs again without the prior, and when the two fits' prior-data conflict exceeds this, the estimate without the prior is returned.
-        """
-    @fovPriorCheck.setter
-    def fovPriorCheck(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def fovPriorSigma(self) -> float:
-        """
-        The field-of-view prior of the final refinement, centred on camera0.fov, in degrees: 0 no prior; > 0 the standard deviation of camera0.fov (weighted as against one pixel of noise); < 0 camera0.fov is exact (only b is refined).
-        """
-    @fovPriorSigma.setter
-    def fovPriorSigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def fovTolerance(self) -> float:
-        """
-        Reject models whose theta(radius) differs from theta_m by more (relative).
-        """
-    @fovTolerance.setter
-    def fovTolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def localOptimization(self) -> bool:
-        """
-        Local optimisation inside both robust loops (LO-RANSAC): every new best model is refined by a few Levenberg-Marquardt steps on its inliers and kept when its score improves. Only with refine = True.
-        """
-    @localOptimization.setter
-    def localOptimization(self, arg0: bool) -> None:
-        ...
-    @property
-    def matchScores(self) -> list[float]:
-        """
-        Optional match quality per correspondence (higher = better), N values: the samplers then follow PROSAC. Empty: uniform sampling.
-        """
-    @matchScores.setter
-    def matchScores(self, arg0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:
-        ...
-    @property
-    def pretest9(self) -> bool:
-        """
-        Run the 9-point one-parameter RANSAC as a pre-test (section 2.1).
-        """
-    @pretest9.setter
-    def pretest9(self, arg0: bool) -> None:
-        ...
-    @property
-    def refine(self) -> bool:
-        """
-        Non-linear refinement of (a, b, R, t) on the inliers (False: the paper's estimate).
-        """
-    @refine.setter
-    def refine(self, arg0: bool) -> None:
-        ...
-    @property
-    def relinearizeIters(self) -> int:
-        """
-        Re-linearisation rounds of eq. (7) at the current estimate.
-        """
-    @relinearizeIters.setter
-    def relinearizeIters(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
-    @property
-    def seed(self) -> int:
-        """
-        Seed of the random sampler: the same seed gives the same result.
-        """
-    @seed.setter
-    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
-        ...
 class OmniLensUncertainty:
     """
     The first-order uncertainty of a two-view lens (omniLensUncertainty): lensCovariance (2, 2) of (a, b), and in
@@ -912,15 +1106,15 @@ def buildTracks(points1: typing.Any, points2: typing.Any, pairFrames: typing.Any
     """
     Tracks from pairwise matches (union-find on (frame, pixel)) -> (frameIds, trackIds, pixels).
     """
-def bundleAdjustOmni(frameIds: numpy.typing.ArrayLike, trackIds: numpy.typing.ArrayLike, pixels: numpy.typing.ArrayLike, camera: OmniCamera, R_cw: collections.abc.Sequence, t_cw: collections.abc.Sequence, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = '') -> BundleAdjustmentResult:
+def bundleAdjustOmni(frameIds: numpy.typing.ArrayLike, trackIds: numpy.typing.ArrayLike, pixels: numpy.typing.ArrayLike, camera: OmniCamera, R_cw: collections.abc.Sequence, t_cw: collections.abc.Sequence, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = '', *, options: typing.Any = None) -> BundleAdjustmentResult:
     """
-    Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never). lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).
+    Bundle adjustment of one camera's lens (a, b), poses and points from observations -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never). lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC). options (keyword only): a BundleOptions in place of these keywords (a keyword given with it must keep its default).
     """
-def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: SequenceCalibration, pairFrames: typing.Any = None, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = '') -> BundleAdjustmentResult:
+def bundleAdjustSequence(points1: typing.Any, points2: typing.Any, initial: SequenceCalibration, pairFrames: typing.Any = None, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineLens: bool = True, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 3, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.5, trackTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.001, fovPrior: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = '', *, options: typing.Any = None) -> BundleAdjustmentResult:
     """
-    Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never). lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).
+    Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more (0: never). lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC). options (keyword only): a BundleOptions in place of these keywords (a keyword given with it must keep its default).
     """
-def calibrateImages(images: typing.Any, fov: typing.SupportsFloat | typing.SupportsIndex, *, fovSigma: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = 'division', approach: typing.SupportsInt | typing.SupportsIndex = 3, bundle: bool = True, seed: typing.SupportsInt | typing.SupportsIndex = 0, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, center: typing.Any = None, radius: typing.Any = None, mask: typing.Any = None, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, rootSift: bool = True, rimViews: bool = False, guidedMatching: bool = True, maxGap: typing.SupportsInt | typing.SupportsIndex = 0, maxImagePixels: typing.SupportsInt | typing.SupportsIndex = 268435456, keyframeStep: typing.SupportsFloat | typing.SupportsIndex | None = None, keyframeTracks: typing.SupportsFloat | typing.SupportsIndex = 0.5, maxKeyframes: typing.SupportsInt | typing.SupportsIndex = 100, loopPairs: typing.SupportsInt | typing.SupportsIndex = 0, progress: typing.Any = None) -> CalibrateImagesResult:
+def calibrateImages(images: typing.Any, fov: typing.SupportsFloat | typing.SupportsIndex, *, fovSigma: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = 'division', approach: typing.SupportsInt | typing.SupportsIndex = 3, bundle: bool = True, seed: typing.SupportsInt | typing.SupportsIndex = 0, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, center: typing.Any = None, radius: typing.Any = None, mask: typing.Any = None, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, rootSift: bool = True, rimViews: bool = False, guidedMatching: bool = True, maxGap: typing.SupportsInt | typing.SupportsIndex = 0, maxImagePixels: typing.SupportsInt | typing.SupportsIndex = 268435456, keyframeStep: typing.SupportsFloat | typing.SupportsIndex | None = None, keyframeTracks: typing.SupportsFloat | typing.SupportsIndex = 0.5, maxKeyframes: typing.SupportsInt | typing.SupportsIndex = 100, loopPairs: typing.SupportsInt | typing.SupportsIndex = 0, progress: typing.Any = None, robust: typing.Any = None) -> CalibrateImagesResult:
     """
     Calibrates an omnidirectional camera from images of a rigid scene: images is a folder (its image files sorted
     by name; mask.png is the mask of usable pixels) or a list of image files in the order of the sequence. The chain of
@@ -935,11 +1129,13 @@ def calibrateImages(images: typing.Any, fov: typing.SupportsFloat | typing.Suppo
     detected), mask (a file name, or an (H, W) array, non-zero = usable pixels; None: mask.png of the folder if there
     is one), maxFeatures (0: all), rootSift, rimViews, guidedMatching, maxGap (0: 1 for every image, 3 for keyframes),
     maxImagePixels, keyframeStep (degrees; None: every image / 10 for a video), keyframeTracks, maxKeyframes,
-    loopPairs. progress: None or a callable receiving a CalibrateProgress for every stage, item and warning.
+    loopPairs. robust: a RobustOptions (the robust loops of every pair: seed, threshold, confidence, maxIterations) in
+    place of seed and threshold, which must then keep their defaults. progress: None or a callable receiving a
+    CalibrateProgress for every stage, item and warning.
     Raises ValueError with what was wrong and where (a missing folder, an unreadable image, images of different
     sizes, options out of range, nothing that matches); Ctrl-C raises KeyboardInterrupt at the next report.
     """
-def calibrateRig(cameras: collections.abc.Sequence[OmniCamera], pairs: typing.Any, *, names: collections.abc.Sequence[str] | None = None, masks: typing.Any = None, sharedLens: bool = False, baseline: typing.SupportsFloat | typing.SupportsIndex = 1.0, lensModel: str = '', lensModels: collections.abc.Sequence[str] | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 2, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.25, minPairMatches: typing.SupportsInt | typing.SupportsIndex = 15, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> RigCalibration:
+def calibrateRig(cameras: collections.abc.Sequence[OmniCamera], pairs: typing.Any, *, names: collections.abc.Sequence[str] | None = None, masks: typing.Any = None, sharedLens: bool = False, baseline: typing.SupportsFloat | typing.SupportsIndex = 1.0, lensModel: str = '', lensModels: collections.abc.Sequence[str] | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, threshold: typing.SupportsFloat | typing.SupportsIndex = 3.0, loss: typing.SupportsInt | typing.SupportsIndex = 1, lossScale: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIterations: typing.SupportsInt | typing.SupportsIndex = 100, refineCenter: bool = False, minTrackLength: typing.SupportsInt | typing.SupportsIndex = 2, minTriangulationAngle: typing.SupportsFloat | typing.SupportsIndex = 0.25, minPairMatches: typing.SupportsInt | typing.SupportsIndex = 15, seed: typing.SupportsInt | typing.SupportsIndex = 0, robust: typing.Any = None, params: typing.Any = None, bundle: typing.Any = None) -> RigCalibration:
     """
     Self-calibrates a rig of omnidirectional cameras from correspondences -> RigCalibration: every lens, every camera's
     pose in the rig (camera 0 is the rig frame) and the rig's pose at every frame, the rig held rigid in one bundle
@@ -955,9 +1151,13 @@ def calibrateRig(cameras: collections.abc.Sequence[OmniCamera], pairs: typing.An
     camera's view angle (0 none, < 0 exact). threshold, loss, lossScale, maxIterations, refineCenter: the bundle
     adjustment's options; minTrackLength, minTriangulationAngle: the rig adjustment's track rules (a camera calibrated alone
     keeps bundleAdjustSequence's defaults, 3 and 0.5); minPairMatches: the matches a pair needs to initialise; seed:
-    findOmniEssential's. ValueError/TypeError on bad input (which camera, pair or key).
+    findOmniEssential's. robust: a RobustOptions for the initialisation's robust loops (threshold, confidence,
+    maxIterations, seed; in place of seed); params: an OmniEssentialParams or RefineOptions for every pair's
+    findOmniEssential; bundle: a BundleOptions for the adjustment (in place of lensModel, fovPriorSigma, threshold, loss,
+    lossScale, maxIterations, refineCenter); a keyword given with its object must keep its default. ValueError/TypeError
+    on bad input (which camera, pair or key).
     """
-def calibrateRigImages(folder: typing.Any, fov: typing.SupportsFloat | typing.SupportsIndex, *, fovs: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] | None = None, lensModels: collections.abc.Sequence[str] | None = None, sharedLens: bool = False, baseline: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovSigma: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = 'division', seed: typing.SupportsInt | typing.SupportsIndex = 0, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, center: typing.Any = None, radius: typing.Any = None, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, rootSift: bool = True, rimViews: bool = False, guidedMatching: bool = True, maxImagePixels: typing.SupportsInt | typing.SupportsIndex = 268435456, progress: typing.Any = None) -> CalibrateRigImagesResult:
+def calibrateRigImages(folder: typing.Any, fov: typing.SupportsFloat | typing.SupportsIndex, *, fovs: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] | None = None, lensModels: collections.abc.Sequence[str] | None = None, sharedLens: bool = False, baseline: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovSigma: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = 'division', seed: typing.SupportsInt | typing.SupportsIndex = 0, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, center: typing.Any = None, radius: typing.Any = None, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, rootSift: bool = True, rimViews: bool = False, guidedMatching: bool = True, maxImagePixels: typing.SupportsInt | typing.SupportsIndex = 268435456, progress: typing.Any = None, robust: typing.Any = None) -> CalibrateRigImagesResult:
     """
     Self-calibrates a rig of omnidirectional cameras from a folder of images -> CalibrateRigImagesResult, as
     omni_calibrate --rig: folder/<camera>/<frame>.png|jpg (cameras in name order, the first is the rig frame; the same frame
@@ -967,10 +1167,10 @@ def calibrateRigImages(folder: typing.Any, fov: typing.SupportsFloat | typing.Su
     
     fov: every camera's full view angle in degrees (fovs: one per camera, overrides). lensModel: every camera's model
     (lensModels: one per camera); sharedLens: one lens for all; baseline: the distance between cameras 0 and 1 (the scale).
-    fovSigma, fovCheck, seed, threshold, center, radius, maxFeatures, rootSift, rimViews, guidedMatching, maxImagePixels: as calibrateImages. progress: None or a callable receiving a CalibrateProgress. Raises ValueError saying what was wrong and
+    fovSigma, fovCheck, seed, threshold, center, radius, maxFeatures, rootSift, rimViews, guidedMatching, maxImagePixels, robust: as calibrateImages. progress: None or a callable receiving a CalibrateProgress. Raises ValueError saying what was wrong and
     where (a missing folder, a camera without images, images of two sizes in one camera, a camera with no usable pair).
     """
-def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> SequenceCalibration:
+def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCamera, approach: typing.SupportsInt | typing.SupportsIndex = 3, pairFrames: typing.Any = None, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, refine: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, *, robust: typing.Any = None, params: typing.Any = None) -> SequenceCalibration:
     """
     Calibrates one camera from a sequence with the paper's approach 1, 2 or 3 (section 5). points1[k] (frame i_k)
     matches points2[k] (frame j_k); pairFrames (M, 2) gives (i_k, j_k), None = consecutive (k, k + 1).
@@ -978,9 +1178,11 @@ def calibrateSequence(points1: typing.Any, points2: typing.Any, camera0: OmniCam
     findOmniEssential (fovPriorSigma, degrees: the field-of-view prior about camera0.fov, 0 none). threshold: pixels,
     None (the default) or THRESHOLD_AUTO to estimate it from the data (every pair's own, and 3 times their median noise
     scale for the motions with the common lens; SequenceCalibration.noiseSigma and .threshold report them). Returns a
-    SequenceCalibration.
+    SequenceCalibration. robust (keyword only): a RobustOptions in place of prob, threshold, maxIters and seed (method
+    OMNI_RANSAC); params: an OmniEssentialParams or RefineOptions for every pair's findOmniEssential, in place of refine
+    and fovPriorSigma (its seed is not read); a keyword given with either must keep its default.
     """
-def calibrateVideo(file: typing.Any, fov: typing.SupportsFloat | typing.SupportsIndex, *, fovSigma: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = 'division', approach: typing.SupportsInt | typing.SupportsIndex = 3, bundle: bool = True, seed: typing.SupportsInt | typing.SupportsIndex = 0, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, center: typing.Any = None, radius: typing.Any = None, mask: typing.Any = None, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, rootSift: bool = True, rimViews: bool = False, guidedMatching: bool = True, maxGap: typing.SupportsInt | typing.SupportsIndex = 0, maxImagePixels: typing.SupportsInt | typing.SupportsIndex = 268435456, keyframeStep: typing.SupportsFloat | typing.SupportsIndex | None = None, keyframeTracks: typing.SupportsFloat | typing.SupportsIndex = 0.5, maxKeyframes: typing.SupportsInt | typing.SupportsIndex = 100, loopPairs: typing.SupportsInt | typing.SupportsIndex = 0, progress: typing.Any = None) -> CalibrateImagesResult:
+def calibrateVideo(file: typing.Any, fov: typing.SupportsFloat | typing.SupportsIndex, *, fovSigma: typing.SupportsFloat | typing.SupportsIndex = 1.0, fovCheck: typing.SupportsFloat | typing.SupportsIndex = 3.0, lensModel: str = 'division', approach: typing.SupportsInt | typing.SupportsIndex = 3, bundle: bool = True, seed: typing.SupportsInt | typing.SupportsIndex = 0, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, center: typing.Any = None, radius: typing.Any = None, mask: typing.Any = None, maxFeatures: typing.SupportsInt | typing.SupportsIndex = 0, rootSift: bool = True, rimViews: bool = False, guidedMatching: bool = True, maxGap: typing.SupportsInt | typing.SupportsIndex = 0, maxImagePixels: typing.SupportsInt | typing.SupportsIndex = 268435456, keyframeStep: typing.SupportsFloat | typing.SupportsIndex | None = None, keyframeTracks: typing.SupportsFloat | typing.SupportsIndex = 0.5, maxKeyframes: typing.SupportsInt | typing.SupportsIndex = 100, loopPairs: typing.SupportsInt | typing.SupportsIndex = 0, progress: typing.Any = None, robust: typing.Any = None) -> CalibrateImagesResult:
     """
     Calibrates an omnidirectional camera from a video file of a rigid scene through its keyframes (keyframeStep
     degrees of motion on the sphere, 10 by default); result.frames are the keyframes, their index the frame number.
@@ -993,7 +1195,9 @@ def calibrateVideo(file: typing.Any, fov: typing.SupportsFloat | typing.Supports
     detected), mask (a file name, or an (H, W) array, non-zero = usable pixels; None: mask.png of the folder if there
     is one), maxFeatures (0: all), rootSift, rimViews, guidedMatching, maxGap (0: 1 for every image, 3 for keyframes),
     maxImagePixels, keyframeStep (degrees; None: every image / 10 for a video), keyframeTracks, maxKeyframes,
-    loopPairs. progress: None or a callable receiving a CalibrateProgress for every stage, item and warning.
+    loopPairs. robust: a RobustOptions (the robust loops of every pair: seed, threshold, confidence, maxIterations) in
+    place of seed and threshold, which must then keep their defaults. progress: None or a callable receiving a
+    CalibrateProgress for every stage, item and warning.
     Raises ValueError with what was wrong and where (a missing folder, an unreadable image, images of different
     sizes, options out of range, nothing that matches); Ctrl-C raises KeyboardInterrupt at the next report.
     """
@@ -1052,11 +1256,11 @@ def exportCamera(camera: OmniCamera, path: os.PathLike | str | bytes, format: st
     """
     As writeCamera, returning {'format', 'model', 'maxAngularErrorDeg', 'heldAngleDeg'}: heldAngleDeg is the largest angle to the optical axis up to which the file's tool maps rays (fov / 2 when it holds the whole view field; below 90 for Kalibr's pinhole-equi, cv::fisheye and COLMAP).
     """
-def findEssentialWithLens(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0) -> tuple[typing.Any, numpy.ndarray]:
+def findEssentialWithLens(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex = 1.0, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, *, robust: typing.Any = None) -> tuple[typing.Any, numpy.ndarray]:
     """
-    The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask).
+    The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask). robust (keyword only): a RobustOptions in place of method, prob, threshold (pixels, > 0), maxIters and seed (a keyword given with it must keep its default).
     """
-def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0, *, return_info: bool = False) -> tuple:
+def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0, *, robust: typing.Any = None, params: typing.Any = None, return_info: bool = False) -> tuple:
     """
     Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
     omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
@@ -1115,6 +1319,12 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         camera0.fov is taken to be wrong and the estimate without the prior is returned; where the data hardly
         constrain the view angle, z stays small and the prior is kept. Off by default: two views can prefer a
         wrong view angle with confidence (bundleAdjustOmni's test, on many views, is on by default).
+    robust : RobustOptions, keyword only, optional
+        The robust loop's options as one object (method, threshold, confidence, maxIterations, seed), in place of the
+        keywords method, prob, threshold, maxIters and seed; a keyword given with it must keep its default.
+    params : OmniEssentialParams or RefineOptions, keyword only, optional
+        The refinement's and the stages' options as one object, in place of the keywords pretest9 ... fovPriorCheck
+        (the same rule); its seed is read when robust is not given.
     return_info : bool, keyword only
         Also return an OmniEssentialInfo (the estimated noise scale noiseSigma and the threshold used) as a fourth
         element.

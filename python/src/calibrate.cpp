@@ -1,6 +1,7 @@
 // Python bindings of the images-to-calibration pipeline (opencv2/omni/calibrate.hpp): calibrateImages,
 // calibrateVideo, their result, and calib.json.
 #include "convert.hpp"
+#include "options.hpp"
 
 #include "opencv2/omni/calibrate.hpp"
 
@@ -33,6 +34,8 @@ struct Options {
     std::optional<double> keyframeStep;
     double keyframeTracks = 0.5;
     int maxKeyframes = 100, loopPairs = 0;
+    py::object robust = py::none(); //!< a RobustOptions in place of seed and threshold
+    const char* fn = "calibrateImages"; //!< the function, in messages
 };
 
 CalibrateImagesParams paramsFrom(const Options& o)
@@ -44,8 +47,7 @@ CalibrateImagesParams paramsFrom(const Options& o)
     p.lensModel = o.lensModel;
     p.approach = static_cast<cv::omni::SequenceApproach>(o.approach);
     p.bundle = o.bundle;
-    p.seed = o.seed;
-    p.threshold = o.threshold.value_or(cv::omni::THRESHOLD_AUTO);
+    p.robust = robustOptions(o.fn, o.robust, static_cast<int>(cv::omni::OMNI_RANSAC), 0.999, o.threshold, 10000, o.seed);
     if (o.center.is_none() != o.radius.is_none())
         throw py::value_error("center and radius go together (the view field given instead of detected)");
     if (!o.center.is_none()) {
@@ -102,15 +104,16 @@ void defCalibrate(py::module_& m, const char* name, const char* input, Run run, 
 {
     m.def(
         name,
-        [run](const py::object& input, double fov, double fovSigma, double fovCheck, const std::string& lensModel,
+        [run, name](const py::object& input, double fov, double fovSigma, double fovCheck, const std::string& lensModel,
               int approach, bool bundle, uint64_t seed, std::optional<double> threshold, const py::object& center,
               const py::object& radius, const py::object& mask, int maxFeatures, bool rootSift, bool rimViews,
               bool guidedMatching, int maxGap, uint64_t maxImagePixels, std::optional<double> keyframeStep,
-              double keyframeTracks, int maxKeyframes, int loopPairs, const py::object& progress) {
+              double keyframeTracks, int maxKeyframes, int loopPairs, const py::object& progress,
+              const py::object& robust) {
             const Options o{fov,           fovSigma,     fovCheck,    lensModel, approach,     bundle,
                             seed,          threshold,    center,      radius,    mask,         maxFeatures,
                             rootSift,      rimViews,     guidedMatching, maxGap, maxImagePixels, keyframeStep,
-                            keyframeTracks, maxKeyframes, loopPairs};
+                            keyframeTracks, maxKeyframes, loopPairs, robust, name};
             const CalibrateImagesParams params = paramsFrom(o);
             const cv::omni::CalibrateProgressCallback callback = progressFrom(progress);
             return run(input, params, callback);
@@ -122,7 +125,7 @@ void defCalibrate(py::module_& m, const char* name, const char* input, Run run, 
         py::arg("maxFeatures") = 0, py::arg("rootSift") = true, py::arg("rimViews") = false,
         py::arg("guidedMatching") = true, py::arg("maxGap") = 0, py::arg("maxImagePixels") = uint64_t(1) << 28,
         py::arg("keyframeStep") = py::none(), py::arg("keyframeTracks") = 0.5, py::arg("maxKeyframes") = 100,
-        py::arg("loopPairs") = 0, py::arg("progress") = py::none(), doc);
+        py::arg("loopPairs") = 0, py::arg("progress") = py::none(), py::arg("robust") = py::none(), doc);
 }
 
 CalibrateImagesResult calibrateImagesOf(const py::object& images, const CalibrateImagesParams& params,
@@ -162,7 +165,9 @@ seed, threshold (pixels; None: estimated), center (x, y) with radius (pixels: th
 detected), mask (a file name, or an (H, W) array, non-zero = usable pixels; None: mask.png of the folder if there
 is one), maxFeatures (0: all), rootSift, rimViews, guidedMatching, maxGap (0: 1 for every image, 3 for keyframes),
 maxImagePixels, keyframeStep (degrees; None: every image / 10 for a video), keyframeTracks, maxKeyframes,
-loopPairs. progress: None or a callable receiving a CalibrateProgress for every stage, item and warning.
+loopPairs. robust: a RobustOptions (the robust loops of every pair: seed, threshold, confidence, maxIterations) in
+place of seed and threshold, which must then keep their defaults. progress: None or a callable receiving a
+CalibrateProgress for every stage, item and warning.
 Raises ValueError with what was wrong and where (a missing folder, an unreadable image, images of different
 sizes, options out of range, nothing that matches); Ctrl-C raises KeyboardInterrupt at the next report.)doc";
 
@@ -172,9 +177,11 @@ cv::omni::CalibrateRigImagesResult calibrateRigImagesOf(
     const std::optional<std::vector<std::string>>& lensModels, bool sharedLens, double baseline, double fovSigma,
     double fovCheck, const std::string& lensModel, uint64_t seed, std::optional<double> threshold,
     const py::object& center, const py::object& radius, int maxFeatures, bool rootSift, bool rimViews,
-    bool guidedMatching, uint64_t maxImagePixels, const py::object& progress)
+    bool guidedMatching, uint64_t maxImagePixels, const py::object& progress, const py::object& robust)
 {
     Options o;
+    o.fn = "calibrateRigImages";
+    o.robust = robust;
     o.fov = fov;
     o.fovSigma = fovSigma;
     o.fovCheck = fovCheck;
@@ -362,7 +369,8 @@ matches, used, inliers, points1, points2 (N, 2) the matches given to calibrateRi
           py::arg("lensModel") = "division", py::arg("seed") = 0, py::arg("threshold") = py::none(),
           py::arg("center") = py::none(), py::arg("radius") = py::none(), py::arg("maxFeatures") = 0,
           py::arg("rootSift") = true, py::arg("rimViews") = false, py::arg("guidedMatching") = true,
-          py::arg("maxImagePixels") = uint64_t(1) << 28, py::arg("progress") = py::none(), R"doc(
+          py::arg("maxImagePixels") = uint64_t(1) << 28, py::arg("progress") = py::none(),
+          py::arg("robust") = py::none(), R"doc(
 Self-calibrates a rig of omnidirectional cameras from a folder of images -> CalibrateRigImagesResult, as
 omni_calibrate --rig: folder/<camera>/<frame>.png|jpg (cameras in name order, the first is the rig frame; the same frame
 name is the same instant; a camera may miss frames) and folder/<camera>/mask.png (non-zero = usable). Per camera its
@@ -371,7 +379,7 @@ two cameras at each instant matched; then calibrateRig.
 
 fov: every camera's full view angle in degrees (fovs: one per camera, overrides). lensModel: every camera's model
 (lensModels: one per camera); sharedLens: one lens for all; baseline: the distance between cameras 0 and 1 (the scale).
-fovSigma, fovCheck, seed, threshold, center, radius, maxFeatures, rootSift, rimViews, guidedMatching, maxImagePixels: as calibrateImages. progress: None or a callable receiving a CalibrateProgress. Raises ValueError saying what was wrong and
+fovSigma, fovCheck, seed, threshold, center, radius, maxFeatures, rootSift, rimViews, guidedMatching, maxImagePixels, robust: as calibrateImages. progress: None or a callable receiving a CalibrateProgress. Raises ValueError saying what was wrong and
 where (a missing folder, a camera without images, images of two sizes in one camera, a camera with no usable pair).)doc");
     m.def("rigCalibrationJson", &cv::omni::rigCalibrationJson, py::arg("result"),
           "The rig's calibration as calib.json text: rig (cameras), frames, pairs.");

@@ -1,6 +1,7 @@
 // Python bindings of the estimator: findOmniEssential, recoverOmniPose, omniEpipolarError (Micusik and Pajdla,
 // CVPR 2003, sections 3-4).
 #include "convert.hpp"
+#include "options.hpp"
 
 #include "opencv2/omni/essential.hpp"
 
@@ -42,73 +43,45 @@ scale of the correspondences and the inlier threshold of the final selection.
         });
 
     const OmniEssentialParams defaults;
-    py::class_<OmniEssentialParams>(m, "OmniEssentialParams", R"doc(
-Options of findOmniEssential beyond OpenCV's usual (method, prob, threshold, maxIters). Every field is
-also a keyword argument of findOmniEssential; this class documents them and their defaults.
-)doc")
-        .def(py::init<>())
-        .def_readwrite("seed", &OmniEssentialParams::seed,
-                       "Seed of the random sampler: the same seed gives the same result.")
-        .def_readwrite("pretest9", &OmniEssentialParams::pretest9,
-                       "Run the 9-point one-parameter RANSAC as a pre-test (section 2.1).")
-        .def_readwrite("relinearizeIters", &OmniEssentialParams::relinearizeIters,
-                       "Re-linearisation rounds of eq. (7) at the current estimate.")
-        .def_readwrite("fovTolerance", &OmniEssentialParams::fovTolerance,
-                       "Reject models whose theta(radius) differs from theta_m by more (relative).")
-        .def_readwrite("refine", &OmniEssentialParams::refine,
-                       "Non-linear refinement of (a, b, R, t) on the inliers (False: the paper's estimate).")
-        .def_readwrite("localOptimization", &OmniEssentialParams::localOptimization,
-                       "Local optimisation inside both robust loops (LO-RANSAC): every new best model is refined by "
-                       "a few Levenberg-Marquardt steps on its inliers and kept when its score improves. Only with "
-                       "refine = True.")
-        .def_readwrite("matchScores", &OmniEssentialParams::matchScores,
-                       "Optional match quality per correspondence (higher = better), N values: the samplers then "
-                       "follow PROSAC. Empty: uniform sampling.")
-        .def_readwrite("fovPriorSigma", &OmniEssentialParams::fovPriorSigma,
-                       "The field-of-view prior of the final refinement, centred on camera0.fov, in degrees: 0 no "
-                       "prior; > 0 the standard deviation of camera0.fov (weighted as against one pixel of noise); "
-                       "< 0 camera0.fov is exact (only b is refined).")
-        .def_readwrite("fovPriorCheck", &OmniEssentialParams::fovPriorCheck,
-                       "The test of the soft prior against the correspondences, in standard deviations (0, the "
-                       "default: off): the final refinement runs again without the prior, and when the two fits' "
-                       "prior-data conflict exceeds this, the estimate without the prior is returned.")
-        .def("__repr__", [](const OmniEssentialParams& p) {
-            return py::str("OmniEssentialParams(seed={}, pretest9={}, relinearizeIters={}, fovTolerance={}, "
-                           "refine={}, localOptimization={}, matchScores=<{} values>, fovPriorSigma={}, fovPriorCheck={})")
-                .format(p.seed, p.pretest9, p.relinearizeIters, p.fovTolerance, p.refine, p.localOptimization,
-                        p.matchScores.size(), p.fovPriorSigma, p.fovPriorCheck);
-        });
-
     m.def(
         "findOmniEssential",
         [](const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera0, int method, double prob,
            const std::optional<double>& threshold, int maxIters, uint64_t seed, bool pretest9,
            int relinearizeIters, double fovTolerance, bool refine, bool localOptimization,
            const py::typing::Optional<ArrayLike>& matchScores, double fovPriorSigma, double fovPriorCheck,
-           bool returnInfo) {
+           const py::object& robustObject, const py::object& paramsObject, bool returnInfo) {
             const cv::Mat p1 = points2dFromNumpy(points1, "points1");
             const cv::Mat p2 = points2dFromNumpy(points2, "points2");
-            OmniEssentialParams params;
-            params.seed = seed;
-            params.pretest9 = pretest9;
-            params.relinearizeIters = relinearizeIters;
-            params.fovTolerance = fovTolerance;
-            params.refine = refine;
-            params.localOptimization = localOptimization;
-            params.fovPriorSigma = fovPriorSigma;
-            params.fovPriorCheck = fovPriorCheck;
+            const OmniEssentialParams d;
+            OptionsMerge<OmniEssentialParams> pm("findOmniEssential", "params", essentialParamsObject(paramsObject));
+            OmniEssentialParams& params = pm.options();
+            pm.keyword("pretest9", pretest9, d.pretest9, params.pretest9, "pretest9")
+                .keyword("relinearizeIters", relinearizeIters, d.relinearizeIters, params.relinearizeIters,
+                         "relinearizeIters")
+                .keyword("fovTolerance", fovTolerance, d.fovTolerance, params.fovTolerance, "fovTolerance")
+                .keyword("refine", refine, d.refine, params.refine, "refine")
+                .keyword("localOptimization", localOptimization, d.localOptimization, params.localOptimization,
+                         "localOptimization")
+                .keyword("fovPriorSigma", fovPriorSigma, d.fovPriorSigma, params.fovPriorSigma, "fovPriorSigma")
+                .keyword("fovPriorCheck", fovPriorCheck, d.fovPriorCheck, params.fovPriorCheck, "fovPriorCheck");
             if (!matchScores.is_none()) {
+                if (pm.given() && !params.matchScores.empty())
+                    throw py::value_error("findOmniEssential: matchScores= and params= with matchScores were both "
+                                          "given: give one of them");
                 const cv::Mat scores = vectorFromNumpy(matchScores, "matchScores");
                 params.matchScores.assign(scores.begin<double>(), scores.end<double>());
             }
+            // The seed: robust.seed with robust=, else the keyword, else params.seed.
+            if (pm.given() && robustObject.is_none() && seed == d.seed)
+                seed = params.seed;
+            const cv::omni::RobustOptions robust =
+                robustOptions("findOmniEssential", robustObject, method, prob, threshold, maxIters, seed);
             OmniCamera camera;
             OmniEssentialInfo info;
             cv::Mat E, mask;
             {
                 py::gil_scoped_release release;
-                E = cv::omni::findOmniEssential(p1, p2, camera0, camera, info,
-                                                static_cast<cv::omni::OmniEstimationMethod>(method), prob,
-                                                threshold.value_or(cv::omni::THRESHOLD_AUTO), maxIters, mask, params);
+                E = cv::omni::findOmniEssential(p1, p2, camera0, camera, robust, params, mask, &info);
             }
             if (mask.empty())
                 mask = cv::Mat::zeros(p1.rows, 1, CV_8U);
@@ -123,7 +96,8 @@ also a keyword argument of findOmniEssential; this class documents them and thei
         py::arg("relinearizeIters") = defaults.relinearizeIters, py::arg("fovTolerance") = defaults.fovTolerance,
         py::arg("refine") = defaults.refine, py::arg("localOptimization") = defaults.localOptimization,
         py::arg("matchScores") = py::none(), py::arg("fovPriorSigma") = defaults.fovPriorSigma,
-        py::arg("fovPriorCheck") = defaults.fovPriorCheck, py::kw_only(), py::arg("return_info") = false, R"doc(
+        py::arg("fovPriorCheck") = defaults.fovPriorCheck, py::kw_only(), py::arg("robust") = py::none(),
+        py::arg("params") = py::none(), py::arg("return_info") = false, R"doc(
 Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
 omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
 RANSAC pre-test, a 15-point two-parameter RANSAC on what survives, then the estimate from all inliers.
@@ -181,6 +155,12 @@ fovPriorCheck : float
     camera0.fov is taken to be wrong and the estimate without the prior is returned; where the data hardly
     constrain the view angle, z stays small and the prior is kept. Off by default: two views can prefer a
     wrong view angle with confidence (bundleAdjustOmni's test, on many views, is on by default).
+robust : RobustOptions, keyword only, optional
+    The robust loop's options as one object (method, threshold, confidence, maxIterations, seed), in place of the
+    keywords method, prob, threshold, maxIters and seed; a keyword given with it must keep its default.
+params : OmniEssentialParams or RefineOptions, keyword only, optional
+    The refinement's and the stages' options as one object, in place of the keywords pretest9 ... fovPriorCheck
+    (the same rule); its seed is read when robust is not given.
 return_info : bool, keyword only
     Also return an OmniEssentialInfo (the estimated noise scale noiseSigma and the threshold used) as a fourth
     element.

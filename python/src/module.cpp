@@ -9,6 +9,7 @@
 
 namespace cvomni_py {
 void register_camera(py::module_& m);
+void register_options(py::module_& m);
 void register_polyeig(py::module_& m);
 void register_essential(py::module_& m);
 void register_motion_selection(py::module_& m);
@@ -29,6 +30,7 @@ PYBIND11_MODULE(_cvomni, m)
     cvomni_py::registerExceptionTranslation();
     cvomni_py::register_camera(m);
     cvomni_py::register_polyeig(m);
+    cvomni_py::register_options(m);
     cvomni_py::register_essential(m);
     cvomni_py::register_motion_selection(m);
     cvomni_py::register_minimal_solvers(m);

@@ -1,6 +1,7 @@
 // Python bindings of the rig calibration (calibrateRig): several omnidirectional cameras fixed to each other, each
 // lens, the cameras' poses in the rig and the rig's pose at every instant, from correspondences.
 #include "convert.hpp"
+#include "options.hpp"
 
 #include "opencv2/omni/rig.hpp"
 
@@ -165,7 +166,8 @@ reconstructed).)doc")
            double baseline, const std::string& lensModel,
            const std::optional<std::vector<std::string>>& lensModels, double fovPriorSigma, double threshold, int loss,
            double lossScale, int maxIterations, bool refineCenter, int minTrackLength, double minTriangulationAngle,
-           int minPairMatches, uint64_t seed) {
+           int minPairMatches, uint64_t seed, const py::object& robust, const py::object& paramsObject,
+           const py::object& bundle) {
             std::vector<cv::omni::RigCamera> rig(cameras.size());
             for (size_t c = 0; c < cameras.size(); ++c) {
                 rig[c].camera = cameras[c];
@@ -203,19 +205,28 @@ reconstructed).)doc")
             cv::omni::RigCalibrationParams params;
             params.sharedLens = sharedLens;
             params.baseline = baseline;
-            params.adjustment.lensModel = lensModel;
             if (lensModels)
                 params.lensModels = *lensModels;
-            params.adjustment.fovPriorSigma = fovPriorSigma;
-            params.adjustment.threshold = threshold;
-            params.adjustment.loss = static_cast<cv::omni::BundleAdjustmentLoss>(loss);
-            params.adjustment.lossScale = lossScale;
-            params.adjustment.maxIterations = maxIterations;
-            params.adjustment.refineCenter = refineCenter;
+            const cv::omni::BundleOptions d;
+            OptionsMerge<cv::omni::BundleOptions> bm("calibrateRig", "bundle", bundle);
+            cv::omni::BundleOptions& b = bm.options();
+            int lossField = static_cast<int>(b.loss);
+            bm.keyword("lensModel", lensModel, d.lensModel, b.lensModel, "lensModel")
+                .keyword("fovPriorSigma", fovPriorSigma, d.fovPriorSigma, b.fovPriorSigma, "fovPriorSigma")
+                .keyword("threshold", threshold, d.threshold, b.threshold, "threshold")
+                .keyword("loss", loss, static_cast<int>(d.loss), lossField, "loss")
+                .keyword("lossScale", lossScale, d.lossScale, b.lossScale, "lossScale")
+                .keyword("maxIterations", maxIterations, d.maxIterations, b.maxIterations, "maxIterations")
+                .keyword("refineCenter", refineCenter, d.refineCenter, b.refineCenter, "refineCenter");
+            b.loss = static_cast<cv::omni::BundleAdjustmentLoss>(lossField);
+            params.adjustment = b;
             params.minTrackLength = minTrackLength;
             params.minTriangulationAngle = minTriangulationAngle;
             params.minPairMatches = minPairMatches;
-            params.essential.seed = seed;
+            params.robust = robustOptions("calibrateRig", robust, static_cast<int>(cv::omni::OMNI_RANSAC), 0.999,
+                                          std::nullopt, 10000, seed);
+            OptionsMerge<cv::omni::OmniEssentialParams> pm("calibrateRig", "params", essentialParamsObject(paramsObject));
+            params.essential = pm.options();
             py::gil_scoped_release release;
             return cv::omni::calibrateRig(rig, ps, params);
         },
@@ -226,6 +237,7 @@ reconstructed).)doc")
         py::arg("loss") = static_cast<int>(cv::omni::BA_LOSS_HUBER), py::arg("lossScale") = 1.0,
         py::arg("maxIterations") = 100, py::arg("refineCenter") = false, py::arg("minTrackLength") = 2,
         py::arg("minTriangulationAngle") = 0.25, py::arg("minPairMatches") = 15, py::arg("seed") = 0,
+        py::arg("robust") = py::none(), py::arg("params") = py::none(), py::arg("bundle") = py::none(),
         R"doc(
 Self-calibrates a rig of omnidirectional cameras from correspondences -> RigCalibration: every lens, every camera's
 pose in the rig (camera 0 is the rig frame) and the rig's pose at every frame, the rig held rigid in one bundle
@@ -241,7 +253,11 @@ and 1 (the scale). lensModel: '' (division) or a model name for every camera, le
 camera's view angle (0 none, < 0 exact). threshold, loss, lossScale, maxIterations, refineCenter: the bundle
 adjustment's options; minTrackLength, minTriangulationAngle: the rig adjustment's track rules (a camera calibrated alone
 keeps bundleAdjustSequence's defaults, 3 and 0.5); minPairMatches: the matches a pair needs to initialise; seed:
-findOmniEssential's. ValueError/TypeError on bad input (which camera, pair or key).)doc");
+findOmniEssential's. robust: a RobustOptions for the initialisation's robust loops (threshold, confidence,
+maxIterations, seed; in place of seed); params: an OmniEssentialParams or RefineOptions for every pair's
+findOmniEssential; bundle: a BundleOptions for the adjustment (in place of lensModel, fovPriorSigma, threshold, loss,
+lossScale, maxIterations, refineCenter); a keyword given with its object must keep its default. ValueError/TypeError
+on bad input (which camera, pair or key).)doc");
 }
 
 } // namespace cvomni_py

@@ -2,6 +2,7 @@
 // the essential matrix with a known lens, tracks and the bundle adjustment (Micusik and Pajdla, CVPR 2003,
 // section 5, and its "starting point for a bundle adjustment").
 #include "convert.hpp"
+#include "options.hpp"
 
 #include "opencv2/omni/bundle_adjustment.hpp"
 #include "opencv2/omni/sequence.hpp"
@@ -59,25 +60,31 @@ cv::Vec3d toVec3(const py::handle& obj, const char* name)
     return cv::Vec3d(m.ptr<double>());
 }
 
-BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, int maxIterations, bool refineLens,
-                                bool refineCenter, int minTrackLength, double minTriangulationAngle,
-                                double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck,
-                                const std::string& lensModel)
+/** The BundleOptions of `fn`: options (a BundleOptions or None) with the keywords of CVOMNI_BA_ARGS. */
+BundleAdjustmentParams baParams(const char* fn, const py::object& options, int loss, double lossScale, double threshold,
+                                int maxIterations, bool refineLens, bool refineCenter, int minTrackLength,
+                                double minTriangulationAngle, double trackTolerance, double fovPrior,
+                                double fovPriorSigma, double fovPriorCheck, const std::string& lensModel)
 {
-    BundleAdjustmentParams p;
-    p.lensModel = lensModel;
-    p.loss = static_cast<cv::omni::BundleAdjustmentLoss>(loss);
-    p.lossScale = lossScale;
-    p.threshold = threshold;
-    p.maxIterations = maxIterations;
-    p.refineLens = refineLens;
-    p.refineCenter = refineCenter;
-    p.minTrackLength = minTrackLength;
-    p.minTriangulationAngle = minTriangulationAngle;
-    p.trackTolerance = trackTolerance;
-    p.fovPrior = fovPrior;
-    p.fovPriorSigma = fovPriorSigma;
-    p.fovPriorCheck = fovPriorCheck;
+    const BundleAdjustmentParams d;
+    OptionsMerge<BundleAdjustmentParams> m(fn, "options", options);
+    BundleAdjustmentParams& p = m.options();
+    int lossField = static_cast<int>(p.loss);
+    m.keyword("loss", loss, static_cast<int>(d.loss), lossField, "loss")
+        .keyword("lossScale", lossScale, d.lossScale, p.lossScale, "lossScale")
+        .keyword("threshold", threshold, d.threshold, p.threshold, "threshold")
+        .keyword("maxIterations", maxIterations, d.maxIterations, p.maxIterations, "maxIterations")
+        .keyword("refineLens", refineLens, d.refineLens, p.refineLens, "refineLens")
+        .keyword("refineCenter", refineCenter, d.refineCenter, p.refineCenter, "refineCenter")
+        .keyword("minTrackLength", minTrackLength, d.minTrackLength, p.minTrackLength, "minTrackLength")
+        .keyword("minTriangulationAngle", minTriangulationAngle, d.minTriangulationAngle, p.minTriangulationAngle,
+                 "minTriangulationAngle")
+        .keyword("trackTolerance", trackTolerance, d.trackTolerance, p.trackTolerance, "trackTolerance")
+        .keyword("fovPrior", fovPrior, d.fovPrior, p.fovPrior, "fovPrior")
+        .keyword("fovPriorSigma", fovPriorSigma, d.fovPriorSigma, p.fovPriorSigma, "fovPriorSigma")
+        .keyword("fovPriorCheck", fovPriorCheck, d.fovPriorCheck, p.fovPriorCheck, "fovPriorCheck")
+        .keyword("lensModel", lensModel, d.lensModel, p.lensModel, "lensModel");
+    p.loss = static_cast<cv::omni::BundleAdjustmentLoss>(lossField);
     return p;
 }
 
@@ -86,7 +93,8 @@ BundleAdjustmentParams baParams(int loss, double lossScale, double threshold, in
     py::arg("threshold") = 3.0, py::arg("maxIterations") = 100, py::arg("refineLens") = true,                   \
     py::arg("refineCenter") = false, py::arg("minTrackLength") = 3, py::arg("minTriangulationAngle") = 0.5,     \
     py::arg("trackTolerance") = 1e-3, py::arg("fovPrior") = 0.0, py::arg("fovPriorSigma") = 0.0,   \
-    py::arg("fovPriorCheck") = 3.0, py::arg("lensModel") = std::string()
+    py::arg("fovPriorCheck") = 3.0, py::arg("lensModel") = std::string(), py::kw_only(),                        \
+    py::arg("options") = py::none()
 
 } // namespace
 
@@ -209,16 +217,18 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
         "calibrateSequence",
         [](const py::object& points1, const py::object& points2, const OmniCamera& camera0, int approach,
            const py::object& pairFrames, double prob, const std::optional<double>& threshold, int maxIters,
-           uint64_t seed, bool refine, double fovPriorSigma) {
+           uint64_t seed, bool refine, double fovPriorSigma, const py::object& robust, const py::object& paramsObject) {
             const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
             const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
             cv::omni::SequenceParams params;
-            params.prob = prob;
-            params.threshold = threshold.value_or(cv::omni::THRESHOLD_AUTO);
-            params.maxIters = maxIters;
-            params.essential.seed = seed;
-            params.essential.refine = refine;
-            params.essential.fovPriorSigma = fovPriorSigma;
+            params.robust = robustOptions("calibrateSequence", robust, static_cast<int>(cv::omni::OMNI_RANSAC), prob,
+                                          threshold, maxIters, seed);
+            const cv::omni::OmniEssentialParams d;
+            OptionsMerge<cv::omni::OmniEssentialParams> pm("calibrateSequence", "params",
+                                                           essentialParamsObject(paramsObject));
+            pm.keyword("refine", refine, d.refine, pm.options().refine, "refine")
+                .keyword("fovPriorSigma", fovPriorSigma, d.fovPriorSigma, pm.options().fovPriorSigma, "fovPriorSigma");
+            params.essential = pm.options();
             py::gil_scoped_release release;
             return cv::omni::calibrateSequence(p1, p2, camera0, static_cast<cv::omni::SequenceApproach>(approach), frames,
                                                params);
@@ -226,7 +236,8 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
         py::arg("points1"), py::arg("points2"), py::arg("camera0"),
         py::arg("approach") = static_cast<int>(cv::omni::SEQUENCE_MEDIAN_RANSAC), py::arg("pairFrames") = py::none(),
         py::arg("prob") = 0.999, py::arg("threshold") = py::none(), py::arg("maxIters") = 10000, py::arg("seed") = 0,
-        py::arg("refine") = true, py::arg("fovPriorSigma") = 0.0,
+        py::arg("refine") = true, py::arg("fovPriorSigma") = 0.0, py::kw_only(), py::arg("robust") = py::none(),
+        py::arg("params") = py::none(),
         R"doc(
 Calibrates one camera from a sequence with the paper's approach 1, 2 or 3 (section 5). points1[k] (frame i_k)
 matches points2[k] (frame j_k); pairFrames (M, 2) gives (i_k, j_k), None = consecutive (k, k + 1).
@@ -234,17 +245,21 @@ camera0 supplies centre, radius and fov. seed, refine and fovPriorSigma are thos
 findOmniEssential (fovPriorSigma, degrees: the field-of-view prior about camera0.fov, 0 none). threshold: pixels,
 None (the default) or THRESHOLD_AUTO to estimate it from the data (every pair's own, and 3 times their median noise
 scale for the motions with the common lens; SequenceCalibration.noiseSigma and .threshold report them). Returns a
-SequenceCalibration.)doc");
+SequenceCalibration. robust (keyword only): a RobustOptions in place of prob, threshold, maxIters and seed (method
+OMNI_RANSAC); params: an OmniEssentialParams or RefineOptions for every pair's findOmniEssential, in place of refine
+and fovPriorSigma (its seed is not read); a keyword given with either must keep its default.)doc");
 
     m.def(
         "findEssentialWithLens",
         [](const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera, int method, double prob,
-           double threshold, int maxIters, uint64_t seed) {
+           double threshold, int maxIters, uint64_t seed, const py::object& robustObject) {
             const cv::Mat p1 = points2dFromNumpy(points1, "points1"), p2 = points2dFromNumpy(points2, "points2");
+            const cv::omni::RobustOptions robust = robustOptions("findEssentialWithLens", robustObject, method, prob,
+                                                                 threshold, maxIters, seed, 1.0);
             cv::Mat E, mask;
             {
                 py::gil_scoped_release release;
-                E = cv::omni::findEssentialWithLens(p1, p2, camera, static_cast<cv::omni::OmniEstimationMethod>(method), prob, threshold, maxIters, mask, seed);
+                E = cv::omni::findEssentialWithLens(p1, p2, camera, robust, mask);
             }
             if (mask.empty())
                 mask = cv::Mat::zeros(p1.rows, 1, CV_8U);
@@ -253,7 +268,10 @@ SequenceCalibration.)doc");
         },
         py::arg("points1"), py::arg("points2"), py::arg("camera"), py::arg("method") = static_cast<int>(cv::omni::OMNI_RANSAC),
         py::arg("prob") = 0.999, py::arg("threshold") = 1.0, py::arg("maxIters") = 10000, py::arg("seed") = 0,
-        "The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask).");
+        py::kw_only(), py::arg("robust") = py::none(),
+        "The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask). "
+        "robust (keyword only): a RobustOptions in place of method, prob, threshold (pixels, > 0), maxIters and seed "
+        "(a keyword given with it must keep its default).");
 
     m.def(
         "buildTracks",
@@ -289,7 +307,7 @@ SequenceCalibration.)doc");
            const py::sequence& R_cw, const py::sequence& t_cw, int loss, double lossScale, double threshold,
            int maxIterations, bool refineLens, bool refineCenter, int minTrackLength, double minTriangulationAngle,
            double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck,
-           const std::string& lensModel) {
+           const std::string& lensModel, const py::object& options) {
             const cv::Mat f = indexMatrix(frameIds, "frameIds", true), t = indexMatrix(trackIds, "trackIds", true);
             const cv::Mat u = points2dFromNumpy(pixels, "pixels");
             std::vector<cv::Matx33d> R;
@@ -298,10 +316,10 @@ SequenceCalibration.)doc");
                 R.push_back(toMatx33(h, "R_cw"));
             for (const py::handle& h : t_cw)
                 tr.push_back(toVec3(h, "t_cw"));
-            const BundleAdjustmentParams p = baParams(loss, lossScale, threshold, maxIterations, refineLens,
-                                                      refineCenter, minTrackLength, minTriangulationAngle,
-                                                      trackTolerance, fovPrior, fovPriorSigma, fovPriorCheck,
-                                                      lensModel);
+            const BundleAdjustmentParams p =
+                baParams("bundleAdjustOmni", options, loss, lossScale, threshold, maxIterations, refineLens,
+                         refineCenter, minTrackLength, minTriangulationAngle, trackTolerance, fovPrior, fovPriorSigma,
+                         fovPriorCheck, lensModel);
             py::gil_scoped_release release;
             return cv::omni::bundleAdjustOmni(f, t, u, camera, R, tr, p);
         },
@@ -311,7 +329,9 @@ SequenceCalibration.)doc");
         "fovPrior, fovPriorSigma (degrees): the field-of-view prior (sigma 0: off, > 0: the standard deviation of "
         "the full view angle at the view-field radius, < 0: that angle is exact); fovPriorCheck (standard deviations): "
         "the soft prior is dropped when the images contradict it by more (0: never)."
-        " lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).");
+        " lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC)."
+        " options (keyword only): a BundleOptions in place of these keywords (a keyword given with it must keep its "
+        "default).");
 
     m.def(
         "bundleAdjustSequence",
@@ -319,13 +339,13 @@ SequenceCalibration.)doc");
            const py::object& pairFrames, int loss, double lossScale, double threshold, int maxIterations,
            bool refineLens, bool refineCenter, int minTrackLength, double minTriangulationAngle,
            double trackTolerance, double fovPrior, double fovPriorSigma, double fovPriorCheck,
-           const std::string& lensModel) {
+           const std::string& lensModel, const py::object& options) {
             const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
             const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
-            const BundleAdjustmentParams p = baParams(loss, lossScale, threshold, maxIterations, refineLens,
-                                                      refineCenter, minTrackLength, minTriangulationAngle,
-                                                      trackTolerance, fovPrior, fovPriorSigma, fovPriorCheck,
-                                                      lensModel);
+            const BundleAdjustmentParams p =
+                baParams("bundleAdjustSequence", options, loss, lossScale, threshold, maxIterations, refineLens,
+                         refineCenter, minTrackLength, minTriangulationAngle, trackTolerance, fovPrior, fovPriorSigma,
+                         fovPriorCheck, lensModel);
             py::gil_scoped_release release;
             return cv::omni::bundleAdjustSequence(p1, p2, initial, frames, p);
         },
@@ -335,7 +355,9 @@ SequenceCalibration.)doc");
         "the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); "
         "fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more "
         "(0: never)."
-        " lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC).");
+        " lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC)."
+        " options (keyword only): a BundleOptions in place of these keywords (a keyword given with it must keep its "
+        "default).");
 }
 
 } // namespace cvomni_py

@@ -53,9 +53,18 @@ def test_committed_stubs_match_the_module():
     stub_members = {n.name for n in cls.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
     members = {n for n in dir(cvomni.OmniCamera) if not n.startswith("_")}
     assert stub_members == members, hint
-    params = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "OmniEssentialParams")
-    stub_fields = {n.name for n in params.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
-    assert stub_fields == {n for n in dir(cvomni.OmniEssentialParams) if not n.startswith("_")}, hint
+    classes = {n.name: n for n in tree.body if isinstance(n, ast.ClassDef)}
+
+    def stub_fields(name):  # the fields of a class of the stub, those of its bases in the stub included
+        c = classes[name]
+        own = {n.name for n in c.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
+        for base in c.bases:
+            if isinstance(base, ast.Name) and base.id in classes:
+                own |= stub_fields(base.id)
+        return own
+
+    for name in ("OmniEssentialParams", "RefineOptions", "RobustOptions", "BundleOptions"):
+        assert stub_fields(name) == {n for n in dir(getattr(cvomni, name)) if not n.startswith("_")}, (hint, name)
     fn = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "findOmniEssential")
     # the positional-or-keyword parameters, then "*" and the keyword-only ones (return_info), as the docstring lists them
     stub_args = [a.arg for a in fn.args.args] + (["*"] + [a.arg for a in fn.args.kwonlyargs] if fn.args.kwonlyargs else [])

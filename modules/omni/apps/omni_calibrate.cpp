@@ -711,8 +711,8 @@ cv::omni::CalibrateImagesParams calibrationParams(const Options& opt)
     p.lensModel = opt.lensModel;
     p.approach = static_cast<cv::omni::SequenceApproach>(opt.approach);
     p.bundle = opt.bundle;
-    p.seed = opt.seed;
-    p.threshold = opt.threshold;
+    p.robust.seed = opt.seed;
+    p.robust.threshold = opt.threshold;
     if (opt.center.size() == 2 && opt.radius > 0) {
         p.center = cv::Point2d(opt.center[0], opt.center[1]);
         p.radius = opt.radius;

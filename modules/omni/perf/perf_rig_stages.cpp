@@ -201,12 +201,12 @@ int main(int argc, char** argv)
                     lenses[c].fov, lenses[c].b);
     if (trueLensMotions) {
         std::vector<omni::detail::RigPairEstimate> t = est;
-        omni::detail::reestimateMotions(in, gt.lens, t, 0);
+        omni::detail::reestimateMotions(in, gt.lens, t, params.robust);
         std::swap(t, est);
         printPairs("motions through the true lenses");
         std::swap(t, est);
     }
-    omni::detail::reestimateMotions(in, lenses, est, 0);
+    omni::detail::reestimateMotions(in, lenses, est, params.robust);
     printPairs("motions again through the initial lenses");
     const std::vector<uchar> linked = omni::detail::camerasLinkedToFirst(in, est);
     const omni::detail::RigPoses poses = omni::detail::initialRigPoses(in, est, linked, params.baseline);

@@ -198,8 +198,8 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
     std::vector<double> approaches = parseList(get(args, "approaches", "1,2,3"));
     const int baApproach = std::stoi(get(args, "ba", "0"));
     cv::omni::SequenceParams params;
-    params.threshold = std::stod(get(args, "threshold", "1.0"));
-    params.essential.seed = std::stoull(get(args, "seed", "0"));
+    params.robust.threshold = std::stod(get(args, "threshold", "1.0"));
+    params.robust.seed = std::stoull(get(args, "seed", "0"));
     params.essential.refine = std::stoi(get(args, "refine", "1")) != 0;
     // The least-squares approaches (1) and (2) are very noise sensitive: their estimates often leave
     // findOmniEssential's field-of-view tolerance; --ls-fov-tolerance widens it for them only (0: default).
@@ -279,8 +279,8 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
         const auto t0 = Clock::now();
         try {
             cv::omni::BundleAdjustmentParams bp;
-            bp.threshold = std::max(3.0, 3.0 * params.threshold);
-            bp.lossScale = params.threshold;
+            bp.threshold = std::max(3.0, 3.0 * params.robust.threshold);
+            bp.lossScale = params.robust.threshold;
             bp.fovPrior = camera0.fov;
             bp.fovPriorSigma = sigma;
             cv::omni::BundleAdjustmentResult ba = cv::omni::bundleAdjustSequence(p1, p2, it->second, pairFrames, bp);
@@ -332,9 +332,9 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
             const auto t0 = Clock::now();
             try {
                 cv::Mat mask;
-                cv::Mat E = cv::omni::findEssentialWithLens(p1[k], p2[k], truth, cv::omni::OMNI_RANSAC, params.prob,
-                                                            params.threshold, params.maxIters, mask,
-                                                            params.essential.seed + k);
+                cv::omni::RobustOptions pairRobust = params.robust;
+                pairRobust.seed += k;
+                cv::Mat E = cv::omni::findEssentialWithLens(p1[k], p2[k], truth, pairRobust, mask);
                 if (E.empty())
                     CV_Error(cv::Error::StsError, "no essential matrix found");
                 cv::Mat R, t;
@@ -378,8 +378,8 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
             try {
                 oc.posed = cv::omni::chainRelativePoses(oc.pairs, numFrames, oc.R_cw, oc.t_cw);
                 cv::omni::BundleAdjustmentParams bp;
-                bp.threshold = std::max(3.0, 3.0 * params.threshold);
-                bp.lossScale = params.threshold;
+                bp.threshold = std::max(3.0, 3.0 * params.robust.threshold);
+                bp.lossScale = params.robust.threshold;
                 bp.refineLens = false;
                 cv::omni::BundleAdjustmentResult ba = cv::omni::bundleAdjustSequence(p1, p2, oc, pairFrames, bp);
                 j.key("ok"); os << "true, ";

@@ -185,11 +185,12 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
     prior.width = camera0.width; // the image size goes on to the adjustment (radial_poly's principal point needs it)
     prior.height = camera0.height;
     prior.validate();
-    if (!(params.threshold >= 0 && std::isfinite(params.threshold)))
-        CV_Error(Error::StsOutOfRange,
-                 format("params.threshold must be a positive, finite number of pixels, or THRESHOLD_AUTO (0) to "
-                        "estimate it from the data (got %g)",
-                        params.threshold));
+    params.robust.validate();
+    if (params.robust.method != OMNI_RANSAC)
+        CV_Error(Error::StsBadFlag, format("SequenceParams.robust.method must be OMNI_RANSAC (%d): the approach decides "
+                                           "where least squares runs (got %d)",
+                                           OMNI_RANSAC, int(params.robust.method)));
+    const RobustOptions& robust = params.robust;
 
     SequenceCalibration out;
     out.approach = approach;
@@ -204,11 +205,11 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         pair.i = frames[k][0];
         pair.j = frames[k][1];
         OmniEssentialParams ep = params.essential;
-        ep.seed = params.essential.seed + static_cast<uint64_t>(k);
+        ep.seed = robust.seed + static_cast<uint64_t>(k);
         OmniEssentialInfo info;
         try {
-            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], info, OMNI_RANSAC, params.prob,
-                                         params.threshold, params.maxIters, pairMask[k], ep);
+            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], info, OMNI_RANSAC, robust.confidence,
+                                         robust.threshold, robust.maxIterations, pairMask[k], ep);
             if (approach != SEQUENCE_MEDIAN_RANSAC && !pairE[k].empty()) {
                 // Approaches (1) and (2): the least-squares QEP over the pair's correspondences. The paper uses all
                 // of them; ours pass the outlier pre-test (the inliers of the robust estimate) first: over gross
@@ -228,8 +229,8 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
                     }
                     Mat lsMask;
                     // The pair's own threshold (the robust estimate's, when estimated) for the refinement.
-                    pairE[k] = findOmniEssential(Q1[k], Q2[k], prior, pairCamera[k], OMNI_LEAST_SQUARES, params.prob,
-                                                 info.threshold, params.maxIters, lsMask, ep);
+                    pairE[k] = findOmniEssential(Q1[k], Q2[k], prior, pairCamera[k], OMNI_LEAST_SQUARES,
+                                                 robust.confidence, info.threshold, robust.maxIterations, lsMask, ep);
                 }
             }
         } catch (const cv::Exception&) {
@@ -251,7 +252,7 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         CV_Error(Error::StsError, "the lens could not be estimated from any pair of the sequence");
     // The threshold of the motions with the common lens: the given one, or 3 times the pairs' median noise scale.
     out.noiseSigma = sigmas.empty() ? 0.0 : median(sigmas);
-    const double thr = params.threshold != THRESHOLD_AUTO ? params.threshold
+    const double thr = robust.threshold != THRESHOLD_AUTO ? robust.threshold
                        : out.noiseSigma > 0
                            ? std::min(std::max(detail::kNoiseThresholdSigmas * out.noiseSigma,
                                                detail::kNoiseThresholdFloor),
@@ -270,12 +271,12 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         Mat E = pairE[k], mask = pairMask[k];
         const OmniCamera& lens = approach == SEQUENCE_PER_PAIR ? pairCamera[k] : out.camera;
         if (approach == SEQUENCE_MEDIAN_RANSAC) {
-            E = findEssentialWithLens(P1[k], P2[k], lens, OMNI_RANSAC, params.prob, thr, params.maxIters, mask,
-                                      params.essential.seed + static_cast<uint64_t>(k));
+            E = findEssentialWithLens(P1[k], P2[k], lens, OMNI_RANSAC, robust.confidence, thr,
+                                      robust.maxIterations, mask, robust.seed + static_cast<uint64_t>(k));
         } else if (approach == SEQUENCE_MEDIAN) {
             // E of the common lens by least squares over the pair's pre-tested correspondences.
-            E = findEssentialWithLens(Q1[k], Q2[k], lens, OMNI_LEAST_SQUARES, params.prob, thr,
-                                      params.maxIters, noArray(), params.essential.seed + static_cast<uint64_t>(k));
+            E = findEssentialWithLens(Q1[k], Q2[k], lens, OMNI_LEAST_SQUARES, robust.confidence, thr,
+                                      robust.maxIterations, noArray(), robust.seed + static_cast<uint64_t>(k));
         }
         if (E.empty()) {
             pair.valid = false;

@@ -253,7 +253,7 @@ TEST(CalibrateImages, OptionsOutOfRange)
     expectBad([](CalibrateImagesParams& p) { p.fovSigma = 1e-9; }, "too small to weigh");
     expectBad([](CalibrateImagesParams& p) { p.lensModel = "fisheye"; }, "--lens-model 'fisheye'");
     expectBad([](CalibrateImagesParams& p) { p.fovSigma = -1, p.lensModel = "kb"; }, "a negative --fov-sigma");
-    expectBad([](CalibrateImagesParams& p) { p.threshold = -1; }, "--threshold must be");
+    expectBad([](CalibrateImagesParams& p) { p.robust.threshold = -1; }, "--threshold must be");
     expectBad([](CalibrateImagesParams& p) { p.approach = static_cast<cv::omni::SequenceApproach>(4); }, "--approach must be 1, 2 or 3 (got 4)");
     expectBad([](CalibrateImagesParams& p) { p.maxFeatures = -1; }, "--max-features must be >= 0");
     expectBad([](CalibrateImagesParams& p) { p.maxGap = -2; }, "--max-gap");

@@ -204,7 +204,7 @@ TEST(CalibrateSequence, RotationPairKeepsTheCentre)
         P2.push_back(d.x2);
     }
     cv::omni::SequenceParams params;
-    params.threshold = 1.5;
+    params.robust.threshold = 1.5;
     const cv::omni::SequenceCalibration seq =
         cv::omni::calibrateSequence(P1, P2, OmniCamera::fromViewField(kCamera.center, kCamera.radius, kCamera.fov),
                                     cv::omni::SEQUENCE_MEDIAN_RANSAC, cv::noArray(), params);

@@ -51,7 +51,7 @@ PairErrors pairErrors(const Sequence& s, const SequenceCalibration& sc)
 SequenceCalibration medianRansac(const Sequence& s, double threshold)
 {
     SequenceParams sp;
-    sp.threshold = threshold;
+    sp.robust.threshold = threshold;
     return calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_MEDIAN_RANSAC, noArray(), sp);
 }
 
@@ -127,7 +127,7 @@ TEST(Sequence, RansacApproachWithNoiseAndOutliers)
     // The paper's turntable, on a 1 m circle (10 degrees per frame: 17 cm steps in a 8 m room).
     const Sequence s = makeSequence(Motion::Turntable, 6, 1.0, 0.3, 23, 800, 183.0, 10.0, 1.0);
     SequenceParams params;
-    params.threshold = 2.0;
+    params.robust.threshold = 2.0;
     const SequenceCalibration sc3 = calibrateSequence(s.points1, s.points2, priorOf(s.camera), SEQUENCE_MEDIAN_RANSAC,
                                                       noArray(), params);
     const PairErrors e3 = pairErrors(s, sc3);

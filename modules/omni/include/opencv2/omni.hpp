@@ -9,6 +9,7 @@ the lens of a camera with a view angle above 180 degrees, and its relative motio
 correspondences between views of a rigid scene, without a calibration target.
 */
 
+#include "opencv2/omni/options.hpp"
 #include "opencv2/omni/camera.hpp"
 #include "opencv2/omni/lens.hpp"
 #include "opencv2/omni/io.hpp"
@@ -27,6 +28,5 @@ correspondences between views of a rigid scene, without a calibration target.
 #include "opencv2/omni/panorama.hpp"
 
 #include "opencv2/omni/keyframes.hpp"
-#include "opencv2/omni/io.hpp"
 
 #endif

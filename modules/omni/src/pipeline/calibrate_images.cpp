@@ -37,9 +37,13 @@ void CalibrateImagesParams::validate() const
                    "(got " + fmt("%g", fovCheck) + ")");
     if (!(fov > 0 && fov < 360))
         outOfRange("--fov must be the lens's full view angle in degrees, in (0, 360) (got " + fmt("%g", fov) + ")");
-    if (!(threshold >= 0 && threshold <= 1000))
+    if (!(robust.threshold >= 0 && robust.threshold <= 1000))
         outOfRange("--threshold must be a number of pixels in (0, 1000], or auto (0) to estimate it from the "
-                   "matches (got " + fmt("%g", threshold) + ")");
+                   "matches (got " + fmt("%g", robust.threshold) + ")");
+    robust.validate();
+    if (robust.method != OMNI_RANSAC)
+        outOfRange("robust.method must be OMNI_RANSAC (" + std::to_string(int(OMNI_RANSAC)) + "): the approach decides "
+                   "where least squares runs (got " + std::to_string(int(robust.method)) + ")");
     if (maxFeatures < 0)
         outOfRange("--max-features must be >= 0 (0 keeps every keypoint)");
     if (approach < SEQUENCE_PER_PAIR || approach > SEQUENCE_MEDIAN_RANSAC)

@@ -84,8 +84,7 @@ SequenceCalibration estimateSequence(const Matches& m, const Mat& pairFrames, co
                                      Reporter& reporter)
 {
     SequenceParams sp;
-    sp.threshold = params.threshold;
-    sp.essential.seed = params.seed;
+    sp.robust = params.robust;
     // fov as the prior of every pair's refinement too: with two images there is no bundle adjustment, and in a
     // sequence the pairs' median lens starts it.
     sp.essential.fovPriorSigma = params.fovSigma;
@@ -104,7 +103,7 @@ SequenceCalibration estimateSequence(const Matches& m, const Mat& pairFrames, co
                    fmt("%.2f", seq.camera.fov) + " deg at the radius (" + fmt("%.1f", secs) + " s)");
     reporter.stage("noise of the matches: " + fmt("%.3f", seq.noiseSigma) +
                    " px (median over the pairs), inlier threshold " + fmt("%.3f", seq.threshold) + " px" +
-                   (params.threshold == THRESHOLD_AUTO ? " (estimated)" : " (--threshold)"));
+                   (params.robust.threshold == THRESHOLD_AUTO ? " (estimated)" : " (--threshold)"));
     return seq;
 }
 

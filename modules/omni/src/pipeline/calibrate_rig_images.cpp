@@ -300,9 +300,9 @@ RigCalibrationParams rigParams(const CalibrateRigImagesParams& params, int numCa
     rp.adjustment.fovPriorSigma = ip.fovSigma;
     rp.adjustment.fovPriorCheck = ip.fovCheck;
     // As calibrateImages: 3 px, or 3 times the threshold given.
-    rp.adjustment.threshold = ip.threshold > 0 ? std::max(3.0, 3.0 * ip.threshold) : 3.0;
+    rp.adjustment.threshold = ip.robust.threshold > 0 ? std::max(3.0, 3.0 * ip.robust.threshold) : 3.0;
     rp.adjustment.numThreads = 1; // one thread: the same seed gives the same bits
-    rp.essential.seed = ip.seed;
+    rp.robust = ip.robust;
     rp.essential.fovPriorSigma = ip.fovSigma;
     rp.minPairMatches = kMinMatches;
     return rp;

@@ -174,7 +174,7 @@ std::vector<Mat> keyframeWords(const std::vector<Keyframe>& keys, const Calibrat
     }
     if (total >= 256) {
         detail::KeyframeVocabulary voc;
-        voc.train(desc, 64, 20000, params.seed);
+        voc.train(desc, 64, 20000, params.robust.seed);
         for (size_t k = 0; k < keys.size(); ++k)
             globals[k] = voc.describe(keys[k].features.descriptors);
     }

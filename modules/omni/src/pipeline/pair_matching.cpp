@@ -58,14 +58,13 @@ std::string guidedRematch(const ImageFeatures& f1, const ImageFeatures& f2, cons
                           const CalibrateImagesParams& params, Mat& p1, Mat& p2, int& count)
 {
     OmniEssentialParams ep;
-    ep.seed = params.seed;
     ep.fovPriorSigma = params.fovSigma;
     OmniCamera cam;
     OmniEssentialInfo info;
     Mat E, g1, g2;
     int guided = 0;
     try {
-        E = findOmniEssential(p1, p2, camera0, cam, info, OMNI_RANSAC, 0.999, params.threshold, 10000, noArray(), ep);
+        E = findOmniEssential(p1, p2, camera0, cam, params.robust, ep, noArray(), &info);
         if (E.empty())
             return " (guided matching not used: no first estimate)";
         guided = guidedMatchFeatures(f1, f2, cam, E, info.noiseSigma, g1, g2);

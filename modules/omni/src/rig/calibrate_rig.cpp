@@ -163,7 +163,7 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
 {
     const int C = static_cast<int>(in.cameras.size()), F = in.numFrames;
     const std::vector<OmniCamera> lenses = detail::initialLenses(in, est, params.sharedLens);
-    detail::reestimateMotions(in, lenses, est, params.essential.seed);
+    detail::reestimateMotions(in, lenses, est, params.robust);
     const detail::RigPoses poses = detail::initialRigPoses(in, est, linked, params.baseline);
     // Tracks over the views of the linked cameras.
     std::vector<Mat> P1, P2, masks;
@@ -326,6 +326,7 @@ void calibrateAlone(const RigInput& in, int c, bool rigFrame, const RigCalibrati
     prior.width = v.width;
     prior.height = v.height;
     SequenceParams sp;
+    sp.robust = params.robust;
     sp.essential = params.essential;
     const SequenceCalibration seq = calibrateSequence(P1, P2, prior, SEQUENCE_MEDIAN_RANSAC, pf, sp);
     BundleAdjustmentParams bp = params.adjustment;

@@ -151,12 +151,12 @@ std::vector<RigPairEstimate> estimateRigPairs(const RigInput& in, const RigCalib
         }
         OmniCamera prior = OmniCamera::fromViewField(c1.center, c1.radius, c1.fov, c1.scale), lens;
         prior.affine = c1.affine;
-        OmniEssentialParams ep = params.essential;
-        ep.seed += static_cast<uint64_t>(k);
+        RobustOptions robust = params.robust;
+        robust.seed += static_cast<uint64_t>(k);
         OmniEssentialInfo info;
         Mat mask;
         try {
-            const Mat E = findOmniEssential(q1, q2, prior, lens, info, OMNI_RANSAC, 0.999, THRESHOLD_AUTO, 10000, mask, ep);
+            const Mat E = findOmniEssential(q1, q2, prior, lens, robust, params.essential, mask, &info);
             if (E.empty() || countNonZero(mask) < params.minPairMatches)
                 continue;
             RigPairEstimate& e = est[k];
@@ -382,14 +382,16 @@ std::vector<OmniCamera> initialLenses(const RigInput& in, const std::vector<RigP
 }
 
 void reestimateMotions(const RigInput& in, const std::vector<OmniCamera>& lenses, std::vector<RigPairEstimate>& est,
-                       uint64_t seed)
+                       const RobustOptions& robust)
 {
-    // One threshold: the median of the pairs' (a pair's own follows the noise of its own lens's fit).
+    // One threshold: the given one, or the median of the pairs' (a pair's own follows the noise of its own lens's fit).
     std::vector<double> thresholds;
     for (const RigPairEstimate& e : est)
         if (e.valid && e.threshold > 0)
             thresholds.push_back(e.threshold);
-    const double threshold = thresholds.empty() ? 1.0 : std::max(median(thresholds), 0.3);
+    const double threshold = robust.threshold != THRESHOLD_AUTO ? robust.threshold
+                             : thresholds.empty()               ? 1.0
+                                                                : std::max(median(thresholds), 0.3);
     for (size_t k = 0; k < est.size(); ++k) {
         RigPairEstimate& e = est[k];
         if (!e.valid)
@@ -420,8 +422,10 @@ void reestimateMotions(const RigInput& in, const std::vector<OmniCamera>& lenses
             haveE = false;
             if (q1.rows >= 8) {
                 try {
-                    const Mat E = findEssentialWithLens(q1, q2, l1, OMNI_RANSAC, 0.999, threshold,
-                                                        10000, mask, seed + k);
+                    RobustOptions pairRobust = robust;
+                    pairRobust.threshold = threshold;
+                    pairRobust.seed += k;
+                    const Mat E = findEssentialWithLens(q1, q2, l1, pairRobust, mask);
                     if (!E.empty() && countNonZero(mask) >= 8) {
                         E_ = Matx33d(E);
                         haveE = true;

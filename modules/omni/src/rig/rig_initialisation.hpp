@@ -25,11 +25,12 @@ every radial line). A camera without a valid pair keeps the equidistant lens of 
 std::vector<OmniCamera> initialLenses(const RigInput& in, const std::vector<RigPairEstimate>& est, bool shared);
 
 /** Every valid pair's motion again through the lenses: a pair with parallax its inliers again by findEssentialWithLens
-(the second view's points carried into the first view's lens by their rays; seed + pair index), then E by the 8-point
+(the second view's points carried into the first view's lens by their rays; robust's confidence and iterations,
+its threshold or, when THRESHOLD_AUTO, the median of the pairs', its seed + pair index), then E by the 8-point
 algorithm on the inlier rays, the pose by cheirality and the translation again with the rotation held; the rotation of
 the inlier rays (Procrustes) for a pair without parallax. A pair that fails becomes invalid. */
 void reestimateMotions(const RigInput& in, const std::vector<OmniCamera>& lenses, std::vector<RigPairEstimate>& est,
-                       uint64_t seed);
+                       const RobustOptions& robust);
 
 /** The cameras linked to camera 0 by valid pairs of one instant. */
 std::vector<uchar> camerasLinkedToFirst(const RigInput& in, const std::vector<RigPairEstimate>& est);

@@ -34,6 +34,10 @@ RigInput checkRigInput(const std::vector<RigCamera>& cameras, const std::vector<
 {
     if (cameras.empty())
         CV_Error(Error::StsBadArg, "calibrateRig needs at least one camera");
+    params.robust.validate();
+    if (params.robust.method != OMNI_RANSAC)
+        CV_Error(Error::StsBadFlag, format("RigCalibrationParams.robust.method must be OMNI_RANSAC (%d) (got %d)",
+                                           OMNI_RANSAC, int(params.robust.method)));
     if (!(params.baseline > 0 && std::isfinite(params.baseline)))
         CV_Error(Error::StsOutOfRange, format("baseline must be a positive distance (got %g)", params.baseline));
     if (params.minPairMatches < 9)

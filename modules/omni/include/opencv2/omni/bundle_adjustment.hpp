@@ -26,8 +26,10 @@ enum BundleAdjustmentLoss : int {
     BA_LOSS_CAUCHY = 2   //!< Cauchy: log(1 + (e / lossScale)^2)
 };
 
-/** @brief Options of the bundle adjustment. */
-struct CV_EXPORTS BundleAdjustmentParams {
+/** @brief Options of the bundle adjustment (bundleAdjustOmni, bundleAdjustSequence, the adjustments of
+calibrateRig and calibrateImages): the loss, the threshold and its passes, the lens model and its prior, the track
+rules. */
+struct CV_EXPORTS BundleOptions {
     BundleAdjustmentLoss loss = BA_LOSS_HUBER; //!< the robust loss
     double lossScale = 1.0;      //!< scale of the robust loss, pixels (> 0)
     /** Inlier threshold, pixels (<= 0: one pass with the robust loss on everything). The passes follow a
@@ -96,6 +98,9 @@ struct CV_EXPORTS BundleAdjustmentParams {
     field's rim. */
     std::string lensModel;
 };
+
+/** @brief The previous name of BundleOptions, kept for one release. */
+using BundleAdjustmentParams = BundleOptions;
 
 /** @brief The result of a bundle adjustment. Observations are indexed as in the input (frameIds, trackIds,
 pixels); tracks by their id. */

@@ -43,10 +43,10 @@ struct CV_EXPORTS CalibrateImagesParams {
     SequenceApproach approach = SEQUENCE_MEDIAN_RANSAC;
     /** Refine the lens, the poses and the scene points by bundle adjustment (at least 3 posed frames). */
     bool bundle = true;
-    /** Seed of the random samplers: the same seed gives the same result. */
-    uint64_t seed = 0;
-    /** Inlier threshold in pixels in (0, 1000], or THRESHOLD_AUTO (estimated from the matches of every pair). */
-    double threshold = THRESHOLD_AUTO;
+    /** The robust loops of every pair (RobustOptions): the seed of the random samplers (--seed: the same seed gives
+    the same result), the inlier threshold in pixels in (0, 1000] or THRESHOLD_AUTO (--threshold; estimated from the
+    matches of every pair), the confidence and the iteration limit. method must be OMNI_RANSAC. */
+    RobustOptions robust;
 
     /** The view field given instead of detected: radius > 0 (pixels) with its centre (u, v) inside the images.
     radius 0: detected (in every image, their median; the images together when too few show the rim). */

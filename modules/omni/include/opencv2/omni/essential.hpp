@@ -8,32 +8,13 @@
 #include <vector>
 
 #include "opencv2/omni/camera.hpp"
+#include "opencv2/omni/options.hpp"
 
 namespace cv {
 namespace omni {
 
 //! @addtogroup omni
 //! @{
-
-/** @brief Estimation methods of findOmniEssential, findEssentialWithLens and calibrateSequence.
-
-OMNI_RANSAC and OMNI_LMEDS carry the values of OpenCV's cv::RANSAC and cv::LMEDS. The names without the OMNI_
-prefix are the previous spelling, kept for one release: they are deprecated because, under
-`using namespace cv; using namespace cv::omni;`, they are ambiguous with calib3d's cv::RANSAC and cv::LMEDS. */
-enum OmniEstimationMethod : int {
-    OMNI_LEAST_SQUARES = 0, //!< no robust loop: the QEP over all correspondences, re-linearised
-    OMNI_LMEDS = 4,         //!< least median of squares (9-point pre-test, then 15-point)
-    OMNI_RANSAC = 8,        //!< 9-point RANSAC pre-test, then 15-point RANSAC (the paper's algorithm)
-    LEAST_SQUARES [[deprecated("use cv::omni::OMNI_LEAST_SQUARES")]] = OMNI_LEAST_SQUARES,
-    LMEDS [[deprecated("use cv::omni::OMNI_LMEDS")]] = OMNI_LMEDS,
-    RANSAC [[deprecated("use cv::omni::OMNI_RANSAC")]] = OMNI_RANSAC
-};
-
-/** @brief The threshold argument of findOmniEssential (and SequenceParams::threshold) that asks for the inlier
-threshold to be estimated from the data: the noise scale sigma of the correspondences is estimated from the epipolar
-residuals of the robust loop's model (a truncation-corrected median, see findOmniEssential) and the threshold is
-3 sigma. */
-constexpr double THRESHOLD_AUTO = 0.0;
 
 /** @brief What findOmniEssential measured beside its estimate (the overload that takes it): the noise scale of the
 correspondences and the inlier threshold of the final selection. */
@@ -47,42 +28,23 @@ struct CV_EXPORTS OmniEssentialInfo {
     int numInliers = 0;              //!< inliers of the returned mask
 };
 
-/** @brief Options of findOmniEssential beyond OpenCV's usual (method, prob, threshold, maxIters). */
-struct CV_EXPORTS OmniEssentialParams {
-    uint64_t seed = 0;            //!< seed of the random sampler: the same seed gives the same result
+/** @brief Options of findOmniEssential beyond OpenCV's usual (method, prob, threshold, maxIters): the refinement
+(RefineOptions: refine, localOptimization, fovPriorSigma, fovPriorCheck), the seed, and the stages of the lens's
+estimation. A RefineOptions converts to it (the other fields at their defaults). */
+struct CV_EXPORTS OmniEssentialParams : RefineOptions {
+    OmniEssentialParams() = default;
+    OmniEssentialParams(const RefineOptions& refineOptions) : RefineOptions(refineOptions) {} // NOLINT: implicit
+    /** Seed of the random sampler: the same seed gives the same result. Read by the overloads of findOmniEssential
+    that take no RobustOptions; where a RobustOptions is given (the overload that takes one, SequenceParams::robust,
+    RigCalibrationParams::robust), its seed is read instead. */
+    uint64_t seed = 0;
     bool pretest9 = true;         //!< run the 9-point one-parameter RANSAC as a pre-test (section 2.1)
     int relinearizeIters = 5;     //!< re-linearisation rounds of eq. (7) at the current estimate
     double fovTolerance = 0.25;   //!< reject models whose theta(radius) differs from theta_m by more (relative)
-    bool refine = true;           //!< non-linear refinement of (a, b, R, t) on the inliers (off: the paper's estimate)
-    /** Local optimisation inside the robust loops (LO-RANSAC): every model that scores better than every earlier
-    model did before its optimisation is refined by a few Levenberg-Marquardt steps on (up to 100 of) its
-    inliers, and becomes the best when its refined score is. Only with
-    refine = true, so that refine = false is the paper's algorithm. */
-    bool localOptimization = true;
     /** Optional match quality of each correspondence (higher = better, e.g. the negated descriptor distance
     or the ratio-test margin), N values: the samplers then follow PROSAC (Chum and Matas 2005), drawing from
     the best-ranked correspondences first. Empty: uniform sampling. */
     std::vector<double> matchScores;
-    /** The field-of-view prior of the final refinement (refine = true), centred on camera0.fov, in degrees: 0 (the
-    default) no prior, the lens from the correspondences alone; > 0 the standard deviation of camera0.fov, the term
-    ((2 theta(radius) - fov) / fovPriorSigma)^2 added to the squared pixel residuals (weighted as against one pixel
-    of noise, as BundleAdjustmentParams::fovPriorSigma; at least 1e-6); < 0 camera0.fov is exact: theta(radius) = fov / 2 and only
-    b is refined (the paper's one-parameter lens, section 3). Two views leave the scale of theta weakly observed
-    on a short baseline, and the view-field rim then carries most of the lens error: a lens specification's
-    view angle pins it, as far as the specification is right. */
-    double fovPriorSigma = 0;
-    /** The test of the soft prior (fovPriorSigma > 0) against the correspondences, in standard deviations; 0 (the
-    default) off. When > 0 the final refinement runs again without the prior, from the prior's result, both fits are
-    compared on the points they both keep, and the prior-data conflict
-    \f$z = |\mathrm{fov}_D - \mathrm{fov}| / \sqrt{\sigma_D^2 + \mathrm{fovPriorSigma}^2}\f$ follows from them
-    (\f$\mathrm{fov}_D\f$ the view angle at radius without the prior, \f$\sigma_D\f$ its standard deviation from
-    the rise of the cost and the noise of the residuals). When z exceeds fovPriorCheck (3: a right prior does that
-    by chance 0.27 % of the time under Gaussian noise), camera0.fov is taken to be wrong and the estimate without
-    the prior is returned; where the data hardly constrain the view angle, z stays small and the prior is kept.
-    Off by default because two views can prefer a wrong view angle with confidence, and the test would then drop a
-    right prior; many views pin the view angle, and there BundleAdjustmentParams::fovPriorCheck is on by default
-    (docs/benchmarks.md, "When the view angle you give is wrong"). >= 0. */
-    double fovPriorCheck = 0;
 };
 
 /** @brief Estimates the lens model (a, b) and the essential matrix from correspondences between two views of
@@ -149,6 +111,25 @@ CV_EXPORTS Mat findOmniEssential(InputArray points1, InputArray points2, const O
                                  double prob = 0.999,
                                  double threshold = THRESHOLD_AUTO, int maxIters = 10000, OutputArray mask = noArray(),
                                  const OmniEssentialParams& params = OmniEssentialParams());
+
+/** @overload
+The robust loop's options as one struct (method, threshold, confidence, maxIterations, seed: the method, threshold,
+prob, maxIters arguments and params.seed of the overloads above), the refinement's as another.
+@param robust the robust loop, see RobustOptions.
+@param params the refinement (a RefineOptions converts to OmniEssentialParams), and the stages; its seed is not read.
+@param info optional output: the noise scale of the correspondences and the threshold used (OmniEssentialInfo).
+
+@code
+cv::omni::RobustOptions robust;
+robust.threshold = 1.0; // pixels; THRESHOLD_AUTO (the default) estimates it
+cv::omni::RefineOptions refine;
+refine.fovPriorSigma = 2; // degrees around camera0.fov
+cv::Mat E = cv::omni::findOmniEssential(points1, points2, camera0, camera, robust, refine, mask);
+@endcode */
+CV_EXPORTS Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& camera0,
+                                 OmniCamera& camera, const RobustOptions& robust,
+                                 const OmniEssentialParams& params = OmniEssentialParams(),
+                                 OutputArray mask = noArray(), OmniEssentialInfo* info = nullptr);
 
 /** @brief Recovers the relative pose X2 = R X1 + t, |t| = 1, from an essential matrix, choosing among the four
 decompositions by cheirality of rays that may point backwards (theta > 90 degrees): a point is in front of

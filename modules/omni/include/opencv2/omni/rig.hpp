@@ -67,7 +67,13 @@ struct CV_EXPORTS RigCalibrationParams {
     image size). */
     bool sharedLens = false;
     double baseline = 1.0; //!< the scale: the distance between cameras 0 and 1 (> 0, in the caller's unit)
-    /** Options of findOmniEssential on every pair (seed + pair index for pair k), of the initialisation. */
+    /** The robust loops of the initialisation: findOmniEssential on every pair, then findEssentialWithLens through
+    the initial lenses (threshold: THRESHOLD_AUTO, the default, every pair's estimated, then their median; confidence,
+    maxIterations; seed + pair index for pair k), and calibrateSequence for a camera calibrated alone. method must be
+    OMNI_RANSAC. The adjustment's threshold is adjustment.threshold. */
+    RobustOptions robust;
+    /** Options of findOmniEssential on every pair: the refinement (RefineOptions) and the stages; its seed is not read
+    (robust.seed is). */
     OmniEssentialParams essential;
     int minPairMatches = 15; //!< pairs with fewer usable matches do not initialise (>= 9)
 };

@@ -35,14 +35,14 @@ enum SequenceApproach : int {
 
 /** @brief Options of calibrateSequence. */
 struct CV_EXPORTS SequenceParams {
-    double prob = 0.999;     //!< confidence of every robust loop, in (0, 1)
-    /** Inlier threshold in pixels (> 0), for findOmniEssential and the essential on rays; THRESHOLD_AUTO (0, the
-    default): every pair's findOmniEssential estimates its own (OmniEssentialInfo), and the essential matrices on the
-    rays of the common lens and the motion selection use 3 times the median of the pairs' noise scales. */
-    double threshold = THRESHOLD_AUTO;
-    int maxIters = 10000;    //!< iteration limit of every robust stage, >= 1
-    /** Options handed to findOmniEssential (its seed is also the seed of the 8-point RANSAC on rays; pair k uses
-    seed + k so that pairs do not share samples). */
+    /** The robust loops of every pair: threshold in pixels (> 0) for findOmniEssential and the essential on rays, or
+    THRESHOLD_AUTO (0, the default): every pair's findOmniEssential estimates its own (OmniEssentialInfo), and the
+    essential matrices on the rays of the common lens and the motion selection use 3 times the median of the pairs'
+    noise scales; confidence and maxIterations of every robust stage; seed (pair k uses seed + k, so that pairs do
+    not share samples). method must be OMNI_RANSAC: the approach decides where least squares runs. */
+    RobustOptions robust;
+    /** Options handed to findOmniEssential: the refinement (RefineOptions) and the stages; its seed is not read
+    (robust.seed is). */
     OmniEssentialParams essential;
 };
 
@@ -110,7 +110,7 @@ CV_EXPORTS std::vector<uchar> chainRelativePoses(const std::vector<SequencePair>
 @param camera0 the prior: centre, radius and field of view of the view field (a, b ignored).
 @param approach a SequenceApproach.
 @param pairFrames optional M x 2 CV_32S (i_k, j_k) with i_k != j_k >= 0; empty: consecutive pairs (k, k + 1).
-@param params options (threshold in pixels, confidence, iterations, seed).
+@param params options (SequenceParams: the robust loops, the refinement of every pair).
 @return the common camera, every pair's lens, motion and inliers, and the chained trajectory.
 
 Every pair's motion is classified by selectOmniMotion (SequencePair::motion): a pair without parallax above the
@@ -142,6 +142,12 @@ CV_EXPORTS Mat findEssentialWithLens(InputArray points1, InputArray points2, con
                                      OmniEstimationMethod method = OMNI_RANSAC, double prob = 0.999,
                                      double threshold = 1.0,
                                      int maxIters = 10000, OutputArray mask = noArray(), uint64_t seed = 0);
+
+/** @overload
+@param robust method (OMNI_RANSAC or OMNI_LEAST_SQUARES), threshold (pixels, > 0: it is not estimated here),
+confidence, maxIterations and seed (RobustOptions). */
+CV_EXPORTS Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCamera& camera,
+                                     const RobustOptions& robust, OutputArray mask = noArray());
 
 //! @}
 
