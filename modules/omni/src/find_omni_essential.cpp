@@ -660,6 +660,353 @@ void testFovPrior(const Correspondences& c, const OmniEssentialParams& params, c
     }
 }
 
+// The state that the stages of findOmniEssential share: the correspondences, the threshold (with THRESHOLD_AUTO it
+// follows the noise scale of the models' residuals), the local optimisation's options, and the current model with
+// its inliers and its score.
+struct EssentialSearch {
+    EssentialSearch(const Correspondences& c_, const OmniEssentialParams& params_) : c(c_), params(params_) {}
+
+    const Correspondences& c;
+    const OmniEssentialParams& params;
+    bool autoThreshold = false;
+    bool lmeds = false;
+    bool useLo = false; // local optimisation in the robust loops
+    double threshold = 0;
+    double t2 = 0;
+    RefineOptions lo; // the local optimisation's options, at the current threshold
+    std::vector<double> buf;
+    LensEssential model;
+    bool have = false;
+    double scoreKnown = kInf; // MSAC score (t2) of model over all points with inl its inliers, when known
+    std::vector<uchar> inl;
+    OmniEssentialStats stats;
+
+    // The threshold thr from now on: t2 and the local optimisation's threshold follow it.
+    void setThreshold(double thr)
+    {
+        threshold = thr;
+        t2 = thr * thr;
+        lo.threshold = thr;
+    }
+
+    // The threshold from the residuals of the model (auto only): inl becomes the model's inliers, scoreKnown its
+    // MSAC score at the new threshold.
+    void adaptThreshold()
+    {
+        if (!autoThreshold)
+            return;
+        double thr;
+        const double s = estimateNoiseScale(pixelResiduals(c, model), std::sqrt(t2), 0, thr);
+        if (!(s > 0))
+            return; // too few residuals below the cut: keep the threshold
+        setThreshold(thr);
+        scoreKnown = scoreAll(c, model, false, t2, buf, &inl);
+    }
+};
+
+// PROSAC's order when there are match scores (one finite score per correspondence), else none: the canonical order
+// is by score already.
+std::vector<int> prosacOrder(const OmniEssentialParams& params, int n)
+{
+    std::vector<int> order;
+    if (params.matchScores.empty())
+        return order;
+    if (static_cast<int>(params.matchScores.size()) != n)
+        CV_Error(Error::StsUnmatchedSizes,
+                 format("params.matchScores must have one score per correspondence (got %d for %d points)",
+                        static_cast<int>(params.matchScores.size()), n));
+    for (double s : params.matchScores)
+        if (!std::isfinite(s))
+            CV_Error(Error::StsBadArg, "params.matchScores contains NaN or infinite values");
+    order.resize(n);
+    std::iota(order.begin(), order.end(), 0);
+    return order;
+}
+
+// The local optimisation of the robust loops: a short Levenberg-Marquardt fit on at most 100 of the inliers.
+RefineOptions localOptimizationOptions(const Correspondences& c, double threshold)
+{
+    RefineOptions lo;
+    lo.scale = c.scale;
+    lo.threshold = threshold;
+    lo.viewRadius = c.R;
+    lo.maxIters = 5;
+    lo.maxRounds = 1;
+    lo.maxPoints = 100;
+    return lo;
+}
+
+// OMNI_LEAST_SQUARES: the re-linearised least-squares QEP on all points, without sampling. False when it finds no
+// model.
+bool leastSquaresOnAll(EssentialSearch& s)
+{
+    const int n = s.c.size();
+    std::vector<int> all(n);
+    std::iota(all.begin(), all.end(), 0);
+    s.have = leastSquaresLens(s.c, all, s.model, std::max(s.params.relinearizeIters, 1), s.params.fovTolerance, false,
+                              s.t2, false);
+    s.stats.leastSquaresAccepted = s.have;
+    if (s.have)
+        s.adaptThreshold();
+    return s.have;
+}
+
+// Stage 1, the 9-point pre-test: the one-parameter lens with the field-of-view prior, from the prior's a. Without
+// LMEDS the second stage then searches among its inliers at the data's threshold (ro.threshold follows it). False
+// when the pre-test finds no model.
+bool pretest9(EssentialSearch& s, RobustOptions& ro, double a0)
+{
+    const double t9 = cpuMs();
+    LensEssentialEstimator est(s.c, 9, a0, 0.0, s.params.fovTolerance, s.useLo ? &s.lo : nullptr);
+    s.have = robustEstimate(est, ro, s.model, s.inl, &s.stats.stage9);
+    s.stats.ms9 = msSince(t9);
+    if (!s.lmeds) // the loop's score is the MSAC score over all points, its mask the inliers
+        s.scoreKnown = s.stats.stage9.score;
+    if (!s.have)
+        return false;
+    if (!s.lmeds) {
+        s.adaptThreshold();
+        ro.threshold = s.threshold;
+    }
+    return true;
+}
+
+// The correspondences sub of c as the data of stage 2, and order (PROSAC's, over c) as an order over them (order2).
+Correspondences stage15Data(const Correspondences& c, const std::vector<int>& sub, const std::vector<int>& order,
+                            std::vector<int>& order2)
+{
+    Correspondences c2;
+    c2.scale = c.scale;
+    c2.R = c.R;
+    c2.thetaM = c.thetaM;
+    std::vector<int> pos(c.size(), -1);
+    for (size_t k = 0; k < sub.size(); ++k) {
+        c2.add(c.x1[sub[k]], c.x2[sub[k]]);
+        pos[sub[k]] = static_cast<int>(k);
+    }
+    order2.clear();
+    for (int i : order)
+        if (pos[i] >= 0)
+            order2.push_back(pos[i]);
+    return c2;
+}
+
+// Stage 2, the 15-point stage: the two-parameter lens on the stage-1 inliers (all points without the pre-test),
+// linearised at the stage-1 lens. Its model replaces the pre-test's when it scores better over all points.
+void stage15(EssentialSearch& s, const RobustOptions& ro, const std::vector<int>& order)
+{
+    const Correspondences& c = s.c;
+    const int n = c.size();
+    const double t15 = cpuMs();
+    std::vector<int> sub;
+    for (int i = 0; i < n; ++i)
+        if (!s.have || s.inl[i])
+            sub.push_back(i);
+    if (sub.size() >= 15) {
+        std::vector<int> order2;
+        const Correspondences c2 = stage15Data(c, sub, order, order2);
+        RobustOptions ro2 = ro;
+        ro2.seed = s.params.seed + 1;
+        // Local optimisation in stage 2 too: the data are nearly all inliers, but a noisy 15-point model finds only
+        // part of them, and the adaptive count then wants many samples; the first LO raises the best inlier ratio
+        // to the true one and the loop stops early (docs/benchmarks.md, "Choices in the code").
+        const bool lo2 = s.useLo;
+        ro2.localOptimization = lo2;
+        ro2.order = order2.empty() ? nullptr : order2.data();
+        LensEssentialEstimator est(c2, 15, s.model.a, s.model.b, s.params.fovTolerance, lo2 ? &s.lo : nullptr);
+        LensEssential m2;
+        std::vector<uchar> inl2;
+        if (robustEstimate(est, ro2, m2, inl2, &s.stats.stage15)) {
+            std::vector<uchar> inlAll;
+            const double s2 = scoreAll(c, m2, s.lmeds, s.t2, s.buf, s.lmeds ? nullptr : &inlAll);
+            if (!s.have ||
+                s2 < (std::isfinite(s.scoreKnown) ? s.scoreKnown : scoreAll(c, s.model, s.lmeds, s.t2, s.buf))) {
+                s.model = m2;
+                s.have = true;
+                s.scoreKnown = s.lmeds ? kInf : s2;
+                s.inl.swap(inlAll);
+            }
+        }
+    }
+    s.stats.ms15 = msSince(t15);
+}
+
+// LMEDS has no threshold: 2.5 robust standard deviations of the residual, as OpenCV.
+void lmedsThreshold(EssentialSearch& s)
+{
+    const int n = s.c.size();
+    const double med = scoreAll(s.c, s.model, true, s.t2, s.buf);
+    const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(n - 15, 1)) * std::sqrt(med);
+    s.t2 = std::max(sigma * sigma, 1e-300);
+    s.lo.threshold = std::sqrt(s.t2);
+    s.threshold = s.lo.threshold;
+}
+
+// The estimate from all inliers: the re-linearised least-squares QEP (kept when it scores better); with run false
+// only the model's score is made known.
+void leastSquaresOnInliers(EssentialSearch& s, bool run)
+{
+    const Correspondences& c = s.c;
+    const int n = c.size();
+    const double tls = cpuMs();
+    const double score0 = std::isfinite(s.scoreKnown) ? s.scoreKnown : scoreAll(c, s.model, false, s.t2, s.buf, &s.inl);
+    std::vector<int> idx;
+    for (int i = 0; i < n; ++i)
+        if (s.inl[i])
+            idx.push_back(i);
+    s.stats.leastSquaresAccepted = run && leastSquaresLens(c, idx, s.model, s.params.relinearizeIters,
+                                                           s.params.fovTolerance, false, s.t2, true, score0);
+    s.scoreKnown = s.stats.leastSquaresAccepted ? kInf : score0; // else model and inl are unchanged
+    s.stats.msLeastSquares = msSince(tls);
+}
+
+// The robust stages of section 4: the 9-point pre-test (with params.pretest9), the 15-point stage (with 15 points
+// or more), the LMEDS threshold, and the least-squares estimate from all inliers. False when no model was found.
+bool robustStages(EssentialSearch& s, OmniEstimationMethod method, double prob, int maxIters,
+                  const std::vector<int>& order, double a0)
+{
+    const OmniEssentialParams& params = s.params;
+    RobustOptions ro;
+    ro.method = method;
+    ro.prob = prob;
+    ro.threshold = s.threshold;
+    ro.maxIters = maxIters;
+    ro.seed = params.seed;
+    ro.localOptimization = s.useLo;
+    ro.order = order.empty() ? nullptr : order.data();
+    if (params.pretest9 && !pretest9(s, ro, a0))
+        return false;
+    // With local optimisation the pre-test's models are already two-parameter estimates: its LO fits (a, b, R, t)
+    // by Levenberg-Marquardt on the inliers, and the final refinement follows. The 15-point RANSAC still searches
+    // the lens from its own samples of the pre-test's inliers, and now and then finds the basin that the pre-test's
+    // LO missed (a lens tens of degrees off at the rim that still explains most of the inliers), which lowers the
+    // mean error at a small cost in time (docs/benchmarks.md, "Choices in the code"). The least-squares QEP on all
+    // inliers then changes nothing; with LO it is skipped (it runs for the paper's estimate, refine = false, and
+    // without the pre-test).
+    const bool skipLeastSquares = params.pretest9 && s.useLo;
+    const bool twoStageable = s.c.size() >= 15;
+    if (twoStageable)
+        stage15(s, ro, order);
+    if (s.have && !s.lmeds && !params.pretest9)
+        s.adaptThreshold(); // the first threshold of a single-stage loop
+    if (!s.have)
+        return false;
+    if (s.lmeds)
+        lmedsThreshold(s);
+    leastSquaresOnInliers(s, twoStageable && !skipLeastSquares);
+    return true;
+}
+
+// The options of the final refinement at the threshold sqrt(t2).
+RefineOptions finalRefineOptions(const Correspondences& c, double t2, const OmniEssentialParams& params)
+{
+    RefineOptions ro;
+    ro.scale = c.scale;
+    ro.threshold = std::sqrt(t2);
+    ro.viewRadius = c.R;
+    ro.maxIters = 30;
+    ro.maxRounds = 4;
+    ro.leaveOneOut = true;
+    // Least squares on the selected set, in effect (Cauchy weight >= 0.99 below the threshold): the set is bounded by
+    // the threshold already (and cleaned by the leave-one-out test), so a Cauchy loss at the threshold only
+    // down-weights true inliers at 2-3 sigma, and the MSAC score that picks the estimate is itself least squares on
+    // the set. With it and leave-one-out passes until none drops a point, on the noise benchmark's data (1 px, 160
+    // trials x 9 pairs, seeds 2000000+): 30 % outliers, mean ray-angle error 1.200 -> 1.144 deg (paired difference
+    // -0.057 +- 0.019), median 0.699 -> 0.669; 0 % outliers, mean 0.647 -> 0.635 (-0.013 +- 0.007). The gain is in
+    // the tail (fewer pairs far off), not typical.
+    ro.lossScale = 10.0 * ro.threshold;
+    // Cheirality in the selection (cheiralityCut): a wrong match on a wrong lens's epipolar curve lands behind a
+    // camera about half the time. On the noise benchmark's data (scripts/bench_two_view_seeds.py --trials 40
+    // --offsets 4, 1440 pairs, 1 px): 30 % outliers, median ray-angle error 0.694 -> 0.585 deg (paired mean -0.261
+    // +- 0.030), precision 0.9922 -> 0.9968; 15 %, 0.522 -> 0.457 (-0.106 +- 0.017); 0 %, identical.
+    ro.cheirality = true;
+    // The field-of-view prior, centred on camera0's fov: the refinement minimises its term with the residuals, and
+    // the refined model is kept when the sum does not rise (the exact prior has no term: refineLensPose moves the
+    // start onto theta(R) = theta_m and keeps it there).
+    ro.fovPriorSigma = params.fovPriorSigma;
+    ro.thetaM = c.thetaM;
+    return ro;
+}
+
+// One pass of the final refinement: Levenberg-Marquardt of (a, b, R, t) on the inliers from the current model,
+// kept when it is a valid lens within the field of view and its score (with the prior's term) does not rise; then
+// the test of the field-of-view prior, when asked for.
+void refinementPass(EssentialSearch& s)
+{
+    const Correspondences& c = s.c;
+    const OmniEssentialParams& params = s.params;
+    const int n = c.size();
+    ++s.stats.refinePasses;
+    LensPose lp;
+    if (!startOf(c, s.model, s.inl, lp, 0))
+        return;
+    const RefineOptions ro = finalRefineOptions(c, s.t2, params);
+    const double priorBefore = fovPriorCost(lp.a, lp.b, ro);
+    std::vector<uchar> inRefined = s.inl;
+    // The MSAC score of the refined model and its inliers over all points, unless it kept the old set (fewer than 8
+    // would remain): then they are computed again. before: the start's, with the same selection (cheirality
+    // included), what the statistics compare.
+    double before;
+    double score = refineLensPose(c.p1.data(), c.p2.data(), n, lp, inRefined, ro, &before);
+    before += priorBefore;
+    s.stats.scoreBeforeRefine = s.stats.scoreAfterRefine = before;
+    const LensEssential refined = modelOf(lp);
+    if (std::count(inRefined.begin(), inRefined.end(), 1) < 8)
+        score = scoreAll(c, refined, false, s.t2, s.buf, &inRefined);
+    score += fovPriorCost(lp.a, lp.b, ro);
+    if (validLens(lp.a, lp.b, c.R) && withinFov(lp.a, lp.b, c.R, c.thetaM, params.fovTolerance) && score <= before) {
+        s.model = refined;
+        s.stats.refined = true;
+        s.stats.scoreAfterRefine = score;
+        s.inl.swap(inRefined);
+        if (params.fovPriorSigma > 0 && params.fovPriorCheck > 0)
+            testFovPrior(c, params, ro, lp, s.model, s.inl, s.stats);
+    }
+}
+
+// The final refinement and the threshold re-estimation. With THRESHOLD_AUTO the scale is estimated again from the
+// refined model's residuals, and the refinement repeated at the new threshold while it moves by more than 5 % (twice
+// at most). Also the statistics of the returned model: its noise scale, threshold and scores.
+void finalRefinement(EssentialSearch& s)
+{
+    const Correspondences& c = s.c;
+    const OmniEssentialParams& params = s.params;
+    s.stats.scoreBeforeRefine =
+        std::isfinite(s.scoreKnown) ? s.scoreKnown : scoreAll(c, s.model, false, s.t2, s.buf, &s.inl);
+    s.stats.scoreAfterRefine = s.stats.scoreBeforeRefine;
+    const double tref = cpuMs();
+    // sigmaFinal: the scale of the returned model's residuals, when known.
+    const int fitted = params.fovPriorSigma < 0 ? 6 : 7;
+    double sigmaFinal = -1;
+    for (int pass = 0;; ++pass) {
+        if (params.refine)
+            refinementPass(s);
+        if (s.lmeds || !s.autoThreshold)
+            break;
+        double thr;
+        const double sNew = estimateNoiseScale(pixelResiduals(c, s.model), std::sqrt(s.t2), fitted, thr);
+        if (!(sNew > 0))
+            break;
+        sigmaFinal = sNew;
+        const double tNow = std::sqrt(s.t2);
+        if (!(std::abs(thr - tNow) > 0.05 * tNow) || pass == 2)
+            break;
+        sigmaFinal = -1;
+        s.setThreshold(thr);
+        scoreAll(c, s.model, false, s.t2, s.buf, &s.inl);
+        if (!params.refine)
+            break;
+    }
+    if (sigmaFinal < 0) {
+        double thr;
+        sigmaFinal = estimateNoiseScale(pixelResiduals(c, s.model), s.threshold, fitted, thr);
+    }
+    s.stats.noiseSigma = sigmaFinal;
+    s.stats.threshold = s.threshold;
+    s.stats.thresholdEstimated = s.autoThreshold;
+    s.stats.msRefine = msSince(tref);
+}
+
 } // namespace
 
 Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
@@ -676,284 +1023,41 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     Mat p1in, p2in;
     pointPairArguments(points1, points2, p1in, p2in);
     const int n = p1in.rows;
-    const bool twoStageable = n >= 15;
     const int minimal = (method == OMNI_LEAST_SQUARES || !params.pretest9) ? 15 : 9;
     if (n < minimal)
         CV_Error(Error::StsBadArg,
                  format("findOmniEssential needs at least %d correspondences for this method (got %d)%s", minimal, n,
                         minimal == 9 ? "" : "; with RANSAC or LMEDS and pretest9 = true, 9 suffice"));
-    std::vector<int> order;
-    if (!params.matchScores.empty()) {
-        if (static_cast<int>(params.matchScores.size()) != n)
-            CV_Error(Error::StsUnmatchedSizes,
-                     format("params.matchScores must have one score per correspondence (got %d for %d points)",
-                            static_cast<int>(params.matchScores.size()), n));
-        for (double s : params.matchScores)
-            if (!std::isfinite(s))
-                CV_Error(Error::StsBadArg, "params.matchScores contains NaN or infinite values");
-        // PROSAC's order: the canonical order below is by score already.
-        order.resize(n);
-        std::iota(order.begin(), order.end(), 0);
-    }
+    const std::vector<int> order = prosacOrder(params, n);
     const std::vector<int> canon = canonicalOrder(p1in, p2in, params.matchScores);
     const Mat p1 = rowsInOrder(p1in, canon), p2 = rowsInOrder(p2in, canon);
 
     const Correspondences c = toModelUnits(p1, p2, prior);
-    OmniEssentialStats stats;
-    const bool lmeds = method == OMNI_LMEDS;
-    double t2 = threshold * threshold;
-    std::vector<double> buf;
-
-    RefineOptions lo;
-    lo.scale = c.scale;
-    lo.threshold = threshold;
-    lo.viewRadius = c.R;
-    lo.maxIters = 5;
-    lo.maxRounds = 1;
-    lo.maxPoints = 100;
-    const bool useLo = params.refine && params.localOptimization;
-    // The threshold from the residuals of m (auto only): t2 and the local optimisation's threshold follow it, and
-    // inl becomes m's inliers, scoreKnown its MSAC score at the new threshold.
-    auto adaptThreshold = [&](const LensEssential& m, std::vector<uchar>& inlOut, double& scoreOut, int fitted) {
-        if (!autoThreshold)
-            return;
-        double thr;
-        const double s = estimateNoiseScale(pixelResiduals(c, m), std::sqrt(t2), fitted, thr);
-        if (!(s > 0))
-            return; // too few residuals below the cut: keep the threshold
-        threshold = thr;
-        t2 = thr * thr;
-        lo.threshold = thr;
-        scoreOut = scoreAll(c, m, false, t2, buf, &inlOut);
-    };
-
-    LensEssential model;
-    model.a = prior.a;
-    model.b = 0.0;
-    bool have = false;
-    double scoreKnown = kInf; // MSAC score (t2) of model over all points with inl its inliers, when known
-    std::vector<uchar> inl;
+    EssentialSearch s(c, params);
+    s.autoThreshold = autoThreshold;
+    s.lmeds = method == OMNI_LMEDS;
+    s.useLo = params.refine && params.localOptimization;
+    s.threshold = threshold;
+    s.t2 = threshold * threshold;
+    s.lo = localOptimizationOptions(c, threshold);
+    s.model.a = prior.a;
+    s.model.b = 0.0;
     camera = camera0;
 
-    if (method == OMNI_LEAST_SQUARES) {
-        std::vector<int> all(n);
-        std::iota(all.begin(), all.end(), 0);
-        have = leastSquaresLens(c, all, model, std::max(params.relinearizeIters, 1), params.fovTolerance, false, t2,
-                                false);
-        stats.leastSquaresAccepted = have;
-        if (have)
-            adaptThreshold(model, inl, scoreKnown, 0);
-    } else {
-        RobustOptions ro;
-        ro.method = method;
-        ro.prob = prob;
-        ro.threshold = threshold;
-        ro.maxIters = maxIters;
-        ro.seed = params.seed;
-        ro.localOptimization = useLo;
-        ro.order = order.empty() ? nullptr : order.data();
-        if (params.pretest9) {
-            const double t9 = cpuMs();
-            LensEssentialEstimator est(c, 9, prior.a, 0.0, params.fovTolerance, useLo ? &lo : nullptr);
-            have = robustEstimate(est, ro, model, inl, &stats.stage9);
-            stats.ms9 = msSince(t9);
-            if (!lmeds) // the loop's score is the MSAC score over all points, its mask the inliers
-                scoreKnown = stats.stage9.score;
-            if (!have) {
-                writeMask(mask, std::vector<uchar>(), canon);
-                if (statsOut)
-                    *statsOut = stats;
-                return Mat();
-            }
-            if (!lmeds) {
-                // The second stage searches among the inliers at the data's threshold.
-                adaptThreshold(model, inl, scoreKnown, 0);
-                ro.threshold = threshold;
-            }
-        }
-        // With local optimisation the pre-test's models are already two-parameter estimates: its LO fits (a, b,
-        // R, t) by Levenberg-Marquardt on the inliers, and the final refinement follows. The 15-point RANSAC still
-        // searches the lens from its own samples of the pre-test's inliers, and now and then finds the basin that
-        // the pre-test's LO missed (a lens tens of degrees off at the rim that still explains most of the
-        // inliers), which lowers the mean error at a small cost in time (docs/benchmarks.md, "Choices in the
-        // code"). The least-squares QEP on all inliers then changes nothing; with LO it is skipped (it runs for the
-        // paper's estimate, refine = false, and without the pre-test).
-        const bool skipLeastSquares = params.pretest9 && useLo;
-        if (twoStageable) {
-            // Stage 2 on the stage-1 inliers (all points without the pre-test), linearised at the stage-1 lens.
-            const double t15 = cpuMs();
-            std::vector<int> sub;
-            for (int i = 0; i < n; ++i)
-                if (!have || inl[i])
-                    sub.push_back(i);
-            if (sub.size() >= 15) {
-                Correspondences c2;
-                c2.scale = c.scale;
-                c2.R = c.R;
-                c2.thetaM = c.thetaM;
-                std::vector<int> pos(n, -1);
-                for (size_t k = 0; k < sub.size(); ++k) {
-                    c2.add(c.x1[sub[k]], c.x2[sub[k]]);
-                    pos[sub[k]] = static_cast<int>(k);
-                }
-                std::vector<int> order2;
-                for (int i : order)
-                    if (pos[i] >= 0)
-                        order2.push_back(pos[i]);
-                RobustOptions ro2 = ro;
-                ro2.seed = params.seed + 1;
-                // Local optimisation in stage 2 too: the data are nearly all inliers, but a noisy 15-point model
-                // finds only part of them, and the adaptive count then wants many samples; the first LO raises the
-                // best inlier ratio to the true one and the loop stops early (docs/benchmarks.md, "Choices in
-                // the code").
-                const bool lo2 = useLo;
-                ro2.localOptimization = lo2;
-                ro2.order = order2.empty() ? nullptr : order2.data();
-                LensEssentialEstimator est(c2, 15, model.a, model.b, params.fovTolerance, lo2 ? &lo : nullptr);
-                LensEssential m2;
-                std::vector<uchar> inl2;
-                if (robustEstimate(est, ro2, m2, inl2, &stats.stage15)) {
-                    // The 15-point model replaces the pre-test's when it scores better over all points.
-                    std::vector<uchar> inlAll;
-                    const double s2 = scoreAll(c, m2, lmeds, t2, buf, lmeds ? nullptr : &inlAll);
-                    if (!have || s2 < (std::isfinite(scoreKnown) ? scoreKnown : scoreAll(c, model, lmeds, t2, buf))) {
-                        model = m2;
-                        have = true;
-                        scoreKnown = lmeds ? kInf : s2;
-                        inl.swap(inlAll);
-                    }
-                }
-            }
-            stats.ms15 = msSince(t15);
-        }
-        if (have && !lmeds && !params.pretest9)
-            adaptThreshold(model, inl, scoreKnown, 0); // the first threshold of a single-stage loop
-        if (!have) {
-            writeMask(mask, std::vector<uchar>(), canon);
-            if (statsOut)
-                *statsOut = stats;
-            return Mat();
-        }
-        if (lmeds) {
-            // LMEDS has no threshold: 2.5 robust standard deviations of the residual, as OpenCV.
-            const double med = scoreAll(c, model, true, t2, buf);
-            const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(n - 15, 1)) * std::sqrt(med);
-            t2 = std::max(sigma * sigma, 1e-300);
-            lo.threshold = std::sqrt(t2);
-            threshold = lo.threshold;
-        }
-        // The estimate from all inliers: the re-linearised least-squares QEP (kept when it scores better).
-        const double tls = cpuMs();
-        const double score0 = std::isfinite(scoreKnown) ? scoreKnown : scoreAll(c, model, false, t2, buf, &inl);
-        std::vector<int> idx;
-        for (int i = 0; i < n; ++i)
-            if (inl[i])
-                idx.push_back(i);
-        stats.leastSquaresAccepted = twoStageable && !skipLeastSquares && leastSquaresLens(c, idx, model, params.relinearizeIters,
-                                                                      params.fovTolerance, false, t2, true, score0);
-        scoreKnown = stats.leastSquaresAccepted ? kInf : score0; // else model and inl are unchanged
-        stats.msLeastSquares = msSince(tls);
-    }
-    if (!have) {
+    const bool found = method == OMNI_LEAST_SQUARES ? leastSquaresOnAll(s)
+                                                    : robustStages(s, method, prob, maxIters, order, prior.a);
+    if (!found) {
         writeMask(mask, std::vector<uchar>(), canon);
         if (statsOut)
-            *statsOut = stats;
+            *statsOut = s.stats;
         return Mat();
     }
-    stats.scoreBeforeRefine = std::isfinite(scoreKnown) ? scoreKnown : scoreAll(c, model, false, t2, buf, &inl);
-    stats.scoreAfterRefine = stats.scoreBeforeRefine;
-    const double tref = cpuMs();
-    // With THRESHOLD_AUTO the scale is estimated again from the refined model's residuals, and the refinement repeated
-    // at the new threshold while it moves by more than 5 % (twice at most). sigmaFinal: the scale of the returned
-    // model's residuals, when known.
-    const int fitted = params.fovPriorSigma < 0 ? 6 : 7;
-    double sigmaFinal = -1;
-    for (int pass = 0;; ++pass) {
-        if (params.refine) {
-            ++stats.refinePasses;
-            LensPose lp;
-            if (startOf(c, model, inl, lp, 0)) {
-                RefineOptions ro;
-                ro.scale = c.scale;
-                ro.threshold = std::sqrt(t2);
-                ro.viewRadius = c.R;
-                ro.maxIters = 30;
-                ro.maxRounds = 4;
-                ro.leaveOneOut = true;
-                // Least squares on the selected set, in effect (Cauchy weight >= 0.99 below the threshold): the set is
-                // bounded by the threshold already (and cleaned by the leave-one-out test), so a Cauchy loss at the
-                // threshold only down-weights true inliers at 2-3 sigma, and the MSAC score that picks the estimate is
-                // itself least squares on the set. With it and leave-one-out passes until none drops a point, on the
-                // noise benchmark's data (1 px, 160 trials x 9 pairs, seeds 2000000+): 30 % outliers, mean ray-angle
-                // error 1.200 -> 1.144 deg (paired difference -0.057 +- 0.019), median 0.699 -> 0.669; 0 % outliers,
-                // mean 0.647 -> 0.635 (-0.013 +- 0.007). The gain is in the tail (fewer pairs far off), not typical.
-                ro.lossScale = 10.0 * ro.threshold;
-                // Cheirality in the selection (cheiralityCut): a wrong match on a wrong lens's epipolar curve lands
-                // behind a camera about half the time. On the noise benchmark's data (scripts/bench_two_view_seeds.py
-                // --trials 40 --offsets 4, 1440 pairs, 1 px): 30 % outliers, median ray-angle error 0.694 -> 0.585 deg
-                // (paired mean -0.261 +- 0.030), precision 0.9922 -> 0.9968; 15 %, 0.522 -> 0.457 (-0.106 +- 0.017);
-                // 0 %, identical.
-                ro.cheirality = true;
-                // The field-of-view prior, centred on camera0's fov: the refinement minimises its term with the
-                // residuals, and the refined model is kept when the sum does not rise (the exact prior has no term:
-                // refineLensPose moves the start onto theta(R) = theta_m and keeps it there).
-                ro.fovPriorSigma = params.fovPriorSigma;
-                ro.thetaM = c.thetaM;
-                const double priorBefore = fovPriorCost(lp.a, lp.b, ro);
-                std::vector<uchar> inRefined = inl;
-                // The MSAC score of the refined model and its inliers over all points, unless it kept the old set
-                // (fewer than 8 would remain): then they are computed again. before: the start's, with the same
-                // selection (cheirality included), what the statistics compare.
-                double before;
-                double s = refineLensPose(c.p1.data(), c.p2.data(), n, lp, inRefined, ro, &before);
-                before += priorBefore;
-                stats.scoreBeforeRefine = stats.scoreAfterRefine = before;
-                const LensEssential refined = modelOf(lp);
-                if (std::count(inRefined.begin(), inRefined.end(), 1) < 8)
-                    s = scoreAll(c, refined, false, t2, buf, &inRefined);
-                s += fovPriorCost(lp.a, lp.b, ro);
-                if (validLens(lp.a, lp.b, c.R) && withinFov(lp.a, lp.b, c.R, c.thetaM, params.fovTolerance) &&
-                    s <= before) {
-                    model = refined;
-                    stats.refined = true;
-                    stats.scoreAfterRefine = s;
-                    inl.swap(inRefined);
-                    if (params.fovPriorSigma > 0 && params.fovPriorCheck > 0)
-                        testFovPrior(c, params, ro, lp, model, inl, stats);
-                }
-            }
-        }
-        if (lmeds || !autoThreshold)
-            break;
-        double thr;
-        const double sNew = estimateNoiseScale(pixelResiduals(c, model), std::sqrt(t2), fitted, thr);
-        if (!(sNew > 0))
-            break;
-        sigmaFinal = sNew;
-        const double tNow = std::sqrt(t2);
-        if (!(std::abs(thr - tNow) > 0.05 * tNow) || pass == 2)
-            break;
-        sigmaFinal = -1;
-        threshold = thr;
-        t2 = thr * thr;
-        lo.threshold = thr;
-        scoreAll(c, model, false, t2, buf, &inl);
-        if (!params.refine)
-            break;
-    }
-    if (sigmaFinal < 0) {
-        double thr;
-        sigmaFinal = estimateNoiseScale(pixelResiduals(c, model), threshold, fitted, thr);
-    }
-    stats.noiseSigma = sigmaFinal;
-    stats.threshold = threshold;
-    stats.thresholdEstimated = autoThreshold;
-    stats.msRefine = msSince(tref);
-    camera = cameraWithLens(camera, model.a, model.b);
-    writeMask(mask, inl, canon);
+    finalRefinement(s);
+    camera = cameraWithLens(camera, s.model.a, s.model.b);
+    writeMask(mask, s.inl, canon);
     if (statsOut)
-        *statsOut = stats;
-    return Mat(model.E).clone();
+        *statsOut = s.stats;
+    return Mat(s.model.E).clone();
 }
 
 Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,
