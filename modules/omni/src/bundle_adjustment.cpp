@@ -379,18 +379,39 @@ double fovJackknifeStdDev(const State& free, const Observations& obs, const std:
 
 namespace {
 
-/** bundleAdjustOmni in the camera's own model. */
-BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, InputArray pixels,
-                                     const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
-                                     const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
-{
-    camera.validate();
-    const bool paper = camera.model == "division" || camera.model == "equidistant";
-    if (!paper && params.fovPriorSigma < 0)
-        CV_Error(Error::StsBadArg, format("an exact view angle (fovPriorSigma < 0) is the division lens's one-parameter "
-                                          "model; the %s lens takes a soft prior (fovPriorSigma > 0)",
-                                          camera.model.c_str()));
+/** What the steps of one adjustment share: the camera and parameters, the observations with their tracks, the gauge
+(refFrame, the first frame with observations, whose camera is the world; scaleFrame, the first later frame away
+from it, whose distance fixes the scale; -1: none), the state and the observations in use. */
+struct Adjustment {
+    Adjustment(const OmniCamera& camera_, const BundleAdjustmentParams& params_) : camera(camera_), params(params_) {}
+
+    const OmniCamera& camera;
+    const BundleAdjustmentParams& params;
+    bool paper = true; // the camera's lens is the paper's (division, equidistant)
     Observations obs;
+    int K = 0, F = 0, numTracks = 0; // observations, frames, tracks
+    std::vector<std::vector<int>> trackObs; // the observations of each track
+    std::vector<uchar> observed;            // the frame has observations
+    int refFrame = 0, scaleFrame = -1;
+    Matx22d Ainv;
+    double minAngle = 0; // params.minTriangulationAngle, radians
+    State s;
+    std::vector<uchar> use; // the observations in use
+
+    //! solvePass on the observations in use, in this adjustment's gauge
+    PassResult pass(State& state, const BundleAdjustmentParams& p, int lossType, double functionTolerance = 0) const
+    {
+        return solvePass(state, obs, use, camera, Ainv, p, lossType, refFrame, scaleFrame, functionTolerance);
+    }
+    double error(int k) const { return observationError(s, obs, k, Ainv, camera.scale); }
+};
+
+/** The observations (frameIds, trackIds, pixels) and the poses checked and gathered into a: their tracks, the frames
+with observations and the reference frame. */
+void gatherObservations(Adjustment& a, InputArray frameIds, InputArray trackIds, InputArray pixels,
+                        const std::vector<Matx33d>& R_cw, const std::vector<Vec3d>& t_cw)
+{
+    Observations& obs = a.obs;
     obs.frame = detail::toIndexVector(frameIds, "frameIds");
     obs.track = detail::toIndexVector(trackIds, "trackIds");
     const Mat px = toPoints2d(pixels, "pixels");
@@ -417,30 +438,40 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
         numTracks = std::max(numTracks, obs.track[k] + 1);
         obs.pix.emplace_back(px.at<double>(k, 0), px.at<double>(k, 1));
     }
-    std::vector<std::vector<int>> trackObs(numTracks);
-    std::vector<uchar> observed(F, 0);
+    a.trackObs.assign(numTracks, std::vector<int>());
+    a.observed.assign(F, 0);
     for (int k = 0; k < K; ++k) {
-        trackObs[obs.track[k]].push_back(k);
-        observed[obs.frame[k]] = 1;
+        a.trackObs[obs.track[k]].push_back(k);
+        a.observed[obs.frame[k]] = 1;
     }
-    const int refFrame = static_cast<int>(std::find(observed.begin(), observed.end(), 1) - observed.begin());
-    if (std::count(observed.begin(), observed.end(), 1) < 2)
+    a.refFrame = static_cast<int>(std::find(a.observed.begin(), a.observed.end(), 1) - a.observed.begin());
+    if (std::count(a.observed.begin(), a.observed.end(), 1) < 2)
         CV_Error(Error::StsBadArg, "bundle adjustment needs observations in at least two frames");
+    a.K = K;
+    a.F = F;
+    a.numTracks = numTracks;
+}
 
-    // Gauge: the world of the reference frame's camera, X' = R0 X + t0.
-    const Matx33d R0 = R_cw[refFrame];
-    const Vec3d t0 = t_cw[refFrame];
-    State s;
+/** The start of the adjustment: the camera's lens (with a field-of-view prior, moved onto the prior's view angle),
+and the poses in the gauge, the world of the reference frame's camera (X' = R0 X + t0); also the scale frame. */
+void startState(Adjustment& a, const std::vector<Matx33d>& R_cw, const std::vector<Vec3d>& t_cw)
+{
+    const OmniCamera& camera = a.camera;
+    const BundleAdjustmentParams& params = a.params;
+    const int F = a.F;
+    const Matx33d R0 = R_cw[a.refFrame];
+    const Vec3d t0 = t_cw[a.refFrame];
+    State& s = a.s;
     s.lens[0] = camera.a;
     s.lens[1] = camera.b;
-    s.paper = paper;
-    if (!paper) {
+    s.paper = a.paper;
+    if (!a.paper) {
         lens::modelIdOf(camera.model, s.model);
         s.params = camera.params;
         s.frameWidth = camera.width;
         s.frameHeight = camera.height;
     }
-    if (paper && params.refineLens && params.fovPriorSigma != 0) {
+    if (a.paper && params.refineLens && params.fovPriorSigma != 0) {
         // Start at the prior's field of view: on the one-parameter line of the given b
         // (lens::DivisionLens::aOfViewAngle; the exact field of view stays on it). The first pass holds the lens and selects the inliers and
         // triangulates with it: a start a few degrees off (the pairwise median on a turntable) would leave the
@@ -462,216 +493,240 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
         const Vec3d tf = t_cw[f] - Rf * t0;
         Rodrigues(Rf, s.rot[f]);
         s.C[f] = -(Rf.t() * tf);
-        if (observed[f])
+        if (a.observed[f])
             maxC = std::max(maxC, norm(s.C[f]));
     }
-    s.rot[refFrame] = Vec3d(0, 0, 0);
-    s.C[refFrame] = Vec3d(0, 0, 0);
-    int scaleFrame = -1;
-    for (int f = refFrame + 1; f < F && maxC > 0; ++f)
-        if (observed[f] && norm(s.C[f]) > 1e-9 * maxC) {
-            scaleFrame = f;
+    s.rot[a.refFrame] = Vec3d(0, 0, 0);
+    s.C[a.refFrame] = Vec3d(0, 0, 0);
+    a.scaleFrame = -1;
+    for (int f = a.refFrame + 1; f < F && maxC > 0; ++f)
+        if (a.observed[f] && norm(s.C[f]) > 1e-9 * maxC) {
+            a.scaleFrame = f;
             break;
         }
-    s.X.assign(numTracks, Vec4d(0, 0, 0, 0));
-    s.hasX.assign(numTracks, 0);
+    s.X.assign(a.numTracks, Vec4d(0, 0, 0, 0));
+    s.hasX.assign(a.numTracks, 0);
+}
 
-    const Matx22d Ainv = camera.affine.inv();
-    const double thr = params.threshold > 0 ? params.threshold : DBL_MAX;
-    std::vector<int> all(numTracks);
-    std::iota(all.begin(), all.end(), 0);
-    std::vector<uchar> use(K, 0);
-    // A coarse-to-fine schedule of inlier thresholds: the initial poses of a chained sequence can be a degree or
-    // more off, so the first triangulation and pass accept large errors (the robust loss bounds their weight),
-    // then the threshold tightens to params.threshold.
-    const double minAngle = params.minTriangulationAngle * CV_PI / 180.0;
-    const double thrFirst = params.threshold > 0 ? 8.0 * params.threshold : DBL_MAX;
-    triangulateTracks(s, obs, trackObs, all, camera, Ainv, thrFirst, minAngle, use);
+/** The RMS error of the observations of sel that have one; count (optional) receives their number. */
+double rmsError(const Adjustment& a, const std::vector<uchar>& sel, int* count)
+{
+    double sum = 0;
+    int n = 0;
+    for (int k = 0; k < a.K; ++k) {
+        if (!sel[k])
+            continue;
+        const double e = a.error(k);
+        if (e >= 0) {
+            sum += e * e;
+            ++n;
+        }
+    }
+    if (count)
+        *count = n;
+    return n ? std::sqrt(sum / n) : 0.0;
+}
 
-    auto rms = [&](const std::vector<uchar>& sel, int* count) {
-        double sum = 0;
+/** Drops the tracks with too few usable observations. */
+void pruneTracks(Adjustment& a)
+{
+    for (int t = 0; t < a.numTracks; ++t) {
         int n = 0;
-        for (int k = 0; k < K; ++k) {
-            if (!sel[k])
-                continue;
-            const double e = observationError(s, obs, k, Ainv, camera.scale);
-            if (e >= 0) {
-                sum += e * e;
-                ++n;
-            }
+        for (int k : a.trackObs[t])
+            n += a.use[k];
+        if (n < a.params.minTrackLength) {
+            a.s.hasX[t] = 0;
+            for (int k : a.trackObs[t])
+                a.use[k] = 0;
         }
-        if (count)
-            *count = n;
-        return n ? std::sqrt(sum / n) : 0.0;
-    };
-    // Drop tracks with too few usable observations.
-    auto pruneTracks = [&]() {
-        for (int t = 0; t < numTracks; ++t) {
-            int n = 0;
-            for (int k : trackObs[t])
-                n += use[k];
-            if (n < params.minTrackLength) {
-                s.hasX[t] = 0;
-                for (int k : trackObs[t])
-                    use[k] = 0;
-            }
-        }
-    };
-    pruneTracks();
+    }
+}
+
+/** The first triangulation of every track, at the schedule's first threshold, and the tracks long enough to adjust.
+A coarse-to-fine schedule of inlier thresholds: the initial poses of a chained sequence can be a degree or more off,
+so the first triangulation and pass accept large errors (the robust loss bounds their weight), then the threshold
+tightens to params.threshold. */
+void firstTriangulation(Adjustment& a)
+{
+    const BundleAdjustmentParams& params = a.params;
+    std::vector<int> all(a.numTracks);
+    std::iota(all.begin(), all.end(), 0);
+    a.use.assign(a.K, 0);
+    const double thrFirst = params.threshold > 0 ? 8.0 * params.threshold : DBL_MAX;
+    triangulateTracks(a.s, a.obs, a.trackObs, all, a.camera, a.Ainv, thrFirst, a.minAngle, a.use);
+    pruneTracks(a);
     // Nothing to adjust (e.g. pairwise matches that never link into tracks of minTrackLength views): an error,
     // not the initial estimate returned as if it were adjusted.
-    if (std::find(use.begin(), use.end(), 1) == use.end())
+    if (std::find(a.use.begin(), a.use.end(), 1) == a.use.end())
         CV_Error(Error::StsError, format("bundle adjustment: no track has %d or more observations that triangulate "
                                          "within %g px with enough parallax (%d observations of %d tracks given: "
                                          "the matches of consecutive pairs must share points to form tracks)",
-                                         params.minTrackLength, thrFirst, K, numTracks));
+                                         params.minTrackLength, thrFirst, a.K, a.numTracks));
+}
 
-    BundleAdjustmentResult out;
-    out.initialRms = rms(use, nullptr);
-    // Poses and points first, with the lens held: a start whose poses are a degree off would otherwise drag the
-    // lens into a wrong valley (the scale of theta trades against the rotation angles). The pass only prepares the
-    // re-selection, which triangulates every track again: it stops at Ceres' default tolerance (run to 1e-9 it
-    // crawled through a hundred iterations for the last 0.3 % of the cost, most of the adjustment's time).
-    BundleAdjustmentParams held = params;
-    held.refineLens = false;
-    held.refineCenter = false;
-    out.iterations += solvePass(s, obs, use, camera, Ainv, held, params.loss, refFrame, scaleFrame,
-                                kPreparingPassTolerance).iterations;
+/** The threshold of the last pass: 3 sigma of the noise the second pass's residuals show, when that is tighter than
+thrPass. Matches a few pixels off are outliers for sub-pixel features, and least squares lets them bias the short
+steps of a turntable (docs/benchmarks.md, "Choices in the code"). sigma: the median residual length over 1.1774 (the
+median of a 2D Gaussian error's length, the Rayleigh distribution), corrected for the fit (a track of L observations
+has 2L residuals and 3 point parameters: the residuals shrink by sqrt((2L - 3) / 2L) on average). */
+double lastPassThreshold(const Adjustment& a, double thrPass)
+{
+    std::vector<double> e;
+    std::vector<int> perTrack(a.numTracks, 0);
+    for (int k = 0; k < a.K; ++k)
+        if (a.use[k]) {
+            const double ek = a.error(k);
+            if (ek >= 0) {
+                e.push_back(ek);
+                ++perTrack[a.obs.track[k]];
+            }
+        }
+    const double sigma = detail::residualNoiseSigma(e, perTrack);
+    if (sigma >= 0)
+        thrPass = std::min(thrPass, std::max(3.0 * sigma, kMinFinalThresholdFraction * a.params.threshold));
+    return thrPass;
+}
 
-    PassResult last; // the last pass with the lens free, and its loss
-    int lastLoss = params.loss;
+/** Re-selection: every track is triangulated again with the improved lens and poses (points that the first pass left
+in a wrong valley would otherwise stay there) and keeps its observations within thrPass. */
+void reselect(Adjustment& a, double thrPass)
+{
+    std::vector<int> lost(a.numTracks);
+    std::iota(lost.begin(), lost.end(), 0);
+    for (int k = 0; k < a.K; ++k) {
+        const double e = a.error(k);
+        a.use[k] = e >= 0 && e <= thrPass;
+    }
+    std::vector<uchar> useLost(a.K, 0);
+    triangulateTracks(a.s, a.obs, a.trackObs, lost, a.camera, a.Ainv, thrPass, a.minAngle, useLost);
+    for (int t : lost)
+        for (int k : a.trackObs[t])
+            a.use[k] = useLost[k];
+    pruneTracks(a);
+}
+
+/** The passes with the lens free, after the held one: without a threshold one pass with the robust loss on
+everything; with one, a robust pass at twice the threshold and a least-squares pass at the threshold (or the noise's
+3 sigma), each after a re-selection. Returns the last pass; lastLoss receives its loss, iterations its iterations. */
+PassResult passSchedule(Adjustment& a, int& lastLoss, int& iterations)
+{
+    const BundleAdjustmentParams& params = a.params;
+    PassResult last;
+    lastLoss = params.loss;
     if (params.threshold <= 0) {
-        // One pass with the robust loss on everything.
-        last = solvePass(s, obs, use, camera, Ainv, params, params.loss, refFrame, scaleFrame);
-        out.iterations += last.iterations;
-    } else {
-        for (double factor : {2.0, 1.0}) {
-            // Re-selection: every track is triangulated again with the improved lens and poses (points that the
-            // first pass left in a wrong valley would otherwise stay there) and keeps its observations within
-            // the threshold of this pass.
-            double thrPass = factor * params.threshold;
-            if (factor == 1.0) {
-                // The last pass keeps the observations within 3 sigma of the noise the second pass's residuals
-                // show, when that is tighter than the threshold: matches a few pixels off are outliers for
-                // sub-pixel features, and least squares lets them bias the short steps of a turntable
-                // (docs/benchmarks.md, "Choices in the code"). sigma: the median residual length
-                // over 1.1774 (the median of a 2D Gaussian error's length, the Rayleigh distribution), corrected
-                // for the fit (a track of L observations has 2L residuals and 3 point parameters: the residuals
-                // shrink by sqrt((2L - 3) / 2L) on average).
-                std::vector<double> e;
-                std::vector<int> perTrack(numTracks, 0);
-                for (int k = 0; k < K; ++k)
-                    if (use[k]) {
-                        const double ek = observationError(s, obs, k, Ainv, camera.scale);
-                        if (ek >= 0) {
-                            e.push_back(ek);
-                            ++perTrack[obs.track[k]];
-                        }
-                    }
-                const double sigma = detail::residualNoiseSigma(e, perTrack);
-                if (sigma >= 0)
-                    thrPass = std::min(thrPass, std::max(3.0 * sigma, kMinFinalThresholdFraction * params.threshold));
-            }
-            std::vector<int> lost(numTracks);
-            std::iota(lost.begin(), lost.end(), 0);
-            for (int k = 0; k < K; ++k) {
-                const double e = observationError(s, obs, k, Ainv, camera.scale);
-                use[k] = e >= 0 && e <= thrPass;
-            }
-            std::vector<uchar> useLost(K, 0);
-            triangulateTracks(s, obs, trackObs, lost, camera, Ainv, thrPass, minAngle, useLost);
-            for (int t : lost)
-                for (int k : trackObs[t])
-                    use[k] = useLost[k];
-            pruneTracks();
-            // The last pass is least squares on the inliers: the maximum-likelihood estimate under Gaussian
-            // noise (the robust loss down-weights good observations too).
-            // The robust pass prepares the last one's re-selection: Ceres' default tolerance.
-            lastLoss = factor == 1.0 ? BA_LOSS_SQUARED : params.loss;
-            last = solvePass(s, obs, use, camera, Ainv, params, lastLoss, refFrame, scaleFrame,
-                             factor == 1.0 ? 0.0 : kPreparingPassTolerance);
-            out.iterations += last.iterations;
-        }
+        last = a.pass(a.s, params, params.loss);
+        iterations += last.iterations;
+        return last;
     }
-    if (params.refineLens && params.fovPriorSigma > 0 && params.fovPriorCheck > 0) {
-        // The test of the prior against the images (fov_prior_conflict.hpp): the last pass again without it, from
-        // its result, on the same observations.
-        State free = s;
-        BundleAdjustmentParams noPrior = params;
-        noPrior.fovPriorSigma = 0;
-        const PassResult pf = solvePass(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame, scaleFrame);
-        out.iterations += pf.iterations;
-        const double R = camera.radius / camera.scale;
-        const OmniCamera freeCam = cameraOf(free, camera);
-        const double fovFree =
-            paper ? 360.0 / CV_PI * detail::divisionTheta(R, free.lens[0], free.lens[1]) : freeCam.fov;
-        bool freeValid = paper ? detail::validLens(free.lens[0], free.lens[1], R) : true;
-        if (!paper) {
-            try {
-                freeCam.validate();
-            } catch (const cv::Exception&) {
-                freeValid = false;
-            }
-        }
-        if (pf.dof > 0 && std::isfinite(fovFree)) {
-            const double delta = fovFree - params.fovPrior, noise2 = pf.cost / pf.dof;
-            out.fovPriorConflict = detail::fovPriorConflict(last.cost - pf.cost, delta, params.fovPriorSigma, noise2);
-            if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
-                // Before the prior is dropped: the profile of the data's cost at the prior's view angle itself (the
-                // last pass again with the view angle held at fovPrior), which sees a valley that curves.
-                const double drop = fovProfileDrop(s, obs, use, camera, Ainv, params, lastLoss, refFrame, scaleFrame,
-                                                   pf.cost, out.iterations);
-                if (drop >= 0) {
-                    out.fovPriorConflict = detail::fovPriorConflictProfile(drop, delta, params.fovPriorSigma, noise2,
-                                                                           &out.fovProfileStdDev);
-                    out.fovPriorProfiled = true;
-                }
-            }
-            if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
-                // Before the prior is dropped: how much the frames disagree on the data's view angle (the jackknife),
-                // which sees a lens the motion leaves weakly determined where the curvature and the profile, both
-                // resting on independent pixel errors, do not.
-                int groups = 0;
-                const double sd = fovJackknifeStdDev(free, obs, use, camera, Ainv, noPrior, lastLoss, refFrame,
-                                                     scaleFrame, out.iterations, groups);
-                if (sd >= 0) {
-                    out.fovJackknifeStdDev = sd;
-                    out.fovPriorConflict = std::min(out.fovPriorConflict, detail::fovPriorConflictJackknife(
-                                                        delta, sd, params.fovPriorSigma, groups));
-                }
-            }
-            if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
-                s = free;
-                out.fovPriorDropped = true;
-            }
-        }
+    for (double factor : {2.0, 1.0}) {
+        double thrPass = factor * params.threshold;
+        if (factor == 1.0)
+            thrPass = lastPassThreshold(a, thrPass);
+        reselect(a, thrPass);
+        // The last pass is least squares on the inliers: the maximum-likelihood estimate under Gaussian
+        // noise (the robust loss down-weights good observations too).
+        // The robust pass prepares the last one's re-selection: Ceres' default tolerance.
+        lastLoss = factor == 1.0 ? BA_LOSS_SQUARED : params.loss;
+        last = a.pass(a.s, params, lastLoss, factor == 1.0 ? 0.0 : kPreparingPassTolerance);
+        iterations += last.iterations;
     }
+    return last;
+}
 
-    if (params.refineLens) {
-        // The covariance once, of the result: the last pass's problem (without the prior when it was dropped).
-        BundleAdjustmentParams finalParams = params;
-        if (out.fovPriorDropped)
-            finalParams.fovPriorSigma = 0;
-        const LensCovariance cov =
-            covarianceOfPass(s, obs, use, camera, Ainv, finalParams, lastLoss, refFrame, scaleFrame);
-        out.fovStdDev = out.rayAngleStdDev = std::numeric_limits<double>::infinity();
-        if (cov.known && !paper) {
-            out.lensParamCovariance = cov.paramCovariance;
-            detail::modelStdDevs(cameraOf(s, camera), out.lensParamCovariance, out.fovStdDev, out.rayAngleStdDev);
-        } else if (cov.known) {
-            out.lensCovariance = cov.lensCovariance;
-            out.lensParamCovariance = Mat(cov.lensCovariance).clone();
-            detail::lensStdDevs(s.lens[0], s.lens[1], camera.radius / camera.scale, out.lensCovariance,
-                                out.fovStdDev, out.rayAngleStdDev);
+/** The test of the prior against the images (fov_prior_conflict.hpp): the last pass again without it, from its
+result, on the same observations; when the conflict exceeds params.fovPriorCheck, the profile and the jackknife may
+lower it, and the data's own estimate replaces the state if it still does. */
+void testFovPrior(Adjustment& a, const PassResult& last, int lastLoss, BundleAdjustmentResult& out)
+{
+    const OmniCamera& camera = a.camera;
+    const BundleAdjustmentParams& params = a.params;
+    const bool paper = a.paper;
+    State free = a.s;
+    BundleAdjustmentParams noPrior = params;
+    noPrior.fovPriorSigma = 0;
+    const PassResult pf = a.pass(free, noPrior, lastLoss);
+    out.iterations += pf.iterations;
+    const double R = camera.radius / camera.scale;
+    const OmniCamera freeCam = cameraOf(free, camera);
+    const double fovFree = paper ? 360.0 / CV_PI * detail::divisionTheta(R, free.lens[0], free.lens[1]) : freeCam.fov;
+    bool freeValid = paper ? detail::validLens(free.lens[0], free.lens[1], R) : true;
+    if (!paper) {
+        try {
+            freeCam.validate();
+        } catch (const cv::Exception&) {
+            freeValid = false;
         }
     }
-    // Results in the caller's world: X_cam = R' (R0 X + t0) + t' with t' = -R' C'.
-    out.camera = cameraOf(s, camera);
+    if (!(pf.dof > 0 && std::isfinite(fovFree)))
+        return;
+    const double delta = fovFree - params.fovPrior, noise2 = pf.cost / pf.dof;
+    out.fovPriorConflict = detail::fovPriorConflict(last.cost - pf.cost, delta, params.fovPriorSigma, noise2);
+    if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
+        // Before the prior is dropped: the profile of the data's cost at the prior's view angle itself (the
+        // last pass again with the view angle held at fovPrior), which sees a valley that curves.
+        const double drop = fovProfileDrop(a.s, a.obs, a.use, camera, a.Ainv, params, lastLoss, a.refFrame,
+                                           a.scaleFrame, pf.cost, out.iterations);
+        if (drop >= 0) {
+            out.fovPriorConflict = detail::fovPriorConflictProfile(drop, delta, params.fovPriorSigma, noise2,
+                                                                   &out.fovProfileStdDev);
+            out.fovPriorProfiled = true;
+        }
+    }
+    if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
+        // Before the prior is dropped: how much the frames disagree on the data's view angle (the jackknife),
+        // which sees a lens the motion leaves weakly determined where the curvature and the profile, both
+        // resting on independent pixel errors, do not.
+        int groups = 0;
+        const double sd = fovJackknifeStdDev(free, a.obs, a.use, camera, a.Ainv, noPrior, lastLoss, a.refFrame,
+                                             a.scaleFrame, out.iterations, groups);
+        if (sd >= 0) {
+            out.fovJackknifeStdDev = sd;
+            out.fovPriorConflict = std::min(out.fovPriorConflict, detail::fovPriorConflictJackknife(
+                                                                      delta, sd, params.fovPriorSigma, groups));
+        }
+    }
+    if (out.fovPriorConflict > params.fovPriorCheck && freeValid) {
+        a.s = free;
+        out.fovPriorDropped = true;
+    }
+}
+
+/** The covariance once, of the result: the last pass's problem (without the prior when it was dropped), and the
+standard deviations of the view angle and of the ray angle from it. */
+void lensUncertainty(Adjustment& a, int lastLoss, BundleAdjustmentResult& out)
+{
+    const OmniCamera& camera = a.camera;
+    BundleAdjustmentParams finalParams = a.params;
+    if (out.fovPriorDropped)
+        finalParams.fovPriorSigma = 0;
+    const LensCovariance cov =
+        covarianceOfPass(a.s, a.obs, a.use, camera, a.Ainv, finalParams, lastLoss, a.refFrame, a.scaleFrame);
+    out.fovStdDev = out.rayAngleStdDev = std::numeric_limits<double>::infinity();
+    if (cov.known && !a.paper) {
+        out.lensParamCovariance = cov.paramCovariance;
+        detail::modelStdDevs(cameraOf(a.s, camera), out.lensParamCovariance, out.fovStdDev, out.rayAngleStdDev);
+    } else if (cov.known) {
+        out.lensCovariance = cov.lensCovariance;
+        out.lensParamCovariance = Mat(cov.lensCovariance).clone();
+        detail::lensStdDevs(a.s.lens[0], a.s.lens[1], camera.radius / camera.scale, out.lensCovariance, out.fovStdDev,
+                            out.rayAngleStdDev);
+    }
+}
+
+/** The adjusted camera, poses and points in the caller's world (X_cam = R' (R0 X + t0) + t' with t' = -R' C'), the
+frames without observations as given; and every observation's error and inlier flag (within params.threshold). */
+void writeResult(const Adjustment& a, const std::vector<Matx33d>& R_cw, const std::vector<Vec3d>& t_cw,
+                 BundleAdjustmentResult& out)
+{
+    const State& s = a.s;
+    const Matx33d R0 = R_cw[a.refFrame];
+    const Vec3d t0 = t_cw[a.refFrame];
+    out.camera = cameraOf(s, a.camera);
     out.camera.validate();
-    out.R_cw.resize(F);
-    out.t_cw.resize(F);
-    for (int f = 0; f < F; ++f) {
-        if (!observed[f]) {
+    out.R_cw.resize(a.F);
+    out.t_cw.resize(a.F);
+    for (int f = 0; f < a.F; ++f) {
+        if (!a.observed[f]) {
             out.R_cw[f] = R_cw[f];
             out.t_cw[f] = t_cw[f];
             continue;
@@ -682,9 +737,9 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
         out.R_cw[f] = Rf * R0;
         out.t_cw[f] = Rf * t0 + tf;
     }
-    out.points = Mat::zeros(numTracks, 4, CV_64F);
-    out.pointValid = Mat::zeros(numTracks, 1, CV_8U);
-    for (int t = 0; t < numTracks; ++t) {
+    out.points = Mat::zeros(a.numTracks, 4, CV_64F);
+    out.pointValid = Mat::zeros(a.numTracks, 1, CV_8U);
+    for (int t = 0; t < a.numTracks; ++t) {
         if (!s.hasX[t])
             continue;
         const Vec4d& Xp = s.X[t];
@@ -695,16 +750,55 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
             out.points.at<double>(t, c) = X[c];
         out.pointValid.at<uchar>(t) = 1;
     }
-    out.errors.create(K, 1, CV_64F);
-    out.inliers = Mat::zeros(K, 1, CV_8U);
-    std::vector<uchar> fin(K, 0);
-    for (int k = 0; k < K; ++k) {
-        const double e = observationError(s, obs, k, Ainv, camera.scale);
+    const double thr = a.params.threshold > 0 ? a.params.threshold : DBL_MAX;
+    out.errors.create(a.K, 1, CV_64F);
+    out.inliers = Mat::zeros(a.K, 1, CV_8U);
+    std::vector<uchar> fin(a.K, 0);
+    for (int k = 0; k < a.K; ++k) {
+        const double e = a.error(k);
         out.errors.at<double>(k) = e;
         fin[k] = e >= 0 && e <= thr;
         out.inliers.at<uchar>(k) = fin[k];
     }
-    out.finalRms = rms(fin, &out.numInliers);
+    out.finalRms = rmsError(a, fin, &out.numInliers);
+}
+
+/** bundleAdjustOmni in the camera's own model. */
+BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, InputArray pixels,
+                                     const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
+                                     const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
+{
+    camera.validate();
+    Adjustment a(camera, params);
+    a.paper = camera.model == "division" || camera.model == "equidistant";
+    if (!a.paper && params.fovPriorSigma < 0)
+        CV_Error(Error::StsBadArg, format("an exact view angle (fovPriorSigma < 0) is the division lens's one-parameter "
+                                          "model; the %s lens takes a soft prior (fovPriorSigma > 0)",
+                                          camera.model.c_str()));
+    gatherObservations(a, frameIds, trackIds, pixels, R_cw, t_cw);
+    startState(a, R_cw, t_cw);
+    a.Ainv = camera.affine.inv();
+    a.minAngle = params.minTriangulationAngle * CV_PI / 180.0;
+    firstTriangulation(a);
+
+    BundleAdjustmentResult out;
+    out.initialRms = rmsError(a, a.use, nullptr);
+    // Poses and points first, with the lens held: a start whose poses are a degree off would otherwise drag the
+    // lens into a wrong valley (the scale of theta trades against the rotation angles). The pass only prepares the
+    // re-selection, which triangulates every track again: it stops at Ceres' default tolerance (run to 1e-9 it
+    // crawled through a hundred iterations for the last 0.3 % of the cost, most of the adjustment's time).
+    BundleAdjustmentParams held = params;
+    held.refineLens = false;
+    held.refineCenter = false;
+    out.iterations += a.pass(a.s, held, params.loss, kPreparingPassTolerance).iterations;
+
+    int lastLoss = params.loss; // the loss of the last pass with the lens free
+    const PassResult last = passSchedule(a, lastLoss, out.iterations);
+    if (params.refineLens && params.fovPriorSigma > 0 && params.fovPriorCheck > 0)
+        testFovPrior(a, last, lastLoss, out);
+    if (params.refineLens)
+        lensUncertainty(a, lastLoss, out);
+    writeResult(a, R_cw, t_cw, out);
     return out;
 }
 
