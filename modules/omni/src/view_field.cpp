@@ -660,9 +660,7 @@ std::vector<Point2d> usablePoints(const std::vector<Point2d>& pts, const Mat& us
     return out;
 }
 
-} // namespace
-
-ViewField detectViewField(InputArray image, const ViewFieldParams& params)
+void checkViewFieldParams(const ViewFieldParams& params)
 {
     if (params.rays < 0 || params.rays > kMaxViewFieldRays)
         CV_Error(Error::StsOutOfRange, format("detectViewField: rays must be in [0, %d] (0 chooses about one ray "
@@ -672,38 +670,50 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
         CV_Error(Error::StsOutOfRange, format("detectViewField: need ellipseTolerance in [0, 1e6) px and "
                                               "minContrast in (0, 1) (got %g and %g)", params.ellipseTolerance,
                                               params.minContrast));
-    const Mat bright = detail::viewFieldBrightness(image, "detectViewField");
+}
+
+/** The pixels where boundary points may lie (empty: all): those whose 2.5 px neighbourhood is usable in mask (the
+step across the boundary), for a non-empty mask. */
+Mat usablePixels(const Mat& mask, Size size)
+{
     Mat usable;
-    if (!params.mask.empty()) {
-        detail::checkViewFieldMask(params.mask, bright.size(), "detectViewField");
-        // Boundary points need their 2.5 px neighbourhood on usable pixels (the step across the boundary).
-        erode(params.mask != 0, usable, getStructuringElement(MORPH_ELLIPSE, Size(7, 7)), Point(-1, -1), 1,
-              BORDER_CONSTANT, Scalar(255));
-        if (countNonZero(params.mask) == 0)
-            CV_Error(Error::StsBadArg, "detectViewField: the mask marks no pixel as usable");
-    }
+    if (mask.empty())
+        return usable;
+    detail::checkViewFieldMask(mask, size, "detectViewField");
+    erode(mask != 0, usable, getStructuringElement(MORPH_ELLIPSE, Size(7, 7)), Point(-1, -1), 1, BORDER_CONSTANT,
+          Scalar(255));
+    if (countNonZero(mask) == 0)
+        CV_Error(Error::StsBadArg, "detectViewField: the mask marks no pixel as usable");
+    return usable;
+}
+
+/** The brightness scaled to [0, 1] over the usable pixels of mask (empty: all); an error without contrast. */
+Mat normalizedBrightness(const Mat& bright, const Mat& mask)
+{
     double lo, hi;
-    if (params.mask.empty())
+    if (mask.empty())
         minMaxLoc(bright, &lo, &hi);
     else
-        minMaxLoc(bright, &lo, &hi, nullptr, nullptr, params.mask);
+        minMaxLoc(bright, &lo, &hi, nullptr, nullptr, mask);
     if (!(hi - lo > 1e-6 * std::max(1.0, std::abs(hi))))
         CV_Error(Error::StsBadArg,
                  format("detectViewField: image has no contrast (every%s pixel is %g): no view field to detect "
-                        "(an all-black or all-white image?)", params.mask.empty() ? "" : " usable", lo));
-    Mat norm01 = (bright - lo) / (hi - lo);
+                        "(an all-black or all-white image?)", mask.empty() ? "" : " usable", lo));
+    return (bright - lo) / (hi - lo);
+}
 
-    // 1. A rough circle: convex hull of the largest bright region (Otsu), its smallest enclosing circle. Dark
-    //    scene content at the rim is inside the hull as long as most of the rim is bright.
-    Mat smooth;
-    GaussianBlur(norm01, smooth, Size(), 1.0, 1.0, BORDER_REPLICATE);
+/** Step 1, a rough circle (centre c0, radius r0): convex hull of the largest bright region (Otsu) of smooth, outside
+the pixels that userMask (non-empty) marks unusable, its smallest enclosing circle. Dark scene content at the rim is
+inside the hull as long as most of the rim is bright. */
+void roughCircle(const Mat& smooth, const Mat& userMask, Point2d& c0, double& r0)
+{
     Mat u8;
     smooth.convertTo(u8, CV_8U, 255.0);
     Mat mask;
     const double otsu = threshold(u8, mask, 0, 255, THRESH_BINARY | THRESH_OTSU);
     threshold(u8, mask, std::max(1.0, 0.5 * otsu), 255, THRESH_BINARY);
-    if (!params.mask.empty())
-        mask.setTo(0, params.mask == 0);
+    if (!userMask.empty())
+        mask.setTo(0, userMask == 0);
     morphologyEx(mask, mask, MORPH_OPEN, getStructuringElement(MORPH_ELLIPSE, Size(5, 5)));
     std::vector<std::vector<Point>> contours;
     findContours(mask, contours, RETR_EXTERNAL, CHAIN_APPROX_SIMPLE);
@@ -723,13 +733,16 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
     Point2f c0f;
     float r0f;
     minEnclosingCircle(hull, c0f, r0f);
-    Point2d c0(c0f.x + 0.5, c0f.y + 0.5); // OpenCV's integer pixel centres -> the project's +0.5 convention
-    double r0 = r0f;
+    c0 = Point2d(c0f.x + 0.5, c0f.y + 0.5); // OpenCV's integer pixel centres -> the project's +0.5 convention
+    r0 = r0f;
     if (!(r0 >= 8.0))
         CV_Error(Error::StsError,
                  format("detectViewField: the bright region is tiny (radius %.1f px): no view field found", r0));
+}
 
-    // 2. Brightness levels: the background outside the rough circle, the field inside it.
+/** Step 2, the brightness levels: the background outside the rough circle (c0, r0), the field inside it. */
+Levels brightnessLevels(const Mat& smooth, Point2d c0, double r0, const ViewFieldParams& params)
+{
     const std::vector<float> outside = samplesRelativeTo(smooth, c0, 1.03 * r0 + 3.0, false, params.mask);
     if (outside.size() < 50)
         CV_Error(Error::StsError, "detectViewField: the bright area fills the image, there is no dark border "
@@ -751,39 +764,53 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
     // A step at the rim: well above the noise of the smoothed background, and at least 1 % of the field's
     // contrast (also when the background is free of noise).
     lv.minStep = std::max(5.0 * noise, 0.01 * (fg - bg));
+    return lv;
+}
 
-    Mat gx, gy;
-    Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0, BORDER_REPLICATE);
-    Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0, BORDER_REPLICATE);
-    // The guided search locates the step on a finer gradient: smoothing moves the slope's peak towards the side
-    // that slopes (by sigma^2 slope / step: vignetting inside the rim, glare outside it).
-    Mat fine, fineGx, fineGy;
-    GaussianBlur(norm01, fine, Size(), 0.5, 0.5, BORDER_REPLICATE);
-    Sobel(fine, fineGx, CV_32F, 1, 0, 1, 0.5, 0, BORDER_REPLICATE);
-    Sobel(fine, fineGy, CV_32F, 0, 1, 1, 0.5, 0, BORDER_REPLICATE);
+/** The images the boundary search reads: the smoothed brightness with its gradient, and the finer gradient of the
+guided search. */
+struct BoundaryImages {
+    Mat smooth, gx, gy;
+    Mat fineGx, fineGy;
+    Mat usable; // the pixels where boundary points may lie (empty: all)
+    Levels lv;
+};
 
-    // 3. Rays from the rough centre, robust fit; then once more from the fitted centre, searching near it; then
-    //    twice near the fitted curve for the step that marks the boundary (guidedBoundaryPoints), in a window
-    //    that shrinks with the fit's spread.
-    const Size size = bright.size();
+/** The fits of step 3 and the points they were made from. */
+struct BoundaryFits {
+    FitResult circle, ellipse;
+    std::vector<Point2d> pts, outline; // outline: the points of the first search, from the image border inwards
+    double threshold = 0;              // the robust fits' inlier threshold, px
+};
+
+/** Step 3: rays from the rough centre c0, robust fit; then once more from the fitted centre, searching near it; then
+(with refineAtStep) twice near the fitted curve for the step that marks the boundary (guidedBoundaryPoints), in a
+window that shrinks with the fit's spread. */
+BoundaryFits fitBoundary(const BoundaryImages& im, Point2d c0, double r0, const ViewFieldParams& params)
+{
+    const Size size = im.smooth.size();
     const double diag = std::hypot(size.width, size.height);
     Point2d c = c0;
     double rMin = 0.2 * r0, rMax = 2.0 * diag;
-    FitResult circle, ellipse;
-    std::vector<Point2d> pts, outline; // outline: the points of the first search, from the image border inwards
+    BoundaryFits bf;
+    FitResult& circle = bf.circle;
+    FitResult& ellipse = bf.ellipse;
+    std::vector<Point2d>& pts = bf.pts;
     const double threshold = std::max(1.5, 0.0015 * r0);
+    bf.threshold = threshold;
     const FitResult* used = nullptr;
     for (int pass = 0; pass < (params.refineAtStep ? 4 : 2); ++pass) {
         const int rays = params.rays > 0 ? params.rays
                                          : std::min(4096, std::max(360, static_cast<int>(CV_PI * r0)));
         if (pass < 2) {
-            pts = usablePoints(boundaryPoints(smooth, gx, gy, c, rMin, rMax, rays, lv), usable);
+            pts = usablePoints(boundaryPoints(im.smooth, im.gx, im.gy, c, rMin, rMax, rays, im.lv), im.usable);
             if (pass == 0)
-                outline = pts;
+                bf.outline = pts;
         } else {
             const double window = pass == 2 ? std::max(6.0, 0.06 * r0) : std::max(3.0, 4.0 * used->rms + 1.5);
-            std::vector<Point2d> guided = usablePoints(guidedBoundaryPoints(smooth, fineGx, fineGy, used->conic,
-                                                                            rays, window, lv), usable);
+            std::vector<Point2d> guided = usablePoints(guidedBoundaryPoints(im.smooth, im.fineGx, im.fineGy,
+                                                                            used->conic, rays, window, im.lv),
+                                                       im.usable);
             if (guided.size() < 12)
                 break; // no step near the curve: keep the fit of the previous pass
             pts.swap(guided);
@@ -812,25 +839,28 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
         rMin = 0.5 * s2;
         rMax = 1.1 * s1 + 5.0;
     }
+    return bf;
+}
 
-    // 4. Circle or ellipse: the ellipse only when its semi-axes differ by more than the tolerance.
-    ViewField vf;
-    vf.boundaryPoints = static_cast<int>(pts.size());
-    const FitResult* chosen = &circle;
-    if (params.allowEllipse && !ellipse.inliers.empty()) {
+/** Step 4, circle or ellipse: the ellipse only when its semi-axes differ by more than the tolerance; an error when
+the chosen fit has too few points, too short an arc, or too many points of the outline outside it. */
+const FitResult& chosenFit(const BoundaryFits& bf, const ViewFieldParams& params)
+{
+    const FitResult* chosen = &bf.circle;
+    if (params.allowEllipse && !bf.ellipse.inliers.empty()) {
         double s1, s2, ang;
-        conicAxes(ellipse.conic, s1, s2, ang);
-        if (ellipse.score < circle.score && (s1 - s2 > params.ellipseTolerance || circle.inliers.empty()))
-            chosen = &ellipse;
+        conicAxes(bf.ellipse.conic, s1, s2, ang);
+        if (bf.ellipse.score < bf.circle.score && (s1 - s2 > params.ellipseTolerance || bf.circle.inliers.empty()))
+            chosen = &bf.ellipse;
     }
     if (chosen->inliers.empty())
         CV_Error(Error::StsError, format("detectViewField: no circle fits the %d boundary points found",
-                                         static_cast<int>(pts.size())));
+                                         static_cast<int>(bf.pts.size())));
     const int minInliers = 12;
     if (static_cast<int>(chosen->inliers.size()) < minInliers)
         CV_Error(Error::StsError, format("detectViewField: only %d boundary points fit one circle or ellipse "
                                          "(need %d)", static_cast<int>(chosen->inliers.size()), minInliers));
-    const int arc = coverageDegrees(pts, chosen->inliers, chosen->conic.c);
+    const int arc = coverageDegrees(bf.pts, chosen->inliers, chosen->conic.c);
     if (arc < 90)
         CV_Error(Error::StsError, format("detectViewField: the boundary was found on only %d degrees of arc (need "
                                          "90): cannot fit the view field reliably", arc));
@@ -839,20 +869,29 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
     // The points of the first search, from the image border inwards, see the whole outline of the bright region: a
     // dark scene over most of the rim must not pass for a smaller field inside the real one.
     int beyond = 0;
-    for (const Point2d& p : outline)
-        if (conicDistance(chosen->conic, p) > std::max(3.0, 4.0 * threshold))
+    for (const Point2d& p : bf.outline)
+        if (conicDistance(chosen->conic, p) > std::max(3.0, 4.0 * bf.threshold))
             ++beyond;
-    if (beyond > 0.1 * static_cast<double>(outline.size()))
+    if (beyond > 0.1 * static_cast<double>(bf.outline.size()))
         CV_Error(Error::StsError, format("detectViewField: %d of %d boundary points lie outside the best %s: the "
                                          "bright region is not a circular or elliptic view field", beyond,
-                                         static_cast<int>(outline.size()), chosen == &ellipse ? "ellipse" : "circle"));
+                                         static_cast<int>(bf.outline.size()),
+                                         chosen == &bf.ellipse ? "ellipse" : "circle"));
+    return *chosen;
+}
+
+/** The view field of the chosen fit (elliptic: the ellipse was chosen) from pts. */
+ViewField viewFieldOf(const FitResult& chosen, bool elliptic, const std::vector<Point2d>& pts)
+{
+    ViewField vf;
+    vf.boundaryPoints = static_cast<int>(pts.size());
     double s1, s2, ang;
-    conicAxes(chosen->conic, s1, s2, ang);
-    vf.center = chosen->conic.c;
+    conicAxes(chosen.conic, s1, s2, ang);
+    vf.center = chosen.conic.c;
     vf.radius = std::sqrt(s1 * s2);
-    vf.elliptic = chosen == &ellipse;
-    vf.rms = chosen->rms;
-    vf.inliers = static_cast<int>(chosen->inliers.size());
+    vf.elliptic = elliptic;
+    vf.rms = chosen.rms;
+    vf.inliers = static_cast<int>(chosen.inliers.size());
     if (vf.elliptic) {
         // A = V diag(rho / s1, rho / s2) V', symmetric with det 1, maps the ellipse onto the circle of radius rho.
         const double ca = std::cos(ang), sa = std::sin(ang);
@@ -868,6 +907,36 @@ ViewField detectViewField(InputArray image, const ViewFieldParams& params)
                                  Size2f(static_cast<float>(2 * vf.radius), static_cast<float>(2 * vf.radius)), 0.f);
     }
     return vf;
+}
+
+} // namespace
+
+ViewField detectViewField(InputArray image, const ViewFieldParams& params)
+{
+    checkViewFieldParams(params);
+    const Mat bright = detail::viewFieldBrightness(image, "detectViewField");
+    BoundaryImages im;
+    im.usable = usablePixels(params.mask, bright.size());
+    const Mat norm01 = normalizedBrightness(bright, params.mask);
+
+    GaussianBlur(norm01, im.smooth, Size(), 1.0, 1.0, BORDER_REPLICATE);
+    Point2d c0;
+    double r0;
+    roughCircle(im.smooth, params.mask, c0, r0);
+    im.lv = brightnessLevels(im.smooth, c0, r0, params);
+
+    Sobel(im.smooth, im.gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0, BORDER_REPLICATE);
+    Sobel(im.smooth, im.gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0, BORDER_REPLICATE);
+    // The guided search locates the step on a finer gradient: smoothing moves the slope's peak towards the side
+    // that slopes (by sigma^2 slope / step: vignetting inside the rim, glare outside it).
+    Mat fine;
+    GaussianBlur(norm01, fine, Size(), 0.5, 0.5, BORDER_REPLICATE);
+    Sobel(fine, im.fineGx, CV_32F, 1, 0, 1, 0.5, 0, BORDER_REPLICATE);
+    Sobel(fine, im.fineGy, CV_32F, 0, 1, 1, 0.5, 0, BORDER_REPLICATE);
+
+    const BoundaryFits bf = fitBoundary(im, c0, r0, params);
+    const FitResult& chosen = chosenFit(bf, params);
+    return viewFieldOf(chosen, &chosen == &bf.ellipse, bf.pts);
 }
 
 RotatedRect detectViewField(InputArray image, Point2d& center, double& radius, OutputArray affine,
