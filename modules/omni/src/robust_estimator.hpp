@@ -323,6 +323,238 @@ double lmedsScore(Estimator& est, const typename Estimator::Model& model, std::v
     return buf[N / 2];
 }
 
+/** One run of the robust loop (robustEstimate): the sampler and the SPRT, the best model so far (written to best)
+with its score and inlier mask, and the adaptive iteration count that the best model sets. */
+template <class Estimator>
+class RobustLoop {
+public:
+    using Model = typename Estimator::Model;
+
+    RobustLoop(Estimator& est, const RobustOptions& opt, Model& best)
+        : est_(est), opt_(opt), best_(best), N_(est.numData()), m_(est.sampleSize()),
+          lmeds_(opt.method == OMNI_LMEDS), t2_(opt.threshold * opt.threshold), sprt_(!lmeds_ && opt.sprt),
+          pass_(sprt_ ? SprtTest::passProbability() : 1.0), sampler_(N_, m_, opt.order, opt.seed, opt.maxIters),
+          sample_(m_), flags_(N_)
+    {
+        // The SPRT checks points in one random order, from a random start for every model (so that no few points
+        // decide for all models).
+        if (sprt_) {
+            sprtOrder_.resize(N_);
+            for (int i = 0; i < N_; ++i) {
+                const int j = sampler_.uniformIndex(i + 1);
+                sprtOrder_[i] = sprtOrder_[j];
+                sprtOrder_[j] = i;
+            }
+        }
+        // LMEDS starts from the assumption of 50 % outliers (as OpenCV); both then adapt to the inlier ratio of the
+        // best model (for LMEDS: the points within 2.5 robust standard deviations).
+        needed_ = lmeds_ ? adaptiveIterations(0.5, m_, 1.0, opt.prob, opt.maxIters) : opt.maxIters;
+    }
+
+    /** Draws samples until the adaptive count (or PROSAC's maximality) is met. True when a model was found: best,
+    inliers (its inlier mask) and stats() are then those of the result. */
+    bool run(std::vector<uchar>& inliers)
+    {
+        for (int iter = 0; iter < std::min(needed_, opt_.maxIters); ++iter) {
+            if (prosacMaximal(iter))
+                break;
+            ++stats_.iterations;
+            sampler_.draw(sample_.data());
+            models_.clear();
+            est_.generate(sample_.data(), models_);
+            // Scoring stops above the best score, or with LO above the best score of a model before its LO.
+            const double bound = opt_.localOptimization ? std::max(bestScore_, bestRawScore_) : bestScore_;
+            for (Model& model : models_)
+                consider(model, bound);
+        }
+        if (!found_)
+            return false;
+        if (lmeds_)
+            inlierMask(est_, best_, lmedsT2(bestScore_), inliers);
+        else
+            inliers = mask_; // the flags of best (each new best leaves its flags in mask_)
+        stats_.numInliers = static_cast<int>(std::count(inliers.begin(), inliers.end(), 1));
+        stats_.score = bestScore_;
+        return true;
+    }
+
+    const RobustStats& stats() const { return stats_; }
+
+private:
+    //! LMEDS's squared threshold from the median squared residual: 2.5 robust standard deviations.
+    double lmedsT2(double medianScore) const
+    {
+        const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(N_ - m_, 1)) * std::sqrt(medianScore);
+        return sigma * sigma * (1 + 1e-12) + 1e-300;
+    }
+
+    /** PROSAC's maximality: the count is also met when the best model's inlier ratio among the n best-ranked points
+    (the set being sampled) makes an all-inlier sample from it likely enough. prefix_[n] counts them. */
+    bool prosacMaximal(int iter) const
+    {
+        if (!(opt_.order && found_ && iter > 0))
+            return false;
+        const int n = sampler_.sampleSetSize();
+        return n < N_ &&
+               iter >= adaptiveIterations(static_cast<double>(prefix_[n]) / n, m_, pass_, opt_.prob, opt_.maxIters);
+    }
+
+    /** The score of a hypothesis: the LMEDS median, or the MSAC score with flags_ its inlier flags. False when the
+    SPRT rejects it, polish drops it, or its MSAC scoring stops above bound. */
+    bool scoreOf(Model& model, double bound, double& score)
+    {
+        if (lmeds_) {
+            if (!est_.polish(model))
+                return false;
+            score = lmedsScore(est_, model, buf_);
+            return true;
+        }
+        auto consistent = [&](const int* idx, int n, bool* in) {
+            double r2[SprtTest::kBlock];
+            residuals2At(est_, model, idx, n, r2, 0);
+            for (int k = 0; k < n; ++k)
+                in[k] = r2[k] < t2_;
+        };
+        if (sprt_ && !sprtTest_.run(consistent, sprtOrder_.data(), N_, sampler_.uniformIndex(N_), stats_))
+            return false;
+        if (!est_.polish(model))
+            return false;
+        score = msacScore(est_, model, t2_, bound, flags_.data());
+        if (!std::isfinite(score)) {
+            ++stats_.bailedOut;
+            return false;
+        }
+        return true;
+    }
+
+    /** Whether LO runs on a model of this (raw) score. LO runs on every model that beats the best score before LO so
+    far, not only the best after LO: a minimal model near the right solution may score worse than a locally optimised
+    wrong one, and would otherwise never be optimised (150 points, 25 % outliers, 200 degrees: 9 of 400 runs ended
+    more than 3 % off in a, with a worse score than the solution near the truth). Except a model whose inliers are
+    (nearly) all inliers of the best already: its LO starts in the best's basin and returns there. Once the right
+    model is found, each further all-inlier sample is such a model (on the 1000 points of perf_find_omni_essential
+    they added 1 to 4 points to the best's 700, and their LO's three rounds ended within 1 % of its score); a wrong
+    best and a model near the right solution differ by many. */
+    bool loCandidate(double score)
+    {
+        bool candidate = opt_.localOptimization && score < bestRawScore_;
+        if (candidate && found_ && !lmeds_) {
+            int novel = 0; // the model's inliers (flags_: it was scored over every point) outside the best's
+            for (int i = 0; i < N_; ++i)
+                novel += flags_[i] & (mask_[i] ^ 1);
+            if (novel * kLoNovelShare < bestCount_) {
+                bestRawScore_ = score;
+                candidate = false;
+            }
+        }
+        return candidate;
+    }
+
+    /** LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most). maskValid: work_
+    holds the inlier flags (t2) of model already (from its scoring pass). Returns true when work_ holds the inlier
+    flags (t2) of the final model (RANSAC only), which spares the caller a pass. */
+    bool localOptimization(Model& model, double& score, bool maskValid)
+    {
+        for (int round = 0; round < 3; ++round) {
+            if (!maskValid) {
+                inlierMask(est_, model, lmeds_ ? lmedsT2(score) : t2_, work_);
+                maskValid = true;
+            }
+            Model refined = model;
+            next_ = work_;
+            double s = std::numeric_limits<double>::quiet_NaN();
+            if (!est_.refine(refined, next_, lmeds_ ? nullptr : &s))
+                return !lmeds_;
+            ++stats_.localOptimizations;
+            const bool nextValid = !std::isnan(s);
+            if (!nextValid)
+                s = lmeds_ ? lmedsScore(est_, refined, buf_)
+                           : msacScore(est_, refined, t2_, std::numeric_limits<double>::infinity());
+            if (!(s < score))
+                return !lmeds_;
+            model = refined;
+            score = s;
+            maskValid = nextValid;
+            if (maskValid)
+                work_.swap(next_);
+        }
+        return maskValid && !lmeds_;
+    }
+
+    //! One hypothesis: scored, locally optimised when it is a candidate, and kept when it beats the best.
+    void consider(Model& model, double bound)
+    {
+        ++stats_.models;
+        double score;
+        if (!scoreOf(model, bound, score))
+            return;
+        const bool lo = loCandidate(score);
+        if (!(score < bestScore_) && !lo)
+            return;
+        // RANSAC: flags_ hold the inlier flags of model (its scoring visited every point).
+        bool haveMask = !lmeds_;
+        if (haveMask)
+            work_.swap(flags_);
+        flags_.resize(N_);
+        if (lo) {
+            bestRawScore_ = score;
+            const int64 t0 = getTickCount();
+            haveMask = localOptimization(model, score, haveMask);
+            stats_.msLocalOptimization += 1e3 * static_cast<double>(getTickCount() - t0) / getTickFrequency();
+        }
+        if (!(score < bestScore_))
+            return;
+        acceptBest(model, score, haveMask);
+    }
+
+    /** model (score) becomes the best: its inlier mask (from work_ when haveMask), the adaptive count, the SPRT's
+    inlier ratio and PROSAC's prefix counts follow it. */
+    void acceptBest(const Model& model, double score, bool haveMask)
+    {
+        best_ = model;
+        bestScore_ = score;
+        found_ = true;
+        if (haveMask)
+            mask_.swap(work_);
+        else
+            inlierMask(est_, best_, lmeds_ ? lmedsT2(bestScore_) : t2_, mask_);
+        const int count = static_cast<int>(std::count(mask_.begin(), mask_.end(), 1));
+        bestCount_ = count;
+        needed_ = std::min(needed_,
+                           adaptiveIterations(static_cast<double>(count) / N_, m_, pass_, opt_.prob, opt_.maxIters));
+        if (sprt_)
+            sprtTest_.setBestInlierRatio(static_cast<double>(count) / N_);
+        if (opt_.order) {
+            prefix_.assign(N_ + 1, 0);
+            for (int k = 0; k < N_; ++k)
+                prefix_[k + 1] = prefix_[k] + mask_[opt_.order[k]];
+        }
+    }
+
+    Estimator& est_;
+    const RobustOptions& opt_;
+    Model& best_;
+    const int N_, m_;
+    const bool lmeds_;
+    const double t2_;
+    const bool sprt_;
+    const double pass_;
+    Sampler sampler_;
+    SprtTest sprtTest_;
+    std::vector<int> sprtOrder_;
+    std::vector<int> sample_;
+    std::vector<Model> models_;
+    std::vector<double> buf_;
+    double bestScore_ = std::numeric_limits<double>::infinity();
+    double bestRawScore_ = std::numeric_limits<double>::infinity(); // the best score of a model before its LO
+    bool found_ = false;
+    int bestCount_ = 0; // inliers of the best (mask_)
+    int needed_ = 0;    // the adaptive iteration count
+    std::vector<int> prefix_;
+    std::vector<uchar> mask_, work_, next_, flags_;
+    RobustStats stats_;
+};
+
 /** Runs the robust loop. On success (a model with at least sampleSize inliers) returns true, the best model
 and its inlier mask (N flags). For LMEDS the inliers are those within 2.5 robust standard deviations
 (1.4826 (1 + 5 / (N - m)) sqrt(median)), as in OpenCV; the threshold is not used. */
@@ -330,179 +562,15 @@ template <class Estimator>
 bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator::Model& best,
                     std::vector<uchar>& inliers, RobustStats* statsOut = nullptr)
 {
-    using Model = typename Estimator::Model;
-    const int N = est.numData();
     const int m = est.sampleSize();
-    RobustStats stats;
-    if (N < m)
+    if (est.numData() < m)
         return false;
-    const bool lmeds = opt.method == OMNI_LMEDS;
-    const double t2 = opt.threshold * opt.threshold;
-    const bool sprt = !lmeds && opt.sprt;
-    const double pass = sprt ? SprtTest::passProbability() : 1.0;
-    Sampler sampler(N, m, opt.order, opt.seed, opt.maxIters);
-    // The SPRT checks points in one random order, from a random start for every model (so that no few points decide
-    // for all models).
-    SprtTest sprtTest;
-    std::vector<int> sprtOrder;
-    if (sprt) {
-        sprtOrder.resize(N);
-        for (int i = 0; i < N; ++i) {
-            const int j = sampler.uniformIndex(i + 1);
-            sprtOrder[i] = sprtOrder[j];
-            sprtOrder[j] = i;
-        }
-    }
-    std::vector<int> sample(m);
-    std::vector<Model> models;
-    std::vector<double> buf;
-    double bestScore = std::numeric_limits<double>::infinity();
-    double bestRawScore = std::numeric_limits<double>::infinity(); // the best score of a model before its LO
-    bool found = false;
-    int bestCount = 0; // inliers of best (mask)
-    // LMEDS starts from the assumption of 50 % outliers (as OpenCV); both then adapt to the inlier ratio of the
-    // best model (for LMEDS: the points within 2.5 robust standard deviations).
-    int needed = lmeds ? adaptiveIterations(0.5, m, 1.0, opt.prob, opt.maxIters) : opt.maxIters;
-    // PROSAC's maximality: the count is also met when the best model's inlier ratio among the n best-ranked
-    // points (the set being sampled) makes an all-inlier sample from it likely enough. prefix[n] counts them.
-    std::vector<int> prefix;
-    auto lmedsT2 = [&](double medianScore) {
-        const double sigma = 2.5 * 1.4826 * (1 + 5.0 / std::max(N - m, 1)) * std::sqrt(medianScore);
-        return sigma * sigma * (1 + 1e-12) + 1e-300;
-    };
-
-    // LO-RANSAC: re-estimate from the inliers while the score improves (a few rounds at most). maskValid: work
-    // holds the inlier flags (t2) of model already (from its scoring pass). Returns true when work holds the inlier
-    // flags (t2) of the final model (RANSAC only), which spares the caller a pass.
-    std::vector<uchar> mask, work, next, flags(N);
-    auto tryLocalOptimization = [&](Model& model, double& score, bool maskValid) {
-        for (int round = 0; round < 3; ++round) {
-            if (!maskValid) {
-                inlierMask(est, model, lmeds ? lmedsT2(score) : t2, work);
-                maskValid = true;
-            }
-            Model refined = model;
-            next = work;
-            double s = std::numeric_limits<double>::quiet_NaN();
-            if (!est.refine(refined, next, lmeds ? nullptr : &s))
-                return !lmeds;
-            ++stats.localOptimizations;
-            const bool nextValid = !std::isnan(s);
-            if (!nextValid)
-                s = lmeds ? lmedsScore(est, refined, buf)
-                          : msacScore(est, refined, t2, std::numeric_limits<double>::infinity());
-            if (!(s < score))
-                return !lmeds;
-            model = refined;
-            score = s;
-            maskValid = nextValid;
-            if (maskValid)
-                work.swap(next);
-        }
-        return maskValid && !lmeds;
-    };
-
-    for (int iter = 0; iter < std::min(needed, opt.maxIters); ++iter) {
-        if (opt.order && found && iter > 0) {
-            const int n = sampler.sampleSetSize();
-            if (n < N &&
-                iter >= adaptiveIterations(static_cast<double>(prefix[n]) / n, m, pass, opt.prob, opt.maxIters))
-                break;
-        }
-        ++stats.iterations;
-        sampler.draw(sample.data());
-        models.clear();
-        est.generate(sample.data(), models);
-        // Scoring stops above the best score, or with LO above the best score of a model before its LO.
-        const double bound = opt.localOptimization ? std::max(bestScore, bestRawScore) : bestScore;
-        for (Model& model : models) {
-            ++stats.models;
-            double score;
-            if (lmeds) {
-                if (!est.polish(model))
-                    continue;
-                score = lmedsScore(est, model, buf);
-            } else {
-                auto consistent = [&](const int* idx, int n, bool* in) {
-                    double r2[SprtTest::kBlock];
-                    residuals2At(est, model, idx, n, r2, 0);
-                    for (int k = 0; k < n; ++k)
-                        in[k] = r2[k] < t2;
-                };
-                if (sprt && !sprtTest.run(consistent, sprtOrder.data(), N, sampler.uniformIndex(N), stats))
-                    continue;
-                if (!est.polish(model))
-                    continue;
-                score = msacScore(est, model, t2, bound, flags.data());
-                if (!std::isfinite(score)) {
-                    ++stats.bailedOut;
-                    continue;
-                }
-            }
-            // LO runs on every model that beats the best score before LO so far, not only the best after LO: a
-            // minimal model near the right solution may score worse than a locally optimised wrong one, and would
-            // otherwise never be optimised (150 points, 25 % outliers, 200 degrees: 9 of 400 runs ended more than
-            // 3 % off in a, with a worse score than the solution near the truth). Except a model whose inliers are
-            // (nearly) all inliers of the best already: its LO starts in the best's basin and returns there. Once
-            // the right model is found, each further all-inlier sample is such a model (on the 1000 points of
-            // perf_find_omni_essential they added 1 to 4 points to the best's 700, and their LO's three rounds
-            // ended within 1 % of its score); a wrong best and a model near the right solution differ by many.
-            bool loCandidate = opt.localOptimization && score < bestRawScore;
-            if (loCandidate && found && !lmeds) {
-                int novel = 0; // the model's inliers (flags: it was scored over every point) outside the best's
-                for (int i = 0; i < N; ++i)
-                    novel += flags[i] & (mask[i] ^ 1);
-                if (novel * kLoNovelShare < bestCount) {
-                    bestRawScore = score;
-                    loCandidate = false;
-                }
-            }
-            if (!(score < bestScore) && !loCandidate)
-                continue;
-            // RANSAC: flags hold the inlier flags of model (its scoring visited every point).
-            bool haveMask = !lmeds;
-            if (haveMask)
-                work.swap(flags);
-            flags.resize(N);
-            if (loCandidate) {
-                bestRawScore = score;
-                const int64 t0 = getTickCount();
-                haveMask = tryLocalOptimization(model, score, haveMask);
-                stats.msLocalOptimization += 1e3 * static_cast<double>(getTickCount() - t0) / getTickFrequency();
-            }
-            if (!(score < bestScore))
-                continue;
-            best = model;
-            bestScore = score;
-            found = true;
-            if (haveMask)
-                mask.swap(work);
-            else
-                inlierMask(est, best, lmeds ? lmedsT2(bestScore) : t2, mask);
-            const int count = static_cast<int>(std::count(mask.begin(), mask.end(), 1));
-            bestCount = count;
-            needed =
-                std::min(needed, adaptiveIterations(static_cast<double>(count) / N, m, pass, opt.prob, opt.maxIters));
-            if (sprt)
-                sprtTest.setBestInlierRatio(static_cast<double>(count) / N);
-            if (opt.order) {
-                prefix.assign(N + 1, 0);
-                for (int k = 0; k < N; ++k)
-                    prefix[k + 1] = prefix[k] + mask[opt.order[k]];
-            }
-        }
-    }
-    if (!found)
+    RobustLoop<Estimator> loop(est, opt, best);
+    if (!loop.run(inliers))
         return false;
-    if (lmeds)
-        inlierMask(est, best, lmedsT2(bestScore), inliers);
-    else
-        inliers = mask; // the flags of best (each new best leaves its flags in mask)
-    stats.numInliers = static_cast<int>(std::count(inliers.begin(), inliers.end(), 1));
-    stats.score = bestScore;
     if (statsOut)
-        *statsOut = stats;
-    return stats.numInliers >= m;
+        *statsOut = loop.stats();
+    return loop.stats().numInliers >= m;
 }
 
 } // namespace detail
