@@ -169,6 +169,156 @@ std::vector<uchar> chainRelativePoses(const std::vector<SequencePair>& pairs, in
     return posed;
 }
 
+namespace {
+
+/** The lens estimate of one pair: E with the pair's lens (empty: none), the pair's camera, the mask of the
+correspondences E was estimated from (full length), for the least-squares approaches those correspondences
+themselves (Q1, Q2), and the robust estimate's noise scale. */
+struct PairLens {
+    Mat E, mask, Q1, Q2;
+    OmniCamera camera;
+    double noiseSigma = 0;
+};
+
+/** The prior of the pairs' lens estimates: camera0's view field and field of view, with the equidistant lens. */
+OmniCamera pairLensPrior(const OmniCamera& camera0)
+{
+    OmniCamera prior = OmniCamera::fromViewField(camera0.center, camera0.radius, camera0.fov, camera0.scale);
+    prior.affine = camera0.affine;
+    prior.width = camera0.width; // the image size goes on to the adjustment (radial_poly's principal point needs it)
+    prior.height = camera0.height;
+    prior.validate();
+    return prior;
+}
+
+/** The lens of pair k from its correspondences p1, p2 (findOmniEssential from the prior); for approaches (1) and (2)
+then the least-squares QEP over the pair's correspondences. A pair that cannot be estimated (degenerate, too few
+points) does not stop the sequence: its E is left empty. */
+PairLens estimatePairLens(const Mat& p1, const Mat& p2, const OmniCamera& prior, SequenceApproach approach,
+                          const SequenceParams& params, int k)
+{
+    PairLens pl;
+    pl.camera = prior;
+    OmniEssentialParams ep = params.essential;
+    ep.seed = params.essential.seed + static_cast<uint64_t>(k);
+    OmniEssentialInfo info;
+    try {
+        pl.E = findOmniEssential(p1, p2, prior, pl.camera, info, OMNI_RANSAC, params.prob, params.threshold,
+                                 params.maxIters, pl.mask, ep);
+        if (approach != SEQUENCE_MEDIAN_RANSAC && !pl.E.empty()) {
+            // Approaches (1) and (2): the least-squares QEP over the pair's correspondences. The paper uses all
+            // of them; ours pass the outlier pre-test (the inliers of the robust estimate) first: over gross
+            // outliers the least-squares lens is meaningless
+            // (docs/benchmarks.md, "Choices in the code").
+            std::vector<int> idx;
+            for (int n = 0; n < pl.mask.rows; ++n)
+                if (pl.mask.at<uchar>(n))
+                    idx.push_back(n);
+            pl.E.release();
+            if (static_cast<int>(idx.size()) >= kMinPairInliers) {
+                pl.Q1.create(static_cast<int>(idx.size()), 2, CV_64F);
+                pl.Q2.create(static_cast<int>(idx.size()), 2, CV_64F);
+                for (size_t r = 0; r < idx.size(); ++r) {
+                    p1.row(idx[r]).copyTo(pl.Q1.row(static_cast<int>(r)));
+                    p2.row(idx[r]).copyTo(pl.Q2.row(static_cast<int>(r)));
+                }
+                Mat lsMask;
+                // The pair's own threshold (the robust estimate's, when estimated) for the refinement.
+                pl.E = findOmniEssential(pl.Q1, pl.Q2, prior, pl.camera, OMNI_LEAST_SQUARES, params.prob,
+                                         info.threshold, params.maxIters, lsMask, ep);
+            }
+        }
+    } catch (const cv::Exception&) {
+        // Reported with valid = false.
+        pl.E.release();
+    }
+    pl.noiseSigma = info.noiseSigma;
+    return pl;
+}
+
+/** The threshold of the motions with the common lens: the given one, or 3 times the pairs' median noise scale
+(noiseSigma; 0: unknown, the start threshold). */
+double motionThreshold(const SequenceParams& params, double noiseSigma)
+{
+    return params.threshold != THRESHOLD_AUTO ? params.threshold
+           : noiseSigma > 0
+               ? std::min(std::max(detail::kNoiseThresholdSigmas * noiseSigma, detail::kNoiseThresholdFloor),
+                          detail::kNoiseThresholdCeiling)
+               : detail::kNoiseStartThreshold;
+}
+
+/** E of pair k with the lens of its motion: the pair's own (approach (1)); for approach (2) by least squares over
+the pair's pre-tested correspondences, for approach (3) by RANSAC over all of them (mask: its inliers). */
+Mat essentialWithLens(const PairLens& pl, const Mat& p1, const Mat& p2, const OmniCamera& lens,
+                      SequenceApproach approach, const SequenceParams& params, double thr, int k, Mat& mask)
+{
+    Mat E = pl.E;
+    if (approach == SEQUENCE_MEDIAN_RANSAC) {
+        E = findEssentialWithLens(p1, p2, lens, OMNI_RANSAC, params.prob, thr, params.maxIters, mask,
+                                  params.essential.seed + static_cast<uint64_t>(k));
+    } else if (approach == SEQUENCE_MEDIAN) {
+        // E of the common lens by least squares over the pair's pre-tested correspondences.
+        E = findEssentialWithLens(pl.Q1, pl.Q2, lens, OMNI_LEAST_SQUARES, params.prob, thr, params.maxIters,
+                                  noArray(), params.essential.seed + static_cast<uint64_t>(k));
+    }
+    return E;
+}
+
+/** The motion of a pair from E of its lens and the mask of E's correspondences: a rotation when the translation is not
+observable (GRIC between E, a homography of the rays and a rotation), else the pose by cheirality. pair.valid
+becomes false when too few correspondences support it. */
+void pairMotion(SequencePair& pair, const Mat& E, Mat& mask, const Mat& p1, const Mat& p2, const OmniCamera& lens,
+                double thr)
+{
+    OmniMotionSelection motion;
+    try {
+        motion = selectOmniMotion(E, p1, p2, lens, thr, mask);
+    } catch (const cv::Exception&) {
+        motion.motion = OMNI_MOTION_GENERAL; // too few inliers to tell: the cheirality test below decides
+    }
+    pair.motion = motion.motion;
+    if (pair.motion == OMNI_MOTION_ROTATION) {
+        // No parallax above the noise: every t fits E and cheirality says nothing. The rotation is the rotation
+        // model's, the inliers are those of E, and chainRelativePoses does not move the centre over this pair.
+        mask.convertTo(pair.mask, CV_8U);
+        pair.inliers = countNonZero(pair.mask);
+        if (pair.inliers < kMinPairInliers) {
+            pair.valid = false;
+            return;
+        }
+        pair.E = Matx33d(E.ptr<double>());
+        pair.R = motion.R;
+        // E's epipole: a unit t, as the contract has it, not a measured one (findOmniEssential's E has rank 2,
+        // so it has one)
+        Matx33d Ra, Rb;
+        pair.valid = detail::essentialDecompositions(pair.E, Ra, Rb, pair.t);
+        return;
+    }
+    Mat Rm, tm;
+    int good = 0;
+    try {
+        good = recoverOmniPose(E, p1, p2, lens, Rm, tm, mask);
+    } catch (const cv::Exception&) {
+        good = 0;
+    }
+    // Too few points in front of both cameras: E is degenerate (e.g. the rays of a near-pure rotation fit
+    // any translation) or wrong; the pair is not used.
+    if (good < kMinPairInliers) {
+        pair.valid = false;
+        return;
+    }
+    pair.E = Matx33d(E.ptr<double>());
+    Rm.convertTo(Rm, CV_64F);
+    tm.convertTo(tm, CV_64F);
+    pair.R = Matx33d(Rm.ptr<double>());
+    pair.t = Vec3d(tm.ptr<double>());
+    pair.t *= 1.0 / norm(pair.t);
+    mask.convertTo(pair.mask, CV_8U);
+    pair.inliers = countNonZero(pair.mask);
+}
+
+} // namespace
+
 SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
                                       const OmniCamera& camera0, SequenceApproach approach, InputArray pairFrames,
                                       const SequenceParams& params)
@@ -180,11 +330,7 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         CV_Error(Error::StsBadArg, format("approach must be SEQUENCE_PER_PAIR (1), SEQUENCE_MEDIAN (2) or "
                                           "SEQUENCE_MEDIAN_RANSAC (3) (got %d)", approach));
     const std::vector<Vec2i> frames = detail::pairFrameIndices(pairFrames, numPairs);
-    OmniCamera prior = OmniCamera::fromViewField(camera0.center, camera0.radius, camera0.fov, camera0.scale);
-    prior.affine = camera0.affine;
-    prior.width = camera0.width; // the image size goes on to the adjustment (radial_poly's principal point needs it)
-    prior.height = camera0.height;
-    prior.validate();
+    const OmniCamera prior = pairLensPrior(camera0);
     if (!(params.threshold >= 0 && std::isfinite(params.threshold)))
         CV_Error(Error::StsOutOfRange,
                  format("params.threshold must be a positive, finite number of pixels, or THRESHOLD_AUTO (0) to "
@@ -194,69 +340,27 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
     SequenceCalibration out;
     out.approach = approach;
     out.pairs.resize(numPairs);
-    std::vector<OmniCamera> pairCamera(numPairs, prior);
-    // Per pair: E with the pair's lens, the mask of the correspondences it was estimated from (full length), and
-    // for the least-squares approaches those correspondences themselves.
-    std::vector<Mat> pairE(numPairs), pairMask(numPairs), Q1(numPairs), Q2(numPairs);
+    std::vector<PairLens> lenses(numPairs);
     std::vector<double> as, bs, sigmas;
     for (int k = 0; k < numPairs; ++k) {
         SequencePair& pair = out.pairs[k];
         pair.i = frames[k][0];
         pair.j = frames[k][1];
-        OmniEssentialParams ep = params.essential;
-        ep.seed = params.essential.seed + static_cast<uint64_t>(k);
-        OmniEssentialInfo info;
-        try {
-            pairE[k] = findOmniEssential(P1[k], P2[k], prior, pairCamera[k], info, OMNI_RANSAC, params.prob,
-                                         params.threshold, params.maxIters, pairMask[k], ep);
-            if (approach != SEQUENCE_MEDIAN_RANSAC && !pairE[k].empty()) {
-                // Approaches (1) and (2): the least-squares QEP over the pair's correspondences. The paper uses all
-                // of them; ours pass the outlier pre-test (the inliers of the robust estimate) first: over gross
-                // outliers the least-squares lens is meaningless
-                // (docs/benchmarks.md, "Choices in the code").
-                std::vector<int> idx;
-                for (int n = 0; n < pairMask[k].rows; ++n)
-                    if (pairMask[k].at<uchar>(n))
-                        idx.push_back(n);
-                pairE[k].release();
-                if (static_cast<int>(idx.size()) >= kMinPairInliers) {
-                    Q1[k].create(static_cast<int>(idx.size()), 2, CV_64F);
-                    Q2[k].create(static_cast<int>(idx.size()), 2, CV_64F);
-                    for (size_t r = 0; r < idx.size(); ++r) {
-                        P1[k].row(idx[r]).copyTo(Q1[k].row(static_cast<int>(r)));
-                        P2[k].row(idx[r]).copyTo(Q2[k].row(static_cast<int>(r)));
-                    }
-                    Mat lsMask;
-                    // The pair's own threshold (the robust estimate's, when estimated) for the refinement.
-                    pairE[k] = findOmniEssential(Q1[k], Q2[k], prior, pairCamera[k], OMNI_LEAST_SQUARES, params.prob,
-                                                 info.threshold, params.maxIters, lsMask, ep);
-                }
-            }
-        } catch (const cv::Exception&) {
-            // A pair that cannot be estimated (degenerate, too few points) does not stop the sequence; it is
-            // reported with valid = false.
-            pairE[k].release();
-        }
-        if (pairE[k].empty())
+        lenses[k] = estimatePairLens(P1[k], P2[k], prior, approach, params, k);
+        if (lenses[k].E.empty())
             continue;
-        pair.a = pairCamera[k].a;
-        pair.b = pairCamera[k].b;
+        pair.a = lenses[k].camera.a;
+        pair.b = lenses[k].camera.b;
         pair.valid = true;
         as.push_back(pair.a);
         bs.push_back(pair.b);
-        if (info.noiseSigma > 0)
-            sigmas.push_back(info.noiseSigma);
+        if (lenses[k].noiseSigma > 0)
+            sigmas.push_back(lenses[k].noiseSigma);
     }
     if (as.empty())
         CV_Error(Error::StsError, "the lens could not be estimated from any pair of the sequence");
-    // The threshold of the motions with the common lens: the given one, or 3 times the pairs' median noise scale.
     out.noiseSigma = sigmas.empty() ? 0.0 : median(sigmas);
-    const double thr = params.threshold != THRESHOLD_AUTO ? params.threshold
-                       : out.noiseSigma > 0
-                           ? std::min(std::max(detail::kNoiseThresholdSigmas * out.noiseSigma,
-                                               detail::kNoiseThresholdFloor),
-                                      detail::kNoiseThresholdCeiling)
-                           : detail::kNoiseStartThreshold;
+    const double thr = motionThreshold(params, out.noiseSigma);
     out.threshold = thr;
 
     // The common lens: the medians of a and b over the pairs (section 5).
@@ -267,66 +371,14 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         SequencePair& pair = out.pairs[k];
         if (!pair.valid)
             continue;
-        Mat E = pairE[k], mask = pairMask[k];
-        const OmniCamera& lens = approach == SEQUENCE_PER_PAIR ? pairCamera[k] : out.camera;
-        if (approach == SEQUENCE_MEDIAN_RANSAC) {
-            E = findEssentialWithLens(P1[k], P2[k], lens, OMNI_RANSAC, params.prob, thr, params.maxIters, mask,
-                                      params.essential.seed + static_cast<uint64_t>(k));
-        } else if (approach == SEQUENCE_MEDIAN) {
-            // E of the common lens by least squares over the pair's pre-tested correspondences.
-            E = findEssentialWithLens(Q1[k], Q2[k], lens, OMNI_LEAST_SQUARES, params.prob, thr,
-                                      params.maxIters, noArray(), params.essential.seed + static_cast<uint64_t>(k));
-        }
+        Mat mask = lenses[k].mask;
+        const OmniCamera& lens = approach == SEQUENCE_PER_PAIR ? lenses[k].camera : out.camera;
+        const Mat E = essentialWithLens(lenses[k], P1[k], P2[k], lens, approach, params, thr, k, mask);
         if (E.empty()) {
             pair.valid = false;
             continue;
         }
-        // Is the translation observable at all? GRIC between E, a homography of the rays and a rotation.
-        OmniMotionSelection motion;
-        try {
-            motion = selectOmniMotion(E, P1[k], P2[k], lens, thr, mask);
-        } catch (const cv::Exception&) {
-            motion.motion = OMNI_MOTION_GENERAL; // too few inliers to tell: the cheirality test below decides
-        }
-        pair.motion = motion.motion;
-        if (pair.motion == OMNI_MOTION_ROTATION) {
-            // No parallax above the noise: every t fits E and cheirality says nothing. The rotation is the rotation
-            // model's, the inliers are those of E, and chainRelativePoses does not move the centre over this pair.
-            mask.convertTo(pair.mask, CV_8U);
-            pair.inliers = countNonZero(pair.mask);
-            if (pair.inliers < kMinPairInliers) {
-                pair.valid = false;
-                continue;
-            }
-            pair.E = Matx33d(E.ptr<double>());
-            pair.R = motion.R;
-            // E's epipole: a unit t, as the contract has it, not a measured one (findOmniEssential's E has rank 2,
-            // so it has one)
-            Matx33d Ra, Rb;
-            pair.valid = detail::essentialDecompositions(pair.E, Ra, Rb, pair.t);
-            continue;
-        }
-        Mat Rm, tm;
-        int good = 0;
-        try {
-            good = recoverOmniPose(E, P1[k], P2[k], lens, Rm, tm, mask);
-        } catch (const cv::Exception&) {
-            good = 0;
-        }
-        // Too few points in front of both cameras: E is degenerate (e.g. the rays of a near-pure rotation fit
-        // any translation) or wrong; the pair is not used.
-        if (good < kMinPairInliers) {
-            pair.valid = false;
-            continue;
-        }
-        pair.E = Matx33d(E.ptr<double>());
-        Rm.convertTo(Rm, CV_64F);
-        tm.convertTo(tm, CV_64F);
-        pair.R = Matx33d(Rm.ptr<double>());
-        pair.t = Vec3d(tm.ptr<double>());
-        pair.t *= 1.0 / norm(pair.t);
-        mask.convertTo(pair.mask, CV_8U);
-        pair.inliers = countNonZero(pair.mask);
+        pairMotion(pair, E, mask, P1[k], P2[k], lens, thr);
     }
 
     int numFrames = 0;
