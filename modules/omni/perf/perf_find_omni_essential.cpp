@@ -123,7 +123,7 @@ int main(int argc, char** argv)
         }
         {
             Mat E, mask;
-            od::RobustOptions ro;
+            od::LoopSettings ro;
             ro.threshold = thrRef;
             ro.seed = run;
             const double ms = timeMs([&] {

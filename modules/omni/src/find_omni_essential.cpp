@@ -179,7 +179,7 @@ public:
     using Model = LensEssential;
 
     LensEssentialEstimator(const Correspondences& c, int sampleSize, double a0, double b0, double fovTolerance,
-                           const RefineOptions* lo)
+                           const RefineSettings* lo)
         : c_(c), m_(sampleSize), a0_(a0), b0_(b0), fovTol_(fovTolerance), lo_(lo), invScale_(1.0 / c.scale)
     {
     }
@@ -289,7 +289,7 @@ private:
     const Correspondences& c_;
     int m_;
     double a0_, b0_, fovTol_;
-    const RefineOptions* lo_;
+    const RefineSettings* lo_;
     double invScale_;
     std::vector<LinearizedRay> lin1_, lin2_;
     std::vector<uchar> linState_; //!< per point: 0 not linearised yet, 1 linearised, 2 no ray at b0
@@ -306,7 +306,7 @@ public:
         Matx33d E;
     };
 
-    KnownLensEstimator(const Correspondences& c, double a, double b, const RefineOptions* lo)
+    KnownLensEstimator(const Correspondences& c, double a, double b, const RefineSettings* lo)
         : c_(c), a_(a), b_(b), lo_(lo)
     {
         const int n = c.size();
@@ -381,7 +381,7 @@ public:
 private:
     const Correspondences& c_;
     double a_, b_;
-    const RefineOptions* lo_;
+    const RefineSettings* lo_;
     std::vector<Vec3d> r1_, r2_;
     std::vector<RayDerivative> d1_, d2_;
     std::vector<uchar> ok_;
@@ -608,11 +608,11 @@ OmniCamera checkedPrior(const OmniCamera& camera0)
 // 720 pairs, the right prior: mean ray-angle error 0.348 deg here, 0.368 with the MSAC scores, 0.327 untested;
 // 10 degrees off: 0.993 and 1.028 against 3.375). When the conflict exceeds the check, the specification is wrong by
 // more than the prior and the data allow together: the data's own estimate replaces model and inl.
-void testFovPrior(const Correspondences& c, const OmniEssentialParams& params, const RefineOptions& withPrior,
+void testFovPrior(const Correspondences& c, const OmniEssentialParams& params, const RefineSettings& withPrior,
                   const LensPose& lp, LensEssential& model, std::vector<uchar>& inl, OmniEssentialStats& stats)
 {
     const int n = c.size();
-    RefineOptions ro = withPrior;
+    RefineSettings ro = withPrior;
     ro.fovPriorSigma = 0;
     LensPose free = lp;
     std::vector<uchar> inFree = inl;
@@ -629,8 +629,8 @@ void testFovPrior(const Correspondences& c, const OmniEssentialParams& params, c
         return;
     // One fit of each on S (maxRounds 1, no leave-one-out: the Levenberg-Marquardt fit on the set given), and each
     // one's sum of squared residuals there.
-    auto fitOnBoth = [&](LensPose m, const RefineOptions& base, double& cost) {
-        RefineOptions once = base;
+    auto fitOnBoth = [&](LensPose m, const RefineSettings& base, double& cost) {
+        RefineSettings once = base;
         once.maxRounds = 1;
         once.leaveOneOut = false;
         std::vector<uchar> sel = both;
@@ -673,7 +673,7 @@ struct EssentialSearch {
     bool useLo = false; // local optimisation in the robust loops
     double threshold = 0;
     double t2 = 0;
-    RefineOptions lo; // the local optimisation's options, at the current threshold
+    RefineSettings lo; // the local optimisation's options, at the current threshold
     std::vector<double> buf;
     LensEssential model;
     bool have = false;
@@ -724,9 +724,9 @@ std::vector<int> prosacOrder(const OmniEssentialParams& params, int n)
 }
 
 // The local optimisation of the robust loops: a short Levenberg-Marquardt fit on at most 100 of the inliers.
-RefineOptions localOptimizationOptions(const Correspondences& c, double threshold)
+RefineSettings localOptimizationOptions(const Correspondences& c, double threshold)
 {
-    RefineOptions lo;
+    RefineSettings lo;
     lo.scale = c.scale;
     lo.threshold = threshold;
     lo.viewRadius = c.R;
@@ -754,7 +754,7 @@ bool leastSquaresOnAll(EssentialSearch& s)
 // Stage 1, the 9-point pre-test: the one-parameter lens with the field-of-view prior, from the prior's a. Without
 // LMEDS the second stage then searches among its inliers at the data's threshold (ro.threshold follows it). False
 // when the pre-test finds no model.
-bool pretest9(EssentialSearch& s, RobustOptions& ro, double a0)
+bool pretest9(EssentialSearch& s, LoopSettings& ro, double a0)
 {
     const double t9 = cpuMs();
     LensEssentialEstimator est(s.c, 9, a0, 0.0, s.params.fovTolerance, s.useLo ? &s.lo : nullptr);
@@ -793,7 +793,7 @@ Correspondences stage15Data(const Correspondences& c, const std::vector<int>& su
 
 // Stage 2, the 15-point stage: the two-parameter lens on the stage-1 inliers (all points without the pre-test),
 // linearised at the stage-1 lens. Its model replaces the pre-test's when it scores better over all points.
-void stage15(EssentialSearch& s, const RobustOptions& ro, const std::vector<int>& order)
+void stage15(EssentialSearch& s, const LoopSettings& ro, const std::vector<int>& order)
 {
     const Correspondences& c = s.c;
     const int n = c.size();
@@ -805,7 +805,7 @@ void stage15(EssentialSearch& s, const RobustOptions& ro, const std::vector<int>
     if (sub.size() >= 15) {
         std::vector<int> order2;
         const Correspondences c2 = stage15Data(c, sub, order, order2);
-        RobustOptions ro2 = ro;
+        LoopSettings ro2 = ro;
         ro2.seed = s.params.seed + 1;
         // Local optimisation in stage 2 too: the data are nearly all inliers, but a noisy 15-point model finds only
         // part of them, and the adaptive count then wants many samples; the first LO raises the best inlier ratio
@@ -866,7 +866,7 @@ bool robustStages(EssentialSearch& s, OmniEstimationMethod method, double prob, 
                   const std::vector<int>& order, double a0)
 {
     const OmniEssentialParams& params = s.params;
-    RobustOptions ro;
+    LoopSettings ro;
     ro.method = method;
     ro.prob = prob;
     ro.threshold = s.threshold;
@@ -898,9 +898,9 @@ bool robustStages(EssentialSearch& s, OmniEstimationMethod method, double prob, 
 }
 
 // The options of the final refinement at the threshold sqrt(t2).
-RefineOptions finalRefineOptions(const Correspondences& c, double t2, const OmniEssentialParams& params)
+RefineSettings finalRefineOptions(const Correspondences& c, double t2, const OmniEssentialParams& params)
 {
-    RefineOptions ro;
+    RefineSettings ro;
     ro.scale = c.scale;
     ro.threshold = std::sqrt(t2);
     ro.viewRadius = c.R;
@@ -940,7 +940,7 @@ void refinementPass(EssentialSearch& s)
     LensPose lp;
     if (!startOf(c, s.model, s.inl, lp, 0))
         return;
-    const RefineOptions ro = finalRefineOptions(c, s.t2, params);
+    const RefineSettings ro = finalRefineOptions(c, s.t2, params);
     const double priorBefore = fovPriorCost(lp.a, lp.b, ro);
     std::vector<uchar> inRefined = s.inl;
     // The MSAC score of the refined model and its inliers over all points, unless it kept the old set (fewer than 8
@@ -1061,7 +1061,7 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
 }
 
 Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,
-                           const RobustOptions& options, bool finalRefinement, OutputArray mask, RobustStats* stats)
+                           const LoopSettings& options, bool finalRefinement, OutputArray mask, RobustStats* stats)
 {
     if (method != OMNI_RANSAC && method != OMNI_LEAST_SQUARES)
         CV_Error(Error::StsBadFlag, format("method must be OMNI_RANSAC (%d) or OMNI_LEAST_SQUARES (%d) (got %d)",
@@ -1079,7 +1079,7 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
         CV_Error(Error::StsBadArg, format("the essential matrix needs at least 8 correspondences (got %d)", n));
     const std::vector<int> canon = canonicalOrder(p1in, p2in, std::vector<double>());
     const Correspondences c = toModelUnits(rowsInOrder(p1in, canon), rowsInOrder(p2in, canon), camera);
-    RefineOptions lo;
+    RefineSettings lo;
     lo.scale = c.scale;
     lo.threshold = threshold;
     lo.viewRadius = c.R;
@@ -1088,7 +1088,7 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
     lo.maxPoints = 100;
     lo.fixLens = true;
     KnownLensEstimator est(c, camera.a, camera.b, options.localOptimization ? &lo : nullptr);
-    RobustOptions ro = options;
+    LoopSettings ro = options;
     ro.method = OMNI_RANSAC;
     KnownLensEstimator::Model m;
     std::vector<uchar> inl;
@@ -1106,7 +1106,7 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
     LensPose lp;
     if (finalRefinement && method == OMNI_RANSAC && lensPoseOf(c, le, inl, lp)) {
         // The pose on all the inliers, selected again (with cheirality) as findOmniEssential's final refinement.
-        RefineOptions fin = lo;
+        RefineSettings fin = lo;
         fin.maxIters = 30;
         fin.maxRounds = 4;
         fin.maxPoints = 0;

@@ -48,7 +48,7 @@ LEAST_SQUARES: the 8-point algorithm on every correspondence the lens maps, the 
 Points in pixels; options: prob, threshold (px), maxIters, seed, localOptimization. Returns E (empty when it fails),
 mask (N x 1 CV_8U) and the loop's statistics. Throws cv::Exception on bad arguments. */
 Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,
-                           const RobustOptions& options, bool finalRefinement, OutputArray mask, RobustStats* stats);
+                           const LoopSettings& options, bool finalRefinement, OutputArray mask, RobustStats* stats);
 
 } // namespace detail
 } // namespace omni

@@ -45,7 +45,7 @@ OmniLensUncertainty omniLensUncertainty(InputArray points1, InputArray points2, 
     model.t = tv * (1.0 / tn);
 
     const std::vector<detail::PolarPoint> x1 = detail::polarPointsOf(camera, p1), x2 = detail::polarPointsOf(camera, p2);
-    detail::RefineOptions opt;
+    detail::RefineSettings opt;
     opt.scale = camera.scale;
     opt.viewRadius = camera.radius / camera.scale;
     opt.fovPriorSigma = fovPriorSigma;

@@ -411,7 +411,7 @@ void refitEssential(const ModelPoints& c, const Matx33d& E, const OmniCamera& ca
     Matx33d Rb;
     if (!detail::essentialDecompositions(E, lp.R, Rb, lp.t)) // any of the four: the residuals depend on E alone
         return;
-    detail::RefineOptions options;
+    detail::RefineSettings options;
     options.scale = camera.scale;
     options.threshold = threshold;
     options.viewRadius = camera.radius / camera.scale;

@@ -101,7 +101,7 @@ void cheiralityCut(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& 
 
 namespace {
 // The residuals that select inliers: lensPoseResiduals2, with cheiralityCut when the options ask for it.
-void selectionResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& m, const RefineOptions& opt,
+void selectionResiduals2(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& m, const RefineSettings& opt,
                          double* res2)
 {
     lensPoseResiduals2(x1, x2, n, m.a, m.b, m.essential(), opt.scale, res2);
@@ -125,8 +125,8 @@ void tangentBasis(const Vec3d& t, Vec3d& b1, Vec3d& b2)
 
 double cauchy(double s, double c2) { return c2 * std::log1p(s / c2); }
 
-// The scale of the Cauchy loss (RefineOptions::lossScale, 0: the threshold), squared.
-double cauchyScale2(const RefineOptions& opt)
+// The scale of the Cauchy loss (RefineSettings::lossScale, 0: the threshold), squared.
+double cauchyScale2(const RefineSettings& opt)
 {
     const double c = opt.lossScale > 0 ? opt.lossScale : opt.threshold;
     return c * c;
@@ -259,13 +259,13 @@ void essentialDerivatives(const LensPose& m, const Vec3d& b1, const Vec3d& b2, M
     dEdp[4] = skew(b2) * m.R;
 }
 
-// The exact prior (RefineOptions::fovPriorSigma < 0) ties a to b: a = thetaM (1 + b R^2) / R, da/db = thetaM R
+// The exact prior (RefineSettings::fovPriorSigma < 0) ties a to b: a = thetaM (1 + b R^2) / R, da/db = thetaM R
 // (lens::DivisionLens::aOfViewAngle).
-bool exactPrior(const RefineOptions& opt) { return opt.fovPriorSigma < 0 && !opt.fixLens; }
+bool exactPrior(const RefineSettings& opt) { return opt.fovPriorSigma < 0 && !opt.fixLens; }
 
 // The soft prior's residual rho = (2 theta(R) - 2 thetaM) / sigma (degrees over degrees) and its derivative in
 // (a, b); false when the prior is off or exact.
-bool fovPriorResidual(double a, double b, const RefineOptions& opt, double& rho, double J[2])
+bool fovPriorResidual(double a, double b, const RefineSettings& opt, double& rho, double J[2])
 {
     if (!(opt.fovPriorSigma > 0) || opt.fixLens)
         return false;
@@ -281,7 +281,7 @@ bool fovPriorResidual(double a, double b, const RefineOptions& opt, double& rho,
 // The normal equations H, g of (a, b, ...) with the field-of-view prior: its term added (soft), or the step in a
 // tied to the step in b (exact: H <- T' H T, g <- T' g, T the step (db, ...) -> (thetaM R db, db, ...), a's row and
 // column then the identity).
-void applyFovPrior(double a, double b, const RefineOptions& opt, Eigen::Matrix<double, 7, 7>& H,
+void applyFovPrior(double a, double b, const RefineSettings& opt, Eigen::Matrix<double, 7, 7>& H,
                    Eigen::Matrix<double, 7, 1>& g, double* cost)
 {
     double rho, J[2];
@@ -313,7 +313,7 @@ struct Linearization {
 };
 
 void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, const LensPose& m,
-               const RefineOptions& opt, double c2, Linearization& L)
+               const RefineSettings& opt, double c2, Linearization& L)
 {
     tangentBasis(m.t, L.b1, L.b2);
     Matx33d dEdp[5];
@@ -367,7 +367,7 @@ void linearize(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int
 // pass that computes its cost: steps are nearly always accepted, and the next iteration then needs no pass of
 // its own.
 double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, LensPose& m,
-                          const RefineOptions& opt)
+                          const RefineSettings& opt)
 {
     const double c2 = cauchyScale2(opt);
     Linearization cur, trial;
@@ -419,7 +419,7 @@ double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std:
     return cur.cost;
 }
 
-// The leave-one-out test of the final set (RefineOptions::leaveOneOut): the residual of each listed point under
+// The leave-one-out test of the final set (RefineSettings::leaveOneOut): the residual of each listed point under
 // the fit without it, r / (1 - h) to first order, h its leverage w J' H^-1 J in the Gauss-Newton normal matrix H
 // of the fit, weighted as levenbergMarquardt weights it (Cauchy weights at the loss scale: with the final
 // refinement's scale of 10 thresholds they are >= 0.99 and h is in effect the least-squares leverage
@@ -428,7 +428,7 @@ double levenbergMarquardt(const PolarPoint* x1, const PolarPoint* x2, const std:
 // near 1): its own residual is small, the residual that the other points predict for it is not. Appends the
 // points whose leave-one-out residual is not below the threshold to rejected.
 void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::vector<int>& pts, const LensPose& m,
-                        const RefineOptions& opt, std::vector<int>& rejected)
+                        const RefineSettings& opt, std::vector<int>& rejected)
 {
     const double c2 = cauchyScale2(opt);
     Vec3d b1, b2;
@@ -474,7 +474,7 @@ void leaveOneOutRejects(const PolarPoint* x1, const PolarPoint* x2, const std::v
 } // namespace
 
 bool lensPoseCovariance(const PolarPoint* x1, const PolarPoint* x2, int n, const LensPose& model,
-                        const std::vector<uchar>& inlier, const RefineOptions& options, Matx22d& cov)
+                        const std::vector<uchar>& inlier, const RefineSettings& options, Matx22d& cov)
 {
     CV_Assert(static_cast<int>(inlier.size()) == n && options.threshold > 0 && options.scale > 0);
     std::vector<int> pts;
@@ -486,7 +486,7 @@ bool lensPoseCovariance(const PolarPoint* x1, const PolarPoint* x2, int n, const
     if (static_cast<int>(pts.size()) < std::max(8, params + 1))
         return false;
     // Least squares on the pixel residuals alone: a Cauchy scale far above them (weights 1 to 1e-12), no soft prior.
-    RefineOptions ls = options;
+    RefineSettings ls = options;
     ls.lossScale = 1e6 * options.threshold;
     ls.fovPriorSigma = exact ? options.fovPriorSigma : 0.0;
     Linearization L;
@@ -511,14 +511,14 @@ bool lensPoseCovariance(const PolarPoint* x1, const PolarPoint* x2, int n, const
     return usableCovariance(cov);
 }
 
-double fovPriorCost(double a, double b, const RefineOptions& options)
+double fovPriorCost(double a, double b, const RefineSettings& options)
 {
     double rho, J[2];
     return fovPriorResidual(a, b, options, rho, J) ? rho * rho : 0.0;
 }
 
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
-                      const RefineOptions& opt, double* startScore)
+                      const RefineSettings& opt, double* startScore)
 {
     CV_Assert(static_cast<int>(inlier.size()) == n && opt.threshold > 0 && opt.scale > 0);
     CV_Assert(std::isfinite(opt.fovPriorSigma) && (opt.fovPriorSigma == 0 || opt.thetaM > 0));

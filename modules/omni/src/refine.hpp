@@ -22,7 +22,10 @@ struct LensPose {
     Matx33d essential() const;
 };
 
-struct RefineOptions {
+/** The settings of one Levenberg-Marquardt refinement of a LensPose (refineLensPose): what the public RefineOptions
+asks for, in model units, with the schedule of rounds, the subset and the known-lens switch of the local
+optimisation. */
+struct RefineSettings {
     double scale = 1000.0;   //!< pixels per model unit (for the pixel residual)
     double threshold = 1.0;  //!< inlier threshold in pixels, also the scale of the Cauchy loss
     double viewRadius = 0.5; //!< view-field radius in model units: (a, b) must stay a valid lens up to it
@@ -47,11 +50,11 @@ struct RefineOptions {
     double thetaM = 0; //!< half view angle of the prior at viewRadius, radians (read when fovPriorSigma != 0)
 };
 
-/** The prior's term of the cost (RefineOptions::fovPriorSigma): 0 when off or exact. */
-double fovPriorCost(double a, double b, const RefineOptions& options);
+/** The prior's term of the cost (RefineSettings::fovPriorSigma): 0 when off or exact. */
+double fovPriorCost(double a, double b, const RefineSettings& options);
 
 /** a of the one-parameter lens of b: theta(viewRadius) = thetaM (the exact prior, fovPriorSigma < 0). */
-inline double aOnViewField(double b, const RefineOptions& options)
+inline double aOnViewField(double b, const RefineSettings& options)
 {
     return lens::DivisionLens::aOfViewAngle(b, options.viewRadius, options.thetaM);
 }
@@ -68,7 +71,7 @@ inline void keepEvenlySpread(std::vector<int>& idx, int maxPoints)
     idx.swap(sub);
 }
 
-/** The most refit passes of the leave-one-out test (RefineOptions::leaveOneOut); it stops earlier when a pass drops
+/** The most refit passes of the leave-one-out test (RefineSettings::leaveOneOut); it stops earlier when a pass drops
 nothing. */
 constexpr int kLeaveOneOutPasses = 10;
 
@@ -85,7 +88,7 @@ the points rejected by the leave-one-out test). Returns the MSAC score of
 the returned model over all n points, sum of min(residual^2, threshold^2) (px^2); startScore (optional) receives that
 of the start model (after the exact prior's move), with the same selection, from the same pass. */
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
-                      const RefineOptions& options, double* startScore = nullptr);
+                      const RefineSettings& options, double* startScore = nullptr);
 
 /** The covariance of the lens (a, b) of model, to first order, from the pixel epipolar residuals of the points with
 inlier[i] != 0: sigma^2 (H^-1)_{ab}, H the Gauss-Newton normal matrix of (a, b, R, t) in least squares (the pose
@@ -94,7 +97,7 @@ field-of-view prior: soft, its information added (Sherman-Morrison on the pixel-
 rank-one covariance along a = thetaM (1 + b R^2) / R. False with fewer than 8 points or a normal matrix singular to
 working precision (the correspondences leave the lens or the motion undetermined). */
 bool lensPoseCovariance(const PolarPoint* x1, const PolarPoint* x2, int n, const LensPose& model,
-                        const std::vector<uchar>& inlier, const RefineOptions& options, Matx22d& cov);
+                        const std::vector<uchar>& inlier, const RefineSettings& options, Matx22d& cov);
 
 /** exp([w]x), Rodrigues' formula: the rotation by |w| about w (the pose steps of the refinements). */
 Matx33d so3Exp(const Vec3d& w);

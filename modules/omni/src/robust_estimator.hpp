@@ -42,7 +42,9 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-struct RobustOptions {
+/** The settings of one run of robustEstimate: a public RobustOptions as an estimator's stage uses it (the threshold in
+the estimator's residual units), with the loop's own switches (SPRT, local optimisation, PROSAC's order). */
+struct LoopSettings {
     OmniEstimationMethod method = OMNI_RANSAC; //!< OMNI_RANSAC (MSAC scoring) or OMNI_LMEDS
     double prob = 0.999;       //!< confidence of the adaptive iteration count
     double threshold = 1.0;    //!< inlier threshold (residual units, not squared)
@@ -330,7 +332,7 @@ class RobustLoop {
 public:
     using Model = typename Estimator::Model;
 
-    RobustLoop(Estimator& est, const RobustOptions& opt, Model& best)
+    RobustLoop(Estimator& est, const LoopSettings& opt, Model& best)
         : est_(est), opt_(opt), best_(best), N_(est.numData()), m_(est.sampleSize()),
           lmeds_(opt.method == OMNI_LMEDS), t2_(opt.threshold * opt.threshold), sprt_(!lmeds_ && opt.sprt),
           pass_(sprt_ ? SprtTest::passProbability() : 1.0), sampler_(N_, m_, opt.order, opt.seed, opt.maxIters),
@@ -532,7 +534,7 @@ private:
     }
 
     Estimator& est_;
-    const RobustOptions& opt_;
+    const LoopSettings& opt_;
     Model& best_;
     const int N_, m_;
     const bool lmeds_;
@@ -559,7 +561,7 @@ private:
 and its inlier mask (N flags). For LMEDS the inliers are those within 2.5 robust standard deviations
 (1.4826 (1 + 5 / (N - m)) sqrt(median)), as in OpenCV; the threshold is not used. */
 template <class Estimator>
-bool robustEstimate(Estimator& est, const RobustOptions& opt, typename Estimator::Model& best,
+bool robustEstimate(Estimator& est, const LoopSettings& opt, typename Estimator::Model& best,
                     std::vector<uchar>& inliers, RobustStats* statsOut = nullptr)
 {
     const int m = est.sampleSize();

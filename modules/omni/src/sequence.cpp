@@ -111,7 +111,7 @@ std::vector<Vec2i> pairFrameIndices(InputArray pairFrames, int numPairs)
 Mat findEssentialWithLens(InputArray points1, InputArray points2, const OmniCamera& camera, OmniEstimationMethod method,
                           double prob, double threshold, int maxIters, OutputArray mask, uint64_t seed)
 {
-    detail::RobustOptions ro;
+    detail::LoopSettings ro;
     ro.prob = prob;
     ro.threshold = threshold;
     ro.maxIters = maxIters;

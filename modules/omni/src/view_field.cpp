@@ -424,7 +424,7 @@ FitResult robustFit(const std::vector<Point2d>& pts, bool ellipse, Point2d rough
     const int n = static_cast<int>(pts.size());
     const int sampleSize = ellipse ? 5 : 3;
     ConicEstimator est(pts, ellipse, roughCentre, roughRadius);
-    detail::RobustOptions opt;
+    detail::LoopSettings opt;
     opt.threshold = threshold;
     opt.prob = 0.9999;
     opt.maxIters = ellipse ? 3000 : 1000;

@@ -181,7 +181,7 @@ TEST(FindOmniEssential, TargetsAtOnePixelNoiseAndRefinedBeatsThePaper)
         {
             // The floor: the true lens given, the pose estimated robustly (8-point MSAC + LO of the pose).
             Mat mask, R, t;
-            od::RobustOptions ro;
+            od::LoopSettings ro;
             ro.threshold = 3.0;
             ro.seed = trial;
             const Mat E = od::findEssentialKnownLens(v.x1, v.x2, v.camera, cv::omni::OMNI_RANSAC, ro, false, mask, nullptr);

@@ -31,9 +31,9 @@ Data make(double bR2, double outliers, double sigma, uint64_t seed)
     return d;
 }
 
-od::RefineOptions options(double threshold)
+od::RefineSettings options(double threshold)
 {
-    od::RefineOptions o;
+    od::RefineSettings o;
     o.threshold = threshold;
     o.viewRadius = 0.48;
     return o;
@@ -113,7 +113,7 @@ TEST(RefineLensPose, LowersTheCostOnNoisyDataAndFixLensKeepsTheLens)
     EXPECT_LT(rayError(m, d.v.camera), rayError(start, d.v.camera));
     EXPECT_LT(omni_test::rotationAngleDeg(m.R, d.v.R), 0.5);
 
-    od::RefineOptions fixed = options(3.0);
+    od::RefineSettings fixed = options(3.0);
     fixed.fixLens = true;
     od::LensPose p = start;
     std::vector<uchar> in2(d.v.inlier.begin(), d.v.inlier.end());
@@ -135,7 +135,7 @@ TEST(RefineLensPose, LeaveOneOutDropsTheWrongMatchesTheFitBendsTo)
             Data d = make(-0.1, 0.3, 1.0, seed);
             od::LensPose m = perturbed(d.v, 0.0, 0.0, 0.0, 0.0);
             std::vector<uchar> in(d.x1.size(), 1);
-            od::RefineOptions o = options(3.0);
+            od::RefineSettings o = options(3.0);
             o.maxRounds = 4;
             o.leaveOneOut = loo == 1;
             od::refineLensPose(d.x1.data(), d.x2.data(), static_cast<int>(d.x1.size()), m, in, o);
@@ -203,7 +203,7 @@ PairErrors refineSequencePairs(double outliers, double aFactor, double db, bool 
             std::vector<uchar> in(n);
             for (int i = 0; i < n; ++i)
                 in[i] = flagAll || r2[i] < 9.0;
-            od::RefineOptions o = options(3.0);
+            od::RefineSettings o = options(3.0);
             o.viewRadius = 0.48;
             o.maxRounds = 4;
             o.leaveOneOut = true;
@@ -375,7 +375,7 @@ TEST(CheiralityCut, RefinementWithCheiralityLeavesTheWrongSideOut)
     for (bool cheirality : {false, true}) {
         od::LensPose m = perturbed(d.v, 0.0, 0.0, 0.3, 2.0);
         std::vector<uchar> in(n, 1);
-        od::RefineOptions o = options(1.5);
+        od::RefineSettings o = options(1.5);
         o.cheirality = cheirality;
         const double score = od::refineLensPose(d.x1.data(), d.x2.data(), n, m, in, o);
         int wrongIn = 0, trueIn = 0;
@@ -412,7 +412,7 @@ TEST(RefineLensPose, FieldOfViewPriorIsMinimisedWithTheResiduals)
     Data d = make(-0.1, 0.0, 0.5, 23);
     const int n = static_cast<int>(d.x1.size());
     const double thetaTrue = d.v.camera.theta(d.v.camera.radius);
-    od::RefineOptions o = options(1.5);
+    od::RefineSettings o = options(1.5);
     o.maxIters = 100;
     o.maxRounds = 1; // one fit on the start set (all points: no outliers here), no re-selection after it
     o.thetaM = thetaTrue + 1.0 * CV_PI / 180.0; // full view angle 2 degrees off

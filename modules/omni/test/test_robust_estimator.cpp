@@ -68,7 +68,7 @@ private:
 bool estimateScripted(ScriptedLocation& est, ScriptedLocation::Model& best, std::vector<uchar>& inliers,
                       od::RobustStats* stats = nullptr)
 {
-    od::RobustOptions opt;
+    od::LoopSettings opt;
     opt.threshold = 1.0;
     opt.sprt = false;
     opt.maxIters = 50;
