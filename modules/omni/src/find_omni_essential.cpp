@@ -548,19 +548,13 @@ bool leastSquaresLens(const Correspondences& c, const std::vector<int>& idx, Len
 
 void checkArguments(int method, double prob, double threshold, int maxIters, const OmniEssentialParams& params)
 {
-    if (method != OMNI_RANSAC && method != OMNI_LMEDS && method != OMNI_LEAST_SQUARES)
-        CV_Error(Error::StsBadFlag,
-                 format("method must be OMNI_RANSAC (%d), OMNI_LMEDS (%d) or OMNI_LEAST_SQUARES (%d) (got %d)",
-                        OMNI_RANSAC, OMNI_LMEDS, OMNI_LEAST_SQUARES, int(method)));
-    if (!(prob > 0 && prob < 1))
-        CV_Error(Error::StsOutOfRange, format("prob must be in (0, 1) (got %g)", prob));
-    if (!(threshold >= 0 && std::isfinite(threshold)))
-        CV_Error(Error::StsOutOfRange,
-                 format("threshold must be a positive, finite number of pixels, or THRESHOLD_AUTO (0) to estimate it "
-                        "from the data (got %g)",
-                        threshold));
-    if (maxIters < 1)
-        CV_Error(Error::StsOutOfRange, format("maxIters must be >= 1 (got %d)", maxIters));
+    // The robust loop's arguments, checked as the RobustOptions they are.
+    RobustOptions robust;
+    robust.method = static_cast<OmniEstimationMethod>(method);
+    robust.confidence = prob;
+    robust.threshold = threshold;
+    robust.maxIterations = maxIters;
+    robust.validate();
     if (params.relinearizeIters < 0)
         CV_Error(Error::StsOutOfRange,
                  format("params.relinearizeIters must be >= 0 (got %d)", params.relinearizeIters));

@@ -498,11 +498,11 @@ TEST(FindOmniEssential, BadInputThrowsWithAClearMessage)
     badAffine.affine = Matx22d(1, 2, 2, 4);
     EXPECT_TRUE(has(call(v.x1, v.x2, badAffine, OMNI_RANSAC, 0.99, 1, 100, P), "affine"));
     for (double prob : {0.0, 1.0, -0.5, 1.5, double(NAN)})
-        EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, prob, 1, 100, P), "prob must be in (0, 1)"));
+        EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, prob, 1, 100, P), "RobustOptions.confidence (prob) must be in (0, 1)"));
     // 0 is THRESHOLD_AUTO (test_adaptive_threshold.cpp); every other value must be a positive number of pixels.
     for (double thr : {-1.0, -1e-300, double(NAN), double(INFINITY), -double(INFINITY)})
         EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, thr, 100, P), "threshold must be a positive"));
-    EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, 1, 0, P), "maxIters must be >= 1"));
+    EXPECT_TRUE(has(call(v.x1, v.x2, prior, OMNI_RANSAC, 0.99, 1, 0, P), "RobustOptions.maxIterations (maxIters) must be >= 1"));
     EXPECT_TRUE(has(call(v.x1, v.x2, prior, 3, 0.99, 1, 100, P), "method must be OMNI_RANSAC"));
     for (double sigma : {double(NAN), double(INFINITY), -double(INFINITY)}) {
         OmniEssentialParams badPrior;
