@@ -25,15 +25,9 @@ int main(int argc, char** argv)
         const double fov = argc > 3 ? cvomni::tools::parseNumber(argv[3], "fov_deg") : 183.0;
         cvomni::tools::checkRange(fov, "fov_deg", 0, 360, true, true, "degrees");
         cv::Mat images[2];
-        for (int k = 0; k < 2; ++k) {
-            const std::vector<unsigned char> bytes = cvomni::tools::readFileBytes(argv[1 + k]);
-            cvomni::tools::checkImageBytes(argv[1 + k], bytes, cvomni::tools::kDefaultMaxImagePixels, "the sample's pixel limit");
-            images[k] = cv::imdecode(bytes, cv::IMREAD_COLOR);
-            if (images[k].empty()) {
-                std::cerr << "cannot read " << argv[1 + k] << "\n";
-                return 1;
-            }
-        }
+        for (int k = 0; k < 2; ++k)
+            images[k] = cvomni::tools::decodeImageFile(argv[1 + k], cvomni::tools::kDefaultMaxImagePixels, cv::IMREAD_COLOR,
+                                                       "", "the sample's pixel limit");
         const cv::Mat img1 = images[0], img2 = images[1];
         // One lens, one resolution: the view field of the first image is that of the second.
         if (img1.size() != img2.size()) {

@@ -3,6 +3,7 @@
 #include "exr_header.hpp"
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <cerrno>
 #include <cstring>
@@ -313,6 +314,27 @@ void checkImageBytes(const std::string& path, const std::vector<unsigned char>& 
     std::string why;
     if (!imageIsComplete(bytes.data(), bytes.size(), &why))
         CV_Error(cv::Error::StsBadArg, "cannot read '" + path + "': " + why);
+}
+
+cv::Mat decodeImageFile(const std::string& path, uint64_t maxPixels, int flags, const std::string& what,
+                        const std::string& flag)
+{
+    const std::string name = what.empty() ? "'" + path + "'" : what;
+    cv::Mat img;
+    try {
+        const std::vector<unsigned char> bytes = readFileBytes(path);
+        checkImageBytes(path, bytes, maxPixels, flag);
+        img = cv::imdecode(bytes, flags);
+    } catch (const cv::Exception& e) {
+        if (e.err.find("CV_IO_MAX_IMAGE_PIXELS") != std::string::npos)
+            CV_Error(cv::Error::StsError, "cannot read " + name + ": its header claims more pixels than OpenCV decodes "
+                                          "(2^30; the environment variable OPENCV_IO_MAX_IMAGE_PIXELS raises that)");
+        CV_Error(cv::Error::StsError, e.err.rfind("cannot read", 0) == 0 ? e.err : "cannot read " + name + ": " + e.err);
+    }
+    if (img.empty())
+        CV_Error(cv::Error::StsError,
+                 "cannot read " + name + ": not an image, damaged, or a format this OpenCV cannot decode");
+    return img;
 }
 
 } // namespace tools

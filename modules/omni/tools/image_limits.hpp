@@ -5,6 +5,8 @@
 #ifndef CVOMNI_TOOLS_IMAGE_LIMITS_HPP
 #define CVOMNI_TOOLS_IMAGE_LIMITS_HPP
 
+#include <opencv2/core.hpp>
+
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -38,6 +40,13 @@ the claimed size and `flag`, the option that raises the limit), when it is a dam
 a truncated PNG or JPEG. */
 void checkImageBytes(const std::string& path, const std::vector<unsigned char>& bytes, uint64_t maxPixels,
                      const std::string& flag = "--max-image-pixels");
+
+/** The image in the file `path`, read once and decoded from memory (cv::imdecode with `flags`) after the checks of
+checkImageBytes, with the limit raised by `flag`. Throws cv::Exception "cannot read WHAT: ..." (what: the quoted path
+when empty) when the file cannot be read, is not a regular file, claims more pixels than maxPixels or than OpenCV
+decodes, is damaged or cut short, or is not an image this OpenCV decodes. */
+cv::Mat decodeImageFile(const std::string& path, uint64_t maxPixels, int flags, const std::string& what = std::string(),
+                        const std::string& flag = "--max-image-pixels");
 
 /** The message of an image too large for the limit (shared by the checks of the tools). */
 std::string tooLargeMessage(const std::string& path, uint64_t width, uint64_t height, uint64_t maxPixels,

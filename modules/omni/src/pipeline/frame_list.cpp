@@ -120,33 +120,10 @@ std::vector<Frame> imageFrames(const std::vector<std::string>& files)
     return frames;
 }
 
-namespace {
-
-/** The image in `file`, read once and decoded from memory after the checks of image_limits.hpp: the size its header
-claims against the pixel limit, a damaged OpenEXR header (OpenEXR allocates what a header announces), a PNG or JPEG
-cut short (the decoders only warn). `what` names the file in the messages; empty when the decoder returns nothing. */
-Mat decodeChecked(const std::string& file, const std::string& what, uint64_t maxPixels, int flags)
-{
-    try {
-        const std::vector<unsigned char> bytes = cvomni::tools::readFileBytes(file);
-        cvomni::tools::checkImageBytes(file, bytes, maxPixels, "--max-image-pixels");
-        return imdecode(bytes, flags);
-    } catch (const Exception& e) {
-        if (e.err.find("CV_IO_MAX_IMAGE_PIXELS") != std::string::npos)
-            fail("cannot read " + what + ": its header claims more pixels than OpenCV decodes "
-                 "(2^30; the environment variable OPENCV_IO_MAX_IMAGE_PIXELS raises that)");
-        fail(e.err.rfind("cannot read", 0) == 0 ? e.err : "cannot read " + what + ": " + e.err);
-    }
-}
-
-} // namespace
-
 Mat readImage(const std::vector<Frame>& frames, size_t k, Size& size, uint64_t maxPixels)
 {
     const std::string& file = frames[k].path;
-    const Mat img = decodeChecked(file, "'" + file + "'", maxPixels, IMREAD_ANYDEPTH | IMREAD_ANYCOLOR);
-    if (img.empty())
-        fail("cannot read '" + file + "': not an image, damaged, or a format this OpenCV cannot decode");
+    const Mat img = cvomni::tools::decodeImageFile(file, maxPixels, IMREAD_ANYDEPTH | IMREAD_ANYCOLOR);
     if (size.empty())
         size = img.size();
     else if (img.size() != size)
@@ -174,9 +151,7 @@ Mat readMask(const CalibrateImagesParams& params, const std::string& folder, Rep
         where = "mask " + file.string();
         if (!fs::is_regular_file(file, ec))
             fail(what + " is not a file");
-        m = decodeChecked(file.string(), what, params.maxImagePixels, IMREAD_GRAYSCALE);
-        if (m.empty())
-            fail("cannot read " + what + ": not an image, damaged, or a format this OpenCV cannot decode");
+        m = cvomni::tools::decodeImageFile(file.string(), params.maxImagePixels, IMREAD_GRAYSCALE, what);
     }
     m = m != 0;
     if (countNonZero(m) == 0)
