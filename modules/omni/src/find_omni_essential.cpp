@@ -1073,13 +1073,7 @@ Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCam
         CV_Error(Error::StsBadArg, format("the essential matrix needs at least 8 correspondences (got %d)", n));
     const std::vector<int> canon = canonicalOrder(p1in, p2in, std::vector<double>());
     const Correspondences c = toModelUnits(rowsInOrder(p1in, canon), rowsInOrder(p2in, canon), camera);
-    RefineSettings lo;
-    lo.scale = c.scale;
-    lo.threshold = threshold;
-    lo.viewRadius = c.R;
-    lo.maxIters = 5;
-    lo.maxRounds = 1;
-    lo.maxPoints = 100;
+    RefineSettings lo = localOptimizationOptions(c, threshold);
     lo.fixLens = true;
     KnownLensEstimator est(c, camera.a, camera.b, options.localOptimization ? &lo : nullptr);
     LoopSettings ro = options;

@@ -53,20 +53,10 @@ sorted). */
 std::vector<RigFolderCamera> listRig(const std::string& folder, std::vector<std::string>& frameNames, Reporter& reporter)
 {
     std::error_code ec;
-    if (!fs::exists(folder, ec))
-        fail("the rig folder '" + folder + "' does not exist");
-    if (!fs::is_directory(folder, ec))
-        fail("--rig '" + folder + "' is not a folder");
     std::vector<std::string> names;
-    fs::directory_iterator it(folder, ec);
-    if (ec)
-        fail("cannot list the rig folder '" + folder + "': " + ec.message());
-    for (const fs::directory_entry& e : it) {
-        const std::string name = e.path().filename().string();
-        if (!name.empty() && name[0] != '.' && e.is_directory(ec))
-            names.push_back(name);
-    }
-    std::sort(names.begin(), names.end());
+    for (const fs::directory_entry& e : folderEntries(folder, "rig", "--rig"))
+        if (e.is_directory(ec))
+            names.push_back(e.path().filename().string());
     if (names.empty())
         fail("the rig folder '" + folder + "' has no camera sub-folders (it must hold RIG/<camera>/<frame>.png)");
     if (fs::is_regular_file(fs::path(folder) / "ground_truth.json", ec) &&

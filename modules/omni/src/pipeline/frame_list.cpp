@@ -48,27 +48,37 @@ std::string sizeText(int width, int height)
 
 } // namespace
 
+std::vector<fs::directory_entry> folderEntries(const std::string& folder, const std::string& what,
+                                              const std::string& flag)
+{
+    std::error_code ec;
+    if (!fs::exists(folder, ec))
+        fail("the " + what + " folder '" + folder + "' does not exist");
+    if (!fs::is_directory(folder, ec))
+        fail(flag + " '" + folder + "' is not a folder");
+    fs::directory_iterator it(folder, ec);
+    if (ec)
+        fail("cannot list the " + what + " folder '" + folder + "': " + ec.message());
+    std::vector<fs::directory_entry> entries;
+    for (const fs::directory_entry& e : it) {
+        const std::string name = e.path().filename().string();
+        if (!name.empty() && name[0] != '.') // hidden files: editor swap files, .DS_Store, ...
+            entries.push_back(e);
+    }
+    std::sort(entries.begin(), entries.end());
+    return entries;
+}
+
 /* Files without an image extension are skipped with a warning; a file with an image extension that cannot be
 decoded is an error when it is read (dropping it would silently break the sequence). */
 std::vector<std::string> listImageFiles(const std::string& folder, const std::string& flag, const std::string& shown,
                                         Reporter& reporter)
 {
-    const fs::path dir(folder);
     std::error_code ec;
-    if (!fs::exists(dir, ec))
-        fail("the image folder '" + folder + "' does not exist");
-    if (!fs::is_directory(dir, ec))
-        fail(flag + " '" + folder + "' is not a folder");
-
     std::vector<fs::path> files;
     std::vector<std::string> skipped;
-    fs::directory_iterator it(dir, ec);
-    if (ec)
-        fail("cannot list the image folder '" + folder + "': " + ec.message());
-    for (const fs::directory_entry& e : it) {
+    for (const fs::directory_entry& e : folderEntries(folder, "image", flag)) {
         const std::string name = e.path().filename().string();
-        if (name.empty() || name[0] == '.')
-            continue;  // hidden files (editor swap files, .DS_Store, ...)
         if (name == kMaskName)
             continue;  // the mask of usable pixels, not a frame
         if (e.is_directory(ec))

@@ -11,6 +11,7 @@
 #include "opencv2/omni/view_field.hpp"
 
 #include <chrono>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -59,6 +60,11 @@ struct Frame {
 
 //! The mask of usable pixels that an images folder may hold (used when no mask is given).
 extern const char* const kMaskName;
+
+/** The entries of the folder `folder` that are not hidden (no leading '.'), in name order; fails when it does not
+exist ("the WHAT folder '...' does not exist"), is not a folder ("FLAG '...' is not a folder") or cannot be listed. */
+std::vector<std::filesystem::directory_entry> folderEntries(const std::string& folder, const std::string& what,
+                                                            const std::string& flag);
 
 /** The image files of a folder, sorted by name (frame_list.cpp): at least two. */
 std::vector<Frame> listImages(const std::string& folder, Reporter& reporter);

@@ -33,24 +33,31 @@ void Reporter::stage(const std::string& message)
     send(p);
 }
 
-void Reporter::item(int k, int n, const std::string& message, bool line)
+namespace {
+
+/** The report of item k of n. */
+CalibrateProgress itemReport(int k, int n, const std::string& message)
 {
     CalibrateProgress p;
     p.kind = CALIBRATE_ITEM;
     p.message = message;
     p.item = k;
     p.count = n;
+    return p;
+}
+
+} // namespace
+
+void Reporter::item(int k, int n, const std::string& message, bool line)
+{
+    CalibrateProgress p = itemReport(k, n, message);
     p.line = line;
     send(p);
 }
 
 void Reporter::tick(int k, int n, const std::string& message, bool force)
 {
-    CalibrateProgress p;
-    p.kind = CALIBRATE_ITEM;
-    p.message = message;
-    p.item = k;
-    p.count = n;
+    CalibrateProgress p = itemReport(k, n, message);
     p.timed = true;
     p.force = force;
     p.elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
