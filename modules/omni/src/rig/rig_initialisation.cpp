@@ -464,56 +464,76 @@ std::vector<uchar> camerasLinkedToFirst(const RigInput& in, const std::vector<Ri
     return linked;
 }
 
-RigPoses initialRigPoses(const RigInput& in, const std::vector<RigPairEstimate>& est, const std::vector<uchar>& posed,
-                         double baseline)
-{
-    const int C = static_cast<int>(in.cameras.size()), F = in.numFrames;
-    RigPoses out;
-    out.cameraPosed = posed;
-    // Rotations of the cameras in the rig: R_c2 = R R_c1 for a pair of one instant.
-    std::vector<RotationEdge> camEdges, frameEdges;
+namespace {
+
+/** What the initial poses are found from, and the poses found so far: the valid pairs between posed cameras, split
+into those of one instant between two cameras (cross) and those of one camera over time (own). */
+struct PoseGraph {
+    const RigInput& in;
+    const std::vector<RigPairEstimate>& est;
+    const std::vector<uchar>& posed;
+    double baseline;
+    int C, F;
     std::vector<int> cross, own;
-    for (size_t k = 0; k < est.size(); ++k) {
-        const RigPair& p = in.pairs[k];
-        if (!est[k].valid || !posed[p.camera1] || !posed[p.camera2])
+    RigPoses out;
+};
+
+/** Rotations of the cameras in the rig: R_c2 = R R_c1 for a pair of one instant; the pairs split into cross and own. */
+void rotationsOfCameras(PoseGraph& g)
+{
+    std::vector<RotationEdge> camEdges;
+    for (size_t k = 0; k < g.est.size(); ++k) {
+        const RigPair& p = g.in.pairs[k];
+        if (!g.est[k].valid || !g.posed[p.camera1] || !g.posed[p.camera2])
             continue;
         if (p.camera1 != p.camera2 && p.frame1 == p.frame2) {
-            camEdges.push_back({p.camera1, p.camera2, est[k].R, static_cast<double>(est[k].numInliers)});
-            cross.push_back(static_cast<int>(k));
+            camEdges.push_back({p.camera1, p.camera2, g.est[k].R, static_cast<double>(g.est[k].numInliers)});
+            g.cross.push_back(static_cast<int>(k));
         } else if (p.camera1 == p.camera2) {
-            own.push_back(static_cast<int>(k));
+            g.own.push_back(static_cast<int>(k));
         }
     }
-    averageRotations(C, {0}, camEdges, out.R_cr);
-    // Rotations of the rig at the frames: R_c R_f2 = R R_c R_f1 for a pair of camera c over time.
-    for (int k : own) {
-        const RigPair& p = in.pairs[k];
-        const Matx33d& Rc = out.R_cr[p.camera1];
-        frameEdges.push_back({p.frame1, p.frame2, Rc.t() * est[k].R * Rc, static_cast<double>(est[k].numInliers)});
+    averageRotations(g.C, {0}, camEdges, g.out.R_cr);
+}
+
+/** Rotations of the rig at the frames: R_c R_f2 = R R_c R_f1 for a pair of camera c over time, every observed frame a
+root of its own component. */
+void rotationsOfFrames(PoseGraph& g)
+{
+    std::vector<RotationEdge> frameEdges;
+    for (int k : g.own) {
+        const RigPair& p = g.in.pairs[k];
+        const Matx33d& Rc = g.out.R_cr[p.camera1];
+        frameEdges.push_back({p.frame1, p.frame2, Rc.t() * g.est[k].R * Rc, static_cast<double>(g.est[k].numInliers)});
     }
-    std::vector<uchar> observed(F, 0);
-    for (const RigPair& p : in.pairs)
-        if (posed[p.camera1] && posed[p.camera2])
+    std::vector<uchar> observed(g.F, 0);
+    for (const RigPair& p : g.in.pairs)
+        if (g.posed[p.camera1] && g.posed[p.camera2])
             observed[p.frame1] = observed[p.frame2] = 1;
     std::vector<int> roots;
-    for (int f = 0; f < F; ++f)
+    for (int f = 0; f < g.F; ++f)
         if (observed[f])
             roots.push_back(f);
-    out.frameRoot = averageRotations(F, roots, frameEdges, out.R_rw);
+    g.out.frameRoot = averageRotations(g.F, roots, frameEdges, g.out.R_rw);
+}
 
-    // The cameras' centres O_c in the rig: d x (O_c1 - O_c2) = 0 with d = R_c2' t (one instant), O_0 = 0, by the
-    // smallest singular vector; scaled to the baseline.
+/** The cameras' centres O_c in the rig: d x (O_c1 - O_c2) = 0 with d = R_c2' t (one instant), O_0 = 0, by the
+smallest singular vector; scaled to the baseline, its sign the one the pairs' translations vote for. Sets t_cr. */
+std::vector<Vec3d> centresOfCameras(PoseGraph& g)
+{
+    const int C = g.C;
     std::vector<int> var(C, -1);
     int nv = 0;
     for (int c = 1; c < C; ++c)
-        if (posed[c])
+        if (g.posed[c])
             var[c] = nv++;
     std::vector<Vec3d> O(C, Vec3d(0, 0, 0));
     if (nv > 0) {
-        Mat A = Mat::zeros(3 * static_cast<int>(cross.size()), 3 * nv, CV_64F);
-        for (size_t i = 0; i < cross.size(); ++i) {
-            const RigPair& p = in.pairs[cross[i]];
-            const Matx33d S = skew(out.R_cr[p.camera2].t() * est[cross[i]].t) * std::sqrt(est[cross[i]].numInliers);
+        Mat A = Mat::zeros(3 * static_cast<int>(g.cross.size()), 3 * nv, CV_64F);
+        for (size_t i = 0; i < g.cross.size(); ++i) {
+            const RigPair& p = g.in.pairs[g.cross[i]];
+            const Matx33d S =
+                skew(g.out.R_cr[p.camera2].t() * g.est[g.cross[i]].t) * std::sqrt(g.est[g.cross[i]].numInliers);
             for (int r = 0; r < 3; ++r)
                 for (int c = 0; c < 3; ++c) {
                     if (var[p.camera1] >= 0)
@@ -528,26 +548,58 @@ RigPoses initialRigPoses(const RigInput& in, const std::vector<RigPairEstimate>&
         for (int c = 1; c < C; ++c)
             if (var[c] >= 0)
                 O[c] = Vec3d(x.at<double>(3 * var[c]), x.at<double>(3 * var[c] + 1), x.at<double>(3 * var[c] + 2));
-        int scaleCam = posed.size() > 1 && posed[1] ? 1 : -1;
+        int scaleCam = g.posed.size() > 1 && g.posed[1] ? 1 : -1;
         for (int c = 1; c < C && scaleCam < 0; ++c)
-            if (posed[c])
+            if (g.posed[c])
                 scaleCam = c;
         double vote = 0;
-        for (int k : cross) {
-            const RigPair& p = in.pairs[k];
-            vote += (out.R_cr[p.camera2].t() * est[k].t).dot(O[p.camera1] - O[p.camera2]);
+        for (int k : g.cross) {
+            const RigPair& p = g.in.pairs[k];
+            vote += (g.out.R_cr[p.camera2].t() * g.est[k].t).dot(O[p.camera1] - O[p.camera2]);
         }
-        const double s = (vote < 0 ? -1 : 1) * baseline / std::max(norm(O[scaleCam]), 1e-12);
+        const double s = (vote < 0 ? -1 : 1) * g.baseline / std::max(norm(O[scaleCam]), 1e-12);
         for (Vec3d& o : O)
             o *= s;
     }
-    out.t_cr.resize(C);
+    g.out.t_cr.resize(C);
     for (int c = 0; c < C; ++c)
-        out.t_cr[c] = -(out.R_cr[c] * O[c]);
+        g.out.t_cr[c] = -(g.out.R_cr[c] * O[c]);
+    return O;
+}
 
-    // The rig's centres O_f in the world: d x (O_f1 - O_f2 + k) = 0, k = (R_f1' - R_f2') O_c, d = (R_c R_f2)' t for a
-    // pair of camera c over time, least squares with the roots at 0; and a weak step of baseline along d (1e-3 of the
-    // weight) where the rig's rotation leaves the length of a step undetermined (a translation of the rig).
+/** The normal equations N x = g of the rig's centres O_f (fvar: a frame's variable, -1 for the roots, held at 0). */
+struct FrameCentreSystem {
+    const std::vector<int>& fvar;
+    Mat N, g;
+
+    /** The rows S (O_f1 - O_f2) = rhs added to the normal equations. */
+    void addRows(const Matx33d& S, const Vec3d& rhs, int f1, int f2)
+    {
+        const Matx33d StS = S.t() * S;
+        const Vec3d Str = S.t() * rhs;
+        const int v[2] = {fvar[f1], fvar[f2]};
+        const double sg[2] = {1, -1};
+        for (int i = 0; i < 2; ++i) {
+            if (v[i] < 0)
+                continue;
+            for (int r = 0; r < 3; ++r) {
+                g.at<double>(3 * v[i] + r) += sg[i] * Str[r];
+                for (int j = 0; j < 2; ++j)
+                    if (v[j] >= 0)
+                        for (int c = 0; c < 3; ++c)
+                            N.at<double>(3 * v[i] + r, 3 * v[j] + c) += sg[i] * sg[j] * StS(r, c);
+            }
+        }
+    }
+};
+
+/** The rig's centres O_f in the world: d x (O_f1 - O_f2 + k) = 0, k = (R_f1' - R_f2') O_c, d = (R_c R_f2)' t for a
+pair of camera c over time, least squares with the roots at 0; and a weak step of baseline along d (1e-3 of the
+weight) where the rig's rotation leaves the length of a step undetermined (a translation of the rig). Sets t_rw. */
+void centresOfFrames(PoseGraph& g, const std::vector<Vec3d>& O)
+{
+    const int F = g.F;
+    RigPoses& out = g.out;
     std::vector<int> fvar(F, -1);
     int nf = 0;
     for (int f = 0; f < F; ++f)
@@ -555,42 +607,24 @@ RigPoses initialRigPoses(const RigInput& in, const std::vector<RigPairEstimate>&
             fvar[f] = nf++;
     std::vector<Vec3d> Of(F, Vec3d(0, 0, 0));
     if (nf > 0) {
-        Mat N = Mat::zeros(3 * nf, 3 * nf, CV_64F), g = Mat::zeros(3 * nf, 1, CV_64F);
-        auto addRows = [&](const Matx33d& S, const Vec3d& rhs, int f1, int f2) {
-            // rows S (O_f1 - O_f2) = rhs
-            const Matx33d StS = S.t() * S;
-            const Vec3d Str = S.t() * rhs;
-            const int v[2] = {fvar[f1], fvar[f2]};
-            const double sg[2] = {1, -1};
-            for (int i = 0; i < 2; ++i) {
-                if (v[i] < 0)
-                    continue;
-                for (int r = 0; r < 3; ++r) {
-                    g.at<double>(3 * v[i] + r) += sg[i] * Str[r];
-                    for (int j = 0; j < 2; ++j)
-                        if (v[j] >= 0)
-                            for (int c = 0; c < 3; ++c)
-                                N.at<double>(3 * v[i] + r, 3 * v[j] + c) += sg[i] * sg[j] * StS(r, c);
-                }
-            }
-        };
-        for (int k : own) {
-            const RigPair& p = in.pairs[k];
+        FrameCentreSystem sys{fvar, Mat::zeros(3 * nf, 3 * nf, CV_64F), Mat::zeros(3 * nf, 1, CV_64F)};
+        for (int k : g.own) {
+            const RigPair& p = g.in.pairs[k];
             const int c = p.camera1, f1 = p.frame1, f2 = p.frame2;
             if (out.frameRoot[f1] < 0 || out.frameRoot[f1] != out.frameRoot[f2])
                 continue;
             const Vec3d kk = (out.R_rw[f1].t() - out.R_rw[f2].t()) * O[c];
-            const Vec3d d = (out.R_cr[c] * out.R_rw[f2]).t() * est[k].t;
-            const double w = std::sqrt(est[k].numInliers);
-            if (est[k].translation) {
+            const Vec3d d = (out.R_cr[c] * out.R_rw[f2]).t() * g.est[k].t;
+            const double w = std::sqrt(g.est[k].numInliers);
+            if (g.est[k].translation) {
                 const Matx33d S = skew(d) * w;
-                addRows(S, -(S * kk), f1, f2);
+                sys.addRows(S, -(S * kk), f1, f2);
             }
-            const double weak = 1e-3 * w, step = est[k].translation ? baseline : 0.0;
-            addRows(Matx33d::eye() * weak, (step * d - kk) * weak, f1, f2);
+            const double weak = 1e-3 * w, step = g.est[k].translation ? g.baseline : 0.0;
+            sys.addRows(Matx33d::eye() * weak, (step * d - kk) * weak, f1, f2);
         }
         Mat x;
-        solve(N, g, x, DECOMP_SVD);
+        solve(sys.N, sys.g, x, DECOMP_SVD);
         for (int f = 0; f < F; ++f)
             if (fvar[f] >= 0)
                 Of[f] = Vec3d(x.at<double>(3 * fvar[f]), x.at<double>(3 * fvar[f] + 1), x.at<double>(3 * fvar[f] + 2));
@@ -598,7 +632,20 @@ RigPoses initialRigPoses(const RigInput& in, const std::vector<RigPairEstimate>&
     out.t_rw.resize(F);
     for (int f = 0; f < F; ++f)
         out.t_rw[f] = -(out.R_rw[f] * Of[f]);
-    return out;
+}
+
+} // namespace
+
+RigPoses initialRigPoses(const RigInput& in, const std::vector<RigPairEstimate>& est, const std::vector<uchar>& posed,
+                         double baseline)
+{
+    PoseGraph g{in, est, posed, baseline, static_cast<int>(in.cameras.size()), in.numFrames, {}, {}, {}};
+    g.out.cameraPosed = posed;
+    rotationsOfCameras(g);
+    rotationsOfFrames(g);
+    const std::vector<Vec3d> O = centresOfCameras(g);
+    centresOfFrames(g, O);
+    return g.out;
 }
 
 } // namespace detail
