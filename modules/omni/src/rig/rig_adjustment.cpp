@@ -185,20 +185,56 @@ struct RigUncertainty {
     std::vector<Mat> lensCov;
 };
 
-/** The uncertainties at the solution of problem (see RigCameraCalibration): the priors' residuals are taken out of J
-(their information is added to each lens's marginal, Sherman-Morrison, as bundleAdjustOmni does), the noise from the
-reprojection residuals' cost over dof. */
-void rigUncertainty(ceres::Problem& problem, RigState& s, std::vector<LensBlock>& lbs,
-                    const std::vector<uchar>& lensUsed, const BundleAdjustmentParams& params, int dof, RigUncertainty& u)
+/** The problem an uncertainty is read from: the solution's state, its lens blocks, and every block that can be free
+(free). */
+struct UncertaintyProblem {
+    ceres::Problem& problem;
+    RigState& s;
+    std::vector<LensBlock>& lbs;
+    const BundleAdjustmentParams& params;
+    int dof;
+    std::vector<double*> free;
+
+    /** The blocks lead, then every other block of free that the problem holds free. */
+    std::vector<double*> others(const std::vector<double*>& lead) const
+    {
+        std::vector<double*> b = lead;
+        for (double* p : free)
+            if (std::find(lead.begin(), lead.end(), p) == lead.end() && problem.HasParameterBlock(p) &&
+                !problem.IsParameterBlockConstant(p))
+                b.push_back(p);
+        return b;
+    }
+};
+
+/** Every block of the state that can be free: the centres, the cameras' and the frames' poses, the lenses, the
+points. */
+std::vector<double*> freeBlocks(RigState& s, std::vector<LensBlock>& lbs)
 {
-    const int C = static_cast<int>(s.base.size()), L = static_cast<int>(lbs.size());
-    const double inf = std::numeric_limits<double>::infinity();
-    u.fovStd.assign(C, inf);
-    u.rayStd.assign(C, inf);
-    u.rotStd.assign(C, inf);
-    u.dirStd.assign(C, inf);
-    u.lensCov.assign(C, Mat());
-    // The priors' gradients (ambient), then the priors out of the problem.
+    std::vector<double*> free;
+    for (size_t c = 0; c < s.base.size(); ++c)
+        free.push_back(s.centre[c].data());
+    for (size_t c = 0; c < s.rotC.size(); ++c) {
+        free.push_back(s.rotC[c].val);
+        free.push_back(s.CC[c].val);
+    }
+    for (size_t f = 0; f < s.rotF.size(); ++f) {
+        free.push_back(s.rotF[f].val);
+        free.push_back(s.CF[f].val);
+    }
+    for (LensBlock& lb : lbs)
+        free.push_back(lb.data());
+    for (size_t t = 0; t < s.X.size(); ++t)
+        if (s.hasX[t])
+            free.push_back(s.X[t].val);
+    return free;
+}
+
+/** The priors' gradients (ambient, for the lens blocks of another model than the paper's), then the priors out of the
+problem. */
+std::vector<Eigen::VectorXd> removePriors(ceres::Problem& problem, const RigState& s, std::vector<LensBlock>& lbs)
+{
+    const int L = static_cast<int>(lbs.size());
     std::vector<Eigen::VectorXd> priorGrad(L);
     for (int l = 0; l < L; ++l) {
         if (!lbs[l].prior)
@@ -215,77 +251,84 @@ void rigUncertainty(ceres::Problem& problem, RigState& s, std::vector<LensBlock>
         }
         problem.RemoveResidualBlock(lbs[l].prior);
     }
-    std::vector<double*> free;
-    for (int c = 0; c < C; ++c)
-        free.push_back(s.centre[c].data());
-    for (size_t c = 0; c < s.rotC.size(); ++c) {
-        free.push_back(s.rotC[c].val);
-        free.push_back(s.CC[c].val);
+    return priorGrad;
+}
+
+/** Sherman-Morrison: the covariance cov with the information g g' of a prior that bears on the lens alone added. */
+void addPriorInformation(Mat& cov, const Eigen::VectorXd& g)
+{
+    Eigen::MatrixXd S(cov.rows, cov.cols);
+    for (int r = 0; r < cov.rows; ++r)
+        for (int c = 0; c < cov.cols; ++c)
+            S(r, c) = cov.at<double>(r, c);
+    const Eigen::VectorXd Sg = S * g;
+    S -= Sg * Sg.transpose() / (1.0 + g.dot(Sg));
+    for (int r = 0; r < cov.rows; ++r)
+        for (int c = 0; c < cov.cols; ++c)
+            cov.at<double>(r, c) = S(r, c);
+}
+
+/** Lens block l's covariance and standard deviations (view angle, ray angle); they stay infinite and cov empty where
+the marginal cannot be had. */
+void lensUncertainty(const UncertaintyProblem& up, int l, const Eigen::VectorXd& priorGrad, double& fovStd,
+                     double& rayStd, Mat& cov)
+{
+    RigState& s = up.s;
+    const BundleAdjustmentParams& params = up.params;
+    const OmniCamera& v = s.base[l];
+    if (s.paper[l]) {
+        std::vector<double*> rest = up.others({s.ab[l].data()});
+        rest.erase(rest.begin());
+        const double R = v.radius / v.scale;
+        Matx22d c2;
+        if (lensCovarianceOf(up.problem, nullptr, s.ab[l].data(), rest, up.lbs[l].manifold.get(), up.dof, params, R,
+                             c2)) {
+            if (params.fovPriorSigma > 0)
+                c2 = withFovPriorInformation(c2, s.ab[l][0], s.ab[l][1], R, params.fovPriorSigma);
+            lensStdDevs(s.ab[l][0], s.ab[l][1], R, c2, fovStd, rayStd);
+            cov = Mat(c2).clone();
+        }
+    } else {
+        std::vector<double*> rest = up.others({s.params[l].data()});
+        rest.erase(rest.begin());
+        if (modelParamCovariance(up.problem, nullptr, s.params[l], rest, up.lbs[l].manifold.get(), up.dof, cov)) {
+            if (priorGrad.size() > 0)
+                addPriorInformation(cov, priorGrad);
+            modelStdDevs(cameraOf(s, l), cov, fovStd, rayStd);
+        }
     }
-    for (size_t f = 0; f < s.rotF.size(); ++f) {
-        free.push_back(s.rotF[f].val);
-        free.push_back(s.CF[f].val);
-    }
-    for (int l = 0; l < L; ++l)
-        free.push_back(lbs[l].data());
-    for (size_t t = 0; t < s.X.size(); ++t)
-        if (s.hasX[t])
-            free.push_back(s.X[t].val);
-    auto others = [&](const std::vector<double*>& lead) {
-        std::vector<double*> b = lead;
-        for (double* p : free)
-            if (std::find(lead.begin(), lead.end(), p) == lead.end() && problem.HasParameterBlock(p) &&
-                !problem.IsParameterBlockConstant(p))
-                b.push_back(p);
-        return b;
-    };
-    // Lenses.
-    for (int l = 0; l < L && params.refineLens; ++l) {
-        if (!lensUsed[l] || problem.IsParameterBlockConstant(lbs[l].data()))
+}
+
+/** Every camera's lens uncertainties (of its lens block); 0 where the lenses are held. */
+void lensUncertainties(const UncertaintyProblem& up, const std::vector<uchar>& lensUsed,
+                       const std::vector<Eigen::VectorXd>& priorGrad, RigUncertainty& u)
+{
+    const int C = static_cast<int>(up.s.base.size()), L = static_cast<int>(up.lbs.size());
+    const double inf = std::numeric_limits<double>::infinity();
+    for (int l = 0; l < L && up.params.refineLens; ++l) {
+        if (!lensUsed[l] || up.problem.IsParameterBlockConstant(up.lbs[l].data()))
             continue;
-        const OmniCamera& v = s.base[l];
         double fovStd = inf, rayStd = inf;
         Mat cov;
-        if (s.paper[l]) {
-            std::vector<double*> rest = others({s.ab[l].data()});
-            rest.erase(rest.begin());
-            const double R = v.radius / v.scale;
-            Matx22d c2;
-            if (lensCovarianceOf(problem, nullptr, s.ab[l].data(), rest, lbs[l].manifold.get(), dof, params, R, c2)) {
-                if (params.fovPriorSigma > 0)
-                    c2 = withFovPriorInformation(c2, s.ab[l][0], s.ab[l][1], R, params.fovPriorSigma);
-                lensStdDevs(s.ab[l][0], s.ab[l][1], R, c2, fovStd, rayStd);
-                cov = Mat(c2).clone();
-            }
-        } else {
-            std::vector<double*> rest = others({s.params[l].data()});
-            rest.erase(rest.begin());
-            if (modelParamCovariance(problem, nullptr, s.params[l], rest, lbs[l].manifold.get(), dof, cov)) {
-                if (priorGrad[l].size() > 0) { // Sherman-Morrison: the prior bears on the lens alone
-                    Eigen::MatrixXd S(cov.rows, cov.cols);
-                    for (int r = 0; r < cov.rows; ++r)
-                        for (int c = 0; c < cov.cols; ++c)
-                            S(r, c) = cov.at<double>(r, c);
-                    const Eigen::VectorXd Sg = S * priorGrad[l];
-                    S -= Sg * Sg.transpose() / (1.0 + priorGrad[l].dot(Sg));
-                    for (int r = 0; r < cov.rows; ++r)
-                        for (int c = 0; c < cov.cols; ++c)
-                            cov.at<double>(r, c) = S(r, c);
-                }
-                modelStdDevs(cameraOf(s, l), cov, fovStd, rayStd);
-            }
-        }
+        lensUncertainty(up, l, priorGrad[l], fovStd, rayStd, cov);
         for (int c = 0; c < C; ++c)
-            if (s.lensOf(c) == l) {
+            if (up.s.lensOf(c) == l) {
                 u.fovStd[c] = fovStd;
                 u.rayStd[c] = rayStd;
                 u.lensCov[c] = cov;
             }
     }
-    if (!params.refineLens)
+    if (!up.params.refineLens)
         for (int c = 0; c < C; ++c)
             u.fovStd[c] = u.rayStd[c] = 0;
-    // Extrinsics.
+}
+
+/** Every camera's rotation and centre-direction uncertainties in the rig (camera 0, the rig's frame: 0). */
+void extrinsicUncertainties(const UncertaintyProblem& up, RigUncertainty& u)
+{
+    RigState& s = up.s;
+    ceres::Problem& problem = up.problem;
+    const int C = static_cast<int>(s.base.size()), dof = up.dof;
     u.rotStd[0] = u.dirStd[0] = 0;
     for (int c = 1; c < C; ++c) {
         if (!s.cameraPosed[c] || !problem.HasParameterBlock(s.rotC[c].val))
@@ -293,7 +336,7 @@ void rigUncertainty(ceres::Problem& problem, RigState& s, std::vector<LensBlock>
         const int kc = problem.ParameterBlockTangentSize(s.CC[c].val);
         double cost = 0;
         Eigen::MatrixXd X;
-        if (!normalInverseColumns(problem, others({s.rotC[c].val, s.CC[c].val}), 3 + kc, dof, cost, X))
+        if (!normalInverseColumns(problem, up.others({s.rotC[c].val, s.CC[c].val}), 3 + kc, dof, cost, X))
             continue;
         const Eigen::MatrixXd S = X.topRows(3 + kc) * (2.0 * cost / dof);
         u.rotStd[c] = rotationStdDev(s.rotC[c], S.topLeftCorner(3, 3));
@@ -307,6 +350,25 @@ void rigUncertainty(ceres::Problem& problem, RigState& s, std::vector<LensBlock>
         }
         u.dirStd[c] = directionStdDev(s.CC[c], SC);
     }
+}
+
+/** The uncertainties at the solution of problem (see RigCameraCalibration): the priors' residuals are taken out of J
+(their information is added to each lens's marginal, Sherman-Morrison, as bundleAdjustOmni does), the noise from the
+reprojection residuals' cost over dof. */
+void rigUncertainty(ceres::Problem& problem, RigState& s, std::vector<LensBlock>& lbs,
+                    const std::vector<uchar>& lensUsed, const BundleAdjustmentParams& params, int dof, RigUncertainty& u)
+{
+    const int C = static_cast<int>(s.base.size());
+    const double inf = std::numeric_limits<double>::infinity();
+    u.fovStd.assign(C, inf);
+    u.rayStd.assign(C, inf);
+    u.rotStd.assign(C, inf);
+    u.dirStd.assign(C, inf);
+    u.lensCov.assign(C, Mat());
+    const std::vector<Eigen::VectorXd> priorGrad = removePriors(problem, s, lbs);
+    const UncertaintyProblem up{problem, s, lbs, params, dof, freeBlocks(s, lbs)};
+    lensUncertainties(up, lensUsed, priorGrad, u);
+    extrinsicUncertainties(up, u);
 }
 
 /** One pass of Levenberg-Marquardt over the observations of use; with uncertainty, the uncertainties at its
@@ -399,13 +461,12 @@ RigPass solveRigPass(RigState& s, const RigObservations& obs, const std::vector<
     return out;
 }
 
-} // namespace
-
-RigAdjustment adjustRig(const RigObservations& obs, const std::vector<OmniCamera>& cameras, const RigPoses& start,
-                        const std::vector<double>& fovPriors, const BundleAdjustmentParams& params, bool shared)
+/** The state at the start of the adjustment: the lenses of cameras (one block per camera, or camera 0's shared), the
+poses of start, no point reconstructed yet. */
+RigState startState(const std::vector<OmniCamera>& cameras, const RigPoses& start, const std::vector<double>& fovPriors,
+                    bool shared, int numTracks)
 {
     const int C = static_cast<int>(cameras.size()), F = static_cast<int>(start.R_rw.size());
-    const int K = static_cast<int>(obs.camera.size());
     RigState s;
     s.shared = shared;
     s.base = cameras;
@@ -441,73 +502,99 @@ RigAdjustment adjustRig(const RigObservations& obs, const std::vector<OmniCamera
         s.CF.push_back(-(start.R_rw[f].t() * start.t_rw[f]));
         s.frameFixed.push_back(start.frameRoot[f] == f);
     }
-    s.X.assign(obs.numTracks, Vec4d(0, 0, 0, 0));
-    s.hasX.assign(obs.numTracks, 0);
-    std::vector<std::vector<int>> trackObs(obs.numTracks);
-    for (int k = 0; k < K; ++k)
-        trackObs[obs.track[k]].push_back(k);
+    s.X.assign(numTracks, Vec4d(0, 0, 0, 0));
+    s.hasX.assign(numTracks, 0);
+    return s;
+}
 
-    const double thr = params.threshold > 0 ? params.threshold : DBL_MAX;
-    const double minAngle = params.minTriangulationAngle * CV_PI / 180.0;
-    const double thrFirst = params.threshold > 0 ? 8.0 * params.threshold : DBL_MAX;
-    std::vector<uchar> use(K, 0);
-    auto pruneTracks = [&]() {
-        for (int t = 0; t < obs.numTracks; ++t) {
-            int n = 0;
-            for (int k : trackObs[t])
-                n += use[k];
-            if (n < params.minTrackLength) {
-                s.hasX[t] = 0;
-                for (int k : trackObs[t])
-                    use[k] = 0;
-            }
+/** The adjustment under way: the state, the observations of every track, and those the passes use. */
+struct RigRun {
+    RigState& s;
+    const RigObservations& obs;
+    const BundleAdjustmentParams& params;
+    std::vector<std::vector<int>> trackObs;
+    std::vector<uchar> use;
+    double minAngle;
+};
+
+/** Every track triangulated again within threshold; a track with fewer than minTrackLength observations left is
+dropped. */
+void triangulateTracks(RigRun& run, double threshold)
+{
+    triangulateAll(run.s, run.obs, run.trackObs, threshold, run.minAngle, run.use);
+    for (int t = 0; t < run.obs.numTracks; ++t) {
+        int n = 0;
+        for (int k : run.trackObs[t])
+            n += run.use[k];
+        if (n < run.params.minTrackLength) {
+            run.s.hasX[t] = 0;
+            for (int k : run.trackObs[t])
+                run.use[k] = 0;
         }
-    };
-    triangulateAll(s, obs, trackObs, thrFirst, minAngle, use);
-    pruneTracks();
-    if (std::find(use.begin(), use.end(), 1) == use.end())
-        CV_Error(Error::StsError, format("rig bundle adjustment: no track has %d or more observations that triangulate "
-                                         "within %g px with enough parallax (%d observations of %d tracks)",
-                                         params.minTrackLength, thrFirst, K, obs.numTracks));
-    RigAdjustment out;
+    }
+}
+
+/** The threshold of the pass at factor times the caller's; the last (factor 1): within 3 sigma of the noise the
+observations in use show, when tighter, and at least kMinFinalThresholdFraction of the caller's. */
+double passThreshold(const RigRun& run, double factor)
+{
+    const BundleAdjustmentParams& params = run.params;
+    double thrPass = factor * params.threshold;
+    if (factor == 1.0) {
+        std::vector<double> e;
+        std::vector<int> perTrack(run.obs.numTracks, 0);
+        for (size_t k = 0; k < run.use.size(); ++k)
+            if (run.use[k]) {
+                const double ek = observationError(run.s, run.obs, static_cast<int>(k));
+                if (ek >= 0) {
+                    e.push_back(ek);
+                    ++perTrack[run.obs.track[k]];
+                }
+            }
+        const double sigma = residualNoiseSigma(e, perTrack);
+        if (sigma >= 0)
+            thrPass = std::min(thrPass, std::max(3.0 * sigma, kMinFinalThresholdFraction * params.threshold));
+    }
+    return thrPass;
+}
+
+/** The passes after the first triangulation: one with the lenses held, then (without a threshold) one free pass, or
+(with one) as bundleAdjustOmni: every track triangulated again, the observations within this pass's threshold, least
+squares in the last. The uncertainties at the last pass's solution into unc; returns the iterations. */
+int adjustInPasses(RigRun& run, RigUncertainty& unc)
+{
+    RigState& s = run.s;
+    const BundleAdjustmentParams& params = run.params;
+    int iterations = 0;
     BundleAdjustmentParams held = params;
     held.refineLens = false;
     held.refineCenter = false;
     keepPointsInFront(s);
-    out.iterations += solveRigPass(s, obs, use, held, params.loss).iterations;
+    iterations += solveRigPass(s, run.obs, run.use, held, params.loss).iterations;
     keepPointsInFront(s);
-    RigUncertainty unc;
     if (params.threshold <= 0) {
-        out.iterations += solveRigPass(s, obs, use, params, params.loss, &unc).iterations;
+        iterations += solveRigPass(s, run.obs, run.use, params, params.loss, &unc).iterations;
     } else {
         for (double factor : {2.0, 1.0}) {
-            // As bundleAdjustOmni: every track triangulated again, the observations within this pass's threshold (the
-            // last: within 3 sigma of the noise the second pass shows, when tighter), least squares in the last.
-            double thrPass = factor * params.threshold;
-            if (factor == 1.0) {
-                std::vector<double> e;
-                std::vector<int> perTrack(obs.numTracks, 0);
-                for (int k = 0; k < K; ++k)
-                    if (use[k]) {
-                        const double ek = observationError(s, obs, k);
-                        if (ek >= 0) {
-                            e.push_back(ek);
-                            ++perTrack[obs.track[k]];
-                        }
-                    }
-                const double sigma = residualNoiseSigma(e, perTrack);
-                if (sigma >= 0)
-                    thrPass = std::min(thrPass, std::max(3.0 * sigma, kMinFinalThresholdFraction * params.threshold));
-            }
-            triangulateAll(s, obs, trackObs, thrPass, minAngle, use);
-            pruneTracks();
+            triangulateTracks(run, passThreshold(run, factor));
             keepPointsInFront(s);
             const bool last = factor == 1.0;
-            out.iterations +=
-                solveRigPass(s, obs, use, params, last ? BA_LOSS_SQUARED : params.loss, last ? &unc : nullptr)
+            iterations +=
+                solveRigPass(s, run.obs, run.use, params, last ? BA_LOSS_SQUARED : params.loss, last ? &unc : nullptr)
                     .iterations;
         }
     }
+    return iterations;
+}
+
+/** The adjustment's result from the state at its solution: the cameras, the poses (start's frame roots), the
+uncertainties, every observation's error and whether it is within thr. */
+RigAdjustment resultOf(const RigState& s, const RigObservations& obs, const RigPoses& start, const RigUncertainty& unc,
+                       double thr)
+{
+    const int C = static_cast<int>(s.base.size()), F = static_cast<int>(start.R_rw.size());
+    const int K = static_cast<int>(obs.camera.size());
+    RigAdjustment out;
     for (int c = 0; c < C; ++c) {
         out.cameras.push_back(cameraOf(s, c));
         out.cameras.back().validate();
@@ -532,6 +619,32 @@ RigAdjustment adjustRig(const RigObservations& obs, const std::vector<OmniCamera
         out.errors[k] = observationError(s, obs, k);
         out.inliers[k] = out.errors[k] >= 0 && out.errors[k] <= thr;
     }
+    return out;
+}
+
+} // namespace
+
+RigAdjustment adjustRig(const RigObservations& obs, const std::vector<OmniCamera>& cameras, const RigPoses& start,
+                        const std::vector<double>& fovPriors, const BundleAdjustmentParams& params, bool shared)
+{
+    const int K = static_cast<int>(obs.camera.size());
+    RigState s = startState(cameras, start, fovPriors, shared, obs.numTracks);
+    RigRun run{s, obs, params, std::vector<std::vector<int>>(obs.numTracks), std::vector<uchar>(K, 0),
+               params.minTriangulationAngle * CV_PI / 180.0};
+    for (int k = 0; k < K; ++k)
+        run.trackObs[obs.track[k]].push_back(k);
+
+    const double thr = params.threshold > 0 ? params.threshold : DBL_MAX;
+    const double thrFirst = params.threshold > 0 ? 8.0 * params.threshold : DBL_MAX;
+    triangulateTracks(run, thrFirst);
+    if (std::find(run.use.begin(), run.use.end(), 1) == run.use.end())
+        CV_Error(Error::StsError, format("rig bundle adjustment: no track has %d or more observations that triangulate "
+                                         "within %g px with enough parallax (%d observations of %d tracks)",
+                                         params.minTrackLength, thrFirst, K, obs.numTracks));
+    RigUncertainty unc;
+    const int iterations = adjustInPasses(run, unc);
+    RigAdjustment out = resultOf(s, obs, start, unc, thr);
+    out.iterations = iterations;
     return out;
 }
 
