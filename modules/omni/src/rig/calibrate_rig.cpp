@@ -157,28 +157,36 @@ double truncatedCost(const detail::RigAdjustment& a, double threshold)
     return cost;
 }
 
-/** The calibration of the linked cameras (linked) as one rig: out's cameras, frames, errors and inliers. */
-void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, const std::vector<uchar>& linked,
-                     const RigCalibrationParams& params, RigCalibration& out)
+/** The linked cameras' rig on its way through the calibration: the initial lenses and poses, the observations of
+the tracks over their views. */
+struct LinkedRig {
+    const RigInput& in;
+    const std::vector<uchar>& linked;
+    const RigCalibrationParams& params;
+    std::vector<OmniCamera> lenses;
+    detail::RigPoses poses;
+    detail::RigObservations obs;
+};
+
+/** Tracks over the views of the linked cameras at posed frames, from the pairs' loose matches (looseMatches). */
+detail::RigObservations rigObservations(const LinkedRig& rig, const std::vector<RigPairEstimate>& est)
 {
-    const int C = static_cast<int>(in.cameras.size()), F = in.numFrames;
-    const std::vector<OmniCamera> lenses = detail::initialLenses(in, est, params.sharedLens);
-    detail::reestimateMotions(in, lenses, est, params.robust);
-    const detail::RigPoses poses = detail::initialRigPoses(in, est, linked, params.baseline);
-    // Tracks over the views of the linked cameras.
+    const RigInput& in = rig.in;
+    const int F = in.numFrames;
     std::vector<Mat> P1, P2, masks;
     Mat pairViews(0, 2, CV_32S);
     for (size_t k = 0; k < in.pairs.size(); ++k) {
         const RigPair& p = in.pairs[k];
-        if (!linked[p.camera1] || !linked[p.camera2] || poses.frameRoot[p.frame1] < 0 || poses.frameRoot[p.frame2] < 0)
+        if (!rig.linked[p.camera1] || !rig.linked[p.camera2] || rig.poses.frameRoot[p.frame1] < 0 ||
+            rig.poses.frameRoot[p.frame2] < 0)
             continue;
         P1.push_back(p.points1);
         P2.push_back(p.points2);
-        masks.push_back(looseMatches(in, static_cast<int>(k), est[k], lenses, params.adjustment.threshold));
+        masks.push_back(looseMatches(in, static_cast<int>(k), est[k], rig.lenses, rig.params.adjustment.threshold));
         pairViews.push_back(Mat(Matx<int, 1, 2>(in.view(p.camera1, p.frame1), in.view(p.camera2, p.frame2))));
     }
     Mat vid, tid, pix;
-    const int numTracks = buildTracks(P1, P2, pairViews, masks, vid, tid, pix, params.adjustment.trackTolerance);
+    const int numTracks = buildTracks(P1, P2, pairViews, masks, vid, tid, pix, rig.params.adjustment.trackTolerance);
     detail::RigObservations obs;
     obs.numTracks = numTracks;
     for (int k = 0; k < vid.rows; ++k) {
@@ -189,11 +197,27 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
     }
     if (numTracks == 0)
         CV_Error(Error::StsError, "calibrateRig: the matches of the linked cameras form no track");
+    return obs;
+}
 
+/** Whether a linked camera has a pair of its own frames with translation: the rig moves. */
+bool rigMoves(const LinkedRig& rig, const std::vector<RigPairEstimate>& est)
+{
+    const RigInput& in = rig.in;
     bool motion = false;
     for (size_t k = 0; k < in.pairs.size(); ++k)
         motion = motion || (est[k].valid && est[k].translation && in.pairs[k].camera1 == in.pairs[k].camera2 &&
-                            linked[in.pairs[k].camera1]);
+                            rig.linked[in.pairs[k].camera1]);
+    return motion;
+}
+
+/** The adjustments of the rig from its initial lenses and poses: in the division lens, then in each camera's model
+(ds through eucm); adds their iterations to out. */
+detail::RigAdjustment adjustLinked(const LinkedRig& rig, bool motion, RigCalibration& out)
+{
+    const RigInput& in = rig.in;
+    const RigCalibrationParams& params = rig.params;
+    const int C = static_cast<int>(in.cameras.size());
     // Instants only: over the short baselines between the cameras the lens's scale of theta trades against the
     // parallax, and without the motion of the rig the adjustment can settle in a valley where the cameras' offsets are
     // mirrored and many observations no longer fit (measured on ring4, one frame, 0.1 px: 2565 inliers and the lenses
@@ -210,7 +234,7 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
     const bool continuation = !motion && first.fovPriorSigma == 0 && first.refineLens;
     if (continuation)
         first.fovPriorSigma = kStartFovSigma;
-    detail::RigAdjustment adj = detail::adjustRig(obs, lenses, poses, priors, first, params.sharedLens);
+    detail::RigAdjustment adj = detail::adjustRig(rig.obs, rig.lenses, rig.poses, priors, first, params.sharedLens);
     out.iterations += adj.iterations;
     // The other lens models, from the adjusted division lenses (ds through eucm).
     std::vector<std::string> target(C), stage(C);
@@ -218,16 +242,16 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
     for (int c = 0; c < C; ++c) {
         target[c] = targetModel(params, c);
         stage[c] = target[c] == "ds" ? "eucm" : target[c];
-        other = other || (linked[c] && target[c] != "division");
-        ds = ds || (linked[c] && target[c] == "ds");
+        other = other || (rig.linked[c] && target[c] != "division");
+        ds = ds || (rig.linked[c] && target[c] == "ds");
     }
     if (other) {
-        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, stage, in.names, params.sharedLens), adj.poses,
+        adj = detail::adjustRig(rig.obs, convertedLenses(adj.cameras, stage, in.names, params.sharedLens), adj.poses,
                                 priors, first, params.sharedLens);
         out.iterations += adj.iterations;
     }
     if (ds) {
-        adj = detail::adjustRig(obs, convertedLenses(adj.cameras, target, in.names, params.sharedLens), adj.poses,
+        adj = detail::adjustRig(rig.obs, convertedLenses(adj.cameras, target, in.names, params.sharedLens), adj.poses,
                                 priors, first, params.sharedLens);
         out.iterations += adj.iterations;
     }
@@ -235,16 +259,24 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
         // Without the start's prior, kept where it explains the observations better (the squared errors truncated at
         // the threshold, those not reconstructed counted at it): from there too the adjustment can walk into the
         // valley.
-        const detail::RigAdjustment free = detail::adjustRig(obs, adj.cameras, adj.poses, priors, rigAdjustment,
+        const detail::RigAdjustment free = detail::adjustRig(rig.obs, adj.cameras, adj.poses, priors, rigAdjustment,
                                                              params.sharedLens);
         out.iterations += free.iterations;
         if (truncatedCost(free, params.adjustment.threshold) <= truncatedCost(adj, params.adjustment.threshold))
             adj = free;
     }
+    return adj;
+}
 
+/** The linked cameras of out from the adjustment: lens, pose in the rig, uncertainties, inliers and RMS (each
+camera's and the rig's). */
+void storeCameras(const LinkedRig& rig, const detail::RigAdjustment& adj, RigCalibration& out)
+{
+    const int C = static_cast<int>(rig.in.cameras.size());
+    const detail::RigObservations& obs = rig.obs;
     double sum = 0;
     for (int c = 0; c < C; ++c) {
-        if (!linked[c])
+        if (!rig.linked[c])
             continue;
         RigCameraCalibration& rc = out.cameras[c];
         rc.camera = adj.cameras[c];
@@ -267,19 +299,33 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
         rc.finalRms = rc.numInliers ? std::sqrt(sc / rc.numInliers) : 0;
     }
     out.finalRms = out.numInliers ? std::sqrt(sum / out.numInliers) : 0;
+}
+
+/** The frames of out from the adjustment; posed: those of the first frame's component (its root is the world). */
+void storeFrames(const LinkedRig& rig, const detail::RigAdjustment& adj, RigCalibration& out)
+{
+    const int F = rig.in.numFrames;
     int world = -1; // the root of the first frame's component: the world
     for (int f = 0; f < F && world < 0; ++f)
-        world = poses.frameRoot[f];
+        world = rig.poses.frameRoot[f];
     for (int f = 0; f < F; ++f) {
         out.R_rw[f] = adj.poses.R_rw[f];
         out.t_rw[f] = adj.poses.t_rw[f];
-        out.framePosed[f] = poses.frameRoot[f] >= 0 && poses.frameRoot[f] == world;
+        out.framePosed[f] = rig.poses.frameRoot[f] >= 0 && rig.poses.frameRoot[f] == world;
     }
+}
+
+/** Every match of a linked pair whose two observations are of one reconstructed track: its error (the larger of the
+two) and whether both are inliers. */
+void storeMatchErrors(const LinkedRig& rig, const detail::RigAdjustment& adj, RigCalibration& out)
+{
+    const RigInput& in = rig.in;
+    const detail::RigObservations& obs = rig.obs;
     std::vector<std::vector<Vec2i>> at;
-    matchObservations(in, obs, params.adjustment.trackTolerance, at);
+    matchObservations(in, obs, rig.params.adjustment.trackTolerance, at);
     for (size_t k = 0; k < in.pairs.size(); ++k) {
         const RigPair& p = in.pairs[k];
-        if (!linked[p.camera1] || !linked[p.camera2])
+        if (!rig.linked[p.camera1] || !rig.linked[p.camera2])
             continue;
         for (int n = 0; n < p.points1.rows; ++n) {
             const int o1 = at[k][n][0], o2 = at[k][n][1];
@@ -289,6 +335,20 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
             out.inliers[k].at<uchar>(n) = adj.inliers[o1] && adj.inliers[o2];
         }
     }
+}
+
+/** The calibration of the linked cameras (linked) as one rig: out's cameras, frames, errors and inliers. */
+void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, const std::vector<uchar>& linked,
+                     const RigCalibrationParams& params, RigCalibration& out)
+{
+    LinkedRig rig{in, linked, params, detail::initialLenses(in, est, params.sharedLens), {}, {}};
+    detail::reestimateMotions(in, rig.lenses, est, params.robust);
+    rig.poses = detail::initialRigPoses(in, est, linked, params.baseline);
+    rig.obs = rigObservations(rig, est);
+    const detail::RigAdjustment adj = adjustLinked(rig, rigMoves(rig, est), out);
+    storeCameras(rig, adj, out);
+    storeFrames(rig, adj, out);
+    storeMatchErrors(rig, adj, out);
 }
 
 /** Camera c calibrated from its own frames alone (calibrateSequence, bundleAdjustSequence); with rigFrame, it is the
