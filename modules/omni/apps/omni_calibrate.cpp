@@ -794,35 +794,21 @@ int run(const Options& opt)
     return 0;
 }
 
-} // namespace
+/** The program's description, the head of --help. */
+const char* const kDescription =
+    "omni_calibrate: self-calibration of an omnidirectional (fisheye, possibly > 180 degree) camera from a folder "
+    "of images (--images) or a video (--video) of a rigid scene, after Micusik and Pajdla, CVPR 2003. No "
+    "calibration target: the lens model theta = a r / (1 + b r^2) and the camera motion come from feature matches "
+    "between consecutive images (sorted by file name), or between keyframes of the video. Writes calib.json: {\"camera\": {a, b, scale, center, radius, fov_deg}, \"pairs\": "
+    "[{i, j, R, t, inliers}] (X_j = R X_i + t, |t| = 1), \"poses\": [{index, image, R_cw, t_cw}] (X_cam = R_cw "
+    "X_world + t_cw, frame 0 is the world), \"lens_std\": {fov_deg, ray_angle_deg} (after a bundle adjustment, or "
+    "of the one pair of two images: the standard deviations of the view angle and of theta over the view field in "
+    "degrees, null when the images leave the lens undetermined)}. Nothing is written unless the calibration succeeds. Exit code 0 on "
+    "success, 1 on bad input or a failed calibration, > 1 on a bad command line.";
 
-int main(int argc, char** argv)
+/** The frames: --images, --video or --rig (and the rig's own options), and the keyframes. */
+void addFrameOptions(CLI::App& app, Options& opt)
 {
-    // OpenCV reads EXR only when asked to (CVE-driven default); the renderer writes EXR, so ask unless the user said
-    // otherwise.
-    setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);
-#ifdef __GLIBC__
-    // Flat memory on long sequences: glibc raises its mmap threshold to the largest block freed so far (an image or
-    // a SIFT pyramid level, megabytes), after which such buffers come from the heap, where the small features kept
-    // per frame pin the freed space: the peak then grew by about 1 MB per frame more than the features (measured on
-    // 1024 px images). A fixed threshold keeps every large buffer in a mapping of its own, returned when freed.
-    mallopt(M_MMAP_THRESHOLD, 1 << 20);
-#endif
-    // SIGINT/SIGTERM/SIGHUP while the outputs are written: their temporaries are removed and nothing is left
-    // behind (calib.json is renamed last, so it exists only when everything else is complete).
-    cvomni::interrupt::installHandlers();
-
-    Options opt;
-    CLI::App app{
-        "omni_calibrate: self-calibration of an omnidirectional (fisheye, possibly > 180 degree) camera from a folder "
-        "of images (--images) or a video (--video) of a rigid scene, after Micusik and Pajdla, CVPR 2003. No "
-        "calibration target: the lens model theta = a r / (1 + b r^2) and the camera motion come from feature matches "
-        "between consecutive images (sorted by file name), or between keyframes of the video. Writes calib.json: {\"camera\": {a, b, scale, center, radius, fov_deg}, \"pairs\": "
-        "[{i, j, R, t, inliers}] (X_j = R X_i + t, |t| = 1), \"poses\": [{index, image, R_cw, t_cw}] (X_cam = R_cw "
-        "X_world + t_cw, frame 0 is the world), \"lens_std\": {fov_deg, ray_angle_deg} (after a bundle adjustment, or "
-        "of the one pair of two images: the standard deviations of the view angle and of theta over the view field in "
-        "degrees, null when the images leave the lens undetermined)}. Nothing is written unless the calibration succeeds. Exit code 0 on "
-        "success, 1 on bad input or a failed calibration, > 1 on a bad command line."};
     app.add_option("--images", opt.images,
                    "Folder of the images (png, jpg, tif, exr, ...; all of one size, from one lens). They are taken in "
                    "the order of their file names and consecutive images are matched. Files without an image "
@@ -876,6 +862,11 @@ int main(int argc, char** argv)
                    "docs/benchmarks.md)")
         ->check(cvomni::tools::integerIn(0, 1000))
         ->capture_default_str();
+}
+
+/** The lens: the view angle's prior and the model of the bundle adjustment. */
+void addLensOptions(CLI::App& app, Options& opt)
+{
     app.add_option("--fov", opt.fov,
                    "Full view angle of the lens in degrees at the edge of its view field (e.g. 183 for a Nikon "
                    "FC-E8): the paper's prior theta_m = fov / 2")
@@ -900,6 +891,11 @@ int main(int argc, char** argv)
                    "the division model (the QEP)")
         ->check(CLI::IsMember({"division", "kb", "ds", "eucm", "mei", "radial_poly", "ocam", "auto"}))
         ->capture_default_str();
+}
+
+/** The outputs: calib.json and the undistorted views. */
+void addOutputOptions(CLI::App& app, Options& opt)
+{
     app.add_option("--out", opt.out, "Output calib.json (written atomically: a temporary file, then renamed)")
         ->required();
     app.add_option("--undistort", opt.undistort,
@@ -907,6 +903,12 @@ int main(int argc, char** argv)
                    "<name>_perspective.png (a pinhole of 100 degrees along the optical axis, the short side of the "
                    "input square) and <name>_equirect.png (the whole sphere, 2:1, optical axis at the centre); EXR "
                    "for float input");
+}
+
+/** The estimation: the sequence approach, the bundle adjustment, the robust estimation (thresholdArg: --threshold's
+text, parsed by thresholdOf) and the features and their matching. */
+void addEstimationOptions(CLI::App& app, Options& opt, std::string& thresholdArg)
+{
     app.add_option("--approach", opt.approach,
                    "The paper's sequence approach (section 5): 1 = a, b and E per pair; 2 = median a, b, then E per "
                    "pair; 3 = 9-then-15-point RANSAC per pair, median a, b, then E per pair with RANSAC (the best)")
@@ -918,7 +920,6 @@ int main(int argc, char** argv)
     app.add_option("--seed", opt.seed, "Seed of the random samplers: the same seed gives the same result")
         ->check(cvomni::tools::integerIn(0, 9223372036854775807LL))
         ->capture_default_str();
-    std::string thresholdArg = "auto";
     app.add_option("--threshold", thresholdArg,
                    "Inlier threshold in pixels (the Oliensis epipolar error converted to pixels), or auto: 3 times the "
                    "noise scale estimated from the matches of every pair (printed)")
@@ -941,6 +942,11 @@ int main(int argc, char** argv)
                    "time (N - 1 more pairs per frame). 1: consecutive images only. With keyframes the default is 3")
         ->check(cvomni::tools::integerIn(1, 1000000))
         ->capture_default_str();
+}
+
+/** The view field given instead of detected, and the mask of the usable pixels. */
+void addViewFieldOptions(CLI::App& app, Options& opt)
+{
     app.add_option("--center", opt.center,
                    "View-field centre X Y in pixels ((u, v) = (column, row), origin at the top-left corner of the "
                    "top-left pixel); with --radius it replaces the detection of the view field")
@@ -950,6 +956,11 @@ int main(int argc, char** argv)
                    "Image of the usable pixels (non-zero = usable), the size of the images: masked-out pixels (the "
                    "camera body, a tripod, a date stamp) are used neither for the view field nor for features. "
                    "Default: mask.png in the --images folder, if there is one");
+}
+
+/** The other tools' files, the progress, and the largest image read. */
+void addExportOptions(CLI::App& app, Options& opt)
+{
     app.add_option("--export", opt.exports,
                    "Also write the camera as FORMAT's file at PATH, after calib.json (repeatable): FORMAT one of "
                    "cvomni, basalt, kalibr, ocamcalib, opencv-omnidir, opencv-fisheye, colmap, woodscape; the lens is "
@@ -963,29 +974,62 @@ int main(int argc, char** argv)
                    "An image whose header claims more pixels is refused before it is decoded")
         ->check(cvomni::tools::integerIn(1, 1LL << 40))
         ->capture_default_str();
-    // NaN and inf are refused for every floating-point flag (each message names its flag).
-    cvomni::tools::requireFiniteFloats(app);
+}
 
+/** Every option of the command line, in the order of --help; NaN and inf are refused for every floating-point flag
+(each message names its flag). */
+void addOptions(CLI::App& app, Options& opt, std::string& thresholdArg)
+{
+    addFrameOptions(app, opt);
+    addLensOptions(app, opt);
+    addOutputOptions(app, opt);
+    addEstimationOptions(app, opt, thresholdArg);
+    addViewFieldOptions(app, opt);
+    addExportOptions(app, opt);
+    cvomni::tools::requireFiniteFloats(app);
+}
+
+/** --threshold's value: THRESHOLD_AUTO for auto, otherwise a positive finite number of pixels. */
+double thresholdOf(const std::string& thresholdArg)
+{
+    if (thresholdArg == "auto")
+        return cv::omni::THRESHOLD_AUTO;
+    double threshold = cv::omni::THRESHOLD_AUTO;
+    size_t used = 0;
     try {
-        app.parse(argc, argv);
-    } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        threshold = std::stod(thresholdArg, &used);
+    } catch (const std::exception&) {
+        used = 0;
     }
-    opt.maxGapGiven = app.count("--max-gap") > 0;
+    if (used != thresholdArg.size() || !(threshold > 0) || !std::isfinite(threshold))
+        throw Failure("--threshold must be a positive number of pixels, or auto to estimate it from the "
+                      "matches (got '" + thresholdArg + "')");
+    return threshold;
+}
+
+/** The process's settings before any work: OpenEXR, glibc's large buffers, the interruption handlers. */
+void prepareProcess()
+{
+    // OpenCV reads EXR only when asked to (CVE-driven default); the renderer writes EXR, so ask unless the user said
+    // otherwise.
+    setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);
+#ifdef __GLIBC__
+    // Flat memory on long sequences: glibc raises its mmap threshold to the largest block freed so far (an image or
+    // a SIFT pyramid level, megabytes), after which such buffers come from the heap, where the small features kept
+    // per frame pin the freed space: the peak then grew by about 1 MB per frame more than the features (measured on
+    // 1024 px images). A fixed threshold keeps every large buffer in a mapping of its own, returned when freed.
+    mallopt(M_MMAP_THRESHOLD, 1 << 20);
+#endif
+    // SIGINT/SIGTERM/SIGHUP while the outputs are written: their temporaries are removed and nothing is left
+    // behind (calib.json is renamed last, so it exists only when everything else is complete).
+    cvomni::interrupt::installHandlers();
+}
+
+/** The run of the parsed command line; a failure printed as "omni_calibrate: error: <message>", exit code 1. */
+int runReportingFailures(Options& opt, const std::string& thresholdArg)
+{
     try {
-        if (thresholdArg == "auto") {
-            opt.threshold = cv::omni::THRESHOLD_AUTO;
-        } else {
-            size_t used = 0;
-            try {
-                opt.threshold = std::stod(thresholdArg, &used);
-            } catch (const std::exception&) {
-                used = 0;
-            }
-            if (used != thresholdArg.size() || !(opt.threshold > 0) || !std::isfinite(opt.threshold))
-                throw Failure("--threshold must be a positive number of pixels, or auto to estimate it from the "
-                              "matches (got '" + thresholdArg + "')");
-        }
+        opt.threshold = thresholdOf(thresholdArg);
         return run(opt);
     } catch (const Failure& e) {
         std::cerr << "omni_calibrate: error: " << e.what() << std::endl;
@@ -995,4 +1039,22 @@ int main(int argc, char** argv)
         std::cerr << "omni_calibrate: error: " << e.what() << std::endl;
     }
     return 1;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    prepareProcess();
+    Options opt;
+    CLI::App app{kDescription};
+    std::string thresholdArg = "auto";
+    addOptions(app, opt, thresholdArg);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    }
+    opt.maxGapGiven = app.count("--max-gap") > 0;
+    return runReportingFailures(opt, thresholdArg);
 }
