@@ -126,19 +126,16 @@ struct Best {
     float d1 = std::numeric_limits<float>::infinity(), d2 = std::numeric_limits<float>::infinity();
 };
 
-} // namespace
-
-int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& features2, const OmniCamera& camera,
-                        InputArray E, double noiseSigma, OutputArray points1, OutputArray points2, OutputArray scores,
-                        const GuidedMatchParams& params)
+/** The descriptors of both images, checked to be matchable with each other, and noiseSigma checked. */
+void checkedDescriptors(const ImageFeatures& features1, const ImageFeatures& features2, double noiseSigma, Mat& d1,
+                        Mat& d2)
 {
-    checkParams(params);
     if (features1.points.empty())
         CV_Error(Error::StsBadArg, format("%s: features1 is empty (no keypoints)", kFn));
     if (features2.points.empty())
         CV_Error(Error::StsBadArg, format("%s: features2 is empty (no keypoints)", kFn));
-    const Mat d1 = detail::matchableDescriptors(features1, kFn, "features1");
-    const Mat d2 = detail::matchableDescriptors(features2, kFn, "features2");
+    d1 = detail::matchableDescriptors(features1, kFn, "features1");
+    d2 = detail::matchableDescriptors(features2, kFn, "features2");
     if (d1.cols != d2.cols || features1.rootSift != features2.rootSift)
         CV_Error(Error::StsBadArg, format("%s: features1 and features2 must have descriptors of one type and length "
                                           "(got %s of length %d and %s of length %d: SIFT and RootSIFT mixed?)", kFn,
@@ -146,11 +143,39 @@ int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& fea
                                           features2.rootSift ? "RootSIFT" : "SIFT", d2.cols));
     if (!(noiseSigma >= 0 && std::isfinite(noiseSigma)))
         CV_Error(Error::StsOutOfRange, format("%s: noiseSigma must be >= 0 and finite (got %g)", kFn, noiseSigma));
-    const Matx33d Em = essentialFrom(E);
-    camera.validate();
+}
 
-    const RaysWithDerivative r1 = raysOf(features1.points, camera), r2 = raysOf(features2.points, camera);
-    const int n1 = static_cast<int>(features1.points.size()), n2 = static_cast<int>(features2.points.size());
+/** A keypoint of image 2 near the epipolar curve of one of image 1, with their descriptor distance. */
+struct Candidate {
+    int j;
+    float distance;
+    bool inBound; // within the bound (a match); otherwise a rival only (within rivalFactor times it)
+};
+
+/** A match kept by the ratio test: keypoints i, j and the ratio of their distance to the best rival's. */
+struct Match {
+    double ratio;
+    int i, j;
+};
+
+/** The two images' keypoints and descriptors, and the parameters of the matching. */
+struct GuidedInput {
+    const ImageFeatures& features1;
+    const ImageFeatures& features2;
+    const Mat& d1;
+    const Mat& d2;
+    const GuidedMatchParams& params;
+};
+
+/** The candidates of each keypoint of image 1 with their descriptor distances (rows in parallel): the keypoints of
+image 2 within rivalFactor times the bound of its epipolar curve, the algebraic error over its first-order gradient
+(the Sampson distance on the rays), the bound max(sigmas * noiseSigma, minThreshold) pixels. */
+std::vector<std::vector<Candidate>> epipolarCandidates(const GuidedInput& g, const OmniCamera& camera,
+                                                       const Matx33d& Em, double noiseSigma)
+{
+    const GuidedMatchParams& params = g.params;
+    const RaysWithDerivative r1 = raysOf(g.features1.points, camera), r2 = raysOf(g.features2.points, camera);
+    const int n1 = static_cast<int>(g.features1.points.size()), n2 = static_cast<int>(g.features2.points.size());
     const double bound = std::max(params.sigmas * noiseSigma, params.minThreshold);
     const double bound2 = bound * bound;
     std::vector<Vec3d> a(n1), b(n2); // a = E x, b = E' y
@@ -159,14 +184,10 @@ int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& fea
     for (int j = 0; j < n2; ++j)
         b[j] = Em.t() * r2.ray[j];
 
-    // The candidates of each keypoint of image 1 with their descriptor distances (rows in parallel).
-    struct Candidate {
-        int j;
-        float distance;
-        bool inBound; // within the bound (a match); otherwise a rival only (within rivalFactor times it)
-    };
     std::vector<std::vector<Candidate>> cand(n1);
     const double rival2 = bound2 * params.rivalFactor * params.rivalFactor;
+    const Mat& d1 = g.d1;
+    const Mat& d2 = g.d2;
     const int len = d1.cols;
     parallel_for_(Range(0, n1), [&](const Range& range) {
         for (int i = range.start; i < range.end; ++i) {
@@ -191,10 +212,17 @@ int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& fea
             }
         }
     });
+    return cand;
+}
 
-    // The best candidate within the bound of each keypoint, both ways; for image 1's keypoints also the best rival at
-    // another location (SIFT repeats a keypoint for each dominant orientation; its twin is not a rival).
-    std::vector<Best> forward(n1), backward(n2);
+/** The best candidate within the bound of each keypoint, both ways; for image 1's keypoints also the best rival at
+another location (SIFT repeats a keypoint for each dominant orientation; its twin is not a rival). */
+void bestCandidates(const GuidedInput& g, const std::vector<std::vector<Candidate>>& cand, std::vector<Best>& forward,
+                    std::vector<Best>& backward)
+{
+    const int n1 = static_cast<int>(g.features1.points.size()), n2 = static_cast<int>(g.features2.points.size());
+    forward.assign(n1, Best());
+    backward.assign(n2, Best());
     for (int i = 0; i < n1; ++i)
         for (const Candidate& c : cand[i])
             if (c.inBound) {
@@ -212,14 +240,18 @@ int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& fea
         if (f.index < 0)
             continue;
         for (const Candidate& c : cand[i])
-            if (c.j != f.index && c.distance < f.d2 && norm(features2.points[c.j] - features2.points[f.index]) > 1e-3)
+            if (c.j != f.index && c.distance < f.d2 &&
+                norm(g.features2.points[c.j] - g.features2.points[f.index]) > 1e-3)
                 f.d2 = c.distance;
     }
+}
 
-    struct Match {
-        double ratio;
-        int i, j;
-    };
+/** The ratio test (a best candidate without a rival passes at the ratio itself) and, with crossCheck, the mutual
+check; the matches in increasing ratio. */
+std::vector<Match> ratioTest(const GuidedInput& g, const std::vector<Best>& forward, const std::vector<Best>& backward)
+{
+    const GuidedMatchParams& params = g.params;
+    const int n1 = static_cast<int>(forward.size());
     std::vector<Match> kept;
     const double ratio2 = params.ratio * params.ratio;
     for (int i = 0; i < n1; ++i) {
@@ -230,26 +262,38 @@ int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& fea
         if (!single && !(f.d1 < ratio2 * f.d2))
             continue;
         // The mutual check by location, so that SIFT's twin keypoints of one location do not fail it.
-        if (params.crossCheck && norm(features1.points[backward[f.index].index] - features1.points[i]) > 1e-3)
+        if (params.crossCheck && norm(g.features1.points[backward[f.index].index] - g.features1.points[i]) > 1e-3)
             continue;
         kept.push_back({single ? params.ratio : std::sqrt(f.d1 / f.d2), i, f.index});
     }
     std::stable_sort(kept.begin(), kept.end(), [](const Match& x, const Match& y) { return x.ratio < y.ratio; });
+    return kept;
+}
 
-    std::set<std::pair<std::pair<double, double>, std::pair<double, double>>> seen; // one match per pair of locations
+/** One match per pair of locations (to a hundredth of a pixel), the first (the lowest ratio) kept. */
+std::vector<Match> uniqueLocations(const GuidedInput& g, const std::vector<Match>& kept)
+{
+    std::set<std::pair<std::pair<double, double>, std::pair<double, double>>> seen;
     std::vector<Match> unique;
     for (const Match& m : kept) {
-        const Point2d& p = features1.points[m.i];
-        const Point2d& q = features2.points[m.j];
+        const Point2d& p = g.features1.points[m.i];
+        const Point2d& q = g.features2.points[m.j];
         if (seen.insert({{std::round(p.x * 100), std::round(p.y * 100)}, {std::round(q.x * 100), std::round(q.y * 100)}})
                 .second)
             unique.push_back(m);
     }
+    return unique;
+}
+
+/** The matches' points and scores (1 - ratio) written out; returns their number. */
+int writeMatches(const GuidedInput& g, const std::vector<Match>& unique, OutputArray points1, OutputArray points2,
+                 OutputArray scores)
+{
     const int n = static_cast<int>(unique.size());
     Mat p1(n, 2, CV_64F), p2(n, 2, CV_64F), s(n, 1, CV_64F);
     for (int r = 0; r < n; ++r) {
-        const Point2d& p = features1.points[unique[r].i];
-        const Point2d& q = features2.points[unique[r].j];
+        const Point2d& p = g.features1.points[unique[r].i];
+        const Point2d& q = g.features2.points[unique[r].j];
         p1.at<double>(r, 0) = p.x;
         p1.at<double>(r, 1) = p.y;
         p2.at<double>(r, 0) = q.x;
@@ -260,6 +304,26 @@ int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& fea
     detail::writePointsOut(p2, points2);
     detail::writePointsOut(s, scores);
     return n;
+}
+
+} // namespace
+
+int guidedMatchFeatures(const ImageFeatures& features1, const ImageFeatures& features2, const OmniCamera& camera,
+                        InputArray E, double noiseSigma, OutputArray points1, OutputArray points2, OutputArray scores,
+                        const GuidedMatchParams& params)
+{
+    checkParams(params);
+    Mat d1, d2;
+    checkedDescriptors(features1, features2, noiseSigma, d1, d2);
+    const Matx33d Em = essentialFrom(E);
+    camera.validate();
+
+    const GuidedInput g{features1, features2, d1, d2, params};
+    const std::vector<std::vector<Candidate>> cand = epipolarCandidates(g, camera, Em, noiseSigma);
+    std::vector<Best> forward, backward;
+    bestCandidates(g, cand, forward, backward);
+    const std::vector<Match> kept = ratioTest(g, forward, backward);
+    return writeMatches(g, uniqueLocations(g, kept), points1, points2, scores);
 }
 
 int guidedMatchFeatures(InputArray image1, InputArray image2, const OmniCamera& camera, InputArray E,
