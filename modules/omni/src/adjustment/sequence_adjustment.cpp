@@ -140,22 +140,15 @@ bool equidistantStart(const std::vector<Mat>& P1, const std::vector<Mat>& P2, co
     return valid > 0;
 }
 
-} // namespace
-
-BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
-                                            const SequenceCalibration& initial, InputArray pairFrames,
-                                            const BundleAdjustmentParams& params, OutputArray frameIdsOut,
-                                            OutputArray trackIdsOut, OutputArray pixelsOut)
+/** The pairs' frames (pairFrames), checked against the initial calibration's pairs and poses; F: its number of
+frames. */
+std::vector<Vec2i> checkedPairFrames(const SequenceCalibration& initial, InputArray pairFrames, int numPairs, int& F)
 {
-    detail::checkAdjustmentParams(params);
-    std::vector<Mat> P1, P2;
-    detail::toPointListPairs(points1, points2, P1, P2);
-    const int numPairs = static_cast<int>(P1.size());
     if (static_cast<int>(initial.pairs.size()) != numPairs)
         CV_Error(Error::StsUnmatchedSizes, format("initial has %d pairs but %d pairs of point arrays are given",
                                                   static_cast<int>(initial.pairs.size()), numPairs));
     const std::vector<Vec2i> frames = detail::pairFrameIndices(pairFrames, numPairs);
-    const int F = static_cast<int>(initial.R_cw.size());
+    F = static_cast<int>(initial.R_cw.size());
     if (static_cast<int>(initial.t_cw.size()) != F || static_cast<int>(initial.posed.size()) != F)
         CV_Error(Error::StsUnmatchedSizes, "initial.R_cw, initial.t_cw and initial.posed must have the same length");
     for (int k = 0; k < numPairs; ++k) {
@@ -167,66 +160,129 @@ BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArr
             CV_Error(Error::StsBadArg, format("pair %d refers to frame %d but initial has %d poses", k,
                                               std::max(p.i, p.j), F));
     }
+    return frames;
+}
 
-    // Two starts: the sequence's estimate, and the prior's equidistant lens with the motions re-estimated with it.
-    // Forward and U-shaped paths leave the pairwise lens unobservable (their epipolar lines are radial, and every
-    // radial model keeps them), so their median lens can be far off and its motions with it; the adjustment from
-    // there stays in a wrong valley (measured on a rendered U-shape: ray-angle max 5.8 deg, RMS 0.50 px, against
-    // 0.10 deg, RMS 0.20 px from the equidistant start). The start whose result explains the observations better
-    // (truncated squared error) wins. With the lens held (refineLens = false) only the first start is used.
+/** Two starts: the sequence's estimate, and the prior's equidistant lens with the motions re-estimated with it.
+Forward and U-shaped paths leave the pairwise lens unobservable (their epipolar lines are radial, and every radial
+model keeps them), so their median lens can be far off and its motions with it; the adjustment from there stays in a
+wrong valley (measured on a rendered U-shape: ray-angle max 5.8 deg, RMS 0.50 px, against 0.10 deg, RMS 0.20 px from
+the equidistant start). The start whose result explains the observations better (truncated squared error) wins. With
+the lens held (refineLens = false) only the first start is used. */
+std::vector<SequenceStart> adjustmentStarts(const std::vector<Mat>& P1, const std::vector<Mat>& P2,
+                                            const SequenceCalibration& initial, const BundleAdjustmentParams& params,
+                                            double thr)
+{
     std::vector<SequenceStart> starts(1);
     starts[0].camera = initial.camera;
     starts[0].pairs = initial.pairs;
-    const double thr = params.threshold > 0 ? params.threshold : 3.0;
     SequenceStart eq;
     if (params.refineLens && equidistantStart(P1, P2, initial, params.fovPriorSigma != 0 ? params.fovPrior : initial.camera.fov, thr, eq))
         starts.push_back(eq);
+    return starts;
+}
+
+/** The pairs' frames and the tracks of the sequence: the observations (frame, track, pixel) of its matches. */
+struct SequenceTracks {
+    std::vector<Vec2i> frames; // per pair
+    int F = 0;                 // frames
+    Mat fid, tid, pix;
+};
+
+/** The tracks of every pair's matches that some start keeps (addLooseMatches). */
+void buildSequenceTracks(const std::vector<Mat>& P1, const std::vector<Mat>& P2,
+                         const std::vector<SequenceStart>& starts, const BundleAdjustmentParams& params,
+                         SequenceTracks& tr)
+{
+    const int numPairs = static_cast<int>(P1.size());
     std::vector<Mat> masks(numPairs);
     for (int k = 0; k < numPairs; ++k) {
         masks[k] = Mat::zeros(P1[k].rows, 1, CV_8U);
         for (const SequenceStart& st : starts)
             addLooseMatches(P1[k], P2[k], st.pairs[k], st.camera, params.threshold, masks[k]);
     }
+    buildTracks(P1, P2, tr.frames, masks, tr.fid, tr.tid, tr.pix, params.trackTolerance);
+}
+
+/** The adjustment from one start: its poses, the observations of its posed frames, its result and cost. */
+struct StartAdjustment {
+    std::vector<Matx33d> R;
+    std::vector<Vec3d> t;
     Mat fid, tid, pix;
-    buildTracks(P1, P2, frames, masks, fid, tid, pix, params.trackTolerance);
+    BundleAdjustmentResult result;
+    double cost = 0;
+};
+
+/** The poses of start st (startPoses) and the observations of its posed frames: observations of frames without a
+pose cannot enter. */
+StartAdjustment posedObservations(const SequenceStart& st, const SequenceTracks& tr)
+{
+    StartAdjustment a;
+    const std::vector<uchar> posed = startPoses(st, tr.frames, tr.F, tr.fid, tr.tid, tr.pix, a.R, a.t);
+    std::vector<int> keep;
+    for (int k = 0; k < tr.fid.rows; ++k)
+        if (posed[tr.fid.at<int>(k)])
+            keep.push_back(k);
+    const int n = static_cast<int>(keep.size());
+    a.fid = Mat(n, 1, CV_32S);
+    a.tid = Mat(n, 1, CV_32S);
+    a.pix = Mat(n, 2, CV_64F);
+    for (int i = 0; i < n; ++i) {
+        a.fid.at<int>(i) = tr.fid.at<int>(keep[i]);
+        a.tid.at<int>(i) = tr.tid.at<int>(keep[i]);
+        a.pix.at<double>(i, 0) = tr.pix.at<double>(keep[i], 0);
+        a.pix.at<double>(i, 1) = tr.pix.at<double>(keep[i], 1);
+    }
+    return a;
+}
+
+/** bundleAdjustOmni from start st over a's observations, and its cost: the truncated squared error over all tracked
+observations (those left out count as outliers). Throws where it cannot adjust. */
+void adjustFromStart(const SequenceStart& st, const SequenceTracks& tr, const BundleAdjustmentParams& params,
+                     double thr, StartAdjustment& a)
+{
+    const int n = a.fid.rows;
+    if (n == 0)
+        CV_Error(Error::StsError, "no track of the sequence is seen in two posed frames");
+    a.result = bundleAdjustOmni(a.fid, a.tid, a.pix, st.camera, a.R, a.t, params);
+    double cost = thr * thr * (tr.fid.rows - n);
+    for (int i = 0; i < n; ++i) {
+        const double e = a.result.errors.at<double>(i);
+        cost += e >= 0 && e < thr ? e * e : thr * thr;
+    }
+    a.cost = cost;
+}
+
+} // namespace
+
+BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
+                                            const SequenceCalibration& initial, InputArray pairFrames,
+                                            const BundleAdjustmentParams& params, OutputArray frameIdsOut,
+                                            OutputArray trackIdsOut, OutputArray pixelsOut)
+{
+    detail::checkAdjustmentParams(params);
+    std::vector<Mat> P1, P2;
+    detail::toPointListPairs(points1, points2, P1, P2);
+    SequenceTracks tr;
+    tr.frames = checkedPairFrames(initial, pairFrames, static_cast<int>(P1.size()), tr.F);
+    const double thr = params.threshold > 0 ? params.threshold : 3.0;
+    const std::vector<SequenceStart> starts = adjustmentStarts(P1, P2, initial, params, thr);
+    buildSequenceTracks(P1, P2, starts, params, tr);
 
     BundleAdjustmentResult best;
     Mat bestF, bestT, bestP;
     double bestCost = DBL_MAX;
     std::string firstError;
     for (const SequenceStart& st : starts) {
-        std::vector<Matx33d> R;
-        std::vector<Vec3d> t;
-        const std::vector<uchar> posed = startPoses(st, frames, F, fid, tid, pix, R, t);
-        // Observations of frames without a pose cannot enter.
-        std::vector<int> keep;
-        for (int k = 0; k < fid.rows; ++k)
-            if (posed[fid.at<int>(k)])
-                keep.push_back(k);
-        const int n = static_cast<int>(keep.size());
-        Mat f2(n, 1, CV_32S), t2(n, 1, CV_32S), p2(n, 2, CV_64F);
-        for (int i = 0; i < n; ++i) {
-            f2.at<int>(i) = fid.at<int>(keep[i]);
-            t2.at<int>(i) = tid.at<int>(keep[i]);
-            p2.at<double>(i, 0) = pix.at<double>(keep[i], 0);
-            p2.at<double>(i, 1) = pix.at<double>(keep[i], 1);
-        }
+        StartAdjustment a = posedObservations(st, tr);
         try {
-            if (n == 0)
-                CV_Error(Error::StsError, "no track of the sequence is seen in two posed frames");
-            BundleAdjustmentResult r = bundleAdjustOmni(f2, t2, p2, st.camera, R, t, params);
-            // Truncated squared error over all tracked observations (those left out count as outliers).
-            double cost = thr * thr * (fid.rows - n);
-            for (int i = 0; i < n; ++i) {
-                const double e = r.errors.at<double>(i);
-                cost += e >= 0 && e < thr ? e * e : thr * thr;
-            }
-            if (cost < bestCost) {
-                bestCost = cost;
-                best = r;
-                bestF = f2;
-                bestT = t2;
-                bestP = p2;
+            adjustFromStart(st, tr, params, thr, a);
+            if (a.cost < bestCost) {
+                bestCost = a.cost;
+                best = a.result;
+                bestF = a.fid;
+                bestT = a.tid;
+                bestP = a.pix;
             }
         } catch (const cv::Exception& e) {
             if (firstError.empty())
