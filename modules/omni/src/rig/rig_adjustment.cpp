@@ -371,22 +371,13 @@ void rigUncertainty(ceres::Problem& problem, RigState& s, std::vector<LensBlock>
     extrinsicUncertainties(up, u);
 }
 
-/** One pass of Levenberg-Marquardt over the observations of use; with uncertainty, the uncertainties at its
-solution. */
-RigPass solveRigPass(RigState& s, const RigObservations& obs, const std::vector<uchar>& use,
-                     const BundleAdjustmentParams& params, int lossType, RigUncertainty* uncertainty = nullptr)
+/** The reprojection residuals of the observations of use whose points are reconstructed (the paper's lens or
+another model's per lens block), robust through loss; lensUsed: the lens blocks they reach. Returns their number. */
+int addReprojectionResiduals(ceres::Problem& problem, RigState& s, const RigObservations& obs,
+                             const std::vector<uchar>& use, ceres::LossFunction* loss, std::vector<uchar>& lensUsed)
 {
-    std::unique_ptr<ceres::LossFunction> loss(adjustmentLoss(lossType, params));
-    ceres::SphereManifold<3> sphere3;
-    ceres::SphereManifold<4> sphere4;
-    ceres::Problem::Options po;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(po);
-    const int K = static_cast<int>(obs.camera.size()), C = static_cast<int>(s.base.size());
-    const int L = static_cast<int>(s.paper.size());
+    const int K = static_cast<int>(obs.camera.size());
     int added = 0;
-    std::vector<uchar> lensUsed(L, 0);
     for (int k = 0; k < K; ++k) {
         if (!use[k] || !s.hasX[obs.track[k]])
             continue;
@@ -396,28 +387,32 @@ RigPass solveRigPass(RigState& s, const RigObservations& obs, const std::vector<
         if (s.paper[l]) {
             auto* cost = new ceres::AutoDiffCostFunction<RigReprojectionError, 2, 3, 3, 3, 3, 4, 2, 2>(
                 new RigReprojectionError(obs.pix[k], s.base[c].affine.inv(), s.base[c].scale));
-            problem.AddResidualBlock(cost, loss.get(), std::vector<double*>{s.rotF[f].val, s.CF[f].val, s.rotC[c].val,
-                                                                            s.CC[c].val, X, s.ab[l].data(),
-                                                                            s.centre[c].data()});
+            problem.AddResidualBlock(cost, loss, std::vector<double*>{s.rotF[f].val, s.CF[f].val, s.rotC[c].val,
+                                                                      s.CC[c].val, X, s.ab[l].data(),
+                                                                      s.centre[c].data()});
         } else {
             lens::LensFrame<double> fr;
             fr.width = s.base[c].width;
             fr.height = s.base[c].height;
             problem.AddResidualBlock(
-                rigModelReprojectionCost(s.model[l], static_cast<int>(s.params[l].size()), obs.pix[k], fr), loss.get(),
+                rigModelReprojectionCost(s.model[l], static_cast<int>(s.params[l].size()), obs.pix[k], fr), loss,
                 std::vector<double*>{s.rotF[f].val, s.CF[f].val, s.rotC[c].val, s.CC[c].val, X, s.params[l].data()});
         }
         ++added;
     }
-    RigPass out;
-    if (added == 0)
-        return out;
+    return added;
+}
+
+/** The gauge of the rig: camera 0 is the rig's frame (held), the scale camera's centre on the unit sphere, the
+frames at the roots of their components held, the homogeneous points on the unit sphere. */
+void holdGauge(ceres::Problem& problem, RigState& s, ceres::Manifold* sphere3, ceres::Manifold* sphere4)
+{
     if (problem.HasParameterBlock(s.rotC[0].val)) {
         problem.SetParameterBlockConstant(s.rotC[0].val);
         problem.SetParameterBlockConstant(s.CC[0].val);
     }
     if (s.scaleCamera > 0 && problem.HasParameterBlock(s.CC[s.scaleCamera].val))
-        problem.SetManifold(s.CC[s.scaleCamera].val, &sphere3);
+        problem.SetManifold(s.CC[s.scaleCamera].val, sphere3);
     for (size_t f = 0; f < s.rotF.size(); ++f)
         if (s.frameFixed[f] && problem.HasParameterBlock(s.rotF[f].val)) {
             problem.SetParameterBlockConstant(s.rotF[f].val);
@@ -425,7 +420,15 @@ RigPass solveRigPass(RigState& s, const RigObservations& obs, const std::vector<
         }
     for (size_t t = 0; t < s.X.size(); ++t)
         if (s.hasX[t] && problem.HasParameterBlock(s.X[t].val))
-            problem.SetManifold(s.X[t].val, &sphere4);
+            problem.SetManifold(s.X[t].val, sphere4);
+}
+
+/** The lens blocks of the state, each used one constrained as the parameters ask (constrainLens, with its camera's
+view-angle prior); every camera's centre of the paper's lens held unless refineCenter. */
+std::vector<LensBlock> constrainLenses(ceres::Problem& problem, RigState& s, const BundleAdjustmentParams& params,
+                                       const std::vector<uchar>& lensUsed)
+{
+    const int C = static_cast<int>(s.base.size()), L = static_cast<int>(s.paper.size());
     std::vector<LensBlock> lbs(L);
     for (int l = 0; l < L; ++l) {
         lbs[l].paper = s.paper[l];
@@ -442,6 +445,40 @@ RigPass solveRigPass(RigState& s, const RigObservations& obs, const std::vector<
     for (int c = 0; c < C; ++c) // every camera's centre of the paper's lens (constrainLens holds its block's own)
         if (s.paper[s.lensOf(c)] && !params.refineCenter && problem.HasParameterBlock(s.centre[c].data()))
             problem.SetParameterBlockConstant(s.centre[c].data());
+    return lbs;
+}
+
+/** The number of the problem's free parameters (tangent sizes of its blocks not held). */
+int freeParameterCount(const ceres::Problem& problem)
+{
+    int freeParams = 0;
+    std::vector<double*> blocks;
+    problem.GetParameterBlocks(&blocks);
+    for (double* b : blocks)
+        if (!problem.IsParameterBlockConstant(b))
+            freeParams += problem.ParameterBlockTangentSize(b);
+    return freeParams;
+}
+
+/** One pass of Levenberg-Marquardt over the observations of use; with uncertainty, the uncertainties at its
+solution. */
+RigPass solveRigPass(RigState& s, const RigObservations& obs, const std::vector<uchar>& use,
+                     const BundleAdjustmentParams& params, int lossType, RigUncertainty* uncertainty = nullptr)
+{
+    std::unique_ptr<ceres::LossFunction> loss(adjustmentLoss(lossType, params));
+    ceres::SphereManifold<3> sphere3;
+    ceres::SphereManifold<4> sphere4;
+    ceres::Problem::Options po;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    std::vector<uchar> lensUsed(s.paper.size(), 0);
+    const int added = addReprojectionResiduals(problem, s, obs, use, loss.get(), lensUsed);
+    RigPass out;
+    if (added == 0)
+        return out;
+    holdGauge(problem, s, &sphere3, &sphere4);
+    std::vector<LensBlock> lbs = constrainLenses(problem, s, params, lensUsed);
 
     ceres::Solver::Options so = adjustmentSolverOptions(params, static_cast<int>(s.rotC.size() * s.rotF.size()));
     ceres::Solver::Summary summary;
@@ -449,15 +486,8 @@ RigPass solveRigPass(RigState& s, const RigObservations& obs, const std::vector<
     ceres::Solve(so, &problem, &summary);
     out.iterations = static_cast<int>(summary.iterations.size());
     out.cost = 2.0 * summary.final_cost;
-    if (uncertainty) {
-        int freeParams = 0;
-        std::vector<double*> blocks;
-        problem.GetParameterBlocks(&blocks);
-        for (double* b : blocks)
-            if (!problem.IsParameterBlockConstant(b))
-                freeParams += problem.ParameterBlockTangentSize(b);
-        rigUncertainty(problem, s, lbs, lensUsed, params, 2 * added - freeParams, *uncertainty);
-    }
+    if (uncertainty)
+        rigUncertainty(problem, s, lbs, lensUsed, params, 2 * added - freeParameterCount(problem), *uncertainty);
     return out;
 }
 
