@@ -351,13 +351,11 @@ void calibrateLinked(const RigInput& in, std::vector<RigPairEstimate>& est, cons
     storeMatchErrors(rig, adj, out);
 }
 
-/** Camera c calibrated from its own frames alone (calibrateSequence, bundleAdjustSequence); with rigFrame, it is the
-rig's frame (camera 0 of a rig no other camera links to): the frames' poses are its own. */
-void calibrateAlone(const RigInput& in, int c, bool rigFrame, const RigCalibrationParams& params, RigCalibration& out)
+/** Camera c's pairs of its own frames over time with minPairMatches or more usable matches: their usable matches
+(P1, P2), their indices in the input (which) and frames (pf). Throws where there is none. */
+void ownPairs(const RigInput& in, int c, const RigCalibrationParams& params, std::vector<Mat>& P1,
+              std::vector<Mat>& P2, std::vector<int>& which, Mat& pf)
 {
-    std::vector<Mat> P1, P2;
-    std::vector<int> which;
-    Mat pf(0, 2, CV_32S);
     for (size_t k = 0; k < in.pairs.size(); ++k) {
         const RigPair& p = in.pairs[k];
         if (p.camera1 != c || p.camera2 != c)
@@ -380,6 +378,40 @@ void calibrateAlone(const RigInput& in, int c, bool rigFrame, const RigCalibrati
                  format("camera '%s' shares no pair of one instant with the cameras linked to camera '%s' and has no "
                         "pair of its own frames over time with %d or more usable matches: it cannot be calibrated",
                         in.names[c].c_str(), in.names[0].c_str(), params.minPairMatches));
+}
+
+/** The errors of the matches of the pairs which: the observations of their (frame, pixel) in the adjustment r
+(frame ids fid, track ids tid, pixels pix), where both are of one track and reconstructed. */
+void storeAloneMatchErrors(const RigInput& in, const std::vector<int>& which, const Mat& fid, const Mat& tid,
+                           const Mat& pix, const BundleAdjustmentResult& r, RigCalibration& out)
+{
+    std::map<std::pair<int, std::pair<double, double>>, int> obsAt;
+    for (int k = 0; k < fid.rows; ++k)
+        obsAt[{fid.at<int>(k), {pix.at<double>(k, 0), pix.at<double>(k, 1)}}] = k;
+    for (size_t i = 0; i < which.size(); ++i) {
+        const RigPair& p = in.pairs[which[i]];
+        for (int n = 0; n < p.points1.rows; ++n) {
+            auto a = obsAt.find({p.frame1, {p.points1.at<double>(n, 0), p.points1.at<double>(n, 1)}});
+            auto b = obsAt.find({p.frame2, {p.points2.at<double>(n, 0), p.points2.at<double>(n, 1)}});
+            if (a == obsAt.end() || b == obsAt.end() || tid.at<int>(a->second) != tid.at<int>(b->second))
+                continue;
+            const double e1 = r.errors.at<double>(a->second), e2 = r.errors.at<double>(b->second);
+            if (e1 < 0 || e2 < 0)
+                continue;
+            out.errors[which[i]].at<double>(n) = std::max(e1, e2);
+            out.inliers[which[i]].at<uchar>(n) = r.inliers.at<uchar>(a->second) && r.inliers.at<uchar>(b->second);
+        }
+    }
+}
+
+/** Camera c calibrated from its own frames alone (calibrateSequence, bundleAdjustSequence); with rigFrame, it is the
+rig's frame (camera 0 of a rig no other camera links to): the frames' poses are its own. */
+void calibrateAlone(const RigInput& in, int c, bool rigFrame, const RigCalibrationParams& params, RigCalibration& out)
+{
+    std::vector<Mat> P1, P2;
+    std::vector<int> which;
+    Mat pf(0, 2, CV_32S);
+    ownPairs(in, c, params, P1, P2, which, pf);
     const OmniCamera& v = in.cameras[c];
     OmniCamera prior = OmniCamera::fromViewField(v.center, v.radius, v.fov, v.scale);
     prior.affine = v.affine;
@@ -415,24 +447,7 @@ void calibrateAlone(const RigInput& in, int c, bool rigFrame, const RigCalibrati
             out.t_rw[f] = r.t_cw[f];
         }
     }
-    // The errors of the matches: the observations of their (frame, pixel).
-    std::map<std::pair<int, std::pair<double, double>>, int> obsAt;
-    for (int k = 0; k < fid.rows; ++k)
-        obsAt[{fid.at<int>(k), {pix.at<double>(k, 0), pix.at<double>(k, 1)}}] = k;
-    for (size_t i = 0; i < which.size(); ++i) {
-        const RigPair& p = in.pairs[which[i]];
-        for (int n = 0; n < p.points1.rows; ++n) {
-            auto a = obsAt.find({p.frame1, {p.points1.at<double>(n, 0), p.points1.at<double>(n, 1)}});
-            auto b = obsAt.find({p.frame2, {p.points2.at<double>(n, 0), p.points2.at<double>(n, 1)}});
-            if (a == obsAt.end() || b == obsAt.end() || tid.at<int>(a->second) != tid.at<int>(b->second))
-                continue;
-            const double e1 = r.errors.at<double>(a->second), e2 = r.errors.at<double>(b->second);
-            if (e1 < 0 || e2 < 0)
-                continue;
-            out.errors[which[i]].at<double>(n) = std::max(e1, e2);
-            out.inliers[which[i]].at<uchar>(n) = r.inliers.at<uchar>(a->second) && r.inliers.at<uchar>(b->second);
-        }
-    }
+    storeAloneMatchErrors(in, which, fid, tid, pix, r, out);
 }
 
 } // namespace
