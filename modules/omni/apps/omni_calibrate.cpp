@@ -265,17 +265,11 @@ void checkWritableFolder(const std::string& folder, const std::string& flag = "-
 calibrated). */
 cv::Mat readImage(const std::string& path, uint64_t maxPixels)
 {
-    cv::Mat img;
     try {
-        const std::vector<unsigned char> bytes = cvomni::tools::readFileBytes(path);
-        cvomni::tools::checkImageBytes(path, bytes, maxPixels, "--max-image-pixels");
-        img = cv::imdecode(bytes, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+        return cvomni::tools::decodeImageFile(path, maxPixels, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
     } catch (const cv::Exception& e) {
-        throw Failure(e.err.rfind("cannot read", 0) == 0 ? e.err : "cannot read '" + path + "': " + e.err);
+        throw Failure(e.err);
     }
-    if (img.empty())
-        throw Failure("cannot read '" + path + "': not an image, damaged, or a format this OpenCV cannot decode");
-    return img;
 }
 
 /** The lens in words: "a A, b B" for the paper's models, "MODEL P1, P2, ..." (its parameters) for the others. */
@@ -1016,8 +1010,8 @@ void prepareProcess()
 #ifdef __GLIBC__
     // Flat memory on long sequences: glibc raises its mmap threshold to the largest block freed so far (an image or
     // a SIFT pyramid level, megabytes), after which such buffers come from the heap, where the small features kept
-    // per frame pin the freed space: the peak then grew by about 1 MB per frame more than the features (measured on
-    // 1024 px images). A fixed threshold keeps every large buffer in a mapping of its own, returned when freed.
+    // per frame pin the freed space, and the peak grows with every frame by more than the features (docs/benchmarks.md,
+    // "Choices in the code"). A fixed threshold keeps every large buffer in a mapping of its own, returned when freed.
     mallopt(M_MMAP_THRESHOLD, 1 << 20);
 #endif
     // SIGINT/SIGTERM/SIGHUP while the outputs are written: their temporaries are removed and nothing is left

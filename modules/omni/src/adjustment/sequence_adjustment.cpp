@@ -166,8 +166,7 @@ std::vector<Vec2i> checkedPairFrames(const SequenceCalibration& initial, InputAr
 /** Two starts: the sequence's estimate, and the prior's equidistant lens with the motions re-estimated with it.
 Forward and U-shaped paths leave the pairwise lens unobservable (their epipolar lines are radial, and every radial
 model keeps them), so their median lens can be far off and its motions with it; the adjustment from there stays in a
-wrong valley (measured on a rendered U-shape: ray-angle max 5.8 deg, RMS 0.50 px, against 0.10 deg, RMS 0.20 px from
-the equidistant start). The start whose result explains the observations better (truncated squared error) wins. With
+wrong valley (docs/benchmarks.md, "Choices in the code"). The start whose result explains the observations better (truncated squared error) wins. With
 the lens held (refineLens = false) only the first start is used. */
 std::vector<SequenceStart> adjustmentStarts(const std::vector<Mat>& P1, const std::vector<Mat>& P2,
                                             const SequenceCalibration& initial, const BundleAdjustmentParams& params,

@@ -220,8 +220,8 @@ detail::RigAdjustment adjustLinked(const LinkedRig& rig, bool motion, RigCalibra
     const int C = static_cast<int>(in.cameras.size());
     // Instants only: over the short baselines between the cameras the lens's scale of theta trades against the
     // parallax, and without the motion of the rig the adjustment can settle in a valley where the cameras' offsets are
-    // mirrored and many observations no longer fit (measured on ring4, one frame, 0.1 px: 2565 inliers and the lenses
-    // 1.2 deg off, against 3453 and 0.017 deg). The first adjustment therefore holds the view angle near each view
+    // mirrored and many observations no longer fit (docs/benchmarks.md, "Choices in the code"). The first adjustment
+    // therefore holds the view angle near each view
     // field's (a soft prior of kStartFovSigma), in every lens model, and the result is adjusted again with the
     // caller's prior (none by default) from there; the better of the two is kept.
     std::vector<double> priors; // every camera's view field's view angle

@@ -293,8 +293,7 @@ inlier's angle from its epipolar plane (from R m1 without translation) in pixels
 angle over l2's radians per pixel there), squared and truncated at kConsensusTruncation; an inlier without a ray
 counts at the truncation. In pixels of the candidate lens, not of one angle per pixel for the whole view field: a
 lens that crowds the rays near the axis shrinks every angle there, and must not explain the matches better for it
-(measured on the dual rig, 3 frames of a u-shape at 320 px: such a lens, b = -41, won for camera 0 and it ended 76
-degrees off). */
+(docs/benchmarks.md, "Choices in the code"). */
 double pairCost(const RigInput& in, int k, const RigPairEstimate& e, const OmniCamera& l1, const OmniCamera& l2)
 {
     std::vector<Vec3d> r1, r2;
