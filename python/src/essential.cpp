@@ -11,7 +11,11 @@ using cv::omni::OmniCamera;
 using cv::omni::OmniEssentialInfo;
 using cv::omni::OmniEssentialParams;
 
-void register_essential(py::module_& m)
+namespace {
+
+// The estimation methods of the robust loop, under their names and their previous ones, and the automatic
+// threshold.
+void registerEstimationMethods(py::module_& m)
 {
     m.attr("OMNI_LEAST_SQUARES") = static_cast<int>(cv::omni::OMNI_LEAST_SQUARES);
     m.attr("OMNI_LMEDS") = static_cast<int>(cv::omni::OMNI_LMEDS);
@@ -22,7 +26,10 @@ void register_essential(py::module_& m)
     m.attr("RANSAC") = static_cast<int>(cv::omni::OMNI_RANSAC);
 
     m.attr("THRESHOLD_AUTO") = cv::omni::THRESHOLD_AUTO;
+}
 
+void registerOmniEssentialInfo(py::module_& m)
+{
     py::class_<OmniEssentialInfo>(m, "OmniEssentialInfo", R"doc(
 What findOmniEssential measured beside its estimate (findOmniEssential(..., return_info=True)): the noise
 scale of the correspondences and the inlier threshold of the final selection.
@@ -41,63 +48,59 @@ scale of the correspondences and the inlier threshold of the final selection.
             return py::str("OmniEssentialInfo(noiseSigma={}, threshold={}, thresholdEstimated={}, numInliers={})")
                 .format(i.noiseSigma, i.threshold, i.thresholdEstimated, i.numInliers);
         });
+}
 
-    const OmniEssentialParams defaults;
-    m.def(
-        "findOmniEssential",
-        [](const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera0, int method, double prob,
-           const std::optional<double>& threshold, int maxIters, uint64_t seed, bool pretest9,
-           int relinearizeIters, double fovTolerance, bool refine, bool localOptimization,
-           const py::typing::Optional<ArrayLike>& matchScores, double fovPriorSigma, double fovPriorCheck,
-           const py::object& robustObject, const py::object& paramsObject, bool returnInfo) {
-            const cv::Mat p1 = points2dFromNumpy(points1, "points1");
-            const cv::Mat p2 = points2dFromNumpy(points2, "points2");
-            const OmniEssentialParams d;
-            OptionsMerge<OmniEssentialParams> pm("findOmniEssential", "params", essentialParamsObject(paramsObject));
-            OmniEssentialParams& params = pm.options();
-            pm.keyword("pretest9", pretest9, d.pretest9, params.pretest9, "pretest9")
-                .keyword("relinearizeIters", relinearizeIters, d.relinearizeIters, params.relinearizeIters,
-                         "relinearizeIters")
-                .keyword("fovTolerance", fovTolerance, d.fovTolerance, params.fovTolerance, "fovTolerance")
-                .keyword("refine", refine, d.refine, params.refine, "refine")
-                .keyword("localOptimization", localOptimization, d.localOptimization, params.localOptimization,
-                         "localOptimization")
-                .keyword("fovPriorSigma", fovPriorSigma, d.fovPriorSigma, params.fovPriorSigma, "fovPriorSigma")
-                .keyword("fovPriorCheck", fovPriorCheck, d.fovPriorCheck, params.fovPriorCheck, "fovPriorCheck");
-            if (!matchScores.is_none()) {
-                if (pm.given() && !params.matchScores.empty())
-                    throw py::value_error("findOmniEssential: matchScores= and params= with matchScores were both "
-                                          "given: give one of them");
-                const cv::Mat scores = vectorFromNumpy(matchScores, "matchScores");
-                params.matchScores.assign(scores.begin<double>(), scores.end<double>());
-            }
-            // The seed: robust.seed with robust=, else the keyword, else params.seed.
-            if (pm.given() && robustObject.is_none() && seed == d.seed)
-                seed = params.seed;
-            const cv::omni::RobustOptions robust =
-                robustOptions("findOmniEssential", robustObject, method, prob, threshold, maxIters, seed);
-            OmniCamera camera;
-            OmniEssentialInfo info;
-            cv::Mat E, mask;
-            {
-                py::gil_scoped_release release;
-                E = cv::omni::findOmniEssential(p1, p2, camera0, camera, robust, params, mask, &info);
-            }
-            if (mask.empty())
-                mask = cv::Mat::zeros(p1.rows, 1, CV_8U);
-            py::object e = E.empty() ? py::object(py::none()) : py::object(toNumpy(E));
-            if (returnInfo)
-                return py::tuple(py::make_tuple(e, camera, toNumpy1d(mask), info));
-            return py::tuple(py::make_tuple(e, camera, toNumpy1d(mask)));
-        },
-        py::arg("points1"), py::arg("points2"), py::arg("camera0"), py::arg("method") = static_cast<int>(cv::omni::OMNI_RANSAC),
-        py::arg("prob") = 0.999, py::arg("threshold") = py::none(), py::arg("maxIters") = 10000,
-        py::arg("seed") = defaults.seed, py::arg("pretest9") = defaults.pretest9,
-        py::arg("relinearizeIters") = defaults.relinearizeIters, py::arg("fovTolerance") = defaults.fovTolerance,
-        py::arg("refine") = defaults.refine, py::arg("localOptimization") = defaults.localOptimization,
-        py::arg("matchScores") = py::none(), py::arg("fovPriorSigma") = defaults.fovPriorSigma,
-        py::arg("fovPriorCheck") = defaults.fovPriorCheck, py::kw_only(), py::arg("robust") = py::none(),
-        py::arg("params") = py::none(), py::arg("return_info") = false, R"doc(
+/** findOmniEssential: the keywords merged with the robust= and params= objects, the estimate (the GIL released),
+then (E or None, camera, mask) and info with return_info. */
+py::tuple findOmniEssentialPy(const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera0,
+                              int method, double prob, const std::optional<double>& threshold, int maxIters,
+                              uint64_t seed, bool pretest9, int relinearizeIters, double fovTolerance, bool refine,
+                              bool localOptimization, const py::typing::Optional<ArrayLike>& matchScores,
+                              double fovPriorSigma, double fovPriorCheck, const py::object& robustObject,
+                              const py::object& paramsObject, bool returnInfo)
+{
+    const cv::Mat p1 = points2dFromNumpy(points1, "points1");
+    const cv::Mat p2 = points2dFromNumpy(points2, "points2");
+    const OmniEssentialParams d;
+    OptionsMerge<OmniEssentialParams> pm("findOmniEssential", "params", essentialParamsObject(paramsObject));
+    OmniEssentialParams& params = pm.options();
+    pm.keyword("pretest9", pretest9, d.pretest9, params.pretest9, "pretest9")
+        .keyword("relinearizeIters", relinearizeIters, d.relinearizeIters, params.relinearizeIters,
+                 "relinearizeIters")
+        .keyword("fovTolerance", fovTolerance, d.fovTolerance, params.fovTolerance, "fovTolerance")
+        .keyword("refine", refine, d.refine, params.refine, "refine")
+        .keyword("localOptimization", localOptimization, d.localOptimization, params.localOptimization,
+                 "localOptimization")
+        .keyword("fovPriorSigma", fovPriorSigma, d.fovPriorSigma, params.fovPriorSigma, "fovPriorSigma")
+        .keyword("fovPriorCheck", fovPriorCheck, d.fovPriorCheck, params.fovPriorCheck, "fovPriorCheck");
+    if (!matchScores.is_none()) {
+        if (pm.given() && !params.matchScores.empty())
+            throw py::value_error("findOmniEssential: matchScores= and params= with matchScores were both "
+                                  "given: give one of them");
+        const cv::Mat scores = vectorFromNumpy(matchScores, "matchScores");
+        params.matchScores.assign(scores.begin<double>(), scores.end<double>());
+    }
+    // The seed: robust.seed with robust=, else the keyword, else params.seed.
+    if (pm.given() && robustObject.is_none() && seed == d.seed)
+        seed = params.seed;
+    const cv::omni::RobustOptions robust =
+        robustOptions("findOmniEssential", robustObject, method, prob, threshold, maxIters, seed);
+    OmniCamera camera;
+    OmniEssentialInfo info;
+    cv::Mat E, mask;
+    {
+        py::gil_scoped_release release;
+        E = cv::omni::findOmniEssential(p1, p2, camera0, camera, robust, params, mask, &info);
+    }
+    if (mask.empty())
+        mask = cv::Mat::zeros(p1.rows, 1, CV_8U);
+    py::object e = E.empty() ? py::object(py::none()) : py::object(toNumpy(E));
+    if (returnInfo)
+        return py::tuple(py::make_tuple(e, camera, toNumpy1d(mask), info));
+    return py::tuple(py::make_tuple(e, camera, toNumpy1d(mask)));
+}
+
+const char* const kFindOmniEssentialDoc = R"doc(
 Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
 omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
 RANSAC pre-test, a 15-point two-parameter RANSAC on what survives, then the estimate from all inliers.
@@ -185,8 +188,25 @@ the final inliers are within 2.5 robust standard deviations.
 
 The GIL is released during the estimation. Bad input (too few points, mismatched lengths, NaN/inf,
 bad parameters) raises ValueError (TypeError for a wrong dtype).
-)doc");
+)doc";
 
+void registerFindOmniEssential(py::module_& m)
+{
+    const OmniEssentialParams defaults;
+    m.def(
+        "findOmniEssential", &findOmniEssentialPy,
+        py::arg("points1"), py::arg("points2"), py::arg("camera0"), py::arg("method") = static_cast<int>(cv::omni::OMNI_RANSAC),
+        py::arg("prob") = 0.999, py::arg("threshold") = py::none(), py::arg("maxIters") = 10000,
+        py::arg("seed") = defaults.seed, py::arg("pretest9") = defaults.pretest9,
+        py::arg("relinearizeIters") = defaults.relinearizeIters, py::arg("fovTolerance") = defaults.fovTolerance,
+        py::arg("refine") = defaults.refine, py::arg("localOptimization") = defaults.localOptimization,
+        py::arg("matchScores") = py::none(), py::arg("fovPriorSigma") = defaults.fovPriorSigma,
+        py::arg("fovPriorCheck") = defaults.fovPriorCheck, py::kw_only(), py::arg("robust") = py::none(),
+        py::arg("params") = py::none(), py::arg("return_info") = false, kFindOmniEssentialDoc);
+}
+
+void registerRecoverOmniPose(py::module_& m)
+{
     m.def(
         "recoverOmniPose",
         [](const ArrayLike& E, const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera,
@@ -233,7 +253,11 @@ t : ndarray, shape (3, 1), float64
 mask : ndarray, shape (N,), uint8
     The inliers that pass cheirality.
 )doc");
+}
 
+// The first-order uncertainty of a two-view lens: its result type, then the function.
+void registerOmniLensUncertainty(py::module_& m)
+{
     py::class_<cv::omni::OmniLensUncertainty>(m, "OmniLensUncertainty", R"doc(
 The first-order uncertainty of a two-view lens (omniLensUncertainty): lensCovariance (2, 2) of (a, b), and in
 degrees fovStdDev (the view angle at the radius) and rayAngleStdDev (the largest over the view field of theta);
@@ -274,7 +298,10 @@ mask : array_like (N,), optional
 fovPriorSigma : float
     The field-of-view prior of the estimate (degrees; 0 none, < 0 exact), as findOmniEssential's.
 )doc");
+}
 
+void registerOmniEpipolarError(py::module_& m)
+{
     m.def(
         "omniEpipolarError",
         [](const ArrayLike& rays1, const ArrayLike& rays2, const ArrayLike& E) {
@@ -307,6 +334,18 @@ Returns
 -------
 errors : ndarray, shape (N,), float64
 )doc");
+}
+
+} // namespace
+
+void register_essential(py::module_& m)
+{
+    registerEstimationMethods(m);
+    registerOmniEssentialInfo(m);
+    registerFindOmniEssential(m);
+    registerRecoverOmniPose(m);
+    registerOmniLensUncertainty(m);
+    registerOmniEpipolarError(m);
 }
 
 } // namespace cvomni_py
