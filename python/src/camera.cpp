@@ -125,29 +125,9 @@ double finiteScalar(double x, const char* name)
     return x;
 }
 
-} // namespace
-
-void register_camera(py::module_& m)
+// The constructors: from a, b and the view field; fromViewField, fromFieldOfView (each under two names).
+void registerCameraConstructors(py::class_<OmniCamera>& cls)
 {
-    py::class_<OmniCamera> cls(m, "OmniCamera", R"doc(
-The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
-retina and the division model
-
-    theta = a r / (1 + b r^2),   r(theta) = 2 theta / (a + sqrt(a^2 - 4 b theta^2))
-
-where theta is the angle (radians) between a ray and the optical axis and r the distance of its image
-from the centre of the view field in model units: x = affine (u - center), r = |x| / scale, with pixels
-(u, v) = (column, row) and the origin at the top-left corner of the top-left pixel.
-
-The ray of a pixel is the unit vector (sin(theta) x/|x|, cos(theta)) in the camera frame (x right, y down,
-z the optical axis); past 90 degrees it points backwards. Equidistant = division with b = 0.
-
-The constructor checks that the whole view field (r up to radius / scale) is valid: theta(r) increasing
-(|b| R^2 < 1), a > 0, radius > 0, fov in (0, 360), everything finite; otherwise ValueError.
-
-Instances can be pickled and copied, and compare equal when all parameters are equal.
-)doc");
-
     cls.def(py::init([](double a, double b, const ArrayLike& center, double radius, double fov, double scale) {
                 return OmniCamera(a, b, point2dFrom(center, "center"), radius, fov, scale);
             }),
@@ -194,7 +174,11 @@ a = (1 + b R^2) theta_m / R (section 2.1 ad ii), R = radius / scale. Also availa
     for (const char* name : {"fromFieldOfView", "from_field_of_view"})
         cls.def_static(name, fromFieldOfView, py::arg("center"), py::arg("radius"), py::arg("fov"), py::arg("b"),
                        py::arg("scale") = 1000.0, fromFieldOfViewDoc);
+}
 
+// The division model's parameters and the view field, each set through a validated copy.
+void registerDivisionProperties(py::class_<OmniCamera>& cls)
+{
     cls.def_property(
            "a", [](const OmniCamera& c) { return c.a; },
            [](OmniCamera& c, double v) { setValidated(c, [v](OmniCamera& n) { n.a = v; }); },
@@ -229,7 +213,11 @@ a = (1 + b R^2) theta_m / R (section 2.1 ad ii), R = radius / scale. Also availa
                 setValidated(c, [A](OmniCamera& n) { n.affine = A; });
             },
             "A of the paper's step 1, a 2x2 float64 array (a copy): maps the view-field ellipse to a circle.");
+}
 
+// Any lens model: model, params, the image size, and the constructor fromModel.
+void registerLensModel(py::class_<OmniCamera>& cls)
+{
     cls.def_property(
            "model", [](const OmniCamera& c) { return c.model; },
            [](OmniCamera& c, const std::string& v) { setValidated(c, [&v](OmniCamera& n) { n.model = v; }); },
@@ -286,6 +274,11 @@ Raises ValueError naming the model and the parameter on bad input. Also availabl
     for (const char* name : {"fromModel", "from_model"})
         cls.def_static(name, fromModel, py::arg("model"), py::arg("params"), py::arg("width"), py::arg("height"),
                        py::arg("radius") = -1.0, py::arg("fov") = -1.0, fromModelDoc);
+}
+
+// The principal point and the radial mapping: theta(r), its inverse and their limits.
+void registerRadialMapping(py::class_<OmniCamera>& cls)
+{
     cls.def("principalPoint", [](const OmniCamera& c) {
         const cv::Point2d p = c.principalPoint();
         return py::make_tuple(p.x, p.y);
@@ -314,7 +307,10 @@ Never more than pi.
 )doc");
     cls.def("maxRadius", &OmniCamera::maxRadius,
             "The largest radius (pixels) where theta(r) increases and theta <= pi.");
+}
 
+void registerProjection(py::class_<OmniCamera>& cls)
+{
     cls.def(
         "pixelsToRays",
         [](const OmniCamera& c, const ArrayLike& points, bool returnMask) -> ArrayOrPair {
@@ -381,7 +377,11 @@ points : ndarray, shape (N, 2), float64
 mask : ndarray, shape (N,), uint8  (only with return_mask=True)
     1 where the pixel is valid.
 )doc");
+}
 
+// validate, and the Python protocols: repr, equality (unhashable), copy and pickle.
+void registerCameraProtocols(py::class_<OmniCamera>& cls)
+{
     cls.def("validate", &OmniCamera::validate,
             "Raises ValueError with a message saying what is wrong if the parameters are invalid.");
 
@@ -392,7 +392,11 @@ mask : ndarray, shape (N,), uint8  (only with return_mask=True)
     cls.def("__deepcopy__", [](const OmniCamera& c, const py::dict&) { return OmniCamera(c); }, py::arg("memo"));
     cls.def(py::pickle(&stateOf, &fromState));
     cls.attr("__hash__") = py::none();
+}
 
+// The module's functions on lens models.
+void registerLensModelFunctions(py::module_& m)
+{
     m.def("lensModelNames", &cv::omni::lensModelNames, "The names of the lens models OmniCamera.model can take.");
     m.def("lensModelParamNames", &cv::omni::lensModelParamNames, py::arg("model"),
           "The parameter names of a lens model, in the order of OmniCamera.params.");
@@ -417,6 +421,38 @@ cover the source's view field.
 )doc");
     m.def("maxRayAngleBetween", &cv::omni::maxRayAngleBetween, py::arg("reference"), py::arg("other"),
           "The largest angle (degrees) between two cameras' rays over the view field of the first.");
+}
+
+} // namespace
+
+void register_camera(py::module_& m)
+{
+    py::class_<OmniCamera> cls(m, "OmniCamera", R"doc(
+The omnidirectional camera of Micusik and Pajdla (CVPR 2003, eqs. 1-4): a central camera with a spherical
+retina and the division model
+
+    theta = a r / (1 + b r^2),   r(theta) = 2 theta / (a + sqrt(a^2 - 4 b theta^2))
+
+where theta is the angle (radians) between a ray and the optical axis and r the distance of its image
+from the centre of the view field in model units: x = affine (u - center), r = |x| / scale, with pixels
+(u, v) = (column, row) and the origin at the top-left corner of the top-left pixel.
+
+The ray of a pixel is the unit vector (sin(theta) x/|x|, cos(theta)) in the camera frame (x right, y down,
+z the optical axis); past 90 degrees it points backwards. Equidistant = division with b = 0.
+
+The constructor checks that the whole view field (r up to radius / scale) is valid: theta(r) increasing
+(|b| R^2 < 1), a > 0, radius > 0, fov in (0, 360), everything finite; otherwise ValueError.
+
+Instances can be pickled and copied, and compare equal when all parameters are equal.
+)doc");
+
+    registerCameraConstructors(cls);
+    registerDivisionProperties(cls);
+    registerLensModel(cls);
+    registerRadialMapping(cls);
+    registerProjection(cls);
+    registerCameraProtocols(cls);
+    registerLensModelFunctions(m);
 }
 
 } // namespace cvomni_py
