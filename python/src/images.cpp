@@ -83,11 +83,9 @@ py::tuple matchesTuple(cv::Mat p1, cv::Mat p2, cv::Mat s, bool return_scores)
     return py::make_tuple(toNumpy(p1), toNumpy(p2));
 }
 
-} // namespace
-
-void register_images(py::module_& m)
+// The paper's step 1: the view field of a fisheye image.
+void registerDetectViewField(py::module_& m)
 {
-    // ---- view field -------------------------------------------------------------------------------------------
     m.def(
         "detectViewField",
         [](const ArrayLike& image, bool allowEllipse, int rays, double ellipseTolerance, double minContrast,
@@ -144,8 +142,10 @@ background, as a fraction of the median brightness inside, that counts as inside
 boundary points of the threshold walk instead of the brightness step near the fitted curve.
 Raises ValueError when no view field is found (e.g. an all-black or all-white image), saying why.
 )doc");
+}
 
-    // ---- feature matching -------------------------------------------------------------------------------------
+void registerMatchFeatures(py::module_& m)
+{
     m.def(
         "matchFeatures",
         [](const ArrayLike& image1, const ArrayLike& image2, int maxFeatures, double ratio, bool crossCheck,
@@ -186,7 +186,11 @@ top-left corner of the top-left pixel), best match first; with return_scores=Tru
 distinctiveness 1 - d1/d2 (higher is better: pass it as findOmniEssential's matchScores for PROSAC).
 Raises ValueError naming the image when one is empty, has no view field or no texture.
 )doc");
+}
 
+// Matching again under the epipolar geometry of a first estimate.
+void registerGuidedMatchFeatures(py::module_& m)
+{
     m.def(
         "guidedMatchFeatures",
         [](const ArrayLike& image1, const ArrayLike& image2, const OmniCamera& camera, const py::object& E,
@@ -232,8 +236,11 @@ camera: OmniCamera of both images (any lens model). E: 3x3 essential matrix (q' 
 Returns (points1, points2) (and scores with return_scores=True), as matchFeatures, best first.
 Raises ValueError naming the argument on bad input (E not 3x3 or NaN, noiseSigma negative, ...).
 )doc");
+}
 
-    // ---- undistortion -----------------------------------------------------------------------------------------
+// The undistortion modes (under their names and their previous ones) and the cubemap faces.
+void registerUndistortConstants(py::module_& m)
+{
     m.attr("UNDISTORT_PERSPECTIVE") = static_cast<int>(cv::omni::UNDISTORT_PERSPECTIVE);
     m.attr("UNDISTORT_EQUIRECTANGULAR") = static_cast<int>(cv::omni::UNDISTORT_EQUIRECTANGULAR);
     m.attr("UNDISTORT_CUBEMAP") = static_cast<int>(cv::omni::UNDISTORT_CUBEMAP);
@@ -247,8 +254,10 @@ Raises ValueError naming the argument on bad input (E not 3x3 or NaN, noiseSigma
     m.attr("CUBEMAP_LEFT") = static_cast<int>(cv::omni::CUBEMAP_LEFT);
     m.attr("CUBEMAP_UP") = static_cast<int>(cv::omni::CUBEMAP_UP);
     m.attr("CUBEMAP_DOWN") = static_cast<int>(cv::omni::CUBEMAP_DOWN);
+}
 
-    static const char* kModes = R"doc(
+// The modes and the view's parameters, the end of the undistortion functions' docstrings.
+const char* const kModes = R"doc(
 mode: UNDISTORT_PERSPECTIVE (a virtual pinhole, K = [f 0 w/2; 0 f h/2; 0 0 1], f = (w/2) / tan(fov/2), fov the
 horizontal angle in (0, 180), default 90; any direction R, also past 90 degrees), UNDISTORT_EQUIRECTANGULAR
 (longitude (u/w - 1/2) fov across, latitude (v/h - 1/2) fov h/w down, direction (cos lat sin lon, sin lat,
@@ -260,6 +269,8 @@ sampled for a view direction d is R' d), identity when None. K: 3x3 camera matri
 this project's pixel convention), overrides fov. Directions the lens does not see get the border value.
 )doc";
 
+void registerInitUndistortMap(py::module_& m)
+{
     m.def(
         "initUndistortMap",
         [](const OmniCamera& camera, int mode, const ArrayLike& size, const py::object& R, double fov,
@@ -283,7 +294,10 @@ m1type: cv2.CV_32FC1 (default: x and y maps), cv2.CV_32FC2 (map2 is None) or cv2
 )doc") + kModes;
             return doc.c_str();
         }());
+}
 
+void registerUndistortImage(py::module_& m)
+{
     m.def(
         "undistortImage",
         [](const ArrayLike& image, const OmniCamera& camera, int mode, const ArrayLike& size, const py::object& R,
@@ -327,7 +341,10 @@ borderValue (a number or up to 4) as in cv2.remap.
 )doc") + kModes;
             return doc.c_str();
         }());
+}
 
+void registerUndistortPoints(py::module_& m)
+{
     m.def(
         "undistortPoints",
         [](const ArrayLike& points, const OmniCamera& camera, int mode, const ArrayLike& size, const py::object& R,
@@ -351,7 +368,11 @@ where undefined (outside the view field, behind a UNDISTORT_PERSPECTIVE view). W
 )doc") + kModes;
             return doc.c_str();
         }());
+}
 
+// The cubemap's faces and the default perspective view.
+void registerViewGeometry(py::module_& m)
+{
     m.def(
         "cubemapFaceRotation", [](int face) { return toNumpy(cv::Mat(cv::omni::cubemapFaceRotation(static_cast<cv::omni::CubemapFace>(face)))); },
         py::arg("face"),
@@ -372,6 +393,20 @@ where undefined (outside the view field, behind a UNDISTORT_PERSPECTIVE view). W
         py::arg("size"), py::arg("fov"),
         "K of the default UNDISTORT_PERSPECTIVE view: f = (w/2) / tan(fov/2), principal point (w/2, h/2) in this project's "
         "pixel convention (origin at the top-left corner of the top-left pixel).");
+}
+
+} // namespace
+
+void register_images(py::module_& m)
+{
+    registerDetectViewField(m);
+    registerMatchFeatures(m);
+    registerGuidedMatchFeatures(m);
+    registerUndistortConstants(m);
+    registerInitUndistortMap(m);
+    registerUndistortImage(m);
+    registerUndistortPoints(m);
+    registerViewGeometry(m);
 }
 
 } // namespace cvomni_py
