@@ -96,9 +96,8 @@ BundleAdjustmentParams baParams(const char* fn, const py::object& options, int l
     py::arg("fovPriorCheck") = 3.0, py::arg("lensModel") = std::string(), py::kw_only(),                        \
     py::arg("options") = py::none()
 
-} // namespace
-
-void register_sequence(py::module_& m)
+// The sequence approaches and the bundle adjustment's losses.
+void registerSequenceConstants(py::module_& m)
 {
     m.attr("SEQUENCE_PER_PAIR") = static_cast<int>(cv::omni::SEQUENCE_PER_PAIR);
     m.attr("SEQUENCE_MEDIAN") = static_cast<int>(cv::omni::SEQUENCE_MEDIAN);
@@ -106,7 +105,10 @@ void register_sequence(py::module_& m)
     m.attr("BA_LOSS_SQUARED") = static_cast<int>(cv::omni::BA_LOSS_SQUARED);
     m.attr("BA_LOSS_HUBER") = static_cast<int>(cv::omni::BA_LOSS_HUBER);
     m.attr("BA_LOSS_CAUCHY") = static_cast<int>(cv::omni::BA_LOSS_CAUCHY);
+}
 
+void registerSequencePair(py::module_& m)
+{
     py::class_<SequencePair>(m, "SequencePair", R"doc(
 One pair (i, j) of a sequence: its own lens estimate (a, b) and the relative motion X_j = R X_i + t, |t| = 1,
 E = [t]x R (for motion OMNI_MOTION_ROTATION t is not determined by the data); mask (N,) uint8 marks the
@@ -131,7 +133,10 @@ correspondences that support it.)doc")
             return py::str("SequencePair(i={}, j={}, valid={}, a={:.5f}, b={:.5f}, inliers={})")
                 .format(p.i, p.j, p.valid, p.a, p.b, p.inliers);
         });
+}
 
+void registerSequenceCalibration(py::module_& m)
+{
     py::class_<SequenceCalibration>(m, "SequenceCalibration", R"doc(
 The calibration of a sequence: the common camera, the pairs, and the chained trajectory (world-to-camera poses
 X_cam = R_cw X_world + t_cw, frame 0 the world, unit translation per step as in the paper).)doc")
@@ -157,7 +162,10 @@ X_cam = R_cw X_world + t_cw, frame 0 the world, unit translation per step as in 
         .def_property_readonly("posed", [](const SequenceCalibration& s) {
             return toNumpy1d(cv::Mat(s.posed, true));
         });
+}
 
+void registerBundleAdjustmentResult(py::module_& m)
+{
     py::class_<BundleAdjustmentResult>(m, "BundleAdjustmentResult", R"doc(
 The result of a bundle adjustment: camera, world-to-camera poses, homogeneous points (numTracks, 4) with
 pointValid, and per observation the reprojection error (pixels, -1 when not computable) and the inlier mask.)doc")
@@ -212,7 +220,10 @@ pointValid, and per observation the reprojection error (pixels, -1 when not comp
                       "lens undetermined (no covariance), 0 when the lens is held.")
         .def_readonly("rayAngleStdDev", &BundleAdjustmentResult::rayAngleStdDev,
                       "Degrees: the largest standard deviation of theta over the view field; inf / 0 as fovStdDev.");
+}
 
+void registerCalibrateSequence(py::module_& m)
+{
     m.def(
         "calibrateSequence",
         [](const py::object& points1, const py::object& points2, const OmniCamera& camera0, int approach,
@@ -248,7 +259,10 @@ scale for the motions with the common lens; SequenceCalibration.noiseSigma and .
 SequenceCalibration. robust (keyword only): a RobustOptions in place of prob, threshold, maxIters and seed (method
 OMNI_RANSAC); params: an OmniEssentialParams or RefineOptions for every pair's findOmniEssential, in place of refine
 and fovPriorSigma (its seed is not read); a keyword given with either must keep its default.)doc");
+}
 
+void registerFindEssentialWithLens(py::module_& m)
+{
     m.def(
         "findEssentialWithLens",
         [](const ArrayLike& points1, const ArrayLike& points2, const OmniCamera& camera, int method, double prob,
@@ -272,7 +286,10 @@ and fovPriorSigma (its seed is not read); a keyword given with either must keep 
         "The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask). "
         "robust (keyword only): a RobustOptions in place of method, prob, threshold (pixels, > 0), maxIters and seed "
         "(a keyword given with it must keep its default).");
+}
 
+void registerBuildTracks(py::module_& m)
+{
     m.def(
         "buildTracks",
         [](const py::object& points1, const py::object& points2, const py::object& pairFrames, const py::object& masks,
@@ -300,7 +317,10 @@ and fovPriorSigma (its seed is not read); a keyword given with either must keep 
         py::arg("points1"), py::arg("points2"), py::arg("pairFrames") = py::none(), py::arg("masks") = py::none(),
         py::arg("tolerance") = 1e-3,
         "Tracks from pairwise matches (union-find on (frame, pixel)) -> (frameIds, trackIds, pixels).");
+}
 
+void registerBundleAdjustOmni(py::module_& m)
+{
     m.def(
         "bundleAdjustOmni",
         [](const ArrayLike& frameIds, const ArrayLike& trackIds, const ArrayLike& pixels, const OmniCamera& camera,
@@ -332,7 +352,10 @@ and fovPriorSigma (its seed is not read); a keyword given with either must keep 
         " lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC)."
         " options (keyword only): a BundleOptions in place of these keywords (a keyword given with it must keep its "
         "default).");
+}
 
+void registerBundleAdjustSequence(py::module_& m)
+{
     m.def(
         "bundleAdjustSequence",
         [](const py::object& points1, const py::object& points2, const SequenceCalibration& initial,
@@ -358,6 +381,21 @@ and fovPriorSigma (its seed is not read); a keyword given with either must keep 
         " lensModel: the model to adjust ('' the camera's own, 'division', 'kb', 'ds', 'eucm', ..., or 'auto': the least BIC)."
         " options (keyword only): a BundleOptions in place of these keywords (a keyword given with it must keep its "
         "default).");
+}
+
+} // namespace
+
+void register_sequence(py::module_& m)
+{
+    registerSequenceConstants(m);
+    registerSequencePair(m);
+    registerSequenceCalibration(m); // holds SequencePair
+    registerBundleAdjustmentResult(m);
+    registerCalibrateSequence(m);
+    registerFindEssentialWithLens(m);
+    registerBuildTracks(m);
+    registerBundleAdjustOmni(m);
+    registerBundleAdjustSequence(m);
 }
 
 } // namespace cvomni_py
