@@ -210,9 +210,8 @@ cv::omni::CalibrateRigImagesResult calibrateRigImagesOf(
     return cv::omni::calibrateRigImages(path, params, callback);
 }
 
-} // namespace
-
-void register_calibrate(py::module_& m)
+// The kinds of progress report, and the report.
+void registerCalibrateProgress(py::module_& m)
 {
     m.attr("CALIBRATE_STAGE") = static_cast<int>(cv::omni::CALIBRATE_STAGE);
     m.attr("CALIBRATE_ITEM") = static_cast<int>(cv::omni::CALIBRATE_ITEM);
@@ -234,7 +233,10 @@ own), timed (a video pass: elapsed seconds since it began), force.)doc")
             return py::str("CalibrateProgress(kind={}, item={}, count={}, message={!r})")
                 .format(p.kind, p.item, p.count, p.message);
         });
+}
 
+void registerCalibratedFrame(py::module_& m)
+{
     py::class_<CalibratedFrame>(m, "CalibratedFrame", R"doc(
 One frame of a calibration: path, name (as in calib.json), index (in the input: the image's in the sorted folder,
 the video's frame), posed, the world-to-camera pose R_cw, t_cw (X_cam = R_cw X_world + t_cw), and unposedReason
@@ -249,7 +251,10 @@ the video's frame), posed, the world-to-camera pose R_cw, t_cw (X_cam = R_cw X_w
         .def("__repr__", [](const CalibratedFrame& f) {
             return py::str("CalibratedFrame(index={}, name={!r}, posed={})").format(f.index, f.name, f.posed);
         });
+}
 
+void registerCalibrateImagesResult(py::module_& m)
+{
     py::class_<CalibrateImagesResult>(m, "CalibrateImagesResult", R"doc(
 The result of calibrateImages / calibrateVideo: camera (OmniCamera, with the images' width and height), frames
 (CalibratedFrame: every image, or the keyframes), pairs (SequencePair: i, j index frames; X_j = R X_i + t, |t| =
@@ -287,7 +292,10 @@ numPairsMatched, noiseSigma and threshold (pixels), bundleAdjusted, haveLensStd,
             return py::str("CalibrateImagesResult(frames={}, pairs={}, fov={:.3f}, bundleAdjusted={})")
                 .format(r.frames.size(), r.pairs.size(), r.camera.fov, r.bundleAdjusted);
         });
+}
 
+void registerCalibrateImagesAndVideo(py::module_& m)
+{
     // pybind11 keeps a copy of a docstring; these are static anyway.
     static const std::string imagesDoc = std::string(R"doc(
 Calibrates an omnidirectional camera from images of a rigid scene: images is a folder (its image files sorted
@@ -301,7 +309,10 @@ degrees of motion on the sphere, 10 by default); result.frames are the keyframes
 )doc") + kOptionsDoc;
     defCalibrate(m, "calibrateImages", "images", calibrateImagesOf, imagesDoc.c_str());
     defCalibrate(m, "calibrateVideo", "file", calibrateVideoOf, videoDoc.c_str());
+}
 
+void registerCalibrateRigImagesResult(py::module_& m)
+{
     py::class_<cv::omni::CalibrateRigImagesResult>(m, "CalibrateRigImagesResult", R"doc(
 The result of calibrateRigImages: rig (RigCalibration: cameras with their lenses, R_cr, t_cr and uncertainties; the
 rig's pose R_rw, t_rw at every frame), frameNames (the instants, sorted), images (per camera, per frame: the file, ''
@@ -362,7 +373,10 @@ matches, used, inliers, points1, points2 (N, 2) the matches given to calibrateRi
             return py::str("CalibrateRigImagesResult(cameras={}, frames={}, pairs={}, rms={:.3f})")
                 .format(r.rig.cameras.size(), r.frameNames.size(), r.pairs.size(), r.rig.finalRms);
         });
+}
 
+void registerCalibrateRigImages(py::module_& m)
+{
     m.def("calibrateRigImages", &calibrateRigImagesOf, py::arg("folder"), py::arg("fov"), py::kw_only(),
           py::arg("fovs") = py::none(), py::arg("lensModels") = py::none(), py::arg("sharedLens") = false,
           py::arg("baseline") = 1.0, py::arg("fovSigma") = 1.0, py::arg("fovCheck") = 3.0,
@@ -381,6 +395,11 @@ fov: every camera's full view angle in degrees (fovs: one per camera, overrides)
 (lensModels: one per camera); sharedLens: one lens for all; baseline: the distance between cameras 0 and 1 (the scale).
 fovSigma, fovCheck, seed, threshold, center, radius, maxFeatures, rootSift, rimViews, guidedMatching, maxImagePixels, robust: as calibrateImages. progress: None or a callable receiving a CalibrateProgress. Raises ValueError saying what was wrong and
 where (a missing folder, a camera without images, images of two sizes in one camera, a camera with no usable pair).)doc");
+}
+
+// calib.json: the text and the file, of a rig and of one camera.
+void registerCalibrationJson(py::module_& m)
+{
     m.def("rigCalibrationJson", &cv::omni::rigCalibrationJson, py::arg("result"),
           "The rig's calibration as calib.json text: rig (cameras), frames, pairs.");
     m.def(
@@ -399,6 +418,19 @@ where (a missing folder, a camera without images, images of two sizes in one cam
         },
         py::arg("result"), py::arg("path"),
         "Writes calib.json completely or not at all (a temporary file renamed into place).");
+}
+
+} // namespace
+
+void register_calibrate(py::module_& m)
+{
+    registerCalibrateProgress(m);
+    registerCalibratedFrame(m);
+    registerCalibrateImagesResult(m); // holds CalibratedFrame
+    registerCalibrateImagesAndVideo(m); // returns CalibrateImagesResult
+    registerCalibrateRigImagesResult(m);
+    registerCalibrateRigImages(m); // returns CalibrateRigImagesResult
+    registerCalibrationJson(m);
 }
 
 } // namespace cvomni_py
