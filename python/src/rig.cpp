@@ -82,9 +82,7 @@ py::list listOf(const std::vector<T>& v, F f)
     return l;
 }
 
-} // namespace
-
-void register_rig(py::module_& m)
+void registerRigCameraCalibration(py::module_& m)
 {
     py::class_<RigCameraCalibration>(m, "RigCameraCalibration", R"doc(
 The calibration of one camera of a rig: its lens (camera, in its model), its pose in the rig X_cam = R_cr X_rig + t_cr
@@ -138,7 +136,10 @@ and t_cr (3,) default to the identity and zero; the uncertainties are then unkno
             return py::str("RigCameraCalibration(name='{}', model='{}', extrinsicKnown={}, rayAngleStdDev={:.4f})")
                 .format(c.name, c.camera.model, c.extrinsicKnown, c.rayAngleStdDev);
         });
+}
 
+void registerRigCalibration(py::module_& m)
+{
     py::class_<RigCalibration>(m, "RigCalibration", R"doc(
 The calibration of a rig: cameras (RigCameraCalibration, in the input order), the rig's pose at every frame
 X_rig = R_rw X_world + t_rw (the world is the rig at the first posed frame; framePosed 0: not determined), and per pair
@@ -158,78 +159,108 @@ reconstructed).)doc")
         .def_readonly("finalRms", &RigCalibration::finalRms)
         .def_readonly("numInliers", &RigCalibration::numInliers)
         .def_readonly("iterations", &RigCalibration::iterations);
+}
 
+/** calibrateRig's cameras: each camera's prior, its name (names, or its index) and its mask. */
+std::vector<cv::omni::RigCamera> rigCamerasFrom(const std::vector<OmniCamera>& cameras,
+                                                const std::optional<std::vector<std::string>>& names,
+                                                const py::object& masks)
+{
+    std::vector<cv::omni::RigCamera> rig(cameras.size());
+    for (size_t c = 0; c < cameras.size(); ++c) {
+        rig[c].camera = cameras[c];
+        rig[c].name = std::to_string(c);
+    }
+    if (names) {
+        if (names->size() != cameras.size())
+            throw py::value_error("names has " + std::to_string(names->size()) + " entries but there are " +
+                                  std::to_string(cameras.size()) + " cameras");
+        for (size_t c = 0; c < cameras.size(); ++c)
+            rig[c].name = (*names)[c];
+    }
+    if (!masks.is_none()) {
+        if (!py::isinstance<py::sequence>(masks) || py::len(masks) != cameras.size())
+            throw py::value_error("masks must be a list with one mask (or None) per camera");
+        int c = 0;
+        for (const py::handle& mk : masks.cast<py::sequence>()) {
+            if (!mk.is_none()) {
+                const cv::Mat img = imageFromNumpy(mk, ("masks[" + std::to_string(c) + "]").c_str());
+                if (img.channels() != 1)
+                    throw py::value_error("masks[" + std::to_string(c) + "] must be a 2-D array");
+                cv::Mat m8;
+                cv::compare(img, 0, m8, cv::CMP_NE);
+                rig[c].mask = m8;
+            }
+            ++c;
+        }
+    }
+    return rig;
+}
+
+/** calibrateRig's pairs (pairFrom each). */
+std::vector<cv::omni::RigPair> rigPairsFrom(const py::object& pairs)
+{
+    if (!py::isinstance<py::sequence>(pairs) || py::isinstance<py::str>(pairs))
+        throw py::type_error("pairs must be a list of (camera1, frame1, camera2, frame2, points1, points2)");
+    std::vector<cv::omni::RigPair> ps;
+    int k = 0;
+    for (const py::handle& p : pairs.cast<py::sequence>())
+        ps.push_back(pairFrom(p, k++));
+    return ps;
+}
+
+/** calibrateRig's BundleOptions: bundle (a BundleOptions or None) with the adjustment's keywords. */
+cv::omni::BundleOptions rigBundleOptions(const py::object& bundle, const std::string& lensModel, double fovPriorSigma,
+                                         double threshold, int loss, double lossScale, int maxIterations,
+                                         bool refineCenter)
+{
+    const cv::omni::BundleOptions d;
+    OptionsMerge<cv::omni::BundleOptions> bm("calibrateRig", "bundle", bundle);
+    cv::omni::BundleOptions& b = bm.options();
+    int lossField = static_cast<int>(b.loss);
+    bm.keyword("lensModel", lensModel, d.lensModel, b.lensModel, "lensModel")
+        .keyword("fovPriorSigma", fovPriorSigma, d.fovPriorSigma, b.fovPriorSigma, "fovPriorSigma")
+        .keyword("threshold", threshold, d.threshold, b.threshold, "threshold")
+        .keyword("loss", loss, static_cast<int>(d.loss), lossField, "loss")
+        .keyword("lossScale", lossScale, d.lossScale, b.lossScale, "lossScale")
+        .keyword("maxIterations", maxIterations, d.maxIterations, b.maxIterations, "maxIterations")
+        .keyword("refineCenter", refineCenter, d.refineCenter, b.refineCenter, "refineCenter");
+    b.loss = static_cast<cv::omni::BundleAdjustmentLoss>(lossField);
+    return b;
+}
+
+RigCalibration calibrateRigPy(const std::vector<OmniCamera>& cameras, const py::object& pairs,
+                              const std::optional<std::vector<std::string>>& names, const py::object& masks,
+                              bool sharedLens, double baseline, const std::string& lensModel,
+                              const std::optional<std::vector<std::string>>& lensModels, double fovPriorSigma,
+                              double threshold, int loss, double lossScale, int maxIterations, bool refineCenter,
+                              int minTrackLength, double minTriangulationAngle, int minPairMatches, uint64_t seed,
+                              const py::object& robust, const py::object& paramsObject, const py::object& bundle)
+{
+    const std::vector<cv::omni::RigCamera> rig = rigCamerasFrom(cameras, names, masks);
+    const std::vector<cv::omni::RigPair> ps = rigPairsFrom(pairs);
+    cv::omni::RigCalibrationParams params;
+    params.sharedLens = sharedLens;
+    params.baseline = baseline;
+    if (lensModels)
+        params.lensModels = *lensModels;
+    params.adjustment =
+        rigBundleOptions(bundle, lensModel, fovPriorSigma, threshold, loss, lossScale, maxIterations, refineCenter);
+    params.minTrackLength = minTrackLength;
+    params.minTriangulationAngle = minTriangulationAngle;
+    params.minPairMatches = minPairMatches;
+    params.robust = robustOptions("calibrateRig", robust, static_cast<int>(cv::omni::OMNI_RANSAC), 0.999,
+                                  std::nullopt, 10000, seed);
+    OptionsMerge<cv::omni::OmniEssentialParams> pm("calibrateRig", "params", essentialParamsObject(paramsObject));
+    params.essential = pm.options();
+    py::gil_scoped_release release;
+    return cv::omni::calibrateRig(rig, ps, params);
+}
+
+void registerCalibrateRig(py::module_& m)
+{
     m.def(
-        "calibrateRig",
-        [](const std::vector<OmniCamera>& cameras, const py::object& pairs,
-           const std::optional<std::vector<std::string>>& names, const py::object& masks, bool sharedLens,
-           double baseline, const std::string& lensModel,
-           const std::optional<std::vector<std::string>>& lensModels, double fovPriorSigma, double threshold, int loss,
-           double lossScale, int maxIterations, bool refineCenter, int minTrackLength, double minTriangulationAngle,
-           int minPairMatches, uint64_t seed, const py::object& robust, const py::object& paramsObject,
-           const py::object& bundle) {
-            std::vector<cv::omni::RigCamera> rig(cameras.size());
-            for (size_t c = 0; c < cameras.size(); ++c) {
-                rig[c].camera = cameras[c];
-                rig[c].name = std::to_string(c);
-            }
-            if (names) {
-                if (names->size() != cameras.size())
-                    throw py::value_error("names has " + std::to_string(names->size()) + " entries but there are " +
-                                          std::to_string(cameras.size()) + " cameras");
-                for (size_t c = 0; c < cameras.size(); ++c)
-                    rig[c].name = (*names)[c];
-            }
-            if (!masks.is_none()) {
-                if (!py::isinstance<py::sequence>(masks) || py::len(masks) != cameras.size())
-                    throw py::value_error("masks must be a list with one mask (or None) per camera");
-                int c = 0;
-                for (const py::handle& mk : masks.cast<py::sequence>()) {
-                    if (!mk.is_none()) {
-                        const cv::Mat img = imageFromNumpy(mk, ("masks[" + std::to_string(c) + "]").c_str());
-                        if (img.channels() != 1)
-                            throw py::value_error("masks[" + std::to_string(c) + "] must be a 2-D array");
-                        cv::Mat m8;
-                        cv::compare(img, 0, m8, cv::CMP_NE);
-                        rig[c].mask = m8;
-                    }
-                    ++c;
-                }
-            }
-            if (!py::isinstance<py::sequence>(pairs) || py::isinstance<py::str>(pairs))
-                throw py::type_error("pairs must be a list of (camera1, frame1, camera2, frame2, points1, points2)");
-            std::vector<cv::omni::RigPair> ps;
-            int k = 0;
-            for (const py::handle& p : pairs.cast<py::sequence>())
-                ps.push_back(pairFrom(p, k++));
-            cv::omni::RigCalibrationParams params;
-            params.sharedLens = sharedLens;
-            params.baseline = baseline;
-            if (lensModels)
-                params.lensModels = *lensModels;
-            const cv::omni::BundleOptions d;
-            OptionsMerge<cv::omni::BundleOptions> bm("calibrateRig", "bundle", bundle);
-            cv::omni::BundleOptions& b = bm.options();
-            int lossField = static_cast<int>(b.loss);
-            bm.keyword("lensModel", lensModel, d.lensModel, b.lensModel, "lensModel")
-                .keyword("fovPriorSigma", fovPriorSigma, d.fovPriorSigma, b.fovPriorSigma, "fovPriorSigma")
-                .keyword("threshold", threshold, d.threshold, b.threshold, "threshold")
-                .keyword("loss", loss, static_cast<int>(d.loss), lossField, "loss")
-                .keyword("lossScale", lossScale, d.lossScale, b.lossScale, "lossScale")
-                .keyword("maxIterations", maxIterations, d.maxIterations, b.maxIterations, "maxIterations")
-                .keyword("refineCenter", refineCenter, d.refineCenter, b.refineCenter, "refineCenter");
-            b.loss = static_cast<cv::omni::BundleAdjustmentLoss>(lossField);
-            params.adjustment = b;
-            params.minTrackLength = minTrackLength;
-            params.minTriangulationAngle = minTriangulationAngle;
-            params.minPairMatches = minPairMatches;
-            params.robust = robustOptions("calibrateRig", robust, static_cast<int>(cv::omni::OMNI_RANSAC), 0.999,
-                                          std::nullopt, 10000, seed);
-            OptionsMerge<cv::omni::OmniEssentialParams> pm("calibrateRig", "params", essentialParamsObject(paramsObject));
-            params.essential = pm.options();
-            py::gil_scoped_release release;
-            return cv::omni::calibrateRig(rig, ps, params);
-        },
+        "calibrateRig", &calibrateRigPy,
         py::arg("cameras"), py::arg("pairs"), py::kw_only(), py::arg("names") = py::none(),
         py::arg("masks") = py::none(),
         py::arg("sharedLens") = false, py::arg("baseline") = 1.0, py::arg("lensModel") = std::string(),
@@ -258,6 +289,15 @@ maxIterations, seed; in place of seed); params: an OmniEssentialParams or Refine
 findOmniEssential; bundle: a BundleOptions for the adjustment (in place of lensModel, fovPriorSigma, threshold, loss,
 lossScale, maxIterations, refineCenter); a keyword given with its object must keep its default. ValueError/TypeError
 on bad input (which camera, pair or key).)doc");
+}
+
+} // namespace
+
+void register_rig(py::module_& m)
+{
+    registerRigCameraCalibration(m);
+    registerRigCalibration(m); // holds RigCameraCalibration
+    registerCalibrateRig(m);
 }
 
 } // namespace cvomni_py
