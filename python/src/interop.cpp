@@ -51,9 +51,8 @@ std::vector<cv::omni::RigCameraCalibration> rigCameras(const py::object& rig)
     return cams;
 }
 
-} // namespace
-
-void register_interop(py::module_& m)
+// One camera's files: the formats, readCamera, writeCamera and exportCamera.
+void registerCameraFiles(py::module_& m)
 {
     m.def("cameraFileFormats", &cv::omni::cameraFileFormats,
           "The camera file formats of readCamera / writeCamera: cvomni, basalt, kalibr, ocamcalib, opencv-omnidir, "
@@ -104,7 +103,11 @@ void register_interop(py::module_& m)
         "As writeCamera, returning {'format', 'model', 'maxAngularErrorDeg', 'heldAngleDeg'}: heldAngleDeg is the "
         "largest angle to the optical axis up to which the file's tool maps rays (fov / 2 when it holds the whole "
         "view field; below 90 for Kalibr's pinhole-equi, cv::fisheye and COLMAP).");
+}
 
+// The rigs' files: the formats, readRig and writeRig.
+void registerRigFiles(py::module_& m)
+{
     m.def("rigFileFormats", &cv::omni::rigFileFormats,
           "The file formats that hold a rig (several cameras with their poses): cvomni, basalt, kalibr.");
     m.def(
@@ -147,6 +150,14 @@ void register_interop(py::module_& m)
         "'maxAngularErrorDeg', 'heldAngleDeg'} as exportCamera. ValueError naming the camera for a pose that is "
         "unknown (extrinsicKnown False: cvomni's file only) or not a rigid motion, a model the format does not "
         "hold, a format that holds one camera (use writeCamera).");
+}
+
+} // namespace
+
+void register_interop(py::module_& m)
+{
+    registerCameraFiles(m);
+    registerRigFiles(m);
 }
 
 } // namespace cvomni_py
