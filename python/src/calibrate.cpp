@@ -18,6 +18,17 @@ using cv::omni::CalibrateProgress;
 
 namespace {
 
+/** A view field as the dict of the results: center (x, y), radius, affine (2, 2), elliptic. */
+py::dict viewFieldDict(const cv::omni::ViewField& vf)
+{
+    py::dict d;
+    d["center"] = py::make_tuple(vf.center.x, vf.center.y);
+    d["radius"] = vf.radius;
+    d["affine"] = toNumpy(cv::Mat(vf.affine));
+    d["elliptic"] = vf.elliptic;
+    return d;
+}
+
 /** The keyword arguments of calibrateImages and calibrateVideo, as CalibrateImagesParams. */
 struct Options {
     double fov = 0, fovSigma = 1.0, fovCheck = 3.0;
@@ -265,14 +276,7 @@ numPairsMatched, noiseSigma and threshold (pixels), bundleAdjusted, haveLensStd,
         .def_readonly("frames", &CalibrateImagesResult::frames)
         .def_readonly("pairs", &CalibrateImagesResult::pairs)
         .def_property_readonly("viewField",
-                               [](const CalibrateImagesResult& r) {
-                                   py::dict d;
-                                   d["center"] = py::make_tuple(r.viewField.center.x, r.viewField.center.y);
-                                   d["radius"] = r.viewField.radius;
-                                   d["affine"] = toNumpy(cv::Mat(r.viewField.affine));
-                                   d["elliptic"] = r.viewField.elliptic;
-                                   return d;
-                               })
+                               [](const CalibrateImagesResult& r) { return viewFieldDict(r.viewField); })
         .def_property_readonly("imageSize",
                                [](const CalibrateImagesResult& r) {
                                    return py::make_tuple(r.imageSize.width, r.imageSize.height);
@@ -332,14 +336,8 @@ matches, used, inliers, points1, points2 (N, 2) the matches given to calibrateRi
         .def_property_readonly("viewFields",
                                [](const cv::omni::CalibrateRigImagesResult& r) {
                                    py::list l;
-                                   for (const cv::omni::ViewField& vf : r.viewFields) {
-                                       py::dict d;
-                                       d["center"] = py::make_tuple(vf.center.x, vf.center.y);
-                                       d["radius"] = vf.radius;
-                                       d["affine"] = toNumpy(cv::Mat(vf.affine));
-                                       d["elliptic"] = vf.elliptic;
-                                       l.append(d);
-                                   }
+                                   for (const cv::omni::ViewField& vf : r.viewFields)
+                                       l.append(viewFieldDict(vf));
                                    return l;
                                })
         .def_property_readonly("imageSizes",

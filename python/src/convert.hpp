@@ -340,6 +340,20 @@ inline py::array toNumpy1d(const cv::Mat& m)
     return out;
 }
 
+/** A 3x3 matrix as a (3, 3) array, a 3-vector as a (3,) array (copies). */
+inline py::array matx(const cv::Matx33d& m) { return toNumpy(cv::Mat(m)); }
+inline py::array vec(const cv::Vec3d& v) { return toNumpy1d(cv::Mat(v)); }
+
+/** The list of f(x) for the elements x of v. */
+template <class T, class F>
+py::list listOf(const std::vector<T>& v, F f)
+{
+    py::list l;
+    for (const T& x : v)
+        l.append(f(x));
+    return l;
+}
+
 /** A CV_64FC2 (real, imaginary) Mat as complex128: shape (N,) when flat (N x 1 or 1 x N) and flat = true,
 (rows, cols) otherwise. */
 inline py::array complexToNumpy(const cv::Mat& m, bool flat)

@@ -15,8 +15,6 @@ using cv::omni::RigCameraCalibration;
 
 namespace {
 
-py::array matx(const cv::Matx33d& m) { return toNumpy(cv::Mat(m)); }
-py::array vec(const cv::Vec3d& v) { return toNumpy1d(cv::Mat(v)); }
 
 int intField(const py::handle& obj, const char* key, const std::string& where)
 {
@@ -71,15 +69,6 @@ cv::omni::RigPair pairFrom(const py::handle& obj, int k)
     p.points1 = points2dFromNumpy(s[4], (where + ".points1").c_str());
     p.points2 = points2dFromNumpy(s[5], (where + ".points2").c_str());
     return p;
-}
-
-template <class T, class F>
-py::list listOf(const std::vector<T>& v, F f)
-{
-    py::list l;
-    for (const T& x : v)
-        l.append(f(x));
-    return l;
 }
 
 void registerRigCameraCalibration(py::module_& m)

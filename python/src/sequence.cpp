@@ -43,8 +43,6 @@ cv::Mat indexMatrix(const py::handle& obj, const char* name, bool column)
     return matrixFromNumpy(f, name, -1, 2);
 }
 
-py::array matx(const cv::Matx33d& m) { return toNumpy(cv::Mat(m)); }
-py::array vec(const cv::Vec3d& v) { return toNumpy1d(cv::Mat(v)); }
 
 cv::Matx33d toMatx33(const py::handle& obj, const char* name)
 {
@@ -147,18 +145,8 @@ X_cam = R_cw X_world + t_cw, frame 0 the world, unit translation per step as in 
                       "Pixels: the noise scale of the correspondences, the median of the valid pairs' estimates.")
         .def_readonly("threshold", &SequenceCalibration::threshold,
                       "Pixels: the threshold of the motions with the common lens (the given one, or 3 noiseSigma).")
-        .def_property_readonly("R_cw", [](const SequenceCalibration& s) {
-            py::list l;
-            for (const auto& R : s.R_cw)
-                l.append(matx(R));
-            return l;
-        })
-        .def_property_readonly("t_cw", [](const SequenceCalibration& s) {
-            py::list l;
-            for (const auto& t : s.t_cw)
-                l.append(vec(t));
-            return l;
-        })
+        .def_property_readonly("R_cw", [](const SequenceCalibration& s) { return listOf(s.R_cw, matx); })
+        .def_property_readonly("t_cw", [](const SequenceCalibration& s) { return listOf(s.t_cw, vec); })
         .def_property_readonly("posed", [](const SequenceCalibration& s) {
             return toNumpy1d(cv::Mat(s.posed, true));
         });
@@ -170,18 +158,8 @@ void registerBundleAdjustmentResult(py::module_& m)
 The result of a bundle adjustment: camera, world-to-camera poses, homogeneous points (numTracks, 4) with
 pointValid, and per observation the reprojection error (pixels, -1 when not computable) and the inlier mask.)doc")
         .def_readonly("camera", &BundleAdjustmentResult::camera)
-        .def_property_readonly("R_cw", [](const BundleAdjustmentResult& r) {
-            py::list l;
-            for (const auto& R : r.R_cw)
-                l.append(matx(R));
-            return l;
-        })
-        .def_property_readonly("t_cw", [](const BundleAdjustmentResult& r) {
-            py::list l;
-            for (const auto& t : r.t_cw)
-                l.append(vec(t));
-            return l;
-        })
+        .def_property_readonly("R_cw", [](const BundleAdjustmentResult& r) { return listOf(r.R_cw, matx); })
+        .def_property_readonly("t_cw", [](const BundleAdjustmentResult& r) { return listOf(r.t_cw, vec); })
         .def_property_readonly("points", [](const BundleAdjustmentResult& r) { return toNumpy(r.points); })
         .def_property_readonly("pointValid", [](const BundleAdjustmentResult& r) { return toNumpy1d(r.pointValid); })
         .def_property_readonly("inliers", [](const BundleAdjustmentResult& r) { return toNumpy1d(r.inliers); })
