@@ -8,6 +8,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -97,6 +98,9 @@ void checkRotation(const Matx33d& R, const std::string& key, const std::string& 
 Vec4d quaternionOf(const Matx33d& R);
 /** The rotation of a unit quaternion (x, y, z, w). */
 Matx33d rotationOf(const Vec4d& q);
+/** The numbers that remain in `in`, one a token separated by white space; throws (fileError, key) at a token that is
+not a number or not finite. */
+std::vector<double> readNumbers(std::istream& in, const std::string& key, const std::string& path);
 /** True when the first character that is not white space is c. */
 bool startsWith(const std::string& text, char c);
 

@@ -61,18 +61,9 @@ std::vector<LensRecord> read(const std::string& text, const std::string& path)
             continue;
         const std::string key = "line " + std::to_string(lineNo);
         std::istringstream t(line);
-        std::string id, model, tok;
-        std::vector<double> v;
+        std::string id, model;
         t >> id >> model;
-        while (t >> tok) {
-            char* end = nullptr;
-            const double x = std::strtod(tok.c_str(), &end);
-            if (end == tok.c_str() || *end != '\0')
-                fileError(path, key, "'" + tok + "' is not a number");
-            if (!std::isfinite(x))
-                fileError(path, key, "'" + tok + "' is not finite");
-            v.push_back(x);
-        }
+        const std::vector<double> v = readNumbers(t, key, path);
         if (id.empty() || id.find_first_not_of("0123456789") != std::string::npos)
             fileError(path, key, "CAMERA_ID '" + id + "' is not a number");
         if (v.size() < 2)

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cctype>
 
 namespace cv {
@@ -26,6 +27,22 @@ void checkParams(const LensRecord& record, size_t n, const std::string& path)
     for (size_t i = 0; i < n; ++i)
         if (!std::isfinite(record.params[i]))
             fileError(path, "", record.model + " parameter " + std::to_string(i) + " is not finite");
+}
+
+std::vector<double> readNumbers(std::istream& in, const std::string& key, const std::string& path)
+{
+    std::vector<double> v;
+    std::string tok;
+    while (in >> tok) {
+        char* end = nullptr;
+        const double x = std::strtod(tok.c_str(), &end);
+        if (end == tok.c_str() || *end != '\0')
+            fileError(path, key, "'" + tok + "' is not a number");
+        if (!std::isfinite(x))
+            fileError(path, key, "'" + tok + "' is not finite");
+        v.push_back(x);
+    }
+    return v;
 }
 
 std::string numberText(double x)

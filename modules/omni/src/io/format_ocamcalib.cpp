@@ -27,23 +27,6 @@ bool detect(const std::string& text)
     return text.find(kPolComment) != std::string::npos;
 }
 
-std::vector<double> lineNumbers(const std::string& line, const std::string& key, const std::string& path)
-{
-    std::istringstream in(line);
-    std::vector<double> v;
-    std::string tok;
-    while (in >> tok) {
-        char* end = nullptr;
-        const double x = std::strtod(tok.c_str(), &end);
-        if (end == tok.c_str() || *end != '\0')
-            fileError(path, key, "'" + tok + "' is not a number");
-        if (!std::isfinite(x))
-            fileError(path, key, "'" + tok + "' is not finite");
-        v.push_back(x);
-    }
-    return v;
-}
-
 std::vector<LensRecord> read(const std::string& text, const std::string& path)
 {
     static const char* keys[5] = {"pol (DIRECT mapping)", "invpol (inverse mapping)", "center", "affine c d e",
@@ -62,7 +45,8 @@ std::vector<LensRecord> read(const std::string& text, const std::string& path)
                 zeroBased = true;
             continue;
         }
-        data.push_back(lineNumbers(line, keys[data.size()], path));
+        std::istringstream numbers(line);
+        data.push_back(readNumbers(numbers, keys[data.size()], path));
     }
     if (data.size() < 5)
         fileError(path, keys[data.size()], "missing (the file ends early)");
