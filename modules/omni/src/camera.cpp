@@ -151,6 +151,25 @@ double rimFov(const OmniCamera& c)
     return std::min(359.999, 2.0 * sum / K * 180.0 / CV_PI);
 }
 
+// The n rows of a batch mapped one by one: out is made n x cols (CV_64F) and mask, when asked for, n x 1 (CV_8U);
+// map(i, O) writes row i of O and says whether it could, which mask records.
+template <class Map>
+void mapRows(int n, int cols, OutputArray out, OutputArray mask, const Map& map)
+{
+    out.create(n, cols, CV_64F);
+    Mat O = out.getMat();
+    Mat M;
+    if (mask.needed()) {
+        mask.create(n, 1, CV_8U);
+        M = mask.getMat();
+    }
+    for (int i = 0; i < n; ++i) {
+        const bool ok = map(i, O);
+        if (!M.empty())
+            M.at<uchar>(i) = ok ? 1 : 0;
+    }
+}
+
 } // namespace
 
 Mat toPoints2d(InputArray points, const char* what) { return toPointsNd(points, 2, what); }
@@ -435,47 +454,29 @@ void OmniCamera::pixelsToRays(InputArray points, OutputArray rays, OutputArray m
 {
     validate();
     const Mat p = toPoints2d(points, "points");
-    const int n = p.rows;
-    rays.create(n, 3, CV_64F);
-    Mat R = rays.getMat();
-    Mat M;
-    if (mask.needed()) {
-        mask.create(n, 1, CV_8U);
-        M = mask.getMat();
-    }
-    for (int i = 0; i < n; ++i) {
+    mapRows(p.rows, 3, rays, mask, [&](int i, Mat& R) {
         Vec3d ray(0, 0, 0);
         const bool ok = pixelToRay(Point2d(p.at<double>(i, 0), p.at<double>(i, 1)), ray);
         R.at<double>(i, 0) = ray[0];
         R.at<double>(i, 1) = ray[1];
         R.at<double>(i, 2) = ray[2];
-        if (!M.empty())
-            M.at<uchar>(i) = ok ? 1 : 0;
-    }
+        return ok;
+    });
 }
 
 void OmniCamera::raysToPixels(InputArray rays, OutputArray points, OutputArray mask) const
 {
     validate();
     const Mat r = toPoints3d(rays, "rays");
-    const int n = r.rows;
-    points.create(n, 2, CV_64F);
-    Mat P = points.getMat();
-    Mat M;
-    if (mask.needed()) {
-        mask.create(n, 1, CV_8U);
-        M = mask.getMat();
-    }
-    for (int i = 0; i < n; ++i) {
+    mapRows(r.rows, 2, points, mask, [&](int i, Mat& P) {
         Point2d px(-1, -1);
         const bool ok = rayToPixel(Vec3d(r.at<double>(i, 0), r.at<double>(i, 1), r.at<double>(i, 2)), px);
         if (!ok)
             px = Point2d(-1, -1);
         P.at<double>(i, 0) = px.x;
         P.at<double>(i, 1) = px.y;
-        if (!M.empty())
-            M.at<uchar>(i) = ok ? 1 : 0;
-    }
+        return ok;
+    });
 }
 
 } // namespace omni
