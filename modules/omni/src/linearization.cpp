@@ -37,6 +37,26 @@ inline bool finiteRay(const LinearizedRay& p)
     return std::isfinite(p.w) && std::isfinite(p.s) && std::isfinite(p.t);
 }
 
+// The entries F11..F33 of a row of the QEP: the coefficients of lambda^0 (d1), lambda (d2) and lambda^2 (d3) in
+// q' F p when the rays are (u, v, w + lambda c) of p and (U, V, W + lambda C) of q (lambda = a with c = s in the
+// two-parameter model, lambda = b with c = t in the one-parameter one). d2 and d3 only where lambda enters; their
+// other entries are the caller's.
+inline void epipolarEntries(const LinearizedRay& p, double c, const LinearizedRay& q, double C, double* d1,
+                            double* d2, double* d3)
+{
+    const double x = p.u, y = p.v, w = p.w;
+    const double X = q.u, Y = q.v, W = q.w;
+    d1[0] = X * x;  d1[1] = X * y;  d1[2] = X * w;
+    d1[3] = Y * x;  d1[4] = Y * y;  d1[5] = Y * w;
+    d1[6] = W * x;  d1[7] = W * y;  d1[8] = W * w;
+    d2[2] = X * c;
+    d2[5] = Y * c;
+    d2[6] = C * x;
+    d2[7] = C * y;
+    d2[8] = C * w + W * c;
+    d3[8] = C * c;
+}
+
 } // namespace
 
 bool rayDepth(double r, double a, double b, double& f)
@@ -95,37 +115,19 @@ void qepRowTwoParameter(const LinearizedRay& p, const LinearizedRay& q, double d
 {
     const double x = p.u, y = p.v, w = p.w, s = p.s, t = p.t;
     const double X = q.u, Y = q.v, W = q.w, S = q.s, T = q.t;
-    d1[0] = X * x;  d1[1] = X * y;  d1[2] = X * w;
-    d1[3] = Y * x;  d1[4] = Y * y;  d1[5] = Y * w;
-    d1[6] = W * x;  d1[7] = W * y;  d1[8] = W * w;
-    d1[9] = X * t;  d1[10] = Y * t; d1[11] = T * x; d1[12] = T * y;
-    d1[13] = W * t + T * w;         d1[14] = T * t;
     for (int k = 0; k < 15; ++k)
         d2[k] = d3[k] = 0.0;
-    d2[2] = X * s;
-    d2[5] = Y * s;
-    d2[6] = S * x;
-    d2[7] = S * y;
-    d2[8] = S * w + W * s;
+    epipolarEntries(p, s, q, S, d1, d2, d3);
+    d1[9] = X * t;  d1[10] = Y * t; d1[11] = T * x; d1[12] = T * y;
+    d1[13] = W * t + T * w;         d1[14] = T * t;
     d2[13] = S * t + T * s;
-    d3[8] = S * s;
 }
 
 void qepRowOneParameter(const LinearizedRay& p, const LinearizedRay& q, double d1[9], double d2[9], double d3[9])
 {
-    const double x = p.u, y = p.v, w = p.w, t = p.t;
-    const double X = q.u, Y = q.v, W = q.w, T = q.t;
-    d1[0] = X * x;  d1[1] = X * y;  d1[2] = X * w;
-    d1[3] = Y * x;  d1[4] = Y * y;  d1[5] = Y * w;
-    d1[6] = W * x;  d1[7] = W * y;  d1[8] = W * w;
     for (int k = 0; k < 9; ++k)
         d2[k] = d3[k] = 0.0;
-    d2[2] = X * t;
-    d2[5] = Y * t;
-    d2[6] = T * x;
-    d2[7] = T * y;
-    d2[8] = W * t + T * w;
-    d3[8] = T * t;
+    epipolarEntries(p, p.t, q, q.t, d1, d2, d3);
 }
 
 Vec<double, 15> qepUnknownsTwoParameter(const Matx33d& F, double b)
