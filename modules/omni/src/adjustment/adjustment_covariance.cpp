@@ -31,12 +31,6 @@ bool normalInverseColumns(ceres::Problem& problem, const std::vector<double*>& b
     return true;
 }
 
-/** The covariance of the lens (a, b) at the solution of problem: sigma^2 (J'J)^-1's lens block over the reprojection
-residuals alone (the poses, the points and a free centre marginalised; an exact prior's manifold gives its rank-one
-ambient covariance), sigma^2 their cost over dof; then the soft prior's information added (withFovPriorInformation).
-The prior's residual block is removed from problem. J is Ceres' Jacobian of the free blocks in the order of blocks (the lens first), J'J
-factored by a sparse LDL' (the same bits on every run: Ceres' Covariance orders the blocks by their addresses).
-False when J'J is singular to working precision (the images leave the lens, or the motion, undetermined). */
 bool lensCovarianceOf(ceres::Problem& problem, ceres::ResidualBlockId prior, double* lens,
                       const std::vector<double*>& blocks, const ceres::Manifold* lensManifold, int dof,
                       const BundleAdjustmentParams& params, double R, Matx22d& cov)
@@ -66,9 +60,6 @@ bool lensCovarianceOf(ceres::Problem& problem, ceres::ResidualBlockId prior, dou
     return detail::usableCovariance(cov);
 }
 
-/** The covariance of all the parameters of a model other than the paper's (held ones: 0), as lensCovarianceOf: the
-Gauss-Newton covariance of the free parameters (the tangent space of manifold, or all) over the reprojection residuals,
-poses and points marginalised, sigma^2 their cost over dof, the soft prior's information added. */
 bool modelParamCovariance(ceres::Problem& problem, ceres::ResidualBlockId prior, std::vector<double>& lens,
                           const std::vector<double*>& blocks, const ceres::Manifold* manifold, int dof, Mat& cov)
 {
@@ -122,9 +113,6 @@ bool modelParamCovariance(ceres::Problem& problem, ceres::ResidualBlockId prior,
     return true;
 }
 
-/** Degrees: the standard deviations of the view angle (twice the mean angle over the rim) and the largest of the ray
-angle over the view field, of a camera of a model other than the paper's whose parameters have covariance cov, to
-first order (central differences of the ray angles in the parameters). */
 void modelStdDevs(const OmniCamera& c, const Mat& cov, double& fovStd, double& rayStd)
 {
     const int n = static_cast<int>(c.params.size());
