@@ -169,6 +169,20 @@ int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Ma
     return count;
 }
 
+/** Row k of the square QEP (one row per correspondence, n == N) from that row's coefficients of lambda^0, lambda^1
+and lambda^2 (qepRowTwoParameter, qepRowOneParameter): d1 in M0, d2 in M1, and in m2 the one entry of d3 that is not
+zero, at F33 (column 8 in both solvers' order of the unknowns). */
+template <int N>
+inline void setSquareQepRow(int k, const double* d1, const double* d2, const double* d3, Eigen::Matrix<double, N, N>& M0,
+                            Eigen::Matrix<double, N, N>& M1, Eigen::Matrix<double, N, 1>& m2)
+{
+    for (int c = 0; c < N; ++c) {
+        M0(k, c) = d1[c];
+        M1(k, c) = d2[c];
+    }
+    m2(k) = d3[8];
+}
+
 /** solveEliminatedQep on the QEP (M0 + lambda M1 + lambda^2 m2 e') h = 0 in its natural column order, as both
 solvers build it: M1 is non-zero only in the columns lambdaCols, the quadratic term only in column lambdaCols[q],
 and freeCols are the other N - K. lambdas as solveEliminatedQep; vectors (when non-null) receive h in the natural

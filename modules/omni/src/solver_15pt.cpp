@@ -72,11 +72,7 @@ int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
             if (!linearizeTwoParameter(x1[i], a0, b0, p) || !linearizeTwoParameter(x2[i], a0, b0, q))
                 return 0;
             qepRowTwoParameter(p, q, d1, d2, d3);
-            for (int c = 0; c < kN; ++c) {
-                M0(k, c) = d1[c];
-                M1(k, c) = d2[c];
-            }
-            m2(k) = d3[8];
+            setSquareQepRow(k, d1, d2, d3, M0, M1, m2);
         }
     } else {
         // Least squares: D1' (D1 + a D2 + a^2 D3) h = 0.

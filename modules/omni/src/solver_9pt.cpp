@@ -54,11 +54,7 @@ int solveOneParameter(const Rays& rays, const int* idx, int n, double R, double 
             if (!rays(idx ? idx[k] : k, p, q))
                 return 0;
             qepRowOneParameter(p, q, d1, d2, d3);
-            for (int c = 0; c < kN; ++c) {
-                M0(k, c) = d1[c];
-                M1(k, c) = d2[c];
-            }
-            m2(k) = d3[8];
+            setSquareQepRow(k, d1, d2, d3, M0, M1, m2);
         }
     } else {
         const double c = -1.0 / (R * R); // the premultiplier D(c)': see the header comment
