@@ -63,15 +63,21 @@ int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
     Mat15 M0, M1;
     Eigen::Matrix<double, kN, 1> m2;
     double d1[kN], d2[kN], d3[kN];
+    // The QEP row of correspondence k of the sample in d1, d2, d3; false when it has no ray at the expansion point.
+    const auto rowOf = [&](int k) {
+        const int i = idx ? idx[k] : k;
+        checkPoint(x1[i], who);
+        checkPoint(x2[i], who);
+        LinearizedRay p, q;
+        if (!linearizeTwoParameter(x1[i], a0, b0, p) || !linearizeTwoParameter(x2[i], a0, b0, q))
+            return false;
+        qepRowTwoParameter(p, q, d1, d2, d3);
+        return true;
+    };
     if (n == kN) {
         for (int k = 0; k < n; ++k) {
-            const int i = idx ? idx[k] : k;
-            checkPoint(x1[i], who);
-            checkPoint(x2[i], who);
-            LinearizedRay p, q;
-            if (!linearizeTwoParameter(x1[i], a0, b0, p) || !linearizeTwoParameter(x2[i], a0, b0, q))
+            if (!rowOf(k))
                 return 0;
-            qepRowTwoParameter(p, q, d1, d2, d3);
             setSquareQepRow(k, d1, d2, d3, M0, M1, m2);
         }
     } else {
@@ -80,13 +86,8 @@ int solveLensTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int 
         M1.setZero();
         m2.setZero();
         for (int k = 0; k < n; ++k) {
-            const int i = idx ? idx[k] : k;
-            checkPoint(x1[i], who);
-            checkPoint(x2[i], who);
-            LinearizedRay p, q;
-            if (!linearizeTwoParameter(x1[i], a0, b0, p) || !linearizeTwoParameter(x2[i], a0, b0, q))
+            if (!rowOf(k))
                 return 0;
-            qepRowTwoParameter(p, q, d1, d2, d3);
             const Eigen::Map<const Eigen::Matrix<double, kN, 1>> r1(d1), r2(d2);
             M0.selfadjointView<Eigen::Upper>().rankUpdate(r1);
             for (int c : kLambdaCols)
