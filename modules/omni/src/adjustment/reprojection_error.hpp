@@ -17,17 +17,24 @@ namespace cv {
 namespace omni {
 namespace detail {
 
-/** The image of the direction q (camera frame) through the paper's lens (a, b) = lens, centred on centre, in the view
-field's affine and scale: lens::DivisionLens::project. False where the lens has no image of q. */
+/** The residual (image of q - u) of the observation u of the direction q (camera frame) through the paper's lens
+(a, b) = lens, centred on centre, in the view field's affine and scale: lens::DivisionLens::project. False where the
+lens has no image of q. */
 template <typename T>
-inline bool projectPaperLens(const T* q, const T* lens, const T* centre, const Matx22d& Ainv, double scale, T* pix)
+inline bool paperLensResidual(const T* q, const T* lens, const T* centre, const Matx22d& Ainv, double scale,
+                              const Point2d& u, T* res)
 {
     lens::LensFrame<T> f;
     f.cx = centre[0];
     f.cy = centre[1];
     f.affineInv = Ainv;
     f.scale = scale;
-    return lens::DivisionLens::project(lens, f, q, pix[0], pix[1]);
+    T pu, pv;
+    if (!lens::DivisionLens::project(lens, f, q, pu, pv))
+        return false;
+    res[0] = pu - T(u.x);
+    res[1] = pv - T(u.y);
+    return true;
 }
 
 /** Reprojection error of one observation: camera rotation (angle-axis), optical centre C, homogeneous point
@@ -42,12 +49,7 @@ struct ReprojectionError {
         const T p[3] = {X[0] - C[0] * X[3], X[1] - C[1] * X[3], X[2] - C[2] * X[3]};
         T q[3];
         ceres::AngleAxisRotatePoint(rot, p, q);
-        T pix[2];
-        if (!projectPaperLens(q, lens, centre, Ainv_, scale_, pix))
-            return false;
-        res[0] = pix[0] - T(u_.x);
-        res[1] = pix[1] - T(u_.y);
-        return true;
+        return paperLensResidual(q, lens, centre, Ainv_, scale_, u_, res);
     }
 
     Point2d u_;
@@ -89,6 +91,22 @@ struct FovPriorError {
     double R_, fov_, sigma_;
 };
 
+/** The residual (image of q - u) of the observation u of the direction q (camera frame) through the lens model M with
+parameters lens, in the image frame of fd's size. False where the lens has no image of q. */
+template <class M, typename T>
+inline bool modelLensResidual(const T* q, const T* lens, const lens::LensFrame<double>& fd, const Point2d& u, T* res)
+{
+    lens::LensFrame<T> f;
+    f.width = fd.width;
+    f.height = fd.height;
+    T pu, pv;
+    if (!M::project(lens, f, q, pu, pv))
+        return false;
+    res[0] = pu - T(u.x);
+    res[1] = pv - T(u.y);
+    return true;
+}
+
 /** Reprojection error of one observation through a lens model M other than the paper's (the types of lens/): its parameters
 are one block (the principal point among them), the frame carries the image size. */
 template <class M>
@@ -101,15 +119,7 @@ struct ModelReprojectionError {
         const T p[3] = {X[0] - C[0] * X[3], X[1] - C[1] * X[3], X[2] - C[2] * X[3]};
         T q[3];
         ceres::AngleAxisRotatePoint(rot, p, q);
-        lens::LensFrame<T> f;
-        f.width = f_.width;
-        f.height = f_.height;
-        T u, v;
-        if (!M::project(lens, f, q, u, v))
-            return false;
-        res[0] = u - T(u_.x);
-        res[1] = v - T(u_.y);
-        return true;
+        return modelLensResidual<M>(q, lens, f_, u_, res);
     }
     // For the dynamic (variable-size) parameter block of ocam.
     template <typename T>
@@ -167,23 +177,29 @@ struct ModelFovPriorError {
     double fov_, sigma_;
 };
 
+/** The cost of the reprojection error E<M> of one observation u through the lens model M, whose parameter blocks are
+of the sizes Blocks... and then the lens: fixed-size blocks, or dynamic ones for a model of variable size (ocam,
+kNumParams 0), its lens block numParams long. */
+template <template <class> class E, class M, int... Blocks>
+inline ceres::CostFunction* modelCostOf(int numParams, const Point2d& u, const lens::LensFrame<double>& fr)
+{
+    if constexpr (M::kNumParams > 0) {
+        return new ceres::AutoDiffCostFunction<E<M>, 2, Blocks..., M::kNumParams>(new E<M>(u, fr));
+    } else {
+        auto* c = new ceres::DynamicAutoDiffCostFunction<E<M>, 8>(new E<M>(u, fr));
+        for (int b : {Blocks..., numParams})
+            c->AddParameterBlock(b);
+        c->SetNumResiduals(2);
+        return c;
+    }
+}
+
 // The cost functions of a model other than the paper's, by its type (fixed-size blocks, or dynamic for ocam).
 inline ceres::CostFunction* modelReprojectionCost(lens::ModelId model, int numParams, const Point2d& u,
                                                   const lens::LensFrame<double>& fr)
 {
     return lens::visitModel(model, [&](auto m) -> ceres::CostFunction* {
-        using M = decltype(m);
-        if constexpr (M::kNumParams > 0) {
-            return new ceres::AutoDiffCostFunction<ModelReprojectionError<M>, 2, 3, 3, 4, M::kNumParams>(
-                new ModelReprojectionError<M>(u, fr));
-        } else {
-            auto* c = new ceres::DynamicAutoDiffCostFunction<ModelReprojectionError<M>, 8>(
-                new ModelReprojectionError<M>(u, fr));
-            for (int b : {3, 3, 4, numParams})
-                c->AddParameterBlock(b);
-            c->SetNumResiduals(2);
-            return c;
-        }
+        return modelCostOf<ModelReprojectionError, decltype(m), 3, 3, 4>(numParams, u, fr);
     });
 }
 
@@ -224,13 +240,9 @@ struct RigReprojectionError {
     bool operator()(const T* rotF, const T* CF, const T* rotC, const T* CC, const T* X, const T* lens,
                     const T* centre, T* res) const
     {
-        T q[3], pix[2];
+        T q[3];
         rigToCamera(rotF, CF, rotC, CC, X, q);
-        if (!projectPaperLens(q, lens, centre, Ainv_, scale_, pix))
-            return false;
-        res[0] = pix[0] - T(u_.x);
-        res[1] = pix[1] - T(u_.y);
-        return true;
+        return paperLensResidual(q, lens, centre, Ainv_, scale_, u_, res);
     }
 
     Point2d u_;
@@ -248,15 +260,7 @@ struct RigModelReprojectionError {
     {
         T q[3];
         rigToCamera(rotF, CF, rotC, CC, X, q);
-        lens::LensFrame<T> f;
-        f.width = f_.width;
-        f.height = f_.height;
-        T u, v;
-        if (!M::project(lens, f, q, u, v))
-            return false;
-        res[0] = u - T(u_.x);
-        res[1] = v - T(u_.y);
-        return true;
+        return modelLensResidual<M>(q, lens, f_, u_, res);
     }
     template <typename T>
     bool operator()(T const* const* b, T* res) const
@@ -273,18 +277,7 @@ inline ceres::CostFunction* rigModelReprojectionCost(lens::ModelId model, int nu
                                                      const lens::LensFrame<double>& fr)
 {
     return lens::visitModel(model, [&](auto m) -> ceres::CostFunction* {
-        using M = decltype(m);
-        if constexpr (M::kNumParams > 0) {
-            return new ceres::AutoDiffCostFunction<RigModelReprojectionError<M>, 2, 3, 3, 3, 3, 4, M::kNumParams>(
-                new RigModelReprojectionError<M>(u, fr));
-        } else {
-            auto* c = new ceres::DynamicAutoDiffCostFunction<RigModelReprojectionError<M>, 8>(
-                new RigModelReprojectionError<M>(u, fr));
-            for (int b : {3, 3, 3, 3, 4, numParams})
-                c->AddParameterBlock(b);
-            c->SetNumResiduals(2);
-            return c;
-        }
+        return modelCostOf<RigModelReprojectionError, decltype(m), 3, 3, 3, 3, 4>(numParams, u, fr);
     });
 }
 
