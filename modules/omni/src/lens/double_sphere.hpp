@@ -8,6 +8,24 @@ namespace cv {
 namespace omni {
 namespace lens {
 
+/** The weight w of the limit z > -w rho of the directions that the ds and eucm models image (w1 of ds):
+alpha / (1 - alpha) for alpha <= 1/2, else (1 - alpha) / alpha. */
+inline double alphaLimitWeight(double alpha)
+{
+    return alpha <= 0.5 ? alpha / (1 - alpha) : (1 - alpha) / alpha;
+}
+
+/** The pixel of the point (x, y) / norm through the focal lengths and principal point (pinholePixel), the last step of
+the ds and eucm projections; false unless norm > 0. */
+template <class T>
+inline bool pixelOverNorm(const T* p, const T& x, const T& y, const T& norm, T& u, T& v)
+{
+    if (!(scalarOf(norm) > 0))
+        return false;
+    pinholePixel(p, T(x / norm), T(y / norm), u, v);
+    return true;
+}
+
 /** Parameters {fx, fy, cx, cy, xi, alpha}. Projection of a point (x, y, z): d1 = |(x, y, z)|, k = xi d1 + z,
 d2 = |(x, y, k)|, m = (x, y) / (alpha d2 + (1 - alpha) k), u = fx mx + cx, v = fy my + cy; defined where
 z > -w2 d1, w2 = (w1 + xi) / sqrt(2 w1 xi + xi^2 + 1), w1 = alpha / (1 - alpha) for alpha <= 1/2, else
@@ -28,7 +46,8 @@ struct DoubleSphereLens {
     {
         using std::sqrt;
         const T &xi = p[4], &alpha = p[5];
-        const T mx = (u - p[2]) / p[0], my = (v - p[3]) / p[1];
+        T mx, my;
+        pinholePoint(p, u, v, mx, my);
         const T r2 = mx * mx + my * my;
         const T s1 = T(1) - (T(2) * alpha - T(1)) * r2;
         if (!(s1 >= T(0)))
@@ -56,7 +75,7 @@ struct DoubleSphereLens {
     {
         using std::sqrt;
         const double xi = scalarOf(p[4]), alpha = scalarOf(p[5]);
-        const double w1 = alpha <= 0.5 ? alpha / (1 - alpha) : (1 - alpha) / alpha;
+        const double w1 = alphaLimitWeight(alpha);
         const double w2 = (w1 + xi) / std::sqrt(2 * w1 * xi + xi * xi + 1);
         const double x = scalarOf(ray[0]), y = scalarOf(ray[1]), z = scalarOf(ray[2]);
         return z > -w2 * std::sqrt(x * x + y * y + z * z);
@@ -75,20 +94,14 @@ struct DoubleSphereLens {
         const T k = xi * d1 + z;
         const T d2 = sqrt(xx + k * k);
         const T norm = alpha * d2 + (T(1) - alpha) * k;
-        if (!(scalarOf(norm) > 0))
-            return false;
-        u = p[0] * (x / norm) + p[2];
-        v = p[1] * (y / norm) + p[3];
-        return true;
+        return pixelOverNorm(p, x, y, norm, u, v);
     }
 
     static std::string checkParams(const double* p)
     {
-        std::string e = finiteParams(kName, p, kNumParams, paramNames());
+        std::string e = focalParams(kName, p, kNumParams, paramNames());
         if (!e.empty())
             return e;
-        if (!(p[0] > 0 && p[1] > 0))
-            return "the ds lens's focal lengths fx, fy must be positive";
         if (!(p[4] > -1 && p[4] < 1))
             return "the ds lens's xi must lie in (-1, 1)";
         if (!(p[5] >= 0 && p[5] < 1))
@@ -115,7 +128,7 @@ struct EucmLens {
     static bool validDirection(const T* p, const T* ray)
     {
         const double alpha = scalarOf(p[4]), beta = scalarOf(p[5]);
-        const double w = alpha <= 0.5 ? alpha / (1 - alpha) : (1 - alpha) / alpha;
+        const double w = alphaLimitWeight(alpha);
         const double x = scalarOf(ray[0]), y = scalarOf(ray[1]), z = scalarOf(ray[2]);
         return z > -w * std::sqrt(beta * (x * x + y * y) + z * z);
     }
@@ -125,7 +138,8 @@ struct EucmLens {
     {
         using std::sqrt;
         const T &alpha = p[4], &beta = p[5];
-        const T mx = (u - p[2]) / p[0], my = (v - p[3]) / p[1];
+        T mx, my;
+        pinholePoint(p, u, v, mx, my);
         const T r2 = mx * mx + my * my;
         const T s = T(1) - (T(2) * alpha - T(1)) * beta * r2;
         if (!(s >= T(0)))
@@ -150,20 +164,14 @@ struct EucmLens {
             return false;
         const T rho = sqrt(beta * (x * x + y * y) + z * z);
         const T norm = alpha * rho + (T(1) - alpha) * z;
-        if (!(scalarOf(norm) > 0))
-            return false;
-        u = p[0] * (x / norm) + p[2];
-        v = p[1] * (y / norm) + p[3];
-        return true;
+        return pixelOverNorm(p, x, y, norm, u, v);
     }
 
     static std::string checkParams(const double* p)
     {
-        std::string e = finiteParams(kName, p, kNumParams, paramNames());
+        std::string e = focalParams(kName, p, kNumParams, paramNames());
         if (!e.empty())
             return e;
-        if (!(p[0] > 0 && p[1] > 0))
-            return "the eucm lens's focal lengths fx, fy must be positive";
         if (!(p[4] >= 0 && p[4] < 1))
             return "the eucm lens's alpha must lie in [0, 1)";
         if (!(p[5] > 0))

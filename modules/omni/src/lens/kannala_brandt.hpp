@@ -31,44 +31,35 @@ struct KannalaBrandtLens {
 
     static double maxTheta(const double* p)
     {
-        return firstStationaryAngle([&](double t) {
-            double d, dd;
-            distortion(p, t, d, dd);
-            return dd;
-        });
+        return radialLimitAngle([&](double t, double& d, double& dd) { distortion(p, t, d, dd); });
     }
 
     template <class T>
     static bool unproject(const T* p, const LensFrame<T>&, const T& u, const T& v, T ray[3])
     {
         double pd[kNumParams];
-        for (int k = 0; k < kNumParams; ++k)
-            pd[k] = scalarOf(p[k]);
+        scalarValues(p, pd);
+        T mx, my;
+        pinholePoint(p, u, v, mx, my);
         return radialRay([&](double t, double& d, double& dd) { distortion(pd, t, d, dd); },
-                         [&](const T& t, T& d, T& dd) { distortion(p, t, d, dd); }, maxTheta(pd), (u - p[2]) / p[0],
-                         (v - p[3]) / p[1], ray);
+                         [&](const T& t, T& d, T& dd) { distortion(p, t, d, dd); }, maxTheta(pd), mx, my, ray);
     }
 
     template <class T>
     static bool project(const T* p, const LensFrame<T>&, const T* ray, T& u, T& v)
     {
         double pd[kNumParams];
-        for (int k = 0; k < kNumParams; ++k)
-            pd[k] = scalarOf(p[k]);
+        scalarValues(p, pd);
         T mx, my; // d(theta) / rho -> 1 on the axis
         if (!radialPoint([&](const T& t, T& d, T& dd) { distortion(p, t, d, dd); }, maxTheta(pd), T(1), ray, mx, my))
             return false;
-        u = p[0] * mx + p[2];
-        v = p[1] * my + p[3];
+        pinholePixel(p, mx, my, u, v);
         return true;
     }
 
     static std::string checkParams(const double* p)
     {
-        std::string e = finiteParams(kName, p, kNumParams, paramNames());
-        if (e.empty() && !(p[0] > 0 && p[1] > 0))
-            e = "the kb lens's focal lengths fx, fy must be positive";
-        return e;
+        return focalParams(kName, p, kNumParams, paramNames());
     }
 };
 

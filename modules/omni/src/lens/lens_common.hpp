@@ -21,6 +21,14 @@ inline auto scalarOf(const J& j) -> decltype(scalarOf(j.a))
     return scalarOf(j.a);
 }
 
+/** The values (scalarOf) of the first N parameters. */
+template <int N, class T>
+inline void scalarValues(const T* p, double (&pd)[N])
+{
+    for (int k = 0; k < N; ++k)
+        pd[k] = scalarOf(p[k]);
+}
+
 /** The image frame of the paper's models (division, equidistant): x = affine (u - center) / scale, the view
 field's centre and affine; and the image size (radial_poly's principal point is relative to its centre). */
 template <class T>
@@ -171,6 +179,35 @@ inline double firstStationaryAngle(const DRho& drhoOf, double limit = CV_PI)
     return limit;
 }
 
+/** The angle where a radial map rho(theta) stops increasing (firstStationaryAngle of its derivative), rhoD(t, rho,
+drho) evaluating it and its derivative at t. */
+template <class RhoD>
+inline double radialLimitAngle(const RhoD& rhoD)
+{
+    return firstStationaryAngle([&](double t) {
+        double rho, drho;
+        rhoD(t, rho, drho);
+        return drho;
+    });
+}
+
+/** The pixel (u, v) of the point (mx, my) of the normalised image plane through the focal lengths and principal point
+p = {fx, fy, cx, cy, ...} (the first parameters of the kb, ds and eucm models). */
+template <class T>
+inline void pinholePixel(const T* p, const T& mx, const T& my, T& u, T& v)
+{
+    u = p[0] * mx + p[2];
+    v = p[1] * my + p[3];
+}
+
+/** The point (mx, my) of the normalised image plane at the pixel (u, v): pinholePixel's inverse. */
+template <class T>
+inline void pinholePoint(const T* p, const T& u, const T& v, T& mx, T& my)
+{
+    mx = (u - p[2]) / p[0];
+    my = (v - p[3]) / p[1];
+}
+
 /** "" when every value is finite, else the message naming the first that is not. */
 inline std::string finiteParams(const char* model, const double* p, int n, const char* const* names)
 {
@@ -178,6 +215,15 @@ inline std::string finiteParams(const char* model, const double* p, int n, const
         if (!std::isfinite(p[k]))
             return std::string("the ") + model + " lens's parameter " + names[k] + " must be finite";
     return "";
+}
+
+/** finiteParams, then the message when the focal lengths p[0] = fx, p[1] = fy are not both positive. */
+inline std::string focalParams(const char* model, const double* p, int n, const char* const* names)
+{
+    std::string e = finiteParams(model, p, n, names);
+    if (e.empty() && !(p[0] > 0 && p[1] > 0))
+        e = std::string("the ") + model + " lens's focal lengths fx, fy must be positive";
+    return e;
 }
 
 } // namespace lens

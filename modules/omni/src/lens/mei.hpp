@@ -43,8 +43,7 @@ struct MeiLens {
         const T yd = (v - p[5]) / p[2];
         const T xd = (u - p[4] - p[3] * yd) / p[1];
         double pd[kNumParams];
-        for (int k = 0; k < kNumParams; ++k)
-            pd[k] = scalarOf(p[k]);
+        scalarValues(p, pd);
         // Newton on distort(x) = xd in double, from x = xd, then one step in T (exact derivatives at the root).
         const double tx = scalarOf(xd), ty = scalarOf(yd);
         double x = tx, y = ty;
@@ -111,8 +110,7 @@ struct MeiLens {
         distort(p, x, y, xd, yd);
         double J[4], fx, fy;
         double pd[kNumParams];
-        for (int k = 0; k < kNumParams; ++k)
-            pd[k] = scalarOf(p[k]);
+        scalarValues(p, pd);
         jacobian(pd, scalarOf(x), scalarOf(y), fx, fy, J);
         if (!(J[0] * J[3] - J[1] * J[2] > 0))
             return false; // the distortion folds over: no one-to-one image

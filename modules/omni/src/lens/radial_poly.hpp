@@ -30,19 +30,14 @@ struct RadialPolyLens {
 
     static double maxTheta(const double* p)
     {
-        return firstStationaryAngle([&](double t) {
-            double r, dr;
-            radius(p, t, r, dr);
-            return dr;
-        });
+        return radialLimitAngle([&](double t, double& r, double& dr) { radius(p, t, r, dr); });
     }
 
     template <class T>
     static bool unproject(const T* p, const LensFrame<T>& f, const T& u, const T& v, T ray[3])
     {
         double pd[kNumParams];
-        for (int k = 0; k < kNumParams; ++k)
-            pd[k] = scalarOf(p[k]);
+        scalarValues(p, pd);
         return radialRay([&](double t, double& q, double& dq) { radius(pd, t, q, dq); },
                          [&](const T& t, T& q, T& dq) { radius(p, t, q, dq); }, maxTheta(pd),
                          u - (T(0.5 * f.width) + p[4]), (v - (T(0.5 * f.height) + p[5])) / p[6], ray);
@@ -52,8 +47,7 @@ struct RadialPolyLens {
     static bool project(const T* p, const LensFrame<T>& f, const T* ray, T& u, T& v)
     {
         double pd[kNumParams];
-        for (int k = 0; k < kNumParams; ++k)
-            pd[k] = scalarOf(p[k]);
+        scalarValues(p, pd);
         T dx, dy; // rho / n -> k1 on the axis
         if (!radialPoint([&](const T& t, T& q, T& dq) { radius(p, t, q, dq); }, maxTheta(pd), p[0], ray, dx, dy))
             return false;
