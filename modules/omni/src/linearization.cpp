@@ -57,6 +57,26 @@ inline void epipolarEntries(const LinearizedRay& p, double c, const LinearizedRa
     d3[8] = C * c;
 }
 
+// D1, D2, D3 (n x cols) of the sample: row k from linearize(x, ray) of both points of correspondence idx[k] (k without
+// idx) and row(p, q, d1, d2, d3). False when a point has no ray at the expansion point.
+template <class Linearize, class Row>
+bool buildQep(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, int cols, const Linearize& linearize,
+              const Row& row, Mat& D1, Mat& D2, Mat& D3)
+{
+    CV_Assert(x1 && x2 && n >= 0);
+    D1.create(n, cols, CV_64F);
+    D2.create(n, cols, CV_64F);
+    D3.create(n, cols, CV_64F);
+    for (int k = 0; k < n; ++k) {
+        const int i = idx ? idx[k] : k;
+        LinearizedRay p, q;
+        if (!linearize(x1[i], p) || !linearize(x2[i], q))
+            return false;
+        row(p, q, D1.ptr<double>(k), D2.ptr<double>(k), D3.ptr<double>(k));
+    }
+    return true;
+}
+
 } // namespace
 
 bool rayDepth(double r, double a, double b, double& f)
@@ -147,35 +167,17 @@ Vec<double, 15> qepUnknownsTwoParameter(const Matx33d& F, double b)
 bool buildQepTwoParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double a0, double b0, Mat& D1,
                           Mat& D2, Mat& D3)
 {
-    CV_Assert(x1 && x2 && n >= 0);
-    D1.create(n, 15, CV_64F);
-    D2.create(n, 15, CV_64F);
-    D3.create(n, 15, CV_64F);
-    for (int k = 0; k < n; ++k) {
-        const int i = idx ? idx[k] : k;
-        LinearizedRay p, q;
-        if (!linearizeTwoParameter(x1[i], a0, b0, p) || !linearizeTwoParameter(x2[i], a0, b0, q))
-            return false;
-        qepRowTwoParameter(p, q, D1.ptr<double>(k), D2.ptr<double>(k), D3.ptr<double>(k));
-    }
-    return true;
+    return buildQep(
+        x1, x2, idx, n, 15, [&](const Vec2d& x, LinearizedRay& p) { return linearizeTwoParameter(x, a0, b0, p); },
+        qepRowTwoParameter, D1, D2, D3);
 }
 
 bool buildQepOneParameter(const Vec2d* x1, const Vec2d* x2, const int* idx, int n, double R, double thetaM,
                           double b0, Mat& D1, Mat& D2, Mat& D3)
 {
-    CV_Assert(x1 && x2 && n >= 0);
-    D1.create(n, 9, CV_64F);
-    D2.create(n, 9, CV_64F);
-    D3.create(n, 9, CV_64F);
-    for (int k = 0; k < n; ++k) {
-        const int i = idx ? idx[k] : k;
-        LinearizedRay p, q;
-        if (!linearizeOneParameter(x1[i], R, thetaM, b0, p) || !linearizeOneParameter(x2[i], R, thetaM, b0, q))
-            return false;
-        qepRowOneParameter(p, q, D1.ptr<double>(k), D2.ptr<double>(k), D3.ptr<double>(k));
-    }
-    return true;
+    return buildQep(
+        x1, x2, idx, n, 9, [&](const Vec2d& x, LinearizedRay& p) { return linearizeOneParameter(x, R, thetaM, b0, p); },
+        qepRowOneParameter, D1, D2, D3);
 }
 
 } // namespace detail
