@@ -9,7 +9,7 @@
 
 namespace cvomni_py {
 
-using cv::omni::BundleAdjustmentParams;
+using cv::omni::BundleOptions;
 using cv::omni::BundleAdjustmentResult;
 using cv::omni::OmniCamera;
 using cv::omni::SequenceCalibration;
@@ -59,14 +59,14 @@ cv::Vec3d toVec3(const py::handle& obj, const char* name)
 }
 
 /** The BundleOptions of `fn`: options (a BundleOptions or None) with the keywords of CVOMNI_BA_ARGS. */
-BundleAdjustmentParams baParams(const char* fn, const py::object& options, int loss, double lossScale, double threshold,
+BundleOptions baParams(const char* fn, const py::object& options, int loss, double lossScale, double threshold,
                                 int maxIterations, bool refineLens, bool refineCenter, int minTrackLength,
                                 double minTriangulationAngle, double trackTolerance, double fovPrior,
                                 double fovPriorSigma, double fovPriorCheck, const std::string& lensModel)
 {
-    const BundleAdjustmentParams d;
-    OptionsMerge<BundleAdjustmentParams> m(fn, "options", options);
-    BundleAdjustmentParams& p = m.options();
+    const BundleOptions d;
+    OptionsMerge<BundleOptions> m(fn, "options", options);
+    BundleOptions& p = m.options();
     int lossField = static_cast<int>(p.loss);
     m.keyword("loss", loss, static_cast<int>(d.loss), lossField, "loss")
         .keyword("lossScale", lossScale, d.lossScale, p.lossScale, "lossScale")
@@ -314,7 +314,7 @@ void registerBundleAdjustOmni(py::module_& m)
                 R.push_back(toMatx33(h, "R_cw"));
             for (const py::handle& h : t_cw)
                 tr.push_back(toVec3(h, "t_cw"));
-            const BundleAdjustmentParams p =
+            const BundleOptions p =
                 baParams("bundleAdjustOmni", options, loss, lossScale, threshold, maxIterations, refineLens,
                          refineCenter, minTrackLength, minTriangulationAngle, trackTolerance, fovPrior, fovPriorSigma,
                          fovPriorCheck, lensModel);
@@ -343,7 +343,7 @@ void registerBundleAdjustSequence(py::module_& m)
            const std::string& lensModel, const py::object& options) {
             const std::vector<cv::Mat> p1 = pointList(points1, "points1"), p2 = pointList(points2, "points2");
             const cv::Mat frames = pairFrames.is_none() ? cv::Mat() : indexMatrix(pairFrames, "pairFrames", false);
-            const BundleAdjustmentParams p =
+            const BundleOptions p =
                 baParams("bundleAdjustSequence", options, loss, lossScale, threshold, maxIterations, refineLens,
                          refineCenter, minTrackLength, minTriangulationAngle, trackTolerance, fovPrior, fovPriorSigma,
                          fovPriorCheck, lensModel);
@@ -352,7 +352,7 @@ void registerBundleAdjustSequence(py::module_& m)
         },
         py::arg("points1"), py::arg("points2"), py::arg("initial"), py::arg("pairFrames") = py::none(), CVOMNI_BA_ARGS,
         "Bundle adjustment of a calibrated sequence (the result of calibrateSequence) -> BundleAdjustmentResult. "
-        "fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleAdjustmentParams (sigma 0: off, > 0: "
+        "fovPrior, fovPriorSigma (degrees): the field-of-view prior of BundleOptions (sigma 0: off, > 0: "
         "the standard deviation of the full view angle at the view-field radius, < 0: that angle is exact); "
         "fovPriorCheck (standard deviations): the soft prior is dropped when the images contradict it by more "
         "(0: never)."

@@ -84,7 +84,7 @@ int main()
         convertCamera(l.camera, "division", division);
         double divisionTime = 0;
         for (const char* model : {"division", "kb", "eucm", "ds", "auto"}) {
-            BundleAdjustmentParams p;
+            BundleOptions p;
             p.lensModel = model;
             std::vector<double> times;
             BundleAdjustmentResult r;

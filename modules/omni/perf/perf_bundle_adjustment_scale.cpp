@@ -123,9 +123,9 @@ Data makeData(int frames, uint64_t seed)
     return d;
 }
 
-BundleAdjustmentParams adjustmentParams(int threads)
+BundleOptions adjustmentParams(int threads)
 {
-    BundleAdjustmentParams p;
+    BundleOptions p;
     p.threshold = 3.0;
     p.fovPrior = kFov;
     p.fovPriorSigma = 1.0;

@@ -278,7 +278,7 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
         }
         const auto t0 = Clock::now();
         try {
-            cv::omni::BundleAdjustmentParams bp;
+            cv::omni::BundleOptions bp;
             bp.threshold = std::max(3.0, 3.0 * params.robust.threshold);
             bp.lossScale = params.robust.threshold;
             bp.fovPrior = camera0.fov;
@@ -377,7 +377,7 @@ int runSequence(const std::map<std::string, std::string>& args, std::ostream& os
             const auto t0 = Clock::now();
             try {
                 oc.posed = cv::omni::chainRelativePoses(oc.pairs, numFrames, oc.R_cw, oc.t_cw);
-                cv::omni::BundleAdjustmentParams bp;
+                cv::omni::BundleOptions bp;
                 bp.threshold = std::max(3.0, 3.0 * params.robust.threshold);
                 bp.lossScale = params.robust.threshold;
                 bp.refineLens = false;

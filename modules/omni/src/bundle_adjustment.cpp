@@ -38,7 +38,7 @@ using detail::heldModelParams;
 
 namespace {
 
-//! The last pass's noise-adapted threshold is at least this fraction of BundleAdjustmentParams::threshold.
+//! The last pass's noise-adapted threshold is at least this fraction of BundleOptions::threshold.
 const double kMinFinalThresholdFraction = 0.1;
 //! The prior's test deals the frames into at most this many groups for its jackknife (fovJackknifeStdDev).
 const int kJackknifeGroups = 8;
@@ -158,7 +158,7 @@ struct PassProblem {
     int dof = 0;   //!< PassResult::dof
 
     PassProblem(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,
-                const Matx22d& Ainv, const BundleAdjustmentParams& params, int lossType, int refFrame, int scaleFrame)
+                const Matx22d& Ainv, const BundleOptions& params, int lossType, int refFrame, int scaleFrame)
         : loss(detail::adjustmentLoss(lossType, params))
     {
         ceres::Problem::Options po;
@@ -225,7 +225,7 @@ const double kPreparingPassTolerance = 1e-4;
 /** One pass of Levenberg-Marquardt on the observations in use, from s (PassProblem); functionTolerance: the relative
 decrease of the cost at which it stops (0: adjustmentSolverOptions'). */
 PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& cam0,
-                     const Matx22d& Ainv, const BundleAdjustmentParams& params, int lossType, int refFrame,
+                     const Matx22d& Ainv, const BundleOptions& params, int lossType, int refFrame,
                      int scaleFrame, double functionTolerance = 0)
 {
     PassProblem pp(s, obs, use, cam0, Ainv, params, lossType, refFrame, scaleFrame);
@@ -249,7 +249,7 @@ PassResult solvePass(State& s, const Observations& obs, const std::vector<uchar>
 covariance of the lens block alone (detail::lensCovarianceOf, detail::modelParamCovariance), the poses, the points
 and a free centre marginalised. Computed once, for the adjustment's result. */
 LensCovariance covarianceOfPass(State& s, const Observations& obs, const std::vector<uchar>& use,
-                                const OmniCamera& cam0, const Matx22d& Ainv, const BundleAdjustmentParams& params,
+                                const OmniCamera& cam0, const Matx22d& Ainv, const BundleOptions& params,
                                 int lossType, int refFrame, int scaleFrame)
 {
     LensCovariance out;
@@ -282,11 +282,11 @@ prior), less freeCost (the data's minimum): the profile of the cost along the vi
 division lens holds it exactly (its one-parameter line); another model by a prior a thousand times tighter, whose
 own term is taken out of the cost. -1 when the pass fails or leaves the lens invalid. */
 double fovProfileDrop(const State& s, const Observations& obs, const std::vector<uchar>& use, const OmniCamera& camera,
-                      const Matx22d& Ainv, const BundleAdjustmentParams& params, int loss, int refFrame,
+                      const Matx22d& Ainv, const BundleOptions& params, int loss, int refFrame,
                       int scaleFrame, double freeCost, int& iterations)
 {
     State held = s;
-    BundleAdjustmentParams pin = params;
+    BundleOptions pin = params;
     pin.fovPriorCheck = 0;
     double priorTerm = 0;
     try {
@@ -322,7 +322,7 @@ The gauge of a group that holds refFrame is the first other frame with observati
 receives the number of groups that fitted (the estimate's degrees of freedom are one fewer). -1 with fewer than 4
 frames or when fewer than 3 groups fit. */
 double fovJackknifeStdDev(const State& free, const Observations& obs, const std::vector<uchar>& use,
-                          const OmniCamera& camera, const Matx22d& Ainv, const BundleAdjustmentParams& noPrior, int loss,
+                          const OmniCamera& camera, const Matx22d& Ainv, const BundleOptions& noPrior, int loss,
                           int refFrame, int scaleFrame, int& iterations, int& groups)
 {
     groups = 0;
@@ -383,10 +383,10 @@ namespace {
 (refFrame, the first frame with observations, whose camera is the world; scaleFrame, the first later frame away
 from it, whose distance fixes the scale; -1: none), the state and the observations in use. */
 struct Adjustment {
-    Adjustment(const OmniCamera& camera_, const BundleAdjustmentParams& params_) : camera(camera_), params(params_) {}
+    Adjustment(const OmniCamera& camera_, const BundleOptions& params_) : camera(camera_), params(params_) {}
 
     const OmniCamera& camera;
-    const BundleAdjustmentParams& params;
+    const BundleOptions& params;
     bool paper = true; // the camera's lens is the paper's (division, equidistant)
     Observations obs;
     int K = 0, F = 0, numTracks = 0; // observations, frames, tracks
@@ -399,7 +399,7 @@ struct Adjustment {
     std::vector<uchar> use; // the observations in use
 
     //! solvePass on the observations in use, in this adjustment's gauge
-    PassResult pass(State& state, const BundleAdjustmentParams& p, int lossType, double functionTolerance = 0) const
+    PassResult pass(State& state, const BundleOptions& p, int lossType, double functionTolerance = 0) const
     {
         return solvePass(state, obs, use, camera, Ainv, p, lossType, refFrame, scaleFrame, functionTolerance);
     }
@@ -457,7 +457,7 @@ and the poses in the gauge, the world of the reference frame's camera (X' = R0 X
 void startState(Adjustment& a, const std::vector<Matx33d>& R_cw, const std::vector<Vec3d>& t_cw)
 {
     const OmniCamera& camera = a.camera;
-    const BundleAdjustmentParams& params = a.params;
+    const BundleOptions& params = a.params;
     const int F = a.F;
     const Matx33d R0 = R_cw[a.refFrame];
     const Vec3d t0 = t_cw[a.refFrame];
@@ -548,7 +548,7 @@ so the first triangulation and pass accept large errors (the robust loss bounds 
 tightens to params.threshold. */
 void firstTriangulation(Adjustment& a)
 {
-    const BundleAdjustmentParams& params = a.params;
+    const BundleOptions& params = a.params;
     std::vector<int> all(a.numTracks);
     std::iota(all.begin(), all.end(), 0);
     a.use.assign(a.K, 0);
@@ -610,7 +610,7 @@ everything; with one, a robust pass at twice the threshold and a least-squares p
 3 sigma), each after a re-selection. Returns the last pass; lastLoss receives its loss, iterations its iterations. */
 PassResult passSchedule(Adjustment& a, int& lastLoss, int& iterations)
 {
-    const BundleAdjustmentParams& params = a.params;
+    const BundleOptions& params = a.params;
     PassResult last;
     lastLoss = params.loss;
     if (params.threshold <= 0) {
@@ -639,10 +639,10 @@ lower it, and the data's own estimate replaces the state if it still does. */
 void testFovPrior(Adjustment& a, const PassResult& last, int lastLoss, BundleAdjustmentResult& out)
 {
     const OmniCamera& camera = a.camera;
-    const BundleAdjustmentParams& params = a.params;
+    const BundleOptions& params = a.params;
     const bool paper = a.paper;
     State free = a.s;
-    BundleAdjustmentParams noPrior = params;
+    BundleOptions noPrior = params;
     noPrior.fovPriorSigma = 0;
     const PassResult pf = a.pass(free, noPrior, lastLoss);
     out.iterations += pf.iterations;
@@ -696,7 +696,7 @@ standard deviations of the view angle and of the ray angle from it. */
 void lensUncertainty(Adjustment& a, int lastLoss, BundleAdjustmentResult& out)
 {
     const OmniCamera& camera = a.camera;
-    BundleAdjustmentParams finalParams = a.params;
+    BundleOptions finalParams = a.params;
     if (out.fovPriorDropped)
         finalParams.fovPriorSigma = 0;
     const LensCovariance cov =
@@ -766,7 +766,7 @@ void writeResult(const Adjustment& a, const std::vector<Matx33d>& R_cw, const st
 /** bundleAdjustOmni in the camera's own model. */
 BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, InputArray pixels,
                                      const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
-                                     const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
+                                     const std::vector<Vec3d>& t_cw, const BundleOptions& params)
 {
     camera.validate();
     Adjustment a(camera, params);
@@ -787,7 +787,7 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
     // lens into a wrong valley (the scale of theta trades against the rotation angles). The pass only prepares the
     // re-selection, which triangulates every track again: it stops at Ceres' default tolerance (run to 1e-9 it
     // crawled through a hundred iterations for the last 0.3 % of the cost, most of the adjustment's time).
-    BundleAdjustmentParams held = params;
+    BundleOptions held = params;
     held.refineLens = false;
     held.refineCenter = false;
     out.iterations += a.pass(a.s, held, params.loss, kPreparingPassTolerance).iterations;
@@ -808,7 +808,7 @@ cost the squared errors truncated at the threshold, K the observations, k the fr
 leaves out would cost it the whole truncation (threshold^2, some twenty times the noise's squared error), and a few
 tracks more or less (parallax, track length) outweigh the parameters' penalty. */
 double informationCriterion(const BundleAdjustmentResult& r, const std::vector<uchar>& mask,
-                            const BundleAdjustmentParams& params)
+                            const BundleOptions& params)
 {
     const double thr2 = params.threshold > 0 ? params.threshold * params.threshold : DBL_MAX;
     double cost = 0;
@@ -840,7 +840,7 @@ adjustment stalls on the bound of xi (docs/benchmarks.md, "Choices in the code")
 the right basin (ds with xi = 0 is eucm with beta = 1). */
 BundleAdjustmentResult adjustAs(InputArray frameIds, InputArray trackIds, InputArray pixels, const OmniCamera& from,
                                 const std::string& target, const std::vector<Matx33d>& R_cw,
-                                const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
+                                const std::vector<Vec3d>& t_cw, const BundleOptions& params)
 {
     if (target == "ds" && from.model != "ds" && from.model != "eucm") {
         const BundleAdjustmentResult eucm = adjustAs(frameIds, trackIds, pixels, from, "eucm", R_cw, t_cw, params);
@@ -860,7 +860,7 @@ BundleAdjustmentResult adjustAs(InputArray frameIds, InputArray trackIds, InputA
 
 BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds, InputArray pixels,
                                         const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
-                                        const std::vector<Vec3d>& t_cw, const BundleAdjustmentParams& params)
+                                        const std::vector<Vec3d>& t_cw, const BundleOptions& params)
 {
     detail::checkAdjustmentParams(params);
     camera.validate();

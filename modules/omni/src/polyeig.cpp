@@ -131,6 +131,85 @@ void generalizedEigen(MatrixXd L, MatrixXd M, bool wantVectors, VectorXcd& alpha
     }
 }
 
+/** Divides the three coefficients by their largest entry (the eigenpairs are unchanged, and the norms below do not
+overflow: entries near DBL_MAX made them inf, and QZ on a non-finite pencil never terminates), then sets to zero the
+entries below 1e-32 of their matrix's largest or below 1e-150 of the largest of all: far below the rounding level of
+any backward-stable solver (eps times the pencil's norm), they would make QZ iterate on subnormal numbers (fuzzed:
+5e-324, or 1 beside 6e306). Returns the largest entry. */
+double normalizeCoefficients(MatrixXd& A0, MatrixXd& A1, MatrixXd& A2)
+{
+    const double amax = std::max({A0.cwiseAbs().maxCoeff(), A1.cwiseAbs().maxCoeff(), A2.cwiseAbs().maxCoeff()});
+    if (amax > 0) {
+        A0 /= amax;
+        A1 /= amax;
+        A2 /= amax;
+    }
+    for (MatrixXd* A : {&A0, &A1, &A2}) {
+        const double floor = std::max(1e-150, 1e-32 * A->cwiseAbs().maxCoeff());
+        *A = A->unaryExpr([floor](double x) { return std::abs(x) < floor ? 0.0 : x; });
+    }
+    return amax;
+}
+
+/** Fan-Lin-Van Dooren scaling of the coefficients of norms n0, n1, n2: lambda = gamma mu and the pencil times delta
+make the three comparable in norm; (1, 1) when the norms are too far apart to balance (e.g. 1e-300 vs 1). */
+void balancingScale(double n0, double n1, double n2, double& gamma, double& delta)
+{
+    gamma = 1.0;
+    delta = 1.0;
+    if (n0 > 0 && n2 > 0) {
+        gamma = std::sqrt(n0 / n2);
+        delta = 2.0 / (n0 + gamma * n1);
+        if (!(std::isfinite(gamma) && gamma > 0 && std::isfinite(delta) && delta > 0 &&
+              std::isfinite(gamma * gamma * delta) && std::isfinite(gamma * delta))) {
+            gamma = 1.0;
+            delta = 1.0;
+        }
+    }
+}
+
+/** The eigenvalues lambda = gamma alpha / beta of the scaled pencil; infinite (and flagged) where beta is at the
+rounding level of the (unit-size) right-hand pencil, of norm normM and size m. */
+void eigenvaluesOf(const VectorXcd& alphas, const Eigen::VectorXd& betas, double gamma, double normM, Index m,
+                   std::vector<Complex>& lambdas, std::vector<bool>& infinite)
+{
+    const double infTol = 10.0 * static_cast<double>(m) * std::numeric_limits<double>::epsilon() * normM;
+    lambdas.assign(static_cast<size_t>(m), Complex());
+    infinite.assign(static_cast<size_t>(m), false);
+    for (Index k = 0; k < m; ++k) {
+        const double beta = betas(k);
+        if (std::abs(beta) <= infTol * std::max(1.0, std::abs(alphas(k)))) {
+            infinite[k] = true;
+            lambdas[k] = Complex(std::numeric_limits<double>::infinity(), 0.0);
+        } else {
+            Complex mu = alphas(k) / beta;
+            lambdas[k] = gamma * mu;
+        }
+    }
+}
+
+/** The eigenvector of a finite eigenvalue lambda from the companion vector z = [lambda v; v]: the half with the
+smaller backward error, or, where that error is not below 1e-12 (multiple eigenvalues can spoil QZ's
+back-substitution), the null vector of P(lambda) when it is better. */
+VectorXcd finiteEigenvector(const MatrixXd& A0, const MatrixXd& A1, const MatrixXd& A2, double n0, double n1,
+                            double n2, const Complex& lambda, const VectorXcd& z)
+{
+    const Index n = A0.rows();
+    const VectorXcd top = z.head(n), bottom = z.tail(n);
+    const double eTop = backwardError(A0, A1, A2, n0, n1, n2, lambda, top);
+    const double eBottom = backwardError(A0, A1, A2, n0, n1, n2, lambda, bottom);
+    VectorXcd v = eTop < eBottom ? top : bottom;
+    const double e = std::min(eTop, eBottom);
+    if (!(e < 1e-12)) {
+        const MatrixXcd P = A0.cast<Complex>() + lambda * A1.cast<Complex>() + (lambda * lambda) * A2.cast<Complex>();
+        Eigen::JacobiSVD<MatrixXcd> svd(P, Eigen::ComputeFullV);
+        const VectorXcd w = svd.matrixV().col(n - 1);
+        if (backwardError(A0, A1, A2, n0, n1, n2, lambda, w) < e)
+            v = w;
+    }
+    return v;
+}
+
 } // namespace
 
 void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenvalues, OutputArray eigenvectors)
@@ -139,34 +218,10 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
     MatrixXd A0 = toEigen(A0_, "A0", n);
     MatrixXd A1 = toEigen(A1_, "A1", n);
     MatrixXd A2 = toEigen(A2_, "A2", n);
-
-    // Dividing all three by their largest entry leaves the eigenpairs unchanged and keeps the norms below from
-    // overflowing (entries near DBL_MAX made them inf, and QZ on a non-finite pencil never terminates).
-    const double amax = std::max({A0.cwiseAbs().maxCoeff(), A1.cwiseAbs().maxCoeff(), A2.cwiseAbs().maxCoeff()});
-    if (amax > 0) {
-        A0 /= amax;
-        A1 /= amax;
-        A2 /= amax;
-    }
-    // Entries below 1e-32 of their matrix's largest, or below 1e-150 of the largest of all, are far below the
-    // rounding level of any backward-stable solver (eps times the pencil's norm); they are set to zero, so that the
-    // QZ does not iterate on subnormal numbers (fuzzed: 5e-324, or 1 beside 6e306).
-    for (MatrixXd* A : {&A0, &A1, &A2}) {
-        const double floor = std::max(1e-150, 1e-32 * A->cwiseAbs().maxCoeff());
-        *A = A->unaryExpr([floor](double x) { return std::abs(x) < floor ? 0.0 : x; });
-    }
+    const double amax = normalizeCoefficients(A0, A1, A2);
     const double n0 = A0.norm(), n1 = A1.norm(), n2 = A2.norm();
-    // Fan-Lin-Van Dooren scaling: lambda = gamma mu makes the three coefficients comparable in norm.
-    double gamma = 1.0, delta = 1.0;
-    if (n0 > 0 && n2 > 0) {
-        gamma = std::sqrt(n0 / n2);
-        delta = 2.0 / (n0 + gamma * n1);
-        if (!(std::isfinite(gamma) && gamma > 0 && std::isfinite(delta) && delta > 0 &&
-              std::isfinite(gamma * gamma * delta) && std::isfinite(gamma * delta))) {
-            gamma = 1.0;  // norms too far apart to balance (e.g. 1e-300 vs 1): solve unscaled
-            delta = 1.0;
-        }
-    }
+    double gamma, delta;
+    balancingScale(n0, n1, n2, gamma, delta);
 
     // First companion form: [-A1 -A0; I 0] z = mu [A2 0; 0 I] z with z = [mu v; v].
     const Index m = 2 * static_cast<Index>(n);
@@ -176,32 +231,19 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
     L.bottomLeftCorner(n, n).setIdentity();
     M.topLeftCorner(n, n) = (gamma * gamma * delta) * A2;
     M.bottomRightCorner(n, n).setIdentity();
-
     if (!L.allFinite() || !M.allFinite())
         CV_Error(Error::StsOutOfRange,
                  format("polyeig: the coefficients cannot be balanced in double precision (norms %g, %g, %g after "
                         "dividing by the largest entry %g)", n0, n1, n2, amax));
+
     const bool wantVectors = eigenvectors.needed();
     VectorXcd alphas;
     Eigen::VectorXd betas;
     MatrixXcd Z;
     generalizedEigen(L, M, wantVectors, alphas, betas, Z);
-    // An eigenvalue is infinite when its beta is at rounding level of the (unit-size) right-hand pencil M.
-    const double infTol = 10.0 * static_cast<double>(m) * std::numeric_limits<double>::epsilon() * M.norm();
-    std::vector<Complex> lambdas(static_cast<size_t>(m));
-    std::vector<bool> infinite(static_cast<size_t>(m));
-    for (Index k = 0; k < m; ++k) {
-        const double beta = betas(k);
-        if (std::abs(beta) <= infTol * std::max(1.0, std::abs(alphas(k)))) {
-            infinite[k] = true;
-            lambdas[k] = Complex(std::numeric_limits<double>::infinity(), 0.0);
-        } else {
-            infinite[k] = false;
-            Complex mu = alphas(k) / beta;
-            lambdas[k] = gamma * mu;
-        }
-    }
-
+    std::vector<Complex> lambdas;
+    std::vector<bool> infinite;
+    eigenvaluesOf(alphas, betas, gamma, M.norm(), m, lambdas, infinite);
     Mat values(static_cast<int>(m), 1, CV_64FC2);
     for (Index k = 0; k < m; ++k)
         values.at<Vec2d>(static_cast<int>(k)) = Vec2d(lambdas[k].real(), infinite[k] ? 0.0 : lambdas[k].imag());
@@ -213,7 +255,6 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
     Eigen::JacobiSVD<MatrixXd> svdA2;
     bool haveSvdA2 = false;
     int infCount = 0;
-
     Mat vectors(n, static_cast<int>(m), CV_64FC2);
     for (Index k = 0; k < m; ++k) {
         VectorXcd v;
@@ -227,21 +268,7 @@ void polyeig(InputArray A0_, InputArray A1_, InputArray A2_, OutputArray eigenva
             ++infCount;
             v = svdA2.matrixV().col(col).cast<Complex>();
         } else {
-            // Top half is lambda v, bottom half v: keep the half with the smaller backward error.
-            const VectorXcd top = Z.col(k).head(n), bottom = Z.col(k).tail(n);
-            const double eTop = backwardError(A0, A1, A2, n0, n1, n2, lambdas[k], top);
-            const double eBottom = backwardError(A0, A1, A2, n0, n1, n2, lambdas[k], bottom);
-            v = eTop < eBottom ? top : bottom;
-            const double e = std::min(eTop, eBottom);
-            // Multiple eigenvalues can spoil QZ's back-substitution; the null vector of P(lambda) is then better.
-            if (!(e < 1e-12)) {
-                const MatrixXcd P = A0.cast<Complex>() + lambdas[k] * A1.cast<Complex>() +
-                                    (lambdas[k] * lambdas[k]) * A2.cast<Complex>();
-                Eigen::JacobiSVD<MatrixXcd> svd(P, Eigen::ComputeFullV);
-                const VectorXcd w = svd.matrixV().col(n - 1);
-                if (backwardError(A0, A1, A2, n0, n1, n2, lambdas[k], w) < e)
-                    v = w;
-            }
+            v = finiteEigenvector(A0, A1, A2, n0, n1, n2, lambdas[k], Z.col(k));
         }
         v = normalizePhase(v);
         if (!v.allFinite())

@@ -25,6 +25,141 @@ namespace cv {
 namespace omni {
 namespace detail {
 
+/** The lambda-free unknowns of the QEP eliminated: QR of A (false when A is rank deficient, a degenerate sample), and
+C = Q' [B0 B1 b2]. */
+template <int N, int K>
+bool eliminateLambdaFree(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Matrix<double, N, K>& B0,
+                         const Eigen::Matrix<double, N, K>& B1, const Eigen::Matrix<double, N, 1>& b2,
+                         Eigen::HouseholderQR<Eigen::Matrix<double, N, N - K>>& qr,
+                         Eigen::Matrix<double, N, 2 * K + 1>& C)
+{
+    constexpr int M = N - K;
+    qr.compute(A);
+    const auto& QR = qr.matrixQR();
+    double dmax = 0.0, dmin = HUGE_VAL;
+    for (int i = 0; i < M; ++i) {
+        dmax = std::max(dmax, std::abs(QR(i, i)));
+        dmin = std::min(dmin, std::abs(QR(i, i)));
+    }
+    if (!(dmin > 1e-12 * dmax))
+        return false;
+    C.template leftCols<K>() = B0;
+    C.template middleCols<K>(K) = B1;
+    C.col(2 * K) = b2;
+    // C <- Q' C = H_{M-1} ... H_0 C, H_k = I - tau_k v_k v_k' (v_k = (0..0, 1, QR(k+1.., k))), by hand: Eigen's
+    // Householder sequence runs each reflection as a dynamic-size product, a call per column block.
+    for (int k = 0; k < M; ++k) {
+        const double tau = qr.hCoeffs()(k);
+        for (int col = 0; col < 2 * K + 1; ++col) {
+            double dot = C(k, col);
+            for (int i = k + 1; i < N; ++i)
+                dot += QR(i, k) * C(i, col);
+            dot *= tau;
+            C(k, col) -= dot;
+            for (int i = k + 1; i < N; ++i)
+                C(i, col) -= dot * QR(i, k);
+        }
+    }
+    return true;
+}
+
+/** G(lambda) = Nt (B0 + lambda B1 + lambda^2 b2 e_q') from the bottom K rows of C = Q' [B0 B1 b2]: its determinant
+vanishes at the eigenvalues. */
+template <int N, int K>
+Eigen::Matrix<double, K, K> eliminatedPencil(const Eigen::Matrix<double, N, 2 * K + 1>& C, int q, double l)
+{
+    const auto Cb = C.template bottomRows<K>();
+    Eigen::Matrix<double, K, K> g = Cb.template leftCols<K>() + l * Cb.template middleCols<K>(K);
+    g.col(q) += (l * l) * Cb.col(2 * K);
+    return g;
+}
+
+/** The roots of det G in (lo, hi) (see solveEliminatedQep) into real[], at most K + 1; -1 when G is singular for every
+lambda or det G is not finite. */
+template <int N, int K>
+int rootsOfEliminatedPencil(const Eigen::Matrix<double, N, 2 * K + 1>& C, int q, double lo, double hi, double imagTol,
+                            double* real)
+{
+    // det G on [lo, hi] as a polynomial in t, lambda = mid + half t: its values at the Chebyshev points, each
+    // against Hadamard's bound (the product of the column norms) to tell a singular QEP (every lambda a root).
+    constexpr int D = K + 1;
+    const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+    double f[D + 1], c[D + 1];
+    double fmax = 0.0, relmax = 0.0;
+    for (int k = 0; k <= D; ++k) {
+        const Eigen::Matrix<double, K, K> g = eliminatedPencil<N, K>(C, q, mid + half * chebyshevNode<D>(k));
+        f[k] = g.determinant();
+        if (!std::isfinite(f[k]))
+            return -1;
+        double bound = 1.0;
+        for (int j = 0; j < K; ++j)
+            bound *= g.col(j).norm();
+        fmax = std::max(fmax, std::abs(f[k]));
+        relmax = std::max(relmax, bound > 0 ? std::abs(f[k]) / bound : 0.0);
+    }
+    if (!(fmax > 0) || !(relmax > 1e-13))
+        return -1;
+    for (double& fk : f)
+        fk /= fmax;
+    chebyshevInterpolation<D>(f, c);
+
+    double t[D], crit[D - 1];
+    int nCrit = 0;
+    const int nt = realRootsInUnitInterval<D>(c, t, imagTol > 0 ? crit : nullptr, &nCrit);
+    int nReal = 0;
+    for (int k = 0; k < nt; ++k)
+        real[nReal++] = mid + half * t[k];
+    // Nearly real pairs: at the local minima of |det| on the real line (one per pair, once).
+    std::complex<double> pairs[D - 1];
+    int nPairs = 0;
+    for (int k = 0; k < (imagTol > 0 ? nCrit : 0); ++k) {
+        std::complex<double> z;
+        if (!nearlyRealPair<D>(c, crit[k], z))
+            continue;
+        const double re = mid + half * z.real(), im = half * z.imag();
+        bool seen = false;
+        for (int j = 0; j < nPairs; ++j)
+            seen = seen || std::abs(z - pairs[j]) <= 1e-9;
+        if (seen || !(re > lo && re < hi) || !(im > 0) || im > imagTol * std::max(1.0, std::abs(re)) ||
+            nReal == D)
+            continue;
+        pairs[nPairs++] = z;
+        real[nReal++] = re;
+    }
+    return nReal;
+}
+
+/** The unit null vector [x; y] of the QEP at the root re: y the null vector of G(re), x the lambda-free unknowns by
+back-substitution. False when it is not finite. */
+template <int N, int K>
+bool eliminatedNullVector(const Eigen::HouseholderQR<Eigen::Matrix<double, N, N - K>>& qr,
+                          const Eigen::Matrix<double, N, 2 * K + 1>& C, int q, double re, Eigen::Matrix<double, N, 1>& h)
+{
+    constexpr int M = N - K;
+    // Full-pivoting LU, G Pq = Pp^-1 L U with |U_ii| decreasing (cheaper than an SVD): the null vector solves U z = 0
+    // with z_K = 1 (U_KK ~ 0), y = Pq z.
+    const Eigen::FullPivLU<Eigen::Matrix<double, K, K>> lu(eliminatedPencil<N, K>(C, q, re));
+    const auto& U = lu.matrixLU();
+    Eigen::Matrix<double, K, 1> z;
+    z(K - 1) = 1.0;
+    for (int i = K - 2; i >= 0; --i)
+        z(i) = U(i, i) != 0 ? -U.row(i).tail(K - 1 - i).dot(z.tail(K - 1 - i)) / U(i, i) : 0.0;
+    const Eigen::Matrix<double, K, 1> y = lu.permutationQ() * z;
+    // Back-substitution for the lambda-free unknowns: R x = -(Q' B(lambda) y)_top.
+    Eigen::Matrix<double, M, 1> rhs = C.template topRows<M>().template leftCols<K>() * y +
+                                       re * (C.template topRows<M>().template middleCols<K>(K) * y) +
+                                       (re * re * y(q)) * C.template topRows<M>().col(2 * K);
+    Eigen::Matrix<double, M, 1> x =
+        -qr.matrixQR().template topLeftCorner<M, M>().template triangularView<Eigen::Upper>().solve(rhs);
+    h.template head<M>() = x;
+    h.template tail<K>() = y;
+    const double nh = h.norm();
+    if (!(nh > 0) || !std::isfinite(nh))
+        return false;
+    h /= nh;
+    return true;
+}
+
 /** Solves M(lambda) h = 0 for the square N x N matrix
     M(lambda) = [ A | B0 + lambda B1 + lambda^2 b2 e_q' ]      (columns permuted: A the N - K lambda-free ones)
 for the real lambda in the open interval (lo, hi).
@@ -51,119 +186,17 @@ int solveEliminatedQep(const Eigen::Matrix<double, N, N - K>& A, const Eigen::Ma
                        const Eigen::Matrix<double, N, K>& B1, const Eigen::Matrix<double, N, 1>& b2, int q,
                        double lo, double hi, double imagTol, double* lambdas, Eigen::Matrix<double, N, 1>* vectors)
 {
-    constexpr int M = N - K;
-    Eigen::HouseholderQR<Eigen::Matrix<double, N, M>> qr(A);
-    const auto& QR = qr.matrixQR();
-    double dmax = 0.0, dmin = HUGE_VAL;
-    for (int i = 0; i < M; ++i) {
-        dmax = std::max(dmax, std::abs(QR(i, i)));
-        dmin = std::min(dmin, std::abs(QR(i, i)));
-    }
-    if (!(dmin > 1e-12 * dmax))
-        return 0;
-
+    Eigen::HouseholderQR<Eigen::Matrix<double, N, N - K>> qr(N, N - K);
     Eigen::Matrix<double, N, 2 * K + 1> C;
-    C.template leftCols<K>() = B0;
-    C.template middleCols<K>(K) = B1;
-    C.col(2 * K) = b2;
-    // C <- Q' C = H_{M-1} ... H_0 C, H_k = I - tau_k v_k v_k' (v_k = (0..0, 1, QR(k+1.., k))), by hand: Eigen's
-    // Householder sequence runs each reflection as a dynamic-size product, a call per column block.
-    for (int k = 0; k < M; ++k) {
-        const double tau = qr.hCoeffs()(k);
-        for (int col = 0; col < 2 * K + 1; ++col) {
-            double dot = C(k, col);
-            for (int i = k + 1; i < N; ++i)
-                dot += QR(i, k) * C(i, col);
-            dot *= tau;
-            C(k, col) -= dot;
-            for (int i = k + 1; i < N; ++i)
-                C(i, col) -= dot * QR(i, k);
-        }
-    }
-
-    // G(lambda) = Nt (B0 + lambda B1 + lambda^2 b2 e_q'), whose determinant vanishes at the eigenvalues.
-    const auto Cb = C.template bottomRows<K>();
-    auto G = [&](double l) {
-        Eigen::Matrix<double, K, K> g = Cb.template leftCols<K>() + l * Cb.template middleCols<K>(K);
-        g.col(q) += (l * l) * Cb.col(2 * K);
-        return g;
-    };
-    // det G on [lo, hi] as a polynomial in t, lambda = mid + half t: its values at the Chebyshev points, each
-    // against Hadamard's bound (the product of the column norms) to tell a singular QEP (every lambda a root).
-    constexpr int D = K + 1;
-    const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
-    double f[D + 1], c[D + 1];
-    double fmax = 0.0, relmax = 0.0;
-    for (int k = 0; k <= D; ++k) {
-        const Eigen::Matrix<double, K, K> g = G(mid + half * chebyshevNode<D>(k));
-        f[k] = g.determinant();
-        if (!std::isfinite(f[k]))
-            return 0;
-        double bound = 1.0;
-        for (int j = 0; j < K; ++j)
-            bound *= g.col(j).norm();
-        fmax = std::max(fmax, std::abs(f[k]));
-        relmax = std::max(relmax, bound > 0 ? std::abs(f[k]) / bound : 0.0);
-    }
-    if (!(fmax > 0) || !(relmax > 1e-13))
+    if (!eliminateLambdaFree<N, K>(A, B0, B1, b2, qr, C))
         return 0;
-    for (double& fk : f)
-        fk /= fmax;
-    chebyshevInterpolation<D>(f, c);
-
-    double t[D], crit[D - 1];
-    int nCrit = 0;
-    const int nt = realRootsInUnitInterval<D>(c, t, imagTol > 0 ? crit : nullptr, &nCrit);
-    double real[D];
-    int nReal = 0;
-    for (int k = 0; k < nt; ++k)
-        real[nReal++] = mid + half * t[k];
-    // Nearly real pairs: at the local minima of |det| on the real line (one per pair, once).
-    std::complex<double> pairs[D - 1];
-    int nPairs = 0;
-    for (int k = 0; k < (imagTol > 0 ? nCrit : 0); ++k) {
-        std::complex<double> z;
-        if (!nearlyRealPair<D>(c, crit[k], z))
-            continue;
-        const double re = mid + half * z.real(), im = half * z.imag();
-        bool seen = false;
-        for (int j = 0; j < nPairs; ++j)
-            seen = seen || std::abs(z - pairs[j]) <= 1e-9;
-        if (seen || !(re > lo && re < hi) || !(im > 0) || im > imagTol * std::max(1.0, std::abs(re)) ||
-            nReal == D)
-            continue;
-        pairs[nPairs++] = z;
-        real[nReal++] = re;
-    }
+    double real[K + 1];
+    const int nReal = rootsOfEliminatedPencil<N, K>(C, q, lo, hi, imagTol, real);
     int count = 0;
     for (int k = 0; k < nReal; ++k) {
-        const double re = real[k];
-        lambdas[count] = re;
-        if (vectors) {
-            // The null vector of G(lambda). Full-pivoting LU, G Pq = Pp^-1 L U with |U_ii| decreasing (cheaper than
-            // an SVD: the 15-point solve 14 -> 10 us): the null vector solves U z = 0 with z_K = 1 (U_KK ~ 0),
-            // y = Pq z.
-            const Eigen::FullPivLU<Eigen::Matrix<double, K, K>> lu(G(re));
-            const auto& U = lu.matrixLU();
-            Eigen::Matrix<double, K, 1> z;
-            z(K - 1) = 1.0;
-            for (int i = K - 2; i >= 0; --i)
-                z(i) = U(i, i) != 0 ? -U.row(i).tail(K - 1 - i).dot(z.tail(K - 1 - i)) / U(i, i) : 0.0;
-            const Eigen::Matrix<double, K, 1> y = lu.permutationQ() * z;
-            // Back-substitution for the lambda-free unknowns: R x = -(Q' B(lambda) y)_top.
-            Eigen::Matrix<double, M, 1> rhs = C.template topRows<M>().template leftCols<K>() * y +
-                                               re * (C.template topRows<M>().template middleCols<K>(K) * y) +
-                                               (re * re * y(q)) * C.template topRows<M>().col(2 * K);
-            Eigen::Matrix<double, M, 1> x =
-                -QR.template topLeftCorner<M, M>().template triangularView<Eigen::Upper>().solve(rhs);
-            Eigen::Matrix<double, N, 1>& h = vectors[count];
-            h.template head<M>() = x;
-            h.template tail<K>() = y;
-            const double nh = h.norm();
-            if (!(nh > 0) || !std::isfinite(nh))
-                continue;
-            h /= nh;
-        }
+        lambdas[count] = real[k];
+        if (vectors && !eliminatedNullVector<N, K>(qr, C, q, real[k], vectors[count]))
+            continue;
         ++count;
     }
     return count;

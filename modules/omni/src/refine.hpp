@@ -44,7 +44,7 @@ struct RefineSettings {
     /** The field-of-view prior (findOmniEssential's OmniEssentialParams::fovPriorSigma): 0 off; > 0 the standard
     deviation in degrees of the full view angle 2 theta(viewRadius) about 2 thetaM, the cost term
     ((2 theta(viewRadius) - 2 thetaM) / fovPriorSigma)^2 added to the squared pixel residuals (so weighted as against
-    residuals of one pixel of noise, as BundleAdjustmentParams::fovPriorSigma); < 0 theta(viewRadius) = thetaM
+    residuals of one pixel of noise, as BundleOptions::fovPriorSigma); < 0 theta(viewRadius) = thetaM
     exactly (the paper's one-parameter lens, a = thetaM (1 + b R^2) / R): only b is estimated, a follows. */
     double fovPriorSigma = 0;
     double thetaM = 0; //!< half view angle of the prior at viewRadius, radians (read when fovPriorSigma != 0)

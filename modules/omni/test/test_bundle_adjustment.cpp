@@ -193,7 +193,7 @@ TEST(BundleAdjustment, NoiseFreeRecoversLensAndPosesExactly)
     EXPECT_GT(r.initialRms, 1.0);
     // threshold <= 0: after the pass with the lens held, one pass with the robust loss on every observation, the
     // lens free (it used to stop after the held pass and return the start's lens).
-    BundleAdjustmentParams noThreshold;
+    BundleOptions noThreshold;
     noThreshold.threshold = 0;
     const BundleAdjustmentResult r0 = bundleAdjustOmni(f, t, u, cam0, R, tr, noThreshold);
     rayAngleErrorDeg(r0.camera, s.camera, maxErr, med);
@@ -267,7 +267,7 @@ TargetRun runTarget(bool trueMasks)
     std::vector<Vec3d> tr;
     perturbedStart(s, 7, cam0, R, tr, 0.5, 0.02);
     const BundleAdjustmentResult r = bundleAdjustOmni(f, t, u, cam0, R, tr);
-    BundleAdjustmentParams oracleParams;
+    BundleOptions oracleParams;
     oracleParams.refineLens = false;
     const BundleAdjustmentResult o = bundleAdjustOmni(f, t, u, s.camera, R, tr, oracleParams);
     TargetRun run;
@@ -327,10 +327,10 @@ TEST(BundleAdjustment, BadInput)
     expectThrowsWith([&] { bundleAdjustOmni(f, t, u, cam, badR, s.t_cw); }, "pose 1");
     std::vector<Vec3d> shortT(s.t_cw.begin(), s.t_cw.end() - 1);
     expectThrowsWith([&] { bundleAdjustOmni(f, t, u, cam, s.R_cw, shortT); }, "t_cw");
-    BundleAdjustmentParams p;
+    BundleOptions p;
     p.lossScale = 0;
     expectThrowsWith([&] { bundleAdjustOmni(f, t, u, cam, s.R_cw, s.t_cw, p); }, "lossScale");
-    p = BundleAdjustmentParams();
+    p = BundleOptions();
     p.minTrackLength = 1;
     expectThrowsWith([&] { bundleAdjustOmni(f, t, u, cam, s.R_cw, s.t_cw, p); }, "minTrackLength");
     const Mat oneFrame = Mat::zeros(f.rows, 1, CV_32S);
@@ -353,7 +353,7 @@ TEST(BundleAdjustment, BadInput)
 namespace {
 
 /** Bundle adjustment of a noisy sequence (1 px, inlier tracks) from a perturbed truth, with params. */
-BundleAdjustmentResult adjustNoisy(Motion motion, int frames, uint64_t seed, const BundleAdjustmentParams& params,
+BundleAdjustmentResult adjustNoisy(Motion motion, int frames, uint64_t seed, const BundleOptions& params,
                                    Sequence& s)
 {
     s = makeSequence(motion, frames, 1.0, 0.0, seed, 500);
@@ -380,7 +380,7 @@ TEST(BundleAdjustment, LensStandardDeviationsMatchItsErrors)
     int within = 0;
     for (int k = 0; k < 16; ++k) {
         Sequence s;
-        const BundleAdjustmentResult r = adjustNoisy(Motion::General, 8, 300 + k, BundleAdjustmentParams(), s);
+        const BundleAdjustmentResult r = adjustNoisy(Motion::General, 8, 300 + k, BundleOptions(), s);
         ASSERT_TRUE(std::isfinite(r.fovStdDev) && r.fovStdDev > 0) << r.fovStdDev;
         ASSERT_TRUE(std::isfinite(r.rayAngleStdDev) && r.rayAngleStdDev > 0) << r.rayAngleStdDev;
         EXPECT_GE(r.rayAngleStdDev, 0.5 * r.fovStdDev - 1e-12); // theta(R) is half the view angle
@@ -406,10 +406,10 @@ TEST(BundleAdjustment, LensStandardDeviationsMatchItsErrors)
 TEST(BundleAdjustment, LensStandardDeviationsOfPriorsAndHeldLens)
 {
     Sequence s;
-    BundleAdjustmentParams none;
+    BundleOptions none;
     const BundleAdjustmentResult r0 = adjustNoisy(Motion::General, 6, 400, none, s);
     // A soft prior narrows the view angle towards its own sigma (never below what both give together).
-    BundleAdjustmentParams soft;
+    BundleOptions soft;
     soft.fovPrior = s.camera.fov;
     soft.fovPriorSigma = 0.05;
     const BundleAdjustmentResult r1 = adjustNoisy(Motion::General, 6, 400, soft, s);
@@ -417,14 +417,14 @@ TEST(BundleAdjustment, LensStandardDeviationsOfPriorsAndHeldLens)
     EXPECT_LT(r1.fovStdDev, 0.05);
     EXPECT_GT(r1.fovStdDev, 1.0 / std::sqrt(1.0 / (0.05 * 0.05) + 1.0 / (r0.fovStdDev * r0.fovStdDev)) * 0.8);
     // An exact prior fixes the view angle: no uncertainty there, some inside.
-    BundleAdjustmentParams exact;
+    BundleOptions exact;
     exact.fovPrior = s.camera.fov;
     exact.fovPriorSigma = -1;
     const BundleAdjustmentResult r2 = adjustNoisy(Motion::General, 6, 400, exact, s);
     EXPECT_LT(r2.fovStdDev, 1e-6);
     EXPECT_GT(r2.rayAngleStdDev, 1e-4);
     // The lens held: nothing to report.
-    BundleAdjustmentParams held;
+    BundleOptions held;
     held.refineLens = false;
     const BundleAdjustmentResult r3 = adjustNoisy(Motion::General, 6, 400, held, s);
     EXPECT_EQ(r3.fovStdDev, 0);

@@ -1,4 +1,4 @@
-// Bundle adjustment in the lens models other than the paper's (BundleAdjustmentParams::lensModel): from the division
+// Bundle adjustment in the lens models other than the paper's (BundleOptions::lensModel): from the division
 // lens convertCamera fits to a double-sphere (TUM-VI-like), a Kannala-Brandt or a radial_poly (WoodScape) lens, and
 // from perturbed poses, the adjustment in that model recovers the lens well below the division model's own error;
 // "auto" keeps division on division data and picks a richer model on the others; the covariance of the model's
@@ -91,7 +91,7 @@ OmniCamera kbCamera()
 }
 
 BundleAdjustmentResult adjustFromDivision(const Scene& s, const std::string& model, double& divisionFitErr,
-                                          BundleAdjustmentParams params = BundleAdjustmentParams())
+                                          BundleOptions params = BundleOptions())
 {
     OmniCamera division;
     divisionFitErr = convertCamera(s.camera, "division", division);
@@ -161,7 +161,7 @@ TEST(BundleAdjustmentModels, RadialPolyOfWoodScapeRecoveredFromTheDivisionLens)
     OmniCamera division;
     convertCamera(s.camera, "division", division);
     division.width = division.height = 0;
-    BundleAdjustmentParams p;
+    BundleOptions p;
     p.lensModel = "radial_poly";
     expectThrowsWith([&] { bundleAdjustOmni(s.frames, s.tracks, s.pixels, division, s.R_cw, s.t_cw, p); },
                      "image size");
@@ -210,7 +210,7 @@ TEST(BundleAdjustmentModels, ParameterCovarianceOfTheModel)
     // The error of the result is of the order of its standard deviation.
     EXPECT_LT(maxRayAngleBetween(s.camera, r.camera), 10 * r.rayAngleStdDev + 0.005);
 
-    BundleAdjustmentParams withCentre;
+    BundleOptions withCentre;
     withCentre.refineCenter = true;
     const BundleAdjustmentResult rc = adjustFromDivision(s, "ds", fitErr, withCentre);
     for (int k = 0; k < 6; ++k)
@@ -221,13 +221,13 @@ TEST(BundleAdjustmentModels, BadModelNames)
 {
     const Scene s = makeScene(sequenceCamera(), 4, 0.5, 24, 200);
     for (const std::string name : {"fisheye", "KB", "division "}) {
-        BundleAdjustmentParams p;
+        BundleOptions p;
         p.lensModel = name;
         expectThrowsWith([&] { bundleAdjustOmni(s.frames, s.tracks, s.pixels, s.camera, s.R_cw, s.t_cw, p); },
                          "'" + name + "'");
     }
     // The exact view angle is the division model's alone.
-    BundleAdjustmentParams exact;
+    BundleOptions exact;
     exact.lensModel = "kb";
     exact.fovPrior = 183;
     exact.fovPriorSigma = -1;

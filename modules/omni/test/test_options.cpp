@@ -1,6 +1,7 @@
 // The shared options (opencv2/omni/options.hpp): RobustOptions::validate names the field, and the overloads that take
 // RobustOptions / RefineOptions give exactly what the positional arguments they stand for give.
 #include "expect_error.hpp"
+#include "opencv2/omni/bundle_adjustment.hpp"
 #include "opencv2/omni/essential.hpp"
 #include "opencv2/omni/options.hpp"
 #include "opencv2/omni/rig.hpp"
@@ -10,6 +11,8 @@
 #include "sequence_synthetic.hpp"
 
 #include <gtest/gtest.h>
+
+#include <type_traits>
 
 using namespace cv;
 using namespace cv::omni;
@@ -202,4 +205,12 @@ TEST(Options, ASequenceGivesItsRobustOptionsToEveryPair)
         EXPECT_EQ(sc.pairs[k].b, c.b);
     }
     EXPECT_EQ(sc.threshold, 1.2);
+}
+
+TEST(Options, BundleAdjustmentParamsIsThePreviousNameOfBundleOptions)
+{
+    static_assert(std::is_same<BundleAdjustmentParams, BundleOptions>::value, "the previous name is an alias");
+    const BundleAdjustmentParams p;
+    EXPECT_EQ(p.threshold, 3.0);
+    EXPECT_EQ(p.loss, BA_LOSS_HUBER);
 }

@@ -242,7 +242,7 @@ TEST(Rig, OneCameraIsCalibrateSequence)
     prior.height = v.height;
     const omni::SequenceCalibration seq =
         omni::calibrateSequence(P1, P2, prior, omni::SEQUENCE_MEDIAN_RANSAC, pf, omni::SequenceParams());
-    omni::BundleAdjustmentParams bp; // bundleAdjustSequence's defaults: the rig's track rules are not a lone camera's
+    omni::BundleOptions bp; // bundleAdjustSequence's defaults: the rig's track rules are not a lone camera's
     bp.fovPrior = v.fov;
     const omni::BundleAdjustmentResult b = omni::bundleAdjustSequence(P1, P2, seq, pf, bp);
     EXPECT_EQ(r.cameras[0].camera.a, b.camera.a);

@@ -191,7 +191,7 @@ TEST(Sequence, BundleAdjustmentFromPairwiseEstimates)
     const BundleAdjustmentResult ba = bundleAdjustSequence(s.points1, s.points2, sc);
     SequenceCalibration oracleStart = sc;
     oracleStart.camera = s.camera;
-    BundleAdjustmentParams op;
+    BundleOptions op;
     op.refineLens = false; // the oracle: the true lens, poses and points adjusted
     const BundleAdjustmentResult oracle = bundleAdjustSequence(s.points1, s.points2, oracleStart, noArray(), op);
     auto maxRot = [&](const std::vector<Matx33d>& R) {
@@ -318,18 +318,18 @@ TEST(Sequence, FieldOfViewPriorPinsTheTurntableLens)
     // noise, 10 % outliers. The user's field of view (183 degrees) as a prior of 1 degree, and as exact.
     const Sequence s = makeSequence(Motion::Turntable, 6, 0.5, 0.1, 31);
     const SequenceCalibration sc = medianRansac(s, 1.5);
-    BundleAdjustmentParams none;
+    BundleOptions none;
     const BundleAdjustmentResult r0 = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), none);
-    BundleAdjustmentParams unused = none; // a centre without a sigma is not read: the same result
+    BundleOptions unused = none; // a centre without a sigma is not read: the same result
     unused.fovPrior = 150.0;
     const BundleAdjustmentResult ru = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), unused);
     EXPECT_EQ(ru.camera.a, r0.camera.a);
     EXPECT_EQ(ru.camera.b, r0.camera.b);
-    BundleAdjustmentParams soft = none;
+    BundleOptions soft = none;
     soft.fovPrior = s.camera.fov;
     soft.fovPriorSigma = 1.0;
     const BundleAdjustmentResult r1 = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), soft);
-    BundleAdjustmentParams hard = soft;
+    BundleOptions hard = soft;
     hard.fovPriorSigma = -1.0;
     const BundleAdjustmentResult r2 = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), hard);
     const double e0 = lensErrorDeg(sc.camera, s.camera), eNone = lensErrorDeg(r0.camera, s.camera);
@@ -344,7 +344,7 @@ TEST(Sequence, FieldOfViewPriorPinsTheTurntableLens)
     // The images of a turntable hardly constrain the view angle, so they do not contradict the prior: it stays.
     EXPECT_FALSE(r1.fovPriorDropped);
     EXPECT_LT(r1.fovPriorConflict, 3.0);
-    BundleAdjustmentParams bad = soft;
+    BundleOptions bad = soft;
     bad.fovPrior = 0;
     expectThrowsWith([&] { bundleAdjustSequence(s.points1, s.points2, sc, noArray(), bad); }, "fovPrior must be");
     bad = soft;
@@ -365,10 +365,10 @@ TEST(Sequence, FieldOfViewPriorThatTheImagesContradictIsDropped)
     // tested 0.008 deg). The right specification is kept.
     const Sequence s = makeSequence(Motion::General, 10, 1.0, 0.3, 24);
     const SequenceCalibration sc = medianRansac(s, 2.0);
-    BundleAdjustmentParams right;
+    BundleOptions right;
     right.fovPrior = s.camera.fov;
     right.fovPriorSigma = 1.0;
-    BundleAdjustmentParams wrong = right, unchecked = right;
+    BundleOptions wrong = right, unchecked = right;
     wrong.fovPrior = unchecked.fovPrior = s.camera.fov + 6.0;
     unchecked.fovPriorCheck = 0;
     const BundleAdjustmentResult rRight = bundleAdjustSequence(s.points1, s.points2, sc, noArray(), right);

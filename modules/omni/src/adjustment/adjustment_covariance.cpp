@@ -33,7 +33,7 @@ bool normalInverseColumns(ceres::Problem& problem, const std::vector<double*>& b
 
 bool lensCovarianceOf(ceres::Problem& problem, ceres::ResidualBlockId prior, double* lens,
                       const std::vector<double*>& blocks, const ceres::Manifold* lensManifold, int dof,
-                      const BundleAdjustmentParams& params, double R, Matx22d& cov)
+                      const BundleOptions& params, double R, Matx22d& cov)
 {
     if (prior)
         problem.RemoveResidualBlock(prior);

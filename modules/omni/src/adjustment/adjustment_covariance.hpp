@@ -31,7 +31,7 @@ factored by a sparse LDL' (the same bits on every run: Ceres' Covariance orders 
 False when J'J is singular to working precision (the images leave the lens, or the motion, undetermined). */
 bool lensCovarianceOf(ceres::Problem& problem, ceres::ResidualBlockId prior, double* lens,
                       const std::vector<double*>& blocks, const ceres::Manifold* lensManifold, int dof,
-                      const BundleAdjustmentParams& params, double R, Matx22d& cov);
+                      const BundleOptions& params, double R, Matx22d& cov);
 
 /** The covariance of all the parameters of a model other than the paper's (held ones: 0), as lensCovarianceOf: the
 Gauss-Newton covariance of the free parameters (the tangent space of manifold, or all) over the reprojection residuals,

@@ -29,7 +29,7 @@ std::vector<int> toIndexVector(InputArray arr, const char* what)
     return out;
 }
 
-void checkAdjustmentParams(const BundleAdjustmentParams& p)
+void checkAdjustmentParams(const BundleOptions& p)
 {
     if (p.loss != BA_LOSS_SQUARED && p.loss != BA_LOSS_HUBER && p.loss != BA_LOSS_CAUCHY)
         CV_Error(Error::StsBadArg, format("loss must be BA_LOSS_SQUARED, BA_LOSS_HUBER or BA_LOSS_CAUCHY (got %d)",

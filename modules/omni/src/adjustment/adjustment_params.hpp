@@ -11,7 +11,7 @@ namespace omni {
 namespace detail {
 
 /** Throws cv::Exception naming the option of p that is out of its range. */
-void checkAdjustmentParams(const BundleAdjustmentParams& p);
+void checkAdjustmentParams(const BundleOptions& p);
 
 /** A K x 1 (or 1 x K) array of non-negative integers as a vector; throws cv::Exception naming `what` otherwise. */
 std::vector<int> toIndexVector(InputArray arr, const char* what);

@@ -60,7 +60,7 @@ std::vector<ParamBound> modelParamBounds(lens::ModelId id)
 }
 
 
-void constrainLens(ceres::Problem& problem, LensBlock& lb, const OmniCamera& cam0, const BundleAdjustmentParams& params)
+void constrainLens(ceres::Problem& problem, LensBlock& lb, const OmniCamera& cam0, const BundleOptions& params)
 {
     const double Rrim = cam0.radius / cam0.scale;
     if (!lb.paper) {

@@ -113,7 +113,7 @@ struct LensBlock {
 line of an exact field of view (fovPriorSigma < 0), the soft prior added (fovPriorSigma > 0), the ranges of the model's
 parameters (the paper's lens: its validity rule, PaperLensValidity), the paper's centre held unless refineCenter. cam0 gives the view field (its radius / scale: the paper's R).
 */
-void constrainLens(ceres::Problem& problem, LensBlock& lb, const OmniCamera& cam0, const BundleAdjustmentParams& params);
+void constrainLens(ceres::Problem& problem, LensBlock& lb, const OmniCamera& cam0, const BundleOptions& params);
 
 /** The camera of a lens block: cam0's view field with the block's lens (fov: the lens's view angle, at the rim). */
 OmniCamera cameraOfLens(const OmniCamera& cam0, bool paper, const double* ab, const double* centre,

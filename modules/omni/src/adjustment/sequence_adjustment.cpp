@@ -169,7 +169,7 @@ model keeps them), so their median lens can be far off and its motions with it; 
 wrong valley (docs/benchmarks.md, "Choices in the code"). The start whose result explains the observations better (truncated squared error) wins. With
 the lens held (refineLens = false) only the first start is used. */
 std::vector<SequenceStart> adjustmentStarts(const std::vector<Mat>& P1, const std::vector<Mat>& P2,
-                                            const SequenceCalibration& initial, const BundleAdjustmentParams& params,
+                                            const SequenceCalibration& initial, const BundleOptions& params,
                                             double thr)
 {
     std::vector<SequenceStart> starts(1);
@@ -190,7 +190,7 @@ struct SequenceTracks {
 
 /** The tracks of every pair's matches that some start keeps (addLooseMatches). */
 void buildSequenceTracks(const std::vector<Mat>& P1, const std::vector<Mat>& P2,
-                         const std::vector<SequenceStart>& starts, const BundleAdjustmentParams& params,
+                         const std::vector<SequenceStart>& starts, const BundleOptions& params,
                          SequenceTracks& tr)
 {
     const int numPairs = static_cast<int>(P1.size());
@@ -237,7 +237,7 @@ StartAdjustment posedObservations(const SequenceStart& st, const SequenceTracks&
 
 /** bundleAdjustOmni from start st over a's observations, and its cost: the truncated squared error over all tracked
 observations (those left out count as outliers). Throws where it cannot adjust. */
-void adjustFromStart(const SequenceStart& st, const SequenceTracks& tr, const BundleAdjustmentParams& params,
+void adjustFromStart(const SequenceStart& st, const SequenceTracks& tr, const BundleOptions& params,
                      double thr, StartAdjustment& a)
 {
     const int n = a.fid.rows;
@@ -256,7 +256,7 @@ void adjustFromStart(const SequenceStart& st, const SequenceTracks& tr, const Bu
 
 BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
                                             const SequenceCalibration& initial, InputArray pairFrames,
-                                            const BundleAdjustmentParams& params, OutputArray frameIdsOut,
+                                            const BundleOptions& params, OutputArray frameIdsOut,
                                             OutputArray trackIdsOut, OutputArray pixelsOut)
 {
     detail::checkAdjustmentParams(params);

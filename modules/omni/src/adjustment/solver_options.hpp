@@ -1,4 +1,4 @@
-// The options of Ceres' solver for the bundle adjustments, and the robust loss of BundleAdjustmentParams.
+// The options of Ceres' solver for the bundle adjustments, and the robust loss of BundleOptions.
 #ifndef OMNI_SRC_ADJUSTMENT_SOLVER_OPTIONS_HPP
 #define OMNI_SRC_ADJUSTMENT_SOLVER_OPTIONS_HPP
 
@@ -15,7 +15,7 @@ namespace detail {
 /** Levenberg-Marquardt on the reduced camera system: sparse Schur when a sparse library is there (the dense Cholesky of
 the reduced camera system fails on near-singular steps and makes Levenberg-Marquardt reject them), otherwise dense
 Schur, iterative beyond 40 views. Silent. */
-inline ceres::Solver::Options adjustmentSolverOptions(const BundleAdjustmentParams& params, int views)
+inline ceres::Solver::Options adjustmentSolverOptions(const BundleOptions& params, int views)
 {
     ceres::Solver::Options so;
     if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ||
@@ -34,7 +34,7 @@ inline ceres::Solver::Options adjustmentSolverOptions(const BundleAdjustmentPara
 }
 
 /** The robust loss lossType (a BundleAdjustmentLoss) of scale params.lossScale; null for plain least squares. */
-inline ceres::LossFunction* adjustmentLoss(int lossType, const BundleAdjustmentParams& params)
+inline ceres::LossFunction* adjustmentLoss(int lossType, const BundleOptions& params)
 {
     if (lossType == BA_LOSS_HUBER)
         return new ceres::HuberLoss(params.lossScale);

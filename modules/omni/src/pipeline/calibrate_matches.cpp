@@ -160,7 +160,7 @@ void bundleAdjust(const Matches& m, const Mat& pairFrames, const SequenceCalibra
     }
     reporter.stage("bundle adjustment of the lens, " + std::to_string(numPosed) + " poses and the scene points");
     try {
-        BundleAdjustmentParams bp;
+        BundleOptions bp;
         bp.threshold = std::max(3.0, 3.0 * seq.threshold);
         // fov is a prior of the lens, not exact: on turntables and short sequences the images alone leave the
         // scale of theta weakly observed.

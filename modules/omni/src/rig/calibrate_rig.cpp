@@ -227,10 +227,10 @@ detail::RigAdjustment adjustLinked(const LinkedRig& rig, bool motion, RigCalibra
     std::vector<double> priors; // every camera's view field's view angle
     for (const OmniCamera& c : in.cameras)
         priors.push_back(c.fov);
-    BundleAdjustmentParams rigAdjustment = params.adjustment; // with the rig's track rules
+    BundleOptions rigAdjustment = params.adjustment; // with the rig's track rules
     rigAdjustment.minTrackLength = params.minTrackLength;
     rigAdjustment.minTriangulationAngle = params.minTriangulationAngle;
-    BundleAdjustmentParams first = rigAdjustment;
+    BundleOptions first = rigAdjustment;
     const bool continuation = !motion && first.fovPriorSigma == 0 && first.refineLens;
     if (continuation)
         first.fovPriorSigma = kStartFovSigma;
@@ -421,7 +421,7 @@ void calibrateAlone(const RigInput& in, int c, bool rigFrame, const RigCalibrati
     sp.robust = params.robust;
     sp.essential = params.essential;
     const SequenceCalibration seq = calibrateSequence(P1, P2, prior, SEQUENCE_MEDIAN_RANSAC, pf, sp);
-    BundleAdjustmentParams bp = params.adjustment;
+    BundleOptions bp = params.adjustment;
     bp.fovPrior = v.fov;
     const std::string model = targetModel(params, c);
     bp.lensModel = model == "division" ? std::string() : model;
@@ -456,7 +456,7 @@ RigCalibration calibrateRig(const std::vector<RigCamera>& cameras, const std::ve
                             const RigCalibrationParams& params)
 {
     const RigInput in = detail::checkRigInput(cameras, pairs, params);
-    BundleAdjustmentParams checked = params.adjustment;
+    BundleOptions checked = params.adjustment;
     checked.fovPrior = in.cameras[0].fov; // each camera's own prior (checked as a camera)
     detail::checkAdjustmentParams(checked);
     const int C = static_cast<int>(in.cameras.size()), F = in.numFrames;

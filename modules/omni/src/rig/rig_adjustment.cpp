@@ -28,7 +28,7 @@ namespace detail {
 
 namespace {
 
-//! The last pass's noise-adapted threshold is at least this fraction of BundleAdjustmentParams::threshold.
+//! The last pass's noise-adapted threshold is at least this fraction of BundleOptions::threshold.
 const double kMinFinalThresholdFraction = 0.1;
 
 /** The state of the adjustment: lens blocks (one per camera, or one shared), the cameras' poses in the rig (angle-axis
@@ -191,7 +191,7 @@ struct UncertaintyProblem {
     ceres::Problem& problem;
     RigState& s;
     std::vector<LensBlock>& lbs;
-    const BundleAdjustmentParams& params;
+    const BundleOptions& params;
     int dof;
     std::vector<double*> free;
 
@@ -274,7 +274,7 @@ void lensUncertainty(const UncertaintyProblem& up, int l, const Eigen::VectorXd&
                      double& rayStd, Mat& cov)
 {
     RigState& s = up.s;
-    const BundleAdjustmentParams& params = up.params;
+    const BundleOptions& params = up.params;
     const OmniCamera& v = s.base[l];
     if (s.paper[l]) {
         std::vector<double*> rest = up.others({s.ab[l].data()});
@@ -356,7 +356,7 @@ void extrinsicUncertainties(const UncertaintyProblem& up, RigUncertainty& u)
 (their information is added to each lens's marginal, Sherman-Morrison, as bundleAdjustOmni does), the noise from the
 reprojection residuals' cost over dof. */
 void rigUncertainty(ceres::Problem& problem, RigState& s, std::vector<LensBlock>& lbs,
-                    const std::vector<uchar>& lensUsed, const BundleAdjustmentParams& params, int dof, RigUncertainty& u)
+                    const std::vector<uchar>& lensUsed, const BundleOptions& params, int dof, RigUncertainty& u)
 {
     const int C = static_cast<int>(s.base.size());
     const double inf = std::numeric_limits<double>::infinity();
@@ -425,7 +425,7 @@ void holdGauge(ceres::Problem& problem, RigState& s, ceres::Manifold* sphere3, c
 
 /** The lens blocks of the state, each used one constrained as the parameters ask (constrainLens, with its camera's
 view-angle prior); every camera's centre of the paper's lens held unless refineCenter. */
-std::vector<LensBlock> constrainLenses(ceres::Problem& problem, RigState& s, const BundleAdjustmentParams& params,
+std::vector<LensBlock> constrainLenses(ceres::Problem& problem, RigState& s, const BundleOptions& params,
                                        const std::vector<uchar>& lensUsed)
 {
     const int C = static_cast<int>(s.base.size()), L = static_cast<int>(s.paper.size());
@@ -438,7 +438,7 @@ std::vector<LensBlock> constrainLenses(ceres::Problem& problem, RigState& s, con
         lbs[l].params = &s.params[l];
         if (!lensUsed[l])
             continue;
-        BundleAdjustmentParams p = params;
+        BundleOptions p = params;
         p.fovPrior = s.fovPrior[l];
         constrainLens(problem, lbs[l], s.base[l], p);
     }
@@ -463,7 +463,7 @@ int freeParameterCount(const ceres::Problem& problem)
 /** One pass of Levenberg-Marquardt over the observations of use; with uncertainty, the uncertainties at its
 solution. */
 RigPass solveRigPass(RigState& s, const RigObservations& obs, const std::vector<uchar>& use,
-                     const BundleAdjustmentParams& params, int lossType, RigUncertainty* uncertainty = nullptr)
+                     const BundleOptions& params, int lossType, RigUncertainty* uncertainty = nullptr)
 {
     std::unique_ptr<ceres::LossFunction> loss(adjustmentLoss(lossType, params));
     ceres::SphereManifold<3> sphere3;
@@ -541,7 +541,7 @@ RigState startState(const std::vector<OmniCamera>& cameras, const RigPoses& star
 struct RigRun {
     RigState& s;
     const RigObservations& obs;
-    const BundleAdjustmentParams& params;
+    const BundleOptions& params;
     std::vector<std::vector<int>> trackObs;
     std::vector<uchar> use;
     double minAngle;
@@ -568,7 +568,7 @@ void triangulateTracks(RigRun& run, double threshold)
 observations in use show, when tighter, and at least kMinFinalThresholdFraction of the caller's. */
 double passThreshold(const RigRun& run, double factor)
 {
-    const BundleAdjustmentParams& params = run.params;
+    const BundleOptions& params = run.params;
     double thrPass = factor * params.threshold;
     if (factor == 1.0) {
         std::vector<double> e;
@@ -594,9 +594,9 @@ squares in the last. The uncertainties at the last pass's solution into unc; ret
 int adjustInPasses(RigRun& run, RigUncertainty& unc)
 {
     RigState& s = run.s;
-    const BundleAdjustmentParams& params = run.params;
+    const BundleOptions& params = run.params;
     int iterations = 0;
-    BundleAdjustmentParams held = params;
+    BundleOptions held = params;
     held.refineLens = false;
     held.refineCenter = false;
     keepPointsInFront(s);
@@ -655,7 +655,7 @@ RigAdjustment resultOf(const RigState& s, const RigObservations& obs, const RigP
 } // namespace
 
 RigAdjustment adjustRig(const RigObservations& obs, const std::vector<OmniCamera>& cameras, const RigPoses& start,
-                        const std::vector<double>& fovPriors, const BundleAdjustmentParams& params, bool shared)
+                        const std::vector<double>& fovPriors, const BundleOptions& params, bool shared)
 {
     const int K = static_cast<int>(obs.camera.size());
     RigState s = startState(cameras, start, fovPriors, shared, obs.numTracks);

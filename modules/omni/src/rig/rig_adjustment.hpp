@@ -33,7 +33,7 @@ poses of `start` (the cameras of start.cameraPosed take part; frames are held at
 RigPoses). Passes, thresholds and track rules of params as bundleAdjustOmni; the field-of-view prior of each camera is
 centred on fovPriors[c] (degrees). Throws cv::Exception when no track can be reconstructed. */
 RigAdjustment adjustRig(const RigObservations& obs, const std::vector<OmniCamera>& cameras, const RigPoses& start,
-                        const std::vector<double>& fovPriors, const BundleAdjustmentParams& params, bool shared);
+                        const std::vector<double>& fovPriors, const BundleOptions& params, bool shared);
 
 } // namespace detail
 } // namespace omni

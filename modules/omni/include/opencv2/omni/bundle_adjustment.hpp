@@ -119,7 +119,7 @@ struct CV_EXPORTS BundleAdjustmentResult {
     int numInliers = 0;           //!< number of final inlier observations
     int iterations = 0;           //!< solver iterations over all passes
     /** With the soft field-of-view prior and its test (fovPriorSigma > 0, fovPriorCheck > 0): the prior-data
-    conflict in standard deviations (see BundleAdjustmentParams::fovPriorCheck); 0 otherwise. */
+    conflict in standard deviations (see BundleOptions::fovPriorCheck); 0 otherwise. */
     double fovPriorConflict = 0;
     bool fovPriorDropped = false; //!< the conflict exceeded fovPriorCheck: the result is without the prior
     /** True when the two-fit test found a conflict and the profile decided it: the last pass again with the view
@@ -185,7 +185,7 @@ leads there, and the lens stays valid over the view field (OmniCamera::validate'
 Initialisation: every track is triangulated from its rays (linear, then the observations above the threshold
 of the pass are dropped one by one). Gauge: the first frame of the observations keeps its pose, and the
 distance between its optical centre and that of the next frame with observations keeps its initial value.
-Three passes with tightening inlier thresholds (see BundleAdjustmentParams::threshold).
+Three passes with tightening inlier thresholds (see BundleOptions::threshold).
 
 @param frameIds K x 1 integers: the frame of every observation (indices into R_cw / t_cw).
 @param trackIds K x 1 integers >= 0: the track (scene point) of every observation.
@@ -202,7 +202,7 @@ iterations do not reach stderr; initialise glog first to keep them. */
 CV_EXPORTS BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds, InputArray pixels,
                                                    const OmniCamera& camera, const std::vector<Matx33d>& R_cw,
                                                    const std::vector<Vec3d>& t_cw,
-                                                   const BundleAdjustmentParams& params = BundleAdjustmentParams());
+                                                   const BundleOptions& params = BundleOptions());
 
 /** @brief Bundle adjustment of a calibrated sequence: buildTracks on the matches of every valid pair of
 `initial` within a loose epipolar threshold (4 x threshold pixels, with the pair's E and the common lens: the
@@ -223,7 +223,7 @@ tracked observations is returned. Tracks are built once, from the matches either
 CV_EXPORTS BundleAdjustmentResult bundleAdjustSequence(InputArrayOfArrays points1, InputArrayOfArrays points2,
                                                        const SequenceCalibration& initial,
                                                        InputArray pairFrames = noArray(),
-                                                       const BundleAdjustmentParams& params = BundleAdjustmentParams(),
+                                                       const BundleOptions& params = BundleOptions(),
                                                        OutputArray frameIds = noArray(),
                                                        OutputArray trackIds = noArray(),
                                                        OutputArray pixels = noArray());

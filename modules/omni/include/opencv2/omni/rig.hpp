@@ -54,7 +54,7 @@ struct CV_EXPORTS RigCalibrationParams {
     calibrated alone only: the rig's adjustment keeps the prior). Its track rules (minTrackLength,
     minTriangulationAngle) are those of a camera calibrated alone; the rig's own are minTrackLength and
     minTriangulationAngle below. */
-    BundleAdjustmentParams adjustment;
+    BundleOptions adjustment;
     /** The track rules of the rig's adjustment (in place of adjustment's): a point of one instant is often seen by two
     cameras only, across a short baseline. >= 2 observations; degrees >= 0. */
     int minTrackLength = 2;
@@ -140,7 +140,7 @@ translations: first the cameras' centres in the rig (scaled to the baseline), th
 
 Adjustment: the matches link into tracks of views (buildTracks), triangulated robustly; then one bundle adjustment of
 every lens, extrinsic, frame pose and point, minimising the robust sum of squared reprojection errors in the passes of
-bundleAdjustOmni (see BundleAdjustmentParams::threshold). Gauge: camera 0 is the rig frame, the rig at the first posed
+bundleAdjustOmni (see BundleOptions::threshold). Gauge: camera 0 is the rig frame, the rig at the first posed
 frame is the world, and camera 1's distance to camera 0 is baseline (the next camera with a known extrinsic when camera 1
 has none). Lens models other than the division lens are reached from the adjusted division lenses (convertCamera, ds
 through eucm, as bundleAdjustOmni), each adjusted again with the rest. The uncertainties are the Gauss-Newton
