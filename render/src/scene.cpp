@@ -171,6 +171,94 @@ Obstacle emptyBounds()
     return Obstacle{cv::Vec3d(1e30, 1e30, 1e30), cv::Vec3d(-1e30, -1e30, -1e30)};
 }
 
+/** Textures: 6 for the room, 18 for the objects; from the user's folder (cycled) or generated. */
+std::vector<int> roomTextures(TextureLibrary& textures, const SceneSettings& s)
+{
+    const int nTex = 24;
+    std::vector<int> tex(nTex);
+    if (!s.textureDir.empty()) {
+        const auto files = listTextureFiles(s.textureDir);
+        std::vector<int> ids;
+        for (const auto& f : files)
+            ids.push_back(textures.add(f));
+        cv::RNG rng(s.seed + 17);
+        for (int i = 0; i < nTex; ++i)
+            tex[i] = ids[(i + rng.uniform(0, int(ids.size()))) % ids.size()];
+    } else {
+        const std::string cache = textureCacheFor(s);
+        for (int i = 0; i < nTex; ++i)
+            tex[i] = textures.addGenerated(cache, s.seed, i);
+    }
+    return tex;
+}
+
+/** Where one object of the room stands, its three materials, and the box that bounds it. */
+struct RoomObject {
+    cv::Vec3f base;
+    float phi;
+    int m, m2, m3;
+    Obstacle* bounds;
+};
+
+/** A box, sometimes with a smaller one on top. */
+void addBoxObject(Builder& b, cv::RNG& rng, const RoomObject& o)
+{
+    const float w = float(rng.uniform(0.35, 0.7)), d = float(rng.uniform(0.3, 0.6));
+    const float h = float(rng.uniform(0.4, 1.3));
+    b.box(o.base, o.phi, cv::Vec3f(0, 0, 0), w, h, d, o.m, 0.6f, o.bounds);
+    if (rng.uniform(0, 2))
+        b.box(o.base, o.phi + 0.4f, cv::Vec3f(0, -h, 0), 0.6f * w, 0.3f, 0.6f * d, o.m2, 0.4f, o.bounds);
+}
+
+/** A cylinder (a column or a barrel). */
+void addCylinderObject(Builder& b, cv::RNG& rng, const RoomObject& o)
+{
+    const float r = float(rng.uniform(0.15, 0.3)), h = float(rng.uniform(0.5, 2.0));
+    b.cylinder(o.base, r, h, o.m, 0.5f, o.bounds);
+}
+
+/** A shelf with books, opening towards the centre. */
+void addShelf(Builder& b, cv::RNG& rng, const RoomObject& o)
+{
+    const cv::Vec3f& base = o.base;
+    const float phi = o.phi;
+    const float w = 0.9f, d = 0.35f, h = 1.8f, t = 0.03f;
+    const cv::Vec3f back(0, 0, 0.5f * d - 0.5f * t);
+    b.box(base, phi, back, w, h, t, o.m, 0.8f, o.bounds);
+    b.box(base, phi, cv::Vec3f(-0.5f * w + 0.5f * t, 0, 0), t, h, d, o.m, 0.8f, o.bounds);
+    b.box(base, phi, cv::Vec3f(0.5f * w - 0.5f * t, 0, 0), t, h, d, o.m, 0.8f, o.bounds);
+    for (int i = 0; i < 4; ++i) {
+        const float y = -i * (h - t) / 3.0f;
+        b.box(base, phi, cv::Vec3f(0, y, 0), w, t, d, o.m, 0.8f, o.bounds);
+        if (i == 3)
+            break;
+        float x = -0.5f * w + t + 0.01f;
+        while (true) { // books
+            const float bw = float(rng.uniform(0.03, 0.09)), bh = float(rng.uniform(0.18, 0.4));
+            if (x + bw > 0.5f * w - t - 0.01f)
+                break;
+            b.box(base, phi, cv::Vec3f(x + 0.5f * bw, y - t, 0.02f), bw, bh, 0.8f * d,
+                  rng.uniform(0, 2) ? o.m2 : o.m3, 0.25f, nullptr);
+            x += bw + float(rng.uniform(0.0, 0.03));
+        }
+    }
+}
+
+/** A table with a box and a cylinder on it. */
+void addTable(Builder& b, cv::RNG& rng, const RoomObject& o)
+{
+    const cv::Vec3f& base = o.base;
+    const float phi = o.phi;
+    const float w = float(rng.uniform(0.6, 0.8)), d = float(rng.uniform(0.45, 0.6)), h = 0.72f;
+    const float leg = 0.05f;
+    for (int i = 0; i < 4; ++i)
+        b.box(base, phi, cv::Vec3f((i & 1 ? 0.5f : -0.5f) * (w - leg), 0, (i & 2 ? 0.5f : -0.5f) * (d - leg)),
+              leg, h - 0.04f, leg, o.m2, 0.5f, o.bounds);
+    b.box(base, phi, cv::Vec3f(0, -(h - 0.04f), 0), w, 0.04f, d, o.m, 0.7f, o.bounds);
+    b.box(base, phi + 0.3f, cv::Vec3f(-0.15f, -h, 0), 0.2f, 0.25f, 0.15f, o.m3, 0.3f, nullptr);
+    b.cylinder(base + rotY(cv::Vec3f(0.2f, -h, 0.05f), phi), 0.06f, 0.3f, o.m2, 0.2f, nullptr);
+}
+
 } // namespace
 
 void Scene::buildRoom(const SceneSettings& s)
@@ -181,22 +269,7 @@ void Scene::buildRoom(const SceneSettings& s)
     hi_ = cv::Vec3d(X, floorY, Z);
     light_ = cv::Vec3f(0.4f, -0.9f, -0.3f);
 
-    // Textures: 6 for the room, 18 for the objects; from the user's folder (cycled) or generated.
-    const int nTex = 24;
-    std::vector<int> tex(nTex);
-    if (!s.textureDir.empty()) {
-        const auto files = listTextureFiles(s.textureDir);
-        std::vector<int> ids;
-        for (const auto& f : files)
-            ids.push_back(textures_.add(f));
-        cv::RNG rng(s.seed + 17);
-        for (int i = 0; i < nTex; ++i)
-            tex[i] = ids[(i + rng.uniform(0, int(ids.size()))) % ids.size()];
-    } else {
-        const std::string cache = textureCacheFor(s);
-        for (int i = 0; i < nTex; ++i)
-            tex[i] = textures_.addGenerated(cache, s.seed, i);
-    }
+    const std::vector<int> tex = roomTextures(textures_, s);
     auto mat = [&](int t) { return addMaterial(Material{tex[t], cv::Vec3f(1, 1, 1), false}); };
 
     const cv::Vec3f A(-X, floorY, -Z), B(X, floorY, -Z), C(X, floorY, Z), D(-X, floorY, Z);
@@ -218,54 +291,12 @@ void Scene::buildRoom(const SceneSettings& s)
         const cv::Vec3f base(dist * std::sin(phi), floorY, dist * std::cos(phi));
         const int m = mat(6 + k), m2 = mat(6 + (k + 5) % 18), m3 = mat(6 + (k + 11) % 18);
         Obstacle bounds = emptyBounds();
+        const RoomObject object{base, phi, m, m2, m3, &bounds};
         switch ((k + int(s.seed)) % 4) {
-        case 0: { // a box, sometimes with a smaller one on top
-            const float w = float(rng.uniform(0.35, 0.7)), d = float(rng.uniform(0.3, 0.6));
-            const float h = float(rng.uniform(0.4, 1.3));
-            b.box(base, phi, cv::Vec3f(0, 0, 0), w, h, d, m, 0.6f, &bounds);
-            if (rng.uniform(0, 2))
-                b.box(base, phi + 0.4f, cv::Vec3f(0, -h, 0), 0.6f * w, 0.3f, 0.6f * d, m2, 0.4f, &bounds);
-            break;
-        }
-        case 1: { // a cylinder (a column or a barrel)
-            const float r = float(rng.uniform(0.15, 0.3)), h = float(rng.uniform(0.5, 2.0));
-            b.cylinder(base, r, h, m, 0.5f, &bounds);
-            break;
-        }
-        case 2: { // a shelf with books, opening towards the centre
-            const float w = 0.9f, d = 0.35f, h = 1.8f, t = 0.03f;
-            const cv::Vec3f back(0, 0, 0.5f * d - 0.5f * t);
-            b.box(base, phi, back, w, h, t, m, 0.8f, &bounds);
-            b.box(base, phi, cv::Vec3f(-0.5f * w + 0.5f * t, 0, 0), t, h, d, m, 0.8f, &bounds);
-            b.box(base, phi, cv::Vec3f(0.5f * w - 0.5f * t, 0, 0), t, h, d, m, 0.8f, &bounds);
-            for (int i = 0; i < 4; ++i) {
-                const float y = -i * (h - t) / 3.0f;
-                b.box(base, phi, cv::Vec3f(0, y, 0), w, t, d, m, 0.8f, &bounds);
-                if (i == 3)
-                    break;
-                float x = -0.5f * w + t + 0.01f;
-                while (true) { // books
-                    const float bw = float(rng.uniform(0.03, 0.09)), bh = float(rng.uniform(0.18, 0.4));
-                    if (x + bw > 0.5f * w - t - 0.01f)
-                        break;
-                    b.box(base, phi, cv::Vec3f(x + 0.5f * bw, y - t, 0.02f), bw, bh, 0.8f * d,
-                          rng.uniform(0, 2) ? m2 : m3, 0.25f, nullptr);
-                    x += bw + float(rng.uniform(0.0, 0.03));
-                }
-            }
-            break;
-        }
-        default: { // a table with a box and a cylinder on it
-            const float w = float(rng.uniform(0.6, 0.8)), d = float(rng.uniform(0.45, 0.6)), h = 0.72f;
-            const float leg = 0.05f;
-            for (int i = 0; i < 4; ++i)
-                b.box(base, phi, cv::Vec3f((i & 1 ? 0.5f : -0.5f) * (w - leg), 0, (i & 2 ? 0.5f : -0.5f) * (d - leg)),
-                      leg, h - 0.04f, leg, m2, 0.5f, &bounds);
-            b.box(base, phi, cv::Vec3f(0, -(h - 0.04f), 0), w, 0.04f, d, m, 0.7f, &bounds);
-            b.box(base, phi + 0.3f, cv::Vec3f(-0.15f, -h, 0), 0.2f, 0.25f, 0.15f, m3, 0.3f, nullptr);
-            b.cylinder(base + rotY(cv::Vec3f(0.2f, -h, 0.05f), phi), 0.06f, 0.3f, m2, 0.2f, nullptr);
-            break;
-        }
+        case 0: addBoxObject(b, rng, object); break;
+        case 1: addCylinderObject(b, rng, object); break;
+        case 2: addShelf(b, rng, object); break;
+        default: addTable(b, rng, object); break;
         }
         obstacles_.push_back(bounds);
     }
