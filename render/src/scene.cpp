@@ -502,53 +502,108 @@ void checkObjText(std::string_view text, const std::string& path, int maxFaceVer
     }
 }
 
-} // namespace
-
-void Scene::loadObj(const std::string& path)
-{
-    std::error_code ec;
-    if (!fs::is_regular_file(path, ec))
-        CV_Error(cv::Error::StsBadArg, "scene file " + path + " does not exist");
+/** What tinyobjloader reads of an OBJ and its MTL. */
+struct ObjData {
     tinyobj::attrib_t attrib;
     std::vector<tinyobj::shape_t> shapes;
     std::vector<tinyobj::material_t> mats;
+};
+
+/** Reads and checks the OBJ at `path` (checkObjText first) and its material libraries (through `dir`). */
+ObjData readObj(const std::string& path, const fs::path& dir, const SceneSettings& settings)
+{
+    ObjData obj;
     std::string warn, err;
-    const fs::path dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : fs::path(".");
     std::vector<unsigned char> bytes = tools::readFileBytes(path, uint64_t(1) << 31);
     const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-    checkObjText(text, path, settings_.maxFaceVertices);
+    checkObjText(text, path, settings.maxFaceVertices);
     BytesBuffer buffer(bytes);
     std::istream in(&buffer);
-    SceneMaterialReader reader(dir, settings_.allowOutsidePaths, path);
-    if (!tinyobj::LoadObj(&attrib, &shapes, &mats, &warn, &err, &in, &reader, true))
+    SceneMaterialReader reader(dir, settings.allowOutsidePaths, path);
+    if (!tinyobj::LoadObj(&obj.attrib, &obj.shapes, &obj.mats, &warn, &err, &in, &reader, true))
         CV_Error(cv::Error::StsBadArg, "cannot read scene file " + path + ": " + err);
     if (!reader.error.empty())
         CV_Error(cv::Error::StsBadArg, reader.error);
     const std::string msgs = warn + err;
     if (msgs.find("aterial file") != std::string::npos || msgs.find("Failed to load material") != std::string::npos)
         CV_Error(cv::Error::StsBadArg, "scene file " + path + " names a material library that cannot be read: " + msgs);
+    return obj;
+}
+
+/** The scene's materials of the file's, in the file's order (map_Kd resolved through resolveScenePath). */
+std::vector<int> addObjMaterials(Scene& scene, TextureLibrary& textures, const std::vector<tinyobj::material_t>& mats,
+                                 const fs::path& dir, const std::string& path, bool allowOutside)
+{
+    std::error_code ec;
     std::vector<int> matIds;
     for (const auto& m : mats) {
         Material mm;
         mm.color = cv::Vec3f(m.diffuse[0], m.diffuse[1], m.diffuse[2]);
         if (!m.diffuse_texname.empty()) {
-            const fs::path t = resolveScenePath(dir, m.diffuse_texname, settings_.allowOutsidePaths,
+            const fs::path t = resolveScenePath(dir, m.diffuse_texname, allowOutside,
                                                 "texture (map_Kd) of material '" + m.name + "'", path);
             if (!fs::is_regular_file(t, ec))
                 CV_Error(cv::Error::StsBadArg, "material '" + m.name + "' of " + path +
                                                    " names a missing texture: " + t.string());
-            mm.texture = textures_.add(t.string());
+            mm.texture = textures.add(t.string());
             mm.color = cv::Vec3f(1, 1, 1);
         }
-        matIds.push_back(addMaterial(mm));
+        matIds.push_back(scene.addMaterial(mm));
     }
-    const int grey = addMaterial(Material{-1, cv::Vec3f(0.7f, 0.7f, 0.7f), false});
-    cv::Vec3d lo(1e30, 1e30, 1e30), hi(-1e30, -1e30, -1e30);
-    // Each (vertex, texture coordinate) pair of the file is one vertex of the mesh, shared by the faces that use it.
-    const size_t fileVertices = attrib.vertices.size() / 3;
-    std::vector<int> meshVertex(fileVertices, -1), meshVertexTex(fileVertices, -1);
+    return matIds;
+}
+
+/** Reads corner `k` of face `f` of shape `sh`: its position p and texture coordinate t, checked (indices in range,
+finite values); widens [lo, hi] to the position. */
+void readFaceCorner(const tinyobj::attrib_t& attrib, const tinyobj::shape_t& sh, size_t off, size_t f, int k,
+                    const std::string& path, cv::Vec3f& p, cv::Vec2f& t, cv::Vec3d& lo, cv::Vec3d& hi)
+{
+    const tinyobj::index_t idx = sh.mesh.indices[off + k];
+    // tinyobjloader resolves negative (relative) indices but does not check the range.
+    if (idx.vertex_index < 0 || size_t(idx.vertex_index) >= attrib.vertices.size() / 3)
+        CV_Error(cv::Error::StsBadArg,
+                 cv::format("scene file %s: face %d of '%s' uses vertex %d, but the file has %d vertices",
+                            path.c_str(), int(f) + 1, sh.name.c_str(), idx.vertex_index + 1,
+                            int(attrib.vertices.size() / 3)));
+    if (idx.texcoord_index >= 0 && size_t(idx.texcoord_index) >= attrib.texcoords.size() / 2)
+        CV_Error(cv::Error::StsBadArg,
+                 cv::format("scene file %s: face %d of '%s' uses texture coordinate %d, but the file has "
+                            "%d", path.c_str(), int(f) + 1, sh.name.c_str(), idx.texcoord_index + 1,
+                            int(attrib.texcoords.size() / 2)));
+    p = cv::Vec3f(attrib.vertices[3 * idx.vertex_index], attrib.vertices[3 * idx.vertex_index + 1],
+                  attrib.vertices[3 * idx.vertex_index + 2]);
+    if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])))
+        CV_Error(cv::Error::StsBadArg,
+                 cv::format("scene file %s: vertex %d is not finite (or too large for float)",
+                            path.c_str(), idx.vertex_index + 1));
+    t = idx.texcoord_index >= 0
+            ? cv::Vec2f(attrib.texcoords[2 * idx.texcoord_index],
+                        1.0f - attrib.texcoords[2 * idx.texcoord_index + 1])
+            : cv::Vec2f(0, 0);
+    if (!(std::isfinite(t[0]) && std::isfinite(t[1])))
+        CV_Error(cv::Error::StsBadArg, cv::format("scene file %s: texture coordinate %d is not finite",
+                                                  path.c_str(), idx.texcoord_index + 1));
+    for (int c = 0; c < 3; ++c) {
+        lo[c] = std::min(lo[c], double(p[c]));
+        hi[c] = std::max(hi[c], double(p[c]));
+    }
+}
+
+/** Each (vertex, texture coordinate) pair of the file is one vertex of the mesh, shared by the faces that use it. */
+struct MeshVertices {
+    std::vector<cv::Vec3f>& verts;
+    std::vector<cv::Vec2f>& uvs;
+    std::vector<int> meshVertex, meshVertexTex;
     std::unordered_map<uint64_t, int> otherPairs;
-    auto vertexOf = [&](const tinyobj::index_t& idx, const cv::Vec3f& p, const cv::Vec2f& t) {
+
+    MeshVertices(std::vector<cv::Vec3f>& v, std::vector<cv::Vec2f>& u, size_t fileVertices)
+        : verts(v), uvs(u), meshVertex(fileVertices, -1), meshVertexTex(fileVertices, -1)
+    {
+    }
+
+    /** The mesh vertex of a face corner; a new one the first time the pair is seen. */
+    int of(const tinyobj::index_t& idx, const cv::Vec3f& p, const cv::Vec2f& t)
+    {
         int& first = meshVertex[size_t(idx.vertex_index)];
         if (first >= 0 && meshVertexTex[size_t(idx.vertex_index)] == idx.texcoord_index)
             return first;
@@ -562,54 +617,41 @@ void Scene::loadObj(const std::string& path)
         } else {
             meshVertexTex[size_t(idx.vertex_index)] = idx.texcoord_index;
         }
-        *slot = int(verts_.size());
-        verts_.push_back(p);
-        uvs_.push_back(t);
+        *slot = int(verts.size());
+        verts.push_back(p);
+        uvs.push_back(t);
         return *slot;
-    };
+    }
+};
+} // namespace
+
+void Scene::loadObj(const std::string& path)
+{
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec))
+        CV_Error(cv::Error::StsBadArg, "scene file " + path + " does not exist");
+    const fs::path dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : fs::path(".");
+    const ObjData obj = readObj(path, dir, settings_);
+    const tinyobj::attrib_t& attrib = obj.attrib;
+    const std::vector<int> matIds =
+        addObjMaterials(*this, textures_, obj.mats, dir, path, settings_.allowOutsidePaths);
+    const int grey = addMaterial(Material{-1, cv::Vec3f(0.7f, 0.7f, 0.7f), false});
+    cv::Vec3d lo(1e30, 1e30, 1e30), hi(-1e30, -1e30, -1e30);
+    MeshVertices vertices(verts_, uvs_, attrib.vertices.size() / 3);
     tris_.reserve(tris_.size() + attrib.vertices.size() / 3 * 2);
-    for (const auto& sh : shapes) {
+    for (const auto& sh : obj.shapes) {
         size_t off = 0;
         for (size_t f = 0; f < sh.mesh.num_face_vertices.size(); ++f) {
             const int nv = sh.mesh.num_face_vertices[f];
             if (nv != 3) { off += nv; continue; }
             cv::Vec3f p[3];
             cv::Vec2f t[3];
-            for (int k = 0; k < 3; ++k) {
-                const tinyobj::index_t idx = sh.mesh.indices[off + k];
-                // tinyobjloader resolves negative (relative) indices but does not check the range.
-                if (idx.vertex_index < 0 || size_t(idx.vertex_index) >= attrib.vertices.size() / 3)
-                    CV_Error(cv::Error::StsBadArg,
-                             cv::format("scene file %s: face %d of '%s' uses vertex %d, but the file has %d vertices",
-                                        path.c_str(), int(f) + 1, sh.name.c_str(), idx.vertex_index + 1,
-                                        int(attrib.vertices.size() / 3)));
-                if (idx.texcoord_index >= 0 && size_t(idx.texcoord_index) >= attrib.texcoords.size() / 2)
-                    CV_Error(cv::Error::StsBadArg,
-                             cv::format("scene file %s: face %d of '%s' uses texture coordinate %d, but the file has "
-                                        "%d", path.c_str(), int(f) + 1, sh.name.c_str(), idx.texcoord_index + 1,
-                                        int(attrib.texcoords.size() / 2)));
-                p[k] = cv::Vec3f(attrib.vertices[3 * idx.vertex_index], attrib.vertices[3 * idx.vertex_index + 1],
-                                 attrib.vertices[3 * idx.vertex_index + 2]);
-                if (!(std::isfinite(p[k][0]) && std::isfinite(p[k][1]) && std::isfinite(p[k][2])))
-                    CV_Error(cv::Error::StsBadArg,
-                             cv::format("scene file %s: vertex %d is not finite (or too large for float)",
-                                        path.c_str(), idx.vertex_index + 1));
-                t[k] = idx.texcoord_index >= 0
-                           ? cv::Vec2f(attrib.texcoords[2 * idx.texcoord_index],
-                                       1.0f - attrib.texcoords[2 * idx.texcoord_index + 1])
-                           : cv::Vec2f(0, 0);
-                if (!(std::isfinite(t[k][0]) && std::isfinite(t[k][1])))
-                    CV_Error(cv::Error::StsBadArg, cv::format("scene file %s: texture coordinate %d is not finite",
-                                                              path.c_str(), idx.texcoord_index + 1));
-                for (int c = 0; c < 3; ++c) {
-                    lo[c] = std::min(lo[c], double(p[k][c]));
-                    hi[c] = std::max(hi[c], double(p[k][c]));
-                }
-            }
+            for (int k = 0; k < 3; ++k)
+                readFaceCorner(attrib, sh, off, f, k, path, p[k], t[k], lo, hi);
             const int mid = sh.mesh.material_ids.empty() ? -1 : sh.mesh.material_ids[f];
             int v[3];
             for (int k = 0; k < 3; ++k)
-                v[k] = vertexOf(sh.mesh.indices[off + k], p[k], t[k]);
+                v[k] = vertices.of(sh.mesh.indices[off + k], p[k], t[k]);
             tris_.emplace_back(v[0], v[1], v[2]);
             triMaterial_.push_back(mid >= 0 && mid < int(matIds.size()) ? matIds[mid] : grey);
             off += nv;
