@@ -194,6 +194,118 @@ void writeFrameImage(const std::string& path, const RenderedFrame& f, const Rend
     }
 }
 
+namespace {
+
+/** What the steps of one camera's sequence share. */
+struct SequenceRun {
+    const RenderSettings& s;
+    const RenderCamera& cam;
+    const Scene& scene;
+    const std::vector<Pose>& poses;
+    const fs::path& out;
+    bool noisy;
+    ProgressBar& bar;
+};
+
+/** The subfolders; a previous ground truth is removed (checked first, see below). */
+void prepareSubfolders(const fs::path& out, bool noisy)
+{
+    ensureWritableFolder((out / "images").string());
+    ensureWritableFolder((out / "depth").string());
+    ensureWritableFolder((out / "correspondences").string());
+    if (noisy)
+        ensureWritableFolder((out / "correspondences_noisy").string());
+
+    // A previous ground truth would describe a mix of old and new files while this run is under way. It is
+    // replaced only when it is a regular file (safe_output.hpp), which is checked before anything is written.
+    tools::checkOutputTarget((out / "ground_truth.json").string());
+    std::error_code ec;
+    if (fs::is_regular_file(fs::symlink_status(out / "ground_truth.json", ec)))
+        fs::remove(out / "ground_truth.json", ec);
+}
+
+/** Renders and writes every frame's image and depth; returns the frames' ground-truth entries. */
+nlohmann::json renderFrames(const SequenceRun& r)
+{
+    const RenderSettings& s = r.s;
+    const std::vector<Pose>& poses = r.poses;
+    nlohmann::json frames = nlohmann::json::array();
+    for (size_t k = 0; k < poses.size(); ++k) {
+        MotionBlur blur;
+        blur.fraction = s.motionBlur;
+        blur.previous = k > 0 ? &poses[k - 1] : nullptr;
+        blur.next = k + 1 < poses.size() ? &poses[k + 1] : nullptr;
+        const RenderedFrame f = renderFrame(r.scene, r.cam, poses[k], s.spp, s.seed, int(k), blur,
+                                            [&](int done, int total) { r.bar.update(int(k), done, total); });
+        const std::string image = cv::format("images/%06d.", int(k)) + s.photometry.extension();
+        const std::string depth = cv::format("depth/%06d.exr", int(k));
+        writeFrameImage((r.out / image).string(), f, r.cam, s.photometry, s.seed, int(k));
+        writeFloatExr((r.out / depth).string(), f.depth);
+        const cv::Vec3d C = poses[k].center();
+        frames.push_back({{"index", int(k)}, {"image", image}, {"depth", depth}, {"R_cw", matJson(poses[k].R_cw)},
+                          {"t_cw", {poses[k].t_cw[0], poses[k].t_cw[1], poses[k].t_cw[2]}},
+                          {"center_w", {C[0], C[1], C[2]}}});
+    }
+    return frames;
+}
+
+/** Writes the correspondences of the consecutive (or all) pairs; returns the pairs' ground-truth entries. */
+nlohmann::json writePairs(const SequenceRun& r)
+{
+    const RenderSettings& s = r.s;
+    nlohmann::json pairs = nlohmann::json::array();
+    const int n = int(r.poses.size());
+    int np = 0, total = s.allPairs ? n * (n - 1) / 2 : std::max(0, n - 1);
+    for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j) {
+            if (!s.allPairs && j != i + 1)
+                continue;
+            r.bar.message(cv::format("omni_render: correspondences %d/%d", ++np, total));
+            const uint64_t pairSeed = s.seed * 1000003ull + uint64_t(i) * 7919ull + uint64_t(j);
+            const auto c = findCorrespondences(r.scene, r.cam, r.poses[i], r.poses[j], s.points, pairSeed);
+            const std::string file = cv::format("correspondences/%06d_%06d.txt", i, j);
+            writeText((r.out / file).string(), formatCorrespondences(c));
+            nlohmann::json pj = {{"i", i}, {"j", j}, {"file", file}, {"count", c.size()}};
+            if (r.noisy) {
+                const std::string nf = cv::format("correspondences_noisy/%06d_%06d.txt", i, j);
+                writeText((r.out / nf).string(),
+                          formatNoisyCorrespondences(c, r.cam, s.matchNoise, s.outliers, pairSeed));
+                pj["noisy_file"] = nf;
+            }
+            pairs.push_back(pj);
+        }
+    return pairs;
+}
+
+/** ground_truth.json's content: the camera, the frames, the pairs, the scene, the motion and the settings. */
+nlohmann::json groundTruth(const SequenceRun& r, const nlohmann::json& frames, const nlohmann::json& pairs)
+{
+    const RenderSettings& s = r.s;
+    nlohmann::json gt;
+    gt["camera"] = r.cam.toJson();
+    gt["frames"] = frames;
+    gt["pairs"] = pairs;
+    gt["scene"] = s.scene.toJson();
+    gt["scene"]["triangles"] = r.scene.triangleCount();
+    nlohmann::json tex = nlohmann::json::array();
+    for (int i = 0; i < r.scene.textures().size(); ++i)
+        tex.push_back(r.scene.textures().file(i));
+    gt["scene"]["textures"] = tex;
+    gt["motion"] = s.motion.toJson();
+    gt["render"] = {{"spp", s.spp}, {"seed", s.seed}, {"points_per_pair", s.points}, {"all_pairs", s.allPairs},
+                    {"match_noise_px", s.matchNoise}, {"outliers", s.outliers},
+                    {"photometry", s.photometry.toJson()}, {"motion_blur", s.motionBlur}};
+    gt["conventions"] = {
+        {"pixels", "(u, v) = (column, row), origin at the top-left corner of the top-left pixel, centres at +0.5"},
+        {"pose", "X_cam = R_cw X_world + t_cw; camera x right, y down, z optical axis"},
+        {"model", "theta = a r / (1 + b r^2), r = |affine (u - center)| / scale"},
+        {"depth", "float32 distance along the ray of the pixel centre, 0 outside the view field or where no surface"},
+        {"correspondences", "u1 v1 u2 v2 X Y Z (world); correspondences_noisy adds a column inlier (1/0)"}};
+    return gt;
+}
+
+} // namespace
+
 void renderSequence(const RenderSettings& s)
 {
     if (!s.rig.empty()) {
@@ -211,85 +323,20 @@ void renderSequence(const RenderSettings& s)
     ensureWritableFolder(s.out);
     // One writer at a time: a second run into the same folder would mix its files with this one's.
     const tools::FolderLock lock(s.out, "omni_render");
-    ensureWritableFolder((out / "images").string());
-    ensureWritableFolder((out / "depth").string());
-    ensureWritableFolder((out / "correspondences").string());
     const bool noisy = s.matchNoise > 0 || s.outliers > 0;
-    if (noisy)
-        ensureWritableFolder((out / "correspondences_noisy").string());
-
-    // A previous ground truth would describe a mix of old and new files while this run is under way. It is
-    // replaced only when it is a regular file (safe_output.hpp), which is checked before anything is written.
-    tools::checkOutputTarget((out / "ground_truth.json").string());
-    std::error_code ec;
-    if (fs::is_regular_file(fs::symlink_status(out / "ground_truth.json", ec)))
-        fs::remove(out / "ground_truth.json", ec);
+    prepareSubfolders(out, noisy);
 
     const Scene scene(s.scene);
     for (size_t k = 0; k < poses.size(); ++k)
         scene.checkCameraPosition(poses[k].center(), int(k));
 
     ProgressBar bar(!s.quiet, int(poses.size()));
-    nlohmann::json frames = nlohmann::json::array();
-    for (size_t k = 0; k < poses.size(); ++k) {
-        MotionBlur blur;
-        blur.fraction = s.motionBlur;
-        blur.previous = k > 0 ? &poses[k - 1] : nullptr;
-        blur.next = k + 1 < poses.size() ? &poses[k + 1] : nullptr;
-        const RenderedFrame f = renderFrame(scene, cam, poses[k], s.spp, s.seed, int(k), blur,
-                                            [&](int done, int total) { bar.update(int(k), done, total); });
-        const std::string image = cv::format("images/%06d.", int(k)) + s.photometry.extension();
-        const std::string depth = cv::format("depth/%06d.exr", int(k));
-        writeFrameImage((out / image).string(), f, cam, s.photometry, s.seed, int(k));
-        writeFloatExr((out / depth).string(), f.depth);
-        const cv::Vec3d C = poses[k].center();
-        frames.push_back({{"index", int(k)}, {"image", image}, {"depth", depth}, {"R_cw", matJson(poses[k].R_cw)},
-                          {"t_cw", {poses[k].t_cw[0], poses[k].t_cw[1], poses[k].t_cw[2]}},
-                          {"center_w", {C[0], C[1], C[2]}}});
-    }
-
-    nlohmann::json pairs = nlohmann::json::array();
-    const int n = int(poses.size());
-    int np = 0, total = s.allPairs ? n * (n - 1) / 2 : std::max(0, n - 1);
-    for (int i = 0; i < n; ++i)
-        for (int j = i + 1; j < n; ++j) {
-            if (!s.allPairs && j != i + 1)
-                continue;
-            bar.message(cv::format("omni_render: correspondences %d/%d", ++np, total));
-            const uint64_t pairSeed = s.seed * 1000003ull + uint64_t(i) * 7919ull + uint64_t(j);
-            const auto c = findCorrespondences(scene, cam, poses[i], poses[j], s.points, pairSeed);
-            const std::string file = cv::format("correspondences/%06d_%06d.txt", i, j);
-            writeText((out / file).string(), formatCorrespondences(c));
-            nlohmann::json pj = {{"i", i}, {"j", j}, {"file", file}, {"count", c.size()}};
-            if (noisy) {
-                const std::string nf = cv::format("correspondences_noisy/%06d_%06d.txt", i, j);
-                writeText((out / nf).string(), formatNoisyCorrespondences(c, cam, s.matchNoise, s.outliers, pairSeed));
-                pj["noisy_file"] = nf;
-            }
-            pairs.push_back(pj);
-        }
+    const SequenceRun run{s, cam, scene, poses, out, noisy, bar};
+    const nlohmann::json frames = renderFrames(run);
+    const nlohmann::json pairs = writePairs(run);
     bar.finish();
 
-    nlohmann::json gt;
-    gt["camera"] = cam.toJson();
-    gt["frames"] = frames;
-    gt["pairs"] = pairs;
-    gt["scene"] = s.scene.toJson();
-    gt["scene"]["triangles"] = scene.triangleCount();
-    nlohmann::json tex = nlohmann::json::array();
-    for (int i = 0; i < scene.textures().size(); ++i)
-        tex.push_back(scene.textures().file(i));
-    gt["scene"]["textures"] = tex;
-    gt["motion"] = s.motion.toJson();
-    gt["render"] = {{"spp", s.spp}, {"seed", s.seed}, {"points_per_pair", s.points}, {"all_pairs", s.allPairs},
-                    {"match_noise_px", s.matchNoise}, {"outliers", s.outliers},
-                    {"photometry", s.photometry.toJson()}, {"motion_blur", s.motionBlur}};
-    gt["conventions"] = {
-        {"pixels", "(u, v) = (column, row), origin at the top-left corner of the top-left pixel, centres at +0.5"},
-        {"pose", "X_cam = R_cw X_world + t_cw; camera x right, y down, z optical axis"},
-        {"model", "theta = a r / (1 + b r^2), r = |affine (u - center)| / scale"},
-        {"depth", "float32 distance along the ray of the pixel centre, 0 outside the view field or where no surface"},
-        {"correspondences", "u1 v1 u2 v2 X Y Z (world); correspondences_noisy adds a column inlier (1/0)"}};
+    const nlohmann::json gt = groundTruth(run, frames, pairs);
     removeStaleFiles(out, frames, pairs);
     writeText((out / "ground_truth.json").string(), gt.dump(2) + "\n");
 }
