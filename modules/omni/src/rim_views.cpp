@@ -25,6 +25,103 @@ Matx33d viewRotation(const Vec3d& axis)
 
 double angleToAxis(const Vec3d& ray) { return std::acos(std::max(-1.0, std::min(1.0, ray[2] / norm(ray)))); }
 
+/** The rim's pinhole views: their axes, intrinsics and size, and what each view's detection needs. */
+struct RimViews {
+    const Mat& gray;
+    const Mat& usable; //!< the mask, or every pixel
+    const OmniCamera& lens;
+    Feature2D& sift;
+    double rimAngle;
+    Size size;
+    Matx33d K, Kinv;
+    std::vector<Vec3d> axes;
+};
+
+/** kRimViews pinhole views whose axes lie on the cone halfway between rimAngle and the edge, at the fisheye's
+resolution (its radial pixels per radian, times 1.25 for the tangential detail the rim holds). */
+RimViews rimViewGeometry(const Mat& gray, const Mat& usable, const OmniCamera& lens, Feature2D& sift,
+                         double rimAngle, double thetaMax)
+{
+    const double beta = 0.5 * (rimAngle + thetaMax);
+    const double f = 1.25 * lens.radius / thetaMax;
+    const int side = std::max(32, static_cast<int>(std::lround(2.0 * f * std::tan(0.5 * kRimViewFov * CV_PI / 180.0))));
+    const Matx33d K(f, 0, 0.5 * side, 0, f, 0.5 * side, 0, 0, 1);
+    RimViews r{gray, usable, lens, sift, rimAngle, Size(side, side), K, K.inv(), std::vector<Vec3d>(kRimViews)};
+    for (int v = 0; v < kRimViews; ++v) {
+        const double phi = 2.0 * CV_PI * v / kRimViews;
+        r.axes[v] = Vec3d(std::sin(beta) * std::cos(phi), std::sin(beta) * std::sin(phi), std::cos(beta));
+    }
+    return r;
+}
+
+/** The fisheye pixel of view v's keypoint, when its ray lies beyond rimAngle, in the view whose axis is nearest
+it, and inside the fisheye's usable pixels. */
+bool rimKeypointPixel(const RimViews& r, int v, const Matx33d& R, const KeyPoint& kp, Point2d& px)
+{
+    const Vec3d q(kp.pt.x + 0.5, kp.pt.y + 0.5, 1.0);
+    Vec3d ray = R.t() * (r.Kinv * q);
+    ray /= norm(ray);
+    if (angleToAxis(ray) <= r.rimAngle)
+        return false;
+    int nearest = 0; // each direction from the view whose axis is nearest
+    for (int w = 1; w < kRimViews; ++w)
+        if (ray.dot(r.axes[w]) > ray.dot(r.axes[nearest]))
+            nearest = w;
+    if (nearest != v)
+        return false;
+    if (!r.lens.rayToPixel(ray, px))
+        return false;
+    const int x = static_cast<int>(std::floor(px.x)), y = static_cast<int>(std::floor(px.y));
+    if (x < 0 || y < 0 || x >= r.gray.cols || y >= r.gray.rows || !r.usable.at<uchar>(y, x))
+        return false;
+    return true;
+}
+
+/** Detects in rim view v and appends its keypoints (in fisheye pixels) and their descriptors. */
+void detectInRimView(const RimViews& r, int v, std::vector<KeyPoint>& keypoints, std::vector<Mat>& parts)
+{
+    const Matx33d R = viewRotation(r.axes[v]);
+    Mat map1, map2, view, viewMask;
+    initUndistortMap(r.lens, UNDISTORT_PERSPECTIVE, r.size, map1, map2, Mat(R), 0, Mat(r.K));
+    remap(r.gray, view, map1, map2, INTER_LINEAR, BORDER_CONSTANT, Scalar(0));
+    remap(r.usable, viewMask, map1, map2, INTER_NEAREST, BORDER_CONSTANT, Scalar(0));
+    // Keep SIFT's support off the resampled mask's jagged edge.
+    erode(viewMask, viewMask, getStructuringElement(MORPH_ELLIPSE, Size(7, 7)));
+    if (countNonZero(viewMask) == 0)
+        return;
+    std::vector<KeyPoint> kv;
+    Mat dv;
+    r.sift.detectAndCompute(view, viewMask, kv, dv);
+    std::vector<int> kept;
+    for (int i = 0; i < static_cast<int>(kv.size()); ++i) {
+        Point2d px;
+        if (!rimKeypointPixel(r, v, R, kv[i], px))
+            continue;
+        KeyPoint k = kv[i];
+        k.pt = Point2f(static_cast<float>(px.x - 0.5), static_cast<float>(px.y - 0.5));
+        keypoints.push_back(k);
+        kept.push_back(i);
+    }
+    Mat d(static_cast<int>(kept.size()), dv.cols, dv.type());
+    for (size_t k = 0; k < kept.size(); ++k)
+        dv.row(kept[k]).copyTo(d.row(static_cast<int>(k)));
+    if (!d.empty())
+        parts.push_back(d);
+}
+
+/** The non-empty descriptor blocks one below the other (empty when all are). */
+Mat stackDescriptors(const std::vector<Mat>& parts)
+{
+    std::vector<Mat> nonEmpty;
+    for (const Mat& d : parts)
+        if (!d.empty())
+            nonEmpty.push_back(d);
+    Mat descriptors;
+    if (!nonEmpty.empty())
+        vconcat(nonEmpty, descriptors);
+    return descriptors;
+}
+
 } // namespace
 
 void detectWithRimViews(const Mat& gray, const Mat& mask, const OmniCamera& lens, double rimAngleDeg,
@@ -39,7 +136,6 @@ void detectWithRimViews(const Mat& gray, const Mat& mask, const OmniCamera& lens
     Mat allDesc;
     sift.detectAndCompute(gray, mask, all, allDesc);
     keypoints.clear();
-    std::vector<Mat> rows;
     std::vector<int> keep;
     for (int i = 0; i < static_cast<int>(all.size()); ++i) {
         Vec3d ray;
@@ -58,71 +154,12 @@ void detectWithRimViews(const Mat& gray, const Mat& mask, const OmniCamera& lens
     }
     std::vector<Mat> parts{centreDesc};
 
-    // The rim: kRimViews pinhole views whose axes lie on the cone halfway between rimAngle and the edge, at the
-    // fisheye's resolution (its radial pixels per radian, times 1.25 for the tangential detail the rim holds).
-    const double beta = 0.5 * (rimAngle + thetaMax);
-    const double f = 1.25 * lens.radius / thetaMax;
-    const int side = std::max(32, static_cast<int>(std::lround(2.0 * f * std::tan(0.5 * kRimViewFov * CV_PI / 180.0))));
-    const Size size(side, side);
-    const Matx33d K(f, 0, 0.5 * side, 0, f, 0.5 * side, 0, 0, 1);
-    std::vector<Vec3d> axes(kRimViews);
-    for (int v = 0; v < kRimViews; ++v) {
-        const double phi = 2.0 * CV_PI * v / kRimViews;
-        axes[v] = Vec3d(std::sin(beta) * std::cos(phi), std::sin(beta) * std::sin(phi), std::cos(beta));
-    }
+    // The rim: the keypoints of the pinhole views beyond rimAngle.
     const Mat usable = mask.empty() ? Mat(gray.size(), CV_8U, Scalar(255)) : mask;
-    const Matx33d Kinv = K.inv();
-    for (int v = 0; v < kRimViews; ++v) {
-        const Matx33d R = viewRotation(axes[v]);
-        Mat map1, map2, view, viewMask;
-        initUndistortMap(lens, UNDISTORT_PERSPECTIVE, size, map1, map2, Mat(R), 0, Mat(K));
-        remap(gray, view, map1, map2, INTER_LINEAR, BORDER_CONSTANT, Scalar(0));
-        remap(usable, viewMask, map1, map2, INTER_NEAREST, BORDER_CONSTANT, Scalar(0));
-        // Keep SIFT's support off the resampled mask's jagged edge.
-        erode(viewMask, viewMask, getStructuringElement(MORPH_ELLIPSE, Size(7, 7)));
-        if (countNonZero(viewMask) == 0)
-            continue;
-        std::vector<KeyPoint> kv;
-        Mat dv;
-        sift.detectAndCompute(view, viewMask, kv, dv);
-        std::vector<int> kept;
-        for (int i = 0; i < static_cast<int>(kv.size()); ++i) {
-            const Vec3d q(kv[i].pt.x + 0.5, kv[i].pt.y + 0.5, 1.0);
-            Vec3d ray = R.t() * (Kinv * q);
-            ray /= norm(ray);
-            if (angleToAxis(ray) <= rimAngle)
-                continue;
-            int nearest = 0; // each direction from the view whose axis is nearest
-            for (int w = 1; w < kRimViews; ++w)
-                if (ray.dot(axes[w]) > ray.dot(axes[nearest]))
-                    nearest = w;
-            if (nearest != v)
-                continue;
-            Point2d px;
-            if (!lens.rayToPixel(ray, px))
-                continue;
-            const int x = static_cast<int>(std::floor(px.x)), y = static_cast<int>(std::floor(px.y));
-            if (x < 0 || y < 0 || x >= gray.cols || y >= gray.rows || !usable.at<uchar>(y, x))
-                continue;
-            KeyPoint k = kv[i];
-            k.pt = Point2f(static_cast<float>(px.x - 0.5), static_cast<float>(px.y - 0.5));
-            keypoints.push_back(k);
-            kept.push_back(i);
-        }
-        Mat d(static_cast<int>(kept.size()), dv.cols, dv.type());
-        for (size_t k = 0; k < kept.size(); ++k)
-            dv.row(kept[k]).copyTo(d.row(static_cast<int>(k)));
-        if (!d.empty())
-            parts.push_back(d);
-    }
-    std::vector<Mat> nonEmpty;
-    for (const Mat& d : parts)
-        if (!d.empty())
-            nonEmpty.push_back(d);
-    if (nonEmpty.empty())
-        descriptors = Mat();
-    else
-        vconcat(nonEmpty, descriptors);
+    const RimViews r = rimViewGeometry(gray, usable, lens, sift, rimAngle, thetaMax);
+    for (int v = 0; v < kRimViews; ++v)
+        detectInRimView(r, v, keypoints, parts);
+    descriptors = stackDescriptors(parts);
 }
 
 } // namespace detail
