@@ -33,18 +33,9 @@ struct DisjointSets {
     std::vector<int> parent;
 };
 
-} // namespace
-
-int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArray pairFrames,
-                InputArrayOfArrays masks, OutputArray frameIds, OutputArray trackIds, OutputArray pixels,
-                double tolerance)
+/** The masks, one per pair (none when masks is empty). */
+std::vector<Mat> pairMasks(InputArrayOfArrays masks, int numPairs)
 {
-    std::vector<Mat> P1, P2;
-    detail::toPointListPairs(points1, points2, P1, P2);
-    if (!(tolerance >= 0 && std::isfinite(tolerance)))
-        CV_Error(Error::StsOutOfRange, format("tolerance must be >= 0 (got %g)", tolerance));
-    const int numPairs = static_cast<int>(P1.size());
-    const std::vector<Vec2i> frames = detail::pairFrameIndices(pairFrames, numPairs);
     std::vector<Mat> M;
     if (!masks.empty()) {
         if (masks.kind() != _InputArray::STD_VECTOR_MAT && masks.kind() != _InputArray::STD_VECTOR_VECTOR &&
@@ -55,11 +46,21 @@ int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArr
             CV_Error(Error::StsUnmatchedSizes,
                      format("masks has %d arrays but there are %d pairs", static_cast<int>(M.size()), numPairs));
     }
-    // Nodes: one per (pair, match, side).
-    std::vector<int> nodeFrame;
-    std::vector<Point2d> nodePix;
+    return M;
+}
+
+/** Nodes: one per (pair, match, side), each match a link between its two. */
+struct TrackNodes {
+    std::vector<int> frame;
+    std::vector<Point2d> pix;
     std::vector<std::pair<int, int>> links;
-    for (int k = 0; k < numPairs; ++k) {
+};
+
+TrackNodes matchNodes(const std::vector<Mat>& P1, const std::vector<Mat>& P2, const std::vector<Vec2i>& frames,
+                      const std::vector<Mat>& M)
+{
+    TrackNodes nodes;
+    for (int k = 0; k < static_cast<int>(P1.size()); ++k) {
         Mat mk;
         if (!M.empty() && !M[k].empty()) {
             if (static_cast<int>(M[k].total()) != P1[k].rows)
@@ -70,19 +71,23 @@ int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArr
         for (int n = 0; n < P1[k].rows; ++n) {
             if (!mk.empty() && !mk.at<uchar>(n))
                 continue;
-            const int a = static_cast<int>(nodeFrame.size());
-            nodeFrame.push_back(frames[k][0]);
-            nodePix.emplace_back(P1[k].at<double>(n, 0), P1[k].at<double>(n, 1));
-            nodeFrame.push_back(frames[k][1]);
-            nodePix.emplace_back(P2[k].at<double>(n, 0), P2[k].at<double>(n, 1));
-            links.emplace_back(a, a + 1);
+            const int a = static_cast<int>(nodes.frame.size());
+            nodes.frame.push_back(frames[k][0]);
+            nodes.pix.emplace_back(P1[k].at<double>(n, 0), P1[k].at<double>(n, 1));
+            nodes.frame.push_back(frames[k][1]);
+            nodes.pix.emplace_back(P2[k].at<double>(n, 0), P2[k].at<double>(n, 1));
+            nodes.links.emplace_back(a, a + 1);
         }
     }
+    return nodes;
+}
+
+/** One frame's observations that agree within tolerance are one point: sweep in (frame, u) order. */
+void uniteCoincidentNodes(const TrackNodes& nodes, double tolerance, DisjointSets& sets)
+{
+    const std::vector<int>& nodeFrame = nodes.frame;
+    const std::vector<Point2d>& nodePix = nodes.pix;
     const int N = static_cast<int>(nodeFrame.size());
-    DisjointSets sets(N);
-    for (const auto& l : links)
-        sets.unite(l.first, l.second);
-    // One frame's observations that agree within tolerance are one point: sweep in (frame, u) order.
     std::vector<int> order(N);
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](int x, int y) {
@@ -96,13 +101,25 @@ int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArr
             if (std::abs(nodePix[y].y - nodePix[x].y) <= tolerance)
                 sets.unite(x, y);
         }
-    // Components -> tracks: one observation per frame, or the track is inconsistent and dropped.
+}
+
+/** The tracks' observations: frame, track and pixel of each. */
+struct TrackTable {
+    std::vector<int> frame, track;
+    std::vector<Point2d> pix;
+    int numTracks = 0;
+};
+
+/** Components -> tracks: one observation per frame, or the track is inconsistent and dropped. */
+TrackTable consistentTracks(const TrackNodes& nodes, double tolerance, DisjointSets& sets)
+{
+    const std::vector<int>& nodeFrame = nodes.frame;
+    const std::vector<Point2d>& nodePix = nodes.pix;
+    const int N = static_cast<int>(nodeFrame.size());
     std::map<int, std::vector<int>> comp;
     for (int i = 0; i < N; ++i)
         comp[sets.find(i)].push_back(i);
-    std::vector<int> outFrame, outTrack;
-    std::vector<Point2d> outPix;
-    int numTracks = 0;
+    TrackTable out;
     for (auto& c : comp) {
         std::map<int, Point2d> perFrame;
         bool consistent = true;
@@ -117,20 +134,42 @@ int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArr
         if (!consistent || perFrame.size() < 2)
             continue;
         for (const auto& fp : perFrame) {
-            outFrame.push_back(fp.first);
-            outTrack.push_back(numTracks);
-            outPix.push_back(fp.second);
+            out.frame.push_back(fp.first);
+            out.track.push_back(out.numTracks);
+            out.pix.push_back(fp.second);
         }
-        ++numTracks;
+        ++out.numTracks;
     }
-    const int K = static_cast<int>(outFrame.size());
+    return out;
+}
+
+} // namespace
+
+int buildTracks(InputArrayOfArrays points1, InputArrayOfArrays points2, InputArray pairFrames,
+                InputArrayOfArrays masks, OutputArray frameIds, OutputArray trackIds, OutputArray pixels,
+                double tolerance)
+{
+    std::vector<Mat> P1, P2;
+    detail::toPointListPairs(points1, points2, P1, P2);
+    if (!(tolerance >= 0 && std::isfinite(tolerance)))
+        CV_Error(Error::StsOutOfRange, format("tolerance must be >= 0 (got %g)", tolerance));
+    const int numPairs = static_cast<int>(P1.size());
+    const std::vector<Vec2i> frames = detail::pairFrameIndices(pairFrames, numPairs);
+    const std::vector<Mat> M = pairMasks(masks, numPairs);
+    const TrackNodes nodes = matchNodes(P1, P2, frames, M);
+    DisjointSets sets(static_cast<int>(nodes.frame.size()));
+    for (const auto& l : nodes.links)
+        sets.unite(l.first, l.second);
+    uniteCoincidentNodes(nodes, tolerance, sets);
+    TrackTable out = consistentTracks(nodes, tolerance, sets);
+    const int K = static_cast<int>(out.frame.size());
     if (frameIds.needed())
-        Mat(K, 1, CV_32S, outFrame.data()).copyTo(frameIds);
+        Mat(K, 1, CV_32S, out.frame.data()).copyTo(frameIds);
     if (trackIds.needed())
-        Mat(K, 1, CV_32S, outTrack.data()).copyTo(trackIds);
+        Mat(K, 1, CV_32S, out.track.data()).copyTo(trackIds);
     if (pixels.needed())
-        Mat(K, 2, CV_64F, reinterpret_cast<double*>(outPix.data())).copyTo(pixels);
-    return numTracks;
+        Mat(K, 2, CV_64F, reinterpret_cast<double*>(out.pix.data())).copyTo(pixels);
+    return out.numTracks;
 }
 
 } // namespace omni
