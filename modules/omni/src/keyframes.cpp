@@ -83,6 +83,94 @@ double angleDeg(const Vec3d& a, const Vec3d& b)
     return std::atan2(norm(a.cross(b)), a.dot(b)) * 180.0 / CV_PI;
 }
 
+/** Every frame has the first frame's size, and the mask (when given) that size too. */
+void checkFrameSize(const Mat& grey, const Mat& prev, const Mat& mask, int frame)
+{
+    if (!prev.empty() && grey.size() != prev.size())
+        CV_Error(Error::StsBadSize, "KeyframeSelector::add: frame " + std::to_string(frame) + " is " +
+                                        std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
+                                        " but the first was " + std::to_string(prev.cols) + "x" +
+                                        std::to_string(prev.rows));
+    if (!mask.empty() && mask.size() != grey.size())
+        CV_Error(Error::StsBadSize, "KeyframeSelector::add: the mask is " + std::to_string(mask.cols) +
+                                        "x" + std::to_string(mask.rows) + " but the frames are " +
+                                        std::to_string(grey.cols) + "x" + std::to_string(grey.rows));
+}
+
+/** Corners inside |A (u - c)| < radius (1 - rimMargin), u the pixel centre in the project's convention, and
+inside the mask when one is given. */
+Mat cornerMaskFor(const OmniCamera& camera, const KeyframeParams& params, Size size)
+{
+    Mat cornerMask;
+    cornerMask.create(size, CV_8U);
+    const double rmax = camera.radius * (1.0 - params.rimMargin);
+    const Matx22d& A = camera.affine;
+    for (int y = 0; y < size.height; ++y) {
+        uchar* row = cornerMask.ptr<uchar>(y);
+        for (int x = 0; x < size.width; ++x) {
+            const double dx = x + 0.5 - camera.center.x, dy = y + 0.5 - camera.center.y;
+            row[x] = std::hypot(A(0, 0) * dx + A(0, 1) * dy, A(1, 0) * dx + A(1, 1) * dy) < rmax ? 255 : 0;
+        }
+    }
+    if (!params.mask.empty())
+        cornerMask &= params.mask;
+    return cornerMask;
+}
+
+/** The keyframe's corners and their rays, tracked from frame to frame. */
+struct TrackedCorners {
+    std::vector<Point2f>& points;
+    std::vector<Vec3d>& keyRays;
+};
+
+/** Track from the previous frame, then back: a track is kept when it returns to where it started, lands inside
+the corner mask and has a ray. Keeps the surviving tracks (moved to this frame) and returns the angles, degrees,
+between their keyframe rays and their rays now. */
+std::vector<double> trackCorners(const Mat& prev, const Mat& grey, const Mat& cornerMask, const OmniCamera& camera,
+                                 const KeyframeParams& params, TrackedCorners& c)
+{
+    std::vector<Point2f> next, back;
+    std::vector<uchar> status, statusBack;
+    std::vector<float> err;
+    const Size win(params.winSize, params.winSize);
+    const TermCriteria crit(TermCriteria::COUNT + TermCriteria::EPS, 30, 0.01);
+    if (!c.points.empty()) {
+        calcOpticalFlowPyrLK(prev, grey, c.points, next, status, err, win, params.maxLevel, crit);
+        calcOpticalFlowPyrLK(grey, prev, next, back, statusBack, err, win, params.maxLevel, crit);
+    }
+    std::vector<uchar> valid;
+    const std::vector<Vec3d> rays = raysOf(camera, next, valid);
+    std::vector<double> angles;
+    size_t n = 0;
+    for (size_t i = 0; i < next.size(); ++i) {
+        const int x = cvRound(next[i].x), y = cvRound(next[i].y);
+        const bool inside = x >= 0 && y >= 0 && x < grey.cols && y < grey.rows && cornerMask.at<uchar>(y, x) != 0;
+        if (!status[i] || !statusBack[i] || !inside || !valid[i] || norm(back[i] - c.points[i]) > params.maxBackwardError)
+            continue;
+        angles.push_back(angleDeg(c.keyRays[i], rays[i]));
+        c.points[n] = next[i];
+        c.keyRays[n] = c.keyRays[i];
+        ++n;
+    }
+    c.points.resize(n);
+    c.keyRays.resize(n);
+    return angles;
+}
+
+/** Why the frame is a keyframe ("" when it is not): lost tracks first, since the few that survive a cut or a fast
+motion give no reliable median; then the median angle; then the frame gap. */
+const char* keyframeReason(const KeyframeDecision& d, const KeyframeParams& params, bool haveAngles, int detected,
+                           int framesSinceKeyframe)
+{
+    if (d.tracked < params.minTrackedFraction * detected)
+        return "tracks";
+    if (haveAngles && d.medianAngle >= params.minAngle)
+        return "angle";
+    if (params.maxFrameGap > 0 && framesSinceKeyframe >= params.maxFrameGap)
+        return "gap";
+    return d.reason;
+}
+
 } // namespace
 
 KeyframeSelector::KeyframeSelector(const OmniCamera& camera, const KeyframeParams& params)
@@ -128,30 +216,9 @@ void KeyframeSelector::startKeyframe(const Mat& grey)
 KeyframeDecision KeyframeSelector::add(InputArray image)
 {
     const Mat grey = toGrey8(image);
-    if (!prev_.empty() && grey.size() != prev_.size())
-        CV_Error(Error::StsBadSize, "KeyframeSelector::add: frame " + std::to_string(frames_) + " is " +
-                                        std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
-                                        " but the first was " + std::to_string(prev_.cols) + "x" +
-                                        std::to_string(prev_.rows));
-    if (!params_.mask.empty() && params_.mask.size() != grey.size())
-        CV_Error(Error::StsBadSize, "KeyframeSelector::add: the mask is " + std::to_string(params_.mask.cols) +
-                                        "x" + std::to_string(params_.mask.rows) + " but the frames are " +
-                                        std::to_string(grey.cols) + "x" + std::to_string(grey.rows));
-    if (cornerMask_.empty()) {
-        // Corners inside |A (u - c)| < radius (1 - rimMargin), u the pixel centre in the project's convention.
-        cornerMask_.create(grey.size(), CV_8U);
-        const double rmax = camera_.radius * (1.0 - params_.rimMargin);
-        const Matx22d& A = camera_.affine;
-        for (int y = 0; y < grey.rows; ++y) {
-            uchar* row = cornerMask_.ptr<uchar>(y);
-            for (int x = 0; x < grey.cols; ++x) {
-                const double dx = x + 0.5 - camera_.center.x, dy = y + 0.5 - camera_.center.y;
-                row[x] = std::hypot(A(0, 0) * dx + A(0, 1) * dy, A(1, 0) * dx + A(1, 1) * dy) < rmax ? 255 : 0;
-            }
-        }
-        if (!params_.mask.empty())
-            cornerMask_ &= params_.mask;
-    }
+    checkFrameSize(grey, prev_, params_.mask, frames_);
+    if (cornerMask_.empty())
+        cornerMask_ = cornerMaskFor(camera_, params_, grey.size());
 
     KeyframeDecision d;
     d.frame = frames_;
@@ -165,46 +232,15 @@ KeyframeDecision KeyframeSelector::add(InputArray image)
         return d;
     }
 
-    // Track from the previous frame, then back: a track is kept when it returns to where it started.
-    std::vector<Point2f> next, back;
-    std::vector<uchar> status, statusBack;
-    std::vector<float> err;
-    const Size win(params_.winSize, params_.winSize);
-    const TermCriteria crit(TermCriteria::COUNT + TermCriteria::EPS, 30, 0.01);
-    if (!points_.empty()) {
-        calcOpticalFlowPyrLK(prev_, grey, points_, next, status, err, win, params_.maxLevel, crit);
-        calcOpticalFlowPyrLK(grey, prev_, next, back, statusBack, err, win, params_.maxLevel, crit);
-    }
-    std::vector<uchar> valid;
-    const std::vector<Vec3d> rays = raysOf(camera_, next, valid);
-    std::vector<double> angles;
-    size_t n = 0;
-    for (size_t i = 0; i < next.size(); ++i) {
-        const int x = cvRound(next[i].x), y = cvRound(next[i].y);
-        const bool inside = x >= 0 && y >= 0 && x < grey.cols && y < grey.rows && cornerMask_.at<uchar>(y, x) != 0;
-        if (!status[i] || !statusBack[i] || !inside || !valid[i] || norm(back[i] - points_[i]) > params_.maxBackwardError)
-            continue;
-        angles.push_back(angleDeg(keyRays_[i], rays[i]));
-        points_[n] = next[i];
-        keyRays_[n] = keyRays_[i];
-        ++n;
-    }
-    points_.resize(n);
-    keyRays_.resize(n);
-
-    d.tracked = static_cast<int>(n);
+    TrackedCorners corners{points_, keyRays_};
+    std::vector<double> angles = trackCorners(prev_, grey, cornerMask_, camera_, params_, corners);
+    d.tracked = static_cast<int>(points_.size());
     d.detected = detected_;
     if (!angles.empty()) {
         std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());
         d.medianAngle = angles[angles.size() / 2];
     }
-    // Lost tracks first: the few that survive a cut or a fast motion give no reliable median.
-    if (d.tracked < params_.minTrackedFraction * detected_)
-        d.reason = "tracks";
-    else if (!angles.empty() && d.medianAngle >= params_.minAngle)
-        d.reason = "angle";
-    else if (params_.maxFrameGap > 0 && frames_ - lastKeyframe_ >= params_.maxFrameGap)
-        d.reason = "gap";
+    d.reason = keyframeReason(d, params_, !angles.empty(), detected_, frames_ - lastKeyframe_);
     d.keyframe = *d.reason != '\0';
     if (d.keyframe) {
         startKeyframe(grey);
