@@ -517,6 +517,104 @@ double fovPriorCost(double a, double b, const RefineSettings& options)
     return fovPriorResidual(a, b, options, rho, J) ? rho * rho : 0.0;
 }
 
+namespace {
+
+/** What the steps of refineLensPose share: the points, the model and inlier set being refined, and the selection
+residuals (squared) of all points. */
+struct RefineRun {
+    const PolarPoint* x1;
+    const PolarPoint* x2;
+    int n;
+    LensPose& model;
+    std::vector<uchar>& inlier;
+    const RefineSettings& opt;
+    double t2;                 //!< the threshold squared
+    std::vector<double> res2;  //!< of every point
+    std::vector<int> pts;      //!< the inliers' indices, after collectInliers
+    bool fresh = false;        //!< res2 holds the residuals of the current model
+
+    void collectInliers()
+    {
+        pts.clear();
+        for (int i = 0; i < n; ++i)
+            if (inlier[i])
+                pts.push_back(i);
+    }
+    void reselect()
+    {
+        selectionResiduals2(x1, x2, n, model, opt, res2.data());
+        fresh = true;
+    }
+};
+
+/** A loss scale above the threshold is no guard against gross outliers: the start set keeps only its points with
+residual below the threshold under the start model, so that every point the fit sees is bounded. */
+void boundStartSet(RefineRun& r)
+{
+    int count = 0;
+    for (int i = 0; i < r.n; ++i)
+        count += r.inlier[i] && r.res2[i] < r.t2 ? 1 : 0;
+    if (count >= 8)
+        for (int i = 0; i < r.n; ++i)
+            r.inlier[i] = r.inlier[i] && r.res2[i] < r.t2 ? 1 : 0;
+}
+
+/** Rounds of a fit to the inliers and a re-selection over all points under the refined model. */
+void refitRounds(RefineRun& r)
+{
+    for (int round = 0; round < std::max(r.opt.maxRounds, 1); ++round) {
+        r.collectInliers();
+        if (r.pts.size() < 8)
+            break;
+        keepEvenlySpread(r.pts, r.opt.maxPoints);
+        levenbergMarquardt(r.x1, r.x2, r.pts, r.model, r.opt);
+        // Re-selection over all points under the refined model.
+        r.reselect();
+        int changed = 0;
+        int count = 0;
+        for (int i = 0; i < r.n; ++i) {
+            const uchar in = r.res2[i] < r.t2 ? 1 : 0;
+            count += in;
+            changed += in != r.inlier[i] ? 1 : 0;
+        }
+        if (count < 8)
+            break;
+        for (int i = 0; i < r.n; ++i)
+            r.inlier[i] = r.res2[i] < r.t2 ? 1 : 0;
+        // Another round only when the set moved by more than 0.5 % of it: refitting a set that gained or lost a
+        // point or two at the threshold moves the estimate far less than the noise, and costs a full LM run.
+        if (changed * 200 <= count)
+            break;
+    }
+}
+
+/** The leave-one-out test of the final set, refit without the points it rejects (which then stay out: their own
+residual is below the threshold by construction). */
+void leaveOneOutPasses(RefineRun& r)
+{
+    for (int pass = 0; r.opt.leaveOneOut && pass < kLeaveOneOutPasses; ++pass) {
+        r.collectInliers();
+        std::vector<int> rejected;
+        leaveOneOutRejects(r.x1, r.x2, r.pts, r.model, r.opt, rejected);
+        if (rejected.empty() || r.pts.size() < rejected.size() + 8)
+            break;
+        for (int i : rejected)
+            r.inlier[i] = 0;
+        r.collectInliers();
+        levenbergMarquardt(r.x1, r.x2, r.pts, r.model, r.opt);
+        r.reselect();
+        int count = 0;
+        for (int i : r.pts)
+            count += r.res2[i] < r.t2 ? 1 : 0;
+        if (count < 8)
+            break;
+        for (int i : r.pts)
+            r.inlier[i] = r.res2[i] < r.t2 ? 1 : 0;
+    }
+}
+
+} // namespace
+
 double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPose& model, std::vector<uchar>& inlier,
                       const RefineSettings& opt, double* startScore)
 {
@@ -524,85 +622,23 @@ double refineLensPose(const PolarPoint* x1, const PolarPoint* x2, int n, LensPos
     CV_Assert(std::isfinite(opt.fovPriorSigma) && (opt.fovPriorSigma == 0 || opt.thetaM > 0));
     if (exactPrior(opt))
         model.a = aOnViewField(model.b, opt);
-    const double t2 = opt.threshold * opt.threshold;
-    std::vector<double> res2(n);
+    RefineRun r{x1, x2, n, model, inlier, opt, opt.threshold * opt.threshold, std::vector<double>(n), {}};
     if (startScore || opt.lossScale > opt.threshold)
-        selectionResiduals2(x1, x2, n, model, opt, res2.data());
+        selectionResiduals2(x1, x2, n, model, opt, r.res2.data());
     if (startScore) {
         *startScore = 0;
         for (int i = 0; i < n; ++i)
-            *startScore += std::min(res2[i], t2);
+            *startScore += std::min(r.res2[i], r.t2);
     }
-    if (opt.lossScale > opt.threshold) {
-        // A loss scale above the threshold is no guard against gross outliers: the start set keeps only its points
-        // with residual below the threshold under the start model, so that every point the fit sees is bounded.
-        int count = 0;
-        for (int i = 0; i < n; ++i)
-            count += inlier[i] && res2[i] < t2 ? 1 : 0;
-        if (count >= 8)
-            for (int i = 0; i < n; ++i)
-                inlier[i] = inlier[i] && res2[i] < t2 ? 1 : 0;
-    }
-    std::vector<int> pts;
-    auto collectInliers = [&] {
-        pts.clear();
-        for (int i = 0; i < n; ++i)
-            if (inlier[i])
-                pts.push_back(i);
-    };
-    bool fresh = false; // res2 holds the residuals of the current model
-    for (int round = 0; round < std::max(opt.maxRounds, 1); ++round) {
-        collectInliers();
-        if (pts.size() < 8)
-            break;
-        keepEvenlySpread(pts, opt.maxPoints);
-        levenbergMarquardt(x1, x2, pts, model, opt);
-        // Re-selection over all points under the refined model.
-        selectionResiduals2(x1, x2, n, model, opt, res2.data());
-        fresh = true;
-        int changed = 0;
-        int count = 0;
-        for (int i = 0; i < n; ++i) {
-            const uchar in = res2[i] < t2 ? 1 : 0;
-            count += in;
-            changed += in != inlier[i] ? 1 : 0;
-        }
-        if (count < 8)
-            break;
-        for (int i = 0; i < n; ++i)
-            inlier[i] = res2[i] < t2 ? 1 : 0;
-        // Another round only when the set moved by more than 0.5 % of it: refitting a set that gained or lost a
-        // point or two at the threshold moves the estimate far less than the noise, and costs a full LM run.
-        if (changed * 200 <= count)
-            break;
-    }
-    // The leave-one-out test of the final set, refit without the points it rejects (which then stay out: their
-    // own residual is below the threshold by construction).
-    for (int pass = 0; opt.leaveOneOut && pass < kLeaveOneOutPasses; ++pass) {
-        collectInliers();
-        std::vector<int> rejected;
-        leaveOneOutRejects(x1, x2, pts, model, opt, rejected);
-        if (rejected.empty() || pts.size() < rejected.size() + 8)
-            break;
-        for (int i : rejected)
-            inlier[i] = 0;
-        collectInliers();
-        levenbergMarquardt(x1, x2, pts, model, opt);
-        selectionResiduals2(x1, x2, n, model, opt, res2.data());
-        fresh = true;
-        int count = 0;
-        for (int i : pts)
-            count += res2[i] < t2 ? 1 : 0;
-        if (count < 8)
-            break;
-        for (int i : pts)
-            inlier[i] = res2[i] < t2 ? 1 : 0;
-    }
-    if (!fresh)
-        selectionResiduals2(x1, x2, n, model, opt, res2.data());
+    if (opt.lossScale > opt.threshold)
+        boundStartSet(r);
+    refitRounds(r);
+    leaveOneOutPasses(r);
+    if (!r.fresh)
+        selectionResiduals2(x1, x2, n, model, opt, r.res2.data());
     double score = 0;
     for (int i = 0; i < n; ++i)
-        score += std::min(res2[i], t2);
+        score += std::min(r.res2[i], r.t2);
     return score;
 }
 
