@@ -98,41 +98,104 @@ struct Samples {
     std::vector<double> theta; //!< angle to the axis
 };
 
+/** What the starting points of the fit are drawn from: the source camera, its samples, its principal point and
+its local focal lengths there. */
+struct StartBasis {
+    const OmniCamera& src;
+    const Samples& s;
+    const Point2d& pp;
+    double fu, fv;
+};
+
+/** The lenses through the widest sample's angle at its radius (the paper's one-parameter lens), of b R^2 in a few
+values, in the model units of the fit's frame (src.scale). */
+std::vector<std::vector<double>> divisionStarts(lens::ModelId id, const StartBasis& q)
+{
+    std::vector<std::vector<double>> out;
+    double thetaMax = 0, rMax = 0;
+    for (size_t i = 0; i < q.s.px.size(); ++i)
+        if (q.s.theta[i] > thetaMax)
+            thetaMax = q.s.theta[i], rMax = norm(q.src.affine * (q.s.px[i] - q.pp));
+    const double R = rMax / q.src.scale;
+    if (id == lens::ModelId::Equidistant)
+        return {{lens::DivisionLens::aOfViewAngle(0.0, R, thetaMax)}};
+    for (double bR2 : {0.0, -0.2, 0.2, -0.5}) {
+        const double b = bR2 / (R * R);
+        out.push_back({lens::DivisionLens::aOfViewAngle(b, R, thetaMax), b});
+    }
+    return out;
+}
+
+/** Kannala-Brandt: the polynomial's coefficients by least squares, and the equidistant lens. */
+std::vector<std::vector<double>> kannalaBrandtStarts(const StartBasis& q)
+{
+    const Samples& s = q.s;
+    std::vector<std::vector<double>> A;
+    std::vector<double> y;
+    for (size_t i = 0; i < s.px.size(); ++i) {
+        const double mx = (s.px[i].x - q.pp.x) / q.fu, my = (s.px[i].y - q.pp.y) / q.fv, t = s.theta[i];
+        const double t2 = t * t;
+        A.push_back({t * t2, t * t2 * t2, t * t2 * t2 * t2, t * t2 * t2 * t2 * t2});
+        y.push_back(std::hypot(mx, my) - t);
+    }
+    const std::vector<double> k = leastSquares(A, y);
+    return {{q.fu, q.fv, q.pp.x, q.pp.y, k[0], k[1], k[2], k[3]}, {q.fu, q.fv, q.pp.x, q.pp.y, 0, 0, 0, 0}};
+}
+
+/** radial_poly: the radius as a polynomial of the angle, by least squares. */
+std::vector<std::vector<double>> radialPolyStarts(const StartBasis& q)
+{
+    const Samples& s = q.s;
+    const double aspect = q.fv / q.fu;
+    std::vector<std::vector<double>> A;
+    std::vector<double> y;
+    for (size_t i = 0; i < s.px.size(); ++i) {
+        const double t = s.theta[i];
+        A.push_back({t, t * t, t * t * t, t * t * t * t});
+        y.push_back(std::hypot(s.px[i].x - q.pp.x, (s.px[i].y - q.pp.y) / aspect));
+    }
+    const std::vector<double> k = leastSquares(A, y);
+    return {{k[0], k[1], k[2], k[3], q.pp.x - 0.5 * q.src.width, q.pp.y - 0.5 * q.src.height, aspect}};
+}
+
+/** rho cos(theta) + pol(rho) sin(theta) = 0 is linear in pol's coefficients (OCamCalib's pixels: the affine
+[c d; e 1] with c = the aspect, d = e = 0); one start per degree N of 5..8. */
+std::vector<std::vector<double>> ocamStarts(const StartBasis& q)
+{
+    const Samples& s = q.s;
+    std::vector<std::vector<double>> out;
+    const double c = q.fv / q.fu;
+    for (int N = 5; N <= 8; ++N) {
+        std::vector<std::vector<double>> A;
+        std::vector<double> y;
+        for (size_t i = 0; i < s.px.size(); ++i) {
+            const double xp = (s.px[i].y - q.pp.y) / c, yp = s.px[i].x - q.pp.x, rho = std::hypot(xp, yp);
+            std::vector<double> row(N);
+            for (int k = 0; k < N; ++k)
+                row[k] = std::pow(rho, k) * std::sin(s.theta[i]);
+            A.push_back(row);
+            y.push_back(-rho * std::cos(s.theta[i]));
+        }
+        const std::vector<double> pol = leastSquares(A, y);
+        std::vector<double> p = {q.pp.y, q.pp.x, c, 0, 0, static_cast<double>(N)};
+        p.insert(p.end(), pol.begin(), pol.end());
+        out.push_back(p);
+    }
+    return out;
+}
+
 // Starting points of the fit in model M.
 std::vector<std::vector<double>> startsFor(lens::ModelId id, const OmniCamera& src, const Samples& s,
                                            const Point2d& pp, double fu, double fv)
 {
+    const StartBasis q{src, s, pp, fu, fv};
     std::vector<std::vector<double>> out;
     switch (id) {
     case lens::ModelId::Division:
-    case lens::ModelId::Equidistant: {
-        double thetaMax = 0, rMax = 0;
-        for (size_t i = 0; i < s.px.size(); ++i)
-            if (s.theta[i] > thetaMax)
-                thetaMax = s.theta[i], rMax = norm(src.affine * (s.px[i] - pp));
-        // The lenses through the widest sample's angle at its radius (the paper's one-parameter lens), of b R^2 in a few
-        // values, in the model units of the fit's frame (src.scale).
-        const double R = rMax / src.scale;
-        if (id == lens::ModelId::Equidistant)
-            return {{lens::DivisionLens::aOfViewAngle(0.0, R, thetaMax)}};
-        for (double bR2 : {0.0, -0.2, 0.2, -0.5}) {
-            const double b = bR2 / (R * R);
-            out.push_back({lens::DivisionLens::aOfViewAngle(b, R, thetaMax), b});
-        }
-        return out;
-    }
-    case lens::ModelId::KannalaBrandt: {
-        std::vector<std::vector<double>> A;
-        std::vector<double> y;
-        for (size_t i = 0; i < s.px.size(); ++i) {
-            const double mx = (s.px[i].x - pp.x) / fu, my = (s.px[i].y - pp.y) / fv, t = s.theta[i];
-            const double t2 = t * t;
-            A.push_back({t * t2, t * t2 * t2, t * t2 * t2 * t2, t * t2 * t2 * t2 * t2});
-            y.push_back(std::hypot(mx, my) - t);
-        }
-        const std::vector<double> k = leastSquares(A, y);
-        return {{fu, fv, pp.x, pp.y, k[0], k[1], k[2], k[3]}, {fu, fv, pp.x, pp.y, 0, 0, 0, 0}};
-    }
+    case lens::ModelId::Equidistant:
+        return divisionStarts(id, q);
+    case lens::ModelId::KannalaBrandt:
+        return kannalaBrandtStarts(q);
     case lens::ModelId::DoubleSphere:
         for (double xi : {-0.3, -0.1, 0.0, 0.2, 0.5})
             for (double alpha : {0.45, 0.55, 0.6, 0.65, 0.75})
@@ -147,40 +210,10 @@ std::vector<std::vector<double>> startsFor(lens::ModelId id, const OmniCamera& s
         for (double xi : {0.5, 1.0, 1.5, 2.0, 3.0})
             out.push_back({xi, fu * (1 + xi), fv * (1 + xi), 0, pp.x, pp.y, 0, 0, 0, 0});
         return out;
-    case lens::ModelId::RadialPoly: {
-        const double aspect = fv / fu;
-        std::vector<std::vector<double>> A;
-        std::vector<double> y;
-        for (size_t i = 0; i < s.px.size(); ++i) {
-            const double t = s.theta[i];
-            A.push_back({t, t * t, t * t * t, t * t * t * t});
-            y.push_back(std::hypot(s.px[i].x - pp.x, (s.px[i].y - pp.y) / aspect));
-        }
-        const std::vector<double> k = leastSquares(A, y);
-        return {{k[0], k[1], k[2], k[3], pp.x - 0.5 * src.width, pp.y - 0.5 * src.height, aspect}};
-    }
-    case lens::ModelId::Ocam: {
-        // rho cos(theta) + pol(rho) sin(theta) = 0 is linear in pol's coefficients (OCamCalib's pixels: the
-        // affine [c d; e 1] with c = the aspect, d = e = 0).
-        const double c = fv / fu;
-        for (int N = 5; N <= 8; ++N) {
-            std::vector<std::vector<double>> A;
-            std::vector<double> y;
-            for (size_t i = 0; i < s.px.size(); ++i) {
-                const double xp = (s.px[i].y - pp.y) / c, yp = s.px[i].x - pp.x, rho = std::hypot(xp, yp);
-                std::vector<double> row(N);
-                for (int k = 0; k < N; ++k)
-                    row[k] = std::pow(rho, k) * std::sin(s.theta[i]);
-                A.push_back(row);
-                y.push_back(-rho * std::cos(s.theta[i]));
-            }
-            const std::vector<double> pol = leastSquares(A, y);
-            std::vector<double> p = {pp.y, pp.x, c, 0, 0, static_cast<double>(N)};
-            p.insert(p.end(), pol.begin(), pol.end());
-            out.push_back(p);
-        }
-        return out;
-    }
+    case lens::ModelId::RadialPoly:
+        return radialPolyStarts(q);
+    case lens::ModelId::Ocam:
+        return ocamStarts(q);
     }
     return out;
 }
