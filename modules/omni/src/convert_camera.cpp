@@ -310,6 +310,68 @@ bool fitFrom(const OmniCamera& src, const Samples& s, std::vector<double>& p, Po
     return sum.IsSolutionUsable();
 }
 
+/** The view field's grid pixels that have rays, with their rays and angles to the axis. */
+Samples viewFieldSamples(const OmniCamera& camera)
+{
+    Samples s;
+    for (const Point2d& px : viewFieldGrid(camera, 36, 20)) {
+        Vec3d r;
+        if (!camera.pixelToRay(px, r))
+            continue;
+        s.px.push_back(px);
+        s.ray.push_back(r);
+        s.theta.push_back(std::atan2(std::hypot(r[0], r[1]), r[2]));
+    }
+    return s;
+}
+
+/** The camera of a fit: the source with the model's parameters p (and, for the paper's models, the fitted centre
+and a view field covering the source's). */
+OmniCamera cameraOfFit(const OmniCamera& camera, const std::string& model, lens::ModelId id, bool paper,
+                       const std::vector<double>& p, const Point2d& centre, const Samples& s)
+{
+    OmniCamera c = camera;
+    c.model = model;
+    if (paper) {
+        c.a = p[0];
+        c.b = id == lens::ModelId::Division ? p[1] : 0.0;
+        c.params.clear();
+        // The view field of the paper's models is centred on the principal point: cover the source's field.
+        double R = 0;
+        for (const Point2d& px : viewFieldGrid(camera, 128, 1))
+            R = std::max(R, norm(camera.affine * (px - centre)));
+        c.center = centre;
+        c.radius = R;
+    } else {
+        c.params = p;
+        if (id == lens::ModelId::Ocam) {
+            const std::vector<double> inv = fitInversePolynomial(
+                p, std::min(CV_PI, 1.02 * *std::max_element(s.theta.begin(), s.theta.end())));
+            c.params.resize(6 + static_cast<size_t>(p[5]));
+            c.params.insert(c.params.end(), inv.begin(), inv.end());
+        }
+    }
+    return c;
+}
+
+/** Sets the fitted camera's fov and validates it (throws when the fit is not a valid camera). */
+void setFittedFov(OmniCamera& c, bool paper)
+{
+    c.fov = 180.0;
+    c.validate();
+    // fov: as the source's definition, twice the mean angle over the rim
+    double sum = 0;
+    const std::vector<Point2d> rim = viewFieldGrid(c, 64, 1);
+    for (size_t i = 1; i < rim.size(); ++i) {
+        Vec3d r;
+        CV_Assert(c.pixelToRay(rim[i], r));
+        sum += std::atan2(std::hypot(r[0], r[1]), r[2]);
+    }
+    c.fov = paper ? std::min(359.999, 2.0 * c.theta(c.radius) * 180.0 / CV_PI)
+                  : std::min(359.999, 2.0 * sum / (rim.size() - 1) * 180.0 / CV_PI);
+    c.validate();
+}
+
 } // namespace
 
 double maxRayAngleBetween(const OmniCamera& reference, const OmniCamera& other)
@@ -334,15 +396,7 @@ double convertCamera(const OmniCamera& camera, const std::string& model, OmniCam
         converted = camera;
         return 0.0;
     }
-    Samples s;
-    for (const Point2d& px : viewFieldGrid(camera, 36, 20)) {
-        Vec3d r;
-        if (!camera.pixelToRay(px, r))
-            continue;
-        s.px.push_back(px);
-        s.ray.push_back(r);
-        s.theta.push_back(std::atan2(std::hypot(r[0], r[1]), r[2]));
-    }
+    const Samples s = viewFieldSamples(camera);
     const Point2d pp = camera.principalPoint();
     double fu, fv;
     localFocal(camera, pp, fu, fv);
@@ -356,41 +410,9 @@ double convertCamera(const OmniCamera& camera, const std::string& model, OmniCam
         const bool ok = lens::visitModel(id, [&](auto m) { return fitFrom<decltype(m)>(camera, s, p, centre); });
         if (!ok)
             continue;
-        OmniCamera c = camera;
-        c.model = model;
-        if (paper) {
-            c.a = p[0];
-            c.b = id == lens::ModelId::Division ? p[1] : 0.0;
-            c.params.clear();
-            // The view field of the paper's models is centred on the principal point: cover the source's field.
-            double R = 0;
-            for (const Point2d& px : viewFieldGrid(camera, 128, 1))
-                R = std::max(R, norm(camera.affine * (px - centre)));
-            c.center = centre;
-            c.radius = R;
-        } else {
-            c.params = p;
-            if (id == lens::ModelId::Ocam) {
-                const std::vector<double> inv = fitInversePolynomial(
-                    p, std::min(CV_PI, 1.02 * *std::max_element(s.theta.begin(), s.theta.end())));
-                c.params.resize(6 + static_cast<size_t>(p[5]));
-                c.params.insert(c.params.end(), inv.begin(), inv.end());
-            }
-        }
+        OmniCamera c = cameraOfFit(camera, model, id, paper, p, centre, s);
         try {
-            c.fov = 180.0;
-            c.validate();
-            // fov: as the source's definition, twice the mean angle over the rim
-            double sum = 0;
-            const std::vector<Point2d> rim = viewFieldGrid(c, 64, 1);
-            for (size_t i = 1; i < rim.size(); ++i) {
-                Vec3d r;
-                CV_Assert(c.pixelToRay(rim[i], r));
-                sum += std::atan2(std::hypot(r[0], r[1]), r[2]);
-            }
-            c.fov = paper ? std::min(359.999, 2.0 * c.theta(c.radius) * 180.0 / CV_PI)
-                          : std::min(359.999, 2.0 * sum / (rim.size() - 1) * 180.0 / CV_PI);
-            c.validate();
+            setFittedFov(c, paper);
         } catch (const cv::Exception& e) {
             lastError = e.err;
             continue;
