@@ -48,25 +48,16 @@ bool fail(std::string* why, const std::string& what)
     return false;
 }
 
-} // namespace
+/** The bytes of the file and the read position in them. */
+struct ExrReader {
+    const unsigned char* data;
+    size_t size;
+    size_t maxName;
+    size_t pos;
 
-bool isExr(const unsigned char* data, size_t size)
-{
-    return data && size >= 4 && data[0] == 0x76 && data[1] == 0x2f && data[2] == 0x31 && data[3] == 0x01;
-}
-
-bool exrHeaderFits(const unsigned char* data, size_t size, std::string* why)
-{
-    if (!isExr(data, size))
-        return fail(why, "not an OpenEXR file");
-    if (size < 8)
-        return fail(why, "the version field is cut off");
-    const uint32_t version = static_cast<uint32_t>(readInt32(data + 4));
-    const bool singleTiled = version & 0x200, longNames = version & 0x400, multiPart = version & 0x1000;
-    const size_t maxName = longNames ? 255 : 31;
-    size_t pos = 8;
     // A null-terminated name of 1..maxName bytes at pos (0 bytes: the end of a header); false when it does not end.
-    auto name = [&](size_t& len) {
+    bool name(size_t& len)
+    {
         len = 0;
         while (pos + len < size && data[pos + len] != 0 && len <= maxName)
             ++len;
@@ -74,67 +65,91 @@ bool exrHeaderFits(const unsigned char* data, size_t size, std::string* why)
             return false;
         pos += len + 1;
         return true;
-    };
-    // What each part's table of chunk offsets depends on.
-    struct Part {
-        bool haveWindow = false;
-        int32_t window[4] = {0, 0, 0, 0};
-        int compression = -1;
-        bool tiled = false;
-        uint32_t tileX = 0, tileY = 0;
-    };
-    std::vector<Part> parts;
-    for (;;) { // the headers: one, or in a multi-part file a list ended by an empty header (a lone null byte)
-        Part part;
+    }
+};
+
+// What each part's table of chunk offsets depends on.
+struct ExrPart {
+    bool haveWindow = false;
+    int32_t window[4] = {0, 0, 0, 0};
+    int compression = -1;
+    bool tiled = false;
+    uint32_t tileX = 0, tileY = 0;
+};
+
+/** Reads the attribute at r.pos into part (the ones the offset table depends on); end is set at the empty name
+that ends a header. False (with why) when the attribute does not fit the file. */
+bool readAttribute(ExrReader& r, ExrPart& part, bool& end, std::string* why)
+{
+    size_t len;
+    if (!r.name(len))
+        return fail(why, "an attribute name does not end within " + std::to_string(r.maxName) + " bytes");
+    end = len == 0;
+    if (end)
+        return true;
+    const std::string attr(reinterpret_cast<const char*>(r.data + r.pos - len - 1), len);
+    size_t typeLen;
+    if (!r.name(typeLen) || typeLen == 0)
+        return fail(why, "the type of attribute '" + attr + "' does not end within " +
+                             std::to_string(r.maxName) + " bytes");
+    const std::string type(reinterpret_cast<const char*>(r.data + r.pos - typeLen - 1), typeLen);
+    if (r.pos + 4 > r.size)
+        return fail(why, "the size of attribute '" + attr + "' is cut off");
+    const int32_t valueSize = readInt32(r.data + r.pos);
+    r.pos += 4;
+    if (valueSize < 0 || static_cast<size_t>(valueSize) > r.size - r.pos)
+        return fail(why, "attribute '" + attr + "' claims " + std::to_string(valueSize) + " bytes but " +
+                             std::to_string(r.size - r.pos) + " follow");
+    const unsigned char* value = r.data + r.pos;
+    if (attr == "dataWindow" && type == "box2i" && valueSize == 16) {
+        for (int k = 0; k < 4; ++k)
+            part.window[k] = readInt32(value + 4 * k);
+        part.haveWindow = true;
+    } else if (attr == "compression" && type == "compression" && valueSize == 1) {
+        part.compression = value[0];
+    } else if (attr == "tiles" && type == "tiledesc" && valueSize == 9) {
+        part.tileX = static_cast<uint32_t>(readInt32(value));
+        part.tileY = static_cast<uint32_t>(readInt32(value + 4));
+    } else if (attr == "type" && type == "string") {
+        const std::string kind(reinterpret_cast<const char*>(value), static_cast<size_t>(valueSize));
+        part.tiled = kind == "tiledimage" || kind == "deeptile";
+    }
+    r.pos += static_cast<size_t>(valueSize);
+    return true;
+}
+
+/** The headers: one, or in a multi-part file a list ended by an empty header (a lone null byte). */
+bool readHeaders(ExrReader& r, bool singleTiled, bool multiPart, std::vector<ExrPart>& parts, std::string* why)
+{
+    for (;;) {
+        ExrPart part;
         part.tiled = singleTiled && !multiPart;
         for (;;) { // the attributes of a header, ended by an empty name
-            size_t len;
-            if (!name(len))
-                return fail(why, "an attribute name does not end within " + std::to_string(maxName) + " bytes");
-            if (len == 0)
+            bool end = false;
+            if (!readAttribute(r, part, end, why))
+                return false;
+            if (end)
                 break;
-            const std::string attr(reinterpret_cast<const char*>(data + pos - len - 1), len);
-            size_t typeLen;
-            if (!name(typeLen) || typeLen == 0)
-                return fail(why, "the type of attribute '" + attr + "' does not end within " +
-                                     std::to_string(maxName) + " bytes");
-            const std::string type(reinterpret_cast<const char*>(data + pos - typeLen - 1), typeLen);
-            if (pos + 4 > size)
-                return fail(why, "the size of attribute '" + attr + "' is cut off");
-            const int32_t valueSize = readInt32(data + pos);
-            pos += 4;
-            if (valueSize < 0 || static_cast<size_t>(valueSize) > size - pos)
-                return fail(why, "attribute '" + attr + "' claims " + std::to_string(valueSize) + " bytes but " +
-                                     std::to_string(size - pos) + " follow");
-            const unsigned char* value = data + pos;
-            if (attr == "dataWindow" && type == "box2i" && valueSize == 16) {
-                for (int k = 0; k < 4; ++k)
-                    part.window[k] = readInt32(value + 4 * k);
-                part.haveWindow = true;
-            } else if (attr == "compression" && type == "compression" && valueSize == 1) {
-                part.compression = value[0];
-            } else if (attr == "tiles" && type == "tiledesc" && valueSize == 9) {
-                part.tileX = static_cast<uint32_t>(readInt32(value));
-                part.tileY = static_cast<uint32_t>(readInt32(value + 4));
-            } else if (attr == "type" && type == "string") {
-                const std::string kind(reinterpret_cast<const char*>(value), static_cast<size_t>(valueSize));
-                part.tiled = kind == "tiledimage" || kind == "deeptile";
-            }
-            pos += static_cast<size_t>(valueSize);
         }
         parts.push_back(part);
         if (!multiPart)
             break;
-        if (pos >= size)
+        if (r.pos >= r.size)
             return fail(why, "the list of headers is cut off");
-        if (data[pos] == 0) {
-            ++pos;
+        if (r.data[r.pos] == 0) {
+            ++r.pos;
             break;
         }
     }
-    // Every part's offset table (8 bytes a chunk; of a tiled part's full-resolution level at least) is in the file.
+    return true;
+}
+
+/** Every part's offset table (8 bytes a chunk; of a tiled part's full-resolution level at least) is in the file
+after the headers (`rest` bytes). */
+bool offsetTablesFit(const std::vector<ExrPart>& parts, size_t rest, std::string* why)
+{
     uint64_t chunks = 0;
-    for (const Part& part : parts) {
+    for (const ExrPart& part : parts) {
         if (!part.haveWindow)
             return fail(why, "no dataWindow attribute");
         const int64_t w = int64_t(part.window[2]) - part.window[0] + 1;
@@ -152,10 +167,32 @@ bool exrHeaderFits(const unsigned char* data, size_t size, std::string* why)
                 return fail(why, "unknown compression " + std::to_string(part.compression));
             chunks += uint64_t((h + lines - 1) / lines);
         }
-        if (chunks > (size - pos) / 8)
+        if (chunks > rest / 8)
             return fail(why, "the table of " + std::to_string(chunks) + " chunk offsets does not fit in the file");
     }
     return true;
+}
+
+} // namespace
+
+bool isExr(const unsigned char* data, size_t size)
+{
+    return data && size >= 4 && data[0] == 0x76 && data[1] == 0x2f && data[2] == 0x31 && data[3] == 0x01;
+}
+
+bool exrHeaderFits(const unsigned char* data, size_t size, std::string* why)
+{
+    if (!isExr(data, size))
+        return fail(why, "not an OpenEXR file");
+    if (size < 8)
+        return fail(why, "the version field is cut off");
+    const uint32_t version = static_cast<uint32_t>(readInt32(data + 4));
+    const bool singleTiled = version & 0x200, longNames = version & 0x400, multiPart = version & 0x1000;
+    ExrReader r{data, size, size_t(longNames ? 255 : 31), 8};
+    std::vector<ExrPart> parts;
+    if (!readHeaders(r, singleTiled, multiPart, parts, why))
+        return false;
+    return offsetTablesFit(parts, size - r.pos, why);
 }
 
 } // namespace detail
