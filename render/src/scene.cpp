@@ -171,6 +171,94 @@ Obstacle emptyBounds()
     return Obstacle{cv::Vec3d(1e30, 1e30, 1e30), cv::Vec3d(-1e30, -1e30, -1e30)};
 }
 
+/** Textures: 6 for the room, 18 for the objects; from the user's folder (cycled) or generated. */
+std::vector<int> roomTextures(TextureLibrary& textures, const SceneSettings& s)
+{
+    const int nTex = 24;
+    std::vector<int> tex(nTex);
+    if (!s.textureDir.empty()) {
+        const auto files = listTextureFiles(s.textureDir);
+        std::vector<int> ids;
+        for (const auto& f : files)
+            ids.push_back(textures.add(f));
+        cv::RNG rng(s.seed + 17);
+        for (int i = 0; i < nTex; ++i)
+            tex[i] = ids[(i + rng.uniform(0, int(ids.size()))) % ids.size()];
+    } else {
+        const std::string cache = textureCacheFor(s);
+        for (int i = 0; i < nTex; ++i)
+            tex[i] = textures.addGenerated(cache, s.seed, i);
+    }
+    return tex;
+}
+
+/** Where one object of the room stands, its three materials, and the box that bounds it. */
+struct RoomObject {
+    cv::Vec3f base;
+    float phi;
+    int m, m2, m3;
+    Obstacle* bounds;
+};
+
+/** A box, sometimes with a smaller one on top. */
+void addBoxObject(Builder& b, cv::RNG& rng, const RoomObject& o)
+{
+    const float w = float(rng.uniform(0.35, 0.7)), d = float(rng.uniform(0.3, 0.6));
+    const float h = float(rng.uniform(0.4, 1.3));
+    b.box(o.base, o.phi, cv::Vec3f(0, 0, 0), w, h, d, o.m, 0.6f, o.bounds);
+    if (rng.uniform(0, 2))
+        b.box(o.base, o.phi + 0.4f, cv::Vec3f(0, -h, 0), 0.6f * w, 0.3f, 0.6f * d, o.m2, 0.4f, o.bounds);
+}
+
+/** A cylinder (a column or a barrel). */
+void addCylinderObject(Builder& b, cv::RNG& rng, const RoomObject& o)
+{
+    const float r = float(rng.uniform(0.15, 0.3)), h = float(rng.uniform(0.5, 2.0));
+    b.cylinder(o.base, r, h, o.m, 0.5f, o.bounds);
+}
+
+/** A shelf with books, opening towards the centre. */
+void addShelf(Builder& b, cv::RNG& rng, const RoomObject& o)
+{
+    const cv::Vec3f& base = o.base;
+    const float phi = o.phi;
+    const float w = 0.9f, d = 0.35f, h = 1.8f, t = 0.03f;
+    const cv::Vec3f back(0, 0, 0.5f * d - 0.5f * t);
+    b.box(base, phi, back, w, h, t, o.m, 0.8f, o.bounds);
+    b.box(base, phi, cv::Vec3f(-0.5f * w + 0.5f * t, 0, 0), t, h, d, o.m, 0.8f, o.bounds);
+    b.box(base, phi, cv::Vec3f(0.5f * w - 0.5f * t, 0, 0), t, h, d, o.m, 0.8f, o.bounds);
+    for (int i = 0; i < 4; ++i) {
+        const float y = -i * (h - t) / 3.0f;
+        b.box(base, phi, cv::Vec3f(0, y, 0), w, t, d, o.m, 0.8f, o.bounds);
+        if (i == 3)
+            break;
+        float x = -0.5f * w + t + 0.01f;
+        while (true) { // books
+            const float bw = float(rng.uniform(0.03, 0.09)), bh = float(rng.uniform(0.18, 0.4));
+            if (x + bw > 0.5f * w - t - 0.01f)
+                break;
+            b.box(base, phi, cv::Vec3f(x + 0.5f * bw, y - t, 0.02f), bw, bh, 0.8f * d,
+                  rng.uniform(0, 2) ? o.m2 : o.m3, 0.25f, nullptr);
+            x += bw + float(rng.uniform(0.0, 0.03));
+        }
+    }
+}
+
+/** A table with a box and a cylinder on it. */
+void addTable(Builder& b, cv::RNG& rng, const RoomObject& o)
+{
+    const cv::Vec3f& base = o.base;
+    const float phi = o.phi;
+    const float w = float(rng.uniform(0.6, 0.8)), d = float(rng.uniform(0.45, 0.6)), h = 0.72f;
+    const float leg = 0.05f;
+    for (int i = 0; i < 4; ++i)
+        b.box(base, phi, cv::Vec3f((i & 1 ? 0.5f : -0.5f) * (w - leg), 0, (i & 2 ? 0.5f : -0.5f) * (d - leg)),
+              leg, h - 0.04f, leg, o.m2, 0.5f, o.bounds);
+    b.box(base, phi, cv::Vec3f(0, -(h - 0.04f), 0), w, 0.04f, d, o.m, 0.7f, o.bounds);
+    b.box(base, phi + 0.3f, cv::Vec3f(-0.15f, -h, 0), 0.2f, 0.25f, 0.15f, o.m3, 0.3f, nullptr);
+    b.cylinder(base + rotY(cv::Vec3f(0.2f, -h, 0.05f), phi), 0.06f, 0.3f, o.m2, 0.2f, nullptr);
+}
+
 } // namespace
 
 void Scene::buildRoom(const SceneSettings& s)
@@ -181,22 +269,7 @@ void Scene::buildRoom(const SceneSettings& s)
     hi_ = cv::Vec3d(X, floorY, Z);
     light_ = cv::Vec3f(0.4f, -0.9f, -0.3f);
 
-    // Textures: 6 for the room, 18 for the objects; from the user's folder (cycled) or generated.
-    const int nTex = 24;
-    std::vector<int> tex(nTex);
-    if (!s.textureDir.empty()) {
-        const auto files = listTextureFiles(s.textureDir);
-        std::vector<int> ids;
-        for (const auto& f : files)
-            ids.push_back(textures_.add(f));
-        cv::RNG rng(s.seed + 17);
-        for (int i = 0; i < nTex; ++i)
-            tex[i] = ids[(i + rng.uniform(0, int(ids.size()))) % ids.size()];
-    } else {
-        const std::string cache = textureCacheFor(s);
-        for (int i = 0; i < nTex; ++i)
-            tex[i] = textures_.addGenerated(cache, s.seed, i);
-    }
+    const std::vector<int> tex = roomTextures(textures_, s);
     auto mat = [&](int t) { return addMaterial(Material{tex[t], cv::Vec3f(1, 1, 1), false}); };
 
     const cv::Vec3f A(-X, floorY, -Z), B(X, floorY, -Z), C(X, floorY, Z), D(-X, floorY, Z);
@@ -218,54 +291,12 @@ void Scene::buildRoom(const SceneSettings& s)
         const cv::Vec3f base(dist * std::sin(phi), floorY, dist * std::cos(phi));
         const int m = mat(6 + k), m2 = mat(6 + (k + 5) % 18), m3 = mat(6 + (k + 11) % 18);
         Obstacle bounds = emptyBounds();
+        const RoomObject object{base, phi, m, m2, m3, &bounds};
         switch ((k + int(s.seed)) % 4) {
-        case 0: { // a box, sometimes with a smaller one on top
-            const float w = float(rng.uniform(0.35, 0.7)), d = float(rng.uniform(0.3, 0.6));
-            const float h = float(rng.uniform(0.4, 1.3));
-            b.box(base, phi, cv::Vec3f(0, 0, 0), w, h, d, m, 0.6f, &bounds);
-            if (rng.uniform(0, 2))
-                b.box(base, phi + 0.4f, cv::Vec3f(0, -h, 0), 0.6f * w, 0.3f, 0.6f * d, m2, 0.4f, &bounds);
-            break;
-        }
-        case 1: { // a cylinder (a column or a barrel)
-            const float r = float(rng.uniform(0.15, 0.3)), h = float(rng.uniform(0.5, 2.0));
-            b.cylinder(base, r, h, m, 0.5f, &bounds);
-            break;
-        }
-        case 2: { // a shelf with books, opening towards the centre
-            const float w = 0.9f, d = 0.35f, h = 1.8f, t = 0.03f;
-            const cv::Vec3f back(0, 0, 0.5f * d - 0.5f * t);
-            b.box(base, phi, back, w, h, t, m, 0.8f, &bounds);
-            b.box(base, phi, cv::Vec3f(-0.5f * w + 0.5f * t, 0, 0), t, h, d, m, 0.8f, &bounds);
-            b.box(base, phi, cv::Vec3f(0.5f * w - 0.5f * t, 0, 0), t, h, d, m, 0.8f, &bounds);
-            for (int i = 0; i < 4; ++i) {
-                const float y = -i * (h - t) / 3.0f;
-                b.box(base, phi, cv::Vec3f(0, y, 0), w, t, d, m, 0.8f, &bounds);
-                if (i == 3)
-                    break;
-                float x = -0.5f * w + t + 0.01f;
-                while (true) { // books
-                    const float bw = float(rng.uniform(0.03, 0.09)), bh = float(rng.uniform(0.18, 0.4));
-                    if (x + bw > 0.5f * w - t - 0.01f)
-                        break;
-                    b.box(base, phi, cv::Vec3f(x + 0.5f * bw, y - t, 0.02f), bw, bh, 0.8f * d,
-                          rng.uniform(0, 2) ? m2 : m3, 0.25f, nullptr);
-                    x += bw + float(rng.uniform(0.0, 0.03));
-                }
-            }
-            break;
-        }
-        default: { // a table with a box and a cylinder on it
-            const float w = float(rng.uniform(0.6, 0.8)), d = float(rng.uniform(0.45, 0.6)), h = 0.72f;
-            const float leg = 0.05f;
-            for (int i = 0; i < 4; ++i)
-                b.box(base, phi, cv::Vec3f((i & 1 ? 0.5f : -0.5f) * (w - leg), 0, (i & 2 ? 0.5f : -0.5f) * (d - leg)),
-                      leg, h - 0.04f, leg, m2, 0.5f, &bounds);
-            b.box(base, phi, cv::Vec3f(0, -(h - 0.04f), 0), w, 0.04f, d, m, 0.7f, &bounds);
-            b.box(base, phi + 0.3f, cv::Vec3f(-0.15f, -h, 0), 0.2f, 0.25f, 0.15f, m3, 0.3f, nullptr);
-            b.cylinder(base + rotY(cv::Vec3f(0.2f, -h, 0.05f), phi), 0.06f, 0.3f, m2, 0.2f, nullptr);
-            break;
-        }
+        case 0: addBoxObject(b, rng, object); break;
+        case 1: addCylinderObject(b, rng, object); break;
+        case 2: addShelf(b, rng, object); break;
+        default: addTable(b, rng, object); break;
         }
         obstacles_.push_back(bounds);
     }
@@ -471,53 +502,108 @@ void checkObjText(std::string_view text, const std::string& path, int maxFaceVer
     }
 }
 
-} // namespace
-
-void Scene::loadObj(const std::string& path)
-{
-    std::error_code ec;
-    if (!fs::is_regular_file(path, ec))
-        CV_Error(cv::Error::StsBadArg, "scene file " + path + " does not exist");
+/** What tinyobjloader reads of an OBJ and its MTL. */
+struct ObjData {
     tinyobj::attrib_t attrib;
     std::vector<tinyobj::shape_t> shapes;
     std::vector<tinyobj::material_t> mats;
+};
+
+/** Reads and checks the OBJ at `path` (checkObjText first) and its material libraries (through `dir`). */
+ObjData readObj(const std::string& path, const fs::path& dir, const SceneSettings& settings)
+{
+    ObjData obj;
     std::string warn, err;
-    const fs::path dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : fs::path(".");
     std::vector<unsigned char> bytes = tools::readFileBytes(path, uint64_t(1) << 31);
     const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-    checkObjText(text, path, settings_.maxFaceVertices);
+    checkObjText(text, path, settings.maxFaceVertices);
     BytesBuffer buffer(bytes);
     std::istream in(&buffer);
-    SceneMaterialReader reader(dir, settings_.allowOutsidePaths, path);
-    if (!tinyobj::LoadObj(&attrib, &shapes, &mats, &warn, &err, &in, &reader, true))
+    SceneMaterialReader reader(dir, settings.allowOutsidePaths, path);
+    if (!tinyobj::LoadObj(&obj.attrib, &obj.shapes, &obj.mats, &warn, &err, &in, &reader, true))
         CV_Error(cv::Error::StsBadArg, "cannot read scene file " + path + ": " + err);
     if (!reader.error.empty())
         CV_Error(cv::Error::StsBadArg, reader.error);
     const std::string msgs = warn + err;
     if (msgs.find("aterial file") != std::string::npos || msgs.find("Failed to load material") != std::string::npos)
         CV_Error(cv::Error::StsBadArg, "scene file " + path + " names a material library that cannot be read: " + msgs);
+    return obj;
+}
+
+/** The scene's materials of the file's, in the file's order (map_Kd resolved through resolveScenePath). */
+std::vector<int> addObjMaterials(Scene& scene, TextureLibrary& textures, const std::vector<tinyobj::material_t>& mats,
+                                 const fs::path& dir, const std::string& path, bool allowOutside)
+{
+    std::error_code ec;
     std::vector<int> matIds;
     for (const auto& m : mats) {
         Material mm;
         mm.color = cv::Vec3f(m.diffuse[0], m.diffuse[1], m.diffuse[2]);
         if (!m.diffuse_texname.empty()) {
-            const fs::path t = resolveScenePath(dir, m.diffuse_texname, settings_.allowOutsidePaths,
+            const fs::path t = resolveScenePath(dir, m.diffuse_texname, allowOutside,
                                                 "texture (map_Kd) of material '" + m.name + "'", path);
             if (!fs::is_regular_file(t, ec))
                 CV_Error(cv::Error::StsBadArg, "material '" + m.name + "' of " + path +
                                                    " names a missing texture: " + t.string());
-            mm.texture = textures_.add(t.string());
+            mm.texture = textures.add(t.string());
             mm.color = cv::Vec3f(1, 1, 1);
         }
-        matIds.push_back(addMaterial(mm));
+        matIds.push_back(scene.addMaterial(mm));
     }
-    const int grey = addMaterial(Material{-1, cv::Vec3f(0.7f, 0.7f, 0.7f), false});
-    cv::Vec3d lo(1e30, 1e30, 1e30), hi(-1e30, -1e30, -1e30);
-    // Each (vertex, texture coordinate) pair of the file is one vertex of the mesh, shared by the faces that use it.
-    const size_t fileVertices = attrib.vertices.size() / 3;
-    std::vector<int> meshVertex(fileVertices, -1), meshVertexTex(fileVertices, -1);
+    return matIds;
+}
+
+/** Reads corner `k` of face `f` of shape `sh`: its position p and texture coordinate t, checked (indices in range,
+finite values); widens [lo, hi] to the position. */
+void readFaceCorner(const tinyobj::attrib_t& attrib, const tinyobj::shape_t& sh, size_t off, size_t f, int k,
+                    const std::string& path, cv::Vec3f& p, cv::Vec2f& t, cv::Vec3d& lo, cv::Vec3d& hi)
+{
+    const tinyobj::index_t idx = sh.mesh.indices[off + k];
+    // tinyobjloader resolves negative (relative) indices but does not check the range.
+    if (idx.vertex_index < 0 || size_t(idx.vertex_index) >= attrib.vertices.size() / 3)
+        CV_Error(cv::Error::StsBadArg,
+                 cv::format("scene file %s: face %d of '%s' uses vertex %d, but the file has %d vertices",
+                            path.c_str(), int(f) + 1, sh.name.c_str(), idx.vertex_index + 1,
+                            int(attrib.vertices.size() / 3)));
+    if (idx.texcoord_index >= 0 && size_t(idx.texcoord_index) >= attrib.texcoords.size() / 2)
+        CV_Error(cv::Error::StsBadArg,
+                 cv::format("scene file %s: face %d of '%s' uses texture coordinate %d, but the file has "
+                            "%d", path.c_str(), int(f) + 1, sh.name.c_str(), idx.texcoord_index + 1,
+                            int(attrib.texcoords.size() / 2)));
+    p = cv::Vec3f(attrib.vertices[3 * idx.vertex_index], attrib.vertices[3 * idx.vertex_index + 1],
+                  attrib.vertices[3 * idx.vertex_index + 2]);
+    if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])))
+        CV_Error(cv::Error::StsBadArg,
+                 cv::format("scene file %s: vertex %d is not finite (or too large for float)",
+                            path.c_str(), idx.vertex_index + 1));
+    t = idx.texcoord_index >= 0
+            ? cv::Vec2f(attrib.texcoords[2 * idx.texcoord_index],
+                        1.0f - attrib.texcoords[2 * idx.texcoord_index + 1])
+            : cv::Vec2f(0, 0);
+    if (!(std::isfinite(t[0]) && std::isfinite(t[1])))
+        CV_Error(cv::Error::StsBadArg, cv::format("scene file %s: texture coordinate %d is not finite",
+                                                  path.c_str(), idx.texcoord_index + 1));
+    for (int c = 0; c < 3; ++c) {
+        lo[c] = std::min(lo[c], double(p[c]));
+        hi[c] = std::max(hi[c], double(p[c]));
+    }
+}
+
+/** Each (vertex, texture coordinate) pair of the file is one vertex of the mesh, shared by the faces that use it. */
+struct MeshVertices {
+    std::vector<cv::Vec3f>& verts;
+    std::vector<cv::Vec2f>& uvs;
+    std::vector<int> meshVertex, meshVertexTex;
     std::unordered_map<uint64_t, int> otherPairs;
-    auto vertexOf = [&](const tinyobj::index_t& idx, const cv::Vec3f& p, const cv::Vec2f& t) {
+
+    MeshVertices(std::vector<cv::Vec3f>& v, std::vector<cv::Vec2f>& u, size_t fileVertices)
+        : verts(v), uvs(u), meshVertex(fileVertices, -1), meshVertexTex(fileVertices, -1)
+    {
+    }
+
+    /** The mesh vertex of a face corner; a new one the first time the pair is seen. */
+    int of(const tinyobj::index_t& idx, const cv::Vec3f& p, const cv::Vec2f& t)
+    {
         int& first = meshVertex[size_t(idx.vertex_index)];
         if (first >= 0 && meshVertexTex[size_t(idx.vertex_index)] == idx.texcoord_index)
             return first;
@@ -531,54 +617,41 @@ void Scene::loadObj(const std::string& path)
         } else {
             meshVertexTex[size_t(idx.vertex_index)] = idx.texcoord_index;
         }
-        *slot = int(verts_.size());
-        verts_.push_back(p);
-        uvs_.push_back(t);
+        *slot = int(verts.size());
+        verts.push_back(p);
+        uvs.push_back(t);
         return *slot;
-    };
+    }
+};
+} // namespace
+
+void Scene::loadObj(const std::string& path)
+{
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec))
+        CV_Error(cv::Error::StsBadArg, "scene file " + path + " does not exist");
+    const fs::path dir = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : fs::path(".");
+    const ObjData obj = readObj(path, dir, settings_);
+    const tinyobj::attrib_t& attrib = obj.attrib;
+    const std::vector<int> matIds =
+        addObjMaterials(*this, textures_, obj.mats, dir, path, settings_.allowOutsidePaths);
+    const int grey = addMaterial(Material{-1, cv::Vec3f(0.7f, 0.7f, 0.7f), false});
+    cv::Vec3d lo(1e30, 1e30, 1e30), hi(-1e30, -1e30, -1e30);
+    MeshVertices vertices(verts_, uvs_, attrib.vertices.size() / 3);
     tris_.reserve(tris_.size() + attrib.vertices.size() / 3 * 2);
-    for (const auto& sh : shapes) {
+    for (const auto& sh : obj.shapes) {
         size_t off = 0;
         for (size_t f = 0; f < sh.mesh.num_face_vertices.size(); ++f) {
             const int nv = sh.mesh.num_face_vertices[f];
             if (nv != 3) { off += nv; continue; }
             cv::Vec3f p[3];
             cv::Vec2f t[3];
-            for (int k = 0; k < 3; ++k) {
-                const tinyobj::index_t idx = sh.mesh.indices[off + k];
-                // tinyobjloader resolves negative (relative) indices but does not check the range.
-                if (idx.vertex_index < 0 || size_t(idx.vertex_index) >= attrib.vertices.size() / 3)
-                    CV_Error(cv::Error::StsBadArg,
-                             cv::format("scene file %s: face %d of '%s' uses vertex %d, but the file has %d vertices",
-                                        path.c_str(), int(f) + 1, sh.name.c_str(), idx.vertex_index + 1,
-                                        int(attrib.vertices.size() / 3)));
-                if (idx.texcoord_index >= 0 && size_t(idx.texcoord_index) >= attrib.texcoords.size() / 2)
-                    CV_Error(cv::Error::StsBadArg,
-                             cv::format("scene file %s: face %d of '%s' uses texture coordinate %d, but the file has "
-                                        "%d", path.c_str(), int(f) + 1, sh.name.c_str(), idx.texcoord_index + 1,
-                                        int(attrib.texcoords.size() / 2)));
-                p[k] = cv::Vec3f(attrib.vertices[3 * idx.vertex_index], attrib.vertices[3 * idx.vertex_index + 1],
-                                 attrib.vertices[3 * idx.vertex_index + 2]);
-                if (!(std::isfinite(p[k][0]) && std::isfinite(p[k][1]) && std::isfinite(p[k][2])))
-                    CV_Error(cv::Error::StsBadArg,
-                             cv::format("scene file %s: vertex %d is not finite (or too large for float)",
-                                        path.c_str(), idx.vertex_index + 1));
-                t[k] = idx.texcoord_index >= 0
-                           ? cv::Vec2f(attrib.texcoords[2 * idx.texcoord_index],
-                                       1.0f - attrib.texcoords[2 * idx.texcoord_index + 1])
-                           : cv::Vec2f(0, 0);
-                if (!(std::isfinite(t[k][0]) && std::isfinite(t[k][1])))
-                    CV_Error(cv::Error::StsBadArg, cv::format("scene file %s: texture coordinate %d is not finite",
-                                                              path.c_str(), idx.texcoord_index + 1));
-                for (int c = 0; c < 3; ++c) {
-                    lo[c] = std::min(lo[c], double(p[k][c]));
-                    hi[c] = std::max(hi[c], double(p[k][c]));
-                }
-            }
+            for (int k = 0; k < 3; ++k)
+                readFaceCorner(attrib, sh, off, f, k, path, p[k], t[k], lo, hi);
             const int mid = sh.mesh.material_ids.empty() ? -1 : sh.mesh.material_ids[f];
             int v[3];
             for (int k = 0; k < 3; ++k)
-                v[k] = vertexOf(sh.mesh.indices[off + k], p[k], t[k]);
+                v[k] = vertices.of(sh.mesh.indices[off + k], p[k], t[k]);
             tris_.emplace_back(v[0], v[1], v[2]);
             triMaterial_.push_back(mid >= 0 && mid < int(matIds.size()) ? matIds[mid] : grey);
             off += nv;
