@@ -184,7 +184,7 @@ std::vector<std::vector<double>> ocamStarts(const StartBasis& q)
     return out;
 }
 
-// Starting points of the fit in model M.
+// Starting points of the fit in the model id.
 std::vector<std::vector<double>> startsFor(lens::ModelId id, const OmniCamera& src, const Samples& s,
                                            const Point2d& pp, double fu, double fv)
 {
