@@ -530,16 +530,7 @@ double rmsError(const Adjustment& a, const std::vector<uchar>& sel, int* count)
 /** Drops the tracks with too few usable observations. */
 void pruneTracks(Adjustment& a)
 {
-    for (int t = 0; t < a.numTracks; ++t) {
-        int n = 0;
-        for (int k : a.trackObs[t])
-            n += a.use[k];
-        if (n < a.params.minTrackLength) {
-            a.s.hasX[t] = 0;
-            for (int k : a.trackObs[t])
-                a.use[k] = 0;
-        }
-    }
+    detail::dropShortTracks(a.trackObs, a.params.minTrackLength, a.s.hasX, a.use);
 }
 
 /** The first triangulation of every track, at the schedule's first threshold, and the tracks long enough to adjust.

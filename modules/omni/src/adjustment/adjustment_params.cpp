@@ -29,6 +29,15 @@ std::vector<int> toIndexVector(InputArray arr, const char* what)
     return out;
 }
 
+void checkTrackRules(int minTrackLength, double minTriangulationAngle)
+{
+    if (minTrackLength < 2)
+        CV_Error(Error::StsOutOfRange, format("minTrackLength must be >= 2 observations (got %d)", minTrackLength));
+    if (!(minTriangulationAngle >= 0 && minTriangulationAngle < 90))
+        CV_Error(Error::StsOutOfRange,
+                 format("minTriangulationAngle must be in [0, 90) degrees (got %g)", minTriangulationAngle));
+}
+
 void checkAdjustmentParams(const BundleOptions& p)
 {
     if (p.loss != BA_LOSS_SQUARED && p.loss != BA_LOSS_HUBER && p.loss != BA_LOSS_CAUCHY)
@@ -40,11 +49,7 @@ void checkAdjustmentParams(const BundleOptions& p)
         CV_Error(Error::StsOutOfRange, "threshold must be finite");
     if (p.maxIterations < 1)
         CV_Error(Error::StsOutOfRange, format("maxIterations must be >= 1 (got %d)", p.maxIterations));
-    if (p.minTrackLength < 2)
-        CV_Error(Error::StsOutOfRange, format("minTrackLength must be >= 2 (got %d)", p.minTrackLength));
-    if (!(p.minTriangulationAngle >= 0 && p.minTriangulationAngle < 90))
-        CV_Error(Error::StsOutOfRange, format("minTriangulationAngle must be in [0, 90) degrees (got %g)",
-                                              p.minTriangulationAngle));
+    checkTrackRules(p.minTrackLength, p.minTriangulationAngle);
     if (!(p.trackTolerance >= 0 && std::isfinite(p.trackTolerance)))
         CV_Error(Error::StsOutOfRange, format("trackTolerance must be >= 0 (got %g)", p.trackTolerance));
     if (!(std::isfinite(p.fovPriorCheck) && p.fovPriorCheck >= 0))

@@ -10,6 +10,10 @@ namespace cv {
 namespace omni {
 namespace detail {
 
+/** Throws cv::Exception naming the option that is out of its range: minTrackLength >= 2 observations,
+minTriangulationAngle in [0, 90) degrees (the track rules of BundleOptions and of RigCalibrationParams). */
+void checkTrackRules(int minTrackLength, double minTriangulationAngle);
+
 /** Throws cv::Exception naming the option of p that is out of its range. */
 void checkAdjustmentParams(const BundleOptions& p);
 

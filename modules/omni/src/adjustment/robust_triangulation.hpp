@@ -74,6 +74,23 @@ bool triangulateTrack(const std::vector<int>& obsOfTrack, RayOf rayOf, PoseOf po
     return has;
 }
 
+/** Drops the tracks with fewer than minTrackLength observations in use: hasX[t] = 0 and their observations out of
+use. */
+inline void dropShortTracks(const std::vector<std::vector<int>>& trackObs, int minTrackLength, std::vector<uchar>& hasX,
+                            std::vector<uchar>& use)
+{
+    for (size_t t = 0; t < trackObs.size(); ++t) {
+        int n = 0;
+        for (int k : trackObs[t])
+            n += use[k];
+        if (n < minTrackLength) {
+            hasX[t] = 0;
+            for (int k : trackObs[t])
+                use[k] = 0;
+        }
+    }
+}
+
 } // namespace detail
 } // namespace omni
 } // namespace cv

@@ -552,16 +552,7 @@ dropped. */
 void triangulateTracks(RigRun& run, double threshold)
 {
     triangulateAll(run.s, run.obs, run.trackObs, threshold, run.minAngle, run.use);
-    for (int t = 0; t < run.obs.numTracks; ++t) {
-        int n = 0;
-        for (int k : run.trackObs[t])
-            n += run.use[k];
-        if (n < run.params.minTrackLength) {
-            run.s.hasX[t] = 0;
-            for (int k : run.trackObs[t])
-                run.use[k] = 0;
-        }
-    }
+    dropShortTracks(run.trackObs, run.params.minTrackLength, run.s.hasX, run.use);
 }
 
 /** The threshold of the pass at factor times the caller's; the last (factor 1): within 3 sigma of the noise the

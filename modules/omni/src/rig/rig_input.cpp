@@ -1,6 +1,8 @@
 // The checks of calibrateRig's input (rig_views.hpp).
 #include "rig_views.hpp"
 
+#include "../adjustment/adjustment_params.hpp"
+
 #include <cmath>
 
 namespace cv {
@@ -38,11 +40,7 @@ void checkRigParams(const RigCalibrationParams& params, int numCameras)
         CV_Error(Error::StsOutOfRange, format("baseline must be a positive distance (got %g)", params.baseline));
     if (params.minPairMatches < 9)
         CV_Error(Error::StsOutOfRange, format("minPairMatches must be >= 9 (got %d)", params.minPairMatches));
-    if (params.minTrackLength < 2)
-        CV_Error(Error::StsOutOfRange, format("minTrackLength must be >= 2 observations (got %d)", params.minTrackLength));
-    if (!(params.minTriangulationAngle >= 0 && params.minTriangulationAngle < 90))
-        CV_Error(Error::StsOutOfRange, format("minTriangulationAngle must be in [0, 90) degrees (got %g)",
-                                              params.minTriangulationAngle));
+    checkTrackRules(params.minTrackLength, params.minTriangulationAngle);
     if (!params.lensModels.empty() && static_cast<int>(params.lensModels.size()) != numCameras)
         CV_Error(Error::StsUnmatchedSizes, format("lensModels has %d entries but the rig has %d cameras",
                                                   static_cast<int>(params.lensModels.size()), numCameras));
