@@ -30,7 +30,7 @@ Mat findOmniEssential(InputArray points1, InputArray points2, const OmniCamera& 
                       const RobustOptions& robust, const OmniEssentialParams& params, OutputArray mask,
                       OmniEssentialInfo* info)
 {
-    robust.validate();
+    // robust is checked there, as the positional arguments it stands for (RobustOptions::validate).
     OmniEssentialParams p = params;
     p.seed = robust.seed;
     OmniEssentialInfo measured;
