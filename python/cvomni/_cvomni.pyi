@@ -347,7 +347,7 @@ class RefineOptions:
     epipolar residuals of the inliers): findOmniEssential(params=...), calibrateSequence(params=...),
     calibrateRig(params=...). OmniEssentialParams extends it.
     """
-    def __init__(self, *, refine: bool = True, localOptimization: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+    def __init__(self, *, refine: bool = True, localOptimization: bool = True, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0, lensModel: str = 'division') -> None:
         ...
     def __repr__(self) -> str:
         ...
@@ -366,6 +366,14 @@ class RefineOptions:
         """
     @fovPriorSigma.setter
     def fovPriorSigma(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lensModel(self) -> str:
+        """
+        The lens model of the result: 'division' (the default) the paper's lens; 'kb', 'ds', 'eucm', 'mei', 'ocam' or 'radial_poly': the division estimate converted into that model and refined with R, t on the pixel epipolar residuals of the correspondences within the threshold, selected again until the set is stable (the principal point held); 'auto': the division estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion. Needs refine = True and no exact prior.
+        """
+    @lensModel.setter
+    def lensModel(self, arg0: str) -> None:
         ...
     @property
     def localOptimization(self) -> bool:
@@ -390,7 +398,7 @@ class OmniEssentialParams(RefineOptions):
     findOmniEssential.
     """
     @typing.overload
-    def __init__(self, *, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+    def __init__(self, *, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0, lensModel: str = 'division') -> None:
         ...
     @typing.overload
     def __init__(self, options: RefineOptions) -> None:
@@ -1260,7 +1268,7 @@ def findEssentialWithLens(points1: numpy.typing.ArrayLike, points2: numpy.typing
     """
     The essential matrix of a camera with a known lens (8-point RANSAC on rays, Oliensis error) -> (E or None, mask). robust (keyword only): a RobustOptions in place of method, prob, threshold (pixels, > 0), maxIters and seed (a keyword given with it must keep its default).
     """
-def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0, *, robust: typing.Any = None, params: typing.Any = None, return_info: bool = False) -> tuple:
+def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.ArrayLike, camera0: OmniCamera, method: typing.SupportsInt | typing.SupportsIndex = 8, prob: typing.SupportsFloat | typing.SupportsIndex = 0.999, threshold: typing.SupportsFloat | typing.SupportsIndex | None = None, maxIters: typing.SupportsInt | typing.SupportsIndex = 10000, seed: typing.SupportsInt | typing.SupportsIndex = 0, pretest9: bool = True, relinearizeIters: typing.SupportsInt | typing.SupportsIndex = 5, fovTolerance: typing.SupportsFloat | typing.SupportsIndex = 0.25, refine: bool = True, localOptimization: bool = True, matchScores: numpy.typing.ArrayLike | None = None, fovPriorSigma: typing.SupportsFloat | typing.SupportsIndex = 0.0, fovPriorCheck: typing.SupportsFloat | typing.SupportsIndex = 0.0, *, lensModel: str = 'division', robust: typing.Any = None, params: typing.Any = None, return_info: bool = False) -> tuple:
     """
     Estimates the lens model (a, b) and the essential matrix from correspondences between two views of one
     omnidirectional camera (Micusik and Pajdla, CVPR 2003, algorithm of section 4): a 9-point one-parameter
@@ -1319,6 +1327,15 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         camera0.fov is taken to be wrong and the estimate without the prior is returned; where the data hardly
         constrain the view angle, z stays small and the prior is kept. Off by default: two views can prefer a
         wrong view angle with confidence (bundleAdjustOmni's test, on many views, is on by default).
+    lensModel : str, keyword only
+        The lens model of the result: "division" (the default) the paper's lens; "kb", "ds", "eucm", "mei", "ocam" or
+        "radial_poly": the refined division estimate converted into that model (convertCamera; ds through eucm) and
+        refined with R, t by Levenberg-Marquardt on the pixel epipolar residuals (the Sampson distance through the
+        lens's derivatives in the pixels) of the correspondences within the threshold, selected again over all of them
+        until the set is stable; the principal point is held, the soft prior (fovPriorSigma > 0) is on twice the mean
+        ray angle over the rim. The mask, threshold and noise scale are then that model's. "auto": the division
+        estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion. Needs refine=True;
+        not with fovPriorSigma < 0.
     robust : RobustOptions, keyword only, optional
         The robust loop's options as one object (method, threshold, confidence, maxIterations, seed), in place of the
         keywords method, prob, threshold, maxIters and seed; a keyword given with it must keep its default.
@@ -1335,7 +1352,7 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         The essential matrix E = [t]x R with q' E p = 0 for rays p (view 1) and q (view 2), singular values
         (1, 1, 0); None when no model is found (then the mask is all 0 and camera equals camera0).
     camera : OmniCamera
-        camera0 with the estimated a and b.
+        camera0 with the estimated a and b (in lensModel when that is not "division").
     mask : ndarray, shape (N,), uint8
         1 for inliers. Points the model cannot map are outliers.
     info : OmniEssentialInfo

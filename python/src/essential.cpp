@@ -56,8 +56,8 @@ py::tuple findOmniEssentialPy(const ArrayLike& points1, const ArrayLike& points2
                               int method, double prob, const std::optional<double>& threshold, int maxIters,
                               uint64_t seed, bool pretest9, int relinearizeIters, double fovTolerance, bool refine,
                               bool localOptimization, const py::typing::Optional<ArrayLike>& matchScores,
-                              double fovPriorSigma, double fovPriorCheck, const py::object& robustObject,
-                              const py::object& paramsObject, bool returnInfo)
+                              double fovPriorSigma, double fovPriorCheck, const std::string& lensModel,
+                              const py::object& robustObject, const py::object& paramsObject, bool returnInfo)
 {
     const cv::Mat p1 = points2dFromNumpy(points1, "points1");
     const cv::Mat p2 = points2dFromNumpy(points2, "points2");
@@ -72,7 +72,8 @@ py::tuple findOmniEssentialPy(const ArrayLike& points1, const ArrayLike& points2
         .keyword("localOptimization", localOptimization, d.localOptimization, params.localOptimization,
                  "localOptimization")
         .keyword("fovPriorSigma", fovPriorSigma, d.fovPriorSigma, params.fovPriorSigma, "fovPriorSigma")
-        .keyword("fovPriorCheck", fovPriorCheck, d.fovPriorCheck, params.fovPriorCheck, "fovPriorCheck");
+        .keyword("fovPriorCheck", fovPriorCheck, d.fovPriorCheck, params.fovPriorCheck, "fovPriorCheck")
+        .keyword("lensModel", lensModel, d.lensModel, params.lensModel, "lensModel");
     if (!matchScores.is_none()) {
         if (pm.given() && !params.matchScores.empty())
             throw py::value_error("findOmniEssential: matchScores= and params= with matchScores were both "
@@ -158,6 +159,15 @@ fovPriorCheck : float
     camera0.fov is taken to be wrong and the estimate without the prior is returned; where the data hardly
     constrain the view angle, z stays small and the prior is kept. Off by default: two views can prefer a
     wrong view angle with confidence (bundleAdjustOmni's test, on many views, is on by default).
+lensModel : str, keyword only
+    The lens model of the result: "division" (the default) the paper's lens; "kb", "ds", "eucm", "mei", "ocam" or
+    "radial_poly": the refined division estimate converted into that model (convertCamera; ds through eucm) and
+    refined with R, t by Levenberg-Marquardt on the pixel epipolar residuals (the Sampson distance through the
+    lens's derivatives in the pixels) of the correspondences within the threshold, selected again over all of them
+    until the set is stable; the principal point is held, the soft prior (fovPriorSigma > 0) is on twice the mean
+    ray angle over the rim. The mask, threshold and noise scale are then that model's. "auto": the division
+    estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion. Needs refine=True;
+    not with fovPriorSigma < 0.
 robust : RobustOptions, keyword only, optional
     The robust loop's options as one object (method, threshold, confidence, maxIterations, seed), in place of the
     keywords method, prob, threshold, maxIters and seed; a keyword given with it must keep its default.
@@ -174,7 +184,7 @@ E : ndarray, shape (3, 3), float64, or None
     The essential matrix E = [t]x R with q' E p = 0 for rays p (view 1) and q (view 2), singular values
     (1, 1, 0); None when no model is found (then the mask is all 0 and camera equals camera0).
 camera : OmniCamera
-    camera0 with the estimated a and b.
+    camera0 with the estimated a and b (in lensModel when that is not "division").
 mask : ndarray, shape (N,), uint8
     1 for inliers. Points the model cannot map are outliers.
 info : OmniEssentialInfo
@@ -201,7 +211,8 @@ void registerFindOmniEssential(py::module_& m)
         py::arg("relinearizeIters") = defaults.relinearizeIters, py::arg("fovTolerance") = defaults.fovTolerance,
         py::arg("refine") = defaults.refine, py::arg("localOptimization") = defaults.localOptimization,
         py::arg("matchScores") = py::none(), py::arg("fovPriorSigma") = defaults.fovPriorSigma,
-        py::arg("fovPriorCheck") = defaults.fovPriorCheck, py::kw_only(), py::arg("robust") = py::none(),
+        py::arg("fovPriorCheck") = defaults.fovPriorCheck, py::kw_only(), py::arg("lensModel") = defaults.lensModel,
+        py::arg("robust") = py::none(),
         py::arg("params") = py::none(), py::arg("return_info") = false, kFindOmniEssentialDoc);
 }
 

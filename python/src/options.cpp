@@ -62,16 +62,19 @@ Options of the refinement of a two-view estimate (the lens (a, b) with R, t, by 
 epipolar residuals of the inliers): findOmniEssential(params=...), calibrateSequence(params=...),
 calibrateRig(params=...). OmniEssentialParams extends it.
 )doc")
-        .def(py::init([](bool refine, bool localOptimization, double fovPriorSigma, double fovPriorCheck) {
+        .def(py::init([](bool refine, bool localOptimization, double fovPriorSigma, double fovPriorCheck,
+                         const std::string& lensModel) {
                  RefineOptions o;
                  o.refine = refine;
                  o.localOptimization = localOptimization;
                  o.fovPriorSigma = fovPriorSigma;
                  o.fovPriorCheck = fovPriorCheck;
+                 o.lensModel = lensModel;
                  return o;
              }),
              py::kw_only(), py::arg("refine") = d.refine, py::arg("localOptimization") = d.localOptimization,
-             py::arg("fovPriorSigma") = d.fovPriorSigma, py::arg("fovPriorCheck") = d.fovPriorCheck)
+             py::arg("fovPriorSigma") = d.fovPriorSigma, py::arg("fovPriorCheck") = d.fovPriorCheck,
+             py::arg("lensModel") = d.lensModel)
         .def_readwrite("refine", &RefineOptions::refine,
                        "Non-linear refinement of (a, b, R, t) on the inliers (False: the paper's estimate).")
         .def_readwrite("localOptimization", &RefineOptions::localOptimization,
@@ -86,9 +89,17 @@ calibrateRig(params=...). OmniEssentialParams extends it.
                        "The test of the soft prior against the correspondences, in standard deviations (0, the "
                        "default: off): the final refinement runs again without the prior, and when the two fits' "
                        "prior-data conflict exceeds this, the estimate without the prior is returned.")
+        .def_readwrite("lensModel", &RefineOptions::lensModel,
+                       "The lens model of the result: 'division' (the default) the paper's lens; 'kb', 'ds', 'eucm', "
+                       "'mei', 'ocam' or 'radial_poly': the division estimate converted into that model and refined "
+                       "with R, t on the pixel epipolar residuals of the correspondences within the threshold, "
+                       "selected again until the set is stable (the principal point held); 'auto': the division "
+                       "estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion. "
+                       "Needs refine = True and no exact prior.")
         .def("__repr__", [](const RefineOptions& o) {
-            return py::str("RefineOptions(refine={}, localOptimization={}, fovPriorSigma={}, fovPriorCheck={})")
-                .format(o.refine, o.localOptimization, o.fovPriorSigma, o.fovPriorCheck);
+            return py::str("RefineOptions(refine={}, localOptimization={}, fovPriorSigma={}, fovPriorCheck={}, "
+                           "lensModel={!r})")
+                .format(o.refine, o.localOptimization, o.fovPriorSigma, o.fovPriorCheck, o.lensModel);
         });
 }
 
@@ -102,8 +113,9 @@ findOmniEssential.
 )doc")
         .def(py::init([](uint64_t seed, bool pretest9, int relinearizeIters, double fovTolerance, bool refine,
                          bool localOptimization, const py::typing::Optional<ArrayLike>& matchScores,
-                         double fovPriorSigma, double fovPriorCheck) {
+                         double fovPriorSigma, double fovPriorCheck, const std::string& lensModel) {
                  OmniEssentialParams p;
+                 p.lensModel = lensModel;
                  p.seed = seed;
                  p.pretest9 = pretest9;
                  p.relinearizeIters = relinearizeIters;
@@ -122,7 +134,7 @@ findOmniEssential.
              py::arg("relinearizeIters") = d.relinearizeIters, py::arg("fovTolerance") = d.fovTolerance,
              py::arg("refine") = d.refine, py::arg("localOptimization") = d.localOptimization,
              py::arg("matchScores") = py::none(), py::arg("fovPriorSigma") = d.fovPriorSigma,
-             py::arg("fovPriorCheck") = d.fovPriorCheck)
+             py::arg("fovPriorCheck") = d.fovPriorCheck, py::arg("lensModel") = d.lensModel)
         .def(py::init([](const RefineOptions& r) { return OmniEssentialParams(r); }), py::arg("options"),
              "The refinement's options, the other fields at their defaults.")
         .def_readwrite("seed", &OmniEssentialParams::seed,
@@ -138,9 +150,10 @@ findOmniEssential.
                        "follow PROSAC. Empty: uniform sampling.")
         .def("__repr__", [](const OmniEssentialParams& p) {
             return py::str("OmniEssentialParams(seed={}, pretest9={}, relinearizeIters={}, fovTolerance={}, "
-                           "refine={}, localOptimization={}, matchScores=<{} values>, fovPriorSigma={}, fovPriorCheck={})")
+                           "refine={}, localOptimization={}, matchScores=<{} values>, fovPriorSigma={}, fovPriorCheck={}, "
+                           "lensModel={!r})")
                 .format(p.seed, p.pretest9, p.relinearizeIters, p.fovTolerance, p.refine, p.localOptimization,
-                        p.matchScores.size(), p.fovPriorSigma, p.fovPriorCheck);
+                        p.matchScores.size(), p.fovPriorSigma, p.fovPriorCheck, p.lensModel);
         });
     py::implicitly_convertible<RefineOptions, OmniEssentialParams>();
 }

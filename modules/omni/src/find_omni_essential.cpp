@@ -3,6 +3,7 @@
 // its inliers, the re-linearised least-squares estimate from all inliers, and (beyond the paper) the
 // Levenberg-Marquardt refinement of (a, b, R, t), also used as the local optimisation of the robust loops.
 #include "opencv2/omni/essential.hpp"
+#include "opencv2/omni/lens.hpp"
 #include "division_model.hpp"
 #include "epipolar_residual.hpp"
 #include "find_omni_essential.hpp"
@@ -13,6 +14,7 @@
 #include "noise_scale.hpp"
 #include "recover_omni_pose.hpp"
 #include "refine.hpp"
+#include "refine_in_model.hpp"
 #include "robust_estimator.hpp"
 
 #include <algorithm>
@@ -546,6 +548,26 @@ bool leastSquaresLens(const Correspondences& c, const std::vector<int>& idx, Len
     return improved;
 }
 
+// RefineOptions::lensModel: "division", "auto" or a model of lensModelNames() beside the paper's, refined from the
+// division estimate (refine on, a soft prior or none).
+void checkLensModel(const OmniEssentialParams& params)
+{
+    const std::string& m = params.lensModel;
+    if (m == "division")
+        return;
+    const std::vector<std::string> names = lensModelNames();
+    if (m == "equidistant" || (m != "auto" && std::find(names.begin(), names.end(), m) == names.end()))
+        CV_Error(Error::StsBadArg, format("params.lensModel must be \"division\", \"auto\" or one of kb, ds, eucm, mei, "
+                                          "ocam, radial_poly (got \"%s\")", m.c_str()));
+    if (!params.refine)
+        CV_Error(Error::StsBadArg, format("params.lensModel \"%s\" is refined from the division estimate: it needs "
+                                          "params.refine = true", m.c_str()));
+    if (params.fovPriorSigma < 0)
+        CV_Error(Error::StsBadArg,
+                 format("params.lensModel \"%s\" takes a soft view-angle prior (params.fovPriorSigma > 0) or none; an "
+                        "exact view angle (fovPriorSigma < 0) is the division lens's one-parameter model", m.c_str()));
+}
+
 void checkArguments(int method, double prob, double threshold, int maxIters, const OmniEssentialParams& params)
 {
     // The robust loop's arguments, checked as the RobustOptions they are.
@@ -578,6 +600,7 @@ void checkArguments(int method, double prob, double threshold, int maxIters, con
     if (!(params.fovTolerance > 0 && std::isfinite(params.fovTolerance)))
         CV_Error(Error::StsOutOfRange,
                  format("params.fovTolerance must be positive and finite (got %g)", params.fovTolerance));
+    checkLensModel(params);
 }
 
 // The prior camera0 with a, b ignored: centre, radius, fov, scale and affine must be valid.
@@ -1001,6 +1024,33 @@ void finalRefinement(EssentialSearch& s)
     s.stats.msRefine = msSince(tref);
 }
 
+// The refinement in params.lensModel from the division estimate (refine_in_model.hpp): camera, E, the selection and
+// the statistics become that model's, unless "auto" keeps the division estimate.
+void refineInLensModel(EssentialSearch& s, const Mat& p1, const Mat& p2, const OmniCamera& prior, OmniCamera& camera,
+                       Matx33d& E)
+{
+    LensPose lp;
+    if (!lensPoseOf(s.c, s.model, s.inl, lp))
+        return;
+    const double tref = cpuMs();
+    // The prior's test is the division refinement's: where it dropped the prior, the model goes without it too.
+    RefineOptions opts = s.params;
+    if (s.stats.fovPriorDropped)
+        opts.fovPriorSigma = 0;
+    const TwoViewInModel m = refineTwoViewInModel(p1, p2, camera, lp.R, lp.t, s.threshold, s.autoThreshold,
+                                                  s.params.lensModel, prior, opts);
+    s.stats.msLensModel = msSince(tref);
+    if (m.inliers.empty())
+        return; // "auto" kept the division estimate
+    camera = m.camera;
+    camera.width = prior.width;
+    camera.height = prior.height;
+    E = Matx33d(0, -m.t[2], m.t[1], m.t[2], 0, -m.t[0], -m.t[1], m.t[0], 0) * m.R;
+    s.inl = m.inliers;
+    s.stats.threshold = m.threshold;
+    s.stats.noiseSigma = m.noiseSigma;
+}
+
 } // namespace
 
 Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCamera& camera0, OmniCamera& camera,
@@ -1048,10 +1098,13 @@ Mat findOmniEssentialImpl(InputArray points1, InputArray points2, const OmniCame
     }
     finalRefinement(s);
     camera = cameraWithLens(camera, s.model.a, s.model.b);
+    Matx33d E = s.model.E;
+    if (params.lensModel != "division")
+        refineInLensModel(s, p1, p2, prior, camera, E);
     writeMask(mask, s.inl, canon);
     if (statsOut)
         *statsOut = s.stats;
-    return Mat(s.model.E).clone();
+    return Mat(E).clone();
 }
 
 Mat findEssentialKnownLens(InputArray points1, InputArray points2, const OmniCamera& camera, int method,

@@ -33,6 +33,7 @@ struct OmniEssentialStats {
     int refinePasses = 0; //!< final refinements run (more than one when the estimated threshold moved after one)
     //! thread CPU time (ms) of the stages: 9-point loop, 15-point loop, least squares on all inliers, final refinement
     double ms9 = 0, ms15 = 0, msLeastSquares = 0, msRefine = 0;
+    double msLensModel = 0; //!< thread CPU time (ms) of the refinement in params.lensModel (0 for division)
 };
 
 /** findOmniEssential with its statistics (stats may be null). */

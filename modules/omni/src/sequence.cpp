@@ -339,6 +339,12 @@ SequenceCalibration calibrateSequence(InputArrayOfArrays points1, InputArrayOfAr
         CV_Error(Error::StsBadFlag, format("SequenceParams.robust.method must be OMNI_RANSAC (%d): the approach decides "
                                            "where least squares runs (got %d)",
                                            OMNI_RANSAC, int(params.robust.method)));
+    if (params.essential.lensModel != "division")
+        CV_Error(Error::StsBadArg,
+                 format("SequenceParams.essential.lensModel must be \"division\" (got \"%s\"): the pairs' lenses are "
+                        "combined in the division model; the sequence's lens model is the bundle adjustment's "
+                        "(BundleOptions::lensModel)",
+                        params.essential.lensModel.c_str()));
 
     SequenceCalibration out;
     out.approach = approach;

@@ -31,7 +31,9 @@ struct KannalaBrandtLens {
 
     static double maxTheta(const double* p)
     {
-        return radialLimitAngle([&](double t, double& d, double& dd) { distortion(p, t, d, dd); });
+        return forLastCoefficients<4>(p + 4, [&] {
+            return radialLimitAngle([&](double t, double& d, double& dd) { distortion(p, t, d, dd); });
+        });
     }
 
     template <class T>

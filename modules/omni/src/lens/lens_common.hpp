@@ -191,6 +191,27 @@ inline double radialLimitAngle(const RhoD& rhoD)
     });
 }
 
+/** f() for the N coefficients p, remembered for the last coefficients seen on this thread at this call site (f's type):
+a model's limit angle is a scan of its curve, and every pixel of an adjustment or a render asks it of the same
+coefficients. The same value as f() itself, whatever was asked before. */
+template <int N, class F>
+inline double forLastCoefficients(const double* p, const F& f)
+{
+    thread_local double key[N];
+    thread_local double value = 0;
+    thread_local bool have = false;
+    bool same = have;
+    for (int k = 0; k < N && same; ++k)
+        same = key[k] == p[k];
+    if (same)
+        return value;
+    value = f();
+    for (int k = 0; k < N; ++k)
+        key[k] = p[k];
+    have = true;
+    return value;
+}
+
 /** The pixel (u, v) of the point (mx, my) of the normalised image plane through the focal lengths and principal point
 p = {fx, fy, cx, cy, ...} (the first parameters of the kb, ds and eucm models). */
 template <class T>

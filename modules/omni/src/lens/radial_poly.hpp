@@ -30,7 +30,9 @@ struct RadialPolyLens {
 
     static double maxTheta(const double* p)
     {
-        return radialLimitAngle([&](double t, double& r, double& dr) { radius(p, t, r, dr); });
+        return forLastCoefficients<4>(p, [&] {
+            return radialLimitAngle([&](double t, double& r, double& dr) { radius(p, t, r, dr); });
+        });
     }
 
     template <class T>

@@ -7,6 +7,7 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <string>
 
 namespace cv {
 namespace omni {
@@ -88,6 +89,23 @@ struct CV_EXPORTS RefineOptions {
     right prior; many views pin the view angle, and there BundleOptions::fovPriorCheck is on by default
     (docs/benchmarks.md, "When the view angle you give is wrong"). >= 0. */
     double fovPriorCheck = 0;
+    /** The lens model of the result (opencv2/omni/lens.hpp): "division" (the default) the paper's lens, which the
+    QEP and the refinement above estimate; a model of a richer curve ("kb", "ds", "eucm", "mei", "ocam",
+    "radial_poly"): from the refined division estimate, the lens converted into that model (convertCamera; ds through
+    eucm) and refined with R, t by Levenberg-Marquardt on the pixel epipolar residuals (the Sampson distance through
+    the lens's derivatives in the pixels) of the correspondences within the threshold, selected again over all of
+    them (with the division refinement's cheirality rule) until the set is stable; the principal point is held (two
+    views hardly determine it) and the soft prior (fovPriorSigma > 0) is on twice the mean ray angle over the view
+    field's rim, as in BundleOptions (its test, fovPriorCheck, is the division refinement's: where that dropped the
+    prior, the model is refined without it). The mask, the threshold and the noise scale are then those of that model.
+    "auto": the division estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information
+    criterion n ln(cost / n) + k ln n (cost: the squared residuals truncated at the division estimate's threshold, k
+    the lens parameters moved). Needs refine = true; not with the exact prior (fovPriorSigma < 0), the division
+    lens's one-parameter model. The three-parameter ds and eucm cannot hold every lens: convertCamera reports by how
+    much. Two views determine a richer curve less well than the two parameters of the division lens: where the
+    division curve's misfit is small against the noise, the richer estimate can be further off (docs/benchmarks.md,
+    "Two views in a richer lens model"). */
+    std::string lensModel = "division";
 };
 
 //! @}
