@@ -7,6 +7,7 @@
 #include "opencv2/omni/sequence.hpp"
 
 #include "expect_error.hpp"
+#include "rig/rig_initialisation.hpp"
 #include "rig_synthetic.hpp"
 
 #include <gtest/gtest.h>
@@ -134,6 +135,68 @@ TEST(Rig, DualStepsAlongTheAxes)
     const omni_test::SyntheticRig rig = omni_test::makeRig(spec);
     const omni::RigCalibration r = omni::calibrateRig(rig.cameras, rig.pairs, paramsFor(rig, {}));
     expectRig(rig, r, 0.1, 0.05, 3.0);
+}
+
+namespace {
+
+/** Every pair of rig with its true motion (X_2 = R X_1 + t, |t| = 1), as the initialisation estimates it; the pairs of
+two cameras with t negated where crossMirrored. */
+std::vector<omni::detail::RigPairEstimate> trueEstimates(const omni_test::SyntheticRig& rig, bool crossMirrored)
+{
+    std::vector<omni::detail::RigPairEstimate> est;
+    for (const omni::RigPair& p : rig.pairs) {
+        const Matx33d R1 = rig.R_cr[p.camera1] * rig.R_rw[p.frame1], R2 = rig.R_cr[p.camera2] * rig.R_rw[p.frame2];
+        const Vec3d t1 = rig.R_cr[p.camera1] * rig.t_rw[p.frame1] + rig.t_cr[p.camera1];
+        const Vec3d t2 = rig.R_cr[p.camera2] * rig.t_rw[p.frame2] + rig.t_cr[p.camera2];
+        omni::detail::RigPairEstimate e;
+        e.valid = true;
+        e.numInliers = p.points1.rows;
+        e.R = R2 * R1.t();
+        e.t = normalize(t2 - e.R * t1);
+        if (crossMirrored && p.camera1 != p.camera2)
+            e.t = -e.t;
+        est.push_back(e);
+    }
+    return est;
+}
+
+} // namespace
+
+TEST(Rig, InitialOffsetsFollowTheMotionWhereThePairsOfOneInstantVoteForTheMirror)
+{
+    // Back to back, every meridian is an epipolar curve of the two cameras: matches slid along it (repeated texture
+    // along the rims) pass every epipolar test, and where they outnumber the true matches of the narrow overlap the
+    // pairs of one instant give camera 1's offset mirrored, which the adjustment cannot undo (the scale camera's
+    // centre stays on its sphere). Where the rig turns, the cameras' own motions tell the sign.
+    omni_test::RigSpec spec;
+    spec.layout = "dual";
+    spec.motion = "u-shape";
+    spec.frames = 5;
+    spec.numPoints = 300;
+    const omni_test::SyntheticRig rig = omni_test::makeRig(spec);
+    const omni::RigCalibrationParams params = paramsFor(rig, {});
+    const omni::detail::RigInput in = omni::detail::checkRigInput(rig.cameras, rig.pairs, params);
+    const Vec3d trueC1 = centreInRig(rig.R_cr[1], rig.t_cr[1]);
+    for (bool crossMirrored : {false, true}) {
+        SCOPED_TRACE(crossMirrored ? "the pairs of one instant mirrored" : "true pairs");
+        const omni::detail::RigPoses poses =
+            omni::detail::initialRigPoses(in, trueEstimates(rig, crossMirrored), {1, 1}, rig.baseline);
+        EXPECT_LE(angleDeg(centreInRig(poses.R_cr[1], poses.t_cr[1]), trueC1), 1.0);
+        // The turns' frame centres follow (those of the steps along the axes have their lengths from a weak prior).
+        for (int f : {2, 4}) {
+            const Vec3d Ce = -(poses.R_rw[f].t() * poses.t_rw[f]) + poses.R_rw[f - 1].t() * poses.t_rw[f - 1];
+            const Vec3d Ct = -(rig.R_rw[f].t() * rig.t_rw[f]) + rig.R_rw[f - 1].t() * rig.t_rw[f - 1];
+            EXPECT_LE(angleDeg(Ce, Ct), 5.0) << "frame " << f;
+        }
+    }
+    // One instant: nothing but the vote tells the sign (no motion): the mirrored vote stands.
+    omni_test::RigSpec one = spec;
+    one.frames = 1;
+    const omni_test::SyntheticRig still = omni_test::makeRig(one);
+    const omni::detail::RigInput in1 = omni::detail::checkRigInput(still.cameras, still.pairs, paramsFor(still, {}));
+    const omni::detail::RigPoses p1 =
+        omni::detail::initialRigPoses(in1, trueEstimates(still, true), {1, 1}, still.baseline);
+    EXPECT_GE(angleDeg(centreInRig(p1.R_cr[1], p1.t_cr[1]), centreInRig(still.R_cr[1], still.t_cr[1])), 179.0);
 }
 
 TEST(Rig, SharedLens)

@@ -633,6 +633,27 @@ void centresOfFrames(PoseGraph& g, const std::vector<Vec3d>& O)
         out.t_rw[f] = -(out.R_rw[f] * Of[f]);
 }
 
+/** How well the poses move every camera along its pairs over time: the cosines between each pair's translation and the
+one the poses give it, weighted by the pair's inliers, summed over the pairs with translation. */
+double motionAgreement(const PoseGraph& g, const RigPoses& poses)
+{
+    double sum = 0;
+    for (int k : g.own) {
+        const RigPair& p = g.in.pairs[k];
+        const RigPairEstimate& e = g.est[k];
+        if (!e.translation || poses.frameRoot[p.frame1] < 0 || poses.frameRoot[p.frame1] != poses.frameRoot[p.frame2])
+            continue;
+        const int c = p.camera1;
+        const Matx33d R1 = poses.R_cr[c] * poses.R_rw[p.frame1], R2 = poses.R_cr[c] * poses.R_rw[p.frame2];
+        const Vec3d t1 = poses.R_cr[c] * poses.t_rw[p.frame1] + poses.t_cr[c];
+        const Vec3d t2 = poses.R_cr[c] * poses.t_rw[p.frame2] + poses.t_cr[c];
+        const Vec3d t = t2 - R2 * R1.t() * t1;
+        if (norm(t) > 0)
+            sum += e.numInliers * t.dot(e.t) / (norm(t) * norm(e.t));
+    }
+    return sum;
+}
+
 } // namespace
 
 RigPoses initialRigPoses(const RigInput& in, const std::vector<RigPairEstimate>& est, const std::vector<uchar>& posed,
@@ -642,8 +663,30 @@ RigPoses initialRigPoses(const RigInput& in, const std::vector<RigPairEstimate>&
     g.out.cameraPosed = posed;
     rotationsOfCameras(g);
     rotationsOfFrames(g);
-    const std::vector<Vec3d> O = centresOfCameras(g);
+    std::vector<Vec3d> O = centresOfCameras(g);
+    // The vote of the pairs of one instant can be wrong: a match slid along its epipolar curve passes every epipolar
+    // test, and for two cameras back to back every meridian is one, so repeated texture along the rims' meridians
+    // (slid matches in front of the mirrored rig) can outnumber the true matches of the narrow overlap. The adjustment
+    // cannot cross from one sign to the other (the scale camera's centre stays on its sphere). Where the rig turns
+    // between frames, each camera's lever arm about camera 0 moves it along its own pairs' translations with the
+    // right sign only.
+    RigPoses mirrored = g.out;
+    for (int c = 0; c < g.C; ++c) {
+        O[c] = -O[c];
+        mirrored.t_cr[c] = -mirrored.t_cr[c];
+    }
+    std::swap(g.out, mirrored);
     centresOfFrames(g, O);
+    std::swap(g.out, mirrored);
+    for (Vec3d& o : O)
+        o = -o;
+    centresOfFrames(g, O);
+    // The mirror where it moves the cameras along their translations clearly better (by a tenth of the pairs' weight).
+    double weight = 0;
+    for (int k : g.own)
+        weight += g.est[k].translation ? g.est[k].numInliers : 0;
+    if (motionAgreement(g, mirrored) > motionAgreement(g, g.out) + 0.1 * weight)
+        return mirrored;
     return g.out;
 }
 

@@ -37,7 +37,10 @@ std::vector<uchar> camerasLinkedToFirst(const RigInput& in, const std::vector<Ri
 
 /** The poses of the linked cameras (posed) and of every frame, from the valid pairs: rotations over a spanning tree
 (the most inliers first) then averaged; the cameras' centres in the rig from the pairs of one instant (|camera 1| =
-baseline, or the first other posed camera), then the rig's centre at every frame from the pairs over time. */
+baseline, or the first other posed camera), then the rig's centre at every frame from the pairs over time. The sign of
+the cameras' centres: of the two, the one whose frame centres move every camera along its pairs' translations over
+time (where the rig turns, a camera's lever arm about camera 0 tells them apart), else the one the pairs of one instant
+vote for by the side their points triangulate on. */
 RigPoses initialRigPoses(const RigInput& in, const std::vector<RigPairEstimate>& est, const std::vector<uchar>& posed,
                          double baseline);
 
