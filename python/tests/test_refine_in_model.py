@@ -76,3 +76,6 @@ def test_lens_model_options_and_their_errors(tumvi_pair):
         cvomni.findOmniEssential(p1, p2, prior, lensModel="kb", refine=False)
     with pytest.raises(ValueError, match="SequenceParams.essential.lensModel must be"):
         cvomni.calibrateSequence([p1], [p2], prior, params=cvomni.RefineOptions(lensModel="kb"))
+    with pytest.raises(ValueError, match="RigCalibrationParams.essential.lensModel must be"):
+        cvomni.calibrateRig([prior], [{"points1": p1, "points2": p2, "camera1": 0, "frame1": 0, "camera2": 0,
+                                       "frame2": 1}], params=cvomni.RefineOptions(lensModel="kb"))

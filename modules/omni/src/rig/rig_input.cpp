@@ -36,6 +36,11 @@ void checkRigParams(const RigCalibrationParams& params, int numCameras)
     if (params.robust.method != OMNI_RANSAC)
         CV_Error(Error::StsBadFlag, format("RigCalibrationParams.robust.method must be OMNI_RANSAC (%d) (got %d)",
                                            OMNI_RANSAC, int(params.robust.method)));
+    if (params.essential.lensModel != "division")
+        CV_Error(Error::StsBadArg,
+                 format("RigCalibrationParams.essential.lensModel must be \"division\" (got \"%s\"): the pairs start the "
+                        "rig in the division model; the cameras' models are adjustment.lensModel and lensModels",
+                        params.essential.lensModel.c_str()));
     if (!(params.baseline > 0 && std::isfinite(params.baseline)))
         CV_Error(Error::StsOutOfRange, format("baseline must be a positive distance (got %g)", params.baseline));
     if (params.minPairMatches < 9)
