@@ -24,16 +24,27 @@ inline int wrap(int i, int n)
     return i < 0 ? i + n : i;
 }
 
-/** The weights exp(-8 x^2) of n probes at x = (i + 0.5) / n - 1/2, normalised to a sum of 1: row n, column i. */
+/** floor(x) as an int for |x| < 2^23: truncation corrected for the negatives. Exactly std::floor (the build
+targets plain SSE2, where std::floor is a long sequence of instructions and showed in the profile). */
+inline int floorInt(float x)
+{
+    const int i = int(x);
+    return float(i) > x ? i - 1 : i;
+}
+
+/** The positions x = (i + 0.5) / n - 1/2 of n probes (0 for a single one) and their weights exp(-8 x^2),
+normalised to a sum of 1: row n, column i. */
 struct ProbeWeights {
     float w[MipTexture::maxAnisotropy + 1][MipTexture::maxAnisotropy];
+    float x[MipTexture::maxAnisotropy + 1][MipTexture::maxAnisotropy];
     ProbeWeights()
     {
         for (int n = 1; n <= MipTexture::maxAnisotropy; ++n) {
             float sum = 0;
             for (int i = 0; i < n; ++i) {
-                const float x = (i + 0.5f) / n - 0.5f;
-                sum += (w[n][i] = std::exp(-8 * x * x));
+                const float xi = (i + 0.5f) / n - 0.5f;
+                x[n][i] = n == 1 ? 0.0f : xi;
+                sum += (w[n][i] = std::exp(-8 * xi * xi));
             }
             for (int i = 0; i < n; ++i)
                 w[n][i] /= sum;
@@ -43,9 +54,23 @@ struct ProbeWeights {
 
 const ProbeWeights probeWeights;
 
+/** max(1, min(maxAnisotropy, ceil(q))) for q = L / l - 1e-3 >= 0 (1 for a NaN, as the int conversion of one
+gives INT_MIN on x86); the ceiling through floorInt, exact in this range. */
+inline int probeCount(float q)
+{
+    if (q > float(MipTexture::maxAnisotropy))
+        return MipTexture::maxAnisotropy;
+    if (!(q >= 0))
+        return 1;
+    const int f = floorInt(q);
+    return std::max(1, float(f) < q ? f + 1 : f);
+}
+
 /** The fractional part of a coordinate (period 1), 0 for one that is not finite. */
 inline float periodic(float s)
 {
+    if (std::abs(s) < 8388608.0f) // 2^23: below it the int path is exact; above, s is an integer or not finite
+        return s - float(floorInt(s));
     return std::isfinite(s) ? s - std::floor(s) : 0.0f;
 }
 
@@ -122,10 +147,10 @@ namespace {
 /** Bilinear interpolation of a level at (s, t) in [0, 1) (periodic). */
 template <typename T> inline cv::v_float32x4 bilinear(const cv::Mat& m, float s, float t)
 {
-    const float x = s * m.cols - 0.5f, y = t * m.rows - 0.5f;
-    const float fx0 = std::floor(x), fy0 = std::floor(y);
-    const float fx = x - fx0, fy = y - fy0;
-    const int x0 = wrap(int(fx0), m.cols), y0 = wrap(int(fy0), m.rows);
+    const float x = s * m.cols - 0.5f, y = t * m.rows - 0.5f; // in [-0.5, size - 0.5): floorInt is exact
+    const int ix = floorInt(x), iy = floorInt(y);
+    const float fx = x - float(ix), fy = y - float(iy);
+    const int x0 = wrap(ix, m.cols), y0 = wrap(iy, m.rows);
     const int x1 = x0 + 1 == m.cols ? 0 : x0 + 1, y1 = y0 + 1 == m.rows ? 0 : y0 + 1;
     const T *r0 = m.ptr<T>(y0), *r1 = m.ptr<T>(y1);
     const cv::v_float32x4 wx0 = cv::v_setall_f32(1 - fx), wx1 = cv::v_setall_f32(fx);
@@ -144,10 +169,10 @@ cv::Vec3f MipTexture::filter(float s, float t, float ax, float ay, int n, int le
     const cv::Mat& m1 = levels_[std::min(level + 1, levels() - 1)];
     const cv::v_float32x4 w0 = cv::v_setall_f32(1 - blend), w1 = cv::v_setall_f32(blend);
     const float* w = probeWeights.w[n];
+    const float* xs = probeWeights.x[n];
     cv::v_float32x4 sum = cv::v_setzero_f32();
     for (int i = 0; i < n; ++i) {
-        const float x = n == 1 ? 0.0f : (i + 0.5f) / n - 0.5f;
-        const float si = periodic(s + x * ax), ti = periodic(t + x * ay);
+        const float si = periodic(s + xs[i] * ax), ti = periodic(t + xs[i] * ay);
         cv::v_float32x4 v = bilinear<T>(m0, si, ti);
         if (blend > 0)
             v = v * w0 + bilinear<T>(m1, si, ti) * w1;
@@ -169,7 +194,7 @@ cv::Vec3f MipTexture::sample(float s, float t, float dsdx, float dtdx, float dsd
         std::swap(la, lb);
     }
     const float minor = std::max(lb, la / maxAnisotropy);
-    const int n = minor > 0 ? std::max(1, std::min(maxAnisotropy, int(std::ceil(la / minor - 1e-3f)))) : 1;
+    const int n = minor > 0 ? probeCount(la / minor - 1e-3f) : 1;
     // The levels: floor(lod) and the next one, lod = log2(minor); level 0 alone when magnified, the last past it.
     const float lod = minor > 1 ? std::log2(minor) : 0.0f;
     int level = int(lod);
