@@ -144,15 +144,16 @@ struct Hit {
     float b1 = 0, b2 = 0;
 };
 
-/** Where the ray (o, d + dd) meets the plane through p of normal n, less p; false when it runs along the plane. */
-bool shiftOnPlane(const cv::Vec3f& n, const cv::Vec3f& p, const cv::Vec3d& o, const cv::Vec3d& d, const cv::Vec3d& dd,
-                  cv::Vec3f& shift)
+/** Where the ray (of, d + dd) meets the plane through p of normal n, less p; false when it runs along the plane.
+np = n . (p - of), the same for both differentials of a sample. */
+bool shiftOnPlane(const cv::Vec3f& n, const cv::Vec3f& p, const cv::Vec3f& of, float np, const cv::Vec3d& d,
+                  const cv::Vec3d& dd, cv::Vec3f& shift)
 {
-    const cv::Vec3f of(o), df(d + dd);
+    const cv::Vec3f df(d + dd);
     const float den = n.dot(df);
     if (!(std::abs(den) > 1e-6f))
         return false;
-    shift = of + (n.dot(p - of) / den) * df - p;
+    shift = of + (np / den) * df - p;
     return true;
 }
 
@@ -193,9 +194,11 @@ cv::Vec3f shade(const Scene& scene, const cv::Vec3d& o, const cv::Vec3d& d, cons
         const bool hasX = ddx != cv::Vec3d(0, 0, 0), hasY = ddy != cv::Vec3d(0, 0, 0);
         if (hasX || hasY) {
             const cv::Matx23f& J = gradients.of(scene, prim);
-            if (hasX && shiftOnPlane(n, P, o, d, ddx, shift))
+            const cv::Vec3f of(o);
+            const float np = n.dot(P - of);
+            if (hasX && shiftOnPlane(n, P, of, np, d, ddx, shift))
                 dx = J * shift;
-            if (hasY && shiftOnPlane(n, P, o, d, ddy, shift))
+            if (hasY && shiftOnPlane(n, P, of, np, d, ddy, shift))
                 dy = J * shift;
         }
         albedo = albedo.mul(scene.textures().lookup(m.texture, uv[0], uv[1], dx[0], dx[1], dy[0], dy[1]));
@@ -343,23 +346,27 @@ struct FrameJob {
 /** Rays traced together (a row of a tile): Embree's ray layout, and the rays in double precision for the shading. */
 class RayBatch {
 public:
-    void clear()
+    /** Empties the batch, with room for `capacity` rays (the storage stays from row to row). */
+    void clear(size_t capacity)
     {
-        hits_.clear();
-        org_.clear();
-        dir_.clear();
+        n_ = 0;
+        if (hits_.size() < capacity) {
+            hits_.resize(capacity);
+            org_.resize(capacity);
+            dir_.resize(capacity);
+        }
     }
     void add(const cv::Vec3d& o, const cv::Vec3d& d)
     {
-        RTCRayHit rh;
+        RTCRayHit& rh = hits_[n_];
         fillRay(rh.ray, o, d, std::numeric_limits<float>::infinity());
         rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-        hits_.push_back(rh);
-        org_.push_back(o);
-        dir_.push_back(d);
+        org_[n_] = o;
+        dir_[n_] = d;
+        ++n_;
     }
-    size_t size() const { return hits_.size(); }
+    size_t size() const { return n_; }
     const cv::Vec3d& origin(size_t i) const { return org_[i]; }
     const cv::Vec3d& dir(size_t i) const { return dir_[i]; }
     Hit hit(size_t i) const
@@ -381,14 +388,15 @@ public:
         rtcInitIntersectContext(&ctx);
         if (mode == RayTracing::Stream) {
             ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-            rtcIntersect1M(scene.rtc(), &ctx, hits_.data(), unsigned(hits_.size()), sizeof(RTCRayHit));
+            rtcIntersect1M(scene.rtc(), &ctx, hits_.data(), unsigned(n_), sizeof(RTCRayHit));
         } else {
-            for (RTCRayHit& rh : hits_)
-                rtcIntersect1(scene.rtc(), &ctx, &rh);
+            for (size_t i = 0; i < n_; ++i)
+                rtcIntersect1(scene.rtc(), &ctx, &hits_[i]);
         }
     }
 
 private:
+    size_t n_ = 0;
     std::vector<RTCRayHit> hits_;
     std::vector<cv::Vec3d> org_, dir_;
 };
@@ -407,7 +415,7 @@ struct TileScratch {
 void rowRays(const FrameJob& job, const FrameRays& rays, const Tile& t, int y, TileScratch& w)
 {
     const int spp = job.spp;
-    w.batch.clear();
+    w.batch.clear(size_t(t.x1 - t.x0) * (spp + 1));
     w.first.assign(size_t(t.x1 - t.x0 + 1), 0);
     w.slots.resize(spp);
     for (int x = t.x0; x < t.x1; ++x) {
@@ -415,8 +423,9 @@ void rowRays(const FrameJob& job, const FrameRays& rays, const Tile& t, int y, T
         const bool centreValid = w.centres.valid(x, y);
         if (centreValid)
             w.batch.add(rays.origin, w.centres.dir(x, y));
-        PixelRng trng = timeRng(job.seed, job.frame, x, y);
+        PixelRng trng{0};
         if (job.blurred) { // a random permutation of the time strata over the samples
+            trng = timeRng(job.seed, job.frame, x, y);
             for (int i = 0; i < spp; ++i) w.slots[i] = i;
             for (int i = spp - 1; i > 0; --i)
                 std::swap(w.slots[i], w.slots[int(trng.uniform() * (i + 1)) % (i + 1)]);
@@ -518,7 +527,7 @@ size_t tracePrimaryRays(const Scene& scene, const RenderCamera& cam, const Pose&
         for (int tile = r.begin(); tile < r.end(); ++tile) {
             const Tile t = tileOf(tile, W, H);
             for (int y = t.y0; y < t.y1; ++y) {
-                batch.clear();
+                batch.clear(size_t(t.x1 - t.x0) * spp);
                 for (int x = t.x0; x < t.x1; ++x) {
                     pixelSamples(spp, seed, frame, x, y, samples);
                     for (const auto& s : samples) {
