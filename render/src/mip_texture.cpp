@@ -197,7 +197,8 @@ cv::Vec3f MipTexture::sample(float s, float t, float dsdx, float dtdx, float dsd
     const int n = minor > 0 ? probeCount(la / minor - 1e-3f) : 1;
     // The levels: floor(lod) and the next one, lod = log2(minor); level 0 alone when magnified, the last past it.
     const float lod = minor > 1 ? std::log2(minor) : 0.0f;
-    int level = int(lod);
+    // Compared as a float first: a footprint whose squared length overflows has lod = inf, which int() cannot hold.
+    int level = lod < float(levels() - 1) ? int(lod) : levels() - 1;
     float blend = lod - float(level);
     if (level >= levels() - 1) {
         level = levels() - 1;

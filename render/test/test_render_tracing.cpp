@@ -6,6 +6,9 @@
 #include "renderer.hpp"
 #include "sequence.hpp"
 
+#include <cmath>
+#include <limits>
+
 using namespace rt;
 using namespace cvomni::render;
 
@@ -92,6 +95,42 @@ TEST(RenderTracing, MipTextureFiltersAsItsFormulasSay)
     EXPECT_NEAR(hdr.sample(0.1f, 0.7f, 0.01f, 0, 0, 0.01f)[0], 6.0f, 1e-5);
     EXPECT_THROW(MipTexture{cv::Mat()}, cv::Exception);
     EXPECT_THROW(MipTexture(cv::Mat(4, 4, CV_16UC3)), cv::Exception);
+}
+
+TEST(RenderTracing, MipTextureWrapsEveryCoordinate)
+{
+    // Texel (x, y) holds x + 4 y, 16 x 16 (an 8-bit ramp): every texel distinct, so a wrong wrap shows.
+    cv::Mat ramp(16, 16, CV_8UC1);
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 16; ++x)
+            ramp.at<uchar>(y, x) = uchar(x + 4 * y);
+    const MipTexture tex(ramp);
+    auto at = [&](float s, float t) { return tex.sample(s, t, 0, 0, 0, 0)[0] * 255.0f; };
+    // Texel centres, the value of the texel; whole periods added or taken away (exact in float) change nothing.
+    const float s = (5 + 0.5f) / 16, t = (2 + 0.5f) / 16;
+    EXPECT_NEAR(at(s, t), 5 + 4 * 2, 1e-4);
+    EXPECT_EQ(at(s - 5, t - 3), at(s, t));
+    EXPECT_EQ(at(s + 7, t + 1), at(s, t));
+    // A negative coordinate just below a whole number: the texel before the period's end.
+    EXPECT_NEAR(at(-0.5f / 16, t), 15 + 4 * 2, 1e-4);
+    // Far from the origin, on both sides of 2^23 (where a float holds no fraction any more): -(2^23 - 0.5) is
+    // 1/2 past a whole number, 3 2^23 is a whole number.
+    EXPECT_EQ(at(-8388607.5f, t), at(0.5f, t));
+    EXPECT_EQ(at(3 * 8388608.0f, t), at(0, t));
+    EXPECT_EQ(at(-3 * 8388608.0f, t), at(0, t));
+    // A coordinate that is not finite samples at 0.
+    EXPECT_EQ(at(std::numeric_limits<float>::quiet_NaN(), t), at(0, t));
+    EXPECT_EQ(at(s, std::numeric_limits<float>::infinity()), at(s, 0));
+    // A footprint of any size gives a finite value within the texels' range: the probes' count stays within
+    // [1, maxAnisotropy] and the level within the pyramid, also where the footprint's squared length overflows.
+    for (float len : {0.5f / 16, 3.0f / 16, 40.0f, 1e20f, 3e38f}) {
+        const cv::Vec3f v = tex.sample(s, t, len, 0, 0, len / 1000);
+        EXPECT_TRUE(std::isfinite(v[0])) << len;
+        EXPECT_GE(v[0], 0.0f) << len;
+        EXPECT_LE(v[0], 75.0f / 255 + 1e-5f) << len;
+    }
+    // The largest footprints average the whole texture: the last level, the mean of the ramp.
+    EXPECT_NEAR(tex.sample(s, t, 1e20f, 0, 0, 1e20f)[0] * 255.0f, cv::mean(ramp)[0], 1.5);
 }
 
 TEST(RenderTracing, ObjMeshSharesItsVerticesAndKeepsItsTextureCoordinates)
