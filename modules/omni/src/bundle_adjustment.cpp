@@ -7,6 +7,7 @@
 
 #include "adjustment/adjustment_covariance.hpp"
 #include "adjustment/adjustment_params.hpp"
+#include "adjustment/analytic_reprojection.hpp"
 #include "adjustment/lens_block.hpp"
 #include "adjustment/reprojection_error.hpp"
 #include "adjustment/residual_noise.hpp"
@@ -179,11 +180,9 @@ struct PassProblem {
                                               new ReprojectionError(obs.pix[k], Ainv, cam0.scale)),
                                           loss.get(), s.rot[f].val, s.C[f].val, X, s.lens, s.centre);
             } else if (s.paper) {
-                problem->AddResidualBlock(
-                    new ceres::AutoDiffCostFunction<detail::HeldCentreReprojectionError, 2, 3, 3, 4, 2>(
-                        new detail::HeldCentreReprojectionError(obs.pix[k], Ainv, cam0.scale,
-                                                                Point2d(s.centre[0], s.centre[1]))),
-                    loss.get(), s.rot[f].val, s.C[f].val, X, s.lens);
+                problem->AddResidualBlock(new detail::AnalyticHeldCentreReprojection(obs.pix[k], Ainv, cam0.scale,
+                                                                                   Point2d(s.centre[0], s.centre[1])),
+                                          loss.get(), s.rot[f].val, s.C[f].val, X, s.lens);
             } else {
                 lens::LensFrame<double> fr;
                 fr.width = s.frameWidth;

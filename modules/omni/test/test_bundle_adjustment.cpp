@@ -1,10 +1,11 @@
 // Bundle adjustment of many views of one omnidirectional camera: tracks, exactness on noise-free data, the
 // many-view accuracy target (10 views, 183 degrees, 1 px noise, 30 % outliers: ray-angle error <= 0.1 deg)
 // next to the oracle that is given the true lens, rays past 90 degrees, the lens's standard deviations against its
-// errors, and bad input.
+// errors, the analytic derivatives of the reprojection error against the automatic ones, and bad input.
 #include "expect_error.hpp"
 #include "opencv2/omni/bundle_adjustment.hpp"
 
+#include "adjustment/analytic_reprojection.hpp"
 #include "adjustment/lens_block.hpp"
 
 #include "omni_synthetic.hpp"
@@ -146,6 +147,57 @@ struct PullB {
 
 // The paper's lens in the adjustment stays a lens over the view field (the one rule, |b R^2| < 1 with theta(R) in
 // (0, pi]): a pull of b to 3 / R^2 moves it up to the rule's edge and no further; without the rule's block it goes on.
+TEST(BundleAdjustment, AnalyticReprojectionDerivativesMatchAutomaticOnes)
+{
+    // Poses of every angle (none, a tiny one, near a half turn, past it), lenses of both signs of b, points in front
+    // and behind (a 190-degree lens sees past 90 degrees), one on the optical axis, with the view field's affine.
+    RNG rng(11);
+    const Matx22d Ainv(1.002, 0.003, -0.001, 0.998);
+    const double scale = 1000.0;
+    const Point2d centre(256.3, 255.1);
+    int compared = 0;
+    for (int trial = 0; trial < 400; ++trial) {
+        const double angles[] = {0.0, 1e-9, 0.3, 1.5, CV_PI - 1e-3, 3.5};
+        Vec3d rot = normalize(gaussianVec3(rng, 1.0)) * angles[trial % 6];
+        const Vec3d C = gaussianVec3(rng, 0.5);
+        const double lens[2] = {rng.uniform(4.0, 8.0), trial % 2 ? rng.uniform(-3.0, 0.0) : rng.uniform(0.0, 1.0)};
+        Vec3d dir = normalize(gaussianVec3(rng, 1.0));
+        if (trial % 50 == 7)
+            dir = Vec3d(0, 0, 1); // on the axis of an unrotated camera
+        const double depth = rng.uniform(0.5, 5.0), W = rng.uniform(0.2, 1.0);
+        Matx33d R;
+        Rodrigues(rot, R);
+        // X - C W = R' dir depth W (homogeneous)
+        const Vec3d Xw = (R.t() * dir) * (depth * W) + C * W;
+        const double X[4] = {Xw[0], Xw[1], Xw[2], W};
+        const Point2d u(rng.uniform(0.0, 512.0), rng.uniform(0.0, 512.0));
+        const cv::omni::detail::AnalyticHeldCentreReprojection analytic(u, Ainv, scale, centre);
+        const ceres::AutoDiffCostFunction<cv::omni::detail::HeldCentreReprojectionError, 2, 3, 3, 4, 2> automatic(
+            new cv::omni::detail::HeldCentreReprojectionError(u, Ainv, scale, centre));
+        const double* params[4] = {rot.val, C.val, X, lens};
+        double ja[4][8], jb[4][8], ra[2], rb[2];
+        double* pa[4] = {ja[0], ja[1], ja[2], ja[3]};
+        double* pb[4] = {jb[0], jb[1], jb[2], jb[3]};
+        const bool okA = analytic.Evaluate(params, ra, pa), okB = automatic.Evaluate(params, rb, pb);
+        ASSERT_EQ(okA, okB) << "trial " << trial;
+        if (!okA)
+            continue;
+        // The values: doubles against Jets' formula of the radius (radiusOfAngle), equal to rounding.
+        EXPECT_NEAR(ra[0], rb[0], 1e-9 * std::max(std::abs(rb[0]), 1.0));
+        EXPECT_NEAR(ra[1], rb[1], 1e-9 * std::max(std::abs(rb[1]), 1.0));
+        const int sizes[4] = {3, 3, 4, 2};
+        for (int b = 0; b < 4; ++b) {
+            double big = 0;
+            for (int k = 0; k < 2 * sizes[b]; ++k)
+                big = std::max(big, std::abs(jb[b][k]));
+            for (int k = 0; k < 2 * sizes[b]; ++k)
+                EXPECT_NEAR(ja[b][k], jb[b][k], 1e-9 * std::max(big, 1.0)) << "trial " << trial << " block " << b;
+        }
+        ++compared;
+    }
+    EXPECT_GT(compared, 300);
+}
+
 TEST(BundleAdjustment, PaperLensStaysValidOverTheViewField)
 {
     const double R = 0.48;
