@@ -1,6 +1,6 @@
 // The reprojection error of bundleAdjustOmni through the paper's division lens with the view-field centre held, with
 // its derivatives written out (Ceres' automatic derivatives carry twelve numbers through every operation of the
-// residual, most of the adjustment's time in evaluating its Jacobian).
+// residual, a large part of the adjustment's time).
 #ifndef OMNI_SRC_ADJUSTMENT_ANALYTIC_REPROJECTION_HPP
 #define OMNI_SRC_ADJUSTMENT_ANALYTIC_REPROJECTION_HPP
 
