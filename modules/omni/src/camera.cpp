@@ -2,6 +2,7 @@
 #include "opencv2/omni/camera.hpp"
 #include "division_model.hpp"
 #include "epipolar_residual.hpp"
+#include "lens/camera_frame.hpp"
 #include "lens/lens_models.hpp"
 
 #include <algorithm>
@@ -56,18 +57,7 @@ lens::ModelId modelIdOrThrow(const std::string& name)
     return id;
 }
 
-lens::LensFrame<double> frameOf(const OmniCamera& c)
-{
-    lens::LensFrame<double> f;
-    f.cx = c.center.x;
-    f.cy = c.center.y;
-    f.affine = c.affine;
-    f.affineInv = c.affine.inv();
-    f.scale = c.scale;
-    f.width = c.width;
-    f.height = c.height;
-    return f;
-}
+lens::LensFrame<double> frameOf(const OmniCamera& c) { return lens::frameOfCamera<double>(c); }
 
 // The ray of a pixel and the pixel of a ray through a model other than the paper's (the lens types of lens/).
 bool modelPixelToRay(lens::ModelId id, const double* p, const lens::LensFrame<double>& f, const Point2d& px,

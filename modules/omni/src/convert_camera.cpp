@@ -2,6 +2,7 @@
 #include "opencv2/omni/lens.hpp"
 
 #include "ceres_logging.hpp"
+#include "lens/camera_frame.hpp"
 #include "lens/lens_models.hpp"
 
 #include <ceres/ceres.h>
@@ -40,19 +41,11 @@ struct RayResidual {
     bool operator()(T const* const* blocks, T* res) const
     {
         const T* p = blocks[0];
-        lens::LensFrame<T> f;
+        lens::LensFrame<T> f = lens::frameOfCamera<T>(c_);
         if (M::kName == std::string("division") || M::kName == std::string("equidistant")) {
             f.cx = blocks[1][0];
             f.cy = blocks[1][1];
-        } else {
-            f.cx = T(c_.center.x);
-            f.cy = T(c_.center.y);
         }
-        f.affine = c_.affine;
-        f.affineInv = c_.affine.inv();
-        f.scale = c_.scale;
-        f.width = c_.width;
-        f.height = c_.height;
         T r[3];
         if (!M::unproject(p, f, T(px_.x), T(px_.y), r))
             return false;

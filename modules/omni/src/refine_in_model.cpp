@@ -3,6 +3,7 @@
 
 #include "adjustment/lens_block.hpp"
 #include "ceres_logging.hpp"
+#include "lens/camera_frame.hpp"
 #include "lens/lens_models.hpp"
 #include "noise_scale.hpp"
 #include "triangulation.hpp"
@@ -30,29 +31,13 @@ constexpr int kMinPoints = 8;
 
 bool isPaper(const std::string& m) { return m == "division" || m == "equidistant"; }
 
-/** The image frame of a camera for its lens type, in the scalar T: the paper's models read its view field (centre,
-affine, scale), every model its image size. */
-template <class T>
-lens::LensFrame<T> frameIn(const OmniCamera& c)
-{
-    lens::LensFrame<T> f;
-    f.cx = T(c.center.x);
-    f.cy = T(c.center.y);
-    f.affine = c.affine;
-    f.affineInv = c.affine.inv();
-    f.scale = c.scale;
-    f.width = c.width;
-    f.height = c.height;
-    return f;
-}
-
 /** The ray of a pixel and its 3 x 2 derivative in the pixel, through the lens type M with parameters p. */
 template <class M>
 bool rayAndRate(const std::vector<double>& p, const OmniCamera& c, const Point2d& px, Vec3d& ray, Matx32d& J)
 {
     using J2 = ceres::Jet<double, 2>;
     std::vector<J2> pj(p.begin(), p.end());
-    const lens::LensFrame<J2> f = frameIn<J2>(c);
+    const lens::LensFrame<J2> f = lens::frameOfCamera<J2>(c);
     J2 r[3];
     if (!M::unproject(pj.data(), f, J2(px.x, 0), J2(px.y, 1), r))
         return false;
@@ -108,7 +93,7 @@ struct ModelEpipolarError {
     template <typename T>
     bool operator()(const T* w, const T* t, const T* lens, T* res) const
     {
-        const lens::LensFrame<T> f = frameIn<T>(*camera_);
+        const lens::LensFrame<T> f = lens::frameOfCamera<T>(*camera_);
         T p[3], q[3];
         if (!M::unproject(lens, f, T(u1_.x), T(u1_.y), p) || !M::unproject(lens, f, T(u2_.x), T(u2_.y), q))
             return false;
