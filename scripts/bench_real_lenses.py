@@ -7,7 +7,9 @@ largest ray-angle error of each result against the ground truth.
   cx 254.961, cy 256.889, xi -0.17213, alpha 0.59312 at 512 x 512), rendered at 1024 x 1024 (focal lengths and
   principal point scaled by 2, pixel centres at +0.5), a 195-degree circle clipped by the square image;
 - WoodScape (its radial polynomial: k1..k4 = 339.749, -31.988, 48.275, -7.201, cx_offset 3.942, cy_offset -3.093,
-  aspect 1 at 1280 x 966), rendered at 1024 x 773 (the polynomial and the offsets scaled by 0.8), 190 degrees.
+  aspect 1 at 1280 x 966), rendered at 1024 x 773 (the polynomial and the offsets scaled by 0.8), 190 degrees;
+- division (`--lens division`, the control): the paper's own lens, 190 degrees at a radius of 0.47 width, b R^2 = -0.15,
+  where "auto" must choose division and give the division model's error.
 
 Each: 10 frames of a tilted turntable (a general motion: rotation about an axis that is not the optical one, and a
 translation along a circle), the textured room. The error is reported over the whole view field of the truth
@@ -15,7 +17,7 @@ translation along a circle), the textured room. The error is reported over the w
 observations) and over the part of it inside the image.
 
     PYTHONPATH=build/python .venv/bin/python scripts/bench_real_lenses.py [--build build] [--out /tmp/bench_real_lenses]
-        [--frames 10] [--width 1024] [--lens tumvi,woodscape] [--models auto,division]
+        [--frames 10] [--width 1024] [--lens tumvi,woodscape,division] [--models auto,division]
 """
 
 from __future__ import annotations
@@ -39,7 +41,11 @@ def lenses(width: int) -> dict:
     w = width / 1280.0
     h = int(round(966 * w))
     woodscape = [339.749 * w, -31.988 * w, 48.275 * w, -7.201 * w, 3.942 * w, -3.093 * w, 1.0]
-    return {"tumvi": ("ds", tumvi, width, width, 195.0), "woodscape": ("radial_poly", woodscape, width, h, 190.0)}
+    # The control: the paper's own lens (190 degrees at 0.47 width, b R^2 = -0.15), where "auto" must keep division.
+    R = 0.47 * width / 1000.0
+    division = [-0.15 / (R * R), 0.47 * width]
+    return {"tumvi": ("ds", tumvi, width, width, 195.0), "woodscape": ("radial_poly", woodscape, width, h, 190.0),
+            "division": ("division", division, width, width, 190.0)}
 
 
 def max_error_in_image(truth: cvomni.OmniCamera, est: cvomni.OmniCamera, step: float = 2.0) -> float:
@@ -82,9 +88,11 @@ def main() -> int:
         model, params, w, h, fov = lenses(args.width)[name]
         render = out / name / "render"
         if not (render / "ground_truth.json").exists():
-            cmd = [find_executable("omni_render", build), "--scene", "room", "--model", model,
-                   "--params", ",".join(f"{p:.9g}" for p in params), "--width", str(w), "--height", str(h),
-                   "--fov", str(fov), "--radius", "0", "--motion", "turntable", "--frames", str(args.frames),
+            lens = (["--b", f"{params[0]:.9g}", "--radius", f"{params[1]:.9g}"] if model == "division" else
+                    ["--params", ",".join(f"{p:.9g}" for p in params), "--radius", "0"])
+            cmd = [find_executable("omni_render", build), "--scene", "room", "--model", model, *lens,
+                   "--width", str(w), "--height", str(h),
+                   "--fov", str(fov), "--motion", "turntable", "--frames", str(args.frames),
                    "--step", "8", "--axis", "1,-0.25,0.35", "--turntable-radius", "0.35", "--spp", str(args.spp),
                    "--seed", str(args.seed), "--quiet", "--out", str(render)]
             t0 = time.time()
