@@ -169,3 +169,29 @@ def test_memory_is_flat_in_the_video_length(omni_calibrate, turntable60, tmp_pat
                                    str(tmp_path / f"calib{n}.json"), "--quiet", "--seed", "0"])
     pixels = 40 * 320 * 320 * 3
     assert peaks[60] - peaks[20] < 0.5 * pixels, f"peak RSS {peaks[20] / 2**20:.1f} -> {peaks[60] / 2**20:.1f} MB"
+
+
+def test_a_long_video_is_converted_only_in_the_frames_of_the_view_field(omni_calibrate, turntable60, tmp_path):
+    # Every frame twice: 120 frames turning half a degree a frame. Past 60 frames the first pass converts only the
+    # frames of the view field (every 2nd here: the view field and the static pixels from 60 of them) and steps
+    # over the others; the keyframes still come from every frame.
+    files = sorted((turntable60 / "images").glob("*.png"))
+    first = cv2.imread(str(files[0]))
+    video = tmp_path / "slow.avi"
+    w = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, (first.shape[1], first.shape[0]))
+    for f in files:
+        img = cv2.imread(str(f))
+        w.write(img)
+        w.write(img)
+    w.release()
+    out = tmp_path / "calib.json"
+    proc = run(omni_calibrate, "--video", video, "--fov", VIDEO["fov"], "--out", out, "--seed", "0")
+    assert proc.returncode == 0, proc.stderr
+    assert "(120 frames): the view field in every 2nd frame" in proc.stderr, proc.stderr
+    assert "(median of 60 images)" in proc.stderr, proc.stderr
+    calib = load_json(out)
+    kf = calib["keyframes"]
+    assert kf["frames"] == 120, kf
+    assert 4 <= len(kf["selected"]) <= 15 and kf["selected"][0] == 0, kf
+    err = ray_angle_errors(calib["camera"], load_json(turntable60 / "ground_truth.json")["camera"], step=2.0)
+    assert err.max() < 1.0, f"ray-angle error median {np.median(err):.3f}, max {err.max():.3f} deg"

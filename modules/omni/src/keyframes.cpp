@@ -31,8 +31,9 @@ void checkParams(const KeyframeParams& p)
     CV_Assert((p.mask.empty() || p.mask.type() == CV_8UC1) && "KeyframeParams::mask must be CV_8UC1");
 }
 
-/** The frame as 8-bit grey (the tracker's input). */
-Mat toGrey8(InputArray image)
+/** The frame as 8-bit grey (the tracker's input); a colour frame of 8 bits is converted into `buffer`, reused from
+frame to frame. */
+Mat toGrey8(InputArray image, Mat& buffer)
 {
     const Mat img = image.getMat();
     if (img.empty())
@@ -46,6 +47,10 @@ Mat toGrey8(InputArray image)
     Mat grey;
     if (cn == 1)
         grey = img;
+    else if (depth == CV_8U) {
+        cvtColor(img, buffer, cn == 3 ? COLOR_BGR2GRAY : COLOR_BGRA2GRAY);
+        grey = buffer;
+    }
     else
         cvtColor(img, grey, cn == 3 ? COLOR_BGR2GRAY : COLOR_BGRA2GRAY);
     if (depth == CV_8U)
@@ -123,32 +128,41 @@ struct TrackedCorners {
     std::vector<Vec3d>& keyRays;
 };
 
+/** The Lucas-Kanade pyramid of a frame with its derivatives, as calcOpticalFlowPyrLK builds it from an image (the
+same borders), so that a frame's pyramid is built once and serves as the next image, then as the previous one. */
+void buildPyramid(const Mat& grey, const KeyframeParams& params, std::vector<Mat>& pyramid)
+{
+    buildOpticalFlowPyramid(grey, pyramid, Size(params.winSize, params.winSize), params.maxLevel, true,
+                            BORDER_REFLECT_101, BORDER_CONSTANT, false);
+}
+
 /** Track from the previous frame, then back: a track is kept when it returns to where it started, lands inside
 the corner mask and has a ray. Keeps the surviving tracks (moved to this frame) and returns the angles, degrees,
-between their keyframe rays and their rays now. */
-std::vector<double> trackCorners(const Mat& prev, const Mat& grey, const Mat& cornerMask, const OmniCamera& camera,
-                                 const KeyframeParams& params, TrackedCorners& c)
+between their keyframe rays and their rays now. `prev`, `next`: the frames' pyramids (buildPyramid). */
+std::vector<double> trackCorners(const std::vector<Mat>& prev, const std::vector<Mat>& next, const Mat& cornerMask,
+                                 const OmniCamera& camera, const KeyframeParams& params, TrackedCorners& c)
 {
-    std::vector<Point2f> next, back;
+    std::vector<Point2f> moved, back;
     std::vector<uchar> status, statusBack;
     std::vector<float> err;
     const Size win(params.winSize, params.winSize);
     const TermCriteria crit(TermCriteria::COUNT + TermCriteria::EPS, 30, 0.01);
     if (!c.points.empty()) {
-        calcOpticalFlowPyrLK(prev, grey, c.points, next, status, err, win, params.maxLevel, crit);
-        calcOpticalFlowPyrLK(grey, prev, next, back, statusBack, err, win, params.maxLevel, crit);
+        calcOpticalFlowPyrLK(prev, next, c.points, moved, status, err, win, params.maxLevel, crit);
+        calcOpticalFlowPyrLK(next, prev, moved, back, statusBack, err, win, params.maxLevel, crit);
     }
     std::vector<uchar> valid;
-    const std::vector<Vec3d> rays = raysOf(camera, next, valid);
+    const std::vector<Vec3d> rays = raysOf(camera, moved, valid);
     std::vector<double> angles;
     size_t n = 0;
-    for (size_t i = 0; i < next.size(); ++i) {
-        const int x = cvRound(next[i].x), y = cvRound(next[i].y);
-        const bool inside = x >= 0 && y >= 0 && x < grey.cols && y < grey.rows && cornerMask.at<uchar>(y, x) != 0;
+    for (size_t i = 0; i < moved.size(); ++i) {
+        const int x = cvRound(moved[i].x), y = cvRound(moved[i].y);
+        const bool inside = x >= 0 && y >= 0 && x < cornerMask.cols && y < cornerMask.rows &&
+                            cornerMask.at<uchar>(y, x) != 0;
         if (!status[i] || !statusBack[i] || !inside || !valid[i] || norm(back[i] - c.points[i]) > params.maxBackwardError)
             continue;
         angles.push_back(angleDeg(c.keyRays[i], rays[i]));
-        c.points[n] = next[i];
+        c.points[n] = moved[i];
         c.keyRays[n] = c.keyRays[i];
         ++n;
     }
@@ -215,7 +229,7 @@ void KeyframeSelector::startKeyframe(const Mat& grey)
 
 KeyframeDecision KeyframeSelector::add(InputArray image)
 {
-    const Mat grey = toGrey8(image);
+    const Mat grey = toGrey8(image, grey_);
     checkFrameSize(grey, prev_, params_.mask, frames_);
     if (cornerMask_.empty())
         cornerMask_ = cornerMaskFor(camera_, params_, grey.size());
@@ -228,12 +242,20 @@ KeyframeDecision KeyframeSelector::add(InputArray image)
         d.reason = "first";
         d.detected = d.tracked = detected_;
         prev_ = grey.clone();
+        prevPyramid_.clear();
         ++frames_;
         return d;
     }
 
+    // The previous frame's pyramid is this frame's of the last call, unless the window or the levels changed.
+    if (prevPyramid_.empty() || pyramidWin_ != params_.winSize || pyramidLevels_ != params_.maxLevel)
+        buildPyramid(prev_, params_, prevPyramid_);
+    buildPyramid(grey, params_, pyramid_);
+    pyramidWin_ = params_.winSize;
+    pyramidLevels_ = params_.maxLevel;
     TrackedCorners corners{points_, keyRays_};
-    std::vector<double> angles = trackCorners(prev_, grey, cornerMask_, camera_, params_, corners);
+    std::vector<double> angles = trackCorners(prevPyramid_, pyramid_, cornerMask_, camera_, params_, corners);
+    std::swap(prevPyramid_, pyramid_);
     d.tracked = static_cast<int>(points_.size());
     d.detected = detected_;
     if (!angles.empty()) {

@@ -111,6 +111,32 @@ TEST(Keyframes, turntable_steps_by_the_angle_on_the_sphere)
     EXPECT_GE(coarse.keyframes().size(), 2u);
 }
 
+TEST(Keyframes, the_tracking_window_and_levels_may_change_between_frames)
+{
+    // The selector keeps each frame's Lucas-Kanade pyramid for the next frame; a pyramid built with another window
+    // or another number of levels is built again, so that the tracks go on as with a new selector's settings.
+    KeyframeParams p;
+    p.minAngle = 50.0;  // no keyframe by the angle in these frames
+    p.winSize = 15;
+    p.maxLevel = 2;
+    KeyframeSelector sel(cameraOf(lens()), p);
+    const KeyframeDecision first = sel.add(turntableFrame(0, 1.0));
+    ASSERT_GT(first.detected, 100);
+    for (int k = 1; k <= 6; ++k) {
+        if (k == 3) {
+            KeyframeParams q = sel.params();
+            q.winSize = 31;  // a wider window than the previous frame's pyramid has borders for
+            q.maxLevel = 4;
+            sel.setParams(q);
+        }
+        const KeyframeDecision d = sel.add(turntableFrame(k, 1.0));
+        EXPECT_FALSE(d.keyframe) << "frame " << k;
+        EXPECT_GT(d.tracked, 0.8 * first.detected) << "frame " << k;
+        EXPECT_GT(d.medianAngle, 0.5 * k) << "frame " << k;
+        EXPECT_LT(d.medianAngle, 1.02 * k) << "frame " << k;
+    }
+}
+
 TEST(Keyframes, still_camera_gives_keyframes_only_by_the_frame_gap)
 {
     const Mat still = turntableFrame(0, 0.0);

@@ -31,6 +31,13 @@ public:
         image = readImage(frames_, k_++, size_, maxPixels_);
         return true;
     }
+    bool skip() override
+    {
+        if (k_ >= frames_.size())
+            return false;
+        ++k_;
+        return true;
+    }
     void rewind() override { k_ = 0; }
     int countHint() const override { return static_cast<int>(frames_.size()); }
     std::string name(int k) const override { return frames_[static_cast<size_t>(k)].name(); }
@@ -53,6 +60,7 @@ public:
         open();
     }
     bool next(Mat& image) override;
+    bool skip() override;
     void rewind() override
     {
         cap_.release();
@@ -70,6 +78,9 @@ public:
 
 private:
     void open();
+    /** The end of the video (`ok` false, or an empty frame): false, with a warning when the header announced
+    more frames; fails at frame 0. */
+    bool ended();
     std::string file_;
     uint64_t maxPixels_;
     Reporter& reporter_;
@@ -79,35 +90,55 @@ private:
     Size size_;
 };
 
+bool VideoSource::ended()
+{
+    if (k_ == 0)
+        fail("the video '" + file_ + "' has no frame that this OpenCV can decode (empty, damaged, or a codec it "
+             "lacks)");
+    if (count_ > 0 && k_ < count_ && !warned_) {
+        reporter_.warn("the video '" + file_ + "' ended after " + std::to_string(k_) + " of the " +
+                       std::to_string(count_) + " frames its header announces (damaged or cut short?)");
+        warned_ = true;
+    }
+    return false;
+}
+
 bool VideoSource::next(Mat& image)
 {
-    Mat frame;
     bool ok = false;
     try {
-        ok = cap_.read(frame);
+        ok = cap_.read(image);  // into the caller's buffer: no new pixels a frame
     } catch (const Exception& e) {
         fail("cannot decode frame " + std::to_string(k_) + " of the video '" + file_ + "': " + e.err);
     }
-    if (!ok || frame.empty()) {
-        if (k_ == 0)
-            fail("the video '" + file_ + "' has no frame that this OpenCV can decode (empty, damaged, or a codec it "
-                 "lacks)");
-        if (count_ > 0 && k_ < count_ && !warned_) {
-            reporter_.warn("the video '" + file_ + "' ended after " + std::to_string(k_) + " of the " +
-                           std::to_string(count_) + " frames its header announces (damaged or cut short?)");
-            warned_ = true;
-        }
-        return false;
-    }
+    if (!ok || image.empty())
+        return ended();
     if (size_.empty())
-        size_ = frame.size();
-    else if (frame.size() != size_)
+        size_ = image.size();
+    else if (image.size() != size_)
         fail("the frames of the video '" + file_ + "' differ in size: frame 0 is " + std::to_string(size_.width) +
              "x" + std::to_string(size_.height) + " but frame " + std::to_string(k_) + " is " +
-             std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
+             std::to_string(image.cols) + "x" + std::to_string(image.rows) +
              "; all frames must come from one camera at one resolution");
     ++k_;
-    image = frame;
+    return true;
+}
+
+bool VideoSource::skip()
+{
+    if (k_ == 0) {  // the first frame is read, so that its checks and size hold for the others
+        Mat first;
+        return next(first);
+    }
+    bool ok = false;
+    try {
+        ok = cap_.grab();
+    } catch (const Exception& e) {
+        fail("cannot decode frame " + std::to_string(k_) + " of the video '" + file_ + "': " + e.err);
+    }
+    if (!ok)
+        return ended();
+    ++k_;
     return true;
 }
 

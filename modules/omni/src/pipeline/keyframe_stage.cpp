@@ -1,5 +1,6 @@
-// Long sequences (a video, or images with a keyframe step): the frames are decoded one at a time, twice (the view
-// field, then the keyframes with their features); only the keyframes' features are kept.
+// Long sequences (a video, or images with a keyframe step): the frames are read one at a time, twice (the view
+// field in some of them, then every frame for the keyframes with their features); only the keyframes' features are
+// kept.
 #include "pipeline/pipeline.hpp"
 
 #include "keyframe_overlap.hpp"
@@ -20,8 +21,18 @@ struct Keyframe {
     std::string error;  // why it has no features
 };
 
-/** Pass 1: every frame decoded once, for the view field (detected in up to about 60 frames spread over the
-sequence, and the frames together) and to count them. */
+/** 2nd, 3rd, 4th, 11th, 21st, ... */
+std::string ordinal(int n)
+{
+    const int tens = n % 100, units = n % 10;
+    const char* suffix = tens >= 11 && tens <= 13 ? "th" : units == 1 ? "st" : units == 2 ? "nd" : units == 3 ? "rd" : "th";
+    return std::to_string(n) + suffix;
+}
+
+/** Pass 1: the frames counted, and the view field (detected in up to about 60 frames spread over the sequence,
+and in those frames together). The frames between them are stepped over (FrameSource::skip): consecutive frames of
+a video add nothing to the view field or to the static pixels, and a frame converted costs as much as the
+tracking of pass 2. */
 SequenceViewField videoViewField(FrameSource& src, const Mat& mask, const CalibrateImagesParams& params,
                                  int& numFrames, Reporter& reporter)
 {
@@ -30,7 +41,7 @@ SequenceViewField videoViewField(FrameSource& src, const Mat& mask, const Calibr
     const int stride = hint > 60 ? (hint + 59) / 60 : 1;
     reporter.stage("reading the " + src.what() + (hint > 0 ? " (" + std::to_string(hint) + " frames)" : "") +
                    (given ? "" : ": the view field in every " +
-                                     (stride > 1 ? std::to_string(stride) + "th frame" : std::string("frame"))));
+                                     (stride > 1 ? ordinal(stride) + " frame" : std::string("frame"))));
     ViewFieldParams vfp;
     vfp.mask = mask;
     ViewFieldSequence seq;
@@ -42,7 +53,16 @@ SequenceViewField videoViewField(FrameSource& src, const Mat& mask, const Calibr
     Mat img;
     int k = 0;
     reporter.startClock();
-    while (src.next(img)) {
+    for (;;) {
+        if (k % stride != 0) {
+            if (!src.skip())
+                break;
+            ++k;
+            reporter.tick(k, hint, src.name(k - 1));
+            continue;
+        }
+        if (!src.next(img))
+            break;
         if (out.size.empty())
             out.size = img.size();
         if (!mask.empty() && mask.size() != out.size)
@@ -54,7 +74,7 @@ SequenceViewField videoViewField(FrameSource& src, const Mat& mask, const Calibr
         } catch (const Exception& e) {
             fail("frame " + src.name(k) + " of the " + src.what() + ": " + e.err);
         }
-        if (!given && k % stride == 0) {
+        if (!given) {
             names.push_back(src.name(k));
             fields.emplace_back();
             ok.push_back(0);
@@ -137,7 +157,7 @@ std::vector<Keyframe> selectKeyframes(FrameSource& src, const SequenceViewField&
             if (params.maxKeyframes > 0 && static_cast<int>(keys.size()) > params.maxKeyframes)
                 thinKeyframes(keys, *sel, params.maxKeyframes, reporter);
         }
-        last = img;
+        img.copyTo(last);  // the source decodes the next frame into img
         ++k;
         reporter.tick(k, numFrames,
                       std::to_string(keys.size()) + " keyframes, " + src.name(k - 1) + ": moved " +

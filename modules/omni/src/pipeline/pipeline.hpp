@@ -84,8 +84,12 @@ Mat readMask(const CalibrateImagesParams& params, const std::string& folder, Rep
 class FrameSource {
 public:
     virtual ~FrameSource() = default;
-    /** The next frame, checked (decodes, the size of the first); false at the end. */
+    /** The next frame, checked (decodes, the size of the first); false at the end. `image` is decoded into in
+    place when it has the frames' size and type: a caller that keeps a frame keeps a copy. */
     virtual bool next(Mat& image) = 0;
+    /** Steps over the next frame without converting it to an image (a video's frame is still decoded, the
+    sequence needing it); false at the end. */
+    virtual bool skip() = 0;
     virtual void rewind() = 0;
     /** The number of frames, when known before the end (a video's header may not say: 0). */
     virtual int countHint() const = 0;

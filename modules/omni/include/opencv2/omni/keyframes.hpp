@@ -107,6 +107,10 @@ private:
     KeyframeParams params_;
     Mat cornerMask_;                    // the view field less the rim, and params.mask
     Mat prev_;                          // the previous frame, 8-bit grey
+    Mat grey_;                          // the buffer of a colour frame's grey
+    std::vector<Mat> prevPyramid_;      // the previous frame's Lucas-Kanade pyramid with its derivatives
+    std::vector<Mat> pyramid_;          // the current frame's
+    int pyramidWin_ = 0, pyramidLevels_ = -1;  // the window and levels prevPyramid_ was built with
     std::vector<Point2f> points_;       // the tracks, in the previous frame (OpenCV pixel positions)
     std::vector<Vec3d> keyRays_;        // the ray of each track in the last keyframe
     int detected_ = 0;                  // corners of the last keyframe
