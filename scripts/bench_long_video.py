@@ -10,8 +10,9 @@
 2. cv2.VideoWriter encodes the frames (--fourcc mp4v, an .mp4, or MJPG, an .avi; 30 fps); --use-frames N encodes
    only the first N (a shorter video of the same render). The video is kept and reused.
 3. `/usr/bin/time -v omni_calibrate --video VIDEO --fov FOV --seed 0 --out WORK/...json`: wall time, CPU time
-   (user + sys) and peak RSS, the machine's load (uptime) before and after; the stage lines of the progress are
-   written to a log beside the calibration, with the time since the start at each.
+   (user + sys) and peak RSS, the machine's load (uptime) before and after; the progress is written to a log
+   beside the calibration, each line with the wall time since the start and the CPU time omni_calibrate has used
+   so far (from /proc), and the stage lines are printed with both: where the time goes.
 4. The lens against ground_truth.json over the whole view field: cvomni.maxRayAngleBetween(truth, estimate), and
    the median / max of cvomni.calibrate.ray_angle_errors on a 2 px grid (as docs/benchmarks.md "Long videos").
 
@@ -110,6 +111,24 @@ def time_v(text: str) -> dict:
             "peak_rss_mb": int(field("Maximum resident set size (kbytes)")) / 1024.0}
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of the process so far (0 when it is gone)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return 0.0
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def child_pid(pid: int) -> int:
+    """The first child of `pid` (omni_calibrate under /usr/bin/time), or `pid` itself."""
+    try:
+        kids = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    except OSError:
+        kids = []
+    return int(kids[0]) if kids else pid
+
+
 def calibrate(build: Path, video: Path, out: Path, extra: list[str]) -> dict:
     report = out.with_suffix(".time.txt")
     log = out.with_suffix(".log")
@@ -121,11 +140,14 @@ def calibrate(build: Path, video: Path, out: Path, extra: list[str]) -> dict:
     stages = []
     with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1) as proc, \
             open(log, "w") as f:
+        pid = 0
         for line in proc.stdout:
-            f.write(f"{time.time() - t0:8.1f} {line}")
+            pid = pid or child_pid(proc.pid)
+            cpu = cpu_seconds(pid)
+            f.write(f"{time.time() - t0:8.1f} {cpu:8.1f} {line}")
             # the stage lines and warnings (the item lines carry a percentage or an ETA)
             if not re.search(r"\d+/\d+|ETA|\d+ %", line):
-                stages.append(f"{time.time() - t0:7.1f} s  {line.rstrip()}")
+                stages.append(f"{time.time() - t0:7.1f} s wall {cpu:7.1f} s CPU  {line.rstrip()}")
     code = proc.returncode
     res = time_v(report.read_text()) if report.exists() else {}
     res.update(exit=code, load_before=before, load_after=load(), log=str(log))
