@@ -7,7 +7,7 @@
    turn, a 60 s video at 30 fps turning 6 degrees a second), 1 sample per pixel, under `nice`. The render is kept
    in WORK/render<frames>_<width> and reused when its ground_truth.json matches the options (it is long: measure
    the rate first with --frames 20). The depth maps are deleted after the render (not used here).
-2. cv2.VideoWriter encodes the frames (--fourcc mp4v, an .mp4, or MJPG, an .avi; 30 fps); --use-frames N encodes
+2. cv2.VideoWriter encodes the frames (--fourcc MJPG, an .avi, by default, or mp4v, an .mp4; 30 fps); --use-frames N encodes
    only the first N (a shorter video of the same render). The video is kept and reused.
 3. `/usr/bin/time -v omni_calibrate --video VIDEO --fov FOV --seed 0 --out WORK/...json`: wall time, CPU time
    (user + sys) and peak RSS, the machine's load (uptime) before and after; the progress is written to a log
@@ -17,7 +17,7 @@
    the median / max of cvomni.calibrate.ray_angle_errors on a 2 px grid (as docs/benchmarks.md "Long videos").
 
     PYTHONPATH=build/python .venv/bin/python scripts/bench_long_video.py [--build build] [--work /work/video-bench]
-        [--frames 1800] [--width 1024] [--step 0.2] [--fourcc mp4v] [--use-frames N] [--nice 10]
+        [--frames 1800] [--width 1024] [--step 0.2] [--fourcc MJPG] [--use-frames N] [--nice 10]
         [--render-only] [--calibrate-args "--max-keyframes 60"]
 
 The last line printed is a row of the table in docs/benchmarks.md; WORK/results.jsonl gets every run's figures.
@@ -176,7 +176,8 @@ def main() -> int:
     ap.add_argument("--step", type=float, default=0.2, help="degrees of turntable a frame")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--nice", type=int, default=10, help="niceness of the render")
-    ap.add_argument("--fourcc", default="mp4v", choices=["mp4v", "MJPG"])
+    ap.add_argument("--fourcc", default="MJPG", choices=["MJPG", "mp4v"],
+                    help="MJPG (an .avi, the default) or mp4v (an .mp4, smaller and coarser)")
     ap.add_argument("--use-frames", type=int, default=0, help="encode only the first N frames (0: all)")
     ap.add_argument("--render-only", action="store_true")
     ap.add_argument("--truth", default="", help="with --use-frames on a render still running: a ground_truth.json "
