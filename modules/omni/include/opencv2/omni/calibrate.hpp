@@ -184,7 +184,7 @@ CV_EXPORTS CalibrateImagesResult calibrateImages(const std::vector<std::string>&
 /** @brief Calibrates an omnidirectional camera from a video of a rigid scene, through its keyframes.
 
 The frames are decoded one at a time, twice: the view field (detected in up to about 60 frames spread over the
-video, and in the frames together), then the keyframes (KeyframeSelector with params.keyframeStep, 10 degrees
+video, and in those frames together; the frames between them are decoded but not converted), then the keyframes (KeyframeSelector with params.keyframeStep, 10 degrees
 when negative) with their SIFT features; keyframes up to maxGap apart (3 when 0) and, with loopPairs, earlier
 keyframes of a similar bag of SIFT words are matched; the calibration follows as in calibrateImages(). Only the
 keyframes' features are kept. result.frames are the keyframes, their index the frame number in the video.
