@@ -89,7 +89,7 @@ def main() -> int:
         render = out / name / "render"
         if not (render / "ground_truth.json").exists():
             lens = (["--b", f"{params[0]:.9g}", "--radius", f"{params[1]:.9g}"] if model == "division" else
-                    ["--params", ",".join(f"{p:.9g}" for p in params), "--radius", "0"])
+                    ["--params", ",".join(f"{p:.9g}" for p in params)])  # the radius where the model reaches --fov
             cmd = [find_executable("omni_render", build), "--scene", "room", "--model", model, *lens,
                    "--width", str(w), "--height", str(h),
                    "--fov", str(fov), "--motion", "turntable", "--frames", str(args.frames),

@@ -14,6 +14,7 @@
 #include "adjustment/robust_triangulation.hpp"
 #include "adjustment/solver_options.hpp"
 #include "ceres_logging.hpp"
+#include "lens_model_choice.hpp"
 #include "division_model.hpp"
 #include "fov_prior_conflict.hpp"
 #include "lens/lens_models.hpp"
@@ -792,31 +793,34 @@ BundleAdjustmentResult adjustInModel(InputArray frameIds, InputArray trackIds, I
     return out;
 }
 
-/** The Bayesian information criterion of an adjustment over the observations of mask: 2K ln(cost / 2K) + k ln(2K), the
-cost the squared errors truncated at the threshold, K the observations, k the free lens parameters. The candidates of
-"auto" are compared over one mask, the observations every one of them reconstructs: an observation one candidate
-leaves out would cost it the whole truncation (threshold^2, some twenty times the noise's squared error), and a few
-tracks more or less (parallax, track length) outweigh the parameters' penalty. */
-double informationCriterion(const BundleAdjustmentResult& r, const std::vector<uchar>& mask,
-                            const BundleOptions& params)
+/** The squared errors of an adjustment over the observations of mask, truncated at the threshold, and their number
+(the cost the candidates of "auto" are compared by). The candidates are compared over one mask, the observations every
+one of them reconstructs: an observation one candidate leaves out would cost it the whole truncation (threshold^2, some
+twenty times the noise's squared error), and a few tracks more or less (parallax, track length) outweigh the
+parameters' penalty. */
+double truncatedCost(const BundleAdjustmentResult& r, const std::vector<uchar>& mask, const BundleOptions& params,
+                     int& K)
 {
     const double thr2 = params.threshold > 0 ? params.threshold * params.threshold : DBL_MAX;
     double cost = 0;
-    int K = 0;
+    K = 0;
     for (int k = 0; k < r.errors.rows; ++k)
         if (mask[k]) {
             const double e = r.errors.at<double>(k);
             cost += std::min(e * e, thr2);
             ++K;
         }
+    return cost;
+}
+
+/** The free lens parameters of an adjustment's camera. */
+int freeLensParams(const OmniCamera& c, const BundleOptions& params)
+{
+    if (c.model == "division" || c.model == "equidistant")
+        return 2 + (params.refineCenter ? 2 : 0);
     lens::ModelId id = lens::ModelId::Division;
-    lens::modelIdOf(r.camera.model, id);
-    const bool paper = r.camera.model == "division" || r.camera.model == "equidistant";
-    const int k = paper ? 2 + (params.refineCenter ? 2 : 0)
-                        : static_cast<int>(r.camera.params.size() -
-                                           heldModelParams(id, r.camera.params, params.refineCenter).size());
-    const double n = 2.0 * std::max(K, 1);
-    return n * std::log(std::max(cost, 1e-300) / n) + k * std::log(n);
+    lens::modelIdOf(c.model, id);
+    return static_cast<int>(c.params.size() - heldModelParams(id, c.params, params.refineCenter).size());
 }
 
 } // namespace
@@ -883,16 +887,13 @@ BundleAdjustmentResult bundleAdjustOmni(InputArray frameIds, InputArray trackIds
     for (const BundleAdjustmentResult& r : results)
         for (int k = 0; k < r.errors.rows; ++k)
             mask[k] = mask[k] && r.errors.at<double>(k) >= 0;
-    size_t best = 0;
-    double bestScore = DBL_MAX;
-    for (size_t c = 0; c < results.size(); ++c) {
-        const double score = informationCriterion(results[c], mask, params);
-        if (score < bestScore) {
-            bestScore = score;
-            best = c;
-        }
+    std::vector<double> bic, cost;
+    for (const BundleAdjustmentResult& r : results) {
+        int K;
+        cost.push_back(truncatedCost(r, mask, params, K));
+        bic.push_back(detail::bayesianInformationCriterion(cost.back(), 2.0 * K, freeLensParams(r.camera, params)));
     }
-    return results[best];
+    return results[detail::chooseLensModel(bic, cost)];
 }
 
 } // namespace omni

@@ -4,6 +4,7 @@
 #include "adjustment/lens_block.hpp"
 #include "ceres_logging.hpp"
 #include "lens/camera_frame.hpp"
+#include "lens_model_choice.hpp"
 #include "lens/lens_models.hpp"
 #include "noise_scale.hpp"
 #include "triangulation.hpp"
@@ -308,18 +309,17 @@ TwoViewInModel refineAs(const Mat& p1, const Mat& p2, const OmniCamera& from, co
     });
 }
 
-/** The Bayesian information criterion of a candidate over the points of mask (see refineTwoViewInModel). */
-double informationCriterion(const std::vector<double>& r, const std::vector<uchar>& mask, double threshold, int k)
+/** The squared residuals over the points of mask, truncated at the threshold, and their number. */
+double truncatedCost(const std::vector<double>& r, const std::vector<uchar>& mask, double threshold, int& n)
 {
     double cost = 0;
-    int n = 0;
+    n = 0;
     for (size_t i = 0; i < r.size(); ++i)
         if (mask[i]) {
             cost += std::min(r[i] * r[i], threshold * threshold);
             ++n;
         }
-    const double nn = std::max(n, 1);
-    return nn * std::log(std::max(cost, 1e-300) / nn) + k * std::log(nn);
+    return cost;
 }
 
 } // namespace
@@ -384,16 +384,13 @@ TwoViewInModel refineTwoViewInModel(const Mat& p1, const Mat& p2, const OmniCame
     for (const TwoViewInModel& c : candidates)
         for (int i = 0; i < p1.rows; ++i)
             mask[i] = mask[i] && std::isfinite(c.residuals[i]);
-    size_t best = 0;
-    double bestScore = DBL_MAX;
-    for (size_t k = 0; k < candidates.size(); ++k) {
-        const double s = informationCriterion(candidates[k].residuals, mask, threshold, candidates[k].freeParams);
-        if (s < bestScore) {
-            bestScore = s;
-            best = k;
-        }
+    std::vector<double> bic, cost;
+    for (const TwoViewInModel& c : candidates) {
+        int n;
+        cost.push_back(truncatedCost(c.residuals, mask, threshold, n));
+        bic.push_back(bayesianInformationCriterion(cost.back(), n, c.freeParams));
     }
-    return candidates[best];
+    return candidates[chooseLensModel(bic, cost)];
 }
 
 } // namespace detail

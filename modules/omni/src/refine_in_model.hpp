@@ -46,7 +46,8 @@ noise scale of the refined residuals (as findOmniEssential's). The soft view-ang
 the mean ray angle over the view field's rim, as the bundle adjustment's) is added when opts has it. "auto": the
 division estimate, kb, radial_poly, eucm and ds (from eucm's), the one of the least Bayesian information criterion
 n ln(cost / n) + k ln n over the points every candidate maps, cost the squared residuals truncated at the division
-estimate's threshold, k the lens parameters moved; where the division estimate wins, it is returned as given, with
+estimate's threshold, k the lens parameters moved, a richer model only where its cost is also kAutoMinCostDecrease
+below the division estimate's (lens_model_choice.hpp); where the division estimate wins, it is returned as given, with
 inliers empty (the caller's selection stands). Throws cv::Exception when the model is unknown, is the paper's
 ("division", "equidistant"), or cannot hold the lens, or when the prior is exact (fovPriorSigma < 0). */
 TwoViewInModel refineTwoViewInModel(const Mat& p1, const Mat& p2, const OmniCamera& camera, const Matx33d& R,

@@ -93,7 +93,9 @@ struct CV_EXPORTS BundleOptions {
     ds lens nearest a division lens lies where the adjustment stalls on the bound of xi. "auto": the division lens,
     then kb, radial_poly and eucm started from its result and ds from eucm's, and the one with the least Bayesian information
     criterion is returned: 2K ln(cost / 2K) + k ln(2K) over the K observations that every candidate reconstructs, the
-    squared errors truncated at the threshold, k the free lens parameters. The exact prior (fovPriorSigma < 0) is
+    squared errors truncated at the threshold, k the free lens parameters; a model other than the division lens only
+    where its cost is also at least 5 % below the division lens's (the criterion takes the errors of matched features
+    as independent, which they are not). The exact prior (fovPriorSigma < 0) is
     the division lens's alone; for the other models the soft prior is on twice the mean ray angle over the view
     field's rim. */
     std::string lensModel;

@@ -100,7 +100,8 @@ struct CV_EXPORTS RefineOptions {
     prior, the model is refined without it). The mask, the threshold and the noise scale are then those of that model.
     "auto": the division estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information
     criterion n ln(cost / n) + k ln n (cost: the squared residuals truncated at the division estimate's threshold, k
-    the lens parameters moved). Needs refine = true; not with the exact prior (fovPriorSigma < 0), the division
+    the lens parameters moved), a model other than the division lens only where its cost is also at least 5 % below
+    the division estimate's (as BundleOptions::lensModel). Needs refine = true; not with the exact prior (fovPriorSigma < 0), the division
     lens's one-parameter model. The three-parameter ds and eucm cannot hold every lens: convertCamera reports by how
     much. Two views determine a richer curve less well than the two parameters of the division lens: where the
     division curve's misfit is small against the noise, the richer estimate can be further off (docs/benchmarks.md,
