@@ -370,7 +370,7 @@ class RefineOptions:
     @property
     def lensModel(self) -> str:
         """
-        The lens model of the result: 'division' (the default) the paper's lens; 'kb', 'ds', 'eucm', 'mei', 'ocam' or 'radial_poly': the division estimate converted into that model and refined with R, t on the pixel epipolar residuals of the correspondences within the threshold, selected again until the set is stable (the principal point held); 'auto': the division estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion. Needs refine = True and no exact prior.
+        The lens model of the result: 'division' (the default) the paper's lens; 'kb', 'ds', 'eucm', 'mei', 'ocam' or 'radial_poly': the division estimate converted into that model and refined with R, t on the pixel epipolar residuals of the correspondences within the threshold, selected again until the set is stable (the principal point held); 'auto': the division estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion (a richer model only where it also lowers the cost by 5 %). Needs refine = True and no exact prior.
         """
     @lensModel.setter
     def lensModel(self, arg0: str) -> None:
@@ -1334,7 +1334,8 @@ def findOmniEssential(points1: numpy.typing.ArrayLike, points2: numpy.typing.Arr
         lens's derivatives in the pixels) of the correspondences within the threshold, selected again over all of them
         until the set is stable; the principal point is held, the soft prior (fovPriorSigma > 0) is on twice the mean
         ray angle over the rim. The mask, threshold and noise scale are then that model's. "auto": the division
-        estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion. Needs refine=True;
+        estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion (a richer model
+        only where it also lowers the truncated cost by 5 %, as bundleAdjustOmni's "auto"). Needs refine=True;
         not with fovPriorSigma < 0.
     robust : RobustOptions, keyword only, optional
         The robust loop's options as one object (method, threshold, confidence, maxIterations, seed), in place of the

@@ -166,7 +166,8 @@ lensModel : str, keyword only
     lens's derivatives in the pixels) of the correspondences within the threshold, selected again over all of them
     until the set is stable; the principal point is held, the soft prior (fovPriorSigma > 0) is on twice the mean
     ray angle over the rim. The mask, threshold and noise scale are then that model's. "auto": the division
-    estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion. Needs refine=True;
+    estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion (a richer model
+    only where it also lowers the truncated cost by 5 %, as bundleAdjustOmni's "auto"). Needs refine=True;
     not with fovPriorSigma < 0.
 robust : RobustOptions, keyword only, optional
     The robust loop's options as one object (method, threshold, confidence, maxIterations, seed), in place of the

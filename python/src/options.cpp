@@ -94,7 +94,8 @@ calibrateRig(params=...). OmniEssentialParams extends it.
                        "'mei', 'ocam' or 'radial_poly': the division estimate converted into that model and refined "
                        "with R, t on the pixel epipolar residuals of the correspondences within the threshold, "
                        "selected again until the set is stable (the principal point held); 'auto': the division "
-                       "estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion. "
+                       "estimate, kb, radial_poly, eucm and ds, the one of the least Bayesian information criterion (a "
+                       "richer model only where it also lowers the cost by 5 %). "
                        "Needs refine = True and no exact prior.")
         .def("__repr__", [](const RefineOptions& o) {
             return py::str("RefineOptions(refine={}, localOptimization={}, fovPriorSigma={}, fovPriorCheck={}, "
