@@ -30,8 +30,6 @@ constexpr int kMaxRounds = 6;           // refinements and re-selections until t
 constexpr int kMaxThresholdPasses = 3;  // with the estimated threshold: the rounds again while it moves by > 5 %
 constexpr int kMinPoints = 8;
 
-bool isPaper(const std::string& m) { return m == "division" || m == "equidistant"; }
-
 /** The ray of a pixel and its 3 x 2 derivative in the pixel, through the lens type M with parameters p. */
 template <class M>
 bool rayAndRate(const std::vector<double>& p, const OmniCamera& c, const Point2d& px, Vec3d& ray, Matx32d& J)
@@ -341,20 +339,6 @@ TwoViewInModel refineTwoViewInModel(const Mat& p1, const Mat& p2, const OmniCame
                                     const OmniCamera& prior, const RefineOptions& opts)
 {
     quietUninitialisedGlog();
-    if (isPaper(model))
-        CV_Error(Error::StsBadArg,
-                 format("the refinement in a lens model is for the models beside the paper's (got '%s'): the division "
-                        "lens is findOmniEssential's own estimate, and the equidistant one is it with b = 0",
-                        model.c_str()));
-    const std::vector<std::string> names = lensModelNames();
-    if (model != "auto" && std::find(names.begin(), names.end(), model) == names.end())
-        CV_Error(Error::StsBadArg, format("unknown lens model '%s' (the models: kb, ds, eucm, mei, ocam, radial_poly, "
-                                          "or auto)", model.c_str()));
-    if (opts.fovPriorSigma < 0)
-        CV_Error(Error::StsBadArg,
-                 format("RefineOptions.lensModel '%s' takes a soft view-angle prior (fovPriorSigma > 0) or none; an "
-                        "exact view angle (fovPriorSigma < 0) is the division lens's one-parameter model",
-                        model.c_str()));
     if (model != "auto")
         return refineAs(p1, p2, camera, R, t, threshold, autoThreshold, model, prior, opts);
     // "auto": the division estimate and the richer models from it (ds from eucm's result).
@@ -363,7 +347,7 @@ TwoViewInModel refineTwoViewInModel(const Mat& p1, const Mat& p2, const OmniCame
     division.R = R;
     division.t = t;
     division.threshold = threshold;
-    division.freeParams = opts.fovPriorSigma < 0 ? 1 : 2;
+    division.freeParams = 2;
     division.residuals = epipolarResidualsInModel(p1, p2, camera, R, t); // inliers left empty: the caller's
     std::vector<TwoViewInModel> candidates{division};
     int eucm = -1;

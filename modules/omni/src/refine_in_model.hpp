@@ -48,8 +48,8 @@ division estimate, kb, radial_poly, eucm and ds (from eucm's), the one of the le
 n ln(cost / n) + k ln n over the points every candidate maps, cost the squared residuals truncated at the division
 estimate's threshold, k the lens parameters moved, a richer model only where its cost is also kAutoMinCostDecrease
 below the division estimate's (lens_model_choice.hpp); where the division estimate wins, it is returned as given, with
-inliers empty (the caller's selection stands). Throws cv::Exception when the model is unknown, is the paper's
-("division", "equidistant"), or cannot hold the lens, or when the prior is exact (fovPriorSigma < 0). */
+inliers empty (the caller's selection stands). model and opts are findOmniEssential's, checked there (checkLensModel: a model beside
+the paper's or "auto", no exact prior). Throws cv::Exception when the model cannot hold the lens (convertCamera). */
 TwoViewInModel refineTwoViewInModel(const Mat& p1, const Mat& p2, const OmniCamera& camera, const Matx33d& R,
                                     const Vec3d& t, double threshold, bool autoThreshold, const std::string& model,
                                     const OmniCamera& prior, const RefineOptions& opts);
